@@ -1,0 +1,53 @@
+//! Command-line interface: one file per subcommand, each a few lines that parse, call the
+//! core and print (DESIGN.md §3). User errors exit 1 with a message naming file, line and
+//! field; usage errors exit 2 (clap's convention).
+
+use std::process::ExitCode;
+
+use clap::{Parser, Subcommand};
+
+mod output;
+mod sample;
+mod score;
+
+/// bnlab: learn Bayesian-network structure from mixed continuous/discrete data.
+#[derive(Parser, Debug)]
+#[command(name = "bnlab", version, about, long_about = None)]
+pub struct Cli {
+    /// Print one JSON object on stdout instead of text.
+    #[arg(long, global = true)]
+    pub json: bool,
+    #[command(subcommand)]
+    pub command: Option<Command>,
+}
+
+/// The subcommands.
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Draw samples from a network (BIF) into a CSV file.
+    Sample(sample::SampleArgs),
+    /// Score a network's structure on a data set.
+    Score(score::ScoreArgs),
+}
+
+/// Parses the command line, runs the command and maps errors to exit codes.
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let json = cli.json;
+    let result = match cli.command {
+        None => {
+            use clap::CommandFactory;
+            let _ = Cli::command().print_help();
+            return ExitCode::SUCCESS;
+        }
+        Some(Command::Sample(a)) => sample::run(&a, json),
+        Some(Command::Score(a)) => score::run(&a, json),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            output::report_error(&e, json);
+            ExitCode::from(1)
+        }
+    }
+}

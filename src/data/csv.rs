@@ -1,0 +1,271 @@
+//! Discrete CSV in and out.
+//!
+//! A header row names the nodes; every other row is one sample of state labels. Without a
+//! network a node's states are its sorted distinct labels (numeric labels sort numerically);
+//! with a network, labels map to the declared states by name and a header or label the
+//! network does not declare is an error naming file, line and column.
+
+use std::io::{Read, Write};
+use std::path::Path;
+
+use crate::data::dataset::Dataset;
+use crate::error::Location;
+use crate::network::bayesnet::BayesNet;
+use crate::{Error, Result};
+
+/// The raw cells of a CSV file: header and rows of trimmed strings, with the file label.
+#[derive(Debug, Clone)]
+pub struct RawCsv {
+    /// The file label used in errors.
+    pub file: String,
+    /// Column names.
+    pub header: Vec<String>,
+    /// Rows of cells; `rows[i]` is on line `lines[i]` of the file.
+    pub rows: Vec<Vec<String>>,
+    /// 1-based file line of each row.
+    pub lines: Vec<usize>,
+}
+
+impl RawCsv {
+    /// Reads a CSV file.
+    pub fn read(path: impl AsRef<Path>) -> Result<RawCsv> {
+        let path = path.as_ref();
+        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        Self::parse(&path.display().to_string(), &bytes[..])
+    }
+
+    /// Parses CSV bytes; `file` labels errors. A UTF-8 byte-order mark is skipped.
+    pub fn parse(file: &str, input: impl Read) -> Result<RawCsv> {
+        let mut rdr = csv::ReaderBuilder::new()
+            .has_headers(true)
+            .trim(csv::Trim::All)
+            .flexible(false)
+            .from_reader(input);
+        let csv_err = |e: csv::Error| -> Error {
+            let line = e.position().map_or(0, |p| p.line() as usize);
+            let message = match e.kind() {
+                csv::ErrorKind::UnequalLengths {
+                    expected_len, len, ..
+                } => format!("row has {len} fields, the header has {expected_len}"),
+                csv::ErrorKind::Utf8 { err, .. } => {
+                    format!(
+                        "not UTF-8 text (field {}): is this a CSV file?",
+                        err.field() + 1
+                    )
+                }
+                _ => e.to_string(),
+            };
+            Error::parse(Location::new(file, line), message)
+        };
+        let header: Vec<String> = rdr
+            .headers()
+            .map_err(csv_err)?
+            .iter()
+            .map(|h| h.trim_start_matches('\u{feff}').to_string())
+            .collect();
+        if header.is_empty() || (header.len() == 1 && header[0].is_empty()) {
+            return Err(Error::parse(
+                Location::new(file, 1),
+                "empty file: expected a header row naming the nodes",
+            ));
+        }
+        for (c, h) in header.iter().enumerate() {
+            if h.is_empty() {
+                return Err(Error::parse(
+                    Location::new(file, 1).column(c + 1),
+                    "empty column name in the header",
+                ));
+            }
+            if header[..c].contains(h) {
+                return Err(Error::parse(
+                    Location::new(file, 1).column(c + 1).field(h.clone()),
+                    "column name appears twice in the header",
+                ));
+            }
+        }
+        let mut rows = Vec::new();
+        let mut lines = Vec::new();
+        for rec in rdr.records() {
+            let rec = rec.map_err(csv_err)?;
+            let line = rec.position().map_or(0, |p| p.line() as usize);
+            rows.push(rec.iter().map(str::to_string).collect());
+            lines.push(line);
+        }
+        Ok(RawCsv {
+            file: file.to_string(),
+            header,
+            rows,
+            lines,
+        })
+    }
+
+    /// Location of a cell (row index into `rows`, column index) for error messages.
+    pub fn cell_location(&self, row: usize, col: usize) -> Location {
+        Location::new(self.file.clone(), self.lines[row])
+            .column(col + 1)
+            .field(self.header[col].clone())
+    }
+}
+
+/// Sorts labels: numerically when all parse as numbers, else lexicographically.
+pub fn sort_labels(labels: &mut [String]) {
+    let nums: Option<Vec<f64>> = labels.iter().map(|l| l.parse::<f64>().ok()).collect();
+    if nums.is_some() {
+        labels.sort_by(|a, b| {
+            let (x, y) = (a.parse::<f64>().unwrap(), b.parse::<f64>().unwrap());
+            x.total_cmp(&y).then_with(|| a.cmp(b))
+        });
+    } else {
+        labels.sort();
+    }
+}
+
+/// Builds a discrete data set from raw cells. With a network, columns must be network
+/// variables and labels declared states; without one, states are the sorted distinct labels.
+pub fn discrete_from_raw(raw: &RawCsv, network: Option<&BayesNet>) -> Result<Dataset> {
+    let ncol = raw.header.len();
+    let mut states: Vec<Vec<String>> = Vec::with_capacity(ncol);
+    for (c, name) in raw.header.iter().enumerate() {
+        match network {
+            Some(net) => {
+                let v = net.index_of(name).ok_or_else(|| {
+                    Error::parse(
+                        Location::new(raw.file.clone(), 1)
+                            .column(c + 1)
+                            .field(name.clone()),
+                        format!(
+                            "column '{name}' is not a variable of network '{}'",
+                            net.name
+                        ),
+                    )
+                })?;
+                states.push(net.variables[v].states.clone());
+            }
+            None => {
+                let mut labels: Vec<String> = raw.rows.iter().map(|r| r[c].clone()).collect();
+                labels.sort();
+                labels.dedup();
+                sort_labels(&mut labels);
+                states.push(labels);
+            }
+        }
+    }
+    let mut codes: Vec<Vec<usize>> = vec![Vec::with_capacity(raw.rows.len()); ncol];
+    for c in 0..ncol {
+        let lookup: std::collections::HashMap<&str, usize> = states[c]
+            .iter()
+            .enumerate()
+            .map(|(i, s)| (s.as_str(), i))
+            .collect();
+        for (r, row) in raw.rows.iter().enumerate() {
+            let cell = row[c].as_str();
+            if cell.is_empty() {
+                return Err(Error::parse(
+                    raw.cell_location(r, c),
+                    "empty cell (missing values are not supported here)",
+                ));
+            }
+            match lookup.get(cell) {
+                Some(&i) => codes[c].push(i),
+                None => {
+                    return Err(Error::parse(
+                        raw.cell_location(r, c),
+                        format!(
+                            "label '{cell}' is not a declared state (states: {})",
+                            states[c].join(", ")
+                        ),
+                    ))
+                }
+            }
+        }
+    }
+    if raw.rows.is_empty() && network.is_none() {
+        return Err(Error::parse(
+            Location::new(raw.file.clone(), 2),
+            "no data rows after the header",
+        ));
+    }
+    Dataset::new(raw.header.clone(), states, codes)
+}
+
+/// Reads a discrete CSV file (see the module docs).
+pub fn read_discrete(path: impl AsRef<Path>, network: Option<&BayesNet>) -> Result<Dataset> {
+    let raw = RawCsv::read(path)?;
+    discrete_from_raw(&raw, network)
+}
+
+/// Writes a data set as CSV of state labels.
+pub fn write_discrete(data: &Dataset, out: impl Write) -> Result<()> {
+    let mut w = std::io::BufWriter::with_capacity(1 << 16, out);
+    let io = |e: std::io::Error| Error::io("<output>", e);
+    let n = data.n();
+    let header: Vec<String> = data.names().iter().map(|s| quote(s)).collect();
+    writeln!(w, "{}", header.join(",")).map_err(io)?;
+    let labels: Vec<Vec<String>> = (0..n)
+        .map(|v| data.states(v).iter().map(|s| quote(s)).collect())
+        .collect();
+    let mut line = String::new();
+    for r in 0..data.rows() {
+        line.clear();
+        for v in 0..n {
+            if v > 0 {
+                line.push(',');
+            }
+            line.push_str(&labels[v][data.codes(v).get(r)]);
+        }
+        line.push('\n');
+        w.write_all(line.as_bytes()).map_err(io)?;
+    }
+    w.flush().map_err(io)?;
+    Ok(())
+}
+
+/// Writes a data set to a file atomically (temp file in the same folder, then rename).
+pub fn write_discrete_file(data: &Dataset, path: impl AsRef<Path>) -> Result<()> {
+    crate::io_util::write_atomic(path.as_ref(), |f| write_discrete(data, f))
+}
+
+fn quote(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) || s.trim() != s {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn states_are_sorted_distinct_labels() {
+        let raw = RawCsv::parse("t.csv", "A,B\nz,10\ny,2\nz,2\n".as_bytes()).unwrap();
+        let d = discrete_from_raw(&raw, None).unwrap();
+        assert_eq!(d.states(0), &["y".to_string(), "z".to_string()]);
+        assert_eq!(d.states(1), &["2".to_string(), "10".to_string()]);
+        assert_eq!(d.codes(1).get(0), 1);
+    }
+
+    #[test]
+    fn ragged_row_names_line() {
+        let e = RawCsv::parse("t.csv", "A,B\nx,y\nx\n".as_bytes()).unwrap_err();
+        assert!(e.to_string().starts_with("t.csv:3"), "{e}");
+    }
+
+    #[test]
+    fn bom_is_skipped() {
+        let raw = RawCsv::parse("t.csv", "\u{feff}A,B\nx,y\n".as_bytes()).unwrap();
+        assert_eq!(raw.header, vec!["A", "B"]);
+    }
+
+    #[test]
+    fn round_trip_through_csv() {
+        let raw = RawCsv::parse("t.csv", "A,B\nx,\"p,q\"\ny,r\n".as_bytes()).unwrap();
+        let d = discrete_from_raw(&raw, None).unwrap();
+        let mut out = Vec::new();
+        write_discrete(&d, &mut out).unwrap();
+        let raw2 = RawCsv::parse("u.csv", &out[..]).unwrap();
+        let d2 = discrete_from_raw(&raw2, None).unwrap();
+        assert_eq!(d, d2);
+    }
+}

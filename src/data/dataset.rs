@@ -1,0 +1,319 @@
+//! `Dataset`: N samples of discrete nodes, stored column-major for fast counting.
+//!
+//! Each node's codes are one contiguous slice (`u8` when the node has at most 256 states,
+//! `u16` otherwise). A node may also carry *soft* weights (an N × r matrix whose rows sum to
+//! one): counts then use the weights as fractional counts, while `codes` hold the hard
+//! (maximum-weight) state so that code paths that need a hard value still have one.
+
+use ndarray::Array2;
+
+use crate::{Error, Result};
+
+/// The codes of one node, one entry per sample.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum Codes {
+    /// At most 256 states.
+    U8(Vec<u8>),
+    /// More than 256 states (up to 65 536).
+    U16(Vec<u16>),
+}
+
+impl Codes {
+    /// Packs state indices, choosing the narrowest type for `states` states.
+    pub fn from_indices(idx: &[usize], states: usize) -> Self {
+        if states <= 256 {
+            Codes::U8(idx.iter().map(|&x| x as u8).collect())
+        } else {
+            Codes::U16(idx.iter().map(|&x| x as u16).collect())
+        }
+    }
+
+    /// Number of samples.
+    pub fn len(&self) -> usize {
+        match self {
+            Codes::U8(v) => v.len(),
+            Codes::U16(v) => v.len(),
+        }
+    }
+
+    /// Whether there are no samples.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// The code of sample `row`.
+    #[inline]
+    pub fn get(&self, row: usize) -> usize {
+        match self {
+            Codes::U8(v) => v[row] as usize,
+            Codes::U16(v) => v[row] as usize,
+        }
+    }
+
+    /// The codes of the given rows, in that order.
+    pub fn take(&self, rows: &[usize]) -> Codes {
+        match self {
+            Codes::U8(v) => Codes::U8(rows.iter().map(|&r| v[r]).collect()),
+            Codes::U16(v) => Codes::U16(rows.iter().map(|&r| v[r]).collect()),
+        }
+    }
+}
+
+/// A discrete data set: named nodes with declared states and per-sample codes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dataset {
+    names: Vec<String>,
+    states: Vec<Vec<String>>,
+    codes: Vec<Codes>,
+    soft: Vec<Option<Array2<f64>>>,
+    rows: usize,
+}
+
+impl Dataset {
+    /// Builds a data set from per-node state names and state indices (`codes[node][row]`).
+    /// Fails when lengths differ, a code is out of range or a node has no states.
+    pub fn new(
+        names: Vec<String>,
+        states: Vec<Vec<String>>,
+        codes: Vec<Vec<usize>>,
+    ) -> Result<Self> {
+        if names.len() != states.len() || names.len() != codes.len() {
+            return Err(Error::invalid(
+                "dataset: names, states and codes differ in length",
+            ));
+        }
+        let rows = codes.first().map_or(0, Vec::len);
+        let mut packed = Vec::with_capacity(codes.len());
+        for (i, c) in codes.iter().enumerate() {
+            if c.len() != rows {
+                return Err(Error::invalid(format!(
+                    "dataset: node '{}' has {} samples, expected {rows}",
+                    names[i],
+                    c.len()
+                )));
+            }
+            let r = states[i].len();
+            if r == 0 {
+                return Err(Error::invalid(format!(
+                    "dataset: node '{}' has no states",
+                    names[i]
+                )));
+            }
+            if r > u16::MAX as usize + 1 {
+                return Err(Error::invalid(format!(
+                    "dataset: node '{}' has {r} states (at most 65536 are supported)",
+                    names[i]
+                )));
+            }
+            if let Some(&bad) = c.iter().find(|&&x| x >= r) {
+                return Err(Error::invalid(format!(
+                    "dataset: node '{}' has code {bad} but only {r} states",
+                    names[i]
+                )));
+            }
+            packed.push(Codes::from_indices(c, r));
+        }
+        let n = names.len();
+        Ok(Dataset {
+            names,
+            states,
+            codes: packed,
+            soft: vec![None; n],
+            rows,
+        })
+    }
+
+    /// Number of samples.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// Number of nodes.
+    pub fn n(&self) -> usize {
+        self.names.len()
+    }
+
+    /// Node names.
+    pub fn names(&self) -> &[String] {
+        &self.names
+    }
+
+    /// Name of node `v`.
+    pub fn name(&self, v: usize) -> &str {
+        &self.names[v]
+    }
+
+    /// Index of a node by name.
+    pub fn index_of(&self, name: &str) -> Option<usize> {
+        self.names.iter().position(|n| n == name)
+    }
+
+    /// Index of a node by name, or an `Unknown` error listing the nodes.
+    pub fn require(&self, name: &str) -> Result<usize> {
+        self.index_of(name).ok_or_else(|| Error::Unknown {
+            kind: "node",
+            name: name.to_string(),
+            hint: Some(format!("nodes are: {}", self.names.join(", "))),
+        })
+    }
+
+    /// Declared states of node `v`.
+    pub fn states(&self, v: usize) -> &[String] {
+        &self.states[v]
+    }
+
+    /// Number of declared states of node `v`.
+    pub fn cardinality(&self, v: usize) -> usize {
+        self.states[v].len()
+    }
+
+    /// Cardinalities of all nodes.
+    pub fn cardinalities(&self) -> Vec<usize> {
+        self.states.iter().map(Vec::len).collect()
+    }
+
+    /// The codes of node `v`.
+    pub fn codes(&self, v: usize) -> &Codes {
+        &self.codes[v]
+    }
+
+    /// Soft weights of node `v` (N × r, rows sum to one), if the node is soft.
+    pub fn soft(&self, v: usize) -> Option<&Array2<f64>> {
+        self.soft[v].as_ref()
+    }
+
+    /// Whether any node carries soft weights.
+    pub fn has_soft(&self) -> bool {
+        self.soft.iter().any(Option::is_some)
+    }
+
+    /// Attaches soft weights to node `v`; the hard codes become each row's maximum-weight state
+    /// (lowest index on ties). Rows must be finite, non-negative and sum to 1 within 1e-9.
+    pub fn set_soft(&mut self, v: usize, weights: Array2<f64>) -> Result<()> {
+        let r = self.cardinality(v);
+        if weights.nrows() != self.rows || weights.ncols() != r {
+            return Err(Error::invalid(format!(
+                "soft weights of '{}' are {}x{}, expected {}x{}",
+                self.names[v],
+                weights.nrows(),
+                weights.ncols(),
+                self.rows,
+                r
+            )));
+        }
+        let mut hard = Vec::with_capacity(self.rows);
+        for (i, row) in weights.outer_iter().enumerate() {
+            let sum: f64 = row.sum();
+            if row.iter().any(|w| !w.is_finite() || *w < 0.0) || (sum - 1.0).abs() > 1e-9 {
+                return Err(Error::invalid(format!(
+                    "soft weights of '{}' at row {} are not a distribution (sum {sum})",
+                    self.names[v],
+                    i + 1
+                )));
+            }
+            let mut best = 0;
+            for k in 1..r {
+                if row[k] > row[best] {
+                    best = k;
+                }
+            }
+            hard.push(best);
+        }
+        self.codes[v] = Codes::from_indices(&hard, r);
+        self.soft[v] = Some(weights);
+        Ok(())
+    }
+
+    /// A new data set with the given rows (repeats allowed, e.g. a bootstrap resample).
+    pub fn take_rows(&self, rows: &[usize]) -> Dataset {
+        Dataset {
+            names: self.names.clone(),
+            states: self.states.clone(),
+            codes: self.codes.iter().map(|c| c.take(rows)).collect(),
+            soft: self
+                .soft
+                .iter()
+                .map(|s| s.as_ref().map(|w| w.select(ndarray::Axis(0), rows)))
+                .collect(),
+            rows: rows.len(),
+        }
+    }
+
+    /// A new data set with the given nodes, in that order.
+    pub fn select_nodes(&self, nodes: &[usize]) -> Dataset {
+        Dataset {
+            names: nodes.iter().map(|&v| self.names[v].clone()).collect(),
+            states: nodes.iter().map(|&v| self.states[v].clone()).collect(),
+            codes: nodes.iter().map(|&v| self.codes[v].clone()).collect(),
+            soft: nodes.iter().map(|&v| self.soft[v].clone()).collect(),
+            rows: self.rows,
+        }
+    }
+
+    /// Reorders the nodes to follow `names` (all must exist); used to align data with a network.
+    pub fn aligned_to(&self, names: &[String]) -> Result<Dataset> {
+        let idx: Vec<usize> = names
+            .iter()
+            .map(|n| self.require(n))
+            .collect::<Result<_>>()?;
+        Ok(self.select_nodes(&idx))
+    }
+
+    /// The state label of `node` at `row`.
+    pub fn label(&self, row: usize, node: usize) -> &str {
+        &self.states[node][self.codes[node].get(row)]
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn tiny() -> Dataset {
+        Dataset::new(
+            vec!["A".into(), "B".into()],
+            vec![
+                vec!["x".into(), "y".into()],
+                vec!["p".into(), "q".into(), "r".into()],
+            ],
+            vec![vec![0, 1, 1, 0], vec![2, 0, 1, 2]],
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn stores_codes_and_labels() {
+        let d = tiny();
+        assert_eq!(d.rows(), 4);
+        assert_eq!(d.label(0, 1), "r");
+        assert!(matches!(d.codes(0), Codes::U8(_)));
+        let t = d.take_rows(&[3, 3, 1]);
+        assert_eq!(t.label(2, 0), "y");
+        assert_eq!(t.rows(), 3);
+    }
+
+    #[test]
+    fn rejects_out_of_range_code() {
+        let e = Dataset::new(vec!["A".into()], vec![vec!["x".into()]], vec![vec![0, 1]]);
+        assert!(e.is_err());
+    }
+
+    #[test]
+    fn wide_nodes_use_u16() {
+        let states: Vec<String> = (0..300).map(|i| i.to_string()).collect();
+        let d = Dataset::new(vec!["A".into()], vec![states], vec![vec![0, 299]]).unwrap();
+        assert!(matches!(d.codes(0), Codes::U16(_)));
+        assert_eq!(d.codes(0).get(1), 299);
+    }
+
+    #[test]
+    fn soft_weights_set_hard_codes_to_argmax() {
+        let mut d = tiny();
+        let w = ndarray::array![[0.2, 0.8], [0.6, 0.4], [0.5, 0.5], [0.0, 1.0]];
+        d.set_soft(0, w).unwrap();
+        let hard: Vec<usize> = (0..4).map(|r| d.codes(0).get(r)).collect();
+        assert_eq!(hard, vec![1, 0, 0, 1]);
+        let bad = ndarray::array![[0.2, 0.7], [0.6, 0.4], [0.5, 0.5], [0.0, 1.0]];
+        assert!(d.set_soft(0, bad).is_err());
+    }
+}

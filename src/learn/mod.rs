@@ -1,0 +1,260 @@
+//! Structure learners behind one interface.
+//!
+//! Every learner takes a [`LearnContext`] (the scorer over the discrete data, structural
+//! constraints, a seed, an optional progress callback and cancel flag) and its own parameters,
+//! and returns a [`LearnResult`]. [`Algo`] names a learner with its parameters; it is what
+//! the CLI parses, what a session stores and what an ensemble's run plan multiplies out.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use serde::{Deserialize, Serialize};
+
+use crate::network::dag::Dag;
+use crate::score::Scorer;
+use crate::{Error, Result};
+
+pub mod exact;
+pub mod gs_mwst;
+pub mod hill_climb;
+pub mod k2;
+pub mod mwst;
+pub mod order_search;
+pub mod pc;
+
+/// Structural constraints every learner honours where its algorithm allows.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+pub struct Constraints {
+    /// Arcs that must not appear.
+    pub forbidden: Vec<(usize, usize)>,
+    /// Arcs that must appear.
+    pub required: Vec<(usize, usize)>,
+    /// Upper bound on the number of parents of any node.
+    pub max_parents: Option<usize>,
+}
+
+impl Constraints {
+    /// Whether `a -> b` is forbidden.
+    pub fn is_forbidden(&self, a: usize, b: usize) -> bool {
+        self.forbidden.contains(&(a, b))
+    }
+
+    /// Whether `a -> b` is required.
+    pub fn is_required(&self, a: usize, b: usize) -> bool {
+        self.required.contains(&(a, b))
+    }
+
+    /// Whether a node may have `k` parents.
+    pub fn parents_ok(&self, k: usize) -> bool {
+        self.max_parents.is_none_or(|m| k <= m)
+    }
+
+    /// Checks the constraints are consistent on `n` nodes: indices in range, no arc both
+    /// required and forbidden, required arcs acyclic and within max parents. Returns the
+    /// DAG of required arcs.
+    pub fn check(&self, n: usize, names: &[String]) -> Result<Dag> {
+        for &(a, b) in self.forbidden.iter().chain(&self.required) {
+            if a >= n || b >= n || a == b {
+                return Err(Error::invalid(format!(
+                    "constraint arc ({a}, {b}) is not valid on {n} nodes"
+                )));
+            }
+        }
+        for &(a, b) in &self.required {
+            if self.is_forbidden(a, b) {
+                return Err(Error::invalid(format!(
+                    "arc {} -> {} is both required and forbidden",
+                    names[a], names[b]
+                )));
+            }
+        }
+        let mut d = Dag::new(n);
+        for &(a, b) in &self.required {
+            d.try_add_edge(a, b).map_err(|e| e.named(names))?;
+        }
+        for v in 0..n {
+            if !self.parents_ok(d.parents(v).len()) {
+                return Err(Error::invalid(format!(
+                    "node {} has {} required parents, more than max-parents {}",
+                    names[v],
+                    d.parents(v).len(),
+                    self.max_parents.unwrap_or(0)
+                )));
+            }
+        }
+        Ok(d)
+    }
+
+    /// Whether a DAG satisfies all constraints.
+    pub fn satisfied_by(&self, dag: &Dag) -> bool {
+        self.forbidden.iter().all(|&(a, b)| !dag.has_edge(a, b))
+            && self.required.iter().all(|&(a, b)| dag.has_edge(a, b))
+            && (0..dag.n()).all(|v| self.parents_ok(dag.parents(v).len()))
+    }
+}
+
+/// A progress report from inside a run.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Progress {
+    /// Iteration (moves made, nodes placed, ... depending on the learner).
+    pub iteration: usize,
+    /// Current score.
+    pub score: f64,
+}
+
+/// Everything a learner needs besides its own parameters.
+pub struct LearnContext<'a> {
+    /// Local scores of the data.
+    pub scorer: &'a Scorer<'a>,
+    /// Constraints to honour.
+    pub constraints: &'a Constraints,
+    /// Seed of this run.
+    pub seed: u64,
+    /// Progress callback (may be called often; keep it cheap).
+    pub progress: Option<&'a (dyn Fn(Progress) + Sync)>,
+    /// Cancel flag: a learner checks it between steps and returns its best result so far.
+    pub cancel: Option<&'a AtomicBool>,
+}
+
+impl<'a> LearnContext<'a> {
+    /// A context with no constraints, seed 0, no progress and no cancel.
+    pub fn new(scorer: &'a Scorer<'a>, constraints: &'a Constraints) -> Self {
+        LearnContext {
+            scorer,
+            constraints,
+            seed: 0,
+            progress: None,
+            cancel: None,
+        }
+    }
+
+    /// Number of nodes.
+    pub fn n(&self) -> usize {
+        self.scorer.n()
+    }
+
+    /// Reports progress if a callback is set.
+    pub fn report(&self, iteration: usize, score: f64) {
+        if let Some(p) = self.progress {
+            p(Progress { iteration, score });
+        }
+    }
+
+    /// Whether the run was asked to stop.
+    pub fn cancelled(&self) -> bool {
+        self.cancel.is_some_and(|c| c.load(Ordering::Relaxed))
+    }
+}
+
+/// What a learner returns.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LearnResult {
+    /// The learned DAG (for PC: a consistent extension of the CPDAG).
+    pub dag: Dag,
+    /// Score of `dag` under the context's score.
+    pub score: f64,
+    /// Node order the learner produced or used, when it has one (MWST, K2, order search).
+    pub order: Option<Vec<usize>>,
+    /// For constraint-based learners: the learned CPDAG's undirected edges (a < b).
+    pub undirected: Vec<(usize, usize)>,
+    /// Iterations (moves, tests, ...), for reporting.
+    pub iterations: usize,
+}
+
+impl LearnResult {
+    /// A result from a DAG, scoring it with the context's scorer.
+    pub fn scored(ctx: &LearnContext, dag: Dag) -> Self {
+        let score = ctx.scorer.total(&dag);
+        LearnResult {
+            dag,
+            score,
+            order: None,
+            undirected: Vec::new(),
+            iterations: 0,
+        }
+    }
+}
+
+/// A learner with its parameters: the unit the CLI, sessions and ensembles name.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Algo {
+    /// Maximum weight spanning tree (Chow-Liu).
+    Mwst(mwst::MwstParams),
+    /// K2 for a node order.
+    K2(k2::K2Params),
+    /// Greedy hill climbing.
+    Hc(hill_climb::HcParams),
+    /// Tabu search with restarts.
+    Tabu(hill_climb::TabuParams),
+    /// Greedy search initialised from MWST.
+    GsMwst(gs_mwst::GsMwstParams),
+    /// PC-stable.
+    Pc(pc::PcParams),
+    /// Exact dynamic programming.
+    Exact(exact::ExactParams),
+    /// BIC-guided tree search over K2 orders.
+    OrderSearch(order_search::OrderSearchParams),
+}
+
+impl Algo {
+    /// The CLI name (`mwst`, `k2`, `hc`, `tabu`, `gs-mwst`, `pc`, `exact`, `order-search`).
+    pub fn name(&self) -> &'static str {
+        match self {
+            Algo::Mwst(_) => "mwst",
+            Algo::K2(_) => "k2",
+            Algo::Hc(_) => "hc",
+            Algo::Tabu(_) => "tabu",
+            Algo::GsMwst(_) => "gs-mwst",
+            Algo::Pc(_) => "pc",
+            Algo::Exact(_) => "exact",
+            Algo::OrderSearch(_) => "order-search",
+        }
+    }
+
+    /// All CLI names.
+    pub const NAMES: [&'static str; 8] = [
+        "mwst",
+        "k2",
+        "hc",
+        "tabu",
+        "gs-mwst",
+        "pc",
+        "exact",
+        "order-search",
+    ];
+
+    /// The algorithm with default parameters for a CLI name.
+    pub fn from_name(name: &str) -> Result<Algo> {
+        Ok(match name {
+            "mwst" => Algo::Mwst(Default::default()),
+            "k2" => Algo::K2(Default::default()),
+            "hc" => Algo::Hc(Default::default()),
+            "tabu" => Algo::Tabu(Default::default()),
+            "gs-mwst" => Algo::GsMwst(Default::default()),
+            "pc" => Algo::Pc(Default::default()),
+            "exact" => Algo::Exact(Default::default()),
+            "order-search" => Algo::OrderSearch(Default::default()),
+            _ => {
+                return Err(Error::Unknown {
+                    kind: "algorithm",
+                    name: name.to_string(),
+                    hint: Some(format!("use one of {}", Algo::NAMES.join(", "))),
+                })
+            }
+        })
+    }
+
+    /// Runs the learner.
+    pub fn learn(&self, ctx: &LearnContext) -> Result<LearnResult> {
+        ctx.constraints.check(ctx.n(), ctx.scorer.data().names())?;
+        match self {
+            Algo::Mwst(p) => mwst::learn(ctx, p),
+            Algo::K2(p) => k2::learn(ctx, p),
+            Algo::Hc(p) => hill_climb::learn_hc(ctx, p),
+            Algo::Tabu(p) => hill_climb::learn_tabu(ctx, p),
+            Algo::GsMwst(p) => gs_mwst::learn(ctx, p),
+            Algo::Pc(p) => pc::learn(ctx, p),
+            Algo::Exact(p) => exact::learn(ctx, p),
+            Algo::OrderSearch(p) => order_search::learn(ctx, p),
+        }
+    }
+}

@@ -1,0 +1,28 @@
+//! # bnlab
+//!
+//! Learning Bayesian-network structure from mixed continuous/discrete data, with an expert
+//! in the loop. This crate is the pure core (no terminal code); the `bnlab` binary puts a
+//! thin CLI and a TUI on top of it.
+//!
+//! Module map (see `DESIGN.md` §1):
+//!
+//! | module | holds |
+//! | --- | --- |
+//! | [`error`] | `Error` with file / line / field context, `Result` |
+//! | [`data`] | `Dataset` (column-major codes, soft weights), CSV in and out |
+//! | [`network`] | `Dag`, CPDAG / PDAG extension, `BayesNet`, BIF, DOT, sampling, structure comparison |
+//! | [`score`] | contingency counting, local scores (LL, BIC, AIC, K2, BDeu), the score cache |
+//! | [`learn`] | structure learners behind one interface |
+//! | [`io_util`] | atomic file writes |
+
+// Index loops over several parallel arrays read better than zipped iterators in numeric code.
+#![allow(clippy::needless_range_loop)]
+
+pub mod data;
+pub mod error;
+pub mod io_util;
+pub mod learn;
+pub mod network;
+pub mod score;
+
+pub use error::{Error, Result};

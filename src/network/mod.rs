@@ -1,0 +1,13 @@
+//! Networks: the `Dag` type, CPDAGs, discrete Bayesian networks, file formats, sampling and
+//! structure comparison.
+
+pub mod bayesnet;
+pub mod bif;
+pub mod compare;
+pub mod cpdag;
+pub mod dag;
+pub mod dot;
+pub mod sample;
+
+pub use bayesnet::{BayesNet, Cpt, Variable};
+pub use dag::{CycleError, Dag};

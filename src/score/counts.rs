@@ -1,0 +1,406 @@
+//! Contingency counting: the hot loop of every score.
+//!
+//! A family (child, parents) is counted column at a time: a scratch buffer of per-row table
+//! indices is filled from the child's code slice and then advanced by each parent's codes
+//! times its stride, so the per-row work is a multiply-add per column with no allocation and
+//! no hashing. Small tables are dense arrays; when the table would be much larger than the
+//! data (many parents or many states), rows are keyed and sorted instead, keeping only the
+//! configurations that occur. Soft (fractional) members multiply their weights into the
+//! counts, as DESIGN.md §2 says.
+//!
+//! Index layout (dense): `table[config * r + state]`, where `config` is the mixed-radix number
+//! of the parent states in the order given, the *first* parent varying fastest.
+
+use crate::data::dataset::{Codes, Dataset};
+
+/// Counts of one family: for every listed parent configuration, the `r` child-state counts.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct FamilyCounts {
+    /// Number of child states.
+    pub r: usize,
+    /// Declared parent configurations (product of parent cardinalities), as f64 since it may
+    /// exceed any integer type for wide families.
+    pub q: f64,
+    /// Rows of `r` counts. Dense tables hold all `q` rows; sparse ones only observed rows.
+    pub table: Vec<f64>,
+}
+
+impl FamilyCounts {
+    /// Iterates over the rows (parent configurations) of `r` counts.
+    pub fn rows(&self) -> impl Iterator<Item = &[f64]> {
+        self.table.chunks_exact(self.r.max(1))
+    }
+
+    /// Total count.
+    pub fn total(&self) -> f64 {
+        self.table.iter().sum()
+    }
+}
+
+/// Dense tables up to this many cells are always used.
+const DENSE_ALWAYS: usize = 1 << 16;
+/// Above [`DENSE_ALWAYS`], dense tables are used while they have at most this many cells per row
+/// of data; beyond that the sort-based path is cheaper.
+const DENSE_PER_ROW: usize = 4;
+
+/// Reusable scratch buffers for counting (one per thread).
+#[derive(Debug, Default)]
+pub struct Counter {
+    idx: Vec<u64>,
+    dense: Vec<u32>,
+    soft_off: Vec<u64>,
+    soft_w: Vec<f64>,
+    soft_next_off: Vec<u64>,
+    soft_next_w: Vec<f64>,
+}
+
+fn add_scaled(idx: &mut [u64], codes: &Codes, stride: u64) {
+    match codes {
+        Codes::U8(c) => {
+            for (i, &x) in idx.iter_mut().zip(c.iter()) {
+                *i += x as u64 * stride;
+            }
+        }
+        Codes::U16(c) => {
+            for (i, &x) in idx.iter_mut().zip(c.iter()) {
+                *i += x as u64 * stride;
+            }
+        }
+    }
+}
+
+impl Counter {
+    /// A counter with empty buffers.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Counts the family `child | parents` of `data` into `out`.
+    pub fn family(
+        &mut self,
+        data: &Dataset,
+        child: usize,
+        parents: &[usize],
+        out: &mut FamilyCounts,
+    ) {
+        let r = data.cardinality(child);
+        let q: f64 = parents
+            .iter()
+            .map(|&p| data.cardinality(p) as f64)
+            .product();
+        out.r = r;
+        out.q = q;
+        out.table.clear();
+        let soft_members = std::iter::once(child)
+            .chain(parents.iter().copied())
+            .any(|v| data.soft(v).is_some());
+        let cells = q * r as f64;
+        let n = data.rows();
+        let dense = cells <= DENSE_ALWAYS as f64 || cells <= (DENSE_PER_ROW * n) as f64;
+        if soft_members {
+            self.soft(data, child, parents, dense, out);
+        } else if dense {
+            self.hard_dense(data, child, parents, cells as usize, out);
+        } else {
+            self.hard_sparse(data, child, parents, out);
+        }
+    }
+
+    fn hard_dense(
+        &mut self,
+        data: &Dataset,
+        child: usize,
+        parents: &[usize],
+        cells: usize,
+        out: &mut FamilyCounts,
+    ) {
+        let n = data.rows();
+        let r = data.cardinality(child);
+        self.idx.clear();
+        self.idx.resize(n, 0);
+        add_scaled(&mut self.idx, data.codes(child), 1);
+        let mut stride = r as u64;
+        for &p in parents {
+            add_scaled(&mut self.idx, data.codes(p), stride);
+            stride *= data.cardinality(p) as u64;
+        }
+        self.dense.clear();
+        self.dense.resize(cells, 0);
+        for &i in &self.idx {
+            self.dense[i as usize] += 1;
+        }
+        out.table.extend(self.dense.iter().map(|&c| c as f64));
+    }
+
+    /// Keys every row by its family configuration, sorts, and emits one row of `r` counts per
+    /// observed parent configuration. Keys that would overflow 64 bits are compacted to ranks
+    /// between columns, so any number of parents works.
+    fn hard_sparse(
+        &mut self,
+        data: &Dataset,
+        child: usize,
+        parents: &[usize],
+        out: &mut FamilyCounts,
+    ) {
+        let n = data.rows();
+        let r = data.cardinality(child) as u64;
+        self.idx.clear();
+        self.idx.resize(n, 0);
+        let mut radix: u64 = 1;
+        for &p in parents.iter().rev() {
+            let rp = data.cardinality(p) as u64;
+            if radix
+                .checked_mul(rp)
+                .and_then(|x| x.checked_mul(r))
+                .is_none()
+            {
+                radix = compact(&mut self.idx);
+            }
+            add_scaled(&mut self.idx, data.codes(p), radix);
+            radix *= rp;
+        }
+        // Parent key in idx; append the child as the fastest digit.
+        if radix.checked_mul(r).is_none() {
+            compact(&mut self.idx);
+        }
+        for (i, k) in self.idx.iter_mut().enumerate() {
+            *k = *k * r + data.codes(child).get(i) as u64;
+        }
+        self.idx.sort_unstable();
+        let r = r as usize;
+        let mut i = 0;
+        while i < n {
+            let parent_key = self.idx[i] / r as u64;
+            let base = out.table.len();
+            out.table.resize(base + r, 0.0);
+            while i < n && self.idx[i] / r as u64 == parent_key {
+                out.table[base + (self.idx[i] % r as u64) as usize] += 1.0;
+                i += 1;
+            }
+        }
+    }
+
+    fn soft(
+        &mut self,
+        data: &Dataset,
+        child: usize,
+        parents: &[usize],
+        dense: bool,
+        out: &mut FamilyCounts,
+    ) {
+        let n = data.rows();
+        let r = data.cardinality(child);
+        let members: Vec<usize> = std::iter::once(child)
+            .chain(parents.iter().copied())
+            .collect();
+        let mut strides = Vec::with_capacity(members.len());
+        let mut s: u64 = 1;
+        for &m in &members {
+            strides.push(s);
+            s = s.saturating_mul(data.cardinality(m) as u64);
+        }
+        // Dense accumulation when small; else a sorted (key, weight) list.
+        let mut dense_table: Vec<f64> = if dense {
+            vec![0.0; s as usize]
+        } else {
+            Vec::new()
+        };
+        let mut pairs: Vec<(u64, f64)> = Vec::new();
+        for row in 0..n {
+            let mut base = 0u64;
+            for (k, &m) in members.iter().enumerate() {
+                if data.soft(m).is_none() {
+                    base += data.codes(m).get(row) as u64 * strides[k];
+                }
+            }
+            self.soft_off.clear();
+            self.soft_w.clear();
+            self.soft_off.push(base);
+            self.soft_w.push(1.0);
+            for (k, &m) in members.iter().enumerate() {
+                if let Some(w) = data.soft(m) {
+                    self.soft_next_off.clear();
+                    self.soft_next_w.clear();
+                    let wrow = w.row(row);
+                    for (o, ww) in self.soft_off.iter().zip(&self.soft_w) {
+                        for (st, &x) in wrow.iter().enumerate() {
+                            if x > 0.0 {
+                                self.soft_next_off.push(o + st as u64 * strides[k]);
+                                self.soft_next_w.push(ww * x);
+                            }
+                        }
+                    }
+                    std::mem::swap(&mut self.soft_off, &mut self.soft_next_off);
+                    std::mem::swap(&mut self.soft_w, &mut self.soft_next_w);
+                }
+            }
+            for (o, w) in self.soft_off.iter().zip(&self.soft_w) {
+                if dense {
+                    dense_table[*o as usize] += w;
+                } else {
+                    pairs.push((*o, *w));
+                }
+            }
+        }
+        if dense {
+            out.table = dense_table;
+            return;
+        }
+        // Sparse: the child is the fastest digit (stride 1), so key / r is the parent config.
+        pairs.sort_unstable_by_key(|p| p.0);
+        let mut i = 0;
+        while i < pairs.len() {
+            let pk = pairs[i].0 / r as u64;
+            let base = out.table.len();
+            out.table.resize(base + r, 0.0);
+            while i < pairs.len() && pairs[i].0 / r as u64 == pk {
+                out.table[base + (pairs[i].0 % r as u64) as usize] += pairs[i].1;
+                i += 1;
+            }
+        }
+    }
+}
+
+/// Replaces keys by their dense ranks (order preserving); returns the number of distinct keys.
+fn compact(keys: &mut [u64]) -> u64 {
+    let mut sorted: Vec<u64> = keys.to_vec();
+    sorted.sort_unstable();
+    sorted.dedup();
+    for k in keys.iter_mut() {
+        *k = sorted.binary_search(k).unwrap() as u64;
+    }
+    sorted.len().max(1) as u64
+}
+
+thread_local! {
+    static COUNTER: std::cell::RefCell<Counter> = std::cell::RefCell::new(Counter::new());
+}
+
+/// Counts a family with this thread's scratch buffers.
+pub fn family_counts(data: &Dataset, child: usize, parents: &[usize]) -> FamilyCounts {
+    let mut out = FamilyCounts::default();
+    COUNTER.with(|c| c.borrow_mut().family(data, child, parents, &mut out));
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn data(codes: Vec<Vec<usize>>, card: &[usize]) -> Dataset {
+        let names = (0..codes.len()).map(|i| format!("X{i}")).collect();
+        let states = card
+            .iter()
+            .map(|&r| (0..r).map(|s| s.to_string()).collect())
+            .collect();
+        Dataset::new(names, states, codes).unwrap()
+    }
+
+    /// Brute force: a map from (parent states, child state) to count.
+    fn brute(
+        d: &Dataset,
+        child: usize,
+        parents: &[usize],
+    ) -> std::collections::BTreeMap<(Vec<usize>, usize), f64> {
+        let mut m = std::collections::BTreeMap::new();
+        for row in 0..d.rows() {
+            let ps: Vec<usize> = parents.iter().map(|&p| d.codes(p).get(row)).collect();
+            *m.entry((ps, d.codes(child).get(row))).or_insert(0.0) += 1.0;
+        }
+        m
+    }
+
+    #[test]
+    fn dense_layout_first_parent_fastest() {
+        // X0 child (2 states), X1 (3 states), X2 (2 states) parents.
+        let d = data(
+            vec![
+                vec![0, 1, 1, 0, 1],
+                vec![2, 0, 2, 1, 2],
+                vec![1, 1, 1, 0, 1],
+            ],
+            &[2, 3, 2],
+        );
+        let c = family_counts(&d, 0, &[1, 2]);
+        assert_eq!(c.r, 2);
+        assert_eq!(c.q, 6.0);
+        assert_eq!(c.table.len(), 12);
+        for ((ps, s), n) in brute(&d, 0, &[1, 2]) {
+            let config = ps[0] + 3 * ps[1];
+            assert_eq!(c.table[config * 2 + s], n);
+        }
+        assert_eq!(c.total(), 5.0);
+    }
+
+    #[test]
+    fn sparse_path_matches_brute_force() {
+        // 12 parents of 10 states: q = 1e12 forces the sparse path, and forces compaction.
+        let n = 200;
+        let mut codes = Vec::new();
+        let mut x: u64 = 12345;
+        for _ in 0..13 {
+            let mut col = Vec::new();
+            for _ in 0..n {
+                x = x
+                    .wrapping_mul(6364136223846793005)
+                    .wrapping_add(1442695040888963407);
+                col.push(((x >> 33) % 10) as usize);
+            }
+            codes.push(col);
+        }
+        let card = vec![10; 13];
+        let mut d = data(codes.clone(), &card);
+        let parents: Vec<usize> = (1..13).collect();
+        let c = family_counts(&d, 0, &parents);
+        let b = brute(&d, 0, &parents);
+        let configs: std::collections::BTreeSet<Vec<usize>> =
+            b.keys().map(|k| k.0.clone()).collect();
+        assert_eq!(c.table.len(), configs.len() * 10);
+        assert_eq!(c.total(), n as f64);
+        let mut rows: Vec<Vec<f64>> = c.rows().map(|r| r.to_vec()).collect();
+        let mut expect: Vec<Vec<f64>> = configs
+            .iter()
+            .map(|ps| {
+                (0..10)
+                    .map(|s| *b.get(&(ps.clone(), s)).unwrap_or(&0.0))
+                    .collect()
+            })
+            .collect();
+        rows.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        expect.sort_by(|a, b| a.partial_cmp(b).unwrap());
+        assert_eq!(rows, expect);
+        // 64-bit overflow path: 20 parents of 10 states.
+        for _ in 0..8 {
+            codes.push(codes[1].clone());
+        }
+        d = data(codes, &[10; 21]);
+        let parents: Vec<usize> = (1..21).collect();
+        let c = family_counts(&d, 0, &parents);
+        assert_eq!(c.total(), n as f64);
+        assert_eq!(c.table.len() / 10, configs.len());
+    }
+
+    #[test]
+    fn soft_counts_multiply_weights() {
+        let mut d = data(vec![vec![0, 1, 0], vec![0, 0, 1]], &[2, 2]);
+        d.set_soft(0, ndarray::array![[0.75, 0.25], [0.5, 0.5], [1.0, 0.0]])
+            .unwrap();
+        d.set_soft(1, ndarray::array![[1.0, 0.0], [0.2, 0.8], [0.0, 1.0]])
+            .unwrap();
+        let c = family_counts(&d, 0, &[1]);
+        // config 0 (X1=0): row0 0.75/0.25, row1 0.2*(0.5,0.5) ; config 1: row1 0.8*(0.5,0.5), row2 (1,0)
+        let expect = [0.75 + 0.1, 0.25 + 0.1, 0.4 + 1.0, 0.4];
+        for (a, b) in c.table.iter().zip(expect) {
+            assert!((a - b).abs() < 1e-12, "{:?}", c.table);
+        }
+    }
+
+    #[test]
+    fn soft_with_one_hot_weights_equals_hard() {
+        let hard = data(vec![vec![0, 1, 1, 0], vec![1, 0, 1, 1]], &[2, 2]);
+        let mut soft = hard.clone();
+        let w = ndarray::array![[1.0, 0.0], [0.0, 1.0], [0.0, 1.0], [1.0, 0.0]];
+        soft.set_soft(0, w).unwrap();
+        assert_eq!(family_counts(&hard, 0, &[1]), family_counts(&soft, 0, &[1]));
+    }
+}

@@ -1,0 +1,193 @@
+//! Decomposable local scores (natural log, higher is better), as bnlearn and pgmpy define them.
+//!
+//! For a family with child states `r`, declared parent configurations `q`, counts `n_ijk`,
+//! `n_ij = Σ_k n_ijk` and sample size `N`:
+//! - LL   = Σ_jk n_ijk ln(n_ijk / n_ij)
+//! - BIC  = LL − ½ ln N · (r − 1) q
+//! - AIC  = LL − (r − 1) q
+//! - K2   = Σ_j [ lnΓ(r) − lnΓ(n_ij + r) + Σ_k lnΓ(n_ijk + 1) ]            (every α = 1)
+//! - BDeu = Σ_j [ lnΓ(α_j) − lnΓ(α_j + n_ij) + Σ_k (lnΓ(α_jk + n_ijk) − lnΓ(α_jk)) ],
+//!   α_j = ess / q, α_jk = ess / (r q)
+//!
+//! Configurations with `n_ij = 0` add nothing to any of them, so sparse tables (only observed
+//! configurations) give the same values as dense ones.
+
+use serde::{Deserialize, Serialize};
+use statrs::function::gamma::ln_gamma;
+
+use crate::score::counts::FamilyCounts;
+use crate::{Error, Result};
+
+/// Which score to use.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum ScoreKind {
+    /// Log-likelihood (no penalty).
+    LogLik,
+    /// Bayesian information criterion.
+    Bic,
+    /// Akaike information criterion.
+    Aic,
+    /// Cooper-Herskovits K2 (Dirichlet with α = 1).
+    K2,
+    /// Bayesian Dirichlet equivalent uniform with an equivalent sample size.
+    BDeu {
+        /// Equivalent sample size (imaginary sample size).
+        ess: f64,
+    },
+}
+
+impl ScoreKind {
+    /// Parses `bic`, `aic`, `k2`, `ll`, `bdeu` or `bdeu:ESS` (default ESS 1, as bnlearn's `iss`).
+    pub fn parse(s: &str) -> Result<ScoreKind> {
+        let lower = s.trim().to_ascii_lowercase();
+        let (name, arg) = match lower.split_once(':') {
+            Some((a, b)) => (a.to_string(), Some(b.to_string())),
+            None => (lower.clone(), None),
+        };
+        let bad = || Error::Unknown {
+            kind: "score",
+            name: s.to_string(),
+            hint: Some("use bic, aic, k2, ll or bdeu[:ESS]".into()),
+        };
+        let kind = match name.as_str() {
+            "ll" | "loglik" | "log-likelihood" => ScoreKind::LogLik,
+            "bic" => ScoreKind::Bic,
+            "aic" => ScoreKind::Aic,
+            "k2" => ScoreKind::K2,
+            "bdeu" => {
+                let ess = match arg.as_deref() {
+                    None => 1.0,
+                    Some(a) => a.parse::<f64>().map_err(|_| bad())?,
+                };
+                if !(ess.is_finite() && ess > 0.0) {
+                    return Err(Error::invalid(format!(
+                        "BDeu equivalent sample size must be positive, got {ess}"
+                    )));
+                }
+                return Ok(ScoreKind::BDeu { ess });
+            }
+            _ => return Err(bad()),
+        };
+        if arg.is_some() {
+            return Err(bad());
+        }
+        Ok(kind)
+    }
+
+    /// Short name used in output (`bic`, `bdeu`, ...).
+    pub fn name(&self) -> &'static str {
+        match self {
+            ScoreKind::LogLik => "ll",
+            ScoreKind::Bic => "bic",
+            ScoreKind::Aic => "aic",
+            ScoreKind::K2 => "k2",
+            ScoreKind::BDeu { .. } => "bdeu",
+        }
+    }
+}
+
+impl std::fmt::Display for ScoreKind {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ScoreKind::BDeu { ess } => write!(f, "bdeu:{ess}"),
+            other => write!(f, "{}", other.name()),
+        }
+    }
+}
+
+/// Log-likelihood of a family's counts.
+pub fn log_likelihood(c: &FamilyCounts) -> f64 {
+    let mut ll = 0.0;
+    for row in c.rows() {
+        let nij: f64 = row.iter().sum();
+        if nij <= 0.0 {
+            continue;
+        }
+        let ln_nij = nij.ln();
+        for &n in row {
+            if n > 0.0 {
+                ll += n * (n.ln() - ln_nij);
+            }
+        }
+    }
+    ll
+}
+
+fn dirichlet(c: &FamilyCounts, a_jk: f64) -> f64 {
+    let r = c.r as f64;
+    let a_j = a_jk * r;
+    let (lg_aj, lg_ajk) = (ln_gamma(a_j), ln_gamma(a_jk));
+    let mut s = 0.0;
+    for row in c.rows() {
+        let nij: f64 = row.iter().sum();
+        if nij <= 0.0 {
+            continue;
+        }
+        s += lg_aj - ln_gamma(a_j + nij);
+        for &n in row {
+            if n > 0.0 {
+                s += ln_gamma(a_jk + n) - lg_ajk;
+            }
+        }
+    }
+    s
+}
+
+/// The local score of a family given its counts and the sample size `n`.
+pub fn local_score(kind: ScoreKind, c: &FamilyCounts, n: f64) -> f64 {
+    let params = (c.r as f64 - 1.0) * c.q;
+    match kind {
+        ScoreKind::LogLik => log_likelihood(c),
+        ScoreKind::Bic => log_likelihood(c) - 0.5 * n.ln() * params,
+        ScoreKind::Aic => log_likelihood(c) - params,
+        ScoreKind::K2 => dirichlet(c, 1.0),
+        ScoreKind::BDeu { ess } => dirichlet(c, ess / (c.r as f64 * c.q)),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn counts(r: usize, q: f64, table: Vec<f64>) -> FamilyCounts {
+        FamilyCounts { r, q, table }
+    }
+
+    #[test]
+    fn hand_computed_scores_on_a_tiny_table() {
+        // Child with 2 states, one binary parent; counts config0: (3, 1), config1: (0, 2). N = 6.
+        let c = counts(2, 2.0, vec![3.0, 1.0, 0.0, 2.0]);
+        let ll = 3.0 * (3.0f64 / 4.0).ln() + (1.0f64 / 4.0).ln() + 2.0 * 1.0f64.ln();
+        assert!((local_score(ScoreKind::LogLik, &c, 6.0) - ll).abs() < 1e-12);
+        let bic = ll - 0.5 * 6.0f64.ln() * 2.0;
+        assert!((local_score(ScoreKind::Bic, &c, 6.0) - bic).abs() < 1e-12);
+        assert!((local_score(ScoreKind::Aic, &c, 6.0) - (ll - 2.0)).abs() < 1e-12);
+        // K2: config0: ln(1!/(4+1)!) + ln 3! + ln 1! = ln(1/120) + ln 6 ; config1: ln(1/3!) + ln 2!
+        let k2 = (1.0f64 / 120.0).ln() + 6.0f64.ln() + (1.0f64 / 6.0).ln() + 2.0f64.ln();
+        assert!((local_score(ScoreKind::K2, &c, 6.0) - k2).abs() < 1e-12);
+        // BDeu ess=4: a_jk = 1 -> equals K2 with r=2, q=2.
+        let b = local_score(ScoreKind::BDeu { ess: 4.0 }, &c, 6.0);
+        assert!((b - k2).abs() < 1e-12);
+        // BDeu ess=2: a_jk = 0.5, a_j = 1. config0: lnΓ(1) − lnΓ(5) + lnΓ(3.5) − lnΓ(.5) + lnΓ(1.5) − lnΓ(.5)
+        let g = |x: f64| ln_gamma(x);
+        let e = (g(1.0) - g(5.0) + g(3.5) - g(0.5) + g(1.5) - g(0.5))
+            + (g(1.0) - g(3.0) + g(2.5) - g(0.5));
+        assert!((local_score(ScoreKind::BDeu { ess: 2.0 }, &c, 6.0) - e).abs() < 1e-12);
+    }
+
+    #[test]
+    fn parse_names() {
+        assert_eq!(ScoreKind::parse("BIC").unwrap(), ScoreKind::Bic);
+        assert_eq!(
+            ScoreKind::parse("bdeu:10").unwrap(),
+            ScoreKind::BDeu { ess: 10.0 }
+        );
+        assert_eq!(
+            ScoreKind::parse("bdeu").unwrap(),
+            ScoreKind::BDeu { ess: 1.0 }
+        );
+        assert!(ScoreKind::parse("bde").is_err());
+        assert!(ScoreKind::parse("bdeu:-1").is_err());
+        assert!(ScoreKind::parse("bic:3").is_err());
+    }
+}

@@ -1,0 +1,9 @@
+//! Scoring: contingency counts (hard and fractional), decomposable local scores and a cache.
+
+pub mod cache;
+pub mod counts;
+pub mod local;
+
+pub use cache::{CacheStats, Scorer};
+pub use counts::{family_counts, FamilyCounts};
+pub use local::{local_score, ScoreKind};

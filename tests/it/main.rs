@@ -1,0 +1,12 @@
+//! Integration tests: one binary, one module per area.
+
+mod bif;
+mod cli;
+mod common;
+mod compare_cpdag;
+mod continuous;
+mod exact_order;
+mod inference;
+mod learners;
+mod pc;
+mod scores;

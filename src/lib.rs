@@ -13,6 +13,8 @@
 //! | [`network`] | `Dag`, CPDAG / PDAG extension, `BayesNet`, BIF, DOT, sampling, structure comparison |
 //! | [`score`] | contingency counting, local scores (LL, BIC, AIC, K2, BDeu), the score cache |
 //! | [`learn`] | structure learners behind one interface |
+//! | [`prep`] | per-node preparation of continuous data: PCA, discretizers, soft weights |
+//! | [`infer`] | parameter fitting, exact inference, classification, confusion matrices |
 //! | [`io_util`] | atomic file writes |
 
 // Index loops over several parallel arrays read better than zipped iterators in numeric code.
@@ -20,9 +22,11 @@
 
 pub mod data;
 pub mod error;
+pub mod infer;
 pub mod io_util;
 pub mod learn;
 pub mod network;
+pub mod prep;
 pub mod score;
 
 pub use error::{Error, Result};

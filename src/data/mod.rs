@@ -2,5 +2,7 @@
 
 pub mod csv;
 pub mod dataset;
+pub mod mixed;
+pub mod split;
 
 pub use dataset::{Codes, Dataset};

@@ -1,0 +1,1 @@
+//! Mixed (numeric + label) CSV tables (being written).

@@ -1,0 +1,1 @@
+//! Parameter fitting, exact inference and classification (being written).

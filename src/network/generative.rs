@@ -1,0 +1,1 @@
+//! Generative mixed models (being written).

@@ -1,0 +1,1 @@
+//! Per-node preparation of continuous data (being written).

@@ -139,12 +139,17 @@ pub fn cpdag_shd(a: &Pdag, b: &Pdag) -> Result<usize> {
         .count())
 }
 
-/// Skeleton differences of two PDAGs over the same nodes: (pairs adjacent only in
-/// `truth`, pairs adjacent only in `learned`), each as `(a, b)` with `a < b`, sorted.
-pub fn skeleton_diff(
-    learned: &Pdag,
-    truth: &Pdag,
-) -> Result<(Vec<(usize, usize)>, Vec<(usize, usize)>)> {
+/// Skeleton differences between a learned and a true graph.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize)]
+pub struct SkeletonDiff {
+    /// Pairs adjacent only in the truth, as `(a, b)` with `a < b`, sorted.
+    pub missing: Vec<(usize, usize)>,
+    /// Pairs adjacent only in the learned graph, as `(a, b)` with `a < b`, sorted.
+    pub extra: Vec<(usize, usize)>,
+}
+
+/// Skeleton differences of two PDAGs over the same nodes.
+pub fn skeleton_diff(learned: &Pdag, truth: &Pdag) -> Result<SkeletonDiff> {
     same_nodes(learned.n(), truth.n())?;
     let missing = truth
         .skeleton()
@@ -156,7 +161,7 @@ pub fn skeleton_diff(
         .into_iter()
         .filter(|&(a, b)| !truth.adjacent(a, b))
         .collect();
-    Ok((missing, extra))
+    Ok(SkeletonDiff { missing, extra })
 }
 
 #[cfg(test)]

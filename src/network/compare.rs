@@ -216,7 +216,8 @@ mod tests {
         let b = Pdag::from_edges(3, &[(1, 0)], &[(0, 2)]).unwrap();
         // {0,1} other direction, {1,2} missing in b, {0,2} extra in b.
         assert_eq!(cpdag_shd(&a, &b).unwrap(), 3);
-        assert_eq!(skeleton_diff(&b, &a).unwrap(), (vec![(1, 2)], vec![(0, 2)]));
+        let d = skeleton_diff(&b, &a).unwrap();
+        assert_eq!((d.missing, d.extra), (vec![(1, 2)], vec![(0, 2)]));
         let e = compare(&dag(2, &[]), &dag(3, &[])).unwrap_err().to_string();
         assert!(e.contains("different nodes"), "{e}");
         assert!(cpdag_shd(&a, &Pdag::new(4)).is_err());

@@ -1,26 +1,527 @@
-//! (being written) Hill climbing and tabu search.
+//! Greedy hill climbing and tabu search over single-arc moves (add, delete, reverse).
+//!
+//! **Delta scoring.** The search keeps, for every ordered pair `(i, j)`, the local score of
+//! `j` with `i` toggled in its parent set (added if absent, removed if present). The delta of
+//! adding or deleting `i -> j` is that entry minus `j`'s current local score; reversing
+//! `i -> j` is the deletion delta on `j` plus the addition delta of `j -> i` on `i`, so no
+//! separate table is needed. A move changes one family (two for a reversal), and only the
+//! column of the changed node(s) is recomputed, through the [`Scorer`]'s cache. Column
+//! recomputation runs on rayon; every entry is a pure function of its family, so results do
+//! not depend on the thread count.
+//!
+//! **Acyclicity** is checked on the fly from a reachability bitset matrix (descendants of each
+//! node), rebuilt once per step in `O(n·e/64)`: adding `i -> j` is legal iff `j` does not reach
+//! `i`; reversing `i -> j` is legal iff no other child of `i` reaches `j`.
+//!
+//! **Selection** takes the move with the largest delta; ties go to the first move in the scan
+//! order (child `j` ascending, then parent `i` ascending; for a present arc delete before
+//! reverse), so runs are deterministic. Hill climbing stops at a local optimum: when no legal
+//! move improves the score by more than [`improvement_epsilon`] (`1e-9 · (1 + |score|)`, i.e.
+//! rounding noise), after `max_iter` moves, or when cancelled.
+//!
+//! **Constraints.** Forbidden arcs are never added (nor created by a reversal), required arcs
+//! are never deleted or reversed and are added to the start DAG, and no move gives a node
+//! more than max-parents parents.
+//!
+//! **Tabu search** (as bnlearn's `tabu`) remembers the last `tenure` structures visited
+//! (64-bit Zobrist hashes of the arc sets) and takes the best move to a structure not in that
+//! list, even a worsening one; it keeps the best DAG seen and stops after `max_no_improve`
+//! consecutive moves without beating it. The best DAG is then polished by plain hill climbing,
+//! so the result is always a local optimum. **Restarts** perturb the best DAG so far by
+//! `perturb` uniformly drawn legal moves (ChaCha8 seeded from the context's seed), search again,
+//! and keep the result if it is better.
+//!
+//! **Progress** reports carry the best score seen so far in the run (for plain hill climbing,
+//! the current score), so they never decrease.
 
+use std::collections::VecDeque;
+
+use rand::Rng;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::learn::{LearnContext, LearnResult};
+use crate::learn::{Constraints, LearnContext, LearnResult};
+use crate::network::dag::Dag;
+use crate::network::sample::rng_from_seed;
+use crate::score::Scorer;
 use crate::{Error, Result};
 
 /// Parameters of hill climbing.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
-pub struct HcParams {}
-
-/// Parameters of tabu search.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
-pub struct TabuParams {}
-
-/// Runs hill climbing.
-pub fn learn_hc(_ctx: &LearnContext, _p: &HcParams) -> Result<LearnResult> {
-    Err(Error::invalid("hc: not available yet"))
+pub struct HcParams {
+    /// Start DAG (default: the required arcs only).
+    pub start: Option<Dag>,
+    /// Maximum number of moves (default: until a local optimum).
+    pub max_iter: Option<usize>,
 }
 
-/// Runs tabu search.
-pub fn learn_tabu(_ctx: &LearnContext, _p: &TabuParams) -> Result<LearnResult> {
-    Err(Error::invalid("tabu: not available yet"))
+/// Parameters of tabu search.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct TabuParams {
+    /// Number of recently visited structures that may not be revisited (default 10).
+    pub tenure: usize,
+    /// Consecutive moves without a new best score before stopping (default 10).
+    pub max_no_improve: usize,
+    /// Random restarts from a perturbation of the best DAG (default 0).
+    pub restarts: usize,
+    /// Random legal moves per restart (default 5).
+    pub perturb: usize,
+}
+
+impl Default for TabuParams {
+    fn default() -> Self {
+        TabuParams {
+            tenure: 10,
+            max_no_improve: 10,
+            restarts: 0,
+            perturb: 5,
+        }
+    }
+}
+
+/// A single-arc move.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Move {
+    /// Add `a -> b`.
+    Add(usize, usize),
+    /// Delete `a -> b`.
+    Delete(usize, usize),
+    /// Reverse `a -> b` into `b -> a`.
+    Reverse(usize, usize),
+}
+
+impl Move {
+    /// Applies the move to a DAG (the result of an illegal move is unspecified but acyclic).
+    pub fn apply(&self, dag: &mut Dag) {
+        match *self {
+            Move::Add(a, b) => {
+                let _ = dag.try_add_edge(a, b);
+            }
+            Move::Delete(a, b) => {
+                dag.remove_edge(a, b);
+            }
+            Move::Reverse(a, b) => {
+                let _ = dag.try_reverse_edge(a, b);
+            }
+        }
+    }
+}
+
+/// The improvement a move must exceed to count as one at score `score`.
+pub fn improvement_epsilon(score: f64) -> f64 {
+    1e-9 * (1.0 + score.abs())
+}
+
+/// All legal moves from `dag` under `constraints`, in a fixed order (for perturbation and
+/// for checking local optimality).
+pub fn legal_moves(dag: &Dag, constraints: &Constraints) -> Vec<Move> {
+    let n = dag.n();
+    let mut out = Vec::new();
+    for a in 0..n {
+        for b in 0..n {
+            if a == b {
+                continue;
+            }
+            if dag.has_edge(a, b) {
+                if !constraints.is_required(a, b) {
+                    out.push(Move::Delete(a, b));
+                    if !constraints.is_forbidden(b, a)
+                        && constraints.parents_ok(dag.parents(a).len() + 1)
+                        && dag.can_reverse_edge(a, b)
+                    {
+                        out.push(Move::Reverse(a, b));
+                    }
+                }
+            } else if !constraints.is_forbidden(a, b)
+                && constraints.parents_ok(dag.parents(b).len() + 1)
+                && dag.can_add_edge(a, b)
+            {
+                out.push(Move::Add(a, b));
+            }
+        }
+    }
+    out
+}
+
+/// Applies `moves` uniformly drawn legal moves to `dag`.
+pub fn perturb<R: Rng>(dag: &Dag, constraints: &Constraints, moves: usize, rng: &mut R) -> Dag {
+    let mut d = dag.clone();
+    for _ in 0..moves {
+        let legal = legal_moves(&d, constraints);
+        if legal.is_empty() {
+            break;
+        }
+        legal[rng.random_range(0..legal.len())].apply(&mut d);
+    }
+    d
+}
+
+/// Iteration count and best score of a run, for monotone progress reports.
+struct Tracker {
+    iterations: usize,
+    best: f64,
+}
+
+impl Tracker {
+    fn step(&mut self, ctx: &LearnContext, score: f64) {
+        self.iterations += 1;
+        if score > self.best {
+            self.best = score;
+        }
+        ctx.report(self.iterations, self.best);
+    }
+}
+
+/// Zobrist keys: one random 64-bit key per ordered pair (fixed seed: independent of the run's
+/// seed, they only identify structures).
+fn zobrist(n: usize) -> Vec<u64> {
+    let mut rng = rng_from_seed(0x5eed_7ab0);
+    (0..n * n).map(|_| rng.random()).collect()
+}
+
+/// Below this many entries a column is recomputed on the calling thread.
+const PAR_COLUMN: usize = 16;
+
+/// The delta-scoring search state.
+struct Engine<'c, 'a> {
+    scorer: &'c Scorer<'a>,
+    cons: &'c Constraints,
+    n: usize,
+    dag: Dag,
+    local: Vec<f64>,
+    /// `toggle[i * n + j]`: local score of `j` with `i` toggled; `-inf` when the toggle is
+    /// not allowed (forbidden or required arc, max-parents).
+    toggle: Vec<f64>,
+    forbidden: Vec<bool>,
+    required: Vec<bool>,
+    words: usize,
+    reach: Vec<u64>,
+    hash: u64,
+    keys: Vec<u64>,
+}
+
+impl<'c, 'a> Engine<'c, 'a> {
+    fn new(scorer: &'c Scorer<'a>, cons: &'c Constraints, dag: Dag, keys: Vec<u64>) -> Self {
+        let n = dag.n();
+        let mut forbidden = vec![false; n * n];
+        let mut required = vec![false; n * n];
+        for &(a, b) in &cons.forbidden {
+            forbidden[a * n + b] = true;
+        }
+        for &(a, b) in &cons.required {
+            required[a * n + b] = true;
+        }
+        let words = n.div_ceil(64).max(1);
+        let hash = dag.edges().iter().fold(0, |h, &(a, b)| h ^ keys[a * n + b]);
+        let mut e = Engine {
+            scorer,
+            cons,
+            n,
+            local: (0..n).map(|v| scorer.local(v, dag.parents(v))).collect(),
+            dag,
+            toggle: vec![f64::NEG_INFINITY; n * n],
+            forbidden,
+            required,
+            words,
+            reach: vec![0; n * words],
+            hash,
+            keys,
+        };
+        for j in 0..n {
+            e.column(j);
+        }
+        e
+    }
+
+    fn total(&self) -> f64 {
+        self.local.iter().sum()
+    }
+
+    /// Recomputes the toggle entries of child `j`.
+    fn column(&mut self, j: usize) {
+        let n = self.n;
+        let parents = self.dag.parents(j);
+        let k = parents.len();
+        let entry = |i: usize| -> f64 {
+            if i == j {
+                return f64::NEG_INFINITY;
+            }
+            match parents.binary_search(&i) {
+                Ok(pos) => {
+                    if self.required[i * n + j] {
+                        return f64::NEG_INFINITY;
+                    }
+                    let mut t = parents.to_vec();
+                    t.remove(pos);
+                    self.scorer.local(j, &t)
+                }
+                Err(pos) => {
+                    if self.forbidden[i * n + j] || !self.cons.parents_ok(k + 1) {
+                        return f64::NEG_INFINITY;
+                    }
+                    let mut t = Vec::with_capacity(k + 1);
+                    t.extend_from_slice(&parents[..pos]);
+                    t.push(i);
+                    t.extend_from_slice(&parents[pos..]);
+                    self.scorer.local(j, &t)
+                }
+            }
+        };
+        let col: Vec<f64> = if n >= PAR_COLUMN {
+            (0..n).into_par_iter().map(entry).collect()
+        } else {
+            (0..n).map(entry).collect()
+        };
+        for (i, x) in col.into_iter().enumerate() {
+            self.toggle[i * n + j] = x;
+        }
+    }
+
+    /// Rebuilds the descendant bitsets (each node reaches itself).
+    fn build_reach(&mut self) {
+        let w = self.words;
+        self.reach.iter_mut().for_each(|x| *x = 0);
+        for &v in self.dag.topological_order().iter().rev() {
+            self.reach[v * w + v / 64] |= 1 << (v % 64);
+            for &c in self.dag.children(v) {
+                for k in 0..w {
+                    let x = self.reach[c * w + k];
+                    self.reach[v * w + k] |= x;
+                }
+            }
+        }
+    }
+
+    fn reaches(&self, from: usize, to: usize) -> bool {
+        self.reach[from * self.words + to / 64] >> (to % 64) & 1 == 1
+    }
+
+    fn move_hash(&self, m: Move) -> u64 {
+        let n = self.n;
+        match m {
+            Move::Add(a, b) | Move::Delete(a, b) => self.hash ^ self.keys[a * n + b],
+            Move::Reverse(a, b) => self.hash ^ self.keys[a * n + b] ^ self.keys[b * n + a],
+        }
+    }
+
+    /// The best legal move and its delta, skipping moves to a structure in `tabu`.
+    fn best_move(&mut self, tabu: Option<&VecDeque<u64>>) -> Option<(Move, f64)> {
+        self.build_reach();
+        let n = self.n;
+        let mut best: Option<(Move, f64)> = None;
+        let mut consider = |m: Move, d: f64, s: &Self| {
+            if best.is_some_and(|(_, b)| d <= b) {
+                return;
+            }
+            if let Some(t) = tabu {
+                if t.contains(&s.move_hash(m)) {
+                    return;
+                }
+            }
+            best = Some((m, d));
+        };
+        for j in 0..n {
+            let lj = self.local[j];
+            for i in 0..n {
+                let t = self.toggle[i * n + j];
+                if t == f64::NEG_INFINITY {
+                    continue;
+                }
+                if self.dag.has_edge(i, j) {
+                    consider(Move::Delete(i, j), t - lj, self);
+                    let t2 = self.toggle[j * n + i];
+                    if t2 != f64::NEG_INFINITY
+                        && !self
+                            .dag
+                            .children(i)
+                            .iter()
+                            .any(|&c| c != j && self.reaches(c, j))
+                    {
+                        consider(Move::Reverse(i, j), (t - lj) + (t2 - self.local[i]), self);
+                    }
+                } else if !self.reaches(j, i) {
+                    consider(Move::Add(i, j), t - lj, self);
+                }
+            }
+        }
+        best
+    }
+
+    fn apply(&mut self, m: Move) {
+        let n = self.n;
+        self.hash = self.move_hash(m);
+        match m {
+            Move::Add(a, b) | Move::Delete(a, b) => {
+                self.local[b] = self.toggle[a * n + b];
+                m.apply(&mut self.dag);
+                self.column(b);
+            }
+            Move::Reverse(a, b) => {
+                self.local[b] = self.toggle[a * n + b];
+                self.local[a] = self.toggle[b * n + a];
+                m.apply(&mut self.dag);
+                self.column(a);
+                self.column(b);
+            }
+        }
+    }
+
+    /// Greedy ascent until a local optimum, `max_iter` moves or cancel.
+    fn climb(&mut self, ctx: &LearnContext, tr: &mut Tracker, max_iter: Option<usize>) {
+        let mut moves = 0;
+        while max_iter.is_none_or(|m| moves < m) && !ctx.cancelled() {
+            let total = self.total();
+            match self.best_move(None) {
+                Some((m, d)) if d > improvement_epsilon(total) => {
+                    self.apply(m);
+                    moves += 1;
+                    tr.step(ctx, self.total());
+                }
+                _ => break,
+            }
+        }
+    }
+
+    /// Tabu phase: returns the best DAG seen and its score.
+    fn tabu(&mut self, ctx: &LearnContext, tr: &mut Tracker, p: &TabuParams) -> (Dag, f64) {
+        let mut best = (self.dag.clone(), self.total());
+        let mut list: VecDeque<u64> = VecDeque::with_capacity(p.tenure + 1);
+        if p.tenure > 0 {
+            list.push_back(self.hash);
+        }
+        let mut stale = 0;
+        while stale < p.max_no_improve.max(1) && !ctx.cancelled() {
+            let Some((m, _)) = self.best_move(Some(&list)) else {
+                break;
+            };
+            self.apply(m);
+            if p.tenure > 0 {
+                list.push_back(self.hash);
+                if list.len() > p.tenure {
+                    list.pop_front();
+                }
+            }
+            let s = self.total();
+            if s > best.1 + improvement_epsilon(best.1) {
+                best = (self.dag.clone(), s);
+                stale = 0;
+            } else {
+                stale += 1;
+            }
+            tr.step(ctx, s);
+        }
+        best
+    }
+}
+
+/// Checks a start DAG against the constraints and adds the required arcs.
+fn prepare_start(ctx: &LearnContext, start: Option<&Dag>) -> Result<Dag> {
+    let names = ctx.scorer.data().names();
+    let required = ctx.constraints.check(ctx.n(), names)?;
+    let Some(s) = start else {
+        return Ok(required);
+    };
+    if s.n() != ctx.n() {
+        return Err(Error::invalid(format!(
+            "start DAG has {} nodes but the data has {}",
+            s.n(),
+            ctx.n()
+        )));
+    }
+    let mut d = s.clone();
+    for &(a, b) in &ctx.constraints.required {
+        d.try_add_edge(a, b).map_err(|e| e.named(names))?;
+    }
+    for (a, b) in d.edges() {
+        if ctx.constraints.is_forbidden(a, b) {
+            return Err(Error::invalid(format!(
+                "start DAG has the forbidden arc {} -> {}",
+                names[a], names[b]
+            )));
+        }
+    }
+    for v in 0..d.n() {
+        if !ctx.constraints.parents_ok(d.parents(v).len()) {
+            return Err(Error::invalid(format!(
+                "start DAG gives {} {} parents, more than max-parents",
+                names[v],
+                d.parents(v).len()
+            )));
+        }
+    }
+    Ok(d)
+}
+
+fn finish(ctx: &LearnContext, dag: Dag, iterations: usize) -> LearnResult {
+    let mut r = LearnResult::scored(ctx, dag);
+    r.iterations = iterations;
+    r
+}
+
+/// Hill climbing from `start` (checked and completed with the required arcs).
+pub fn hill_climb_from(
+    ctx: &LearnContext,
+    start: Option<&Dag>,
+    max_iter: Option<usize>,
+) -> Result<LearnResult> {
+    let start = prepare_start(ctx, start)?;
+    let mut e = Engine::new(ctx.scorer, ctx.constraints, start, zobrist(ctx.n()));
+    let mut tr = Tracker {
+        iterations: 0,
+        best: f64::NEG_INFINITY,
+    };
+    e.climb(ctx, &mut tr, max_iter);
+    Ok(finish(ctx, e.dag, tr.iterations))
+}
+
+/// Search with restarts, shared by tabu and GS+MWST: `tabu` selects tabu search (else plain
+/// hill climbing) for the first run and after each perturbation of the best DAG.
+pub fn search_with_restarts(
+    ctx: &LearnContext,
+    start: Option<&Dag>,
+    tabu: Option<&TabuParams>,
+    restarts: usize,
+    perturb_moves: usize,
+) -> Result<LearnResult> {
+    let start = prepare_start(ctx, start)?;
+    let keys = zobrist(ctx.n());
+    let mut tr = Tracker {
+        iterations: 0,
+        best: f64::NEG_INFINITY,
+    };
+    let run = |dag: Dag, tr: &mut Tracker| -> (Dag, f64) {
+        let mut e = Engine::new(ctx.scorer, ctx.constraints, dag, keys.clone());
+        if let Some(p) = tabu {
+            let (best, _) = e.tabu(ctx, tr, p);
+            e = Engine::new(ctx.scorer, ctx.constraints, best, keys.clone());
+        }
+        e.climb(ctx, tr, None);
+        let s = e.total();
+        (e.dag, s)
+    };
+    let mut best = run(start, &mut tr);
+    let mut rng = rng_from_seed(ctx.seed);
+    for _ in 0..restarts {
+        if ctx.cancelled() {
+            break;
+        }
+        let d = perturb(&best.0, ctx.constraints, perturb_moves, &mut rng);
+        let cand = run(d, &mut tr);
+        if cand.1 > best.1 + improvement_epsilon(best.1) {
+            best = cand;
+        }
+    }
+    Ok(finish(ctx, best.0, tr.iterations))
+}
+
+/// Runs hill climbing.
+pub fn learn_hc(ctx: &LearnContext, p: &HcParams) -> Result<LearnResult> {
+    hill_climb_from(ctx, p.start.as_ref(), p.max_iter)
+}
+
+/// Runs tabu search (from the required arcs) with `p.restarts` perturbation restarts.
+pub fn learn_tabu(ctx: &LearnContext, p: &TabuParams) -> Result<LearnResult> {
+    search_with_restarts(ctx, None, Some(p), p.restarts, p.perturb)
 }

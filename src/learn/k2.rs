@@ -1,16 +1,29 @@
 //! K2 (Cooper & Herskovits 1992): for a node order, each node greedily takes the predecessor
 //! that most improves its local score, until no addition helps or max-parents is reached.
+//!
+//! The order is given, or by default the breadth-first order of the MWST from a root
+//! ([`mwst_tree`]). A given order must put the tail of every required arc before its head
+//! (else an error); the default order is adjusted to do so by a stable topological sort of
+//! the required arcs (each node keeps its MWST position unless a required parent must come
+//! first). Any score works, since only local scores are compared.
 
 use serde::{Deserialize, Serialize};
 
+use crate::learn::mwst::{check_root, mwst_tree};
 use crate::learn::{Constraints, LearnContext, LearnResult};
+use crate::network::dag::Dag;
 use crate::score::Scorer;
 use crate::{Error, Result};
 
 /// Parameters of K2.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
-pub struct K2Params {}
+pub struct K2Params {
+    /// Node order (a permutation of all nodes); default: the MWST order from `root`.
+    pub order: Option<Vec<usize>>,
+    /// Root of the MWST giving the default order (default node 0); ignored with `order`.
+    pub root: Option<usize>,
+}
 
 /// Greedy K2 parent selection for `v` among `candidates` (its predecessors in an order).
 /// Required parents (among the candidates) are always taken first; forbidden ones never.
@@ -56,7 +69,97 @@ pub fn k2_parents(
     (parents, best)
 }
 
-/// Runs K2.
-pub fn learn(_ctx: &LearnContext, _p: &K2Params) -> Result<LearnResult> {
-    Err(Error::invalid("k2: not available yet"))
+/// Checks that `order` is a permutation of `0..n` whose positions put every required arc
+/// forward.
+pub fn check_order(order: &[usize], constraints: &Constraints, names: &[String]) -> Result<()> {
+    let n = names.len();
+    let mut pos = vec![usize::MAX; n];
+    for (i, &v) in order.iter().enumerate() {
+        if v >= n {
+            return Err(Error::invalid(format!(
+                "order names node index {v}, out of range ({n} nodes)"
+            )));
+        }
+        if pos[v] != usize::MAX {
+            return Err(Error::invalid(format!(
+                "order lists node {} twice",
+                names[v]
+            )));
+        }
+        pos[v] = i;
+    }
+    if let Some(v) = (0..n).find(|&v| pos[v] == usize::MAX) {
+        return Err(Error::invalid(format!(
+            "order does not list node {} (an order must list every node once)",
+            names[v]
+        )));
+    }
+    for &(a, b) in &constraints.required {
+        if pos[a] > pos[b] {
+            return Err(Error::invalid(format!(
+                "order puts {} before {}, against the required arc {} -> {}",
+                names[b], names[a], names[a], names[b]
+            )));
+        }
+    }
+    Ok(())
+}
+
+/// Reorders `order` minimally so that every arc of `required` goes forward: a stable
+/// topological sort that always emits the earliest ready node of `order`.
+pub fn respect_required(order: &[usize], required: &Dag) -> Vec<usize> {
+    let n = required.n();
+    let mut pos = vec![0; n];
+    for (i, &v) in order.iter().enumerate() {
+        pos[v] = i;
+    }
+    let mut indeg: Vec<usize> = (0..n).map(|v| required.parents(v).len()).collect();
+    let mut ready: std::collections::BinaryHeap<std::cmp::Reverse<(usize, usize)>> = (0..n)
+        .filter(|&v| indeg[v] == 0)
+        .map(|v| std::cmp::Reverse((pos[v], v)))
+        .collect();
+    let mut out = Vec::with_capacity(n);
+    while let Some(std::cmp::Reverse((_, v))) = ready.pop() {
+        out.push(v);
+        for &c in required.children(v) {
+            indeg[c] -= 1;
+            if indeg[c] == 0 {
+                ready.push(std::cmp::Reverse((pos[c], c)));
+            }
+        }
+    }
+    out
+}
+
+/// Runs K2; the result carries the order used in `order`. On cancel, nodes not yet placed
+/// keep no parents.
+pub fn learn(ctx: &LearnContext, p: &K2Params) -> Result<LearnResult> {
+    let names = ctx.scorer.data().names();
+    let required = ctx.constraints.check(ctx.n(), names)?;
+    let order = match &p.order {
+        Some(o) => {
+            check_order(o, ctx.constraints, names)?;
+            o.clone()
+        }
+        None => {
+            let root = check_root(ctx.scorer, p.root)?;
+            let (_, o) = mwst_tree(ctx.scorer, ctx.constraints, root);
+            respect_required(&o, &required)
+        }
+    };
+    let mut dag = Dag::new(ctx.n());
+    let mut placed = 0;
+    for (i, &v) in order.iter().enumerate() {
+        if ctx.cancelled() {
+            break;
+        }
+        let (ps, _) = k2_parents(ctx.scorer, ctx.constraints, v, &order[..i]);
+        dag.try_set_parents(v, &ps).map_err(|e| e.named(names))?;
+        placed += 1;
+        ctx.report(placed, ctx.scorer.total(&dag));
+    }
+    let mut r = LearnResult::scored(ctx, dag);
+    r.order = Some(order);
+    r.iterations = placed;
+    Ok(r)
 }

@@ -14,8 +14,11 @@
 //! `i`; reversing `i -> j` is legal iff no other child of `i` reaches `j`.
 //!
 //! **Selection** takes the move with the largest delta; ties go to the first move in the scan
-//! order (child `j` ascending, then parent `i` ascending; for a present arc delete before
-//! reverse), so runs are deterministic. Hill climbing stops at a local optimum: when no legal
+//! order (tail `i` ascending, then head `j` ascending, as bnlearn scans; for a present arc
+//! delete before reverse), so runs are deterministic. A later move replaces the current pick only if it is
+//! better by more than [`improvement_epsilon`], so that score-equivalent moves (`a -> b` versus
+//! `b -> a` under BIC or BDeu) whose deltas differ by rounding alone are still decided by the
+//! scan order, and the result does not change when, say, state labels are reordered. Hill climbing stops at a local optimum: when no legal
 //! move improves the score by more than [`improvement_epsilon`] (`1e-9 · (1 + |score|)`, i.e.
 //! rounding noise), after `max_iter` moves, or when cancelled.
 //!
@@ -311,8 +314,9 @@ impl<'c, 'a> Engine<'c, 'a> {
         self.build_reach();
         let n = self.n;
         let mut best: Option<(Move, f64)> = None;
+        let tol = improvement_epsilon(self.total());
         let mut consider = |m: Move, d: f64, s: &Self| {
-            if best.is_some_and(|(_, b)| d <= b) {
+            if best.is_some_and(|(_, b)| d <= b + tol) {
                 return;
             }
             if let Some(t) = tabu {
@@ -322,9 +326,9 @@ impl<'c, 'a> Engine<'c, 'a> {
             }
             best = Some((m, d));
         };
-        for j in 0..n {
-            let lj = self.local[j];
-            for i in 0..n {
+        for i in 0..n {
+            for j in 0..n {
+                let lj = self.local[j];
                 let t = self.toggle[i * n + j];
                 if t == f64::NEG_INFINITY {
                     continue;

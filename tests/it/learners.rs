@@ -1,1 +1,649 @@
-//! (being written)
+//! Score-based learners: MWST, K2, hill climbing, tabu, GS+MWST (and `bnlab learn`).
+
+use std::sync::Mutex;
+
+use bnlab::data::dataset::Dataset;
+use bnlab::learn::hill_climb::{improvement_epsilon, HcParams, TabuParams};
+use bnlab::learn::k2::K2Params;
+use bnlab::learn::mwst::{MwstParams, MwstWeights};
+use bnlab::learn::{gs_mwst::GsMwstParams, Algo, Constraints, LearnContext, LearnResult};
+use bnlab::network::bayesnet::{BayesNet, Cpt, Variable};
+use bnlab::network::dag::Dag;
+use bnlab::network::sample::sample;
+use bnlab::score::{ScoreKind, Scorer};
+
+use crate::common::bnlab;
+
+fn yn(name: &str) -> Variable {
+    Variable::new(name, vec!["yes".into(), "no".into()])
+}
+
+/// ASIA (Lauritzen & Spiegelhalter 1988) with bnlearn's CPTs, built by hand.
+/// Nodes: 0 asia, 1 tub, 2 smoke, 3 lung, 4 bronc, 5 either, 6 xray, 7 dysp.
+fn asia() -> BayesNet {
+    let vars = [
+        "asia", "tub", "smoke", "lung", "bronc", "either", "xray", "dysp",
+    ]
+    .iter()
+    .map(|n| yn(n))
+    .collect();
+    let cpt = |parents: Vec<usize>, values: Vec<f64>| Cpt { parents, values };
+    let cpts = vec![
+        cpt(vec![], vec![0.01, 0.99]),
+        cpt(vec![0], vec![0.05, 0.95, 0.01, 0.99]),
+        cpt(vec![], vec![0.5, 0.5]),
+        cpt(vec![2], vec![0.1, 0.9, 0.01, 0.99]),
+        cpt(vec![2], vec![0.6, 0.4, 0.3, 0.7]),
+        // either | lung, tub (tub fastest): logical OR
+        cpt(vec![3, 1], vec![1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 1.0]),
+        cpt(vec![5], vec![0.98, 0.02, 0.05, 0.95]),
+        // dysp | bronc, either (either fastest)
+        cpt(vec![4, 5], vec![0.9, 0.1, 0.8, 0.2, 0.7, 0.3, 0.1, 0.9]),
+    ];
+    BayesNet::new("asia", vars, cpts).unwrap()
+}
+
+/// A 5-node network with strong, distinct dependencies (a tree plus one v-structure).
+fn five() -> BayesNet {
+    let vars = (0..5).map(|i| yn(&format!("N{i}"))).collect();
+    let cpt = |parents: Vec<usize>, values: Vec<f64>| Cpt { parents, values };
+    let cpts = vec![
+        cpt(vec![], vec![0.4, 0.6]),
+        cpt(vec![0], vec![0.9, 0.1, 0.2, 0.8]),
+        cpt(vec![1], vec![0.75, 0.25, 0.3, 0.7]),
+        cpt(vec![0], vec![0.65, 0.35, 0.35, 0.65]),
+        cpt(vec![2, 3], vec![0.95, 0.05, 0.6, 0.4, 0.45, 0.55, 0.1, 0.9]),
+    ];
+    BayesNet::new("five", vars, cpts).unwrap()
+}
+
+fn all_algos() -> Vec<Algo> {
+    vec![
+        Algo::Mwst(MwstParams::default()),
+        Algo::K2(K2Params::default()),
+        Algo::Hc(HcParams::default()),
+        Algo::Tabu(TabuParams {
+            restarts: 2,
+            ..TabuParams::default()
+        }),
+        Algo::GsMwst(GsMwstParams {
+            restarts: 2,
+            ..GsMwstParams::default()
+        }),
+    ]
+}
+
+fn run(data: &Dataset, algo: &Algo, cons: &Constraints, seed: u64) -> LearnResult {
+    let scorer = Scorer::new(data, ScoreKind::Bic);
+    let mut ctx = LearnContext::new(&scorer, cons);
+    ctx.seed = seed;
+    algo.learn(&ctx).unwrap()
+}
+
+/// All DAGs one add / delete / reverse away that satisfy `cons` (enumerated with `Dag`'s own
+/// checks, independently of the learners' move tables).
+fn neighbours(dag: &Dag, cons: &Constraints) -> Vec<Dag> {
+    let n = dag.n();
+    let mut out = Vec::new();
+    for a in 0..n {
+        for b in 0..n {
+            if a == b {
+                continue;
+            }
+            let mut d = dag.clone();
+            if dag.has_edge(a, b) {
+                d.remove_edge(a, b);
+                out.push(d.clone());
+                if d.try_add_edge(b, a).is_ok() {
+                    out.push(d);
+                }
+            } else if d.try_add_edge(a, b).is_ok() {
+                out.push(d);
+            }
+        }
+    }
+    out.retain(|d| cons.satisfied_by(d));
+    out
+}
+
+fn assert_local_optimum(scorer: &Scorer, r: &LearnResult, cons: &Constraints) {
+    let s = scorer.total(&r.dag);
+    assert!((s - r.score).abs() < 1e-6 * (1.0 + s.abs()));
+    for d in neighbours(&r.dag, cons) {
+        let t = scorer.total(&d);
+        assert!(
+            t <= s + 10.0 * improvement_epsilon(s),
+            "neighbour {:?} scores {t} > {s}",
+            d.edges()
+        );
+    }
+}
+
+fn monotone_progress(data: &Dataset, algo: &Algo, cons: &Constraints) -> (LearnResult, Vec<f64>) {
+    let scorer = Scorer::new(data, ScoreKind::Bic);
+    let seen = Mutex::new(Vec::new());
+    let cb = |p: bnlab::learn::Progress| seen.lock().unwrap().push(p.score);
+    let mut ctx = LearnContext::new(&scorer, cons);
+    ctx.progress = Some(&cb);
+    ctx.seed = 3;
+    let r = algo.learn(&ctx).unwrap();
+    let scores = seen.into_inner().unwrap();
+    assert!(!scores.is_empty());
+    for w in scores.windows(2) {
+        assert!(w[1] >= w[0], "progress went down: {} -> {}", w[0], w[1]);
+    }
+    assert!(
+        (scores.last().unwrap() - r.score).abs() < 1e-6 * (1.0 + r.score.abs()),
+        "last progress {} vs final {}",
+        scores.last().unwrap(),
+        r.score
+    );
+    assert_local_optimum(&scorer, &r, cons);
+    (r, scores)
+}
+
+#[test]
+fn hc_and_tabu_never_decrease_and_end_at_a_local_optimum() {
+    let data = sample(&asia(), 3000, 11).unwrap();
+    let none = Constraints::default();
+    let (hc, s) = monotone_progress(&data, &Algo::Hc(HcParams::default()), &none);
+    assert_eq!(s.len(), hc.iterations);
+    assert!(hc.dag.edge_count() >= 4);
+    let tabu = Algo::Tabu(TabuParams {
+        restarts: 3,
+        ..TabuParams::default()
+    });
+    let (t, _) = monotone_progress(&data, &tabu, &none);
+    assert!(t.score >= hc.score - 1e-6);
+    let gs = Algo::GsMwst(GsMwstParams {
+        restarts: 2,
+        ..GsMwstParams::default()
+    });
+    monotone_progress(&data, &gs, &none);
+    // With constraints: the optimum is among the constrained neighbours only.
+    let cons = Constraints {
+        forbidden: vec![(5, 6), (6, 5), (2, 3)],
+        required: vec![(0, 7)],
+        max_parents: Some(1),
+    };
+    let (r, _) = monotone_progress(&data, &Algo::Hc(HcParams::default()), &cons);
+    assert!(cons.satisfied_by(&r.dag));
+    monotone_progress(&data, &tabu, &cons);
+}
+
+#[test]
+fn hc_from_a_start_dag_and_max_iter() {
+    let data = sample(&five(), 2000, 5).unwrap();
+    let scorer = Scorer::new(&data, ScoreKind::Bic);
+    let cons = Constraints::default();
+    let ctx = LearnContext::new(&scorer, &cons);
+    let start = Dag::from_edges(5, &[(4, 0), (4, 1)]).unwrap();
+    let p = HcParams {
+        start: Some(start.clone()),
+        max_iter: Some(1),
+    };
+    let one = bnlab::learn::hill_climb::learn_hc(&ctx, &p).unwrap();
+    assert_eq!(one.iterations, 1);
+    // Exactly one move from the start, and it is a best one (several may tie).
+    let nb = neighbours(&start, &cons);
+    assert!(nb.contains(&one.dag));
+    let best = nb.iter().map(|d| scorer.total(d)).fold(f64::MIN, f64::max);
+    assert!((one.score - best).abs() < 1e-9 * best.abs());
+    assert!(one.score > scorer.total(&start));
+    // A start with a forbidden arc is an error, not a panic.
+    let bad = Constraints {
+        forbidden: vec![(4, 0)],
+        ..Constraints::default()
+    };
+    let ctx = LearnContext::new(&scorer, &bad);
+    assert!(Algo::Hc(p).learn(&ctx).is_err());
+}
+
+/// Prüfer decoding: the tree on `n` nodes of a code of length `n - 2`.
+fn pruefer_tree(code: &[usize], n: usize) -> Vec<(usize, usize)> {
+    let mut degree = vec![1; n];
+    for &c in code {
+        degree[c] += 1;
+    }
+    let mut edges = Vec::new();
+    for &c in code {
+        let leaf = (0..n).find(|&v| degree[v] == 1).unwrap();
+        edges.push((leaf.min(c), leaf.max(c)));
+        degree[leaf] -= 1;
+        degree[c] -= 1;
+    }
+    let rest: Vec<usize> = (0..n).filter(|&v| degree[v] == 1).collect();
+    edges.push((rest[0], rest[1]));
+    edges.sort_unstable();
+    edges
+}
+
+/// Mutual information by direct counting (independent of the crate's counting engine).
+fn brute_mi(data: &Dataset, a: usize, b: usize) -> f64 {
+    let (ra, rb) = (data.cardinality(a), data.cardinality(b));
+    let mut joint = vec![0.0; ra * rb];
+    for row in 0..data.rows() {
+        joint[data.codes(a).get(row) * rb + data.codes(b).get(row)] += 1.0;
+    }
+    let n = data.rows() as f64;
+    let pa: Vec<f64> = (0..ra)
+        .map(|i| (0..rb).map(|j| joint[i * rb + j]).sum::<f64>() / n)
+        .collect();
+    let pb: Vec<f64> = (0..rb)
+        .map(|j| (0..ra).map(|i| joint[i * rb + j]).sum::<f64>() / n)
+        .collect();
+    let mut mi = 0.0;
+    for i in 0..ra {
+        for j in 0..rb {
+            let p = joint[i * rb + j] / n;
+            if p > 0.0 {
+                mi += p * (p / (pa[i] * pb[j])).ln();
+            }
+        }
+    }
+    mi
+}
+
+fn skeleton(dag: &Dag) -> Vec<(usize, usize)> {
+    let mut e: Vec<(usize, usize)> = dag
+        .edges()
+        .iter()
+        .map(|&(a, b)| (a.min(b), a.max(b)))
+        .collect();
+    e.sort_unstable();
+    e
+}
+
+fn brute_best_tree(
+    n: usize,
+    w: impl Fn(usize, usize) -> f64,
+    allowed: impl Fn(&(usize, usize)) -> bool,
+) -> Vec<(usize, usize)> {
+    let mut best: Option<(f64, Vec<(usize, usize)>)> = None;
+    let codes = n.pow(n as u32 - 2);
+    for mut k in 0..codes {
+        let code: Vec<usize> = (0..n - 2)
+            .map(|_| {
+                let c = k % n;
+                k /= n;
+                c
+            })
+            .collect();
+        let t = pruefer_tree(&code, n);
+        if !t.iter().all(&allowed) {
+            continue;
+        }
+        let s: f64 = t.iter().map(|&(a, b)| w(a, b)).sum();
+        if best.as_ref().is_none_or(|(b, _)| s > *b) {
+            best = Some((s, t));
+        }
+    }
+    best.unwrap().1
+}
+
+#[test]
+fn mwst_equals_brute_force_maximum_spanning_tree() {
+    // Prüfer decoding sanity check: 4^2 = 16 codes give the 16 distinct trees on 4 nodes.
+    let mut trees: Vec<Vec<(usize, usize)>> =
+        (0..16).map(|k| pruefer_tree(&[k % 4, k / 4], 4)).collect();
+    trees.sort();
+    trees.dedup();
+    assert_eq!(trees.len(), 16);
+
+    for (net, rows, seed) in [(five(), 3000, 1), (five(), 500, 2)] {
+        let data = sample(&net, rows, seed).unwrap();
+        let n = data.n();
+        let none = Constraints::default();
+        let r = run(&data, &Algo::Mwst(MwstParams::default()), &none, 0);
+        let expect = brute_best_tree(n, |a, b| brute_mi(&data, a, b), |_| true);
+        assert_eq!(skeleton(&r.dag), expect);
+        assert_eq!(r.dag.edge_count(), n - 1);
+        // Oriented away from the root: the root has no parent, every other node one.
+        for root in 0..n {
+            let p = MwstParams {
+                root: Some(root),
+                ..MwstParams::default()
+            };
+            let r = run(&data, &Algo::Mwst(p), &none, 0);
+            assert_eq!(skeleton(&r.dag), expect);
+            let order = r.order.clone().unwrap();
+            assert_eq!(order[0], root);
+            for v in 0..n {
+                assert_eq!(r.dag.parents(v).len(), usize::from(v != root));
+            }
+            // Breadth-first order: every node's parent comes before it.
+            let pos = |v: usize| order.iter().position(|&x| x == v).unwrap();
+            for (a, b) in r.dag.edges() {
+                assert!(pos(a) < pos(b));
+            }
+        }
+        // A pair forbidden both ways is never a tree edge.
+        let (fa, fb) = expect[0];
+        let cons = Constraints {
+            forbidden: vec![(fa, fb), (fb, fa)],
+            ..Constraints::default()
+        };
+        let r = run(&data, &Algo::Mwst(MwstParams::default()), &cons, 0);
+        let expect2 = brute_best_tree(n, |a, b| brute_mi(&data, a, b), |&e| e != (fa, fb));
+        assert_eq!(skeleton(&r.dag), expect2);
+        // Score-gain weights (BIC gains), also against brute force.
+        let scorer = Scorer::new(&data, ScoreKind::Bic);
+        let gain = |a: usize, b: usize| {
+            0.5 * (scorer.local(b, &[a]) - scorer.local(b, &[]) + scorer.local(a, &[b])
+                - scorer.local(a, &[]))
+        };
+        let p = MwstParams {
+            root: None,
+            weights: MwstWeights::ScoreGain,
+        };
+        let r = run(&data, &Algo::Mwst(p), &none, 0);
+        assert_eq!(skeleton(&r.dag), brute_best_tree(n, gain, |_| true));
+    }
+}
+
+#[test]
+fn k2_respects_the_order() {
+    let data = sample(&asia(), 3000, 4).unwrap();
+    let none = Constraints::default();
+    for order in [
+        vec![7, 6, 5, 4, 3, 2, 1, 0],
+        vec![0, 2, 1, 3, 4, 5, 6, 7],
+        vec![5, 3, 0, 7, 1, 6, 2, 4],
+    ] {
+        let p = K2Params {
+            order: Some(order.clone()),
+            root: None,
+        };
+        let r = run(&data, &Algo::K2(p), &none, 0);
+        assert_eq!(r.order.as_ref(), Some(&order));
+        let pos = |v: usize| order.iter().position(|&x| x == v).unwrap();
+        assert!(r.dag.edge_count() > 0);
+        for (a, b) in r.dag.edges() {
+            assert!(pos(a) < pos(b), "arc {a} -> {b} goes backward in {order:?}");
+        }
+    }
+    // With the true topological order, K2 (BIC) finds the skeleton's arcs it can support.
+    let p = K2Params {
+        order: Some(vec![0, 2, 1, 3, 4, 5, 6, 7]),
+        root: None,
+    };
+    let r = run(&data, &Algo::K2(p), &none, 0);
+    for arc in [(2, 3), (2, 4), (5, 6), (4, 7)] {
+        assert!(
+            r.dag.has_edge(arc.0, arc.1),
+            "missing {arc:?}: {:?}",
+            r.dag.edges()
+        );
+    }
+    // Default order = MWST order from the root; arcs go forward in it.
+    let r = run(&data, &Algo::K2(K2Params::default()), &none, 0);
+    let order = r.order.clone().unwrap();
+    assert_eq!(order[0], 0);
+    let pos = |v: usize| order.iter().position(|&x| x == v).unwrap();
+    for (a, b) in r.dag.edges() {
+        assert!(pos(a) < pos(b));
+    }
+    // A bad order is a clear error.
+    let scorer = Scorer::new(&data, ScoreKind::Bic);
+    let ctx = LearnContext::new(&scorer, &none);
+    let bad = Algo::K2(K2Params {
+        order: Some(vec![0, 1, 2]),
+        root: None,
+    });
+    let e = bad.learn(&ctx).unwrap_err().to_string();
+    assert!(e.contains("does not list node lung"), "{e}");
+    let req = Constraints {
+        required: vec![(7, 0)],
+        ..Constraints::default()
+    };
+    let ctx = LearnContext::new(&scorer, &req);
+    let e = Algo::K2(K2Params {
+        order: Some((0..8).collect()),
+        root: None,
+    })
+    .learn(&ctx)
+    .unwrap_err()
+    .to_string();
+    assert!(e.contains("required arc dysp -> asia"), "{e}");
+}
+
+#[test]
+fn every_learner_honours_constraints_and_seeds() {
+    let data = sample(&asia(), 2000, 8).unwrap();
+    // Forbid arcs every learner would otherwise take, require one it would not.
+    let cons = Constraints {
+        forbidden: vec![(2, 4), (4, 2), (5, 6)],
+        required: vec![(0, 7), (6, 3)],
+        max_parents: Some(2),
+    };
+    let free = Constraints::default();
+    for algo in all_algos() {
+        let unconstrained = run(&data, &algo, &free, 1);
+        assert!(
+            unconstrained.dag.adjacent(2, 4),
+            "{}: smoke-bronc not learned without constraints",
+            algo.name()
+        );
+        let r = run(&data, &algo, &cons, 1);
+        assert_eq!(r.dag.topological_order().len(), 8);
+        assert!(
+            cons.satisfied_by(&r.dag),
+            "{} violates constraints: {:?}",
+            algo.name(),
+            r.dag.edges()
+        );
+        let s = Scorer::new(&data, ScoreKind::Bic).total(&r.dag);
+        assert!((s - r.score).abs() < 1e-6 * s.abs());
+        assert_eq!(run(&data, &algo, &cons, 1).dag, r.dag, "{}", algo.name());
+        let tight = Constraints {
+            max_parents: Some(1),
+            ..Constraints::default()
+        };
+        let r = run(&data, &algo, &tight, 1);
+        assert!(
+            (0..8).all(|v| r.dag.parents(v).len() <= 1),
+            "{}",
+            algo.name()
+        );
+    }
+    // Impossible constraints are errors.
+    let scorer = Scorer::new(&data, ScoreKind::Bic);
+    let bad = Constraints {
+        required: vec![(0, 1), (1, 0)],
+        ..Constraints::default()
+    };
+    for algo in all_algos() {
+        assert!(algo.learn(&LearnContext::new(&scorer, &bad)).is_err());
+    }
+}
+
+#[test]
+fn different_seeds_give_different_restarts() {
+    use bnlab::learn::hill_climb::perturb;
+    use bnlab::network::sample::rng_from_seed;
+    let dag = asia().dag;
+    let cons = Constraints::default();
+    let a = perturb(&dag, &cons, 5, &mut rng_from_seed(1));
+    assert_eq!(a, perturb(&dag, &cons, 5, &mut rng_from_seed(1)));
+    let distinct: std::collections::HashSet<Vec<(usize, usize)>> = (0..6)
+        .map(|s| perturb(&dag, &cons, 5, &mut rng_from_seed(s)).edges())
+        .collect();
+    assert!(distinct.len() > 1);
+    // Whole tabu runs with restarts: the seed changes the search path (iterations).
+    let data = sample(&asia(), 1000, 2).unwrap();
+    let tabu = Algo::Tabu(TabuParams {
+        restarts: 3,
+        ..TabuParams::default()
+    });
+    let runs: Vec<(Vec<(usize, usize)>, usize)> = (0..5)
+        .map(|s| {
+            let r = run(&data, &tabu, &cons, s);
+            (r.dag.edges(), r.iterations)
+        })
+        .collect();
+    assert!(runs.iter().any(|r| r != &runs[0]), "{runs:?}");
+    assert_eq!(run(&data, &tabu, &cons, 4).iterations, runs[4].1);
+}
+
+/// Missing + extra + reversed over unordered pairs (DESIGN.md §3).
+fn shd(truth: &Dag, learned: &Dag) -> usize {
+    let n = truth.n();
+    let mut s = 0;
+    for a in 0..n {
+        for b in a + 1..n {
+            let t = (truth.has_edge(a, b), truth.has_edge(b, a));
+            let l = (learned.has_edge(a, b), learned.has_edge(b, a));
+            if t != l {
+                s += 1;
+            }
+        }
+    }
+    s
+}
+
+/// GS+MWST (the thesis's method) recovers ASIA: SHD ≤ 3 and a BIC at least the true DAG's
+/// (less 5 nats) on several samples of 20 000 rows. Plain hill climbing from the empty graph
+/// is known to stall on ASIA (the deterministic `either` node makes `dysp` prefer `tub` and
+/// `lung` as parents), so for it only the BIC gap is bounded; it recovers the 5-node network.
+#[test]
+fn hc_and_gs_mwst_recover_ground_truth() {
+    let none = Constraints::default();
+    let net = asia();
+    for seed in [42, 1, 2] {
+        let data = sample(&net, 20_000, seed).unwrap();
+        let scorer = Scorer::new(&data, ScoreKind::Bic);
+        let truth = scorer.total(&net.dag);
+        let ctx = LearnContext::new(&scorer, &none);
+        let r = Algo::GsMwst(GsMwstParams::default()).learn(&ctx).unwrap();
+        let d = shd(&net.dag, &r.dag);
+        assert!(d <= 3, "seed {seed}: SHD {d}, learned {:?}", r.dag.edges());
+        assert!(
+            r.score >= truth - 5.0,
+            "seed {seed}: BIC {} < true {truth}",
+            r.score
+        );
+        let hc = Algo::Hc(HcParams::default()).learn(&ctx).unwrap();
+        assert!(
+            hc.score >= truth - 30.0,
+            "seed {seed}: hc BIC {} vs true {truth}",
+            hc.score
+        );
+        assert!(r.score >= hc.score - 1e-6);
+    }
+    let net = five();
+    let data = sample(&net, 20_000, 9).unwrap();
+    let scorer = Scorer::new(&data, ScoreKind::Bic);
+    let truth = scorer.total(&net.dag);
+    for algo in all_algos().into_iter().skip(2) {
+        let r = algo.learn(&LearnContext::new(&scorer, &none)).unwrap();
+        let d = shd(&net.dag, &r.dag);
+        assert!(
+            d <= 2,
+            "{}: SHD {d}, learned {:?}",
+            algo.name(),
+            r.dag.edges()
+        );
+        assert!(
+            r.score >= truth - 5.0,
+            "{}: BIC {} < {truth}",
+            algo.name(),
+            r.score
+        );
+    }
+}
+
+fn write_csv(data: &Dataset) -> tempfile::NamedTempFile {
+    let f = tempfile::Builder::new().suffix(".csv").tempfile().unwrap();
+    bnlab::data::csv::write_discrete_file(data, f.path()).unwrap();
+    f
+}
+
+#[test]
+fn cli_learn_json_and_errors() {
+    let data = sample(&asia(), 2000, 3).unwrap();
+    let csv = write_csv(&data);
+    let out = bnlab()
+        .args(["learn", "--data"])
+        .arg(csv.path())
+        .args([
+            "--algo",
+            "hc",
+            "--json",
+            "--forbid",
+            "smoke-bronc",
+            "--max-parents",
+            "2",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(v["algo"], "hc");
+    assert_eq!(v["nodes"].as_array().unwrap().len(), 8);
+    // Same result as the library on the same file.
+    let data = bnlab::data::csv::read_discrete(csv.path(), None).unwrap();
+    let cons = Constraints {
+        forbidden: vec![(2, 4)],
+        max_parents: Some(2),
+        ..Constraints::default()
+    };
+    let r = run(&data, &Algo::Hc(HcParams::default()), &cons, 0);
+    let names = data.names();
+    let expect: Vec<serde_json::Value> = r
+        .dag
+        .edges()
+        .iter()
+        .map(|&(a, b)| serde_json::json!([names[a], names[b]]))
+        .collect();
+    assert_eq!(v["edges"].as_array().unwrap(), &expect);
+    assert!((v["score"].as_f64().unwrap() - r.score).abs() < 1e-6 * r.score.abs());
+    assert!(v["seconds"].as_f64().unwrap() >= 0.0);
+
+    // K2 with an order by name; text output names the arcs.
+    let out = bnlab()
+        .args(["learn", "--data"])
+        .arg(csv.path())
+        .args([
+            "--algo",
+            "k2",
+            "--order",
+            "asia,smoke,tub,lung,bronc,either,xray,dysp",
+        ])
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let text = String::from_utf8_lossy(&out.stdout);
+    assert!(text.contains("smoke -> lung"), "{text}");
+
+    // User errors exit 1 with a message naming the problem.
+    for (args, msg) in [
+        (vec!["--algo", "nope"], "nope"),
+        (
+            vec!["--algo", "hc", "--forbid", "smoke-nobody"],
+            "smoke-nobody",
+        ),
+        (vec!["--algo", "mwst", "--root", "nobody"], "nobody"),
+        (
+            vec!["--algo", "k2", "--order", "asia,smoke"],
+            "does not list",
+        ),
+    ] {
+        let out = bnlab()
+            .args(["learn", "--data"])
+            .arg(csv.path())
+            .args(&args)
+            .output()
+            .unwrap();
+        assert_eq!(out.status.code(), Some(1), "{args:?}");
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(err.contains(msg), "{args:?}: {err}");
+    }
+}

@@ -296,7 +296,6 @@ pub fn learn(ctx: &LearnContext, p: &ExactParams) -> Result<LearnResult> {
             None => return Err(Error::invalid("exact: cancelled")),
         }
     }
-    ctx.report(1, f64::NAN);
     if ctx.cancelled() {
         return Err(Error::invalid("exact: cancelled"));
     }
@@ -324,7 +323,7 @@ pub fn learn(ctx: &LearnContext, p: &ExactParams) -> Result<LearnResult> {
         best[w] = b;
         sink[w] = s;
     }
-    ctx.report(2, best[full - 1]);
+    ctx.report(1, best[full - 1]);
     if ctx.cancelled() {
         return Err(Error::invalid("exact: cancelled"));
     }

@@ -502,25 +502,29 @@ fn order_search_and_exact_are_deterministic_across_thread_counts() {
     assert_eq!(b, c);
 }
 
-/// Timing on 20 nodes, max-parents 3 (run with
-/// `cargo test --release exact_twenty_nodes_timing -- --ignored --nocapture`).
+/// Timing on a random 20-node network (2-6 states, 10 000 rows), max-parents 3 (run with
+/// `cargo test --release exact_twenty_nodes_timing -- --ignored --nocapture`; set
+/// `EXACT_N` for another node count).
 #[test]
 #[ignore]
 fn exact_twenty_nodes_timing() {
-    let n = 20;
+    let n: usize = std::env::var("EXACT_N")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(20);
     let mut rng = rng_from_seed(42);
-    let cards: Vec<usize> = (0..n).map(|_| rng.random_range(2..=4)).collect();
+    let cards: Vec<usize> = (0..n).map(|_| rng.random_range(2..=6)).collect();
     let mut arcs = Vec::new();
     for b in 1..n {
         for a in 0..b {
-            if arcs.iter().filter(|&&(_, y)| y == b).count() < 3 && rng.random::<f64>() < 0.12 {
+            if arcs.iter().filter(|&&(_, y)| y == b).count() < 3 && rng.random::<f64>() < 0.2 {
                 arcs.push((a, b));
             }
         }
     }
     let net = random_net(&cards, &arcs, 43);
-    let data = sample(&net, 5000, 44).unwrap();
-    timed_exact("random 20-node network", &data, 3);
+    let data = sample(&net, 10000, 44).unwrap();
+    timed_exact("random network", &data, 3);
 }
 
 /// Timing on data sampled from CHILD (20 nodes), max-parents 3 (run with
@@ -581,4 +585,27 @@ fn timed_exact(what: &str, data: &Dataset, bound: usize) {
         os.score
     );
     assert!(res.score >= os.score - 1e-6);
+}
+
+#[test]
+fn cancelled_runs_stop_cleanly() {
+    let data = &problems()[2];
+    let scorer = Scorer::new(data, ScoreKind::Bic);
+    let cons = Constraints {
+        required: vec![(4, 0)],
+        ..Default::default()
+    };
+    let flag = std::sync::atomic::AtomicBool::new(true);
+    let mut ctx = LearnContext::new(&scorer, &cons);
+    ctx.cancel = Some(&flag);
+    // Exact has no partial result: it says so.
+    let err = exact::learn(&ctx, &ExactParams::default())
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("cancelled"), "{err}");
+    // Order search returns a complete order (the baseline), honouring the required arc.
+    let res = order_search::learn(&ctx, &OrderSearchParams::default()).unwrap();
+    assert_eq!(res.order.as_deref(), Some(&[1, 2, 3, 4, 0][..]));
+    check_order_result(&scorer, &cons, &res);
+    assert!(res.dag.has_edge(4, 0));
 }

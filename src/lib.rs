@@ -15,12 +15,15 @@
 //! | [`learn`] | structure learners behind one interface |
 //! | [`prep`] | per-node preparation of continuous data: PCA, discretizers, soft weights |
 //! | [`infer`] | parameter fitting, exact inference, classification, confusion matrices |
+//! | [`ensemble`] | run plans, the deterministic parallel run engine, edge matrices, decomposition, threshold |
+//! | [`session`] | the session model, commands, compute stages, replay, RON io |
 //! | [`io_util`] | atomic file writes |
 
 // Index loops over several parallel arrays read better than zipped iterators in numeric code.
 #![allow(clippy::needless_range_loop)]
 
 pub mod data;
+pub mod ensemble;
 pub mod error;
 pub mod infer;
 pub mod io_util;
@@ -28,5 +31,6 @@ pub mod learn;
 pub mod network;
 pub mod prep;
 pub mod score;
+// SESSION pub mod session;
 
 pub use error::{Error, Result};

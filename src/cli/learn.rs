@@ -55,7 +55,7 @@ pub struct LearnArgs {
 
 /// Parses `A-B,C-D` (or `A->B`) into arcs; a name may itself contain `-`: the split is the
 /// first one whose two sides are both node names.
-fn parse_arcs(spec: &str, data: &Dataset, flag: &str) -> Result<Vec<(usize, usize)>> {
+pub(super) fn parse_arcs(spec: &str, data: &Dataset, flag: &str) -> Result<Vec<(usize, usize)>> {
     let mut arcs = Vec::new();
     for item in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
         let arc = item

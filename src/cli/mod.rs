@@ -6,9 +6,11 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod ensemble;
 mod learn;
 mod output;
 mod sample;
+// REPLAY mod replay;
 mod score;
 
 /// bnlab: learn Bayesian-network structure from mixed continuous/discrete data.
@@ -31,6 +33,8 @@ pub enum Command {
     Score(score::ScoreArgs),
     /// Learn a network structure from data.
     Learn(learn::LearnArgs),
+    /// Run a learner many times and average the arcs into an edge matrix; threshold it into a DAG.
+    Ensemble(ensemble::EnsembleArgs),
 }
 
 /// Parses the command line, runs the command and maps errors to exit codes.
@@ -46,6 +50,7 @@ pub fn main() -> ExitCode {
         Some(Command::Sample(a)) => sample::run(&a, json),
         Some(Command::Score(a)) => score::run(&a, json),
         Some(Command::Learn(a)) => learn::run(&a, json),
+        Some(Command::Ensemble(a)) => ensemble::run(&a, json),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

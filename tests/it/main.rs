@@ -1,10 +1,13 @@
 //! Integration tests: one binary, one module per area.
 
+#![allow(clippy::needless_range_loop)]
+
 mod bif;
 mod cli;
 mod common;
 mod compare_cpdag;
 mod continuous;
+mod ensemble;
 mod exact_order;
 mod inference;
 mod learners;

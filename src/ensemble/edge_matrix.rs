@@ -1,0 +1,215 @@
+//! The edge-average matrix: for every ordered pair i→j, the (weighted) share of runs that
+//! produced the arc, among the runs whose node subset holds both i and j.
+//!
+//! Also derived, as bnlearn's `strength` / `direction`: the undirected strength of a pair
+//! (share of runs with i→j or j→i) and the direction share (of those, the share with i→j).
+
+use serde::{Deserialize, Serialize};
+
+use crate::network::dag::Dag;
+use crate::{Error, Result};
+
+/// How runs are weighted in the matrix.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Weighting {
+    /// Every run counts 1 (the thesis).
+    #[default]
+    Uniform,
+    /// A run counts exp(score − best score of its group): runs on the same data and subset
+    /// are weighted like posterior model probabilities under the score (BIC ≈ log evidence).
+    Score,
+}
+
+/// How each run's arcs are credited.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Counting {
+    /// Count the DAG's arcs as they are (the thesis).
+    #[default]
+    Dag,
+    /// Count the run's CPDAG: compelled arcs fully, reversible (undirected) edges half to
+    /// each direction, so Markov-equivalent runs contribute the same.
+    Equivalence,
+}
+
+/// One finished run as the matrix sees it: its arcs (global indices), the nodes it covered,
+/// a weight group (runs on the same data variant and subset) and its score.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunArcs {
+    /// Node subset of the run (global indices).
+    pub subset: Vec<usize>,
+    /// Directed credits (from, to, amount in [0, 1]) in global indices.
+    pub credits: Vec<(usize, usize, f64)>,
+    /// Runs in the same group are compared for score weighting.
+    pub group: usize,
+    /// The run's score.
+    pub score: f64,
+}
+
+impl RunArcs {
+    /// Credits every arc of a DAG over `subset` (the DAG's node k is `subset[k]`) fully.
+    pub fn from_dag(dag: &Dag, subset: &[usize], group: usize, score: f64) -> Self {
+        RunArcs {
+            subset: subset.to_vec(),
+            credits: dag
+                .edges()
+                .into_iter()
+                .map(|(a, b)| (subset[a], subset[b], 1.0))
+                .collect(),
+            group,
+            score,
+        }
+    }
+}
+
+/// The edge-average matrix.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct EdgeMatrix {
+    /// Node names.
+    pub names: Vec<String>,
+    /// `share[i][j]`: weighted share of runs with i→j among runs covering both.
+    pub share: Vec<Vec<f64>>,
+    /// `support[i][j]`: number of runs whose subset holds both i and j.
+    pub support: Vec<Vec<usize>>,
+    /// Number of runs counted.
+    pub runs: usize,
+}
+
+impl EdgeMatrix {
+    /// Builds the matrix from runs. Runs are summed in the order given, so the same runs in
+    /// the same order give bit-identical matrices.
+    pub fn from_runs(names: Vec<String>, runs: &[RunArcs], weighting: Weighting) -> Result<Self> {
+        let n = names.len();
+        let mut best: std::collections::BTreeMap<usize, f64> = Default::default();
+        for r in runs {
+            if !r.score.is_finite() && weighting == Weighting::Score {
+                return Err(Error::invalid("score weighting needs finite run scores"));
+            }
+            let e = best.entry(r.group).or_insert(f64::NEG_INFINITY);
+            *e = e.max(r.score);
+        }
+        let mut num = vec![vec![0.0; n]; n];
+        let mut den = vec![vec![0.0; n]; n];
+        let mut support = vec![vec![0usize; n]; n];
+        for r in runs {
+            let w = match weighting {
+                Weighting::Uniform => 1.0,
+                Weighting::Score => (r.score - best[&r.group]).exp(),
+            };
+            for &i in &r.subset {
+                for &j in &r.subset {
+                    if i != j {
+                        den[i][j] += w;
+                        support[i][j] += 1;
+                    }
+                }
+            }
+            for &(a, b, c) in &r.credits {
+                num[a][b] += w * c;
+            }
+        }
+        let share = (0..n)
+            .map(|i| {
+                (0..n)
+                    .map(|j| {
+                        if den[i][j] > 0.0 {
+                            num[i][j] / den[i][j]
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        Ok(EdgeMatrix {
+            names,
+            share,
+            support,
+            runs: runs.len(),
+        })
+    }
+
+    /// Number of nodes.
+    pub fn n(&self) -> usize {
+        self.names.len()
+    }
+
+    /// Undirected strength of the pair: share(i→j) + share(j→i) (at most 1 for DAG runs).
+    pub fn strength(&self, i: usize, j: usize) -> f64 {
+        (self.share[i][j] + self.share[j][i]).min(1.0)
+    }
+
+    /// Direction share: of the runs with the pair adjacent, the share with i→j (0 if never adjacent).
+    pub fn direction(&self, i: usize, j: usize) -> f64 {
+        let s = self.share[i][j] + self.share[j][i];
+        if s > 0.0 {
+            self.share[i][j] / s
+        } else {
+            0.0
+        }
+    }
+
+    /// bnlearn-style strength table: `from,to,strength,direction` for every ordered pair.
+    pub fn strength_csv(&self) -> String {
+        let mut out = String::from("from,to,strength,direction\n");
+        for i in 0..self.n() {
+            for j in 0..self.n() {
+                if i != j {
+                    out.push_str(&format!(
+                        "{},{},{},{}\n",
+                        csv_field(&self.names[i]),
+                        csv_field(&self.names[j]),
+                        self.strength(i, j),
+                        self.direction(i, j)
+                    ));
+                }
+            }
+        }
+        out
+    }
+}
+
+fn csv_field(s: &str) -> String {
+    if s.contains([',', '"', '\n']) {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn names(n: usize) -> Vec<String> {
+        (0..n).map(|i| format!("N{i}")).collect()
+    }
+
+    #[test]
+    fn shares_count_only_runs_covering_the_pair() {
+        let d1 = Dag::from_edges(3, &[(0, 1), (1, 2)]).unwrap();
+        let d2 = Dag::from_edges(3, &[(1, 0)]).unwrap();
+        // A run on subset {0, 2} (its local node 0 is global 0, local 1 is global 2).
+        let d3 = Dag::from_edges(2, &[(0, 1)]).unwrap();
+        let runs = vec![
+            RunArcs::from_dag(&d1, &[0, 1, 2], 0, -10.0),
+            RunArcs::from_dag(&d2, &[0, 1, 2], 0, -12.0),
+            RunArcs::from_dag(&d3, &[0, 2], 1, -5.0),
+        ];
+        let m = EdgeMatrix::from_runs(names(3), &runs, Weighting::Uniform).unwrap();
+        assert_eq!(m.share[0][1], 0.5);
+        assert_eq!(m.share[1][0], 0.5);
+        assert_eq!(m.share[1][2], 0.5);
+        assert_eq!(m.support[1][2], 2);
+        assert!((m.share[0][2] - 1.0 / 3.0).abs() < 1e-15);
+        assert_eq!(m.strength(0, 1), 1.0);
+        assert_eq!(m.direction(0, 1), 0.5);
+        // Score weighting: within group 0, run 2 weighs exp(-2).
+        let w = EdgeMatrix::from_runs(names(3), &runs, Weighting::Score).unwrap();
+        let e = (-2.0f64).exp();
+        assert!((w.share[0][1] - 1.0 / (1.0 + e)).abs() < 1e-15);
+        assert!((w.share[0][2] - 1.0 / (2.0 + e)).abs() < 1e-15);
+        assert!(m
+            .strength_csv()
+            .starts_with("from,to,strength,direction\nN0,N1,1,0.5\n"));
+    }
+}

@@ -1,0 +1,19 @@
+//! Ensembles: run a learner many times (roots, restarts, bootstrap resamples, node subsets),
+//! average the arcs into an edge matrix, and turn it into a DAG with a threshold.
+//!
+//! - [`plan`]: the run plan and per-run seeds;
+//! - [`runner`]: the deterministic parallel engine with events and cancel;
+//! - [`edge_matrix`]: shares, strength and direction, weighting and counting options;
+//! - [`decompose`]: covering subsets for large networks;
+//! - [`threshold`]: matrix → DAG, and the automatic threshold.
+
+pub mod decompose;
+pub mod edge_matrix;
+pub mod plan;
+pub mod runner;
+pub mod threshold;
+
+pub use edge_matrix::{Counting, EdgeMatrix, Weighting};
+pub use plan::{EnsembleSpec, Roots, RunPlan, RunSpec, Subsets};
+pub use runner::{run_ensemble, CacheMode, EnsembleResult, Event, Outcome, RunOptions};
+pub use threshold::{auto_threshold, threshold_dag, Thresholded};

@@ -1,0 +1,222 @@
+//! The run plan: what runs, on which nodes and data, with which seed.
+//!
+//! The plan is the cartesian product subsets × bootstrap resamples × roots × restarts, in
+//! that nesting order (restarts innermost), each a [`RunSpec`]. The seed of run k depends
+//! on the ensemble seed and k alone (SplitMix64), and the rows of bootstrap resample b on the
+//! ensemble seed and b alone, so nothing depends on threads or scheduling.
+
+use serde::{Deserialize, Serialize};
+
+use crate::ensemble::decompose;
+use crate::learn::{Algo, Constraints};
+use crate::score::ScoreKind;
+use crate::{Error, Result};
+
+/// Which roots to try, for learners that take one (mwst, k2, gs-mwst).
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Roots {
+    /// The learner's own default (one run).
+    #[default]
+    Default,
+    /// Every node of the subset as root, as in the thesis.
+    All,
+    /// These nodes (names); in a subset, those it holds.
+    List(Vec<String>),
+}
+
+/// Which node subsets to learn on.
+#[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Subsets {
+    /// All nodes at once.
+    #[default]
+    All,
+    /// Subsets of `size` nodes covering every pair (the decomposition approach).
+    Cover {
+        /// Nodes per subset.
+        size: usize,
+    },
+    /// Subsets given by name, e.g. the thesis's Task+Actions, Task+Objects studies.
+    Manual(Vec<Vec<String>>),
+}
+
+/// Everything that defines an ensemble.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnsembleSpec {
+    /// The learner.
+    pub algo: Algo,
+    /// The score.
+    pub score: ScoreKind,
+    /// Roots to try.
+    #[serde(default)]
+    pub roots: Roots,
+    /// Runs per (subset, resample, root); runs after the first start from a randomly
+    /// perturbed initial structure (seeded), so they explore different optima.
+    #[serde(default = "one")]
+    pub restarts: usize,
+    /// Number of bootstrap resamples (None: the data as is).
+    #[serde(default)]
+    pub bootstrap: Option<usize>,
+    /// Node subsets.
+    #[serde(default)]
+    pub subsets: Subsets,
+    /// Forbidden / required arcs and max parents, by index into the data's nodes.
+    #[serde(default)]
+    pub constraints: Constraints,
+    /// The ensemble seed.
+    #[serde(default)]
+    pub seed: u64,
+}
+
+fn one() -> usize {
+    1
+}
+
+/// One run.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RunSpec {
+    /// Position in the plan.
+    pub index: usize,
+    /// Index into [`RunPlan::subsets`].
+    pub subset: usize,
+    /// Bootstrap resample index, if resampling.
+    pub resample: Option<usize>,
+    /// Root (global node index), if the learner takes one.
+    pub root: Option<usize>,
+    /// Restart number within its (subset, resample, root): 0 = unperturbed.
+    pub restart: usize,
+    /// The run's seed.
+    pub seed: u64,
+}
+
+/// The expanded plan.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RunPlan {
+    /// Node subsets (global indices, sorted).
+    pub subsets: Vec<Vec<usize>>,
+    /// Coverage count per pair when the subsets come from a cover.
+    pub coverage: Option<Vec<Vec<usize>>>,
+    /// The runs in order.
+    pub runs: Vec<RunSpec>,
+}
+
+/// SplitMix64: a well-mixed 64-bit hash used to derive independent seeds.
+pub fn splitmix64(mut x: u64) -> u64 {
+    x = x.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    x = (x ^ (x >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    x = (x ^ (x >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    x ^ (x >> 31)
+}
+
+/// Seed of run `index` of an ensemble with seed `seed`.
+pub fn run_seed(seed: u64, index: usize) -> u64 {
+    splitmix64(splitmix64(seed) ^ (index as u64).wrapping_mul(0xD6E8_FEB8_6659_FD93))
+}
+
+/// Seed of bootstrap resample `b`.
+pub fn resample_seed(seed: u64, b: usize) -> u64 {
+    splitmix64(run_seed(seed, b) ^ 0xB007_57A9)
+}
+
+/// Whether the learner takes a root.
+pub fn takes_root(algo: &Algo) -> bool {
+    matches!(algo, Algo::Mwst(_) | Algo::K2(_) | Algo::GsMwst(_))
+}
+
+impl EnsembleSpec {
+    /// Expands the plan for data with these node names.
+    pub fn plan(&self, names: &[String]) -> Result<RunPlan> {
+        let n = names.len();
+        let idx = |name: &String| -> Result<usize> {
+            names
+                .iter()
+                .position(|x| x == name)
+                .ok_or_else(|| Error::Unknown {
+                    kind: "node",
+                    name: name.clone(),
+                    hint: Some(format!("nodes are: {}", names.join(", "))),
+                })
+        };
+        let (subsets, coverage) = match &self.subsets {
+            Subsets::All => (vec![(0..n).collect::<Vec<_>>()], None),
+            Subsets::Cover { size } => {
+                let c = decompose::cover(n, *size)?;
+                (c.subsets, Some(c.coverage))
+            }
+            Subsets::Manual(lists) => {
+                let mut out = Vec::new();
+                for l in lists {
+                    let mut s: Vec<usize> = l.iter().map(idx).collect::<Result<_>>()?;
+                    s.sort_unstable();
+                    s.dedup();
+                    if s.len() < 2 {
+                        return Err(Error::invalid("a manual subset needs at least 2 nodes"));
+                    }
+                    out.push(s);
+                }
+                if out.is_empty() {
+                    return Err(Error::invalid("manual subsets: the list is empty"));
+                }
+                (out, None)
+            }
+        };
+        if self.restarts == 0 {
+            return Err(Error::invalid("restarts must be at least 1"));
+        }
+        if self.bootstrap == Some(0) {
+            return Err(Error::invalid("bootstrap needs at least 1 resample"));
+        }
+        let root_list: Option<Vec<usize>> = match &self.roots {
+            Roots::List(l) => Some(l.iter().map(idx).collect::<Result<_>>()?),
+            _ => None,
+        };
+        let mut runs = Vec::new();
+        let resamples: Vec<Option<usize>> = match self.bootstrap {
+            None => vec![None],
+            Some(b) => (0..b).map(Some).collect(),
+        };
+        for (si, s) in subsets.iter().enumerate() {
+            let roots: Vec<Option<usize>> = if !takes_root(&self.algo) {
+                vec![None]
+            } else {
+                match (&self.roots, &root_list) {
+                    (Roots::Default, _) => vec![None],
+                    (Roots::All, _) => s.iter().map(|&v| Some(v)).collect(),
+                    (Roots::List(_), Some(l)) => {
+                        let r: Vec<Option<usize>> = l
+                            .iter()
+                            .filter(|v| s.contains(v))
+                            .map(|&v| Some(v))
+                            .collect();
+                        if r.is_empty() {
+                            vec![None]
+                        } else {
+                            r
+                        }
+                    }
+                    (Roots::List(_), None) => vec![None],
+                }
+            };
+            for &resample in &resamples {
+                for &root in &roots {
+                    for restart in 0..self.restarts {
+                        let index = runs.len();
+                        runs.push(RunSpec {
+                            index,
+                            subset: si,
+                            resample,
+                            root,
+                            restart,
+                            seed: run_seed(self.seed, index),
+                        });
+                    }
+                }
+            }
+        }
+        Ok(RunPlan {
+            subsets,
+            coverage,
+            runs,
+        })
+    }
+}

@@ -1,0 +1,444 @@
+//! The run engine: executes a [`RunPlan`] on a rayon pool, deterministically.
+//!
+//! Runs are independent and their outcomes are collected in plan order, so the edge matrix
+//! is bit-identical for any number of threads. Each (subset, resample) data variant is built
+//! once and its [`Scorer`] (with its cache) is shared by all runs on it: local scores are
+//! pure functions of their key, so sharing changes speed, never results. Events go to an
+//! optional channel the caller may ignore; a cancel flag stops runs that have not finished
+//! (finished runs are kept); a panic inside a run becomes a failed run.
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::Sender;
+use std::sync::Mutex;
+use std::time::{Duration, Instant};
+
+use rand::seq::SliceRandom;
+use rand::Rng as _;
+use rayon::prelude::*;
+
+use crate::data::dataset::Dataset;
+use crate::ensemble::edge_matrix::{Counting, EdgeMatrix, RunArcs, Weighting};
+use crate::ensemble::plan::{resample_seed, EnsembleSpec, RunPlan, RunSpec};
+use crate::learn::{hill_climb, mwst, Algo, Constraints, LearnContext, LearnResult};
+use crate::network::dag::Dag;
+use crate::network::sample::rng_from_seed;
+use crate::score::{CacheStats, Scorer};
+use crate::{Error, Result};
+
+/// How the score cache is shared.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum CacheMode {
+    /// One cache per data variant, shared by all its runs (default).
+    #[default]
+    Shared,
+    /// One cache per run.
+    PerRun,
+    /// No cache at all.
+    Off,
+}
+
+/// Options of the engine that do not change results.
+#[derive(Debug, Clone, Default)]
+pub struct RunOptions {
+    /// Worker threads (0: rayon's default, the number of cores).
+    pub threads: usize,
+    /// Cache sharing.
+    pub cache: CacheMode,
+}
+
+/// Something that happened in the engine.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Event {
+    /// The plan is ready: total number of runs.
+    Planned {
+        /// Number of runs.
+        runs: usize,
+    },
+    /// A run started on a worker.
+    Started {
+        /// Run index.
+        run: usize,
+        /// Worker thread index.
+        worker: usize,
+    },
+    /// Progress inside a run (throttled to a few per second per run).
+    Progress {
+        /// Run index.
+        run: usize,
+        /// Learner iteration.
+        iteration: usize,
+        /// Current score.
+        score: f64,
+    },
+    /// A run finished.
+    Finished {
+        /// Run index.
+        run: usize,
+        /// Final score.
+        score: f64,
+        /// Arcs in global indices.
+        arcs: Vec<(usize, usize)>,
+        /// Wall time of the run.
+        seconds: f64,
+    },
+    /// A run failed (error or panic).
+    Failed {
+        /// Run index.
+        run: usize,
+        /// What went wrong.
+        error: String,
+    },
+    /// A run was cancelled before it finished.
+    Cancelled {
+        /// Run index.
+        run: usize,
+    },
+}
+
+/// The result of one run.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Outcome {
+    /// The run finished.
+    Done {
+        /// The DAG over the run's subset (local indices: node k is `subsets[spec.subset][k]`).
+        dag: Dag,
+        /// Its score.
+        score: f64,
+        /// Undirected edges of a CPDAG result (local indices), for constraint-based learners.
+        undirected: Vec<(usize, usize)>,
+        /// Wall time (not part of the results that must reproduce).
+        seconds: f64,
+    },
+    /// The run failed.
+    Failed(String),
+    /// The run was cancelled.
+    Cancelled,
+}
+
+/// The whole ensemble's result.
+#[derive(Debug, Clone)]
+pub struct EnsembleResult {
+    /// The plan that ran.
+    pub plan: RunPlan,
+    /// One outcome per run, in plan order.
+    pub outcomes: Vec<Outcome>,
+    /// Cache statistics summed over the scorers.
+    pub cache: CacheStats,
+    /// Wall time.
+    pub seconds: f64,
+}
+
+/// Maps global-index constraints to a subset's local indices (arcs outside are dropped).
+pub fn local_constraints(c: &Constraints, subset: &[usize]) -> Constraints {
+    let pos = |v: usize| subset.iter().position(|&x| x == v);
+    let map = |arcs: &[(usize, usize)]| -> Vec<(usize, usize)> {
+        arcs.iter()
+            .filter_map(|&(a, b)| Some((pos(a)?, pos(b)?)))
+            .collect()
+    };
+    Constraints {
+        forbidden: map(&c.forbidden),
+        required: map(&c.required),
+        max_parents: c.max_parents,
+    }
+}
+
+/// The learner of one run: the plan's algorithm with the run's root, and for restarts > 0 a
+/// seeded random start (perturbed MWST tree for gs-mwst, random DAG for hc, random order for
+/// k2; tabu varies through its seed).
+fn run_algo(
+    spec: &EnsembleSpec,
+    run: &RunSpec,
+    local_root: Option<usize>,
+    ctx: &LearnContext,
+) -> Result<LearnResult> {
+    let n = ctx.n();
+    let mut rng = rng_from_seed(run.seed ^ 0x5EED);
+    let moves = n.div_ceil(2).max(2);
+    match &spec.algo {
+        Algo::Mwst(p) => {
+            let mut p = p.clone();
+            p.root = local_root.or(p.root);
+            Algo::Mwst(p).learn(ctx)
+        }
+        Algo::K2(p) => {
+            let mut p = p.clone();
+            p.root = local_root.or(p.root);
+            if run.restart > 0 {
+                let mut order: Vec<usize> = (0..n).collect();
+                order.shuffle(&mut rng);
+                p.order = Some(order);
+            }
+            Algo::K2(p).learn(ctx)
+        }
+        Algo::GsMwst(p) => {
+            let mut p = p.clone();
+            p.root = local_root.or(p.root);
+            if run.restart == 0 {
+                return Algo::GsMwst(p).learn(ctx);
+            }
+            let (tree, _) = mwst::mwst_tree(ctx.scorer, ctx.constraints, p.root.unwrap_or(0));
+            let start = hill_climb::perturb(&tree, ctx.constraints, moves, &mut rng);
+            let hc = hill_climb::HcParams {
+                start: Some(start),
+                ..Default::default()
+            };
+            Algo::Hc(hc).learn(ctx)
+        }
+        Algo::Hc(p) if run.restart > 0 => {
+            let base = p.start.clone().unwrap_or_else(|| Dag::new(n));
+            let mut p = p.clone();
+            p.start = Some(hill_climb::perturb(
+                &base,
+                ctx.constraints,
+                moves * 2,
+                &mut rng,
+            ));
+            Algo::Hc(p).learn(ctx)
+        }
+        other => other.learn(ctx),
+    }
+}
+
+/// Runs the whole plan of `spec` on `data`.
+pub fn run_ensemble(
+    data: &Dataset,
+    spec: &EnsembleSpec,
+    options: &RunOptions,
+    events: Option<Sender<Event>>,
+    cancel: Option<&AtomicBool>,
+) -> Result<EnsembleResult> {
+    let t0 = Instant::now();
+    let names = data.names().to_vec();
+    spec.constraints.check(data.n(), &names)?;
+    let plan = spec.plan(&names)?;
+    let events = events.map(Mutex::new);
+    let send = |e: Event| {
+        if let Some(tx) = &events {
+            let _ = tx.lock().unwrap_or_else(|p| p.into_inner()).send(e);
+        }
+    };
+    send(Event::Planned {
+        runs: plan.runs.len(),
+    });
+    // Data variants: one per (subset, resample) actually used, in a fixed order.
+    let mut keys: Vec<(usize, Option<usize>)> =
+        plan.runs.iter().map(|r| (r.subset, r.resample)).collect();
+    keys.sort();
+    keys.dedup();
+    let variants: Vec<Dataset> = keys
+        .iter()
+        .map(|&(s, b)| {
+            let sub = data.select_nodes(&plan.subsets[s]);
+            match b {
+                None => sub,
+                Some(b) => {
+                    let mut rng = rng_from_seed(resample_seed(spec.seed, b));
+                    let rows: Vec<usize> = (0..sub.rows())
+                        .map(|_| rng.random_range(0..sub.rows()))
+                        .collect();
+                    sub.take_rows(&rows)
+                }
+            }
+        })
+        .collect();
+    let scorers: Vec<Scorer> = variants
+        .iter()
+        .map(|v| Scorer::with_cache(v, spec.score, options.cache == CacheMode::Shared))
+        .collect();
+    let per_run_stats = Mutex::new(CacheStats::default());
+    let locals: Vec<Constraints> = plan
+        .subsets
+        .iter()
+        .map(|s| local_constraints(&spec.constraints, s))
+        .collect();
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(options.threads)
+        .build()
+        .map_err(|e| Error::invalid(format!("thread pool: {e}")))?;
+    let outcomes: Vec<Outcome> = pool.install(|| {
+        plan.runs
+            .par_iter()
+            .map(|run| {
+                if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+                    send(Event::Cancelled { run: run.index });
+                    return Outcome::Cancelled;
+                }
+                send(Event::Started {
+                    run: run.index,
+                    worker: rayon::current_thread_index().unwrap_or(0),
+                });
+                let vi = keys.binary_search(&(run.subset, run.resample)).unwrap_or(0);
+                let subset = &plan.subsets[run.subset];
+                let local_root = run.root.and_then(|g| subset.iter().position(|&x| x == g));
+                let started = Instant::now();
+                let last = Mutex::new(Instant::now() - Duration::from_secs(1));
+                let progress = |p: crate::learn::Progress| {
+                    let mut l = last.lock().unwrap_or_else(|e| e.into_inner());
+                    if l.elapsed() >= Duration::from_millis(100) {
+                        *l = Instant::now();
+                        send(Event::Progress {
+                            run: run.index,
+                            iteration: p.iteration,
+                            score: p.score,
+                        });
+                    }
+                };
+                let own;
+                let scorer: &Scorer = match options.cache {
+                    CacheMode::PerRun => {
+                        own = Scorer::new(&variants[vi], spec.score);
+                        &own
+                    }
+                    _ => &scorers[vi],
+                };
+                let ctx = LearnContext {
+                    scorer,
+                    constraints: &locals[run.subset],
+                    seed: run.seed,
+                    progress: Some(&progress),
+                    cancel,
+                };
+                let result =
+                    catch_unwind(AssertUnwindSafe(|| run_algo(spec, run, local_root, &ctx)));
+                if options.cache == CacheMode::PerRun {
+                    let s = scorer.stats();
+                    let mut t = per_run_stats.lock().unwrap_or_else(|e| e.into_inner());
+                    t.hits += s.hits;
+                    t.misses += s.misses;
+                }
+                let seconds = started.elapsed().as_secs_f64();
+                if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
+                    send(Event::Cancelled { run: run.index });
+                    return Outcome::Cancelled;
+                }
+                match result {
+                    Ok(Ok(r)) => {
+                        send(Event::Finished {
+                            run: run.index,
+                            score: r.score,
+                            arcs: r
+                                .dag
+                                .edges()
+                                .into_iter()
+                                .map(|(a, b)| (subset[a], subset[b]))
+                                .collect(),
+                            seconds,
+                        });
+                        Outcome::Done {
+                            dag: r.dag,
+                            score: r.score,
+                            undirected: r.undirected,
+                            seconds,
+                        }
+                    }
+                    Ok(Err(e)) => {
+                        send(Event::Failed {
+                            run: run.index,
+                            error: e.to_string(),
+                        });
+                        Outcome::Failed(e.to_string())
+                    }
+                    Err(panic) => {
+                        let msg = panic
+                            .downcast_ref::<&str>()
+                            .map(|s| s.to_string())
+                            .or_else(|| panic.downcast_ref::<String>().cloned())
+                            .unwrap_or_else(|| "unknown panic".into());
+                        let error = format!("the run panicked: {msg}");
+                        send(Event::Failed {
+                            run: run.index,
+                            error: error.clone(),
+                        });
+                        Outcome::Failed(error)
+                    }
+                }
+            })
+            .collect()
+    });
+    let mut cache = *per_run_stats.lock().unwrap_or_else(|e| e.into_inner());
+    for s in &scorers {
+        let st = s.stats();
+        cache.hits += st.hits;
+        cache.misses += st.misses;
+    }
+    Ok(EnsembleResult {
+        plan,
+        outcomes,
+        cache,
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}
+
+impl EnsembleResult {
+    /// Number of finished runs.
+    pub fn finished(&self) -> usize {
+        self.outcomes
+            .iter()
+            .filter(|o| matches!(o, Outcome::Done { .. }))
+            .count()
+    }
+
+    /// The per-run arc credits of the finished runs, in plan order.
+    pub fn run_arcs(&self, counting: Counting) -> Vec<RunArcs> {
+        let mut out = Vec::new();
+        for (run, o) in self.plan.runs.iter().zip(&self.outcomes) {
+            let Outcome::Done {
+                dag,
+                score,
+                undirected,
+                ..
+            } = o
+            else {
+                continue;
+            };
+            let subset = &self.plan.subsets[run.subset];
+            let group = run.subset * 1_000_003 + run.resample.map_or(0, |b| b + 1);
+            let mut arcs = RunArcs::from_dag(dag, subset, group, *score);
+            match counting {
+                Counting::Dag => {
+                    // A CPDAG's undirected edges are in `dag` in one direction; credit them half each way.
+                    if !undirected.is_empty() {
+                        arcs.credits = credits_with_undirected(dag, undirected, subset);
+                    }
+                }
+                Counting::Equivalence => {
+                    let cp = crate::network::cpdag::cpdag(dag);
+                    let und: Vec<(usize, usize)> = cp.undirected_edges();
+                    arcs.credits = credits_with_undirected(dag, &und, subset);
+                }
+            }
+            out.push(arcs);
+        }
+        out
+    }
+
+    /// The edge matrix of the finished runs.
+    pub fn matrix(
+        &self,
+        names: Vec<String>,
+        weighting: Weighting,
+        counting: Counting,
+    ) -> Result<EdgeMatrix> {
+        EdgeMatrix::from_runs(names, &self.run_arcs(counting), weighting)
+    }
+}
+
+fn credits_with_undirected(
+    dag: &Dag,
+    undirected: &[(usize, usize)],
+    subset: &[usize],
+) -> Vec<(usize, usize, f64)> {
+    let mut out = Vec::new();
+    for (a, b) in dag.edges() {
+        let und = undirected.contains(&(a.min(b), a.max(b)));
+        if und {
+            out.push((subset[a], subset[b], 0.5));
+            out.push((subset[b], subset[a], 0.5));
+        } else {
+            out.push((subset[a], subset[b], 1.0));
+        }
+    }
+    out
+}

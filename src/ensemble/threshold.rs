@@ -1,0 +1,192 @@
+//! From an edge matrix to a DAG: threshold, expert edits, cycle-safe insertion, and the
+//! automatic threshold of Scutari & Nagarajan (2013).
+//!
+//! Rule (DESIGN.md §2): forced arcs first (a cycle among them is an error); then every arc
+//! whose directed share is ≥ t, at most the stronger direction of each pair (on a tie the
+//! direction from the lower index), inserted in descending share (ties by (from, to)),
+//! skipping — and reporting — any that would close a cycle; forbidden arcs never.
+
+use serde::{Deserialize, Serialize};
+
+use crate::network::dag::Dag;
+use crate::{Error, Result};
+
+/// What the threshold gives.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Thresholded {
+    /// The DAG.
+    pub dag: Dag,
+    /// Arcs above the threshold that were skipped because they would close a cycle.
+    pub skipped: Vec<(usize, usize)>,
+}
+
+/// Applies threshold `t` to the directed shares `share[i][j]` (share of runs with i→j).
+pub fn threshold_dag(
+    share: &[Vec<f64>],
+    t: f64,
+    forced: &[(usize, usize)],
+    forbidden: &[(usize, usize)],
+    names: &[String],
+) -> Result<Thresholded> {
+    if !(0.0..=1.0).contains(&t) || t.is_nan() {
+        return Err(Error::invalid(format!("threshold {t} is outside [0, 1]")));
+    }
+    let n = share.len();
+    let mut dag = Dag::new(n);
+    for &(a, b) in forced {
+        if a >= n || b >= n {
+            return Err(Error::invalid(format!(
+                "forced arc ({a}, {b}) out of range"
+            )));
+        }
+        if forbidden.contains(&(a, b)) {
+            return Err(Error::invalid(format!(
+                "arc {} -> {} is both forced and forbidden",
+                names[a], names[b]
+            )));
+        }
+        dag.try_add_edge(a, b).map_err(|e| e.named(names))?;
+    }
+    let mut cand: Vec<(f64, usize, usize)> = Vec::new();
+    for i in 0..n {
+        for j in i + 1..n {
+            let (sij, sji) = (share[i][j], share[j][i]);
+            let (a, b, s) = if sji > sij { (j, i, sji) } else { (i, j, sij) };
+            // A t of 0 keeps only arcs that appeared at all.
+            if s >= t && s > 0.0 {
+                cand.push((s, a, b));
+            }
+        }
+    }
+    cand.sort_by(|x, y| y.0.total_cmp(&x.0).then((x.1, x.2).cmp(&(y.1, y.2))));
+    let mut skipped = Vec::new();
+    for (_, a, b) in cand {
+        if forbidden.contains(&(a, b)) || dag.adjacent(a, b) {
+            continue;
+        }
+        if dag.try_add_edge(a, b).is_err() {
+            skipped.push((a, b));
+        }
+    }
+    Ok(Thresholded { dag, skipped })
+}
+
+/// The L1 threshold of Scutari & Nagarajan (2013).
+///
+/// `values` are the per-pair strengths that the threshold is compared with (here: for each
+/// unordered pair, the share of its stronger direction, since that is what `threshold_dag`
+/// keeps). With F̂ their empirical CDF, the threshold t minimises
+/// ∫₀¹ |F̂(x) − F̂(t)| dx: the distance between F̂ and the ideal CDF of a perfectly stable
+/// ensemble, whose strengths are all 0 or 1 with the same proportion of zeros. Candidates are
+/// the observed values; the integral is exact for the step function F̂.
+pub fn auto_threshold(values: &[f64]) -> f64 {
+    let mut v: Vec<f64> = values.iter().copied().filter(|x| x.is_finite()).collect();
+    if v.is_empty() {
+        return 0.5;
+    }
+    v.sort_by(f64::total_cmp);
+    let m = v.len() as f64;
+    let mut distinct: Vec<f64> = v.clone();
+    distinct.dedup();
+    // F̂(x) = #{v ≤ x} / m, a step function; breakpoints at the distinct values.
+    let cdf = |x: f64| v.partition_point(|&y| y <= x) as f64 / m;
+    let l1 = |level: f64| -> f64 {
+        // ∫₀¹ |F̂(x) − level| dx over the pieces between breakpoints.
+        let mut pts = vec![0.0];
+        pts.extend(distinct.iter().copied().filter(|&x| x > 0.0 && x < 1.0));
+        pts.push(1.0);
+        let mut s = 0.0;
+        for w in pts.windows(2) {
+            s += (cdf(w[0]) - level).abs() * (w[1] - w[0]);
+        }
+        s
+    };
+    // The ideal CDF at threshold t is F̂ just below t: the share of pairs that t drops.
+    let mut best = (f64::INFINITY, 1.0);
+    for &t in &distinct {
+        let level = v.partition_point(|&y| y < t) as f64 / m;
+        let d = l1(level);
+        if d < best.0 - 1e-15 {
+            best = (d, t);
+        }
+    }
+    best.1
+}
+
+/// For each unordered pair i < j, the larger of the two directed shares (the auto threshold's input).
+pub fn pair_strengths(share: &[Vec<f64>]) -> Vec<f64> {
+    let n = share.len();
+    let mut out = Vec::with_capacity(n * n.saturating_sub(1) / 2);
+    for i in 0..n {
+        for j in i + 1..n {
+            out.push(share[i][j].max(share[j][i]));
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    fn names(n: usize) -> Vec<String> {
+        (0..n).map(|i| format!("N{i}")).collect()
+    }
+
+    #[test]
+    fn keeps_stronger_direction_and_skips_cycles() {
+        // 0->1 0.9, 1->2 0.8, 2->0 0.7 (would close a cycle), 1->0 0.1.
+        let mut s = vec![vec![0.0; 3]; 3];
+        s[0][1] = 0.9;
+        s[1][0] = 0.1;
+        s[1][2] = 0.8;
+        s[2][0] = 0.7;
+        let r = threshold_dag(&s, 0.5, &[], &[], &names(3)).unwrap();
+        assert_eq!(r.dag.edges(), vec![(0, 1), (1, 2)]);
+        assert_eq!(r.skipped, vec![(2, 0)]);
+        let r = threshold_dag(&s, 0.85, &[], &[], &names(3)).unwrap();
+        assert_eq!(r.dag.edges(), vec![(0, 1)]);
+    }
+
+    #[test]
+    fn forced_first_forbidden_never() {
+        let mut s = vec![vec![0.0; 3]; 3];
+        s[0][1] = 0.9;
+        s[1][2] = 0.8;
+        let r = threshold_dag(&s, 0.5, &[(2, 0)], &[(0, 1)], &names(3)).unwrap();
+        assert_eq!(r.dag.edges(), vec![(1, 2), (2, 0)]);
+        // Forced arcs in a cycle are an error naming the cycle.
+        let e = threshold_dag(&s, 0.5, &[(0, 1), (1, 0)], &[], &names(3)).unwrap_err();
+        assert!(e.to_string().contains("N1 -> N0"), "{e}");
+        assert!(threshold_dag(&s, 1.5, &[], &[], &names(3)).is_err());
+    }
+
+    #[test]
+    fn auto_threshold_separates_a_bimodal_ensemble() {
+        // Most pairs never appear, a few always, some noise in between.
+        let mut v = vec![0.0; 40];
+        v.extend([1.0, 1.0, 0.95, 0.9, 1.0, 0.1, 0.05, 0.15]);
+        let t = auto_threshold(&v);
+        assert!(t > 0.15 && t <= 0.9, "{t}");
+        // Hand check: values {0 x2, 1 x2}: t = 1 keeps exactly the two ones.
+        assert_eq!(auto_threshold(&[0.0, 0.0, 1.0, 1.0]), 1.0);
+    }
+
+    proptest! {
+        #[test]
+        fn always_acyclic_and_monotone(raw in proptest::collection::vec(0.0f64..1.0, 36), t1 in 0.0f64..1.0, t2 in 0.0f64..1.0) {
+            let n = 6;
+            let s: Vec<Vec<f64>> = (0..n).map(|i| (0..n).map(|j| if i == j { 0.0 } else { raw[i * n + j] }).collect()).collect();
+            let (lo, hi) = if t1 < t2 { (t1, t2) } else { (t2, t1) };
+            let a = threshold_dag(&s, lo, &[], &[], &names(n)).unwrap();
+            let b = threshold_dag(&s, hi, &[], &[], &names(n)).unwrap();
+            prop_assert_eq!(a.dag.topological_order().len(), n);
+            if a.skipped.is_empty() && b.skipped.is_empty() {
+                for e in b.dag.edges() {
+                    prop_assert!(a.dag.has_edge(e.0, e.1));
+                }
+            }
+        }
+    }
+}

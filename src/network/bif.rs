@@ -838,14 +838,16 @@ impl<'a> Parser<'a> {
                     block.properties.push(p);
                 }
                 Kind::Eof => return Err(self.truncated(&t, f, &what, open.pos)),
-                _ => return Err(self.lx.error(
-                    t.pos,
-                    f,
-                    format!(
+                _ => {
+                    return Err(self.lx.error(
+                        t.pos,
+                        f,
+                        format!(
                         "expected '(', 'table', 'default', 'property' or '}}' in {what}, found {}",
                         t.describe()
                     ),
-                )),
+                    ))
+                }
             }
         }
         Ok(block)

@@ -1,1 +1,257 @@
-//! (being written)
+//! The CLI on bad input (exit 1, `file:line` on stderr, never a panic), usage errors (exit 2),
+//! seeded sampling and `score --json`.
+
+use std::path::PathBuf;
+use std::process::Output;
+
+use crate::common::{bnlab, network_path, root};
+
+fn fixture(name: &str) -> PathBuf {
+    root().join("tests/fixtures").join(name)
+}
+
+fn bad(name: &str) -> PathBuf {
+    fixture("bad").join(name)
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Runs `sample FILE` on a bad BIF and checks exit 1 and the `file:line...` prefix.
+fn sample_fails(file: &str, location: &str, words: &[&str]) {
+    let dir = tempfile::tempdir().unwrap();
+    let out_csv = dir.path().join("out.csv");
+    let path = bad(file);
+    let o = bnlab()
+        .arg("sample")
+        .arg(&path)
+        .args(["-n", "10", "--seed", "1", "-o"])
+        .arg(&out_csv)
+        .output()
+        .unwrap();
+    check_user_error(&o, &path, location, words);
+    assert!(!out_csv.exists(), "{file}: an output file was written");
+}
+
+/// Runs `score --data FILE --network tiny.bif` and checks exit 1 and the prefix.
+fn score_fails(file: &str, location: &str, words: &[&str]) {
+    let path = bad(file);
+    let o = bnlab()
+        .arg("score")
+        .arg("--data")
+        .arg(&path)
+        .arg("--network")
+        .arg(fixture("tiny.bif"))
+        .output()
+        .unwrap();
+    check_user_error(&o, &path, location, words);
+}
+
+fn check_user_error(o: &Output, path: &std::path::Path, location: &str, words: &[&str]) {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(1), "{}: {err}", path.display());
+    assert!(!err.contains("panicked"), "{err}");
+    let prefix = format!("error: {}:{location}", path.display());
+    assert!(
+        err.starts_with(&prefix),
+        "expected prefix {prefix:?}, got {err:?}"
+    );
+    for w in words {
+        assert!(err.contains(w), "expected {w:?} in {err:?}");
+    }
+}
+
+#[test]
+fn truncated_bif() {
+    sample_fails(
+        "truncated.bif",
+        "14:18: wet: unexpected end of file",
+        &["line 13"],
+    );
+}
+
+#[test]
+fn unknown_variable_in_probability_block() {
+    sample_fails(
+        "unknown_variable.bif",
+        "13:21: wet: unknown variable 'cloud'",
+        &[],
+    );
+}
+
+#[test]
+fn wrong_table_length() {
+    sample_fails(
+        "table_length.bif",
+        "11:3: rain: the table of 'rain' has 3 entries, expected 2",
+        &[],
+    );
+}
+
+#[test]
+fn non_numeric_probability() {
+    sample_fails(
+        "non_numeric.bif",
+        "15:13: wet: expected a probability, found 'high'",
+        &[],
+    );
+}
+
+#[test]
+fn duplicate_state() {
+    sample_fails(
+        "duplicate_state.bif",
+        "5:34: rain: variable 'rain' declares state 'yes' twice",
+        &[],
+    );
+}
+
+#[test]
+fn cyclic_bif() {
+    sample_fails(
+        "cyclic.bif",
+        "13:15: wet: arc rain -> wet would close the cycle rain -> wet -> rain",
+        &[],
+    );
+}
+
+#[test]
+fn binary_garbage_bif() {
+    sample_fails("garbage.bif", "3: not UTF-8", &[]);
+}
+
+#[test]
+fn ragged_csv_row() {
+    score_fails("ragged.csv", "3: row has 3 fields, the header has 2", &[]);
+}
+
+#[test]
+fn empty_csv() {
+    score_fails("empty.csv", "1: empty file", &[]);
+}
+
+#[test]
+fn label_not_in_the_network() {
+    score_fails(
+        "unknown_label.csv",
+        "3:2: wet: label 'maybe' is not a declared state",
+        &["yes, no"],
+    );
+}
+
+#[test]
+fn header_naming_an_unknown_node() {
+    score_fails(
+        "unknown_header.csv",
+        "1:2: snow: column 'snow' is not a variable of network 'tiny'",
+        &[],
+    );
+}
+
+#[test]
+fn binary_garbage_csv() {
+    score_fails("garbage.csv", "3: not UTF-8", &[]);
+}
+
+#[test]
+fn utf8_bom_csv_is_accepted_and_scored() {
+    let o = bnlab()
+        .arg("score")
+        .arg("--data")
+        .arg(bad("bom.csv"))
+        .arg("--network")
+        .arg(fixture("tiny.bif"))
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    // Rows (rain, wet): (yes, yes), (no, no), (no, yes); BIC with ln N = ln 3.
+    let ln3 = 3f64.ln();
+    let rain = (1.0f64 / 3.0).ln() + 2.0 * (2.0f64 / 3.0).ln() - 0.5 * ln3;
+    let wet = 2.0 * 0.5f64.ln() - 0.5 * ln3 * 2.0;
+    let got_rain = v["nodes"]["rain"].as_f64().unwrap();
+    let got_wet = v["nodes"]["wet"].as_f64().unwrap();
+    assert!((got_rain - rain).abs() < 1e-9, "{got_rain} vs {rain}");
+    assert!((got_wet - wet).abs() < 1e-9, "{got_wet} vs {wet}");
+    assert_eq!(v["rows"], 3);
+}
+
+#[test]
+fn unknown_flag_is_a_usage_error() {
+    let o = bnlab()
+        .args(["sample", "--bogus", "x.bif"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--bogus"));
+    assert!(!stderr(&o).contains("panicked"));
+}
+
+fn sample_to(seed: u64, out: &std::path::Path) {
+    let o = bnlab()
+        .arg("sample")
+        .arg(network_path("asia"))
+        .args(["-n", "2000", "--seed", &seed.to_string(), "-o"])
+        .arg(out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+}
+
+#[test]
+fn same_seed_same_bytes_other_seed_other_bytes() {
+    let dir = tempfile::tempdir().unwrap();
+    let (a, b, c) = (
+        dir.path().join("a.csv"),
+        dir.path().join("b.csv"),
+        dir.path().join("c.csv"),
+    );
+    sample_to(7, &a);
+    sample_to(7, &b);
+    sample_to(8, &c);
+    let (a, b, c) = (
+        std::fs::read(a).unwrap(),
+        std::fs::read(b).unwrap(),
+        std::fs::read(c).unwrap(),
+    );
+    assert_eq!(a, b);
+    assert_ne!(a, c);
+    let text = String::from_utf8(a).unwrap();
+    assert!(text.starts_with("asia,tub,smoke,lung,bronc,either,xray,dysp\n"));
+    assert_eq!(text.lines().count(), 2001);
+}
+
+#[test]
+fn score_json_total_is_the_sum_of_nodes() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = dir.path().join("asia.csv");
+    sample_to(3, &data);
+    for score in ["bic", "bdeu:10", "k2"] {
+        let o = bnlab()
+            .arg("score")
+            .arg("--data")
+            .arg(&data)
+            .arg("--network")
+            .arg(network_path("asia"))
+            .args(["--score", score, "--json"])
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let nodes = v["nodes"].as_object().unwrap();
+        let names: Vec<&str> = nodes.keys().map(String::as_str).collect();
+        assert_eq!(
+            names,
+            ["asia", "tub", "smoke", "lung", "bronc", "either", "xray", "dysp"]
+        );
+        let sum: f64 = nodes.values().map(|x| x.as_f64().unwrap()).sum();
+        let total = v["total"].as_f64().unwrap();
+        assert!(total < 0.0);
+        assert!(
+            (total - sum).abs() <= 1e-9 * sum.abs(),
+            "{score}: {total} vs {sum}"
+        );
+    }
+}

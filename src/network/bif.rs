@@ -1373,6 +1373,24 @@ mod tests {
     }
 
     #[test]
+    fn blocks_in_any_order_and_crlf() {
+        let text =
+            "probability ( B | A ) {\r\n  (a1) 0.5, 0.25, 0.25;\r\n  (a0) 0.1, 0.2, 0.7;\r\n}\r\n\
+                    probability ( A ) { table 0.3, 0.7; }\r\n\
+                    variable B { type discrete [ 3 ] { b0, b1, b2 }; }\r\n\
+                    variable A { type discrete [ 2 ] { a0, a1 }; }\r\n";
+        let net = parse_bif("t.bif", text).unwrap();
+        assert_eq!(net.names(), ["B", "A"]);
+        assert_eq!(net.cpts[0].parents, vec![1]);
+        assert_eq!(net.cpts[0].values, vec![0.1, 0.2, 0.7, 0.5, 0.25, 0.25]);
+        let m = err("variable A { type discrete [ 2 ] { x, y }; }\r\nprobability ( A ) { table 0.5, 0.6; }\r\n");
+        assert!(
+            m.starts_with("t.bif:2:21: A: probabilities of 'A' sum to 1.1"),
+            "{m}"
+        );
+    }
+
+    #[test]
     fn unterminated_comment_is_located() {
         let m = err("network t {}\n  /* open\n");
         assert!(m.starts_with("t.bif:2:3: unterminated"), "{m}");

@@ -90,6 +90,21 @@ fn bench(c: &mut Criterion) {
             scorer.stats()
         );
     }
+    for name in ["mwst", "gs-mwst", "tabu"] {
+        let scorer = Scorer::new(&data, ScoreKind::Bic);
+        let ctx = LearnContext::new(&scorer, &cons);
+        let t = std::time::Instant::now();
+        let r = bnlab::learn::Algo::from_name(name)
+            .and_then(|a| a.learn(&ctx))
+            .expect("learn");
+        eprintln!(
+            "{label}: {name} {} arcs, BIC {:.2}, {} moves, {:.3} s",
+            r.dag.edge_count(),
+            r.score,
+            r.iterations,
+            t.elapsed().as_secs_f64()
+        );
+    }
     let mut g = c.benchmark_group("learn");
     g.sample_size(10);
     g.bench_function(format!("hc/{label}/20000"), |b| {

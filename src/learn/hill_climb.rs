@@ -5,7 +5,11 @@
 //! adding or deleting `i -> j` is that entry minus `j`'s current local score; reversing
 //! `i -> j` is the deletion delta on `j` plus the addition delta of `j -> i` on `i`, so no
 //! separate table is needed. A move changes one family (two for a reversal), and only the
-//! column of the changed node(s) is recomputed, through the [`Scorer`]'s cache. Column
+//! column of the changed node(s) is recomputed. Deletions go through the [`Scorer`]'s cache;
+//! additions, which are almost always new families, are counted directly in one pass over
+//! the data from the changed node's family index (hard data and tables up to 2^16 cells;
+//! otherwise through the cache as well), except when a restart rebuilds the table, which
+//! revisits known families and goes through the cache. Column
 //! recomputation runs on rayon; every entry is a pure function of its family, so results do
 //! not depend on the thread count.
 //!
@@ -43,10 +47,11 @@ use rand::Rng;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
+use crate::data::dataset::Codes;
 use crate::learn::{Constraints, LearnContext, LearnResult};
 use crate::network::dag::Dag;
 use crate::network::sample::rng_from_seed;
-use crate::score::Scorer;
+use crate::score::{local_score, FamilyCounts, Scorer};
 use crate::{Error, Result};
 
 /// Parameters of hill climbing.
@@ -187,6 +192,9 @@ fn zobrist(n: usize) -> Vec<u64> {
 /// Below this many entries a column is recomputed on the calling thread.
 const PAR_COLUMN: usize = 16;
 
+/// Largest table (cells) counted directly by the search instead of through the scorer.
+const DIRECT_CELLS: usize = 1 << 16;
+
 /// The delta-scoring search state.
 struct Engine<'c, 'a> {
     scorer: &'c Scorer<'a>,
@@ -203,10 +211,20 @@ struct Engine<'c, 'a> {
     reach: Vec<u64>,
     hash: u64,
     keys: Vec<u64>,
+    /// Count additions directly (after the initial table, which goes through the cache).
+    direct: bool,
 }
 
 impl<'c, 'a> Engine<'c, 'a> {
-    fn new(scorer: &'c Scorer<'a>, cons: &'c Constraints, dag: Dag, keys: Vec<u64>) -> Self {
+    /// A search state at `dag`; `direct` counts the initial additions directly too (for a
+    /// first run; restarts revisit families and are better served by the cache).
+    fn new(
+        scorer: &'c Scorer<'a>,
+        cons: &'c Constraints,
+        dag: Dag,
+        keys: Vec<u64>,
+        direct: bool,
+    ) -> Self {
         let n = dag.n();
         let mut forbidden = vec![false; n * n];
         let mut required = vec![false; n * n];
@@ -231,10 +249,12 @@ impl<'c, 'a> Engine<'c, 'a> {
             reach: vec![0; n * words],
             hash,
             keys,
+            direct,
         };
         for j in 0..n {
             e.column(j);
         }
+        e.direct = true;
         e
     }
 
@@ -272,6 +292,21 @@ impl<'c, 'a> Engine<'c, 'a> {
                 }
             }
         };
+        let prefix = if self.direct { self.prefix(j) } else { None };
+        let entry = |i: usize| -> f64 {
+            if let Some((base, stride)) = &prefix {
+                if i != j
+                    && parents.binary_search(&i).is_err()
+                    && !self.forbidden[i * n + j]
+                    && self.cons.parents_ok(k + 1)
+                {
+                    if let Some(x) = self.add_direct(j, i, base, *stride) {
+                        return x;
+                    }
+                }
+            }
+            entry(i)
+        };
         let col: Vec<f64> = if n >= PAR_COLUMN {
             (0..n).into_par_iter().map(entry).collect()
         } else {
@@ -280,6 +315,70 @@ impl<'c, 'a> Engine<'c, 'a> {
         for (i, x) in col.into_iter().enumerate() {
             self.toggle[i * n + j] = x;
         }
+    }
+
+    /// The per-row table index of `j`'s current family (child fastest, then the parents in
+    /// ascending order) and the stride of one more parent, when the data are hard and the
+    /// table small; `None` otherwise.
+    fn prefix(&self, j: usize) -> Option<(Vec<u32>, usize)> {
+        let data = self.scorer.data();
+        if data.has_soft() {
+            return None;
+        }
+        let mut base: Vec<u32> = match data.codes(j) {
+            Codes::U8(c) => c.iter().map(|&x| x as u32).collect(),
+            Codes::U16(c) => c.iter().map(|&x| x as u32).collect(),
+        };
+        let mut stride = data.cardinality(j);
+        for &p in self.dag.parents(j) {
+            let s = stride as u32;
+            match data.codes(p) {
+                Codes::U8(c) => base
+                    .iter_mut()
+                    .zip(c)
+                    .for_each(|(b, &x)| *b += x as u32 * s),
+                Codes::U16(c) => base
+                    .iter_mut()
+                    .zip(c)
+                    .for_each(|(b, &x)| *b += x as u32 * s),
+            }
+            stride *= data.cardinality(p);
+            if stride > DIRECT_CELLS {
+                return None;
+            }
+        }
+        Some((base, stride))
+    }
+
+    /// Local score of `j` with its current parents plus `i`, counted directly from the
+    /// family prefix (one pass over the data); `None` when the table would be too large.
+    fn add_direct(&self, j: usize, i: usize, base: &[u32], stride: usize) -> Option<f64> {
+        let data = self.scorer.data();
+        let ri = data.cardinality(i);
+        let cells = stride * ri;
+        if cells > DIRECT_CELLS {
+            return None;
+        }
+        let mut table = vec![0u32; cells];
+        match data.codes(i) {
+            Codes::U8(c) => {
+                for (&b, &x) in base.iter().zip(c) {
+                    table[b as usize + x as usize * stride] += 1;
+                }
+            }
+            Codes::U16(c) => {
+                for (&b, &x) in base.iter().zip(c) {
+                    table[b as usize + x as usize * stride] += 1;
+                }
+            }
+        }
+        let r = data.cardinality(j);
+        let counts = FamilyCounts {
+            r,
+            q: (cells / r) as f64,
+            table: table.into_iter().map(f64::from).collect(),
+        };
+        Some(local_score(self.scorer.kind(), &counts, data.rows() as f64))
     }
 
     /// Rebuilds the descendant bitsets (each node reaches itself).
@@ -471,7 +570,7 @@ pub fn hill_climb_from(
     max_iter: Option<usize>,
 ) -> Result<LearnResult> {
     let start = prepare_start(ctx, start)?;
-    let mut e = Engine::new(ctx.scorer, ctx.constraints, start, zobrist(ctx.n()));
+    let mut e = Engine::new(ctx.scorer, ctx.constraints, start, zobrist(ctx.n()), true);
     let mut tr = Tracker {
         iterations: 0,
         best: f64::NEG_INFINITY,
@@ -495,24 +594,24 @@ pub fn search_with_restarts(
         iterations: 0,
         best: f64::NEG_INFINITY,
     };
-    let run = |dag: Dag, tr: &mut Tracker| -> (Dag, f64) {
-        let mut e = Engine::new(ctx.scorer, ctx.constraints, dag, keys.clone());
+    let run = |dag: Dag, tr: &mut Tracker, first: bool| -> (Dag, f64) {
+        let mut e = Engine::new(ctx.scorer, ctx.constraints, dag, keys.clone(), first);
         if let Some(p) = tabu {
             let (best, _) = e.tabu(ctx, tr, p);
-            e = Engine::new(ctx.scorer, ctx.constraints, best, keys.clone());
+            e = Engine::new(ctx.scorer, ctx.constraints, best, keys.clone(), first);
         }
         e.climb(ctx, tr, None);
         let s = e.total();
         (e.dag, s)
     };
-    let mut best = run(start, &mut tr);
+    let mut best = run(start, &mut tr, true);
     let mut rng = rng_from_seed(ctx.seed);
     for _ in 0..restarts {
         if ctx.cancelled() {
             break;
         }
         let d = perturb(&best.0, ctx.constraints, perturb_moves, &mut rng);
-        let cand = run(d, &mut tr);
+        let cand = run(d, &mut tr, false);
         if cand.1 > best.1 + improvement_epsilon(best.1) {
             best = cand;
         }

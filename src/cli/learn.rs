@@ -1,15 +1,22 @@
 //! `bnlab learn --data D.csv --algo ALGO [--score S] [--root NODE] [--order A,B,..]
 //! [--max-parents K] [--restarts R] [--seed S] [--forbid A-B,..] [--require A-B,..]
-//! [--truth NET.bif]`
+//! [--truth NET.bif] [-o OUT.bif|OUT.dot]`
+//!
+//! `-o OUT.dot` writes the structure; `-o OUT.bif` writes it with maximum-likelihood CPTs
+//! (uniform rows for parent configurations that never occur).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use bnlab::data::csv::read_discrete;
 use bnlab::data::dataset::Dataset;
+use bnlab::io_util::write_string_atomic;
 use bnlab::learn::{Algo, Constraints, LearnContext};
-use bnlab::network::bif;
+use bnlab::network::bayesnet::{BayesNet, Cpt, Variable};
+use bnlab::network::bif::{self, write_bif};
+use bnlab::network::compare::compare;
 use bnlab::network::dag::Dag;
+use bnlab::network::dot::write_dot;
 use bnlab::score::{ScoreKind, Scorer};
 use bnlab::{Error, Result};
 
@@ -51,6 +58,65 @@ pub struct LearnArgs {
     /// Ground-truth network (BIF): report missing / extra / reversed arcs and SHD.
     #[arg(long)]
     pub truth: Option<PathBuf>,
+    /// Write the learned network: `.dot` (structure) or `.bif` (with MLE parameters).
+    #[arg(short = 'o', long = "output")]
+    pub output: Option<PathBuf>,
+}
+
+/// The learned DAG with maximum-likelihood CPTs (parents in ascending order, last parent
+/// fastest as `BayesNet` lays them out; unseen configurations get uniform rows).
+fn fitted(data: &Dataset, dag: &Dag) -> Result<BayesNet> {
+    let n = data.n();
+    let vars: Vec<Variable> = (0..n)
+        .map(|v| Variable::new(data.name(v), data.states(v).to_vec()))
+        .collect();
+    let mut cpts = Vec::with_capacity(n);
+    for v in 0..n {
+        let parents = dag.parents(v).to_vec();
+        let r = data.cardinality(v);
+        let q: usize = parents.iter().map(|&p| data.cardinality(p)).product();
+        let mut counts = vec![0.0; q * r];
+        for row in 0..data.rows() {
+            let config = parents
+                .iter()
+                .fold(0, |c, &p| c * data.cardinality(p) + data.codes(p).get(row));
+            counts[config * r + data.codes(v).get(row)] += 1.0;
+        }
+        for chunk in counts.chunks_exact_mut(r) {
+            let total: f64 = chunk.iter().sum();
+            for x in chunk.iter_mut() {
+                *x = if total > 0.0 {
+                    *x / total
+                } else {
+                    1.0 / r as f64
+                };
+            }
+        }
+        cpts.push(Cpt {
+            parents,
+            values: counts,
+        });
+    }
+    BayesNet::new("learned", vars, cpts)
+}
+
+/// Writes the learned network by the output file's extension.
+fn write_output(path: &Path, data: &Dataset, dag: &Dag) -> Result<()> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase);
+    let text = match ext.as_deref() {
+        Some("dot") | Some("gv") => write_dot("learned", data.names(), &dag.edges(), None),
+        Some("bif") => write_bif(&fitted(data, dag)?),
+        _ => {
+            return Err(Error::invalid(format!(
+                "{}: output must end in .bif or .dot",
+                path.display()
+            )))
+        }
+    };
+    write_string_atomic(path, &text)
 }
 
 /// Parses `A-B,C-D` (or `A->B`) into arcs; a name may itself contain `-`: the split is the
@@ -75,27 +141,6 @@ fn parse_arcs(spec: &str, data: &Dataset, flag: &str) -> Result<Vec<(usize, usiz
         arcs.push(arc);
     }
     Ok(arcs)
-}
-
-/// Arc differences against a ground truth (DESIGN.md §3: SHD over unordered pairs).
-fn truth_diff(truth: &Dag, learned: &Dag) -> serde_json::Value {
-    let (mut missing, mut extra, mut reversed) = (0, 0, 0);
-    for a in 0..truth.n() {
-        for b in a + 1..truth.n() {
-            match (truth.adjacent(a, b), learned.adjacent(a, b)) {
-                (true, false) => missing += 1,
-                (false, true) => extra += 1,
-                (true, true) if truth.has_edge(a, b) != learned.has_edge(a, b) => reversed += 1,
-                _ => {}
-            }
-        }
-    }
-    serde_json::json!({
-        "shd": missing + extra + reversed,
-        "missing": missing,
-        "extra": extra,
-        "reversed": reversed,
-    })
 }
 
 fn usage(flag: &str, algos: &str) -> Error {
@@ -173,7 +218,13 @@ pub fn run(a: &LearnArgs, json: bool) -> Result<()> {
     let seconds = t.elapsed().as_secs_f64();
     let names = data.names();
     let edges = r.dag.edges();
-    let diff = truth.as_ref().map(|net| truth_diff(&net.dag, &r.dag));
+    let diff = truth
+        .as_ref()
+        .map(|net| compare(&r.dag, &net.dag).map(|c| c.to_json(names)))
+        .transpose()?;
+    if let Some(out) = &a.output {
+        write_output(out, &data, &r.dag)?;
+    }
     if json {
         let mut v = serde_json::json!({
             "algo": algo.name(),

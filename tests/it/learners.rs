@@ -647,3 +647,74 @@ fn cli_learn_json_and_errors() {
         assert!(err.contains(msg), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn cli_learn_truth_and_outputs() {
+    let net = bnlab::network::bif::read_bif(crate::common::network_path("asia")).unwrap();
+    let data = sample(&net, 5000, 6).unwrap();
+    let csv = write_csv(&data);
+    let dir = tempfile::tempdir().unwrap();
+    let bif_out = dir.path().join("learned.bif");
+    let dot_out = dir.path().join("learned.dot");
+    let mut edges_seen = Vec::new();
+    for out in [&bif_out, &dot_out] {
+        let o = bnlab()
+            .args(["learn", "--json", "--algo", "gs-mwst", "--data"])
+            .arg(csv.path())
+            .arg("--truth")
+            .arg(crate::common::network_path("asia"))
+            .arg("-o")
+            .arg(out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        // Truth figures equal a by-hand count over unordered pairs.
+        let names = net.names();
+        let idx = |s: &serde_json::Value| names.iter().position(|n| n == s).unwrap();
+        let arcs: Vec<(usize, usize)> = v["edges"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|e| (idx(&e[0]), idx(&e[1])))
+            .collect();
+        let learned = Dag::from_edges(net.n(), &arcs).unwrap();
+        let d = shd(&net.dag, &learned);
+        assert_eq!(v["truth"]["shd"].as_u64().unwrap() as usize, d);
+        assert!(d <= 3, "SHD {d}");
+        edges_seen.push(learned);
+    }
+    assert_eq!(edges_seen[0], edges_seen[1]);
+    // The BIF output reads back with the learned structure and MLE rows.
+    let back = bnlab::network::bif::read_bif(&bif_out).unwrap();
+    let pos: Vec<usize> = net
+        .names()
+        .iter()
+        .map(|n| back.index_of(n).unwrap())
+        .collect();
+    for (a, b) in edges_seen[0].edges() {
+        assert!(back.dag.has_edge(pos[a], pos[b]));
+    }
+    assert_eq!(back.dag.edge_count(), edges_seen[0].edge_count());
+    let (_, dot_dag) = bnlab::network::dot::read_structure(&dot_out).unwrap();
+    assert_eq!(dot_dag.edge_count(), edges_seen[0].edge_count());
+    // A root node's CPT is its empirical frequency.
+    let smoke = back.index_of("smoke").unwrap();
+    if back.dag.parents(smoke).is_empty() {
+        let d = bnlab::data::csv::read_discrete(csv.path(), None).unwrap();
+        let v = d.index_of("smoke").unwrap();
+        let yes = d.states(v).iter().position(|s| s == "yes").unwrap();
+        let freq = (0..d.rows()).filter(|&r| d.codes(v).get(r) == yes).count() as f64 / 5000.0;
+        let s = back.variables[smoke].state_index("yes").unwrap();
+        assert!((back.cpts[smoke].values[s] - freq).abs() < 1e-9);
+    }
+    // A bad output extension is a user error.
+    let o = bnlab()
+        .args(["learn", "--algo", "mwst", "--data"])
+        .arg(csv.path())
+        .arg("-o")
+        .arg(dir.path().join("x.txt"))
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+}

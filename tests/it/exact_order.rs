@@ -609,3 +609,40 @@ fn cancelled_runs_stop_cleanly() {
     check_order_result(&scorer, &cons, &res);
     assert!(res.dag.has_edge(4, 0));
 }
+
+/// Order search timing on a random 40-node network (run with
+/// `cargo test --release order_search_forty_nodes_timing -- --ignored --nocapture`).
+#[test]
+#[ignore]
+fn order_search_forty_nodes_timing() {
+    let n = 40;
+    let mut rng = rng_from_seed(7);
+    let cards: Vec<usize> = (0..n).map(|_| rng.random_range(2..=4)).collect();
+    let mut arcs = Vec::new();
+    for b in 1..n {
+        for a in 0..b {
+            if arcs.iter().filter(|&&(_, y)| y == b).count() < 3 && rng.random::<f64>() < 0.08 {
+                arcs.push((a, b));
+            }
+        }
+    }
+    let net = random_net(&cards, &arcs, 8);
+    let data = sample(&net, 5000, 9).unwrap();
+    for (beam, depth) in [(1, 0), (5, 0), (5, 1), (20, 0)] {
+        let scorer = Scorer::new(&data, ScoreKind::Bic);
+        let cons = Constraints::default();
+        let ctx = LearnContext::new(&scorer, &cons);
+        let t = Instant::now();
+        let res = order_search::learn(&ctx, &OrderSearchParams { beam, depth }).unwrap();
+        println!(
+            "order-search beam {beam} depth {depth}: {:.2} s, score {:.3}, {} arcs (truth {}, \
+             true DAG scores {:.3}), {} local scores",
+            t.elapsed().as_secs_f64(),
+            res.score,
+            res.dag.edge_count(),
+            arcs.len(),
+            scorer.total(&net.dag),
+            scorer.stats().misses
+        );
+    }
+}

@@ -3,7 +3,7 @@
 //!
 //! An order is built node by node. A prefix is extended by each remaining node, whose
 //! parents are its greedy K2 parent set among the prefix
-//! ([`k2_parents`](crate::learn::k2::k2_parents), honouring forbidden and required arcs and
+//! ([`k2_parents`], honouring forbidden and required arcs and
 //! max-parents); an extension is scored by the sum of its nodes' local scores. After each
 //! level the best [`OrderSearchParams::beam`] prefixes are kept. With
 //! [`OrderSearchParams::depth`] `d > 0` a candidate is ranked, before pruning, by the score

@@ -404,6 +404,42 @@ mod tests {
     }
 
     #[test]
+    fn one_and_two_nodes() {
+        use crate::data::dataset::Dataset;
+        use crate::learn::Constraints;
+        use crate::score::{ScoreKind, Scorer};
+        let states = vec![vec!["a".to_string(), "b".to_string()]; 2];
+        // Strongly dependent columns.
+        let x: Vec<usize> = (0..40).map(|i| (i / 3) % 2).collect();
+        let y: Vec<usize> = x
+            .iter()
+            .enumerate()
+            .map(|(i, &v)| if i % 10 == 0 { 1 - v } else { v })
+            .collect();
+        let data = Dataset::new(vec!["X".into(), "Y".into()], states, vec![x, y]).unwrap();
+        let scorer = Scorer::new(&data, ScoreKind::Bic);
+        let cons = Constraints::default();
+        let ctx = LearnContext::new(&scorer, &cons);
+        let res = learn(&ctx, &ExactParams::default()).unwrap();
+        let best = [
+            Dag::new(2),
+            Dag::from_edges(2, &[(0, 1)]).unwrap(),
+            Dag::from_edges(2, &[(1, 0)]).unwrap(),
+        ]
+        .iter()
+        .map(|d| scorer.total(d))
+        .fold(f64::NEG_INFINITY, f64::max);
+        assert_eq!(res.dag.edge_count(), 1);
+        assert!((res.score - best).abs() < 1e-12);
+        let one = data.select_nodes(&[1]);
+        let scorer = Scorer::new(&one, ScoreKind::Bic);
+        let ctx = LearnContext::new(&scorer, &cons);
+        let res = learn(&ctx, &ExactParams::default()).unwrap();
+        assert_eq!(res.dag, Dag::new(1));
+        assert_eq!(res.order, Some(vec![0]));
+    }
+
+    #[test]
     fn enumerate_counts_combinations() {
         let f = NodeFamilies {
             required: 0b0010,

@@ -1,17 +1,21 @@
 //! `bnlab sample MODEL -n N [--seed S] -o OUT.csv`
+//!
+//! MODEL is a BIF network (`.bif`: a CSV of state labels) or a generative mixed model
+//! (`.ron`: discrete labels and numeric columns, continuous nodes' states hidden).
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use bnlab::data::csv::write_discrete_file;
+use bnlab::network::generative::{GenerativeModel, DEFAULT_DIGITS};
 use bnlab::network::{bif, sample};
-use bnlab::Result;
+use bnlab::{Error, Result};
 
 use super::output::print_json;
 
 /// Arguments of `sample`.
 #[derive(clap::Args, Debug)]
 pub struct SampleArgs {
-    /// The model: a BIF network.
+    /// The model: a BIF network (.bif) or a generative mixed model (.ron).
     pub model: PathBuf,
     /// Number of rows.
     #[arg(short = 'n', long = "rows")]
@@ -22,14 +26,42 @@ pub struct SampleArgs {
     /// Output CSV file.
     #[arg(short = 'o', long = "out")]
     pub out: PathBuf,
+    /// Significant digits of numeric cells (generative models only).
+    #[arg(long, default_value_t = DEFAULT_DIGITS as u8,
+          value_parser = clap::value_parser!(u8).range(1..=17))]
+    pub digits: u8,
+    /// Also write every node's state (hidden ones included) as a CSV of labels
+    /// (generative models only).
+    #[arg(long)]
+    pub states: Option<PathBuf>,
+}
+
+fn is_ron(p: &Path) -> bool {
+    p.extension().is_some_and(|e| e.eq_ignore_ascii_case("ron"))
 }
 
 /// Runs `sample`.
 pub fn run(a: &SampleArgs, json: bool) -> Result<()> {
     let t0 = std::time::Instant::now();
-    let net = bif::read_bif(&a.model)?;
-    let data = sample::sample(&net, a.rows, a.seed)?;
-    write_discrete_file(&data, &a.out)?;
+    let (nodes, columns) = if is_ron(&a.model) {
+        let model = GenerativeModel::read(&a.model)?;
+        let (table, states) = model.sample_with_states(a.rows, a.seed)?;
+        table.write_csv_file(&a.out, usize::from(a.digits))?;
+        if let Some(p) = &a.states {
+            write_discrete_file(&states, p)?;
+        }
+        (model.names(), table.header().len())
+    } else {
+        if a.states.is_some() {
+            return Err(Error::invalid(
+                "--states is for generative models (.ron); a BIF network's states are its columns",
+            ));
+        }
+        let net = bif::read_bif(&a.model)?;
+        let data = sample::sample(&net, a.rows, a.seed)?;
+        write_discrete_file(&data, &a.out)?;
+        (net.names(), net.n())
+    };
     let secs = t0.elapsed().as_secs_f64();
     if json {
         print_json(&serde_json::json!({
@@ -37,14 +69,15 @@ pub fn run(a: &SampleArgs, json: bool) -> Result<()> {
             "rows": a.rows,
             "seed": a.seed,
             "out": a.out.display().to_string(),
-            "nodes": data.names(),
+            "nodes": nodes,
+            "columns": columns,
             "seconds": secs,
         }));
     } else {
         println!(
-            "wrote {} rows of {} nodes to {} ({secs:.3} s)",
+            "wrote {} rows of {} nodes ({columns} columns) to {} ({secs:.3} s)",
             a.rows,
-            data.n(),
+            nodes.len(),
             a.out.display()
         );
     }

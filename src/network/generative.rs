@@ -1,1 +1,1042 @@
-//! Generative mixed models (being written).
+//! Generative mixed models (DESIGN.md §4): a discrete Bayesian network whose continuous
+//! nodes emit Gaussian vectors chosen by their (hidden) state.
+//!
+//! Every node has discrete states and a CPT given its parents' states. A node with a
+//! `continuous` block emits a `dim`-dimensional vector from the Gaussian of its current
+//! state; its state is hidden in the sampled table. A discrete node emits its state label.
+//!
+//! # The RON format
+//!
+//! ```ron
+//! GenerativeModel(
+//!     name: "tiny",
+//!     description: Some("optional free text"),
+//!     nodes: [
+//!         (name: "A", states: ["lo", "hi"], cpt: [[0.3, 0.7]]),
+//!         (
+//!             name: "X",
+//!             states: ["x1", "x2"],
+//!             parents: ["A"],
+//!             // one row per parent configuration, last parent varying fastest:
+//!             cpt: [
+//!                 [0.9, 0.1], // A=lo
+//!                 [0.2, 0.8], // A=hi
+//!             ],
+//!             continuous: Some((dim: 2, gaussians: [
+//!                 Full(mean: [0.0, 0.0], cov: [[1.0, 0.3], [0.3, 1.0]]),
+//!                 Diagonal(mean: [3.0, 1.0], var: [0.5, 0.5]),
+//!             ])),
+//!         ),
+//!     ],
+//! )
+//! ```
+//!
+//! Gaussians, one per state of the node, in state order:
+//! - `Full(mean, cov)`: covariance given in full (symmetric, positive definite);
+//! - `Diagonal(mean, var)`: independent coordinates with variances `var` (all > 0);
+//! - `LowRank(mean, loadings, noise)`: `Σ = W Wᵀ + noise² I` with `loadings` the `dim × k`
+//!   matrix `W` (one row per coordinate) and `noise > 0`; drawn as `mean + W z + noise ε`
+//!   with `z`, `ε` standard normal, so high dimensions cost `O(dim · k)` per draw.
+//!
+//! Unknown fields are errors; RON syntax errors carry line and column; model errors name
+//! the node and the offending row, state or entry.
+//!
+//! # Sampled table
+//!
+//! Columns follow the node order. A discrete node is one column of state labels named like
+//! the node. A continuous node of dimension `d ≥ 2` is the columns `stem.0 … stem.{d-1}`
+//! (which a mixed CSV reader joins back into one node `stem`); a 1-dimensional node is a
+//! single numeric column named `stem`. State labels of discrete nodes must not look like
+//! numbers (a reader would take the column as numeric).
+//!
+//! # Randomness
+//!
+//! The states are drawn exactly as [`crate::network::sample::sample`] draws them from the
+//! discrete skeleton ([`GenerativeModel::to_bayes_net`]) with the same seed, so the hidden
+//! states equal a plain forward sample of the skeleton. The Gaussian noise of node `v` comes
+//! from its own ChaCha8 stream (`rng_from_seed(seed)` with stream `1 + v`), so changing one
+//! node's Gaussians never changes another node's columns. Standard normals are drawn by the
+//! Box–Muller transform written out here (both values of each pair used), which keeps the
+//! output bit-for-bit stable independent of the version of any distribution crate.
+
+use std::collections::{HashMap, HashSet};
+use std::io::Write;
+use std::path::Path;
+
+use ndarray::Array2;
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::data::dataset::Dataset;
+use crate::error::Location;
+use crate::network::bayesnet::{BayesNet, Cpt, Variable, ROW_SUM_TOLERANCE};
+use crate::network::dag::Dag;
+use crate::network::sample::{rng_from_seed, sample_with};
+use crate::{Error, Result};
+
+/// A generative model as written in RON (unvalidated; see [`GenerativeModel`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, rename = "GenerativeModel")]
+pub struct ModelSpec {
+    /// Model name.
+    pub name: String,
+    /// Free text (provenance, purpose).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub description: Option<String>,
+    /// The nodes, in column order. Parents may be listed before or after their children.
+    pub nodes: Vec<NodeSpec>,
+}
+
+/// One node of a [`ModelSpec`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NodeSpec {
+    /// Node name (unique).
+    pub name: String,
+    /// State names (for a continuous node: its mixture components).
+    pub states: Vec<String>,
+    /// Parent names, in CPT order (the last parent varies fastest over the rows).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub parents: Vec<String>,
+    /// One row of state probabilities per parent configuration.
+    pub cpt: Vec<Vec<f64>>,
+    /// Present for a continuous node: its emission Gaussians.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub continuous: Option<ContinuousSpec>,
+}
+
+/// The emission of a continuous node: one Gaussian per state.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ContinuousSpec {
+    /// Dimension of the emitted vector.
+    pub dim: usize,
+    /// One Gaussian per state, in state order.
+    pub gaussians: Vec<GaussianSpec>,
+}
+
+/// A Gaussian in one of three parameterisations.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub enum GaussianSpec {
+    /// Mean and full covariance (rows of a symmetric positive-definite matrix).
+    Full {
+        /// Mean vector.
+        mean: Vec<f64>,
+        /// Covariance, `dim` rows of `dim` entries.
+        cov: Vec<Vec<f64>>,
+    },
+    /// Mean and per-coordinate variances (a diagonal covariance).
+    Diagonal {
+        /// Mean vector.
+        mean: Vec<f64>,
+        /// Variances, all positive.
+        var: Vec<f64>,
+    },
+    /// Mean and `Σ = W Wᵀ + noise² I`.
+    LowRank {
+        /// Mean vector.
+        mean: Vec<f64>,
+        /// `W`: `dim` rows of `k` entries.
+        loadings: Vec<Vec<f64>>,
+        /// Isotropic noise standard deviation (> 0).
+        noise: f64,
+    },
+}
+
+impl GaussianSpec {
+    /// The mean vector.
+    pub fn mean(&self) -> &[f64] {
+        match self {
+            GaussianSpec::Full { mean, .. }
+            | GaussianSpec::Diagonal { mean, .. }
+            | GaussianSpec::LowRank { mean, .. } => mean,
+        }
+    }
+
+    /// The covariance matrix (`dim × dim`), computed for the low-rank and diagonal forms.
+    pub fn covariance(&self) -> Array2<f64> {
+        let d = self.mean().len();
+        match self {
+            GaussianSpec::Full { cov, .. } => Array2::from_shape_fn((d, d), |(i, j)| cov[i][j]),
+            GaussianSpec::Diagonal { var, .. } => {
+                Array2::from_shape_fn((d, d), |(i, j)| if i == j { var[i] } else { 0.0 })
+            }
+            GaussianSpec::LowRank {
+                loadings, noise, ..
+            } => Array2::from_shape_fn((d, d), |(i, j)| {
+                let wij: f64 = loadings[i]
+                    .iter()
+                    .zip(&loadings[j])
+                    .map(|(a, b)| a * b)
+                    .sum();
+                wij + if i == j { noise * noise } else { 0.0 }
+            }),
+        }
+    }
+}
+
+/// A validated Gaussian, ready to sample.
+#[derive(Debug, Clone)]
+enum Sampler {
+    /// `mean + L z` with `L` lower triangular (row-major `d × d`).
+    Chol { mean: Vec<f64>, l: Vec<f64> },
+    /// `mean + sd ∘ z`.
+    Diag { mean: Vec<f64>, sd: Vec<f64> },
+    /// `mean + W z + noise ε` (`w` row-major `d × k`).
+    LowRank {
+        mean: Vec<f64>,
+        w: Vec<f64>,
+        k: usize,
+        noise: f64,
+    },
+}
+
+/// Standard normals by Box–Muller, using both values of each pair.
+struct Normals {
+    rng: ChaCha8Rng,
+    spare: Option<f64>,
+}
+
+impl Normals {
+    fn new(seed: u64, stream: u64) -> Self {
+        let mut rng = rng_from_seed(seed);
+        rng.set_stream(stream);
+        Normals { rng, spare: None }
+    }
+
+    #[inline]
+    fn next(&mut self) -> f64 {
+        if let Some(z) = self.spare.take() {
+            return z;
+        }
+        // u1 in (0, 1] so that ln(u1) is finite.
+        let u1: f64 = 1.0 - self.rng.random::<f64>();
+        let u2: f64 = self.rng.random::<f64>();
+        let r = (-2.0 * u1.ln()).sqrt();
+        let t = std::f64::consts::TAU * u2;
+        self.spare = Some(r * t.sin());
+        r * t.cos()
+    }
+}
+
+impl Sampler {
+    /// Draws one vector into `out` (length `d`), using `z` as scratch.
+    fn draw(&self, g: &mut Normals, z: &mut Vec<f64>, out: &mut [f64]) {
+        match self {
+            Sampler::Chol { mean, l } => {
+                let d = mean.len();
+                z.clear();
+                z.extend((0..d).map(|_| g.next()));
+                for i in 0..d {
+                    let row = &l[i * d..i * d + i + 1];
+                    out[i] = mean[i] + row.iter().zip(z.iter()).map(|(a, b)| a * b).sum::<f64>();
+                }
+            }
+            Sampler::Diag { mean, sd } => {
+                for i in 0..mean.len() {
+                    out[i] = mean[i] + sd[i] * g.next();
+                }
+            }
+            Sampler::LowRank { mean, w, k, noise } => {
+                let k = *k;
+                z.clear();
+                z.extend((0..k).map(|_| g.next()));
+                for i in 0..mean.len() {
+                    let row = &w[i * k..(i + 1) * k];
+                    let wz: f64 = row.iter().zip(z.iter()).map(|(a, b)| a * b).sum();
+                    out[i] = mean[i] + wz + noise * g.next();
+                }
+            }
+        }
+    }
+}
+
+/// Cholesky factor (row-major lower triangle) of a symmetric matrix, or the index of the
+/// first non-positive pivot.
+fn cholesky(a: &[Vec<f64>]) -> std::result::Result<Vec<f64>, usize> {
+    let d = a.len();
+    let scale = (0..d).map(|i| a[i][i].abs()).fold(0.0, f64::max);
+    let mut l = vec![0.0; d * d];
+    for i in 0..d {
+        for j in 0..=i {
+            let mut s = a[i][j];
+            for k in 0..j {
+                s -= l[i * d + k] * l[j * d + k];
+            }
+            if i == j {
+                if s.is_nan() || s <= 1e-12 * scale || !s.is_finite() {
+                    return Err(i);
+                }
+                l[i * d + i] = s.sqrt();
+            } else {
+                l[i * d + j] = s / l[j * d + j];
+            }
+        }
+    }
+    Ok(l)
+}
+
+/// A validated generative mixed model.
+#[derive(Debug, Clone)]
+pub struct GenerativeModel {
+    spec: ModelSpec,
+    net: BayesNet,
+    samplers: Vec<Option<Vec<Sampler>>>,
+}
+
+/// Whether a label would be read as a number by a CSV reader.
+fn looks_numeric(s: &str) -> bool {
+    s.trim().parse::<f64>().is_ok()
+}
+
+impl GenerativeModel {
+    /// Reads and validates a model file.
+    pub fn read(path: impl AsRef<Path>) -> Result<Self> {
+        let path = path.as_ref();
+        let text = crate::io_util::read_text(path)?;
+        Self::parse(&path.display().to_string(), &text)
+    }
+
+    /// Parses and validates RON text; `file` labels errors.
+    pub fn parse(file: &str, text: &str) -> Result<Self> {
+        let spec: ModelSpec = ron::Options::default().from_str(text).map_err(|e| {
+            Error::parse(
+                Location::new(file, e.span.start.line).column(e.span.start.col),
+                e.code.to_string(),
+            )
+        })?;
+        Self::from_spec(spec, file)
+    }
+
+    /// Validates a spec: names unique, parents known, acyclic, CPT shapes and row sums,
+    /// Gaussian dimensions, covariances symmetric positive definite, column names unique.
+    /// `file` labels errors.
+    pub fn from_spec(spec: ModelSpec, file: &str) -> Result<Self> {
+        let at = |node: &str| Location::new(file, 0).field(format!("node '{node}'"));
+        let err = |node: &str, msg: String| Error::parse(at(node), msg);
+        let n = spec.nodes.len();
+        if n == 0 {
+            return Err(Error::parse(
+                Location::new(file, 0).field("nodes"),
+                "the model has no nodes",
+            ));
+        }
+        let mut index: HashMap<&str, usize> = HashMap::new();
+        for (v, node) in spec.nodes.iter().enumerate() {
+            if node.name.trim().is_empty() {
+                return Err(err(&node.name, format!("node {v} has an empty name")));
+            }
+            if index.insert(node.name.as_str(), v).is_some() {
+                return Err(err(&node.name, "declared twice".into()));
+            }
+            if node.states.is_empty() {
+                return Err(err(&node.name, "has no states".into()));
+            }
+            let mut seen = HashSet::new();
+            for s in &node.states {
+                if !seen.insert(s.as_str()) {
+                    return Err(err(&node.name, format!("declares state '{s}' twice")));
+                }
+                if node.continuous.is_none() && looks_numeric(s) {
+                    return Err(err(
+                        &node.name,
+                        format!(
+                            "state label '{s}' looks like a number; a CSV reader would take \
+                             the column as numeric (use e.g. 's{s}')"
+                        ),
+                    ));
+                }
+            }
+        }
+        let names: Vec<String> = spec.nodes.iter().map(|s| s.name.clone()).collect();
+        // Parents and acyclicity.
+        let mut dag = Dag::new(n);
+        let mut parent_idx: Vec<Vec<usize>> = Vec::with_capacity(n);
+        for (v, node) in spec.nodes.iter().enumerate() {
+            let mut ps = Vec::with_capacity(node.parents.len());
+            for p in &node.parents {
+                let Some(&pi) = index.get(p.as_str()) else {
+                    return Err(Error::parse(
+                        at(&node.name),
+                        format!("unknown parent '{p}' (nodes are: {})", names.join(", ")),
+                    ));
+                };
+                if pi == v {
+                    return Err(err(&node.name, "lists itself as a parent".into()));
+                }
+                if ps.contains(&pi) {
+                    return Err(err(&node.name, format!("lists parent '{p}' twice")));
+                }
+                ps.push(pi);
+            }
+            parent_idx.push(ps);
+        }
+        for (v, ps) in parent_idx.iter().enumerate() {
+            for &p in ps {
+                dag.try_add_edge(p, v).map_err(|e| e.named(&names))?;
+            }
+        }
+        // CPTs.
+        let mut variables = Vec::with_capacity(n);
+        let mut cpts = Vec::with_capacity(n);
+        for (v, node) in spec.nodes.iter().enumerate() {
+            let r = node.states.len();
+            let q: usize = parent_idx[v]
+                .iter()
+                .map(|&p| spec.nodes[p].states.len())
+                .product();
+            if node.cpt.len() != q {
+                return Err(err(
+                    &node.name,
+                    format!(
+                        "cpt has {} rows, expected {q} (one per configuration of parents [{}], \
+                         last parent fastest)",
+                        node.cpt.len(),
+                        node.parents.join(", ")
+                    ),
+                ));
+            }
+            let mut values = Vec::with_capacity(q * r);
+            for (j, row) in node.cpt.iter().enumerate() {
+                let label = || config_label(&spec, &parent_idx[v], j);
+                if row.len() != r {
+                    return Err(err(
+                        &node.name,
+                        format!(
+                            "cpt row {j} ({}) has {} entries, expected {r} (one per state)",
+                            label(),
+                            row.len()
+                        ),
+                    ));
+                }
+                let sum: f64 = row.iter().sum();
+                let bad = row.iter().any(|p| !p.is_finite() || *p < 0.0 || *p > 1.0);
+                if bad || (sum - 1.0).abs() > ROW_SUM_TOLERANCE {
+                    return Err(err(
+                        &node.name,
+                        format!(
+                            "cpt row {j} ({}) must be probabilities summing to 1 (within {}), \
+                             got {:?} (sum {sum})",
+                            label(),
+                            ROW_SUM_TOLERANCE,
+                            row
+                        ),
+                    ));
+                }
+                values.extend_from_slice(row);
+            }
+            variables.push(Variable::new(node.name.clone(), node.states.clone()));
+            cpts.push(Cpt {
+                parents: parent_idx[v].clone(),
+                values,
+            });
+        }
+        // Gaussians.
+        let mut samplers = Vec::with_capacity(n);
+        for node in &spec.nodes {
+            let Some(c) = &node.continuous else {
+                samplers.push(None);
+                continue;
+            };
+            let d = c.dim;
+            if d == 0 {
+                return Err(err(&node.name, "continuous dim must be at least 1".into()));
+            }
+            if c.gaussians.len() != node.states.len() {
+                return Err(err(
+                    &node.name,
+                    format!(
+                        "has {} states but {} gaussians (one per state)",
+                        node.states.len(),
+                        c.gaussians.len()
+                    ),
+                ));
+            }
+            let mut ss = Vec::with_capacity(d);
+            for (s, g) in c.gaussians.iter().enumerate() {
+                let st = &node.states[s];
+                let gerr =
+                    |msg: String| err(&node.name, format!("gaussian of state '{st}': {msg}"));
+                let mean = g.mean();
+                if mean.len() != d {
+                    return Err(gerr(format!(
+                        "mean has {} entries, expected dim {d}",
+                        mean.len()
+                    )));
+                }
+                if mean.iter().any(|x| !x.is_finite()) {
+                    return Err(gerr("mean has a non-finite entry".into()));
+                }
+                let sampler = match g {
+                    GaussianSpec::Full { cov, .. } => {
+                        if cov.len() != d || cov.iter().any(|row| row.len() != d) {
+                            return Err(gerr(format!("cov must be {d} rows of {d} entries")));
+                        }
+                        for i in 0..d {
+                            for j in 0..i {
+                                let (a, b) = (cov[i][j], cov[j][i]);
+                                if !a.is_finite()
+                                    || (a - b).abs() > 1e-9 * (1.0 + a.abs().max(b.abs()))
+                                {
+                                    return Err(gerr(format!(
+                                        "cov is not symmetric: [{i}][{j}] = {a} but [{j}][{i}] = {b}"
+                                    )));
+                                }
+                            }
+                        }
+                        let l = cholesky(cov).map_err(|i| {
+                            gerr(format!(
+                                "cov is not positive definite (Cholesky fails at pivot {i})"
+                            ))
+                        })?;
+                        Sampler::Chol {
+                            mean: mean.to_vec(),
+                            l,
+                        }
+                    }
+                    GaussianSpec::Diagonal { var, .. } => {
+                        if var.len() != d {
+                            return Err(gerr(format!(
+                                "var has {} entries, expected dim {d}",
+                                var.len()
+                            )));
+                        }
+                        if let Some(i) = var.iter().position(|x| !(*x > 0.0 && x.is_finite())) {
+                            return Err(gerr(format!(
+                                "var[{i}] = {} must be positive (covariance positive definite)",
+                                var[i]
+                            )));
+                        }
+                        Sampler::Diag {
+                            mean: mean.to_vec(),
+                            sd: var.iter().map(|x| x.sqrt()).collect(),
+                        }
+                    }
+                    GaussianSpec::LowRank {
+                        loadings, noise, ..
+                    } => {
+                        if loadings.len() != d {
+                            return Err(gerr(format!(
+                                "loadings has {} rows, expected dim {d}",
+                                loadings.len()
+                            )));
+                        }
+                        let k = loadings[0].len();
+                        if let Some(i) = loadings.iter().position(|row| row.len() != k) {
+                            return Err(gerr(format!(
+                                "loadings row {i} has {} entries, row 0 has {k}",
+                                loadings[i].len()
+                            )));
+                        }
+                        if loadings.iter().flatten().any(|x| !x.is_finite()) {
+                            return Err(gerr("loadings has a non-finite entry".into()));
+                        }
+                        if !(*noise > 0.0 && noise.is_finite()) {
+                            return Err(gerr(format!(
+                                "noise = {noise} must be positive (covariance positive definite)"
+                            )));
+                        }
+                        Sampler::LowRank {
+                            mean: mean.to_vec(),
+                            w: loadings.iter().flatten().copied().collect(),
+                            k,
+                            noise: *noise,
+                        }
+                    }
+                };
+                ss.push(sampler);
+            }
+            samplers.push(Some(ss));
+        }
+        let net = BayesNet::new(spec.name.clone(), variables, cpts)?;
+        let model = GenerativeModel {
+            spec,
+            net,
+            samplers,
+        };
+        let mut cols = HashSet::new();
+        for c in model.columns() {
+            if !cols.insert(c.clone()) {
+                return Err(Error::parse(
+                    Location::new(file, 0).field(format!("column '{c}'")),
+                    "two nodes produce the same CSV column name",
+                ));
+            }
+        }
+        Ok(model)
+    }
+
+    /// The spec as loaded.
+    pub fn spec(&self) -> &ModelSpec {
+        &self.spec
+    }
+
+    /// Model name.
+    pub fn name(&self) -> &str {
+        &self.spec.name
+    }
+
+    /// Number of nodes.
+    pub fn n(&self) -> usize {
+        self.spec.nodes.len()
+    }
+
+    /// Node names in order.
+    pub fn names(&self) -> Vec<String> {
+        self.net.names()
+    }
+
+    /// Index of a node by name, or an `Unknown` error.
+    pub fn require(&self, name: &str) -> Result<usize> {
+        self.net.index_of(name).ok_or_else(|| Error::Unknown {
+            kind: "node",
+            name: name.to_string(),
+            hint: Some(format!("nodes are: {}", self.names().join(", "))),
+        })
+    }
+
+    /// Whether node `v` is continuous (its state hidden in samples).
+    pub fn is_continuous(&self, v: usize) -> bool {
+        self.spec.nodes[v].continuous.is_some()
+    }
+
+    /// Dimension of node `v`'s emission (0 for a discrete node).
+    pub fn dim(&self, v: usize) -> usize {
+        self.spec.nodes[v].continuous.as_ref().map_or(0, |c| c.dim)
+    }
+
+    /// The Gaussian of state `state` of continuous node `v`.
+    pub fn gaussian(&self, v: usize, state: usize) -> Option<&GaussianSpec> {
+        self.spec.nodes[v]
+            .continuous
+            .as_ref()
+            .map(|c| &c.gaussians[state])
+    }
+
+    /// The CSV column names of node `v` (see the module docs).
+    pub fn node_columns(&self, v: usize) -> Vec<String> {
+        let name = &self.spec.nodes[v].name;
+        match self.dim(v) {
+            0 | 1 => vec![name.clone()],
+            d => (0..d).map(|k| format!("{name}.{k}")).collect(),
+        }
+    }
+
+    /// All CSV column names in order.
+    pub fn columns(&self) -> Vec<String> {
+        (0..self.n()).flat_map(|v| self.node_columns(v)).collect()
+    }
+
+    /// The discrete skeleton (every node with its states, hidden ones included).
+    pub fn bayes_net(&self) -> &BayesNet {
+        &self.net
+    }
+
+    /// A copy of the discrete skeleton, e.g. for evaluating learned structures.
+    pub fn to_bayes_net(&self) -> BayesNet {
+        self.net.clone()
+    }
+
+    /// The true structure.
+    pub fn true_dag(&self) -> Dag {
+        self.net.dag.clone()
+    }
+
+    /// Draws `rows` samples (the observed table; continuous nodes' states hidden).
+    pub fn sample(&self, rows: usize, seed: u64) -> Result<MixedSample> {
+        Ok(self.sample_with_states(rows, seed)?.0)
+    }
+
+    /// Draws `rows` samples and also returns every node's state (hidden ones included) as a
+    /// discrete data set over all nodes in model order. The states equal
+    /// `network::sample::sample(&self.to_bayes_net(), rows, seed)`.
+    pub fn sample_with_states(&self, rows: usize, seed: u64) -> Result<(MixedSample, Dataset)> {
+        let states = sample_with(&self.net, rows, &mut rng_from_seed(seed))?;
+        let mut blocks = Vec::with_capacity(self.n());
+        for (v, node) in self.spec.nodes.iter().enumerate() {
+            let codes: Vec<usize> = (0..rows).map(|r| states.codes(v).get(r)).collect();
+            match &self.samplers[v] {
+                None => blocks.push(SampleBlock::Discrete {
+                    name: node.name.clone(),
+                    states: node.states.clone(),
+                    codes,
+                }),
+                Some(ss) => {
+                    let d = self.dim(v);
+                    let mut g = Normals::new(seed, 1 + v as u64);
+                    let mut values = Array2::<f64>::zeros((rows, d));
+                    let mut z = Vec::new();
+                    for (r, mut row) in values.rows_mut().into_iter().enumerate() {
+                        let out = row
+                            .as_slice_mut()
+                            .expect("rows of a standard-layout array are contiguous");
+                        ss[codes[r]].draw(&mut g, &mut z, out);
+                    }
+                    blocks.push(SampleBlock::Continuous {
+                        name: node.name.clone(),
+                        values,
+                    });
+                }
+            }
+        }
+        Ok((MixedSample { rows, blocks }, states))
+    }
+
+    /// Writes the model as readable RON (one CPT row per line, each Gaussian row per line);
+    /// parsing the result gives the same spec.
+    pub fn to_ron(&self) -> String {
+        spec_to_ron(&self.spec)
+    }
+}
+
+/// `A=a, B=b` for configuration `j` of parents `ps` (last fastest).
+fn config_label(spec: &ModelSpec, ps: &[usize], mut j: usize) -> String {
+    let mut parts = vec![String::new(); ps.len()];
+    for (k, &p) in ps.iter().enumerate().rev() {
+        let r = spec.nodes[p].states.len();
+        parts[k] = format!("{}={}", spec.nodes[p].name, spec.nodes[p].states[j % r]);
+        j /= r;
+    }
+    if parts.is_empty() {
+        "no parents".into()
+    } else {
+        parts.join(", ")
+    }
+}
+
+fn ron_str(s: &str) -> String {
+    ron::to_string(s).unwrap_or_else(|_| format!("{s:?}"))
+}
+
+fn ron_f64(x: f64) -> String {
+    let s = format!("{x:?}");
+    if x.is_finite() {
+        s
+    } else if x.is_nan() {
+        "NaN".into()
+    } else if x > 0.0 {
+        "inf".into()
+    } else {
+        "-inf".into()
+    }
+}
+
+fn ron_vec(xs: &[f64]) -> String {
+    let parts: Vec<String> = xs.iter().map(|&x| ron_f64(x)).collect();
+    format!("[{}]", parts.join(", "))
+}
+
+fn ron_strs(xs: &[String]) -> String {
+    let parts: Vec<String> = xs.iter().map(|x| ron_str(x)).collect();
+    format!("[{}]", parts.join(", "))
+}
+
+fn ron_rows(out: &mut String, key: &str, rows: &[Vec<f64>], indent: &str) {
+    out.push_str(&format!("{indent}{key}: [\n"));
+    for row in rows {
+        out.push_str(&format!("{indent}    {},\n", ron_vec(row)));
+    }
+    out.push_str(&format!("{indent}],\n"));
+}
+
+/// Readable RON for a spec (see [`GenerativeModel::to_ron`]).
+pub fn spec_to_ron(spec: &ModelSpec) -> String {
+    let mut o = String::from("GenerativeModel(\n");
+    o.push_str(&format!("    name: {},\n", ron_str(&spec.name)));
+    if let Some(d) = &spec.description {
+        o.push_str(&format!("    description: Some({}),\n", ron_str(d)));
+    }
+    o.push_str("    nodes: [\n");
+    for node in &spec.nodes {
+        o.push_str("        (\n");
+        o.push_str(&format!("            name: {},\n", ron_str(&node.name)));
+        o.push_str(&format!(
+            "            states: {},\n",
+            ron_strs(&node.states)
+        ));
+        if !node.parents.is_empty() {
+            o.push_str(&format!(
+                "            parents: {},\n",
+                ron_strs(&node.parents)
+            ));
+        }
+        ron_rows(&mut o, "cpt", &node.cpt, "            ");
+        if let Some(c) = &node.continuous {
+            o.push_str(&format!(
+                "            continuous: Some((dim: {}, gaussians: [\n",
+                c.dim
+            ));
+            let ind = "                    ";
+            for g in &c.gaussians {
+                match g {
+                    GaussianSpec::Full { mean, cov } => {
+                        o.push_str("                Full(\n");
+                        o.push_str(&format!("{ind}mean: {},\n", ron_vec(mean)));
+                        ron_rows(&mut o, "cov", cov, ind);
+                    }
+                    GaussianSpec::Diagonal { mean, var } => {
+                        o.push_str("                Diagonal(\n");
+                        o.push_str(&format!("{ind}mean: {},\n", ron_vec(mean)));
+                        o.push_str(&format!("{ind}var: {},\n", ron_vec(var)));
+                    }
+                    GaussianSpec::LowRank {
+                        mean,
+                        loadings,
+                        noise,
+                    } => {
+                        o.push_str("                LowRank(\n");
+                        o.push_str(&format!("{ind}mean: {},\n", ron_vec(mean)));
+                        ron_rows(&mut o, "loadings", loadings, ind);
+                        o.push_str(&format!("{ind}noise: {},\n", ron_f64(*noise)));
+                    }
+                }
+                o.push_str("                ),\n");
+            }
+            o.push_str("            ])),\n");
+        }
+        o.push_str("        ),\n");
+    }
+    o.push_str("    ],\n)\n");
+    o
+}
+
+/// One node of a sampled table.
+#[derive(Debug, Clone, PartialEq)]
+pub enum SampleBlock {
+    /// An observed discrete node: its states and one state index per row.
+    Discrete {
+        /// Node name (the column name).
+        name: String,
+        /// State labels.
+        states: Vec<String>,
+        /// State index per row.
+        codes: Vec<usize>,
+    },
+    /// A continuous node: `rows × dim` values.
+    Continuous {
+        /// Node name (the column stem).
+        name: String,
+        /// The emitted vectors, one row per sample.
+        values: Array2<f64>,
+    },
+}
+
+impl SampleBlock {
+    /// The node name.
+    pub fn name(&self) -> &str {
+        match self {
+            SampleBlock::Discrete { name, .. } | SampleBlock::Continuous { name, .. } => name,
+        }
+    }
+
+    /// Column names of this block (`stem.k` for `dim ≥ 2`, else the name).
+    pub fn columns(&self) -> Vec<String> {
+        match self {
+            SampleBlock::Continuous { name, values } if values.ncols() != 1 => {
+                (0..values.ncols()).map(|k| format!("{name}.{k}")).collect()
+            }
+            _ => vec![self.name().to_string()],
+        }
+    }
+}
+
+/// A sampled table: one block per model node, in model order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MixedSample {
+    rows: usize,
+    blocks: Vec<SampleBlock>,
+}
+
+/// Default significant digits of numeric CSV cells.
+pub const DEFAULT_DIGITS: usize = 6;
+
+/// Formats `x` with `digits` significant digits (1..=17), like C's `%g`: fixed notation for
+/// exponents in `-5..digits`, scientific otherwise, trailing zeros removed.
+pub fn format_significant(x: f64, digits: usize) -> String {
+    let digits = digits.clamp(1, 17);
+    if x == 0.0 {
+        return "0".into();
+    }
+    if !x.is_finite() {
+        return format!("{x}");
+    }
+    let sci = format!("{:.*e}", digits - 1, x);
+    let (mant, exp) = sci.split_once('e').unwrap_or((&sci, "0"));
+    let exp: i32 = exp.parse().unwrap_or(0);
+    let trim = |s: &str| -> String {
+        if s.contains('.') {
+            s.trim_end_matches('0').trim_end_matches('.').to_string()
+        } else {
+            s.to_string()
+        }
+    };
+    if exp < -5 || exp >= digits as i32 {
+        format!("{}e{exp}", trim(mant))
+    } else {
+        let decimals = (digits as i32 - 1 - exp).max(0) as usize;
+        trim(&format!("{x:.decimals$}"))
+    }
+}
+
+fn quote(s: &str) -> String {
+    if s.contains([',', '"', '\n', '\r']) || s.trim() != s {
+        format!("\"{}\"", s.replace('"', "\"\""))
+    } else {
+        s.to_string()
+    }
+}
+
+impl MixedSample {
+    /// Number of rows.
+    pub fn rows(&self) -> usize {
+        self.rows
+    }
+
+    /// The blocks, in model order.
+    pub fn blocks(&self) -> &[SampleBlock] {
+        &self.blocks
+    }
+
+    /// A block by node name.
+    pub fn block(&self, name: &str) -> Option<&SampleBlock> {
+        self.blocks.iter().find(|b| b.name() == name)
+    }
+
+    /// The values of a continuous node by name.
+    pub fn values(&self, name: &str) -> Option<&Array2<f64>> {
+        match self.block(name) {
+            Some(SampleBlock::Continuous { values, .. }) => Some(values),
+            _ => None,
+        }
+    }
+
+    /// All column names in order (the CSV header).
+    pub fn header(&self) -> Vec<String> {
+        self.blocks.iter().flat_map(SampleBlock::columns).collect()
+    }
+
+    /// The observed discrete nodes as a data set (continuous nodes left out).
+    pub fn discrete(&self) -> Result<Dataset> {
+        let mut names = Vec::new();
+        let mut states = Vec::new();
+        let mut codes = Vec::new();
+        for b in &self.blocks {
+            if let SampleBlock::Discrete {
+                name,
+                states: s,
+                codes: c,
+            } = b
+            {
+                names.push(name.clone());
+                states.push(s.clone());
+                codes.push(c.clone());
+            }
+        }
+        Dataset::new(names, states, codes)
+    }
+
+    /// Writes the table as CSV, numbers with `digits` significant digits
+    /// ([`format_significant`]).
+    pub fn write_csv(&self, out: impl Write, digits: usize) -> Result<()> {
+        let io = |e: std::io::Error| Error::io("<output>", e);
+        let mut w = std::io::BufWriter::with_capacity(1 << 16, out);
+        let header: Vec<String> = self.header().iter().map(|s| quote(s)).collect();
+        writeln!(w, "{}", header.join(",")).map_err(io)?;
+        let labels: Vec<Vec<String>> = self
+            .blocks
+            .iter()
+            .map(|b| match b {
+                SampleBlock::Discrete { states, .. } => states.iter().map(|s| quote(s)).collect(),
+                SampleBlock::Continuous { .. } => Vec::new(),
+            })
+            .collect();
+        let mut line = String::new();
+        for r in 0..self.rows {
+            line.clear();
+            let mut first = true;
+            for (b, lab) in self.blocks.iter().zip(&labels) {
+                match b {
+                    SampleBlock::Discrete { codes, .. } => {
+                        if !first {
+                            line.push(',');
+                        }
+                        first = false;
+                        line.push_str(&lab[codes[r]]);
+                    }
+                    SampleBlock::Continuous { values, .. } => {
+                        for &x in values.row(r) {
+                            if !first {
+                                line.push(',');
+                            }
+                            first = false;
+                            line.push_str(&format_significant(x, digits));
+                        }
+                    }
+                }
+            }
+            line.push('\n');
+            w.write_all(line.as_bytes()).map_err(io)?;
+        }
+        w.flush().map_err(io)?;
+        Ok(())
+    }
+
+    /// Writes the CSV to `path` atomically.
+    pub fn write_csv_file(&self, path: impl AsRef<Path>, digits: usize) -> Result<()> {
+        crate::io_util::write_atomic(path.as_ref(), |f| self.write_csv(f, digits))
+    }
+
+    /// The CSV as a string.
+    pub fn to_csv_string(&self, digits: usize) -> Result<String> {
+        let mut buf = Vec::new();
+        self.write_csv(&mut buf, digits)?;
+        String::from_utf8(buf).map_err(|e| Error::invalid(e.to_string()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn significant_digits_like_printf_g() {
+        assert_eq!(format_significant(0.0, 6), "0");
+        assert_eq!(format_significant(1.0, 6), "1");
+        assert_eq!(format_significant(-1.234_567_89, 6), "-1.23457");
+        assert_eq!(format_significant(123_456.7, 6), "123457");
+        assert_eq!(format_significant(1_234_567.0, 6), "1.23457e6");
+        assert_eq!(format_significant(0.000_123_456_7, 4), "0.0001235");
+        assert_eq!(format_significant(1.5e-9, 4), "1.5e-9");
+        assert_eq!(format_significant(9.999_96, 5), "10");
+        assert_eq!(format_significant(0.1, 6), "0.1");
+        for &x in &[3.25159, -2.5e-7, 7.0e12, 0.012345] {
+            let y: f64 = format_significant(x, 6).parse().unwrap();
+            assert!((x - y).abs() <= 5e-6 * x.abs(), "{x} {y}");
+        }
+    }
+
+    #[test]
+    fn cholesky_of_known_matrix() {
+        // [[4, 2], [2, 3]] = L Lᵀ with L = [[2, 0], [1, √2]].
+        let l = cholesky(&[vec![4.0, 2.0], vec![2.0, 3.0]]).unwrap();
+        assert_eq!(l[0], 2.0);
+        assert_eq!(l[2], 1.0);
+        assert!((l[3] - 2f64.sqrt()).abs() < 1e-15);
+        assert_eq!(cholesky(&[vec![1.0, 2.0], vec![2.0, 1.0]]), Err(1));
+    }
+
+    #[test]
+    fn normals_have_unit_moments() {
+        let mut g = Normals::new(5, 1);
+        let n = 200_000;
+        let xs: Vec<f64> = (0..n).map(|_| g.next()).collect();
+        let m = xs.iter().sum::<f64>() / n as f64;
+        let v = xs.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / n as f64;
+        let k4 = xs.iter().map(|x| (x - m).powi(4)).sum::<f64>() / n as f64;
+        assert!(m.abs() < 4.0 / (n as f64).sqrt(), "{m}");
+        assert!((v - 1.0).abs() < 4.0 * (2.0 / n as f64).sqrt(), "{v}");
+        assert!((k4 - 3.0).abs() < 0.1, "{k4}");
+    }
+}

@@ -375,7 +375,12 @@ impl GenerativeModel {
         }
         for (v, ps) in parent_idx.iter().enumerate() {
             for &p in ps {
-                dag.try_add_edge(p, v).map_err(|e| e.named(&names))?;
+                dag.try_add_edge(p, v).map_err(|e| {
+                    Error::parse(
+                        at(&names[v]),
+                        format!("parent '{}': {}", names[p], e.named(&names)),
+                    )
+                })?;
             }
         }
         // CPTs.

@@ -6,6 +6,7 @@ mod common;
 mod compare_cpdag;
 mod continuous;
 mod exact_order;
+mod generative;
 mod inference;
 mod learners;
 mod pc;

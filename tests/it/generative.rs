@@ -39,7 +39,7 @@ GenerativeModel(
         (name: "Z", states: ["z0"], parents: [],  cpt: [[1.0]],
          continuous: Some((dim: 4, gaussians: [
             LowRank(mean: [1.0, 2.0, 3.0, 4.0],
-                    loadings: [[1.0, 0.0], [0.5, 0.5], [0.0, 1.0], [-1.0, 0.3]], noise: 0.2),
+                    loadings: [[1.0, 0.0], [0.5, 0.5], [0.0, 1.0], [-1.0, 0.3]], noise: 0.7),
          ]))),
         (name: "S", states: ["s0", "s1", "s2"], parents: ["A", "Y"],
          cpt: [[0.2, 0.3, 0.5], [0.6, 0.3, 0.1], [0.1, 0.1, 0.8], [0.3, 0.4, 0.3]]),
@@ -169,7 +169,7 @@ fn gaussian_moments_given_the_state_match() {
     // The low-rank form's covariance is W Wᵀ + σ² I: entry [1][3] = 0.5·(−1) + 0.5·0.3.
     let z = m.gaussian(m.require("Z").unwrap(), 0).unwrap();
     assert!((z.covariance()[[1, 3]] - (-0.35)).abs() < 1e-12);
-    assert!((z.covariance()[[0, 0]] - 1.04).abs() < 1e-12);
+    assert!((z.covariance()[[0, 0]] - 1.49).abs() < 1e-12);
 }
 
 #[test]

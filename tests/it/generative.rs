@@ -473,28 +473,26 @@ fn committed_grasp_csv_is_the_documented_sample() {
 }
 
 #[test]
-fn expert_network_names_grasp_nodes() {
-    let text = std::fs::read_to_string(root().join("data/grasp/expert.dot")).unwrap();
+fn expert_network_is_a_dag_over_grasp_nodes() {
+    let (names, dag) =
+        bnlab::network::dot::read_structure(root().join("data/grasp/expert.dot")).unwrap();
     let m = model("grasp");
-    let mut nodes = BTreeSet::new();
-    for line in text.lines().filter(|l| l.contains("->")) {
-        for part in line.split("->") {
-            let name = part.trim().trim_end_matches(';').trim().trim_matches('"');
-            m.require(name).unwrap();
-            nodes.insert(name.to_string());
-        }
+    for n in &names {
+        m.require(n).unwrap();
     }
-    let want: BTreeSet<String> = [
+    let got: BTreeSet<&str> = names.iter().map(String::as_str).collect();
+    let want: BTreeSet<&str> = [
         "task", "fvol", "qeps", "size", "conv", "upos", "egpc", "dir",
     ]
-    .iter()
-    .map(|s| s.to_string())
+    .into_iter()
     .collect();
-    assert_eq!(nodes, want);
+    assert_eq!(got, want);
+    assert_eq!(dag.edge_count(), 9);
+    let id = |s: &str| names.iter().position(|n| n == s).unwrap();
+    assert!(dag.has_edge(id("task"), id("fvol")) && dag.has_edge(id("egpc"), id("qeps")));
 }
 
 #[test]
-#[ignore = "needs the BIF reader (network::bif), which lands in main; run with --ignored after merging"]
 fn car_network_parses_with_the_documented_structure() {
     let net = bnlab::network::bif::read_bif(root().join("data/car/car.bif")).unwrap();
     let names = [

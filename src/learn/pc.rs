@@ -15,7 +15,9 @@
 //! adjustment of bnlearn's `mi-adf` / `x2-adf` tests: the sum over observed strata `z` of
 //! (number of `x` states seen in `z` − 1) × (number of `y` states seen in `z` − 1), instead
 //! of (r_x − 1)(r_y − 1) q_S; with 0 degrees of freedom the statistic is 0 and p = 1. The
-//! p-value is the chi-square upper tail (statrs).
+//! p-value is the chi-square upper tail (statrs). By default
+//! ([`PcParams::inconclusive_zero_df`]) a test with 0 degrees of freedom does not remove an
+//! edge: it happens when `S` determines `x` or `y`, and says nothing about independence.
 //!
 //! **Orientation.** Required arcs first, then for each forbidden arc `a -> b` whose pair is
 //! adjacent the arc `b -> a` (background knowledge; one that would close a directed cycle
@@ -56,6 +58,29 @@ pub struct PcParams {
     pub alpha: f64,
     /// Largest conditioning set tried (`None`: until no edge has enough neighbours).
     pub max_cond: Option<usize>,
+    /// Treat a test with zero adjusted degrees of freedom (every stratum of `S` leaves `x`
+    /// or `y` constant, as when `S` determines one of them) as inconclusive: it never
+    /// removes an edge. Without this, deterministic nodes (ASIA's `either`) lose their
+    /// children to their parents.
+    pub inconclusive_zero_df: bool,
+    /// How unshielded triples are classified as colliders.
+    pub colliders: Colliders,
+}
+
+/// How PC decides whether an unshielded triple `x - z - y` is a collider `x -> z <- y`.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Colliders {
+    /// Classic PC: a collider iff `z` is not in the separating set found for `x, y`.
+    Sepset,
+    /// Majority rule (Colombo & Maathuis 2014): test `x ⊥ y | S` for every `S` inside the
+    /// final `adj(x) \ {y}` or `adj(y) \ {x}` (up to `max_cond`); a collider iff fewer than
+    /// half of the separating sets found contain `z`, ambiguous (left unoriented) at exactly
+    /// half. Order independent and robust to a single weak test.
+    #[default]
+    Majority,
+    /// Conservative rule (Ramsey et al. 2006): as [`Colliders::Majority`], but a collider
+    /// only if no separating set contains `z`, a non-collider only if all do, else ambiguous.
+    Conservative,
 }
 
 impl Default for PcParams {
@@ -63,6 +88,8 @@ impl Default for PcParams {
         PcParams {
             alpha: 0.05,
             max_cond: None,
+            inconclusive_zero_df: true,
+            colliders: Colliders::Majority,
         }
     }
 }
@@ -187,8 +214,8 @@ impl<'a> Tester<'a> {
             .clone()
     }
 
-    /// p-value of `x ⊥ y | s` with `s` sorted.
-    fn p(&self, x: usize, y: usize, s: &[usize]) -> f64 {
+    /// p-value of `x ⊥ y | s` with `s` sorted, and the degrees of freedom.
+    fn p(&self, x: usize, y: usize, s: &[usize]) -> (f64, f64) {
         let mut ys = Vec::with_capacity(s.len() + 1);
         ys.push(y);
         ys.extend_from_slice(s);
@@ -196,7 +223,7 @@ impl<'a> Tester<'a> {
         let (mx, my) = (self.marginal(x, s), self.marginal(y, s));
         let q_s: f64 = s.iter().map(|&v| self.data.cardinality(v) as f64).product();
         let (g2, df) = g2_from(&joint, &mx, &my, q_s);
-        p_value(g2, df)
+        (p_value(g2, df), df)
     }
 }
 
@@ -240,6 +267,8 @@ pub struct PcOutput {
     pub levels: usize,
     /// V-structure candidates skipped because they conflicted with earlier orientations.
     pub conflicts: usize,
+    /// Unshielded triples left unoriented as ambiguous (majority / conservative rules).
+    pub ambiguous: usize,
 }
 
 /// The skeleton phase and orientation of PC-stable on `data` (see the module docs).
@@ -288,7 +317,7 @@ pub fn pc(
         }
         let results: Vec<(Option<SepSet>, usize)> = edges
             .par_iter()
-            .map(|&(a, b)| test_edge(&tester, &frozen, a, b, level, p.alpha))
+            .map(|&(a, b)| test_edge(&tester, &frozen, a, b, level, p))
             .collect();
         for (&(a, b), (sep, t)) in edges.iter().zip(results) {
             tests += t;
@@ -321,7 +350,9 @@ pub fn pc(
             }
         }
     }
-    let conflicts = orient_v_structures(&mut pdag, &sepsets, constraints);
+    let (cands, more_tests, ambiguous) = collider_candidates(&pdag, &sepsets, &tester, p);
+    tests += more_tests;
+    let conflicts = orient_v_structures(&mut pdag, cands, constraints);
     meek(&mut pdag);
     Ok(PcOutput {
         pdag,
@@ -329,6 +360,7 @@ pub fn pc(
         tests,
         levels: level.saturating_sub(1),
         conflicts,
+        ambiguous,
     })
 }
 
@@ -340,7 +372,7 @@ fn test_edge(
     a: usize,
     b: usize,
     level: usize,
-    alpha: f64,
+    p: &PcParams,
 ) -> (Option<SepSet>, usize) {
     let mut tests = 0;
     let side_a: Vec<usize> = frozen[a].iter().copied().filter(|&v| v != b).collect();
@@ -356,8 +388,8 @@ fn test_edge(
             let seen = other.is_some_and(|o| s.iter().all(|v| o.contains(v)));
             if !seen {
                 tests += 1;
-                let pv = tester.p(x, y, &s);
-                if pv >= alpha {
+                let (pv, df) = tester.p(x, y, &s);
+                if pv >= p.alpha && !(p.inconclusive_zero_df && df == 0.0) {
                     return (
                         Some(SepSet {
                             set: s,
@@ -375,31 +407,119 @@ fn test_edge(
     (None, tests)
 }
 
-/// Orients the v-structures, strongest separating test first; returns the number skipped.
-fn orient_v_structures(
-    pdag: &mut Pdag,
+/// All `k`-subsets of `items` (lexicographic), for every `k` in `0..=max`.
+fn subsets_up_to(items: &[usize], max: usize) -> Vec<Vec<usize>> {
+    let mut out = Vec::new();
+    for k in 0..=max.min(items.len()) {
+        let mut idx: Vec<usize> = (0..k).collect();
+        loop {
+            out.push(idx.iter().map(|&i| items[i]).collect());
+            if k == 0 || !next_combination(&mut idx, items.len()) {
+                break;
+            }
+        }
+    }
+    out
+}
+
+/// A collider candidate `(priority, x, z, y)`: orient `x -> z <- y`.
+type Candidate = (f64, usize, usize, usize);
+
+/// The collider candidates `(priority, x, z, y)` under the parameters' rule, the number of
+/// extra tests run and the number of ambiguous triples.
+fn collider_candidates(
+    pdag: &Pdag,
     sepsets: &BTreeMap<(usize, usize), SepSet>,
-    constraints: &Constraints,
-) -> usize {
+    tester: &Tester,
+    p: &PcParams,
+) -> (Vec<Candidate>, usize, usize) {
     let n = pdag.n();
-    let mut cands: Vec<(f64, usize, usize, usize)> = Vec::new();
-    for z in 0..n {
-        let adj = pdag.adjacents(z);
-        for (i, &x) in adj.iter().enumerate() {
-            for &y in &adj[i + 1..] {
-                if pdag.adjacent(x, y) {
-                    continue;
-                }
-                // No separating set: the pair was removed by background knowledge.
-                let Some(sep) = sepsets.get(&(x, y)) else {
-                    continue;
-                };
+    let adj: Vec<Vec<usize>> = (0..n).map(|v| pdag.adjacents(v)).collect();
+    // Unshielded pairs with their common neighbours. Pairs without a separating set were
+    // removed by background knowledge and say nothing.
+    let mut pairs: Vec<((usize, usize), Vec<usize>, &SepSet)> = Vec::new();
+    for (&(x, y), sep) in sepsets {
+        let common: Vec<usize> = adj[x]
+            .iter()
+            .copied()
+            .filter(|z| adj[y].binary_search(z).is_ok())
+            .collect();
+        if !common.is_empty() && !pdag.adjacent(x, y) {
+            pairs.push(((x, y), common, sep));
+        }
+    }
+    let mut cands = Vec::new();
+    if p.colliders == Colliders::Sepset {
+        for ((x, y), common, sep) in pairs {
+            for z in common {
                 if !sep.set.contains(&z) {
                     cands.push((sep.p_value, x, z, y));
                 }
             }
         }
+        return (cands, 0, 0);
     }
+    let max = p.max_cond.unwrap_or(usize::MAX);
+    let found: Vec<(Vec<Vec<usize>>, usize)> = pairs
+        .par_iter()
+        .map(|&((x, y), _, _)| {
+            let side = |a: usize, b: usize| -> Vec<usize> {
+                adj[a].iter().copied().filter(|&v| v != b).collect()
+            };
+            let mut sets = subsets_up_to(&side(x, y), max);
+            sets.extend(subsets_up_to(&side(y, x), max));
+            sets.sort();
+            sets.dedup();
+            let tests = sets.len();
+            let indep = sets
+                .into_iter()
+                .filter(|s| {
+                    let (pv, df) = tester.p(x, y, s);
+                    pv >= p.alpha && !(p.inconclusive_zero_df && df == 0.0)
+                })
+                .collect();
+            (indep, tests)
+        })
+        .collect();
+    let mut tests = 0;
+    let mut ambiguous = 0;
+    for (((x, y), common, sep), (indep, t)) in pairs.into_iter().zip(found) {
+        tests += t;
+        for z in common {
+            let with = indep.iter().filter(|s| s.contains(&z)).count();
+            let total = indep.len();
+            let collider = if total == 0 {
+                // No set separates them now: fall back on the skeleton's separating set.
+                Some(!sep.set.contains(&z))
+            } else if p.colliders == Colliders::Majority {
+                match (2 * with).cmp(&total) {
+                    std::cmp::Ordering::Less => Some(true),
+                    std::cmp::Ordering::Greater => Some(false),
+                    std::cmp::Ordering::Equal => None,
+                }
+            } else if with == 0 {
+                Some(true)
+            } else if with == total {
+                Some(false)
+            } else {
+                None
+            };
+            match collider {
+                Some(true) => cands.push((sep.p_value, x, z, y)),
+                Some(false) => {}
+                None => ambiguous += 1,
+            }
+        }
+    }
+    (cands, tests, ambiguous)
+}
+
+/// Orients the v-structures, strongest separating test first; returns the number skipped.
+fn orient_v_structures(
+    pdag: &mut Pdag,
+    mut cands: Vec<Candidate>,
+    constraints: &Constraints,
+) -> usize {
     cands.sort_by(|a, b| {
         b.0.total_cmp(&a.0)
             .then((a.1, a.2, a.3).cmp(&(b.1, b.2, b.3)))

@@ -186,10 +186,14 @@ pub fn g2_test(data: &Dataset, x: usize, y: usize, s: &[usize]) -> CiTest {
 /// Cached marginal tables keyed by (variable, sorted conditioning set).
 type MarginalCache = Mutex<HashMap<(usize, Vec<usize>), Arc<Marginal>>>;
 
+/// Cached (p-value, df) keyed by (smaller node, larger node, sorted conditioning set).
+type PValueCache = Mutex<HashMap<(usize, usize, Vec<usize>), (f64, f64)>>;
+
 /// A G² tester that caches the marginal tables `v | S` (shared by many tests).
 struct Tester<'a> {
     data: &'a Dataset,
     cache: MarginalCache,
+    results: PValueCache,
 }
 
 impl<'a> Tester<'a> {
@@ -197,6 +201,7 @@ impl<'a> Tester<'a> {
         Tester {
             data,
             cache: Mutex::new(HashMap::new()),
+            results: Mutex::new(HashMap::new()),
         }
     }
 
@@ -214,8 +219,20 @@ impl<'a> Tester<'a> {
             .clone()
     }
 
-    /// p-value of `x ⊥ y | s` with `s` sorted, and the degrees of freedom.
+    /// Number of distinct tests computed.
+    fn computed(&self) -> usize {
+        self.results.lock().expect("cache lock").len()
+    }
+
+    /// p-value of `x ⊥ y | s` with `s` sorted, and the degrees of freedom (cached: the
+    /// majority rule repeats tests of the skeleton phase).
     fn p(&self, x: usize, y: usize, s: &[usize]) -> (f64, f64) {
+        let key = (x.min(y), x.max(y), s.to_vec());
+        if let Some(&r) = self.results.lock().expect("cache lock").get(&key) {
+            return r;
+        }
+        // G² is symmetric in x and y: always count the smaller as the child.
+        let (x, y) = (key.0, key.1);
         let mut ys = Vec::with_capacity(s.len() + 1);
         ys.push(y);
         ys.extend_from_slice(s);
@@ -223,7 +240,9 @@ impl<'a> Tester<'a> {
         let (mx, my) = (self.marginal(x, s), self.marginal(y, s));
         let q_s: f64 = s.iter().map(|&v| self.data.cardinality(v) as f64).product();
         let (g2, df) = g2_from(&joint, &mx, &my, q_s);
-        (p_value(g2, df), df)
+        let r = (p_value(g2, df), df);
+        self.results.lock().expect("cache lock").insert(key, r);
+        r
     }
 }
 
@@ -261,7 +280,7 @@ pub struct PcOutput {
     pub pdag: Pdag,
     /// Separating sets of the removed edges, keyed `(a, b)` with `a < b`.
     pub sepsets: BTreeMap<(usize, usize), SepSet>,
-    /// Number of independence tests run.
+    /// Number of distinct independence tests computed (skeleton and collider phases).
     pub tests: usize,
     /// Highest conditioning-set size reached.
     pub levels: usize,
@@ -351,7 +370,9 @@ pub fn pc(
         }
     }
     let (cands, more_tests, ambiguous) = collider_candidates(&pdag, &sepsets, &tester, p);
-    tests += more_tests;
+    // Requests counted both phases, repeated ones included; report the distinct tests.
+    debug_assert!(tests + more_tests >= tester.computed());
+    tests = tester.computed();
     let conflicts = orient_v_structures(&mut pdag, cands, constraints);
     meek(&mut pdag);
     Ok(PcOutput {

@@ -1,1 +1,153 @@
-//! Train/test splits (being written).
+//! Stratified train/test splits: a fixed number of test rows per target state (the thesis
+//! holds out 50 per task) or a fraction of each state's rows, drawn with a seeded RNG.
+//!
+//! The rows of each target state (by hard code) are shuffled with
+//! [`crate::network::sample::rng_from_seed`]`(seed)`, state by state in state order, and the
+//! first `k` go to the test set; both index lists are returned sorted.
+
+use rand::seq::SliceRandom;
+use serde::{Deserialize, Serialize};
+
+use crate::data::dataset::Dataset;
+use crate::network::sample::rng_from_seed;
+use crate::{Error, Result};
+
+/// How many rows of each target state go to the test set.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum TestSize {
+    /// Exactly this many rows per state (an error when a state has fewer rows).
+    PerState(usize),
+    /// This fraction (in [0, 1]) of each state's rows, rounded to the nearest row.
+    Fraction(f64),
+}
+
+/// Row indices of a split, each list sorted.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Split {
+    /// Training rows.
+    pub train: Vec<usize>,
+    /// Test rows.
+    pub test: Vec<usize>,
+}
+
+/// Splits `data`'s rows, stratified by node `target` (see the module docs).
+pub fn stratified(data: &Dataset, target: usize, size: TestSize, seed: u64) -> Result<Split> {
+    if target >= data.n() {
+        return Err(Error::invalid(format!(
+            "split target index {target} out of range ({} nodes)",
+            data.n()
+        )));
+    }
+    if let TestSize::Fraction(f) = size {
+        if !(0.0..=1.0).contains(&f) {
+            return Err(Error::invalid(format!(
+                "test fraction must be in [0, 1], got {f}"
+            )));
+        }
+    }
+    let r = data.cardinality(target);
+    let mut by_state: Vec<Vec<usize>> = vec![Vec::new(); r];
+    let codes = data.codes(target);
+    for row in 0..data.rows() {
+        by_state[codes.get(row)].push(row);
+    }
+    let mut rng = rng_from_seed(seed);
+    let mut test = Vec::new();
+    let mut train = Vec::new();
+    for (s, mut rows) in by_state.into_iter().enumerate() {
+        let k = match size {
+            TestSize::PerState(k) => {
+                if rows.len() < k {
+                    return Err(Error::invalid(format!(
+                        "cannot hold out {k} test rows of {}={}: the data have only {} such rows",
+                        data.name(target),
+                        data.states(target)[s],
+                        rows.len()
+                    )));
+                }
+                k
+            }
+            TestSize::Fraction(f) => ((rows.len() as f64) * f).round() as usize,
+        };
+        rows.shuffle(&mut rng);
+        test.extend_from_slice(&rows[..k]);
+        train.extend_from_slice(&rows[k..]);
+    }
+    test.sort_unstable();
+    train.sort_unstable();
+    Ok(Split { train, test })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn data() -> Dataset {
+        // 10 x a, 6 x b, 4 x c, interleaved.
+        let codes: Vec<usize> = (0..20)
+            .map(|i| {
+                if i % 2 == 0 {
+                    0
+                } else if i % 4 == 1 {
+                    1
+                } else {
+                    2
+                }
+            })
+            .collect();
+        let mut codes = codes;
+        codes[19] = 1;
+        Dataset::new(
+            vec!["T".into()],
+            vec![vec!["a".into(), "b".into(), "c".into()]],
+            vec![codes],
+        )
+        .unwrap()
+    }
+
+    fn count(d: &Dataset, rows: &[usize], s: usize) -> usize {
+        rows.iter().filter(|&&r| d.codes(0).get(r) == s).count()
+    }
+
+    #[test]
+    fn exactly_k_per_state_and_seed_deterministic() {
+        let d = data();
+        assert_eq!((count(&d, &(0..20).collect::<Vec<_>>(), 0)), 10);
+        assert_eq!((count(&d, &(0..20).collect::<Vec<_>>(), 1)), 6);
+        assert_eq!((count(&d, &(0..20).collect::<Vec<_>>(), 2)), 4);
+        let s = stratified(&d, 0, TestSize::PerState(3), 7).unwrap();
+        for st in 0..3 {
+            assert_eq!(count(&d, &s.test, st), 3);
+        }
+        assert_eq!(s.test.len(), 9);
+        assert_eq!(s.train.len(), 11);
+        let mut all: Vec<usize> = s.test.iter().chain(&s.train).copied().collect();
+        all.sort_unstable();
+        assert_eq!(all, (0..20).collect::<Vec<_>>());
+        assert!(s.test.windows(2).all(|w| w[0] < w[1]));
+        assert!(s.train.windows(2).all(|w| w[0] < w[1]));
+        assert_eq!(stratified(&d, 0, TestSize::PerState(3), 7).unwrap(), s);
+        let others: Vec<Split> = (8..14)
+            .map(|seed| stratified(&d, 0, TestSize::PerState(3), seed).unwrap())
+            .collect();
+        assert!(
+            others.iter().any(|o| o != &s),
+            "seeds should give different splits"
+        );
+    }
+
+    #[test]
+    fn fraction_and_errors() {
+        let d = data();
+        let s = stratified(&d, 0, TestSize::Fraction(0.5), 1).unwrap();
+        assert_eq!(count(&d, &s.test, 0), 5);
+        assert_eq!(count(&d, &s.test, 1), 3);
+        assert_eq!(count(&d, &s.test, 2), 2);
+        let e = stratified(&d, 0, TestSize::PerState(5), 1)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("T=c") && e.contains("only 4"), "{e}");
+        assert!(stratified(&d, 0, TestSize::Fraction(1.5), 1).is_err());
+        assert!(stratified(&d, 3, TestSize::PerState(1), 1).is_err());
+    }
+}

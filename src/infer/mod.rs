@@ -1,1 +1,24 @@
-//! Parameter fitting, exact inference and classification (being written).
+//! Parameter fitting, exact inference, batch classification and confusion matrices.
+//!
+//! - [`fit`]: CPTs for a DAG from (hard or soft) data, by maximum likelihood or with a
+//!   Dirichlet prior ([`fit::Prior`]).
+//! - [`jtree`]: exact inference by a junction tree compiled once and queried many times, with
+//!   hard and soft (likelihood) [`evidence`].
+//! - [`relevance`]: barren-node and d-separation pruning of a query.
+//! - [`classify`]: the posterior of a target for every row of a test set, compiled once for
+//!   the set of evidence nodes and cached per distinct evidence tuple.
+//! - [`confusion`]: the confusion matrix (rows true state, columns predicted) and the mean
+//!   posterior per true state.
+
+pub mod classify;
+pub mod confusion;
+pub mod evidence;
+pub mod fit;
+pub mod jtree;
+pub mod relevance;
+
+pub use classify::{classify, evaluate, Classification, Classifier};
+pub use confusion::{argmax, ConfusionMatrix};
+pub use evidence::{Evidence, Finding};
+pub use fit::{fit, log_likelihood, Fitted, Prior};
+pub use jtree::{Factor, JunctionTree, Marginals, Query};

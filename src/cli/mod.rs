@@ -6,6 +6,9 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod evaluate;
+mod fit;
+mod infer;
 mod output;
 mod sample;
 mod score;
@@ -28,6 +31,12 @@ pub enum Command {
     Sample(sample::SampleArgs),
     /// Score a network's structure on a data set.
     Score(score::ScoreArgs),
+    /// Fit the CPTs of a structure to data (maximum likelihood or a Dirichlet prior).
+    Fit(fit::FitArgs),
+    /// Posterior of one variable given hard and soft evidence (exact inference).
+    Infer(infer::InferArgs),
+    /// Classify a test set and print the confusion matrix.
+    Evaluate(evaluate::EvaluateArgs),
 }
 
 /// Parses the command line, runs the command and maps errors to exit codes.
@@ -42,6 +51,9 @@ pub fn main() -> ExitCode {
         }
         Some(Command::Sample(a)) => sample::run(&a, json),
         Some(Command::Score(a)) => score::run(&a, json),
+        Some(Command::Fit(a)) => fit::run(&a, json),
+        Some(Command::Infer(a)) => infer::run(&a, json),
+        Some(Command::Evaluate(a)) => evaluate::run(&a, json),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

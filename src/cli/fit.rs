@@ -4,8 +4,8 @@ use std::path::{Path, PathBuf};
 
 use bnlab::data::csv::read_discrete;
 use bnlab::infer::fit::{fit, log_likelihood, Prior};
-use bnlab::network::{bif, Dag};
-use bnlab::{Error, Result};
+use bnlab::network::{bif, dot, Dag};
+use bnlab::Result;
 
 use super::output::print_json;
 
@@ -40,12 +40,8 @@ fn read_structure(
         .unwrap_or("fitted")
         .to_string();
     if is_dot {
-        // Needs `bnlab::network::dot::read_structure(path) -> Result<(Vec<String>, Dag)>`,
-        // which is being written in another branch.
-        return Err(Error::invalid(format!(
-            "{}: reading structures from DOT is not available in this build; use a BIF file",
-            path.display()
-        )));
+        let (names, dag) = dot::read_structure(path)?;
+        return Ok((names, dag, stem, None));
     }
     let net = bif::read_bif(path)?;
     let name = if net.name.is_empty() || net.name == "unknown" {

@@ -11,6 +11,10 @@
 //!
 //! Step 2 leaves `q`'s posterior exact but not the probability of the evidence: evidence that
 //! is impossible only in a dropped part goes unnoticed.
+//!
+//! Both steps assume CPT rows sum to exactly one. Networks whose rows are rounded (BIF files
+//! printed to a few decimals sum to 1 within 1e-6) give posteriors that differ from an
+//! unpruned computation by about that rounding.
 
 use std::collections::VecDeque;
 

@@ -231,11 +231,47 @@ fn random_13_node_networks_equal_brute_force() {
 }
 
 #[test]
-#[ignore = "needs the BIF reader (network::bif::read_bif) from main; run with --ignored once it has landed"]
 fn sachs_posteriors_equal_brute_force() {
     let net = bif::read_bif(network_path("sachs")).unwrap();
     assert_eq!(net.n(), 11);
     check_against_brute_force(&net, 8, 5);
+}
+
+/// On networks too large to enumerate, the pruned classifier tree and the full tree must agree.
+#[test]
+fn alarm_pruned_and_full_trees_agree() {
+    // The file's CPT rows sum to 1 only to ~1e-6; pruning barren nodes assumes exact sums, so
+    // renormalise them first to compare at 1e-12.
+    let mut net = bif::read_bif(network_path("alarm")).unwrap();
+    let card = net.cardinalities();
+    for (v, c) in net.cpts.iter_mut().enumerate() {
+        for row in c.values.chunks_exact_mut(card[v]) {
+            let s: f64 = row.iter().sum();
+            row.iter_mut().for_each(|x| *x /= s);
+        }
+    }
+    let jt = JunctionTree::compile(&net).unwrap();
+    let data = sample(&net, 40, 71).unwrap();
+    let mut rng = rng_from_seed(72);
+    for row in 0..40 {
+        let target = rng.random_range(0..net.n());
+        let hard: Vec<usize> = (0..net.n())
+            .filter(|&v| v != target && rng.random::<f64>() < 0.4)
+            .collect();
+        let clf = Classifier::new(&net, target, &hard, &[]).unwrap();
+        let mut ev = Evidence::new();
+        for &v in &hard {
+            ev.set(v, Finding::Hard(data.codes(v).get(row)));
+        }
+        let states: Vec<usize> = clf
+            .requisite_hard()
+            .iter()
+            .map(|&v| data.codes(v).get(row))
+            .collect();
+        let a = clf.posterior(&states, &[]).unwrap();
+        let b = jt.posterior(target, &ev).unwrap();
+        assert!(close(&a, &b, 1e-12), "row {row}: {a:?} vs {b:?}");
+    }
 }
 
 #[test]
@@ -458,7 +494,6 @@ fn fitted_cpts_are_within_sampling_error() {
 }
 
 #[test]
-#[ignore = "needs the BIF reader (network::bif::read_bif) from main; about 2 s in release"]
 fn alarm_fitted_cpts_are_within_sampling_error() {
     let net = bif::read_bif(network_path("alarm")).unwrap();
     let data = sample(&net, 100_000, 41).unwrap();
@@ -531,7 +566,6 @@ mod cli {
     }
 
     #[test]
-    #[ignore = "needs the BIF reader and writer (network::bif) from main"]
     fn fit_infer_evaluate_round_trip() {
         let dir = tempfile::tempdir().unwrap();
         let d = |f: &str| dir.path().join(f).display().to_string();
@@ -592,6 +626,33 @@ mod cli {
         ]);
         assert_eq!(e["target"], "either");
         assert!(e["accuracy"].as_f64().unwrap() > 0.9);
+        // The same structure from DOT (states then come from the data, sorted): same LL.
+        let dot = "digraph asia {\n  \"asia\" -> \"tub\";\n  \"smoke\" -> \"lung\";\n  \"smoke\" -> \"bronc\";\n  \"lung\" -> \"either\";\n  \"tub\" -> \"either\";\n  \"either\" -> \"xray\";\n  \"bronc\" -> \"dysp\";\n  \"either\" -> \"dysp\";\n}\n";
+        std::fs::write(d("asia.dot"), dot).unwrap();
+        let mle = run(&[
+            "fit",
+            "--data",
+            &d("train.csv"),
+            "--network",
+            &asia,
+            "-o",
+            &d("a.bif"),
+        ]);
+        let g = run(&[
+            "fit",
+            "--data",
+            &d("train.csv"),
+            "--network",
+            &d("asia.dot"),
+            "-o",
+            &d("b.bif"),
+        ]);
+        let (a, b) = (
+            mle["log_likelihood"].as_f64().unwrap(),
+            g["log_likelihood"].as_f64().unwrap(),
+        );
+        assert!(((a - b) / a).abs() < 1e-12, "{a} {b}");
+        assert_eq!(g["prior"], "mle");
         // Impossible evidence: exit 1 with a message.
         let out = bnlab()
             .args([

@@ -35,7 +35,9 @@ fn bench(c: &mut Criterion) {
             s.cliques, s.max_clique_vars, s.max_clique_size, s.total_size
         );
         let mut g = c.benchmark_group(format!("infer_{name}"));
-        g.bench_function("compile", |b| b.iter(|| JunctionTree::compile(&net).unwrap()));
+        g.bench_function("compile", |b| {
+            b.iter(|| JunctionTree::compile(&net).unwrap())
+        });
         let data = sample(&net, 10_000, 7).unwrap();
         let mut ev = Evidence::new();
         for v in (0..net.n()).filter(|&v| v % 3 == 1 && v != t) {
@@ -58,9 +60,11 @@ fn bench(c: &mut Criterion) {
                 "{name} {label}: {} distinct evidence tuples, requisite {:?}",
                 r.distinct, r.requisite_nodes
             );
-            g.bench_with_input(BenchmarkId::new("classify_10k", label), nodes, |b, nodes| {
-                b.iter(|| classify(&net, &data, target, Some(nodes)).unwrap())
-            });
+            g.bench_with_input(
+                BenchmarkId::new("classify_10k", label),
+                nodes,
+                |b, nodes| b.iter(|| classify(&net, &data, target, Some(nodes)).unwrap()),
+            );
         }
         g.finish();
     }

@@ -31,7 +31,16 @@ pub fn run(a: &InferArgs, json: bool) -> Result<()> {
     let q = net.require(&a.query)?;
     let ev = Evidence::parse(&net, &a.evidence, &a.soft)?;
     let jt = JunctionTree::compile(&net)?;
-    let res = jt.query(q, &ev)?;
+    let res = jt.query(q, &ev).map_err(|e| {
+        if ev.is_empty() {
+            e
+        } else {
+            bnlab::Error::invalid(format!(
+                "{e} (evidence: {})",
+                describe(&net, &ev).join(", ")
+            ))
+        }
+    })?;
     let var = &net.variables[q];
     if json {
         let mut hard = serde_json::Map::new();
@@ -59,23 +68,7 @@ pub fn run(a: &InferArgs, json: bool) -> Result<()> {
             "log_evidence": res.log_evidence,
         }));
     } else {
-        let given: Vec<String> = ev
-            .iter()
-            .map(|(v, f)| {
-                let x = &net.variables[v];
-                match f {
-                    Finding::Hard(s) => format!("{}={}", x.name, x.states[*s]),
-                    Finding::Soft(w) => format!(
-                        "{}~({})",
-                        x.name,
-                        w.iter()
-                            .map(|y| y.to_string())
-                            .collect::<Vec<_>>()
-                            .join(":")
-                    ),
-                }
-            })
-            .collect();
+        let given = describe(&net, &ev);
         if given.is_empty() {
             println!("P({})", var.name);
         } else {
@@ -88,4 +81,24 @@ pub fn run(a: &InferArgs, json: bool) -> Result<()> {
         println!("  ln P(evidence) = {:.6}", res.log_evidence);
     }
     Ok(())
+}
+
+/// `A=x` for hard findings, `A~(w1:w2)` for soft ones.
+fn describe(net: &bnlab::network::BayesNet, ev: &Evidence) -> Vec<String> {
+    ev.iter()
+        .map(|(v, f)| {
+            let x = &net.variables[v];
+            match f {
+                Finding::Hard(s) => format!("{}={}", x.name, x.states[*s]),
+                Finding::Soft(w) => format!(
+                    "{}~({})",
+                    x.name,
+                    w.iter()
+                        .map(|y| y.to_string())
+                        .collect::<Vec<_>>()
+                        .join(":")
+                ),
+            }
+        })
+        .collect()
 }

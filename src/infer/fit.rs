@@ -378,6 +378,59 @@ mod tests {
     }
 
     #[test]
+    fn huge_family_is_counted_directly() {
+        // Child with 5 parents of 10 states: q = 100 000, r = 2, 200 000 cells (> 65 536).
+        let rows = 300;
+        let mut x: u64 = 99;
+        let mut next = |m: u64| {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((x >> 33) % m) as usize
+        };
+        let mut codes: Vec<Vec<usize>> = (0..5)
+            .map(|_| (0..rows).map(|_| next(10)).collect())
+            .collect();
+        codes.push((0..rows).map(|_| next(2)).collect());
+        let mut states: Vec<Vec<String>> = vec![(0..10).map(|s| s.to_string()).collect(); 5];
+        states.push(vec!["a".into(), "b".into()]);
+        let names = (0..6).map(|i| format!("X{i}")).collect();
+        let d = Dataset::new(names, states, codes.clone()).unwrap();
+        let edges: Vec<(usize, usize)> = (0..5).map(|p| (p, 5)).collect();
+        let dag = Dag::from_edges(6, &edges).unwrap();
+        let f = fit(&d, &dag, Prior::Mle).unwrap();
+        let mut seen = std::collections::BTreeMap::new();
+        for row in 0..rows {
+            let cfg = (0..5).fold(0, |acc, p| acc * 10 + codes[p][row]);
+            seen.entry(cfg).or_insert([0.0, 0.0])[codes[5][row]] += 1.0;
+        }
+        assert_eq!(f.unseen[5], 100_000 - seen.len());
+        let cpt = &f.net.cpts[5];
+        for (&cfg, c) in &seen {
+            let n = c[0] + c[1];
+            assert_eq!(cpt.row(cfg, 2), &[c[0] / n, c[1] / n]);
+        }
+    }
+
+    #[test]
+    fn one_hot_soft_weights_fit_like_hard_codes() {
+        let hard = data();
+        let mut soft = data();
+        let w = ndarray::Array2::from_shape_fn((7, 3), |(r, s)| {
+            if hard.codes(1).get(r) == s {
+                1.0
+            } else {
+                0.0
+            }
+        });
+        soft.set_soft(1, w).unwrap();
+        let dag = Dag::from_edges(3, &[(0, 2), (1, 2), (0, 1)]).unwrap();
+        let a = fit(&hard, &dag, Prior::BDeu { ess: 2.0 }).unwrap();
+        let b = fit(&soft, &dag, Prior::BDeu { ess: 2.0 }).unwrap();
+        assert_eq!(a, b);
+    }
+
+    #[test]
     fn log_likelihood_by_hand() {
         let d = data();
         let dag = Dag::from_edges(3, &[(0, 2)]).unwrap();

@@ -8,6 +8,9 @@ use clap::{Parser, Subcommand};
 
 mod ensemble;
 mod learn;
+mod evaluate;
+mod fit;
+mod infer;
 mod output;
 mod sample;
 // REPLAY mod replay;
@@ -35,6 +38,12 @@ pub enum Command {
     Learn(learn::LearnArgs),
     /// Run a learner many times and average the arcs into an edge matrix; threshold it into a DAG.
     Ensemble(ensemble::EnsembleArgs),
+    /// Fit the CPTs of a structure to data (maximum likelihood or a Dirichlet prior).
+    Fit(fit::FitArgs),
+    /// Posterior of one variable given hard and soft evidence (exact inference).
+    Infer(infer::InferArgs),
+    /// Classify a test set and print the confusion matrix.
+    Evaluate(evaluate::EvaluateArgs),
 }
 
 /// Parses the command line, runs the command and maps errors to exit codes.
@@ -51,6 +60,9 @@ pub fn main() -> ExitCode {
         Some(Command::Score(a)) => score::run(&a, json),
         Some(Command::Learn(a)) => learn::run(&a, json),
         Some(Command::Ensemble(a)) => ensemble::run(&a, json),
+        Some(Command::Fit(a)) => fit::run(&a, json),
+        Some(Command::Infer(a)) => infer::run(&a, json),
+        Some(Command::Evaluate(a)) => evaluate::run(&a, json),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -1,0 +1,559 @@
+//! The preparation pipeline: mixed table + node specs (+ seed) → fitted transforms and a
+//! discrete data set.
+//!
+//! Nodes are fitted independently (in parallel); node `v`'s mixture initialisations are
+//! seeded from the run seed and the node's *name*, so results do not depend on the order of
+//! the specs or on the thread count.
+
+use ndarray::Array2;
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::data::csv::sort_labels;
+use crate::data::dataset::Dataset;
+use crate::data::mixed::MixedTable;
+use crate::prep::pca::{FittedPca, PcaKeep, PcaParams};
+use crate::prep::spec::{Columns, Discretize, NodeKind, NodeSpec, Reduce};
+use crate::prep::FittedDiscretizer;
+use crate::{Error, Result};
+
+/// How one node is built from the table's columns, as fitted on the training rows.
+// One value per node, never in a hot loop: the size difference does not matter.
+#[allow(clippy::large_enum_variant)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum NodeTransform {
+    /// A label column; its states were the sorted distinct training labels.
+    Discrete {
+        /// The column.
+        column: String,
+        /// The states.
+        states: Vec<String>,
+    },
+    /// Numeric columns → optional PCA → discretizer (→ soft weights).
+    Continuous {
+        /// The columns, in order.
+        columns: Vec<String>,
+        /// The fitted PCA, if any.
+        pca: Option<FittedPca>,
+        /// The fitted discretizer.
+        discretizer: FittedDiscretizer,
+        /// Soft factor (`None` = hard).
+        soft: Option<f64>,
+    },
+}
+
+/// One fitted node.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FittedNode {
+    /// The node name.
+    pub name: String,
+    /// The fitted transform.
+    pub transform: NodeTransform,
+}
+
+/// Fitted per-node transforms, applicable to new rows with the same columns.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Prepared {
+    /// The nodes, in spec order.
+    pub nodes: Vec<FittedNode>,
+}
+
+/// What the pipeline did to one node.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct NodeReport {
+    /// The node name.
+    pub name: String,
+    /// `"discrete"` or `"continuous"`.
+    pub kind: String,
+    /// The table columns used.
+    pub columns: Vec<String>,
+    /// Dimensions after reduction (1 for a discrete node).
+    pub dims: usize,
+    /// Share of the variance the PCA kept (`None` without PCA).
+    pub variance_kept: Option<f64>,
+    /// A short description of the discretization (e.g. `equal-width 3x3x2`, `gmm k=3`).
+    pub method: String,
+    /// State names.
+    pub states: Vec<String>,
+    /// Hard training counts per state.
+    pub counts: Vec<usize>,
+    /// States no training row falls into (hard assignment).
+    pub empty_states: Vec<String>,
+    /// Soft factor, if soft.
+    pub soft: Option<f64>,
+    /// (k, BIC) of each number of mixture components tried (empty for grids).
+    pub bic: Vec<(usize, f64)>,
+}
+
+/// The result of [`prepare`].
+#[derive(Debug, Clone)]
+pub struct Preparation {
+    /// The fitted transforms.
+    pub prepared: Prepared,
+    /// The discrete data set of the training rows (soft weights where asked).
+    pub data: Dataset,
+    /// Warnings (constant columns, empty states, ...), for the caller to show.
+    pub warnings: Vec<String>,
+    /// One report per node, in spec order.
+    pub reports: Vec<NodeReport>,
+}
+
+/// FNV-1a hash of a name, to derive per-node seeds.
+fn fnv1a(s: &str) -> u64 {
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in s.bytes() {
+        h ^= b as u64;
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    h
+}
+
+/// The seed of node `name` in a run seeded `seed`.
+pub fn node_seed(seed: u64, name: &str) -> u64 {
+    seed ^ fnv1a(name)
+}
+
+fn header_error(table: &MixedTable, node: &str, message: String) -> Error {
+    Error::parse(
+        crate::error::Location::new(table.file(), 1).field(node.to_string()),
+        message,
+    )
+}
+
+fn find_column(table: &MixedTable, node: &str, col: &str) -> Result<usize> {
+    table.column_index(col).ok_or_else(|| {
+        let names: Vec<&str> = table.columns().iter().map(|c| c.name.as_str()).collect();
+        let shown = if names.len() > 12 {
+            format!("{}, … ({} columns)", names[..12].join(", "), names.len())
+        } else {
+            names.join(", ")
+        };
+        header_error(
+            table,
+            node,
+            format!("node '{node}': no column '{col}' (columns: {shown})"),
+        )
+    })
+}
+
+/// The column indices a continuous node uses.
+pub fn resolve_columns(table: &MixedTable, node: &str, columns: &Columns) -> Result<Vec<usize>> {
+    let cols = match columns {
+        Columns::Auto => {
+            if let Some(g) = table
+                .default_groups()
+                .into_iter()
+                .find(|g| g.name == node && g.numeric)
+            {
+                g.columns
+            } else {
+                vec![find_column(table, node, node)?]
+            }
+        }
+        Columns::List(l) => l
+            .iter()
+            .map(|c| find_column(table, node, c))
+            .collect::<Result<_>>()?,
+        Columns::Prefix(p) => {
+            let mut found: Vec<(usize, Option<usize>)> = table
+                .columns()
+                .iter()
+                .enumerate()
+                .filter_map(|(i, c)| {
+                    c.name
+                        .strip_prefix(p.as_str())
+                        .map(|rest| (i, rest.parse::<usize>().ok()))
+                })
+                .collect();
+            if found.iter().all(|(_, k)| k.is_some()) {
+                found.sort_by_key(|&(i, k)| (k, i));
+            }
+            found.into_iter().map(|(i, _)| i).collect()
+        }
+    };
+    if cols.is_empty() {
+        return Err(header_error(
+            table,
+            node,
+            format!("node '{node}': {columns:?} matches no column"),
+        ));
+    }
+    for (i, c) in cols.iter().enumerate() {
+        if cols[..i].contains(c) {
+            return Err(header_error(
+                table,
+                node,
+                format!(
+                    "node '{node}': column '{}' is listed twice",
+                    table.columns()[*c].name
+                ),
+            ));
+        }
+    }
+    Ok(cols)
+}
+
+fn method_name(spec: &Discretize, disc: &FittedDiscretizer) -> String {
+    let grid = |what: &str| match disc {
+        FittedDiscretizer::Grid(g) => {
+            let b: Vec<String> = g.bins().iter().map(usize::to_string).collect();
+            format!("{what} {}", b.join("x"))
+        }
+        FittedDiscretizer::Gmm(_) => what.to_string(),
+    };
+    match spec {
+        Discretize::EqualWidth { .. } => grid("equal-width"),
+        Discretize::EqualFrequency { .. } => grid("equal-frequency"),
+        Discretize::Manual { .. } => grid("manual"),
+        Discretize::Gmm { components } => {
+            let how = match components {
+                crate::prep::spec::Components::Fixed(_) => "fixed",
+                crate::prep::spec::Components::Auto { .. } => "BIC",
+            };
+            format!("gmm k={} ({how})", disc.n_states())
+        }
+    }
+}
+
+/// A node's column values as states: codes plus optional soft weights.
+struct NodeData {
+    states: Vec<String>,
+    codes: Vec<usize>,
+    soft: Option<Array2<f64>>,
+}
+
+fn fit_node(table: &MixedTable, spec: &NodeSpec, seed: u64) -> Result<(FittedNode, NodeReport)> {
+    spec.validate()?;
+    let name = spec.name.clone();
+    match &spec.kind {
+        NodeKind::Discrete => {
+            let c = find_column(table, &name, &name)?;
+            let mut states: Vec<String> = table.cells(c).to_vec();
+            states.sort();
+            states.dedup();
+            sort_labels(&mut states);
+            let fitted = FittedNode {
+                name: name.clone(),
+                transform: NodeTransform::Discrete {
+                    column: name.clone(),
+                    states: states.clone(),
+                },
+            };
+            let nd = apply_node(table, &fitted)?;
+            let report = NodeReport {
+                name,
+                kind: "discrete".into(),
+                columns: vec![table.columns()[c].name.clone()],
+                dims: 1,
+                variance_kept: None,
+                method: "labels".into(),
+                counts: counts(&nd.codes, states.len()),
+                empty_states: Vec::new(),
+                states,
+                soft: None,
+                bic: Vec::new(),
+            };
+            Ok((fitted, report))
+        }
+        NodeKind::Continuous {
+            columns,
+            reduce,
+            discretize,
+            soft,
+        } => {
+            let ctx = |e: Error| match e {
+                Error::Invalid(m) if !m.starts_with("node '") => {
+                    Error::Invalid(format!("node '{name}': {m}"))
+                }
+                e => e,
+            };
+            let cols = resolve_columns(table, &name, columns)?;
+            let x = table.block(&cols)?;
+            let (pca, y) = match reduce {
+                None => (None, x),
+                Some(Reduce::Pca {
+                    variance,
+                    components,
+                    scale,
+                }) => {
+                    let keep = match (variance, components) {
+                        (Some(v), _) => PcaKeep::Variance(*v),
+                        (None, Some(k)) => PcaKeep::Components(*k),
+                        (None, None) => PcaKeep::Variance(1.0),
+                    };
+                    let p = PcaParams {
+                        keep,
+                        scale: *scale,
+                    }
+                    .fit(&x)
+                    .map_err(ctx)?;
+                    let y = p.transform(&x).map_err(ctx)?;
+                    (Some(p), y)
+                }
+            };
+            let disc =
+                FittedDiscretizer::fit(discretize, &y, node_seed(seed, &name)).map_err(ctx)?;
+            let states = disc.state_names();
+            let cnt = counts(&disc.assign(&y)?, states.len());
+            let dims = y.ncols();
+            let variance_kept = pca.as_ref().map(FittedPca::variance_kept);
+            let bic = match &disc {
+                FittedDiscretizer::Gmm(g) => g.bic_by_k.clone(),
+                FittedDiscretizer::Grid(_) => Vec::new(),
+            };
+            let method = method_name(discretize, &disc);
+            let fitted = FittedNode {
+                name: name.clone(),
+                transform: NodeTransform::Continuous {
+                    columns: cols
+                        .iter()
+                        .map(|&c| table.columns()[c].name.clone())
+                        .collect(),
+                    pca,
+                    discretizer: disc,
+                    soft: *soft,
+                },
+            };
+            let report = NodeReport {
+                name,
+                kind: "continuous".into(),
+                columns: cols
+                    .iter()
+                    .map(|&c| table.columns()[c].name.clone())
+                    .collect(),
+                dims,
+                variance_kept,
+                method,
+                empty_states: states
+                    .iter()
+                    .zip(&cnt)
+                    .filter(|(_, &n)| n == 0)
+                    .map(|(s, _)| s.clone())
+                    .collect(),
+                counts: cnt,
+                states,
+                soft: *soft,
+                bic,
+            };
+            Ok((fitted, report))
+        }
+    }
+}
+
+fn counts(codes: &[usize], states: usize) -> Vec<usize> {
+    let mut c = vec![0; states];
+    for &s in codes {
+        c[s] += 1;
+    }
+    c
+}
+
+fn apply_node(table: &MixedTable, node: &FittedNode) -> Result<NodeData> {
+    match &node.transform {
+        NodeTransform::Discrete { column, states } => {
+            let c = find_column(table, &node.name, column)?;
+            let lookup: std::collections::HashMap<&str, usize> = states
+                .iter()
+                .enumerate()
+                .map(|(i, s)| (s.as_str(), i))
+                .collect();
+            let codes = table
+                .cells(c)
+                .iter()
+                .enumerate()
+                .map(|(r, cell)| {
+                    lookup.get(cell.as_str()).copied().ok_or_else(|| {
+                        Error::parse(
+                            table.cell_location(r, c),
+                            format!(
+                                "label '{cell}' was not seen when node '{}' was fitted (states: {})",
+                                node.name,
+                                states.join(", ")
+                            ),
+                        )
+                    })
+                })
+                .collect::<Result<Vec<usize>>>()?;
+            Ok(NodeData {
+                states: states.clone(),
+                codes,
+                soft: None,
+            })
+        }
+        NodeTransform::Continuous {
+            columns,
+            pca,
+            discretizer,
+            soft,
+        } => {
+            let cols: Vec<usize> = columns
+                .iter()
+                .map(|c| find_column(table, &node.name, c))
+                .collect::<Result<_>>()?;
+            let x = table.block(&cols)?;
+            let y = match pca {
+                Some(p) => p.transform(&x)?,
+                None => x,
+            };
+            let codes = discretizer.assign(&y)?;
+            let soft = match soft {
+                Some(f) => Some(discretizer.soft(&y, *f)?),
+                None => None,
+            };
+            Ok(NodeData {
+                states: discretizer.state_names(),
+                codes,
+                soft,
+            })
+        }
+    }
+}
+
+fn build_dataset(names: Vec<String>, parts: Vec<NodeData>) -> Result<Dataset> {
+    let mut states = Vec::with_capacity(parts.len());
+    let mut codes = Vec::with_capacity(parts.len());
+    let mut soft = Vec::with_capacity(parts.len());
+    for p in parts {
+        states.push(p.states);
+        codes.push(p.codes);
+        soft.push(p.soft);
+    }
+    let mut data = Dataset::new(names, states, codes)?;
+    for (v, w) in soft.into_iter().enumerate() {
+        if let Some(w) = w {
+            data.set_soft(v, w)?;
+        }
+    }
+    Ok(data)
+}
+
+/// Fits every node of `specs` on the rows of `table` and builds the discrete data set.
+/// `seed` drives the mixtures' initialisations (same seed ⇒ same result).
+pub fn prepare(table: &MixedTable, specs: &[NodeSpec], seed: u64) -> Result<Preparation> {
+    if specs.is_empty() {
+        return Err(Error::invalid("no node specs: nothing to prepare"));
+    }
+    for (i, s) in specs.iter().enumerate() {
+        if specs[..i].iter().any(|t| t.name == s.name) {
+            return Err(Error::invalid(format!(
+                "node '{}' is specified twice",
+                s.name
+            )));
+        }
+    }
+    let fitted: Vec<(FittedNode, NodeReport)> = specs
+        .par_iter()
+        .map(|s| fit_node(table, s, seed))
+        .collect::<Result<_>>()?;
+    let (nodes, reports): (Vec<FittedNode>, Vec<NodeReport>) = fitted.into_iter().unzip();
+    let prepared = Prepared { nodes };
+    let data = prepared.apply(table)?;
+    let mut warnings = table.warnings.clone();
+    for r in &reports {
+        if !r.empty_states.is_empty() {
+            warnings.push(format!(
+                "node '{}': {} of {} states hold no training row: {}",
+                r.name,
+                r.empty_states.len(),
+                r.states.len(),
+                r.empty_states.join(", ")
+            ));
+        }
+    }
+    Ok(Preparation {
+        prepared,
+        data,
+        warnings,
+        reports,
+    })
+}
+
+impl Prepared {
+    /// Node names, in order.
+    pub fn names(&self) -> Vec<String> {
+        self.nodes.iter().map(|n| n.name.clone()).collect()
+    }
+
+    /// Applies the fitted transforms to the rows of `table` (e.g. a test split): the same
+    /// columns, PCA, boundaries or components and soft factors as when fitted.
+    pub fn apply(&self, table: &MixedTable) -> Result<Dataset> {
+        let parts: Vec<NodeData> = self
+            .nodes
+            .par_iter()
+            .map(|n| apply_node(table, n))
+            .collect::<Result<_>>()?;
+        build_dataset(self.names(), parts)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::data::csv::RawCsv;
+    use crate::prep::spec::parse_specs;
+
+    fn table(text: &str) -> MixedTable {
+        MixedTable::from_raw(&RawCsv::parse("p.csv", text.as_bytes()).unwrap()).unwrap()
+    }
+
+    #[test]
+    fn discrete_and_grid_nodes() {
+        let t = table("task,x.0,x.1\na,0,0\nb,1,10\na,2,5\nb,3,10\n");
+        let specs = parse_specs(
+            "s.ron",
+            "[(name: \"task\", kind: Discrete), (name: \"x\", kind: Continuous(discretize: EqualWidth(bins: [3, 2])))]",
+        )
+        .unwrap();
+        let p = prepare(&t, &specs, 1).unwrap();
+        assert_eq!(p.data.names(), ["task", "x"]);
+        assert_eq!(p.data.states(0), ["a", "b"]);
+        assert_eq!(p.data.cardinality(1), 6);
+        // x.0 bins [0,1),[1,2),[2,3]; x.1 bins [0,5),[5,10].
+        let labels: Vec<&str> = (0..4).map(|r| p.data.label(r, 1)).collect();
+        assert_eq!(labels, ["b0.0", "b1.1", "b2.1", "b2.1"]);
+        let r = &p.reports[1];
+        assert_eq!(r.columns, ["x.0", "x.1"]);
+        assert_eq!(r.method, "equal-width 3x2");
+        assert_eq!(r.counts, vec![1, 0, 0, 1, 0, 2]);
+        assert_eq!(r.empty_states, ["b0.1", "b1.0", "b2.0"]);
+        assert!(p.warnings.iter().any(|w| w.contains("3 of 6 states")));
+        // Applying to new rows reuses the training boundaries.
+        let t2 = table("task,x.0,x.1\nb,-9,99\n");
+        let d2 = p.prepared.apply(&t2).unwrap();
+        assert_eq!(d2.label(0, 1), "b0.1");
+        let t3 = table("task,x.0,x.1\nc,1,1\n");
+        let e = p.prepared.apply(&t3).unwrap_err().to_string();
+        assert!(e.starts_with("p.csv:2:1: task:"), "{e}");
+    }
+
+    #[test]
+    fn missing_columns_are_named() {
+        let t = table("a,b\n1,2\n3,4\n");
+        let e = prepare(&t, &[NodeSpec::discrete("c")], 0)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("no column 'c'") && e.contains("a, b"), "{e}");
+        let s = NodeSpec::continuous(
+            "z",
+            Columns::Prefix("z.".into()),
+            Discretize::EqualWidth { bins: vec![2] },
+        );
+        let e = prepare(&t, &[s], 0).unwrap_err().to_string();
+        assert!(e.contains("matches no column"), "{e}");
+        let t = table("a,b\n1,x\n3,y\n");
+        let s = NodeSpec::continuous("b", Columns::Auto, Discretize::EqualWidth { bins: vec![2] });
+        let e = prepare(&t, &[s], 0).unwrap_err().to_string();
+        assert!(e.starts_with("p.csv:2:2: b:"), "{e}");
+    }
+
+    #[test]
+    fn prefix_orders_by_index() {
+        let t = table("z.10,z.2,y\n1,2,3\n4,5,6\n");
+        let c = resolve_columns(&t, "z", &Columns::Prefix("z.".into())).unwrap();
+        assert_eq!(c, vec![1, 0]);
+        let c = resolve_columns(&t, "z", &Columns::Auto).unwrap();
+        assert_eq!(c, vec![1, 0]);
+        let c = resolve_columns(&t, "q", &Columns::List(vec!["y".into(), "z.10".into()])).unwrap();
+        assert_eq!(c, vec![2, 0]);
+    }
+}

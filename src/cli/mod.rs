@@ -6,6 +6,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod discretize;
 mod output;
 mod sample;
 mod score;
@@ -28,6 +29,8 @@ pub enum Command {
     Sample(sample::SampleArgs),
     /// Score a network's structure on a data set.
     Score(score::ScoreArgs),
+    /// Turn a mixed (numeric + label) CSV into discrete nodes (PCA, bins, mixtures, soft weights).
+    Discretize(discretize::DiscretizeArgs),
 }
 
 /// Parses the command line, runs the command and maps errors to exit codes.
@@ -42,6 +45,7 @@ pub fn main() -> ExitCode {
         }
         Some(Command::Sample(a)) => sample::run(&a, json),
         Some(Command::Score(a)) => score::run(&a, json),
+        Some(Command::Discretize(a)) => discretize::run(&a, json),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

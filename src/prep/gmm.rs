@@ -1,30 +1,36 @@
 //! Gaussian-mixture discretizer: EM with full covariances, k chosen by BIC.
 //!
-//! Fitting uses linfa-clustering's `GaussianMixtureModel` (EM with full covariances,
-//! initialised by linfa's k-means++ k-means with a seeded RNG). Two things are added here:
+//! Initialisation uses linfa-clustering's k-means (k-means++ seeding, one run, seeded RNG):
+//! its clusters give the initial responsibilities. The EM itself is written here rather than
+//! taken from linfa-clustering's `GaussianMixtureModel`, because that model
 //!
-//! * **Several initialisations.** linfa's `n_runs` re-runs EM from the *same* initial model
-//!   (the k-means initialisation happens once, before its loop), so instead each of
-//!   [`GmmParams::inits`] initialisations is a separate linfa fit with its own seed, and the
-//!   fit of highest training log-likelihood wins. An initialisation that fails (a component
-//!   that empties, EM that does not converge) is skipped.
-//! * **Log-likelihood and BIC.** linfa does not expose the log-likelihood, so the fitted
-//!   parameters are copied into [`FittedGmm`], which evaluates log densities itself through
-//!   a Cholesky factor of each covariance. BIC = −2·LL + p·ln N with
-//!   p = (k − 1) + k·d + k·d(d + 1)/2 (lower is better).
+//! * re-runs EM from the *same* initial model for its `n_runs` (its k-means initialisation
+//!   happens once, before the loop), so it cannot give several initialisations;
+//! * runs a 10-restart k-means inside every fit that cannot be configured, and allocates
+//!   several N × d arrays per component and iteration: a BIC sweep k = 1..6 on 3000 × 6
+//!   took 0.7-1.4 s, against ~tens of ms here;
+//! * does not expose the log-likelihood needed for BIC, and fails outright when EM has not
+//!   converged within its iteration limit.
+//!
+//! Each of [`GmmParams::inits`] initialisations per k has its own seed (drawn from the
+//! params' seed in a fixed order), fits are run in parallel and the best training
+//! log-likelihood wins, so results do not depend on the thread count. An initialisation whose
+//! component empties is skipped. BIC = −2·LL + p·ln N with p = (k − 1) + k·d + k·d(d + 1)/2
+//! (lower is better).
 //!
 //! The data are standardised per dimension before fitting (and the parameters mapped back),
-//! so linfa's absolute covariance regularisation (1e-6) is relative to each dimension's
-//! spread. Components are sorted by their means (lexicographically) so that state names
-//! (`c0`, `c1`, …) do not depend on the initialisation.
+//! so the covariance regularisation (1e-6 added to the diagonal) is relative to each
+//! dimension's spread. Components are sorted by their means (lexicographically) so that
+//! state names (`c0`, `c1`, …) do not depend on the initialisation.
 
 use linfa::prelude::*;
 use linfa::DatasetBase;
-use linfa_clustering::{GaussianMixtureModel, GmmInitMethod};
+use linfa_clustering::KMeans;
 use linfa_linalg::cholesky::Cholesky;
 use ndarray::{Array1, Array2, Array3, Axis};
 use rand::Rng;
 use rand_chacha03::rand_core::SeedableRng as _;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
 use crate::network::sample::rng_from_seed;
@@ -47,13 +53,14 @@ pub struct GmmParams {
 }
 
 impl GmmParams {
-    /// Default settings (3 initialisations, 300 iterations, tolerance 1e-5) for `components`.
+    /// Default settings for `components`: 3 initialisations, at most 200 EM iterations,
+    /// tolerance 1e-3 on the mean log-likelihood per row (scikit-learn's default).
     pub fn new(components: Components, seed: u64) -> Self {
         GmmParams {
             components,
             inits: 3,
-            max_iter: 300,
-            tolerance: 1e-5,
+            max_iter: 200,
+            tolerance: 1e-3,
             seed,
         }
     }
@@ -85,28 +92,198 @@ pub fn free_parameters(k: usize, d: usize) -> usize {
     (k - 1) + k * d + k * d * (d + 1) / 2
 }
 
-fn linfa_fit(
-    z: &Array2<f64>,
-    k: usize,
-    seed: u64,
-    p: &GmmParams,
-) -> Option<(Array1<f64>, Array2<f64>, Array3<f64>)> {
+/// Covariance regularisation added to the diagonal (in standardised units).
+const REG_COVAR: f64 = 1e-6;
+
+/// Initial hard clusters from linfa's k-means (k-means++ seeding, one run of at most 20
+/// Lloyd iterations: EM refines the result, so a rough partition is enough).
+fn kmeans_labels(z: &Array2<f64>, k: usize, seed: u64) -> Option<Vec<usize>> {
     let ds = DatasetBase::from(z.clone());
     let rng = rand_chacha03::ChaCha8Rng::seed_from_u64(seed);
-    let model = GaussianMixtureModel::params_with_rng(k, rng)
+    let model = KMeans::params_with_rng(k, rng)
         .n_runs(1)
-        .max_n_iterations(p.max_iter)
-        .tolerance(p.tolerance)
-        .init_method(GmmInitMethod::KMeans)
-        .check()
-        .ok()?
+        .max_n_iterations(20)
+        .tolerance(1e-3)
         .fit(&ds)
         .ok()?;
-    Some((
-        model.weights().clone(),
-        model.means().clone(),
-        model.covariances().clone(),
-    ))
+    Some(model.predict(z).to_vec())
+}
+
+/// Lower Cholesky factor of a small SPD matrix (row-major `d × d`), or `None`.
+fn cholesky(a: &[f64], d: usize, l: &mut [f64]) -> Option<f64> {
+    let mut log_det = 0.0;
+    for i in 0..d {
+        for j in 0..=i {
+            let mut s = a[i * d + j];
+            for m in 0..j {
+                s -= l[i * d + m] * l[j * d + m];
+            }
+            if i == j {
+                if s.is_nan() || s <= 0.0 || !s.is_finite() {
+                    return None;
+                }
+                l[i * d + i] = s.sqrt();
+                log_det += s.ln();
+            } else {
+                l[i * d + j] = s / l[j * d + j];
+            }
+        }
+        for j in i + 1..d {
+            l[i * d + j] = 0.0;
+        }
+    }
+    Some(log_det)
+}
+
+/// EM on standardised rows `z` from hard initial labels, until the mean log-likelihood
+/// changes by less than the tolerance or the iteration limit is reached. Returns weights, means and
+/// covariances, or `None` when a component empties or a covariance degenerates.
+fn em(
+    z: &Array2<f64>,
+    k: usize,
+    labels: &[usize],
+    p: &GmmParams,
+) -> Option<(Array1<f64>, Array2<f64>, Array3<f64>)> {
+    let (n, d) = z.dim();
+    let zs = z.as_standard_layout();
+    let x = zs.as_slice()?;
+    let mut resp = vec![0.0; n * k];
+    for (i, &c) in labels.iter().enumerate() {
+        resp[i * k + c] = 1.0;
+    }
+    let mut w = vec![0.0; k];
+    let mut mu = vec![0.0; k * d];
+    let mut cov = vec![0.0; k * d * d];
+    let mut chol = vec![0.0; k * d * d];
+    let mut base = vec![0.0; k];
+    let mut y = vec![0.0; d];
+    let half_log_2pi = 0.5 * d as f64 * (2.0 * std::f64::consts::PI).ln();
+    let mut prev = f64::NEG_INFINITY;
+    for _ in 0..p.max_iter {
+        // M-step.
+        w.iter_mut().for_each(|v| *v = 0.0);
+        mu.iter_mut().for_each(|v| *v = 0.0);
+        cov.iter_mut().for_each(|v| *v = 0.0);
+        for i in 0..n {
+            let row = &x[i * d..(i + 1) * d];
+            for c in 0..k {
+                let r = resp[i * k + c];
+                w[c] += r;
+                for a in 0..d {
+                    mu[c * d + a] += r * row[a];
+                }
+            }
+        }
+        for c in 0..k {
+            if w[c] < 1e-8 * n as f64 {
+                return None;
+            }
+            for a in 0..d {
+                mu[c * d + a] /= w[c];
+            }
+        }
+        for i in 0..n {
+            let row = &x[i * d..(i + 1) * d];
+            for c in 0..k {
+                let r = resp[i * k + c];
+                if r == 0.0 {
+                    continue;
+                }
+                let m = &mu[c * d..(c + 1) * d];
+                for a in 0..d {
+                    y[a] = row[a] - m[a];
+                }
+                let s = &mut cov[c * d * d..(c + 1) * d * d];
+                for a in 0..d {
+                    let ra = r * y[a];
+                    for b in 0..=a {
+                        s[a * d + b] += ra * y[b];
+                    }
+                }
+            }
+        }
+        for c in 0..k {
+            let s = &mut cov[c * d * d..(c + 1) * d * d];
+            for a in 0..d {
+                for b in 0..=a {
+                    let v = s[a * d + b] / w[c] + if a == b { REG_COVAR } else { 0.0 };
+                    s[a * d + b] = v;
+                    s[b * d + a] = v;
+                }
+            }
+            let log_det = cholesky(s, d, &mut chol[c * d * d..(c + 1) * d * d])?;
+            base[c] = (w[c] / n as f64).ln() - half_log_2pi - 0.5 * log_det;
+        }
+        // E-step.
+        let mut ll = 0.0;
+        for i in 0..n {
+            let row = &x[i * d..(i + 1) * d];
+            let lr = &mut resp[i * k..(i + 1) * k];
+            let mut top = f64::NEG_INFINITY;
+            for c in 0..k {
+                let l = &chol[c * d * d..(c + 1) * d * d];
+                let m = &mu[c * d..(c + 1) * d];
+                let mut q = 0.0;
+                for a in 0..d {
+                    let mut s = row[a] - m[a];
+                    for b in 0..a {
+                        s -= l[a * d + b] * y[b];
+                    }
+                    y[a] = s / l[a * d + a];
+                    q += y[a] * y[a];
+                }
+                lr[c] = base[c] - 0.5 * q;
+                top = top.max(lr[c]);
+            }
+            let mut sum = 0.0;
+            for v in lr.iter_mut() {
+                *v = (*v - top).exp();
+                sum += *v;
+            }
+            for v in lr.iter_mut() {
+                *v /= sum;
+            }
+            ll += top + sum.ln();
+        }
+        let mean_ll = ll / n as f64;
+        if !mean_ll.is_finite() {
+            return None;
+        }
+        if (mean_ll - prev).abs() < p.tolerance {
+            break;
+        }
+        prev = mean_ll;
+    }
+    // The parameters of the last responsibilities (converged, or at the iteration limit).
+    em_finish(x, n, d, k, &resp)
+}
+
+/// The M-step parameters of responsibilities `resp` (row-major n × k).
+fn em_finish(
+    x: &[f64],
+    n: usize,
+    d: usize,
+    k: usize,
+    resp: &[f64],
+) -> Option<(Array1<f64>, Array2<f64>, Array3<f64>)> {
+    let r = Array2::from_shape_vec((n, k), resp.to_vec()).ok()?;
+    let z = ndarray::ArrayView2::from_shape((n, d), x).ok()?;
+    let nk = r.sum_axis(Axis(0));
+    if nk.iter().any(|&v| v < 1e-8 * n as f64) {
+        return None;
+    }
+    let means = r.t().dot(&z) / nk.view().insert_axis(Axis(1));
+    let mut cov = Array3::zeros((k, d, d));
+    for c in 0..k {
+        let diff = &z - &means.row(c);
+        let wd = &diff * &r.column(c).insert_axis(Axis(1));
+        let mut s = wd.t().dot(&diff) / nk[c];
+        for a in 0..d {
+            s[[a, a]] += REG_COVAR;
+        }
+        cov.index_axis_mut(Axis(0), c).assign(&s);
+    }
+    Some((nk / n as f64, means, cov))
 }
 
 impl GmmParams {
@@ -141,15 +318,16 @@ impl GmmParams {
             .mapv(|s| if s > 0.0 { s } else { 1.0 });
         let z = (x - &mean) / &sd;
         let mut seeds = rng_from_seed(self.seed);
-        let mut best: Option<FittedGmm> = None;
-        let mut bic_by_k = Vec::new();
-        for &k in &ks {
-            let mut best_k: Option<FittedGmm> = None;
-            for _ in 0..self.inits {
-                let s: u64 = seeds.random();
-                let Some((w, m, c)) = linfa_fit(&z, k, s, self) else {
-                    continue;
-                };
+        let jobs: Vec<(usize, u64)> = ks
+            .iter()
+            .flat_map(|&k| (0..self.inits).map(move |_| k))
+            .map(|k| (k, seeds.random::<u64>()))
+            .collect();
+        let fits: Vec<Option<FittedGmm>> = jobs
+            .par_iter()
+            .map(|&(k, s)| {
+                let labels = kmeans_labels(&z, k, s)?;
+                let (w, m, c) = em(&z, k, &labels, self)?;
                 // Back to the original scale: μ = mean + sd∘μ_z, Σ = S Σ_z S.
                 let means = &m * &sd + &mean;
                 let mut cov = c;
@@ -160,24 +338,32 @@ impl GmmParams {
                         }
                     }
                 }
-                let Ok(g) = FittedGmm::from_parts(w, means, cov) else {
-                    continue;
-                };
+                let mut g = FittedGmm::from_parts(w, means, cov).ok()?;
                 let ll = g.total_log_likelihood(x);
                 if !ll.is_finite() {
-                    continue;
+                    return None;
                 }
-                if best_k.as_ref().is_none_or(|b| ll > b.log_likelihood) {
-                    let mut g = g;
-                    g.log_likelihood = ll;
-                    g.bic = -2.0 * ll + free_parameters(k, d) as f64 * (n as f64).ln();
-                    best_k = Some(g);
-                }
-            }
+                g.log_likelihood = ll;
+                g.bic = -2.0 * ll + free_parameters(k, d) as f64 * (n as f64).ln();
+                Some(g)
+            })
+            .collect();
+        let mut best: Option<FittedGmm> = None;
+        let mut bic_by_k = Vec::new();
+        for &k in &ks {
+            let best_k = jobs
+                .iter()
+                .zip(&fits)
+                .filter(|((kk, _), _)| *kk == k)
+                .filter_map(|(_, g)| g.as_ref())
+                .fold(None::<&FittedGmm>, |b, g| match b {
+                    Some(b) if b.log_likelihood >= g.log_likelihood => Some(b),
+                    _ => Some(g),
+                });
             if let Some(g) = best_k {
                 bic_by_k.push((k, g.bic));
                 if best.as_ref().is_none_or(|b| g.bic < b.bic) {
-                    best = Some(g);
+                    best = Some(g.clone());
                 }
             }
         }

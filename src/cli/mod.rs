@@ -11,6 +11,7 @@ mod learn;
 mod evaluate;
 mod fit;
 mod infer;
+mod discretize;
 mod output;
 mod sample;
 // REPLAY mod replay;
@@ -44,6 +45,8 @@ pub enum Command {
     Infer(infer::InferArgs),
     /// Classify a test set and print the confusion matrix.
     Evaluate(evaluate::EvaluateArgs),
+    /// Turn a mixed (numeric + label) CSV into discrete nodes (PCA, bins, mixtures, soft weights).
+    Discretize(discretize::DiscretizeArgs),
 }
 
 /// Parses the command line, runs the command and maps errors to exit codes.
@@ -63,6 +66,7 @@ pub fn main() -> ExitCode {
         Some(Command::Fit(a)) => fit::run(&a, json),
         Some(Command::Infer(a)) => infer::run(&a, json),
         Some(Command::Evaluate(a)) => evaluate::run(&a, json),
+        Some(Command::Discretize(a)) => discretize::run(&a, json),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -31,6 +31,6 @@ pub mod learn;
 pub mod network;
 pub mod prep;
 pub mod score;
-// SESSION pub mod session;
+pub mod session;
 
 pub use error::{Error, Result};

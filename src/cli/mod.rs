@@ -6,15 +6,15 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod discretize;
 mod ensemble;
-mod learn;
 mod evaluate;
 mod fit;
 mod infer;
-mod discretize;
+mod learn;
 mod output;
+mod replay;
 mod sample;
-// REPLAY mod replay;
 mod score;
 
 /// bnlab: learn Bayesian-network structure from mixed continuous/discrete data.
@@ -39,6 +39,8 @@ pub enum Command {
     Learn(learn::LearnArgs),
     /// Run a learner many times and average the arcs into an edge matrix; threshold it into a DAG.
     Ensemble(ensemble::EnsembleArgs),
+    /// Recompute a saved session and compare with its stored results.
+    Replay(replay::ReplayArgs),
     /// Fit the CPTs of a structure to data (maximum likelihood or a Dirichlet prior).
     Fit(fit::FitArgs),
     /// Posterior of one variable given hard and soft evidence (exact inference).
@@ -63,6 +65,7 @@ pub fn main() -> ExitCode {
         Some(Command::Score(a)) => score::run(&a, json),
         Some(Command::Learn(a)) => learn::run(&a, json),
         Some(Command::Ensemble(a)) => ensemble::run(&a, json),
+        Some(Command::Replay(a)) => replay::run(&a, json),
         Some(Command::Fit(a)) => fit::run(&a, json),
         Some(Command::Infer(a)) => infer::run(&a, json),
         Some(Command::Evaluate(a)) => evaluate::run(&a, json),

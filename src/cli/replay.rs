@@ -1,0 +1,127 @@
+//! `bnlab replay SESSION.ron [--check] [--update] [--threads T] [--json]`
+
+use std::path::PathBuf;
+use std::sync::mpsc;
+
+use bnlab::ensemble::{Event, RunOptions};
+use bnlab::session::{self, compute, replay};
+use bnlab::{Error, Result};
+
+use super::output::print_json;
+
+/// Arguments of `replay`.
+#[derive(clap::Args, Debug)]
+pub struct ReplayArgs {
+    /// The session file.
+    pub session: PathBuf,
+    /// Exit 1 when any recomputed result differs from the stored one (or the data changed).
+    #[arg(long)]
+    pub check: bool,
+    /// Rewrite the stored results (and the data hash) with the recomputed ones.
+    #[arg(long, conflicts_with = "check")]
+    pub update: bool,
+    /// Worker threads (results do not depend on it).
+    #[arg(long, default_value_t = 0)]
+    pub threads: usize,
+}
+
+/// Runs `replay`.
+pub fn run(a: &ReplayArgs, json: bool) -> Result<()> {
+    let t0 = std::time::Instant::now();
+    let s = session::load(&a.session)?;
+    let base = a
+        .session
+        .parent()
+        .map(|p| p.to_path_buf())
+        .unwrap_or_default();
+    let (tx, rx) = mpsc::channel::<Event>();
+    let name = s.name.clone();
+    let progress = std::thread::spawn(move || {
+        let mut total = 0;
+        let mut done = 0;
+        for e in rx {
+            match e {
+                Event::Planned { runs } => total = runs,
+                Event::Finished { .. } | Event::Failed { .. } => {
+                    done += 1;
+                    if done == total || done % 10 == 0 {
+                        eprint!("\r{name}: {done}/{total} runs");
+                    }
+                }
+                _ => {}
+            }
+        }
+        if total > 0 {
+            eprintln!();
+        }
+    });
+    eprintln!("replaying {} ...", a.session.display());
+    let options = RunOptions {
+        threads: a.threads,
+        ..Default::default()
+    };
+    let computed = compute::compute_all(&s, &base, &options, Some(tx), None);
+    let _ = progress.join();
+    let computed = computed?;
+    if computed.hash_changed {
+        eprintln!(
+            "warning: the data file {} changed since the session was saved (sha256 {})",
+            s.data.path, computed.sha256
+        );
+    }
+    for w in &computed.warnings {
+        eprintln!("warning: {w}");
+    }
+    let stored = s.results.clone().unwrap_or_default();
+    let mut diffs = replay::differences(&stored, &computed.results);
+    if computed.hash_changed {
+        diffs.insert(
+            0,
+            format!("data file {} changed (sha256 differs)", s.data.path),
+        );
+    }
+    let matches = diffs.is_empty();
+    if a.update {
+        let mut s2 = s.clone();
+        s2.results = Some(computed.results.clone());
+        s2.data.sha256 = Some(computed.sha256.clone());
+        session::save(&s2, &a.session)?;
+    }
+    let steps = s.history.len();
+    if json {
+        print_json(&serde_json::json!({
+            "session": s.name,
+            "steps": steps,
+            "matches": matches,
+            "differences": diffs,
+            "updated": a.update,
+            "seconds": t0.elapsed().as_secs_f64(),
+        }));
+    } else {
+        println!(
+            "{}: {} history steps, recomputed in {:.2} s: {}",
+            s.name,
+            steps,
+            t0.elapsed().as_secs_f64(),
+            if matches {
+                "results match"
+            } else {
+                "results differ"
+            }
+        );
+        for d in &diffs {
+            println!("  {d}");
+        }
+        if a.update {
+            println!("  stored results updated in {}", a.session.display());
+        }
+    }
+    if a.check && !matches {
+        return Err(Error::invalid(format!(
+            "{}: {} difference(s) between stored and recomputed results",
+            a.session.display(),
+            diffs.len()
+        )));
+    }
+    Ok(())
+}

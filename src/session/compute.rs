@@ -1,0 +1,357 @@
+//! Computing a session's results from its settings, stage by stage.
+//!
+//! Stages: prepare (read the data, split, fit the node transforms on the training rows and
+//! apply them to the test rows), learn (the ensemble and its edge matrix), threshold (the
+//! DAG from the matrix and the expert's edits), fit (CPTs) and evaluate (the confusion
+//! matrix on the test rows). Each stage is a function of the session and the previous
+//! stages only, so replay and the TUI compute exactly the same values.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::sync::mpsc::Sender;
+
+use sha2::{Digest, Sha256};
+
+use crate::data::dataset::Dataset;
+use crate::data::mixed::MixedTable;
+use crate::data::split::{stratified, TestSize};
+use crate::ensemble::plan::EnsembleSpec;
+use crate::ensemble::threshold::pair_strengths;
+use crate::ensemble::{auto_threshold, run_ensemble, threshold_dag, EdgeMatrix, Event, RunOptions};
+use crate::infer::classify::evaluate;
+use crate::infer::confusion::ConfusionMatrix;
+use crate::infer::fit::{fit, log_likelihood, Fitted, Prior};
+use crate::learn::Constraints;
+use crate::network::compare::compare;
+use crate::network::dag::Dag;
+use crate::network::dot::read_structure;
+use crate::prep::pipeline::{prepare, Preparation};
+use crate::prep::spec::{NodeKind, NodeSpec};
+use crate::score::Scorer;
+use crate::session::model::{NodeResult, ParameterSummary, Results, Session, Threshold};
+use crate::{Error, Result};
+
+/// Hex SHA-256 of a file.
+pub fn file_sha256(path: &Path) -> Result<String> {
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let digest = Sha256::digest(&bytes);
+    Ok(digest.iter().map(|b| format!("{b:02x}")).collect())
+}
+
+/// Resolves a session-relative path.
+pub fn resolve(base: &Path, rel: &str) -> PathBuf {
+    let p = Path::new(rel);
+    if p.is_absolute() {
+        p.to_path_buf()
+    } else {
+        base.join(p)
+    }
+}
+
+/// The loaded data of a session.
+#[derive(Debug, Clone)]
+pub struct Loaded {
+    /// The whole table.
+    pub table: MixedTable,
+    /// Its SHA-256.
+    pub sha256: String,
+    /// Whether the hash differs from the one the session recorded.
+    pub hash_changed: bool,
+}
+
+/// Reads the session's data file.
+pub fn load_data(s: &Session, base: &Path) -> Result<Loaded> {
+    let path = resolve(base, &s.data.path);
+    if !path.exists() {
+        return Err(Error::invalid(format!(
+            "the session's data file {} does not exist",
+            path.display()
+        )));
+    }
+    let sha256 = file_sha256(&path)?;
+    let hash_changed = s.data.sha256.as_ref().is_some_and(|h| *h != sha256);
+    let table = MixedTable::read(&path)?;
+    Ok(Loaded {
+        table,
+        sha256,
+        hash_changed,
+    })
+}
+
+/// The prepared data: training set, optional test set, and the preparation reports.
+#[derive(Debug, Clone)]
+pub struct Prepared {
+    /// Preparation of the training rows (data, fitted transforms, reports, warnings).
+    pub prep: Preparation,
+    /// The test rows, prepared with the training transforms.
+    pub test: Option<Dataset>,
+}
+
+/// Stage 1: split and prepare.
+pub fn prepare_stage(s: &Session, table: &MixedTable) -> Result<Prepared> {
+    let (train_table, test_table) = match &s.split {
+        None => (table.clone(), None),
+        Some(sp) => {
+            if !s
+                .nodes
+                .iter()
+                .any(|n| n.name == sp.target && n.kind == NodeKind::Discrete)
+            {
+                return Err(Error::invalid(format!(
+                    "split target '{}' must be a discrete node of the session",
+                    sp.target
+                )));
+            }
+            let spec = [NodeSpec {
+                name: sp.target.clone(),
+                kind: NodeKind::Discrete,
+            }];
+            let target = prepare(table, &spec, s.seed)?;
+            let split = stratified(
+                &target.data,
+                0,
+                TestSize::PerState(sp.test_per_state),
+                s.seed,
+            )?;
+            (
+                table.take_rows(&split.train),
+                Some(table.take_rows(&split.test)),
+            )
+        }
+    };
+    let prep = prepare(&train_table, &s.nodes, s.seed)?;
+    let test = test_table.map(|t| prep.prepared.apply(&t)).transpose()?;
+    Ok(Prepared { prep, test })
+}
+
+fn index_arcs(names: &[String], arcs: &[(String, String)]) -> Result<Vec<(usize, usize)>> {
+    let idx = |n: &String| {
+        names
+            .iter()
+            .position(|x| x == n)
+            .ok_or_else(|| Error::Unknown {
+                kind: "node",
+                name: n.clone(),
+                hint: None,
+            })
+    };
+    arcs.iter().map(|(a, b)| Ok((idx(a)?, idx(b)?))).collect()
+}
+
+/// The ensemble spec of the session's learning settings over `data`'s nodes.
+pub fn ensemble_spec(s: &Session, data: &Dataset) -> Result<EnsembleSpec> {
+    let l = s
+        .learning
+        .as_ref()
+        .ok_or_else(|| Error::invalid("the session has no learning settings"))?;
+    let names = data.names();
+    Ok(EnsembleSpec {
+        algo: l.algo.clone(),
+        score: l.score,
+        roots: l.roots.clone(),
+        restarts: l.restarts,
+        bootstrap: l.bootstrap,
+        subsets: l.subsets.clone(),
+        constraints: Constraints {
+            forbidden: index_arcs(names, &l.forbidden)?,
+            required: index_arcs(names, &l.required)?,
+            max_parents: l.max_parents,
+        },
+        seed: s.seed,
+    })
+}
+
+/// Stage 2: the learning runs and the edge matrix. Returns the matrix and (planned, finished).
+pub fn learn_stage(
+    s: &Session,
+    data: &Dataset,
+    options: &RunOptions,
+    events: Option<Sender<Event>>,
+    cancel: Option<&AtomicBool>,
+) -> Result<(EdgeMatrix, (usize, usize))> {
+    let spec = ensemble_spec(s, data)?;
+    let l = s.learning.as_ref().expect("checked by ensemble_spec");
+    let r = run_ensemble(data, &spec, options, events, cancel)?;
+    let m = r.matrix(data.names().to_vec(), l.weighting, l.counting)?;
+    Ok((m, (r.plan.runs.len(), r.finished())))
+}
+
+/// What the threshold stage gives.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ThresholdOutcome {
+    /// The threshold used.
+    pub threshold: f64,
+    /// The DAG over the data's nodes.
+    pub dag: Dag,
+    /// Skipped arcs (would close a cycle).
+    pub skipped: Vec<(usize, usize)>,
+    /// Score of the DAG on the training data.
+    pub score: f64,
+    /// SHD against the truth, when the session has one.
+    pub shd: Option<usize>,
+}
+
+/// Reads the session's ground truth as a DAG over `names` (nodes of the truth absent from
+/// the data are an error).
+pub fn truth_dag(s: &Session, base: &Path, names: &[String]) -> Result<Option<Dag>> {
+    let Some(t) = &s.truth else { return Ok(None) };
+    let (tn, td) = read_structure(resolve(base, t))?;
+    let mut d = Dag::new(names.len());
+    for (a, b) in td.edges() {
+        let ia = names.iter().position(|x| *x == tn[a]);
+        let ib = names.iter().position(|x| *x == tn[b]);
+        match (ia, ib) {
+            (Some(x), Some(y)) => d.try_add_edge(x, y).map_err(|e| e.named(names))?,
+            _ => {
+                return Err(Error::invalid(format!(
+                    "ground truth arc {} -> {} names a node the session does not have",
+                    tn[a], tn[b]
+                )))
+            }
+        }
+    }
+    Ok(Some(d))
+}
+
+/// Stage 3: matrix → DAG with the expert's edits; its score and SHD.
+pub fn threshold_stage(
+    s: &Session,
+    data: &Dataset,
+    matrix: &EdgeMatrix,
+    truth: Option<&Dag>,
+) -> Result<ThresholdOutcome> {
+    let names = data.names();
+    let t = match s.edges.threshold {
+        Threshold::Value(v) => v,
+        Threshold::Auto => auto_threshold(&pair_strengths(&matrix.share)),
+    };
+    let forced = index_arcs(names, &s.edges.forced)?;
+    let forbidden = index_arcs(names, &s.edges.forbidden)?;
+    let th = threshold_dag(&matrix.share, t, &forced, &forbidden, names)?;
+    let score_kind = s
+        .learning
+        .as_ref()
+        .map(|l| l.score)
+        .unwrap_or(crate::score::ScoreKind::Bic);
+    let score = Scorer::new(data, score_kind).total(&th.dag);
+    let shd = truth
+        .map(|d| compare(&th.dag, d).map(|c| c.shd))
+        .transpose()?;
+    Ok(ThresholdOutcome {
+        threshold: t,
+        dag: th.dag,
+        skipped: th.skipped,
+        score,
+        shd,
+    })
+}
+
+/// Stage 4: fit the CPTs of `dag` on the training data.
+pub fn fit_stage(s: &Session, data: &Dataset, dag: &Dag) -> Result<(Fitted, ParameterSummary)> {
+    let prior = s
+        .model
+        .as_ref()
+        .map(|m| m.prior)
+        .unwrap_or(Prior::BDeu { ess: 1.0 });
+    let fitted = fit(data, dag, prior)?;
+    let summary = ParameterSummary {
+        free_parameters: fitted.net.free_parameters(),
+        unseen_configurations: fitted.unseen.iter().sum(),
+        log_likelihood: log_likelihood(&fitted.net, data)?,
+    };
+    Ok((fitted, summary))
+}
+
+/// The evaluation target: the model's, else the split's.
+pub fn target(s: &Session) -> Option<String> {
+    s.model
+        .as_ref()
+        .and_then(|m| m.target.clone())
+        .or_else(|| s.split.as_ref().map(|x| x.target.clone()))
+}
+
+/// Stage 5: the confusion matrix of the target on the test rows.
+pub fn evaluate_stage(s: &Session, fitted: &Fitted, test: &Dataset) -> Result<ConfusionMatrix> {
+    let target = target(s).ok_or_else(|| Error::invalid("no evaluation target"))?;
+    let evidence: Option<Vec<String>> = s
+        .model
+        .as_ref()
+        .filter(|m| !m.evidence.is_empty())
+        .map(|m| m.evidence.clone());
+    evaluate(&fitted.net, test, &target, evidence.as_deref())
+}
+
+/// Node results of a preparation.
+pub fn node_results(p: &Preparation) -> Vec<NodeResult> {
+    p.reports
+        .iter()
+        .map(|r| NodeResult {
+            name: r.name.clone(),
+            dims: r.dims,
+            states: r.states.clone(),
+            counts: r.counts.clone(),
+        })
+        .collect()
+}
+
+/// Everything computed at once, with progress events from the learning stage.
+#[derive(Debug, Clone)]
+pub struct Computed {
+    /// The results to store in the session.
+    pub results: Results,
+    /// The data hash.
+    pub sha256: String,
+    /// Whether the data hash differed from the session's.
+    pub hash_changed: bool,
+    /// Warnings from preparation.
+    pub warnings: Vec<String>,
+}
+
+/// Computes all results of a session whose file is in `base`.
+pub fn compute_all(
+    s: &Session,
+    base: &Path,
+    options: &RunOptions,
+    events: Option<Sender<Event>>,
+    cancel: Option<&AtomicBool>,
+) -> Result<Computed> {
+    let loaded = load_data(s, base)?;
+    let prepared = prepare_stage(s, &loaded.table)?;
+    let data = &prepared.prep.data;
+    let mut results = Results {
+        nodes: node_results(&prepared.prep),
+        rows: (data.rows(), prepared.test.as_ref().map_or(0, Dataset::rows)),
+        ..Results::default()
+    };
+    if s.learning.is_some() {
+        let (matrix, runs) = learn_stage(s, data, options, events, cancel)?;
+        let truth = truth_dag(s, base, data.names())?;
+        let th = threshold_stage(s, data, &matrix, truth.as_ref())?;
+        let names = data.names();
+        let arcs = |v: &[(usize, usize)]| -> Vec<(String, String)> {
+            v.iter()
+                .map(|&(a, b)| (names[a].clone(), names[b].clone()))
+                .collect()
+        };
+        results.runs = runs;
+        results.threshold = Some(th.threshold);
+        results.dag = arcs(&th.dag.edges());
+        results.skipped = arcs(&th.skipped);
+        results.score = Some(th.score);
+        results.shd = th.shd;
+        results.edge_matrix = Some(matrix);
+        if s.model.is_some() {
+            let (fitted, summary) = fit_stage(s, data, &th.dag)?;
+            results.parameters = Some(summary);
+            if let (Some(test), Some(_)) = (&prepared.test, target(s)) {
+                results.confusion = Some(evaluate_stage(s, &fitted, test)?);
+            }
+        }
+    }
+    Ok(Computed {
+        results,
+        sha256: loaded.sha256,
+        hash_changed: loaded.hash_changed,
+        warnings: prepared.prep.warnings.clone(),
+    })
+}

@@ -1,0 +1,74 @@
+//! Sessions (DESIGN.md §5): the workbench's whole state in one RON file that a user saves,
+//! shares and replays.
+//!
+//! - [`model`]: the session value;
+//! - [`commands`]: user changes, applied by one pure function and logged in the history;
+//! - [`compute`]: the stages that turn settings into results;
+//! - [`replay`]: comparison of recomputed with stored results;
+//! - [`io`]: RON parsing with line/column errors, atomic save with a `.bak`.
+
+use std::path::Path;
+
+use serde::Deserialize;
+
+pub mod commands;
+pub mod compute;
+pub mod io;
+pub mod model;
+pub mod replay;
+
+pub use commands::{apply, Command};
+pub use model::{Session, VERSION};
+
+use crate::error::Location;
+use crate::{Error, Result};
+
+#[derive(Deserialize)]
+#[serde(rename = "Session")]
+struct VersionProbe {
+    version: u32,
+}
+
+/// Parses session text; `file` labels errors. A newer `version` is reported before any
+/// other problem (it probably explains them).
+pub fn parse(file: &str, text: &str) -> Result<Session> {
+    if let Ok(p) = ron::Options::default().from_str::<VersionProbe>(text) {
+        if p.version > VERSION {
+            let line = text
+                .lines()
+                .position(|l| l.contains("version"))
+                .map_or(1, |i| i + 1);
+            return Err(Error::parse(
+                Location::new(file, line).field("version"),
+                format!(
+                    "session format version {} is newer than this bnlab reads ({VERSION}); update bnlab",
+                    p.version
+                ),
+            ));
+        }
+        if p.version == 0 {
+            return Err(Error::parse(
+                Location::new(file, 1).field("version"),
+                "session format version 0 is not valid",
+            ));
+        }
+    }
+    io::parse_ron(file, text)
+}
+
+/// Loads a session file.
+pub fn load(path: &Path) -> Result<Session> {
+    let text = crate::io_util::read_text(path)?;
+    parse(&path.display().to_string(), &text)
+}
+
+/// Saves a session atomically, keeping the previous file as `.bak`.
+pub fn save(s: &Session, path: &Path) -> Result<()> {
+    let text = io::to_ron(s)?;
+    io::save_with_backup(path, &(text + "\n"))
+}
+
+/// The current time as RFC 3339 (UTC, seconds), for history entries.
+pub fn now() -> String {
+    humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string()
+}

@@ -1,0 +1,241 @@
+//! The session model (DESIGN.md §5): everything a user has set and computed, in one value.
+//!
+//! Settings come first (data source, node specs, split, ground truth, learning, edge edits,
+//! fitting and evaluation settings); `results` caches what the settings produce; `history`
+//! lists the commands applied, in order, for auditing.
+
+use serde::{Deserialize, Serialize};
+
+use crate::ensemble::{Counting, EdgeMatrix, Roots, Subsets, Weighting};
+use crate::infer::confusion::ConfusionMatrix;
+use crate::infer::fit::Prior;
+use crate::learn::Algo;
+use crate::prep::spec::NodeSpec;
+use crate::score::ScoreKind;
+use crate::session::commands::Command;
+
+/// The session file format version this build reads and writes.
+pub const VERSION: u32 = 1;
+
+/// A whole session.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Session {
+    /// File format version (see [`VERSION`]).
+    pub version: u32,
+    /// Session name.
+    pub name: String,
+    /// Seed of everything random in the session (split, GMM, runs, resamples).
+    pub seed: u64,
+    /// The data file.
+    pub data: DataSource,
+    /// How each node is built from the data's columns.
+    pub nodes: Vec<NodeSpec>,
+    /// Held-out test rows for evaluation.
+    #[serde(default)]
+    pub split: Option<Split>,
+    /// Optional ground-truth network (BIF or DOT), relative to the session file.
+    #[serde(default)]
+    pub truth: Option<String>,
+    /// Structure learning settings.
+    #[serde(default)]
+    pub learning: Option<Learning>,
+    /// Threshold and expert edits of the edge matrix.
+    #[serde(default)]
+    pub edges: Edges,
+    /// Parameter fitting and evaluation settings.
+    #[serde(default)]
+    pub model: Option<Model>,
+    /// Cached results of the last computation.
+    #[serde(default)]
+    pub results: Option<Results>,
+    /// Commands applied, in order.
+    #[serde(default)]
+    pub history: Vec<HistoryEntry>,
+}
+
+/// Where the data comes from.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct DataSource {
+    /// CSV path, relative to the session file.
+    pub path: String,
+    /// SHA-256 of the file when the session was last computed (hex), if known.
+    #[serde(default)]
+    pub sha256: Option<String>,
+}
+
+/// A stratified test split.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Split {
+    /// The node whose states are stratified (and, by default, the evaluation target).
+    pub target: String,
+    /// Test rows per state of the target.
+    pub test_per_state: usize,
+}
+
+/// Structure learning settings: an ensemble of runs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Learning {
+    /// The learner and its parameters.
+    pub algo: Algo,
+    /// The score.
+    pub score: ScoreKind,
+    /// Roots for mwst / k2 / gs-mwst.
+    #[serde(default)]
+    pub roots: Roots,
+    /// Runs per (subset, resample, root).
+    #[serde(default = "one")]
+    pub restarts: usize,
+    /// Node subsets.
+    #[serde(default)]
+    pub subsets: Subsets,
+    /// Bootstrap resamples.
+    #[serde(default)]
+    pub bootstrap: Option<usize>,
+    /// Arcs learners must not produce.
+    #[serde(default)]
+    pub forbidden: Vec<(String, String)>,
+    /// Arcs learners must produce.
+    #[serde(default)]
+    pub required: Vec<(String, String)>,
+    /// Max parents per node.
+    #[serde(default)]
+    pub max_parents: Option<usize>,
+    /// Run weighting in the edge matrix.
+    #[serde(default)]
+    pub weighting: Weighting,
+    /// Arc counting in the edge matrix.
+    #[serde(default)]
+    pub counting: Counting,
+}
+
+fn one() -> usize {
+    1
+}
+
+/// The threshold setting.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub enum Threshold {
+    /// A fixed value in [0, 1].
+    Value(f64),
+    /// Scutari & Nagarajan's L1 threshold, recomputed from the matrix.
+    Auto,
+}
+
+impl Default for Threshold {
+    fn default() -> Self {
+        Threshold::Value(0.5)
+    }
+}
+
+/// Threshold and expert edits.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Edges {
+    /// The threshold.
+    #[serde(default)]
+    pub threshold: Threshold,
+    /// Arcs the expert forces into the DAG.
+    #[serde(default)]
+    pub forced: Vec<(String, String)>,
+    /// Arcs the expert forbids.
+    #[serde(default)]
+    pub forbidden: Vec<(String, String)>,
+}
+
+/// Parameter fitting and evaluation.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Model {
+    /// Prior for the CPTs.
+    #[serde(default = "default_prior")]
+    pub prior: Prior,
+    /// Evaluation target (default: the split's target).
+    #[serde(default)]
+    pub target: Option<String>,
+    /// Evidence nodes for classification (empty: every other node).
+    #[serde(default)]
+    pub evidence: Vec<String>,
+}
+
+fn default_prior() -> Prior {
+    Prior::BDeu { ess: 1.0 }
+}
+
+/// Cached results.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Results {
+    /// Per-node state counts and method after preparation.
+    #[serde(default)]
+    pub nodes: Vec<NodeResult>,
+    /// Training / test rows.
+    #[serde(default)]
+    pub rows: (usize, usize),
+    /// Runs planned and finished.
+    #[serde(default)]
+    pub runs: (usize, usize),
+    /// The edge matrix.
+    #[serde(default)]
+    pub edge_matrix: Option<EdgeMatrix>,
+    /// The threshold actually used.
+    #[serde(default)]
+    pub threshold: Option<f64>,
+    /// The DAG's arcs.
+    #[serde(default)]
+    pub dag: Vec<(String, String)>,
+    /// Arcs skipped because they would close a cycle.
+    #[serde(default)]
+    pub skipped: Vec<(String, String)>,
+    /// Score of the DAG on the training data (the learning score).
+    #[serde(default)]
+    pub score: Option<f64>,
+    /// SHD against the ground truth, when there is one.
+    #[serde(default)]
+    pub shd: Option<usize>,
+    /// Fitted parameters summary.
+    #[serde(default)]
+    pub parameters: Option<ParameterSummary>,
+    /// Confusion matrix of the target on the test rows.
+    #[serde(default)]
+    pub confusion: Option<ConfusionMatrix>,
+}
+
+/// One prepared node.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct NodeResult {
+    /// Node name.
+    pub name: String,
+    /// Dimensions after reduction.
+    pub dims: usize,
+    /// State names.
+    pub states: Vec<String>,
+    /// Hard training counts per state.
+    pub counts: Vec<usize>,
+}
+
+/// What fitting produced.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParameterSummary {
+    /// Free parameters of the fitted network.
+    pub free_parameters: usize,
+    /// Parent configurations never seen in the training data (they got the prior).
+    pub unseen_configurations: usize,
+    /// Log-likelihood of the training data under the fitted network.
+    pub log_likelihood: f64,
+}
+
+/// One applied command.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct HistoryEntry {
+    /// When (RFC 3339, UTC).
+    pub time: String,
+    /// What.
+    pub command: Command,
+}

@@ -1,0 +1,118 @@
+//! Replay: recompute a session's results from its settings and compare with the cached ones.
+//!
+//! Discrete results (states, counts, arcs, SHD) must match exactly; floating-point results
+//! (shares, scores, log-likelihoods, posteriors) within 1e-9 relative.
+
+use crate::session::model::Results;
+
+/// Relative tolerance for floats.
+pub const REL_TOL: f64 = 1e-9;
+
+fn close(a: f64, b: f64) -> bool {
+    a == b || (a - b).abs() <= REL_TOL * a.abs().max(b.abs()) || (a - b).abs() < 1e-300
+}
+
+fn cmp_f(out: &mut Vec<String>, what: &str, a: Option<f64>, b: Option<f64>) {
+    match (a, b) {
+        (Some(x), Some(y)) if !close(x, y) => {
+            out.push(format!("{what}: stored {x} but recomputed {y}"))
+        }
+        (Some(_), None) => out.push(format!("{what}: stored but not recomputed")),
+        (None, Some(_)) => out.push(format!("{what}: recomputed but not stored")),
+        _ => {}
+    }
+}
+
+fn cmp_eq<T: PartialEq + std::fmt::Debug>(out: &mut Vec<String>, what: &str, a: &T, b: &T) {
+    if a != b {
+        out.push(format!("{what}: stored {a:?} but recomputed {b:?}"));
+    }
+}
+
+/// The differences between stored results `a` and recomputed results `b`, in words.
+pub fn differences(a: &Results, b: &Results) -> Vec<String> {
+    let mut out = Vec::new();
+    cmp_eq(&mut out, "prepared nodes", &a.nodes, &b.nodes);
+    cmp_eq(&mut out, "training/test rows", &a.rows, &b.rows);
+    cmp_eq(&mut out, "runs (planned, finished)", &a.runs, &b.runs);
+    match (&a.edge_matrix, &b.edge_matrix) {
+        (Some(x), Some(y)) => {
+            if x.names != y.names || x.share.len() != y.share.len() {
+                out.push("edge matrix: different nodes".into());
+            } else {
+                let mut bad = 0;
+                let mut first = None;
+                for i in 0..x.share.len() {
+                    for j in 0..x.share.len() {
+                        if !close(x.share[i][j], y.share[i][j]) {
+                            bad += 1;
+                            first.get_or_insert((i, j));
+                        }
+                    }
+                }
+                if let Some((i, j)) = first {
+                    out.push(format!(
+                        "edge matrix: {bad} cells differ, e.g. {} -> {}: stored {} but recomputed {}",
+                        x.names[i], x.names[j], x.share[i][j], y.share[i][j]
+                    ));
+                }
+                cmp_eq(&mut out, "edge matrix runs", &x.runs, &y.runs);
+            }
+        }
+        (None, None) => {}
+        _ => out.push("edge matrix: present on one side only".into()),
+    }
+    cmp_f(&mut out, "threshold", a.threshold, b.threshold);
+    let sorted = |v: &Vec<(String, String)>| {
+        let mut v = v.clone();
+        v.sort();
+        v
+    };
+    cmp_eq(&mut out, "DAG arcs", &sorted(&a.dag), &sorted(&b.dag));
+    cmp_eq(
+        &mut out,
+        "skipped arcs",
+        &sorted(&a.skipped),
+        &sorted(&b.skipped),
+    );
+    cmp_f(&mut out, "DAG score", a.score, b.score);
+    cmp_eq(&mut out, "SHD", &a.shd, &b.shd);
+    match (&a.parameters, &b.parameters) {
+        (Some(x), Some(y)) => {
+            cmp_eq(
+                &mut out,
+                "free parameters",
+                &x.free_parameters,
+                &y.free_parameters,
+            );
+            cmp_eq(
+                &mut out,
+                "unseen configurations",
+                &x.unseen_configurations,
+                &y.unseen_configurations,
+            );
+            cmp_f(
+                &mut out,
+                "training log-likelihood",
+                Some(x.log_likelihood),
+                Some(y.log_likelihood),
+            );
+        }
+        (None, None) => {}
+        _ => out.push("fitted parameters: present on one side only".into()),
+    }
+    match (&a.confusion, &b.confusion) {
+        (Some(x), Some(y)) => {
+            cmp_eq(&mut out, "confusion states", &x.states, &y.states);
+            cmp_eq(&mut out, "confusion counts", &x.counts, &y.counts);
+            let fx: Vec<f64> = x.mean_posterior.iter().flatten().copied().collect();
+            let fy: Vec<f64> = y.mean_posterior.iter().flatten().copied().collect();
+            if fx.len() != fy.len() || fx.iter().zip(&fy).any(|(p, q)| !close(*p, *q)) {
+                out.push("confusion mean posteriors differ".into());
+            }
+        }
+        (None, None) => {}
+        _ => out.push("confusion matrix: present on one side only".into()),
+    }
+    out
+}

@@ -196,7 +196,7 @@ impl MixedTable {
             match stem {
                 Some((s, k)) => {
                     if let Some(g) = groups.iter().position(|g| g.numeric && g.name == s) {
-                        if keys[g].len() == groups[g].columns.len() && !keys[g].is_empty() {
+                        if !keys[g].is_empty() {
                             groups[g].columns.push(c);
                             keys[g].push(k);
                             continue;

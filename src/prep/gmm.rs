@@ -570,6 +570,34 @@ mod tests {
     }
 
     #[test]
+    fn too_few_distinct_rows_is_an_error() {
+        let x = array![[1.0, 2.0], [1.0, 2.0], [1.0, 2.0], [1.0, 2.0]];
+        let e = GmmParams::new(Components::Fixed(2), 0).fit(&x).unwrap_err();
+        assert!(e.to_string().contains("could not be fitted"), "{e}");
+        // One component always works, and Auto falls back to the k that fit.
+        let g = GmmParams::new(Components::Auto { max: 3 }, 0)
+            .fit(&x)
+            .unwrap();
+        assert_eq!(g.n_states(), 1);
+        assert_eq!(g.bic_by_k.len(), 1);
+        assert!(GmmParams::new(Components::Fixed(5), 0).fit(&x).is_err());
+    }
+
+    #[test]
+    fn one_dimension_two_components() {
+        // Two tight clusters at 0 and 10 (values ±0.5): means and weights are exact.
+        let x = Array2::from_shape_vec((6, 1), vec![-0.5, 0.5, 0.0, 9.5, 10.5, 10.0]).unwrap();
+        let g = GmmParams::new(Components::Fixed(2), 1).fit(&x).unwrap();
+        assert!((g.means[[0, 0]] - 0.0).abs() < 1e-9 && (g.means[[1, 0]] - 10.0).abs() < 1e-9);
+        assert!((g.weights[0] - 0.5).abs() < 1e-9);
+        // Variance 1/6 per cluster (plus the tiny regularisation, in standardised units).
+        assert!((g.covariances[[0, 0, 0]] - 1.0 / 6.0).abs() < 1e-4);
+        assert_eq!(g.assign(&x).unwrap(), vec![0, 0, 0, 1, 1, 1]);
+        let p = g.predict_proba(&array![[5.0]]).unwrap();
+        assert!((p[[0, 0]] - 0.5).abs() < 1e-9);
+    }
+
+    #[test]
     fn parameter_count() {
         assert_eq!(free_parameters(1, 1), 2);
         assert_eq!(free_parameters(3, 2), 2 + 6 + 9);

@@ -547,6 +547,25 @@ mod tests {
     }
 
     #[test]
+    fn fitting_errors_name_the_node() {
+        let t = table("a.0,a.1\n1,2\n3,5\n4,4\n");
+        let specs = parse_specs(
+            "s.ron",
+            "[(name: \"a\", kind: Continuous(reduce: Some(Pca(components: 3)), discretize: EqualWidth(bins: [2])))]",
+        )
+        .unwrap();
+        let e = prepare(&t, &specs, 0).unwrap_err().to_string();
+        assert!(e.starts_with("node 'a': PCA components"), "{e}");
+        let specs = parse_specs(
+            "s.ron",
+            "[(name: \"a\", kind: Continuous(discretize: EqualWidth(bins: [2, 2, 2])))]",
+        )
+        .unwrap();
+        let e = prepare(&t, &specs, 0).unwrap_err().to_string();
+        assert!(e.starts_with("node 'a': bins has 3 entries"), "{e}");
+    }
+
+    #[test]
     fn prefix_orders_by_index() {
         let t = table("z.10,z.2,y\n1,2,3\n4,5,6\n");
         let c = resolve_columns(&t, "z", &Columns::Prefix("z.".into())).unwrap();

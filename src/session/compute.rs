@@ -344,7 +344,7 @@ pub fn compute_all(
             let (fitted, summary) = fit_stage(s, data, &th.dag)?;
             results.parameters = Some(summary);
             if let (Some(test), Some(_)) = (&prepared.test, target(s)) {
-                results.confusion = Some(evaluate_stage(s, &fitted, test)?);
+                results.confusion = Some((&evaluate_stage(s, &fitted, test)?).into());
             }
         }
     }

@@ -26,9 +26,10 @@ pub fn parse_ron<T: DeserializeOwned>(file: &str, text: &str) -> Result<T> {
 /// Pretty RON text of a value.
 pub fn to_ron<T: Serialize>(value: &T) -> Result<String> {
     let cfg = ron::ser::PrettyConfig::new()
-        .depth_limit(6)
+        .depth_limit(3)
         .separate_tuple_members(false)
-        .indentor("    ".to_string());
+        .indentor("    ".to_string())
+        .struct_names(false);
     ron::ser::to_string_pretty(value, cfg).map_err(|e| Error::invalid(format!("RON: {e}")))
 }
 

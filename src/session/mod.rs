@@ -62,10 +62,22 @@ pub fn load(path: &Path) -> Result<Session> {
     parse(&path.display().to_string(), &text)
 }
 
-/// Saves a session atomically, keeping the previous file as `.bak`.
+/// Saves a session atomically, keeping the previous file as `.bak`. The comment lines at the
+/// top of the previous file (a session's description) are kept.
 pub fn save(s: &Session, path: &Path) -> Result<()> {
-    let text = io::to_ron(s)?;
-    io::save_with_backup(path, &(text + "\n"))
+    let mut text = String::new();
+    if let Ok(old) = std::fs::read_to_string(path) {
+        for line in old.lines().take_while(|l| l.trim_start().starts_with("//")) {
+            text.push_str(line);
+            text.push('\n');
+        }
+    }
+    // Name the top-level struct, as the files are written by hand: `Session(`.
+    let body = io::to_ron(s)?;
+    text.push_str("Session");
+    text.push_str(&body);
+    text.push('\n');
+    io::save_with_backup(path, &text)
 }
 
 /// The current time as RFC 3339 (UTC, seconds), for history entries.

@@ -201,7 +201,45 @@ pub struct Results {
     pub parameters: Option<ParameterSummary>,
     /// Confusion matrix of the target on the test rows.
     #[serde(default)]
-    pub confusion: Option<ConfusionMatrix>,
+    pub confusion: Option<Confusion>,
+}
+
+/// A confusion matrix as stored in a session (the same content as
+/// [`ConfusionMatrix`], in plain RON structure form).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Confusion {
+    /// Target node.
+    pub target: String,
+    /// Target states (row and column labels).
+    pub states: Vec<String>,
+    /// `counts[true][predicted]`.
+    pub counts: Vec<Vec<u64>>,
+    /// `mean_posterior[true][state]`.
+    pub mean_posterior: Vec<Vec<f64>>,
+}
+
+impl From<&ConfusionMatrix> for Confusion {
+    fn from(m: &ConfusionMatrix) -> Self {
+        Confusion {
+            target: m.target.clone(),
+            states: m.states.clone(),
+            counts: m.counts.clone(),
+            mean_posterior: m.mean_posterior.clone(),
+        }
+    }
+}
+
+impl Confusion {
+    /// The full matrix type (accuracies and JSON shape).
+    pub fn to_matrix(&self) -> ConfusionMatrix {
+        ConfusionMatrix {
+            target: self.target.clone(),
+            states: self.states.clone(),
+            counts: self.counts.clone(),
+            mean_posterior: self.mean_posterior.clone(),
+        }
+    }
 }
 
 /// One prepared node.

@@ -14,3 +14,4 @@ mod inference;
 mod learners;
 mod pc;
 mod scores;
+mod sessions;

@@ -1,0 +1,315 @@
+//! Sessions: the example sessions replay with `--check`, commands, history, RON io and bad input.
+
+use std::path::{Path, PathBuf};
+
+use bnlab::ensemble::RunOptions;
+use bnlab::session::commands::{apply, Command};
+use bnlab::session::model::Threshold;
+use bnlab::session::{self, compute, replay};
+
+use crate::common::{bnlab, root};
+
+fn sessions() -> Vec<PathBuf> {
+    ["grasp", "car", "incinerator", "alarm"]
+        .iter()
+        .map(|n| root().join("sessions").join(format!("{n}.ron")))
+        .collect()
+}
+
+/// Copies a session into a temp folder, with its data paths made absolute.
+fn copy_session(name: &str, dir: &Path) -> PathBuf {
+    let src = root().join("sessions").join(format!("{name}.ron"));
+    let text = std::fs::read_to_string(&src).unwrap();
+    let data = root().join("data");
+    let text = text.replace("\"../data/", &format!("\"{}/", data.display()));
+    let dst = dir.join(format!("{name}.ron"));
+    std::fs::write(&dst, text).unwrap();
+    dst
+}
+
+#[test]
+fn every_example_session_replays_with_check() {
+    for s in sessions() {
+        let out = bnlab()
+            .arg("replay")
+            .arg(&s)
+            .arg("--check")
+            .arg("--json")
+            .output()
+            .unwrap();
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success(),
+            "{}: {stdout} {}",
+            s.display(),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
+        assert_eq!(v["matches"], true, "{}", s.display());
+    }
+}
+
+#[test]
+fn replay_results_do_not_depend_on_threads() {
+    let s = session::load(&root().join("sessions/car.ron")).unwrap();
+    let base = root().join("sessions");
+    let one = compute::compute_all(
+        &s,
+        &base,
+        &RunOptions {
+            threads: 1,
+            ..Default::default()
+        },
+        None,
+        None,
+    )
+    .unwrap();
+    let two = compute::compute_all(
+        &s,
+        &base,
+        &RunOptions {
+            threads: 2,
+            ..Default::default()
+        },
+        None,
+        None,
+    )
+    .unwrap();
+    assert!(replay::differences(&one.results, &two.results).is_empty());
+    assert_eq!(one.results, two.results);
+    // And they equal the stored results, which recover the true CAR network.
+    assert!(replay::differences(s.results.as_ref().unwrap(), &one.results).is_empty());
+    assert_eq!(one.results.shd, Some(0));
+}
+
+#[test]
+fn save_then_load_is_identity_and_keeps_a_backup() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = copy_session("grasp", dir.path());
+    let s = session::load(&p).unwrap();
+    session::save(&s, &p).unwrap();
+    let back = session::load(&p).unwrap();
+    assert_eq!(s, back);
+    assert!(session::io::backup_path(&p).exists());
+    // Header comments survive a save.
+    assert!(std::fs::read_to_string(&p)
+        .unwrap()
+        .starts_with("// The default session"));
+}
+
+#[test]
+fn commands_change_settings_invalidate_results_and_log_history() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = copy_session("car", dir.path());
+    let mut s = session::load(&p).unwrap();
+    let before = s.history.len();
+    apply(
+        &mut s,
+        Command::SetThreshold(Threshold::Value(0.9)),
+        "2026-12-14T00:00:00Z",
+    )
+    .unwrap();
+    assert_eq!(s.edges.threshold, Threshold::Value(0.9));
+    let r = s.results.as_ref().unwrap();
+    assert!(
+        r.edge_matrix.is_some(),
+        "a threshold change keeps the matrix"
+    );
+    assert!(r.dag.is_empty(), "but drops the DAG");
+    apply(
+        &mut s,
+        Command::ForceEdge("Fuel".into(), "Gauge".into()),
+        "t1",
+    )
+    .unwrap();
+    apply(
+        &mut s,
+        Command::ForbidEdge("Fuel".into(), "Gauge".into()),
+        "t2",
+    )
+    .unwrap();
+    assert!(s.edges.forced.is_empty() && s.edges.forbidden.len() == 1);
+    apply(
+        &mut s,
+        Command::ClearEdge("Fuel".into(), "Gauge".into()),
+        "t3",
+    )
+    .unwrap();
+    assert!(s.edges.forbidden.is_empty());
+    assert_eq!(s.history.len(), before + 4);
+    assert_eq!(s.history.last().unwrap().time, "t3");
+    // Bad commands leave the session unchanged.
+    let snapshot = s.clone();
+    assert!(apply(&mut s, Command::SetThreshold(Threshold::Value(1.5)), "t").is_err());
+    assert!(apply(
+        &mut s,
+        Command::ForceEdge("Fuel".into(), "Nope".into()),
+        "t"
+    )
+    .is_err());
+    assert!(apply(
+        &mut s,
+        Command::ForceEdge("Fuel".into(), "Fuel".into()),
+        "t"
+    )
+    .is_err());
+    assert_eq!(s, snapshot);
+    // Recomputing the threshold stage after the edits gives the stored DAG back.
+    let base = dir.path();
+    let loaded = compute::load_data(&s, base).unwrap();
+    let prepared = compute::prepare_stage(&s, &loaded.table).unwrap();
+    let m = s.results.as_ref().unwrap().edge_matrix.clone().unwrap();
+    apply(&mut s, Command::SetThreshold(Threshold::Value(0.75)), "t4").unwrap();
+    let th = compute::threshold_stage(&s, &prepared.prep.data, &m, None).unwrap();
+    assert_eq!(th.dag.edge_count(), 9);
+}
+
+fn error_of(name: &str, text: &str) -> String {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join(name);
+    std::fs::write(&p, text).unwrap();
+    let out = bnlab()
+        .arg("replay")
+        .arg(&p)
+        .arg("--check")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&out.stderr).to_string();
+    assert_eq!(out.status.code(), Some(1), "{name}: {stderr}");
+    assert!(!stderr.contains("panicked"), "{stderr}");
+    stderr
+}
+
+fn car_text() -> String {
+    std::fs::read_to_string(root().join("sessions/car.ron"))
+        .unwrap()
+        .replace(
+            "\"../data/",
+            &format!("\"{}/", root().join("data").display()),
+        )
+}
+
+#[test]
+fn bad_sessions_give_clear_errors() {
+    let car = car_text();
+    // Unknown field: named with line and column.
+    let e = error_of(
+        "unknown.ron",
+        &car.replacen("    seed: 6,", "    seed: 6,\n    colour: 3,", 1),
+    );
+    assert!(e.contains("unknown.ron:") && e.contains("colour"), "{e}");
+    // Wrong type.
+    let e = error_of(
+        "type.ron",
+        &car.replacen("    seed: 6,", "    seed: \"six\",", 1),
+    );
+    let line = car.lines().position(|l| l.contains("seed: 6")).unwrap() + 1;
+    assert!(e.contains(&format!("type.ron:{line}:")), "{e}");
+    // Newer version.
+    let e = error_of("newer.ron", &car.replacen("version: 1,", "version: 99,", 1));
+    assert!(e.contains("version 99 is newer"), "{e}");
+    // Missing data file.
+    let e = error_of("missing.ron", &car.replacen("car6000.csv", "nope.csv", 1));
+    assert!(
+        e.contains("nope.csv") && e.contains("does not exist"),
+        "{e}"
+    );
+    // Changed data hash: a warning, and --check refuses.
+    let e = error_of(
+        "hash.ron",
+        &car.replacen("sha256: Some(\"e3", "sha256: Some(\"00", 1),
+    );
+    assert!(e.contains("changed since the session was saved"), "{e}");
+    // A node not in the data.
+    let e = error_of(
+        "node.ron",
+        &car.replacen("name: \"Gauge\"", "name: \"Gauges\"", 1),
+    );
+    assert!(e.contains("Gauges"), "{e}");
+    // Forced arcs that form a cycle.
+    let cyc = car.replacen(
+        "forced: [],",
+        "forced: [(\"Fuel\", \"Gauge\"), (\"Gauge\", \"Fuel\")],",
+        1,
+    );
+    assert_ne!(cyc, car);
+    let e = error_of("cycle.ron", &cyc);
+    assert!(e.contains("cycle") && e.contains("Gauge -> Fuel"), "{e}");
+    // Threshold outside [0, 1].
+    let e = error_of(
+        "thr.ron",
+        &car.replacen("threshold: Value(0.75)", "threshold: Value(1.5)", 1),
+    );
+    assert!(e.contains("outside [0, 1]"), "{e}");
+    // Truncated file.
+    let e = error_of("trunc.ron", &car[..car.len() / 2]);
+    assert!(e.contains("trunc.ron:"), "{e}");
+    // Binary garbage.
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("bin.ron");
+    std::fs::write(&p, [0xff, 0xfe, 0x00, 0x13, 0x80]).unwrap();
+    let out = bnlab().arg("replay").arg(&p).output().unwrap();
+    assert_eq!(out.status.code(), Some(1));
+}
+
+#[test]
+fn interrupted_save_keeps_the_old_session_intact() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = copy_session("car", dir.path());
+    let original = std::fs::read(&p).unwrap();
+    // A save that fails between writing the temp file and the rename: the old file stays.
+    let r = bnlab::io_util::write_atomic(&p, |f| {
+        use std::io::Write;
+        f.write_all(b"Session(version: 1, name: \"trunc").unwrap();
+        Err(bnlab::Error::invalid("interrupted"))
+    });
+    assert!(r.is_err());
+    assert_eq!(std::fs::read(&p).unwrap(), original);
+    assert!(session::load(&p).is_ok());
+    // No temp file is left behind.
+    let names: Vec<String> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, vec!["car.ron".to_string()]);
+}
+
+#[test]
+fn replay_update_rewrites_results_and_check_then_passes() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = copy_session("incinerator", dir.path());
+    // Change a setting so the stored results are stale.
+    let text = std::fs::read_to_string(&p).unwrap().replacen(
+        "threshold: Value(0.75)",
+        "threshold: Value(0.5)",
+        1,
+    );
+    std::fs::write(&p, text).unwrap();
+    let out = bnlab()
+        .arg("replay")
+        .arg(&p)
+        .arg("--check")
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&out.stdout).contains("threshold"));
+    let out = bnlab()
+        .arg("replay")
+        .arg(&p)
+        .arg("--update")
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let out = bnlab()
+        .arg("replay")
+        .arg(&p)
+        .arg("--check")
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
+    assert!(session::io::backup_path(&p).exists());
+}

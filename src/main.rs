@@ -4,6 +4,8 @@
 #![allow(clippy::needless_range_loop)]
 
 mod cli;
+#[cfg(feature = "tui")]
+mod tui;
 
 fn main() -> std::process::ExitCode {
     cli::main()

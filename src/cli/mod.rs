@@ -16,6 +16,8 @@ mod output;
 mod replay;
 mod sample;
 mod score;
+#[cfg(feature = "tui")]
+mod tui;
 
 /// bnlab: learn Bayesian-network structure from mixed continuous/discrete data.
 #[derive(Parser, Debug)]
@@ -49,6 +51,9 @@ pub enum Command {
     Evaluate(evaluate::EvaluateArgs),
     /// Turn a mixed (numeric + label) CSV into discrete nodes (PCA, bins, mixtures, soft weights).
     Discretize(discretize::DiscretizeArgs),
+    /// Open the terminal workbench on a session (a new one if the file is absent).
+    #[cfg(feature = "tui")]
+    Tui(tui::TuiArgs),
 }
 
 /// Parses the command line, runs the command and maps errors to exit codes.
@@ -56,8 +61,12 @@ pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let json = cli.json;
     let result = match cli.command {
+        #[cfg(feature = "tui")]
+        None if tui::have_terminal() => tui::run(&tui::TuiArgs { session: None }, json),
         None => {
             use clap::CommandFactory;
+            #[cfg(feature = "tui")]
+            eprintln!("bnlab: no terminal, so no TUI; the commands are:");
             let _ = Cli::command().print_help();
             return ExitCode::SUCCESS;
         }
@@ -70,6 +79,8 @@ pub fn main() -> ExitCode {
         Some(Command::Infer(a)) => infer::run(&a, json),
         Some(Command::Evaluate(a)) => evaluate::run(&a, json),
         Some(Command::Discretize(a)) => discretize::run(&a, json),
+        #[cfg(feature = "tui")]
+        Some(Command::Tui(a)) => tui::run(&a, json),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

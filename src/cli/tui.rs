@@ -1,0 +1,39 @@
+//! `bnlab tui [SESSION.ron]`: the terminal workbench.
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+
+/// Open the terminal workbench on a session.
+#[derive(clap::Args, Debug)]
+pub struct TuiArgs {
+    /// The session file (a new session if it does not exist).
+    pub session: Option<PathBuf>,
+}
+
+/// The bundled default session: `sessions/grasp.ron` in the working directory, else in the
+/// crate root.
+pub fn default_session() -> PathBuf {
+    let local = Path::new("sessions/grasp.ron");
+    if local.exists() {
+        local.to_path_buf()
+    } else {
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("sessions/grasp.ron")
+    }
+}
+
+/// Whether stdin and stdout are both terminals.
+pub fn have_terminal() -> bool {
+    std::io::stdin().is_terminal() && std::io::stdout().is_terminal()
+}
+
+/// Runs the subcommand.
+pub fn run(a: &TuiArgs, _json: bool) -> bnlab::Result<()> {
+    if !have_terminal() {
+        eprintln!("usage: bnlab tui [SESSION.ron]");
+        return Err(bnlab::Error::invalid(
+            "bnlab tui needs a terminal (stdin and stdout must be a tty)",
+        ));
+    }
+    let path = a.session.clone().unwrap_or_else(default_session);
+    crate::tui::run(&path)
+}

@@ -1,0 +1,365 @@
+//! The application model: the domain state (the [`Session`] plus the derived, non-persisted
+//! [`Workspace`]) and the view state of each pane (cursors, scroll, drafts), never saved.
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+use std::time::Instant;
+
+use bnlab::data::mixed::MixedTable;
+use bnlab::infer::fit::Fitted;
+use bnlab::network::dag::Dag;
+use bnlab::prep::spec::NodeSpec;
+use bnlab::session::compute::Prepared;
+use bnlab::session::model::{DataSource, Edges, Learning, Session, VERSION};
+
+use super::jobs::{JobKind, JobRequest};
+
+/// The panes, in tab order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Pane {
+    /// Node list and discretization.
+    Nodes,
+    /// Learning settings and live progress.
+    Learn,
+    /// The edge matrix and threshold.
+    Edges,
+    /// The thresholded DAG.
+    Dag,
+    /// Confusion matrix of the target.
+    Confusion,
+    /// Key bindings.
+    Help,
+}
+
+impl Pane {
+    /// All panes in tab order.
+    pub const ALL: [Pane; 6] = [
+        Pane::Nodes,
+        Pane::Learn,
+        Pane::Edges,
+        Pane::Dag,
+        Pane::Confusion,
+        Pane::Help,
+    ];
+
+    /// The tab title.
+    pub fn title(self) -> &'static str {
+        match self {
+            Pane::Nodes => "Nodes",
+            Pane::Learn => "Learn",
+            Pane::Edges => "Edges",
+            Pane::Dag => "DAG",
+            Pane::Confusion => "Confusion",
+            Pane::Help => "Help",
+        }
+    }
+
+    /// Position in tab order.
+    pub fn index(self) -> usize {
+        Pane::ALL.iter().position(|p| *p == self).unwrap_or(0)
+    }
+}
+
+/// Derived state: what the session's settings produce, kept in memory only.
+#[derive(Debug, Default)]
+pub struct Workspace {
+    /// The data table, once read.
+    pub table: Option<Arc<MixedTable>>,
+    /// Prepared training (and test) data.
+    pub prepared: Option<Arc<Prepared>>,
+    /// Ground truth over the prepared nodes.
+    pub truth: Option<Dag>,
+    /// The DAG of the current threshold and edits (node indices of the edge matrix).
+    pub dag: Option<Dag>,
+    /// The fitted network of the current DAG.
+    pub fitted: Option<Box<Fitted>>,
+}
+
+/// Severity of a status message.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Level {
+    /// Information.
+    Info,
+    /// Something went wrong.
+    Error,
+}
+
+/// View state of the Nodes pane.
+#[derive(Debug, Clone, Default)]
+pub struct NodesView {
+    /// Selected node.
+    pub selected: usize,
+    /// Edited (not yet applied) spec of the selected node.
+    pub draft: Option<NodeSpec>,
+}
+
+/// One learning field of the Learn pane form.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LearnField {
+    /// The algorithm.
+    Algo,
+    /// The score.
+    Score,
+    /// Roots.
+    Roots,
+    /// Restarts.
+    Restarts,
+    /// Bootstrap resamples.
+    Bootstrap,
+    /// Node subsets.
+    Subsets,
+    /// Worker threads.
+    Threads,
+}
+
+impl LearnField {
+    /// Form order.
+    pub const ALL: [LearnField; 7] = [
+        LearnField::Algo,
+        LearnField::Score,
+        LearnField::Roots,
+        LearnField::Restarts,
+        LearnField::Bootstrap,
+        LearnField::Subsets,
+        LearnField::Threads,
+    ];
+
+    /// The label.
+    pub fn label(self) -> &'static str {
+        match self {
+            LearnField::Algo => "algorithm",
+            LearnField::Score => "score",
+            LearnField::Roots => "roots",
+            LearnField::Restarts => "restarts",
+            LearnField::Bootstrap => "bootstrap",
+            LearnField::Subsets => "subsets",
+            LearnField::Threads => "threads",
+        }
+    }
+}
+
+/// What a worker is doing.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WorkerState {
+    /// The run.
+    pub run: usize,
+    /// The learner's last reported iteration.
+    pub iteration: usize,
+    /// The learner's last reported score.
+    pub score: Option<f64>,
+}
+
+/// Live progress of a learning job.
+#[derive(Debug, Clone)]
+pub struct LearnProgress {
+    /// When it started.
+    pub started: Instant,
+    /// Runs planned (0 until the plan event).
+    pub total: usize,
+    /// Runs finished.
+    pub done: usize,
+    /// Runs failed.
+    pub failed: usize,
+    /// Runs cancelled.
+    pub cancelled: usize,
+    /// Per worker: current run.
+    pub workers: Vec<Option<WorkerState>>,
+    /// Scores of the finished runs, in finishing order.
+    pub scores: Vec<f64>,
+    /// The first failure message.
+    pub first_error: Option<String>,
+}
+
+impl LearnProgress {
+    /// A fresh progress record.
+    pub fn new(started: Instant) -> Self {
+        LearnProgress {
+            started,
+            total: 0,
+            done: 0,
+            failed: 0,
+            cancelled: 0,
+            workers: Vec::new(),
+            scores: Vec::new(),
+            first_error: None,
+        }
+    }
+
+    /// The best finished score.
+    pub fn best(&self) -> Option<f64> {
+        self.scores.iter().copied().reduce(f64::max)
+    }
+}
+
+/// View state of the Learn pane.
+#[derive(Debug, Clone, Default)]
+pub struct LearnView {
+    /// Selected form field.
+    pub field: usize,
+    /// Worker threads for runs (0: all cores).
+    pub threads: usize,
+    /// Live progress (the last run's stays visible).
+    pub progress: Option<LearnProgress>,
+    /// Edited (not yet applied) learning settings.
+    pub draft: Option<Learning>,
+}
+
+/// View state of the Edges pane.
+#[derive(Debug, Clone, Default)]
+pub struct EdgesView {
+    /// Cursor row (from).
+    pub row: usize,
+    /// Cursor column (to).
+    pub col: usize,
+    /// Typed threshold entry, while typing.
+    pub entry: Option<String>,
+}
+
+/// View state of the DAG pane.
+#[derive(Debug, Clone, Default)]
+pub struct DagView {
+    /// Selected node.
+    pub selected: usize,
+}
+
+/// View state of the Confusion pane.
+#[derive(Debug, Clone, Default)]
+pub struct ConfusionView {
+    /// Show mean posteriors instead of counts.
+    pub posterior: bool,
+}
+
+/// A job the UI is waiting for.
+#[derive(Debug, Clone)]
+pub struct Running {
+    /// Its id.
+    pub id: u64,
+    /// Its kind.
+    pub kind: JobKind,
+    /// Cancel flag (learning only).
+    pub cancel: Option<Arc<AtomicBool>>,
+}
+
+/// The whole application.
+#[derive(Debug)]
+pub struct App {
+    /// The session (domain state, saved).
+    pub session: Session,
+    /// Its file.
+    pub path: PathBuf,
+    /// Unsaved changes.
+    pub dirty: bool,
+    /// Derived data.
+    pub ws: Workspace,
+    /// Focused pane.
+    pub pane: Pane,
+    /// Pane before the help was opened.
+    pub before_help: Pane,
+    /// Nodes pane view.
+    pub nodes: NodesView,
+    /// Learn pane view.
+    pub learn: LearnView,
+    /// Edges pane view.
+    pub edges: EdgesView,
+    /// DAG pane view.
+    pub dag: DagView,
+    /// Confusion pane view.
+    pub confusion: ConfusionView,
+    /// Status message.
+    pub message: Option<(Level, String)>,
+    /// Asking "quit without saving?".
+    pub confirm_quit: bool,
+    /// The loop should end.
+    pub quit: bool,
+    /// Jobs the loop must start.
+    pub pending: Vec<JobRequest>,
+    /// Jobs being waited for.
+    pub running: Vec<Running>,
+    /// Next job id.
+    pub next_id: u64,
+    /// Draw with colours (false under `NO_COLOR`).
+    pub color: bool,
+    /// Frame counter (spinner).
+    pub ticks: u64,
+}
+
+impl App {
+    /// An app on a loaded session.
+    pub fn new(session: Session, path: PathBuf) -> App {
+        App {
+            session,
+            path,
+            dirty: false,
+            ws: Workspace::default(),
+            pane: Pane::Edges,
+            before_help: Pane::Edges,
+            nodes: NodesView::default(),
+            learn: LearnView {
+                threads: 2,
+                ..LearnView::default()
+            },
+            edges: EdgesView::default(),
+            dag: DagView::default(),
+            confusion: ConfusionView::default(),
+            message: None,
+            confirm_quit: false,
+            quit: false,
+            pending: Vec::new(),
+            running: Vec::new(),
+            next_id: 1,
+            color: std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty()),
+            ticks: 0,
+        }
+    }
+
+    /// A new, empty session named after the file (the file is created on save).
+    pub fn empty_session(path: &Path) -> Session {
+        Session {
+            version: VERSION,
+            name: path
+                .file_stem()
+                .map_or("session".into(), |s| s.to_string_lossy().into_owned()),
+            seed: 1,
+            data: DataSource {
+                path: String::new(),
+                sha256: None,
+            },
+            nodes: Vec::new(),
+            split: None,
+            truth: None,
+            learning: None,
+            edges: Edges::default(),
+            model: None,
+            results: None,
+            history: Vec::new(),
+        }
+    }
+
+    /// The session file's directory.
+    pub fn base(&self) -> PathBuf {
+        match self.path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        }
+    }
+
+    /// Where a signal saves the session: `NAME.autosave.ron` beside it.
+    pub fn autosave_path(&self) -> PathBuf {
+        self.path.with_extension("autosave.ron")
+    }
+
+    /// The job of this kind being waited for.
+    pub fn running(&self, kind: JobKind) -> Option<&Running> {
+        self.running.iter().find(|r| r.kind == kind)
+    }
+
+    /// Names of the edge matrix (the learned nodes), if any.
+    pub fn matrix_names(&self) -> Option<&[String]> {
+        self.session
+            .results
+            .as_ref()
+            .and_then(|r| r.edge_matrix.as_ref())
+            .map(|m| m.names.as_slice())
+    }
+}

@@ -1,0 +1,262 @@
+//! Background work: preparation, learning and fit + evaluation run on their own threads
+//! (learning on a rayon pool inside the engine); the UI pulls events and results from
+//! channels between frames, so it keeps drawing and taking keys while the cores are busy.
+//!
+//! `update` never starts a thread: it queues a [`JobRequest`] in the app; the event loop
+//! hands it to [`Jobs::spawn`], and tests run it with [`run_blocking`] instead.
+
+use std::path::PathBuf;
+use std::sync::atomic::AtomicBool;
+use std::sync::mpsc::{channel, Receiver, Sender, TryRecvError};
+use std::sync::Arc;
+
+use bnlab::data::dataset::Dataset;
+use bnlab::data::mixed::MixedTable;
+use bnlab::ensemble::{EdgeMatrix, Event, RunOptions};
+use bnlab::infer::confusion::ConfusionMatrix;
+use bnlab::infer::fit::Fitted;
+use bnlab::network::dag::Dag;
+use bnlab::session::compute::{self, Prepared};
+use bnlab::session::model::ParameterSummary;
+use bnlab::session::Session;
+
+/// The kinds of background job.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JobKind {
+    /// Read the data (if needed), split and prepare the nodes.
+    Prepare,
+    /// The learning runs.
+    Learn,
+    /// Fit the CPTs and evaluate the target.
+    FitEvaluate,
+}
+
+impl JobKind {
+    /// A short label for the status bar.
+    pub fn label(self) -> &'static str {
+        match self {
+            JobKind::Prepare => "preparing data",
+            JobKind::Learn => "learning",
+            JobKind::FitEvaluate => "fitting + evaluating",
+        }
+    }
+}
+
+/// A piece of work `update` asks for. Everything it needs is owned (snapshots), so the
+/// job never touches the app.
+#[derive(Debug, Clone)]
+pub enum JobRequest {
+    /// Prepare the session's data.
+    Prepare {
+        /// Job id (results of older ids are dropped).
+        id: u64,
+        /// The session's settings.
+        session: Session,
+        /// The session file's directory (paths are relative to it).
+        base: PathBuf,
+        /// The table, when already read.
+        table: Option<Arc<MixedTable>>,
+    },
+    /// Run the ensemble.
+    Learn {
+        /// Job id.
+        id: u64,
+        /// The session's settings.
+        session: Session,
+        /// The prepared training data.
+        data: Arc<Dataset>,
+        /// Cancel flag (finished runs are kept).
+        cancel: Arc<AtomicBool>,
+        /// Worker threads (0 = all cores).
+        threads: usize,
+    },
+    /// Fit parameters and evaluate.
+    FitEvaluate {
+        /// Job id.
+        id: u64,
+        /// The session's settings.
+        session: Session,
+        /// Training data.
+        data: Arc<Dataset>,
+        /// Test data, when the session has a split.
+        test: Option<Arc<Dataset>>,
+        /// The DAG to fit.
+        dag: Dag,
+    },
+}
+
+impl JobRequest {
+    /// The job's id.
+    pub fn id(&self) -> u64 {
+        match self {
+            JobRequest::Prepare { id, .. }
+            | JobRequest::Learn { id, .. }
+            | JobRequest::FitEvaluate { id, .. } => *id,
+        }
+    }
+
+    /// The job's kind.
+    pub fn kind(&self) -> JobKind {
+        match self {
+            JobRequest::Prepare { .. } => JobKind::Prepare,
+            JobRequest::Learn { .. } => JobKind::Learn,
+            JobRequest::FitEvaluate { .. } => JobKind::FitEvaluate,
+        }
+    }
+}
+
+/// What a finished job gives back.
+#[derive(Debug, Clone)]
+pub enum JobOutput {
+    /// Prepared data.
+    Prepared {
+        /// The table read (kept for re-preparation).
+        table: Arc<MixedTable>,
+        /// The data file's hash.
+        sha256: String,
+        /// The preparation.
+        prepared: Arc<Prepared>,
+        /// The ground truth over the prepared nodes, if the session has one.
+        truth: Option<Dag>,
+    },
+    /// Learning finished (or was cancelled: the matrix holds the finished runs).
+    Learned {
+        /// The edge matrix.
+        matrix: EdgeMatrix,
+        /// Runs (planned, finished).
+        runs: (usize, usize),
+    },
+    /// Fitted and evaluated.
+    FitEvaluated {
+        /// The fitted network.
+        fitted: Box<Fitted>,
+        /// Its summary.
+        summary: ParameterSummary,
+        /// The confusion matrix, when there is a test set and a target.
+        confusion: Option<ConfusionMatrix>,
+    },
+}
+
+/// A message from a job to the UI.
+#[derive(Debug, Clone)]
+pub enum JobMsg {
+    /// An engine event of a learning job.
+    Event(u64, Event),
+    /// The job ended.
+    Done(u64, JobKind, Result<JobOutput, String>),
+}
+
+/// Runs a job on the calling thread, sending engine events to `events` if given.
+pub fn run_blocking(req: JobRequest, events: Option<Sender<Event>>) -> Result<JobOutput, String> {
+    let out = match req {
+        JobRequest::Prepare {
+            session,
+            base,
+            table,
+            ..
+        } => (|| {
+            let (table, sha256) = match table {
+                Some(t) => (t, session.data.sha256.clone().unwrap_or_default()),
+                None => {
+                    let loaded = compute::load_data(&session, &base)?;
+                    (Arc::new(loaded.table), loaded.sha256)
+                }
+            };
+            let prepared = compute::prepare_stage(&session, &table)?;
+            let truth = compute::truth_dag(&session, &base, prepared.prep.data.names())?;
+            Ok(JobOutput::Prepared {
+                table,
+                sha256,
+                prepared: Arc::new(prepared),
+                truth,
+            })
+        })(),
+        JobRequest::Learn {
+            session,
+            data,
+            cancel,
+            threads,
+            ..
+        } => {
+            let options = RunOptions {
+                threads,
+                ..RunOptions::default()
+            };
+            compute::learn_stage(&session, &data, &options, events, Some(&cancel))
+                .map(|(matrix, runs)| JobOutput::Learned { matrix, runs })
+        }
+        JobRequest::FitEvaluate {
+            session,
+            data,
+            test,
+            dag,
+            ..
+        } => (|| {
+            let (fitted, summary) = compute::fit_stage(&session, &data, &dag)?;
+            let confusion = match (&test, compute::target(&session)) {
+                (Some(t), Some(_)) => Some(compute::evaluate_stage(&session, &fitted, t)?),
+                _ => None,
+            };
+            Ok(JobOutput::FitEvaluated {
+                fitted: Box::new(fitted),
+                summary,
+                confusion,
+            })
+        })(),
+    };
+    out.map_err(|e: bnlab::Error| e.to_string())
+}
+
+/// The running jobs of the event loop: one channel all jobs send to.
+pub struct Jobs {
+    tx: Sender<JobMsg>,
+    rx: Receiver<JobMsg>,
+}
+
+impl Default for Jobs {
+    fn default() -> Self {
+        let (tx, rx) = channel();
+        Jobs { tx, rx }
+    }
+}
+
+impl Jobs {
+    /// Starts a job on its own thread.
+    pub fn spawn(&self, req: JobRequest) {
+        let tx = self.tx.clone();
+        std::thread::spawn(move || {
+            let id = req.id();
+            let kind = req.kind();
+            let (etx, erx) = channel::<Event>();
+            // Forward engine events as they come, from a helper thread.
+            let ftx = tx.clone();
+            let forward = std::thread::spawn(move || {
+                for e in erx {
+                    if ftx.send(JobMsg::Event(id, e)).is_err() {
+                        break;
+                    }
+                }
+            });
+            let events = (kind == JobKind::Learn).then_some(etx);
+            let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                run_blocking(req, events)
+            }))
+            .unwrap_or_else(|_| Err("the job panicked".to_string()));
+            let _ = forward.join();
+            let _ = tx.send(JobMsg::Done(id, kind, out));
+        });
+    }
+
+    /// Messages that arrived since the last call (at most `max`, so a flood of events
+    /// cannot starve the drawing).
+    pub fn drain(&self, max: usize) -> Vec<JobMsg> {
+        let mut v = Vec::new();
+        while v.len() < max {
+            match self.rx.try_recv() {
+                Ok(m) => v.push(m),
+                Err(TryRecvError::Empty) | Err(TryRecvError::Disconnected) => break,
+            }
+        }
+        v
+    }
+}

@@ -1,0 +1,286 @@
+//! Key bindings, one table per pane plus the global table. The keys are mapped to actions
+//! from these tables only, and the help pane is generated from the same tables, so the help
+//! cannot drift from the behaviour.
+
+use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+
+use super::app::{App, Pane};
+use super::update::Action;
+
+/// One key.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Key(pub KeyCode, pub KeyModifiers);
+
+const NONE: KeyModifiers = KeyModifiers::NONE;
+
+const fn ch(c: char) -> Key {
+    Key(KeyCode::Char(c), NONE)
+}
+
+const fn code(c: KeyCode) -> Key {
+    Key(c, NONE)
+}
+
+/// One binding: keys, the action, and its help text.
+#[derive(Debug, Clone)]
+pub struct Binding {
+    /// Keys that trigger it.
+    pub keys: &'static [Key],
+    /// What it does.
+    pub action: Action,
+    /// Help text.
+    pub help: &'static str,
+}
+
+const fn b(keys: &'static [Key], action: Action, help: &'static str) -> Binding {
+    Binding { keys, action, help }
+}
+
+/// Bindings active in every pane.
+pub const GLOBAL: &[Binding] = &[
+    b(&[code(KeyCode::Tab)], Action::NextPane, "next pane"),
+    b(&[code(KeyCode::BackTab)], Action::PrevPane, "previous pane"),
+    b(&[ch('1')], Action::Goto(Pane::Nodes), "Nodes pane"),
+    b(&[ch('2')], Action::Goto(Pane::Learn), "Learn pane"),
+    b(&[ch('3')], Action::Goto(Pane::Edges), "Edges pane"),
+    b(&[ch('4')], Action::Goto(Pane::Dag), "DAG pane"),
+    b(&[ch('5')], Action::Goto(Pane::Confusion), "Confusion pane"),
+    b(&[ch('6'), ch('?')], Action::ToggleHelp, "help (this list)"),
+    b(
+        &[Key(KeyCode::Char('s'), KeyModifiers::CONTROL)],
+        Action::Save,
+        "save the session (atomic, keeps .bak)",
+    ),
+    b(&[ch('q')], Action::Quit, "quit (asks if unsaved)"),
+    b(
+        &[Key(KeyCode::Char('c'), KeyModifiers::CONTROL)],
+        Action::Quit,
+        "quit (asks if unsaved)",
+    ),
+    b(
+        &[code(KeyCode::Esc)],
+        Action::Escape,
+        "close help / dismiss message",
+    ),
+];
+
+const MOVE: [Key; 2] = [code(KeyCode::Up), ch('k')];
+const MOVE_DOWN: [Key; 2] = [code(KeyCode::Down), ch('j')];
+const MOVE_LEFT: [Key; 2] = [code(KeyCode::Left), ch('h')];
+const MOVE_RIGHT: [Key; 2] = [code(KeyCode::Right), ch('l')];
+
+/// Nodes pane.
+pub const NODES: &[Binding] = &[
+    b(&MOVE, Action::Up, "previous node"),
+    b(&MOVE_DOWN, Action::Down, "next node"),
+    b(&[ch('m')], Action::CycleMethod, "cycle discretizer"),
+    b(&[ch('+'), ch('=')], Action::More, "more bins / components"),
+    b(&[ch('-')], Action::Less, "fewer bins / components"),
+    b(&[ch('p')], Action::TogglePca, "toggle PCA (90% variance)"),
+    b(&[ch('>')], Action::PcaMore, "PCA: keep more variance"),
+    b(&[ch('<')], Action::PcaLess, "PCA: keep less variance"),
+    b(&[ch('s')], Action::ToggleSoft, "toggle soft discretization"),
+    b(&[ch(']')], Action::SoftMore, "soft factor +0.1"),
+    b(&[ch('[')], Action::SoftLess, "soft factor -0.1"),
+    b(
+        &[code(KeyCode::Enter)],
+        Action::Apply,
+        "apply edits (prepares again)",
+    ),
+    b(
+        &[code(KeyCode::Backspace)],
+        Action::Revert,
+        "drop unapplied edits",
+    ),
+];
+
+/// Learn pane.
+pub const LEARN: &[Binding] = &[
+    b(&MOVE, Action::Up, "previous setting"),
+    b(&MOVE_DOWN, Action::Down, "next setting"),
+    b(&MOVE_LEFT, Action::Less, "previous value"),
+    b(&MOVE_RIGHT, Action::More, "next value"),
+    b(&[ch('-')], Action::Less, "previous value / fewer"),
+    b(&[ch('+'), ch('=')], Action::More, "next value / more"),
+    b(
+        &[code(KeyCode::Enter), ch('r')],
+        Action::Apply,
+        "start learning",
+    ),
+    b(
+        &[ch('x')],
+        Action::Cancel,
+        "cancel (finished runs are kept)",
+    ),
+];
+
+/// Edges pane.
+pub const EDGES: &[Binding] = &[
+    b(&MOVE, Action::Up, "cursor up (from)"),
+    b(&MOVE_DOWN, Action::Down, "cursor down (from)"),
+    b(&MOVE_LEFT, Action::Left, "cursor left (to)"),
+    b(&MOVE_RIGHT, Action::Right, "cursor right (to)"),
+    b(
+        &[code(KeyCode::PageUp)],
+        Action::PageUp,
+        "cursor 10 rows up",
+    ),
+    b(
+        &[code(KeyCode::PageDown)],
+        Action::PageDown,
+        "cursor 10 rows down",
+    ),
+    b(&[ch('+'), ch('=')], Action::Threshold(1), "threshold +0.01"),
+    b(&[ch('-')], Action::Threshold(-1), "threshold -0.01"),
+    b(&[ch(']')], Action::Threshold(5), "threshold +0.05"),
+    b(&[ch('[')], Action::Threshold(-5), "threshold -0.05"),
+    b(
+        &[ch('t')],
+        Action::StartEntry,
+        "type a threshold (Enter sets)",
+    ),
+    b(
+        &[ch('a')],
+        Action::AutoThreshold,
+        "automatic threshold (L1)",
+    ),
+    b(&[ch('f')], Action::Force, "force the cursor arc"),
+    b(&[ch('x')], Action::Forbid, "forbid the cursor arc"),
+    b(&[ch('c')], Action::ClearArc, "clear force / forbid"),
+];
+
+/// DAG pane.
+pub const DAG: &[Binding] = &[
+    b(&MOVE, Action::Up, "previous node"),
+    b(&MOVE_DOWN, Action::Down, "next node"),
+    b(&[ch('d')], Action::ExportDot, "export DAG to NAME.dag.dot"),
+    b(
+        &[ch('b')],
+        Action::ExportBif,
+        "export fitted net to NAME.bif",
+    ),
+];
+
+/// Confusion pane.
+pub const CONFUSION: &[Binding] = &[
+    b(
+        &[ch('e'), code(KeyCode::Enter)],
+        Action::Evaluate,
+        "refit + re-evaluate",
+    ),
+    b(
+        &[ch('m')],
+        Action::TogglePosterior,
+        "counts / mean posterior",
+    ),
+];
+
+/// While typing a threshold.
+pub const ENTRY: &[Binding] = &[
+    b(
+        &[code(KeyCode::Enter)],
+        Action::EntryCommit,
+        "set the typed threshold",
+    ),
+    b(&[code(KeyCode::Esc)], Action::Escape, "cancel typing"),
+    b(
+        &[code(KeyCode::Backspace)],
+        Action::EntryBackspace,
+        "delete a character",
+    ),
+];
+
+/// While asking whether to quit.
+pub const CONFIRM: &[Binding] = &[
+    b(&[ch('y')], Action::ConfirmQuit(true), "quit without saving"),
+    b(
+        &[ch('n'), code(KeyCode::Esc)],
+        Action::ConfirmQuit(false),
+        "stay",
+    ),
+];
+
+/// The bindings of a pane.
+pub fn pane_bindings(p: Pane) -> &'static [Binding] {
+    match p {
+        Pane::Nodes => NODES,
+        Pane::Learn => LEARN,
+        Pane::Edges => EDGES,
+        Pane::Dag => DAG,
+        Pane::Confusion => CONFUSION,
+        Pane::Help => &[],
+    }
+}
+
+fn lookup(table: &[Binding], k: Key) -> Option<Action> {
+    table
+        .iter()
+        .find(|b| b.keys.contains(&k))
+        .map(|b| b.action.clone())
+}
+
+/// The action of a key press in the app's current mode, if any.
+pub fn map_key(app: &App, ev: KeyEvent) -> Option<Action> {
+    // Shift is implied by the character for printable keys ('?', '+', '>').
+    let mods = if matches!(ev.code, KeyCode::Char(_)) {
+        ev.modifiers - KeyModifiers::SHIFT
+    } else {
+        ev.modifiers
+    };
+    let k = Key(ev.code, mods);
+    if app.confirm_quit {
+        return lookup(CONFIRM, k);
+    }
+    if app.pane == Pane::Edges && app.edges.entry.is_some() {
+        if let KeyCode::Char(c) = ev.code {
+            if c.is_ascii_digit() || c == '.' {
+                return Some(Action::EntryChar(c));
+            }
+        }
+        return lookup(ENTRY, k);
+    }
+    lookup(pane_bindings(app.pane), k).or_else(|| lookup(GLOBAL, k))
+}
+
+/// A key as the help shows it.
+pub fn key_label(k: &Key) -> String {
+    let base = match k.0 {
+        KeyCode::Char(' ') => "Space".to_string(),
+        KeyCode::Char(c) => c.to_string(),
+        KeyCode::Enter => "Enter".into(),
+        KeyCode::Esc => "Esc".into(),
+        KeyCode::Tab => "Tab".into(),
+        KeyCode::BackTab => "S-Tab".into(),
+        KeyCode::Backspace => "Bksp".into(),
+        KeyCode::Up => "↑".into(),
+        KeyCode::Down => "↓".into(),
+        KeyCode::Left => "←".into(),
+        KeyCode::Right => "→".into(),
+        KeyCode::PageUp => "PgUp".into(),
+        KeyCode::PageDown => "PgDn".into(),
+        other => format!("{other:?}"),
+    };
+    if k.1.contains(KeyModifiers::CONTROL) {
+        format!("C-{base}")
+    } else {
+        base
+    }
+}
+
+/// The keys of a binding as the help shows them (`↑/k`).
+pub fn keys_label(b: &Binding) -> String {
+    b.keys.iter().map(key_label).collect::<Vec<_>>().join("/")
+}
+
+/// Help sections: (title, bindings).
+pub fn help_sections() -> Vec<(&'static str, &'static [Binding])> {
+    vec![
+        ("Global", GLOBAL),
+        ("1 Nodes", NODES),
+        ("2 Learn", LEARN),
+        ("3 Edges", EDGES),
+        ("  typing a threshold", ENTRY),
+        ("4 DAG", DAG),
+        ("5 Confusion", CONFUSION),
+    ]
+}

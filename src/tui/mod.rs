@@ -1,0 +1,74 @@
+//! The terminal workbench (DESIGN.md §1): an Elm-style layer over the session.
+//!
+//! - [`app`]: the model (session + derived workspace + per-pane view state);
+//! - [`update`]: `update(&mut App, Action)`, the only code that changes it;
+//! - [`keymap`]: key → action tables (the help is generated from them);
+//! - [`jobs`]: background preparation / learning / fitting, results pulled over channels;
+//! - [`panes`]: rendering only;
+//! - [`terminal`]: raw mode + alternate screen guard, panic hook, signal flags.
+//!
+//! The module uses only `super::` paths and `bnlab::`, so the integration tests can compile
+//! it in with `#[path]` and drive it without a terminal.
+
+pub mod app;
+pub mod jobs;
+pub mod keymap;
+pub mod panes;
+pub mod terminal;
+pub mod update;
+
+use std::path::Path;
+use std::sync::atomic::Ordering;
+use std::time::Duration;
+
+use crossterm::event::{self, Event as TermEvent, KeyEventKind};
+
+use self::app::App;
+use self::jobs::Jobs;
+use self::update::{update, Action};
+
+/// Opens the TUI on a session file (a new session if the file does not exist) and runs
+/// until the user quits or a signal arrives.
+pub fn run(path: &Path) -> bnlab::Result<()> {
+    let session = if path.exists() {
+        bnlab::session::load(path)?
+    } else {
+        App::empty_session(path)
+    };
+    let mut app = App::new(session, path.to_path_buf());
+    if !path.exists() {
+        app.message = Some((
+            app::Level::Info,
+            format!("new session {}: no data yet", path.display()),
+        ));
+    } else {
+        update(&mut app, Action::Open);
+    }
+    let io = |e: std::io::Error| bnlab::Error::invalid(format!("terminal: {e}"));
+    let mut guard = terminal::TerminalGuard::new().map_err(io)?;
+    let jobs = Jobs::default();
+    while !app.quit {
+        for req in app.pending.drain(..) {
+            jobs.spawn(req);
+        }
+        guard.terminal.draw(|f| panes::draw(f, &app)).map_err(io)?;
+        if event::poll(Duration::from_millis(80)).map_err(io)? {
+            match event::read().map_err(io)? {
+                TermEvent::Key(k) if k.kind == KeyEventKind::Press => {
+                    if let Some(a) = keymap::map_key(&app, k) {
+                        update(&mut app, a);
+                    }
+                }
+                _ => {} // resize: the next draw adapts
+            }
+        }
+        for m in jobs.drain(500) {
+            update(&mut app, Action::Job(m));
+        }
+        if guard.signalled.load(Ordering::Relaxed) {
+            update(&mut app, Action::Signal);
+        }
+        update(&mut app, Action::Tick);
+    }
+    Ok(())
+}

@@ -1,0 +1,239 @@
+//! Edges pane: the edge matrix as a shaded grid (rows from, columns to), the threshold and
+//! the live DAG statistics.
+
+use ratatui::buffer::Buffer;
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::style::{Modifier, Style};
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Block, Borders, Paragraph, Widget, Wrap};
+use ratatui::Frame;
+
+use bnlab::session::model::Threshold;
+
+use super::super::app::App;
+use super::{fit, theme};
+
+/// Width of a matrix cell.
+pub const CELL: usize = 4;
+/// Width of the row labels.
+pub const LABEL: usize = 12;
+
+/// First visible index so that `cursor` is visible in a window of `visible` out of `n`.
+pub fn window_start(cursor: usize, visible: usize, n: usize) -> usize {
+    if visible == 0 || n <= visible {
+        return 0;
+    }
+    // Keep the cursor roughly centred, clamped to the ends.
+    let half = visible / 2;
+    cursor.saturating_sub(half).min(n - visible)
+}
+
+/// Mark of an arc: in the DAG `*`, forced `+`, forbidden `x`, skipped (cycle) `!`.
+fn mark(app: &App, a: &str, b: &str) -> char {
+    let e = &app.session.edges;
+    let has = |v: &[(String, String)]| v.iter().any(|(x, y)| x == a && y == b);
+    let r = app.session.results.as_ref();
+    if has(&e.forbidden) {
+        'x'
+    } else if has(&e.forced) {
+        '+'
+    } else if r.is_some_and(|r| has(&r.skipped)) {
+        '!'
+    } else if r.is_some_and(|r| has(&r.dag)) {
+        '*'
+    } else {
+        ' '
+    }
+}
+
+/// Draws the pane.
+pub fn draw(f: &mut Frame, app: &App, area: Rect) {
+    let side_w = if area.width >= 100 { 34 } else { 26 };
+    let [grid, side] =
+        Layout::horizontal([Constraint::Min(20), Constraint::Length(side_w)]).areas(area);
+    let block = Block::default()
+        .borders(Borders::ALL)
+        .title(" Edge matrix: share % (row -> column) ");
+    let inner = block.inner(grid);
+    f.render_widget(block, grid);
+    render_grid(app, inner, f.buffer_mut());
+    draw_side(f, app, side);
+}
+
+/// Renders the grid into a buffer area (also used by the benchmark test).
+pub fn render_grid(app: &App, area: Rect, buf: &mut Buffer) {
+    let th = theme(app);
+    let Some(m) = app
+        .session
+        .results
+        .as_ref()
+        .and_then(|r| r.edge_matrix.as_ref())
+    else {
+        let msg = "No edge matrix yet. Go to 2 Learn and press Enter to run the learners.";
+        Widget::render(Paragraph::new(msg).wrap(Wrap { trim: true }), area, buf);
+        return;
+    };
+    let n = m.n();
+    let t = app
+        .session
+        .results
+        .as_ref()
+        .and_then(|r| r.threshold)
+        .unwrap_or(0.5);
+    let w = area.width as usize;
+    let h = area.height as usize;
+    if w <= LABEL || h < 2 {
+        return;
+    }
+    let vis_c = ((w - LABEL) / CELL).min(n);
+    let vis_r = (h - 1).min(n);
+    let c0 = window_start(app.edges.col, vis_c, n);
+    let r0 = window_start(app.edges.row, vis_r, n);
+    let y0 = area.y;
+    // Column header: node numbers, the cursor's highlighted.
+    let mut x = area.x + LABEL as u16;
+    let left = if c0 > 0 { "<" } else { " " };
+    let right = if c0 + vis_c < n { ">" } else { " " };
+    buf.set_string(
+        area.x,
+        y0,
+        format!("{left}{:>w$}", "", w = LABEL - 2),
+        th.dim(),
+    );
+    buf.set_string(area.x + LABEL as u16 - 1, y0, right, th.dim());
+    for j in c0..c0 + vis_c {
+        let style = if j == app.edges.col {
+            th.accent().add_modifier(Modifier::REVERSED)
+        } else {
+            th.accent()
+        };
+        buf.set_string(x, y0, format!("{:>3} ", j + 1), style);
+        x += CELL as u16;
+    }
+    for (k, i) in (r0..r0 + vis_r).enumerate() {
+        let y = y0 + 1 + k as u16;
+        let label = format!("{:>3} {}", i + 1, fit(&m.names[i], LABEL - 5));
+        let lstyle = if i == app.edges.row {
+            th.accent().add_modifier(Modifier::REVERSED)
+        } else {
+            Style::new()
+        };
+        buf.set_string(area.x, y, format!("{label:<w$}", w = LABEL - 1), lstyle);
+        let mut x = area.x + LABEL as u16;
+        for j in c0..c0 + vis_c {
+            let cursor = i == app.edges.row && j == app.edges.col;
+            let (text, mut style) = if i == j {
+                ("  · ".to_string(), th.dim())
+            } else {
+                let s = m.share[i][j];
+                let mk = mark(app, &m.names[i], &m.names[j]);
+                let pct = (s * 100.0).round() as u32;
+                let body = if pct == 0 && mk == ' ' {
+                    "  .".to_string()
+                } else {
+                    format!("{pct:>3}")
+                };
+                let mut st = th.shade(s);
+                if s >= t || mk != ' ' {
+                    st = st.add_modifier(Modifier::BOLD);
+                }
+                (format!("{body}{mk}"), st)
+            };
+            if cursor {
+                style = th.selected();
+            }
+            buf.set_string(x, y, text, style);
+            x += CELL as u16;
+        }
+    }
+}
+
+fn draw_side(f: &mut Frame, app: &App, area: Rect) {
+    let th = theme(app);
+    let mut lines: Vec<Line> = Vec::new();
+    let r = app.session.results.as_ref();
+    let t_label = match app.session.edges.threshold {
+        Threshold::Value(_) => "",
+        Threshold::Auto => " (auto)",
+    };
+    let t = r.and_then(|r| r.threshold);
+    lines.push(Line::from(vec![
+        Span::raw("threshold "),
+        Span::styled(t.map_or("-".into(), |t| format!("{t:.2}")), th.accent()),
+        Span::raw(t_label),
+    ]));
+    let tw = area.width.saturating_sub(4) as usize;
+    let frac = t.unwrap_or(0.0);
+    let slider: String = (0..tw)
+        .map(|k| {
+            if ((frac * (tw.saturating_sub(1)) as f64).round() as usize) == k {
+                '|'
+            } else {
+                '-'
+            }
+        })
+        .collect();
+    lines.push(Line::from(format!("0{slider}1")));
+    if let Some(e) = &app.edges.entry {
+        lines.push(Line::styled(
+            format!("type: {e}_  (Enter/Esc)"),
+            th.edited(),
+        ));
+    }
+    if let Some(r) = r {
+        if let Some(m) = &r.edge_matrix {
+            lines.push(Line::from(format!(
+                "arcs {}  skipped {}",
+                r.dag.len(),
+                r.skipped.len()
+            )));
+            lines.push(Line::from(format!(
+                "SHD vs truth {}",
+                r.shd.map_or("-".into(), |s| s.to_string())
+            )));
+            lines.push(Line::from(format!(
+                "score {}",
+                r.score
+                    .map_or("(data not ready)".into(), |s| format!("{s:.1}"))
+            )));
+            lines.push(Line::from(format!("runs {} of {}", r.runs.1, r.runs.0)));
+            let e = &app.session.edges;
+            lines.push(Line::from(format!(
+                "forced {}  forbidden {}",
+                e.forced.len(),
+                e.forbidden.len()
+            )));
+            lines.push(Line::from(""));
+            let (i, j) = (app.edges.row, app.edges.col);
+            if i < m.n() && j < m.n() {
+                lines.push(Line::styled("cursor", th.accent()));
+                lines.push(Line::from(fit(&format!("{} ->", m.names[i]), tw + 2)));
+                lines.push(Line::from(fit(&format!("  {}", m.names[j]), tw + 2)));
+                if i != j {
+                    let status = match mark(app, &m.names[i], &m.names[j]) {
+                        '*' => "in the DAG",
+                        '+' => "forced",
+                        'x' => "forbidden",
+                        '!' => "skipped: cycle",
+                        _ => "not in the DAG",
+                    };
+                    lines.push(Line::from(format!(
+                        "share {:.0}%  back {:.0}%",
+                        100.0 * m.share[i][j],
+                        100.0 * m.share[j][i]
+                    )));
+                    lines.push(Line::from(format!("support {} runs", m.support[i][j])));
+                    lines.push(Line::from(status));
+                }
+            }
+        }
+    }
+    if area.height > 18 {
+        lines.push(Line::from(""));
+        lines.push(Line::styled("+/- .01 ]/[ .05 t type", th.dim()));
+        lines.push(Line::styled("a auto f force x forbid", th.dim()));
+        lines.push(Line::styled("c clear *DAG !cycle", th.dim()));
+    }
+    let p = Paragraph::new(lines).block(Block::default().borders(Borders::ALL).title(" DAG "));
+    f.render_widget(p, area);
+}

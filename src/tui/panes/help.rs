@@ -1,0 +1,65 @@
+//! Help pane: generated from the keymap tables, the current pane's section first.
+
+use ratatui::layout::Rect;
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Block, Borders, Paragraph};
+use ratatui::Frame;
+
+use super::super::app::App;
+use super::super::keymap::{help_sections, keys_label};
+use super::{fit, theme};
+
+/// The help lines, the section of `first` (a section title prefix) first.
+pub fn help_lines(first: &str) -> Vec<(bool, String)> {
+    let mut sections = help_sections();
+    if let Some(i) = sections.iter().position(|(t, _)| t.ends_with(first)) {
+        let s = sections.remove(i);
+        sections.insert(0, s);
+    }
+    let mut out = Vec::new();
+    for (title, bindings) in sections {
+        out.push((true, title.trim().to_string()));
+        for b in bindings {
+            out.push((false, format!("{:<12} {}", keys_label(b), b.help)));
+        }
+    }
+    out
+}
+
+/// Draws the pane: the lines flow into as many columns as fit.
+pub fn draw(f: &mut Frame, app: &App, area: Rect) {
+    let th = theme(app);
+    let block = Block::default()
+        .borders(Borders::ALL)
+        .title(" Keys (Esc or ? closes) ");
+    let inner = block.inner(area);
+    f.render_widget(block, area);
+    let lines = help_lines(app.before_help.title());
+    let h = inner.height as usize;
+    if h == 0 {
+        return;
+    }
+    let col_w = 39usize;
+    let cols = (inner.width as usize / col_w).max(1);
+    for c in 0..cols {
+        let chunk: Vec<Line> = lines
+            .iter()
+            .skip(c * h)
+            .take(h)
+            .map(|(head, s)| {
+                let s = fit(s, col_w - 1);
+                if *head {
+                    Line::from(Span::styled(s, th.accent()))
+                } else {
+                    Line::from(s)
+                }
+            })
+            .collect();
+        let x = inner.x + (c * col_w) as u16;
+        let w = (col_w as u16).min(inner.x + inner.width - x);
+        f.render_widget(
+            Paragraph::new(chunk),
+            Rect::new(x, inner.y, w, inner.height),
+        );
+    }
+}

@@ -1,0 +1,217 @@
+//! Learn pane: the learning settings form and live progress of the runs.
+
+use std::time::Instant;
+
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::style::Style;
+use ratatui::text::{Line, Span};
+use ratatui::widgets::{Block, Borders, Gauge, Paragraph, Sparkline};
+use ratatui::Frame;
+
+use bnlab::ensemble::{Roots, Subsets};
+
+use super::super::app::{App, LearnField};
+use super::super::jobs::JobKind;
+use super::super::update::learning_draft;
+use super::{fit, theme};
+
+fn value(app: &App, field: LearnField) -> String {
+    let l = learning_draft(app);
+    match field {
+        LearnField::Algo => l.algo.name().into(),
+        LearnField::Score => l.score.to_string(),
+        LearnField::Roots => match &l.roots {
+            Roots::Default => "default".into(),
+            Roots::All => "all nodes".into(),
+            Roots::List(v) => format!("{} listed", v.len()),
+        },
+        LearnField::Restarts => l.restarts.to_string(),
+        LearnField::Bootstrap => l
+            .bootstrap
+            .map_or("none".into(), |b| format!("{b} resamples")),
+        LearnField::Subsets => match &l.subsets {
+            Subsets::All => "all nodes".into(),
+            Subsets::Cover { size } => format!("cover, size {size}"),
+            Subsets::Manual(v) => format!("{} manual", v.len()),
+        },
+        LearnField::Threads => {
+            if app.learn.threads == 0 {
+                "all cores".into()
+            } else {
+                app.learn.threads.to_string()
+            }
+        }
+    }
+}
+
+fn duration(s: f64) -> String {
+    if !s.is_finite() {
+        return "-".into();
+    }
+    let s = s.round() as u64;
+    if s >= 3600 {
+        format!("{}h{:02}m", s / 3600, (s / 60) % 60)
+    } else if s >= 60 {
+        format!("{}m{:02}s", s / 60, s % 60)
+    } else {
+        format!("{s}s")
+    }
+}
+
+/// Draws the pane.
+pub fn draw(f: &mut Frame, app: &App, area: Rect) {
+    let th = theme(app);
+    let [form, live] =
+        Layout::horizontal([Constraint::Length(32), Constraint::Min(30)]).areas(area);
+    let edited = app.learn.draft.is_some();
+    let mut lines: Vec<Line> = LearnField::ALL
+        .iter()
+        .enumerate()
+        .map(|(i, fl)| {
+            let v = value(app, *fl);
+            let vs = if i == app.learn.field {
+                th.selected()
+            } else if edited && *fl != LearnField::Threads {
+                th.edited()
+            } else {
+                th.accent()
+            };
+            Line::from(vec![
+                Span::raw(format!("{:<10}", fl.label())),
+                Span::styled(format!(" {} ", fit(&v, 18)), vs),
+            ])
+        })
+        .collect();
+    lines.push(Line::from(""));
+    if app.ws.prepared.is_none() {
+        lines.push(Line::styled("waiting for the data...", th.dim()));
+    } else if app.running(JobKind::Learn).is_some() {
+        lines.push(Line::styled("running: x cancels", th.edited()));
+    } else {
+        lines.push(Line::styled("Enter starts learning", th.dim()));
+    }
+    lines.push(Line::styled("↑↓ field  ←→ value", th.dim()));
+    f.render_widget(
+        Paragraph::new(lines).block(Block::default().borders(Borders::ALL).title(" Learning ")),
+        form,
+    );
+
+    let block = Block::default().borders(Borders::ALL).title(" Runs ");
+    let inner = block.inner(live);
+    f.render_widget(block, live);
+    let Some(p) = &app.learn.progress else {
+        let r = app.session.results.as_ref();
+        let text = match r.filter(|r| r.edge_matrix.is_some()) {
+            Some(r) => format!(
+                "Stored result: {} of {} runs finished. Enter learns again.",
+                r.runs.1, r.runs.0
+            ),
+            None => "No runs yet.".into(),
+        };
+        f.render_widget(
+            Paragraph::new(text).wrap(ratatui::widgets::Wrap { trim: true }),
+            inner,
+        );
+        return;
+    };
+    let [gauge, stats, workers, spark] = Layout::vertical([
+        Constraint::Length(1),
+        Constraint::Length(3),
+        Constraint::Min(1),
+        Constraint::Length(4),
+    ])
+    .areas(inner);
+    let ended = p.done + p.failed + p.cancelled;
+    let ratio = if p.total > 0 {
+        ended as f64 / p.total as f64
+    } else {
+        0.0
+    };
+    let gstyle = if app.color {
+        Style::new().fg(ratatui::style::Color::Cyan)
+    } else {
+        Style::new()
+    };
+    f.render_widget(
+        Gauge::default()
+            .ratio(ratio.clamp(0.0, 1.0))
+            .label(format!("{} / {} runs", p.done, p.total))
+            .gauge_style(gstyle)
+            .use_unicode(true),
+        gauge,
+    );
+    let running = app.running(JobKind::Learn).is_some();
+    let elapsed = if running {
+        Instant::now().duration_since(p.started).as_secs_f64()
+    } else {
+        f64::NAN
+    };
+    let rate = p.done as f64 / elapsed;
+    let eta = (p.total.saturating_sub(ended)) as f64 / rate;
+    let st = vec![
+        Line::from(if running {
+            format!(
+                "{:.1} runs/s   elapsed {}   ETA {}",
+                rate,
+                duration(elapsed),
+                duration(eta)
+            )
+        } else {
+            "finished".to_string()
+        }),
+        Line::from(format!(
+            "best score {}   failed {}   cancelled {}",
+            p.best().map_or("-".into(), |b| format!("{b:.1}")),
+            p.failed,
+            p.cancelled
+        )),
+        Line::styled(
+            p.first_error
+                .clone()
+                .map_or(String::new(), |e| format!("error: {e}")),
+            th.error(),
+        ),
+    ];
+    f.render_widget(Paragraph::new(st), stats);
+    let wl: Vec<Line> = p
+        .workers
+        .iter()
+        .enumerate()
+        .map(|(i, w)| match w {
+            Some(w) => Line::from(format!(
+                "worker {i}: run {:>4}  iter {:>4}  score {}",
+                w.run,
+                w.iteration,
+                w.score.map_or("-".into(), |s| format!("{s:.1}"))
+            )),
+            None => Line::styled(format!("worker {i}: idle"), th.dim()),
+        })
+        .collect();
+    f.render_widget(Paragraph::new(wl), workers);
+    // Scores of the finished runs, scaled between their min and max.
+    let (lo, hi) = p
+        .scores
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &s| {
+            (a.min(s), b.max(s))
+        });
+    let w = spark.width as usize;
+    let data: Vec<u64> = p.scores[p.scores.len().saturating_sub(w)..]
+        .iter()
+        .map(|&s| {
+            if hi > lo {
+                10 + ((s - lo) / (hi - lo) * 90.0) as u64
+            } else {
+                50
+            }
+        })
+        .collect();
+    f.render_widget(
+        Sparkline::default()
+            .data(&data)
+            .max(100)
+            .style(gstyle)
+            .block(Block::default().title("scores of finished runs")),
+        spark,
+    );
+}

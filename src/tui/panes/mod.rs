@@ -1,0 +1,194 @@
+//! Rendering: one module per pane, each a pure function of the app. Colours are 256-colour
+//! indexed or named (no truecolor), and none at all under `NO_COLOR` (selection and marks
+//! then use modifiers and glyphs).
+
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::style::{Color, Modifier, Style};
+use ratatui::text::{Line, Span};
+use ratatui::widgets::Paragraph;
+use ratatui::Frame;
+
+use super::app::{App, Level, Pane};
+
+pub mod confusion;
+pub mod dag;
+pub mod edges;
+pub mod help;
+pub mod learn;
+pub mod nodes;
+
+/// Styles, with or without colour.
+#[derive(Debug, Clone, Copy)]
+pub struct Theme {
+    /// Use colours.
+    pub color: bool,
+}
+
+impl Theme {
+    /// Titles and highlights.
+    pub fn accent(self) -> Style {
+        let s = Style::new().add_modifier(Modifier::BOLD);
+        if self.color {
+            s.fg(Color::Cyan)
+        } else {
+            s
+        }
+    }
+
+    /// The selection / cursor.
+    pub fn selected(self) -> Style {
+        Style::new().add_modifier(Modifier::REVERSED | Modifier::BOLD)
+    }
+
+    /// Errors.
+    pub fn error(self) -> Style {
+        if self.color {
+            Style::new().fg(Color::Red).add_modifier(Modifier::BOLD)
+        } else {
+            Style::new().add_modifier(Modifier::BOLD)
+        }
+    }
+
+    /// Secondary text.
+    pub fn dim(self) -> Style {
+        if self.color {
+            Style::new().fg(Color::DarkGray)
+        } else {
+            Style::new()
+        }
+    }
+
+    /// Edited-but-unapplied values.
+    pub fn edited(self) -> Style {
+        if self.color {
+            Style::new().fg(Color::Yellow).add_modifier(Modifier::BOLD)
+        } else {
+            Style::new().add_modifier(Modifier::UNDERLINED)
+        }
+    }
+
+    /// The background shade of a strength in [0, 1]: the 256-colour grey ramp (232 black ..
+    /// 255 white), with a readable foreground. Without colour: no style.
+    pub fn shade(self, v: f64) -> Style {
+        if !self.color {
+            return Style::new();
+        }
+        let v = if v.is_finite() {
+            v.clamp(0.0, 1.0)
+        } else {
+            0.0
+        };
+        let idx = 232 + (v * 23.0).round() as u8;
+        let fg = if v > 0.55 { 16 } else { 252 };
+        Style::new().bg(Color::Indexed(idx)).fg(Color::Indexed(fg))
+    }
+}
+
+/// The theme of the app.
+pub fn theme(app: &App) -> Theme {
+    Theme { color: app.color }
+}
+
+/// Truncates a string to `w` characters.
+pub fn fit(s: &str, w: usize) -> String {
+    if s.chars().count() <= w {
+        s.to_string()
+    } else if w == 0 {
+        String::new()
+    } else {
+        let mut t: String = s.chars().take(w - 1).collect();
+        t.push('~');
+        t
+    }
+}
+
+/// Draws the whole screen.
+pub fn draw(f: &mut Frame, app: &App) {
+    let [tabs, body, status] = Layout::vertical([
+        Constraint::Length(1),
+        Constraint::Min(3),
+        Constraint::Length(1),
+    ])
+    .areas(f.area());
+    draw_tabs(f, app, tabs);
+    match app.pane {
+        Pane::Nodes => nodes::draw(f, app, body),
+        Pane::Learn => learn::draw(f, app, body),
+        Pane::Edges => edges::draw(f, app, body),
+        Pane::Dag => dag::draw(f, app, body),
+        Pane::Confusion => confusion::draw(f, app, body),
+        Pane::Help => help::draw(f, app, body),
+    }
+    draw_status(f, app, status);
+}
+
+fn draw_tabs(f: &mut Frame, app: &App, area: Rect) {
+    let th = theme(app);
+    let mut spans = Vec::new();
+    for (i, p) in Pane::ALL.iter().enumerate() {
+        let label = format!(" {} {} ", i + 1, p.title());
+        let style = if *p == app.pane {
+            th.selected()
+        } else {
+            Style::new()
+        };
+        spans.push(Span::styled(label, style));
+    }
+    f.render_widget(Paragraph::new(Line::from(spans)), area);
+}
+
+const SPINNER: [char; 4] = ['|', '/', '-', '\\'];
+
+fn draw_status(f: &mut Frame, app: &App, area: Rect) {
+    let th = theme(app);
+    let mut spans = vec![Span::styled(
+        format!(
+            " {}{} ",
+            app.session.name,
+            if app.dirty { " [+]" } else { "" }
+        ),
+        th.accent(),
+    )];
+    for r in &app.running {
+        let spin = SPINNER[(app.ticks as usize / 2) % SPINNER.len()];
+        let extra = match (&app.learn.progress, r.kind) {
+            (Some(p), super::jobs::JobKind::Learn) if p.total > 0 => {
+                format!(" {}/{}", p.done, p.total)
+            }
+            _ => String::new(),
+        };
+        spans.push(Span::raw(format!("{spin} {}{extra} | ", r.kind.label())));
+    }
+    if app.confirm_quit {
+        spans.push(Span::styled(
+            "unsaved changes: quit anyway? y/n",
+            th.error(),
+        ));
+    } else if let Some((level, m)) = &app.message {
+        let style = if *level == Level::Error {
+            th.error()
+        } else {
+            Style::new()
+        };
+        spans.push(Span::styled(m.clone(), style));
+    } else {
+        spans.push(Span::styled("? help  C-s save  q quit", th.dim()));
+    }
+    f.render_widget(Paragraph::new(Line::from(spans)), area);
+}
+
+/// A horizontal bar of `frac` of `width` cells, with eighth-block resolution.
+pub fn bar(frac: f64, width: usize) -> String {
+    const PARTS: [char; 8] = [' ', '▏', '▎', '▍', '▌', '▋', '▊', '▉'];
+    let frac = if frac.is_finite() {
+        frac.clamp(0.0, 1.0)
+    } else {
+        0.0
+    };
+    let eighths = (frac * width as f64 * 8.0).round() as usize;
+    let mut s: String = "█".repeat(eighths / 8);
+    if eighths % 8 > 0 {
+        s.push(PARTS[eighths % 8]);
+    }
+    s
+}

@@ -322,7 +322,11 @@ fn change_learning(app: &mut App, up: bool) {
         }
         LearnField::Bootstrap => {
             const B: [Option<usize>; 5] = [None, Some(10), Some(20), Some(50), Some(100)];
-            let i = B.iter().position(|x| *x == l.bootstrap).unwrap_or(0);
+            // An unlisted value steps to None (down) or 10 (up).
+            let i = B
+                .iter()
+                .position(|x| *x == l.bootstrap)
+                .unwrap_or(if up { 0 } else { 1 });
             l.bootstrap = B[step_index(i, B.len(), up)];
         }
         LearnField::Subsets => {

@@ -14,3 +14,5 @@ mod inference;
 mod learners;
 mod pc;
 mod scores;
+#[cfg(feature = "tui")]
+mod tui;

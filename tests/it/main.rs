@@ -15,3 +15,5 @@ mod learners;
 mod pc;
 mod scores;
 mod sessions;
+#[cfg(feature = "tui")]
+mod tui;

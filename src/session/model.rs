@@ -231,6 +231,21 @@ impl From<&ConfusionMatrix> for Confusion {
 }
 
 impl Confusion {
+    /// Number of rows classified.
+    pub fn rows(&self) -> u64 {
+        self.to_matrix().rows()
+    }
+
+    /// Overall accuracy (share of rows whose argmax is the true state).
+    pub fn accuracy(&self) -> f64 {
+        self.to_matrix().accuracy()
+    }
+
+    /// Accuracy per true state (`None` for a state with no rows).
+    pub fn per_state(&self) -> Vec<Option<f64>> {
+        self.to_matrix().per_state()
+    }
+
     /// The full matrix type (accuracies and JSON shape).
     pub fn to_matrix(&self) -> ConfusionMatrix {
         ConfusionMatrix {

@@ -860,7 +860,7 @@ fn job_done(app: &mut App, id: u64, kind: JobKind, out: Result<JobOutput, String
             let r = app.session.results.get_or_insert_with(Results::default);
             r.parameters = Some(summary);
             let acc = confusion.as_ref().map(|c| c.accuracy());
-            r.confusion = confusion;
+            r.confusion = confusion.as_ref().map(Into::into);
             app.ws.fitted = Some(fitted);
             app.dirty = true;
             match acc {

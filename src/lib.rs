@@ -16,6 +16,7 @@
 //! | [`prep`] | per-node preparation of continuous data: PCA, discretizers, soft weights |
 //! | [`infer`] | parameter fitting, exact inference, classification, confusion matrices |
 //! | [`ensemble`] | run plans, the deterministic parallel run engine, edge matrices, decomposition, threshold |
+//! | [`experiment`] | the thesis experiments as markdown / JSON tables |
 //! | [`session`] | the session model, commands, compute stages, replay, RON io |
 //! | [`io_util`] | atomic file writes |
 
@@ -25,6 +26,7 @@
 pub mod data;
 pub mod ensemble;
 pub mod error;
+pub mod experiment;
 pub mod infer;
 pub mod io_util;
 pub mod learn;

@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 mod discretize;
 mod ensemble;
 mod evaluate;
+mod experiment;
 mod fit;
 mod infer;
 mod learn;
@@ -49,6 +50,8 @@ pub enum Command {
     Evaluate(evaluate::EvaluateArgs),
     /// Turn a mixed (numeric + label) CSV into discrete nodes (PCA, bins, mixtures, soft weights).
     Discretize(discretize::DiscretizeArgs),
+    /// Run a thesis experiment and print its tables (markdown, or JSON with --json).
+    Experiment(experiment::ExperimentArgs),
 }
 
 /// Parses the command line, runs the command and maps errors to exit codes.
@@ -70,6 +73,7 @@ pub fn main() -> ExitCode {
         Some(Command::Infer(a)) => infer::run(&a, json),
         Some(Command::Evaluate(a)) => evaluate::run(&a, json),
         Some(Command::Discretize(a)) => discretize::run(&a, json),
+        Some(Command::Experiment(a)) => experiment::run(&a, json),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

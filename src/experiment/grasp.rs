@@ -1,0 +1,429 @@
+//! Thesis chapter 4: task-oriented grasping on the synthetic grasp data
+//! (`data/grasp/grasp.csv`, ground truth `grasp.ron`).
+//!
+//! The high-dimensional nodes (zern, pzern, shcv, pshcv) are reduced by PCA to 88 % of the
+//! variance, every continuous node is discretized by a GMM (BIC, ≤ 6 components), and 50
+//! rows per task are held out (`data::split::stratified`). Then: the three subset studies
+//! (task with the action, object and constraint features: GS+MWST from every root on each
+//! subset, the thesis's Tables 4.1–4.3), the combined learned network thresholded at 0.75
+//! and the expert network (`expert.dot`), both fitted (BDeu 1) and used to classify the
+//! test rows (per-task accuracy, confusion with mean posteriors: Table 4.4), and which
+//! features the learned network makes irrelevant to the task.
+
+use crate::data::dataset::Dataset;
+use crate::data::mixed::MixedTable;
+use crate::data::split::{stratified, TestSize};
+use crate::ensemble::{Counting, EdgeMatrix, Roots, Subsets, Weighting};
+use crate::experiment::{
+    ensemble_run, indices, require_file, threshold, Cell, Options, Report, Table,
+};
+use crate::infer::classify::evaluate;
+use crate::infer::confusion::ConfusionMatrix;
+use crate::infer::fit::{fit, Prior};
+use crate::learn::Algo;
+use crate::network::compare::compare;
+use crate::network::dag::Dag;
+use crate::network::dot::read_structure;
+use crate::network::generative::GenerativeModel;
+use crate::prep::pipeline::prepare;
+use crate::prep::spec::{Columns, Components, Discretize, NodeKind, NodeSpec, Reduce};
+use crate::{Error, Result};
+
+/// The discrete (observed) nodes.
+pub const DISCRETE: [&str; 6] = ["task", "obcl", "shcl", "pshcl", "isbx", "g1bx"];
+/// Object features.
+pub const OBJECT: [&str; 7] = ["obcl", "size", "shcl", "conv", "zern", "shcv", "ecce"];
+/// Action features.
+pub const ACTION: [&str; 6] = ["egpc", "upos", "pos", "dir", "dist", "fcon"];
+/// Constraint features.
+pub const CONSTRAINT: [&str; 10] = [
+    "pshcl", "pzern", "pshcv", "pecce", "isbx", "fvol", "g1bx", "gbvl", "qeps", "qvol",
+];
+/// Nodes reduced by PCA first.
+pub const HIGH_DIM: [&str; 4] = ["zern", "pzern", "shcv", "pshcv"];
+
+/// Node specs: discrete label nodes, GMMs (after PCA to 88 % on the high-dimensional nodes).
+pub fn specs(max_components: usize) -> Vec<NodeSpec> {
+    let mut out: Vec<NodeSpec> = vec![NodeSpec::discrete("task")];
+    for name in OBJECT.iter().chain(&ACTION).chain(&CONSTRAINT) {
+        if DISCRETE.contains(name) {
+            out.push(NodeSpec::discrete(*name));
+            continue;
+        }
+        out.push(NodeSpec {
+            name: name.to_string(),
+            kind: NodeKind::Continuous {
+                columns: Columns::Auto,
+                reduce: HIGH_DIM.contains(name).then_some(Reduce::Pca {
+                    variance: Some(0.88),
+                    components: None,
+                    scale: false,
+                }),
+                discretize: Discretize::Gmm {
+                    components: Components::Auto {
+                        max: max_components,
+                    },
+                },
+                soft: None,
+            },
+        });
+    }
+    out
+}
+
+fn group_names(group: &[&str]) -> Vec<String> {
+    std::iter::once("task")
+        .chain(group.iter().copied())
+        .map(String::from)
+        .collect()
+}
+
+fn sub_matrix(id: &str, title: String, m: &EdgeMatrix, nodes: &[usize]) -> Table {
+    let mut cols = vec!["from \\ to".to_string()];
+    cols.extend(nodes.iter().map(|&v| m.names[v].clone()));
+    let mut t = Table::with_columns(id, title, cols);
+    for &i in nodes {
+        let mut row: Vec<Cell> = vec![m.names[i].clone().into()];
+        for &j in nodes {
+            row.push(if i == j {
+                Cell::Missing
+            } else {
+                Cell::Num(100.0 * m.share[i][j], 0)
+            });
+        }
+        t.push(row);
+    }
+    t
+}
+
+/// Markov blanket of `v`.
+pub fn markov_blanket(d: &Dag, v: usize) -> Vec<usize> {
+    let mut mb: Vec<usize> = d.parents(v).to_vec();
+    for &c in d.children(v) {
+        mb.push(c);
+        mb.extend(d.parents(c).iter().copied().filter(|&p| p != v));
+    }
+    mb.sort_unstable();
+    mb.dedup();
+    mb
+}
+
+/// Whether `a` and `b` are d-connected given nothing: they have a common ancestor (a node
+/// counts as its own ancestor).
+pub fn marginally_connected(d: &Dag, a: usize, b: usize) -> bool {
+    let mut aa = d.ancestors(a);
+    aa.push(a);
+    let mut bb = d.ancestors(b);
+    bb.push(b);
+    aa.iter().any(|x| bb.contains(x))
+}
+
+fn confusion_table(id: &str, label: &str, c: &ConfusionMatrix) -> Table {
+    let mut cols = vec!["true task".to_string(), "n".to_string()];
+    cols.extend(c.states.iter().map(|s| format!("predicted {s}")));
+    cols.extend(c.states.iter().map(|s| format!("mean P({s})")));
+    let mut t = Table::with_columns(
+        id,
+        format!("Grasp, {label}: confusion (row shares) and mean posteriors on the test rows"),
+        cols,
+    );
+    for (i, s) in c.states.iter().enumerate() {
+        let n: u64 = c.counts[i].iter().sum();
+        let mut row: Vec<Cell> = vec![s.clone().into(), Cell::Int(n as i64)];
+        row.extend(c.counts[i].iter().map(|&k| {
+            Cell::Num(
+                if n == 0 {
+                    f64::NAN
+                } else {
+                    k as f64 / n as f64
+                },
+                3,
+            )
+        }));
+        row.extend(c.mean_posterior[i].iter().map(|&p| Cell::Num(p, 3)));
+        t.push(row);
+    }
+    t
+}
+
+/// Maps a DAG over `from` names to one over `to` names (every node must exist).
+fn remap(from: &[String], dag: &Dag, to: &[String]) -> Result<Dag> {
+    let mut d = Dag::new(to.len());
+    for (a, b) in dag.edges() {
+        let x = to
+            .iter()
+            .position(|n| *n == from[a])
+            .ok_or_else(|| Error::unknown("node", from[a].clone()))?;
+        let y = to
+            .iter()
+            .position(|n| *n == from[b])
+            .ok_or_else(|| Error::unknown("node", from[b].clone()))?;
+        d.try_add_edge(x, y).map_err(|e| e.named(to))?;
+    }
+    Ok(d)
+}
+
+/// Runs the experiment.
+pub fn run(o: &Options) -> Result<Report> {
+    let csv = o.data("grasp/grasp.csv");
+    require_file(&csv)?;
+    let table = MixedTable::read(&csv)?;
+    let model = GenerativeModel::read(o.data("grasp/grasp.ron"))?;
+    let max_k = if o.quick { 4 } else { 6 };
+    // Split by task, 50 test rows per task.
+    let target = prepare(&table, &[NodeSpec::discrete("task")], o.seed)?;
+    let split = stratified(&target.data, 0, TestSize::PerState(50), o.seed)?;
+    let train_t = table.take_rows(&split.train);
+    let test_t = table.take_rows(&split.test);
+    let prep = prepare(&train_t, &specs(max_k), o.seed)?;
+    let train = prep.data;
+    let test = prep.prepared.apply(&test_t)?;
+    let names = train.names().to_vec();
+    let truth = remap(&model.names(), &model.true_dag(), &names)?;
+    let task = train.require("task")?;
+    let mut tables = Vec::new();
+
+    // States per node.
+    let mut st = Table::new(
+        "nodes",
+        "Grasp: prepared nodes (training rows)",
+        &[
+            "node",
+            "columns",
+            "dims",
+            "variance kept",
+            "method",
+            "states",
+        ],
+    );
+    for r in &prep.reports {
+        st.push(vec![
+            r.name.clone().into(),
+            r.columns.len().into(),
+            r.dims.into(),
+            r.variance_kept
+                .map_or(Cell::Missing, |v| Cell::Num(100.0 * v, 1)),
+            r.method.clone().into(),
+            r.states.len().into(),
+        ]);
+    }
+    tables.push(st);
+
+    // Subset studies.
+    let studies: [(&str, &str, &[&str]); 3] = [
+        (
+            "actions",
+            "task with the action features (Table 4.1)",
+            &ACTION,
+        ),
+        (
+            "objects",
+            "task with the object features (Table 4.2)",
+            &OBJECT,
+        ),
+        (
+            "constraints",
+            "task with the constraint features (Table 4.3)",
+            &CONSTRAINT,
+        ),
+    ];
+    let algo = || Algo::GsMwst(Default::default());
+    for (id, title, group) in studies {
+        let sub = group_names(group);
+        let r = ensemble_run(
+            &train,
+            algo(),
+            Roots::All,
+            1,
+            Subsets::Manual(vec![sub.clone()]),
+            o.seed,
+            o.threads,
+        )?;
+        let m = r.matrix(names.clone(), Weighting::Uniform, Counting::Dag)?;
+        let idx = indices(&names, &sub.iter().map(String::as_str).collect::<Vec<_>>())?;
+        let mut t = sub_matrix(
+            &format!("study_{id}"),
+            format!("Grasp: edge matrix (%) of GS+MWST from every root, {title}"),
+            &m,
+            &idx,
+        );
+        t.note(format!(
+            "{} runs on {} training rows.",
+            r.plan.runs.len(),
+            train.rows()
+        ));
+        tables.push(t);
+    }
+
+    // Combined networks.
+    let combined = Subsets::Manual(vec![
+        group_names(&ACTION),
+        group_names(&OBJECT),
+        group_names(&CONSTRAINT),
+    ]);
+    let rc = ensemble_run(&train, algo(), Roots::All, 1, combined, o.seed, o.threads)?;
+    let mc = rc.matrix(names.clone(), Weighting::Uniform, Counting::Dag)?;
+    let dag_c = threshold(&mc, 0.75)?;
+    let ra = ensemble_run(
+        &train,
+        algo(),
+        Roots::All,
+        1,
+        Subsets::All,
+        o.seed,
+        o.threads,
+    )?;
+    let ma = ra.matrix(names.clone(), Weighting::Uniform, Counting::Dag)?;
+    let dag_a = threshold(&ma, 0.75)?;
+
+    // Expert network over its own nodes.
+    let (en, ed) = read_structure(o.data("grasp/expert.dot"))?;
+    let eidx = indices(&names, &en.iter().map(String::as_str).collect::<Vec<_>>())?;
+    let etrain = train.select_nodes(&eidx);
+    let etest = test.select_nodes(&eidx);
+    let edag = remap(&en, &ed, etrain.names())?;
+
+    let prior = Prior::BDeu { ess: 1.0 };
+    let nets: Vec<(&str, &str, Dataset, Dataset, Dag)> = vec![
+        (
+            "learned3",
+            "learned (three subset studies, ≥0.75)",
+            train.clone(),
+            test.clone(),
+            dag_c.clone(),
+        ),
+        (
+            "learned_all",
+            "learned (all 24 nodes, ≥0.75)",
+            train.clone(),
+            test.clone(),
+            dag_a.clone(),
+        ),
+        (
+            "expert",
+            "expert network (expert.dot, 8 nodes)",
+            etrain,
+            etest,
+            edag,
+        ),
+        (
+            "truth",
+            "true structure (grasp.ron)",
+            train.clone(),
+            test.clone(),
+            truth.clone(),
+        ),
+    ];
+    let mut acc = Table::with_columns(
+        "accuracy",
+        "Grasp: task classification of the 150 test rows",
+        {
+            let mut c = vec![
+                "network".to_string(),
+                "arcs".to_string(),
+                "SHD to truth".to_string(),
+                "accuracy".to_string(),
+            ];
+            c.extend(train.states(task).iter().map(|s| format!("{s}")));
+            c.push("requisite evidence".to_string());
+            c
+        },
+    );
+    let mut confusions = Vec::new();
+    for (id, label, tr, te, dag) in &nets {
+        let fitted = fit(tr, dag, prior)?;
+        let cm = evaluate(&fitted.net, te, "task", None)?;
+        let shd = if tr.n() == names.len() {
+            Cell::from(compare(dag, &truth)?.shd)
+        } else {
+            Cell::Missing
+        };
+        let c = crate::infer::classify::classify(&fitted.net, te, "task", None)?;
+        let mut row: Vec<Cell> = vec![
+            (*label).into(),
+            dag.edge_count().into(),
+            shd,
+            Cell::Num(100.0 * cm.accuracy(), 1),
+        ];
+        row.extend(
+            cm.per_state()
+                .iter()
+                .map(|p| p.map_or(Cell::Missing, |x| Cell::Num(100.0 * x, 1))),
+        );
+        row.push(c.requisite_nodes.join(", ").into());
+        acc.push(row);
+        confusions.push(confusion_table(&format!("confusion_{id}"), label, &cm));
+    }
+    acc.note("Accuracies in %; per-task columns are the share of that task's test rows classified correctly. Evidence: every other node of the network; `requisite evidence` is what the posterior of the task actually depends on.");
+    tables.push(acc);
+    tables.extend(confusions);
+
+    // Irrelevant features.
+    let mut irr = Table::new(
+        "relevance",
+        "Grasp: features relative to the task — Markov blanket and marginal d-connection",
+        &[
+            "feature",
+            "group",
+            "in MB (learned)",
+            "d-connected (learned)",
+            "in MB (truth)",
+            "d-connected (truth)",
+        ],
+    );
+    let mb_l = markov_blanket(&dag_c, task);
+    let mb_t = markov_blanket(&truth, task);
+    let yn = |b: bool| -> Cell { (if b { "yes" } else { "no" }).into() };
+    let mut irrelevant = Vec::new();
+    let mut irrelevant_truth = Vec::new();
+    for (v, name) in names.iter().enumerate() {
+        if v == task {
+            continue;
+        }
+        let group = if OBJECT.contains(&name.as_str()) {
+            "object"
+        } else if ACTION.contains(&name.as_str()) {
+            "action"
+        } else {
+            "constraint"
+        };
+        let conn = marginally_connected(&dag_c, task, v);
+        if !conn {
+            irrelevant.push(name.clone());
+        }
+        if !marginally_connected(&truth, task, v) {
+            irrelevant_truth.push(name.clone());
+        }
+        irr.push(vec![
+            name.clone().into(),
+            group.into(),
+            yn(mb_l.contains(&v)),
+            yn(conn),
+            yn(mb_t.contains(&v)),
+            yn(marginally_connected(&truth, task, v)),
+        ]);
+    }
+    irr.note("Learned = the combined network of the three subset studies at 0.75. A feature outside the task's Markov blanket adds nothing once the blanket is observed; a feature not d-connected to the task (no common ancestor) is independent of it altogether.");
+    tables.push(irr);
+
+    let notes = vec![
+        format!(
+            "Features the learned network makes independent of the task: {}; in the true structure: {} (the thesis found egpc irrelevant on the real data).",
+            if irrelevant.is_empty() { "none".to_string() } else { irrelevant.join(", ") },
+            if irrelevant_truth.is_empty() { "none".to_string() } else { irrelevant_truth.join(", ") }
+        ),
+        "The data are synthetic (the thesis's grasp data are not public): figures are comparable with the thesis's tables in shape, not in value.".into(),
+    ];
+    Ok(Report {
+        name: "grasp".into(),
+        title: "Grasp (thesis chapter 4): subset studies, learned vs expert network".into(),
+        settings: vec![
+            format!("data data/grasp/grasp.csv ({} rows): {} training, {} test (50 per task), split seed {}", table.rows(), train.rows(), test.rows(), o.seed),
+            format!("PCA to 88 % on zern, pzern, shcv, pshcv; GMM ≤{max_k} components (BIC) on every continuous node; GS+MWST from every root, BIC; CPTs fitted with BDeu(1)"),
+            format!("mode: {}", if o.quick { "quick" } else { "full" }),
+        ],
+        tables,
+        notes,
+        seconds: 0.0,
+    })
+}

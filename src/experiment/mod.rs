@@ -1,0 +1,238 @@
+//! The thesis experiments as tables (`bnlab experiment NAME`).
+//!
+//! Each experiment is a function of [`Options`] (seed, quick or full size, thread count)
+//! returning a [`Report`]: markdown tables a researcher can paste into a paper, plus JSON.
+//! Every random choice is derived from the seed (data sets by [`job_seed`]), and parallel
+//! work is over independent jobs whose results are collected in order, so the tables do
+//! not depend on the thread count — except the columns that report wall time or memory.
+//!
+//! | experiment | thesis | what |
+//! | --- | --- | --- |
+//! | [`incinerator`] | §3.2 | exact recovery of the mixed incinerator network by discretization, N and learner |
+//! | [`car`] | §3.3.2 | the decomposition edge matrix and the thresholded DAG of the car network |
+//! | [`insurance`] | §3.2.1 | the all-roots ensemble and every learner on 27 nodes: SHD, BIC, time, memory |
+//! | [`grasp`] | ch. 4 | subset studies, learned vs expert network as task classifiers, irrelevant features |
+//! | [`beyond`] | future work | soft discretization, score-weighted and equivalence-aware edge matrices |
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use serde_json::{json, Value};
+
+use crate::data::csv::RawCsv;
+use crate::data::mixed::MixedTable;
+use crate::ensemble::plan::run_seed;
+use crate::network::generative::MixedSample;
+use crate::{Error, Result};
+
+pub mod beyond;
+pub mod car;
+pub mod grasp;
+pub mod incinerator;
+pub mod insurance;
+pub mod table;
+
+pub use table::{percent, Cell, Table};
+
+/// The experiments, in the order `bnlab experiment all` would run them.
+pub const NAMES: [&str; 5] = ["incinerator", "car", "insurance", "grasp", "beyond"];
+
+/// How an experiment runs.
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// CI-sized run (a few seconds) instead of the full one.
+    pub quick: bool,
+    /// Worker threads (0: rayon's default). Changes wall time only.
+    pub threads: usize,
+    /// The seed every data set and learner seed is derived from.
+    pub seed: u64,
+    /// The directory holding `incinerator/`, `car/`, `networks/`, `grasp/` (the crate's `data/`).
+    pub data_dir: PathBuf,
+}
+
+impl Default for Options {
+    fn default() -> Self {
+        Options {
+            quick: false,
+            threads: 0,
+            seed: 1,
+            data_dir: PathBuf::from("data"),
+        }
+    }
+}
+
+impl Options {
+    /// A file under the data directory.
+    pub fn data(&self, rel: &str) -> PathBuf {
+        self.data_dir.join(rel)
+    }
+}
+
+/// What an experiment prints.
+#[derive(Debug, Clone)]
+pub struct Report {
+    /// The experiment name.
+    pub name: String,
+    /// A heading.
+    pub title: String,
+    /// The settings that produced it (sizes, repetitions, seed).
+    pub settings: Vec<String>,
+    /// The tables, in order.
+    pub tables: Vec<Table>,
+    /// Findings and comparisons with the thesis, printed after the tables.
+    pub notes: Vec<String>,
+    /// Wall time of the whole experiment.
+    pub seconds: f64,
+}
+
+impl Report {
+    /// A table by id.
+    pub fn table(&self, id: &str) -> Option<&Table> {
+        self.tables.iter().find(|t| t.id == id)
+    }
+
+    /// The report as markdown.
+    pub fn to_markdown(&self) -> String {
+        let mut s = format!("### {}\n\n", self.title);
+        for x in &self.settings {
+            s.push_str(&format!("- {x}\n"));
+        }
+        s.push('\n');
+        for t in &self.tables {
+            s.push_str(&t.to_markdown());
+            s.push('\n');
+        }
+        for n in &self.notes {
+            s.push_str(&format!("{n}\n\n"));
+        }
+        s.push_str(&format!("(wall time {:.1} s)\n", self.seconds));
+        s
+    }
+
+    /// The report as one JSON object.
+    pub fn to_json(&self) -> Value {
+        json!({
+            "experiment": self.name,
+            "title": self.title,
+            "settings": self.settings,
+            "tables": self.tables.iter().map(Table::to_json).collect::<Vec<_>>(),
+            "notes": self.notes,
+            "seconds": self.seconds,
+        })
+    }
+}
+
+/// Runs experiment `name` in a pool of `options.threads` threads.
+pub fn run(name: &str, options: &Options) -> Result<Report> {
+    let f: fn(&Options) -> Result<Report> = match name {
+        "incinerator" => incinerator::run,
+        "car" => car::run,
+        "insurance" => insurance::run,
+        "grasp" => grasp::run,
+        "beyond" => beyond::run,
+        _ => {
+            return Err(Error::Unknown {
+                kind: "experiment",
+                name: name.to_string(),
+                hint: Some(format!("use one of {}", NAMES.join(", "))),
+            })
+        }
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(options.threads)
+        .build()
+        .map_err(|e| Error::invalid(format!("thread pool: {e}")))?;
+    let t0 = Instant::now();
+    let mut r = pool.install(|| f(options))?;
+    r.seconds = t0.elapsed().as_secs_f64();
+    Ok(r)
+}
+
+/// The seed of job `k` (a data set, a repetition) of an experiment seeded `seed`.
+pub fn job_seed(seed: u64, k: usize) -> u64 {
+    run_seed(seed ^ 0x00E7_9E41_u64, k)
+}
+
+/// A sampled mixed table as a [`MixedTable`] (through CSV text with 12 significant digits,
+/// exactly what `bnlab sample` writes and a user would read back).
+pub fn sample_table(sample: &MixedSample, label: &str) -> Result<MixedTable> {
+    let text = sample.to_csv_string(12)?;
+    MixedTable::from_raw(&RawCsv::parse(label, text.as_bytes())?)
+}
+
+/// The process's peak resident memory (`VmHWM` of `/proc/self/status`) in KiB, where the
+/// platform has it.
+pub fn peak_memory_kib() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    s.lines()
+        .find(|l| l.starts_with("VmHWM:"))
+        .and_then(|l| l.split_whitespace().nth(1))
+        .and_then(|x| x.parse().ok())
+}
+
+/// Node indices of `names` in `all` (an error naming a missing one).
+pub fn indices(all: &[String], names: &[&str]) -> Result<Vec<usize>> {
+    names
+        .iter()
+        .map(|n| {
+            all.iter()
+                .position(|x| x == n)
+                .ok_or_else(|| Error::unknown("node", *n))
+        })
+        .collect()
+}
+
+/// Arcs as `A→B` text.
+pub fn arc_list(names: &[String], arcs: &[(usize, usize)]) -> String {
+    if arcs.is_empty() {
+        return "–".into();
+    }
+    arcs.iter()
+        .map(|&(a, b)| format!("{}→{}", names[a], names[b]))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Checks that a file exists, with a hint at `--data-dir`.
+pub fn require_file(p: &Path) -> Result<()> {
+    if p.exists() {
+        Ok(())
+    } else {
+        Err(Error::invalid(format!(
+            "{} does not exist (run from the crate root or pass --data-dir)",
+            p.display()
+        )))
+    }
+}
+
+/// Runs an ensemble of `algo` (BIC) with the given roots, restarts and subsets.
+pub fn ensemble_run(
+    data: &crate::data::dataset::Dataset,
+    algo: crate::learn::Algo,
+    roots: crate::ensemble::Roots,
+    restarts: usize,
+    subsets: crate::ensemble::Subsets,
+    seed: u64,
+    threads: usize,
+) -> Result<crate::ensemble::EnsembleResult> {
+    let spec = crate::ensemble::EnsembleSpec {
+        algo,
+        score: crate::score::ScoreKind::Bic,
+        roots,
+        restarts,
+        bootstrap: None,
+        subsets,
+        constraints: Default::default(),
+        seed,
+    };
+    let opts = crate::ensemble::RunOptions {
+        threads,
+        cache: crate::ensemble::CacheMode::Shared,
+    };
+    crate::ensemble::run_ensemble(data, &spec, &opts, None, None)
+}
+
+/// The DAG of an edge matrix at threshold `t` (no expert edits).
+pub fn threshold(m: &crate::ensemble::EdgeMatrix, t: f64) -> Result<crate::network::dag::Dag> {
+    Ok(crate::ensemble::threshold_dag(&m.share, t, &[], &[], &m.names)?.dag)
+}

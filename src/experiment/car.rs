@@ -76,11 +76,11 @@ fn single(data: &Dataset, algo: Algo, seed: u64) -> Result<(Dag, f64)> {
     Ok((r.dag, r.score))
 }
 
+/// A v-structure a → c ← b as (a, c, b).
+pub type VStructure = (usize, usize, usize);
+
 /// The v-structures a → c ← b of `truth` that `dag` has too, and those it misses.
-pub fn v_structures(
-    dag: &Dag,
-    truth: &Dag,
-) -> (Vec<(usize, usize, usize)>, Vec<(usize, usize, usize)>) {
+pub fn v_structures(dag: &Dag, truth: &Dag) -> (Vec<VStructure>, Vec<VStructure>) {
     let mut found = Vec::new();
     let mut missed = Vec::new();
     for c in 0..truth.n() {
@@ -103,7 +103,7 @@ pub fn v_structures(
     (found, missed)
 }
 
-fn vs_text(names: &[String], v: &[(usize, usize, usize)]) -> String {
+fn vs_text(names: &[String], v: &[VStructure]) -> String {
     if v.is_empty() {
         return "–".into();
     }
@@ -155,6 +155,7 @@ fn cmp_row(
         c.extra.into(),
         c.reversed.into(),
         (if c.exact { "yes" } else { "no" }).into(),
+        c.cpdag_shd.into(),
         thesis.into(),
     ])
 }
@@ -219,6 +220,7 @@ pub fn run(o: &Options) -> Result<Report> {
             "extra",
             "reversed",
             "exact",
+            "CPDAG SHD",
             "thesis",
         ],
     );

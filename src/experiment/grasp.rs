@@ -324,7 +324,7 @@ pub fn run(o: &Options) -> Result<Report> {
                 "SHD to truth".to_string(),
                 "accuracy".to_string(),
             ];
-            c.extend(train.states(task).iter().map(|s| format!("{s}")));
+            c.extend(train.states(task).iter().map(|s| s.to_string()));
             c.push("requisite evidence".to_string());
             c
         },

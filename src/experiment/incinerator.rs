@@ -246,7 +246,7 @@ pub fn learn_case(data: &Dataset, case: &Case, seed: u64) -> Result<Dag> {
         Case::GsNoCache => run(Algo::Hc(Default::default()), false),
         Case::Mwst => run(Algo::Mwst(Default::default()), true),
         Case::GsMwstRandom => {
-            let root = rng_from_seed(seed ^ 0x0005_EED0_0700_7u64).random_range(0..data.n());
+            let root = rng_from_seed(seed ^ 0x0000_005E_ED00_7007_u64).random_range(0..data.n());
             run(gs_mwst(root), true)
         }
         Case::GsMwstKnown => run(gs_mwst(0), true),
@@ -387,9 +387,33 @@ pub fn study(
                     min: data.cardinality(m),
                     empty,
                 });
+                // One all-roots ensemble per prepared data set, shared by the matrix variants.
+                let mut ens: Option<crate::ensemble::EnsembleResult> = None;
                 for (c, case) in cases[d].iter().enumerate() {
                     let t0 = Instant::now();
-                    let dag = learn_case(&data, case, js)?;
+                    let dag = match case {
+                        Case::Ensemble {
+                            threshold: t,
+                            weighting,
+                            counting,
+                        } => {
+                            if ens.is_none() {
+                                ens = Some(crate::experiment::ensemble_run(
+                                    &data,
+                                    Algo::GsMwst(Default::default()),
+                                    Roots::All,
+                                    1,
+                                    Subsets::All,
+                                    js,
+                                    1,
+                                )?);
+                            }
+                            let r = ens.as_ref().expect("just set");
+                            let m = r.matrix(data.names().to_vec(), *weighting, *counting)?;
+                            crate::experiment::threshold(&m, *t)?
+                        }
+                        _ => learn_case(&data, case, js)?,
+                    };
                     let seconds = t0.elapsed().as_secs_f64();
                     let cmp = compare(&dag, &truth)?;
                     recs.push(Record {
@@ -553,7 +577,7 @@ impl Study {
                 t.push(row);
             }
         }
-        t.note("`ms/run` is wall time per learned DAG (machine load dependent, not reproducible); every other column is.");
+        t.note("`ms/run` is wall time per learned DAG (machine load dependent, not reproducible; the ensemble variants share one ensemble, whose time is counted in the first); every other column is.");
         t
     }
 

@@ -9,6 +9,7 @@ mod compare_cpdag;
 mod continuous;
 mod ensemble;
 mod exact_order;
+mod experiment;
 mod generative;
 mod inference;
 mod learners;

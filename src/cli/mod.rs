@@ -9,6 +9,7 @@ use clap::{Parser, Subcommand};
 mod discretize;
 mod ensemble;
 mod evaluate;
+mod experiment;
 mod fit;
 mod infer;
 mod learn;
@@ -54,6 +55,8 @@ pub enum Command {
     /// Open the terminal workbench on a session (a new one if the file is absent).
     #[cfg(feature = "tui")]
     Tui(tui::TuiArgs),
+    /// Run a thesis experiment and print its tables (markdown, or JSON with --json).
+    Experiment(experiment::ExperimentArgs),
 }
 
 /// Parses the command line, runs the command and maps errors to exit codes.
@@ -81,6 +84,7 @@ pub fn main() -> ExitCode {
         Some(Command::Discretize(a)) => discretize::run(&a, json),
         #[cfg(feature = "tui")]
         Some(Command::Tui(a)) => tui::run(&a, json),
+        Some(Command::Experiment(a)) => experiment::run(&a, json),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -10,7 +10,7 @@
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::mpsc::Sender;
-use std::sync::Mutex;
+use std::sync::{Mutex, OnceLock};
 use std::time::{Duration, Instant};
 
 use rand::seq::SliceRandom;
@@ -20,7 +20,7 @@ use rayon::prelude::*;
 use crate::data::dataset::Dataset;
 use crate::ensemble::edge_matrix::{Counting, EdgeMatrix, RunArcs, Weighting};
 use crate::ensemble::plan::{resample_seed, EnsembleSpec, RunPlan, RunSpec};
-use crate::learn::{hill_climb, mwst, Algo, Constraints, LearnContext, LearnResult};
+use crate::learn::{gs_mwst, hill_climb, mwst, Algo, Constraints, LearnContext, LearnResult};
 use crate::network::dag::Dag;
 use crate::network::sample::rng_from_seed;
 use crate::score::{CacheStats, Scorer};
@@ -152,6 +152,7 @@ fn run_algo(
     run: &RunSpec,
     local_root: Option<usize>,
     ctx: &LearnContext,
+    tree_edges: &OnceLock<Vec<(usize, usize)>>,
 ) -> Result<LearnResult> {
     let n = ctx.n();
     let mut rng = rng_from_seed(run.seed ^ 0x5EED);
@@ -175,10 +176,19 @@ fn run_algo(
         Algo::GsMwst(p) => {
             let mut p = p.clone();
             p.root = local_root.or(p.root);
+            // The MWST's edges do not depend on the root: computed once per data variant.
+            let edges = tree_edges.get_or_init(|| {
+                mwst::mwst_edges(
+                    ctx.scorer,
+                    ctx.constraints,
+                    mwst::MwstWeights::MutualInformation,
+                )
+            });
+            let root = mwst::check_root(ctx.scorer, p.root)?;
+            let (tree, order) = mwst::orient_tree(n, edges, ctx.constraints, root);
             if run.restart == 0 {
-                return Algo::GsMwst(p).learn(ctx);
+                return gs_mwst::learn_from_tree(ctx, &p, &tree, order);
             }
-            let (tree, _) = mwst::mwst_tree(ctx.scorer, ctx.constraints, p.root.unwrap_or(0));
             let start = hill_climb::perturb(&tree, ctx.constraints, moves, &mut rng);
             let hc = hill_climb::HcParams {
                 start: Some(start),
@@ -248,6 +258,8 @@ pub fn run_ensemble(
         .map(|v| Scorer::with_cache(v, spec.score, options.cache == CacheMode::Shared))
         .collect();
     let per_run_stats = Mutex::new(CacheStats::default());
+    let trees: Vec<OnceLock<Vec<(usize, usize)>>> =
+        variants.iter().map(|_| OnceLock::new()).collect();
     let locals: Vec<Constraints> = plan
         .subsets
         .iter()
@@ -300,8 +312,9 @@ pub fn run_ensemble(
                     progress: Some(&progress),
                     cancel,
                 };
-                let result =
-                    catch_unwind(AssertUnwindSafe(|| run_algo(spec, run, local_root, &ctx)));
+                let result = catch_unwind(AssertUnwindSafe(|| {
+                    run_algo(spec, run, local_root, &ctx, &trees[vi])
+                }));
                 if options.cache == CacheMode::PerRun {
                     let s = scorer.stats();
                     let mut t = per_run_stats.lock().unwrap_or_else(|e| e.into_inner());

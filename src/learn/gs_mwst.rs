@@ -9,6 +9,7 @@ use serde::{Deserialize, Serialize};
 use crate::learn::hill_climb::{search_with_restarts, TabuParams};
 use crate::learn::mwst::{check_root, mwst_tree};
 use crate::learn::{LearnContext, LearnResult};
+use crate::network::dag::Dag;
 use crate::Result;
 
 /// Parameters of GS+MWST.
@@ -38,7 +39,18 @@ pub fn learn(ctx: &LearnContext, p: &GsMwstParams) -> Result<LearnResult> {
     ctx.constraints.check(ctx.n(), ctx.scorer.data().names())?;
     let root = check_root(ctx.scorer, p.root)?;
     let (tree, order) = mwst_tree(ctx.scorer, ctx.constraints, root);
-    let mut r = search_with_restarts(ctx, Some(&tree), None, p.restarts, p.perturb)?;
+    learn_from_tree(ctx, p, &tree, order)
+}
+
+/// GS+MWST from an MWST already oriented from `p.root` (as [`mwst_tree`] gives it, with its
+/// breadth-first `order`): for callers that reuse the tree's pair weights across roots.
+pub fn learn_from_tree(
+    ctx: &LearnContext,
+    p: &GsMwstParams,
+    tree: &Dag,
+    order: Vec<usize>,
+) -> Result<LearnResult> {
+    let mut r = search_with_restarts(ctx, Some(tree), None, p.restarts, p.perturb)?;
     r.order = Some(order);
     Ok(r)
 }

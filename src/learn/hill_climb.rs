@@ -5,11 +5,12 @@
 //! adding or deleting `i -> j` is that entry minus `j`'s current local score; reversing
 //! `i -> j` is the deletion delta on `j` plus the addition delta of `j -> i` on `i`, so no
 //! separate table is needed. A move changes one family (two for a reversal), and only the
-//! column of the changed node(s) is recomputed. Deletions go through the [`Scorer`]'s cache;
-//! additions, which are almost always new families, are counted directly in one pass over
-//! the data from the changed node's family index (hard data and tables up to 2^16 cells;
-//! otherwise through the cache as well), except when a restart rebuilds the table, which
-//! revisits known families and goes through the cache. Column
+//! column of the changed node(s) is recomputed. With the scorer's cache on, every family goes
+//! through it (so restarts, and the runs of an ensemble sharing one cache, reuse each other's
+//! work); with the cache off, additions are counted directly in one pass over the data from
+//! the changed node's family index (hard data and tables up to 2^16 cells), and the table is
+//! laid out as the scorer lays it out so that the value is bit-identical to
+//! [`Scorer::compute`]: results never depend on the cache mode. Column
 //! recomputation runs on rayon; every entry is a pure function of its family, so results do
 //! not depend on the thread count.
 //!
@@ -195,6 +196,27 @@ const PAR_COLUMN: usize = 16;
 /// Largest table (cells) counted directly by the search instead of through the scorer.
 const DIRECT_CELLS: usize = 1 << 16;
 
+/// Whether the scorer's cache is on: a second lookup of the same family is then a hit (with
+/// the cache off, hits never change).
+fn cache_on(scorer: &Scorer) -> bool {
+    if scorer.n() == 0 {
+        return false;
+    }
+    let before = scorer.stats().hits;
+    scorer.local(0, &[]);
+    scorer.local(0, &[]);
+    scorer.stats().hits > before
+}
+
+/// Whether a search on `scorer` counts its candidate additions directly: exactly when the
+/// scorer's cache is off. With the cache on, every family goes through it, so that restarts
+/// and the other runs of an ensemble sharing the cache reuse them (and its statistics count
+/// every local score computed). Both ways give bit-identical scores, so this is a speed
+/// policy only (see the module docs).
+fn direct_additions(scorer: &Scorer) -> bool {
+    !cache_on(scorer)
+}
+
 /// The delta-scoring search state.
 struct Engine<'c, 'a> {
     scorer: &'c Scorer<'a>,
@@ -211,13 +233,13 @@ struct Engine<'c, 'a> {
     reach: Vec<u64>,
     hash: u64,
     keys: Vec<u64>,
-    /// Count additions directly (after the initial table, which goes through the cache).
+    /// Count additions directly instead of through the scorer (its cache).
     direct: bool,
 }
 
 impl<'c, 'a> Engine<'c, 'a> {
-    /// A search state at `dag`; `direct` counts the initial additions directly too (for a
-    /// first run; restarts revisit families and are better served by the cache).
+    /// A search state at `dag`; `direct` counts the additions directly, for the initial table
+    /// and afterwards (see [`direct_additions`]).
     fn new(
         scorer: &'c Scorer<'a>,
         cons: &'c Constraints,
@@ -254,7 +276,6 @@ impl<'c, 'a> Engine<'c, 'a> {
         for j in 0..n {
             e.column(j);
         }
-        e.direct = true;
         e
     }
 
@@ -373,10 +394,31 @@ impl<'c, 'a> Engine<'c, 'a> {
             }
         }
         let r = data.cardinality(j);
+        // The table has `i` as its slowest digit; the scorer's layout has the parents in
+        // ascending order. Permute into that layout so that the score is bit-identical to
+        // `Scorer::compute` of the same family (summation order matters in floating point).
+        let parents = self.dag.parents(j);
+        let pos = parents.partition_point(|&p| p < i);
+        let low: usize = r * parents[..pos]
+            .iter()
+            .map(|&p| data.cardinality(p))
+            .product::<usize>();
+        let high = stride / low;
+        let mut canon = Vec::with_capacity(cells);
+        if pos == parents.len() {
+            canon.extend(table.iter().map(|&c| f64::from(c)));
+        } else {
+            for h in 0..high {
+                for x in 0..ri {
+                    let from = x * stride + h * low;
+                    canon.extend(table[from..from + low].iter().map(|&c| f64::from(c)));
+                }
+            }
+        }
         let counts = FamilyCounts {
             r,
             q: (cells / r) as f64,
-            table: table.into_iter().map(f64::from).collect(),
+            table: canon,
         };
         Some(local_score(self.scorer.kind(), &counts, data.rows() as f64))
     }
@@ -570,7 +612,8 @@ pub fn hill_climb_from(
     max_iter: Option<usize>,
 ) -> Result<LearnResult> {
     let start = prepare_start(ctx, start)?;
-    let mut e = Engine::new(ctx.scorer, ctx.constraints, start, zobrist(ctx.n()), true);
+    let direct = direct_additions(ctx.scorer);
+    let mut e = Engine::new(ctx.scorer, ctx.constraints, start, zobrist(ctx.n()), direct);
     let mut tr = Tracker {
         iterations: 0,
         best: f64::NEG_INFINITY,
@@ -588,30 +631,31 @@ pub fn search_with_restarts(
     restarts: usize,
     perturb_moves: usize,
 ) -> Result<LearnResult> {
+    let direct = direct_additions(ctx.scorer);
     let start = prepare_start(ctx, start)?;
     let keys = zobrist(ctx.n());
     let mut tr = Tracker {
         iterations: 0,
         best: f64::NEG_INFINITY,
     };
-    let run = |dag: Dag, tr: &mut Tracker, first: bool| -> (Dag, f64) {
-        let mut e = Engine::new(ctx.scorer, ctx.constraints, dag, keys.clone(), first);
+    let run = |dag: Dag, tr: &mut Tracker| -> (Dag, f64) {
+        let mut e = Engine::new(ctx.scorer, ctx.constraints, dag, keys.clone(), direct);
         if let Some(p) = tabu {
             let (best, _) = e.tabu(ctx, tr, p);
-            e = Engine::new(ctx.scorer, ctx.constraints, best, keys.clone(), first);
+            e = Engine::new(ctx.scorer, ctx.constraints, best, keys.clone(), direct);
         }
         e.climb(ctx, tr, None);
         let s = e.total();
         (e.dag, s)
     };
-    let mut best = run(start, &mut tr, true);
+    let mut best = run(start, &mut tr);
     let mut rng = rng_from_seed(ctx.seed);
     for _ in 0..restarts {
         if ctx.cancelled() {
             break;
         }
         let d = perturb(&best.0, ctx.constraints, perturb_moves, &mut rng);
-        let cand = run(d, &mut tr, false);
+        let cand = run(d, &mut tr);
         if cand.1 > best.1 + improvement_epsilon(best.1) {
             best = cand;
         }
@@ -627,4 +671,54 @@ pub fn learn_hc(ctx: &LearnContext, p: &HcParams) -> Result<LearnResult> {
 /// Runs tabu search (from the required arcs) with `p.restarts` perturbation restarts.
 pub fn learn_tabu(ctx: &LearnContext, p: &TabuParams) -> Result<LearnResult> {
     search_with_restarts(ctx, None, Some(p), p.restarts, p.perturb)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::data::dataset::Dataset;
+    use crate::score::ScoreKind;
+
+    /// Random hard data: `n` nodes with 2-4 states, `rows` rows.
+    fn random_data(n: usize, rows: usize, seed: u64) -> Dataset {
+        let mut rng = rng_from_seed(seed);
+        let card: Vec<usize> = (0..n).map(|_| rng.random_range(2..=4)).collect();
+        let names = (0..n).map(|v| format!("X{v}")).collect();
+        let states = card
+            .iter()
+            .map(|&r| (0..r).map(|s| format!("s{s}")).collect())
+            .collect();
+        let codes = card
+            .iter()
+            .map(|&r| (0..rows).map(|_| rng.random_range(0..r)).collect())
+            .collect();
+        Dataset::new(names, states, codes).unwrap()
+    }
+
+    #[test]
+    fn direct_counting_is_bit_identical_to_the_scorer() {
+        let data = random_data(6, 500, 3);
+        let cons = Constraints::default();
+        let dag = Dag::from_edges(6, &[(0, 3), (4, 3), (1, 5), (2, 5), (4, 5)]).unwrap();
+        for kind in [ScoreKind::Bic, ScoreKind::BDeu { ess: 1.0 }, ScoreKind::K2] {
+            let scorer = Scorer::with_cache(&data, kind, false);
+            let e = Engine::new(&scorer, &cons, dag.clone(), zobrist(6), true);
+            let mut checked = 0;
+            for j in 0..6 {
+                let (base, stride) = e.prefix(j).unwrap();
+                for i in (0..6).filter(|&i| i != j && !dag.has_edge(i, j)) {
+                    let mut ps = dag.parents(j).to_vec();
+                    ps.push(i);
+                    ps.sort_unstable();
+                    let direct = e.add_direct(j, i, &base, stride).unwrap();
+                    assert_eq!(direct.to_bits(), scorer.compute(j, &ps).to_bits());
+                    // The search table holds the same values.
+                    assert_eq!(e.toggle[i * 6 + j].to_bits(), direct.to_bits());
+                    checked += 1;
+                }
+            }
+            // Node 5 with parents {1, 2, 4} gets 0 and 3 inserted below and between them.
+            assert_eq!(checked, 6 * 5 - 5);
+        }
+    }
 }

@@ -223,13 +223,24 @@ pub fn mwst_tree_with(
 ) -> (Dag, Vec<usize>) {
     let n = scorer.n();
     let root = if root < n { root } else { 0 };
+    let edges = mwst_edges(scorer, constraints, weights);
+    orient_tree(n, &edges, constraints, root)
+}
+
+/// The undirected MWST (forest) edges under `constraints`, before orientation: what
+/// [`mwst_tree_with`] orients. It does not depend on the root, so callers that orient the
+/// same tree from many roots (ensembles) compute it once and call [`orient_tree`].
+pub fn mwst_edges(
+    scorer: &Scorer,
+    constraints: &Constraints,
+    weights: MwstWeights,
+) -> Vec<(usize, usize)> {
     let w = pair_weights(scorer, weights);
     let allowed = |a: usize, b: usize| {
         !(constraints.is_forbidden(a, b) && constraints.is_forbidden(b, a))
             && constraints.max_parents != Some(0)
     };
-    let edges = spanning_tree(n, &w, allowed, &constraints.required);
-    orient_tree(n, &edges, constraints, root)
+    spanning_tree(scorer.n(), &w, allowed, &constraints.required)
 }
 
 /// Checks that a root index is a node of `scorer`'s data (default node 0).

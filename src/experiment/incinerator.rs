@@ -12,9 +12,10 @@ use rand::Rng;
 use rayon::prelude::*;
 
 use crate::data::dataset::Dataset;
+use crate::ensemble::edge_matrix::RunArcs;
 use crate::ensemble::{
-    run_ensemble, threshold_dag, CacheMode, Counting, EnsembleSpec, Roots, RunOptions, Subsets,
-    Weighting,
+    run_ensemble, threshold_dag, CacheMode, Counting, EdgeMatrix, EnsembleSpec, Roots, RunOptions,
+    Subsets, Weighting,
 };
 use crate::experiment::{
     job_seed, percent, require_file, sample_table, Cell, Options, Report, Table,
@@ -256,7 +257,15 @@ pub fn learn_case(data: &Dataset, case: &Case, seed: u64) -> Result<Dag> {
             threshold,
             weighting,
             counting,
-        } => all_roots(data, seed, *threshold, *weighting, *counting, 1),
+        } => {
+            let runs = all_roots_runs(data)?;
+            let m = EdgeMatrix::from_runs(
+                data.names().to_vec(),
+                &credit(&runs, *counting),
+                *weighting,
+            )?;
+            crate::experiment::threshold(&m, *threshold)
+        }
     }
 }
 
@@ -287,6 +296,52 @@ pub fn all_roots(
     let names = data.names().to_vec();
     let m = r.matrix(names.clone(), weighting, counting)?;
     Ok(threshold_dag(&m.share, t, &[], &[], &names)?.dag)
+}
+
+/// GS+MWST from every root on one thread with one shared score cache: the same runs as the
+/// ensemble runner's all-roots plan (restart 0 of each root), without a nested thread pool
+/// (a pool per data set inside the data-set loop would let rayon interleave data sets and
+/// inflate the reported times).
+pub fn all_roots_runs(data: &Dataset) -> Result<Vec<(Dag, f64)>> {
+    let scorer = Scorer::new(data, ScoreKind::Bic);
+    let c = Constraints::default();
+    (0..data.n())
+        .map(|root| {
+            let ctx = LearnContext::new(&scorer, &c);
+            let r = Algo::GsMwst(GsMwstParams {
+                root: Some(root),
+                ..Default::default()
+            })
+            .learn(&ctx)?;
+            Ok((r.dag, r.score))
+        })
+        .collect()
+}
+
+/// The runs' arc credits: whole arcs (`Counting::Dag`) or the CPDAG's reversible edges half
+/// each way (`Counting::Equivalence`), one weight group.
+pub fn credit(runs: &[(Dag, f64)], counting: Counting) -> Vec<RunArcs> {
+    runs.iter()
+        .map(|(dag, score)| {
+            let subset: Vec<usize> = (0..dag.n()).collect();
+            let mut arcs = RunArcs::from_dag(dag, &subset, 0, *score);
+            if counting == Counting::Equivalence {
+                let und = crate::network::cpdag::cpdag(dag).undirected_edges();
+                arcs.credits = dag
+                    .edges()
+                    .into_iter()
+                    .flat_map(|(a, b)| {
+                        if und.contains(&(a.min(b), a.max(b))) {
+                            vec![(a, b, 0.5), (b, a, 0.5)]
+                        } else {
+                            vec![(a, b, 1.0)]
+                        }
+                    })
+                    .collect();
+            }
+            arcs
+        })
+        .collect()
 }
 
 /// One learned DAG compared with the truth.
@@ -388,7 +443,7 @@ pub fn study(
                     empty,
                 });
                 // One all-roots ensemble per prepared data set, shared by the matrix variants.
-                let mut ens: Option<crate::ensemble::EnsembleResult> = None;
+                let mut ens: Option<Vec<(Dag, f64)>> = None;
                 for (c, case) in cases[d].iter().enumerate() {
                     let t0 = Instant::now();
                     let dag = match case {
@@ -398,18 +453,14 @@ pub fn study(
                             counting,
                         } => {
                             if ens.is_none() {
-                                ens = Some(crate::experiment::ensemble_run(
-                                    &data,
-                                    Algo::GsMwst(Default::default()),
-                                    Roots::All,
-                                    1,
-                                    Subsets::All,
-                                    js,
-                                    1,
-                                )?);
+                                ens = Some(all_roots_runs(&data)?);
                             }
-                            let r = ens.as_ref().expect("just set");
-                            let m = r.matrix(data.names().to_vec(), *weighting, *counting)?;
+                            let runs = ens.as_ref().expect("just set");
+                            let m = EdgeMatrix::from_runs(
+                                data.names().to_vec(),
+                                &credit(runs, *counting),
+                                *weighting,
+                            )?;
                             crate::experiment::threshold(&m, *t)?
                         }
                         _ => learn_case(&data, case, js)?,

@@ -240,3 +240,29 @@ fn results_do_not_depend_on_threads() {
         assert_eq!(x, y, "table {}", x.id);
     }
 }
+
+#[test]
+fn study_ensemble_matches_the_runner() {
+    use bnlab::ensemble::{Counting, EdgeMatrix, Roots, Subsets, Weighting};
+    use bnlab::experiment::incinerator::{all_roots_runs, credit};
+    let net = bnlab::network::bif::read_bif(root().join("data/car/car.bif")).unwrap();
+    let data = bnlab::network::sample::sample(&net, 3000, 9).unwrap();
+    let runs = all_roots_runs(&data).unwrap();
+    let r = experiment::ensemble_run(
+        &data,
+        bnlab::learn::Algo::GsMwst(Default::default()),
+        Roots::All,
+        1,
+        Subsets::All,
+        9,
+        1,
+    )
+    .unwrap();
+    for c in [Counting::Dag, Counting::Equivalence] {
+        for w in [Weighting::Uniform, Weighting::Score] {
+            let ours = EdgeMatrix::from_runs(data.names().to_vec(), &credit(&runs, c), w).unwrap();
+            let theirs = r.matrix(data.names().to_vec(), w, c).unwrap();
+            assert_eq!(ours.share, theirs.share, "{c:?} {w:?}");
+        }
+    }
+}

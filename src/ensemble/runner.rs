@@ -185,7 +185,8 @@ fn run_algo(
                 )
             });
             let root = mwst::check_root(ctx.scorer, p.root)?;
-            let (tree, order) = mwst::orient_tree(n, edges, ctx.constraints, root);
+            let (tree, order) =
+                gs_mwst::initial_structure(ctx.scorer, ctx.constraints, edges, root);
             if run.restart == 0 {
                 return gs_mwst::learn_from_tree(ctx, &p, &tree, order);
             }

@@ -1,15 +1,17 @@
 //! GS+MWST: greedy search (hill climbing, [`crate::learn::hill_climb`]) started from the
 //! maximum weight spanning tree oriented away from a root ([`mwst_tree`]). This is the
 //! method the thesis chose. With `restarts > 0`, the best DAG is perturbed by `perturb`
-//! random legal moves (seeded from the context's seed) and climbed again, `restarts` times,
-//! keeping the best, as tabu search's restarts do.
+//! random arc changes ([`crate::learn::hill_climb::perturb_arcs`], seeded from the context's
+//! seed) and climbed again, `restarts` times, keeping the best, as tabu search's restarts do.
 
 use serde::{Deserialize, Serialize};
 
 use crate::learn::hill_climb::{search_with_restarts, TabuParams};
-use crate::learn::mwst::{check_root, mwst_tree};
+use crate::learn::mwst::{check_root, mwst_edges, orient_forest, MwstWeights};
+use crate::learn::Constraints;
 use crate::learn::{LearnContext, LearnResult};
 use crate::network::dag::Dag;
+use crate::score::Scorer;
 use crate::Result;
 
 /// Parameters of GS+MWST.
@@ -20,7 +22,7 @@ pub struct GsMwstParams {
     pub root: Option<usize>,
     /// Perturbation restarts (default 0).
     pub restarts: usize,
-    /// Random legal moves per restart (default: tabu's default, 5).
+    /// Arc changes per restart (default: tabu's default, 0 = half the arcs of the best DAG).
     pub perturb: usize,
 }
 
@@ -38,8 +40,80 @@ impl Default for GsMwstParams {
 pub fn learn(ctx: &LearnContext, p: &GsMwstParams) -> Result<LearnResult> {
     ctx.constraints.check(ctx.n(), ctx.scorer.data().names())?;
     let root = check_root(ctx.scorer, p.root)?;
-    let (tree, order) = mwst_tree(ctx.scorer, ctx.constraints, root);
+    let edges = mwst_edges(ctx.scorer, ctx.constraints, MwstWeights::MutualInformation);
+    let (tree, order) = initial_structure(ctx.scorer, ctx.constraints, &edges, root);
     learn_from_tree(ctx, p, &tree, order)
+}
+
+/// The initial structure of GS+MWST from the MWST's undirected `edges` (as
+/// [`mwst_edges`] gives them) and a root: the tree edges whose single-arc score gain
+/// (`local(b, {a}) − local(b, {})`, averaged over the two directions) is not positive are
+/// dropped (required arcs are kept), which splits the tree into a forest of significant
+/// dependencies; the tree containing `root` is oriented away from it, and every other tree
+/// away from its smallest-index leaf ([`orient_forest`]). Returns the DAG and the
+/// breadth-first order.
+///
+/// Why: a spanning tree must connect independent parts of the network through near-zero
+/// bridges, and orienting a part away from its bridge's attachment point turns that node
+/// into a fork centre without an (informative) parent. A collider there (`A -> X <- B` with
+/// `X` the centre) then needs two zero-gain reversals, which greedy search never takes.
+/// From a leaf, every inner node of a tree has a parent, so a collider at an inner node is
+/// one reversal away and that reversal has a positive gain.
+pub fn initial_structure(
+    scorer: &Scorer,
+    constraints: &Constraints,
+    edges: &[(usize, usize)],
+    root: usize,
+) -> (Dag, Vec<usize>) {
+    let n = scorer.n();
+    let empty: Vec<f64> = (0..n).map(|v| scorer.local(v, &[])).collect();
+    let kept: Vec<(usize, usize)> = edges
+        .iter()
+        .copied()
+        .filter(|&(a, b)| {
+            if constraints.is_required(a, b) || constraints.is_required(b, a) {
+                return true;
+            }
+            let ab = scorer.local(b, &[a]) - empty[b];
+            let ba = scorer.local(a, &[b]) - empty[a];
+            0.5 * (ab + ba) > 0.0
+        })
+        .collect();
+    // Components of the kept forest; one leaf root for each one without `root`.
+    let mut adj = vec![Vec::new(); n];
+    for &(a, b) in &kept {
+        adj[a].push(b);
+        adj[b].push(a);
+    }
+    let mut comp = vec![usize::MAX; n];
+    let mut roots = vec![root];
+    for s in std::iter::once(root).chain(0..n) {
+        if s >= n || comp[s] != usize::MAX {
+            continue;
+        }
+        let mut stack = vec![s];
+        let mut members = Vec::new();
+        comp[s] = s;
+        while let Some(u) = stack.pop() {
+            members.push(u);
+            for &c in &adj[u] {
+                if comp[c] == usize::MAX {
+                    comp[c] = s;
+                    stack.push(c);
+                }
+            }
+        }
+        if s != root {
+            let leaf = members
+                .iter()
+                .copied()
+                .filter(|&v| adj[v].len() <= 1)
+                .min()
+                .unwrap_or(s);
+            roots.push(leaf);
+        }
+    }
+    orient_forest(n, &kept, constraints, &roots)
 }
 
 /// GS+MWST from an MWST already oriented from `p.root` (as [`mwst_tree`] gives it, with its

@@ -35,9 +35,15 @@
 //! (64-bit Zobrist hashes of the arc sets) and takes the best move to a structure not in that
 //! list, even a worsening one; it keeps the best DAG seen and stops after `max_no_improve`
 //! consecutive moves without beating it. The best DAG is then polished by plain hill climbing,
-//! so the result is always a local optimum. **Restarts** perturb the best DAG so far by
-//! `perturb` uniformly drawn legal moves (ChaCha8 seeded from the context's seed), search again,
-//! and keep the result if it is better.
+//! so the result is always a local optimum. **Restarts** (iterated local search) perturb the
+//! best DAG so far by `perturb` random arc changes ([`perturb_arcs`]: reverse a random arc, or
+//! delete it when the reversal is illegal; ChaCha8 seeded from the context's seed; by default
+//! half the arcs), search again, and keep the result if it is better. Reversals are what a
+//! greedy search cannot undo by itself (reversing a covered arc has zero gain), so they move
+//! the search to another basin; uniformly drawn legal moves ([`perturb`]) are mostly
+//! additions, which the next climb simply deletes again. On ALARM, INSURANCE and CHILD
+//! (20 000 rows) tabu with 20 restarts reaches the true DAG's BIC or better (see
+//! benches/README.md).
 //!
 //! **Progress** reports carry the best score seen so far in the run (for plain hill climbing,
 //! the current score), so they never decrease.
@@ -75,7 +81,8 @@ pub struct TabuParams {
     pub max_no_improve: usize,
     /// Random restarts from a perturbation of the best DAG (default 0).
     pub restarts: usize,
-    /// Random legal moves per restart (default 5).
+    /// Arc changes per restart (see [`perturb_arcs`]); 0, the default, takes half the arcs
+    /// of the best DAG so far (at least 2).
     pub perturb: usize,
 }
 
@@ -85,7 +92,7 @@ impl Default for TabuParams {
             tenure: 10,
             max_no_improve: 10,
             restarts: 0,
-            perturb: 5,
+            perturb: 0,
         }
     }
 }
@@ -163,6 +170,40 @@ pub fn perturb<R: Rng>(dag: &Dag, constraints: &Constraints, moves: usize, rng: 
             break;
         }
         legal[rng.random_range(0..legal.len())].apply(&mut d);
+    }
+    d
+}
+
+/// Perturbs `dag` by `moves` random changes of its existing arcs: each picks an arc
+/// uniformly among the arcs that are not required and reverses it when that is legal, else
+/// deletes it. Random additions (most of the uniformly drawn legal moves) are undone by the
+/// next climb's first deletions; reversals change the orientation decisions a greedy search
+/// cannot undo by itself (a covered arc's reversal has zero gain), so they reach new basins.
+pub fn perturb_arcs<R: Rng>(
+    dag: &Dag,
+    constraints: &Constraints,
+    moves: usize,
+    rng: &mut R,
+) -> Dag {
+    let mut d = dag.clone();
+    for _ in 0..moves {
+        let arcs: Vec<(usize, usize)> = d
+            .edges()
+            .into_iter()
+            .filter(|&(a, b)| !constraints.is_required(a, b))
+            .collect();
+        if arcs.is_empty() {
+            break;
+        }
+        let (a, b) = arcs[rng.random_range(0..arcs.len())];
+        let reversible = !constraints.is_forbidden(b, a)
+            && constraints.parents_ok(d.parents(a).len() + 1)
+            && d.can_reverse_edge(a, b);
+        if reversible {
+            let _ = d.try_reverse_edge(a, b);
+        } else {
+            d.remove_edge(a, b);
+        }
     }
     d
 }
@@ -654,7 +695,12 @@ pub fn search_with_restarts(
         if ctx.cancelled() {
             break;
         }
-        let d = perturb(&best.0, ctx.constraints, perturb_moves, &mut rng);
+        let moves = if perturb_moves == 0 {
+            (best.0.edge_count() / 2).max(2)
+        } else {
+            perturb_moves
+        };
+        let d = perturb_arcs(&best.0, ctx.constraints, moves, &mut rng);
         let cand = run(d, &mut tr);
         if cand.1 > best.1 + improvement_epsilon(best.1) {
             best = cand;

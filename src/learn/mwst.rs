@@ -157,6 +157,18 @@ pub fn orient_tree(
     constraints: &Constraints,
     root: usize,
 ) -> (Dag, Vec<usize>) {
+    orient_forest(n, edges, constraints, &[root])
+}
+
+/// [`orient_tree`] with several roots: the traversal starts from each of `roots` in turn (one
+/// per tree of a forest, say; a root already reached is skipped), then from the smallest
+/// unvisited node.
+pub fn orient_forest(
+    n: usize,
+    edges: &[(usize, usize)],
+    constraints: &Constraints,
+    roots: &[usize],
+) -> (Dag, Vec<usize>) {
     let mut adj = vec![Vec::new(); n];
     for &(a, b) in edges {
         adj[a].push(b);
@@ -173,7 +185,10 @@ pub fn orient_tree(
     let mut seen = vec![false; n];
     let mut order = Vec::with_capacity(n);
     let mut queue = std::collections::VecDeque::new();
-    let starts = std::iter::once(root.min(n.saturating_sub(1))).chain(0..n);
+    let starts = roots
+        .iter()
+        .map(|&r| r.min(n.saturating_sub(1)))
+        .chain(0..n);
     for s in starts {
         if n == 0 || seen[s] {
             continue;

@@ -718,3 +718,81 @@ fn cli_learn_truth_and_outputs() {
         .unwrap();
     assert_eq!(o.status.code(), Some(1));
 }
+
+#[test]
+fn tabu_with_restarts_reaches_the_true_dags_bic_on_child() {
+    // Tabu (default tenure 10, 10 stale moves) ends about 110 below the true DAG on CHILD at
+    // 20 000 rows; iterated restarts by arc reversals reach it (benches/README.md has the
+    // table). 5 000 rows keep the test quick.
+    let net = bnlab::network::bif::read_bif(crate::common::network_path("child")).unwrap();
+    let data = sample(&net, 5000, 1).unwrap();
+    let scorer = Scorer::new(&data, ScoreKind::Bic);
+    let cons = Constraints::default();
+    let truth = scorer.total(&net.dag);
+    let ctx = LearnContext::new(&scorer, &cons);
+    let p = TabuParams {
+        restarts: 20,
+        ..Default::default()
+    };
+    let r = Algo::Tabu(p).learn(&ctx).unwrap();
+    assert!(
+        r.score >= truth - improvement_epsilon(truth),
+        "tabu {} < true DAG {}",
+        r.score,
+        truth
+    );
+    assert_local_optimum(&scorer, &r, &cons);
+}
+
+#[test]
+fn gs_mwst_initial_structure_drops_insignificant_bridges_and_roots_other_trees_at_a_leaf() {
+    // CAR has three independent parts; the MWST must bridge them with near-zero edges.
+    let net =
+        bnlab::network::bif::read_bif(crate::common::root().join("data/car/car.bif")).unwrap();
+    let data = sample(&net, 15000, 3).unwrap();
+    let scorer = Scorer::new(&data, ScoreKind::Bic);
+    let cons = Constraints::default();
+    let id = |s: &str| net.index_of(s).unwrap();
+    let edges = bnlab::learn::mwst::mwst_edges(&scorer, &cons, MwstWeights::MutualInformation);
+    assert_eq!(edges.len(), 11);
+    let (dag, order) =
+        bnlab::learn::gs_mwst::initial_structure(&scorer, &cons, &edges, id("Battery"));
+    assert_eq!(order.len(), 12);
+    // The true skeleton (9 edges): the two bridges are gone.
+    let mut skel: Vec<(usize, usize)> = dag
+        .edges()
+        .iter()
+        .map(|&(a, b)| (a.min(b), a.max(b)))
+        .collect();
+    skel.sort_unstable();
+    let mut truth: Vec<(usize, usize)> = net
+        .dag
+        .edges()
+        .iter()
+        .map(|&(a, b)| (a.min(b), a.max(b)))
+        .collect();
+    truth.sort_unstable();
+    assert_eq!(skel, truth);
+    // Root's tree away from Battery; the fuel tree from its smallest-index leaf, FuelPump;
+    // the gauge tree from Fuel.
+    assert!(dag.has_edge(id("Battery"), id("BatteryAge")));
+    assert!(dag.has_edge(id("FuelPump"), id("FuelSubsys")));
+    assert!(dag.has_edge(id("FuelSubsys"), id("FuelLine")));
+    assert!(dag.has_edge(id("Starts"), id("Spark")));
+    assert!(dag.has_edge(id("Fuel"), id("Gauge")));
+    // Greedy search from it recovers both fuel colliders in one reversal each.
+    let ctx = LearnContext::new(&scorer, &cons);
+    let p = GsMwstParams {
+        root: Some(id("Battery")),
+        ..Default::default()
+    };
+    let r = Algo::GsMwst(p).learn(&ctx).unwrap();
+    for (a, b) in [
+        ("FuelPump", "FuelSubsys"),
+        ("FuelLine", "FuelSubsys"),
+        ("FuelSubsys", "Starts"),
+        ("Spark", "Starts"),
+    ] {
+        assert!(r.dag.has_edge(id(a), id(b)), "{a} -> {b}");
+    }
+}

@@ -74,7 +74,7 @@ pub struct EnsembleArgs {
     /// Write the bnlab-style strength table (`from,to,strength,direction`) here.
     #[arg(long)]
     pub strength_csv: Option<PathBuf>,
-    /// Write the thresholded DAG as DOT with the shares as labels (.dot) or as BIF structure.
+    /// Write the thresholded DAG as DOT, with the shares as edge labels.
     #[arg(short = 'o', long = "out")]
     pub out: Option<PathBuf>,
 }

@@ -34,7 +34,7 @@ pub struct Cli {
 /// The subcommands.
 #[derive(Subcommand, Debug)]
 pub enum Command {
-    /// Draw samples from a network (BIF) into a CSV file.
+    /// Draw samples from a network (BIF) or a generative mixed model (.ron) into a CSV file.
     Sample(sample::SampleArgs),
     /// Score a network's structure on a data set.
     Score(score::ScoreArgs),

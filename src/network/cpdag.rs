@@ -15,7 +15,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::network::dag::Dag;
+use crate::network::dag::{insert_sorted, reachable, Dag};
 use crate::{Error, Result};
 
 /// A partially directed graph over nodes `0..n` (directed arcs and undirected edges).
@@ -58,12 +58,6 @@ impl TryFrom<PdagRepr> for Pdag {
 impl From<&Dag> for Pdag {
     fn from(d: &Dag) -> Self {
         Pdag::from_dag(d)
-    }
-}
-
-fn insert_sorted(v: &mut Vec<usize>, x: usize) {
-    if let Err(i) = v.binary_search(&x) {
-        v.insert(i, x);
     }
 }
 
@@ -282,24 +276,7 @@ impl Pdag {
 
     /// Whether a path `from -> ... -> to` of arcs exists (undirected edges not followed).
     pub fn has_directed_path(&self, from: usize, to: usize) -> bool {
-        if from == to {
-            return true;
-        }
-        let mut seen = vec![false; self.n()];
-        let mut stack = vec![from];
-        seen[from] = true;
-        while let Some(v) = stack.pop() {
-            for &c in &self.children[v] {
-                if c == to {
-                    return true;
-                }
-                if !seen[c] {
-                    seen[c] = true;
-                    stack.push(c);
-                }
-            }
-        }
-        false
+        reachable(&self.children, from, to)
     }
 
     /// The v-structures `a -> c <- b` among the arcs (`a < b`, `a` and `b` not adjacent),

@@ -176,24 +176,7 @@ impl Dag {
 
     /// Whether a directed path `from -> ... -> to` exists (depth first with an explicit stack).
     pub fn has_path(&self, from: usize, to: usize) -> bool {
-        if from == to {
-            return true;
-        }
-        let mut seen = vec![false; self.n()];
-        let mut stack = vec![from];
-        seen[from] = true;
-        while let Some(v) = stack.pop() {
-            for &c in &self.children[v] {
-                if c == to {
-                    return true;
-                }
-                if !seen[c] {
-                    seen[c] = true;
-                    stack.push(c);
-                }
-            }
-        }
-        false
+        reachable(&self.children, from, to)
     }
 
     /// Whether adding `a -> b` keeps the graph acyclic (and `a != b`).
@@ -342,7 +325,31 @@ impl Dag {
     }
 }
 
-fn insert_sorted(v: &mut Vec<usize>, x: usize) {
+/// Whether `to` is reachable from `from` along `children` lists (depth first, explicit stack).
+/// Shared by [`Dag`] and the PDAG type, whose arcs are stored the same way.
+pub(crate) fn reachable(children: &[Vec<usize>], from: usize, to: usize) -> bool {
+    if from == to {
+        return true;
+    }
+    let mut seen = vec![false; children.len()];
+    let mut stack = vec![from];
+    seen[from] = true;
+    while let Some(v) = stack.pop() {
+        for &c in &children[v] {
+            if c == to {
+                return true;
+            }
+            if !seen[c] {
+                seen[c] = true;
+                stack.push(c);
+            }
+        }
+    }
+    false
+}
+
+/// Inserts `x` into a sorted list unless present.
+pub(crate) fn insert_sorted(v: &mut Vec<usize>, x: usize) {
     if let Err(i) = v.binary_search(&x) {
         v.insert(i, x);
     }

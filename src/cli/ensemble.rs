@@ -1,13 +1,14 @@
 //! `bnlab ensemble --data D.csv --algo ALGO [--roots all] [--restarts R] [--bootstrap B]
-//! [--decompose SIZE] [--threads T] [--seed S] [--threshold T|auto] [--truth NET.bif]`
+//! [--decompose SIZE] [--threads T] [--seed S] [--threshold T|auto] [--presence directed|undirected]
+//! [--truth NET.bif]`
 
 use std::path::PathBuf;
 use std::sync::mpsc;
 
 use bnlab::data::csv::read_discrete;
 use bnlab::ensemble::{
-    auto_threshold, run_ensemble, threshold::pair_strengths, threshold_dag, CacheMode, Counting,
-    EnsembleSpec, Event, Roots, RunOptions, Subsets, Weighting,
+    auto_threshold, run_ensemble, threshold::pair_strengths_with, threshold_dag_with, CacheMode,
+    Counting, EnsembleSpec, Event, Presence, Roots, RunOptions, Subsets, Weighting,
 };
 use bnlab::learn::{Algo, Constraints};
 use bnlab::network::{bif, compare, dot};
@@ -47,9 +48,14 @@ pub struct EnsembleArgs {
     /// Ensemble seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
-    /// Threshold on the directed share, in [0, 1], or `auto` (Scutari & Nagarajan's L1 method).
+    /// Threshold in [0, 1], or `auto` (Scutari & Nagarajan's L1 method).
     #[arg(long, default_value = "0.5")]
     pub threshold: String,
+    /// What the threshold is compared with: `directed` (the stronger direction's share, the
+    /// thesis) or `undirected` (the pair's share in either direction, bnlearn's
+    /// averaged.network; the kept pair gets its stronger direction).
+    #[arg(long, default_value = "directed")]
+    pub presence: String,
     /// Weight runs by score (exp(score - best)) instead of uniformly.
     #[arg(long)]
     pub score_weighted: bool,
@@ -175,8 +181,9 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
         Counting::Dag
     };
     let matrix = result.matrix(names.clone(), weighting, counting)?;
+    let presence = Presence::parse(&a.presence)?;
     let t = if a.threshold == "auto" {
-        auto_threshold(&pair_strengths(&matrix.share))
+        auto_threshold(&pair_strengths_with(&matrix.share, presence))
     } else {
         let t: f64 = a.threshold.parse().map_err(|_| {
             Error::invalid(format!(
@@ -186,9 +193,10 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
         })?;
         t
     };
-    let th = threshold_dag(
+    let th = threshold_dag_with(
         &matrix.share,
         t,
+        presence,
         &spec.constraints.required,
         &spec.constraints.forbidden,
         &names,
@@ -238,6 +246,7 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
             "subsets": result.plan.subsets.len(),
             "matrix": matrix.share,
             "threshold": t,
+            "presence": a.presence,
             "edges": arc_names(&th.dag.edges()),
             "skipped": arc_names(&th.skipped),
             "seconds": result.seconds,

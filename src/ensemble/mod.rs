@@ -16,4 +16,4 @@ pub mod threshold;
 pub use edge_matrix::{Counting, EdgeMatrix, Weighting};
 pub use plan::{EnsembleSpec, Roots, RunPlan, RunSpec, Subsets};
 pub use runner::{run_ensemble, CacheMode, EnsembleResult, Event, Outcome, RunOptions};
-pub use threshold::{auto_threshold, threshold_dag, Thresholded};
+pub use threshold::{auto_threshold, threshold_dag, threshold_dag_with, Presence, Thresholded};

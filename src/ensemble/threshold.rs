@@ -5,6 +5,14 @@
 //! whose directed share is ≥ t, at most the stronger direction of each pair (on a tie the
 //! direction from the lower index), inserted in descending share (ties by (from, to)),
 //! skipping — and reporting — any that would close a cycle; forbidden arcs never.
+//!
+//! That is the [`Presence::Directed`] rule (the thesis's and DESIGN.md's). The
+//! [`Presence::Undirected`] rule is bnlearn's `averaged.network`: a pair is kept when its
+//! undirected strength (share of runs with the arc in either direction) is ≥ t, and gets
+//! its stronger direction. The two differ on arcs whose direction the data cannot decide
+//! (reversible arcs of the equivalence class): an arc present in every run but oriented
+//! 2:1 has directed share 0.67 and is dropped at t = 0.75 by the directed rule, kept (in its
+//! majority direction) by the undirected one.
 
 use serde::{Deserialize, Serialize};
 
@@ -20,10 +28,47 @@ pub struct Thresholded {
     pub skipped: Vec<(usize, usize)>,
 }
 
-/// Applies threshold `t` to the directed shares `share[i][j]` (share of runs with i→j).
+/// What the threshold is compared with, per pair of nodes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Presence {
+    /// The stronger directed share (the thesis; DESIGN.md §2).
+    #[default]
+    Directed,
+    /// The undirected strength, share(i→j) + share(j→i), as bnlearn's `averaged.network`;
+    /// the kept pair gets its stronger direction.
+    Undirected,
+}
+
+impl Presence {
+    /// Parses `directed` or `undirected`.
+    pub fn parse(s: &str) -> Result<Presence> {
+        match s {
+            "directed" => Ok(Presence::Directed),
+            "undirected" => Ok(Presence::Undirected),
+            _ => Err(Error::invalid(format!(
+                "presence '{s}' is not 'directed' or 'undirected'"
+            ))),
+        }
+    }
+}
+
+/// Applies threshold `t` to the directed shares `share[i][j]` (share of runs with i→j), with
+/// the [`Presence::Directed`] rule.
 pub fn threshold_dag(
     share: &[Vec<f64>],
     t: f64,
+    forced: &[(usize, usize)],
+    forbidden: &[(usize, usize)],
+    names: &[String],
+) -> Result<Thresholded> {
+    threshold_dag_with(share, t, Presence::Directed, forced, forbidden, names)
+}
+
+/// Applies threshold `t` to the directed shares `share[i][j]` with the given presence rule.
+pub fn threshold_dag_with(
+    share: &[Vec<f64>],
+    t: f64,
+    presence: Presence,
     forced: &[(usize, usize)],
     forbidden: &[(usize, usize)],
     names: &[String],
@@ -47,20 +92,26 @@ pub fn threshold_dag(
         }
         dag.try_add_edge(a, b).map_err(|e| e.named(names))?;
     }
-    let mut cand: Vec<(f64, usize, usize)> = Vec::new();
+    // (strength compared with t, directed share, from, to)
+    let mut cand: Vec<(f64, f64, usize, usize)> = Vec::new();
     for i in 0..n {
         for j in i + 1..n {
             let (sij, sji) = (share[i][j], share[j][i]);
             let (a, b, s) = if sji > sij { (j, i, sji) } else { (i, j, sij) };
+            let strength = pair_strength(sij, sji, presence);
             // A t of 0 keeps only arcs that appeared at all.
-            if s >= t && s > 0.0 {
-                cand.push((s, a, b));
+            if strength >= t && s > 0.0 {
+                cand.push((strength, s, a, b));
             }
         }
     }
-    cand.sort_by(|x, y| y.0.total_cmp(&x.0).then((x.1, x.2).cmp(&(y.1, y.2))));
+    cand.sort_by(|x, y| {
+        y.0.total_cmp(&x.0)
+            .then(y.1.total_cmp(&x.1))
+            .then((x.2, x.3).cmp(&(y.2, y.3)))
+    });
     let mut skipped = Vec::new();
-    for (_, a, b) in cand {
+    for (_, _, a, b) in cand {
         if forbidden.contains(&(a, b)) || dag.adjacent(a, b) {
             continue;
         }
@@ -113,13 +164,30 @@ pub fn auto_threshold(values: &[f64]) -> f64 {
     best.1
 }
 
-/// For each unordered pair i < j, the larger of the two directed shares (the auto threshold's input).
+/// The value a pair's threshold test compares with under `presence`.
+fn pair_strength(sij: f64, sji: f64, presence: Presence) -> f64 {
+    match presence {
+        Presence::Directed => sij.max(sji),
+        // The two directions come from disjoint sets of runs, so the sum is at most 1 up
+        // to rounding.
+        Presence::Undirected => (sij + sji).min(1.0),
+    }
+}
+
+/// For each unordered pair i < j, the larger of the two directed shares (the auto
+/// threshold's input under the directed rule).
 pub fn pair_strengths(share: &[Vec<f64>]) -> Vec<f64> {
+    pair_strengths_with(share, Presence::Directed)
+}
+
+/// For each unordered pair i < j, the value the threshold is compared with under
+/// `presence` (the auto threshold's input).
+pub fn pair_strengths_with(share: &[Vec<f64>], presence: Presence) -> Vec<f64> {
     let n = share.len();
     let mut out = Vec::with_capacity(n * n.saturating_sub(1) / 2);
     for i in 0..n {
         for j in i + 1..n {
-            out.push(share[i][j].max(share[j][i]));
+            out.push(pair_strength(share[i][j], share[j][i], presence));
         }
     }
     out
@@ -173,14 +241,42 @@ mod tests {
         assert_eq!(auto_threshold(&[0.0, 0.0, 1.0, 1.0]), 1.0);
     }
 
+    #[test]
+    fn undirected_presence_keeps_a_reversible_arc_in_its_majority_direction() {
+        // 0-1 in every run, oriented 0->1 in 2 of 3 (a reversible arc); 1->2 in 0.8.
+        let mut s = vec![vec![0.0; 3]; 3];
+        s[0][1] = 2.0 / 3.0;
+        s[1][0] = 1.0 / 3.0;
+        s[1][2] = 0.8;
+        let d = threshold_dag(&s, 0.75, &[], &[], &names(3)).unwrap();
+        assert_eq!(d.dag.edges(), vec![(1, 2)]);
+        let u = threshold_dag_with(&s, 0.75, Presence::Undirected, &[], &[], &names(3)).unwrap();
+        assert_eq!(u.dag.edges(), vec![(0, 1), (1, 2)]);
+        // The auto threshold's input follows the rule: strengths of pairs (0,1), (0,2), (1,2).
+        assert_eq!(pair_strengths(&s), vec![2.0 / 3.0, 0.0, 0.8]);
+        assert_eq!(
+            pair_strengths_with(&s, Presence::Undirected),
+            vec![1.0, 0.0, 0.8]
+        );
+        // A perfect 50:50 split goes to the lower index first.
+        s[0][1] = 0.5;
+        s[1][0] = 0.5;
+        let u = threshold_dag_with(&s, 0.9, Presence::Undirected, &[], &[], &names(3)).unwrap();
+        assert_eq!(u.dag.edges(), vec![(0, 1)]);
+        assert!(Presence::parse("sideways").is_err());
+        assert_eq!(Presence::parse("undirected").unwrap(), Presence::Undirected);
+    }
+
     proptest! {
         #[test]
-        fn always_acyclic_and_monotone(raw in proptest::collection::vec(0.0f64..1.0, 36), t1 in 0.0f64..1.0, t2 in 0.0f64..1.0) {
+        fn always_acyclic_and_monotone(raw in proptest::collection::vec(0.0f64..1.0, 36), t1 in 0.0f64..1.0, t2 in 0.0f64..1.0, undirected: bool) {
             let n = 6;
-            let s: Vec<Vec<f64>> = (0..n).map(|i| (0..n).map(|j| if i == j { 0.0 } else { raw[i * n + j] }).collect()).collect();
+            // Directed shares of disjoint run sets: each pair's two shares sum to at most 1.
+            let s: Vec<Vec<f64>> = (0..n).map(|i| (0..n).map(|j| if i == j { 0.0 } else { raw[i * n + j] / 2.0 }).collect()).collect();
+            let presence = if undirected { Presence::Undirected } else { Presence::Directed };
             let (lo, hi) = if t1 < t2 { (t1, t2) } else { (t2, t1) };
-            let a = threshold_dag(&s, lo, &[], &[], &names(n)).unwrap();
-            let b = threshold_dag(&s, hi, &[], &[], &names(n)).unwrap();
+            let a = threshold_dag_with(&s, lo, presence, &[], &[], &names(n)).unwrap();
+            let b = threshold_dag_with(&s, hi, presence, &[], &[], &names(n)).unwrap();
             prop_assert_eq!(a.dag.topological_order().len(), n);
             if a.skipped.is_empty() && b.skipped.is_empty() {
                 for e in b.dag.edges() {

@@ -16,8 +16,8 @@ use crate::data::dataset::Dataset;
 use crate::data::mixed::MixedTable;
 use crate::data::split::{stratified, TestSize};
 use crate::ensemble::plan::EnsembleSpec;
-use crate::ensemble::threshold::pair_strengths;
-use crate::ensemble::{auto_threshold, run_ensemble, threshold_dag, EdgeMatrix, Event, RunOptions};
+use crate::ensemble::threshold::{pair_strengths_with, threshold_dag_with};
+use crate::ensemble::{auto_threshold, run_ensemble, EdgeMatrix, Event, RunOptions};
 use crate::infer::classify::evaluate;
 use crate::infer::confusion::ConfusionMatrix;
 use crate::infer::fit::{fit, log_likelihood, Fitted, Prior};
@@ -223,11 +223,18 @@ pub fn threshold_stage(
     let names = data.names();
     let t = match s.edges.threshold {
         Threshold::Value(v) => v,
-        Threshold::Auto => auto_threshold(&pair_strengths(&matrix.share)),
+        Threshold::Auto => auto_threshold(&pair_strengths_with(&matrix.share, s.edges.presence)),
     };
     let forced = index_arcs(names, &s.edges.forced)?;
     let forbidden = index_arcs(names, &s.edges.forbidden)?;
-    let th = threshold_dag(&matrix.share, t, &forced, &forbidden, names)?;
+    let th = threshold_dag_with(
+        &matrix.share,
+        t,
+        s.edges.presence,
+        &forced,
+        &forbidden,
+        names,
+    )?;
     let score_kind = s
         .learning
         .as_ref()

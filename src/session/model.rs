@@ -6,7 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::ensemble::{Counting, EdgeMatrix, Roots, Subsets, Weighting};
+use crate::ensemble::{Counting, EdgeMatrix, Presence, Roots, Subsets, Weighting};
 use crate::infer::confusion::ConfusionMatrix;
 use crate::infer::fit::Prior;
 use crate::learn::Algo;
@@ -131,6 +131,10 @@ impl Default for Threshold {
     }
 }
 
+fn is_directed(p: &Presence) -> bool {
+    *p == Presence::Directed
+}
+
 /// Threshold and expert edits.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -138,6 +142,10 @@ pub struct Edges {
     /// The threshold.
     #[serde(default)]
     pub threshold: Threshold,
+    /// What the threshold is compared with (default: the directed share; written only
+    /// when it is not the default, so older sessions read and write unchanged).
+    #[serde(default, skip_serializing_if = "is_directed")]
+    pub presence: Presence,
     /// Arcs the expert forces into the DAG.
     #[serde(default)]
     pub forced: Vec<(String, String)>,

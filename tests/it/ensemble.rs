@@ -187,3 +187,61 @@ fn thresholded_alarm_ensemble_is_close_to_the_truth() {
     assert!(cmp.missing + cmp.extra <= 10, "{cmp:?}");
     assert!(cmp.missing <= 3, "{cmp:?}");
 }
+
+/// CAR at 15 000 rows (the thesis's Table 3.8): GS+MWST from every root, threshold 0.75.
+/// The only arc of the true DAG below 0.75 under the directed rule is BatteryAge -> Battery,
+/// a reversible arc of CAR's equivalence class (no score-equivalent score can orient it);
+/// it is in every run, so the undirected (bnlearn) rule keeps it, in its majority direction,
+/// and recovers CAR exactly.
+#[test]
+fn car_all_roots_gs_mwst_at_three_quarters() {
+    use bnlab::ensemble::{threshold_dag_with, Presence};
+    let root = crate::common::root();
+    let net = read_bif(root.join("data/car/car.bif")).unwrap();
+    let d =
+        bnlab::data::csv::read_discrete(root.join("data/car/car15000.csv"), Some(&net)).unwrap();
+    let r = run_ensemble(
+        &d,
+        &spec("gs-mwst", Roots::All, 1),
+        &RunOptions::default(),
+        None,
+        None,
+    )
+    .unwrap();
+    assert_eq!(r.finished(), 12);
+    let m = r
+        .matrix(d.names().to_vec(), Weighting::Uniform, Counting::Dag)
+        .unwrap();
+    let truth = bnlab::network::Dag::from_edges(
+        12,
+        &net.dag
+            .edges()
+            .iter()
+            .map(|&(a, b)| {
+                (
+                    d.require(&net.variables[a].name).unwrap(),
+                    d.require(&net.variables[b].name).unwrap(),
+                )
+            })
+            .collect::<Vec<_>>(),
+    )
+    .unwrap();
+    let (age, battery) = (
+        d.require("BatteryAge").unwrap(),
+        d.require("Battery").unwrap(),
+    );
+    // Present in every run, oriented both ways.
+    let both = m.share[age][battery] + m.share[battery][age];
+    assert!((both - 1.0).abs() < 1e-12, "{both}");
+    assert!(m.share[age][battery] > m.share[battery][age]);
+    assert!(m.share[age][battery] < 0.75);
+
+    let directed = threshold_dag(&m.share, 0.75, &[], &[], d.names()).unwrap();
+    let c = bnlab::network::compare::compare(&directed.dag, &truth).unwrap();
+    assert_eq!((c.shd, c.missing_arcs.clone()), (1, vec![(age, battery)]));
+
+    let undirected =
+        threshold_dag_with(&m.share, 0.75, Presence::Undirected, &[], &[], d.names()).unwrap();
+    assert_eq!(undirected.dag, truth);
+    assert!(undirected.skipped.is_empty());
+}

@@ -313,3 +313,51 @@ fn replay_update_rewrites_results_and_check_then_passes() {
     );
     assert!(session::io::backup_path(&p).exists());
 }
+
+/// `edges.presence` selects the threshold rule; the default is not written, so sessions
+/// without the field read and write unchanged.
+#[test]
+fn presence_field_selects_the_threshold_rule() {
+    use bnlab::ensemble::{EdgeMatrix, Presence};
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("car.ron");
+    std::fs::write(&p, car_text()).unwrap();
+    let mut s = session::load(&p).unwrap();
+    assert_eq!(s.edges.presence, Presence::Directed);
+    session::save(&s, &p).unwrap();
+    assert!(!std::fs::read_to_string(&p).unwrap().contains("presence"));
+
+    let text = car_text().replacen(
+        "threshold: Value(0.75),",
+        "threshold: Value(0.75),\n        presence: Undirected,",
+        1,
+    );
+    std::fs::write(&p, &text).unwrap();
+    s = session::load(&p).unwrap();
+    assert_eq!(s.edges.presence, Presence::Undirected);
+    session::save(&s, &p).unwrap();
+    assert!(std::fs::read_to_string(&p)
+        .unwrap()
+        .contains("presence: Undirected"));
+
+    // A matrix whose BatteryAge-Battery arc is in every run but oriented 2:1.
+    let loaded = compute::load_data(&s, dir.path()).unwrap();
+    let prepared = compute::prepare_stage(&s, &loaded.table).unwrap();
+    let data = &prepared.prep.data;
+    let n = data.n();
+    let mut share = vec![vec![0.0; n]; n];
+    share[0][1] = 2.0 / 3.0;
+    share[1][0] = 1.0 / 3.0;
+    share[1][3] = 0.9;
+    let m = EdgeMatrix {
+        names: data.names().to_vec(),
+        share,
+        support: vec![vec![3; n]; n],
+        runs: 3,
+    };
+    let u = compute::threshold_stage(&s, data, &m, None).unwrap();
+    assert_eq!(u.dag.edges(), vec![(0, 1), (1, 3)]);
+    s.edges.presence = Presence::Directed;
+    let d = compute::threshold_stage(&s, data, &m, None).unwrap();
+    assert_eq!(d.dag.edges(), vec![(1, 3)]);
+}

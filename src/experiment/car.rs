@@ -9,8 +9,8 @@ use rayon::prelude::*;
 use crate::data::dataset::Dataset;
 use crate::ensemble::{Counting, EdgeMatrix, Roots, Subsets, Weighting};
 use crate::experiment::{
-    arc_list, ensemble_run, job_seed, percent, require_file, threshold, Cell, Options, Report,
-    Table,
+    arc_list, ensemble_run, job_seed, percent, require_file, threshold, threshold_undirected, Cell,
+    Options, Report, Table,
 };
 use crate::learn::gs_mwst::GsMwstParams;
 use crate::learn::hill_climb::HcParams;
@@ -232,6 +232,14 @@ pub fn run(o: &Options) -> Result<Report> {
         &truth,
         "–",
     )?);
+    sum.push(cmp_row(
+        "gs-mwst all roots, cover 8, undirected presence",
+        6_000,
+        Some(0.75),
+        &threshold_undirected(&m6, 0.75)?,
+        &truth,
+        "–",
+    )?);
     let mut sweep_cols = vec!["threshold".to_string()];
     let mut sweep_dags: Vec<Vec<usize>> = Vec::new();
     let mut all_roots_15: Option<crate::ensemble::EnsembleResult> = None;
@@ -251,6 +259,16 @@ pub fn run(o: &Options) -> Result<Report> {
             &truth,
             thesis,
         )?);
+        if label == "gs-mwst all roots" {
+            sum.push(cmp_row(
+                &format!("{label} ({} runs), undirected presence", r.plan.runs.len()),
+                15_000,
+                Some(0.75),
+                &threshold_undirected(&m, 0.75)?,
+                &truth,
+                thesis,
+            )?);
+        }
         sweep_cols.push(label.to_string());
         let mut col = Vec::new();
         for &t in &SWEEP {
@@ -324,6 +342,7 @@ pub fn run(o: &Options) -> Result<Report> {
     let methods = [
         "gs-mwst all roots ≥0.75",
         "gs-mwst all roots ≥0.75, score-weighted",
+        "gs-mwst all roots ≥0.75, undirected presence",
         "hc",
         "tabu",
     ];
@@ -349,9 +368,13 @@ pub fn run(o: &Options) -> Result<Report> {
                 &r.matrix(names.clone(), Weighting::Score, Counting::Dag)?,
                 0.75,
             )?;
+            let u = threshold_undirected(
+                &r.matrix(names.clone(), Weighting::Uniform, Counting::Dag)?,
+                0.75,
+            )?;
             let (h, _) = single(&d, Algo::Hc(HcParams::default()), s)?;
             let (tb, _) = single(&d, Algo::Tabu(Default::default()), s)?;
-            [a, b, h, tb]
+            [a, b, u, h, tb]
                 .iter()
                 .map(|g| Ok(compare(g, &truth)?.shd))
                 .collect()
@@ -373,7 +396,7 @@ pub fn run(o: &Options) -> Result<Report> {
     }
     tables.push(rep);
 
-    notes.push("The thesis reports the all-roots GS+MWST DAG at threshold 75 % exact at 15 000 rows. In bnlab the all-roots ensemble is held back by the roots whose MWST orients the fuel branch away from FuelSubsys / Starts: greedy search then needs two consecutive zero-gain reversals (score-equivalent moves) to turn a chain into the v-structure, which a strict hill climber never makes, so those runs miss FuelPump→FuelSubsys←FuelLine or FuelSubsys→Starts←Spark (table per_root). When fewer than 75 % of the roots find a v-structure its arcs fall below the threshold (or appear reversed). Hill climbing and tabu from the empty graph add the two parents of a collider directly and recover CAR exactly; weighting runs by their score (exp(BIC − best)) lets the runs that found the higher-scoring v-structures dominate.".into());
+    notes.push("The thesis reports the all-roots GS+MWST DAG at threshold 75 % exact at 15 000 rows. With the thesis's (directed) rule bnlab's all-roots DAG misses one arc, BatteryAge→Battery: it is in every run, but it is a reversible arc of CAR's equivalence class (no score-equivalent score can orient it), and the runs orient it by their root, 8 of 12 one way, so neither direction reaches 75 %. The undirected presence rule (bnlearn's averaged.network: keep a pair whose share in either direction is ≥ t, in its majority direction) keeps it and gives the true DAG, at 15 000 rows and at 6 000 rows with the cover of 8; table repeated shows how often over fresh data sets. Roots whose MWST orients the fuel branch away from FuelSubsys / Starts can still miss a v-structure (table per_root): greedy search would need two consecutive zero-gain reversals to turn a chain into a collider.".into());
     Ok(Report {
         name: "car".into(),
         title: "Car (thesis §3.3.2): decomposition edge matrix and thresholded DAG".into(),

@@ -236,3 +236,19 @@ pub fn ensemble_run(
 pub fn threshold(m: &crate::ensemble::EdgeMatrix, t: f64) -> Result<crate::network::dag::Dag> {
     Ok(crate::ensemble::threshold_dag(&m.share, t, &[], &[], &m.names)?.dag)
 }
+
+/// The DAG that threshold `t` gives under the undirected (bnlearn) presence rule.
+pub fn threshold_undirected(
+    m: &crate::ensemble::EdgeMatrix,
+    t: f64,
+) -> Result<crate::network::dag::Dag> {
+    Ok(crate::ensemble::threshold_dag_with(
+        &m.share,
+        t,
+        crate::ensemble::Presence::Undirected,
+        &[],
+        &[],
+        &m.names,
+    )?
+    .dag)
+}

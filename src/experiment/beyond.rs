@@ -65,8 +65,15 @@ pub fn run(o: &Options) -> Result<Report> {
             threshold: 0.75,
             weighting: w,
             counting: c,
+            presence: crate::ensemble::Presence::Directed,
         });
     }
+    cases.push(Case::Ensemble {
+        threshold: 0.75,
+        weighting: crate::ensemble::Weighting::Uniform,
+        counting: crate::ensemble::Counting::Dag,
+        presence: crate::ensemble::Presence::Undirected,
+    });
     let all: Vec<Vec<Case>> = discs.iter().map(|_| cases.clone()).collect();
     let (sizes, reps) = incinerator::plan(o);
     let st = incinerator::study(&model, &discs, &all, &sizes, reps, o.seed)?;

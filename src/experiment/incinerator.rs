@@ -14,8 +14,8 @@ use rayon::prelude::*;
 use crate::data::dataset::Dataset;
 use crate::ensemble::edge_matrix::RunArcs;
 use crate::ensemble::{
-    run_ensemble, threshold_dag, CacheMode, Counting, EdgeMatrix, EnsembleSpec, Roots, RunOptions,
-    Subsets, Weighting,
+    run_ensemble, threshold_dag, CacheMode, Counting, EdgeMatrix, EnsembleSpec, Presence, Roots,
+    RunOptions, Subsets, Weighting,
 };
 use crate::experiment::{
     job_seed, percent, require_file, sample_table, Cell, Options, Report, Table,
@@ -152,12 +152,14 @@ pub enum Case {
     Exact,
     /// The all-roots GS+MWST ensemble thresholded.
     Ensemble {
-        /// Threshold on the directed share.
+        /// Threshold.
         threshold: f64,
         /// Run weighting.
         weighting: Weighting,
         /// Arc counting.
         counting: Counting,
+        /// What the threshold is compared with.
+        presence: Presence,
     },
 }
 
@@ -177,6 +179,7 @@ impl Case {
                 threshold,
                 weighting,
                 counting,
+                presence,
             } => {
                 let mut s = format!("GS+MWST all roots ≥{threshold}");
                 if *weighting == Weighting::Score {
@@ -184,6 +187,9 @@ impl Case {
                 }
                 if *counting == Counting::Equivalence {
                     s.push_str(", equivalence");
+                }
+                if *presence == Presence::Undirected {
+                    s.push_str(", undirected");
                 }
                 s
             }
@@ -201,7 +207,7 @@ impl Case {
         }
     }
 
-    /// The thesis's nine configurations.
+    /// The thesis's configurations plus tabu, exact and the thresholded ensembles.
     pub fn all() -> Vec<Case> {
         vec![
             Case::Pc,
@@ -213,6 +219,12 @@ impl Case {
             Case::Tabu,
             Case::Exact,
             Case::ensemble(0.75),
+            Case::Ensemble {
+                threshold: 0.75,
+                weighting: Weighting::Uniform,
+                counting: Counting::Dag,
+                presence: Presence::Undirected,
+            },
         ]
     }
 
@@ -222,6 +234,7 @@ impl Case {
             threshold: t,
             weighting: Weighting::Uniform,
             counting: Counting::Dag,
+            presence: Presence::Directed,
         }
     }
 }
@@ -257,6 +270,7 @@ pub fn learn_case(data: &Dataset, case: &Case, seed: u64) -> Result<Dag> {
             threshold,
             weighting,
             counting,
+            presence,
         } => {
             let runs = all_roots_runs(data)?;
             let m = EdgeMatrix::from_runs(
@@ -264,8 +278,16 @@ pub fn learn_case(data: &Dataset, case: &Case, seed: u64) -> Result<Dag> {
                 &credit(&runs, *counting),
                 *weighting,
             )?;
-            crate::experiment::threshold(&m, *threshold)
+            presence_threshold(&m, *threshold, *presence)
         }
+    }
+}
+
+/// The DAG that threshold `t` gives under `presence`.
+fn presence_threshold(m: &EdgeMatrix, t: f64, presence: Presence) -> Result<Dag> {
+    match presence {
+        Presence::Directed => crate::experiment::threshold(m, t),
+        Presence::Undirected => crate::experiment::threshold_undirected(m, t),
     }
 }
 
@@ -451,6 +473,7 @@ pub fn study(
                             threshold: t,
                             weighting,
                             counting,
+                            presence,
                         } => {
                             if ens.is_none() {
                                 ens = Some(all_roots_runs(&data)?);
@@ -461,7 +484,7 @@ pub fn study(
                                 &credit(runs, *counting),
                                 *weighting,
                             )?;
-                            crate::experiment::threshold(&m, *t)?
+                            presence_threshold(&m, *t, *presence)?
                         }
                         _ => learn_case(&data, case, js)?,
                     };

@@ -60,7 +60,7 @@ fn incinerator_quick_tables() {
         c.starts_with("N=") || c.contains('%') || c == "all N"
     });
     let alg = table(&r, "exact_by_algorithm");
-    assert_eq!(alg.rows.len(), 18, "9 learners × (Eqb3, Gcomp)");
+    assert_eq!(alg.rows.len(), 20, "10 learners × (Eqb3, Gcomp)");
     percents_in_range(alg, |c| c.starts_with("N=") || c == "all N");
     // GS with and without the cache learn the same DAGs.
     let shd = alg.column("mean SHD").unwrap();
@@ -168,7 +168,7 @@ fn grasp_quick_tables() {
 fn beyond_quick_tables() {
     let r = quick("beyond");
     let t = table(&r, "incinerator_soft");
-    assert_eq!(t.rows.len(), 6 * 6);
+    assert_eq!(t.rows.len(), 6 * 7, "6 discretizations × 7 learners");
     percents_in_range(t, |c| c.starts_with("N=") || c == "all N");
     let car = table(&r, "car_variants");
     assert_eq!(car.columns.len(), 5);

@@ -9,7 +9,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::prep::spec::NodeSpec;
-use crate::session::model::{HistoryEntry, Learning, Model, Session, Split, Threshold};
+use crate::session::model::{DataSource, HistoryEntry, Learning, Model, Session, Split, Threshold};
 use crate::{Error, Result};
 
 /// A user's change to a session.
@@ -37,6 +37,18 @@ pub enum Command {
     Evaluate,
     /// Set the session seed.
     SetSeed(u64),
+    /// Use another data file: `path` relative to the session file (its hash is recorded
+    /// again when the data is next read). A non-empty `nodes` replaces the node specs (e.g.
+    /// a new session's defaults from the file's columns); settings that name a node no
+    /// longer present are then dropped (split, fitting target and evidence, arc edits and
+    /// learning constraints), and so is the ground truth.
+    SetData {
+        /// The CSV path.
+        path: String,
+        /// New node specs (empty: keep the current ones).
+        #[serde(default)]
+        nodes: Vec<NodeSpec>,
+    },
 }
 
 /// Which stages a command makes stale (the stages are ordered: each needs the previous).
@@ -58,9 +70,10 @@ impl Command {
     /// The first stage this command invalidates (later stages are invalidated too).
     pub fn stale_from(&self) -> Stage {
         match self {
-            Command::SetDiscretization(_) | Command::SetSplit(_) | Command::SetSeed(_) => {
-                Stage::Prepare
-            }
+            Command::SetDiscretization(_)
+            | Command::SetSplit(_)
+            | Command::SetSeed(_)
+            | Command::SetData { .. } => Stage::Prepare,
             Command::SetLearning(_) | Command::RunLearning => Stage::Learn,
             Command::SetThreshold(_)
             | Command::ForceEdge(..)
@@ -90,6 +103,10 @@ impl Command {
             Command::FitParameters(_) => "fit parameters".into(),
             Command::Evaluate => "evaluate".into(),
             Command::SetSeed(s) => format!("seed {s}"),
+            Command::SetData { path, nodes } if nodes.is_empty() => format!("data {path}"),
+            Command::SetData { path, nodes } => {
+                format!("data {path} with {} default nodes", nodes.len())
+            }
         }
     }
 }
@@ -154,8 +171,34 @@ pub fn invalidate(s: &mut Session, stage: Stage) {
     }
 }
 
+/// Replaces the node specs; drops the settings that name a node no longer present.
+fn replace_nodes(s: &mut Session, nodes: &[NodeSpec]) {
+    s.nodes = nodes.to_vec();
+    let known = |n: &str| nodes.iter().any(|x| x.name == n);
+    let arc = |(a, b): &(String, String)| known(a) && known(b);
+    if s.split.as_ref().is_some_and(|sp| !known(&sp.target)) {
+        s.split = None;
+    }
+    if let Some(m) = s.model.as_mut() {
+        if m.target.as_ref().is_some_and(|t| !known(t)) {
+            m.target = None;
+        }
+        m.evidence.retain(|e| known(e));
+    }
+    s.edges.forced.retain(arc);
+    s.edges.forbidden.retain(arc);
+    if let Some(l) = s.learning.as_mut() {
+        l.forbidden.retain(arc);
+        l.required.retain(arc);
+    }
+    s.truth = None;
+}
+
 /// Applies a command at time `time` (RFC 3339): checks it, changes the settings, drops stale
 /// results and appends it to the history. On error the session is unchanged.
+///
+/// A `SetThreshold` right after another `SetThreshold` (a burst of slider steps) replaces
+/// that history entry instead of adding one, so the history keeps the value settled on.
 pub fn apply(s: &mut Session, cmd: Command, time: &str) -> Result<()> {
     match &cmd {
         Command::SetDiscretization(spec) => {
@@ -239,11 +282,162 @@ pub fn apply(s: &mut Session, cmd: Command, time: &str) -> Result<()> {
             }
         }
         Command::SetSeed(seed) => s.seed = *seed,
+        Command::SetData { path, nodes } => {
+            if path.trim().is_empty() {
+                return Err(Error::invalid("the data path is empty"));
+            }
+            for (i, n) in nodes.iter().enumerate() {
+                n.validate()?;
+                if nodes[..i].iter().any(|m| m.name == n.name) {
+                    return Err(Error::invalid(format!(
+                        "node '{}' is specified twice",
+                        n.name
+                    )));
+                }
+            }
+            s.data = DataSource {
+                path: path.clone(),
+                sha256: None,
+            };
+            if !nodes.is_empty() {
+                replace_nodes(s, nodes);
+            }
+        }
     }
     invalidate(s, cmd.stale_from());
-    s.history.push(HistoryEntry {
+    let merge = matches!(cmd, Command::SetThreshold(_))
+        && s.history
+            .last()
+            .is_some_and(|h| matches!(h.command, Command::SetThreshold(_)));
+    let entry = HistoryEntry {
         time: time.to_string(),
         command: cmd,
-    });
+    };
+    match s.history.last_mut() {
+        Some(last) if merge => *last = entry,
+        _ => s.history.push(entry),
+    }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::prep::spec::{Columns, Discretize};
+    use crate::session::model::{Edges, Results};
+
+    fn session() -> Session {
+        Session {
+            version: crate::session::VERSION,
+            name: "t".into(),
+            seed: 1,
+            data: DataSource {
+                path: "a.csv".into(),
+                sha256: Some("ab".into()),
+            },
+            nodes: vec![NodeSpec::discrete("x"), NodeSpec::discrete("y")],
+            split: Some(Split {
+                target: "x".into(),
+                test_per_state: 5,
+            }),
+            truth: Some("truth.dot".into()),
+            learning: None,
+            edges: Edges {
+                forced: vec![("x".into(), "y".into())],
+                ..Edges::default()
+            },
+            model: None,
+            results: Some(Results {
+                rows: (10, 2),
+                ..Results::default()
+            }),
+            history: Vec::new(),
+        }
+    }
+
+    fn value(v: f64) -> Command {
+        Command::SetThreshold(Threshold::Value(v))
+    }
+
+    #[test]
+    fn consecutive_thresholds_merge_into_one_entry() {
+        let mut s = session();
+        apply(&mut s, value(0.51), "t1").unwrap();
+        apply(&mut s, value(0.52), "t2").unwrap();
+        apply(&mut s, Command::SetThreshold(Threshold::Auto), "t3").unwrap();
+        assert_eq!(s.history.len(), 1, "one burst, one entry");
+        assert_eq!(s.history[0].command, Command::SetThreshold(Threshold::Auto));
+        assert_eq!(s.history[0].time, "t3", "the time of the last step");
+        assert_eq!(s.edges.threshold, Threshold::Auto);
+        // Another command ends the burst; the next threshold is a new entry.
+        apply(&mut s, Command::ForceEdge("y".into(), "x".into()), "t4").unwrap();
+        apply(&mut s, value(0.6), "t5").unwrap();
+        apply(&mut s, value(0.7), "t6").unwrap();
+        let cmds: Vec<&Command> = s.history.iter().map(|h| &h.command).collect();
+        assert_eq!(
+            cmds,
+            [
+                &Command::SetThreshold(Threshold::Auto),
+                &Command::ForceEdge("y".into(), "x".into()),
+                &value(0.7)
+            ]
+        );
+        // A refused threshold neither merges nor changes the entry.
+        assert!(apply(&mut s, value(1.5), "t7").is_err());
+        assert_eq!(s.history.last().unwrap().command, value(0.7));
+        assert_eq!(s.history.last().unwrap().time, "t6");
+    }
+
+    #[test]
+    fn set_data_keeps_or_replaces_nodes() {
+        let mut s = session();
+        apply(
+            &mut s,
+            Command::SetData {
+                path: "b.csv".into(),
+                nodes: vec![],
+            },
+            "t1",
+        )
+        .unwrap();
+        assert_eq!(s.data.path, "b.csv");
+        assert_eq!(s.data.sha256, None, "the new file's hash is not known yet");
+        assert_eq!(s.nodes.len(), 2);
+        assert!(s.split.is_some() && s.truth.is_some());
+        assert_eq!(s.results.as_ref().unwrap().rows, (0, 0), "stale");
+        // New nodes without x: the settings naming x are dropped.
+        let z = NodeSpec::continuous("z", Columns::Auto, Discretize::EqualWidth { bins: vec![2] });
+        apply(
+            &mut s,
+            Command::SetData {
+                path: "c.csv".into(),
+                nodes: vec![NodeSpec::discrete("y"), z.clone()],
+            },
+            "t2",
+        )
+        .unwrap();
+        assert_eq!(s.nodes, vec![NodeSpec::discrete("y"), z.clone()]);
+        assert_eq!(s.split, None, "its target x is gone");
+        assert!(s.edges.forced.is_empty(), "x -> y names x");
+        assert_eq!(s.truth, None);
+        assert_eq!(s.history.len(), 2);
+        // Bad input: refused, session unchanged.
+        let before = s.clone();
+        let bad = |path: &str, nodes: Vec<NodeSpec>| Command::SetData {
+            path: path.into(),
+            nodes,
+        };
+        let e = apply(&mut s, bad(" ", vec![]), "t")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("data path is empty"), "{e}");
+        let e = apply(&mut s, bad("d.csv", vec![z.clone(), z]), "t")
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("'z' is specified twice"), "{e}");
+        let zero =
+            NodeSpec::continuous("w", Columns::Auto, Discretize::EqualWidth { bins: vec![0] });
+        assert!(apply(&mut s, bad("d.csv", vec![zero]), "t").is_err());
+        assert_eq!(s, before);
+    }
 }

@@ -17,6 +17,7 @@ pub mod pca;
 pub mod pipeline;
 pub mod soft;
 pub mod spec;
+pub mod view;
 
 use ndarray::Array2;
 use serde::{Deserialize, Serialize};

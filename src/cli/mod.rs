@@ -65,7 +65,13 @@ pub fn main() -> ExitCode {
     let json = cli.json;
     let result = match cli.command {
         #[cfg(feature = "tui")]
-        None if tui::have_terminal() => tui::run(&tui::TuiArgs { session: None }, json),
+        None if tui::have_terminal() => tui::run(
+            &tui::TuiArgs {
+                session: None,
+                data: None,
+            },
+            json,
+        ),
         None => {
             use clap::CommandFactory;
             #[cfg(feature = "tui")]

@@ -1,4 +1,4 @@
-//! `bnlab tui [SESSION.ron]`: the terminal workbench.
+//! `bnlab tui [SESSION.ron] [--data FILE.csv]`: the terminal workbench.
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -8,6 +8,10 @@ use std::path::{Path, PathBuf};
 pub struct TuiArgs {
     /// The session file (a new session if it does not exist).
     pub session: Option<PathBuf>,
+    /// A data file (CSV) for the session: a new session takes its nodes from the file's
+    /// columns; an existing one keeps its nodes when the file has their columns.
+    #[arg(long)]
+    pub data: Option<PathBuf>,
 }
 
 /// The bundled default session: `sessions/grasp.ron` in the working directory, else in the
@@ -29,11 +33,19 @@ pub fn have_terminal() -> bool {
 /// Runs the subcommand.
 pub fn run(a: &TuiArgs, _json: bool) -> bnlab::Result<()> {
     if !have_terminal() {
-        eprintln!("usage: bnlab tui [SESSION.ron]");
+        eprintln!("usage: bnlab tui [SESSION.ron] [--data FILE.csv]");
         return Err(bnlab::Error::invalid(
             "bnlab tui needs a terminal (stdin and stdout must be a tty)",
         ));
     }
     let path = a.session.clone().unwrap_or_else(default_session);
-    crate::tui::run(&path)
+    if let Some(d) = &a.data {
+        if !d.is_file() {
+            return Err(bnlab::Error::invalid(format!(
+                "--data {}: no such file",
+                d.display()
+            )));
+        }
+    }
+    crate::tui::run(&path, a.data.as_deref())
 }

@@ -10,8 +10,9 @@ use bnlab::data::mixed::MixedTable;
 use bnlab::infer::fit::Fitted;
 use bnlab::network::dag::Dag;
 use bnlab::prep::spec::NodeSpec;
+use bnlab::prep::view::NodeView;
 use bnlab::session::compute::Prepared;
-use bnlab::session::model::{DataSource, Edges, Learning, Session, VERSION};
+use bnlab::session::model::{DataSource, Edges, Learning, Session, Split, VERSION};
 
 use super::jobs::{JobKind, JobRequest};
 
@@ -74,6 +75,61 @@ pub struct Workspace {
     pub dag: Option<Dag>,
     /// The fitted network of the current DAG.
     pub fitted: Option<Box<Fitted>>,
+    /// Plot data of the prepared nodes (`None` for discrete ones), from the prepare job.
+    pub views: Arc<Vec<Option<NodeView>>>,
+}
+
+impl Workspace {
+    /// The plot data of a node, if it is prepared and continuous.
+    pub fn view(&self, name: &str) -> Option<&NodeView> {
+        self.views.iter().flatten().find(|v| v.name == name)
+    }
+}
+
+/// What a text prompt asks for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PromptKind {
+    /// Manual boundaries of the selected node.
+    Boundaries,
+    /// PCA variance fraction of the selected node.
+    PcaVariance,
+    /// PCA components of the selected node.
+    PcaComponents,
+    /// The data file.
+    DataPath,
+    /// Evaluation target.
+    Target,
+    /// Node the test split is stratified by.
+    SplitBy,
+    /// Test rows per state.
+    TestRows,
+    /// Session seed.
+    Seed,
+}
+
+impl PromptKind {
+    /// The prompt text.
+    pub fn label(self) -> &'static str {
+        match self {
+            PromptKind::Boundaries => "boundaries (',' between values, ';' between dimensions)",
+            PromptKind::PcaVariance => "PCA variance to keep (0-1 or %)",
+            PromptKind::PcaComponents => "PCA components",
+            PromptKind::DataPath => "data file (CSV)",
+            PromptKind::Target => "evaluation target node",
+            PromptKind::SplitBy => "split by (discrete node, or 'none')",
+            PromptKind::TestRows => "test rows per state (0: no split)",
+            PromptKind::Seed => "session seed",
+        }
+    }
+}
+
+/// A line of text being typed (the status bar shows it).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Prompt {
+    /// What it is for.
+    pub kind: PromptKind,
+    /// The text so far.
+    pub text: String,
 }
 
 /// Severity of a status message.
@@ -85,6 +141,18 @@ pub enum Level {
     Error,
 }
 
+/// What the Nodes pane plots for the selected node.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Plot {
+    /// Training rows per state, as bars.
+    #[default]
+    Counts,
+    /// Histogram of the first component with the bin boundaries.
+    Histogram,
+    /// Scatter of the first two components, by state.
+    Scatter,
+}
+
 /// View state of the Nodes pane.
 #[derive(Debug, Clone, Default)]
 pub struct NodesView {
@@ -92,6 +160,8 @@ pub struct NodesView {
     pub selected: usize,
     /// Edited (not yet applied) spec of the selected node.
     pub draft: Option<NodeSpec>,
+    /// The plot.
+    pub plot: Plot,
 }
 
 /// One learning field of the Learn pane form.
@@ -223,11 +293,66 @@ pub struct DagView {
     pub selected: usize,
 }
 
+/// A field of the Confusion pane's settings.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EvalField {
+    /// The evaluation target.
+    Target,
+    /// The node the test split is stratified by.
+    SplitBy,
+    /// Test rows per state.
+    TestRows,
+    /// The session seed (split, mixtures, runs).
+    Seed,
+}
+
+impl EvalField {
+    /// Form order.
+    pub const ALL: [EvalField; 4] = [
+        EvalField::Target,
+        EvalField::SplitBy,
+        EvalField::TestRows,
+        EvalField::Seed,
+    ];
+
+    /// The label.
+    pub fn label(self) -> &'static str {
+        match self {
+            EvalField::Target => "target",
+            EvalField::SplitBy => "split by",
+            EvalField::TestRows => "test/state",
+            EvalField::Seed => "seed",
+        }
+    }
+}
+
+/// The evaluation settings the Confusion pane edits.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct EvalSettings {
+    /// The model's target (`None`: the split's).
+    pub target: Option<String>,
+    /// The test split.
+    pub split: Option<Split>,
+    /// The session seed.
+    pub seed: u64,
+}
+
 /// View state of the Confusion pane.
 #[derive(Debug, Clone, Default)]
 pub struct ConfusionView {
     /// Show mean posteriors instead of counts.
     pub posterior: bool,
+    /// Selected settings field.
+    pub field: usize,
+    /// Edited (not yet applied) settings.
+    pub draft: Option<EvalSettings>,
+}
+
+/// View state of the help.
+#[derive(Debug, Clone, Default)]
+pub struct HelpView {
+    /// First line shown.
+    pub scroll: usize,
 }
 
 /// A job the UI is waiting for.
@@ -266,6 +391,10 @@ pub struct App {
     pub dag: DagView,
     /// Confusion pane view.
     pub confusion: ConfusionView,
+    /// Help view.
+    pub help: HelpView,
+    /// The text being typed, if any.
+    pub prompt: Option<Prompt>,
     /// Status message.
     pub message: Option<(Level, String)>,
     /// Asking "quit without saving?".
@@ -302,6 +431,8 @@ impl App {
             edges: EdgesView::default(),
             dag: DagView::default(),
             confusion: ConfusionView::default(),
+            help: HelpView::default(),
+            prompt: None,
             message: None,
             confirm_quit: false,
             quit: false,
@@ -352,6 +483,18 @@ impl App {
     /// The job of this kind being waited for.
     pub fn running(&self, kind: JobKind) -> Option<&Running> {
         self.running.iter().find(|r| r.kind == kind)
+    }
+
+    /// The evaluation settings the Confusion pane shows: the draft, else the session's.
+    pub fn eval_settings(&self) -> EvalSettings {
+        self.confusion
+            .draft
+            .clone()
+            .unwrap_or_else(|| EvalSettings {
+                target: self.session.model.as_ref().and_then(|m| m.target.clone()),
+                split: self.session.split.clone(),
+                seed: self.session.seed,
+            })
     }
 
     /// Names of the edge matrix (the learned nodes), if any.

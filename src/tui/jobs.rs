@@ -16,6 +16,9 @@ use bnlab::ensemble::{EdgeMatrix, Event, RunOptions};
 use bnlab::infer::confusion::ConfusionMatrix;
 use bnlab::infer::fit::Fitted;
 use bnlab::network::dag::Dag;
+use bnlab::prep::pipeline::resolve_columns;
+use bnlab::prep::spec::{Columns, Components, Discretize, NodeKind, NodeSpec, Reduce};
+use bnlab::prep::view::{node_views, NodeView};
 use bnlab::session::compute::{self, Prepared};
 use bnlab::session::model::ParameterSummary;
 use bnlab::session::Session;
@@ -29,6 +32,8 @@ pub enum JobKind {
     Learn,
     /// Fit the CPTs and evaluate the target.
     FitEvaluate,
+    /// Read a new data file.
+    LoadData,
 }
 
 impl JobKind {
@@ -38,6 +43,7 @@ impl JobKind {
             JobKind::Prepare => "preparing data",
             JobKind::Learn => "learning",
             JobKind::FitEvaluate => "fitting + evaluating",
+            JobKind::LoadData => "reading data",
         }
     }
 }
@@ -83,6 +89,17 @@ pub enum JobRequest {
         /// The DAG to fit.
         dag: Dag,
     },
+    /// Read a data file and check the session's nodes against its columns.
+    LoadData {
+        /// Job id.
+        id: u64,
+        /// The file (absolute, or relative to the working directory).
+        path: PathBuf,
+        /// The path to store in the session (relative to the session file when it can be).
+        stored: String,
+        /// The session's node specs.
+        nodes: Vec<NodeSpec>,
+    },
 }
 
 impl JobRequest {
@@ -91,7 +108,8 @@ impl JobRequest {
         match self {
             JobRequest::Prepare { id, .. }
             | JobRequest::Learn { id, .. }
-            | JobRequest::FitEvaluate { id, .. } => *id,
+            | JobRequest::FitEvaluate { id, .. }
+            | JobRequest::LoadData { id, .. } => *id,
         }
     }
 
@@ -101,6 +119,7 @@ impl JobRequest {
             JobRequest::Prepare { .. } => JobKind::Prepare,
             JobRequest::Learn { .. } => JobKind::Learn,
             JobRequest::FitEvaluate { .. } => JobKind::FitEvaluate,
+            JobRequest::LoadData { .. } => JobKind::LoadData,
         }
     }
 }
@@ -118,6 +137,22 @@ pub enum JobOutput {
         prepared: Arc<Prepared>,
         /// The ground truth over the prepared nodes, if the session has one.
         truth: Option<Dag>,
+        /// Plot data of every node (see [`bnlab::prep::view`]).
+        views: Arc<Vec<Option<NodeView>>>,
+    },
+    /// A data file was read.
+    DataLoaded {
+        /// The table.
+        table: Arc<MixedTable>,
+        /// Its hash.
+        sha256: String,
+        /// The path to store in the session.
+        stored: String,
+        /// Default node specs from its columns when the session's nodes do not fit it
+        /// (empty: they fit).
+        nodes: Vec<NodeSpec>,
+        /// Columns the session's nodes miss, when they do not fit.
+        missing: Vec<String>,
     },
     /// Learning finished (or was cancelled: the matrix holds the finished runs).
     Learned {
@@ -164,11 +199,13 @@ pub fn run_blocking(req: JobRequest, events: Option<Sender<Event>>) -> Result<Jo
             };
             let prepared = compute::prepare_stage(&session, &table)?;
             let truth = compute::truth_dag(&session, &base, prepared.prep.data.names())?;
+            let views = Arc::new(node_views(&table, &prepared.prep.prepared)?);
             Ok(JobOutput::Prepared {
                 table,
                 sha256,
                 prepared: Arc::new(prepared),
                 truth,
+                views,
             })
         })(),
         JobRequest::Learn {
@@ -203,8 +240,99 @@ pub fn run_blocking(req: JobRequest, events: Option<Sender<Event>>) -> Result<Jo
                 confusion,
             })
         })(),
+        JobRequest::LoadData {
+            path,
+            stored,
+            nodes,
+            ..
+        } => (|| {
+            let sha256 = compute::file_sha256(&path)?;
+            let table = MixedTable::read(&path)?;
+            if table.columns().is_empty() || table.rows() == 0 {
+                return Err(bnlab::Error::invalid(format!(
+                    "{} holds no data rows",
+                    path.display()
+                )));
+            }
+            let missing = unfit_nodes(&table, &nodes);
+            let nodes = if nodes.is_empty() || !missing.is_empty() {
+                default_specs(&table)
+            } else {
+                Vec::new()
+            };
+            Ok(JobOutput::DataLoaded {
+                table: Arc::new(table),
+                sha256,
+                stored,
+                nodes,
+                missing,
+            })
+        })(),
     };
     out.map_err(|e: bnlab::Error| e.to_string())
+}
+
+/// The nodes of `specs` whose columns `table` lacks.
+pub fn unfit_nodes(table: &MixedTable, specs: &[NodeSpec]) -> Vec<String> {
+    specs
+        .iter()
+        .filter(|s| match &s.kind {
+            NodeKind::Discrete => table.column_index(&s.name).is_none(),
+            NodeKind::Continuous { columns, .. } => {
+                resolve_columns(table, &s.name, columns).is_err()
+            }
+        })
+        .map(|s| s.name.clone())
+        .collect()
+}
+
+/// Most distinct values a numeric column may have to be taken as discrete by default.
+pub const DISCRETE_MAX_VALUES: usize = 6;
+
+/// Default node specs for a data file: a label column, or a numeric column with at most
+/// [`DISCRETE_MAX_VALUES`] distinct values, is a discrete node; another numeric column gets
+/// 3 equal-frequency bins; a `stem.k` group of numeric columns gets a PCA to (at most) 2
+/// components and a Gaussian mixture of up to 4 components chosen by BIC.
+pub fn default_specs(table: &MixedTable) -> Vec<NodeSpec> {
+    table
+        .default_groups()
+        .into_iter()
+        .map(|g| {
+            if !g.numeric {
+                return NodeSpec::discrete(g.name);
+            }
+            if g.columns.len() == 1 {
+                let c = g.columns[0];
+                let mut values: Vec<&str> = table.cells(c).iter().map(String::as_str).collect();
+                values.sort_unstable();
+                values.dedup();
+                let name = table.columns()[c].name.clone();
+                if values.len() <= DISCRETE_MAX_VALUES {
+                    return NodeSpec::discrete(name);
+                }
+                return NodeSpec::continuous(
+                    name,
+                    Columns::Auto,
+                    Discretize::EqualFrequency { bins: vec![3] },
+                );
+            }
+            NodeSpec {
+                name: g.name,
+                kind: NodeKind::Continuous {
+                    columns: Columns::Auto,
+                    reduce: (g.columns.len() > 2).then_some(Reduce::Pca {
+                        variance: None,
+                        components: Some(2),
+                        scale: false,
+                    }),
+                    discretize: Discretize::Gmm {
+                        components: Components::Auto { max: 4 },
+                    },
+                    soft: None,
+                },
+            }
+        })
+        .collect()
 }
 
 /// The running jobs of the event loop: one channel all jobs send to.

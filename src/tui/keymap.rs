@@ -4,7 +4,7 @@
 
 use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 
-use super::app::{App, Pane};
+use super::app::{App, Pane, PromptKind};
 use super::update::Action;
 
 /// One key.
@@ -79,6 +79,22 @@ pub const NODES: &[Binding] = &[
     b(&[ch('p')], Action::TogglePca, "toggle PCA (90% variance)"),
     b(&[ch('>')], Action::PcaMore, "PCA: keep more variance"),
     b(&[ch('<')], Action::PcaLess, "PCA: keep less variance"),
+    b(
+        &[ch('b')],
+        Action::StartPrompt(PromptKind::Boundaries),
+        "type manual boundaries",
+    ),
+    b(
+        &[ch('%')],
+        Action::StartPrompt(PromptKind::PcaVariance),
+        "PCA: type the variance to keep",
+    ),
+    b(
+        &[ch('c')],
+        Action::StartPrompt(PromptKind::PcaComponents),
+        "PCA: type the components",
+    ),
+    b(&[ch('z')], Action::ToggleScale, "PCA: scale columns on/off"),
     b(&[ch('s')], Action::ToggleSoft, "toggle soft discretization"),
     b(&[ch(']')], Action::SoftMore, "soft factor +0.1"),
     b(&[ch('[')], Action::SoftLess, "soft factor -0.1"),
@@ -91,6 +107,16 @@ pub const NODES: &[Binding] = &[
         &[code(KeyCode::Backspace)],
         Action::Revert,
         "drop unapplied edits",
+    ),
+    b(
+        &[ch('v')],
+        Action::CyclePlot,
+        "plot: counts/histogram/scatter",
+    ),
+    b(
+        &[ch('o')],
+        Action::StartPrompt(PromptKind::DataPath),
+        "open a data file (CSV)",
     ),
 ];
 
@@ -163,10 +189,22 @@ pub const DAG: &[Binding] = &[
 
 /// Confusion pane.
 pub const CONFUSION: &[Binding] = &[
+    b(&MOVE, Action::Up, "previous setting"),
+    b(&MOVE_DOWN, Action::Down, "next setting"),
+    b(&MOVE_LEFT, Action::Less, "previous value"),
+    b(&MOVE_RIGHT, Action::More, "next value"),
+    b(&[ch('-')], Action::Less, "previous value / fewer"),
+    b(&[ch('+'), ch('=')], Action::More, "next value / more"),
+    b(&[ch('t')], Action::TypeField, "type the setting's value"),
     b(
         &[ch('e'), code(KeyCode::Enter)],
         Action::Evaluate,
-        "refit + re-evaluate",
+        "apply settings, refit + evaluate",
+    ),
+    b(
+        &[code(KeyCode::Backspace)],
+        Action::Revert,
+        "drop unapplied settings",
     ),
     b(
         &[ch('m')],
@@ -190,6 +228,33 @@ pub const ENTRY: &[Binding] = &[
     ),
 ];
 
+/// While typing a value (boundaries, PCA, data file, settings).
+pub const PROMPT: &[Binding] = &[
+    b(
+        &[code(KeyCode::Enter)],
+        Action::PromptCommit,
+        "accept the typed value",
+    ),
+    b(&[code(KeyCode::Esc)], Action::Escape, "cancel typing"),
+    b(
+        &[code(KeyCode::Backspace)],
+        Action::PromptBackspace,
+        "delete a character",
+    ),
+];
+
+/// The help.
+pub const HELP: &[Binding] = &[
+    b(&MOVE, Action::Up, "scroll up"),
+    b(&MOVE_DOWN, Action::Down, "scroll down"),
+    b(&[code(KeyCode::PageUp)], Action::PageUp, "scroll a page up"),
+    b(
+        &[code(KeyCode::PageDown), ch(' ')],
+        Action::PageDown,
+        "scroll a page down",
+    ),
+];
+
 /// While asking whether to quit.
 pub const CONFIRM: &[Binding] = &[
     b(&[ch('y')], Action::ConfirmQuit(true), "quit without saving"),
@@ -208,7 +273,7 @@ pub fn pane_bindings(p: Pane) -> &'static [Binding] {
         Pane::Edges => EDGES,
         Pane::Dag => DAG,
         Pane::Confusion => CONFUSION,
-        Pane::Help => &[],
+        Pane::Help => HELP,
     }
 }
 
@@ -230,6 +295,15 @@ pub fn map_key(app: &App, ev: KeyEvent) -> Option<Action> {
     let k = Key(ev.code, mods);
     if app.confirm_quit {
         return lookup(CONFIRM, k);
+    }
+    if app.prompt.is_some() {
+        let ctrl = mods.contains(KeyModifiers::CONTROL);
+        if let KeyCode::Char(c) = ev.code {
+            if !ctrl {
+                return Some(Action::PromptChar(c));
+            }
+        }
+        return lookup(PROMPT, k).or_else(|| if ctrl { lookup(GLOBAL, k) } else { None });
     }
     if app.pane == Pane::Edges && app.edges.entry.is_some() {
         if let KeyCode::Char(c) = ev.code {
@@ -282,5 +356,7 @@ pub fn help_sections() -> Vec<(&'static str, &'static [Binding])> {
         ("  typing a threshold", ENTRY),
         ("4 DAG", DAG),
         ("5 Confusion", CONFUSION),
+        ("Typing a value", PROMPT),
+        ("6 Help", HELP),
     ]
 }

@@ -27,23 +27,10 @@ use self::app::App;
 use self::jobs::Jobs;
 use self::update::{update, Action};
 
-/// Opens the TUI on a session file (a new session if the file does not exist) and runs
-/// until the user quits or a signal arrives.
-pub fn run(path: &Path) -> bnlab::Result<()> {
-    let session = if path.exists() {
-        bnlab::session::load(path)?
-    } else {
-        App::empty_session(path)
-    };
-    let mut app = App::new(session, path.to_path_buf());
-    if !path.exists() {
-        app.message = Some((
-            app::Level::Info,
-            format!("new session {}: no data yet", path.display()),
-        ));
-    } else {
-        update(&mut app, Action::Open);
-    }
+/// Opens the TUI on a session file (a new session if the file does not exist), with the
+/// data file `data` if given, and runs until the user quits or a signal arrives.
+pub fn run(path: &Path, data: Option<&Path>) -> bnlab::Result<()> {
+    let mut app = open_app(path, data)?;
     let io = |e: std::io::Error| bnlab::Error::invalid(format!("terminal: {e}"));
     let mut guard = terminal::TerminalGuard::new().map_err(io)?;
     let jobs = Jobs::default();
@@ -71,4 +58,31 @@ pub fn run(path: &Path) -> bnlab::Result<()> {
         update(&mut app, Action::Tick);
     }
     Ok(())
+}
+
+/// The app on a session file (a new session if it does not exist), with the opening
+/// actions queued: preparing the session's data, or reading `data` if given.
+pub fn open_app(path: &Path, data: Option<&Path>) -> bnlab::Result<App> {
+    let exists = path.exists();
+    let session = if exists {
+        bnlab::session::load(path)?
+    } else {
+        App::empty_session(path)
+    };
+    let mut app = App::new(session, path.to_path_buf());
+    match data {
+        Some(d) => update(&mut app, Action::OpenData(d.to_path_buf())),
+        None if exists => update(&mut app, Action::Open),
+        None => {
+            app.pane = app::Pane::Nodes;
+            app.message = Some((
+                app::Level::Info,
+                format!(
+                    "new session {}: press o to open a data file (CSV)",
+                    path.display()
+                ),
+            ));
+        }
+    }
+    Ok(app)
 }

@@ -5,6 +5,7 @@
 //! `app.pending` for the event loop to start, and its results come back as
 //! [`Action::Job`] messages.
 
+use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
@@ -16,9 +17,12 @@ use bnlab::prep::spec::{Components, Discretize, NodeKind, NodeSpec, Reduce};
 use bnlab::score::ScoreKind;
 use bnlab::session::commands::{apply, Command};
 use bnlab::session::compute::{self, node_results};
-use bnlab::session::model::{Learning, Model, Results, Threshold};
+use bnlab::session::model::{Learning, Model, Results, Split, Threshold};
 
-use super::app::{App, LearnField, LearnProgress, Level, Pane, Running, WorkerState};
+use super::app::{
+    App, EvalField, EvalSettings, LearnField, LearnProgress, Level, Pane, Plot, Prompt, PromptKind,
+    Running, WorkerState,
+};
 use super::jobs::{JobKind, JobMsg, JobOutput, JobRequest};
 
 /// Everything that can happen to the app.
@@ -104,6 +108,22 @@ pub enum Action {
     TogglePosterior,
     /// Start preparing the data (on open).
     Open,
+    /// Nodes: cycle the plot (counts, histogram, scatter).
+    CyclePlot,
+    /// Nodes: PCA scaling on / off.
+    ToggleScale,
+    /// Start typing a value of this kind.
+    StartPrompt(PromptKind),
+    /// Confusion: type the selected setting.
+    TypeField,
+    /// A character typed into the prompt.
+    PromptChar(char),
+    /// Delete the prompt's last character.
+    PromptBackspace,
+    /// Accept the typed value.
+    PromptCommit,
+    /// Read this data file (relative to the working directory) into the session.
+    OpenData(PathBuf),
     /// A frame tick.
     Tick,
     /// A message from a background job.
@@ -379,23 +399,25 @@ fn start_learning(app: &mut App) {
     info(app, "learning started");
 }
 
-fn edit_node(app: &mut App, f: impl FnOnce(&mut NodeKind) -> Result<(), String>) {
+fn try_edit_node(
+    app: &mut App,
+    f: impl FnOnce(&mut NodeKind) -> Result<(), String>,
+) -> Result<(), String> {
     let Some(mut spec) = node_draft(app) else {
-        return;
+        return Err("no node selected (o opens a data file)".into());
     };
     if spec.kind == NodeKind::Discrete {
-        error(
-            app,
-            format!("{} is discrete: nothing to discretize", spec.name),
-        );
-        return;
+        return Err(format!("{} is discrete: nothing to discretize", spec.name));
     }
-    match f(&mut spec.kind) {
-        Ok(()) => {
-            let same = app.session.nodes.get(app.nodes.selected) == Some(&spec);
-            app.nodes.draft = (!same).then_some(spec);
-        }
-        Err(m) => error(app, m),
+    f(&mut spec.kind)?;
+    let same = app.session.nodes.get(app.nodes.selected) == Some(&spec);
+    app.nodes.draft = (!same).then_some(spec);
+    Ok(())
+}
+
+fn edit_node(app: &mut App, f: impl FnOnce(&mut NodeKind) -> Result<(), String>) {
+    if let Err(m) = try_edit_node(app, f) {
+        error(app, m);
     }
 }
 
@@ -458,7 +480,7 @@ fn node_action(app: &mut App, a: &Action) {
                             }
                         }
                         Discretize::Manual { .. } => {
-                            return Err("manual boundaries: edit them in the session file".into())
+                            return Err("manual boundaries: b types them".into())
                         }
                     }
                 }
@@ -542,7 +564,361 @@ fn node_action(app: &mut App, a: &Action) {
             app.nodes.draft = None;
             info(app, "edits dropped");
         }
+        Action::CyclePlot => {
+            app.nodes.plot = match app.nodes.plot {
+                Plot::Counts => Plot::Histogram,
+                Plot::Histogram => Plot::Scatter,
+                Plot::Scatter => Plot::Counts,
+            }
+        }
+        Action::ToggleScale => edit_node(app, |k| match k {
+            NodeKind::Continuous {
+                reduce: Some(Reduce::Pca { scale, .. }),
+                ..
+            } => {
+                *scale = !*scale;
+                Ok(())
+            }
+            _ => Err("no PCA on this node (p turns it on)".into()),
+        }),
         _ => {}
+    }
+}
+
+/// A number in a few significant digits, without trailing zeros.
+pub fn short_number(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let digits = (3 - v.abs().log10().floor() as i32).clamp(0, 6) as usize;
+    let s = format!("{v:.digits$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    };
+    if s == "-0" {
+        "0".into()
+    } else {
+        s
+    }
+}
+
+/// Parses typed boundaries: values separated by ',' (or spaces), dimensions by ';'.
+pub fn parse_boundaries(text: &str) -> Result<Vec<Vec<f64>>, String> {
+    if text.trim().is_empty() {
+        return Err("no boundaries typed (e.g. '0.5, 1.2' or '0.5; 1, 2' per dimension)".into());
+    }
+    text.split(';')
+        .enumerate()
+        .map(|(j, dim)| {
+            dim.split(|c: char| c == ',' || c.is_whitespace())
+                .filter(|t| !t.is_empty())
+                .map(|t| {
+                    t.parse::<f64>()
+                        .ok()
+                        .filter(|v| v.is_finite())
+                        .ok_or_else(|| format!("'{t}' is not a number (dimension {})", j + 1))
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Dimensions of the selected node after its reduction, when the draft keeps the applied
+/// reduction (otherwise they are known only after the next preparation).
+fn known_dims(app: &App, spec: &NodeSpec) -> Option<usize> {
+    let applied = app.session.nodes.iter().find(|n| n.name == spec.name)?;
+    let reduce = |s: &NodeSpec| match &s.kind {
+        NodeKind::Continuous {
+            reduce, columns, ..
+        } => Some((reduce.clone(), columns.clone())),
+        NodeKind::Discrete => None,
+    };
+    if reduce(applied) != reduce(spec) {
+        return None;
+    }
+    app.session
+        .results
+        .as_ref()?
+        .nodes
+        .iter()
+        .find(|r| r.name == spec.name)
+        .map(|r| r.dims)
+}
+
+fn set_boundaries(app: &mut App, text: &str) -> Result<(), String> {
+    let boundaries = parse_boundaries(text)?;
+    let Some(mut spec) = node_draft(app) else {
+        return Err("no node selected".into());
+    };
+    if let Some(d) = known_dims(app, &spec) {
+        if boundaries.len() != 1 && boundaries.len() != d {
+            return Err(format!(
+                "{} has {d} dimension{} after reduction: type 1 list (for all) or {d} separated by ';'",
+                spec.name,
+                if d == 1 { "" } else { "s" }
+            ));
+        }
+    }
+    match &mut spec.kind {
+        NodeKind::Continuous { discretize, .. } => {
+            *discretize = Discretize::Manual { boundaries };
+        }
+        NodeKind::Discrete => return Err(format!("{} is discrete: no boundaries", spec.name)),
+    }
+    spec.validate().map_err(|e| e.to_string())?;
+    let same = app.session.nodes.get(app.nodes.selected) == Some(&spec);
+    app.nodes.draft = (!same).then_some(spec);
+    info(app, "boundaries set: Enter applies");
+    Ok(())
+}
+
+fn set_pca(app: &mut App, kind: PromptKind, text: &str) -> Result<(), String> {
+    let (variance, components) = if kind == PromptKind::PcaVariance {
+        let t = text.trim_end_matches('%').trim();
+        let v: f64 = t
+            .parse()
+            .map_err(|_| format!("'{text}' is not a number: type e.g. 0.9 or 90%"))?;
+        let v = if v > 1.0 && v <= 100.0 { v / 100.0 } else { v };
+        if !(v > 0.0 && v <= 1.0) {
+            return Err(format!(
+                "PCA variance must be in (0, 1] (or 1-100 %), got {text}"
+            ));
+        }
+        (Some(v), None)
+    } else {
+        match text.parse::<usize>() {
+            Ok(c) if c >= 1 => (None, Some(c)),
+            _ => {
+                return Err(format!(
+                    "PCA components must be a whole number >= 1, got '{text}'"
+                ))
+            }
+        }
+    };
+    try_edit_node(app, |k| {
+        if let NodeKind::Continuous { reduce, .. } = k {
+            let scale = matches!(reduce, Some(Reduce::Pca { scale: true, .. }));
+            *reduce = Some(Reduce::Pca {
+                variance,
+                components,
+                scale,
+            });
+        }
+        Ok(())
+    })?;
+    info(app, "PCA set: Enter applies");
+    Ok(())
+}
+
+/// `target` relative to the directory `base` when both exist and share a root, else
+/// `target` made absolute.
+pub fn relative_to(base: &Path, target: &Path) -> String {
+    let Ok(t) = target.canonicalize() else {
+        return target.display().to_string();
+    };
+    let Ok(b) = base.canonicalize() else {
+        return t.display().to_string();
+    };
+    let bc: Vec<_> = b.components().collect();
+    let tc: Vec<_> = t.components().collect();
+    let common = bc.iter().zip(&tc).take_while(|(x, y)| x == y).count();
+    if common <= 1 && bc.len() > 1 {
+        return t.display().to_string();
+    }
+    let mut r = PathBuf::new();
+    for _ in common..bc.len() {
+        r.push("..");
+    }
+    for c in &tc[common..] {
+        r.push(c);
+    }
+    r.display().to_string()
+}
+
+fn open_data(app: &mut App, path: PathBuf) {
+    if path.as_os_str().is_empty() {
+        error(app, "no data file typed");
+        return;
+    }
+    if path.is_dir() {
+        error(
+            app,
+            format!("{} is a directory, not a CSV file", path.display()),
+        );
+        return;
+    }
+    if !path.is_file() {
+        error(app, format!("no such file: {}", path.display()));
+        return;
+    }
+    if app.running(JobKind::LoadData).is_some() {
+        error(app, "already reading a data file");
+        return;
+    }
+    let stored = relative_to(&app.base(), &path);
+    let id = new_id(app);
+    app.running.push(Running {
+        id,
+        kind: JobKind::LoadData,
+        cancel: None,
+    });
+    app.pending.push(JobRequest::LoadData {
+        id,
+        path: path.clone(),
+        stored,
+        nodes: app.session.nodes.clone(),
+    });
+    info(app, format!("reading {}", path.display()));
+}
+
+fn data_loaded(
+    app: &mut App,
+    table: Arc<bnlab::data::mixed::MixedTable>,
+    sha256: String,
+    stored: String,
+    nodes: Vec<NodeSpec>,
+    missing: Vec<String>,
+) {
+    let had = app.session.nodes.len();
+    let defaults = nodes.len();
+    if !command(
+        app,
+        Command::SetData {
+            path: stored.clone(),
+            nodes,
+        },
+    ) {
+        return;
+    }
+    app.session.data.sha256 = Some(sha256);
+    app.ws = super::app::Workspace {
+        table: Some(table),
+        ..Default::default()
+    };
+    app.nodes.selected = 0;
+    app.nodes.draft = None;
+    app.confusion.draft = None;
+    app.pane = Pane::Nodes;
+    start_prepare(app);
+    let what = if defaults == 0 {
+        format!("data {stored}: the {had} nodes fit its columns; preparing")
+    } else if had == 0 {
+        format!("data {stored}: {defaults} nodes from its columns; preparing")
+    } else {
+        format!(
+            "data {stored}: {defaults} default nodes (the session's nodes lack columns: {}); preparing",
+            missing.join(", ")
+        )
+    };
+    info(app, what);
+}
+
+fn fmt_boundaries(b: &[Vec<f64>]) -> String {
+    b.iter()
+        .map(|d| {
+            d.iter()
+                .map(|&v| short_number(v))
+                .collect::<Vec<_>>()
+                .join(", ")
+        })
+        .collect::<Vec<_>>()
+        .join("; ")
+}
+
+/// The text a prompt starts with: the current value.
+fn prompt_start(app: &App, kind: PromptKind) -> Result<String, String> {
+    let spec = node_draft(app);
+    let node_kind = || match spec.as_ref().map(|s| &s.kind) {
+        Some(NodeKind::Continuous {
+            reduce, discretize, ..
+        }) => Ok((reduce.clone(), discretize.clone())),
+        Some(NodeKind::Discrete) => Err(format!(
+            "{} is discrete: nothing to discretize",
+            spec.as_ref().map_or("", |s| s.name.as_str())
+        )),
+        None => Err("no node selected (o opens a data file)".to_string()),
+    };
+    let eval = app.eval_settings();
+    Ok(match kind {
+        PromptKind::Boundaries => {
+            let (_, d) = node_kind()?;
+            let spec = spec.as_ref().expect("checked");
+            match d {
+                Discretize::Manual { boundaries } => fmt_boundaries(&boundaries),
+                _ if known_dims(app, spec).is_some() => app
+                    .ws
+                    .view(&spec.name)
+                    .and_then(|v| v.grid.as_deref())
+                    .map(fmt_boundaries)
+                    .unwrap_or_default(),
+                _ => String::new(),
+            }
+        }
+        PromptKind::PcaVariance => match node_kind()?.0 {
+            Some(Reduce::Pca {
+                variance: Some(v), ..
+            }) => short_number(v),
+            _ => "0.9".into(),
+        },
+        PromptKind::PcaComponents => match node_kind()?.0 {
+            Some(Reduce::Pca {
+                components: Some(c),
+                ..
+            }) => c.to_string(),
+            _ => "2".into(),
+        },
+        PromptKind::DataPath => {
+            if app.session.data.path.is_empty() {
+                String::new()
+            } else {
+                compute::resolve(&app.base(), &app.session.data.path)
+                    .display()
+                    .to_string()
+            }
+        }
+        PromptKind::Target => eval_target(app, &eval).unwrap_or_default(),
+        PromptKind::SplitBy => eval
+            .split
+            .as_ref()
+            .map_or("none".into(), |s| s.target.clone()),
+        PromptKind::TestRows => eval
+            .split
+            .as_ref()
+            .map_or("0".into(), |s| s.test_per_state.to_string()),
+        PromptKind::Seed => eval.seed.to_string(),
+    })
+}
+
+fn start_prompt(app: &mut App, kind: PromptKind) {
+    match prompt_start(app, kind) {
+        Ok(text) => app.prompt = Some(Prompt { kind, text }),
+        Err(m) => error(app, m),
+    }
+}
+
+fn commit_prompt(app: &mut App) {
+    let Some(p) = app.prompt.take() else { return };
+    let text = p.text.trim().to_string();
+    let r = match p.kind {
+        PromptKind::Boundaries => set_boundaries(app, &text),
+        PromptKind::PcaVariance | PromptKind::PcaComponents => set_pca(app, p.kind, &text),
+        PromptKind::DataPath => {
+            open_data(app, PathBuf::from(&text));
+            match &app.message {
+                Some((Level::Error, m)) => Err(m.clone()),
+                _ => Ok(()),
+            }
+        }
+        PromptKind::Target | PromptKind::SplitBy | PromptKind::TestRows | PromptKind::Seed => {
+            typed_eval(app, p.kind, &text)
+        }
+    };
+    if let Err(m) = r {
+        // Keep the text for fixing; say what is wrong.
+        app.prompt = Some(p);
+        error(app, m);
     }
 }
 
@@ -711,18 +1087,56 @@ fn evaluate(app: &mut App) {
         error(app, "already fitting");
         return;
     }
+    if let Some(d) = app.confusion.draft.clone() {
+        let mut reprepare = false;
+        if d.split != app.session.split {
+            if !command(app, Command::SetSplit(d.split.clone())) {
+                return;
+            }
+            reprepare = true;
+        }
+        if d.seed != app.session.seed {
+            if !command(app, Command::SetSeed(d.seed)) {
+                return;
+            }
+            reprepare = true;
+        }
+        if reprepare {
+            // The target change waits for a DAG on the new split.
+            set_eval_draft(
+                app,
+                EvalSettings {
+                    target: d.target,
+                    split: app.session.split.clone(),
+                    seed: app.session.seed,
+                },
+            );
+            app.ws.dag = None;
+            app.ws.fitted = None;
+            start_prepare(app);
+            info(
+                app,
+                "split / seed changed: preparing again; learn again (pane 2), then e evaluates",
+            );
+            return;
+        }
+    }
     let (Some(prepared), Some(dag)) = (app.ws.prepared.clone(), app.ws.dag.clone()) else {
         error(app, "no DAG on prepared data yet");
         return;
     };
-    let model = app.session.model.clone().unwrap_or(Model {
+    let mut model = app.session.model.clone().unwrap_or(Model {
         prior: Prior::BDeu { ess: 1.0 },
         target: None,
         evidence: Vec::new(),
     });
+    if let Some(d) = &app.confusion.draft {
+        model.target = d.target.clone();
+    }
     if !command(app, Command::FitParameters(model)) {
         return;
     }
+    app.confusion.draft = None;
     if app.session.split.is_some() && compute::target(&app.session).is_some() {
         command(app, Command::Evaluate);
     }
@@ -740,6 +1154,185 @@ fn evaluate(app: &mut App) {
         dag,
     });
     info(app, "fitting and evaluating");
+}
+
+/// The target the settings evaluate: the model's, else the split's.
+fn eval_target(_app: &App, e: &EvalSettings) -> Option<String> {
+    e.target
+        .clone()
+        .or_else(|| e.split.as_ref().map(|s| s.target.clone()))
+}
+
+fn discrete_nodes(app: &App) -> Vec<String> {
+    app.session
+        .nodes
+        .iter()
+        .filter(|n| n.kind == NodeKind::Discrete)
+        .map(|n| n.name.clone())
+        .collect()
+}
+
+fn set_eval_draft(app: &mut App, e: EvalSettings) {
+    let applied = EvalSettings {
+        target: app.session.model.as_ref().and_then(|m| m.target.clone()),
+        split: app.session.split.clone(),
+        seed: app.session.seed,
+    };
+    app.confusion.draft = (e != applied).then_some(e);
+}
+
+const DEFAULT_TEST_ROWS: usize = 10;
+
+fn change_eval(app: &mut App, up: bool) {
+    let field = EvalField::ALL[app.confusion.field.min(EvalField::ALL.len() - 1)];
+    let mut e = app.eval_settings();
+    match field {
+        EvalField::Target => {
+            let names: Vec<String> = app.session.nodes.iter().map(|n| n.name.clone()).collect();
+            if names.is_empty() {
+                error(app, "no nodes yet");
+                return;
+            }
+            let cur = eval_target(app, &e);
+            let i = cur.and_then(|t| names.iter().position(|n| *n == t));
+            let next = match i {
+                Some(i) => step_index(i, names.len(), up),
+                None => 0,
+            };
+            e.target = Some(names[next].clone());
+        }
+        EvalField::SplitBy => {
+            let mut options: Vec<Option<String>> = vec![None];
+            options.extend(discrete_nodes(app).into_iter().map(Some));
+            let cur = e.split.as_ref().map(|s| s.target.clone());
+            let i = options.iter().position(|o| *o == cur).unwrap_or(0);
+            let test = e
+                .split
+                .as_ref()
+                .map_or(DEFAULT_TEST_ROWS, |s| s.test_per_state);
+            e.split = options[step_index(i, options.len(), up)]
+                .clone()
+                .map(|target| Split {
+                    target,
+                    test_per_state: test,
+                });
+        }
+        EvalField::TestRows => match e.split.as_mut() {
+            Some(sp) => {
+                sp.test_per_state = if up {
+                    sp.test_per_state + 5
+                } else {
+                    sp.test_per_state.saturating_sub(5).max(1)
+                }
+            }
+            None => {
+                error(app, "no test split: choose a node to split by first");
+                return;
+            }
+        },
+        EvalField::Seed => {
+            e.seed = if up {
+                e.seed.saturating_add(1)
+            } else {
+                e.seed.saturating_sub(1)
+            }
+        }
+    }
+    set_eval_draft(app, e);
+}
+
+fn typed_eval(app: &mut App, kind: PromptKind, text: &str) -> Result<(), String> {
+    let mut e = app.eval_settings();
+    let names: Vec<String> = app.session.nodes.iter().map(|n| n.name.clone()).collect();
+    match kind {
+        PromptKind::Target => {
+            if !names.iter().any(|n| n == text) {
+                return Err(format!("no node '{text}' (nodes: {})", names.join(", ")));
+            }
+            e.target = Some(text.to_string());
+        }
+        PromptKind::SplitBy => {
+            if text.is_empty() || text == "none" || text == "-" {
+                e.split = None;
+            } else {
+                let disc = discrete_nodes(app);
+                if !disc.iter().any(|n| n == text) {
+                    return Err(format!(
+                        "'{text}' is not a discrete node of the session: a split is stratified by one (discrete nodes: {})",
+                        disc.join(", ")
+                    ));
+                }
+                let test = e
+                    .split
+                    .as_ref()
+                    .map_or(DEFAULT_TEST_ROWS, |s| s.test_per_state);
+                e.split = Some(Split {
+                    target: text.to_string(),
+                    test_per_state: test,
+                });
+            }
+        }
+        PromptKind::TestRows => {
+            let n: usize = text
+                .parse()
+                .map_err(|_| format!("'{text}' is not a whole number of rows"))?;
+            if n == 0 {
+                e.split = None;
+            } else {
+                match e.split.as_mut() {
+                    Some(sp) => sp.test_per_state = n,
+                    None => return Err("no test split: choose a node to split by first".into()),
+                }
+            }
+        }
+        PromptKind::Seed => {
+            e.seed = text
+                .parse()
+                .map_err(|_| format!("'{text}' is not a seed (a whole number >= 0)"))?;
+        }
+        _ => {}
+    }
+    set_eval_draft(app, e);
+    info(app, "changed: e (or Enter) applies");
+    Ok(())
+}
+
+fn confusion_action(app: &mut App, a: &Action) {
+    match a {
+        Action::Up => app.confusion.field = app.confusion.field.saturating_sub(1),
+        Action::Down => {
+            app.confusion.field = (app.confusion.field + 1).min(EvalField::ALL.len() - 1)
+        }
+        Action::More | Action::Right => change_eval(app, true),
+        Action::Less | Action::Left => change_eval(app, false),
+        Action::TypeField => {
+            let kind = match EvalField::ALL[app.confusion.field.min(EvalField::ALL.len() - 1)] {
+                EvalField::Target => PromptKind::Target,
+                EvalField::SplitBy => PromptKind::SplitBy,
+                EvalField::TestRows => PromptKind::TestRows,
+                EvalField::Seed => PromptKind::Seed,
+            };
+            start_prompt(app, kind);
+        }
+        Action::Revert => {
+            app.confusion.draft = None;
+            info(app, "edits dropped");
+        }
+        _ => {}
+    }
+}
+
+fn help_action(app: &mut App, a: &Action) {
+    let total = super::panes::help::help_lines("").len();
+    let s = &mut app.help.scroll;
+    *s = match a {
+        Action::Up => s.saturating_sub(1),
+        Action::Down => *s + 1,
+        Action::PageUp => s.saturating_sub(10),
+        Action::PageDown => *s + 10,
+        _ => *s,
+    }
+    .min(total.saturating_sub(1));
 }
 
 fn learn_event(app: &mut App, e: Event) {
@@ -812,6 +1405,7 @@ fn job_done(app: &mut App, id: u64, kind: JobKind, out: Result<JobOutput, String
             sha256,
             prepared,
             truth,
+            views,
         } => {
             if app
                 .session
@@ -833,6 +1427,7 @@ fn job_done(app: &mut App, id: u64, kind: JobKind, out: Result<JobOutput, String
             app.ws.table = Some(table);
             app.ws.prepared = Some(prepared);
             app.ws.truth = truth;
+            app.ws.views = views;
             refresh_threshold(app);
             if app.message.as_ref().is_none_or(|m| m.0 != Level::Error) {
                 match warnings.first() {
@@ -841,6 +1436,13 @@ fn job_done(app: &mut App, id: u64, kind: JobKind, out: Result<JobOutput, String
                 }
             }
         }
+        JobOutput::DataLoaded {
+            table,
+            sha256,
+            stored,
+            nodes,
+            missing,
+        } => data_loaded(app, table, sha256, stored, nodes, missing),
         JobOutput::Learned { matrix, runs } => {
             let n = matrix.n();
             let r = app.session.results.get_or_insert_with(Results::default);
@@ -924,7 +1526,23 @@ pub fn update(app: &mut App, action: Action) {
             app.pane = Pane::ALL[step_index(i, len, matches!(action, Action::NextPane))];
         }
         Action::Goto(p) => app.pane = p,
+        Action::StartPrompt(kind) => start_prompt(app, kind),
+        Action::PromptChar(c) => {
+            if let Some(p) = app.prompt.as_mut() {
+                if p.text.chars().count() < 400 {
+                    p.text.push(c);
+                }
+            }
+        }
+        Action::PromptBackspace => {
+            if let Some(p) = app.prompt.as_mut() {
+                p.text.pop();
+            }
+        }
+        Action::PromptCommit => commit_prompt(app),
+        Action::OpenData(path) => open_data(app, path),
         Action::ToggleHelp => {
+            app.help.scroll = 0;
             if app.pane == Pane::Help {
                 app.pane = app.before_help;
             } else {
@@ -933,7 +1551,10 @@ pub fn update(app: &mut App, action: Action) {
             }
         }
         Action::Escape => {
-            if app.edges.entry.is_some() {
+            if app.prompt.is_some() {
+                app.prompt = None;
+                info(app, "typing cancelled");
+            } else if app.edges.entry.is_some() {
                 app.edges.entry = None;
             } else if app.pane == Pane::Help {
                 app.pane = app.before_help;
@@ -948,7 +1569,8 @@ pub fn update(app: &mut App, action: Action) {
             Pane::Learn => learn_action(app, &a),
             Pane::Edges => edges_action(app, &a),
             Pane::Dag => dag_action(app, &a),
-            Pane::Confusion | Pane::Help => {}
+            Pane::Confusion => confusion_action(app, &a),
+            Pane::Help => help_action(app, &a),
         },
     }
 }

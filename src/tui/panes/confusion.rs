@@ -1,16 +1,96 @@
-//! Confusion pane: truth rows × predicted columns, counts or mean posteriors, shaded.
+//! Confusion pane: the evaluation settings (target, split, seed), then truth rows ×
+//! predicted columns, counts or mean posteriors, shaded.
 
-use ratatui::layout::Rect;
-use ratatui::style::Modifier;
+use ratatui::layout::{Constraint, Layout, Rect};
+use ratatui::style::{Modifier, Style};
 use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Borders, Paragraph};
 use ratatui::Frame;
 
-use super::super::app::App;
+use super::super::app::{App, EvalField};
 use super::{fit, theme};
+
+/// Draws the evaluation settings: two fields per line, the selected one reversed, edited
+/// values in the edited style.
+pub fn draw_settings(f: &mut Frame, app: &App, area: Rect) {
+    let th = theme(app);
+    let e = app.eval_settings();
+    let edited = app.confusion.draft.is_some();
+    let target = e
+        .target
+        .clone()
+        .or_else(|| e.split.as_ref().map(|s| s.target.clone()))
+        .unwrap_or_else(|| "-".into());
+    let value = |f: EvalField| match f {
+        EvalField::Target => target.clone(),
+        EvalField::SplitBy => e.split.as_ref().map_or("none".into(), |s| s.target.clone()),
+        EvalField::TestRows => e
+            .split
+            .as_ref()
+            .map_or("-".into(), |s| s.test_per_state.to_string()),
+        EvalField::Seed => e.seed.to_string(),
+    };
+    let applied = super::super::app::EvalSettings {
+        target: app.session.model.as_ref().and_then(|m| m.target.clone()),
+        split: app.session.split.clone(),
+        seed: app.session.seed,
+    };
+    let changed = |f: EvalField| match f {
+        EvalField::Target => e.target != applied.target,
+        EvalField::SplitBy => {
+            e.split.as_ref().map(|s| &s.target) != applied.split.as_ref().map(|s| &s.target)
+        }
+        EvalField::TestRows => {
+            e.split.as_ref().map(|s| s.test_per_state)
+                != applied.split.as_ref().map(|s| s.test_per_state)
+        }
+        EvalField::Seed => e.seed != applied.seed,
+    };
+    let cell = (area.width.saturating_sub(2) / 2) as usize;
+    let mut lines = Vec::new();
+    for pair in EvalField::ALL.chunks(2) {
+        let mut spans = Vec::new();
+        for &fld in pair {
+            let i = EvalField::ALL.iter().position(|x| *x == fld).unwrap_or(0);
+            let label = format!("{:<11}", fld.label());
+            let v = fit(&value(fld), cell.saturating_sub(13));
+            let mut vs = if changed(fld) {
+                th.edited()
+            } else {
+                th.accent()
+            };
+            if i == app.confusion.field && app.pane == super::super::app::Pane::Confusion {
+                vs = th.selected();
+            }
+            spans.push(Span::raw(label));
+            spans.push(Span::styled(v.clone(), vs));
+            spans.push(Span::raw(
+                " ".repeat(cell.saturating_sub(11 + v.chars().count())),
+            ));
+        }
+        lines.push(Line::from(spans));
+    }
+    let title = if edited {
+        " Evaluation settings (edited: e applies, Bksp drops) "
+    } else {
+        " Evaluation settings (arrows change, t types) "
+    };
+    f.render_widget(
+        Paragraph::new(lines).block(
+            Block::default()
+                .borders(Borders::ALL)
+                .title(fit(title, area.width.saturating_sub(2) as usize))
+                .title_style(if edited { th.edited() } else { Style::new() }),
+        ),
+        area,
+    );
+}
 
 /// Draws the pane.
 pub fn draw(f: &mut Frame, app: &App, area: Rect) {
+    let [settings, area] =
+        Layout::vertical([Constraint::Length(4), Constraint::Min(3)]).areas(area);
+    draw_settings(f, app, settings);
     let th = theme(app);
     let r = app.session.results.as_ref();
     let mut lines: Vec<Line> = Vec::new();

@@ -26,25 +26,49 @@ pub fn help_lines(first: &str) -> Vec<(bool, String)> {
     out
 }
 
-/// Draws the pane: the lines flow into as many columns as fit.
+/// Width of one help column.
+pub const COL_W: usize = 39;
+
+/// The first line shown for a scroll position: clamped so the last page is full.
+pub fn first_line(total: usize, scroll: usize, area: Rect) -> usize {
+    let h = area.height.saturating_sub(2) as usize;
+    let cols = (area.width.saturating_sub(2) as usize / COL_W).max(1);
+    scroll.min(total.saturating_sub(h * cols))
+}
+
+/// Draws the pane: the lines, from the scroll position, flow into as many columns as fit;
+/// the title says which lines are shown and how to scroll.
 pub fn draw(f: &mut Frame, app: &App, area: Rect) {
     let th = theme(app);
+    let lines = help_lines(app.before_help.title());
+    let first = first_line(lines.len(), app.help.scroll, area);
+    let inner_h = area.height.saturating_sub(2) as usize;
+    let cols = (area.width.saturating_sub(2) as usize / COL_W).max(1);
+    let last = (first + inner_h * cols).min(lines.len());
+    let title = if first == 0 && last == lines.len() {
+        " Keys (Esc or ? closes) ".to_string()
+    } else {
+        format!(
+            " Keys {}-{} of {} (j/k PgDn/PgUp scroll; Esc closes) ",
+            first + 1,
+            last,
+            lines.len()
+        )
+    };
     let block = Block::default()
         .borders(Borders::ALL)
-        .title(" Keys (Esc or ? closes) ");
+        .title(fit(&title, area.width.saturating_sub(2) as usize));
     let inner = block.inner(area);
     f.render_widget(block, area);
-    let lines = help_lines(app.before_help.title());
     let h = inner.height as usize;
     if h == 0 {
         return;
     }
-    let col_w = 39usize;
-    let cols = (inner.width as usize / col_w).max(1);
+    let col_w = COL_W;
     for c in 0..cols {
         let chunk: Vec<Line> = lines
             .iter()
-            .skip(c * h)
+            .skip(first + c * h)
             .take(h)
             .map(|(head, s)| {
                 let s = fit(s, col_w - 1);

@@ -84,6 +84,29 @@ impl Theme {
     }
 }
 
+/// Distinct 256-colour indices for states (cycled when there are more states).
+pub const STATE_COLORS: [u8; 10] = [39, 208, 40, 199, 226, 51, 141, 196, 118, 250];
+
+impl Theme {
+    /// The colour of state `s` in plots (no style without colour).
+    pub fn state(self, s: usize) -> Style {
+        if self.color {
+            Style::new().fg(Color::Indexed(STATE_COLORS[s % STATE_COLORS.len()]))
+        } else {
+            Style::new()
+        }
+    }
+
+    /// The colour of state `s` for canvas shapes (`Reset` without colour).
+    pub fn state_color(self, s: usize) -> Color {
+        if self.color {
+            Color::Indexed(STATE_COLORS[s % STATE_COLORS.len()])
+        } else {
+            Color::Reset
+        }
+    }
+}
+
 /// The theme of the app.
 pub fn theme(app: &App) -> Theme {
     Theme { color: app.color }
@@ -119,7 +142,40 @@ pub fn draw(f: &mut Frame, app: &App) {
         Pane::Confusion => confusion::draw(f, app, body),
         Pane::Help => help::draw(f, app, body),
     }
+    if let Some(p) = &app.prompt {
+        draw_prompt(f, app, p, body);
+    }
     draw_status(f, app, status);
+}
+
+/// The prompt on the last line of the body: `label: text_`, the end of a long text shown.
+fn draw_prompt(f: &mut Frame, app: &App, p: &super::app::Prompt, body: Rect) {
+    let th = theme(app);
+    let area = Rect::new(
+        body.x,
+        body.y + body.height.saturating_sub(1),
+        body.width,
+        1,
+    );
+    let label = format!(" {}: ", p.kind.label());
+    let room = (area.width as usize).saturating_sub(label.chars().count() + 2);
+    let n = p.text.chars().count();
+    let shown: String = if n > room {
+        let tail: String = p.text.chars().skip(n - room.saturating_sub(1)).collect();
+        format!("~{tail}")
+    } else {
+        p.text.clone()
+    };
+    f.render_widget(ratatui::widgets::Clear, area);
+    f.render_widget(
+        Paragraph::new(Line::from(vec![
+            Span::styled(label, th.accent()),
+            Span::raw(shown),
+            Span::raw("_"),
+        ]))
+        .style(Style::new().add_modifier(Modifier::REVERSED)),
+        area,
+    );
 }
 
 fn draw_tabs(f: &mut Frame, app: &App, area: Rect) {

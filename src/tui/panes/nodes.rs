@@ -1,17 +1,27 @@
 //! Nodes pane: the node list (kind, dims, reduction, method, states, soft factor), the
-//! discretizer editor of the selected node and its per-state counts as bars.
+//! discretizer editor of the selected node and, beside it, one of three plots (`v` cycles):
+//! its per-state counts as bars, a histogram of the first component with the bin
+//! boundaries marked, or a braille scatter of the first two components by state.
+//!
+//! The plots read the plot data the prepare job computed ([`bnlab::prep::view`]), so drawing
+//! stays cheap; without colour, boundaries are drawn as lines and marked `^`, and every
+//! state's name is printed where its rows lie.
 
+use ratatui::buffer::Buffer;
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::Style;
+use ratatui::symbols::Marker;
 use ratatui::text::{Line, Span};
+use ratatui::widgets::canvas::{Canvas, Points};
 use ratatui::widgets::{Block, Borders, Paragraph};
 use ratatui::Frame;
 
 use bnlab::prep::spec::{Components, Discretize, NodeKind, NodeSpec, Reduce};
+use bnlab::prep::view::{Histogram, NodeView};
 
-use super::super::app::App;
-use super::super::update::node_draft;
-use super::{bar, fit, theme};
+use super::super::app::{App, Plot};
+use super::super::update::{node_draft, short_number};
+use super::{bar, fit, theme, Theme};
 
 /// The discretizer in a few characters.
 pub fn method(spec: &NodeSpec) -> String {
@@ -69,7 +79,12 @@ pub fn soft(spec: &NodeSpec) -> String {
 pub fn draw(f: &mut Frame, app: &App, area: Rect) {
     let th = theme(app);
     let n = app.session.nodes.len();
-    let list_h = (n as u16 + 3).min(area.height / 2).max(4);
+    let share = if app.nodes.plot == Plot::Counts {
+        area.height / 2
+    } else {
+        area.height * 2 / 5
+    };
+    let list_h = (n as u16 + 3).min(share).max(4);
     let [top, bottom] =
         Layout::vertical([Constraint::Length(list_h), Constraint::Min(4)]).areas(area);
     let results = app.session.results.as_ref();
@@ -119,6 +134,14 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
         top,
     );
     if n == 0 {
+        f.render_widget(
+            Paragraph::new(vec![
+                Line::from("No nodes yet."),
+                Line::from("Press o and type the path of a data file (CSV): its columns"),
+                Line::from("become the nodes (labels: discrete; numbers: discretized)."),
+            ]),
+            bottom,
+        );
         return;
     }
 
@@ -146,6 +169,26 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
             Span::styled(soft(&spec), vstyle),
         ]),
     ];
+    if let NodeKind::Continuous {
+        discretize: Discretize::Manual { boundaries },
+        ..
+    } = &spec.kind
+    {
+        let text = boundaries
+            .iter()
+            .map(|d| {
+                d.iter()
+                    .map(|&v| short_number(v))
+                    .collect::<Vec<_>>()
+                    .join(",")
+            })
+            .collect::<Vec<_>>()
+            .join("; ");
+        el.push(Line::from(vec![
+            Span::raw("bounds  "),
+            Span::styled(fit(&text, 24), vstyle),
+        ]));
+    }
     if edited {
         el.push(Line::styled(
             "edited: Enter applies, Bksp drops",
@@ -154,9 +197,11 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
     } else if spec.kind == NodeKind::Discrete {
         el.push(Line::styled("discrete: states are its labels", th.dim()));
     } else {
-        el.push(Line::styled("m method  +/- bins  p pca", th.dim()));
-        el.push(Line::styled("</> variance  s soft  [/] factor", th.dim()));
+        el.push(Line::styled("m method  +/- bins  b bounds", th.dim()));
+        el.push(Line::styled("p pca  </> %  variance  c comps", th.dim()));
+        el.push(Line::styled("z scale  s soft  [/] factor", th.dim()));
     }
+    el.push(Line::styled("v plot  o open data", th.dim()));
     f.render_widget(
         Paragraph::new(el).block(
             Block::default()
@@ -166,15 +211,40 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
         edit,
     );
 
+    let view = app.ws.view(&spec.name);
+    match (app.nodes.plot, view) {
+        (Plot::Histogram, Some(v)) => draw_histogram(f, th, v, counts, None),
+        (Plot::Scatter, Some(v)) if v.y.is_some() => draw_scatter(f, th, v, counts),
+        (Plot::Scatter, Some(v)) => {
+            draw_histogram(f, th, v, counts, Some("1 dimension: no scatter"))
+        }
+        (Plot::Counts, _) => draw_counts(f, app, &spec, counts, None),
+        (_, None) => {
+            let why = if spec.kind == NodeKind::Discrete {
+                "discrete: counts only"
+            } else {
+                "not prepared yet"
+            };
+            draw_counts(f, app, &spec, counts, Some(why))
+        }
+    }
+}
+
+fn draw_counts(f: &mut Frame, app: &App, spec: &NodeSpec, counts: Rect, note: Option<&str>) {
+    let th = theme(app);
+    let results = app.session.results.as_ref();
     let nr = results.and_then(|r| r.nodes.iter().find(|x| x.name == spec.name));
     let mut cl = Vec::new();
+    if let Some(n) = note {
+        cl.push(Line::styled(format!("({n})"), th.dim()));
+    }
     match nr {
         None => cl.push(Line::styled("not prepared yet", th.dim())),
         Some(r) => {
             let max = r.counts.iter().copied().max().unwrap_or(0).max(1);
             let total: usize = r.counts.iter().sum();
             let bw = counts.width.saturating_sub(2 + 12 + 12) as usize;
-            let h = counts.height.saturating_sub(2) as usize;
+            let h = counts.height.saturating_sub(2) as usize - cl.len().min(1);
             for (s, &c) in r.states.iter().zip(&r.counts).take(h) {
                 cl.push(Line::from(vec![
                     Span::raw(format!("{:<11} ", fit(s, 11))),
@@ -200,8 +270,254 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
         Paragraph::new(cl).block(
             Block::default()
                 .borders(Borders::ALL)
-                .title(" Training rows per state "),
+                .title(" Training rows per state (v: plots) "),
         ),
         counts,
+    );
+}
+
+/// Eighth-block glyphs for partial bar tops.
+const RISE: [char; 8] = [' ', '▁', '▂', '▃', '▄', '▅', '▆', '▇'];
+
+/// Column of value `v` on an axis of `cols` cells over `(lo, hi)` (`None` outside).
+pub fn axis_cell(v: f64, (lo, hi): (f64, f64), cols: usize) -> Option<usize> {
+    if !v.is_finite() || v < lo || v > hi || cols == 0 {
+        return None;
+    }
+    if hi <= lo {
+        return Some(0);
+    }
+    Some((((v - lo) / (hi - lo)) * (cols - 1) as f64).round() as usize)
+}
+
+/// Writes `text` into `line` (a row of chars) centred at `at` if the cells and one cell on
+/// each side are free; returns whether it did.
+fn place(line: &mut [char], at: usize, text: &str) -> bool {
+    let n = text.chars().count();
+    if n > line.len() {
+        return false;
+    }
+    let start = at.saturating_sub(n / 2).min(line.len() - n);
+    let lo = start.saturating_sub(1);
+    let hi = (start + n + 1).min(line.len());
+    if line[lo..hi].iter().any(|c| *c != ' ') {
+        return false;
+    }
+    for (i, c) in text.chars().enumerate() {
+        line[start + i] = c;
+    }
+    true
+}
+
+/// The histogram of the first component: one bin per column, each bar in the colour of its
+/// most frequent state; the boundaries as `│` lines marked `^` below the axis, the state
+/// names at their positions, and the range and boundary values on the last line.
+pub fn draw_histogram(f: &mut Frame, th: Theme, v: &NodeView, area: Rect, note: Option<&str>) {
+    let title = format!(
+        " {}: component 1, {} rows{} (v: next) ",
+        v.name,
+        v.x.len(),
+        note.map_or(String::new(), |n| format!("; {n}"))
+    );
+    let block = Block::default()
+        .borders(Borders::ALL)
+        .title(fit(&title, area.width.saturating_sub(2) as usize));
+    let inner = block.inner(area);
+    f.render_widget(block, area);
+    render_histogram(th, v, inner, f.buffer_mut());
+}
+
+/// Renders the histogram body into `inner` (see [`draw_histogram`]).
+pub fn render_histogram(th: Theme, v: &NodeView, inner: Rect, buf: &mut Buffer) {
+    let (w, h) = (inner.width as usize, inner.height as usize);
+    if w < 4 || h < 3 {
+        return;
+    }
+    let bars_h = h - 2;
+    let hist = Histogram::new(&v.x, &v.states, v.state_names.len(), v.x_range, w);
+    let max = hist.counts.iter().copied().max().unwrap_or(0).max(1);
+    let bounds: Vec<usize> = v
+        .boundaries_x
+        .iter()
+        .filter_map(|&b| hist.bin_of(b))
+        .collect();
+    for col in 0..w {
+        let eighths = (hist.counts[col] as f64 / max as f64 * (bars_h * 8) as f64).round() as usize;
+        let style = hist.dominant[col].map_or(Style::new(), |s| th.state(s));
+        let is_bound = bounds.contains(&col);
+        for row in 0..bars_h {
+            let level = (bars_h - 1 - row) * 8; // eighths below this cell
+            let (ch, st) = if eighths >= level + 8 {
+                ('█', style)
+            } else if eighths > level {
+                (RISE[eighths - level], style)
+            } else if is_bound {
+                ('│', th.accent())
+            } else {
+                (' ', Style::new())
+            };
+            let x = inner.x + col as u16;
+            let y = inner.y + row as u16;
+            buf[(x, y)].set_char(ch).set_style(st);
+        }
+    }
+    // Marker line: ^ under each boundary, state names where they fit.
+    let mut marks = vec![' '; w];
+    for &c in &bounds {
+        marks[c] = '^';
+    }
+    let mut names = v.marks.clone();
+    names.sort_by(|a, b| a.x.total_cmp(&b.x));
+    names.dedup_by(|a, b| a.name == b.name);
+    for m in &names {
+        if let Some(c) = hist.bin_of(m.x) {
+            let short = m.name.trim_end_matches(".*");
+            place(&mut marks, c, short);
+        }
+    }
+    let y = inner.y + bars_h as u16;
+    buf.set_string(inner.x, y, marks.iter().collect::<String>(), th.accent());
+    // Value line: range and boundaries.
+    let (lo, hi) = v.x_range;
+    let left = short_number(lo);
+    let right = short_number(hi);
+    let middle = if v.boundaries_x.is_empty() {
+        if v.dims > 1 {
+            "states cut in several dims".to_string()
+        } else {
+            "no boundaries".to_string()
+        }
+    } else {
+        format!(
+            "^ at {}",
+            v.boundaries_x
+                .iter()
+                .map(|&b| short_number(b))
+                .collect::<Vec<_>>()
+                .join(" ")
+        )
+    };
+    let room = w.saturating_sub(left.len() + right.len() + 2);
+    let middle = fit(&middle, room);
+    let pad = room.saturating_sub(middle.chars().count());
+    let line = format!(
+        "{left} {}{middle}{} {right}",
+        " ".repeat(pad / 2),
+        " ".repeat(pad - pad / 2)
+    );
+    buf.set_string(inner.x, y + 1, fit(&line, w), Style::new());
+}
+
+/// Most points drawn on the scatter (rows beyond are thinned by a fixed stride).
+pub const MAX_POINTS: usize = 4000;
+
+/// The scatter of the first two components on a braille canvas, points in their state's
+/// colour; grid boundaries drawn as `│`/`─` lines through empty cells and each state's name
+/// printed at its centre (readable without colour).
+pub fn draw_scatter(f: &mut Frame, th: Theme, v: &NodeView, area: Rect) {
+    let (Some(ys), Some(yr)) = (v.y.as_deref(), v.y_range) else {
+        return;
+    };
+    let title = format!(
+        " {}: components 1 x 2, {} rows (v: next) ",
+        v.name,
+        v.x.len()
+    );
+    let block = Block::default()
+        .borders(Borders::ALL)
+        .title(fit(&title, area.width.saturating_sub(2) as usize));
+    let inner = block.inner(area);
+    f.render_widget(block, area);
+    if inner.width < 4 || inner.height < 3 {
+        return;
+    }
+    let canvas_area = Rect::new(inner.x, inner.y, inner.width, inner.height - 1);
+    let pad = |(lo, hi): (f64, f64)| {
+        if hi > lo {
+            (lo, hi)
+        } else {
+            (lo - 0.5, hi + 0.5)
+        }
+    };
+    let xr = pad(v.x_range);
+    let yr = pad(yr);
+    let k = v.state_names.len();
+    let stride = v.x.len().div_ceil(MAX_POINTS).max(1);
+    let mut by_state: Vec<Vec<(f64, f64)>> = vec![Vec::new(); k];
+    for i in (0..v.x.len()).step_by(stride) {
+        if let Some(p) = by_state.get_mut(v.states[i]) {
+            p.push((v.x[i], ys[i]));
+        }
+    }
+    let canvas = Canvas::default()
+        .marker(Marker::Braille)
+        .x_bounds([xr.0, xr.1])
+        .y_bounds([yr.0, yr.1])
+        .paint(|ctx| {
+            for (s, pts) in by_state.iter().enumerate() {
+                ctx.draw(&Points {
+                    coords: pts,
+                    color: th.state_color(s),
+                });
+            }
+        });
+    f.render_widget(canvas, canvas_area);
+    let buf = f.buffer_mut();
+    let (w, h) = (canvas_area.width as usize, canvas_area.height as usize);
+    let empty = |buf: &Buffer, x: u16, y: u16| matches!(buf[(x, y)].symbol(), " " | "\u{2800}");
+    for &b in &v.boundaries_x {
+        if let Some(c) = axis_cell(b, xr, w) {
+            let x = canvas_area.x + c as u16;
+            for r in 0..h {
+                let y = canvas_area.y + r as u16;
+                if empty(buf, x, y) {
+                    buf[(x, y)].set_char('│').set_style(th.dim());
+                }
+            }
+        }
+    }
+    for &b in &v.boundaries_y {
+        if let Some(r) = axis_cell(b, yr, h) {
+            let y = canvas_area.y + (h - 1 - r) as u16;
+            for c in 0..w {
+                let x = canvas_area.x + c as u16;
+                let cross = buf[(x, y)].symbol() == "│";
+                if cross || empty(buf, x, y) {
+                    buf[(x, y)]
+                        .set_char(if cross { '┼' } else { '─' })
+                        .set_style(th.dim());
+                }
+            }
+        }
+    }
+    // State names at their centres, bold in their colour.
+    for (s, m) in v.marks.iter().enumerate() {
+        let (Some(c), Some(r)) = (axis_cell(m.x, xr, w), axis_cell(m.y, yr, h)) else {
+            continue;
+        };
+        let idx = v.state_names.iter().position(|n| *n == m.name).unwrap_or(s);
+        let name = fit(&m.name, w);
+        let n = name.chars().count();
+        let x0 = c.saturating_sub(n / 2).min(w - n);
+        let style = th.state(idx).add_modifier(ratatui::style::Modifier::BOLD);
+        buf.set_string(
+            canvas_area.x + x0 as u16,
+            canvas_area.y + (h - 1 - r) as u16,
+            &name,
+            style,
+        );
+    }
+    let axes = format!(
+        "x {} .. {}   y {} .. {}",
+        short_number(v.x_range.0),
+        short_number(v.x_range.1),
+        short_number(yr.0.max(v.y_range.map_or(yr.0, |r| r.0))),
+        short_number(v.y_range.map_or(yr.1, |r| r.1)),
+    );
+    buf.set_string(
+        inner.x,
+        inner.y + inner.height - 1,
+        fit(&axes, inner.width as usize),
+        th.dim(),
     );
 }

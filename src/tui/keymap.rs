@@ -49,7 +49,7 @@ pub const GLOBAL: &[Binding] = &[
     b(
         &[Key(KeyCode::Char('s'), KeyModifiers::CONTROL)],
         Action::Save,
-        "save the session (atomic, keeps .bak)",
+        "save (atomic, keeps .bak)",
     ),
     b(&[ch('q')], Action::Quit, "quit (asks if unsaved)"),
     b(
@@ -60,7 +60,7 @@ pub const GLOBAL: &[Binding] = &[
     b(
         &[code(KeyCode::Esc)],
         Action::Escape,
-        "close help / dismiss message",
+        "close help, clear message",
     ),
 ];
 
@@ -87,7 +87,7 @@ pub const NODES: &[Binding] = &[
     b(
         &[ch('%')],
         Action::StartPrompt(PromptKind::PcaVariance),
-        "PCA: type the variance to keep",
+        "PCA: type variance kept",
     ),
     b(
         &[ch('c')],
@@ -95,24 +95,20 @@ pub const NODES: &[Binding] = &[
         "PCA: type the components",
     ),
     b(&[ch('z')], Action::ToggleScale, "PCA: scale columns on/off"),
-    b(&[ch('s')], Action::ToggleSoft, "toggle soft discretization"),
+    b(&[ch('s')], Action::ToggleSoft, "soft discretization y/n"),
     b(&[ch(']')], Action::SoftMore, "soft factor +0.1"),
     b(&[ch('[')], Action::SoftLess, "soft factor -0.1"),
     b(
         &[code(KeyCode::Enter)],
         Action::Apply,
-        "apply edits (prepares again)",
+        "apply edits (re-prepares)",
     ),
     b(
         &[code(KeyCode::Backspace)],
         Action::Revert,
         "drop unapplied edits",
     ),
-    b(
-        &[ch('v')],
-        Action::CyclePlot,
-        "plot: counts/histogram/scatter",
-    ),
+    b(&[ch('v')], Action::CyclePlot, "plot counts/hist/scatter"),
     b(
         &[ch('o')],
         Action::StartPrompt(PromptKind::DataPath),
@@ -133,11 +129,7 @@ pub const LEARN: &[Binding] = &[
         Action::Apply,
         "start learning",
     ),
-    b(
-        &[ch('x')],
-        Action::Cancel,
-        "cancel (finished runs are kept)",
-    ),
+    b(&[ch('x')], Action::Cancel, "cancel (keeps done runs)"),
 ];
 
 /// Edges pane.
@@ -160,11 +152,7 @@ pub const EDGES: &[Binding] = &[
     b(&[ch('-')], Action::Threshold(-1), "threshold -0.01"),
     b(&[ch(']')], Action::Threshold(5), "threshold +0.05"),
     b(&[ch('[')], Action::Threshold(-5), "threshold -0.05"),
-    b(
-        &[ch('t')],
-        Action::StartEntry,
-        "type a threshold (Enter sets)",
-    ),
+    b(&[ch('t')], Action::StartEntry, "type a threshold"),
     b(
         &[ch('a')],
         Action::AutoThreshold,
@@ -179,12 +167,8 @@ pub const EDGES: &[Binding] = &[
 pub const DAG: &[Binding] = &[
     b(&MOVE, Action::Up, "previous node"),
     b(&MOVE_DOWN, Action::Down, "next node"),
-    b(&[ch('d')], Action::ExportDot, "export DAG to NAME.dag.dot"),
-    b(
-        &[ch('b')],
-        Action::ExportBif,
-        "export fitted net to NAME.bif",
-    ),
+    b(&[ch('d')], Action::ExportDot, "DAG to NAME.dag.dot"),
+    b(&[ch('b')], Action::ExportBif, "fitted net to NAME.bif"),
 ];
 
 /// Confusion pane.
@@ -199,7 +183,7 @@ pub const CONFUSION: &[Binding] = &[
     b(
         &[ch('e'), code(KeyCode::Enter)],
         Action::Evaluate,
-        "apply settings, refit + evaluate",
+        "apply, refit + evaluate",
     ),
     b(
         &[code(KeyCode::Backspace)],

@@ -190,10 +190,7 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
         ]));
     }
     if edited {
-        el.push(Line::styled(
-            "edited: Enter applies, Bksp drops",
-            th.edited(),
-        ));
+        el.push(Line::styled("Enter applies, Bksp drops edits", th.edited()));
     } else if spec.kind == NodeKind::Discrete {
         el.push(Line::styled("discrete: states are its labels", th.dim()));
     } else {
@@ -412,7 +409,7 @@ pub fn render_histogram(th: Theme, v: &NodeView, inner: Rect, buf: &mut Buffer) 
 pub const MAX_POINTS: usize = 4000;
 
 /// The scatter of the first two components on a braille canvas, points in their state's
-/// colour; grid boundaries drawn as `│`/`─` lines through empty cells and each state's name
+/// colour; grid boundaries drawn as `│`/`─` lines over them and each state's name
 /// printed at its centre (readable without colour).
 pub fn draw_scatter(f: &mut Frame, th: Theme, v: &NodeView, area: Rect) {
     let (Some(ys), Some(yr)) = (v.y.as_deref(), v.y_range) else {
@@ -464,15 +461,12 @@ pub fn draw_scatter(f: &mut Frame, th: Theme, v: &NodeView, area: Rect) {
     f.render_widget(canvas, canvas_area);
     let buf = f.buffer_mut();
     let (w, h) = (canvas_area.width as usize, canvas_area.height as usize);
-    let empty = |buf: &Buffer, x: u16, y: u16| matches!(buf[(x, y)].symbol(), " " | "\u{2800}");
     for &b in &v.boundaries_x {
         if let Some(c) = axis_cell(b, xr, w) {
             let x = canvas_area.x + c as u16;
             for r in 0..h {
                 let y = canvas_area.y + r as u16;
-                if empty(buf, x, y) {
-                    buf[(x, y)].set_char('│').set_style(th.dim());
-                }
+                buf[(x, y)].set_char('│').set_style(th.dim());
             }
         }
     }
@@ -482,11 +476,9 @@ pub fn draw_scatter(f: &mut Frame, th: Theme, v: &NodeView, area: Rect) {
             for c in 0..w {
                 let x = canvas_area.x + c as u16;
                 let cross = buf[(x, y)].symbol() == "│";
-                if cross || empty(buf, x, y) {
-                    buf[(x, y)]
-                        .set_char(if cross { '┼' } else { '─' })
-                        .set_style(th.dim());
-                }
+                buf[(x, y)]
+                    .set_char(if cross { '┼' } else { '─' })
+                    .set_style(th.dim());
             }
         }
     }

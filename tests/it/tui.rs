@@ -27,7 +27,7 @@ use ratatui::layout::Rect;
 use ratatui::style::Color;
 use ratatui::Terminal;
 
-use tui_src::app::{App, Pane};
+use tui_src::app::{App, EvalField, Pane, Plot, PromptKind};
 use tui_src::jobs::{run_blocking, JobMsg};
 use tui_src::update::{update, Action};
 
@@ -708,12 +708,12 @@ fn tmux_end_to_end() {
     let screen = wait_for(&name, "data ready");
     assert!(screen.contains("Edge matrix"), "{screen}");
     // Threshold 0.5 -> 0.55, cursor to Battery -> Starter, force it, save, quit.
-    tmux(&["send-keys", "-t", &name, "]", "j", "l", "l", "f"]);
+    tmux(&["send-keys", "-t", &name, "[", "]", "]", "j", "l", "l", "f"]);
     wait_for(&name, "force Battery -> Starter");
     tmux(&["send-keys", "-t", &name, "C-s"]);
     wait_for(&name, "saved");
     tmux(&["send-keys", "-t", &name, "?"]);
-    wait_for(&name, "Keys (Esc or ? closes)");
+    wait_for(&name, "Esc closes)");
     tmux(&["send-keys", "-t", &name, "q"]);
     for _ in 0..50 {
         if !tmux(&["has-session", "-t", &name]).status.success() {
@@ -728,6 +728,12 @@ fn tmux_end_to_end() {
     assert!(gone, "q quits when everything is saved");
     let back = bnlab::session::load(&path).unwrap();
     assert_eq!(back.edges.threshold, Threshold::Value(0.55));
+    let steps = back
+        .history
+        .iter()
+        .filter(|h| matches!(h.command, Command::SetThreshold(_)))
+        .count();
+    assert_eq!(steps, 1, "three threshold keys, one history entry");
     assert_eq!(
         back.edges.forced,
         vec![("Battery".to_string(), "Starter".to_string())]
@@ -741,4 +747,602 @@ fn tmux_end_to_end() {
         .unwrap()
         .dag
         .contains(&("Battery".into(), "Starter".into())));
+}
+
+/// The `fixture` with a numeric `level` and a 2-D node `pos` (pos.0 = row mod 10; pos.1 =
+/// row mod 3, plus 5 when the car starts), discretized by 2 x 2 equal-width bins.
+fn fixture_2d(dir: &Path) -> PathBuf {
+    let path = fixture(dir, true);
+    let csv = dir.join("car.csv");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let header: Vec<&str> = text.lines().next().unwrap().split(',').collect();
+    let starts = header.iter().position(|h| *h == "Starts").unwrap();
+    let mut out = String::new();
+    for (i, line) in text.lines().enumerate() {
+        out.push_str(line);
+        if i == 0 {
+            out.push_str(",pos.0,pos.1\n");
+        } else {
+            let yes = line.split(',').nth(starts) == Some("yes");
+            let r = i - 1;
+            let y = (r % 3) as f64 + if yes { 5.0 } else { 0.0 };
+            out.push_str(&format!(",{},{y}\n", r % 10));
+        }
+    }
+    std::fs::write(&csv, out).unwrap();
+    let mut s = bnlab::session::load(&path).unwrap();
+    s.nodes.push(NodeSpec::continuous(
+        "pos",
+        Columns::Auto,
+        Discretize::EqualWidth { bins: vec![2] },
+    ));
+    bnlab::session::save(&s, &path).unwrap();
+    path
+}
+
+fn opened_2d(dir: &Path) -> App {
+    let path = fixture_2d(dir);
+    let mut app = App::new(bnlab::session::load(&path).unwrap(), path);
+    app.color = true;
+    update(&mut app, Action::Open);
+    drive(&mut app);
+    app.pane = Pane::Nodes;
+    app
+}
+
+fn select(app: &mut App, name: &str) {
+    let i = app
+        .session
+        .nodes
+        .iter()
+        .position(|n| n.name == name)
+        .unwrap();
+    app.nodes.selected = i;
+    app.nodes.draft = None;
+}
+
+fn type_prompt(app: &mut App, kind: PromptKind, text: &str) {
+    update(app, Action::StartPrompt(kind));
+    assert!(app.prompt.is_some(), "{:?}", app.message);
+    while !app.prompt.as_ref().unwrap().text.is_empty() {
+        update(app, Action::PromptBackspace);
+    }
+    for c in text.chars() {
+        update(app, Action::PromptChar(c));
+    }
+    update(app, Action::PromptCommit);
+}
+
+fn message(app: &App) -> String {
+    app.message
+        .as_ref()
+        .map(|m| m.1.clone())
+        .unwrap_or_default()
+}
+
+#[test]
+fn plot_data_comes_from_the_prepare_job() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = opened_2d(dir.path());
+    assert!(app.ws.prepared.is_some(), "{:?}", app.message);
+    let v = app.ws.view("pos").unwrap();
+    assert_eq!(v.dims, 2);
+    assert_eq!(v.x.len(), 1200, "every row of the file");
+    assert_eq!(v.x_range, (0.0, 9.0));
+    assert_eq!(v.y_range, Some((0.0, 7.0)));
+    assert_eq!(v.boundaries_x, vec![4.5]);
+    assert_eq!(v.boundaries_y, vec![3.5]);
+    // Row r: pos.0 = r mod 10, so cell b0.* for r mod 10 < 5.
+    for r in 0..20 {
+        assert_eq!(v.states[r] / 2, usize::from(r % 10 >= 5), "row {r}");
+    }
+    let level = app.ws.view("level").unwrap();
+    assert_eq!(level.dims, 1);
+    assert!(level.y.is_none());
+    assert_eq!(level.boundaries_x.len(), 2, "3 equal-width bins");
+    assert!(app.ws.view("Starts").is_none(), "discrete");
+    // v cycles counts -> histogram -> scatter -> counts.
+    assert_eq!(app.nodes.plot, Plot::Counts);
+    update(&mut app, Action::CyclePlot);
+    assert_eq!(app.nodes.plot, Plot::Histogram);
+    update(&mut app, Action::CyclePlot);
+    assert_eq!(app.nodes.plot, Plot::Scatter);
+    update(&mut app, Action::CyclePlot);
+    assert_eq!(app.nodes.plot, Plot::Counts);
+}
+
+#[test]
+fn typed_boundaries_are_validated_and_applied() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = opened_2d(dir.path());
+    select(&mut app, "pos");
+    // The prompt starts from the fitted boundaries.
+    update(&mut app, Action::StartPrompt(PromptKind::Boundaries));
+    assert_eq!(app.prompt.as_ref().unwrap().text, "4.5; 3.5");
+    update(&mut app, Action::Escape);
+    assert!(app.prompt.is_none());
+    // Errors keep the prompt open with the text, and say what is wrong.
+    type_prompt(&mut app, PromptKind::Boundaries, "1, x; 2");
+    assert_eq!(message(&app), "'x' is not a number (dimension 1)");
+    assert_eq!(app.prompt.as_ref().unwrap().text, "1, x; 2");
+    assert!(app.nodes.draft.is_none());
+    type_prompt(&mut app, PromptKind::Boundaries, "1; 2; 3");
+    assert!(
+        message(&app).contains("pos has 2 dimensions after reduction"),
+        "{}",
+        message(&app)
+    );
+    type_prompt(&mut app, PromptKind::Boundaries, "3, 2; 1");
+    assert!(
+        message(&app).contains("dimension 0 must be strictly increasing"),
+        "{}",
+        message(&app)
+    );
+    type_prompt(&mut app, PromptKind::Boundaries, "");
+    assert!(message(&app).contains("no boundaries typed"));
+    // Valid: a draft, applied as one command, prepared again.
+    type_prompt(&mut app, PromptKind::Boundaries, "2, 6; 4");
+    assert!(app.prompt.is_none());
+    let manual = Discretize::Manual {
+        boundaries: vec![vec![2.0, 6.0], vec![4.0]],
+    };
+    match &app.nodes.draft.as_ref().unwrap().kind {
+        NodeKind::Continuous { discretize, .. } => assert_eq!(discretize, &manual),
+        k => panic!("{k:?}"),
+    }
+    let before = app.session.history.len();
+    update(&mut app, Action::Apply);
+    assert_eq!(app.session.history.len(), before + 1);
+    assert!(matches!(last_command(&app), Command::SetDiscretization(s) if s.name == "pos"));
+    drive(&mut app);
+    let r = app.session.results.as_ref().unwrap();
+    let pos = r.nodes.iter().find(|n| n.name == "pos").unwrap();
+    assert_eq!(pos.states.len(), 6, "3 x 2 cells");
+    // pos.0 in 0..9 cut at 2 and 6: (2, 4, 4) of every 10 rows, on the training rows.
+    let by_x: Vec<usize> = (0..3)
+        .map(|i| pos.counts[2 * i] + pos.counts[2 * i + 1])
+        .collect();
+    let train = r.rows.0 as f64;
+    for (c, share) in by_x.iter().zip([0.2, 0.4, 0.4]) {
+        assert!((*c as f64 / train - share).abs() < 0.03, "{by_x:?}");
+    }
+    let v = app.ws.view("pos").unwrap();
+    assert_eq!(v.boundaries_x, vec![2.0, 6.0]);
+    // A single list applies to every dimension; discrete nodes have no boundaries.
+    type_prompt(&mut app, PromptKind::Boundaries, "5");
+    assert!(app.nodes.draft.is_some(), "{}", message(&app));
+    select(&mut app, "Starts");
+    update(&mut app, Action::StartPrompt(PromptKind::Boundaries));
+    assert!(app.prompt.is_none());
+    assert!(message(&app).contains("Starts is discrete"));
+    // Manual bins cannot be stepped.
+    select(&mut app, "pos");
+    update(&mut app, Action::More);
+    assert!(message(&app).contains("b types them"));
+}
+
+#[test]
+fn pca_settings_by_typing_and_scale() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = opened_2d(dir.path());
+    select(&mut app, "pos");
+    let pca = |app: &App| match &app.nodes.draft.as_ref().unwrap().kind {
+        NodeKind::Continuous { reduce, .. } => reduce.clone(),
+        k => panic!("{k:?}"),
+    };
+    type_prompt(&mut app, PromptKind::PcaVariance, "150");
+    assert!(message(&app).contains("PCA variance must be in (0, 1]"));
+    assert!(app.nodes.draft.is_none());
+    type_prompt(&mut app, PromptKind::PcaVariance, "95%");
+    use bnlab::prep::spec::Reduce;
+    assert_eq!(
+        pca(&app),
+        Some(Reduce::Pca {
+            variance: Some(0.95),
+            components: None,
+            scale: false
+        })
+    );
+    update(&mut app, Action::ToggleScale);
+    type_prompt(&mut app, PromptKind::PcaComponents, "0");
+    assert!(message(&app).contains("whole number >= 1"));
+    type_prompt(&mut app, PromptKind::PcaComponents, "1");
+    assert_eq!(
+        pca(&app),
+        Some(Reduce::Pca {
+            variance: None,
+            components: Some(1),
+            scale: true
+        }),
+        "components replace the variance; the scale is kept"
+    );
+    update(&mut app, Action::Apply);
+    drive(&mut app);
+    let r = app.session.results.as_ref().unwrap();
+    let pos = r.nodes.iter().find(|n| n.name == "pos").unwrap();
+    assert_eq!(pos.dims, 1);
+    assert_eq!(pos.states.len(), 2, "2 bins of the one component");
+    let v = app.ws.view("pos").unwrap();
+    assert!(v.y.is_none());
+    // Scale needs a PCA.
+    update(&mut app, Action::TogglePca);
+    update(&mut app, Action::ToggleScale);
+    assert!(message(&app).contains("no PCA on this node"));
+}
+
+#[test]
+fn threshold_bursts_are_one_history_entry() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = learned(dir.path(), false);
+    let before = app.session.history.len();
+    for step in [1, 1, 5, -1] {
+        update(&mut app, Action::Threshold(step));
+    }
+    assert_eq!(app.session.history.len(), before + 1);
+    assert_eq!(
+        last_command(&app),
+        &Command::SetThreshold(Threshold::Value(0.56))
+    );
+    app.edges.col = 1;
+    update(&mut app, Action::Force);
+    update(&mut app, Action::AutoThreshold);
+    assert_eq!(app.session.history.len(), before + 3);
+}
+
+#[test]
+fn evaluation_settings_target_split_and_seed() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = learned(dir.path(), false);
+    update(&mut app, Action::Goto(Pane::Confusion));
+    // Target: cycles through the nodes; applied with the evaluation.
+    assert_eq!(app.confusion.field, 0);
+    update(&mut app, Action::More);
+    let e = app.eval_settings();
+    assert_eq!(e.target.as_deref(), Some("Gauge"), "after Starts");
+    update(&mut app, Action::Less);
+    update(&mut app, Action::Less);
+    assert_eq!(app.eval_settings().target.as_deref(), Some("Spark"));
+    update(&mut app, Action::Evaluate);
+    assert!(app.confusion.draft.is_none());
+    assert!(matches!(
+        &app.session.history[app.session.history.len() - 2].command,
+        Command::FitParameters(m) if m.target.as_deref() == Some("Spark")
+    ));
+    drive(&mut app);
+    let c = app
+        .session
+        .results
+        .as_ref()
+        .unwrap()
+        .confusion
+        .clone()
+        .unwrap();
+    assert_eq!(c.target, "Spark");
+    // Typed target: checked against the nodes.
+    type_prompt(&mut app, PromptKind::Target, "Nope");
+    assert!(message(&app).starts_with("no node 'Nope' (nodes: BatteryAge,"));
+    update(&mut app, Action::Escape);
+    // Split: test rows typed, then stepped; split by cycles discrete nodes and none.
+    app.confusion.field = EvalField::ALL
+        .iter()
+        .position(|f| *f == EvalField::TestRows)
+        .unwrap();
+    update(&mut app, Action::TypeField);
+    assert_eq!(app.prompt.as_ref().unwrap().kind, PromptKind::TestRows);
+    assert_eq!(app.prompt.as_ref().unwrap().text, "40");
+    type_prompt(&mut app, PromptKind::TestRows, "2x");
+    assert!(message(&app).contains("not a whole number"));
+    type_prompt(&mut app, PromptKind::TestRows, "25");
+    update(&mut app, Action::More);
+    assert_eq!(app.eval_settings().split.unwrap().test_per_state, 30);
+    type_prompt(&mut app, PromptKind::SplitBy, "level");
+    assert!(message(&app).contains("not a discrete node"));
+    type_prompt(&mut app, PromptKind::Seed, "-1");
+    assert!(message(&app).contains("not a seed"));
+    type_prompt(&mut app, PromptKind::Seed, "9");
+    // Applying the split and seed prepares again: learning is stale.
+    update(&mut app, Action::Evaluate);
+    assert_eq!(app.session.seed, 9);
+    assert_eq!(
+        app.session.split,
+        Some(Split {
+            target: "Starts".into(),
+            test_per_state: 30
+        })
+    );
+    let cmds: Vec<&Command> = app
+        .session
+        .history
+        .iter()
+        .rev()
+        .take(2)
+        .map(|h| &h.command)
+        .collect();
+    assert_eq!(
+        cmds,
+        [
+            &Command::SetSeed(9),
+            &Command::SetSplit(app.session.split.clone())
+        ]
+    );
+    assert!(app.session.results.as_ref().unwrap().edge_matrix.is_none());
+    drive(&mut app);
+    assert_eq!(app.session.results.as_ref().unwrap().rows, (1200 - 60, 60));
+    // No split: the pane says so; stepping test rows is refused.
+    app.confusion.field = 1; // split by
+    update(&mut app, Action::Less); // Starts -> ... -> none
+    let mut guard = 0;
+    while app.eval_settings().split.is_some() && guard < 20 {
+        update(&mut app, Action::Less);
+        guard += 1;
+    }
+    assert!(app.eval_settings().split.is_none());
+    app.confusion.field = 2;
+    update(&mut app, Action::More);
+    assert!(message(&app).contains("choose a node to split by first"));
+    update(&mut app, Action::Revert);
+    assert!(app.confusion.draft.is_none());
+}
+
+#[test]
+fn a_new_session_opens_its_data_file() {
+    let dir = tempfile::tempdir().unwrap();
+    fixture_2d(dir.path());
+    let path = dir.path().join("sub/new.ron");
+    std::fs::create_dir_all(dir.path().join("sub")).unwrap();
+    let mut app = tui_src::open_app(&path, None).unwrap();
+    assert_eq!(app.pane, Pane::Nodes);
+    assert!(message(&app).contains("press o"));
+    // A bad path, a directory, a bad CSV: clear errors, nothing changes.
+    type_prompt(&mut app, PromptKind::DataPath, "nope.csv");
+    assert_eq!(message(&app), "no such file: nope.csv");
+    let d = dir.path().display().to_string();
+    type_prompt(&mut app, PromptKind::DataPath, &d);
+    assert!(message(&app).ends_with("is a directory, not a CSV file"));
+    update(&mut app, Action::Escape);
+    let bad = dir.path().join("bad.csv");
+    std::fs::write(&bad, "a,b\n1,2\n3\n").unwrap();
+    update(&mut app, Action::OpenData(bad.clone()));
+    drive(&mut app);
+    assert!(message(&app).contains("bad.csv:3"), "{}", message(&app));
+    assert!(app.session.nodes.is_empty() && app.session.history.is_empty());
+    // The real file: default nodes from its columns, prepared.
+    let csv = dir.path().join("car.csv");
+    update(&mut app, Action::OpenData(csv));
+    drive(&mut app);
+    assert_eq!(
+        app.session.data.path, "../car.csv",
+        "relative to the session"
+    );
+    let names: Vec<&str> = app.session.nodes.iter().map(|n| n.name.as_str()).collect();
+    assert_eq!(names.len(), 14, "{names:?}");
+    assert_eq!(&names[..12], CAR);
+    assert_eq!(&names[12..], ["level", "pos"]);
+    assert_eq!(app.session.nodes[0], NodeSpec::discrete("BatteryAge"));
+    assert!(matches!(
+        &app.session.nodes[12].kind,
+        NodeKind::Continuous { discretize: Discretize::EqualFrequency { bins }, .. } if bins == &vec![3]
+    ));
+    assert!(matches!(last_command(&app), Command::SetData { nodes, .. } if nodes.len() == 14));
+    assert!(app.ws.prepared.is_some(), "{}", message(&app));
+    assert_eq!(app.session.results.as_ref().unwrap().rows, (1200, 0));
+    assert!(app
+        .session
+        .data
+        .sha256
+        .as_ref()
+        .is_some_and(|h| h.len() == 64));
+    assert!(app.dirty);
+    // Saved and loaded back, replay computes the same preparation.
+    update(&mut app, Action::Save);
+    let back = bnlab::session::load(&path).unwrap();
+    let again = compute::compute_all(
+        &back,
+        &path.parent().unwrap(),
+        &RunOptions::default(),
+        None,
+        None,
+    )
+    .unwrap();
+    assert_eq!(
+        again.results.nodes,
+        app.session.results.as_ref().unwrap().nodes
+    );
+    // The same file again: the nodes fit, so they are kept.
+    update(&mut app, Action::OpenData(dir.path().join("car.csv")));
+    drive(&mut app);
+    assert!(matches!(last_command(&app), Command::SetData { nodes, .. } if nodes.is_empty()));
+    assert_eq!(message(&app), "data ready");
+}
+
+#[test]
+fn help_scrolls_to_every_line_at_80x24() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = opened(dir.path(), false);
+    update(&mut app, Action::ToggleHelp);
+    let all = tui_src::panes::help::help_lines(app.before_help.title());
+    let mut seen = std::collections::HashSet::new();
+    for _ in 0..all.len() {
+        let (s, _) = render(&app, 80, 24);
+        for (_, l) in &all {
+            if s.contains(l.as_str()) {
+                seen.insert(l.clone());
+            }
+        }
+        update(&mut app, Action::Down);
+    }
+    let missing: Vec<&String> = all
+        .iter()
+        .map(|(_, l)| l)
+        .filter(|l| !seen.contains(*l))
+        .collect();
+    assert!(missing.is_empty(), "never shown: {missing:?}");
+    let (s, _) = render(&app, 80, 24);
+    assert!(s.contains(&format!("of {} (j/k", all.len())), "{s}");
+    update(&mut app, Action::PageUp);
+    update(&mut app, Action::ToggleHelp);
+    update(&mut app, Action::ToggleHelp);
+    assert_eq!(app.help.scroll, 0, "opening the help starts at the top");
+    // Every help text fits its column (no truncation).
+    for (_, l) in &all {
+        assert!(l.chars().count() <= tui_src::panes::help::COL_W - 1, "{l}");
+    }
+}
+
+#[test]
+fn keys_while_typing_go_to_the_prompt() {
+    use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = opened_2d(dir.path());
+    select(&mut app, "pos");
+    let key = |c: KeyCode| KeyEvent::new(c, KeyModifiers::NONE);
+    let map = |app: &App, c: KeyCode| tui_src::keymap::map_key(app, key(c));
+    assert!(matches!(
+        map(&app, KeyCode::Char('b')),
+        Some(Action::StartPrompt(PromptKind::Boundaries))
+    ));
+    assert!(matches!(
+        map(&app, KeyCode::Char('v')),
+        Some(Action::CyclePlot)
+    ));
+    update(&mut app, Action::StartPrompt(PromptKind::Boundaries));
+    assert!(matches!(
+        map(&app, KeyCode::Char('q')),
+        Some(Action::PromptChar('q'))
+    ));
+    assert!(matches!(
+        map(&app, KeyCode::Char('1')),
+        Some(Action::PromptChar('1'))
+    ));
+    assert!(matches!(
+        map(&app, KeyCode::Enter),
+        Some(Action::PromptCommit)
+    ));
+    assert!(matches!(
+        map(&app, KeyCode::Backspace),
+        Some(Action::PromptBackspace)
+    ));
+    assert!(matches!(map(&app, KeyCode::Esc), Some(Action::Escape)));
+    let ctrl_s = KeyEvent::new(KeyCode::Char('s'), KeyModifiers::CONTROL);
+    assert!(matches!(
+        tui_src::keymap::map_key(&app, ctrl_s),
+        Some(Action::Save)
+    ));
+}
+
+fn plot_app(dir: &Path) -> App {
+    let mut app = opened_2d(dir);
+    app.message = None;
+    app.nodes.plot = Plot::Histogram;
+    app
+}
+
+#[test]
+fn snapshots_of_the_plots() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = plot_app(dir.path());
+    let mut settings = insta::Settings::clone_current();
+    settings.set_snapshot_path("../snapshots");
+    settings.set_prepend_module_to_snapshot(false);
+    settings.bind(|| {
+        for (node, plot, label) in [
+            ("level", Plot::Histogram, "histogram"),
+            ("pos", Plot::Scatter, "scatter"),
+        ] {
+            select(&mut app, node);
+            app.nodes.plot = plot;
+            for (w, h) in [(80, 24), (120, 40)] {
+                let (s, _) = render(&app, w, h);
+                insta::assert_snapshot!(format!("tui_Nodes_{label}_{w}x{h}"), s);
+            }
+        }
+        select(&mut app, "pos");
+        app.nodes.plot = Plot::Counts;
+        update(&mut app, Action::StartPrompt(PromptKind::Boundaries));
+        let (s, _) = render(&app, 80, 24);
+        insta::assert_snapshot!("tui_Nodes_prompt_80x24", s);
+    });
+}
+
+#[test]
+fn plot_styles_with_and_without_colour() {
+    use tui_src::panes::nodes::{axis_cell, render_histogram};
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = plot_app(dir.path());
+    let v = app.ws.view("level").unwrap().clone();
+    let area = Rect::new(0, 0, 40, 10);
+    let th = |color| tui_src::panes::Theme { color };
+    // Bars take their bin's most frequent state's colour; boundaries are marked ^.
+    let mut buf = Buffer::empty(area);
+    render_histogram(th(true), &v, area, &mut buf);
+    let hist =
+        bnlab::prep::view::Histogram::new(&v.x, &v.states, v.state_names.len(), v.x_range, 40);
+    let bottom = 7u16; // the lowest bar row (10 rows: 8 bars, marks, values)
+    let mut checked = 0;
+    for col in 0..40u16 {
+        if let Some(s) = hist.dominant[col as usize] {
+            let c = &buf[(col, bottom)];
+            if c.symbol() != " " {
+                assert_eq!(
+                    c.fg,
+                    Color::Indexed(tui_src::panes::STATE_COLORS[s]),
+                    "column {col}"
+                );
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked > 5);
+    let marks: String = (0..40u16)
+        .map(|x| buf[(x, 8)].symbol().to_string())
+        .collect();
+    for &b in &v.boundaries_x {
+        let c = hist.bin_of(b).unwrap();
+        assert_eq!(marks.chars().nth(c), Some('^'), "{marks}");
+    }
+    assert!(marks.contains("b0") && marks.contains("b2"), "{marks}");
+    // Without colour: no colours, the same glyphs.
+    let mut plain = Buffer::empty(area);
+    render_histogram(th(false), &v, area, &mut plain);
+    for (a, b) in buf.content().iter().zip(plain.content()) {
+        assert_eq!(a.symbol(), b.symbol());
+        assert_eq!((b.fg, b.bg), (Color::Reset, Color::Reset));
+    }
+    // Scatter without colour: the boundaries as lines, the state names printed.
+    app.color = false;
+    select(&mut app, "pos");
+    app.nodes.plot = Plot::Scatter;
+    let (s, buf) = render(&app, 80, 24);
+    for name in ["b0.0", "b0.1", "b1.0", "b1.1"] {
+        assert!(s.contains(name), "{s}");
+    }
+    assert!(s.contains('┼'), "the two boundaries cross\n{s}");
+    assert!(
+        s.chars().any(|c| ('\u{2801}'..='\u{28ff}').contains(&c)),
+        "braille points"
+    );
+    for c in buf.content() {
+        assert_eq!((c.fg, c.bg), (Color::Reset, Color::Reset));
+    }
+    // With colour the points are in their state's colour.
+    app.color = true;
+    let (_, buf) = render(&app, 80, 24);
+    let colours: std::collections::HashSet<Color> = buf
+        .content()
+        .iter()
+        .filter(|c| {
+            c.symbol()
+                .chars()
+                .all(|ch| ('\u{2801}'..='\u{28ff}').contains(&ch))
+        })
+        .map(|c| c.fg)
+        .collect();
+    for s in 0..4 {
+        assert!(
+            colours.contains(&Color::Indexed(tui_src::panes::STATE_COLORS[s])),
+            "{colours:?}"
+        );
+    }
+    assert_eq!(axis_cell(4.5, (0.0, 9.0), 10), Some(5));
+    assert_eq!(axis_cell(10.0, (0.0, 9.0), 10), None);
 }

@@ -1138,7 +1138,7 @@ fn a_new_session_opens_its_data_file() {
     let back = bnlab::session::load(&path).unwrap();
     let again = compute::compute_all(
         &back,
-        &path.parent().unwrap(),
+        path.parent().unwrap(),
         &RunOptions::default(),
         None,
         None,
@@ -1185,7 +1185,7 @@ fn help_scrolls_to_every_line_at_80x24() {
     assert_eq!(app.help.scroll, 0, "opening the help starts at the top");
     // Every help text fits its column (no truncation).
     for (_, l) in &all {
-        assert!(l.chars().count() <= tui_src::panes::help::COL_W - 1, "{l}");
+        assert!(l.chars().count() < tui_src::panes::help::COL_W, "{l}");
     }
 }
 

@@ -878,7 +878,7 @@ fn prompt_start(app: &App, kind: PromptKind) -> Result<String, String> {
                     .to_string()
             }
         }
-        PromptKind::Target => eval_target(app, &eval).unwrap_or_default(),
+        PromptKind::Target => eval_target(&eval).unwrap_or_default(),
         PromptKind::SplitBy => eval
             .split
             .as_ref()
@@ -1157,7 +1157,7 @@ fn evaluate(app: &mut App) {
 }
 
 /// The target the settings evaluate: the model's, else the split's.
-fn eval_target(_app: &App, e: &EvalSettings) -> Option<String> {
+fn eval_target(e: &EvalSettings) -> Option<String> {
     e.target
         .clone()
         .or_else(|| e.split.as_ref().map(|s| s.target.clone()))
@@ -1193,7 +1193,7 @@ fn change_eval(app: &mut App, up: bool) {
                 error(app, "no nodes yet");
                 return;
             }
-            let cur = eval_target(app, &e);
+            let cur = eval_target(&e);
             let i = cur.and_then(|t| names.iter().position(|n| *n == t));
             let next = match i {
                 Some(i) => step_index(i, names.len(), up),

@@ -111,9 +111,9 @@ pub fn node_view(table: &MixedTable, node: &FittedNode) -> Result<Option<NodeVie
     let cols: Vec<usize> = columns
         .iter()
         .map(|c| {
-            table.column_index(c).ok_or_else(|| {
-                Error::invalid(format!("node '{}': no column '{c}'", node.name))
-            })
+            table
+                .column_index(c)
+                .ok_or_else(|| Error::invalid(format!("node '{}': no column '{c}'", node.name)))
         })
         .collect::<Result<_>>()?;
     let raw = table.block(&cols)?;
@@ -194,11 +194,7 @@ pub fn node_views(
     table: &MixedTable,
     prepared: &crate::prep::pipeline::Prepared,
 ) -> Result<Vec<Option<NodeView>>> {
-    prepared
-        .nodes
-        .iter()
-        .map(|n| node_view(table, n))
-        .collect()
+    prepared.nodes.iter().map(|n| node_view(table, n)).collect()
 }
 
 /// Counts of values in equal-width bins over `[lo, hi]`, with the most frequent state of

@@ -8,6 +8,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::ensemble::Presence;
 use crate::prep::spec::NodeSpec;
 use crate::session::model::{DataSource, HistoryEntry, Learning, Model, Session, Split, Threshold};
 use crate::{Error, Result};
@@ -25,6 +26,8 @@ pub enum Command {
     RunLearning,
     /// Set the threshold.
     SetThreshold(Threshold),
+    /// Set what the threshold is compared with (directed share or undirected strength).
+    SetPresence(Presence),
     /// Force an arc into the DAG (clears a forbid of the same arc).
     ForceEdge(String, String),
     /// Forbid an arc (clears a force of the same arc).
@@ -76,6 +79,7 @@ impl Command {
             | Command::SetData { .. } => Stage::Prepare,
             Command::SetLearning(_) | Command::RunLearning => Stage::Learn,
             Command::SetThreshold(_)
+            | Command::SetPresence(_)
             | Command::ForceEdge(..)
             | Command::ForbidEdge(..)
             | Command::ClearEdge(..) => Stage::Threshold,
@@ -97,6 +101,10 @@ impl Command {
             Command::RunLearning => "run learning".into(),
             Command::SetThreshold(Threshold::Value(t)) => format!("threshold {t:.2}"),
             Command::SetThreshold(Threshold::Auto) => "automatic threshold".into(),
+            Command::SetPresence(Presence::Directed) => "threshold on directed shares".into(),
+            Command::SetPresence(Presence::Undirected) => {
+                "threshold on undirected strengths".into()
+            }
             Command::ForceEdge(a, b) => format!("force {a} -> {b}"),
             Command::ForbidEdge(a, b) => format!("forbid {a} -> {b}"),
             Command::ClearEdge(a, b) => format!("clear {a} -> {b}"),
@@ -240,6 +248,7 @@ pub fn apply(s: &mut Session, cmd: Command, time: &str) -> Result<()> {
             }
             s.edges.threshold = *t;
         }
+        Command::SetPresence(p) => s.edges.presence = *p,
         Command::ForceEdge(a, b) => {
             arc_ok(s, a, b)?;
             remove_arc(&mut s.edges.forbidden, a, b);
@@ -357,6 +366,22 @@ mod tests {
 
     fn value(v: f64) -> Command {
         Command::SetThreshold(Threshold::Value(v))
+    }
+
+    #[test]
+    fn set_presence_changes_the_rule_and_drops_the_threshold_results() {
+        let mut s = session();
+        s.results.as_mut().unwrap().threshold = Some(0.5);
+        s.results.as_mut().unwrap().dag = vec![("x".into(), "y".into())];
+        apply(&mut s, Command::SetPresence(Presence::Undirected), "t1").unwrap();
+        assert_eq!(s.edges.presence, Presence::Undirected);
+        let r = s.results.as_ref().unwrap();
+        assert_eq!((r.threshold, r.dag.len()), (None, 0));
+        assert_eq!(r.rows, (10, 2), "earlier stages are kept");
+        assert_eq!(
+            s.history[0].command,
+            Command::SetPresence(Presence::Undirected)
+        );
     }
 
     #[test]

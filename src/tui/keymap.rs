@@ -158,6 +158,11 @@ pub const EDGES: &[Binding] = &[
         Action::AutoThreshold,
         "automatic threshold (L1)",
     ),
+    b(
+        &[ch('u')],
+        Action::TogglePresence,
+        "directed/undirected rule",
+    ),
     b(&[ch('f')], Action::Force, "force the cursor arc"),
     b(&[ch('x')], Action::Forbid, "forbid the cursor arc"),
     b(&[ch('c')], Action::ClearArc, "clear force / forbid"),

@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
-use bnlab::ensemble::{threshold_dag, Event, Roots, Subsets};
+use bnlab::ensemble::{threshold_dag_with, Event, Presence, Roots, Subsets};
 use bnlab::infer::fit::Prior;
 use bnlab::learn::Algo;
 use bnlab::prep::spec::{Components, Discretize, NodeKind, NodeSpec, Reduce};
@@ -92,6 +92,8 @@ pub enum Action {
     EntryCommit,
     /// Automatic threshold.
     AutoThreshold,
+    /// Toggle the threshold's presence rule (directed share / undirected strength).
+    TogglePresence,
     /// Force the cursor arc.
     Force,
     /// Forbid the cursor arc.
@@ -206,7 +208,10 @@ fn refresh_threshold(app: &mut App) {
             let t = match app.session.edges.threshold {
                 Threshold::Value(v) => v,
                 Threshold::Auto => bnlab::ensemble::auto_threshold(
-                    &bnlab::ensemble::threshold::pair_strengths(&matrix.share),
+                    &bnlab::ensemble::threshold::pair_strengths_with(
+                        &matrix.share,
+                        app.session.edges.presence,
+                    ),
                 ),
             };
             let idx = |v: &[(String, String)]| -> Vec<(usize, usize)> {
@@ -219,9 +224,10 @@ fn refresh_threshold(app: &mut App) {
                     })
                     .collect()
             };
-            threshold_dag(
+            threshold_dag_with(
                 &matrix.share,
                 t,
+                app.session.edges.presence,
                 &idx(&app.session.edges.forced),
                 &idx(&app.session.edges.forbidden),
                 &names,
@@ -1002,6 +1008,15 @@ fn edges_action(app: &mut App, a: &Action) {
             }
         }
         Action::AutoThreshold => set_threshold(app, Threshold::Auto),
+        Action::TogglePresence => {
+            let p = match app.session.edges.presence {
+                Presence::Directed => Presence::Undirected,
+                Presence::Undirected => Presence::Directed,
+            };
+            if command(app, Command::SetPresence(p)) {
+                refresh_threshold(app);
+            }
+        }
         Action::Force | Action::Forbid | Action::ClearArc => match cursor_arc(app) {
             Some((x, y)) => {
                 let cmd = match a {

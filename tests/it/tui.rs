@@ -251,6 +251,62 @@ fn threshold_steps_entry_and_auto() {
 }
 
 #[test]
+fn presence_toggle_keeps_pairs_by_undirected_strength() {
+    use bnlab::ensemble::Presence;
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = learned(dir.path(), false);
+    update(&mut app, Action::StartEntry);
+    for c in "0.9".chars() {
+        update(&mut app, Action::EntryChar(c));
+    }
+    update(&mut app, Action::EntryCommit);
+    let share = |app: &App| {
+        app.session
+            .results
+            .as_ref()
+            .unwrap()
+            .edge_matrix
+            .clone()
+            .unwrap()
+    };
+    let m = share(&app);
+    let n = m.names.len();
+    let dag = |app: &App| app.session.results.as_ref().unwrap().dag.clone();
+    let directed = dag(&app);
+    update(&mut app, Action::TogglePresence);
+    assert_eq!(app.session.edges.presence, Presence::Undirected);
+    assert_eq!(
+        last_command(&app),
+        &Command::SetPresence(Presence::Undirected)
+    );
+    let undirected = dag(&app);
+    // Every pair whose shares in both directions add up to >= 0.9 is kept (the bootstrap
+    // runs give no cycles at this level), and every kept arc is such a pair's majority
+    // direction; the directed DAG's arcs are all among them.
+    let idx = |x: &str| m.names.iter().position(|y| y == x).unwrap();
+    let mut expected = 0;
+    for i in 0..n {
+        for j in i + 1..n {
+            if m.share[i][j] + m.share[j][i] >= 0.9 {
+                expected += 1;
+            }
+        }
+    }
+    assert_eq!(undirected.len(), expected);
+    for (a, b) in &undirected {
+        let (a, b) = (idx(a), idx(b));
+        assert!(m.share[a][b] + m.share[b][a] >= 0.9);
+        assert!(m.share[a][b] >= m.share[b][a]);
+    }
+    for arc in &directed {
+        assert!(undirected.contains(arc));
+    }
+    update(&mut app, Action::TogglePresence);
+    assert_eq!(app.session.edges.presence, Presence::Directed);
+    assert_eq!(dag(&app), directed);
+}
+
+#[test]
 fn force_forbid_clear_on_the_cursor() {
     let dir = tempfile::tempdir().unwrap();
     let mut app = learned(dir.path(), false);

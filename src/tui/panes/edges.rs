@@ -161,6 +161,10 @@ fn draw_side(f: &mut Frame, app: &App, area: Rect) {
         Span::raw("threshold "),
         Span::styled(t.map_or("-".into(), |t| format!("{t:.2}")), th.accent()),
         Span::raw(t_label),
+        Span::raw(match app.session.edges.presence {
+            bnlab::ensemble::Presence::Directed => "",
+            bnlab::ensemble::Presence::Undirected => " undirected",
+        }),
     ]));
     let tw = area.width.saturating_sub(4) as usize;
     let frac = t.unwrap_or(0.0);

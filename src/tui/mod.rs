@@ -19,6 +19,7 @@ pub mod update;
 
 use std::path::Path;
 use std::sync::atomic::Ordering;
+use std::sync::mpsc::{self, RecvTimeoutError};
 use std::time::Duration;
 
 use crossterm::event::{self, Event as TermEvent, KeyEventKind};
@@ -29,31 +30,61 @@ use self::update::{update, Action};
 
 /// Opens the TUI on a session file (a new session if the file does not exist), with the
 /// data file `data` if given, and runs until the user quits or a signal arrives.
+///
+/// Terminal events are read on a thread of their own and arrive over a channel, so the loop
+/// keeps redrawing, pulling job results and watching the signal flag whatever the input
+/// does. (When the terminal hangs up, crossterm's reader spins on end-of-file inside
+/// `poll`/`read` and never returns; read on the loop's thread, that kept the TUI from
+/// seeing SIGHUP, autosaving and exiting.) A failed draw (the terminal is gone) autosaves
+/// too before the error is returned.
 pub fn run(path: &Path, data: Option<&Path>) -> bnlab::Result<()> {
     let mut app = open_app(path, data)?;
     let io = |e: std::io::Error| bnlab::Error::invalid(format!("terminal: {e}"));
     let mut guard = terminal::TerminalGuard::new().map_err(io)?;
     let jobs = Jobs::default();
+    let (tx, rx) = mpsc::channel::<TermEvent>();
+    std::thread::spawn(move || {
+        while let Ok(ev) = event::read() {
+            if tx.send(ev).is_err() {
+                break;
+            }
+        }
+    });
     while !app.quit {
+        if guard.signalled.load(Ordering::Relaxed) {
+            update(&mut app, Action::Signal);
+            break;
+        }
         for req in app.pending.drain(..) {
             jobs.spawn(req);
         }
-        guard.terminal.draw(|f| panes::draw(f, &app)).map_err(io)?;
-        if event::poll(Duration::from_millis(80)).map_err(io)? {
-            match event::read().map_err(io)? {
-                TermEvent::Key(k) if k.kind == KeyEventKind::Press => {
+        if let Err(e) = guard.terminal.draw(|f| panes::draw(f, &app)) {
+            update(&mut app, Action::Signal);
+            return Err(io(e));
+        }
+        let mut next = rx.recv_timeout(Duration::from_millis(80));
+        loop {
+            match next {
+                Ok(TermEvent::Key(k)) if k.kind == KeyEventKind::Press => {
                     if let Some(a) = keymap::map_key(&app, k) {
                         update(&mut app, a);
                     }
                 }
-                _ => {} // resize: the next draw adapts
+                Ok(_) | Err(RecvTimeoutError::Timeout) => {} // resize: the next draw adapts
+                Err(RecvTimeoutError::Disconnected) => {
+                    // The input is gone (the reader hit an error): save and stop.
+                    update(&mut app, Action::Signal);
+                    break;
+                }
+            }
+            // Take every key already typed before drawing again.
+            match rx.try_recv() {
+                Ok(ev) if !app.quit => next = Ok(ev),
+                _ => break,
             }
         }
         for m in jobs.drain(500) {
             update(&mut app, Action::Job(m));
-        }
-        if guard.signalled.load(Ordering::Relaxed) {
-            update(&mut app, Action::Signal);
         }
         update(&mut app, Action::Tick);
     }

@@ -803,6 +803,33 @@ fn tmux_end_to_end() {
         .unwrap()
         .dag
         .contains(&("Battery".into(), "Starter".into())));
+
+    // A dropped connection: open again, change the threshold, kill the tmux session (the
+    // TUI gets SIGHUP and its terminal hangs up). It must autosave and exit.
+    // `exec`, so that the pane's process is the TUI itself.
+    let exec = format!("exec {cmd}");
+    let out = tmux(&["new", "-d", "-s", &name, "-x", "80", "-y", "24", &exec]);
+    assert!(out.status.success(), "{out:?}");
+    wait_for(&name, "data ready");
+    tmux(&["send-keys", "-t", &name, "]"]);
+    wait_for(&name, "threshold 0.60");
+    let pids = std::process::Command::new("tmux")
+        .args(["list-panes", "-t", &name, "-F", "#{pane_pid}"])
+        .output()
+        .unwrap();
+    let pid = String::from_utf8_lossy(&pids.stdout).trim().to_string();
+    tmux(&["kill-session", "-t", &name]);
+    let autosave = dir.path().join("car.autosave.ron");
+    let alive = || std::path::Path::new(&format!("/proc/{pid}")).exists();
+    for _ in 0..50 {
+        if autosave.exists() && !alive() {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    assert!(!alive(), "the TUI exits on hang-up");
+    let saved = bnlab::session::load(&autosave).unwrap();
+    assert_eq!(saved.edges.threshold, Threshold::Value(0.6));
 }
 
 /// The `fixture` with a numeric `level` and a 2-D node `pos` (pos.0 = row mod 10; pos.1 =

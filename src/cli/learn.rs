@@ -1,5 +1,7 @@
 //! `bnlab learn --data D.csv --algo ALGO [--score S] [--root NODE] [--order A,B,..]
-//! [--max-parents K] [--restarts R] [--seed S] [--forbid A-B,..] [--require A-B,..]
+//! [--max-parents K] [--restarts R] [--perturb P] [--tenure T] [--max-no-improve M]
+//! [--start DAG.dot|NET.bif] [--max-iter I] [--weights mi|score] [--alpha A] [--max-cond K]
+//! [--beam W] [--depth D] [--seed S] [--forbid A-B,..] [--require A-B,..]
 //! [--truth NET.bif] [-o OUT.bif|OUT.dot]`
 //!
 //! `-o OUT.dot` writes the structure; `-o OUT.bif` writes it with maximum-likelihood CPTs
@@ -11,12 +13,13 @@ use std::time::Instant;
 use bnlab::data::csv::read_discrete;
 use bnlab::data::dataset::Dataset;
 use bnlab::io_util::write_string_atomic;
+use bnlab::learn::mwst::MwstWeights;
 use bnlab::learn::{Algo, Constraints, LearnContext};
 use bnlab::network::bayesnet::{BayesNet, Cpt, Variable};
 use bnlab::network::bif::{self, write_bif};
 use bnlab::network::compare::compare;
 use bnlab::network::dag::Dag;
-use bnlab::network::dot::write_dot;
+use bnlab::network::dot::{read_structure, write_dot};
 use bnlab::score::{ScoreKind, Scorer};
 use bnlab::{Error, Result};
 
@@ -46,6 +49,37 @@ pub struct LearnArgs {
     /// Random restarts (tabu, gs-mwst).
     #[arg(long)]
     pub restarts: Option<usize>,
+    /// Arc changes per restart (tabu, gs-mwst; 0 = half the arcs of the best DAG).
+    #[arg(long)]
+    pub perturb: Option<usize>,
+    /// Tabu list length: recently visited structures not revisited (tabu; default 10).
+    #[arg(long)]
+    pub tenure: Option<usize>,
+    /// Moves without a new best score before tabu stops (tabu; default 10).
+    #[arg(long)]
+    pub max_no_improve: Option<usize>,
+    /// Start DAG for hill climbing, a `.dot` or `.bif` file over the data's nodes (hc).
+    #[arg(long)]
+    pub start: Option<PathBuf>,
+    /// Maximum number of moves (hc; default: until a local optimum).
+    #[arg(long)]
+    pub max_iter: Option<usize>,
+    /// Spanning-tree pair weights: `mi` (mutual information, Chow-Liu) or `score` (score
+    /// gain of the arc) (mwst).
+    #[arg(long)]
+    pub weights: Option<String>,
+    /// Significance level of the independence tests (pc; default 0.05).
+    #[arg(long)]
+    pub alpha: Option<f64>,
+    /// Largest conditioning set tested (pc; default: no bound).
+    #[arg(long)]
+    pub max_cond: Option<usize>,
+    /// Order prefixes kept at each level (order-search; default 5).
+    #[arg(long)]
+    pub beam: Option<usize>,
+    /// Greedy look-ahead levels before pruning (order-search; default 0).
+    #[arg(long)]
+    pub depth: Option<usize>,
     /// Seed of the run.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
@@ -147,9 +181,44 @@ fn usage(flag: &str, algos: &str) -> Error {
     Error::invalid(format!("--{flag} applies to {algos} only"))
 }
 
+/// Reads a start DAG (DOT or BIF) and maps its nodes onto the data's by name.
+fn start_dag(path: &Path, data: &Dataset) -> Result<Dag> {
+    let (names, dag) = read_structure(path)?;
+    let idx = names
+        .iter()
+        .map(|n| {
+            data.index_of(n).ok_or_else(|| {
+                Error::invalid(format!(
+                    "{}: start DAG node '{n}' is not a column of the data",
+                    path.display()
+                ))
+            })
+        })
+        .collect::<Result<Vec<usize>>>()?;
+    let arcs: Vec<(usize, usize)> = dag.edges().iter().map(|&(a, b)| (idx[a], idx[b])).collect();
+    Dag::from_edges(data.n(), &arcs).map_err(|e| e.named(data.names()))
+}
+
 /// Builds the algorithm with the options that apply to it.
 fn algo(a: &LearnArgs, data: &Dataset) -> Result<Algo> {
     let mut algo = Algo::from_name(&a.algo)?;
+    let name = algo.name();
+    let only = |given: bool, flag: &str, algos: &[&str]| -> Result<()> {
+        if given && !algos.contains(&name) {
+            return Err(usage(flag, &algos.join(", ")));
+        }
+        Ok(())
+    };
+    only(a.perturb.is_some(), "perturb", &["tabu", "gs-mwst"])?;
+    only(a.tenure.is_some(), "tenure", &["tabu"])?;
+    only(a.max_no_improve.is_some(), "max-no-improve", &["tabu"])?;
+    only(a.start.is_some(), "start", &["hc"])?;
+    only(a.max_iter.is_some(), "max-iter", &["hc"])?;
+    only(a.weights.is_some(), "weights", &["mwst"])?;
+    only(a.alpha.is_some(), "alpha", &["pc"])?;
+    only(a.max_cond.is_some(), "max-cond", &["pc"])?;
+    only(a.beam.is_some(), "beam", &["order-search"])?;
+    only(a.depth.is_some(), "depth", &["order-search"])?;
     let root = a.root.as_deref().map(|r| data.require(r)).transpose()?;
     let order = a
         .order
@@ -160,20 +229,64 @@ fn algo(a: &LearnArgs, data: &Dataset) -> Result<Algo> {
                 .collect::<Result<Vec<usize>>>()
         })
         .transpose()?;
+    let start = a
+        .start
+        .as_deref()
+        .map(|path| start_dag(path, data))
+        .transpose()?;
+    let weights = a
+        .weights
+        .as_deref()
+        .map(|w| match w {
+            "mi" => Ok(MwstWeights::MutualInformation),
+            "score" => Ok(MwstWeights::ScoreGain),
+            _ => Err(Error::invalid(format!(
+                "--weights: '{w}' is not 'mi' or 'score'"
+            ))),
+        })
+        .transpose()?;
+    if let Some(x) = a.alpha {
+        if !(x > 0.0 && x < 1.0) {
+            return Err(Error::invalid(format!("--alpha {x} is not in (0, 1)")));
+        }
+    }
+    if a.beam == Some(0) {
+        return Err(Error::invalid("--beam must be at least 1"));
+    }
     match &mut algo {
-        Algo::Mwst(p) => p.root = root,
+        Algo::Mwst(p) => {
+            p.root = root;
+            p.weights = weights.unwrap_or(p.weights);
+        }
         Algo::K2(p) => {
             p.root = root;
             p.order = order.clone();
         }
+        Algo::Hc(p) => {
+            p.start = start.clone();
+            p.max_iter = a.max_iter;
+        }
         Algo::GsMwst(p) => {
             p.root = root;
             p.restarts = a.restarts.unwrap_or(p.restarts);
+            p.perturb = a.perturb.unwrap_or(p.perturb);
         }
-        Algo::Tabu(p) => p.restarts = a.restarts.unwrap_or(p.restarts),
-        _ => {}
+        Algo::Tabu(p) => {
+            p.restarts = a.restarts.unwrap_or(p.restarts);
+            p.perturb = a.perturb.unwrap_or(p.perturb);
+            p.tenure = a.tenure.unwrap_or(p.tenure);
+            p.max_no_improve = a.max_no_improve.unwrap_or(p.max_no_improve);
+        }
+        Algo::Pc(p) => {
+            p.alpha = a.alpha.unwrap_or(p.alpha);
+            p.max_cond = a.max_cond.or(p.max_cond);
+        }
+        Algo::OrderSearch(p) => {
+            p.beam = a.beam.unwrap_or(p.beam);
+            p.depth = a.depth.unwrap_or(p.depth);
+        }
+        Algo::Exact(_) => {}
     }
-    let name = algo.name();
     if root.is_some() && !matches!(name, "mwst" | "k2" | "gs-mwst") {
         return Err(usage("root", "mwst, k2 and gs-mwst"));
     }

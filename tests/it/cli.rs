@@ -255,3 +255,115 @@ fn score_json_total_is_the_sum_of_nodes() {
         );
     }
 }
+
+/// `bnlab learn --json` on `data`, parsed.
+fn learn_json(data: &std::path::Path, args: &[&str]) -> serde_json::Value {
+    let o = bnlab()
+        .arg("learn")
+        .arg("--data")
+        .arg(data)
+        .args(args)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+/// The per-learner options reach their learner, and are refused for the others.
+#[test]
+fn learner_options_reach_the_learner() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("child.csv");
+    let o = bnlab()
+        .arg("sample")
+        .arg(network_path("child"))
+        .args(["-n", "3000", "--seed", "4", "-o"])
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let arcs = |v: &serde_json::Value| v["edges"].as_array().unwrap().len();
+    // hc: --max-iter bounds the moves (from the empty graph each is an addition).
+    let v = learn_json(&csv, &["--algo", "hc", "--max-iter", "3"]);
+    assert_eq!((arcs(&v), v["iterations"].as_u64()), (3, Some(3)));
+    // hc --start from a local optimum makes no move and returns it.
+    let dot = dir.path().join("gs.dot");
+    let gs = learn_json(&csv, &["--algo", "gs-mwst", "-o", dot.to_str().unwrap()]);
+    let v = learn_json(&csv, &["--algo", "hc", "--start", dot.to_str().unwrap()]);
+    assert_eq!(v["edges"], gs["edges"]);
+    assert_eq!(v["iterations"].as_u64(), Some(0));
+    // pc: a stricter alpha and a bound on the conditioning sets change the tests made.
+    let loose = learn_json(&csv, &["--algo", "pc", "--alpha", "0.2"]);
+    let strict = learn_json(&csv, &["--algo", "pc", "--alpha", "0.001"]);
+    assert!(
+        arcs(&strict) <= arcs(&loose),
+        "fewer dependencies at a lower alpha"
+    );
+    let cond0 = learn_json(&csv, &["--algo", "pc", "--max-cond", "0"]);
+    let full = learn_json(&csv, &["--algo", "pc"]);
+    assert!(cond0["iterations"].as_u64() < full["iterations"].as_u64());
+    assert!(
+        arcs(&cond0) >= arcs(&full),
+        "marginal tests only remove less"
+    );
+    // order-search: a beam of 1 is greedy; a wider beam and a look-ahead never score worse.
+    let narrow = learn_json(&csv, &["--algo", "order-search", "--beam", "1"]);
+    let wide = learn_json(
+        &csv,
+        &["--algo", "order-search", "--beam", "4", "--depth", "1"],
+    );
+    assert!(wide["score"].as_f64() >= narrow["score"].as_f64());
+    // mwst: both weightings give a spanning tree.
+    let mi = learn_json(&csv, &["--algo", "mwst", "--weights", "mi"]);
+    let sg = learn_json(&csv, &["--algo", "mwst", "--weights", "score"]);
+    assert_eq!((arcs(&mi), arcs(&sg)), (19, 19));
+    // tabu: the options parse and the result is never worse than hc's.
+    let tabu = learn_json(
+        &csv,
+        &[
+            "--algo",
+            "tabu",
+            "--tenure",
+            "20",
+            "--max-no-improve",
+            "20",
+            "--restarts",
+            "2",
+            "--perturb",
+            "4",
+            "--seed",
+            "3",
+        ],
+    );
+    let hc = learn_json(&csv, &["--algo", "hc"]);
+    assert!(tabu["score"].as_f64() >= hc["score"].as_f64());
+    // Refused where they do not apply, and bad values.
+    for (args, words) in [
+        (
+            vec!["--algo", "hc", "--alpha", "0.1"],
+            "--alpha applies to pc",
+        ),
+        (vec!["--algo", "pc", "--alpha", "1.5"], "not in (0, 1)"),
+        (
+            vec!["--algo", "k2", "--beam", "2"],
+            "--beam applies to order-search",
+        ),
+        (vec!["--algo", "order-search", "--beam", "0"], "at least 1"),
+        (vec!["--algo", "mwst", "--weights", "gain"], "'gain' is not"),
+        (
+            vec!["--algo", "tabu", "--start", "x.dot"],
+            "--start applies to hc",
+        ),
+    ] {
+        let o = bnlab()
+            .arg("learn")
+            .arg("--data")
+            .arg(&csv)
+            .args(&args)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(1), "{args:?}");
+        assert!(stderr(&o).contains(words), "{args:?}: {}", stderr(&o));
+    }
+}

@@ -107,6 +107,18 @@ pub fn run(o: &Options) -> Result<Report> {
         }
         shd.push(col);
     }
+    for c in [Counting::Dag, Counting::Equivalence] {
+        cols.push(format!(
+            "{}, undirected",
+            variant_label(Weighting::Uniform, c)
+        ));
+        let m = r.matrix(names.clone(), Weighting::Uniform, c)?;
+        let mut col = Vec::new();
+        for &t in &SWEEP {
+            col.push(compare(&crate::experiment::threshold_undirected(&m, t)?, &net.dag)?.shd);
+        }
+        shd.push(col);
+    }
     let mut t3 = Table::with_columns(
         "car_variants",
         "Car, 15 000 rows: SHD of the thresholded all-roots GS+MWST DAG by edge-matrix variant",
@@ -120,6 +132,7 @@ pub fn run(o: &Options) -> Result<Report> {
     t3.note("Same data set as `bnlab experiment car` (table summary, 15 000 rows).");
     let notes = vec![
         "Equivalence counting credits a reversible (undirected) CPDAG edge half to each direction, so such an edge never reaches a threshold above 0.5 in either direction: at 0.75 the thresholded DAG drops the edges that BIC cannot orient. It is meant for reading the matrix (strength = sum of both directions), not for a high directed threshold.".into(),
+        "With the undirected presence rule (bnlearn's averaged.network: a pair is kept when its share in either direction reaches the threshold, in its majority direction) a reversible edge counts fully whichever way the runs orient it, so equivalence counting and a high threshold go together: the last two columns.".into(),
         "Score weighting gives each run the weight exp(BIC − best BIC of the runs on the same data): the ensemble becomes close to the best-scoring run, which removes the roots whose greedy search got stuck (car) at the price of the averaging that makes an ensemble robust.".into(),
     ];
     Ok(Report {

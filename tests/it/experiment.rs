@@ -171,7 +171,11 @@ fn beyond_quick_tables() {
     assert_eq!(t.rows.len(), 6 * 7, "6 discretizations × 7 learners");
     percents_in_range(t, |c| c.starts_with("N=") || c == "all N");
     let car = table(&r, "car_variants");
-    assert_eq!(car.columns.len(), 5);
+    assert_eq!(
+        car.columns.len(),
+        7,
+        "threshold + 4 variants + 2 undirected"
+    );
     assert_eq!(car.rows.len(), 7);
 }
 

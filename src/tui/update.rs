@@ -164,14 +164,17 @@ fn new_id(app: &mut App) -> u64 {
     id
 }
 
-fn start_prepare(app: &mut App) {
+/// Registers a background job of `kind` (with its cancel flag, if it has one) and returns
+/// its id; the caller queues the request.
+fn register_job(app: &mut App, kind: JobKind, cancel: Option<Arc<AtomicBool>>) -> u64 {
     let id = new_id(app);
+    app.running.push(Running { id, kind, cancel });
+    id
+}
+
+fn start_prepare(app: &mut App) {
     app.running.retain(|r| r.kind != JobKind::Prepare);
-    app.running.push(Running {
-        id,
-        kind: JobKind::Prepare,
-        cancel: None,
-    });
+    let id = register_job(app, JobKind::Prepare, None);
     app.pending.push(JobRequest::Prepare {
         id,
         session: app.session.clone(),
@@ -387,13 +390,8 @@ fn start_learning(app: &mut App) {
     }
     app.ws.dag = None;
     app.ws.fitted = None;
-    let id = new_id(app);
     let cancel = Arc::new(AtomicBool::new(false));
-    app.running.push(Running {
-        id,
-        kind: JobKind::Learn,
-        cancel: Some(cancel.clone()),
-    });
+    let id = register_job(app, JobKind::Learn, Some(cancel.clone()));
     app.learn.progress = Some(LearnProgress::new(Instant::now()));
     app.pending.push(JobRequest::Learn {
         id,
@@ -764,12 +762,7 @@ fn open_data(app: &mut App, path: PathBuf) {
         return;
     }
     let stored = relative_to(&app.base(), &path);
-    let id = new_id(app);
-    app.running.push(Running {
-        id,
-        kind: JobKind::LoadData,
-        cancel: None,
-    });
+    let id = register_job(app, JobKind::LoadData, None);
     app.pending.push(JobRequest::LoadData {
         id,
         path: path.clone(),
@@ -1155,12 +1148,7 @@ fn evaluate(app: &mut App) {
     if app.session.split.is_some() && compute::target(&app.session).is_some() {
         command(app, Command::Evaluate);
     }
-    let id = new_id(app);
-    app.running.push(Running {
-        id,
-        kind: JobKind::FitEvaluate,
-        cancel: None,
-    });
+    let id = register_job(app, JobKind::FitEvaluate, None);
     app.pending.push(JobRequest::FitEvaluate {
         id,
         session: app.session.clone(),

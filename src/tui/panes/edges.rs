@@ -163,7 +163,7 @@ fn draw_side(f: &mut Frame, app: &App, area: Rect) {
         Span::raw(t_label),
         Span::raw(match app.session.edges.presence {
             bnlab::ensemble::Presence::Directed => "",
-            bnlab::ensemble::Presence::Undirected => " undirected",
+            bnlab::ensemble::Presence::Undirected => " undir.",
         }),
     ]));
     let tw = area.width.saturating_sub(4) as usize;

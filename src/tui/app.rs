@@ -353,6 +353,10 @@ pub struct ConfusionView {
 pub struct HelpView {
     /// First line shown.
     pub scroll: usize,
+    /// The largest useful `scroll` at the last draw (the last page full), written by the
+    /// renderer so that scrolling past the end does not leave keys that seem to do nothing;
+    /// `None` before the help was drawn.
+    pub max_scroll: std::cell::Cell<Option<usize>>,
 }
 
 /// A job the UI is waiting for.

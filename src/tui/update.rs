@@ -1327,6 +1327,7 @@ fn confusion_action(app: &mut App, a: &Action) {
 
 fn help_action(app: &mut App, a: &Action) {
     let total = super::panes::help::help_lines("").len();
+    let max = app.help.max_scroll.get().unwrap_or(total.saturating_sub(1));
     let s = &mut app.help.scroll;
     *s = match a {
         Action::Up => s.saturating_sub(1),
@@ -1335,7 +1336,7 @@ fn help_action(app: &mut App, a: &Action) {
         Action::PageDown => *s + 10,
         _ => *s,
     }
-    .min(total.saturating_sub(1));
+    .min(max);
 }
 
 fn learn_event(app: &mut App, e: Event) {

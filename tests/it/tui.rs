@@ -1262,6 +1262,17 @@ fn help_scrolls_to_every_line_at_80x24() {
     assert!(missing.is_empty(), "never shown: {missing:?}");
     let (s, _) = render(&app, 80, 24);
     assert!(s.contains(&format!("of {} (j/k", all.len())), "{s}");
+    // Scrolled past the end, the first key back up moves the view at once.
+    for _ in 0..20 {
+        update(&mut app, Action::PageDown);
+    }
+    let (bottom, _) = render(&app, 80, 24);
+    update(&mut app, Action::Up);
+    let (up, _) = render(&app, 80, 24);
+    assert_ne!(
+        bottom, up,
+        "one k after scrolling past the end moves the help"
+    );
     update(&mut app, Action::PageUp);
     update(&mut app, Action::ToggleHelp);
     update(&mut app, Action::ToggleHelp);

@@ -42,6 +42,9 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
     let th = theme(app);
     let lines = help_lines(app.before_help.title());
     let first = first_line(lines.len(), app.help.scroll, area);
+    app.help
+        .max_scroll
+        .set(Some(first_line(lines.len(), usize::MAX, area)));
     let inner_h = area.height.saturating_sub(2) as usize;
     let cols = (area.width.saturating_sub(2) as usize / COL_W).max(1);
     let last = (first + inner_h * cols).min(lines.len());

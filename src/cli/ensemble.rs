@@ -10,12 +10,12 @@ use bnlab::ensemble::{
     auto_threshold, run_ensemble, threshold::pair_strengths_with, threshold_dag_with, CacheMode,
     Counting, EnsembleSpec, Event, Presence, Roots, RunOptions, Subsets, Weighting,
 };
-use bnlab::learn::{Algo, Constraints};
+
 use bnlab::network::{bif, compare, dot};
-use bnlab::score::ScoreKind;
+
 use bnlab::{Error, Result};
 
-use super::learn::parse_arcs;
+use super::learner::LearnerArgs;
 use super::output::print_json;
 
 /// Arguments of `ensemble`.
@@ -24,12 +24,9 @@ pub struct EnsembleArgs {
     /// Data (CSV of state labels).
     #[arg(long)]
     pub data: PathBuf,
-    /// Learner: mwst | k2 | hc | tabu | gs-mwst | pc | exact | order-search
-    #[arg(long)]
-    pub algo: String,
-    /// bic | aic | k2 | bdeu[:ESS] | ll
-    #[arg(long, default_value = "bic")]
-    pub score: String,
+    /// The learner, its score, constraints and parameters.
+    #[command(flatten)]
+    pub learner: LearnerArgs,
     /// Roots for mwst / k2 / gs-mwst: `all`, or a comma-separated list of nodes.
     #[arg(long)]
     pub roots: Option<String>,
@@ -62,15 +59,6 @@ pub struct EnsembleArgs {
     /// Count each run's CPDAG (undirected edges credit both directions by half).
     #[arg(long)]
     pub equivalence: bool,
-    /// Maximum number of parents per node.
-    #[arg(long)]
-    pub max_parents: Option<usize>,
-    /// Forbidden arcs, `A-B,C-D` (A -> B forbidden).
-    #[arg(long)]
-    pub forbid: Option<String>,
-    /// Required arcs, `A-B,...`.
-    #[arg(long)]
-    pub require: Option<String>,
     /// Score cache: shared (default), per-run or off (for measuring what it saves).
     #[arg(long, default_value = "shared")]
     pub cache: String,
@@ -91,8 +79,8 @@ fn abbreviate(name: &str, w: usize) -> String {
 
 /// Runs `ensemble`.
 pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
-    let score = ScoreKind::parse(&a.score)?;
-    let algo = Algo::from_name(&a.algo)?;
+    let score = a.learner.score_kind()?;
+    let algo = a.learner.algo()?;
     let truth = a.truth.as_ref().map(bif::read_bif).transpose()?;
     let data = read_discrete(&a.data, truth.as_ref())?;
     let names = data.names().to_vec();
@@ -101,11 +89,7 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
         Some("all") => Roots::All,
         Some(list) => Roots::List(list.split(',').map(|s| s.trim().to_string()).collect()),
     };
-    let constraints = Constraints {
-        forbidden: parse_arcs(a.forbid.as_deref().unwrap_or(""), &data, "forbid")?,
-        required: parse_arcs(a.require.as_deref().unwrap_or(""), &data, "require")?,
-        max_parents: a.max_parents,
-    };
+    let constraints = a.learner.constraints(&data)?;
     let spec = EnsembleSpec {
         algo,
         score,
@@ -264,7 +248,7 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
         "{} runs ({} finished) of {} on {} subset(s), {:.2} s; cache {} hits / {} misses",
         result.plan.runs.len(),
         result.finished(),
-        a.algo,
+        a.learner.algo,
         result.plan.subsets.len(),
         result.seconds,
         result.cache.hits,

@@ -13,16 +13,16 @@ use std::time::Instant;
 use bnlab::data::csv::read_discrete;
 use bnlab::data::dataset::Dataset;
 use bnlab::io_util::write_string_atomic;
-use bnlab::learn::mwst::MwstWeights;
-use bnlab::learn::{Algo, Constraints, LearnContext};
+use bnlab::learn::{Algo, LearnContext};
 use bnlab::network::bayesnet::{BayesNet, Cpt, Variable};
 use bnlab::network::bif::{self, write_bif};
 use bnlab::network::compare::compare;
 use bnlab::network::dag::Dag;
 use bnlab::network::dot::{read_structure, write_dot};
-use bnlab::score::{ScoreKind, Scorer};
+use bnlab::score::Scorer;
 use bnlab::{Error, Result};
 
+use super::learner::{only, LearnerArgs};
 use super::output::print_json;
 
 /// Arguments of `learn`.
@@ -31,64 +31,27 @@ pub struct LearnArgs {
     /// Data (CSV of state labels).
     #[arg(long)]
     pub data: PathBuf,
-    /// mwst | k2 | hc | tabu | gs-mwst | pc | exact | order-search
-    #[arg(long)]
-    pub algo: String,
-    /// bic | aic | k2 | bdeu[:ESS] | ll
-    #[arg(long, default_value = "bic")]
-    pub score: String,
+    /// The learner, its score, constraints and parameters.
+    #[command(flatten)]
+    pub learner: LearnerArgs,
     /// Root node of the MWST (mwst, k2, gs-mwst).
     #[arg(long)]
     pub root: Option<String>,
     /// Node order for k2, comma separated (every node once).
     #[arg(long)]
     pub order: Option<String>,
-    /// Maximum number of parents per node.
-    #[arg(long)]
-    pub max_parents: Option<usize>,
     /// Random restarts (tabu, gs-mwst).
     #[arg(long)]
     pub restarts: Option<usize>,
-    /// Arc changes per restart (tabu, gs-mwst; 0 = half the arcs of the best DAG).
-    #[arg(long)]
-    pub perturb: Option<usize>,
-    /// Tabu list length: recently visited structures not revisited (tabu; default 10).
-    #[arg(long)]
-    pub tenure: Option<usize>,
-    /// Moves without a new best score before tabu stops (tabu; default 10).
-    #[arg(long)]
-    pub max_no_improve: Option<usize>,
     /// Start DAG for hill climbing, a `.dot` or `.bif` file over the data's nodes (hc).
     #[arg(long)]
     pub start: Option<PathBuf>,
     /// Maximum number of moves (hc; default: until a local optimum).
     #[arg(long)]
     pub max_iter: Option<usize>,
-    /// Spanning-tree pair weights: `mi` (mutual information, Chow-Liu) or `score` (score
-    /// gain of the arc) (mwst).
-    #[arg(long)]
-    pub weights: Option<String>,
-    /// Significance level of the independence tests (pc; default 0.05).
-    #[arg(long)]
-    pub alpha: Option<f64>,
-    /// Largest conditioning set tested (pc; default: no bound).
-    #[arg(long)]
-    pub max_cond: Option<usize>,
-    /// Order prefixes kept at each level (order-search; default 5).
-    #[arg(long)]
-    pub beam: Option<usize>,
-    /// Greedy look-ahead levels before pruning (order-search; default 0).
-    #[arg(long)]
-    pub depth: Option<usize>,
     /// Seed of the run.
     #[arg(long, default_value_t = 0)]
     pub seed: u64,
-    /// Forbidden arcs, `A-B` (A -> B), comma separated.
-    #[arg(long)]
-    pub forbid: Option<String>,
-    /// Required arcs, `A-B` (A -> B), comma separated.
-    #[arg(long)]
-    pub require: Option<String>,
     /// Ground-truth network (BIF): report missing / extra / reversed arcs and SHD.
     #[arg(long)]
     pub truth: Option<PathBuf>,
@@ -177,10 +140,6 @@ pub(super) fn parse_arcs(spec: &str, data: &Dataset, flag: &str) -> Result<Vec<(
     Ok(arcs)
 }
 
-fn usage(flag: &str, algos: &str) -> Error {
-    Error::invalid(format!("--{flag} applies to {algos} only"))
-}
-
 /// Reads a start DAG (DOT or BIF) and maps its nodes onto the data's by name.
 fn start_dag(path: &Path, data: &Dataset) -> Result<Dag> {
     let (names, dag) = read_structure(path)?;
@@ -201,24 +160,13 @@ fn start_dag(path: &Path, data: &Dataset) -> Result<Dag> {
 
 /// Builds the algorithm with the options that apply to it.
 fn algo(a: &LearnArgs, data: &Dataset) -> Result<Algo> {
-    let mut algo = Algo::from_name(&a.algo)?;
+    let mut algo = a.learner.algo()?;
     let name = algo.name();
-    let only = |given: bool, flag: &str, algos: &[&str]| -> Result<()> {
-        if given && !algos.contains(&name) {
-            return Err(usage(flag, &algos.join(", ")));
-        }
-        Ok(())
-    };
-    only(a.perturb.is_some(), "perturb", &["tabu", "gs-mwst"])?;
-    only(a.tenure.is_some(), "tenure", &["tabu"])?;
-    only(a.max_no_improve.is_some(), "max-no-improve", &["tabu"])?;
-    only(a.start.is_some(), "start", &["hc"])?;
-    only(a.max_iter.is_some(), "max-iter", &["hc"])?;
-    only(a.weights.is_some(), "weights", &["mwst"])?;
-    only(a.alpha.is_some(), "alpha", &["pc"])?;
-    only(a.max_cond.is_some(), "max-cond", &["pc"])?;
-    only(a.beam.is_some(), "beam", &["order-search"])?;
-    only(a.depth.is_some(), "depth", &["order-search"])?;
+    only(a.root.is_some(), name, "root", &["mwst", "k2", "gs-mwst"])?;
+    only(a.order.is_some(), name, "order", &["k2"])?;
+    only(a.restarts.is_some(), name, "restarts", &["tabu", "gs-mwst"])?;
+    only(a.start.is_some(), name, "start", &["hc"])?;
+    only(a.max_iter.is_some(), name, "max-iter", &["hc"])?;
     let root = a.root.as_deref().map(|r| data.require(r)).transpose()?;
     let order = a
         .order
@@ -234,95 +182,36 @@ fn algo(a: &LearnArgs, data: &Dataset) -> Result<Algo> {
         .as_deref()
         .map(|path| start_dag(path, data))
         .transpose()?;
-    let weights = a
-        .weights
-        .as_deref()
-        .map(|w| match w {
-            "mi" => Ok(MwstWeights::MutualInformation),
-            "score" => Ok(MwstWeights::ScoreGain),
-            _ => Err(Error::invalid(format!(
-                "--weights: '{w}' is not 'mi' or 'score'"
-            ))),
-        })
-        .transpose()?;
-    if let Some(x) = a.alpha {
-        if !(x > 0.0 && x < 1.0) {
-            return Err(Error::invalid(format!("--alpha {x} is not in (0, 1)")));
-        }
-    }
-    if a.beam == Some(0) {
-        return Err(Error::invalid("--beam must be at least 1"));
-    }
     match &mut algo {
-        Algo::Mwst(p) => {
-            p.root = root;
-            p.weights = weights.unwrap_or(p.weights);
-        }
+        Algo::Mwst(p) => p.root = root,
         Algo::K2(p) => {
             p.root = root;
-            p.order = order.clone();
+            p.order = order;
         }
         Algo::Hc(p) => {
-            p.start = start.clone();
+            p.start = start;
             p.max_iter = a.max_iter;
         }
         Algo::GsMwst(p) => {
             p.root = root;
             p.restarts = a.restarts.unwrap_or(p.restarts);
-            p.perturb = a.perturb.unwrap_or(p.perturb);
         }
-        Algo::Tabu(p) => {
-            p.restarts = a.restarts.unwrap_or(p.restarts);
-            p.perturb = a.perturb.unwrap_or(p.perturb);
-            p.tenure = a.tenure.unwrap_or(p.tenure);
-            p.max_no_improve = a.max_no_improve.unwrap_or(p.max_no_improve);
-        }
-        Algo::Pc(p) => {
-            p.alpha = a.alpha.unwrap_or(p.alpha);
-            p.max_cond = a.max_cond.or(p.max_cond);
-        }
-        Algo::OrderSearch(p) => {
-            p.beam = a.beam.unwrap_or(p.beam);
-            p.depth = a.depth.unwrap_or(p.depth);
-        }
-        Algo::Exact(_) => {}
-    }
-    if root.is_some() && !matches!(name, "mwst" | "k2" | "gs-mwst") {
-        return Err(usage("root", "mwst, k2 and gs-mwst"));
-    }
-    if order.is_some() && name != "k2" {
-        return Err(usage("order", "k2"));
-    }
-    if a.restarts.is_some() && !matches!(name, "tabu" | "gs-mwst") {
-        return Err(usage("restarts", "tabu and gs-mwst"));
+        Algo::Tabu(p) => p.restarts = a.restarts.unwrap_or(p.restarts),
+        Algo::Pc(_) | Algo::Exact(_) | Algo::OrderSearch(_) => {}
     }
     Ok(algo)
 }
 
 /// Runs `learn`.
 pub fn run(a: &LearnArgs, json: bool) -> Result<()> {
-    let kind = ScoreKind::parse(&a.score)?;
+    let kind = a.learner.score_kind()?;
     let truth = a.truth.as_ref().map(bif::read_bif).transpose()?;
     let data = match &truth {
         Some(net) => read_discrete(&a.data, Some(net))?.aligned_to(&net.names())?,
         None => read_discrete(&a.data, None)?,
     };
     let algo = algo(a, &data)?;
-    let constraints = Constraints {
-        forbidden: a
-            .forbid
-            .as_deref()
-            .map(|s| parse_arcs(s, &data, "forbid"))
-            .transpose()?
-            .unwrap_or_default(),
-        required: a
-            .require
-            .as_deref()
-            .map(|s| parse_arcs(s, &data, "require"))
-            .transpose()?
-            .unwrap_or_default(),
-        max_parents: a.max_parents,
-    };
+    let constraints = a.learner.constraints(&data)?;
     let scorer = Scorer::new(&data, kind);
     let mut ctx = LearnContext::new(&scorer, &constraints);
     ctx.seed = a.seed;

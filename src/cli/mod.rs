@@ -13,6 +13,7 @@ mod experiment;
 mod fit;
 mod infer;
 mod learn;
+mod learner;
 mod output;
 mod replay;
 mod sample;

@@ -355,6 +355,7 @@ fn learner_options_reach_the_learner() {
             vec!["--algo", "tabu", "--start", "x.dot"],
             "--start applies to hc",
         ),
+        (vec!["--algo", "pc", "--root", "Age"], "--root applies to"),
     ] {
         let o = bnlab()
             .arg("learn")
@@ -366,4 +367,24 @@ fn learner_options_reach_the_learner() {
         assert_eq!(o.status.code(), Some(1), "{args:?}");
         assert!(stderr(&o).contains(words), "{args:?}: {}", stderr(&o));
     }
+    // `ensemble` shares the parser: the options reach its learner and are refused alike.
+    let ens = |args: &[&str]| {
+        bnlab()
+            .arg("ensemble")
+            .arg("--data")
+            .arg(&csv)
+            .args(args)
+            .arg("--json")
+            .output()
+            .unwrap()
+    };
+    let o = ens(&["--algo", "pc", "--alpha", "0.001", "--bootstrap", "2"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = ens(&["--algo", "hc", "--alpha", "0.1"]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("--alpha applies to pc"),
+        "{}",
+        stderr(&o)
+    );
 }

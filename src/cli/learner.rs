@@ -1,0 +1,148 @@
+//! The learner options that `learn` and `ensemble` share: the algorithm, its score, the
+//! structural constraints and the per-learner parameters, flattened into both commands'
+//! arguments so that they parse, default and fail the same way.
+
+use bnlab::data::dataset::Dataset;
+use bnlab::learn::mwst::MwstWeights;
+use bnlab::learn::{Algo, Constraints};
+use bnlab::score::ScoreKind;
+use bnlab::{Error, Result};
+
+use super::learn::parse_arcs;
+
+/// Learner options shared by `learn` and `ensemble`.
+#[derive(clap::Args, Debug)]
+pub struct LearnerArgs {
+    /// mwst | k2 | hc | tabu | gs-mwst | pc | exact | order-search
+    #[arg(long)]
+    pub algo: String,
+    /// bic | aic | k2 | bdeu[:ESS] | ll
+    #[arg(long, default_value = "bic")]
+    pub score: String,
+    /// Maximum number of parents per node.
+    #[arg(long)]
+    pub max_parents: Option<usize>,
+    /// Forbidden arcs, `A-B` (A -> B), comma separated.
+    #[arg(long)]
+    pub forbid: Option<String>,
+    /// Required arcs, `A-B` (A -> B), comma separated.
+    #[arg(long)]
+    pub require: Option<String>,
+    /// Arc changes per restart (tabu, gs-mwst; 0 = half the arcs of the best DAG).
+    #[arg(long)]
+    pub perturb: Option<usize>,
+    /// Tabu list length: recently visited structures not revisited (tabu; default 10).
+    #[arg(long)]
+    pub tenure: Option<usize>,
+    /// Moves without a new best score before tabu stops (tabu; default 10).
+    #[arg(long)]
+    pub max_no_improve: Option<usize>,
+    /// Spanning-tree pair weights: `mi` (mutual information, Chow-Liu) or `score` (score
+    /// gain of the arc) (mwst).
+    #[arg(long)]
+    pub weights: Option<String>,
+    /// Significance level of the independence tests (pc; default 0.05).
+    #[arg(long)]
+    pub alpha: Option<f64>,
+    /// Largest conditioning set tested (pc; default: no bound).
+    #[arg(long)]
+    pub max_cond: Option<usize>,
+    /// Order prefixes kept at each level (order-search; default 5).
+    #[arg(long)]
+    pub beam: Option<usize>,
+    /// Greedy look-ahead levels before pruning (order-search; default 0).
+    #[arg(long)]
+    pub depth: Option<usize>,
+}
+
+/// The error for an option given to a learner it does not apply to.
+pub fn usage(flag: &str, algos: &str) -> Error {
+    Error::invalid(format!("--{flag} applies to {algos} only"))
+}
+
+/// Fails when `given` and the learner `name` is not among `algos`.
+pub fn only(given: bool, name: &str, flag: &str, algos: &[&str]) -> Result<()> {
+    if given && !algos.contains(&name) {
+        return Err(usage(flag, &algos.join(", ")));
+    }
+    Ok(())
+}
+
+impl LearnerArgs {
+    /// The score.
+    pub fn score_kind(&self) -> Result<ScoreKind> {
+        ScoreKind::parse(&self.score)
+    }
+
+    /// The constraints, with arcs named in `data`.
+    pub fn constraints(&self, data: &Dataset) -> Result<Constraints> {
+        Ok(Constraints {
+            forbidden: parse_arcs(self.forbid.as_deref().unwrap_or(""), data, "forbid")?,
+            required: parse_arcs(self.require.as_deref().unwrap_or(""), data, "require")?,
+            max_parents: self.max_parents,
+        })
+    }
+
+    /// The learner with the shared per-learner options applied (each refused for the
+    /// learners it does not apply to, and checked).
+    pub fn algo(&self) -> Result<Algo> {
+        let mut algo = Algo::from_name(&self.algo)?;
+        let name = algo.name();
+        only(
+            self.perturb.is_some(),
+            name,
+            "perturb",
+            &["tabu", "gs-mwst"],
+        )?;
+        only(self.tenure.is_some(), name, "tenure", &["tabu"])?;
+        only(
+            self.max_no_improve.is_some(),
+            name,
+            "max-no-improve",
+            &["tabu"],
+        )?;
+        only(self.weights.is_some(), name, "weights", &["mwst"])?;
+        only(self.alpha.is_some(), name, "alpha", &["pc"])?;
+        only(self.max_cond.is_some(), name, "max-cond", &["pc"])?;
+        only(self.beam.is_some(), name, "beam", &["order-search"])?;
+        only(self.depth.is_some(), name, "depth", &["order-search"])?;
+        let weights = self
+            .weights
+            .as_deref()
+            .map(|w| match w {
+                "mi" => Ok(MwstWeights::MutualInformation),
+                "score" => Ok(MwstWeights::ScoreGain),
+                _ => Err(Error::invalid(format!(
+                    "--weights: '{w}' is not 'mi' or 'score'"
+                ))),
+            })
+            .transpose()?;
+        if let Some(x) = self.alpha {
+            if !(x > 0.0 && x < 1.0) {
+                return Err(Error::invalid(format!("--alpha {x} is not in (0, 1)")));
+            }
+        }
+        if self.beam == Some(0) {
+            return Err(Error::invalid("--beam must be at least 1"));
+        }
+        match &mut algo {
+            Algo::Mwst(p) => p.weights = weights.unwrap_or(p.weights),
+            Algo::GsMwst(p) => p.perturb = self.perturb.unwrap_or(p.perturb),
+            Algo::Tabu(p) => {
+                p.perturb = self.perturb.unwrap_or(p.perturb);
+                p.tenure = self.tenure.unwrap_or(p.tenure);
+                p.max_no_improve = self.max_no_improve.unwrap_or(p.max_no_improve);
+            }
+            Algo::Pc(p) => {
+                p.alpha = self.alpha.unwrap_or(p.alpha);
+                p.max_cond = self.max_cond.or(p.max_cond);
+            }
+            Algo::OrderSearch(p) => {
+                p.beam = self.beam.unwrap_or(p.beam);
+                p.depth = self.depth.unwrap_or(p.depth);
+            }
+            Algo::K2(_) | Algo::Hc(_) | Algo::Exact(_) => {}
+        }
+        Ok(algo)
+    }
+}

@@ -322,23 +322,21 @@ fn presence_field_selects_the_threshold_rule() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("car.ron");
     std::fs::write(&p, car_text()).unwrap();
+    // sessions/car.ron uses the undirected rule; it is written back.
     let mut s = session::load(&p).unwrap();
-    assert_eq!(s.edges.presence, Presence::Directed);
-    session::save(&s, &p).unwrap();
-    assert!(!std::fs::read_to_string(&p).unwrap().contains("presence"));
-
-    let text = car_text().replacen(
-        "threshold: Value(0.75),",
-        "threshold: Value(0.75),\n        presence: Undirected,",
-        1,
-    );
-    std::fs::write(&p, &text).unwrap();
-    s = session::load(&p).unwrap();
     assert_eq!(s.edges.presence, Presence::Undirected);
     session::save(&s, &p).unwrap();
     assert!(std::fs::read_to_string(&p)
         .unwrap()
         .contains("presence: Undirected"));
+    // Without the field a session reads as directed, and the default is not written.
+    let text = car_text().replacen("        presence: Undirected,\n", "", 1);
+    std::fs::write(&p, &text).unwrap();
+    s = session::load(&p).unwrap();
+    assert_eq!(s.edges.presence, Presence::Directed);
+    session::save(&s, &p).unwrap();
+    assert!(!std::fs::read_to_string(&p).unwrap().contains("presence:"));
+    s.edges.presence = Presence::Undirected;
 
     // A matrix whose BatteryAge-Battery arc is in every run but oriented 2:1.
     let loaded = compute::load_data(&s, dir.path()).unwrap();

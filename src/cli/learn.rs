@@ -140,6 +140,10 @@ pub(super) fn parse_arcs(spec: &str, data: &Dataset, flag: &str) -> Result<Vec<(
     Ok(arcs)
 }
 
+/// Above this many local scores `exact` warns that it will take long (about a minute of
+/// counting at 5 000 rows on this machine's kind of core).
+const LONG_EXACT_FAMILIES: u128 = 2_000_000;
+
 /// Reads a start DAG (DOT or BIF) and maps its nodes onto the data's by name.
 fn start_dag(path: &Path, data: &Dataset) -> Result<Dag> {
     let (names, dag) = read_structure(path)?;
@@ -212,6 +216,19 @@ pub fn run(a: &LearnArgs, json: bool) -> Result<()> {
     };
     let algo = algo(a, &data)?;
     let constraints = a.learner.constraints(&data)?;
+    if let Algo::Exact(_) = algo {
+        // The DP is exact and cannot be cut short; say up front when it will be long.
+        let families = bnlab::learn::exact::families_to_score(data.n(), constraints.max_parents);
+        if families > LONG_EXACT_FAMILIES {
+            eprintln!(
+                "exact: {families} parent sets to score on {} nodes x {} rows; this can take \
+                 many minutes (--max-parents 3 needs {})",
+                data.n(),
+                data.rows(),
+                bnlab::learn::exact::families_to_score(data.n(), Some(3))
+            );
+        }
+    }
     let scorer = Scorer::new(&data, kind);
     let mut ctx = LearnContext::new(&scorer, &constraints);
     ctx.seed = a.seed;

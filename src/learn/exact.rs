@@ -72,6 +72,17 @@ fn subsets_up_to(m: usize, k: usize) -> u128 {
     total
 }
 
+/// Number of local scores (families) the exact learner computes on `n` nodes with parent
+/// bound `bound` (none = no bound), before forbidden and required arcs reduce it; its run
+/// time is about proportional to this times the number of rows. Saturates.
+pub fn families_to_score(n: usize, bound: Option<usize>) -> u128 {
+    if n == 0 {
+        return 0;
+    }
+    let k = bound.unwrap_or(n - 1).min(n - 1);
+    (n as u128).saturating_mul(subsets_up_to(n - 1, k))
+}
+
 /// Bytes the exact learner allocates on `n` nodes with parent bound `bound` (none = no
 /// bound), ignoring the (small) reduction forbidden and required arcs bring: the
 /// best-parent-set tables (`n · 2^(n-1)` `f64`), the sink tables (`2^n` `f64` + `u8`), the
@@ -84,8 +95,7 @@ pub fn memory_needed(n: usize, bound: Option<usize>) -> u128 {
     if n > 100 {
         return u128::MAX;
     }
-    let k = bound.unwrap_or(n - 1).min(n - 1);
-    let families = (n as u128).saturating_mul(subsets_up_to(n - 1, k));
+    let families = families_to_score(n, bound);
     let half: u128 = 1u128 << (n - 1);
     let bps = (n as u128) * half * 8;
     let sinks = 2 * half * 9;
@@ -387,6 +397,18 @@ pub fn learn(ctx: &LearnContext, p: &ExactParams) -> Result<LearnResult> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn families_to_score_counts_bounded_parent_sets() {
+        // 4 nodes, each with 3 candidates: 2^3 = 8 sets each unbounded; with at most one
+        // parent 1 + 3 = 4 each.
+        assert_eq!(families_to_score(4, None), 32);
+        assert_eq!(families_to_score(4, Some(1)), 16);
+        // CHILD-sized: 20 x (1 + 19 + 171 + 969) with max-parents 3.
+        assert_eq!(families_to_score(20, Some(3)), 20 * 1160);
+        assert_eq!(families_to_score(20, None), 20 << 19);
+        assert_eq!(families_to_score(0, None), 0);
+    }
 
     #[test]
     fn compress_expand_roundtrip() {

@@ -236,7 +236,8 @@ fn draw_side(f: &mut Frame, app: &App, area: Rect) {
         lines.push(Line::from(""));
         lines.push(Line::styled("+/- .01 ]/[ .05 t type", th.dim()));
         lines.push(Line::styled("a auto f force x forbid", th.dim()));
-        lines.push(Line::styled("c clear *DAG !cycle", th.dim()));
+        lines.push(Line::styled("c clear u undirected", th.dim()));
+        lines.push(Line::styled("*DAG +forced !cycle", th.dim()));
     }
     let p = Paragraph::new(lines).block(Block::default().borders(Borders::ALL).title(" DAG "));
     f.render_widget(p, area);

@@ -6,7 +6,7 @@
 //!   edge matrices threshold into better DAGs? The all-roots ensemble on the incinerator data
 //!   and on car at 15 000 rows, with every combination, over a threshold sweep.
 
-use crate::ensemble::{Counting, Roots, Subsets, Weighting};
+use crate::ensemble::{Counting, Presence, Roots, Subsets, Weighting};
 use crate::experiment::car::{self, SWEEP};
 use crate::experiment::incinerator::{self, Case};
 use crate::experiment::{ensemble_run, job_seed, threshold, Cell, Options, Report, Table};
@@ -65,15 +65,10 @@ pub fn run(o: &Options) -> Result<Report> {
             threshold: 0.75,
             weighting: w,
             counting: c,
-            presence: crate::ensemble::Presence::Directed,
+            presence: Presence::Directed,
         });
     }
-    cases.push(Case::Ensemble {
-        threshold: 0.75,
-        weighting: crate::ensemble::Weighting::Uniform,
-        counting: crate::ensemble::Counting::Dag,
-        presence: crate::ensemble::Presence::Undirected,
-    });
+    cases.push(Case::ensemble_with(0.75, Presence::Undirected));
     let all: Vec<Vec<Case>> = discs.iter().map(|_| cases.clone()).collect();
     let (sizes, reps) = incinerator::plan(o);
     let st = incinerator::study(&model, &discs, &all, &sizes, reps, o.seed)?;
@@ -115,7 +110,13 @@ pub fn run(o: &Options) -> Result<Report> {
         let m = r.matrix(names.clone(), Weighting::Uniform, c)?;
         let mut col = Vec::new();
         for &t in &SWEEP {
-            col.push(compare(&crate::experiment::threshold_undirected(&m, t)?, &net.dag)?.shd);
+            col.push(
+                compare(
+                    &crate::experiment::threshold_with(&m, t, Presence::Undirected)?,
+                    &net.dag,
+                )?
+                .shd,
+            );
         }
         shd.push(col);
     }

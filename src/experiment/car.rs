@@ -7,9 +7,9 @@
 use rayon::prelude::*;
 
 use crate::data::dataset::Dataset;
-use crate::ensemble::{Counting, EdgeMatrix, Roots, Subsets, Weighting};
+use crate::ensemble::{Counting, EdgeMatrix, Presence, Roots, Subsets, Weighting};
 use crate::experiment::{
-    arc_list, ensemble_run, job_seed, percent, require_file, threshold, threshold_undirected, Cell,
+    arc_list, ensemble_run, job_seed, percent, require_file, threshold, threshold_with, Cell,
     Options, Report, Table,
 };
 use crate::learn::gs_mwst::GsMwstParams;
@@ -236,7 +236,7 @@ pub fn run(o: &Options) -> Result<Report> {
         "gs-mwst all roots, cover 8, undirected presence",
         6_000,
         Some(0.75),
-        &threshold_undirected(&m6, 0.75)?,
+        &threshold_with(&m6, 0.75, Presence::Undirected)?,
         &truth,
         "–",
     )?);
@@ -264,7 +264,7 @@ pub fn run(o: &Options) -> Result<Report> {
                 &format!("{label} ({} runs), undirected presence", r.plan.runs.len()),
                 15_000,
                 Some(0.75),
-                &threshold_undirected(&m, 0.75)?,
+                &threshold_with(&m, 0.75, Presence::Undirected)?,
                 &truth,
                 thesis,
             )?);
@@ -368,9 +368,10 @@ pub fn run(o: &Options) -> Result<Report> {
                 &r.matrix(names.clone(), Weighting::Score, Counting::Dag)?,
                 0.75,
             )?;
-            let u = threshold_undirected(
+            let u = threshold_with(
                 &r.matrix(names.clone(), Weighting::Uniform, Counting::Dag)?,
                 0.75,
+                Presence::Undirected,
             )?;
             let (h, _) = single(&d, Algo::Hc(HcParams::default()), s)?;
             let (tb, _) = single(&d, Algo::Tabu(Default::default()), s)?;

@@ -219,22 +219,22 @@ impl Case {
             Case::Tabu,
             Case::Exact,
             Case::ensemble(0.75),
-            Case::Ensemble {
-                threshold: 0.75,
-                weighting: Weighting::Uniform,
-                counting: Counting::Dag,
-                presence: Presence::Undirected,
-            },
+            Case::ensemble_with(0.75, Presence::Undirected),
         ]
     }
 
     /// The plain (uniform, DAG-counting) ensemble at threshold `t`.
     pub fn ensemble(t: f64) -> Case {
+        Case::ensemble_with(t, Presence::Directed)
+    }
+
+    /// The uniform, DAG-counting ensemble at threshold `t` under the `presence` rule.
+    pub fn ensemble_with(t: f64, presence: Presence) -> Case {
         Case::Ensemble {
             threshold: t,
             weighting: Weighting::Uniform,
             counting: Counting::Dag,
-            presence: Presence::Directed,
+            presence,
         }
     }
 }
@@ -278,16 +278,8 @@ pub fn learn_case(data: &Dataset, case: &Case, seed: u64) -> Result<Dag> {
                 &credit(&runs, *counting),
                 *weighting,
             )?;
-            presence_threshold(&m, *threshold, *presence)
+            crate::experiment::threshold_with(&m, *threshold, *presence)
         }
-    }
-}
-
-/// The DAG that threshold `t` gives under `presence`.
-fn presence_threshold(m: &EdgeMatrix, t: f64, presence: Presence) -> Result<Dag> {
-    match presence {
-        Presence::Directed => crate::experiment::threshold(m, t),
-        Presence::Undirected => crate::experiment::threshold_undirected(m, t),
     }
 }
 
@@ -484,7 +476,7 @@ pub fn study(
                                 &credit(runs, *counting),
                                 *weighting,
                             )?;
-                            presence_threshold(&m, *t, *presence)?
+                            crate::experiment::threshold_with(&m, *t, *presence)?
                         }
                         _ => learn_case(&data, case, js)?,
                     };

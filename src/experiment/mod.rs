@@ -234,21 +234,14 @@ pub fn ensemble_run(
 
 /// The DAG of an edge matrix at threshold `t` (no expert edits).
 pub fn threshold(m: &crate::ensemble::EdgeMatrix, t: f64) -> Result<crate::network::dag::Dag> {
-    Ok(crate::ensemble::threshold_dag(&m.share, t, &[], &[], &m.names)?.dag)
+    threshold_with(m, t, crate::ensemble::Presence::Directed)
 }
 
-/// The DAG that threshold `t` gives under the undirected (bnlearn) presence rule.
-pub fn threshold_undirected(
+/// The DAG that threshold `t` gives under the `presence` rule.
+pub fn threshold_with(
     m: &crate::ensemble::EdgeMatrix,
     t: f64,
+    presence: crate::ensemble::Presence,
 ) -> Result<crate::network::dag::Dag> {
-    Ok(crate::ensemble::threshold_dag_with(
-        &m.share,
-        t,
-        crate::ensemble::Presence::Undirected,
-        &[],
-        &[],
-        &m.names,
-    )?
-    .dag)
+    Ok(crate::ensemble::threshold_dag_with(&m.share, t, presence, &[], &[], &m.names)?.dag)
 }

@@ -187,20 +187,13 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
     )?;
     let cmp = match &truth {
         Some(net) => {
-            let true_dag = bnlab::network::Dag::from_edges(
-                names.len(),
-                &net.dag
-                    .edges()
-                    .iter()
-                    .map(|&(x, y)| -> Result<(usize, usize)> {
-                        Ok((
-                            data.require(&net.variables[x].name)?,
-                            data.require(&net.variables[y].name)?,
-                        ))
-                    })
-                    .collect::<Result<Vec<_>>>()?,
-            )
-            .map_err(|e| e.named(&names))?;
+            let net_names = net.names();
+            let true_dag = net.dag.remap(&net_names, &names, |_, v| {
+                // The data's own "unknown node" error (with its list of nodes).
+                data.require(&net_names[v])
+                    .err()
+                    .unwrap_or_else(|| Error::unknown("node", net_names[v].clone()))
+            })?;
             Some(compare::compare(&th.dag, &true_dag)?)
         }
         None => None,

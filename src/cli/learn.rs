@@ -147,19 +147,17 @@ const LONG_EXACT_FAMILIES: u128 = 2_000_000;
 /// Reads a start DAG (DOT or BIF) and maps its nodes onto the data's by name.
 fn start_dag(path: &Path, data: &Dataset) -> Result<Dag> {
     let (names, dag) = read_structure(path)?;
-    let idx = names
-        .iter()
-        .map(|n| {
-            data.index_of(n).ok_or_else(|| {
-                Error::invalid(format!(
-                    "{}: start DAG node '{n}' is not a column of the data",
-                    path.display()
-                ))
-            })
-        })
-        .collect::<Result<Vec<usize>>>()?;
-    let arcs: Vec<(usize, usize)> = dag.edges().iter().map(|&(a, b)| (idx[a], idx[b])).collect();
-    Dag::from_edges(data.n(), &arcs).map_err(|e| e.named(data.names()))
+    let not_a_column = |n: &str| {
+        Error::invalid(format!(
+            "{}: start DAG node '{n}' is not a column of the data",
+            path.display()
+        ))
+    };
+    // Every node, not only the arcs' endpoints, must be a column.
+    if let Some(n) = names.iter().find(|n| data.index_of(n).is_none()) {
+        return Err(not_a_column(n));
+    }
+    dag.remap(&names, data.names(), |_, v| not_a_column(&names[v]))
 }
 
 /// Builds the algorithm with the options that apply to it.

@@ -148,19 +148,7 @@ fn confusion_table(id: &str, label: &str, c: &ConfusionMatrix) -> Table {
 
 /// Maps a DAG over `from` names to one over `to` names (every node must exist).
 fn remap(from: &[String], dag: &Dag, to: &[String]) -> Result<Dag> {
-    let mut d = Dag::new(to.len());
-    for (a, b) in dag.edges() {
-        let x = to
-            .iter()
-            .position(|n| *n == from[a])
-            .ok_or_else(|| Error::unknown("node", from[a].clone()))?;
-        let y = to
-            .iter()
-            .position(|n| *n == from[b])
-            .ok_or_else(|| Error::unknown("node", from[b].clone()))?;
-        d.try_add_edge(x, y).map_err(|e| e.named(to))?;
-    }
-    Ok(d)
+    dag.remap(from, to, |_, v| Error::unknown("node", from[v].clone()))
 }
 
 /// Runs the experiment.

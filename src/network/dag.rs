@@ -306,6 +306,29 @@ impl Dag {
         (0..self.n()).filter(|&i| seen[i]).collect()
     }
 
+    /// The same arcs over another node list: node `v` (named `from[v]`) becomes the node of
+    /// the same name in `to`, in arc order. An arc with an endpoint `to` does not have is
+    /// the error `missing((a, b), v)` (`v` the first absent endpoint, indices into `from`); a
+    /// cycle (impossible when `to` holds each name once) is a cycle error over `to`'s names.
+    pub fn remap(
+        &self,
+        from: &[String],
+        to: &[String],
+        missing: impl Fn((usize, usize), usize) -> crate::Error,
+    ) -> crate::Result<Dag> {
+        let at = |v: usize| to.iter().position(|x| *x == from[v]);
+        let mut d = Dag::new(to.len());
+        for (a, b) in self.edges() {
+            let (x, y) = match (at(a), at(b)) {
+                (Some(x), Some(y)) => (x, y),
+                (None, _) => return Err(missing((a, b), a)),
+                (_, None) => return Err(missing((a, b), b)),
+            };
+            d.try_add_edge(x, y).map_err(|e| e.named(to))?;
+        }
+        Ok(d)
+    }
+
     /// The subgraph induced by `nodes`, renumbered `0..nodes.len()` in the given order.
     pub fn induced(&self, nodes: &[usize]) -> Dag {
         let mut pos = vec![usize::MAX; self.n()];
@@ -358,6 +381,26 @@ pub(crate) fn insert_sorted(v: &mut Vec<usize>, x: usize) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn remap_moves_arcs_by_name_and_reports_missing_endpoints() {
+        let names = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+        let from = names(&["a", "b", "c"]);
+        let d = Dag::from_edges(3, &[(0, 1), (1, 2)]).unwrap();
+        let to = names(&["c", "x", "b", "a"]);
+        let r = d
+            .remap(&from, &to, |_, _| crate::Error::invalid("unused"))
+            .unwrap();
+        assert_eq!(r.n(), 4);
+        assert_eq!(r.edges(), vec![(2, 0), (3, 2)]);
+        // "c" is missing: the arc b -> c, endpoint c.
+        let e = d
+            .remap(&from, &names(&["a", "b"]), |(x, y), v| {
+                crate::Error::invalid(format!("{x}->{y} lacks {v}"))
+            })
+            .unwrap_err();
+        assert_eq!(e.to_string(), "1->2 lacks 2");
+    }
 
     #[test]
     fn refuses_cycle_and_reports_whole_path() {

@@ -196,21 +196,22 @@ pub struct ThresholdOutcome {
 pub fn truth_dag(s: &Session, base: &Path, names: &[String]) -> Result<Option<Dag>> {
     let Some(t) = &s.truth else { return Ok(None) };
     let (tn, td) = read_structure(resolve(base, t))?;
-    let mut d = Dag::new(names.len());
-    for (a, b) in td.edges() {
-        let ia = names.iter().position(|x| *x == tn[a]);
-        let ib = names.iter().position(|x| *x == tn[b]);
-        match (ia, ib) {
-            (Some(x), Some(y)) => d.try_add_edge(x, y).map_err(|e| e.named(names))?,
-            _ => {
-                return Err(Error::invalid(format!(
-                    "ground truth arc {} -> {} names a node the session does not have",
-                    tn[a], tn[b]
-                )))
-            }
-        }
-    }
+    let d = td.remap(&tn, names, |(a, b), _| {
+        Error::invalid(format!(
+            "ground truth arc {} -> {} names a node the session does not have",
+            tn[a], tn[b]
+        ))
+    })?;
     Ok(Some(d))
+}
+
+/// The threshold the session's edge settings give on `matrix`: the set value, or the
+/// automatic (L1) one over the pair strengths of the session's presence rule.
+pub fn threshold_value(s: &Session, matrix: &EdgeMatrix) -> f64 {
+    match s.edges.threshold {
+        Threshold::Value(v) => v,
+        Threshold::Auto => auto_threshold(&pair_strengths_with(&matrix.share, s.edges.presence)),
+    }
 }
 
 /// Stage 3: matrix → DAG with the expert's edits; its score and SHD.
@@ -221,10 +222,7 @@ pub fn threshold_stage(
     truth: Option<&Dag>,
 ) -> Result<ThresholdOutcome> {
     let names = data.names();
-    let t = match s.edges.threshold {
-        Threshold::Value(v) => v,
-        Threshold::Auto => auto_threshold(&pair_strengths_with(&matrix.share, s.edges.presence)),
-    };
+    let t = threshold_value(s, matrix);
     let forced = index_arcs(names, &s.edges.forced)?;
     let forbidden = index_arcs(names, &s.edges.forbidden)?;
     let th = threshold_dag_with(

@@ -208,15 +208,7 @@ fn refresh_threshold(app: &mut App) {
                 .map(|o| (o.threshold, o.dag, o.skipped, Some(o.score), o.shd))
         }
         _ => {
-            let t = match app.session.edges.threshold {
-                Threshold::Value(v) => v,
-                Threshold::Auto => bnlab::ensemble::auto_threshold(
-                    &bnlab::ensemble::threshold::pair_strengths_with(
-                        &matrix.share,
-                        app.session.edges.presence,
-                    ),
-                ),
-            };
+            let t = compute::threshold_value(&app.session, &matrix);
             let idx = |v: &[(String, String)]| -> Vec<(usize, usize)> {
                 v.iter()
                     .filter_map(|(a, b)| {

@@ -31,6 +31,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::data::mixed::MixedTable;
 use crate::error::Location;
 use crate::{Error, Result};
 
@@ -299,6 +300,55 @@ pub fn read_specs(path: impl AsRef<std::path::Path>) -> Result<Vec<NodeSpec>> {
 pub fn specs_to_ron(specs: &[NodeSpec]) -> Result<String> {
     ron::ser::to_string_pretty(specs, ron::ser::PrettyConfig::default())
         .map_err(|e| Error::invalid(format!("cannot write specs as RON: {e}")))
+}
+
+/// Most distinct values a numeric column may have to be taken as discrete by default.
+pub const DISCRETE_MAX_VALUES: usize = 6;
+
+/// Default node specs for a data file: a label column, or a numeric column with at most
+/// [`DISCRETE_MAX_VALUES`] distinct values, is a discrete node; another numeric column gets
+/// 3 equal-frequency bins; a `stem.k` group of numeric columns gets a PCA to (at most) 2
+/// components and a Gaussian mixture of up to 4 components chosen by BIC.
+pub fn default_specs(table: &MixedTable) -> Vec<NodeSpec> {
+    table
+        .default_groups()
+        .into_iter()
+        .map(|g| {
+            if !g.numeric {
+                return NodeSpec::discrete(g.name);
+            }
+            if g.columns.len() == 1 {
+                let c = g.columns[0];
+                let mut values: Vec<&str> = table.cells(c).iter().map(String::as_str).collect();
+                values.sort_unstable();
+                values.dedup();
+                let name = table.columns()[c].name.clone();
+                if values.len() <= DISCRETE_MAX_VALUES {
+                    return NodeSpec::discrete(name);
+                }
+                return NodeSpec::continuous(
+                    name,
+                    Columns::Auto,
+                    Discretize::EqualFrequency { bins: vec![3] },
+                );
+            }
+            NodeSpec {
+                name: g.name,
+                kind: NodeKind::Continuous {
+                    columns: Columns::Auto,
+                    reduce: (g.columns.len() > 2).then_some(Reduce::Pca {
+                        variance: None,
+                        components: Some(2),
+                        scale: false,
+                    }),
+                    discretize: Discretize::Gmm {
+                        components: Components::Auto { max: 4 },
+                    },
+                    soft: None,
+                },
+            }
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -17,7 +17,7 @@ use bnlab::infer::confusion::ConfusionMatrix;
 use bnlab::infer::fit::Fitted;
 use bnlab::network::dag::Dag;
 use bnlab::prep::pipeline::resolve_columns;
-use bnlab::prep::spec::{Columns, Components, Discretize, NodeKind, NodeSpec, Reduce};
+use bnlab::prep::spec::{NodeKind, NodeSpec};
 use bnlab::prep::view::{node_views, NodeView};
 use bnlab::session::compute::{self, Prepared};
 use bnlab::session::model::ParameterSummary;
@@ -256,7 +256,7 @@ pub fn run_blocking(req: JobRequest, events: Option<Sender<Event>>) -> Result<Jo
             }
             let missing = unfit_nodes(&table, &nodes);
             let nodes = if nodes.is_empty() || !missing.is_empty() {
-                default_specs(&table)
+                bnlab::prep::spec::default_specs(&table)
             } else {
                 Vec::new()
             };
@@ -283,55 +283,6 @@ pub fn unfit_nodes(table: &MixedTable, specs: &[NodeSpec]) -> Vec<String> {
             }
         })
         .map(|s| s.name.clone())
-        .collect()
-}
-
-/// Most distinct values a numeric column may have to be taken as discrete by default.
-pub const DISCRETE_MAX_VALUES: usize = 6;
-
-/// Default node specs for a data file: a label column, or a numeric column with at most
-/// [`DISCRETE_MAX_VALUES`] distinct values, is a discrete node; another numeric column gets
-/// 3 equal-frequency bins; a `stem.k` group of numeric columns gets a PCA to (at most) 2
-/// components and a Gaussian mixture of up to 4 components chosen by BIC.
-pub fn default_specs(table: &MixedTable) -> Vec<NodeSpec> {
-    table
-        .default_groups()
-        .into_iter()
-        .map(|g| {
-            if !g.numeric {
-                return NodeSpec::discrete(g.name);
-            }
-            if g.columns.len() == 1 {
-                let c = g.columns[0];
-                let mut values: Vec<&str> = table.cells(c).iter().map(String::as_str).collect();
-                values.sort_unstable();
-                values.dedup();
-                let name = table.columns()[c].name.clone();
-                if values.len() <= DISCRETE_MAX_VALUES {
-                    return NodeSpec::discrete(name);
-                }
-                return NodeSpec::continuous(
-                    name,
-                    Columns::Auto,
-                    Discretize::EqualFrequency { bins: vec![3] },
-                );
-            }
-            NodeSpec {
-                name: g.name,
-                kind: NodeKind::Continuous {
-                    columns: Columns::Auto,
-                    reduce: (g.columns.len() > 2).then_some(Reduce::Pca {
-                        variance: None,
-                        components: Some(2),
-                        scale: false,
-                    }),
-                    discretize: Discretize::Gmm {
-                        components: Components::Auto { max: 4 },
-                    },
-                    soft: None,
-                },
-            }
-        })
         .collect()
 }
 

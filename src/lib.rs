@@ -4,7 +4,8 @@
 //! in the loop. This crate is the pure core (no terminal code); the `bnlab` binary puts a
 //! thin CLI and a TUI on top of it.
 //!
-//! Module map (see `DESIGN.md` §1):
+//! Module map (`ARCHITECTURE.md` at the repository root, "Module map", has the files, main
+//! types and data flow):
 //!
 //! | module | holds |
 //! | --- | --- |

@@ -48,10 +48,10 @@ pub struct EnsembleArgs {
     /// Threshold in [0, 1], or `auto` (Scutari & Nagarajan's L1 method).
     #[arg(long, default_value = "0.5")]
     pub threshold: String,
-    /// What the threshold is compared with: `directed` (the stronger direction's share, the
-    /// thesis) or `undirected` (the pair's share in either direction, bnlearn's
-    /// averaged.network; the kept pair gets its stronger direction).
-    #[arg(long, default_value = "directed")]
+    /// What the threshold is compared with: `undirected` (the default: the pair's share in
+    /// either direction, bnlearn's averaged.network; the kept pair gets its stronger
+    /// direction) or `directed` (the stronger direction's share, the thesis's rule).
+    #[arg(long, default_value = "undirected")]
     pub presence: String,
     /// Weight runs by score (exp(score - best)) instead of uniformly.
     #[arg(long)]
@@ -82,7 +82,9 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
     let score = a.learner.score_kind()?;
     let algo = a.learner.algo()?;
     let truth = a.truth.as_ref().map(bif::read_bif).transpose()?;
-    let data = read_discrete(&a.data, truth.as_ref())?;
+    // The truth is for scoring the result only: the data are read as they are (not with the
+    // truth's states or node order), so giving it never changes what is learned.
+    let data = read_discrete(&a.data, None)?;
     let names = data.names().to_vec();
     let roots = match a.roots.as_deref() {
         None => Roots::Default,

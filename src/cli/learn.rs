@@ -208,10 +208,20 @@ fn algo(a: &LearnArgs, data: &Dataset) -> Result<Algo> {
 pub fn run(a: &LearnArgs, json: bool) -> Result<()> {
     let kind = a.learner.score_kind()?;
     let truth = a.truth.as_ref().map(bif::read_bif).transpose()?;
-    let data = match &truth {
-        Some(net) => read_discrete(&a.data, Some(net))?.aligned_to(&net.names())?,
-        None => read_discrete(&a.data, None)?,
-    };
+    // The truth is for scoring the result only: the data are read as they are (not with the
+    // truth's states or node order), so giving it never changes what is learned.
+    let data = read_discrete(&a.data, None)?;
+    let true_dag = truth
+        .as_ref()
+        .map(|net| {
+            let net_names = net.names();
+            net.dag.remap(&net_names, data.names(), |_, v| {
+                data.require(&net_names[v])
+                    .err()
+                    .unwrap_or_else(|| Error::unknown("node", net_names[v].clone()))
+            })
+        })
+        .transpose()?;
     let algo = algo(a, &data)?;
     let constraints = a.learner.constraints(&data)?;
     if let Algo::Exact(_) = algo {
@@ -235,9 +245,9 @@ pub fn run(a: &LearnArgs, json: bool) -> Result<()> {
     let seconds = t.elapsed().as_secs_f64();
     let names = data.names();
     let edges = r.dag.edges();
-    let diff = truth
+    let diff = true_dag
         .as_ref()
-        .map(|net| compare(&r.dag, &net.dag).map(|c| c.to_json(names)))
+        .map(|t| compare(&r.dag, t).map(|c| c.to_json(names)))
         .transpose()?;
     if let Some(out) = &a.output {
         write_output(out, &data, &r.dag)?;

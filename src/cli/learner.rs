@@ -53,6 +53,10 @@ pub struct LearnerArgs {
     /// Greedy look-ahead levels before pruning (order-search; default 0).
     #[arg(long)]
     pub depth: Option<usize>,
+    /// Start greedy search from bnlab's pruned MWST forest (tree edges without score gain
+    /// dropped, other trees rooted at a leaf) instead of the thesis's full tree (gs-mwst).
+    #[arg(long)]
+    pub forest: bool,
 }
 
 /// The error for an option given to a learner it does not apply to.
@@ -106,6 +110,7 @@ impl LearnerArgs {
         only(self.max_cond.is_some(), name, "max-cond", &["pc"])?;
         only(self.beam.is_some(), name, "beam", &["order-search"])?;
         only(self.depth.is_some(), name, "depth", &["order-search"])?;
+        only(self.forest, name, "forest", &["gs-mwst"])?;
         let weights = self
             .weights
             .as_deref()
@@ -127,7 +132,10 @@ impl LearnerArgs {
         }
         match &mut algo {
             Algo::Mwst(p) => p.weights = weights.unwrap_or(p.weights),
-            Algo::GsMwst(p) => p.perturb = self.perturb.unwrap_or(p.perturb),
+            Algo::GsMwst(p) => {
+                p.perturb = self.perturb.unwrap_or(p.perturb);
+                p.forest = self.forest;
+            }
             Algo::Tabu(p) => {
                 p.perturb = self.perturb.unwrap_or(p.perturb);
                 p.tenure = self.tenure.unwrap_or(p.tenure);

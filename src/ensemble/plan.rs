@@ -8,6 +8,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::ensemble::decompose;
+use crate::learn::order::name_order;
 use crate::learn::{Algo, Constraints};
 use crate::score::ScoreKind;
 use crate::{Error, Result};
@@ -140,8 +141,26 @@ impl EnsembleSpec {
         let (subsets, coverage) = match &self.subsets {
             Subsets::All => (vec![(0..n).collect::<Vec<_>>()], None),
             Subsets::Cover { size } => {
+                // The cover is built over the nodes sorted by name and mapped back, so that
+                // which nodes share a subset does not depend on the column order.
+                let by_name = name_order(names);
                 let c = decompose::cover(n, *size)?;
-                (c.subsets, Some(c.coverage))
+                let subsets: Vec<Vec<usize>> = c
+                    .subsets
+                    .iter()
+                    .map(|s| {
+                        let mut v: Vec<usize> = s.iter().map(|&k| by_name[k]).collect();
+                        v.sort_unstable();
+                        v
+                    })
+                    .collect();
+                let mut coverage = vec![vec![0; n]; n];
+                for (a, row) in c.coverage.iter().enumerate() {
+                    for (b, &x) in row.iter().enumerate() {
+                        coverage[by_name[a]][by_name[b]] = x;
+                    }
+                }
+                (subsets, Some(coverage))
             }
             Subsets::Manual(lists) => {
                 let mut out = Vec::new();
@@ -181,7 +200,13 @@ impl EnsembleSpec {
             } else {
                 match (&self.roots, &root_list) {
                     (Roots::Default, _) => vec![None],
-                    (Roots::All, _) => s.iter().map(|&v| Some(v)).collect(),
+                    // Roots in name order, so that run k has the same root (and seed) in
+                    // any column order of the data.
+                    (Roots::All, _) => {
+                        let mut r: Vec<usize> = s.clone();
+                        r.sort_by(|&a, &b| names[a].cmp(&names[b]));
+                        r.into_iter().map(Some).collect()
+                    }
                     (Roots::List(_), Some(l)) => {
                         let r: Vec<Option<usize>> = l
                             .iter()

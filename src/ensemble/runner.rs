@@ -20,6 +20,7 @@ use rayon::prelude::*;
 use crate::data::dataset::Dataset;
 use crate::ensemble::edge_matrix::{Counting, EdgeMatrix, RunArcs, Weighting};
 use crate::ensemble::plan::{resample_seed, EnsembleSpec, RunPlan, RunSpec};
+use crate::learn::order::Internal;
 use crate::learn::{gs_mwst, hill_climb, mwst, Algo, Constraints, LearnContext, LearnResult};
 use crate::network::dag::Dag;
 use crate::network::sample::rng_from_seed;
@@ -147,21 +148,28 @@ pub fn local_constraints(c: &Constraints, subset: &[usize]) -> Constraints {
 /// The learner of one run: the plan's algorithm with the run's root, and for restarts > 0 a
 /// seeded random start (perturbed MWST tree for gs-mwst, random DAG for hc, random order for
 /// k2; tabu varies through its seed).
+///
+/// `ctx` is already on the run's internal order (see [`crate::learn::order`]), and so is
+/// `local_root`; `weights` are the variant's MWST pair weights in the variant's own order,
+/// moved here through `int`.
 fn run_algo(
     spec: &EnsembleSpec,
     run: &RunSpec,
     local_root: Option<usize>,
     ctx: &LearnContext,
-    tree_edges: &OnceLock<Vec<(usize, usize)>>,
+    int: &Internal,
+    weights: &OnceLock<Vec<f64>>,
+    outer: &Scorer,
 ) -> Result<LearnResult> {
     let n = ctx.n();
     let mut rng = rng_from_seed(run.seed ^ 0x5EED);
     let moves = n.div_ceil(2).max(2);
-    match &spec.algo {
+    let algo = spec.algo.to_internal(int);
+    match &algo {
         Algo::Mwst(p) => {
             let mut p = p.clone();
             p.root = local_root.or(p.root);
-            Algo::Mwst(p).learn(ctx)
+            Algo::Mwst(p).learn_as_given(ctx)
         }
         Algo::K2(p) => {
             let mut p = p.clone();
@@ -171,22 +179,21 @@ fn run_algo(
                 order.shuffle(&mut rng);
                 p.order = Some(order);
             }
-            Algo::K2(p).learn(ctx)
+            Algo::K2(p).learn_as_given(ctx)
         }
         Algo::GsMwst(p) => {
             let mut p = p.clone();
             p.root = local_root.or(p.root);
-            // The MWST's edges do not depend on the root: computed once per data variant.
-            let edges = tree_edges.get_or_init(|| {
-                mwst::mwst_edges(
-                    ctx.scorer,
-                    ctx.constraints,
-                    mwst::MwstWeights::MutualInformation,
-                )
-            });
+            // The MWST's pair weights do not depend on the root or the node order: computed
+            // once per data variant (in its own order, where they are order-free values) and
+            // moved onto this run's order, where the tree and its ties are decided.
+            let outer_w = weights
+                .get_or_init(|| mwst::pair_weights(outer, mwst::MwstWeights::MutualInformation));
+            let w = permute_weights(outer_w, &int.order);
+            let edges = mwst::edges_from_weights(n, &w, ctx.constraints);
             let root = mwst::check_root(ctx.scorer, p.root)?;
             let (tree, order) =
-                gs_mwst::initial_structure(ctx.scorer, ctx.constraints, edges, root);
+                gs_mwst::start_structure(ctx.scorer, ctx.constraints, &edges, root, p.forest);
             if run.restart == 0 {
                 return gs_mwst::learn_from_tree(ctx, &p, &tree, order);
             }
@@ -195,7 +202,7 @@ fn run_algo(
                 start: Some(start),
                 ..Default::default()
             };
-            Algo::Hc(hc).learn(ctx)
+            Algo::Hc(hc).learn_as_given(ctx)
         }
         Algo::Hc(p) if run.restart > 0 => {
             let base = p.start.clone().unwrap_or_else(|| Dag::new(n));
@@ -206,10 +213,22 @@ fn run_algo(
                 moves * 2,
                 &mut rng,
             ));
-            Algo::Hc(p).learn(ctx)
+            Algo::Hc(p).learn_as_given(ctx)
         }
-        other => other.learn(ctx),
+        other => other.learn_as_given(ctx),
     }
+}
+
+/// An `n × n` row-major matrix over outer indices, on the internal order `order`.
+fn permute_weights(w: &[f64], order: &[usize]) -> Vec<f64> {
+    let n = order.len();
+    let mut out = vec![0.0; n * n];
+    for (i, &a) in order.iter().enumerate() {
+        for (j, &b) in order.iter().enumerate() {
+            out[i * n + j] = w[a * n + b];
+        }
+    }
+    out
 }
 
 /// Runs the whole plan of `spec` on `data`.
@@ -259,8 +278,7 @@ pub fn run_ensemble(
         .map(|v| Scorer::with_cache(v, spec.score, options.cache == CacheMode::Shared))
         .collect();
     let per_run_stats = Mutex::new(CacheStats::default());
-    let trees: Vec<OnceLock<Vec<(usize, usize)>>> =
-        variants.iter().map(|_| OnceLock::new()).collect();
+    let weights: Vec<OnceLock<Vec<f64>>> = variants.iter().map(|_| OnceLock::new()).collect();
     let locals: Vec<Constraints> = plan
         .subsets
         .iter()
@@ -306,15 +324,24 @@ pub fn run_ensemble(
                     }
                     _ => &scorers[vi],
                 };
-                let ctx = LearnContext {
-                    scorer,
-                    constraints: &locals[run.subset],
-                    seed: run.seed,
-                    progress: Some(&progress),
-                    cancel,
-                };
                 let result = catch_unwind(AssertUnwindSafe(|| {
-                    run_algo(spec, run, local_root, &ctx, &trees[vi])
+                    // The run on its seeded internal order, mapped back to the subset's.
+                    let int = Internal::new(&variants[vi], run.seed);
+                    let inner = int.scorer(scorer);
+                    let constraints = int.constraints(&locals[run.subset]);
+                    let ctx = LearnContext {
+                        scorer: &inner,
+                        constraints: &constraints,
+                        seed: run.seed,
+                        progress: Some(&progress),
+                        cancel,
+                    };
+                    let root = local_root.map(|r| int.to_inner(r));
+                    run_algo(spec, run, root, &ctx, &int, &weights[vi], scorer).map(|r| {
+                        let mut r = int.result_out(r);
+                        r.score = scorer.total(&r.dag);
+                        r
+                    })
                 }));
                 if options.cache == CacheMode::PerRun {
                     let s = scorer.stats();

@@ -3,11 +3,12 @@
 //!
 //! Rule (DESIGN.md §2): forced arcs first (a cycle among them is an error); then every arc
 //! whose directed share is ≥ t, at most the stronger direction of each pair (on a tie the
-//! direction from the lower index), inserted in descending share (ties by (from, to)),
+//! direction from the node whose name sorts first), inserted in descending share (ties by
+//! the names of (from, to), so the DAG does not depend on the column order),
 //! skipping — and reporting — any that would close a cycle; forbidden arcs never.
 //!
-//! That is the [`Presence::Directed`] rule (the thesis's and DESIGN.md's). The
-//! [`Presence::Undirected`] rule is bnlearn's `averaged.network`: a pair is kept when its
+//! That is the [`Presence::Directed`] rule (the thesis's). The [`Presence::Undirected`]
+//! rule, the default, is bnlearn's `averaged.network`: a pair is kept when its
 //! undirected strength (share of runs with the arc in either direction) is ≥ t, and gets
 //! its stronger direction. The two differ on arcs whose direction the data cannot decide
 //! (reversible arcs of the equivalence class): an arc present in every run but oriented
@@ -29,13 +30,19 @@ pub struct Thresholded {
 }
 
 /// What the threshold is compared with, per pair of nodes.
+///
+/// The default is [`Presence::Undirected`]: since every learner breaks ties by a seeded
+/// order (ARCHITECTURE.md, "Determinism and column-order invariance"), a reversible arc
+/// splits its runs between its two directions, and the directed rule would drop an arc that
+/// every run found. Sessions saved before format version 2 meant `Directed` when they said
+/// nothing and are migrated on read ([`crate::session::parse`]).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum Presence {
-    /// The stronger directed share (the thesis; DESIGN.md §2).
-    #[default]
+    /// The stronger directed share (the thesis's rule).
     Directed,
     /// The undirected strength, share(i→j) + share(j→i), as bnlearn's `averaged.network`;
-    /// the kept pair gets its stronger direction.
+    /// the kept pair gets its stronger direction (the default).
+    #[default]
     Undirected,
 }
 
@@ -97,7 +104,13 @@ pub fn threshold_dag_with(
     for i in 0..n {
         for j in i + 1..n {
             let (sij, sji) = (share[i][j], share[j][i]);
-            let (a, b, s) = if sji > sij { (j, i, sji) } else { (i, j, sij) };
+            // On a tie the direction from the node whose name sorts first, so that the
+            // result does not depend on the column order.
+            let (a, b, s) = if sji > sij || (sji == sij && names[j] < names[i]) {
+                (j, i, sji)
+            } else {
+                (i, j, sij)
+            };
             let strength = pair_strength(sij, sji, presence);
             // A t of 0 keeps only arcs that appeared at all.
             if strength >= t && s > 0.0 {
@@ -108,7 +121,7 @@ pub fn threshold_dag_with(
     cand.sort_by(|x, y| {
         y.0.total_cmp(&x.0)
             .then(y.1.total_cmp(&x.1))
-            .then((x.2, x.3).cmp(&(y.2, y.3)))
+            .then((&names[x.2], &names[x.3]).cmp(&(&names[y.2], &names[y.3])))
     });
     let mut skipped = Vec::new();
     for (_, _, a, b) in cand {

@@ -272,7 +272,7 @@ pub fn learn_case(data: &Dataset, case: &Case, seed: u64) -> Result<Dag> {
             counting,
             presence,
         } => {
-            let runs = all_roots_runs(data)?;
+            let runs = all_roots_runs(data, 0)?;
             let m = EdgeMatrix::from_runs(
                 data.names().to_vec(),
                 &credit(&runs, *counting),
@@ -316,12 +316,16 @@ pub fn all_roots(
 /// ensemble runner's all-roots plan (restart 0 of each root), without a nested thread pool
 /// (a pool per data set inside the data-set loop would let rayon interleave data sets and
 /// inflate the reported times).
-pub fn all_roots_runs(data: &Dataset) -> Result<Vec<(Dag, f64)>> {
+pub fn all_roots_runs(data: &Dataset, seed: u64) -> Result<Vec<(Dag, f64)>> {
+    // As the ensemble engine plans them: roots in name order, run k with the k-th run seed.
     let scorer = Scorer::new(data, ScoreKind::Bic);
     let c = Constraints::default();
-    (0..data.n())
-        .map(|root| {
-            let ctx = LearnContext::new(&scorer, &c);
+    crate::learn::order::name_order(data.names())
+        .into_iter()
+        .enumerate()
+        .map(|(k, root)| {
+            let mut ctx = LearnContext::new(&scorer, &c);
+            ctx.seed = crate::ensemble::plan::run_seed(seed, k);
             let r = Algo::GsMwst(GsMwstParams {
                 root: Some(root),
                 ..Default::default()
@@ -468,7 +472,7 @@ pub fn study(
                             presence,
                         } => {
                             if ens.is_none() {
-                                ens = Some(all_roots_runs(&data)?);
+                                ens = Some(all_roots_runs(&data, 0)?);
                             }
                             let runs = ens.as_ref().expect("just set");
                             let m = EdgeMatrix::from_runs(

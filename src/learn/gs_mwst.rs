@@ -1,13 +1,17 @@
 //! GS+MWST: greedy search (hill climbing, [`crate::learn::hill_climb`]) started from the
-//! maximum weight spanning tree oriented away from a root ([`mwst_tree`]). This is the
-//! method the thesis chose. With `restarts > 0`, the best DAG is perturbed by `perturb`
-//! random arc changes ([`crate::learn::hill_climb::perturb_arcs`], seeded from the context's
-//! seed) and climbed again, `restarts` times, keeping the best, as tabu search's restarts do.
+//! maximum weight spanning tree. As the thesis ran it (the default): the MWST over all nodes
+//! with mutual-information weights, oriented away from the root ([`orient_tree`]), then
+//! greedy search from that DAG. With `forest: true` the start is bnlab's own variant
+//! ([`initial_structure`]): tree edges without a positive score gain are dropped and the other
+//! trees of the forest are rooted at a leaf. With `restarts > 0`, the best DAG is perturbed by
+//! `perturb` random arc changes ([`crate::learn::hill_climb::perturb_arcs`], seeded from the
+//! context's seed) and climbed again, `restarts` times, keeping the best, as tabu search's
+//! restarts do.
 
 use serde::{Deserialize, Serialize};
 
 use crate::learn::hill_climb::{search_with_restarts, TabuParams};
-use crate::learn::mwst::{check_root, mwst_edges, orient_forest, MwstWeights};
+use crate::learn::mwst::{check_root, mwst_edges, orient_forest, orient_tree, MwstWeights};
 use crate::learn::Constraints;
 use crate::learn::{LearnContext, LearnResult};
 use crate::network::dag::Dag;
@@ -24,6 +28,9 @@ pub struct GsMwstParams {
     pub restarts: usize,
     /// Arc changes per restart (default: tabu's default, 0 = half the arcs of the best DAG).
     pub perturb: usize,
+    /// Start from the pruned forest ([`initial_structure`]) instead of the thesis's full
+    /// tree (default false: the thesis's method).
+    pub forest: bool,
 }
 
 impl Default for GsMwstParams {
@@ -32,6 +39,7 @@ impl Default for GsMwstParams {
             root: None,
             restarts: 0,
             perturb: TabuParams::default().perturb,
+            forest: false,
         }
     }
 }
@@ -41,11 +49,28 @@ pub fn learn(ctx: &LearnContext, p: &GsMwstParams) -> Result<LearnResult> {
     ctx.constraints.check(ctx.n(), ctx.scorer.data().names())?;
     let root = check_root(ctx.scorer, p.root)?;
     let edges = mwst_edges(ctx.scorer, ctx.constraints, MwstWeights::MutualInformation);
-    let (tree, order) = initial_structure(ctx.scorer, ctx.constraints, &edges, root);
+    let (tree, order) = start_structure(ctx.scorer, ctx.constraints, &edges, root, p.forest);
     learn_from_tree(ctx, p, &tree, order)
 }
 
-/// The initial structure of GS+MWST from the MWST's undirected `edges` (as
+/// The start DAG of GS+MWST from the MWST's undirected `edges` and a root, with its
+/// breadth-first order: the whole tree oriented away from `root` (the thesis), or with
+/// `forest` the pruned forest of [`initial_structure`].
+pub fn start_structure(
+    scorer: &Scorer,
+    constraints: &Constraints,
+    edges: &[(usize, usize)],
+    root: usize,
+    forest: bool,
+) -> (Dag, Vec<usize>) {
+    if forest {
+        initial_structure(scorer, constraints, edges, root)
+    } else {
+        orient_tree(scorer.n(), edges, constraints, root)
+    }
+}
+
+/// The start of the forest variant of GS+MWST (`forest: true`) from the MWST's undirected `edges` (as
 /// [`mwst_edges`] gives them) and a root: the tree edges whose single-arc score gain
 /// (`local(b, {a}) − local(b, {})`, averaged over the two directions) is not positive are
 /// dropped (required arcs are kept), which splits the tree into a forest of significant

@@ -18,6 +18,7 @@ pub mod gs_mwst;
 pub mod hill_climb;
 pub mod k2;
 pub mod mwst;
+pub mod order;
 pub mod order_search;
 pub mod pc;
 
@@ -243,8 +244,61 @@ impl Algo {
         })
     }
 
-    /// Runs the learner.
+    /// Runs the learner on the seeded internal node order of `ctx.seed` and the node names
+    /// ([`order`]): the data, the constraints and the parameters that name nodes (roots, a
+    /// K2 order, a start DAG) are moved onto that order, the learner runs there, and the
+    /// result is mapped back and scored on `ctx`'s scorer. The result therefore depends on
+    /// the seed and the node names, never on the data's column order.
     pub fn learn(&self, ctx: &LearnContext) -> Result<LearnResult> {
+        ctx.constraints.check(ctx.n(), ctx.scorer.data().names())?;
+        let int = order::Internal::new(ctx.scorer.data(), ctx.seed);
+        let scorer = int.scorer(ctx.scorer);
+        let constraints = int.constraints(ctx.constraints);
+        let algo = self.to_internal(&int);
+        let inner = LearnContext {
+            scorer: &scorer,
+            constraints: &constraints,
+            seed: ctx.seed,
+            progress: ctx.progress,
+            cancel: ctx.cancel,
+        };
+        let r = algo.learn_as_given(&inner)?;
+        let mut r = int.result_out(r);
+        r.score = ctx.scorer.total(&r.dag);
+        Ok(r)
+    }
+
+    /// These parameters with every node index moved onto `int`'s internal order (indices out
+    /// of range are left as they are, for the learner's own check to report).
+    pub fn to_internal(&self, int: &order::Internal) -> Algo {
+        let n = int.order.len();
+        let node = |v: usize| if v < n { int.to_inner(v) } else { v };
+        let mut a = self.clone();
+        match &mut a {
+            Algo::Mwst(p) => p.root = p.root.map(node),
+            Algo::K2(p) => {
+                p.root = p.root.map(node);
+                if let Some(o) = &mut p.order {
+                    o.iter_mut().for_each(|v| *v = node(*v));
+                }
+            }
+            Algo::GsMwst(p) => p.root = p.root.map(node),
+            Algo::Hc(p) => {
+                if let Some(d) = &mut p.start {
+                    if d.n() == n {
+                        *d = int.dag_in(d);
+                    }
+                }
+            }
+            Algo::Tabu(_) | Algo::Pc(_) | Algo::Exact(_) | Algo::OrderSearch(_) => {}
+        }
+        a
+    }
+
+    /// Runs the learner on the data's node order as it is: ties follow the data's indices.
+    /// For callers that have already moved the data onto an internal order (the ensemble
+    /// engine); everyone else calls [`Algo::learn`].
+    pub fn learn_as_given(&self, ctx: &LearnContext) -> Result<LearnResult> {
         ctx.constraints.check(ctx.n(), ctx.scorer.data().names())?;
         match self {
             Algo::Mwst(p) => mwst::learn(ctx, p),

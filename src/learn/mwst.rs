@@ -25,7 +25,7 @@ use serde::{Deserialize, Serialize};
 use crate::data::dataset::Dataset;
 use crate::learn::{Constraints, LearnContext, LearnResult};
 use crate::network::dag::Dag;
-use crate::score::{family_counts, Scorer};
+use crate::score::{family_counts, order_free_sum, OrderFreeSum, Scorer};
 use crate::{Error, Result};
 
 /// How pairs are weighted.
@@ -52,30 +52,33 @@ pub struct MwstParams {
 /// Empirical mutual information of nodes `a` and `b`, in nats (soft weights count
 /// fractionally).
 pub fn mutual_information(data: &Dataset, a: usize, b: usize) -> f64 {
+    // Every sum is order-free ([`OrderFreeSum`]) and each cell's term is symmetric in the two
+    // margins, so MI(a, b) and MI(b, a) are the same bits, whatever the column order.
     let c = family_counts(data, b, &[a]);
-    let total = c.total();
+    let total = order_free_sum(c.table.iter().copied());
     if total <= 0.0 || c.r == 0 {
         return 0.0;
     }
-    let mut col = vec![0.0; c.r];
+    let mut cols = vec![OrderFreeSum::new(); c.r];
     for row in c.rows() {
         for (k, &x) in row.iter().enumerate() {
-            col[k] += x;
+            cols[k].add(x);
         }
     }
-    let mut mi = 0.0;
+    let col: Vec<f64> = cols.iter().map(|s| s.value()).collect();
+    let mut mi = OrderFreeSum::new();
     for row in c.rows() {
-        let nj: f64 = row.iter().sum();
+        let nj = order_free_sum(row.iter().copied());
         if nj <= 0.0 {
             continue;
         }
         for (k, &x) in row.iter().enumerate() {
             if x > 0.0 {
-                mi += x * (x * total / (nj * col[k])).ln();
+                mi.add(x * (x * total / (nj * col[k])).ln());
             }
         }
     }
-    (mi / total).max(0.0)
+    (mi.value() / total).max(0.0)
 }
 
 /// Symmetric pair weights as an `n × n` row-major matrix (diagonal 0).
@@ -251,11 +254,18 @@ pub fn mwst_edges(
     weights: MwstWeights,
 ) -> Vec<(usize, usize)> {
     let w = pair_weights(scorer, weights);
+    edges_from_weights(scorer.n(), &w, constraints)
+}
+
+/// The undirected MWST (forest) edges for pair weights `w` (`n × n` row-major, as
+/// [`pair_weights`] gives them) under `constraints`: what [`mwst_edges`] computes once the
+/// weights are known (ensembles compute the weights once and reuse them).
+pub fn edges_from_weights(n: usize, w: &[f64], constraints: &Constraints) -> Vec<(usize, usize)> {
     let allowed = |a: usize, b: usize| {
         !(constraints.is_forbidden(a, b) && constraints.is_forbidden(b, a))
             && constraints.max_parents != Some(0)
     };
-    spanning_tree(scorer.n(), &w, allowed, &constraints.required)
+    spanning_tree(n, w, allowed, &constraints.required)
 }
 
 /// Checks that a root index is a node of `scorer`'s data (default node 0).

@@ -7,12 +7,13 @@
 use std::collections::HashMap;
 use std::hash::BuildHasher;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 
 use crate::data::dataset::Dataset;
 use crate::network::dag::Dag;
 use crate::score::counts::family_counts;
 use crate::score::local::{local_score, ScoreKind};
+use crate::score::sum::order_free_sum;
 
 const SHARDS: usize = 32;
 
@@ -27,14 +28,27 @@ pub struct CacheStats {
     pub misses: u64,
 }
 
-/// Local scores of `data` under `kind`, cached by family.
-pub struct Scorer<'a> {
-    data: &'a Dataset,
-    kind: ScoreKind,
-    cache: Option<Vec<Mutex<HashMap<Key, f64>>>>,
+/// The cache and counters one scorer shares with its views.
+struct Shared {
+    shards: Option<Vec<Mutex<HashMap<Key, f64>>>>,
     hasher: std::collections::hash_map::RandomState,
     hits: AtomicU64,
     misses: AtomicU64,
+}
+
+/// Local scores of `data` under `kind`, cached by family.
+///
+/// A scorer may be a *view* ([`Scorer::view`]) of another over the same data with its nodes
+/// in another order: the view's node `k` is node `to_base[k]` of the scorer it was made
+/// from, and both share one cache keyed by the base indices. This is how every learner runs
+/// on its seeded internal node order (see [`crate::learn::order`]) while the runs of an
+/// ensemble still share their local scores; since a local score does not depend on the order
+/// of the parents ([`crate::score::sum`]), sharing never changes a result.
+pub struct Scorer<'a> {
+    data: &'a Dataset,
+    kind: ScoreKind,
+    shared: Arc<Shared>,
+    to_base: Option<Arc<[u32]>>,
 }
 
 impl<'a> Scorer<'a> {
@@ -48,10 +62,30 @@ impl<'a> Scorer<'a> {
         Scorer {
             data,
             kind,
-            cache: cache.then(|| (0..SHARDS).map(|_| Mutex::new(HashMap::new())).collect()),
-            hasher: std::collections::hash_map::RandomState::new(),
-            hits: AtomicU64::new(0),
-            misses: AtomicU64::new(0),
+            shared: Arc::new(Shared {
+                shards: cache.then(|| (0..SHARDS).map(|_| Mutex::new(HashMap::new())).collect()),
+                hasher: std::collections::hash_map::RandomState::new(),
+                hits: AtomicU64::new(0),
+                misses: AtomicU64::new(0),
+            }),
+            to_base: None,
+        }
+    }
+
+    /// A view of this scorer over `data`, whose node `k` is this scorer's node `order[k]`
+    /// (`data` must be this scorer's data with its nodes selected in that order, as
+    /// [`Dataset::select_nodes`] gives it). The view shares this scorer's cache and counters.
+    pub fn view<'b>(&self, data: &'b Dataset, order: &[usize]) -> Scorer<'b> {
+        debug_assert_eq!(data.n(), order.len());
+        let to_base: Arc<[u32]> = match &self.to_base {
+            None => order.iter().map(|&v| v as u32).collect(),
+            Some(t) => order.iter().map(|&v| t[v]).collect(),
+        };
+        Scorer {
+            data,
+            kind: self.kind,
+            shared: Arc::clone(&self.shared),
+            to_base: Some(to_base),
         }
     }
 
@@ -76,23 +110,30 @@ impl<'a> Scorer<'a> {
         local_score(self.kind, &c, self.data.rows() as f64)
     }
 
+    fn base(&self, v: usize) -> u32 {
+        match &self.to_base {
+            None => v as u32,
+            Some(t) => t[v],
+        }
+    }
+
     /// The local score of `child` with the given parents (any order; sorted for the key).
     pub fn local(&self, child: usize, parents: &[usize]) -> f64 {
-        let Some(shards) = &self.cache else {
-            self.misses.fetch_add(1, Ordering::Relaxed);
+        let sh = &*self.shared;
+        let Some(shards) = &sh.shards else {
+            sh.misses.fetch_add(1, Ordering::Relaxed);
             return self.compute(child, parents);
         };
-        let mut ps: Vec<u32> = parents.iter().map(|&p| p as u32).collect();
+        let mut ps: Vec<u32> = parents.iter().map(|&p| self.base(p)).collect();
         ps.sort_unstable();
-        let key: Key = (child as u32, ps.into_boxed_slice());
-        let shard = &shards[(self.hasher.hash_one(&key) as usize) % SHARDS];
+        let key: Key = (self.base(child), ps.into_boxed_slice());
+        let shard = &shards[(sh.hasher.hash_one(&key) as usize) % SHARDS];
         if let Some(&v) = shard.lock().unwrap_or_else(|e| e.into_inner()).get(&key) {
-            self.hits.fetch_add(1, Ordering::Relaxed);
+            sh.hits.fetch_add(1, Ordering::Relaxed);
             return v;
         }
-        self.misses.fetch_add(1, Ordering::Relaxed);
-        let sorted: Vec<usize> = key.1.iter().map(|&p| p as usize).collect();
-        let v = self.compute(child, &sorted);
+        sh.misses.fetch_add(1, Ordering::Relaxed);
+        let v = self.compute(child, parents);
         shard
             .lock()
             .unwrap_or_else(|e| e.into_inner())
@@ -107,16 +148,17 @@ impl<'a> Scorer<'a> {
             .collect()
     }
 
-    /// Total score of a DAG (sum of local scores, in node order for reproducibility).
+    /// Total score of a DAG: the [order-free sum](crate::score::sum) of its local scores, so
+    /// it does not depend on the order of the nodes.
     pub fn total(&self, dag: &Dag) -> f64 {
-        self.node_scores(dag).iter().sum()
+        order_free_sum(self.node_scores(dag))
     }
 
     /// Hits and misses so far.
     pub fn stats(&self) -> CacheStats {
         CacheStats {
-            hits: self.hits.load(Ordering::Relaxed),
-            misses: self.misses.load(Ordering::Relaxed),
+            hits: self.shared.hits.load(Ordering::Relaxed),
+            misses: self.shared.misses.load(Ordering::Relaxed),
         }
     }
 }

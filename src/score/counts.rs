@@ -199,6 +199,11 @@ impl Counter {
             strides.push(s);
             s = s.saturating_mul(data.cardinality(m) as u64);
         }
+        // Soft weights are multiplied in the order of the members' names, not their
+        // positions, so that a fractional count has the same bits whatever the column order
+        // of the file (ARCHITECTURE.md, "Determinism and column-order invariance").
+        let mut mult: Vec<usize> = (0..members.len()).collect();
+        mult.sort_by(|&a, &b| data.name(members[a]).cmp(data.name(members[b])));
         // Dense accumulation when small; else a sorted (key, weight) list.
         let mut dense_table: Vec<f64> = if dense {
             vec![0.0; s as usize]
@@ -217,7 +222,8 @@ impl Counter {
             self.soft_w.clear();
             self.soft_off.push(base);
             self.soft_w.push(1.0);
-            for (k, &m) in members.iter().enumerate() {
+            for &k in &mult {
+                let m = members[k];
                 if let Some(w) = data.soft(m) {
                     self.soft_next_off.clear();
                     self.soft_next_w.clear();
@@ -247,7 +253,8 @@ impl Counter {
             return;
         }
         // Sparse: the child is the fastest digit (stride 1), so key / r is the parent config.
-        pairs.sort_unstable_by_key(|p| p.0);
+        // Stable: the weights of one cell are added in row order, as in the dense path.
+        pairs.sort_by_key(|p| p.0);
         let mut i = 0;
         while i < pairs.len() {
             let pk = pairs[i].0 / r as u64;

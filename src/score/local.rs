@@ -16,6 +16,7 @@ use serde::{Deserialize, Serialize};
 use statrs::function::gamma::ln_gamma;
 
 use crate::score::counts::FamilyCounts;
+use crate::score::sum::OrderFreeSum;
 use crate::{Error, Result};
 
 /// Which score to use.
@@ -96,41 +97,50 @@ impl std::fmt::Display for ScoreKind {
 }
 
 /// Log-likelihood of a family's counts.
+///
+/// The per-configuration terms are added with [`OrderFreeSum`], so the value does not
+/// depend on the order of the parents (which orders the configurations) nor on whether the
+/// table is dense or sparse: the same family read in any column order scores the same bits.
 pub fn log_likelihood(c: &FamilyCounts) -> f64 {
-    let mut ll = 0.0;
+    let mut ll = OrderFreeSum::new();
     for row in c.rows() {
         let nij: f64 = row.iter().sum();
         if nij <= 0.0 {
             continue;
         }
         let ln_nij = nij.ln();
+        let mut t = 0.0;
         for &n in row {
             if n > 0.0 {
-                ll += n * (n.ln() - ln_nij);
+                t += n * (n.ln() - ln_nij);
             }
         }
+        ll.add(t);
     }
-    ll
+    ll.value()
 }
 
 fn dirichlet(c: &FamilyCounts, a_jk: f64) -> f64 {
     let r = c.r as f64;
     let a_j = a_jk * r;
     let (lg_aj, lg_ajk) = (ln_gamma(a_j), ln_gamma(a_jk));
-    let mut s = 0.0;
+    // Per configuration in a fixed (child-state) order, then an order-free sum over the
+    // configurations, as in `log_likelihood`.
+    let mut s = OrderFreeSum::new();
     for row in c.rows() {
         let nij: f64 = row.iter().sum();
         if nij <= 0.0 {
             continue;
         }
-        s += lg_aj - ln_gamma(a_j + nij);
+        let mut t = lg_aj - ln_gamma(a_j + nij);
         for &n in row {
             if n > 0.0 {
-                s += ln_gamma(a_jk + n) - lg_ajk;
+                t += ln_gamma(a_jk + n) - lg_ajk;
             }
         }
+        s.add(t);
     }
-    s
+    s.value()
 }
 
 /// The local score of a family given its counts and the sample size `n`.

@@ -53,7 +53,51 @@ pub fn parse(file: &str, text: &str) -> Result<Session> {
             ));
         }
     }
-    io::parse_ron(file, text)
+    let mut session: Session = io::parse_ron(file, text)?;
+    if session.version == 1 {
+        migrate_v1(&mut session, file, text)?;
+    }
+    Ok(session)
+}
+
+#[derive(Deserialize)]
+#[serde(rename = "Session")]
+struct PresenceProbe {
+    #[serde(default)]
+    edges: EdgesProbe,
+}
+
+/// A version 1 file's rule: `Directed` when it says nothing.
+#[derive(Deserialize)]
+struct EdgesProbe {
+    #[serde(default = "v1_presence")]
+    presence: crate::ensemble::Presence,
+}
+
+impl Default for EdgesProbe {
+    fn default() -> Self {
+        EdgesProbe {
+            presence: v1_presence(),
+        }
+    }
+}
+
+fn v1_presence() -> crate::ensemble::Presence {
+    crate::ensemble::Presence::Directed
+}
+
+/// Gives a version 1 session its meaning under version 2: a missing `presence` meant the
+/// directed rule, and `GsMwst` meant the pruned-forest start.
+fn migrate_v1(s: &mut Session, file: &str, text: &str) -> Result<()> {
+    let probe: PresenceProbe = io::parse_ron(file, text)?;
+    s.edges.presence = probe.edges.presence;
+    if let Some(l) = &mut s.learning {
+        if let crate::learn::Algo::GsMwst(p) = &mut l.algo {
+            p.forest = true;
+        }
+    }
+    s.version = VERSION;
+    Ok(())
 }
 
 /// Loads a session file.

@@ -15,7 +15,12 @@ use crate::score::ScoreKind;
 use crate::session::commands::Command;
 
 /// The session file format version this build reads and writes.
-pub const VERSION: u32 = 1;
+///
+/// Version 2 (this one): the threshold's presence rule defaults to `Undirected`, and
+/// `GsMwst` means the thesis's full-tree start (`forest: false`). Version 1 files are
+/// migrated on read ([`crate::session::parse`]) so that they keep their meaning: no
+/// `presence` means `Directed`, and `GsMwst` gets `forest: true`.
+pub const VERSION: u32 = 2;
 
 /// A whole session.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -131,8 +136,8 @@ impl Default for Threshold {
     }
 }
 
-fn is_directed(p: &Presence) -> bool {
-    *p == Presence::Directed
+fn is_default_presence(p: &Presence) -> bool {
+    *p == Presence::default()
 }
 
 /// Threshold and expert edits.
@@ -142,9 +147,10 @@ pub struct Edges {
     /// The threshold.
     #[serde(default)]
     pub threshold: Threshold,
-    /// What the threshold is compared with (default: the directed share; written only
-    /// when it is not the default, so older sessions read and write unchanged).
-    #[serde(default, skip_serializing_if = "is_directed")]
+    /// What the threshold is compared with (default: the undirected strength; written only
+    /// when it is not the default; version 1 files, whose default was the directed share,
+    /// are migrated on read).
+    #[serde(default, skip_serializing_if = "is_default_presence")]
     pub presence: Presence,
     /// Arcs the expert forces into the DAG.
     #[serde(default)]

@@ -12,6 +12,7 @@ mod exact_order;
 mod experiment;
 mod generative;
 mod inference;
+mod invariance;
 mod learners;
 mod pc;
 mod scores;

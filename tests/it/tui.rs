@@ -255,6 +255,10 @@ fn presence_toggle_keeps_pairs_by_undirected_strength() {
     use bnlab::ensemble::Presence;
     let dir = tempfile::tempdir().unwrap();
     let mut app = learned(dir.path(), false);
+    // New sessions use the undirected rule (the default); switch to the directed one first.
+    assert_eq!(app.session.edges.presence, Presence::Undirected);
+    update(&mut app, Action::TogglePresence);
+    assert_eq!(app.session.edges.presence, Presence::Directed);
     update(&mut app, Action::StartEntry);
     for c in "0.9".chars() {
         update(&mut app, Action::EntryChar(c));

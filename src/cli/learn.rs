@@ -199,7 +199,7 @@ fn algo(a: &LearnArgs, data: &Dataset) -> Result<Algo> {
             p.restarts = a.restarts.unwrap_or(p.restarts);
         }
         Algo::Tabu(p) => p.restarts = a.restarts.unwrap_or(p.restarts),
-        Algo::Pc(_) | Algo::Exact(_) | Algo::OrderSearch(_) => {}
+        Algo::Pc(_) | Algo::Exact(_) | Algo::OrderSearch(_) | Algo::Ges(_) => {}
     }
     Ok(algo)
 }

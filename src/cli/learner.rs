@@ -13,7 +13,7 @@ use super::learn::parse_arcs;
 /// Learner options shared by `learn` and `ensemble`.
 #[derive(clap::Args, Debug)]
 pub struct LearnerArgs {
-    /// mwst | k2 | hc | tabu | gs-mwst | pc | exact | order-search
+    /// mwst | k2 | hc | tabu | gs-mwst | pc | exact | order-search | ges
     #[arg(long)]
     pub algo: String,
     /// bic | aic | k2 | bdeu[:ESS] | ll
@@ -57,6 +57,16 @@ pub struct LearnerArgs {
     /// dropped, other trees rooted at a leaf) instead of the thesis's full tree (gs-mwst).
     #[arg(long)]
     pub forest: bool,
+    /// FGES's faithfulness heuristic: only join pairs that are dependent on their own
+    /// (ges; faster on large problems, not exact GES).
+    #[arg(long)]
+    pub faithful: bool,
+    /// Alternate forward and backward phases until neither changes the class (ges).
+    #[arg(long)]
+    pub iterate: bool,
+    /// Largest number of GES operators applied (ges; default: no bound).
+    #[arg(long)]
+    pub max_steps: Option<usize>,
 }
 
 /// The error for an option given to a learner it does not apply to.
@@ -111,6 +121,9 @@ impl LearnerArgs {
         only(self.beam.is_some(), name, "beam", &["order-search"])?;
         only(self.depth.is_some(), name, "depth", &["order-search"])?;
         only(self.forest, name, "forest", &["gs-mwst"])?;
+        only(self.faithful, name, "faithful", &["ges"])?;
+        only(self.iterate, name, "iterate", &["ges"])?;
+        only(self.max_steps.is_some(), name, "max-steps", &["ges"])?;
         let weights = self
             .weights
             .as_deref()
@@ -148,6 +161,11 @@ impl LearnerArgs {
             Algo::OrderSearch(p) => {
                 p.beam = self.beam.unwrap_or(p.beam);
                 p.depth = self.depth.unwrap_or(p.depth);
+            }
+            Algo::Ges(p) => {
+                p.faithful = self.faithful;
+                p.iterate = self.iterate;
+                p.max_steps = self.max_steps.or(p.max_steps);
             }
             Algo::K2(_) | Algo::Hc(_) | Algo::Exact(_) => {}
         }

@@ -14,6 +14,7 @@ use crate::score::Scorer;
 use crate::{Error, Result};
 
 pub mod exact;
+pub mod ges;
 pub mod gs_mwst;
 pub mod hill_climb;
 pub mod k2;
@@ -155,7 +156,8 @@ pub struct LearnResult {
     pub score: f64,
     /// Node order the learner produced or used, when it has one (MWST, K2, order search).
     pub order: Option<Vec<usize>>,
-    /// For constraint-based learners: the learned CPDAG's undirected edges (a < b).
+    /// For learners that find an equivalence class (PC, GES): the CPDAG's undirected edges
+    /// (a < b).
     pub undirected: Vec<(usize, usize)>,
     /// Iterations (moves, tests, ...), for reporting.
     pub iterations: usize,
@@ -194,10 +196,12 @@ pub enum Algo {
     Exact(exact::ExactParams),
     /// BIC-guided tree search over K2 orders.
     OrderSearch(order_search::OrderSearchParams),
+    /// Greedy equivalence search over CPDAGs.
+    Ges(ges::GesParams),
 }
 
 impl Algo {
-    /// The CLI name (`mwst`, `k2`, `hc`, `tabu`, `gs-mwst`, `pc`, `exact`, `order-search`).
+    /// The CLI name (`mwst`, `k2`, `hc`, `tabu`, `gs-mwst`, `pc`, `exact`, `order-search`, `ges`).
     pub fn name(&self) -> &'static str {
         match self {
             Algo::Mwst(_) => "mwst",
@@ -208,11 +212,12 @@ impl Algo {
             Algo::Pc(_) => "pc",
             Algo::Exact(_) => "exact",
             Algo::OrderSearch(_) => "order-search",
+            Algo::Ges(_) => "ges",
         }
     }
 
     /// All CLI names.
-    pub const NAMES: [&'static str; 8] = [
+    pub const NAMES: [&'static str; 9] = [
         "mwst",
         "k2",
         "hc",
@@ -221,6 +226,7 @@ impl Algo {
         "pc",
         "exact",
         "order-search",
+        "ges",
     ];
 
     /// The algorithm with default parameters for a CLI name.
@@ -234,6 +240,7 @@ impl Algo {
             "pc" => Algo::Pc(Default::default()),
             "exact" => Algo::Exact(Default::default()),
             "order-search" => Algo::OrderSearch(Default::default()),
+            "ges" => Algo::Ges(Default::default()),
             _ => {
                 return Err(Error::Unknown {
                     kind: "algorithm",
@@ -309,6 +316,7 @@ impl Algo {
             Algo::Pc(p) => pc::learn(ctx, p),
             Algo::Exact(p) => exact::learn(ctx, p),
             Algo::OrderSearch(p) => order_search::learn(ctx, p),
+            Algo::Ges(p) => ges::learn(ctx, p),
         }
     }
 }

@@ -1,0 +1,857 @@
+//! GES, greedy equivalence search (Chickering 2002), with FGES-style operator caching
+//! (Ramsey et al. 2017).
+//!
+//! The search moves between Markov equivalence classes, each held as its CPDAG (a [`Pdag`]).
+//! It starts from the class of the required arcs (the empty graph without constraints).
+//!
+//! **Forward phase.** Repeatedly applies the best `Insert(X, Y, T)`: `X`, `Y` not adjacent,
+//! `T` a set of undirected neighbours of `Y` not adjacent to `X`. With `NA` the undirected
+//! neighbours of `Y` adjacent to `X` and `Pa` the parents of `Y`, the operator is valid iff
+//! `NA ∪ T` is a clique and every semi-directed path from `Y` to `X` passes through
+//! `NA ∪ T`; its score change is `s(Y, Pa ∪ NA ∪ T ∪ {X}) − s(Y, Pa ∪ NA ∪ T)`
+//! (Chickering's Theorem 15). Applying it adds `X → Y`, orients `T − Y` as `T → Y`, and
+//! completes the result back into a CPDAG (consistent extension by Dor & Tarsi, then
+//! Chickering's CPDAG). The phase stops when no valid insertion improves the score by more
+//! than [`improvement_epsilon`].
+//!
+//! **Backward phase.** Repeatedly applies the best `Delete(X, Y, H)`: `X` a parent or
+//! undirected neighbour of `Y`, `H ⊆ NA`; valid iff `NA ∖ H` is a clique; score change
+//! `s(Y, Pa ∖ {X} ∪ (NA ∖ H)) − s(Y, Pa ∪ {X} ∪ (NA ∖ H))` (Theorem 17). Applying it removes
+//! the edge and orients `Y − H` as `Y → H` and `X − H` as `X → H`.
+//!
+//! With [`GesParams::iterate`], forward and backward phases alternate until a whole round
+//! changes nothing (pcalg's `iterate`); Chickering's GES is one round. There is no turning
+//! phase (Hauser & Bühlmann 2012): it is not implemented.
+//!
+//! **Caching (FGES).** For every node `Y` the search keeps the list of all improving
+//! operators with head `Y` (all `X`, and every admissible `T` or `H`), sorted best first.
+//! An operator with head `Y` depends only on `Y`'s parents and undirected neighbours, on the
+//! adjacencies between `X` and those neighbours and among them; after a step only the nodes
+//! whose edges changed, and their undirected neighbours, have their lists recomputed (in
+//! parallel; every list is a pure function of the graph, so the thread count never changes
+//! a result). The semi-directed path condition is global and is checked when an operator is
+//! picked; an invalid one is skipped for that step. Local scores always come from the shared
+//! [`Scorer`](crate::score::Scorer) cache, so a recomputed list mostly hits the cache.
+//! [`GesParams::faithful`] adds FGES's heuristic: `X` is considered as a new parent of `Y`
+//! only if the pair is dependent on its own (`s(Y, {X}) > s(Y, ∅)` or the reverse), which
+//! makes large problems much cheaper and can miss dependencies that are invisible
+//! marginally.
+//!
+//! **Ties** (equal score changes) go to the smallest `X`, then the smallest `Y`, then the
+//! lexicographically smallest `T` / `H`; nothing iterates a hash map, so a run is
+//! deterministic.
+//!
+//! **Constraints** are background knowledge on the class: a step is taken only if the new
+//! class still has a DAG that honours them, namely the consistent extension of the CPDAG
+//! with every required arc and the reverse of every forbidden arc oriented first, closed under
+//! Meek's rules ([`meek`]), which must stay in the class and satisfy the required, forbidden
+//! and max-parents constraints ([`Constraints::satisfied_by`]). A step that fails this is
+//! dropped from its node's list until that node's list is recomputed. Edges carrying a
+//! required arc are never deleted; insertions whose family `Pa ∪ NA ∪ T ∪ {X}` exceeds
+//! max-parents are not scored. The max-parents check is made on that one extension, so a
+//! class whose other members would satisfy the bound can be refused.
+//!
+//! **Result.** The DAG is that constrained extension of the final CPDAG (one member of the
+//! class); [`LearnResult::undirected`] lists the CPDAG's undirected edges that the
+//! constraints did not orient, i.e. the edges whose direction the data cannot decide.
+
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+use crate::learn::hill_climb::improvement_epsilon;
+use crate::learn::{Constraints, LearnContext, LearnResult};
+use crate::network::cpdag::{cpdag, extend, extend_relaxed, meek, Pdag};
+use crate::network::dag::Dag;
+use crate::score::Scorer;
+use crate::Result;
+
+/// Parameters of GES.
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct GesParams {
+    /// FGES's faithfulness heuristic: only pairs that are dependent on their own (a
+    /// positive single-parent score gain) are ever joined. Faster, not exact GES.
+    pub faithful: bool,
+    /// Alternate forward and backward phases until neither changes the class (default: one
+    /// forward and one backward phase, as Chickering).
+    pub iterate: bool,
+    /// Largest number of operators applied over the whole run (default: no bound).
+    pub max_steps: Option<usize>,
+}
+
+/// A GES operator: `Insert(x, y, set)` in the forward phase, `Delete(x, y, set)` in the
+/// backward phase, with its score change.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Op {
+    /// Score change of the operator.
+    pub delta: f64,
+    /// The tail `X`.
+    pub x: usize,
+    /// The head `Y`.
+    pub y: usize,
+    /// `T` (insert) or `H` (delete), sorted.
+    pub set: Vec<usize>,
+}
+
+/// Priority order: larger delta first, then smaller `x`, `y`, `set`.
+fn op_order(a: &Op, b: &Op) -> std::cmp::Ordering {
+    b.delta
+        .total_cmp(&a.delta)
+        .then_with(|| (a.x, a.y, &a.set).cmp(&(b.x, b.y, &b.set)))
+}
+
+/// The two phases.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    /// Insertions.
+    Forward,
+    /// Deletions.
+    Backward,
+}
+
+/// Sorted union of two sorted, disjoint-or-not slices.
+fn union(a: &[usize], b: &[usize]) -> Vec<usize> {
+    let mut v: Vec<usize> = a.iter().chain(b).copied().collect();
+    v.sort_unstable();
+    v.dedup();
+    v
+}
+
+/// Whether every pair of `nodes` is adjacent in `g`.
+fn is_clique(g: &Pdag, nodes: &[usize]) -> bool {
+    nodes
+        .iter()
+        .enumerate()
+        .all(|(i, &a)| nodes[i + 1..].iter().all(|&b| g.adjacent(a, b)))
+}
+
+/// Calls `f` on every clique of `g` inside `cand` (sorted) with at most `max` members, the
+/// empty set included, in lexicographic order.
+fn for_cliques(g: &Pdag, cand: &[usize], max: usize, f: &mut dyn FnMut(&[usize])) {
+    fn rec(
+        g: &Pdag,
+        cand: &[usize],
+        start: usize,
+        max: usize,
+        cur: &mut Vec<usize>,
+        f: &mut dyn FnMut(&[usize]),
+    ) {
+        f(cur);
+        if cur.len() >= max {
+            return;
+        }
+        for i in start..cand.len() {
+            let c = cand[i];
+            if cur.iter().all(|&u| g.adjacent(u, c)) {
+                cur.push(c);
+                rec(g, cand, i + 1, max, cur, f);
+                cur.pop();
+            }
+        }
+    }
+    rec(g, cand, 0, max, &mut Vec::new(), f);
+}
+
+/// `NA_{Y,X}`: undirected neighbours of `y` adjacent to `x`, sorted.
+pub fn na_yx(g: &Pdag, y: usize, x: usize) -> Vec<usize> {
+    g.neighbors(y)
+        .iter()
+        .copied()
+        .filter(|&z| g.adjacent(z, x))
+        .collect()
+}
+
+/// Whether every semi-directed path (arcs followed forward, undirected edges either way)
+/// from `from` to `to` passes through a node of `block` (sorted).
+pub fn paths_blocked(g: &Pdag, from: usize, to: usize, block: &[usize]) -> bool {
+    let n = g.n();
+    let mut seen = vec![false; n];
+    for &b in block {
+        seen[b] = true;
+    }
+    seen[from] = true;
+    let mut stack = vec![from];
+    while let Some(v) = stack.pop() {
+        for &w in g.children(v).iter().chain(g.neighbors(v)) {
+            if w == to {
+                return false;
+            }
+            if !seen[w] {
+                seen[w] = true;
+                stack.push(w);
+            }
+        }
+    }
+    true
+}
+
+/// Whether `Insert(x, y, t)` is valid on the CPDAG `g` (Chickering's Theorem 15 conditions).
+pub fn insert_valid(g: &Pdag, x: usize, y: usize, t: &[usize]) -> bool {
+    if x == y || g.adjacent(x, y) {
+        return false;
+    }
+    if !t
+        .iter()
+        .all(|&z| g.is_undirected(z, y) && !g.adjacent(z, x))
+    {
+        return false;
+    }
+    let s = union(&na_yx(g, y, x), t);
+    is_clique(g, &s) && paths_blocked(g, y, x, &s)
+}
+
+/// Whether `Delete(x, y, h)` is valid on the CPDAG `g` (Theorem 17 conditions).
+pub fn delete_valid(g: &Pdag, x: usize, y: usize, h: &[usize]) -> bool {
+    if !(g.is_directed(x, y) || g.is_undirected(x, y)) {
+        return false;
+    }
+    let na = na_yx(g, y, x);
+    if !h.iter().all(|z| na.binary_search(z).is_ok()) {
+        return false;
+    }
+    let rest: Vec<usize> = na.into_iter().filter(|z| !h.contains(z)).collect();
+    is_clique(g, &rest)
+}
+
+/// The PDAG an operator produces (before completion into a CPDAG).
+pub fn apply_raw(g: &Pdag, phase: Phase, x: usize, y: usize, set: &[usize]) -> Pdag {
+    let mut h = g.clone();
+    match phase {
+        Phase::Forward => {
+            let _ = h.add_directed(x, y);
+            for &t in set {
+                h.orient(t, y);
+            }
+        }
+        Phase::Backward => {
+            h.remove(x, y);
+            for &z in set {
+                h.orient(y, z);
+                h.orient(x, z);
+            }
+        }
+    }
+    h
+}
+
+/// The CPDAG of the class an operator leads to, or `None` if the operator's PDAG has no
+/// consistent extension (an invalid operator).
+pub fn apply(g: &Pdag, phase: Phase, x: usize, y: usize, set: &[usize]) -> Option<Pdag> {
+    extend(&apply_raw(g, phase, x, y, set))
+        .ok()
+        .map(|d| cpdag(&d))
+}
+
+/// The improving insertions with head `y` and tail among `xs`, sorted best first.
+fn insert_ops(g: &Pdag, sc: &Scorer, cons: &Constraints, y: usize, x: usize) -> Vec<Op> {
+    let mut out = Vec::new();
+    if x == y || g.adjacent(x, y) || (cons.is_forbidden(x, y) && cons.is_forbidden(y, x)) {
+        return out;
+    }
+    let na = na_yx(g, y, x);
+    if !is_clique(g, &na) {
+        return out;
+    }
+    let base = union(g.parents(y), &na);
+    let max_t = match cons.max_parents {
+        Some(m) if base.len() + 1 > m => return out,
+        Some(m) => m - base.len() - 1,
+        None => usize::MAX,
+    };
+    let t0: Vec<usize> = g
+        .neighbors(y)
+        .iter()
+        .copied()
+        .filter(|&z| !g.adjacent(z, x) && na.iter().all(|&a| g.adjacent(a, z)))
+        .collect();
+    for_cliques(g, &t0, max_t, &mut |t| {
+        let p = union(&base, t);
+        let mut px = p.clone();
+        px.push(x);
+        let delta = sc.local(y, &px) - sc.local(y, &p);
+        if delta > 0.0 {
+            out.push(Op {
+                delta,
+                x,
+                y,
+                set: t.to_vec(),
+            });
+        }
+    });
+    out
+}
+
+/// The improving deletions of the edge between `x` and `y` with head `y`.
+fn delete_ops(g: &Pdag, sc: &Scorer, cons: &Constraints, y: usize, x: usize) -> Vec<Op> {
+    let mut out = Vec::new();
+    if !(g.is_directed(x, y) || g.is_undirected(x, y))
+        || cons.is_required(x, y)
+        || cons.is_required(y, x)
+    {
+        return out;
+    }
+    let na = na_yx(g, y, x);
+    let pa: Vec<usize> = g.parents(y).iter().copied().filter(|&p| p != x).collect();
+    for_cliques(g, &na, usize::MAX, &mut |k| {
+        let p = union(&pa, k);
+        let mut px = p.clone();
+        px.push(x);
+        let delta = sc.local(y, &p) - sc.local(y, &px);
+        if delta > 0.0 {
+            let h: Vec<usize> = na.iter().copied().filter(|z| !k.contains(z)).collect();
+            out.push(Op {
+                delta,
+                x,
+                y,
+                set: h,
+            });
+        }
+    });
+    out
+}
+
+/// The search state of one run.
+struct Search<'a, 'b> {
+    ctx: &'a LearnContext<'b>,
+    p: &'a GesParams,
+    /// Candidate tails per head for insertions (all nodes, or the dependent ones).
+    tails: Vec<Vec<usize>>,
+    /// Whether constraints other than none must be checked on every step.
+    constrained: bool,
+    /// Test hook: after every step compare the caches with a full recomputation and the
+    /// score change with the extension's total score.
+    verify: bool,
+    g: Pdag,
+    score: f64,
+    steps: usize,
+}
+
+impl Search<'_, '_> {
+    fn ops_for(&self, phase: Phase, y: usize) -> Vec<Op> {
+        let mut v: Vec<Op> = match phase {
+            Phase::Forward => self.tails[y]
+                .iter()
+                .flat_map(|&x| insert_ops(&self.g, self.ctx.scorer, self.ctx.constraints, y, x))
+                .collect(),
+            Phase::Backward => self
+                .g
+                .parents(y)
+                .iter()
+                .chain(self.g.neighbors(y))
+                .flat_map(|&x| delete_ops(&self.g, self.ctx.scorer, self.ctx.constraints, y, x))
+                .collect(),
+        };
+        v.sort_by(op_order);
+        v
+    }
+
+    /// Operator lists of the given heads, computed in parallel (pair by pair).
+    fn compute(&self, phase: Phase, heads: &[usize]) -> Vec<Vec<Op>> {
+        let sc = self.ctx.scorer;
+        let cons = self.ctx.constraints;
+        let g = &self.g;
+        let pairs: Vec<(usize, usize)> = heads
+            .iter()
+            .flat_map(|&y| {
+                let xs: Vec<usize> = match phase {
+                    Phase::Forward => self.tails[y].clone(),
+                    Phase::Backward => union(g.parents(y), g.neighbors(y)),
+                };
+                xs.into_iter().map(move |x| (y, x))
+            })
+            .collect();
+        let lists: Vec<Vec<Op>> = pairs
+            .par_iter()
+            .map(|&(y, x)| match phase {
+                Phase::Forward => insert_ops(g, sc, cons, y, x),
+                Phase::Backward => delete_ops(g, sc, cons, y, x),
+            })
+            .collect();
+        let mut out: Vec<Vec<Op>> = vec![Vec::new(); heads.len()];
+        let mut k = 0;
+        for (i, _) in heads.iter().enumerate() {
+            while k < pairs.len() && pairs[k].0 == heads[i] {
+                out[i].extend(lists[k].iter().cloned());
+                k += 1;
+            }
+            out[i].sort_by(op_order);
+        }
+        out
+    }
+
+    /// Whether the class `c` still has a DAG honouring the constraints.
+    fn admissible(&self, c: &Pdag) -> bool {
+        !self.constrained || constrained_extension(c, self.ctx.constraints).is_some()
+    }
+
+    /// Runs one phase to its end; returns the number of operators applied and whether the
+    /// run was cancelled.
+    fn phase(&mut self, phase: Phase) -> (usize, bool) {
+        let n = self.g.n();
+        let all: Vec<usize> = (0..n).collect();
+        let mut ops = self.compute(phase, &all);
+        let mut applied = 0;
+        loop {
+            if self.ctx.cancelled() {
+                return (applied, true);
+            }
+            if self.p.max_steps.is_some_and(|m| self.steps >= m) {
+                return (applied, false);
+            }
+            let eps = improvement_epsilon(self.score);
+            let mut ptr = vec![0usize; n];
+            let mut chosen = None;
+            loop {
+                let best = (0..n)
+                    .filter(|&y| ptr[y] < ops[y].len())
+                    .min_by(|&a, &b| op_order(&ops[a][ptr[a]], &ops[b][ptr[b]]));
+                let Some(y) = best else { break };
+                let op = &ops[y][ptr[y]];
+                if op.delta <= eps {
+                    break;
+                }
+                ptr[y] += 1;
+                if phase == Phase::Forward && !insert_valid(&self.g, op.x, op.y, &op.set) {
+                    continue;
+                }
+                let Some(next) = apply(&self.g, phase, op.x, op.y, &op.set) else {
+                    continue;
+                };
+                if !self.admissible(&next) {
+                    ptr[y] -= 1;
+                    ops[y].remove(ptr[y]);
+                    continue;
+                }
+                chosen = Some((op.clone(), next));
+                break;
+            }
+            let Some((op, next)) = chosen else {
+                return (applied, false);
+            };
+            let dirty = changed_region(&self.g, &next);
+            if self.verify {
+                let before = extension_score(self.ctx.scorer, &self.g);
+                let after = extension_score(self.ctx.scorer, &next);
+                assert!(
+                    (after - before - op.delta).abs() < 1e-6 * (1.0 + after.abs()),
+                    "{phase:?} {op:?}: class score changed by {} not {}",
+                    after - before,
+                    op.delta
+                );
+            }
+            self.g = next;
+            self.score += op.delta;
+            self.steps += 1;
+            applied += 1;
+            self.ctx.report(self.steps, self.score);
+            let fresh = self.compute(phase, &dirty);
+            for (y, list) in dirty.into_iter().zip(fresh) {
+                ops[y] = list;
+            }
+            if self.verify {
+                for (y, list) in ops.iter().enumerate() {
+                    let full = self.ops_for(phase, y);
+                    let keep: Vec<&Op> = full
+                        .iter()
+                        .filter(|o| !self.constrained || list.contains(o))
+                        .collect();
+                    assert_eq!(
+                        list.iter().collect::<Vec<_>>(),
+                        keep,
+                        "stale cache for node {y}"
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// Nodes whose parents, children or undirected neighbours differ between `a` and `b`, plus
+/// the undirected neighbours (in `b`) of those: the heads whose operators may have changed.
+fn changed_region(a: &Pdag, b: &Pdag) -> Vec<usize> {
+    let n = a.n();
+    let changed: Vec<bool> = (0..n)
+        .map(|v| {
+            a.parents(v) != b.parents(v)
+                || a.children(v) != b.children(v)
+                || a.neighbors(v) != b.neighbors(v)
+        })
+        .collect();
+    (0..n)
+        .filter(|&v| changed[v] || b.neighbors(v).iter().any(|&w| changed[w]))
+        .collect()
+}
+
+/// Score of the class of `c` (its consistent extension; every member scores the same under
+/// a score-equivalent score).
+fn extension_score(sc: &Scorer, c: &Pdag) -> f64 {
+    sc.total(&extend(c).unwrap_or_else(|_| extend_relaxed(c)))
+}
+
+/// The DAG of the class `c` that honours `cons`, with the PDAG used to find it (`c` with
+/// the required arcs and the reverses of the forbidden arcs oriented, then Meek's rules):
+/// `None` if that PDAG has no consistent extension, the extension leaves the class, or it
+/// breaks a constraint.
+pub fn constrained_extension(c: &Pdag, cons: &Constraints) -> Option<(Dag, Pdag)> {
+    let mut g = c.clone();
+    for &(a, b) in &cons.required {
+        if g.is_undirected(a, b) {
+            g.orient(a, b);
+        } else if !g.is_directed(a, b) {
+            return None;
+        }
+    }
+    for &(a, b) in &cons.forbidden {
+        if g.is_undirected(a, b) {
+            g.orient(b, a);
+        } else if g.is_directed(a, b) {
+            return None;
+        }
+    }
+    meek(&mut g);
+    let d = extend(&g).ok()?;
+    (cons.satisfied_by(&d) && &cpdag(&d) == c).then_some((d, g))
+}
+
+/// Runs GES.
+pub fn learn(ctx: &LearnContext, p: &GesParams) -> Result<LearnResult> {
+    run(ctx, p, false)
+}
+
+fn run(ctx: &LearnContext, p: &GesParams, verify: bool) -> Result<LearnResult> {
+    let n = ctx.n();
+    let cons = ctx.constraints;
+    let required = cons.check(n, ctx.scorer.data().names())?;
+    let tails: Vec<Vec<usize>> = if p.faithful {
+        let sc = ctx.scorer;
+        let gain: Vec<Vec<bool>> = (0..n)
+            .into_par_iter()
+            .map(|y| {
+                let s0 = sc.local(y, &[]);
+                (0..n).map(|x| x != y && sc.local(y, &[x]) > s0).collect()
+            })
+            .collect();
+        (0..n)
+            .map(|y| {
+                (0..n)
+                    .filter(|&x| gain[y][x] || gain[x][y] || required.adjacent(x, y))
+                    .collect()
+            })
+            .collect()
+    } else {
+        (0..n)
+            .map(|y| (0..n).filter(|&x| x != y).collect())
+            .collect()
+    };
+    let constrained =
+        !cons.forbidden.is_empty() || !cons.required.is_empty() || cons.max_parents.is_some();
+    let g = cpdag(&required);
+    let score = ctx.scorer.total(&required);
+    let mut s = Search {
+        ctx,
+        p,
+        tails,
+        constrained,
+        verify,
+        g,
+        score,
+        steps: 0,
+    };
+    ctx.report(0, s.score);
+    loop {
+        let (_, stop) = s.phase(Phase::Forward);
+        if stop {
+            break;
+        }
+        let (del, stop) = s.phase(Phase::Backward);
+        if stop || !p.iterate || del == 0 {
+            break;
+        }
+    }
+    let (dag, pdag) = constrained_extension(&s.g, cons).unwrap_or_else(|| {
+        // Only reachable if the start class breaks a constraint, which check() rules out.
+        let d = extend(&s.g).unwrap_or_else(|_| extend_relaxed(&s.g));
+        (d, s.g.clone())
+    });
+    let mut r = LearnResult::scored(ctx, dag);
+    r.undirected = pdag.undirected_edges();
+    r.iterations = s.steps;
+    ctx.report(s.steps, r.score);
+    Ok(r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::data::dataset::Dataset;
+    use crate::network::cpdag::markov_equivalent;
+    use crate::network::sample::rng_from_seed;
+    use crate::score::ScoreKind;
+    use rand::Rng;
+    use std::collections::BTreeSet;
+
+    /// Every DAG on `n` nodes with `p` arcs at most, random (seeded).
+    fn random_dag(n: usize, arcs: usize, rng: &mut impl Rng) -> Dag {
+        let mut d = Dag::new(n);
+        for _ in 0..arcs * 3 {
+            if d.edge_count() >= arcs {
+                break;
+            }
+            let a = rng.random_range(0..n);
+            let b = rng.random_range(0..n);
+            if a != b && !d.adjacent(a, b) {
+                let _ = d.try_add_edge(a, b);
+            }
+        }
+        d
+    }
+
+    /// All DAGs of the class of the CPDAG `c`, by brute force over the orientations of its
+    /// undirected edges.
+    fn members(c: &Pdag) -> Vec<Dag> {
+        let und = c.undirected_edges();
+        let dir = c.directed_edges();
+        let mut out = Vec::new();
+        for mask in 0u32..(1 << und.len()) {
+            let mut arcs = dir.clone();
+            for (k, &(a, b)) in und.iter().enumerate() {
+                arcs.push(if mask >> k & 1 == 1 { (b, a) } else { (a, b) });
+            }
+            if let Ok(d) = Dag::from_edges(c.n(), &arcs) {
+                if &cpdag(&d) == c {
+                    out.push(d);
+                }
+            }
+        }
+        out
+    }
+
+    /// The consistent extensions of `p`, by brute force (Chickering's definition: same
+    /// skeleton, same arcs, same v-structures).
+    fn extensions(p: &Pdag) -> Vec<Dag> {
+        let und = p.undirected_edges();
+        let dir = p.directed_edges();
+        let vs = p.v_structures();
+        (0u32..(1 << und.len()))
+            .filter_map(|mask| {
+                let mut arcs = dir.clone();
+                for (k, &(a, b)) in und.iter().enumerate() {
+                    arcs.push(if mask >> k & 1 == 1 { (b, a) } else { (a, b) });
+                }
+                Dag::from_edges(p.n(), &arcs)
+                    .ok()
+                    .filter(|d| Pdag::from_dag(d).v_structures() == vs)
+            })
+            .collect()
+    }
+
+    /// Brute-force validity of an operator: its PDAG has a consistent extension that is a
+    /// member of the class plus `x -> y` (insert) or minus it (delete).
+    fn brute_valid(c: &Pdag, mem: &[Dag], phase: Phase, x: usize, y: usize, set: &[usize]) -> bool {
+        extensions(&apply_raw(c, phase, x, y, set)).iter().any(|d| {
+            let mut d2 = d.clone();
+            match phase {
+                Phase::Forward => {
+                    d2.remove_edge(x, y);
+                }
+                Phase::Backward => {
+                    if d2.try_add_edge(x, y).is_err() {
+                        return false;
+                    }
+                }
+            }
+            mem.contains(&d2)
+        })
+    }
+
+    fn subsets(s: &[usize]) -> Vec<Vec<usize>> {
+        (0u32..(1 << s.len()))
+            .map(|m| {
+                (0..s.len())
+                    .filter(|&i| m >> i & 1 == 1)
+                    .map(|i| s[i])
+                    .collect()
+            })
+            .collect()
+    }
+
+    /// The operators' validity conditions agree with brute force: an Insert / Delete is
+    /// valid iff its PDAG has a consistent extension that is a member of the class plus
+    /// (minus) the arc `x -> y`, and the classes reachable by valid
+    /// operators are exactly the classes of one member DAG plus (minus) one arc.
+    #[test]
+    fn operators_match_brute_force_on_small_graphs() {
+        let mut rng = rng_from_seed(11);
+        let mut checked = (0, 0);
+        for trial in 0..120 {
+            let n = 4 + trial % 3;
+            let d = random_dag(n, rng.random_range(1..=n + 2), &mut rng);
+            let c = cpdag(&d);
+            let mem = members(&c);
+            assert!(mem.iter().any(|m| m == &d));
+            // Insertions.
+            let mut by_ops = BTreeSet::new();
+            for x in 0..n {
+                for y in 0..n {
+                    if x == y || c.adjacent(x, y) {
+                        continue;
+                    }
+                    let t0: Vec<usize> = c
+                        .neighbors(y)
+                        .iter()
+                        .copied()
+                        .filter(|&z| !c.adjacent(z, x))
+                        .collect();
+                    for t in subsets(&t0) {
+                        let valid = insert_valid(&c, x, y, &t);
+                        let brute = brute_valid(&c, &mem, Phase::Forward, x, y, &t);
+                        assert_eq!(valid, brute, "insert {x} {y} {t:?} on {c:?}");
+                        if valid {
+                            let next = apply(&c, Phase::Forward, x, y, &t).unwrap();
+                            by_ops.insert(format!("{next:?}"));
+                            checked.0 += 1;
+                        }
+                    }
+                }
+            }
+            let mut by_dags = BTreeSet::new();
+            for m in &mem {
+                for x in 0..n {
+                    for y in 0..n {
+                        if x != y && !m.adjacent(x, y) && m.can_add_edge(x, y) {
+                            let mut m2 = m.clone();
+                            m2.try_add_edge(x, y).unwrap();
+                            by_dags.insert(format!("{:?}", cpdag(&m2)));
+                        }
+                    }
+                }
+            }
+            assert_eq!(by_ops, by_dags, "insertions from {c:?}");
+            // Deletions.
+            let mut by_ops = BTreeSet::new();
+            for y in 0..n {
+                for x in union(c.parents(y), c.neighbors(y)) {
+                    let na = na_yx(&c, y, x);
+                    for h in subsets(&na) {
+                        let valid = delete_valid(&c, x, y, &h);
+                        let brute = brute_valid(&c, &mem, Phase::Backward, x, y, &h);
+                        assert_eq!(valid, brute, "delete {x} {y} {h:?} on {c:?}");
+                        if valid {
+                            by_ops.insert(format!(
+                                "{:?}",
+                                apply(&c, Phase::Backward, x, y, &h).unwrap()
+                            ));
+                            checked.1 += 1;
+                        }
+                    }
+                }
+            }
+            let mut by_dags = BTreeSet::new();
+            for m in &mem {
+                for (a, b) in m.edges() {
+                    let mut m2 = m.clone();
+                    m2.remove_edge(a, b);
+                    by_dags.insert(format!("{:?}", cpdag(&m2)));
+                }
+            }
+            assert_eq!(by_ops, by_dags, "deletions from {c:?}");
+        }
+        assert!(checked.0 > 500 && checked.1 > 200, "{checked:?}");
+    }
+
+    /// Data sampled from a random network on `n` binary nodes.
+    fn data(n: usize, rows: usize, seed: u64) -> Dataset {
+        let mut rng = rng_from_seed(seed);
+        let d = random_dag(n, n + 2, &mut rng);
+        let topo = d.topological_order();
+        let mut cols = vec![vec![0usize; rows]; n];
+        // Each node flips a noisy parity of its parents.
+        let noise: Vec<f64> = (0..n).map(|_| rng.random_range(0.1..0.3)).collect();
+        for r in 0..rows {
+            for &v in &topo {
+                let par: usize = d.parents(v).iter().map(|&p| cols[p][r]).sum();
+                let base = if d.parents(v).is_empty() {
+                    usize::from(rng.random::<f64>() < 0.4)
+                } else {
+                    usize::from(par % 2 == 1)
+                };
+                cols[v][r] = if rng.random::<f64>() < noise[v] {
+                    1 - base
+                } else {
+                    base
+                };
+            }
+        }
+        Dataset::new(
+            (0..n).map(|v| format!("V{v}")).collect(),
+            vec![vec!["0".into(), "1".into()]; n],
+            cols,
+        )
+        .unwrap()
+    }
+
+    /// The cached operator lists equal a full recomputation after every step, and every
+    /// step changes the class's score by its delta (the `verify` hook asserts both).
+    #[test]
+    fn cache_matches_full_recomputation() {
+        for seed in 0..6 {
+            let d = data(7, 800, seed);
+            for kind in [ScoreKind::Bic, ScoreKind::BDeu { ess: 1.0 }] {
+                let sc = Scorer::new(&d, kind);
+                let cons = Constraints::default();
+                let ctx = LearnContext::new(&sc, &cons);
+                let p = GesParams {
+                    iterate: true,
+                    ..Default::default()
+                };
+                let r = run(&ctx, &p, true).unwrap();
+                assert!(r.iterations > 0);
+                // The result is a local optimum of the class space: no valid operator improves.
+                let c = cpdag(&r.dag);
+                let s = Search {
+                    ctx: &ctx,
+                    p: &p,
+                    tails: (0..7)
+                        .map(|y| (0..7).filter(|&x| x != y).collect())
+                        .collect(),
+                    constrained: false,
+                    verify: false,
+                    g: c.clone(),
+                    score: r.score,
+                    steps: 0,
+                };
+                let eps = improvement_epsilon(r.score);
+                for y in 0..7 {
+                    for op in s.ops_for(Phase::Backward, y) {
+                        assert!(op.delta <= eps, "{op:?}");
+                    }
+                }
+                assert!(markov_equivalent(&r.dag, &extend(&c).unwrap()));
+            }
+        }
+    }
+
+    #[test]
+    fn cliques_are_enumerated_once_in_order() {
+        // 0-1-2 triangle, 3 joined to 2 only.
+        let g = Pdag::from_edges(4, &[], &[(0, 1), (0, 2), (1, 2), (2, 3)]).unwrap();
+        let mut got = Vec::new();
+        for_cliques(&g, &[0, 1, 2, 3], usize::MAX, &mut |c| got.push(c.to_vec()));
+        let want: Vec<Vec<usize>> = vec![
+            vec![],
+            vec![0],
+            vec![0, 1],
+            vec![0, 1, 2],
+            vec![0, 2],
+            vec![1],
+            vec![1, 2],
+            vec![2],
+            vec![2, 3],
+            vec![3],
+        ];
+        assert_eq!(got, want);
+        let mut small = 0;
+        for_cliques(&g, &[0, 1, 2, 3], 1, &mut |_| small += 1);
+        assert_eq!(small, 5);
+    }
+}

@@ -70,6 +70,7 @@ fn all_algos() -> Vec<Algo> {
             restarts: 2,
             ..GsMwstParams::default()
         }),
+        Algo::Ges(Default::default()),
     ]
 }
 

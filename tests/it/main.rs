@@ -11,6 +11,7 @@ mod ensemble;
 mod exact_order;
 mod experiment;
 mod generative;
+mod ges;
 mod inference;
 mod invariance;
 mod learners;

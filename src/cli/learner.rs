@@ -61,9 +61,14 @@ pub struct LearnerArgs {
     /// (ges; faster on large problems, not exact GES).
     #[arg(long)]
     pub faithful: bool,
-    /// Alternate forward and backward phases until neither changes the class (ges).
+    /// One forward and one backward phase only, instead of repeating the phases until a
+    /// round changes nothing (ges).
     #[arg(long)]
-    pub iterate: bool,
+    pub no_iterate: bool,
+    /// No turning phase (reversals of single edges after the backward phase) (ges).
+    /// With --no-iterate this is Chickering's GES.
+    #[arg(long)]
+    pub no_turning: bool,
     /// Largest number of GES operators applied (ges; default: no bound).
     #[arg(long)]
     pub max_steps: Option<usize>,
@@ -122,7 +127,8 @@ impl LearnerArgs {
         only(self.depth.is_some(), name, "depth", &["order-search"])?;
         only(self.forest, name, "forest", &["gs-mwst"])?;
         only(self.faithful, name, "faithful", &["ges"])?;
-        only(self.iterate, name, "iterate", &["ges"])?;
+        only(self.no_iterate, name, "no-iterate", &["ges"])?;
+        only(self.no_turning, name, "no-turning", &["ges"])?;
         only(self.max_steps.is_some(), name, "max-steps", &["ges"])?;
         let weights = self
             .weights
@@ -164,7 +170,8 @@ impl LearnerArgs {
             }
             Algo::Ges(p) => {
                 p.faithful = self.faithful;
-                p.iterate = self.iterate;
+                p.iterate &= !self.no_iterate;
+                p.turning &= !self.no_turning;
                 p.max_steps = self.max_steps.or(p.max_steps);
             }
             Algo::K2(_) | Algo::Hc(_) | Algo::Exact(_) => {}

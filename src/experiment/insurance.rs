@@ -97,6 +97,7 @@ pub fn run(o: &Options) -> Result<Report> {
         "gs-mwst",
         "pc",
         "order-search",
+        "ges",
         "exact",
     ] {
         let algo = Algo::from_name(name)?;

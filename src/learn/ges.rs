@@ -19,9 +19,16 @@
 //! `s(Y, Pa ∖ {X} ∪ (NA ∖ H)) − s(Y, Pa ∪ {X} ∪ (NA ∖ H))` (Theorem 17). Applying it removes
 //! the edge and orients `Y − H` as `Y → H` and `X − H` as `X → H`.
 //!
-//! With [`GesParams::iterate`], forward and backward phases alternate until a whole round
-//! changes nothing (pcalg's `iterate`); Chickering's GES is one round. There is no turning
-//! phase (Hauser & Bühlmann 2012): it is not implemented.
+//! **Turning phase** ([`GesParams::turning`], after Hauser & Bühlmann 2012). Repeatedly the
+//! best improving reversal of one edge: for the edge between `X` and `Y` (`X → Y` or
+//! `X − Y`), a valid `Delete(X, Y, H)` followed by a valid `Insert(Y, X, T)` on the class it
+//! leads to, scored exactly as the sum of the two changes. Every reversal of an arc in some
+//! member DAG is such a pair (by the completeness of the two operators), so this
+//! neighbourhood contains Hauser & Bühlmann's Turn operator's; it is evaluated afresh at every
+//! turn (no cache), in parallel over edges.
+//!
+//! With [`GesParams::iterate`], the phases repeat until a whole round changes nothing
+//! (pcalg's `iterate`); Chickering's GES is one forward and one backward phase.
 //!
 //! **Caching (FGES).** For every node `Y` the search keeps the list of all improving
 //! operators with head `Y` (all `X`, and every admissible `T` or `H`), sorted best first.
@@ -65,18 +72,34 @@ use crate::network::dag::Dag;
 use crate::score::Scorer;
 use crate::Result;
 
-/// Parameters of GES.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
+/// Parameters of GES. The defaults add the turning phase and iterate the phases: on ALARM
+/// (20 000 rows) that raises the BIC by about 900 nats over Chickering's one forward and one
+/// backward phase, at no measurable cost (benches/README.md); `turning: false, iterate:
+/// false` is Chickering's GES.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
 pub struct GesParams {
     /// FGES's faithfulness heuristic: only pairs that are dependent on their own (a
     /// positive single-parent score gain) are ever joined. Faster, not exact GES.
     pub faithful: bool,
-    /// Alternate forward and backward phases until neither changes the class (default: one
-    /// forward and one backward phase, as Chickering).
+    /// Repeat the phases until a whole round changes nothing (default on; off: one round).
     pub iterate: bool,
+    /// After the backward phase, a turning phase: reverse single edges while that improves
+    /// the score (default on; see the module docs).
+    pub turning: bool,
     /// Largest number of operators applied over the whole run (default: no bound).
     pub max_steps: Option<usize>,
+}
+
+impl Default for GesParams {
+    fn default() -> Self {
+        GesParams {
+            faithful: false,
+            iterate: true,
+            turning: true,
+            max_steps: None,
+        }
+    }
 }
 
 /// A GES operator: `Insert(x, y, set)` in the forward phase, `Delete(x, y, set)` in the
@@ -244,6 +267,18 @@ pub fn apply(g: &Pdag, phase: Phase, x: usize, y: usize, set: &[usize]) -> Optio
 
 /// The improving insertions with head `y` and tail among `xs`, sorted best first.
 fn insert_ops(g: &Pdag, sc: &Scorer, cons: &Constraints, y: usize, x: usize) -> Vec<Op> {
+    insert_ops_above(g, sc, cons, y, x, 0.0)
+}
+
+/// The insertions `x -> y` scoring more than `min`.
+fn insert_ops_above(
+    g: &Pdag,
+    sc: &Scorer,
+    cons: &Constraints,
+    y: usize,
+    x: usize,
+    min: f64,
+) -> Vec<Op> {
     let mut out = Vec::new();
     if x == y || g.adjacent(x, y) || (cons.is_forbidden(x, y) && cons.is_forbidden(y, x)) {
         return out;
@@ -269,7 +304,7 @@ fn insert_ops(g: &Pdag, sc: &Scorer, cons: &Constraints, y: usize, x: usize) -> 
         let mut px = p.clone();
         px.push(x);
         let delta = sc.local(y, &px) - sc.local(y, &p);
-        if delta > 0.0 {
+        if delta > min {
             out.push(Op {
                 delta,
                 x,
@@ -283,6 +318,18 @@ fn insert_ops(g: &Pdag, sc: &Scorer, cons: &Constraints, y: usize, x: usize) -> 
 
 /// The improving deletions of the edge between `x` and `y` with head `y`.
 fn delete_ops(g: &Pdag, sc: &Scorer, cons: &Constraints, y: usize, x: usize) -> Vec<Op> {
+    delete_ops_above(g, sc, cons, y, x, 0.0)
+}
+
+/// The deletions of the edge between `x` and `y` (head `y`) scoring more than `min`.
+fn delete_ops_above(
+    g: &Pdag,
+    sc: &Scorer,
+    cons: &Constraints,
+    y: usize,
+    x: usize,
+    min: f64,
+) -> Vec<Op> {
     let mut out = Vec::new();
     if !(g.is_directed(x, y) || g.is_undirected(x, y))
         || cons.is_required(x, y)
@@ -297,7 +344,7 @@ fn delete_ops(g: &Pdag, sc: &Scorer, cons: &Constraints, y: usize, x: usize) -> 
         let mut px = p.clone();
         px.push(x);
         let delta = sc.local(y, &p) - sc.local(y, &px);
-        if delta > 0.0 {
+        if delta > min {
             let h: Vec<usize> = na.iter().copied().filter(|z| !k.contains(z)).collect();
             out.push(Op {
                 delta,
@@ -384,6 +431,62 @@ impl Search<'_, '_> {
         !self.constrained || constrained_extension(c, self.ctx.constraints).is_some()
     }
 
+    /// Moves to the class `next`, whose score is the current one plus `delta`.
+    fn commit(&mut self, delta: f64, next: Pdag) {
+        if self.verify {
+            let before = extension_score(self.ctx.scorer, &self.g);
+            let after = extension_score(self.ctx.scorer, &next);
+            assert!(
+                (after - before - delta).abs() < 1e-6 * (1.0 + after.abs()),
+                "class score changed by {} not {delta}",
+                after - before
+            );
+        }
+        self.g = next;
+        self.score += delta;
+        self.steps += 1;
+        self.ctx.report(self.steps, self.score);
+    }
+
+    /// The turning phase: repeatedly the best improving reversal of one edge, until none
+    /// improves; returns the number of turns and whether the run was cancelled.
+    fn turn_phase(&mut self) -> (usize, bool) {
+        let n = self.g.n();
+        let mut applied = 0;
+        loop {
+            if self.ctx.cancelled() {
+                return (applied, true);
+            }
+            if self.p.max_steps.is_some_and(|m| self.steps >= m) {
+                return (applied, false);
+            }
+            let eps = improvement_epsilon(self.score);
+            let g = &self.g;
+            let pairs: Vec<(usize, usize)> = (0..n)
+                .flat_map(|y| {
+                    union(g.parents(y), g.neighbors(y))
+                        .into_iter()
+                        .map(move |x| (x, y))
+                })
+                .collect();
+            let (sc, cons, constrained) = (self.ctx.scorer, self.ctx.constraints, self.constrained);
+            let found: Vec<Option<Turn>> = pairs
+                .par_iter()
+                .map(|&(x, y)| best_turn(g, sc, cons, constrained, x, y, eps))
+                .collect();
+            let best = found.into_iter().flatten().min_by(|a, b| {
+                b.delta
+                    .total_cmp(&a.delta)
+                    .then_with(|| (a.x, a.y).cmp(&(b.x, b.y)))
+            });
+            let Some(t) = best else {
+                return (applied, false);
+            };
+            self.commit(t.delta, t.next);
+            applied += 1;
+        }
+    }
+
     /// Runs one phase to its end; returns the number of operators applied and whether the
     /// run was cancelled.
     fn phase(&mut self, phase: Phase) -> (usize, bool) {
@@ -429,21 +532,8 @@ impl Search<'_, '_> {
                 return (applied, false);
             };
             let dirty = changed_region(&self.g, &next);
-            if self.verify {
-                let before = extension_score(self.ctx.scorer, &self.g);
-                let after = extension_score(self.ctx.scorer, &next);
-                assert!(
-                    (after - before - op.delta).abs() < 1e-6 * (1.0 + after.abs()),
-                    "{phase:?} {op:?}: class score changed by {} not {}",
-                    after - before,
-                    op.delta
-                );
-            }
-            self.g = next;
-            self.score += op.delta;
-            self.steps += 1;
+            self.commit(op.delta, next);
             applied += 1;
-            self.ctx.report(self.steps, self.score);
             let fresh = self.compute(phase, &dirty);
             for (y, list) in dirty.into_iter().zip(fresh) {
                 ops[y] = list;
@@ -464,6 +554,51 @@ impl Search<'_, '_> {
             }
         }
     }
+}
+
+/// A turning move: the edge between `x` and `y` (`x -> y` or `x - y`) becomes `y -> x`.
+struct Turn {
+    delta: f64,
+    x: usize,
+    y: usize,
+    next: Pdag,
+}
+
+/// The best improving turn of the edge `x -> y` / `x - y` into `y -> x`: a valid
+/// `Delete(x, y, H)` followed by a valid `Insert(y, x, T)` on the class it leads to (the two
+/// score changes add up exactly). Ties keep the first in enumeration order.
+fn best_turn(
+    g: &Pdag,
+    sc: &Scorer,
+    cons: &Constraints,
+    constrained: bool,
+    x: usize,
+    y: usize,
+    eps: f64,
+) -> Option<Turn> {
+    let mut best: Option<Turn> = None;
+    for del in delete_ops_above(g, sc, cons, y, x, f64::NEG_INFINITY) {
+        let Some(g1) = apply(g, Phase::Backward, x, y, &del.set) else {
+            continue;
+        };
+        for ins in insert_ops_above(&g1, sc, cons, x, y, f64::NEG_INFINITY) {
+            let delta = del.delta + ins.delta;
+            if delta <= eps || best.as_ref().is_some_and(|b| delta <= b.delta) {
+                continue;
+            }
+            if !insert_valid(&g1, y, x, &ins.set) {
+                continue;
+            }
+            let Some(next) = apply(&g1, Phase::Forward, y, x, &ins.set) else {
+                continue;
+            };
+            if &next == g || (constrained && constrained_extension(&next, cons).is_none()) {
+                continue;
+            }
+            best = Some(Turn { delta, x, y, next });
+        }
+    }
+    best
 }
 
 /// Nodes whose parents, children or undirected neighbours differ between `a` and `b`, plus
@@ -564,7 +699,15 @@ fn run(ctx: &LearnContext, p: &GesParams, verify: bool) -> Result<LearnResult> {
             break;
         }
         let (del, stop) = s.phase(Phase::Backward);
-        if stop || !p.iterate || del == 0 {
+        if stop {
+            break;
+        }
+        let (turns, stop) = if p.turning {
+            s.turn_phase()
+        } else {
+            (0, false)
+        };
+        if stop || !p.iterate || del + turns == 0 {
             break;
         }
     }
@@ -802,6 +945,7 @@ mod tests {
                 let ctx = LearnContext::new(&sc, &cons);
                 let p = GesParams {
                     iterate: true,
+                    turning: seed % 2 == 0,
                     ..Default::default()
                 };
                 let r = run(&ctx, &p, true).unwrap();

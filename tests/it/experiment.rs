@@ -108,7 +108,8 @@ fn car_quick_tables() {
 fn insurance_quick_tables() {
     let r = quick("insurance");
     let l = table(&r, "learners");
-    assert_eq!(l.rows.len(), 9);
+    assert_eq!(l.rows.len(), 10, "9 learners and the true DAG");
+    assert!(l.rows.iter().any(|r| r[0] == "ges".into()));
     let exact = l.rows.iter().find(|r| r[0] == "exact".into()).unwrap();
     assert_eq!(exact[1], "refused".into());
     assert!(l.notes.iter().any(|n| n.contains("above the limit")));

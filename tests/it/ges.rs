@@ -25,9 +25,8 @@ fn assert_class_result(r: &LearnResult) {
 }
 
 /// With plenty of rows GES finds the true CPDAG of small networks, with a BIC at least the
-/// true DAG's (less rounding). (SURVEY is left out: its `T` depends weakly on `O` and `R`,
-/// and at 50 000 rows, seed 4, GES stops 4.9 nats below the true class, orienting
-/// `T -> R` in a local optimum of its forward and backward phases.)
+/// true DAG's (less rounding). On SURVEY (50 000 rows, seed 4) this needs the turning phase:
+/// Chickering's two phases alone stop 4.9 nats below the true class, with `T -> R`.
 #[test]
 fn ges_recovers_true_cpdag_of_small_networks() {
     let none = Constraints::default();
@@ -36,6 +35,7 @@ fn ges_recovers_true_cpdag_of_small_networks() {
         ("earthquake", 50_000, 2),
         ("sachs", 20_000, 3),
         ("child", 20_000, 4),
+        ("survey", 50_000, 4),
     ] {
         let net = read_bif(network_path(name)).unwrap();
         let data = sample(&net, rows, seed).unwrap();
@@ -75,6 +75,19 @@ fn ges_is_close_to_the_exact_optimum_on_small_networks() {
         for kind in [ScoreKind::Bic, ScoreKind::BDeu { ess: 1.0 }] {
             let scorer = Scorer::new(&data, kind);
             let r = ges_run(&scorer, &none, &GesParams::default());
+            let plain = ges_run(
+                &scorer,
+                &none,
+                &GesParams {
+                    turning: false,
+                    iterate: false,
+                    ..Default::default()
+                },
+            );
+            assert!(
+                plain.score <= r.score + 1e-9 * r.score.abs(),
+                "{name} {rows}"
+            );
             let ctx = LearnContext::new(&scorer, &none);
             let best = Algo::Exact(ExactParams::default()).learn(&ctx).unwrap();
             assert!(
@@ -270,7 +283,13 @@ fn ges_on_the_command_line() {
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["iterations"].as_u64(), Some(3));
     assert_eq!(v["edges"].as_array().unwrap().len(), 3);
-    let o = learn(&["--algo", "ges", "--iterate", "--faithful"]);
+    let o = learn(&[
+        "--algo",
+        "ges",
+        "--no-iterate",
+        "--no-turning",
+        "--faithful",
+    ]);
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     for (args, words) in [
         (
@@ -278,8 +297,12 @@ fn ges_on_the_command_line() {
             "--faithful applies to ges",
         ),
         (
-            vec!["--algo", "pc", "--iterate"],
-            "--iterate applies to ges",
+            vec!["--algo", "pc", "--no-iterate"],
+            "--no-iterate applies to ges",
+        ),
+        (
+            vec!["--algo", "hc", "--no-turning"],
+            "--no-turning applies to ges",
         ),
         (
             vec!["--algo", "tabu", "--max-steps", "2"],
@@ -306,6 +329,7 @@ fn ges_algo_round_trips_through_ron() {
     let a = Algo::Ges(GesParams {
         faithful: true,
         iterate: false,
+        turning: true,
         max_steps: Some(7),
     });
     let s = ron::to_string(&a).unwrap();

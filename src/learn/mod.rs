@@ -297,7 +297,7 @@ impl Algo {
                     }
                 }
             }
-            Algo::Tabu(_) | Algo::Pc(_) | Algo::Exact(_) | Algo::OrderSearch(_) => {}
+            Algo::Tabu(_) | Algo::Pc(_) | Algo::Exact(_) | Algo::OrderSearch(_) | Algo::Ges(_) => {}
         }
         a
     }

@@ -2,15 +2,17 @@
 //! [--decompose SIZE] [--threads T] [--seed S] [--threshold T|auto] [--presence directed|undirected]
 //! [--truth NET.bif]`
 
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 
 use bnlab::data::csv::read_discrete;
+use bnlab::ensemble::part::{self, Shard};
 use bnlab::ensemble::{
-    auto_threshold, run_ensemble, threshold::pair_strengths_with, threshold_dag_with, CacheMode,
+    auto_threshold, EdgeMatrix, run_ensemble, threshold::pair_strengths_with, threshold_dag_with, CacheMode,
     Counting, EnsembleSpec, Event, Presence, Roots, RunOptions, Subsets, Weighting,
 };
 
+use bnlab::network::bayesnet::BayesNet;
 use bnlab::network::{bif, compare, dot};
 
 use bnlab::{Error, Result};
@@ -45,6 +47,26 @@ pub struct EnsembleArgs {
     /// Ensemble seed.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// Score cache: shared (default), per-run or off (for measuring what it saves).
+    #[arg(long, default_value = "shared")]
+    pub cache: String,
+    /// Run only shard K/N (0-based) of the plan, or `auto` (from SLURM_ARRAY_TASK_ID,
+    /// SLURM_ARRAY_TASK_MIN and SLURM_ARRAY_TASK_COUNT), and write its part file
+    /// (`--part-out`) instead of the matrix; `bnlab merge` combines the parts.
+    #[arg(long, requires = "part_out")]
+    pub shard: Option<String>,
+    /// The part file a shard writes (with a `.times` sidecar of wall-clock seconds).
+    #[arg(long, requires = "shard")]
+    pub part_out: Option<PathBuf>,
+    /// Threshold, counting and output options.
+    #[command(flatten)]
+    pub output: OutputArgs,
+}
+
+/// What turns a matrix into results: threshold and counting options, ground truth and output
+/// files (shared by `ensemble` and `merge`).
+#[derive(clap::Args, Debug, Clone)]
+pub struct OutputArgs {
     /// Threshold in [0, 1], or `auto` (Scutari & Nagarajan's L1 method).
     #[arg(long, default_value = "0.5")]
     pub threshold: String,
@@ -59,9 +81,6 @@ pub struct EnsembleArgs {
     /// Count each run's CPDAG (undirected edges credit both directions by half).
     #[arg(long)]
     pub equivalence: bool,
-    /// Score cache: shared (default), per-run or off (for measuring what it saves).
-    #[arg(long, default_value = "shared")]
-    pub cache: String,
     /// Ground-truth network (BIF) to compare the thresholded DAG with.
     #[arg(long)]
     pub truth: Option<PathBuf>,
@@ -81,7 +100,7 @@ fn abbreviate(name: &str, w: usize) -> String {
 pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
     let score = a.learner.score_kind()?;
     let algo = a.learner.algo()?;
-    let truth = a.truth.as_ref().map(bif::read_bif).transpose()?;
+    let truth = a.output.truth.as_ref().map(bif::read_bif).transpose()?;
     // The truth is for scoring the result only: the data are read as they are (not with the
     // truth's states or node order), so giving it never changes what is learned.
     let data = read_discrete(&a.data, None)?;
@@ -115,12 +134,85 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
         threads: a.threads,
         cache,
     };
+    if let Some(shard) = &a.shard {
+        let part_out = a.part_out.as_deref().expect("clap: --shard requires --part-out");
+        let data_sha = bnlab::session::compute::file_sha256(&a.data)?;
+        return run_shard(
+            &data,
+            &spec,
+            &data_sha,
+            &serde_json::Value::Null,
+            &a.data.display().to_string(),
+            shard,
+            part_out,
+            &options,
+            json,
+        );
+    }
     let (tx, rx) = mpsc::channel::<Event>();
-    let show = !json;
-    let progress = std::thread::spawn(move || {
+    let progress = progress_thread(rx, !json, None);
+    let result = run_ensemble(&data, &spec, &options, Some(tx), None);
+    let _ = progress.join();
+    let result = result?;
+    let matrix = result.matrix(names.clone(), a.output.weighting(), a.output.counting())?;
+    let headline = format!(
+        "{} runs ({} finished) of {} on {} subset(s), {:.2} s; cache {} hits / {} misses",
+        result.plan.runs.len(),
+        result.finished(),
+        a.learner.algo,
+        result.plan.subsets.len(),
+        result.seconds,
+        result.cache.hits,
+        result.cache.misses
+    );
+    let head = serde_json::json!({
+        "runs": result.plan.runs.len(),
+        "finished": result.finished(),
+        "subsets": result.plan.subsets.len(),
+    });
+    let tail = serde_json::json!({
+        "seconds": result.seconds,
+        "cache": {"hits": result.cache.hits, "misses": result.cache.misses},
+    });
+    report(
+        &a.output,
+        &Summary {
+            names: &names,
+            matrix: &matrix,
+            required: &spec.constraints.required,
+            forbidden: &spec.constraints.forbidden,
+            truth: truth.as_ref(),
+            headline,
+            head,
+            tail,
+        },
+        json,
+    )
+}
+
+/// The progress bar of a running ensemble (on stderr, none with `--json`); with `log`, every
+/// finished or failed run is also appended as `{"i": run}` to that file (a shard's progress
+/// file, which `bnlab merge --status` reads).
+pub fn progress_thread(
+    rx: mpsc::Receiver<Event>,
+    show: bool,
+    log: Option<std::fs::File>,
+) -> std::thread::JoinHandle<()> {
+    std::thread::spawn(move || {
+        use std::io::Write as _;
+        let mut log = log;
         let mut bar: Option<indicatif::ProgressBar> = None;
         let mut done = 0u64;
         for e in rx {
+            match &e {
+                Event::Finished { run, .. } | Event::Failed { run, .. } => {
+                    if let Some(f) = &mut log {
+                        // Progress only: a failed write loses a status line, never a result.
+                        let _ = writeln!(f, "{{\"i\":{run}}}");
+                    }
+                }
+                _ => {}
+            }
             match e {
                 Event::Planned { runs } if show => {
                     let b = indicatif::ProgressBar::new(runs as u64);
@@ -152,21 +244,148 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
         if let Some(b) = bar {
             b.finish_and_clear();
         }
-    });
-    let result = run_ensemble(&data, &spec, &options, Some(tx), None);
+    })
+}
+
+/// Parses `--shard`: `K/N`, or `auto` from the SLURM array variables.
+pub fn parse_shard(text: &str) -> Result<Shard> {
+    if text == "auto" {
+        Shard::from_slurm(|k| std::env::var(k).ok())
+    } else {
+        Shard::parse(text)
+    }
+}
+
+/// Runs one shard and writes its part (shared by `ensemble --shard` and `replay --shard`).
+#[allow(clippy::too_many_arguments)]
+pub fn run_shard(
+    data: &bnlab::data::dataset::Dataset,
+    spec: &EnsembleSpec,
+    data_sha256: &str,
+    preparation: &serde_json::Value,
+    source: &str,
+    shard: &str,
+    part_out: &Path,
+    options: &RunOptions,
+    json: bool,
+) -> Result<()> {
+    use std::io::Write as _;
+    let shard = parse_shard(shard)?;
+    let header = part::shard_header(data, spec, data_sha256, preparation, source, shard)?;
+    if let Some(dir) = part_out.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    }
+    // The progress file: the header, then a line per run as it ends.
+    let partial = part::partial_path(part_out);
+    let mut log = std::fs::File::create(&partial).map_err(|e| Error::io(&partial, e))?;
+    let head = serde_json::to_string(&serde_json::json!({
+        "shard": shard,
+        "runs": shard.runs(header.runs).len(),
+        "job": std::env::var("SLURM_ARRAY_JOB_ID").ok(),
+        "host": std::env::var("SLURMD_NODENAME").ok(),
+    }))
+    .unwrap_or_default();
+    writeln!(log, "{head}").map_err(|e| Error::io(&partial, e))?;
+    let (tx, rx) = mpsc::channel::<Event>();
+    let progress = progress_thread(rx, !json, Some(log));
+    let ran = part::run_shard(
+        data,
+        spec,
+        data_sha256,
+        preparation,
+        source,
+        shard,
+        options,
+        Some(tx),
+        None,
+    );
     let _ = progress.join();
-    let result = result?;
-    let weighting = if a.score_weighted {
-        Weighting::Score
+    let (part, result) = ran?;
+    part.write(part_out, &result)?;
+    let _ = std::fs::remove_file(&partial);
+    let finished = part
+        .runs
+        .iter()
+        .filter(|r| matches!(r.outcome, bnlab::ensemble::Outcome::Done { .. }))
+        .count();
+    if json {
+        print_json(&serde_json::json!({
+            "shard": [shard.index, shard.count],
+            "runs": part.runs.len(),
+            "finished": finished,
+            "plan_runs": part.header.runs,
+            "part": part_out.display().to_string(),
+            "fingerprint": part.header.fingerprint.combined(),
+            "seconds": result.seconds,
+        }));
     } else {
-        Weighting::Uniform
-    };
-    let counting = if a.equivalence {
-        Counting::Equivalence
-    } else {
-        Counting::Dag
-    };
-    let matrix = result.matrix(names.clone(), weighting, counting)?;
+        println!(
+            "shard {}/{}: {} of {} runs ({} finished) in {:.2} s -> {}",
+            shard.index,
+            shard.count,
+            part.runs.len(),
+            part.header.runs,
+            finished,
+            result.seconds,
+            part_out.display()
+        );
+    }
+    Ok(())
+}
+
+/// A matrix and what to say about it.
+pub struct Summary<'a> {
+    /// Node names.
+    pub names: &'a [String],
+    /// The edge matrix.
+    pub matrix: &'a EdgeMatrix,
+    /// Required arcs (kept by the threshold).
+    pub required: &'a [(usize, usize)],
+    /// Forbidden arcs.
+    pub forbidden: &'a [(usize, usize)],
+    /// Ground truth to compare with.
+    pub truth: Option<&'a BayesNet>,
+    /// The first line of the text output.
+    pub headline: String,
+    /// JSON fields after `nodes` (an object).
+    pub head: serde_json::Value,
+    /// JSON fields after `skipped` (an object).
+    pub tail: serde_json::Value,
+}
+
+impl OutputArgs {
+    /// The run weighting.
+    pub fn weighting(&self) -> Weighting {
+        if self.score_weighted {
+            Weighting::Score
+        } else {
+            Weighting::Uniform
+        }
+    }
+
+    /// The arc counting.
+    pub fn counting(&self) -> Counting {
+        if self.equivalence {
+            Counting::Equivalence
+        } else {
+            Counting::Dag
+        }
+    }
+}
+
+fn extend(out: &mut serde_json::Value, more: &serde_json::Value) {
+    if let (Some(o), Some(m)) = (out.as_object_mut(), more.as_object()) {
+        for (k, v) in m {
+            o.insert(k.clone(), v.clone());
+        }
+    }
+}
+
+/// Thresholds the matrix, compares with the truth, writes the output files and prints the
+/// result (shared by `ensemble` and `merge`).
+pub fn report(a: &OutputArgs, r: &Summary, json: bool) -> Result<()> {
+    let names = r.names;
+    let matrix = r.matrix;
     let presence = Presence::parse(&a.presence)?;
     let t = if a.threshold == "auto" {
         auto_threshold(&pair_strengths_with(&matrix.share, presence))
@@ -183,18 +402,17 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
         &matrix.share,
         t,
         presence,
-        &spec.constraints.required,
-        &spec.constraints.forbidden,
-        &names,
+        r.required,
+        r.forbidden,
+        names,
     )?;
-    let cmp = match &truth {
+    let cmp = match r.truth {
         Some(net) => {
             let net_names = net.names();
-            let true_dag = net.dag.remap(&net_names, &names, |_, v| {
-                // The data's own "unknown node" error (with its list of nodes).
-                data.require(&net_names[v])
-                    .err()
-                    .unwrap_or_else(|| Error::unknown("node", net_names[v].clone()))
+            let true_dag = net.dag.remap(&net_names, names, |_, v| Error::Unknown {
+                kind: "node",
+                name: net_names[v].clone(),
+                hint: Some(format!("nodes are: {}", names.join(", "))),
             })?;
             Some(compare::compare(&th.dag, &true_dag)?)
         }
@@ -209,7 +427,7 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
             .iter()
             .map(|&(x, y)| format!("{:.2}", matrix.share[x][y]))
             .collect();
-        let text = dot::write_dot("ensemble", &names, &edges, Some(&labels));
+        let text = dot::write_dot("ensemble", names, &edges, Some(&labels));
         bnlab::io_util::write_string_atomic(p, &text)?;
     }
     let arc_names = |arcs: &[(usize, usize)]| -> Vec<[String; 2]> {
@@ -218,37 +436,28 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
             .collect()
     };
     if json {
-        let mut out = serde_json::json!({
-            "nodes": names,
-            "runs": result.plan.runs.len(),
-            "finished": result.finished(),
-            "subsets": result.plan.subsets.len(),
-            "matrix": matrix.share,
-            "threshold": t,
-            "presence": a.presence,
-            "edges": arc_names(&th.dag.edges()),
-            "skipped": arc_names(&th.skipped),
-            "seconds": result.seconds,
-            "cache": {"hits": result.cache.hits, "misses": result.cache.misses},
-        });
+        let mut out = serde_json::json!({ "nodes": names });
+        extend(&mut out, &r.head);
+        extend(
+            &mut out,
+            &serde_json::json!({
+                "matrix": matrix.share,
+                "threshold": t,
+                "presence": a.presence,
+                "edges": arc_names(&th.dag.edges()),
+                "skipped": arc_names(&th.skipped),
+            }),
+        );
+        extend(&mut out, &r.tail);
         if let Some(c) = &cmp {
-            out["truth"] = c.to_json(&names);
+            out["truth"] = c.to_json(names);
         }
         print_json(&out);
         return Ok(());
     }
     let n = names.len();
     let w = 5;
-    println!(
-        "{} runs ({} finished) of {} on {} subset(s), {:.2} s; cache {} hits / {} misses",
-        result.plan.runs.len(),
-        result.finished(),
-        a.learner.algo,
-        result.plan.subsets.len(),
-        result.seconds,
-        result.cache.hits,
-        result.cache.misses
-    );
+    println!("{}", r.headline);
     println!("edge matrix (% of runs with row -> column):");
     print!("{:>w$} ", "");
     for j in 0..n {

@@ -9,11 +9,14 @@
 
 pub mod decompose;
 pub mod edge_matrix;
+pub mod merge;
+pub mod part;
 pub mod plan;
 pub mod runner;
+pub mod slurm;
 pub mod threshold;
 
 pub use edge_matrix::{Counting, EdgeMatrix, Weighting};
 pub use plan::{EnsembleSpec, Roots, RunPlan, RunSpec, Subsets};
-pub use runner::{run_ensemble, CacheMode, EnsembleResult, Event, Outcome, RunOptions};
+pub use runner::{aggregate, run_ensemble, run_ensemble_only, CacheMode, EnsembleResult, Event, Outcome, RunOptions};
 pub use threshold::{auto_threshold, threshold_dag, threshold_dag_with, Presence, Thresholded};

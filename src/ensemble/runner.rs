@@ -115,6 +115,8 @@ pub enum Outcome {
     Failed(String),
     /// The run was cancelled.
     Cancelled,
+    /// The run was not asked for (it belongs to another shard, see [`run_ensemble_only`]).
+    NotRun,
 }
 
 /// The whole ensemble's result.
@@ -239,6 +241,20 @@ pub fn run_ensemble(
     events: Option<Sender<Event>>,
     cancel: Option<&AtomicBool>,
 ) -> Result<EnsembleResult> {
+    run_ensemble_only(data, spec, options, None, events, cancel)
+}
+
+/// Runs the runs of the plan whose indices `only` holds (all runs when `None`); the others
+/// get [`Outcome::NotRun`]. Each run's outcome is the same as in a full run: seeds, data
+/// variants and learners depend on the run alone. `Planned` reports the runs that will run.
+pub fn run_ensemble_only(
+    data: &Dataset,
+    spec: &EnsembleSpec,
+    options: &RunOptions,
+    only: Option<&[usize]>,
+    events: Option<Sender<Event>>,
+    cancel: Option<&AtomicBool>,
+) -> Result<EnsembleResult> {
     let t0 = Instant::now();
     let names = data.names().to_vec();
     spec.constraints.check(data.n(), &names)?;
@@ -249,12 +265,32 @@ pub fn run_ensemble(
             let _ = tx.lock().unwrap_or_else(|p| p.into_inner()).send(e);
         }
     };
+    let wanted: Vec<bool> = match only {
+        None => vec![true; plan.runs.len()],
+        Some(list) => {
+            let mut w = vec![false; plan.runs.len()];
+            for &i in list {
+                if i >= w.len() {
+                    return Err(Error::invalid(format!(
+                        "run {i} is not in the plan (it has {} runs)",
+                        w.len()
+                    )));
+                }
+                w[i] = true;
+            }
+            w
+        }
+    };
     send(Event::Planned {
-        runs: plan.runs.len(),
+        runs: wanted.iter().filter(|&&w| w).count(),
     });
     // Data variants: one per (subset, resample) actually used, in a fixed order.
-    let mut keys: Vec<(usize, Option<usize>)> =
-        plan.runs.iter().map(|r| (r.subset, r.resample)).collect();
+    let mut keys: Vec<(usize, Option<usize>)> = plan
+        .runs
+        .iter()
+        .filter(|r| wanted[r.index])
+        .map(|r| (r.subset, r.resample))
+        .collect();
     keys.sort();
     keys.dedup();
     let variants: Vec<Dataset> = keys
@@ -292,6 +328,9 @@ pub fn run_ensemble(
         plan.runs
             .par_iter()
             .map(|run| {
+                if !wanted[run.index] {
+                    return Outcome::NotRun;
+                }
                 if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
                     send(Event::Cancelled { run: run.index });
                     return Outcome::Cancelled;
@@ -423,36 +462,7 @@ impl EnsembleResult {
 
     /// The per-run arc credits of the finished runs, in plan order.
     pub fn run_arcs(&self, counting: Counting) -> Vec<RunArcs> {
-        let mut out = Vec::new();
-        for (run, o) in self.plan.runs.iter().zip(&self.outcomes) {
-            let Outcome::Done {
-                dag,
-                score,
-                undirected,
-                ..
-            } = o
-            else {
-                continue;
-            };
-            let subset = &self.plan.subsets[run.subset];
-            let group = run.subset * 1_000_003 + run.resample.map_or(0, |b| b + 1);
-            let mut arcs = RunArcs::from_dag(dag, subset, group, *score);
-            match counting {
-                Counting::Dag => {
-                    // A CPDAG's undirected edges are in `dag` in one direction; credit them half each way.
-                    if !undirected.is_empty() {
-                        arcs.credits = credits_with_undirected(dag, undirected, subset);
-                    }
-                }
-                Counting::Equivalence => {
-                    let cp = crate::network::cpdag::cpdag(dag);
-                    let und: Vec<(usize, usize)> = cp.undirected_edges();
-                    arcs.credits = credits_with_undirected(dag, &und, subset);
-                }
-            }
-            out.push(arcs);
-        }
-        out
+        run_arcs(&self.plan, &self.outcomes, counting)
     }
 
     /// The edge matrix of the finished runs.
@@ -462,8 +472,56 @@ impl EnsembleResult {
         weighting: Weighting,
         counting: Counting,
     ) -> Result<EdgeMatrix> {
-        EdgeMatrix::from_runs(names, &self.run_arcs(counting), weighting)
+        aggregate(&self.plan, &self.outcomes, names, weighting, counting)
     }
+}
+
+/// The edge matrix of the finished runs among `outcomes` (one per run of `plan`, in plan
+/// order). This is the one aggregation of the crate: a single-machine ensemble and a merge
+/// of shard parts both call it on the outcomes in plan order, so their floating-point sums
+/// run in the same order and the matrices are bit-identical.
+pub fn aggregate(
+    plan: &RunPlan,
+    outcomes: &[Outcome],
+    names: Vec<String>,
+    weighting: Weighting,
+    counting: Counting,
+) -> Result<EdgeMatrix> {
+    EdgeMatrix::from_runs(names, &run_arcs(plan, outcomes, counting), weighting)
+}
+
+/// The per-run arc credits of the finished runs among `outcomes`, in plan order.
+pub fn run_arcs(plan: &RunPlan, outcomes: &[Outcome], counting: Counting) -> Vec<RunArcs> {
+    let mut out = Vec::new();
+    for (run, o) in plan.runs.iter().zip(outcomes) {
+        let Outcome::Done {
+            dag,
+            score,
+            undirected,
+            ..
+        } = o
+        else {
+            continue;
+        };
+        let subset = &plan.subsets[run.subset];
+        let group = run.subset * 1_000_003 + run.resample.map_or(0, |b| b + 1);
+        let mut arcs = RunArcs::from_dag(dag, subset, group, *score);
+        match counting {
+            Counting::Dag => {
+                // A CPDAG's undirected edges are in `dag` in one direction; credit them half each way.
+                if !undirected.is_empty() {
+                    arcs.credits = credits_with_undirected(dag, undirected, subset);
+                }
+            }
+            Counting::Equivalence => {
+                let cp = crate::network::cpdag::cpdag(dag);
+                let und: Vec<(usize, usize)> = cp.undirected_edges();
+                arcs.credits = credits_with_undirected(dag, &und, subset);
+            }
+        }
+        out.push(arcs);
+    }
+    out
 }
 
 fn credits_with_undirected(

@@ -320,6 +320,18 @@ pub fn compute_all(
     events: Option<Sender<Event>>,
     cancel: Option<&AtomicBool>,
 ) -> Result<Computed> {
+    compute_all_with(s, base, |s, data| {
+        learn_stage(s, data, options, events, cancel)
+    })
+}
+
+/// [`compute_all`] with the learning stage given: `learn` returns the edge matrix and
+/// (planned, finished) runs for the prepared data (a merge of shard parts, for one).
+pub fn compute_all_with(
+    s: &Session,
+    base: &Path,
+    learn: impl FnOnce(&Session, &Dataset) -> Result<(EdgeMatrix, (usize, usize))>,
+) -> Result<Computed> {
     let loaded = load_data(s, base)?;
     let prepared = prepare_stage(s, &loaded.table)?;
     let data = &prepared.prep.data;
@@ -329,7 +341,7 @@ pub fn compute_all(
         ..Results::default()
     };
     if s.learning.is_some() {
-        let (matrix, runs) = learn_stage(s, data, options, events, cancel)?;
+        let (matrix, runs) = learn(s, data)?;
         let truth = truth_dag(s, base, data.names())?;
         let th = threshold_stage(s, data, &matrix, truth.as_ref())?;
         let names = data.names();

@@ -13,6 +13,7 @@ use serde::Deserialize;
 
 pub mod commands;
 pub mod compute;
+pub mod distributed;
 pub mod io;
 pub mod model;
 pub mod replay;

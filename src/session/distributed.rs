@@ -1,0 +1,102 @@
+//! A session's learning step run as shards (SLURM array tasks) and merged back.
+//!
+//! The shards run on the session's prepared training data; their parts carry a fingerprint
+//! over the data file's bytes, the learning settings and the preparation (node specs, split,
+//! seed), so a merge into a session whose settings changed since is refused. The merged
+//! matrix is the one [`compute::learn_stage`] gives on one machine (the same aggregation in
+//! plan order), so the session then passes `replay --check`.
+
+use std::path::Path;
+
+use crate::data::dataset::Dataset;
+use crate::ensemble::merge::Merged;
+use crate::ensemble::part::{shard_header, Fingerprint, PartHeader, Shard};
+use crate::ensemble::EnsembleSpec;
+use crate::session::compute::{self, Computed};
+use crate::session::Session;
+use crate::{Error, Result};
+
+/// What besides the spec made the session's learning data: node specs, split and seed.
+pub fn preparation(s: &Session) -> serde_json::Value {
+    serde_json::json!({
+        "nodes": s.nodes,
+        "split": s.split,
+        "seed": s.seed,
+    })
+}
+
+/// The session's learning data, spec, data hash and part header for `shard`.
+pub struct ShardInput {
+    /// The prepared training data.
+    pub data: Dataset,
+    /// The ensemble spec of the learning settings.
+    pub spec: EnsembleSpec,
+    /// SHA-256 of the data file.
+    pub data_sha256: String,
+    /// The header of the shard's part.
+    pub header: PartHeader,
+}
+
+/// Prepares the session in `base` for running (or checking) shard `shard` of its plan.
+pub fn shard_input(s: &Session, base: &Path, source: &str, shard: Shard) -> Result<ShardInput> {
+    let loaded = compute::load_data(s, base)?;
+    let prepared = compute::prepare_stage(s, &loaded.table)?;
+    let data = prepared.prep.data;
+    let spec = compute::ensemble_spec(s, &data)?;
+    let header = shard_header(
+        &data,
+        &spec,
+        &loaded.sha256,
+        &preparation(s),
+        source,
+        shard,
+    )?;
+    Ok(ShardInput {
+        data,
+        spec,
+        data_sha256: loaded.sha256,
+        header,
+    })
+}
+
+/// The fingerprint the session's current settings give.
+pub fn fingerprint(s: &Session, base: &Path) -> Result<Fingerprint> {
+    Ok(shard_input(s, base, "", Shard { index: 0, count: 1 })?
+        .header
+        .fingerprint)
+}
+
+/// Computes the session's results with the learning step taken from `merged` (refused when
+/// the parts are from another plan than the session's, or incomplete without
+/// `allow_partial`).
+pub fn compute_merged(
+    s: &Session,
+    base: &Path,
+    merged: &Merged,
+    allow_partial: bool,
+) -> Result<Computed> {
+    let expected = fingerprint(s, base)?;
+    if let Some(what) = expected.mismatch(&merged.header.fingerprint) {
+        return Err(Error::invalid(format!(
+            "the parts are from another plan than the session '{}': {what}",
+            s.name
+        )));
+    }
+    if !merged.complete() && !allow_partial {
+        return Err(merged.missing_error());
+    }
+    let l = s
+        .learning
+        .as_ref()
+        .ok_or_else(|| Error::invalid("the session has no learning settings"))?;
+    let (weighting, counting) = (l.weighting, l.counting);
+    compute::compute_all_with(s, base, |_, data| {
+        if merged.header.names != data.names() {
+            return Err(Error::invalid(
+                "the parts' nodes are not the session's prepared nodes",
+            ));
+        }
+        let m = merged.matrix(weighting, counting)?;
+        Ok((m, (merged.plan.runs.len(), merged.finished())))
+    })
+}

@@ -17,7 +17,7 @@ use bnlab::network::{bif, compare, dot};
 
 use bnlab::{Error, Result};
 
-use super::learner::LearnerArgs;
+use super::learner::{push_opt, LearnerArgs};
 use super::output::print_json;
 
 /// Arguments of `ensemble`.
@@ -90,6 +90,60 @@ pub struct OutputArgs {
     /// Write the thresholded DAG as DOT, with the shares as edge labels.
     #[arg(short = 'o', long = "out")]
     pub out: Option<PathBuf>,
+}
+
+fn abs(p: &Path) -> Result<String> {
+    std::path::absolute(p)
+        .map(|p| p.display().to_string())
+        .map_err(|e| Error::io(p, e))
+}
+
+impl EnsembleArgs {
+    /// The options that define the runs, as command-line words with absolute paths (for the
+    /// shards of a job script; threads, shard and part are the script's).
+    pub fn shard_args(&self) -> Result<Vec<String>> {
+        let mut out = vec!["--data".to_string(), abs(&self.data)?];
+        out.extend(self.learner.to_args());
+        push_opt(&mut out, "roots", &self.roots);
+        out.extend(["--restarts".into(), self.restarts.to_string()]);
+        push_opt(&mut out, "bootstrap", &self.bootstrap);
+        push_opt(&mut out, "decompose", &self.decompose);
+        out.extend(["--seed".into(), self.seed.to_string()]);
+        out.extend(["--cache".into(), self.cache.clone()]);
+        // The truth sets the state order the data is read in, so the shards read it too.
+        if let Some(t) = &self.output.truth {
+            out.extend(["--truth".into(), abs(t)?]);
+        }
+        Ok(out)
+    }
+}
+
+impl OutputArgs {
+    /// The options as command-line words with absolute paths (for a merge job).
+    pub fn to_args(&self) -> Result<Vec<String>> {
+        let mut out = vec![
+            "--threshold".to_string(),
+            self.threshold.clone(),
+            "--presence".into(),
+            self.presence.clone(),
+        ];
+        if self.score_weighted {
+            out.push("--score-weighted".into());
+        }
+        if self.equivalence {
+            out.push("--equivalence".into());
+        }
+        for (flag, p) in [
+            ("--truth", &self.truth),
+            ("--strength-csv", &self.strength_csv),
+            ("--out", &self.out),
+        ] {
+            if let Some(p) = p {
+                out.extend([flag.to_string(), abs(p)?]);
+            }
+        }
+        Ok(out)
+    }
 }
 
 fn abbreviate(name: &str, w: usize) -> String {

@@ -179,3 +179,36 @@ impl LearnerArgs {
         Ok(algo)
     }
 }
+
+/// Pushes `--flag value` when the value is there.
+pub fn push_opt<T: std::fmt::Display>(out: &mut Vec<String>, flag: &str, v: &Option<T>) {
+    if let Some(v) = v {
+        out.push(format!("--{flag}"));
+        out.push(v.to_string());
+    }
+}
+
+impl LearnerArgs {
+    /// The options as command-line words, for job scripts (parsing them again gives the
+    /// same value; a test checks every field).
+    pub fn to_args(&self) -> Vec<String> {
+        let mut out = vec![
+            "--algo".to_string(),
+            self.algo.clone(),
+            "--score".into(),
+            self.score.clone(),
+        ];
+        push_opt(&mut out, "max-parents", &self.max_parents);
+        push_opt(&mut out, "forbid", &self.forbid);
+        push_opt(&mut out, "require", &self.require);
+        push_opt(&mut out, "perturb", &self.perturb);
+        push_opt(&mut out, "tenure", &self.tenure);
+        push_opt(&mut out, "max-no-improve", &self.max_no_improve);
+        push_opt(&mut out, "weights", &self.weights);
+        push_opt(&mut out, "alpha", &self.alpha);
+        push_opt(&mut out, "max-cond", &self.max_cond);
+        push_opt(&mut out, "beam", &self.beam);
+        push_opt(&mut out, "depth", &self.depth);
+        out
+    }
+}

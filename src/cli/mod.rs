@@ -14,10 +14,12 @@ mod fit;
 mod infer;
 mod learn;
 mod learner;
+mod merge;
 mod output;
 mod replay;
 mod sample;
 mod score;
+mod slurm;
 #[cfg(feature = "tui")]
 mod tui;
 
@@ -43,6 +45,10 @@ pub enum Command {
     Learn(learn::LearnArgs),
     /// Run a learner many times and average the arcs into an edge matrix; threshold it into a DAG.
     Ensemble(ensemble::EnsembleArgs),
+    /// Merge the part files of a sharded ensemble into the single-machine result.
+    Merge(merge::MergeArgs),
+    /// Write (and submit) SLURM job-array scripts that run an ensemble as shards and merge them.
+    Slurm(slurm::SlurmArgs),
     /// Recompute a saved session and compare with its stored results.
     Replay(replay::ReplayArgs),
     /// Fit the CPTs of a structure to data (maximum likelihood or a Dirichlet prior).
@@ -84,6 +90,8 @@ pub fn main() -> ExitCode {
         Some(Command::Score(a)) => score::run(&a, json),
         Some(Command::Learn(a)) => learn::run(&a, json),
         Some(Command::Ensemble(a)) => ensemble::run(&a, json),
+        Some(Command::Merge(a)) => merge::run(&a, json),
+        Some(Command::Slurm(a)) => slurm::run(&a, json),
         Some(Command::Replay(a)) => replay::run(&a, json),
         Some(Command::Fit(a)) => fit::run(&a, json),
         Some(Command::Infer(a)) => infer::run(&a, json),

@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::sync::mpsc;
 
 use bnlab::ensemble::{Event, RunOptions};
-use bnlab::session::{self, compute, replay};
+use bnlab::session::{self, compute, distributed, replay};
 use bnlab::{Error, Result};
 
 use super::output::print_json;
@@ -23,6 +23,14 @@ pub struct ReplayArgs {
     /// Worker threads (results do not depend on it).
     #[arg(long, default_value_t = 0)]
     pub threads: usize,
+    /// Run only shard K/N (or `auto` in a SLURM array task) of the session's learning step
+    /// and write its part (`--part-out`); `bnlab merge --session` writes the merged results
+    /// into the session. Nothing else is recomputed or compared.
+    #[arg(long, requires = "part_out", conflicts_with_all = ["check", "update"])]
+    pub shard: Option<String>,
+    /// The part file a shard writes.
+    #[arg(long, requires = "shard")]
+    pub part_out: Option<PathBuf>,
 }
 
 /// Runs `replay`.
@@ -34,6 +42,26 @@ pub fn run(a: &ReplayArgs, json: bool) -> Result<()> {
         .parent()
         .map(|p| p.to_path_buf())
         .unwrap_or_default();
+    if let Some(shard) = &a.shard {
+        let part_out = a.part_out.as_deref().expect("clap: --shard requires --part-out");
+        let source = a.session.display().to_string();
+        let k = super::ensemble::parse_shard(shard)?;
+        let input = distributed::shard_input(&s, &base, &source, k)?;
+        return super::ensemble::run_shard(
+            &input.data,
+            &input.spec,
+            &input.data_sha256,
+            &distributed::preparation(&s),
+            &source,
+            shard,
+            part_out,
+            &RunOptions {
+                threads: a.threads,
+                ..Default::default()
+            },
+            json,
+        );
+    }
     let (tx, rx) = mpsc::channel::<Event>();
     let name = s.name.clone();
     let progress = std::thread::spawn(move || {

@@ -8,8 +8,8 @@ use std::sync::mpsc;
 use bnlab::data::csv::read_discrete;
 use bnlab::ensemble::part::{self, Shard};
 use bnlab::ensemble::{
-    auto_threshold, EdgeMatrix, run_ensemble, threshold::pair_strengths_with, threshold_dag_with, CacheMode,
-    Counting, EnsembleSpec, Event, Presence, Roots, RunOptions, Subsets, Weighting,
+    auto_threshold, run_ensemble, threshold::pair_strengths_with, threshold_dag_with, CacheMode,
+    Counting, EdgeMatrix, EnsembleSpec, Event, Presence, Roots, RunOptions, Subsets, Weighting,
 };
 
 use bnlab::network::bayesnet::BayesNet;
@@ -189,7 +189,10 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
         cache,
     };
     if let Some(shard) = &a.shard {
-        let part_out = a.part_out.as_deref().expect("clap: --shard requires --part-out");
+        let part_out = a
+            .part_out
+            .as_deref()
+            .expect("clap: --shard requires --part-out");
         let data_sha = bnlab::session::compute::file_sha256(&a.data)?;
         return run_shard(
             &data,
@@ -452,14 +455,7 @@ pub fn report(a: &OutputArgs, r: &Summary, json: bool) -> Result<()> {
         })?;
         t
     };
-    let th = threshold_dag_with(
-        &matrix.share,
-        t,
-        presence,
-        r.required,
-        r.forbidden,
-        names,
-    )?;
+    let th = threshold_dag_with(&matrix.share, t, presence, r.required, r.forbidden, names)?;
     let cmp = match r.truth {
         Some(net) => {
             let net_names = net.names();

@@ -43,7 +43,10 @@ pub fn run(a: &ReplayArgs, json: bool) -> Result<()> {
         .map(|p| p.to_path_buf())
         .unwrap_or_default();
     if let Some(shard) = &a.shard {
-        let part_out = a.part_out.as_deref().expect("clap: --shard requires --part-out");
+        let part_out = a
+            .part_out
+            .as_deref()
+            .expect("clap: --shard requires --part-out");
         let source = a.session.display().to_string();
         let k = super::ensemble::parse_shard(shard)?;
         let input = distributed::shard_input(&s, &base, &source, k)?;

@@ -23,7 +23,11 @@ use super::output::print_json;
 #[derive(clap::Args, Debug)]
 pub struct SlurmArgs {
     /// The options (see above).
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true, value_name = "OPTIONS")]
+    #[arg(
+        trailing_var_arg = true,
+        allow_hyphen_values = true,
+        value_name = "OPTIONS"
+    )]
     pub args: Vec<String>,
 }
 
@@ -126,10 +130,7 @@ fn abs(p: &Path) -> Result<PathBuf> {
 pub fn run(raw: &SlurmArgs, json: bool) -> Result<()> {
     let (opts, ensemble) = parse(&raw.args);
     let json = json || opts.json;
-    let a = Args {
-        opts,
-        ensemble,
-    };
+    let a = Args { opts, ensemble };
     let a = &a;
     if let Some(d) = &a.resubmit_missing {
         if a.ensemble.is_some() || a.shards.is_some() || a.dir.is_some() {
@@ -145,11 +146,10 @@ pub fn run(raw: &SlurmArgs, json: bool) -> Result<()> {
     if shards == 0 {
         return Err(Error::invalid("--shards must be at least 1"));
     }
-    let dir = abs(
-        a.dir
-            .as_deref()
-            .ok_or_else(|| Error::invalid("slurm: --dir D is needed"))?,
-    )?;
+    let dir = abs(a
+        .dir
+        .as_deref()
+        .ok_or_else(|| Error::invalid("slurm: --dir D is needed"))?)?;
     let (shard_args, merge_args, threads) = match (&a.session, &a.ensemble) {
         (Some(_), Some(_)) => {
             return Err(Error::invalid(
@@ -204,7 +204,9 @@ pub fn run(raw: &SlurmArgs, json: bool) -> Result<()> {
         sbatch.push(format!("--time={t}"));
     }
     let mut array_sbatch = Vec::new();
-    let cpus = a.cpus_per_task.unwrap_or(if threads > 0 { threads } else { 1 });
+    let cpus = a
+        .cpus_per_task
+        .unwrap_or(if threads > 0 { threads } else { 1 });
     array_sbatch.push(format!("--cpus-per-task={cpus}"));
     if let Some(m) = &a.mem {
         array_sbatch.push(format!("--mem={m}"));
@@ -281,7 +283,10 @@ fn submit(dir: &Path, j: &mut SlurmJob, only: Option<&[usize]>) -> Result<Submis
     if let Some(o) = only {
         c.arg(format!(
             "--array={}",
-            o.iter().map(|k| k.to_string()).collect::<Vec<_>>().join(",")
+            o.iter()
+                .map(|k| k.to_string())
+                .collect::<Vec<_>>()
+                .join(",")
         ));
     }
     c.arg(dir.join("ensemble.sbatch"));

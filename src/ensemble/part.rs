@@ -415,7 +415,11 @@ impl Part {
                     return Err(err(
                         ln,
                         "end",
-                        format!("the end line counts {} runs but {} precede it", e.end, runs.len()),
+                        format!(
+                            "the end line counts {} runs but {} precede it",
+                            e.end,
+                            runs.len()
+                        ),
                     ));
                 }
                 ended = true;

@@ -112,7 +112,9 @@ impl SlurmJob {
             s.push_str(&format!("#SBATCH {o}\n"));
         }
         s.push_str("set -euo pipefail\n");
-        s.push_str("# The shard count, so that a resubmission of some shards (--array=1,3) keeps it.\n");
+        s.push_str(
+            "# The shard count, so that a resubmission of some shards (--array=1,3) keeps it.\n",
+        );
         s.push_str(&format!("export BNLAB_SHARDS={}\n", self.shards));
         s.push_str(&format!(
             "exec {} {} --threads \"${{SLURM_CPUS_PER_TASK:-1}}\" --shard auto --part-out {}/parts/shard-\"$SLURM_ARRAY_TASK_ID\".part\n",
@@ -127,7 +129,9 @@ impl SlurmJob {
     pub fn merge_script(&self, dir: &Path) -> String {
         let d = dir.display().to_string();
         let mut s = String::from("#!/bin/bash\n");
-        s.push_str("# Merges the parts of the bnlab ensemble array into D/result.json; submit with\n");
+        s.push_str(
+            "# Merges the parts of the bnlab ensemble array into D/result.json; submit with\n",
+        );
         s.push_str("# sbatch --dependency=afterok:<array job id> (written by `bnlab slurm`).\n");
         s.push_str("#SBATCH --job-name=bnlab-merge\n");
         s.push_str(&format!(

@@ -10,8 +10,8 @@ use std::path::Path;
 
 use crate::data::dataset::Dataset;
 use crate::ensemble::merge::Merged;
-use crate::ensemble::part::{shard_header, Fingerprint, PartHeader, Shard};
-use crate::ensemble::EnsembleSpec;
+use crate::ensemble::part::{shard_header, PartHeader, Shard};
+use crate::ensemble::{EdgeMatrix, EnsembleSpec};
 use crate::session::compute::{self, Computed};
 use crate::session::Session;
 use crate::{Error, Result};
@@ -43,14 +43,7 @@ pub fn shard_input(s: &Session, base: &Path, source: &str, shard: Shard) -> Resu
     let prepared = compute::prepare_stage(s, &loaded.table)?;
     let data = prepared.prep.data;
     let spec = compute::ensemble_spec(s, &data)?;
-    let header = shard_header(
-        &data,
-        &spec,
-        &loaded.sha256,
-        &preparation(s),
-        source,
-        shard,
-    )?;
+    let header = shard_header(&data, &spec, &loaded.sha256, &preparation(s), source, shard)?;
     Ok(ShardInput {
         data,
         spec,
@@ -59,23 +52,27 @@ pub fn shard_input(s: &Session, base: &Path, source: &str, shard: Shard) -> Resu
     })
 }
 
-/// The fingerprint the session's current settings give.
-pub fn fingerprint(s: &Session, base: &Path) -> Result<Fingerprint> {
-    Ok(shard_input(s, base, "", Shard { index: 0, count: 1 })?
-        .header
-        .fingerprint)
-}
-
-/// Computes the session's results with the learning step taken from `merged` (refused when
-/// the parts are from another plan than the session's, or incomplete without
-/// `allow_partial`).
-pub fn compute_merged(
+/// The learning step's result (edge matrix, (planned, finished) runs) taken from `merged`,
+/// for the session `s` whose prepared training data is `data` (its file hashing to
+/// `data_sha256`). Refused when the parts are from another plan than the session's
+/// settings give, or incomplete without `allow_partial`.
+pub fn merged_learning(
     s: &Session,
-    base: &Path,
+    data: &Dataset,
+    data_sha256: &str,
     merged: &Merged,
     allow_partial: bool,
-) -> Result<Computed> {
-    let expected = fingerprint(s, base)?;
+) -> Result<(EdgeMatrix, (usize, usize))> {
+    let spec = compute::ensemble_spec(s, data)?;
+    let expected = shard_header(
+        data,
+        &spec,
+        data_sha256,
+        &preparation(s),
+        "",
+        Shard { index: 0, count: 1 },
+    )?
+    .fingerprint;
     if let Some(what) = expected.mismatch(&merged.header.fingerprint) {
         return Err(Error::invalid(format!(
             "the parts are from another plan than the session '{}': {what}",
@@ -89,14 +86,20 @@ pub fn compute_merged(
         .learning
         .as_ref()
         .ok_or_else(|| Error::invalid("the session has no learning settings"))?;
-    let (weighting, counting) = (l.weighting, l.counting);
-    compute::compute_all_with(s, base, |_, data| {
-        if merged.header.names != data.names() {
-            return Err(Error::invalid(
-                "the parts' nodes are not the session's prepared nodes",
-            ));
-        }
-        let m = merged.matrix(weighting, counting)?;
-        Ok((m, (merged.plan.runs.len(), merged.finished())))
+    let m = merged.matrix(l.weighting, l.counting)?;
+    Ok((m, (merged.plan.runs.len(), merged.finished())))
+}
+
+/// Computes the session's results with the learning step taken from `merged` (see
+/// [`merged_learning`]).
+pub fn compute_merged(
+    s: &Session,
+    base: &Path,
+    merged: &Merged,
+    allow_partial: bool,
+) -> Result<Computed> {
+    let sha = compute::file_sha256(&compute::resolve(base, &s.data.path))?;
+    compute::compute_all_with(s, base, |s, data| {
+        merged_learning(s, data, &sha, merged, allow_partial)
     })
 }

@@ -105,6 +105,10 @@ pub enum PromptKind {
     TestRows,
     /// Session seed.
     Seed,
+    /// Directory (and shard count) to write SLURM job scripts for the learning step into.
+    SlurmExport,
+    /// A SLURM job directory whose finished parts become the learning result.
+    SlurmImport,
 }
 
 impl PromptKind {
@@ -119,6 +123,8 @@ impl PromptKind {
             PromptKind::SplitBy => "split by (discrete node, or 'none')",
             PromptKind::TestRows => "test rows per state (0: no split)",
             PromptKind::Seed => "session seed",
+            PromptKind::SlurmExport => "SLURM job directory [shards] (the session is saved first)",
+            PromptKind::SlurmImport => "SLURM job directory to import the finished parts of",
         }
     }
 }

@@ -130,6 +130,16 @@ pub const LEARN: &[Binding] = &[
         "start learning",
     ),
     b(&[ch('x')], Action::Cancel, "cancel (keeps done runs)"),
+    b(
+        &[ch('S')],
+        Action::StartPrompt(PromptKind::SlurmExport),
+        "write SLURM job scripts for these settings",
+    ),
+    b(
+        &[ch('I')],
+        Action::StartPrompt(PromptKind::SlurmImport),
+        "import the finished SLURM parts",
+    ),
 ];
 
 /// Edges pane.

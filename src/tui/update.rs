@@ -879,6 +879,15 @@ fn prompt_start(app: &App, kind: PromptKind) -> Result<String, String> {
             .as_ref()
             .map_or("0".into(), |s| s.test_per_state.to_string()),
         PromptKind::Seed => eval.seed.to_string(),
+        PromptKind::SlurmExport | PromptKind::SlurmImport => {
+            if app.session.learning.is_none() {
+                return Err("no learning settings yet".into());
+            }
+            app.base()
+                .join(format!("slurm-{}", app.session.name))
+                .display()
+                .to_string()
+        }
     })
 }
 
@@ -905,12 +914,94 @@ fn commit_prompt(app: &mut App) {
         PromptKind::Target | PromptKind::SplitBy | PromptKind::TestRows | PromptKind::Seed => {
             typed_eval(app, p.kind, &text)
         }
+        PromptKind::SlurmExport => slurm_export(app, &text),
+        PromptKind::SlurmImport => slurm_import(app, &text),
     };
     if let Err(m) = r {
         // Keep the text for fixing; say what is wrong.
         app.prompt = Some(p);
         error(app, m);
     }
+}
+
+/// Writes SLURM job scripts that run the session's learning step as an array (`DIR` or
+/// `DIR SHARDS`, default 4 shards); the session is saved first, as the scripts read it.
+fn slurm_export(app: &mut App, text: &str) -> Result<(), String> {
+    let (dir, shards) = match text.rsplit_once(char::is_whitespace) {
+        Some((d, n)) if n.parse::<usize>().is_ok() => (d.trim(), n.parse().unwrap_or(4)),
+        _ => (text, 4),
+    };
+    if dir.is_empty() || shards == 0 {
+        return Err("give a directory and, optionally, a shard count of at least 1".into());
+    }
+    bnlab::session::save(&app.session, &app.path).map_err(|e| e.to_string())?;
+    app.dirty = false;
+    let session = std::path::absolute(&app.path).map_err(|e| e.to_string())?;
+    let dir = std::path::absolute(app.base().join(dir)).map_err(|e| e.to_string())?;
+    let bnlab = std::env::current_exe().map_err(|e| e.to_string())?;
+    let s = session.display().to_string();
+    let job = bnlab::ensemble::slurm::SlurmJob {
+        shards,
+        bnlab: bnlab.display().to_string(),
+        shard_args: vec!["replay".into(), s.clone()],
+        merge_args: vec!["merge".into(), "--session".into(), s],
+        sbatch: Vec::new(),
+        array_sbatch: vec!["--cpus-per-task=1".into()],
+        submitted: Vec::new(),
+    };
+    job.write_dir(&dir).map_err(|e| e.to_string())?;
+    info(
+        app,
+        format!(
+            "saved; wrote {0}/ensemble.sbatch ({shards} shards) and merge.sbatch: run {0}/submit.sh, then I to import",
+            dir.display()
+        ),
+    );
+    Ok(())
+}
+
+/// Imports the finished parts of a SLURM job directory as the learning result (all shards
+/// must be there, from the plan of the current settings).
+fn slurm_import(app: &mut App, text: &str) -> Result<(), String> {
+    use bnlab::ensemble::{merge, part, slurm};
+    let dir = app.base().join(text);
+    let job = slurm::SlurmJob::read(&dir).map_err(|e| e.to_string())?;
+    let mut parts = Vec::new();
+    for k in 0..job.shards {
+        let p = slurm::part_path(&dir, k);
+        if p.exists() {
+            let part = part::Part::read(&p).map_err(|e| e.to_string())?;
+            parts.push((p.display().to_string(), part));
+        }
+    }
+    let merged = merge::merge_parts(&parts).map_err(|e| e.to_string())?;
+    let (Some(prepared), Some(sha)) = (&app.ws.prepared, &app.session.data.sha256) else {
+        return Err("the data is not prepared yet (pane 1)".into());
+    };
+    let (matrix, runs) = bnlab::session::distributed::merged_learning(
+        &app.session,
+        &prepared.prep.data,
+        sha,
+        &merged,
+        false,
+    )
+    .map_err(|e| e.to_string())?;
+    let n = matrix.n();
+    let r = app.session.results.get_or_insert_with(Results::default);
+    r.edge_matrix = Some(matrix);
+    r.runs = runs;
+    app.edges.row = app.edges.row.min(n.saturating_sub(1));
+    app.edges.col = app.edges.col.min(n.saturating_sub(1));
+    app.dirty = true;
+    refresh_threshold(app);
+    info(
+        app,
+        format!(
+            "imported {} shards: {} of {} runs",
+            job.shards, runs.1, runs.0
+        ),
+    );
+    Ok(())
 }
 
 fn learn_action(app: &mut App, a: &Action) {

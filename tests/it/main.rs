@@ -18,5 +18,6 @@ mod learners;
 mod pc;
 mod scores;
 mod sessions;
+mod shards;
 #[cfg(feature = "tui")]
 mod tui;

@@ -110,10 +110,7 @@ impl EnsembleArgs {
         push_opt(&mut out, "decompose", &self.decompose);
         out.extend(["--seed".into(), self.seed.to_string()]);
         out.extend(["--cache".into(), self.cache.clone()]);
-        // The truth sets the state order the data is read in, so the shards read it too.
-        if let Some(t) = &self.output.truth {
-            out.extend(["--truth".into(), abs(t)?]);
-        }
+        // The truth never changes what is learned (it only scores the result): merge's.
         Ok(out)
     }
 }
@@ -551,4 +548,118 @@ pub fn report(a: &OutputArgs, r: &Summary, json: bool) -> Result<()> {
         );
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser, Debug)]
+    struct Wrap {
+        #[command(flatten)]
+        e: EnsembleArgs,
+    }
+
+    #[test]
+    fn shard_args_parse_back_to_the_same_ensemble() {
+        let full = [
+            "x",
+            "--data",
+            "/d.csv",
+            "--algo",
+            "tabu",
+            "--score",
+            "bdeu:2",
+            "--max-parents",
+            "3",
+            "--forbid",
+            "A-B",
+            "--require",
+            "B-C",
+            "--perturb",
+            "2",
+            "--tenure",
+            "5",
+            "--max-no-improve",
+            "4",
+            "--weights",
+            "score",
+            "--alpha",
+            "0.01",
+            "--max-cond",
+            "2",
+            "--beam",
+            "3",
+            "--depth",
+            "1",
+            "--forest",
+            "--roots",
+            "A,B",
+            "--restarts",
+            "3",
+            "--bootstrap",
+            "4",
+            "--decompose",
+            "5",
+            "--seed",
+            "9",
+            "--cache",
+            "off",
+        ];
+        let a = Wrap::try_parse_from(full).unwrap().e;
+        let words = a.shard_args().unwrap();
+        let b = Wrap::try_parse_from(std::iter::once("x".to_string()).chain(words))
+            .unwrap()
+            .e;
+        assert_eq!(format!("{:?}", a.learner), format!("{:?}", b.learner));
+        assert_eq!(
+            (
+                a.data,
+                a.roots,
+                a.restarts,
+                a.bootstrap,
+                a.decompose,
+                a.seed,
+                a.cache
+            ),
+            (
+                b.data,
+                b.roots,
+                b.restarts,
+                b.bootstrap,
+                b.decompose,
+                b.seed,
+                b.cache
+            )
+        );
+        let o = Wrap::try_parse_from(
+            [
+                "x",
+                "--data",
+                "d",
+                "--algo",
+                "hc",
+                "--threshold",
+                "auto",
+                "--presence",
+                "directed",
+            ]
+            .into_iter()
+            .chain(["--score-weighted", "--equivalence", "-o", "/x.dot"]),
+        )
+        .unwrap()
+        .e
+        .output;
+        let back = Wrap::try_parse_from(
+            ["x", "--data", "d", "--algo", "hc"]
+                .into_iter()
+                .map(String::from)
+                .chain(o.to_args().unwrap()),
+        )
+        .unwrap()
+        .e
+        .output;
+        assert_eq!(format!("{o:?}"), format!("{back:?}"));
+    }
 }

@@ -209,6 +209,9 @@ impl LearnerArgs {
         push_opt(&mut out, "max-cond", &self.max_cond);
         push_opt(&mut out, "beam", &self.beam);
         push_opt(&mut out, "depth", &self.depth);
+        if self.forest {
+            out.push("--forest".into());
+        }
         out
     }
 }

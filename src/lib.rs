@@ -16,9 +16,9 @@
 //! | [`learn`] | structure learners behind one interface |
 //! | [`prep`] | per-node preparation of continuous data: PCA, discretizers, soft weights |
 //! | [`infer`] | parameter fitting, exact inference, classification, confusion matrices |
-//! | [`ensemble`] | run plans, the deterministic parallel run engine, edge matrices, decomposition, threshold |
+//! | [`ensemble`] | run plans, the deterministic parallel run engine, edge matrices, decomposition, threshold, shards, part files, merge, SLURM job directories |
 //! | [`experiment`] | the thesis experiments as markdown / JSON tables |
-//! | [`session`] | the session model, commands, compute stages, replay, RON io |
+//! | [`session`] | the session model, commands, compute stages, replay, RON io, sharded learning |
 //! | [`io_util`] | atomic file writes |
 
 // Index loops over several parallel arrays read better than zipped iterators in numeric code.

@@ -5,7 +5,9 @@
 //! - [`runner`]: the deterministic parallel engine with events and cancel;
 //! - [`edge_matrix`]: shares, strength and direction, weighting and counting options;
 //! - [`decompose`]: covering subsets for large networks;
-//! - [`threshold`]: matrix → DAG, and the automatic threshold.
+//! - [`threshold`]: matrix → DAG, and the automatic threshold;
+//! - [`part`], [`merge`], [`slurm`]: shards of a plan, their part files, merging them, and
+//!   SLURM job directories.
 
 pub mod decompose;
 pub mod edge_matrix;

@@ -133,12 +133,12 @@ pub const LEARN: &[Binding] = &[
     b(
         &[ch('S')],
         Action::StartPrompt(PromptKind::SlurmExport),
-        "write SLURM job scripts for these settings",
+        "write SLURM job scripts",
     ),
     b(
         &[ch('I')],
         Action::StartPrompt(PromptKind::SlurmImport),
-        "import the finished SLURM parts",
+        "import SLURM parts",
     ),
 ];
 

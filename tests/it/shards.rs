@@ -442,10 +442,19 @@ fn a_session_learns_as_shards_merges_and_replays() {
         std::fs::copy(root().join(f), d.join(f)).unwrap();
     }
     let sess = d.join("sessions/alarm.ron");
-    // Forget the stored results: the merge must write them.
+    // Forget the stored results: the merge must write them, as one machine computes them.
     let mut s = bnlab::session::load(&sess).unwrap();
-    let stored = s.results.take().unwrap();
+    s.results = None;
     bnlab::session::save(&s, &sess).unwrap();
+    let stored = bnlab::session::compute::compute_all(
+        &s,
+        &d.join("sessions"),
+        &RunOptions::default(),
+        None,
+        None,
+    )
+    .unwrap()
+    .results;
     for k in 0..2 {
         run_ok(
             bnlab()

@@ -164,7 +164,12 @@ fn start_dag(path: &Path, data: &Dataset) -> Result<Dag> {
 fn algo(a: &LearnArgs, data: &Dataset) -> Result<Algo> {
     let mut algo = a.learner.algo()?;
     let name = algo.name();
-    only(a.root.is_some(), name, "root", &["mwst", "k2", "gs-mwst"])?;
+    only(
+        a.root.is_some(),
+        name,
+        "root",
+        &["mwst", "k2", "gs-mwst", "tan"],
+    )?;
     only(a.order.is_some(), name, "order", &["k2"])?;
     only(a.restarts.is_some(), name, "restarts", &["tabu", "gs-mwst"])?;
     only(a.start.is_some(), name, "start", &["hc"])?;
@@ -199,7 +204,9 @@ fn algo(a: &LearnArgs, data: &Dataset) -> Result<Algo> {
             p.restarts = a.restarts.unwrap_or(p.restarts);
         }
         Algo::Tabu(p) => p.restarts = a.restarts.unwrap_or(p.restarts),
-        Algo::Pc(_) | Algo::Exact(_) | Algo::OrderSearch(_) | Algo::Ges(_) => {}
+        // TAN's root is a name, resolved by the learner (order-proof).
+        Algo::Tan(p) => p.root = a.root.clone(),
+        Algo::Pc(_) | Algo::Exact(_) | Algo::OrderSearch(_) | Algo::Nb(_) | Algo::Ges(_) => {}
     }
     Ok(algo)
 }

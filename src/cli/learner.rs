@@ -13,9 +13,12 @@ use super::learn::parse_arcs;
 /// Learner options shared by `learn` and `ensemble`.
 #[derive(clap::Args, Debug)]
 pub struct LearnerArgs {
-    /// mwst | k2 | hc | tabu | gs-mwst | pc | exact | order-search | ges
+    /// mwst | k2 | hc | tabu | gs-mwst | pc | exact | order-search | ges | nb | tan
     #[arg(long)]
     pub algo: String,
+    /// The class node of a classifier learner (nb, tan; required there).
+    #[arg(long)]
+    pub target: Option<String>,
     /// bic | aic | k2 | bdeu[:ESS] | ll
     #[arg(long, default_value = "bic")]
     pub score: String,
@@ -130,6 +133,13 @@ impl LearnerArgs {
         only(self.no_iterate, name, "no-iterate", &["ges"])?;
         only(self.no_turning, name, "no-turning", &["ges"])?;
         only(self.max_steps.is_some(), name, "max-steps", &["ges"])?;
+        only(self.target.is_some(), name, "target", &["nb", "tan"])?;
+        if algo.class_target().is_some() {
+            match &self.target {
+                Some(t) => algo.set_class_target(t),
+                None => return Err(Error::invalid(format!("--algo {name} needs --target NODE"))),
+            }
+        }
         let weights = self
             .weights
             .as_deref()
@@ -174,7 +184,7 @@ impl LearnerArgs {
                 p.turning &= !self.no_turning;
                 p.max_steps = self.max_steps.or(p.max_steps);
             }
-            Algo::K2(_) | Algo::Hc(_) | Algo::Exact(_) => {}
+            Algo::K2(_) | Algo::Hc(_) | Algo::Exact(_) | Algo::Nb(_) | Algo::Tan(_) => {}
         }
         Ok(algo)
     }

@@ -19,9 +19,11 @@ pub mod gs_mwst;
 pub mod hill_climb;
 pub mod k2;
 pub mod mwst;
+pub mod naive_bayes;
 pub mod order;
 pub mod order_search;
 pub mod pc;
+pub mod tan;
 
 /// Structural constraints every learner honours where its algorithm allows.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -198,10 +200,15 @@ pub enum Algo {
     OrderSearch(order_search::OrderSearchParams),
     /// Greedy equivalence search over CPDAGs.
     Ges(ges::GesParams),
+    /// Naive Bayes for a class node (named in the parameters).
+    Nb(naive_bayes::NbParams),
+    /// Tree-augmented naive Bayes for a class node (named in the parameters).
+    Tan(tan::TanParams),
 }
 
 impl Algo {
-    /// The CLI name (`mwst`, `k2`, `hc`, `tabu`, `gs-mwst`, `pc`, `exact`, `order-search`, `ges`).
+    /// The CLI name (`mwst`, `k2`, `hc`, `tabu`, `gs-mwst`, `pc`, `exact`, `order-search`,
+    /// `ges`, `nb`, `tan`).
     pub fn name(&self) -> &'static str {
         match self {
             Algo::Mwst(_) => "mwst",
@@ -213,11 +220,13 @@ impl Algo {
             Algo::Exact(_) => "exact",
             Algo::OrderSearch(_) => "order-search",
             Algo::Ges(_) => "ges",
+            Algo::Nb(_) => "nb",
+            Algo::Tan(_) => "tan",
         }
     }
 
     /// All CLI names.
-    pub const NAMES: [&'static str; 9] = [
+    pub const NAMES: [&'static str; 11] = [
         "mwst",
         "k2",
         "hc",
@@ -227,6 +236,8 @@ impl Algo {
         "exact",
         "order-search",
         "ges",
+        "nb",
+        "tan",
     ];
 
     /// The algorithm with default parameters for a CLI name.
@@ -241,6 +252,8 @@ impl Algo {
             "exact" => Algo::Exact(Default::default()),
             "order-search" => Algo::OrderSearch(Default::default()),
             "ges" => Algo::Ges(Default::default()),
+            "nb" => Algo::Nb(Default::default()),
+            "tan" => Algo::Tan(Default::default()),
             _ => {
                 return Err(Error::Unknown {
                     kind: "algorithm",
@@ -297,7 +310,9 @@ impl Algo {
                     }
                 }
             }
-            Algo::Tabu(_) | Algo::Pc(_) | Algo::Exact(_) | Algo::OrderSearch(_) | Algo::Ges(_) => {}
+            Algo::Tabu(_) | Algo::Pc(_) | Algo::Exact(_) | Algo::OrderSearch(_) | Algo::Ges(_)
+            | Algo::Nb(_)
+            | Algo::Tan(_) => {}
         }
         a
     }
@@ -317,6 +332,26 @@ impl Algo {
             Algo::Exact(p) => exact::learn(ctx, p),
             Algo::OrderSearch(p) => order_search::learn(ctx, p),
             Algo::Ges(p) => ges::learn(ctx, p),
+            Algo::Nb(p) => naive_bayes::learn(ctx, p),
+            Algo::Tan(p) => tan::learn(ctx, p),
+        }
+    }
+
+    /// The class node of a classifier learner (nb, tan), if this is one.
+    pub fn class_target(&self) -> Option<&str> {
+        match self {
+            Algo::Nb(p) => Some(&p.target),
+            Algo::Tan(p) => Some(&p.target),
+            _ => None,
+        }
+    }
+
+    /// Sets the class node of a classifier learner (nb, tan); other learners are unchanged.
+    pub fn set_class_target(&mut self, target: &str) {
+        match self {
+            Algo::Nb(p) => p.target = target.to_string(),
+            Algo::Tan(p) => p.target = target.to_string(),
+            _ => {}
         }
     }
 }

@@ -320,6 +320,10 @@ fn change_learning(app: &mut App, up: bool) {
                 .unwrap_or(0);
             l.algo = Algo::from_name(Algo::NAMES[step_index(i, Algo::NAMES.len(), up)])
                 .expect("known algorithm");
+            // nb / tan classify the session's evaluation target.
+            if let Some(t) = bnlab::session::compute::target(&app.session) {
+                l.algo.set_class_target(&t);
+            }
         }
         LearnField::Score => {
             let i = SCORES

@@ -1,0 +1,228 @@
+//! Tree-augmented naive Bayes (Friedman, Geiger & Goldszmidt 1997).
+//!
+//! Every feature pair gets the empirical conditional mutual information given the class,
+//! `I(X; Y | C) = H(X,C) + H(Y,C) − H(X,Y,C) − H(C)` (entropies from
+//! [`family_counts`], so soft weights count fractionally). The maximum weight spanning tree
+//! over the features ([`spanning_tree`], ties by the smaller pair) is oriented away from a
+//! root feature (by name; default: the first feature in index order) breadth first, and the
+//! class becomes a parent of every feature ([`class_arcs`]).
+//!
+//! Constraints: required arcs are kept and placed first; a tree edge whose away-from-root
+//! direction is forbidden, exceeds max-parents or closes a cycle is tried the other way and
+//! otherwise left out. Pairs forbidden both ways get no tree edge.
+
+use serde::{Deserialize, Serialize};
+
+use crate::data::dataset::Dataset;
+use crate::learn::mwst::spanning_tree;
+use crate::learn::naive_bayes::{class_arcs, class_index};
+use crate::learn::{LearnContext, LearnResult};
+use crate::score::family_counts;
+use crate::{Error, Result};
+
+/// Parameters of TAN.
+#[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(default)]
+pub struct TanParams {
+    /// The class node's name.
+    pub target: String,
+    /// The feature the tree is oriented away from (default: the first feature).
+    pub root: Option<String>,
+}
+
+/// Entropy (nats) of the joint empirical distribution of `child` and `parents`.
+fn entropy(data: &Dataset, child: usize, parents: &[usize]) -> f64 {
+    let c = family_counts(data, child, parents);
+    let total = c.total();
+    if total <= 0.0 {
+        return 0.0;
+    }
+    -c.table
+        .iter()
+        .filter(|&&x| x > 0.0)
+        .map(|&x| (x / total) * (x / total).ln())
+        .sum::<f64>()
+}
+
+/// Empirical conditional mutual information `I(a; b | class)` in nats.
+pub fn conditional_mutual_information(data: &Dataset, a: usize, b: usize, class: usize) -> f64 {
+    let h = entropy(data, a, &[class]) + entropy(data, b, &[class])
+        - entropy(data, a, &[b, class])
+        - entropy(data, class, &[]);
+    h.max(0.0)
+}
+
+/// Learns the TAN structure for `p.target`.
+pub fn learn(ctx: &LearnContext, p: &TanParams) -> Result<LearnResult> {
+    let class = class_index(ctx, &p.target, "tan")?;
+    let data = ctx.scorer.data();
+    let n = ctx.n();
+    let features: Vec<usize> = (0..n).filter(|&v| v != class).collect();
+    let root = match &p.root {
+        None => features.first().copied(),
+        Some(name) => {
+            let r = data.index_of(name).ok_or_else(|| Error::Unknown {
+                kind: "root node",
+                name: name.clone(),
+                hint: Some(format!("nodes: {}", data.names().join(", "))),
+            })?;
+            if r == class {
+                return Err(Error::invalid(format!(
+                    "tan: the root '{name}' must be a feature, not the class"
+                )));
+            }
+            Some(r)
+        }
+    };
+    let mut w = vec![0.0; n * n];
+    for (i, &a) in features.iter().enumerate() {
+        for &b in &features[i + 1..] {
+            let x = conditional_mutual_information(data, a, b, class);
+            w[a * n + b] = x;
+            w[b * n + a] = x;
+        }
+    }
+    let cons = ctx.constraints;
+    let edges = spanning_tree(
+        n,
+        &w,
+        |a, b| {
+            a != class && b != class && !(cons.is_forbidden(a, b) && cons.is_forbidden(b, a))
+        },
+        &[],
+    );
+    let mut dag = class_arcs(ctx, class)?;
+    // Breadth first from the root over the tree, neighbours in ascending index.
+    let mut adj = vec![Vec::new(); n];
+    for &(a, b) in &edges {
+        adj[a].push(b);
+        adj[b].push(a);
+    }
+    for a in &mut adj {
+        a.sort_unstable();
+    }
+    let mut seen = vec![false; n];
+    let mut order = Vec::with_capacity(n);
+    let mut queue = std::collections::VecDeque::new();
+    for s in root.into_iter().chain(features.iter().copied()) {
+        if seen[s] {
+            continue;
+        }
+        seen[s] = true;
+        queue.push_back(s);
+        while let Some(u) = queue.pop_front() {
+            order.push(u);
+            for &c in &adj[u] {
+                if seen[c] {
+                    continue;
+                }
+                seen[c] = true;
+                queue.push_back(c);
+                let fits = |dag: &crate::network::dag::Dag, a: usize, b: usize| {
+                    !cons.is_forbidden(a, b)
+                        && cons.parents_ok(dag.parents(b).len() + 1)
+                        && dag.can_add_edge(a, b)
+                };
+                if dag.adjacent(u, c) {
+                    continue;
+                }
+                if fits(&dag, u, c) {
+                    let _ = dag.try_add_edge(u, c);
+                } else if fits(&dag, c, u) {
+                    let _ = dag.try_add_edge(c, u);
+                }
+            }
+        }
+    }
+    let mut r = LearnResult::scored(ctx, dag);
+    order.insert(0, class);
+    r.order = Some(order);
+    r.iterations = edges.len();
+    Ok(r)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::learn::{Algo, Constraints};
+    use crate::score::{ScoreKind, Scorer};
+
+    fn st(k: usize) -> Vec<String> {
+        (0..k).map(|s| format!("s{s}")).collect()
+    }
+
+    #[test]
+    fn cmi_matches_a_hand_computation() {
+        // Given C=0: X,Y copies (2 rows each of 00, 11); given C=1: independent (00,01,10,11).
+        let x = vec![0, 0, 1, 1, 0, 0, 1, 1];
+        let y = vec![0, 0, 1, 1, 0, 1, 0, 1];
+        let c = vec![0, 0, 0, 0, 1, 1, 1, 1];
+        let d = Dataset::new(
+            vec!["X".into(), "Y".into(), "C".into()],
+            vec![st(2), st(2), st(2)],
+            vec![x, y, c],
+        )
+        .unwrap();
+        // I = P(C=0)·ln 2 + P(C=1)·0 = ln(2)/2.
+        let i = conditional_mutual_information(&d, 0, 1, 2);
+        assert!((i - 2f64.ln() / 2.0).abs() < 1e-12, "{i}");
+    }
+
+    #[test]
+    fn tree_follows_conditional_dependence() {
+        // C, and features A, B, D: B copies A given the class; D is noise.
+        let n = 64;
+        let mut rng = 12345u64;
+        let mut next = || {
+            rng = rng
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((rng >> 33) % 2) as usize
+        };
+        let mut cols = vec![Vec::new(); 4];
+        for _ in 0..n {
+            let c = next();
+            let a = next();
+            let d = next();
+            cols[0].push(c);
+            cols[1].push(d);
+            cols[2].push(a);
+            cols[3].push(a ^ c);
+        }
+        let d = Dataset::new(
+            vec!["C".into(), "D".into(), "A".into(), "B".into()],
+            vec![st(2), st(2), st(2), st(2)],
+            cols,
+        )
+        .unwrap();
+        let s = Scorer::new(&d, ScoreKind::Bic);
+        let cons = Constraints::default();
+        let ctx = LearnContext::new(&s, &cons);
+        let algo = Algo::Tan(TanParams {
+            target: "C".into(),
+            root: Some("A".into()),
+        });
+        let r = algo.learn(&ctx).unwrap();
+        let e = r.dag.edges();
+        for v in 1..4 {
+            assert!(e.contains(&(0, v)), "{e:?}");
+        }
+        // A–B has the largest CMI (ln 2); oriented away from the root A.
+        assert!(e.contains(&(2, 3)), "{e:?}");
+        assert_eq!(e.len(), 5, "{e:?}");
+        for v in 1..4 {
+            assert!(r.dag.parents(v).len() <= 2);
+        }
+        // The class as root is refused.
+        let e = learn(
+            &ctx,
+            &TanParams {
+                target: "C".into(),
+                root: Some("C".into()),
+            },
+        )
+        .unwrap_err()
+        .to_string();
+        assert!(e.contains("feature"), "{e}");
+    }
+}

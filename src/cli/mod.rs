@@ -16,6 +16,7 @@ mod learn;
 mod learner;
 mod merge;
 mod output;
+mod predict;
 mod replay;
 mod sample;
 mod score;
@@ -57,6 +58,8 @@ pub enum Command {
     Infer(infer::InferArgs),
     /// Classify a test set and print the confusion matrix.
     Evaluate(evaluate::EvaluateArgs),
+    /// Predict a target for new raw rows with a computed session's preparation and network.
+    Predict(predict::PredictArgs),
     /// Turn a mixed (numeric + label) CSV into discrete nodes (PCA, bins, mixtures, soft weights).
     Discretize(discretize::DiscretizeArgs),
     /// Open the terminal workbench on a session (a new one if the file is absent).
@@ -97,6 +100,7 @@ pub fn main() -> ExitCode {
         Some(Command::Infer(a)) => infer::run(&a, json),
         Some(Command::Evaluate(a)) => evaluate::run(&a, json),
         Some(Command::Discretize(a)) => discretize::run(&a, json),
+        Some(Command::Predict(a)) => predict::run(&a, json),
         #[cfg(feature = "tui")]
         Some(Command::Tui(a)) => tui::run(&a, json),
         Some(Command::Experiment(a)) => experiment::run(&a, json),

@@ -99,6 +99,22 @@ impl RawCsv {
         })
     }
 
+    /// Listwise deletion: removes every row with an empty cell (in any column) and returns
+    /// how many were removed.
+    pub fn drop_incomplete(&mut self) -> usize {
+        let before = self.rows.len();
+        let keep: Vec<bool> = self
+            .rows
+            .iter()
+            .map(|r| r.iter().all(|c| !c.is_empty()))
+            .collect();
+        let mut k = keep.iter();
+        self.rows.retain(|_| *k.next().unwrap_or(&true));
+        let mut k = keep.iter();
+        self.lines.retain(|_| *k.next().unwrap_or(&true));
+        before - self.rows.len()
+    }
+
     /// Location of a cell (row index into `rows`, column index) for error messages.
     pub fn cell_location(&self, row: usize, col: usize) -> Location {
         Location::new(self.file.clone(), self.lines[row])

@@ -84,6 +84,23 @@ impl MixedTable {
     /// Classifies the columns of raw CSV cells. Fails on empty cells, `NaN` and infinities
     /// (naming file, line and column) and on a file without data rows.
     pub fn from_raw(raw: &RawCsv) -> Result<MixedTable> {
+        Self::from_raw_with(raw, false)
+    }
+
+    /// Like [`MixedTable::from_raw`], but empty cells are allowed (new rows to predict, whose
+    /// empty cells are missing evidence): a column is numeric when every non-empty cell is a
+    /// finite number, and its empty cells hold NaN; see [`MixedTable::is_missing`]. A file
+    /// without data rows is an error as well.
+    pub fn from_raw_allowing_missing(raw: &RawCsv) -> Result<MixedTable> {
+        Self::from_raw_with(raw, true)
+    }
+
+    /// Whether cell (`row`, `col`) is empty.
+    pub fn is_missing(&self, row: usize, col: usize) -> bool {
+        self.cells[col][row].is_empty()
+    }
+
+    fn from_raw_with(raw: &RawCsv, allow_missing: bool) -> Result<MixedTable> {
         if raw.rows.is_empty() {
             return Err(Error::parse(
                 Location::new(raw.file.clone(), 2),
@@ -97,15 +114,31 @@ impl MixedTable {
         for c in 0..ncol {
             let col: Vec<String> = raw.rows.iter().map(|r| r[c].clone()).collect();
             if let Some(r) = col.iter().position(String::is_empty) {
-                return Err(Error::parse(
-                    raw.cell_location(r, c),
-                    "empty cell (missing values are not supported)",
-                ));
+                if !allow_missing {
+                    return Err(Error::parse(
+                        raw.cell_location(r, c),
+                        "empty cell (missing values are not supported here; --missing drop \
+                         drops such rows)",
+                    ));
+                }
             }
-            let nums: Option<Vec<f64>> = col.iter().map(|s| s.parse::<f64>().ok()).collect();
+            let nums: Option<Vec<f64>> = col
+                .iter()
+                .map(|s| {
+                    if s.is_empty() {
+                        Some(f64::NAN)
+                    } else {
+                        s.parse::<f64>().ok()
+                    }
+                })
+                .collect();
             let data = match nums {
                 Some(v) => {
-                    if let Some(r) = v.iter().position(|x| !x.is_finite()) {
+                    if let Some(r) = v
+                        .iter()
+                        .zip(&col)
+                        .position(|(x, s)| !x.is_finite() && !s.is_empty())
+                    {
                         return Err(Error::parse(
                             raw.cell_location(r, c),
                             format!(
@@ -114,7 +147,8 @@ impl MixedTable {
                             ),
                         ));
                     }
-                    if v.iter().all(|&x| x == v[0]) {
+                    let present: Vec<f64> = v.iter().copied().filter(|x| !x.is_nan()).collect();
+                    if !present.is_empty() && present.iter().all(|&x| x == present[0]) {
                         warnings.push(format!(
                             "{}: column '{}' is constant ({}): it carries no information",
                             raw.file, raw.header[c], col[0]

@@ -2,7 +2,9 @@
 
 pub mod csv;
 pub mod dataset;
+pub mod missing;
 pub mod mixed;
 pub mod split;
 
 pub use dataset::{Codes, Dataset};
+pub use missing::Missing;

@@ -7,7 +7,8 @@
 //! (task with the action, object and constraint features: GS+MWST from every root on each
 //! subset, the thesis's Tables 4.1–4.3), the combined learned network thresholded at 0.75
 //! and the expert network (`expert.dot`), both fitted (BDeu 1) and used to classify the
-//! test rows (per-task accuracy, confusion with mean posteriors: Table 4.4), and which
+//! test rows (per-task accuracy, confusion with mean posteriors: Table 4.4) next to the naive
+//! Bayes and TAN classifier baselines learned on the same training rows, and which
 //! features the learned network makes irrelevant to the task.
 
 use crate::data::dataset::Dataset;
@@ -271,6 +272,22 @@ pub fn run(o: &Options) -> Result<Report> {
     let etest = test.select_nodes(&eidx);
     let edag = remap(&en, &ed, etrain.names())?;
 
+    // Classifier baselines on the same training rows: naive Bayes and TAN for the task.
+    let baseline = |algo: Algo| -> Result<Dag> {
+        let scorer = crate::score::Scorer::new(&train, crate::score::ScoreKind::Bic);
+        let cons = crate::learn::Constraints::default();
+        let mut ctx = crate::learn::LearnContext::new(&scorer, &cons);
+        ctx.seed = o.seed;
+        Ok(algo.learn(&ctx)?.dag)
+    };
+    let dag_nb = baseline(Algo::Nb(crate::learn::naive_bayes::NbParams {
+        target: "task".into(),
+    }))?;
+    let dag_tan = baseline(Algo::Tan(crate::learn::tan::TanParams {
+        target: "task".into(),
+        root: None,
+    }))?;
+
     let prior = Prior::BDeu { ess: 1.0 };
     let nets: Vec<(&str, &str, Dataset, Dataset, Dag)> = vec![
         (
@@ -300,6 +317,20 @@ pub fn run(o: &Options) -> Result<Report> {
             train.clone(),
             test.clone(),
             truth.clone(),
+        ),
+        (
+            "nb",
+            "naive Bayes for the task (all 23 features)",
+            train.clone(),
+            test.clone(),
+            dag_nb,
+        ),
+        (
+            "tan",
+            "TAN for the task (Chow-Liu tree on I(X;Y|task))",
+            train.clone(),
+            test.clone(),
+            dag_tan,
         ),
     ];
     let mut acc = Table::with_columns(

@@ -7,6 +7,8 @@
 //! - [`relevance`]: barren-node and d-separation pruning of a query.
 //! - [`classify`]: the posterior of a target for every row of a test set, compiled once for
 //!   the set of evidence nodes and cached per distinct evidence tuple.
+//! - [`predict`]: posteriors for new rows whose evidence may have gaps (missing values are
+//!   marginalised), grouped by pattern of present values.
 //! - [`confusion`]: the confusion matrix (rows true state, columns predicted) and the mean
 //!   posterior per true state.
 
@@ -15,6 +17,7 @@ pub mod confusion;
 pub mod evidence;
 pub mod fit;
 pub mod jtree;
+pub mod predict;
 pub mod relevance;
 
 pub use classify::{classify, evaluate, Classification, Classifier};

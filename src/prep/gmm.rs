@@ -67,7 +67,11 @@ impl GmmParams {
 }
 
 /// A fitted mixture: weights, means and full covariances, with cached Cholesky factors.
+/// Files hold the weights, means and covariances (and the fit's likelihood and BIC); the
+/// factors are recomputed when read, so a covariance that is not positive definite is an
+/// error there.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(into = "GmmFile", try_from = "GmmFile")]
 pub struct FittedGmm {
     /// Mixing weights (k).
     pub weights: Array1<f64>,
@@ -85,6 +89,50 @@ pub struct FittedGmm {
     pub bic: f64,
     /// (k, BIC) of every number of components tried (one entry for a fixed k).
     pub bic_by_k: Vec<(usize, f64)>,
+}
+
+/// The stored form of a [`FittedGmm`].
+#[derive(Debug, Clone, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+struct GmmFile {
+    weights: Array1<f64>,
+    means: Array2<f64>,
+    covariances: Array3<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    log_likelihood: Option<f64>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    bic: Option<f64>,
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    bic_by_k: Vec<(usize, f64)>,
+}
+
+impl From<FittedGmm> for GmmFile {
+    fn from(g: FittedGmm) -> Self {
+        GmmFile {
+            weights: g.weights,
+            means: g.means,
+            covariances: g.covariances,
+            log_likelihood: Some(g.log_likelihood).filter(|x| x.is_finite()),
+            bic: Some(g.bic).filter(|x| x.is_finite()),
+            bic_by_k: g.bic_by_k,
+        }
+    }
+}
+
+impl TryFrom<GmmFile> for FittedGmm {
+    type Error = String;
+
+    fn try_from(f: GmmFile) -> std::result::Result<Self, String> {
+        if f.weights.iter().any(|w| !(w.is_finite() && *w > 0.0)) {
+            return Err("mixture weights must be positive".into());
+        }
+        let mut g = FittedGmm::from_parts(f.weights, f.means, f.covariances)
+            .map_err(|e| e.to_string())?;
+        g.log_likelihood = f.log_likelihood.unwrap_or(f64::NAN);
+        g.bic = f.bic.unwrap_or(f64::NAN);
+        g.bic_by_k = f.bic_by_k;
+        Ok(g)
+    }
 }
 
 /// Number of free parameters of a full-covariance mixture.

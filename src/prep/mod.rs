@@ -13,6 +13,7 @@
 
 pub mod bins;
 pub mod gmm;
+pub mod observe;
 pub mod pca;
 pub mod pipeline;
 pub mod soft;

@@ -39,6 +39,10 @@ pub enum NodeTransform {
         discretizer: FittedDiscretizer,
         /// Soft factor (`None` = hard).
         soft: Option<f64>,
+        /// `[min, max]` of each (reduced) dimension over the training rows, to warn about
+        /// new rows outside the fitted range (empty in files written before it existed).
+        #[serde(default)]
+        range: Vec<[f64; 2]>,
     },
 }
 
@@ -312,6 +316,7 @@ fn fit_node(table: &MixedTable, spec: &NodeSpec, seed: u64) -> Result<(FittedNod
                     pca,
                     discretizer: disc,
                     soft: *soft,
+                    range: column_ranges(&y),
                 },
             };
             let report = NodeReport {
@@ -338,6 +343,18 @@ fn fit_node(table: &MixedTable, spec: &NodeSpec, seed: u64) -> Result<(FittedNod
             Ok((fitted, report))
         }
     }
+}
+
+/// `[min, max]` of every column.
+pub fn column_ranges(y: &Array2<f64>) -> Vec<[f64; 2]> {
+    y.columns()
+        .into_iter()
+        .map(|c| {
+            c.iter().fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], &v| {
+                [lo.min(v), hi.max(v)]
+            })
+        })
+        .collect()
 }
 
 fn counts(codes: &[usize], states: usize) -> Vec<usize> {
@@ -385,6 +402,7 @@ fn apply_node(table: &MixedTable, node: &FittedNode) -> Result<NodeData> {
             pca,
             discretizer,
             soft,
+            ..
         } => {
             let cols: Vec<usize> = columns
                 .iter()
@@ -469,6 +487,31 @@ pub fn prepare(table: &MixedTable, specs: &[NodeSpec], seed: u64) -> Result<Prep
 }
 
 impl Prepared {
+    /// Parses a fitted preparation written by [`Prepared::to_ron`]; `file` labels errors,
+    /// which name line and column.
+    pub fn from_ron(file: &str, text: &str) -> Result<Prepared> {
+        crate::session::io::parse_ron(file, text)
+    }
+
+    /// Reads a fitted preparation file (RON).
+    pub fn read(path: impl AsRef<std::path::Path>) -> Result<Prepared> {
+        let path = path.as_ref();
+        let text = crate::io_util::read_text(path)?;
+        Self::from_ron(&path.display().to_string(), &text)
+    }
+
+    /// The fitted preparation as pretty RON: per node its columns, PCA (means, scaling,
+    /// components), boundaries or mixture (weights, means, covariances) and soft factor.
+    pub fn to_ron(&self) -> Result<String> {
+        let cfg = ron::ser::PrettyConfig::new()
+            .depth_limit(6)
+            .indentor("    ".to_string())
+            .struct_names(true);
+        ron::ser::to_string_pretty(self, cfg)
+            .map(|t| t + "\n")
+            .map_err(|e| Error::invalid(format!("RON: {e}")))
+    }
+
     /// Node names, in order.
     pub fn names(&self) -> Vec<String> {
         self.nodes.iter().map(|n| n.name.clone()).collect()

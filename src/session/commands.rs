@@ -344,6 +344,7 @@ mod tests {
                 path: "a.csv".into(),
                 sha256: Some("ab".into()),
             },
+            missing: Default::default(),
             nodes: vec![NodeSpec::discrete("x"), NodeSpec::discrete("y")],
             split: Some(Split {
                 target: "x".into(),

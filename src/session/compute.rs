@@ -28,7 +28,9 @@ use crate::network::dot::read_structure;
 use crate::prep::pipeline::{prepare, Preparation};
 use crate::prep::spec::{NodeKind, NodeSpec};
 use crate::score::Scorer;
-use crate::session::model::{NodeResult, ParameterSummary, Results, Session, Threshold};
+use crate::session::model::{
+    Baseline, NodeResult, ParameterSummary, Results, Session, Threshold,
+};
 use crate::{Error, Result};
 
 /// Hex SHA-256 of a file.
@@ -57,6 +59,8 @@ pub struct Loaded {
     pub sha256: String,
     /// Whether the hash differs from the one the session recorded.
     pub hash_changed: bool,
+    /// Rows dropped for missing cells (`missing: Drop`).
+    pub dropped: usize,
 }
 
 /// Reads the session's data file.
@@ -70,11 +74,13 @@ pub fn load_data(s: &Session, base: &Path) -> Result<Loaded> {
     }
     let sha256 = file_sha256(&path)?;
     let hash_changed = s.data.sha256.as_ref().is_some_and(|h| *h != sha256);
-    let table = MixedTable::read(&path)?;
+    let (raw, dropped) = s.missing.read(&path)?;
+    let table = MixedTable::from_raw(&raw)?;
     Ok(Loaded {
         table,
         sha256,
         hash_changed,
+        dropped,
     })
 }
 
@@ -89,7 +95,15 @@ pub struct Prepared {
 
 /// Stage 1: split and prepare.
 pub fn prepare_stage(s: &Session, table: &MixedTable) -> Result<Prepared> {
-    let (train_table, test_table) = match &s.split {
+    let (train_table, test_table) = split_tables(s, table)?;
+    let prep = prepare(&train_table, &s.nodes, s.seed)?;
+    let test = test_table.map(|t| prep.prepared.apply(&t)).transpose()?;
+    Ok(Prepared { prep, test })
+}
+
+/// The session's training and (with a split) test rows of `table`.
+pub fn split_tables(s: &Session, table: &MixedTable) -> Result<(MixedTable, Option<MixedTable>)> {
+    Ok(match &s.split {
         None => (table.clone(), None),
         Some(sp) => {
             if !s
@@ -118,10 +132,7 @@ pub fn prepare_stage(s: &Session, table: &MixedTable) -> Result<Prepared> {
                 Some(table.take_rows(&split.test)),
             )
         }
-    };
-    let prep = prepare(&train_table, &s.nodes, s.seed)?;
-    let test = test_table.map(|t| prep.prepared.apply(&t)).transpose()?;
-    Ok(Prepared { prep, test })
+    })
 }
 
 fn index_arcs(names: &[String], arcs: &[(String, String)]) -> Result<Vec<(usize, usize)>> {
@@ -338,6 +349,7 @@ pub fn compute_all_with(
     let mut results = Results {
         nodes: node_results(&prepared.prep),
         rows: (data.rows(), prepared.test.as_ref().map_or(0, Dataset::rows)),
+        prep: Some(prepared.prep.prepared.clone()),
         ..Results::default()
     };
     if s.learning.is_some() {
@@ -360,15 +372,179 @@ pub fn compute_all_with(
         if s.model.is_some() {
             let (fitted, summary) = fit_stage(s, data, &th.dag)?;
             results.parameters = Some(summary);
-            if let (Some(test), Some(_)) = (&prepared.test, target(s)) {
+            if let (Some(test), Some(t)) = (&prepared.test, target(s)) {
                 results.confusion = Some((&evaluate_stage(s, &fitted, test)?).into());
+                results.baselines = baselines_stage(s, data, test, &t)?;
             }
         }
     }
+    let mut warnings: Vec<String> =
+        crate::data::missing::Missing::report(&s.data.path, loaded.dropped)
+            .into_iter()
+            .collect();
+    warnings.extend(prepared.prep.warnings.iter().cloned());
     Ok(Computed {
         results,
         sha256: loaded.sha256,
         hash_changed: loaded.hash_changed,
-        warnings: prepared.prep.warnings.clone(),
+        warnings,
     })
+}
+
+/// The classifier baselines (naive Bayes and TAN for `target`, learned on the training
+/// rows with the session's score, fitted with its prior) evaluated on the test rows.
+pub fn baselines_stage(
+    s: &Session,
+    data: &Dataset,
+    test: &Dataset,
+    target: &str,
+) -> Result<Vec<Baseline>> {
+    if data.index_of(target).is_none() {
+        return Ok(Vec::new());
+    }
+    let kind = s
+        .learning
+        .as_ref()
+        .map(|l| l.score)
+        .unwrap_or(crate::score::ScoreKind::Bic);
+    let scorer = Scorer::new(data, kind);
+    let cons = crate::learn::Constraints::default();
+    let ctx = crate::learn::LearnContext::new(&scorer, &cons);
+    let mut out = Vec::new();
+    for name in ["nb", "tan"] {
+        let mut algo = crate::learn::Algo::from_name(name)?;
+        algo.set_class_target(target);
+        let dag = algo.learn(&ctx)?.dag;
+        let (fitted, _) = fit_stage(s, data, &dag)?;
+        out.push(Baseline {
+            algo: name.to_string(),
+            arcs: dag.edge_count(),
+            confusion: (&evaluate_stage(s, &fitted, test)?).into(),
+        });
+    }
+    Ok(out)
+}
+
+/// A session's model, ready for new rows: the fitted preparation, the fitted network, the
+/// default target and the evidence nodes.
+#[derive(Debug, Clone)]
+pub struct SessionModel {
+    /// The fitted preparation (the stored one when the session has it, else refitted on the
+    /// training rows).
+    pub prepared: crate::prep::pipeline::Prepared,
+    /// The network: the session's DAG with CPTs fitted on the training rows.
+    pub net: crate::network::bayesnet::BayesNet,
+    /// The evaluation target, if the session has one.
+    pub target: Option<String>,
+    /// The session's evidence nodes (empty: every node but the target).
+    pub evidence: Vec<String>,
+    /// Warnings (changed data, dropped rows).
+    pub warnings: Vec<String>,
+}
+
+/// Builds the model of a computed session whose file is in `base`: its stored DAG, CPTs
+/// fitted on the training rows with the session's prior, and the fitted preparation.
+pub fn session_model(s: &Session, base: &Path) -> Result<SessionModel> {
+    let results = s
+        .results
+        .as_ref()
+        .filter(|_| s.learning.is_some())
+        .filter(|r| r.edge_matrix.is_some())
+        .ok_or_else(|| {
+            Error::invalid(format!(
+                "session '{}' has no computed network: compute it in the TUI or with \
+                 `bnlab replay SESSION --update`",
+                s.name
+            ))
+        })?;
+    let loaded = load_data(s, base)?;
+    let mut warnings = Vec::new();
+    if loaded.hash_changed {
+        warnings.push(format!(
+            "the data file {} changed since the session was computed",
+            s.data.path
+        ));
+    }
+    warnings.extend(crate::data::missing::Missing::report(&s.data.path, loaded.dropped));
+    let (train, _) = split_tables(s, &loaded.table)?;
+    let (prepared, data) = match &results.prep {
+        Some(p) => (p.clone(), p.apply(&train)?),
+        None => {
+            let p = prepare(&train, &s.nodes, s.seed)?;
+            (p.prepared, p.data)
+        }
+    };
+    let names = data.names().to_vec();
+    let idx = |n: &String| {
+        names.iter().position(|x| x == n).ok_or_else(|| Error::Unknown {
+            kind: "node",
+            name: n.clone(),
+            hint: Some("the session's DAG names a node its data do not have".into()),
+        })
+    };
+    let arcs: Vec<(usize, usize)> = results
+        .dag
+        .iter()
+        .map(|(a, b)| Ok((idx(a)?, idx(b)?)))
+        .collect::<Result<_>>()?;
+    let dag = Dag::from_edges(names.len(), &arcs).map_err(|e| e.named(&names))?;
+    let (fitted, _) = fit_stage(s, &data, &dag)?;
+    Ok(SessionModel {
+        prepared,
+        net: fitted.net,
+        target: target(s),
+        evidence: s
+            .model
+            .as_ref()
+            .map(|m| m.evidence.clone())
+            .unwrap_or_default(),
+        warnings,
+    })
+}
+
+impl SessionModel {
+    /// Predicts `target` (default: the session's target) for the new raw rows in `data`:
+    /// the fitted preparation turns them into (possibly missing, possibly soft) evidence on
+    /// the session's evidence nodes ([`crate::prep::observe`]), and exact inference gives
+    /// the posteriors ([`crate::infer::predict`]).
+    pub fn predict(
+        &self,
+        data: &Path,
+        target: Option<&str>,
+        unknown: crate::prep::observe::UnknownLabel,
+    ) -> Result<crate::infer::predict::Prediction> {
+        let target = target
+            .map(str::to_string)
+            .or_else(|| self.target.clone())
+            .ok_or_else(|| {
+                Error::invalid("the session has no evaluation target: give a target node")
+            })?;
+        let names = self.prepared.names();
+        if !names.contains(&target) {
+            return Err(Error::Unknown {
+                kind: "target node",
+                name: target,
+                hint: Some(format!("nodes: {}", names.join(", "))),
+            });
+        }
+        let evidence: Vec<String> = if self.evidence.is_empty() {
+            names.iter().filter(|n| **n != target).cloned().collect()
+        } else {
+            self.evidence
+                .iter()
+                .filter(|n| **n != target)
+                .cloned()
+                .collect()
+        };
+        let wanted: Vec<bool> = names
+            .iter()
+            .map(|n| *n == target || evidence.contains(n))
+            .collect();
+        let obs = crate::prep::observe::observe(&self.prepared, data, &wanted, unknown)?;
+        let mut p = crate::infer::predict::predict(&self.net, &obs, &target, &evidence)?;
+        let mut w = self.warnings.clone();
+        w.append(&mut p.warnings);
+        p.warnings = w;
+        Ok(p)
+    }
 }

@@ -6,10 +6,12 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::data::missing::Missing;
 use crate::ensemble::{Counting, EdgeMatrix, Presence, Roots, Subsets, Weighting};
 use crate::infer::confusion::ConfusionMatrix;
 use crate::infer::fit::Prior;
 use crate::learn::Algo;
+use crate::prep::pipeline::Prepared;
 use crate::prep::spec::NodeSpec;
 use crate::score::ScoreKind;
 use crate::session::commands::Command;
@@ -34,6 +36,10 @@ pub struct Session {
     pub seed: u64,
     /// The data file.
     pub data: DataSource,
+    /// Empty cells in the data: an error (the default, not written) or `Drop` (listwise
+    /// deletion before the split).
+    #[serde(default, skip_serializing_if = "Missing::is_default")]
+    pub missing: Missing,
     /// How each node is built from the data's columns.
     pub nodes: Vec<NodeSpec>,
     /// Held-out test rows for evaluation.
@@ -216,6 +222,26 @@ pub struct Results {
     /// Confusion matrix of the target on the test rows.
     #[serde(default)]
     pub confusion: Option<Confusion>,
+    /// The fitted preparation (per node its columns, PCA, boundaries or mixture), as fitted
+    /// on the training rows; absent in sessions computed before it was stored.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub prep: Option<Prepared>,
+    /// Classifier baselines (naive Bayes, TAN for the target) on the same split: their
+    /// confusion matrices, to compare with the learned network's.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub baselines: Vec<Baseline>,
+}
+
+/// A classifier baseline's result on the test rows.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct Baseline {
+    /// The learner (`nb`, `tan`).
+    pub algo: String,
+    /// Its arcs.
+    pub arcs: usize,
+    /// Its confusion matrix on the test rows.
+    pub confusion: Confusion,
 }
 
 /// A confusion matrix as stored in a session (the same content as

@@ -114,5 +114,68 @@ pub fn differences(a: &Results, b: &Results) -> Vec<String> {
         (None, None) => {}
         _ => out.push("confusion matrix: present on one side only".into()),
     }
+    // Sessions computed before these were stored have none: compared only when stored.
+    if let Some(x) = &a.prep {
+        match &b.prep {
+            Some(y) => {
+                let (vx, vy) = (serde_json::to_value(x), serde_json::to_value(y));
+                if let (Ok(vx), Ok(vy)) = (vx, vy) {
+                    if let Some(path) = first_json_difference(&vx, &vy, "") {
+                        out.push(format!("fitted preparation differs at {path}"));
+                    }
+                }
+            }
+            None => out.push("fitted preparation: stored but not recomputed".into()),
+        }
+    }
+    if !a.baselines.is_empty() {
+        if a.baselines.len() != b.baselines.len() {
+            out.push("classifier baselines: different number".into());
+        }
+        for (x, y) in a.baselines.iter().zip(&b.baselines) {
+            let what = format!("baseline {}", x.algo);
+            cmp_eq(&mut out, &format!("{what} learner"), &x.algo, &y.algo);
+            cmp_eq(&mut out, &format!("{what} arcs"), &x.arcs, &y.arcs);
+            cmp_eq(
+                &mut out,
+                &format!("{what} confusion counts"),
+                &x.confusion.counts,
+                &y.confusion.counts,
+            );
+        }
+    }
     out
+}
+
+/// The path of the first difference between two JSON values (numbers within
+/// [`REL_TOL`]), or `None`.
+fn first_json_difference(
+    a: &serde_json::Value,
+    b: &serde_json::Value,
+    path: &str,
+) -> Option<String> {
+    use serde_json::Value;
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) => {
+            let (x, y) = (x.as_f64()?, y.as_f64()?);
+            (!close(x, y)).then(|| format!("{path}: stored {x} but recomputed {y}"))
+        }
+        (Value::Array(x), Value::Array(y)) => {
+            if x.len() != y.len() {
+                return Some(format!("{path}: {} entries vs {}", x.len(), y.len()));
+            }
+            x.iter()
+                .zip(y)
+                .enumerate()
+                .find_map(|(i, (p, q))| first_json_difference(p, q, &format!("{path}[{i}]")))
+        }
+        (Value::Object(x), Value::Object(y)) => {
+            if x.len() != y.len() || x.keys().any(|k| !y.contains_key(k)) {
+                return Some(format!("{path}: different fields"));
+            }
+            x.iter()
+                .find_map(|(k, p)| first_json_difference(p, &y[k], &format!("{path}.{k}")))
+        }
+        _ => (a != b).then(|| format!("{path}: stored {a} but recomputed {b}")),
+    }
 }

@@ -466,6 +466,7 @@ impl App {
                 path: String::new(),
                 sha256: None,
             },
+            missing: Default::default(),
             nodes: Vec::new(),
             split: None,
             truth: None,

@@ -88,6 +88,7 @@ fn fixture(dir: &Path, with_level: bool) -> PathBuf {
             path: "car.csv".into(),
             sha256: None,
         },
+        missing: Default::default(),
         nodes,
         split: Some(Split {
             target: "Starts".into(),

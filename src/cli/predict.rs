@@ -1,0 +1,149 @@
+//! `bnlab predict --session S.ron --data NEW.csv [--target T] [-o OUT.csv] [--unknown-labels
+//! error|missing] [--json]`
+
+use std::path::{Path, PathBuf};
+
+use bnlab::infer::predict::Prediction;
+use bnlab::prep::observe::UnknownLabel;
+use bnlab::session::{self, compute};
+use bnlab::{Error, Result};
+
+use super::output::print_json;
+
+/// Arguments of `predict`.
+#[derive(clap::Args, Debug)]
+pub struct PredictArgs {
+    /// A computed session (its DAG, preparation and training rows).
+    #[arg(long)]
+    pub session: PathBuf,
+    /// New raw rows: the columns the session's nodes were built from (empty cell = missing).
+    #[arg(long)]
+    pub data: PathBuf,
+    /// The node to predict (default: the session's evaluation target).
+    #[arg(long)]
+    pub target: Option<String>,
+    /// Write the per-row predictions here (CSV) instead of stdout.
+    #[arg(short, long)]
+    pub output: Option<PathBuf>,
+    /// A label a discrete node was not fitted with: `error` (naming the cell) or `missing`
+    /// (that node is missing evidence in that row, with a warning).
+    #[arg(long, default_value = "error")]
+    pub unknown_labels: String,
+}
+
+/// The session's model applied to the rows of `data`: predictions of `target` (default: the
+/// session's target).
+pub fn predict_file(
+    session_path: &Path,
+    data: &Path,
+    target: Option<&str>,
+    unknown: UnknownLabel,
+) -> Result<Prediction> {
+    let s = session::load(session_path)?;
+    let base = session_path
+        .parent()
+        .map(|p| p.to_path_buf())
+        .unwrap_or_default();
+    let model = compute::session_model(&s, &base)?;
+    model.predict(data, target, unknown)
+}
+
+/// The summary lines: rows, gaps, accuracy and the confusion matrix.
+pub fn summary_lines(p: &Prediction) -> Vec<String> {
+    let mut out = vec![format!(
+        "{} rows ({} with missing evidence), target {}, {} distinct posterior computations",
+        p.posteriors.len(),
+        p.rows_with_gaps,
+        p.target,
+        p.distinct
+    )];
+    if let Some(c) = &p.confusion {
+        out.push(format!(
+            "accuracy {:.1}% on {} rows with a true {}",
+            100.0 * c.accuracy(),
+            c.rows(),
+            p.target
+        ));
+        let width = c.states.iter().map(String::len).max().unwrap_or(4).max(6);
+        let mut head = format!("{:>width$}", "true\\pred");
+        for s in &c.states {
+            head.push_str(&format!(" {s:>width$}"));
+        }
+        out.push(head);
+        for (s, row) in c.states.iter().zip(&c.counts) {
+            let mut l = format!("{s:>width$}");
+            for n in row {
+                l.push_str(&format!(" {n:>width$}"));
+            }
+            out.push(l);
+        }
+    }
+    out
+}
+
+/// Runs `predict`.
+pub fn run(a: &PredictArgs, json: bool) -> Result<()> {
+    let unknown = match a.unknown_labels.as_str() {
+        "error" => UnknownLabel::Error,
+        "missing" => UnknownLabel::Missing,
+        x => {
+            return Err(Error::invalid(format!(
+                "--unknown-labels: '{x}' is not 'error' or 'missing'"
+            )))
+        }
+    };
+    let p = predict_file(&a.session, &a.data, a.target.as_deref(), unknown)?;
+    if let Some(o) = &a.output {
+        bnlab::io_util::write_atomic(o, |f| p.write_csv(f).map_err(|e| Error::io(o, e)))?;
+    }
+    for w in &p.warnings {
+        eprintln!("warning: {w}");
+    }
+    if json {
+        let mut v = serde_json::json!({
+            "target": p.target,
+            "states": p.states,
+            "rows": p.posteriors.len(),
+            "rows_with_missing_evidence": p.rows_with_gaps,
+            "evidence": p.evidence,
+            "requisite": p.requisite,
+            "distinct": p.distinct,
+            "confusion": p.confusion,
+            "output": a.output.as_ref().map(|o| o.display().to_string()),
+            "warnings": p.warnings,
+        });
+        if a.output.is_none() {
+            v["predictions"] = (0..p.posteriors.len())
+                .map(|r| {
+                    serde_json::json!({
+                        "line": p.lines[r],
+                        "posterior": p.posteriors[r],
+                        "predicted": p.states[p.predicted[r]],
+                        "truth": p.truth.as_ref().and_then(|t| t[r]).map(|t| p.states[t].clone()),
+                        "correct": p.correct(r),
+                    })
+                })
+                .collect::<Vec<_>>()
+                .into();
+        }
+        print_json(&v);
+        return Ok(());
+    }
+    match &a.output {
+        Some(o) => {
+            println!("predictions -> {}", o.display());
+            for l in summary_lines(&p) {
+                println!("{l}");
+            }
+        }
+        None => {
+            // The table on stdout (pipe it), the summary on stderr.
+            p.write_csv(std::io::stdout().lock())
+                .map_err(|e| Error::io("<stdout>", e))?;
+            for l in summary_lines(&p) {
+                eprintln!("{l}");
+            }
+        }
+    }
+    Ok(())
+}

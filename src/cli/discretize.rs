@@ -1,11 +1,16 @@
-//! `bnlab discretize --data RAW.csv --spec SPEC.ron -o DISCRETE.csv [--weights W.csv] [--seed S]`
+//! `bnlab discretize --data RAW.csv [--spec SPEC.ron|auto | --apply PREP.ron] -o DISCRETE.csv
+//! [--fit-out PREP.ron] [--weights W.csv] [--seed S] [--missing error|drop]`
 
 use std::io::Write;
 use std::path::PathBuf;
 
 use bnlab::data::csv::write_discrete_file;
 use bnlab::data::mixed::MixedTable;
-use bnlab::prep::{prepare, read_specs, Preparation};
+use bnlab::data::Dataset;
+use bnlab::data::Missing;
+use bnlab::prep::pipeline::{NodeReport, NodeTransform};
+use bnlab::prep::spec::default_specs;
+use bnlab::prep::{prepare, read_specs, Preparation, Prepared};
 use bnlab::{Error, Result};
 
 use super::output::print_json;
@@ -16,9 +21,19 @@ pub struct DiscretizeArgs {
     /// Raw data: CSV of numeric and label columns.
     #[arg(long)]
     pub data: PathBuf,
-    /// Node specs: a RON list, the same syntax as a session's `nodes`.
+    /// Node specs: a RON list, the same syntax as a session's `nodes`, or `auto` (the
+    /// TUI's defaults for the file; also when neither --spec nor --apply is given).
+    #[arg(long, conflicts_with = "apply")]
+    pub spec: Option<PathBuf>,
+    /// Apply a fitted preparation (written by --fit-out) to the data instead of fitting one.
     #[arg(long)]
-    pub spec: PathBuf,
+    pub apply: Option<PathBuf>,
+    /// Save what was fitted (per node its columns, PCA, boundaries or mixture) as RON.
+    #[arg(long, conflicts_with = "apply")]
+    pub fit_out: Option<PathBuf>,
+    /// Empty cells: `error`, or `drop` (remove rows with an empty cell, reporting how many).
+    #[arg(long, default_value = "error")]
+    pub missing: String,
     /// Output: CSV of state labels, one column per node.
     #[arg(short, long)]
     pub output: PathBuf,
@@ -33,10 +48,36 @@ pub struct DiscretizeArgs {
 
 /// Runs `discretize`.
 pub fn run(a: &DiscretizeArgs, json: bool) -> Result<()> {
-    let table = MixedTable::read(&a.data)?;
-    let specs = read_specs(&a.spec)?;
-    let p = prepare(&table, &specs, a.seed)?;
+    let missing = Missing::parse(&a.missing)?;
+    let (raw, dropped) = missing.read(&a.data)?;
+    let table = MixedTable::from_raw(&raw)?;
+    let p = match &a.apply {
+        Some(path) => {
+            let prepared = Prepared::read(path)?;
+            let data = prepared.apply(&table)?;
+            Preparation {
+                reports: applied_reports(&prepared, &data),
+                prepared,
+                data,
+                warnings: table.warnings.clone(),
+            }
+        }
+        None => {
+            let specs = match &a.spec {
+                Some(p) if p.as_os_str() != "auto" => read_specs(p)?,
+                _ => default_specs(&table),
+            };
+            prepare(&table, &specs, a.seed)?
+        }
+    };
     write_discrete_file(&p.data, &a.output)?;
+    if let Some(out) = &a.fit_out {
+        bnlab::io_util::write_string_atomic(out, &p.prepared.to_ron()?)?;
+    }
+    let mut p = p;
+    if let Some(w) = Missing::report(&a.data.display().to_string(), dropped) {
+        p.warnings.insert(0, w);
+    }
     if let Some(w) = &a.weights {
         write_weights(&p, w)?;
     }
@@ -48,6 +89,9 @@ pub fn run(a: &DiscretizeArgs, json: bool) -> Result<()> {
             "rows": p.data.rows(),
             "output": a.output.display().to_string(),
             "weights": a.weights.as_ref().map(|w| w.display().to_string()),
+            "fit_out": a.fit_out.as_ref().map(|w| w.display().to_string()),
+            "applied": a.apply.as_ref().map(|w| w.display().to_string()),
+            "dropped_rows": dropped,
             "nodes": p.reports,
             "warnings": p.warnings,
         }));
@@ -126,4 +170,53 @@ fn write_weights(p: &Preparation, path: &std::path::Path) -> Result<()> {
         }
         w.flush().map_err(io)
     })
+}
+
+/// Reports of a preparation applied (not fitted) to `data`: states and their counts.
+fn applied_reports(prepared: &Prepared, data: &Dataset) -> Vec<NodeReport> {
+    prepared
+        .nodes
+        .iter()
+        .enumerate()
+        .map(|(v, n)| {
+            let k = data.cardinality(v);
+            let mut counts = vec![0usize; k];
+            for r in 0..data.rows() {
+                counts[data.codes(v).get(r)] += 1;
+            }
+            let (kind, columns, dims, variance_kept, soft) = match &n.transform {
+                NodeTransform::Discrete { column, .. } => {
+                    ("discrete", vec![column.clone()], 1, None, None)
+                }
+                NodeTransform::Continuous {
+                    columns, pca, soft, ..
+                } => (
+                    "continuous",
+                    columns.clone(),
+                    pca.as_ref().map_or(columns.len(), |p| p.dims()),
+                    pca.as_ref().map(|p| p.variance_kept()),
+                    *soft,
+                ),
+            };
+            let states = data.states(v).to_vec();
+            NodeReport {
+                name: n.name.clone(),
+                kind: kind.into(),
+                columns,
+                dims,
+                variance_kept,
+                method: "applied".into(),
+                empty_states: states
+                    .iter()
+                    .zip(&counts)
+                    .filter(|(_, &c)| c == 0)
+                    .map(|(s, _)| s.clone())
+                    .collect(),
+                counts,
+                states,
+                soft,
+                bic: Vec::new(),
+            }
+        })
+        .collect()
 }

@@ -5,7 +5,6 @@
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 
-use bnlab::data::csv::read_discrete;
 use bnlab::ensemble::part::{self, Shard};
 use bnlab::ensemble::{
     auto_threshold, run_ensemble, threshold::pair_strengths_with, threshold_dag_with, CacheMode,
@@ -154,7 +153,7 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
     let truth = a.output.truth.as_ref().map(bif::read_bif).transpose()?;
     // The truth is for scoring the result only: the data are read as they are (not with the
     // truth's states or node order), so giving it never changes what is learned.
-    let data = read_discrete(&a.data, None)?;
+    let data = a.learner.read_data(&a.data, None)?;
     let names = data.names().to_vec();
     let roots = match a.roots.as_deref() {
         None => Roots::Default,

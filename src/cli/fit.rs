@@ -2,7 +2,6 @@
 
 use std::path::{Path, PathBuf};
 
-use bnlab::data::csv::read_discrete;
 use bnlab::infer::fit::{fit, log_likelihood, Prior};
 use bnlab::network::{bif, dot, Dag};
 use bnlab::Result;
@@ -21,6 +20,10 @@ pub struct FitArgs {
     /// mle | bdeu[:ESS] | k:ALPHA (a constant pseudo-count)
     #[arg(long, default_value = "mle")]
     pub prior: String,
+    /// Empty cells in the data: `error`, or `drop` (remove rows with an empty cell,
+    /// reporting how many on stderr).
+    #[arg(long, default_value = "error")]
+    pub missing: String,
     /// Output network (BIF).
     #[arg(short = 'o', long = "out")]
     pub out: PathBuf,
@@ -56,7 +59,9 @@ fn read_structure(
 pub fn run(a: &FitArgs, json: bool) -> Result<()> {
     let prior = Prior::parse(&a.prior)?;
     let (names, dag, name, net) = read_structure(&a.network)?;
-    let data = read_discrete(&a.data, net.as_ref())?.aligned_to(&names)?;
+    let data = bnlab::data::Missing::parse(&a.missing)?
+        .read_discrete(&a.data, net.as_ref(), |m| eprintln!("warning: {m}"))?
+        .aligned_to(&names)?;
     let mut fitted = fit(&data, &dag, prior)?;
     fitted.net.name = name;
     bnlab::io_util::write_string_atomic(&a.out, &bif::write_bif(&fitted.net))?;

@@ -10,7 +10,6 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use bnlab::data::csv::read_discrete;
 use bnlab::data::dataset::Dataset;
 use bnlab::io_util::write_string_atomic;
 use bnlab::learn::{Algo, LearnContext};
@@ -217,7 +216,7 @@ pub fn run(a: &LearnArgs, json: bool) -> Result<()> {
     let truth = a.truth.as_ref().map(bif::read_bif).transpose()?;
     // The truth is for scoring the result only: the data are read as they are (not with the
     // truth's states or node order), so giving it never changes what is learned.
-    let data = read_discrete(&a.data, None)?;
+    let data = a.learner.read_data(&a.data, None)?;
     let true_dag = truth
         .as_ref()
         .map(|net| {

@@ -16,6 +16,10 @@ pub struct LearnerArgs {
     /// mwst | k2 | hc | tabu | gs-mwst | pc | exact | order-search | ges | nb | tan
     #[arg(long)]
     pub algo: String,
+    /// Empty cells in the data: `error`, or `drop` (remove rows with an empty cell,
+    /// reporting how many on stderr).
+    #[arg(long, default_value = "error")]
+    pub missing: String,
     /// The class node of a classifier learner (nb, tan; required there).
     #[arg(long)]
     pub target: Option<String>,
@@ -91,6 +95,16 @@ pub fn only(given: bool, name: &str, flag: &str, algos: &[&str]) -> Result<()> {
 }
 
 impl LearnerArgs {
+    /// Reads the discrete data under the --missing policy.
+    pub fn read_data(
+        &self,
+        path: &std::path::Path,
+        network: Option<&bnlab::network::BayesNet>,
+    ) -> Result<Dataset> {
+        bnlab::data::Missing::parse(&self.missing)?
+            .read_discrete(path, network, |m| eprintln!("warning: {m}"))
+    }
+
     /// The score.
     pub fn score_kind(&self) -> Result<ScoreKind> {
         ScoreKind::parse(&self.score)

@@ -178,7 +178,7 @@ pub fn discrete_from_raw(raw: &RawCsv, network: Option<&BayesNet>) -> Result<Dat
             if cell.is_empty() {
                 return Err(Error::parse(
                     raw.cell_location(r, c),
-                    "empty cell (missing values are not supported here)",
+                    "empty cell (missing values are not supported here; --missing drop drops such rows)",
                 ));
             }
             match lookup.get(cell) {

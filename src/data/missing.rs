@@ -62,6 +62,22 @@ impl Missing {
         }
     }
 
+    /// Reads a discrete CSV file (see [`crate::data::csv::read_discrete`]) under this
+    /// policy; the number of dropped rows is reported on `warn`.
+    pub fn read_discrete(
+        &self,
+        path: impl AsRef<std::path::Path>,
+        network: Option<&crate::network::bayesnet::BayesNet>,
+        warn: impl FnOnce(String),
+    ) -> Result<crate::data::Dataset> {
+        let path = path.as_ref();
+        let (raw, dropped) = self.read(path)?;
+        if let Some(m) = Self::report(&path.display().to_string(), dropped) {
+            warn(m);
+        }
+        crate::data::csv::discrete_from_raw(&raw, network)
+    }
+
     /// The report line for `dropped` rows of `file` (`None` when nothing was dropped).
     pub fn report(file: &str, dropped: usize) -> Option<String> {
         (dropped > 0).then(|| {

@@ -99,10 +99,22 @@ pub fn posteriors(
     let classifiers: Vec<(Classifier, Vec<usize>, Vec<usize>)> = patterns
         .par_iter()
         .map(|pat| {
-            let on: Vec<&EvidenceColumn> =
-                cols.iter().zip(pat).filter(|(_, &p)| p).map(|(c, _)| c).collect();
-            let hard: Vec<usize> = on.iter().filter(|c| c.soft.is_none()).map(|c| c.var).collect();
-            let soft: Vec<usize> = on.iter().filter(|c| c.soft.is_some()).map(|c| c.var).collect();
+            let on: Vec<&EvidenceColumn> = cols
+                .iter()
+                .zip(pat)
+                .filter(|(_, &p)| p)
+                .map(|(c, _)| c)
+                .collect();
+            let hard: Vec<usize> = on
+                .iter()
+                .filter(|c| c.soft.is_none())
+                .map(|c| c.var)
+                .collect();
+            let soft: Vec<usize> = on
+                .iter()
+                .filter(|c| c.soft.is_some())
+                .map(|c| c.var)
+                .collect();
             let clf = Classifier::new(net, target, &hard, &soft)?;
             let col_of = |v: usize| cols.iter().position(|c| c.var == v).unwrap_or(0);
             let hc = clf.requisite_hard().iter().map(|&v| col_of(v)).collect();
@@ -282,12 +294,7 @@ pub fn predict(
     evidence: &[String],
 ) -> Result<Prediction> {
     let t = net.require(target)?;
-    let find = |name: &str| {
-        obs.nodes
-            .iter()
-            .flatten()
-            .find(|o| o.name == name)
-    };
+    let find = |name: &str| obs.nodes.iter().flatten().find(|o| o.name == name);
     let mut columns = Vec::with_capacity(evidence.len());
     for name in evidence {
         let v = net.require(name)?;

@@ -86,9 +86,7 @@ pub fn learn(ctx: &LearnContext, p: &TanParams) -> Result<LearnResult> {
     let edges = spanning_tree(
         n,
         &w,
-        |a, b| {
-            a != class && b != class && !(cons.is_forbidden(a, b) && cons.is_forbidden(b, a))
-        },
+        |a, b| a != class && b != class && !(cons.is_forbidden(a, b) && cons.is_forbidden(b, a)),
         &[],
     );
     let mut dag = class_arcs(ctx, class)?;

@@ -126,8 +126,8 @@ impl TryFrom<GmmFile> for FittedGmm {
         if f.weights.iter().any(|w| !(w.is_finite() && *w > 0.0)) {
             return Err("mixture weights must be positive".into());
         }
-        let mut g = FittedGmm::from_parts(f.weights, f.means, f.covariances)
-            .map_err(|e| e.to_string())?;
+        let mut g =
+            FittedGmm::from_parts(f.weights, f.means, f.covariances).map_err(|e| e.to_string())?;
         g.log_likelihood = f.log_likelihood.unwrap_or(f64::NAN);
         g.bic = f.bic.unwrap_or(f64::NAN);
         g.bic_by_k = f.bic_by_k;

@@ -350,9 +350,10 @@ pub fn column_ranges(y: &Array2<f64>) -> Vec<[f64; 2]> {
     y.columns()
         .into_iter()
         .map(|c| {
-            c.iter().fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], &v| {
-                [lo.min(v), hi.max(v)]
-            })
+            c.iter()
+                .fold([f64::INFINITY, f64::NEG_INFINITY], |[lo, hi], &v| {
+                    [lo.min(v), hi.max(v)]
+                })
         })
         .collect()
 }
@@ -506,7 +507,7 @@ impl Prepared {
         let cfg = ron::ser::PrettyConfig::new()
             .depth_limit(6)
             .indentor("    ".to_string())
-            .struct_names(true);
+            .struct_names(false);
         ron::ser::to_string_pretty(self, cfg)
             .map(|t| t + "\n")
             .map_err(|e| Error::invalid(format!("RON: {e}")))

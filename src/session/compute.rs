@@ -28,9 +28,7 @@ use crate::network::dot::read_structure;
 use crate::prep::pipeline::{prepare, Preparation};
 use crate::prep::spec::{NodeKind, NodeSpec};
 use crate::score::Scorer;
-use crate::session::model::{
-    Baseline, NodeResult, ParameterSummary, Results, Session, Threshold,
-};
+use crate::session::model::{Baseline, NodeResult, ParameterSummary, Results, Session, Threshold};
 use crate::{Error, Result};
 
 /// Hex SHA-256 of a file.
@@ -465,7 +463,10 @@ pub fn session_model(s: &Session, base: &Path) -> Result<SessionModel> {
             s.data.path
         ));
     }
-    warnings.extend(crate::data::missing::Missing::report(&s.data.path, loaded.dropped));
+    warnings.extend(crate::data::missing::Missing::report(
+        &s.data.path,
+        loaded.dropped,
+    ));
     let (train, _) = split_tables(s, &loaded.table)?;
     let (prepared, data) = match &results.prep {
         Some(p) => (p.clone(), p.apply(&train)?),
@@ -476,11 +477,14 @@ pub fn session_model(s: &Session, base: &Path) -> Result<SessionModel> {
     };
     let names = data.names().to_vec();
     let idx = |n: &String| {
-        names.iter().position(|x| x == n).ok_or_else(|| Error::Unknown {
-            kind: "node",
-            name: n.clone(),
-            hint: Some("the session's DAG names a node its data do not have".into()),
-        })
+        names
+            .iter()
+            .position(|x| x == n)
+            .ok_or_else(|| Error::Unknown {
+                kind: "node",
+                name: n.clone(),
+                hint: Some("the session's DAG names a node its data do not have".into()),
+            })
     };
     let arcs: Vec<(usize, usize)> = results
         .dag

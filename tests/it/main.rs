@@ -16,6 +16,7 @@ mod inference;
 mod invariance;
 mod learners;
 mod pc;
+mod predict;
 mod scores;
 mod sessions;
 mod shards;

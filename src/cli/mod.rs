@@ -10,6 +10,7 @@ mod discretize;
 mod ensemble;
 mod evaluate;
 mod experiment;
+mod export;
 mod fit;
 mod infer;
 mod learn;
@@ -60,6 +61,8 @@ pub enum Command {
     Evaluate(evaluate::EvaluateArgs),
     /// Predict a target for new raw rows with a computed session's preparation and network.
     Predict(predict::PredictArgs),
+    /// Write a computed session's model as a bundle for other tools: network.bif, prep.json, README.md.
+    Export(export::ExportArgs),
     /// Turn a mixed (numeric + label) CSV into discrete nodes (PCA, bins, mixtures, soft weights).
     Discretize(discretize::DiscretizeArgs),
     /// Open the terminal workbench on a session (a new one if the file is absent).
@@ -101,6 +104,7 @@ pub fn main() -> ExitCode {
         Some(Command::Evaluate(a)) => evaluate::run(&a, json),
         Some(Command::Discretize(a)) => discretize::run(&a, json),
         Some(Command::Predict(a)) => predict::run(&a, json),
+        Some(Command::Export(a)) => export::run(&a, json),
         #[cfg(feature = "tui")]
         Some(Command::Tui(a)) => tui::run(&a, json),
         Some(Command::Experiment(a)) => experiment::run(&a, json),

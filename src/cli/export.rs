@@ -1,0 +1,106 @@
+//! `bnlab export --session S.ron --dir D`: a model bundle for other tools — `network.bif`,
+//! `prep.json` (the fitted preparation) and `README.md` (how to use both from Python).
+
+use std::path::PathBuf;
+
+use bnlab::network::bif::write_bif;
+use bnlab::session::{self, compute};
+use bnlab::{Error, Result};
+
+use super::output::print_json;
+
+/// Arguments of `export`.
+#[derive(clap::Args, Debug)]
+pub struct ExportArgs {
+    /// A computed session.
+    #[arg(long)]
+    pub session: PathBuf,
+    /// The bundle directory (created if absent; its three files are replaced).
+    #[arg(long)]
+    pub dir: PathBuf,
+}
+
+/// The bundle's README: the prep.json schema and the Python recipe.
+pub const BUNDLE_README: &str = concat!(
+    include_str!("bundle_readme_head.md"),
+    include_str!("../../tests/python/bundle_predict.py"),
+    "```\n"
+);
+
+/// Runs `export`.
+pub fn run(a: &ExportArgs, json: bool) -> Result<()> {
+    let s = session::load(&a.session)?;
+    let base = a
+        .session
+        .parent()
+        .map(|p| p.to_path_buf())
+        .unwrap_or_default();
+    let model = compute::session_model(&s, &base)?;
+    for w in &model.warnings {
+        eprintln!("warning: {w}");
+    }
+    std::fs::create_dir_all(&a.dir).map_err(|e| Error::io(&a.dir, e))?;
+    let bif = a.dir.join("network.bif");
+    let mut net = model.net.clone();
+    if net.name.is_empty() {
+        net.name = s.name.clone();
+    }
+    bnlab::io_util::write_string_atomic(&bif, &write_bif(&net))?;
+    let evidence: Vec<String> = if model.evidence.is_empty() {
+        model
+            .prepared
+            .names()
+            .into_iter()
+            .filter(|n| Some(n) != model.target.as_ref())
+            .collect()
+    } else {
+        model.evidence.clone()
+    };
+    // The CPTs at full precision: some BIF readers (pyAgrum's) keep only ~7 digits.
+    let cpts: serde_json::Map<String, serde_json::Value> = net
+        .variables
+        .iter()
+        .zip(&net.cpts)
+        .map(|(var, cpt)| {
+            let parents: Vec<&str> = cpt
+                .parents
+                .iter()
+                .map(|&p| net.variables[p].name.as_str())
+                .collect();
+            (
+                var.name.clone(),
+                serde_json::json!({ "parents": parents, "values": cpt.values }),
+            )
+        })
+        .collect();
+    let prep = serde_json::json!({
+        "format": "bnlab-prep",
+        "version": 1,
+        "session": s.name,
+        "target": model.target,
+        "evidence": evidence,
+        "nodes": model.prepared.nodes,
+        "cpts": cpts,
+    });
+    let prep_path = a.dir.join("prep.json");
+    let text = serde_json::to_string_pretty(&prep)
+        .map_err(|e| Error::invalid(format!("prep.json: {e}")))?;
+    bnlab::io_util::write_string_atomic(&prep_path, &(text + "\n"))?;
+    let readme = a.dir.join("README.md");
+    bnlab::io_util::write_string_atomic(&readme, BUNDLE_README)?;
+    if json {
+        print_json(&serde_json::json!({
+            "dir": a.dir.display().to_string(),
+            "files": ["network.bif", "prep.json", "README.md"],
+            "nodes": net.n(),
+            "target": model.target,
+        }));
+    } else {
+        println!(
+            "{}: network.bif ({} nodes), prep.json, README.md",
+            a.dir.display(),
+            net.n()
+        );
+    }
+    Ok(())
+}

@@ -1,0 +1,163 @@
+//! The model bundle round trip: `bnlab export` + `tests/python/bundle_predict.py` (numpy and
+//! pyAgrum in a throwaway virtual environment) give the posteriors of `bnlab predict`.
+//!
+//! The environment is cached in the temp directory, keyed by the pinned pyAgrum version,
+//! so only the first run pays for the install. Without python3, venv or a reachable
+//! package index the test is skipped with the reason printed.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use crate::common::{bnlab, root};
+
+const PYAGRUM: &str = "3.3.1";
+
+fn skip(why: &str) {
+    eprintln!("bundle round trip skipped: {why}");
+}
+
+/// A python with numpy and pyAgrum, or why there is none.
+fn python_env() -> Result<PathBuf, String> {
+    let dir = std::env::temp_dir().join(format!("bnlab-venv-pyagrum-{PYAGRUM}"));
+    let py = dir.join("bin").join("python");
+    let ready = dir.join("bnlab-ready");
+    if ready.exists() && py.exists() {
+        return Ok(py);
+    }
+    let ok = |c: &mut Command, what: &str| -> Result<(), String> {
+        let o = c.output().map_err(|e| format!("{what}: {e}"))?;
+        if o.status.success() {
+            Ok(())
+        } else {
+            Err(format!(
+                "{what} failed: {}",
+                String::from_utf8_lossy(&o.stderr)
+                    .lines()
+                    .last()
+                    .unwrap_or("")
+            ))
+        }
+    };
+    // A fresh directory per attempt, renamed into place when complete (parallel runs).
+    let tmp = std::env::temp_dir().join(format!(
+        "bnlab-venv-pyagrum-{PYAGRUM}.{}",
+        std::process::id()
+    ));
+    let _ = std::fs::remove_dir_all(&tmp);
+    ok(
+        Command::new("python3").args(["-m", "venv"]).arg(&tmp),
+        "python3 -m venv",
+    )?;
+    ok(
+        Command::new(tmp.join("bin/pip")).args([
+            "install",
+            "--quiet",
+            "--disable-pip-version-check",
+            "--timeout",
+            "30",
+            &format!("pyagrum=={PYAGRUM}"),
+            "numpy",
+        ]),
+        "pip install pyagrum numpy",
+    )?;
+    std::fs::write(tmp.join("bnlab-ready"), PYAGRUM).map_err(|e| e.to_string())?;
+    if std::fs::rename(&tmp, &dir).is_err() {
+        // Another run finished first; use its environment.
+        let _ = std::fs::remove_dir_all(&tmp);
+    }
+    if ready.exists() {
+        Ok(py)
+    } else {
+        Err("the environment did not appear".into())
+    }
+}
+
+fn read_posteriors(path: &Path, skip_header: bool, states: usize) -> Vec<(usize, Vec<f64>)> {
+    std::fs::read_to_string(path)
+        .unwrap()
+        .lines()
+        .skip(usize::from(skip_header))
+        .map(|l| {
+            let c: Vec<&str> = l.split(',').collect();
+            (
+                c[0].parse().unwrap(),
+                c[1..=states].iter().map(|x| x.parse().unwrap()).collect(),
+            )
+        })
+        .collect()
+}
+
+#[test]
+fn python_and_pyagrum_reproduce_bnlab_predict() {
+    let py = match python_env() {
+        Ok(p) => p,
+        Err(why) => return skip(&why),
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(root().join("sessions/grasp.ron")).unwrap();
+    let text = text.replace(
+        "\"../data/",
+        &format!("\"{}/", root().join("data").display()),
+    );
+    let session = dir.path().join("grasp.ron");
+    std::fs::write(&session, text).unwrap();
+    let bundle = dir.path().join("bundle");
+    let o = bnlab()
+        .args(["export", "--session"])
+        .arg(&session)
+        .arg("--dir")
+        .arg(&bundle)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for f in ["network.bif", "prep.json", "README.md"] {
+        assert!(bundle.join(f).exists(), "{f}");
+    }
+    // 100 rows of the data, with some cells emptied (missing evidence, hard and soft nodes).
+    let data = std::fs::read_to_string(root().join("data/grasp/grasp.csv")).unwrap();
+    let mut lines = data.lines();
+    let header = lines.next().unwrap();
+    let mut csv = format!("{header}\n");
+    for (i, l) in lines.step_by(31).take(100).enumerate() {
+        let mut cells: Vec<&str> = l.split(',').collect();
+        for (c, cell) in cells.iter_mut().enumerate() {
+            if (i * 7 + c * 3) % 11 == 0 {
+                *cell = "";
+            }
+        }
+        csv.push_str(&cells.join(","));
+        csv.push('\n');
+    }
+    let new = dir.path().join("new.csv");
+    std::fs::write(&new, csv).unwrap();
+    let ours = dir.path().join("bnlab.csv");
+    let o = bnlab()
+        .args(["predict", "--session"])
+        .arg(&session)
+        .arg("--data")
+        .arg(&new)
+        .arg("-o")
+        .arg(&ours)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let theirs = dir.path().join("python.csv");
+    let o = Command::new(&py)
+        .arg(root().join("tests/python/bundle_predict.py"))
+        .arg(&bundle)
+        .arg(&new)
+        .arg(&theirs)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let a = read_posteriors(&ours, true, 3);
+    let b = read_posteriors(&theirs, false, 3);
+    assert_eq!(a.len(), 100);
+    assert_eq!(b.len(), 100);
+    for ((la, pa), (lb, pb)) in a.iter().zip(&b) {
+        assert_eq!(la, lb);
+        for (x, y) in pa.iter().zip(pb) {
+            assert!((x - y).abs() <= 1e-9, "line {la}: {pa:?} vs {pb:?}");
+        }
+    }
+}

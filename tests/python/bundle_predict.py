@@ -1,0 +1,133 @@
+"""Posteriors from a bnlab model bundle (network.bif + prep.json) with numpy and pyAgrum.
+
+Usage: python bundle_predict.py BUNDLE_DIR NEW.csv OUT.csv
+Needs: pip install numpy pyagrum
+Writes one row per input row: the input line, then P(target = s) for every state.
+"""
+import csv
+import itertools
+import json
+import math
+import os
+import sys
+
+import numpy as np
+
+try:
+    import pyagrum as gum  # pyAgrum >= 2
+except ImportError:  # older releases
+    import pyAgrum as gum
+
+
+def array(a):
+    """An array as bnlab writes it: {"v": 1, "dim": [...], "data": [...]} (row-major)."""
+    return np.array(a["data"], dtype=float).reshape(a["dim"])
+
+
+def normal_cdf(z):
+    if z == math.inf:
+        return 1.0
+    if z == -math.inf:
+        return 0.0
+    return 0.5 * math.erfc(-z / math.sqrt(2.0))
+
+
+def grid_weights(grid, y, factor):
+    """Cell weights of a grid (cells row-major, last dimension fastest)."""
+    w = np.array([1.0])
+    for j, b in enumerate(grid["boundaries"]):
+        m = np.zeros(len(b) + 1)
+        sigma = factor * grid["widths"][j]
+        if sigma > 0:
+            prev = 0.0
+            for i, e in enumerate(b):
+                c = normal_cdf((e - y[j]) / sigma)
+                m[i] = max(c - prev, 0.0)
+                prev = max(prev, c)
+            m[len(b)] = max(1.0 - prev, 0.0)
+        else:  # hard: the bin holding y (a value on a boundary goes up)
+            m[np.searchsorted(b, y[j], side="right")] = 1.0
+        w = np.outer(w, m).ravel()
+    return w / w.sum()
+
+
+def gmm_weights(gmm, y, factor):
+    """Component weights of a mixture: posteriors tempered by the factor (0 = one-hot)."""
+    w, mu, cov = array(gmm["weights"]), array(gmm["means"]), array(gmm["covariances"])
+    d = mu.shape[1]
+    lj = np.empty(len(w))
+    for k in range(len(w)):
+        L = np.linalg.cholesky(cov[k])
+        r = np.linalg.solve(L, y - mu[k])
+        lj[k] = (math.log(w[k]) - 0.5 * d * math.log(2 * math.pi)
+                 - np.log(np.diag(L)).sum() - 0.5 * r @ r)
+    out = np.zeros(len(w))
+    if factor <= 0:
+        out[np.argmax(lj)] = 1.0
+        return out
+    out = np.exp((lj - lj.max()) / factor)
+    return out / out.sum()
+
+
+def finding(node, row):
+    """The likelihood vector of one node for one CSV row (dict column -> text), or None
+    when the row has no value for it (missing evidence)."""
+    kind, t = next(iter(node["transform"].items()))
+    if kind == "Discrete":
+        cell = row[t["column"]]
+        if cell == "":
+            return None
+        out = np.zeros(len(t["states"]))
+        out[t["states"].index(cell)] = 1.0  # unknown label: ValueError
+        return out
+    cells = [row[c] for c in t["columns"]]
+    if any(c == "" for c in cells):
+        return None
+    y = np.array([float(c) for c in cells])
+    if t["pca"] is not None:
+        p = t["pca"]
+        y = y - array(p["mean"])
+        if p["scale"] is not None:
+            y = y / array(p["scale"])
+        y = y @ array(p["components"])
+    factor = t["soft"] if t["soft"] is not None else 0.0
+    (dkind, disc), = t["discretizer"].items()
+    if dkind == "Grid":
+        return grid_weights(disc, y, factor)
+    return gmm_weights(disc, y, factor)
+
+
+def main(bundle, data, out):
+    prep = json.load(open(os.path.join(bundle, "prep.json")))
+    target, evidence = prep["target"], set(prep["evidence"])
+    bn = gum.loadBN(os.path.join(bundle, "network.bif"))
+    # Full-precision CPTs (the BIF reader keeps ~7 digits).
+    for name, c in prep["cpts"].items():
+        r = bn.variable(name).domainSize()
+        labels = [bn.variable(p).labels() for p in c["parents"]]
+        for i, combo in enumerate(itertools.product(*labels)):
+            row = c["values"][i * r:(i + 1) * r]
+            if c["parents"]:
+                bn.cpt(name)[dict(zip(c["parents"], combo))] = row
+            else:
+                bn.cpt(name).fillWith(row)
+    ie = gum.LazyPropagation(bn)
+    with open(data, newline="") as f, open(out, "w", newline="") as g:
+        w = csv.writer(g)
+        reader = csv.DictReader(f)
+        for i, row in enumerate(reader):
+            row = {k: v.strip() for k, v in row.items()}
+            ev = {}
+            for node in prep["nodes"]:
+                if node["name"] in evidence:
+                    lik = finding(node, row)
+                    if lik is not None:
+                        ev[node["name"]] = lik.tolist()
+            ie.setEvidence(ev)
+            ie.makeInference()
+            post = ie.posterior(target).toarray()
+            w.writerow([i + 2] + [repr(float(x)) for x in post])
+
+
+if __name__ == "__main__":
+    main(*sys.argv[1:4])

@@ -134,6 +134,8 @@ fn grasp_quick_tables() {
         "confusion_learned_all",
         "confusion_expert",
         "confusion_truth",
+        "confusion_nb",
+        "confusion_tan",
     ] {
         let t = table(&r, id);
         assert_eq!(t.rows.len(), 3);

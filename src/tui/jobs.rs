@@ -169,6 +169,8 @@ pub enum JobOutput {
         summary: ParameterSummary,
         /// The confusion matrix, when there is a test set and a target.
         confusion: Option<ConfusionMatrix>,
+        /// The naive Bayes and TAN baselines on the same split (empty without one).
+        baselines: Vec<bnlab::session::model::Baseline>,
     },
 }
 
@@ -230,14 +232,18 @@ pub fn run_blocking(req: JobRequest, events: Option<Sender<Event>>) -> Result<Jo
             ..
         } => (|| {
             let (fitted, summary) = compute::fit_stage(&session, &data, &dag)?;
-            let confusion = match (&test, compute::target(&session)) {
-                (Some(t), Some(_)) => Some(compute::evaluate_stage(&session, &fitted, t)?),
-                _ => None,
+            let (confusion, baselines) = match (&test, compute::target(&session)) {
+                (Some(t), Some(target)) => (
+                    Some(compute::evaluate_stage(&session, &fitted, t)?),
+                    compute::baselines_stage(&session, &data, t, &target)?,
+                ),
+                _ => (None, Vec::new()),
             };
             Ok(JobOutput::FitEvaluated {
                 fitted: Box::new(fitted),
                 summary,
                 confusion,
+                baselines,
             })
         })(),
         JobRequest::LoadData {

@@ -1549,9 +1549,11 @@ fn job_done(app: &mut App, id: u64, kind: JobKind, out: Result<JobOutput, String
             fitted,
             summary,
             confusion,
+            baselines,
         } => {
             let r = app.session.results.get_or_insert_with(Results::default);
             r.parameters = Some(summary);
+            r.baselines = baselines;
             let acc = confusion.as_ref().map(|c| c.accuracy());
             r.confusion = confusion.as_ref().map(Into::into);
             app.ws.fitted = Some(fitted);

@@ -1,5 +1,6 @@
 //! Confusion pane: the evaluation settings (target, split, seed), then truth rows ×
-//! predicted columns, counts or mean posteriors, shaded.
+//! predicted columns, counts or mean posteriors, shaded; the accuracy of the naive Bayes and
+//! TAN baselines on the same split below.
 
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Modifier, Style};
@@ -168,6 +169,22 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
                 Span::raw("overall accuracy "),
                 Span::styled(format!("{:.1}%", 100.0 * c.accuracy()), th.accent()),
             ]));
+            // Classifier baselines on the same split, to compare with.
+            if let Some(r) = r.filter(|r| !r.baselines.is_empty()) {
+                let mut spans = vec![Span::raw("same split: ")];
+                for (i, b) in r.baselines.iter().enumerate() {
+                    if i > 0 {
+                        spans.push(Span::raw(", "));
+                    }
+                    spans.push(Span::raw(format!("{} ", b.algo)));
+                    spans.push(Span::styled(
+                        format!("{:.1}%", 100.0 * b.confusion.accuracy()),
+                        th.accent(),
+                    ));
+                    spans.push(Span::raw(format!(" ({} arcs)", b.arcs)));
+                }
+                lines.push(Line::from(spans));
+            }
         }
     }
     if let Some(p) = r.and_then(|r| r.parameters.as_ref()) {

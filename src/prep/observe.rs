@@ -142,6 +142,11 @@ struct ChunkCells {
     first_unknown: Vec<Option<(usize, String)>>,
 }
 
+/// One node's cells: (plan index, codes, values, first unknown label).
+type NodeCells = (usize, Vec<u32>, Vec<f64>, Option<(usize, String)>);
+/// One node's observations and warnings.
+type Observed = (NodeObservations, Vec<String>);
+
 const MISSING: u32 = u32::MAX;
 const UNKNOWN: u32 = u32::MAX - 1;
 
@@ -291,14 +296,14 @@ pub fn observe_bytes(
         first_unknown,
         ..
     } = cells;
-    let inputs: Vec<(usize, Vec<u32>, Vec<f64>, Option<(usize, String)>)> = codes
+    let inputs: Vec<NodeCells> = codes
         .into_iter()
         .zip(values)
         .zip(first_unknown)
         .enumerate()
         .map(|(p, ((c, v), f))| (p, c, v, f))
         .collect();
-    let nodes: Vec<Result<Option<(NodeObservations, Vec<String>)>>> = inputs
+    let nodes: Vec<Result<Option<Observed>>> = inputs
         .into_par_iter()
         .map(|(p, codes, values, first)| {
             let Some(plan) = &plans[p] else { return Ok(None) };

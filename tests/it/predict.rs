@@ -113,7 +113,8 @@ fn test_rows_csv(
 #[test]
 fn predict_on_the_sessions_test_rows_reproduces_its_confusion_matrix() {
     // grasp has PCA, mixtures and soft nodes (the only example session with a split).
-    for name in ["grasp"] {
+    let name = "grasp";
+    {
         let dir = tempfile::tempdir().unwrap();
         let sp = copy_session(name, dir.path());
         let csv = dir.path().join("new.csv");
@@ -205,9 +206,9 @@ fn bad_new_rows_get_the_documented_rules() {
     let o = run(&csv, &[]);
     let e = stderr(&o);
     assert!(!o.status.success());
-    let col = 1 + 0; // obcl is the first column of grasp.csv
+    // obcl is the first column of grasp.csv; the third test row is on line 4.
     assert!(
-        e.contains(&format!("label.csv:4:{col}: obcl:")) && e.contains("teapot"),
+        e.contains("label.csv:4:1: obcl:") && e.contains("teapot"),
         "{e}"
     );
     // ... or missing evidence with a warning.

@@ -310,7 +310,12 @@ impl Algo {
                     }
                 }
             }
-            Algo::Tabu(_) | Algo::Pc(_) | Algo::Exact(_) | Algo::OrderSearch(_) | Algo::Ges(_)
+            // nb and tan name their class (and TAN its root) by node name: nothing to move.
+            Algo::Tabu(_)
+            | Algo::Pc(_)
+            | Algo::Exact(_)
+            | Algo::OrderSearch(_)
+            | Algo::Ges(_)
             | Algo::Nb(_)
             | Algo::Tan(_) => {}
         }

@@ -172,12 +172,25 @@ struct Lexer<'a> {
     i: usize,
     line: usize,
     line_start: usize,
+    /// A byte position on the current line and its column, so that columns are counted
+    /// incrementally (linear time however long the line).
+    col_at: usize,
+    col_n: usize,
+    /// Whether a token was seen on the current line (a `#` line is a comment only at the
+    /// start of a line).
+    line_has_token: bool,
     peeked: Option<Token<'a>>,
 }
 
 impl<'a> Lexer<'a> {
-    fn col(&self) -> usize {
-        self.src[self.line_start..self.i].chars().count() + 1
+    fn col(&mut self) -> usize {
+        if self.col_at < self.line_start || self.col_at > self.i {
+            self.col_at = self.line_start;
+            self.col_n = 1;
+        }
+        self.col_n += self.src[self.col_at..self.i].chars().count();
+        self.col_at = self.i;
+        self.col_n
     }
 
     fn err(&self, line: usize, col: usize, msg: impl Into<String>) -> Error {
@@ -187,6 +200,7 @@ impl<'a> Lexer<'a> {
     fn bump_newline(&mut self) {
         self.line += 1;
         self.line_start = self.i + 1;
+        self.line_has_token = false;
     }
 
     fn skip(&mut self) -> Result<()> {
@@ -199,7 +213,7 @@ impl<'a> Lexer<'a> {
             } else if c.is_ascii_whitespace() {
                 self.i += 1;
             } else if (c == b'/' && b.get(self.i + 1) == Some(&b'/'))
-                || (c == b'#' && self.src[self.line_start..self.i].trim().is_empty())
+                || (c == b'#' && !self.line_has_token)
             {
                 while self.i < b.len() && b[self.i] != b'\n' {
                     self.i += 1;
@@ -243,6 +257,12 @@ impl<'a> Lexer<'a> {
     }
 
     fn lex(&mut self) -> Result<Token<'a>> {
+        let t = self.lex_token()?;
+        self.line_has_token = true;
+        Ok(t)
+    }
+
+    fn lex_token(&mut self) -> Result<Token<'a>> {
         self.skip()?;
         let (line, col) = (self.line, self.col());
         let b = self.b;
@@ -361,7 +381,13 @@ struct Parser<'a> {
     edges: Vec<(usize, usize)>,
     edge_pos: Vec<(usize, usize)>,
     seen_edges: std::collections::HashSet<(usize, usize)>,
+    /// How many `{` blocks are open.
+    depth: usize,
 }
+
+/// The deepest nesting of `{ }` blocks and subgraphs the DOT reader accepts; deeper input is
+/// an error (the reader is recursive, and real graphs nest a handful of levels).
+pub const MAX_DOT_DEPTH: usize = 200;
 
 fn parse(file: &str, text: &str) -> Result<Graph> {
     let text = text.strip_prefix('\u{feff}').unwrap_or(text);
@@ -373,8 +399,12 @@ fn parse(file: &str, text: &str) -> Result<Graph> {
             i: 0,
             line: 1,
             line_start: 0,
+            col_at: 0,
+            col_n: 1,
+            line_has_token: false,
             peeked: None,
         },
+        depth: 0,
         names: Vec::new(),
         index: HashMap::new(),
         edges: Vec::new(),
@@ -440,6 +470,20 @@ impl<'a> Parser<'a> {
 
     /// Statements up to the closing `}` (consumed); returns the nodes mentioned.
     fn stmt_list(&mut self, open_line: usize) -> Result<Vec<usize>> {
+        self.depth += 1;
+        if self.depth > MAX_DOT_DEPTH {
+            return Err(self.lx.err(
+                open_line,
+                0,
+                format!("blocks nested more than {MAX_DOT_DEPTH} deep"),
+            ));
+        }
+        let r = self.stmt_list_inner(open_line);
+        self.depth -= 1;
+        r
+    }
+
+    fn stmt_list_inner(&mut self, open_line: usize) -> Result<Vec<usize>> {
         let mut nodes = Vec::new();
         loop {
             let t = self.lx.next()?;
@@ -593,5 +637,37 @@ mod tests {
         let (names, edges) = read_dot("t.dot", "digraph { a -> { b c } -> d }").unwrap();
         assert_eq!(names, vec!["a", "b", "c", "d"]);
         assert_eq!(edges, vec![(0, 1), (0, 2), (1, 3), (2, 3)]);
+    }
+
+    #[test]
+    fn deep_nesting_is_a_clean_error() {
+        for open in ["{", "subgraph {", "a -> {"] {
+            let text = format!("digraph {{ {} }}", open.repeat(10_000));
+            let e = read_dot("deep.dot", &text).unwrap_err().to_string();
+            assert!(
+                e.contains("deep.dot:1") && e.contains("nested more than"),
+                "{e}"
+            );
+        }
+        // Nesting up to the limit still parses.
+        let n = MAX_DOT_DEPTH - 1;
+        let text = format!("digraph {{ {} a -> b {} }}", "{".repeat(n), "}".repeat(n));
+        let (names, edges) = read_dot("ok.dot", &text).unwrap();
+        assert_eq!((names.len(), edges), (2, vec![(0, 1)]));
+    }
+
+    #[test]
+    fn long_lines_parse_in_linear_time() {
+        // 300 000 identifiers on one line: the quadratic column counting took ~10 s here (and
+        // minutes in a debug build); columns counted incrementally must still be exact.
+        let n = 300_000;
+        let mut text = String::from("digraph { ");
+        for i in 0..n {
+            text.push_str(&format!("n{i} "));
+        }
+        text.push_str("# }");
+        let e = read_dot("long.dot", &text).unwrap_err().to_string();
+        let col = text.len() - 2;
+        assert!(e.contains(&format!("long.dot:1:{col}")), "{e}");
     }
 }

@@ -213,7 +213,7 @@ where
                 .write(true)
                 .open(path)
                 .map_err(|e| Error::io(path, e))?;
-            write(&mut f)?;
+            write(&mut f).map_err(|e| name_output(e, path))?;
             return f.flush().map_err(|e| Error::io(path, e));
         }
     }
@@ -226,7 +226,7 @@ where
         if let Ok(m) = std::fs::metadata(&target) {
             let _ = f.set_permissions(m.permissions());
         }
-        write(&mut f)?;
+        write(&mut f).map_err(|e| name_output(e, path))?;
         f.flush().map_err(|e| Error::io(path, e))?;
         f.sync_all().map_err(|e| Error::io(path, e))?;
         drop(f);
@@ -236,6 +236,15 @@ where
         let _ = std::fs::remove_file(&tmp);
     }
     result
+}
+
+/// Writers that do not know their file name report I/O errors on `<output>`; this names the
+/// file the user gave instead.
+fn name_output(e: Error, path: &Path) -> Error {
+    match e {
+        Error::Io { path: p, source } if p.as_os_str() == "<output>" => Error::io(path, source),
+        other => other,
+    }
 }
 
 /// Writes a string to `path` safely (see [`write_atomic`]).

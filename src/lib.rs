@@ -19,7 +19,8 @@
 //! | [`ensemble`] | run plans, the deterministic parallel run engine, edge matrices, decomposition, threshold, shards, part files, merge, SLURM job directories |
 //! | [`experiment`] | the thesis experiments as markdown / JSON tables |
 //! | [`session`] | the session model, commands, compute stages, replay, RON io, sharded learning |
-//! | [`io_util`] | atomic file writes |
+//! | [`io_util`] | safe output writes (atomic, devices, symlinks), bounded input reads |
+//! | [`limits`] | the memory budget large requests are checked against |
 
 // Index loops over several parallel arrays read better than zipped iterators in numeric code.
 #![allow(clippy::needless_range_loop)]
@@ -31,6 +32,7 @@ pub mod experiment;
 pub mod infer;
 pub mod io_util;
 pub mod learn;
+pub mod limits;
 pub mod network;
 pub mod prep;
 pub mod score;

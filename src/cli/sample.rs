@@ -58,8 +58,8 @@ pub fn run(a: &SampleArgs, json: bool) -> Result<()> {
             ));
         }
         let net = bif::read_bif(&a.model)?;
-        let data = sample::sample(&net, a.rows, a.seed)?;
-        write_discrete_file(&data, &a.out)?;
+        // Streamed: rows are written as they are drawn, in constant memory.
+        bnlab::io_util::write_atomic(&a.out, |f| sample::sample_csv_to(&net, a.rows, a.seed, f))?;
         (net.names(), net.n())
     };
     let secs = t0.elapsed().as_secs_f64();

@@ -210,30 +210,66 @@ pub fn read_discrete(path: impl AsRef<Path>, network: Option<&BayesNet>) -> Resu
     discrete_from_raw(&raw, network)
 }
 
+/// Writes rows of state indices as a CSV of labels, one row at a time (constant memory).
+pub struct CsvLabelWriter<W: Write> {
+    w: std::io::BufWriter<W>,
+    labels: Vec<Vec<String>>,
+    line: String,
+}
+
+impl<W: Write> CsvLabelWriter<W> {
+    /// Writes the header (quoted where needed) and prepares the quoted labels.
+    pub fn new(out: W, names: &[String], states: &[Vec<String>]) -> Result<Self> {
+        let mut w = std::io::BufWriter::with_capacity(1 << 16, out);
+        let header: Vec<String> = names.iter().map(|s| quote(s)).collect();
+        writeln!(w, "{}", header.join(",")).map_err(out_err)?;
+        let labels = states
+            .iter()
+            .map(|s| s.iter().map(|l| quote(l)).collect())
+            .collect();
+        Ok(CsvLabelWriter {
+            w,
+            labels,
+            line: String::new(),
+        })
+    }
+
+    /// Writes one row: `row[v]` is node v's state index.
+    pub fn write_row(&mut self, row: &[usize]) -> Result<()> {
+        self.line.clear();
+        for (v, &code) in row.iter().enumerate() {
+            if v > 0 {
+                self.line.push(',');
+            }
+            self.line.push_str(&self.labels[v][code]);
+        }
+        self.line.push('\n');
+        self.w.write_all(self.line.as_bytes()).map_err(out_err)
+    }
+
+    /// Flushes the output.
+    pub fn finish(mut self) -> Result<()> {
+        self.w.flush().map_err(out_err)
+    }
+}
+
+fn out_err(e: std::io::Error) -> Error {
+    Error::io("<output>", e)
+}
+
 /// Writes a data set as CSV of state labels.
 pub fn write_discrete(data: &Dataset, out: impl Write) -> Result<()> {
-    let mut w = std::io::BufWriter::with_capacity(1 << 16, out);
-    let io = |e: std::io::Error| Error::io("<output>", e);
     let n = data.n();
-    let header: Vec<String> = data.names().iter().map(|s| quote(s)).collect();
-    writeln!(w, "{}", header.join(",")).map_err(io)?;
-    let labels: Vec<Vec<String>> = (0..n)
-        .map(|v| data.states(v).iter().map(|s| quote(s)).collect())
-        .collect();
-    let mut line = String::new();
+    let states: Vec<Vec<String>> = (0..n).map(|v| data.states(v).to_vec()).collect();
+    let mut w = CsvLabelWriter::new(out, data.names(), &states)?;
+    let mut row = vec![0usize; n];
     for r in 0..data.rows() {
-        line.clear();
-        for v in 0..n {
-            if v > 0 {
-                line.push(',');
-            }
-            line.push_str(&labels[v][data.codes(v).get(r)]);
+        for (v, x) in row.iter_mut().enumerate() {
+            *x = data.codes(v).get(r);
         }
-        line.push('\n');
-        w.write_all(line.as_bytes()).map_err(io)?;
+        w.write_row(&row)?;
     }
-    w.flush().map_err(io)?;
-    Ok(())
+    w.finish()
 }
 
 /// Writes a data set to a file atomically (temp file in the same folder, then rename).

@@ -123,6 +123,56 @@ impl Dataset {
         })
     }
 
+    /// Builds a data set from already packed codes (one [`Codes`] per node), with the same
+    /// checks as [`Dataset::new`]: equal lengths, at least one state, codes in range. This is
+    /// the constructor of loaders that never hold a `usize` per cell.
+    pub fn from_codes(
+        names: Vec<String>,
+        states: Vec<Vec<String>>,
+        codes: Vec<Codes>,
+    ) -> Result<Self> {
+        if names.len() != states.len() || names.len() != codes.len() {
+            return Err(Error::invalid(
+                "dataset: names, states and codes differ in length",
+            ));
+        }
+        let rows = codes.first().map_or(0, Codes::len);
+        for (i, c) in codes.iter().enumerate() {
+            if c.len() != rows {
+                return Err(Error::invalid(format!(
+                    "dataset: node '{}' has {} samples, expected {rows}",
+                    names[i],
+                    c.len()
+                )));
+            }
+            let r = states[i].len();
+            if r == 0 || r > u16::MAX as usize + 1 {
+                return Err(Error::invalid(format!(
+                    "dataset: node '{}' has {r} states (1 to 65536 are supported)",
+                    names[i]
+                )));
+            }
+            let max = match c {
+                Codes::U8(v) => v.iter().copied().max().map(usize::from),
+                Codes::U16(v) => v.iter().copied().max().map(usize::from),
+            };
+            if let Some(bad) = max.filter(|&m| m >= r) {
+                return Err(Error::invalid(format!(
+                    "dataset: node '{}' has code {bad} but only {r} states",
+                    names[i]
+                )));
+            }
+        }
+        let n = names.len();
+        Ok(Dataset {
+            names,
+            states,
+            codes,
+            soft: vec![None; n],
+            rows,
+        })
+    }
+
     /// Number of samples.
     pub fn rows(&self) -> usize {
         self.rows

@@ -189,41 +189,38 @@ impl EnsembleSpec {
             Roots::List(l) => Some(l.iter().map(idx).collect::<Result<_>>()?),
             _ => None,
         };
-        let mut runs = Vec::new();
+        let per_subset_roots: Vec<Vec<Option<usize>>> = subsets
+            .iter()
+            .map(|s| self.roots_of(s, root_list.as_deref(), names))
+            .collect();
+        // Count the runs before building anything, and refuse a plan whose run list and
+        // finished runs cannot fit in memory.
+        let resample_count = self.bootstrap.unwrap_or(1);
+        let mut total: u128 = 0;
+        let mut held: u128 = 0;
+        for (s, roots) in subsets.iter().zip(&per_subset_roots) {
+            let k = (resample_count as u128) * (roots.len() as u128) * (self.restarts as u128);
+            total += k;
+            held += k * run_bytes(s.len());
+        }
+        if total > usize::MAX as u128 {
+            return Err(Error::invalid(format!(
+                "the plan has {total} runs, more than this machine can count"
+            )));
+        }
+        crate::limits::check_memory(
+            &format!("a plan of {total} runs (its run list and finished runs)"),
+            held,
+            1,
+        )?;
+        let mut runs = Vec::with_capacity(total as usize);
         let resamples: Vec<Option<usize>> = match self.bootstrap {
             None => vec![None],
             Some(b) => (0..b).map(Some).collect(),
         };
-        for (si, s) in subsets.iter().enumerate() {
-            let roots: Vec<Option<usize>> = if !takes_root(&self.algo) {
-                vec![None]
-            } else {
-                match (&self.roots, &root_list) {
-                    (Roots::Default, _) => vec![None],
-                    // Roots in name order, so that run k has the same root (and seed) in
-                    // any column order of the data.
-                    (Roots::All, _) => {
-                        let mut r: Vec<usize> = s.clone();
-                        r.sort_by(|&a, &b| names[a].cmp(&names[b]));
-                        r.into_iter().map(Some).collect()
-                    }
-                    (Roots::List(_), Some(l)) => {
-                        let r: Vec<Option<usize>> = l
-                            .iter()
-                            .filter(|v| s.contains(v))
-                            .map(|&v| Some(v))
-                            .collect();
-                        if r.is_empty() {
-                            vec![None]
-                        } else {
-                            r
-                        }
-                    }
-                    (Roots::List(_), None) => vec![None],
-                }
-            };
+        for (si, roots) in per_subset_roots.iter().enumerate() {
             for &resample in &resamples {
-                for &root in &roots {
+                for &root in roots {
                     for restart in 0..self.restarts {
                         let index = runs.len();
                         runs.push(RunSpec {
@@ -244,4 +241,46 @@ impl EnsembleSpec {
             runs,
         })
     }
+
+    /// The roots tried on subset `s`.
+    fn roots_of(
+        &self,
+        s: &[usize],
+        root_list: Option<&[usize]>,
+        names: &[String],
+    ) -> Vec<Option<usize>> {
+        if !takes_root(&self.algo) {
+            return vec![None];
+        }
+        match (&self.roots, root_list) {
+            (Roots::Default, _) | (Roots::List(_), None) => vec![None],
+            // Roots in name order, so that run k has the same root (and seed) in any column
+            // order of the data.
+            (Roots::All, _) => {
+                let mut r: Vec<usize> = s.to_vec();
+                r.sort_by(|&a, &b| names[a].cmp(&names[b]));
+                r.into_iter().map(Some).collect()
+            }
+            (Roots::List(_), Some(l)) => {
+                let r: Vec<Option<usize>> = l
+                    .iter()
+                    .filter(|v| s.contains(v))
+                    .map(|&v| Some(v))
+                    .collect();
+                if r.is_empty() {
+                    vec![None]
+                } else {
+                    r
+                }
+            }
+        }
+    }
+}
+
+/// Bytes one run of a plan holds, on a subset of `n` nodes: its [`RunSpec`], and its finished
+/// outcome (a DAG of `n` nodes, about 2 list headers per node, plus a few arcs).
+pub fn run_bytes(n: usize) -> u128 {
+    let spec = std::mem::size_of::<RunSpec>() as u128;
+    let outcome = 96u128 + 2 * 24 * n as u128 + 16 * n as u128;
+    spec + outcome
 }

@@ -293,6 +293,20 @@ pub fn run_ensemble_only(
         .collect();
     keys.sort();
     keys.dedup();
+    // Each data variant holds its rows' codes (1 or 2 bytes per cell) and a cache.
+    let variant_bytes: u128 = keys
+        .iter()
+        .map(|&(s, _)| data.rows() as u128 * 2 * plan.subsets[s].len() as u128 + (1 << 16))
+        .sum();
+    crate::limits::check_memory(
+        &format!(
+            "{} data variants (subsets × bootstrap resamples) of {} rows",
+            keys.len(),
+            data.rows()
+        ),
+        variant_bytes,
+        1,
+    )?;
     let variants: Vec<Dataset> = keys
         .iter()
         .map(|&(s, b)| {

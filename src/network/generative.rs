@@ -658,6 +658,18 @@ impl GenerativeModel {
     /// discrete data set over all nodes in model order. The states equal
     /// `network::sample::sample(&self.to_bayes_net(), rows, seed)`.
     pub fn sample_with_states(&self, rows: usize, seed: u64) -> Result<(MixedSample, Dataset)> {
+        // Per row: each node's state (1 byte) and its codes (8), a continuous node's values.
+        let per_row: u128 = (0..self.n())
+            .map(|v| match &self.samplers[v] {
+                None => 9,
+                Some(_) => 9 + 8 * self.dim(v) as u128,
+            })
+            .sum();
+        crate::limits::check_memory(
+            &format!("sampling {rows} rows of {} nodes", self.n()),
+            rows as u128,
+            per_row,
+        )?;
         let states = sample_with(&self.net, rows, &mut rng_from_seed(seed))?;
         let mut blocks = Vec::with_capacity(self.n());
         for (v, node) in self.spec.nodes.iter().enumerate() {

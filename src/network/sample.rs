@@ -8,7 +8,9 @@
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
-use crate::data::dataset::Dataset;
+use std::io::Write;
+
+use crate::data::dataset::{Codes, Dataset};
 use crate::network::bayesnet::BayesNet;
 use crate::Result;
 
@@ -34,52 +36,125 @@ fn pick(cum: &[f64], u: f64) -> usize {
         .map_or(0, |(k, _)| k)
 }
 
-/// Draws `rows` samples from `net` with `rng`. Nodes keep the network's order and states.
-pub fn sample_with<R: Rng>(net: &BayesNet, rows: usize, rng: &mut R) -> Result<Dataset> {
-    let n = net.n();
-    let order = net.dag.topological_order();
-    let card = net.cardinalities();
-    // Cumulative CPT rows, laid out like the CPT.
-    let cum: Vec<Vec<f64>> = net
-        .cpts
-        .iter()
-        .zip(&card)
-        .map(|(cpt, &r)| {
-            let mut c = cpt.values.clone();
-            for row in c.chunks_exact_mut(r) {
-                let mut acc = 0.0;
-                for x in row.iter_mut() {
-                    acc += *x;
-                    *x = acc;
+/// Draws rows one at a time: the network's cumulative CPT rows and the current row.
+pub struct RowSampler<'a> {
+    net: &'a BayesNet,
+    order: Vec<usize>,
+    card: Vec<usize>,
+    /// Cumulative CPT rows, laid out like the CPT.
+    cum: Vec<Vec<f64>>,
+    current: Vec<usize>,
+}
+
+impl<'a> RowSampler<'a> {
+    /// A sampler for `net`.
+    pub fn new(net: &'a BayesNet) -> Self {
+        let card = net.cardinalities();
+        let cum = net
+            .cpts
+            .iter()
+            .zip(&card)
+            .map(|(cpt, &r)| {
+                let mut c = cpt.values.clone();
+                for row in c.chunks_exact_mut(r) {
+                    let mut acc = 0.0;
+                    for x in row.iter_mut() {
+                        acc += *x;
+                        *x = acc;
+                    }
                 }
-            }
-            c
-        })
-        .collect();
-    let mut codes: Vec<Vec<usize>> = vec![Vec::with_capacity(rows); n];
-    let mut current = vec![0usize; n];
-    for _ in 0..rows {
-        for &v in &order {
-            let cpt = &net.cpts[v];
+                c
+            })
+            .collect();
+        RowSampler {
+            net,
+            order: net.dag.topological_order(),
+            card,
+            cum,
+            current: vec![0; net.n()],
+        }
+    }
+
+    /// Draws the next row (one uniform number per node, in topological order) and returns
+    /// its state indices in network order.
+    pub fn next_row<R: Rng>(&mut self, rng: &mut R) -> &[usize] {
+        for &v in &self.order {
+            let cpt = &self.net.cpts[v];
             let mut config = 0;
             for &p in &cpt.parents {
-                config = config * card[p] + current[p];
+                config = config * self.card[p] + self.current[p];
             }
-            let r = card[v];
+            let r = self.card[v];
             let u: f64 = rng.random();
-            current[v] = pick(&cum[v][config * r..(config + 1) * r], u);
+            self.current[v] = pick(&self.cum[v][config * r..(config + 1) * r], u);
         }
+        &self.current
+    }
+}
+
+/// Checks that `rows` samples of `net` fit in memory (1 or 2 bytes per cell, plus the
+/// caller's copies), with an error that gives the numbers.
+pub fn check_sample_memory(net: &BayesNet, rows: usize) -> Result<()> {
+    let per_row: u128 = net
+        .cardinalities()
+        .iter()
+        .map(|&r| if r <= 256 { 1u128 } else { 2 })
+        .sum();
+    crate::limits::check_memory(
+        &format!("sampling {rows} rows of {} nodes in memory", net.n()),
+        rows as u128,
+        per_row,
+    )
+}
+
+/// Draws `rows` samples from `net` with `rng`. Nodes keep the network's order and states.
+/// A request that cannot fit in memory is an error (see [`crate::limits`]).
+pub fn sample_with<R: Rng>(net: &BayesNet, rows: usize, rng: &mut R) -> Result<Dataset> {
+    check_sample_memory(net, rows)?;
+    let n = net.n();
+    let card = net.cardinalities();
+    let mut codes: Vec<Codes> = card
+        .iter()
+        .map(|&r| {
+            if r <= 256 {
+                Codes::U8(Vec::with_capacity(rows))
+            } else {
+                Codes::U16(Vec::with_capacity(rows))
+            }
+        })
+        .collect();
+    let mut sampler = RowSampler::new(net);
+    for _ in 0..rows {
+        let row = sampler.next_row(rng);
         for v in 0..n {
-            codes[v].push(current[v]);
+            match &mut codes[v] {
+                Codes::U8(c) => c.push(row[v] as u8),
+                Codes::U16(c) => c.push(row[v] as u16),
+            }
         }
     }
     let states = net.variables.iter().map(|v| v.states.clone()).collect();
-    Dataset::new(net.names(), states, codes)
+    Dataset::from_codes(net.names(), states, codes)
 }
 
 /// Draws `rows` samples from `net` with the seeded crate RNG.
 pub fn sample(net: &BayesNet, rows: usize, seed: u64) -> Result<Dataset> {
     sample_with(net, rows, &mut rng_from_seed(seed))
+}
+
+/// Draws `rows` samples with the seeded crate RNG and writes them as a CSV of state labels
+/// as they are drawn, in constant memory however many rows. The output is byte for byte
+/// what `write_discrete(&sample(net, rows, seed)?, out)` writes.
+pub fn sample_csv_to(net: &BayesNet, rows: usize, seed: u64, out: impl Write) -> Result<()> {
+    let mut rng = rng_from_seed(seed);
+    let mut sampler = RowSampler::new(net);
+    let names = net.names();
+    let states: Vec<Vec<String>> = net.variables.iter().map(|v| v.states.clone()).collect();
+    let mut writer = crate::data::csv::CsvLabelWriter::new(out, &names, &states)?;
+    for _ in 0..rows {
+        writer.write_row(sampler.next_row(&mut rng))?;
+    }
+    writer.finish()
 }
 
 #[cfg(test)]
@@ -134,5 +209,27 @@ mod tests {
     fn zero_probability_states_never_drawn() {
         assert_eq!(pick(&[0.5, 0.5, 1.0], 0.7), 2);
         assert_eq!(pick(&[0.5, 0.999_999_9, 0.999_999_9], 0.999_999_95), 1);
+    }
+
+    #[test]
+    fn huge_row_counts_are_a_clear_error() {
+        for rows in [usize::MAX, 1_000_000_000_000_000] {
+            let e = sample(&chain(), rows, 1).unwrap_err().to_string();
+            assert!(e.contains(&format!("sampling {rows} rows")), "{e}");
+            assert!(e.contains("of memory"), "{e}");
+        }
+    }
+
+    #[test]
+    fn streamed_csv_equals_the_in_memory_sample() {
+        let net = chain();
+        let mut streamed = Vec::new();
+        sample_csv_to(&net, 500, 9, &mut streamed).unwrap();
+        let mut whole = Vec::new();
+        crate::data::csv::write_discrete(&sample(&net, 500, 9).unwrap(), &mut whole).unwrap();
+        assert_eq!(
+            String::from_utf8(streamed).unwrap(),
+            String::from_utf8(whole).unwrap()
+        );
     }
 }

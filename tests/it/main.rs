@@ -18,6 +18,7 @@ mod invariance;
 mod learners;
 mod pc;
 mod predict;
+mod reliability;
 mod scores;
 mod sessions;
 mod shards;

@@ -82,6 +82,7 @@ pub fn main() -> ExitCode {
             &tui::TuiArgs {
                 session: None,
                 data: None,
+                recover: false,
             },
             json,
         ),

@@ -12,6 +12,10 @@ pub struct TuiArgs {
     /// columns; an existing one keeps its nodes when the file has their columns.
     #[arg(long)]
     pub data: Option<PathBuf>,
+    /// Open the session's newest autosave (left by a TUI that was killed or hung up with
+    /// unsaved changes) instead of the session file; C-s then saves it to the session file.
+    #[arg(long)]
+    pub recover: bool,
 }
 
 /// The bundled default session: `sessions/grasp.ron` in the working directory, else in the
@@ -47,5 +51,5 @@ pub fn run(a: &TuiArgs, _json: bool) -> bnlab::Result<()> {
             )));
         }
     }
-    crate::tui::run(&path, a.data.as_deref())
+    crate::tui::run(&path, a.data.as_deref(), a.recover)
 }

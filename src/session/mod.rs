@@ -5,12 +5,14 @@
 //! - [`commands`]: user changes, applied by one pure function and logged in the history;
 //! - [`compute`]: the stages that turn settings into results;
 //! - [`replay`]: comparison of recomputed with stored results;
+//! - [`autosave`]: where an interrupted TUI saves, and finding an autosave to recover;
 //! - [`io`]: RON parsing with line/column errors, atomic save with a `.bak`.
 
 use std::path::Path;
 
 use serde::Deserialize;
 
+pub mod autosave;
 pub mod commands;
 pub mod compute;
 pub mod distributed;
@@ -110,8 +112,14 @@ pub fn load(path: &Path) -> Result<Session> {
 /// Saves a session atomically, keeping the previous file as `.bak`. The comment lines at the
 /// top of the previous file (a session's description) are kept.
 pub fn save(s: &Session, path: &Path) -> Result<()> {
+    save_with_comments_of(s, path, path)
+}
+
+/// Saves a session to `path` like [`save`], with the header comment lines of the file
+/// `comments_from` (an autosave keeps the comments of the session it stands in for).
+pub fn save_with_comments_of(s: &Session, path: &Path, comments_from: &Path) -> Result<()> {
     let mut text = String::new();
-    if let Ok(old) = std::fs::read_to_string(path) {
+    if let Ok(old) = std::fs::read_to_string(comments_from) {
         for line in old.lines().take_while(|l| l.trim_start().starts_with("//")) {
             text.push_str(line);
             text.push('\n');

@@ -409,6 +409,10 @@ pub struct App {
     pub message: Option<(Level, String)>,
     /// Asking "quit without saving?".
     pub confirm_quit: bool,
+    /// Offering to restore this autosave, newer than the session file.
+    pub recover: Option<PathBuf>,
+    /// Lines to print on stderr once the terminal is restored (where an autosave went).
+    pub exit_notes: Vec<String>,
     /// The loop should end.
     pub quit: bool,
     /// Jobs the loop must start.
@@ -445,6 +449,8 @@ impl App {
             prompt: None,
             message: None,
             confirm_quit: false,
+            recover: None,
+            exit_notes: Vec::new(),
             quit: false,
             pending: Vec::new(),
             running: Vec::new(),
@@ -484,11 +490,6 @@ impl App {
             Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
             _ => PathBuf::from("."),
         }
-    }
-
-    /// Where a signal saves the session: `NAME.autosave.ron` beside it.
-    pub fn autosave_path(&self) -> PathBuf {
-        self.path.with_extension("autosave.ron")
     }
 
     /// The job of this kind being waited for.

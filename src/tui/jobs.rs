@@ -292,6 +292,17 @@ pub fn unfit_nodes(table: &MixedTable, specs: &[NodeSpec]) -> Vec<String> {
         .collect()
 }
 
+/// Stack size of a job's thread (virtual memory; only what is used is committed).
+const JOB_STACK: usize = 64 << 20;
+
+/// The message of a panic payload (`panic!` with a literal or a formatted string).
+fn panic_text(p: &Box<dyn std::any::Any + Send>) -> String {
+    p.downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| p.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "a panic".into())
+}
+
 /// The running jobs of the event loop: one channel all jobs send to.
 pub struct Jobs {
     tx: Sender<JobMsg>,
@@ -309,27 +320,44 @@ impl Jobs {
     /// Starts a job on its own thread.
     pub fn spawn(&self, req: JobRequest) {
         let tx = self.tx.clone();
-        std::thread::spawn(move || {
-            let id = req.id();
-            let kind = req.kind();
-            let (etx, erx) = channel::<Event>();
-            // Forward engine events as they come, from a helper thread.
-            let ftx = tx.clone();
-            let forward = std::thread::spawn(move || {
-                for e in erx {
-                    if ftx.send(JobMsg::Event(id, e)).is_err() {
-                        break;
+        let done_tx = self.tx.clone();
+        let (id, kind) = (req.id(), req.kind());
+        // A large stack, so that deep but valid input never overflows a worker (the
+        // parsers bound their nesting; this is the margin), and every way the job can end
+        // (result, error, panic) sends Done, so the loop never waits on a dead worker.
+        let spawned = std::thread::Builder::new()
+            .name(format!("bnlab-job-{id}"))
+            .stack_size(JOB_STACK)
+            .spawn(move || {
+                let id = req.id();
+                let kind = req.kind();
+                let (etx, erx) = channel::<Event>();
+                // Forward engine events as they come, from a helper thread.
+                let ftx = tx.clone();
+                let forward = std::thread::spawn(move || {
+                    for e in erx {
+                        if ftx.send(JobMsg::Event(id, e)).is_err() {
+                            break;
+                        }
                     }
-                }
+                });
+                let events = (kind == JobKind::Learn).then_some(etx);
+                let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+                    run_blocking(req, events)
+                }))
+                .unwrap_or_else(|p| {
+                    Err(format!("the job failed unexpectedly: {}", panic_text(&p)))
+                });
+                let _ = forward.join();
+                let _ = tx.send(JobMsg::Done(id, kind, out));
             });
-            let events = (kind == JobKind::Learn).then_some(etx);
-            let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-                run_blocking(req, events)
-            }))
-            .unwrap_or_else(|_| Err("the job panicked".to_string()));
-            let _ = forward.join();
-            let _ = tx.send(JobMsg::Done(id, kind, out));
-        });
+        if let Err(e) = spawned {
+            let _ = done_tx.send(JobMsg::Done(
+                id,
+                kind,
+                Err(format!("could not start the job: {e}")),
+            ));
+        }
     }
 
     /// Messages that arrived since the last call (at most `max`, so a flood of events

@@ -264,6 +264,16 @@ pub const CONFIRM: &[Binding] = &[
     ),
 ];
 
+/// While offering to restore a newer autosave.
+pub const RECOVER: &[Binding] = &[
+    b(&[ch('y')], Action::Recover(true), "restore the autosave"),
+    b(
+        &[ch('n'), code(KeyCode::Esc)],
+        Action::Recover(false),
+        "keep the session file",
+    ),
+];
+
 /// The bindings of a pane.
 pub fn pane_bindings(p: Pane) -> &'static [Binding] {
     match p {
@@ -294,6 +304,9 @@ pub fn map_key(app: &App, ev: KeyEvent) -> Option<Action> {
     let k = Key(ev.code, mods);
     if app.confirm_quit {
         return lookup(CONFIRM, k);
+    }
+    if app.recover.is_some() {
+        return lookup(RECOVER, k);
     }
     if app.prompt.is_some() {
         let ctrl = mods.contains(KeyModifiers::CONTROL);

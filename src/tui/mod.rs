@@ -37,10 +37,20 @@ use self::update::{update, Action};
 /// `poll`/`read` and never returns; read on the loop's thread, that kept the TUI from
 /// seeing SIGHUP, autosaving and exiting.) A failed draw (the terminal is gone) autosaves
 /// too before the error is returned.
-pub fn run(path: &Path, data: Option<&Path>) -> bnlab::Result<()> {
-    let mut app = open_app(path, data)?;
+pub fn run(path: &Path, data: Option<&Path>, recover: bool) -> bnlab::Result<()> {
+    let mut app = open_app(path, data, recover)?;
     let io = |e: std::io::Error| bnlab::Error::invalid(format!("terminal: {e}"));
-    let mut guard = terminal::TerminalGuard::new().map_err(io)?;
+    let guard = terminal::TerminalGuard::new().map_err(io)?;
+    let result = event_loop(&mut app, guard);
+    // The guard is gone: the terminal is restored, so these lines stay readable.
+    for note in &app.exit_notes {
+        eprintln!("bnlab: {note}");
+    }
+    result
+}
+
+fn event_loop(app: &mut App, mut guard: terminal::TerminalGuard) -> bnlab::Result<()> {
+    let io = |e: std::io::Error| bnlab::Error::invalid(format!("terminal: {e}"));
     let jobs = Jobs::default();
     let (tx, rx) = mpsc::channel::<TermEvent>();
     std::thread::spawn(move || {
@@ -52,28 +62,28 @@ pub fn run(path: &Path, data: Option<&Path>) -> bnlab::Result<()> {
     });
     while !app.quit {
         if guard.signalled.load(Ordering::Relaxed) {
-            update(&mut app, Action::Signal);
+            update(app, Action::Signal);
             break;
         }
         for req in app.pending.drain(..) {
             jobs.spawn(req);
         }
-        if let Err(e) = guard.terminal.draw(|f| panes::draw(f, &app)) {
-            update(&mut app, Action::Signal);
+        if let Err(e) = guard.terminal.draw(|f| panes::draw(f, app)) {
+            update(app, Action::Signal);
             return Err(io(e));
         }
         let mut next = rx.recv_timeout(Duration::from_millis(80));
         loop {
             match next {
                 Ok(TermEvent::Key(k)) if k.kind == KeyEventKind::Press => {
-                    if let Some(a) = keymap::map_key(&app, k) {
-                        update(&mut app, a);
+                    if let Some(a) = keymap::map_key(app, k) {
+                        update(app, a);
                     }
                 }
                 Ok(_) | Err(RecvTimeoutError::Timeout) => {} // resize: the next draw adapts
                 Err(RecvTimeoutError::Disconnected) => {
                     // The input is gone (the reader hit an error): save and stop.
-                    update(&mut app, Action::Signal);
+                    update(app, Action::Signal);
                     break;
                 }
             }
@@ -84,23 +94,43 @@ pub fn run(path: &Path, data: Option<&Path>) -> bnlab::Result<()> {
             }
         }
         for m in jobs.drain(500) {
-            update(&mut app, Action::Job(m));
+            update(app, Action::Job(m));
         }
-        update(&mut app, Action::Tick);
+        update(app, Action::Tick);
     }
     Ok(())
 }
 
 /// The app on a session file (a new session if it does not exist), with the opening
-/// actions queued: preparing the session's data, or reading `data` if given.
-pub fn open_app(path: &Path, data: Option<&Path>) -> bnlab::Result<App> {
+/// actions queued: preparing the session's data, or reading `data` if given. With `recover`
+/// the newest autosave newer than the session file is opened instead (marked unsaved);
+/// without it such an autosave is offered (a y/n question).
+pub fn open_app(path: &Path, data: Option<&Path>, recover: bool) -> bnlab::Result<App> {
+    let newer = bnlab::session::autosave::newer_than_session(path);
+    if recover && newer.is_none() {
+        return Err(bnlab::Error::invalid(format!(
+            "--recover: no autosave of {} newer than the file (looked at {})",
+            path.display(),
+            bnlab::session::autosave::candidates(path)
+                .iter()
+                .map(|p| p.display().to_string())
+                .collect::<Vec<_>>()
+                .join(", ")
+        )));
+    }
     let exists = path.exists();
-    let session = if exists {
-        bnlab::session::load(path)?
-    } else {
-        App::empty_session(path)
+    let session = match (&newer, recover) {
+        (Some(auto), true) => bnlab::session::load(auto)?,
+        _ if exists => bnlab::session::load(path)?,
+        _ => App::empty_session(path),
     };
     let mut app = App::new(session, path.to_path_buf());
+    if recover {
+        app.dirty = true;
+    } else {
+        app.recover = newer.clone();
+    }
+    let exists = exists || recover;
     match data {
         Some(d) => update(&mut app, Action::OpenData(d.to_path_buf())),
         None if exists => update(&mut app, Action::Open),

@@ -1,6 +1,6 @@
 //! The terminal guard: raw mode + alternate screen while the TUI runs, restored on drop
-//! (normal quit and `?` errors) and by a panic hook; SIGHUP / SIGTERM set a flag the event
-//! loop polls (it autosaves and exits).
+//! (normal quit and `?` errors) and by a panic hook; SIGHUP / SIGTERM / SIGINT / SIGQUIT set
+//! a flag the event loop polls (it autosaves and exits).
 
 use std::io::{stdout, Stdout};
 use std::sync::atomic::AtomicBool;
@@ -25,7 +25,7 @@ pub fn restore() {
 pub struct TerminalGuard {
     /// The ratatui terminal.
     pub terminal: Terminal<CrosstermBackend<Stdout>>,
-    /// Set by SIGHUP / SIGTERM.
+    /// Set by SIGHUP / SIGTERM / SIGINT / SIGQUIT.
     pub signalled: Arc<AtomicBool>,
 }
 
@@ -33,13 +33,21 @@ impl TerminalGuard {
     /// Enters raw mode and the alternate screen, installs the panic hook and the signal flags.
     pub fn new() -> std::io::Result<TerminalGuard> {
         let signalled = Arc::new(AtomicBool::new(false));
-        for sig in [signal_hook::consts::SIGHUP, signal_hook::consts::SIGTERM] {
+        use signal_hook::consts::{SIGHUP, SIGINT, SIGQUIT, SIGTERM};
+        // In raw mode Ctrl-C and Ctrl-\ are keys; these come from `kill` or a hang-up.
+        for sig in [SIGHUP, SIGTERM, SIGINT, SIGQUIT] {
             signal_hook::flag::register(sig, signalled.clone())?;
         }
         let previous = std::panic::take_hook();
+        let tui_thread = std::thread::current().id();
         std::panic::set_hook(Box::new(move |info| {
-            restore();
-            previous(info);
+            // A panic on the TUI's own thread ends it: restore the terminal, then report.
+            // A worker's panic is caught by its job, which reports it in the status line;
+            // restoring (or printing over the screen) there would break the running TUI.
+            if std::thread::current().id() == tui_thread {
+                restore();
+                previous(info);
+            }
         }));
         enable_raw_mode()?;
         if let Err(e) = execute!(stdout(), EnterAlternateScreen, EnableMouseCapture) {

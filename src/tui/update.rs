@@ -130,8 +130,51 @@ pub enum Action {
     Tick,
     /// A message from a background job.
     Job(JobMsg),
-    /// SIGHUP / SIGTERM: save to the autosave file and quit.
+    /// SIGHUP / SIGTERM / SIGINT / SIGQUIT, or the terminal is gone: save unsaved changes
+    /// to the autosave file and quit.
     Signal,
+    /// Answer to "restore the newer autosave?".
+    Recover(bool),
+}
+
+/// Restores the offered autosave (a fresh app on it, marked unsaved, its data prepared
+/// again), or keeps the session file.
+fn recover(app: &mut App, yes: bool) {
+    let Some(auto) = app.recover.take() else {
+        return;
+    };
+    if !yes {
+        info(
+            app,
+            format!(
+                "kept {}; the autosave stays at {}",
+                app.path.display(),
+                auto.display()
+            ),
+        );
+        return;
+    }
+    match bnlab::session::load(&auto) {
+        Ok(session) => {
+            let next_id = app.next_id;
+            let color = app.color;
+            let path = app.path.clone();
+            *app = App::new(session, path);
+            app.next_id = next_id;
+            app.color = color;
+            app.dirty = true;
+            start_prepare(app);
+            info(
+                app,
+                format!(
+                    "restored {}: C-s saves it to {}",
+                    auto.display(),
+                    app.path.display()
+                ),
+            );
+        }
+        Err(e) => error(app, format!("cannot restore the autosave: {e}")),
+    }
 }
 
 fn info(app: &mut App, m: impl Into<String>) {
@@ -1578,10 +1621,23 @@ pub fn update(app: &mut App, action: Action) {
         }
         Action::Job(JobMsg::Done(id, kind, out)) => job_done(app, id, kind, out),
         Action::Signal => {
-            let path = app.autosave_path();
-            match bnlab::session::save(&app.session, &path) {
-                Ok(()) => info(app, format!("autosaved to {}", path.display())),
-                Err(e) => error(app, e.to_string()),
+            if app.dirty {
+                match bnlab::session::autosave::write(&app.session, &app.path) {
+                    Ok(path) => {
+                        let m = format!(
+                            "autosaved unsaved changes to {} (bnlab tui {} --recover restores them)",
+                            path.display(),
+                            app.path.display()
+                        );
+                        info(app, m.clone());
+                        app.exit_notes.push(m);
+                    }
+                    Err(e) => {
+                        let m = format!("could not autosave unsaved changes: {e}");
+                        error(app, m.clone());
+                        app.exit_notes.push(m);
+                    }
+                }
             }
             for r in &app.running {
                 if let Some(c) = &r.cancel {
@@ -1590,6 +1646,7 @@ pub fn update(app: &mut App, action: Action) {
             }
             app.quit = true;
         }
+        Action::Recover(yes) => recover(app, yes),
         Action::ConfirmQuit(yes) => {
             app.confirm_quit = false;
             if yes {

@@ -1178,7 +1178,7 @@ fn a_new_session_opens_its_data_file() {
     fixture_2d(dir.path());
     let path = dir.path().join("sub/new.ron");
     std::fs::create_dir_all(dir.path().join("sub")).unwrap();
-    let mut app = tui_src::open_app(&path, None).unwrap();
+    let mut app = tui_src::open_app(&path, None, false).unwrap();
     assert_eq!(app.pane, Pane::Nodes);
     assert!(message(&app).contains("press o"));
     // A bad path, a directory, a bad CSV: clear errors, nothing changes.
@@ -1444,4 +1444,290 @@ fn plot_styles_with_and_without_colour() {
     }
     assert_eq!(axis_cell(4.5, (0.0, 9.0), 10), Some(5));
     assert_eq!(axis_cell(10.0, (0.0, 9.0), 10), None);
+}
+
+// ---------------------------------------------------------------------------------------
+// Issue 14 §5: no session change lost.
+
+/// Prepends header comments to the fixture session file.
+fn with_comments(path: &Path) {
+    let text = std::fs::read_to_string(path).unwrap();
+    std::fs::write(path, format!("// car study\n// by hand\n{text}")).unwrap();
+}
+
+#[test]
+fn autosave_keeps_the_header_comments_and_skips_a_clean_session() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = opened(dir.path(), false);
+    with_comments(&app.path);
+    let auto = dir.path().join("car.autosave.ron");
+    update(&mut app, Action::Signal);
+    assert!(
+        app.quit && !auto.exists(),
+        "nothing unsaved, nothing autosaved"
+    );
+    // (The fixture's save keeps the comments already there.)
+    let mut app = opened(dir.path(), false);
+    update(&mut app, Action::Threshold(10));
+    update(&mut app, Action::Signal);
+    let text = std::fs::read_to_string(&auto).unwrap();
+    assert!(
+        text.starts_with("// car study\n// by hand\nSession("),
+        "{text}"
+    );
+    assert!(
+        app.exit_notes[0].contains("car.autosave.ron"),
+        "{:?}",
+        app.exit_notes
+    );
+}
+
+#[test]
+fn a_newer_autosave_is_offered_and_restored() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = opened(dir.path(), false);
+    let path = app.path.clone();
+    update(&mut app, Action::Threshold(10));
+    let changed = app.session.clone();
+    std::thread::sleep(std::time::Duration::from_millis(20));
+    update(&mut app, Action::Signal);
+    let auto = dir.path().join("car.autosave.ron");
+    assert!(auto.exists());
+
+    // Offered; "n" keeps the session file.
+    let mut app = tui_src::open_app(&path, None, false).unwrap();
+    assert_eq!(app.recover.as_deref(), Some(auto.as_path()));
+    update(&mut app, Action::Recover(false));
+    assert!(app.recover.is_none() && !app.dirty);
+    assert_ne!(app.session.edges, changed.edges);
+
+    // "y" restores it, unsaved, and prepares its data again.
+    let mut app = tui_src::open_app(&path, None, false).unwrap();
+    update(&mut app, Action::Recover(true));
+    assert_eq!(app.session.edges, changed.edges);
+    assert!(app.dirty && !app.pending.is_empty());
+    drive(&mut app);
+    update(&mut app, Action::Save);
+    // Saved: the autosave is older now, nothing is offered.
+    let app = tui_src::open_app(&path, None, false).unwrap();
+    assert!(app.recover.is_none());
+    assert!(
+        tui_src::open_app(&path, None, true).is_err(),
+        "--recover without an autosave"
+    );
+}
+
+#[test]
+fn recover_flag_opens_the_autosave() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = opened(dir.path(), false);
+    let path = app.path.clone();
+    update(&mut app, Action::Threshold(-10));
+    let changed = app.session.clone();
+    std::thread::sleep(std::time::Duration::from_millis(20));
+    update(&mut app, Action::Signal);
+    let app = tui_src::open_app(&path, None, true).unwrap();
+    assert_eq!(app.session.edges, changed.edges);
+    assert!(app.dirty && app.recover.is_none());
+}
+
+/// A private tmux server (`-L`), so the tests never touch the user's sessions.
+struct Tmux {
+    socket: String,
+    session: String,
+}
+
+impl Tmux {
+    fn start(tag: &str, cmd: &str) -> Option<Tmux> {
+        if std::process::Command::new("tmux")
+            .arg("-V")
+            .output()
+            .is_err()
+        {
+            eprintln!("tmux not found: skipped");
+            return None;
+        }
+        let t = Tmux {
+            socket: format!("bnlab-test-{}-{tag}", std::process::id()),
+            session: "s".into(),
+        };
+        let out = t.run(&["new", "-d", "-s", "s", "-x", "100", "-y", "24", cmd]);
+        assert!(out.status.success(), "{out:?}");
+        Some(t)
+    }
+
+    fn run(&self, args: &[&str]) -> std::process::Output {
+        std::process::Command::new("tmux")
+            .arg("-L")
+            .arg(&self.socket)
+            .args(args)
+            .output()
+            .unwrap()
+    }
+
+    fn wait_for(&self, text: &str) -> String {
+        let mut screen = String::new();
+        for _ in 0..150 {
+            let out = self.run(&["capture-pane", "-p", "-t", &self.session]);
+            screen = String::from_utf8_lossy(&out.stdout).into_owned();
+            if screen.contains(text) {
+                return screen;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(100));
+        }
+        panic!("'{text}' did not appear:\n{screen}");
+    }
+
+    fn pid(&self) -> String {
+        let out = self.run(&["list-panes", "-t", &self.session, "-F", "#{pane_pid}"]);
+        String::from_utf8_lossy(&out.stdout).trim().to_string()
+    }
+}
+
+impl Drop for Tmux {
+    fn drop(&mut self) {
+        let _ = self.run(&["kill-server"]);
+    }
+}
+
+fn wait_gone(pid: &str) -> bool {
+    let alive = || Path::new(&format!("/proc/{pid}")).exists();
+    for _ in 0..100 {
+        if !alive() {
+            return true;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(100));
+    }
+    false
+}
+
+#[test]
+fn sigint_and_sigquit_autosave_like_sigterm() {
+    for (k, sig) in ["INT", "QUIT"].iter().enumerate() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = fixture(dir.path(), false);
+        let cmd = format!(
+            "exec {} tui {}",
+            env!("CARGO_BIN_EXE_bnlab"),
+            path.display()
+        );
+        let Some(t) = Tmux::start(&format!("sig{k}"), &cmd) else {
+            return;
+        };
+        t.wait_for("data ready");
+        t.run(&["send-keys", "-t", "s", "]"]);
+        t.wait_for("threshold 0.55");
+        let pid = t.pid();
+        let st = std::process::Command::new("kill")
+            .args([&format!("-{sig}"), &pid])
+            .status()
+            .unwrap();
+        assert!(st.success());
+        assert!(wait_gone(&pid), "SIG{sig}: the TUI exits");
+        let auto = dir.path().join("car.autosave.ron");
+        let saved = bnlab::session::load(&auto).unwrap();
+        assert_eq!(saved.edges.threshold, Threshold::Value(0.55), "SIG{sig}");
+    }
+}
+
+#[test]
+fn read_only_folder_autosaves_to_the_state_dir_and_says_where() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = fixture(dir.path(), false);
+    let state = dir.path().join("state");
+    // The folder cannot take the autosave: read-only, and (for root, who may write anyway)
+    // the autosave's name is taken by a folder.
+    std::fs::create_dir(dir.path().join("car.autosave.ron")).unwrap();
+    let err = dir.path().join("stderr.txt");
+    let cmd = format!(
+        "XDG_STATE_HOME={} {} tui {} 2>{}",
+        state.display(),
+        env!("CARGO_BIN_EXE_bnlab"),
+        path.display(),
+        err.display()
+    );
+    let Some(t) = Tmux::start("ro", &cmd) else {
+        return;
+    };
+    t.wait_for("data ready");
+    let mut perms = std::fs::metadata(dir.path()).unwrap().permissions();
+    std::os::unix::fs::PermissionsExt::set_mode(&mut perms, 0o555);
+    std::fs::set_permissions(dir.path(), perms.clone()).unwrap();
+    t.run(&["send-keys", "-t", "s", "]"]);
+    t.wait_for("threshold 0.55");
+    // The shell is the pane's process; the TUI is its child.
+    let out = std::process::Command::new("pgrep")
+        .args(["-P", &t.pid()])
+        .output()
+        .unwrap();
+    let pid = String::from_utf8_lossy(&out.stdout).trim().to_string();
+    assert!(!pid.is_empty());
+    std::process::Command::new("kill")
+        .args(["-HUP", &pid])
+        .status()
+        .unwrap();
+    assert!(wait_gone(&pid));
+    std::os::unix::fs::PermissionsExt::set_mode(&mut perms, 0o755);
+    std::fs::set_permissions(dir.path(), perms).unwrap();
+    let name = bnlab::session::autosave::fallback_name(&path);
+    let auto = state.join("bnlab").join(&name);
+    let saved = bnlab::session::load(&auto).unwrap();
+    assert_eq!(saved.edges.threshold, Threshold::Value(0.55));
+    let said = std::fs::read_to_string(&err).unwrap();
+    assert!(said.contains(&auto.display().to_string()), "{said}");
+}
+
+#[test]
+fn reopening_offers_a_newer_autosave_in_the_terminal() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = fixture(dir.path(), false);
+    let mut s = bnlab::session::load(&path).unwrap();
+    std::thread::sleep(std::time::Duration::from_millis(20));
+    s.edges.threshold = Threshold::Value(0.7);
+    bnlab::session::save(&s, &dir.path().join("car.autosave.ron")).unwrap();
+    let cmd = format!(
+        "exec {} tui {}",
+        env!("CARGO_BIN_EXE_bnlab"),
+        path.display()
+    );
+    let Some(t) = Tmux::start("recover", &cmd) else {
+        return;
+    };
+    t.wait_for("restore it? y/n");
+    t.run(&["send-keys", "-t", "s", "y"]);
+    // "restored ..." shows until the data is prepared again.
+    t.wait_for("data ready");
+    t.run(&["send-keys", "-t", "s", "C-s"]);
+    t.wait_for("saved");
+    let back = bnlab::session::load(&path).unwrap();
+    assert_eq!(back.edges.threshold, Threshold::Value(0.7));
+}
+
+#[test]
+fn a_deeply_nested_truth_is_an_error_not_a_crash() {
+    // 10 000 nested blocks overflowed the worker's stack: the process aborted and left the
+    // terminal raw on the alternate screen.
+    let dir = tempfile::tempdir().unwrap();
+    let path = fixture(dir.path(), false);
+    let deep = dir.path().join("deep.dot");
+    std::fs::write(
+        &deep,
+        format!("digraph {{ {} }}", "subgraph { ".repeat(10_000)),
+    )
+    .unwrap();
+    let mut s = bnlab::session::load(&path).unwrap();
+    s.truth = Some(deep.display().to_string());
+    bnlab::session::save(&s, &path).unwrap();
+    let cmd = format!(
+        "exec {} tui {}",
+        env!("CARGO_BIN_EXE_bnlab"),
+        path.display()
+    );
+    let Some(t) = Tmux::start("deep", &cmd) else {
+        return;
+    };
+    t.wait_for("nested more than");
+    let pid = t.pid();
+    t.run(&["send-keys", "-t", "s", "q"]);
+    assert!(wait_gone(&pid), "q still quits");
 }

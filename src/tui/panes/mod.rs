@@ -220,6 +220,14 @@ fn draw_status(f: &mut Frame, app: &App, area: Rect) {
             "unsaved changes: quit anyway? y/n",
             th.error(),
         ));
+    } else if let Some(auto) = &app.recover {
+        spans.push(Span::styled(
+            format!(
+                "an autosave newer than the session exists ({}): restore it? y/n",
+                auto.display()
+            ),
+            th.error(),
+        ));
     } else if let Some((level, m)) = &app.message {
         let style = if *level == Level::Error {
             th.error()

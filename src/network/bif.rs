@@ -69,16 +69,32 @@ pub fn read_bif(path: impl AsRef<Path>) -> Result<BayesNet> {
 }
 
 /// Parses BIF text; `file` labels errors (see the module docs for the dialect and checks).
+/// Old Mac files end lines with a lone CR: those become line breaks (CRLF stays as is), so
+/// that a `//` comment ends at the end of its line and line numbers are right.
 pub fn parse_bif(file: &str, text: &str) -> Result<BayesNet> {
+    let text: Cow<str> = if text.bytes().enumerate().any(|(i, b)| {
+        b == b'\r' && text.as_bytes().get(i + 1) != Some(&b'\n')
+    }) {
+        Cow::Owned(text.replace("\r\n", "\n").replace('\r', "\n"))
+    } else {
+        Cow::Borrowed(text)
+    };
     let mut parser = Parser {
-        lx: Lexer::new(file, text),
+        lx: Lexer::new(file, &text),
     };
     let ast = parser.file()?;
-    Resolver {
+    let net = Resolver {
         lx: &parser.lx,
         ast,
     }
-    .resolve()
+    .resolve()?;
+    if net.n() == 0 {
+        return Err(Error::parse(
+            Location::new(file, 1),
+            "no variables: the file is empty or holds no 'variable' block (is this a BIF file?)",
+        ));
+    }
+    Ok(net)
 }
 
 /// Writes a network as BIF text that [`parse_bif`] reads back into an identical network.
@@ -1394,5 +1410,27 @@ mod tests {
     fn unterminated_comment_is_located() {
         let m = err("network t {}\n  /* open\n");
         assert!(m.starts_with("t.bif:2:3: unterminated"), "{m}");
+    }
+
+    #[test]
+    fn files_without_variables_are_errors() {
+        for text in ["", "   \n\t\n", "// only a comment\n", "network empty { }\n"] {
+            let e = parse_bif("e.bif", text).unwrap_err().to_string();
+            assert!(e.starts_with("e.bif:1") && e.contains("no variables"), "{text:?}: {e}");
+        }
+        let e = read_bif("/dev/null").unwrap_err().to_string();
+        assert!(e.contains("/dev/null") && e.contains("no variables"), "{e}");
+    }
+
+    #[test]
+    fn cr_only_line_endings_are_line_breaks() {
+        let text = "// a comment\rvariable A { type discrete [ 2 ] { a0, a1 }; }\r\
+                    probability ( A ) { table 0.3, 0.7; }\r";
+        let net = parse_bif("mac.bif", text).unwrap();
+        assert_eq!(net.names(), vec!["A"]);
+        let e = parse_bif("mac.bif", "// c\r\rvariable A { type discrete [ 2 ] { a0 }; }\r")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("mac.bif:3"), "{e}");
     }
 }

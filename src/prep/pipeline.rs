@@ -144,6 +144,27 @@ fn find_column(table: &MixedTable, node: &str, col: &str) -> Result<usize> {
 pub fn resolve_columns(table: &MixedTable, node: &str, columns: &Columns) -> Result<Vec<usize>> {
     let cols = match columns {
         Columns::Auto => {
+            // A `node.k` column with a cell that is not a number would silently leave the
+            // node's group (it becomes a label column of its own): report that cell.
+            if table.column_index(node).is_none() {
+                for (c, col) in table.columns().iter().enumerate() {
+                    let of_node = crate::data::mixed::split_stem(&col.name)
+                        .is_some_and(|(stem, _)| stem == node);
+                    if of_node && !col.is_numeric() {
+                        return Err(match table.block(&[c]) {
+                            Err(Error::Parse { location, message }) => Error::Parse {
+                                location,
+                                message: format!(
+                                    "{message} (column '{}' of node '{node}', Auto columns)",
+                                    col.name
+                                ),
+                            },
+                            Err(e) => e,
+                            Ok(_) => header_error(table, node, format!("node '{node}'")),
+                        });
+                    }
+                }
+            }
             if let Some(g) = table
                 .default_groups()
                 .into_iter()
@@ -538,6 +559,22 @@ mod tests {
 
     fn table(text: &str) -> MixedTable {
         MixedTable::from_raw(&RawCsv::parse("p.csv", text.as_bytes()).unwrap()).unwrap()
+    }
+
+    #[test]
+    fn a_non_number_in_an_auto_column_is_an_error_at_the_cell() {
+        for bad in ["0x10", "1_000"] {
+            let t = table(&format!("task,x.0,x.1\na,0,0\nb,1,{bad}\na,2,5\n"));
+            let specs = parse_specs(
+                "s.ron",
+                "[(name: \"task\", kind: Discrete), (name: \"x\", kind: Continuous(discretize: EqualWidth(bins: [2])))]",
+            )
+            .unwrap();
+            let e = prepare(&t, &specs, 1).unwrap_err().to_string();
+            // Row 2 of the data is line 3; x.1 is column 3.
+            assert!(e.starts_with("p.csv:3:3: x.1:"), "{e}");
+            assert!(e.contains(bad) && e.contains("node 'x'"), "{e}");
+        }
     }
 
     #[test]

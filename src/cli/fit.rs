@@ -62,6 +62,9 @@ pub fn run(a: &FitArgs, json: bool) -> Result<()> {
     let data = bnlab::data::Missing::parse(&a.missing)?
         .read_discrete(&a.data, net.as_ref(), |m| eprintln!("warning: {m}"))?
         .aligned_to(&names)?;
+    for w in bnlab::data::csv::continuous_warnings(&data) {
+        eprintln!("warning: {w}");
+    }
     let mut fitted = fit(&data, &dag, prior)?;
     fitted.net.name = name;
     bnlab::io_util::write_string_atomic(&a.out, &bif::write_bif(&fitted.net))?;

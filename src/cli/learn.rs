@@ -228,6 +228,9 @@ pub fn run(a: &LearnArgs, json: bool) -> Result<()> {
             })
         })
         .transpose()?;
+    for w in bnlab::data::csv::continuous_warnings(&data) {
+        eprintln!("warning: {w}");
+    }
     let algo = algo(a, &data)?;
     let constraints = a.learner.constraints(&data)?;
     if let Algo::Exact(_) = algo {

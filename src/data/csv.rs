@@ -195,13 +195,36 @@ pub fn discrete_from_raw(raw: &RawCsv, network: Option<&BayesNet>) -> Result<Dat
             }
         }
     }
-    if raw.rows.is_empty() && network.is_none() {
+    if raw.rows.is_empty() {
         return Err(Error::parse(
             Location::new(raw.file.clone(), 2),
             "no data rows after the header",
         ));
     }
     Dataset::new(raw.header.clone(), states, codes)
+}
+
+/// A column with more distinct labels than this, all numbers, looks continuous.
+pub const CONTINUOUS_LABELS: usize = 100;
+
+/// Warnings for columns that look continuous: more than [`CONTINUOUS_LABELS`] distinct labels,
+/// all numbers. Learning on them treats every value as its own state, which is rarely meant.
+pub fn continuous_warnings(data: &Dataset) -> Vec<String> {
+    (0..data.n())
+        .filter(|&v| {
+            let s = data.states(v);
+            s.len() > CONTINUOUS_LABELS && s.iter().all(|l| l.parse::<f64>().is_ok())
+        })
+        .map(|v| {
+            format!(
+                "column '{}' has {} distinct numeric labels: it looks continuous, and each value \
+                 becomes a state of its own; discretize it first (bnlab discretize --data FILE \
+                 --spec SPEC.ron --output OUT.csv)",
+                data.name(v),
+                data.cardinality(v)
+            )
+        })
+        .collect()
 }
 
 /// Reads a discrete CSV file (see the module docs).
@@ -319,5 +342,33 @@ mod tests {
         let raw2 = RawCsv::parse("u.csv", &out[..]).unwrap();
         let d2 = discrete_from_raw(&raw2, None).unwrap();
         assert_eq!(d, d2);
+    }
+
+    #[test]
+    fn header_without_rows_is_an_error_with_or_without_a_network() {
+        let raw = RawCsv::parse("h.csv", "A\n".as_bytes()).unwrap();
+        let net = crate::network::bif::parse_bif(
+            "n.bif",
+            "variable A { type discrete [ 2 ] { x, y }; }\nprobability ( A ) { table 0.5, 0.5; }\n",
+        )
+        .unwrap();
+        for n in [None, Some(&net)] {
+            let e = discrete_from_raw(&raw, n).unwrap_err().to_string();
+            assert_eq!(e, "h.csv:2: no data rows after the header");
+        }
+    }
+
+    #[test]
+    fn many_numeric_labels_look_continuous() {
+        let mut text = String::from("x,c\n");
+        for i in 0..=CONTINUOUS_LABELS {
+            text.push_str(&format!("{}.5,s{i}\n", i));
+        }
+        let d = discrete_from_raw(&RawCsv::parse("t.csv", text.as_bytes()).unwrap(), None).unwrap();
+        let w = continuous_warnings(&d);
+        assert_eq!(w.len(), 1, "{w:?}");
+        assert!(
+            w[0].contains("'x' has 101 distinct numeric labels") && w[0].contains("discretize")
+        );
     }
 }

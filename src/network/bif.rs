@@ -72,9 +72,11 @@ pub fn read_bif(path: impl AsRef<Path>) -> Result<BayesNet> {
 /// Old Mac files end lines with a lone CR: those become line breaks (CRLF stays as is), so
 /// that a `//` comment ends at the end of its line and line numbers are right.
 pub fn parse_bif(file: &str, text: &str) -> Result<BayesNet> {
-    let text: Cow<str> = if text.bytes().enumerate().any(|(i, b)| {
-        b == b'\r' && text.as_bytes().get(i + 1) != Some(&b'\n')
-    }) {
+    let text: Cow<str> = if text
+        .bytes()
+        .enumerate()
+        .any(|(i, b)| b == b'\r' && text.as_bytes().get(i + 1) != Some(&b'\n'))
+    {
         Cow::Owned(text.replace("\r\n", "\n").replace('\r', "\n"))
     } else {
         Cow::Borrowed(text)
@@ -1414,9 +1416,17 @@ mod tests {
 
     #[test]
     fn files_without_variables_are_errors() {
-        for text in ["", "   \n\t\n", "// only a comment\n", "network empty { }\n"] {
+        for text in [
+            "",
+            "   \n\t\n",
+            "// only a comment\n",
+            "network empty { }\n",
+        ] {
             let e = parse_bif("e.bif", text).unwrap_err().to_string();
-            assert!(e.starts_with("e.bif:1") && e.contains("no variables"), "{text:?}: {e}");
+            assert!(
+                e.starts_with("e.bif:1") && e.contains("no variables"),
+                "{text:?}: {e}"
+            );
         }
         let e = read_bif("/dev/null").unwrap_err().to_string();
         assert!(e.contains("/dev/null") && e.contains("no variables"), "{e}");
@@ -1428,9 +1438,12 @@ mod tests {
                     probability ( A ) { table 0.3, 0.7; }\r";
         let net = parse_bif("mac.bif", text).unwrap();
         assert_eq!(net.names(), vec!["A"]);
-        let e = parse_bif("mac.bif", "// c\r\rvariable A { type discrete [ 2 ] { a0 }; }\r")
-            .unwrap_err()
-            .to_string();
+        let e = parse_bif(
+            "mac.bif",
+            "// c\r\rvariable A { type discrete [ 2 ] { a0 }; }\r",
+        )
+        .unwrap_err()
+        .to_string();
         assert!(e.starts_with("mac.bif:3"), "{e}");
     }
 }

@@ -104,3 +104,63 @@ fn generative_sample_huge_n_is_refused_with_numbers() {
         .unwrap();
     user_error(&o, &["sampling 18446744073709551615 rows", "of memory"]);
 }
+
+#[test]
+fn header_only_csv_is_no_data_rows_for_every_command() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let csv = d.join("empty.csv");
+    std::fs::write(&csv, "asia,tub,smoke,lung,bronc,either,xray,dysp\n").unwrap();
+    let spec = d.join("spec.ron");
+    std::fs::write(&spec, "[(name: \"asia\", kind: Discrete)]").unwrap();
+    let net = network_path("asia");
+    let n = net.to_str().unwrap();
+    let c = csv.to_str().unwrap();
+    let out = d.join("out");
+    let o = out.to_str().unwrap();
+    let spec = spec.to_str().unwrap();
+    let runs: Vec<Vec<&str>> = vec![
+        vec!["score", "--data", c, "--network", n],
+        vec!["learn", "--data", c, "--algo", "hc"],
+        vec!["ensemble", "--data", c, "--algo", "hc"],
+        vec!["fit", "--data", c, "--network", n, "-o", o],
+        vec!["evaluate", "--data", c, "--network", n, "--target", "dysp"],
+        vec!["discretize", "--data", c, "--spec", spec, "--output", o],
+    ];
+    for args in runs {
+        let r = bnlab().args(&args).output().unwrap();
+        let err = user_error(&r, &["no data rows"]);
+        assert!(err.contains("empty.csv:2"), "{args:?}: {err}");
+        assert!(!out.exists(), "{args:?} wrote an output");
+    }
+}
+
+#[test]
+fn learning_on_raw_continuous_columns_warns_and_points_to_discretize() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("raw.csv");
+    let mut text = String::from("x,y\n");
+    for i in 0..300 {
+        text.push_str(&format!("{}.25,{}\n", i, i % 3));
+    }
+    std::fs::write(&csv, text).unwrap();
+    let dot = dir.path().join("s.dot");
+    std::fs::write(&dot, "digraph { x -> y }").unwrap();
+    let fitted = dir.path().join("fitted.bif");
+    let (dot, fitted) = (dot.to_str().unwrap(), fitted.to_str().unwrap());
+    for cmd in [
+        vec!["learn", "--algo", "hc", "--data"],
+        vec!["ensemble", "--algo", "hc", "--data"],
+        vec!["fit", "--network", dot, "-o", fitted, "--data"],
+    ] {
+        let r = bnlab().args(&cmd).arg(&csv).output().unwrap();
+        let err = stderr(&r);
+        assert!(r.status.success(), "{err}");
+        assert!(
+            err.contains("warning: column 'x' has 300 distinct numeric labels")
+                && err.contains("discretize"),
+            "{cmd:?}: {err}"
+        );
+        assert!(!err.contains("column 'y'"), "{err}");
+    }
+}

@@ -164,3 +164,188 @@ fn learning_on_raw_continuous_columns_warns_and_points_to_discretize() {
         assert!(!err.contains("column 'y'"), "{err}");
     }
 }
+
+// ---------------------------------------------------------------------------------------
+// A seeded mutation fuzz loop over every text parser: a fixed number of mutants each, so it
+// is bounded and reproducible; a panic anywhere fails the test with the seed and the input.
+
+/// A tiny deterministic generator (SplitMix64), so the mutants are the same on every run.
+struct Mix(u64);
+
+impl Mix {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    fn below(&mut self, n: usize) -> usize {
+        (self.next() % n.max(1) as u64) as usize
+    }
+}
+
+/// Bytes that matter to the grammars, plus a few hostile ones.
+const SPICE: &[&[u8]] = &[
+    b"{",
+    b"}",
+    b"(",
+    b")",
+    b"[",
+    b"]",
+    b"<",
+    b">",
+    b";",
+    b",",
+    b"\"",
+    b"\\",
+    b"|",
+    b"->",
+    b"--",
+    b"//",
+    b"/*",
+    b"*/",
+    b"#",
+    b"\r",
+    b"\n",
+    b"\0",
+    b"-",
+    b".",
+    b"e308",
+    b"NaN",
+    b"-1",
+    b"18446744073709551616",
+    b"0x10",
+    b"1_000",
+    "\u{feff}".as_bytes(),
+    b"\xff",
+    b"subgraph",
+    b"variable",
+    b"probability",
+    b"table",
+    b"Some(",
+    b"None",
+];
+
+fn mutate(seed: &[u8], rng: &mut Mix) -> Vec<u8> {
+    let mut v = seed.to_vec();
+    for _ in 0..1 + rng.below(4) {
+        let at = rng.below(v.len() + 1);
+        match rng.below(6) {
+            0 if !v.is_empty() => {
+                // Delete a span.
+                let len = 1 + rng.below(16);
+                let end = (at + len).min(v.len());
+                v.drain(at.min(end)..end);
+            }
+            1 => {
+                let s = SPICE[rng.below(SPICE.len())];
+                v.splice(at..at, s.iter().copied());
+            }
+            2 if !v.is_empty() => {
+                // Duplicate a span (grows nesting and repetition).
+                let len = 1 + rng.below(64);
+                let end = (at + len).min(v.len());
+                let span: Vec<u8> = v[at.min(end)..end].to_vec();
+                v.splice(at..at, span);
+            }
+            3 if !v.is_empty() => {
+                let i = rng.below(v.len());
+                v[i] = rng.next() as u8;
+            }
+            4 => {
+                // Deep nesting.
+                let s = SPICE[rng.below(6)];
+                let n = 1 + rng.below(20_000);
+                v.splice(at..at, s.repeat(n));
+            }
+            _ => v.truncate(at),
+        }
+    }
+    v
+}
+
+fn fuzz(name: &str, seeds: &[Vec<u8>], cases: usize, parse: impl Fn(&[u8])) {
+    let mut rng = Mix(0xF022 ^ name.len() as u64);
+    for k in 0..cases {
+        let seed = &seeds[k % seeds.len()];
+        let input = mutate(seed, &mut rng);
+        let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| parse(&input)));
+        if r.is_err() {
+            panic!(
+                "{name}: case {k} panicked on input:\n{}",
+                String::from_utf8_lossy(&input)
+            );
+        }
+    }
+}
+
+fn read(rel: &str) -> Vec<u8> {
+    std::fs::read(crate::common::root().join(rel)).unwrap()
+}
+
+#[test]
+fn fuzz_dot_bif_csv_and_ron_parsers_never_panic() {
+    use bnlab::data::csv::{discrete_from_raw, RawCsv};
+    use bnlab::data::mixed::MixedTable;
+    let text = |b: &[u8]| String::from_utf8_lossy(b).into_owned();
+    fuzz(
+        "dot",
+        &[
+            read("data/grasp/expert.dot"),
+            read("data/incinerator/truth.dot"),
+            b"strict digraph g { a -> { b c } -> d; subgraph s { e:p -> f [w=1] } x = y }".to_vec(),
+        ],
+        1500,
+        |b| {
+            let _ = bnlab::network::dot::read_dot("f.dot", &text(b));
+        },
+    );
+    fuzz(
+        "bif",
+        &[read("data/networks/asia.bif"), read("data/car/car.bif")],
+        1500,
+        |b| {
+            let _ = bnlab::network::bif::parse_bif("f.bif", &text(b));
+        },
+    );
+    fuzz(
+        "csv",
+        &[
+            b"A,B,x.0,x.1\na,1,0.5,2\nb,2,1e3,-1\n\"q,r\",3,4,5\n".to_vec(),
+            read("tests/fixtures/bad/ragged.csv"),
+        ],
+        1500,
+        |b| {
+            if let Ok(raw) = RawCsv::parse("f.csv", b) {
+                let _ = discrete_from_raw(&raw, None);
+                let _ = MixedTable::from_raw(&raw);
+            }
+        },
+    );
+    fuzz(
+        "session ron",
+        &[read("sessions/car.ron"), read("sessions/incinerator.ron")],
+        800,
+        |b| {
+            let _ = bnlab::session::parse("f.ron", &text(b));
+        },
+    );
+    fuzz(
+        "node spec ron",
+        &[b"[(name: \"task\", kind: Discrete), (name: \"x\", kind: Continuous(columns: Prefix(\"x.\"), discretize: EqualWidth(bins: [3, 2])))]".to_vec()],
+        800,
+        |b| {
+            let _ = bnlab::prep::spec::parse_specs("f.ron", &text(b));
+        },
+    );
+    fuzz(
+        "generative ron",
+        &[read("data/incinerator/incinerator.ron")],
+        800,
+        |b| {
+            let _ = bnlab::network::generative::GenerativeModel::parse("f.ron", &text(b));
+        },
+    );
+}

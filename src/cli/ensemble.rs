@@ -187,6 +187,12 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
         threads: a.threads,
         cache,
     };
+    if let Ok(plan) = spec.plan(&names) {
+        if let Some(note) = bnlab::ensemble::runner::effective_threads(a.threads, plan.runs.len()).1
+        {
+            eprintln!("note: {note}");
+        }
+    }
     if let Some(shard) = &a.shard {
         let part_out = a
             .part_out

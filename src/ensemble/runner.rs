@@ -233,6 +233,28 @@ fn permute_weights(w: &[f64], order: &[usize]) -> Vec<f64> {
     out
 }
 
+/// At most this many worker threads per core (more only adds switching and memory).
+pub const THREADS_PER_CORE: usize = 4;
+
+/// The worker threads a plan of `runs` runs gets for a request of `requested` (0: one per
+/// core): at most one per run and at most [`THREADS_PER_CORE`] per core. The note says so
+/// when the request was cut.
+pub fn effective_threads(requested: usize, runs: usize) -> (usize, Option<String>) {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let wanted = if requested == 0 { cores } else { requested };
+    let cap = runs.max(1).min(cores * THREADS_PER_CORE);
+    if wanted <= cap {
+        return (wanted, None);
+    }
+    let why = if cap == runs.max(1) {
+        format!("the plan has {runs} run(s)")
+    } else {
+        format!("{THREADS_PER_CORE} per core on {cores} core(s)")
+    };
+    let note = (requested != 0).then(|| format!("--threads {requested} capped at {cap}: {why}"));
+    (cap, note)
+}
+
 /// Runs the whole plan of `spec` on `data`.
 pub fn run_ensemble(
     data: &Dataset,
@@ -335,7 +357,7 @@ pub fn run_ensemble_only(
         .map(|s| local_constraints(&spec.constraints, s))
         .collect();
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(options.threads)
+        .num_threads(effective_threads(options.threads, plan.runs.len()).0)
         .build()
         .map_err(|e| Error::invalid(format!("thread pool: {e}")))?;
     let outcomes: Vec<Outcome> = pool.install(|| {
@@ -554,4 +576,23 @@ fn credits_with_undirected(
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn threads_are_capped_by_runs_and_cores() {
+        let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+        let (t, note) = effective_threads(100_000, 1);
+        assert_eq!(t, 1);
+        assert!(note
+            .unwrap()
+            .contains("--threads 100000 capped at 1: the plan has 1 run"));
+        let (t, note) = effective_threads(100_000, 1_000_000);
+        assert_eq!(t, cores * THREADS_PER_CORE);
+        assert!(note.unwrap().contains("per core"));
+        assert_eq!(effective_threads(1, 10), (1, None));
+    }
 }

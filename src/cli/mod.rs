@@ -22,6 +22,7 @@ mod replay;
 mod sample;
 mod score;
 mod slurm;
+mod show;
 #[cfg(feature = "tui")]
 mod tui;
 
@@ -68,6 +69,8 @@ pub enum Command {
     /// Open the terminal workbench on a session (a new one if the file is absent).
     #[cfg(feature = "tui")]
     Tui(tui::TuiArgs),
+    /// Draw a network (BIF or DOT) as text: layers of boxes, arcs in braille.
+    Show(show::ShowArgs),
     /// Run a thesis experiment and print its tables (markdown, or JSON with --json).
     Experiment(experiment::ExperimentArgs),
 }
@@ -109,6 +112,7 @@ pub fn main() -> ExitCode {
         #[cfg(feature = "tui")]
         Some(Command::Tui(a)) => tui::run(&a, json),
         Some(Command::Experiment(a)) => experiment::run(&a, json),
+        Some(Command::Show(a)) => show::run(&a, json),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -7,6 +7,7 @@ pub mod compare;
 pub mod cpdag;
 pub mod dag;
 pub mod dot;
+pub mod draw;
 pub mod generative;
 pub mod sample;
 

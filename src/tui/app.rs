@@ -297,6 +297,15 @@ pub struct EdgesView {
 pub struct DagView {
     /// Selected node.
     pub selected: usize,
+    /// The drawing's layout for the DAG it was made for (node names and arcs), so frames
+    /// do not lay out again; written by the renderer.
+    #[allow(clippy::type_complexity)]
+    pub layout: std::cell::RefCell<
+        Option<(
+            (Vec<String>, Vec<(usize, usize)>),
+            bnlab::network::draw::Layout,
+        )>,
+    >,
 }
 
 /// A field of the Confusion pane's settings.

@@ -180,8 +180,16 @@ pub const EDGES: &[Binding] = &[
 
 /// DAG pane.
 pub const DAG: &[Binding] = &[
-    b(&MOVE, Action::Up, "previous node"),
-    b(&MOVE_DOWN, Action::Down, "next node"),
+    b(
+        &[MOVE[0], MOVE[1], MOVE_LEFT[0], MOVE_LEFT[1]],
+        Action::Up,
+        "previous node",
+    ),
+    b(
+        &[MOVE_DOWN[0], MOVE_DOWN[1], MOVE_RIGHT[0], MOVE_RIGHT[1]],
+        Action::Down,
+        "next node (scrolls)",
+    ),
     b(&[ch('d')], Action::ExportDot, "DAG to NAME.dag.dot"),
     b(&[ch('b')], Action::ExportBif, "fitted net to NAME.bif"),
 ];

@@ -1181,10 +1181,25 @@ fn export(app: &mut App, ext: &str, text: String) {
 }
 
 fn dag_action(app: &mut App, a: &Action) {
-    let n = app.session.nodes.len();
     match a {
-        Action::Up => app.dag.selected = app.dag.selected.saturating_sub(1),
-        Action::Down => app.dag.selected = (app.dag.selected + 1).min(n.saturating_sub(1)),
+        Action::Up | Action::Down | Action::Left | Action::Right => {
+            // Step through the drawing in reading order (layer by layer, left to right).
+            let (Some(dag), Some(names)) = (app.ws.dag.clone(), dag_names(app)) else {
+                return;
+            };
+            let lay = super::panes::dag::cached_layout(app, &dag, &names);
+            let order = super::panes::dag::reading_order(&lay);
+            let pos = order
+                .iter()
+                .position(|&v| v == app.dag.selected)
+                .unwrap_or(0);
+            let next = if matches!(a, Action::Up | Action::Left) {
+                pos.saturating_sub(1)
+            } else {
+                (pos + 1).min(order.len().saturating_sub(1))
+            };
+            app.dag.selected = order.get(next).copied().unwrap_or(0);
+        }
         Action::ExportDot => match (&app.ws.dag, dag_names(app)) {
             (Some(dag), Some(names)) => {
                 let m = app

@@ -388,3 +388,61 @@ fn learner_options_reach_the_learner() {
         stderr(&o)
     );
 }
+
+#[test]
+fn show_draws_every_node_and_arc_of_a_bif_or_dot_network() {
+    let asia = network_path("asia");
+    let o = bnlab()
+        .arg("show")
+        .arg(&asia)
+        .args(["--target", "either"])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8(o.stdout).unwrap();
+    let net = bnlab::network::bif::read_bif(&asia).unwrap();
+    for v in &net.variables {
+        assert!(text.contains(&format!("[{}]", v.name)), "{text}");
+    }
+    // ASIA has 8 arcs: 8 arrowheads.
+    assert_eq!(
+        text.matches(bnlab::network::draw::ARROW).count(),
+        8,
+        "{text}"
+    );
+    assert!(
+        text.contains("Markov blanket of either: tub, lung, bronc, xray, dysp\n"),
+        "{text}"
+    );
+    // The same network as DOT, with one arc reversed against the BIF as truth.
+    let dir = tempfile::tempdir().unwrap();
+    let dot = dir.path().join("a.dot");
+    std::fs::write(
+        &dot,
+        "digraph a { asia -> tub; smoke -> lung; smoke -> bronc; tub -> either; \
+         either -> lung; either -> xray; either -> dysp; bronc -> dysp; }",
+    )
+    .unwrap();
+    let o = bnlab()
+        .arg("show")
+        .arg(&dot)
+        .arg("--truth")
+        .arg(&asia)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        text.contains("reversed vs the truth: either -> lung\n"),
+        "{text}"
+    );
+    // An unknown target is a user error naming the node.
+    let o = bnlab()
+        .arg("show")
+        .arg(&asia)
+        .args(["--target", "nope"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(stderr(&o).contains("nope"), "{}", stderr(&o));
+}

@@ -1731,3 +1731,87 @@ fn a_deeply_nested_truth_is_an_error_not_a_crash() {
     t.run(&["send-keys", "-t", "s", "q"]);
     assert!(wait_gone(&pid), "q still quits");
 }
+
+/// The colours of the cells whose text is `needle` on the first row holding it.
+fn colours_of(s: &str, buf: &Buffer, needle: &str) -> Vec<Color> {
+    let (y, line) = s
+        .lines()
+        .enumerate()
+        .find(|(_, l)| l.contains(needle))
+        .unwrap_or_else(|| panic!("{needle} not on screen:\n{s}"));
+    let x = line[..line.find(needle).unwrap()].chars().count();
+    (x..x + needle.chars().count())
+        .map(|x| buf[(x as u16, y as u16)].fg)
+        .collect()
+}
+
+#[test]
+fn dag_drawing_highlights_the_blanket_forced_arcs_and_truth() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = learned(dir.path(), false);
+    // Force an arc the runs never made (share 0: below any threshold) that keeps the DAG
+    // acyclic: Lights -> Gauge.
+    let names = app.matrix_names().unwrap().to_vec();
+    let (li, ga) = (
+        names.iter().position(|n| n == "Lights").unwrap(),
+        names.iter().position(|n| n == "Gauge").unwrap(),
+    );
+    let share = app
+        .session
+        .results
+        .as_ref()
+        .unwrap()
+        .edge_matrix
+        .as_ref()
+        .unwrap()
+        .share[li][ga];
+    assert!(share < 0.5, "{share}");
+    app.edges.row = li;
+    app.edges.col = ga;
+    update(&mut app, Action::Force);
+    assert!(app.ws.dag.as_ref().unwrap().has_edge(li, ga));
+    update(&mut app, Action::Goto(Pane::Dag));
+    let (s, buf) = render(&app, 120, 40);
+    // The target (the split's, Starts) in magenta, its blanket in cyan.
+    assert!(
+        colours_of(&s, &buf, "[Starts]")
+            .iter()
+            .all(|c| *c == Color::Magenta),
+        "{s}"
+    );
+    let dag = app.ws.dag.clone().unwrap();
+    let starts = names.iter().position(|n| n == "Starts").unwrap();
+    for v in bnlab::experiment::grasp::markov_blanket(&dag, starts) {
+        let label = format!("[{}]", names[v]);
+        assert!(
+            colours_of(&s, &buf, &label)
+                .iter()
+                .all(|c| *c == Color::Cyan),
+            "{label}\n{s}"
+        );
+    }
+    // The forced arc below the threshold is yellow, and the legend counts it; the truth
+    // has no Lights -> Gauge, and "extra" paints over "forced below" where both apply.
+    assert!(s.contains("extra "), "{s}");
+    let yellow_or_red = buf
+        .content()
+        .iter()
+        .filter(|c| c.symbol() != " " && matches!(c.fg, Color::Red | Color::Yellow))
+        .count();
+    assert!(yellow_or_red > 0, "{s}");
+    // Selecting steps through the drawing in reading order and scrolls it along.
+    let lay = bnlab::network::draw::layout(&dag, &names);
+    let order = tui_src::panes::dag::reading_order(&lay);
+    app.dag.selected = order[0];
+    update(&mut app, Action::Down);
+    assert_eq!(app.dag.selected, order[1]);
+    update(&mut app, Action::Up);
+    update(&mut app, Action::Up);
+    assert_eq!(app.dag.selected, order[0], "stops at the first");
+    app.message = None;
+    let (s, _) = render(&app, 80, 24);
+    let mut settings = insta::Settings::clone_current();
+    settings.set_snapshot_path("../snapshots");
+    settings.set_prepend_module_to_snapshot(false);
+    settings.bind(|| insta::assert_snapshot!("tui_DAG_forced_80x24", s));
+}

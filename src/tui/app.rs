@@ -372,6 +372,8 @@ pub struct HelpView {
     /// renderer so that scrolling past the end does not leave keys that seem to do nothing;
     /// `None` before the help was drawn.
     pub max_scroll: std::cell::Cell<Option<usize>>,
+    /// Rows of a page at the last draw (PgUp/PgDn move by it); `None` before the draw.
+    pub page: std::cell::Cell<Option<usize>>,
 }
 
 /// A job the UI is waiting for.

@@ -1275,7 +1275,10 @@ fn evaluate(app: &mut App) {
         }
     }
     let (Some(prepared), Some(dag)) = (app.ws.prepared.clone(), app.ws.dag.clone()) else {
-        error(app, "no DAG on prepared data yet");
+        error(
+            app,
+            "no DAG on prepared data yet: learn in pane 2 (Enter), then e here",
+        );
         return;
     };
     let mut model = app.session.model.clone().unwrap_or(Model {
@@ -1473,12 +1476,13 @@ fn confusion_action(app: &mut App, a: &Action) {
 fn help_action(app: &mut App, a: &Action) {
     let total = super::panes::help::help_lines("").len();
     let max = app.help.max_scroll.get().unwrap_or(total.saturating_sub(1));
+    let page = app.help.page.get().unwrap_or(10);
     let s = &mut app.help.scroll;
     *s = match a {
         Action::Up => s.saturating_sub(1),
         Action::Down => *s + 1,
-        Action::PageUp => s.saturating_sub(10),
-        Action::PageDown => *s + 10,
+        Action::PageUp => s.saturating_sub(page),
+        Action::PageDown => *s + page,
         _ => *s,
     }
     .min(max);

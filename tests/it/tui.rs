@@ -1266,7 +1266,25 @@ fn help_scrolls_to_every_line_at_80x24() {
         .collect();
     assert!(missing.is_empty(), "never shown: {missing:?}");
     let (s, _) = render(&app, 80, 24);
-    assert!(s.contains(&format!("of {} (j/k", all.len())), "{s}");
+    // Two fixed columns of rows (an entry never changes column while scrolling).
+    let per = all.len().div_ceil(2);
+    assert!(s.contains(&format!("of {per} (j/k")), "{s}");
+    // PgDn moves a page (the 20 rows inside the frame at 80x24), not 10 rows.
+    update(&mut app, Action::ToggleHelp);
+    update(&mut app, Action::ToggleHelp);
+    let (top, _) = render(&app, 80, 24);
+    let second_col_top = &all[per].1;
+    assert!(top.contains(second_col_top.as_str()), "{top}");
+    update(&mut app, Action::PageDown);
+    let page = 24 - 1 - 1 - 2; // tab bar, status bar, borders
+    assert_eq!(app.help.scroll, page.min(per - page));
+    let (s, _) = render(&app, 80, 24);
+    // The first line of the second column stays in the second column or scrolls off; it
+    // never flows into the first.
+    for l in s.lines() {
+        let left: String = l.chars().take(40).collect();
+        assert!(!left.contains(second_col_top.as_str()), "{s}");
+    }
     // Scrolled past the end, the first key back up moves the view at once.
     for _ in 0..20 {
         update(&mut app, Action::PageDown);

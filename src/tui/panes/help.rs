@@ -29,11 +29,17 @@ pub fn help_lines(first: &str) -> Vec<(bool, String)> {
 /// Width of one help column.
 pub const COL_W: usize = 39;
 
-/// The first line shown for a scroll position: clamped so the last page is full.
+/// Lines per column: the lines are split into fixed columns (an entry never moves from one
+/// column to another while scrolling); all columns scroll together by rows.
+pub fn per_column(total: usize, area: Rect) -> usize {
+    let cols = (area.width.saturating_sub(2) as usize / COL_W).max(1);
+    total.div_ceil(cols)
+}
+
+/// The first row shown for a scroll position: clamped so the last page is full.
 pub fn first_line(total: usize, scroll: usize, area: Rect) -> usize {
     let h = area.height.saturating_sub(2) as usize;
-    let cols = (area.width.saturating_sub(2) as usize / COL_W).max(1);
-    scroll.min(total.saturating_sub(h * cols))
+    scroll.min(per_column(total, area).saturating_sub(h))
 }
 
 /// Draws the pane: the lines, from the scroll position, flow into as many columns as fit;
@@ -46,16 +52,18 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
         .max_scroll
         .set(Some(first_line(lines.len(), usize::MAX, area)));
     let inner_h = area.height.saturating_sub(2) as usize;
+    app.help.page.set(Some(inner_h.max(1)));
     let cols = (area.width.saturating_sub(2) as usize / COL_W).max(1);
-    let last = (first + inner_h * cols).min(lines.len());
-    let title = if first == 0 && last == lines.len() {
+    let per = per_column(lines.len(), area);
+    let last = (first + inner_h).min(per);
+    let title = if first == 0 && last == per {
         " Keys (Esc or ? closes) ".to_string()
     } else {
         format!(
-            " Keys {}-{} of {} (j/k PgDn/PgUp scroll; Esc closes) ",
+            " Keys: rows {}-{} of {} (j/k PgDn/PgUp scroll; Esc closes) ",
             first + 1,
             last,
-            lines.len()
+            per
         )
     };
     let block = Block::default()
@@ -71,8 +79,8 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
     for c in 0..cols {
         let chunk: Vec<Line> = lines
             .iter()
-            .skip(first + c * h)
-            .take(h)
+            .skip(c * per + first)
+            .take(h.min(per.saturating_sub(first)))
             .map(|(head, s)| {
                 let s = fit(s, col_w - 1);
                 if *head {

@@ -21,8 +21,8 @@ mod predict;
 mod replay;
 mod sample;
 mod score;
-mod slurm;
 mod show;
+mod slurm;
 #[cfg(feature = "tui")]
 mod tui;
 

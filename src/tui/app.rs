@@ -109,6 +109,10 @@ pub enum PromptKind {
     SlurmExport,
     /// A SLURM job directory whose finished parts become the learning result.
     SlurmImport,
+    /// A CSV of new raw rows to predict the target of with the session's model.
+    PredictData,
+    /// Where to save the shown predictions (CSV).
+    PredictSave,
 }
 
 impl PromptKind {
@@ -125,6 +129,8 @@ impl PromptKind {
             PromptKind::Seed => "session seed",
             PromptKind::SlurmExport => "SLURM job directory [shards] (the session is saved first)",
             PromptKind::SlurmImport => "SLURM job directory to import the finished parts of",
+            PromptKind::PredictData => "CSV of new rows to predict (raw columns; empty = missing)",
+            PromptKind::PredictSave => "save the predictions to (CSV)",
         }
     }
 }
@@ -361,6 +367,24 @@ pub struct ConfusionView {
     pub field: usize,
     /// Edited (not yet applied) settings.
     pub draft: Option<EvalSettings>,
+    /// Predictions of new rows (`p`), shown in place of the evaluation while present.
+    pub prediction: Option<PredictionView>,
+    /// The last file predicted (the next `p` starts from it).
+    pub predict_path: Option<PathBuf>,
+}
+
+/// Predictions of a CSV of new rows with the session's model, as the Confusion pane shows
+/// them: a scrollable per-row table and, where the file has the target, a confusion matrix.
+#[derive(Debug, Clone)]
+pub struct PredictionView {
+    /// The file predicted.
+    pub source: PathBuf,
+    /// The predictions (as `bnlab predict` gives them for the saved session).
+    pub prediction: Arc<bnlab::infer::predict::Prediction>,
+    /// First row shown.
+    pub scroll: usize,
+    /// Where the predictions were last saved.
+    pub saved: Option<PathBuf>,
 }
 
 /// View state of the help.

@@ -15,7 +15,9 @@ use bnlab::data::mixed::MixedTable;
 use bnlab::ensemble::{EdgeMatrix, Event, RunOptions};
 use bnlab::infer::confusion::ConfusionMatrix;
 use bnlab::infer::fit::Fitted;
+use bnlab::infer::predict::Prediction;
 use bnlab::network::dag::Dag;
+use bnlab::prep::observe::UnknownLabel;
 use bnlab::prep::pipeline::resolve_columns;
 use bnlab::prep::spec::{NodeKind, NodeSpec};
 use bnlab::prep::view::{node_views, NodeView};
@@ -34,6 +36,8 @@ pub enum JobKind {
     FitEvaluate,
     /// Read a new data file.
     LoadData,
+    /// Predict new rows with the session's model.
+    Predict,
 }
 
 impl JobKind {
@@ -44,6 +48,7 @@ impl JobKind {
             JobKind::Learn => "learning",
             JobKind::FitEvaluate => "fitting + evaluating",
             JobKind::LoadData => "reading data",
+            JobKind::Predict => "predicting",
         }
     }
 }
@@ -100,6 +105,18 @@ pub enum JobRequest {
         /// The session's node specs.
         nodes: Vec<NodeSpec>,
     },
+    /// Apply the session's fitted preparation and network to a CSV of new raw rows
+    /// (what `bnlab predict` does with the saved session).
+    Predict {
+        /// Job id.
+        id: u64,
+        /// The session, with its computed results.
+        session: Session,
+        /// The session file's directory.
+        base: PathBuf,
+        /// The CSV of new rows.
+        path: PathBuf,
+    },
 }
 
 impl JobRequest {
@@ -109,7 +126,8 @@ impl JobRequest {
             JobRequest::Prepare { id, .. }
             | JobRequest::Learn { id, .. }
             | JobRequest::FitEvaluate { id, .. }
-            | JobRequest::LoadData { id, .. } => *id,
+            | JobRequest::LoadData { id, .. }
+            | JobRequest::Predict { id, .. } => *id,
         }
     }
 
@@ -120,6 +138,7 @@ impl JobRequest {
             JobRequest::Learn { .. } => JobKind::Learn,
             JobRequest::FitEvaluate { .. } => JobKind::FitEvaluate,
             JobRequest::LoadData { .. } => JobKind::LoadData,
+            JobRequest::Predict { .. } => JobKind::Predict,
         }
     }
 }
@@ -171,6 +190,13 @@ pub enum JobOutput {
         confusion: Option<ConfusionMatrix>,
         /// The naive Bayes and TAN baselines on the same split (empty without one).
         baselines: Vec<bnlab::session::model::Baseline>,
+    },
+    /// New rows predicted.
+    Predicted {
+        /// The file predicted.
+        path: PathBuf,
+        /// The predictions.
+        prediction: Arc<Prediction>,
     },
 }
 
@@ -272,6 +298,20 @@ pub fn run_blocking(req: JobRequest, events: Option<Sender<Event>>) -> Result<Jo
                 stored,
                 nodes,
                 missing,
+            })
+        })(),
+        JobRequest::Predict {
+            session,
+            base,
+            path,
+            ..
+        } => (|| {
+            // Unknown labels are an error naming the cell, as `bnlab predict` does by default.
+            let model = compute::session_model(&session, &base)?;
+            let prediction = model.predict(&path, None, UnknownLabel::Error)?;
+            Ok(JobOutput::Predicted {
+                path,
+                prediction: Arc::new(prediction),
             })
         })(),
     };

@@ -20,8 +20,8 @@ use bnlab::session::compute::{self, node_results};
 use bnlab::session::model::{Learning, Model, Results, Split, Threshold};
 
 use super::app::{
-    App, EvalField, EvalSettings, LearnField, LearnProgress, Level, Pane, Plot, Prompt, PromptKind,
-    Running, WorkerState,
+    App, EvalField, EvalSettings, LearnField, LearnProgress, Level, Pane, Plot, PredictionView,
+    Prompt, PromptKind, Running, WorkerState,
 };
 use super::jobs::{JobKind, JobMsg, JobOutput, JobRequest};
 
@@ -108,6 +108,10 @@ pub enum Action {
     Evaluate,
     /// Confusion: counts / mean posterior.
     TogglePosterior,
+    /// Confusion: predict a CSV of new rows with the session's model (asks for the file).
+    Predict,
+    /// Confusion: save the shown predictions as CSV (asks for the path).
+    SavePredictions,
     /// Start preparing the data (on open).
     Open,
     /// Nodes: cycle the plot (counts, histogram, scatter).
@@ -926,6 +930,22 @@ fn prompt_start(app: &App, kind: PromptKind) -> Result<String, String> {
             .as_ref()
             .map_or("0".into(), |s| s.test_per_state.to_string()),
         PromptKind::Seed => eval.seed.to_string(),
+        PromptKind::PredictData => app
+            .confusion
+            .predict_path
+            .clone()
+            .or_else(|| {
+                (!app.session.data.path.is_empty())
+                    .then(|| compute::resolve(&app.base(), &app.session.data.path))
+            })
+            .map(|p| p.display().to_string())
+            .unwrap_or_default(),
+        PromptKind::PredictSave => {
+            let Some(v) = &app.confusion.prediction else {
+                return Err("no predictions to save: p predicts a CSV first".into());
+            };
+            default_predictions_path(&v.source).display().to_string()
+        }
         PromptKind::SlurmExport | PromptKind::SlurmImport => {
             if app.session.learning.is_none() {
                 return Err("no learning settings yet".into());
@@ -963,12 +983,81 @@ fn commit_prompt(app: &mut App) {
         }
         PromptKind::SlurmExport => slurm_export(app, &text),
         PromptKind::SlurmImport => slurm_import(app, &text),
+        PromptKind::PredictData => start_predict(app, &text),
+        PromptKind::PredictSave => save_predictions(app, &text),
     };
     if let Err(m) = r {
         // Keep the text for fixing; say what is wrong.
         app.prompt = Some(p);
         error(app, m);
     }
+}
+
+/// `DIR/STEM.predictions.csv` next to the predicted file `source`.
+fn default_predictions_path(source: &Path) -> PathBuf {
+    let stem = source
+        .file_stem()
+        .map_or("predictions".into(), |s| s.to_string_lossy().into_owned());
+    source.with_file_name(format!("{stem}.predictions.csv"))
+}
+
+/// Queues the prediction of the rows of `text` (a CSV path, relative to the working
+/// directory) with the session's model: its fitted preparation, DAG and parameters, exactly
+/// as `bnlab predict --session` applies them to the saved session.
+fn start_predict(app: &mut App, text: &str) -> Result<(), String> {
+    if text.is_empty() {
+        return Err("give the CSV of new rows to predict".into());
+    }
+    if app.running(JobKind::Predict).is_some() {
+        return Err("already predicting".into());
+    }
+    let has_dag = app
+        .session
+        .results
+        .as_ref()
+        .is_some_and(|r| r.edge_matrix.is_some());
+    if !has_dag {
+        return Err("no learned network yet: learn in pane 2 (Enter), then p here".into());
+    }
+    if compute::target(&app.session).is_none() {
+        return Err("no target to predict: set the target above (t types it)".into());
+    }
+    let path = PathBuf::from(text);
+    if !path.is_file() {
+        return Err(format!("{text}: no such file"));
+    }
+    app.confusion.predict_path = Some(path.clone());
+    let id = register_job(app, JobKind::Predict, None);
+    app.pending.push(JobRequest::Predict {
+        id,
+        session: app.session.clone(),
+        base: app.base(),
+        path,
+    });
+    info(app, format!("predicting the rows of {text}"));
+    Ok(())
+}
+
+/// Writes the shown predictions to `text` (CSV, atomically; `bnlab predict -o`'s format).
+fn save_predictions(app: &mut App, text: &str) -> Result<(), String> {
+    let Some(v) = app.confusion.prediction.as_mut() else {
+        return Err("no predictions to save: p predicts a CSV first".into());
+    };
+    if text.is_empty() {
+        return Err("give the file to save the predictions to".into());
+    }
+    let out = PathBuf::from(text);
+    let p = v.prediction.clone();
+    bnlab::io_util::write_atomic(&out, |f| {
+        p.write_csv(f).map_err(|e| bnlab::Error::io(&out, e))
+    })
+    .map_err(|e| e.to_string())?;
+    v.saved = Some(out);
+    info(
+        app,
+        format!("{} predictions saved to {text}", p.posteriors.len()),
+    );
+    Ok(())
 }
 
 /// Writes SLURM job scripts that run the session's learning step as an array (`DIR` or
@@ -1450,6 +1539,29 @@ fn typed_eval(app: &mut App, kind: PromptKind, text: &str) -> Result<(), String>
 
 fn confusion_action(app: &mut App, a: &Action) {
     match a {
+        Action::Predict => return start_prompt(app, PromptKind::PredictData),
+        Action::SavePredictions => return start_prompt(app, PromptKind::PredictSave),
+        _ => {}
+    }
+    // While predictions are shown, the cursor keys scroll their rows.
+    if let Some(v) = app.confusion.prediction.as_mut() {
+        let last = v.prediction.posteriors.len().saturating_sub(1);
+        let scroll = &mut v.scroll;
+        match a {
+            Action::Up => *scroll = scroll.saturating_sub(1),
+            Action::Down => *scroll = (*scroll + 1).min(last),
+            Action::PageUp => *scroll = scroll.saturating_sub(10),
+            Action::PageDown => *scroll = (*scroll + 10).min(last),
+            _ => {}
+        }
+        if matches!(
+            a,
+            Action::Up | Action::Down | Action::PageUp | Action::PageDown
+        ) {
+            return;
+        }
+    }
+    match a {
         Action::Up => app.confusion.field = app.confusion.field.saturating_sub(1),
         Action::Down => {
             app.confusion.field = (app.confusion.field + 1).min(EvalField::ALL.len() - 1)
@@ -1625,6 +1737,28 @@ fn job_done(app: &mut App, id: u64, kind: JobKind, out: Result<JobOutput, String
                 None => info(app, "fitted (no test split to evaluate on)"),
             }
         }
+        JobOutput::Predicted { path, prediction } => {
+            let mut m = format!(
+                "predicted {} rows of {}",
+                prediction.posteriors.len(),
+                path.display()
+            );
+            if let Some(c) = &prediction.confusion {
+                m.push_str(&format!(": accuracy {:.1}%", 100.0 * c.accuracy()));
+            }
+            m.push_str(" (w saves, Esc back)");
+            let warning = prediction.warnings.first().cloned();
+            app.confusion.prediction = Some(PredictionView {
+                source: path,
+                prediction,
+                scroll: 0,
+                saved: None,
+            });
+            match warning {
+                Some(w) => error(app, format!("{m}; warning: {w}")),
+                None => info(app, m),
+            }
+        }
     }
 }
 
@@ -1727,6 +1861,9 @@ pub fn update(app: &mut App, action: Action) {
                 app.edges.entry = None;
             } else if app.pane == Pane::Help {
                 app.pane = app.before_help;
+            } else if app.pane == Pane::Confusion && app.confusion.prediction.is_some() {
+                app.confusion.prediction = None;
+                info(app, "back to the evaluation (p predicts again)");
             } else {
                 app.message = None;
             }

@@ -1833,3 +1833,5 @@ fn dag_drawing_highlights_the_blanket_forced_arcs_and_truth() {
     settings.set_prepend_module_to_snapshot(false);
     settings.bind(|| insta::assert_snapshot!("tui_DAG_forced_80x24", s));
 }
+
+mod predict_pane;

@@ -1,6 +1,8 @@
 //! Confusion pane: the evaluation settings (target, split, seed), then truth rows ×
 //! predicted columns, counts or mean posteriors, shaded; the accuracy of the naive Bayes and
-//! TAN baselines on the same split below.
+//! TAN baselines on the same split below. After `p`, the predictions of a CSV of new rows
+//! take the pane's place: their confusion matrix (when the file has the target) and a
+//! scrollable per-row table of posteriors.
 
 use ratatui::layout::{Constraint, Layout, Rect};
 use ratatui::style::{Modifier, Style};
@@ -8,7 +10,7 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Borders, Paragraph};
 use ratatui::Frame;
 
-use super::super::app::{App, EvalField};
+use super::super::app::{App, EvalField, PredictionView};
 use super::{fit, theme};
 
 /// Draws the evaluation settings: two fields per line, the selected one reversed, edited
@@ -87,8 +89,161 @@ pub fn draw_settings(f: &mut Frame, app: &App, area: Rect) {
     );
 }
 
+/// Draws the predictions of new rows: a summary line, the confusion matrix when the file has
+/// the target, then the per-row table from the scroll position (as many state columns as
+/// fit; the saved CSV has them all).
+fn draw_prediction(f: &mut Frame, app: &App, v: &PredictionView, area: Rect) {
+    let th = theme(app);
+    let p = &v.prediction;
+    let width = area.width.saturating_sub(2) as usize;
+    let mut lines: Vec<Line> = Vec::new();
+    let mut head = format!(
+        "{} rows, {} with missing evidence",
+        p.posteriors.len(),
+        p.rows_with_gaps
+    );
+    if let Some(c) = &p.confusion {
+        head.push_str(&format!(
+            "; accuracy {:.1}% on {} rows",
+            100.0 * c.accuracy(),
+            c.rows()
+        ));
+    }
+    lines.push(Line::from(fit(&head, width)));
+    let saved = v.saved.as_ref().map_or("w saves".to_string(), |s| {
+        let name = s.file_name().map_or(s.display().to_string(), |n| {
+            n.to_string_lossy().into_owned()
+        });
+        format!("saved as {name} (w again)")
+    });
+    lines.push(Line::styled(
+        fit(&format!("{saved}, Esc back, p predicts another"), width),
+        th.dim(),
+    ));
+    for w in p.warnings.iter().take(2) {
+        lines.push(Line::styled(
+            fit(&format!("warning: {w}"), width),
+            th.edited(),
+        ));
+    }
+    let k = p.states.len();
+    if let Some(c) = &p.confusion {
+        let cw = (width.saturating_sub(12) / k.max(1)).clamp(4, 8);
+        let mut row = vec![Span::raw(format!("{:<12}", "truth\\pred"))];
+        for s in &c.states {
+            row.push(Span::styled(
+                format!("{:>w$}", fit(s, cw - 1), w = cw),
+                th.accent(),
+            ));
+        }
+        lines.push(Line::from(row));
+        for (i, counts) in c.counts.iter().enumerate() {
+            let total: u64 = counts.iter().sum();
+            let mut row = vec![Span::styled(
+                format!("{:<12}", fit(&c.states[i], 11)),
+                th.accent(),
+            )];
+            for (j, n) in counts.iter().enumerate() {
+                let share = if total > 0 {
+                    *n as f64 / total as f64
+                } else {
+                    0.0
+                };
+                let mut st = th.shade(share);
+                if i == j {
+                    st = st.add_modifier(Modifier::BOLD);
+                }
+                row.push(Span::styled(format!("{n:>cw$}"), st));
+            }
+            lines.push(Line::from(row));
+        }
+    }
+    // The per-row table: line, P(state) columns that fit, predicted, truth.
+    let name_w = p
+        .states
+        .iter()
+        .map(|s| s.chars().count())
+        .max()
+        .unwrap_or(4)
+        .clamp(5, 10);
+    let fixed = 7 + (name_w + 1) * if p.truth.is_some() { 2 } else { 1 } + 2;
+    let shown = (width.saturating_sub(fixed) / 7).min(k);
+    let mut head = vec![Span::styled(format!("{:>6}", "line"), th.accent())];
+    for s in &p.states[..shown] {
+        head.push(Span::styled(format!(" {:>6}", fit(s, 6)), th.accent()));
+    }
+    head.push(Span::styled(
+        format!(" {:<name_w$}", fit("pred", name_w)),
+        th.accent(),
+    ));
+    if p.truth.is_some() {
+        head.push(Span::styled(
+            format!(" {:<name_w$}", fit("truth", name_w)),
+            th.accent(),
+        ));
+    }
+    if shown < k {
+        head.push(Span::styled(format!(" +{}", k - shown), th.dim()));
+    }
+    lines.push(Line::from(head));
+    let room = (area.height as usize).saturating_sub(2 + lines.len());
+    let first = v.scroll.min(p.posteriors.len().saturating_sub(1));
+    for r in first..(first + room).min(p.posteriors.len()) {
+        let mut row = vec![Span::raw(format!("{:>6}", p.lines[r]))];
+        for (s, x) in p.posteriors[r][..shown].iter().enumerate() {
+            let mut st = th.shade(*x);
+            if s == p.predicted[r] {
+                st = st.add_modifier(Modifier::BOLD);
+            }
+            row.push(Span::raw(" "));
+            row.push(Span::styled(format!("{x:>6.3}"), st));
+        }
+        row.push(Span::raw(format!(
+            " {:<name_w$}",
+            fit(&p.states[p.predicted[r]], name_w)
+        )));
+        if let Some(t) = &p.truth {
+            let truth = t[r].map_or("-".to_string(), |t| p.states[t].clone());
+            let style = match p.correct(r) {
+                Some(false) => th.edited(),
+                _ => Style::new(),
+            };
+            row.push(Span::styled(
+                format!(" {:<name_w$}", fit(&truth, name_w)),
+                style,
+            ));
+        }
+        lines.push(Line::from(row));
+    }
+    let file = v
+        .source
+        .file_name()
+        .map_or(v.source.display().to_string(), |n| {
+            n.to_string_lossy().into_owned()
+        });
+    let title = format!(
+        " Predictions of {} for {} (rows {}-{} of {}) ",
+        p.target,
+        file,
+        first + 1,
+        (first + room).min(p.posteriors.len()),
+        p.posteriors.len()
+    );
+    f.render_widget(
+        Paragraph::new(lines).block(
+            Block::default()
+                .borders(Borders::ALL)
+                .title(fit(&title, width)),
+        ),
+        area,
+    );
+}
+
 /// Draws the pane.
 pub fn draw(f: &mut Frame, app: &App, area: Rect) {
+    if let Some(v) = &app.confusion.prediction {
+        return draw_prediction(f, app, v, area);
+    }
     let [settings, area] =
         Layout::vertical([Constraint::Length(4), Constraint::Min(3)]).areas(area);
     draw_settings(f, app, settings);
@@ -192,6 +347,12 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
             "fitted: {} free parameters, {} unseen parent configurations, LL {:.1}",
             p.free_parameters, p.unseen_configurations, p.log_likelihood
         )));
+    }
+    if r.is_some_and(|r| r.edge_matrix.is_some()) {
+        lines.push(Line::styled(
+            "p predicts a CSV of new rows with this model",
+            th.dim(),
+        ));
     }
     let title = format!(
         " Confusion{} ",

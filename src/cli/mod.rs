@@ -1,5 +1,5 @@
 //! Command-line interface: one file per subcommand, each a few lines that parse, call the
-//! core and print (DESIGN.md §3). User errors exit 1 with a message naming file, line and
+//! core and print (ARCHITECTURE.md, "Shape" and "File formats"). User errors exit 1 with a message naming file, line and
 //! field; usage errors exit 2 (clap's convention).
 
 use std::process::ExitCode;

@@ -1,7 +1,7 @@
 //! Mixed (numeric + label) CSV tables.
 //!
 //! A column whose every cell parses as a number is *numeric*; any other column holds
-//! *labels* (DESIGN.md §4). Numeric columns named `stem.k` (`k` a non-negative integer, e.g.
+//! *labels* (ARCHITECTURE.md, "File formats"). Numeric columns named `stem.k` (`k` a non-negative integer, e.g.
 //! `zern.0` … `zern.120`) are grouped into one continuous node `stem`, ordered by `k`; every
 //! other column is a node of its own. Node specs (see [`crate::prep`]) may regroup columns.
 //!

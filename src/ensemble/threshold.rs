@@ -1,7 +1,7 @@
 //! From an edge matrix to a DAG: threshold, expert edits, cycle-safe insertion, and the
 //! automatic threshold of Scutari & Nagarajan (2013).
 //!
-//! Rule (DESIGN.md §2): forced arcs first (a cycle among them is an error); then every arc
+//! Rule (ARCHITECTURE.md, "Data flow" and the `Thresholded` invariant): forced arcs first (a cycle among them is an error); then every arc
 //! whose directed share is ≥ t, at most the stronger direction of each pair (on a tie the
 //! direction from the node whose name sorts first), inserted in descending share (ties by
 //! the names of (from, to), so the DAG does not depend on the column order),

@@ -7,7 +7,7 @@
 //! correctly; per-state accuracy is that share among the rows of one true state (recall),
 //! absent (`null` in JSON) for a state with no rows.
 //!
-//! JSON (DESIGN.md §3): `{"target","states","counts","mean_posterior","accuracy",
+//! JSON (ARCHITECTURE.md, "File formats"): `{"target","states","counts","mean_posterior","accuracy",
 //! "per_state":{state: accuracy}}`, plus `"rows"`.
 
 use serde::ser::SerializeMap;

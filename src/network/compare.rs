@@ -2,7 +2,7 @@
 //!
 //! The structural Hamming distance ([`shd`]) counts, over unordered pairs of nodes, missing
 //! arcs (adjacent in the truth only), extra arcs (adjacent in the learned graph only) and
-//! reversed arcs (adjacent in both, opposite directions); each counts 1 (DESIGN.md §3).
+//! reversed arcs (adjacent in both, opposite directions); each counts 1 (ARCHITECTURE.md, "File formats").
 //! [`cpdag_shd`] compares two PDAGs pair by pair: a pair counts 1 when the two graphs differ
 //! in adjacency or in edge mark (`a -> b`, `b -> a` or `a - b`), as the SHD of CPDAGs in
 //! pcalg and bnlearn. [`compare`] gathers both into a serializable [`Comparison`].

@@ -1,4 +1,4 @@
-//! Generative mixed models (DESIGN.md §4): a discrete Bayesian network whose continuous
+//! Generative mixed models (ARCHITECTURE.md, "File formats"): a discrete Bayesian network whose continuous
 //! nodes emit Gaussian vectors chosen by their (hidden) state.
 //!
 //! Every node has discrete states and a CPT given its parents' states. A node with a

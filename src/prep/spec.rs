@@ -1,4 +1,4 @@
-//! Node specs: how each node of a mixed table becomes a discrete node (RON, DESIGN.md §5).
+//! Node specs: how each node of a mixed table becomes a discrete node (RON; ARCHITECTURE.md, "File formats").
 //!
 //! ```ron
 //! [

@@ -6,7 +6,7 @@
 //! no hashing. Small tables are dense arrays; when the table would be much larger than the
 //! data (many parents or many states), rows are keyed and sorted instead, keeping only the
 //! configurations that occur. Soft (fractional) members multiply their weights into the
-//! counts, as DESIGN.md §2 says.
+//! counts (ARCHITECTURE.md, "Invariants").
 //!
 //! Index layout (dense): `table[config * r + state]`, where `config` is the mixed-radix number
 //! of the parent states in the order given, the *first* parent varying fastest.

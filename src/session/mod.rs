@@ -1,4 +1,4 @@
-//! Sessions (DESIGN.md §5): the workbench's whole state in one RON file that a user saves,
+//! Sessions (ARCHITECTURE.md, "Sessions"): the workbench's whole state in one RON file that a user saves,
 //! shares and replays.
 //!
 //! - [`model`]: the session value;

@@ -1,4 +1,4 @@
-//! The session model (DESIGN.md §5): everything a user has set and computed, in one value.
+//! The session model (ARCHITECTURE.md, "Sessions"): everything a user has set and computed, in one value.
 //!
 //! Settings come first (data source, node specs, split, ground truth, learning, edge edits,
 //! fitting and evaluation settings); `results` caches what the settings produce; `history`

@@ -1,4 +1,4 @@
-//! The terminal workbench (DESIGN.md §1): an Elm-style layer over the session.
+//! The terminal workbench (ARCHITECTURE.md, "The TUI"): an Elm-style layer over the session.
 //!
 //! - [`app`]: the model (session + derived workspace + per-pane view state);
 //! - [`update`]: `update(&mut App, Action)`, the only code that changes it;

@@ -495,7 +495,7 @@ fn different_seeds_give_different_restarts() {
     assert_eq!(run(&data, &tabu, &cons, 4).iterations, runs[4].1);
 }
 
-/// Missing + extra + reversed over unordered pairs (DESIGN.md §3).
+/// Missing + extra + reversed over unordered pairs (ARCHITECTURE.md, "File formats").
 fn shd(truth: &Dag, learned: &Dag) -> usize {
     let n = truth.n();
     let mut s = 0;

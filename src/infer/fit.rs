@@ -266,7 +266,9 @@ pub fn log_likelihood(net: &BayesNet, data: &Dataset) -> Result<f64> {
         cols.push(c);
     }
     let card = net.cardinalities();
-    let mut ll = 0.0;
+    // An exact, order-free sum, so that the value does not depend on the order of the
+    // network's nodes (ARCHITECTURE.md, "Determinism and column-order invariance").
+    let mut ll = crate::score::sum::OrderFreeSum::new();
     for row in 0..data.rows() {
         for v in 0..n {
             let cpt = &net.cpts[v];
@@ -274,10 +276,10 @@ pub fn log_likelihood(net: &BayesNet, data: &Dataset) -> Result<f64> {
             for &p in &cpt.parents {
                 cfg = cfg * card[p] + data.codes(cols[p]).get(row);
             }
-            ll += cpt.values[cfg * card[v] + data.codes(cols[v]).get(row)].ln();
+            ll.add(cpt.values[cfg * card[v] + data.codes(cols[v]).get(row)].ln());
         }
     }
-    Ok(ll)
+    Ok(ll.value())
 }
 
 #[cfg(test)]

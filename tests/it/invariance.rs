@@ -365,3 +365,116 @@ fn truth_never_changes_what_is_learned() {
     };
     assert_eq!(run(&["--truth", truth]), run(&[]));
 }
+
+/// `text` (a CSV) with its columns in the order `perm` (new column `c` is old `perm[c]`).
+fn permute_csv(text: &str, perm: &[usize]) -> String {
+    let mut r = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .from_reader(text.as_bytes());
+    let mut w = csv::Writer::from_writer(Vec::new());
+    for rec in r.records() {
+        let rec = rec.unwrap();
+        assert_eq!(rec.len(), perm.len());
+        w.write_record(perm.iter().map(|&c| &rec[c])).unwrap();
+    }
+    String::from_utf8(w.into_inner().unwrap()).unwrap()
+}
+
+/// A confusion matrix with its mean posteriors to 12 decimals: exact inference multiplies
+/// factors in the order of the network's node indices, so posteriors agree across node
+/// orders to rounding, not to the bit (ARCHITECTURE.md, "Determinism").
+fn confusion_text(c: &bnlab::session::model::Confusion) -> String {
+    let mean: Vec<Vec<String>> = c
+        .mean_posterior
+        .iter()
+        .map(|r| r.iter().map(|x| format!("{x:.12}")).collect())
+        .collect();
+    format!("{} {:?} {:?} {mean:?}", c.target, c.states, c.counts)
+}
+
+/// Everything a computed session holds, keyed by node names (so that it can be compared
+/// across column and node orders), floats as bits (posteriors to 12 decimals).
+fn session_by_name(r: &bnlab::session::model::Results) -> String {
+    let names: Vec<String> = r.nodes.iter().map(|n| n.name.clone()).collect();
+    let mut nodes: Vec<String> = r.nodes.iter().map(|n| format!("{n:?}")).collect();
+    nodes.sort();
+    let m = r.edge_matrix.as_ref().expect("an edge matrix");
+    let support: Vec<Vec<f64>> = m
+        .support
+        .iter()
+        .map(|row| row.iter().map(|&x| x as f64).collect())
+        .collect();
+    let dag: BTreeSet<_> = r.dag.iter().cloned().collect();
+    let skipped: BTreeSet<_> = r.skipped.iter().cloned().collect();
+    format!(
+        "nodes {nodes:?}\nrows {:?} runs {:?}\nshare {:?}\nsupport {:?}\nthreshold {:?}\n\
+         dag {dag:?}\nskipped {skipped:?}\nscore {:?}\nshd {:?}\nparameters {:?}\n\
+         confusion {:?}\nbaselines {:?}",
+        r.rows,
+        r.runs,
+        matrix_by_name(&m.share, &names),
+        matrix_by_name(&support, &names),
+        r.threshold.map(f64::to_bits),
+        r.score.map(f64::to_bits),
+        r.shd,
+        r.parameters.as_ref().map(|p| (
+            p.free_parameters,
+            p.unseen_configurations,
+            p.log_likelihood.to_bits()
+        )),
+        r.confusion.as_ref().map(confusion_text),
+        r.baselines
+            .iter()
+            .map(|b| format!("{} {} {}", b.algo, b.arcs, confusion_text(&b.confusion)))
+            .collect::<Vec<_>>(),
+    )
+}
+
+/// Sessions (issue 13 item 1): the example sessions computed from a copy of their data with
+/// the columns shuffled and their node specs in another order give the same results, by
+/// name, to the bit: the preparation (GMMs, PCA, soft nodes in grasp), the split, the
+/// ensemble's edge matrix, the threshold DAG, its score, the fit and the confusion matrix.
+#[test]
+fn sessions_are_column_and_node_order_invariant() {
+    for name in ["car", "incinerator", "grasp", "alarm"] {
+        let path = root().join(format!("sessions/{name}.ron"));
+        let s = bnlab::session::load(&path).unwrap();
+        let base = path.parent().unwrap().to_path_buf();
+        let options = RunOptions::default();
+        let want = bnlab::session::compute::compute_all(&s, &base, &options, None, None)
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let want = session_by_name(&want.results);
+        let data = bnlab::session::compute::resolve(&base, &s.data.path);
+        let text = std::fs::read_to_string(&data).unwrap();
+        let columns = text.lines().next().unwrap().split(',').count();
+        for seed in [1u64, 2] {
+            let dir = tempfile::tempdir().unwrap();
+            let mut perm: Vec<usize> = (0..columns).collect();
+            perm.shuffle(&mut rand_chacha::ChaCha8Rng::seed_from_u64(seed));
+            let file = dir.path().join(data.file_name().unwrap());
+            std::fs::write(&file, permute_csv(&text, &perm)).unwrap();
+            let mut moved = s.clone();
+            moved.data.path = file.display().to_string();
+            moved.data.sha256 = None;
+            moved
+                .nodes
+                .shuffle(&mut rand_chacha::ChaCha8Rng::seed_from_u64(seed + 10));
+            assert_ne!(
+                moved.nodes.iter().map(|n| &n.name).collect::<Vec<_>>(),
+                s.nodes.iter().map(|n| &n.name).collect::<Vec<_>>()
+            );
+            let got = bnlab::session::compute::compute_all(&moved, &base, &options, None, None)
+                .unwrap_or_else(|e| panic!("{name}, order {seed}: {e}"));
+            let got = session_by_name(&got.results);
+            if got != want {
+                let diff: Vec<_> = got
+                    .lines()
+                    .zip(want.lines())
+                    .filter(|(a, b)| a != b)
+                    .map(|(a, b)| format!("got  {:.300}\nwant {:.300}", a, b))
+                    .collect();
+                panic!("{name}, column order {seed}:\n{}", diff.join("\n"));
+            }
+        }
+    }
+}

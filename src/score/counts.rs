@@ -114,6 +114,9 @@ impl Counter {
         cells: usize,
         out: &mut FamilyCounts,
     ) {
+        if self.fused_dense(data, child, parents, cells, out) {
+            return;
+        }
         let n = data.rows();
         let r = data.cardinality(child);
         self.idx.clear();
@@ -130,6 +133,63 @@ impl Counter {
             self.dense[i as usize] += 1;
         }
         out.table.extend(self.dense.iter().map(|&c| c as f64));
+    }
+
+    /// Families of up to [`FUSED_MAX_MEMBERS`] `u8` columns whose table fits in `u32` keys:
+    /// one pass over the rows computes each row's cell from all member columns at once and
+    /// increments it, with no key buffer between columns. Small tables are counted into
+    /// [`LANES`] interleaved copies (row `i` into copy `i % LANES`), so that runs of rows
+    /// hitting the same cell do not wait on each other's increments; the copies are summed
+    /// at the end. Returns `false` (nothing done) for families it does not handle. The
+    /// counts are integers, so the result is identical to the general path's.
+    fn fused_dense(
+        &mut self,
+        data: &Dataset,
+        child: usize,
+        parents: &[usize],
+        cells: usize,
+        out: &mut FamilyCounts,
+    ) -> bool {
+        if parents.len() + 1 > FUSED_MAX_MEMBERS || cells > u32::MAX as usize {
+            return false;
+        }
+        let mut cols: [&[u8]; FUSED_MAX_MEMBERS] = [&[]; FUSED_MAX_MEMBERS];
+        let mut strides = [0u32; FUSED_MAX_MEMBERS];
+        let mut stride = 1u32;
+        for (k, &m) in std::iter::once(&child).chain(parents).enumerate() {
+            let Codes::U8(c) = data.codes(m) else {
+                return false;
+            };
+            cols[k] = c;
+            strides[k] = stride;
+            stride = stride.saturating_mul(data.cardinality(m) as u32);
+        }
+        let lanes = if cells <= LANE_CELLS { LANES } else { 1 };
+        self.dense.clear();
+        self.dense.resize(cells * lanes, 0);
+        let t = &mut self.dense[..];
+        let n = data.rows();
+        match parents.len() {
+            0 => count_rows(t, cells, lanes, n, |i| cols[0][i] as u32),
+            1 => count_rows(t, cells, lanes, n, |i| {
+                cols[0][i] as u32 + strides[1] * cols[1][i] as u32
+            }),
+            2 => count_rows(t, cells, lanes, n, |i| {
+                cols[0][i] as u32 + strides[1] * cols[1][i] as u32 + strides[2] * cols[2][i] as u32
+            }),
+            _ => count_rows(t, cells, lanes, n, |i| {
+                cols[0][i] as u32
+                    + strides[1] * cols[1][i] as u32
+                    + strides[2] * cols[2][i] as u32
+                    + strides[3] * cols[3][i] as u32
+            }),
+        }
+        let (first, rest) = self.dense.split_at(cells);
+        out.table.extend(first.iter().enumerate().map(|(c, &x)| {
+            let more: u32 = rest.chunks_exact(cells).map(|l| l[c]).sum();
+            (x + more) as f64
+        }));
+        true
     }
 
     /// Keys every row by its family configuration, sorts, and emits one row of `r` counts per
@@ -268,6 +328,41 @@ impl Counter {
     }
 }
 
+/// Most members (child + parents) [`Counter::fused_dense`] counts in one pass.
+const FUSED_MAX_MEMBERS: usize = 4;
+/// Interleaved copies of a small table in [`Counter::fused_dense`].
+const LANES: usize = 4;
+/// Tables up to this many cells get [`LANES`] copies (4 × 2 048 × 4 bytes stay in L1).
+const LANE_CELLS: usize = 2048;
+
+/// Increments `t[lane * cells + cell(i)]` for every row `i < n`, row `i` in lane
+/// `i % lanes`. `cell` must return a value below `cells` (the table's bound check panics
+/// otherwise: a code above its node's cardinality would be a broken `Dataset` invariant).
+#[inline(always)]
+fn count_rows(t: &mut [u32], cells: usize, lanes: usize, n: usize, cell: impl Fn(usize) -> u32) {
+    if lanes == LANES {
+        let (t0, rest) = t.split_at_mut(cells);
+        let (t1, rest) = rest.split_at_mut(cells);
+        let (t2, t3) = rest.split_at_mut(cells);
+        let mut i = 0;
+        while i + LANES <= n {
+            t0[cell(i) as usize] += 1;
+            t1[cell(i + 1) as usize] += 1;
+            t2[cell(i + 2) as usize] += 1;
+            t3[cell(i + 3) as usize] += 1;
+            i += LANES;
+        }
+        while i < n {
+            t0[cell(i) as usize] += 1;
+            i += 1;
+        }
+    } else {
+        for i in 0..n {
+            t[cell(i) as usize] += 1;
+        }
+    }
+}
+
 /// Replaces keys by their dense ranks (order preserving); returns the number of distinct keys.
 fn compact(keys: &mut [u64]) -> u64 {
     let mut sorted: Vec<u64> = keys.to_vec();
@@ -385,6 +480,55 @@ mod tests {
         let c = family_counts(&d, 0, &parents);
         assert_eq!(c.total(), n as f64);
         assert_eq!(c.table.len() / 10, configs.len());
+    }
+
+    /// Pseudo-random codes below `card[v]`, `n` rows.
+    fn random_data(n: usize, card: &[usize], seed: u64) -> Dataset {
+        let mut x = seed;
+        let codes = card
+            .iter()
+            .map(|&r| {
+                (0..n)
+                    .map(|_| {
+                        x = x
+                            .wrapping_mul(6364136223846793005)
+                            .wrapping_add(1442695040888963407);
+                        ((x >> 33) % r as u64) as usize
+                    })
+                    .collect()
+            })
+            .collect();
+        data(codes, card)
+    }
+
+    #[test]
+    fn fused_dense_counting_matches_brute_force() {
+        // Tables from 3 cells (four lanes) to 6 × 30 × 30 × 10 = 54 000 cells (one lane),
+        // 0 to 3 parents, row counts that are and are not multiples of the lane count, and
+        // a 300-state node (u16 codes: the general path) for comparison.
+        for n in [1, 7, 1000, 1003] {
+            let d = random_data(n, &[3, 6, 30, 30, 10, 300], n as u64);
+            for (child, parents) in [
+                (0, vec![]),
+                (1, vec![0]),
+                (0, vec![1, 4]),
+                (1, vec![2, 3, 4]),
+                (4, vec![3, 2, 1]),
+                (0, vec![5]),
+            ] {
+                let c = family_counts(&d, child, &parents);
+                let r = d.cardinality(child);
+                let mut want = vec![0.0; c.table.len()];
+                for ((ps, st), k) in brute(&d, child, &parents) {
+                    let mut config = 0;
+                    for (j, p) in ps.iter().enumerate().rev() {
+                        config = config * d.cardinality(parents[j]) + p;
+                    }
+                    want[config * r + st] = k;
+                }
+                assert_eq!(c.table, want, "n {n}, {child} | {parents:?}");
+            }
+        }
     }
 
     #[test]

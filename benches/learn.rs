@@ -4,6 +4,8 @@
 //! (37 nodes, 46 arcs, 2-4 states, seed 7) stands in and the benchmark names say so.
 //!
 //! Each iteration builds a fresh `Scorer` (empty cache), so the figure is a whole cold run.
+//! The `dag` group times `Dag::can_reverse_edge` alone (hill climbing's reversal check) on
+//! every arc of the network, against the copy-the-graph-then-search check it replaced.
 
 use std::path::PathBuf;
 
@@ -86,6 +88,31 @@ fn bench(c: &mut Criterion) {
             let scorer = Scorer::new(&data, ScoreKind::Bic);
             let ctx = LearnContext::new(&scorer, &cons);
             learn_tabu(&ctx, &TabuParams::default()).expect("tabu")
+        })
+    });
+    g.finish();
+
+    // The reversal check of hill climbing's inner loop, alone: every arc of the true DAG,
+    // in place (a search that skips the arc) against the former copy-and-search.
+    let dag = &net.dag;
+    let arcs = dag.edges();
+    let mut g = c.benchmark_group("dag");
+    g.bench_function(format!("can_reverse_edge/{label}/all arcs"), |b| {
+        b.iter(|| {
+            arcs.iter()
+                .filter(|&&(x, y)| dag.can_reverse_edge(x, y))
+                .count()
+        })
+    });
+    g.bench_function(format!("clone_then_search/{label}/all arcs"), |b| {
+        b.iter(|| {
+            arcs.iter()
+                .filter(|&&(x, y)| {
+                    let mut copy = dag.clone();
+                    copy.remove_edge(x, y);
+                    !copy.has_path(x, y)
+                })
+                .count()
         })
     });
     g.finish();

@@ -48,7 +48,7 @@ pub fn parse_size(text: &str) -> Option<u64> {
 
 /// The error for an input larger than the limit.
 fn too_large(path: &Path, limit: u64) -> Error {
-    Error::invalid(format!(
+    Error::too_large(format!(
         "{}: input is larger than the limit of {limit} bytes; raise it with {INPUT_LIMIT_ENV}=<bytes> (e.g. {INPUT_LIMIT_ENV}=16G)",
         path.display()
     ))
@@ -139,7 +139,7 @@ pub fn resolve_symlinks(path: &Path) -> Result<PathBuf> {
             _ => return Ok(p),
         }
     }
-    Err(Error::invalid(format!(
+    Err(Error::inconsistent(format!(
         "{}: too many levels of symbolic links",
         path.display()
     )))
@@ -202,7 +202,7 @@ where
 {
     if let Ok(m) = std::fs::metadata(path) {
         if m.is_dir() {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "{}: is a folder, not a file",
                 path.display()
             )));
@@ -292,7 +292,7 @@ mod tests {
         assert_eq!(std::fs::read_to_string(&p).unwrap(), "two");
         let r = write_atomic(&p, |f| {
             f.write_all(b"partial").unwrap();
-            Err(Error::invalid("interrupted"))
+            Err(Error::inconsistent("interrupted"))
         });
         assert!(r.is_err());
         assert_eq!(std::fs::read_to_string(&p).unwrap(), "two");
@@ -419,7 +419,9 @@ mod tests {
         let p = dir.path().join("big.txt");
         std::fs::write(&p, vec![b'x'; 100]).unwrap();
         assert_eq!(read_bytes_limited(&p, 100).unwrap().len(), 100);
-        let msg = read_bytes_limited(&p, 99).unwrap_err().to_string();
+        let e = read_bytes_limited(&p, 99).unwrap_err();
+        assert_eq!(e.kind(), crate::ErrorKind::TooLarge, "{e}");
+        let msg = e.to_string();
         assert!(
             msg.contains("big.txt") && msg.contains(INPUT_LIMIT_ENV),
             "{msg}"

@@ -38,4 +38,4 @@ pub mod prep;
 pub mod score;
 pub mod session;
 
-pub use error::{Error, Result};
+pub use error::{Error, ErrorKind, Result};

@@ -52,7 +52,7 @@ pub fn check_memory(what: &str, count: u128, each: u128) -> Result<()> {
     let need = count.saturating_mul(each);
     let budget = memory_budget();
     if need > budget as u128 {
-        return Err(Error::invalid(format!(
+        return Err(Error::too_large(format!(
             "{what} needs about {} of memory, more than the {} budget (the machine's memory; \
              set {MEMORY_ENV}=<bytes> to change it)",
             human_bytes(need),

@@ -453,7 +453,7 @@ pub fn report(a: &OutputArgs, r: &Summary, json: bool) -> Result<()> {
         auto_threshold(&pair_strengths_with(&matrix.share, presence))
     } else {
         let t: f64 = a.threshold.parse().map_err(|_| {
-            Error::invalid(format!(
+            Error::bad_param(format!(
                 "threshold '{}' is not a number or 'auto'",
                 a.threshold
             ))

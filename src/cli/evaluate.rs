@@ -39,7 +39,7 @@ pub fn run(a: &EvaluateArgs, json: bool) -> Result<()> {
     });
     let c = classify(&net, &data, &a.target, nodes.as_deref())?;
     let truth = c.truth.as_ref().ok_or_else(|| {
-        Error::invalid(format!(
+        Error::inconsistent(format!(
             "{}: no column '{}', so predictions cannot be evaluated",
             a.data.display(),
             a.target
@@ -48,7 +48,7 @@ pub fn run(a: &EvaluateArgs, json: bool) -> Result<()> {
     let m = ConfusionMatrix::from_posteriors(&c.target, c.states.clone(), truth, &c.posteriors)?;
     let secs = t0.elapsed().as_secs_f64();
     if json {
-        let mut v = serde_json::to_value(&m).map_err(|e| Error::invalid(e.to_string()))?;
+        let mut v = serde_json::to_value(&m).map_err(|e| Error::internal(e.to_string()))?;
         if let Some(o) = v.as_object_mut() {
             o.insert("evidence_nodes".into(), serde_json::json!(c.evidence_nodes));
             o.insert(

@@ -84,7 +84,7 @@ pub fn run(a: &ExportArgs, json: bool) -> Result<()> {
     });
     let prep_path = a.dir.join("prep.json");
     let text = serde_json::to_string_pretty(&prep)
-        .map_err(|e| Error::invalid(format!("prep.json: {e}")))?;
+        .map_err(|e| Error::internal(format!("prep.json: {e}")))?;
     bnlab::io_util::write_string_atomic(&prep_path, &(text + "\n"))?;
     let readme = a.dir.join("README.md");
     bnlab::io_util::write_string_atomic(&readme, BUNDLE_README)?;

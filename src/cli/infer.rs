@@ -35,10 +35,8 @@ pub fn run(a: &InferArgs, json: bool) -> Result<()> {
         if ev.is_empty() {
             e
         } else {
-            bnlab::Error::invalid(format!(
-                "{e} (evidence: {})",
-                describe(&net, &ev).join(", ")
-            ))
+            let evidence = describe(&net, &ev).join(", ");
+            e.map_message(|m| format!("{m} (evidence: {evidence})"))
         }
     })?;
     let var = &net.variables[q];

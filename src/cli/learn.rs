@@ -12,7 +12,7 @@ use std::time::Instant;
 
 use bnlab::data::dataset::Dataset;
 use bnlab::io_util::write_string_atomic;
-use bnlab::learn::{Algo, LearnContext};
+use bnlab::learn::{Algo, LearnContext, Opt};
 use bnlab::network::bayesnet::{BayesNet, Cpt, Variable};
 use bnlab::network::bif::{self, write_bif};
 use bnlab::network::compare::compare;
@@ -21,7 +21,7 @@ use bnlab::network::dot::{read_structure, write_dot};
 use bnlab::score::Scorer;
 use bnlab::{Error, Result};
 
-use super::learner::{only, LearnerArgs};
+use super::learner::LearnerArgs;
 use super::output::print_json;
 
 /// Arguments of `learn`.
@@ -106,37 +106,13 @@ fn write_output(path: &Path, data: &Dataset, dag: &Dag) -> Result<()> {
         Some("dot") | Some("gv") => write_dot("learned", data.names(), &dag.edges(), None),
         Some("bif") => write_bif(&fitted(data, dag)?),
         _ => {
-            return Err(Error::invalid(format!(
+            return Err(Error::bad_param(format!(
                 "{}: output must end in .bif or .dot",
                 path.display()
             )))
         }
     };
     write_string_atomic(path, &text)
-}
-
-/// Parses `A-B,C-D` (or `A->B`) into arcs; a name may itself contain `-`: the split is the
-/// first one whose two sides are both node names.
-pub(super) fn parse_arcs(spec: &str, data: &Dataset, flag: &str) -> Result<Vec<(usize, usize)>> {
-    let mut arcs = Vec::new();
-    for item in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
-        let arc = item
-            .match_indices('-')
-            .find_map(|(i, _)| {
-                let a = item[..i].trim();
-                let b = item[i + 1..].trim();
-                let b = b.strip_prefix('>').unwrap_or(b).trim();
-                Some((data.index_of(a)?, data.index_of(b)?))
-            })
-            .ok_or_else(|| {
-                Error::invalid(format!(
-                    "--{flag}: '{item}' is not an arc A-B between two nodes of {}",
-                    "the data"
-                ))
-            })?;
-        arcs.push(arc);
-    }
-    Ok(arcs)
 }
 
 /// Above this many local scores `exact` warns that it will take long (about a minute of
@@ -147,7 +123,7 @@ const LONG_EXACT_FAMILIES: u128 = 2_000_000;
 fn start_dag(path: &Path, data: &Dataset) -> Result<Dag> {
     let (names, dag) = read_structure(path)?;
     let not_a_column = |n: &str| {
-        Error::invalid(format!(
+        Error::inconsistent(format!(
             "{}: start DAG node '{n}' is not a column of the data",
             path.display()
         ))
@@ -162,17 +138,15 @@ fn start_dag(path: &Path, data: &Dataset) -> Result<Dag> {
 /// Builds the algorithm with the options that apply to it.
 fn algo(a: &LearnArgs, data: &Dataset) -> Result<Algo> {
     let mut algo = a.learner.algo()?;
-    let name = algo.name();
-    only(
-        a.root.is_some(),
-        name,
-        "root",
-        &["mwst", "k2", "gs-mwst", "tan"],
-    )?;
-    only(a.order.is_some(), name, "order", &["k2"])?;
-    only(a.restarts.is_some(), name, "restarts", &["tabu", "gs-mwst"])?;
-    only(a.start.is_some(), name, "start", &["hc"])?;
-    only(a.max_iter.is_some(), name, "max-iter", &["hc"])?;
+    for (opt, given) in [
+        (Opt::Root, a.root.is_some()),
+        (Opt::Order, a.order.is_some()),
+        (Opt::Restarts, a.restarts.is_some()),
+        (Opt::Start, a.start.is_some()),
+        (Opt::MaxIter, a.max_iter.is_some()),
+    ] {
+        algo.refuse(opt, given)?;
+    }
     let root = a.root.as_deref().map(|r| data.require(r)).transpose()?;
     let order = a
         .order
@@ -207,6 +181,7 @@ fn algo(a: &LearnArgs, data: &Dataset) -> Result<Algo> {
         Algo::Tan(p) => p.root = a.root.clone(),
         Algo::Pc(_) | Algo::Exact(_) | Algo::OrderSearch(_) | Algo::Nb(_) | Algo::Ges(_) => {}
     }
+    algo.check()?;
     Ok(algo)
 }
 
@@ -232,6 +207,9 @@ pub fn run(a: &LearnArgs, json: bool) -> Result<()> {
         eprintln!("warning: {w}");
     }
     let algo = algo(a, &data)?;
+    if let Some(note) = a.learner.score_note(&algo) {
+        eprintln!("note: {note}");
+    }
     let constraints = a.learner.constraints(&data)?;
     if let Algo::Exact(_) = algo {
         // The DP is exact and cannot be cut short; say up front when it will be long.

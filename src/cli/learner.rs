@@ -4,11 +4,33 @@
 
 use bnlab::data::dataset::Dataset;
 use bnlab::learn::mwst::MwstWeights;
-use bnlab::learn::{Algo, Constraints};
+use bnlab::learn::{Algo, Constraints, Opt};
 use bnlab::score::ScoreKind;
 use bnlab::{Error, Result};
 
-use super::learn::parse_arcs;
+/// Parses `A-B,C-D` (or `A->B`) into arcs; a name may itself contain `-`: the split is the
+/// first one whose two sides are both node names.
+pub fn parse_arcs(spec: &str, data: &Dataset, flag: &str) -> Result<Vec<(usize, usize)>> {
+    let mut arcs = Vec::new();
+    for item in spec.split(',').map(str::trim).filter(|s| !s.is_empty()) {
+        let arc = item
+            .match_indices('-')
+            .find_map(|(i, _)| {
+                let a = item[..i].trim();
+                let b = item[i + 1..].trim();
+                let b = b.strip_prefix('>').unwrap_or(b).trim();
+                Some((data.index_of(a)?, data.index_of(b)?))
+            })
+            .ok_or_else(|| {
+                Error::bad_param(format!(
+                    "--{flag}: '{item}' is not an arc A-B between two nodes of {}",
+                    "the data"
+                ))
+            })?;
+        arcs.push(arc);
+    }
+    Ok(arcs)
+}
 
 /// Learner options shared by `learn` and `ensemble`.
 #[derive(clap::Args, Debug)]
@@ -23,9 +45,9 @@ pub struct LearnerArgs {
     /// The class node of a classifier learner (nb, tan; required there).
     #[arg(long)]
     pub target: Option<String>,
-    /// bic | aic | k2 | bdeu[:ESS] | ll
-    #[arg(long, default_value = "bic")]
-    pub score: String,
+    /// bic | aic | k2 | bdeu[:ESS] | ll (default bic)
+    #[arg(long)]
+    pub score: Option<String>,
     /// Maximum number of parents per node.
     #[arg(long)]
     pub max_parents: Option<usize>,
@@ -81,19 +103,6 @@ pub struct LearnerArgs {
     pub max_steps: Option<usize>,
 }
 
-/// The error for an option given to a learner it does not apply to.
-pub fn usage(flag: &str, algos: &str) -> Error {
-    Error::invalid(format!("--{flag} applies to {algos} only"))
-}
-
-/// Fails when `given` and the learner `name` is not among `algos`.
-pub fn only(given: bool, name: &str, flag: &str, algos: &[&str]) -> Result<()> {
-    if given && !algos.contains(&name) {
-        return Err(usage(flag, &algos.join(", ")));
-    }
-    Ok(())
-}
-
 impl LearnerArgs {
     /// Reads the discrete data under the --missing policy.
     pub fn read_data(
@@ -107,7 +116,7 @@ impl LearnerArgs {
 
     /// The score.
     pub fn score_kind(&self) -> Result<ScoreKind> {
-        ScoreKind::parse(&self.score)
+        ScoreKind::parse(self.score.as_deref().unwrap_or("bic"))
     }
 
     /// The constraints, with arcs named in `data`.
@@ -119,40 +128,31 @@ impl LearnerArgs {
         })
     }
 
-    /// The learner with the shared per-learner options applied (each refused for the
-    /// learners it does not apply to, and checked).
+    /// The learner with the shared per-learner options applied: each refused for the
+    /// learners it does not apply to ([`Algo::refuse`]), and the result checked
+    /// ([`Algo::check`]).
     pub fn algo(&self) -> Result<Algo> {
         let mut algo = Algo::from_name(&self.algo)?;
-        let name = algo.name();
-        only(
-            self.perturb.is_some(),
-            name,
-            "perturb",
-            &["tabu", "gs-mwst"],
-        )?;
-        only(self.tenure.is_some(), name, "tenure", &["tabu"])?;
-        only(
-            self.max_no_improve.is_some(),
-            name,
-            "max-no-improve",
-            &["tabu"],
-        )?;
-        only(self.weights.is_some(), name, "weights", &["mwst"])?;
-        only(self.alpha.is_some(), name, "alpha", &["pc"])?;
-        only(self.max_cond.is_some(), name, "max-cond", &["pc"])?;
-        only(self.beam.is_some(), name, "beam", &["order-search"])?;
-        only(self.depth.is_some(), name, "depth", &["order-search"])?;
-        only(self.forest, name, "forest", &["gs-mwst"])?;
-        only(self.faithful, name, "faithful", &["ges"])?;
-        only(self.no_iterate, name, "no-iterate", &["ges"])?;
-        only(self.no_turning, name, "no-turning", &["ges"])?;
-        only(self.max_steps.is_some(), name, "max-steps", &["ges"])?;
-        only(self.target.is_some(), name, "target", &["nb", "tan"])?;
-        if algo.class_target().is_some() {
-            match &self.target {
-                Some(t) => algo.set_class_target(t),
-                None => return Err(Error::invalid(format!("--algo {name} needs --target NODE"))),
-            }
+        for (opt, given) in [
+            (Opt::Perturb, self.perturb.is_some()),
+            (Opt::Tenure, self.tenure.is_some()),
+            (Opt::MaxNoImprove, self.max_no_improve.is_some()),
+            (Opt::Weights, self.weights.is_some()),
+            (Opt::Alpha, self.alpha.is_some()),
+            (Opt::MaxCond, self.max_cond.is_some()),
+            (Opt::Beam, self.beam.is_some()),
+            (Opt::Depth, self.depth.is_some()),
+            (Opt::Forest, self.forest),
+            (Opt::Faithful, self.faithful),
+            (Opt::NoIterate, self.no_iterate),
+            (Opt::NoTurning, self.no_turning),
+            (Opt::MaxSteps, self.max_steps.is_some()),
+            (Opt::Target, self.target.is_some()),
+        ] {
+            algo.refuse(opt, given)?;
+        }
+        if let Some(t) = &self.target {
+            algo.set_class_target(t);
         }
         let weights = self
             .weights
@@ -160,19 +160,11 @@ impl LearnerArgs {
             .map(|w| match w {
                 "mi" => Ok(MwstWeights::MutualInformation),
                 "score" => Ok(MwstWeights::ScoreGain),
-                _ => Err(Error::invalid(format!(
+                _ => Err(Error::bad_param(format!(
                     "--weights: '{w}' is not 'mi' or 'score'"
                 ))),
             })
             .transpose()?;
-        if let Some(x) = self.alpha {
-            if !(x > 0.0 && x < 1.0) {
-                return Err(Error::invalid(format!("--alpha {x} is not in (0, 1)")));
-            }
-        }
-        if self.beam == Some(0) {
-            return Err(Error::invalid("--beam must be at least 1"));
-        }
         match &mut algo {
             Algo::Mwst(p) => p.weights = weights.unwrap_or(p.weights),
             Algo::GsMwst(p) => {
@@ -200,7 +192,26 @@ impl LearnerArgs {
             }
             Algo::K2(_) | Algo::Hc(_) | Algo::Exact(_) | Algo::Nb(_) | Algo::Tan(_) => {}
         }
+        algo.check()?;
         Ok(algo)
+    }
+
+    /// A note for stderr when `--score` was given to a learner whose search does not use
+    /// the score ([`Algo::searches_by_score`]): the score then changes only what is
+    /// reported (and an ensemble's score weights), which the user should know.
+    pub fn score_note(&self, algo: &Algo) -> Option<String> {
+        let given = self.score.as_deref()?;
+        if algo.searches_by_score() {
+            return None;
+        }
+        Some(format!(
+            "{} does not search by score: --score {given} changes only the reported score{}",
+            algo.name(),
+            match algo {
+                Algo::Pc(_) => " (and, with --max-parents, which parents are kept)",
+                _ => "",
+            }
+        ))
     }
 }
 
@@ -216,12 +227,8 @@ impl LearnerArgs {
     /// The options as command-line words, for job scripts (parsing them again gives the
     /// same value; a test checks every field).
     pub fn to_args(&self) -> Vec<String> {
-        let mut out = vec![
-            "--algo".to_string(),
-            self.algo.clone(),
-            "--score".into(),
-            self.score.clone(),
-        ];
+        let mut out = vec!["--algo".to_string(), self.algo.clone()];
+        push_opt(&mut out, "score", &self.score);
         push_opt(&mut out, "max-parents", &self.max_parents);
         push_opt(&mut out, "forbid", &self.forbid);
         push_opt(&mut out, "require", &self.require);
@@ -233,9 +240,88 @@ impl LearnerArgs {
         push_opt(&mut out, "max-cond", &self.max_cond);
         push_opt(&mut out, "beam", &self.beam);
         push_opt(&mut out, "depth", &self.depth);
-        if self.forest {
-            out.push("--forest".into());
+        push_opt(&mut out, "max-steps", &self.max_steps);
+        push_opt(&mut out, "target", &self.target);
+        out.extend(["--missing".to_string(), self.missing.clone()]);
+        for (flag, on) in [
+            ("--forest", self.forest),
+            ("--faithful", self.faithful),
+            ("--no-iterate", self.no_iterate),
+            ("--no-turning", self.no_turning),
+        ] {
+            if on {
+                out.push(flag.into());
+            }
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use clap::Parser;
+
+    #[derive(Parser, Debug)]
+    struct Wrap {
+        #[command(flatten)]
+        l: LearnerArgs,
+    }
+
+    /// Every field set away from its default survives `to_args` and parsing back (a job
+    /// script's shards must learn what the command line asked for).
+    #[test]
+    fn to_args_parses_back_to_the_same_options() {
+        let full = [
+            "x",
+            "--algo",
+            "ges",
+            "--missing",
+            "drop",
+            "--target",
+            "T",
+            "--score",
+            "bdeu:2",
+            "--max-parents",
+            "3",
+            "--forbid",
+            "A-B",
+            "--require",
+            "B-C",
+            "--perturb",
+            "2",
+            "--tenure",
+            "5",
+            "--max-no-improve",
+            "4",
+            "--weights",
+            "score",
+            "--alpha",
+            "0.01",
+            "--max-cond",
+            "2",
+            "--beam",
+            "3",
+            "--depth",
+            "1",
+            "--forest",
+            "--faithful",
+            "--no-iterate",
+            "--no-turning",
+            "--max-steps",
+            "7",
+        ];
+        let a = Wrap::try_parse_from(full).unwrap().l;
+        let words = a.to_args();
+        let b = Wrap::try_parse_from(std::iter::once("x".to_string()).chain(words))
+            .unwrap()
+            .l;
+        assert_eq!(format!("{a:?}"), format!("{b:?}"));
+        // And the defaults stay defaults.
+        let d = Wrap::try_parse_from(["x", "--algo", "hc"]).unwrap().l;
+        let back = Wrap::try_parse_from(std::iter::once("x".to_string()).chain(d.to_args()))
+            .unwrap()
+            .l;
+        assert_eq!(format!("{d:?}"), format!("{back:?}"));
     }
 }

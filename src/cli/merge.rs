@@ -50,7 +50,7 @@ pub fn run(a: &MergeArgs, json: bool) -> Result<()> {
     if let Some(d) = &a.dir {
         let job = SlurmJob::read(d)?;
         if job.shards != merged.header.shard.count {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "{}: the parts are of {} shards but slurm.json says {}",
                 d.display(),
                 merged.header.shard.count,
@@ -151,7 +151,7 @@ fn read_parts(a: &MergeArgs) -> Result<(Vec<(String, Part)>, Vec<(String, String
                 }
             }
             if parts.is_empty() {
-                return Err(Error::invalid(format!(
+                return Err(Error::no_data(format!(
                     "{}: none of the {} shards has written its part yet: runs of shards {} are missing",
                     d.display(),
                     job.shards,
@@ -161,7 +161,7 @@ fn read_parts(a: &MergeArgs) -> Result<(Vec<(String, Part)>, Vec<(String, String
         }
         None => {
             if a.parts.is_empty() {
-                return Err(Error::invalid(
+                return Err(Error::bad_param(
                     "merge: give the part files, or --dir D, or --status D",
                 ));
             }

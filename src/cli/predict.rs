@@ -87,7 +87,7 @@ pub fn run(a: &PredictArgs, json: bool) -> Result<()> {
         "error" => UnknownLabel::Error,
         "missing" => UnknownLabel::Missing,
         x => {
-            return Err(Error::invalid(format!(
+            return Err(Error::bad_param(format!(
                 "--unknown-labels: '{x}' is not 'error' or 'missing'"
             )))
         }

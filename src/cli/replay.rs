@@ -148,7 +148,7 @@ pub fn run(a: &ReplayArgs, json: bool) -> Result<()> {
         }
     }
     if a.check && !matches {
-        return Err(Error::invalid(format!(
+        return Err(Error::inconsistent(format!(
             "{}: {} difference(s) between stored and recomputed results",
             a.session.display(),
             diffs.len()

@@ -26,10 +26,9 @@ pub struct SampleArgs {
     /// Output CSV file.
     #[arg(short = 'o', long = "out")]
     pub out: PathBuf,
-    /// Significant digits of numeric cells (generative models only).
-    #[arg(long, default_value_t = DEFAULT_DIGITS as u8,
-          value_parser = clap::value_parser!(u8).range(1..=17))]
-    pub digits: u8,
+    /// Significant digits of numeric cells (generative models only; default 6).
+    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=17))]
+    pub digits: Option<u8>,
     /// Also write every node's state (hidden ones included) as a CSV of labels
     /// (generative models only).
     #[arg(long)]
@@ -46,15 +45,21 @@ pub fn run(a: &SampleArgs, json: bool) -> Result<()> {
     let (nodes, columns) = if is_ron(&a.model) {
         let model = GenerativeModel::read(&a.model)?;
         let (table, states) = model.sample_with_states(a.rows, a.seed)?;
-        table.write_csv_file(&a.out, usize::from(a.digits))?;
+        let digits = a.digits.map_or(DEFAULT_DIGITS, usize::from);
+        table.write_csv_file(&a.out, digits)?;
         if let Some(p) = &a.states {
             write_discrete_file(&states, p)?;
         }
         (model.names(), table.header().len())
     } else {
         if a.states.is_some() {
-            return Err(Error::invalid(
+            return Err(Error::bad_param(
                 "--states is for generative models (.ron); a BIF network's states are its columns",
+            ));
+        }
+        if a.digits.is_some() {
+            return Err(Error::bad_param(
+                "--digits is for generative models (.ron); a BIF network has no numeric columns",
             ));
         }
         let net = bif::read_bif(&a.model)?;

@@ -45,7 +45,7 @@ pub fn run(a: &ShowArgs, json: bool) -> Result<()> {
         .map(|p| {
             let (tn, td) = read_structure(p)?;
             td.remap(&tn, &names, |(x, y), _| {
-                Error::invalid(format!(
+                Error::inconsistent(format!(
                     "{}: arc {} -> {} names a node {} does not have",
                     p.display(),
                     tn[x],

@@ -134,7 +134,7 @@ pub fn run(raw: &SlurmArgs, json: bool) -> Result<()> {
     let a = &a;
     if let Some(d) = &a.resubmit_missing {
         if a.ensemble.is_some() || a.shards.is_some() || a.dir.is_some() {
-            return Err(Error::invalid(
+            return Err(Error::bad_param(
                 "--resubmit-missing D takes no ensemble, --shards or --dir (they are in D/slurm.json)",
             ));
         }
@@ -142,17 +142,17 @@ pub fn run(raw: &SlurmArgs, json: bool) -> Result<()> {
     }
     let shards = a
         .shards
-        .ok_or_else(|| Error::invalid("slurm: --shards N is needed"))?;
+        .ok_or_else(|| Error::bad_param("slurm: --shards N is needed"))?;
     if shards == 0 {
-        return Err(Error::invalid("--shards must be at least 1"));
+        return Err(Error::bad_param("--shards must be at least 1"));
     }
     let dir = abs(a
         .dir
         .as_deref()
-        .ok_or_else(|| Error::invalid("slurm: --dir D is needed"))?)?;
+        .ok_or_else(|| Error::bad_param("slurm: --dir D is needed"))?)?;
     let (shard_args, merge_args, threads) = match (&a.session, &a.ensemble) {
         (Some(_), Some(_)) => {
-            return Err(Error::invalid(
+            return Err(Error::bad_param(
                 "slurm: give either --session or the ensemble options, not both",
             ))
         }
@@ -161,7 +161,7 @@ pub fn run(raw: &SlurmArgs, json: bool) -> Result<()> {
             // Fail now, not in the queue, when the session cannot run.
             let sess = bnlab::session::load(&s)?;
             if sess.learning.is_none() {
-                return Err(Error::invalid(format!(
+                return Err(Error::no_data(format!(
                     "{}: the session has no learning settings",
                     s.display()
                 )));
@@ -175,7 +175,7 @@ pub fn run(raw: &SlurmArgs, json: bool) -> Result<()> {
         }
         (None, Some(e)) => {
             if e.shard.is_some() {
-                return Err(Error::invalid(
+                return Err(Error::bad_param(
                     "slurm: --shard is the job script's (give --shards N)",
                 ));
             }
@@ -189,13 +189,13 @@ pub fn run(raw: &SlurmArgs, json: bool) -> Result<()> {
             (sa, ma, e.threads)
         }
         (None, None) => {
-            return Err(Error::invalid(
+            return Err(Error::bad_param(
                 "slurm: give the ensemble (--data D.csv --algo ...) or --session FILE.ron",
             ))
         }
     };
     let bnlab = std::env::current_exe()
-        .map_err(|e| Error::invalid(format!("cannot find the bnlab binary: {e}")))?;
+        .map_err(|e| Error::internal(format!("cannot find the bnlab binary: {e}")))?;
     let mut sbatch = Vec::new();
     if let Some(p) = &a.partition {
         sbatch.push(format!("--partition={p}"));
@@ -262,12 +262,12 @@ pub fn run(raw: &SlurmArgs, json: bool) -> Result<()> {
 fn slurm_cmd(cmd: &mut Command) -> Result<String> {
     let what = format!("{cmd:?}");
     let out = cmd.output().map_err(|e| {
-        Error::invalid(format!(
+        Error::internal(format!(
             "{what}: cannot run it ({e}); is SLURM installed on this host?"
         ))
     })?;
     if !out.status.success() {
-        return Err(Error::invalid(format!(
+        return Err(Error::internal(format!(
             "{what} failed: {}",
             String::from_utf8_lossy(&out.stderr).trim()
         )));

@@ -38,14 +38,14 @@ pub fn have_terminal() -> bool {
 pub fn run(a: &TuiArgs, _json: bool) -> bnlab::Result<()> {
     if !have_terminal() {
         eprintln!("usage: bnlab tui [SESSION.ron] [--data FILE.csv]");
-        return Err(bnlab::Error::invalid(
+        return Err(bnlab::Error::internal(
             "bnlab tui needs a terminal (stdin and stdout must be a tty)",
         ));
     }
     let path = a.session.clone().unwrap_or_else(default_session);
     if let Some(d) = &a.data {
         if !d.is_file() {
-            return Err(bnlab::Error::invalid(format!(
+            return Err(bnlab::Error::no_data(format!(
                 "--data {}: no such file",
                 d.display()
             )));

@@ -78,7 +78,7 @@ impl Dataset {
         codes: Vec<Vec<usize>>,
     ) -> Result<Self> {
         if names.len() != states.len() || names.len() != codes.len() {
-            return Err(Error::invalid(
+            return Err(Error::inconsistent(
                 "dataset: names, states and codes differ in length",
             ));
         }
@@ -86,7 +86,7 @@ impl Dataset {
         let mut packed = Vec::with_capacity(codes.len());
         for (i, c) in codes.iter().enumerate() {
             if c.len() != rows {
-                return Err(Error::invalid(format!(
+                return Err(Error::inconsistent(format!(
                     "dataset: node '{}' has {} samples, expected {rows}",
                     names[i],
                     c.len()
@@ -94,19 +94,19 @@ impl Dataset {
             }
             let r = states[i].len();
             if r == 0 {
-                return Err(Error::invalid(format!(
+                return Err(Error::inconsistent(format!(
                     "dataset: node '{}' has no states",
                     names[i]
                 )));
             }
             if r > u16::MAX as usize + 1 {
-                return Err(Error::invalid(format!(
+                return Err(Error::too_large(format!(
                     "dataset: node '{}' has {r} states (at most 65536 are supported)",
                     names[i]
                 )));
             }
             if let Some(&bad) = c.iter().find(|&&x| x >= r) {
-                return Err(Error::invalid(format!(
+                return Err(Error::inconsistent(format!(
                     "dataset: node '{}' has code {bad} but only {r} states",
                     names[i]
                 )));
@@ -132,14 +132,14 @@ impl Dataset {
         codes: Vec<Codes>,
     ) -> Result<Self> {
         if names.len() != states.len() || names.len() != codes.len() {
-            return Err(Error::invalid(
+            return Err(Error::inconsistent(
                 "dataset: names, states and codes differ in length",
             ));
         }
         let rows = codes.first().map_or(0, Codes::len);
         for (i, c) in codes.iter().enumerate() {
             if c.len() != rows {
-                return Err(Error::invalid(format!(
+                return Err(Error::inconsistent(format!(
                     "dataset: node '{}' has {} samples, expected {rows}",
                     names[i],
                     c.len()
@@ -147,7 +147,7 @@ impl Dataset {
             }
             let r = states[i].len();
             if r == 0 || r > u16::MAX as usize + 1 {
-                return Err(Error::invalid(format!(
+                return Err(Error::inconsistent(format!(
                     "dataset: node '{}' has {r} states (1 to 65536 are supported)",
                     names[i]
                 )));
@@ -157,7 +157,7 @@ impl Dataset {
                 Codes::U16(v) => v.iter().copied().max().map(usize::from),
             };
             if let Some(bad) = max.filter(|&m| m >= r) {
-                return Err(Error::invalid(format!(
+                return Err(Error::inconsistent(format!(
                     "dataset: node '{}' has code {bad} but only {r} states",
                     names[i]
                 )));
@@ -242,7 +242,7 @@ impl Dataset {
     pub fn set_soft(&mut self, v: usize, weights: Array2<f64>) -> Result<()> {
         let r = self.cardinality(v);
         if weights.nrows() != self.rows || weights.ncols() != r {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "soft weights of '{}' are {}x{}, expected {}x{}",
                 self.names[v],
                 weights.nrows(),
@@ -255,7 +255,7 @@ impl Dataset {
         for (i, row) in weights.outer_iter().enumerate() {
             let sum: f64 = row.sum();
             if row.iter().any(|w| !w.is_finite() || *w < 0.0) || (sum - 1.0).abs() > 1e-9 {
-                return Err(Error::invalid(format!(
+                return Err(Error::inconsistent(format!(
                     "soft weights of '{}' at row {} are not a distribution (sum {sum})",
                     self.names[v],
                     i + 1

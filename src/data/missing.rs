@@ -25,7 +25,7 @@ impl Missing {
         match s {
             "error" => Ok(Missing::Error),
             "drop" => Ok(Missing::Drop),
-            _ => Err(Error::invalid(format!(
+            _ => Err(Error::bad_param(format!(
                 "--missing: '{s}' is not 'error' or 'drop'"
             ))),
         }
@@ -52,7 +52,7 @@ impl Missing {
                 let had = raw.rows.len();
                 let dropped = raw.drop_incomplete();
                 if had > 0 && raw.rows.is_empty() {
-                    return Err(Error::invalid(format!(
+                    return Err(Error::no_data(format!(
                         "{}: --missing drop removed all {had} rows (every row has an empty cell)",
                         raw.file
                     )));

@@ -33,14 +33,14 @@ pub struct Split {
 /// Splits `data`'s rows, stratified by node `target` (see the module docs).
 pub fn stratified(data: &Dataset, target: usize, size: TestSize, seed: u64) -> Result<Split> {
     if target >= data.n() {
-        return Err(Error::invalid(format!(
+        return Err(Error::inconsistent(format!(
             "split target index {target} out of range ({} nodes)",
             data.n()
         )));
     }
     if let TestSize::Fraction(f) = size {
         if !(0.0..=1.0).contains(&f) {
-            return Err(Error::invalid(format!(
+            return Err(Error::bad_param(format!(
                 "test fraction must be in [0, 1], got {f}"
             )));
         }
@@ -58,7 +58,7 @@ pub fn stratified(data: &Dataset, target: usize, size: TestSize, seed: u64) -> R
         let k = match size {
             TestSize::PerState(k) => {
                 if rows.len() < k {
-                    return Err(Error::invalid(format!(
+                    return Err(Error::no_data(format!(
                         "cannot hold out {k} test rows of {}={}: the data have only {} such rows",
                         data.name(target),
                         data.states(target)[s],

@@ -22,7 +22,7 @@ pub struct Cover {
 /// Subsets of `size` nodes out of `n` covering every pair.
 pub fn cover(n: usize, size: usize) -> Result<Cover> {
     if size < 2 {
-        return Err(Error::invalid(format!(
+        return Err(Error::bad_param(format!(
             "decomposition subsets must hold at least 2 nodes, got {size}"
         )));
     }

@@ -82,7 +82,9 @@ impl EdgeMatrix {
         let mut best: std::collections::BTreeMap<usize, f64> = Default::default();
         for r in runs {
             if !r.score.is_finite() && weighting == Weighting::Score {
-                return Err(Error::invalid("score weighting needs finite run scores"));
+                return Err(Error::inconsistent(
+                    "score weighting needs finite run scores",
+                ));
             }
             let e = best.entry(r.group).or_insert(f64::NEG_INFINITY);
             *e = e.max(r.score);

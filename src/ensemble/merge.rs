@@ -35,39 +35,39 @@ pub fn plan_sha256(plan: &RunPlan) -> Result<String> {
         "subsets": plan.subsets,
         "runs": plan.runs,
     }))
-    .map_err(|e| Error::invalid(format!("fingerprint: {e}")))?;
+    .map_err(|e| Error::internal(format!("fingerprint: {e}")))?;
     Ok(crate::ensemble::part::sha256_hex(planned.as_bytes()))
 }
 
 /// Merges `parts` (each with the file it came from, for messages).
 pub fn merge_parts(parts: &[(String, Part)]) -> Result<Merged> {
     let Some((file0, first)) = parts.first() else {
-        return Err(Error::invalid("merge: no part files given"));
+        return Err(Error::no_data("merge: no part files given"));
     };
     let h0 = &first.header;
     debug_assert_eq!(h0.bnlab_part, PART_FORMAT);
     for (file, p) in &parts[1..] {
         let h = &p.header;
         if let Some(what) = h0.fingerprint.mismatch(&h.fingerprint) {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "{file} is from another plan than {file0}: {what}"
             )));
         }
         if h.shard.count != h0.shard.count {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "{file} is shard {}/{} but {file0} is shard {}/{}: the shard counts differ",
                 h.shard.index, h.shard.count, h0.shard.index, h0.shard.count
             )));
         }
         if h.runs != h0.runs || h.names != h0.names || h.spec != h0.spec {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "{file} and {file0} have the same fingerprint but different headers"
             )));
         }
     }
     let plan = h0.spec.plan(&h0.names)?;
     if plan.runs.len() != h0.runs || plan_sha256(&plan)? != h0.fingerprint.plan_sha256 {
-        return Err(Error::invalid(format!(
+        return Err(Error::inconsistent(format!(
             "{file0}: this bnlab ({}) expands the plan differently from the bnlab that wrote the part ({}); merge with that version",
             env!("CARGO_PKG_VERSION"),
             h0.bnlab
@@ -80,7 +80,7 @@ pub fn merge_parts(parts: &[(String, Part)]) -> Result<Merged> {
         let k = p.header.shard.index;
         if let Some(prev) = owner[k] {
             if parts[prev].1.runs != p.runs {
-                return Err(Error::invalid(format!(
+                return Err(Error::inconsistent(format!(
                     "{} and {file} are both shard {k}/{count} but hold different runs",
                     parts[prev].0
                 )));
@@ -91,7 +91,7 @@ pub fn merge_parts(parts: &[(String, Part)]) -> Result<Merged> {
         for r in &p.runs {
             let spec = &plan.runs[r.index];
             if spec.seed != r.seed {
-                return Err(Error::invalid(format!(
+                return Err(Error::inconsistent(format!(
                     "{file}: run {} has seed {} but the plan gives it {}",
                     r.index, r.seed, spec.seed
                 )));
@@ -110,13 +110,13 @@ pub fn merge_parts(parts: &[(String, Part)]) -> Result<Merged> {
                         .chain(undirected)
                         .any(|&(a, b)| a >= size || b >= size)
                     {
-                        return Err(Error::invalid(format!(
+                        return Err(Error::inconsistent(format!(
                             "{file}: run {} names a node outside its subset of {size} nodes",
                             r.index
                         )));
                     }
                     let dag = Dag::from_edges(size, &edges).map_err(|_| {
-                        Error::invalid(format!("{file}: run {} is not acyclic", r.index))
+                        Error::inconsistent(format!("{file}: run {} is not acyclic", r.index))
                     })?;
                     Outcome::Done {
                         dag,
@@ -172,7 +172,7 @@ impl Merged {
 
     /// The error for an incomplete merge: the missing shards and their runs.
     pub fn missing_error(&self) -> Error {
-        Error::invalid(format!(
+        Error::no_data(format!(
             "{} of {} shards missing ({}): runs {} are missing; rerun those shards or merge with --allow-partial",
             self.missing_shards.len(),
             self.header.shard.count,

@@ -54,7 +54,7 @@ pub struct Shard {
 impl Shard {
     /// Parses `K/N` (0 <= K < N).
     pub fn parse(text: &str) -> Result<Shard> {
-        let bad = || Error::invalid(format!("--shard '{text}' is not K/N with 0 <= K < N"));
+        let bad = || Error::bad_param(format!("--shard '{text}' is not K/N with 0 <= K < N"));
         let (k, n) = text.split_once('/').ok_or_else(bad)?;
         let index: usize = k.trim().parse().map_err(|_| bad())?;
         let count: usize = n.trim().parse().map_err(|_| bad())?;
@@ -71,22 +71,22 @@ impl Shard {
     pub fn from_slurm(var: impl Fn(&str) -> Option<String>) -> Result<Shard> {
         let get = |name: &str| -> Result<usize> {
             let v = var(name).ok_or_else(|| {
-                Error::invalid(format!(
+                Error::bad_param(format!(
                     "--shard auto: {name} is not set (is this a SLURM array task?)"
                 ))
             })?;
-            v.trim()
-                .parse()
-                .map_err(|_| Error::invalid(format!("--shard auto: {name}='{v}' is not a number")))
+            v.trim().parse().map_err(|_| {
+                Error::bad_param(format!("--shard auto: {name}='{v}' is not a number"))
+            })
         };
         let id = get("SLURM_ARRAY_TASK_ID")?;
         if let Some(n) = var("BNLAB_SHARDS") {
             let count: usize = n
                 .trim()
                 .parse()
-                .map_err(|_| Error::invalid(format!("BNLAB_SHARDS='{n}' is not a number")))?;
+                .map_err(|_| Error::bad_param(format!("BNLAB_SHARDS='{n}' is not a number")))?;
             if id >= count {
-                return Err(Error::invalid(format!(
+                return Err(Error::bad_param(format!(
                     "--shard auto: task id {id} is not below BNLAB_SHARDS={count}"
                 )));
             }
@@ -95,7 +95,7 @@ impl Shard {
         let min = get("SLURM_ARRAY_TASK_MIN")?;
         let count = get("SLURM_ARRAY_TASK_COUNT")?;
         if id < min || id - min >= count || count == 0 {
-            return Err(Error::invalid(format!(
+            return Err(Error::bad_param(format!(
                 "--shard auto: task id {id} is outside the array (min {min}, count {count})"
             )));
         }
@@ -143,7 +143,7 @@ impl Fingerprint {
         plan: &RunPlan,
     ) -> Result<Fingerprint> {
         let json = |v: serde_json::Value| -> Result<String> {
-            serde_json::to_string(&v).map_err(|e| Error::invalid(format!("fingerprint: {e}")))
+            serde_json::to_string(&v).map_err(|e| Error::internal(format!("fingerprint: {e}")))
         };
         let settings = json(serde_json::json!({
             "spec": spec,
@@ -316,7 +316,7 @@ impl Part {
                 Outcome::Failed(e) => Outcome::Failed(e.clone()),
                 Outcome::Cancelled => Outcome::Failed("cancelled".into()),
                 Outcome::NotRun => {
-                    return Err(Error::invalid(format!(
+                    return Err(Error::inconsistent(format!(
                         "run {i} of shard {}/{} did not run",
                         header.shard.index, header.shard.count
                     )))
@@ -560,7 +560,7 @@ pub fn read_times(part: &Path) -> Option<(f64, f64)> {
 
 /// One value as one JSON line (without the newline).
 fn json_line<T: Serialize>(value: &T) -> Result<String> {
-    serde_json::to_string(value).map_err(|e| Error::invalid(format!("part file: {e}")))
+    serde_json::to_string(value).map_err(|e| Error::internal(format!("part file: {e}")))
 }
 
 /// Runs shard `shard` of the plan of `spec` on `data` and returns its part and the engine's

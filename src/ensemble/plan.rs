@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::ensemble::decompose;
 use crate::learn::order::name_order;
-use crate::learn::{Algo, Constraints};
+use crate::learn::{Algo, Constraints, Opt};
 use crate::score::ScoreKind;
 use crate::{Error, Result};
 
@@ -119,9 +119,31 @@ pub fn resample_seed(seed: u64, b: usize) -> u64 {
     splitmix64(run_seed(seed, b) ^ 0xB007_57A9)
 }
 
-/// Whether the learner takes a root.
+/// Whether the learner takes an ensemble root ([`Opt::EnsembleRoots`]).
 pub fn takes_root(algo: &Algo) -> bool {
-    matches!(algo, Algo::Mwst(_) | Algo::K2(_) | Algo::GsMwst(_))
+    algo.accepts(Opt::EnsembleRoots)
+}
+
+/// Checks the run settings of an ensemble before planning: the learner's parameters
+/// ([`Algo::check`]), at least 1 restart and 1 resample, roots only for a learner that
+/// takes one and more than 1 restart only for a learner with random starts (otherwise the
+/// runs would silently repeat one run).
+pub fn check_runs(
+    algo: &Algo,
+    roots: &Roots,
+    restarts: usize,
+    bootstrap: Option<usize>,
+) -> Result<()> {
+    algo.check()?;
+    if restarts == 0 {
+        return Err(Error::bad_param("restarts must be at least 1"));
+    }
+    if bootstrap == Some(0) {
+        return Err(Error::bad_param("bootstrap needs at least 1 resample"));
+    }
+    algo.refuse(Opt::EnsembleRoots, *roots != Roots::Default)?;
+    algo.refuse(Opt::EnsembleRestarts, restarts > 1)?;
+    Ok(())
 }
 
 impl EnsembleSpec {
@@ -169,22 +191,17 @@ impl EnsembleSpec {
                     s.sort_unstable();
                     s.dedup();
                     if s.len() < 2 {
-                        return Err(Error::invalid("a manual subset needs at least 2 nodes"));
+                        return Err(Error::bad_param("a manual subset needs at least 2 nodes"));
                     }
                     out.push(s);
                 }
                 if out.is_empty() {
-                    return Err(Error::invalid("manual subsets: the list is empty"));
+                    return Err(Error::bad_param("manual subsets: the list is empty"));
                 }
                 (out, None)
             }
         };
-        if self.restarts == 0 {
-            return Err(Error::invalid("restarts must be at least 1"));
-        }
-        if self.bootstrap == Some(0) {
-            return Err(Error::invalid("bootstrap needs at least 1 resample"));
-        }
+        check_runs(&self.algo, &self.roots, self.restarts, self.bootstrap)?;
         let root_list: Option<Vec<usize>> = match &self.roots {
             Roots::List(l) => Some(l.iter().map(idx).collect::<Result<_>>()?),
             _ => None,
@@ -204,7 +221,7 @@ impl EnsembleSpec {
             held += k * run_bytes(s.len());
         }
         if total > usize::MAX as u128 {
-            return Err(Error::invalid(format!(
+            return Err(Error::too_large(format!(
                 "the plan has {total} runs, more than this machine can count"
             )));
         }

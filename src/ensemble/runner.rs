@@ -293,7 +293,7 @@ pub fn run_ensemble_only(
             let mut w = vec![false; plan.runs.len()];
             for &i in list {
                 if i >= w.len() {
-                    return Err(Error::invalid(format!(
+                    return Err(Error::inconsistent(format!(
                         "run {i} is not in the plan (it has {} runs)",
                         w.len()
                     )));
@@ -359,7 +359,7 @@ pub fn run_ensemble_only(
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(effective_threads(options.threads, plan.runs.len()).0)
         .build()
-        .map_err(|e| Error::invalid(format!("thread pool: {e}")))?;
+        .map_err(|e| Error::internal(format!("thread pool: {e}")))?;
     let outcomes: Vec<Outcome> = pool.install(|| {
         plan.runs
             .par_iter()

@@ -93,7 +93,7 @@ impl SlurmJob {
     /// Writes `D/slurm.json` atomically.
     pub fn write(&self, dir: &Path) -> Result<()> {
         let text = serde_json::to_string_pretty(self)
-            .map_err(|e| Error::invalid(format!("slurm.json: {e}")))?;
+            .map_err(|e| Error::internal(format!("slurm.json: {e}")))?;
         crate::io_util::write_string_atomic(&job_path(dir), &(text + "\n"))
     }
 

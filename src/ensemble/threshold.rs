@@ -52,7 +52,7 @@ impl Presence {
         match s {
             "directed" => Ok(Presence::Directed),
             "undirected" => Ok(Presence::Undirected),
-            _ => Err(Error::invalid(format!(
+            _ => Err(Error::bad_param(format!(
                 "presence '{s}' is not 'directed' or 'undirected'"
             ))),
         }
@@ -81,18 +81,18 @@ pub fn threshold_dag_with(
     names: &[String],
 ) -> Result<Thresholded> {
     if !(0.0..=1.0).contains(&t) || t.is_nan() {
-        return Err(Error::invalid(format!("threshold {t} is outside [0, 1]")));
+        return Err(Error::bad_param(format!("threshold {t} is outside [0, 1]")));
     }
     let n = share.len();
     let mut dag = Dag::new(n);
     for &(a, b) in forced {
         if a >= n || b >= n {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "forced arc ({a}, {b}) out of range"
             )));
         }
         if forbidden.contains(&(a, b)) {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "arc {} -> {} is both forced and forbidden",
                 names[a], names[b]
             )));
@@ -239,8 +239,12 @@ mod tests {
         assert_eq!(r.dag.edges(), vec![(1, 2), (2, 0)]);
         // Forced arcs in a cycle are an error naming the cycle.
         let e = threshold_dag(&s, 0.5, &[(0, 1), (1, 0)], &[], &names(3)).unwrap_err();
-        assert!(e.to_string().contains("N1 -> N0"), "{e}");
-        assert!(threshold_dag(&s, 1.5, &[], &[], &names(3)).is_err());
+        assert!(
+            matches!(&e, crate::Error::Cycle { path, .. } if path == &["N1", "N0", "N1"]),
+            "{e:?}"
+        );
+        let e = threshold_dag(&s, 1.5, &[], &[], &names(3)).unwrap_err();
+        assert_eq!(e.kind(), crate::ErrorKind::BadParameter, "{e}");
     }
 
     #[test]

@@ -141,7 +141,7 @@ pub fn run(name: &str, options: &Options) -> Result<Report> {
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(options.threads)
         .build()
-        .map_err(|e| Error::invalid(format!("thread pool: {e}")))?;
+        .map_err(|e| Error::internal(format!("thread pool: {e}")))?;
     let t0 = Instant::now();
     let mut r = pool.install(|| f(options))?;
     r.seconds = t0.elapsed().as_secs_f64();
@@ -198,7 +198,7 @@ pub fn require_file(p: &Path) -> Result<()> {
     if p.exists() {
         Ok(())
     } else {
-        Err(Error::invalid(format!(
+        Err(Error::no_data(format!(
             "{} does not exist (run from the crate root or pass --data-dir)",
             p.display()
         )))

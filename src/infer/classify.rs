@@ -43,10 +43,12 @@ impl Classifier {
     pub fn new(net: &BayesNet, target: usize, hard: &[usize], soft: &[usize]) -> Result<Self> {
         let n = net.n();
         if target >= n || hard.iter().chain(soft).any(|&v| v >= n) {
-            return Err(Error::invalid("classifier: variable index out of range"));
+            return Err(Error::inconsistent(
+                "classifier: variable index out of range",
+            ));
         }
         if hard.contains(&target) || soft.contains(&target) {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "the target '{}' cannot also be an evidence node",
                 net.variables[target].name
             )));
@@ -93,7 +95,7 @@ impl Classifier {
     /// hard variable) and likelihoods (one per requisite soft variable).
     pub fn posterior(&self, hard_states: &[usize], soft: &[&[f64]]) -> Result<Vec<f64>> {
         if hard_states.len() != self.hard.len() || soft.len() != self.soft.len() {
-            return Err(Error::invalid(
+            return Err(Error::inconsistent(
                 "classifier: wrong number of evidence values",
             ));
         }
@@ -157,14 +159,14 @@ pub fn classify(
     for name in &names {
         let v = net.require(name)?;
         if v == t {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "the target '{target}' cannot also be an evidence node"
             )));
         }
         let c = data.require(name)?;
         check_states(net, data, v, c)?;
         if ev.iter().any(|&(x, _)| x == v) {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "evidence node '{name}' listed twice"
             )));
         }
@@ -232,7 +234,7 @@ pub fn classify(
         match res {
             Ok(p) => post_of.push(p),
             Err(e) => {
-                return Err(Error::invalid(format!(
+                return Err(Error::inconsistent(format!(
                     "data row {} (line {} of a CSV file with a header): {e}; a network fitted with a prior (e.g. --prior bdeu:1) has no zero probabilities",
                     first_row + 1,
                     first_row + 2
@@ -273,7 +275,7 @@ pub fn evaluate(
 ) -> Result<ConfusionMatrix> {
     let c = classify(net, data, target, evidence_nodes)?;
     let truth = c.truth.as_ref().ok_or_else(|| {
-        Error::invalid(format!(
+        Error::inconsistent(format!(
             "the data have no column '{target}', so predictions cannot be evaluated"
         ))
     })?;
@@ -283,7 +285,7 @@ pub fn evaluate(
 fn check_states(net: &BayesNet, data: &Dataset, v: usize, c: usize) -> Result<()> {
     let var = &net.variables[v];
     if data.states(c) != var.states.as_slice() {
-        return Err(Error::invalid(format!(
+        return Err(Error::inconsistent(format!(
             "node '{}': the data declare states ({}) but the network has ({}); read the data with the network",
             var.name,
             data.states(c).join(", "),

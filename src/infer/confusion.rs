@@ -49,7 +49,7 @@ impl ConfusionMatrix {
     ) -> Result<Self> {
         let r = states.len();
         if truth.len() != posteriors.len() {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "{} true states but {} posteriors",
                 truth.len(),
                 posteriors.len()
@@ -59,7 +59,7 @@ impl ConfusionMatrix {
         let mut sums = vec![vec![0.0; r]; r];
         for (row, (&t, p)) in truth.iter().zip(posteriors).enumerate() {
             if t >= r || p.len() != r {
-                return Err(Error::invalid(format!(
+                return Err(Error::inconsistent(format!(
                     "row {}: true state {t} or posterior of length {} does not fit {r} states",
                     row + 1,
                     p.len()

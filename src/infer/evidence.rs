@@ -84,7 +84,7 @@ impl Evidence {
     pub fn validate(&self, net: &BayesNet) -> Result<()> {
         for (v, f) in self.iter() {
             if v >= net.n() {
-                return Err(Error::invalid(format!(
+                return Err(Error::inconsistent(format!(
                     "evidence on variable index {v}, but the network has {} variables",
                     net.n()
                 )));
@@ -92,7 +92,7 @@ impl Evidence {
             let var = &net.variables[v];
             match f {
                 Finding::Hard(s) if *s >= var.cardinality() => {
-                    return Err(Error::invalid(format!(
+                    return Err(Error::inconsistent(format!(
                         "evidence {}: state index {s} out of range ({} states)",
                         var.name,
                         var.cardinality()
@@ -101,7 +101,7 @@ impl Evidence {
                 Finding::Hard(_) => {}
                 Finding::Soft(w) => {
                     if w.len() != var.cardinality() {
-                        return Err(Error::invalid(format!(
+                        return Err(Error::inconsistent(format!(
                             "soft evidence on {} has {} weights, but it has {} states ({})",
                             var.name,
                             w.len(),
@@ -110,13 +110,13 @@ impl Evidence {
                         )));
                     }
                     if w.iter().any(|x| !x.is_finite() || *x < 0.0) {
-                        return Err(Error::invalid(format!(
+                        return Err(Error::bad_param(format!(
                             "soft evidence on {}: weights must be finite and non-negative",
                             var.name
                         )));
                     }
                     if w.iter().all(|&x| x == 0.0) {
-                        return Err(Error::invalid(format!(
+                        return Err(Error::inconsistent(format!(
                             "soft evidence on {}: all weights are zero (impossible evidence)",
                             var.name
                         )));
@@ -146,7 +146,9 @@ impl Evidence {
                 )),
             })?;
             if ev.findings.insert(v, Finding::Hard(s)).is_some() {
-                return Err(Error::invalid(format!("evidence on {name} given twice")));
+                return Err(Error::inconsistent(format!(
+                    "evidence on {name} given twice"
+                )));
             }
         }
         for item in split_items(soft) {
@@ -156,14 +158,16 @@ impl Evidence {
                 .split(':')
                 .map(|x| {
                     x.trim().parse::<f64>().map_err(|_| {
-                        Error::invalid(format!(
+                        Error::bad_param(format!(
                             "--soft {item}: '{x}' is not a number (expected e.g. A=0.2:0.8)"
                         ))
                     })
                 })
                 .collect::<Result<_>>()?;
             if ev.findings.insert(v, Finding::Soft(w)).is_some() {
-                return Err(Error::invalid(format!("evidence on {name} given twice")));
+                return Err(Error::inconsistent(format!(
+                    "evidence on {name} given twice"
+                )));
             }
         }
         ev.validate(net)?;
@@ -178,7 +182,7 @@ fn split_items(s: &str) -> impl Iterator<Item = &str> {
 fn split_pair<'a>(item: &'a str, flag: &str, example: &str) -> Result<(&'a str, &'a str)> {
     match item.split_once('=') {
         Some((a, b)) if !a.trim().is_empty() && !b.trim().is_empty() => Ok((a.trim(), b.trim())),
-        _ => Err(Error::invalid(format!(
+        _ => Err(Error::bad_param(format!(
             "{flag} {item}: expected NAME=VALUE (e.g. {example})"
         ))),
     }

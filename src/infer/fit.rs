@@ -65,7 +65,9 @@ impl Prior {
                 (None, None) => return Err(bad()),
             };
             if !(x.is_finite() && x > 0.0) {
-                return Err(Error::invalid(format!("{what} must be positive, got {x}")));
+                return Err(Error::bad_param(format!(
+                    "{what} must be positive, got {x}"
+                )));
             }
             Ok(x)
         };
@@ -107,14 +109,14 @@ pub struct Fitted {
 pub fn fit(data: &Dataset, dag: &Dag, prior: Prior) -> Result<Fitted> {
     let n = data.n();
     if dag.n() != n {
-        return Err(Error::invalid(format!(
+        return Err(Error::inconsistent(format!(
             "the DAG has {} nodes but the data have {n}",
             dag.n()
         )));
     }
     match prior {
         Prior::BDeu { ess: a } | Prior::PseudoCount { alpha: a } if !(a.is_finite() && a > 0.0) => {
-            return Err(Error::invalid(format!(
+            return Err(Error::bad_param(format!(
                 "prior {prior}: the parameter must be positive"
             )))
         }
@@ -128,7 +130,7 @@ pub fn fit(data: &Dataset, dag: &Dag, prior: Prior) -> Result<Fitted> {
         let r = card[v];
         let qf: f64 = parents.iter().map(|&p| card[p] as f64).product();
         if qf * r as f64 > MAX_CPT_ENTRIES {
-            return Err(Error::invalid(format!(
+            return Err(Error::too_large(format!(
                 "the probability table of '{}' would have {:.3e} entries ({} parents); the limit is {MAX_CPT_ENTRIES:.3e}",
                 data.name(v),
                 qf * r as f64,
@@ -258,7 +260,7 @@ pub fn log_likelihood(net: &BayesNet, data: &Dataset) -> Result<f64> {
         let var = &net.variables[v];
         let c = data.require(&var.name)?;
         if data.states(c) != var.states.as_slice() {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "node '{}': the data's states differ from the network's",
                 var.name
             )));

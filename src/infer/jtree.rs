@@ -172,7 +172,7 @@ fn positive(x: f64) -> bool {
 }
 
 fn impossible() -> Error {
-    Error::invalid("the evidence is impossible: it has probability 0 under the network")
+    Error::inconsistent("the evidence is impossible: it has probability 0 under the network")
 }
 
 impl JunctionTree {
@@ -193,7 +193,9 @@ impl JunctionTree {
         let mut is_fixed = vec![false; nv];
         for &v in fixed {
             if v >= nv {
-                return Err(Error::invalid(format!("fixed variable {v} out of range")));
+                return Err(Error::inconsistent(format!(
+                    "fixed variable {v} out of range"
+                )));
             }
             is_fixed[v] = true;
         }
@@ -204,7 +206,7 @@ impl JunctionTree {
                 .map(|&v| cards.get(v).copied().unwrap_or(0))
                 .product();
             if f.vars.iter().any(|&v| v >= nv) || f.values.len() != expect {
-                return Err(Error::invalid(
+                return Err(Error::inconsistent(
                     "factor does not match the variables' cardinalities",
                 ));
             }
@@ -263,7 +265,7 @@ impl JunctionTree {
             .sum();
         if total > MAX_TABLE_ENTRIES {
             let big = cliques.iter().map(|c| c.vars.len()).max().unwrap_or(0);
-            return Err(Error::invalid(format!(
+            return Err(Error::too_large(format!(
                 "exact inference needs clique tables of {total:.3e} entries in total (largest clique: {big} variables); the limit is {MAX_TABLE_ENTRIES:.3e}: the network is too densely connected"
             )));
         }
@@ -321,7 +323,7 @@ impl JunctionTree {
             let c = (0..k)
                 .filter(|&c| hv.iter().all(|v| cliques[c].vars.contains(v)))
                 .min_by_key(|&c| (cliques[c].size, c))
-                .ok_or_else(|| Error::invalid("internal: no clique holds a factor"))?;
+                .ok_or_else(|| Error::internal("internal: no clique holds a factor"))?;
             let fc: Vec<usize> = f.vars.iter().map(|&v| cards[v]).collect();
             let fs = strides(&fc);
             let t: Vec<usize> = cliques[c]
@@ -467,7 +469,7 @@ impl JunctionTree {
 
     fn home(&self, q: usize) -> Result<Home> {
         self.homes.get(q).copied().flatten().ok_or_else(|| {
-            Error::invalid(format!("variable {q} is not part of this junction tree"))
+            Error::inconsistent(format!("variable {q} is not part of this junction tree"))
         })
     }
 
@@ -479,17 +481,19 @@ impl JunctionTree {
         let mut lik = Vec::new();
         for (v, f) in evidence.iter() {
             if v >= self.cards.len() {
-                return Err(Error::invalid(format!("evidence on unknown variable {v}")));
+                return Err(Error::inconsistent(format!(
+                    "evidence on unknown variable {v}"
+                )));
             }
             let r = self.cards[v];
             match f {
                 Finding::Hard(s) if *s >= r => {
-                    return Err(Error::invalid(format!(
+                    return Err(Error::inconsistent(format!(
                         "evidence on variable {v}: state {s} out of range"
                     )))
                 }
                 Finding::Soft(w) if w.len() != r => {
-                    return Err(Error::invalid(format!(
+                    return Err(Error::inconsistent(format!(
                         "soft evidence on variable {v} has {} weights, expected {r}",
                         w.len()
                     )))
@@ -503,7 +507,7 @@ impl JunctionTree {
                         seen[v] = true;
                     }
                     Finding::Soft(_) => {
-                        return Err(Error::invalid(format!(
+                        return Err(Error::inconsistent(format!(
                             "variable {v} was compiled as always observed and needs hard evidence"
                         )))
                     }
@@ -513,7 +517,7 @@ impl JunctionTree {
             }
         }
         if let Some(v) = (0..self.cards.len()).find(|&v| self.fixed[v] && !seen[v]) {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "variable {v} was compiled as always observed but has no evidence"
             )));
         }
@@ -840,8 +844,9 @@ mod tests {
         let jt = JunctionTree::compile(&net).unwrap();
         // C = s0 is impossible given B = s2 and A = s1 (P = 0.0).
         let ev = Evidence::new().hard(0, 1).hard(1, 2).hard(2, 0);
-        let e = jt.posterior(3, &ev).unwrap_err().to_string();
-        assert!(e.contains("impossible"), "{e}");
+        let e = jt.posterior(3, &ev).unwrap_err();
+        assert_eq!(e.kind(), crate::ErrorKind::Inconsistent, "{e}");
+        assert!(e.to_string().contains("impossible"), "{e}");
         assert!(jt.marginals(&ev).is_err());
         let ev = Evidence::new()
             .soft(0, vec![0.0, 1.0])

@@ -58,7 +58,7 @@ pub fn posteriors(
     cols.sort_by_key(|c| c.var);
     for c in &cols {
         if c.var >= net.n() || c.var == target {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "evidence variable {} is out of range or the target",
                 c.var
             )));
@@ -69,7 +69,7 @@ pub fn posteriors(
                 w.nrows() != rows || w.ncols() != net.variables[c.var].cardinality()
             })
         {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "evidence on '{}' does not have {rows} rows of its {} states",
                 net.variables[c.var].name,
                 net.variables[c.var].cardinality()
@@ -161,7 +161,7 @@ pub fn posteriors(
                 lik.push(w.as_slice().unwrap_or(&[]));
             }
             clf.posterior(&hs, &lik).map_err(|e| {
-                Error::invalid(format!(
+                Error::inconsistent(format!(
                     "{}: {e}; a network fitted with a prior (e.g. BDeu) has no zero probabilities",
                     row_label(*first)
                 ))
@@ -299,13 +299,13 @@ pub fn predict(
     for name in evidence {
         let v = net.require(name)?;
         let o = find(name).ok_or_else(|| {
-            Error::invalid(format!(
+            Error::inconsistent(format!(
                 "{}: evidence node '{name}' has none of its columns in the file",
                 obs.file
             ))
         })?;
         if o.states != net.variables[v].states {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "node '{name}': the preparation gives states ({}) but the network has ({})",
                 o.states.join(", "),
                 net.variables[v].states.join(", ")
@@ -326,7 +326,7 @@ pub fn predict(
     let states = net.variables[t].states.clone();
     let truth = find(target).map(|o| -> Result<Vec<Option<usize>>> {
         if o.states != states {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "target '{target}': the preparation gives states ({}) but the network has ({})",
                 o.states.join(", "),
                 states.join(", ")

@@ -18,7 +18,7 @@
 //!
 //! The memory those tables need is estimated from `n` and the bound *before* anything is
 //! allocated; a problem above the budget (or above [`ExactParams::max_nodes`]) is refused
-//! with an [`Error::Invalid`] naming the node count, the bound and the bytes needed.
+//! with an [`Error::TooLarge`] naming the node count, the bound and the bytes needed.
 //! Ties are broken deterministically (lowest sink index, lowest removed parent first), and
 //! the parallel phase (rayon over nodes) computes per-node tables independently, so the
 //! result does not depend on the thread count.
@@ -59,6 +59,26 @@ pub struct ExactParams {
     pub memory_budget_bytes: Option<u64>,
     /// Largest node count accepted (none = [`DEFAULT_MAX_NODES`]).
     pub max_nodes: Option<usize>,
+}
+
+impl ExactParams {
+    /// Checks the parameters before learning: a node limit in 1 to [`HARD_MAX_NODES`] and a
+    /// memory budget above 0 bytes.
+    pub fn check(&self) -> Result<()> {
+        if let Some(m) = self.max_nodes {
+            if m == 0 || m > HARD_MAX_NODES {
+                return Err(Error::bad_param(format!(
+                    "exact: max_nodes {m} is not in 1 to {HARD_MAX_NODES}"
+                )));
+            }
+        }
+        if self.memory_budget_bytes == Some(0) {
+            return Err(Error::bad_param(
+                "exact: the memory budget must be above 0 bytes",
+            ));
+        }
+        Ok(())
+    }
 }
 
 /// Number of subsets of size at most `k` of a set of `m` elements (saturating).
@@ -199,6 +219,7 @@ impl NodeFamilies {
 
 /// Runs the exact learner.
 pub fn learn(ctx: &LearnContext, p: &ExactParams) -> Result<LearnResult> {
+    p.check()?;
     let n = ctx.n();
     let names = ctx.scorer.data().names();
     let required_dag = ctx.constraints.check(n, names)?;
@@ -211,7 +232,7 @@ pub fn learn(ctx: &LearnContext, p: &ExactParams) -> Result<LearnResult> {
         format!("max-parents {k}")
     });
     if n > max_nodes {
-        return Err(Error::invalid(format!(
+        return Err(Error::too_large(format!(
             "exact: {n} nodes is above the limit of {max_nodes} nodes for exact search \
              ({bound_text}, about {} needed); use hc, tabu or order-search, or learn on \
              a subset of the nodes",
@@ -221,7 +242,7 @@ pub fn learn(ctx: &LearnContext, p: &ExactParams) -> Result<LearnResult> {
     let budget = p.memory_budget_bytes.unwrap_or(DEFAULT_MEMORY_BUDGET);
     let needed = memory_needed(n, k);
     if needed > budget as u128 {
-        return Err(Error::invalid(format!(
+        return Err(Error::too_large(format!(
             "exact: {n} nodes with {bound_text} needs about {} ({needed} bytes) for its \
              tables, above the memory budget of {} ({budget} bytes); lower the node count \
              or max-parents, raise the budget, or use hc, tabu or order-search",
@@ -264,7 +285,7 @@ pub fn learn(ctx: &LearnContext, p: &ExactParams) -> Result<LearnResult> {
         }
     };
     if ctx.cancelled() {
-        return Err(Error::invalid("exact: cancelled"));
+        return Err(Error::cancelled("exact: cancelled"));
     }
 
     // Phases 1 and 2, per node: local scores, then best parent sets in place.
@@ -303,11 +324,11 @@ pub fn learn(ctx: &LearnContext, p: &ExactParams) -> Result<LearnResult> {
     for t in tables {
         match t {
             Some(t) => bps.push(t),
-            None => return Err(Error::invalid("exact: cancelled")),
+            None => return Err(Error::cancelled("exact: cancelled")),
         }
     }
     if ctx.cancelled() {
-        return Err(Error::invalid("exact: cancelled"));
+        return Err(Error::cancelled("exact: cancelled"));
     }
 
     // Phase 3: best sinks.
@@ -335,7 +356,7 @@ pub fn learn(ctx: &LearnContext, p: &ExactParams) -> Result<LearnResult> {
     }
     ctx.report(1, best[full - 1]);
     if ctx.cancelled() {
-        return Err(Error::invalid("exact: cancelled"));
+        return Err(Error::cancelled("exact: cancelled"));
     }
 
     // Phase 4: reconstruction.
@@ -346,7 +367,7 @@ pub fn learn(ctx: &LearnContext, p: &ExactParams) -> Result<LearnResult> {
         let v = sink[w] as usize;
         if v >= n {
             // Only possible if no DAG satisfies the constraints, which `check` rules out.
-            return Err(Error::invalid(
+            return Err(Error::inconsistent(
                 "exact: no DAG satisfies the constraints within the parent bound",
             ));
         }
@@ -375,7 +396,7 @@ pub fn learn(ctx: &LearnContext, p: &ExactParams) -> Result<LearnResult> {
             match next {
                 Some(x) => t = x,
                 None => {
-                    return Err(Error::invalid(format!(
+                    return Err(Error::internal(format!(
                         "exact: internal error reconstructing the parents of {}",
                         names[v]
                     )))

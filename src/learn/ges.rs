@@ -102,6 +102,14 @@ impl Default for GesParams {
     }
 }
 
+impl GesParams {
+    /// Checks the parameters before learning. Every combination of the switches is a
+    /// variant of GES and every step bound is meaningful, so nothing can be wrong.
+    pub fn check(&self) -> Result<()> {
+        Ok(())
+    }
+}
+
 /// A GES operator: `Insert(x, y, set)` in the forward phase, `Delete(x, y, set)` in the
 /// backward phase, with its score change.
 #[derive(Debug, Clone, PartialEq)]

@@ -44,6 +44,14 @@ impl Default for GsMwstParams {
     }
 }
 
+impl GsMwstParams {
+    /// Checks the parameters before learning. Nothing can be wrong without the data (the
+    /// root is checked against it when learning).
+    pub fn check(&self) -> Result<()> {
+        Ok(())
+    }
+}
+
 /// Runs GS+MWST; the result carries the MWST's breadth-first order in `order`.
 pub fn learn(ctx: &LearnContext, p: &GsMwstParams) -> Result<LearnResult> {
     ctx.constraints.check(ctx.n(), ctx.scorer.data().names())?;

@@ -71,6 +71,15 @@ pub struct HcParams {
     pub max_iter: Option<usize>,
 }
 
+impl HcParams {
+    /// Checks the parameters before learning. Nothing can be wrong without the data (the
+    /// start DAG is acyclic by its type; its size and constraints are checked against the
+    /// data when learning).
+    pub fn check(&self) -> Result<()> {
+        Ok(())
+    }
+}
+
 /// Parameters of tabu search.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default)]
@@ -94,6 +103,14 @@ impl Default for TabuParams {
             restarts: 0,
             perturb: 0,
         }
+    }
+}
+
+impl TabuParams {
+    /// Checks the parameters before learning. Every value is meaningful (tenure 0 is hill
+    /// climbing with restarts, perturb 0 takes half the arcs), so nothing can be wrong.
+    pub fn check(&self) -> Result<()> {
+        Ok(())
     }
 }
 
@@ -610,7 +627,7 @@ fn prepare_start(ctx: &LearnContext, start: Option<&Dag>) -> Result<Dag> {
         return Ok(required);
     };
     if s.n() != ctx.n() {
-        return Err(Error::invalid(format!(
+        return Err(Error::inconsistent(format!(
             "start DAG has {} nodes but the data has {}",
             s.n(),
             ctx.n()
@@ -622,7 +639,7 @@ fn prepare_start(ctx: &LearnContext, start: Option<&Dag>) -> Result<Dag> {
     }
     for (a, b) in d.edges() {
         if ctx.constraints.is_forbidden(a, b) {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "start DAG has the forbidden arc {} -> {}",
                 names[a], names[b]
             )));
@@ -630,7 +647,7 @@ fn prepare_start(ctx: &LearnContext, start: Option<&Dag>) -> Result<Dag> {
     }
     for v in 0..d.n() {
         if !ctx.constraints.parents_ok(d.parents(v).len()) {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "start DAG gives {} {} parents, more than max-parents",
                 names[v],
                 d.parents(v).len()

@@ -25,6 +25,22 @@ pub struct K2Params {
     pub root: Option<usize>,
 }
 
+impl K2Params {
+    /// Checks the parameters before learning: an order lists no node twice (that it lists
+    /// every node of the data, and only those, is checked against the data when learning).
+    pub fn check(&self) -> Result<()> {
+        if let Some(order) = &self.order {
+            let mut seen = std::collections::BTreeSet::new();
+            if let Some(v) = order.iter().find(|&&v| !seen.insert(v)) {
+                return Err(Error::bad_param(format!(
+                    "k2: the order lists node index {v} twice"
+                )));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// Greedy K2 parent selection for `v` among `candidates` (its predecessors in an order).
 /// Required parents (among the candidates) are always taken first; forbidden ones never.
 /// Returns the sorted parent set and its local score.
@@ -76,12 +92,12 @@ pub fn check_order(order: &[usize], constraints: &Constraints, names: &[String])
     let mut pos = vec![usize::MAX; n];
     for (i, &v) in order.iter().enumerate() {
         if v >= n {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "order names node index {v}, out of range ({n} nodes)"
             )));
         }
         if pos[v] != usize::MAX {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "order lists node {} twice",
                 names[v]
             )));
@@ -89,14 +105,14 @@ pub fn check_order(order: &[usize], constraints: &Constraints, names: &[String])
         pos[v] = i;
     }
     if let Some(v) = (0..n).find(|&v| pos[v] == usize::MAX) {
-        return Err(Error::invalid(format!(
+        return Err(Error::inconsistent(format!(
             "order does not list node {} (an order must list every node once)",
             names[v]
         )));
     }
     for &(a, b) in &constraints.required {
         if pos[a] > pos[b] {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "order puts {} before {}, against the required arc {} -> {}",
                 names[b], names[a], names[a], names[b]
             )));

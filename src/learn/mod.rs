@@ -20,10 +20,13 @@ pub mod hill_climb;
 pub mod k2;
 pub mod mwst;
 pub mod naive_bayes;
+pub mod options;
 pub mod order;
 pub mod order_search;
 pub mod pc;
 pub mod tan;
+
+pub use options::Opt;
 
 /// Structural constraints every learner honours where its algorithm allows.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -58,14 +61,14 @@ impl Constraints {
     pub fn check(&self, n: usize, names: &[String]) -> Result<Dag> {
         for &(a, b) in self.forbidden.iter().chain(&self.required) {
             if a >= n || b >= n || a == b {
-                return Err(Error::invalid(format!(
+                return Err(Error::inconsistent(format!(
                     "constraint arc ({a}, {b}) is not valid on {n} nodes"
                 )));
             }
         }
         for &(a, b) in &self.required {
             if self.is_forbidden(a, b) {
-                return Err(Error::invalid(format!(
+                return Err(Error::inconsistent(format!(
                     "arc {} -> {} is both required and forbidden",
                     names[a], names[b]
                 )));
@@ -77,7 +80,7 @@ impl Constraints {
         }
         for v in 0..n {
             if !self.parents_ok(d.parents(v).len()) {
-                return Err(Error::invalid(format!(
+                return Err(Error::inconsistent(format!(
                     "node {} has {} required parents, more than max-parents {}",
                     names[v],
                     d.parents(v).len(),
@@ -179,7 +182,9 @@ impl LearnResult {
     }
 }
 
-/// A learner with its parameters: the unit the CLI, sessions and ensembles name.
+/// A learner with its parameters: the unit the CLI, sessions and ensembles name. Which
+/// option applies to which learner ([`Algo::accepts`]) and the parameter checks
+/// ([`Algo::check`]) are in [`options`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Algo {
     /// Maximum weight spanning tree (Chow-Liu).
@@ -270,6 +275,7 @@ impl Algo {
     /// result is mapped back and scored on `ctx`'s scorer. The result therefore depends on
     /// the seed and the node names, never on the data's column order.
     pub fn learn(&self, ctx: &LearnContext) -> Result<LearnResult> {
+        self.check()?;
         ctx.constraints.check(ctx.n(), ctx.scorer.data().names())?;
         let int = order::Internal::new(ctx.scorer.data(), ctx.seed);
         let scorer = int.scorer(ctx.scorer);

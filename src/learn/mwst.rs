@@ -49,6 +49,14 @@ pub struct MwstParams {
     pub weights: MwstWeights,
 }
 
+impl MwstParams {
+    /// Checks the parameters before learning. Nothing can be wrong without the data (the
+    /// root is checked against it when learning).
+    pub fn check(&self) -> Result<()> {
+        Ok(())
+    }
+}
+
 /// Empirical mutual information of nodes `a` and `b`, in nats (soft weights count
 /// fractionally).
 pub fn mutual_information(data: &Dataset, a: usize, b: usize) -> f64 {
@@ -273,7 +281,7 @@ pub fn check_root(scorer: &Scorer, root: Option<usize>) -> Result<usize> {
     let n = scorer.n();
     let r = root.unwrap_or(0);
     if n > 0 && r >= n {
-        return Err(Error::invalid(format!(
+        return Err(Error::bad_param(format!(
             "root node index {r} is out of range ({n} nodes)"
         )));
     }

@@ -19,13 +19,27 @@ pub struct NbParams {
     pub target: String,
 }
 
-/// The index of the class node `target` in the context's data.
-pub fn class_index(ctx: &LearnContext, target: &str, algo: &str) -> Result<usize> {
+impl NbParams {
+    /// Checks the parameters before learning: a class node is named (that it is a node of
+    /// the data is checked when learning).
+    pub fn check(&self) -> Result<()> {
+        need_target(&self.target, "nb")
+    }
+}
+
+/// Fails when a classifier learner `algo` has no class node.
+pub fn need_target(target: &str, algo: &str) -> Result<()> {
     if target.is_empty() {
-        return Err(Error::invalid(format!(
+        return Err(Error::bad_param(format!(
             "{algo} needs a class node: give --target NAME"
         )));
     }
+    Ok(())
+}
+
+/// The index of the class node `target` in the context's data.
+pub fn class_index(ctx: &LearnContext, target: &str, algo: &str) -> Result<usize> {
+    need_target(target, algo)?;
     let data = ctx.scorer.data();
     data.index_of(target).ok_or_else(|| Error::Unknown {
         kind: "target node",
@@ -113,8 +127,9 @@ mod tests {
         let s = Scorer::new(&d, ScoreKind::Bic);
         let cons = Constraints::default();
         let ctx = LearnContext::new(&s, &cons);
-        let e = learn(&ctx, &NbParams::default()).unwrap_err().to_string();
-        assert!(e.contains("--target"), "{e}");
+        let e = learn(&ctx, &NbParams::default()).unwrap_err();
+        assert_eq!(e.kind(), crate::ErrorKind::BadParameter, "{e}");
+        assert!(e.to_string().contains("--target"), "{e}");
         let e = learn(&ctx, &NbParams { target: "Z".into() })
             .unwrap_err()
             .to_string();

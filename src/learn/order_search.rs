@@ -54,6 +54,16 @@ impl Default for OrderSearchParams {
     }
 }
 
+impl OrderSearchParams {
+    /// Checks the parameters before learning: a beam of at least 1.
+    pub fn check(&self) -> Result<()> {
+        if self.beam == 0 {
+            return Err(Error::bad_param("order-search: beam must be at least 1"));
+        }
+        Ok(())
+    }
+}
+
 /// A node set as a bitset.
 type Set = Box<[u64]>;
 
@@ -150,9 +160,7 @@ pub fn learn(ctx: &LearnContext, p: &OrderSearchParams) -> Result<LearnResult> {
     let n = ctx.n();
     let names = ctx.scorer.data().names();
     let required_dag = ctx.constraints.check(n, names)?;
-    if p.beam == 0 {
-        return Err(Error::invalid("order-search: beam must be at least 1"));
-    }
+    p.check()?;
     let memo = Memo {
         ctx,
         shards: (0..SHARDS).map(|_| Mutex::new(HashMap::new())).collect(),

@@ -67,6 +67,19 @@ pub struct PcParams {
     pub colliders: Colliders,
 }
 
+impl PcParams {
+    /// Checks the parameters before learning: `alpha` in (0, 1).
+    pub fn check(&self) -> Result<()> {
+        if !(self.alpha > 0.0 && self.alpha < 1.0) {
+            return Err(Error::bad_param(format!(
+                "pc: alpha must be in (0, 1), got {}",
+                self.alpha
+            )));
+        }
+        Ok(())
+    }
+}
+
 /// How PC decides whether an unshielded triple `x - z - y` is a collider `x -> z <- y`.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
 pub enum Colliders {
@@ -298,12 +311,7 @@ pub fn pc(
     p: &PcParams,
     cancel: &dyn Fn() -> bool,
 ) -> Result<PcOutput> {
-    if !(p.alpha > 0.0 && p.alpha < 1.0) {
-        return Err(Error::invalid(format!(
-            "pc: alpha must be in (0, 1), got {}",
-            p.alpha
-        )));
-    }
+    p.check()?;
     let n = data.n();
     constraints.check(n, data.names())?;
     let tester = Tester::new(data);

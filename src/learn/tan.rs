@@ -15,7 +15,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::data::dataset::Dataset;
 use crate::learn::mwst::spanning_tree;
-use crate::learn::naive_bayes::{class_arcs, class_index};
+use crate::learn::naive_bayes::{class_arcs, class_index, need_target};
 use crate::learn::{LearnContext, LearnResult};
 use crate::score::family_counts;
 use crate::{Error, Result};
@@ -28,6 +28,21 @@ pub struct TanParams {
     pub target: String,
     /// The feature the tree is oriented away from (default: the first feature).
     pub root: Option<String>,
+}
+
+impl TanParams {
+    /// Checks the parameters before learning: a class node is named and the root, if
+    /// given, is not the class (that both are nodes of the data is checked when learning).
+    pub fn check(&self) -> Result<()> {
+        need_target(&self.target, "tan")?;
+        if self.root.as_deref() == Some(self.target.as_str()) {
+            return Err(Error::bad_param(format!(
+                "tan: the root '{}' must be a feature, not the class",
+                self.target
+            )));
+        }
+        Ok(())
+    }
 }
 
 /// Entropy (nats) of the joint empirical distribution of `child` and `parents`.
@@ -67,7 +82,7 @@ pub fn learn(ctx: &LearnContext, p: &TanParams) -> Result<LearnResult> {
                 hint: Some(format!("nodes: {}", data.names().join(", "))),
             })?;
             if r == class {
-                return Err(Error::invalid(format!(
+                return Err(Error::bad_param(format!(
                     "tan: the root '{name}' must be a feature, not the class"
                 )));
             }

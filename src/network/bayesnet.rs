@@ -85,7 +85,7 @@ impl BayesNet {
     pub fn new(name: impl Into<String>, variables: Vec<Variable>, cpts: Vec<Cpt>) -> Result<Self> {
         let n = variables.len();
         if cpts.len() != n {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "{} variables but {} probability tables",
                 n,
                 cpts.len()
@@ -96,7 +96,7 @@ impl BayesNet {
         for (v, cpt) in cpts.iter().enumerate() {
             for &p in &cpt.parents {
                 if p >= n {
-                    return Err(Error::invalid(format!(
+                    return Err(Error::inconsistent(format!(
                         "variable '{}' has a parent index {p} out of range",
                         names[v]
                     )));
@@ -120,10 +120,13 @@ impl BayesNet {
         let mut seen = std::collections::HashSet::new();
         for v in &self.variables {
             if !seen.insert(v.name.as_str()) {
-                return Err(Error::invalid(format!("duplicate variable '{}'", v.name)));
+                return Err(Error::inconsistent(format!(
+                    "duplicate variable '{}'",
+                    v.name
+                )));
             }
             if v.states.is_empty() {
-                return Err(Error::invalid(format!(
+                return Err(Error::inconsistent(format!(
                     "variable '{}' has no states",
                     v.name
                 )));
@@ -131,7 +134,7 @@ impl BayesNet {
             let mut st = std::collections::HashSet::new();
             for s in &v.states {
                 if !st.insert(s.as_str()) {
-                    return Err(Error::invalid(format!(
+                    return Err(Error::inconsistent(format!(
                         "variable '{}' declares state '{}' twice",
                         v.name, s
                     )));
@@ -147,7 +150,7 @@ impl BayesNet {
                 .map(|&p| self.variables[p].cardinality())
                 .product();
             if cpt.values.len() != q * r {
-                return Err(Error::invalid(format!(
+                return Err(Error::inconsistent(format!(
                     "probability table of '{}' has {} entries, expected {} ({} parent configurations x {} states)",
                     var.name,
                     cpt.values.len(),
@@ -163,7 +166,7 @@ impl BayesNet {
                     .any(|p| !p.is_finite() || *p < 0.0 || *p > 1.0 + 1e-12);
                 let sum: f64 = row.iter().sum();
                 if bad || (sum - 1.0).abs() > ROW_SUM_TOLERANCE {
-                    return Err(Error::invalid(format!(
+                    return Err(Error::inconsistent(format!(
                         "probabilities of '{}' given ({}) sum to {} (must be 1 within {})",
                         var.name,
                         self.config_label(v, j),

@@ -61,7 +61,7 @@ impl Comparison {
 
 fn same_nodes(a: usize, b: usize) -> Result<()> {
     if a != b {
-        return Err(Error::invalid(format!(
+        return Err(Error::inconsistent(format!(
             "cannot compare graphs over different nodes: {a} learned, {b} true"
         )));
     }
@@ -218,8 +218,9 @@ mod tests {
         assert_eq!(cpdag_shd(&a, &b).unwrap(), 3);
         let d = skeleton_diff(&b, &a).unwrap();
         assert_eq!((d.missing, d.extra), (vec![(1, 2)], vec![(0, 2)]));
-        let e = compare(&dag(2, &[]), &dag(3, &[])).unwrap_err().to_string();
-        assert!(e.contains("different nodes"), "{e}");
+        let e = compare(&dag(2, &[]), &dag(3, &[])).unwrap_err();
+        assert_eq!(e.kind(), crate::ErrorKind::Inconsistent, "{e}");
+        assert!(e.to_string().contains("different nodes"), "{e}");
         assert!(cpdag_shd(&a, &Pdag::new(4)).is_err());
     }
 }

@@ -218,12 +218,12 @@ impl Pdag {
     fn check_pair(&self, a: usize, b: usize) -> Result<()> {
         let n = self.n();
         if a >= n || b >= n || a == b {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "edge ({a}, {b}) is not valid on {n} nodes"
             )));
         }
         if self.adjacent(a, b) {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "nodes {a} and {b} are already joined by an edge"
             )));
         }
@@ -496,7 +496,7 @@ pub fn extend(pdag: &Pdag) -> Result<Dag> {
                 .filter(|&x| alive[x] && !g.adjacents(x).is_empty())
                 .map(|x| x.to_string())
                 .collect();
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "the PDAG has no consistent DAG extension: among nodes {} none is a sink \
                  whose undirected neighbours are adjacent to all its other neighbours \
                  (a directed cycle, or an orientation that needs a new v-structure)",
@@ -506,7 +506,7 @@ pub fn extend(pdag: &Pdag) -> Result<Dag> {
         alive[x] = false;
         eliminate(&mut g, &mut arcs, x);
     }
-    Dag::from_edges(n, &arcs).map_err(|e| Error::invalid(format!("extension: {e}")))
+    Dag::from_edges(n, &arcs).map_err(|e| Error::inconsistent(format!("extension: {e}")))
 }
 
 /// A DAG over the PDAG's skeleton that is a consistent extension whenever one exists (then
@@ -611,8 +611,9 @@ mod tests {
         assert_eq!(d.edges(), vec![(0, 2), (1, 2), (2, 3)]);
         // An undirected 4-cycle has no consistent extension.
         let c4 = Pdag::from_edges(4, &[], &[(0, 1), (1, 2), (2, 3), (0, 3)]).unwrap();
-        let e = extend(&c4).unwrap_err().to_string();
-        assert!(e.contains("no consistent DAG extension"), "{e}");
+        let e = extend(&c4).unwrap_err();
+        assert_eq!(e.kind(), crate::ErrorKind::Inconsistent, "{e}");
+        assert!(e.to_string().contains("no consistent DAG extension"), "{e}");
         let r = extend_relaxed(&c4);
         assert_eq!(r.edge_count(), 4);
         // A directed cycle has none either.

@@ -6,43 +6,75 @@
 
 use serde::{Deserialize, Serialize};
 
-/// An arc `from -> to` would close a directed cycle; `path` runs `from -> to -> ... -> from`.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct CycleError {
-    /// Tail of the refused arc.
-    pub from: usize,
-    /// Head of the refused arc.
-    pub to: usize,
-    /// The cycle, starting and ending at `from`.
-    pub path: Vec<usize>,
+/// Why a [`Dag`] refused a change; the graph is unchanged. Indices are the graph's;
+/// [`DagError::named`] turns it into the crate [`Error`](crate::Error) with node names.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum DagError {
+    /// The arc `from -> to` would close a directed cycle; `path` runs
+    /// `from -> to -> ... -> from`.
+    #[error("arc {from} -> {to} would close the cycle {}", join(path))]
+    Cycle {
+        /// Tail of the refused arc.
+        from: usize,
+        /// Head of the refused arc.
+        to: usize,
+        /// The cycle, starting and ending at `from`.
+        path: Vec<usize>,
+    },
+    /// An arc `node -> node`.
+    #[error("arc {node} -> {node} is a self-loop (a DAG has none)")]
+    SelfLoop {
+        /// The node.
+        node: usize,
+    },
+    /// An arc names a node that is not in the graph.
+    #[error("node {node} is out of range: the graph has {n} nodes")]
+    OutOfRange {
+        /// The index given.
+        node: usize,
+        /// The graph's node count.
+        n: usize,
+    },
 }
 
-impl CycleError {
-    /// Turns the index cycle into the crate error, naming nodes with `names`.
+fn join(path: &[usize]) -> String {
+    let p: Vec<String> = path.iter().map(|i| i.to_string()).collect();
+    p.join(" -> ")
+}
+
+impl DagError {
+    /// The crate error for this refusal, naming nodes with `names` (an index without a name
+    /// is shown as the number): a cycle becomes [`Error::Cycle`](crate::Error::Cycle) with
+    /// the whole path, a self-loop [`Error::SelfLoop`](crate::Error::SelfLoop), an
+    /// out-of-range node [`Error::Unknown`](crate::Error::Unknown) of kind `node`.
     pub fn named(&self, names: &[String]) -> crate::Error {
         let name = |i: usize| names.get(i).cloned().unwrap_or_else(|| i.to_string());
-        crate::Error::Cycle {
-            from: name(self.from),
-            to: name(self.to),
-            path: self.path.iter().map(|&i| name(i)).collect(),
+        match self {
+            DagError::Cycle { from, to, path } => crate::Error::Cycle {
+                from: name(*from),
+                to: name(*to),
+                path: path.iter().map(|&i| name(i)).collect(),
+            },
+            DagError::SelfLoop { node } => crate::Error::SelfLoop { node: name(*node) },
+            DagError::OutOfRange { node, n } => crate::Error::Unknown {
+                kind: "node",
+                name: node.to_string(),
+                hint: Some(format!(
+                    "the graph has {n} nodes, 0 to {}",
+                    n.saturating_sub(1)
+                )),
+            },
         }
     }
 }
 
-impl std::fmt::Display for CycleError {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        let p: Vec<String> = self.path.iter().map(|i| i.to_string()).collect();
-        write!(
-            f,
-            "arc {} -> {} would close the cycle {}",
-            self.from,
-            self.to,
-            p.join(" -> ")
-        )
+impl From<DagError> for crate::Error {
+    /// The crate error with nodes shown as their indices (use [`DagError::named`] where the
+    /// names are at hand).
+    fn from(e: DagError) -> Self {
+        e.named(&[])
     }
 }
-
-impl std::error::Error for CycleError {}
 
 /// A directed acyclic graph over nodes `0..n`.
 #[derive(Debug, Clone, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -84,21 +116,26 @@ impl Dag {
         }
     }
 
-    /// Builds a DAG from an arc list; fails on the first arc that closes a cycle or names a
-    /// node `>= n` (reported as a cycle error with an empty path).
-    pub fn from_edges(n: usize, edges: &[(usize, usize)]) -> Result<Self, CycleError> {
+    /// Builds a DAG from an arc list; fails on the first arc that names a node `>= n`, is a
+    /// self-loop or closes a cycle.
+    pub fn from_edges(n: usize, edges: &[(usize, usize)]) -> Result<Self, DagError> {
         let mut d = Dag::new(n);
         for &(a, b) in edges {
-            if a >= n || b >= n {
-                return Err(CycleError {
-                    from: a,
-                    to: b,
-                    path: Vec::new(),
-                });
-            }
             d.try_add_edge(a, b)?;
         }
         Ok(d)
+    }
+
+    /// Fails unless `v` is a node of the graph.
+    fn check_node(&self, v: usize) -> Result<(), DagError> {
+        if v < self.n() {
+            Ok(())
+        } else {
+            Err(DagError::OutOfRange {
+                node: v,
+                n: self.n(),
+            })
+        }
     }
 
     /// Number of nodes.
@@ -184,22 +221,21 @@ impl Dag {
         a != b && !self.has_edge(a, b) && !self.has_path(b, a)
     }
 
-    /// Adds `a -> b`, or returns the cycle it would close. Adding a present arc is a no-op.
-    pub fn try_add_edge(&mut self, a: usize, b: usize) -> Result<(), CycleError> {
+    /// Adds `a -> b`, or says why not (a node out of range, a self-loop, or the whole
+    /// cycle it would close). Adding a present arc is a no-op.
+    pub fn try_add_edge(&mut self, a: usize, b: usize) -> Result<(), DagError> {
+        self.check_node(a)?;
+        self.check_node(b)?;
         if self.has_edge(a, b) {
             return Ok(());
         }
         if a == b {
-            return Err(CycleError {
-                from: a,
-                to: b,
-                path: vec![a, a],
-            });
+            return Err(DagError::SelfLoop { node: a });
         }
         if let Some(back) = self.path(b, a) {
             let mut path = vec![a];
             path.extend(back);
-            return Err(CycleError {
+            return Err(DagError::Cycle {
                 from: a,
                 to: b,
                 path,
@@ -224,19 +260,20 @@ impl Dag {
         }
     }
 
-    /// Whether reversing the present arc `a -> b` keeps the graph acyclic.
+    /// Whether reversing the present arc `a -> b` keeps the graph acyclic: after removing
+    /// `a -> b`, `b -> a` closes a cycle iff a path `a ~> b` remains, i.e. a path that does
+    /// not start with the arc itself. Searched in place, without copying the graph (hill
+    /// climbing's `legal_moves` and `perturb` call it per arc; its main step uses its own
+    /// reachability bitsets).
     pub fn can_reverse_edge(&self, a: usize, b: usize) -> bool {
-        if !self.has_edge(a, b) {
-            return false;
-        }
-        // After removing a->b, b->a closes a cycle iff a path a ~> b remains.
-        let mut g = self.clone();
-        g.remove_edge(a, b);
-        !g.has_path(a, b)
+        self.has_edge(a, b) && !reachable_skipping(&self.children, a, b)
     }
 
-    /// Reverses `a -> b` into `b -> a`; on a cycle the graph is left unchanged.
-    pub fn try_reverse_edge(&mut self, a: usize, b: usize) -> Result<(), CycleError> {
+    /// Reverses `a -> b` into `b -> a`; on a cycle the graph is left unchanged. Reversing an
+    /// absent arc is a no-op.
+    pub fn try_reverse_edge(&mut self, a: usize, b: usize) -> Result<(), DagError> {
+        self.check_node(a)?;
+        self.check_node(b)?;
         if !self.remove_edge(a, b) {
             return Ok(());
         }
@@ -248,8 +285,13 @@ impl Dag {
         Ok(())
     }
 
-    /// Replaces the parents of `v` (used by learners that pick parent sets node by node).
-    pub fn try_set_parents(&mut self, v: usize, parents: &[usize]) -> Result<(), CycleError> {
+    /// Replaces the parents of `v` (used by learners that pick parent sets node by node);
+    /// on an error (a node out of range, a self-loop, a cycle) the graph is unchanged.
+    pub fn try_set_parents(&mut self, v: usize, parents: &[usize]) -> Result<(), DagError> {
+        self.check_node(v)?;
+        for &p in parents {
+            self.check_node(p)?;
+        }
         let old: Vec<usize> = self.parents[v].clone();
         for &p in &old {
             self.remove_edge(p, v);
@@ -371,6 +413,29 @@ pub(crate) fn reachable(children: &[Vec<usize>], from: usize, to: usize) -> bool
     false
 }
 
+/// Whether `to` is reachable from `from` along `children` lists without using the arc
+/// `from -> to` itself (depth first, explicit stack): the check for reversing that arc.
+fn reachable_skipping(children: &[Vec<usize>], from: usize, to: usize) -> bool {
+    let mut seen = vec![false; children.len()];
+    let mut stack = vec![from];
+    seen[from] = true;
+    while let Some(v) = stack.pop() {
+        for &c in &children[v] {
+            if c == to {
+                if v == from {
+                    continue; // the arc being reversed
+                }
+                return true;
+            }
+            if !seen[c] {
+                seen[c] = true;
+                stack.push(c);
+            }
+        }
+    }
+    false
+}
+
 /// Inserts `x` into a sorted list unless present.
 pub(crate) fn insert_sorted(v: &mut Vec<usize>, x: usize) {
     if let Err(i) = v.binary_search(&x) {
@@ -389,14 +454,14 @@ mod tests {
         let d = Dag::from_edges(3, &[(0, 1), (1, 2)]).unwrap();
         let to = names(&["c", "x", "b", "a"]);
         let r = d
-            .remap(&from, &to, |_, _| crate::Error::invalid("unused"))
+            .remap(&from, &to, |_, _| crate::Error::inconsistent("unused"))
             .unwrap();
         assert_eq!(r.n(), 4);
         assert_eq!(r.edges(), vec![(2, 0), (3, 2)]);
         // "c" is missing: the arc b -> c, endpoint c.
         let e = d
             .remap(&from, &names(&["a", "b"]), |(x, y), v| {
-                crate::Error::invalid(format!("{x}->{y} lacks {v}"))
+                crate::Error::inconsistent(format!("{x}->{y} lacks {v}"))
             })
             .unwrap_err();
         assert_eq!(e.to_string(), "1->2 lacks 2");
@@ -406,10 +471,59 @@ mod tests {
     fn refuses_cycle_and_reports_whole_path() {
         let mut d = Dag::from_edges(4, &[(0, 1), (1, 2), (2, 3)]).unwrap();
         let e = d.try_add_edge(3, 0).unwrap_err();
-        assert_eq!(e.path, vec![3, 0, 1, 2, 3]);
+        assert_eq!(
+            e,
+            DagError::Cycle {
+                from: 3,
+                to: 0,
+                path: vec![3, 0, 1, 2, 3]
+            }
+        );
         assert_eq!(d.edge_count(), 3);
-        let e = d.try_add_edge(2, 2).unwrap_err();
-        assert_eq!(e.path, vec![2, 2]);
+        assert_eq!(
+            d.try_add_edge(2, 2).unwrap_err(),
+            DagError::SelfLoop { node: 2 }
+        );
+    }
+
+    #[test]
+    fn out_of_range_nodes_are_their_own_error_not_a_panic() {
+        let mut d = Dag::from_edges(3, &[(0, 1)]).unwrap();
+        let before = d.clone();
+        let oor = DagError::OutOfRange { node: 5, n: 3 };
+        assert_eq!(d.try_add_edge(0, 5).unwrap_err(), oor);
+        assert_eq!(d.try_add_edge(5, 0).unwrap_err(), oor);
+        assert_eq!(d.try_reverse_edge(5, 0).unwrap_err(), oor);
+        assert_eq!(d.try_set_parents(5, &[0]).unwrap_err(), oor);
+        assert_eq!(d.try_set_parents(2, &[0, 5]).unwrap_err(), oor);
+        assert_eq!(d, before);
+        assert_eq!(
+            Dag::from_edges(2, &[(0, 2)]).unwrap_err(),
+            DagError::OutOfRange { node: 2, n: 2 }
+        );
+        // Named: an unknown node, not a cycle with an empty path.
+        let names: Vec<String> = ["a", "b", "c"].iter().map(|s| s.to_string()).collect();
+        let e = oor.named(&names);
+        assert_eq!(e.kind(), crate::ErrorKind::Unknown);
+        assert_eq!(
+            e.to_string(),
+            "unknown node '5' (the graph has 3 nodes, 0 to 2)"
+        );
+        let e = DagError::SelfLoop { node: 1 }.named(&names);
+        assert!(
+            matches!(&e, crate::Error::SelfLoop { node } if node == "b"),
+            "{e:?}"
+        );
+        let e = Dag::from_edges(3, &[(0, 1), (1, 2), (2, 0)])
+            .unwrap_err()
+            .named(&names);
+        match e {
+            crate::Error::Cycle { from, to, path } => {
+                assert_eq!((from.as_str(), to.as_str()), ("c", "a"));
+                assert_eq!(path, ["c", "a", "b", "c"]);
+            }
+            e => panic!("expected a cycle, got {e:?}"),
+        }
     }
 
     #[test]
@@ -463,5 +577,166 @@ mod tests {
         let d = Dag::from_edges(4, &[(0, 1), (1, 2), (3, 2)]).unwrap();
         let s = d.induced(&[2, 3, 1]);
         assert_eq!(s.edges(), vec![(1, 0), (2, 0)]);
+    }
+
+    /// One change to a graph, for the property test.
+    #[derive(Debug, Clone)]
+    enum Op {
+        Add(usize, usize),
+        Remove(usize, usize),
+        Reverse(usize, usize),
+        SetParents(usize, Vec<usize>),
+    }
+
+    /// Acyclicity by brute force, independent of `Dag`'s own search: repeatedly delete a
+    /// node without incoming arcs; a cycle is what remains.
+    fn acyclic_brute(n: usize, arcs: &[(usize, usize)]) -> bool {
+        let mut alive = vec![true; n];
+        for _ in 0..n {
+            let Some(v) =
+                (0..n).find(|&v| alive[v] && !arcs.iter().any(|&(a, b)| b == v && alive[a]))
+            else {
+                return false;
+            };
+            alive[v] = false;
+        }
+        true
+    }
+
+    fn op(n: usize) -> impl proptest::strategy::Strategy<Value = Op> {
+        use proptest::prelude::*;
+        // Indices up to n (one past the end) so that out-of-range nodes are exercised too.
+        let i = 0..=n;
+        prop_oneof![
+            4 => (i.clone(), i.clone()).prop_map(|(a, b)| Op::Add(a, b)),
+            1 => (i.clone(), i.clone()).prop_map(|(a, b)| Op::Remove(a, b)),
+            2 => (i.clone(), i.clone()).prop_map(|(a, b)| Op::Reverse(a, b)),
+            2 => (i.clone(), proptest::collection::vec(i, 0..4))
+                .prop_map(|(v, ps)| Op::SetParents(v, ps)),
+        ]
+    }
+
+    fn ops() -> impl proptest::strategy::Strategy<Value = (usize, Vec<Op>)> {
+        use proptest::prelude::*;
+        (1usize..8).prop_flat_map(|n| (Just(n), proptest::collection::vec(op(n), 0..60)))
+    }
+
+    proptest::proptest! {
+        /// Random sequences of add, remove, reverse and set-parents keep every graph acyclic
+        /// (checked by brute force), a refused change leaves the graph as it was, an
+        /// accepted one does what it says, and `can_add_edge` / `can_reverse_edge` agree
+        /// with trying the change.
+        #[test]
+        fn random_changes_keep_the_graph_acyclic((n, ops) in ops()) {
+            let mut d = Dag::new(n);
+            for op in ops {
+                let before = d.clone();
+                let in_range = |v: usize| v < n;
+                match &op {
+                    Op::Add(a, b) => {
+                        let (a, b) = (*a, *b);
+                        let r = d.try_add_edge(a, b);
+                        if in_range(a) && in_range(b) {
+                            let mut arcs = before.edges();
+                            arcs.push((a, b));
+                            let ok = a != b && acyclic_brute(n, &arcs);
+                            proptest::prop_assert_eq!(r.is_ok(), ok, "{:?} on {:?}", op, before.edges());
+                            proptest::prop_assert_eq!(
+                                before.can_add_edge(a, b),
+                                ok && !before.has_edge(a, b)
+                            );
+                            if ok {
+                                proptest::prop_assert!(d.has_edge(a, b));
+                            }
+                        } else {
+                            proptest::prop_assert!(matches!(r, Err(DagError::OutOfRange { .. })), "{:?}", r);
+                        }
+                    }
+                    Op::Remove(a, b) => {
+                        if in_range(*a) && in_range(*b) {
+                            let had = before.has_edge(*a, *b);
+                            proptest::prop_assert_eq!(d.remove_edge(*a, *b), had);
+                            proptest::prop_assert!(!d.has_edge(*a, *b));
+                        }
+                    }
+                    Op::Reverse(a, b) => {
+                        let (a, b) = (*a, *b);
+                        let r = d.try_reverse_edge(a, b);
+                        if !(in_range(a) && in_range(b)) {
+                            proptest::prop_assert!(matches!(r, Err(DagError::OutOfRange { .. })), "{:?}", r);
+                        } else if before.has_edge(a, b) {
+                            let mut arcs: Vec<_> =
+                                before.edges().into_iter().filter(|&e| e != (a, b)).collect();
+                            arcs.push((b, a));
+                            let ok = acyclic_brute(n, &arcs);
+                            proptest::prop_assert_eq!(r.is_ok(), ok);
+                            proptest::prop_assert_eq!(before.can_reverse_edge(a, b), ok);
+                            if ok {
+                                proptest::prop_assert!(d.has_edge(b, a) && !d.has_edge(a, b));
+                            }
+                        } else {
+                            proptest::prop_assert!(r.is_ok());
+                            proptest::prop_assert!(!before.can_reverse_edge(a, b));
+                        }
+                    }
+                    Op::SetParents(v, ps) => {
+                        let r = d.try_set_parents(*v, ps);
+                        if in_range(*v) && ps.iter().all(|&p| in_range(p)) {
+                            let mut arcs: Vec<_> =
+                                before.edges().into_iter().filter(|&(_, c)| c != *v).collect();
+                            arcs.extend(ps.iter().map(|&p| (p, *v)));
+                            let ok = !ps.contains(v) && acyclic_brute(n, &arcs);
+                            proptest::prop_assert_eq!(r.is_ok(), ok);
+                            if ok {
+                                let mut want = ps.clone();
+                                want.sort_unstable();
+                                want.dedup();
+                                proptest::prop_assert_eq!(d.parents(*v), &want[..]);
+                            }
+                        } else {
+                            proptest::prop_assert!(matches!(r, Err(DagError::OutOfRange { .. })), "{:?}", r);
+                        }
+                    }
+                }
+                // Every graph stays acyclic and its parent and child lists agree and stay
+                // sorted.
+                let arcs = d.edges();
+                proptest::prop_assert!(acyclic_brute(n, &arcs), "cycle in {:?}", arcs);
+                for x in 0..n {
+                    proptest::prop_assert!(d.parents(x).windows(2).all(|w| w[0] < w[1]));
+                    proptest::prop_assert!(d.children(x).windows(2).all(|w| w[0] < w[1]));
+                    for &c in d.children(x) {
+                        proptest::prop_assert!(d.parents(c).contains(&x));
+                    }
+                }
+                proptest::prop_assert_eq!(
+                    arcs.len(),
+                    (0..n).map(|x| d.parents(x).len()).sum::<usize>()
+                );
+            }
+        }
+
+        /// A refused change leaves the graph exactly as it was.
+        #[test]
+        fn refused_changes_leave_the_graph_unchanged((n, ops) in ops()) {
+            let mut d = Dag::new(n);
+            for op in ops {
+                let before = d.clone();
+                let r = match &op {
+                    Op::Add(a, b) => d.try_add_edge(*a, *b),
+                    Op::Remove(a, b) => {
+                        if *a < n && *b < n {
+                            d.remove_edge(*a, *b);
+                        }
+                        Ok(())
+                    }
+                    Op::Reverse(a, b) => d.try_reverse_edge(*a, *b),
+                    Op::SetParents(v, ps) => d.try_set_parents(*v, ps),
+                };
+                if r.is_err() {
+                    proptest::prop_assert_eq!(&d, &before, "{:?}", op);
+                }
+            }
+        }
     }
 }

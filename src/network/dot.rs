@@ -114,7 +114,7 @@ pub fn read_structure(path: impl AsRef<Path>) -> Result<(Vec<String>, Dag)> {
             }
             Ok((g.names, dag))
         }
-        _ => Err(Error::invalid(format!(
+        _ => Err(Error::bad_param(format!(
             "{}: unknown structure format (expected a .bif, .dot or .gv file)",
             path.display()
         ))),

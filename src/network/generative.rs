@@ -1009,7 +1009,7 @@ impl MixedSample {
     pub fn to_csv_string(&self, digits: usize) -> Result<String> {
         let mut buf = Vec::new();
         self.write_csv(&mut buf, digits)?;
-        String::from_utf8(buf).map_err(|e| Error::invalid(e.to_string()))
+        String::from_utf8(buf).map_err(|e| Error::internal(e.to_string()))
     }
 }
 

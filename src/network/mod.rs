@@ -12,4 +12,4 @@ pub mod generative;
 pub mod sample;
 
 pub use bayesnet::{BayesNet, Cpt, Variable};
-pub use dag::{CycleError, Dag};
+pub use dag::{Dag, DagError};

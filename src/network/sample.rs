@@ -214,7 +214,9 @@ mod tests {
     #[test]
     fn huge_row_counts_are_a_clear_error() {
         for rows in [usize::MAX, 1_000_000_000_000_000] {
-            let e = sample(&chain(), rows, 1).unwrap_err().to_string();
+            let e = sample(&chain(), rows, 1).unwrap_err();
+            assert_eq!(e.kind(), crate::ErrorKind::TooLarge, "{e}");
+            let e = e.to_string();
             assert!(e.contains(&format!("sampling {rows} rows")), "{e}");
             assert!(e.contains("of memory"), "{e}");
         }

@@ -49,7 +49,7 @@ fn per_dim<T: Clone>(what: &str, v: &[T], d: usize) -> Result<Vec<T>> {
     } else if v.len() == 1 {
         Ok(vec![v[0].clone(); d])
     } else {
-        Err(Error::invalid(format!(
+        Err(Error::inconsistent(format!(
             "{what} has {} entries but the data has {d} dimensions (give {d}, or 1 for all)",
             v.len()
         )))
@@ -99,7 +99,7 @@ impl GridParams {
     pub fn fit(&self, x: &Array2<f64>) -> Result<FittedGrid> {
         let (n, d) = x.dim();
         if n == 0 || d == 0 {
-            return Err(Error::invalid("cannot discretize an empty block"));
+            return Err(Error::no_data("cannot discretize an empty block"));
         }
         let bins: Vec<usize> = match self {
             GridParams::EqualWidth(b) | GridParams::EqualFrequency(b) => per_dim("bins", b, d)?,
@@ -109,13 +109,13 @@ impl GridParams {
                 .collect(),
         };
         if bins.contains(&0) {
-            return Err(Error::invalid("every dimension needs at least 1 bin"));
+            return Err(Error::bad_param("every dimension needs at least 1 bin"));
         }
         let cells = bins.iter().try_fold(1usize, |acc, &b| {
             acc.checked_mul(b).filter(|&c| c <= MAX_CELLS)
         });
         if cells.is_none() {
-            return Err(Error::invalid(format!(
+            return Err(Error::too_large(format!(
                 "the grid {bins:?} has more than {MAX_CELLS} cells"
             )));
         }
@@ -143,7 +143,7 @@ impl GridParams {
         };
         for (j, b) in boundaries.iter().enumerate() {
             if b.iter().any(|v| !v.is_finite()) || b.windows(2).any(|w| w[0] > w[1]) {
-                return Err(Error::invalid(format!(
+                return Err(Error::bad_param(format!(
                     "boundaries of dimension {j} must be finite and increasing"
                 )));
             }
@@ -198,7 +198,7 @@ impl FittedGrid {
 
     fn check(&self, x: &Array2<f64>) -> Result<()> {
         if x.ncols() != self.dims() {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "the grid has {} dimensions, the rows have {}",
                 self.dims(),
                 x.ncols()
@@ -332,6 +332,7 @@ mod tests {
     fn huge_grid_is_refused() {
         let x = Array2::zeros((2, 20));
         let e = GridParams::EqualWidth(vec![3]).fit(&x).unwrap_err();
+        assert_eq!(e.kind(), crate::ErrorKind::TooLarge, "{e}");
         assert!(e.to_string().contains("cells"), "{e}");
     }
 }

@@ -339,21 +339,25 @@ impl GmmParams {
     pub fn fit(&self, x: &Array2<f64>) -> Result<FittedGmm> {
         let (n, d) = x.dim();
         if n == 0 || d == 0 {
-            return Err(Error::invalid("cannot fit a mixture to an empty block"));
+            return Err(Error::no_data("cannot fit a mixture to an empty block"));
         }
         if self.inits == 0 {
-            return Err(Error::invalid("a mixture needs at least 1 initialisation"));
+            return Err(Error::bad_param(
+                "a mixture needs at least 1 initialisation",
+            ));
         }
         let ks: Vec<usize> = match self.components {
             Components::Fixed(0) | Components::Auto { max: 0 } => {
-                return Err(Error::invalid("a mixture needs at least 1 component"))
+                return Err(Error::bad_param("a mixture needs at least 1 component"))
             }
             Components::Fixed(k) => vec![k],
             Components::Auto { max } => (1..=max.min(n)).collect(),
         };
         if let Components::Fixed(k) = self.components {
             if k > n {
-                return Err(Error::invalid(format!("{k} components but only {n} rows")));
+                return Err(Error::inconsistent(format!(
+                    "{k} components but only {n} rows"
+                )));
             }
         }
         // Standardise.
@@ -416,7 +420,7 @@ impl GmmParams {
             }
         }
         let mut g = best.ok_or_else(|| {
-            Error::invalid(format!(
+            Error::inconsistent(format!(
                 "the mixture could not be fitted with {} component(s): every initialisation \
                  failed (too few distinct rows for that many components?)",
                 ks.iter()
@@ -440,7 +444,7 @@ impl FittedGmm {
     ) -> Result<FittedGmm> {
         let (k, d) = means.dim();
         if weights.len() != k || covariances.dim() != (k, d, d) {
-            return Err(Error::invalid(
+            return Err(Error::inconsistent(
                 "mixture parameters have inconsistent shapes",
             ));
         }
@@ -461,7 +465,7 @@ impl FittedGmm {
         let mut log_det = Array1::zeros(k);
         for c in 0..k {
             let l = covariances.index_axis(Axis(0), c).cholesky().map_err(|e| {
-                Error::invalid(format!(
+                Error::inconsistent(format!(
                     "component {c}: covariance not positive definite ({e})"
                 ))
             })?;
@@ -497,7 +501,7 @@ impl FittedGmm {
 
     fn check(&self, x: &Array2<f64>) -> Result<()> {
         if x.ncols() != self.dims() {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "the mixture has {} dimensions, the rows have {}",
                 self.dims(),
                 x.ncols()
@@ -621,6 +625,7 @@ mod tests {
     fn too_few_distinct_rows_is_an_error() {
         let x = array![[1.0, 2.0], [1.0, 2.0], [1.0, 2.0], [1.0, 2.0]];
         let e = GmmParams::new(Components::Fixed(2), 0).fit(&x).unwrap_err();
+        assert_eq!(e.kind(), crate::ErrorKind::Inconsistent, "{e}");
         assert!(e.to_string().contains("could not be fitted"), "{e}");
         // One component always works, and Auto falls back to the k that fit.
         let g = GmmParams::new(Components::Auto { max: 3 }, 0)

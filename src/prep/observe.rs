@@ -570,7 +570,7 @@ fn observe_node(
                 warnings,
             ))
         }
-        _ => Err(Error::invalid(format!(
+        _ => Err(Error::internal(format!(
             "node '{}': internal plan mismatch",
             node.name
         ))),

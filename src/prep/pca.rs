@@ -50,21 +50,21 @@ impl PcaParams {
     pub fn fit(&self, x: &Array2<f64>) -> Result<FittedPca> {
         let (n, d) = x.dim();
         if d == 0 {
-            return Err(Error::invalid("PCA of zero columns"));
+            return Err(Error::no_data("PCA of zero columns"));
         }
         if n < 2 {
-            return Err(Error::invalid(format!(
+            return Err(Error::no_data(format!(
                 "PCA needs at least 2 rows, got {n}"
             )));
         }
         match self.keep {
             PcaKeep::Variance(f) if !(f > 0.0 && f <= 1.0) => {
-                return Err(Error::invalid(format!(
+                return Err(Error::bad_param(format!(
                     "PCA variance share must be in (0, 1], got {f}"
                 )))
             }
             PcaKeep::Components(k) if k == 0 || k > d => {
-                return Err(Error::invalid(format!(
+                return Err(Error::bad_param(format!(
                     "PCA components must be between 1 and the {d} columns, got {k}"
                 )))
             }
@@ -84,13 +84,13 @@ impl PcaParams {
         let cov = z.t().dot(&z) / (n - 1) as f64;
         let (vals, vecs) = cov
             .eigh()
-            .map_err(|e| Error::invalid(format!("PCA eigen-decomposition failed: {e}")))?;
+            .map_err(|e| Error::internal(format!("PCA eigen-decomposition failed: {e}")))?;
         let mut order: Vec<usize> = (0..d).collect();
         order.sort_by(|&a, &b| vals[b].total_cmp(&vals[a]).then(a.cmp(&b)));
         let eigenvalues: Array1<f64> = order.iter().map(|&i| vals[i].max(0.0)).collect();
         let total = eigenvalues.sum();
         if total <= 0.0 {
-            return Err(Error::invalid(
+            return Err(Error::inconsistent(
                 "PCA of constant columns: there is no variance to keep",
             ));
         }
@@ -150,7 +150,7 @@ impl FittedPca {
     /// Projects rows (N × d) on the kept components (N × k).
     pub fn transform(&self, x: &Array2<f64>) -> Result<Array2<f64>> {
         if x.ncols() != self.input_dims() {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "PCA was fitted on {} columns, got {}",
                 self.input_dims(),
                 x.ncols()

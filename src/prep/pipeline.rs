@@ -286,11 +286,14 @@ fn fit_node(table: &MixedTable, spec: &NodeSpec, seed: u64) -> Result<(FittedNod
             discretize,
             soft,
         } => {
-            let ctx = |e: Error| match e {
-                Error::Invalid(m) if !m.starts_with("node '") => {
-                    Error::Invalid(format!("node '{name}': {m}"))
-                }
-                e => e,
+            let ctx = |e: Error| {
+                e.map_message(|m| {
+                    if m.starts_with("node '") {
+                        m
+                    } else {
+                        format!("node '{name}': {m}")
+                    }
+                })
             };
             let cols = resolve_columns(table, &name, columns)?;
             let x = table.block(&cols)?;
@@ -471,11 +474,11 @@ fn build_dataset(names: Vec<String>, parts: Vec<NodeData>) -> Result<Dataset> {
 /// `seed` drives the mixtures' initialisations (same seed ⇒ same result).
 pub fn prepare(table: &MixedTable, specs: &[NodeSpec], seed: u64) -> Result<Preparation> {
     if specs.is_empty() {
-        return Err(Error::invalid("no node specs: nothing to prepare"));
+        return Err(Error::no_data("no node specs: nothing to prepare"));
     }
     for (i, s) in specs.iter().enumerate() {
         if specs[..i].iter().any(|t| t.name == s.name) {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "node '{}' is specified twice",
                 s.name
             )));
@@ -531,7 +534,7 @@ impl Prepared {
             .struct_names(false);
         ron::ser::to_string_pretty(self, cfg)
             .map(|t| t + "\n")
-            .map_err(|e| Error::invalid(format!("RON: {e}")))
+            .map_err(|e| Error::internal(format!("RON: {e}")))
     }
 
     /// Node names, in order.

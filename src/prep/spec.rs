@@ -196,7 +196,7 @@ impl NodeSpec {
 
     /// Checks values that the syntax cannot (bins ≥ 1, PCA options, factors ≥ 0, ...).
     pub fn validate(&self) -> Result<()> {
-        let bad = |m: String| Err(Error::invalid(format!("node '{}': {m}", self.name)));
+        let bad = |m: String| Err(Error::bad_param(format!("node '{}': {m}", self.name)));
         let NodeKind::Continuous {
             columns,
             reduce,
@@ -280,7 +280,7 @@ pub fn parse_specs(file: &str, text: &str) -> Result<Vec<NodeSpec>> {
     for (i, s) in specs.iter().enumerate() {
         s.validate()?;
         if specs[..i].iter().any(|t| t.name == s.name) {
-            return Err(Error::invalid(format!(
+            return Err(Error::inconsistent(format!(
                 "{file}: node '{}' is specified twice",
                 s.name
             )));
@@ -299,7 +299,7 @@ pub fn read_specs(path: impl AsRef<std::path::Path>) -> Result<Vec<NodeSpec>> {
 /// Writes specs as pretty RON (the syntax [`parse_specs`] reads).
 pub fn specs_to_ron(specs: &[NodeSpec]) -> Result<String> {
     ron::ser::to_string_pretty(specs, ron::ser::PrettyConfig::default())
-        .map_err(|e| Error::invalid(format!("cannot write specs as RON: {e}")))
+        .map_err(|e| Error::internal(format!("cannot write specs as RON: {e}")))
 }
 
 /// Most distinct values a numeric column may have to be taken as discrete by default.

@@ -111,9 +111,9 @@ pub fn node_view(table: &MixedTable, node: &FittedNode) -> Result<Option<NodeVie
     let cols: Vec<usize> = columns
         .iter()
         .map(|c| {
-            table
-                .column_index(c)
-                .ok_or_else(|| Error::invalid(format!("node '{}': no column '{c}'", node.name)))
+            table.column_index(c).ok_or_else(|| {
+                Error::inconsistent(format!("node '{}': no column '{c}'", node.name))
+            })
         })
         .collect::<Result<_>>()?;
     let raw = table.block(&cols)?;

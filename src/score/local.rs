@@ -61,7 +61,7 @@ impl ScoreKind {
                     Some(a) => a.parse::<f64>().map_err(|_| bad())?,
                 };
                 if !(ess.is_finite() && ess > 0.0) {
-                    return Err(Error::invalid(format!(
+                    return Err(Error::bad_param(format!(
                         "BDeu equivalent sample size must be positive, got {ess}"
                     )));
                 }

@@ -6,118 +6,12 @@
 //! `Evaluate`) only mark what must be recomputed; the caller (the TUI's job runner, or
 //! `replay`) then computes it with [`crate::session::compute`].
 
-use serde::{Deserialize, Serialize};
-
-use crate::ensemble::Presence;
 use crate::prep::spec::NodeSpec;
-use crate::session::model::{DataSource, HistoryEntry, Learning, Model, Session, Split, Threshold};
+// `Command` and `Stage` live with the session model (its history holds commands), so that
+// the model does not import this module; they are re-exported here, where they are applied.
+pub use crate::session::model::{Command, Stage};
+use crate::session::model::{DataSource, HistoryEntry, Session, Threshold};
 use crate::{Error, Result};
-
-/// A user's change to a session.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub enum Command {
-    /// Replace the spec of the node with this name (reduction, discretizer, soft factor).
-    SetDiscretization(NodeSpec),
-    /// Set or clear the test split.
-    SetSplit(Option<Split>),
-    /// Set the learning settings.
-    SetLearning(Learning),
-    /// Ask for the learning runs to be (re)computed.
-    RunLearning,
-    /// Set the threshold.
-    SetThreshold(Threshold),
-    /// Set what the threshold is compared with (directed share or undirected strength).
-    SetPresence(Presence),
-    /// Force an arc into the DAG (clears a forbid of the same arc).
-    ForceEdge(String, String),
-    /// Forbid an arc (clears a force of the same arc).
-    ForbidEdge(String, String),
-    /// Remove any force or forbid of an arc.
-    ClearEdge(String, String),
-    /// Set fitting / evaluation settings and ask for the parameters to be fitted.
-    FitParameters(Model),
-    /// Ask for the target to be evaluated on the test rows.
-    Evaluate,
-    /// Set the session seed.
-    SetSeed(u64),
-    /// Use another data file: `path` relative to the session file (its hash is recorded
-    /// again when the data is next read). A non-empty `nodes` replaces the node specs (e.g.
-    /// a new session's defaults from the file's columns); settings that name a node no
-    /// longer present are then dropped (split, fitting target and evidence, arc edits and
-    /// learning constraints), and so is the ground truth.
-    SetData {
-        /// The CSV path.
-        path: String,
-        /// New node specs (empty: keep the current ones).
-        #[serde(default)]
-        nodes: Vec<NodeSpec>,
-    },
-}
-
-/// Which stages a command makes stale (the stages are ordered: each needs the previous).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
-pub enum Stage {
-    /// Data preparation (split + discretization).
-    Prepare,
-    /// Learning runs and the edge matrix.
-    Learn,
-    /// Threshold → DAG.
-    Threshold,
-    /// Parameter fitting.
-    Fit,
-    /// Evaluation.
-    Evaluate,
-}
-
-impl Command {
-    /// The first stage this command invalidates (later stages are invalidated too).
-    pub fn stale_from(&self) -> Stage {
-        match self {
-            Command::SetDiscretization(_)
-            | Command::SetSplit(_)
-            | Command::SetSeed(_)
-            | Command::SetData { .. } => Stage::Prepare,
-            Command::SetLearning(_) | Command::RunLearning => Stage::Learn,
-            Command::SetThreshold(_)
-            | Command::SetPresence(_)
-            | Command::ForceEdge(..)
-            | Command::ForbidEdge(..)
-            | Command::ClearEdge(..) => Stage::Threshold,
-            Command::FitParameters(_) => Stage::Fit,
-            Command::Evaluate => Stage::Evaluate,
-        }
-    }
-
-    /// A one-line description for the history view and status bar.
-    pub fn describe(&self) -> String {
-        match self {
-            Command::SetDiscretization(s) => format!("set discretization of {}", s.name),
-            Command::SetSplit(Some(s)) => format!(
-                "split: {} test rows per state of {}",
-                s.test_per_state, s.target
-            ),
-            Command::SetSplit(None) => "no test split".into(),
-            Command::SetLearning(l) => format!("learning: {} with {}", l.algo.name(), l.score),
-            Command::RunLearning => "run learning".into(),
-            Command::SetThreshold(Threshold::Value(t)) => format!("threshold {t:.2}"),
-            Command::SetThreshold(Threshold::Auto) => "automatic threshold".into(),
-            Command::SetPresence(Presence::Directed) => "threshold on directed shares".into(),
-            Command::SetPresence(Presence::Undirected) => {
-                "threshold on undirected strengths".into()
-            }
-            Command::ForceEdge(a, b) => format!("force {a} -> {b}"),
-            Command::ForbidEdge(a, b) => format!("forbid {a} -> {b}"),
-            Command::ClearEdge(a, b) => format!("clear {a} -> {b}"),
-            Command::FitParameters(_) => "fit parameters".into(),
-            Command::Evaluate => "evaluate".into(),
-            Command::SetSeed(s) => format!("seed {s}"),
-            Command::SetData { path, nodes } if nodes.is_empty() => format!("data {path}"),
-            Command::SetData { path, nodes } => {
-                format!("data {path} with {} default nodes", nodes.len())
-            }
-        }
-    }
-}
 
 fn node_known(s: &Session, name: &str) -> Result<()> {
     if s.nodes.iter().any(|n| n.name == name) {
@@ -142,7 +36,7 @@ fn arc_ok(s: &Session, a: &str, b: &str) -> Result<()> {
     node_known(s, a)?;
     node_known(s, b)?;
     if a == b {
-        return Err(Error::invalid(format!(
+        return Err(Error::bad_param(format!(
             "an arc needs two different nodes, got {a} -> {a}"
         )));
     }
@@ -211,6 +105,7 @@ pub fn apply(s: &mut Session, cmd: Command, time: &str) -> Result<()> {
     match &cmd {
         Command::SetDiscretization(spec) => {
             node_known(s, &spec.name)?;
+            spec.validate()?;
             let slot = s
                 .nodes
                 .iter_mut()
@@ -222,7 +117,7 @@ pub fn apply(s: &mut Session, cmd: Command, time: &str) -> Result<()> {
             if let Some(sp) = split {
                 node_known(s, &sp.target)?;
                 if sp.test_per_state == 0 {
-                    return Err(Error::invalid(
+                    return Err(Error::bad_param(
                         "a test split needs at least 1 row per state",
                     ));
                 }
@@ -230,6 +125,7 @@ pub fn apply(s: &mut Session, cmd: Command, time: &str) -> Result<()> {
             s.split = split.clone();
         }
         Command::SetLearning(l) => {
+            l.check()?;
             for (a, b) in l.forbidden.iter().chain(&l.required) {
                 arc_ok(s, a, b)?;
             }
@@ -237,13 +133,13 @@ pub fn apply(s: &mut Session, cmd: Command, time: &str) -> Result<()> {
         }
         Command::RunLearning => {
             if s.learning.is_none() {
-                return Err(Error::invalid("no learning settings: set them first"));
+                return Err(Error::no_data("no learning settings: set them first"));
             }
         }
         Command::SetThreshold(t) => {
             if let Threshold::Value(v) = t {
                 if !(0.0..=1.0).contains(v) {
-                    return Err(Error::invalid(format!("threshold {v} is outside [0, 1]")));
+                    return Err(Error::bad_param(format!("threshold {v} is outside [0, 1]")));
                 }
             }
             s.edges.threshold = *t;
@@ -282,23 +178,23 @@ pub fn apply(s: &mut Session, cmd: Command, time: &str) -> Result<()> {
                 .and_then(|m| m.target.clone())
                 .or(s.split.as_ref().map(|x| x.target.clone()));
             if target.is_none() {
-                return Err(Error::invalid(
+                return Err(Error::no_data(
                     "nothing to evaluate: set a split or a target first",
                 ));
             }
             if s.split.is_none() {
-                return Err(Error::invalid("evaluation needs a test split"));
+                return Err(Error::no_data("evaluation needs a test split"));
             }
         }
         Command::SetSeed(seed) => s.seed = *seed,
         Command::SetData { path, nodes } => {
             if path.trim().is_empty() {
-                return Err(Error::invalid("the data path is empty"));
+                return Err(Error::bad_param("the data path is empty"));
             }
             for (i, n) in nodes.iter().enumerate() {
                 n.validate()?;
                 if nodes[..i].iter().any(|m| m.name == n.name) {
-                    return Err(Error::invalid(format!(
+                    return Err(Error::inconsistent(format!(
                         "node '{}' is specified twice",
                         n.name
                     )));
@@ -332,8 +228,9 @@ pub fn apply(s: &mut Session, cmd: Command, time: &str) -> Result<()> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::ensemble::Presence;
     use crate::prep::spec::{Columns, Discretize};
-    use crate::session::model::{Edges, Results};
+    use crate::session::model::{Edges, Learning, Results, Split};
 
     fn session() -> Session {
         Session {
@@ -453,10 +350,9 @@ mod tests {
             path: path.into(),
             nodes,
         };
-        let e = apply(&mut s, bad(" ", vec![]), "t")
-            .unwrap_err()
-            .to_string();
-        assert!(e.contains("data path is empty"), "{e}");
+        let e = apply(&mut s, bad(" ", vec![]), "t").unwrap_err();
+        assert_eq!(e.kind(), crate::ErrorKind::BadParameter, "{e}");
+        assert!(e.to_string().contains("data path is empty"), "{e}");
         let e = apply(&mut s, bad("d.csv", vec![z.clone(), z]), "t")
             .unwrap_err()
             .to_string();
@@ -465,5 +361,77 @@ mod tests {
             NodeSpec::continuous("w", Columns::Auto, Discretize::EqualWidth { bins: vec![0] });
         assert!(apply(&mut s, bad("d.csv", vec![zero]), "t").is_err());
         assert_eq!(s, before);
+    }
+
+    #[test]
+    fn set_discretization_validates_the_spec_and_leaves_the_session_on_error() {
+        let mut s = session();
+        s.nodes.push(NodeSpec::continuous(
+            "w",
+            Columns::Auto,
+            Discretize::EqualWidth { bins: vec![3] },
+        ));
+        let before = s.clone();
+        let zero =
+            NodeSpec::continuous("w", Columns::Auto, Discretize::EqualWidth { bins: vec![0] });
+        let e = apply(&mut s, Command::SetDiscretization(zero), "t").unwrap_err();
+        assert_eq!(e.kind(), crate::ErrorKind::BadParameter, "{e}");
+        assert!(e.to_string().starts_with("node 'w': "), "{e}");
+        assert_eq!(s, before);
+        let four =
+            NodeSpec::continuous("w", Columns::Auto, Discretize::EqualWidth { bins: vec![4] });
+        apply(&mut s, Command::SetDiscretization(four.clone()), "t").unwrap();
+        assert_eq!(s.nodes[2], four);
+    }
+
+    #[test]
+    fn set_learning_checks_the_learner_and_its_runs() {
+        use crate::ensemble::Roots;
+        use crate::learn::Algo;
+        let learning = |algo: &str, roots: Roots, restarts: usize| Learning {
+            algo: Algo::from_name(algo).unwrap(),
+            score: crate::score::ScoreKind::Bic,
+            roots,
+            restarts,
+            subsets: Default::default(),
+            bootstrap: None,
+            forbidden: Vec::new(),
+            required: Vec::new(),
+            max_parents: None,
+            weighting: Default::default(),
+            counting: Default::default(),
+        };
+        let mut s = session();
+        let before = s.clone();
+        let refused = [
+            // Every restart of pc would be the same run.
+            learning("pc", Roots::Default, 3),
+            // hc takes no root: every root would be the same run.
+            learning("hc", Roots::All, 1),
+            // A parameter out of range.
+            {
+                let mut l = learning("pc", Roots::Default, 1);
+                if let Algo::Pc(p) = &mut l.algo {
+                    p.alpha = 0.0;
+                }
+                l
+            },
+            // A classifier without a class node.
+            learning("nb", Roots::Default, 1),
+            learning("hc", Roots::Default, 0),
+        ];
+        for l in refused {
+            let e = apply(&mut s, Command::SetLearning(l.clone()), "t").unwrap_err();
+            assert_eq!(e.kind(), crate::ErrorKind::BadParameter, "{l:?}: {e}");
+            assert_eq!(s, before);
+        }
+        for l in [
+            learning("hc", Roots::Default, 3),
+            learning("gs-mwst", Roots::All, 1),
+            learning("pc", Roots::Default, 1),
+        ] {
+            apply(&mut s, Command::SetLearning(l.clone()), "t").unwrap();
+            assert_eq!(s.learning.as_ref(), Some(&l));
+        }
     }
 }

@@ -65,7 +65,7 @@ pub struct Loaded {
 pub fn load_data(s: &Session, base: &Path) -> Result<Loaded> {
     let path = resolve(base, &s.data.path);
     if !path.exists() {
-        return Err(Error::invalid(format!(
+        return Err(Error::no_data(format!(
             "the session's data file {} does not exist",
             path.display()
         )));
@@ -109,7 +109,7 @@ pub fn split_tables(s: &Session, table: &MixedTable) -> Result<(MixedTable, Opti
                 .iter()
                 .any(|n| n.name == sp.target && n.kind == NodeKind::Discrete)
             {
-                return Err(Error::invalid(format!(
+                return Err(Error::inconsistent(format!(
                     "split target '{}' must be a discrete node of the session",
                     sp.target
                 )));
@@ -152,7 +152,7 @@ pub fn ensemble_spec(s: &Session, data: &Dataset) -> Result<EnsembleSpec> {
     let l = s
         .learning
         .as_ref()
-        .ok_or_else(|| Error::invalid("the session has no learning settings"))?;
+        .ok_or_else(|| Error::no_data("the session has no learning settings"))?;
     let names = data.names();
     Ok(EnsembleSpec {
         algo: l.algo.clone(),
@@ -206,7 +206,7 @@ pub fn truth_dag(s: &Session, base: &Path, names: &[String]) -> Result<Option<Da
     let Some(t) = &s.truth else { return Ok(None) };
     let (tn, td) = read_structure(resolve(base, t))?;
     let d = td.remap(&tn, names, |(a, b), _| {
-        Error::invalid(format!(
+        Error::inconsistent(format!(
             "ground truth arc {} -> {} names a node the session does not have",
             tn[a], tn[b]
         ))
@@ -286,7 +286,7 @@ pub fn target(s: &Session) -> Option<String> {
 
 /// Stage 5: the confusion matrix of the target on the test rows.
 pub fn evaluate_stage(s: &Session, fitted: &Fitted, test: &Dataset) -> Result<ConfusionMatrix> {
-    let target = target(s).ok_or_else(|| Error::invalid("no evaluation target"))?;
+    let target = target(s).ok_or_else(|| Error::no_data("no evaluation target"))?;
     let evidence: Option<Vec<String>> = s
         .model
         .as_ref()
@@ -449,7 +449,7 @@ pub fn session_model(s: &Session, base: &Path) -> Result<SessionModel> {
         .filter(|_| s.learning.is_some())
         .filter(|r| r.edge_matrix.is_some())
         .ok_or_else(|| {
-            Error::invalid(format!(
+            Error::no_data(format!(
                 "session '{}' has no computed network: compute it in the TUI or with \
                  `bnlab replay SESSION --update`",
                 s.name
@@ -521,7 +521,7 @@ impl SessionModel {
             .map(str::to_string)
             .or_else(|| self.target.clone())
             .ok_or_else(|| {
-                Error::invalid("the session has no evaluation target: give a target node")
+                Error::no_data("the session has no evaluation target: give a target node")
             })?;
         let names = self.prepared.names();
         if !names.contains(&target) {

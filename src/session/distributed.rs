@@ -74,7 +74,7 @@ pub fn merged_learning(
     )?
     .fingerprint;
     if let Some(what) = expected.mismatch(&merged.header.fingerprint) {
-        return Err(Error::invalid(format!(
+        return Err(Error::inconsistent(format!(
             "the parts are from another plan than the session '{}': {what}",
             s.name
         )));
@@ -85,7 +85,7 @@ pub fn merged_learning(
     let l = s
         .learning
         .as_ref()
-        .ok_or_else(|| Error::invalid("the session has no learning settings"))?;
+        .ok_or_else(|| Error::no_data("the session has no learning settings"))?;
     let m = merged.matrix(l.weighting, l.counting)?;
     Ok((m, (merged.plan.runs.len(), merged.finished())))
 }

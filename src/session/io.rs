@@ -30,7 +30,7 @@ pub fn to_ron<T: Serialize>(value: &T) -> Result<String> {
         .separate_tuple_members(false)
         .indentor("    ".to_string())
         .struct_names(false);
-    ron::ser::to_string_pretty(value, cfg).map_err(|e| Error::invalid(format!("RON: {e}")))
+    ron::ser::to_string_pretty(value, cfg).map_err(|e| Error::internal(format!("RON: {e}")))
 }
 
 /// The backup path of a session file (`grasp.ron` -> `grasp.ron.bak`).

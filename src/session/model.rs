@@ -14,7 +14,6 @@ use crate::learn::Algo;
 use crate::prep::pipeline::Prepared;
 use crate::prep::spec::NodeSpec;
 use crate::score::ScoreKind;
-use crate::session::commands::Command;
 
 /// The session file format version this build reads and writes.
 ///
@@ -125,6 +124,15 @@ pub struct Learning {
 
 fn one() -> usize {
     1
+}
+
+impl Learning {
+    /// Checks the settings that need no data: the learner's parameters and the run
+    /// settings ([`crate::ensemble::plan::check_runs`]: roots and restarts only where they
+    /// change the runs).
+    pub fn check(&self) -> crate::Result<()> {
+        crate::ensemble::plan::check_runs(&self.algo, &self.roots, self.restarts, self.bootstrap)
+    }
 }
 
 /// The threshold setting.
@@ -331,4 +339,110 @@ pub struct HistoryEntry {
     pub time: String,
     /// What.
     pub command: Command,
+}
+
+/// A user's change to a session.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Command {
+    /// Replace the spec of the node with this name (reduction, discretizer, soft factor).
+    SetDiscretization(NodeSpec),
+    /// Set or clear the test split.
+    SetSplit(Option<Split>),
+    /// Set the learning settings.
+    SetLearning(Learning),
+    /// Ask for the learning runs to be (re)computed.
+    RunLearning,
+    /// Set the threshold.
+    SetThreshold(Threshold),
+    /// Set what the threshold is compared with (directed share or undirected strength).
+    SetPresence(Presence),
+    /// Force an arc into the DAG (clears a forbid of the same arc).
+    ForceEdge(String, String),
+    /// Forbid an arc (clears a force of the same arc).
+    ForbidEdge(String, String),
+    /// Remove any force or forbid of an arc.
+    ClearEdge(String, String),
+    /// Set fitting / evaluation settings and ask for the parameters to be fitted.
+    FitParameters(Model),
+    /// Ask for the target to be evaluated on the test rows.
+    Evaluate,
+    /// Set the session seed.
+    SetSeed(u64),
+    /// Use another data file: `path` relative to the session file (its hash is recorded
+    /// again when the data is next read). A non-empty `nodes` replaces the node specs (e.g.
+    /// a new session's defaults from the file's columns); settings that name a node no
+    /// longer present are then dropped (split, fitting target and evidence, arc edits and
+    /// learning constraints), and so is the ground truth.
+    SetData {
+        /// The CSV path.
+        path: String,
+        /// New node specs (empty: keep the current ones).
+        #[serde(default)]
+        nodes: Vec<NodeSpec>,
+    },
+}
+
+/// Which stages a command makes stale (the stages are ordered: each needs the previous).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub enum Stage {
+    /// Data preparation (split + discretization).
+    Prepare,
+    /// Learning runs and the edge matrix.
+    Learn,
+    /// Threshold → DAG.
+    Threshold,
+    /// Parameter fitting.
+    Fit,
+    /// Evaluation.
+    Evaluate,
+}
+
+impl Command {
+    /// The first stage this command invalidates (later stages are invalidated too).
+    pub fn stale_from(&self) -> Stage {
+        match self {
+            Command::SetDiscretization(_)
+            | Command::SetSplit(_)
+            | Command::SetSeed(_)
+            | Command::SetData { .. } => Stage::Prepare,
+            Command::SetLearning(_) | Command::RunLearning => Stage::Learn,
+            Command::SetThreshold(_)
+            | Command::SetPresence(_)
+            | Command::ForceEdge(..)
+            | Command::ForbidEdge(..)
+            | Command::ClearEdge(..) => Stage::Threshold,
+            Command::FitParameters(_) => Stage::Fit,
+            Command::Evaluate => Stage::Evaluate,
+        }
+    }
+
+    /// A one-line description for the history view and status bar.
+    pub fn describe(&self) -> String {
+        match self {
+            Command::SetDiscretization(s) => format!("set discretization of {}", s.name),
+            Command::SetSplit(Some(s)) => format!(
+                "split: {} test rows per state of {}",
+                s.test_per_state, s.target
+            ),
+            Command::SetSplit(None) => "no test split".into(),
+            Command::SetLearning(l) => format!("learning: {} with {}", l.algo.name(), l.score),
+            Command::RunLearning => "run learning".into(),
+            Command::SetThreshold(Threshold::Value(t)) => format!("threshold {t:.2}"),
+            Command::SetThreshold(Threshold::Auto) => "automatic threshold".into(),
+            Command::SetPresence(Presence::Directed) => "threshold on directed shares".into(),
+            Command::SetPresence(Presence::Undirected) => {
+                "threshold on undirected strengths".into()
+            }
+            Command::ForceEdge(a, b) => format!("force {a} -> {b}"),
+            Command::ForbidEdge(a, b) => format!("forbid {a} -> {b}"),
+            Command::ClearEdge(a, b) => format!("clear {a} -> {b}"),
+            Command::FitParameters(_) => "fit parameters".into(),
+            Command::Evaluate => "evaluate".into(),
+            Command::SetSeed(s) => format!("seed {s}"),
+            Command::SetData { path, nodes } if nodes.is_empty() => format!("data {path}"),
+            Command::SetData { path, nodes } => {
+                format!("data {path} with {} default nodes", nodes.len())
+            }
+        }
+    }
 }

@@ -206,12 +206,15 @@ pub enum JobMsg {
     /// An engine event of a learning job.
     Event(u64, Event),
     /// The job ended.
-    Done(u64, JobKind, Result<JobOutput, String>),
+    Done(u64, JobKind, Result<JobOutput, bnlab::Error>),
 }
 
 /// Runs a job on the calling thread, sending engine events to `events` if given.
-pub fn run_blocking(req: JobRequest, events: Option<Sender<Event>>) -> Result<JobOutput, String> {
-    let out = match req {
+pub fn run_blocking(
+    req: JobRequest,
+    events: Option<Sender<Event>>,
+) -> Result<JobOutput, bnlab::Error> {
+    match req {
         JobRequest::Prepare {
             session,
             base,
@@ -281,7 +284,7 @@ pub fn run_blocking(req: JobRequest, events: Option<Sender<Event>>) -> Result<Jo
             let sha256 = compute::file_sha256(&path)?;
             let table = MixedTable::read(&path)?;
             if table.columns().is_empty() || table.rows() == 0 {
-                return Err(bnlab::Error::invalid(format!(
+                return Err(bnlab::Error::no_data(format!(
                     "{} holds no data rows",
                     path.display()
                 )));
@@ -314,8 +317,7 @@ pub fn run_blocking(req: JobRequest, events: Option<Sender<Event>>) -> Result<Jo
                 prediction: Arc::new(prediction),
             })
         })(),
-    };
-    out.map_err(|e: bnlab::Error| e.to_string())
+    }
 }
 
 /// The nodes of `specs` whose columns `table` lacks.
@@ -386,7 +388,10 @@ impl Jobs {
                     run_blocking(req, events)
                 }))
                 .unwrap_or_else(|p| {
-                    Err(format!("the job failed unexpectedly: {}", panic_text(&p)))
+                    Err(bnlab::Error::internal(format!(
+                        "the job failed unexpectedly: {}",
+                        panic_text(&p)
+                    )))
                 });
                 let _ = forward.join();
                 let _ = tx.send(JobMsg::Done(id, kind, out));
@@ -395,7 +400,9 @@ impl Jobs {
             let _ = done_tx.send(JobMsg::Done(
                 id,
                 kind,
-                Err(format!("could not start the job: {e}")),
+                Err(bnlab::Error::internal(format!(
+                    "could not start the job: {e}"
+                ))),
             ));
         }
     }

@@ -39,7 +39,7 @@ use self::update::{update, Action};
 /// too before the error is returned.
 pub fn run(path: &Path, data: Option<&Path>, recover: bool) -> bnlab::Result<()> {
     let mut app = open_app(path, data, recover)?;
-    let io = |e: std::io::Error| bnlab::Error::invalid(format!("terminal: {e}"));
+    let io = |e: std::io::Error| bnlab::Error::internal(format!("terminal: {e}"));
     let guard = terminal::TerminalGuard::new().map_err(io)?;
     let result = event_loop(&mut app, guard);
     // The guard is gone: the terminal is restored, so these lines stay readable.
@@ -50,7 +50,7 @@ pub fn run(path: &Path, data: Option<&Path>, recover: bool) -> bnlab::Result<()>
 }
 
 fn event_loop(app: &mut App, mut guard: terminal::TerminalGuard) -> bnlab::Result<()> {
-    let io = |e: std::io::Error| bnlab::Error::invalid(format!("terminal: {e}"));
+    let io = |e: std::io::Error| bnlab::Error::internal(format!("terminal: {e}"));
     let jobs = Jobs::default();
     let (tx, rx) = mpsc::channel::<TermEvent>();
     std::thread::spawn(move || {
@@ -108,7 +108,7 @@ fn event_loop(app: &mut App, mut guard: terminal::TerminalGuard) -> bnlab::Resul
 pub fn open_app(path: &Path, data: Option<&Path>, recover: bool) -> bnlab::Result<App> {
     let newer = bnlab::session::autosave::newer_than_session(path);
     if recover && newer.is_none() {
-        return Err(bnlab::Error::invalid(format!(
+        return Err(bnlab::Error::no_data(format!(
             "--recover: no autosave of {} newer than the file (looked at {})",
             path.display(),
             bnlab::session::autosave::candidates(path)

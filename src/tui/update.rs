@@ -1652,7 +1652,7 @@ fn learn_event(app: &mut App, e: Event) {
     }
 }
 
-fn job_done(app: &mut App, id: u64, kind: JobKind, out: Result<JobOutput, String>) {
+fn job_done(app: &mut App, id: u64, kind: JobKind, out: Result<JobOutput, bnlab::Error>) {
     let Some(pos) = app.running.iter().position(|r| r.id == id) else {
         return; // a stale job
     };

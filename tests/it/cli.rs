@@ -344,7 +344,10 @@ fn learner_options_reach_the_learner() {
             vec!["--algo", "hc", "--alpha", "0.1"],
             "--alpha applies to pc",
         ),
-        (vec!["--algo", "pc", "--alpha", "1.5"], "not in (0, 1)"),
+        (
+            vec!["--algo", "pc", "--alpha", "1.5"],
+            "alpha must be in (0, 1)",
+        ),
         (
             vec!["--algo", "k2", "--beam", "2"],
             "--beam applies to order-search",

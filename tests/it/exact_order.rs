@@ -279,8 +279,9 @@ fn exact_refuses_too_large_problems_before_allocating() {
             ..Default::default()
         },
     )
-    .unwrap_err()
-    .to_string();
+    .unwrap_err();
+    assert_eq!(err.kind(), bnlab::ErrorKind::TooLarge, "{err}");
+    let err = err.to_string();
     assert!(err.contains("30 nodes"), "{err}");
     assert!(err.contains("max-parents 2"), "{err}");
     assert!(err.contains("memory budget"), "{err}");
@@ -289,9 +290,9 @@ fn exact_refuses_too_large_problems_before_allocating() {
     assert!(needed >= 30 * (1u128 << 29) * 8);
     assert!(err.contains(&needed.to_string()), "{err}");
     // Default node limit.
-    let err = exact::learn(&ctx, &ExactParams::default())
-        .unwrap_err()
-        .to_string();
+    let err = exact::learn(&ctx, &ExactParams::default()).unwrap_err();
+    assert_eq!(err.kind(), bnlab::ErrorKind::TooLarge, "{err}");
+    let err = err.to_string();
     assert!(
         err.contains("30 nodes") && err.contains("limit of 26"),
         "{err}"
@@ -309,8 +310,9 @@ fn exact_refuses_too_large_problems_before_allocating() {
             ..Default::default()
         },
     )
-    .unwrap_err()
-    .to_string();
+    .unwrap_err();
+    assert_eq!(err.kind(), bnlab::ErrorKind::TooLarge, "{err}");
+    let err = err.to_string();
     assert!(
         err.contains("5 nodes") && err.contains("no max-parents bound"),
         "{err}"
@@ -599,10 +601,8 @@ fn cancelled_runs_stop_cleanly() {
     let mut ctx = LearnContext::new(&scorer, &cons);
     ctx.cancel = Some(&flag);
     // Exact has no partial result: it says so.
-    let err = exact::learn(&ctx, &ExactParams::default())
-        .unwrap_err()
-        .to_string();
-    assert!(err.contains("cancelled"), "{err}");
+    let err = exact::learn(&ctx, &ExactParams::default()).unwrap_err();
+    assert_eq!(err.kind(), bnlab::ErrorKind::Cancelled, "{err}");
     // Order search returns a complete order (the baseline), honouring the required arc.
     let res = order_search::learn(&ctx, &OrderSearchParams::default()).unwrap();
     assert_eq!(res.order.as_deref(), Some(&[1, 2, 3, 4, 0][..]));

@@ -280,8 +280,9 @@ fn impossible_evidence_is_an_error() {
     let jt = JunctionTree::compile(&net).unwrap();
     // lung = yes forces either = yes.
     let ev = Evidence::new().hard(3, 0).hard(5, 1);
-    let e = jt.posterior(6, &ev).unwrap_err().to_string();
-    assert!(e.contains("probability 0"), "{e}");
+    let e = jt.posterior(6, &ev).unwrap_err();
+    assert_eq!(e.kind(), bnlab::ErrorKind::Inconsistent, "{e}");
+    assert!(e.to_string().contains("probability 0"), "{e}");
     // Soft evidence that puts all weight on an impossible state.
     let ev = Evidence::new().hard(3, 0).soft(5, vec![0.0, 1.0]);
     assert!(jt.posterior(0, &ev).is_err());

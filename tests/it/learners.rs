@@ -412,9 +412,9 @@ fn k2_respects_the_order() {
         root: None,
     })
     .learn(&ctx)
-    .unwrap_err()
-    .to_string();
-    assert!(e.contains("required arc dysp -> asia"), "{e}");
+    .unwrap_err();
+    assert_eq!(e.kind(), bnlab::ErrorKind::Inconsistent, "{e}");
+    assert!(e.to_string().contains("required arc dysp -> asia"), "{e}");
 }
 
 #[test]

@@ -16,6 +16,7 @@ mod ges;
 mod inference;
 mod invariance;
 mod learners;
+mod options;
 mod pc;
 mod predict;
 mod reliability;

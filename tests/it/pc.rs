@@ -184,10 +184,9 @@ fn bad_alpha_is_a_clear_error() {
         alpha: 1.5,
         ..Default::default()
     };
-    let e = pc(&d, &Constraints::default(), &p, &|| false)
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("alpha"), "{e}");
+    let e = pc(&d, &Constraints::default(), &p, &|| false).unwrap_err();
+    assert_eq!(e.kind(), bnlab::ErrorKind::BadParameter, "{e}");
+    assert!(e.to_string().contains("alpha"), "{e}");
 }
 
 /// What a PC run on sampled data got wrong.

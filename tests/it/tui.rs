@@ -422,6 +422,20 @@ fn panes_help_and_cancel() {
         "hc",
         "draft only"
     );
+    // tabu takes no root: Apply is refused with the reason, the draft is kept.
+    update(&mut app, Action::Apply);
+    let (_, m) = app.message.clone().unwrap();
+    assert!(
+        m.contains("--roots applies to mwst, k2, gs-mwst only, not tabu"),
+        "{m}"
+    );
+    assert_eq!(app.session.learning.as_ref().unwrap().algo.name(), "hc");
+    assert!(app.running.is_empty());
+    for _ in 0..4 {
+        update(&mut app, Action::Up); // threads -> roots
+    }
+    update(&mut app, Action::Right);
+    assert_eq!(app.learn.draft.as_ref().unwrap().roots, Roots::Default);
     update(&mut app, Action::Apply);
     assert!(matches!(
         app.session.history[app.session.history.len() - 2].command,
@@ -1832,6 +1846,27 @@ fn dag_drawing_highlights_the_blanket_forced_arcs_and_truth() {
     settings.set_snapshot_path("../snapshots");
     settings.set_prepend_module_to_snapshot(false);
     settings.bind(|| insta::assert_snapshot!("tui_DAG_forced_80x24", s));
+}
+
+/// A job's error reaches the app typed (`JobMsg::Done` carries a `bnlab::Error`): a missing
+/// data file is an I/O error, and a file with a header but no rows a parse error at its line.
+#[test]
+fn job_errors_keep_their_kind() {
+    use tui_src::jobs::JobRequest;
+    let dir = tempfile::tempdir().unwrap();
+    let req = |path: PathBuf| JobRequest::LoadData {
+        id: 1,
+        path,
+        stored: "x.csv".into(),
+        nodes: Vec::new(),
+    };
+    let e = run_blocking(req(dir.path().join("absent.csv")), None).unwrap_err();
+    assert_eq!(e.kind(), bnlab::ErrorKind::Io, "{e}");
+    let empty = dir.path().join("empty.csv");
+    std::fs::write(&empty, "a,b\n").unwrap();
+    let e = run_blocking(req(empty), None).unwrap_err();
+    assert_eq!(e.kind(), bnlab::ErrorKind::Parse, "{e}");
+    assert!(e.to_string().contains("empty.csv:2"), "{e}");
 }
 
 mod predict_pane;

@@ -1,0 +1,244 @@
+//! Which option applies to which learner, and the checks made once before learning.
+//!
+//! The CLI and sessions name learner options ([`Opt`]); [`Algo::accepts`] is the one table of
+//! which learner takes which, so that an option given to a learner it does not apply to is
+//! refused ([`Algo::refuse`]) rather than silently ignored. [`Algo::check`] checks a
+//! learner's parameters (linfa's `ParamGuard` idea: once, before fitting); checks that need
+//! the data (a root index, a start DAG's size) stay in the learners.
+
+use crate::learn::Algo;
+use crate::{Error, Result};
+
+/// A learner option that applies to some learners only. [`Opt::flag`] is its CLI spelling.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Opt {
+    /// The root of a spanning tree or of an order (`learn --root`).
+    Root,
+    /// A K2 node order.
+    Order,
+    /// A learner's own random restarts (`learn --restarts`).
+    Restarts,
+    /// A start DAG.
+    Start,
+    /// A bound on the moves.
+    MaxIter,
+    /// Arc changes per restart.
+    Perturb,
+    /// The tabu list length.
+    Tenure,
+    /// Moves without improvement before tabu stops.
+    MaxNoImprove,
+    /// MWST pair weights.
+    Weights,
+    /// The significance level of independence tests.
+    Alpha,
+    /// The largest conditioning set.
+    MaxCond,
+    /// Order-search beam width.
+    Beam,
+    /// Order-search look-ahead depth.
+    Depth,
+    /// GS+MWST's pruned-forest start.
+    Forest,
+    /// FGES's faithfulness heuristic.
+    Faithful,
+    /// GES without repeated phases.
+    NoIterate,
+    /// GES without the turning phase.
+    NoTurning,
+    /// A bound on GES operators.
+    MaxSteps,
+    /// The class node of a classifier.
+    Target,
+    /// Ensemble roots: one run per root (`ensemble --roots`).
+    EnsembleRoots,
+    /// Ensemble restarts: several runs from seeded random starts (`ensemble --restarts`
+    /// above 1).
+    EnsembleRestarts,
+}
+
+impl Opt {
+    /// The option's CLI flag, without the dashes.
+    pub fn flag(self) -> &'static str {
+        match self {
+            Opt::Root => "root",
+            Opt::Order => "order",
+            Opt::Restarts | Opt::EnsembleRestarts => "restarts",
+            Opt::Start => "start",
+            Opt::MaxIter => "max-iter",
+            Opt::Perturb => "perturb",
+            Opt::Tenure => "tenure",
+            Opt::MaxNoImprove => "max-no-improve",
+            Opt::Weights => "weights",
+            Opt::Alpha => "alpha",
+            Opt::MaxCond => "max-cond",
+            Opt::Beam => "beam",
+            Opt::Depth => "depth",
+            Opt::Forest => "forest",
+            Opt::Faithful => "faithful",
+            Opt::NoIterate => "no-iterate",
+            Opt::NoTurning => "no-turning",
+            Opt::MaxSteps => "max-steps",
+            Opt::Target => "target",
+            Opt::EnsembleRoots => "roots",
+        }
+    }
+
+    /// Why the learners that do not accept the option refuse it, where that is not obvious.
+    fn reason(self) -> &'static str {
+        match self {
+            Opt::EnsembleRoots => {
+                "; the other learners take no root, so every root would be the same run"
+            }
+            Opt::EnsembleRestarts => {
+                "; the other learners have no random start, so every restart would be the same run"
+            }
+            _ => "",
+        }
+    }
+}
+
+impl Algo {
+    /// Whether the learner takes the option.
+    pub fn accepts(&self, o: Opt) -> bool {
+        use Algo::*;
+        match o {
+            Opt::Root => matches!(self, Mwst(_) | K2(_) | GsMwst(_) | Tan(_)),
+            Opt::Order => matches!(self, K2(_)),
+            Opt::Restarts => matches!(self, Tabu(_) | GsMwst(_)),
+            Opt::Start | Opt::MaxIter => matches!(self, Hc(_)),
+            Opt::Perturb => matches!(self, Tabu(_) | GsMwst(_)),
+            Opt::Tenure | Opt::MaxNoImprove => matches!(self, Tabu(_)),
+            Opt::Weights => matches!(self, Mwst(_)),
+            Opt::Alpha | Opt::MaxCond => matches!(self, Pc(_)),
+            Opt::Beam | Opt::Depth => matches!(self, OrderSearch(_)),
+            Opt::Forest => matches!(self, GsMwst(_)),
+            Opt::Faithful | Opt::NoIterate | Opt::NoTurning | Opt::MaxSteps => {
+                matches!(self, Ges(_))
+            }
+            Opt::Target => matches!(self, Nb(_) | Tan(_)),
+            // The roots the ensemble engine sets (`ensemble::runner::run_algo`).
+            Opt::EnsembleRoots => matches!(self, Mwst(_) | K2(_) | GsMwst(_)),
+            // The learners whose restart k > 0 starts from a seeded random point in
+            // `run_algo` (k2: a shuffled order; hc, gs-mwst: a perturbed start; tabu: its
+            // seed drives its own perturbations).
+            Opt::EnsembleRestarts => matches!(self, K2(_) | Hc(_) | Tabu(_) | GsMwst(_)),
+        }
+    }
+
+    /// The names of the learners that take the option, in [`Algo::NAMES`] order.
+    pub fn accepting(o: Opt) -> Vec<&'static str> {
+        Algo::NAMES
+            .iter()
+            .filter(|n| Algo::from_name(n).is_ok_and(|a| a.accepts(o)))
+            .copied()
+            .collect()
+    }
+
+    /// Fails with a bad-parameter error naming the learners that take `o` when the option
+    /// is `given` and this learner does not take it.
+    pub fn refuse(&self, o: Opt, given: bool) -> Result<()> {
+        if given && !self.accepts(o) {
+            return Err(Error::bad_param(format!(
+                "--{} applies to {} only, not {}{}",
+                o.flag(),
+                Algo::accepting(o).join(", "),
+                self.name(),
+                o.reason()
+            )));
+        }
+        Ok(())
+    }
+
+    /// Whether the learner's search is driven by the score. PC searches by independence
+    /// tests (the score only picks parents under `max_parents`), naive Bayes has a fixed
+    /// structure, TAN and MWST with mutual-information weights maximise mutual information:
+    /// for them the score changes only the reported score (and an ensemble's score
+    /// weights).
+    pub fn searches_by_score(&self) -> bool {
+        match self {
+            Algo::Pc(_) | Algo::Nb(_) | Algo::Tan(_) => false,
+            Algo::Mwst(p) => p.weights == crate::learn::mwst::MwstWeights::ScoreGain,
+            _ => true,
+        }
+    }
+
+    /// Checks the learner's parameters (each params type's `check`), once, before learning.
+    pub fn check(&self) -> Result<()> {
+        match self {
+            Algo::Mwst(p) => p.check(),
+            Algo::K2(p) => p.check(),
+            Algo::Hc(p) => p.check(),
+            Algo::Tabu(p) => p.check(),
+            Algo::GsMwst(p) => p.check(),
+            Algo::Pc(p) => p.check(),
+            Algo::Exact(p) => p.check(),
+            Algo::OrderSearch(p) => p.check(),
+            Algo::Ges(p) => p.check(),
+            Algo::Nb(p) => p.check(),
+            Algo::Tan(p) => p.check(),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn option_table_names_the_learners_that_take_each_option() {
+        assert_eq!(Algo::accepting(Opt::Root), ["mwst", "k2", "gs-mwst", "tan"]);
+        assert_eq!(
+            Algo::accepting(Opt::EnsembleRoots),
+            ["mwst", "k2", "gs-mwst"]
+        );
+        assert_eq!(
+            Algo::accepting(Opt::EnsembleRestarts),
+            ["k2", "hc", "tabu", "gs-mwst"]
+        );
+        assert_eq!(Algo::accepting(Opt::Perturb), ["tabu", "gs-mwst"]);
+        assert_eq!(Algo::accepting(Opt::Target), ["nb", "tan"]);
+        let pc = Algo::from_name("pc").unwrap();
+        assert!(pc.refuse(Opt::Alpha, true).is_ok());
+        assert!(pc.refuse(Opt::Beam, false).is_ok());
+        let e = pc.refuse(Opt::Beam, true).unwrap_err();
+        assert_eq!(e.kind(), crate::ErrorKind::BadParameter);
+        assert_eq!(e.to_string(), "--beam applies to order-search only, not pc");
+    }
+
+    #[test]
+    fn check_refuses_out_of_range_parameters() {
+        let bad = |a: Algo| a.check().unwrap_err().kind();
+        let pc = crate::learn::pc::PcParams {
+            alpha: 1.0,
+            ..Default::default()
+        };
+        assert_eq!(bad(Algo::Pc(pc)), crate::ErrorKind::BadParameter);
+        let os = crate::learn::order_search::OrderSearchParams { beam: 0, depth: 0 };
+        assert_eq!(bad(Algo::OrderSearch(os)), crate::ErrorKind::BadParameter);
+        let k2 = crate::learn::k2::K2Params {
+            order: Some(vec![0, 1, 0]),
+            root: None,
+        };
+        assert_eq!(bad(Algo::K2(k2)), crate::ErrorKind::BadParameter);
+        let ex = crate::learn::exact::ExactParams {
+            max_nodes: Some(41),
+            ..Default::default()
+        };
+        assert_eq!(bad(Algo::Exact(ex)), crate::ErrorKind::BadParameter);
+        assert_eq!(
+            bad(Algo::from_name("nb").unwrap()),
+            crate::ErrorKind::BadParameter
+        );
+        let tan = crate::learn::tan::TanParams {
+            target: "c".into(),
+            root: Some("c".into()),
+        };
+        assert_eq!(bad(Algo::Tan(tan)), crate::ErrorKind::BadParameter);
+        for name in Algo::NAMES {
+            let mut a = Algo::from_name(name).unwrap();
+            a.set_class_target("c");
+            assert!(a.check().is_ok(), "{name}: defaults must pass");
+        }
+    }
+}

@@ -1,0 +1,144 @@
+//! No option is silently ignored (issue 17): an option that does not change what a command
+//! does is refused with a message naming where it applies, or, where it changes only what is
+//! reported, the command says so.
+
+use std::path::{Path, PathBuf};
+use std::process::Output;
+
+use crate::common::{bnlab, network_path};
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// ASIA sampled to `dir/asia.csv` (2 000 rows, seed 3).
+fn asia_csv(dir: &Path) -> PathBuf {
+    let csv = dir.join("asia.csv");
+    let o = bnlab()
+        .arg("sample")
+        .arg(network_path("asia"))
+        .args(["-n", "2000", "--seed", "3", "-o"])
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    csv
+}
+
+fn run(cmd: &str, data: &Path, args: &[&str]) -> Output {
+    bnlab()
+        .arg(cmd)
+        .arg("--data")
+        .arg(data)
+        .args(args)
+        .arg("--json")
+        .output()
+        .unwrap()
+}
+
+fn json(o: &Output) -> serde_json::Value {
+    assert!(o.status.success(), "{}", stderr(o));
+    serde_json::from_slice(&o.stdout).unwrap()
+}
+
+#[test]
+fn ensemble_roots_are_refused_for_learners_without_a_root() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = asia_csv(dir.path());
+    for algo in ["hc", "tabu", "pc", "exact", "order-search", "ges", "tan"] {
+        for roots in ["all", "asia,smoke"] {
+            let mut args = vec!["--algo", algo, "--roots", roots];
+            if algo == "tan" {
+                args.extend(["--target", "dysp"]);
+            }
+            let o = run("ensemble", &csv, &args);
+            assert_eq!(o.status.code(), Some(1), "{algo} --roots {roots}");
+            assert!(
+                stderr(&o).contains(&format!(
+                    "--roots applies to mwst, k2, gs-mwst only, not {algo}"
+                )),
+                "{algo}: {}",
+                stderr(&o)
+            );
+        }
+    }
+    // Where it applies, every root is one run.
+    for algo in ["mwst", "k2", "gs-mwst"] {
+        let v = json(&run("ensemble", &csv, &["--algo", algo, "--roots", "all"]));
+        assert_eq!(v["runs"], 8, "{algo}");
+        let v = json(&run(
+            "ensemble",
+            &csv,
+            &["--algo", algo, "--roots", "asia,smoke"],
+        ));
+        assert_eq!(v["runs"], 2, "{algo}");
+    }
+}
+
+#[test]
+fn ensemble_restarts_are_refused_where_every_run_would_be_the_same() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = asia_csv(dir.path());
+    for algo in ["pc", "mwst", "exact", "order-search", "ges"] {
+        let o = run("ensemble", &csv, &["--algo", algo, "--restarts", "3"]);
+        assert_eq!(o.status.code(), Some(1), "{algo}");
+        assert!(
+            stderr(&o).contains("--restarts applies to k2, hc, tabu, gs-mwst only"),
+            "{algo}: {}",
+            stderr(&o)
+        );
+    }
+    // One run is still fine for every learner.
+    let v = json(&run("ensemble", &csv, &["--algo", "pc", "--restarts", "1"]));
+    assert_eq!(v["runs"], 1);
+    // Where restarts have random starts, three runs.
+    for algo in ["k2", "hc", "tabu", "gs-mwst"] {
+        let v = json(&run("ensemble", &csv, &["--algo", algo, "--restarts", "3"]));
+        assert_eq!(v["runs"], 3, "{algo}");
+    }
+}
+
+#[test]
+fn sample_digits_is_refused_for_a_bif_network() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("a.csv");
+    let o = bnlab()
+        .arg("sample")
+        .arg(network_path("asia"))
+        .args(["-n", "10", "--digits", "4", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stderr(&o).contains("--digits is for generative models (.ron)"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!out.exists(), "nothing written");
+}
+
+#[test]
+fn learn_says_when_the_score_does_not_drive_the_search() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = asia_csv(dir.path());
+    let bic = run("learn", &csv, &["--algo", "pc"]);
+    assert!(!stderr(&bic).contains("does not search by score"));
+    let bdeu = run("learn", &csv, &["--algo", "pc", "--score", "bdeu:5"]);
+    assert!(
+        stderr(&bdeu).contains(
+            "note: pc does not search by score: --score bdeu:5 changes only the reported score"
+        ),
+        "{}",
+        stderr(&bdeu)
+    );
+    let (bic, bdeu) = (json(&bic), json(&bdeu));
+    // The same structure, scored differently.
+    assert_eq!(bic["edges"], bdeu["edges"]);
+    assert_eq!(bdeu["score_kind"], "bdeu");
+    assert_ne!(bic["score"], bdeu["score"]);
+    // A learner that searches by score says nothing: the score is what it optimises.
+    let hc = run("learn", &csv, &["--algo", "hc", "--score", "bdeu:5"]);
+    assert!(hc.status.success(), "{}", stderr(&hc));
+    assert!(!stderr(&hc).contains("does not search by score"));
+}

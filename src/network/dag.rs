@@ -59,10 +59,10 @@ impl DagError {
             DagError::OutOfRange { node, n } => crate::Error::Unknown {
                 kind: "node",
                 name: node.to_string(),
-                hint: Some(format!(
-                    "the graph has {n} nodes, 0 to {}",
-                    n.saturating_sub(1)
-                )),
+                hint: Some(match n {
+                    0 => "the graph has no nodes".to_string(),
+                    n => format!("the graph has {n} nodes, 0 to {}", n - 1),
+                }),
             },
         }
     }

@@ -1,4 +1,4 @@
-//! `bnlab experiment NAME [--quick] [--threads T] [--seed S] [--data-dir DIR]`
+//! `bnlab experiment NAME [--quick] [--threads T] [--seed S] [--column-seed C] [--data-dir DIR]`
 
 use std::path::PathBuf;
 
@@ -10,7 +10,7 @@ use super::output::print_json;
 /// Arguments of `experiment`.
 #[derive(clap::Args, Debug)]
 pub struct ExperimentArgs {
-    /// incinerator | car | insurance | grasp | beyond
+    /// incinerator | car | insurance | grasp | beyond | alarm
     pub name: String,
     /// A CI-sized run (a few seconds) instead of the full one.
     #[arg(long)]
@@ -21,6 +21,10 @@ pub struct ExperimentArgs {
     /// The seed every data set and run is derived from.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// The seed of every data set's column permutation (default: derived from --seed); the
+    /// tables do not depend on it.
+    #[arg(long)]
+    pub column_seed: Option<u64>,
     /// The data directory (the crate's `data/`).
     #[arg(long, default_value = "data")]
     pub data_dir: PathBuf,
@@ -33,6 +37,7 @@ pub fn run(a: &ExperimentArgs, json: bool) -> Result<()> {
         threads: a.threads,
         seed: a.seed,
         data_dir: a.data_dir.clone(),
+        column_seed: a.column_seed,
     };
     let r = experiment::run(&a.name, &o)?;
     if json {

@@ -9,7 +9,9 @@
 use crate::ensemble::{Counting, Presence, Roots, Subsets, Weighting};
 use crate::experiment::car::{self, SWEEP};
 use crate::experiment::incinerator::{self, Case};
-use crate::experiment::{ensemble_run, job_seed, threshold, Cell, Options, Report, Table};
+use crate::experiment::{
+    ensemble_run, job_seed, matrix_by_name, threshold, Cell, Options, Report, Table,
+};
 use crate::learn::Algo;
 use crate::network::compare::compare;
 use crate::network::sample::sample;
@@ -71,17 +73,19 @@ pub fn run(o: &Options) -> Result<Report> {
     cases.push(Case::ensemble_with(0.75, Presence::Undirected));
     let all: Vec<Vec<Case>> = discs.iter().map(|_| cases.clone()).collect();
     let (sizes, reps) = incinerator::plan(o);
-    let st = incinerator::study(&model, &discs, &all, &sizes, reps, o.seed)?;
+    let st = incinerator::study(&model, &discs, &all, &sizes, reps, o)?;
     let mut t1 = st.by_algorithm_table("incinerator_soft");
     t1.title =
-        "Incinerator: hard vs soft discretization and the edge-matrix variants (% exact DAG)"
+        "Incinerator (columns shuffled): hard vs soft discretization and the edge-matrix variants (% exact DAG)"
             .into();
+    let mut t1c = st.cpdag_by_algorithm_table("incinerator_soft_cpdag");
+    t1c.title = "Incinerator (columns shuffled): hard vs soft discretization and the edge-matrix variants (% CPDAG exact)".into();
     let t2 = st.within_table("incinerator_within_k");
 
     // Car: every variant over the threshold sweep.
     let net = car::load(o)?;
     let names = net.names();
-    let d15 = sample(&net, 15_000, job_seed(o.seed, 15_000))?;
+    let d15 = o.shuffled(&sample(&net, 15_000, job_seed(o.seed, 15_000))?, 15_000);
     let r = ensemble_run(
         &d15,
         Algo::GsMwst(Default::default()),
@@ -95,7 +99,7 @@ pub fn run(o: &Options) -> Result<Report> {
     let mut shd: Vec<Vec<usize>> = Vec::new();
     for (w, c) in variants() {
         cols.push(variant_label(w, c));
-        let m = r.matrix(names.clone(), w, c)?;
+        let m = matrix_by_name(&r.matrix(d15.names().to_vec(), w, c)?, &names)?;
         let mut col = Vec::new();
         for &t in &SWEEP {
             col.push(compare(&threshold(&m, t)?, &net.dag)?.shd);
@@ -107,7 +111,10 @@ pub fn run(o: &Options) -> Result<Report> {
             "{}, undirected",
             variant_label(Weighting::Uniform, c)
         ));
-        let m = r.matrix(names.clone(), Weighting::Uniform, c)?;
+        let m = matrix_by_name(
+            &r.matrix(d15.names().to_vec(), Weighting::Uniform, c)?,
+            &names,
+        )?;
         let mut col = Vec::new();
         for &t in &SWEEP {
             col.push(
@@ -122,7 +129,7 @@ pub fn run(o: &Options) -> Result<Report> {
     }
     let mut t3 = Table::with_columns(
         "car_variants",
-        "Car, 15 000 rows: SHD of the thresholded all-roots GS+MWST DAG by edge-matrix variant",
+        "Car, 15 000 rows (columns shuffled): SHD of the thresholded all-roots GS+MWST DAG by edge-matrix variant",
         cols,
     );
     for (k, &t) in SWEEP.iter().enumerate() {
@@ -134,7 +141,7 @@ pub fn run(o: &Options) -> Result<Report> {
     let notes = vec![
         "Equivalence counting credits a reversible (undirected) CPDAG edge half to each direction, so such an edge never reaches a threshold above 0.5 in either direction: at 0.75 the thresholded DAG drops the edges that BIC cannot orient. It is meant for reading the matrix (strength = sum of both directions), not for a high directed threshold.".into(),
         "With the undirected presence rule (bnlearn's averaged.network: a pair is kept when its share in either direction reaches the threshold, in its majority direction) a reversible edge counts fully whichever way the runs orient it, so equivalence counting and a high threshold go together: the last two columns.".into(),
-        "Score weighting gives each run the weight exp(BIC − best BIC of the runs on the same data): the ensemble becomes close to the best-scoring run, which removes the roots whose greedy search got stuck (car) at the price of the averaging that makes an ensemble robust.".into(),
+        "Score weighting gives each run the weight exp(BIC − best BIC of the runs on the same data): the ensemble moves towards the best-scoring run, at the price of the averaging that makes an ensemble robust.".into(),
     ];
     Ok(Report {
         name: "beyond".into(),
@@ -145,9 +152,10 @@ pub fn run(o: &Options) -> Result<Report> {
                 o.seed
             ),
             "car: 15 000 rows, GS+MWST from all 12 roots".into(),
+            o.columns_setting(),
             format!("mode: {}", if o.quick { "quick" } else { "full" }),
         ],
-        tables: vec![st.states_table("incinerator_states"), t1, t2, t3],
+        tables: vec![st.states_table("incinerator_states"), t1, t1c, t2, t3],
         notes,
         seconds: 0.0,
     })

@@ -9,12 +9,12 @@ use rayon::prelude::*;
 use crate::data::dataset::Dataset;
 use crate::ensemble::{Counting, EdgeMatrix, Presence, Roots, Subsets, Weighting};
 use crate::experiment::{
-    arc_list, ensemble_run, job_seed, percent, require_file, threshold, threshold_with, Cell,
-    Options, Report, Table,
+    arc_list, dag_by_name, ensemble_run, job_seed, learn_cold, matrix_by_name, percent,
+    require_file, threshold_with, yes_no, Cell, Options, Report, Table,
 };
 use crate::learn::gs_mwst::GsMwstParams;
 use crate::learn::hill_climb::HcParams;
-use crate::learn::{Algo, Constraints, LearnContext};
+use crate::learn::Algo;
 use crate::network::bayesnet::BayesNet;
 use crate::network::bif::read_bif;
 use crate::network::compare::compare;
@@ -35,10 +35,21 @@ pub fn load(o: &Options) -> Result<BayesNet> {
 
 /// The ensembles compared on one data set: (label, algorithm, roots, restarts, subsets).
 pub fn ensembles() -> Vec<(&'static str, Algo, Roots, usize, Subsets)> {
+    let forest = GsMwstParams {
+        forest: true,
+        ..Default::default()
+    };
     vec![
         (
             "gs-mwst all roots",
             Algo::GsMwst(GsMwstParams::default()),
+            Roots::All,
+            1,
+            Subsets::All,
+        ),
+        (
+            "gs-mwst --forest all roots",
+            Algo::GsMwst(forest),
             Roots::All,
             1,
             Subsets::All,
@@ -67,13 +78,44 @@ pub fn ensembles() -> Vec<(&'static str, Algo, Roots, usize, Subsets)> {
     ]
 }
 
-fn single(data: &Dataset, algo: Algo, seed: u64) -> Result<(Dag, f64)> {
-    let scorer = Scorer::new(data, ScoreKind::Bic);
-    let c = Constraints::default();
-    let mut ctx = LearnContext::new(&scorer, &c);
-    ctx.seed = seed;
-    let r = algo.learn(&ctx)?;
-    Ok((r.dag, r.score))
+/// The single learners of the summary: (label, algorithm).
+pub fn singles() -> Vec<(&'static str, Algo)> {
+    vec![
+        ("hc", Algo::Hc(HcParams::default())),
+        ("tabu", Algo::Tabu(Default::default())),
+        ("ges", Algo::Ges(Default::default())),
+        ("gs-mwst", Algo::GsMwst(GsMwstParams::default())),
+        (
+            "gs-mwst --forest",
+            Algo::GsMwst(GsMwstParams {
+                forest: true,
+                ..Default::default()
+            }),
+        ),
+        ("pc", Algo::Pc(Default::default())),
+        ("exact", Algo::Exact(Default::default())),
+    ]
+}
+
+/// One learner on (shuffled) `data`, its DAG on the canonical node list `names`.
+fn single(data: &Dataset, algo: &Algo, seed: u64, names: &[String]) -> Result<Dag> {
+    let (dag, _, _) = learn_cold(data, algo, seed)?;
+    dag_by_name(&dag, data.names(), names)
+}
+
+/// An ensemble on (shuffled) `data`, its uniform DAG-counting matrix on `names`.
+fn ensemble_matrix(
+    data: &Dataset,
+    e: &(&'static str, Algo, Roots, usize, Subsets),
+    seed: u64,
+    threads: usize,
+    names: &[String],
+    weighting: Weighting,
+) -> Result<(crate::ensemble::EnsembleResult, EdgeMatrix)> {
+    let r = ensemble_run(data, e.1.clone(), e.2.clone(), e.3, e.4.clone(), seed, threads)?;
+    let m = r.matrix(data.names().to_vec(), weighting, Counting::Dag)?;
+    let m = matrix_by_name(&m, names)?;
+    Ok((r, m))
 }
 
 /// A v-structure a → c ← b as (a, c, b).
@@ -137,10 +179,26 @@ pub fn matrix_table(id: &str, title: String, m: &EdgeMatrix, truth: &Dag) -> Tab
     t
 }
 
+/// The summary's columns.
+pub const SUMMARY_COLUMNS: [&str; 12] = [
+    "method",
+    "rows",
+    "threshold",
+    "presence",
+    "SHD",
+    "missing",
+    "extra",
+    "reversed",
+    "DAG exact",
+    "CPDAG exact",
+    "CPDAG SHD",
+    "thesis",
+];
+
 fn cmp_row(
     label: &str,
     rows: usize,
-    t: Option<f64>,
+    t: Option<(f64, Presence)>,
     dag: &Dag,
     truth: &Dag,
     thesis: &str,
@@ -149,51 +207,84 @@ fn cmp_row(
     Ok(vec![
         label.into(),
         rows.into(),
-        t.map_or(Cell::Missing, |x| Cell::Num(x, 2)),
+        t.map_or(Cell::Missing, |x| Cell::Num(x.0, 2)),
+        t.map_or(Cell::Missing, |x| presence_name(x.1).into()),
         c.shd.into(),
         c.missing.into(),
         c.extra.into(),
         c.reversed.into(),
-        (if c.exact { "yes" } else { "no" }).into(),
+        yes_no(c.exact),
+        yes_no(c.cpdag_shd == 0),
         c.cpdag_shd.into(),
         thesis.into(),
     ])
 }
+
+/// `directed` / `undirected`.
+pub fn presence_name(p: Presence) -> &'static str {
+    match p {
+        Presence::Directed => "directed",
+        Presence::Undirected => "undirected",
+    }
+}
+
+/// The true arcs a thresholded DAG lacks although their pair is in at least `t` of the runs:
+/// (arc, share a→b, share b→a).
+fn split_arcs(m: &EdgeMatrix, dag: &Dag, truth: &Dag, t: f64) -> Vec<((usize, usize), f64, f64)> {
+    truth
+        .edges()
+        .into_iter()
+        .filter(|&(a, b)| !dag.adjacent(a, b) && m.share[a][b] + m.share[b][a] >= t - 1e-12)
+        .map(|(a, b)| ((a, b), m.share[a][b], m.share[b][a]))
+        .collect()
+}
+
+/// One fresh data set's results in table `repeated`: SHD, DAG exact, CPDAG exact per method.
+type RepRow = Vec<(usize, bool, bool)>;
 
 /// Runs the experiment.
 pub fn run(o: &Options) -> Result<Report> {
     let net = load(o)?;
     let truth = net.dag.clone();
     let names = net.names();
-    let d6 = sample(&net, 6_000, job_seed(o.seed, 6_000))?;
-    let d15 = sample(&net, 15_000, job_seed(o.seed, 15_000))?;
+    let d6 = o.shuffled(&sample(&net, 6_000, job_seed(o.seed, 6_000))?, 6_000);
+    let d15 = o.shuffled(&sample(&net, 15_000, job_seed(o.seed, 15_000))?, 15_000);
     let mut tables = Vec::new();
     let mut notes = Vec::new();
+    let all = ensembles();
+    let cover = all
+        .iter()
+        .find(|e| e.0 == "gs-mwst all roots, cover 8")
+        .expect("listed");
 
     // 1. The decomposition edge matrix at 6 000 rows.
-    let r6 = ensemble_run(
-        &d6,
-        Algo::GsMwst(GsMwstParams::default()),
-        Roots::All,
-        1,
-        Subsets::Cover { size: 8 },
-        o.seed,
-        o.threads,
-    )?;
-    let m6 = r6.matrix(names.clone(), Weighting::Uniform, Counting::Dag)?;
+    let (r6, m6) = ensemble_matrix(&d6, cover, o.seed, o.threads, &names, Weighting::Uniform)?;
     let mut mt = matrix_table(
         "edge_matrix_6000",
         format!(
-            "Car, 6 000 rows: edge matrix of GS+MWST from every root on {} covering subsets of 8 nodes (%)",
+            "Car, 6 000 rows (columns shuffled): edge matrix of GS+MWST from every root on {} covering subsets of 8 nodes (%)",
             r6.plan.subsets.len()
         ),
         &m6,
         &truth,
     );
+    let mut subsets: Vec<Vec<usize>> = r6
+        .plan
+        .subsets
+        .iter()
+        .map(|s| {
+            let mut v: Vec<usize> = s
+                .iter()
+                .filter_map(|&v| names.iter().position(|x| *x == d6.names()[v]))
+                .collect();
+            v.sort_unstable();
+            v
+        })
+        .collect();
+    subsets.sort();
     mt.note(format!(
         "Subsets: {}.",
-        r6.plan
-            .subsets
+        subsets
             .iter()
             .map(|s| format!(
                 "{{{}}}",
@@ -210,93 +301,68 @@ pub fn run(o: &Options) -> Result<Report> {
     // 2. Summary: thresholded DAGs and single learners.
     let mut sum = Table::new(
         "summary",
-        "Car: learned DAG vs the truth",
-        &[
-            "method",
-            "rows",
-            "threshold",
-            "SHD",
-            "missing",
-            "extra",
-            "reversed",
-            "exact",
-            "CPDAG SHD",
-            "thesis",
-        ],
+        "Car: learned DAG vs the truth (columns shuffled)",
+        &SUMMARY_COLUMNS,
     );
-    sum.push(cmp_row(
-        "gs-mwst all roots, cover 8",
-        6_000,
-        Some(0.75),
-        &threshold(&m6, 0.75)?,
-        &truth,
-        "–",
-    )?);
-    sum.push(cmp_row(
-        "gs-mwst all roots, cover 8, undirected presence",
-        6_000,
-        Some(0.75),
-        &threshold_with(&m6, 0.75, Presence::Undirected)?,
-        &truth,
-        "–",
-    )?);
+    for p in [Presence::Directed, Presence::Undirected] {
+        sum.push(cmp_row(
+            "gs-mwst all roots, cover 8",
+            6_000,
+            Some((0.75, p)),
+            &threshold_with(&m6, 0.75, p)?,
+            &truth,
+            "–",
+        )?);
+    }
     let mut sweep_cols = vec!["threshold".to_string()];
     let mut sweep_dags: Vec<Vec<usize>> = Vec::new();
-    let mut all_roots_15: Option<crate::ensemble::EnsembleResult> = None;
-    for (label, algo, roots, restarts, subsets) in ensembles() {
-        let r = ensemble_run(&d15, algo, roots, restarts, subsets, o.seed, o.threads)?;
-        let m = r.matrix(names.clone(), Weighting::Uniform, Counting::Dag)?;
+    let mut all_roots_15: Option<(crate::ensemble::EnsembleResult, EdgeMatrix)> = None;
+    for e in &all {
+        let (r, m) = ensemble_matrix(&d15, e, o.seed, o.threads, &names, Weighting::Uniform)?;
+        let label = e.0;
         let thesis = if label == "gs-mwst all roots" {
             "exact"
         } else {
             "–"
         };
-        sum.push(cmp_row(
-            &format!("{label} ({} runs)", r.plan.runs.len()),
-            15_000,
-            Some(0.75),
-            &threshold(&m, 0.75)?,
-            &truth,
-            thesis,
-        )?);
-        if label == "gs-mwst all roots" {
+        for p in [Presence::Directed, Presence::Undirected] {
             sum.push(cmp_row(
-                &format!("{label} ({} runs), undirected presence", r.plan.runs.len()),
+                &format!("{label} ({} runs)", r.plan.runs.len()),
                 15_000,
-                Some(0.75),
-                &threshold_with(&m, 0.75, Presence::Undirected)?,
+                Some((0.75, p)),
+                &threshold_with(&m, 0.75, p)?,
                 &truth,
-                thesis,
+                if p == Presence::Directed { thesis } else { "–" },
             )?);
+            sweep_cols.push(format!("{label}, {}", presence_name(p)));
+            let mut col = Vec::new();
+            for &t in &SWEEP {
+                col.push(compare(&threshold_with(&m, t, p)?, &truth)?.shd);
+            }
+            sweep_dags.push(col);
         }
-        sweep_cols.push(label.to_string());
-        let mut col = Vec::new();
-        for &t in &SWEEP {
-            col.push(compare(&threshold(&m, t)?, &truth)?.shd);
-        }
-        sweep_dags.push(col);
         if label == "gs-mwst all roots" {
-            all_roots_15 = Some(r);
+            all_roots_15 = Some((r, m));
         }
     }
-    for (label, algo) in [
-        ("hc (single run)", Algo::Hc(HcParams::default())),
-        ("tabu (single run)", Algo::Tabu(Default::default())),
-        (
-            "gs-mwst root BatteryAge (single run)",
-            Algo::GsMwst(GsMwstParams::default()),
-        ),
-        ("exact", Algo::Exact(Default::default())),
-    ] {
-        let (dag, _) = single(&d15, algo, o.seed)?;
-        sum.push(cmp_row(label, 15_000, None, &dag, &truth, "–")?);
+    for (label, algo) in singles() {
+        let dag = single(&d15, &algo, o.seed, &names)?;
+        sum.push(cmp_row(
+            &format!("{label} (single run)"),
+            15_000,
+            None,
+            &dag,
+            &truth,
+            "–",
+        )?);
     }
+    sum.note("`presence`: the thesis's directed rule keeps an arc whose own share reaches the threshold; the undirected rule (bnlab's default, bnlearn's averaged.network) keeps a pair whose share in either direction reaches it, in its majority direction. `CPDAG exact`: Markov equivalent to the truth (the data cannot tell the rest).");
     tables.push(sum);
 
     // 3. Threshold sweep.
     let mut sw = Table::with_columns(
         "threshold_sweep",
-        "Car, 15 000 rows: SHD of the thresholded DAG by threshold",
+        "Car, 15 000 rows (columns shuffled): SHD of the thresholded DAG by threshold and presence rule",
         sweep_cols,
     );
     for (k, &t) in SWEEP.iter().enumerate() {
@@ -307,103 +373,184 @@ pub fn run(o: &Options) -> Result<Report> {
     tables.push(sw);
 
     // 4. Per root.
-    let r15 = all_roots_15.expect("the first ensemble is gs-mwst all roots");
+    let (r15, m15) = all_roots_15.expect("gs-mwst all roots is listed");
     let mut pr = Table::new(
         "per_root",
-        "Car, 15 000 rows: GS+MWST from each root",
-        &["root", "SHD", "BIC", "true v-structures found", "missed"],
+        "Car, 15 000 rows (columns shuffled): GS+MWST from each root",
+        &[
+            "root",
+            "SHD",
+            "CPDAG exact",
+            "BIC",
+            "true v-structures found",
+            "missed",
+        ],
     );
     let mut best = f64::NEG_INFINITY;
     let mut exact_roots = 0;
+    let mut cpdag_roots = 0;
+    let mut stuck: Vec<String> = Vec::new();
     for (spec, out) in r15.plan.runs.iter().zip(&r15.outcomes) {
         if let crate::ensemble::Outcome::Done { dag, score, .. } = out {
-            let (f, m) = v_structures(dag, &truth);
-            let shd = compare(dag, &truth)?.shd;
-            exact_roots += usize::from(shd == 0);
+            let dag = dag_by_name(dag, d15.names(), &names)?;
+            let (f, m) = v_structures(&dag, &truth);
+            let c = compare(&dag, &truth)?;
+            exact_roots += usize::from(c.exact);
+            cpdag_roots += usize::from(c.cpdag_shd == 0);
+            let root = spec
+                .root
+                .map_or("–".to_string(), |v| d15.names()[v].clone());
+            if !m.is_empty() {
+                stuck.push(root.clone());
+            }
             best = best.max(*score);
             pr.push(vec![
-                names[spec.root.unwrap_or(0)].clone().into(),
-                shd.into(),
+                root.into(),
+                c.shd.into(),
+                yes_no(c.cpdag_shd == 0),
                 Cell::Num(*score, 1),
                 vs_text(&names, &f).into(),
                 vs_text(&names, &m).into(),
             ]);
         }
     }
-    let truth_bic = Scorer::new(&d15, ScoreKind::Bic).total(&truth);
+    let truth_bic = Scorer::new(&d15, ScoreKind::Bic).total(&dag_by_name(&truth, &names, d15.names())?);
+    let nroots = r15.plan.runs.len();
     pr.note(format!(
-        "BIC of the true DAG on these data: {truth_bic:.1}; best run: {best:.1}. {exact_roots} of {} roots give the exact DAG.",
-        r15.plan.runs.len()
+        "BIC of the true DAG on these data: {truth_bic:.1}; best run: {best:.1}. {exact_roots} of {nroots} roots give the exact DAG, {cpdag_roots} of {nroots} its equivalence class."
     ));
     tables.push(pr);
 
-    // 5. Repeated fresh data sets.
+    // 5. Repeated fresh data sets (the issue-13 goal for CAR).
     let reps = if o.quick { 2 } else { 10 };
-    let methods = [
-        "gs-mwst all roots ≥0.75",
-        "gs-mwst all roots ≥0.75, score-weighted",
-        "gs-mwst all roots ≥0.75, undirected presence",
-        "hc",
-        "tabu",
+    let methods: [(&str, usize); 10] = [
+        ("gs-mwst all roots ≥0.75, directed", 15_000),
+        ("gs-mwst all roots ≥0.75, undirected", 15_000),
+        ("gs-mwst all roots ≥0.75, score-weighted, directed", 15_000),
+        ("gs-mwst --forest all roots ≥0.75, directed", 15_000),
+        ("gs-mwst --forest all roots ≥0.75, undirected", 15_000),
+        ("gs-mwst all roots, cover 8 ≥0.75, directed", 6_000),
+        ("gs-mwst all roots, cover 8 ≥0.75, undirected", 6_000),
+        ("hc", 15_000),
+        ("tabu", 15_000),
+        ("ges", 15_000),
     ];
-    let res: Vec<Vec<usize>> = (0..reps)
+    let by = |label: &str| all.iter().find(|e| e.0 == label).expect("listed").clone();
+    let (plain, forest) = (by("gs-mwst all roots"), by("gs-mwst --forest all roots"));
+    let res: Vec<RepRow> = (0..reps)
         .into_par_iter()
-        .map(|k| -> Result<Vec<usize>> {
+        .map(|k| -> Result<RepRow> {
             let s = job_seed(o.seed ^ 0xCA2, k);
-            let d = sample(&net, 15_000, s)?;
-            let r = ensemble_run(
-                &d,
-                Algo::GsMwst(GsMwstParams::default()),
-                Roots::All,
-                1,
-                Subsets::All,
-                s,
-                1,
-            )?;
-            let a = threshold(
-                &r.matrix(names.clone(), Weighting::Uniform, Counting::Dag)?,
-                0.75,
-            )?;
-            let b = threshold(
-                &r.matrix(names.clone(), Weighting::Score, Counting::Dag)?,
-                0.75,
-            )?;
-            let u = threshold_with(
-                &r.matrix(names.clone(), Weighting::Uniform, Counting::Dag)?,
-                0.75,
-                Presence::Undirected,
-            )?;
-            let (h, _) = single(&d, Algo::Hc(HcParams::default()), s)?;
-            let (tb, _) = single(&d, Algo::Tabu(Default::default()), s)?;
-            [a, b, u, h, tb]
-                .iter()
-                .map(|g| Ok(compare(g, &truth)?.shd))
+            let d = o.shuffled(&sample(&net, 15_000, s)?, 0xCA2_0000 + k as u64);
+            let d6 = o.shuffled(
+                &sample(&net, 6_000, s ^ 0x6000)?,
+                0xCA2_6000 + k as u64,
+            );
+            let (_, m) = ensemble_matrix(&d, &plain, s, 1, &names, Weighting::Uniform)?;
+            let (_, mw) = ensemble_matrix(&d, &plain, s, 1, &names, Weighting::Score)?;
+            let (_, mf) = ensemble_matrix(&d, &forest, s, 1, &names, Weighting::Uniform)?;
+            let (_, mc) = ensemble_matrix(&d6, cover, s, 1, &names, Weighting::Uniform)?;
+            let (dir, und) = (Presence::Directed, Presence::Undirected);
+            let dags = [
+                threshold_with(&m, 0.75, dir)?,
+                threshold_with(&m, 0.75, und)?,
+                threshold_with(&mw, 0.75, dir)?,
+                threshold_with(&mf, 0.75, dir)?,
+                threshold_with(&mf, 0.75, und)?,
+                threshold_with(&mc, 0.75, dir)?,
+                threshold_with(&mc, 0.75, und)?,
+                single(&d, &Algo::Hc(HcParams::default()), s, &names)?,
+                single(&d, &Algo::Tabu(Default::default()), s, &names)?,
+                single(&d, &Algo::Ges(Default::default()), s, &names)?,
+            ];
+            dags.iter()
+                .map(|g| {
+                    let c = compare(g, &truth)?;
+                    Ok((c.shd, c.exact, c.cpdag_shd == 0))
+                })
                 .collect()
         })
         .collect::<Result<_>>()?;
     let mut rep = Table::new(
         "repeated",
-        format!("Car: {reps} fresh data sets of 15 000 rows"),
-        &["method", "% exact", "mean SHD", "max SHD"],
+        format!("Car: {reps} fresh data sets, each in its own shuffled column order"),
+        &[
+            "method",
+            "rows",
+            "% DAG exact",
+            "% CPDAG exact",
+            "CPDAG exact",
+            "mean SHD",
+            "max SHD",
+        ],
     );
-    for (k, m) in methods.iter().enumerate() {
-        let shd: Vec<usize> = res.iter().map(|r| r[k]).collect();
+    let mut cpdag_count = Vec::new();
+    for (k, (m, rows)) in methods.iter().enumerate() {
+        let col: Vec<(usize, bool, bool)> = res.iter().map(|r| r[k]).collect();
+        let dag_ok = col.iter().filter(|x| x.1).count();
+        let cp_ok = col.iter().filter(|x| x.2).count();
+        cpdag_count.push(cp_ok);
         rep.push(vec![
             (*m).into(),
-            Cell::Num(percent(shd.iter().filter(|&&x| x == 0).count(), reps), 0),
-            Cell::Num(shd.iter().sum::<usize>() as f64 / reps as f64, 2),
-            shd.iter().copied().max().unwrap_or(0).into(),
+            (*rows).into(),
+            Cell::Num(percent(dag_ok, reps), 0),
+            Cell::Num(percent(cp_ok, reps), 0),
+            format!("{cp_ok} of {reps}").into(),
+            Cell::Num(col.iter().map(|x| x.0).sum::<usize>() as f64 / reps as f64, 2),
+            col.iter().map(|x| x.0).max().unwrap_or(0).into(),
         ]);
     }
     tables.push(rep);
 
-    notes.push("The thesis reports the all-roots GS+MWST DAG at threshold 75 % exact at 15 000 rows. With the thesis's (directed) rule bnlab's all-roots DAG misses one arc, BatteryAge→Battery: it is in every run, but it is a reversible arc of CAR's equivalence class (no score-equivalent score can orient it), and the runs orient it by their root, 8 of 12 one way, so neither direction reaches 75 %. The undirected presence rule (bnlearn's averaged.network: keep a pair whose share in either direction is ≥ t, in its majority direction) keeps it and gives the true DAG, at 15 000 rows and at 6 000 rows with the cover of 8; table repeated shows how often over fresh data sets. Roots whose MWST orients the fuel branch away from FuelSubsys / Starts can still miss a v-structure (table per_root): greedy search would need two consecutive zero-gain reversals to turn a chain into a collider.".into());
+    // Notes, computed from this run.
+    let need = (9 * reps).div_ceil(10);
+    let verdict = |k: usize| if k >= need { "met" } else { "not met" };
+    notes.push(format!(
+        "Goal (issue 13): the all-roots GS+MWST ensemble at 0.75 is CPDAG-exact in at least {need} of {reps} fresh data sets at 15 000 rows and at 6 000 rows with the cover of 8. Directed rule: {} and {} of {reps} ({} / {}); undirected rule: {} and {} of {reps} ({} / {}).",
+        cpdag_count[0], cpdag_count[5], verdict(cpdag_count[0]), verdict(cpdag_count[5]),
+        cpdag_count[1], cpdag_count[6], verdict(cpdag_count[1]), verdict(cpdag_count[6]),
+    ));
+    let dir15 = threshold_with(&m15, 0.75, Presence::Directed)?;
+    let und15 = threshold_with(&m15, 0.75, Presence::Undirected)?;
+    let (cd, cu) = (compare(&dir15, &truth)?, compare(&und15, &truth)?);
+    let split = split_arcs(&m15, &dir15, &truth, 0.75);
+    let split_text = if split.is_empty() {
+        "no true arc is lost by splitting its runs between the two directions".to_string()
+    } else {
+        split
+            .iter()
+            .map(|&((a, b), ab, ba)| {
+                format!(
+                    "{}→{} (in {:.0} % of the runs: {:.0} % {}→{}, {:.0} % {}→{})",
+                    names[a], names[b], 100.0 * (ab + ba), 100.0 * ab, names[a], names[b],
+                    100.0 * ba, names[b], names[a]
+                )
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    let und_edges = crate::network::cpdag::cpdag(&truth).undirected_edges();
+    notes.push(format!(
+        "This data set, 15 000 rows: the thesis reports the all-roots GS+MWST DAG at 0.75 exact. bnlab's thresholded DAG with the thesis's directed rule has SHD {} (CPDAG SHD {}), with the undirected rule SHD {} (CPDAG SHD {}). With the directed rule: {split_text}. CAR's equivalence class has {} reversible edge(s) ({}), which no score-equivalent score can orient, so the runs' orientations of them follow their roots and seeds. {exact_roots} of {nroots} single roots give the exact DAG and {cpdag_roots} of {nroots} its class{}.",
+        cd.shd, cd.cpdag_shd, cu.shd, cu.cpdag_shd, und_edges.len(),
+        und_edges.iter().map(|&(a, b)| format!("{}–{}", names[a], names[b])).collect::<Vec<_>>().join(", "),
+        if stuck.is_empty() { String::new() } else { format!("; the roots that miss a true v-structure: {}", stuck.join(", ")) },
+    ));
+    let pct = |k: usize| {
+        let c = &res;
+        percent(c.iter().filter(|r| r[k].2).count(), reps)
+    };
+    notes.push(format!(
+        "Single learners from the empty graph over the {reps} fresh data sets (table repeated): hc CPDAG-exact in {:.0} %, tabu {:.0} %, ges {:.0} %.",
+        pct(7), pct(8), pct(9)
+    ));
     Ok(Report {
         name: "car".into(),
         title: "Car (thesis §3.3.2): decomposition edge matrix and thresholded DAG".into(),
         settings: vec![
             format!("network data/car/car.bif (12 binary nodes, 9 arcs); data sampled with seeds derived from seed {}", o.seed),
-            "score BIC; ensembles run on the deterministic ensemble runner".into(),
+            o.columns_setting(),
+            "score BIC; ensembles run on the deterministic ensemble runner; single learners each on a cold score cache".into(),
             format!("mode: {} ({reps} repeated data sets)", if o.quick { "quick" } else { "full" }),
         ],
         tables,

@@ -15,8 +15,10 @@ use crate::data::dataset::Dataset;
 use crate::data::mixed::MixedTable;
 use crate::data::split::{stratified, TestSize};
 use crate::ensemble::{Counting, EdgeMatrix, Roots, Subsets, Weighting};
+use crate::ensemble::Presence;
 use crate::experiment::{
-    ensemble_run, indices, require_file, threshold, Cell, Options, Report, Table,
+    dag_by_name, ensemble_run, indices, learn_cold, matrix_by_name, require_file, threshold,
+    threshold_with, Cell, Options, Report, Table,
 };
 use crate::infer::classify::evaluate;
 use crate::infer::confusion::ConfusionMatrix;
@@ -217,10 +219,12 @@ pub fn run(o: &Options) -> Result<Report> {
         ),
     ];
     let algo = || Algo::GsMwst(Default::default());
+    // What the learners see: the training rows in a seeded random column order.
+    let strain = o.shuffled(&train, 0);
     for (id, title, group) in studies {
         let sub = group_names(group);
         let r = ensemble_run(
-            &train,
+            &strain,
             algo(),
             Roots::All,
             1,
@@ -228,7 +232,10 @@ pub fn run(o: &Options) -> Result<Report> {
             o.seed,
             o.threads,
         )?;
-        let m = r.matrix(names.clone(), Weighting::Uniform, Counting::Dag)?;
+        let m = matrix_by_name(
+            &r.matrix(strain.names().to_vec(), Weighting::Uniform, Counting::Dag)?,
+            &names,
+        )?;
         let idx = indices(&names, &sub.iter().map(String::as_str).collect::<Vec<_>>())?;
         let mut t = sub_matrix(
             &format!("study_{id}"),
@@ -250,11 +257,15 @@ pub fn run(o: &Options) -> Result<Report> {
         group_names(&OBJECT),
         group_names(&CONSTRAINT),
     ]);
-    let rc = ensemble_run(&train, algo(), Roots::All, 1, combined, o.seed, o.threads)?;
-    let mc = rc.matrix(names.clone(), Weighting::Uniform, Counting::Dag)?;
+    let rc = ensemble_run(&strain, algo(), Roots::All, 1, combined, o.seed, o.threads)?;
+    let mc = matrix_by_name(
+        &rc.matrix(strain.names().to_vec(), Weighting::Uniform, Counting::Dag)?,
+        &names,
+    )?;
     let dag_c = threshold(&mc, 0.75)?;
+    let dag_cu = threshold_with(&mc, 0.75, Presence::Undirected)?;
     let ra = ensemble_run(
-        &train,
+        &strain,
         algo(),
         Roots::All,
         1,
@@ -262,8 +273,12 @@ pub fn run(o: &Options) -> Result<Report> {
         o.seed,
         o.threads,
     )?;
-    let ma = ra.matrix(names.clone(), Weighting::Uniform, Counting::Dag)?;
+    let ma = matrix_by_name(
+        &ra.matrix(strain.names().to_vec(), Weighting::Uniform, Counting::Dag)?,
+        &names,
+    )?;
     let dag_a = threshold(&ma, 0.75)?;
+    let dag_au = threshold_with(&ma, 0.75, Presence::Undirected)?;
 
     // Expert network over its own nodes.
     let (en, ed) = read_structure(o.data("grasp/expert.dot"))?;
@@ -274,11 +289,8 @@ pub fn run(o: &Options) -> Result<Report> {
 
     // Classifier baselines on the same training rows: naive Bayes and TAN for the task.
     let baseline = |algo: Algo| -> Result<Dag> {
-        let scorer = crate::score::Scorer::new(&train, crate::score::ScoreKind::Bic);
-        let cons = crate::learn::Constraints::default();
-        let mut ctx = crate::learn::LearnContext::new(&scorer, &cons);
-        ctx.seed = o.seed;
-        Ok(algo.learn(&ctx)?.dag)
+        let (dag, _, _) = learn_cold(&strain, &algo, o.seed)?;
+        dag_by_name(&dag, strain.names(), &names)
     };
     let dag_nb = baseline(Algo::Nb(crate::learn::naive_bayes::NbParams {
         target: "task".into(),
@@ -303,6 +315,20 @@ pub fn run(o: &Options) -> Result<Report> {
             train.clone(),
             test.clone(),
             dag_a.clone(),
+        ),
+        (
+            "learned3_undirected",
+            "learned (three subset studies, ≥0.75, undirected presence)",
+            train.clone(),
+            test.clone(),
+            dag_cu,
+        ),
+        (
+            "learned_all_undirected",
+            "learned (all 24 nodes, ≥0.75, undirected presence)",
+            train.clone(),
+            test.clone(),
+            dag_au,
         ),
         (
             "expert",
@@ -439,6 +465,7 @@ pub fn run(o: &Options) -> Result<Report> {
         settings: vec![
             format!("data data/grasp/grasp.csv ({} rows): {} training, {} test (50 per task), split seed {}", table.rows(), train.rows(), test.rows(), o.seed),
             format!("PCA to 88 % on zern, pzern, shcv, pshcv; GMM ≤{max_k} components (BIC) on every continuous node; GS+MWST from every root, BIC; CPTs fitted with BDeu(1)"),
+            o.columns_setting(),
             format!("mode: {}", if o.quick { "quick" } else { "full" }),
         ],
         tables,

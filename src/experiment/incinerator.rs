@@ -18,11 +18,12 @@ use crate::ensemble::{
     RunOptions, Subsets, Weighting,
 };
 use crate::experiment::{
-    job_seed, percent, require_file, sample_table, Cell, Options, Report, Table,
+    dag_by_name, job_seed, percent, require_file, sample_table, Cell, Options, Report, Table,
 };
 use crate::learn::gs_mwst::GsMwstParams;
 use crate::learn::{Algo, Constraints, LearnContext};
 use crate::network::compare::compare;
+use crate::network::bayesnet::BayesNet;
 use crate::network::dag::Dag;
 use crate::network::generative::GenerativeModel;
 use crate::network::sample::rng_from_seed;
@@ -38,6 +39,10 @@ pub enum Method {
     Grid(Vec<usize>),
     /// A GMM with the number of components chosen by BIC among 1..=max.
     Gmm(usize),
+    /// A GMM with exactly this many components.
+    GmmFixed(usize),
+    /// Equal-frequency (quantile) bins per dimension.
+    Quantile(Vec<usize>),
 }
 
 impl Method {
@@ -49,6 +54,14 @@ impl Method {
                 .collect::<Vec<_>>()
                 .join("×"),
             Method::Gmm(m) => format!("GMM ≤{m}"),
+            Method::GmmFixed(k) => format!("GMM {k}"),
+            Method::Quantile(b) => format!(
+                "quantile {}",
+                b.iter()
+                    .map(|x| x.to_string())
+                    .collect::<Vec<_>>()
+                    .join("×")
+            ),
         }
     }
 
@@ -58,6 +71,10 @@ impl Method {
             Method::Gmm(m) => Discretize::Gmm {
                 components: Components::Auto { max: *m },
             },
+            Method::GmmFixed(k) => Discretize::Gmm {
+                components: Components::Fixed(*k),
+            },
+            Method::Quantile(b) => Discretize::EqualFrequency { bins: b.clone() },
         }
     }
 }
@@ -144,8 +161,12 @@ pub enum Case {
     Mwst,
     /// GS+MWST with a random root (seeded per data set).
     GsMwstRandom,
-    /// GS+MWST with the known root F (the first node), as in the thesis.
+    /// GS+MWST with the known root F, as in the thesis (the MWST over all nodes).
     GsMwstKnown,
+    /// GS+MWST with the known root F from the pruned forest (`gs-mwst --forest`).
+    GsMwstKnownForest,
+    /// Greedy equivalence search.
+    Ges,
     /// Tabu search.
     Tabu,
     /// Exact search (dynamic programming over subsets).
@@ -173,6 +194,8 @@ impl Case {
             Case::Mwst => "MWST".into(),
             Case::GsMwstRandom => "GS+MWST random root".into(),
             Case::GsMwstKnown => "GS+MWST root F".into(),
+            Case::GsMwstKnownForest => "GS+MWST --forest root F".into(),
+            Case::Ges => "GES".into(),
             Case::Tabu => "tabu".into(),
             Case::Exact => "exact".into(),
             Case::Ensemble {
@@ -216,7 +239,9 @@ impl Case {
             Case::Mwst,
             Case::GsMwstRandom,
             Case::GsMwstKnown,
+            Case::GsMwstKnownForest,
             Case::Tabu,
+            Case::Ges,
             Case::Exact,
             Case::ensemble(0.75),
             Case::ensemble_with(0.75, Presence::Undirected),
@@ -248,9 +273,10 @@ pub fn learn_case(data: &Dataset, case: &Case, seed: u64) -> Result<Dag> {
         ctx.seed = seed;
         Ok(algo.learn(&ctx)?.dag)
     };
-    let gs_mwst = |root: usize| {
+    let gs_mwst = |root: usize, forest: bool| {
         Algo::GsMwst(GsMwstParams {
             root: Some(root),
+            forest,
             ..Default::default()
         })
     };
@@ -260,11 +286,16 @@ pub fn learn_case(data: &Dataset, case: &Case, seed: u64) -> Result<Dag> {
         Case::GsNoCache => run(Algo::Hc(Default::default()), false),
         Case::Mwst => run(Algo::Mwst(Default::default()), true),
         Case::GsMwstRandom => {
-            let root = rng_from_seed(seed ^ 0x0000_005E_ED00_7007_u64).random_range(0..data.n());
-            run(gs_mwst(root), true)
+            // A random node drawn in name order, so that the root does not depend on the
+            // column order.
+            let k = rng_from_seed(seed ^ 0x0000_005E_ED00_7007_u64).random_range(0..data.n());
+            let root = crate::learn::order::name_order(data.names())[k];
+            run(gs_mwst(root, false), true)
         }
-        Case::GsMwstKnown => run(gs_mwst(0), true),
+        Case::GsMwstKnown => run(gs_mwst(data.require("F")?, false), true),
+        Case::GsMwstKnownForest => run(gs_mwst(data.require("F")?, true), true),
         Case::Tabu => run(Algo::Tabu(Default::default()), true),
+        Case::Ges => run(Algo::Ges(Default::default()), true),
         Case::Exact => run(Algo::Exact(Default::default()), true),
         Case::Ensemble {
             threshold,
@@ -379,6 +410,15 @@ pub struct Record {
     pub exact: bool,
     /// Same CPDAG as the truth (Markov equivalent).
     pub cpdag_exact: bool,
+    /// True arcs whose pair the learned DAG lacks (model indices).
+    pub missing: Vec<(usize, usize)>,
+    /// Learned arcs between nodes the truth does not join (model indices).
+    pub extra: Vec<(usize, usize)>,
+    /// True arcs the learned DAG has the other way (as in the truth, model indices).
+    pub reversed: Vec<(usize, usize)>,
+    /// BIC of the learned DAG minus BIC of the true DAG on the same data (positive: the
+    /// data prefer the learned DAG).
+    pub bic_gap: f64,
     /// Wall time of the learning (not reproducible).
     pub seconds: f64,
 }
@@ -421,16 +461,21 @@ pub fn load_model(o: &Options) -> Result<GenerativeModel> {
 }
 
 /// Runs the study: for every size and data set (in parallel), sample, discretize with each
-/// discretization and learn with each of its cases.
+/// discretization, shuffle the columns (data set `k` in the permutation of
+/// [`Options::shuffled`] tag `k`, the same for every discretization) and learn with each of
+/// its cases; every learned DAG is compared with the truth by node name. Data sets and
+/// learner seeds derive from `o.seed`.
 pub fn study(
     model: &GenerativeModel,
     discs: &[Discretization],
     cases: &[Vec<Case>],
     sizes: &[usize],
     reps: usize,
-    seed: u64,
+    o: &Options,
 ) -> Result<Study> {
+    let seed = o.seed;
     let truth = model.true_dag();
+    let model_names = model.names();
     let jobs: Vec<(usize, usize)> = (0..sizes.len())
         .flat_map(|s| (0..reps).map(move |r| (s, r)))
         .collect();
@@ -446,7 +491,9 @@ pub fn study(
             let mut states = Vec::new();
             for (d, disc) in discs.iter().enumerate() {
                 let prep = prepare(&table, &disc.specs(model), js)?;
-                let data = prep.data;
+                let data = o.shuffled(&prep.data, k as u64);
+                let bic = Scorer::new(&data, ScoreKind::Bic);
+                let truth_bic = bic.total(&dag_by_name(&truth, &model_names, data.names())?);
                 let (e, m) = (data.require("E")?, data.require("Min")?);
                 let empty = prep
                     .reports
@@ -485,6 +532,8 @@ pub fn study(
                         _ => learn_case(&data, case, js)?,
                     };
                     let seconds = t0.elapsed().as_secs_f64();
+                    let bic_gap = bic.total(&dag) - truth_bic;
+                    let dag = dag_by_name(&dag, data.names(), &model_names)?;
                     let cmp = compare(&dag, &truth)?;
                     recs.push(Record {
                         disc: d,
@@ -494,6 +543,10 @@ pub fn study(
                         shd: cmp.shd,
                         exact: cmp.exact,
                         cpdag_exact: cmp.cpdag_shd == 0,
+                        missing: cmp.missing_arcs.clone(),
+                        extra: cmp.extra_arcs.clone(),
+                        reversed: cmp.reversed_arcs.clone(),
+                        bic_gap,
                         seconds,
                     });
                 }
@@ -518,7 +571,8 @@ pub fn study(
 }
 
 impl Study {
-    fn select(&self, d: usize, c: usize, size: Option<usize>) -> Vec<&Record> {
+    /// The records of (discretization, case, size or all sizes).
+    pub fn select(&self, d: usize, c: usize, size: Option<usize>) -> Vec<&Record> {
         self.records
             .iter()
             .filter(|r| r.disc == d && r.case == c && size.is_none_or(|s| r.size == s))
@@ -575,10 +629,13 @@ impl Study {
 
     /// Table: % exact recovery by discretization × N for the case labelled `label`.
     pub fn by_discretization_table(&self, id: &str, label: &str) -> Table {
-        let cols = self.size_columns(&["discretization"], &["all N", "% CPDAG exact", "thesis"]);
+        let cols = self.size_columns(
+            &["discretization"],
+            &["all N", "% CPDAG exact", "mean SHD", "thesis"],
+        );
         let mut t = Table::with_columns(
             id,
-            format!("Incinerator: % of data sets where {label} returns exactly the true DAG"),
+            format!("Incinerator (columns shuffled): % of data sets where {label} returns exactly the true DAG"),
             cols,
         );
         for (d, disc) in self.discs.iter().enumerate() {
@@ -594,6 +651,10 @@ impl Study {
             row.push(Cell::Num(
                 percent(all.iter().filter(|r| r.cpdag_exact).count(), all.len()),
                 0,
+            ));
+            row.push(Cell::Num(
+                all.iter().map(|r| r.shd as f64).sum::<f64>() / all.len().max(1) as f64,
+                2,
             ));
             row.push(
                 self.cases[d][c]
@@ -613,11 +674,11 @@ impl Study {
         );
         let mut t = Table::with_columns(
             id,
-            "Incinerator: % exact recovery of the true DAG by learner and N",
+            "Incinerator (columns shuffled): % exact recovery of the true DAG by learner and N",
             cols,
         );
         for (d, disc) in self.discs.iter().enumerate() {
-            if self.cases[d].len() < 2 {
+            if self.cases[d].len() < 3 {
                 continue;
             }
             for (c, case) in self.cases[d].iter().enumerate() {
@@ -647,7 +708,37 @@ impl Study {
                 t.push(row);
             }
         }
-        t.note("`ms/run` is wall time per learned DAG (machine load dependent, not reproducible; the ensemble variants share one ensemble, whose time is counted in the first); every other column is.");
+        t.note("`ms/run` is wall time per learned DAG, each learner on a cold score cache of its own (machine load dependent, not reproducible; the ensemble variants share one ensemble, whose time is counted in the first); every other column is. `all N` is the % exact DAG over every N.");
+        t
+    }
+
+    /// % of data sets with the true CPDAG for (discretization, case, size or all sizes).
+    pub fn cpdag_percent(&self, d: usize, c: usize, size: Option<usize>) -> f64 {
+        let r = self.select(d, c, size);
+        percent(r.iter().filter(|x| x.cpdag_exact).count(), r.len())
+    }
+
+    /// Table: % CPDAG exact (Markov equivalent to the truth) by algorithm × N.
+    pub fn cpdag_by_algorithm_table(&self, id: &str) -> Table {
+        let cols = self.size_columns(&["discretization", "learner"], &["all N"]);
+        let mut t = Table::with_columns(
+            id,
+            "Incinerator (columns shuffled): % of data sets where the learned DAG is Markov equivalent to the truth (CPDAG exact), by learner and N",
+            cols,
+        );
+        for (d, disc) in self.discs.iter().enumerate() {
+            if self.cases[d].len() < 3 {
+                continue;
+            }
+            for (c, case) in self.cases[d].iter().enumerate() {
+                let mut row: Vec<Cell> = vec![disc.name.clone().into(), case.label().into()];
+                for s in 0..self.sizes.len() {
+                    row.push(Cell::Num(self.cpdag_percent(d, c, Some(s)), 0));
+                }
+                row.push(Cell::Num(self.cpdag_percent(d, c, None), 0));
+                t.push(row);
+            }
+        }
         t
     }
 
@@ -655,7 +746,7 @@ impl Study {
     pub fn within_table(&self, id: &str) -> Table {
         let mut t = Table::new(
             id,
-            "Incinerator: % of runs within k arcs of the true DAG (SHD ≤ k), all N pooled",
+            "Incinerator (columns shuffled): % of runs within k arcs of the true DAG (SHD ≤ k), all N pooled",
             &[
                 "discretization",
                 "learner",
@@ -684,6 +775,285 @@ impl Study {
     }
 }
 
+/// The conditional mutual information I(X; Y | Z) in nats of the discrete network `net`
+/// (exact, by enumerating its joint distribution; meant for small networks such as the
+/// incinerator's skeleton, 7 776 joint states).
+pub fn network_cmi(net: &BayesNet, x: usize, y: usize, z: &[usize]) -> f64 {
+    // Ordered maps: the sum below runs in a fixed order, so the value is bit-reproducible.
+    use std::collections::BTreeMap as HashMap;
+    let card = net.cardinalities();
+    let n = card.len();
+    let total: usize = card.iter().product();
+    let mut state = vec![0usize; n];
+    let key = |st: &[usize], vars: &[usize]| -> Vec<usize> { vars.iter().map(|&v| st[v]).collect() };
+    let xz: Vec<usize> = std::iter::once(x).chain(z.iter().copied()).collect();
+    let yz: Vec<usize> = std::iter::once(y).chain(z.iter().copied()).collect();
+    let xyz: Vec<usize> = [x, y].into_iter().chain(z.iter().copied()).collect();
+    let (mut pz, mut pxz, mut pyz, mut pxyz): (
+        HashMap<Vec<usize>, f64>,
+        HashMap<Vec<usize>, f64>,
+        HashMap<Vec<usize>, f64>,
+        HashMap<Vec<usize>, f64>,
+    ) = Default::default();
+    for idx in 0..total {
+        let mut r = idx;
+        for v in (0..n).rev() {
+            state[v] = r % card[v];
+            r /= card[v];
+        }
+        let mut p = 1.0;
+        for v in 0..n {
+            let pa: Vec<usize> = net.cpts[v].parents.iter().map(|&u| state[u]).collect();
+            p *= net.cpts[v].row(net.config_index(v, &pa), card[v])[state[v]];
+        }
+        *pz.entry(key(&state, z)).or_default() += p;
+        *pxz.entry(key(&state, &xz)).or_default() += p;
+        *pyz.entry(key(&state, &yz)).or_default() += p;
+        *pxyz.entry(key(&state, &xyz)).or_default() += p;
+    }
+    pxyz.iter()
+        .filter(|(_, &p)| p > 0.0)
+        .map(|(k, &p)| {
+            let (xs, ys, zs) = (k[0], k[1], &k[2..]);
+            let kxz: Vec<usize> = std::iter::once(xs).chain(zs.iter().copied()).collect();
+            let kyz: Vec<usize> = std::iter::once(ys).chain(zs.iter().copied()).collect();
+            p * (p * pz[zs] / (pxz[&kxz] * pyz[&kyz])).ln()
+        })
+        .sum()
+}
+
+/// What adding the true arc `a → b` to b's other true parents is worth on `data` (model
+/// order): the empirical conditional mutual information (the log-likelihood gain per row)
+/// and the number of parameters the arc adds.
+pub fn arc_gain(data: &Dataset, truth: &Dag, a: usize, b: usize) -> (f64, usize) {
+    let others: Vec<usize> = truth.parents(b).iter().copied().filter(|&p| p != a).collect();
+    let mut with = others.clone();
+    with.push(a);
+    with.sort_unstable();
+    let ll = Scorer::new(data, ScoreKind::LogLik);
+    let cmi = (ll.local(b, &with) - ll.local(b, &others)) / data.rows() as f64;
+    let q: usize = others.iter().map(|&p| data.cardinality(p)).product();
+    let k = (data.cardinality(b) - 1) * (data.cardinality(a) - 1) * q;
+    (cmi, k)
+}
+
+/// The issue-13 analysis of the true arcs on the incinerator at `n` rows: for every true arc,
+/// how often the learner `case` (by index into `st`'s Gcomp cases) misses it, its conditional
+/// mutual information in the generative model (hidden component states) and after the Gcomp
+/// discretization of a large sample, and the BIC penalty it has to beat at `n` rows.
+pub fn weak_arcs_table(
+    o: &Options,
+    model: &GenerativeModel,
+    st: &Study,
+    gc: usize,
+    case: usize,
+    size: usize,
+) -> Result<Table> {
+    let n = st.sizes[size];
+    let names = model.names();
+    let truth = model.true_dag();
+    let net = model.to_bayes_net();
+    let big = if o.quick { 20_000 } else { 100_000 };
+    let sample = model.sample(big, job_seed(o.seed ^ 0xB16, 0))?;
+    let table = sample_table(&sample, "incinerator-large.csv")?;
+    let prep = prepare(&table, &st.discs[gc].specs(model), job_seed(o.seed ^ 0xB16, 1))?;
+    let data = prep.data.aligned_to(&names)?;
+    let recs = st.select(gc, case, Some(size));
+    let mut t = Table::new(
+        "weak_arcs",
+        format!(
+            "Incinerator, {} at N={n}: every true arc, how often {} misses it, and how strong it is",
+            st.discs[gc].name,
+            st.cases[gc][case].label()
+        ),
+        &[
+            "arc",
+            "% missed",
+            "% reversed",
+            "CMI in the model (nats)",
+            "CMI after discretization (nats)",
+            "parameters added",
+            "BIC penalty per row",
+            "expected BIC gain",
+        ],
+    );
+    for (a, b) in truth.edges() {
+        let others: Vec<usize> = truth.parents(b).iter().copied().filter(|&p| p != a).collect();
+        let model_cmi = network_cmi(&net, a, b, &others);
+        let (cmi, k) = arc_gain(&data, &truth, a, b);
+        let pen = k as f64 * (n as f64).ln() / (2.0 * n as f64);
+        let missed = recs.iter().filter(|r| r.missing.contains(&(a, b))).count();
+        let reversed = recs.iter().filter(|r| r.reversed.contains(&(a, b))).count();
+        t.push(vec![
+            format!("{}→{}", names[a], names[b]).into(),
+            Cell::Num(percent(missed, recs.len()), 0),
+            Cell::Num(percent(reversed, recs.len()), 0),
+            Cell::Num(model_cmi, 4),
+            Cell::Num(cmi, 4),
+            k.into(),
+            Cell::Num(pen, 4),
+            Cell::Num(n as f64 * (cmi - pen), 1),
+        ]);
+    }
+    let mut extra: std::collections::BTreeMap<(usize, usize), usize> = Default::default();
+    for r in &recs {
+        for &(a, b) in &r.extra {
+            *extra.entry((a.min(b), a.max(b))).or_default() += 1;
+        }
+    }
+    t.note(format!(
+        "CMI of a → b is I(a; b | b's other true parents): in the model with E and Min as their hidden components (exact), and estimated on one {big}-row sample discretized as {}. The BIC keeps the arc (when the rest of b's family is right) iff N · CMI exceeds N · penalty = parameters · ln N / 2; `expected BIC gain` = N · (CMI after discretization − penalty per row), in BIC units at N = {n}. `% reversed` counts the results that have the pair the other way (for a reversible edge of the true CPDAG that costs nothing in BIC). In {} of {} data sets the learned DAG's BIC is at least the true DAG's (mean learned − true: {:.1}): there the BIC optimum at this N is not the truth's class, and no search can fix that. Extra arcs in these runs: {}.",
+        st.discs[gc].name,
+        recs.iter().filter(|r| r.bic_gap >= -1e-6).count(),
+        recs.len(),
+        mean_gap(&recs),
+        if extra.is_empty() {
+            "none".to_string()
+        } else {
+            extra
+                .iter()
+                .map(|(&(a, b), k)| format!("{}–{} ({k} of {})", names[a], names[b], recs.len()))
+                .collect::<Vec<_>>()
+                .join(", ")
+        }
+    ));
+    Ok(t)
+}
+
+/// Alternative discretizations of E and Min at one size, for the issue-13 question whether
+/// a better discretization recovers the arcs the global BIC optimum misses; the last row
+/// learns on the model's hidden component states themselves (an oracle discretization: no
+/// discretization of E and Min can do better than knowing the components).
+pub fn discretization_alternatives(
+    o: &Options,
+    model: &GenerativeModel,
+    size: usize,
+    reps: usize,
+) -> Result<Table> {
+    let g = |v: &[usize]| Method::Quantile(v.to_vec());
+    let discs = vec![
+        Discretization::new("Gcomp", Method::Gmm(6), Method::Gmm(6)),
+        Discretization::new("GMM 3", Method::GmmFixed(3), Method::GmmFixed(3)),
+        Discretization::new("GMM ≤10", Method::Gmm(10), Method::Gmm(10)),
+        Discretization::new("quantile 2", g(&[2, 2]), g(&[2, 2, 2])),
+        Discretization::new("quantile 3×1", g(&[3, 1]), g(&[3, 1, 1])),
+    ];
+    let cases = vec![Case::Exact, Case::Pc, Case::Tabu, Case::Ges];
+    let all: Vec<Vec<Case>> = discs.iter().map(|_| cases.clone()).collect();
+    let st = study(model, &discs, &all, &[size], reps, o)?;
+    let truth = model.true_dag();
+    let names = model.names();
+    let mut cols = vec!["discretization".to_string(), "E / Min states".to_string()];
+    for c in &cases {
+        cols.push(format!("{} % CPDAG exact", c.label()));
+    }
+    cols.push("exact % DAG exact".into());
+    cols.push("exact mean SHD".into());
+    cols.push("exact BIC − true BIC".into());
+    cols.push("exact's errors (data sets)".into());
+    let mut t = Table::with_columns(
+        "discretization_alternatives",
+        format!("Incinerator, N={size} (columns shuffled): other discretizations of E and Min, and the hidden components themselves"),
+        cols,
+    );
+    let missed_text = |recs: &[&Record]| -> String {
+        let mut m: std::collections::BTreeMap<(u8, usize, usize), usize> = Default::default();
+        for r in recs {
+            for &(a, b) in &r.missing {
+                *m.entry((0, a, b)).or_default() += 1;
+            }
+            for &(a, b) in &r.extra {
+                *m.entry((1, a, b)).or_default() += 1;
+            }
+            for &(a, b) in &r.reversed {
+                *m.entry((2, a, b)).or_default() += 1;
+            }
+        }
+        if m.is_empty() {
+            return "–".into();
+        }
+        m.iter()
+            .map(|(&(kind, a, b), k)| match kind {
+                0 => format!("missing {}→{} ({k})", names[a], names[b]),
+                1 => format!("extra {}→{} ({k})", names[a], names[b]),
+                _ => format!("reversed {}→{} ({k})", names[a], names[b]),
+            })
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    for (d, disc) in discs.iter().enumerate() {
+        let s: Vec<&States> = st.states.iter().filter(|s| s.disc == d).collect();
+        let mean = |f: &dyn Fn(&States) -> usize| {
+            s.iter().map(|x| f(x) as f64).sum::<f64>() / s.len().max(1) as f64
+        };
+        let mut row: Vec<Cell> = vec![
+            disc.name.clone().into(),
+            format!("{:.1} / {:.1}", mean(&|x| x.e), mean(&|x| x.min)).into(),
+        ];
+        for c in 0..cases.len() {
+            row.push(Cell::Num(st.cpdag_percent(d, c, None), 0));
+        }
+        let ex = st.select(d, 0, None);
+        row.push(Cell::Num(st.exact_percent(d, 0, None), 0));
+        row.push(Cell::Num(mean_shd(&ex), 2));
+        row.push(Cell::Num(mean_gap(&ex), 1));
+        row.push(missed_text(&ex).into());
+        t.push(row);
+    }
+    // The oracle: the hidden states of E and Min (same data sets: job k of the study).
+    let recs: Vec<Vec<Record>> = (0..reps)
+        .into_par_iter()
+        .map(|k| -> Result<Vec<Record>> {
+            let js = job_seed(o.seed, k);
+            let (_, states) = model.sample_with_states(size, js)?;
+            let data = o.shuffled(&states, k as u64);
+            cases
+                .iter()
+                .enumerate()
+                .map(|(c, case)| {
+                    let dag = learn_case(&data, case, js)?;
+                    let bic = Scorer::new(&data, ScoreKind::Bic);
+                    let bic_gap = bic.total(&dag)
+                        - bic.total(&dag_by_name(&truth, &names, data.names())?);
+                    let dag = dag_by_name(&dag, data.names(), &names)?;
+                    let cmp = compare(&dag, &truth)?;
+                    Ok(Record {
+                        disc: 0,
+                        size: 0,
+                        rep: k,
+                        case: c,
+                        shd: cmp.shd,
+                        exact: cmp.exact,
+                        cpdag_exact: cmp.cpdag_shd == 0,
+                        missing: cmp.missing_arcs.clone(),
+                        extra: cmp.extra_arcs.clone(),
+                        reversed: cmp.reversed_arcs.clone(),
+                        bic_gap,
+                        seconds: 0.0,
+                    })
+                })
+                .collect()
+        })
+        .collect::<Result<_>>()?;
+    let flat: Vec<&Record> = recs.iter().flatten().collect();
+    let of = |c: usize| -> Vec<&Record> { flat.iter().copied().filter(|r| r.case == c).collect() };
+    let mut row: Vec<Cell> = vec!["hidden components (oracle)".into(), "3.0 / 3.0".into()];
+    for c in 0..cases.len() {
+        let r = of(c);
+        row.push(Cell::Num(percent(r.iter().filter(|x| x.cpdag_exact).count(), r.len()), 0));
+    }
+    let ex = of(0);
+    row.push(Cell::Num(percent(ex.iter().filter(|x| x.exact).count(), ex.len()), 0));
+    row.push(Cell::Num(mean_shd(&ex), 2));
+    row.push(Cell::Num(mean_gap(&ex), 1));
+    row.push(missed_text(&ex).into());
+    t.push(row);
+    t.note(format!(
+        "{reps} data sets of {size} rows (the study's first {reps} data sets when N = {size} is its first size), each discretized every way. `GMM 3`: exactly the model's three components; `quantile 2`: 2 bins per dimension (E 4, Min 8 states); `quantile 3×1`: 3 bins on the first dimension only (3 states each). `hidden components (oracle)`: E and Min replaced by the component each row was drawn from, which no discretization can beat."
+    ));
+    Ok(t)
+}
+
 /// Sizes and repetitions of a run.
 pub fn plan(o: &Options) -> (Vec<usize>, usize) {
     if o.quick {
@@ -703,23 +1073,28 @@ pub fn run(o: &Options) -> Result<Report> {
             if d.name == "Eqb3" || d.name == "Gcomp" {
                 Case::all()
             } else {
-                vec![Case::GsMwstKnown]
+                vec![Case::GsMwstKnown, Case::GsMwstKnownForest]
             }
         })
         .collect();
     let (sizes, reps) = plan(o);
-    let st = study(&model, &discs, &cases, &sizes, reps, o.seed)?;
-    let tables = vec![
+    let st = study(&model, &discs, &cases, &sizes, reps, o)?;
+    let mut tables = vec![
         st.states_table("states"),
         st.by_discretization_table("exact_by_discretization", &Case::GsMwstKnown.label()),
+        st.by_discretization_table(
+            "exact_by_discretization_forest",
+            &Case::GsMwstKnownForest.label(),
+        ),
         st.by_algorithm_table("exact_by_algorithm"),
+        st.cpdag_by_algorithm_table("cpdag_by_algorithm"),
         st.within_table("within_k"),
     ];
-    let known = Case::all()
-        .iter()
-        .position(|c| *c == Case::GsMwstKnown)
-        .unwrap_or(5);
-    let pc = 0;
+    let full = Case::all();
+    let pos = |c: &Case| full.iter().position(|x| x == c).expect("listed");
+    let known = pos(&Case::GsMwstKnown);
+    let exact = pos(&Case::Exact);
+    let pc = pos(&Case::Pc);
     let (e3, gc) = (2, 4);
     let names = model.names();
     let und = crate::network::cpdag::cpdag(&model.true_dag()).undirected_edges();
@@ -728,27 +1103,128 @@ pub fn run(o: &Options) -> Result<Report> {
         .map(|&(a, b)| format!("{}–{}", names[a], names[b]))
         .collect::<Vec<_>>()
         .join(", ");
-    let notes = vec![
+    let mut notes = vec![
         format!(
-            "Thesis comparison: GS+MWST with the known root F recovered the exact DAG in 75 % of the runs on Eqb3 and 50 % on Gcomp; bnlab: {:.0} % and {:.0} %. PC never recovered it in the thesis; bnlab's PC: {:.0} % (Eqb3) and {:.0} % (Gcomp).",
+            "Thesis comparison: GS+MWST with the known root F recovered the exact DAG in 75 % of the runs on Eqb3 and 50 % on Gcomp; bnlab (the thesis's method, full MWST): {:.0} % and {:.0} % (CPDAG exact {:.0} % and {:.0} %, mean SHD {:.2} and {:.2}). PC never recovered it in the thesis; bnlab's PC: {:.0} % (Eqb3) and {:.0} % (Gcomp) exact DAG, {:.0} % and {:.0} % CPDAG.",
             st.exact_percent(e3, known, None),
             st.exact_percent(gc, known, None),
+            st.cpdag_percent(e3, known, None),
+            st.cpdag_percent(gc, known, None),
+            mean_shd(&st.select(e3, known, None)),
+            mean_shd(&st.select(gc, known, None)),
             st.exact_percent(e3, pc, None),
             st.exact_percent(gc, pc, None),
+            st.cpdag_percent(e3, pc, None),
+            st.cpdag_percent(gc, pc, None),
         ),
-        format!("The true DAG has {} reversible edge(s) ({}: the true CPDAG leaves them undirected), which BIC cannot orient: a score-based learner returns the exact DAG only when its search happens to orient them as in the truth. `% CPDAG exact` counts Markov-equivalent results and is the fairer measure of what the data can tell.", und.len(), und_names),
-        "PC's DAG is its CPDAG extended to a DAG (undirected edges oriented without new v-structures), so its exact-DAG rate is limited in the same way.".into(),
+        format!("The true DAG has {} reversible edge(s) ({}: the true CPDAG leaves them undirected), which BIC cannot orient: a score-based learner returns the exact DAG only when its search happens to orient them as in the truth (with shuffled columns and seeded tie order, about half the time per edge). `% CPDAG exact` counts Markov-equivalent results and is the fairer measure of what the data can tell.", und.len(), und_names),
     ];
+    // The issue-13 goal on Gcomp at N = 5 000.
+    if let Some(s5) = sizes.iter().position(|&n| n == 5_000) {
+        let best = (0..st.cases[gc].len())
+            .map(|c| st.cpdag_percent(gc, c, Some(s5)))
+            .fold(f64::NEG_INFINITY, f64::max);
+        let ties: Vec<String> = (0..st.cases[gc].len())
+            .filter(|&c| st.cpdag_percent(gc, c, Some(s5)) == best)
+            .map(|c| st.cases[gc][c].label())
+            .collect();
+        let ex5 = st.cpdag_percent(gc, exact, Some(s5));
+        notes.push(format!(
+            "Goal (issue 13): on Gcomp at N = 5 000 the best method is CPDAG-exact in at least 90 % of the data sets: best {best:.0} % ({}) — {}. GS+MWST with the known root F: {:.0} % exact DAG, {:.0} % CPDAG exact at N = 5 000 (thesis: 75 % exact DAG on Eqb3, averaged over N). The global BIC optimum (exact): {ex5:.0} % CPDAG exact{}.",
+            ties.join(", "),
+            if best >= 90.0 { "met" } else { "not met" },
+            st.exact_percent(gc, known, Some(s5)),
+            st.cpdag_percent(gc, known, Some(s5)),
+            if ex5 < 90.0 { "; table weak_arcs shows which true arcs it misses and how weak they are, table discretization_alternatives whether another discretization of E and Min (or the hidden components themselves) recovers them" } else { "" },
+        ));
+        tables.push(weak_arcs_table(o, &model, &st, gc, exact, s5)?);
+        tables.push(discretization_alternatives(o, &model, 5_000, reps)?);
+    }
     Ok(Report {
         name: "incinerator".into(),
         title: "Incinerator (thesis §3.2): discretization and learner vs exact recovery".into(),
         settings: vec![
             format!("model data/incinerator/incinerator.ron, N = {sizes:?}, {reps} data sets per N, seed {}", o.seed),
-            "score BIC; GMM components chosen by BIC among 1..6; discretizers fitted on each data set".into(),
+            o.columns_setting(),
+            "score BIC; GMM components chosen by BIC among 1..6; discretizers fitted on each data set; every learner on a cold score cache of its own".into(),
             format!("mode: {}", if o.quick { "quick" } else { "full" }),
         ],
         tables,
         notes,
         seconds: 0.0,
     })
+}
+
+/// Mean BIC gap (learned − true) of records.
+pub fn mean_gap(r: &[&Record]) -> f64 {
+    r.iter().map(|x| x.bic_gap).sum::<f64>() / r.len().max(1) as f64
+}
+
+/// Mean SHD of records.
+pub fn mean_shd(r: &[&Record]) -> f64 {
+    r.iter().map(|x| x.shd as f64).sum::<f64>() / r.len().max(1) as f64
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::network::bif::parse_bif;
+
+    /// A → B → C with P(A) = (½, ½), B a noisy copy of A (flip 0.1), C an exact copy of B.
+    fn chain() -> BayesNet {
+        parse_bif(
+            "chain.bif",
+            "network n {}
+variable A { type discrete [ 2 ] { a0, a1 }; }
+variable B { type discrete [ 2 ] { b0, b1 }; }
+variable C { type discrete [ 2 ] { c0, c1 }; }
+probability ( A ) { table 0.5, 0.5; }
+probability ( B | A ) { (a0) 0.9, 0.1; (a1) 0.1, 0.9; }
+probability ( C | B ) { (b0) 1.0, 0.0; (b1) 0.0, 1.0; }
+",
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn network_cmi_matches_hand_values() {
+        let net = chain();
+        // I(B; C) = H(C) = ln 2 (C copies B, B uniform).
+        assert!((network_cmi(&net, 1, 2, &[]) - 2f64.ln()).abs() < 1e-12);
+        // I(A; B) = ln 2 − H(0.1) in nats.
+        let h = -(0.1f64 * 0.1f64.ln() + 0.9 * 0.9f64.ln());
+        assert!((network_cmi(&net, 0, 1, &[]) - (2f64.ln() - h)).abs() < 1e-12);
+        // A ⟂ C | B.
+        assert!(network_cmi(&net, 0, 2, &[1]).abs() < 1e-12);
+        // Symmetric.
+        assert!((network_cmi(&net, 2, 0, &[]) - network_cmi(&net, 0, 2, &[])).abs() < 1e-12);
+    }
+
+    #[test]
+    fn arc_gain_is_the_empirical_mutual_information() {
+        // Two rows per (a, b) cell pattern: a = b on 3 of 4 rows.
+        let names = vec!["A".to_string(), "B".to_string()];
+        let st = vec![
+            vec!["0".to_string(), "1".to_string()],
+            vec!["0".to_string(), "1".to_string()],
+        ];
+        let data = Dataset::from_codes(
+            names,
+            st,
+            vec![
+                crate::data::dataset::Codes::from_indices(&[0, 0, 1, 1], 2),
+                crate::data::dataset::Codes::from_indices(&[0, 1, 1, 1], 2),
+            ],
+        )
+        .unwrap();
+        let mut truth = Dag::new(2);
+        truth.try_add_edge(0, 1).unwrap();
+        let (cmi, k) = arc_gain(&data, &truth, 0, 1);
+        // I(A; B) with p(a) = (½, ½), p(b) = (¼, ¾), p(a, b) = (¼, ¼, 0, ½).
+        let want = 0.25 * (0.25f64 / (0.5 * 0.25)).ln()
+            + 0.25 * (0.25f64 / (0.5 * 0.75)).ln()
+            + 0.5 * (0.5f64 / (0.5 * 0.75)).ln();
+        assert!((cmi - want).abs() < 1e-12, "{cmi} vs {want}");
+        assert_eq!(k, 1);
+    }
 }

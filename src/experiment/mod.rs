@@ -13,6 +13,12 @@
 //! | [`insurance`] | §3.2.1 | the all-roots ensemble and every learner on 27 nodes: SHD, BIC, time, memory |
 //! | [`grasp`] | ch. 4 | subset studies, learned vs expert network as task classifiers, irrelevant features |
 //! | [`beyond`] | future work | soft discretization, score-weighted and equivalence-aware edge matrices |
+//! | [`alarm`] | issue 13 | whether GES and tabu with restarts reach the true DAG's BIC on seven ALARM samples |
+//!
+//! Every data set is learned in its own seeded random column order ([`Options::shuffled`])
+//! and every result is reported by node name in the network's order, so no table depends on
+//! the order in which a file lists its variables (tested by changing
+//! [`Options::column_seed`]).
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -20,11 +26,17 @@ use std::time::Instant;
 use serde_json::{json, Value};
 
 use crate::data::csv::RawCsv;
+use crate::data::dataset::Dataset;
 use crate::data::mixed::MixedTable;
 use crate::ensemble::plan::run_seed;
+use crate::ensemble::EdgeMatrix;
+use crate::learn::{Algo, Constraints, LearnContext};
+use crate::network::dag::Dag;
 use crate::network::generative::MixedSample;
+use crate::score::{ScoreKind, Scorer};
 use crate::{Error, Result};
 
+pub mod alarm;
 pub mod beyond;
 pub mod car;
 pub mod grasp;
@@ -35,7 +47,14 @@ pub mod table;
 pub use table::{percent, Cell, Table};
 
 /// The experiments, in the order `bnlab experiment all` would run them.
-pub const NAMES: [&str; 5] = ["incinerator", "car", "insurance", "grasp", "beyond"];
+pub const NAMES: [&str; 6] = [
+    "incinerator",
+    "car",
+    "insurance",
+    "grasp",
+    "beyond",
+    "alarm",
+];
 
 /// How an experiment runs.
 #[derive(Debug, Clone)]
@@ -48,6 +67,10 @@ pub struct Options {
     pub seed: u64,
     /// The directory holding `incinerator/`, `car/`, `networks/`, `grasp/` (the crate's `data/`).
     pub data_dir: PathBuf,
+    /// The seed of the column permutations (`None`: derived from [`Options::seed`]). Every
+    /// data set's columns are shuffled by a permutation drawn from it before learning
+    /// ([`Options::shuffled`]); the tables must not depend on it.
+    pub column_seed: Option<u64>,
 }
 
 impl Default for Options {
@@ -57,6 +80,7 @@ impl Default for Options {
             threads: 0,
             seed: 1,
             data_dir: PathBuf::from("data"),
+            column_seed: None,
         }
     }
 }
@@ -66,6 +90,89 @@ impl Options {
     pub fn data(&self, rel: &str) -> PathBuf {
         self.data_dir.join(rel)
     }
+
+    /// The seed the column permutations are drawn from.
+    pub fn column_seed(&self) -> u64 {
+        self.column_seed
+            .unwrap_or_else(|| run_seed(self.seed ^ 0x00C0_105E_u64, 0))
+    }
+
+    /// `data` with its columns in the seeded random order of data set `tag` (a number that
+    /// tells the experiment's data sets apart): what the learners see, so that no result can
+    /// depend on the order in which a file lists its variables.
+    pub fn shuffled(&self, data: &Dataset, tag: u64) -> Dataset {
+        data.select_nodes(&column_permutation(
+            run_seed(self.column_seed(), tag as usize),
+            data.n(),
+        ))
+    }
+
+    /// The settings line that states the column permutation.
+    pub fn columns_setting(&self) -> String {
+        format!(
+            "columns: every data set is learned in its own seeded random column order (column seed {}); results are reported by node name, in the network's order",
+            self.column_seed()
+        )
+    }
+}
+
+/// A seeded uniform permutation of `0..n` (Fisher–Yates through `rand`'s `shuffle`).
+pub fn column_permutation(seed: u64, n: usize) -> Vec<usize> {
+    use rand::seq::SliceRandom;
+    let mut p: Vec<usize> = (0..n).collect();
+    p.shuffle(&mut crate::network::sample::rng_from_seed(seed));
+    p
+}
+
+/// `dag` over the nodes named `from`, on the node list `to` (the same names in another order).
+pub fn dag_by_name(dag: &Dag, from: &[String], to: &[String]) -> Result<Dag> {
+    if from == to {
+        return Ok(dag.clone());
+    }
+    dag.remap(from, to, |_, v| Error::unknown("node", from[v].clone()))
+}
+
+/// `m` with its rows and columns in the order of `to` (the same names in another order).
+pub fn matrix_by_name(m: &EdgeMatrix, to: &[String]) -> Result<EdgeMatrix> {
+    let idx: Vec<usize> = to
+        .iter()
+        .map(|n| {
+            m.names
+                .iter()
+                .position(|x| x == n)
+                .ok_or_else(|| Error::unknown("node", n.clone()))
+        })
+        .collect::<Result<_>>()?;
+    Ok(EdgeMatrix {
+        names: to.to_vec(),
+        share: idx
+            .iter()
+            .map(|&i| idx.iter().map(|&j| m.share[i][j]).collect())
+            .collect(),
+        support: idx
+            .iter()
+            .map(|&i| idx.iter().map(|&j| m.support[i][j]).collect())
+            .collect(),
+        runs: m.runs,
+    })
+}
+
+/// One learner run on a cold score cache of its own: the DAG (on the data's node order),
+/// its BIC and the wall seconds of the learning alone.
+pub fn learn_cold(data: &Dataset, algo: &Algo, seed: u64) -> Result<(Dag, f64, f64)> {
+    let scorer = Scorer::new(data, ScoreKind::Bic);
+    let c = Constraints::default();
+    let mut ctx = LearnContext::new(&scorer, &c);
+    ctx.seed = seed;
+    let t0 = Instant::now();
+    let r = algo.learn(&ctx)?;
+    let secs = t0.elapsed().as_secs_f64();
+    Ok((r.dag, r.score, secs))
+}
+
+/// `yes` / `no`.
+pub fn yes_no(b: bool) -> Cell {
+    (if b { "yes" } else { "no" }).into()
 }
 
 /// What an experiment prints.
@@ -130,6 +237,7 @@ pub fn run(name: &str, options: &Options) -> Result<Report> {
         "insurance" => insurance::run,
         "grasp" => grasp::run,
         "beyond" => beyond::run,
+        "alarm" => alarm::run,
         _ => {
             return Err(Error::Unknown {
                 kind: "experiment",

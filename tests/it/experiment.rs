@@ -11,6 +11,7 @@ fn quick(name: &str) -> Report {
         threads: 2,
         seed: 1,
         data_dir: root().join("data"),
+        column_seed: None,
     };
     experiment::run(name, &o).unwrap_or_else(|e| panic!("{name}: {e}"))
 }
@@ -55,12 +56,31 @@ fn incinerator_quick_tables() {
     );
     let ex = table(&r, "exact_by_discretization");
     assert_eq!(ex.rows.len(), 5);
+    assert_eq!(table(&r, "exact_by_discretization_forest").rows.len(), 5);
     assert_eq!(ex.columns[1..3], ["N=2000", "N=5000"]);
     percents_in_range(ex, |c| {
         c.starts_with("N=") || c.contains('%') || c == "all N"
     });
     let alg = table(&r, "exact_by_algorithm");
-    assert_eq!(alg.rows.len(), 20, "10 learners × (Eqb3, Gcomp)");
+    assert_eq!(alg.rows.len(), 24, "12 learners × (Eqb3, Gcomp)");
+    assert!(alg.rows.iter().any(|r| r[1] == "GES".into()));
+    assert!(alg.rows.iter().any(|r| r[1] == "GS+MWST --forest root F".into()));
+    let cp = table(&r, "cpdag_by_algorithm");
+    assert_eq!(cp.rows.len(), 24);
+    percents_in_range(cp, |c| c.starts_with("N=") || c == "all N");
+    // A DAG equal to the truth is in its class: % CPDAG exact ≥ % DAG exact, row by row.
+    let all_n = alg.column("all N").unwrap();
+    for (a, c) in alg.rows.iter().zip(&cp.rows) {
+        assert!(c.last().unwrap().as_f64() >= a[all_n].as_f64(), "{a:?} {c:?}");
+    }
+    // Every true arc of the incinerator (10) in the weak-arc analysis, each a real
+    // dependence of the model (positive exact conditional mutual information).
+    let wk = table(&r, "weak_arcs");
+    assert_eq!(wk.rows.len(), 10);
+    let cmi = wk.column("CMI in the model (nats)").unwrap();
+    assert!(wk.rows.iter().all(|r| r[cmi].as_f64().unwrap() > 0.0));
+    let alt = table(&r, "discretization_alternatives");
+    assert_eq!(alt.rows.len(), 6, "5 discretizations and the hidden components");
     percents_in_range(alg, |c| c.starts_with("N=") || c == "all N");
     // GS with and without the cache learn the same DAGs.
     let shd = alg.column("mean SHD").unwrap();
@@ -93,22 +113,38 @@ fn car_quick_tables() {
     }
     let s = table(&r, "summary");
     let shd = s.column("SHD").unwrap();
-    let exact = s.column("exact").unwrap();
+    let exact = s.column("DAG exact").unwrap();
+    let cpdag = s.column("CPDAG exact").unwrap();
+    let cpdag_shd = s.column("CPDAG SHD").unwrap();
     for row in &s.rows {
         let d = row[shd].as_f64().unwrap();
         assert_eq!(d == 0.0, row[exact] == "yes".into());
+        assert_eq!(
+            row[cpdag_shd].as_f64() == Some(0.0),
+            row[cpdag] == "yes".into()
+        );
     }
+    // Both presence rules for every thresholded ensemble.
+    let pres = s.column("presence").unwrap();
+    let dir = s.rows.iter().filter(|r| r[pres] == "directed".into()).count();
+    let und = s.rows.iter().filter(|r| r[pres] == "undirected".into()).count();
+    assert_eq!((dir, und), (6, 6));
+    assert!(s.rows.iter().any(|r| r[0] == "ges (single run)".into()));
     // The single hc run is there (whether it recovers CAR depends on its seed's tie order).
     assert!(s.rows.iter().any(|r| r[0] == "hc (single run)".into()));
     assert_eq!(table(&r, "per_root").rows.len(), 12);
-    percents_in_range(table(&r, "repeated"), |c| c == "% exact");
+    let rep = table(&r, "repeated");
+    percents_in_range(rep, |c| c.starts_with('%'));
+    assert_eq!(rep.rows.len(), 10);
+    assert!(r.notes.iter().any(|n| n.starts_with("Goal (issue 13)")));
 }
 
 #[test]
 fn insurance_quick_tables() {
     let r = quick("insurance");
     let l = table(&r, "learners");
-    assert_eq!(l.rows.len(), 10, "9 learners and the true DAG");
+    assert_eq!(l.rows.len(), 11, "10 learners and the true DAG");
+    assert!(l.rows.iter().any(|r| r[0] == "gs-mwst --forest".into()));
     assert!(l.rows.iter().any(|r| r[0] == "ges".into()));
     let exact = l.rows.iter().find(|r| r[0] == "exact".into()).unwrap();
     assert_eq!(exact[1], "refused".into());
@@ -132,6 +168,8 @@ fn grasp_quick_tables() {
     for id in [
         "confusion_learned3",
         "confusion_learned_all",
+        "confusion_learned3_undirected",
+        "confusion_learned_all_undirected",
         "confusion_expert",
         "confusion_truth",
         "confusion_nb",
@@ -234,6 +272,7 @@ fn results_do_not_depend_on_threads() {
             threads,
             seed: 5,
             data_dir: root().join("data"),
+            column_seed: None,
         };
         experiment::run("car", &o).unwrap()
     };
@@ -267,4 +306,115 @@ fn study_ensemble_matches_the_runner() {
             assert_eq!(ours.share, theirs.share, "{c:?} {w:?}");
         }
     }
+}
+
+/// The tables with the wall-time and memory columns blanked (they are not reproducible).
+fn reproducible(r: &Report) -> Vec<Table> {
+    r.tables
+        .iter()
+        .map(|t| {
+            let mut t = t.clone();
+            for (k, c) in t.columns.clone().iter().enumerate() {
+                if ["ms/run", "seconds", "peak MiB"].contains(&c.as_str()) {
+                    for row in &mut t.rows {
+                        row[k] = bnlab::experiment::Cell::Missing;
+                    }
+                }
+            }
+            t
+        })
+        .collect()
+}
+
+/// Runs `name` (quick) under two column seeds: every table must be the same.
+fn column_order_does_not_matter(name: &str) {
+    let run = |c| {
+        let o = Options {
+            quick: true,
+            threads: 2,
+            seed: 3,
+            data_dir: root().join("data"),
+            column_seed: Some(c),
+        };
+        experiment::run(name, &o).unwrap_or_else(|e| panic!("{name}: {e}"))
+    };
+    let (a, b) = (run(11), run(12));
+    assert_ne!(a.settings, b.settings, "the column seed is stated");
+    let (ta, tb) = (reproducible(&a), reproducible(&b));
+    assert_eq!(ta.len(), tb.len());
+    for (x, y) in ta.iter().zip(&tb) {
+        assert_eq!(x, y, "{name}: table {} depends on the column order", x.id);
+    }
+}
+
+#[test]
+fn column_permutations_differ_by_seed_and_data_set() {
+    let net = bnlab::network::bif::read_bif(root().join("data/car/car.bif")).unwrap();
+    let data = bnlab::network::sample::sample(&net, 10, 1).unwrap();
+    let with = |c| Options {
+        column_seed: Some(c),
+        ..Options::default()
+    };
+    let (a, b) = (with(11).shuffled(&data, 0), with(12).shuffled(&data, 0));
+    let c = with(11).shuffled(&data, 1);
+    assert_ne!(a.names(), data.names());
+    assert_ne!(a.names(), b.names());
+    assert_ne!(a.names(), c.names());
+    let mut sorted = a.names().to_vec();
+    sorted.sort();
+    let mut want = data.names().to_vec();
+    want.sort();
+    assert_eq!(sorted, want, "a permutation of the same columns");
+    // Same seed, same tag: the same order.
+    assert_eq!(with(11).shuffled(&data, 0).names(), a.names());
+}
+
+#[test]
+fn car_tables_do_not_depend_on_the_column_order() {
+    column_order_does_not_matter("car");
+}
+
+#[test]
+fn incinerator_tables_do_not_depend_on_the_column_order() {
+    column_order_does_not_matter("incinerator");
+}
+
+#[test]
+fn insurance_tables_do_not_depend_on_the_column_order() {
+    column_order_does_not_matter("insurance");
+}
+
+#[test]
+fn grasp_tables_do_not_depend_on_the_column_order() {
+    column_order_does_not_matter("grasp");
+}
+
+#[test]
+fn alarm_tables_do_not_depend_on_the_column_order() {
+    column_order_does_not_matter("alarm");
+}
+
+#[test]
+fn alarm_quick_tables() {
+    let r = quick("alarm");
+    let t = table(&r, "alarm_bic");
+    assert_eq!(t.rows.len(), 2 * 5, "2 samples × (truth + 4 learners)");
+    let gap = t.column("BIC − true").unwrap();
+    let reach = t.column("reaches true BIC").unwrap();
+    for row in t.rows.iter().filter(|r| r[1] != "(true DAG)".into()) {
+        let g = row[gap].as_f64().unwrap();
+        assert_eq!(row[reach] == "yes".into(), g >= -1e-6, "{row:?}");
+    }
+    // hc is greedy from the empty graph; tabu with restarts keeps its best: never below hc
+    // on the same data? Not guaranteed (another path), so check what must hold: the truth's
+    // BIC equals the BIC the true DAG gets from the library's scorer on the same sample.
+    let net = bnlab::network::bif::read_bif(root().join("data/networks/alarm.bif")).unwrap();
+    let d = experiment::alarm::sampled(&net, 5_000, 1)
+        .unwrap()
+        .aligned_to(&net.names())
+        .unwrap();
+    let want = bnlab::score::Scorer::new(&d, bnlab::score::ScoreKind::Bic).total(&net.dag);
+    let truth_row = t.rows.iter().find(|r| r[1] == "(true DAG)".into()).unwrap();
+    assert!((truth_row[2].as_f64().unwrap() - want).abs() < 0.05 + 1e-9);
+    assert_eq!(table(&r, "alarm_summary").rows.len(), 4);
 }

@@ -85,7 +85,9 @@ pub fn run(o: &Options) -> Result<Report> {
 
     let mut t = Table::new(
         "alarm_bic",
-        format!("ALARM, {rows} rows (columns shuffled): BIC of each learner's DAG vs the true DAG's"),
+        format!(
+            "ALARM, {rows} rows (columns shuffled): BIC of each learner's DAG vs the true DAG's"
+        ),
         &[
             "sample seed",
             "learner",
@@ -138,7 +140,10 @@ pub fn run(o: &Options) -> Result<Report> {
     let n = seeds.len();
     let mut reached = Vec::new();
     for (j, (label, _)) in algos.iter().enumerate() {
-        let k = res.iter().filter(|(tb, o)| o[j].0 >= tb - BIC_TOLERANCE).count();
+        let k = res
+            .iter()
+            .filter(|(tb, o)| o[j].0 >= tb - BIC_TOLERANCE)
+            .count();
         reached.push(k);
         let mean = |f: &dyn Fn(&Row) -> f64| res.iter().map(f).sum::<f64>() / n as f64;
         sum.push(vec![

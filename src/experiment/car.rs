@@ -112,7 +112,15 @@ fn ensemble_matrix(
     names: &[String],
     weighting: Weighting,
 ) -> Result<(crate::ensemble::EnsembleResult, EdgeMatrix)> {
-    let r = ensemble_run(data, e.1.clone(), e.2.clone(), e.3, e.4.clone(), seed, threads)?;
+    let r = ensemble_run(
+        data,
+        e.1.clone(),
+        e.2.clone(),
+        e.3,
+        e.4.clone(),
+        seed,
+        threads,
+    )?;
     let m = r.matrix(data.names().to_vec(), weighting, Counting::Dag)?;
     let m = matrix_by_name(&m, names)?;
     Ok((r, m))
@@ -332,7 +340,11 @@ pub fn run(o: &Options) -> Result<Report> {
                 Some((0.75, p)),
                 &threshold_with(&m, 0.75, p)?,
                 &truth,
-                if p == Presence::Directed { thesis } else { "–" },
+                if p == Presence::Directed {
+                    thesis
+                } else {
+                    "–"
+                },
             )?);
             sweep_cols.push(format!("{label}, {}", presence_name(p)));
             let mut col = Vec::new();
@@ -414,7 +426,8 @@ pub fn run(o: &Options) -> Result<Report> {
             ]);
         }
     }
-    let truth_bic = Scorer::new(&d15, ScoreKind::Bic).total(&dag_by_name(&truth, &names, d15.names())?);
+    let truth_bic =
+        Scorer::new(&d15, ScoreKind::Bic).total(&dag_by_name(&truth, &names, d15.names())?);
     let nroots = r15.plan.runs.len();
     pr.note(format!(
         "BIC of the true DAG on these data: {truth_bic:.1}; best run: {best:.1}. {exact_roots} of {nroots} roots give the exact DAG, {cpdag_roots} of {nroots} its equivalence class."
@@ -442,12 +455,12 @@ pub fn run(o: &Options) -> Result<Report> {
         .map(|k| -> Result<RepRow> {
             let s = job_seed(o.seed ^ 0xCA2, k);
             let d = o.shuffled(&sample(&net, 15_000, s)?, 0xCA2_0000 + k as u64);
-            let d6 = o.shuffled(
-                &sample(&net, 6_000, s ^ 0x6000)?,
-                0xCA2_6000 + k as u64,
-            );
-            let (_, m) = ensemble_matrix(&d, &plain, s, 1, &names, Weighting::Uniform)?;
-            let (_, mw) = ensemble_matrix(&d, &plain, s, 1, &names, Weighting::Score)?;
+            let d6 = o.shuffled(&sample(&net, 6_000, s ^ 0x6000)?, 0xCA2_6000 + k as u64);
+            let (r, m) = ensemble_matrix(&d, &plain, s, 1, &names, Weighting::Uniform)?;
+            let mw = matrix_by_name(
+                &r.matrix(d.names().to_vec(), Weighting::Score, Counting::Dag)?,
+                &names,
+            )?;
             let (_, mf) = ensemble_matrix(&d, &forest, s, 1, &names, Weighting::Uniform)?;
             let (_, mc) = ensemble_matrix(&d6, cover, s, 1, &names, Weighting::Uniform)?;
             let (dir, und) = (Presence::Directed, Presence::Undirected);
@@ -496,7 +509,10 @@ pub fn run(o: &Options) -> Result<Report> {
             Cell::Num(percent(dag_ok, reps), 0),
             Cell::Num(percent(cp_ok, reps), 0),
             format!("{cp_ok} of {reps}").into(),
-            Cell::Num(col.iter().map(|x| x.0).sum::<usize>() as f64 / reps as f64, 2),
+            Cell::Num(
+                col.iter().map(|x| x.0).sum::<usize>() as f64 / reps as f64,
+                2,
+            ),
             col.iter().map(|x| x.0).max().unwrap_or(0).into(),
         ]);
     }
@@ -522,8 +538,15 @@ pub fn run(o: &Options) -> Result<Report> {
             .map(|&((a, b), ab, ba)| {
                 format!(
                     "{}→{} (in {:.0} % of the runs: {:.0} % {}→{}, {:.0} % {}→{})",
-                    names[a], names[b], 100.0 * (ab + ba), 100.0 * ab, names[a], names[b],
-                    100.0 * ba, names[b], names[a]
+                    names[a],
+                    names[b],
+                    100.0 * (ab + ba),
+                    100.0 * ab,
+                    names[a],
+                    names[b],
+                    100.0 * ba,
+                    names[b],
+                    names[a]
                 )
             })
             .collect::<Vec<_>>()

@@ -14,8 +14,8 @@
 use crate::data::dataset::Dataset;
 use crate::data::mixed::MixedTable;
 use crate::data::split::{stratified, TestSize};
-use crate::ensemble::{Counting, EdgeMatrix, Roots, Subsets, Weighting};
 use crate::ensemble::Presence;
+use crate::ensemble::{Counting, EdgeMatrix, Roots, Subsets, Weighting};
 use crate::experiment::{
     dag_by_name, ensemble_run, indices, learn_cold, matrix_by_name, require_file, threshold,
     threshold_with, Cell, Options, Report, Table,

@@ -22,8 +22,8 @@ use crate::experiment::{
 };
 use crate::learn::gs_mwst::GsMwstParams;
 use crate::learn::{Algo, Constraints, LearnContext};
-use crate::network::compare::compare;
 use crate::network::bayesnet::BayesNet;
+use crate::network::compare::compare;
 use crate::network::dag::Dag;
 use crate::network::generative::GenerativeModel;
 use crate::network::sample::rng_from_seed;
@@ -785,16 +785,18 @@ pub fn network_cmi(net: &BayesNet, x: usize, y: usize, z: &[usize]) -> f64 {
     let n = card.len();
     let total: usize = card.iter().product();
     let mut state = vec![0usize; n];
-    let key = |st: &[usize], vars: &[usize]| -> Vec<usize> { vars.iter().map(|&v| st[v]).collect() };
+    let key =
+        |st: &[usize], vars: &[usize]| -> Vec<usize> { vars.iter().map(|&v| st[v]).collect() };
     let xz: Vec<usize> = std::iter::once(x).chain(z.iter().copied()).collect();
     let yz: Vec<usize> = std::iter::once(y).chain(z.iter().copied()).collect();
     let xyz: Vec<usize> = [x, y].into_iter().chain(z.iter().copied()).collect();
-    let (mut pz, mut pxz, mut pyz, mut pxyz): (
-        HashMap<Vec<usize>, f64>,
-        HashMap<Vec<usize>, f64>,
-        HashMap<Vec<usize>, f64>,
-        HashMap<Vec<usize>, f64>,
-    ) = Default::default();
+    type Marginal = HashMap<Vec<usize>, f64>;
+    let (mut pz, mut pxz, mut pyz, mut pxyz) = (
+        Marginal::new(),
+        Marginal::new(),
+        Marginal::new(),
+        Marginal::new(),
+    );
     for idx in 0..total {
         let mut r = idx;
         for v in (0..n).rev() {
@@ -826,7 +828,12 @@ pub fn network_cmi(net: &BayesNet, x: usize, y: usize, z: &[usize]) -> f64 {
 /// order): the empirical conditional mutual information (the log-likelihood gain per row)
 /// and the number of parameters the arc adds.
 pub fn arc_gain(data: &Dataset, truth: &Dag, a: usize, b: usize) -> (f64, usize) {
-    let others: Vec<usize> = truth.parents(b).iter().copied().filter(|&p| p != a).collect();
+    let others: Vec<usize> = truth
+        .parents(b)
+        .iter()
+        .copied()
+        .filter(|&p| p != a)
+        .collect();
     let mut with = others.clone();
     with.push(a);
     with.sort_unstable();
@@ -856,7 +863,11 @@ pub fn weak_arcs_table(
     let big = if o.quick { 20_000 } else { 100_000 };
     let sample = model.sample(big, job_seed(o.seed ^ 0xB16, 0))?;
     let table = sample_table(&sample, "incinerator-large.csv")?;
-    let prep = prepare(&table, &st.discs[gc].specs(model), job_seed(o.seed ^ 0xB16, 1))?;
+    let prep = prepare(
+        &table,
+        &st.discs[gc].specs(model),
+        job_seed(o.seed ^ 0xB16, 1),
+    )?;
     let data = prep.data.aligned_to(&names)?;
     let recs = st.select(gc, case, Some(size));
     let mut t = Table::new(
@@ -878,7 +889,12 @@ pub fn weak_arcs_table(
         ],
     );
     for (a, b) in truth.edges() {
-        let others: Vec<usize> = truth.parents(b).iter().copied().filter(|&p| p != a).collect();
+        let others: Vec<usize> = truth
+            .parents(b)
+            .iter()
+            .copied()
+            .filter(|&p| p != a)
+            .collect();
         let model_cmi = network_cmi(&net, a, b, &others);
         let (cmi, k) = arc_gain(&data, &truth, a, b);
         let pen = k as f64 * (n as f64).ln() / (2.0 * n as f64);
@@ -1013,8 +1029,8 @@ pub fn discretization_alternatives(
                 .map(|(c, case)| {
                     let dag = learn_case(&data, case, js)?;
                     let bic = Scorer::new(&data, ScoreKind::Bic);
-                    let bic_gap = bic.total(&dag)
-                        - bic.total(&dag_by_name(&truth, &names, data.names())?);
+                    let bic_gap =
+                        bic.total(&dag) - bic.total(&dag_by_name(&truth, &names, data.names())?);
                     let dag = dag_by_name(&dag, data.names(), &names)?;
                     let cmp = compare(&dag, &truth)?;
                     Ok(Record {
@@ -1040,10 +1056,16 @@ pub fn discretization_alternatives(
     let mut row: Vec<Cell> = vec!["hidden components (oracle)".into(), "3.0 / 3.0".into()];
     for c in 0..cases.len() {
         let r = of(c);
-        row.push(Cell::Num(percent(r.iter().filter(|x| x.cpdag_exact).count(), r.len()), 0));
+        row.push(Cell::Num(
+            percent(r.iter().filter(|x| x.cpdag_exact).count(), r.len()),
+            0,
+        ));
     }
     let ex = of(0);
-    row.push(Cell::Num(percent(ex.iter().filter(|x| x.exact).count(), ex.len()), 0));
+    row.push(Cell::Num(
+        percent(ex.iter().filter(|x| x.exact).count(), ex.len()),
+        0,
+    ));
     row.push(Cell::Num(mean_shd(&ex), 2));
     row.push(Cell::Num(mean_gap(&ex), 1));
     row.push(missed_text(&ex).into());

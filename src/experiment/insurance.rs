@@ -13,9 +13,9 @@ use crate::experiment::{
 };
 use crate::learn::gs_mwst::GsMwstParams;
 use crate::learn::{Algo, Constraints, LearnContext};
-use crate::network::dag::Dag;
 use crate::network::bif::read_bif;
 use crate::network::compare::compare;
+use crate::network::dag::Dag;
 use crate::network::sample::sample;
 use crate::score::{ScoreKind, Scorer};
 use crate::Result;
@@ -51,9 +51,7 @@ pub fn run(o: &Options) -> Result<Report> {
     let truth_bic = Scorer::new(&canonical, ScoreKind::Bic).total(&truth);
     let data = o.shuffled(&canonical, rows as u64);
     // BIC of a DAG over the network's order, on the data.
-    let bic_of = |d: &Dag| -> Result<f64> {
-        Ok(Scorer::new(&canonical, ScoreKind::Bic).total(d))
-    };
+    let bic_of = |d: &Dag| -> Result<f64> { Ok(Scorer::new(&canonical, ScoreKind::Bic).total(d)) };
 
     // The ensemble.
     let t0 = Instant::now();

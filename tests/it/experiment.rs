@@ -64,14 +64,20 @@ fn incinerator_quick_tables() {
     let alg = table(&r, "exact_by_algorithm");
     assert_eq!(alg.rows.len(), 24, "12 learners × (Eqb3, Gcomp)");
     assert!(alg.rows.iter().any(|r| r[1] == "GES".into()));
-    assert!(alg.rows.iter().any(|r| r[1] == "GS+MWST --forest root F".into()));
+    assert!(alg
+        .rows
+        .iter()
+        .any(|r| r[1] == "GS+MWST --forest root F".into()));
     let cp = table(&r, "cpdag_by_algorithm");
     assert_eq!(cp.rows.len(), 24);
     percents_in_range(cp, |c| c.starts_with("N=") || c == "all N");
     // A DAG equal to the truth is in its class: % CPDAG exact ≥ % DAG exact, row by row.
     let all_n = alg.column("all N").unwrap();
     for (a, c) in alg.rows.iter().zip(&cp.rows) {
-        assert!(c.last().unwrap().as_f64() >= a[all_n].as_f64(), "{a:?} {c:?}");
+        assert!(
+            c.last().unwrap().as_f64() >= a[all_n].as_f64(),
+            "{a:?} {c:?}"
+        );
     }
     // Every true arc of the incinerator (10) in the weak-arc analysis, each a real
     // dependence of the model (positive exact conditional mutual information).
@@ -80,7 +86,11 @@ fn incinerator_quick_tables() {
     let cmi = wk.column("CMI in the model (nats)").unwrap();
     assert!(wk.rows.iter().all(|r| r[cmi].as_f64().unwrap() > 0.0));
     let alt = table(&r, "discretization_alternatives");
-    assert_eq!(alt.rows.len(), 6, "5 discretizations and the hidden components");
+    assert_eq!(
+        alt.rows.len(),
+        6,
+        "5 discretizations and the hidden components"
+    );
     percents_in_range(alg, |c| c.starts_with("N=") || c == "all N");
     // GS with and without the cache learn the same DAGs.
     let shd = alg.column("mean SHD").unwrap();
@@ -126,8 +136,16 @@ fn car_quick_tables() {
     }
     // Both presence rules for every thresholded ensemble.
     let pres = s.column("presence").unwrap();
-    let dir = s.rows.iter().filter(|r| r[pres] == "directed".into()).count();
-    let und = s.rows.iter().filter(|r| r[pres] == "undirected".into()).count();
+    let dir = s
+        .rows
+        .iter()
+        .filter(|r| r[pres] == "directed".into())
+        .count();
+    let und = s
+        .rows
+        .iter()
+        .filter(|r| r[pres] == "undirected".into())
+        .count();
     assert_eq!((dir, und), (6, 6));
     assert!(s.rows.iter().any(|r| r[0] == "ges (single run)".into()));
     // The single hc run is there (whether it recovers CAR depends on its seed's tie order).

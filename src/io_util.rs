@@ -76,12 +76,7 @@ pub fn read_bytes_limited(path: &Path, limit: u64) -> Result<Vec<u8>> {
 /// Wraps a reader so that reading more than [`input_limit`] bytes fails with a clear error
 /// naming `path`.
 pub fn limited_reader<R: Read>(path: &Path, inner: R) -> LimitedReader<R> {
-    LimitedReader {
-        inner,
-        left: input_limit(),
-        limit: input_limit(),
-        path: path.to_path_buf(),
-    }
+    LimitedReader::with_limit(path, inner, input_limit())
 }
 
 /// A reader that fails once more than a limit of bytes has been read (see
@@ -91,6 +86,30 @@ pub struct LimitedReader<R> {
     left: u64,
     limit: u64,
     path: PathBuf,
+    exceeded: bool,
+}
+
+impl<R> LimitedReader<R> {
+    /// A reader of `inner` that fails after `limit` bytes; errors name `path`.
+    pub fn with_limit(path: &Path, inner: R, limit: u64) -> Self {
+        LimitedReader {
+            inner,
+            left: limit,
+            limit,
+            path: path.to_path_buf(),
+            exceeded: false,
+        }
+    }
+
+    /// Whether reading failed because the input passed the limit.
+    pub fn exceeded(&self) -> bool {
+        self.exceeded
+    }
+
+    /// The error for an input over the limit (names the path and how to raise it).
+    pub fn error(&self) -> Error {
+        too_large(&self.path, self.limit)
+    }
 }
 
 impl<R: Read> Read for LimitedReader<R> {
@@ -100,9 +119,12 @@ impl<R: Read> Read for LimitedReader<R> {
             let mut probe = [0u8; 1];
             return match self.inner.read(&mut probe)? {
                 0 => Ok(0),
-                _ => Err(std::io::Error::other(
-                    too_large(&self.path, self.limit).to_string(),
-                )),
+                _ => {
+                    self.exceeded = true;
+                    Err(std::io::Error::other(
+                        too_large(&self.path, self.limit).to_string(),
+                    ))
+                }
             };
         }
         let want = buf.len().min(self.left.min(usize::MAX as u64) as usize);
@@ -426,14 +448,10 @@ mod tests {
             msg.contains("big.txt") && msg.contains(INPUT_LIMIT_ENV),
             "{msg}"
         );
-        let mut r = LimitedReader {
-            inner: &b"0123456789"[..],
-            left: 4,
-            limit: 4,
-            path: p.clone(),
-        };
+        let mut r = LimitedReader::with_limit(&p, &b"0123456789"[..], 4);
         let mut out = Vec::new();
         assert!(r.read_to_end(&mut out).is_err());
+        assert!(r.exceeded());
         assert_eq!(parse_size("8G"), Some(8 << 30));
         assert_eq!(parse_size("512k"), Some(512 << 10));
         assert_eq!(parse_size("12"), Some(12));

@@ -5,7 +5,6 @@ use std::io::Write;
 use std::path::PathBuf;
 
 use bnlab::data::csv::write_discrete_file;
-use bnlab::data::mixed::MixedTable;
 use bnlab::data::Dataset;
 use bnlab::data::Missing;
 use bnlab::prep::pipeline::{NodeReport, NodeTransform};
@@ -49,8 +48,7 @@ pub struct DiscretizeArgs {
 /// Runs `discretize`.
 pub fn run(a: &DiscretizeArgs, json: bool) -> Result<()> {
     let missing = Missing::parse(&a.missing)?;
-    let (raw, dropped) = missing.read(&a.data)?;
-    let table = MixedTable::from_raw(&raw)?;
+    let (table, dropped) = missing.read_table(&a.data)?;
     let p = match &a.apply {
         Some(path) => {
             let prepared = Prepared::read(path)?;

@@ -61,7 +61,7 @@ pub fn run(a: &FitArgs, json: bool) -> Result<()> {
     let (names, dag, name, net) = read_structure(&a.network)?;
     let data = bnlab::data::Missing::parse(&a.missing)?
         .read_discrete(&a.data, net.as_ref(), |m| eprintln!("warning: {m}"))?
-        .aligned_to(&names)?;
+        .into_aligned(&names)?;
     for w in bnlab::data::csv::continuous_warnings(&data) {
         eprintln!("warning: {w}");
     }

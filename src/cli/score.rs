@@ -27,7 +27,7 @@ pub struct ScoreArgs {
 pub fn run(a: &ScoreArgs, json: bool) -> Result<()> {
     let kind = ScoreKind::parse(&a.score)?;
     let net = bif::read_bif(&a.network)?;
-    let data = read_discrete(&a.data, Some(&net))?.aligned_to(&net.names())?;
+    let data = read_discrete(&a.data, Some(&net))?.into_aligned(&net.names())?;
     let scorer = Scorer::new(&data, kind);
     let nodes = scorer.node_scores(&net.dag);
     let total: f64 = nodes.iter().sum();

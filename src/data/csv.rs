@@ -8,12 +8,16 @@
 use std::io::{Read, Write};
 use std::path::Path;
 
+use crate::data::coded::{CodedCsv, ReadOptions};
 use crate::data::dataset::Dataset;
 use crate::error::Location;
 use crate::network::bayesnet::BayesNet;
 use crate::{Error, Result};
 
 /// The raw cells of a CSV file: header and rows of trimmed strings, with the file label.
+///
+/// This holds a `String` per cell and is meant for small texts (tests, text in memory); data
+/// files are read by [`CodedCsv`], straight into codes.
 #[derive(Debug, Clone)]
 pub struct RawCsv {
     /// The file label used in errors.
@@ -27,10 +31,10 @@ pub struct RawCsv {
 }
 
 impl RawCsv {
-    /// Reads a CSV file.
+    /// Reads a CSV file (bounded by [`crate::io_util::input_limit`]).
     pub fn read(path: impl AsRef<Path>) -> Result<RawCsv> {
         let path = path.as_ref();
-        let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+        let bytes = crate::io_util::read_bytes(path)?;
         Self::parse(&path.display().to_string(), &bytes[..])
     }
 
@@ -139,69 +143,7 @@ pub fn sort_labels(labels: &mut [String]) {
 /// Builds a discrete data set from raw cells. With a network, columns must be network
 /// variables and labels declared states; without one, states are the sorted distinct labels.
 pub fn discrete_from_raw(raw: &RawCsv, network: Option<&BayesNet>) -> Result<Dataset> {
-    let ncol = raw.header.len();
-    let mut states: Vec<Vec<String>> = Vec::with_capacity(ncol);
-    for (c, name) in raw.header.iter().enumerate() {
-        match network {
-            Some(net) => {
-                let v = net.index_of(name).ok_or_else(|| {
-                    Error::parse(
-                        Location::new(raw.file.clone(), 1)
-                            .column(c + 1)
-                            .field(name.clone()),
-                        format!(
-                            "column '{name}' is not a variable of network '{}'",
-                            net.name
-                        ),
-                    )
-                })?;
-                states.push(net.variables[v].states.clone());
-            }
-            None => {
-                let mut labels: Vec<String> = raw.rows.iter().map(|r| r[c].clone()).collect();
-                labels.sort();
-                labels.dedup();
-                sort_labels(&mut labels);
-                states.push(labels);
-            }
-        }
-    }
-    let mut codes: Vec<Vec<usize>> = vec![Vec::with_capacity(raw.rows.len()); ncol];
-    for c in 0..ncol {
-        let lookup: std::collections::HashMap<&str, usize> = states[c]
-            .iter()
-            .enumerate()
-            .map(|(i, s)| (s.as_str(), i))
-            .collect();
-        for (r, row) in raw.rows.iter().enumerate() {
-            let cell = row[c].as_str();
-            if cell.is_empty() {
-                return Err(Error::parse(
-                    raw.cell_location(r, c),
-                    "empty cell (missing values are not supported here; --missing drop drops such rows)",
-                ));
-            }
-            match lookup.get(cell) {
-                Some(&i) => codes[c].push(i),
-                None => {
-                    return Err(Error::parse(
-                        raw.cell_location(r, c),
-                        format!(
-                            "label '{cell}' is not a declared state (states: {})",
-                            states[c].join(", ")
-                        ),
-                    ))
-                }
-            }
-        }
-    }
-    if raw.rows.is_empty() {
-        return Err(Error::parse(
-            Location::new(raw.file.clone(), 2),
-            "no data rows after the header",
-        ));
-    }
-    Dataset::new(raw.header.clone(), states, codes)
+    CodedCsv::from_raw(raw, ReadOptions::default())?.into_dataset(network)
 }
 
 /// A column with more distinct labels than this, all numbers, looks continuous.
@@ -227,10 +169,10 @@ pub fn continuous_warnings(data: &Dataset) -> Vec<String> {
         .collect()
 }
 
-/// Reads a discrete CSV file (see the module docs).
+/// Reads a discrete CSV file (see the module docs), streamed straight into codes
+/// ([`CodedCsv`]).
 pub fn read_discrete(path: impl AsRef<Path>, network: Option<&BayesNet>) -> Result<Dataset> {
-    let raw = RawCsv::read(path)?;
-    discrete_from_raw(&raw, network)
+    CodedCsv::read(path, ReadOptions::default())?.into_dataset(network)
 }
 
 /// Writes rows of state indices as a CSV of labels, one row at a time (constant memory).

@@ -309,6 +309,30 @@ impl Dataset {
         Ok(self.select_nodes(&idx))
     }
 
+    /// Like [`Dataset::aligned_to`], but moves the columns instead of copying them (a data set
+    /// read for one command is not held twice).
+    pub fn into_aligned(self, names: &[String]) -> Result<Dataset> {
+        let idx: Vec<usize> = names
+            .iter()
+            .map(|n| self.require(n))
+            .collect::<Result<_>>()?;
+        if idx.iter().enumerate().all(|(i, &v)| i == v) && idx.len() == self.n() {
+            return Ok(self);
+        }
+        let mut codes: Vec<Option<Codes>> = self.codes.into_iter().map(Some).collect();
+        let mut soft = self.soft;
+        Ok(Dataset {
+            names: idx.iter().map(|&v| self.names[v].clone()).collect(),
+            states: idx.iter().map(|&v| self.states[v].clone()).collect(),
+            codes: idx
+                .iter()
+                .map(|&v| codes[v].take().unwrap_or(Codes::U8(Vec::new())))
+                .collect(),
+            soft: idx.iter().map(|&v| soft[v].take()).collect(),
+            rows: self.rows,
+        })
+    }
+
     /// The state label of `node` at `row`.
     pub fn label(&self, row: usize, node: usize) -> &str {
         &self.states[node][self.codes[node].get(row)]

@@ -6,7 +6,9 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::data::coded::{CodedCsv, ReadOptions};
 use crate::data::csv::RawCsv;
+use crate::data::mixed::MixedTable;
 use crate::{Error, Result};
 
 /// The policy for empty cells in training data.
@@ -36,14 +38,6 @@ impl Missing {
         *self == Missing::Error
     }
 
-    /// Reads a CSV file under this policy: the raw cells and the number of dropped rows.
-    /// Dropping every row is an error.
-    pub fn read(&self, path: impl AsRef<std::path::Path>) -> Result<(RawCsv, usize)> {
-        let mut raw = RawCsv::read(path)?;
-        let dropped = self.apply(&mut raw)?;
-        Ok((raw, dropped))
-    }
-
     /// Applies the policy to raw cells, returning the number of dropped rows.
     pub fn apply(&self, raw: &mut RawCsv) -> Result<usize> {
         match self {
@@ -51,15 +45,39 @@ impl Missing {
             Missing::Drop => {
                 let had = raw.rows.len();
                 let dropped = raw.drop_incomplete();
-                if had > 0 && raw.rows.is_empty() {
-                    return Err(Error::no_data(format!(
-                        "{}: --missing drop removed all {had} rows (every row has an empty cell)",
-                        raw.file
-                    )));
-                }
+                Self::check_left(&raw.file, had, raw.rows.len())?;
                 Ok(dropped)
             }
         }
+    }
+
+    /// Applies the policy to a coded CSV, returning the number of dropped rows.
+    pub fn apply_coded(&self, csv: &mut CodedCsv) -> Result<usize> {
+        match self {
+            Missing::Error => Ok(0),
+            Missing::Drop => {
+                let had = csv.rows();
+                let dropped = csv.drop_incomplete();
+                Self::check_left(&csv.file, had, csv.rows())?;
+                Ok(dropped)
+            }
+        }
+    }
+
+    fn check_left(file: &str, had: usize, left: usize) -> Result<()> {
+        if had > 0 && left == 0 {
+            return Err(Error::no_data(format!(
+                "{file}: --missing drop removed all {had} rows (every row has an empty cell)"
+            )));
+        }
+        Ok(())
+    }
+
+    /// Reads a CSV file under this policy as a mixed table, with the number of dropped rows.
+    pub fn read_table(&self, path: impl AsRef<std::path::Path>) -> Result<(MixedTable, usize)> {
+        let mut csv = CodedCsv::read(path, ReadOptions { numbers: true })?;
+        let dropped = self.apply_coded(&mut csv)?;
+        Ok((MixedTable::from_coded(csv)?, dropped))
     }
 
     /// Reads a discrete CSV file (see [`crate::data::csv::read_discrete`]) under this
@@ -71,11 +89,12 @@ impl Missing {
         warn: impl FnOnce(String),
     ) -> Result<crate::data::Dataset> {
         let path = path.as_ref();
-        let (raw, dropped) = self.read(path)?;
+        let mut csv = CodedCsv::read(path, ReadOptions::default())?;
+        let dropped = self.apply_coded(&mut csv)?;
         if let Some(m) = Self::report(&path.display().to_string(), dropped) {
             warn(m);
         }
-        crate::data::csv::discrete_from_raw(&raw, network)
+        csv.into_dataset(network)
     }
 
     /// The report line for `dropped` rows of `file` (`None` when nothing was dropped).

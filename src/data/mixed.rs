@@ -8,9 +8,16 @@
 //! Missing values are not supported: an empty cell, `NaN` or an infinity is an error naming
 //! the file, line and column. A constant numeric column is accepted with a warning (it carries
 //! no information and makes covariances singular), returned in [`MixedTable::warnings`].
+//!
+//! The table is read by [`CodedCsv`]: no string per cell. Every column keeps its distinct
+//! cell texts once (a label table) and a code per row, so that any column, numeric or not,
+//! can be a discrete node whose states are its texts; a numeric column also keeps its
+//! numbers. A column with more than [`MAX_LABELS`] distinct texts keeps only its numbers (it
+//! could not be a discrete node anyway).
 
 use ndarray::Array2;
 
+use crate::data::coded::{compact, CodeVec, CodedCsv, Lines, ReadOptions, MAX_LABELS};
 use crate::data::csv::RawCsv;
 use crate::error::Location;
 use crate::{Error, Result};
@@ -20,8 +27,9 @@ use crate::{Error, Result};
 pub enum ColumnData {
     /// Every cell is a finite number.
     Numeric(Vec<f64>),
-    /// At least one cell is not a number: the cells are state labels.
-    Labels(Vec<String>),
+    /// At least one cell is not a number: the cells are state labels (see
+    /// [`MixedTable::labels`]).
+    Labels,
 }
 
 /// One named column of a [`MixedTable`].
@@ -52,15 +60,25 @@ pub struct ColumnGroup {
     pub numeric: bool,
 }
 
+/// A column's distinct cell texts (sorted as [`crate::data::csv::sort_labels`] sorts) and a
+/// code per row.
+#[derive(Debug, Clone, PartialEq)]
+struct TextColumn {
+    labels: Vec<String>,
+    codes: CodeVec,
+}
+
 /// A table of numeric and label columns read from a CSV file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct MixedTable {
     file: String,
     columns: Vec<Column>,
-    /// Labels as written in the file, kept for every column (a numeric column may still be
-    /// declared a discrete node, whose states are then its cell texts).
-    cells: Vec<Vec<String>>,
-    lines: Vec<usize>,
+    /// Cell texts of every column, as written in the file (trimmed); `None` for a column
+    /// with more than [`MAX_LABELS`] distinct texts.
+    texts: Vec<Option<TextColumn>>,
+    /// Line and text of each column's first cell that is not a number.
+    first_non_number: Vec<Option<(usize, String)>>,
+    lines: Lines,
     rows: usize,
     /// Warnings found while reading (constant columns); the library never prints them.
     pub warnings: Vec<String>,
@@ -76,15 +94,16 @@ pub fn split_stem(name: &str) -> Option<(&str, usize)> {
 }
 
 impl MixedTable {
-    /// Reads a CSV file as a mixed table.
+    /// Reads a CSV file as a mixed table (streamed into codes, bounded by
+    /// [`crate::io_util::input_limit`]).
     pub fn read(path: impl AsRef<std::path::Path>) -> Result<MixedTable> {
-        Self::from_raw(&RawCsv::read(path)?)
+        Self::from_coded(CodedCsv::read(path, ReadOptions { numbers: true })?)
     }
 
     /// Classifies the columns of raw CSV cells. Fails on empty cells, `NaN` and infinities
     /// (naming file, line and column) and on a file without data rows.
     pub fn from_raw(raw: &RawCsv) -> Result<MixedTable> {
-        Self::from_raw_with(raw, false)
+        Self::from_coded(CodedCsv::from_raw(raw, ReadOptions { numbers: true })?)
     }
 
     /// Like [`MixedTable::from_raw`], but empty cells are allowed (new rows to predict, whose
@@ -92,84 +111,109 @@ impl MixedTable {
     /// finite number, and its empty cells hold NaN; see [`MixedTable::is_missing`]. A file
     /// without data rows is an error as well.
     pub fn from_raw_allowing_missing(raw: &RawCsv) -> Result<MixedTable> {
-        Self::from_raw_with(raw, true)
+        Self::from_coded_with(
+            CodedCsv::from_raw(raw, ReadOptions { numbers: true })?,
+            true,
+        )
+    }
+
+    /// Classifies the columns of a CSV read with [`ReadOptions::numbers`] (as
+    /// [`MixedTable::from_raw`] does).
+    pub fn from_coded(coded: CodedCsv) -> Result<MixedTable> {
+        Self::from_coded_with(coded, false)
     }
 
     /// Whether cell (`row`, `col`) is empty.
     pub fn is_missing(&self, row: usize, col: usize) -> bool {
-        self.cells[col][row].is_empty()
+        match (&self.texts[col], &self.columns[col].data) {
+            (Some(t), _) => t.labels[t.codes.get(row)].is_empty(),
+            (None, ColumnData::Numeric(v)) => v[row].is_nan(),
+            (None, ColumnData::Labels) => false,
+        }
     }
 
-    fn from_raw_with(raw: &RawCsv, allow_missing: bool) -> Result<MixedTable> {
-        if raw.rows.is_empty() {
+    fn from_coded_with(coded: CodedCsv, allow_missing: bool) -> Result<MixedTable> {
+        let (file, header, cols, lines, rows) = coded.into_parts();
+        if rows == 0 {
             return Err(Error::parse(
-                Location::new(raw.file.clone(), 2),
+                Location::new(file, 2),
                 "no data rows after the header",
             ));
         }
-        let ncol = raw.header.len();
-        let mut columns = Vec::with_capacity(ncol);
-        let mut cells = Vec::with_capacity(ncol);
+        let loc = |row: usize, c: usize| {
+            Location::new(file.clone(), lines.get(row))
+                .column(c + 1)
+                .field(header[c].clone())
+        };
+        let mut columns = Vec::with_capacity(cols.len());
+        let mut texts = Vec::with_capacity(cols.len());
+        let mut firsts = Vec::with_capacity(cols.len());
         let mut warnings = Vec::new();
-        for c in 0..ncol {
-            let col: Vec<String> = raw.rows.iter().map(|r| r[c].clone()).collect();
-            if let Some(r) = col.iter().position(String::is_empty) {
+        for (c, col) in cols.into_iter().enumerate() {
+            let empties = col.empties().to_vec();
+            if let Some(&r) = empties.first() {
                 if !allow_missing {
                     return Err(Error::parse(
-                        raw.cell_location(r, c),
+                        loc(r, c),
                         "empty cell (missing values are not supported here; --missing drop \
                          drops such rows)",
                     ));
                 }
             }
-            let nums: Option<Vec<f64>> = col
-                .iter()
-                .map(|s| {
-                    if s.is_empty() {
-                        Some(f64::NAN)
-                    } else {
-                        s.parse::<f64>().ok()
-                    }
-                })
-                .collect();
-            let data = match nums {
+            let text = col.labels().map(|l| TextColumn {
+                labels: l.to_vec(),
+                codes: col.codes().clone(),
+            });
+            let cell = |r: usize, x: f64| match &text {
+                Some(t) => t.labels[t.codes.get(r)].clone(),
+                None => x.to_string(),
+            };
+            let data = match col.values() {
                 Some(v) => {
-                    if let Some(r) = v
-                        .iter()
-                        .zip(&col)
-                        .position(|(x, s)| !x.is_finite() && !s.is_empty())
-                    {
+                    let mut e = empties.iter().peekable();
+                    let bad = (0..v.len()).find(|&r| {
+                        while e.peek().is_some_and(|&&x| x < r) {
+                            e.next();
+                        }
+                        !v[r].is_finite() && e.peek() != Some(&&r)
+                    });
+                    if let Some(r) = bad {
                         return Err(Error::parse(
-                            raw.cell_location(r, c),
+                            loc(r, c),
                             format!(
                                 "'{}' in a numeric column: NaN and infinities are not supported",
-                                col[r]
+                                cell(r, v[r])
                             ),
                         ));
                     }
-                    let present: Vec<f64> = v.iter().copied().filter(|x| !x.is_nan()).collect();
-                    if !present.is_empty() && present.iter().all(|&x| x == present[0]) {
-                        warnings.push(format!(
-                            "{}: column '{}' is constant ({}): it carries no information",
-                            raw.file, raw.header[c], col[0]
-                        ));
+                    let mut present = v.iter().copied().enumerate().filter(|(_, x)| !x.is_nan());
+                    if let Some((r0, x0)) = present.next() {
+                        if present.all(|(_, x)| x == x0) {
+                            warnings.push(format!(
+                                "{file}: column '{}' is constant ({}): it carries no information",
+                                header[c],
+                                cell(r0, x0)
+                            ));
+                        }
                     }
-                    ColumnData::Numeric(v)
+                    ColumnData::Numeric(v.to_vec())
                 }
-                None => ColumnData::Labels(col.clone()),
+                None => ColumnData::Labels,
             };
+            firsts.push(col.first_non_number().cloned());
             columns.push(Column {
-                name: raw.header[c].clone(),
+                name: header[c].clone(),
                 data,
             });
-            cells.push(col);
+            texts.push(text);
         }
         Ok(MixedTable {
-            file: raw.file.clone(),
+            file,
             columns,
-            cells,
-            lines: raw.lines.clone(),
-            rows: raw.rows.len(),
+            texts,
+            first_non_number: firsts,
+            lines,
+            rows,
             warnings,
         })
     }
@@ -194,19 +238,44 @@ impl MixedTable {
         self.columns.iter().position(|c| c.name == name)
     }
 
-    /// The cell texts of column `c`, as written in the file (trimmed).
-    pub fn cells(&self, c: usize) -> &[String] {
-        &self.cells[c]
+    /// The distinct cell texts of column `c` (trimmed, as written in the file), sorted
+    /// numerically when all are numbers, else lexicographically. An error for a column with
+    /// more than [`MAX_LABELS`] distinct texts.
+    pub fn labels(&self, c: usize) -> Result<&[String]> {
+        match &self.texts[c] {
+            Some(t) => Ok(&t.labels),
+            None => Err(Error::parse(
+                self.header_location(c),
+                format!(
+                    "column '{}' has more than {MAX_LABELS} distinct values, too many for a \
+                     discrete node",
+                    self.columns[c].name
+                ),
+            )),
+        }
+    }
+
+    /// Per-row index into [`MixedTable::labels`] of column `c` (`None` when the column
+    /// keeps no labels).
+    pub fn label_codes(&self, c: usize) -> Option<&CodeVec> {
+        self.texts[c].as_ref().map(|t| &t.codes)
+    }
+
+    /// The text of cell (`row`, `c`), when the column keeps its labels.
+    pub fn cell(&self, row: usize, c: usize) -> Option<&str> {
+        self.texts[c]
+            .as_ref()
+            .map(|t| t.labels[t.codes.get(row)].as_str())
     }
 
     /// 1-based file line of each row.
-    pub fn lines(&self) -> &[usize] {
-        &self.lines
+    pub fn lines(&self) -> Vec<usize> {
+        self.lines.to_vec()
     }
 
     /// Location of a cell for error messages.
     pub fn cell_location(&self, row: usize, col: usize) -> Location {
-        Location::new(self.file.clone(), self.lines.get(row).copied().unwrap_or(0))
+        Location::new(self.file.clone(), self.lines.get(row))
             .column(col + 1)
             .field(self.columns[col].name.clone())
     }
@@ -264,7 +333,8 @@ impl MixedTable {
         groups
     }
 
-    /// The numeric columns `cols` as an N × d matrix; a label column is an error.
+    /// The numeric columns `cols` as an N × d matrix; a label column is an error naming its
+    /// first cell that is not a number.
     pub fn block(&self, cols: &[usize]) -> Result<Array2<f64>> {
         let mut out = Array2::zeros((self.rows, cols.len()));
         for (j, &c) in cols.iter().enumerate() {
@@ -274,14 +344,27 @@ impl MixedTable {
                         out[[i, j]] = x;
                     }
                 }
-                ColumnData::Labels(l) => {
-                    let r = l
-                        .iter()
-                        .position(|s| s.parse::<f64>().is_err())
-                        .unwrap_or(0);
+                ColumnData::Labels => {
+                    let (location, text) = match &self.texts[c] {
+                        Some(t) => {
+                            let bad: Vec<bool> =
+                                t.labels.iter().map(|l| l.parse::<f64>().is_err()).collect();
+                            let r = (0..self.rows).find(|&r| bad[t.codes.get(r)]).unwrap_or(0);
+                            (self.cell_location(r, c), t.labels[t.codes.get(r)].clone())
+                        }
+                        None => {
+                            let (line, text) = self.first_non_number[c].clone().unwrap_or_default();
+                            (
+                                Location::new(self.file.clone(), line)
+                                    .column(c + 1)
+                                    .field(self.columns[c].name.clone()),
+                                text,
+                            )
+                        }
+                    };
                     return Err(Error::parse(
-                        self.cell_location(r, c),
-                        format!("'{}' is not a number in a column used as continuous", l[r]),
+                        location,
+                        format!("'{text}' is not a number in a column used as continuous"),
                     ));
                 }
             }
@@ -290,6 +373,7 @@ impl MixedTable {
     }
 
     /// A new table with the given rows (in that order; repeats allowed), e.g. a train split.
+    /// Labels that none of the rows hold leave the label tables.
     pub fn take_rows(&self, rows: &[usize]) -> MixedTable {
         let columns = self
             .columns
@@ -300,21 +384,27 @@ impl MixedTable {
                     ColumnData::Numeric(v) => {
                         ColumnData::Numeric(rows.iter().map(|&r| v[r]).collect())
                     }
-                    ColumnData::Labels(v) => {
-                        ColumnData::Labels(rows.iter().map(|&r| v[r].clone()).collect())
-                    }
+                    ColumnData::Labels => ColumnData::Labels,
                 },
+            })
+            .collect();
+        let texts = self
+            .texts
+            .iter()
+            .map(|t| {
+                t.as_ref().map(|t| {
+                    let mut codes = t.codes.take(rows);
+                    let labels = compact(t.labels.clone(), &mut codes);
+                    TextColumn { labels, codes }
+                })
             })
             .collect();
         MixedTable {
             file: self.file.clone(),
             columns,
-            cells: self
-                .cells
-                .iter()
-                .map(|v| rows.iter().map(|&r| v[r].clone()).collect())
-                .collect(),
-            lines: rows.iter().map(|&r| self.lines[r]).collect(),
+            texts,
+            first_non_number: self.first_non_number.clone(),
+            lines: self.lines.take(rows),
             rows: rows.len(),
             warnings: self.warnings.clone(),
         }

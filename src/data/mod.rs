@@ -1,5 +1,7 @@
-//! Data sets: discrete codes stored column-major, soft weights, CSV in and out.
+//! Data sets: discrete codes stored column-major, soft weights, CSV in (straight into
+//! codes, [`coded`]) and out.
 
+pub mod coded;
 pub mod csv;
 pub mod dataset;
 pub mod missing;

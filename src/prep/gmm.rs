@@ -89,6 +89,23 @@ pub struct FittedGmm {
     pub bic: f64,
     /// (k, BIC) of every number of components tried (one entry for a fixed k).
     pub bic_by_k: Vec<(usize, f64)>,
+    /// `Auto { max }` asked for more components than the rows support: (max asked, max
+    /// tried). Not stored in files.
+    pub capped: Option<(usize, usize)>,
+}
+
+/// Rows a mixture needs per free parameter; `Auto { max }` tries no k with fewer.
+pub const ROWS_PER_PARAMETER: usize = 5;
+
+/// The most components `Auto` tries on `n` rows of `d` dimensions: the largest k whose
+/// [`free_parameters`] are at most `n / ROWS_PER_PARAMETER` (at least 1).
+pub fn max_components(n: usize, d: usize) -> usize {
+    let budget = n / ROWS_PER_PARAMETER;
+    let mut k = 1;
+    while free_parameters(k + 1, d) <= budget {
+        k += 1;
+    }
+    k
 }
 
 /// The stored form of a [`FittedGmm`].
@@ -351,7 +368,11 @@ impl GmmParams {
                 return Err(Error::bad_param("a mixture needs at least 1 component"))
             }
             Components::Fixed(k) => vec![k],
-            Components::Auto { max } => (1..=max.min(n)).collect(),
+            Components::Auto { max } => (1..=max.min(max_components(n, d))).collect(),
+        };
+        let capped = match self.components {
+            Components::Auto { max } if max > ks.len() => Some((max, ks.len())),
+            _ => None,
         };
         if let Components::Fixed(k) = self.components {
             if k > n {
@@ -430,6 +451,7 @@ impl GmmParams {
             ))
         })?;
         g.bic_by_k = bic_by_k;
+        g.capped = capped;
         Ok(g)
     }
 }
@@ -481,6 +503,7 @@ impl FittedGmm {
             log_likelihood: f64::NAN,
             bic: f64::NAN,
             bic_by_k: Vec::new(),
+            capped: None,
         })
     }
 
@@ -634,6 +657,25 @@ mod tests {
         assert_eq!(g.n_states(), 1);
         assert_eq!(g.bic_by_k.len(), 1);
         assert!(GmmParams::new(Components::Fixed(5), 0).fit(&x).is_err());
+    }
+
+    #[test]
+    fn auto_is_capped_by_the_rows_and_says_so() {
+        // 100 rows of 1 dimension: 20 parameters at 5 rows each; k components have 3k - 1.
+        assert_eq!(max_components(100, 1), 7);
+        assert_eq!(max_components(1000, 2), 33);
+        assert_eq!(max_components(3, 4), 1);
+        let x = Array2::from_shape_fn((100, 1), |(i, _)| (i % 10) as f64 + (i as f64) * 1e-3);
+        let g = GmmParams::new(Components::Auto { max: 50 }, 0)
+            .fit(&x)
+            .unwrap();
+        assert_eq!(g.capped, Some((50, 7)));
+        assert!(g.bic_by_k.iter().all(|&(k, _)| k <= 7), "{:?}", g.bic_by_k);
+        let g = GmmParams::new(Components::Auto { max: 3 }, 0)
+            .fit(&x)
+            .unwrap();
+        assert_eq!(g.capped, None);
+        assert_eq!(g.bic_by_k.len(), 3);
     }
 
     #[test]

@@ -9,7 +9,6 @@ use ndarray::Array2;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::data::csv::sort_labels;
 use crate::data::dataset::Dataset;
 use crate::data::mixed::MixedTable;
 use crate::prep::pca::{FittedPca, PcaKeep, PcaParams};
@@ -253,10 +252,7 @@ fn fit_node(table: &MixedTable, spec: &NodeSpec, seed: u64) -> Result<(FittedNod
     match &spec.kind {
         NodeKind::Discrete => {
             let c = find_column(table, &name, &name)?;
-            let mut states: Vec<String> = table.cells(c).to_vec();
-            states.sort();
-            states.dedup();
-            sort_labels(&mut states);
+            let states: Vec<String> = table.labels(c)?.to_vec();
             let fitted = FittedNode {
                 name: name.clone(),
                 transform: NodeTransform::Discrete {
@@ -399,23 +395,33 @@ fn apply_node(table: &MixedTable, node: &FittedNode) -> Result<NodeData> {
                 .enumerate()
                 .map(|(i, s)| (s.as_str(), i))
                 .collect();
-            let codes = table
-                .cells(c)
+            // One look-up per distinct label, then one per row.
+            let labels = table.labels(c)?;
+            let map: Vec<Option<usize>> = labels
                 .iter()
-                .enumerate()
-                .map(|(r, cell)| {
-                    lookup.get(cell.as_str()).copied().ok_or_else(|| {
-                        Error::parse(
+                .map(|l| lookup.get(l.as_str()).copied())
+                .collect();
+            let Some(cell_codes) = table.label_codes(c) else {
+                return Err(Error::invalid(format!("column {} keeps no labels", c + 1)));
+            };
+            let mut codes = Vec::with_capacity(table.rows());
+            for r in 0..table.rows() {
+                let l = cell_codes.get(r);
+                match map[l] {
+                    Some(i) => codes.push(i),
+                    None => {
+                        return Err(Error::parse(
                             table.cell_location(r, c),
                             format!(
-                                "label '{cell}' was not seen when node '{}' was fitted (states: {})",
+                                "label '{}' was not seen when node '{}' was fitted (states: {})",
+                                labels[l],
                                 node.name,
                                 states.join(", ")
                             ),
-                        )
-                    })
-                })
-                .collect::<Result<Vec<usize>>>()?;
+                        ))
+                    }
+                }
+            }
             Ok(NodeData {
                 states: states.clone(),
                 codes,
@@ -492,6 +498,24 @@ pub fn prepare(table: &MixedTable, specs: &[NodeSpec], seed: u64) -> Result<Prep
     let prepared = Prepared { nodes };
     let data = prepared.apply(table)?;
     let mut warnings = table.warnings.clone();
+    for node in &prepared.nodes {
+        if let NodeTransform::Continuous {
+            discretizer: crate::prep::FittedDiscretizer::Gmm(g),
+            ..
+        } = &node.transform
+        {
+            if let Some((asked, tried)) = g.capped {
+                warnings.push(format!(
+                    "node '{}': Gmm Auto(max: {asked}) tried at most {tried} components: {} \
+                     training rows support no more (at least {} rows per free parameter of \
+                     the mixture)",
+                    node.name,
+                    table.rows(),
+                    crate::prep::gmm::ROWS_PER_PARAMETER
+                ));
+            }
+        }
+    }
     for r in &reports {
         if !r.empty_states.is_empty() {
             warnings.push(format!(

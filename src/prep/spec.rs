@@ -319,11 +319,9 @@ pub fn default_specs(table: &MixedTable) -> Vec<NodeSpec> {
             }
             if g.columns.len() == 1 {
                 let c = g.columns[0];
-                let mut values: Vec<&str> = table.cells(c).iter().map(String::as_str).collect();
-                values.sort_unstable();
-                values.dedup();
+                let distinct = table.labels(c).map_or(usize::MAX, <[String]>::len);
                 let name = table.columns()[c].name.clone();
-                if values.len() <= DISCRETE_MAX_VALUES {
+                if distinct <= DISCRETE_MAX_VALUES {
                     return NodeSpec::discrete(name);
                 }
                 return NodeSpec::continuous(

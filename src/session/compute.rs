@@ -33,8 +33,11 @@ use crate::{Error, Result};
 
 /// Hex SHA-256 of a file.
 pub fn file_sha256(path: &Path) -> Result<String> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
-    let digest = Sha256::digest(&bytes);
+    // Streamed: a data file is never held in memory whole.
+    let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut hasher = Sha256::new();
+    std::io::copy(&mut f, &mut hasher).map_err(|e| Error::io(path, e))?;
+    let digest = hasher.finalize();
     Ok(digest.iter().map(|b| format!("{b:02x}")).collect())
 }
 
@@ -72,8 +75,7 @@ pub fn load_data(s: &Session, base: &Path) -> Result<Loaded> {
     }
     let sha256 = file_sha256(&path)?;
     let hash_changed = s.data.sha256.as_ref().is_some_and(|h| *h != sha256);
-    let (raw, dropped) = s.missing.read(&path)?;
-    let table = MixedTable::from_raw(&raw)?;
+    let (table, dropped) = s.missing.read_table(&path)?;
     Ok(Loaded {
         table,
         sha256,

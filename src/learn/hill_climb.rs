@@ -477,6 +477,7 @@ impl<'c, 'a> Engine<'c, 'a> {
             r,
             q: (cells / r) as f64,
             table: canon,
+            ..FamilyCounts::default()
         };
         Some(local_score(self.scorer.kind(), &counts, data.rows() as f64))
     }

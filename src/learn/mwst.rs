@@ -63,24 +63,25 @@ pub fn mutual_information(data: &Dataset, a: usize, b: usize) -> f64 {
     // Every sum is order-free ([`OrderFreeSum`]) and each cell's term is symmetric in the two
     // margins, so MI(a, b) and MI(b, a) are the same bits, whatever the column order.
     let c = family_counts(data, b, &[a]);
-    let total = order_free_sum(c.table.iter().copied());
+    // Only non-zero cells are visited (a wide family holds no others; zeros add nothing).
+    let total = order_free_sum(c.rows().flat_map(|row| row.nonzero().map(|(_, x)| x)));
     if total <= 0.0 || c.r == 0 {
         return 0.0;
     }
     let mut cols = vec![OrderFreeSum::new(); c.r];
     for row in c.rows() {
-        for (k, &x) in row.iter().enumerate() {
+        for (k, x) in row.nonzero() {
             cols[k].add(x);
         }
     }
     let col: Vec<f64> = cols.iter().map(|s| s.value()).collect();
     let mut mi = OrderFreeSum::new();
     for row in c.rows() {
-        let nj = order_free_sum(row.iter().copied());
+        let nj = order_free_sum(row.nonzero().map(|(_, x)| x));
         if nj <= 0.0 {
             continue;
         }
-        for (k, &x) in row.iter().enumerate() {
+        for (k, x) in row.nonzero() {
             if x > 0.0 {
                 mi.add(x * (x * total / (nj * col[k])).ln());
             }

@@ -143,9 +143,10 @@ fn marginal(counts: &FamilyCounts) -> Marginal {
         states: counts.r,
     };
     for row in counts.rows() {
-        m.cells += row.iter().map(|&c| xlnx(c)).sum::<f64>();
-        m.rows += xlnx(row.iter().sum());
-        m.seen.push(row.iter().filter(|&&c| c > 0.0).count() as u32);
+        m.cells += row.nonzero().map(|(_, c)| xlnx(c)).sum::<f64>();
+        m.rows += xlnx(row.sum());
+        m.seen
+            .push(row.nonzero().filter(|&(_, c)| c > 0.0).count() as u32);
     }
     m
 }
@@ -153,7 +154,10 @@ fn marginal(counts: &FamilyCounts) -> Marginal {
 /// The G² statistic and adjusted degrees of freedom from the joint table `x | (y, S)` and
 /// the marginal tables `x | S` and `y | S` (both with `S` in the same order).
 fn g2_from(joint: &FamilyCounts, mx: &Marginal, my: &Marginal, q_s: f64) -> (f64, f64) {
-    let joint_cells: f64 = joint.table.iter().map(|&c| xlnx(c)).sum();
+    let joint_cells: f64 = joint
+        .rows()
+        .flat_map(|row| row.nonzero().map(|(_, c)| xlnx(c)))
+        .sum();
     let g2 = (2.0 * (joint_cells + mx.rows - mx.cells - my.cells)).max(0.0);
     let df = if mx.seen.len() == my.seen.len() {
         mx.seen

@@ -52,10 +52,10 @@ fn entropy(data: &Dataset, child: usize, parents: &[usize]) -> f64 {
     if total <= 0.0 {
         return 0.0;
     }
-    -c.table
-        .iter()
-        .filter(|&&x| x > 0.0)
-        .map(|&x| (x / total) * (x / total).ln())
+    -c.rows()
+        .flat_map(|row| row.nonzero())
+        .filter(|&(_, x)| x > 0.0)
+        .map(|(_, x)| (x / total) * (x / total).ln())
         .sum::<f64>()
 }
 

@@ -14,6 +14,13 @@
 use crate::data::dataset::{Codes, Dataset};
 
 /// Counts of one family: for every listed parent configuration, the `r` child-state counts.
+///
+/// Rows are held one of two ways. Dense rows (`table`, `r` counts each) for every table
+/// whose rows fit in about the size of the data; for a wide family (a child of many states,
+/// where the observed configurations times `r` would pass that) only the non-zero cells of
+/// each observed configuration (`cells`, `(state, count)` in state order, row `j` ending at
+/// `ends[j]`), so memory stays proportional to the rows of data whatever the cardinalities.
+/// Every score skips zero cells, so both give the same bits.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct FamilyCounts {
     /// Number of child states.
@@ -22,18 +29,123 @@ pub struct FamilyCounts {
     /// exceed any integer type for wide families.
     pub q: f64,
     /// Rows of `r` counts. Dense tables hold all `q` rows; sparse ones only observed rows.
+    /// Empty when the rows are in `cells`.
     pub table: Vec<f64>,
+    /// Non-zero cells `(child state, count)` of the observed rows of a wide family.
+    pub cells: Vec<(u32, f64)>,
+    /// End of each row in `cells` (empty for dense rows).
+    pub ends: Vec<usize>,
+}
+
+/// One parent configuration's child-state counts.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Row<'a> {
+    /// All `r` counts.
+    Dense(&'a [f64]),
+    /// The non-zero `(state, count)` cells, in state order.
+    Sparse(&'a [(u32, f64)]),
+}
+
+impl<'a> Row<'a> {
+    /// The row's total, added in state order (zeros change no bit, so both forms agree).
+    pub fn sum(&self) -> f64 {
+        match self {
+            Row::Dense(v) => v.iter().sum(),
+            Row::Sparse(c) => c.iter().map(|&(_, x)| x).sum(),
+        }
+    }
+
+    /// The non-zero cells as (state, count), in state order.
+    pub fn nonzero(&self) -> impl Iterator<Item = (usize, f64)> + 'a {
+        let (dense, sparse): (&'a [f64], &'a [(u32, f64)]) = match *self {
+            Row::Dense(v) => (v, &[]),
+            Row::Sparse(c) => (&[], c),
+        };
+        dense
+            .iter()
+            .enumerate()
+            .filter(|(_, &x)| x != 0.0)
+            .map(|(k, &x)| (k, x))
+            .chain(sparse.iter().map(|&(k, x)| (k as usize, x)))
+    }
+
+    /// The `r` counts, zeros included.
+    pub fn to_dense(&self, r: usize) -> Vec<f64> {
+        let mut v = vec![0.0; r];
+        for (k, x) in self.nonzero() {
+            v[k] = x;
+        }
+        v
+    }
 }
 
 impl FamilyCounts {
-    /// Iterates over the rows (parent configurations) of `r` counts.
-    pub fn rows(&self) -> impl Iterator<Item = &[f64]> {
-        self.table.chunks_exact(self.r.max(1))
+    /// Iterates over the rows (parent configurations).
+    pub fn rows(&self) -> impl Iterator<Item = Row<'_>> {
+        let dense = if self.ends.is_empty() {
+            &self.table[..]
+        } else {
+            &[]
+        };
+        let starts = std::iter::once(0).chain(self.ends.iter().copied());
+        dense.chunks_exact(self.r.max(1)).map(Row::Dense).chain(
+            starts
+                .zip(self.ends.iter().copied())
+                .map(|(a, b)| Row::Sparse(&self.cells[a..b])),
+        )
     }
 
     /// Total count.
     pub fn total(&self) -> f64 {
-        self.table.iter().sum()
+        self.table.iter().sum::<f64>() + self.cells.iter().map(|&(_, x)| x).sum::<f64>()
+    }
+
+    /// Emits the rows of sorted `(key, count)` runs (`key = config * r + state`) densely, or
+    /// as non-zero cells when the observed rows times `r` would pass `max_cells`.
+    fn emit_sorted(&mut self, keyed: impl Iterator<Item = (u64, f64)> + Clone, max_cells: usize) {
+        let r = self.r.max(1) as u64;
+        let mut configs = 0usize;
+        let mut last = None;
+        for (k, _) in keyed.clone() {
+            if last != Some(k / r) {
+                configs += 1;
+                last = Some(k / r);
+            }
+        }
+        let wide = configs.saturating_mul(r as usize) > max_cells;
+        let mut last_cfg = None;
+        let mut last_key = None;
+        for (k, w) in keyed {
+            let cfg = k / r;
+            if last_cfg != Some(cfg) {
+                if wide {
+                    if last_cfg.is_some() {
+                        self.ends.push(self.cells.len());
+                    }
+                } else {
+                    let base = self.table.len();
+                    self.table.resize(base + r as usize, 0.0);
+                }
+                last_cfg = Some(cfg);
+            }
+            let state = (k % r) as usize;
+            if wide {
+                if last_key == Some(k) {
+                    if let Some(c) = self.cells.last_mut() {
+                        c.1 += w;
+                    }
+                } else {
+                    self.cells.push((state as u32, w));
+                }
+            } else {
+                let base = self.table.len() - r as usize;
+                self.table[base + state] += w;
+            }
+            last_key = Some(k);
+        }
+        if wide && last_cfg.is_some() {
+            self.ends.push(self.cells.len());
+        }
     }
 }
 
@@ -91,6 +203,8 @@ impl Counter {
         out.r = r;
         out.q = q;
         out.table.clear();
+        out.cells.clear();
+        out.ends.clear();
         let soft_members = std::iter::once(child)
             .chain(parents.iter().copied())
             .any(|v| data.soft(v).is_some());
@@ -227,17 +341,8 @@ impl Counter {
             *k = *k * r + data.codes(child).get(i) as u64;
         }
         self.idx.sort_unstable();
-        let r = r as usize;
-        let mut i = 0;
-        while i < n {
-            let parent_key = self.idx[i] / r as u64;
-            let base = out.table.len();
-            out.table.resize(base + r, 0.0);
-            while i < n && self.idx[i] / r as u64 == parent_key {
-                out.table[base + (self.idx[i] % r as u64) as usize] += 1.0;
-                i += 1;
-            }
-        }
+        let max_cells = DENSE_ALWAYS.max(DENSE_PER_ROW * n);
+        out.emit_sorted(self.idx.iter().map(|&k| (k, 1.0)), max_cells);
     }
 
     fn soft(
@@ -249,7 +354,6 @@ impl Counter {
         out: &mut FamilyCounts,
     ) {
         let n = data.rows();
-        let r = data.cardinality(child);
         let members: Vec<usize> = std::iter::once(child)
             .chain(parents.iter().copied())
             .collect();
@@ -315,16 +419,8 @@ impl Counter {
         // Sparse: the child is the fastest digit (stride 1), so key / r is the parent config.
         // Stable: the weights of one cell are added in row order, as in the dense path.
         pairs.sort_by_key(|p| p.0);
-        let mut i = 0;
-        while i < pairs.len() {
-            let pk = pairs[i].0 / r as u64;
-            let base = out.table.len();
-            out.table.resize(base + r, 0.0);
-            while i < pairs.len() && pairs[i].0 / r as u64 == pk {
-                out.table[base + (pairs[i].0 % r as u64) as usize] += pairs[i].1;
-                i += 1;
-            }
-        }
+        let max_cells = DENSE_ALWAYS.max(DENSE_PER_ROW * n);
+        out.emit_sorted(pairs.iter().copied(), max_cells);
     }
 }
 
@@ -459,7 +555,7 @@ mod tests {
             b.keys().map(|k| k.0.clone()).collect();
         assert_eq!(c.table.len(), configs.len() * 10);
         assert_eq!(c.total(), n as f64);
-        let mut rows: Vec<Vec<f64>> = c.rows().map(|r| r.to_vec()).collect();
+        let mut rows: Vec<Vec<f64>> = c.rows().map(|r| r.to_dense(10)).collect();
         let mut expect: Vec<Vec<f64>> = configs
             .iter()
             .map(|ps| {
@@ -529,6 +625,63 @@ mod tests {
                 assert_eq!(c.table, want, "n {n}, {child} | {parents:?}");
             }
         }
+    }
+
+    #[test]
+    fn wide_families_keep_only_nonzero_cells_and_score_as_brute_force() {
+        // Two columns of 65 536 states: dense rows would be 8 × 65 536 bytes per observed
+        // configuration (10 GiB at 20 000 rows); only the non-zero cells are kept.
+        let n = 300;
+        let r = 1 << 16;
+        let mut x: u64 = 99;
+        let mut next = || {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((x >> 33) % 400) as usize * 163
+        };
+        let a: Vec<usize> = (0..n).map(|_| next()).collect();
+        let b: Vec<usize> = (0..n)
+            .map(|i| if i % 3 == 0 { a[i] } else { next() })
+            .collect();
+        let d = data(vec![a, b], &[r, r]);
+        let c = family_counts(&d, 0, &[1]);
+        assert!(c.table.is_empty(), "{} dense cells", c.table.len());
+        assert!(c.cells.len() <= n, "{} cells", c.cells.len());
+        assert_eq!(c.total(), n as f64);
+        let bf = brute(&d, 0, &[1]);
+        let mut got: Vec<(usize, usize, f64)> = Vec::new();
+        let mut by_parent: std::collections::BTreeMap<usize, f64> = Default::default();
+        for ((ps, _), v) in &bf {
+            *by_parent.entry(ps[0]).or_insert(0.0) += v;
+        }
+        for row in c.rows() {
+            let cells: Vec<(usize, f64)> = row.nonzero().collect();
+            assert!(cells.windows(2).all(|w| w[0].0 < w[1].0));
+            got.extend(cells.iter().map(|&(s, v)| (s, cells.len(), v)));
+        }
+        assert_eq!(got.len(), bf.len());
+        // BIC by hand: sum of N_ijk ln(N_ijk / N_ij), minus ln(n)/2 (r - 1) q.
+        let ll: f64 = bf
+            .iter()
+            .map(|((ps, _), &v)| v * (v / by_parent[&ps[0]]).ln())
+            .sum();
+        let want = ll - 0.5 * (n as f64).ln() * (r as f64 - 1.0) * r as f64;
+        let score = crate::score::local_score(crate::score::ScoreKind::Bic, &c, n as f64);
+        assert!((score - want).abs() < 1e-6 * want.abs(), "{score} {want}");
+        // Mutual information needs no dense table either, and is symmetric.
+        let mi = crate::learn::mwst::mutual_information(&d, 0, 1);
+        assert_eq!(mi, crate::learn::mwst::mutual_information(&d, 1, 0));
+        let mut pa: std::collections::BTreeMap<usize, f64> = Default::default();
+        for ((_, s), v) in &bf {
+            *pa.entry(*s).or_insert(0.0) += v;
+        }
+        let nn = n as f64;
+        let want: f64 = bf
+            .iter()
+            .map(|((ps, s), &v)| v / nn * (v * nn / (by_parent[&ps[0]] * pa[s])).ln())
+            .sum();
+        assert!((mi - want).abs() < 1e-9, "{mi} {want}");
     }
 
     #[test]

@@ -104,13 +104,13 @@ impl std::fmt::Display for ScoreKind {
 pub fn log_likelihood(c: &FamilyCounts) -> f64 {
     let mut ll = OrderFreeSum::new();
     for row in c.rows() {
-        let nij: f64 = row.iter().sum();
+        let nij: f64 = row.sum();
         if nij <= 0.0 {
             continue;
         }
         let ln_nij = nij.ln();
         let mut t = 0.0;
-        for &n in row {
+        for (_, n) in row.nonzero() {
             if n > 0.0 {
                 t += n * (n.ln() - ln_nij);
             }
@@ -128,12 +128,12 @@ fn dirichlet(c: &FamilyCounts, a_jk: f64) -> f64 {
     // configurations, as in `log_likelihood`.
     let mut s = OrderFreeSum::new();
     for row in c.rows() {
-        let nij: f64 = row.iter().sum();
+        let nij: f64 = row.sum();
         if nij <= 0.0 {
             continue;
         }
         let mut t = lg_aj - ln_gamma(a_j + nij);
-        for &n in row {
+        for (_, n) in row.nonzero() {
             if n > 0.0 {
                 t += ln_gamma(a_jk + n) - lg_ajk;
             }
@@ -160,7 +160,12 @@ mod tests {
     use super::*;
 
     fn counts(r: usize, q: f64, table: Vec<f64>) -> FamilyCounts {
-        FamilyCounts { r, q, table }
+        FamilyCounts {
+            r,
+            q,
+            table,
+            ..FamilyCounts::default()
+        }
     }
 
     #[test]

@@ -48,15 +48,107 @@ pub struct RunArcs {
 impl RunArcs {
     /// Credits every arc of a DAG over `subset` (the DAG's node k is `subset[k]`) fully.
     pub fn from_dag(dag: &Dag, subset: &[usize], group: usize, score: f64) -> Self {
+        Self::from_edges(&dag.edges(), subset, group, score)
+    }
+
+    /// Like [`RunArcs::from_dag`], from a run's arcs (local indices).
+    pub fn from_edges(edges: &[(usize, usize)], subset: &[usize], group: usize, score: f64) -> Self {
         RunArcs {
             subset: subset.to_vec(),
-            credits: dag
-                .edges()
-                .into_iter()
-                .map(|(a, b)| (subset[a], subset[b], 1.0))
+            credits: edges
+                .iter()
+                .map(|&(a, b)| (subset[a], subset[b], 1.0))
                 .collect(),
             group,
             score,
+        }
+    }
+}
+
+/// Builds an [`EdgeMatrix`] from runs added one at a time, in plan order (the same sums in
+/// the same order as [`EdgeMatrix::from_runs`], without holding every run's credits).
+#[derive(Debug, Clone)]
+pub struct MatrixBuilder {
+    names: Vec<String>,
+    weighting: Weighting,
+    best: std::collections::BTreeMap<usize, f64>,
+    num: Vec<Vec<f64>>,
+    den: Vec<Vec<f64>>,
+    support: Vec<Vec<usize>>,
+    runs: usize,
+}
+
+impl MatrixBuilder {
+    /// A builder for runs whose (group, score) are `scores` (every run that will be added;
+    /// score weighting needs each group's best score first).
+    pub fn new(
+        names: Vec<String>,
+        weighting: Weighting,
+        scores: impl Iterator<Item = (usize, f64)>,
+    ) -> Result<Self> {
+        let n = names.len();
+        let mut best: std::collections::BTreeMap<usize, f64> = Default::default();
+        for (group, score) in scores {
+            if !score.is_finite() && weighting == Weighting::Score {
+                return Err(Error::inconsistent(
+                    "score weighting needs finite run scores",
+                ));
+            }
+            let e = best.entry(group).or_insert(f64::NEG_INFINITY);
+            *e = e.max(score);
+        }
+        Ok(MatrixBuilder {
+            names,
+            weighting,
+            best,
+            num: vec![vec![0.0; n]; n],
+            den: vec![vec![0.0; n]; n],
+            support: vec![vec![0usize; n]; n],
+            runs: 0,
+        })
+    }
+
+    /// Adds one run.
+    pub fn add(&mut self, r: &RunArcs) {
+        let w = match self.weighting {
+            Weighting::Uniform => 1.0,
+            Weighting::Score => (r.score - self.best.get(&r.group).copied().unwrap_or(r.score)).exp(),
+        };
+        for &i in &r.subset {
+            for &j in &r.subset {
+                if i != j {
+                    self.den[i][j] += w;
+                    self.support[i][j] += 1;
+                }
+            }
+        }
+        for &(a, b, c) in &r.credits {
+            self.num[a][b] += w * c;
+        }
+        self.runs += 1;
+    }
+
+    /// The matrix.
+    pub fn finish(self) -> EdgeMatrix {
+        let n = self.names.len();
+        let share = (0..n)
+            .map(|i| {
+                (0..n)
+                    .map(|j| {
+                        if self.den[i][j] > 0.0 {
+                            self.num[i][j] / self.den[i][j]
+                        } else {
+                            0.0
+                        }
+                    })
+                    .collect()
+            })
+            .collect();
+        EdgeMatrix {
+            names: self.names,
+            share,
+            support: self.support,
+            runs: self.runs,
         }
     }
 }
@@ -78,56 +170,12 @@ impl EdgeMatrix {
     /// Builds the matrix from runs. Runs are summed in the order given, so the same runs in
     /// the same order give bit-identical matrices.
     pub fn from_runs(names: Vec<String>, runs: &[RunArcs], weighting: Weighting) -> Result<Self> {
-        let n = names.len();
-        let mut best: std::collections::BTreeMap<usize, f64> = Default::default();
+        let scores = runs.iter().map(|r| (r.group, r.score));
+        let mut m = MatrixBuilder::new(names, weighting, scores)?;
         for r in runs {
-            if !r.score.is_finite() && weighting == Weighting::Score {
-                return Err(Error::inconsistent(
-                    "score weighting needs finite run scores",
-                ));
-            }
-            let e = best.entry(r.group).or_insert(f64::NEG_INFINITY);
-            *e = e.max(r.score);
+            m.add(r);
         }
-        let mut num = vec![vec![0.0; n]; n];
-        let mut den = vec![vec![0.0; n]; n];
-        let mut support = vec![vec![0usize; n]; n];
-        for r in runs {
-            let w = match weighting {
-                Weighting::Uniform => 1.0,
-                Weighting::Score => (r.score - best[&r.group]).exp(),
-            };
-            for &i in &r.subset {
-                for &j in &r.subset {
-                    if i != j {
-                        den[i][j] += w;
-                        support[i][j] += 1;
-                    }
-                }
-            }
-            for &(a, b, c) in &r.credits {
-                num[a][b] += w * c;
-            }
-        }
-        let share = (0..n)
-            .map(|i| {
-                (0..n)
-                    .map(|j| {
-                        if den[i][j] > 0.0 {
-                            num[i][j] / den[i][j]
-                        } else {
-                            0.0
-                        }
-                    })
-                    .collect()
-            })
-            .collect();
-        Ok(EdgeMatrix {
-            names,
-            share,
-            support,
-            runs: runs.len(),
-        })
+        Ok(m.finish())
     }
 
     /// Number of nodes.

@@ -119,7 +119,7 @@ pub fn merge_parts(parts: &[(String, Part)]) -> Result<Merged> {
                         Error::inconsistent(format!("{file}: run {} is not acyclic", r.index))
                     })?;
                     Outcome::Done {
-                        dag,
+                        dag: dag.into(),
                         score: *score,
                         undirected: undirected.clone(),
                         seconds: *seconds,

@@ -3,6 +3,7 @@
 //!
 //! - [`plan`]: the run plan and per-run seeds;
 //! - [`runner`]: the deterministic parallel engine with events and cancel;
+//! - [`run_dag`]: finished runs' DAGs held compactly (packed arcs);
 //! - [`edge_matrix`]: shares, strength and direction, weighting and counting options;
 //! - [`decompose`]: covering subsets for large networks;
 //! - [`threshold`]: matrix → DAG, and the automatic threshold;
@@ -14,6 +15,7 @@ pub mod edge_matrix;
 pub mod merge;
 pub mod part;
 pub mod plan;
+pub mod run_dag;
 pub mod runner;
 pub mod slurm;
 pub mod threshold;
@@ -24,4 +26,5 @@ pub use runner::{
     aggregate, run_ensemble, run_ensemble_only, CacheMode, EnsembleResult, Event, Outcome,
     RunOptions,
 };
+pub use run_dag::RunDag;
 pub use threshold::{auto_threshold, threshold_dag, threshold_dag_with, Presence, Thresholded};

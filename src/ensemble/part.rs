@@ -462,7 +462,7 @@ impl Part {
                         .value()
                         .ok_or_else(|| err(ln, "score", "not a number".into()))?;
                     Outcome::Done {
-                        dag,
+                        dag: dag.into(),
                         score,
                         undirected: und,
                         seconds: 0.0,

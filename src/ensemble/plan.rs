@@ -295,9 +295,10 @@ impl EnsembleSpec {
 }
 
 /// Bytes one run of a plan holds, on a subset of `n` nodes: its [`RunSpec`], and its finished
-/// outcome (a DAG of `n` nodes, about 2 list headers per node, plus a few arcs).
+/// outcome (packed arcs, [`crate::ensemble::RunDag`]: 4 bytes per arc, counted as 2 arcs per
+/// node).
 pub fn run_bytes(n: usize) -> u128 {
     let spec = std::mem::size_of::<RunSpec>() as u128;
-    let outcome = 96u128 + 2 * 24 * n as u128 + 16 * n as u128;
+    let outcome = std::mem::size_of::<crate::ensemble::Outcome>() as u128 + 8 * n as u128;
     spec + outcome
 }

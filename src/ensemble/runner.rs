@@ -18,7 +18,8 @@ use rand::Rng as _;
 use rayon::prelude::*;
 
 use crate::data::dataset::Dataset;
-use crate::ensemble::edge_matrix::{Counting, EdgeMatrix, RunArcs, Weighting};
+use crate::ensemble::edge_matrix::{Counting, EdgeMatrix, MatrixBuilder, RunArcs, Weighting};
+use crate::ensemble::run_dag::RunDag;
 use crate::ensemble::plan::{resample_seed, EnsembleSpec, RunPlan, RunSpec};
 use crate::learn::order::Internal;
 use crate::learn::{gs_mwst, hill_climb, mwst, Algo, Constraints, LearnContext, LearnResult};
@@ -102,8 +103,9 @@ pub enum Event {
 pub enum Outcome {
     /// The run finished.
     Done {
-        /// The DAG over the run's subset (local indices: node k is `subsets[spec.subset][k]`).
-        dag: Dag,
+        /// The DAG over the run's subset (local indices: node k is `subsets[spec.subset][k]`),
+        /// held compactly as packed arcs.
+        dag: RunDag,
         /// Its score.
         score: f64,
         /// Undirected edges of a CPDAG result (local indices), for constraint-based learners.
@@ -443,7 +445,7 @@ pub fn run_ensemble_only(
                             seconds,
                         });
                         Outcome::Done {
-                            dag: r.dag,
+                            dag: RunDag::from(r.dag),
                             score: r.score,
                             undirected: r.undirected,
                             seconds,
@@ -523,13 +525,41 @@ pub fn aggregate(
     weighting: Weighting,
     counting: Counting,
 ) -> Result<EdgeMatrix> {
-    EdgeMatrix::from_runs(names, &run_arcs(plan, outcomes, counting), weighting)
+    // One run's credits at a time: the runs' arc lists are never all held at once.
+    let scores = plan
+        .runs
+        .iter()
+        .zip(outcomes)
+        .filter_map(|(run, o)| match o {
+            Outcome::Done { score, .. } => Some((group_of(run), *score)),
+            _ => None,
+        });
+    let mut m = MatrixBuilder::new(names, weighting, scores)?;
+    for (run, o) in plan.runs.iter().zip(outcomes) {
+        if let Some(arcs) = run_arc(plan, run, o, counting) {
+            m.add(&arcs);
+        }
+    }
+    Ok(m.finish())
+}
+
+/// The weighting group of a run: runs on the same data variant (subset and resample).
+fn group_of(run: &RunSpec) -> usize {
+    run.subset * 1_000_003 + run.resample.map_or(0, |b| b + 1)
 }
 
 /// The per-run arc credits of the finished runs among `outcomes`, in plan order.
 pub fn run_arcs(plan: &RunPlan, outcomes: &[Outcome], counting: Counting) -> Vec<RunArcs> {
-    let mut out = Vec::new();
-    for (run, o) in plan.runs.iter().zip(outcomes) {
+    plan.runs
+        .iter()
+        .zip(outcomes)
+        .filter_map(|(run, o)| run_arc(plan, run, o, counting))
+        .collect()
+}
+
+/// The arc credits of one run, if it finished.
+fn run_arc(plan: &RunPlan, run: &RunSpec, o: &Outcome, counting: Counting) -> Option<RunArcs> {
+    {
         let Outcome::Done {
             dag,
             score,
@@ -537,27 +567,27 @@ pub fn run_arcs(plan: &RunPlan, outcomes: &[Outcome], counting: Counting) -> Vec
             ..
         } = o
         else {
-            continue;
+            return None;
         };
         let subset = &plan.subsets[run.subset];
-        let group = run.subset * 1_000_003 + run.resample.map_or(0, |b| b + 1);
-        let mut arcs = RunArcs::from_dag(dag, subset, group, *score);
+        let group = group_of(run);
+        let mut arcs = RunArcs::from_edges(&dag.edges(), subset, group, *score);
         match counting {
             Counting::Dag => {
                 // A CPDAG's undirected edges are in `dag` in one direction; credit them half each way.
                 if !undirected.is_empty() {
-                    arcs.credits = credits_with_undirected(dag, undirected, subset);
+                    arcs.credits = credits_with_undirected(&dag.to_dag(), undirected, subset);
                 }
             }
             Counting::Equivalence => {
-                let cp = crate::network::cpdag::cpdag(dag);
+                let dag = dag.to_dag();
+                let cp = crate::network::cpdag::cpdag(&dag);
                 let und: Vec<(usize, usize)> = cp.undirected_edges();
-                arcs.credits = credits_with_undirected(dag, &und, subset);
+                arcs.credits = credits_with_undirected(&dag, &und, subset);
             }
         }
-        out.push(arcs);
+        Some(arcs)
     }
-    out
 }
 
 fn credits_with_undirected(

@@ -404,7 +404,7 @@ pub fn run(o: &Options) -> Result<Report> {
     let mut stuck: Vec<String> = Vec::new();
     for (spec, out) in r15.plan.runs.iter().zip(&r15.outcomes) {
         if let crate::ensemble::Outcome::Done { dag, score, .. } = out {
-            let dag = dag_by_name(dag, d15.names(), &names)?;
+            let dag = dag_by_name(&dag.to_dag(), d15.names(), &names)?;
             let (f, m) = v_structures(&dag, &truth);
             let c = compare(&dag, &truth)?;
             exact_roots += usize::from(c.exact);

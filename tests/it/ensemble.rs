@@ -250,3 +250,37 @@ fn car_all_roots_gs_mwst_at_three_quarters() {
     assert_eq!((c.missing, c.extra), (0, 0), "{c:?}");
     assert!(undirected.skipped.is_empty());
 }
+
+#[test]
+fn finished_runs_are_held_as_packed_arcs_and_the_matrix_streams_them() {
+    // ALARM: 37 nodes, 46 true arcs. A finished run holds its arcs in 4 bytes each, not two
+    // lists per node (a Dag on 37 nodes alone held 1.8 KB of list headers).
+    let (_, d) = data("alarm", 2000, 3);
+    let mut s = spec("hc", Roots::Default, 3);
+    s.bootstrap = Some(2);
+    let r = run_ensemble(&d, &s, &RunOptions::default(), None, None).unwrap();
+    assert_eq!(r.finished(), 6);
+    for o in &r.outcomes {
+        let Outcome::Done { dag, .. } = o else {
+            panic!("{o:?}")
+        };
+        assert_eq!(dag.heap_bytes(), 4 * dag.edge_count());
+        assert_eq!(dag.to_dag().edges(), dag.edges());
+    }
+    let per_run = std::mem::size_of::<Outcome>();
+    assert!(per_run <= 80, "{per_run} bytes per outcome");
+    let planned = bnlab::ensemble::plan::run_bytes(37);
+    assert!(planned <= 600, "{planned} bytes planned per run");
+    // The streamed matrix is the one of the collected run credits, bit for bit.
+    let names = d.names().to_vec();
+    for (w, c) in [
+        (Weighting::Uniform, Counting::Dag),
+        (Weighting::Score, Counting::Equivalence),
+    ] {
+        let streamed = r.matrix(names.clone(), w, c).unwrap();
+        let collected =
+            bnlab::ensemble::EdgeMatrix::from_runs(names.clone(), &r.run_arcs(c), w).unwrap();
+        assert_eq!(bits(&streamed.share), bits(&collected.share));
+        assert_eq!(streamed.runs, 6);
+    }
+}

@@ -349,3 +349,142 @@ fn fuzz_dot_bif_csv_and_ron_parsers_never_panic() {
         },
     );
 }
+
+#[test]
+fn csv_reads_honour_the_input_limit_and_end_on_endless_input() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = sample_csv(dir.path(), 2000);
+    let d = data.to_str().unwrap();
+    let net = network_path("asia");
+    let n = net.to_str().unwrap();
+    for args in [
+        vec!["score", "--data", d, "--network", n],
+        vec!["learn", "--data", d, "--algo", "hc"],
+        vec!["ensemble", "--data", d, "--algo", "hc"],
+    ] {
+        let o = bnlab()
+            .args(&args)
+            .env("BNLAB_MAX_INPUT", "1000")
+            .output()
+            .unwrap();
+        user_error(&o, &[d, "larger than the limit of 1000 bytes", "BNLAB_MAX_INPUT"]);
+        // Raised, the same file reads.
+        let o = bnlab()
+            .args(&args)
+            .env("BNLAB_MAX_INPUT", "1M")
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{args:?}: {}", stderr(&o));
+    }
+    // /dev/zero: no line break, no end.
+    let o = bnlab()
+        .args(["learn", "--data", "/dev/zero", "--algo", "hc"])
+        .env("BNLAB_MAX_INPUT", "8M")
+        .output()
+        .unwrap();
+    user_error(&o, &["/dev/zero", "BNLAB_MAX_INPUT"]);
+}
+
+#[cfg(unix)]
+#[test]
+fn an_endless_fifo_as_csv_ends_at_the_input_limit() {
+    let dir = tempfile::tempdir().unwrap();
+    let fifo = dir.path().join("rows.csv");
+    assert!(std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .unwrap()
+        .success());
+    let writer = {
+        let fifo = fifo.clone();
+        std::thread::spawn(move || {
+            use std::io::Write;
+            let mut f = std::fs::OpenOptions::new().write(true).open(fifo).unwrap();
+            let _ = f.write_all(b"a,b\n");
+            // Until the reader goes away (EPIPE).
+            while f.write_all(&b"x,y\n".repeat(4096)).is_ok() {}
+        })
+    };
+    let o = bnlab()
+        .args(["learn", "--algo", "hc", "--data"])
+        .arg(&fifo)
+        .env("BNLAB_MAX_INPUT", "4M")
+        .output()
+        .unwrap();
+    user_error(&o, &["rows.csv", "larger than the limit", "BNLAB_MAX_INPUT"]);
+    writer.join().unwrap();
+}
+
+#[test]
+fn a_column_of_too_many_labels_is_an_error_at_its_cell() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("ids.csv");
+    let mut text = String::from("id,k\n");
+    for i in 0..70_000 {
+        text.push_str(&format!("r{i},{}\n", i % 3));
+    }
+    std::fs::write(&csv, text).unwrap();
+    let o = bnlab()
+        .args(["learn", "--algo", "hc", "--data"])
+        .arg(&csv)
+        .output()
+        .unwrap();
+    user_error(
+        &o,
+        &[":65538:1: id: column 'id' has more than 65536 distinct labels"],
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn two_columns_of_65536_labels_learn_in_bounded_memory() {
+    // Dense counting of A | B would be 65 536 × 65 536 cells (32 GiB); under a 4 GiB
+    // address-space limit hc and mwst must still finish.
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("wide.csv");
+    let mut text = String::from("A,B\n");
+    for i in 0..65_536u64 {
+        text.push_str(&format!("a{i},b{}\n", (i * 7 + i / 3) % 65_536));
+    }
+    std::fs::write(&csv, text).unwrap();
+    for algo in ["hc", "mwst"] {
+        let o = std::process::Command::new("sh")
+            .arg("-c")
+            .arg(format!(
+                "ulimit -v 4000000 && exec \"$0\" learn --algo {algo} --data \"$1\" --json"
+            ))
+            .arg(env!("CARGO_BIN_EXE_bnlab"))
+            .arg(&csv)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{algo}: {}", stderr(&o));
+    }
+}
+
+#[test]
+fn huge_restarts_and_bootstrap_in_a_session_are_refused_with_numbers() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = crate::common::root().join("sessions/alarm.ron");
+    let data = crate::common::root().join("data");
+    let text = std::fs::read_to_string(src)
+        .unwrap()
+        .replace("\"../data/", &format!("\"{}/", data.display()));
+    for (from, to, words) in [
+        (
+            "restarts: 1,",
+            "restarts: 1000000000000,",
+            "a plan of 20000000000000 runs",
+        ),
+        (
+            "bootstrap: Some(20),",
+            "bootstrap: Some(100000000000),",
+            "a plan of 100000000000 runs",
+        ),
+    ] {
+        assert!(text.contains(from));
+        let p = dir.path().join("huge.ron");
+        std::fs::write(&p, text.replace(from, to)).unwrap();
+        let o = bnlab().arg("replay").arg(&p).output().unwrap();
+        user_error(&o, &[words, "of memory"]);
+    }
+}

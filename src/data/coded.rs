@@ -440,8 +440,21 @@ struct LocalColumn {
     ends: Vec<u32>,
     /// Chunk row of each label's first occurrence.
     first: Vec<u32>,
+    /// Each label's first 8 bytes (zero-padded) and length, for the first labels: for labels
+    /// of at most 8 bytes (most state names) equal keys are equal labels, so the linear
+    /// search compares words.
+    keys: Vec<(u64, usize)>,
     table: HashTable<u32>,
     codes: Vec<u32>,
+}
+
+/// The first 8 bytes of a label, zero-padded, and its length.
+#[inline]
+fn short_key(b: &[u8]) -> (u64, usize) {
+    let mut w = [0u8; 8];
+    let k = b.len().min(8);
+    w[..k].copy_from_slice(&b[..k]);
+    (u64::from_le_bytes(w), b.len())
 }
 
 impl LocalColumn {
@@ -468,14 +481,12 @@ impl LocalColumn {
     fn code(&mut self, cell: &[u8], row: u32) -> u32 {
         let n = self.ends.len();
         if n <= LINEAR {
-            let mut start = 0usize;
+            let key = short_key(cell);
             for i in 0..n {
-                let end = self.ends[i] as usize;
-                if &self.bytes[start..end] == cell {
+                if self.keys[i] == key && (key.1 <= 8 || self.label(i) == cell) {
                     self.codes.push(i as u32);
                     return i as u32;
                 }
-                start = end;
             }
             let i = self.add(cell, row);
             if self.ends.len() == LINEAR + 1 {
@@ -526,6 +537,9 @@ impl LocalColumn {
     }
 
     fn add(&mut self, cell: &[u8], row: u32) -> u32 {
+        if self.ends.len() <= LINEAR {
+            self.keys.push(short_key(cell));
+        }
         self.bytes.extend_from_slice(cell);
         self.ends.push(self.bytes.len() as u32);
         self.first.push(row);
@@ -578,13 +592,11 @@ fn reader<R: Read>(input: R) -> csv::Reader<R> {
         .from_reader(input)
 }
 
-/// Codes up to `max_rows` records of `rdr`. With the chunk's `bytes` at hand, a row's line
-/// is `offset` + 1 + the line breaks before its first byte; without (a streamed, sequential
-/// read), `offset` + the reader's own line count (which, as before, lags by one after a
-/// CRLF line end or an empty line).
+/// Codes up to `max_rows` records of `rdr` (the sequential reader, for text with quotes);
+/// a row's line is `offset` + the reader's own line count (which, as the `csv` crate counts,
+/// lags by one after a CRLF line end or an empty line).
 fn parse_rows<R: Read>(
     rdr: &mut csv::Reader<R>,
-    bytes: Option<&[u8]>,
     ncols: usize,
     offset: usize,
     max_rows: usize,
@@ -593,7 +605,6 @@ fn parse_rows<R: Read>(
     let mut columns: Vec<LocalColumn> = (0..ncols).map(|_| LocalColumn::default()).collect();
     let mut lines = Vec::new();
     let mut rec = csv::ByteRecord::new();
-    let (mut counted, mut breaks) = (0usize, 0usize);
     while lines.len() < max_rows {
         let more = rdr
             .read_byte_record(&mut rec)
@@ -601,23 +612,56 @@ fn parse_rows<R: Read>(
         if !more {
             break;
         }
-        let line = match bytes {
-            Some(b) => {
-                let mut first = rec.position().map_or(0, |p| p.byte() as usize).min(b.len());
-                while first < b.len() && (b[first] == b'\n' || b[first] == b'\r') {
-                    first += 1;
-                }
-                breaks += memchr::memchr_iter(b'\n', &b[counted.min(first)..first]).count();
-                counted = counted.max(first);
-                offset + 1 + breaks
-            }
-            None => offset + rec.position().map_or(0, |p| p.line() as usize),
-        };
+        let line = offset + rec.position().map_or(0, |p| p.line() as usize);
         if rec.len() != ncols {
             return Err(ragged(file, line, rec.len(), ncols));
         }
         let row = lines.len() as u32;
         for (c, (field, col)) in rec.iter().zip(columns.iter_mut()).enumerate() {
+            let cell = trim_cell(field).map_err(|_| utf8_error(file, line, c))?;
+            let before = col.len();
+            col.code(cell, row);
+            if col.len() > before && !cell.is_ascii() && std::str::from_utf8(cell).is_err() {
+                return Err(utf8_error(file, line, c));
+            }
+        }
+        lines.push(line);
+    }
+    Ok(Chunk { columns, lines })
+}
+
+/// Codes a chunk that holds no quote and no lone carriage return, where CSV is plain: rows
+/// end at `\n` (a `\r` before it is dropped), fields end at `,`, and empty lines are
+/// skipped, as the `csv` crate reads such text. Split here with `memchr` because the
+/// crate's general state machine (quotes, escapes) was a quarter of the loading time.
+fn parse_plain(chunk: &[u8], ncols: usize, offset: usize, file: &str) -> Result<Chunk> {
+    let mut columns: Vec<LocalColumn> = (0..ncols).map(|_| LocalColumn::default()).collect();
+    let mut lines = Vec::new();
+    let mut start = 0usize;
+    let mut line = offset;
+    while start < chunk.len() {
+        let end = memchr::memchr(b'\n', &chunk[start..]).map_or(chunk.len(), |k| start + k);
+        line += 1;
+        let mut text = &chunk[start..end];
+        start = end + 1;
+        if let Some(t) = text.strip_suffix(b"\r") {
+            text = t;
+        }
+        if text.is_empty() {
+            continue;
+        }
+        let fields = memchr::memchr_iter(b',', text).count() + 1;
+        if fields != ncols {
+            return Err(ragged(file, line, fields, ncols));
+        }
+        let row = lines.len() as u32;
+        let mut rest = text;
+        for (c, col) in columns.iter_mut().enumerate() {
+            let (field, next) = match memchr::memchr(b',', rest) {
+                Some(k) => (&rest[..k], &rest[k + 1..]),
+                None => (rest, &rest[rest.len()..]),
+            };
+            rest = next;
             let cell = trim_cell(field).map_err(|_| utf8_error(file, line, c))?;
             let before = col.len();
             col.code(cell, row);
@@ -815,17 +859,7 @@ impl CodedCsv {
         let chunks: Vec<Result<Chunk>> = bounds
             .par_windows(2)
             .zip(offsets.par_iter())
-            .map(|(w, &offset)| {
-                let chunk = &region[w[0]..w[1]];
-                parse_rows(
-                    &mut reader(chunk),
-                    Some(chunk),
-                    ncols,
-                    offset,
-                    usize::MAX,
-                    &file,
-                )
-            })
+            .map(|(w, &offset)| parse_plain(&region[w[0]..w[1]], ncols, offset, &file))
             .collect();
         let chunks: Vec<Chunk> = chunks.into_iter().collect::<Result<_>>()?;
         self.merge(chunks)?;
@@ -866,7 +900,7 @@ impl CodedCsv {
         };
         let ncols = out.header.len();
         loop {
-            let chunk = match parse_rows(&mut rdr, None, ncols, offset, BATCH_ROWS, file) {
+            let chunk = match parse_rows(&mut rdr, ncols, offset, BATCH_ROWS, file) {
                 Ok(c) => c,
                 Err(e) => return Err(limit_error(&rdr, e)),
             };
@@ -938,7 +972,12 @@ impl CodedCsv {
         for col in &mut self.columns {
             col.table = HashTable::new();
         }
-        self.columns.par_iter_mut().for_each(compact_labels);
+        // Every label came from a cell, so none is unused: sorting is all that is left.
+        self.columns.par_iter_mut().for_each(|col| {
+            if let Some(labels) = col.labels.take() {
+                col.labels = Some(sort_table(labels, &mut col.codes));
+            }
+        });
         Ok(self)
     }
 
@@ -1128,6 +1167,13 @@ fn compact_labels(col: &mut CodedColumn) {
     }
 }
 
+/// Sorts a label table whose labels all occur ([`sort_labels`]), remapping `codes` in place.
+fn sort_table(labels: Vec<String>, codes: &mut CodeVec) -> Vec<String> {
+    let mut texts = labels.clone();
+    sort_labels(&mut texts);
+    remap_to(labels, texts, codes)
+}
+
 /// Sorts a label table ([`sort_labels`]) and drops the labels no code uses, remapping
 /// `codes` in place; returns the new table.
 pub(crate) fn compact(labels: Vec<String>, codes: &mut CodeVec) -> Vec<String> {
@@ -1137,6 +1183,11 @@ pub(crate) fn compact(labels: Vec<String>, codes: &mut CodeVec) -> Vec<String> {
         .map(|i| labels[i].clone())
         .collect();
     sort_labels(&mut texts);
+    remap_to(labels, texts, codes)
+}
+
+/// Remaps `codes` from `labels` to `texts` (sorted, holding every label a code uses).
+fn remap_to(labels: Vec<String>, texts: Vec<String>, codes: &mut CodeVec) -> Vec<String> {
     if texts == labels {
         return texts;
     }

@@ -52,7 +52,12 @@ impl RunArcs {
     }
 
     /// Like [`RunArcs::from_dag`], from a run's arcs (local indices).
-    pub fn from_edges(edges: &[(usize, usize)], subset: &[usize], group: usize, score: f64) -> Self {
+    pub fn from_edges(
+        edges: &[(usize, usize)],
+        subset: &[usize],
+        group: usize,
+        score: f64,
+    ) -> Self {
         RunArcs {
             subset: subset.to_vec(),
             credits: edges
@@ -112,7 +117,9 @@ impl MatrixBuilder {
     pub fn add(&mut self, r: &RunArcs) {
         let w = match self.weighting {
             Weighting::Uniform => 1.0,
-            Weighting::Score => (r.score - self.best.get(&r.group).copied().unwrap_or(r.score)).exp(),
+            Weighting::Score => {
+                (r.score - self.best.get(&r.group).copied().unwrap_or(r.score)).exp()
+            }
         };
         for &i in &r.subset {
             for &j in &r.subset {

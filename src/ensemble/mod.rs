@@ -22,9 +22,9 @@ pub mod threshold;
 
 pub use edge_matrix::{Counting, EdgeMatrix, Weighting};
 pub use plan::{EnsembleSpec, Roots, RunPlan, RunSpec, Subsets};
+pub use run_dag::RunDag;
 pub use runner::{
     aggregate, run_ensemble, run_ensemble_only, CacheMode, EnsembleResult, Event, Outcome,
     RunOptions,
 };
-pub use run_dag::RunDag;
 pub use threshold::{auto_threshold, threshold_dag, threshold_dag_with, Presence, Thresholded};

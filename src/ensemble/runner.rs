@@ -19,8 +19,8 @@ use rayon::prelude::*;
 
 use crate::data::dataset::Dataset;
 use crate::ensemble::edge_matrix::{Counting, EdgeMatrix, MatrixBuilder, RunArcs, Weighting};
-use crate::ensemble::run_dag::RunDag;
 use crate::ensemble::plan::{resample_seed, EnsembleSpec, RunPlan, RunSpec};
+use crate::ensemble::run_dag::RunDag;
 use crate::learn::order::Internal;
 use crate::learn::{gs_mwst, hill_climb, mwst, Algo, Constraints, LearnContext, LearnResult};
 use crate::network::dag::Dag;

@@ -357,6 +357,9 @@ fn csv_reads_honour_the_input_limit_and_end_on_endless_input() {
     let d = data.to_str().unwrap();
     let net = network_path("asia");
     let n = net.to_str().unwrap();
+    // Above the network's size (score reads it too), below the CSV's.
+    let limit = (std::fs::metadata(&net).unwrap().len() + 100).to_string();
+    assert!(std::fs::metadata(&data).unwrap().len() > 10_000);
     for args in [
         vec!["score", "--data", d, "--network", n],
         vec!["learn", "--data", d, "--algo", "hc"],
@@ -364,10 +367,11 @@ fn csv_reads_honour_the_input_limit_and_end_on_endless_input() {
     ] {
         let o = bnlab()
             .args(&args)
-            .env("BNLAB_MAX_INPUT", "1000")
+            .env("BNLAB_MAX_INPUT", &limit)
             .output()
             .unwrap();
-        user_error(&o, &[d, "larger than the limit of 1000 bytes", "BNLAB_MAX_INPUT"]);
+        let what = format!("{d}: input is larger than the limit of {limit} bytes");
+        user_error(&o, &[&what, "BNLAB_MAX_INPUT"]);
         // Raised, the same file reads.
         let o = bnlab()
             .args(&args)
@@ -411,7 +415,10 @@ fn an_endless_fifo_as_csv_ends_at_the_input_limit() {
         .env("BNLAB_MAX_INPUT", "4M")
         .output()
         .unwrap();
-    user_error(&o, &["rows.csv", "larger than the limit", "BNLAB_MAX_INPUT"]);
+    user_error(
+        &o,
+        &["rows.csv", "larger than the limit", "BNLAB_MAX_INPUT"],
+    );
     writer.join().unwrap();
 }
 

@@ -106,7 +106,7 @@ pub fn observe(
     wanted: &[bool],
     unknown: UnknownLabel,
 ) -> Result<Observations> {
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = crate::io_util::read_bytes(path)?;
     observe_bytes(
         prepared,
         &path.display().to_string(),

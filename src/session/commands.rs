@@ -10,7 +10,7 @@ use crate::prep::spec::NodeSpec;
 // `Command` and `Stage` live with the session model (its history holds commands), so that
 // the model does not import this module; they are re-exported here, where they are applied.
 pub use crate::session::model::{Command, Stage};
-use crate::session::model::{DataSource, HistoryEntry, Session, Threshold};
+use crate::session::model::{DataSource, HistoryEntry, Model, Session, Threshold};
 use crate::{Error, Result};
 
 fn node_known(s: &Session, name: &str) -> Result<()> {
@@ -48,7 +48,15 @@ fn remove_arc(v: &mut Vec<(String, String)>, a: &str, b: &str) {
 }
 
 /// Drops cached results from `stage` on.
+///
+/// A change before the fit stage (a new DAG) also marks the model settings stale, so that
+/// replay, like the stored results, holds no fit until the next `FitParameters`.
 pub fn invalidate(s: &mut Session, stage: Stage) {
+    if stage < Stage::Fit {
+        if let Some(m) = s.model.as_mut() {
+            m.stale = true;
+        }
+    }
     let Some(r) = s.results.as_mut() else { return };
     if stage <= Stage::Prepare {
         r.nodes.clear();
@@ -57,6 +65,7 @@ pub fn invalidate(s: &mut Session, stage: Stage) {
     if stage <= Stage::Learn {
         r.edge_matrix = None;
         r.runs = (0, 0);
+        r.finished_runs = None;
     }
     if stage <= Stage::Threshold {
         r.threshold = None;
@@ -69,7 +78,10 @@ pub fn invalidate(s: &mut Session, stage: Stage) {
         r.parameters = None;
     }
     if stage <= Stage::Evaluate {
+        // The baselines are evaluated with the confusion matrix and go with it (replay
+        // computes them only where it computes the confusion matrix).
         r.confusion = None;
+        r.baselines.clear();
     }
 }
 
@@ -169,7 +181,10 @@ pub fn apply(s: &mut Session, cmd: Command, time: &str) -> Result<()> {
             for e in &m.evidence {
                 node_known(s, e)?;
             }
-            s.model = Some(m.clone());
+            s.model = Some(Model {
+                stale: false,
+                ..m.clone()
+            });
         }
         Command::Evaluate => {
             let target = s

@@ -17,7 +17,7 @@ use crate::data::mixed::MixedTable;
 use crate::data::split::{stratified, TestSize};
 use crate::ensemble::plan::EnsembleSpec;
 use crate::ensemble::threshold::{pair_strengths_with, threshold_dag_with};
-use crate::ensemble::{auto_threshold, run_ensemble, EdgeMatrix, Event, RunOptions};
+use crate::ensemble::{auto_threshold, run_ensemble_only, EdgeMatrix, Event, RunOptions};
 use crate::infer::classify::evaluate;
 use crate::infer::confusion::ConfusionMatrix;
 use crate::infer::fit::{fit, log_likelihood, Fitted, Prior};
@@ -28,6 +28,7 @@ use crate::network::dot::read_structure;
 use crate::prep::pipeline::{prepare, Preparation};
 use crate::prep::spec::{NodeKind, NodeSpec};
 use crate::score::Scorer;
+use crate::session::finished::FinishedRuns;
 use crate::session::model::{Baseline, NodeResult, ParameterSummary, Results, Session, Threshold};
 use crate::{Error, Result};
 
@@ -172,19 +173,43 @@ pub fn ensemble_spec(s: &Session, data: &Dataset) -> Result<EnsembleSpec> {
     })
 }
 
-/// Stage 2: the learning runs and the edge matrix. Returns the matrix and (planned, finished).
+/// What the learning stage gives.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Learned {
+    /// The edge matrix of the finished runs.
+    pub matrix: EdgeMatrix,
+    /// Runs (planned, finished).
+    pub runs: (usize, usize),
+    /// Which runs finished, when not all did (a cancel, a partial merge).
+    pub finished_runs: Option<FinishedRuns>,
+}
+
+/// Stage 2: the learning runs and the edge matrix. `only` restricts the runs to those a
+/// cancelled job finished (see [`Results::finished_runs`]); `None` runs the whole plan.
 pub fn learn_stage(
     s: &Session,
     data: &Dataset,
     options: &RunOptions,
     events: Option<Sender<Event>>,
     cancel: Option<&AtomicBool>,
-) -> Result<(EdgeMatrix, (usize, usize))> {
+    only: Option<&FinishedRuns>,
+) -> Result<Learned> {
     let spec = ensemble_spec(s, data)?;
     let l = s.learning.as_ref().expect("checked by ensemble_spec");
-    let r = run_ensemble(data, &spec, options, events, cancel)?;
-    let m = r.matrix(data.names().to_vec(), l.weighting, l.counting)?;
-    Ok((m, (r.plan.runs.len(), r.finished())))
+    let indices = match only {
+        Some(f) => {
+            f.check(spec.plan(data.names())?.runs.len())?;
+            Some(f.indices())
+        }
+        None => None,
+    };
+    let r = run_ensemble_only(data, &spec, options, indices.as_deref(), events, cancel)?;
+    let matrix = r.matrix(data.names().to_vec(), l.weighting, l.counting)?;
+    Ok(Learned {
+        matrix,
+        runs: (r.plan.runs.len(), r.finished()),
+        finished_runs: FinishedRuns::of_outcomes(&r.outcomes),
+    })
 }
 
 /// What the threshold stage gives.
@@ -332,16 +357,18 @@ pub fn compute_all(
     cancel: Option<&AtomicBool>,
 ) -> Result<Computed> {
     compute_all_with(s, base, |s, data| {
-        learn_stage(s, data, options, events, cancel)
+        // A cancelled job's session recomputes exactly the runs that finished.
+        let only = s.results.as_ref().and_then(|r| r.finished_runs.as_ref());
+        learn_stage(s, data, options, events, cancel, only)
     })
 }
 
-/// [`compute_all`] with the learning stage given: `learn` returns the edge matrix and
-/// (planned, finished) runs for the prepared data (a merge of shard parts, for one).
+/// [`compute_all`] with the learning stage given: `learn` returns the edge matrix and the
+/// runs for the prepared data (a merge of shard parts, for one).
 pub fn compute_all_with(
     s: &Session,
     base: &Path,
-    learn: impl FnOnce(&Session, &Dataset) -> Result<(EdgeMatrix, (usize, usize))>,
+    learn: impl FnOnce(&Session, &Dataset) -> Result<Learned>,
 ) -> Result<Computed> {
     let loaded = load_data(s, base)?;
     let prepared = prepare_stage(s, &loaded.table)?;
@@ -353,7 +380,11 @@ pub fn compute_all_with(
         ..Results::default()
     };
     if s.learning.is_some() {
-        let (matrix, runs) = learn(s, data)?;
+        let Learned {
+            matrix,
+            runs,
+            finished_runs,
+        } = learn(s, data)?;
         let truth = truth_dag(s, base, data.names())?;
         let th = threshold_stage(s, data, &matrix, truth.as_ref())?;
         let names = data.names();
@@ -363,13 +394,16 @@ pub fn compute_all_with(
                 .collect()
         };
         results.runs = runs;
+        results.finished_runs = finished_runs;
         results.threshold = Some(th.threshold);
         results.dag = arcs(&th.dag.edges());
         results.skipped = arcs(&th.skipped);
         results.score = Some(th.score);
         results.shd = th.shd;
         results.edge_matrix = Some(matrix);
-        if s.model.is_some() {
+        // Stale model settings (the DAG changed after the fit) ask for no fit: the same
+        // rule that dropped the stored fit (see `commands::invalidate`).
+        if s.model.as_ref().is_some_and(|m| !m.stale) {
             let (fitted, summary) = fit_stage(s, data, &th.dag)?;
             results.parameters = Some(summary);
             if let (Some(test), Some(t)) = (&prepared.test, target(s)) {

@@ -11,8 +11,9 @@ use std::path::Path;
 use crate::data::dataset::Dataset;
 use crate::ensemble::merge::Merged;
 use crate::ensemble::part::{shard_header, PartHeader, Shard};
-use crate::ensemble::{EdgeMatrix, EnsembleSpec};
+use crate::ensemble::EnsembleSpec;
 use crate::session::compute::{self, Computed};
+use crate::session::finished::FinishedRuns;
 use crate::session::Session;
 use crate::{Error, Result};
 
@@ -52,7 +53,8 @@ pub fn shard_input(s: &Session, base: &Path, source: &str, shard: Shard) -> Resu
     })
 }
 
-/// The learning step's result (edge matrix, (planned, finished) runs) taken from `merged`,
+/// The learning step's result (edge matrix, runs, and which runs a partial merge holds)
+/// taken from `merged`,
 /// for the session `s` whose prepared training data is `data` (its file hashing to
 /// `data_sha256`). Refused when the parts are from another plan than the session's
 /// settings give, or incomplete without `allow_partial`.
@@ -62,7 +64,7 @@ pub fn merged_learning(
     data_sha256: &str,
     merged: &Merged,
     allow_partial: bool,
-) -> Result<(EdgeMatrix, (usize, usize))> {
+) -> Result<compute::Learned> {
     let spec = compute::ensemble_spec(s, data)?;
     let expected = shard_header(
         data,
@@ -86,8 +88,12 @@ pub fn merged_learning(
         .learning
         .as_ref()
         .ok_or_else(|| Error::no_data("the session has no learning settings"))?;
-    let m = merged.matrix(l.weighting, l.counting)?;
-    Ok((m, (merged.plan.runs.len(), merged.finished())))
+    Ok(compute::Learned {
+        matrix: merged.matrix(l.weighting, l.counting)?,
+        runs: (merged.plan.runs.len(), merged.finished()),
+        // A partial merge's session replays the runs it holds, as a cancelled job's does.
+        finished_runs: FinishedRuns::of_outcomes(&merged.outcomes),
+    })
 }
 
 /// Computes the session's results with the learning step taken from `merged` (see

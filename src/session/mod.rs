@@ -4,6 +4,7 @@
 //! - [`model`]: the session value;
 //! - [`commands`]: user changes, applied by one pure function and logged in the history;
 //! - [`compute`]: the stages that turn settings into results;
+//! - [`finished`]: which runs of a cancelled job finished (replay runs exactly those);
 //! - [`replay`]: comparison of recomputed with stored results;
 //! - [`autosave`]: where an interrupted TUI saves, and finding an autosave to recover;
 //! - [`io`]: RON parsing with line/column errors, atomic save with a `.bak`.
@@ -16,6 +17,7 @@ pub mod autosave;
 pub mod commands;
 pub mod compute;
 pub mod distributed;
+pub mod finished;
 pub mod io;
 pub mod model;
 pub mod replay;

@@ -187,6 +187,15 @@ pub struct Model {
     /// Evidence nodes for classification (empty: every other node).
     #[serde(default)]
     pub evidence: Vec<String>,
+    /// The DAG changed (learning again, a threshold or arc edit) since the parameters were
+    /// fitted: the stored results hold no fit or confusion matrix, and replay computes none
+    /// either, until the next `FitParameters` (the TUI's `e`) clears it. Written only when set.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub stale: bool,
+}
+
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 fn default_prior() -> Prior {
@@ -206,6 +215,10 @@ pub struct Results {
     /// Runs planned and finished.
     #[serde(default)]
     pub runs: (usize, usize),
+    /// Which runs finished, when a cancel stopped the learning before every planned run did
+    /// (each run has its own seed, so replay runs exactly these; absent: every run).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub finished_runs: Option<crate::session::finished::FinishedRuns>,
     /// The edge matrix.
     #[serde(default)]
     pub edge_matrix: Option<EdgeMatrix>,

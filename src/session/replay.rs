@@ -17,9 +17,18 @@ fn cmp_f(out: &mut Vec<String>, what: &str, a: Option<f64>, b: Option<f64>) {
         (Some(x), Some(y)) if !close(x, y) => {
             out.push(format!("{what}: stored {x} but recomputed {y}"))
         }
-        (Some(_), None) => out.push(format!("{what}: stored but not recomputed")),
-        (None, Some(_)) => out.push(format!("{what}: recomputed but not stored")),
+        (Some(_), None) => out.push(one_side(what, true)),
+        (None, Some(_)) => out.push(one_side(what, false)),
         _ => {}
+    }
+}
+
+/// The message for a result only one side has.
+fn one_side(what: &str, stored: bool) -> String {
+    if stored {
+        format!("{what}: stored but not recomputed")
+    } else {
+        format!("{what}: recomputed but not stored")
     }
 }
 
@@ -35,10 +44,22 @@ pub fn differences(a: &Results, b: &Results) -> Vec<String> {
     cmp_eq(&mut out, "prepared nodes", &a.nodes, &b.nodes);
     cmp_eq(&mut out, "training/test rows", &a.rows, &b.rows);
     cmp_eq(&mut out, "runs (planned, finished)", &a.runs, &b.runs);
+    cmp_eq(
+        &mut out,
+        "finished runs",
+        &a.finished_runs,
+        &b.finished_runs,
+    );
     match (&a.edge_matrix, &b.edge_matrix) {
         (Some(x), Some(y)) => {
-            if x.names != y.names || x.share.len() != y.share.len() {
-                out.push("edge matrix: different nodes".into());
+            let square = |m: &crate::ensemble::EdgeMatrix| {
+                let n = m.names.len();
+                m.share.len() == n && m.share.iter().all(|r| r.len() == n)
+            };
+            if x.names != y.names || !square(x) || !square(y) {
+                out.push(
+                    "edge matrix: different nodes (or a share matrix that is not square)".into(),
+                );
             } else {
                 let mut bad = 0;
                 let mut first = None;
@@ -56,11 +77,32 @@ pub fn differences(a: &Results, b: &Results) -> Vec<String> {
                         x.names[i], x.names[j], x.share[i][j], y.share[i][j]
                     ));
                 }
+                if x.support != y.support {
+                    let n = x.share.len();
+                    let cells =
+                        (0..n)
+                            .flat_map(|i| (0..n).map(move |j| (i, j)))
+                            .filter(|&(i, j)| {
+                                x.support.get(i).and_then(|r| r.get(j))
+                                    != y.support.get(i).and_then(|r| r.get(j))
+                            });
+                    let bad = cells.clone().count();
+                    match cells.clone().next() {
+                        Some((i, j)) => out.push(format!(
+                            "edge matrix support: {bad} cells differ, e.g. {} -> {}: stored {:?} but recomputed {:?}",
+                            x.names[i],
+                            x.names[j],
+                            x.support.get(i).and_then(|r| r.get(j)),
+                            y.support.get(i).and_then(|r| r.get(j))
+                        )),
+                        None => out.push("edge matrix support: different shapes".into()),
+                    }
+                }
                 cmp_eq(&mut out, "edge matrix runs", &x.runs, &y.runs);
             }
         }
         (None, None) => {}
-        _ => out.push("edge matrix: present on one side only".into()),
+        (x, _) => out.push(one_side("edge matrix", x.is_some())),
     }
     cmp_f(&mut out, "threshold", a.threshold, b.threshold);
     let sorted = |v: &Vec<(String, String)>| {
@@ -99,10 +141,11 @@ pub fn differences(a: &Results, b: &Results) -> Vec<String> {
             );
         }
         (None, None) => {}
-        _ => out.push("fitted parameters: present on one side only".into()),
+        (x, _) => out.push(one_side("fitted parameters", x.is_some())),
     }
     match (&a.confusion, &b.confusion) {
         (Some(x), Some(y)) => {
+            cmp_eq(&mut out, "confusion target", &x.target, &y.target);
             cmp_eq(&mut out, "confusion states", &x.states, &y.states);
             cmp_eq(&mut out, "confusion counts", &x.counts, &y.counts);
             let fx: Vec<f64> = x.mean_posterior.iter().flatten().copied().collect();
@@ -112,7 +155,7 @@ pub fn differences(a: &Results, b: &Results) -> Vec<String> {
             }
         }
         (None, None) => {}
-        _ => out.push("confusion matrix: present on one side only".into()),
+        (x, _) => out.push(one_side("confusion matrix", x.is_some())),
     }
     // Sessions computed before these were stored have none: compared only when stored.
     if let Some(x) = &a.prep {

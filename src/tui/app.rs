@@ -230,6 +230,8 @@ pub struct WorkerState {
     pub iteration: usize,
     /// The learner's last reported score.
     pub score: Option<f64>,
+    /// When the run started.
+    pub started: Instant,
 }
 
 /// Live progress of a learning job.
@@ -243,8 +245,12 @@ pub struct LearnProgress {
     pub done: usize,
     /// Runs failed.
     pub failed: usize,
-    /// Runs cancelled.
-    pub cancelled: usize,
+    /// Runs a cancel stopped while they ran.
+    pub stopped: usize,
+    /// Runs a cancel stopped before they started.
+    pub never_started: usize,
+    /// Wall times of the finished runs (seconds), for the ETA.
+    pub durations: Vec<f64>,
     /// Per worker: current run.
     pub workers: Vec<Option<WorkerState>>,
     /// Scores of the finished runs, in finishing order.
@@ -261,7 +267,9 @@ impl LearnProgress {
             total: 0,
             done: 0,
             failed: 0,
-            cancelled: 0,
+            stopped: 0,
+            never_started: 0,
+            durations: Vec::new(),
             workers: Vec::new(),
             scores: Vec::new(),
             first_error: None,
@@ -271,6 +279,46 @@ impl LearnProgress {
     /// The best finished score.
     pub fn best(&self) -> Option<f64> {
         self.scores.iter().copied().reduce(f64::max)
+    }
+
+    /// Runs cancelled (stopped while running or before starting).
+    pub fn cancelled(&self) -> usize {
+        self.stopped + self.never_started
+    }
+
+    /// Seconds until the last run ends, estimated from the runs' own durations (`None`
+    /// before any run finished).
+    ///
+    /// A run in progress for `t` seconds is expected to take the mean of the finished
+    /// durations longer than `t`, less `t` (a run already slower than every finished one:
+    /// as long again as it has run). Runs not started yet take the mean duration each;
+    /// together with the running runs' remainders they share the workers. The ETA is the
+    /// larger of that shared time and the longest single remainder, since a slow last run
+    /// cannot be split.
+    pub fn eta(&self, now: Instant) -> Option<f64> {
+        if self.durations.is_empty() {
+            return None;
+        }
+        let mean = self.durations.iter().sum::<f64>() / self.durations.len() as f64;
+        let running: Vec<f64> = self
+            .workers
+            .iter()
+            .flatten()
+            .map(|w| {
+                let t = now.saturating_duration_since(w.started).as_secs_f64();
+                let longer: Vec<f64> = self.durations.iter().copied().filter(|&d| d > t).collect();
+                if longer.is_empty() {
+                    t
+                } else {
+                    longer.iter().sum::<f64>() / longer.len() as f64 - t
+                }
+            })
+            .collect();
+        let ended = self.done + self.failed + self.cancelled();
+        let queued = self.total.saturating_sub(ended + running.len());
+        let workers = self.workers.len().max(1) as f64;
+        let shared = (queued as f64 * mean + running.iter().sum::<f64>()) / workers;
+        Some(running.iter().copied().fold(shared, f64::max))
     }
 }
 

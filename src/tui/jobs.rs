@@ -12,7 +12,7 @@ use std::sync::Arc;
 
 use bnlab::data::dataset::Dataset;
 use bnlab::data::mixed::MixedTable;
-use bnlab::ensemble::{EdgeMatrix, Event, RunOptions};
+use bnlab::ensemble::{Event, RunOptions};
 use bnlab::infer::confusion::ConfusionMatrix;
 use bnlab::infer::fit::Fitted;
 use bnlab::infer::predict::Prediction;
@@ -173,13 +173,9 @@ pub enum JobOutput {
         /// Columns the session's nodes miss, when they do not fit.
         missing: Vec<String>,
     },
-    /// Learning finished (or was cancelled: the matrix holds the finished runs).
-    Learned {
-        /// The edge matrix.
-        matrix: EdgeMatrix,
-        /// Runs (planned, finished).
-        runs: (usize, usize),
-    },
+    /// Learning finished (or was cancelled: the matrix holds the finished runs, and
+    /// `finished_runs` says which they are).
+    Learned(compute::Learned),
     /// Fitted and evaluated.
     FitEvaluated {
         /// The fitted network.
@@ -250,8 +246,8 @@ pub fn run_blocking(
                 threads,
                 ..RunOptions::default()
             };
-            compute::learn_stage(&session, &data, &options, events, Some(&cancel))
-                .map(|(matrix, runs)| JobOutput::Learned { matrix, runs })
+            compute::learn_stage(&session, &data, &options, events, Some(&cancel), None)
+                .map(JobOutput::Learned)
         }
         JobRequest::FitEvaluate {
             session,

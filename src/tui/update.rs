@@ -1114,7 +1114,7 @@ fn slurm_import(app: &mut App, text: &str) -> Result<(), String> {
     let (Some(prepared), Some(sha)) = (&app.ws.prepared, &app.session.data.sha256) else {
         return Err("the data is not prepared yet (pane 1)".into());
     };
-    let (matrix, runs) = bnlab::session::distributed::merged_learning(
+    let learned = bnlab::session::distributed::merged_learning(
         &app.session,
         &prepared.prep.data,
         sha,
@@ -1122,10 +1122,23 @@ fn slurm_import(app: &mut App, text: &str) -> Result<(), String> {
         false,
     )
     .map_err(|e| e.to_string())?;
+    // The imported runs replace the learning results: drop what depended on them (and mark
+    // a fit stale) exactly as a local learning job does, so the saved session replays.
+    if !command(app, Command::RunLearning) {
+        return Err("the session has no learning settings".into());
+    }
+    app.ws.dag = None;
+    app.ws.fitted = None;
+    let compute::Learned {
+        matrix,
+        runs,
+        finished_runs,
+    } = learned;
     let n = matrix.n();
     let r = app.session.results.get_or_insert_with(Results::default);
     r.edge_matrix = Some(matrix);
     r.runs = runs;
+    r.finished_runs = finished_runs;
     app.edges.row = app.edges.row.min(n.saturating_sub(1));
     app.edges.col = app.edges.col.min(n.saturating_sub(1));
     app.dirty = true;
@@ -1374,6 +1387,7 @@ fn evaluate(app: &mut App) {
         prior: Prior::BDeu { ess: 1.0 },
         target: None,
         evidence: Vec::new(),
+        stale: false,
     });
     if let Some(d) = &app.confusion.draft {
         model.target = d.target.clone();
@@ -1621,6 +1635,7 @@ fn learn_event(app: &mut App, e: Event) {
                 run,
                 iteration: 0,
                 score: None,
+                started: Instant::now(),
             });
         }
         Event::Progress {
@@ -1635,9 +1650,15 @@ fn learn_event(app: &mut App, e: Event) {
                 }
             }
         }
-        Event::Finished { run, score, .. } => {
+        Event::Finished {
+            run,
+            score,
+            seconds,
+            ..
+        } => {
             p.done += 1;
             p.scores.push(score);
+            p.durations.push(seconds);
             clear(p, run);
         }
         Event::Failed { run, error } => {
@@ -1646,7 +1667,11 @@ fn learn_event(app: &mut App, e: Event) {
             clear(p, run);
         }
         Event::Cancelled { run } => {
-            p.cancelled += 1;
+            if p.workers.iter().flatten().any(|w| w.run == run) {
+                p.stopped += 1;
+            } else {
+                p.never_started += 1;
+            }
             clear(p, run);
         }
     }
@@ -1708,11 +1733,16 @@ fn job_done(app: &mut App, id: u64, kind: JobKind, out: Result<JobOutput, bnlab:
             nodes,
             missing,
         } => data_loaded(app, table, sha256, stored, nodes, missing),
-        JobOutput::Learned { matrix, runs } => {
+        JobOutput::Learned(compute::Learned {
+            matrix,
+            runs,
+            finished_runs,
+        }) => {
             let n = matrix.n();
             let r = app.session.results.get_or_insert_with(Results::default);
             r.edge_matrix = Some(matrix);
             r.runs = runs;
+            r.finished_runs = finished_runs;
             app.edges.row = app.edges.row.min(n.saturating_sub(1));
             app.edges.col = app.edges.col.min(n.saturating_sub(1));
             app.dirty = true;

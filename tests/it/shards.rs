@@ -498,4 +498,26 @@ fn a_session_learns_as_shards_merges_and_replays() {
         err.contains("another plan than the session") && err.contains("settings differ"),
         "{err}"
     );
+    // A partial merge records which runs it holds (shard 0 of 2: the even ones), and replay
+    // recomputes exactly those, so the session still passes the check.
+    bnlab::session::save(&merged, &sess).unwrap();
+    run_ok(
+        bnlab()
+            .args(["merge", "--allow-partial", "--session"])
+            .arg(&sess)
+            .arg(d.join("p0.part")),
+    );
+    let part = bnlab::session::load(&sess).unwrap();
+    let r = part.results.as_ref().unwrap();
+    let planned = r.runs.0;
+    let even: Vec<usize> = (0..planned).step_by(2).collect();
+    assert_eq!(r.runs, (planned, even.len()));
+    assert_eq!(r.finished_runs.as_ref().unwrap().indices(), even);
+    let o = bnlab()
+        .arg("replay")
+        .arg(&sess)
+        .arg("--check")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stdout));
 }

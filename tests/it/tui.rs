@@ -1870,3 +1870,171 @@ fn job_errors_keep_their_kind() {
 }
 
 mod predict_pane;
+
+/// `bnlab replay FILE --check --json`: (exit code, differences).
+fn replay_check(path: &Path) -> (i32, Vec<String>) {
+    let out = common::bnlab()
+        .args(["replay", path.to_str().unwrap(), "--check", "--json"])
+        .output()
+        .unwrap();
+    // The first line is the result (a failed check adds an error line).
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    let v: serde_json::Value = serde_json::from_str(stdout.lines().next().unwrap_or(""))
+        .unwrap_or_else(|_| panic!("{}", String::from_utf8_lossy(&out.stderr)));
+    let diffs = v["differences"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|d| d.as_str().unwrap().to_string())
+        .collect();
+    (out.status.code().unwrap(), diffs)
+}
+
+/// Runs the queued learning job on a helper thread and presses `x` (cancel) after `after`
+/// runs finished; other jobs run to the end.
+fn drive_cancelling(app: &mut App, after: usize) {
+    let req = app.pending.remove(0);
+    let (id, kind) = (req.id(), req.kind());
+    let (tx, rx) = channel();
+    let job = std::thread::spawn(move || run_blocking(req, Some(tx)));
+    let mut finished = 0;
+    for e in rx {
+        if matches!(e, bnlab::ensemble::Event::Finished { .. }) {
+            finished += 1;
+            if finished == after {
+                update(app, Action::Cancel);
+            }
+        }
+        update(app, Action::Job(JobMsg::Event(id, e)));
+    }
+    let out = job.join().unwrap();
+    update(app, Action::Job(JobMsg::Done(id, kind, out)));
+    drive(app);
+}
+
+#[test]
+fn learn_again_then_save_replays_and_the_check_sees_stale_fits() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = learned(dir.path(), false);
+    // Fit and evaluate, save: the check passes with the confusion matrix stored.
+    update(&mut app, Action::Goto(Pane::Confusion));
+    update(&mut app, Action::Evaluate);
+    drive(&mut app);
+    assert!(app.session.results.as_ref().unwrap().confusion.is_some());
+    update(&mut app, Action::Save);
+    assert_eq!(replay_check(&app.path), (0, vec![]));
+    // Learn again with the same settings: the fit is stale on both sides.
+    update(&mut app, Action::Goto(Pane::Learn));
+    update(&mut app, Action::Apply);
+    drive(&mut app);
+    let r = app.session.results.as_ref().unwrap();
+    assert!(r.parameters.is_none() && r.confusion.is_none());
+    assert!(app.session.model.as_ref().unwrap().stale);
+    update(&mut app, Action::Save);
+    assert_eq!(replay_check(&app.path), (0, vec![]));
+    // A threshold step makes it stale too; e fits again and clears it.
+    update(&mut app, Action::Goto(Pane::Confusion));
+    update(&mut app, Action::Evaluate);
+    drive(&mut app);
+    assert!(!app.session.model.as_ref().unwrap().stale);
+    update(&mut app, Action::Goto(Pane::Edges));
+    update(&mut app, Action::Threshold(5));
+    assert!(app.session.model.as_ref().unwrap().stale);
+    update(&mut app, Action::Save);
+    assert_eq!(replay_check(&app.path), (0, vec![]));
+    // The message names the side that has the value.
+    let mut s = bnlab::session::load(&app.path).unwrap();
+    s.model.as_mut().unwrap().stale = false;
+    bnlab::session::save(&s, &app.path).unwrap();
+    let (rc, diffs) = replay_check(&app.path);
+    assert_eq!(rc, 1);
+    assert!(
+        diffs.contains(&"fitted parameters: recomputed but not stored".to_string()),
+        "{diffs:?}"
+    );
+    // A changed support count is a difference.
+    let mut s = bnlab::session::load(&app.path).unwrap();
+    s.model.as_mut().unwrap().stale = true;
+    let m = s.results.as_mut().unwrap().edge_matrix.as_mut().unwrap();
+    m.support[0][1] += 1;
+    bnlab::session::save(&s, &app.path).unwrap();
+    let (rc, diffs) = replay_check(&app.path);
+    assert_eq!(rc, 1);
+    assert_eq!(diffs.len(), 1, "{diffs:?}");
+    assert!(
+        diffs[0].starts_with("edge matrix support: 1 cells differ, e.g. BatteryAge -> Battery"),
+        "{diffs:?}"
+    );
+}
+
+#[test]
+fn cancel_then_save_replays_exactly_the_finished_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = opened(dir.path(), false);
+    let mut l = app.session.learning.clone().unwrap();
+    l.restarts = 10;
+    l.bootstrap = Some(100);
+    app.learn.draft = Some(l);
+    update(&mut app, Action::Goto(Pane::Learn));
+    update(&mut app, Action::Apply);
+    drive_cancelling(&mut app, 20);
+    let r = app.session.results.clone().unwrap();
+    let (planned, finished) = r.runs;
+    assert_eq!(planned, 1000);
+    assert!(finished >= 20 && finished < planned, "{finished}");
+    let sel = r.finished_runs.clone().unwrap();
+    assert_eq!(sel.len(), finished);
+    assert_eq!(r.edge_matrix.as_ref().unwrap().runs, finished);
+    // The Runs panel: the bar is not full, and it says how many runs never started.
+    let p = app.learn.progress.clone().unwrap();
+    assert_eq!(p.done + p.stopped + p.never_started, planned);
+    assert!(p.never_started > 0);
+    let (screen, _) = render(&app, 120, 40);
+    assert!(
+        screen.contains(&format!("{} never started", p.never_started)),
+        "{screen}"
+    );
+    // The bar counts the finished runs only, and the state line does not say "finished".
+    assert!(
+        screen.contains(&format!("{finished} / {planned} runs finished")),
+        "{screen}"
+    );
+    assert!(!screen.contains("│finished "), "{screen}");
+    update(&mut app, Action::Save);
+    assert_eq!(replay_check(&app.path), (0, vec![]));
+    // Learning to the end clears the record of a cancel.
+    update(&mut app, Action::Apply);
+    drive(&mut app);
+    let r = app.session.results.as_ref().unwrap();
+    assert_eq!(r.runs, (1000, 1000));
+    assert!(r.finished_runs.is_none());
+}
+
+#[test]
+fn eta_comes_from_the_runs_own_durations() {
+    use tui_src::app::{LearnProgress, WorkerState};
+    let now = std::time::Instant::now();
+    let mut p = LearnProgress::new(now);
+    p.total = 10;
+    assert_eq!(p.eta(now), None, "no finished run yet");
+    p.done = 6;
+    p.durations = vec![1.0, 1.0, 1.0, 1.0, 2.0, 6.0];
+    let worker = |secs: u64| {
+        Some(WorkerState {
+            run: 0,
+            iteration: 0,
+            score: None,
+            started: now - std::time::Duration::from_secs(secs),
+        })
+    };
+    // Two workers, 3 s and 1.5 s into their runs; 2 runs queued (mean 2 s each).
+    p.workers = vec![worker(3), worker(0)];
+    p.workers[1].as_mut().unwrap().started = now - std::time::Duration::from_millis(1500);
+    // Worker 0: the finished runs longer than 3 s average 6 s: 3 s left. Worker 1: those
+    // longer than 1.5 s average 4 s: 2.5 s left. Shared: (2 * 2 + 3 + 2.5) / 2 = 4.75 s.
+    assert!((p.eta(now).unwrap() - 4.75).abs() < 1e-9);
+    // The last run, slower than all finished ones (10 s in): as long again.
+    p.done = 9;
+    p.workers = vec![worker(10), None];
+    assert!((p.eta(now).unwrap() - 10.0).abs() < 1e-9);
+}

@@ -252,7 +252,13 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
     let mut lines: Vec<Line> = Vec::new();
     match r.and_then(|r| r.confusion.as_ref()) {
         None => {
-            lines.push(Line::from("No confusion matrix yet."));
+            if app.session.model.as_ref().is_some_and(|m| m.stale) {
+                lines.push(Line::from(
+                    "The DAG changed since the last fit: the confusion matrix was dropped.",
+                ));
+            } else {
+                lines.push(Line::from("No confusion matrix yet."));
+            }
             lines.push(Line::from(
                 "Press e to fit the parameters and evaluate the target on the test rows.",
             ));

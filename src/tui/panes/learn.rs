@@ -121,9 +121,10 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
         Constraint::Length(4),
     ])
     .areas(inner);
-    let ended = p.done + p.failed + p.cancelled;
+    let ended = p.done + p.failed + p.cancelled();
+    // The bar shows the finished runs: after a cancel it stays short of full.
     let ratio = if p.total > 0 {
-        ended as f64 / p.total as f64
+        p.done as f64 / p.total as f64
     } else {
         0.0
     };
@@ -135,7 +136,7 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
     f.render_widget(
         Gauge::default()
             .ratio(ratio.clamp(0.0, 1.0))
-            .label(format!("{} / {} runs", p.done, p.total))
+            .label(format!("{} / {} runs finished", p.done, p.total))
             .gauge_style(gstyle)
             .use_unicode(true),
         gauge,
@@ -147,23 +148,28 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
         f64::NAN
     };
     let rate = p.done as f64 / elapsed;
-    let eta = (p.total.saturating_sub(ended)) as f64 / rate;
+    let eta = p.eta(Instant::now()).unwrap_or(f64::NAN);
+    let state = if running {
+        format!(
+            "{:.1} runs/s   elapsed {}   ETA {}",
+            rate,
+            duration(elapsed),
+            duration(eta)
+        )
+    } else if p.cancelled() > 0 || ended < p.total {
+        format!(
+            "cancelled: {} never started, {} stopped while running; Enter learns again",
+            p.never_started, p.stopped
+        )
+    } else {
+        "finished".to_string()
+    };
     let st = vec![
-        Line::from(if running {
-            format!(
-                "{:.1} runs/s   elapsed {}   ETA {}",
-                rate,
-                duration(elapsed),
-                duration(eta)
-            )
-        } else {
-            "finished".to_string()
-        }),
+        Line::from(state),
         Line::from(format!(
-            "best score {}   failed {}   cancelled {}",
+            "best score {}   failed {}",
             p.best().map_or("-".into(), |b| format!("{b:.1}")),
             p.failed,
-            p.cancelled
         )),
         Line::styled(
             p.first_error

@@ -17,7 +17,7 @@ use bnlab::network::{bif, compare, dot};
 use bnlab::{Error, Result};
 
 use super::learner::{push_opt, LearnerArgs};
-use super::output::print_json;
+use super::output::{print_json, truth_lines, RunProgress};
 
 /// Arguments of `ensemble`.
 #[derive(clap::Args, Debug)]
@@ -212,7 +212,7 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
         );
     }
     let (tx, rx) = mpsc::channel::<Event>();
-    let progress = progress_thread(rx, !json, None);
+    let progress = progress_thread(rx, json, None);
     let result = run_ensemble(&data, &spec, &options, Some(tx), None);
     let _ = progress.join();
     let result = result?;
@@ -252,20 +252,30 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
     )
 }
 
-/// The progress bar of a running ensemble (on stderr, none with `--json`); with `log`, every
-/// finished or failed run is also appended as `{"i": run}` to that file (a shard's progress
-/// file, which `bnlab merge --status` reads).
+/// The progress of a running ensemble on stderr: a bar on a terminal, a plain line every few
+/// seconds when stderr is a log file (see [`RunProgress`]), nothing with `--json`. With
+/// `log`, every finished or failed run is also appended as `{"i": run}` to that file (a
+/// shard's progress file, which `bnlab merge --status` reads).
 pub fn progress_thread(
     rx: mpsc::Receiver<Event>,
-    show: bool,
+    json: bool,
     log: Option<std::fs::File>,
 ) -> std::thread::JoinHandle<()> {
+    let mut report = RunProgress::new("ensemble", json);
+    let show = report.terminal();
     std::thread::spawn(move || {
         use std::io::Write as _;
         let mut log = log;
         let mut bar: Option<indicatif::ProgressBar> = None;
         let mut done = 0u64;
         for e in rx {
+            if !show {
+                match &e {
+                    Event::Planned { runs } => report.planned(*runs),
+                    Event::Finished { .. } | Event::Failed { .. } => report.ended(),
+                    _ => {}
+                }
+            }
             match &e {
                 Event::Finished { run, .. } | Event::Failed { run, .. } => {
                     if let Some(f) = &mut log {
@@ -305,6 +315,8 @@ pub fn progress_thread(
         }
         if let Some(b) = bar {
             b.finish_and_clear();
+        } else {
+            report.finish();
         }
     })
 }
@@ -349,7 +361,7 @@ pub fn run_shard(
     .unwrap_or_default();
     writeln!(log, "{head}").map_err(|e| Error::io(&partial, e))?;
     let (tx, rx) = mpsc::channel::<Event>();
-    let progress = progress_thread(rx, !json, Some(log));
+    let progress = progress_thread(rx, json, Some(log));
     let ran = part::run_shard(
         data,
         spec,
@@ -546,14 +558,9 @@ pub fn report(a: &OutputArgs, r: &Summary, json: bool) -> Result<()> {
         }
     }
     if let Some(c) = &cmp {
-        println!(
-            "vs truth: SHD {} (missing {}, extra {}, reversed {}){}",
-            c.shd,
-            c.missing,
-            c.extra,
-            c.reversed,
-            if c.exact { ", exact" } else { "" }
-        );
+        for l in truth_lines(c, names) {
+            println!("{l}");
+        }
     }
     Ok(())
 }

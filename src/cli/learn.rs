@@ -232,10 +232,8 @@ pub fn run(a: &LearnArgs, json: bool) -> Result<()> {
     let seconds = t.elapsed().as_secs_f64();
     let names = data.names();
     let edges = r.dag.edges();
-    let diff = true_dag
-        .as_ref()
-        .map(|t| compare(&r.dag, t).map(|c| c.to_json(names)))
-        .transpose()?;
+    let cmp = true_dag.as_ref().map(|t| compare(&r.dag, t)).transpose()?;
+    let diff = cmp.as_ref().map(|c| c.to_json(names));
     if let Some(out) = &a.output {
         write_output(out, &data, &r.dag)?;
     }
@@ -281,11 +279,10 @@ pub fn run(a: &LearnArgs, json: bool) -> Result<()> {
         for &(x, y) in &r.undirected {
             println!("  {} -- {}", names[x], names[y]);
         }
-        if let Some(d) = diff {
-            println!(
-                "truth: shd {} (missing {}, extra {}, reversed {})",
-                d["shd"], d["missing"], d["extra"], d["reversed"]
-            );
+        if let Some(c) = &cmp {
+            for l in super::output::truth_lines(c, names) {
+                println!("{l}");
+            }
         }
     }
     Ok(())

@@ -7,7 +7,7 @@ use bnlab::ensemble::{Event, RunOptions};
 use bnlab::session::{self, compute, distributed, replay};
 use bnlab::{Error, Result};
 
-use super::output::print_json;
+use super::output::{print_json, RunProgress};
 
 /// Arguments of `replay`.
 #[derive(clap::Args, Debug)]
@@ -67,26 +67,20 @@ pub fn run(a: &ReplayArgs, json: bool) -> Result<()> {
     }
     let (tx, rx) = mpsc::channel::<Event>();
     let name = s.name.clone();
+    let mut report = RunProgress::new(name, json);
+    if !report.silent() {
+        eprintln!("replaying {} ...", a.session.display());
+    }
     let progress = std::thread::spawn(move || {
-        let mut total = 0;
-        let mut done = 0;
         for e in rx {
             match e {
-                Event::Planned { runs } => total = runs,
-                Event::Finished { .. } | Event::Failed { .. } => {
-                    done += 1;
-                    if done == total || done % 10 == 0 {
-                        eprint!("\r{name}: {done}/{total} runs");
-                    }
-                }
+                Event::Planned { runs } => report.planned(runs),
+                Event::Finished { .. } | Event::Failed { .. } => report.ended(),
                 _ => {}
             }
         }
-        if total > 0 {
-            eprintln!();
-        }
+        report.finish();
     });
-    eprintln!("replaying {} ...", a.session.display());
     let options = RunOptions {
         threads: a.threads,
         ..Default::default()

@@ -449,3 +449,91 @@ fn show_draws_every_node_and_arc_of_a_bif_or_dot_network() {
     assert_eq!(o.status.code(), Some(1));
     assert!(stderr(&o).contains("nope"), "{}", stderr(&o));
 }
+
+#[test]
+fn learn_with_truth_lists_missing_extra_and_reversed_arcs() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("asia.csv");
+    let asia = network_path("asia");
+    let o = bnlab()
+        .arg("sample")
+        .arg(&asia)
+        .args(["-n", "3000", "--seed", "3", "-o"])
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let run = |json: bool| {
+        let mut c = bnlab();
+        c.args(["learn", "--algo", "hc", "--data"])
+            .arg(&csv)
+            .arg("--truth")
+            .arg(&asia);
+        if json {
+            c.arg("--json");
+        }
+        let o = c.output().unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        String::from_utf8(o.stdout).unwrap()
+    };
+    let text = run(false);
+    let v: serde_json::Value = serde_json::from_str(run(true).trim()).unwrap();
+    let t = &v["truth"];
+    let arcs = |k: &str| -> String {
+        let list: Vec<String> = t[k]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|a| format!("{} -> {}", a[0].as_str().unwrap(), a[1].as_str().unwrap()))
+            .collect();
+        if list.is_empty() {
+            "-".into()
+        } else {
+            list.join(", ")
+        }
+    };
+    // The text says what the JSON says, arc for arc.
+    assert!(
+        text.contains(&format!(
+            "vs truth: SHD {} (missing {}, extra {}, reversed {}), CPDAG SHD {}",
+            t["shd"], t["missing"], t["extra"], t["reversed"], t["cpdag_shd"]
+        )),
+        "{text}\n{t}"
+    );
+    assert!(
+        text.contains(&format!("  missing:  {}\n", arcs("missing_arcs"))),
+        "{text}\n{t}"
+    );
+    assert!(
+        text.contains(&format!("  extra:    {}\n", arcs("extra_arcs"))),
+        "{text}\n{t}"
+    );
+    assert!(
+        text.contains(&format!(
+            "  reversed: {} (as in the truth)\n",
+            arcs("reversed_arcs")
+        )),
+        "{text}\n{t}"
+    );
+}
+
+#[test]
+fn ensemble_progress_is_silent_with_json_and_plain_lines_in_a_log() {
+    let csv = root().join("data/car/car6000.csv");
+    let run = |json: bool| {
+        let mut c = bnlab();
+        c.args(["ensemble", "--algo", "hc", "--bootstrap", "40", "--data"])
+            .arg(&csv);
+        if json {
+            c.arg("--json");
+        }
+        let o = c.output().unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        stderr(&o)
+    };
+    assert_eq!(run(true), "", "--json: no progress on stderr");
+    // stderr is a pipe here, not a terminal: no `\r`, and the final count on its own line.
+    let err = run(false);
+    assert!(!err.contains('\r'), "{err:?}");
+    assert!(err.ends_with("ensemble: 40/40 runs\n"), "{err:?}");
+}

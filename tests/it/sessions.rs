@@ -390,3 +390,43 @@ fn presence_field_selects_the_threshold_rule() {
     let d = compute::threshold_stage(&s, data, &m, None).unwrap();
     assert_eq!(d.dag.edges(), vec![(1, 3)]);
 }
+
+#[test]
+fn json_silences_progress_and_logs_get_no_carriage_returns() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = copy_session("car", dir.path());
+    let out = bnlab()
+        .args(["replay", "--check", "--json"])
+        .arg(&p)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    assert_eq!(
+        String::from_utf8_lossy(&out.stderr),
+        "",
+        "--json: no progress"
+    );
+    // Without --json and with stderr not a terminal (a pipe here): plain lines, no `\r`,
+    // at most one every few seconds plus the final count.
+    let t = std::time::Instant::now();
+    let out = bnlab()
+        .args(["replay", "--check"])
+        .arg(&p)
+        .output()
+        .unwrap();
+    let secs = t.elapsed().as_secs_f64();
+    assert!(out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!err.contains('\r'), "{err:?}");
+    let s = session::load(&p).unwrap();
+    let (planned, _) = s.results.as_ref().unwrap().runs;
+    let counts = err.lines().filter(|l| l.ends_with(" runs")).count();
+    assert!(
+        counts >= 1 && counts as f64 <= 1.0 + secs / 5.0 + 1.0,
+        "{counts} lines in {secs} s: {err}"
+    );
+    assert!(
+        err.contains(&format!("{}: {planned}/{planned} runs\n", s.name)),
+        "{err}"
+    );
+}

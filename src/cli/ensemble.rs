@@ -142,10 +142,6 @@ impl OutputArgs {
     }
 }
 
-fn abbreviate(name: &str, w: usize) -> String {
-    name.chars().take(w).collect()
-}
-
 /// Runs `ensemble`.
 pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
     let score = a.learner.score_kind()?;
@@ -525,22 +521,50 @@ pub fn report(a: &OutputArgs, r: &Summary, json: bool) -> Result<()> {
     let n = names.len();
     let w = 5;
     println!("{}", r.headline);
-    println!("edge matrix (% of runs with row -> column):");
-    print!("{:>w$} ", "");
+    // Rows and columns are numbered (names in the legend below): truncated names are not
+    // unique (ALARM has several MINVO..., VENT...). Each cell is a share in % and a mark,
+    // `~` when the runs orient the pair both ways.
+    let iw = n.to_string().len().max(2);
+    println!(
+        "edge matrix (% of runs with row -> column; ~ both ways: each direction in >= {:.0}% of the runs holding the pair):",
+        100.0 * bnlab::ensemble::edge_matrix::BOTH_WAYS_SHARE
+    );
+    print!("{:>iw$} ", "");
     for j in 0..n {
-        print!("{:>w$}", abbreviate(&names[j], w - 1));
+        print!("{:>w$}", j + 1, w = w - 1);
+        print!(" ");
     }
     println!();
     for i in 0..n {
-        print!("{:>w$} ", abbreviate(&names[i], w));
+        print!("{:>iw$} ", i + 1);
         for j in 0..n {
             if i == j {
-                print!("{:>w$}", "-");
+                print!("{:>w$} ", "-", w = w - 1);
             } else {
-                print!("{:>w$.0}", 100.0 * matrix.share[i][j]);
+                let mark = if matrix.both_ways(i, j) { '~' } else { ' ' };
+                print!("{:>w$.0}{mark}", 100.0 * matrix.share[i][j], w = w - 1);
             }
         }
         println!();
+    }
+    let legend: Vec<String> = names
+        .iter()
+        .enumerate()
+        .map(|(i, s)| format!("{} {s}", i + 1))
+        .collect();
+    println!("nodes: {}", legend.join(", "));
+    let both = matrix.both_ways_pairs();
+    if !both.is_empty() {
+        println!("oriented both ways by the runs (--require one direction to decide):");
+        for (x, y) in both {
+            println!(
+                "  {} -- {}  ({:.0}% / {:.0}%)",
+                names[x],
+                names[y],
+                100.0 * matrix.share[x][y],
+                100.0 * matrix.share[y][x]
+            );
+        }
     }
     println!("threshold {t:.3}: {} arcs", th.dag.edge_count());
     for (x, y) in th.dag.edges() {

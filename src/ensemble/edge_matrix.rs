@@ -9,6 +9,10 @@ use serde::{Deserialize, Serialize};
 use crate::network::dag::Dag;
 use crate::{Error, Result};
 
+/// The least share of the runs holding a pair that each direction needs for the pair to
+/// count as oriented both ways ([`EdgeMatrix::both_ways`]).
+pub const BOTH_WAYS_SHARE: f64 = 0.2;
+
 /// How runs are weighted in the matrix.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum Weighting {
@@ -205,6 +209,22 @@ impl EdgeMatrix {
         }
     }
 
+    /// Whether the runs orient the pair both ways: each direction in at least
+    /// [`BOTH_WAYS_SHARE`] of the runs holding the pair (shares are already per run holding
+    /// the pair). The data cannot decide such a direction; the expert can, by forcing an arc.
+    pub fn both_ways(&self, i: usize, j: usize) -> bool {
+        i != j && self.share[i][j] >= BOTH_WAYS_SHARE && self.share[j][i] >= BOTH_WAYS_SHARE
+    }
+
+    /// The pairs `(i, j)`, `i < j`, that the runs orient both ways (see [`Self::both_ways`]).
+    pub fn both_ways_pairs(&self) -> Vec<(usize, usize)> {
+        let n = self.n();
+        (0..n)
+            .flat_map(|i| (i + 1..n).map(move |j| (i, j)))
+            .filter(|&(i, j)| self.both_ways(i, j))
+            .collect()
+    }
+
     /// bnlearn-style strength table: `from,to,strength,direction` for every ordered pair.
     pub fn strength_csv(&self) -> String {
         let mut out = String::from("from,to,strength,direction\n");
@@ -242,6 +262,47 @@ mod tests {
     }
 
     #[test]
+    fn both_ways_needs_each_direction_in_a_fifth_of_the_runs_holding_the_pair() {
+        // 10 runs on {0, 1}: 2 with 0 -> 1 (exactly 20 %), 7 with 1 -> 0, 1 with neither;
+        // 5 runs on {0, 1, 2} with 2 -> 0, and 1 run with 0 -> 2: 0 -> 2 at 1/6 < 20 %.
+        let mut runs = Vec::new();
+        for k in 0..10 {
+            let arcs: &[(usize, usize)] = match k {
+                0 | 1 => &[(0, 1)],
+                9 => &[],
+                _ => &[(1, 0)],
+            };
+            runs.push(RunArcs::from_dag(
+                &Dag::from_edges(2, arcs).unwrap(),
+                &[0, 1],
+                0,
+                0.0,
+            ));
+        }
+        for k in 0..6 {
+            let arcs: &[(usize, usize)] = if k == 0 { &[(0, 2)] } else { &[(2, 0)] };
+            runs.push(RunArcs::from_dag(
+                &Dag::from_edges(3, arcs).unwrap(),
+                &[0, 1, 2],
+                1,
+                0.0,
+            ));
+        }
+        let m = EdgeMatrix::from_runs(names(3), &runs, Weighting::Uniform).unwrap();
+        // Pair {0, 1} is held by all 16 runs: 2/16 one way, 7/16 the other.
+        assert_eq!(m.share[0][1], 2.0 / 16.0);
+        assert!(!m.both_ways(0, 1));
+        // Only the runs holding the pair count: on the 6 runs holding {0, 2}, 1/6 and 5/6.
+        assert_eq!(m.support[0][2], 6);
+        assert!(!m.both_ways(0, 2));
+        // Drop the 6 three-node runs: {0, 1} is 2/10 = 20 % and 7/10: both ways.
+        let m = EdgeMatrix::from_runs(names(3), &runs[..10], Weighting::Uniform).unwrap();
+        assert_eq!(m.share[0][1], 0.2);
+        assert!(m.both_ways(0, 1));
+        assert_eq!(m.both_ways_pairs(), vec![(0, 1)]);
+    }
+
+    #[test]
     fn shares_count_only_runs_covering_the_pair() {
         let d1 = Dag::from_edges(3, &[(0, 1), (1, 2)]).unwrap();
         let d2 = Dag::from_edges(3, &[(1, 0)]).unwrap();
@@ -265,6 +326,10 @@ mod tests {
         let e = (-2.0f64).exp();
         assert!((w.share[0][1] - 1.0 / (1.0 + e)).abs() < 1e-15);
         assert!((w.share[0][2] - 1.0 / (2.0 + e)).abs() < 1e-15);
+        // 0 <-> 1 split 50/50: both ways; 1 -> 2 only one way; 0 -> 2 one way.
+        assert!(m.both_ways(0, 1) && m.both_ways(1, 0));
+        assert!(!m.both_ways(1, 2) && !m.both_ways(0, 2) && !m.both_ways(0, 0));
+        assert_eq!(m.both_ways_pairs(), vec![(0, 1)]);
         assert!(m
             .strength_csv()
             .starts_with("from,to,strength,direction\nN0,N1,1,0.5\n"));

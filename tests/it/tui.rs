@@ -618,7 +618,8 @@ fn shading_styles_and_no_color() {
     let (full, zero) = (full.unwrap(), zero.unwrap());
     app.edges.row = 11;
     app.edges.col = 11; // cursor away from both cells
-    let area = Rect::new(0, 0, 60, 14);
+                        // Wide enough for all 12 columns, too low for the legend of names: full row labels.
+    let area = Rect::new(0, 0, 80, 14);
     let cell = |app: &App, (i, j): (usize, usize)| {
         let mut buf = Buffer::empty(area);
         tui_src::panes::edges::render_grid(app, area, &mut buf);
@@ -2037,4 +2038,57 @@ fn eta_comes_from_the_runs_own_durations() {
     p.done = 9;
     p.workers = vec![worker(10), None];
     assert!((p.eta(now).unwrap() - 10.0).abs() < 1e-9);
+}
+
+#[test]
+fn wide_edges_grid_numbers_rows_names_them_below_and_marks_both_ways_pairs() {
+    // 20 nodes with long, similar names (cut, they would not be unique).
+    let n = 20;
+    let names: Vec<String> = (0..n).map(|i| format!("material_{i:02}")).collect();
+    let mut share = vec![vec![0.0; n]; n];
+    share[0][1] = 0.7;
+    share[1][0] = 0.3; // both ways: 70 % / 30 %
+    share[2][3] = 0.9;
+    share[3][2] = 0.1; // one way: 10 % < 20 %
+    let dir = tempfile::tempdir().unwrap();
+    let path = fixture(dir.path(), false);
+    let mut s = bnlab::session::load(&path).unwrap();
+    s.nodes = names.iter().map(NodeSpec::discrete).collect();
+    s.results = Some(bnlab::session::model::Results {
+        edge_matrix: Some(EdgeMatrix {
+            names: names.clone(),
+            share,
+            support: vec![vec![10; n]; n],
+            runs: 10,
+        }),
+        ..Default::default()
+    });
+    let mut app = App::new(s, path);
+    update(&mut app, Action::Goto(Pane::Edges));
+    update(&mut app, Action::Threshold(0)); // the DAG at 0.50
+    let (screen, _) = render(&app, 120, 40);
+    // Rows are numbers; the names are in the legend under the grid, each once and whole.
+    let grid: String = screen
+        .lines()
+        .map(|l| l.chars().take(86).collect::<String>() + "\n")
+        .collect();
+    for (i, name) in names.iter().enumerate() {
+        assert_eq!(grid.matches(name.as_str()).count(), 1, "{name}\n{screen}");
+        assert!(grid.contains(&format!("{} {name}", i + 1)), "{screen}");
+    }
+    // Cells are separated: a both-ways pair carries `~` in its separator, both directions.
+    assert!(screen.contains("~ 70*"), "{screen}");
+    assert!(screen.contains("~ 30 "), "{screen}");
+    assert!(
+        screen.contains("  90*") && !screen.contains("~ 90"),
+        "{screen}"
+    );
+    // The side panel, at the cursor on 1 -> 2, says what to do about it.
+    app.edges.col = 1;
+    let (screen, _) = render(&app, 120, 40);
+    assert!(screen.contains("~ both ways: f orients"), "{screen}");
+    let mut settings = insta::Settings::clone_current();
+    settings.set_snapshot_path("../snapshots");
+    settings.set_prepend_module_to_snapshot(false);
+    settings.bind(|| insta::assert_snapshot!("tui_Edges_wide_120x40", screen));
 }

@@ -13,10 +13,47 @@ use bnlab::session::model::Threshold;
 use super::super::app::App;
 use super::{fit, theme};
 
-/// Width of a matrix cell.
-pub const CELL: usize = 4;
+/// Width of a matrix cell: a separator (`~` when the runs orient the pair both ways, see
+/// [`bnlab::ensemble::EdgeMatrix::both_ways`]), the share in % and the arc's mark.
+pub const CELL: usize = 5;
 /// Width of the row labels.
 pub const LABEL: usize = 12;
+
+/// Width of the row labels when the names are in a legend under the grid (numbers only).
+pub const LABEL_NARROW: usize = 4;
+
+/// The legend of node names (`1 name  2 name ...`) packed into lines of `w` columns.
+pub fn legend_lines(names: &[String], w: usize) -> Vec<String> {
+    let mut lines: Vec<String> = Vec::new();
+    let mut cur = String::new();
+    for (i, n) in names.iter().enumerate() {
+        let item = format!("{} {}", i + 1, n);
+        let need = cur.chars().count() + if cur.is_empty() { 0 } else { 2 } + item.chars().count();
+        if !cur.is_empty() && need > w {
+            lines.push(std::mem::take(&mut cur));
+        }
+        if !cur.is_empty() {
+            cur.push_str("  ");
+        }
+        cur.push_str(&item);
+    }
+    if !cur.is_empty() {
+        lines.push(cur);
+    }
+    lines
+}
+
+/// The grid's row-label width for `names` in an area of `w` × `h`: when every row fits and
+/// the rows left under it hold the legend of names, the labels are numbers only (more
+/// columns fit); else number and (cut) name.
+pub fn label_width(names: &[String], w: usize, h: usize) -> usize {
+    let n = names.len();
+    if w > LABEL && h > n + 1 && legend_lines(names, w).len() < h - n - 1 {
+        LABEL_NARROW
+    } else {
+        LABEL
+    }
+}
 
 /// First visible index so that `cursor` is visible in a window of `visible` out of `n`.
 pub fn window_start(cursor: usize, visible: usize, n: usize) -> usize {
@@ -85,45 +122,50 @@ pub fn render_grid(app: &App, area: Rect, buf: &mut Buffer) {
     if w <= LABEL || h < 2 {
         return;
     }
-    let vis_c = ((w - LABEL) / CELL).min(n);
+    let label = label_width(&m.names, w, h);
+    let vis_c = ((w - label) / CELL).min(n);
     let vis_r = (h - 1).min(n);
     let c0 = window_start(app.edges.col, vis_c, n);
     let r0 = window_start(app.edges.row, vis_r, n);
     let y0 = area.y;
     // Column header: node numbers, the cursor's highlighted.
-    let mut x = area.x + LABEL as u16;
     let left = if c0 > 0 { "<" } else { " " };
     let right = if c0 + vis_c < n { ">" } else { " " };
+    let mut x = area.x + label as u16;
     buf.set_string(
         area.x,
         y0,
-        format!("{left}{:>w$}", "", w = LABEL - 2),
+        format!("{left}{:>w$}", "", w = label - 2),
         th.dim(),
     );
-    buf.set_string(area.x + LABEL as u16 - 1, y0, right, th.dim());
+    buf.set_string(area.x + label as u16 - 1, y0, right, th.dim());
     for j in c0..c0 + vis_c {
         let style = if j == app.edges.col {
             th.accent().add_modifier(Modifier::REVERSED)
         } else {
             th.accent()
         };
-        buf.set_string(x, y0, format!("{:>3} ", j + 1), style);
+        buf.set_string(x, y0, format!("{:>4} ", j + 1), style);
         x += CELL as u16;
     }
     for (k, i) in (r0..r0 + vis_r).enumerate() {
         let y = y0 + 1 + k as u16;
-        let label = format!("{:>3} {}", i + 1, fit(&m.names[i], LABEL - 5));
+        let text = if label == LABEL {
+            format!("{:>3} {}", i + 1, fit(&m.names[i], LABEL - 5))
+        } else {
+            format!("{:>3}", i + 1)
+        };
         let lstyle = if i == app.edges.row {
             th.accent().add_modifier(Modifier::REVERSED)
         } else {
             Style::new()
         };
-        buf.set_string(area.x, y, format!("{label:<w$}", w = LABEL - 1), lstyle);
-        let mut x = area.x + LABEL as u16;
+        buf.set_string(area.x, y, format!("{text:<w$}", w = label - 1), lstyle);
+        let mut x = area.x + label as u16;
         for j in c0..c0 + vis_c {
             let cursor = i == app.edges.row && j == app.edges.col;
             let (text, mut style) = if i == j {
-                ("  · ".to_string(), th.dim())
+                ("   · ".to_string(), th.dim())
             } else {
                 let s = m.share[i][j];
                 let mk = mark(app, &m.names[i], &m.names[j]);
@@ -137,13 +179,20 @@ pub fn render_grid(app: &App, area: Rect, buf: &mut Buffer) {
                 if s >= t || mk != ' ' {
                     st = st.add_modifier(Modifier::BOLD);
                 }
-                (format!("{body}{mk}"), st)
+                let sep = if m.both_ways(i, j) { '~' } else { ' ' };
+                (format!("{sep}{body}{mk}"), st)
             };
             if cursor {
                 style = th.selected();
             }
             buf.set_string(x, y, text, style);
             x += CELL as u16;
+        }
+    }
+    if label == LABEL_NARROW {
+        // The names, under the rows.
+        for (k, l) in legend_lines(&m.names, w).iter().enumerate() {
+            buf.set_string(area.x, y0 + 2 + vis_r as u16 + k as u16, l, th.dim());
         }
     }
 }
@@ -228,6 +277,9 @@ fn draw_side(f: &mut Frame, app: &App, area: Rect) {
                     )));
                     lines.push(Line::from(format!("support {} runs", m.support[i][j])));
                     lines.push(Line::from(status));
+                    if m.both_ways(i, j) {
+                        lines.push(Line::styled("~ both ways: f orients", th.edited()));
+                    }
                 }
             }
         }
@@ -237,8 +289,13 @@ fn draw_side(f: &mut Frame, app: &App, area: Rect) {
         lines.push(Line::styled("+/- .01 ]/[ .05 t type", th.dim()));
         lines.push(Line::styled("a auto f force x forbid", th.dim()));
         lines.push(Line::styled("c clear u undirected", th.dim()));
-        lines.push(Line::styled("*DAG +forced !cycle", th.dim()));
+        lines.push(Line::styled("*DAG +forced xforbidden", th.dim()));
+        lines.push(Line::styled("!cycle ~both ways", th.dim()));
     }
-    let p = Paragraph::new(lines).block(Block::default().borders(Borders::ALL).title(" DAG "));
+    let p = Paragraph::new(lines).block(
+        Block::default()
+            .borders(Borders::ALL)
+            .title(" Threshold and DAG "),
+    );
     f.render_widget(p, area);
 }

@@ -453,6 +453,25 @@ fn grasp_ground_truth_as_documented() {
 }
 
 #[test]
+fn grasp_truth_dot_is_the_generative_models_structure() {
+    let m = model("grasp");
+    let (names, dag) =
+        bnlab::network::dot::read_structure(root().join("data/grasp/truth.dot")).unwrap();
+    let arcs = |names: &[String], d: &bnlab::network::dag::Dag| {
+        let mut v: Vec<(String, String)> = d
+            .edges()
+            .into_iter()
+            .map(|(a, b)| (names[a].clone(), names[b].clone()))
+            .collect();
+        v.sort();
+        v
+    };
+    let truth = arcs(&m.names(), &m.true_dag());
+    assert_eq!(truth.len(), 31);
+    assert_eq!(arcs(&names, &dag), truth);
+}
+
+#[test]
 fn committed_grasp_csv_is_the_documented_sample() {
     let m = model("grasp");
     let fresh = m.sample(3150, 2012).unwrap().to_csv_string(4).unwrap();

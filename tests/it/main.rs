@@ -19,6 +19,7 @@ mod learners;
 mod options;
 mod pc;
 mod predict;
+mod readme;
 mod reliability;
 mod scores;
 mod sessions;

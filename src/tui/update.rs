@@ -298,11 +298,36 @@ fn matrix_n(app: &App) -> usize {
     app.matrix_names().map_or(0, <[String]>::len)
 }
 
+/// The bootstrap resamples a learner that takes no root gets by default.
+pub const DEFAULT_BOOTSTRAP: usize = 20;
+
+/// Whether the settings plan a single run (the edge matrix would be all 0 % or 100 %).
+fn single_run(l: &Learning) -> bool {
+    (l.roots == Roots::Default || !bnlab::ensemble::plan::takes_root(&l.algo))
+        && l.restarts <= 1
+        && l.bootstrap.is_none()
+        && l.subsets == Subsets::All
+}
+
+/// Makes a single-run plan an ensemble, as an ensemble tool should default to: every root for
+/// a learner that takes one, else [`DEFAULT_BOOTSTRAP`] bootstrap resamples.
+fn ensemble_default(l: &mut Learning) {
+    if !single_run(l) {
+        return;
+    }
+    if bnlab::ensemble::plan::takes_root(&l.algo) {
+        l.roots = Roots::All;
+    } else {
+        l.bootstrap = Some(DEFAULT_BOOTSTRAP);
+    }
+}
+
+/// The learning settings of a session that has none: GS+MWST from every root.
 fn default_learning() -> Learning {
     Learning {
         algo: Algo::from_name("gs-mwst").expect("known algorithm"),
         score: ScoreKind::Bic,
-        roots: Roots::Default,
+        roots: Roots::All,
         restarts: 1,
         subsets: Subsets::All,
         bootstrap: None,
@@ -371,6 +396,8 @@ fn change_learning(app: &mut App, up: bool) {
             if let Some(t) = bnlab::session::compute::target(&app.session) {
                 l.algo.set_class_target(&t);
             }
+            // A learner without roots would otherwise plan a single run.
+            ensemble_default(&mut l);
         }
         LearnField::Score => {
             let i = SCORES

@@ -127,7 +127,10 @@ fn quick_tour_output_and_claims_are_what_the_commands_give() {
                 .position(|w| s.trim_start().starts_with(w))
                 .map(|i| i + 1);
             assert_eq!(count, Some(named.len()), "{s}");
-            assert!(s.contains(&format!("of the {} arcs", number(dag.len()))), "{s}");
+            assert!(
+                s.contains(&format!("of the {} arcs", number(dag.len()))),
+                "{s}"
+            );
             let in_truth = dag.iter().filter(|a| truth.contains(a)).count();
             assert_eq!(in_truth, named.len(), "{s}");
             checked += 1;
@@ -160,8 +163,10 @@ fn quick_tour_output_and_claims_are_what_the_commands_give() {
 
 /// The English word for a small count, as the README writes it.
 fn number(n: usize) -> &'static str {
-    ["zero", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine"]
-        .get(n)
-        .copied()
-        .unwrap_or("many")
+    [
+        "zero", "one", "two", "three", "four", "five", "six", "seven", "eight", "nine",
+    ]
+    .get(n)
+    .copied()
+    .unwrap_or("many")
 }

@@ -2092,3 +2092,48 @@ fn wide_edges_grid_numbers_rows_names_them_below_and_marks_both_ways_pairs() {
     settings.set_prepend_module_to_snapshot(false);
     settings.bind(|| insta::assert_snapshot!("tui_Edges_wide_120x40", screen));
 }
+
+#[test]
+fn a_new_session_with_data_defaults_to_an_ensemble() {
+    let dir = tempfile::tempdir().unwrap();
+    fixture(dir.path(), false); // writes car.csv
+    let path = dir.path().join("new.ron");
+    let mut app = App::new(App::empty_session(&path), path.clone());
+    update(&mut app, Action::OpenData(dir.path().join("car.csv")));
+    drive(&mut app);
+    // GS+MWST takes a root: every root, one run each.
+    let l = tui_src::update::learning_draft(&app);
+    assert_eq!((l.algo.name(), &l.roots), ("gs-mwst", &Roots::All));
+    update(&mut app, Action::Goto(Pane::Learn));
+    update(&mut app, Action::Apply);
+    drive(&mut app);
+    let n = app.session.nodes.len();
+    assert_eq!(n, 12);
+    let r = app.session.results.as_ref().unwrap();
+    assert_eq!(r.runs, (n, n));
+    let m = r.edge_matrix.as_ref().unwrap();
+    let shares: Vec<f64> = m.share.iter().flatten().copied().collect();
+    assert!(
+        shares.iter().any(|&s| s > 0.0 && s < 1.0),
+        "an ensemble gives shares between 0 and 100 %"
+    );
+    // A learner without roots gets bootstrap resamples instead of a single run.
+    app.learn.field = 0; // the algorithm
+    while tui_src::update::learning_draft(&app).algo.name() != "hc" {
+        update(&mut app, Action::More);
+    }
+    let l = tui_src::update::learning_draft(&app);
+    assert_eq!(
+        l.bootstrap,
+        Some(tui_src::update::DEFAULT_BOOTSTRAP),
+        "{l:?}"
+    );
+    // Settings the user chose are kept: with restarts, no resamples are added.
+    let mut chosen = l.clone();
+    chosen.bootstrap = None;
+    chosen.restarts = 4;
+    chosen.algo = Algo::from_name("tabu").unwrap();
+    app.learn.draft = Some(chosen);
+    update(&mut app, Action::More); // the next algorithm after tabu
+    assert_eq!(tui_src::update::learning_draft(&app).bootstrap, None);
+}

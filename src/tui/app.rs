@@ -113,6 +113,10 @@ pub enum PromptKind {
     PredictData,
     /// Where to save the shown predictions (CSV).
     PredictSave,
+    /// The file to export the DAG to (DOT).
+    ExportDot,
+    /// The file to export the fitted network to (BIF).
+    ExportBif,
 }
 
 impl PromptKind {
@@ -131,6 +135,8 @@ impl PromptKind {
             PromptKind::SlurmImport => "SLURM job directory to import the finished parts of",
             PromptKind::PredictData => "CSV of new rows to predict (raw columns; empty = missing)",
             PromptKind::PredictSave => "save the predictions to (CSV)",
+            PromptKind::ExportDot => "export the DAG (DOT) to",
+            PromptKind::ExportBif => "export the fitted network (BIF) to",
         }
     }
 }

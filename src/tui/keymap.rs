@@ -190,8 +190,8 @@ pub const DAG: &[Binding] = &[
         Action::Down,
         "next node (scrolls)",
     ),
-    b(&[ch('d')], Action::ExportDot, "DAG to NAME.dag.dot"),
-    b(&[ch('b')], Action::ExportBif, "fitted net to NAME.bif"),
+    b(&[ch('d')], Action::ExportDot, "DAG to a DOT file"),
+    b(&[ch('b')], Action::ExportBif, "fitted net to BIF file"),
 ];
 
 /// Confusion pane.

@@ -973,6 +973,18 @@ fn prompt_start(app: &App, kind: PromptKind) -> Result<String, String> {
             };
             default_predictions_path(&v.source).display().to_string()
         }
+        PromptKind::ExportDot => {
+            if app.ws.dag.is_none() {
+                return Err("no DAG yet: learn in pane 2 (Enter)".into());
+            }
+            export_default(app, "dag.dot")
+        }
+        PromptKind::ExportBif => {
+            if app.ws.fitted.is_none() {
+                return Err("no fitted network: press e in pane 5 first".into());
+            }
+            export_default(app, "bif")
+        }
         PromptKind::SlurmExport | PromptKind::SlurmImport => {
             if app.session.learning.is_none() {
                 return Err("no learning settings yet".into());
@@ -1012,6 +1024,8 @@ fn commit_prompt(app: &mut App) {
         PromptKind::SlurmImport => slurm_import(app, &text),
         PromptKind::PredictData => start_predict(app, &text),
         PromptKind::PredictSave => save_predictions(app, &text),
+        PromptKind::ExportDot => export_dot(app, Path::new(&text)),
+        PromptKind::ExportBif => export_bif(app, Path::new(&text)),
     };
     if let Err(m) = r {
         // Keep the text for fixing; say what is wrong.
@@ -1298,15 +1312,54 @@ fn dag_names(app: &App) -> Option<Vec<String>> {
     app.matrix_names().map(<[String]>::to_vec)
 }
 
-fn export(app: &mut App, ext: &str, text: String) {
-    let path = app
-        .path
+/// The default path of an export: `NAME.EXT` next to the session file (these names are in
+/// `.gitignore`, so exports of a bundled session do not show up as untracked files).
+fn export_default(app: &App, ext: &str) -> String {
+    app.path
         .with_extension("")
-        .with_extension(ext.trim_start_matches('.'));
-    match bnlab::io_util::write_string_atomic(&path, &text) {
-        Ok(()) => info(app, format!("wrote {}", path.display())),
-        Err(e) => error(app, e.to_string()),
+        .with_extension(ext)
+        .display()
+        .to_string()
+}
+
+/// Writes an export to the path the user gave.
+fn export(app: &mut App, path: &Path, text: String) -> Result<(), String> {
+    if path.as_os_str().is_empty() {
+        return Err("give a file to write (Esc cancels)".into());
     }
+    bnlab::io_util::write_string_atomic(path, &text).map_err(|e| e.to_string())?;
+    info(app, format!("wrote {}", path.display()));
+    Ok(())
+}
+
+/// Writes the DAG as DOT (edge labels are the shares) to `path`.
+fn export_dot(app: &mut App, path: &Path) -> Result<(), String> {
+    let (Some(dag), Some(names)) = (app.ws.dag.clone(), dag_names(app)) else {
+        return Err("no DAG yet: learn in pane 2 (Enter)".into());
+    };
+    let m = app
+        .session
+        .results
+        .as_ref()
+        .and_then(|r| r.edge_matrix.as_ref());
+    let edges = dag.edges();
+    let labels: Option<Vec<String>> = m.map(|m| {
+        edges
+            .iter()
+            .map(|&(x, y)| format!("{:.2}", m.share[x][y]))
+            .collect()
+    });
+    let text = bnlab::network::dot::write_dot(&app.session.name, &names, &edges, labels.as_deref());
+    export(app, path, text)
+}
+
+/// Writes the fitted network as BIF to `path`.
+fn export_bif(app: &mut App, path: &Path) -> Result<(), String> {
+    let Some(f) = &app.ws.fitted else {
+        return Err("no fitted network: press e in pane 5 first".into());
+    };
+    let text = bnlab::network::bif::write_bif(&f.net);
+    export(app, path, text)
 }
 
 fn dag_action(app: &mut App, a: &Action) {
@@ -1329,37 +1382,9 @@ fn dag_action(app: &mut App, a: &Action) {
             };
             app.dag.selected = order.get(next).copied().unwrap_or(0);
         }
-        Action::ExportDot => match (&app.ws.dag, dag_names(app)) {
-            (Some(dag), Some(names)) => {
-                let m = app
-                    .session
-                    .results
-                    .as_ref()
-                    .and_then(|r| r.edge_matrix.as_ref());
-                let edges = dag.edges();
-                let labels: Option<Vec<String>> = m.map(|m| {
-                    edges
-                        .iter()
-                        .map(|&(x, y)| format!("{:.2}", m.share[x][y]))
-                        .collect()
-                });
-                let text = bnlab::network::dot::write_dot(
-                    &app.session.name,
-                    &names,
-                    &edges,
-                    labels.as_deref(),
-                );
-                export(app, "dag.dot", text);
-            }
-            _ => error(app, "no DAG yet: learn in pane 2"),
-        },
-        Action::ExportBif => match &app.ws.fitted {
-            Some(f) => {
-                let text = bnlab::network::bif::write_bif(&f.net);
-                export(app, "bif", text);
-            }
-            None => error(app, "no fitted network: press e in pane 5 first"),
-        },
+        // Both ask for the file, with NAME.dag.dot / NAME.bif next to the session as default.
+        Action::ExportDot => start_prompt(app, PromptKind::ExportDot),
+        Action::ExportBif => start_prompt(app, PromptKind::ExportBif),
         _ => {}
     }
 }

@@ -520,6 +520,7 @@ fn evaluate_and_export() {
     let mut app = learned(dir.path(), false);
     update(&mut app, Action::Goto(Pane::Dag));
     update(&mut app, Action::ExportBif);
+    assert!(app.prompt.is_none());
     assert!(app
         .message
         .as_ref()
@@ -545,8 +546,32 @@ fn evaluate_and_export() {
     update(&mut app, Action::TogglePosterior);
     assert!(app.confusion.posterior);
     update(&mut app, Action::Goto(Pane::Dag));
+    // d and b ask for the file; the default is NAME.dag.dot / NAME.bif next to the session.
     update(&mut app, Action::ExportDot);
+    let p = app.prompt.as_ref().unwrap();
+    assert_eq!(p.kind, PromptKind::ExportDot);
+    assert_eq!(p.text, dir.path().join("car.dag.dot").display().to_string());
+    update(&mut app, Action::PromptCommit);
+    assert!(app.prompt.is_none(), "{:?}", app.message);
     update(&mut app, Action::ExportBif);
+    assert_eq!(
+        app.prompt.as_ref().unwrap().text,
+        dir.path().join("car.bif").display().to_string()
+    );
+    update(&mut app, Action::PromptCommit);
+    // Another path, typed.
+    let other = dir.path().join("out").join("mine.dot");
+    std::fs::create_dir_all(other.parent().unwrap()).unwrap();
+    type_prompt(&mut app, PromptKind::ExportDot, other.to_str().unwrap());
+    assert_eq!(message(&app), format!("wrote {}", other.display()));
+    assert_eq!(
+        std::fs::read_to_string(&other).unwrap(),
+        std::fs::read_to_string(dir.path().join("car.dag.dot")).unwrap()
+    );
+    // An empty path keeps the prompt open and says what to do.
+    type_prompt(&mut app, PromptKind::ExportDot, "");
+    assert!(app.prompt.is_some());
+    assert!(message(&app).contains("give a file"), "{}", message(&app));
     let (names, dag) = bnlab::network::dot::read_structure(dir.path().join("car.dag.dot")).unwrap();
     assert_eq!(names, app.matrix_names().unwrap());
     assert_eq!(dag.edges(), app.ws.dag.as_ref().unwrap().edges());

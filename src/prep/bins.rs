@@ -144,7 +144,8 @@ impl GridParams {
         for (j, b) in boundaries.iter().enumerate() {
             if b.iter().any(|v| !v.is_finite()) || b.windows(2).any(|w| w[0] > w[1]) {
                 return Err(Error::bad_param(format!(
-                    "boundaries of dimension {j} must be finite and increasing"
+                    "boundaries of dimension {} (of {d}, counting from 1) must be finite and increasing",
+                    j + 1
                 )));
             }
         }

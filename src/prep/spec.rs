@@ -244,11 +244,15 @@ impl NodeSpec {
                 }
                 for (j, b) in boundaries.iter().enumerate() {
                     if b.iter().any(|x| !x.is_finite()) {
-                        return bad(format!("boundaries of dimension {j} must be finite"));
+                        return bad(format!(
+                            "boundaries of dimension {} (counting from 1) must be finite",
+                            j + 1
+                        ));
                     }
                     if b.windows(2).any(|w| w[0] >= w[1]) {
                         return bad(format!(
-                            "boundaries of dimension {j} must be strictly increasing"
+                            "boundaries of dimension {} (counting from 1) must be strictly increasing",
+                            j + 1
                         ));
                     }
                 }

@@ -692,7 +692,12 @@ pub fn parse_boundaries(text: &str) -> Result<Vec<Vec<f64>>, String> {
                     t.parse::<f64>()
                         .ok()
                         .filter(|v| v.is_finite())
-                        .ok_or_else(|| format!("'{t}' is not a number (dimension {})", j + 1))
+                        .ok_or_else(|| {
+                            format!(
+                                "'{t}' is not a number (dimension {}, counting from 1)",
+                                j + 1
+                            )
+                        })
                 })
                 .collect()
         })

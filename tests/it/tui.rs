@@ -643,12 +643,13 @@ fn shading_styles_and_no_color() {
     let (full, zero) = (full.unwrap(), zero.unwrap());
     app.edges.row = 11;
     app.edges.col = 11; // cursor away from both cells
-                        // Wide enough for all 12 columns, too low for the legend of names: full row labels.
+                        // Wide enough for all 12 columns beside whole names.
     let area = Rect::new(0, 0, 80, 14);
     let cell = |app: &App, (i, j): (usize, usize)| {
         let mut buf = Buffer::empty(area);
         tui_src::panes::edges::render_grid(app, area, &mut buf);
-        let x = (tui_src::panes::edges::LABEL + tui_src::panes::edges::CELL * j) as u16;
+        let label = tui_src::panes::edges::label_width(&m.names, 80, 14);
+        let x = (label + tui_src::panes::edges::CELL * j) as u16;
         let c = buf[(x + 1, 1 + i as u16)].clone();
         (c.bg, c.fg, c.modifier)
     };
@@ -991,7 +992,10 @@ fn typed_boundaries_are_validated_and_applied() {
     assert!(app.prompt.is_none());
     // Errors keep the prompt open with the text, and say what is wrong.
     type_prompt(&mut app, PromptKind::Boundaries, "1, x; 2");
-    assert_eq!(message(&app), "'x' is not a number (dimension 1)");
+    assert_eq!(
+        message(&app),
+        "'x' is not a number (dimension 1, counting from 1)"
+    );
     assert_eq!(app.prompt.as_ref().unwrap().text, "1, x; 2");
     assert!(app.nodes.draft.is_none());
     type_prompt(&mut app, PromptKind::Boundaries, "1; 2; 3");
@@ -1002,7 +1006,7 @@ fn typed_boundaries_are_validated_and_applied() {
     );
     type_prompt(&mut app, PromptKind::Boundaries, "3, 2; 1");
     assert!(
-        message(&app).contains("dimension 0 must be strictly increasing"),
+        message(&app).contains("dimension 1 (counting from 1) must be strictly increasing"),
         "{}",
         message(&app)
     );
@@ -2095,7 +2099,7 @@ fn wide_edges_grid_numbers_rows_names_them_below_and_marks_both_ways_pairs() {
     // Rows are numbers; the names are in the legend under the grid, each once and whole.
     let grid: String = screen
         .lines()
-        .map(|l| l.chars().take(86).collect::<String>() + "\n")
+        .map(|l| l.chars().take(92).collect::<String>() + "\n")
         .collect();
     for (i, name) in names.iter().enumerate() {
         assert_eq!(grid.matches(name.as_str()).count(), 1, "{name}\n{screen}");

@@ -43,12 +43,21 @@ pub fn legend_lines(names: &[String], w: usize) -> Vec<String> {
     lines
 }
 
-/// The grid's row-label width for `names` in an area of `w` × `h`: when every row fits and
-/// the rows left under it hold the legend of names, the labels are numbers only (more
-/// columns fit); else number and (cut) name.
+/// The widest row label: the number and a name of up to 16 characters.
+pub const LABEL_WIDE: usize = 21;
+
+/// The grid's row-label width for `names` in an area of `w` × `h`. Labels are a number and
+/// the name, as wide as the longest name allows (up to [`LABEL_WIDE`]), when every column
+/// still fits beside them; else, when every row fits and the rows left under them hold the
+/// legend of names, numbers only ([`LABEL_NARROW`]), so more columns fit; else a number and
+/// a cut name ([`LABEL`]). Numbers make every label unique, however names are cut.
 pub fn label_width(names: &[String], w: usize, h: usize) -> usize {
     let n = names.len();
-    if w > LABEL && h > n + 1 && legend_lines(names, w).len() < h - n - 1 {
+    let longest = names.iter().map(|s| s.chars().count()).max().unwrap_or(0);
+    let wide = (longest + 5).clamp(LABEL, LABEL_WIDE);
+    if wide + n * CELL <= w {
+        wide
+    } else if w > LABEL && h > n + 1 && legend_lines(names, w).len() < h - n - 1 {
         LABEL_NARROW
     } else {
         LABEL
@@ -85,7 +94,8 @@ fn mark(app: &App, a: &str, b: &str) -> char {
 
 /// Draws the pane.
 pub fn draw(f: &mut Frame, app: &App, area: Rect) {
-    let side_w = if area.width >= 100 { 34 } else { 26 };
+    // The side panel's lines fit 26 columns; a wide screen gives the grid the rest.
+    let side_w = if area.width >= 100 { 28 } else { 26 };
     let [grid, side] =
         Layout::horizontal([Constraint::Min(20), Constraint::Length(side_w)]).areas(area);
     let block = Block::default()
@@ -150,8 +160,8 @@ pub fn render_grid(app: &App, area: Rect, buf: &mut Buffer) {
     }
     for (k, i) in (r0..r0 + vis_r).enumerate() {
         let y = y0 + 1 + k as u16;
-        let text = if label == LABEL {
-            format!("{:>3} {}", i + 1, fit(&m.names[i], LABEL - 5))
+        let text = if label > LABEL_NARROW {
+            format!("{:>3} {}", i + 1, fit(&m.names[i], label - 5))
         } else {
             format!("{:>3}", i + 1)
         };

@@ -109,7 +109,7 @@ mod tests {
     #[test]
     fn outcomes_give_the_done_runs_or_none_when_all_finished() {
         let done = || Outcome::Done {
-            dag: Dag::new(1),
+            dag: Dag::new(1).into(),
             score: 0.0,
             undirected: Vec::new(),
             seconds: 0.0,

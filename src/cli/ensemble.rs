@@ -153,6 +153,9 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
     for w in bnlab::data::csv::continuous_warnings(&data) {
         eprintln!("warning: {w}");
     }
+    if let Some(note) = bnlab::score::counts::sparse_counting_note(&data) {
+        eprintln!("note: {note}");
+    }
     let names = data.names().to_vec();
     let roots = match a.roots.as_deref() {
         None => Roots::Default,

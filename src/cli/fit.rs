@@ -65,6 +65,9 @@ pub fn run(a: &FitArgs, json: bool) -> Result<()> {
     for w in bnlab::data::csv::continuous_warnings(&data) {
         eprintln!("warning: {w}");
     }
+    if let Some(note) = bnlab::score::counts::sparse_counting_note(&data) {
+        eprintln!("note: {note}");
+    }
     let mut fitted = fit(&data, &dag, prior)?;
     fitted.net.name = name;
     bnlab::io_util::write_string_atomic(&a.out, &bif::write_bif(&fitted.net))?;

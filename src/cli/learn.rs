@@ -206,6 +206,9 @@ pub fn run(a: &LearnArgs, json: bool) -> Result<()> {
     for w in bnlab::data::csv::continuous_warnings(&data) {
         eprintln!("warning: {w}");
     }
+    if let Some(note) = bnlab::score::counts::sparse_counting_note(&data) {
+        eprintln!("note: {note}");
+    }
     let algo = algo(a, &data)?;
     if let Some(note) = a.learner.score_note(&algo) {
         eprintln!("note: {note}");

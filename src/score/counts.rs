@@ -424,6 +424,42 @@ impl Counter {
     }
 }
 
+/// A note when the data's two nodes with the most states make a family table that dense
+/// counting would not take (more than [`DENSE_ALWAYS`] cells and more than [`DENSE_PER_ROW`]
+/// per data row): such families are counted sparsely, in memory proportional to the rows,
+/// which is slower. `None` when every pair fits a dense table. Ties in state counts go by
+/// name, so the note does not depend on the column order.
+pub fn sparse_counting_note(data: &Dataset) -> Option<String> {
+    let mut by_states: Vec<usize> = (0..data.n()).collect();
+    by_states.sort_by(|&a, &b| {
+        data.cardinality(b)
+            .cmp(&data.cardinality(a))
+            .then_with(|| data.name(a).cmp(data.name(b)))
+    });
+    match by_states[..] {
+        [a, b, ..] => sparse_note_for(data, a, b),
+        _ => None,
+    }
+}
+
+fn sparse_note_for(data: &Dataset, a: usize, b: usize) -> Option<String> {
+    let cells = data.cardinality(a) as f64 * data.cardinality(b) as f64;
+    let n = data.rows();
+    if cells <= DENSE_ALWAYS as f64 || cells <= (DENSE_PER_ROW * n) as f64 {
+        return None;
+    }
+    Some(format!(
+        "'{}' ({} states) and '{}' ({} states): a family holding both has {} cells, more than \
+         {DENSE_PER_ROW} per data row ({n} rows), so such families are counted sparsely (only \
+         the configurations that occur; memory in proportion to the rows, but slower)",
+        data.name(a),
+        data.cardinality(a),
+        data.name(b),
+        data.cardinality(b),
+        cells
+    ))
+}
+
 /// Most members (child + parents) [`Counter::fused_dense`] counts in one pass.
 const FUSED_MAX_MEMBERS: usize = 4;
 /// Interleaved copies of a small table in [`Counter::fused_dense`].
@@ -682,6 +718,24 @@ mod tests {
             .map(|((ps, s), &v)| v / nn * (v * nn / (by_parent[&ps[0]] * pa[s])).ln())
             .sum();
         assert!((mi - want).abs() < 1e-9, "{mi} {want}");
+    }
+
+    #[test]
+    fn sparse_counting_note_names_the_widest_pair() {
+        // 300 × 300 = 90 000 cells > 65 536 and > 4 per row at 1 003 rows: a note naming
+        // the two 300-state nodes; at 30 000 rows (4 × 30 000 > 90 000) no note.
+        let d = random_data(1003, &[3, 300, 6, 300], 5);
+        let note = sparse_counting_note(&d).expect("a note");
+        assert!(
+            note.starts_with("'X1' (300 states) and 'X3' (300 states)"),
+            "{note}"
+        );
+        assert!(note.contains("90000 cells"), "{note}");
+        assert_eq!(
+            sparse_counting_note(&random_data(30_000, &[3, 300, 6, 300], 5)),
+            None
+        );
+        assert_eq!(sparse_counting_note(&random_data(100, &[300], 5)), None);
     }
 
     #[test]

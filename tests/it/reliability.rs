@@ -465,6 +465,12 @@ fn two_columns_of_65536_labels_learn_in_bounded_memory() {
             .output()
             .unwrap();
         assert!(o.status.success(), "{algo}: {}", stderr(&o));
+        assert!(
+            stderr(&o).contains("'A' (65536 states) and 'B' (")
+                && stderr(&o).contains("counted sparsely"),
+            "{algo}: {}",
+            stderr(&o)
+        );
     }
 }
 

@@ -396,6 +396,14 @@ fn change_learning(app: &mut App, up: bool) {
             if let Some(t) = bnlab::session::compute::target(&app.session) {
                 l.algo.set_class_target(&t);
             }
+            // Settings the new learner does not take go back to their defaults (the plan
+            // would be refused otherwise; `learn::options`).
+            if !l.algo.accepts(bnlab::learn::options::Opt::EnsembleRoots) {
+                l.roots = Roots::Default;
+            }
+            if !l.algo.accepts(bnlab::learn::options::Opt::EnsembleRestarts) {
+                l.restarts = 1;
+            }
             // A learner without roots would otherwise plan a single run.
             ensemble_default(&mut l);
         }

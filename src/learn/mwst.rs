@@ -181,6 +181,31 @@ pub fn orient_forest(
     constraints: &Constraints,
     roots: &[usize],
 ) -> (Dag, Vec<usize>) {
+    let mut dag = Dag::new(n);
+    for &(a, b) in &constraints.required {
+        // Consistent required arcs never fail; inconsistent ones are reported by `check`.
+        let _ = dag.try_add_edge(a, b);
+    }
+    let starts = roots
+        .iter()
+        .map(|&r| r.min(n.saturating_sub(1)))
+        .chain(0..n);
+    orient_onto(dag, edges, constraints, starts)
+}
+
+/// Orients the tree `edges` breadth first (neighbours in ascending index) onto `dag`
+/// (which may already hold arcs, e.g. required ones or TAN's class arcs), starting from each
+/// of `starts` in turn (a node already reached is skipped): each tree edge `u - c` met from
+/// `u` becomes `u -> c` when that honours `constraints` and keeps the graph acyclic, else
+/// `c -> u` when that does, else it is left out; a pair already adjacent is kept as it is.
+/// Returns the DAG and the breadth-first order of the nodes visited.
+pub fn orient_onto(
+    mut dag: Dag,
+    edges: &[(usize, usize)],
+    constraints: &Constraints,
+    starts: impl IntoIterator<Item = usize>,
+) -> (Dag, Vec<usize>) {
+    let n = dag.n();
     let mut adj = vec![Vec::new(); n];
     for &(a, b) in edges {
         adj[a].push(b);
@@ -189,20 +214,11 @@ pub fn orient_forest(
     for a in &mut adj {
         a.sort_unstable();
     }
-    let mut dag = Dag::new(n);
-    for &(a, b) in &constraints.required {
-        // Consistent required arcs never fail; inconsistent ones are reported by `check`.
-        let _ = dag.try_add_edge(a, b);
-    }
     let mut seen = vec![false; n];
     let mut order = Vec::with_capacity(n);
     let mut queue = std::collections::VecDeque::new();
-    let starts = roots
-        .iter()
-        .map(|&r| r.min(n.saturating_sub(1)))
-        .chain(0..n);
     for s in starts {
-        if n == 0 || seen[s] {
+        if s >= n || seen[s] {
             continue;
         }
         seen[s] = true;

@@ -104,49 +104,14 @@ pub fn learn(ctx: &LearnContext, p: &TanParams) -> Result<LearnResult> {
         |a, b| a != class && b != class && !(cons.is_forbidden(a, b) && cons.is_forbidden(b, a)),
         &[],
     );
-    let mut dag = class_arcs(ctx, class)?;
-    // Breadth first from the root over the tree, neighbours in ascending index.
-    let mut adj = vec![Vec::new(); n];
-    for &(a, b) in &edges {
-        adj[a].push(b);
-        adj[b].push(a);
-    }
-    for a in &mut adj {
-        a.sort_unstable();
-    }
-    let mut seen = vec![false; n];
-    let mut order = Vec::with_capacity(n);
-    let mut queue = std::collections::VecDeque::new();
-    for s in root.into_iter().chain(features.iter().copied()) {
-        if seen[s] {
-            continue;
-        }
-        seen[s] = true;
-        queue.push_back(s);
-        while let Some(u) = queue.pop_front() {
-            order.push(u);
-            for &c in &adj[u] {
-                if seen[c] {
-                    continue;
-                }
-                seen[c] = true;
-                queue.push_back(c);
-                let fits = |dag: &crate::network::dag::Dag, a: usize, b: usize| {
-                    !cons.is_forbidden(a, b)
-                        && cons.parents_ok(dag.parents(b).len() + 1)
-                        && dag.can_add_edge(a, b)
-                };
-                if dag.adjacent(u, c) {
-                    continue;
-                }
-                if fits(&dag, u, c) {
-                    let _ = dag.try_add_edge(u, c);
-                } else if fits(&dag, c, u) {
-                    let _ = dag.try_add_edge(c, u);
-                }
-            }
-        }
-    }
+    let dag = class_arcs(ctx, class)?;
+    // Breadth first from the root over the tree, then from each unreached feature.
+    let (dag, mut order) = super::mwst::orient_onto(
+        dag,
+        &edges,
+        cons,
+        root.into_iter().chain(features.iter().copied()),
+    );
     let mut r = LearnResult::scored(ctx, dag);
     order.insert(0, class);
     r.order = Some(order);

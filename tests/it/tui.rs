@@ -2096,22 +2096,49 @@ fn wide_edges_grid_numbers_rows_names_them_below_and_marks_both_ways_pairs() {
     update(&mut app, Action::Goto(Pane::Edges));
     update(&mut app, Action::Threshold(0)); // the DAG at 0.50
     let (screen, _) = render(&app, 120, 40);
-    // Rows are numbers; the names are in the legend under the grid, each once and whole.
+    // Not every column fits beside the side panel (17 would), so the grid takes the full
+    // width, every column shows, and the side panel is a strip under it.
+    let strip = screen
+        .lines()
+        .position(|l| l.starts_with("┌ Threshold and DAG"))
+        .unwrap_or_else(|| panic!("no strip under the grid:\n{screen}"));
     let grid: String = screen
         .lines()
-        .map(|l| l.chars().take(92).collect::<String>() + "\n")
+        .take(strip)
+        .map(|l| l.to_string() + "\n")
         .collect();
+    let header = grid.lines().nth(2).unwrap();
+    let numbers: Vec<&str> = header.split_whitespace().collect();
+    assert_eq!(
+        numbers[1..],
+        [
+            "1", "2", "3", "4", "5", "6", "7", "8", "9", "10", "11", "12", "13", "14", "15", "16",
+            "17", "18", "19", "20", "│"
+        ],
+        "{screen}"
+    );
+    assert!(screen.contains("threshold 0.50"), "{screen}");
+    // Rows are numbers; the names are in the legend under the grid, each once and whole.
     for (i, name) in names.iter().enumerate() {
         assert_eq!(grid.matches(name.as_str()).count(), 1, "{name}\n{screen}");
         assert!(grid.contains(&format!("{} {name}", i + 1)), "{screen}");
     }
-    // Cells are separated: a both-ways pair carries `~` in its separator, both directions.
-    assert!(screen.contains("~ 70*"), "{screen}");
-    assert!(screen.contains("~ 30 "), "{screen}");
-    assert!(
-        screen.contains("  90*") && !screen.contains("~ 90"),
-        "{screen}"
-    );
+    // Cells are separated by a blank, whatever they hold: the arc in the DAG keeps its `*`,
+    // the other direction of the both-ways pair shows `~`.
+    assert!(grid.contains("   ·   70*"), "{screen}");
+    assert!(grid.contains("  30~   ·"), "{screen}");
+    assert!(grid.contains("  90*") && !grid.contains("90~"), "{screen}");
+    // Cells start where row 1's diagonal cell `   · ` does.
+    let row1: Vec<char> = grid.lines().nth(3).unwrap().chars().collect();
+    let start = row1.iter().position(|&c| c == '·').unwrap() - 3;
+    for line in grid.lines().skip(3).take(n) {
+        let cells: String = line.chars().skip(start).take(n * 5).collect();
+        for (k, c) in cells.chars().enumerate() {
+            if k % 5 == 0 {
+                assert_eq!(c, ' ', "cells touch: {line}");
+            }
+        }
+    }
     // The side panel, at the cursor on 1 -> 2, says what to do about it.
     app.edges.col = 1;
     let (screen, _) = render(&app, 120, 40);
@@ -2165,4 +2192,43 @@ fn a_new_session_with_data_defaults_to_an_ensemble() {
     app.learn.draft = Some(chosen);
     update(&mut app, Action::More); // the next algorithm after tabu
     assert_eq!(tui_src::update::learning_draft(&app).bootstrap, None);
+}
+
+#[test]
+fn grasp_edges_at_120x40_use_the_full_width() {
+    // The bundled grasp session: 24 nodes, its stored edge matrix.
+    let path = crate::common::root().join("sessions/grasp.ron");
+    let s = bnlab::session::load(&path).unwrap();
+    let n = s.nodes.len();
+    let mut app = App::new(s, path);
+    update(&mut app, Action::Goto(Pane::Edges));
+    app.message = None;
+    let (screen, _) = render(&app, 120, 40);
+    let lines: Vec<&str> = screen.lines().collect();
+    let strip = lines
+        .iter()
+        .position(|l| l.starts_with("┌ Threshold and DAG"))
+        .unwrap_or_else(|| panic!("no strip:\n{screen}"));
+    // More columns than the 17 beside the side panel, and every row.
+    let header: Vec<&str> = lines[2].split_whitespace().collect();
+    let cols = header.iter().filter(|w| w.parse::<usize>().is_ok()).count();
+    assert!(cols >= 22, "{cols} columns:\n{screen}");
+    for i in 1..=n {
+        assert!(
+            lines[3..strip]
+                .iter()
+                .any(|l| l.starts_with(&format!("│{i:>3} "))),
+            "row {i}:\n{screen}"
+        );
+    }
+    // The strip holds the threshold and the DAG's figures.
+    let below = lines[strip..].join("\n");
+    assert!(
+        below.contains("threshold 0.60") && below.contains("SHD vs truth"),
+        "{below}"
+    );
+    let mut settings = insta::Settings::clone_current();
+    settings.set_snapshot_path("../snapshots");
+    settings.set_prepend_module_to_snapshot(false);
+    settings.bind(|| insta::assert_snapshot!("tui_Edges_grasp_120x40", screen));
 }

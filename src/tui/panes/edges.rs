@@ -13,8 +13,10 @@ use bnlab::session::model::Threshold;
 use super::super::app::App;
 use super::{fit, theme};
 
-/// Width of a matrix cell: a separator (`~` when the runs orient the pair both ways, see
-/// [`bnlab::ensemble::EdgeMatrix::both_ways`]), the share in % and the arc's mark.
+/// Width of a matrix cell: a blank, the share in % and one flag: the arc's mark, or `~` when
+/// the cell has no mark and the runs orient the pair both ways (see
+/// [`bnlab::ensemble::EdgeMatrix::both_ways`]). The leading blank keeps neighbouring cells
+/// apart (`100* 91~`), whatever they hold.
 pub const CELL: usize = 5;
 /// Width of the row labels.
 pub const LABEL: usize = 12;
@@ -92,15 +94,58 @@ fn mark(app: &App, a: &str, b: &str) -> char {
     }
 }
 
+/// Lines of the side panel in the strip under the grid (borders included).
+pub const STRIP: u16 = 7;
+
+/// The height of the grid when the grid of `names` gets the full width of `area`, with the
+/// side panel as a strip of [`STRIP`] lines under it: when not every column fits beside the
+/// side panel (`side_w` wide), at least three more do across the full width, and the height
+/// holds every row, the legend of names and the strip. A wide terminal then shows more
+/// columns instead of empty rows. `None`: the side panel stays beside the grid.
+pub fn strip_layout(names: &[String], area: Rect, side_w: u16) -> Option<u16> {
+    let n = names.len();
+    let beside = (area.width.saturating_sub(side_w + 2) as usize).saturating_sub(LABEL_NARROW);
+    let full_w = area.width.saturating_sub(2) as usize;
+    let full = full_w.saturating_sub(LABEL_NARROW);
+    let cols = |w: usize| (w / CELL).min(n);
+    let legend = legend_lines(names, full_w).len();
+    // Borders, the column header, every row, a blank line and the legend.
+    let grid_h = 2 + 1 + n + 1 + legend;
+    (cols(beside) < n
+        && cols(full) >= cols(beside) + 3
+        && area.height as usize >= grid_h + STRIP as usize)
+        .then_some(grid_h as u16)
+}
+
 /// Draws the pane.
 pub fn draw(f: &mut Frame, app: &App, area: Rect) {
     // The side panel's lines fit 26 columns; a wide screen gives the grid the rest.
     let side_w = if area.width >= 100 { 28 } else { 26 };
-    let [grid, side] =
-        Layout::horizontal([Constraint::Min(20), Constraint::Length(side_w)]).areas(area);
+    let names = app
+        .session
+        .results
+        .as_ref()
+        .and_then(|r| r.edge_matrix.as_ref())
+        .map(|m| m.names.as_slice())
+        .unwrap_or_default();
     let block = Block::default()
         .borders(Borders::ALL)
         .title(" Edge matrix: share % (row -> column) ");
+    if let Some(grid_h) = strip_layout(names, area, side_w) {
+        let [grid, side, _] = Layout::vertical([
+            Constraint::Length(grid_h),
+            Constraint::Length(STRIP),
+            Constraint::Min(0),
+        ])
+        .areas(area);
+        let inner = block.inner(grid);
+        f.render_widget(block, grid);
+        render_grid(app, inner, f.buffer_mut());
+        draw_strip(f, app, side, side_w - 2);
+        return;
+    }
+    let [grid, side] =
+        Layout::horizontal([Constraint::Min(20), Constraint::Length(side_w)]).areas(area);
     let inner = block.inner(grid);
     f.render_widget(block, grid);
     render_grid(app, inner, f.buffer_mut());
@@ -189,8 +234,12 @@ pub fn render_grid(app: &App, area: Rect, buf: &mut Buffer) {
                 if s >= t || mk != ' ' {
                     st = st.add_modifier(Modifier::BOLD);
                 }
-                let sep = if m.both_ways(i, j) { '~' } else { ' ' };
-                (format!("{sep}{body}{mk}"), st)
+                let flag = if mk == ' ' && m.both_ways(i, j) {
+                    '~'
+                } else {
+                    mk
+                };
+                (format!(" {body}{flag}"), st)
             };
             if cursor {
                 style = th.selected();
@@ -207,7 +256,55 @@ pub fn render_grid(app: &App, area: Rect, buf: &mut Buffer) {
     }
 }
 
+/// The side panel in its own column: the threshold, the DAG's statistics, the cursor's arc
+/// and, when the height allows, the keys.
 fn draw_side(f: &mut Frame, app: &App, area: Rect) {
+    let tw = area.width.saturating_sub(4) as usize;
+    let lines = side_lines(app, tw, area.height > 18);
+    let p = Paragraph::new(lines).block(
+        Block::default()
+            .borders(Borders::ALL)
+            .title(" Threshold and DAG "),
+    );
+    f.render_widget(p, area);
+}
+
+/// The side panel as a strip under the grid: the same lines, flowed into columns of
+/// `col_w`, as many as the width holds (the keys are left out first; they are in Help).
+fn draw_strip(f: &mut Frame, app: &App, area: Rect, col_w: u16) {
+    let block = Block::default()
+        .borders(Borders::ALL)
+        .title(" Threshold and DAG ");
+    let inner = block.inner(area);
+    f.render_widget(block, area);
+    let per = inner.height.max(1) as usize;
+    let cols = (inner.width / (col_w + 1)).max(1) as usize;
+    let tw = col_w.saturating_sub(2) as usize;
+    let mut lines = side_lines(app, tw, true);
+    if lines.len().div_ceil(per) > cols {
+        lines = side_lines(app, tw, false);
+    }
+    // A blank line at the top of a column is dropped.
+    let mut chunks: Vec<Vec<Line>> = vec![Vec::new()];
+    for l in lines {
+        if chunks.last().is_some_and(|c| c.len() == per) {
+            chunks.push(Vec::new());
+        }
+        let c = chunks.last_mut().expect("one chunk");
+        if c.is_empty() && l.width() == 0 {
+            continue;
+        }
+        c.push(l);
+    }
+    for (k, c) in chunks.into_iter().take(cols).enumerate() {
+        let x = inner.x + k as u16 * (col_w + 1);
+        let r = Rect::new(x, inner.y, col_w.min(inner.right() - x), inner.height);
+        f.render_widget(Paragraph::new(c), r);
+    }
+}
+
+/// The side panel's lines for a column `tw + 4` wide; `keys` adds the key reminders.
+fn side_lines(app: &App, tw: usize, keys: bool) -> Vec<Line<'static>> {
     let th = theme(app);
     let mut lines: Vec<Line> = Vec::new();
     let r = app.session.results.as_ref();
@@ -225,7 +322,6 @@ fn draw_side(f: &mut Frame, app: &App, area: Rect) {
             bnlab::ensemble::Presence::Undirected => " undir.",
         }),
     ]));
-    let tw = area.width.saturating_sub(4) as usize;
     let frac = t.unwrap_or(0.0);
     let slider: String = (0..tw)
         .map(|k| {
@@ -294,7 +390,7 @@ fn draw_side(f: &mut Frame, app: &App, area: Rect) {
             }
         }
     }
-    if area.height > 18 {
+    if keys {
         lines.push(Line::from(""));
         lines.push(Line::styled("+/- .01 ]/[ .05 t type", th.dim()));
         lines.push(Line::styled("a auto f force x forbid", th.dim()));
@@ -302,10 +398,5 @@ fn draw_side(f: &mut Frame, app: &App, area: Rect) {
         lines.push(Line::styled("*DAG +forced xforbidden", th.dim()));
         lines.push(Line::styled("!cycle ~both ways", th.dim()));
     }
-    let p = Paragraph::new(lines).block(
-        Block::default()
-            .borders(Borders::ALL)
-            .title(" Threshold and DAG "),
-    );
-    f.render_widget(p, area);
+    lines
 }

@@ -592,11 +592,83 @@ fn reader<R: Read>(input: R) -> csv::Reader<R> {
         .from_reader(input)
 }
 
+/// A reader that remembers where the line breaks are in what it passed on, so that the
+/// sequential path names a record's true file line. The `csv` crate's own line count lags by
+/// one after a CRLF line end or an empty line, and its record position can point at the
+/// line ends and empty lines before a record, so neither can be used for error locations.
+/// Only the line-end bytes not yet behind a record are kept (a read-ahead buffer's worth).
+struct LineBreaks<R> {
+    inner: R,
+    /// Bytes passed on so far.
+    read: u64,
+    /// Offsets of the `\r` and `\n` bytes passed on but not yet behind a record, each with
+    /// whether it ends a line (`\n`, or a `\r` not followed by `\n`).
+    ahead: std::collections::VecDeque<(u64, bool)>,
+    /// Line breaks behind the last record asked about.
+    behind: usize,
+    /// The offset of a `\r` at the end of the last read (a break unless `\n` follows).
+    cr: Option<u64>,
+}
+
+impl<R: Read> LineBreaks<R> {
+    fn new(inner: R) -> Self {
+        LineBreaks {
+            inner,
+            read: 0,
+            ahead: Default::default(),
+            behind: 0,
+            cr: None,
+        }
+    }
+
+    /// The 1-based line (counting from this reader's start) of the record the `csv` crate
+    /// places at `offset`: the line of the first byte at or after `offset` that is not a line
+    /// end (no record starts with one). Offsets must not decrease from call to call.
+    fn line_of(&mut self, offset: u64) -> usize {
+        let mut start = offset;
+        while let Some(&(at, brk)) = self.ahead.front() {
+            if at > start {
+                break;
+            }
+            if at == start {
+                start += 1;
+            }
+            self.behind += usize::from(brk);
+            self.ahead.pop_front();
+        }
+        self.behind + 1
+    }
+}
+
+impl<R: Read> Read for LineBreaks<R> {
+    fn read(&mut self, out: &mut [u8]) -> std::io::Result<usize> {
+        let n = self.inner.read(out)?;
+        for (k, &b) in out[..n].iter().enumerate() {
+            let at = self.read + k as u64;
+            // `\r\n` is one break (at the `\n`); a lone `\r` is a break of its own.
+            if let Some(c) = self.cr.take() {
+                self.ahead.push_back((c, b != b'\n'));
+            }
+            match b {
+                b'\n' => self.ahead.push_back((at, true)),
+                b'\r' => self.cr = Some(at),
+                _ => {}
+            }
+        }
+        if n == 0 {
+            if let Some(c) = self.cr.take() {
+                self.ahead.push_back((c, true));
+            }
+        }
+        self.read += n as u64;
+        Ok(n)
+    }
+}
+
 /// Codes up to `max_rows` records of `rdr` (the sequential reader, for text with quotes);
-/// a row's line is `offset` + the reader's own line count (which, as the `csv` crate counts,
-/// lags by one after a CRLF line end or an empty line).
+/// a row's line is `offset` + its line in the reader's input.
 fn parse_rows<R: Read>(
-    rdr: &mut csv::Reader<R>,
+    rdr: &mut csv::Reader<LineBreaks<R>>,
     ncols: usize,
     offset: usize,
     max_rows: usize,
@@ -612,7 +684,8 @@ fn parse_rows<R: Read>(
         if !more {
             break;
         }
-        let line = offset + rec.position().map_or(0, |p| p.line() as usize);
+        let start = rec.position().map_or(0, |p| p.byte());
+        let line = offset + rdr.get_mut().line_of(start);
         if rec.len() != ncols {
             return Err(ragged(file, line, rec.len(), ncols));
         }
@@ -876,17 +949,16 @@ impl CodedCsv {
         offset: usize,
         opts: ReadOptions,
     ) -> Result<CodedCsv> {
-        let mut rdr = reader(std::io::Cursor::new(buf).chain(src));
-        let limit_error =
-            |rdr: &csv::Reader<std::io::Chain<std::io::Cursor<Vec<u8>>, LimitedReader<R>>>,
-             e: Error| {
-                let lim = &rdr.get_ref().get_ref().1;
-                if lim.exceeded() {
-                    lim.error()
-                } else {
-                    e
-                }
-            };
+        let mut rdr = reader(LineBreaks::new(std::io::Cursor::new(buf).chain(src)));
+        type Input<R> = LineBreaks<std::io::Chain<std::io::Cursor<Vec<u8>>, LimitedReader<R>>>;
+        let limit_error = |rdr: &csv::Reader<Input<R>>, e: Error| {
+            let lim = &rdr.get_ref().inner.get_ref().1;
+            if lim.exceeded() {
+                lim.error()
+            } else {
+                e
+            }
+        };
         let mut out = match out {
             Some(o) => o,
             None => {
@@ -1368,6 +1440,20 @@ mod tests {
         assert_eq!(
             err("A,A\n1,2\n"),
             "e.csv:1:2: A: column name appears twice in the header"
+        );
+        // Quoted text is read sequentially: CRLF line ends, empty lines, a lone CR and a
+        // quoted field spanning two lines still give each row its own file line.
+        assert_eq!(
+            err("A,B\r\n\"x\",y\r\n\r\n\"x\",y\r\n\"x\"\r\n"),
+            "e.csv:5: row has 1 fields, the header has 2"
+        );
+        assert_eq!(
+            err("\"A\",B\n\n\n\"x\ny\",z\nx,y\rq\n"),
+            "e.csv:7: row has 1 fields, the header has 2"
+        );
+        assert_eq!(
+            err("A,B\r\n\r\n\"x\",\r\n"),
+            "e.csv:3:2: B: empty cell (missing values are not supported here; --missing drop drops such rows)"
         );
         // A ragged row in a later chunk still names its own line.
         let mut t = text(200_000, "\n");

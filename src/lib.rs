@@ -1,8 +1,9 @@
 //! # bnlab
 //!
 //! Learning Bayesian-network structure from mixed continuous/discrete data, with an expert
-//! in the loop. This crate is the pure core (no terminal code); the `bnlab` binary puts a
-//! thin CLI and a TUI on top of it.
+//! in the loop. This crate is the core; the `bnlab` binary puts a thin CLI on top of it. With
+//! the `tui` feature (the default) it also holds the terminal workbench, `tui`; without it
+//! the library has no terminal code.
 //!
 //! Module map (`ARCHITECTURE.md` at the repository root, "Module map", has the files, main
 //! types and data flow):
@@ -21,6 +22,7 @@
 //! | [`session`] | the session model, commands, compute stages, replay, RON io, sharded learning |
 //! | [`io_util`] | safe output writes (atomic, devices, symlinks), bounded input reads |
 //! | [`limits`] | the memory budget large requests are checked against |
+//! | `tui` | (feature `tui`) the ratatui workbench: model, update loop, keymap, jobs, panes |
 
 // Index loops over several parallel arrays read better than zipped iterators in numeric code.
 #![allow(clippy::needless_range_loop)]
@@ -37,5 +39,7 @@ pub mod network;
 pub mod prep;
 pub mod score;
 pub mod session;
+#[cfg(feature = "tui")]
+pub mod tui;
 
 pub use error::{Error, ErrorKind, Result};

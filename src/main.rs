@@ -1,11 +1,9 @@
-//! The `bnlab` binary: a thin CLI (and, with the `tui` feature, the terminal workbench) over
-//! the `bnlab` library.
+//! The `bnlab` binary: a thin CLI over the `bnlab` library (with the `tui` feature, `bnlab tui`
+//! opens `bnlab::tui`).
 
 #![allow(clippy::needless_range_loop)]
 
 mod cli;
-#[cfg(feature = "tui")]
-mod tui;
 
 fn main() -> std::process::ExitCode {
     cli::main()

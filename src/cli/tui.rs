@@ -51,5 +51,5 @@ pub fn run(a: &TuiArgs, _json: bool) -> bnlab::Result<()> {
             )));
         }
     }
-    crate::tui::run(&path, a.data.as_deref(), a.recover)
+    bnlab::tui::run(&path, a.data.as_deref(), a.recover)
 }

@@ -6,13 +6,16 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Instant;
 
-use bnlab::data::mixed::MixedTable;
-use bnlab::infer::fit::Fitted;
-use bnlab::network::dag::Dag;
-use bnlab::prep::spec::NodeSpec;
-use bnlab::prep::view::NodeView;
-use bnlab::session::compute::Prepared;
-use bnlab::session::model::{DataSource, Edges, Learning, Session, Split, VERSION};
+use crate::data::mixed::MixedTable;
+use crate::ensemble::{Roots, Subsets};
+use crate::infer::fit::Fitted;
+use crate::learn::Algo;
+use crate::network::dag::Dag;
+use crate::prep::spec::NodeSpec;
+use crate::prep::view::NodeView;
+use crate::score::ScoreKind;
+use crate::session::compute::Prepared;
+use crate::session::model::{DataSource, Edges, Learning, Session, Split, VERSION};
 
 use super::jobs::{JobKind, JobRequest};
 
@@ -363,7 +366,7 @@ pub struct DagView {
     pub layout: std::cell::RefCell<
         Option<(
             (Vec<String>, Vec<(usize, usize)>),
-            bnlab::network::draw::Layout,
+            crate::network::draw::Layout,
         )>,
     >,
 }
@@ -434,7 +437,7 @@ pub struct PredictionView {
     /// The file predicted.
     pub source: PathBuf,
     /// The predictions (as `bnlab predict` gives them for the saved session).
-    pub prediction: Arc<bnlab::infer::predict::Prediction>,
+    pub prediction: Arc<crate::infer::predict::Prediction>,
     /// First row shown.
     pub scroll: usize,
     /// Where the predictions were last saved.
@@ -598,6 +601,24 @@ impl App {
             })
     }
 
+    /// The learning settings the Learn pane shows: the draft, else the session's, else
+    /// [`default_learning`].
+    pub fn learning_draft(&self) -> Learning {
+        self.learn
+            .draft
+            .clone()
+            .or_else(|| self.session.learning.clone())
+            .unwrap_or_else(default_learning)
+    }
+
+    /// The spec the Nodes pane shows for the selected node: the draft, else the session's.
+    pub fn node_draft(&self) -> Option<NodeSpec> {
+        self.nodes
+            .draft
+            .clone()
+            .or_else(|| self.session.nodes.get(self.nodes.selected).cloned())
+    }
+
     /// Names of the edge matrix (the learned nodes), if any.
     pub fn matrix_names(&self) -> Option<&[String]> {
         self.session
@@ -605,5 +626,22 @@ impl App {
             .as_ref()
             .and_then(|r| r.edge_matrix.as_ref())
             .map(|m| m.names.as_slice())
+    }
+}
+
+/// The learning settings of a session that has none: GS+MWST from every root.
+pub fn default_learning() -> Learning {
+    Learning {
+        algo: Algo::from_name("gs-mwst").expect("known algorithm"),
+        score: ScoreKind::Bic,
+        roots: Roots::All,
+        restarts: 1,
+        subsets: Subsets::All,
+        bootstrap: None,
+        forbidden: Vec::new(),
+        required: Vec::new(),
+        max_parents: None,
+        weighting: Default::default(),
+        counting: Default::default(),
     }
 }

@@ -10,20 +10,20 @@ use std::sync::atomic::AtomicBool;
 use std::sync::mpsc::{channel, Receiver, Sender, TryRecvError};
 use std::sync::Arc;
 
-use bnlab::data::dataset::Dataset;
-use bnlab::data::mixed::MixedTable;
-use bnlab::ensemble::{Event, RunOptions};
-use bnlab::infer::confusion::ConfusionMatrix;
-use bnlab::infer::fit::Fitted;
-use bnlab::infer::predict::Prediction;
-use bnlab::network::dag::Dag;
-use bnlab::prep::observe::UnknownLabel;
-use bnlab::prep::pipeline::resolve_columns;
-use bnlab::prep::spec::{NodeKind, NodeSpec};
-use bnlab::prep::view::{node_views, NodeView};
-use bnlab::session::compute::{self, Prepared};
-use bnlab::session::model::ParameterSummary;
-use bnlab::session::Session;
+use crate::data::dataset::Dataset;
+use crate::data::mixed::MixedTable;
+use crate::ensemble::{Event, RunOptions};
+use crate::infer::confusion::ConfusionMatrix;
+use crate::infer::fit::Fitted;
+use crate::infer::predict::Prediction;
+use crate::network::dag::Dag;
+use crate::prep::observe::UnknownLabel;
+use crate::prep::pipeline::resolve_columns;
+use crate::prep::spec::{NodeKind, NodeSpec};
+use crate::prep::view::{node_views, NodeView};
+use crate::session::compute::{self, Prepared};
+use crate::session::model::ParameterSummary;
+use crate::session::Session;
 
 /// The kinds of background job.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -156,7 +156,7 @@ pub enum JobOutput {
         prepared: Arc<Prepared>,
         /// The ground truth over the prepared nodes, if the session has one.
         truth: Option<Dag>,
-        /// Plot data of every node (see [`bnlab::prep::view`]).
+        /// Plot data of every node (see [`crate::prep::view`]).
         views: Arc<Vec<Option<NodeView>>>,
     },
     /// A data file was read.
@@ -185,7 +185,7 @@ pub enum JobOutput {
         /// The confusion matrix, when there is a test set and a target.
         confusion: Option<ConfusionMatrix>,
         /// The naive Bayes and TAN baselines on the same split (empty without one).
-        baselines: Vec<bnlab::session::model::Baseline>,
+        baselines: Vec<crate::session::model::Baseline>,
     },
     /// New rows predicted.
     Predicted {
@@ -202,14 +202,14 @@ pub enum JobMsg {
     /// An engine event of a learning job.
     Event(u64, Event),
     /// The job ended.
-    Done(u64, JobKind, Result<JobOutput, bnlab::Error>),
+    Done(u64, JobKind, Result<JobOutput, crate::Error>),
 }
 
 /// Runs a job on the calling thread, sending engine events to `events` if given.
 pub fn run_blocking(
     req: JobRequest,
     events: Option<Sender<Event>>,
-) -> Result<JobOutput, bnlab::Error> {
+) -> Result<JobOutput, crate::Error> {
     match req {
         JobRequest::Prepare {
             session,
@@ -280,14 +280,14 @@ pub fn run_blocking(
             let sha256 = compute::file_sha256(&path)?;
             let table = MixedTable::read(&path)?;
             if table.columns().is_empty() || table.rows() == 0 {
-                return Err(bnlab::Error::no_data(format!(
+                return Err(crate::Error::no_data(format!(
                     "{} holds no data rows",
                     path.display()
                 )));
             }
             let missing = unfit_nodes(&table, &nodes);
             let nodes = if nodes.is_empty() || !missing.is_empty() {
-                bnlab::prep::spec::default_specs(&table)
+                crate::prep::spec::default_specs(&table)
             } else {
                 Vec::new()
             };
@@ -384,7 +384,7 @@ impl Jobs {
                     run_blocking(req, events)
                 }))
                 .unwrap_or_else(|p| {
-                    Err(bnlab::Error::internal(format!(
+                    Err(crate::Error::internal(format!(
                         "the job failed unexpectedly: {}",
                         panic_text(&p)
                     )))
@@ -396,7 +396,7 @@ impl Jobs {
             let _ = done_tx.send(JobMsg::Done(
                 id,
                 kind,
-                Err(bnlab::Error::internal(format!(
+                Err(crate::Error::internal(format!(
                     "could not start the job: {e}"
                 ))),
             ));

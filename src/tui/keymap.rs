@@ -5,7 +5,7 @@
 use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 
 use super::app::{App, Pane, PromptKind};
-use super::update::Action;
+use super::action::Action;
 
 /// One key.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -400,4 +400,21 @@ pub fn help_sections() -> Vec<(&'static str, &'static [Binding])> {
         ("Typing a value", PROMPT),
         ("6 Help", HELP),
     ]
+}
+
+/// The help lines, the section of `first` (a section title prefix) first.
+pub fn help_lines(first: &str) -> Vec<(bool, String)> {
+    let mut sections = help_sections();
+    if let Some(i) = sections.iter().position(|(t, _)| t.ends_with(first)) {
+        let s = sections.remove(i);
+        sections.insert(0, s);
+    }
+    let mut out = Vec::new();
+    for (title, bindings) in sections {
+        out.push((true, title.trim().to_string()));
+        for b in bindings {
+            out.push((false, format!("{:<12} {}", keys_label(b), b.help)));
+        }
+    }
+    out
 }

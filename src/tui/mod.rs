@@ -1,15 +1,17 @@
 //! The terminal workbench (ARCHITECTURE.md, "The TUI"): an Elm-style layer over the session.
 //!
 //! - [`app`]: the model (session + derived workspace + per-pane view state);
+//! - [`action`]: the message type, [`Action`];
 //! - [`update`]: `update(&mut App, Action)`, the only code that changes it;
 //! - [`keymap`]: key → action tables (the help is generated from them);
 //! - [`jobs`]: background preparation / learning / fitting, results pulled over channels;
 //! - [`panes`]: rendering only;
 //! - [`terminal`]: raw mode + alternate screen guard, panic hook, signal flags.
 //!
-//! The module uses only `super::` paths and `bnlab::`, so the integration tests can compile
+//! The module uses only `super::` paths and `crate::`, so the integration tests can compile
 //! it in with `#[path]` and drive it without a terminal.
 
+pub mod action;
 pub mod app;
 pub mod jobs;
 pub mod keymap;
@@ -26,7 +28,8 @@ use crossterm::event::{self, Event as TermEvent, KeyEventKind};
 
 use self::app::App;
 use self::jobs::Jobs;
-use self::update::{update, Action};
+use self::action::Action;
+use self::update::update;
 
 /// Opens the TUI on a session file (a new session if the file does not exist), with the
 /// data file `data` if given, and runs until the user quits or a signal arrives.
@@ -37,9 +40,9 @@ use self::update::{update, Action};
 /// `poll`/`read` and never returns; read on the loop's thread, that kept the TUI from
 /// seeing SIGHUP, autosaving and exiting.) A failed draw (the terminal is gone) autosaves
 /// too before the error is returned.
-pub fn run(path: &Path, data: Option<&Path>, recover: bool) -> bnlab::Result<()> {
+pub fn run(path: &Path, data: Option<&Path>, recover: bool) -> crate::Result<()> {
     let mut app = open_app(path, data, recover)?;
-    let io = |e: std::io::Error| bnlab::Error::internal(format!("terminal: {e}"));
+    let io = |e: std::io::Error| crate::Error::internal(format!("terminal: {e}"));
     let guard = terminal::TerminalGuard::new().map_err(io)?;
     let result = event_loop(&mut app, guard);
     // The guard is gone: the terminal is restored, so these lines stay readable.
@@ -49,8 +52,8 @@ pub fn run(path: &Path, data: Option<&Path>, recover: bool) -> bnlab::Result<()>
     result
 }
 
-fn event_loop(app: &mut App, mut guard: terminal::TerminalGuard) -> bnlab::Result<()> {
-    let io = |e: std::io::Error| bnlab::Error::internal(format!("terminal: {e}"));
+fn event_loop(app: &mut App, mut guard: terminal::TerminalGuard) -> crate::Result<()> {
+    let io = |e: std::io::Error| crate::Error::internal(format!("terminal: {e}"));
     let jobs = Jobs::default();
     let (tx, rx) = mpsc::channel::<TermEvent>();
     std::thread::spawn(move || {
@@ -105,13 +108,13 @@ fn event_loop(app: &mut App, mut guard: terminal::TerminalGuard) -> bnlab::Resul
 /// actions queued: preparing the session's data, or reading `data` if given. With `recover`
 /// the newest autosave newer than the session file is opened instead (marked unsaved);
 /// without it such an autosave is offered (a y/n question).
-pub fn open_app(path: &Path, data: Option<&Path>, recover: bool) -> bnlab::Result<App> {
-    let newer = bnlab::session::autosave::newer_than_session(path);
+pub fn open_app(path: &Path, data: Option<&Path>, recover: bool) -> crate::Result<App> {
+    let newer = crate::session::autosave::newer_than_session(path);
     if recover && newer.is_none() {
-        return Err(bnlab::Error::no_data(format!(
+        return Err(crate::Error::no_data(format!(
             "--recover: no autosave of {} newer than the file (looked at {})",
             path.display(),
-            bnlab::session::autosave::candidates(path)
+            crate::session::autosave::candidates(path)
                 .iter()
                 .map(|p| p.display().to_string())
                 .collect::<Vec<_>>()
@@ -120,8 +123,8 @@ pub fn open_app(path: &Path, data: Option<&Path>, recover: bool) -> bnlab::Resul
     }
     let exists = path.exists();
     let session = match (&newer, recover) {
-        (Some(auto), true) => bnlab::session::load(auto)?,
-        _ if exists => bnlab::session::load(path)?,
+        (Some(auto), true) => crate::session::load(auto)?,
+        _ if exists => crate::session::load(path)?,
         _ => App::empty_session(path),
     };
     let mut app = App::new(session, path.to_path_buf());

@@ -1,6 +1,6 @@
 //! The only code that changes the app: `update(&mut App, Action)`.
 //!
-//! User changes to the session go through [`bnlab::session::commands::apply`] (so they are
+//! User changes to the session go through [`crate::session::commands::apply`] (so they are
 //! checked and logged in the history); heavy work is queued as a [`JobRequest`] in
 //! `app.pending` for the event loop to start, and its results come back as
 //! [`Action::Job`] messages.
@@ -10,136 +10,22 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Instant;
 
-use bnlab::ensemble::{threshold_dag_with, Event, Presence, Roots, Subsets};
-use bnlab::infer::fit::Prior;
-use bnlab::learn::Algo;
-use bnlab::prep::spec::{Components, Discretize, NodeKind, NodeSpec, Reduce};
-use bnlab::score::ScoreKind;
-use bnlab::session::commands::{apply, Command};
-use bnlab::session::compute::{self, node_results};
-use bnlab::session::model::{Learning, Model, Results, Split, Threshold};
+use crate::ensemble::{threshold_dag_with, Event, Presence, Roots, Subsets};
+use crate::infer::fit::Prior;
+use crate::learn::Algo;
+use crate::prep::spec::{Components, Discretize, NodeKind, NodeSpec, Reduce};
+use crate::score::ScoreKind;
+use crate::session::commands::{apply, Command};
+use crate::session::compute::{self, node_results};
+use crate::session::model::{Learning, Model, Results, Split, Threshold};
 
 use super::app::{
     App, EvalField, EvalSettings, LearnField, LearnProgress, Level, Pane, Plot, PredictionView,
     Prompt, PromptKind, Running, WorkerState,
 };
 use super::jobs::{JobKind, JobMsg, JobOutput, JobRequest};
-
-/// Everything that can happen to the app.
-#[derive(Debug, Clone)]
-pub enum Action {
-    /// Next pane.
-    NextPane,
-    /// Previous pane.
-    PrevPane,
-    /// Go to a pane.
-    Goto(Pane),
-    /// Open or close the help.
-    ToggleHelp,
-    /// Save the session.
-    Save,
-    /// Quit (asks when unsaved).
-    Quit,
-    /// Answer to "quit without saving?".
-    ConfirmQuit(bool),
-    /// Close help / cancel typing / dismiss the message.
-    Escape,
-    /// Cursor up.
-    Up,
-    /// Cursor down.
-    Down,
-    /// Cursor left.
-    Left,
-    /// Cursor right.
-    Right,
-    /// Cursor 10 up.
-    PageUp,
-    /// Cursor 10 down.
-    PageDown,
-    /// Nodes: next discretizer.
-    CycleMethod,
-    /// More (bins, components, next value).
-    More,
-    /// Less.
-    Less,
-    /// Nodes: PCA on / off.
-    TogglePca,
-    /// Nodes: PCA keeps more variance.
-    PcaMore,
-    /// Nodes: PCA keeps less variance.
-    PcaLess,
-    /// Nodes: soft on / off.
-    ToggleSoft,
-    /// Nodes: soft factor up.
-    SoftMore,
-    /// Nodes: soft factor down.
-    SoftLess,
-    /// Apply the pane's draft (Nodes: discretization; Learn: start learning).
-    Apply,
-    /// Drop the draft.
-    Revert,
-    /// Cancel the running learning.
-    Cancel,
-    /// Move the threshold by this many hundredths.
-    Threshold(i32),
-    /// Start typing a threshold.
-    StartEntry,
-    /// A typed character.
-    EntryChar(char),
-    /// Delete the last typed character.
-    EntryBackspace,
-    /// Set the typed threshold.
-    EntryCommit,
-    /// Automatic threshold.
-    AutoThreshold,
-    /// Toggle the threshold's presence rule (directed share / undirected strength).
-    TogglePresence,
-    /// Force the cursor arc.
-    Force,
-    /// Forbid the cursor arc.
-    Forbid,
-    /// Clear the cursor arc's edits.
-    ClearArc,
-    /// Write the DAG as DOT.
-    ExportDot,
-    /// Write the fitted network as BIF.
-    ExportBif,
-    /// Refit and re-evaluate.
-    Evaluate,
-    /// Confusion: counts / mean posterior.
-    TogglePosterior,
-    /// Confusion: predict a CSV of new rows with the session's model (asks for the file).
-    Predict,
-    /// Confusion: save the shown predictions as CSV (asks for the path).
-    SavePredictions,
-    /// Start preparing the data (on open).
-    Open,
-    /// Nodes: cycle the plot (counts, histogram, scatter).
-    CyclePlot,
-    /// Nodes: PCA scaling on / off.
-    ToggleScale,
-    /// Start typing a value of this kind.
-    StartPrompt(PromptKind),
-    /// Confusion: type the selected setting.
-    TypeField,
-    /// A character typed into the prompt.
-    PromptChar(char),
-    /// Delete the prompt's last character.
-    PromptBackspace,
-    /// Accept the typed value.
-    PromptCommit,
-    /// Read this data file (relative to the working directory) into the session.
-    OpenData(PathBuf),
-    /// A frame tick.
-    Tick,
-    /// A message from a background job.
-    Job(JobMsg),
-    /// SIGHUP / SIGTERM / SIGINT / SIGQUIT, or the terminal is gone: save unsaved changes
-    /// to the autosave file and quit.
-    Signal,
-    /// Answer to "restore the newer autosave?".
-    Recover(bool),
-}
+use super::panes::short_number;
+pub use super::action::Action;
 
 /// Restores the offered autosave (a fresh app on it, marked unsaved, its data prepared
 /// again), or keeps the session file.
@@ -158,7 +44,7 @@ fn recover(app: &mut App, yes: bool) {
         );
         return;
     }
-    match bnlab::session::load(&auto) {
+    match crate::session::load(&auto) {
         Ok(session) => {
             let next_id = app.next_id;
             let color = app.color;
@@ -192,7 +78,7 @@ fn error(app: &mut App, m: impl Into<String>) {
 /// Applies a session command; on success marks the session dirty and says what was done.
 fn command(app: &mut App, cmd: Command) -> bool {
     let what = cmd.describe();
-    match apply(&mut app.session, cmd, &bnlab::session::now()) {
+    match apply(&mut app.session, cmd, &crate::session::now()) {
         Ok(()) => {
             app.dirty = true;
             info(app, what);
@@ -303,7 +189,7 @@ pub const DEFAULT_BOOTSTRAP: usize = 20;
 
 /// Whether the settings plan a single run (the edge matrix would be all 0 % or 100 %).
 fn single_run(l: &Learning) -> bool {
-    (l.roots == Roots::Default || !bnlab::ensemble::plan::takes_root(&l.algo))
+    (l.roots == Roots::Default || !crate::ensemble::plan::takes_root(&l.algo))
         && l.restarts <= 1
         && l.bootstrap.is_none()
         && l.subsets == Subsets::All
@@ -315,45 +201,11 @@ fn ensemble_default(l: &mut Learning) {
     if !single_run(l) {
         return;
     }
-    if bnlab::ensemble::plan::takes_root(&l.algo) {
+    if crate::ensemble::plan::takes_root(&l.algo) {
         l.roots = Roots::All;
     } else {
         l.bootstrap = Some(DEFAULT_BOOTSTRAP);
     }
-}
-
-/// The learning settings of a session that has none: GS+MWST from every root.
-fn default_learning() -> Learning {
-    Learning {
-        algo: Algo::from_name("gs-mwst").expect("known algorithm"),
-        score: ScoreKind::Bic,
-        roots: Roots::All,
-        restarts: 1,
-        subsets: Subsets::All,
-        bootstrap: None,
-        forbidden: Vec::new(),
-        required: Vec::new(),
-        max_parents: None,
-        weighting: Default::default(),
-        counting: Default::default(),
-    }
-}
-
-/// The learning settings the Learn pane shows: the draft, else the session's, else defaults.
-pub fn learning_draft(app: &App) -> Learning {
-    app.learn
-        .draft
-        .clone()
-        .or_else(|| app.session.learning.clone())
-        .unwrap_or_else(default_learning)
-}
-
-/// The spec the Nodes pane shows for the selected node.
-pub fn node_draft(app: &App) -> Option<NodeSpec> {
-    app.nodes
-        .draft
-        .clone()
-        .or_else(|| app.session.nodes.get(app.nodes.selected).cloned())
 }
 
 const SCORES: [ScoreKind; 5] = [
@@ -382,7 +234,7 @@ fn change_learning(app: &mut App, up: bool) {
         };
         return;
     }
-    let mut l = learning_draft(app);
+    let mut l = app.learning_draft();
     let n = app.session.nodes.len();
     match field {
         LearnField::Algo => {
@@ -393,15 +245,15 @@ fn change_learning(app: &mut App, up: bool) {
             l.algo = Algo::from_name(Algo::NAMES[step_index(i, Algo::NAMES.len(), up)])
                 .expect("known algorithm");
             // nb / tan classify the session's evaluation target.
-            if let Some(t) = bnlab::session::compute::target(&app.session) {
+            if let Some(t) = crate::session::compute::target(&app.session) {
                 l.algo.set_class_target(&t);
             }
             // Settings the new learner does not take go back to their defaults (the plan
             // would be refused otherwise; `learn::options`).
-            if !l.algo.accepts(bnlab::learn::options::Opt::EnsembleRoots) {
+            if !l.algo.accepts(crate::learn::options::Opt::EnsembleRoots) {
                 l.roots = Roots::Default;
             }
-            if !l.algo.accepts(bnlab::learn::options::Opt::EnsembleRestarts) {
+            if !l.algo.accepts(crate::learn::options::Opt::EnsembleRestarts) {
                 l.restarts = 1;
             }
             // A learner without roots would otherwise plan a single run.
@@ -458,7 +310,7 @@ fn start_learning(app: &mut App) {
         error(app, "the data is not prepared yet");
         return;
     };
-    let draft = learning_draft(app);
+    let draft = app.learning_draft();
     if app.session.learning.as_ref() != Some(&draft) && !command(app, Command::SetLearning(draft)) {
         return;
     }
@@ -485,7 +337,7 @@ fn try_edit_node(
     app: &mut App,
     f: impl FnOnce(&mut NodeKind) -> Result<(), String>,
 ) -> Result<(), String> {
-    let Some(mut spec) = node_draft(app) else {
+    let Some(mut spec) = app.node_draft() else {
         return Err("no node selected (o opens a data file)".into());
     };
     if spec.kind == NodeKind::Discrete {
@@ -667,25 +519,6 @@ fn node_action(app: &mut App, a: &Action) {
     }
 }
 
-/// A number in a few significant digits, without trailing zeros.
-pub fn short_number(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() {
-        return format!("{v}");
-    }
-    let digits = (3 - v.abs().log10().floor() as i32).clamp(0, 6) as usize;
-    let s = format!("{v:.digits$}");
-    let s = if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        s
-    };
-    if s == "-0" {
-        "0".into()
-    } else {
-        s
-    }
-}
-
 /// Parses typed boundaries: values separated by ',' (or spaces), dimensions by ';'.
 pub fn parse_boundaries(text: &str) -> Result<Vec<Vec<f64>>, String> {
     if text.trim().is_empty() {
@@ -736,7 +569,7 @@ fn known_dims(app: &App, spec: &NodeSpec) -> Option<usize> {
 
 fn set_boundaries(app: &mut App, text: &str) -> Result<(), String> {
     let boundaries = parse_boundaries(text)?;
-    let Some(mut spec) = node_draft(app) else {
+    let Some(mut spec) = app.node_draft() else {
         return Err("no node selected".into());
     };
     if let Some(d) = known_dims(app, &spec) {
@@ -857,7 +690,7 @@ fn open_data(app: &mut App, path: PathBuf) {
 
 fn data_loaded(
     app: &mut App,
-    table: Arc<bnlab::data::mixed::MixedTable>,
+    table: Arc<crate::data::mixed::MixedTable>,
     sha256: String,
     stored: String,
     nodes: Vec<NodeSpec>,
@@ -911,7 +744,7 @@ fn fmt_boundaries(b: &[Vec<f64>]) -> String {
 
 /// The text a prompt starts with: the current value.
 fn prompt_start(app: &App, kind: PromptKind) -> Result<String, String> {
-    let spec = node_draft(app);
+    let spec = app.node_draft();
     let node_kind = || match spec.as_ref().map(|s| &s.kind) {
         Some(NodeKind::Continuous {
             reduce, discretize, ..
@@ -1102,8 +935,8 @@ fn save_predictions(app: &mut App, text: &str) -> Result<(), String> {
     }
     let out = PathBuf::from(text);
     let p = v.prediction.clone();
-    bnlab::io_util::write_atomic(&out, |f| {
-        p.write_csv(f).map_err(|e| bnlab::Error::io(&out, e))
+    crate::io_util::write_atomic(&out, |f| {
+        p.write_csv(f).map_err(|e| crate::Error::io(&out, e))
     })
     .map_err(|e| e.to_string())?;
     v.saved = Some(out);
@@ -1124,13 +957,13 @@ fn slurm_export(app: &mut App, text: &str) -> Result<(), String> {
     if dir.is_empty() || shards == 0 {
         return Err("give a directory and, optionally, a shard count of at least 1".into());
     }
-    bnlab::session::save(&app.session, &app.path).map_err(|e| e.to_string())?;
+    crate::session::save(&app.session, &app.path).map_err(|e| e.to_string())?;
     app.dirty = false;
     let session = std::path::absolute(&app.path).map_err(|e| e.to_string())?;
     let dir = std::path::absolute(app.base().join(dir)).map_err(|e| e.to_string())?;
     let bnlab = std::env::current_exe().map_err(|e| e.to_string())?;
     let s = session.display().to_string();
-    let job = bnlab::ensemble::slurm::SlurmJob {
+    let job = crate::ensemble::slurm::SlurmJob {
         shards,
         bnlab: bnlab.display().to_string(),
         shard_args: vec!["replay".into(), s.clone()],
@@ -1153,7 +986,7 @@ fn slurm_export(app: &mut App, text: &str) -> Result<(), String> {
 /// Imports the finished parts of a SLURM job directory as the learning result (all shards
 /// must be there, from the plan of the current settings).
 fn slurm_import(app: &mut App, text: &str) -> Result<(), String> {
-    use bnlab::ensemble::{merge, part, slurm};
+    use crate::ensemble::{merge, part, slurm};
     let dir = app.base().join(text);
     let job = slurm::SlurmJob::read(&dir).map_err(|e| e.to_string())?;
     let mut parts = Vec::new();
@@ -1168,7 +1001,7 @@ fn slurm_import(app: &mut App, text: &str) -> Result<(), String> {
     let (Some(prepared), Some(sha)) = (&app.ws.prepared, &app.session.data.sha256) else {
         return Err("the data is not prepared yet (pane 1)".into());
     };
-    let learned = bnlab::session::distributed::merged_learning(
+    let learned = crate::session::distributed::merged_learning(
         &app.session,
         &prepared.prep.data,
         sha,
@@ -1340,7 +1173,7 @@ fn export(app: &mut App, path: &Path, text: String) -> Result<(), String> {
     if path.as_os_str().is_empty() {
         return Err("give a file to write (Esc cancels)".into());
     }
-    bnlab::io_util::write_string_atomic(path, &text).map_err(|e| e.to_string())?;
+    crate::io_util::write_string_atomic(path, &text).map_err(|e| e.to_string())?;
     info(app, format!("wrote {}", path.display()));
     Ok(())
 }
@@ -1362,7 +1195,7 @@ fn export_dot(app: &mut App, path: &Path) -> Result<(), String> {
             .map(|&(x, y)| format!("{:.2}", m.share[x][y]))
             .collect()
     });
-    let text = bnlab::network::dot::write_dot(&app.session.name, &names, &edges, labels.as_deref());
+    let text = crate::network::dot::write_dot(&app.session.name, &names, &edges, labels.as_deref());
     export(app, path, text)
 }
 
@@ -1371,7 +1204,7 @@ fn export_bif(app: &mut App, path: &Path) -> Result<(), String> {
     let Some(f) = &app.ws.fitted else {
         return Err("no fitted network: press e in pane 5 first".into());
     };
-    let text = bnlab::network::bif::write_bif(&f.net);
+    let text = crate::network::bif::write_bif(&f.net);
     export(app, path, text)
 }
 
@@ -1665,7 +1498,7 @@ fn confusion_action(app: &mut App, a: &Action) {
 }
 
 fn help_action(app: &mut App, a: &Action) {
-    let total = super::panes::help::help_lines("").len();
+    let total = super::keymap::help_lines("").len();
     let max = app.help.max_scroll.get().unwrap_or(total.saturating_sub(1));
     let page = app.help.page.get().unwrap_or(10);
     let s = &mut app.help.scroll;
@@ -1742,7 +1575,7 @@ fn learn_event(app: &mut App, e: Event) {
     }
 }
 
-fn job_done(app: &mut App, id: u64, kind: JobKind, out: Result<JobOutput, bnlab::Error>) {
+fn job_done(app: &mut App, id: u64, kind: JobKind, out: Result<JobOutput, crate::Error>) {
     let Some(pos) = app.running.iter().position(|r| r.id == id) else {
         return; // a stale job
     };
@@ -1870,7 +1703,7 @@ pub fn update(app: &mut App, action: Action) {
         Action::Job(JobMsg::Done(id, kind, out)) => job_done(app, id, kind, out),
         Action::Signal => {
             if app.dirty {
-                match bnlab::session::autosave::write(&app.session, &app.path) {
+                match crate::session::autosave::write(&app.session, &app.path) {
                     Ok(path) => {
                         let m = format!(
                             "autosaved unsaved changes to {} (bnlab tui {} --recover restores them)",
@@ -1910,7 +1743,7 @@ pub fn update(app: &mut App, action: Action) {
                 app.quit = true;
             }
         }
-        Action::Save => match bnlab::session::save(&app.session, &app.path) {
+        Action::Save => match crate::session::save(&app.session, &app.path) {
             Ok(()) => {
                 app.dirty = false;
                 let p = app.path.display().to_string();

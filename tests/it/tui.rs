@@ -2,12 +2,7 @@
 //! insta) with explicit style assertions, a render timing of a 37×37 matrix, the no-tty
 //! behaviour of the binary, and a tmux end-to-end session (skipped without tmux).
 //!
-//! The TUI lives in the binary; its module only uses `super::` and `bnlab::` paths, so it
-//! is compiled in here with `#[path]`.
-
-#[allow(dead_code, unused_imports)]
-#[path = "../../src/tui/mod.rs"]
-mod tui_src;
+//! The TUI is the library's `bnlab::tui` module (feature `tui`).
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
@@ -27,9 +22,10 @@ use ratatui::layout::Rect;
 use ratatui::style::Color;
 use ratatui::Terminal;
 
-use tui_src::app::{App, EvalField, Pane, Plot, PromptKind};
-use tui_src::jobs::{run_blocking, JobMsg};
-use tui_src::update::{update, Action};
+use bnlab::tui::app::{App, EvalField, Pane, Plot, PromptKind};
+use bnlab::tui::jobs::{run_blocking, JobMsg};
+use bnlab::tui::action::Action;
+use bnlab::tui::update::update;
 
 use crate::common;
 
@@ -447,18 +443,18 @@ fn panes_help_and_cancel() {
     drive(&mut app);
     assert!(app.running.is_empty());
     // Every binding is in the help, and every key maps to its binding's action in its pane.
-    let help = tui_src::panes::help::help_lines("Nodes");
-    for (_, table) in tui_src::keymap::help_sections() {
+    let help = bnlab::tui::keymap::help_lines("Nodes");
+    for (_, table) in bnlab::tui::keymap::help_sections() {
         for b in table {
             assert!(help.iter().any(|(_, l)| l.contains(b.help)), "{}", b.help);
         }
     }
     for pane in Pane::ALL {
         app.pane = pane;
-        for b in tui_src::keymap::pane_bindings(pane) {
+        for b in bnlab::tui::keymap::pane_bindings(pane) {
             for k in b.keys {
                 let ev = crossterm::event::KeyEvent::new(k.0, k.1);
-                let got = tui_src::keymap::map_key(&app, ev).unwrap();
+                let got = bnlab::tui::keymap::map_key(&app, ev).unwrap();
                 assert_eq!(format!("{got:?}"), format!("{:?}", b.action));
             }
         }
@@ -581,7 +577,7 @@ fn evaluate_and_export() {
 
 fn render(app: &App, w: u16, h: u16) -> (String, Buffer) {
     let mut t = Terminal::new(TestBackend::new(w, h)).unwrap();
-    t.draw(|f| tui_src::panes::draw(f, app)).unwrap();
+    t.draw(|f| bnlab::tui::panes::draw(f, app)).unwrap();
     let buf = t.backend().buffer().clone();
     let mut s = String::new();
     for y in 0..h {
@@ -647,9 +643,9 @@ fn shading_styles_and_no_color() {
     let area = Rect::new(0, 0, 80, 14);
     let cell = |app: &App, (i, j): (usize, usize)| {
         let mut buf = Buffer::empty(area);
-        tui_src::panes::edges::render_grid(app, area, &mut buf);
-        let label = tui_src::panes::edges::label_width(&m.names, 80, 14);
-        let x = (label + tui_src::panes::edges::CELL * j) as u16;
+        bnlab::tui::panes::edges::render_grid(app, area, &mut buf);
+        let label = bnlab::tui::panes::edges::label_width(&m.names, 80, 14);
+        let x = (label + bnlab::tui::panes::edges::CELL * j) as u16;
         let c = buf[(x + 1, 1 + i as u16)].clone();
         (c.bg, c.fg, c.modifier)
     };
@@ -1222,7 +1218,7 @@ fn a_new_session_opens_its_data_file() {
     fixture_2d(dir.path());
     let path = dir.path().join("sub/new.ron");
     std::fs::create_dir_all(dir.path().join("sub")).unwrap();
-    let mut app = tui_src::open_app(&path, None, false).unwrap();
+    let mut app = bnlab::tui::open_app(&path, None, false).unwrap();
     assert_eq!(app.pane, Pane::Nodes);
     assert!(message(&app).contains("press o"));
     // A bad path, a directory, a bad CSV: clear errors, nothing changes.
@@ -1292,7 +1288,7 @@ fn help_scrolls_to_every_line_at_80x24() {
     let dir = tempfile::tempdir().unwrap();
     let mut app = opened(dir.path(), false);
     update(&mut app, Action::ToggleHelp);
-    let all = tui_src::panes::help::help_lines(app.before_help.title());
+    let all = bnlab::tui::keymap::help_lines(app.before_help.title());
     let mut seen = std::collections::HashSet::new();
     for _ in 0..all.len() {
         let (s, _) = render(&app, 80, 24);
@@ -1346,7 +1342,7 @@ fn help_scrolls_to_every_line_at_80x24() {
     assert_eq!(app.help.scroll, 0, "opening the help starts at the top");
     // Every help text fits its column (no truncation).
     for (_, l) in &all {
-        assert!(l.chars().count() < tui_src::panes::help::COL_W, "{l}");
+        assert!(l.chars().count() < bnlab::tui::panes::help::COL_W, "{l}");
     }
 }
 
@@ -1357,7 +1353,7 @@ fn keys_while_typing_go_to_the_prompt() {
     let mut app = opened_2d(dir.path());
     select(&mut app, "pos");
     let key = |c: KeyCode| KeyEvent::new(c, KeyModifiers::NONE);
-    let map = |app: &App, c: KeyCode| tui_src::keymap::map_key(app, key(c));
+    let map = |app: &App, c: KeyCode| bnlab::tui::keymap::map_key(app, key(c));
     assert!(matches!(
         map(&app, KeyCode::Char('b')),
         Some(Action::StartPrompt(PromptKind::Boundaries))
@@ -1386,7 +1382,7 @@ fn keys_while_typing_go_to_the_prompt() {
     assert!(matches!(map(&app, KeyCode::Esc), Some(Action::Escape)));
     let ctrl_s = KeyEvent::new(KeyCode::Char('s'), KeyModifiers::CONTROL);
     assert!(matches!(
-        tui_src::keymap::map_key(&app, ctrl_s),
+        bnlab::tui::keymap::map_key(&app, ctrl_s),
         Some(Action::Save)
     ));
 }
@@ -1427,12 +1423,12 @@ fn snapshots_of_the_plots() {
 
 #[test]
 fn plot_styles_with_and_without_colour() {
-    use tui_src::panes::nodes::{axis_cell, render_histogram};
+    use bnlab::tui::panes::nodes::{axis_cell, render_histogram};
     let dir = tempfile::tempdir().unwrap();
     let mut app = plot_app(dir.path());
     let v = app.ws.view("level").unwrap().clone();
     let area = Rect::new(0, 0, 40, 10);
-    let th = |color| tui_src::panes::Theme { color };
+    let th = |color| bnlab::tui::panes::Theme { color };
     // Bars take their bin's most frequent state's colour; boundaries are marked ^.
     let mut buf = Buffer::empty(area);
     render_histogram(th(true), &v, area, &mut buf);
@@ -1446,7 +1442,7 @@ fn plot_styles_with_and_without_colour() {
             if c.symbol() != " " {
                 assert_eq!(
                     c.fg,
-                    Color::Indexed(tui_src::panes::STATE_COLORS[s]),
+                    Color::Indexed(bnlab::tui::panes::STATE_COLORS[s]),
                     "column {col}"
                 );
                 checked += 1;
@@ -1500,7 +1496,7 @@ fn plot_styles_with_and_without_colour() {
         .collect();
     for s in 0..4 {
         assert!(
-            colours.contains(&Color::Indexed(tui_src::panes::STATE_COLORS[s])),
+            colours.contains(&Color::Indexed(bnlab::tui::panes::STATE_COLORS[s])),
             "{colours:?}"
         );
     }
@@ -1557,24 +1553,24 @@ fn a_newer_autosave_is_offered_and_restored() {
     assert!(auto.exists());
 
     // Offered; "n" keeps the session file.
-    let mut app = tui_src::open_app(&path, None, false).unwrap();
+    let mut app = bnlab::tui::open_app(&path, None, false).unwrap();
     assert_eq!(app.recover.as_deref(), Some(auto.as_path()));
     update(&mut app, Action::Recover(false));
     assert!(app.recover.is_none() && !app.dirty);
     assert_ne!(app.session.edges, changed.edges);
 
     // "y" restores it, unsaved, and prepares its data again.
-    let mut app = tui_src::open_app(&path, None, false).unwrap();
+    let mut app = bnlab::tui::open_app(&path, None, false).unwrap();
     update(&mut app, Action::Recover(true));
     assert_eq!(app.session.edges, changed.edges);
     assert!(app.dirty && !app.pending.is_empty());
     drive(&mut app);
     update(&mut app, Action::Save);
     // Saved: the autosave is older now, nothing is offered.
-    let app = tui_src::open_app(&path, None, false).unwrap();
+    let app = bnlab::tui::open_app(&path, None, false).unwrap();
     assert!(app.recover.is_none());
     assert!(
-        tui_src::open_app(&path, None, true).is_err(),
+        bnlab::tui::open_app(&path, None, true).is_err(),
         "--recover without an autosave"
     );
 }
@@ -1588,7 +1584,7 @@ fn recover_flag_opens_the_autosave() {
     let changed = app.session.clone();
     std::thread::sleep(std::time::Duration::from_millis(20));
     update(&mut app, Action::Signal);
-    let app = tui_src::open_app(&path, None, true).unwrap();
+    let app = bnlab::tui::open_app(&path, None, true).unwrap();
     assert_eq!(app.session.edges, changed.edges);
     assert!(app.dirty && app.recover.is_none());
 }
@@ -1863,7 +1859,7 @@ fn dag_drawing_highlights_the_blanket_forced_arcs_and_truth() {
     assert!(yellow_or_red > 0, "{s}");
     // Selecting steps through the drawing in reading order and scrolls it along.
     let lay = bnlab::network::draw::layout(&dag, &names);
-    let order = tui_src::panes::dag::reading_order(&lay);
+    let order = bnlab::tui::panes::dag::reading_order(&lay);
     app.dag.selected = order[0];
     update(&mut app, Action::Down);
     assert_eq!(app.dag.selected, order[1]);
@@ -1882,7 +1878,7 @@ fn dag_drawing_highlights_the_blanket_forced_arcs_and_truth() {
 /// data file is an I/O error, and a file with a header but no rows a parse error at its line.
 #[test]
 fn job_errors_keep_their_kind() {
-    use tui_src::jobs::JobRequest;
+    use bnlab::tui::jobs::JobRequest;
     let dir = tempfile::tempdir().unwrap();
     let req = |path: PathBuf| JobRequest::LoadData {
         id: 1,
@@ -2042,7 +2038,7 @@ fn cancel_then_save_replays_exactly_the_finished_runs() {
 
 #[test]
 fn eta_comes_from_the_runs_own_durations() {
-    use tui_src::app::{LearnProgress, WorkerState};
+    use bnlab::tui::app::{LearnProgress, WorkerState};
     let now = std::time::Instant::now();
     let mut p = LearnProgress::new(now);
     p.total = 10;
@@ -2131,7 +2127,7 @@ fn a_new_session_with_data_defaults_to_an_ensemble() {
     update(&mut app, Action::OpenData(dir.path().join("car.csv")));
     drive(&mut app);
     // GS+MWST takes a root: every root, one run each.
-    let l = tui_src::update::learning_draft(&app);
+    let l = app.learning_draft();
     assert_eq!((l.algo.name(), &l.roots), ("gs-mwst", &Roots::All));
     update(&mut app, Action::Goto(Pane::Learn));
     update(&mut app, Action::Apply);
@@ -2148,13 +2144,13 @@ fn a_new_session_with_data_defaults_to_an_ensemble() {
     );
     // A learner without roots gets bootstrap resamples instead of a single run.
     app.learn.field = 0; // the algorithm
-    while tui_src::update::learning_draft(&app).algo.name() != "hc" {
+    while app.learning_draft().algo.name() != "hc" {
         update(&mut app, Action::More);
     }
-    let l = tui_src::update::learning_draft(&app);
+    let l = app.learning_draft();
     assert_eq!(
         l.bootstrap,
-        Some(tui_src::update::DEFAULT_BOOTSTRAP),
+        Some(bnlab::tui::update::DEFAULT_BOOTSTRAP),
         "{l:?}"
     );
     // Settings the user chose are kept: with restarts, no resamples are added.
@@ -2164,5 +2160,5 @@ fn a_new_session_with_data_defaults_to_an_ensemble() {
     chosen.algo = Algo::from_name("tabu").unwrap();
     app.learn.draft = Some(chosen);
     update(&mut app, Action::More); // the next algorithm after tabu
-    assert_eq!(tui_src::update::learning_draft(&app).bootstrap, None);
+    assert_eq!(app.learning_draft().bootstrap, None);
 }

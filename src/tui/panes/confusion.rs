@@ -10,7 +10,7 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Borders, Paragraph};
 use ratatui::Frame;
 
-use super::super::app::{App, EvalField, PredictionView};
+use crate::tui::app::{App, EvalField, PredictionView};
 use super::{fit, theme};
 
 /// Draws the evaluation settings: two fields per line, the selected one reversed, edited
@@ -33,7 +33,7 @@ pub fn draw_settings(f: &mut Frame, app: &App, area: Rect) {
             .map_or("-".into(), |s| s.test_per_state.to_string()),
         EvalField::Seed => e.seed.to_string(),
     };
-    let applied = super::super::app::EvalSettings {
+    let applied = crate::tui::app::EvalSettings {
         target: app.session.model.as_ref().and_then(|m| m.target.clone()),
         split: app.session.split.clone(),
         seed: app.session.seed,
@@ -62,7 +62,7 @@ pub fn draw_settings(f: &mut Frame, app: &App, area: Rect) {
             } else {
                 th.accent()
             };
-            if i == app.confusion.field && app.pane == super::super::app::Pane::Confusion {
+            if i == app.confusion.field && app.pane == crate::tui::app::Pane::Confusion {
                 vs = th.selected();
             }
             spans.push(Span::raw(label));
@@ -362,7 +362,7 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
     }
     let title = format!(
         " Confusion{} ",
-        bnlab::session::compute::target(&app.session).map_or(String::new(), |t| format!(": {t}"))
+        crate::session::compute::target(&app.session).map_or(String::new(), |t| format!(": {t}"))
     );
     f.render_widget(
         Paragraph::new(lines).block(Block::default().borders(Borders::ALL).title(title)),

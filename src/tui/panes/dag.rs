@@ -1,4 +1,4 @@
-//! DAG pane: the layered drawing of the thresholded DAG ([`bnlab::network::draw`], the
+//! DAG pane: the layered drawing of the thresholded DAG ([`crate::network::draw`], the
 //! same drawing `bnlab show` prints), scrolled to keep the selected node in view, with the
 //! highlights coloured: the target and its Markov blanket, forced arcs, forced arcs below
 //! the threshold, and arcs that differ from the truth.
@@ -9,11 +9,11 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Borders, Paragraph};
 use ratatui::Frame;
 
-use bnlab::ensemble::Presence;
-use bnlab::network::dag::Dag;
-use bnlab::network::draw::{self, ArcMark, Highlight, Marks, NodeMark, Paint};
+use crate::ensemble::Presence;
+use crate::network::dag::Dag;
+use crate::network::draw::{self, ArcMark, Highlight, Marks, NodeMark, Paint};
 
-use super::super::app::App;
+use crate::tui::app::App;
 use super::{fit, theme, Theme};
 
 /// Node indices in reading order (layer by layer, left to right): the order ↑↓ step in.
@@ -40,7 +40,7 @@ pub fn cached_layout(app: &App, dag: &Dag, names: &[String]) -> draw::Layout {
 /// The highlights of the app's DAG (node indices of the edge matrix).
 pub fn marks(app: &App, dag: &Dag, names: &[String]) -> Marks {
     let idx = |n: &str| names.iter().position(|x| x == n);
-    let target = bnlab::session::compute::target(&app.session).and_then(|t| idx(&t));
+    let target = crate::session::compute::target(&app.session).and_then(|t| idx(&t));
     let forced: Vec<(usize, usize)> = app
         .session
         .edges

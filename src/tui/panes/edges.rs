@@ -8,13 +8,13 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Borders, Paragraph, Widget, Wrap};
 use ratatui::Frame;
 
-use bnlab::session::model::Threshold;
+use crate::session::model::Threshold;
 
-use super::super::app::App;
+use crate::tui::app::App;
 use super::{fit, theme};
 
 /// Width of a matrix cell: a separator (`~` when the runs orient the pair both ways, see
-/// [`bnlab::ensemble::EdgeMatrix::both_ways`]), the share in % and the arc's mark.
+/// [`crate::ensemble::EdgeMatrix::both_ways`]), the share in % and the arc's mark.
 pub const CELL: usize = 5;
 /// Width of the row labels.
 pub const LABEL: usize = 12;
@@ -221,8 +221,8 @@ fn draw_side(f: &mut Frame, app: &App, area: Rect) {
         Span::styled(t.map_or("-".into(), |t| format!("{t:.2}")), th.accent()),
         Span::raw(t_label),
         Span::raw(match app.session.edges.presence {
-            bnlab::ensemble::Presence::Directed => "",
-            bnlab::ensemble::Presence::Undirected => " undir.",
+            crate::ensemble::Presence::Directed => "",
+            crate::ensemble::Presence::Undirected => " undir.",
         }),
     ]));
     let tw = area.width.saturating_sub(4) as usize;

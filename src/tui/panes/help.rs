@@ -5,26 +5,9 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Borders, Paragraph};
 use ratatui::Frame;
 
-use super::super::app::App;
-use super::super::keymap::{help_sections, keys_label};
+use crate::tui::app::App;
+use crate::tui::keymap::help_lines;
 use super::{fit, theme};
-
-/// The help lines, the section of `first` (a section title prefix) first.
-pub fn help_lines(first: &str) -> Vec<(bool, String)> {
-    let mut sections = help_sections();
-    if let Some(i) = sections.iter().position(|(t, _)| t.ends_with(first)) {
-        let s = sections.remove(i);
-        sections.insert(0, s);
-    }
-    let mut out = Vec::new();
-    for (title, bindings) in sections {
-        out.push((true, title.trim().to_string()));
-        for b in bindings {
-            out.push((false, format!("{:<12} {}", keys_label(b), b.help)));
-        }
-    }
-    out
-}
 
 /// Width of one help column.
 pub const COL_W: usize = 39;

@@ -8,15 +8,14 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Borders, Gauge, Paragraph, Sparkline};
 use ratatui::Frame;
 
-use bnlab::ensemble::{Roots, Subsets};
+use crate::ensemble::{Roots, Subsets};
 
-use super::super::app::{App, LearnField};
-use super::super::jobs::JobKind;
-use super::super::update::learning_draft;
+use crate::tui::app::{App, LearnField};
+use crate::tui::jobs::JobKind;
 use super::{fit, theme};
 
 fn value(app: &App, field: LearnField) -> String {
-    let l = learning_draft(app);
+    let l = app.learning_draft();
     match field {
         LearnField::Algo => l.algo.name().into(),
         LearnField::Score => l.score.to_string(),

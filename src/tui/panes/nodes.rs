@@ -3,7 +3,7 @@
 //! its per-state counts as bars, a histogram of the first component with the bin
 //! boundaries marked, or a braille scatter of the first two components by state.
 //!
-//! The plots read the plot data the prepare job computed ([`bnlab::prep::view`]), so drawing
+//! The plots read the plot data the prepare job computed ([`crate::prep::view`]), so drawing
 //! stays cheap; without colour, boundaries are drawn as lines and marked `^`, and every
 //! state's name is printed where its rows lie.
 
@@ -16,12 +16,11 @@ use ratatui::widgets::canvas::{Canvas, Points};
 use ratatui::widgets::{Block, Borders, Paragraph};
 use ratatui::Frame;
 
-use bnlab::prep::spec::{Components, Discretize, NodeKind, NodeSpec, Reduce};
-use bnlab::prep::view::{Histogram, NodeView};
+use crate::prep::spec::{Components, Discretize, NodeKind, NodeSpec, Reduce};
+use crate::prep::view::{Histogram, NodeView};
 
-use super::super::app::{App, Plot};
-use super::super::update::{node_draft, short_number};
-use super::{bar, fit, theme, Theme};
+use crate::tui::app::{App, Plot};
+use super::{bar, fit, short_number, theme, Theme};
 
 /// The discretizer in a few characters.
 pub fn method(spec: &NodeSpec) -> String {
@@ -148,7 +147,7 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
     // Editor and counts.
     let [edit, counts] =
         Layout::horizontal([Constraint::Length(34), Constraint::Min(20)]).areas(bottom);
-    let spec = node_draft(app).expect("a node is selected");
+    let spec = app.node_draft().expect("a node is selected");
     let edited = app.nodes.draft.is_some();
     let vstyle = if edited { th.edited() } else { th.accent() };
     let mut el = vec![

@@ -208,38 +208,38 @@ fn an_unknown_label_in_the_new_rows_is_an_error_naming_the_cell() {
 /// settings, so Enter learns instead of being refused.
 #[test]
 fn a_learner_without_roots_drops_the_roots_setting() {
-    use tui_src::app::LearnField;
+    use bnlab::tui::app::LearnField;
     let dir = tempfile::tempdir().unwrap();
     let mut app = opened(dir.path(), false);
     update(&mut app, Action::Goto(Pane::Learn));
     let field = |f: LearnField| LearnField::ALL.iter().position(|x| *x == f).unwrap();
     // gs-mwst from every root, 3 restarts.
     app.learn.field = field(LearnField::Algo);
-    while tui_src::update::learning_draft(&app).algo.name() != "gs-mwst" {
+    while app.learning_draft().algo.name() != "gs-mwst" {
         update(&mut app, Action::More);
     }
     app.learn.field = field(LearnField::Roots);
-    if tui_src::update::learning_draft(&app).roots == Roots::Default {
+    if app.learning_draft().roots == Roots::Default {
         update(&mut app, Action::More);
     }
     app.learn.field = field(LearnField::Restarts);
     update(&mut app, Action::More);
     update(&mut app, Action::More);
-    let l = tui_src::update::learning_draft(&app);
+    let l = app.learning_draft();
     assert_eq!((l.roots.clone(), l.restarts), (Roots::All, 3));
     // pc takes neither.
     app.learn.field = field(LearnField::Algo);
-    while tui_src::update::learning_draft(&app).algo.name() != "pc" {
+    while app.learning_draft().algo.name() != "pc" {
         update(&mut app, Action::More);
     }
-    let l = tui_src::update::learning_draft(&app);
+    let l = app.learning_draft();
     assert_eq!((l.roots, l.restarts), (Roots::Default, 1));
     update(&mut app, Action::Apply);
     assert!(!message(&app).contains("applies to"), "{}", message(&app));
     assert!(
         app.pending
             .iter()
-            .any(|r| r.kind() == tui_src::jobs::JobKind::Learn),
+            .any(|r| r.kind() == bnlab::tui::jobs::JobKind::Learn),
         "{}",
         message(&app)
     );

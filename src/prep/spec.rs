@@ -273,6 +273,249 @@ impl NodeSpec {
     }
 }
 
+/// Most bins per dimension the editing steps go to ([`NodeSpec::step_states`]).
+pub const MAX_STEP_BINS: usize = 50;
+
+/// The PCA variance share one [`NodeSpec::step_pca`] moves (and the smallest it goes to).
+pub const PCA_VARIANCE_STEP: f64 = 0.02;
+
+/// The soft factor one [`NodeSpec::step_soft`] moves.
+pub const SOFT_STEP: f64 = 0.1;
+
+/// `v` rounded to `1 / scale` (`scale` 100: hundredths), so repeated steps stay on the grid.
+fn on_grid(v: f64, scale: f64) -> f64 {
+    (v * scale).round() / scale
+}
+
+/// Editing rules: the steps the TUI's Nodes pane applies to a spec (one key each), kept here
+/// so they are tested with the spec. Every step refuses a discrete node (there is nothing to
+/// discretize) and leaves the spec unchanged when it returns an error; none validates (the
+/// caller applies the result through `SetDiscretization`, which does).
+impl NodeSpec {
+    /// The continuous node's reduction, discretizer and soft factor, or the error for a
+    /// discrete node.
+    fn continuous_mut(&mut self) -> Result<(&mut Option<Reduce>, &mut Discretize, &mut Option<f64>)> {
+        match &mut self.kind {
+            NodeKind::Continuous {
+                reduce,
+                discretize,
+                soft,
+                ..
+            } => Ok((reduce, discretize, soft)),
+            NodeKind::Discrete => Err(Error::bad_param(format!(
+                "{} is discrete: nothing to discretize",
+                self.name
+            ))),
+        }
+    }
+
+    /// The next discretizer: equal width → equal frequency (same bins) → mixture with
+    /// `Auto { max: 6 }` → mixture with 3 components → equal width with 3 bins (manual
+    /// boundaries also go to equal width with 3 bins).
+    pub fn cycle_discretizer(&mut self) -> Result<()> {
+        let (_, d, _) = self.continuous_mut()?;
+        *d = match d {
+            Discretize::EqualWidth { bins } => Discretize::EqualFrequency { bins: bins.clone() },
+            Discretize::EqualFrequency { .. } => Discretize::Gmm {
+                components: Components::Auto { max: 6 },
+            },
+            Discretize::Gmm {
+                components: Components::Auto { .. },
+            } => Discretize::Gmm {
+                components: Components::Fixed(3),
+            },
+            _ => Discretize::EqualWidth { bins: vec![3] },
+        };
+        Ok(())
+    }
+
+    /// One state more (`up`) or fewer: every dimension's bins, at least 1 and (going up) at
+    /// most [`MAX_STEP_BINS`], or the mixture's (maximum) number of components, at least 1.
+    /// Manual boundaries are typed, not stepped: an error.
+    pub fn step_states(&mut self, up: bool) -> Result<()> {
+        let (_, d, _) = self.continuous_mut()?;
+        let down = |v: usize| v.saturating_sub(1).max(1);
+        match d {
+            Discretize::EqualWidth { bins } | Discretize::EqualFrequency { bins } => {
+                for b in bins {
+                    *b = if up { (*b + 1).min(MAX_STEP_BINS) } else { down(*b) };
+                }
+            }
+            Discretize::Gmm { components } => {
+                let step = |v: usize| if up { v + 1 } else { down(v) };
+                *components = match *components {
+                    Components::Fixed(c) => Components::Fixed(step(c)),
+                    Components::Auto { max } => Components::Auto { max: step(max) },
+                }
+            }
+            Discretize::Manual { .. } => {
+                return Err(Error::bad_param("manual boundaries: b types them"))
+            }
+        }
+        Ok(())
+    }
+
+    /// PCA on (keeping 90 % of the variance, unscaled) or off.
+    pub fn toggle_pca(&mut self) -> Result<()> {
+        let (reduce, _, _) = self.continuous_mut()?;
+        *reduce = match reduce {
+            None => Some(Reduce::Pca {
+                variance: Some(0.9),
+                components: None,
+                scale: false,
+            }),
+            Some(_) => None,
+        };
+        Ok(())
+    }
+
+    /// The PCA keeps more (`up`) or less: the variance share by [`PCA_VARIANCE_STEP`]
+    /// (rounded to hundredths, within [`PCA_VARIANCE_STEP`]..=1), or one component more or
+    /// fewer (at least 1). An error without PCA.
+    pub fn step_pca(&mut self, up: bool) -> Result<()> {
+        let (reduce, _, _) = self.continuous_mut()?;
+        match reduce {
+            Some(Reduce::Pca {
+                variance: Some(v), ..
+            }) => {
+                let step = if up { PCA_VARIANCE_STEP } else { -PCA_VARIANCE_STEP };
+                *v = on_grid(*v + step, 100.0).clamp(PCA_VARIANCE_STEP, 1.0);
+                Ok(())
+            }
+            Some(Reduce::Pca {
+                components: Some(c),
+                ..
+            }) => {
+                *c = if up { *c + 1 } else { c.saturating_sub(1).max(1) };
+                Ok(())
+            }
+            _ => Err(Error::bad_param("no PCA on this node (p turns it on)")),
+        }
+    }
+
+    /// Scaling before the PCA on or off; an error without PCA.
+    pub fn toggle_pca_scale(&mut self) -> Result<()> {
+        match self.continuous_mut()?.0 {
+            Some(Reduce::Pca { scale, .. }) => {
+                *scale = !*scale;
+                Ok(())
+            }
+            None => Err(Error::bad_param("no PCA on this node (p turns it on)")),
+        }
+    }
+
+    /// A PCA keeping `variance` or `components` (the other `None`), with the scaling the node
+    /// had (none without a PCA before).
+    pub fn set_pca(&mut self, variance: Option<f64>, components: Option<usize>) -> Result<()> {
+        let (reduce, _, _) = self.continuous_mut()?;
+        let scale = matches!(reduce, Some(Reduce::Pca { scale: true, .. }));
+        *reduce = Some(Reduce::Pca {
+            variance,
+            components,
+            scale,
+        });
+        Ok(())
+    }
+
+    /// Soft discretization on (factor 0.5) or off (hard).
+    pub fn toggle_soft(&mut self) -> Result<()> {
+        let (_, _, soft) = self.continuous_mut()?;
+        *soft = match soft {
+            None => Some(0.5),
+            Some(_) => None,
+        };
+        Ok(())
+    }
+
+    /// The soft factor up or down by [`SOFT_STEP`] (rounded to tenths, at least 0); an
+    /// error for a hard discretization.
+    pub fn step_soft(&mut self, up: bool) -> Result<()> {
+        let (_, _, soft) = self.continuous_mut()?;
+        match soft {
+            Some(f) => {
+                let step = if up { SOFT_STEP } else { -SOFT_STEP };
+                *f = on_grid(*f + step, 10.0).max(0.0);
+                Ok(())
+            }
+            None => Err(Error::bad_param("hard discretization (s turns soft on)")),
+        }
+    }
+
+    /// Manual boundaries (one list per dimension, or one for all), checked by
+    /// [`NodeSpec::validate`]; on an error the spec is unchanged.
+    pub fn set_boundaries(&mut self, boundaries: Vec<Vec<f64>>) -> Result<()> {
+        let mut edited = self.clone();
+        match &mut edited.kind {
+            NodeKind::Continuous { discretize, .. } => {
+                *discretize = Discretize::Manual { boundaries };
+            }
+            NodeKind::Discrete => {
+                return Err(Error::bad_param(format!(
+                    "{} is discrete: no boundaries",
+                    self.name
+                )))
+            }
+        }
+        edited.validate()?;
+        *self = edited;
+        Ok(())
+    }
+}
+
+/// Parses typed boundaries: values separated by ',' (or spaces), dimensions by ';'.
+pub fn parse_boundaries(text: &str) -> Result<Vec<Vec<f64>>> {
+    if text.trim().is_empty() {
+        return Err(Error::bad_param(
+            "no boundaries typed (e.g. '0.5, 1.2' or '0.5; 1, 2' per dimension)",
+        ));
+    }
+    text.split(';')
+        .enumerate()
+        .map(|(j, dim)| {
+            dim.split(|c: char| c == ',' || c.is_whitespace())
+                .filter(|t| !t.is_empty())
+                .map(|t| {
+                    t.parse::<f64>()
+                        .ok()
+                        .filter(|v| v.is_finite())
+                        .ok_or_else(|| {
+                            Error::bad_param(format!(
+                                "'{t}' is not a number (dimension {}, counting from 1)",
+                                j + 1
+                            ))
+                        })
+                })
+                .collect()
+        })
+        .collect()
+}
+
+/// Parses a typed PCA variance share: a fraction in (0, 1] or a percentage in (1, 100]
+/// (`90` and `90%` are 0.9).
+pub fn parse_pca_variance(text: &str) -> Result<f64> {
+    let t = text.trim_end_matches('%').trim();
+    let v: f64 = t.parse().map_err(|_| {
+        Error::bad_param(format!("'{text}' is not a number: type e.g. 0.9 or 90%"))
+    })?;
+    let v = if v > 1.0 && v <= 100.0 { v / 100.0 } else { v };
+    if !(v > 0.0 && v <= 1.0) {
+        return Err(Error::bad_param(format!(
+            "PCA variance must be in (0, 1] (or 1-100 %), got {text}"
+        )));
+    }
+    Ok(v)
+}
+
+/// Parses a typed number of PCA components (a whole number ≥ 1).
+pub fn parse_pca_components(text: &str) -> Result<usize> {
+    match text.parse::<usize>() {
+        Ok(c) if c >= 1 => Ok(c),
+        _ => Err(Error::bad_param(format!(
+            "PCA components must be a whole number >= 1, got '{text}'"
+        ))),
+    }
+}
+
 /// Parses a RON list of node specs; `file` labels errors, which name line and column.
 pub fn parse_specs(file: &str, text: &str) -> Result<Vec<NodeSpec>> {
     let specs: Vec<NodeSpec> = ron::from_str(text).map_err(|e| {
@@ -449,5 +692,217 @@ mod tests {
             assert!(e.contains(needle), "{text}: {e}");
             assert!(e.contains("'a'"), "{text}: {e}");
         }
+    }
+
+    fn node(discretize: Discretize) -> NodeSpec {
+        NodeSpec::continuous("x", Columns::Auto, discretize)
+    }
+
+    fn discretizer(s: &NodeSpec) -> &Discretize {
+        match &s.kind {
+            NodeKind::Continuous { discretize, .. } => discretize,
+            NodeKind::Discrete => panic!("discrete"),
+        }
+    }
+
+    fn reduce(s: &NodeSpec) -> Option<Reduce> {
+        match &s.kind {
+            NodeKind::Continuous { reduce, .. } => reduce.clone(),
+            NodeKind::Discrete => panic!("discrete"),
+        }
+    }
+
+    fn soft(s: &NodeSpec) -> Option<f64> {
+        match &s.kind {
+            NodeKind::Continuous { soft, .. } => *soft,
+            NodeKind::Discrete => panic!("discrete"),
+        }
+    }
+
+    #[test]
+    fn cycling_the_discretizer_visits_the_five_settings_in_order() {
+        let mut s = node(Discretize::EqualWidth { bins: vec![4, 2] });
+        let mut seen = Vec::new();
+        for _ in 0..5 {
+            s.cycle_discretizer().unwrap();
+            seen.push(discretizer(&s).clone());
+        }
+        assert_eq!(
+            seen,
+            [
+                Discretize::EqualFrequency { bins: vec![4, 2] },
+                Discretize::Gmm {
+                    components: Components::Auto { max: 6 }
+                },
+                Discretize::Gmm {
+                    components: Components::Fixed(3)
+                },
+                Discretize::EqualWidth { bins: vec![3] },
+                Discretize::EqualFrequency { bins: vec![3] },
+            ]
+        );
+        let mut m = node(Discretize::Manual {
+            boundaries: vec![vec![0.5]],
+        });
+        m.cycle_discretizer().unwrap();
+        assert_eq!(discretizer(&m), &Discretize::EqualWidth { bins: vec![3] });
+    }
+
+    #[test]
+    fn stepping_states_keeps_bins_and_components_in_range() {
+        let mut s = node(Discretize::EqualFrequency {
+            bins: vec![1, 7, MAX_STEP_BINS],
+        });
+        s.step_states(true).unwrap();
+        assert_eq!(
+            discretizer(&s),
+            &Discretize::EqualFrequency {
+                bins: vec![2, 8, MAX_STEP_BINS]
+            }
+        );
+        for _ in 0..3 {
+            s.step_states(false).unwrap();
+        }
+        assert_eq!(
+            discretizer(&s),
+            &Discretize::EqualFrequency {
+                bins: vec![1, 5, MAX_STEP_BINS - 3]
+            }
+        );
+        let mut g = node(Discretize::Gmm {
+            components: Components::Fixed(1),
+        });
+        g.step_states(false).unwrap();
+        assert_eq!(
+            discretizer(&g),
+            &Discretize::Gmm {
+                components: Components::Fixed(1)
+            }
+        );
+        let mut a = node(Discretize::Gmm {
+            components: Components::Auto { max: 4 },
+        });
+        a.step_states(true).unwrap();
+        assert_eq!(
+            discretizer(&a),
+            &Discretize::Gmm {
+                components: Components::Auto { max: 5 }
+            }
+        );
+        let mut m = node(Discretize::Manual {
+            boundaries: vec![vec![0.5]],
+        });
+        let before = m.clone();
+        let e = m.step_states(true).unwrap_err();
+        assert!(e.to_string().contains("b types them"), "{e}");
+        assert_eq!(m, before);
+    }
+
+    #[test]
+    fn pca_steps_stay_on_the_hundredths_grid_and_in_range() {
+        let mut s = node(Discretize::EqualWidth { bins: vec![3] });
+        let e = s.step_pca(true).unwrap_err();
+        assert!(e.to_string().contains("no PCA"), "{e}");
+        assert!(s.toggle_pca_scale().is_err());
+        s.toggle_pca().unwrap();
+        let pca = |variance, components, scale| {
+            Some(Reduce::Pca {
+                variance,
+                components,
+                scale,
+            })
+        };
+        assert_eq!(reduce(&s), pca(Some(0.9), None, false));
+        for _ in 0..4 {
+            s.step_pca(true).unwrap();
+        }
+        assert_eq!(reduce(&s), pca(Some(0.98), None, false));
+        s.step_pca(true).unwrap();
+        s.step_pca(true).unwrap();
+        assert_eq!(reduce(&s), pca(Some(1.0), None, false), "at most 1");
+        s.set_pca(Some(0.03), None).unwrap();
+        s.step_pca(false).unwrap();
+        assert_eq!(reduce(&s), pca(Some(0.02), None, false), "at least 0.02");
+        s.toggle_pca_scale().unwrap();
+        s.set_pca(None, Some(2)).unwrap();
+        assert_eq!(reduce(&s), pca(None, Some(2), true), "scaling is kept");
+        s.step_pca(false).unwrap();
+        s.step_pca(false).unwrap();
+        assert_eq!(reduce(&s), pca(None, Some(1), true));
+        s.toggle_pca().unwrap();
+        assert_eq!(reduce(&s), None);
+    }
+
+    #[test]
+    fn soft_steps_stay_on_the_tenths_grid_and_non_negative() {
+        let mut s = node(Discretize::EqualWidth { bins: vec![3] });
+        assert!(s.step_soft(true).is_err(), "hard: nothing to step");
+        s.toggle_soft().unwrap();
+        assert_eq!(soft(&s), Some(0.5));
+        for _ in 0..3 {
+            s.step_soft(true).unwrap();
+        }
+        assert_eq!(soft(&s), Some(0.8));
+        for _ in 0..10 {
+            s.step_soft(false).unwrap();
+        }
+        assert_eq!(soft(&s), Some(0.0));
+        s.toggle_soft().unwrap();
+        assert_eq!(soft(&s), None);
+    }
+
+    #[test]
+    fn edits_refuse_a_discrete_node_and_leave_it_unchanged() {
+        let mut d = NodeSpec::discrete("task");
+        let edits: [fn(&mut NodeSpec) -> Result<()>; 8] = [
+            NodeSpec::cycle_discretizer,
+            |s| s.step_states(true),
+            NodeSpec::toggle_pca,
+            |s| s.step_pca(false),
+            NodeSpec::toggle_pca_scale,
+            NodeSpec::toggle_soft,
+            |s| s.step_soft(true),
+            |s| s.set_pca(Some(0.5), None),
+        ];
+        for edit in edits {
+            let e = edit(&mut d).unwrap_err();
+            assert_eq!(e.to_string(), "task is discrete: nothing to discretize");
+            assert_eq!(d, NodeSpec::discrete("task"));
+        }
+        let e = d.set_boundaries(vec![vec![1.0]]).unwrap_err();
+        assert_eq!(e.to_string(), "task is discrete: no boundaries");
+    }
+
+    #[test]
+    fn typed_boundaries_and_pca_values_parse_or_name_the_problem() {
+        assert_eq!(
+            parse_boundaries("0.5, 1.2; -3 4").unwrap(),
+            vec![vec![0.5, 1.2], vec![-3.0, 4.0]]
+        );
+        let e = parse_boundaries("1; 2, x").unwrap_err().to_string();
+        assert_eq!(e, "'x' is not a number (dimension 2, counting from 1)");
+        assert!(parse_boundaries("  ").is_err());
+        assert!(parse_boundaries("inf").is_err(), "finite only");
+        let mut s = node(Discretize::EqualWidth { bins: vec![3] });
+        let e = s.set_boundaries(vec![vec![2.0, 1.0]]).unwrap_err();
+        assert!(e.to_string().contains("strictly increasing"), "{e}");
+        assert_eq!(discretizer(&s), &Discretize::EqualWidth { bins: vec![3] });
+        s.set_boundaries(vec![vec![1.0, 2.0]]).unwrap();
+        assert_eq!(
+            discretizer(&s),
+            &Discretize::Manual {
+                boundaries: vec![vec![1.0, 2.0]]
+            }
+        );
+        assert_eq!(parse_pca_variance("0.88").unwrap(), 0.88);
+        assert_eq!(parse_pca_variance("90%").unwrap(), 0.9);
+        assert_eq!(parse_pca_variance("90").unwrap(), 0.9);
+        assert_eq!(parse_pca_variance("1").unwrap(), 1.0);
+        for bad in ["0", "150", "-0.5", "x"] {
+            assert!(parse_pca_variance(bad).is_err(), "{bad}");
+        }
+        assert_eq!(parse_pca_components("3").unwrap(), 3);
+        assert!(parse_pca_components("0").is_err());
+        assert!(parse_pca_components("2.5").is_err());
     }
 }

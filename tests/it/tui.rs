@@ -2162,3 +2162,180 @@ fn a_new_session_with_data_defaults_to_an_ensemble() {
     update(&mut app, Action::More); // the next algorithm after tabu
     assert_eq!(app.learning_draft().bootstrap, None);
 }
+
+/// The modules of `src/tui` that one file imports: `use`d or named in a path
+/// (`crate::tui::m`, `super::m`, `self::m`), resolved to the sibling module of the file's
+/// own module that they lie in.
+mod imports {
+    use std::collections::{BTreeMap, BTreeSet};
+    use std::path::Path;
+
+    /// Module path of a file under `src/tui` (`["update", "nodes"]` for
+    /// `update/nodes.rs`, `["panes"]` for `panes/mod.rs`).
+    fn module_of(rel: &Path) -> Vec<String> {
+        let mut parts: Vec<String> = rel
+            .iter()
+            .map(|c| c.to_string_lossy().trim_end_matches(".rs").to_string())
+            .collect();
+        if parts.last().is_some_and(|p| p == "mod") {
+            parts.pop();
+        }
+        parts
+    }
+
+    fn files(dir: &Path, out: &mut Vec<std::path::PathBuf>) {
+        for e in std::fs::read_dir(dir).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                files(&p, out);
+            } else if p.extension().is_some_and(|x| x == "rs") {
+                out.push(p);
+            }
+        }
+    }
+
+    /// Every module path of `src/tui` and the module paths each one references.
+    pub fn graph(root: &Path) -> BTreeMap<Vec<String>, BTreeSet<Vec<String>>> {
+        let mut paths = Vec::new();
+        files(root, &mut paths);
+        let modules: BTreeSet<Vec<String>> = paths
+            .iter()
+            .map(|p| module_of(p.strip_prefix(root).unwrap()))
+            .collect();
+        // The longest module prefix of a referenced path.
+        let resolve = |mut path: Vec<String>| -> Option<Vec<String>> {
+            while !path.is_empty() {
+                if modules.contains(&path) {
+                    return Some(path);
+                }
+                path.pop();
+            }
+            None
+        };
+        let ident = |s: &str| -> Vec<String> {
+            s.split("::")
+                .map(|w| {
+                    w.chars()
+                        .take_while(|c| c.is_alphanumeric() || *c == '_')
+                        .collect::<String>()
+                })
+                .take_while(|w| !w.is_empty())
+                .collect()
+        };
+        let mut g = BTreeMap::new();
+        for p in &paths {
+            let me = module_of(p.strip_prefix(root).unwrap());
+            // `super` of a module file is its parent; of a `mod.rs`, its parent too.
+            let parent: Vec<String> = me[..me.len().saturating_sub(1)].to_vec();
+            let text = std::fs::read_to_string(p).unwrap();
+            let mut deps = BTreeSet::new();
+            for line in text.lines().filter(|l| !l.trim_start().starts_with("//")) {
+                for (pat, base) in [
+                    ("crate::tui::", Vec::new()),
+                    ("super::", parent.clone()),
+                    ("self::", me.clone()),
+                ] {
+                    let mut rest = line;
+                    while let Some(i) = rest.find(pat) {
+                        let after = &rest[i + pat.len()..];
+                        let before_ok = i == 0
+                            || !rest[..i].ends_with(|c: char| c.is_alphanumeric() || c == '_' || c == ':');
+                        if before_ok {
+                            let mut target = base.clone();
+                            target.extend(ident(after));
+                            if let Some(t) = resolve(target) {
+                                if t != me {
+                                    deps.insert(t);
+                                }
+                            }
+                        }
+                        rest = after;
+                    }
+                }
+            }
+            g.insert(me, deps);
+        }
+        g
+    }
+}
+
+/// The TUI's modules import each other without a cycle: between the modules of `src/tui`
+/// (a module's references to its own submodules, and theirs to it, aside), and between the
+/// update loop's pane handlers, none of which imports another; `action` uses only the plain
+/// data modules `app` and `jobs`.
+#[test]
+fn tui_modules_import_without_cycles() {
+    use std::collections::{BTreeMap, BTreeSet};
+    let g = imports::graph(&common::root().join("src/tui"));
+    // Collapse to the children of one parent: edges between siblings only.
+    let siblings = |parent: &[&str]| -> BTreeMap<String, BTreeSet<String>> {
+        let depth = parent.len() + 1;
+        let mut out: BTreeMap<String, BTreeSet<String>> = BTreeMap::new();
+        for (m, deps) in &g {
+            if m.len() < depth || m[..parent.len()] != *parent {
+                continue;
+            }
+            let from = m[parent.len()].clone();
+            let entry = out.entry(from.clone()).or_default();
+            for d in deps {
+                if d.len() >= depth && d[..parent.len()] == *parent && d[parent.len()] != from {
+                    entry.insert(d[parent.len()].clone());
+                }
+            }
+        }
+        out
+    };
+    let acyclic = |edges: &BTreeMap<String, BTreeSet<String>>| -> Result<(), String> {
+        // Depth-first search for a back edge; the error names the cycle.
+        fn visit(
+            n: &str,
+            edges: &BTreeMap<String, BTreeSet<String>>,
+            stack: &mut Vec<String>,
+            done: &mut BTreeSet<String>,
+        ) -> Result<(), String> {
+            if let Some(i) = stack.iter().position(|s| s == n) {
+                let mut cycle = stack[i..].to_vec();
+                cycle.push(n.to_string());
+                return Err(cycle.join(" -> "));
+            }
+            if done.contains(n) {
+                return Ok(());
+            }
+            stack.push(n.to_string());
+            for d in edges.get(n).into_iter().flatten() {
+                visit(d, edges, stack, done)?;
+            }
+            stack.pop();
+            done.insert(n.to_string());
+            Ok(())
+        }
+        let mut done = BTreeSet::new();
+        for n in edges.keys() {
+            visit(n, edges, &mut Vec::new(), &mut done)?;
+        }
+        Ok(())
+    };
+    let top = siblings(&[]);
+    assert!(top.contains_key("action") && top.contains_key("update"), "{top:?}");
+    acyclic(&top).unwrap_or_else(|c| panic!("import cycle in src/tui: {c}"));
+    let action: Vec<&String> = top["action"].iter().collect();
+    assert!(
+        action.iter().all(|m| *m == "app" || *m == "jobs"),
+        "action imports {action:?}"
+    );
+    for plain in ["app", "jobs"] {
+        assert!(
+            top[plain].iter().all(|m| m == "jobs"),
+            "{plain} imports {:?}",
+            top[plain]
+        );
+    }
+    let update = siblings(&["update"]);
+    acyclic(&update).unwrap_or_else(|c| panic!("import cycle in src/tui/update: {c}"));
+    const PANES: [&str; 6] = ["nodes", "learn", "edges", "dag", "confusion", "help"];
+    for p in PANES {
+        let deps = update.get(p).unwrap_or_else(|| panic!("no update/{p}.rs: {update:?}"));
+        let panes: Vec<&String> = deps.iter().filter(|d| PANES.contains(&d.as_str())).collect();
+        assert!(panes.is_empty(), "update/{p}.rs imports the pane modules {panes:?}");
+    }
+}

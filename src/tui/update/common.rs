@@ -1,0 +1,71 @@
+//! What every handler uses: the status line, session commands (checked and logged), job
+//! ids, queueing a preparation, and cyclic stepping through a list.
+
+use std::sync::atomic::AtomicBool;
+use std::sync::Arc;
+
+use crate::session::commands::{apply, Command};
+
+use crate::tui::app::{App, Level, Running};
+use crate::tui::jobs::{JobKind, JobRequest};
+
+/// Puts an information message in the status line.
+pub(super) fn info(app: &mut App, m: impl Into<String>) {
+    app.message = Some((Level::Info, m.into()));
+}
+
+/// Puts an error message in the status line.
+pub(super) fn error(app: &mut App, m: impl Into<String>) {
+    app.message = Some((Level::Error, m.into()));
+}
+
+/// Applies a session command; on success marks the session dirty and says what was done.
+pub(super) fn command(app: &mut App, cmd: Command) -> bool {
+    let what = cmd.describe();
+    match apply(&mut app.session, cmd, &crate::session::now()) {
+        Ok(()) => {
+            app.dirty = true;
+            info(app, what);
+            true
+        }
+        Err(e) => {
+            error(app, e.to_string());
+            false
+        }
+    }
+}
+
+fn new_id(app: &mut App) -> u64 {
+    let id = app.next_id;
+    app.next_id += 1;
+    id
+}
+
+/// Registers a background job of `kind` (with its cancel flag, if it has one) and returns
+/// its id; the caller queues the request.
+pub(super) fn register_job(app: &mut App, kind: JobKind, cancel: Option<Arc<AtomicBool>>) -> u64 {
+    let id = new_id(app);
+    app.running.push(Running { id, kind, cancel });
+    id
+}
+
+/// Queues a preparation of the session's data (a newer request replaces an older one).
+pub(super) fn start_prepare(app: &mut App) {
+    app.running.retain(|r| r.kind != JobKind::Prepare);
+    let id = register_job(app, JobKind::Prepare, None);
+    app.pending.push(JobRequest::Prepare {
+        id,
+        session: app.session.clone(),
+        base: app.base(),
+        table: app.ws.table.clone(),
+    });
+}
+
+/// The index after (`up`) or before `i` in a list of `len`, wrapping around.
+pub(super) fn step_index(i: usize, len: usize, up: bool) -> usize {
+    if up {
+        (i + 1) % len
+    } else {
+        (i + len - 1) % len
+    }
+}

@@ -1,0 +1,116 @@
+//! The Edges pane: the cursor over the edge matrix, the threshold (stepped, typed or
+//! automatic), the presence rule, and forcing, forbidding or clearing the cursor arc.
+
+use crate::ensemble::Presence;
+use crate::session::commands::Command;
+use crate::session::model::Threshold;
+
+use super::common::{command, error};
+use super::threshold::refresh_threshold;
+use crate::tui::action::Action;
+use crate::tui::app::App;
+
+/// Nodes of the edge matrix (0 without one).
+fn matrix_n(app: &App) -> usize {
+    app.matrix_names().map_or(0, <[String]>::len)
+}
+
+/// The threshold in use (an automatic one as last computed, 0.5 before that).
+fn current_threshold(app: &App) -> f64 {
+    match app.session.edges.threshold {
+        Threshold::Value(v) => v,
+        Threshold::Auto => app
+            .session
+            .results
+            .as_ref()
+            .and_then(|r| r.threshold)
+            .unwrap_or(0.5),
+    }
+}
+
+/// Sets the threshold and recomputes the DAG.
+fn set_threshold(app: &mut App, t: Threshold) {
+    if command(app, Command::SetThreshold(t)) {
+        refresh_threshold(app);
+    }
+}
+
+/// The arc under the cursor, by name (none on the diagonal).
+fn cursor_arc(app: &App) -> Option<(String, String)> {
+    let names = app.matrix_names()?;
+    let (r, c) = (app.edges.row, app.edges.col);
+    (r < names.len() && c < names.len() && r != c).then(|| (names[r].clone(), names[c].clone()))
+}
+
+/// Handles an action of the Edges pane.
+pub(super) fn edges_action(app: &mut App, a: &Action) {
+    let n = matrix_n(app);
+    let last = n.saturating_sub(1);
+    match a {
+        Action::Up => app.edges.row = app.edges.row.saturating_sub(1),
+        Action::Down => app.edges.row = (app.edges.row + 1).min(last),
+        Action::Left => app.edges.col = app.edges.col.saturating_sub(1),
+        Action::Right => app.edges.col = (app.edges.col + 1).min(last),
+        Action::PageUp => app.edges.row = app.edges.row.saturating_sub(10),
+        Action::PageDown => app.edges.row = (app.edges.row + 10).min(last),
+        Action::Threshold(step) => {
+            let t = current_threshold(app) + *step as f64 / 100.0;
+            let t = ((t * 100.0).round() / 100.0).clamp(0.0, 1.0);
+            set_threshold(app, Threshold::Value(t));
+        }
+        Action::StartEntry => app.edges.entry = Some(String::new()),
+        Action::EntryChar(c) => {
+            if let Some(e) = app.edges.entry.as_mut() {
+                if e.len() < 8 {
+                    e.push(*c);
+                }
+            }
+        }
+        Action::EntryBackspace => {
+            if let Some(e) = app.edges.entry.as_mut() {
+                e.pop();
+            }
+        }
+        Action::EntryCommit => {
+            let text = app.edges.entry.take().unwrap_or_default();
+            match text.parse::<f64>() {
+                // "75" means 75 %.
+                Ok(v) if v > 1.0 && v <= 100.0 => set_threshold(app, Threshold::Value(v / 100.0)),
+                Ok(v) => set_threshold(app, Threshold::Value(v)),
+                Err(_) => error(app, format!("'{text}' is not a number")),
+            }
+        }
+        Action::AutoThreshold => set_threshold(app, Threshold::Auto),
+        Action::TogglePresence => {
+            let p = match app.session.edges.presence {
+                Presence::Directed => Presence::Undirected,
+                Presence::Undirected => Presence::Directed,
+            };
+            if command(app, Command::SetPresence(p)) {
+                refresh_threshold(app);
+            }
+        }
+        Action::Force | Action::Forbid | Action::ClearArc => match cursor_arc(app) {
+            Some((x, y)) => {
+                let cmd = match a {
+                    Action::Force => Command::ForceEdge(x, y),
+                    Action::Forbid => Command::ForbidEdge(x, y),
+                    _ => Command::ClearEdge(x, y),
+                };
+                if command(app, cmd) {
+                    refresh_threshold(app);
+                    if let Some(sk) = app.session.results.as_ref().map(|r| r.skipped.clone()) {
+                        if let Some((x, y)) = cursor_arc(app) {
+                            if sk.contains(&(x.clone(), y.clone())) {
+                                error(app, format!("{x} -> {y} would close a cycle: skipped"));
+                            }
+                        }
+                    }
+                }
+            }
+            None if n == 0 => error(app, "no edge matrix yet: learn in pane 2"),
+            None => error(app, "the diagonal is not an arc"),
+        },
+        _ => {}
+    }
+}

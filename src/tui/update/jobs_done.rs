@@ -1,0 +1,127 @@
+//! A finished job's result: it lands in the session's results and the workspace, unless the
+//! job is stale (no longer in `app.running`).
+
+use crate::session::compute::{self, node_results};
+use crate::session::model::Results;
+
+use super::common::{error, info};
+use super::data::data_loaded;
+use super::threshold::refresh_threshold;
+use crate::tui::app::{App, Level, PredictionView};
+use crate::tui::jobs::{JobKind, JobOutput};
+
+/// Takes the result of job `id` of `kind`.
+pub(super) fn job_done(app: &mut App, id: u64, kind: JobKind, out: Result<JobOutput, crate::Error>) {
+    let Some(pos) = app.running.iter().position(|r| r.id == id) else {
+        return; // a stale job
+    };
+    app.running.remove(pos);
+    let out = match out {
+        Ok(o) => o,
+        Err(e) => {
+            error(app, format!("{}: {e}", kind.label()));
+            return;
+        }
+    };
+    match out {
+        JobOutput::Prepared {
+            table,
+            sha256,
+            prepared,
+            truth,
+            views,
+        } => {
+            if app
+                .session
+                .data
+                .sha256
+                .as_ref()
+                .is_some_and(|h| *h != sha256)
+            {
+                error(app, "the data file changed since the session was computed");
+            }
+            app.session.data.sha256 = Some(sha256);
+            let r = app.session.results.get_or_insert_with(Results::default);
+            r.nodes = node_results(&prepared.prep);
+            r.rows = (
+                prepared.prep.data.rows(),
+                prepared.test.as_ref().map_or(0, |t| t.rows()),
+            );
+            let warnings = prepared.prep.warnings.clone();
+            app.ws.table = Some(table);
+            app.ws.prepared = Some(prepared);
+            app.ws.truth = truth;
+            app.ws.views = views;
+            refresh_threshold(app);
+            if app.message.as_ref().is_none_or(|m| m.0 != Level::Error) {
+                match warnings.first() {
+                    Some(w) => error(app, format!("data ready; warning: {w}")),
+                    None => info(app, "data ready"),
+                }
+            }
+        }
+        JobOutput::DataLoaded {
+            table,
+            sha256,
+            stored,
+            nodes,
+            missing,
+        } => data_loaded(app, table, sha256, stored, nodes, missing),
+        JobOutput::Learned(compute::Learned {
+            matrix,
+            runs,
+            finished_runs,
+        }) => {
+            let n = matrix.n();
+            let r = app.session.results.get_or_insert_with(Results::default);
+            r.edge_matrix = Some(matrix);
+            r.runs = runs;
+            r.finished_runs = finished_runs;
+            app.edges.row = app.edges.row.min(n.saturating_sub(1));
+            app.edges.col = app.edges.col.min(n.saturating_sub(1));
+            app.dirty = true;
+            refresh_threshold(app);
+            info(app, format!("learned: {} of {} runs", runs.1, runs.0));
+        }
+        JobOutput::FitEvaluated {
+            fitted,
+            summary,
+            confusion,
+            baselines,
+        } => {
+            let r = app.session.results.get_or_insert_with(Results::default);
+            r.parameters = Some(summary);
+            r.baselines = baselines;
+            let acc = confusion.as_ref().map(|c| c.accuracy());
+            r.confusion = confusion.as_ref().map(Into::into);
+            app.ws.fitted = Some(fitted);
+            app.dirty = true;
+            match acc {
+                Some(a) => info(app, format!("evaluated: accuracy {:.1}%", 100.0 * a)),
+                None => info(app, "fitted (no test split to evaluate on)"),
+            }
+        }
+        JobOutput::Predicted { path, prediction } => {
+            let mut m = format!(
+                "predicted {} rows of {}",
+                prediction.posteriors.len(),
+                path.display()
+            );
+            if let Some(c) = &prediction.confusion {
+                m.push_str(&format!(": accuracy {:.1}%", 100.0 * c.accuracy()));
+            }
+            m.push_str(" (w saves, Esc back)");
+            let warning = prediction.warnings.first().cloned();
+            app.confusion.prediction = Some(PredictionView {
+                source: path,
+                prediction,
+                scroll: 0,
+                saved: None,
+            });
+            match warning {
+                Some(w) => error(app, format!("{m}; warning: {w}")),
+                None => info(app, m),
+            }
+        }
+    }
+}

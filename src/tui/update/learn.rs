@@ -1,0 +1,244 @@
+//! The Learn pane: the learning settings form (a draft until Enter), starting and cancelling
+//! the learning job, and its live progress from the engine's events.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Instant;
+
+use crate::ensemble::{Event, Roots, Subsets};
+use crate::learn::Algo;
+use crate::score::ScoreKind;
+use crate::session::commands::Command;
+use crate::session::model::Learning;
+
+use super::common::{command, error, info, register_job, step_index};
+use crate::tui::action::Action;
+use crate::tui::app::{App, LearnField, LearnProgress, WorkerState};
+use crate::tui::jobs::{JobKind, JobRequest};
+
+/// The bootstrap resamples a learner that takes no root gets by default.
+pub const DEFAULT_BOOTSTRAP: usize = 20;
+
+/// Whether the settings plan a single run (the edge matrix would be all 0 % or 100 %).
+fn single_run(l: &Learning) -> bool {
+    (l.roots == Roots::Default || !crate::ensemble::plan::takes_root(&l.algo))
+        && l.restarts <= 1
+        && l.bootstrap.is_none()
+        && l.subsets == Subsets::All
+}
+
+/// Makes a single-run plan an ensemble, as an ensemble tool should default to: every root for
+/// a learner that takes one, else [`DEFAULT_BOOTSTRAP`] bootstrap resamples.
+fn ensemble_default(l: &mut Learning) {
+    if !single_run(l) {
+        return;
+    }
+    if crate::ensemble::plan::takes_root(&l.algo) {
+        l.roots = Roots::All;
+    } else {
+        l.bootstrap = Some(DEFAULT_BOOTSTRAP);
+    }
+}
+
+/// The scores the form cycles through.
+const SCORES: [ScoreKind; 5] = [
+    ScoreKind::Bic,
+    ScoreKind::Aic,
+    ScoreKind::K2,
+    ScoreKind::BDeu { ess: 1.0 },
+    ScoreKind::LogLik,
+];
+
+/// Steps the selected field of the form up or down.
+fn change_learning(app: &mut App, up: bool) {
+    let field = LearnField::ALL[app.learn.field.min(LearnField::ALL.len() - 1)];
+    if field == LearnField::Threads {
+        app.learn.threads = if up {
+            (app.learn.threads + 1).min(64)
+        } else {
+            app.learn.threads.saturating_sub(1)
+        };
+        return;
+    }
+    let mut l = app.learning_draft();
+    let n = app.session.nodes.len();
+    match field {
+        LearnField::Algo => {
+            let i = Algo::NAMES
+                .iter()
+                .position(|x| *x == l.algo.name())
+                .unwrap_or(0);
+            l.algo = Algo::from_name(Algo::NAMES[step_index(i, Algo::NAMES.len(), up)])
+                .expect("known algorithm");
+            // nb / tan classify the session's evaluation target.
+            if let Some(t) = crate::session::compute::target(&app.session) {
+                l.algo.set_class_target(&t);
+            }
+            // Settings the new learner does not take go back to their defaults (the plan
+            // would be refused otherwise; `learn::options`).
+            if !l.algo.accepts(crate::learn::options::Opt::EnsembleRoots) {
+                l.roots = Roots::Default;
+            }
+            if !l.algo.accepts(crate::learn::options::Opt::EnsembleRestarts) {
+                l.restarts = 1;
+            }
+            // A learner without roots would otherwise plan a single run.
+            ensemble_default(&mut l);
+        }
+        LearnField::Score => {
+            let i = SCORES
+                .iter()
+                .position(|s| std::mem::discriminant(s) == std::mem::discriminant(&l.score))
+                .unwrap_or(0);
+            l.score = SCORES[step_index(i, SCORES.len(), up)];
+        }
+        LearnField::Roots => {
+            l.roots = match l.roots {
+                Roots::Default => Roots::All,
+                _ => Roots::Default,
+            }
+        }
+        LearnField::Restarts => {
+            l.restarts = if up {
+                l.restarts + 1
+            } else {
+                l.restarts.saturating_sub(1).max(1)
+            }
+        }
+        LearnField::Bootstrap => {
+            const B: [Option<usize>; 5] = [None, Some(10), Some(20), Some(50), Some(100)];
+            // An unlisted value steps to None (down) or 10 (up).
+            let i = B
+                .iter()
+                .position(|x| *x == l.bootstrap)
+                .unwrap_or(if up { 0 } else { 1 });
+            l.bootstrap = B[step_index(i, B.len(), up)];
+        }
+        LearnField::Subsets => {
+            // All, Cover(n-1), ..., Cover(3), All ...
+            let sizes: Vec<Subsets> = std::iter::once(Subsets::All)
+                .chain((3..n).rev().map(|size| Subsets::Cover { size }))
+                .collect();
+            let i = sizes.iter().position(|x| *x == l.subsets).unwrap_or(0);
+            l.subsets = sizes[step_index(i, sizes.len(), up)].clone();
+        }
+        LearnField::Threads => {}
+    }
+    app.learn.draft = Some(l);
+}
+
+/// Applies the draft and queues the learning job.
+fn start_learning(app: &mut App) {
+    if app.running(JobKind::Learn).is_some() {
+        error(app, "learning is already running (x cancels)");
+        return;
+    }
+    let Some(prepared) = app.ws.prepared.clone() else {
+        error(app, "the data is not prepared yet");
+        return;
+    };
+    let draft = app.learning_draft();
+    if app.session.learning.as_ref() != Some(&draft) && !command(app, Command::SetLearning(draft)) {
+        return;
+    }
+    app.learn.draft = None;
+    if !command(app, Command::RunLearning) {
+        return;
+    }
+    app.ws.dag = None;
+    app.ws.fitted = None;
+    let cancel = Arc::new(AtomicBool::new(false));
+    let id = register_job(app, JobKind::Learn, Some(cancel.clone()));
+    app.learn.progress = Some(LearnProgress::new(Instant::now()));
+    app.pending.push(JobRequest::Learn {
+        id,
+        session: app.session.clone(),
+        data: Arc::new(prepared.prep.data.clone()),
+        cancel,
+        threads: app.learn.threads,
+    });
+    info(app, "learning started");
+}
+
+/// Handles an action of the Learn pane.
+pub(super) fn learn_action(app: &mut App, a: &Action) {
+    match a {
+        Action::Up => app.learn.field = app.learn.field.saturating_sub(1),
+        Action::Down => app.learn.field = (app.learn.field + 1).min(LearnField::ALL.len() - 1),
+        Action::More | Action::Right => change_learning(app, true),
+        Action::Less | Action::Left => change_learning(app, false),
+        Action::Apply => start_learning(app),
+        Action::Cancel => match app.running(JobKind::Learn).and_then(|r| r.cancel.clone()) {
+            Some(c) => {
+                c.store(true, Ordering::Relaxed);
+                info(app, "cancelling: finished runs are kept");
+            }
+            None => info(app, "nothing to cancel"),
+        },
+        _ => {}
+    }
+}
+
+/// Updates the learning progress with an engine event of the running learn job.
+pub(super) fn learn_event(app: &mut App, e: Event) {
+    let Some(p) = app.learn.progress.as_mut() else {
+        return;
+    };
+    let clear = |p: &mut LearnProgress, run: usize| {
+        for w in p.workers.iter_mut() {
+            if w.is_some_and(|w| w.run == run) {
+                *w = None;
+            }
+        }
+    };
+    match e {
+        Event::Planned { runs } => p.total = runs,
+        Event::Started { run, worker } => {
+            if p.workers.len() <= worker {
+                p.workers.resize(worker + 1, None);
+            }
+            p.workers[worker] = Some(WorkerState {
+                run,
+                iteration: 0,
+                score: None,
+                started: Instant::now(),
+            });
+        }
+        Event::Progress {
+            run,
+            iteration,
+            score,
+        } => {
+            for w in p.workers.iter_mut().flatten() {
+                if w.run == run {
+                    w.iteration = iteration;
+                    w.score = Some(score);
+                }
+            }
+        }
+        Event::Finished {
+            run,
+            score,
+            seconds,
+            ..
+        } => {
+            p.done += 1;
+            p.scores.push(score);
+            p.durations.push(seconds);
+            clear(p, run);
+        }
+        Event::Failed { run, error } => {
+            p.failed += 1;
+            p.first_error.get_or_insert(error);
+            clear(p, run);
+        }
+        Event::Cancelled { run } => {
+            if p.workers.iter().flatten().any(|w| w.run == run) {
+                p.stopped += 1;
+            } else {
+                p.never_started += 1;
+            }
+            clear(p, run);
+        }
+    }
+}

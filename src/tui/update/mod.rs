@@ -1,0 +1,234 @@
+//! The only code that changes the app: [`update`]`(&mut App, Action)`.
+//!
+//! User changes to the session go through [`crate::session::commands::apply`] (so they are
+//! checked and logged in the history); heavy work is queued as a
+//! [`JobRequest`](crate::tui::jobs::JobRequest) in `app.pending` for the event loop to
+//! start, and its results come back as [`Action::Job`] messages.
+//!
+//! This module handles the global actions and routes the rest to the focused pane's handler,
+//! one module per pane (`nodes`, `learn`, `edges`, `dag`, `confusion`, `help`; a pane module
+//! never imports another). Below them: `common` (status line, commands, job ids), `threshold`
+//! (the DAG of the current threshold), `prompt` (opening a prompt), `data` (opening a data
+//! file), `slurm` (SLURM export / import) and `jobs_done` (job results).
+
+mod common;
+mod confusion;
+mod dag;
+mod data;
+mod edges;
+mod help;
+mod jobs_done;
+mod learn;
+mod nodes;
+mod prompt;
+mod slurm;
+mod threshold;
+
+use std::path::{Path, PathBuf};
+use std::sync::atomic::Ordering;
+
+pub use crate::tui::action::Action;
+use crate::tui::app::{App, Level, Pane, PromptKind};
+use crate::tui::jobs::{JobKind, JobMsg};
+pub use learn::DEFAULT_BOOTSTRAP;
+
+use common::{error, info, start_prepare, step_index};
+use prompt::start_prompt;
+
+/// Restores the offered autosave (a fresh app on it, marked unsaved, its data prepared
+/// again), or keeps the session file.
+fn recover(app: &mut App, yes: bool) {
+    let Some(auto) = app.recover.take() else {
+        return;
+    };
+    if !yes {
+        info(
+            app,
+            format!(
+                "kept {}; the autosave stays at {}",
+                app.path.display(),
+                auto.display()
+            ),
+        );
+        return;
+    }
+    match crate::session::load(&auto) {
+        Ok(session) => {
+            let next_id = app.next_id;
+            let color = app.color;
+            let path = app.path.clone();
+            *app = App::new(session, path);
+            app.next_id = next_id;
+            app.color = color;
+            app.dirty = true;
+            start_prepare(app);
+            info(
+                app,
+                format!(
+                    "restored {}: C-s saves it to {}",
+                    auto.display(),
+                    app.path.display()
+                ),
+            );
+        }
+        Err(e) => error(app, format!("cannot restore the autosave: {e}")),
+    }
+}
+
+/// Accepts the typed value of the open prompt (on an error the prompt stays open, with the
+/// text, and the status line says what is wrong).
+fn commit_prompt(app: &mut App) {
+    let Some(p) = app.prompt.take() else { return };
+    let text = p.text.trim().to_string();
+    let r = match p.kind {
+        PromptKind::Boundaries => nodes::set_boundaries(app, &text),
+        PromptKind::PcaVariance | PromptKind::PcaComponents => nodes::set_pca(app, p.kind, &text),
+        PromptKind::DataPath => {
+            data::open_data(app, PathBuf::from(&text));
+            match &app.message {
+                Some((Level::Error, m)) => Err(m.clone()),
+                _ => Ok(()),
+            }
+        }
+        PromptKind::Target | PromptKind::SplitBy | PromptKind::TestRows | PromptKind::Seed => {
+            confusion::typed_eval(app, p.kind, &text)
+        }
+        PromptKind::SlurmExport => slurm::slurm_export(app, &text),
+        PromptKind::SlurmImport => slurm::slurm_import(app, &text),
+        PromptKind::PredictData => confusion::start_predict(app, &text),
+        PromptKind::PredictSave => confusion::save_predictions(app, &text),
+        PromptKind::ExportDot => dag::export_dot(app, Path::new(&text)),
+        PromptKind::ExportBif => dag::export_bif(app, Path::new(&text)),
+    };
+    if let Err(m) = r {
+        // Keep the text for fixing; say what is wrong.
+        app.prompt = Some(p);
+        error(app, m);
+    }
+}
+
+/// SIGHUP / SIGTERM, or the terminal is gone: autosave unsaved changes, cancel the jobs
+/// that can be cancelled, quit.
+fn signal(app: &mut App) {
+    if app.dirty {
+        match crate::session::autosave::write(&app.session, &app.path) {
+            Ok(path) => {
+                let m = format!(
+                    "autosaved unsaved changes to {} (bnlab tui {} --recover restores them)",
+                    path.display(),
+                    app.path.display()
+                );
+                info(app, m.clone());
+                app.exit_notes.push(m);
+            }
+            Err(e) => {
+                let m = format!("could not autosave unsaved changes: {e}");
+                error(app, m.clone());
+                app.exit_notes.push(m);
+            }
+        }
+    }
+    for r in &app.running {
+        if let Some(c) = &r.cancel {
+            c.store(true, Ordering::Relaxed);
+        }
+    }
+    app.quit = true;
+}
+
+/// Esc: cancels typing, closes the help or the predictions, else clears the message.
+fn escape(app: &mut App) {
+    if app.prompt.is_some() {
+        app.prompt = None;
+        info(app, "typing cancelled");
+    } else if app.edges.entry.is_some() {
+        app.edges.entry = None;
+    } else if app.pane == Pane::Help {
+        app.pane = app.before_help;
+    } else if app.pane == Pane::Confusion && app.confusion.prediction.is_some() {
+        app.confusion.prediction = None;
+        info(app, "back to the evaluation (p predicts again)");
+    } else {
+        app.message = None;
+    }
+}
+
+/// Applies one action to the app.
+pub fn update(app: &mut App, action: Action) {
+    match action {
+        Action::Tick => app.ticks += 1,
+        Action::Open => start_prepare(app),
+        Action::Job(JobMsg::Event(id, e)) => {
+            if app.running(JobKind::Learn).is_some_and(|r| r.id == id) {
+                learn::learn_event(app, e);
+            }
+        }
+        Action::Job(JobMsg::Done(id, kind, out)) => jobs_done::job_done(app, id, kind, out),
+        Action::Signal => signal(app),
+        Action::Recover(yes) => recover(app, yes),
+        Action::ConfirmQuit(yes) => {
+            app.confirm_quit = false;
+            if yes {
+                app.quit = true;
+            } else {
+                info(app, "not quitting");
+            }
+        }
+        Action::Quit => {
+            if app.dirty {
+                app.confirm_quit = true;
+            } else {
+                app.quit = true;
+            }
+        }
+        Action::Save => match crate::session::save(&app.session, &app.path) {
+            Ok(()) => {
+                app.dirty = false;
+                let p = app.path.display().to_string();
+                info(app, format!("saved {p}"));
+            }
+            Err(e) => error(app, e.to_string()),
+        },
+        Action::NextPane | Action::PrevPane => {
+            let i = app.pane.index();
+            let len = Pane::ALL.len();
+            app.pane = Pane::ALL[step_index(i, len, matches!(action, Action::NextPane))];
+        }
+        Action::Goto(p) => app.pane = p,
+        Action::StartPrompt(kind) => start_prompt(app, kind),
+        Action::PromptChar(c) => {
+            if let Some(p) = app.prompt.as_mut() {
+                if p.text.chars().count() < 400 {
+                    p.text.push(c);
+                }
+            }
+        }
+        Action::PromptBackspace => {
+            if let Some(p) = app.prompt.as_mut() {
+                p.text.pop();
+            }
+        }
+        Action::PromptCommit => commit_prompt(app),
+        Action::OpenData(path) => data::open_data(app, path),
+        Action::ToggleHelp => {
+            app.help.scroll = 0;
+            if app.pane == Pane::Help {
+                app.pane = app.before_help;
+            } else {
+                app.before_help = app.pane;
+                app.pane = Pane::Help;
+            }
+        }
+        Action::Escape => escape(app),
+        Action::Evaluate => confusion::evaluate(app),
+        Action::TogglePosterior => app.confusion.posterior = !app.confusion.posterior,
+        a => match app.pane {
+            Pane::Nodes => nodes::node_action(app, &a),
+            Pane::Learn => learn::learn_action(app, &a),
+            Pane::Edges => edges::edges_action(app, &a),
+            Pane::Dag => dag::dag_action(app, &a),
+            Pane::Confusion => confusion::confusion_action(app, &a),
+            Pane::Help => help::help_action(app, &a),
+        },
+    }
+}

@@ -1,0 +1,113 @@
+//! The Nodes pane: moving through the nodes and editing the selected node's spec as a draft
+//! (the editing rules are `NodeSpec`'s, in `prep::spec`); Enter applies the draft.
+
+use crate::prep::spec::{parse_boundaries, parse_pca_components, parse_pca_variance, NodeSpec};
+use crate::session::commands::Command;
+
+use super::common::{command, error, info, start_prepare};
+use super::prompt::known_dims;
+use crate::tui::action::Action;
+use crate::tui::app::{App, Plot, PromptKind};
+
+/// Applies `edit` to the selected node's draft; the draft goes when the result equals the
+/// applied spec.
+fn try_edit_node(
+    app: &mut App,
+    edit: impl FnOnce(&mut NodeSpec) -> crate::Result<()>,
+) -> Result<(), String> {
+    let Some(mut spec) = app.node_draft() else {
+        return Err("no node selected (o opens a data file)".into());
+    };
+    edit(&mut spec).map_err(|e| e.to_string())?;
+    let same = app.session.nodes.get(app.nodes.selected) == Some(&spec);
+    app.nodes.draft = (!same).then_some(spec);
+    Ok(())
+}
+
+fn edit_node(app: &mut App, edit: impl FnOnce(&mut NodeSpec) -> crate::Result<()>) {
+    if let Err(m) = try_edit_node(app, edit) {
+        error(app, m);
+    }
+}
+
+/// Handles an action of the Nodes pane.
+pub(super) fn node_action(app: &mut App, a: &Action) {
+    match a {
+        Action::Up => {
+            app.nodes.selected = app.nodes.selected.saturating_sub(1);
+            app.nodes.draft = None;
+        }
+        Action::Down => {
+            app.nodes.selected =
+                (app.nodes.selected + 1).min(app.session.nodes.len().saturating_sub(1));
+            app.nodes.draft = None;
+        }
+        Action::CycleMethod => edit_node(app, NodeSpec::cycle_discretizer),
+        Action::More => edit_node(app, |s| s.step_states(true)),
+        Action::Less => edit_node(app, |s| s.step_states(false)),
+        Action::TogglePca => edit_node(app, NodeSpec::toggle_pca),
+        Action::PcaMore => edit_node(app, |s| s.step_pca(true)),
+        Action::PcaLess => edit_node(app, |s| s.step_pca(false)),
+        Action::ToggleSoft => edit_node(app, NodeSpec::toggle_soft),
+        Action::SoftMore => edit_node(app, |s| s.step_soft(true)),
+        Action::SoftLess => edit_node(app, |s| s.step_soft(false)),
+        Action::ToggleScale => edit_node(app, NodeSpec::toggle_pca_scale),
+        Action::Apply => match app.nodes.draft.take() {
+            Some(spec) => {
+                if command(app, Command::SetDiscretization(spec)) {
+                    app.ws.dag = None;
+                    app.ws.fitted = None;
+                    start_prepare(app);
+                }
+            }
+            None => info(app, "no edits to apply"),
+        },
+        Action::Revert => {
+            app.nodes.draft = None;
+            info(app, "edits dropped");
+        }
+        Action::CyclePlot => {
+            app.nodes.plot = match app.nodes.plot {
+                Plot::Counts => Plot::Histogram,
+                Plot::Histogram => Plot::Scatter,
+                Plot::Scatter => Plot::Counts,
+            }
+        }
+        _ => {}
+    }
+}
+
+/// Sets typed manual boundaries on the selected node's draft (one list, or one per known
+/// dimension).
+pub(super) fn set_boundaries(app: &mut App, text: &str) -> Result<(), String> {
+    let boundaries = parse_boundaries(text).map_err(|e| e.to_string())?;
+    let Some(mut spec) = app.node_draft() else {
+        return Err("no node selected".into());
+    };
+    if let Some(d) = known_dims(app, &spec) {
+        if boundaries.len() != 1 && boundaries.len() != d {
+            return Err(format!(
+                "{} has {d} dimension{} after reduction: type 1 list (for all) or {d} separated by ';'",
+                spec.name,
+                if d == 1 { "" } else { "s" }
+            ));
+        }
+    }
+    spec.set_boundaries(boundaries).map_err(|e| e.to_string())?;
+    let same = app.session.nodes.get(app.nodes.selected) == Some(&spec);
+    app.nodes.draft = (!same).then_some(spec);
+    info(app, "boundaries set: Enter applies");
+    Ok(())
+}
+
+/// Sets a typed PCA variance share or number of components on the selected node's draft.
+pub(super) fn set_pca(app: &mut App, kind: PromptKind, text: &str) -> Result<(), String> {
+    let (variance, components) = if kind == PromptKind::PcaVariance {
+        (Some(parse_pca_variance(text).map_err(|e| e.to_string())?), None)
+    } else {
+        (None, Some(parse_pca_components(text).map_err(|e| e.to_string())?))
+    };
+    try_edit_node(app, |s| s.set_pca(variance, components))?;
+    info(app, "PCA set: Enter applies");
+    Ok(())
+}

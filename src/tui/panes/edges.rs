@@ -8,14 +8,14 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Borders, Paragraph, Widget, Wrap};
 use ratatui::Frame;
 
-use bnlab::session::model::Threshold;
+use crate::session::model::Threshold;
 
-use super::super::app::App;
+use crate::tui::app::App;
 use super::{fit, theme};
 
 /// Width of a matrix cell: a blank, the share in % and one flag: the arc's mark, or `~` when
 /// the cell has no mark and the runs orient the pair both ways (see
-/// [`bnlab::ensemble::EdgeMatrix::both_ways`]). The leading blank keeps neighbouring cells
+/// [`crate::ensemble::EdgeMatrix::both_ways`]). The leading blank keeps neighbouring cells
 /// apart (`100* 91~`), whatever they hold.
 pub const CELL: usize = 5;
 /// Width of the row labels.
@@ -318,8 +318,8 @@ fn side_lines(app: &App, tw: usize, keys: bool) -> Vec<Line<'static>> {
         Span::styled(t.map_or("-".into(), |t| format!("{t:.2}")), th.accent()),
         Span::raw(t_label),
         Span::raw(match app.session.edges.presence {
-            bnlab::ensemble::Presence::Directed => "",
-            bnlab::ensemble::Presence::Undirected => " undir.",
+            crate::ensemble::Presence::Directed => "",
+            crate::ensemble::Presence::Undirected => " undir.",
         }),
     ]));
     let frac = t.unwrap_or(0.0);

@@ -22,9 +22,9 @@ use ratatui::layout::Rect;
 use ratatui::style::Color;
 use ratatui::Terminal;
 
+use bnlab::tui::action::Action;
 use bnlab::tui::app::{App, EvalField, Pane, Plot, PromptKind};
 use bnlab::tui::jobs::{run_blocking, JobMsg};
-use bnlab::tui::action::Action;
 use bnlab::tui::update::update;
 
 use crate::common;
@@ -1280,7 +1280,7 @@ fn a_new_session_opens_its_data_file() {
     update(&mut app, Action::OpenData(dir.path().join("car.csv")));
     drive(&mut app);
     assert!(matches!(last_command(&app), Command::SetData { nodes, .. } if nodes.is_empty()));
-    assert_eq!(message(&app), "data ready");
+    assert_eq!(message(&app), "data ready: learn in pane 2 (Enter)");
 }
 
 #[test]
@@ -2266,7 +2266,8 @@ mod imports {
                     while let Some(i) = rest.find(pat) {
                         let after = &rest[i + pat.len()..];
                         let before_ok = i == 0
-                            || !rest[..i].ends_with(|c: char| c.is_alphanumeric() || c == '_' || c == ':');
+                            || !rest[..i]
+                                .ends_with(|c: char| c.is_alphanumeric() || c == '_' || c == ':');
                         if before_ok {
                             let mut target = base.clone();
                             target.extend(ident(after));
@@ -2343,7 +2344,10 @@ fn tui_modules_import_without_cycles() {
         Ok(())
     };
     let top = siblings(&[]);
-    assert!(top.contains_key("action") && top.contains_key("update"), "{top:?}");
+    assert!(
+        top.contains_key("action") && top.contains_key("update"),
+        "{top:?}"
+    );
     acyclic(&top).unwrap_or_else(|c| panic!("import cycle in src/tui: {c}"));
     let action: Vec<&String> = top["action"].iter().collect();
     assert!(
@@ -2361,9 +2365,17 @@ fn tui_modules_import_without_cycles() {
     acyclic(&update).unwrap_or_else(|c| panic!("import cycle in src/tui/update: {c}"));
     const PANES: [&str; 6] = ["nodes", "learn", "edges", "dag", "confusion", "help"];
     for p in PANES {
-        let deps = update.get(p).unwrap_or_else(|| panic!("no update/{p}.rs: {update:?}"));
-        let panes: Vec<&String> = deps.iter().filter(|d| PANES.contains(&d.as_str())).collect();
-        assert!(panes.is_empty(), "update/{p}.rs imports the pane modules {panes:?}");
+        let deps = update
+            .get(p)
+            .unwrap_or_else(|| panic!("no update/{p}.rs: {update:?}"));
+        let panes: Vec<&String> = deps
+            .iter()
+            .filter(|d| PANES.contains(&d.as_str()))
+            .collect();
+        assert!(
+            panes.is_empty(),
+            "update/{p}.rs imports the pane modules {panes:?}"
+        );
     }
 }
 
@@ -2404,4 +2416,42 @@ fn grasp_edges_at_120x40_use_the_full_width() {
     settings.set_snapshot_path("../snapshots");
     settings.set_prepend_module_to_snapshot(false);
     settings.bind(|| insta::assert_snapshot!("tui_Edges_grasp_120x40", screen));
+}
+
+#[test]
+fn messages_name_the_next_step() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = fixture(dir.path(), false);
+    let mut app = App::new(bnlab::session::load(&path).unwrap(), path);
+    let msg = |app: &App| {
+        app.message
+            .as_ref()
+            .map(|m| m.1.clone())
+            .unwrap_or_default()
+    };
+    // Learning before the data are prepared says what to do.
+    update(&mut app, Action::Goto(Pane::Learn));
+    update(&mut app, Action::Apply);
+    assert!(app.pending.is_empty());
+    assert!(msg(&app).contains("Enter in pane 1"), "{}", msg(&app));
+    // Data ready on a session without results: learn next.
+    update(&mut app, Action::Open);
+    drive(&mut app);
+    assert_eq!(msg(&app), "data ready: learn in pane 2 (Enter)");
+    // Learned: where to look.
+    update(&mut app, Action::Apply);
+    drive(&mut app);
+    assert!(
+        msg(&app).ends_with("the edge matrix is in pane 3"),
+        "{}",
+        msg(&app)
+    );
+    // A typed threshold that is not a number shows what to type.
+    update(&mut app, Action::Goto(Pane::Edges));
+    update(&mut app, Action::StartEntry);
+    for c in "abc".chars() {
+        update(&mut app, Action::EntryChar(c));
+    }
+    update(&mut app, Action::EntryCommit);
+    assert!(msg(&app).contains("(type 75 or 0.75)"), "{}", msg(&app));
 }

@@ -10,8 +10,8 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Borders, Paragraph};
 use ratatui::Frame;
 
-use crate::tui::app::{App, EvalField, PredictionView};
 use super::{fit, theme};
+use crate::tui::app::{App, EvalField, PredictionView};
 
 /// Draws the evaluation settings: two fields per line, the selected one reversed, edited
 /// values in the edited style.

@@ -13,8 +13,8 @@ use crate::ensemble::Presence;
 use crate::network::dag::Dag;
 use crate::network::draw::{self, ArcMark, Highlight, Marks, NodeMark, Paint};
 
-use crate::tui::app::App;
 use super::{fit, theme, Theme};
+use crate::tui::app::App;
 
 /// Node indices in reading order (layer by layer, left to right): the order ↑↓ step in.
 pub fn reading_order(lay: &draw::Layout) -> Vec<usize> {

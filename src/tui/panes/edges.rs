@@ -10,8 +10,8 @@ use ratatui::Frame;
 
 use crate::session::model::Threshold;
 
-use crate::tui::app::App;
 use super::{fit, theme};
+use crate::tui::app::App;
 
 /// Width of a matrix cell: a blank, the share in % and one flag: the arc's mark, or `~` when
 /// the cell has no mark and the runs orient the pair both ways (see

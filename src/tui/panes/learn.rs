@@ -10,9 +10,9 @@ use ratatui::Frame;
 
 use crate::ensemble::{Roots, Subsets};
 
+use super::{fit, theme};
 use crate::tui::app::{App, LearnField};
 use crate::tui::jobs::JobKind;
-use super::{fit, theme};
 
 fn value(app: &App, field: LearnField) -> String {
     let l = app.learning_draft();

@@ -19,8 +19,8 @@ use ratatui::Frame;
 use crate::prep::spec::{Components, Discretize, NodeKind, NodeSpec, Reduce};
 use crate::prep::view::{Histogram, NodeView};
 
-use crate::tui::app::{App, Plot};
 use super::{bar, fit, short_number, theme, Theme};
+use crate::tui::app::{App, Plot};
 
 /// The discretizer in a few characters.
 pub fn method(spec: &NodeSpec) -> String {

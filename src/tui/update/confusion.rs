@@ -20,7 +20,7 @@ use crate::tui::jobs::{JobKind, JobRequest};
 /// prepares the data again first).
 pub(super) fn evaluate(app: &mut App) {
     if app.running(JobKind::FitEvaluate).is_some() {
-        error(app, "already fitting");
+        error(app, "already fitting: wait for it");
         return;
     }
     if let Some(d) = app.confusion.draft.clone() {
@@ -122,7 +122,7 @@ fn change_eval(app: &mut App, up: bool) {
         EvalField::Target => {
             let names: Vec<String> = app.session.nodes.iter().map(|n| n.name.clone()).collect();
             if names.is_empty() {
-                error(app, "no nodes yet");
+                error(app, "no nodes yet: o in pane 1 opens a data file");
                 return;
             }
             let cur = eval_target(&e);

@@ -54,7 +54,7 @@ pub(super) fn open_data(app: &mut App, path: PathBuf) {
         return;
     }
     if app.running(JobKind::LoadData).is_some() {
-        error(app, "already reading a data file");
+        error(app, "already reading a data file: wait for it");
         return;
     }
     let stored = relative_to(&app.base(), &path);

@@ -77,7 +77,7 @@ pub(super) fn edges_action(app: &mut App, a: &Action) {
                 // "75" means 75 %.
                 Ok(v) if v > 1.0 && v <= 100.0 => set_threshold(app, Threshold::Value(v / 100.0)),
                 Ok(v) => set_threshold(app, Threshold::Value(v)),
-                Err(_) => error(app, format!("'{text}' is not a number")),
+                Err(_) => error(app, format!("'{text}' is not a number (type 75 or 0.75)")),
             }
         }
         Action::AutoThreshold => set_threshold(app, Threshold::Auto),

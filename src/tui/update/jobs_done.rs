@@ -11,7 +11,12 @@ use crate::tui::app::{App, Level, PredictionView};
 use crate::tui::jobs::{JobKind, JobOutput};
 
 /// Takes the result of job `id` of `kind`.
-pub(super) fn job_done(app: &mut App, id: u64, kind: JobKind, out: Result<JobOutput, crate::Error>) {
+pub(super) fn job_done(
+    app: &mut App,
+    id: u64,
+    kind: JobKind,
+    out: Result<JobOutput, crate::Error>,
+) {
     let Some(pos) = app.running.iter().position(|r| r.id == id) else {
         return; // a stale job
     };
@@ -31,6 +36,9 @@ pub(super) fn job_done(app: &mut App, id: u64, kind: JobKind, out: Result<JobOut
             truth,
             views,
         } => {
+            // A message from before (e.g. "not prepared yet") is obsolete now; errors of
+            // this preparation below are kept over "data ready".
+            app.message = None;
             if app
                 .session
                 .data
@@ -38,7 +46,10 @@ pub(super) fn job_done(app: &mut App, id: u64, kind: JobKind, out: Result<JobOut
                 .as_ref()
                 .is_some_and(|h| *h != sha256)
             {
-                error(app, "the data file changed since the session was computed");
+                error(
+                    app,
+                    "the data file changed since the session was computed: learn again in pane 2",
+                );
             }
             app.session.data.sha256 = Some(sha256);
             let r = app.session.results.get_or_insert_with(Results::default);
@@ -47,6 +58,7 @@ pub(super) fn job_done(app: &mut App, id: u64, kind: JobKind, out: Result<JobOut
                 prepared.prep.data.rows(),
                 prepared.test.as_ref().map_or(0, |t| t.rows()),
             );
+            let needs_learning = r.edge_matrix.is_none();
             let warnings = prepared.prep.warnings.clone();
             app.ws.table = Some(table);
             app.ws.prepared = Some(prepared);
@@ -56,6 +68,7 @@ pub(super) fn job_done(app: &mut App, id: u64, kind: JobKind, out: Result<JobOut
             if app.message.as_ref().is_none_or(|m| m.0 != Level::Error) {
                 match warnings.first() {
                     Some(w) => error(app, format!("data ready; warning: {w}")),
+                    None if needs_learning => info(app, "data ready: learn in pane 2 (Enter)"),
                     None => info(app, "data ready"),
                 }
             }
@@ -81,7 +94,13 @@ pub(super) fn job_done(app: &mut App, id: u64, kind: JobKind, out: Result<JobOut
             app.edges.col = app.edges.col.min(n.saturating_sub(1));
             app.dirty = true;
             refresh_threshold(app);
-            info(app, format!("learned: {} of {} runs", runs.1, runs.0));
+            info(
+                app,
+                format!(
+                    "learned: {} of {} runs; the edge matrix is in pane 3",
+                    runs.1, runs.0
+                ),
+            );
         }
         JobOutput::FitEvaluated {
             fitted,
@@ -98,7 +117,10 @@ pub(super) fn job_done(app: &mut App, id: u64, kind: JobKind, out: Result<JobOut
             app.dirty = true;
             match acc {
                 Some(a) => info(app, format!("evaluated: accuracy {:.1}%", 100.0 * a)),
-                None => info(app, "fitted (no test split to evaluate on)"),
+                None => info(
+                    app,
+                    "fitted; no test split to evaluate on: choose the node to split by above",
+                ),
             }
         }
         JobOutput::Predicted { path, prediction } => {

@@ -134,7 +134,10 @@ fn start_learning(app: &mut App) {
         return;
     }
     let Some(prepared) = app.ws.prepared.clone() else {
-        error(app, "the data is not prepared yet");
+        error(
+            app,
+            "the data is not prepared yet: wait for 'data ready', or Enter in pane 1 prepares it",
+        );
         return;
     };
     let draft = app.learning_draft();

@@ -136,7 +136,7 @@ fn prompt_start(app: &App, kind: PromptKind) -> Result<String, String> {
         }
         PromptKind::SlurmExport | PromptKind::SlurmImport => {
             if app.session.learning.is_none() {
-                return Err("no learning settings yet".into());
+                return Err("no learning settings yet: choose them in pane 2".into());
             }
             app.base()
                 .join(format!("slurm-{}", app.session.name))

@@ -61,7 +61,10 @@ pub(super) fn slurm_import(app: &mut App, text: &str) -> Result<(), String> {
     }
     let merged = merge::merge_parts(&parts).map_err(|e| e.to_string())?;
     let (Some(prepared), Some(sha)) = (&app.ws.prepared, &app.session.data.sha256) else {
-        return Err("the data is not prepared yet (pane 1)".into());
+        return Err(
+            "the data is not prepared yet: wait for 'data ready', or Enter in pane 1 prepares it"
+                .into(),
+        );
     };
     let learned = crate::session::distributed::merged_learning(
         &app.session,

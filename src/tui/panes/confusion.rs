@@ -10,8 +10,10 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Borders, Paragraph};
 use ratatui::Frame;
 
+use super::{fit, theme, Theme};
+use crate::infer::confusion::ConfusionMatrix;
+use crate::session::model::Confusion;
 use crate::tui::app::{App, EvalField, PredictionView};
-use super::{fit, theme};
 
 /// Draws the evaluation settings: two fields per line, the selected one reversed, edited
 /// values in the edited style.
@@ -126,39 +128,86 @@ fn draw_prediction(f: &mut Frame, app: &App, v: &PredictionView, area: Rect) {
             th.edited(),
         ));
     }
-    let k = p.states.len();
     if let Some(c) = &p.confusion {
-        let cw = (width.saturating_sub(12) / k.max(1)).clamp(4, 8);
-        let mut row = vec![Span::raw(format!("{:<12}", "truth\\pred"))];
-        for s in &c.states {
-            row.push(Span::styled(
-                format!("{:>w$}", fit(s, cw - 1), w = cw),
-                th.accent(),
-            ));
+        prediction_matrix(th, c, p.states.len(), width, &mut lines);
+    }
+    let (first, room) = prediction_rows(th, v, area, &mut lines);
+    let file = v
+        .source
+        .file_name()
+        .map_or(v.source.display().to_string(), |n| {
+            n.to_string_lossy().into_owned()
+        });
+    let title = format!(
+        " Predictions of {} for {} (rows {}-{} of {}) ",
+        p.target,
+        file,
+        first + 1,
+        (first + room).min(p.posteriors.len()),
+        p.posteriors.len()
+    );
+    f.render_widget(
+        Paragraph::new(lines).block(
+            Block::default()
+                .borders(Borders::ALL)
+                .title(fit(&title, width)),
+        ),
+        area,
+    );
+}
+
+/// The confusion matrix of the predicted rows that have the target (counts, shaded by row
+/// share, the diagonal bold).
+fn prediction_matrix(
+    th: Theme,
+    c: &ConfusionMatrix,
+    k: usize,
+    width: usize,
+    lines: &mut Vec<Line<'_>>,
+) {
+    let cw = (width.saturating_sub(12) / k.max(1)).clamp(4, 8);
+    let mut row = vec![Span::raw(format!("{:<12}", "truth\\pred"))];
+    for s in &c.states {
+        row.push(Span::styled(
+            format!("{:>w$}", fit(s, cw - 1), w = cw),
+            th.accent(),
+        ));
+    }
+    lines.push(Line::from(row));
+    for (i, counts) in c.counts.iter().enumerate() {
+        let total: u64 = counts.iter().sum();
+        let mut row = vec![Span::styled(
+            format!("{:<12}", fit(&c.states[i], 11)),
+            th.accent(),
+        )];
+        for (j, n) in counts.iter().enumerate() {
+            let share = if total > 0 {
+                *n as f64 / total as f64
+            } else {
+                0.0
+            };
+            let mut st = th.shade(share);
+            if i == j {
+                st = st.add_modifier(Modifier::BOLD);
+            }
+            row.push(Span::styled(format!("{n:>cw$}"), st));
         }
         lines.push(Line::from(row));
-        for (i, counts) in c.counts.iter().enumerate() {
-            let total: u64 = counts.iter().sum();
-            let mut row = vec![Span::styled(
-                format!("{:<12}", fit(&c.states[i], 11)),
-                th.accent(),
-            )];
-            for (j, n) in counts.iter().enumerate() {
-                let share = if total > 0 {
-                    *n as f64 / total as f64
-                } else {
-                    0.0
-                };
-                let mut st = th.shade(share);
-                if i == j {
-                    st = st.add_modifier(Modifier::BOLD);
-                }
-                row.push(Span::styled(format!("{n:>cw$}"), st));
-            }
-            lines.push(Line::from(row));
-        }
     }
-    // The per-row table: line, P(state) columns that fit, predicted, truth.
+}
+
+/// The per-row table from the scroll position: line, the P(state) columns that fit,
+/// predicted, truth (a wrong prediction in the edited style). Returns the first row shown
+/// and the rows there was room for.
+fn prediction_rows(
+    th: Theme,
+    v: &PredictionView,
+    area: Rect,
+    lines: &mut Vec<Line<'_>>,
+) -> (usize, usize) {
+    let p = &v.prediction;
+    let width = area.width.saturating_sub(2) as usize;
+    let k = p.states.len();
     let name_w = p
         .states
         .iter()
@@ -215,28 +264,7 @@ fn draw_prediction(f: &mut Frame, app: &App, v: &PredictionView, area: Rect) {
         }
         lines.push(Line::from(row));
     }
-    let file = v
-        .source
-        .file_name()
-        .map_or(v.source.display().to_string(), |n| {
-            n.to_string_lossy().into_owned()
-        });
-    let title = format!(
-        " Predictions of {} for {} (rows {}-{} of {}) ",
-        p.target,
-        file,
-        first + 1,
-        (first + room).min(p.posteriors.len()),
-        p.posteriors.len()
-    );
-    f.render_widget(
-        Paragraph::new(lines).block(
-            Block::default()
-                .borders(Borders::ALL)
-                .title(fit(&title, width)),
-        ),
-        area,
-    );
+    (first, room)
 }
 
 /// Draws the pane.
@@ -269,84 +297,7 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
                 ));
             }
         }
-        Some(c) => {
-            let k = c.states.len();
-            let cw = ((area.width as usize).saturating_sub(24) / (k + 1)).clamp(6, 9);
-            lines.push(Line::from(vec![
-                Span::styled(format!("target {}", c.target), th.accent()),
-                Span::raw(format!(
-                    "   {} test rows   {}",
-                    c.rows(),
-                    if app.confusion.posterior {
-                        "mean posterior (m: counts)"
-                    } else {
-                        "counts (m: mean posterior)"
-                    }
-                )),
-            ]));
-            let mut head = vec![Span::raw(format!("{:<12}", "truth\\pred"))];
-            for s in &c.states {
-                head.push(Span::styled(
-                    format!("{:>w$}", fit(s, cw - 1), w = cw),
-                    th.accent(),
-                ));
-            }
-            head.push(Span::styled(format!("{:>8}", "acc"), th.accent()));
-            lines.push(Line::from(head));
-            let per = c.per_state();
-            for i in 0..k {
-                let total: u64 = c.counts[i].iter().sum();
-                let mut row = vec![Span::styled(
-                    format!("{:<12}", fit(&c.states[i], 11)),
-                    th.accent(),
-                )];
-                for j in 0..k {
-                    let share = if app.confusion.posterior {
-                        c.mean_posterior[i][j]
-                    } else if total > 0 {
-                        c.counts[i][j] as f64 / total as f64
-                    } else {
-                        0.0
-                    };
-                    let text = if app.confusion.posterior {
-                        format!("{:.2}", c.mean_posterior[i][j])
-                    } else {
-                        c.counts[i][j].to_string()
-                    };
-                    let mut st = th.shade(share);
-                    if i == j {
-                        st = st.add_modifier(Modifier::BOLD);
-                    }
-                    row.push(Span::styled(format!("{text:>w$}", w = cw), st));
-                }
-                row.push(Span::raw(format!(
-                    "{:>8}",
-                    per[i].map_or("-".into(), |a| format!("{:.1}%", 100.0 * a))
-                )));
-                lines.push(Line::from(row));
-            }
-            lines.push(Line::from(""));
-            lines.push(Line::from(vec![
-                Span::raw("overall accuracy "),
-                Span::styled(format!("{:.1}%", 100.0 * c.accuracy()), th.accent()),
-            ]));
-            // Classifier baselines on the same split, to compare with.
-            if let Some(r) = r.filter(|r| !r.baselines.is_empty()) {
-                let mut spans = vec![Span::raw("same split: ")];
-                for (i, b) in r.baselines.iter().enumerate() {
-                    if i > 0 {
-                        spans.push(Span::raw(", "));
-                    }
-                    spans.push(Span::raw(format!("{} ", b.algo)));
-                    spans.push(Span::styled(
-                        format!("{:.1}%", 100.0 * b.confusion.accuracy()),
-                        th.accent(),
-                    ));
-                    spans.push(Span::raw(format!(" ({} arcs)", b.arcs)));
-                }
-                lines.push(Line::from(spans));
-            }
-        }
+        Some(c) => evaluation_lines(app, c, area.width as usize, &mut lines),
     }
     if let Some(p) = r.and_then(|r| r.parameters.as_ref()) {
         lines.push(Line::from(format!(
@@ -368,4 +319,87 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
         Paragraph::new(lines).block(Block::default().borders(Borders::ALL).title(title)),
         area,
     );
+}
+
+/// The evaluation: the confusion matrix (counts or mean posteriors, shaded, the diagonal
+/// bold) with per-state accuracy, the overall accuracy and the baselines on the same split.
+fn evaluation_lines(app: &App, c: &Confusion, width: usize, lines: &mut Vec<Line<'_>>) {
+    let th = theme(app);
+    let r = app.session.results.as_ref();
+    let k = c.states.len();
+    let cw = (width.saturating_sub(24) / (k + 1)).clamp(6, 9);
+    lines.push(Line::from(vec![
+        Span::styled(format!("target {}", c.target), th.accent()),
+        Span::raw(format!(
+            "   {} test rows   {}",
+            c.rows(),
+            if app.confusion.posterior {
+                "mean posterior (m: counts)"
+            } else {
+                "counts (m: mean posterior)"
+            }
+        )),
+    ]));
+    let mut head = vec![Span::raw(format!("{:<12}", "truth\\pred"))];
+    for s in &c.states {
+        head.push(Span::styled(
+            format!("{:>w$}", fit(s, cw - 1), w = cw),
+            th.accent(),
+        ));
+    }
+    head.push(Span::styled(format!("{:>8}", "acc"), th.accent()));
+    lines.push(Line::from(head));
+    let per = c.per_state();
+    for i in 0..k {
+        let total: u64 = c.counts[i].iter().sum();
+        let mut row = vec![Span::styled(
+            format!("{:<12}", fit(&c.states[i], 11)),
+            th.accent(),
+        )];
+        for j in 0..k {
+            let share = if app.confusion.posterior {
+                c.mean_posterior[i][j]
+            } else if total > 0 {
+                c.counts[i][j] as f64 / total as f64
+            } else {
+                0.0
+            };
+            let text = if app.confusion.posterior {
+                format!("{:.2}", c.mean_posterior[i][j])
+            } else {
+                c.counts[i][j].to_string()
+            };
+            let mut st = th.shade(share);
+            if i == j {
+                st = st.add_modifier(Modifier::BOLD);
+            }
+            row.push(Span::styled(format!("{text:>w$}", w = cw), st));
+        }
+        row.push(Span::raw(format!(
+            "{:>8}",
+            per[i].map_or("-".into(), |a| format!("{:.1}%", 100.0 * a))
+        )));
+        lines.push(Line::from(row));
+    }
+    lines.push(Line::from(""));
+    lines.push(Line::from(vec![
+        Span::raw("overall accuracy "),
+        Span::styled(format!("{:.1}%", 100.0 * c.accuracy()), th.accent()),
+    ]));
+    // Classifier baselines on the same split, to compare with.
+    if let Some(r) = r.filter(|r| !r.baselines.is_empty()) {
+        let mut spans = vec![Span::raw("same split: ")];
+        for (i, b) in r.baselines.iter().enumerate() {
+            if i > 0 {
+                spans.push(Span::raw(", "));
+            }
+            spans.push(Span::raw(format!("{} ", b.algo)));
+            spans.push(Span::styled(
+                format!("{:.1}%", 100.0 * b.confusion.accuracy()),
+                th.accent(),
+            ));
+            spans.push(Span::raw(format!(" ({} arcs)", b.arcs)));
+        }
+        lines.push(Line::from(spans));
+    }
 }

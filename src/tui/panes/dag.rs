@@ -13,8 +13,8 @@ use crate::ensemble::Presence;
 use crate::network::dag::Dag;
 use crate::network::draw::{self, ArcMark, Highlight, Marks, NodeMark, Paint};
 
-use crate::tui::app::App;
 use super::{fit, theme, Theme};
+use crate::tui::app::App;
 
 /// Node indices in reading order (layer by layer, left to right): the order ↑↓ step in.
 pub fn reading_order(lay: &draw::Layout) -> Vec<usize> {
@@ -135,8 +135,22 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
     let sel = app.dag.selected.min(n.saturating_sub(1));
     let lay = cached_layout(app, dag, names);
     let mk = marks(app, dag, names);
-    let canvas = draw::paint(&lay, &mk);
     let [top, info] = Layout::vertical([Constraint::Min(3), Constraint::Length(4)]).areas(area);
+    draw_drawing(f, th, dag, &lay, &mk, sel, top);
+    draw_selection(f, app, dag, names, &mk, sel, info);
+}
+
+/// The drawing, scrolled so that the selected node is in view.
+fn draw_drawing(
+    f: &mut Frame,
+    th: Theme,
+    dag: &Dag,
+    lay: &draw::Layout,
+    mk: &draw::Marks,
+    sel: usize,
+    top: Rect,
+) {
+    let canvas = draw::paint(lay, mk);
     let block = Block::default().borders(Borders::ALL);
     let inner = block.inner(top);
     let (vw, vh) = (inner.width as usize, inner.height as usize);
@@ -188,8 +202,19 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
             .block(block.title(format!(" DAG: {} arcs{scroll} ", dag.edge_count()))),
         top,
     );
+}
 
-    // The selection and the legend.
+/// The selected node with its parents and children, and the legend of the marks shown.
+fn draw_selection(
+    f: &mut Frame,
+    app: &App,
+    dag: &Dag,
+    names: &[String],
+    mk: &draw::Marks,
+    sel: usize,
+    info: Rect,
+) {
+    let th = theme(app);
     let list = |v: &[usize]| -> String {
         if v.is_empty() {
             "-".into()

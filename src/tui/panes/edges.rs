@@ -10,8 +10,8 @@ use ratatui::Frame;
 
 use crate::session::model::Threshold;
 
-use crate::tui::app::App;
 use super::{fit, theme};
+use crate::tui::app::App;
 
 /// Width of a matrix cell: a separator (`~` when the runs orient the pair both ways, see
 /// [`crate::ensemble::EdgeMatrix::both_ways`]), the share in % and the arc's mark.

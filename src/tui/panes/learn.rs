@@ -10,9 +10,9 @@ use ratatui::Frame;
 
 use crate::ensemble::{Roots, Subsets};
 
-use crate::tui::app::{App, LearnField};
-use crate::tui::jobs::JobKind;
 use super::{fit, theme};
+use crate::tui::app::{App, LearnField, LearnProgress};
+use crate::tui::jobs::JobKind;
 
 fn value(app: &App, field: LearnField) -> String {
     let l = app.learning_draft();
@@ -57,11 +57,18 @@ fn duration(s: f64) -> String {
     }
 }
 
-/// Draws the pane.
+/// Draws the pane: the settings form on the left, the runs on the right.
 pub fn draw(f: &mut Frame, app: &App, area: Rect) {
-    let th = theme(app);
     let [form, live] =
         Layout::horizontal([Constraint::Length(32), Constraint::Min(30)]).areas(area);
+    draw_form(f, app, form);
+    draw_runs(f, app, live);
+}
+
+/// The settings form: one line per field (the selected one reversed, edited values in the
+/// edited style) and what Enter does now.
+fn draw_form(f: &mut Frame, app: &App, form: Rect) {
+    let th = theme(app);
     let edited = app.learn.draft.is_some();
     let mut lines: Vec<Line> = LearnField::ALL
         .iter()
@@ -94,7 +101,10 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
         Paragraph::new(lines).block(Block::default().borders(Borders::ALL).title(" Learning ")),
         form,
     );
+}
 
+/// The runs: the stored result's size before any run here, else the live progress.
+fn draw_runs(f: &mut Frame, app: &App, live: Rect) {
     let block = Block::default().borders(Borders::ALL).title(" Runs ");
     let inner = block.inner(live);
     f.render_widget(block, live);
@@ -113,6 +123,13 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
         );
         return;
     };
+    draw_progress(f, app, p, inner);
+}
+
+/// Live progress: a gauge of the finished runs, rate / ETA (or how a cancel ended), the
+/// workers' current runs and a sparkline of the finished runs' scores.
+fn draw_progress(f: &mut Frame, app: &App, p: &LearnProgress, inner: Rect) {
+    let th = theme(app);
     let [gauge, stats, workers, spark] = Layout::vertical([
         Constraint::Length(1),
         Constraint::Length(3),
@@ -178,6 +195,13 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
         ),
     ];
     f.render_widget(Paragraph::new(st), stats);
+    draw_workers(f, app, p, workers);
+    draw_scores(f, p, gstyle, spark);
+}
+
+/// One line per worker: its run, iteration and score, or idle.
+fn draw_workers(f: &mut Frame, app: &App, p: &LearnProgress, workers: Rect) {
+    let th = theme(app);
     let wl: Vec<Line> = p
         .workers
         .iter()
@@ -193,7 +217,10 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
         })
         .collect();
     f.render_widget(Paragraph::new(wl), workers);
-    // Scores of the finished runs, scaled between their min and max.
+}
+
+/// The scores of the last finished runs that fit, scaled between their min and max.
+fn draw_scores(f: &mut Frame, p: &LearnProgress, gstyle: Style, spark: Rect) {
     let (lo, hi) = p
         .scores
         .iter()

@@ -19,8 +19,8 @@ use ratatui::Frame;
 use crate::prep::spec::{Components, Discretize, NodeKind, NodeSpec, Reduce};
 use crate::prep::view::{Histogram, NodeView};
 
-use crate::tui::app::{App, Plot};
 use super::{bar, fit, short_number, theme, Theme};
+use crate::tui::app::{App, Plot};
 
 /// The discretizer in a few characters.
 pub fn method(spec: &NodeSpec) -> String {
@@ -76,7 +76,6 @@ pub fn soft(spec: &NodeSpec) -> String {
 
 /// Draws the pane.
 pub fn draw(f: &mut Frame, app: &App, area: Rect) {
-    let th = theme(app);
     let n = app.session.nodes.len();
     let share = if app.nodes.plot == Plot::Counts {
         area.height / 2
@@ -86,9 +85,30 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
     let list_h = (n as u16 + 3).min(share).max(4);
     let [top, bottom] =
         Layout::vertical([Constraint::Length(list_h), Constraint::Min(4)]).areas(area);
-    let results = app.session.results.as_ref();
+    draw_table(f, app, top);
+    if n == 0 {
+        f.render_widget(
+            Paragraph::new(vec![
+                Line::from("No nodes yet."),
+                Line::from("Press o and type the path of a data file (CSV): its columns"),
+                Line::from("become the nodes (labels: discrete; numbers: discretized)."),
+            ]),
+            bottom,
+        );
+        return;
+    }
+    let [edit, counts] =
+        Layout::horizontal([Constraint::Length(34), Constraint::Min(20)]).areas(bottom);
+    let spec = app.node_draft().expect("a node is selected");
+    draw_editor(f, app, &spec, edit);
+    draw_plot(f, app, &spec, counts);
+}
 
-    // Node table.
+/// The node table (the window around the selection), with the row counts in its title.
+fn draw_table(f: &mut Frame, app: &App, top: Rect) {
+    let th = theme(app);
+    let n = app.session.nodes.len();
+    let results = app.session.results.as_ref();
     let h = top.height.saturating_sub(3) as usize;
     let sel = app.nodes.selected.min(n.saturating_sub(1));
     let start = super::edges::window_start(sel, h, n);
@@ -132,22 +152,12 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
         ))),
         top,
     );
-    if n == 0 {
-        f.render_widget(
-            Paragraph::new(vec![
-                Line::from("No nodes yet."),
-                Line::from("Press o and type the path of a data file (CSV): its columns"),
-                Line::from("become the nodes (labels: discrete; numbers: discretized)."),
-            ]),
-            bottom,
-        );
-        return;
-    }
+}
 
-    // Editor and counts.
-    let [edit, counts] =
-        Layout::horizontal([Constraint::Length(34), Constraint::Min(20)]).areas(bottom);
-    let spec = app.node_draft().expect("a node is selected");
+/// The selected node's discretizer settings (the draft's, in the edited style) and the keys
+/// that change them.
+fn draw_editor(f: &mut Frame, app: &App, spec: &NodeSpec, edit: Rect) {
+    let th = theme(app);
     let edited = app.nodes.draft.is_some();
     let vstyle = if edited { th.edited() } else { th.accent() };
     let mut el = vec![
@@ -157,15 +167,15 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
         ]),
         Line::from(vec![
             Span::raw("method  "),
-            Span::styled(method(&spec), vstyle),
+            Span::styled(method(spec), vstyle),
         ]),
         Line::from(vec![
             Span::raw("reduce  "),
-            Span::styled(reduction(&spec), vstyle),
+            Span::styled(reduction(spec), vstyle),
         ]),
         Line::from(vec![
             Span::raw("soft    "),
-            Span::styled(soft(&spec), vstyle),
+            Span::styled(soft(spec), vstyle),
         ]),
     ];
     if let NodeKind::Continuous {
@@ -206,7 +216,11 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
         ),
         edit,
     );
+}
 
+/// The plot of the selected node: state counts, or its histogram / scatter once prepared.
+fn draw_plot(f: &mut Frame, app: &App, spec: &NodeSpec, counts: Rect) {
+    let th = theme(app);
     let view = app.ws.view(&spec.name);
     match (app.nodes.plot, view) {
         (Plot::Histogram, Some(v)) => draw_histogram(f, th, v, counts, None),
@@ -214,14 +228,14 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
         (Plot::Scatter, Some(v)) => {
             draw_histogram(f, th, v, counts, Some("1 dimension: no scatter"))
         }
-        (Plot::Counts, _) => draw_counts(f, app, &spec, counts, None),
+        (Plot::Counts, _) => draw_counts(f, app, spec, counts, None),
         (_, None) => {
             let why = if spec.kind == NodeKind::Discrete {
                 "discrete: counts only"
             } else {
                 "not prepared yet"
             };
-            draw_counts(f, app, &spec, counts, Some(why))
+            draw_counts(f, app, spec, counts, Some(why))
         }
     }
 }

@@ -294,7 +294,9 @@ fn on_grid(v: f64, scale: f64) -> f64 {
 impl NodeSpec {
     /// The continuous node's reduction, discretizer and soft factor, or the error for a
     /// discrete node.
-    fn continuous_mut(&mut self) -> Result<(&mut Option<Reduce>, &mut Discretize, &mut Option<f64>)> {
+    fn continuous_mut(
+        &mut self,
+    ) -> Result<(&mut Option<Reduce>, &mut Discretize, &mut Option<f64>)> {
         match &mut self.kind {
             NodeKind::Continuous {
                 reduce,
@@ -338,7 +340,11 @@ impl NodeSpec {
         match d {
             Discretize::EqualWidth { bins } | Discretize::EqualFrequency { bins } => {
                 for b in bins {
-                    *b = if up { (*b + 1).min(MAX_STEP_BINS) } else { down(*b) };
+                    *b = if up {
+                        (*b + 1).min(MAX_STEP_BINS)
+                    } else {
+                        down(*b)
+                    };
                 }
             }
             Discretize::Gmm { components } => {
@@ -378,7 +384,11 @@ impl NodeSpec {
             Some(Reduce::Pca {
                 variance: Some(v), ..
             }) => {
-                let step = if up { PCA_VARIANCE_STEP } else { -PCA_VARIANCE_STEP };
+                let step = if up {
+                    PCA_VARIANCE_STEP
+                } else {
+                    -PCA_VARIANCE_STEP
+                };
                 *v = on_grid(*v + step, 100.0).clamp(PCA_VARIANCE_STEP, 1.0);
                 Ok(())
             }
@@ -386,7 +396,11 @@ impl NodeSpec {
                 components: Some(c),
                 ..
             }) => {
-                *c = if up { *c + 1 } else { c.saturating_sub(1).max(1) };
+                *c = if up {
+                    *c + 1
+                } else {
+                    c.saturating_sub(1).max(1)
+                };
                 Ok(())
             }
             _ => Err(Error::bad_param("no PCA on this node (p turns it on)")),
@@ -494,9 +508,9 @@ pub fn parse_boundaries(text: &str) -> Result<Vec<Vec<f64>>> {
 /// (`90` and `90%` are 0.9).
 pub fn parse_pca_variance(text: &str) -> Result<f64> {
     let t = text.trim_end_matches('%').trim();
-    let v: f64 = t.parse().map_err(|_| {
-        Error::bad_param(format!("'{text}' is not a number: type e.g. 0.9 or 90%"))
-    })?;
+    let v: f64 = t
+        .parse()
+        .map_err(|_| Error::bad_param(format!("'{text}' is not a number: type e.g. 0.9 or 90%")))?;
     let v = if v > 1.0 && v <= 100.0 { v / 100.0 } else { v };
     if !(v > 0.0 && v <= 1.0) {
         return Err(Error::bad_param(format!(

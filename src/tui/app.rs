@@ -17,7 +17,7 @@ use crate::score::ScoreKind;
 use crate::session::compute::Prepared;
 use crate::session::model::{DataSource, Edges, Learning, Session, Split, VERSION};
 
-use super::jobs::{JobKind, JobRequest};
+use super::jobs::{JobKind, JobRequest, SingleJob};
 
 /// The panes, in tab order.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -511,6 +511,9 @@ pub struct App {
     pub pending: Vec<JobRequest>,
     /// Jobs being waited for.
     pub running: Vec<Running>,
+    /// The preparation slot: at most one preparation runs, the newest request waits
+    /// ([`SingleJob`]).
+    pub prepare: SingleJob,
     /// Next job id.
     pub next_id: u64,
     /// Draw with colours (false under `NO_COLOR`).
@@ -546,6 +549,7 @@ impl App {
             quit: false,
             pending: Vec::new(),
             running: Vec::new(),
+            prepare: SingleJob::default(),
             next_id: 1,
             color: std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty()),
             ticks: 0,

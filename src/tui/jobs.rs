@@ -10,7 +10,6 @@ use std::sync::atomic::AtomicBool;
 use std::sync::mpsc::{channel, Receiver, Sender, TryRecvError};
 use std::sync::Arc;
 
-use crate::data::dataset::Dataset;
 use crate::data::mixed::MixedTable;
 use crate::ensemble::{Event, RunOptions};
 use crate::infer::confusion::ConfusionMatrix;
@@ -74,8 +73,8 @@ pub enum JobRequest {
         id: u64,
         /// The session's settings.
         session: Session,
-        /// The prepared training data.
-        data: Arc<Dataset>,
+        /// The prepared data (shared with the app; the job learns on the training rows).
+        prepared: Arc<Prepared>,
         /// Cancel flag (finished runs are kept).
         cancel: Arc<AtomicBool>,
         /// Worker threads (0 = all cores).
@@ -87,10 +86,9 @@ pub enum JobRequest {
         id: u64,
         /// The session's settings.
         session: Session,
-        /// Training data.
-        data: Arc<Dataset>,
-        /// Test data, when the session has a split.
-        test: Option<Arc<Dataset>>,
+        /// The prepared data (shared with the app): training rows, and test rows when the
+        /// session has a split.
+        prepared: Arc<Prepared>,
         /// The DAG to fit.
         dag: Dag,
     },
@@ -140,6 +138,62 @@ impl JobRequest {
             JobRequest::LoadData { .. } => JobKind::LoadData,
             JobRequest::Predict { .. } => JobKind::Predict,
         }
+    }
+}
+
+/// One slot for a kind of job of which only the newest request matters (preparation: each
+/// request carries the session's settings at the time, and a newer one supersedes it). At
+/// most one such job runs and one request waits: a request made while a job runs waits,
+/// replacing (and so dropping) a request that was already waiting; when the running job
+/// ends, the waiting request starts, and the ended job's result is stale, since a newer
+/// request overtook it. (A preparation cannot be interrupted, so it is never cancelled:
+/// its result is dropped.)
+#[derive(Debug, Default)]
+pub struct SingleJob {
+    /// The id of the job started and not yet ended.
+    running: Option<u64>,
+    /// The newest request made while it runs.
+    waiting: Option<JobRequest>,
+}
+
+impl SingleJob {
+    /// Takes a new request: the request to start now when no job runs, else `None` (it
+    /// waits, in place of any request already waiting).
+    pub fn request(&mut self, req: JobRequest) -> Option<JobRequest> {
+        if self.running.is_some() {
+            self.waiting = Some(req);
+            None
+        } else {
+            self.running = Some(req.id());
+            Some(req)
+        }
+    }
+
+    /// Job `id` ended. Returns whether its result is current (no newer request was made
+    /// while it ran; a job this slot did not start is never current) and the waiting
+    /// request to start now, if any.
+    pub fn finished(&mut self, id: u64) -> (bool, Option<JobRequest>) {
+        if self.running != Some(id) {
+            return (false, None);
+        }
+        self.running = None;
+        match self.waiting.take() {
+            Some(next) => {
+                self.running = Some(next.id());
+                (false, Some(next))
+            }
+            None => (true, None),
+        }
+    }
+
+    /// The id of the running job, if one runs.
+    pub fn running(&self) -> Option<u64> {
+        self.running
+    }
+
+    /// Whether a request waits for the running job to end.
+    pub fn is_waiting(&self) -> bool {
+        self.waiting.is_some()
     }
 }
 
@@ -237,7 +291,7 @@ pub fn run_blocking(
         })(),
         JobRequest::Learn {
             session,
-            data,
+            prepared,
             cancel,
             threads,
             ..
@@ -246,21 +300,22 @@ pub fn run_blocking(
                 threads,
                 ..RunOptions::default()
             };
-            compute::learn_stage(&session, &data, &options, events, Some(&cancel), None)
+            let data = &prepared.prep.data;
+            compute::learn_stage(&session, data, &options, events, Some(&cancel), None)
                 .map(JobOutput::Learned)
         }
         JobRequest::FitEvaluate {
             session,
-            data,
-            test,
+            prepared,
             dag,
             ..
         } => (|| {
-            let (fitted, summary) = compute::fit_stage(&session, &data, &dag)?;
-            let (confusion, baselines) = match (&test, compute::target(&session)) {
+            let data = &prepared.prep.data;
+            let (fitted, summary) = compute::fit_stage(&session, data, &dag)?;
+            let (confusion, baselines) = match (&prepared.test, compute::target(&session)) {
                 (Some(t), Some(target)) => (
                     Some(compute::evaluate_stage(&session, &fitted, t)?),
-                    compute::baselines_stage(&session, &data, t, &target)?,
+                    compute::baselines_stage(&session, data, t, &target)?,
                 ),
                 _ => (None, Vec::new()),
             };

@@ -4,8 +4,8 @@
 
 use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 
-use super::app::{App, Pane, PromptKind};
 use super::action::Action;
+use super::app::{App, Pane, PromptKind};
 
 /// One key.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

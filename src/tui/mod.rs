@@ -26,9 +26,9 @@ use std::time::Duration;
 
 use crossterm::event::{self, Event as TermEvent, KeyEventKind};
 
+use self::action::Action;
 use self::app::App;
 use self::jobs::Jobs;
-use self::action::Action;
 use self::update::update;
 
 /// Opens the TUI on a session file (a new session if the file does not exist), with the

@@ -22,9 +22,9 @@ use ratatui::layout::Rect;
 use ratatui::style::Color;
 use ratatui::Terminal;
 
+use bnlab::tui::action::Action;
 use bnlab::tui::app::{App, EvalField, Pane, Plot, PromptKind};
 use bnlab::tui::jobs::{run_blocking, JobMsg};
-use bnlab::tui::action::Action;
 use bnlab::tui::update::update;
 
 use crate::common;
@@ -2239,7 +2239,8 @@ mod imports {
                     while let Some(i) = rest.find(pat) {
                         let after = &rest[i + pat.len()..];
                         let before_ok = i == 0
-                            || !rest[..i].ends_with(|c: char| c.is_alphanumeric() || c == '_' || c == ':');
+                            || !rest[..i]
+                                .ends_with(|c: char| c.is_alphanumeric() || c == '_' || c == ':');
                         if before_ok {
                             let mut target = base.clone();
                             target.extend(ident(after));
@@ -2316,7 +2317,10 @@ fn tui_modules_import_without_cycles() {
         Ok(())
     };
     let top = siblings(&[]);
-    assert!(top.contains_key("action") && top.contains_key("update"), "{top:?}");
+    assert!(
+        top.contains_key("action") && top.contains_key("update"),
+        "{top:?}"
+    );
     acyclic(&top).unwrap_or_else(|c| panic!("import cycle in src/tui: {c}"));
     let action: Vec<&String> = top["action"].iter().collect();
     assert!(
@@ -2334,8 +2338,88 @@ fn tui_modules_import_without_cycles() {
     acyclic(&update).unwrap_or_else(|c| panic!("import cycle in src/tui/update: {c}"));
     const PANES: [&str; 6] = ["nodes", "learn", "edges", "dag", "confusion", "help"];
     for p in PANES {
-        let deps = update.get(p).unwrap_or_else(|| panic!("no update/{p}.rs: {update:?}"));
-        let panes: Vec<&String> = deps.iter().filter(|d| PANES.contains(&d.as_str())).collect();
-        assert!(panes.is_empty(), "update/{p}.rs imports the pane modules {panes:?}");
+        let deps = update
+            .get(p)
+            .unwrap_or_else(|| panic!("no update/{p}.rs: {update:?}"));
+        let panes: Vec<&String> = deps
+            .iter()
+            .filter(|d| PANES.contains(&d.as_str()))
+            .collect();
+        assert!(
+            panes.is_empty(),
+            "update/{p}.rs imports the pane modules {panes:?}"
+        );
     }
+}
+
+/// Apply pressed three times in the Nodes pane while the first preparation runs: the
+/// requests share one slot (`SingleJob`), so at most one preparation runs at a time, the
+/// second request never runs (the third replaced it while it waited), the first one's result
+/// is dropped as stale, and only the last request's result lands.
+#[test]
+fn repeated_apply_runs_one_preparation_at_a_time_and_keeps_the_last() {
+    use bnlab::tui::jobs::JobRequest;
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = opened(dir.path(), true);
+    update(&mut app, Action::Goto(Pane::Nodes));
+    app.nodes.selected = app
+        .session
+        .nodes
+        .iter()
+        .position(|n| n.name == "level")
+        .unwrap();
+    let sel = app.nodes.selected;
+    let bins = |s: &Session| match &s.nodes[sel].kind {
+        NodeKind::Continuous {
+            discretize: Discretize::EqualWidth { bins },
+            ..
+        } => bins[0],
+        k => panic!("{k:?}"),
+    };
+    // What the event loop does each frame: start every pending request. `running` holds the
+    // started jobs not yet ended, in start order; `started` the bins each preparation saw.
+    let mut running: Vec<JobRequest> = Vec::new();
+    let mut started: Vec<usize> = Vec::new();
+    let mut most = 0;
+    let mut frame = |app: &mut App, running: &mut Vec<JobRequest>| {
+        for req in app.pending.drain(..) {
+            if let JobRequest::Prepare { session, .. } = &req {
+                started.push(bins(session));
+            }
+            running.push(req);
+        }
+        let preparing = running
+            .iter()
+            .filter(|r| matches!(r, JobRequest::Prepare { .. }))
+            .count();
+        most = most.max(preparing);
+    };
+    for _ in 0..3 {
+        update(&mut app, Action::More);
+        update(&mut app, Action::Apply);
+        frame(&mut app, &mut running);
+    }
+    assert_eq!(bins(&app.session), 6, "three applied steps from 3 bins");
+    while !running.is_empty() {
+        let req = running.remove(0);
+        let (id, kind) = (req.id(), req.kind());
+        let out = run_blocking(req, None);
+        update(&mut app, Action::Job(JobMsg::Done(id, kind, out)));
+        frame(&mut app, &mut running);
+    }
+    assert_eq!(most, 1, "preparations at once");
+    assert_eq!(
+        started,
+        [4, 6],
+        "the first request ran, then only the newest"
+    );
+    assert!(app.running.is_empty() && app.pending.is_empty());
+    let r = app.session.results.as_ref().unwrap();
+    let level = r.nodes.iter().find(|n| n.name == "level").unwrap();
+    assert_eq!(
+        level.states.len(),
+        6,
+        "the last request's preparation landed"
+    );
+    assert!(message(&app).starts_with("data ready"), "{}", message(&app));
 }

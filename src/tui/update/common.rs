@@ -49,16 +49,22 @@ pub(super) fn register_job(app: &mut App, kind: JobKind, cancel: Option<Arc<Atom
     id
 }
 
-/// Queues a preparation of the session's data (a newer request replaces an older one).
+/// Requests a preparation of the session's data with the current settings. It goes through
+/// the preparation slot (`app.prepare`): it starts now if none runs, else it waits for the
+/// running one (whose result is then dropped), replacing any request already waiting. The
+/// app waits for the newest request's id only.
 pub(super) fn start_prepare(app: &mut App) {
     app.running.retain(|r| r.kind != JobKind::Prepare);
     let id = register_job(app, JobKind::Prepare, None);
-    app.pending.push(JobRequest::Prepare {
+    let req = JobRequest::Prepare {
         id,
         session: app.session.clone(),
         base: app.base(),
         table: app.ws.table.clone(),
-    });
+    };
+    if let Some(req) = app.prepare.request(req) {
+        app.pending.push(req);
+    }
 }
 
 /// The index after (`up`) or before `i` in a list of `len`, wrapping around.

@@ -2,7 +2,6 @@
 //! and predicting a CSV of new rows with the session's model.
 
 use std::path::PathBuf;
-use std::sync::Arc;
 
 use crate::infer::fit::Prior;
 use crate::prep::spec::NodeKind;
@@ -84,8 +83,7 @@ pub(super) fn evaluate(app: &mut App) {
     app.pending.push(JobRequest::FitEvaluate {
         id,
         session: app.session.clone(),
-        data: Arc::new(prepared.prep.data.clone()),
-        test: prepared.test.clone().map(Arc::new),
+        prepared,
         dag,
     });
     info(app, "fitting and evaluating");

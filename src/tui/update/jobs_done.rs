@@ -1,5 +1,5 @@
 //! A finished job's result: it lands in the session's results and the workspace, unless the
-//! job is stale (no longer in `app.running`).
+//! job is stale (overtaken in the preparation slot, or no longer in `app.running`).
 
 use crate::session::compute::{self, node_results};
 use crate::session::model::Results;
@@ -11,7 +11,22 @@ use crate::tui::app::{App, Level, PredictionView};
 use crate::tui::jobs::{JobKind, JobOutput};
 
 /// Takes the result of job `id` of `kind`.
-pub(super) fn job_done(app: &mut App, id: u64, kind: JobKind, out: Result<JobOutput, crate::Error>) {
+pub(super) fn job_done(
+    app: &mut App,
+    id: u64,
+    kind: JobKind,
+    out: Result<JobOutput, crate::Error>,
+) {
+    if kind == JobKind::Prepare {
+        // The slot starts the newest waiting request, if any; this result is then stale.
+        let (current, next) = app.prepare.finished(id);
+        if let Some(next) = next {
+            app.pending.push(next);
+        }
+        if !current {
+            return;
+        }
+    }
     let Some(pos) = app.running.iter().position(|r| r.id == id) else {
         return; // a stale job
     };
@@ -23,6 +38,11 @@ pub(super) fn job_done(app: &mut App, id: u64, kind: JobKind, out: Result<JobOut
             return;
         }
     };
+    land(app, out);
+}
+
+/// Puts a current job's output where it belongs and says so in the status line.
+fn land(app: &mut App, out: JobOutput) {
     match out {
         JobOutput::Prepared {
             table,

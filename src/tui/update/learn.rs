@@ -153,7 +153,7 @@ fn start_learning(app: &mut App) {
     app.pending.push(JobRequest::Learn {
         id,
         session: app.session.clone(),
-        data: Arc::new(prepared.prep.data.clone()),
+        prepared,
         cancel,
         threads: app.learn.threads,
     });

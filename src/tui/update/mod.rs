@@ -29,7 +29,7 @@ use std::sync::atomic::Ordering;
 
 pub use crate::tui::action::Action;
 use crate::tui::app::{App, Level, Pane, PromptKind};
-use crate::tui::jobs::{JobKind, JobMsg};
+use crate::tui::jobs::{JobKind, JobMsg, SingleJob};
 pub use learn::DEFAULT_BOOTSTRAP;
 
 use common::{error, info, start_prepare, step_index};
@@ -57,9 +57,20 @@ fn recover(app: &mut App, yes: bool) {
             let next_id = app.next_id;
             let color = app.color;
             let path = app.path.clone();
+            // A preparation already started keeps its slot, so the new one waits for it; one
+            // still pending (not started) goes with the old app.
+            let mut prepare = std::mem::take(&mut app.prepare);
+            if app
+                .pending
+                .iter()
+                .any(|r| Some(r.id()) == prepare.running())
+            {
+                prepare = SingleJob::default();
+            }
             *app = App::new(session, path);
             app.next_id = next_id;
             app.color = color;
+            app.prepare = prepare;
             app.dirty = true;
             start_prepare(app);
             info(

@@ -103,9 +103,15 @@ pub(super) fn set_boundaries(app: &mut App, text: &str) -> Result<(), String> {
 /// Sets a typed PCA variance share or number of components on the selected node's draft.
 pub(super) fn set_pca(app: &mut App, kind: PromptKind, text: &str) -> Result<(), String> {
     let (variance, components) = if kind == PromptKind::PcaVariance {
-        (Some(parse_pca_variance(text).map_err(|e| e.to_string())?), None)
+        (
+            Some(parse_pca_variance(text).map_err(|e| e.to_string())?),
+            None,
+        )
     } else {
-        (None, Some(parse_pca_components(text).map_err(|e| e.to_string())?))
+        (
+            None,
+            Some(parse_pca_components(text).map_err(|e| e.to_string())?),
+        )
     };
     try_edit_node(app, |s| s.set_pca(variance, components))?;
     info(app, "PCA set: Enter applies");

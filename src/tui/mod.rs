@@ -8,8 +8,10 @@
 //! - [`panes`]: rendering only;
 //! - [`terminal`]: raw mode + alternate screen guard, panic hook, signal flags.
 //!
-//! The module uses only `super::` paths and `crate::`, so the integration tests can compile
-//! it in with `#[path]` and drive it without a terminal.
+//! It is part of the library behind the `tui` feature (the default): the binary's
+//! `bnlab tui` calls [`run`], and the integration tests drive [`update::update`] without a
+//! terminal. `jobs` ← `app` ← `action` ← `keymap` ← `panes` ← `update` is the import order
+//! (no cycle; `tests/it/tui.rs` checks it).
 
 pub mod action;
 pub mod app;

@@ -9,6 +9,7 @@ mod common;
 mod compare_cpdag;
 mod continuous;
 mod ensemble;
+mod ensemble_cli;
 mod exact_order;
 mod experiment;
 mod generative;

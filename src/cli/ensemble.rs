@@ -6,13 +6,15 @@ use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 
 use bnlab::ensemble::part::{self, Shard};
+use bnlab::ensemble::threshold::dot_with_shares;
 use bnlab::ensemble::{
-    auto_threshold, run_ensemble, threshold::pair_strengths_with, threshold_dag_with, CacheMode,
-    Counting, EdgeMatrix, EnsembleSpec, Event, Presence, Roots, RunOptions, Subsets, Weighting,
+    run_ensemble, CacheMode, Counting, EdgeMatrix, EnsembleSpec, Event, Presence, Roots,
+    RunOptions, Subsets, Weighting,
 };
-
 use bnlab::network::bayesnet::BayesNet;
-use bnlab::network::{bif, compare, dot};
+use bnlab::network::bif;
+use bnlab::session::compute::{self, ThresholdSettings, ThresholdedMatrix};
+use bnlab::session::model::Threshold;
 
 use bnlab::{Error, Result};
 
@@ -197,7 +199,7 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
             .part_out
             .as_deref()
             .expect("clap: --shard requires --part-out");
-        let data_sha = bnlab::session::compute::file_sha256(&a.data)?;
+        let data_sha = compute::file_sha256(&a.data)?;
         return run_shard(
             &data,
             &spec,
@@ -455,72 +457,80 @@ fn extend(out: &mut serde_json::Value, more: &serde_json::Value) {
 }
 
 /// Thresholds the matrix, compares with the truth, writes the output files and prints the
-/// result (shared by `ensemble` and `merge`).
+/// result (shared by `ensemble` and `merge`). The threshold step is the library's
+/// ([`compute::threshold_matrix`]), the one sessions and the TUI use.
 pub fn report(a: &OutputArgs, r: &Summary, json: bool) -> Result<()> {
     let names = r.names;
     let matrix = r.matrix;
     let presence = Presence::parse(&a.presence)?;
-    let t = if a.threshold == "auto" {
-        auto_threshold(&pair_strengths_with(&matrix.share, presence))
-    } else {
-        let t: f64 = a.threshold.parse().map_err(|_| {
-            Error::bad_param(format!(
-                "threshold '{}' is not a number or 'auto'",
-                a.threshold
-            ))
-        })?;
-        t
+    let settings = ThresholdSettings {
+        threshold: Threshold::parse(&a.threshold)?,
+        presence,
+        forced: r.required,
+        forbidden: r.forbidden,
     };
-    let th = threshold_dag_with(&matrix.share, t, presence, r.required, r.forbidden, names)?;
-    let cmp = match r.truth {
+    let truth = match r.truth {
         Some(net) => {
             let net_names = net.names();
-            let true_dag = net.dag.remap(&net_names, names, |_, v| Error::Unknown {
+            Some(net.dag.remap(&net_names, names, |_, v| Error::Unknown {
                 kind: "node",
                 name: net_names[v].clone(),
                 hint: Some(format!("nodes are: {}", names.join(", "))),
-            })?;
-            Some(compare::compare(&th.dag, &true_dag)?)
+            })?)
         }
         None => None,
     };
+    let out = compute::threshold_matrix(matrix, names, &settings, truth.as_ref())?;
     if let Some(p) = &a.strength_csv {
         bnlab::io_util::write_string_atomic(p, &matrix.strength_csv())?;
     }
     if let Some(p) = &a.out {
-        let edges = th.dag.edges();
-        let labels: Vec<String> = edges
-            .iter()
-            .map(|&(x, y)| format!("{:.2}", matrix.share[x][y]))
-            .collect();
-        let text = dot::write_dot("ensemble", names, &edges, Some(&labels));
+        let text = dot_with_shares("ensemble", names, &out.thresholded.dag, Some(&matrix.share));
         bnlab::io_util::write_string_atomic(p, &text)?;
     }
-    let arc_names = |arcs: &[(usize, usize)]| -> Vec<[String; 2]> {
-        arcs.iter()
-            .map(|&(x, y)| [names[x].clone(), names[y].clone()])
-            .collect()
-    };
     if json {
-        let mut out = serde_json::json!({ "nodes": names });
-        extend(&mut out, &r.head);
-        extend(
-            &mut out,
-            &serde_json::json!({
-                "matrix": matrix.share,
-                "threshold": t,
-                "presence": a.presence,
-                "edges": arc_names(&th.dag.edges()),
-                "skipped": arc_names(&th.skipped),
-            }),
-        );
-        extend(&mut out, &r.tail);
-        if let Some(c) = &cmp {
-            out["truth"] = c.to_json(names);
-        }
-        print_json(&out);
-        return Ok(());
+        print_json(&report_json(a, r, &out));
+    } else {
+        print_matrix(r);
+        print_thresholded(names, matrix, &out);
     }
+    Ok(())
+}
+
+fn arc_names(names: &[String], arcs: &[(usize, usize)]) -> Vec<[String; 2]> {
+    arcs.iter()
+        .map(|&(x, y)| [names[x].clone(), names[y].clone()])
+        .collect()
+}
+
+/// `report --json`: nodes, the summary's head, the matrix and the thresholded DAG, the
+/// summary's tail, the comparison with the truth.
+fn report_json(a: &OutputArgs, r: &Summary, out: &ThresholdedMatrix) -> serde_json::Value {
+    let names = r.names;
+    let th = &out.thresholded;
+    let mut json = serde_json::json!({ "nodes": names });
+    extend(&mut json, &r.head);
+    extend(
+        &mut json,
+        &serde_json::json!({
+            "matrix": r.matrix.share,
+            "threshold": out.threshold,
+            "presence": a.presence,
+            "edges": arc_names(names, &th.dag.edges()),
+            "skipped": arc_names(names, &th.skipped),
+        }),
+    );
+    extend(&mut json, &r.tail);
+    if let Some(c) = &out.truth {
+        json["truth"] = c.to_json(names);
+    }
+    json
+}
+
+/// The headline, the edge matrix as a table of percentages with a legend, and the pairs the
+/// runs orient both ways.
+fn print_matrix(r: &Summary) {
+    let (names, matrix) = (r.names, r.matrix);
     let n = names.len();
     let w = 5;
     println!("{}", r.headline);
@@ -569,7 +579,17 @@ pub fn report(a: &OutputArgs, r: &Summary, json: bool) -> Result<()> {
             );
         }
     }
-    println!("threshold {t:.3}: {} arcs", th.dag.edge_count());
+}
+
+/// The threshold, the DAG's arcs with their shares, the skipped arcs and the comparison
+/// with the truth.
+fn print_thresholded(names: &[String], matrix: &EdgeMatrix, out: &ThresholdedMatrix) {
+    let th = &out.thresholded;
+    println!(
+        "threshold {:.3}: {} arcs",
+        out.threshold,
+        th.dag.edge_count()
+    );
     for (x, y) in th.dag.edges() {
         println!(
             "  {} -> {}  ({:.0}%)",
@@ -584,12 +604,11 @@ pub fn report(a: &OutputArgs, r: &Summary, json: bool) -> Result<()> {
             println!("  {} -> {}", names[x], names[y]);
         }
     }
-    if let Some(c) = &cmp {
+    if let Some(c) = &out.truth {
         for l in truth_lines(c, names) {
             println!("{l}");
         }
     }
-    Ok(())
 }
 
 #[cfg(test)]

@@ -135,6 +135,25 @@ pub fn threshold_dag_with(
     Ok(Thresholded { dag, skipped })
 }
 
+/// The DAG as DOT (graph `graph`), each arc labelled with its directed share in `share`
+/// to two decimals when a matrix is given (`bnlab ensemble -o`, `bnlab merge -o` and the
+/// TUI's DOT export).
+pub fn dot_with_shares(
+    graph: &str,
+    names: &[String],
+    dag: &Dag,
+    share: Option<&[Vec<f64>]>,
+) -> String {
+    let edges = dag.edges();
+    let labels: Option<Vec<String>> = share.map(|m| {
+        edges
+            .iter()
+            .map(|&(x, y)| format!("{:.2}", m[x][y]))
+            .collect()
+    });
+    crate::network::dot::write_dot(graph, names, &edges, labels.as_deref())
+}
+
 /// The L1 threshold of Scutari & Nagarajan (2013).
 ///
 /// `values` are the per-pair strengths that the threshold is compared with (here: for each

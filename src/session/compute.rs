@@ -16,13 +16,13 @@ use crate::data::dataset::Dataset;
 use crate::data::mixed::MixedTable;
 use crate::data::split::{stratified, TestSize};
 use crate::ensemble::plan::EnsembleSpec;
-use crate::ensemble::threshold::{pair_strengths_with, threshold_dag_with};
-use crate::ensemble::{auto_threshold, run_ensemble_only, EdgeMatrix, Event, RunOptions};
+use crate::ensemble::threshold::{threshold_dag_with, Presence, Thresholded};
+use crate::ensemble::{run_ensemble_only, EdgeMatrix, Event, RunOptions};
 use crate::infer::classify::evaluate;
 use crate::infer::confusion::ConfusionMatrix;
 use crate::infer::fit::{fit, log_likelihood, Fitted, Prior};
 use crate::learn::Constraints;
-use crate::network::compare::compare;
+use crate::network::compare::{compare, Comparison};
 use crate::network::dag::Dag;
 use crate::network::dot::read_structure;
 use crate::prep::pipeline::{prepare, Preparation};
@@ -244,13 +244,64 @@ pub fn truth_dag(s: &Session, base: &Path, names: &[String]) -> Result<Option<Da
 /// The threshold the session's edge settings give on `matrix`: the set value, or the
 /// automatic (L1) one over the pair strengths of the session's presence rule.
 pub fn threshold_value(s: &Session, matrix: &EdgeMatrix) -> f64 {
-    match s.edges.threshold {
-        Threshold::Value(v) => v,
-        Threshold::Auto => auto_threshold(&pair_strengths_with(&matrix.share, s.edges.presence)),
-    }
+    s.edges.threshold.value(&matrix.share, s.edges.presence)
 }
 
-/// Stage 3: matrix → DAG with the expert's edits; its score and SHD.
+/// The settings of the threshold step over node indices: what a session's [`Edges`] give
+/// (through [`threshold_stage`]) and what `bnlab ensemble` and `bnlab merge` give from
+/// their options.
+///
+/// [`Edges`]: crate::session::model::Edges
+#[derive(Debug, Clone, Copy)]
+pub struct ThresholdSettings<'a> {
+    /// The threshold: a value, or automatic.
+    pub threshold: Threshold,
+    /// What the threshold is compared with.
+    pub presence: Presence,
+    /// Arcs put in first, whatever their share.
+    pub forced: &'a [(usize, usize)],
+    /// Arcs never put in.
+    pub forbidden: &'a [(usize, usize)],
+}
+
+/// A thresholded edge matrix, compared with the truth when there is one.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ThresholdedMatrix {
+    /// The threshold used (the automatic one computed).
+    pub threshold: f64,
+    /// The DAG and the arcs skipped because they would close a cycle.
+    pub thresholded: Thresholded,
+    /// The comparison with the truth, when one is given.
+    pub truth: Option<Comparison>,
+}
+
+/// The threshold step, the one implementation that sessions, the TUI and the CLI share: the
+/// threshold value ([`Threshold::value`]), the DAG ([`threshold_dag_with`]) and, with a
+/// `truth` over the same `names`, the comparison with it ([`compare`]).
+pub fn threshold_matrix(
+    matrix: &EdgeMatrix,
+    names: &[String],
+    settings: &ThresholdSettings,
+    truth: Option<&Dag>,
+) -> Result<ThresholdedMatrix> {
+    let t = settings.threshold.value(&matrix.share, settings.presence);
+    let thresholded = threshold_dag_with(
+        &matrix.share,
+        t,
+        settings.presence,
+        settings.forced,
+        settings.forbidden,
+        names,
+    )?;
+    let truth = truth.map(|d| compare(&thresholded.dag, d)).transpose()?;
+    Ok(ThresholdedMatrix {
+        threshold: t,
+        thresholded,
+        truth,
+    })
+}
+
+/// Stage 3: matrix → DAG with the expert's edits ([`threshold_matrix`]); its score and SHD.
 pub fn threshold_stage(
     s: &Session,
     data: &Dataset,
@@ -258,32 +309,27 @@ pub fn threshold_stage(
     truth: Option<&Dag>,
 ) -> Result<ThresholdOutcome> {
     let names = data.names();
-    let t = threshold_value(s, matrix);
     let forced = index_arcs(names, &s.edges.forced)?;
     let forbidden = index_arcs(names, &s.edges.forbidden)?;
-    let th = threshold_dag_with(
-        &matrix.share,
-        t,
-        s.edges.presence,
-        &forced,
-        &forbidden,
-        names,
-    )?;
+    let settings = ThresholdSettings {
+        threshold: s.edges.threshold,
+        presence: s.edges.presence,
+        forced: &forced,
+        forbidden: &forbidden,
+    };
+    let out = threshold_matrix(matrix, names, &settings, truth)?;
     let score_kind = s
         .learning
         .as_ref()
         .map(|l| l.score)
         .unwrap_or(crate::score::ScoreKind::Bic);
-    let score = Scorer::new(data, score_kind).total(&th.dag);
-    let shd = truth
-        .map(|d| compare(&th.dag, d).map(|c| c.shd))
-        .transpose()?;
+    let score = Scorer::new(data, score_kind).total(&out.thresholded.dag);
     Ok(ThresholdOutcome {
-        threshold: t,
-        dag: th.dag,
-        skipped: th.skipped,
+        threshold: out.threshold,
+        dag: out.thresholded.dag,
+        skipped: out.thresholded.skipped,
         score,
-        shd,
+        shd: out.truth.map(|c| c.shd),
     })
 }
 

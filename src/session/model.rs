@@ -150,6 +150,30 @@ impl Default for Threshold {
     }
 }
 
+impl Threshold {
+    /// Parses `auto` or a number (the command line's `--threshold`; the range is checked
+    /// when the threshold is applied).
+    pub fn parse(text: &str) -> crate::Result<Threshold> {
+        if text == "auto" {
+            return Ok(Threshold::Auto);
+        }
+        text.parse().map(Threshold::Value).map_err(|_| {
+            crate::Error::bad_param(format!("threshold '{text}' is not a number or 'auto'"))
+        })
+    }
+
+    /// The threshold this setting gives on the directed shares `share`: the set value, or
+    /// the automatic (L1) one over the pair strengths of the `presence` rule.
+    pub fn value(self, share: &[Vec<f64>], presence: Presence) -> f64 {
+        match self {
+            Threshold::Value(v) => v,
+            Threshold::Auto => crate::ensemble::auto_threshold(
+                &crate::ensemble::threshold::pair_strengths_with(share, presence),
+            ),
+        }
+    }
+}
+
 fn is_default_presence(p: &Presence) -> bool {
     *p == Presence::default()
 }

@@ -36,7 +36,7 @@ fn arc(names: &[String], a: &str, b: &str) -> (usize, usize) {
 }
 
 /// The library path: `run_ensemble`, the matrix, the threshold (fixed or L1), the DAG with
-/// `A -> B` required and `B -> A`'s reverse... forbidden, and the comparison with the truth.
+/// `smoke -> lung` required and `either -> xray` forbidden, and the comparison with the truth.
 fn expected(csv: &Path, threshold: Option<f64>, presence: Presence, truth: bool) -> Expected {
     let data = read_discrete(csv, None).unwrap();
     let names = data.names().to_vec();

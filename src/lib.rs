@@ -21,6 +21,7 @@
 //! | [`session`] | the session model, commands, compute stages, replay, RON io, sharded learning |
 //! | [`io_util`] | safe output writes (atomic, devices, symlinks), bounded input reads |
 //! | [`limits`] | the memory budget large requests are checked against |
+//! | [`rng`] | the crate's seeded RNG |
 
 // Index loops over several parallel arrays read better than zipped iterators in numeric code.
 #![allow(clippy::needless_range_loop)]
@@ -35,6 +36,7 @@ pub mod learn;
 pub mod limits;
 pub mod network;
 pub mod prep;
+pub mod rng;
 pub mod score;
 pub mod session;
 

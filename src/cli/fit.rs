@@ -60,7 +60,9 @@ pub fn run(a: &FitArgs, json: bool) -> Result<()> {
     let prior = Prior::parse(&a.prior)?;
     let (names, dag, name, net) = read_structure(&a.network)?;
     let data = bnlab::data::Missing::parse(&a.missing)?
-        .read_discrete(&a.data, net.as_ref(), |m| eprintln!("warning: {m}"))?
+        .read_discrete(&a.data, net.as_ref().map(|n| n as _), |m| {
+            eprintln!("warning: {m}")
+        })?
         .into_aligned(&names)?;
     for w in bnlab::data::csv::continuous_warnings(&data) {
         eprintln!("warning: {w}");

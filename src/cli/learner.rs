@@ -110,8 +110,11 @@ impl LearnerArgs {
         path: &std::path::Path,
         network: Option<&bnlab::network::BayesNet>,
     ) -> Result<Dataset> {
-        bnlab::data::Missing::parse(&self.missing)?
-            .read_discrete(path, network, |m| eprintln!("warning: {m}"))
+        bnlab::data::Missing::parse(&self.missing)?.read_discrete(
+            path,
+            network.map(|n| n as _),
+            |m| eprintln!("warning: {m}"),
+        )
     }
 
     /// The score.

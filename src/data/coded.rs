@@ -28,11 +28,11 @@ use std::path::Path;
 use hashbrown::HashTable;
 use rayon::prelude::*;
 
-use crate::data::csv::{sort_labels, RawCsv};
 use crate::data::dataset::{Codes, Dataset};
+use crate::data::declared::DeclaredStates;
+use crate::data::raw::{sort_labels, RawCsv};
 use crate::error::Location;
 use crate::io_util::LimitedReader;
-use crate::network::bayesnet::BayesNet;
 use crate::{Error, Result};
 
 /// Bytes read from the file per block.
@@ -1067,7 +1067,7 @@ impl CodedCsv {
     /// declared states; without one, a column's states are its sorted distinct labels. Errors
     /// name file, line and column: the first empty cell or undeclared label of the leftmost
     /// column that has one.
-    pub fn into_dataset(self, network: Option<&BayesNet>) -> Result<Dataset> {
+    pub fn into_dataset(self, network: Option<&dyn DeclaredStates>) -> Result<Dataset> {
         let CodedCsv {
             file,
             header,
@@ -1079,18 +1079,18 @@ impl CodedCsv {
         for (c, name) in header.iter().enumerate() {
             match network {
                 Some(net) => {
-                    let v = net.index_of(name).ok_or_else(|| {
+                    let states = net.declared_states(name).ok_or_else(|| {
                         Error::parse(
                             Location::new(file.clone(), 1)
                                 .column(c + 1)
                                 .field(name.clone()),
                             format!(
                                 "column '{name}' is not a variable of network '{}'",
-                                net.name
+                                net.source_name()
                             ),
                         )
                     })?;
-                    declared.push(Some(&net.variables[v].states));
+                    declared.push(Some(states));
                 }
                 None => declared.push(None),
             }
@@ -1373,11 +1373,7 @@ mod tests {
         let mut t = text(200_000, "\n");
         t.push_str("yes,LOW\n");
         assert_eq!(err(&t), "e.csv:200002: row has 2 fields, the header has 5");
-        let net = crate::network::bif::parse_bif(
-            "n.bif",
-            "variable A { type discrete [ 2 ] { x, y }; }\nprobability ( A ) { table 0.5, 0.5; }\n",
-        )
-        .unwrap();
+        let net = crate::data::declared::tests::Declared::new("n", &[("A", &["x", "y"])]);
         let e = parse("A\nx\nz\n", false)
             .into_dataset(Some(&net))
             .unwrap_err();

@@ -85,7 +85,7 @@ impl Missing {
     pub fn read_discrete(
         &self,
         path: impl AsRef<std::path::Path>,
-        network: Option<&crate::network::bayesnet::BayesNet>,
+        network: Option<&dyn crate::data::DeclaredStates>,
         warn: impl FnOnce(String),
     ) -> Result<crate::data::Dataset> {
         let path = path.as_ref();

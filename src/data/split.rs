@@ -2,14 +2,14 @@
 //! holds out 50 per task) or a fraction of each state's rows, drawn with a seeded RNG.
 //!
 //! The rows of each target state (by hard code) are shuffled with
-//! [`crate::network::sample::rng_from_seed`]`(seed)`, state by state in state order, and the
+//! [`crate::rng::rng_from_seed`]`(seed)`, state by state in state order, and the
 //! first `k` go to the test set; both index lists are returned sorted.
 
 use rand::seq::SliceRandom;
 use serde::{Deserialize, Serialize};
 
 use crate::data::dataset::Dataset;
-use crate::network::sample::rng_from_seed;
+use crate::rng::rng_from_seed;
 use crate::{Error, Result};
 
 /// How many rows of each target state go to the test set.

@@ -5,7 +5,7 @@
 //! against the plan hash); the edge matrix is then [`aggregate`] over those outcomes, the
 //! same function a single-machine ensemble calls, so the matrices are bit-identical.
 
-use crate::ensemble::part::{Part, PartHeader, PART_FORMAT};
+use crate::ensemble::part::{plan_sha256, Part, PartHeader, PART_FORMAT};
 use crate::ensemble::plan::RunPlan;
 use crate::ensemble::runner::{aggregate, Outcome};
 use crate::ensemble::{Counting, EdgeMatrix, Weighting};
@@ -27,16 +27,6 @@ pub struct Merged {
     pub missing_shards: Vec<usize>,
     /// Runs of the missing shards, ascending.
     pub missing_runs: Vec<usize>,
-}
-
-/// The SHA-256 of a plan as the fingerprint takes it.
-pub fn plan_sha256(plan: &RunPlan) -> Result<String> {
-    let planned = serde_json::to_string(&serde_json::json!({
-        "subsets": plan.subsets,
-        "runs": plan.runs,
-    }))
-    .map_err(|e| Error::internal(format!("fingerprint: {e}")))?;
-    Ok(crate::ensemble::part::sha256_hex(planned.as_bytes()))
 }
 
 /// Merges `parts` (each with the file it came from, for messages).

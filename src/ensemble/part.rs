@@ -119,6 +119,16 @@ pub fn sha256_hex(bytes: &[u8]) -> String {
         .collect()
 }
 
+/// The SHA-256 of a plan as the fingerprint takes it.
+pub fn plan_sha256(plan: &RunPlan) -> Result<String> {
+    let planned = serde_json::to_string(&serde_json::json!({
+        "subsets": plan.subsets,
+        "runs": plan.runs,
+    }))
+    .map_err(|e| Error::internal(format!("fingerprint: {e}")))?;
+    Ok(sha256_hex(planned.as_bytes()))
+}
+
 /// The plan's fingerprint: what a part must share with the others to be merged.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
 pub struct Fingerprint {
@@ -154,7 +164,7 @@ impl Fingerprint {
         Ok(Fingerprint {
             data_sha256: data_sha256.to_string(),
             settings_sha256: sha256_hex(settings.as_bytes()),
-            plan_sha256: crate::ensemble::merge::plan_sha256(plan)?,
+            plan_sha256: plan_sha256(plan)?,
         })
     }
 

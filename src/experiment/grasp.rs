@@ -99,16 +99,9 @@ fn sub_matrix(id: &str, title: String, m: &EdgeMatrix, nodes: &[usize]) -> Table
     t
 }
 
-/// Markov blanket of `v`.
+/// Markov blanket of `v` ([`Dag::markov_blanket`]).
 pub fn markov_blanket(d: &Dag, v: usize) -> Vec<usize> {
-    let mut mb: Vec<usize> = d.parents(v).to_vec();
-    for &c in d.children(v) {
-        mb.push(c);
-        mb.extend(d.parents(c).iter().copied().filter(|&p| p != v));
-    }
-    mb.sort_unstable();
-    mb.dedup();
-    mb
+    d.markov_blanket(v)
 }
 
 /// Whether `a` and `b` are d-connected given nothing: they have a common ancestor (a node

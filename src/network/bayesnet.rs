@@ -79,6 +79,17 @@ pub struct BayesNet {
 /// Tolerance for CPT rows summing to one.
 pub const ROW_SUM_TOLERANCE: f64 = 1e-6;
 
+/// Reading data against a network maps the labels to its declared states.
+impl crate::data::DeclaredStates for BayesNet {
+    fn source_name(&self) -> &str {
+        &self.name
+    }
+    fn declared_states(&self, name: &str) -> Option<&[String]> {
+        self.index_of(name)
+            .map(|v| self.variables[v].states.as_slice())
+    }
+}
+
 impl BayesNet {
     /// Builds and validates a network: states unique and non-empty, CPT sizes matching,
     /// every entry in [0, 1], rows summing to 1 within [`ROW_SUM_TOLERANCE`], acyclic.

@@ -333,6 +333,19 @@ impl Dag {
         order
     }
 
+    /// The Markov blanket of `v`: its parents, its children and its children's other
+    /// parents, sorted.
+    pub fn markov_blanket(&self, v: usize) -> Vec<usize> {
+        let mut mb: Vec<usize> = self.parents(v).to_vec();
+        for &c in self.children(v) {
+            mb.push(c);
+            mb.extend(self.parents(c).iter().copied().filter(|&p| p != v));
+        }
+        mb.sort_unstable();
+        mb.dedup();
+        mb
+    }
+
     /// Ancestors of `v` (not including `v`).
     pub fn ancestors(&self, v: usize) -> Vec<usize> {
         let mut seen = vec![false; self.n()];

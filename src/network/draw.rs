@@ -303,7 +303,7 @@ impl Marks {
         let mut nodes = vec![NodeMark::Plain; n];
         let mut arcs = BTreeMap::new();
         if let Some(t) = h.target.filter(|&t| t < n) {
-            let mb = crate::experiment::grasp::markov_blanket(dag, t);
+            let mb = dag.markov_blanket(t);
             for &v in &mb {
                 nodes[v] = NodeMark::Blanket;
             }

@@ -5,8 +5,7 @@
 //! uniform number per row, in topological order, and picks the state by inverse CDF over
 //! the CPT row.
 
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
+use rand::Rng;
 
 use std::io::Write;
 
@@ -14,10 +13,7 @@ use crate::data::dataset::{Codes, Dataset};
 use crate::network::bayesnet::BayesNet;
 use crate::Result;
 
-/// The crate's seeded RNG: ChaCha8 from a `u64` seed.
-pub fn rng_from_seed(seed: u64) -> ChaCha8Rng {
-    ChaCha8Rng::seed_from_u64(seed)
-}
+pub use crate::rng::rng_from_seed;
 
 /// Picks a state from cumulative probabilities `cum` (last entry ~1) for a uniform `u`.
 #[inline]

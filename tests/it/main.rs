@@ -17,6 +17,7 @@ mod ges;
 mod inference;
 mod invariance;
 mod learners;
+mod modules;
 mod options;
 mod pc;
 mod predict;

@@ -1,0 +1,380 @@
+//! No import cycles between sibling modules (ARCHITECTURE.md, "Module dependencies"): the
+//! `crate::`, `super::` and `self::` paths of every file under `src/` (use lines, `pub use`
+//! re-exports, paths in code, test modules included) give a graph between the children of
+//! each module, which must be acyclic.
+
+use std::collections::{BTreeMap, BTreeSet};
+use std::path::Path;
+
+use crate::common::root;
+
+/// Cycles that another change is removing; this list may only shrink.
+const KNOWN: &[&str] = &[
+    // The TUI's split by pane (issue 17, item 5).
+    "tui: keymap, panes, update",
+];
+
+/// Which crate a module belongs to: the binary holds `main`, `cli` and `tui`.
+fn krate(module: &[String]) -> &'static str {
+    match module.first().map(String::as_str) {
+        None | Some("cli") | Some("tui") => "bin",
+        _ => "lib",
+    }
+}
+
+/// The module path of a file under `src/` (`session/model.rs` → `["session", "model"]`).
+fn module_of(rel: &Path) -> Vec<String> {
+    let mut m: Vec<String> = rel
+        .with_extension("")
+        .iter()
+        .map(|s| s.to_string_lossy().into_owned())
+        .collect();
+    if matches!(m.last().map(String::as_str), Some("mod" | "lib" | "main")) {
+        m.pop();
+    }
+    m
+}
+
+/// The text without comments, string and char literals (so paths in docs do not count).
+fn code_only(text: &str) -> String {
+    let b = text.as_bytes();
+    let mut out = String::with_capacity(text.len());
+    let mut i = 0;
+    while i < b.len() {
+        match b[i] {
+            b'/' if b.get(i + 1) == Some(&b'/') => {
+                while i < b.len() && b[i] != b'\n' {
+                    i += 1;
+                }
+            }
+            b'/' if b.get(i + 1) == Some(&b'*') => {
+                i += 2;
+                while i + 1 < b.len() && !(b[i] == b'*' && b[i + 1] == b'/') {
+                    i += 1;
+                }
+                i += 2;
+            }
+            b'r' if b.get(i + 1) == Some(&b'#')
+                || (b.get(i + 1) == Some(&b'"') && (i == 0 || !is_ident(b[i - 1]))) =>
+            {
+                // Raw string r"..." / r#"..."#.
+                let mut j = i + 1;
+                let mut hashes = 0;
+                while b.get(j) == Some(&b'#') {
+                    hashes += 1;
+                    j += 1;
+                }
+                if b.get(j) != Some(&b'"') {
+                    out.push('r');
+                    i += 1;
+                    continue;
+                }
+                j += 1;
+                loop {
+                    if j >= b.len() {
+                        break;
+                    }
+                    if b[j] == b'"'
+                        && b[j + 1..]
+                            .iter()
+                            .take(hashes)
+                            .filter(|&&c| c == b'#')
+                            .count()
+                            == hashes
+                    {
+                        j += 1 + hashes;
+                        break;
+                    }
+                    j += 1;
+                }
+                out.push_str("\"\"");
+                i = j;
+            }
+            b'"' => {
+                i += 1;
+                while i < b.len() && b[i] != b'"' {
+                    i += if b[i] == b'\\' { 2 } else { 1 };
+                }
+                i += 1;
+                out.push_str("\"\"");
+            }
+            b'\'' if b.get(i + 2) == Some(&b'\'') || (b.get(i + 1) == Some(&b'\\')) => {
+                // A char literal ('x', '\n', '\''), not a lifetime.
+                i += 1;
+                while i < b.len() && b[i] != b'\'' {
+                    i += if b[i] == b'\\' { 2 } else { 1 };
+                }
+                i += 1;
+                out.push_str("' '");
+            }
+            c => {
+                out.push(c as char);
+                i += 1;
+            }
+        }
+    }
+    out
+}
+
+fn is_ident(c: u8) -> bool {
+    c.is_ascii_alphanumeric() || c == b'_'
+}
+
+/// Reads `a::b::c` from `i`; returns the segments and where they end.
+fn path_at(b: &[u8], mut i: usize) -> (Vec<String>, usize) {
+    let mut segs = Vec::new();
+    loop {
+        let start = i;
+        while i < b.len() && is_ident(b[i]) {
+            i += 1;
+        }
+        if i == start {
+            break;
+        }
+        segs.push(String::from_utf8_lossy(&b[start..i]).into_owned());
+        if b[i..].starts_with(b"::") && b.get(i + 2).is_some_and(|&c| is_ident(c)) {
+            i += 2;
+        } else {
+            break;
+        }
+    }
+    (segs, i)
+}
+
+/// The module paths one file refers to (absolute, from the crate root), each as far as
+/// written: resolution to a module happens later.
+fn references(module: &[String], code: &str) -> Vec<Vec<String>> {
+    let b = code.as_bytes();
+    let mut out = Vec::new();
+    // Inline modules (`mod tests { ... }`) with the brace depth they close at.
+    let mut inline: Vec<(String, usize)> = Vec::new();
+    let mut depth = 0usize;
+    let mut i = 0;
+    while i < b.len() {
+        let c = b[i];
+        if c == b'{' {
+            depth += 1;
+            i += 1;
+            continue;
+        }
+        if c == b'}' {
+            depth = depth.saturating_sub(1);
+            while inline.last().is_some_and(|(_, d)| *d > depth) {
+                inline.pop();
+            }
+            i += 1;
+            continue;
+        }
+        if !is_ident(c) || (i > 0 && (is_ident(b[i - 1]) || b[i - 1] == b':')) {
+            i += 1;
+            continue;
+        }
+        let (segs, end) = path_at(b, i);
+        if segs.first().is_some_and(|s| s == "mod") {
+            // `mod name {`
+            let mut j = end;
+            while j < b.len() && b[j].is_ascii_whitespace() {
+                j += 1;
+            }
+            let (name, e2) = path_at(b, j);
+            let mut k = e2;
+            while k < b.len() && b[k].is_ascii_whitespace() {
+                k += 1;
+            }
+            if name.len() == 1 && b.get(k) == Some(&b'{') {
+                inline.push((name[0].clone(), depth + 1));
+            }
+            i = end;
+            continue;
+        }
+        let here: Vec<String> = module
+            .iter()
+            .cloned()
+            .chain(inline.iter().map(|(n, _)| n.clone()))
+            .collect();
+        let base: Option<(Vec<String>, &[String])> = match segs.first().map(String::as_str) {
+            Some("crate") => Some((Vec::new(), &segs[1..])),
+            Some("self") => Some((here.clone(), &segs[1..])),
+            Some("super") => {
+                let mut m = here.clone();
+                let mut rest = &segs[..];
+                while rest.first().is_some_and(|s| s == "super") {
+                    m.pop();
+                    rest = &rest[1..];
+                }
+                Some((m, rest))
+            }
+            _ => None,
+        };
+        if let Some((mut abs, rest)) = base {
+            abs.extend(rest.iter().cloned());
+            // A use group: `crate::a::{b::X, c}` refers to a::b and a::c.
+            if b[end..].starts_with(b"::{") {
+                let mut j = end + 3;
+                let mut level = 1;
+                let mut item_start = true;
+                while j < b.len() && level > 0 {
+                    match b[j] {
+                        b'{' => level += 1,
+                        b'}' => level -= 1,
+                        b',' => item_start = level == 1,
+                        c if is_ident(c) && item_start && level == 1 => {
+                            let (s, e) = path_at(b, j);
+                            let mut p = abs.clone();
+                            if s.first().is_some_and(|x| x != "self") {
+                                p.extend(s);
+                            }
+                            out.push(p);
+                            item_start = false;
+                            j = e;
+                            continue;
+                        }
+                        _ => {}
+                    }
+                    j += 1;
+                }
+            }
+            out.push(abs);
+        }
+        i = end.max(i + 1);
+    }
+    out
+}
+
+/// Cycles between sibling modules, each as `parent: a, b, c` (sorted names of one strongly
+/// connected component), for files given as (path under `src/`, text).
+fn sibling_cycles(files: &[(String, String)]) -> Vec<String> {
+    let modules: BTreeSet<Vec<String>> =
+        files.iter().map(|(p, _)| module_of(Path::new(p))).collect();
+    // parent (crate, path) → child → children it uses
+    let mut graph: BTreeMap<(String, Vec<String>), BTreeMap<String, BTreeSet<String>>> =
+        BTreeMap::new();
+    for (p, text) in files {
+        let from = module_of(Path::new(p));
+        let k = krate(&from);
+        for r in references(&from, &code_only(text)) {
+            // The longest prefix that is a module of the same crate.
+            let Some(to) = (1..=r.len())
+                .rev()
+                .map(|n| r[..n].to_vec())
+                .find(|m| modules.contains(m) && krate(m) == k)
+            else {
+                continue;
+            };
+            let common = from.iter().zip(&to).take_while(|(a, b)| a == b).count();
+            if common < from.len() && common < to.len() {
+                graph
+                    .entry((k.to_string(), from[..common].to_vec()))
+                    .or_default()
+                    .entry(from[common].clone())
+                    .or_default()
+                    .insert(to[common].clone());
+            }
+        }
+    }
+    let mut out = Vec::new();
+    for ((_, parent), g) in &graph {
+        for comp in components(g) {
+            if comp.len() > 1 {
+                let name = if parent.is_empty() {
+                    "crate".to_string()
+                } else {
+                    parent.join("::")
+                };
+                out.push(format!("{name}: {}", comp.join(", ")));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// The strongly connected components of `g` (each sorted), by mutual reachability.
+fn components(g: &BTreeMap<String, BTreeSet<String>>) -> Vec<Vec<String>> {
+    let nodes: BTreeSet<&String> = g.keys().chain(g.values().flatten()).collect();
+    let reach = |a: &String| -> BTreeSet<String> {
+        let mut seen = BTreeSet::new();
+        let mut stack = vec![a.clone()];
+        while let Some(v) = stack.pop() {
+            for w in g.get(&v).into_iter().flatten() {
+                if seen.insert(w.clone()) {
+                    stack.push(w.clone());
+                }
+            }
+        }
+        seen
+    };
+    let reaches: BTreeMap<&String, BTreeSet<String>> =
+        nodes.iter().map(|&n| (n, reach(n))).collect();
+    let mut done = BTreeSet::new();
+    let mut out = Vec::new();
+    for &n in &nodes {
+        if done.contains(n) {
+            continue;
+        }
+        let comp: Vec<String> = nodes
+            .iter()
+            .filter(|&&m| m == n || (reaches[n].contains(m) && reaches[m].contains(n)))
+            .map(|m| (*m).clone())
+            .collect();
+        done.extend(comp.iter().cloned());
+        out.push(comp);
+    }
+    out
+}
+
+fn source_files(dir: &Path, src: &Path, out: &mut Vec<(String, String)>) {
+    for e in std::fs::read_dir(dir).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_dir() {
+            source_files(&p, src, out);
+        } else if p.extension().is_some_and(|x| x == "rs") {
+            let rel = p.strip_prefix(src).unwrap().to_string_lossy().into_owned();
+            out.push((rel, std::fs::read_to_string(&p).unwrap()));
+        }
+    }
+}
+
+#[test]
+fn the_checker_finds_cycles_through_uses_groups_re_exports_and_test_modules() {
+    let f = |p: &str, t: &str| (p.to_string(), t.to_string());
+    let files = [
+        f("lib.rs", "pub mod a; pub mod b; pub mod c; pub mod d;"),
+        f("a/mod.rs", "pub mod x; pub mod y;"),
+        f("a/x.rs", "pub use crate::a::y::Y;"),
+        f(
+            "a/y.rs",
+            "#[cfg(test)]\nmod tests {\n    use super::super::x::X;\n}\n",
+        ),
+        f(
+            "b.rs",
+            "use crate::{c::C, d};\n// crate::a::x in a comment\nfn f() { let s = \"crate::a\"; }",
+        ),
+        f("c.rs", "fn g() { crate::b::f(); }"),
+        f("d.rs", "use crate::a::x::X;"),
+        f("cli/mod.rs", "mod learn; mod learner;"),
+        f("cli/learn.rs", "use super::learner::L;"),
+        f(
+            "cli/learner.rs",
+            "#[cfg(test)]\nmod tests {\n    use super::*;\n    use bnlab::a;\n}\n",
+        ),
+    ];
+    assert_eq!(sibling_cycles(&files), ["a: x, y", "crate: b, c"]);
+}
+
+#[test]
+fn no_import_cycle_between_sibling_modules() {
+    let src = root().join("src");
+    let mut files = Vec::new();
+    source_files(&src, &src, &mut files);
+    files.sort();
+    let cycles = sibling_cycles(&files);
+    let new: Vec<&String> = cycles
+        .iter()
+        .filter(|c| !KNOWN.contains(&c.as_str()))
+        .collect();
+    assert!(
+        new.is_empty(),
+        "import cycles between sibling modules (see ARCHITECTURE.md, Module dependencies): {new:#?}"
+    );
+}

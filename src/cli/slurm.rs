@@ -150,7 +150,48 @@ pub fn run(raw: &SlurmArgs, json: bool) -> Result<()> {
         .dir
         .as_deref()
         .ok_or_else(|| Error::bad_param("slurm: --dir D is needed"))?)?;
-    let (shard_args, merge_args, threads) = match (&a.session, &a.ensemble) {
+    let (shard_args, merge_args, threads) = job_commands(a)?;
+    let bnlab = std::env::current_exe()
+        .map_err(|e| Error::internal(format!("cannot find the bnlab binary: {e}")))?;
+    let mut sbatch = Vec::new();
+    if let Some(p) = &a.partition {
+        sbatch.push(format!("--partition={p}"));
+    }
+    if let Some(t) = &a.time {
+        sbatch.push(format!("--time={t}"));
+    }
+    let mut array_sbatch = Vec::new();
+    let cpus = a
+        .cpus_per_task
+        .unwrap_or(if threads > 0 { threads } else { 1 });
+    array_sbatch.push(format!("--cpus-per-task={cpus}"));
+    if let Some(m) = &a.mem {
+        array_sbatch.push(format!("--mem={m}"));
+    }
+    let mut j = SlurmJob {
+        shards,
+        bnlab: bnlab.display().to_string(),
+        shard_args,
+        merge_args,
+        sbatch,
+        array_sbatch,
+        submitted: Vec::new(),
+    };
+    j.write_dir(&dir)?;
+    let mut ids = None;
+    if a.submit {
+        let sub = submit(&dir, &mut j, None)?;
+        ids = Some(sub);
+    }
+    print_written(&dir, shards, ids.as_ref(), json);
+    Ok(())
+}
+
+/// The shard and merge commands of the job (a session's replay and merge, or the
+/// ensemble's options split between the shards and the merge) and the shards' threads;
+/// refuses what the shards would refuse, before anything is queued.
+fn job_commands(a: &Args) -> Result<(Vec<String>, Vec<String>, usize)> {
+    Ok(match (&a.session, &a.ensemble) {
         (Some(_), Some(_)) => {
             return Err(Error::bad_param(
                 "slurm: give either --session or the ensemble options, not both",
@@ -193,39 +234,11 @@ pub fn run(raw: &SlurmArgs, json: bool) -> Result<()> {
                 "slurm: give the ensemble (--data D.csv --algo ...) or --session FILE.ron",
             ))
         }
-    };
-    let bnlab = std::env::current_exe()
-        .map_err(|e| Error::internal(format!("cannot find the bnlab binary: {e}")))?;
-    let mut sbatch = Vec::new();
-    if let Some(p) = &a.partition {
-        sbatch.push(format!("--partition={p}"));
-    }
-    if let Some(t) = &a.time {
-        sbatch.push(format!("--time={t}"));
-    }
-    let mut array_sbatch = Vec::new();
-    let cpus = a
-        .cpus_per_task
-        .unwrap_or(if threads > 0 { threads } else { 1 });
-    array_sbatch.push(format!("--cpus-per-task={cpus}"));
-    if let Some(m) = &a.mem {
-        array_sbatch.push(format!("--mem={m}"));
-    }
-    let mut j = SlurmJob {
-        shards,
-        bnlab: bnlab.display().to_string(),
-        shard_args,
-        merge_args,
-        sbatch,
-        array_sbatch,
-        submitted: Vec::new(),
-    };
-    j.write_dir(&dir)?;
-    let mut ids = None;
-    if a.submit {
-        let sub = submit(&dir, &mut j, None)?;
-        ids = Some(sub);
-    }
+    })
+}
+
+/// What `slurm` wrote (and submitted), as text or JSON.
+fn print_written(dir: &Path, shards: usize, ids: Option<&Submission>, json: bool) {
     if json {
         let mut out = serde_json::json!({
             "dir": dir.display().to_string(),
@@ -235,7 +248,7 @@ pub fn run(raw: &SlurmArgs, json: bool) -> Result<()> {
                 dir.join("merge.sbatch").display().to_string(),
             ],
         });
-        if let Some(s) = &ids {
+        if let Some(s) = ids {
             out["array"] = s.array.clone().into();
             out["merge"] = s.merge.clone().into();
         }
@@ -245,7 +258,7 @@ pub fn run(raw: &SlurmArgs, json: bool) -> Result<()> {
             "wrote {0}/ensemble.sbatch ({shards} array tasks), {0}/merge.sbatch and {0}/submit.sh",
             dir.display()
         );
-        match &ids {
+        match ids {
             Some(s) => println!(
                 "submitted array job {} and merge job {} (afterok); watch with: bnlab merge --status {}",
                 s.array,
@@ -255,7 +268,6 @@ pub fn run(raw: &SlurmArgs, json: bool) -> Result<()> {
             None => println!("submit with: {}/submit.sh", dir.display()),
         }
     }
-    Ok(())
 }
 
 /// Runs a SLURM command and returns its stdout, with an error naming the command.

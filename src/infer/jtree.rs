@@ -184,6 +184,7 @@ impl JunctionTree {
 
     /// Compiles a tree for the product of `factors` over variables with cardinalities
     /// `cards`; the variables in `fixed` are instantiated by every query (see the module docs).
+    // Not split: the compilation steps (commented below: interaction graph, cliques, spanning tree, factor assignment) share the index tables they build.
     pub fn from_factors(
         cards: Vec<usize>,
         factors: Vec<Factor>,

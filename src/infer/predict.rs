@@ -47,6 +47,7 @@ pub struct Posteriors {
 
 /// The posterior of `target` in every one of `rows` rows given `columns` (see the module
 /// docs). `row_label(r)` names row `r` in errors (e.g. its file line).
+// Not split: patterns, one classifier per pattern and the distinct evidence keys (commented below) are steps over the same row tables.
 pub fn posteriors(
     net: &BayesNet,
     target: usize,

@@ -218,6 +218,7 @@ impl NodeFamilies {
 }
 
 /// Runs the exact learner.
+// Not split: the four phases of the dynamic programme (commented below) share its score and parent-set tables.
 pub fn learn(ctx: &LearnContext, p: &ExactParams) -> Result<LearnResult> {
     p.check()?;
     let n = ctx.n();

@@ -957,6 +957,7 @@ struct Resolver<'l, 'a> {
 }
 
 impl Resolver<'_, '_> {
+    // Not split: one pass from the parsed blocks to the network (variables, then one table per block), sharing the name index its errors use.
     fn resolve(self) -> Result<BayesNet> {
         let lx = self.lx;
         let ast = self.ast;
@@ -1108,6 +1109,7 @@ fn config_states(vars: &[VarDecl], parents: &[usize], mut config: usize) -> Vec<
 /// Largest CPT accepted (entries), to refuse absurd headers before allocating.
 const MAX_TABLE: usize = 1 << 28;
 
+// Not split: one pass over a probability block's entries (table, default, rows) into one CPT, sharing the per-configuration sources its errors name.
 fn fill_table(
     lx: &Lexer,
     vars: &[VarDecl],

@@ -67,6 +67,7 @@ pub struct Layout {
 }
 
 /// Lays out `dag` with node labels `names` (one per node).
+// Not split: the dagre layout, the snapping of boxes to cells and the arc ports (commented below) share one coordinate table.
 pub fn layout(dag: &Dag, names: &[String]) -> Layout {
     use dagre::graph::{Graph, GraphOptions};
     use dagre::{EdgeLabel, LayoutOptions, NodeLabel};

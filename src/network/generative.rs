@@ -313,6 +313,7 @@ impl GenerativeModel {
     /// Validates a spec: names unique, parents known, acyclic, CPT shapes and row sums,
     /// Gaussian dimensions, covariances symmetric positive definite, column names unique.
     /// `file` labels errors.
+    // Not split: one check after another in the order the doc comment lists them, each naming its node; the later ones rely on the earlier.
     pub fn from_spec(spec: ModelSpec, file: &str) -> Result<Self> {
         let at = |node: &str| Location::new(file, 0).field(format!("node '{node}'"));
         let err = |node: &str, msg: String| Error::parse(at(node), msg);

@@ -151,6 +151,7 @@ const MISSING: u32 = u32::MAX;
 const UNKNOWN: u32 = u32::MAX - 1;
 
 /// [`observe`] on the bytes of a CSV file; `file` labels errors.
+// Not split: the header checks, the chunked parallel parse and the merge of the chunks share the column map and the label tables.
 pub fn observe_bytes(
     prepared: &Prepared,
     file: &str,

@@ -114,7 +114,16 @@ fn replace_nodes(s: &mut Session, nodes: &[NodeSpec]) {
 /// A `SetThreshold` right after another `SetThreshold` (a burst of slider steps) replaces
 /// that history entry instead of adding one, so the history keeps the value settled on.
 pub fn apply(s: &mut Session, cmd: Command, time: &str) -> Result<()> {
-    match &cmd {
+    change_settings(s, &cmd)?;
+    invalidate(s, cmd.stale_from());
+    record(s, cmd, time);
+    Ok(())
+}
+
+/// Checks `cmd` against the session and changes the settings it names; on error nothing
+/// is changed.
+fn change_settings(s: &mut Session, cmd: &Command) -> Result<()> {
+    match cmd {
         Command::SetDiscretization(spec) => {
             node_known(s, &spec.name)?;
             spec.validate()?;
@@ -224,7 +233,11 @@ pub fn apply(s: &mut Session, cmd: Command, time: &str) -> Result<()> {
             }
         }
     }
-    invalidate(s, cmd.stale_from());
+    Ok(())
+}
+
+/// Appends `cmd` to the history (a threshold step after another replaces it).
+fn record(s: &mut Session, cmd: Command, time: &str) {
     let merge = matches!(cmd, Command::SetThreshold(_))
         && s.history
             .last()
@@ -237,7 +250,6 @@ pub fn apply(s: &mut Session, cmd: Command, time: &str) -> Result<()> {
         Some(last) if merge => *last = entry,
         _ => s.history.push(entry),
     }
-    Ok(())
 }
 
 #[cfg(test)]

@@ -50,6 +50,30 @@ pub fn differences(a: &Results, b: &Results) -> Vec<String> {
         &a.finished_runs,
         &b.finished_runs,
     );
+    edge_matrix_differences(&mut out, a, b);
+    cmp_f(&mut out, "threshold", a.threshold, b.threshold);
+    let sorted = |v: &Vec<(String, String)>| {
+        let mut v = v.clone();
+        v.sort();
+        v
+    };
+    cmp_eq(&mut out, "DAG arcs", &sorted(&a.dag), &sorted(&b.dag));
+    cmp_eq(
+        &mut out,
+        "skipped arcs",
+        &sorted(&a.skipped),
+        &sorted(&b.skipped),
+    );
+    cmp_f(&mut out, "DAG score", a.score, b.score);
+    cmp_eq(&mut out, "SHD", &a.shd, &b.shd);
+    parameter_differences(&mut out, a, b);
+    confusion_differences(&mut out, a, b);
+    preparation_and_baseline_differences(&mut out, a, b);
+    out
+}
+
+/// The edge matrix: nodes and shape, shares within [`REL_TOL`], support counts and runs.
+fn edge_matrix_differences(out: &mut Vec<String>, a: &Results, b: &Results) {
     match (&a.edge_matrix, &b.edge_matrix) {
         (Some(x), Some(y)) => {
             let square = |m: &crate::ensemble::EdgeMatrix| {
@@ -98,43 +122,32 @@ pub fn differences(a: &Results, b: &Results) -> Vec<String> {
                         None => out.push("edge matrix support: different shapes".into()),
                     }
                 }
-                cmp_eq(&mut out, "edge matrix runs", &x.runs, &y.runs);
+                cmp_eq(out, "edge matrix runs", &x.runs, &y.runs);
             }
         }
         (None, None) => {}
         (x, _) => out.push(one_side("edge matrix", x.is_some())),
     }
-    cmp_f(&mut out, "threshold", a.threshold, b.threshold);
-    let sorted = |v: &Vec<(String, String)>| {
-        let mut v = v.clone();
-        v.sort();
-        v
-    };
-    cmp_eq(&mut out, "DAG arcs", &sorted(&a.dag), &sorted(&b.dag));
-    cmp_eq(
-        &mut out,
-        "skipped arcs",
-        &sorted(&a.skipped),
-        &sorted(&b.skipped),
-    );
-    cmp_f(&mut out, "DAG score", a.score, b.score);
-    cmp_eq(&mut out, "SHD", &a.shd, &b.shd);
+}
+
+/// The fitted parameters' summary.
+fn parameter_differences(out: &mut Vec<String>, a: &Results, b: &Results) {
     match (&a.parameters, &b.parameters) {
         (Some(x), Some(y)) => {
             cmp_eq(
-                &mut out,
+                out,
                 "free parameters",
                 &x.free_parameters,
                 &y.free_parameters,
             );
             cmp_eq(
-                &mut out,
+                out,
                 "unseen configurations",
                 &x.unseen_configurations,
                 &y.unseen_configurations,
             );
             cmp_f(
-                &mut out,
+                out,
                 "training log-likelihood",
                 Some(x.log_likelihood),
                 Some(y.log_likelihood),
@@ -143,11 +156,16 @@ pub fn differences(a: &Results, b: &Results) -> Vec<String> {
         (None, None) => {}
         (x, _) => out.push(one_side("fitted parameters", x.is_some())),
     }
+}
+
+/// The confusion matrix: target, states and counts exactly, mean posteriors within
+/// [`REL_TOL`].
+fn confusion_differences(out: &mut Vec<String>, a: &Results, b: &Results) {
     match (&a.confusion, &b.confusion) {
         (Some(x), Some(y)) => {
-            cmp_eq(&mut out, "confusion target", &x.target, &y.target);
-            cmp_eq(&mut out, "confusion states", &x.states, &y.states);
-            cmp_eq(&mut out, "confusion counts", &x.counts, &y.counts);
+            cmp_eq(out, "confusion target", &x.target, &y.target);
+            cmp_eq(out, "confusion states", &x.states, &y.states);
+            cmp_eq(out, "confusion counts", &x.counts, &y.counts);
             let fx: Vec<f64> = x.mean_posterior.iter().flatten().copied().collect();
             let fy: Vec<f64> = y.mean_posterior.iter().flatten().copied().collect();
             if fx.len() != fy.len() || fx.iter().zip(&fy).any(|(p, q)| !close(*p, *q)) {
@@ -157,6 +175,10 @@ pub fn differences(a: &Results, b: &Results) -> Vec<String> {
         (None, None) => {}
         (x, _) => out.push(one_side("confusion matrix", x.is_some())),
     }
+}
+
+/// The fitted preparation and the classifier baselines, compared only when stored.
+fn preparation_and_baseline_differences(out: &mut Vec<String>, a: &Results, b: &Results) {
     // Sessions computed before these were stored have none: compared only when stored.
     if let Some(x) = &a.prep {
         match &b.prep {
@@ -177,17 +199,16 @@ pub fn differences(a: &Results, b: &Results) -> Vec<String> {
         }
         for (x, y) in a.baselines.iter().zip(&b.baselines) {
             let what = format!("baseline {}", x.algo);
-            cmp_eq(&mut out, &format!("{what} learner"), &x.algo, &y.algo);
-            cmp_eq(&mut out, &format!("{what} arcs"), &x.arcs, &y.arcs);
+            cmp_eq(out, &format!("{what} learner"), &x.algo, &y.algo);
+            cmp_eq(out, &format!("{what} arcs"), &x.arcs, &y.arcs);
             cmp_eq(
-                &mut out,
+                out,
                 &format!("{what} confusion counts"),
                 &x.confusion.counts,
                 &y.confusion.counts,
             );
         }
     }
-    out
 }
 
 /// The path of the first difference between two JSON values (numbers within

@@ -301,6 +301,21 @@ pub fn read_text(path: &Path) -> Result<String> {
     })
 }
 
+/// Turns a RON error into a parse error naming file, line and column.
+pub fn ron_error(file: &str, e: &ron::error::SpannedError) -> Error {
+    Error::parse(
+        crate::error::Location::new(file, e.span.start.line).column(e.span.start.col),
+        e.code.to_string(),
+    )
+}
+
+/// Parses RON text into `T`, with file/line/column in errors.
+pub fn parse_ron<T: serde::de::DeserializeOwned>(file: &str, text: &str) -> Result<T> {
+    ron::Options::default()
+        .from_str(text)
+        .map_err(|e| ron_error(file, &e))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

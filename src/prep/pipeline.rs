@@ -539,7 +539,7 @@ impl Prepared {
     /// Parses a fitted preparation written by [`Prepared::to_ron`]; `file` labels errors,
     /// which name line and column.
     pub fn from_ron(file: &str, text: &str) -> Result<Prepared> {
-        crate::session::io::parse_ron(file, text)
+        crate::io_util::parse_ron(file, text)
     }
 
     /// Reads a fitted preparation file (RON).

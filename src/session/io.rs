@@ -2,26 +2,11 @@
 
 use std::path::{Path, PathBuf};
 
-use serde::de::DeserializeOwned;
 use serde::Serialize;
 
-use crate::error::Location;
 use crate::{Error, Result};
 
-/// Turns a RON error into a parse error naming file, line and column.
-pub fn ron_error(file: &str, e: &ron::error::SpannedError) -> Error {
-    Error::parse(
-        Location::new(file, e.span.start.line).column(e.span.start.col),
-        e.code.to_string(),
-    )
-}
-
-/// Parses RON text into `T`, with file/line/column in errors.
-pub fn parse_ron<T: DeserializeOwned>(file: &str, text: &str) -> Result<T> {
-    ron::Options::default()
-        .from_str(text)
-        .map_err(|e| ron_error(file, &e))
-}
+pub use crate::io_util::{parse_ron, ron_error};
 
 /// Pretty RON text of a value.
 pub fn to_ron<T: Serialize>(value: &T) -> Result<String> {

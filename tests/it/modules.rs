@@ -12,6 +12,9 @@ use crate::common::root;
 const KNOWN: &[&str] = &[
     // The TUI's split by pane (issue 17, item 5).
     "tui: keymap, panes, update",
+    // score's unit tests call learn::mwst::mutual_information (src/score is being changed
+    // by another helper); learn uses infer (naive Bayes) and infer uses score.
+    "crate: infer, learn, score",
 ];
 
 /// Which crate a module belongs to: the binary holds `main`, `cli` and `tui`.

@@ -67,6 +67,7 @@ pub struct Layout {
 }
 
 /// Lays out `dag` with node labels `names` (one per node).
+// Not split: the dagre layout, the snapping of boxes to cells and the arc ports (commented below) share one coordinate table.
 pub fn layout(dag: &Dag, names: &[String]) -> Layout {
     use dagre::graph::{Graph, GraphOptions};
     use dagre::{EdgeLabel, LayoutOptions, NodeLabel};
@@ -303,7 +304,7 @@ impl Marks {
         let mut nodes = vec![NodeMark::Plain; n];
         let mut arcs = BTreeMap::new();
         if let Some(t) = h.target.filter(|&t| t < n) {
-            let mb = crate::experiment::grasp::markov_blanket(dag, t);
+            let mb = dag.markov_blanket(t);
             for &v in &mb {
                 nodes[v] = NodeMark::Blanket;
             }

@@ -6,11 +6,26 @@
 //!
 //! Before timing, the edge matrices of every configuration are checked bit-identical (the
 //! engine's determinism guarantee), so a speed-up that changed results would stop the bench.
+//!
+//! **Large case (issue 18).** With `ENSEMBLE_BENCH_CSV=r200.csv` the bench instead runs one
+//! ensemble on that file once (no criterion) and prints its wall time, the cache's growth
+//! (entries, bytes, evictions, hit rate every tenth of the runs) and a hash of the matrix:
+//! - `ENSEMBLE_BENCH_PLAN=hc` (default): hc, `ENSEMBLE_BENCH_RUNS` runs (default 1 000),
+//!   i.e. `bnlab ensemble --algo hc --restarts RUNS`;
+//! - `ENSEMBLE_BENCH_PLAN=gs-mwst`: gs-mwst over roots × 5 restarts, the first
+//!   `RUNS / 5` nodes as roots (all 200 for 1 000 runs), i.e. `--roots all --restarts 5`;
+//! - `ENSEMBLE_BENCH_THREADS` (default 2), `ENSEMBLE_BENCH_CACHE=shared|per-run|off`;
+//!   the cache budget is `BNLAB_CACHE_BYTES` (default 1 GiB);
+//! - `ENSEMBLE_BENCH_CHECK=1` runs it again on 1 thread and asserts the matrices are
+//!   bit-identical.
+//!
+//! Wrap it in `/usr/bin/time -v` for CPU time and peak RSS (benches/README.md, "Ensembles
+//! on 200 nodes").
 
 use std::path::PathBuf;
 
 use bnlab::ensemble::{
-    run_ensemble, CacheMode, Counting, EnsembleSpec, Roots, RunOptions, Subsets, Weighting,
+    run_ensemble, CacheMode, Counting, EnsembleSpec, Event, Roots, RunOptions, Subsets, Weighting,
 };
 use bnlab::learn::{Algo, Constraints};
 use bnlab::network::{bif::read_bif, sample::sample};
@@ -27,7 +42,110 @@ fn insurance_path() -> PathBuf {
     }
 }
 
+/// An environment variable, parsed, or its default.
+fn env_or<T: std::str::FromStr>(name: &str, default: T) -> T {
+    std::env::var(name)
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
+}
+
+/// The large case (see the module docs): one timed ensemble on `csv`.
+fn large(csv: &str) {
+    let data = bnlab::data::csv::read_discrete(csv, None).expect("reading the CSV");
+    let plan: String = env_or("ENSEMBLE_BENCH_PLAN", "hc".to_string());
+    let runs: usize = env_or("ENSEMBLE_BENCH_RUNS", 1000);
+    let threads: usize = env_or("ENSEMBLE_BENCH_THREADS", 2);
+    let cache = match env_or("ENSEMBLE_BENCH_CACHE", "shared".to_string()).as_str() {
+        "off" => CacheMode::Off,
+        "per-run" => CacheMode::PerRun,
+        _ => CacheMode::Shared,
+    };
+    let (roots, restarts) = match plan.as_str() {
+        "hc" => (Roots::Default, runs),
+        "gs-mwst" => {
+            let k = (runs / 5).clamp(1, data.n());
+            let names = data.names()[..k].to_vec();
+            let roots = if k == data.n() {
+                Roots::All
+            } else {
+                Roots::List(names)
+            };
+            (roots, 5)
+        }
+        other => panic!("ENSEMBLE_BENCH_PLAN={other}: use hc or gs-mwst"),
+    };
+    let spec = EnsembleSpec {
+        algo: Algo::from_name(&plan).expect("learner"),
+        score: ScoreKind::Bic,
+        roots,
+        restarts,
+        bootstrap: None,
+        subsets: Subsets::All,
+        constraints: Constraints::default(),
+        seed: 1,
+    };
+    let run = |threads: usize| {
+        let (tx, rx) = std::sync::mpsc::channel();
+        let total = spec.plan(data.names()).expect("plan").runs.len();
+        let every = total.div_ceil(10).max(1);
+        let log = std::thread::spawn(move || {
+            let mut done = 0;
+            let t0 = std::time::Instant::now();
+            for e in rx {
+                if let Event::Finished { cache: s, .. } = e {
+                    done += 1;
+                    if done % every == 0 || done == total {
+                        let lookups = (s.hits + s.misses).max(1);
+                        eprintln!(
+                            "  {done:>5} runs {:>7.1} s: {} entries, {:.1} MiB, {} evicted, \
+                             hits {} misses {} (hit rate {:.1} %)",
+                            t0.elapsed().as_secs_f64(),
+                            s.entries,
+                            s.bytes as f64 / (1 << 20) as f64,
+                            s.evicted,
+                            s.hits,
+                            s.misses,
+                            100.0 * s.hits as f64 / lookups as f64
+                        );
+                    }
+                }
+            }
+        });
+        let r = run_ensemble(&data, &spec, &RunOptions { threads, cache }, Some(tx), None)
+            .expect("ensemble");
+        log.join().expect("log thread");
+        assert_eq!(r.finished(), total);
+        let m = r
+            .matrix(data.names().to_vec(), Weighting::Uniform, Counting::Dag)
+            .expect("matrix");
+        let bits: Vec<u64> = m.share.iter().flatten().map(|x| x.to_bits()).collect();
+        let hash = bits.iter().fold(0xcbf2_9ce4_8422_2325u64, |h, &b| {
+            (h ^ b).wrapping_mul(0x100_0000_01b3)
+        });
+        eprintln!(
+            "{csv}: {total} {plan} runs, {threads} thread(s), cache {cache:?}: {:.2} s wall, \
+             {:?}, matrix hash {hash:016x}",
+            r.seconds, r.cache
+        );
+        bits
+    };
+    let two = run(threads);
+    if env_or("ENSEMBLE_BENCH_CHECK", 0) == 1 {
+        assert_eq!(
+            two,
+            run(1),
+            "matrices differ between {threads} and 1 thread(s)"
+        );
+        eprintln!("matrices bit-identical on {threads} and 1 thread(s)");
+    }
+}
+
 fn bench(c: &mut Criterion) {
+    if let Ok(csv) = std::env::var("ENSEMBLE_BENCH_CSV") {
+        large(&csv);
+        return;
+    }
     let net = read_bif(insurance_path()).expect("insurance.bif");
     let data = sample(&net, 20_000, 1).expect("sampling");
     let spec = EnsembleSpec {

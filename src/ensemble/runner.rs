@@ -83,6 +83,9 @@ pub enum Event {
         arcs: Vec<(usize, usize)>,
         /// Wall time of the run.
         seconds: f64,
+        /// The statistics of the run's cache when it finished (the shared cache of its data
+        /// variant, or its own with [`CacheMode::PerRun`]): how the cache grows as runs go.
+        cache: CacheStats,
     },
     /// A run failed (error or panic).
     Failed {
@@ -128,7 +131,9 @@ pub struct EnsembleResult {
     pub plan: RunPlan,
     /// One outcome per run, in plan order.
     pub outcomes: Vec<Outcome>,
-    /// Cache statistics summed over the scorers.
+    /// Cache statistics summed over the data variants' shared caches at the end; with
+    /// [`CacheMode::PerRun`], hits, misses and evictions summed over the runs and entries and
+    /// bytes of the largest run's cache.
     pub cache: CacheStats,
     /// Wall time.
     pub seconds: f64,
@@ -283,32 +288,92 @@ pub fn run_ensemble_only(
     let names = data.names().to_vec();
     spec.constraints.check(data.n(), &names)?;
     let plan = spec.plan(&names)?;
-    let events = events.map(Mutex::new);
-    let send = |e: Event| {
-        if let Some(tx) = &events {
-            let _ = tx.lock().unwrap_or_else(|p| p.into_inner()).send(e);
-        }
-    };
-    let wanted: Vec<bool> = match only {
-        None => vec![true; plan.runs.len()],
-        Some(list) => {
-            let mut w = vec![false; plan.runs.len()];
-            for &i in list {
-                if i >= w.len() {
-                    return Err(Error::inconsistent(format!(
-                        "run {i} is not in the plan (it has {} runs)",
-                        w.len()
-                    )));
-                }
-                w[i] = true;
-            }
-            w
-        }
-    };
-    send(Event::Planned {
+    let events = Events(events.map(Mutex::new));
+    let wanted = wanted_runs(&plan, only)?;
+    events.send(Event::Planned {
         runs: wanted.iter().filter(|&&w| w).count(),
     });
-    // Data variants: one per (subset, resample) actually used, in a fixed order.
+    let keys = variant_keys(&plan, &wanted);
+    check_variant_memory(data, &plan, &keys)?;
+    let variants = build_variants(data, &plan, spec.seed, &keys);
+    let engine = Engine {
+        spec,
+        options,
+        plan: &plan,
+        scorers: variants
+            .iter()
+            .map(|v| Scorer::with_cache(v, spec.score, options.cache == CacheMode::Shared))
+            .collect(),
+        variants: &variants,
+        keys: &keys,
+        weights: variants.iter().map(|_| OnceLock::new()).collect(),
+        locals: plan
+            .subsets
+            .iter()
+            .map(|s| local_constraints(&spec.constraints, s))
+            .collect(),
+        per_run_stats: Mutex::new(CacheStats::default()),
+        events: &events,
+        cancel,
+    };
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(effective_threads(options.threads, plan.runs.len()).0)
+        .build()
+        .map_err(|e| Error::internal(format!("thread pool: {e}")))?;
+    let outcomes: Vec<Outcome> = pool.install(|| {
+        plan.runs
+            .par_iter()
+            .map(|run| {
+                if wanted[run.index] {
+                    engine.execute(run)
+                } else {
+                    Outcome::NotRun
+                }
+            })
+            .collect()
+    });
+    let cache = engine.cache_stats();
+    drop(engine);
+    Ok(EnsembleResult {
+        plan,
+        outcomes,
+        cache,
+        seconds: t0.elapsed().as_secs_f64(),
+    })
+}
+
+/// The optional event channel, shared by the workers.
+struct Events(Option<Mutex<Sender<Event>>>);
+
+impl Events {
+    /// Sends an event if there is a channel (a closed channel is ignored).
+    fn send(&self, e: Event) {
+        if let Some(tx) = &self.0 {
+            let _ = tx.lock().unwrap_or_else(|p| p.into_inner()).send(e);
+        }
+    }
+}
+
+/// Which runs of `plan` to run: all, or those `only` lists (an index outside is an error).
+fn wanted_runs(plan: &RunPlan, only: Option<&[usize]>) -> Result<Vec<bool>> {
+    let Some(list) = only else {
+        return Ok(vec![true; plan.runs.len()]);
+    };
+    let mut w = vec![false; plan.runs.len()];
+    for &i in list {
+        if i >= w.len() {
+            return Err(Error::inconsistent(format!(
+                "run {i} is not in the plan (it has {} runs)",
+                w.len()
+            )));
+        }
+        w[i] = true;
+    }
+    Ok(w)
+}
+
+/// The data variants the wanted runs use: one per (subset, resample), sorted.
+fn variant_keys(plan: &RunPlan, wanted: &[bool]) -> Vec<(usize, Option<usize>)> {
     let mut keys: Vec<(usize, Option<usize>)> = plan
         .runs
         .iter()
@@ -317,7 +382,16 @@ pub fn run_ensemble_only(
         .collect();
     keys.sort();
     keys.dedup();
-    // Each data variant holds its rows' codes (1 or 2 bytes per cell) and a cache.
+    keys
+}
+
+/// Checks that the variants fit the memory budget: each holds its rows' codes (1 or 2 bytes
+/// per cell) and a cache.
+fn check_variant_memory(
+    data: &Dataset,
+    plan: &RunPlan,
+    keys: &[(usize, Option<usize>)],
+) -> Result<()> {
     let variant_bytes: u128 = keys
         .iter()
         .map(|&(s, _)| data.rows() as u128 * 2 * plan.subsets[s].len() as u128 + (1 << 16))
@@ -330,15 +404,23 @@ pub fn run_ensemble_only(
         ),
         variant_bytes,
         1,
-    )?;
-    let variants: Vec<Dataset> = keys
-        .iter()
+    )
+}
+
+/// The data of each variant: the subset's columns, resampled with the resample's seed.
+fn build_variants(
+    data: &Dataset,
+    plan: &RunPlan,
+    seed: u64,
+    keys: &[(usize, Option<usize>)],
+) -> Vec<Dataset> {
+    keys.iter()
         .map(|&(s, b)| {
             let sub = data.select_nodes(&plan.subsets[s]);
             match b {
                 None => sub,
                 Some(b) => {
-                    let mut rng = rng_from_seed(resample_seed(spec.seed, b));
+                    let mut rng = rng_from_seed(resample_seed(seed, b));
                     let rows: Vec<usize> = (0..sub.rows())
                         .map(|_| rng.random_range(0..sub.rows()))
                         .collect();
@@ -346,147 +428,169 @@ pub fn run_ensemble_only(
                 }
             }
         })
-        .collect();
-    let scorers: Vec<Scorer> = variants
-        .iter()
-        .map(|v| Scorer::with_cache(v, spec.score, options.cache == CacheMode::Shared))
-        .collect();
-    let per_run_stats = Mutex::new(CacheStats::default());
-    let weights: Vec<OnceLock<Vec<f64>>> = variants.iter().map(|_| OnceLock::new()).collect();
-    let locals: Vec<Constraints> = plan
-        .subsets
-        .iter()
-        .map(|s| local_constraints(&spec.constraints, s))
-        .collect();
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(effective_threads(options.threads, plan.runs.len()).0)
-        .build()
-        .map_err(|e| Error::internal(format!("thread pool: {e}")))?;
-    let outcomes: Vec<Outcome> = pool.install(|| {
-        plan.runs
-            .par_iter()
-            .map(|run| {
-                if !wanted[run.index] {
-                    return Outcome::NotRun;
-                }
-                if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
-                    send(Event::Cancelled { run: run.index });
-                    return Outcome::Cancelled;
-                }
-                send(Event::Started {
-                    run: run.index,
-                    worker: rayon::current_thread_index().unwrap_or(0),
-                });
-                let vi = keys.binary_search(&(run.subset, run.resample)).unwrap_or(0);
-                let subset = &plan.subsets[run.subset];
-                let local_root = run.root.and_then(|g| subset.iter().position(|&x| x == g));
-                let started = Instant::now();
-                let last = Mutex::new(Instant::now() - Duration::from_secs(1));
-                let progress = |p: crate::learn::Progress| {
-                    let mut l = last.lock().unwrap_or_else(|e| e.into_inner());
-                    if l.elapsed() >= Duration::from_millis(100) {
-                        *l = Instant::now();
-                        send(Event::Progress {
-                            run: run.index,
-                            iteration: p.iteration,
-                            score: p.score,
-                        });
-                    }
-                };
-                let own;
-                let scorer: &Scorer = match options.cache {
-                    CacheMode::PerRun => {
-                        own = Scorer::new(&variants[vi], spec.score);
-                        &own
-                    }
-                    _ => &scorers[vi],
-                };
-                let result = catch_unwind(AssertUnwindSafe(|| {
-                    // The run on its seeded internal order, mapped back to the subset's.
-                    let int = Internal::new(&variants[vi], run.seed);
-                    let inner = int.scorer(scorer);
-                    let constraints = int.constraints(&locals[run.subset]);
-                    let ctx = LearnContext {
-                        scorer: &inner,
-                        constraints: &constraints,
-                        seed: run.seed,
-                        progress: Some(&progress),
-                        cancel,
-                    };
-                    let root = local_root.map(|r| int.to_inner(r));
-                    run_algo(spec, run, root, &ctx, &int, &weights[vi], scorer).map(|r| {
-                        let mut r = int.result_out(r);
-                        r.score = scorer.total(&r.dag);
-                        r
-                    })
-                }));
-                if options.cache == CacheMode::PerRun {
-                    let s = scorer.stats();
-                    let mut t = per_run_stats.lock().unwrap_or_else(|e| e.into_inner());
-                    t.hits += s.hits;
-                    t.misses += s.misses;
-                }
-                let seconds = started.elapsed().as_secs_f64();
-                if cancel.is_some_and(|c| c.load(Ordering::Relaxed)) {
-                    send(Event::Cancelled { run: run.index });
-                    return Outcome::Cancelled;
-                }
-                match result {
-                    Ok(Ok(r)) => {
-                        send(Event::Finished {
-                            run: run.index,
-                            score: r.score,
-                            arcs: r
-                                .dag
-                                .edges()
-                                .into_iter()
-                                .map(|(a, b)| (subset[a], subset[b]))
-                                .collect(),
-                            seconds,
-                        });
-                        Outcome::Done {
-                            dag: RunDag::from(r.dag),
-                            score: r.score,
-                            undirected: r.undirected,
-                            seconds,
-                        }
-                    }
-                    Ok(Err(e)) => {
-                        send(Event::Failed {
-                            run: run.index,
-                            error: e.to_string(),
-                        });
-                        Outcome::Failed(e.to_string())
-                    }
-                    Err(panic) => {
-                        let msg = panic
-                            .downcast_ref::<&str>()
-                            .map(|s| s.to_string())
-                            .or_else(|| panic.downcast_ref::<String>().cloned())
-                            .unwrap_or_else(|| "unknown panic".into());
-                        let error = format!("the run panicked: {msg}");
-                        send(Event::Failed {
-                            run: run.index,
-                            error: error.clone(),
-                        });
-                        Outcome::Failed(error)
-                    }
-                }
-            })
-            .collect()
-    });
-    let mut cache = *per_run_stats.lock().unwrap_or_else(|e| e.into_inner());
-    for s in &scorers {
-        let st = s.stats();
-        cache.hits += st.hits;
-        cache.misses += st.misses;
+        .collect()
+}
+
+/// Everything a worker needs to execute runs: the variants, their shared scorers and MWST
+/// weights, the subsets' constraints, the events and the cancel flag.
+struct Engine<'e, 'd> {
+    spec: &'e EnsembleSpec,
+    options: &'e RunOptions,
+    plan: &'e RunPlan,
+    variants: &'d [Dataset],
+    keys: &'e [(usize, Option<usize>)],
+    scorers: Vec<Scorer<'d>>,
+    weights: Vec<OnceLock<Vec<f64>>>,
+    locals: Vec<Constraints>,
+    /// Statistics of the per-run caches (mode [`CacheMode::PerRun`]), summed as runs end.
+    per_run_stats: Mutex<CacheStats>,
+    events: &'e Events,
+    cancel: Option<&'e AtomicBool>,
+}
+
+impl Engine<'_, '_> {
+    fn cancelled(&self) -> bool {
+        self.cancel.is_some_and(|c| c.load(Ordering::Relaxed))
     }
-    Ok(EnsembleResult {
-        plan,
-        outcomes,
-        cache,
-        seconds: t0.elapsed().as_secs_f64(),
-    })
+
+    /// Executes one run and reports it.
+    fn execute(&self, run: &RunSpec) -> Outcome {
+        if self.cancelled() {
+            self.events.send(Event::Cancelled { run: run.index });
+            return Outcome::Cancelled;
+        }
+        self.events.send(Event::Started {
+            run: run.index,
+            worker: rayon::current_thread_index().unwrap_or(0),
+        });
+        let vi = self
+            .keys
+            .binary_search(&(run.subset, run.resample))
+            .unwrap_or(0);
+        let started = Instant::now();
+        let own;
+        let scorer: &Scorer = match self.options.cache {
+            CacheMode::PerRun => {
+                own = Scorer::new(&self.variants[vi], self.spec.score);
+                &own
+            }
+            _ => &self.scorers[vi],
+        };
+        let result = catch_unwind(AssertUnwindSafe(|| self.learn(run, vi, scorer)));
+        let cache = scorer.stats();
+        if self.options.cache == CacheMode::PerRun {
+            let mut t = self.per_run_stats.lock().unwrap_or_else(|e| e.into_inner());
+            t.hits += cache.hits;
+            t.misses += cache.misses;
+            t.evicted += cache.evicted;
+            t.entries = t.entries.max(cache.entries);
+            t.bytes = t.bytes.max(cache.bytes);
+        }
+        let seconds = started.elapsed().as_secs_f64();
+        if self.cancelled() {
+            self.events.send(Event::Cancelled { run: run.index });
+            return Outcome::Cancelled;
+        }
+        let result = match result {
+            Ok(r) => r.map_err(|e| e.to_string()),
+            Err(panic) => Err(format!("the run panicked: {}", panic_message(&*panic))),
+        };
+        self.outcome(run, result, seconds, cache)
+    }
+
+    /// The run's learner on its seeded internal order, its result mapped back to the
+    /// subset's order and scored there.
+    fn learn(&self, run: &RunSpec, vi: usize, scorer: &Scorer) -> Result<LearnResult> {
+        let subset = &self.plan.subsets[run.subset];
+        let local_root = run.root.and_then(|g| subset.iter().position(|&x| x == g));
+        let last = Mutex::new(Instant::now() - Duration::from_secs(1));
+        let progress = |p: crate::learn::Progress| {
+            let mut l = last.lock().unwrap_or_else(|e| e.into_inner());
+            if l.elapsed() >= Duration::from_millis(100) {
+                *l = Instant::now();
+                self.events.send(Event::Progress {
+                    run: run.index,
+                    iteration: p.iteration,
+                    score: p.score,
+                });
+            }
+        };
+        let int = Internal::new(&self.variants[vi], run.seed);
+        let inner = int.scorer(scorer);
+        let constraints = int.constraints(&self.locals[run.subset]);
+        let ctx = LearnContext {
+            scorer: &inner,
+            constraints: &constraints,
+            seed: run.seed,
+            progress: Some(&progress),
+            cancel: self.cancel,
+        };
+        let root = local_root.map(|r| int.to_inner(r));
+        run_algo(self.spec, run, root, &ctx, &int, &self.weights[vi], scorer).map(|r| {
+            let mut r = int.result_out(r);
+            r.score = scorer.total(&r.dag);
+            r
+        })
+    }
+
+    /// The outcome of a run that ended (not cancelled), reported as an event.
+    fn outcome(
+        &self,
+        run: &RunSpec,
+        result: std::result::Result<LearnResult, String>,
+        seconds: f64,
+        cache: CacheStats,
+    ) -> Outcome {
+        match result {
+            Ok(r) => {
+                let subset = &self.plan.subsets[run.subset];
+                self.events.send(Event::Finished {
+                    run: run.index,
+                    score: r.score,
+                    arcs: r
+                        .dag
+                        .edges()
+                        .into_iter()
+                        .map(|(a, b)| (subset[a], subset[b]))
+                        .collect(),
+                    seconds,
+                    cache,
+                });
+                Outcome::Done {
+                    dag: RunDag::from(r.dag),
+                    score: r.score,
+                    undirected: r.undirected,
+                    seconds,
+                }
+            }
+            Err(error) => {
+                self.events.send(Event::Failed {
+                    run: run.index,
+                    error: error.clone(),
+                });
+                Outcome::Failed(error)
+            }
+        }
+    }
+
+    /// The cache statistics of the whole ensemble: the shared scorers' summed, or the
+    /// per-run caches' (hits, misses and evictions summed; entries and bytes of the largest).
+    fn cache_stats(&self) -> CacheStats {
+        let mut cache = *self.per_run_stats.lock().unwrap_or_else(|e| e.into_inner());
+        for s in &self.scorers {
+            cache.add(&s.stats());
+        }
+        cache
+    }
+}
+
+/// The message of a caught panic.
+fn panic_message(panic: &(dyn std::any::Any + Send)) -> String {
+    panic
+        .downcast_ref::<&str>()
+        .map(|s| s.to_string())
+        .or_else(|| panic.downcast_ref::<String>().cloned())
+        .unwrap_or_else(|| "unknown panic".into())
 }
 
 impl EnsembleResult {

@@ -1,23 +1,93 @@
-//! `Scorer`: local scores of one data set under one score, with a concurrent cache.
+//! `Scorer`: local scores of one data set under one score, with a concurrent, bounded cache.
 //!
 //! The cache maps (child, sorted parent set) to the local score. It is sharded behind
 //! mutexes so that the runs of an ensemble that share data can share it from many threads;
-//! since a local score is a pure function of its key, sharing never changes a result.
+//! since a local score is a pure function of its key, sharing never changes a result. Its
+//! memory is bounded ([`default_cache_bytes`], [`Scorer::with_cache_bytes`]): each shard is a
+//! [`Generations`] map that evicts the least recently used entries approximately, and an
+//! evicted family is simply counted and scored again, to the same bits.
 
-use std::collections::HashMap;
 use std::hash::BuildHasher;
 use std::sync::atomic::{AtomicU64, Ordering};
-use std::sync::{Arc, Mutex};
+use std::sync::{Arc, Mutex, OnceLock};
 
 use crate::data::dataset::Dataset;
 use crate::network::dag::Dag;
-use crate::score::counts::family_counts;
+use crate::score::bitsets::RowBits;
+use crate::score::counts::{family_counts, FamilyCounts};
+use crate::score::generations::{Generations, Keyed};
 use crate::score::local::{local_score, ScoreKind};
 use crate::score::sum::order_free_sum;
 
 const SHARDS: usize = 32;
 
-type Key = (u32, Box<[u32]>);
+thread_local! {
+    /// Configuration bitsets and the table of [`RowBits::count`], reused per thread.
+    static BIT_SCRATCH: std::cell::RefCell<(Vec<u64>, FamilyCounts)> = Default::default();
+}
+
+/// The environment variable that sets the shared cache's byte budget (bytes, or with a
+/// `K`/`M`/`G` suffix), for the scorers made with [`Scorer::new`] and [`Scorer::with_cache`].
+pub const CACHE_BYTES_ENV: &str = "BNLAB_CACHE_BYTES";
+
+/// The cache budget when [`CACHE_BYTES_ENV`] is not set: 1 GiB, or a quarter of the memory
+/// budget ([`crate::limits::memory_budget`]) if that is less.
+pub const DEFAULT_CACHE_BYTES: u64 = 1 << 30;
+
+/// The byte budget of a cache made with [`Scorer::new`] (see [`CACHE_BYTES_ENV`]).
+pub fn default_cache_bytes() -> u64 {
+    std::env::var(CACHE_BYTES_ENV)
+        .ok()
+        .and_then(|v| crate::io_util::parse_size(&v))
+        .unwrap_or_else(|| DEFAULT_CACHE_BYTES.min(crate::limits::memory_budget() / 4))
+}
+
+/// A family packed into 16 bytes: the child, then up to 7 parents plus one in ascending
+/// order, 16 bits each (0 = no parent). Used when every index is below 65 535.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+struct Packed([u64; 2]);
+
+impl Keyed for Packed {
+    fn heap_bytes(&self) -> usize {
+        0
+    }
+}
+
+/// Most parents a [`Packed`] key holds.
+const PACKED_PARENTS: usize = 7;
+
+impl Packed {
+    /// The key of `child | sorted`, if it fits.
+    fn new(child: u32, sorted: &[u32]) -> Option<Packed> {
+        if sorted.len() > PACKED_PARENTS || child >= 0xFFFF || sorted.iter().any(|&p| p >= 0xFFFF) {
+            return None;
+        }
+        let mut w = [child as u64, 0];
+        for (k, &p) in sorted.iter().enumerate() {
+            let slot = k + 1;
+            w[slot / 4] |= (p as u64 + 1) << (16 * (slot % 4));
+        }
+        Some(Packed(w))
+    }
+}
+
+/// Any other family: the child and its sorted parents.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+struct Long(u32, Box<[u32]>);
+
+impl Keyed for Long {
+    fn heap_bytes(&self) -> usize {
+        // The slice plus the allocator's per-block overhead.
+        self.1.len() * 4 + 16
+    }
+}
+
+/// One shard: packed and long keys share its budget.
+#[derive(Default)]
+struct Shard {
+    packed: Generations<Packed>,
+    long: Generations<Long>,
+}
 
 /// Cache statistics.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
@@ -26,15 +96,42 @@ pub struct CacheStats {
     pub hits: u64,
     /// Local scores computed (counting + scoring).
     pub misses: u64,
+    /// Entries held now.
+    pub entries: u64,
+    /// Bytes the cache's tables hold now (allocated capacity, keys included).
+    pub bytes: u64,
+    /// Entries evicted so far to stay within the budget.
+    pub evicted: u64,
+}
+
+impl CacheStats {
+    /// Adds the counts of another cache (entries and bytes too: two caches held at once).
+    pub fn add(&mut self, o: &CacheStats) {
+        self.hits += o.hits;
+        self.misses += o.misses;
+        self.entries += o.entries;
+        self.bytes += o.bytes;
+        self.evicted += o.evicted;
+    }
 }
 
 /// The cache and counters one scorer shares with its views.
 struct Shared {
-    shards: Option<Vec<Mutex<HashMap<Key, f64>>>>,
-    hasher: std::collections::hash_map::RandomState,
+    shards: Option<Vec<Mutex<Shard>>>,
+    /// Byte budget of one shard.
+    shard_budget: usize,
+    hasher: foldhash::fast::FixedState,
     hits: AtomicU64,
     misses: AtomicU64,
+    /// Local scores computed, cache on or off (when to build `bits`).
+    computed: AtomicU64,
+    /// The data's row bitsets, built once the scorer has computed [`BITS_AFTER`] scores.
+    bits: OnceLock<Option<RowBits>>,
 }
+
+/// Scores computed before a scorer builds its [`RowBits`] (a one-off scoring of a DAG
+/// does not pay for them).
+const BITS_AFTER: u64 = 256;
 
 /// Local scores of `data` under `kind`, cached by family.
 ///
@@ -52,21 +149,38 @@ pub struct Scorer<'a> {
 }
 
 impl<'a> Scorer<'a> {
-    /// A scorer with its cache on.
+    /// A scorer with its cache on, within [`default_cache_bytes`].
     pub fn new(data: &'a Dataset, kind: ScoreKind) -> Self {
         Self::with_cache(data, kind, true)
     }
 
-    /// A scorer with the cache on or off (off recomputes every local score, for comparison).
+    /// A scorer with the cache on (within [`default_cache_bytes`]) or off (off recomputes
+    /// every local score, for comparison).
     pub fn with_cache(data: &'a Dataset, kind: ScoreKind, cache: bool) -> Self {
+        Self::make(data, kind, cache.then(default_cache_bytes))
+    }
+
+    /// A scorer whose cache holds at most `bytes` (`u64::MAX`: unbounded). Results are the
+    /// same for any budget; a small one only recomputes more.
+    pub fn with_cache_bytes(data: &'a Dataset, kind: ScoreKind, bytes: u64) -> Self {
+        Self::make(data, kind, Some(bytes))
+    }
+
+    fn make(data: &'a Dataset, kind: ScoreKind, bytes: Option<u64>) -> Self {
+        let shard_budget = bytes.map_or(0, |b| {
+            usize::try_from(b / SHARDS as u64).unwrap_or(usize::MAX)
+        });
         Scorer {
             data,
             kind,
             shared: Arc::new(Shared {
-                shards: cache.then(|| (0..SHARDS).map(|_| Mutex::new(HashMap::new())).collect()),
-                hasher: std::collections::hash_map::RandomState::new(),
+                shards: bytes.map(|_| (0..SHARDS).map(|_| Mutex::default()).collect()),
+                shard_budget,
+                hasher: foldhash::fast::FixedState::with_seed(0x5c0e_ca5e),
                 hits: AtomicU64::new(0),
                 misses: AtomicU64::new(0),
+                computed: AtomicU64::new(0),
+                bits: OnceLock::new(),
             }),
             to_base: None,
         }
@@ -104,8 +218,35 @@ impl<'a> Scorer<'a> {
         self.data.n()
     }
 
-    /// Computes a local score without touching the cache.
+    /// Computes a local score without touching the cache. Small families of hard data are
+    /// counted with row bitsets ([`RowBits`]) once the scorer has computed a few hundred
+    /// scores, others by a pass over the rows; both give the same table.
     pub fn compute(&self, child: usize, parents: &[usize]) -> f64 {
+        let sh = &*self.shared;
+        let bits = if sh.computed.fetch_add(1, Ordering::Relaxed) >= BITS_AFTER {
+            sh.bits
+                .get_or_init(|| RowBits::new(self.data, self.to_base.as_deref()))
+                .as_ref()
+        } else {
+            None
+        };
+        if let Some(bits) = bits {
+            let mut ps = [0usize; PACKED_PARENTS];
+            if parents.len() <= PACKED_PARENTS {
+                for (x, &p) in ps.iter_mut().zip(parents) {
+                    *x = self.base(p) as usize;
+                }
+                let base = self.base(child) as usize;
+                let counted = BIT_SCRATCH.with(|cell| {
+                    let (scratch, out) = &mut *cell.borrow_mut();
+                    bits.count(base, &ps[..parents.len()], scratch, out)
+                        .then(|| local_score(self.kind, out, self.data.rows() as f64))
+                });
+                if let Some(v) = counted {
+                    return v;
+                }
+            }
+        }
         let c = family_counts(self.data, child, parents);
         local_score(self.kind, &c, self.data.rows() as f64)
     }
@@ -124,20 +265,65 @@ impl<'a> Scorer<'a> {
             sh.misses.fetch_add(1, Ordering::Relaxed);
             return self.compute(child, parents);
         };
-        let mut ps: Vec<u32> = parents.iter().map(|&p| self.base(p)).collect();
+        let mut buf = [0u32; PACKED_PARENTS];
+        let mut long: Vec<u32>;
+        let ps: &mut [u32] = if parents.len() <= PACKED_PARENTS {
+            let b = &mut buf[..parents.len()];
+            for (x, &p) in b.iter_mut().zip(parents) {
+                *x = self.base(p);
+            }
+            b
+        } else {
+            long = parents.iter().map(|&p| self.base(p)).collect();
+            &mut long[..]
+        };
         ps.sort_unstable();
-        let key: Key = (self.base(child), ps.into_boxed_slice());
-        let shard = &shards[(sh.hasher.hash_one(&key) as usize) % SHARDS];
-        if let Some(&v) = shard.lock().unwrap_or_else(|e| e.into_inner()).get(&key) {
-            sh.hits.fetch_add(1, Ordering::Relaxed);
-            return v;
-        }
+        let c = self.base(child);
+        let budget = sh.shard_budget;
+        let v = match Packed::new(c, ps) {
+            Some(key) => {
+                let hash = sh.hasher.hash_one(key);
+                let shard = &shards[shard_of(hash)];
+                let h = |k: &Packed| sh.hasher.hash_one(k);
+                {
+                    let mut g = lock(shard);
+                    let others = g.long.bytes();
+                    if let Some(v) = g.packed.get(hash, &key, budget, others, h) {
+                        sh.hits.fetch_add(1, Ordering::Relaxed);
+                        return v;
+                    }
+                }
+                let v = self.compute(child, parents);
+                let mut g = lock(shard);
+                let others = g.long.bytes();
+                if g.packed.get(hash, &key, budget, others, h).is_none() {
+                    g.packed.insert(hash, key, v, budget, others, h);
+                }
+                v
+            }
+            None => {
+                let key = Long(c, ps.to_vec().into_boxed_slice());
+                let hash = sh.hasher.hash_one(&key);
+                let shard = &shards[shard_of(hash)];
+                let h = |k: &Long| sh.hasher.hash_one(k);
+                {
+                    let mut g = lock(shard);
+                    let others = g.packed.bytes();
+                    if let Some(v) = g.long.get(hash, &key, budget, others, h) {
+                        sh.hits.fetch_add(1, Ordering::Relaxed);
+                        return v;
+                    }
+                }
+                let v = self.compute(child, parents);
+                let mut g = lock(shard);
+                let others = g.packed.bytes();
+                if g.long.get(hash, &key, budget, others, h).is_none() {
+                    g.long.insert(hash, key, v, budget, others, h);
+                }
+                v
+            }
+        };
         sh.misses.fetch_add(1, Ordering::Relaxed);
-        let v = self.compute(child, parents);
-        shard
-            .lock()
-            .unwrap_or_else(|e| e.into_inner())
-            .insert(key, v);
         v
     }
 
@@ -154,13 +340,32 @@ impl<'a> Scorer<'a> {
         order_free_sum(self.node_scores(dag))
     }
 
-    /// Hits and misses so far.
+    /// Hits and misses so far, and the cache's size now.
     pub fn stats(&self) -> CacheStats {
-        CacheStats {
-            hits: self.shared.hits.load(Ordering::Relaxed),
-            misses: self.shared.misses.load(Ordering::Relaxed),
+        let sh = &*self.shared;
+        let mut st = CacheStats {
+            hits: sh.hits.load(Ordering::Relaxed),
+            misses: sh.misses.load(Ordering::Relaxed),
+            ..CacheStats::default()
+        };
+        for shard in sh.shards.iter().flatten() {
+            let g = lock(shard);
+            st.entries += (g.packed.len() + g.long.len()) as u64;
+            st.bytes += (g.packed.bytes() + g.long.bytes()) as u64;
+            st.evicted += g.packed.evicted() + g.long.evicted();
         }
+        st
     }
+}
+
+/// The shard of a key's hash: middle bits, since the tables use the low bits for the
+/// bucket and the top seven as tags.
+fn shard_of(hash: u64) -> usize {
+    (hash >> 32) as usize % SHARDS
+}
+
+fn lock(shard: &Mutex<Shard>) -> std::sync::MutexGuard<'_, Shard> {
+    shard.lock().unwrap_or_else(|e| e.into_inner())
 }
 
 #[cfg(test)]
@@ -183,8 +388,86 @@ mod tests {
         let a = s.local(0, &[2, 1]);
         let b = s.local(0, &[1, 2]);
         assert_eq!(a, b);
-        assert_eq!(s.stats(), CacheStats { hits: 1, misses: 1 });
+        let st = s.stats();
+        assert_eq!((st.hits, st.misses, st.entries), (1, 1, 1));
+        assert!(st.bytes > 0);
         let off = Scorer::with_cache(&d, ScoreKind::Bic, false);
         assert_eq!(off.local(0, &[1, 2]), a);
+    }
+
+    /// Random codes: `n` rows of `k` columns of 3 states, each column a noisy copy of an
+    /// earlier one so that hill climbing finds structure.
+    fn chain_data(n: usize, k: usize) -> Dataset {
+        let mut x: u64 = 7;
+        let mut next = || {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (x >> 33) as usize
+        };
+        let mut cols: Vec<Vec<usize>> = Vec::new();
+        for c in 0..k {
+            let col = (0..n)
+                .map(|i| {
+                    if c > 0 && next() % 4 != 0 {
+                        cols[next() % c][i]
+                    } else {
+                        next() % 3
+                    }
+                })
+                .collect();
+            cols.push(col);
+        }
+        Dataset::new(
+            (0..k).map(|c| format!("X{c}")).collect(),
+            vec![vec!["a".into(), "b".into(), "c".into()]; k],
+            cols,
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn a_bounded_cache_gives_the_same_bits_and_stays_within_its_bound() {
+        let d = chain_data(500, 24);
+        let bound: u64 = 64 << 10;
+        let small = Scorer::with_cache_bytes(&d, ScoreKind::Bic, bound);
+        let big = Scorer::with_cache_bytes(&d, ScoreKind::Bic, u64::MAX);
+        // Every family of up to two parents, twice over, in an order that revisits.
+        for round in 0..2 {
+            for c in 0..24 {
+                for a in 0..24 {
+                    for b in [None, Some((a + 5 + round) % 24)] {
+                        let ps: Vec<usize> = std::iter::once(a).chain(b).collect();
+                        let want = big.local(c, &ps).to_bits();
+                        assert_eq!(small.local(c, &ps).to_bits(), want, "{c} | {ps:?}");
+                        assert!(small.stats().bytes <= bound);
+                    }
+                }
+            }
+        }
+        let (s, b) = (small.stats(), big.stats());
+        assert!(s.evicted > 0 && s.bytes <= bound, "{s:?}");
+        assert_eq!(b.evicted, 0);
+        assert!(b.bytes > bound, "the bound must bite: {b:?}");
+        assert!(s.misses > b.misses, "evicted families are recomputed");
+        // A whole hill-climbing search through each, with restarts: same DAG, same score.
+        let cons = crate::learn::Constraints::default();
+        let learn = |sc: &Scorer| {
+            let ctx = crate::learn::LearnContext::new(sc, &cons);
+            crate::learn::Algo::from_name("tabu")
+                .unwrap()
+                .learn(&ctx)
+                .unwrap()
+        };
+        let tiny = Scorer::with_cache_bytes(&d, ScoreKind::Bic, 16 << 10);
+        let (x, y) = (learn(&tiny), learn(&big));
+        assert_eq!(x.dag.edges(), y.dag.edges());
+        assert_eq!(x.score.to_bits(), y.score.to_bits());
+        assert!(tiny.stats().bytes <= 16 << 10 && tiny.stats().evicted > 0);
+        // Long keys (more than 7 parents) count against the same bound.
+        let ps: Vec<usize> = (1..10).collect();
+        assert_eq!(small.local(0, &ps).to_bits(), big.local(0, &ps).to_bits());
+        assert_eq!(small.local(0, &ps).to_bits(), big.local(0, &ps).to_bits());
+        assert!(small.stats().bytes <= bound);
     }
 }

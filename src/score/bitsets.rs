@@ -1,0 +1,253 @@
+//! [`RowBits`]: one bitset of rows per (node, state), for counting small families with
+//! word-wide AND and popcount instead of a pass per row.
+//!
+//! The count of a cell (parent configuration, child state) is the number of rows in the
+//! intersection of its members' state bitsets. A family's parent configurations are built
+//! one parent at a time (configuration `c` of the first `k` parents, ANDed with each state of
+//! parent `k + 1`, becomes configuration `c + stride · s`: the first parent varies fastest,
+//! as in [`crate::score::counts`]), and each is then popcounted against the child's states.
+//! At 64 rows per word this costs (configurations + cells) × rows / 64 word operations
+//! against members × rows for a pass over the codes, so it is used only for families with
+//! few cells. Counts are integers: the table is the same as [`crate::score::counts`]'s.
+
+use crate::data::dataset::{Codes, Dataset};
+use crate::score::counts::FamilyCounts;
+
+/// Nodes with more states than this get no bitsets (their families are counted by rows).
+const MAX_STATES: usize = 16;
+
+/// A family is counted here when its configurations built plus its cells are at most this
+/// many per member (see the module docs for the cost model).
+const CELLS_PER_MEMBER: usize = 64;
+
+/// Bitsets of rows per (node, state) of a hard data set (see the module docs).
+#[derive(Debug)]
+pub struct RowBits {
+    words: usize,
+    /// Per node: the index of its first state's bitset in `bits`, and its state count
+    /// (`None` for nodes with more than [`MAX_STATES`] states).
+    nodes: Vec<Option<(usize, usize)>>,
+    bits: Vec<u64>,
+}
+
+impl RowBits {
+    /// The bitsets of `data`, whose node `v` is stored as node `to_base[v]` (the identity
+    /// when `None`); `None` for data with soft (fractional) nodes.
+    pub fn new(data: &Dataset, to_base: Option<&[u32]>) -> Option<RowBits> {
+        if data.has_soft() {
+            return None;
+        }
+        let n = data.n();
+        let words = data.rows().div_ceil(64);
+        let mut nodes = vec![None; n];
+        let mut total = 0;
+        for v in 0..n {
+            let r = data.cardinality(v);
+            if r <= MAX_STATES {
+                let b = to_base.map_or(v, |t| t[v] as usize);
+                nodes[b] = Some((total, r));
+                total += r;
+            }
+        }
+        let mut bits = vec![0u64; total * words];
+        for v in 0..n {
+            let b = to_base.map_or(v, |t| t[v] as usize);
+            let Some((first, _)) = nodes[b] else {
+                continue;
+            };
+            let set = &mut bits[first * words..];
+            let mut mark = |i: usize, s: usize| set[s * words + i / 64] |= 1 << (i % 64);
+            match data.codes(v) {
+                Codes::U8(c) => c.iter().enumerate().for_each(|(i, &s)| mark(i, s as usize)),
+                Codes::U16(c) => c.iter().enumerate().for_each(|(i, &s)| mark(i, s as usize)),
+            }
+        }
+        Some(RowBits { words, nodes, bits })
+    }
+
+    fn state(&self, first: usize, s: usize) -> &[u64] {
+        &self.bits[(first + s) * self.words..(first + s + 1) * self.words]
+    }
+
+    /// Counts `child | parents` (base indices) into `out` as a dense table, if the family is
+    /// small enough for bitsets (see the module docs); `false` (nothing done) otherwise.
+    /// `scratch` holds the configuration bitsets between calls.
+    pub fn count(
+        &self,
+        child: usize,
+        parents: &[usize],
+        scratch: &mut Vec<u64>,
+        out: &mut FamilyCounts,
+    ) -> bool {
+        let Some((cf, r)) = self.nodes[child] else {
+            return false;
+        };
+        let mut members = Vec::with_capacity(parents.len());
+        let mut built = 0usize;
+        let mut q = 1usize;
+        for (k, &p) in parents.iter().enumerate() {
+            let Some(m) = self.nodes[p] else {
+                return false;
+            };
+            q *= m.1;
+            if k > 0 {
+                built += q;
+            }
+            members.push(m);
+        }
+        if built + q * r > CELLS_PER_MEMBER * (parents.len() + 1) {
+            return false;
+        }
+        let w = self.words;
+        out.r = r;
+        out.q = parents
+            .iter()
+            .map(|&p| self.nodes[p].map_or(0, |m| m.1) as f64)
+            .product();
+        out.table.clear();
+        out.cells.clear();
+        out.ends.clear();
+        out.table.resize(q * r, 0.0);
+        if parents.is_empty() {
+            for (s, t) in out.table.iter_mut().enumerate() {
+                *t = f64::from(count_ones(self.state(cf, s)));
+            }
+            return true;
+        }
+        // Configurations of the first parent are its bitsets; each further parent multiplies
+        // them out into `scratch` (two halves, swapped per level).
+        let (f0, r0) = members[0];
+        let mut configs = r0;
+        scratch.clear();
+        scratch.resize(2 * q * w, 0);
+        let (mut cur, mut next) = scratch.split_at_mut(q * w);
+        cur[..r0 * w].copy_from_slice(&self.bits[f0 * w..(f0 + r0) * w]);
+        for &(fp, rp) in &members[1..] {
+            for s in 0..rp {
+                let ps = self.state(fp, s);
+                for c in 0..configs {
+                    let dst = &mut next[(c + configs * s) * w..(c + configs * s + 1) * w];
+                    for ((d, &a), &b) in dst.iter_mut().zip(&cur[c * w..(c + 1) * w]).zip(ps) {
+                        *d = a & b;
+                    }
+                }
+            }
+            configs *= rp;
+            std::mem::swap(&mut cur, &mut next);
+        }
+        for c in 0..q {
+            let cb = &cur[c * w..(c + 1) * w];
+            for s in 0..r {
+                out.table[c * r + s] = f64::from(and_count(cb, self.state(cf, s)));
+            }
+        }
+        true
+    }
+}
+
+/// Set bits of `a`.
+fn count_ones(a: &[u64]) -> u32 {
+    and_count(a, a)
+}
+
+/// Set bits of `a & b`, with the `popcnt` instruction where the CPU has it.
+fn and_count(a: &[u64], b: &[u64]) -> u32 {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::arch::is_x86_feature_detected!("popcnt") {
+            // SAFETY: the CPU supports `popcnt`, checked just above.
+            return unsafe { and_count_popcnt(a, b) };
+        }
+    }
+    and_count_plain(a, b)
+}
+
+fn and_count_plain(a: &[u64], b: &[u64]) -> u32 {
+    a.iter().zip(b).map(|(x, y)| (x & y).count_ones()).sum()
+}
+
+/// [`and_count_plain`] compiled with `popcnt`.
+///
+/// # Safety
+/// The CPU must support `popcnt`.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "popcnt")]
+unsafe fn and_count_popcnt(a: &[u64], b: &[u64]) -> u32 {
+    a.iter().zip(b).map(|(x, y)| (x & y).count_ones()).sum()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::score::counts::family_counts;
+
+    fn random_data(n: usize, card: &[usize], seed: u64) -> Dataset {
+        let mut x = seed;
+        let codes = card
+            .iter()
+            .map(|&r| {
+                (0..n)
+                    .map(|_| {
+                        x = x
+                            .wrapping_mul(6364136223846793005)
+                            .wrapping_add(1442695040888963407);
+                        ((x >> 33) % r as u64) as usize
+                    })
+                    .collect()
+            })
+            .collect();
+        let names = (0..card.len()).map(|i| format!("X{i}")).collect();
+        let states = card
+            .iter()
+            .map(|&r| (0..r).map(|s| s.to_string()).collect())
+            .collect();
+        Dataset::new(names, states, codes).unwrap()
+    }
+
+    #[test]
+    fn bitset_counts_equal_the_row_counts() {
+        // Row counts that are and are not multiples of 64; 2- to 5-state nodes, a 40-state
+        // node (no bitsets) and families too large for bitsets (refused, not miscounted).
+        for n in [1, 63, 64, 65, 1000, 20_001] {
+            let d = random_data(n, &[2, 3, 4, 5, 2, 3, 40], n as u64);
+            let bits = RowBits::new(&d, None).unwrap();
+            let mut scratch = Vec::new();
+            let mut used = 0;
+            for (child, parents) in [
+                (0, vec![]),
+                (2, vec![]),
+                (1, vec![0]),
+                (0, vec![3, 1]),
+                (3, vec![0, 1, 4]),
+                (4, vec![5, 0, 1]),
+                (1, vec![2, 3, 0, 4]),
+                (0, vec![6]),
+                (6, vec![0]),
+                (3, vec![2, 1, 5]),
+            ] {
+                let mut out = FamilyCounts::default();
+                if bits.count(child, &parents, &mut scratch, &mut out) {
+                    used += 1;
+                    assert_eq!(
+                        out,
+                        family_counts(&d, child, &parents),
+                        "{child} | {parents:?}"
+                    );
+                }
+            }
+            assert!(used >= 6, "{used} families used bitsets");
+        }
+    }
+
+    #[test]
+    fn a_view_order_stores_nodes_at_their_base_index() {
+        let d = random_data(300, &[2, 3, 4], 9);
+        let order = [2usize, 0, 1];
+        let view = d.select_nodes(&order);
+        let to_base: Vec<u32> = order.iter().map(|&v| v as u32).collect();
+        let bits = RowBits::new(&view, Some(&to_base)).unwrap();
+        let mut out = FamilyCounts::default();
+        assert!(bits.count(2, &[0, 1], &mut Vec::new(), &mut out));
+        assert_eq!(out, family_counts(&d, 2, &[0, 1]));
+    }
+}

@@ -6,6 +6,12 @@
 //! Each iteration builds a fresh `Scorer` (empty cache), so the figure is a whole cold run.
 //! The `dag` group times `Dag::can_reverse_edge` alone (hill climbing's reversal check) on
 //! every arc of the network, against the copy-the-graph-then-search check it replaced.
+//!
+//! With `LEARN_BENCH_NODES=N` (e.g. 200) the bench first times hill climbing at scale, outside
+//! criterion: a seeded random network of `N` nodes (`alarm_like(N, 1.5 N, 3)`), 20 000 rows,
+//! one cold run (empty cache) and then `LEARN_BENCH_WARM` (default 3) runs with other seeds on
+//! the same scorer (a warm shared cache, as in an ensemble over seeds), each with its wall
+//! time, process CPU time and cache misses.
 
 use std::path::PathBuf;
 
@@ -30,7 +36,58 @@ fn alarm_path() -> PathBuf {
     }
 }
 
+/// User + system CPU seconds of this process so far (Linux `/proc/self/stat`), if readable.
+fn cpu_seconds() -> Option<f64> {
+    let stat = std::fs::read_to_string("/proc/self/stat").ok()?;
+    let rest = &stat[stat.rfind(')')? + 2..];
+    let f: Vec<&str> = rest.split_whitespace().collect();
+    let ticks: f64 = f.get(11)?.parse::<f64>().ok()? + f.get(12)?.parse::<f64>().ok()?;
+    Some(ticks / 100.0)
+}
+
+/// Hill climbing at scale (see the module docs), when `LEARN_BENCH_NODES` is set.
+fn scale() {
+    let Some(n) = std::env::var("LEARN_BENCH_NODES")
+        .ok()
+        .and_then(|s| s.parse::<usize>().ok())
+    else {
+        return;
+    };
+    let warm: u64 = std::env::var("LEARN_BENCH_WARM")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or(3);
+    let net = alarm_like(n, n * 3 / 2, 3);
+    let data = sample(&net, 20_000, 1).expect("sampling");
+    let cons = Constraints::default();
+    let scorer = Scorer::new(&data, ScoreKind::Bic);
+    let truth = scorer.total(&net.dag);
+    for seed in 0..=warm {
+        let mut ctx = LearnContext::new(&scorer, &cons);
+        ctx.seed = seed;
+        let before = scorer.stats();
+        let cpu = cpu_seconds();
+        let t = std::time::Instant::now();
+        let r = bnlab::learn::Algo::Hc(HcParams::default())
+            .learn(&ctx)
+            .expect("hc");
+        let wall = t.elapsed().as_secs_f64();
+        let cpu = cpu.zip(cpu_seconds()).map(|(a, b)| b - a);
+        eprintln!(
+            "scale {n} nodes, {}: hc seed {seed}: {} arcs, BIC {:.1} (true DAG {truth:.1}), {} moves, {wall:.3} s wall, {} s CPU, {} misses, {} hits",
+            if seed == 0 { "cold" } else { "warm" },
+            r.dag.edge_count(),
+            r.score,
+            r.iterations,
+            cpu.map_or("?".to_string(), |c| format!("{c:.2}")),
+            scorer.stats().misses - before.misses,
+            scorer.stats().hits - before.hits,
+        );
+    }
+}
+
 fn bench(c: &mut Criterion) {
+    scale();
     let (label, net) = match read_bif(alarm_path()) {
         Ok(net) => ("alarm", net),
         Err(_) => ("alarm-like", alarm_like(37, 46, 7)),

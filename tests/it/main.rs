@@ -22,6 +22,7 @@ mod predict;
 mod readme;
 mod reliability;
 mod scores;
+mod search_quality;
 mod sessions;
 mod shards;
 #[cfg(feature = "tui")]

@@ -10,17 +10,16 @@ use crate::common::root;
 
 /// Cycles that another change is removing; this list may only shrink.
 const KNOWN: &[&str] = &[
-    // The TUI's split by pane (issue 17, item 5).
-    "tui: keymap, panes, update",
     // score's unit tests call learn::mwst::mutual_information (src/score is being changed
     // by another helper); learn uses infer (naive Bayes) and infer uses score.
     "crate: infer, learn, score",
 ];
 
-/// Which crate a module belongs to: the binary holds `main`, `cli` and `tui`.
+/// Which crate a module belongs to: the binary holds `main` and `cli` (the TUI is in the
+/// library, behind the `tui` feature).
 fn krate(module: &[String]) -> &'static str {
     match module.first().map(String::as_str) {
-        None | Some("cli") | Some("tui") => "bin",
+        None | Some("cli") => "bin",
         _ => "lib",
     }
 }

@@ -710,3 +710,66 @@ fn readme_experiment_summary_matches_the_recorded_tables() {
     let n: u64 = first_all.parse().unwrap();
     has(format!("From N = {} on", group_thousands(n)));
 }
+
+/// The benchmark figures the README quotes are the ones benches/README.md records (which
+/// gives the command, machine and load of each), and its search-quality counts are what
+/// that file's table gives.
+#[test]
+fn readme_benchmark_figures_are_the_recorded_ones() {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let benches = std::fs::read_to_string(root().join("benches/README.md")).unwrap();
+    let perf = section(&readme, "Performance and experiments");
+    let para = perf.split("\n\n").nth(1).unwrap().replace('\n', " ");
+    // Every time the paragraph quotes is written the same way in the record.
+    let mut times = 0;
+    let words: Vec<&str> = para.split_whitespace().collect();
+    for w in words.windows(2) {
+        let num = w[0].trim_start_matches('(');
+        if w[1].trim_end_matches([',', ')', '.']) == "s" && num.parse::<f64>().is_ok() {
+            assert!(
+                benches.contains(&format!("{num} s"))
+                    || benches.contains(&format!("**{num}**"))
+                    || benches.contains(&format!("| {num} ")),
+                "README quotes {num} s, benches/README.md does not have it"
+            );
+            times += 1;
+        }
+    }
+    assert!(times >= 4, "{para}");
+    // The search-quality table: per network, bnlab hc's and GES's mean BIC vs pyAgrum's.
+    let tables = md_tables(&benches);
+    let t = tables
+        .iter()
+        .find(|t| t.header.iter().any(|h| h == "mean BIC (orders)"))
+        .expect("the search-quality table");
+    let col = |h: &str| t.header.iter().position(|x| x == h).unwrap();
+    let (net, tool, learner, bic) = (
+        col("network"),
+        col("tool"),
+        col("learner"),
+        col("mean BIC (orders)"),
+    );
+    let mean = |n: &str, tl: &str, l: &str| -> f64 {
+        t.rows
+            .iter()
+            .find(|r| r[net] == n && r[tool] == tl && r[learner] == l)
+            .unwrap_or_else(|| panic!("{n} {tl} {l}"))[bic]
+            .parse()
+            .unwrap()
+    };
+    let nets: BTreeSet<&str> = t.rows.iter().map(|r| r[net].as_str()).collect();
+    let at_least = |l: &str| {
+        nets.iter()
+            .filter(|n| mean(n, "bnlab", l) >= mean(n, "pyagrum", "hc"))
+            .count()
+    };
+    let k = nets.len();
+    assert!(
+        para.contains(&format!(
+            "hc's mean BIC is at least pyAgrum's hill climbing on {} of {k} networks, GES's on {} of {k}",
+            at_least("hc"),
+            at_least("ges")
+        )),
+        "{para}"
+    );
+}

@@ -2454,6 +2454,7 @@ fn messages_name_the_next_step() {
     }
     update(&mut app, Action::EntryCommit);
     assert!(msg(&app).contains("(type 75 or 0.75)"), "{}", msg(&app));
+}
 
 /// Apply pressed three times in the Nodes pane while the first preparation runs: the
 /// requests share one slot (`SingleJob`), so at most one preparation runs at a time, the

@@ -333,6 +333,48 @@ mod tests {
     }
 
     #[test]
+    fn mutual_information_of_wide_columns_needs_no_dense_table_and_is_symmetric() {
+        // Two columns of 65 536 states (a dense table would be 32 GiB); brute force by pairs.
+        let (n, r) = (300usize, 1usize << 16);
+        let mut x: u64 = 99;
+        let mut next = || {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((x >> 33) % 400) as usize * 163
+        };
+        let a: Vec<usize> = (0..n).map(|_| next()).collect();
+        let b: Vec<usize> = (0..n)
+            .map(|i| if i % 3 == 0 { a[i] } else { next() })
+            .collect();
+        let states: Vec<String> = (0..r).map(|s| s.to_string()).collect();
+        let d = Dataset::new(
+            vec!["A".into(), "B".into()],
+            vec![states.clone(), states],
+            vec![a.clone(), b.clone()],
+        )
+        .unwrap();
+        let mi = mutual_information(&d, 0, 1);
+        assert_eq!(mi, mutual_information(&d, 1, 0));
+        let mut joint: std::collections::BTreeMap<(usize, usize), f64> = Default::default();
+        let (mut pa, mut pb): (
+            std::collections::BTreeMap<usize, f64>,
+            std::collections::BTreeMap<usize, f64>,
+        ) = Default::default();
+        for i in 0..n {
+            *joint.entry((a[i], b[i])).or_insert(0.0) += 1.0;
+            *pa.entry(a[i]).or_insert(0.0) += 1.0;
+            *pb.entry(b[i]).or_insert(0.0) += 1.0;
+        }
+        let nn = n as f64;
+        let want: f64 = joint
+            .iter()
+            .map(|(&(u, v), &c)| c / nn * (c * nn / (pa[&u] * pb[&v])).ln())
+            .sum();
+        assert!((mi - want).abs() < 1e-9, "{mi} {want}");
+    }
+
+    #[test]
     fn kruskal_on_a_square() {
         // 0-1 (5), 1-2 (4), 2-3 (3), 3-0 (2), 0-2 (1), 1-3 (0)
         let n = 4;

@@ -705,19 +705,7 @@ mod tests {
         let want = ll - 0.5 * (n as f64).ln() * (r as f64 - 1.0) * r as f64;
         let score = crate::score::local_score(crate::score::ScoreKind::Bic, &c, n as f64);
         assert!((score - want).abs() < 1e-6 * want.abs(), "{score} {want}");
-        // Mutual information needs no dense table either, and is symmetric.
-        let mi = crate::learn::mwst::mutual_information(&d, 0, 1);
-        assert_eq!(mi, crate::learn::mwst::mutual_information(&d, 1, 0));
-        let mut pa: std::collections::BTreeMap<usize, f64> = Default::default();
-        for ((_, s), v) in &bf {
-            *pa.entry(*s).or_insert(0.0) += v;
-        }
-        let nn = n as f64;
-        let want: f64 = bf
-            .iter()
-            .map(|((ps, s), &v)| v / nn * (v * nn / (by_parent[&ps[0]] * pa[s])).ln())
-            .sum();
-        assert!((mi - want).abs() < 1e-9, "{mi} {want}");
+        // Mutual information over such a pair: `learn::mwst` tests it.
     }
 
     #[test]

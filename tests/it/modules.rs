@@ -10,8 +10,8 @@ use crate::common::root;
 
 /// Cycles that another change is removing; this list may only shrink.
 const KNOWN: &[&str] = &[
-    // score's unit tests call learn::mwst::mutual_information (src/score is being changed
-    // by another helper); learn uses infer (naive Bayes) and infer uses score.
+    // A unit test in score::cache runs tabu (learn) through a bounded cache; learn uses
+    // infer (naive Bayes) and infer uses score. Test builds only.
     "crate: infer, learn, score",
 ];
 

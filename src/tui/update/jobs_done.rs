@@ -1,12 +1,12 @@
 //! A finished job's result: it lands in the session's results and the workspace, unless the
 //! job is stale (overtaken in the preparation slot, or no longer in `app.running`).
 
-use crate::session::compute::{self, node_results};
+use crate::session::compute::node_results;
 use crate::session::model::Results;
 
 use super::common::{error, info};
 use super::data::data_loaded;
-use super::threshold::refresh_threshold;
+use super::threshold::{refresh_threshold, store_learned};
 use crate::tui::app::{App, Level, PredictionView};
 use crate::tui::jobs::{JobKind, JobOutput};
 
@@ -95,20 +95,8 @@ fn land(app: &mut App, out: JobOutput) {
             nodes,
             missing,
         } => data_loaded(app, table, sha256, stored, nodes, missing),
-        JobOutput::Learned(compute::Learned {
-            matrix,
-            runs,
-            finished_runs,
-        }) => {
-            let n = matrix.n();
-            let r = app.session.results.get_or_insert_with(Results::default);
-            r.edge_matrix = Some(matrix);
-            r.runs = runs;
-            r.finished_runs = finished_runs;
-            app.edges.row = app.edges.row.min(n.saturating_sub(1));
-            app.edges.col = app.edges.col.min(n.saturating_sub(1));
-            app.dirty = true;
-            refresh_threshold(app);
+        JobOutput::Learned(learned) => {
+            let runs = store_learned(app, learned);
             info(
                 app,
                 format!(

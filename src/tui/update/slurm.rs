@@ -2,11 +2,9 @@
 //! importing a job directory's finished parts as the learning result.
 
 use crate::session::commands::Command;
-use crate::session::compute;
-use crate::session::model::Results;
 
 use super::common::{command, info};
-use super::threshold::refresh_threshold;
+use super::threshold::store_learned;
 use crate::tui::app::App;
 
 /// Writes SLURM job scripts that run the session's learning step as an array (`DIR` or
@@ -81,20 +79,7 @@ pub(super) fn slurm_import(app: &mut App, text: &str) -> Result<(), String> {
     }
     app.ws.dag = None;
     app.ws.fitted = None;
-    let compute::Learned {
-        matrix,
-        runs,
-        finished_runs,
-    } = learned;
-    let n = matrix.n();
-    let r = app.session.results.get_or_insert_with(Results::default);
-    r.edge_matrix = Some(matrix);
-    r.runs = runs;
-    r.finished_runs = finished_runs;
-    app.edges.row = app.edges.row.min(n.saturating_sub(1));
-    app.edges.col = app.edges.col.min(n.saturating_sub(1));
-    app.dirty = true;
-    refresh_threshold(app);
+    let runs = store_learned(app, learned);
     info(
         app,
         format!(

@@ -71,3 +71,24 @@ pub(super) fn refresh_threshold(app: &mut App) {
         }
     }
 }
+
+/// Stores a learning result (from a job or imported SLURM parts) as the session's edge
+/// matrix, keeps the Edges cursor inside it and recomputes the thresholded DAG; returns the
+/// runs (planned, finished) for the status message.
+pub(super) fn store_learned(app: &mut App, learned: compute::Learned) -> (usize, usize) {
+    let compute::Learned {
+        matrix,
+        runs,
+        finished_runs,
+    } = learned;
+    let n = matrix.n();
+    let r = app.session.results.get_or_insert_with(Results::default);
+    r.edge_matrix = Some(matrix);
+    r.runs = runs;
+    r.finished_runs = finished_runs;
+    app.edges.row = app.edges.row.min(n.saturating_sub(1));
+    app.edges.col = app.edges.col.min(n.saturating_sub(1));
+    app.dirty = true;
+    refresh_threshold(app);
+    runs
+}

@@ -180,29 +180,7 @@ unsafe fn and_count_popcnt(a: &[u64], b: &[u64]) -> u32 {
 mod tests {
     use super::*;
     use crate::score::counts::family_counts;
-
-    fn random_data(n: usize, card: &[usize], seed: u64) -> Dataset {
-        let mut x = seed;
-        let codes = card
-            .iter()
-            .map(|&r| {
-                (0..n)
-                    .map(|_| {
-                        x = x
-                            .wrapping_mul(6364136223846793005)
-                            .wrapping_add(1442695040888963407);
-                        ((x >> 33) % r as u64) as usize
-                    })
-                    .collect()
-            })
-            .collect();
-        let names = (0..card.len()).map(|i| format!("X{i}")).collect();
-        let states = card
-            .iter()
-            .map(|&r| (0..r).map(|s| s.to_string()).collect())
-            .collect();
-        Dataset::new(names, states, codes).unwrap()
-    }
+    use crate::score::counts::tests::random_data;
 
     #[test]
     fn bitset_counts_equal_the_row_counts() {

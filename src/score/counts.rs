@@ -518,7 +518,7 @@ pub fn family_counts(data: &Dataset, child: usize, parents: &[usize]) -> FamilyC
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     fn data(codes: Vec<Vec<usize>>, card: &[usize]) -> Dataset {
@@ -614,8 +614,8 @@ mod tests {
         assert_eq!(c.table.len() / 10, configs.len());
     }
 
-    /// Pseudo-random codes below `card[v]`, `n` rows.
-    fn random_data(n: usize, card: &[usize], seed: u64) -> Dataset {
+    /// Pseudo-random codes below `card[v]`, `n` rows (also for `score::bitsets`' tests).
+    pub(crate) fn random_data(n: usize, card: &[usize], seed: u64) -> Dataset {
         let mut x = seed;
         let codes = card
             .iter()

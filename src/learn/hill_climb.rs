@@ -846,6 +846,30 @@ mod tests {
         Dataset::new(names, states, codes).unwrap()
     }
 
+    /// A whole tabu search with restarts through a 16 KiB cache, which must evict, returns
+    /// the same DAG and score bits as through an unbounded one. (The cache's own bound test
+    /// is in `score::cache`; this one lives here so that `score` never imports `learn`.)
+    #[test]
+    fn a_bounded_cache_gives_the_same_search() {
+        let d = crate::score::cache::tests::chain_data(500, 24);
+        let cons = crate::learn::Constraints::default();
+        let learn = |sc: &Scorer| {
+            let ctx = LearnContext::new(sc, &cons);
+            crate::learn::Algo::from_name("tabu")
+                .unwrap()
+                .learn(&ctx)
+                .unwrap()
+        };
+        let tiny = Scorer::with_cache_bytes(&d, ScoreKind::Bic, 16 << 10);
+        let big = Scorer::with_cache_bytes(&d, ScoreKind::Bic, u64::MAX);
+        let (x, y) = (learn(&tiny), learn(&big));
+        assert_eq!(x.dag.edges(), y.dag.edges());
+        assert_eq!(x.score.to_bits(), y.score.to_bits());
+        assert!(x.dag.edge_count() > 5, "the search found structure");
+        assert!(tiny.stats().bytes <= 16 << 10 && tiny.stats().evicted > 0);
+        assert_eq!(big.stats().evicted, 0);
+    }
+
     #[test]
     fn direct_counting_is_bit_identical_to_the_scorer() {
         let data = random_data(6, 500, 3);

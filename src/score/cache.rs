@@ -369,7 +369,7 @@ fn lock(shard: &Mutex<Shard>) -> std::sync::MutexGuard<'_, Shard> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     #[test]
@@ -397,7 +397,7 @@ mod tests {
 
     /// Random codes: `n` rows of `k` columns of 3 states, each column a noisy copy of an
     /// earlier one so that hill climbing finds structure.
-    fn chain_data(n: usize, k: usize) -> Dataset {
+    pub(crate) fn chain_data(n: usize, k: usize) -> Dataset {
         let mut x: u64 = 7;
         let mut next = || {
             x = x
@@ -450,20 +450,7 @@ mod tests {
         assert_eq!(b.evicted, 0);
         assert!(b.bytes > bound, "the bound must bite: {b:?}");
         assert!(s.misses > b.misses, "evicted families are recomputed");
-        // A whole hill-climbing search through each, with restarts: same DAG, same score.
-        let cons = crate::learn::Constraints::default();
-        let learn = |sc: &Scorer| {
-            let ctx = crate::learn::LearnContext::new(sc, &cons);
-            crate::learn::Algo::from_name("tabu")
-                .unwrap()
-                .learn(&ctx)
-                .unwrap()
-        };
-        let tiny = Scorer::with_cache_bytes(&d, ScoreKind::Bic, 16 << 10);
-        let (x, y) = (learn(&tiny), learn(&big));
-        assert_eq!(x.dag.edges(), y.dag.edges());
-        assert_eq!(x.score.to_bits(), y.score.to_bits());
-        assert!(tiny.stats().bytes <= 16 << 10 && tiny.stats().evicted > 0);
+        // (A whole search through a bounded cache: `learn::hill_climb`'s tests.)
         // Long keys (more than 7 parents) count against the same bound.
         let ps: Vec<usize> = (1..10).collect();
         assert_eq!(small.local(0, &ps).to_bits(), big.local(0, &ps).to_bits());

@@ -1,14 +1,25 @@
 //! The message type of the update loop: [`Action`], everything that can happen to the app
 //! (key-level intents, prompts, job messages, ticks, signals).
 //!
-//! It sits below the keymap, the update function and the panes: it uses only the plain data
-//! types [`Pane`], [`PromptKind`] (from `app`) and [`JobMsg`] (from `jobs`), and those modules
-//! import nothing from `action`, `keymap`, `update` or `panes`.
+//! It also holds the plain data its variants carry: the [`Pane`]s, the [`PromptKind`]s, and
+//! what a background job reports ([`JobMsg`], [`JobKind`], [`JobOutput`]). It is a leaf of
+//! the TUI: it imports only the library core and std, never another `tui` module, so the
+//! app state, the jobs, the keymap, the update function and the panes can all use it
+//! (`tests/it/modules.rs` checks this; ARCHITECTURE.md, "The TUI").
 
 use std::path::PathBuf;
+use std::sync::Arc;
 
-use super::app::{Pane, PromptKind};
-use super::jobs::JobMsg;
+use crate::data::mixed::MixedTable;
+use crate::ensemble::Event;
+use crate::infer::confusion::ConfusionMatrix;
+use crate::infer::fit::Fitted;
+use crate::infer::predict::Prediction;
+use crate::network::dag::Dag;
+use crate::prep::spec::NodeSpec;
+use crate::prep::view::NodeView;
+use crate::session::compute::{self, Prepared};
+use crate::session::model::ParameterSummary;
 
 /// Everything that can happen to the app.
 #[derive(Debug, Clone)]
@@ -124,4 +135,195 @@ pub enum Action {
     Signal,
     /// Answer to "restore the newer autosave?".
     Recover(bool),
+}
+
+/// The panes, in tab order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Pane {
+    /// Node list and discretization.
+    Nodes,
+    /// Learning settings and live progress.
+    Learn,
+    /// The edge matrix and threshold.
+    Edges,
+    /// The thresholded DAG.
+    Dag,
+    /// Confusion matrix of the target.
+    Confusion,
+    /// Key bindings.
+    Help,
+}
+
+impl Pane {
+    /// All panes in tab order.
+    pub const ALL: [Pane; 6] = [
+        Pane::Nodes,
+        Pane::Learn,
+        Pane::Edges,
+        Pane::Dag,
+        Pane::Confusion,
+        Pane::Help,
+    ];
+
+    /// The tab title.
+    pub fn title(self) -> &'static str {
+        match self {
+            Pane::Nodes => "Nodes",
+            Pane::Learn => "Learn",
+            Pane::Edges => "Edges",
+            Pane::Dag => "DAG",
+            Pane::Confusion => "Confusion",
+            Pane::Help => "Help",
+        }
+    }
+
+    /// Position in tab order.
+    pub fn index(self) -> usize {
+        Pane::ALL.iter().position(|p| *p == self).unwrap_or(0)
+    }
+}
+
+/// What a text prompt asks for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PromptKind {
+    /// Manual boundaries of the selected node.
+    Boundaries,
+    /// PCA variance fraction of the selected node.
+    PcaVariance,
+    /// PCA components of the selected node.
+    PcaComponents,
+    /// The data file.
+    DataPath,
+    /// Evaluation target.
+    Target,
+    /// Node the test split is stratified by.
+    SplitBy,
+    /// Test rows per state.
+    TestRows,
+    /// Session seed.
+    Seed,
+    /// Directory (and shard count) to write SLURM job scripts for the learning step into.
+    SlurmExport,
+    /// A SLURM job directory whose finished parts become the learning result.
+    SlurmImport,
+    /// A CSV of new raw rows to predict the target of with the session's model.
+    PredictData,
+    /// Where to save the shown predictions (CSV).
+    PredictSave,
+    /// The file to export the DAG to (DOT).
+    ExportDot,
+    /// The file to export the fitted network to (BIF).
+    ExportBif,
+}
+
+impl PromptKind {
+    /// The prompt text.
+    pub fn label(self) -> &'static str {
+        match self {
+            PromptKind::Boundaries => "boundaries (',' between values, ';' between dimensions)",
+            PromptKind::PcaVariance => "PCA variance to keep (0-1 or %)",
+            PromptKind::PcaComponents => "PCA components",
+            PromptKind::DataPath => "data file (CSV)",
+            PromptKind::Target => "evaluation target node",
+            PromptKind::SplitBy => "split by (discrete node, or 'none')",
+            PromptKind::TestRows => "test rows per state (0: no split)",
+            PromptKind::Seed => "session seed",
+            PromptKind::SlurmExport => "SLURM job directory [shards] (the session is saved first)",
+            PromptKind::SlurmImport => "SLURM job directory to import the finished parts of",
+            PromptKind::PredictData => "CSV of new rows to predict (raw columns; empty = missing)",
+            PromptKind::PredictSave => "save the predictions to (CSV)",
+            PromptKind::ExportDot => "export the DAG (DOT) to",
+            PromptKind::ExportBif => "export the fitted network (BIF) to",
+        }
+    }
+}
+
+/// The kinds of background job.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum JobKind {
+    /// Read the data (if needed), split and prepare the nodes.
+    Prepare,
+    /// The learning runs.
+    Learn,
+    /// Fit the CPTs and evaluate the target.
+    FitEvaluate,
+    /// Read a new data file.
+    LoadData,
+    /// Predict new rows with the session's model.
+    Predict,
+}
+
+impl JobKind {
+    /// A short label for the status bar.
+    pub fn label(self) -> &'static str {
+        match self {
+            JobKind::Prepare => "preparing data",
+            JobKind::Learn => "learning",
+            JobKind::FitEvaluate => "fitting + evaluating",
+            JobKind::LoadData => "reading data",
+            JobKind::Predict => "predicting",
+        }
+    }
+}
+
+/// What a finished job gives back.
+#[derive(Debug, Clone)]
+pub enum JobOutput {
+    /// Prepared data.
+    Prepared {
+        /// The table read (kept for re-preparation).
+        table: Arc<MixedTable>,
+        /// The data file's hash.
+        sha256: String,
+        /// The preparation.
+        prepared: Arc<Prepared>,
+        /// The ground truth over the prepared nodes, if the session has one.
+        truth: Option<Dag>,
+        /// Plot data of every node (see [`crate::prep::view`]).
+        views: Arc<Vec<Option<NodeView>>>,
+    },
+    /// A data file was read.
+    DataLoaded {
+        /// The table.
+        table: Arc<MixedTable>,
+        /// Its hash.
+        sha256: String,
+        /// The path to store in the session.
+        stored: String,
+        /// Default node specs from its columns when the session's nodes do not fit it
+        /// (empty: they fit).
+        nodes: Vec<NodeSpec>,
+        /// Columns the session's nodes miss, when they do not fit.
+        missing: Vec<String>,
+    },
+    /// Learning finished (or was cancelled: the matrix holds the finished runs, and
+    /// `finished_runs` says which they are).
+    Learned(compute::Learned),
+    /// Fitted and evaluated.
+    FitEvaluated {
+        /// The fitted network.
+        fitted: Box<Fitted>,
+        /// Its summary.
+        summary: ParameterSummary,
+        /// The confusion matrix, when there is a test set and a target.
+        confusion: Option<ConfusionMatrix>,
+        /// The naive Bayes and TAN baselines on the same split (empty without one).
+        baselines: Vec<crate::session::model::Baseline>,
+    },
+    /// New rows predicted.
+    Predicted {
+        /// The file predicted.
+        path: PathBuf,
+        /// The predictions.
+        prediction: Arc<Prediction>,
+    },
+}
+
+/// A message from a job to the UI.
+#[derive(Debug, Clone)]
+pub enum JobMsg {
+    /// An engine event of a learning job.
+    Event(u64, Event),
+    /// The job ended.
+    Done(u64, JobKind, Result<JobOutput, crate::Error>),
 }

@@ -17,53 +17,8 @@ use crate::score::ScoreKind;
 use crate::session::compute::Prepared;
 use crate::session::model::{DataSource, Edges, Learning, Session, Split, VERSION};
 
-use super::jobs::{JobKind, JobRequest, SingleJob};
-
-/// The panes, in tab order.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Pane {
-    /// Node list and discretization.
-    Nodes,
-    /// Learning settings and live progress.
-    Learn,
-    /// The edge matrix and threshold.
-    Edges,
-    /// The thresholded DAG.
-    Dag,
-    /// Confusion matrix of the target.
-    Confusion,
-    /// Key bindings.
-    Help,
-}
-
-impl Pane {
-    /// All panes in tab order.
-    pub const ALL: [Pane; 6] = [
-        Pane::Nodes,
-        Pane::Learn,
-        Pane::Edges,
-        Pane::Dag,
-        Pane::Confusion,
-        Pane::Help,
-    ];
-
-    /// The tab title.
-    pub fn title(self) -> &'static str {
-        match self {
-            Pane::Nodes => "Nodes",
-            Pane::Learn => "Learn",
-            Pane::Edges => "Edges",
-            Pane::Dag => "DAG",
-            Pane::Confusion => "Confusion",
-            Pane::Help => "Help",
-        }
-    }
-
-    /// Position in tab order.
-    pub fn index(self) -> usize {
-        Pane::ALL.iter().position(|p| *p == self).unwrap_or(0)
-    }
-}
+use super::action::{JobKind, Pane, PromptKind};
+use super::jobs::{JobRequest, SingleJob};
 
 /// Derived state: what the session's settings produce, kept in memory only.
 #[derive(Debug, Default)]
@@ -86,61 +41,6 @@ impl Workspace {
     /// The plot data of a node, if it is prepared and continuous.
     pub fn view(&self, name: &str) -> Option<&NodeView> {
         self.views.iter().flatten().find(|v| v.name == name)
-    }
-}
-
-/// What a text prompt asks for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum PromptKind {
-    /// Manual boundaries of the selected node.
-    Boundaries,
-    /// PCA variance fraction of the selected node.
-    PcaVariance,
-    /// PCA components of the selected node.
-    PcaComponents,
-    /// The data file.
-    DataPath,
-    /// Evaluation target.
-    Target,
-    /// Node the test split is stratified by.
-    SplitBy,
-    /// Test rows per state.
-    TestRows,
-    /// Session seed.
-    Seed,
-    /// Directory (and shard count) to write SLURM job scripts for the learning step into.
-    SlurmExport,
-    /// A SLURM job directory whose finished parts become the learning result.
-    SlurmImport,
-    /// A CSV of new raw rows to predict the target of with the session's model.
-    PredictData,
-    /// Where to save the shown predictions (CSV).
-    PredictSave,
-    /// The file to export the DAG to (DOT).
-    ExportDot,
-    /// The file to export the fitted network to (BIF).
-    ExportBif,
-}
-
-impl PromptKind {
-    /// The prompt text.
-    pub fn label(self) -> &'static str {
-        match self {
-            PromptKind::Boundaries => "boundaries (',' between values, ';' between dimensions)",
-            PromptKind::PcaVariance => "PCA variance to keep (0-1 or %)",
-            PromptKind::PcaComponents => "PCA components",
-            PromptKind::DataPath => "data file (CSV)",
-            PromptKind::Target => "evaluation target node",
-            PromptKind::SplitBy => "split by (discrete node, or 'none')",
-            PromptKind::TestRows => "test rows per state (0: no split)",
-            PromptKind::Seed => "session seed",
-            PromptKind::SlurmExport => "SLURM job directory [shards] (the session is saved first)",
-            PromptKind::SlurmImport => "SLURM job directory to import the finished parts of",
-            PromptKind::PredictData => "CSV of new rows to predict (raw columns; empty = missing)",
-            PromptKind::PredictSave => "save the predictions to (CSV)",
-            PromptKind::ExportDot => "export the DAG (DOT) to",
-            PromptKind::ExportBif => "export the fitted network (BIF) to",
-        }
     }
 }
 

@@ -10,47 +10,16 @@ use std::sync::atomic::AtomicBool;
 use std::sync::mpsc::{channel, Receiver, Sender, TryRecvError};
 use std::sync::Arc;
 
+use super::action::{JobKind, JobMsg, JobOutput};
 use crate::data::mixed::MixedTable;
 use crate::ensemble::{Event, RunOptions};
-use crate::infer::confusion::ConfusionMatrix;
-use crate::infer::fit::Fitted;
-use crate::infer::predict::Prediction;
 use crate::network::dag::Dag;
 use crate::prep::observe::UnknownLabel;
 use crate::prep::pipeline::resolve_columns;
 use crate::prep::spec::{NodeKind, NodeSpec};
-use crate::prep::view::{node_views, NodeView};
+use crate::prep::view::node_views;
 use crate::session::compute::{self, Prepared};
-use crate::session::model::ParameterSummary;
 use crate::session::Session;
-
-/// The kinds of background job.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum JobKind {
-    /// Read the data (if needed), split and prepare the nodes.
-    Prepare,
-    /// The learning runs.
-    Learn,
-    /// Fit the CPTs and evaluate the target.
-    FitEvaluate,
-    /// Read a new data file.
-    LoadData,
-    /// Predict new rows with the session's model.
-    Predict,
-}
-
-impl JobKind {
-    /// A short label for the status bar.
-    pub fn label(self) -> &'static str {
-        match self {
-            JobKind::Prepare => "preparing data",
-            JobKind::Learn => "learning",
-            JobKind::FitEvaluate => "fitting + evaluating",
-            JobKind::LoadData => "reading data",
-            JobKind::Predict => "predicting",
-        }
-    }
-}
 
 /// A piece of work `update` asks for. Everything it needs is owned (snapshots), so the
 /// job never touches the app.
@@ -195,68 +164,6 @@ impl SingleJob {
     pub fn is_waiting(&self) -> bool {
         self.waiting.is_some()
     }
-}
-
-/// What a finished job gives back.
-#[derive(Debug, Clone)]
-pub enum JobOutput {
-    /// Prepared data.
-    Prepared {
-        /// The table read (kept for re-preparation).
-        table: Arc<MixedTable>,
-        /// The data file's hash.
-        sha256: String,
-        /// The preparation.
-        prepared: Arc<Prepared>,
-        /// The ground truth over the prepared nodes, if the session has one.
-        truth: Option<Dag>,
-        /// Plot data of every node (see [`crate::prep::view`]).
-        views: Arc<Vec<Option<NodeView>>>,
-    },
-    /// A data file was read.
-    DataLoaded {
-        /// The table.
-        table: Arc<MixedTable>,
-        /// Its hash.
-        sha256: String,
-        /// The path to store in the session.
-        stored: String,
-        /// Default node specs from its columns when the session's nodes do not fit it
-        /// (empty: they fit).
-        nodes: Vec<NodeSpec>,
-        /// Columns the session's nodes miss, when they do not fit.
-        missing: Vec<String>,
-    },
-    /// Learning finished (or was cancelled: the matrix holds the finished runs, and
-    /// `finished_runs` says which they are).
-    Learned(compute::Learned),
-    /// Fitted and evaluated.
-    FitEvaluated {
-        /// The fitted network.
-        fitted: Box<Fitted>,
-        /// Its summary.
-        summary: ParameterSummary,
-        /// The confusion matrix, when there is a test set and a target.
-        confusion: Option<ConfusionMatrix>,
-        /// The naive Bayes and TAN baselines on the same split (empty without one).
-        baselines: Vec<crate::session::model::Baseline>,
-    },
-    /// New rows predicted.
-    Predicted {
-        /// The file predicted.
-        path: PathBuf,
-        /// The predictions.
-        prediction: Arc<Prediction>,
-    },
-}
-
-/// A message from a job to the UI.
-#[derive(Debug, Clone)]
-pub enum JobMsg {
-    /// An engine event of a learning job.
-    Event(u64, Event),
-    /// The job ended.
-    Done(u64, JobKind, Result<JobOutput, crate::Error>),
 }
 
 /// Runs a job on the calling thread, sending engine events to `events` if given.

@@ -5,7 +5,8 @@
 use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 
 use super::action::Action;
-use super::app::{App, Pane, PromptKind};
+use super::action::{Pane, PromptKind};
+use super::app::App;
 
 /// One key.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

@@ -8,13 +8,6 @@ use std::path::Path;
 
 use crate::common::root;
 
-/// Cycles that another change is removing; this list may only shrink.
-const KNOWN: &[&str] = &[
-    // A unit test in score::cache runs tabu (learn) through a bounded cache; learn uses
-    // infer (naive Bayes) and infer uses score. Test builds only.
-    "crate: infer, learn, score",
-];
-
 /// Which crate a module belongs to: the binary holds `main` and `cli` (the TUI is in the
 /// library, behind the `tui` feature).
 fn krate(module: &[String]) -> &'static str {
@@ -371,12 +364,8 @@ fn no_import_cycle_between_sibling_modules() {
     source_files(&src, &src, &mut files);
     files.sort();
     let cycles = sibling_cycles(&files);
-    let new: Vec<&String> = cycles
-        .iter()
-        .filter(|c| !KNOWN.contains(&c.as_str()))
-        .collect();
     assert!(
-        new.is_empty(),
-        "import cycles between sibling modules (see ARCHITECTURE.md, Module dependencies): {new:#?}"
+        cycles.is_empty(),
+        "import cycles between sibling modules (see ARCHITECTURE.md, Module dependencies): {cycles:#?}"
     );
 }

@@ -23,8 +23,9 @@ use ratatui::style::Color;
 use ratatui::Terminal;
 
 use bnlab::tui::action::Action;
-use bnlab::tui::app::{App, EvalField, Pane, Plot, PromptKind};
-use bnlab::tui::jobs::{run_blocking, JobMsg};
+use bnlab::tui::action::{JobMsg, Pane, PromptKind};
+use bnlab::tui::app::{App, EvalField, Plot};
+use bnlab::tui::jobs::run_blocking;
 use bnlab::tui::update::update;
 
 use crate::common;
@@ -2349,18 +2350,23 @@ fn tui_modules_import_without_cycles() {
         "{top:?}"
     );
     acyclic(&top).unwrap_or_else(|c| panic!("import cycle in src/tui: {c}"));
-    let action: Vec<&String> = top["action"].iter().collect();
+    // `action` is a leaf: no other TUI module; the app state and the jobs use only it and
+    // each other in one direction (app -> jobs).
     assert!(
-        action.iter().all(|m| *m == "app" || *m == "jobs"),
-        "action imports {action:?}"
+        top["action"].is_empty(),
+        "action imports {:?}",
+        top["action"]
     );
-    for plain in ["app", "jobs"] {
-        assert!(
-            top[plain].iter().all(|m| m == "jobs"),
-            "{plain} imports {:?}",
-            top[plain]
-        );
-    }
+    assert!(
+        top["jobs"].iter().all(|m| m == "action"),
+        "jobs imports {:?}",
+        top["jobs"]
+    );
+    assert!(
+        top["app"].iter().all(|m| m == "action" || m == "jobs"),
+        "app imports {:?}",
+        top["app"]
+    );
     let update = siblings(&["update"]);
     acyclic(&update).unwrap_or_else(|c| panic!("import cycle in src/tui/update: {c}"));
     const PANES: [&str; 6] = ["nodes", "learn", "edges", "dag", "confusion", "help"];

@@ -64,7 +64,7 @@ pub fn draw_settings(f: &mut Frame, app: &App, area: Rect) {
             } else {
                 th.accent()
             };
-            if i == app.confusion.field && app.pane == crate::tui::app::Pane::Confusion {
+            if i == app.confusion.field && app.pane == crate::tui::action::Pane::Confusion {
                 vs = th.selected();
             }
             spans.push(Span::raw(label));

@@ -11,8 +11,8 @@ use ratatui::Frame;
 use crate::ensemble::{Roots, Subsets};
 
 use super::{fit, theme};
+use crate::tui::action::JobKind;
 use crate::tui::app::{App, LearnField, LearnProgress};
-use crate::tui::jobs::JobKind;
 
 fn value(app: &App, field: LearnField) -> String {
     let l = app.learning_draft();

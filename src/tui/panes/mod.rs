@@ -8,7 +8,8 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::Paragraph;
 use ratatui::Frame;
 
-use super::app::{App, Level, Pane};
+use super::action::Pane;
+use super::app::{App, Level};
 
 pub mod confusion;
 pub mod dag;
@@ -208,7 +209,7 @@ fn draw_status(f: &mut Frame, app: &App, area: Rect) {
     for r in &app.running {
         let spin = SPINNER[(app.ticks as usize / 2) % SPINNER.len()];
         let extra = match (&app.learn.progress, r.kind) {
-            (Some(p), super::jobs::JobKind::Learn) if p.total > 0 => {
+            (Some(p), super::action::JobKind::Learn) if p.total > 0 => {
                 format!(" {}/{}", p.done, p.total)
             }
             _ => String::new(),

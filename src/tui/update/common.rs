@@ -6,8 +6,9 @@ use std::sync::Arc;
 
 use crate::session::commands::{apply, Command};
 
+use crate::tui::action::JobKind;
 use crate::tui::app::{App, Level, Running};
-use crate::tui::jobs::{JobKind, JobRequest};
+use crate::tui::jobs::JobRequest;
 
 /// Puts an information message in the status line.
 pub(super) fn info(app: &mut App, m: impl Into<String>) {

@@ -12,8 +12,9 @@ use crate::session::model::{Model, Split};
 use super::common::{command, error, info, register_job, start_prepare, step_index};
 use super::prompt::{eval_target, start_prompt};
 use crate::tui::action::Action;
-use crate::tui::app::{App, EvalField, EvalSettings, PromptKind};
-use crate::tui::jobs::{JobKind, JobRequest};
+use crate::tui::action::{JobKind, PromptKind};
+use crate::tui::app::{App, EvalField, EvalSettings};
+use crate::tui::jobs::JobRequest;
 
 /// Applies the evaluation draft and queues fitting + evaluation (a changed split or seed
 /// prepares the data again first).

@@ -6,7 +6,8 @@ use std::path::Path;
 use super::common::info;
 use super::prompt::start_prompt;
 use crate::tui::action::Action;
-use crate::tui::app::{App, PromptKind};
+use crate::tui::action::PromptKind;
+use crate::tui::app::App;
 
 /// The DAG's node names (the edge matrix's).
 fn dag_names(app: &App) -> Option<Vec<String>> {

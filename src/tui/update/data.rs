@@ -8,8 +8,9 @@ use crate::prep::spec::NodeSpec;
 use crate::session::commands::Command;
 
 use super::common::{command, error, info, register_job, start_prepare};
-use crate::tui::app::{App, Pane, Workspace};
-use crate::tui::jobs::{JobKind, JobRequest};
+use crate::tui::action::{JobKind, Pane};
+use crate::tui::app::{App, Workspace};
+use crate::tui::jobs::JobRequest;
 
 /// `target` relative to the directory `base` when both exist and share a root, else
 /// `target` made absolute.

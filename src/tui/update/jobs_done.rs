@@ -7,8 +7,8 @@ use crate::session::model::Results;
 use super::common::{error, info};
 use super::data::data_loaded;
 use super::threshold::{refresh_threshold, store_learned};
+use crate::tui::action::{JobKind, JobOutput};
 use crate::tui::app::{App, Level, PredictionView};
-use crate::tui::jobs::{JobKind, JobOutput};
 
 /// Takes the result of job `id` of `kind`.
 pub(super) fn job_done(

@@ -13,8 +13,9 @@ use crate::session::model::Learning;
 
 use super::common::{command, error, info, register_job, step_index};
 use crate::tui::action::Action;
+use crate::tui::action::JobKind;
 use crate::tui::app::{App, LearnField, LearnProgress, WorkerState};
-use crate::tui::jobs::{JobKind, JobRequest};
+use crate::tui::jobs::JobRequest;
 
 /// The bootstrap resamples a learner that takes no root gets by default.
 pub const DEFAULT_BOOTSTRAP: usize = 20;

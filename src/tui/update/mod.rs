@@ -28,8 +28,9 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
 
 pub use crate::tui::action::Action;
-use crate::tui::app::{App, Level, Pane, PromptKind};
-use crate::tui::jobs::{JobKind, JobMsg, SingleJob};
+use crate::tui::action::{JobKind, JobMsg, Pane, PromptKind};
+use crate::tui::app::{App, Level};
+use crate::tui::jobs::SingleJob;
 pub use learn::DEFAULT_BOOTSTRAP;
 
 use common::{error, info, start_prepare, step_index};

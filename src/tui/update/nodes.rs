@@ -7,7 +7,8 @@ use crate::session::commands::Command;
 use super::common::{command, error, info, start_prepare};
 use super::prompt::known_dims;
 use crate::tui::action::Action;
-use crate::tui::app::{App, Plot, PromptKind};
+use crate::tui::action::PromptKind;
+use crate::tui::app::{App, Plot};
 
 /// Applies `edit` to the selected node's draft; the draft goes when the result equals the
 /// applied spec.

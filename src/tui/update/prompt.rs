@@ -7,7 +7,8 @@ use crate::prep::spec::{Discretize, NodeKind, NodeSpec, Reduce};
 use crate::session::compute;
 
 use super::common::error;
-use crate::tui::app::{App, EvalSettings, Prompt, PromptKind};
+use crate::tui::action::PromptKind;
+use crate::tui::app::{App, EvalSettings, Prompt};
 use crate::tui::panes::short_number;
 
 /// Dimensions of the selected node after its reduction, when the draft keeps the applied

@@ -239,7 +239,7 @@ fn a_learner_without_roots_drops_the_roots_setting() {
     assert!(
         app.pending
             .iter()
-            .any(|r| r.kind() == bnlab::tui::jobs::JobKind::Learn),
+            .any(|r| r.kind() == bnlab::tui::action::JobKind::Learn),
         "{}",
         message(&app)
     );

@@ -244,13 +244,6 @@ impl Error {
         Error::Internal(message.into())
     }
 
-    /// An inconsistent input ([`Error::Inconsistent`]); prefer the constructor of the kind
-    /// that fits (`bad_param`, `too_large`, `inconsistent`, `no_data`, ...). Kept so that
-    /// code written before the kinds existed still builds.
-    pub fn invalid(message: impl Into<String>) -> Self {
-        Error::Inconsistent(message.into())
-    }
-
     /// The kind of this error.
     pub fn kind(&self) -> ErrorKind {
         match self {
@@ -318,7 +311,7 @@ mod tests {
         let u = Error::unknown("node", "q").map_message(|m| format!("ctx: {m}"));
         assert_eq!(u.kind(), ErrorKind::Unknown);
         assert_eq!(u.to_string(), "unknown node 'q'");
-        assert_eq!(Error::invalid("x").kind(), ErrorKind::Inconsistent);
+        assert_eq!(Error::inconsistent("x").kind(), ErrorKind::Inconsistent);
     }
 
     #[test]

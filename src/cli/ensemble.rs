@@ -11,6 +11,7 @@ use bnlab::ensemble::{
     run_ensemble, CacheMode, Counting, EdgeMatrix, EnsembleSpec, Event, Presence, Roots,
     RunOptions, Subsets, Weighting,
 };
+use bnlab::learn::Algo;
 use bnlab::network::bayesnet::BayesNet;
 use bnlab::network::bif;
 use bnlab::session::compute::{self, ThresholdSettings, ThresholdedMatrix};
@@ -144,10 +145,28 @@ impl OutputArgs {
     }
 }
 
+/// Refuses `--perturb`, which an ensemble would ignore: it sizes a learner's own restarts
+/// (`bnlab learn --restarts R --perturb P`), while in an ensemble `--restarts` counts runs,
+/// the learner keeps no restarts of its own, and each run after a root's first starts from
+/// a seeded perturbation of fixed size (`ensemble::runner`).
+pub fn refuse_ignored_perturb(a: &EnsembleArgs, algo: &Algo) -> Result<()> {
+    if a.learner.perturb.is_none() {
+        return Ok(());
+    }
+    Err(Error::bad_param(format!(
+        "ensemble: --perturb has no effect here: --restarts counts runs, and {} keeps no \
+         restarts of its own in an ensemble; --perturb sizes the restarts of `bnlab learn \
+         --algo {} --restarts R --perturb P`",
+        algo.name(),
+        algo.name()
+    )))
+}
+
 /// Runs `ensemble`.
 pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
     let score = a.learner.score_kind()?;
     let algo = a.learner.algo()?;
+    refuse_ignored_perturb(a, &algo)?;
     let truth = a.output.truth.as_ref().map(bif::read_bif).transpose()?;
     // The truth is for scoring the result only: the data are read as they are (not with the
     // truth's states or node order), so giving it never changes what is learned.
@@ -235,7 +254,13 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
     });
     let tail = serde_json::json!({
         "seconds": result.seconds,
-        "cache": {"hits": result.cache.hits, "misses": result.cache.misses},
+        "cache": {
+            "hits": result.cache.hits,
+            "misses": result.cache.misses,
+            "entries": result.cache.entries,
+            "bytes": result.cache.bytes,
+            "evicted": result.cache.evicted,
+        },
     });
     report(
         &a.output,

@@ -181,6 +181,18 @@ fn algo(a: &LearnArgs, data: &Dataset) -> Result<Algo> {
         Algo::Tan(p) => p.root = a.root.clone(),
         Algo::Pc(_) | Algo::Exact(_) | Algo::OrderSearch(_) | Algo::Nb(_) | Algo::Ges(_) => {}
     }
+    // `--perturb` sizes the learner's own restarts: without any it would change nothing.
+    let own_restarts = match &algo {
+        Algo::Tabu(p) => p.restarts,
+        Algo::GsMwst(p) => p.restarts,
+        _ => 0,
+    };
+    if a.learner.perturb.is_some() && own_restarts == 0 {
+        return Err(Error::bad_param(format!(
+            "--perturb sets how many arcs each restart of {} changes; give --restarts R (R > 0) too",
+            algo.name()
+        )));
+    }
     algo.check()?;
     Ok(algo)
 }

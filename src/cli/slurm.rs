@@ -221,7 +221,7 @@ fn job_commands(a: &Args) -> Result<(Vec<String>, Vec<String>, usize)> {
                 ));
             }
             // Fail now on options the shards would refuse.
-            e.learner.algo()?;
+            super::ensemble::refuse_ignored_perturb(e, &e.learner.algo()?)?;
             e.learner.score_kind()?;
             let mut sa = vec!["ensemble".to_string()];
             sa.extend(e.shard_args()?);

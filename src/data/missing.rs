@@ -117,7 +117,9 @@ mod tests {
         assert_eq!(raw.rows, vec![vec!["1", "2"], vec!["5", "6"]]);
         assert_eq!(raw.lines, vec![2, 4]);
         let mut raw = RawCsv::parse("m.csv", "a,b\n,2\n".as_bytes()).unwrap();
-        let e = Missing::Drop.apply(&mut raw).unwrap_err().to_string();
+        let err = Missing::Drop.apply(&mut raw).unwrap_err();
+        assert_eq!(err.kind(), crate::ErrorKind::NoData, "{err}");
+        let e = err.to_string();
         assert!(e.contains("removed all 1 rows"), "{e}");
         assert!(Missing::parse("keep").is_err());
     }

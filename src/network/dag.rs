@@ -158,9 +158,11 @@ impl Dag {
         &self.children[v]
     }
 
-    /// Whether the arc `a -> b` is present.
+    /// Whether the arc `a -> b` is present (false for a node out of range).
     pub fn has_edge(&self, a: usize, b: usize) -> bool {
-        self.parents[b].binary_search(&a).is_ok()
+        self.parents
+            .get(b)
+            .is_some_and(|ps| ps.binary_search(&a).is_ok())
     }
 
     /// Whether `a -> b` or `b -> a` is present.
@@ -218,7 +220,7 @@ impl Dag {
 
     /// Whether adding `a -> b` keeps the graph acyclic (and `a != b`).
     pub fn can_add_edge(&self, a: usize, b: usize) -> bool {
-        a != b && !self.has_edge(a, b) && !self.has_path(b, a)
+        a != b && a < self.n() && b < self.n() && !self.has_edge(a, b) && !self.has_path(b, a)
     }
 
     /// Adds `a -> b`, or says why not (a node out of range, a self-loop, or the whole
@@ -246,8 +248,11 @@ impl Dag {
         Ok(())
     }
 
-    /// Removes `a -> b`; returns whether it was present.
+    /// Removes `a -> b`; returns whether it was present (false for a node out of range).
     pub fn remove_edge(&mut self, a: usize, b: usize) -> bool {
+        if !self.has_edge(a, b) {
+            return false;
+        }
         match self.parents[b].binary_search(&a) {
             Ok(i) => {
                 self.parents[b].remove(i);
@@ -666,10 +671,13 @@ mod tests {
                         }
                     }
                     Op::Remove(a, b) => {
-                        if in_range(*a) && in_range(*b) {
-                            let had = before.has_edge(*a, *b);
-                            proptest::prop_assert_eq!(d.remove_edge(*a, *b), had);
-                            proptest::prop_assert!(!d.has_edge(*a, *b));
+                        let had = before.has_edge(*a, *b);
+                        proptest::prop_assert!(in_range(*a) && in_range(*b) || !had);
+                        proptest::prop_assert_eq!(d.remove_edge(*a, *b), had);
+                        proptest::prop_assert!(!d.has_edge(*a, *b));
+                        if !(in_range(*a) && in_range(*b)) {
+                            proptest::prop_assert!(!before.can_add_edge(*a, *b));
+                            proptest::prop_assert!(!before.can_reverse_edge(*a, *b));
                         }
                     }
                     Op::Reverse(a, b) => {

@@ -402,7 +402,7 @@ fn apply_node(table: &MixedTable, node: &FittedNode) -> Result<NodeData> {
                 .map(|l| lookup.get(l.as_str()).copied())
                 .collect();
             let Some(cell_codes) = table.label_codes(c) else {
-                return Err(Error::invalid(format!("column {} keeps no labels", c + 1)));
+                return Err(Error::internal(format!("column {} keeps no labels", c + 1)));
             };
             let mut codes = Vec::with_capacity(table.rows());
             for r in 0..table.rows() {
@@ -597,7 +597,9 @@ mod tests {
                 "[(name: \"task\", kind: Discrete), (name: \"x\", kind: Continuous(discretize: EqualWidth(bins: [2])))]",
             )
             .unwrap();
-            let e = prepare(&t, &specs, 1).unwrap_err().to_string();
+            let err = prepare(&t, &specs, 1).unwrap_err();
+            assert_eq!(err.kind(), crate::ErrorKind::Parse, "{err}");
+            let e = err.to_string();
             // Row 2 of the data is line 3; x.1 is column 3.
             assert!(e.starts_with("p.csv:3:3: x.1:"), "{e}");
             assert!(e.contains(bad) && e.contains("node 'x'"), "{e}");
@@ -630,27 +632,34 @@ mod tests {
         let d2 = p.prepared.apply(&t2).unwrap();
         assert_eq!(d2.label(0, 1), "b0.1");
         let t3 = table("task,x.0,x.1\nc,1,1\n");
-        let e = p.prepared.apply(&t3).unwrap_err().to_string();
+        let err = p.prepared.apply(&t3).unwrap_err();
+        assert_eq!(err.kind(), crate::ErrorKind::Parse, "{err}");
+        let e = err.to_string();
         assert!(e.starts_with("p.csv:2:1: task:"), "{e}");
     }
 
     #[test]
     fn missing_columns_are_named() {
         let t = table("a,b\n1,2\n3,4\n");
-        let e = prepare(&t, &[NodeSpec::discrete("c")], 0)
-            .unwrap_err()
-            .to_string();
+        // At the header line, the data's place where the column is missing.
+        let err = prepare(&t, &[NodeSpec::discrete("c")], 0).unwrap_err();
+        assert_eq!(err.kind(), crate::ErrorKind::Parse, "{err}");
+        let e = err.to_string();
         assert!(e.contains("no column 'c'") && e.contains("a, b"), "{e}");
         let s = NodeSpec::continuous(
             "z",
             Columns::Prefix("z.".into()),
             Discretize::EqualWidth { bins: vec![2] },
         );
-        let e = prepare(&t, &[s], 0).unwrap_err().to_string();
+        let err = prepare(&t, &[s], 0).unwrap_err();
+        assert_eq!(err.kind(), crate::ErrorKind::Parse, "{err}");
+        let e = err.to_string();
         assert!(e.contains("matches no column"), "{e}");
         let t = table("a,b\n1,x\n3,y\n");
         let s = NodeSpec::continuous("b", Columns::Auto, Discretize::EqualWidth { bins: vec![2] });
-        let e = prepare(&t, &[s], 0).unwrap_err().to_string();
+        let err = prepare(&t, &[s], 0).unwrap_err();
+        assert_eq!(err.kind(), crate::ErrorKind::Parse, "{err}");
+        let e = err.to_string();
         assert!(e.starts_with("p.csv:2:2: b:"), "{e}");
     }
 
@@ -662,14 +671,19 @@ mod tests {
             "[(name: \"a\", kind: Continuous(reduce: Some(Pca(components: 3)), discretize: EqualWidth(bins: [2])))]",
         )
         .unwrap();
-        let e = prepare(&t, &specs, 0).unwrap_err().to_string();
+        let err = prepare(&t, &specs, 0).unwrap_err();
+        assert_eq!(err.kind(), crate::ErrorKind::BadParameter, "{err}");
+        let e = err.to_string();
         assert!(e.starts_with("node 'a': PCA components"), "{e}");
         let specs = parse_specs(
             "s.ron",
             "[(name: \"a\", kind: Continuous(discretize: EqualWidth(bins: [2, 2, 2])))]",
         )
         .unwrap();
-        let e = prepare(&t, &specs, 0).unwrap_err().to_string();
+        let err = prepare(&t, &specs, 0).unwrap_err();
+        // A setting that contradicts the data.
+        assert_eq!(err.kind(), crate::ErrorKind::Inconsistent, "{err}");
+        let e = err.to_string();
         assert!(e.starts_with("node 'a': bins has 3 entries"), "{e}");
     }
 

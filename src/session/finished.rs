@@ -75,7 +75,7 @@ impl FinishedRuns {
         let mut prev_end = None;
         for &(s, e) in &self.ranges {
             if s >= e || e > runs || prev_end.is_some_and(|p| s <= p) {
-                return Err(Error::invalid(format!(
+                return Err(Error::inconsistent(format!(
                     "the session's finished runs: range ({s}, {e}) is empty, overlaps or touches \
                      the previous one, or lies outside the plan's {runs} runs (indices count from 0)"
                 )));

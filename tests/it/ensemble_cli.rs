@@ -145,6 +145,13 @@ fn check_json(out: &str, e: &Expected, presence: &str) {
         want.push("truth");
     }
     assert_eq!(keys, want);
+    // The cache's statistics: every entry was a miss once, and nothing is evicted here.
+    let c = &v["cache"];
+    for k in ["hits", "misses", "entries", "bytes", "evicted"] {
+        assert!(c[k].is_u64(), "{k} in {c}");
+    }
+    assert!(c["entries"].as_u64() <= c["misses"].as_u64(), "{c}");
+    assert_eq!(c["evicted"], 0, "{c}");
     assert_eq!(v["nodes"], serde_json::json!(e.names));
     assert_eq!(v["runs"], serde_json::json!(e.runs));
     assert_eq!(v["finished"], serde_json::json!(e.runs));

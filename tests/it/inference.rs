@@ -175,7 +175,9 @@ fn check_against_brute_force(net: &BayesNet, cases: usize, seed: u64) -> usize {
         };
         match brute_all(net, &ev) {
             None => {
-                let e = jt.marginals(&ev).unwrap_err().to_string();
+                let err = jt.marginals(&ev).unwrap_err();
+                assert_eq!(err.kind(), bnlab::ErrorKind::Inconsistent, "{err}");
+                let e = err.to_string();
                 assert!(e.contains("impossible"), "{e}");
                 for q in 0..net.n() {
                     assert!(

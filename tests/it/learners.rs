@@ -395,7 +395,10 @@ fn k2_respects_the_order() {
         order: Some(vec![0, 1, 2]),
         root: None,
     });
-    let e = bad.learn(&ctx).unwrap_err().to_string();
+    let err = bad.learn(&ctx).unwrap_err();
+    // The order contradicts the data's nodes.
+    assert_eq!(err.kind(), bnlab::ErrorKind::Inconsistent, "{err}");
+    let e = err.to_string();
     assert!(
         data.names()[3..]
             .iter()

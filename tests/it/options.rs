@@ -142,3 +142,65 @@ fn learn_says_when_the_score_does_not_drive_the_search() {
     assert!(hc.status.success(), "{}", stderr(&hc));
     assert!(!stderr(&hc).contains("does not search by score"));
 }
+
+/// `--perturb` sizes a learner's own restarts: without `--restarts` (learn) or in an
+/// ensemble (where `--restarts` counts runs) it is refused, and with restarts it works.
+#[test]
+fn perturb_is_refused_where_there_are_no_restarts_to_perturb() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = asia_csv(dir.path());
+    for algo in ["tabu", "gs-mwst"] {
+        let o = run("learn", &csv, &["--algo", algo, "--perturb", "3"]);
+        assert_eq!(o.status.code(), Some(1), "learn {algo} --perturb 3");
+        assert!(
+            stderr(&o).contains(&format!(
+                "--perturb sets how many arcs each restart of {algo} changes; give --restarts R"
+            )),
+            "{}",
+            stderr(&o)
+        );
+        // With restarts it is accepted.
+        let ok = json(&run(
+            "learn",
+            &csv,
+            &["--algo", algo, "--restarts", "2", "--perturb", "3"],
+        ));
+        assert!(ok["edges"].is_array(), "{ok}");
+        for restarts in ["1", "3"] {
+            let o = run(
+                "ensemble",
+                &csv,
+                &["--algo", algo, "--restarts", restarts, "--perturb", "3"],
+            );
+            assert_eq!(o.status.code(), Some(1), "ensemble {algo} --perturb 3");
+            assert!(
+                stderr(&o).contains("ensemble: --perturb has no effect here"),
+                "{}",
+                stderr(&o)
+            );
+        }
+        // The SLURM export refuses it too, before writing anything.
+        let jd = dir.path().join(format!("jobs-{algo}"));
+        let o = bnlab()
+            .args(["slurm", "--algo", algo, "--perturb", "3", "--data"])
+            .arg(&csv)
+            .args(["--shards", "2", "--dir"])
+            .arg(&jd)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(1), "slurm {algo} --perturb 3");
+        assert!(
+            stderr(&o).contains("--perturb has no effect here"),
+            "{}",
+            stderr(&o)
+        );
+        assert!(!jd.join("ensemble.sbatch").exists());
+    }
+    // hc takes no --perturb at all.
+    let o = run("learn", &csv, &["--algo", "hc", "--perturb", "3"]);
+    assert!(
+        stderr(&o).contains("--perturb applies to tabu, gs-mwst only, not hc"),
+        "{}",
+        stderr(&o)
+    );
+}

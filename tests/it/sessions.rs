@@ -273,7 +273,7 @@ fn interrupted_save_keeps_the_old_session_intact() {
     let r = bnlab::io_util::write_atomic(&p, |f| {
         use std::io::Write;
         f.write_all(b"Session(version: 1, name: \"trunc").unwrap();
-        Err(bnlab::Error::invalid("interrupted"))
+        Err(bnlab::Error::internal("interrupted"))
     });
     assert!(r.is_err());
     assert_eq!(std::fs::read(&p).unwrap(), original);

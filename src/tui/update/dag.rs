@@ -34,14 +34,8 @@ pub(super) fn export_dot(app: &mut App, path: &Path) -> Result<(), String> {
         .results
         .as_ref()
         .and_then(|r| r.edge_matrix.as_ref());
-    let edges = dag.edges();
-    let labels: Option<Vec<String>> = m.map(|m| {
-        edges
-            .iter()
-            .map(|&(x, y)| format!("{:.2}", m.share[x][y]))
-            .collect()
-    });
-    let text = crate::network::dot::write_dot(&app.session.name, &names, &edges, labels.as_deref());
+    let share = m.map(|m| &m.share[..]);
+    let text = crate::ensemble::threshold::dot_with_shares(&app.session.name, &names, &dag, share);
     export(app, path, text)
 }
 

@@ -155,9 +155,19 @@ pub fn improvement_epsilon(score: f64) -> f64 {
 }
 
 /// All legal moves from `dag` under `constraints`, in a fixed order (for perturbation and
-/// for checking local optimality).
+/// for checking local optimality): for each ordered pair `(a, b)`, the deletion and then the
+/// reversal of a present arc `a -> b`, or the addition of an absent one.
+///
+/// The same list as asking `Dag::can_add_edge` and `Dag::can_reverse_edge` pair by pair,
+/// but those search the graph once per pair (n² searches, which made the ensemble's
+/// perturbed starts, one list per random move, cost more than their learning); here one
+/// descendant bitset per node ([`descendants`]) answers every pair.
 pub fn legal_moves(dag: &Dag, constraints: &Constraints) -> Vec<Move> {
     let n = dag.n();
+    let words = n.div_ceil(64);
+    let desc = descendants(dag);
+    // Whether `to` is a descendant of `from` (a path of at least one arc).
+    let reaches = |from: usize, to: usize| desc[from * words + to / 64] >> (to % 64) & 1 == 1;
     let mut out = Vec::new();
     for a in 0..n {
         for b in 0..n {
@@ -167,22 +177,42 @@ pub fn legal_moves(dag: &Dag, constraints: &Constraints) -> Vec<Move> {
             if dag.has_edge(a, b) {
                 if !constraints.is_required(a, b) {
                     out.push(Move::Delete(a, b));
+                    // Reversible iff no other path a ~> b: through a child other than b.
                     if !constraints.is_forbidden(b, a)
                         && constraints.parents_ok(dag.parents(a).len() + 1)
-                        && dag.can_reverse_edge(a, b)
+                        && !dag.children(a).iter().any(|&c| c != b && reaches(c, b))
                     {
                         out.push(Move::Reverse(a, b));
                     }
                 }
             } else if !constraints.is_forbidden(a, b)
                 && constraints.parents_ok(dag.parents(b).len() + 1)
-                && dag.can_add_edge(a, b)
+                && !reaches(b, a)
             {
                 out.push(Move::Add(a, b));
             }
         }
     }
     out
+}
+
+/// Row `v` of the result (`n.div_ceil(64)` words from `v * words`) is the set of nodes
+/// reachable from `v` along one or more arcs, built children first in reverse topological
+/// order.
+fn descendants(dag: &Dag) -> Vec<u64> {
+    let n = dag.n();
+    let words = n.div_ceil(64);
+    let mut desc = vec![0u64; n * words];
+    for &v in dag.topological_order().iter().rev() {
+        for &c in dag.children(v) {
+            desc[v * words + c / 64] |= 1 << (c % 64);
+            for w in 0..words {
+                let x = desc[c * words + w];
+                desc[v * words + w] |= x;
+            }
+        }
+    }
+    desc
 }
 
 /// Applies `moves` uniformly drawn legal moves to `dag`.
@@ -868,6 +898,72 @@ mod tests {
         assert!(x.dag.edge_count() > 5, "the search found structure");
         assert!(tiny.stats().bytes <= 16 << 10 && tiny.stats().evicted > 0);
         assert_eq!(big.stats().evicted, 0);
+    }
+
+    /// `legal_moves` gives exactly the list of asking the graph pair by pair, on random
+    /// DAGs (dense and sparse) with constraints.
+    #[test]
+    fn legal_moves_are_the_pairwise_checks() {
+        fn pairwise(dag: &Dag, cons: &Constraints) -> Vec<Move> {
+            let n = dag.n();
+            let mut out = Vec::new();
+            for a in 0..n {
+                for b in 0..n {
+                    if a == b {
+                        continue;
+                    }
+                    if dag.has_edge(a, b) {
+                        if !cons.is_required(a, b) {
+                            out.push(Move::Delete(a, b));
+                            if !cons.is_forbidden(b, a)
+                                && cons.parents_ok(dag.parents(a).len() + 1)
+                                && dag.can_reverse_edge(a, b)
+                            {
+                                out.push(Move::Reverse(a, b));
+                            }
+                        }
+                    } else if !cons.is_forbidden(a, b)
+                        && cons.parents_ok(dag.parents(b).len() + 1)
+                        && dag.can_add_edge(a, b)
+                    {
+                        out.push(Move::Add(a, b));
+                    }
+                }
+            }
+            out
+        }
+        let mut rng = rng_from_seed(5);
+        for (n, arcs) in [(1, 0), (2, 1), (7, 12), (30, 60), (70, 400), (130, 300)] {
+            let mut cons = Constraints {
+                max_parents: Some(4),
+                ..Default::default()
+            };
+            cons.forbidden.push((0, n - 1));
+            let mut d = Dag::new(n);
+            for _ in 0..arcs {
+                let (a, b) = (rng.random_range(0..n), rng.random_range(0..n));
+                let _ = d.try_add_edge(a, b);
+            }
+            if n > 2 {
+                if let Some(&(a, b)) = d.edges().first() {
+                    cons.required.push((a, b));
+                }
+            }
+            let fast = legal_moves(&d, &cons);
+            assert_eq!(fast, pairwise(&d, &cons), "n = {n}");
+            let unconstrained = Constraints::default();
+            assert_eq!(
+                legal_moves(&d, &unconstrained),
+                pairwise(&d, &unconstrained)
+            );
+            // And after random perturbing moves, which go through the same list.
+            let p = perturb(&d, &unconstrained, 20, &mut rng);
+            assert_eq!(
+                legal_moves(&p, &cons),
+                pairwise(&p, &cons),
+                "perturbed, n = {n}"
+            );
+        }
     }
 
     #[test]

@@ -118,9 +118,12 @@ impl RowBits {
         // them out into `scratch` (two halves, swapped per level).
         let (f0, r0) = members[0];
         let mut configs = r0;
-        scratch.clear();
-        scratch.resize(2 * q * w, 0);
-        let (mut cur, mut next) = scratch.split_at_mut(q * w);
+        // Every word read below is written first (the first parent's bitsets, then each
+        // level's configurations), so the scratch is only grown, never cleared.
+        if scratch.len() < 2 * q * w {
+            scratch.resize(2 * q * w, 0);
+        }
+        let (mut cur, mut next) = scratch[..2 * q * w].split_at_mut(q * w);
         cur[..r0 * w].copy_from_slice(&self.bits[f0 * w..(f0 + r0) * w]);
         for &(fp, rp) in &members[1..] {
             for s in 0..rp {

@@ -50,7 +50,7 @@ const CACHE_ENTRY_BYTES: u128 = 96;
 
 /// Parameters of the exact learner.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct ExactParams {
     /// Bound on the parent-set size; the learner uses the smaller of this and the context's
     /// `constraints.max_parents` (none = no bound).

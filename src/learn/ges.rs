@@ -77,7 +77,7 @@ use crate::Result;
 /// backward phase, at no measurable cost (benches/README.md); `turning: false, iterate:
 /// false` is Chickering's GES.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct GesParams {
     /// FGES's faithfulness heuristic: only pairs that are dependent on their own (a
     /// positive single-parent score gain) are ever joined. Faster, not exact GES.

@@ -20,7 +20,7 @@ use crate::Result;
 
 /// Parameters of GS+MWST.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct GsMwstParams {
     /// Root of the MWST (default node 0).
     pub root: Option<usize>,

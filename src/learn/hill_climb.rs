@@ -70,7 +70,7 @@ use crate::{Error, Result};
 
 /// Parameters of hill climbing.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct HcParams {
     /// Start DAG (default: the required arcs only).
     pub start: Option<Dag>,
@@ -89,7 +89,7 @@ impl HcParams {
 
 /// Parameters of tabu search.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct TabuParams {
     /// Number of recently visited structures that may not be revisited (default 10).
     pub tenure: usize,

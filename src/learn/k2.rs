@@ -17,7 +17,7 @@ use crate::{Error, Result};
 
 /// Parameters of K2.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct K2Params {
     /// Node order (a permutation of all nodes); default: the MWST order from `root`.
     pub order: Option<Vec<usize>>,

@@ -41,7 +41,7 @@ pub enum MwstWeights {
 
 /// Parameters of MWST.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct MwstParams {
     /// Root of the orientation (default node 0).
     pub root: Option<usize>,

@@ -13,7 +13,7 @@ use crate::{Error, Result};
 
 /// Parameters of naive Bayes.
 #[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct NbParams {
     /// The class node's name.
     pub target: String,

@@ -39,7 +39,7 @@ use crate::{Error, Result};
 
 /// Parameters of order search.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct OrderSearchParams {
     /// Prefixes kept after each level (at least 1).
     pub beam: usize,

@@ -52,7 +52,7 @@ use crate::{Error, Result};
 
 /// Parameters of PC-stable.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct PcParams {
     /// Significance level of the independence tests: an edge is removed when p ≥ alpha.
     pub alpha: f64,

@@ -22,7 +22,7 @@ use crate::{Error, Result};
 
 /// Parameters of TAN.
 #[derive(Debug, Clone, Default, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(default)]
+#[serde(default, deny_unknown_fields)]
 pub struct TanParams {
     /// The class node's name.
     pub target: String,

@@ -267,9 +267,9 @@ impl Dag {
 
     /// Whether reversing the present arc `a -> b` keeps the graph acyclic: after removing
     /// `a -> b`, `b -> a` closes a cycle iff a path `a ~> b` remains, i.e. a path that does
-    /// not start with the arc itself. Searched in place, without copying the graph (hill
-    /// climbing's `legal_moves` and `perturb` call it per arc; its main step uses its own
-    /// reachability bitsets).
+    /// not start with the arc itself. Searched in place, without copying the graph (tabu's
+    /// `perturb_arcs` calls it per arc; hill climbing's main step and `legal_moves` use
+    /// their own reachability bitsets).
     pub fn can_reverse_edge(&self, a: usize, b: usize) -> bool {
         self.has_edge(a, b) && !reachable_skipping(&self.children, a, b)
     }

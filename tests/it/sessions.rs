@@ -430,3 +430,23 @@ fn json_silences_progress_and_logs_get_no_carriage_returns() {
         "{err}"
     );
 }
+
+/// A misspelt learner parameter inside `algo:` is an error naming the field and its line,
+/// not a default silently used instead.
+#[test]
+fn a_misspelt_learner_parameter_is_an_error_at_its_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = copy_session("car", dir.path());
+    let text = std::fs::read_to_string(&p).unwrap();
+    let line = text
+        .lines()
+        .position(|l| l.trim() == "perturb: 0,")
+        .expect("car.ron's gs-mwst parameters")
+        + 1;
+    std::fs::write(&p, text.replacen("perturb: 0,", "perturbs: 0,", 1)).unwrap();
+    let e = session::load(&p).unwrap_err();
+    assert_eq!(e.kind(), bnlab::ErrorKind::Parse, "{e}");
+    let msg = e.to_string();
+    assert!(msg.contains("perturbs"), "{msg}");
+    assert!(msg.contains(&format!("car.ron:{line}:")), "{msg}");
+}

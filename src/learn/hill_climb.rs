@@ -440,11 +440,14 @@ impl<'c, 'a> Engine<'c, 'a> {
         self.local.iter().sum()
     }
 
-    /// Recomputes the toggle entries of child `j`.
+    /// Recomputes the toggle entries of child `j`. The additions share one set of cell
+    /// bitsets of `j`'s current family ([`Scorer::local_adding`]), built by the first of
+    /// them the cache does not have.
     fn column(&mut self, j: usize) {
         let n = self.n;
         let parents = self.dag.parents(j);
         let k = parents.len();
+        let cells = std::sync::OnceLock::new();
         let entry = |i: usize| -> f64 {
             if i == j {
                 return f64::NEG_INFINITY;
@@ -469,7 +472,7 @@ impl<'c, 'a> Engine<'c, 'a> {
                     t.extend_from_slice(&parents[..pos]);
                     t.push(i);
                     t.extend_from_slice(&parents[pos..]);
-                    self.scorer.local(j, &t)
+                    self.scorer.local_adding(j, &t, pos, &cells)
                 }
             }
         };

@@ -148,6 +148,149 @@ impl RowBits {
     }
 }
 
+/// Most cells (parent configurations × child states) a [`ColumnBits`] holds: at 20 000 rows
+/// 512 cells are 1.3 MB of bitsets.
+const COLUMN_CELLS: usize = 512;
+
+/// The cells of one family `child | parents` as row bitsets, for counting the families
+/// `child | parents ∪ {i}` of many candidates `i` (one column of hill climbing's table): the
+/// cells are built once, and each candidate costs one AND-popcount per cell and state of `i`
+/// but its last (found by subtraction from the cell's count), instead of a whole count.
+#[derive(Debug)]
+pub struct ColumnBits {
+    /// Child states.
+    r: usize,
+    /// The parents (base indices, in the order given) and their state counts.
+    parents: Vec<(usize, usize)>,
+    /// Cell `c * r + s` (configuration `c`, first parent fastest; child state `s`): its rows.
+    cells: Vec<u64>,
+    /// The rows of each cell.
+    counts: Vec<u32>,
+}
+
+impl RowBits {
+    /// The cells of `child | parents` (base indices; the table layout follows their order)
+    /// as bitsets, if every member has bitsets and the family has at most [`COLUMN_CELLS`]
+    /// cells.
+    pub fn column(&self, child: usize, parents: &[usize]) -> Option<ColumnBits> {
+        let (cf, r) = self.nodes[child]?;
+        let mut members = Vec::with_capacity(parents.len());
+        let mut q = 1usize;
+        for &p in parents {
+            let m = self.nodes[p]?;
+            q *= m.1;
+            members.push((p, m));
+            if q * r > COLUMN_CELLS {
+                return None;
+            }
+        }
+        let w = self.words;
+        // Configurations, one parent at a time (first parent fastest), then the cells;
+        // without parents the one configuration is every row, and a cell is a child state.
+        let mut configs: Vec<u64> = Vec::new();
+        let mut k = 0;
+        for &(_, (fp, rp)) in &members {
+            if k == 0 {
+                configs = self.bits[fp * w..(fp + rp) * w].to_vec();
+                k = rp;
+                continue;
+            }
+            let mut next = vec![0u64; k * rp * w];
+            for s in 0..rp {
+                let ps = self.state(fp, s);
+                for c in 0..k {
+                    let dst = &mut next[(c + k * s) * w..(c + k * s + 1) * w];
+                    for ((d, &a), &b) in dst.iter_mut().zip(&configs[c * w..(c + 1) * w]).zip(ps) {
+                        *d = a & b;
+                    }
+                }
+            }
+            configs = next;
+            k *= rp;
+        }
+        let mut cells = vec![0u64; q * r * w];
+        let mut counts = vec![0u32; q * r];
+        for c in 0..q {
+            for s in 0..r {
+                let cell = c * r + s;
+                let dst = &mut cells[cell * w..(cell + 1) * w];
+                if k == 0 {
+                    dst.copy_from_slice(self.state(cf, s));
+                } else {
+                    for ((d, &a), &b) in dst
+                        .iter_mut()
+                        .zip(&configs[c * w..(c + 1) * w])
+                        .zip(self.state(cf, s))
+                    {
+                        *d = a & b;
+                    }
+                }
+                counts[cell] = count_ones(dst);
+            }
+        }
+        Some(ColumnBits {
+            r,
+            parents: members.iter().map(|&(p, (_, rp))| (p, rp)).collect(),
+            cells,
+            counts,
+        })
+    }
+
+    /// Counts `child | parents` with `i` inserted at position `pos` of the column's parents
+    /// into `out`, laid out as [`RowBits::count`] and [`crate::score::counts`] lay out that
+    /// parent list (the first parent fastest), from the cells of `child | parents`; `false`
+    /// (nothing done) when `i` has no bitsets.
+    pub fn count_adding(
+        &self,
+        col: &ColumnBits,
+        i: usize,
+        pos: usize,
+        out: &mut FamilyCounts,
+    ) -> bool {
+        let Some((fi, ri)) = self.nodes[i] else {
+            return false;
+        };
+        let w = self.words;
+        let r = col.r;
+        // A configuration c of the old parents is low + s_low · high; with i (state x) it
+        // becomes low + s_low · (x + ri · high).
+        let s_low: usize = col.parents[..pos].iter().map(|&(_, rp)| rp).product();
+        let q_old = col.counts.len() / r;
+        let q = q_old * ri;
+        out.r = r;
+        out.q = col
+            .parents
+            .iter()
+            .map(|&(_, rp)| rp as f64)
+            .product::<f64>()
+            * ri as f64;
+        out.table.clear();
+        out.cells.clear();
+        out.ends.clear();
+        out.table.resize(q * r, 0.0);
+        for c in 0..q_old {
+            let (low, high) = (c % s_low, c / s_low);
+            for s in 0..r {
+                let cell = c * r + s;
+                let bits = &col.cells[cell * w..(cell + 1) * w];
+                let mut rest = col.counts[cell];
+                for x in 0..ri {
+                    let n = if x + 1 < ri {
+                        let n = and_count(bits, self.state(fi, x));
+                        rest -= n;
+                        n
+                    } else {
+                        rest
+                    };
+                    let nc = low + s_low * (x + ri * high);
+                    out.table[nc * r + s] = f64::from(n);
+                }
+            }
+        }
+        true
+    }
+}
+
 /// Set bits of `a`.
 fn count_ones(a: &[u64]) -> u32 {
     and_count(a, a)
@@ -184,6 +327,53 @@ mod tests {
     use super::*;
     use crate::score::counts::family_counts;
     use crate::score::counts::tests::random_data;
+
+    /// Every family `child | parents ∪ {i}` counted from the column of `child | parents`
+    /// is the row pass's table, wherever `i` falls among the parents.
+    #[test]
+    fn column_counts_equal_the_row_counts() {
+        for n in [1, 65, 5000] {
+            let d = random_data(n, &[2, 3, 4, 5, 2, 3, 40], n as u64 + 7);
+            let bits = RowBits::new(&d, None).unwrap();
+            let mut out = FamilyCounts::default();
+            let mut done = 0;
+            for (child, parents) in [
+                (0, vec![]),
+                (3, vec![]),
+                (1, vec![2]),
+                (0, vec![1, 3]),
+                (2, vec![0, 4, 5]),
+                (2, vec![5, 0, 4]),
+                (5, vec![3, 1]),
+                (6, vec![0]),
+                (0, vec![6]),
+            ] {
+                let Some(col) = bits.column(child, &parents) else {
+                    assert!(child == 6 || parents.contains(&6), "{child} | {parents:?}");
+                    continue;
+                };
+                for i in 0..7 {
+                    if i == child || parents.contains(&i) {
+                        continue;
+                    }
+                    // Any position, in parent lists of any order.
+                    let pos = (i + child) % (parents.len() + 1);
+                    let mut all = parents.clone();
+                    all.insert(pos, i);
+                    if !bits.count_adding(&col, i, pos, &mut out) {
+                        assert_eq!(i, 6);
+                        continue;
+                    }
+                    let want = family_counts(&d, child, &all);
+                    assert_eq!(out.r, want.r);
+                    assert_eq!(out.q, want.q);
+                    assert_eq!(out.table, want.table, "{child} | {all:?}, {n} rows");
+                    done += 1;
+                }
+            }
+            assert!(done > 20, "{done}");
+        }
+    }
 
     #[test]
     fn bitset_counts_equal_the_row_counts() {

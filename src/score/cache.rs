@@ -13,7 +13,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 
 use crate::data::dataset::Dataset;
 use crate::network::dag::Dag;
-use crate::score::bitsets::RowBits;
+use crate::score::bitsets::{ColumnBits, RowBits};
 use crate::score::counts::{family_counts, FamilyCounts};
 use crate::score::generations::{Generations, Keyed};
 use crate::score::local::{local_score, ScoreKind};
@@ -260,10 +260,61 @@ impl<'a> Scorer<'a> {
 
     /// The local score of `child` with the given parents (any order; sorted for the key).
     pub fn local(&self, child: usize, parents: &[usize]) -> f64 {
+        self.local_with(child, parents, || self.compute(child, parents))
+    }
+
+    /// The cells of `child | parents` as row bitsets, for [`Scorer::local_adding`]; `None`
+    /// before the scorer has its row bitsets, for soft data and for wide families.
+    pub fn column(&self, child: usize, parents: &[usize]) -> Option<ColumnBits> {
+        let bits = self.shared.bits.get()?.as_ref()?;
+        let ps: Vec<usize> = parents.iter().map(|&p| self.base(p) as usize).collect();
+        bits.column(self.base(child) as usize, &ps)
+    }
+
+    /// [`Scorer::local`] of `child | parents`, where `parents[pos]` is a candidate `i` added
+    /// to a family whose other parents are the rest of `parents`: on a miss it is counted
+    /// from that family's cells ([`Scorer::column`], built once into `col` by the first miss
+    /// and shared by every candidate of the column), else as `local` counts. Same table
+    /// layout, so the same bits as `local`.
+    pub fn local_adding(
+        &self,
+        child: usize,
+        parents: &[usize],
+        pos: usize,
+        col: &OnceLock<Option<ColumnBits>>,
+    ) -> f64 {
+        self.local_with(child, parents, || {
+            let bits = self.shared.bits.get().and_then(Option::as_ref);
+            let col = bits.and(
+                col.get_or_init(|| {
+                    let mut rest = parents.to_vec();
+                    rest.remove(pos);
+                    self.column(child, &rest)
+                })
+                .as_ref(),
+            );
+            if let (Some(bits), Some(col)) = (bits, col) {
+                let i = self.base(parents[pos]) as usize;
+                let v = BIT_SCRATCH.with(|cell| {
+                    let (_, out) = &mut *cell.borrow_mut();
+                    bits.count_adding(col, i, pos, out)
+                        .then(|| local_score(self.kind, out, self.data.rows() as f64))
+                });
+                if let Some(v) = v {
+                    self.shared.computed.fetch_add(1, Ordering::Relaxed);
+                    return v;
+                }
+            }
+            self.compute(child, parents)
+        })
+    }
+
+    /// The cache look-up of `child | parents`, with `compute` on a miss.
+    fn local_with(&self, child: usize, parents: &[usize], compute: impl FnOnce() -> f64) -> f64 {
         let sh = &*self.shared;
         let Some(shards) = &sh.shards else {
             sh.misses.fetch_add(1, Ordering::Relaxed);
-            return self.compute(child, parents);
+            return compute();
         };
         let mut buf = [0u32; PACKED_PARENTS];
         let mut long: Vec<u32>;
@@ -293,7 +344,7 @@ impl<'a> Scorer<'a> {
                         return v;
                     }
                 }
-                let v = self.compute(child, parents);
+                let v = compute();
                 let mut g = lock(shard);
                 let others = g.long.bytes();
                 if g.packed.get(hash, &key, budget, others, h).is_none() {
@@ -314,7 +365,7 @@ impl<'a> Scorer<'a> {
                         return v;
                     }
                 }
-                let v = self.compute(child, parents);
+                let v = compute();
                 let mut g = lock(shard);
                 let others = g.packed.bytes();
                 if g.long.get(hash, &key, budget, others, h).is_none() {
@@ -424,6 +475,45 @@ pub(crate) mod tests {
             cols,
         )
         .unwrap()
+    }
+
+    /// `local_adding` (counted from a column's shared cells) gives `local`'s bits, before
+    /// and after the scorer has its row bitsets, through a view in another node order too.
+    #[test]
+    fn adding_to_a_column_gives_the_same_bits_as_local() {
+        let d = chain_data(3000, 12);
+        let plain = Scorer::with_cache(&d, ScoreKind::Bic, false);
+        let s = Scorer::new(&d, ScoreKind::Bic);
+        let order: Vec<usize> = (0..12).rev().collect();
+        let dv = d.select_nodes(&order);
+        let view = s.view(&dv, &order);
+        for round in 0..3 {
+            for child in 0..12 {
+                let parents: Vec<usize> = (0..12)
+                    .filter(|&p| p != child && (p * 7 + child + round) % 5 == 0)
+                    .take(3)
+                    .collect();
+                let cells = OnceLock::new();
+                let vcells = OnceLock::new();
+                for i in (0..12).filter(|i| *i != child && !parents.contains(i)) {
+                    let pos = parents.partition_point(|&p| p < i);
+                    let mut t = parents.clone();
+                    t.insert(pos, i);
+                    let want = plain.local(child, &t).to_bits();
+                    assert_eq!(s.local_adding(child, &t, pos, &cells).to_bits(), want);
+                    // The same family through the view (its node v is node order[v]).
+                    let inv = |v: usize| order.iter().position(|&o| o == v).unwrap();
+                    let vt: Vec<usize> = t.iter().map(|&p| inv(p)).collect();
+                    let vpos = vt.iter().position(|&p| p == inv(i)).unwrap();
+                    let got = view.local_adding(inv(child), &vt, vpos, &vcells);
+                    assert_eq!(got.to_bits(), plain.local(child, &t).to_bits());
+                }
+            }
+        }
+        assert!(
+            s.shared.bits.get().is_some_and(Option::is_some),
+            "bitsets were built"
+        );
     }
 
     #[test]

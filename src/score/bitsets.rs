@@ -114,16 +114,35 @@ impl RowBits {
             }
             return true;
         }
-        // Configurations of the first parent are its bitsets; each further parent multiplies
-        // them out into `scratch` (two halves, swapped per level).
-        let (f0, r0) = members[0];
-        let mut configs = r0;
-        // Every word read below is written first (the first parent's bitsets, then each
-        // level's configurations), so the scratch is only grown, never cleared.
+        let configs = self.configurations(&members, scratch);
+        for c in 0..q {
+            let cb = &configs[c * w..(c + 1) * w];
+            for s in 0..r {
+                out.table[c * r + s] = f64::from(and_count(cb, self.state(cf, s)));
+            }
+        }
+        true
+    }
+
+    /// The row bitsets of every configuration of `members` (first bitset, states; at least
+    /// one member), the first member fastest: configuration `c` is words `c * words ..
+    /// (c + 1) * words` of the result. The first member's configurations are its bitsets;
+    /// each further member multiplies them out (configuration `c` ANDed with state `s`
+    /// becomes `c + configs · s`) into `scratch`, two halves swapped per level. Every word
+    /// read is written first, so the scratch is only grown, never cleared.
+    fn configurations<'s>(
+        &self,
+        members: &[(usize, usize)],
+        scratch: &'s mut Vec<u64>,
+    ) -> &'s [u64] {
+        let w = self.words;
+        let q: usize = members.iter().map(|m| m.1).product();
         if scratch.len() < 2 * q * w {
             scratch.resize(2 * q * w, 0);
         }
         let (mut cur, mut next) = scratch[..2 * q * w].split_at_mut(q * w);
+        let (f0, r0) = members[0];
+        let mut configs = r0;
         cur[..r0 * w].copy_from_slice(&self.bits[f0 * w..(f0 + r0) * w]);
         for &(fp, rp) in &members[1..] {
             for s in 0..rp {
@@ -138,13 +157,7 @@ impl RowBits {
             configs *= rp;
             std::mem::swap(&mut cur, &mut next);
         }
-        for c in 0..q {
-            let cb = &cur[c * w..(c + 1) * w];
-            for s in 0..r {
-                out.table[c * r + s] = f64::from(and_count(cb, self.state(cf, s)));
-            }
-        }
-        true
+        cur
     }
 }
 
@@ -185,44 +198,29 @@ impl RowBits {
             }
         }
         let w = self.words;
-        // Configurations, one parent at a time (first parent fastest), then the cells;
+        // The configurations (`configurations`), then each ANDed with the child's states;
         // without parents the one configuration is every row, and a cell is a child state.
-        let mut configs: Vec<u64> = Vec::new();
-        let mut k = 0;
-        for &(_, (fp, rp)) in &members {
-            if k == 0 {
-                configs = self.bits[fp * w..(fp + rp) * w].to_vec();
-                k = rp;
-                continue;
-            }
-            let mut next = vec![0u64; k * rp * w];
-            for s in 0..rp {
-                let ps = self.state(fp, s);
-                for c in 0..k {
-                    let dst = &mut next[(c + k * s) * w..(c + k * s + 1) * w];
-                    for ((d, &a), &b) in dst.iter_mut().zip(&configs[c * w..(c + 1) * w]).zip(ps) {
-                        *d = a & b;
-                    }
-                }
-            }
-            configs = next;
-            k *= rp;
-        }
+        let mut scratch = Vec::new();
+        let configs = (!members.is_empty()).then(|| {
+            let m: Vec<(usize, usize)> = members.iter().map(|&(_, m)| m).collect();
+            self.configurations(&m, &mut scratch)
+        });
         let mut cells = vec![0u64; q * r * w];
         let mut counts = vec![0u32; q * r];
         for c in 0..q {
             for s in 0..r {
                 let cell = c * r + s;
                 let dst = &mut cells[cell * w..(cell + 1) * w];
-                if k == 0 {
-                    dst.copy_from_slice(self.state(cf, s));
-                } else {
-                    for ((d, &a), &b) in dst
-                        .iter_mut()
-                        .zip(&configs[c * w..(c + 1) * w])
-                        .zip(self.state(cf, s))
-                    {
-                        *d = a & b;
+                match configs {
+                    None => dst.copy_from_slice(self.state(cf, s)),
+                    Some(configs) => {
+                        for ((d, &a), &b) in dst
+                            .iter_mut()
+                            .zip(&configs[c * w..(c + 1) * w])
+                            .zip(self.state(cf, s))
+                        {
+                            *d = a & b;
+                        }
                     }
                 }
                 counts[cell] = count_ones(dst);

@@ -330,50 +330,44 @@ impl<'a> Scorer<'a> {
         };
         ps.sort_unstable();
         let c = self.base(child);
-        let budget = sh.shard_budget;
-        let v = match Packed::new(c, ps) {
-            Some(key) => {
-                let hash = sh.hasher.hash_one(key);
-                let shard = &shards[shard_of(hash)];
-                let h = |k: &Packed| sh.hasher.hash_one(k);
-                {
-                    let mut g = lock(shard);
-                    let others = g.long.bytes();
-                    if let Some(v) = g.packed.get(hash, &key, budget, others, h) {
-                        sh.hits.fetch_add(1, Ordering::Relaxed);
-                        return v;
-                    }
-                }
-                let v = compute();
-                let mut g = lock(shard);
-                let others = g.long.bytes();
-                if g.packed.get(hash, &key, budget, others, h).is_none() {
-                    g.packed.insert(hash, key, v, budget, others, h);
-                }
-                v
-            }
+        match Packed::new(c, ps) {
+            Some(key) => self.cached(shards, key, |s| (&mut s.packed, s.long.bytes()), compute),
             None => {
                 let key = Long(c, ps.to_vec().into_boxed_slice());
-                let hash = sh.hasher.hash_one(&key);
-                let shard = &shards[shard_of(hash)];
-                let h = |k: &Long| sh.hasher.hash_one(k);
-                {
-                    let mut g = lock(shard);
-                    let others = g.packed.bytes();
-                    if let Some(v) = g.long.get(hash, &key, budget, others, h) {
-                        sh.hits.fetch_add(1, Ordering::Relaxed);
-                        return v;
-                    }
-                }
-                let v = compute();
-                let mut g = lock(shard);
-                let others = g.packed.bytes();
-                if g.long.get(hash, &key, budget, others, h).is_none() {
-                    g.long.insert(hash, key, v, budget, others, h);
-                }
-                v
+                self.cached(shards, key, |s| (&mut s.long, s.packed.bytes()), compute)
             }
-        };
+        }
+    }
+
+    /// Looks `key` up in the map `pick` selects from its shard (with the bytes of the
+    /// shard's other map, which count against the same budget), or computes it outside the
+    /// lock and stores it, counting the hit or the miss.
+    fn cached<K: Keyed>(
+        &self,
+        shards: &[Mutex<Shard>],
+        key: K,
+        pick: fn(&mut Shard) -> (&mut Generations<K>, usize),
+        compute: impl FnOnce() -> f64,
+    ) -> f64 {
+        let sh = &*self.shared;
+        let budget = sh.shard_budget;
+        let hash = sh.hasher.hash_one(&key);
+        let shard = &shards[shard_of(hash)];
+        let h = |k: &K| sh.hasher.hash_one(k);
+        {
+            let mut g = lock(shard);
+            let (map, others) = pick(&mut g);
+            if let Some(v) = map.get(hash, &key, budget, others, h) {
+                sh.hits.fetch_add(1, Ordering::Relaxed);
+                return v;
+            }
+        }
+        let v = compute();
+        let mut g = lock(shard);
+        let (map, others) = pick(&mut g);
+        if map.get(hash, &key, budget, others, h).is_none() {
+            map.insert(hash, key, v, budget, others, h);
+        }
         sh.misses.fetch_add(1, Ordering::Relaxed);
         v
     }

@@ -7,7 +7,7 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use crate::data::mixed::MixedTable;
-use crate::ensemble::{Roots, Subsets};
+use crate::ensemble::{EdgeMatrix, Roots, Subsets};
 use crate::infer::fit::Fitted;
 use crate::learn::Algo;
 use crate::network::dag::Dag;
@@ -523,13 +523,17 @@ impl App {
             .or_else(|| self.session.nodes.get(self.nodes.selected).cloned())
     }
 
-    /// Names of the edge matrix (the learned nodes), if any.
-    pub fn matrix_names(&self) -> Option<&[String]> {
+    /// The session's edge matrix, once learned.
+    pub fn edge_matrix(&self) -> Option<&EdgeMatrix> {
         self.session
             .results
             .as_ref()
             .and_then(|r| r.edge_matrix.as_ref())
-            .map(|m| m.names.as_slice())
+    }
+
+    /// Names of the edge matrix (the learned nodes), if any.
+    pub fn matrix_names(&self) -> Option<&[String]> {
+        self.edge_matrix().map(|m| m.names.as_slice())
     }
 }
 

@@ -121,13 +121,7 @@ pub fn strip_layout(names: &[String], area: Rect, side_w: u16) -> Option<u16> {
 pub fn draw(f: &mut Frame, app: &App, area: Rect) {
     // The side panel's lines fit 26 columns; a wide screen gives the grid the rest.
     let side_w = if area.width >= 100 { 28 } else { 26 };
-    let names = app
-        .session
-        .results
-        .as_ref()
-        .and_then(|r| r.edge_matrix.as_ref())
-        .map(|m| m.names.as_slice())
-        .unwrap_or_default();
+    let names = app.matrix_names().unwrap_or_default();
     let block = Block::default()
         .borders(Borders::ALL)
         .title(" Edge matrix: share % (row -> column) ");
@@ -155,12 +149,7 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
 /// Renders the grid into a buffer area (also used by the benchmark test).
 pub fn render_grid(app: &App, area: Rect, buf: &mut Buffer) {
     let th = theme(app);
-    let Some(m) = app
-        .session
-        .results
-        .as_ref()
-        .and_then(|r| r.edge_matrix.as_ref())
-    else {
+    let Some(m) = app.edge_matrix() else {
         let msg = "No edge matrix yet. Go to 2 Learn and press Enter to run the learners.";
         Widget::render(Paragraph::new(msg).wrap(Wrap { trim: true }), area, buf);
         return;

@@ -288,12 +288,7 @@ pub(super) fn start_predict(app: &mut App, text: &str) -> Result<(), String> {
     if app.running(JobKind::Predict).is_some() {
         return Err("already predicting".into());
     }
-    let has_dag = app
-        .session
-        .results
-        .as_ref()
-        .is_some_and(|r| r.edge_matrix.is_some());
-    if !has_dag {
+    if app.edge_matrix().is_none() {
         return Err("no learned network yet: learn in pane 2 (Enter), then p here".into());
     }
     if compute::target(&app.session).is_none() {

@@ -26,16 +26,11 @@ fn export(app: &mut App, path: &Path, text: String) -> Result<(), String> {
 
 /// Writes the DAG as DOT (edge labels are the shares) to `path`.
 pub(super) fn export_dot(app: &mut App, path: &Path) -> Result<(), String> {
-    let (Some(dag), Some(names)) = (app.ws.dag.clone(), dag_names(app)) else {
+    let (Some(dag), Some(names)) = (app.ws.dag.as_ref(), dag_names(app)) else {
         return Err("no DAG yet: learn in pane 2 (Enter)".into());
     };
-    let m = app
-        .session
-        .results
-        .as_ref()
-        .and_then(|r| r.edge_matrix.as_ref());
-    let share = m.map(|m| &m.share[..]);
-    let text = crate::ensemble::threshold::dot_with_shares(&app.session.name, &names, &dag, share);
+    let share = app.edge_matrix().map(|m| &m.share[..]);
+    let text = crate::ensemble::threshold::dot_with_shares(&app.session.name, &names, dag, share);
     export(app, path, text)
 }
 
@@ -53,10 +48,10 @@ pub(super) fn dag_action(app: &mut App, a: &Action) {
     match a {
         Action::Up | Action::Down | Action::Left | Action::Right => {
             // Step through the drawing in reading order (layer by layer, left to right).
-            let (Some(dag), Some(names)) = (app.ws.dag.clone(), dag_names(app)) else {
+            let (Some(dag), Some(names)) = (app.ws.dag.as_ref(), dag_names(app)) else {
                 return;
             };
-            let lay = crate::tui::panes::dag::cached_layout(app, &dag, &names);
+            let lay = crate::tui::panes::dag::cached_layout(app, dag, &names);
             let order = crate::tui::panes::dag::reading_order(&lay);
             let pos = order
                 .iter()

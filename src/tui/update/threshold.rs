@@ -12,12 +12,7 @@ use crate::tui::app::App;
 /// needs one pass over the families). Without prepared data only the DAG is computed.
 pub(super) fn refresh_threshold(app: &mut App) {
     app.ws.fitted = None;
-    let Some(matrix) = app
-        .session
-        .results
-        .as_ref()
-        .and_then(|r| r.edge_matrix.clone())
-    else {
+    let Some(matrix) = app.edge_matrix().cloned() else {
         app.ws.dag = None;
         return;
     };

@@ -336,17 +336,7 @@ mod tests {
     fn mutual_information_of_wide_columns_needs_no_dense_table_and_is_symmetric() {
         // Two columns of 65 536 states (a dense table would be 32 GiB); brute force by pairs.
         let (n, r) = (300usize, 1usize << 16);
-        let mut x: u64 = 99;
-        let mut next = || {
-            x = x
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((x >> 33) % 400) as usize * 163
-        };
-        let a: Vec<usize> = (0..n).map(|_| next()).collect();
-        let b: Vec<usize> = (0..n)
-            .map(|i| if i % 3 == 0 { a[i] } else { next() })
-            .collect();
+        let (a, b) = crate::score::counts::tests::wide_pair(n);
         let states: Vec<String> = (0..r).map(|s| s.to_string()).collect();
         let d = Dataset::new(
             vec!["A".into(), "B".into()],

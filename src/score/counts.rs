@@ -615,6 +615,24 @@ pub(crate) mod tests {
     }
 
     /// Pseudo-random codes below `card[v]`, `n` rows (also for `score::bitsets`' tests).
+    /// Two seeded columns of `n` codes spread over 65 536 states (400 distinct values, 163
+    /// apart), the second a copy of the first on every third row: a wide family whose dense
+    /// table would not fit in memory.
+    pub(crate) fn wide_pair(n: usize) -> (Vec<usize>, Vec<usize>) {
+        let mut x: u64 = 99;
+        let mut next = || {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            ((x >> 33) % 400) as usize * 163
+        };
+        let a: Vec<usize> = (0..n).map(|_| next()).collect();
+        let b: Vec<usize> = (0..n)
+            .map(|i| if i % 3 == 0 { a[i] } else { next() })
+            .collect();
+        (a, b)
+    }
+
     pub(crate) fn random_data(n: usize, card: &[usize], seed: u64) -> Dataset {
         let mut x = seed;
         let codes = card
@@ -669,17 +687,7 @@ pub(crate) mod tests {
         // configuration (10 GiB at 20 000 rows); only the non-zero cells are kept.
         let n = 300;
         let r = 1 << 16;
-        let mut x: u64 = 99;
-        let mut next = || {
-            x = x
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((x >> 33) % 400) as usize * 163
-        };
-        let a: Vec<usize> = (0..n).map(|_| next()).collect();
-        let b: Vec<usize> = (0..n)
-            .map(|i| if i % 3 == 0 { a[i] } else { next() })
-            .collect();
+        let (a, b) = wide_pair(n);
         let d = data(vec![a, b], &[r, r]);
         let c = family_counts(&d, 0, &[1]);
         assert!(c.table.is_empty(), "{} dense cells", c.table.len());

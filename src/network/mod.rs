@@ -3,6 +3,7 @@
 
 pub mod bayesnet;
 pub mod bif;
+pub mod clg;
 pub mod compare;
 pub mod cpdag;
 pub mod dag;

@@ -195,6 +195,13 @@ fn applied_reports(prepared: &Prepared, data: &Dataset) -> Vec<NodeReport> {
                     pca.as_ref().map(|p| p.variance_kept()),
                     *soft,
                 ),
+                NodeTransform::Gaussian { columns, pca, .. } => (
+                    "gaussian",
+                    columns.clone(),
+                    pca.as_ref().map_or(columns.len(), |p| p.dims()),
+                    pca.as_ref().map(|p| p.variance_kept()),
+                    None,
+                ),
             };
             let states = data.states(v).to_vec();
             NodeReport {

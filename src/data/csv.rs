@@ -114,9 +114,65 @@ pub fn write_discrete(data: &Dataset, out: impl Write) -> Result<()> {
     w.finish()
 }
 
-/// Writes a data set to a file atomically (temp file in the same folder, then rename).
+/// Writes a data set to a file atomically (temp file in the same folder, then rename). A
+/// data set with Gaussian nodes is written by [`write_mixed`].
 pub fn write_discrete_file(data: &Dataset, path: impl AsRef<Path>) -> Result<()> {
+    if data.has_gaussian() {
+        return crate::io_util::write_atomic(path.as_ref(), |f| write_mixed(data, f));
+    }
     crate::io_util::write_atomic(path.as_ref(), |f| write_discrete(data, f))
+}
+
+/// The CSV column names of node `v`: its name, or `name.0 … name.{d-1}` for a Gaussian node
+/// of `d ≥ 2` dimensions (the `stem.k` groups the mixed reader joins into one node).
+pub fn node_columns(data: &Dataset, v: usize) -> Vec<String> {
+    match data.gaussian(v) {
+        Some(cols) if cols.len() > 1 => (0..cols.len())
+            .map(|k| format!("{}.{k}", data.name(v)))
+            .collect(),
+        _ => vec![data.name(v).to_string()],
+    }
+}
+
+/// Writes a data set with Gaussian nodes as a mixed CSV: state labels for discrete nodes,
+/// numbers (shortest round-trip form) for the dimensions of Gaussian nodes
+/// ([`node_columns`]).
+pub fn write_mixed(data: &Dataset, out: impl Write) -> Result<()> {
+    let mut w = std::io::BufWriter::new(out);
+    let io = |e: std::io::Error| Error::io("CSV output", e);
+    let header: Vec<String> = (0..data.n())
+        .flat_map(|v| node_columns(data, v))
+        .map(|c| quote(&c))
+        .collect();
+    writeln!(w, "{}", header.join(",")).map_err(io)?;
+    let labels: Vec<Vec<String>> = (0..data.n())
+        .map(|v| data.states(v).iter().map(|s| quote(s)).collect())
+        .collect();
+    let mut line = String::new();
+    for r in 0..data.rows() {
+        line.clear();
+        for v in 0..data.n() {
+            match data.gaussian(v) {
+                Some(cols) => {
+                    for c in cols {
+                        if !line.is_empty() {
+                            line.push(',');
+                        }
+                        line.push_str(&c[r].to_string());
+                    }
+                }
+                None => {
+                    if !line.is_empty() {
+                        line.push(',');
+                    }
+                    line.push_str(&labels[v][data.codes(v).get(r)]);
+                }
+            }
+        }
+        line.push('\n');
+        w.write_all(line.as_bytes()).map_err(io)?;
+    }
+    w.flush().map_err(io)
 }
 
 fn quote(s: &str) -> String {

@@ -4,6 +4,12 @@
 //! `u16` otherwise). A node may also carry *soft* weights (an N × r matrix whose rows sum to
 //! one): counts then use the weights as fractional counts, while `codes` hold the hard
 //! (maximum-weight) state so that code paths that need a hard value still have one.
+//!
+//! A node may instead be *Gaussian* (issue 26): it keeps `d ≥ 1` real columns (one
+//! contiguous `Vec<f64>` per dimension) and has the single placeholder state
+//! [`GAUSSIAN_STATE`] with every code 0, so that code which only knows discrete nodes sees a
+//! constant rather than garbage; the scores, learners and fitting that support Gaussian
+//! nodes ask [`Dataset::gaussian`], the others refuse them ([`Dataset::refuse_gaussian`]).
 
 use ndarray::Array2;
 
@@ -59,13 +65,18 @@ impl Codes {
     }
 }
 
-/// A discrete data set: named nodes with declared states and per-sample codes.
+/// The one state name of a Gaussian node (see the module docs).
+pub const GAUSSIAN_STATE: &str = "(gaussian)";
+
+/// A data set: named nodes with declared states and per-sample codes, and the real columns
+/// of its Gaussian nodes.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Dataset {
     names: Vec<String>,
     states: Vec<Vec<String>>,
     codes: Vec<Codes>,
     soft: Vec<Option<Array2<f64>>>,
+    gaussian: Vec<Option<Vec<Vec<f64>>>>,
     rows: usize,
 }
 
@@ -119,6 +130,7 @@ impl Dataset {
             states,
             codes: packed,
             soft: vec![None; n],
+            gaussian: vec![None; n],
             rows,
         })
     }
@@ -169,6 +181,7 @@ impl Dataset {
             states,
             codes,
             soft: vec![None; n],
+            gaussian: vec![None; n],
             rows,
         })
     }
@@ -285,6 +298,17 @@ impl Dataset {
                 .iter()
                 .map(|s| s.as_ref().map(|w| w.select(ndarray::Axis(0), rows)))
                 .collect(),
+            gaussian: self
+                .gaussian
+                .iter()
+                .map(|g| {
+                    g.as_ref().map(|cols| {
+                        cols.iter()
+                            .map(|c| rows.iter().map(|&r| c[r]).collect())
+                            .collect()
+                    })
+                })
+                .collect(),
             rows: rows.len(),
         }
     }
@@ -296,6 +320,7 @@ impl Dataset {
             states: nodes.iter().map(|&v| self.states[v].clone()).collect(),
             codes: nodes.iter().map(|&v| self.codes[v].clone()).collect(),
             soft: nodes.iter().map(|&v| self.soft[v].clone()).collect(),
+            gaussian: nodes.iter().map(|&v| self.gaussian[v].clone()).collect(),
             rows: self.rows,
         }
     }
@@ -321,6 +346,7 @@ impl Dataset {
         }
         let mut codes: Vec<Option<Codes>> = self.codes.into_iter().map(Some).collect();
         let mut soft = self.soft;
+        let mut gaussian = self.gaussian;
         Ok(Dataset {
             names: idx.iter().map(|&v| self.names[v].clone()).collect(),
             states: idx.iter().map(|&v| self.states[v].clone()).collect(),
@@ -329,8 +355,77 @@ impl Dataset {
                 .map(|&v| codes[v].take().unwrap_or(Codes::U8(Vec::new())))
                 .collect(),
             soft: idx.iter().map(|&v| soft[v].take()).collect(),
+            gaussian: idx.iter().map(|&v| gaussian[v].take()).collect(),
             rows: self.rows,
         })
+    }
+
+    /// Makes node `v` Gaussian with these columns (one per dimension, each with one value per
+    /// row, all finite). The node must have the single state [`GAUSSIAN_STATE`] (so its codes
+    /// are all 0) and no soft weights.
+    pub fn set_gaussian(&mut self, v: usize, columns: Vec<Vec<f64>>) -> Result<()> {
+        let name = &self.names[v];
+        if self.states[v] != [GAUSSIAN_STATE] || self.soft[v].is_some() {
+            return Err(Error::inconsistent(format!(
+                "dataset: node '{name}' must have the one state '{GAUSSIAN_STATE}' and no soft weights to be Gaussian"
+            )));
+        }
+        if columns.is_empty() {
+            return Err(Error::inconsistent(format!(
+                "dataset: Gaussian node '{name}' has no columns"
+            )));
+        }
+        for (j, c) in columns.iter().enumerate() {
+            if c.len() != self.rows {
+                return Err(Error::inconsistent(format!(
+                    "dataset: Gaussian node '{name}' has {} values in dimension {j}, expected {}",
+                    c.len(),
+                    self.rows
+                )));
+            }
+            if let Some(r) = c.iter().position(|x| !x.is_finite()) {
+                return Err(Error::inconsistent(format!(
+                    "dataset: Gaussian node '{name}' has the value {} at row {} of dimension {j}",
+                    c[r],
+                    r + 1
+                )));
+            }
+        }
+        self.gaussian[v] = Some(columns);
+        Ok(())
+    }
+
+    /// The columns of a Gaussian node (one per dimension), `None` for a discrete one.
+    pub fn gaussian(&self, v: usize) -> Option<&[Vec<f64>]> {
+        self.gaussian[v].as_deref()
+    }
+
+    /// Whether node `v` is Gaussian.
+    pub fn is_gaussian(&self, v: usize) -> bool {
+        self.gaussian[v].is_some()
+    }
+
+    /// Whether any node is Gaussian.
+    pub fn has_gaussian(&self) -> bool {
+        self.gaussian.iter().any(Option::is_some)
+    }
+
+    /// The Gaussian nodes' indices.
+    pub fn gaussian_nodes(&self) -> Vec<usize> {
+        (0..self.n()).filter(|&v| self.is_gaussian(v)).collect()
+    }
+
+    /// An error naming the first Gaussian node, for `what` (a learner, a score, a command)
+    /// that needs every node discrete; `Ok` when there is none.
+    pub fn refuse_gaussian(&self, what: &str) -> Result<()> {
+        match self.gaussian_nodes().first() {
+            None => Ok(()),
+            Some(&v) => Err(Error::bad_param(format!(
+                "{what} needs discrete nodes, but node '{}' is Gaussian (discretize it, or use \
+                 a learner and score that take Gaussian nodes: see the README, \"Mixed data\")",
+                self.names[v]
+            ))),
+        }
     }
 
     /// The state label of `node` at `row`.
@@ -389,5 +484,35 @@ mod tests {
         assert_eq!(hard, vec![1, 0, 0, 1]);
         let bad = ndarray::array![[0.2, 0.7], [0.6, 0.4], [0.5, 0.5], [0.0, 1.0]];
         assert!(d.set_soft(0, bad).is_err());
+    }
+
+    #[test]
+    fn gaussian_nodes_keep_their_columns_through_rows_and_selections() {
+        let mut d = Dataset::new(
+            vec!["A".into(), "Y".into()],
+            vec![vec!["x".into(), "y".into()], vec![GAUSSIAN_STATE.into()]],
+            vec![vec![0, 1, 1], vec![0, 0, 0]],
+        )
+        .unwrap();
+        assert!(d.set_gaussian(0, vec![vec![1.0; 3]]).is_err());
+        assert!(d.set_gaussian(1, vec![vec![1.0, 2.0]]).is_err());
+        let e = d
+            .set_gaussian(1, vec![vec![1.0, f64::NAN, 2.0]])
+            .unwrap_err();
+        assert!(e.to_string().contains("row 2"), "{e}");
+        d.set_gaussian(1, vec![vec![1.0, 2.0, 3.0], vec![4.0, 5.0, 6.0]])
+            .unwrap();
+        assert!(d.has_gaussian() && d.is_gaussian(1) && !d.is_gaussian(0));
+        let t = d.take_rows(&[2, 0]);
+        assert_eq!(t.gaussian(1).unwrap(), [vec![3.0, 1.0], vec![6.0, 4.0]]);
+        let s = d.select_nodes(&[1]);
+        assert_eq!(s.gaussian_nodes(), [0]);
+        let a = d.clone().into_aligned(&["Y".into(), "A".into()]).unwrap();
+        assert_eq!(a.gaussian(0).unwrap()[1], [4.0, 5.0, 6.0]);
+        let e = d.refuse_gaussian("mwst").unwrap_err().to_string();
+        assert!(
+            e.contains("'Y' is Gaussian") && e.starts_with("mwst"),
+            "{e}"
+        );
     }
 }

@@ -29,7 +29,7 @@ use crate::network::dag::Dag;
 use crate::network::dot::read_structure;
 use crate::network::generative::GenerativeModel;
 use crate::prep::pipeline::prepare;
-use crate::prep::spec::{Columns, Components, Discretize, NodeKind, NodeSpec, Reduce};
+use crate::prep::spec::{Columns, Components, Discretize, Model, NodeKind, NodeSpec, Reduce};
 use crate::{Error, Result};
 
 /// The discrete (observed) nodes.
@@ -62,12 +62,13 @@ pub fn specs(max_components: usize) -> Vec<NodeSpec> {
                     components: None,
                     scale: false,
                 }),
-                discretize: Discretize::Gmm {
+                discretize: Some(Discretize::Gmm {
                     components: Components::Auto {
                         max: max_components,
                     },
-                },
+                }),
                 soft: None,
+                model: Model::Discretized,
             },
         });
     }

@@ -130,8 +130,9 @@ impl Discretization {
                     kind: NodeKind::Continuous {
                         columns: Columns::Auto,
                         reduce: None,
-                        discretize: m.discretize(),
+                        discretize: Some(m.discretize()),
                         soft: self.soft,
+                        model: crate::prep::spec::Model::Discretized,
                     },
                 }
             })

@@ -10,7 +10,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use serde::{Deserialize, Serialize};
 
 use crate::network::dag::Dag;
-use crate::score::Scorer;
+use crate::score::{ScoreKind, Scorer};
 use crate::{Error, Result};
 
 pub mod boss;
@@ -283,6 +283,7 @@ impl Algo {
     pub fn learn(&self, ctx: &LearnContext) -> Result<LearnResult> {
         self.check()?;
         ctx.constraints.check(ctx.n(), ctx.scorer.data().names())?;
+        self.check_data(ctx.scorer.data(), ctx.scorer.kind())?;
         let int = order::Internal::new(ctx.scorer.data(), ctx.seed);
         let scorer = int.scorer(ctx.scorer);
         let constraints = int.constraints(ctx.constraints);
@@ -298,6 +299,32 @@ impl Algo {
         let mut r = int.result_out(r);
         r.score = ctx.scorer.total(&r.dag);
         Ok(r)
+    }
+
+    /// Checks that this learner and `kind` can learn from `data`: with Gaussian nodes the
+    /// score must be a conditional Gaussian one ([`ScoreKind::check_data`]), a classifier's
+    /// class must be discrete, and PC (whose tests count discrete cells) refuses them.
+    pub fn check_data(&self, data: &crate::data::dataset::Dataset, kind: ScoreKind) -> Result<()> {
+        if !data.has_gaussian() {
+            return Ok(());
+        }
+        kind.check_data(data)?;
+        let class = match self {
+            Algo::Pc(_) => return data.refuse_gaussian("pc"),
+            Algo::Nb(p) => Some(&p.target),
+            Algo::Tan(p) => Some(&p.target),
+            _ => None,
+        };
+        if let Some(v) = class.and_then(|c| data.index_of(c)) {
+            if data.is_gaussian(v) {
+                return Err(Error::bad_param(format!(
+                    "{}: the class '{}' is Gaussian; a classifier's class must be discrete",
+                    self.name(),
+                    data.name(v)
+                )));
+            }
+        }
+        Ok(())
     }
 
     /// These parameters with every node index moved onto `int`'s internal order (indices out

@@ -58,8 +58,12 @@ impl MwstParams {
 }
 
 /// Empirical mutual information of nodes `a` and `b`, in nats (soft weights count
-/// fractionally).
+/// fractionally; a pair with a Gaussian node uses the conditional Gaussian likelihoods,
+/// [`crate::score::mixed::gaussian_mutual_information`]).
 pub fn mutual_information(data: &Dataset, a: usize, b: usize) -> f64 {
+    if data.is_gaussian(a) || data.is_gaussian(b) {
+        return crate::score::mixed::gaussian_mutual_information(data, a, b);
+    }
     // Every sum is order-free ([`OrderFreeSum`]) and each cell's term is symmetric in the two
     // margins, so MI(a, b) and MI(b, a) are the same bits, whatever the column order.
     let c = family_counts(data, b, &[a]);

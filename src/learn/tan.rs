@@ -59,8 +59,13 @@ fn entropy(data: &Dataset, child: usize, parents: &[usize]) -> f64 {
         .sum::<f64>()
 }
 
-/// Empirical conditional mutual information `I(a; b | class)` in nats.
+/// Empirical conditional mutual information `I(a; b | class)` in nats (with a Gaussian
+/// node, from the conditional Gaussian likelihoods,
+/// [`crate::score::mixed::gaussian_conditional_mutual_information`]).
 pub fn conditional_mutual_information(data: &Dataset, a: usize, b: usize, class: usize) -> f64 {
+    if data.is_gaussian(a) || data.is_gaussian(b) || data.is_gaussian(class) {
+        return crate::score::mixed::gaussian_conditional_mutual_information(data, a, b, &[class]);
+    }
     let h = entropy(data, a, &[class]) + entropy(data, b, &[class])
         - entropy(data, a, &[b, class])
         - entropy(data, class, &[]);

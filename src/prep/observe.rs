@@ -56,6 +56,9 @@ pub struct NodeObservations {
     pub codes: Vec<usize>,
     /// Soft weights (rows × states) of a soft node (zero rows where missing).
     pub soft: Option<Array2<f64>>,
+    /// The (reduced) vectors of a Gaussian node, rows × dimensions (zero rows where
+    /// missing); `None` for a discretized or discrete node.
+    pub values: Option<Array2<f64>>,
 }
 
 impl NodeObservations {
@@ -195,7 +198,7 @@ pub fn observe_bytes(
                         .collect(),
                 }
             }),
-            NodeTransform::Continuous { columns, .. } => {
+            NodeTransform::Continuous { columns, .. } | NodeTransform::Gaussian { columns, .. } => {
                 let found: Vec<Option<usize>> = columns.iter().map(|c| col_of(c)).collect();
                 if found.iter().all(Option::is_none) {
                     None
@@ -488,6 +491,61 @@ fn observe_node(
                     missing,
                     codes,
                     soft: None,
+                    values: None,
+                },
+                warnings,
+            ))
+        }
+        (Plan::Continuous { cols }, NodeTransform::Gaussian { pca, range, .. }) => {
+            let d = cols.len();
+            let missing: Vec<bool> = values
+                .chunks_exact(d.max(1))
+                .map(|row| row.iter().any(|v| v.is_nan()))
+                .collect();
+            let present: Vec<usize> = (0..n).filter(|&r| !missing[r]).collect();
+            let mut x = Array2::zeros((present.len(), d));
+            for (i, &r) in present.iter().enumerate() {
+                for j in 0..d {
+                    x[[i, j]] = values[r * d + j];
+                }
+            }
+            drop(values);
+            let y = match pca {
+                Some(p) => p.transform(&x)?,
+                None => x,
+            };
+            let mut full = Array2::zeros((n, y.ncols()));
+            for (i, &r) in present.iter().enumerate() {
+                full.row_mut(r).assign(&y.row(i));
+            }
+            if range.len() == y.ncols() {
+                let outside: Vec<usize> = y
+                    .outer_iter()
+                    .enumerate()
+                    .filter(|(_, row)| {
+                        row.iter()
+                            .zip(range)
+                            .any(|(&v, &[lo, hi])| v < lo || v > hi)
+                    })
+                    .map(|(i, _)| present[i])
+                    .collect();
+                if let Some(&first) = outside.first() {
+                    warnings.push(format!(
+                        "node '{}': {} rows lie outside the range of the training rows (first on line {}); the Gaussian model extrapolates",
+                        node.name,
+                        outside.len(),
+                        lines[first],
+                    ));
+                }
+            }
+            Ok((
+                NodeObservations {
+                    name: node.name.clone(),
+                    states: vec![crate::data::dataset::GAUSSIAN_STATE.to_string()],
+                    missing,
+                    codes: vec![0; n],
+                    soft: None,
+                    values: Some(full),
                 },
                 warnings,
             ))
@@ -567,6 +625,7 @@ fn observe_node(
                     missing,
                     codes,
                     soft: weights,
+                    values: None,
                 },
                 warnings,
             ))

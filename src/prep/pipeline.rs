@@ -9,10 +9,10 @@ use ndarray::Array2;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::data::dataset::Dataset;
+use crate::data::dataset::{Dataset, GAUSSIAN_STATE};
 use crate::data::mixed::MixedTable;
 use crate::prep::pca::{FittedPca, PcaKeep, PcaParams};
-use crate::prep::spec::{Columns, Discretize, NodeKind, NodeSpec, Reduce};
+use crate::prep::spec::{Columns, Discretize, Model, NodeKind, NodeSpec, Reduce};
 use crate::prep::FittedDiscretizer;
 use crate::{Error, Result};
 
@@ -42,6 +42,19 @@ pub enum NodeTransform {
         /// new rows outside the fitted range (empty in files written before it existed).
         #[serde(default)]
         range: Vec<[f64; 2]>,
+    },
+    /// Numeric columns → optional PCA, kept as a Gaussian node (`model: Gaussian`).
+    Gaussian {
+        /// The columns, in order.
+        columns: Vec<String>,
+        /// The fitted PCA, if any.
+        pca: Option<FittedPca>,
+        /// `[min, max]` of each (reduced) dimension over the training rows.
+        range: Vec<[f64; 2]>,
+        /// Mean of each (reduced) dimension over the training rows (for plots).
+        mean: Vec<f64>,
+        /// Standard deviation (maximum likelihood) of each (reduced) dimension.
+        sd: Vec<f64>,
     },
 }
 
@@ -239,11 +252,31 @@ fn method_name(spec: &Discretize, disc: &FittedDiscretizer) -> String {
     }
 }
 
-/// A node's column values as states: codes plus optional soft weights.
+/// A node's column values as states: codes plus optional soft weights, or the columns of a
+/// Gaussian node (whose one state is [`GAUSSIAN_STATE`]).
 struct NodeData {
     states: Vec<String>,
     codes: Vec<usize>,
     soft: Option<Array2<f64>>,
+    gaussian: Option<Vec<Vec<f64>>>,
+}
+
+/// The reduced block's columns, one `Vec` per dimension.
+fn block_columns(y: &Array2<f64>) -> Vec<Vec<f64>> {
+    y.columns().into_iter().map(|c| c.to_vec()).collect()
+}
+
+/// Mean and maximum-likelihood standard deviation of every column.
+fn column_moments(y: &Array2<f64>) -> (Vec<f64>, Vec<f64>) {
+    let n = y.nrows().max(1) as f64;
+    y.columns()
+        .into_iter()
+        .map(|c| {
+            let m = c.sum() / n;
+            let v = c.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / n;
+            (m, v.sqrt())
+        })
+        .unzip()
 }
 
 fn fit_node(table: &MixedTable, spec: &NodeSpec, seed: u64) -> Result<(FittedNode, NodeReport)> {
@@ -281,6 +314,7 @@ fn fit_node(table: &MixedTable, spec: &NodeSpec, seed: u64) -> Result<(FittedNod
             reduce,
             discretize,
             soft,
+            model,
         } => {
             let ctx = |e: Error| {
                 e.map_message(|m| {
@@ -315,12 +349,44 @@ fn fit_node(table: &MixedTable, spec: &NodeSpec, seed: u64) -> Result<(FittedNod
                     (Some(p), y)
                 }
             };
+            let col_names: Vec<String> = cols
+                .iter()
+                .map(|&c| table.columns()[c].name.clone())
+                .collect();
+            let variance_kept = pca.as_ref().map(FittedPca::variance_kept);
+            let Some(discretize) = discretize.as_ref().filter(|_| *model == Model::Discretized)
+            else {
+                let (mean, sd) = column_moments(&y);
+                let fitted = FittedNode {
+                    name: name.clone(),
+                    transform: NodeTransform::Gaussian {
+                        columns: col_names.clone(),
+                        pca,
+                        range: column_ranges(&y),
+                        mean,
+                        sd,
+                    },
+                };
+                let report = NodeReport {
+                    name,
+                    kind: "gaussian".into(),
+                    columns: col_names,
+                    dims: y.ncols(),
+                    variance_kept,
+                    method: format!("gaussian {}d", y.ncols()),
+                    states: vec![GAUSSIAN_STATE.to_string()],
+                    counts: vec![y.nrows()],
+                    empty_states: Vec::new(),
+                    soft: None,
+                    bic: Vec::new(),
+                };
+                return Ok((fitted, report));
+            };
             let disc =
                 FittedDiscretizer::fit(discretize, &y, node_seed(seed, &name)).map_err(ctx)?;
             let states = disc.state_names();
             let cnt = counts(&disc.assign(&y)?, states.len());
             let dims = y.ncols();
-            let variance_kept = pca.as_ref().map(FittedPca::variance_kept);
             let bic = match &disc {
                 FittedDiscretizer::Gmm(g) => g.bic_by_k.clone(),
                 FittedDiscretizer::Grid(_) => Vec::new(),
@@ -426,6 +492,7 @@ fn apply_node(table: &MixedTable, node: &FittedNode) -> Result<NodeData> {
                 states: states.clone(),
                 codes,
                 soft: None,
+                gaussian: None,
             })
         }
         NodeTransform::Continuous {
@@ -453,6 +520,24 @@ fn apply_node(table: &MixedTable, node: &FittedNode) -> Result<NodeData> {
                 states: discretizer.state_names(),
                 codes,
                 soft,
+                gaussian: None,
+            })
+        }
+        NodeTransform::Gaussian { columns, pca, .. } => {
+            let cols: Vec<usize> = columns
+                .iter()
+                .map(|c| find_column(table, &node.name, c))
+                .collect::<Result<_>>()?;
+            let x = table.block(&cols)?;
+            let y = match pca {
+                Some(p) => p.transform(&x)?,
+                None => x,
+            };
+            Ok(NodeData {
+                states: vec![GAUSSIAN_STATE.to_string()],
+                codes: vec![0; y.nrows()],
+                soft: None,
+                gaussian: Some(block_columns(&y)),
             })
         }
     }
@@ -462,15 +547,22 @@ fn build_dataset(names: Vec<String>, parts: Vec<NodeData>) -> Result<Dataset> {
     let mut states = Vec::with_capacity(parts.len());
     let mut codes = Vec::with_capacity(parts.len());
     let mut soft = Vec::with_capacity(parts.len());
+    let mut gaussian = Vec::with_capacity(parts.len());
     for p in parts {
         states.push(p.states);
         codes.push(p.codes);
         soft.push(p.soft);
+        gaussian.push(p.gaussian);
     }
     let mut data = Dataset::new(names, states, codes)?;
     for (v, w) in soft.into_iter().enumerate() {
         if let Some(w) = w {
             data.set_soft(v, w)?;
+        }
+    }
+    for (v, g) in gaussian.into_iter().enumerate() {
+        if let Some(g) = g {
+            data.set_gaussian(v, g)?;
         }
     }
     Ok(data)

@@ -51,7 +51,8 @@ pub struct NodeSpec {
 pub enum NodeKind {
     /// The column named like the node; its states are its sorted distinct labels.
     Discrete,
-    /// Numeric columns, optionally reduced, then discretized.
+    /// Numeric columns, optionally reduced, then discretized, or kept as a Gaussian node
+    /// (`model: Gaussian`).
     Continuous {
         /// Which columns make up the node.
         #[serde(default)]
@@ -59,12 +60,38 @@ pub enum NodeKind {
         /// Optional dimension reduction.
         #[serde(default)]
         reduce: Option<Reduce>,
-        /// How the (reduced) vectors become states.
-        discretize: Discretize,
+        /// How the (reduced) vectors become states (`None` exactly for a Gaussian node).
+        #[serde(
+            default,
+            with = "plain_option",
+            skip_serializing_if = "Option::is_none"
+        )]
+        discretize: Option<Discretize>,
         /// Soft discretization factor (`None` = hard).
         #[serde(default)]
         soft: Option<f64>,
+        /// Discretized (the default) or Gaussian.
+        #[serde(default, skip_serializing_if = "Model::is_discretized")]
+        model: Model,
     },
+}
+
+/// What a continuous node becomes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum Model {
+    /// States from its `discretize` (the default).
+    #[default]
+    Discretized,
+    /// A (multivariate) Gaussian node over its (reduced) columns: linear Gaussian in its
+    /// continuous parents, one regression per configuration of its discrete parents.
+    Gaussian,
+}
+
+impl Model {
+    /// Whether this is the default, [`Model::Discretized`].
+    pub fn is_discretized(&self) -> bool {
+        *self == Model::Discretized
+    }
 }
 
 /// Column selection of a continuous node.
@@ -188,10 +215,36 @@ impl NodeSpec {
             kind: NodeKind::Continuous {
                 columns,
                 reduce: None,
-                discretize,
+                discretize: Some(discretize),
                 soft: None,
+                model: Model::Discretized,
             },
         }
+    }
+
+    /// A Gaussian node over these columns, without reduction.
+    pub fn gaussian(name: impl Into<String>, columns: Columns) -> NodeSpec {
+        NodeSpec {
+            name: name.into(),
+            kind: NodeKind::Continuous {
+                columns,
+                reduce: None,
+                discretize: None,
+                soft: None,
+                model: Model::Gaussian,
+            },
+        }
+    }
+
+    /// Whether the node is Gaussian (`model: Gaussian`).
+    pub fn is_gaussian(&self) -> bool {
+        matches!(
+            self.kind,
+            NodeKind::Continuous {
+                model: Model::Gaussian,
+                ..
+            }
+        )
     }
 
     /// Checks values that the syntax cannot (bins ≥ 1, PCA options, factors ≥ 0, ...).
@@ -202,9 +255,22 @@ impl NodeSpec {
             reduce,
             discretize,
             soft,
+            model,
         } = &self.kind
         else {
             return Ok(());
+        };
+        let discretize = match (model, discretize) {
+            (Model::Gaussian, None) if soft.is_none() => None,
+            (Model::Gaussian, _) => {
+                return bad(
+                    "a Gaussian node (model: Gaussian) takes no `discretize` and no `soft`".into(),
+                )
+            }
+            (Model::Discretized, Some(d)) => Some(d),
+            (Model::Discretized, None) => {
+                return bad("a continuous node needs `discretize: ...` or `model: Gaussian`".into())
+            }
         };
         if let Columns::List(l) = columns {
             if l.is_empty() {
@@ -230,7 +296,8 @@ impl NodeSpec {
             }
         }
         match discretize {
-            Discretize::EqualWidth { bins } | Discretize::EqualFrequency { bins } => {
+            None => {}
+            Some(Discretize::EqualWidth { bins } | Discretize::EqualFrequency { bins }) => {
                 if bins.is_empty() {
                     return bad("bins is empty".into());
                 }
@@ -238,7 +305,7 @@ impl NodeSpec {
                     return bad("every dimension needs at least 1 bin".into());
                 }
             }
-            Discretize::Manual { boundaries } => {
+            Some(Discretize::Manual { boundaries }) => {
                 if boundaries.is_empty() {
                     return bad("boundaries is empty".into());
                 }
@@ -257,7 +324,7 @@ impl NodeSpec {
                     }
                 }
             }
-            Discretize::Gmm { components } => match components {
+            Some(Discretize::Gmm { components }) => match components {
                 Components::Fixed(0) | Components::Auto { max: 0 } => {
                     return bad("a mixture needs at least 1 component".into())
                 }
@@ -293,17 +360,32 @@ fn on_grid(v: f64, scale: f64) -> f64 {
 /// caller applies the result through `SetDiscretization`, which does).
 impl NodeSpec {
     /// The continuous node's reduction, discretizer and soft factor, or the error for a
-    /// discrete node.
+    /// discrete or a Gaussian node.
     fn continuous_mut(
         &mut self,
     ) -> Result<(&mut Option<Reduce>, &mut Discretize, &mut Option<f64>)> {
+        let name = self.name.clone();
         match &mut self.kind {
             NodeKind::Continuous {
                 reduce,
-                discretize,
+                discretize: Some(discretize),
                 soft,
                 ..
             } => Ok((reduce, discretize, soft)),
+            NodeKind::Continuous { .. } => Err(Error::bad_param(format!(
+                "{name} is Gaussian: nothing to discretize (c cycles to a discretizer)"
+            ))),
+            NodeKind::Discrete => Err(Error::bad_param(format!(
+                "{name} is discrete: nothing to discretize"
+            ))),
+        }
+    }
+
+    /// The continuous node's reduction (discretized or Gaussian), or the error for a
+    /// discrete node.
+    fn reduce_mut(&mut self) -> Result<&mut Option<Reduce>> {
+        match &mut self.kind {
+            NodeKind::Continuous { reduce, .. } => Ok(reduce),
             NodeKind::Discrete => Err(Error::bad_param(format!(
                 "{} is discrete: nothing to discretize",
                 self.name
@@ -312,22 +394,46 @@ impl NodeSpec {
     }
 
     /// The next discretizer: equal width → equal frequency (same bins) → mixture with
-    /// `Auto { max: 6 }` → mixture with 3 components → equal width with 3 bins (manual
-    /// boundaries also go to equal width with 3 bins).
+    /// `Auto { max: 6 }` → mixture with 3 components → Gaussian node (no discretization, no
+    /// soft factor) → equal width with 3 bins (manual boundaries also go to equal width with
+    /// 3 bins).
     pub fn cycle_discretizer(&mut self) -> Result<()> {
-        let (_, d, _) = self.continuous_mut()?;
-        *d = match d {
-            Discretize::EqualWidth { bins } => Discretize::EqualFrequency { bins: bins.clone() },
-            Discretize::EqualFrequency { .. } => Discretize::Gmm {
-                components: Components::Auto { max: 6 },
-            },
-            Discretize::Gmm {
-                components: Components::Auto { .. },
-            } => Discretize::Gmm {
-                components: Components::Fixed(3),
-            },
-            _ => Discretize::EqualWidth { bins: vec![3] },
+        let name = self.name.clone();
+        let NodeKind::Continuous {
+            discretize,
+            soft,
+            model,
+            ..
+        } = &mut self.kind
+        else {
+            return Err(Error::bad_param(format!(
+                "{name} is discrete: nothing to discretize"
+            )));
         };
+        let next = match discretize.as_ref() {
+            Some(Discretize::EqualWidth { bins }) => {
+                Some(Discretize::EqualFrequency { bins: bins.clone() })
+            }
+            Some(Discretize::EqualFrequency { .. }) => Some(Discretize::Gmm {
+                components: Components::Auto { max: 6 },
+            }),
+            Some(Discretize::Gmm {
+                components: Components::Auto { .. },
+            }) => Some(Discretize::Gmm {
+                components: Components::Fixed(3),
+            }),
+            Some(Discretize::Gmm {
+                components: Components::Fixed(_),
+            }) => None,
+            _ => Some(Discretize::EqualWidth { bins: vec![3] }),
+        };
+        if next.is_none() {
+            *soft = None;
+            *model = Model::Gaussian;
+        } else {
+            *model = Model::Discretized;
+        }
+        *discretize = next;
         Ok(())
     }
 
@@ -363,7 +469,7 @@ impl NodeSpec {
 
     /// PCA on (keeping 90 % of the variance, unscaled) or off.
     pub fn toggle_pca(&mut self) -> Result<()> {
-        let (reduce, _, _) = self.continuous_mut()?;
+        let reduce = self.reduce_mut()?;
         *reduce = match reduce {
             None => Some(Reduce::Pca {
                 variance: Some(0.9),
@@ -379,7 +485,7 @@ impl NodeSpec {
     /// (rounded to hundredths, within [`PCA_VARIANCE_STEP`]..=1), or one component more or
     /// fewer (at least 1). An error without PCA.
     pub fn step_pca(&mut self, up: bool) -> Result<()> {
-        let (reduce, _, _) = self.continuous_mut()?;
+        let reduce = self.reduce_mut()?;
         match reduce {
             Some(Reduce::Pca {
                 variance: Some(v), ..
@@ -409,7 +515,7 @@ impl NodeSpec {
 
     /// Scaling before the PCA on or off; an error without PCA.
     pub fn toggle_pca_scale(&mut self) -> Result<()> {
-        match self.continuous_mut()?.0 {
+        match self.reduce_mut()? {
             Some(Reduce::Pca { scale, .. }) => {
                 *scale = !*scale;
                 Ok(())
@@ -421,7 +527,7 @@ impl NodeSpec {
     /// A PCA keeping `variance` or `components` (the other `None`), with the scaling the node
     /// had (none without a PCA before).
     pub fn set_pca(&mut self, variance: Option<f64>, components: Option<usize>) -> Result<()> {
-        let (reduce, _, _) = self.continuous_mut()?;
+        let reduce = self.reduce_mut()?;
         let scale = matches!(reduce, Some(Reduce::Pca { scale: true, .. }));
         *reduce = Some(Reduce::Pca {
             variance,
@@ -460,8 +566,11 @@ impl NodeSpec {
     pub fn set_boundaries(&mut self, boundaries: Vec<Vec<f64>>) -> Result<()> {
         let mut edited = self.clone();
         match &mut edited.kind {
-            NodeKind::Continuous { discretize, .. } => {
-                *discretize = Discretize::Manual { boundaries };
+            NodeKind::Continuous {
+                discretize, model, ..
+            } => {
+                *discretize = Some(Discretize::Manual { boundaries });
+                *model = Model::Discretized;
             }
             NodeKind::Discrete => {
                 return Err(Error::bad_param(format!(
@@ -600,10 +709,11 @@ pub fn default_specs(table: &MixedTable) -> Vec<NodeSpec> {
                         components: Some(2),
                         scale: false,
                     }),
-                    discretize: Discretize::Gmm {
+                    discretize: Some(Discretize::Gmm {
                         components: Components::Auto { max: 4 },
-                    },
+                    }),
                     soft: None,
+                    model: Model::Discretized,
                 },
             }
         })
@@ -627,6 +737,36 @@ mod tests {
     ]"#;
 
     #[test]
+    fn gaussian_nodes_parse_write_back_and_refuse_discretizer_fields() {
+        let text = r#"[(name: "y", kind: Continuous(columns: Prefix("y."), reduce: Some(Pca(variance: 0.9)), model: Gaussian))]"#;
+        let s = parse_specs("s.ron", text).unwrap();
+        assert!(s[0].is_gaussian());
+        let out = specs_to_ron(&s).unwrap();
+        assert!(
+            out.contains("model: Gaussian") && !out.contains("discretize"),
+            "{out}"
+        );
+        assert_eq!(parse_specs("s.ron", &out).unwrap(), s);
+        // A discretized node writes no `model` (old files keep their text).
+        let d = specs_to_ron(&[node(Discretize::EqualWidth { bins: vec![2] })]).unwrap();
+        assert!(!d.contains("model"), "{d}");
+        for (bad, msg) in [
+            (
+                r#"[(name: "y", kind: Continuous(model: Gaussian, discretize: EqualWidth(bins: [2])))]"#,
+                "takes no `discretize`",
+            ),
+            (
+                r#"[(name: "y", kind: Continuous(model: Gaussian, soft: Some(0.5)))]"#,
+                "takes no `discretize`",
+            ),
+            (r#"[(name: "y", kind: Continuous())]"#, "needs `discretize"),
+        ] {
+            let e = parse_specs("s.ron", bad).unwrap_err().to_string();
+            assert!(e.contains(msg) && e.contains("node 'y'"), "{e}");
+        }
+    }
+
+    #[test]
     fn parses_the_documented_syntax() {
         let s = parse_specs("s.ron", SPECS).unwrap();
         assert_eq!(s.len(), 5);
@@ -640,10 +780,11 @@ mod tests {
                     components: None,
                     scale: false
                 }),
-                discretize: Discretize::Gmm {
+                discretize: Some(Discretize::Gmm {
                     components: Components::Auto { max: 6 }
-                },
+                }),
                 soft: Some(0.0),
+                model: Model::Discretized,
             }
         );
         match &s[2].kind {
@@ -714,8 +855,11 @@ mod tests {
 
     fn discretizer(s: &NodeSpec) -> &Discretize {
         match &s.kind {
-            NodeKind::Continuous { discretize, .. } => discretize,
-            NodeKind::Discrete => panic!("discrete"),
+            NodeKind::Continuous {
+                discretize: Some(d),
+                ..
+            } => d,
+            _ => panic!("not discretized"),
         }
     }
 
@@ -734,25 +878,42 @@ mod tests {
     }
 
     #[test]
-    fn cycling_the_discretizer_visits_the_five_settings_in_order() {
+    fn cycling_the_discretizer_visits_the_six_settings_in_order() {
         let mut s = node(Discretize::EqualWidth { bins: vec![4, 2] });
+        if let NodeKind::Continuous { soft, .. } = &mut s.kind {
+            *soft = Some(0.5);
+        }
         let mut seen = Vec::new();
-        for _ in 0..5 {
+        for _ in 0..6 {
             s.cycle_discretizer().unwrap();
-            seen.push(discretizer(&s).clone());
+            s.validate().unwrap();
+            seen.push(match &s.kind {
+                NodeKind::Continuous { discretize, .. } => discretize.clone(),
+                NodeKind::Discrete => unreachable!(),
+            });
+            if seen.len() == 4 {
+                // The Gaussian node: no discretizer, no soft factor, nothing to step.
+                assert!(s.is_gaussian() && soft(&s).is_none());
+                assert!(s.step_states(true).is_err() && s.toggle_soft().is_err());
+                s.toggle_pca().unwrap();
+                s.toggle_pca().unwrap();
+            } else {
+                assert!(!s.is_gaussian());
+            }
         }
         assert_eq!(
             seen,
             [
-                Discretize::EqualFrequency { bins: vec![4, 2] },
-                Discretize::Gmm {
+                Some(Discretize::EqualFrequency { bins: vec![4, 2] }),
+                Some(Discretize::Gmm {
                     components: Components::Auto { max: 6 }
-                },
-                Discretize::Gmm {
+                }),
+                Some(Discretize::Gmm {
                     components: Components::Fixed(3)
-                },
-                Discretize::EqualWidth { bins: vec![3] },
-                Discretize::EqualFrequency { bins: vec![3] },
+                }),
+                None,
+                Some(Discretize::EqualWidth { bins: vec![3] }),
+                Some(Discretize::EqualFrequency { bins: vec![3] }),
             ]
         );
         let mut m = node(Discretize::Manual {

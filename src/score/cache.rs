@@ -15,8 +15,10 @@ use crate::data::dataset::Dataset;
 use crate::network::dag::Dag;
 use crate::score::bitsets::{ColumnBits, RowBits};
 use crate::score::counts::{family_counts, FamilyCounts};
+use crate::score::gaussian::GaussianScoreKind;
 use crate::score::generations::{Generations, Keyed};
 use crate::score::local::{local_score, ScoreKind};
+use crate::score::mixed::{mixed_local_score, touches_gaussian};
 use crate::score::sum::order_free_sum;
 
 const SHARDS: usize = 32;
@@ -146,6 +148,9 @@ pub struct Scorer<'a> {
     kind: ScoreKind,
     shared: Arc<Shared>,
     to_base: Option<Arc<[u32]>>,
+    /// Whether the data has a Gaussian node (families touching one are scored by
+    /// [`crate::score::mixed`]).
+    gaussian: bool,
 }
 
 impl<'a> Scorer<'a> {
@@ -183,6 +188,7 @@ impl<'a> Scorer<'a> {
                 bits: OnceLock::new(),
             }),
             to_base: None,
+            gaussian: data.has_gaussian(),
         }
     }
 
@@ -200,6 +206,7 @@ impl<'a> Scorer<'a> {
             kind: self.kind,
             shared: Arc::clone(&self.shared),
             to_base: Some(to_base),
+            gaussian: data.has_gaussian(),
         }
     }
 
@@ -222,6 +229,9 @@ impl<'a> Scorer<'a> {
     /// counted with row bitsets ([`RowBits`]) once the scorer has computed a few hundred
     /// scores, others by a pass over the rows; both give the same table.
     pub fn compute(&self, child: usize, parents: &[usize]) -> f64 {
+        if self.gaussian && touches_gaussian(self.data, child, parents) {
+            return self.compute_gaussian(child, parents);
+        }
         let sh = &*self.shared;
         let bits = if sh.computed.fetch_add(1, Ordering::Relaxed) >= BITS_AFTER {
             sh.bits
@@ -251,6 +261,19 @@ impl<'a> Scorer<'a> {
         local_score(self.kind, &c, self.data.rows() as f64)
     }
 
+    /// A family with a Gaussian node ([`crate::score::mixed`]). A discrete kind (a caller
+    /// that skipped [`ScoreKind::check_data`]) scores it with its conditional Gaussian
+    /// counterpart, K2 and BDeu with the conditional Gaussian BIC; invalid columns (which
+    /// [`Dataset::set_gaussian`] refuses) would score `−∞`.
+    fn compute_gaussian(&self, child: usize, parents: &[usize]) -> f64 {
+        let kind = self
+            .kind
+            .for_gaussian()
+            .and_then(|k| k.gaussian())
+            .unwrap_or(GaussianScoreKind::Bic);
+        mixed_local_score(self.data, kind, child, parents).map_or(f64::NEG_INFINITY, |l| l.score)
+    }
+
     fn base(&self, v: usize) -> u32 {
         match &self.to_base {
             None => v as u32,
@@ -266,6 +289,9 @@ impl<'a> Scorer<'a> {
     /// The cells of `child | parents` as row bitsets, for [`Scorer::local_adding`]; `None`
     /// before the scorer has its row bitsets, for soft data and for wide families.
     pub fn column(&self, child: usize, parents: &[usize]) -> Option<ColumnBits> {
+        if self.gaussian && touches_gaussian(self.data, child, parents) {
+            return None;
+        }
         let bits = self.shared.bits.get()?.as_ref()?;
         let ps: Vec<usize> = parents.iter().map(|&p| self.base(p) as usize).collect();
         bits.column(self.base(child) as usize, &ps)
@@ -284,6 +310,9 @@ impl<'a> Scorer<'a> {
         col: &OnceLock<Option<ColumnBits>>,
     ) -> f64 {
         self.local_with(child, parents, || {
+            if self.gaussian && touches_gaussian(self.data, child, parents) {
+                return self.compute(child, parents);
+            }
             let bits = self.shared.bits.get().and_then(Option::as_ref);
             let col = bits.and(
                 col.get_or_init(|| {

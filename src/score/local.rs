@@ -35,6 +35,15 @@ pub enum ScoreKind {
         /// Equivalent sample size (imaginary sample size).
         ess: f64,
     },
+    /// The conditional Gaussian BIC for data with Gaussian nodes (`cg-bic`): the CLG score of
+    /// Gaussian children and the Andrews–Ramsey–Cooper score of discrete ones
+    /// ([`crate::score::gaussian`]); on a family of discrete nodes only it is [`ScoreKind::Bic`].
+    CgBic,
+    /// The conditional Gaussian AIC (`cg-aic`); [`ScoreKind::Aic`] on discrete families.
+    CgAic,
+    /// The conditional Gaussian log-likelihood (`cg-ll`); [`ScoreKind::LogLik`] on discrete
+    /// families.
+    CgLogLik,
 }
 
 impl ScoreKind {
@@ -48,13 +57,19 @@ impl ScoreKind {
         let bad = || Error::Unknown {
             kind: "score",
             name: s.to_string(),
-            hint: Some("use bic, aic, k2, ll or bdeu[:ESS]".into()),
+            hint: Some(
+                "use bic, aic, k2, ll, bdeu[:ESS], or cg-bic, cg-aic, cg-ll for Gaussian nodes"
+                    .into(),
+            ),
         };
         let kind = match name.as_str() {
             "ll" | "loglik" | "log-likelihood" => ScoreKind::LogLik,
             "bic" => ScoreKind::Bic,
             "aic" => ScoreKind::Aic,
             "k2" => ScoreKind::K2,
+            "cg-bic" | "bic-cg" | "bic-g" => ScoreKind::CgBic,
+            "cg-aic" | "aic-cg" | "aic-g" => ScoreKind::CgAic,
+            "cg-ll" | "cg-loglik" => ScoreKind::CgLogLik,
             "bdeu" => {
                 let ess = match arg.as_deref() {
                     None => 1.0,
@@ -83,6 +98,62 @@ impl ScoreKind {
             ScoreKind::Aic => "aic",
             ScoreKind::K2 => "k2",
             ScoreKind::BDeu { .. } => "bdeu",
+            ScoreKind::CgBic => "cg-bic",
+            ScoreKind::CgAic => "cg-aic",
+            ScoreKind::CgLogLik => "cg-ll",
+        }
+    }
+
+    /// The Gaussian score of a conditional Gaussian kind (`None` for the discrete kinds).
+    pub fn gaussian(&self) -> Option<crate::score::gaussian::GaussianScoreKind> {
+        use crate::score::gaussian::GaussianScoreKind as G;
+        match self {
+            ScoreKind::CgBic => Some(G::Bic),
+            ScoreKind::CgAic => Some(G::Aic),
+            ScoreKind::CgLogLik => Some(G::LogLik),
+            _ => None,
+        }
+    }
+
+    /// The kind that scores a family of discrete nodes only: the discrete counterpart of a
+    /// conditional Gaussian kind, else the kind itself.
+    pub fn discrete(&self) -> ScoreKind {
+        match self {
+            ScoreKind::CgBic => ScoreKind::Bic,
+            ScoreKind::CgAic => ScoreKind::Aic,
+            ScoreKind::CgLogLik => ScoreKind::LogLik,
+            k => *k,
+        }
+    }
+
+    /// The conditional Gaussian kind of the same penalty, for data with Gaussian nodes:
+    /// `bic` → `cg-bic`, `aic` → `cg-aic`, `ll` → `cg-ll`; `None` for K2 and BDeu, which have
+    /// no Gaussian counterpart here.
+    pub fn for_gaussian(&self) -> Option<ScoreKind> {
+        match self {
+            ScoreKind::Bic | ScoreKind::CgBic => Some(ScoreKind::CgBic),
+            ScoreKind::Aic | ScoreKind::CgAic => Some(ScoreKind::CgAic),
+            ScoreKind::LogLik | ScoreKind::CgLogLik => Some(ScoreKind::CgLogLik),
+            ScoreKind::K2 | ScoreKind::BDeu { .. } => None,
+        }
+    }
+
+    /// Checks that this kind can score `data`: with Gaussian nodes it must be a conditional
+    /// Gaussian kind (the error names the node and the kind to use).
+    pub fn check_data(&self, data: &crate::data::dataset::Dataset) -> Result<()> {
+        if self.gaussian().is_some() {
+            return Ok(());
+        }
+        match data.gaussian_nodes().first() {
+            None => Ok(()),
+            Some(&v) => Err(Error::bad_param(format!(
+                "score {self} cannot score Gaussian node '{}': use {}",
+                data.name(v),
+                match self.for_gaussian() {
+                    Some(k) => format!("{k} (the conditional Gaussian {})", self.name()),
+                    None => "cg-bic, cg-aic or cg-ll".to_string(),
+                }
+            ))),
         }
     }
 }
@@ -147,9 +218,9 @@ fn dirichlet(c: &FamilyCounts, a_jk: f64) -> f64 {
 pub fn local_score(kind: ScoreKind, c: &FamilyCounts, n: f64) -> f64 {
     let params = (c.r as f64 - 1.0) * c.q;
     match kind {
-        ScoreKind::LogLik => log_likelihood(c),
-        ScoreKind::Bic => log_likelihood(c) - 0.5 * n.ln() * params,
-        ScoreKind::Aic => log_likelihood(c) - params,
+        ScoreKind::LogLik | ScoreKind::CgLogLik => log_likelihood(c),
+        ScoreKind::Bic | ScoreKind::CgBic => log_likelihood(c) - 0.5 * n.ln() * params,
+        ScoreKind::Aic | ScoreKind::CgAic => log_likelihood(c) - params,
         ScoreKind::K2 => dirichlet(c, 1.0),
         ScoreKind::BDeu { ess } => dirichlet(c, ess / (c.r as f64 * c.q)),
     }
@@ -204,5 +275,16 @@ mod tests {
         assert!(ScoreKind::parse("bde").is_err());
         assert!(ScoreKind::parse("bdeu:-1").is_err());
         assert!(ScoreKind::parse("bic:3").is_err());
+        for (name, kind) in [
+            ("cg-bic", ScoreKind::CgBic),
+            ("cg-aic", ScoreKind::CgAic),
+            ("cg-ll", ScoreKind::CgLogLik),
+        ] {
+            let k = ScoreKind::parse(name).unwrap();
+            assert_eq!(k, kind);
+            assert_eq!(k.to_string(), name);
+            assert_eq!(ScoreKind::parse(&k.to_string()).unwrap(), k);
+            assert_eq!(k.discrete().for_gaussian(), Some(k));
+        }
     }
 }

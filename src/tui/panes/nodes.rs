@@ -29,15 +29,18 @@ pub fn method(spec: &NodeSpec) -> String {
         NodeKind::Continuous { discretize, .. } => {
             let grid = |b: &[usize]| b.iter().map(usize::to_string).collect::<Vec<_>>().join("x");
             match discretize {
-                Discretize::EqualWidth { bins } => format!("eq-width {}", grid(bins)),
-                Discretize::EqualFrequency { bins } => format!("eq-freq {}", grid(bins)),
-                Discretize::Manual { boundaries } => format!("manual {}d", boundaries.len()),
-                Discretize::Gmm {
+                None => "gaussian".into(),
+                Some(Discretize::EqualWidth { bins }) => format!("eq-width {}", grid(bins)),
+                Some(Discretize::EqualFrequency { bins }) => format!("eq-freq {}", grid(bins)),
+                Some(Discretize::Manual { boundaries }) => {
+                    format!("manual {}d", boundaries.len())
+                }
+                Some(Discretize::Gmm {
                     components: Components::Fixed(k),
-                } => format!("gmm k={k}"),
-                Discretize::Gmm {
+                }) => format!("gmm k={k}"),
+                Some(Discretize::Gmm {
                     components: Components::Auto { max },
-                } => format!("gmm k<={max} bic"),
+                }) => format!("gmm k<={max} bic"),
             }
         }
     }
@@ -179,7 +182,7 @@ fn draw_editor(f: &mut Frame, app: &App, spec: &NodeSpec, edit: Rect) {
         ]),
     ];
     if let NodeKind::Continuous {
-        discretize: Discretize::Manual { boundaries },
+        discretize: Some(Discretize::Manual { boundaries }),
         ..
     } = &spec.kind
     {

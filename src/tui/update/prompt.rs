@@ -65,7 +65,7 @@ fn prompt_start(app: &App, kind: PromptKind) -> Result<String, String> {
             let (_, d) = node_kind()?;
             let spec = spec.as_ref().expect("checked");
             match d {
-                Discretize::Manual { boundaries } => fmt_boundaries(&boundaries),
+                Some(Discretize::Manual { boundaries }) => fmt_boundaries(&boundaries),
                 _ if known_dims(app, spec).is_some() => app
                     .ws
                     .view(&spec.name)

@@ -4,6 +4,9 @@
 //!   Dirichlet prior ([`fit::Prior`]).
 //! - [`jtree`]: exact inference by a junction tree compiled once and queried many times, with
 //!   hard and soft (likelihood) [`evidence`].
+//! - [`clg_infer`]: the exact posterior of a discrete target in a mixed (CLG) network, given
+//!   discrete and Gaussian evidence, compiled once per target and cached per observation
+//!   pattern.
 //! - [`relevance`]: barren-node and d-separation pruning of a query.
 //! - [`classify`]: the posterior of a target for every row of a test set, compiled once for
 //!   the set of evidence nodes and cached per distinct evidence tuple.
@@ -13,6 +16,7 @@
 //!   posterior per true state.
 
 pub mod classify;
+pub mod clg_infer;
 pub mod confusion;
 pub mod evidence;
 pub mod fit;
@@ -21,6 +25,7 @@ pub mod predict;
 pub mod relevance;
 
 pub use classify::{classify, evaluate, Classification, Classifier};
+pub use clg_infer::{ClgEngine, ClgQuery, MixedEvidence};
 pub use confusion::{argmax, ConfusionMatrix};
 pub use evidence::{Evidence, Finding};
 pub use fit::{fit, log_likelihood, Fitted, Prior};

@@ -1075,7 +1075,7 @@ mod tests {
         let net = net(CHAIN);
         // z = 200: every density is below 1e-300; the exact answer in log space.
         let z = 200.0;
-        let mut logs = vec![f64::NEG_INFINITY; 3];
+        let mut logs = [f64::NEG_INFINITY; 3];
         for (t, l) in logs.iter_mut().enumerate() {
             for d in 0..2 {
                 let (m, v) = (AZ[d] + BZ[d] * MY[t], VZ[d] + BZ[d] * BZ[d] * VY[t]);
@@ -1394,6 +1394,32 @@ mod tests {
         let q = ClgEngine::new(&net, 0).unwrap().query(&ev).unwrap();
         assert_close(&q.posterior, &normalise(&joint), 1e-12);
         assert!((q.log_evidence - joint.iter().sum::<f64>().ln()).abs() < 1e-12);
+    }
+
+    #[test]
+    fn integrating_the_engine_over_an_observed_parent_gives_the_missing_parent_answer() {
+        // In BIG, W observed with Y and Z missing (a two-level chain Y → Z → W, D summed
+        // out) must equal ∫ p(t, y, w) dy computed from queries with Y observed as well.
+        let net = net(BIG);
+        let engine = ClgEngine::new(&net, 0).unwrap();
+        for w in [0.7, -2.0] {
+            let missing = engine
+                .query(&MixedEvidence::new(&net).with_values(4, vec![w]))
+                .unwrap();
+            let mut joint = [0.0; 3];
+            for (y, h) in grid(-17.0, 17.0, 3401) {
+                let ev = MixedEvidence::new(&net)
+                    .with_values(2, vec![y])
+                    .with_values(4, vec![w]);
+                let q = engine.query(&ev).unwrap();
+                for (j, p) in joint.iter_mut().zip(&q.posterior) {
+                    *j += h * p * q.log_evidence.exp();
+                }
+            }
+            assert_close(&missing.posterior, &normalise(&joint), 1e-6);
+            let log_p = joint.iter().sum::<f64>().ln();
+            assert!((missing.log_evidence - log_p).abs() < 1e-6);
+        }
     }
 
     #[test]

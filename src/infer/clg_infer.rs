@@ -1098,6 +1098,55 @@ mod tests {
         assert!((q.log_evidence - log_p).abs() < 1e-9 * log_p.abs());
     }
 
+    /// A fork: `T` → `Y`, and `Y` → `A`, `Y` → `B` (`B` also a child of `T`).
+    const FORK: &str = r#"ClgNet(
+        name: "fork",
+        nodes: [
+            (name: "T", kind: Discrete(states: ["a", "b"]), model: Table(values: [0.45, 0.55])),
+            (name: "Y", kind: Gaussian(dims: 1), discrete_parents: ["T"],
+             model: Gaussian(regressions: [
+                 (intercept: [-0.5], coefficients: [], covariance: [1.2]),
+                 (intercept: [0.8], coefficients: [], covariance: [0.7]),
+             ])),
+            (name: "A", kind: Gaussian(dims: 1), continuous_parents: ["Y"],
+             model: Gaussian(regressions: [(intercept: [0.2], coefficients: [0.9], covariance: [0.4])])),
+            (name: "B", kind: Gaussian(dims: 1), discrete_parents: ["T"], continuous_parents: ["Y"],
+             model: Gaussian(regressions: [
+                 (intercept: [1.0], coefficients: [-1.3], covariance: [0.6]),
+                 (intercept: [0.0], coefficients: [0.4], covariance: [0.9]),
+             ])),
+        ],
+    )"#;
+
+    #[test]
+    fn a_missing_common_parent_of_two_observed_nodes_is_integrated_out() {
+        let net = net(FORK);
+        let engine = ClgEngine::new(&net, 0).unwrap();
+        let pts = grid(-12.0, 12.0, 4801);
+        for (a, b) in [(0.5, -0.3), (-1.0, 2.0)] {
+            let joint: Vec<f64> = (0..2)
+                .map(|t| {
+                    let (pt, my, vy) = [(0.45, -0.5, 1.2), (0.55, 0.8, 0.7)][t];
+                    let (ab, bb, vb) = [(1.0, -1.3, 0.6), (0.0, 0.4, 0.9)][t];
+                    pts.iter()
+                        .map(|&(y, w)| {
+                            w * pt
+                                * npdf(y, my, vy)
+                                * npdf(a, 0.2 + 0.9 * y, 0.4)
+                                * npdf(b, ab + bb * y, vb)
+                        })
+                        .sum()
+                })
+                .collect();
+            let ev = MixedEvidence::new(&net)
+                .with_values(2, vec![a])
+                .with_values(3, vec![b]);
+            let q = engine.query(&ev).unwrap();
+            assert_close(&q.posterior, &normalise(&joint), 1e-6);
+            assert!((q.log_evidence - joint.iter().sum::<f64>().ln()).abs() < 1e-6);
+        }
+    }
+
     /// `T` (2 states) → `Y` (2-d) → `Z` (2-d, a 2×2 regression on `Y`).
     const TWO_D: &str = r#"ClgNet(
         name: "two-d",

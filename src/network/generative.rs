@@ -71,6 +71,7 @@ use serde::{Deserialize, Serialize};
 use crate::data::dataset::Dataset;
 use crate::error::Location;
 use crate::network::bayesnet::{BayesNet, Cpt, Variable, ROW_SUM_TOLERANCE};
+use crate::network::clg::{ClgKind, ClgNet, ClgNetwork, ClgNode, LocalModel, Regression};
 use crate::network::dag::Dag;
 use crate::network::sample::{rng_from_seed, sample_with};
 use crate::{Error, Result};
@@ -94,16 +95,75 @@ pub struct ModelSpec {
 pub struct NodeSpec {
     /// Node name (unique).
     pub name: String,
-    /// State names (for a continuous node: its mixture components).
+    /// State names (for a continuous node: its mixture components; none for a CLG node).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub states: Vec<String>,
-    /// Parent names, in CPT order (the last parent varies fastest over the rows).
+    /// Parent names, in CPT order (the last parent varies fastest over the rows). For a
+    /// CLG node the discrete parents, in their listed order, number the configurations and
+    /// the CLG parents, in their listed order, are the regressors.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub parents: Vec<String>,
-    /// One row of state probabilities per parent configuration.
+    /// One row of state probabilities per parent configuration (none for a CLG node).
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub cpt: Vec<Vec<f64>>,
     /// Present for a continuous node: its emission Gaussians.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub continuous: Option<ContinuousSpec>,
+    /// Present for a CLG node: its regressions (the node then has no states and no CPT).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub clg: Option<ClgSpec>,
+}
+
+/// A conditional linear Gaussian node: one linear regression on the CLG parents per
+/// configuration of the discrete parents, `Y | D = c, X = x ~ N(a_c + B_c x, Σ_c)`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClgSpec {
+    /// Dimension of the node's vector.
+    pub dim: usize,
+    /// One regression per configuration of the discrete parents (last parent fastest).
+    pub regressions: Vec<RegressionSpec>,
+}
+
+/// One regression `N(intercept + coefficients · x, Σ)` of a [`ClgSpec`]; `Σ` is given by
+/// exactly one of `cov` (full) and `var` (diagonal).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RegressionSpec {
+    /// `a_c`: `dim` entries.
+    pub intercept: Vec<f64>,
+    /// `B_c`: `dim` rows of one entry per column of the CLG parents (in parent order); may
+    /// be left out when the node has no CLG parents.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub coefficients: Vec<Vec<f64>>,
+    /// `Σ_c` in full: `dim` rows of `dim` entries, symmetric positive definite.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub cov: Vec<Vec<f64>>,
+    /// `Σ_c` diagonal: `dim` positive variances.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub var: Vec<f64>,
+}
+
+impl RegressionSpec {
+    /// The residual covariance `Σ_c` (`dim × dim`), from `cov` or `var`.
+    pub fn covariance(&self) -> Array2<f64> {
+        if self.cov.is_empty() {
+            let d = self.var.len();
+            Array2::from_shape_fn((d, d), |(i, j)| if i == j { self.var[i] } else { 0.0 })
+        } else {
+            let d = self.cov.len();
+            Array2::from_shape_fn((d, d), |(i, j)| self.cov[i][j])
+        }
+    }
+
+    /// Coefficient `[i][j]` (row `i` of `B_c`, regressor column `j`); 0 when left out.
+    pub fn coefficient(&self, i: usize, j: usize) -> f64 {
+        self.coefficients
+            .get(i)
+            .and_then(|row| row.get(j))
+            .copied()
+            .unwrap_or(0.0)
+    }
 }
 
 /// The emission of a continuous node: one Gaussian per state.
@@ -278,12 +338,184 @@ fn cholesky(a: &[Vec<f64>]) -> std::result::Result<Vec<f64>, usize> {
     Ok(l)
 }
 
+/// A validated CLG node, ready to sample.
+#[derive(Debug, Clone)]
+struct ClgSampler {
+    /// Discrete (and hidden-state) parents, model indices, in configuration order.
+    discrete: Vec<usize>,
+    /// CLG parents, model indices, in column order.
+    regressors: Vec<usize>,
+    /// Per configuration: the noise (mean = intercept) and `B_c` row-major `dim × p`.
+    regressions: Vec<(Sampler, Vec<f64>)>,
+    /// Columns of the regressors.
+    p: usize,
+}
+
 /// A validated generative mixed model.
 #[derive(Debug, Clone)]
 pub struct GenerativeModel {
     spec: ModelSpec,
+    /// The discrete skeleton: every node that is not a CLG node, in model order.
     net: BayesNet,
+    /// Model index → index in `net` (`None` for a CLG node).
+    skeleton: Vec<Option<usize>>,
+    /// Every arc of the model.
+    dag: Dag,
     samplers: Vec<Option<Vec<Sampler>>>,
+    clgs: Vec<Option<ClgSampler>>,
+}
+
+/// The position of the first entry that is not a finite number.
+fn non_finite<'a>(xs: impl IntoIterator<Item = &'a f64>) -> Option<usize> {
+    xs.into_iter().position(|x| !x.is_finite())
+}
+
+/// Validates node `v`'s `clg` block (if any) against its parents `ps` and builds its
+/// sampler; errors name the node (through `err`) and the regression.
+fn clg_sampler(
+    spec: &ModelSpec,
+    ps: &[usize],
+    v: usize,
+    err: &impl Fn(&str, String) -> Error,
+) -> Result<Option<ClgSampler>> {
+    let node = &spec.nodes[v];
+    let Some(c) = &node.clg else {
+        return Ok(None);
+    };
+    let d = c.dim;
+    let clg_dim = |p: usize| spec.nodes[p].clg.as_ref().map(|c| c.dim);
+    let discrete: Vec<usize> = ps
+        .iter()
+        .copied()
+        .filter(|&p| clg_dim(p).is_none())
+        .collect();
+    let regressors: Vec<usize> = ps
+        .iter()
+        .copied()
+        .filter(|&p| clg_dim(p).is_some())
+        .collect();
+    let p: usize = regressors.iter().filter_map(|&r| clg_dim(r)).sum();
+    let q: usize = discrete
+        .iter()
+        .map(|&p| spec.nodes[p].states.len())
+        .product();
+    let names = |xs: &[usize]| {
+        xs.iter()
+            .map(|&x| spec.nodes[x].name.as_str())
+            .collect::<Vec<_>>()
+            .join(", ")
+    };
+    if c.regressions.len() != q {
+        return Err(err(
+            &node.name,
+            format!(
+                "clg has {} regressions, expected {q} (one per configuration of the discrete \
+                 parents [{}], last parent fastest)",
+                c.regressions.len(),
+                names(&discrete)
+            ),
+        ));
+    }
+    let mut regressions = Vec::with_capacity(q);
+    for (j, reg) in c.regressions.iter().enumerate() {
+        let rerr = |msg: String| {
+            err(
+                &node.name,
+                format!(
+                    "regression {j} ({}): {msg}",
+                    config_label(spec, &discrete, j)
+                ),
+            )
+        };
+        let finite = |bad: Option<usize>, what: &str| match bad {
+            Some(i) => Err(rerr(format!("{what} entry {i} is not a finite number"))),
+            None => Ok(()),
+        };
+        if reg.intercept.len() != d {
+            return Err(rerr(format!(
+                "intercept has {} entries, expected dim {d}",
+                reg.intercept.len()
+            )));
+        }
+        finite(non_finite(&reg.intercept), "intercept")?;
+        let left_out = reg.coefficients.is_empty() && p == 0;
+        if !left_out
+            && (reg.coefficients.len() != d || reg.coefficients.iter().any(|r| r.len() != p))
+        {
+            return Err(rerr(format!(
+                "coefficients must be {d} rows (dim) of {p} entries (the columns of the CLG \
+                 parents [{}]), got {} rows of {:?} entries",
+                names(&regressors),
+                reg.coefficients.len(),
+                reg.coefficients.iter().map(Vec::len).collect::<Vec<_>>()
+            )));
+        }
+        finite(
+            non_finite(reg.coefficients.iter().flatten()),
+            "coefficients",
+        )?;
+        let b: Vec<f64> = (0..d * p).map(|k| reg.coefficient(k / p, k % p)).collect();
+        let noise = match (reg.cov.is_empty(), reg.var.is_empty()) {
+            (false, false) => return Err(rerr("give either cov or var, not both".into())),
+            (true, true) => {
+                return Err(rerr(
+                    "has no covariance: give cov (full) or var (diagonal)".into(),
+                ))
+            }
+            (false, true) => {
+                let cov = &reg.cov;
+                if cov.len() != d || cov.iter().any(|row| row.len() != d) {
+                    return Err(rerr(format!("cov must be {d} rows of {d} entries")));
+                }
+                finite(non_finite(cov.iter().flatten()), "cov")?;
+                for i in 0..d {
+                    for k in 0..i {
+                        let (a, b) = (cov[i][k], cov[k][i]);
+                        if (a - b).abs() > 1e-9 * (1.0 + a.abs().max(b.abs())) {
+                            return Err(rerr(format!(
+                                "cov is not symmetric: [{i}][{k}] = {a} but [{k}][{i}] = {b}"
+                            )));
+                        }
+                    }
+                }
+                let l = cholesky(cov).map_err(|i| {
+                    rerr(format!(
+                        "cov is not positive definite (Cholesky fails at pivot {i})"
+                    ))
+                })?;
+                Sampler::Chol {
+                    mean: reg.intercept.clone(),
+                    l,
+                }
+            }
+            (true, false) => {
+                let var = &reg.var;
+                if var.len() != d {
+                    return Err(rerr(format!(
+                        "var has {} entries, expected dim {d}",
+                        var.len()
+                    )));
+                }
+                if let Some(i) = var.iter().position(|x| !(*x > 0.0 && x.is_finite())) {
+                    return Err(rerr(format!(
+                        "var[{i}] = {} must be positive and finite (covariance positive definite)",
+                        var[i]
+                    )));
+                }
+                Sampler::Diag {
+                    mean: reg.intercept.clone(),
+                    sd: var.iter().map(|x| x.sqrt()).collect(),
+                }
+            }
+        };
+        regressions.push((noise, b));
+    }
+    Ok(Some(ClgSampler {
+        discrete,
+        regressors,
+        regressions,
+        p,
+    }))
 }
 
 /// Whether a label would be read as a number by a CSV reader.
@@ -332,8 +564,28 @@ impl GenerativeModel {
             if index.insert(node.name.as_str(), v).is_some() {
                 return Err(err(&node.name, "declared twice".into()));
             }
+            if node.clg.is_some() {
+                let extra = [
+                    (!node.states.is_empty(), "states"),
+                    (!node.cpt.is_empty(), "a cpt"),
+                    (node.continuous.is_some(), "a continuous block"),
+                ];
+                if let Some((_, what)) = extra.iter().find(|(has, _)| *has) {
+                    return Err(err(
+                        &node.name,
+                        format!(
+                            "is a CLG node (it has a clg block) and cannot also have {what}: \
+                             its values are drawn from its regressions"
+                        ),
+                    ));
+                }
+                continue;
+            }
             if node.states.is_empty() {
-                return Err(err(&node.name, "has no states".into()));
+                return Err(err(
+                    &node.name,
+                    "has no states (a continuous CLG node needs a clg block)".into(),
+                ));
             }
             let mut seen = HashSet::new();
             for s in &node.states {
@@ -374,6 +626,23 @@ impl GenerativeModel {
             }
             parent_idx.push(ps);
         }
+        let is_clg = |v: usize| spec.nodes[v].clg.is_some();
+        for (v, ps) in parent_idx.iter().enumerate() {
+            if is_clg(v) {
+                continue;
+            }
+            if let Some(&p) = ps.iter().find(|&&p| is_clg(p)) {
+                return Err(err(
+                    &names[v],
+                    format!(
+                        "parent '{}' is a CLG node: the arc {} -> {} is not allowed (a CLG \
+                         node can only be a regressor of another CLG node; discrete and \
+                         hidden-state nodes take only discrete and hidden-state parents)",
+                        names[p], names[p], names[v]
+                    ),
+                ));
+            }
+        }
         for (v, ps) in parent_idx.iter().enumerate() {
             for &p in ps {
                 dag.try_add_edge(p, v).map_err(|e| {
@@ -384,10 +653,21 @@ impl GenerativeModel {
                 })?;
             }
         }
-        // CPTs.
+        // CPTs of the discrete skeleton (the nodes that are not CLG nodes).
+        let mut skeleton = vec![None; n];
+        let mut next = 0;
+        for (v, slot) in skeleton.iter_mut().enumerate() {
+            if !is_clg(v) {
+                *slot = Some(next);
+                next += 1;
+            }
+        }
         let mut variables = Vec::with_capacity(n);
         let mut cpts = Vec::with_capacity(n);
         for (v, node) in spec.nodes.iter().enumerate() {
+            if is_clg(v) {
+                continue;
+            }
             let r = node.states.len();
             let q: usize = parent_idx[v]
                 .iter()
@@ -435,7 +715,7 @@ impl GenerativeModel {
             }
             variables.push(Variable::new(node.name.clone(), node.states.clone()));
             cpts.push(Cpt {
-                parents: parent_idx[v].clone(),
+                parents: parent_idx[v].iter().filter_map(|&p| skeleton[p]).collect(),
                 values,
             });
         }
@@ -556,11 +836,23 @@ impl GenerativeModel {
             }
             samplers.push(Some(ss));
         }
+        for node in &spec.nodes {
+            if node.clg.as_ref().is_some_and(|c| c.dim == 0) {
+                return Err(err(&node.name, "clg dim must be at least 1".into()));
+            }
+        }
+        let mut clgs = Vec::with_capacity(n);
+        for v in 0..n {
+            clgs.push(clg_sampler(&spec, &parent_idx[v], v, &err)?);
+        }
         let net = BayesNet::new(spec.name.clone(), variables, cpts)?;
         let model = GenerativeModel {
             spec,
             net,
+            skeleton,
+            dag,
             samplers,
+            clgs,
         };
         let mut cols = HashSet::new();
         for c in model.columns() {
@@ -591,26 +883,53 @@ impl GenerativeModel {
 
     /// Node names in order.
     pub fn names(&self) -> Vec<String> {
-        self.net.names()
+        self.spec.nodes.iter().map(|x| x.name.clone()).collect()
     }
 
     /// Index of a node by name, or an `Unknown` error.
     pub fn require(&self, name: &str) -> Result<usize> {
-        self.net.index_of(name).ok_or_else(|| Error::Unknown {
+        let found = self.spec.nodes.iter().position(|x| x.name == name);
+        found.ok_or_else(|| Error::Unknown {
             kind: "node",
             name: name.to_string(),
             hint: Some(format!("nodes are: {}", self.names().join(", "))),
         })
     }
 
-    /// Whether node `v` is continuous (its state hidden in samples).
+    /// Whether node `v` is continuous: it emits numeric columns, either from the Gaussian
+    /// of its hidden state or (a CLG node) from its regressions.
     pub fn is_continuous(&self, v: usize) -> bool {
-        self.spec.nodes[v].continuous.is_some()
+        let node = &self.spec.nodes[v];
+        node.continuous.is_some() || node.clg.is_some()
+    }
+
+    /// Whether node `v` is a CLG node (no states; see [`ClgSpec`]).
+    pub fn is_clg(&self, v: usize) -> bool {
+        self.spec.nodes[v].clg.is_some()
+    }
+
+    /// The regressions of CLG node `v` (`None` for other nodes).
+    pub fn clg(&self, v: usize) -> Option<&ClgSpec> {
+        self.spec.nodes[v].clg.as_ref()
+    }
+
+    /// The discrete (and hidden-state) parents of CLG node `v`, in configuration order,
+    /// and its CLG parents, in regressor-column order (both empty for other nodes).
+    pub fn clg_parents(&self, v: usize) -> (&[usize], &[usize]) {
+        match &self.clgs[v] {
+            Some(c) => (&c.discrete, &c.regressors),
+            None => (&[], &[]),
+        }
     }
 
     /// Dimension of node `v`'s emission (0 for a discrete node).
     pub fn dim(&self, v: usize) -> usize {
-        self.spec.nodes[v].continuous.as_ref().map_or(0, |c| c.dim)
+        let node = &self.spec.nodes[v];
+        match (&node.continuous, &node.clg) {
+            (Some(c), _) => c.dim,
+            (None, Some(c)) => c.dim,
+            (None, None) => 0,
+        }
     }
 
     /// The Gaussian of state `state` of continuous node `v`.
@@ -635,19 +954,89 @@ impl GenerativeModel {
         (0..self.n()).flat_map(|v| self.node_columns(v)).collect()
     }
 
-    /// The discrete skeleton (every node with its states, hidden ones included).
+    /// The discrete skeleton: every node that has states (hidden ones included) with its
+    /// CPT, in model order. CLG nodes have no states and are left out, so for a model with
+    /// CLG nodes the skeleton's indices are not the model's ([`Self::skeleton_index`]); the
+    /// arcs into CLG nodes are in [`Self::true_dag`] only. Without CLG nodes the skeleton
+    /// is the whole model, index for index.
     pub fn bayes_net(&self) -> &BayesNet {
         &self.net
     }
 
-    /// A copy of the discrete skeleton, e.g. for evaluating learned structures.
+    /// A copy of the discrete skeleton ([`Self::bayes_net`]: CLG nodes left out).
     pub fn to_bayes_net(&self) -> BayesNet {
         self.net.clone()
     }
 
-    /// The true structure.
+    /// The index of node `v` in the discrete skeleton (`None` for a CLG node).
+    pub fn skeleton_index(&self, v: usize) -> Option<usize> {
+        self.skeleton[v]
+    }
+
+    /// The true structure over every node (CLG nodes and their arcs included).
     pub fn true_dag(&self) -> Dag {
-        self.net.dag.clone()
+        self.dag.clone()
+    }
+
+    /// The ground-truth mixed network of a model whose nodes are all discrete or CLG: each
+    /// discrete node with its CPT as a [`LocalModel::Table`], each CLG node as a Gaussian
+    /// node with its discrete and CLG parents and one [`Regression`] per configuration
+    /// (`rows: 0`; covariances from `cov` or `var`). A hidden-state continuous node has no
+    /// counterpart in a [`ClgNetwork`] and is an error naming it.
+    pub fn to_clg_network(&self) -> Result<ClgNetwork> {
+        let mut nodes = Vec::with_capacity(self.n());
+        for (v, node) in self.spec.nodes.iter().enumerate() {
+            if node.continuous.is_some() {
+                return Err(Error::inconsistent(format!(
+                    "model '{}': node '{}' is a hidden-state continuous node (a Gaussian \
+                     mixture), which a mixed (ClgNet) network cannot hold; only models of \
+                     discrete and CLG nodes convert",
+                    self.spec.name, node.name
+                )));
+            }
+            let name_of = |ps: &[usize]| -> Vec<String> {
+                ps.iter()
+                    .map(|&p| self.spec.nodes[p].name.clone())
+                    .collect()
+            };
+            nodes.push(match (&node.clg, &self.clgs[v]) {
+                (Some(c), Some(s)) => ClgNode {
+                    name: node.name.clone(),
+                    kind: ClgKind::Gaussian { dims: c.dim },
+                    discrete_parents: name_of(&s.discrete),
+                    continuous_parents: name_of(&s.regressors),
+                    model: LocalModel::Gaussian {
+                        regressions: c
+                            .regressions
+                            .iter()
+                            .zip(&s.regressions)
+                            .map(|(r, (_, b))| Regression {
+                                intercept: r.intercept.clone(),
+                                coefficients: b.clone(),
+                                covariance: r.covariance().iter().copied().collect(),
+                                rows: 0,
+                            })
+                            .collect(),
+                    },
+                },
+                _ => ClgNode {
+                    name: node.name.clone(),
+                    kind: ClgKind::Discrete {
+                        states: node.states.clone(),
+                    },
+                    discrete_parents: node.parents.clone(),
+                    continuous_parents: Vec::new(),
+                    model: LocalModel::Table {
+                        values: node.cpt.iter().flatten().copied().collect(),
+                    },
+                },
+            });
+        }
+        ClgNet {
+            name: self.spec.name.clone(),
+            nodes,
+        }
+        .validate()
     }
 
     /// Draws `rows` samples (the observed table; continuous nodes' states hidden).
@@ -656,14 +1045,16 @@ impl GenerativeModel {
     }
 
     /// Draws `rows` samples and also returns every node's state (hidden ones included) as a
-    /// discrete data set over all nodes in model order. The states equal
+    /// discrete data set over the nodes of the discrete skeleton in model order (every
+    /// node but the CLG nodes, which have no states). The states equal
     /// `network::sample::sample(&self.to_bayes_net(), rows, seed)`.
     pub fn sample_with_states(&self, rows: usize, seed: u64) -> Result<(MixedSample, Dataset)> {
         // Per row: each node's state (1 byte) and its codes (8), a continuous node's values.
         let per_row: u128 = (0..self.n())
-            .map(|v| match &self.samplers[v] {
-                None => 9,
-                Some(_) => 9 + 8 * self.dim(v) as u128,
+            .map(|v| match (&self.samplers[v], &self.clgs[v]) {
+                (None, None) => 9,
+                (Some(_), _) => 9 + 8 * self.dim(v) as u128,
+                (None, Some(_)) => 8 * self.dim(v) as u128,
             })
             .sum();
         crate::limits::check_memory(
@@ -672,9 +1063,17 @@ impl GenerativeModel {
             per_row,
         )?;
         let states = sample_with(&self.net, rows, &mut rng_from_seed(seed))?;
+        let mut clg_values = self.sample_clg(&states, rows, seed);
         let mut blocks = Vec::with_capacity(self.n());
         for (v, node) in self.spec.nodes.iter().enumerate() {
-            let codes: Vec<usize> = (0..rows).map(|r| states.codes(v).get(r)).collect();
+            let Some(w) = self.skeleton[v] else {
+                blocks.push(SampleBlock::Continuous {
+                    name: node.name.clone(),
+                    values: clg_values[v].take().unwrap_or_default(),
+                });
+                continue;
+            };
+            let codes: Vec<usize> = (0..rows).map(|r| states.codes(w).get(r)).collect();
             match &self.samplers[v] {
                 None => blocks.push(SampleBlock::Discrete {
                     name: node.name.clone(),
@@ -700,6 +1099,63 @@ impl GenerativeModel {
             }
         }
         Ok((MixedSample { rows, blocks }, states))
+    }
+
+    /// The values of every CLG node (indexed by model node; `None` for the others), drawn in
+    /// topological order given the skeleton's states: row `r` of node `v` is
+    /// `a_c + B_c x + L ε` with `c` the configuration of its discrete parents in row `r`,
+    /// `x` its CLG parents' values in row `r` and `ε` from stream `1 + v`.
+    fn sample_clg(&self, states: &Dataset, rows: usize, seed: u64) -> Vec<Option<Array2<f64>>> {
+        let mut out: Vec<Option<Array2<f64>>> = vec![None; self.n()];
+        for v in self.dag.topological_order() {
+            let Some(c) = &self.clgs[v] else {
+                continue;
+            };
+            let d = self.dim(v);
+            let card: Vec<usize> = c
+                .discrete
+                .iter()
+                .map(|&p| self.spec.nodes[p].states.len())
+                .collect();
+            let codes: Vec<_> = c
+                .discrete
+                .iter()
+                .map(|&p| states.codes(self.skeleton[p].expect("a discrete parent")))
+                .collect();
+            let parents: Vec<&Array2<f64>> = c
+                .regressors
+                .iter()
+                .map(|&p| {
+                    out[p]
+                        .as_ref()
+                        .expect("parents come first in topological order")
+                })
+                .collect();
+            let mut g = Normals::new(seed, 1 + v as u64);
+            let mut values = Array2::<f64>::zeros((rows, d));
+            let (mut z, mut x) = (Vec::new(), Vec::with_capacity(c.p));
+            for (r, mut row) in values.rows_mut().into_iter().enumerate() {
+                let mut config = 0;
+                for (k, cv) in codes.iter().enumerate() {
+                    config = config * card[k] + cv.get(r);
+                }
+                x.clear();
+                for pv in &parents {
+                    x.extend(pv.row(r).iter().copied());
+                }
+                let (noise, b) = &c.regressions[config];
+                let y = row
+                    .as_slice_mut()
+                    .expect("rows of a standard-layout array are contiguous");
+                noise.draw(&mut g, &mut z, y);
+                for (i, yi) in y.iter_mut().enumerate() {
+                    let bi = &b[i * c.p..(i + 1) * c.p];
+                    *yi += bi.iter().zip(&x).map(|(a, b)| a * b).sum::<f64>();
+                }
+            }
+            out[v] = Some(values);
+        }
+        out
     }
 
     /// Writes the model as readable RON (one CPT row per line, each Gaussian row per line);
@@ -770,17 +1226,43 @@ pub fn spec_to_ron(spec: &ModelSpec) -> String {
     for node in &spec.nodes {
         o.push_str("        (\n");
         o.push_str(&format!("            name: {},\n", ron_str(&node.name)));
-        o.push_str(&format!(
-            "            states: {},\n",
-            ron_strs(&node.states)
-        ));
+        if !node.states.is_empty() {
+            o.push_str(&format!(
+                "            states: {},\n",
+                ron_strs(&node.states)
+            ));
+        }
         if !node.parents.is_empty() {
             o.push_str(&format!(
                 "            parents: {},\n",
                 ron_strs(&node.parents)
             ));
         }
-        ron_rows(&mut o, "cpt", &node.cpt, "            ");
+        if !node.cpt.is_empty() {
+            ron_rows(&mut o, "cpt", &node.cpt, "            ");
+        }
+        if let Some(c) = &node.clg {
+            o.push_str(&format!(
+                "            clg: Some((dim: {}, regressions: [\n",
+                c.dim
+            ));
+            let ind = "                    ";
+            for reg in &c.regressions {
+                o.push_str("                (\n");
+                o.push_str(&format!("{ind}intercept: {},\n", ron_vec(&reg.intercept)));
+                if !reg.coefficients.is_empty() {
+                    ron_rows(&mut o, "coefficients", &reg.coefficients, ind);
+                }
+                if !reg.cov.is_empty() {
+                    ron_rows(&mut o, "cov", &reg.cov, ind);
+                }
+                if !reg.var.is_empty() {
+                    o.push_str(&format!("{ind}var: {},\n", ron_vec(&reg.var)));
+                }
+                o.push_str("                ),\n");
+            }
+            o.push_str("            ])),\n");
+        }
         if let Some(c) = &node.continuous {
             o.push_str(&format!(
                 "            continuous: Some((dim: {}, gaussians: [\n",

@@ -1,9 +1,22 @@
 //! Generative mixed models (ARCHITECTURE.md, "File formats"): a discrete Bayesian network whose continuous
-//! nodes emit Gaussian vectors chosen by their (hidden) state.
+//! nodes emit Gaussian vectors chosen by their (hidden) state, plus conditional linear
+//! Gaussian (CLG) nodes that regress on other CLG nodes.
 //!
-//! Every node has discrete states and a CPT given its parents' states. A node with a
-//! `continuous` block emits a `dim`-dimensional vector from the Gaussian of its current
-//! state; its state is hidden in the sampled table. A discrete node emits its state label.
+//! Three kinds of node:
+//! - a **discrete** node has states and a CPT given its parents' states; it emits its
+//!   state label;
+//! - a **hidden-state continuous** node (a `continuous` block) has states and a CPT like a
+//!   discrete node and emits a `dim`-dimensional vector from the Gaussian of its current
+//!   state; its state is hidden in the sampled table;
+//! - a **CLG** node (a `clg` block) has no states and no CPT. Its parents split by kind:
+//!   the discrete and hidden-state parents (by their state) form the configuration `c`,
+//!   numbered like CPT rows (listed order, last parent fastest), and the CLG parents are
+//!   the regressors `x` (their columns concatenated in listed order). Given them the node
+//!   is `Y = a_c + B_c x + ε`, `ε ~ N(0, Σ_c)`: one regression per configuration.
+//!
+//! Discrete and hidden-state nodes cannot have CLG parents (the arc is refused with an
+//! error naming it): the discrete part of the model is a Bayesian network of its own, the
+//! *discrete skeleton* ([`GenerativeModel::bayes_net`]), and the CLG nodes hang below it.
 //!
 //! # The RON format
 //!
@@ -27,6 +40,16 @@
 //!                 Diagonal(mean: [3.0, 1.0], var: [0.5, 0.5]),
 //!             ])),
 //!         ),
+//!         // A CLG root: no states, no cpt, one regression (no discrete parents).
+//!         (name: "Z", clg: Some((dim: 1, regressions: [(intercept: [1.0], var: [2.0])]))),
+//!         (
+//!             name: "Y",
+//!             parents: ["A", "Z"], // A discrete (configurations), Z a CLG regressor
+//!             clg: Some((dim: 1, regressions: [
+//!                 (intercept: [0.0], coefficients: [[0.8]], cov: [[1.0]]),  // A=lo
+//!                 (intercept: [2.0], coefficients: [[-0.5]], cov: [[0.5]]), // A=hi
+//!             ])),
+//!         ),
 //!     ],
 //! )
 //! ```
@@ -38,24 +61,51 @@
 //!   matrix `W` (one row per coordinate) and `noise > 0`; drawn as `mean + W z + noise ε`
 //!   with `z`, `ε` standard normal, so high dimensions cost `O(dim · k)` per draw.
 //!
+//! CLG regressions, one per configuration of the node's discrete parents (one in all when
+//! it has none), each with
+//! - `intercept`: `a_c`, `dim` entries;
+//! - `coefficients`: `B_c`, `dim` rows of one entry per regressor column (the CLG parents'
+//!   dimensions summed, in parent order); left out (or `[]`) when there are no CLG parents;
+//! - exactly one of `cov` (`Σ_c` in full, `dim` rows of `dim`, symmetric positive
+//!   definite) and `var` (`Σ_c` diagonal, `dim` positive variances).
+//!
+//! `data/clg_tiny/clg_tiny.ron` is a small example with CLG nodes: a 1-dim root `X`, a
+//! 1-dim `Y` given discrete `A` and regressor `X`, and a 2-dim `Z` given discrete `B` and
+//! regressors `X`, `Y` (full and diagonal covariances).
+//!
 //! Unknown fields are errors; RON syntax errors carry line and column; model errors name
-//! the node and the offending row, state or entry.
+//! the node and the offending row, state, regression or entry (sizes, probabilities,
+//! non-finite numbers, covariances that are not symmetric positive definite, unknown
+//! parents, cycles, CLG parents of discrete nodes).
 //!
 //! # Sampled table
 //!
 //! Columns follow the node order. A discrete node is one column of state labels named like
 //! the node. A continuous node of dimension `d ≥ 2` is the columns `stem.0 … stem.{d-1}`
 //! (which a mixed CSV reader joins back into one node `stem`); a 1-dimensional node is a
-//! single numeric column named `stem`. State labels of discrete nodes must not look like
-//! numbers (a reader would take the column as numeric).
+//! single numeric column named `stem`. A CLG node's columns are named the same way. State
+//! labels of discrete nodes must not look like numbers (a reader would take the column as
+//! numeric).
+//!
+//! [`GenerativeModel::sample_with_states`] also returns the states of the discrete
+//! skeleton's nodes (discrete and hidden-state nodes; CLG nodes have none and are left
+//! out), and [`MixedSample::discrete`] the observed discrete nodes.
+//! [`GenerativeModel::true_dag`] has every node and arc, CLG ones included;
+//! [`GenerativeModel::to_clg_network`] turns a model without hidden-state nodes into the
+//! equivalent [`ClgNetwork`].
 //!
 //! # Randomness
 //!
 //! The states are drawn exactly as [`crate::network::sample::sample`] draws them from the
 //! discrete skeleton ([`GenerativeModel::to_bayes_net`]) with the same seed, so the hidden
-//! states equal a plain forward sample of the skeleton. The Gaussian noise of node `v` comes
-//! from its own ChaCha8 stream (`rng_from_seed(seed)` with stream `1 + v`), so changing one
-//! node's Gaussians never changes another node's columns. Standard normals are drawn by the
+//! states equal a plain forward sample of the skeleton (and adding CLG nodes to a model
+//! changes none of its states). The Gaussian noise of node `v` (`v` its index in the
+//! model) comes from its own ChaCha8 stream (`rng_from_seed(seed)` with stream `1 + v`), so
+//! changing one node's Gaussians never changes another node's noise. CLG nodes are drawn
+//! after the states, in topological order, row by row `a_c + B_c x + L ε` with `L` the
+//! Cholesky factor of `Σ_c` (the square roots of `var`) and `ε` the next `dim` normals of
+//! the node's stream; a CLG node's values change with its regressors' values, as they
+//! should. Standard normals are drawn by the
 //! Box–Muller transform written out here (both values of each pair used), which keeps the
 //! output bit-for-bit stable independent of the version of any distribution crate.
 

@@ -14,6 +14,7 @@ mod ensemble_cli;
 mod exact_order;
 mod experiment;
 mod generative;
+mod generative_clg;
 mod ges;
 mod inference;
 mod invariance;

@@ -28,6 +28,7 @@ fn discrete(name: &str, states: &[&str], parents: &[&str], cpt: &[&[f64]]) -> No
         parents: strs(parents),
         cpt: cpt.iter().map(|r| r.to_vec()).collect(),
         continuous: None,
+        clg: None,
     }
 }
 

@@ -556,3 +556,43 @@ fn cli_sample_of_a_clg_model_reads_back_as_a_mixed_table() {
     let states = std::fs::read_to_string(&st).unwrap();
     assert_eq!(states.lines().next().unwrap(), "A,B");
 }
+
+#[test]
+fn a_clg_nodes_noise_is_the_stream_of_its_index() {
+    // A CLG root N(m, s²) at index v draws m + s z with z from stream 1 + v, exactly as a
+    // one-state hidden-state node with a Diagonal Gaussian at the same index does.
+    let model = |node: &str| {
+        GenerativeModel::parse(
+            "m.ron",
+            &format!(
+                r#"(name: "m", nodes: [(name: "A", states: ["a0", "a1"], cpt: [[0.5, 0.5]]),
+                    {node}])"#
+            ),
+        )
+        .unwrap()
+    };
+    let hidden = model(
+        r#"(name: "Q", states: ["q"], cpt: [[1.0]],
+            continuous: Some((dim: 2, gaussians: [Diagonal(mean: [1.0, -1.0], var: [4.0, 0.25])])))"#,
+    );
+    let clg = model(
+        r#"(name: "Q", clg: Some((dim: 2, regressions: [(intercept: [1.0, -1.0], var: [4.0, 0.25])])))"#,
+    );
+    let a = hidden.sample(300, 12).unwrap();
+    let b = clg.sample(300, 12).unwrap();
+    assert_eq!(a.values("Q").unwrap(), b.values("Q").unwrap());
+    // (A's column differs: the one-state node Q is part of the skeleton and its forward
+    // sample draws Q's state too, the CLG node is not.)
+    // And a full covariance draws intercept + L ε like a Full Gaussian.
+    let hidden = model(
+        r#"(name: "Q", states: ["q"], cpt: [[1.0]],
+            continuous: Some((dim: 2, gaussians: [Full(mean: [0.5, 0.0], cov: [[2.0, 0.6], [0.6, 1.0]])])))"#,
+    );
+    let clg = model(
+        r#"(name: "Q", clg: Some((dim: 2, regressions: [(intercept: [0.5, 0.0], cov: [[2.0, 0.6], [0.6, 1.0]])])))"#,
+    );
+    assert_eq!(
+        hidden.sample(300, 13).unwrap().values("Q"),
+        clg.sample(300, 13).unwrap().values("Q")
+    );
+}

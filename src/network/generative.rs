@@ -592,9 +592,10 @@ impl GenerativeModel {
         Self::from_spec(spec, file)
     }
 
-    /// Validates a spec: names unique, parents known, acyclic, CPT shapes and row sums,
-    /// Gaussian dimensions, covariances symmetric positive definite, column names unique.
-    /// `file` labels errors.
+    /// Validates a spec: names unique, CLG nodes without states or CPT, parents known, no
+    /// CLG parent of a node with states, acyclic, CPT shapes and row sums, Gaussian
+    /// dimensions, CLG regressions (one per configuration, sizes, finite numbers),
+    /// covariances symmetric positive definite, column names unique. `file` labels errors.
     // Not split: one check after another in the order the doc comment lists them, each naming its node; the later ones rely on the earlier.
     pub fn from_spec(spec: ModelSpec, file: &str) -> Result<Self> {
         let at = |node: &str| Location::new(file, 0).field(format!("node '{node}'"));

@@ -324,12 +324,10 @@ impl NodeSpec {
                     }
                 }
             }
-            Some(Discretize::Gmm { components }) => match components {
-                Components::Fixed(0) | Components::Auto { max: 0 } => {
-                    return bad("a mixture needs at least 1 component".into())
-                }
-                _ => {}
-            },
+            Some(Discretize::Gmm {
+                components: Components::Fixed(0) | Components::Auto { max: 0 },
+            }) => return bad("a mixture needs at least 1 component".into()),
+            Some(Discretize::Gmm { .. }) => {}
         }
         if let Some(f) = soft {
             if !(f.is_finite() && *f >= 0.0) {

@@ -18,7 +18,7 @@ use crate::score::counts::{family_counts, FamilyCounts};
 use crate::score::gaussian::GaussianScoreKind;
 use crate::score::generations::{Generations, Keyed};
 use crate::score::local::{local_score, ScoreKind};
-use crate::score::mixed::{mixed_local_score, touches_gaussian};
+use crate::score::mixed::{gaussian_kind, mixed_local_score, touches_gaussian};
 use crate::score::sum::order_free_sum;
 
 const SHARDS: usize = 32;
@@ -269,7 +269,7 @@ impl<'a> Scorer<'a> {
         let kind = self
             .kind
             .for_gaussian()
-            .and_then(|k| k.gaussian())
+            .and_then(gaussian_kind)
             .unwrap_or(GaussianScoreKind::Bic);
         mixed_local_score(self.data, kind, child, parents).map_or(f64::NEG_INFINITY, |l| l.score)
     }

@@ -104,15 +104,12 @@ impl ScoreKind {
         }
     }
 
-    /// The Gaussian score of a conditional Gaussian kind (`None` for the discrete kinds).
-    pub fn gaussian(&self) -> Option<crate::score::gaussian::GaussianScoreKind> {
-        use crate::score::gaussian::GaussianScoreKind as G;
-        match self {
-            ScoreKind::CgBic => Some(G::Bic),
-            ScoreKind::CgAic => Some(G::Aic),
-            ScoreKind::CgLogLik => Some(G::LogLik),
-            _ => None,
-        }
+    /// Whether this is a conditional Gaussian kind (`cg-bic`, `cg-aic`, `cg-ll`).
+    pub fn is_conditional_gaussian(&self) -> bool {
+        matches!(
+            self,
+            ScoreKind::CgBic | ScoreKind::CgAic | ScoreKind::CgLogLik
+        )
     }
 
     /// The kind that scores a family of discrete nodes only: the discrete counterpart of a
@@ -141,7 +138,7 @@ impl ScoreKind {
     /// Checks that this kind can score `data`: with Gaussian nodes it must be a conditional
     /// Gaussian kind (the error names the node and the kind to use).
     pub fn check_data(&self, data: &crate::data::dataset::Dataset) -> Result<()> {
-        if self.gaussian().is_some() {
+        if self.is_conditional_gaussian() {
             return Ok(());
         }
         match data.gaussian_nodes().first() {

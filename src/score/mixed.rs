@@ -15,7 +15,18 @@ use crate::score::gaussian::{
     cg_discrete_local_score, clg_local_score, Discrete, GaussianLocal, GaussianOptions,
     GaussianScoreKind,
 };
+use crate::score::local::ScoreKind;
 use crate::Result;
+
+/// The Gaussian score of a conditional Gaussian kind (`None` for the discrete kinds).
+pub fn gaussian_kind(kind: ScoreKind) -> Option<GaussianScoreKind> {
+    match kind {
+        ScoreKind::CgBic => Some(GaussianScoreKind::Bic),
+        ScoreKind::CgAic => Some(GaussianScoreKind::Aic),
+        ScoreKind::CgLogLik => Some(GaussianScoreKind::LogLik),
+        _ => None,
+    }
+}
 
 /// Whether the family `child | parents` has a Gaussian node.
 pub fn touches_gaussian(data: &Dataset, child: usize, parents: &[usize]) -> bool {

@@ -96,9 +96,11 @@ fn naive(kind: ScoreKind, d: &Dataset, dag: &Dag) -> f64 {
             let r = d.cardinality(v) as f64;
             let q: f64 = ps.iter().map(|&p| d.cardinality(p) as f64).product();
             match kind {
-                ScoreKind::LogLik => naive_ll(d, v, ps),
-                ScoreKind::Bic => naive_ll(d, v, ps) - 0.5 * n.ln() * (r - 1.0) * q,
-                ScoreKind::Aic => naive_ll(d, v, ps) - (r - 1.0) * q,
+                ScoreKind::LogLik | ScoreKind::CgLogLik => naive_ll(d, v, ps),
+                ScoreKind::Bic | ScoreKind::CgBic => {
+                    naive_ll(d, v, ps) - 0.5 * n.ln() * (r - 1.0) * q
+                }
+                ScoreKind::Aic | ScoreKind::CgAic => naive_ll(d, v, ps) - (r - 1.0) * q,
                 ScoreKind::K2 => naive_bd(d, v, ps, 1.0),
                 ScoreKind::BDeu { ess } => naive_bd(d, v, ps, ess / (r * q)),
             }
@@ -136,6 +138,10 @@ fn every_score_matches_its_textbook_definition() {
         ScoreKind::K2,
         ScoreKind::BDeu { ess: 1.0 },
         ScoreKind::BDeu { ess: 10.0 },
+        // On discrete data the conditional Gaussian kinds are the discrete ones.
+        ScoreKind::CgBic,
+        ScoreKind::CgAic,
+        ScoreKind::CgLogLik,
     ];
     for kind in kinds {
         let scorer = Scorer::new(&data, kind);

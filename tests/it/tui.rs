@@ -492,7 +492,10 @@ fn discretization_edit_reprepares() {
     else {
         panic!("continuous")
     };
-    assert_eq!(discretize, &Discretize::EqualFrequency { bins: vec![4] });
+    assert_eq!(
+        discretize,
+        &Some(Discretize::EqualFrequency { bins: vec![4] })
+    );
     assert_eq!(*soft, Some(0.6));
     assert_eq!(*reduce, None);
     update(&mut app, Action::Apply);
@@ -1018,7 +1021,7 @@ fn typed_boundaries_are_validated_and_applied() {
         boundaries: vec![vec![2.0, 6.0], vec![4.0]],
     };
     match &app.nodes.draft.as_ref().unwrap().kind {
-        NodeKind::Continuous { discretize, .. } => assert_eq!(discretize, &manual),
+        NodeKind::Continuous { discretize, .. } => assert_eq!(discretize, &Some(manual)),
         k => panic!("{k:?}"),
     }
     let before = app.session.history.len();
@@ -1252,7 +1255,7 @@ fn a_new_session_opens_its_data_file() {
     assert_eq!(app.session.nodes[0], NodeSpec::discrete("BatteryAge"));
     assert!(matches!(
         &app.session.nodes[12].kind,
-        NodeKind::Continuous { discretize: Discretize::EqualFrequency { bins }, .. } if bins == &vec![3]
+        NodeKind::Continuous { discretize: Some(Discretize::EqualFrequency { bins }), .. } if bins == &vec![3]
     ));
     assert!(matches!(last_command(&app), Command::SetData { nodes, .. } if nodes.len() == 14));
     assert!(app.ws.prepared.is_some(), "{}", message(&app));
@@ -2506,7 +2509,7 @@ fn repeated_apply_runs_one_preparation_at_a_time_and_keeps_the_last() {
     let sel = app.nodes.selected;
     let bins = |s: &Session| match &s.nodes[sel].kind {
         NodeKind::Continuous {
-            discretize: Discretize::EqualWidth { bins },
+            discretize: Some(Discretize::EqualWidth { bins }),
             ..
         } => bins[0],
         k => panic!("{k:?}"),

@@ -183,6 +183,7 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
     // The truth is for scoring the result only: the data are read as they are (not with the
     // truth's states or node order), so giving it never changes what is learned.
     let data = a.learner.read_data(&a.data, None)?;
+    let score = score.for_data(&data)?;
     for w in bnlab::data::csv::continuous_warnings(&data) {
         eprintln!("warning: {w}");
     }

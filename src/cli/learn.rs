@@ -104,6 +104,13 @@ fn write_output(path: &Path, data: &Dataset, dag: &Dag) -> Result<()> {
         .map(str::to_ascii_lowercase);
     let text = match ext.as_deref() {
         Some("dot") | Some("gv") => write_dot("learned", data.names(), &dag.edges(), None),
+        Some("bif") if data.has_gaussian() => {
+            return Err(Error::bad_param(format!(
+                "{}: BIF cannot hold Gaussian nodes; write a .dot structure and fit it with \
+                 `bnlab fit --spec` for a mixed network",
+                path.display()
+            )))
+        }
         Some("bif") => write_bif(&fitted(data, dag)?),
         _ => {
             return Err(Error::bad_param(format!(
@@ -209,6 +216,7 @@ pub fn run(a: &LearnArgs, json: bool) -> Result<()> {
     // The truth is for scoring the result only: the data are read as they are (not with the
     // truth's states or node order), so giving it never changes what is learned.
     let data = a.learner.read_data(&a.data, None)?;
+    let kind = kind.for_data(&data)?;
     let true_dag = truth
         .as_ref()
         .map(|net| {

@@ -47,9 +47,24 @@ pub struct LearnerArgs {
     /// The class node of a classifier learner (nb, tan; required there).
     #[arg(long)]
     pub target: Option<String>,
-    /// bic | aic | k2 | bdeu[:ESS] | ll (default bic)
+    /// bic | aic | k2 | bdeu[:ESS] | ll (default bic); with Gaussian nodes (--spec) bic,
+    /// aic and ll are the conditional Gaussian cg-bic, cg-aic and cg-ll
     #[arg(long)]
     pub score: Option<String>,
+    /// Node specs (RON, the syntax of `discretize --spec` and of a session's `nodes`, or
+    /// `auto`): the data are then a raw mixed CSV, prepared as `discretize` prepares it
+    /// (seed --prep-seed), so Gaussian nodes (`model: Gaussian`) and discretized ones are
+    /// learned from the command line as in a session.
+    #[arg(long)]
+    pub spec: Option<std::path::PathBuf>,
+    /// Seed of the preparation's mixtures with --spec (as `discretize --seed`).
+    #[arg(long, default_value_t = 1, requires = "spec")]
+    pub prep_seed: u64,
+    /// Allow arcs from Gaussian nodes into discrete ones (the conditional Gaussian score of
+    /// Andrews et al. scores them). By default they are forbidden, as in bnlearn's and
+    /// pyAgrum's CLG networks.
+    #[arg(long)]
+    pub gaussian_into_discrete: bool,
     /// Maximum number of parents per node.
     #[arg(long)]
     pub max_parents: Option<usize>,
@@ -132,31 +147,64 @@ impl LearnerArgs {
             .unwrap_or_else(|| bnlab::ensemble::default_algo().name().to_string())
     }
 
-    /// Reads the discrete data under the --missing policy.
+    /// Reads the data under the --missing policy: a discrete CSV, or with --spec a raw
+    /// mixed CSV prepared by those node specs (its warnings on stderr).
     pub fn read_data(
         &self,
         path: &std::path::Path,
         network: Option<&bnlab::network::BayesNet>,
     ) -> Result<Dataset> {
-        bnlab::data::Missing::parse(&self.missing)?.read_discrete(
-            path,
-            network.map(|n| n as _),
-            |m| eprintln!("warning: {m}"),
-        )
+        let missing = bnlab::data::Missing::parse(&self.missing)?;
+        if let Some(spec) = &self.spec {
+            let (table, dropped) = missing.read_table(path)?;
+            if let Some(m) = bnlab::data::Missing::report(&path.display().to_string(), dropped) {
+                eprintln!("warning: {m}");
+            }
+            let specs = if spec.as_os_str() == "auto" {
+                bnlab::prep::spec::default_specs(&table)
+            } else {
+                bnlab::prep::read_specs(spec)?
+            };
+            let p = bnlab::prep::prepare(&table, &specs, self.prep_seed)?;
+            for w in &p.warnings {
+                eprintln!("warning: {w}");
+            }
+            return Ok(p.data);
+        }
+        missing.read_discrete(path, network.map(|n| n as _), |m| eprintln!("warning: {m}"))
     }
 
-    /// The score.
+    /// The score named by --score, or the default: `bic`, or `cg-bic` when --spec is given
+    /// and keeps a node Gaussian (checked against the data by [`ScoreKind::check_data`]
+    /// when they are read).
     pub fn score_kind(&self) -> Result<ScoreKind> {
-        ScoreKind::parse(self.score.as_deref().unwrap_or("bic"))
+        if let Some(s) = &self.score {
+            return ScoreKind::parse(s);
+        }
+        let gaussian = match &self.spec {
+            Some(p) if p.as_os_str() != "auto" => {
+                bnlab::prep::read_specs(p)?.iter().any(|s| s.is_gaussian())
+            }
+            _ => false,
+        };
+        Ok(if gaussian {
+            ScoreKind::CgBic
+        } else {
+            ScoreKind::Bic
+        })
     }
 
     /// The constraints, with arcs named in `data`.
     pub fn constraints(&self, data: &Dataset) -> Result<Constraints> {
-        Ok(Constraints {
+        let mut c = Constraints {
             forbidden: parse_arcs(self.forbid.as_deref().unwrap_or(""), data, "forbid")?,
             required: parse_arcs(self.require.as_deref().unwrap_or(""), data, "require")?,
             max_parents: self.max_parents,
-        })
+        };
+        if !self.gaussian_into_discrete {
+            c.forbid_gaussian_into_discrete(data);
+        }
+        Ok(c)
     }
 
     /// The learner with the shared per-learner options applied: each refused for the
@@ -288,6 +336,20 @@ impl LearnerArgs {
         push_opt(&mut out, "starts", &self.starts);
         push_opt(&mut out, "target", &self.target);
         out.extend(["--missing".to_string(), self.missing.clone()]);
+        if let Some(spec) = &self.spec {
+            // A shard runs elsewhere: the spec file by its absolute path.
+            let path = if spec.as_os_str() == "auto" {
+                spec.clone()
+            } else {
+                std::path::absolute(spec).unwrap_or_else(|_| spec.clone())
+            };
+            out.extend([
+                "--spec".to_string(),
+                path.display().to_string(),
+                "--prep-seed".to_string(),
+                self.prep_seed.to_string(),
+            ]);
+        }
         for (flag, on) in [
             ("--forest", self.forest),
             ("--faithful", self.faithful),
@@ -295,6 +357,7 @@ impl LearnerArgs {
             ("--no-turning", self.no_turning),
             ("--no-bes", self.no_bes),
             ("--no-escape", self.no_escape),
+            ("--gaussian-into-discrete", self.gaussian_into_discrete),
         ] {
             if on {
                 out.push(flag.into());

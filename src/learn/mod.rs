@@ -51,6 +51,23 @@ impl Constraints {
         self.required.contains(&(a, b))
     }
 
+    /// Forbids every arc from a Gaussian node into a discrete one of `data` (the conditional
+    /// linear Gaussian restriction of Lauritzen 1992, bnlearn and pyAgrum: discrete nodes have
+    /// discrete parents only). Without it the conditional Gaussian score (Andrews et al. 2018)
+    /// may give discrete nodes Gaussian parents; it is misspecified wherever a continuous
+    /// node is a mixture given the discrete node (README, "Mixed data"). Arcs already
+    /// forbidden are not repeated; the list stays sorted by (from, to).
+    pub fn forbid_gaussian_into_discrete(&mut self, data: &crate::data::dataset::Dataset) {
+        for g in data.gaussian_nodes() {
+            for d in (0..data.n()).filter(|&d| !data.is_gaussian(d)) {
+                if !self.is_forbidden(g, d) {
+                    self.forbidden.push((g, d));
+                }
+            }
+        }
+        self.forbidden.sort_unstable();
+    }
+
     /// Whether a node may have `k` parents.
     pub fn parents_ok(&self, k: usize) -> bool {
         self.max_parents.is_none_or(|m| k <= m)

@@ -135,6 +135,20 @@ impl ScoreKind {
         }
     }
 
+    /// The kind that scores `data`: on data with Gaussian nodes `bic`, `aic` and `ll` are
+    /// their conditional Gaussian counterparts (`cg-bic`, `cg-aic`, `cg-ll`), and K2 and
+    /// BDeu are an error naming the node ([`ScoreKind::check_data`]); otherwise the kind
+    /// itself.
+    pub fn for_data(&self, data: &crate::data::dataset::Dataset) -> Result<ScoreKind> {
+        if !data.has_gaussian() {
+            return Ok(*self);
+        }
+        match self.for_gaussian() {
+            Some(k) => Ok(k),
+            None => self.check_data(data).map(|_| *self),
+        }
+    }
+
     /// Checks that this kind can score `data`: with Gaussian nodes it must be a conditional
     /// Gaussian kind (the error names the node and the kind to use).
     pub fn check_data(&self, data: &crate::data::dataset::Dataset) -> Result<()> {

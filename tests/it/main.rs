@@ -19,6 +19,7 @@ mod ges;
 mod inference;
 mod invariance;
 mod learners;
+mod mixed_learn;
 mod modules;
 mod options;
 mod pc;

@@ -114,53 +114,13 @@ pub fn fit(data: &Dataset, dag: &Dag, prior: Prior) -> Result<Fitted> {
             dag.n()
         )));
     }
-    match prior {
-        Prior::BDeu { ess: a } | Prior::PseudoCount { alpha: a } if !(a.is_finite() && a > 0.0) => {
-            return Err(Error::bad_param(format!(
-                "prior {prior}: the parameter must be positive"
-            )))
-        }
-        _ => {}
-    }
-    let card = data.cardinalities();
+    check_prior(prior)?;
     let mut cpts = Vec::with_capacity(n);
     let mut unseen = Vec::with_capacity(n);
     for v in 0..n {
         let parents = dag.parents(v).to_vec();
-        let r = card[v];
-        let qf: f64 = parents.iter().map(|&p| card[p] as f64).product();
-        if qf * r as f64 > MAX_CPT_ENTRIES {
-            return Err(Error::too_large(format!(
-                "the probability table of '{}' would have {:.3e} entries ({} parents); the limit is {MAX_CPT_ENTRIES:.3e}",
-                data.name(v),
-                qf * r as f64,
-                parents.len()
-            )));
-        }
-        let q = qf as usize;
-        let counts = cpt_counts(data, v, &parents);
-        let mut values = Vec::with_capacity(q * r);
-        let mut missing = 0;
-        for row in counts.chunks_exact(r) {
-            let nij: f64 = row.iter().sum();
-            if nij <= 0.0 {
-                missing += 1;
-            }
-            match prior {
-                Prior::Mle if nij > 0.0 => values.extend(row.iter().map(|&x| x / nij)),
-                Prior::Mle => values.extend(std::iter::repeat_n(1.0 / r as f64, r)),
-                Prior::BDeu { ess } => {
-                    let a = ess / (r as f64 * qf);
-                    let d = nij + r as f64 * a;
-                    values.extend(row.iter().map(|&x| (x + a) / d));
-                }
-                Prior::PseudoCount { alpha } => {
-                    let d = nij + r as f64 * alpha;
-                    values.extend(row.iter().map(|&x| (x + alpha) / d));
-                }
-            }
-        }
-        unseen.push(missing);
+        let (values, missing) = fit_cpt(data, v, &parents, prior)?;
+        unseen.push(missing.len());
         cpts.push(Cpt { parents, values });
     }
     let variables = (0..n)
@@ -168,6 +128,65 @@ pub fn fit(data: &Dataset, dag: &Dag, prior: Prior) -> Result<Fitted> {
         .collect();
     let net = BayesNet::new("fitted", variables, cpts)?;
     Ok(Fitted { net, unseen })
+}
+
+/// An error unless the prior's parameter is positive and finite.
+pub(crate) fn check_prior(prior: Prior) -> Result<()> {
+    match prior {
+        Prior::BDeu { ess: a } | Prior::PseudoCount { alpha: a } if !(a.is_finite() && a > 0.0) => {
+            Err(Error::bad_param(format!(
+                "prior {prior}: the parameter must be positive"
+            )))
+        }
+        _ => Ok(()),
+    }
+}
+
+/// The CPT of `v` given `parents` (in this order, the last fastest) with `prior` (the
+/// module doc's estimators), and the configurations never seen (given the uniform row).
+pub(crate) fn fit_cpt(
+    data: &Dataset,
+    v: usize,
+    parents: &[usize],
+    prior: Prior,
+) -> Result<(Vec<f64>, Vec<usize>)> {
+    let r = data.cardinality(v);
+    let qf: f64 = parents
+        .iter()
+        .map(|&p| data.cardinality(p) as f64)
+        .product();
+    if qf * r as f64 > MAX_CPT_ENTRIES {
+        return Err(Error::too_large(format!(
+            "the probability table of '{}' would have {:.3e} entries ({} parents); the limit is {MAX_CPT_ENTRIES:.3e}",
+            data.name(v),
+            qf * r as f64,
+            parents.len()
+        )));
+    }
+    let q = qf as usize;
+    let counts = cpt_counts(data, v, parents);
+    let mut values = Vec::with_capacity(q * r);
+    let mut missing = Vec::new();
+    for (c, row) in counts.chunks_exact(r).enumerate() {
+        let nij: f64 = row.iter().sum();
+        if nij <= 0.0 {
+            missing.push(c);
+        }
+        match prior {
+            Prior::Mle if nij > 0.0 => values.extend(row.iter().map(|&x| x / nij)),
+            Prior::Mle => values.extend(std::iter::repeat_n(1.0 / r as f64, r)),
+            Prior::BDeu { ess } => {
+                let a = ess / (r as f64 * qf);
+                let d = nij + r as f64 * a;
+                values.extend(row.iter().map(|&x| (x + a) / d));
+            }
+            Prior::PseudoCount { alpha } => {
+                let d = nij + r as f64 * alpha;
+                values.extend(row.iter().map(|&x| (x + alpha) / d));
+            }
+        }
+    }
+    Ok((values, missing))
 }
 
 /// Counts of `child | parents` in the CPT layout (`config * r + state`, last parent fastest),

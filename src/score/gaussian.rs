@@ -475,7 +475,7 @@ fn check_columns(
 
 /// The MLE variance of a column over all its rows, or 1 when that is not positive (a constant
 /// column): the unit of the ridge.
-fn overall_variance(col: &[f64]) -> f64 {
+pub(crate) fn overall_variance(col: &[f64]) -> f64 {
     let n = col.len() as f64;
     let mean = col.iter().sum::<f64>() / n;
     let v = col.iter().map(|x| (x - mean) * (x - mean)).sum::<f64>() / n;
@@ -569,14 +569,35 @@ impl Groups {
 }
 
 /// The residual scatter matrix `RᵀR` (`d × d`, row-major) of the least-squares regression of
-/// `y` (`d` columns) on `x` (`p` columns) with an intercept, over `rows`.
+/// `y` (`d` columns) on `x` (`p` columns) with an intercept, over `rows`
+/// ([`least_squares`]).
+fn residual_scatter(rows: &[u32], y: &[&[f64]], x: &[&[f64]]) -> Vec<f64> {
+    least_squares(rows, y, x).scatter
+}
+
+/// A multivariate least-squares regression with an intercept (see [`least_squares`]).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct LeastSquares {
+    /// `d` intercepts.
+    pub intercept: Vec<f64>,
+    /// `d × p` coefficients, row-major (`coefficients[k * p + j]`: regressor `j`, output
+    /// `k`); 0 for a regressor dropped as aliased.
+    pub coefficients: Vec<f64>,
+    /// The residual scatter `RᵀR`, `d × d`, row-major (symmetric).
+    pub scatter: Vec<f64>,
+    /// The regressors kept (not aliased).
+    pub active: usize,
+}
+
+/// The least-squares regression of `y` (`d` columns) on `x` (`p` columns) with an intercept,
+/// over `rows`: coefficients, intercepts and the residual scatter.
 ///
 /// The normal equations of the centred regressors are solved by a Cholesky factorisation
 /// written here rather than taken from linfa-linalg: the matrices are tiny (`p × p`), and the
 /// factorisation has to drop aliased regressors pivot by pivot (constant or collinear parents
 /// in a configuration), which a library Cholesky reports only as a failure. The residuals are
 /// then formed row by row (more accurate than `Syy − SxyᵀSxx⁻¹Sxy` for near-perfect fits).
-fn residual_scatter(rows: &[u32], y: &[&[f64]], x: &[&[f64]]) -> Vec<f64> {
+pub(crate) fn least_squares(rows: &[u32], y: &[&[f64]], x: &[&[f64]]) -> LeastSquares {
     let (d, p) = (y.len(), x.len());
     let nc = rows.len() as f64;
     let mean = |c: &[f64]| rows.iter().map(|&i| c[i as usize]).sum::<f64>() / nc;
@@ -584,6 +605,7 @@ fn residual_scatter(rows: &[u32], y: &[&[f64]], x: &[&[f64]]) -> Vec<f64> {
     let mx: Vec<f64> = x.iter().map(|c| mean(c)).collect();
     // Coefficients `b[j * d + k]` of regressor j for child dimension k (0 for aliased ones).
     let mut b = vec![0.0; p * d];
+    let mut kept = 0;
     if p > 0 {
         let mut sxx = vec![0.0; p * p];
         let mut sxy = vec![0.0; p * d];
@@ -625,6 +647,7 @@ fn residual_scatter(rows: &[u32], y: &[&[f64]], x: &[&[f64]]) -> Vec<f64> {
             let ljj = piv.sqrt();
             l[j * p + j] = ljj;
             active[j] = true;
+            kept += 1;
             for i in j + 1..p {
                 let mut s = sxx[j * p + i]; // upper triangle holds (j, i), j < i
                 for m in 0..j {
@@ -689,7 +712,21 @@ fn residual_scatter(rows: &[u32], y: &[&[f64]], x: &[&[f64]]) -> Vec<f64> {
             e[k * d + m] = e[m * d + k];
         }
     }
-    e
+    let intercept = (0..d)
+        .map(|k| my[k] - (0..p).map(|j| b[j * d + k] * mx[j]).sum::<f64>())
+        .collect();
+    let mut coefficients = vec![0.0; d * p];
+    for j in 0..p {
+        for k in 0..d {
+            coefficients[k * p + j] = b[j * d + k];
+        }
+    }
+    LeastSquares {
+        intercept,
+        coefficients,
+        scatter: e,
+        active: kept,
+    }
 }
 
 /// Cholesky factor (lower, row-major) of a symmetric `d × d` matrix, or `None` when a pivot is
@@ -717,21 +754,56 @@ fn cholesky(a: &[f64], d: usize, floor: &[f64]) -> Option<Vec<f64>> {
     Some(l)
 }
 
-/// The Gaussian log-likelihood of `nc` rows with MLE residual covariance `e / nc`, and whether
-/// the ridge rule of the module doc was applied.
-fn gaussian_ll(e: &[f64], nc: usize, d: usize, scale: &[f64], ridge: f64) -> (f64, bool) {
+/// The covariance at which a configuration's likelihood is evaluated (the ridge rule of the
+/// module doc), from the residual scatter `e` of `nc` rows.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) enum Covariance {
+    /// The MLE `Σ̂ = e / nc`, well conditioned, and its lower Cholesky factor.
+    Mle {
+        /// `Σ̂`, `d × d` row-major.
+        sigma: Vec<f64>,
+        /// Its lower Cholesky factor.
+        chol: Vec<f64>,
+    },
+    /// `Σ̃ = Σ̂ + λ diag(v)` with the `λ` (the ridge, or ten, a hundred… times it when
+    /// rounding left `Σ̂` slightly indefinite) whose factorisation succeeded.
+    Ridged {
+        /// `Σ̂`.
+        sigma: Vec<f64>,
+        /// `Σ̃`.
+        ridged: Vec<f64>,
+        /// The lower Cholesky factor of `Σ̃`.
+        chol: Vec<f64>,
+        /// The `λ` used.
+        lambda: f64,
+    },
+    /// Squares too large for `f64` (or no `λ` factorised).
+    Overflow,
+}
+
+/// The covariance of the ridge rule for residual scatter `e` (`d × d`) of `nc` rows, with
+/// `scale` the overall variances `v` and `ridge` the `λ`; `force` ridges even a
+/// well-conditioned `Σ̂` (a caller's own rule, e.g. too few rows).
+pub(crate) fn regularised_covariance(
+    e: &[f64],
+    nc: usize,
+    d: usize,
+    scale: &[f64],
+    ridge: f64,
+    force: bool,
+) -> Covariance {
     let n = nc as f64;
-    let df = d as f64;
     let sigma: Vec<f64> = e.iter().map(|x| x / n).collect();
     let floor: Vec<f64> = scale.iter().map(|v| ridge * v).collect();
-    if let Some(l) = cholesky(&sigma, d, &floor) {
-        let logdet: f64 = (0..d).map(|j| 2.0 * l[j * d + j].ln()).sum();
-        return (-n / 2.0 * (df * LN_2PI + logdet + df), false);
+    if !force {
+        if let Some(chol) = cholesky(&sigma, d, &floor) {
+            return Covariance::Mle { sigma, chol };
+        }
     }
     // Ridge: Σ̃ = Σ̂ + λ diag(v); its factorisation cannot fail for a positive semi-definite
     // Σ̂, but rounding can make Σ̂ slightly indefinite, so the ridge grows until it succeeds.
     if sigma.iter().any(|x| !x.is_finite()) {
-        return (f64::NEG_INFINITY, true); // squares too large for f64
+        return Covariance::Overflow; // squares too large for f64
     }
     let zero = vec![0.0; d];
     let mut lambda = ridge;
@@ -740,7 +812,32 @@ fn gaussian_ll(e: &[f64], nc: usize, d: usize, scale: &[f64], ridge: f64) -> (f6
         for j in 0..d {
             t[j * d + j] += lambda * scale[j];
         }
-        if let Some(l) = cholesky(&t, d, &zero) {
+        if let Some(chol) = cholesky(&t, d, &zero) {
+            return Covariance::Ridged {
+                sigma,
+                ridged: t,
+                chol,
+                lambda,
+            };
+        }
+        lambda *= 10.0;
+    }
+    Covariance::Overflow
+}
+
+/// The Gaussian log-likelihood of `nc` rows with MLE residual covariance `e / nc`, and whether
+/// the ridge rule of the module doc was applied.
+fn gaussian_ll(e: &[f64], nc: usize, d: usize, scale: &[f64], ridge: f64) -> (f64, bool) {
+    let n = nc as f64;
+    let df = d as f64;
+    match regularised_covariance(e, nc, d, scale, ridge, false) {
+        Covariance::Mle { chol: l, .. } => {
+            let logdet: f64 = (0..d).map(|j| 2.0 * l[j * d + j].ln()).sum();
+            (-n / 2.0 * (df * LN_2PI + logdet + df), false)
+        }
+        Covariance::Ridged {
+            chol: l, lambda, ..
+        } => {
             let logdet: f64 = (0..d).map(|j| 2.0 * l[j * d + j].ln()).sum();
             // tr(Σ̃⁻¹Σ̂) = d − λ Σ_j v_j (Σ̃⁻¹)_jj, (Σ̃⁻¹)_jj = ‖L⁻¹ e_j‖².
             let mut tr = df;
@@ -756,11 +853,10 @@ fn gaussian_ll(e: &[f64], nc: usize, d: usize, scale: &[f64], ridge: f64) -> (f6
                 }
                 tr -= lambda * scale[j] * z[j..].iter().map(|x| x * x).sum::<f64>();
             }
-            return (-n / 2.0 * (df * LN_2PI + logdet + tr), true);
+            (-n / 2.0 * (df * LN_2PI + logdet + tr), true)
         }
-        lambda *= 10.0;
+        Covariance::Overflow => (f64::NEG_INFINITY, true),
     }
-    (f64::NEG_INFINITY, true)
 }
 
 #[cfg(test)]

@@ -7,6 +7,9 @@
 //! - [`clg_infer`]: the exact posterior of a discrete target in a mixed (CLG) network, given
 //!   discrete and Gaussian evidence, compiled once per target and cached per observation
 //!   pattern.
+//! - [`clg_fit`]: maximum-likelihood parameters of a mixed (CLG) network for a DAG over
+//!   discrete and Gaussian data (the ridge rule of the Gaussian scores for singular fits),
+//!   its log-likelihood, and classification with Gaussian evidence.
 //! - [`relevance`]: barren-node and d-separation pruning of a query.
 //! - [`classify`]: the posterior of a target for every row of a test set, compiled once for
 //!   the set of evidence nodes and cached per distinct evidence tuple.
@@ -16,6 +19,7 @@
 //!   posterior per true state.
 
 pub mod classify;
+pub mod clg_fit;
 pub mod clg_infer;
 pub mod confusion;
 pub mod evidence;
@@ -25,6 +29,10 @@ pub mod predict;
 pub mod relevance;
 
 pub use classify::{classify, evaluate, Classification, Classifier};
+pub use clg_fit::{
+    classify_clg, clg_log_likelihood, evaluate_clg, fit_clg, ClgClassification, ClgFitOptions,
+    ClgFitted, RidgedFit,
+};
 pub use clg_infer::{ClgEngine, ClgQuery, MixedEvidence};
 pub use confusion::{argmax, ConfusionMatrix};
 pub use evidence::{Evidence, Finding};

@@ -719,11 +719,13 @@ pub fn classify_clg(
         match res {
             Ok(p) => posteriors.push(p),
             Err(e) => {
-                return Err(Error::inconsistent(format!(
-                    "data row {} (line {} of a CSV file with a header): {e}",
-                    row + 1,
-                    row + 2
-                )))
+                return Err(e.map_message(|m| {
+                    format!(
+                        "data row {} (line {} of a CSV file with a header): {m}",
+                        row + 1,
+                        row + 2
+                    )
+                }))
             }
         }
     }

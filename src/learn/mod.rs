@@ -302,15 +302,15 @@ impl Algo {
     }
 
     /// Checks that this learner and `kind` can learn from `data`: with Gaussian nodes the
-    /// score must be a conditional Gaussian one ([`ScoreKind::check_data`]), a classifier's
-    /// class must be discrete, and PC (whose tests count discrete cells) refuses them.
+    /// score must be a conditional Gaussian one ([`ScoreKind::check_data`]) and a classifier's
+    /// class must be discrete (PC takes them: its tests of families with a Gaussian node are
+    /// Fisher's z and a likelihood-ratio test, see [`pc`]).
     pub fn check_data(&self, data: &crate::data::dataset::Dataset, kind: ScoreKind) -> Result<()> {
         if !data.has_gaussian() {
             return Ok(());
         }
         kind.check_data(data)?;
         let class = match self {
-            Algo::Pc(_) => return data.refuse_gaussian("pc"),
             Algo::Nb(p) => Some(&p.target),
             Algo::Tan(p) => Some(&p.target),
             _ => None,

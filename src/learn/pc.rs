@@ -98,6 +98,8 @@ use crate::learn::{Constraints, LearnContext, LearnResult};
 use crate::network::cpdag::{extend, extend_relaxed, meek_with, Pdag};
 use crate::network::dag::Dag;
 use crate::score::counts::{family_counts, FamilyCounts};
+use crate::score::gaussian::GaussianScoreKind;
+use crate::score::mixed::mixed_local_score;
 use crate::score::Scorer;
 use crate::{Error, Result};
 
@@ -192,15 +194,34 @@ impl Default for PcParams {
     }
 }
 
-/// The result of one G² test of `x ⊥ y | S`.
+/// Which test of conditional independence produced a [`CiTest`] (see the module docs).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CiMethod {
+    /// The G² test on counts (every node of the family discrete).
+    G2,
+    /// Fisher's z of the partial correlation (`x`, `y` and `S` all 1-dimensional Gaussian).
+    FisherZ,
+    /// The conditional Gaussian likelihood-ratio test (mixed families, or Gaussian nodes of
+    /// several dimensions).
+    LikelihoodRatio,
+}
+
+/// The result of one test of `x ⊥ y | S`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct CiTest {
-    /// The G² statistic.
+    /// The statistic on the chi-square scale: G² for [`CiMethod::G2`], the likelihood-ratio
+    /// statistic `2 (LL(c | p, S) − LL(c | S))` for [`CiMethod::LikelihoodRatio`], and `z²`
+    /// for [`CiMethod::FisherZ`] (its two-sided normal p-value is the chi-square(1) tail of
+    /// `z²`).
     pub g2: f64,
-    /// Degrees of freedom (adjusted for empty strata and states, see the module docs).
+    /// Degrees of freedom (G²: adjusted for empty strata and states; likelihood ratio: the
+    /// difference of the parameter counts; Fisher's z: 1). 0 marks an inconclusive test (see
+    /// [`PcParams::inconclusive_zero_df`]).
     pub df: f64,
-    /// Chi-square upper-tail p-value (1 when `df` is 0).
+    /// The p-value (1 when `df` is 0).
     pub p_value: f64,
+    /// The test that was run.
+    pub method: CiMethod,
 }
 
 /// Marginal quantities of a table `v | S`: Σ c ln c over cells, Σ n_z ln n_z over rows, and
@@ -282,7 +303,231 @@ pub fn g2_test(data: &Dataset, x: usize, y: usize, s: &[usize]) -> CiTest {
         g2,
         df,
         p_value: p_value(g2, df),
+        method: CiMethod::G2,
     }
+}
+
+/// Whether the test of `x ⊥ y | s` involves a Gaussian node (then it is not the G² test).
+fn touches_gaussian(data: &Dataset, x: usize, y: usize, s: &[usize]) -> bool {
+    data.is_gaussian(x) || data.is_gaussian(y) || s.iter().any(|&v| data.is_gaussian(v))
+}
+
+/// The column of a 1-dimensional Gaussian node.
+fn one_dim(data: &Dataset, v: usize) -> Option<&[f64]> {
+    data.gaussian(v)
+        .filter(|c| c.len() == 1)
+        .map(|c| c[0].as_slice())
+}
+
+/// Whether Fisher's z applies: `x`, `y` and every node of `s` 1-dimensional Gaussian.
+fn fisher_applies(data: &Dataset, x: usize, y: usize, s: &[usize]) -> bool {
+    std::iter::once(x)
+        .chain(std::iter::once(y))
+        .chain(s.iter().copied())
+        .all(|v| one_dim(data, v).is_some())
+}
+
+/// Checks the nodes of a test: in range, `x ≠ y`, `s` without `x`, `y` or repeats.
+fn check_family(data: &Dataset, x: usize, y: usize, s: &[usize]) -> Result<()> {
+    let n = data.n();
+    if let Some(&v) = [x, y].iter().chain(s).find(|&&v| v >= n) {
+        return Err(Error::bad_param(format!(
+            "independence test: node index {v} is out of range (the data have {n} nodes)"
+        )));
+    }
+    let mut all: Vec<usize> = [x, y].iter().chain(s).copied().collect();
+    all.sort_unstable();
+    if let Some(w) = all.windows(2).find(|w| w[0] == w[1]) {
+        return Err(Error::bad_param(format!(
+            "independence test: node '{}' appears twice in the test",
+            data.name(w[0])
+        )));
+    }
+    Ok(())
+}
+
+/// An inconclusive test (0 degrees of freedom, p = 1).
+fn inconclusive(method: CiMethod) -> CiTest {
+    CiTest {
+        g2: 0.0,
+        df: 0.0,
+        p_value: 1.0,
+        method,
+    }
+}
+
+/// The test PC runs for `x ⊥ y | s` on `data` (see the module docs): the G² test
+/// ([`g2_test`]) when every node is discrete, Fisher's z ([`fisher_z_test`]) when all are
+/// 1-dimensional Gaussian, and the likelihood-ratio test ([`lr_test`]) otherwise. The same
+/// result, to the bit, for `(x, y)` and `(y, x)`, in any order of `s` and of the data's
+/// nodes. Errors on nodes out of range or repeated.
+pub fn ci_test(data: &Dataset, x: usize, y: usize, s: &[usize]) -> Result<CiTest> {
+    check_family(data, x, y, s)?;
+    if !touches_gaussian(data, x, y, s) {
+        Ok(g2_test(data, x, y, s))
+    } else if fisher_applies(data, x, y, s) {
+        fisher_z_test(data, x, y, s)
+    } else {
+        lr_test(data, x, y, s)
+    }
+}
+
+/// Fisher's z test of `x ⊥ y | s` on 1-dimensional Gaussian nodes (see the module docs):
+/// the partial correlation `r`, `z = atanh(r) · sqrt(N − |s| − 3)` and the two-sided normal
+/// p-value. Inconclusive (0 df, p = 1) when `N ≤ |s| + 3` or when `x` or `y` is constant or
+/// a linear function of `s`. An error when a node is not a 1-dimensional Gaussian node.
+pub fn fisher_z_test(data: &Dataset, x: usize, y: usize, s: &[usize]) -> Result<CiTest> {
+    check_family(data, x, y, s)?;
+    // S by name, then x and y by name: the same arithmetic in any node order and both ways.
+    let mut order = s.to_vec();
+    order.sort_by(|&a, &b| data.name(a).cmp(data.name(b)));
+    if data.name(x) <= data.name(y) {
+        order.extend([x, y]);
+    } else {
+        order.extend([y, x]);
+    }
+    let cols = order
+        .iter()
+        .map(|&v| {
+            one_dim(data, v).ok_or_else(|| {
+                Error::bad_param(format!(
+                    "Fisher's z: node '{}' is not a 1-dimensional Gaussian node",
+                    data.name(v)
+                ))
+            })
+        })
+        .collect::<Result<Vec<&[f64]>>>()?;
+    let n = data.rows();
+    let dof = n as f64 - s.len() as f64 - 3.0;
+    let r = match partial_correlation(&cols) {
+        Some(r) if dof > 0.0 => r,
+        _ => return Ok(inconclusive(CiMethod::FisherZ)),
+    };
+    let z = r.atanh() * dof.sqrt();
+    let p = statrs::function::erf::erfc(z.abs() / std::f64::consts::SQRT_2);
+    Ok(CiTest {
+        g2: z * z,
+        df: 1.0,
+        p_value: p.clamp(0.0, 1.0),
+        method: CiMethod::FisherZ,
+    })
+}
+
+/// A conditioning column whose residual sum of squares given the earlier ones is at most
+/// this fraction of its own centred sum of squares is dropped (collinear, or constant); `x`
+/// or `y` that small given `S` makes the test inconclusive.
+const PARTIAL_TOL: f64 = 1e-10;
+
+/// The partial correlation of the last two columns given the others (in the given order),
+/// from the Cholesky factor `L` of their centred cross-product matrix: with the conditioning
+/// columns first, the last 2×2 block of `L` is `[[l_xx, 0], [l_yx, l_yy]]` and
+/// `r = l_yx / sqrt(l_yx² + l_yy²)`. Conditioning columns that are (nearly) linear in the
+/// earlier ones are dropped; `None` when `x` or `y` is (nearly) linear in the conditioning
+/// columns, or there are no rows.
+fn partial_correlation(cols: &[&[f64]]) -> Option<f64> {
+    let m = cols.len();
+    let n = cols.first().map_or(0, |c| c.len());
+    if m < 2 || n == 0 {
+        return None;
+    }
+    let centred: Vec<Vec<f64>> = cols
+        .iter()
+        .map(|c| {
+            let mean = c.iter().sum::<f64>() / n as f64;
+            c.iter().map(|v| v - mean).collect()
+        })
+        .collect();
+    let mut cross = vec![vec![0.0; m]; m];
+    for i in 0..m {
+        for j in 0..=i {
+            let v: f64 = centred[i].iter().zip(&centred[j]).map(|(a, b)| a * b).sum();
+            cross[i][j] = v;
+            cross[j][i] = v;
+        }
+    }
+    let (xi, yi) = (m - 2, m - 1);
+    let mut l = vec![vec![0.0; m]; m];
+    for j in 0..m {
+        let own = cross[j][j];
+        let pivot = own - (0..j).map(|k| l[j][k] * l[j][k]).sum::<f64>();
+        if j == yi {
+            // y given S alone is l_yx² + pivot.
+            let given_s = l[yi][xi] * l[yi][xi] + pivot.max(0.0);
+            if !(own > 0.0 && given_s > PARTIAL_TOL * own) {
+                return None;
+            }
+            return Some((l[yi][xi] / given_s.sqrt()).clamp(-1.0, 1.0));
+        }
+        if !(own > 0.0 && pivot > PARTIAL_TOL * own) {
+            if j == xi {
+                return None;
+            }
+            continue; // a dropped conditioning column: its column of L stays 0
+        }
+        let d = pivot.sqrt();
+        l[j][j] = d;
+        for i in j + 1..m {
+            let v = cross[i][j] - (0..j).map(|k| l[i][k] * l[j][k]).sum::<f64>();
+            l[i][j] = v / d;
+        }
+    }
+    None
+}
+
+/// Which node is the child of the likelihood-ratio test of `x ⊥ y | S`, and which the added
+/// parent: the Gaussian one of a mixed pair is the child; of two nodes of the same kind, the
+/// one with the smaller name (so the test does not depend on the order of `x` and `y`).
+fn lr_roles(data: &Dataset, x: usize, y: usize) -> (usize, usize) {
+    match (data.is_gaussian(x), data.is_gaussian(y)) {
+        (true, false) => (x, y),
+        (false, true) => (y, x),
+        _ if data.name(x) <= data.name(y) => (x, y),
+        _ => (y, x),
+    }
+}
+
+/// The maximised conditional Gaussian log-likelihood and parameter count of `c | parents`.
+fn mixed_ll(data: &Dataset, c: usize, parents: &[usize]) -> Result<(f64, f64)> {
+    let l = mixed_local_score(data, GaussianScoreKind::LogLik, c, parents)?;
+    Ok((l.log_lik, l.params))
+}
+
+/// The likelihood-ratio test of `x ⊥ y | s` with conditional Gaussian likelihoods (see the
+/// module docs): `G = 2 (LL(c | p, s) − LL(c | s))` with the child `c` and the added parent
+/// `p` as the module docs choose them, `df = params(c | p, s) − params(c | s)`, chi-square
+/// p-value. Any mix of discrete and Gaussian nodes (on all-discrete data it is the G² test
+/// without the degrees-of-freedom adjustment). Errors as [`mixed_local_score`] does.
+pub fn lr_test(data: &Dataset, x: usize, y: usize, s: &[usize]) -> Result<CiTest> {
+    check_family(data, x, y, s)?;
+    let mut s = s.to_vec();
+    s.sort_unstable();
+    lr_with(data, x, y, &s, &|c, ps| mixed_ll(data, c, ps))
+}
+
+/// The (log-likelihood, parameter count) of a child given parents sorted by index.
+type LogLikFn<'a> = dyn Fn(usize, &[usize]) -> Result<(f64, f64)> + 'a;
+
+/// [`lr_test`] with the log-likelihoods of `ll` (`s` sorted by index; the parent sets
+/// handed to `ll` are sorted by index too).
+fn lr_with(data: &Dataset, x: usize, y: usize, s: &[usize], ll: &LogLikFn<'_>) -> Result<CiTest> {
+    let (c, p) = lr_roles(data, x, y);
+    let mut with = s.to_vec();
+    with.push(p);
+    with.sort_unstable();
+    let (l1, k1) = ll(c, &with)?;
+    let (l0, k0) = ll(c, s)?;
+    let df = k1 - k0;
+    if df.is_nan() || df <= 0.0 {
+        return Ok(inconclusive(CiMethod::LikelihoodRatio));
+    }
+    // The ridge can make the difference slightly negative; NaN (−∞ − −∞) counts as 0.
+    let g = (2.0 * (l1 - l0)).max(0.0);
+    Ok(CiTest {
+        g2: g,
+        df,
+        p_value: p_value(g, df),
+        method: CiMethod::LikelihoodRatio,
+    })
 }
 
 /// Cached marginal tables keyed by (variable, sorted conditioning set).
@@ -291,19 +536,33 @@ type MarginalCache = Mutex<HashMap<(usize, Vec<usize>), Arc<Marginal>>>;
 /// Cached (p-value, df) keyed by (smaller node, larger node, sorted conditioning set).
 type PValueCache = Mutex<HashMap<(usize, usize, Vec<usize>), (f64, f64)>>;
 
+/// Cached conditional Gaussian (log-likelihood, parameter count) keyed by (child, parents
+/// sorted by index).
+type LogLikCache = Mutex<HashMap<(usize, Vec<usize>), (f64, f64)>>;
+
 /// What PC asks of its independence test: the p-value and degrees of freedom of
-/// `x ⊥ y | s` (`s` sorted), and how many distinct tests were computed. The G² [`Tester`]
-/// is the one learners use; the unit tests answer from a hand-written table instead.
+/// `x ⊥ y | s` (`s` sorted), how many distinct tests were computed, and the first error a
+/// test met (a failed test answers "inconclusive" and the run then fails with the error).
+/// The [`Tester`] is the one learners use; the unit tests answer from a hand-written table
+/// instead.
 trait Independence: Sync {
     fn p(&self, x: usize, y: usize, s: &[usize]) -> (f64, f64);
     fn computed(&self) -> usize;
+    fn take_error(&self) -> Option<Error> {
+        None
+    }
 }
 
-/// A G² tester that caches the marginal tables `v | S` (shared by many tests).
+/// The tester of [`ci_test`]: it caches every result, the marginal tables `v | S` of the G²
+/// tests and the log-likelihoods `c | S` of the likelihood-ratio tests (shared by many
+/// tests). Every cached value is a pure function of its key, so the order in which the
+/// parallel tests fill the caches changes nothing.
 struct Tester<'a> {
     data: &'a Dataset,
     cache: MarginalCache,
+    lls: LogLikCache,
     results: PValueCache,
+    error: Mutex<Option<Error>>,
 }
 
 impl<'a> Tester<'a> {
@@ -311,7 +570,9 @@ impl<'a> Tester<'a> {
         Tester {
             data,
             cache: Mutex::new(HashMap::new()),
+            lls: Mutex::new(HashMap::new()),
             results: Mutex::new(HashMap::new()),
+            error: Mutex::new(None),
         }
     }
 
@@ -328,6 +589,38 @@ impl<'a> Tester<'a> {
             .or_insert(m)
             .clone()
     }
+
+    /// The cached [`mixed_ll`] of `c | parents` (`parents` sorted by index).
+    fn log_lik(&self, c: usize, parents: &[usize]) -> Result<(f64, f64)> {
+        let key = (c, parents.to_vec());
+        if let Some(&r) = self.lls.lock().expect("cache lock").get(&key) {
+            return Ok(r);
+        }
+        let r = mixed_ll(self.data, c, parents)?;
+        self.lls.lock().expect("cache lock").insert(key, r);
+        Ok(r)
+    }
+
+    /// The G² test of `x ⊥ y | s` (`x < y`, `s` sorted) from cached marginals.
+    fn g2(&self, x: usize, y: usize, s: &[usize]) -> (f64, f64) {
+        let mut ys = Vec::with_capacity(s.len() + 1);
+        ys.push(y);
+        ys.extend_from_slice(s);
+        let joint = family_counts(self.data, x, &ys);
+        let (mx, my) = (self.marginal(x, s), self.marginal(y, s));
+        let q_s: f64 = s.iter().map(|&v| self.data.cardinality(v) as f64).product();
+        let (g2, df) = g2_from(&joint, &mx, &my, q_s);
+        (p_value(g2, df), df)
+    }
+
+    /// Fisher's z or the likelihood-ratio test of `x ⊥ y | s` (`s` sorted).
+    fn gaussian(&self, x: usize, y: usize, s: &[usize]) -> Result<CiTest> {
+        if fisher_applies(self.data, x, y, s) {
+            fisher_z_test(self.data, x, y, s)
+        } else {
+            lr_with(self.data, x, y, s, &|c, ps| self.log_lik(c, ps))
+        }
+    }
 }
 
 impl Independence for Tester<'_> {
@@ -343,18 +636,25 @@ impl Independence for Tester<'_> {
         if let Some(&r) = self.results.lock().expect("cache lock").get(&key) {
             return r;
         }
-        // G² is symmetric in x and y: always count the smaller as the child.
+        // Every test is symmetric in x and y: always pass the smaller first.
         let (x, y) = (key.0, key.1);
-        let mut ys = Vec::with_capacity(s.len() + 1);
-        ys.push(y);
-        ys.extend_from_slice(s);
-        let joint = family_counts(self.data, x, &ys);
-        let (mx, my) = (self.marginal(x, s), self.marginal(y, s));
-        let q_s: f64 = s.iter().map(|&v| self.data.cardinality(v) as f64).product();
-        let (g2, df) = g2_from(&joint, &mx, &my, q_s);
-        let r = (p_value(g2, df), df);
+        let r = if touches_gaussian(self.data, x, y, s) {
+            match self.gaussian(x, y, s) {
+                Ok(t) => (t.p_value, t.df),
+                Err(e) => {
+                    self.error.lock().expect("error lock").get_or_insert(e);
+                    (1.0, 0.0)
+                }
+            }
+        } else {
+            self.g2(x, y, s)
+        };
         self.results.lock().expect("cache lock").insert(key, r);
         r
+    }
+
+    fn take_error(&self) -> Option<Error> {
+        self.error.lock().expect("error lock").take()
     }
 }
 
@@ -486,6 +786,9 @@ fn pc_with(
         }
     }
     let (cands, more_tests, ambiguous) = collider_candidates(&pdag, &sepsets, tester, p);
+    if let Some(e) = tester.take_error() {
+        return Err(e);
+    }
     // Requests counted both phases, repeated ones included; report the distinct tests.
     debug_assert!(tests + more_tests >= tester.computed());
     tests = tester.computed();
@@ -988,6 +1291,265 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// Standard normal draws (Box–Muller on the crate's seeded RNG).
+    fn normals(n: usize, seed: u64) -> Vec<f64> {
+        use rand::Rng;
+        let mut rng = crate::rng::rng_from_seed(seed);
+        (0..n)
+            .map(|_| {
+                let u: f64 = 1.0 - rng.random::<f64>();
+                let v: f64 = rng.random::<f64>();
+                (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
+            })
+            .collect()
+    }
+
+    /// A data set of discrete nodes (`(name, codes, cardinality)`) and Gaussian nodes
+    /// (`(name, columns)`), discrete first.
+    fn mixed(
+        discrete: &[(&str, Vec<usize>, usize)],
+        gaussian: Vec<(&str, Vec<Vec<f64>>)>,
+    ) -> Dataset {
+        use crate::data::dataset::GAUSSIAN_STATE;
+        let rows = discrete
+            .first()
+            .map(|d| d.1.len())
+            .or_else(|| gaussian.first().map(|g| g.1[0].len()))
+            .unwrap_or(0);
+        let mut names: Vec<String> = discrete.iter().map(|d| d.0.to_string()).collect();
+        let mut states: Vec<Vec<String>> = discrete
+            .iter()
+            .map(|d| (0..d.2).map(|k| format!("s{k}")).collect())
+            .collect();
+        let mut codes: Vec<Vec<usize>> = discrete.iter().map(|d| d.1.clone()).collect();
+        for g in &gaussian {
+            names.push(g.0.to_string());
+            states.push(vec![GAUSSIAN_STATE.to_string()]);
+            codes.push(vec![0; rows]);
+        }
+        let mut d = Dataset::new(names, states, codes).unwrap();
+        for (i, (_, cols)) in gaussian.into_iter().enumerate() {
+            d.set_gaussian(discrete.len() + i, cols).unwrap();
+        }
+        d
+    }
+
+    /// A Gaussian chain X -> Y -> Z (nodes 0, 1, 2) of `n` rows.
+    fn gaussian_chain(n: usize, seed: u64) -> Dataset {
+        let (e1, e2, e3) = (normals(n, seed), normals(n, seed + 1), normals(n, seed + 2));
+        let x: Vec<f64> = e1.iter().map(|e| 1.0 + 2.0 * e).collect();
+        let y: Vec<f64> = x.iter().zip(&e2).map(|(x, e)| 0.7 * x + e).collect();
+        let z: Vec<f64> = y.iter().zip(&e3).map(|(y, e)| -1.5 * y + 3.0 + e).collect();
+        mixed(&[], vec![("X", vec![x]), ("Y", vec![y]), ("Z", vec![z])])
+    }
+
+    fn corr(a: &[f64], b: &[f64]) -> f64 {
+        let n = a.len() as f64;
+        let (ma, mb) = (a.iter().sum::<f64>() / n, b.iter().sum::<f64>() / n);
+        let sab: f64 = a.iter().zip(b).map(|(x, y)| (x - ma) * (y - mb)).sum();
+        let saa: f64 = a.iter().map(|x| (x - ma).powi(2)).sum();
+        let sbb: f64 = b.iter().map(|y| (y - mb).powi(2)).sum();
+        sab / (saa * sbb).sqrt()
+    }
+
+    /// Two-sided normal p-value of `z`, from the chi-square(1) tail of `z²`.
+    fn two_sided(z: f64) -> f64 {
+        p_value(z * z, 1.0)
+    }
+
+    #[test]
+    fn fisher_z_matches_the_partial_correlation_formula() {
+        let d = gaussian_chain(60, 5);
+        let col = |v: usize| d.gaussian(v).unwrap()[0].clone();
+        let (x, y, z) = (col(0), col(1), col(2));
+        let n = 60.0_f64;
+        // Marginal: z = atanh(r) sqrt(N − 3).
+        let r = corr(&x, &z);
+        let t = fisher_z_test(&d, 0, 2, &[]).unwrap();
+        let want = r.atanh() * (n - 3.0).sqrt();
+        assert_eq!(t.method, CiMethod::FisherZ);
+        assert!(
+            (t.g2 - want * want).abs() < 1e-9 * want * want,
+            "{t:?} vs {want}"
+        );
+        assert!((t.p_value - two_sided(want)).abs() < 1e-12);
+        // Given Y: the 3×3 formula r_xz.y = (r_xz − r_xy r_yz) / sqrt((1 − r_xy²)(1 − r_yz²)).
+        let (rxy, ryz) = (corr(&x, &y), corr(&y, &z));
+        let partial = (r - rxy * ryz) / ((1.0 - rxy * rxy) * (1.0 - ryz * ryz)).sqrt();
+        let t = fisher_z_test(&d, 0, 2, &[1]).unwrap();
+        let want = partial.atanh() * (n - 4.0).sqrt();
+        assert!((t.g2 - want * want).abs() < 1e-9, "{t:?} vs {want}");
+        assert!((t.p_value - two_sided(want)).abs() < 1e-9);
+        assert_eq!(t.df, 1.0);
+        // Cross-check: −N/2 ln(1 − r²) = LL(x | y, S) − LL(x | S) (MLE Gaussian likelihoods).
+        let ll = |c: usize, ps: &[usize]| mixed_ll(&d, c, ps).unwrap().0;
+        let gain = ll(0, &[1, 2]) - ll(0, &[1]);
+        assert!(
+            (-n / 2.0 * (1.0 - partial * partial).ln() - gain).abs() < 1e-8 * gain.abs().max(1.0)
+        );
+        // Symmetric and free of the node order, to the bit.
+        let back = fisher_z_test(&d, 2, 0, &[1]).unwrap();
+        assert_eq!(back, t);
+        let p = d.select_nodes(&[2, 0, 1]);
+        assert_eq!(fisher_z_test(&p, 1, 0, &[2]).unwrap(), t);
+        // ci_test dispatches to it.
+        assert_eq!(ci_test(&d, 0, 2, &[1]).unwrap(), t);
+    }
+
+    #[test]
+    fn fisher_z_accepts_the_chains_independence_and_rejects_the_dependence() {
+        let d = gaussian_chain(2000, 11);
+        let given_y = ci_test(&d, 0, 2, &[1]).unwrap();
+        assert!(given_y.p_value > 0.05, "{given_y:?}");
+        let marginal = ci_test(&d, 0, 2, &[]).unwrap();
+        assert!(marginal.p_value < 1e-12, "{marginal:?}");
+        // Conditioning on the endpoint does not separate the neighbours.
+        assert!(ci_test(&d, 0, 1, &[2]).unwrap().p_value < 1e-12);
+    }
+
+    #[test]
+    fn fisher_z_is_inconclusive_on_a_determined_node_and_refuses_other_nodes() {
+        let x = normals(50, 3);
+        let y: Vec<f64> = x.iter().map(|v| 2.0 * v + 1.0).collect();
+        let z = normals(50, 4);
+        let d = mixed(
+            &[("T", (0..50).map(|i| i % 2).collect(), 2)],
+            vec![("X", vec![x]), ("Y", vec![y]), ("Z", vec![z])],
+        );
+        // Y is a linear function of X: given X, nothing is left of it.
+        let t = fisher_z_test(&d, 2, 3, &[1]).unwrap();
+        assert_eq!((t.df, t.p_value), (0.0, 1.0));
+        // Perfectly correlated, not determined by S: p = 0.
+        assert_eq!(fisher_z_test(&d, 1, 2, &[]).unwrap().p_value, 0.0);
+        let e = fisher_z_test(&d, 0, 1, &[]).unwrap_err();
+        assert_eq!(e.kind(), crate::ErrorKind::BadParameter);
+        assert!(e.to_string().contains("'T'"), "{e}");
+        assert!(ci_test(&d, 1, 1, &[]).is_err());
+        assert!(ci_test(&d, 1, 2, &[7]).is_err());
+    }
+
+    /// T (discrete, 3 states) -> Y -> Z (Gaussian), with a 2-dimensional Gaussian W = Z + noise.
+    fn mixed_chain(n: usize, seed: u64) -> Dataset {
+        use rand::Rng;
+        let mut rng = crate::rng::rng_from_seed(seed);
+        let t: Vec<usize> = (0..n).map(|_| rng.random_range(0..3)).collect();
+        let (e1, e2) = (normals(n, seed + 1), normals(n, seed + 2));
+        let (e3, e4) = (normals(n, seed + 3), normals(n, seed + 4));
+        let y: Vec<f64> = t
+            .iter()
+            .zip(&e1)
+            .map(|(&t, e)| [0.0, 1.0, -0.5][t] + e)
+            .collect();
+        let z: Vec<f64> = y.iter().zip(&e2).map(|(y, e)| 0.8 * y + e).collect();
+        let w0: Vec<f64> = z.iter().zip(&e3).map(|(z, e)| z + e).collect();
+        let w1: Vec<f64> = z.iter().zip(&e4).map(|(z, e)| 0.5 * z - e).collect();
+        mixed(
+            &[("T", t, 3)],
+            vec![("Y", vec![y]), ("Z", vec![z]), ("W", vec![w0, w1])],
+        )
+    }
+
+    #[test]
+    fn the_likelihood_ratio_test_on_a_mixed_chain() {
+        let d = mixed_chain(2000, 21);
+        let (t, y, z, w) = (0, 1, 2, 3);
+        let given_y = ci_test(&d, t, z, &[y]).unwrap();
+        assert_eq!(given_y.method, CiMethod::LikelihoodRatio);
+        assert!(given_y.p_value > 0.05, "{given_y:?}");
+        // Z | T, Y against Z | Y, as the CLG counts parameters: (3 configurations − 1) ×
+        // (intercept, slope, variance).
+        assert_eq!(given_y.df, 6.0);
+        let marginal = ci_test(&d, t, y, &[]).unwrap();
+        assert!(marginal.p_value < 1e-12, "{marginal:?}");
+        // Y | T against Y: (3 − 1) × (intercept, variance).
+        assert_eq!(marginal.df, 4.0);
+        // Multi-dimensional W: the LR test, W ⊥ Y | Z accepted, W ⊥ Y rejected.
+        let wy = ci_test(&d, w, y, &[z]).unwrap();
+        assert_eq!(wy.method, CiMethod::LikelihoodRatio);
+        assert!(wy.p_value > 0.05, "{wy:?}");
+        assert!(ci_test(&d, w, y, &[]).unwrap().p_value < 1e-12);
+        // Discrete child with a Gaussian in S: T ⊥ W | Z.
+        assert!(ci_test(&d, t, w, &[z]).unwrap().p_value > 0.01);
+        // Symmetric and free of the node order, to the bit; p-values in [0, 1].
+        let perm = d.select_nodes(&[3, 2, 0, 1]); // W, Z, T, Y
+        let moved = [3usize, 2, 0, 1];
+        let inv = crate::learn::order::inverse(&moved);
+        let sets: [&[usize]; 4] = [&[], &[1], &[2], &[1, 2]];
+        for (a, b) in [(t, z), (t, y), (w, y), (t, w), (y, z)] {
+            for s in sets.iter().filter(|s| !s.contains(&a) && !s.contains(&b)) {
+                let one = ci_test(&d, a, b, s).unwrap();
+                assert!((0.0..=1.0).contains(&one.p_value), "{one:?}");
+                assert_eq!(ci_test(&d, b, a, s).unwrap(), one);
+                let ps: Vec<usize> = s.iter().map(|&v| inv[v]).collect();
+                assert_eq!(
+                    ci_test(&perm, inv[b], inv[a], &ps).unwrap(),
+                    one,
+                    "{a} {b} {s:?}"
+                );
+            }
+        }
+        // The cached tester gives the same p-values as the public test.
+        let tester = Tester::new(&d);
+        let one = ci_test(&d, t, z, &[y]).unwrap();
+        assert_eq!(tester.p(z, t, &[y]), (one.p_value, one.df));
+    }
+
+    #[test]
+    fn discrete_families_keep_the_g2_test() {
+        let d = mixed_chain(300, 2);
+        let g = ci_test(&d, 0, 0, &[]);
+        assert!(g.is_err());
+        let data = Dataset::new(
+            vec!["A".into(), "B".into(), "C".into()],
+            vec![vec!["0".into(), "1".into()]; 3],
+            vec![
+                (0..40).map(|i| i % 2).collect(),
+                (0..40).map(|i| (i / 3) % 2).collect(),
+                (0..40).map(|i| (i / 5) % 2).collect(),
+            ],
+        )
+        .unwrap();
+        assert_eq!(
+            ci_test(&data, 0, 1, &[2]).unwrap(),
+            g2_test(&data, 0, 1, &[2])
+        );
+        assert_eq!(g2_test(&data, 0, 1, &[2]).method, CiMethod::G2);
+    }
+
+    #[test]
+    fn pc_learns_a_mixed_chain_and_fails_cleanly_without_rows() {
+        let d = mixed_chain(2000, 21);
+        let o = pc(&d, &Constraints::default(), &PcParams::default(), &|| false).unwrap();
+        let mut skeleton: Vec<(usize, usize)> = o.pdag.undirected_edges();
+        skeleton.extend(
+            o.pdag
+                .directed_edges()
+                .into_iter()
+                .map(|(a, b)| (a.min(b), a.max(b))),
+        );
+        skeleton.sort_unstable();
+        assert_eq!(skeleton, vec![(0, 1), (1, 2), (2, 3)]);
+        // Without rows the Gaussian likelihoods are an error, and so is the run (Fisher's z
+        // alone would only be inconclusive, as the G² test is).
+        let empty = mixed(&[("T", vec![], 2)], vec![("Y", vec![vec![]])]);
+        let e = pc(
+            &empty,
+            &Constraints::default(),
+            &PcParams::default(),
+            &|| false,
+        );
+        assert!(e.is_err(), "{e:?}");
+        let empty = mixed(&[], vec![("X", vec![vec![]]), ("Y", vec![vec![]])]);
+        let o = pc(
+            &empty,
+            &Constraints::default(),
+            &PcParams::default(),
+            &|| false,
+        )
+        .unwrap();
+        assert_eq!(o.pdag.undirected_edges(), vec![(0, 1)]);
     }
 
     #[test]

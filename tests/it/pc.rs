@@ -433,3 +433,143 @@ fn learn_orient_flag_selects_the_collider_rule() {
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["undirected"], learn("majority")["undirected"]);
 }
+
+/// A mixed generative model: A, B discrete, X, Y, Z 1-dimensional Gaussian, W a
+/// 2-dimensional Gaussian; A -> B, A -> Y <- X (a v-structure), Y -> Z -> W.
+const MIXED: &str = r#"GenerativeModel(
+    name: "pc_mixed",
+    nodes: [
+        (name: "A", states: ["a0", "a1"], cpt: [[0.5, 0.5]]),
+        (
+            name: "B",
+            states: ["b0", "b1", "b2"],
+            parents: ["A"],
+            cpt: [[0.6, 0.3, 0.1], [0.1, 0.3, 0.6]],
+        ),
+        (name: "X", clg: Some((dim: 1, regressions: [(intercept: [0.0], var: [1.0])]))),
+        (
+            name: "Y",
+            parents: ["A", "X"],
+            clg: Some((dim: 1, regressions: [
+                (intercept: [0.0], coefficients: [[0.8]], var: [1.0]),
+                (intercept: [1.5], coefficients: [[0.8]], var: [1.0]),
+            ])),
+        ),
+        (
+            name: "Z",
+            parents: ["Y"],
+            clg: Some((dim: 1, regressions: [(intercept: [1.0], coefficients: [[0.7]], var: [1.0])])),
+        ),
+        (
+            name: "W",
+            parents: ["Z"],
+            clg: Some((dim: 2, regressions: [
+                (intercept: [0.0, 2.0], coefficients: [[1.0], [-0.6]], var: [1.0, 0.5]),
+            ])),
+        ),
+    ],
+)"#;
+
+/// `rows` sampled from [`MIXED`], through the preparation pipeline (CSV text, the mixed
+/// reader, discrete and Gaussian node specs).
+fn mixed_data(rows: usize, seed: u64) -> Dataset {
+    use bnlab::data::csv::RawCsv;
+    use bnlab::data::mixed::MixedTable;
+    use bnlab::network::generative::GenerativeModel;
+    use bnlab::prep::pipeline::prepare;
+    use bnlab::prep::spec::{Columns, NodeSpec};
+    let m = GenerativeModel::parse("pc_mixed.ron", MIXED).unwrap();
+    let csv = m.sample(rows, seed).unwrap().to_csv_string(12).unwrap();
+    let table =
+        MixedTable::from_raw(&RawCsv::parse("pc_mixed.csv", csv.as_bytes()).unwrap()).unwrap();
+    let mut specs = vec![NodeSpec::discrete("A"), NodeSpec::discrete("B")];
+    specs.extend(["X", "Y", "Z", "W"].map(|n| NodeSpec::gaussian(n, Columns::Auto)));
+    let d = prepare(&table, &specs, 0).unwrap().data;
+    assert_eq!(d.gaussian_nodes().len(), 4);
+    assert_eq!(d.gaussian(d.require("W").unwrap()).unwrap().len(), 2);
+    d
+}
+
+type NamedEdges = std::collections::BTreeSet<(String, String)>;
+
+/// The (directed, undirected) edges of a learned result by name, undirected ones sorted.
+fn named_result(r: &bnlab::learn::LearnResult, names: &[String]) -> (NamedEdges, NamedEdges) {
+    let directed = r
+        .dag
+        .edges()
+        .iter()
+        .filter(|&&(a, b)| !r.undirected.contains(&(a, b)) && !r.undirected.contains(&(b, a)))
+        .map(|&(a, b)| (names[a].clone(), names[b].clone()))
+        .collect();
+    let undirected = r
+        .undirected
+        .iter()
+        .map(|&(a, b)| {
+            let (x, y) = (names[a].clone(), names[b].clone());
+            if x < y {
+                (x, y)
+            } else {
+                (y, x)
+            }
+        })
+        .collect();
+    (directed, undirected)
+}
+
+fn edge_set(edges: &[(&str, &str)]) -> NamedEdges {
+    edges
+        .iter()
+        .map(|&(a, b)| (a.to_string(), b.to_string()))
+        .collect()
+}
+
+#[test]
+fn pc_recovers_a_mixed_cpdag_in_any_column_order() {
+    let data = mixed_data(5000, 7);
+    let names = data.names().to_vec();
+    // The CPDAG: the v-structure A -> Y <- X, then Meek's R1 down the chain; A - B stays.
+    let want = (
+        edge_set(&[("A", "Y"), ("X", "Y"), ("Y", "Z"), ("Z", "W")]),
+        edge_set(&[("A", "B")]),
+    );
+    let o = pc(
+        &data,
+        &Constraints::default(),
+        &PcParams::default(),
+        &|| false,
+    )
+    .unwrap();
+    let id = |s: &str| data.require(s).unwrap();
+    assert!(o.pdag.is_directed(id("A"), id("Y")) && o.pdag.is_directed(id("X"), id("Y")));
+    assert_eq!(o.ambiguous, 0);
+    let perms: [[usize; 6]; 3] = [[5, 4, 3, 2, 1, 0], [3, 0, 5, 1, 4, 2], [1, 2, 0, 4, 5, 3]];
+    for colliders in [
+        Colliders::Majority,
+        Colliders::Sepset,
+        Colliders::Conservative,
+    ] {
+        let algo = Algo::Pc(PcParams {
+            colliders,
+            ..Default::default()
+        });
+        let learn = |d: &Dataset| {
+            let scorer = Scorer::new(d, ScoreKind::CgBic);
+            let none = Constraints::default();
+            let ctx = LearnContext::new(&scorer, &none);
+            algo.learn(&ctx).unwrap()
+        };
+        let base = learn(&data);
+        assert_eq!(named_result(&base, &names), want, "{colliders:?}");
+        for perm in perms {
+            let pd = data.select_nodes(&perm);
+            let r = learn(&pd);
+            assert_eq!(
+                named_result(&r, pd.names()),
+                want,
+                "{colliders:?} perm {perm:?}"
+            );
+            assert_eq!(r.score.to_bits(), base.score.to_bits(), "{colliders:?}");
+            assert_eq!(r.iterations, base.iterations, "{colliders:?}");
+        }
+    }
+}

@@ -1,4 +1,6 @@
-//! PC-stable (Colombo & Maathuis 2014) with the G² test of conditional independence.
+//! PC-stable (Colombo & Maathuis 2014) with the G² test of conditional independence on
+//! discrete families, and Fisher's z or a conditional Gaussian likelihood-ratio test on
+//! families with Gaussian nodes.
 //!
 //! **Skeleton.** Start from the complete undirected graph (pairs whose both arcs are
 //! forbidden are left out; pairs with a required arc are never tested). For conditioning
@@ -9,7 +11,15 @@
 //! the adjacency sets are frozen, the skeleton and the separating sets do not depend on the
 //! order edges are visited, so the edges of a level are tested in parallel.
 //!
-//! **Test.** G² = 2 Σ n_xyz ln(n_xyz n_z / (n_xz n_yz)), computed from the counts of
+//! **Tests.** [`ci_test`] picks the test of `x ⊥ y | S` by the kinds of the nodes:
+//!
+//! | `x`, `y` and the nodes of `S` | test | degrees of freedom |
+//! | --- | --- | --- |
+//! | all discrete | G² ([`g2_test`]) | adjusted (below) |
+//! | all 1-dimensional Gaussian | Fisher's z ([`fisher_z_test`]) | 1 (normal p-value) |
+//! | anything else with a Gaussian node | likelihood ratio ([`lr_test`]) | difference of parameter counts |
+//!
+//! *G².* G² = 2 Σ n_xyz ln(n_xyz n_z / (n_xz n_yz)), computed from the counts of
 //! [`family_counts`] (hard or soft/fractional) as 2 (Σ n_xyz ln n_xyz + Σ n_z ln n_z −
 //! Σ n_xz ln n_xz − Σ n_yz ln n_yz), so sparse tables work too. Degrees of freedom use the
 //! adjustment of bnlearn's `mi-adf` / `x2-adf` tests: the sum over observed strata `z` of
@@ -18,6 +28,43 @@
 //! p-value is the chi-square upper tail (statrs). By default
 //! ([`PcParams::inconclusive_zero_df`]) a test with 0 degrees of freedom does not remove an
 //! edge: it happens when `S` determines `x` or `y`, and says nothing about independence.
+//!
+//! *Fisher's z* (bnlearn's `zf`, pcalg's `gaussCItest`). The partial correlation `r` of `x`
+//! and `y` given `S` is read off the Cholesky factor of the centred cross-product matrix of
+//! `(S, x, y)` (`S` sorted by name, then `x` and `y` by name, so the arithmetic is the same
+//! in any node order and both ways round): the last 2×2 block `[[l_xx, 0], [l_yx, l_yy]]`
+//! of the factor is the Cholesky factor of the residual covariance of `(x, y)` given `S`, so
+//! `r = l_yx / sqrt(l_yx² + l_yy²)`. Then `z = ½ ln((1 + r)/(1 − r)) · sqrt(N − |S| − 3)` and
+//! p = 2 (1 − Φ(|z|)); [`CiTest::g2`] holds `z²` (its chi-square(1) tail is that p-value).
+//! A node of `S` whose residual given the earlier ones is below `1e-10` of its own sum of
+//! squares (collinear or constant) is left out of the regression (`|S|` in the formula stays
+//! the nominal one). When `x` or `y` is so determined by `S` (or constant), or `N ≤ |S| + 3`,
+//! the test is inconclusive: 0 degrees of freedom and p = 1, as a G² test whose strata
+//! leave `x` or `y` constant.
+//!
+//! *Likelihood ratio* (in the manner of the conditional Gaussian likelihood-ratio test of
+//! Andrews, Ramsey & Cooper and Tetrad, with bnlab's conditional Gaussian likelihoods). One
+//! of `x`, `y` is the child `c`, the other the added parent `p`: in a mixed pair the
+//! Gaussian node is the child (a CLG regression per discrete configuration, so a discrete
+//! `p` adds configurations and a Gaussian `p` a regressor); in a pair of the same kind the
+//! one with the smaller name. Then `G = 2 (LL(c | p, S) − LL(c | S))` and `df = params(c |
+//! p, S) − params(c | S)`, both from [`mixed_local_score`] with the `LogLik` kind (maximised
+//! likelihoods; its parents are sorted by name, so the value is column-order free), and the
+//! p-value is the chi-square tail. For two Gaussian nodes the statistic is `2 N` times their
+//! empirical conditional mutual information, symmetric in theory; for a discrete child with
+//! continuous nodes in `S` it is the ratio of the CG likelihoods `P(c | p, S) / P(c | S)`.
+//! Fixing the roles by kind and name makes the test the same bits for `(x, y)` and `(y, x)`
+//! in any node order. Parameter counts are those of [`crate::score::gaussian`]: the CLG
+//! count uses the configurations that occur (so `df` is 0, and the test inconclusive, when
+//! a discrete `p` takes one value in every configuration of `S`), the CG count of a discrete
+//! child the declared states. A negative `G` (the ridge of degenerate configurations) counts
+//! as 0. Discrete nodes with soft weights enter these tests by their hard codes.
+//!
+//! Every test is a pure function of `(x, y, S)`: the tester caches results by `(min(x, y),
+//! max(x, y), S)`, the G² marginal tables by `(v, S)` and the log-likelihoods by `(c,
+//! parents)`, and the edges of a level are tested in parallel. A test that fails (a
+//! Gaussian likelihood of data without rows, say) answers "inconclusive" and [`pc`] then
+//! returns its error.
 //!
 //! **Orientation.** Required arcs first, then for each forbidden arc `a -> b` whose pair is
 //! adjacent the arc `b -> a` (background knowledge; one that would close a directed cycle
@@ -112,9 +159,10 @@ pub struct PcParams {
     /// Largest conditioning set tried (`None`: until no edge has enough neighbours).
     pub max_cond: Option<usize>,
     /// Treat a test with zero adjusted degrees of freedom (every stratum of `S` leaves `x`
-    /// or `y` constant, as when `S` determines one of them) as inconclusive: it never
-    /// removes an edge. Without this, deterministic nodes (ASIA's `either`) lose their
-    /// children to their parents.
+    /// or `y` constant, as when `S` determines one of them; for Gaussian nodes, `x` or `y` a
+    /// linear function of `S`, or no parameter added) as inconclusive: it never removes an
+    /// edge. Without this, deterministic nodes (ASIA's `either`) lose their children to their
+    /// parents.
     pub inconclusive_zero_df: bool,
     /// How unshielded triples are classified as colliders.
     pub colliders: Colliders,

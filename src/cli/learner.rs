@@ -426,6 +426,11 @@ mod tests {
             "3",
             "--no-bes",
             "--no-escape",
+            "--spec",
+            "/abs/spec.ron",
+            "--prep-seed",
+            "5",
+            "--gaussian-into-discrete",
         ];
         let a = Wrap::try_parse_from(full).unwrap().l;
         // The list sets every field (a new one left out would show as None or false here).

@@ -40,12 +40,6 @@ pub fn run(a: &ExportArgs, json: bool) -> Result<()> {
         eprintln!("warning: {w}");
     }
     std::fs::create_dir_all(&a.dir).map_err(|e| Error::io(&a.dir, e))?;
-    let bif = a.dir.join("network.bif");
-    let mut net = model.net.clone();
-    if net.name.is_empty() {
-        net.name = s.name.clone();
-    }
-    bnlab::io_util::write_string_atomic(&bif, &write_bif(&net))?;
     let evidence: Vec<String> = if model.evidence.is_empty() {
         model
             .prepared
@@ -56,23 +50,45 @@ pub fn run(a: &ExportArgs, json: bool) -> Result<()> {
     } else {
         model.evidence.clone()
     };
-    // The CPTs at full precision: some BIF readers (pyAgrum's) keep only ~7 digits.
-    let cpts: serde_json::Map<String, serde_json::Value> = net
-        .variables
-        .iter()
-        .zip(&net.cpts)
-        .map(|(var, cpt)| {
-            let parents: Vec<&str> = cpt
-                .parents
+    let (net_file, nodes, network_json) = match &model.net {
+        compute::FittedNet::Discrete(f) => {
+            let mut net = f.net.clone();
+            if net.name.is_empty() {
+                net.name = s.name.clone();
+            }
+            bnlab::io_util::write_string_atomic(&a.dir.join("network.bif"), &write_bif(&net))?;
+            // The CPTs at full precision: some BIF readers (pyAgrum's) keep only ~7 digits.
+            let cpts: serde_json::Map<String, serde_json::Value> = net
+                .variables
                 .iter()
-                .map(|&p| net.variables[p].name.as_str())
+                .zip(&net.cpts)
+                .map(|(var, cpt)| {
+                    let parents: Vec<&str> = cpt
+                        .parents
+                        .iter()
+                        .map(|&p| net.variables[p].name.as_str())
+                        .collect();
+                    (
+                        var.name.clone(),
+                        serde_json::json!({ "parents": parents, "values": cpt.values }),
+                    )
+                })
                 .collect();
             (
-                var.name.clone(),
-                serde_json::json!({ "parents": parents, "values": cpt.values }),
+                "network.bif",
+                net.n(),
+                ("cpts", serde_json::Value::Object(cpts)),
             )
-        })
-        .collect();
+        }
+        compute::FittedNet::Mixed(f) => {
+            // BIF cannot hold Gaussian nodes: the mixed network in its RON format, and the
+            // same structure (every regression at full precision) in prep.json.
+            bnlab::io_util::write_string_atomic(&a.dir.join("network.ron"), &f.net.to_ron()?)?;
+            let value = serde_json::to_value(f.net.net())
+                .map_err(|e| Error::internal(format!("prep.json: {e}")))?;
+            ("network.ron", f.net.n(), ("clg", value))
+        }
+    };
     let prep = serde_json::json!({
         "format": "bnlab-prep",
         "version": 1,
@@ -80,8 +96,9 @@ pub fn run(a: &ExportArgs, json: bool) -> Result<()> {
         "target": model.target,
         "evidence": evidence,
         "nodes": model.prepared.nodes,
-        "cpts": cpts,
     });
+    let mut prep = prep;
+    prep[network_json.0] = network_json.1;
     let prep_path = a.dir.join("prep.json");
     let text = serde_json::to_string_pretty(&prep)
         .map_err(|e| Error::internal(format!("prep.json: {e}")))?;
@@ -91,15 +108,14 @@ pub fn run(a: &ExportArgs, json: bool) -> Result<()> {
     if json {
         print_json(&serde_json::json!({
             "dir": a.dir.display().to_string(),
-            "files": ["network.bif", "prep.json", "README.md"],
-            "nodes": net.n(),
+            "files": [net_file, "prep.json", "README.md"],
+            "nodes": nodes,
             "target": model.target,
         }));
     } else {
         println!(
-            "{}: network.bif ({} nodes), prep.json, README.md",
+            "{}: {net_file} ({nodes} nodes), prep.json, README.md",
             a.dir.display(),
-            net.n()
         );
     }
     Ok(())

@@ -25,6 +25,7 @@ pub mod confusion;
 pub mod evidence;
 pub mod fit;
 pub mod jtree;
+pub mod model;
 pub mod predict;
 pub mod relevance;
 

@@ -374,3 +374,112 @@ pub fn predict(
         warnings: obs.warnings.clone(),
     })
 }
+
+/// [`predict`] for a mixed network ([`crate::network::clg`]): evidence from every observed
+/// node of `evidence` (a discrete node by its hard state, a Gaussian node by its reduced
+/// vector; missing cells are missing evidence), posteriors by exact inference
+/// ([`crate::infer::clg_infer::ClgEngine`], one query per row, rows in parallel).
+pub fn predict_clg(
+    net: &crate::network::clg::ClgNetwork,
+    obs: &Observations,
+    target: &str,
+    evidence: &[String],
+) -> Result<Prediction> {
+    use crate::infer::clg_infer::{ClgEngine, MixedEvidence};
+
+    let t = net.require(target)?;
+    let states = net.states(t).to_vec();
+    if net.is_gaussian(t) {
+        return Err(Error::bad_param(format!(
+            "target '{target}' is Gaussian: predictions need a discrete target"
+        )));
+    }
+    let find = |name: &str| obs.nodes.iter().flatten().find(|o| o.name == name);
+    let mut columns = Vec::with_capacity(evidence.len());
+    for name in evidence {
+        let v = net.require(name)?;
+        let o = find(name).ok_or_else(|| {
+            Error::inconsistent(format!(
+                "{}: evidence node '{name}' has none of its columns in the file",
+                obs.file
+            ))
+        })?;
+        match (&o.values, net.dims(v)) {
+            (Some(x), Some(d)) if x.ncols() == d => {}
+            (None, None) if o.states == net.states(v) => {}
+            _ => {
+                return Err(Error::inconsistent(format!(
+                    "node '{name}': the preparation and the network disagree on its kind, states or dimensions"
+                )))
+            }
+        }
+        columns.push((v, o));
+    }
+    let rows = obs.rows();
+    let engine = ClgEngine::new(net, t)?;
+    let posteriors: Vec<Vec<f64>> = (0..rows)
+        .into_par_iter()
+        .map(|r| {
+            let mut ev = MixedEvidence::new(net);
+            for &(v, o) in &columns {
+                if o.missing[r] {
+                    continue;
+                }
+                match &o.values {
+                    Some(x) => ev.continuous[v] = Some(x.row(r).to_vec()),
+                    None => ev.discrete[v] = Some(o.codes[r]),
+                }
+            }
+            engine
+                .posterior(&ev)
+                .map_err(|e| e.map_message(|m| format!("{} line {}: {m}", obs.file, obs.lines[r])))
+        })
+        .collect::<Result<_>>()?;
+    let predicted: Vec<usize> = posteriors.iter().map(|q| argmax(q)).collect();
+    let truth = match find(target) {
+        Some(o) if o.states != states => {
+            return Err(Error::inconsistent(format!(
+                "target '{target}': the preparation gives states ({}) but the network has ({})",
+                o.states.join(", "),
+                states.join(", ")
+            )))
+        }
+        Some(o) => Some(
+            (0..rows)
+                .map(|r| (!o.missing[r]).then_some(o.codes[r]))
+                .collect::<Vec<_>>(),
+        ),
+        None => None,
+    };
+    let confusion = match &truth {
+        Some(tr) => {
+            let known: Vec<usize> = (0..rows).filter(|&r| tr[r].is_some()).collect();
+            let ts: Vec<usize> = known.iter().map(|&r| tr[r].unwrap_or(0)).collect();
+            let ps: Vec<Vec<f64>> = known.iter().map(|&r| posteriors[r].clone()).collect();
+            Some(ConfusionMatrix::from_posteriors(
+                target,
+                states.clone(),
+                &ts,
+                &ps,
+            )?)
+        }
+        None => None,
+    };
+    let rows_with_gaps = (0..rows)
+        .filter(|&r| columns.iter().any(|(_, o)| o.missing[r]))
+        .count();
+    Ok(Prediction {
+        target: target.to_string(),
+        states,
+        lines: obs.lines.clone(),
+        posteriors,
+        predicted,
+        truth,
+        confusion,
+        evidence: evidence.to_vec(),
+        requisite: evidence.to_vec(),
+        rows_with_gaps,
+        distinct: rows,
+        warnings: obs.warnings.clone(),
+    })
+}

@@ -99,6 +99,9 @@ fn change_points(d: &FittedDiscretizer, (lo, hi): (f64, f64)) -> Result<Vec<f64>
 /// The plot data of one fitted node over the rows of `table` (`None` for a discrete
 /// node). Applies the node's PCA and discretizer to every row, so call it off the UI thread.
 pub fn node_view(table: &MixedTable, node: &FittedNode) -> Result<Option<NodeView>> {
+    if let NodeTransform::Gaussian { columns, pca, .. } = &node.transform {
+        return gaussian_view(table, node, columns, pca.as_ref()).map(Some);
+    }
     let NodeTransform::Continuous {
         columns,
         pca,
@@ -186,6 +189,79 @@ pub fn node_view(table: &MixedTable, node: &FittedNode) -> Result<Option<NodeVie
         grid,
         marks,
     }))
+}
+
+/// The plot data of a Gaussian node: its (reduced) values with one state, and as marks the
+/// fitted Gaussian's mean and the points one standard deviation either side of it along
+/// the first dimension (the mean alone in a two-dimensional scatter). The mean and standard
+/// deviation are those of the rows shown, the maximum-likelihood fit of a Gaussian node
+/// without parents.
+fn gaussian_view(
+    table: &MixedTable,
+    node: &FittedNode,
+    columns: &[String],
+    pca: Option<&crate::prep::pca::FittedPca>,
+) -> Result<NodeView> {
+    let cols: Vec<usize> = columns
+        .iter()
+        .map(|c| {
+            table.column_index(c).ok_or_else(|| {
+                Error::inconsistent(format!("node '{}': no column '{c}'", node.name))
+            })
+        })
+        .collect::<Result<_>>()?;
+    let raw = table.block(&cols)?;
+    let z = match pca {
+        Some(p) => p.transform(&raw)?,
+        None => raw,
+    };
+    let dims = z.ncols();
+    let x: Vec<f64> = z.column(0).to_vec();
+    let y: Option<Vec<f64>> = (dims >= 2).then(|| z.column(1).to_vec());
+    let moments = |v: &[f64]| {
+        let n = v.len().max(1) as f64;
+        let m = v.iter().sum::<f64>() / n;
+        (
+            m,
+            (v.iter().map(|a| (a - m) * (a - m)).sum::<f64>() / n).sqrt(),
+        )
+    };
+    let (mx, sx) = moments(&x);
+    let my = y.as_deref().map(|v| moments(v).0);
+    let mut marks = vec![StateMark {
+        name: "mean".into(),
+        x: mx,
+        y: my.unwrap_or(0.0),
+    }];
+    if y.is_none() {
+        marks.insert(
+            0,
+            StateMark {
+                name: "-1sd".into(),
+                x: mx - sx,
+                y: 0.0,
+            },
+        );
+        marks.push(StateMark {
+            name: "+1sd".into(),
+            x: mx + sx,
+            y: 0.0,
+        });
+    }
+    Ok(NodeView {
+        name: node.name.clone(),
+        dims,
+        states: vec![0; x.len()],
+        state_names: vec![crate::data::dataset::GAUSSIAN_STATE.to_string()],
+        x_range: range(&x),
+        y_range: y.as_deref().map(range),
+        x,
+        y,
+        boundaries_x: Vec::new(),
+        boundaries_y: Vec::new(),
+        grid: None,
+        marks,
+    })
 }
 
 /// Plot data of every continuous node of a preparation, in node order (`None` for

@@ -18,9 +18,9 @@ use crate::data::split::{stratified, TestSize};
 use crate::ensemble::plan::EnsembleSpec;
 use crate::ensemble::threshold::{threshold_dag_with, Presence, Thresholded};
 use crate::ensemble::{run_ensemble_only, EdgeMatrix, Event, RunOptions};
-use crate::infer::classify::evaluate;
 use crate::infer::confusion::ConfusionMatrix;
-use crate::infer::fit::{fit, log_likelihood, Fitted, Prior};
+use crate::infer::fit::Prior;
+pub use crate::infer::model::FittedNet;
 use crate::learn::Constraints;
 use crate::network::compare::{compare, Comparison};
 use crate::network::dag::Dag;
@@ -157,18 +157,22 @@ pub fn ensemble_spec(s: &Session, data: &Dataset) -> Result<EnsembleSpec> {
         .as_ref()
         .ok_or_else(|| Error::no_data("the session has no learning settings"))?;
     let names = data.names();
+    let mut constraints = Constraints {
+        forbidden: index_arcs(names, &l.forbidden)?,
+        required: index_arcs(names, &l.required)?,
+        max_parents: l.max_parents,
+    };
+    if !l.gaussian_into_discrete {
+        constraints.forbid_gaussian_into_discrete(data);
+    }
     Ok(EnsembleSpec {
         algo: l.algo.clone(),
-        score: l.score,
+        score: l.score.for_data(data)?,
         roots: l.roots.clone(),
         restarts: l.restarts,
         bootstrap: l.bootstrap,
         subsets: l.subsets.clone(),
-        constraints: Constraints {
-            forbidden: index_arcs(names, &l.forbidden)?,
-            required: index_arcs(names, &l.required)?,
-            max_parents: l.max_parents,
-        },
+        constraints,
         seed: s.seed,
     })
 }
@@ -323,7 +327,7 @@ pub fn threshold_stage(
         .as_ref()
         .map(|l| l.score)
         .unwrap_or(crate::score::ScoreKind::Bic);
-    let score = Scorer::new(data, score_kind).total(&out.thresholded.dag);
+    let score = Scorer::new(data, score_kind.for_data(data)?).total(&out.thresholded.dag);
     Ok(ThresholdOutcome {
         threshold: out.threshold,
         dag: out.thresholded.dag,
@@ -333,18 +337,19 @@ pub fn threshold_stage(
     })
 }
 
-/// Stage 4: fit the CPTs of `dag` on the training data.
-pub fn fit_stage(s: &Session, data: &Dataset, dag: &Dag) -> Result<(Fitted, ParameterSummary)> {
+/// Stage 4: fit the parameters of `dag` on the training data: CPTs, or a CLG network when
+/// some node is Gaussian ([`FittedNet::fit`]).
+pub fn fit_stage(s: &Session, data: &Dataset, dag: &Dag) -> Result<(FittedNet, ParameterSummary)> {
     let prior = s
         .model
         .as_ref()
         .map(|m| m.prior)
         .unwrap_or(Prior::BDeu { ess: 1.0 });
-    let fitted = fit(data, dag, prior)?;
+    let fitted = FittedNet::fit(data, dag, prior)?;
     let summary = ParameterSummary {
-        free_parameters: fitted.net.free_parameters(),
-        unseen_configurations: fitted.unseen.iter().sum(),
-        log_likelihood: log_likelihood(&fitted.net, data)?,
+        free_parameters: fitted.free_parameters(),
+        unseen_configurations: fitted.unseen(),
+        log_likelihood: fitted.log_likelihood(data)?,
     };
     Ok((fitted, summary))
 }
@@ -358,14 +363,14 @@ pub fn target(s: &Session) -> Option<String> {
 }
 
 /// Stage 5: the confusion matrix of the target on the test rows.
-pub fn evaluate_stage(s: &Session, fitted: &Fitted, test: &Dataset) -> Result<ConfusionMatrix> {
+pub fn evaluate_stage(s: &Session, fitted: &FittedNet, test: &Dataset) -> Result<ConfusionMatrix> {
     let target = target(s).ok_or_else(|| Error::no_data("no evaluation target"))?;
     let evidence: Option<Vec<String>> = s
         .model
         .as_ref()
         .filter(|m| !m.evidence.is_empty())
         .map(|m| m.evidence.clone());
-    evaluate(&fitted.net, test, &target, evidence.as_deref())
+    fitted.evaluate(test, &target, evidence.as_deref())
 }
 
 /// Node results of a preparation.
@@ -487,8 +492,15 @@ pub fn baselines_stage(
         .as_ref()
         .map(|l| l.score)
         .unwrap_or(crate::score::ScoreKind::Bic);
-    let scorer = Scorer::new(data, kind);
-    let cons = crate::learn::Constraints::default();
+    let scorer = Scorer::new(data, kind.for_data(data)?);
+    let mut cons = crate::learn::Constraints::default();
+    if !s
+        .learning
+        .as_ref()
+        .is_some_and(|l| l.gaussian_into_discrete)
+    {
+        cons.forbid_gaussian_into_discrete(data);
+    }
     let ctx = crate::learn::LearnContext::new(&scorer, &cons);
     let mut out = Vec::new();
     for name in ["nb", "tan"] {
@@ -512,8 +524,9 @@ pub struct SessionModel {
     /// The fitted preparation (the stored one when the session has it, else refitted on the
     /// training rows).
     pub prepared: crate::prep::pipeline::Prepared,
-    /// The network: the session's DAG with CPTs fitted on the training rows.
-    pub net: crate::network::bayesnet::BayesNet,
+    /// The network: the session's DAG with its parameters fitted on the training rows
+    /// (CPTs, or a CLG network when some node is Gaussian).
+    pub net: FittedNet,
     /// The evaluation target, if the session has one.
     pub target: Option<String>,
     /// The session's evidence nodes (empty: every node but the target).
@@ -577,7 +590,7 @@ pub fn session_model(s: &Session, base: &Path) -> Result<SessionModel> {
     let (fitted, _) = fit_stage(s, &data, &dag)?;
     Ok(SessionModel {
         prepared,
-        net: fitted.net,
+        net: fitted,
         target: target(s),
         evidence: s
             .model
@@ -627,7 +640,7 @@ impl SessionModel {
             .map(|n| *n == target || evidence.contains(n))
             .collect();
         let obs = crate::prep::observe::observe(&self.prepared, data, &wanted, unknown)?;
-        let mut p = crate::infer::predict::predict(&self.net, &obs, &target, &evidence)?;
+        let mut p = self.net.predict(&obs, &target, &evidence)?;
         let mut w = self.warnings.clone();
         w.append(&mut p.warnings);
         p.warnings = w;

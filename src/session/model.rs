@@ -120,6 +120,11 @@ pub struct Learning {
     /// Arc counting in the edge matrix.
     #[serde(default)]
     pub counting: Counting,
+    /// Allow arcs from Gaussian nodes into discrete ones (scored by the conditional Gaussian
+    /// score of Andrews et al.); by default they are forbidden, the CLG restriction of
+    /// bnlearn and pyAgrum ([`crate::learn::Constraints::forbid_gaussian_into_discrete`]).
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    pub gaussian_into_discrete: bool,
 }
 
 fn one() -> usize {
@@ -143,6 +148,7 @@ impl Learning {
             max_parents: None,
             weighting: Default::default(),
             counting: Default::default(),
+            gaussian_into_discrete: false,
         }
     }
 

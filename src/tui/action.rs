@@ -13,7 +13,7 @@ use std::sync::Arc;
 use crate::data::mixed::MixedTable;
 use crate::ensemble::Event;
 use crate::infer::confusion::ConfusionMatrix;
-use crate::infer::fit::Fitted;
+use crate::infer::model::FittedNet;
 use crate::infer::predict::Prediction;
 use crate::network::dag::Dag;
 use crate::prep::spec::NodeSpec;
@@ -302,7 +302,7 @@ pub enum JobOutput {
     /// Fitted and evaluated.
     FitEvaluated {
         /// The fitted network.
-        fitted: Box<Fitted>,
+        fitted: Box<FittedNet>,
         /// Its summary.
         summary: ParameterSummary,
         /// The confusion matrix, when there is a test set and a target.

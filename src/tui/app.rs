@@ -8,7 +8,7 @@ use std::time::Instant;
 
 use crate::data::mixed::MixedTable;
 use crate::ensemble::EdgeMatrix;
-use crate::infer::fit::Fitted;
+use crate::infer::model::FittedNet;
 use crate::network::dag::Dag;
 use crate::prep::spec::NodeSpec;
 use crate::prep::view::NodeView;
@@ -30,7 +30,7 @@ pub struct Workspace {
     /// The DAG of the current threshold and edits (node indices of the edge matrix).
     pub dag: Option<Dag>,
     /// The fitted network of the current DAG.
-    pub fitted: Option<Box<Fitted>>,
+    pub fitted: Option<Box<FittedNet>>,
     /// Plot data of the prepared nodes (`None` for discrete ones), from the prepare job.
     pub views: Arc<Vec<Option<NodeView>>>,
 }

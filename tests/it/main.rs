@@ -20,6 +20,7 @@ mod inference;
 mod invariance;
 mod learners;
 mod mixed_learn;
+mod mixed_session;
 mod modules;
 mod options;
 mod pc;

@@ -158,8 +158,11 @@ fn missing_cells_marginalise_and_all_missing_gives_the_prior() {
         .predict(&csv, None, bnlab::prep::observe::UnknownLabel::Error)
         .unwrap();
     // The prior of the target, by exact inference without evidence.
-    let jt = bnlab::infer::JunctionTree::compile(&model.net).unwrap();
-    let t = model.net.require("task").unwrap();
+    let compute::FittedNet::Discrete(fitted) = &model.net else {
+        panic!("a discretized session fits a discrete network")
+    };
+    let jt = bnlab::infer::JunctionTree::compile(&fitted.net).unwrap();
+    let t = fitted.net.require("task").unwrap();
     let prior = jt.posterior(t, &bnlab::infer::Evidence::new()).unwrap();
     for r in 0..2 {
         for (a, b) in p.posteriors[r].iter().zip(&prior) {

@@ -10,7 +10,7 @@ use bnlab::session::{self, compute, replay};
 use crate::common::{bnlab, root};
 
 fn sessions() -> Vec<PathBuf> {
-    ["grasp", "car", "incinerator", "alarm"]
+    ["grasp", "car", "incinerator", "alarm", "clg_tiny"]
         .iter()
         .map(|n| root().join("sessions").join(format!("{n}.ron")))
         .collect()

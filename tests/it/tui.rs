@@ -109,6 +109,7 @@ fn fixture(dir: &Path, with_level: bool) -> PathBuf {
             max_parents: None,
             weighting: Default::default(),
             counting: Default::default(),
+            gaussian_into_discrete: false,
         }),
         edges: Edges::default(),
         model: None,

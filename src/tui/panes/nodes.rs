@@ -73,6 +73,7 @@ pub fn reduction(spec: &NodeSpec) -> String {
 pub fn soft(spec: &NodeSpec) -> String {
     match &spec.kind {
         NodeKind::Continuous { soft: Some(f), .. } => format!("{f:.1}"),
+        _ if spec.is_gaussian() => "-".into(),
         _ => "hard".into(),
     }
 }
@@ -127,6 +128,8 @@ fn draw_table(f: &mut Frame, app: &App, top: Rect) {
         let nr = results.and_then(|r| r.nodes.iter().find(|x| x.name == spec.name));
         let kind = if spec.kind == NodeKind::Discrete {
             "disc"
+        } else if spec.is_gaussian() {
+            "gaus"
         } else {
             "cont"
         };
@@ -137,7 +140,11 @@ fn draw_table(f: &mut Frame, app: &App, top: Rect) {
             nr.map_or("?".into(), |r| r.dims.to_string()),
             fit(&reduction(spec), 8),
             fit(&method(spec), 15),
-            nr.map_or("?".into(), |r| r.states.len().to_string()),
+            if spec.is_gaussian() {
+                "-".into()
+            } else {
+                nr.map_or("?".into(), |r| r.states.len().to_string())
+            },
             soft(spec)
         );
         let style = if i == sel {
@@ -205,6 +212,10 @@ fn draw_editor(f: &mut Frame, app: &App, spec: &NodeSpec, edit: Rect) {
         el.push(Line::styled("Enter applies, Bksp drops edits", th.edited()));
     } else if spec.kind == NodeKind::Discrete {
         el.push(Line::styled("discrete: states are its labels", th.dim()));
+    } else if spec.is_gaussian() {
+        el.push(Line::styled("gaussian: kept continuous (CLG)", th.dim()));
+        el.push(Line::styled("m method (to a discretizer)", th.dim()));
+        el.push(Line::styled("p pca  </> %  variance  c comps", th.dim()));
     } else {
         el.push(Line::styled("m method  +/- bins  b bounds", th.dim()));
         el.push(Line::styled("p pca  </> %  variance  c comps", th.dim()));

@@ -34,13 +34,19 @@ pub(super) fn export_dot(app: &mut App, path: &Path) -> Result<(), String> {
     export(app, path, text)
 }
 
-/// Writes the fitted network as BIF to `path`.
+/// Writes the fitted network to `path`: BIF, or the mixed-network RON when some node is
+/// Gaussian (BIF cannot hold them; a `.bif` path then gets a `.ron` extension).
 pub(super) fn export_bif(app: &mut App, path: &Path) -> Result<(), String> {
     let Some(f) = &app.ws.fitted else {
         return Err("no fitted network: press e in pane 5 first".into());
     };
-    let text = crate::network::bif::write_bif(&f.net);
-    export(app, path, text)
+    let (text, ext) = f.to_file().map_err(|e| e.to_string())?;
+    let path = if ext == "ron" && path.extension().is_some_and(|e| e == "bif") {
+        path.with_extension("ron")
+    } else {
+        path.to_path_buf()
+    };
+    export(app, &path, text)
 }
 
 /// Handles an action of the DAG pane.

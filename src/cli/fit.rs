@@ -1,17 +1,27 @@
 //! `bnlab fit --data D.csv --network DAG.bif [--prior mle|bdeu:ESS|k:ALPHA] -o FITTED.bif`
+//!
+//! With `--spec SPEC.ron` the data are a raw mixed CSV, prepared by the node specs (as
+//! `learn --spec`), and the structure is fitted as a mixed network
+//! ([`bnlab::infer::clg_fit::fit_clg`]): `-o NET.ron` writes the `ClgNet` file
+//! ([`bnlab::network::clg`]), `-o NET.bif` a BIF when no node is Gaussian, and
+//! `--fit-out PREP.ron` the fitted preparation, which `evaluate --apply` and later runs
+//! apply to new rows unchanged.
 
 use std::path::{Path, PathBuf};
 
+use bnlab::data::dataset::Dataset;
+use bnlab::infer::clg_fit::{fit_clg, ClgFitOptions, ClgFitted};
 use bnlab::infer::fit::{fit, log_likelihood, Prior};
+use bnlab::network::clg::{ClgNetwork, LocalModel};
 use bnlab::network::{bif, dot, Dag};
-use bnlab::Result;
+use bnlab::{Error, Result};
 
 use super::output::print_json;
 
 /// Arguments of `fit`.
 #[derive(clap::Args, Debug)]
 pub struct FitArgs {
-    /// Data (CSV of state labels, one column per node).
+    /// Data (CSV of state labels, one column per node; with --spec a raw mixed CSV).
     #[arg(long)]
     pub data: PathBuf,
     /// The structure: a network (BIF; its CPTs are ignored) or a DOT digraph.
@@ -24,9 +34,45 @@ pub struct FitArgs {
     /// reporting how many on stderr).
     #[arg(long, default_value = "error")]
     pub missing: String,
-    /// Output network (BIF).
+    /// Node specs (RON, as `learn --spec` and `discretize --spec`, or `auto`): the data are
+    /// then a raw mixed CSV prepared by them, and Gaussian nodes (`model: Gaussian`) are
+    /// fitted as conditional linear Gaussian nodes into a mixed network (`-o NET.ron`).
+    #[arg(long)]
+    pub spec: Option<PathBuf>,
+    /// Seed of the preparation's mixtures with --spec (as `discretize --seed`).
+    #[arg(long, default_value_t = 1, requires = "spec")]
+    pub prep_seed: u64,
+    /// With --spec: write the fitted preparation (RON) here, for `evaluate --apply` to
+    /// transform test rows exactly as the training rows were.
+    #[arg(long, requires = "spec")]
+    pub fit_out: Option<PathBuf>,
+    /// Output network: BIF; with --spec `.ron` (a mixed network, needed for Gaussian nodes)
+    /// or `.bif`.
     #[arg(short = 'o', long = "out")]
     pub out: PathBuf,
+}
+
+/// The output format of `fit --spec`, by the extension of `-o`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum OutFormat {
+    Ron,
+    Bif,
+}
+
+fn out_format(path: &Path) -> Result<OutFormat> {
+    match path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(str::to_ascii_lowercase)
+        .as_deref()
+    {
+        Some("ron") => Ok(OutFormat::Ron),
+        Some("bif") => Ok(OutFormat::Bif),
+        _ => Err(Error::bad_param(format!(
+            "{}: with --spec the output must end in .ron (a mixed network) or .bif",
+            path.display()
+        ))),
+    }
 }
 
 /// The structure file: node names, DAG, network name and, for BIF, the declared network.
@@ -57,6 +103,9 @@ fn read_structure(
 
 /// Runs `fit`.
 pub fn run(a: &FitArgs, json: bool) -> Result<()> {
+    if let Some(spec) = &a.spec {
+        return run_spec(a, spec, json);
+    }
     let prior = Prior::parse(&a.prior)?;
     let (names, dag, name, net) = read_structure(&a.network)?;
     let data = bnlab::data::Missing::parse(&a.missing)?
@@ -70,16 +119,30 @@ pub fn run(a: &FitArgs, json: bool) -> Result<()> {
     if let Some(note) = bnlab::score::counts::sparse_counting_note(&data) {
         eprintln!("note: {note}");
     }
-    let mut fitted = fit(&data, &dag, prior)?;
+    write_bif_fit(a, prior, &names, &dag, name, &data, json)
+}
+
+/// Fits the CPTs of `dag` on the discrete `data` (aligned to `names`), writes the BIF and
+/// reports.
+fn write_bif_fit(
+    a: &FitArgs,
+    prior: Prior,
+    names: &[String],
+    dag: &Dag,
+    name: String,
+    data: &Dataset,
+    json: bool,
+) -> Result<()> {
+    let mut fitted = fit(data, dag, prior)?;
     fitted.net.name = name;
     bnlab::io_util::write_string_atomic(&a.out, &bif::write_bif(&fitted.net))?;
-    let ll = log_likelihood(&fitted.net, &data)?;
+    let ll = log_likelihood(&fitted.net, data)?;
     if json {
         let mut unseen = serde_json::Map::new();
         for (n, &u) in names.iter().zip(&fitted.unseen) {
             unseen.insert(n.clone(), serde_json::json!(u));
         }
-        print_json(&serde_json::json!({
+        let mut v = serde_json::json!({
             "out": a.out.display().to_string(),
             "prior": prior.to_string(),
             "rows": data.rows(),
@@ -87,7 +150,14 @@ pub fn run(a: &FitArgs, json: bool) -> Result<()> {
             "free_parameters": fitted.net.free_parameters(),
             "log_likelihood": if ll.is_finite() { serde_json::json!(ll) } else { serde_json::Value::Null },
             "unseen": unseen,
-        }));
+        });
+        if a.spec.is_some() {
+            v["format"] = "bif".into();
+            v["gaussian"] = serde_json::json!([]);
+            v["ridged"] = serde_json::json!([]);
+            v["fit_out"] = serde_json::json!(a.fit_out.as_ref().map(|p| p.display().to_string()));
+        }
+        print_json(&v);
     } else {
         println!(
             "fitted {} nodes ({} free parameters) on {} rows with prior {prior}; wrote {}",
@@ -104,4 +174,188 @@ pub fn run(a: &FitArgs, json: bool) -> Result<()> {
         }
     }
     Ok(())
+}
+
+/// `fit --spec`: prepare the raw rows by the specs, fit the mixed network (or, for `-o
+/// .bif` without Gaussian nodes, the CPTs), write it and the fitted preparation.
+fn run_spec(a: &FitArgs, spec: &Path, json: bool) -> Result<()> {
+    let prior = Prior::parse(&a.prior)?;
+    let format = out_format(&a.out)?;
+    let (names, dag, name, _) = read_structure(&a.network)?;
+    let prep = super::learner::prepare_file(&a.data, spec, &a.missing, a.prep_seed)?;
+    for n in &names {
+        if prep.data.index_of(n).is_none() {
+            return Err(Error::Unknown {
+                kind: "node",
+                name: n.clone(),
+                hint: Some(format!(
+                    "{} names it, but the specs ({}) prepare {}",
+                    a.network.display(),
+                    spec.display(),
+                    prep.data.names().join(", ")
+                )),
+            });
+        }
+    }
+    let data = prep.data.into_aligned(&names)?;
+    let gaussian: Vec<String> = data
+        .gaussian_nodes()
+        .into_iter()
+        .map(|v| data.name(v).to_string())
+        .collect();
+    if format == OutFormat::Bif && !gaussian.is_empty() {
+        return Err(Error::bad_param(format!(
+            "{}: BIF cannot hold Gaussian nodes ({}); write the mixed network as .ron",
+            a.out.display(),
+            gaussian.join(", ")
+        )));
+    }
+    let write_prep = || -> Result<()> {
+        if let Some(p) = &a.fit_out {
+            bnlab::io_util::write_string_atomic(p, &prep.prepared.to_ron()?)?;
+        }
+        Ok(())
+    };
+    if format == OutFormat::Bif {
+        write_prep()?;
+        return write_bif_fit(a, prior, &names, &dag, name, &data, json);
+    }
+    let fitted = fit_clg(&data, &dag, prior, &ClgFitOptions::default())?;
+    let mut raw = fitted.net.net().clone();
+    raw.name = name;
+    let net = raw.validate()?;
+    bnlab::io_util::write_string_atomic(&a.out, &net.to_ron()?)?;
+    write_prep()?;
+    report_clg(a, prior, &net, &fitted, &gaussian, data.rows(), json);
+    Ok(())
+}
+
+/// Free parameters of a mixed network: per configuration `r - 1` probabilities of a
+/// discrete node; `d` intercepts, `d × P` coefficients and `d (d + 1) / 2` covariance
+/// entries of a Gaussian node; per cell a mean and a covariance of the `P` parent columns
+/// of a Mixture node.
+pub fn clg_free_parameters(net: &ClgNetwork) -> usize {
+    (0..net.n())
+        .map(|v| {
+            let q = net.configs(v);
+            let p = net.parent_columns(v);
+            match &net.node(v).model {
+                LocalModel::Table { .. } => q * (net.cardinality(v).unwrap_or(1) - 1),
+                LocalModel::Gaussian { .. } => {
+                    let d = net.dims(v).unwrap_or(1);
+                    q * (d + d * p + d * (d + 1) / 2)
+                }
+                LocalModel::Mixture { .. } => {
+                    let r = net.cardinality(v).unwrap_or(1);
+                    q * (r - 1) + q * r * (p + p * (p + 1) / 2)
+                }
+            }
+        })
+        .sum()
+}
+
+/// The text or JSON report of a mixed fit; ridged fits are warnings on stderr either way.
+fn report_clg(
+    a: &FitArgs,
+    prior: Prior,
+    net: &ClgNetwork,
+    fitted: &ClgFitted,
+    gaussian: &[String],
+    rows: usize,
+    json: bool,
+) {
+    let describe = |r: &bnlab::infer::clg_fit::RidgedFit| -> String {
+        let at = match (&r.configuration, r.assignment.is_empty()) {
+            (None, _) => " (the fit pooled over all rows, for unseen configurations)".into(),
+            (Some(_), true) => String::new(),
+            (Some(_), false) => format!(
+                " given {}",
+                r.assignment
+                    .iter()
+                    .map(|(p, s)| format!("{p}={s}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            ),
+        };
+        let state = r
+            .state
+            .as_ref()
+            .map_or(String::new(), |s| format!(" (state {s})"));
+        format!(
+            "node '{}'{at}{state}: covariance ridged (near-singular on {} rows)",
+            r.node, r.rows
+        )
+    };
+    for r in &fitted.ridged {
+        eprintln!("warning: {}", describe(r));
+    }
+    let names = net.names();
+    let ll = fitted.log_likelihood;
+    let free = clg_free_parameters(net);
+    if json {
+        let mut unseen = serde_json::Map::new();
+        for (n, u) in names.iter().zip(&fitted.unseen) {
+            unseen.insert(n.clone(), serde_json::json!(u.len()));
+        }
+        let ridged: Vec<serde_json::Value> = fitted
+            .ridged
+            .iter()
+            .map(|r| {
+                let mut given = serde_json::Map::new();
+                for (p, s) in &r.assignment {
+                    given.insert(p.clone(), serde_json::json!(s));
+                }
+                serde_json::json!({
+                    "node": r.node,
+                    "configuration": r.configuration,
+                    "assignment": given,
+                    "state": r.state,
+                    "rows": r.rows,
+                    "message": describe(r),
+                })
+            })
+            .collect();
+        print_json(&serde_json::json!({
+            "out": a.out.display().to_string(),
+            "prior": prior.to_string(),
+            "rows": rows,
+            "nodes": names,
+            "free_parameters": free,
+            "log_likelihood": if ll.is_finite() { serde_json::json!(ll) } else { serde_json::Value::Null },
+            "unseen": unseen,
+            "format": "clg",
+            "gaussian": gaussian,
+            "ridged": ridged,
+            "fit_out": a.fit_out.as_ref().map(|p| p.display().to_string()),
+        }));
+    } else {
+        println!(
+            "fitted {} nodes ({} Gaussian, {free} free parameters) on {rows} rows with prior {prior}; wrote {}",
+            names.len(),
+            gaussian.len(),
+            a.out.display()
+        );
+        if let Some(p) = &a.fit_out {
+            println!("  fitted preparation: {}", p.display());
+        }
+        println!("  log-likelihood {ll:.4}");
+        for (v, u) in fitted.unseen.iter().enumerate() {
+            if u.is_empty() {
+                continue;
+            }
+            let what = match &net.node(v).model {
+                LocalModel::Table { .. } => "parent configuration(s) never seen (uniform)",
+                LocalModel::Gaussian { .. } => {
+                    "parent configuration(s) never seen (the regression pooled over all rows)"
+                }
+                LocalModel::Mixture { .. } => {
+                    "(configuration, state) cell(s) never seen (the Gaussian of all rows)"
+                }
+            };
+            println!("  {}: {} {what}", names[v], u.len());
+        }
+        if !fitted.ridged.is_empty() {
+            println!("  {} ridged fit(s) (see the warnings)", fitted.ridged.len());
+        }
+    }
 }

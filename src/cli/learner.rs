@@ -33,6 +33,33 @@ pub fn parse_arcs(spec: &str, data: &Dataset, flag: &str) -> Result<Vec<(usize, 
     Ok(arcs)
 }
 
+/// Reads the raw mixed CSV `path` under the `--missing` policy `missing` and prepares it
+/// by the node specs in `spec` (`auto`: the default specs of the table) with `seed`, as
+/// `discretize` does; the reading's and the preparation's warnings go to stderr. Shared by
+/// `learn`, `ensemble`, `fit` and `evaluate` with `--spec`.
+pub fn prepare_file(
+    path: &std::path::Path,
+    spec: &std::path::Path,
+    missing: &str,
+    seed: u64,
+) -> Result<bnlab::prep::Preparation> {
+    let missing = bnlab::data::Missing::parse(missing)?;
+    let (table, dropped) = missing.read_table(path)?;
+    if let Some(m) = bnlab::data::Missing::report(&path.display().to_string(), dropped) {
+        eprintln!("warning: {m}");
+    }
+    let specs = if spec.as_os_str() == "auto" {
+        bnlab::prep::spec::default_specs(&table)
+    } else {
+        bnlab::prep::read_specs(spec)?
+    };
+    let p = bnlab::prep::prepare(&table, &specs, seed)?;
+    for w in &p.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(p)
+}
+
 /// Learner options shared by `learn` and `ensemble`.
 #[derive(clap::Args, Debug)]
 pub struct LearnerArgs {
@@ -154,23 +181,10 @@ impl LearnerArgs {
         path: &std::path::Path,
         network: Option<&bnlab::network::BayesNet>,
     ) -> Result<Dataset> {
-        let missing = bnlab::data::Missing::parse(&self.missing)?;
         if let Some(spec) = &self.spec {
-            let (table, dropped) = missing.read_table(path)?;
-            if let Some(m) = bnlab::data::Missing::report(&path.display().to_string(), dropped) {
-                eprintln!("warning: {m}");
-            }
-            let specs = if spec.as_os_str() == "auto" {
-                bnlab::prep::spec::default_specs(&table)
-            } else {
-                bnlab::prep::read_specs(spec)?
-            };
-            let p = bnlab::prep::prepare(&table, &specs, self.prep_seed)?;
-            for w in &p.warnings {
-                eprintln!("warning: {w}");
-            }
-            return Ok(p.data);
+            return Ok(prepare_file(path, spec, &self.missing, self.prep_seed)?.data);
         }
+        let missing = bnlab::data::Missing::parse(&self.missing)?;
         missing.read_discrete(path, network.map(|n| n as _), |m| eprintln!("warning: {m}"))
     }
 

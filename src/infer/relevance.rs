@@ -19,6 +19,7 @@
 use std::collections::VecDeque;
 
 use crate::network::bayesnet::BayesNet;
+use crate::network::dag::Dag;
 
 /// What a query needs.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -34,7 +35,14 @@ pub struct Relevant {
 /// The CPTs and evidence variables that `q`'s posterior depends on (see the module docs).
 /// `hard` and `soft` list the evidence variables; `q` should not be among `hard`.
 pub fn relevant(net: &BayesNet, q: usize, hard: &[usize], soft: &[usize]) -> Relevant {
-    let n = net.n();
+    relevant_in(&net.dag, q, hard, soft)
+}
+
+/// [`relevant`] on a bare structure: the graph steps depend only on the DAG, so they hold
+/// for any distribution that factorises by it (a mixed network's too, with its observed
+/// Gaussian nodes among `hard`).
+pub fn relevant_in(dag: &Dag, q: usize, hard: &[usize], soft: &[usize]) -> Relevant {
+    let n = dag.n();
     let mut is_hard = vec![false; n];
     for &v in hard {
         is_hard[v] = true;
@@ -50,13 +58,13 @@ pub fn relevant(net: &BayesNet, q: usize, hard: &[usize], soft: &[usize]) -> Rel
             continue;
         }
         anc[v] = true;
-        stack.extend(net.dag.parents(v).iter().copied().filter(|&p| !anc[p]));
+        stack.extend(dag.parents(v).iter().copied().filter(|&p| !anc[p]));
     }
     // 2. Moral graph of the ancestral set without hard-evidence nodes; component of q.
     let mut adj: Vec<Vec<usize>> = vec![Vec::new(); n];
     for v in (0..n).filter(|&v| anc[v]) {
         let fam: Vec<usize> = std::iter::once(v)
-            .chain(net.dag.parents(v).iter().copied())
+            .chain(dag.parents(v).iter().copied())
             .filter(|&x| !is_hard[x])
             .collect();
         for (a, &x) in fam.iter().enumerate() {
@@ -78,12 +86,12 @@ pub fn relevant(net: &BayesNet, q: usize, hard: &[usize], soft: &[usize]) -> Rel
         }
     }
     let factors: Vec<usize> = (0..n)
-        .filter(|&v| anc[v] && (comp[v] || net.dag.parents(v).iter().any(|&p| comp[p])))
+        .filter(|&v| anc[v] && (comp[v] || dag.parents(v).iter().any(|&p| comp[p])))
         .collect();
     let mut in_fam = vec![false; n];
     for &v in &factors {
         in_fam[v] = true;
-        for &p in net.dag.parents(v) {
+        for &p in dag.parents(v) {
             in_fam[p] = true;
         }
     }

@@ -70,7 +70,10 @@ struct Evaluated {
 
 /// The raw test rows prepared by `--apply` or `--spec`. With `--spec`, the discrete nodes
 /// keep the network's states (`states_of`), and re-fitted transforms are warned about.
-fn prepared_rows(a: &EvaluateArgs, states_of: &dyn Fn(&str) -> Option<Vec<String>>) -> Result<Dataset> {
+fn prepared_rows(
+    a: &EvaluateArgs,
+    states_of: &dyn Fn(&str) -> Option<Vec<String>>,
+) -> Result<Dataset> {
     let missing = bnlab::data::Missing::parse(&a.missing)?;
     if let Some(apply) = &a.apply {
         let prepared = Prepared::read(apply)?;
@@ -78,9 +81,9 @@ fn prepared_rows(a: &EvaluateArgs, states_of: &dyn Fn(&str) -> Option<Vec<String
         if let Some(m) = bnlab::data::Missing::report(&a.data.display().to_string(), dropped) {
             eprintln!("warning: {m}");
         }
-        return prepared.apply(&table).map_err(|e| {
-            e.map_message(|m| format!("{m} (applying {})", apply.display()))
-        });
+        return prepared
+            .apply(&table)
+            .map_err(|e| e.map_message(|m| format!("{m} (applying {})", apply.display())));
     }
     let Some(spec) = &a.spec else {
         return Err(Error::internal("prepared_rows without --apply or --spec"));
@@ -110,7 +113,9 @@ fn prepared_rows(a: &EvaluateArgs, states_of: &dyn Fn(&str) -> Option<Vec<String
                     }
                 }
             }
-            NodeTransform::Continuous { .. } => refitted.push(format!("{} (discretized)", node.name)),
+            NodeTransform::Continuous { .. } => {
+                refitted.push(format!("{} (discretized)", node.name))
+            }
             NodeTransform::Gaussian { pca: Some(_), .. } => {
                 refitted.push(format!("{} (its PCA)", node.name))
             }
@@ -168,7 +173,8 @@ fn evaluate_mixed(a: &EvaluateArgs, net: &ClgNetwork) -> Result<Evaluated> {
     let c = classify_clg(net, &data, &a.target, nodes.as_deref())
         .map_err(|e| e.map_message(|m| format!("{}: {m}", a.network.display())))?;
     let truth = c.truth.as_ref().ok_or_else(|| no_target(a))?;
-    let matrix = ConfusionMatrix::from_posteriors(&c.target, c.states.clone(), truth, &c.posteriors)?;
+    let matrix =
+        ConfusionMatrix::from_posteriors(&c.target, c.states.clone(), truth, &c.posteriors)?;
     let t = net.require(&a.target)?;
     let observed: Vec<usize> = c
         .evidence_nodes
@@ -179,7 +185,10 @@ fn evaluate_mixed(a: &EvaluateArgs, net: &ClgNetwork) -> Result<Evaluated> {
     Ok(Evaluated {
         matrix,
         evidence_nodes: c.evidence_nodes,
-        requisite_nodes: requisite.iter().map(|&v| net.node(v).name.clone()).collect(),
+        requisite_nodes: requisite
+            .iter()
+            .map(|&v| net.node(v).name.clone())
+            .collect(),
         // Continuous evidence differs from row to row: every row is its own computation.
         distinct: c.posteriors.len(),
     })
@@ -208,11 +217,8 @@ pub fn run(a: &EvaluateArgs, json: bool) -> Result<()> {
             }
             d
         } else {
-            bnlab::data::Missing::parse(&a.missing)?.read_discrete(
-                &a.data,
-                Some(&net),
-                |m| eprintln!("warning: {m}"),
-            )?
+            bnlab::data::Missing::parse(&a.missing)?
+                .read_discrete(&a.data, Some(&net), |m| eprintln!("warning: {m}"))?
         };
         let nodes = evidence_list(a);
         let c = classify(&net, &data, &a.target, nodes.as_deref())?;

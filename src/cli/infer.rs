@@ -140,9 +140,7 @@ fn items<'a>(flag: &str, list: &'a str) -> Result<Vec<(&'a str, &'a str)>> {
         .map(|item| {
             item.split_once('=')
                 .map(|(n, v)| (n.trim(), v.trim()))
-                .ok_or_else(|| {
-                    Error::bad_param(format!("--{flag}: '{item}' is not NODE=VALUE"))
-                })
+                .ok_or_else(|| Error::bad_param(format!("--{flag}: '{item}' is not NODE=VALUE")))
         })
         .collect()
 }
@@ -274,7 +272,10 @@ fn run_mixed(a: &InferArgs, json: bool) -> Result<()> {
     let q = net.index_of(&a.query).ok_or_else(|| Error::Unknown {
         kind: "node",
         name: a.query.clone(),
-        hint: Some(format!("--query: network {file} has {}", net.names().join(", "))),
+        hint: Some(format!(
+            "--query: network {file} has {}",
+            net.names().join(", ")
+        )),
     })?;
     if net.is_gaussian(q) {
         return Err(Error::bad_param(format!(
@@ -299,7 +300,10 @@ fn run_mixed(a: &InferArgs, json: bool) -> Result<()> {
         let mut values = serde_json::Map::new();
         for v in 0..net.n() {
             if let Some(s) = ev.discrete[v] {
-                hard.insert(net.node(v).name.clone(), serde_json::json!(net.states(v)[s]));
+                hard.insert(
+                    net.node(v).name.clone(),
+                    serde_json::json!(net.states(v)[s]),
+                );
             }
             if let Some(xs) = &ev.continuous[v] {
                 values.insert(net.node(v).name.clone(), serde_json::json!(xs));

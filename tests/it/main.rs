@@ -19,6 +19,7 @@ mod ges;
 mod inference;
 mod invariance;
 mod learners;
+mod mixed_cli;
 mod mixed_learn;
 mod modules;
 mod options;

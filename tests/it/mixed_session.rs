@@ -59,7 +59,11 @@ fn the_clg_session_recovers_the_truth_and_predicts_raw_rows_by_exact_inference()
         }
         let want = engine.posterior(&ev).unwrap();
         for (a, b) in p.posteriors[r].iter().zip(&want) {
-            assert!((a - b).abs() < 1e-12, "row {r}: {:?} vs {want:?}", p.posteriors[r]);
+            assert!(
+                (a - b).abs() < 1e-12,
+                "row {r}: {:?} vs {want:?}",
+                p.posteriors[r]
+            );
         }
     }
 }

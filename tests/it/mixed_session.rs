@@ -24,6 +24,17 @@ fn the_clg_session_recovers_the_truth_and_predicts_raw_rows_by_exact_inference()
     let nb = r.baselines.iter().find(|b| b.algo == "nb").unwrap();
     assert!(learned > acc(&nb.confusion), "{learned}");
 
+    // The README's worked example quotes these results.
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let tan = r.baselines.iter().find(|b| b.algo == "tan").unwrap();
+    let quoted = format!(
+        "classified with {:.1} % accuracy on the {} test rows, against {:.1} % for naive Bayes and {:.1} %\nfor TAN",
+        100.0 * learned,
+        r.rows.1,
+        100.0 * acc(&nb.confusion),
+        100.0 * acc(&tan.confusion)
+    );
+    assert!(readme.contains(&quoted), "README should quote: {quoted}");
     let model = compute::session_model(&s, &root().join("sessions")).unwrap();
     let compute::FittedNet::Mixed(fitted) = &model.net else {
         panic!("a session with Gaussian nodes fits a CLG network")

@@ -2562,3 +2562,72 @@ fn repeated_apply_runs_one_preparation_at_a_time_and_keeps_the_last() {
     );
     assert!(message(&app).starts_with("data ready"), "{}", message(&app));
 }
+
+/// Gaussian nodes in the TUI (issue 26): on `sessions/clg_tiny.ron`, `m` takes a Gaussian
+/// node to a discretizer and, three presses later, back to Gaussian; after each change the
+/// session prepares, learns, fits and evaluates, and every save replays with `--check`.
+#[test]
+fn a_node_switched_between_gaussian_and_discretized_saves_sessions_that_replay() {
+    let dir = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(common::root().join("sessions/clg_tiny.ron")).unwrap();
+    let data = common::root().join("data");
+    let path = dir.path().join("clg_tiny.ron");
+    std::fs::write(
+        &path,
+        text.replace("\"../data/", &format!("\"{}/", data.display())),
+    )
+    .unwrap();
+    let mut app = App::new(bnlab::session::load(&path).unwrap(), path);
+    update(&mut app, Action::Open);
+    drive(&mut app);
+    let y = app
+        .session
+        .nodes
+        .iter()
+        .position(|n| n.name == "Y")
+        .unwrap();
+    update(&mut app, Action::Goto(Pane::Nodes));
+    for _ in 0..y {
+        update(&mut app, Action::Down);
+    }
+    let mut accuracies = Vec::new();
+    // Y: Gaussian → equal width 3 (1 press) → … → Gaussian again (4 more: equal frequency,
+    // mixture, mixture k = 3, Gaussian).
+    for presses in [1, 4] {
+        update(&mut app, Action::Goto(Pane::Nodes));
+        for _ in 0..presses {
+            update(&mut app, Action::CycleMethod);
+        }
+        update(&mut app, Action::Apply);
+        drive(&mut app);
+        assert_eq!(
+            app.session.nodes[y].is_gaussian(),
+            presses == 4,
+            "{:?}",
+            app.session.nodes[y]
+        );
+        update(&mut app, Action::Goto(Pane::Learn));
+        update(&mut app, Action::Apply);
+        drive(&mut app);
+        update(&mut app, Action::Goto(Pane::Confusion));
+        update(&mut app, Action::Evaluate);
+        drive(&mut app);
+        let c = app.session.results.as_ref().unwrap().confusion.clone();
+        let c = c.unwrap_or_else(|| panic!("no confusion matrix: {:?}", app.message));
+        let n: u64 = c.counts.iter().flatten().sum();
+        accuracies.push((c.counts[0][0] + c.counts[1][1]) as f64 / n as f64);
+        update(&mut app, Action::Save);
+        assert_eq!(
+            replay_check(&app.path),
+            (0, vec![]),
+            "after {presses} presses"
+        );
+    }
+    // Back to Gaussian, the session is the stored example's again.
+    let stored = bnlab::session::load(&common::root().join("sessions/clg_tiny.ron")).unwrap();
+    let stored = stored.results.unwrap();
+    let now = app.session.results.as_ref().unwrap();
+    assert_eq!(now.dag, stored.dag);
+    assert_eq!(now.confusion, stored.confusion);
+    assert!(accuracies[1] > accuracies[0], "{accuracies:?}");
+}

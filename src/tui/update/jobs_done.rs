@@ -69,6 +69,9 @@ fn land(app: &mut App, out: JobOutput) {
             app.session.data.sha256 = Some(sha256);
             let r = app.session.results.get_or_insert_with(Results::default);
             r.nodes = node_results(&prepared.prep);
+            // The fitted preparation goes with the nodes it was fitted for (replay compares
+            // it; a stale one made a re-discretized, re-learned session fail `--check`).
+            r.prep = Some(prepared.prep.prepared.clone());
             r.rows = (
                 prepared.prep.data.rows(),
                 prepared.test.as_ref().map_or(0, |t| t.rows()),

@@ -1128,6 +1128,324 @@ pub fn discretization_alternatives(
     Ok(t)
 }
 
+/// Node specs that keep E and Min as (2- and 3-dim) Gaussian nodes, the other nodes discrete.
+pub fn gaussian_specs(model: &GenerativeModel) -> Vec<NodeSpec> {
+    model
+        .names()
+        .into_iter()
+        .enumerate()
+        .map(|(v, name)| {
+            if model.is_continuous(v) {
+                NodeSpec::gaussian(name, Columns::Auto)
+            } else {
+                NodeSpec::discrete(name)
+            }
+        })
+        .collect()
+}
+
+/// The learners of the conditional Gaussian rows: BOSS, GES and exact, each without and with
+/// the CLG restriction (no Gaussian parent of a discrete node).
+pub fn cg_cases() -> Vec<(Case, bool)> {
+    [Case::Boss, Case::Ges, Case::Exact]
+        .into_iter()
+        .flat_map(|c| [(c.clone(), false), (c, true)])
+        .collect()
+}
+
+/// One DAG learned with the CG BIC on a data set with Gaussian nodes, with or without the
+/// CLG restriction.
+pub fn learn_cg(data: &Dataset, case: &Case, clg: bool, seed: u64) -> Result<Dag> {
+    let mut c = Constraints::default();
+    if clg {
+        c.forbid_gaussian_into_discrete(data);
+    }
+    let scorer = Scorer::new(data, ScoreKind::CgBic);
+    let mut ctx = LearnContext::new(&scorer, &c);
+    ctx.seed = seed;
+    let algo = match case {
+        Case::Boss => Algo::Boss(Default::default()),
+        Case::Ges => Algo::Ges(Default::default()),
+        Case::Exact => Algo::Exact(Default::default()),
+        other => {
+            return Err(crate::Error::bad_param(format!(
+                "{} is not a CG learner of the experiment",
+                other.label()
+            )))
+        }
+    };
+    Ok(algo.learn(&ctx)?.dag)
+}
+
+/// Issue 26: E and Min kept as Gaussian nodes and learned with the CG BIC on the study's
+/// first `reps` data sets of `size` rows (job `k` of the study when `size` is its first
+/// size: the same samples and column orders as the discretized rows), by the learners of
+/// [`cg_cases`]. Data set `r` is the study's job `first_job + r` (seed and column order), so
+/// with `first_job` = the size's index × reps the samples are the discretized rows' own. The
+/// records' `bic_gap` is the CG BIC of the learned DAG minus the true DAG's; `disc` is 0 and
+/// `case` indexes [`cg_cases`].
+pub fn cg_study(
+    o: &Options,
+    model: &GenerativeModel,
+    size: usize,
+    reps: usize,
+    first_job: usize,
+) -> Result<Vec<Record>> {
+    let truth = model.true_dag();
+    let names = model.names();
+    let specs = gaussian_specs(model);
+    let cases = cg_cases();
+    let out: Vec<Vec<Record>> = (0..reps)
+        .into_par_iter()
+        .map(|r| -> Result<Vec<Record>> {
+            let k = first_job + r;
+            let js = job_seed(o.seed, k);
+            let sample = model.sample(size, js)?;
+            let table = sample_table(&sample, "incinerator.csv")?;
+            let prep = prepare(&table, &specs, js)?;
+            let data = o.shuffled(&prep.data, k as u64);
+            let cg = Scorer::new(&data, ScoreKind::CgBic);
+            let truth_score = cg.total(&dag_by_name(&truth, &names, data.names())?);
+            cases
+                .iter()
+                .enumerate()
+                .map(|(c, (case, clg))| {
+                    let t0 = Instant::now();
+                    let dag = learn_cg(&data, case, *clg, js)?;
+                    let seconds = t0.elapsed().as_secs_f64();
+                    let bic_gap = cg.total(&dag) - truth_score;
+                    let dag = dag_by_name(&dag, data.names(), &names)?;
+                    let cmp = compare(&dag, &truth)?;
+                    Ok(Record {
+                        disc: 0,
+                        size: 0,
+                        rep: r,
+                        case: c,
+                        shd: cmp.shd,
+                        exact: cmp.exact,
+                        cpdag_exact: cmp.cpdag_shd == 0,
+                        missing: cmp.missing_arcs.clone(),
+                        extra: cmp.extra_arcs.clone(),
+                        reversed: cmp.reversed_arcs.clone(),
+                        bic_gap,
+                        seconds,
+                    })
+                })
+                .collect()
+        })
+        .collect::<Result<_>>()?;
+    Ok(out.into_iter().flatten().collect())
+}
+
+/// The table of [`cg_study`]'s records, with the discretized Gcomp rows of the same data sets
+/// (`gcomp`: the study's Gcomp records at this size, by case label) for comparison.
+pub fn cg_table(
+    model: &GenerativeModel,
+    recs: &[Record],
+    gcomp: &[(String, Vec<&Record>)],
+    size: usize,
+    reps: usize,
+) -> Table {
+    let names = model.names();
+    let mut t = Table::new(
+        "gaussian_cg",
+        format!("Incinerator, N={size} (columns shuffled): E and Min kept as Gaussian nodes, CG BIC, next to the Gcomp discretization (BIC)"),
+        &[
+            "E and Min",
+            "learner",
+            "CLG restriction",
+            "% CPDAG exact",
+            "% DAG exact",
+            "mean SHD",
+            "score of learned − true (mean)",
+            "data sets learned ≥ true",
+            "most frequent errors",
+            "ms/run",
+        ],
+    );
+    let row = |t: &mut Table, what: &str, label: String, clg: Cell, r: &[&Record]| {
+        let n = r.len();
+        t.push(vec![
+            what.into(),
+            label.into(),
+            clg,
+            Cell::Num(percent(r.iter().filter(|x| x.cpdag_exact).count(), n), 0),
+            Cell::Num(percent(r.iter().filter(|x| x.exact).count(), n), 0),
+            Cell::Num(mean_shd(r), 2),
+            Cell::Num(mean_gap(r), 1),
+            format!("{} of {n}", r.iter().filter(|x| x.bic_gap >= -1e-6).count()).into(),
+            frequent_errors(r, &names, 3).into(),
+            Cell::Num(
+                1000.0 * r.iter().map(|x| x.seconds).sum::<f64>() / n.max(1) as f64,
+                1,
+            ),
+        ]);
+    };
+    for (c, (case, clg)) in cg_cases().iter().enumerate() {
+        let r: Vec<&Record> = recs.iter().filter(|x| x.case == c).collect();
+        row(
+            &mut t,
+            "Gaussian (CG BIC)",
+            case.label(),
+            crate::experiment::yes_no(*clg),
+            &r,
+        );
+    }
+    for (label, r) in gcomp {
+        row(&mut t, "Gcomp (BIC)", label.clone(), "–".into(), r);
+    }
+    let _ = reps;
+    t
+}
+
+/// Whether the CG-BIC optimum approaches the true class as N grows: unrestricted exact with
+/// the CG BIC on `reps` fresh data sets per size (seeds and column orders of their own), and
+/// the score gap learned − true per row. A gap per row that stays put as N grows means the
+/// optimum converges to another class: the CG model of the family is misspecified.
+/// Also returns the % CPDAG exact at the largest size.
+pub fn cg_large_n(
+    o: &Options,
+    model: &GenerativeModel,
+    sizes: &[usize],
+    reps: usize,
+) -> Result<(Table, f64)> {
+    let truth = model.true_dag();
+    let names = model.names();
+    let specs = gaussian_specs(model);
+    let jobs: Vec<(usize, usize)> = (0..sizes.len())
+        .flat_map(|s| (0..reps).map(move |r| (s, r)))
+        .collect();
+    let recs: Vec<(usize, Record)> = jobs
+        .par_iter()
+        .enumerate()
+        .map(|(k, &(s, r))| -> Result<(usize, Record)> {
+            let js = job_seed(o.seed ^ 0x00C6_1A26, k);
+            let sample = model.sample(sizes[s], js)?;
+            let table = sample_table(&sample, "incinerator.csv")?;
+            let prep = prepare(&table, &specs, js)?;
+            let data = o.shuffled(&prep.data, 0x26_0000 + k as u64);
+            let cg = Scorer::new(&data, ScoreKind::CgBic);
+            let truth_score = cg.total(&dag_by_name(&truth, &names, data.names())?);
+            let dag = learn_cg(&data, &Case::Exact, false, js)?;
+            let bic_gap = cg.total(&dag) - truth_score;
+            let cmp = compare(&dag_by_name(&dag, data.names(), &names)?, &truth)?;
+            Ok((
+                s,
+                Record {
+                    disc: 0,
+                    size: s,
+                    rep: r,
+                    case: 0,
+                    shd: cmp.shd,
+                    exact: cmp.exact,
+                    cpdag_exact: cmp.cpdag_shd == 0,
+                    missing: cmp.missing_arcs.clone(),
+                    extra: cmp.extra_arcs.clone(),
+                    reversed: cmp.reversed_arcs.clone(),
+                    bic_gap,
+                    seconds: 0.0,
+                },
+            ))
+        })
+        .collect::<Result<_>>()?;
+    let mut t = Table::new(
+        "gaussian_cg_large_n",
+        "Incinerator, E and Min Gaussian: the CG-BIC optimum (unrestricted exact) as N grows",
+        &[
+            "N",
+            "data sets",
+            "% CPDAG exact",
+            "mean SHD",
+            "CG BIC learned − true (mean)",
+            "per row",
+            "most frequent errors",
+        ],
+    );
+    for (s, &n) in sizes.iter().enumerate() {
+        let r: Vec<&Record> = recs.iter().filter(|x| x.0 == s).map(|x| &x.1).collect();
+        let gap = mean_gap(&r);
+        t.push(vec![
+            n.into(),
+            r.len().into(),
+            Cell::Num(percent(r.iter().filter(|x| x.cpdag_exact).count(), r.len()), 0),
+            Cell::Num(mean_shd(&r), 2),
+            Cell::Num(gap, 1),
+            Cell::Num(gap / n as f64, 4),
+            frequent_errors(&r, &names, 3).into(),
+        ]);
+    }
+    t.note("Fresh data sets (seeds of their own, not the study's). When the truth is in the model family, a consistent score's optimum is the true class from some N on (gap ≤ 0); a positive gap that persists as N grows means the CG BIC prefers another structure in the limit.");
+    let last: Vec<&Record> = recs
+        .iter()
+        .filter(|x| x.0 + 1 == sizes.len())
+        .map(|x| &x.1)
+        .collect();
+    let cp = percent(last.iter().filter(|x| x.cpdag_exact).count(), last.len());
+    Ok((t, cp))
+}
+
+/// The note of the CG table and the issue-26 goal sentence, from [`cg_study`]'s records.
+/// `big` and `big_cp`: the largest size of [`cg_large_n`] and its % CPDAG exact.
+pub fn cg_findings(
+    model: &GenerativeModel,
+    recs: &[Record],
+    reps: usize,
+    big: usize,
+    big_cp: f64,
+) -> (String, String) {
+    let names = model.names();
+    let truth = model.true_dag();
+    let cases = cg_cases();
+    let of = |c: usize| -> Vec<&Record> { recs.iter().filter(|x| x.case == c).collect() };
+    let cp = |c: usize| {
+        let r = of(c);
+        percent(r.iter().filter(|x| x.cpdag_exact).count(), r.len())
+    };
+    let best = (0..cases.len()).map(cp).fold(f64::NEG_INFINITY, f64::max);
+    let ties: Vec<String> = (0..cases.len())
+        .filter(|&c| cp(c) == best)
+        .map(|c| {
+            format!(
+                "{}{}",
+                cases[c].0.label(),
+                if cases[c].1 { " with the CLG restriction" } else { "" }
+            )
+        })
+        .collect();
+    let into_discrete: Vec<(usize, usize)> = truth
+        .edges()
+        .into_iter()
+        .filter(|&(a, b)| model.is_continuous(a) && !model.is_continuous(b))
+        .collect();
+    let exact = cases
+        .iter()
+        .position(|(c, clg)| *c == Case::Exact && !clg)
+        .expect("listed");
+    let ex = of(exact);
+    let above = ex.iter().filter(|x| x.bic_gap > 1e-6).count();
+    let note = format!(
+        "{reps} data sets of 5000 rows, the same samples and column orders as the discretized rows of this size. Gaussian rows: E (2 dims) and Min (3 dims) kept as Gaussian nodes (`NodeSpec::gaussian`), the other nodes discrete, every learner on the CG BIC (`ScoreKind::CgBic`) on a cold cache; `CLG restriction`: arcs from a Gaussian into a discrete node forbidden (`Constraints::forbid_gaussian_into_discrete`, the CLI's default). Gcomp rows: the discretized study's BOSS, GES and exact on the same data sets (BIC). `score of learned − true`: the learned DAG's score minus the true DAG's on the same data (CG BIC for the Gaussian rows, BIC for Gcomp; positive: the data prefer the learned DAG), `data sets learned ≥ true` counts where it is ≥ 0. The true DAG has {} arc(s) from a Gaussian into a discrete node ({}), which the CLG restriction forbids, so no restricted learner can return the true CPDAG. Unrestricted exact (the CG-BIC optimum) scores strictly above the true DAG in {above} of {} data sets.",
+        into_discrete.len(),
+        crate::experiment::arc_list(&names, &into_discrete),
+        ex.len(),
+    );
+    let goal = format!(
+        "Goal (issue 26): on the incinerator at N = 5 000 with E and Min as Gaussian nodes, the best learner is CPDAG-exact in at least 90 % of the data sets: best {best:.0} % ({}) — {} (the discretized BIC optimum, Gcomp exact: table gaussian_cg).",
+        ties.join(", "),
+        if best >= 90.0 { "met" } else { "not met" },
+    );
+    let goal = if best >= 90.0 {
+        goal
+    } else {
+        format!(
+            "{goal} Why: the true DAG is not the CG-BIC optimum, because the generating model is not conditional linear Gaussian. In the model E | F, W and Min | W are Gaussian mixtures (three components, their weights set by the parents), and D and Mout depend on the hidden component of E and Min, not linearly on their values; a CG family fits one Gaussian per configuration of the discrete parents (and, for a discrete child with Gaussian parents, Gaussians of the parents given the child), so every family of the true DAG that involves E or Min is misspecified, and the CG BIC prefers structures that approximate the mixtures better (table gaussian_cg's errors, the same in every data set). Unrestricted exact (the global CG-BIC optimum) scores above the true DAG in {above} of {} data sets, so no search can return the truth there; at N = {big} the optimum is still CPDAG-exact in only {big_cp:.0} % of the data sets (table gaussian_cg_large_n). With the CLG restriction the true class ({}) is forbidden outright. The discretized rows do better because the GMM discretization recovers the hidden components; table discretization_alternatives's oracle row shows what knowing them gives.",
+            ex.len(),
+            crate::experiment::arc_list(&names, &into_discrete),
+        )
+    };
+    (note, goal)
+}
+
 /// Sizes and repetitions of a run.
 pub fn plan(o: &Options) -> (Vec<usize>, usize) {
     if o.quick {
@@ -1213,6 +1531,24 @@ pub fn run(o: &Options) -> Result<Report> {
         ));
         tables.push(weak_arcs_table(o, &model, &st, gc, exact, s5)?);
         tables.push(discretization_alternatives(o, &model, 5_000, reps)?);
+        // Issue 26: E and Min as Gaussian nodes on the same data sets.
+        let cg = cg_study(o, &model, 5_000, reps, s5 * reps)?;
+        let gcomp: Vec<(String, Vec<&Record>)> = [Case::Boss, Case::Ges, Case::Exact]
+            .iter()
+            .map(|c| (c.label(), st.select(gc, pos(c), Some(s5))))
+            .collect();
+        let mut t = cg_table(&model, &cg, &gcomp, 5_000, reps);
+        let big = if o.quick {
+            vec![5_000, 20_000]
+        } else {
+            vec![5_000, 50_000]
+        };
+        let (large, large_cp) = cg_large_n(o, &model, &big, if o.quick { 1 } else { 3 })?;
+        let (note, goal) = cg_findings(&model, &cg, reps, big[big.len() - 1], large_cp);
+        t.note(note);
+        tables.push(t);
+        tables.push(large);
+        notes.push(goal);
     }
     // Issue 25: no method may lose accuracy as N grows without an explanation. For every
     // learner whose Gcomp CPDAG rate is lower at the largest N than at the smallest, its most

@@ -18,7 +18,7 @@ use crate::ensemble::Presence;
 use crate::ensemble::{Counting, EdgeMatrix, Roots, Subsets, Weighting};
 use crate::experiment::{
     dag_by_name, ensemble_run, indices, learn_cold, matrix_by_name, require_file, threshold,
-    threshold_with, Cell, Options, Report, Table,
+    threshold_with, yes_no, Cell, Options, Report, Table,
 };
 use crate::infer::classify::evaluate;
 use crate::infer::confusion::ConfusionMatrix;
@@ -47,6 +47,13 @@ pub const HIGH_DIM: [&str; 4] = ["zern", "pzern", "shcv", "pshcv"];
 
 /// Node specs: discrete label nodes, GMMs (after PCA to 88 % on the high-dimensional nodes).
 pub fn specs(max_components: usize) -> Vec<NodeSpec> {
+    specs_as(max_components, Model::Discretized)
+}
+
+/// Node specs: discrete label nodes, the continuous nodes (after PCA to 88 % on the
+/// high-dimensional nodes) discretized by a GMM (`Model::Discretized`) or kept as Gaussian
+/// nodes (`Model::Gaussian`).
+pub fn specs_as(max_components: usize, model: Model) -> Vec<NodeSpec> {
     let mut out: Vec<NodeSpec> = vec![NodeSpec::discrete("task")];
     for name in OBJECT.iter().chain(&ACTION).chain(&CONSTRAINT) {
         if DISCRETE.contains(name) {
@@ -62,13 +69,13 @@ pub fn specs(max_components: usize) -> Vec<NodeSpec> {
                     components: None,
                     scale: false,
                 }),
-                discretize: Some(Discretize::Gmm {
+                discretize: (model == Model::Discretized).then_some(Discretize::Gmm {
                     components: Components::Auto {
                         max: max_components,
                     },
                 }),
                 soft: None,
-                model: Model::Discretized,
+                model,
             },
         });
     }
@@ -392,9 +399,20 @@ pub fn run(o: &Options) -> Result<Report> {
         },
     );
     let mut confusions = Vec::new();
+    // (label, accuracy, the task's Markov blanket by name) of every discretized network.
+    let mut discretized: Vec<(String, f64, Vec<String>)> = Vec::new();
     for (id, label, tr, te, dag) in &nets {
         let fitted = fit(tr, dag, prior)?;
         let cm = evaluate(&fitted.net, te, "task", None)?;
+        let t = tr.require("task")?;
+        discretized.push((
+            label.to_string(),
+            cm.accuracy(),
+            dag.markov_blanket(t)
+                .into_iter()
+                .map(|v| tr.names()[v].clone())
+                .collect(),
+        ));
         let shd = if tr.n() == names.len() {
             Cell::from(compare(dag, &truth)?.shd)
         } else {
@@ -468,7 +486,21 @@ pub fn run(o: &Options) -> Result<Report> {
     irr.note("Learned = the combined network of the three subset studies at 0.75. A feature outside the task's Markov blanket adds nothing once the blanket is observed; a feature not d-connected to the task (no common ancestor) is independent of it altogether.");
     tables.push(irr);
 
+    // Issue 26: the continuous features kept as Gaussian nodes.
+    let gauss = gaussian_networks(o, &train_t, &test_t, &truth, &names)?;
+    let (gt, goal) = gaussian_table(&gauss, &discretized, train.states(task));
+    tables.push(gt);
+    tables.push(gaussian_nodes_table(
+        &prep.reports,
+        &gauss,
+        &discretized,
+        &dag_c,
+        &names,
+        &truth,
+    )?);
+
     let notes = vec![
+        goal,
         format!(
             "Features the learned network makes independent of the task: {}; in the true structure: {} (the thesis found egpc irrelevant on the real data).",
             if irrelevant.is_empty() { "none".to_string() } else { irrelevant.join(", ") },
@@ -489,4 +521,288 @@ pub fn run(o: &Options) -> Result<Report> {
         notes,
         seconds: 0.0,
     })
+}
+
+/// A network over the Gaussian version of the grasp nodes, fitted (CLG) and evaluated.
+#[derive(Debug, Clone)]
+pub struct GaussianNet {
+    /// Row label.
+    pub label: String,
+    /// Whether arcs from Gaussian into discrete nodes were forbidden.
+    pub clg: Option<bool>,
+    /// The DAG over the discretized nodes' order (`names`).
+    pub dag: Dag,
+    /// SHD to the true structure.
+    pub shd: usize,
+    /// Test-row accuracy.
+    pub accuracy: f64,
+    /// Per-task accuracy.
+    pub per_state: Vec<Option<f64>>,
+    /// The task's Markov blanket, by name in `names` order.
+    pub blanket: Vec<String>,
+    /// Wall seconds of the learning.
+    pub seconds: f64,
+}
+
+/// The Gaussian version of the grasp data (PCA as for the discretized one, no
+/// discretization), learned with the CG BIC by BOSS, GES and hc with and without the CLG
+/// restriction, plus the true structure; every DAG fitted with `fit_clg` (BDeu 1 for the
+/// discrete tables) on the training rows and evaluated on the test rows.
+pub fn gaussian_networks(
+    o: &Options,
+    train_t: &MixedTable,
+    test_t: &MixedTable,
+    truth: &Dag,
+    names: &[String],
+) -> Result<Vec<GaussianNet>> {
+    use crate::infer::clg_fit::{evaluate_clg, fit_clg, ClgFitOptions};
+    use crate::learn::{Constraints, LearnContext};
+    use crate::score::{ScoreKind, Scorer};
+    let gprep = prepare(train_t, &specs_as(6, Model::Gaussian), o.seed)?;
+    let gtrain = gprep.data.aligned_to(names)?;
+    let gtest = gprep.prepared.apply(test_t)?.aligned_to(names)?;
+    let strain = o.shuffled(&gtrain, 0);
+    let mut cases: Vec<(String, Option<bool>, Option<Algo>)> = Vec::new();
+    for (label, algo) in [
+        ("BOSS", Algo::Boss(Default::default())),
+        ("GES", Algo::Ges(Default::default())),
+        ("hc", Algo::Hc(Default::default())),
+    ] {
+        for clg in [true, false] {
+            cases.push((label.to_string(), Some(clg), Some(algo.clone())));
+        }
+    }
+    cases.push(("true structure (grasp.ron)".into(), None, None));
+    let mut out = Vec::new();
+    for (label, clg, algo) in cases {
+        let t0 = std::time::Instant::now();
+        let dag = match &algo {
+            Some(a) => {
+                let mut c = Constraints::default();
+                if clg == Some(true) {
+                    c.forbid_gaussian_into_discrete(&strain);
+                }
+                let scorer = Scorer::new(&strain, ScoreKind::CgBic);
+                let mut ctx = LearnContext::new(&scorer, &c);
+                ctx.seed = o.seed;
+                dag_by_name(&a.learn(&ctx)?.dag, strain.names(), names)?
+            }
+            None => truth.clone(),
+        };
+        let seconds = t0.elapsed().as_secs_f64();
+        let fitted = fit_clg(
+            &gtrain,
+            &dag,
+            Prior::BDeu { ess: 1.0 },
+            &ClgFitOptions::default(),
+        )?;
+        let cm = evaluate_clg(&fitted.net, &gtest, "task", None)?;
+        let task = gtrain.require("task")?;
+        out.push(GaussianNet {
+            label,
+            clg,
+            shd: compare(&dag, truth)?.shd,
+            accuracy: cm.accuracy(),
+            per_state: cm.per_state(),
+            blanket: dag
+                .markov_blanket(task)
+                .into_iter()
+                .map(|v| names[v].clone())
+                .collect(),
+            dag,
+            seconds,
+        });
+    }
+    Ok(out)
+}
+
+/// The first most accurate learned Gaussian network (in table order).
+fn best_gaussian(gauss: &[GaussianNet]) -> Option<&GaussianNet> {
+    gauss
+        .iter()
+        .filter(|g| g.clg.is_some())
+        .fold(None, |b: Option<&GaussianNet>, x| match b {
+            Some(y) if y.accuracy >= x.accuracy => Some(y),
+            _ => Some(x),
+        })
+}
+
+/// The Gaussian networks next to the discretized ones: accuracy and the task's Markov
+/// blanket; and the goal sentence of issue 26.
+fn gaussian_table(
+    gauss: &[GaussianNet],
+    discretized: &[(String, f64, Vec<String>)],
+    tasks: &[String],
+) -> (Table, String) {
+    let mut cols: Vec<String> = [
+        "features",
+        "network",
+        "CLG restriction",
+        "arcs",
+        "SHD to truth",
+        "accuracy",
+    ]
+    .iter()
+    .map(|s| s.to_string())
+    .collect();
+    cols.extend(tasks.iter().cloned());
+    cols.push("task's Markov blanket".into());
+    cols.push("seconds".into());
+    let mut t = Table::with_columns(
+        "gaussian",
+        "Grasp: task classification of the 150 test rows with the continuous features kept as Gaussian nodes (CG BIC, CLG fit), next to the discretized networks",
+        cols,
+    );
+    for g in gauss {
+        let mut row: Vec<Cell> = vec![
+            "Gaussian".into(),
+            g.label.clone().into(),
+            g.clg.map_or(Cell::Missing, crate::experiment::yes_no),
+            g.dag.edge_count().into(),
+            g.shd.into(),
+            Cell::Num(100.0 * g.accuracy, 1),
+        ];
+        row.extend(
+            g.per_state
+                .iter()
+                .map(|p| p.map_or(Cell::Missing, |x| Cell::Num(100.0 * x, 1))),
+        );
+        row.push(g.blanket.join(", ").into());
+        row.push(Cell::Num(g.seconds, 2));
+        t.push(row);
+    }
+    for (label, acc, mb) in discretized {
+        let mut row: Vec<Cell> = vec![
+            "GMM-discretized".into(),
+            label.clone().into(),
+            Cell::Missing,
+            Cell::Missing,
+            Cell::Missing,
+            Cell::Num(100.0 * acc, 1),
+        ];
+        row.extend(tasks.iter().map(|_| Cell::Missing));
+        row.push(mb.join(", ").into());
+        row.push(Cell::Missing);
+        t.push(row);
+    }
+    t.note("Gaussian: the same training and test rows, PCA to 88 % on zern, pzern, shcv, pshcv as for the discretized nodes, no discretization; learned with the CG BIC (`ScoreKind::CgBic`) from the training rows in a seeded random column order (cold cache each), fitted with `fit_clg` (BDeu 1 for the discrete tables, the default ridge) and classified with `evaluate_clg` on every other node. `CLG restriction` yes: no arc from a Gaussian into a discrete node (the CLI's default), so the task is classified from its Gaussian children; no: the task may have Gaussian parents (a conditional Gaussian, mixture-fitted node). The discretized rows repeat table accuracy (arcs, SHD and per-task accuracy there); their Markov blanket is the task's in that network. `seconds`: wall time of the learning alone.");
+    let best_g = best_gaussian(gauss);
+    let best_d = discretized
+        .iter()
+        .fold(None::<&(String, f64, Vec<String>)>, |b, x| match b {
+            Some(y) if y.1 >= x.1 => Some(y),
+            _ => Some(x),
+        });
+    let truth_g = gauss.iter().find(|g| g.clg.is_none());
+    let truth_d = discretized
+        .iter()
+        .find(|d| d.0.starts_with("true structure"));
+    let goal = match (best_g, best_d) {
+        (Some(g), Some(d)) => {
+            let ties: Vec<String> = gauss
+                .iter()
+                .filter(|x| x.clg.is_some() && x.accuracy == g.accuracy)
+                .map(|x| {
+                    format!(
+                        "{}{}",
+                        x.label,
+                        if x.clg == Some(true) {
+                            " with the CLG restriction"
+                        } else {
+                            ""
+                        }
+                    )
+                })
+                .collect();
+            let mut s = format!(
+                "Goal (issue 26): the network with Gaussian nodes classifies the task at least as well as the best discretized one: best learned Gaussian network {:.1} % ({}), best discretized network {:.1} % ({}) — {}.",
+                100.0 * g.accuracy,
+                ties.join(", "),
+                100.0 * d.1,
+                d.0,
+                if g.accuracy >= d.1 { "met" } else { "not met" },
+            );
+            if let (Some(tg), Some(td), true) = (truth_g, truth_d, g.accuracy < d.1) {
+                s.push_str(&format!(
+                    " The true structure itself classifies {:.1} % with Gaussian nodes and {:.1} % discretized: the loss is the Gaussian model's, not the learners'. The grasp generator draws every continuous feature from a Gaussian mixture whose hidden component depends on the parents (data/grasp/grasp.ron), and its children depend on that component; a CLG node fits one Gaussian per configuration of its discrete parents, so it blurs the components that the GMM discretization recovers as states.",
+                    100.0 * tg.accuracy,
+                    100.0 * td.1
+                ));
+            }
+            s
+        }
+        _ => "Goal (issue 26): no network to compare.".into(),
+    };
+    (t, goal)
+}
+
+/// Per node: its discretized and its Gaussian version (states vs dims), whether it is in the
+/// task's Markov blanket in the best discretized learned network, the combined learned
+/// network, the best learned Gaussian network and the truth.
+fn gaussian_nodes_table(
+    reports: &[crate::prep::pipeline::NodeReport],
+    gauss: &[GaussianNet],
+    discretized: &[(String, f64, Vec<String>)],
+    dag_c: &Dag,
+    names: &[String],
+    truth: &Dag,
+) -> Result<Table> {
+    let task = names
+        .iter()
+        .position(|n| n == "task")
+        .ok_or_else(|| Error::unknown("node", "task"))?;
+    let best_g = best_gaussian(gauss).ok_or_else(|| Error::internal("no Gaussian network"))?;
+    let mb_c = dag_c.markov_blanket(task);
+    let mb_t = truth.markov_blanket(task);
+    let mut t = Table::with_columns(
+        "gaussian_nodes",
+        "Grasp: each node discretized vs Gaussian — states vs dimensions, and whether it is in the task's Markov blanket",
+        vec![
+            "node".to_string(),
+            "discretized: states".into(),
+            "Gaussian: dims".into(),
+            "in MB, discretized learned (three subsets, ≥0.75)".into(),
+            format!("in MB, Gaussian {} ({})", best_g.label, if best_g.clg == Some(true) { "CLG" } else { "unrestricted" }),
+            "in MB, truth".into(),
+            "neighbours, discretized learned".into(),
+            "neighbours, Gaussian".into(),
+        ],
+    );
+    let nb = |d: &Dag, v: usize| d.parents(v).len() + d.children(v).len();
+    for r in reports {
+        let v = names
+            .iter()
+            .position(|n| *n == r.name)
+            .ok_or_else(|| Error::unknown("node", r.name.clone()))?;
+        let gaussian = r.kind != "discrete";
+        t.push(vec![
+            r.name.clone().into(),
+            r.states.len().into(),
+            if gaussian {
+                r.dims.into()
+            } else {
+                Cell::Missing
+            },
+            if v == task {
+                Cell::Missing
+            } else {
+                yes_no(mb_c.contains(&v))
+            },
+            if v == task {
+                Cell::Missing
+            } else {
+                yes_no(best_g.blanket.contains(&r.name))
+            },
+            if v == task {
+                Cell::Missing
+            } else {
+                yes_no(mb_t.contains(&v))
+            },
+            nb(dag_c, v).into(),
+            nb(&best_g.dag, v).into(),
+        ]);
+    }
+    let _ = discretized;
+    t.note("`discretized: states`: the GMM's components (BIC, after the PCA) of table nodes; `Gaussian: dims`: the node's dimensions as a Gaussian node (the PCA components kept; discrete nodes have none). The Gaussian network is the most accurate learned one of table gaussian.");
+    Ok(t)
 }

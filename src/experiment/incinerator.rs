@@ -1367,7 +1367,10 @@ pub fn cg_large_n(
         t.push(vec![
             n.into(),
             r.len().into(),
-            Cell::Num(percent(r.iter().filter(|x| x.cpdag_exact).count(), r.len()), 0),
+            Cell::Num(
+                percent(r.iter().filter(|x| x.cpdag_exact).count(), r.len()),
+                0,
+            ),
             Cell::Num(mean_shd(&r), 2),
             Cell::Num(gap, 1),
             Cell::Num(gap / n as f64, 4),
@@ -1408,7 +1411,11 @@ pub fn cg_findings(
             format!(
                 "{}{}",
                 cases[c].0.label(),
-                if cases[c].1 { " with the CLG restriction" } else { "" }
+                if cases[c].1 {
+                    " with the CLG restriction"
+                } else {
+                    ""
+                }
             )
         })
         .collect();

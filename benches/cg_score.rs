@@ -34,7 +34,9 @@ fn root() -> PathBuf {
 fn local(c: &mut Criterion) {
     let model = GenerativeModel::read(root().join("data/grasp/grasp.ron")).unwrap();
     let table = sample_table(&model.sample(5_000, 1).unwrap(), "grasp5k.csv").unwrap();
-    let gauss = prepare(&table, &specs_as(6, Model::Gaussian), 1).unwrap().data;
+    let gauss = prepare(&table, &specs_as(6, Model::Gaussian), 1)
+        .unwrap()
+        .data;
     let disc = prepare(&table, &specs(6), 1)
         .unwrap()
         .data
@@ -91,7 +93,9 @@ fn local(c: &mut Criterion) {
 
 fn hc(c: &mut Criterion) {
     let table = MixedTable::read(root().join("data/grasp/grasp.csv")).unwrap();
-    let data = prepare(&table, &specs_as(6, Model::Gaussian), 1).unwrap().data;
+    let data = prepare(&table, &specs_as(6, Model::Gaussian), 1)
+        .unwrap()
+        .data;
     let mut group = c.benchmark_group("hc_cg_grasp");
     group.sample_size(10);
     for clg in [true, false] {
@@ -99,7 +103,11 @@ fn hc(c: &mut Criterion) {
         if clg {
             cons.forbid_gaussian_into_discrete(&data);
         }
-        let label = if clg { "clg restriction" } else { "unrestricted" };
+        let label = if clg {
+            "clg restriction"
+        } else {
+            "unrestricted"
+        };
         group.bench_function(label, |b| {
             b.iter(|| {
                 let scorer = Scorer::new(&data, ScoreKind::CgBic);

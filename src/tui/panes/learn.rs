@@ -18,7 +18,19 @@ fn value(app: &App, field: LearnField) -> String {
     let l = app.learning_draft();
     match field {
         LearnField::Algo => l.algo.name().into(),
-        LearnField::Score => l.score.to_string(),
+        LearnField::Score => {
+            // On data with Gaussian nodes bic, aic and ll are their conditional Gaussian
+            // versions (`ScoreKind::for_data`): say so.
+            let gaussian = app
+                .ws
+                .prepared
+                .as_ref()
+                .is_some_and(|p| p.prep.data.has_gaussian());
+            match l.score.for_gaussian().filter(|k| gaussian && *k != l.score) {
+                Some(k) => format!("{} ({k})", l.score),
+                None => l.score.to_string(),
+            }
+        }
         LearnField::Roots => match &l.roots {
             Roots::Default => "default".into(),
             Roots::All => "all nodes".into(),

@@ -285,6 +285,36 @@ impl Prediction {
     }
 }
 
+/// The target's true state per row, when the rows have the target (`None` where its cell
+/// is empty), and the confusion matrix of `posteriors` over the rows with a true state.
+type Truth = (Option<Vec<Option<usize>>>, Option<ConfusionMatrix>);
+
+fn truth_and_confusion(
+    obs: &Observations,
+    target: &str,
+    states: &[String],
+    posteriors: &[Vec<f64>],
+) -> Result<Truth> {
+    let Some(o) = obs.nodes.iter().flatten().find(|o| o.name == target) else {
+        return Ok((None, None));
+    };
+    if o.states != states {
+        return Err(Error::inconsistent(format!(
+            "target '{target}': the preparation gives states ({}) but the network has ({})",
+            o.states.join(", "),
+            states.join(", ")
+        )));
+    }
+    let truth: Vec<Option<usize>> = (0..obs.rows())
+        .map(|r| (!o.missing[r]).then_some(o.codes[r]))
+        .collect();
+    let known: Vec<usize> = (0..truth.len()).filter(|&r| truth[r].is_some()).collect();
+    let ts: Vec<usize> = known.iter().map(|&r| truth[r].unwrap_or(0)).collect();
+    let ps: Vec<Vec<f64>> = known.iter().map(|&r| posteriors[r].clone()).collect();
+    let confusion = ConfusionMatrix::from_posteriors(target, states.to_vec(), &ts, &ps)?;
+    Ok((Some(truth), Some(confusion)))
+}
+
 /// Predicts `target` for observed rows with `net`: evidence from every observed node of
 /// `evidence` (names; nodes the rows do not have are an error), soft findings for soft nodes.
 /// The target's own observations, when present, are the true states.
@@ -325,33 +355,7 @@ pub fn predict(
     let p = posteriors(net, t, &columns, rows, &label)?;
     let predicted: Vec<usize> = p.posteriors.iter().map(|q| argmax(q)).collect();
     let states = net.variables[t].states.clone();
-    let truth = find(target).map(|o| -> Result<Vec<Option<usize>>> {
-        if o.states != states {
-            return Err(Error::inconsistent(format!(
-                "target '{target}': the preparation gives states ({}) but the network has ({})",
-                o.states.join(", "),
-                states.join(", ")
-            )));
-        }
-        Ok((0..rows)
-            .map(|r| (!o.missing[r]).then_some(o.codes[r]))
-            .collect())
-    });
-    let truth = truth.transpose()?;
-    let confusion = match &truth {
-        Some(tr) => {
-            let known: Vec<usize> = (0..rows).filter(|&r| tr[r].is_some()).collect();
-            let ts: Vec<usize> = known.iter().map(|&r| tr[r].unwrap_or(0)).collect();
-            let ps: Vec<Vec<f64>> = known.iter().map(|&r| p.posteriors[r].clone()).collect();
-            Some(ConfusionMatrix::from_posteriors(
-                target,
-                states.clone(),
-                &ts,
-                &ps,
-            )?)
-        }
-        None => None,
-    };
+    let (truth, confusion) = truth_and_confusion(obs, target, &states, &p.posteriors)?;
     let rows_with_gaps = (0..rows)
         .filter(|&r| columns.iter().any(|c| c.missing.is_some_and(|m| m[r])))
         .count();
@@ -436,35 +440,7 @@ pub fn predict_clg(
         })
         .collect::<Result<_>>()?;
     let predicted: Vec<usize> = posteriors.iter().map(|q| argmax(q)).collect();
-    let truth = match find(target) {
-        Some(o) if o.states != states => {
-            return Err(Error::inconsistent(format!(
-                "target '{target}': the preparation gives states ({}) but the network has ({})",
-                o.states.join(", "),
-                states.join(", ")
-            )))
-        }
-        Some(o) => Some(
-            (0..rows)
-                .map(|r| (!o.missing[r]).then_some(o.codes[r]))
-                .collect::<Vec<_>>(),
-        ),
-        None => None,
-    };
-    let confusion = match &truth {
-        Some(tr) => {
-            let known: Vec<usize> = (0..rows).filter(|&r| tr[r].is_some()).collect();
-            let ts: Vec<usize> = known.iter().map(|&r| tr[r].unwrap_or(0)).collect();
-            let ps: Vec<Vec<f64>> = known.iter().map(|&r| posteriors[r].clone()).collect();
-            Some(ConfusionMatrix::from_posteriors(
-                target,
-                states.clone(),
-                &ts,
-                &ps,
-            )?)
-        }
-        None => None,
-    };
+    let (truth, confusion) = truth_and_confusion(obs, target, &states, &posteriors)?;
     let rows_with_gaps = (0..rows)
         .filter(|&r| columns.iter().any(|(_, o)| o.missing[r]))
         .count();

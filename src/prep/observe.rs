@@ -468,6 +468,52 @@ fn parse_chunk(
     Ok(out)
 }
 
+/// The rows of a continuous node's columns (`values`, `d` per row, NaN where a cell was
+/// empty): which rows miss a value, the rows that do not, and those rows reduced by the
+/// node's PCA.
+fn reduced_rows(
+    values: Vec<f64>,
+    d: usize,
+    n: usize,
+    pca: Option<&crate::prep::pca::FittedPca>,
+) -> Result<(Vec<bool>, Vec<usize>, Array2<f64>)> {
+    let missing: Vec<bool> = values
+        .chunks_exact(d.max(1))
+        .map(|row| row.iter().any(|v| v.is_nan()))
+        .collect();
+    let present: Vec<usize> = (0..n).filter(|&r| !missing[r]).collect();
+    let mut x = Array2::zeros((present.len(), d));
+    for (i, &r) in present.iter().enumerate() {
+        for j in 0..d {
+            x[[i, j]] = values[r * d + j];
+        }
+    }
+    drop(values);
+    let y = match pca {
+        Some(p) => p.transform(&x)?,
+        None => x,
+    };
+    Ok((missing, present, y))
+}
+
+/// The rows (indices into all rows, via `present`) whose reduced values `y` lie outside the
+/// fitted `range` in some dimension; none when the range does not match (files written
+/// before it was stored).
+fn rows_outside(y: &Array2<f64>, range: &[[f64; 2]], present: &[usize]) -> Vec<usize> {
+    if range.len() != y.ncols() {
+        return Vec::new();
+    }
+    y.outer_iter()
+        .enumerate()
+        .filter(|(_, row)| {
+            row.iter()
+                .zip(range)
+                .any(|(&v, &[lo, hi])| v < lo || v > hi)
+        })
+        .map(|(i, _)| present[i])
+        .collect()
+}
+
 fn observe_node(
     node: &FittedNode,
     plan: &Plan,
@@ -497,38 +543,13 @@ fn observe_node(
             ))
         }
         (Plan::Continuous { cols }, NodeTransform::Gaussian { pca, range, .. }) => {
-            let d = cols.len();
-            let missing: Vec<bool> = values
-                .chunks_exact(d.max(1))
-                .map(|row| row.iter().any(|v| v.is_nan()))
-                .collect();
-            let present: Vec<usize> = (0..n).filter(|&r| !missing[r]).collect();
-            let mut x = Array2::zeros((present.len(), d));
-            for (i, &r) in present.iter().enumerate() {
-                for j in 0..d {
-                    x[[i, j]] = values[r * d + j];
-                }
-            }
-            drop(values);
-            let y = match pca {
-                Some(p) => p.transform(&x)?,
-                None => x,
-            };
+            let (missing, present, y) = reduced_rows(values, cols.len(), n, pca.as_ref())?;
             let mut full = Array2::zeros((n, y.ncols()));
             for (i, &r) in present.iter().enumerate() {
                 full.row_mut(r).assign(&y.row(i));
             }
-            if range.len() == y.ncols() {
-                let outside: Vec<usize> = y
-                    .outer_iter()
-                    .enumerate()
-                    .filter(|(_, row)| {
-                        row.iter()
-                            .zip(range)
-                            .any(|(&v, &[lo, hi])| v < lo || v > hi)
-                    })
-                    .map(|(i, _)| present[i])
-                    .collect();
+            {
+                let outside = rows_outside(&y, range, &present);
                 if let Some(&first) = outside.first() {
                     warnings.push(format!(
                         "node '{}': {} rows lie outside the range of the training rows (first on line {}); the Gaussian model extrapolates",
@@ -560,23 +581,7 @@ fn observe_node(
                 ..
             },
         ) => {
-            let d = cols.len();
-            let missing: Vec<bool> = values
-                .chunks_exact(d.max(1))
-                .map(|row| row.iter().any(|v| v.is_nan()))
-                .collect();
-            let present: Vec<usize> = (0..n).filter(|&r| !missing[r]).collect();
-            let mut x = Array2::zeros((present.len(), d));
-            for (i, &r) in present.iter().enumerate() {
-                for j in 0..d {
-                    x[[i, j]] = values[r * d + j];
-                }
-            }
-            drop(values);
-            let y = match pca {
-                Some(p) => p.transform(&x)?,
-                None => x,
-            };
+            let (missing, present, y) = reduced_rows(values, cols.len(), n, pca.as_ref())?;
             let k = discretizer.n_states();
             let mut codes = vec![0usize; n];
             let hard = discretizer.assign(&y)?;
@@ -594,17 +599,8 @@ fn observe_node(
                 }
                 None => None,
             };
-            if range.len() == y.ncols() {
-                let outside: Vec<usize> = y
-                    .outer_iter()
-                    .enumerate()
-                    .filter(|(_, row)| {
-                        row.iter()
-                            .zip(range)
-                            .any(|(&v, &[lo, hi])| v < lo || v > hi)
-                    })
-                    .map(|(i, _)| present[i])
-                    .collect();
+            {
+                let outside = rows_outside(&y, range, &present);
                 if let Some(&first) = outside.first() {
                     warnings.push(format!(
                         "node '{}': {} rows lie outside the range of the training rows (first on line {}); they get the nearest state ({})",

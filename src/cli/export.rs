@@ -1,5 +1,6 @@
 //! `bnlab export --session S.ron --dir D`: a model bundle for other tools — `network.bif`,
-//! `prep.json` (the fitted preparation) and `README.md` (how to use both from Python).
+//! `prep.json` (the fitted preparation) and `README.md` (how to use both from Python); for a
+//! session with Gaussian nodes `network.ron` (the mixed network) instead of the BIF.
 
 use std::path::PathBuf;
 
@@ -20,10 +21,18 @@ pub struct ExportArgs {
     pub dir: PathBuf,
 }
 
-/// The bundle's README: the prep.json schema and the Python recipe.
+/// The bundle's README for a discrete network: the prep.json schema and the Python recipe.
 pub const BUNDLE_README: &str = concat!(
     include_str!("bundle_readme_head.md"),
     include_str!("../../tests/python/bundle_predict.py"),
+    "```\n"
+);
+
+/// The bundle's README for a mixed network (Gaussian nodes): the prep.json schema, the
+/// `clg` network's JSON and the numpy recipe.
+pub const CLG_BUNDLE_README: &str = concat!(
+    include_str!("bundle_readme_clg_head.md"),
+    include_str!("../../tests/python/clg_bundle_predict.py"),
     "```\n"
 );
 
@@ -50,7 +59,7 @@ pub fn run(a: &ExportArgs, json: bool) -> Result<()> {
     } else {
         model.evidence.clone()
     };
-    let (net_file, nodes, network_json) = match &model.net {
+    let (net_file, nodes, network_json, readme_text) = match &model.net {
         compute::FittedNet::Discrete(f) => {
             let mut net = f.net.clone();
             if net.name.is_empty() {
@@ -78,6 +87,7 @@ pub fn run(a: &ExportArgs, json: bool) -> Result<()> {
                 "network.bif",
                 net.n(),
                 ("cpts", serde_json::Value::Object(cpts)),
+                BUNDLE_README,
             )
         }
         compute::FittedNet::Mixed(f) => {
@@ -86,7 +96,7 @@ pub fn run(a: &ExportArgs, json: bool) -> Result<()> {
             bnlab::io_util::write_string_atomic(&a.dir.join("network.ron"), &f.net.to_ron()?)?;
             let value = serde_json::to_value(f.net.net())
                 .map_err(|e| Error::internal(format!("prep.json: {e}")))?;
-            ("network.ron", f.net.n(), ("clg", value))
+            ("network.ron", f.net.n(), ("clg", value), CLG_BUNDLE_README)
         }
     };
     let prep = serde_json::json!({
@@ -104,7 +114,7 @@ pub fn run(a: &ExportArgs, json: bool) -> Result<()> {
         .map_err(|e| Error::internal(format!("prep.json: {e}")))?;
     bnlab::io_util::write_string_atomic(&prep_path, &(text + "\n"))?;
     let readme = a.dir.join("README.md");
-    bnlab::io_util::write_string_atomic(&readme, BUNDLE_README)?;
+    bnlab::io_util::write_string_atomic(&readme, readme_text)?;
     if json {
         print_json(&serde_json::json!({
             "dir": a.dir.display().to_string(),

@@ -1,5 +1,7 @@
 //! The model bundle round trip: `bnlab export` + `tests/python/bundle_predict.py` (numpy and
-//! pyAgrum in a throwaway virtual environment) give the posteriors of `bnlab predict`.
+//! pyAgrum in a throwaway virtual environment) give the posteriors of `bnlab predict`; for a
+//! session with Gaussian nodes, `tests/python/clg_bundle_predict.py` (numpy alone, an
+//! enumeration written independently of bnlab's inference) does.
 //!
 //! The environment is cached in the temp directory, keyed by the pinned pyAgrum version,
 //! so only the first run pays for the install. Without python3, venv or a reachable
@@ -18,6 +20,9 @@ fn skip(why: &str) {
 
 /// A python with numpy and pyAgrum, or why there is none.
 fn python_env() -> Result<PathBuf, String> {
+    // One install at a time within this process (the temporary directory is per process).
+    static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    let _guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
     let dir = std::env::temp_dir().join(format!("bnlab-venv-pyagrum-{PYAGRUM}"));
     let py = dir.join("bin").join("python");
     let ready = dir.join("bnlab-ready");
@@ -160,4 +165,131 @@ fn python_and_pyagrum_reproduce_bnlab_predict() {
             assert!((x - y).abs() <= 1e-9, "line {la}: {pa:?} vs {pb:?}");
         }
     }
+}
+
+/// Exports `session`, predicts 100 rows of `clg_tiny` (some cells emptied, never column
+/// `keep`) with bnlab and with the numpy recipe, and checks both agree to 1e-9. Returns the
+/// bundle's `network.ron`.
+fn clg_round_trip(py: &Path, dir: &Path, session: &Path, keep: Option<usize>) -> String {
+    let bundle = dir.join("bundle");
+    let o = bnlab()
+        .args(["export", "--session"])
+        .arg(session)
+        .arg("--dir")
+        .arg(&bundle)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert!(!bundle.join("network.bif").exists());
+    let readme = std::fs::read_to_string(bundle.join("README.md")).unwrap();
+    let script =
+        std::fs::read_to_string(root().join("tests/python/clg_bundle_predict.py")).unwrap();
+    assert!(
+        readme.contains(&script),
+        "the README carries the tested recipe"
+    );
+    // 100 rows of the data, some cells emptied: missing discrete nodes, missing Gaussian
+    // nodes and a missing half of the 2-dimensional Z.
+    let data = std::fs::read_to_string(root().join("data/clg_tiny/clg_tiny3000.csv")).unwrap();
+    let mut lines = data.lines();
+    let header = lines.next().unwrap();
+    let mut csv = format!("{header}\n");
+    for (i, l) in lines.step_by(29).take(100).enumerate() {
+        let mut cells: Vec<&str> = l.split(',').collect();
+        for (c, cell) in cells.iter_mut().enumerate() {
+            if Some(c) != keep && (i * 7 + c * 3) % 11 == 0 {
+                *cell = "";
+            }
+        }
+        csv.push_str(&cells.join(","));
+        csv.push('\n');
+    }
+    let new = dir.join("new.csv");
+    std::fs::write(&new, csv).unwrap();
+    let ours = dir.join("bnlab.csv");
+    let o = bnlab()
+        .args(["predict", "--session"])
+        .arg(session)
+        .arg("--data")
+        .arg(&new)
+        .arg("-o")
+        .arg(&ours)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let theirs = dir.join("python.csv");
+    let o = Command::new(py)
+        .arg(root().join("tests/python/clg_bundle_predict.py"))
+        .arg(&bundle)
+        .arg(&new)
+        .arg(&theirs)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let a = read_posteriors(&ours, true, 2);
+    let b = read_posteriors(&theirs, false, 2);
+    assert_eq!(a.len(), 100);
+    assert_eq!(b.len(), 100);
+    let mut spread = 0.0f64;
+    for ((la, pa), (lb, pb)) in a.iter().zip(&b) {
+        assert_eq!(la, lb);
+        for (x, y) in pa.iter().zip(pb) {
+            assert!((x - y).abs() <= 1e-9, "line {la}: {pa:?} vs {pb:?}");
+            spread = spread.max((x - 0.5).abs());
+        }
+    }
+    // Not a constant answer: the evidence moves the posterior.
+    assert!(spread > 0.3, "{spread}");
+    std::fs::read_to_string(bundle.join("network.ron")).unwrap()
+}
+
+/// A session with Gaussian nodes (`sessions/clg_tiny.ron`): the bundle holds `network.ron`
+/// and a README with the numpy recipe, and that recipe, run on rows with missing discrete
+/// and Gaussian cells, gives `bnlab predict`'s posteriors. Then the same with a Gaussian
+/// parent of the discrete target (arcs into discrete nodes allowed, X -> A forced): the
+/// target's conditional Gaussian (`Mixture`) model, with X always observed.
+#[test]
+fn the_numpy_recipe_reproduces_bnlab_predict_on_a_mixed_session() {
+    let py = match python_env() {
+        Ok(p) => p,
+        Err(why) => return skip(&why),
+    };
+    let text = std::fs::read_to_string(root().join("sessions/clg_tiny.ron")).unwrap();
+    let text = text.replace(
+        "\"../data/",
+        &format!("\"{}/", root().join("data").display()),
+    );
+    let dir = tempfile::tempdir().unwrap();
+    let session = dir.path().join("clg.ron");
+    std::fs::write(&session, &text).unwrap();
+    let net = clg_round_trip(&py, dir.path(), &session, None);
+    assert!(net.contains("Gaussian(") && !net.contains("Mixture("));
+
+    let dir = tempfile::tempdir().unwrap();
+    let edges = text.find("edges: (").unwrap();
+    let forced = edges + text[edges..].find("forced: []").unwrap();
+    let text = format!(
+        "{}forced: [(\"X\", \"A\")]{}",
+        &text[..forced],
+        &text[forced + "forced: []".len()..]
+    )
+    .replacen(
+        "counting: Dag,",
+        "counting: Dag,\n        gaussian_into_discrete: true,",
+        1,
+    );
+    let session = dir.path().join("mix.ron");
+    std::fs::write(&session, &text).unwrap();
+    let o = bnlab()
+        .arg("replay")
+        .arg(&session)
+        .arg("--update")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let net = clg_round_trip(&py, dir.path(), &session, Some(2));
+    assert!(
+        net.contains("Mixture("),
+        "X -> A gives the target a Mixture model"
+    );
 }

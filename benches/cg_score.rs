@@ -76,16 +76,38 @@ fn local(c: &mut Criterion) {
             ("cg-bic", &gauss, ScoreKind::CgBic),
             ("bic (discretized)", &disc, ScoreKind::Bic),
         ] {
+            // Warm: one scorer for every iteration, as a search uses it (its row bitsets,
+            // or its per-configuration moments, built once). The score cache is off, so
+            // every call computes the local score.
             let scorer = Scorer::with_cache(data, kind, false);
-            group.bench_with_input(BenchmarkId::new(label, k), &families, |b, fams| {
-                b.iter(|| {
-                    let mut s = 0.0;
-                    for (v, ps) in fams {
-                        s += scorer.compute(*v, ps);
-                    }
-                    s
-                })
-            });
+            group.bench_with_input(
+                BenchmarkId::new(format!("{label}, warm"), k),
+                &families,
+                |b, fams| {
+                    b.iter(|| {
+                        let mut s = 0.0;
+                        for (v, ps) in fams {
+                            s += scorer.compute(*v, ps);
+                        }
+                        s
+                    })
+                },
+            );
+            // Cold: a fresh scorer for every family (row-pass counting; moments computed
+            // for the family alone).
+            group.bench_with_input(
+                BenchmarkId::new(format!("{label}, cold"), k),
+                &families,
+                |b, fams| {
+                    b.iter(|| {
+                        let mut s = 0.0;
+                        for (v, ps) in fams {
+                            s += Scorer::with_cache(data, kind, false).compute(*v, ps);
+                        }
+                        s
+                    })
+                },
+            );
         }
     }
     group.finish();

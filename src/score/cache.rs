@@ -18,7 +18,8 @@ use crate::score::counts::{family_counts, FamilyCounts};
 use crate::score::gaussian::GaussianScoreKind;
 use crate::score::generations::{Generations, Keyed};
 use crate::score::local::{local_score, ScoreKind};
-use crate::score::mixed::{gaussian_kind, mixed_local_score, touches_gaussian};
+use crate::score::mixed::{gaussian_kind, mixed_local_score_cached, touches_gaussian};
+use crate::score::moments::MomentCache;
 use crate::score::sum::order_free_sum;
 
 const SHARDS: usize = 32;
@@ -129,6 +130,9 @@ struct Shared {
     computed: AtomicU64,
     /// The data's row bitsets, built once the scorer has computed [`BITS_AFTER`] scores.
     bits: OnceLock<Option<RowBits>>,
+    /// Per-configuration moments of the Gaussian columns (families touching a Gaussian
+    /// node), shared by the views like the scores; they never change a score's bits.
+    moments: MomentCache,
 }
 
 /// Scores computed before a scorer builds its [`RowBits`] (a one-off scoring of a DAG
@@ -186,6 +190,7 @@ impl<'a> Scorer<'a> {
                 misses: AtomicU64::new(0),
                 computed: AtomicU64::new(0),
                 bits: OnceLock::new(),
+                moments: MomentCache::default(),
             }),
             to_base: None,
             gaussian: data.has_gaussian(),
@@ -271,7 +276,10 @@ impl<'a> Scorer<'a> {
             .for_gaussian()
             .and_then(gaussian_kind)
             .unwrap_or(GaussianScoreKind::Bic);
-        mixed_local_score(self.data, kind, child, parents).map_or(f64::NEG_INFINITY, |l| l.score)
+        mixed_local_score_cached(self.data, kind, child, parents, &self.shared.moments, |v| {
+            self.base(v)
+        })
+        .map_or(f64::NEG_INFINITY, |l| l.score)
     }
 
     fn base(&self, v: usize) -> u32 {

@@ -125,6 +125,7 @@
 //!   dimensions, no rows, a non-positive ridge or negative penalty discount. Values so large
 //!   that their squares overflow `f64` give a log-likelihood of `−∞` (flagged as ridged).
 
+use crate::score::moments::{Column, Filled, GroupMoments};
 use crate::score::sum::OrderFreeSum;
 use crate::{Error, Result};
 
@@ -163,14 +164,7 @@ impl GaussianScoreKind {
     }
 }
 
-/// A discrete column: one code per row, each below `cardinality`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Discrete<'a> {
-    /// The state code of every row.
-    pub codes: &'a [u32],
-    /// The number of states (declared, whether or not all occur).
-    pub cardinality: u32,
-}
+pub use crate::score::moments::Discrete;
 
 /// Settings of the Gaussian scores.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -245,22 +239,64 @@ pub fn clg_local_score(
         ));
     }
     let n = check_columns(child, discrete, continuous)?;
-    let d = child.len();
     let scale: Vec<f64> = child.iter().map(|c| overall_variance(c)).collect();
-    let groups = Groups::new(n, discrete)?;
+    let moments = GroupMoments::new(n, discrete)?;
+    let d = child.len();
+    let y: Vec<Column<'_>> = child
+        .iter()
+        .enumerate()
+        .map(|(i, c)| Column {
+            id: i as u64,
+            values: c,
+        })
+        .collect();
+    let x: Vec<Column<'_>> = continuous
+        .iter()
+        .enumerate()
+        .map(|(j, c)| Column {
+            id: (d + j) as u64,
+            values: c,
+        })
+        .collect();
+    let cols: Vec<Column<'_>> = y.iter().chain(&x).copied().collect();
+    let filled = moments.fill(&cols, false);
+    Ok(clg_from_moments(kind, &moments, &filled, d, &scale, opts))
+}
+
+/// [`clg_local_score`] from the moments of a family grouped by the configurations of its
+/// discrete parents: `filled` is [`GroupMoments::fill`] of the child's `d` columns followed by
+/// the continuous parents' `p` columns, `scale` the overall variances of the child's columns
+/// ([`overall_variance`]). The same bits as [`clg_local_score`] on the same columns (the
+/// statistics are the same sums; `opts` must be valid).
+pub fn clg_from_moments(
+    kind: GaussianScoreKind,
+    moments: &GroupMoments,
+    filled: &Filled,
+    d: usize,
+    scale: &[f64],
+    opts: &GaussianOptions,
+) -> GaussianLocal {
+    let p = filled.k - d;
     let mut ll = OrderFreeSum::new();
-    let ridged = add_gaussian_terms(&mut ll, 1.0, &groups, child, continuous, &scale, opts.ridge);
-    let configs = groups.len();
-    let params = clg_params(d, continuous.len(), configs);
+    let mut ridged = 0;
+    for (g, &nc) in moments.counts().iter().enumerate() {
+        let e = residual_scatter_from(filled, g, d, p, nc);
+        let (l, r) = gaussian_ll(&e, nc, d, scale, opts.ridge);
+        ll.add(l);
+        ridged += r as usize;
+    }
+    let n = moments.rows();
+    let configs = moments.counts().len();
+    let params = clg_params(d, p, configs);
     let log_lik = ll.value();
-    Ok(GaussianLocal {
+    GaussianLocal {
         score: penalise(kind, log_lik, params, n, opts.penalty_discount),
         log_lik,
         params,
         rows: n,
         configs,
         ridged,
-    })
+    }
 }
 
 /// The conditional Gaussian local score (Andrews, Ramsey & Cooper 2018) of a discrete child
@@ -278,20 +314,68 @@ pub fn cg_discrete_local_score(
     all.extend_from_slice(discrete);
     all.push(child);
     let n = check_columns(&[], &all, continuous)?;
-    let r = child.cardinality as usize;
-    let q: f64 = discrete.iter().map(|c| c.cardinality as f64).product();
     // Cells of D (the denominator) and of (D, X) (the numerator).
-    let by_d = Groups::new(n, discrete)?;
-    let by_dx = Groups::new(n, &all)?;
+    let by_d = GroupMoments::new(n, discrete)?;
+    let by_dx = GroupMoments::new(n, &all)?;
+    let scale: Vec<f64> = continuous.iter().map(|c| overall_variance(c)).collect();
+    let cols: Vec<Column<'_>> = continuous
+        .iter()
+        .enumerate()
+        .map(|(j, c)| Column {
+            id: j as u64,
+            values: c,
+        })
+        .collect();
+    let q: f64 = discrete.iter().map(|c| c.cardinality as f64).product();
+    let stride: u64 = discrete.iter().map(|c| c.cardinality as u64).product();
+    let (fill_d, fill_dx) = if cols.is_empty() {
+        (None, None)
+    } else {
+        (
+            Some(by_d.fill(&cols, false)),
+            Some(by_dx.fill(&cols, false)),
+        )
+    };
+    Ok(cg_discrete_from_moments(
+        kind,
+        child.cardinality as usize,
+        q,
+        stride,
+        (&by_d, fill_d.as_ref()),
+        (&by_dx, fill_dx.as_ref()),
+        &scale,
+        opts,
+    ))
+}
+
+/// [`cg_discrete_local_score`] from the moments of the continuous parents' columns grouped by
+/// the configurations of the discrete parents (`by_d`, `q` declared configurations, keys
+/// below `stride`; `fill_d` its [`GroupMoments::fill`] of the columns) and of the discrete
+/// parents and the child (`by_dx`, the child last, so key `d + stride · x`; `fill_dx`), with
+/// `scale` the overall variances of the columns. Without continuous parents the fills are
+/// `None`. The same bits as [`cg_discrete_local_score`] on the same columns.
+#[allow(clippy::too_many_arguments)]
+pub fn cg_discrete_from_moments(
+    kind: GaussianScoreKind,
+    r: usize,
+    q: f64,
+    stride: u64,
+    (by_d, fill_d): (&GroupMoments, Option<&Filled>),
+    (by_dx, fill_dx): (&GroupMoments, Option<&Filled>),
+    scale: &[f64],
+    opts: &GaussianOptions,
+) -> GaussianLocal {
     // Multinomial part, Σ_d Σ_x n_xd (ln n_xd − ln n_d), per configuration in child-state order
     // exactly as `local::log_likelihood` adds it, so that without continuous parents the value
     // is the discrete one.
     let mut ll = OrderFreeSum::new();
     let mut counts = vec![0.0f64; r];
-    for rows in by_d.iter() {
-        counts.iter_mut().for_each(|c| *c = 0.0);
-        for &i in rows {
-            counts[child.codes[i as usize] as usize] += 1.0;
+    let cells = by_dx.keys();
+    for &dkey in by_d.keys() {
+        for (x, c) in counts.iter_mut().enumerate() {
+            *c = cells
+                .binary_search(&(dkey + stride * x as u64))
+                .map_or(0.0, |g| by_dx.counts()[g] as f64);
         }
         let nij: f64 = counts.iter().sum();
         let ln_nij = nij.ln();
@@ -304,23 +388,31 @@ pub fn cg_discrete_local_score(
         ll.add(t);
     }
     let mut ridged = 0;
-    if !continuous.is_empty() {
-        let scale: Vec<f64> = continuous.iter().map(|c| overall_variance(c)).collect();
-        for (sign, groups) in [(1.0, &by_dx), (-1.0, &by_d)] {
-            ridged +=
-                add_gaussian_terms(&mut ll, sign, groups, continuous, &[], &scale, opts.ridge);
+    let mut p = 0;
+    for (sign, groups, filled) in [(1.0, by_dx, fill_dx), (-1.0, by_d, fill_d)] {
+        let Some(filled) = filled else { continue };
+        p = filled.k;
+        if p == 0 {
+            continue;
+        }
+        for (g, &nc) in groups.counts().iter().enumerate() {
+            let e = residual_scatter_from(filled, g, p, 0, nc);
+            let (l, rd) = gaussian_ll(&e, nc, p, scale, opts.ridge);
+            ll.add(sign * l);
+            ridged += rd as usize;
         }
     }
-    let params = cg_discrete_params(r, q, continuous.len());
+    let n = by_d.rows();
+    let params = cg_discrete_params(r, q, p);
     let log_lik = ll.value();
-    Ok(GaussianLocal {
+    GaussianLocal {
         score: penalise(kind, log_lik, params, n, opts.penalty_discount),
         log_lik,
         params,
         rows: n,
-        configs: by_dx.len(),
+        configs: by_dx.counts().len(),
         ridged,
-    })
+    }
 }
 
 /// What bnlearn computes for a one-dimensional continuous node (`loglik-g`, `aic-g`, `bic-g`
@@ -357,27 +449,6 @@ pub fn bnlearn_local_score(
     let q: f64 = discrete.iter().map(|c| c.cardinality as f64).product();
     let params = q * (p as f64 + 2.0);
     Ok(penalise(kind, ll, params, n, 1.0))
-}
-
-/// Adds `sign` times the Gaussian log-likelihood of `y` regressed on `x` in every group of
-/// rows to `ll` ([`residual_scatter`], [`gaussian_ll`]); the number of groups ridged.
-fn add_gaussian_terms(
-    ll: &mut OrderFreeSum,
-    sign: f64,
-    groups: &Groups,
-    y: &[&[f64]],
-    x: &[&[f64]],
-    scale: &[f64],
-    ridge: f64,
-) -> usize {
-    let mut ridged = 0;
-    for rows in groups.iter() {
-        let e = residual_scatter(rows, y, x);
-        let (l, r) = gaussian_ll(&e, rows.len(), y.len(), scale, ridge);
-        ll.add(sign * l);
-        ridged += r as usize;
-    }
-    ridged
 }
 
 fn penalise(kind: GaussianScoreKind, ll: f64, params: f64, n: usize, discount: f64) -> f64 {
@@ -556,10 +627,6 @@ impl Groups {
         })
     }
 
-    fn len(&self) -> usize {
-        self.ends.len()
-    }
-
     fn iter(&self) -> impl Iterator<Item = &[u32]> + '_ {
         let starts = std::iter::once(0).chain(self.ends.iter().copied());
         starts
@@ -573,6 +640,109 @@ impl Groups {
 /// ([`least_squares`]).
 fn residual_scatter(rows: &[u32], y: &[&[f64]], x: &[&[f64]]) -> Vec<f64> {
     least_squares(rows, y, x).scatter
+}
+
+/// The Cholesky factor `L` (lower, row-major) of the centred cross-products `sxx` of `p`
+/// regressors over `nc` rows (only the upper triangle `sxx[j * p + i]`, `j ≤ i`, is read),
+/// skipping aliased regressors: one constant in the configuration (centred sum of squares at
+/// rounding level for its largest magnitude `maxabs[j]`) or collinear with the regressors
+/// before it (residual sum of squares at most [`ALIAS_TOL`] of its own). Returns `L` and which
+/// regressors are active; the rows and columns of the others are zero.
+fn aliased_cholesky(sxx: &[f64], maxabs: &[f64], p: usize, nc: f64) -> (Vec<f64>, Vec<bool>) {
+    let mut l = vec![0.0; p * p];
+    let mut active = vec![false; p];
+    for j in 0..p {
+        let diag = sxx[j * p + j];
+        let rounding = 64.0 * f64::EPSILON * maxabs[j];
+        if diag <= nc * rounding * rounding {
+            continue; // constant in this configuration
+        }
+        let mut piv = diag;
+        for m in 0..j {
+            if active[m] {
+                piv -= l[j * p + m] * l[j * p + m];
+            }
+        }
+        if piv <= ALIAS_TOL * diag {
+            continue; // collinear with the regressors before it
+        }
+        let ljj = piv.sqrt();
+        l[j * p + j] = ljj;
+        active[j] = true;
+        for i in j + 1..p {
+            let mut s = sxx[j * p + i]; // upper triangle holds (j, i), j < i
+            for m in 0..j {
+                if active[m] {
+                    s -= l[i * p + m] * l[j * p + m];
+                }
+            }
+            l[i * p + j] = s / ljj;
+        }
+    }
+    (l, active)
+}
+
+/// Solves `L W = S` in place for the `p × d` right-hand side `w` (row-major) over the active
+/// regressors of [`aliased_cholesky`]; the rows of inactive ones become zero.
+fn forward_solve(l: &[f64], active: &[bool], w: &mut [f64], p: usize, d: usize) {
+    for j in 0..p {
+        for k in 0..d {
+            if !active[j] {
+                w[j * d + k] = 0.0;
+                continue;
+            }
+            let mut s = w[j * d + k];
+            for m in 0..j {
+                if active[m] {
+                    s -= l[j * p + m] * w[m * d + k];
+                }
+            }
+            w[j * d + k] = s / l[j * p + j];
+        }
+    }
+}
+
+/// The residual scatter `RᵀR` (`d × d`, row-major) of configuration `g` (`nc` rows) of the
+/// least-squares regression of the first `d` columns of `filled` on the other `p`, from
+/// their moments: `Syy − WᵀW` with `W = L⁻¹ Sxy` and `L Lᵀ = Sxx` ([`aliased_cholesky`]),
+/// i.e. `Syy − Sxyᵀ Sxx⁻¹ Sxy`. Without regressors it is `Syy` itself.
+fn residual_scatter_from(filled: &Filled, g: usize, d: usize, p: usize, nc: usize) -> Vec<f64> {
+    let pair = |i: usize, j: usize| filled.pair(g, i, j);
+    let mut e = vec![0.0; d * d];
+    for a in 0..d {
+        for b in a..d {
+            e[a * d + b] = pair(a, b);
+        }
+    }
+    if p > 0 {
+        let mut sxx = vec![0.0; p * p];
+        for j in 0..p {
+            for i in j..p {
+                sxx[j * p + i] = pair(d + j, d + i);
+            }
+        }
+        let maxabs: Vec<f64> = (0..p)
+            .map(|j| filled.max_abs[g * filled.k + d + j])
+            .collect();
+        let (l, active) = aliased_cholesky(&sxx, &maxabs, p, nc as f64);
+        let mut w: Vec<f64> = (0..p * d).map(|t| pair(d + t / d, t % d)).collect();
+        forward_solve(&l, &active, &mut w, p, d);
+        for a in 0..d {
+            for b in a..d {
+                let mut s = 0.0;
+                for j in 0..p {
+                    s += w[j * d + a] * w[j * d + b];
+                }
+                e[a * d + b] -= s;
+            }
+        }
+    }
+    for a in 0..d {
+        for b in 0..a {
+            e[a * d + b] = e[b * d + a];
+        }
+    }
+    e
 }
 
 /// A multivariate least-squares regression with an intercept (see [`least_squares`]).
@@ -626,55 +796,11 @@ pub(crate) fn least_squares(rows: &[u32], y: &[&[f64]], x: &[&[f64]]) -> LeastSq
                 }
             }
         }
-        // Cholesky of the centred cross-products, L lower (row-major), skipping aliased columns.
-        let mut l = vec![0.0; p * p];
-        let mut active = vec![false; p];
-        for j in 0..p {
-            let diag = sxx[j * p + j];
-            let rounding = 64.0 * f64::EPSILON * maxabs[j];
-            if diag <= nc * rounding * rounding {
-                continue; // constant in this configuration
-            }
-            let mut piv = diag;
-            for m in 0..j {
-                if active[m] {
-                    piv -= l[j * p + m] * l[j * p + m];
-                }
-            }
-            if piv <= ALIAS_TOL * diag {
-                continue; // collinear with the regressors before it
-            }
-            let ljj = piv.sqrt();
-            l[j * p + j] = ljj;
-            active[j] = true;
-            kept += 1;
-            for i in j + 1..p {
-                let mut s = sxx[j * p + i]; // upper triangle holds (j, i), j < i
-                for m in 0..j {
-                    if active[m] {
-                        s -= l[i * p + m] * l[j * p + m];
-                    }
-                }
-                l[i * p + j] = s / ljj;
-            }
-        }
+        let (l, active) = aliased_cholesky(&sxx, &maxabs, p, nc);
+        kept = active.iter().filter(|&&a| a).count();
         // Solve L Lᵀ B = Sxy over the active regressors: forward, then backward.
         let mut w = sxy;
-        for j in 0..p {
-            for k in 0..d {
-                if !active[j] {
-                    w[j * d + k] = 0.0;
-                    continue;
-                }
-                let mut s = w[j * d + k];
-                for m in 0..j {
-                    if active[m] {
-                        s -= l[j * p + m] * w[m * d + k];
-                    }
-                }
-                w[j * d + k] = s / l[j * p + j];
-            }
-        }
+        forward_solve(&l, &active, &mut w, p, d);
         for j in (0..p).rev() {
             if !active[j] {
                 continue;

@@ -7,6 +7,7 @@ pub mod gaussian;
 pub mod generations;
 pub mod local;
 pub mod mixed;
+pub mod moments;
 pub mod sum;
 
 pub use cache::{default_cache_bytes, CacheStats, Scorer, CACHE_BYTES_ENV};

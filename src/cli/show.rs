@@ -59,11 +59,11 @@ pub fn run(a: &ShowArgs, json: bool) -> Result<()> {
         &dag,
         &Highlight {
             target,
-            truth: truth.as_ref(),
+            reference: truth.as_ref(),
             ..Highlight::default()
         },
     );
-    let text = draw::to_text(&dag, &names, &marks);
+    let text = draw::to_text(&dag, &names, &marks, "the truth");
     if json {
         print_json(
             &serde_json::json!({ "network": a.network.display().to_string(), "drawing": text }),

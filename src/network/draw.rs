@@ -21,10 +21,29 @@ use std::collections::BTreeMap;
 
 use crate::network::dag::Dag;
 
-/// Rows between two layers (room for the arcs).
-const RANK_GAP: f64 = 3.0;
-/// Columns between two boxes of a layer.
-const NODE_GAP: f64 = 2.0;
+/// How much room a layout leaves: rows between two layers (for the arcs) and columns
+/// between two boxes of a layer.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Spacing {
+    /// Rows between two layers.
+    pub rank_gap: usize,
+    /// Columns between two boxes of a layer.
+    pub node_gap: usize,
+}
+
+impl Spacing {
+    /// The default: three rows between layers, two columns between boxes.
+    pub const NORMAL: Spacing = Spacing {
+        rank_gap: 3,
+        node_gap: 2,
+    };
+    /// The compact zoom level: two rows between layers, one column between boxes (the TUI
+    /// also cuts the labels, [`short_labels`]).
+    pub const COMPACT: Spacing = Spacing {
+        rank_gap: 2,
+        node_gap: 1,
+    };
+}
 
 /// A node's box: the cells `x..x + w` of row `y`.
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -66,9 +85,15 @@ pub struct Layout {
     pub height: usize,
 }
 
-/// Lays out `dag` with node labels `names` (one per node).
-// Not split: the dagre layout, the snapping of boxes to cells and the arc ports (commented below) share one coordinate table.
+/// Lays out `dag` with node labels `names` (one per node), with [`Spacing::NORMAL`].
 pub fn layout(dag: &Dag, names: &[String]) -> Layout {
+    layout_with(dag, names, Spacing::NORMAL)
+}
+
+/// Lays out `dag` with node labels `names` (one per node) and the given spacing.
+// Not split: the dagre layout, the snapping of boxes to cells and the arc ports (commented below) share one coordinate table.
+pub fn layout_with(dag: &Dag, names: &[String], spacing: Spacing) -> Layout {
+    let rank_gap = spacing.rank_gap.max(1) as f64;
     use dagre::graph::{Graph, GraphOptions};
     use dagre::{EdgeLabel, LayoutOptions, NodeLabel};
     let n = dag.n();
@@ -101,9 +126,9 @@ pub fn layout(dag: &Dag, names: &[String]) -> Layout {
     dagre::layout(
         &mut g,
         Some(LayoutOptions {
-            nodesep: NODE_GAP,
+            nodesep: spacing.node_gap.max(1) as f64,
             edgesep: 1.0,
-            ranksep: RANK_GAP,
+            ranksep: rank_gap,
             ..LayoutOptions::default()
         }),
     );
@@ -129,7 +154,7 @@ pub fn layout(dag: &Dag, names: &[String]) -> Layout {
                 x: (centre[v].0 - widths[v] as f64 / 2.0 - min_x)
                     .round()
                     .max(0.0) as usize,
-                y: layer * (RANK_GAP as usize + 1),
+                y: layer * (rank_gap as usize + 1),
                 w: widths[v],
                 layer,
             }
@@ -263,25 +288,46 @@ pub enum ArcMark {
     Plain,
     /// Both ends in the target's Markov blanket (or the target).
     Blanket,
-    /// Forced by the expert.
+    /// An arc of the reference the DAG lacks in both directions: drawn dashed, as in the
+    /// reference, ending in [`ARROW_MISSING`].
+    Missing,
+    /// The reference has it the other way round (its arrowhead is [`ARROW_REVERSED`]).
+    Reversed,
+    /// Not in the reference (in either direction).
+    Extra,
+    /// Forced by the expert (shown as forced whatever the reference says).
     Forced,
     /// Forced by the expert although the data put it below the threshold.
     ForcedBelow,
-    /// The truth has it the other way round.
-    Reversed,
-    /// Not in the truth (in either direction).
-    Extra,
 }
 
 /// The highlights of a drawing.
+///
+/// `arcs` holds the mark each drawn arc is painted with: a forced arc is painted as forced
+/// even when it also differs from the reference. The lists count every arc of each kind
+/// whatever it is painted with, so a legend built from them (`forced`, `extra`, ...) misses
+/// none: `missing.len() + extra.len() + reversed.len()` is the SHD against the reference
+/// over the nodes it covers.
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Marks {
     /// Per node.
     pub nodes: Vec<NodeMark>,
-    /// Per arc (absent: plain).
+    /// Per drawn arc (absent: plain): the DAG's arcs and the missing arcs that are drawn.
     pub arcs: BTreeMap<(usize, usize), ArcMark>,
-    /// Arcs of the truth the DAG lacks in both directions (they are not drawn).
+    /// Whether a reference was compared with.
+    pub compared: bool,
+    /// Arcs of the reference the DAG lacks in both directions, as in the reference, sorted.
     pub missing: Vec<(usize, usize)>,
+    /// Of `missing`, those not drawn: added to the drawing they would close a cycle.
+    pub hidden: Vec<(usize, usize)>,
+    /// Arcs of the DAG the reference lacks in both directions, sorted.
+    pub extra: Vec<(usize, usize)>,
+    /// Arcs of the DAG the reference has the other way round, as in the DAG, sorted.
+    pub reversed: Vec<(usize, usize)>,
+    /// Forced arcs of the DAG, sorted.
+    pub forced: Vec<(usize, usize)>,
+    /// Of `forced`, those below the threshold.
+    pub forced_below: Vec<(usize, usize)>,
 }
 
 /// What the highlights are computed from.
@@ -293,36 +339,73 @@ pub struct Highlight<'a> {
     pub forced: &'a [(usize, usize)],
     /// Of the forced arcs, those below the threshold.
     pub below: &'a [(usize, usize)],
-    /// The ground truth over the same nodes.
-    pub truth: Option<&'a Dag>,
+    /// The network to compare with (the ground truth, an expert's network, another DAG),
+    /// over the same nodes.
+    pub reference: Option<&'a Dag>,
+    /// Which nodes the reference has (`None`: all of them); an arc touching a node it lacks
+    /// is not compared.
+    pub covered: Option<&'a [bool]>,
 }
 
 impl Marks {
-    /// The marks of `dag` under `h`; an arc gets the strongest mark that applies.
+    /// The marks of `dag` under `h`. An arc's mark is, from weakest to strongest: plain,
+    /// in the target's blanket, its comparison with the reference (reversed, extra), forced
+    /// (below the threshold or not).
     pub fn new(dag: &Dag, h: &Highlight) -> Marks {
         let n = dag.n();
-        let mut nodes = vec![NodeMark::Plain; n];
-        let mut arcs = BTreeMap::new();
+        let mut m = Marks {
+            nodes: vec![NodeMark::Plain; n],
+            ..Marks::default()
+        };
         if let Some(t) = h.target.filter(|&t| t < n) {
-            let mb = dag.markov_blanket(t);
-            for &v in &mb {
-                nodes[v] = NodeMark::Blanket;
+            for v in dag.markov_blanket(t) {
+                m.nodes[v] = NodeMark::Blanket;
             }
-            nodes[t] = NodeMark::Target;
+            m.nodes[t] = NodeMark::Target;
             for (a, b) in dag.edges() {
-                if nodes[a] != NodeMark::Plain && nodes[b] != NodeMark::Plain {
-                    arcs.insert((a, b), ArcMark::Blanket);
+                if m.nodes[a] != NodeMark::Plain && m.nodes[b] != NodeMark::Plain {
+                    m.arcs.insert((a, b), ArcMark::Blanket);
                 }
             }
         }
-        let mut raise = |arc: (usize, usize), m: ArcMark| {
-            let e = arcs.entry(arc).or_insert(m);
-            *e = (*e).max(m);
-        };
+        if let Some(r) = h.reference.filter(|r| r.n() == n) {
+            m.compared = true;
+            let covered = |v: usize| h.covered.is_none_or(|c| c.get(v).copied().unwrap_or(false));
+            for (a, b) in dag.edges() {
+                if !(covered(a) && covered(b)) {
+                    continue;
+                }
+                if r.has_edge(b, a) {
+                    m.reversed.push((a, b));
+                    m.arcs.insert((a, b), ArcMark::Reversed);
+                } else if !r.has_edge(a, b) {
+                    m.extra.push((a, b));
+                    m.arcs.insert((a, b), ArcMark::Extra);
+                }
+            }
+            m.missing = r
+                .edges()
+                .into_iter()
+                .filter(|&(a, b)| !dag.adjacent(a, b))
+                .collect();
+            // Missing arcs are drawn where they keep the drawing a DAG (the layout needs one).
+            let mut drawn = dag.clone();
+            for &(a, b) in &m.missing {
+                if drawn.try_add_edge(a, b).is_ok() {
+                    m.arcs.insert((a, b), ArcMark::Missing);
+                } else {
+                    m.hidden.push((a, b));
+                }
+            }
+        }
         for &arc in h.forced {
             if dag.has_edge(arc.0, arc.1) {
                 let below = h.below.contains(&arc);
-                raise(
+                m.forced.push(arc);
+                if below {
+                    m.forced_below.push(arc);
+                }
+                m.arcs.insert(
                     arc,
                     if below {
                         ArcMark::ForcedBelow
@@ -332,26 +415,11 @@ impl Marks {
                 );
             }
         }
-        let mut missing = Vec::new();
-        if let Some(t) = h.truth.filter(|t| t.n() == n) {
-            for (a, b) in dag.edges() {
-                if t.has_edge(b, a) {
-                    raise((a, b), ArcMark::Reversed);
-                } else if !t.has_edge(a, b) {
-                    raise((a, b), ArcMark::Extra);
-                }
-            }
-            missing = t
-                .edges()
-                .into_iter()
-                .filter(|&(a, b)| !dag.adjacent(a, b))
-                .collect();
-        }
-        Marks {
-            nodes,
-            arcs,
-            missing,
-        }
+        m.forced.sort_unstable();
+        m.forced.dedup();
+        m.forced_below.sort_unstable();
+        m.forced_below.dedup();
+        m
     }
 
     /// The mark of arc `a → b`.
@@ -362,6 +430,89 @@ impl Marks {
     /// The mark of node `v`.
     pub fn node(&self, v: usize) -> NodeMark {
         self.nodes.get(v).copied().unwrap_or_default()
+    }
+
+    /// The SHD against the reference (missing + extra + reversed), when one was compared.
+    pub fn shd(&self) -> Option<usize> {
+        self.compared
+            .then(|| self.missing.len() + self.extra.len() + self.reversed.len())
+    }
+
+    /// The graph the drawing shows: `dag` and the missing arcs that are drawn.
+    pub fn drawn_graph(&self, dag: &Dag) -> Dag {
+        let mut g = dag.clone();
+        for (&(a, b), &m) in &self.arcs {
+            if m == ArcMark::Missing {
+                // `new` drew only missing arcs that keep the whole drawing acyclic, so each
+                // of them can be added, in any order.
+                let _ = g.try_add_edge(a, b);
+            }
+        }
+        g
+    }
+
+    /// The marks of the subgraph induced by `nodes`, renumbered `0..nodes.len()` in the given
+    /// order (as [`Dag::induced`]); arcs with an end outside `nodes` are dropped.
+    pub fn induced(&self, nodes: &[usize]) -> Marks {
+        let pos = |v: usize| nodes.iter().position(|&x| x == v);
+        let arc = |&(a, b): &(usize, usize)| Some((pos(a)?, pos(b)?));
+        let list = |v: &[(usize, usize)]| -> Vec<(usize, usize)> {
+            let mut out: Vec<_> = v.iter().filter_map(arc).collect();
+            out.sort_unstable();
+            out
+        };
+        Marks {
+            nodes: nodes.iter().map(|&v| self.node(v)).collect(),
+            arcs: self
+                .arcs
+                .iter()
+                .filter_map(|(k, &m)| Some((arc(k)?, m)))
+                .collect(),
+            compared: self.compared,
+            missing: list(&self.missing),
+            hidden: list(&self.hidden),
+            extra: list(&self.extra),
+            reversed: list(&self.reversed),
+            forced: list(&self.forced),
+            forced_below: list(&self.forced_below),
+        }
+    }
+}
+
+/// Labels of at most `max` characters (at least 2) for `names`: a name that is longer is
+/// cut and ends in `~`; where two cut labels would be equal, both are cut longer, until
+/// every label is unique (distinct names give distinct labels).
+pub fn short_labels(names: &[String], max: usize) -> Vec<String> {
+    let max = max.max(2);
+    let chars: Vec<Vec<char>> = names.iter().map(|n| n.chars().collect()).collect();
+    let mut len: Vec<usize> = vec![max; names.len()];
+    let label = |v: usize, len: usize| -> String {
+        if chars[v].len() <= len {
+            names[v].clone()
+        } else {
+            let mut s: String = chars[v][..len - 1].iter().collect();
+            s.push('~');
+            s
+        }
+    };
+    loop {
+        let labels: Vec<String> = (0..names.len()).map(|v| label(v, len[v])).collect();
+        let mut seen: BTreeMap<&str, Vec<usize>> = BTreeMap::new();
+        for (v, l) in labels.iter().enumerate() {
+            seen.entry(l.as_str()).or_default().push(v);
+        }
+        let mut grew = false;
+        for group in seen.values().filter(|g| g.len() > 1) {
+            for &v in group {
+                if chars[v].len() > len[v] {
+                    len[v] += 1;
+                    grew = true;
+                }
+            }
+        }
+        if !grew {
+            return labels;
+        }
     }
 }
 
@@ -396,8 +547,25 @@ pub struct Canvas {
     pub cells: Vec<Cell>,
 }
 
-/// The arrowhead at the end of every arc.
+/// The arrowhead at the end of an arc.
 pub const ARROW: char = '▼';
+/// The arrowhead of a missing arc (in the reference, not in the DAG; its line is dashed).
+pub const ARROW_MISSING: char = '▽';
+/// The arrowhead of a reversed arc (the reference has it the other way round).
+pub const ARROW_REVERSED: char = '◆';
+
+/// The arrowhead of an arc with mark `m`.
+pub fn arrowhead(m: ArcMark) -> char {
+    match m {
+        ArcMark::Missing => ARROW_MISSING,
+        ArcMark::Reversed => ARROW_REVERSED,
+        _ => ARROW,
+    }
+}
+
+fn is_arrowhead(c: char) -> bool {
+    matches!(c, ARROW | ARROW_MISSING | ARROW_REVERSED)
+}
 
 impl Canvas {
     /// Row `y`.
@@ -443,6 +611,10 @@ pub fn paint(layout: &Layout, marks: &Marks) -> Canvas {
             let (x1, y1) = dot(seg[1]);
             let steps = (x1 - x0).abs().max((y1 - y0).abs()).max(1);
             for s in 0..=steps {
+                // Missing arcs are dashed: two dots drawn, two left out.
+                if m == ArcMark::Missing && (s / 2) % 2 == 1 {
+                    continue;
+                }
                 let x = x0 + (x1 - x0) * s / steps;
                 let y = y0 + (y1 - y0) * s / steps;
                 let (cx, cy) = (x.div_euclid(2), y.div_euclid(4));
@@ -482,11 +654,11 @@ pub fn paint(layout: &Layout, marks: &Marks) -> Canvas {
             let m = marks.arc(arc.from, arc.to);
             let c = &mut cells[cy * w + cx];
             let m = match c.paint {
-                Paint::Arc(o) if c.ch == ARROW => o.max(m),
+                Paint::Arc(o) if is_arrowhead(c.ch) => o.max(m),
                 _ => m,
             };
             *c = Cell {
-                ch: ARROW,
+                ch: arrowhead(m),
                 paint: Paint::Arc(m),
             };
         }
@@ -509,21 +681,20 @@ pub fn paint(layout: &Layout, marks: &Marks) -> Canvas {
     }
 }
 
-/// The drawing of `dag` as text, with a legend of the highlights that apply: what
-/// `bnlab show` prints. Highlighted arcs and nodes are listed under the drawing, since plain
-/// text has no colours.
-pub fn to_text(dag: &Dag, names: &[String], marks: &Marks) -> String {
-    let lay = layout(dag, names);
+/// The drawing of `dag` (with the missing arcs `marks` draws) as text, with a legend of the
+/// highlights that apply: what `bnlab show` prints. Highlighted arcs and nodes are listed
+/// under the drawing, since plain text has no colours; `vs` names the reference ("the
+/// truth").
+pub fn to_text(dag: &Dag, names: &[String], marks: &Marks, vs: &str) -> String {
+    let lay = layout(&marks.drawn_graph(dag), names);
     let mut out = paint(&lay, marks).to_text();
     let name = |v: usize| lay.labels[v].as_str();
-    let list = |m: ArcMark| -> Vec<String> {
-        marks
-            .arcs
-            .iter()
-            .filter(|(_, x)| **x == m)
-            .map(|(&(a, b), _)| format!("{} -> {}", name(a), name(b)))
-            .collect()
+    let arcs = |v: &[(usize, usize)], tag: &dyn Fn((usize, usize)) -> &'static str| {
+        v.iter()
+            .map(|&(a, b)| format!("{} -> {}{}", name(a), name(b), tag((a, b))))
+            .collect::<Vec<_>>()
     };
+    let none = |_| "";
     let mut legend: Vec<(String, Vec<String>)> = Vec::new();
     if let Some(t) = marks.nodes.iter().position(|m| *m == NodeMark::Target) {
         let mb: Vec<String> = (0..lay.labels.len())
@@ -532,29 +703,55 @@ pub fn to_text(dag: &Dag, names: &[String], marks: &Marks) -> String {
             .collect();
         legend.push((format!("Markov blanket of {}", name(t)), mb));
     }
-    for (m, what) in [
-        (ArcMark::Forced, "forced"),
-        (ArcMark::ForcedBelow, "forced below the threshold"),
-        (ArcMark::Reversed, "reversed vs the truth"),
-        (ArcMark::Extra, "extra vs the truth"),
-    ] {
-        let l = list(m);
-        if !l.is_empty() {
-            legend.push((what.to_string(), l));
+    let below = |arc| {
+        if marks.forced_below.contains(&arc) {
+            " (below the threshold)"
+        } else {
+            ""
         }
-    }
-    if !marks.missing.is_empty() {
+    };
+    legend.push(("forced".into(), arcs(&marks.forced, &below)));
+    if let Some(shd) = marks.shd() {
         legend.push((
-            "missing vs the truth (not drawn)".into(),
-            marks
-                .missing
-                .iter()
-                .map(|&(a, b)| format!("{} -> {}", name(a), name(b)))
-                .collect(),
+            format!("vs {vs}"),
+            vec![format!(
+                "SHD {shd} (missing {}, extra {}, reversed {})",
+                marks.missing.len(),
+                marks.extra.len(),
+                marks.reversed.len()
+            )],
         ));
     }
+    let forced = |arc| {
+        if marks.forced.contains(&arc) {
+            " (forced)"
+        } else {
+            ""
+        }
+    };
+    legend.push((format!("extra vs {vs}"), arcs(&marks.extra, &forced)));
+    legend.push((
+        format!("reversed vs {vs} ({ARROW_REVERSED}; as drawn)"),
+        arcs(&marks.reversed, &forced),
+    ));
+    let drawn: Vec<(usize, usize)> = marks
+        .missing
+        .iter()
+        .copied()
+        .filter(|a| !marks.hidden.contains(a))
+        .collect();
+    legend.push((
+        format!("missing vs {vs} (dashed, {ARROW_MISSING})"),
+        arcs(&drawn, &none),
+    ));
+    legend.push((
+        format!("missing vs {vs}, not drawn (they would close a cycle)"),
+        arcs(&marks.hidden, &none),
+    ));
     for (what, items) in legend {
-        out.push_str(&format!("{what}: {}\n", items.join(", ")));
+        if !items.is_empty() {
+            out.push_str(&format!("{what}: {}\n", items.join(", ")));
+        }
     }
     out
 }
@@ -663,14 +860,15 @@ mod tests {
 
     #[test]
     fn marks_follow_the_blanket_forcing_and_truth() {
-        // 0 -> 2 <- 1, 2 -> 3; truth: 0 -> 2, 2 -> 1, 3 -> 4? no: 4 isolated; truth has 4 -> 3.
+        // DAG 0 -> 2 <- 1, 2 -> 3; truth 0 -> 2, 2 -> 1, 4 -> 3.
         let d = Dag::from_edges(5, &[(0, 2), (1, 2), (2, 3)]).unwrap();
         let t = Dag::from_edges(5, &[(0, 2), (2, 1), (4, 3)]).unwrap();
         let h = Highlight {
             target: Some(2),
             forced: &[(0, 2), (2, 3)],
             below: &[(2, 3)],
-            truth: Some(&t),
+            reference: Some(&t),
+            covered: None,
         };
         let m = Marks::new(&d, &h);
         assert_eq!(m.node(2), NodeMark::Target);
@@ -679,17 +877,164 @@ mod tests {
         assert_eq!(m.node(4), NodeMark::Plain);
         assert_eq!(m.arc(0, 2), ArcMark::Forced);
         assert_eq!(m.arc(1, 2), ArcMark::Reversed);
-        assert_eq!(m.arc(2, 3), ArcMark::Extra, "extra beats forced-below");
+        // 2 -> 3 is forced below the threshold and not in the truth: it shows as forced,
+        // and is still counted as extra.
+        assert_eq!(m.arc(2, 3), ArcMark::ForcedBelow, "forced beats extra");
+        assert_eq!(m.forced, vec![(0, 2), (2, 3)]);
+        assert_eq!(m.forced_below, vec![(2, 3)]);
+        assert_eq!(m.extra, vec![(2, 3)]);
+        assert_eq!(m.reversed, vec![(1, 2)]);
         assert_eq!(m.missing, vec![(4, 3)]);
-        let text = to_text(&d, &names(5), &m);
+        assert_eq!(m.arc(4, 3), ArcMark::Missing, "drawn");
+        assert!(m.hidden.is_empty());
+        assert_eq!(m.shd(), Some(3));
+        let text = to_text(&d, &names(5), &m, "the truth");
         assert!(
             text.contains("Markov blanket of N2: N0, N1, N3\n"),
             "{text}"
         );
-        assert!(text.contains("forced: N0 -> N2\n"), "{text}");
         assert!(
-            text.contains("missing vs the truth (not drawn): N4 -> N3\n"),
+            text.contains("forced: N0 -> N2, N2 -> N3 (below the threshold)\n"),
             "{text}"
         );
+        assert!(
+            text.contains("vs the truth: SHD 3 (missing 1, extra 1, reversed 1)\n"),
+            "{text}"
+        );
+        assert!(
+            text.contains("extra vs the truth: N2 -> N3 (forced)\n"),
+            "{text}"
+        );
+        assert!(
+            text.contains("missing vs the truth (dashed, ▽): N4 -> N3\n"),
+            "{text}"
+        );
+        // The drawing: N4 is drawn above N3 with a missing arc's arrowhead, N1 -> N2 ends in
+        // the reversed arrowhead, the two others in plain ones.
+        let drawing: String = text.lines().take_while(|l| !l.contains(':')).collect();
+        assert_eq!(drawing.matches(ARROW_MISSING).count(), 1, "{text}");
+        assert_eq!(drawing.matches(ARROW_REVERSED).count(), 1, "{text}");
+        assert_eq!(drawing.matches(ARROW).count(), 2, "{text}");
+    }
+
+    #[test]
+    fn missing_arcs_that_would_close_a_cycle_are_listed_not_drawn() {
+        // DAG 0 -> 1 -> 2; reference 2 -> 0 (0 and 2 not adjacent in the DAG: missing, but
+        // drawing it would close a cycle) and 1 -> 3.
+        let d = Dag::from_edges(4, &[(0, 1), (1, 2)]).unwrap();
+        let r = Dag::from_edges(4, &[(2, 0), (1, 3)]).unwrap();
+        let m = Marks::new(
+            &d,
+            &Highlight {
+                reference: Some(&r),
+                ..Highlight::default()
+            },
+        );
+        assert_eq!(m.missing, vec![(1, 3), (2, 0)]);
+        assert_eq!(m.hidden, vec![(2, 0)]);
+        assert_eq!(m.extra, vec![(0, 1), (1, 2)]);
+        let g = m.drawn_graph(&d);
+        assert_eq!(g.edges(), vec![(0, 1), (1, 2), (1, 3)]);
+        let text = to_text(&d, &names(4), &m, "B");
+        assert!(
+            text.contains("missing vs B, not drawn (they would close a cycle): N2 -> N0\n"),
+            "{text}"
+        );
+        // The dashed line has gaps: fewer braille dots than the same arc drawn plain.
+        let lay = layout(&g, &names(4));
+        let dots = |marks: &Marks| -> u32 {
+            paint(&lay, marks)
+                .cells
+                .iter()
+                .filter(|c| {
+                    c.paint == Paint::Arc(ArcMark::Missing) || c.paint == Paint::Arc(ArcMark::Plain)
+                })
+                .filter(|c| ('\u{2800}'..='\u{28ff}').contains(&c.ch))
+                .map(|c| (c.ch as u32 - 0x2800).count_ones())
+                .sum()
+        };
+        let mut plain = m.clone();
+        plain.arcs.clear();
+        assert!(dots(&m) < dots(&plain), "{} vs {}", dots(&m), dots(&plain));
+    }
+
+    #[test]
+    fn arcs_touching_nodes_the_reference_lacks_are_not_compared() {
+        // Node 2 is not in the reference: 1 -> 2 is neither extra nor missing.
+        let d = Dag::from_edges(3, &[(0, 1), (1, 2)]).unwrap();
+        let r = Dag::from_edges(3, &[(1, 0)]).unwrap();
+        let covered = [true, true, false];
+        let m = Marks::new(
+            &d,
+            &Highlight {
+                reference: Some(&r),
+                covered: Some(&covered),
+                ..Highlight::default()
+            },
+        );
+        assert_eq!(m.reversed, vec![(0, 1)]);
+        assert!(m.extra.is_empty() && m.missing.is_empty());
+        assert_eq!(m.arc(1, 2), ArcMark::Plain);
+        assert_eq!(m.shd(), Some(1));
+    }
+
+    #[test]
+    fn induced_marks_keep_the_arcs_inside() {
+        let d = Dag::from_edges(4, &[(0, 1), (1, 2), (2, 3)]).unwrap();
+        let r = Dag::from_edges(4, &[(1, 0), (1, 2), (0, 3)]).unwrap();
+        let m = Marks::new(
+            &d,
+            &Highlight {
+                target: Some(1),
+                forced: &[(1, 2)],
+                reference: Some(&r),
+                ..Highlight::default()
+            },
+        );
+        // Nodes 2, 1, 0 (in that order): 1 -> 2 becomes 1 -> 0, 0 -> 1 becomes 2 -> 1.
+        let local = m.induced(&[2, 1, 0]);
+        assert_eq!(
+            local.nodes,
+            vec![NodeMark::Blanket, NodeMark::Target, NodeMark::Blanket]
+        );
+        assert_eq!(local.arc(1, 0), ArcMark::Forced);
+        assert_eq!(local.arc(2, 1), ArcMark::Reversed);
+        assert_eq!(local.reversed, vec![(2, 1)]);
+        assert_eq!(local.forced, vec![(1, 0)]);
+        assert!(local.missing.is_empty(), "0 -> 3 leaves the nodes");
+        assert_eq!(
+            local.extra,
+            Vec::<(usize, usize)>::new(),
+            "2 -> 3 leaves the nodes"
+        );
+    }
+
+    #[test]
+    fn short_labels_are_unique_and_cut() {
+        let names: Vec<String> = ["MINVOL", "MINVOLSET", "VENTMACH", "VENTMASK", "HR", "HRBP"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        let l = short_labels(&names, 6);
+        assert_eq!(
+            l,
+            vec!["MINVOL", "MINVO~", "VENTMACH", "VENTMASK", "HR", "HRBP"]
+        );
+        let mut u = l.clone();
+        u.sort();
+        u.dedup();
+        assert_eq!(u.len(), names.len());
+    }
+
+    #[test]
+    fn the_compact_spacing_is_smaller() {
+        let d = Dag::from_edges(5, &[(0, 1), (1, 2), (2, 3), (0, 4)]).unwrap();
+        let normal = layout(&d, &names(5));
+        let compact = layout_with(&d, &names(5), Spacing::COMPACT);
+        assert_eq!(normal.height, 3 * 4 + 1, "4 layers");
+        assert_eq!(compact.height, 3 * 3 + 1);
+        assert!(compact.width <= normal.width);
+        let text = paint(&compact, &Marks::default()).to_text();
+        assert_eq!(text.matches(ARROW).count(), 4, "{text}");
     }
 }

@@ -72,7 +72,8 @@ pub fn marks(app: &App, dag: &Dag, names: &[String]) -> Marks {
             target,
             forced: &forced,
             below: &below,
-            truth: app.ws.truth.as_ref().filter(|t| t.n() == dag.n()),
+            reference: app.ws.truth.as_ref().filter(|t| t.n() == dag.n()),
+            covered: None,
         },
     )
 }
@@ -86,6 +87,7 @@ fn arc_style(th: Theme, m: ArcMark) -> Style {
         (true, ArcMark::ForcedBelow) => s.fg(Color::Yellow).add_modifier(Modifier::BOLD),
         (true, ArcMark::Reversed) => s.fg(Color::Magenta).add_modifier(Modifier::BOLD),
         (true, ArcMark::Extra) => s.fg(Color::Red).add_modifier(Modifier::BOLD),
+        (true, ArcMark::Missing) => s.fg(Color::Blue),
         (false, ArcMark::Blanket) => s,
         (false, _) => s.add_modifier(Modifier::BOLD),
     }

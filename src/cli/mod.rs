@@ -6,6 +6,7 @@ use std::process::ExitCode;
 
 use clap::{Parser, Subcommand};
 
+mod compare;
 mod discretize;
 mod ensemble;
 mod evaluate;
@@ -69,8 +70,10 @@ pub enum Command {
     /// Open the terminal workbench on a session (a new one if the file is absent).
     #[cfg(feature = "tui")]
     Tui(tui::TuiArgs),
-    /// Draw a network (BIF or DOT) as text: layers of boxes, arcs in braille.
+    /// Draw a network (BIF, DOT or a session's DAG) as text: layers of boxes, arcs in braille.
     Show(show::ShowArgs),
+    /// Compare two networks (DOT, BIF or sessions): SHD, CPDAG SHD, differing arcs and edge-matrix cells.
+    Compare(compare::CompareArgs),
     /// Run a thesis experiment and print its tables (markdown, or JSON with --json).
     Experiment(experiment::ExperimentArgs),
 }
@@ -113,6 +116,7 @@ pub fn main() -> ExitCode {
         Some(Command::Tui(a)) => tui::run(&a, json),
         Some(Command::Experiment(a)) => experiment::run(&a, json),
         Some(Command::Show(a)) => show::run(&a, json),
+        Some(Command::Compare(a)) => compare::run(&a, json),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

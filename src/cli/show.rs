@@ -1,10 +1,11 @@
-//! `bnlab show NET.dot|NET.bif [--target NODE] [--truth TRUE.bif|dot]`: the layered drawing
-//! of a network as text (the same drawing as the TUI's DAG pane), for pasting into a report.
+//! `bnlab show NET [--target NODE] [--truth TRUE]`: the layered drawing of a network (DOT,
+//! BIF, or a session's thresholded DAG) as text (the same drawing as the TUI's DAG pane), for
+//! pasting into a report.
 
 use std::path::PathBuf;
 
-use bnlab::network::dot::read_structure;
 use bnlab::network::draw::{self, Highlight, Marks};
+use bnlab::session::reference::read_network;
 use bnlab::{Error, Result};
 
 use super::output::print_json;
@@ -12,19 +13,21 @@ use super::output::print_json;
 /// Arguments of `show`.
 #[derive(clap::Args, Debug)]
 pub struct ShowArgs {
-    /// The network (BIF or DOT).
+    /// The network: BIF, DOT, or a session (.ron: the DAG its edge matrix and settings give).
     pub network: PathBuf,
     /// Mark this node and its Markov blanket.
     #[arg(long)]
     pub target: Option<String>,
-    /// Mark the arcs that differ from this network (BIF or DOT over the same node names).
+    /// Mark the arcs that differ from this network (BIF, DOT or a session, over the same node
+    /// names): reversed and extra arcs, and missing ones drawn dashed.
     #[arg(long)]
     pub truth: Option<PathBuf>,
 }
 
 /// Runs `show`.
 pub fn run(a: &ShowArgs, json: bool) -> Result<()> {
-    let (names, dag) = read_structure(&a.network)?;
+    let net = read_network(&a.network)?;
+    let (names, dag) = (net.names, net.dag);
     let target = a
         .target
         .as_ref()
@@ -43,7 +46,8 @@ pub fn run(a: &ShowArgs, json: bool) -> Result<()> {
         .truth
         .as_ref()
         .map(|p| {
-            let (tn, td) = read_structure(p)?;
+            let t = read_network(p)?;
+            let (tn, td) = (t.names, t.dag);
             td.remap(&tn, &names, |(x, y), _| {
                 Error::inconsistent(format!(
                     "{}: arc {} -> {} names a node {} does not have",

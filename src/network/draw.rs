@@ -731,7 +731,7 @@ pub fn to_text(dag: &Dag, names: &[String], marks: &Marks, vs: &str) -> String {
     };
     legend.push((format!("extra vs {vs}"), arcs(&marks.extra, &forced)));
     legend.push((
-        format!("reversed vs {vs} ({ARROW_REVERSED}; as drawn)"),
+        format!("reversed vs {vs} ({ARROW_REVERSED})"),
         arcs(&marks.reversed, &forced),
     ));
     let drawn: Vec<(usize, usize)> = marks

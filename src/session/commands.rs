@@ -275,6 +275,7 @@ mod tests {
                 test_per_state: 5,
             }),
             truth: Some("truth.dot".into()),
+            reference: None,
             learning: None,
             edges: Edges {
                 forced: vec![("x".into(), "y".into())],

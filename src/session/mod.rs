@@ -6,6 +6,7 @@
 //! - [`compute`]: the stages that turn settings into results;
 //! - [`finished`]: which runs of a cancelled job finished (replay runs exactly those);
 //! - [`replay`]: comparison of recomputed with stored results;
+//! - [`reference`]: networks to compare (DOT, BIF, a session's DAG) and their comparison;
 //! - [`autosave`]: where an interrupted TUI saves, and finding an autosave to recover;
 //! - [`io`]: RON parsing with line/column errors, atomic save with a `.bak`.
 
@@ -20,6 +21,7 @@ pub mod distributed;
 pub mod finished;
 pub mod io;
 pub mod model;
+pub mod reference;
 pub mod replay;
 
 pub use commands::{apply, Command};

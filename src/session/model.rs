@@ -47,6 +47,11 @@ pub struct Session {
     /// Optional ground-truth network (BIF or DOT), relative to the session file.
     #[serde(default)]
     pub truth: Option<String>,
+    /// What the TUI's DAG pane compares the DAG with (absent: the truth, if any). A view
+    /// setting saved with the session: it changes no result, so it is no command, is not in
+    /// the history and replay ignores it.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub reference: Option<Reference>,
     /// Structure learning settings.
     #[serde(default)]
     pub learning: Option<Learning>,
@@ -62,6 +67,18 @@ pub struct Session {
     /// Commands applied, in order.
     #[serde(default)]
     pub history: Vec<HistoryEntry>,
+}
+
+/// The network the DAG pane compares the DAG with ([`Session::reference`]).
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+pub enum Reference {
+    /// Compare with nothing.
+    Off,
+    /// The session's ground truth.
+    Truth,
+    /// A DOT or BIF file, or another session (`.ron`: its thresholded DAG), relative to
+    /// the session file.
+    File(String),
 }
 
 /// Where the data comes from.

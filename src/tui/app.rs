@@ -470,6 +470,7 @@ impl App {
             nodes: Vec::new(),
             split: None,
             truth: None,
+            reference: None,
             learning: None,
             edges: Edges::default(),
             model: None,

@@ -444,7 +444,7 @@ fn show_draws_every_node_and_arc_of_a_bif_or_dot_network() {
     assert!(o.status.success(), "{}", stderr(&o));
     let text = String::from_utf8(o.stdout).unwrap();
     assert!(
-        text.contains("reversed vs the truth: either -> lung\n"),
+        text.contains("reversed vs the truth (◆): either -> lung\n"),
         "{text}"
     );
     // An unknown target is a user error naming the node.

@@ -7,6 +7,7 @@ mod boss;
 mod bundle;
 mod cli;
 mod common;
+mod compare_cli;
 mod compare_cpdag;
 mod continuous;
 mod ensemble;

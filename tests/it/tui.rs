@@ -97,6 +97,7 @@ fn fixture(dir: &Path, with_level: bool) -> PathBuf {
                 .display()
                 .to_string(),
         ),
+        reference: None,
         learning: Some(Learning {
             algo: Algo::from_name("hc").unwrap(),
             score: ScoreKind::Bic,

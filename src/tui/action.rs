@@ -100,6 +100,18 @@ pub enum Action {
     ExportDot,
     /// Write the fitted network as BIF.
     ExportBif,
+    /// DAG: move the view by this many steps right and down, the selection staying.
+    Pan(i32, i32),
+    /// DAG: end panning; the view follows the selection again.
+    CenterView,
+    /// DAG: switch between the normal and the compact zoom level.
+    ToggleZoom,
+    /// DAG: draw only the selected node and its Markov blanket, or everything.
+    ToggleFocus,
+    /// DAG: compare with the next reference (off, the truth, networks found nearby).
+    NextReference,
+    /// Select the next node matching the last `/` search.
+    FindNext,
     /// Refit and re-evaluate.
     Evaluate,
     /// Confusion: counts / mean posterior.
@@ -214,6 +226,10 @@ pub enum PromptKind {
     ExportDot,
     /// The file to export the fitted network to (BIF).
     ExportBif,
+    /// A node to find by name (or part of it) in the pane's list.
+    Find,
+    /// A network to compare the DAG with (DOT, BIF or a session).
+    Reference,
 }
 
 impl PromptKind {
@@ -234,6 +250,8 @@ impl PromptKind {
             PromptKind::PredictSave => "save the predictions to (CSV)",
             PromptKind::ExportDot => "export the DAG (DOT) to",
             PromptKind::ExportBif => "export the fitted network (BIF) to",
+            PromptKind::Find => "find node (name or part; empty: the last search)",
+            PromptKind::Reference => "compare with (DOT, BIF or session .ron)",
         }
     }
 }

@@ -13,7 +13,7 @@ use crate::network::dag::Dag;
 use crate::prep::spec::NodeSpec;
 use crate::prep::view::NodeView;
 use crate::session::compute::Prepared;
-use crate::session::model::{DataSource, Edges, Learning, Session, Split, VERSION};
+use crate::session::model::{DataSource, Edges, Learning, Reference, Session, Split, VERSION};
 
 use super::action::{JobKind, Pane, PromptKind};
 use super::jobs::{JobRequest, SingleJob};
@@ -33,6 +33,8 @@ pub struct Workspace {
     pub fitted: Option<Box<FittedNet>>,
     /// Plot data of the prepared nodes (`None` for discrete ones), from the prepare job.
     pub views: Arc<Vec<Option<NodeView>>>,
+    /// The DAG pane's reference when it is a file (the truth is `truth`).
+    pub reference: Option<LoadedReference>,
 }
 
 impl Workspace {
@@ -253,20 +255,88 @@ pub struct EdgesView {
     pub entry: Option<String>,
 }
 
+/// The DAG drawing's zoom level.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum DagZoom {
+    /// Whole names, three rows between layers.
+    #[default]
+    Normal,
+    /// Names cut to [`COMPACT_LABEL`] characters (unique), two rows between layers, one
+    /// column between boxes.
+    Compact,
+}
+
+/// The longest label of the compact zoom level.
+pub const COMPACT_LABEL: usize = 6;
+
+/// What part of the drawing the DAG pane showed last: its top-left cell, its size and the
+/// drawing's size (the renderer writes it; panning starts from it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Viewport {
+    /// First column shown.
+    pub x: usize,
+    /// First row shown.
+    pub y: usize,
+    /// Columns shown.
+    pub w: usize,
+    /// Rows shown.
+    pub h: usize,
+    /// Columns of the drawing.
+    pub width: usize,
+    /// Rows of the drawing.
+    pub height: usize,
+}
+
 /// View state of the DAG pane.
 #[derive(Debug, Clone, Default)]
 pub struct DagView {
-    /// Selected node.
+    /// Selected node (an index of the edge matrix).
     pub selected: usize,
-    /// The drawing's layout for the DAG it was made for (node names and arcs), so frames
-    /// do not lay out again; written by the renderer.
+    /// The top-left cell of the view while it is panned; `None`: the view follows the
+    /// selection (moving the selection ends panning).
+    pub pan: Option<(usize, usize)>,
+    /// The zoom level.
+    pub zoom: DagZoom,
+    /// Draw only the selected node and its Markov blanket (and its reference neighbours).
+    pub focus: bool,
+    /// The last view drawn (written by the renderer; `None` before the first draw).
+    pub viewport: std::cell::Cell<Option<Viewport>>,
+    /// The drawing's layout for the graph it was made for (labels, arcs and spacing), so
+    /// frames do not lay out again; written by the renderer.
     #[allow(clippy::type_complexity)]
     pub layout: std::cell::RefCell<
         Option<(
-            (Vec<String>, Vec<(usize, usize)>),
+            (
+                Vec<String>,
+                Vec<(usize, usize)>,
+                crate::network::draw::Spacing,
+            ),
             crate::network::draw::Layout,
         )>,
     >,
+}
+
+/// The network the DAG pane compares with, read for the DAG's nodes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReferenceNet {
+    /// How the pane names it: the file's name.
+    pub label: String,
+    /// Its arcs between the DAG's nodes (node indices of the edge matrix).
+    pub dag: Dag,
+    /// Per DAG node: whether the reference has it (arcs touching the others are not
+    /// compared).
+    pub covered: Vec<bool>,
+    /// Nodes of the reference the DAG does not have.
+    pub only_reference: Vec<String>,
+}
+
+/// A reference file as read for a setting and a node list (kept so that it is read once).
+#[derive(Debug, Clone, PartialEq)]
+pub struct LoadedReference {
+    /// The setting and the DAG's node names it was read for.
+    pub key: (Reference, Vec<String>),
+    /// The reference, or why it could not be read.
+    pub net: Result<ReferenceNet, String>,
 }
 
 /// A field of the Confusion pane's settings.
@@ -395,6 +465,8 @@ pub struct App {
     pub help: HelpView,
     /// The text being typed, if any.
     pub prompt: Option<Prompt>,
+    /// The last text searched for with `/` (`n` finds its next match).
+    pub find: Option<String>,
     /// Status message.
     pub message: Option<(Level, String)>,
     /// Asking "quit without saving?".
@@ -440,6 +512,7 @@ impl App {
             confusion: ConfusionView::default(),
             help: HelpView::default(),
             prompt: None,
+            find: None,
             message: None,
             confirm_quit: false,
             recover: None,
@@ -528,6 +601,19 @@ impl App {
             .results
             .as_ref()
             .and_then(|r| r.edge_matrix.as_ref())
+    }
+
+    /// What the DAG pane compares with: the session's setting, else the truth when the
+    /// session has one, else nothing.
+    pub fn reference(&self) -> Reference {
+        self.session
+            .reference
+            .clone()
+            .unwrap_or(if self.session.truth.is_some() {
+                Reference::Truth
+            } else {
+                Reference::Off
+            })
     }
 
     /// Names of the edge matrix (the learned nodes), if any.

@@ -22,6 +22,10 @@ const fn code(c: KeyCode) -> Key {
     Key(c, NONE)
 }
 
+const fn shift(c: KeyCode) -> Key {
+    Key(c, KeyModifiers::SHIFT)
+}
+
 /// One binding: keys, the action, and its help text.
 #[derive(Debug, Clone)]
 pub struct Binding {
@@ -115,6 +119,12 @@ pub const NODES: &[Binding] = &[
         Action::StartPrompt(PromptKind::DataPath),
         "open a data file (CSV)",
     ),
+    b(
+        &[ch('/')],
+        Action::StartPrompt(PromptKind::Find),
+        "find a node by name",
+    ),
+    b(&[ch('n')], Action::FindNext, "next match of the find"),
 ];
 
 /// Learn pane.
@@ -189,7 +199,38 @@ pub const DAG: &[Binding] = &[
     b(
         &[MOVE_DOWN[0], MOVE_DOWN[1], MOVE_RIGHT[0], MOVE_RIGHT[1]],
         Action::Down,
-        "next node (scrolls)",
+        "next node (view follows)",
+    ),
+    b(
+        &[ch('H'), shift(KeyCode::Left)],
+        Action::Pan(-1, 0),
+        "pan left",
+    ),
+    b(
+        &[ch('J'), shift(KeyCode::Down)],
+        Action::Pan(0, 1),
+        "pan down",
+    ),
+    b(&[ch('K'), shift(KeyCode::Up)], Action::Pan(0, -1), "pan up"),
+    b(
+        &[ch('L'), shift(KeyCode::Right)],
+        Action::Pan(1, 0),
+        "pan right",
+    ),
+    b(&[ch('c')], Action::CenterView, "view back to selection"),
+    b(&[ch('z')], Action::ToggleZoom, "zoom: normal / compact"),
+    b(&[ch('f')], Action::ToggleFocus, "focus: node + blanket"),
+    b(
+        &[ch('/')],
+        Action::StartPrompt(PromptKind::Find),
+        "find a node by name",
+    ),
+    b(&[ch('n')], Action::FindNext, "next match of the find"),
+    b(&[ch('r')], Action::NextReference, "compare: next reference"),
+    b(
+        &[ch('R')],
+        Action::StartPrompt(PromptKind::Reference),
+        "compare with a file",
     ),
     b(&[ch('d')], Action::ExportDot, "DAG to a DOT file"),
     b(&[ch('b')], Action::ExportBif, "fitted net to BIF file"),
@@ -378,6 +419,8 @@ pub fn key_label(k: &Key) -> String {
     };
     if k.1.contains(KeyModifiers::CONTROL) {
         format!("C-{base}")
+    } else if k.1.contains(KeyModifiers::SHIFT) && !matches!(k.0, KeyCode::Char(_)) {
+        format!("S-{base}")
     } else {
         base
     }

@@ -1856,15 +1856,19 @@ fn dag_drawing_highlights_the_blanket_forced_arcs_and_truth() {
             "{label}\n{s}"
         );
     }
-    // The forced arc below the threshold is yellow, and the legend counts it; the truth
-    // has no Lights -> Gauge, and "extra" paints over "forced below" where both apply.
-    assert!(s.contains("extra "), "{s}");
-    let yellow_or_red = buf
+    // The forced arc below the threshold is yellow and the legend counts it; the truth has
+    // no Lights -> Gauge, so it is counted as extra too, but it shows as forced.
+    let all = bnlab::tui::panes::dag::scene(&app, app.ws.dag.as_ref().unwrap(), &names).all;
+    assert_eq!(all.arc(li, ga), bnlab::network::draw::ArcMark::ForcedBelow);
+    assert!(all.extra.contains(&(li, ga)), "{:?}", all.extra);
+    assert!(s.contains("forced<t 1 "), "{s}");
+    assert!(s.contains(&format!("extra {} ", all.extra.len())), "{s}");
+    let yellow = buf
         .content()
         .iter()
-        .filter(|c| c.symbol() != " " && matches!(c.fg, Color::Red | Color::Yellow))
+        .filter(|c| c.symbol() != " " && c.fg == Color::Yellow)
         .count();
-    assert!(yellow_or_red > 0, "{s}");
+    assert!(yellow > 0, "{s}");
     // Selecting steps through the drawing in reading order and scrolls it along.
     let lay = bnlab::network::draw::layout(&dag, &names);
     let order = bnlab::tui::panes::dag::reading_order(&lay);

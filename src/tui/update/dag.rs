@@ -1,13 +1,16 @@
-//! The DAG pane: stepping through the drawing and exporting the DAG (DOT) or the fitted
-//! network (BIF).
+//! The DAG pane: stepping through the drawing, panning, zoom and focus, the reference to
+//! compare with (`reference.rs`), finding a node (`find.rs`), and exporting the DAG (DOT)
+//! or the fitted network (BIF).
 
 use std::path::Path;
 
 use super::common::info;
+use super::find::find_next;
 use super::prompt::start_prompt;
+use super::reference::next_reference;
 use crate::tui::action::Action;
 use crate::tui::action::PromptKind;
-use crate::tui::app::App;
+use crate::tui::app::{App, DagZoom};
 
 /// The DAG's node names (the edge matrix's).
 fn dag_names(app: &App) -> Option<Vec<String>> {
@@ -49,27 +52,87 @@ pub(super) fn export_bif(app: &mut App, path: &Path) -> Result<(), String> {
     export(app, &path, text)
 }
 
+/// The view's size when the pane has not been drawn yet (the DAG pane at 80x24).
+const VIEW: (usize, usize) = (78, 16);
+
+/// Moves the view `(dx, dy)` steps (a quarter of the view each) from where it is, the
+/// selection staying; the view stays inside the drawing.
+fn pan(app: &mut App, dx: i32, dy: i32) {
+    let (Some(dag), Some(names)) = (app.ws.dag.as_ref(), dag_names(app)) else {
+        return;
+    };
+    let sc = crate::tui::panes::dag::scene(app, dag, &names);
+    let (vw, vh) = app.dag.viewport.get().map_or(VIEW, |v| (v.w, v.h));
+    let (x, y) = crate::tui::panes::dag::view_origin(app, &sc, vw, vh);
+    let (w, h) = (sc.layout.width.max(1), sc.layout.height.max(1));
+    let to = |p: usize, d: i32, len: usize, total: usize| -> usize {
+        let step = (len / 4).max(1) as i64;
+        (p as i64 + d as i64 * step).clamp(0, total.saturating_sub(len) as i64) as usize
+    };
+    let next = (to(x, dx, vw, w), to(y, dy, vh, h));
+    if next == (x, y) {
+        info(app, "the view is at the edge of the drawing");
+    }
+    app.dag.pan = Some(next);
+}
+
 /// Handles an action of the DAG pane.
 pub(super) fn dag_action(app: &mut App, a: &Action) {
     match a {
         Action::Up | Action::Down | Action::Left | Action::Right => {
-            // Step through the drawing in reading order (layer by layer, left to right).
+            // Step through the drawing in reading order (layer by layer, left to right); the
+            // view follows the selection again. In the focus mode the focus moves with it.
             let (Some(dag), Some(names)) = (app.ws.dag.as_ref(), dag_names(app)) else {
                 return;
             };
-            let lay = crate::tui::panes::dag::cached_layout(app, dag, &names);
-            let order = crate::tui::panes::dag::reading_order(&lay);
-            let pos = order
-                .iter()
-                .position(|&v| v == app.dag.selected)
-                .unwrap_or(0);
+            let sc = crate::tui::panes::dag::scene(app, dag, &names);
+            let order = crate::tui::panes::dag::reading_order(&sc.layout);
+            let pos = order.iter().position(|&v| v == sc.selected).unwrap_or(0);
             let next = if matches!(a, Action::Up | Action::Left) {
                 pos.saturating_sub(1)
             } else {
                 (pos + 1).min(order.len().saturating_sub(1))
             };
-            app.dag.selected = order.get(next).copied().unwrap_or(0);
+            app.dag.selected = order
+                .get(next)
+                .and_then(|&v| sc.nodes.get(v))
+                .copied()
+                .unwrap_or(0);
+            app.dag.pan = None;
         }
+        Action::Pan(dx, dy) => pan(app, *dx, *dy),
+        Action::CenterView => {
+            app.dag.pan = None;
+            info(app, "the view follows the selection");
+        }
+        Action::ToggleZoom => {
+            app.dag.zoom = match app.dag.zoom {
+                DagZoom::Normal => DagZoom::Compact,
+                DagZoom::Compact => DagZoom::Normal,
+            };
+            app.dag.pan = None;
+            info(
+                app,
+                match app.dag.zoom {
+                    DagZoom::Compact => "compact: names cut, layers closer (z: normal)",
+                    DagZoom::Normal => "normal zoom: whole names (z: compact)",
+                },
+            );
+        }
+        Action::ToggleFocus => {
+            app.dag.focus = !app.dag.focus;
+            app.dag.pan = None;
+            info(
+                app,
+                if app.dag.focus {
+                    "focus: the selected node and its Markov blanket (f: every node)"
+                } else {
+                    "every node (f: focus on the selected node)"
+                },
+            );
+        }
+        Action::NextReference => next_reference(app),
+        Action::FindNext => find_next(app),
         // Both ask for the file, with NAME.dag.dot / NAME.bif next to the session as default.
         Action::ExportDot => start_prompt(app, PromptKind::ExportDot),
         Action::ExportBif => start_prompt(app, PromptKind::ExportBif),

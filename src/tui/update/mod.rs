@@ -9,18 +9,21 @@
 //! one module per pane (`nodes`, `learn`, `edges`, `dag`, `confusion`, `help`; a pane module
 //! never imports another). Below them: `common` (status line, commands, job ids), `threshold`
 //! (the DAG of the current threshold), `prompt` (opening a prompt), `data` (opening a data
-//! file), `slurm` (SLURM export / import) and `jobs_done` (job results).
+//! file), `slurm` (SLURM export / import), `jobs_done` (job results), `find` (`/` and `n` in
+//! the panes that list nodes) and `reference` (what the DAG pane compares with).
 
 mod common;
 mod confusion;
 mod dag;
 mod data;
 mod edges;
+mod find;
 mod help;
 mod jobs_done;
 mod learn;
 mod nodes;
 mod prompt;
+mod reference;
 mod slurm;
 mod threshold;
 
@@ -111,6 +114,8 @@ fn commit_prompt(app: &mut App) {
         PromptKind::PredictSave => confusion::save_predictions(app, &text),
         PromptKind::ExportDot => dag::export_dot(app, Path::new(&text)),
         PromptKind::ExportBif => dag::export_bif(app, Path::new(&text)),
+        PromptKind::Find => find::find(app, &text),
+        PromptKind::Reference => reference::typed_reference(app, &text),
     };
     if let Err(m) = r {
         // Keep the text for fixing; say what is wrong.

@@ -43,6 +43,7 @@ pub(super) fn node_action(app: &mut App, a: &Action) {
                 (app.nodes.selected + 1).min(app.session.nodes.len().saturating_sub(1));
             app.nodes.draft = None;
         }
+        Action::FindNext => super::find::find_next(app),
         Action::CycleMethod => edit_node(app, NodeSpec::cycle_discretizer),
         Action::More => edit_node(app, |s| s.step_states(true)),
         Action::Less => edit_node(app, |s| s.step_states(false)),

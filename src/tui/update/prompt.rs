@@ -135,6 +135,21 @@ fn prompt_start(app: &App, kind: PromptKind) -> Result<String, String> {
             }
             export_default(app, "bif")
         }
+        PromptKind::Find => {
+            if !matches!(
+                app.pane,
+                crate::tui::action::Pane::Nodes | crate::tui::action::Pane::Dag
+            ) {
+                return Err("/ finds a node in the Nodes and DAG panes".into());
+            }
+            String::new()
+        }
+        PromptKind::Reference => {
+            if app.ws.dag.is_none() {
+                return Err("no DAG yet: learn in pane 2 (Enter)".into());
+            }
+            super::reference::prompt_text(app)
+        }
         PromptKind::SlurmExport | PromptKind::SlurmImport => {
             if app.session.learning.is_none() {
                 return Err("no learning settings yet: choose them in pane 2".into());

@@ -59,6 +59,7 @@ pub(super) fn refresh_threshold(app: &mut App) {
             r.score = score;
             r.shd = shd;
             app.ws.dag = Some(dag);
+            super::reference::sync_reference(app);
         }
         Err(e) => {
             app.ws.dag = None;

@@ -1907,6 +1907,7 @@ fn job_errors_keep_their_kind() {
     assert!(e.to_string().contains("empty.csv:2"), "{e}");
 }
 
+mod dag_pane;
 mod predict_pane;
 
 /// `bnlab replay FILE --check --json`: (exit code, differences).

@@ -433,3 +433,24 @@ fn a_sessions_network_is_its_stored_dag() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(stdout(&o).contains("[Starts]"), "{}", stdout(&o));
 }
+
+/// The README's `compare` example output is what the command prints.
+#[test]
+fn the_readme_example_is_what_compare_prints() {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let start = readme.find("### `compare`").expect("a compare section");
+    let sec = &readme[start..];
+    let sec = &sec[..sec[4..].find("\n### ").map_or(sec.len(), |e| e + 4)];
+    let quoted = sec
+        .split("```text\n")
+        .nth(1)
+        .and_then(|b| b.split("```").next())
+        .expect("a text block");
+    let o = bnlab()
+        .args(["compare", "sessions/car.ron", "data/car/car.bif"])
+        .current_dir(root())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert_eq!(stdout(&o), quoted);
+}

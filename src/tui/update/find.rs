@@ -13,7 +13,7 @@ use crate::tui::action::Pane;
 use crate::tui::app::App;
 
 /// The indices of `names` that match `text`, best first (see the module doc).
-pub fn matches(names: &[String], text: &str) -> Vec<usize> {
+pub(super) fn matches(names: &[String], text: &str) -> Vec<usize> {
     let t = text.to_lowercase();
     let lower: Vec<String> = names.iter().map(|n| n.to_lowercase()).collect();
     let mut out: Vec<usize> = (0..names.len()).filter(|&i| lower[i] == t).collect();
@@ -95,5 +95,21 @@ pub(super) fn find_next(app: &mut App) {
     };
     if let Err(m) = find(app, &text) {
         error(app, m);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::matches;
+
+    #[test]
+    fn exact_then_prefix_then_contains_in_list_order() {
+        let names: Vec<String> = ["CO", "HRBP", "Cond", "HR", "SCORE", "hr2"]
+            .iter()
+            .map(|s| s.to_string())
+            .collect();
+        assert_eq!(matches(&names, "hr"), vec![3, 1, 5]);
+        assert_eq!(matches(&names, "co"), vec![0, 2, 4]);
+        assert_eq!(matches(&names, "xyz"), Vec::<usize>::new());
     }
 }

@@ -457,3 +457,28 @@ fn snapshots_of_the_focus_mode_and_the_comparison_at_80x24() {
         "{s}"
     );
 }
+
+/// A session saved with a reference replays: the reference changes no result.
+#[test]
+fn a_session_saved_with_a_reference_replays() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = learned(dir.path(), false);
+    update(&mut app, Action::Goto(Pane::Dag));
+    let dot = dir.path().join("mine.dot");
+    std::fs::write(
+        &dot,
+        "digraph { Battery -> Lights; Fuel -> Gauge; Gauge -> Starts; }",
+    )
+    .unwrap();
+    type_prompt(&mut app, PromptKind::Reference, dot.to_str().unwrap());
+    assert_eq!(app.reference(), Reference::File("mine.dot".into()));
+    update(&mut app, Action::Save);
+    assert!(!app.dirty, "{}", message(&app));
+    let text = std::fs::read_to_string(&app.path).unwrap();
+    assert!(
+        text.contains("reference: Some(File(\"mine.dot\"))"),
+        "{text}"
+    );
+    let (code, diffs) = replay_check(&app.path);
+    assert_eq!((code, diffs), (0, vec![]));
+}

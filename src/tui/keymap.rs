@@ -187,6 +187,12 @@ pub const EDGES: &[Binding] = &[
     b(&[ch('f')], Action::Force, "force the cursor arc"),
     b(&[ch('x')], Action::Forbid, "forbid the cursor arc"),
     b(&[ch('c')], Action::ClearArc, "clear force / forbid"),
+    b(
+        &[ch('/')],
+        Action::StartPrompt(PromptKind::Find),
+        "find a node (cursor row)",
+    ),
+    b(&[ch('n')], Action::FindNext, "next match of the find"),
 ];
 
 /// DAG pane.

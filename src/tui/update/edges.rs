@@ -81,6 +81,7 @@ pub(super) fn edges_action(app: &mut App, a: &Action) {
             }
         }
         Action::AutoThreshold => set_threshold(app, Threshold::Auto),
+        Action::FindNext => super::find::find_next(app),
         Action::TogglePresence => {
             let p = match app.session.edges.presence {
                 Presence::Directed => Presence::Undirected,

@@ -1,5 +1,6 @@
 //! `/` finds a node by name in the focused pane's node list, `n` the next match: one piece
-//! for every pane that lists nodes (the Nodes pane's nodes, the DAG's nodes). A pane takes
+//! for every pane that lists nodes (the Nodes pane's nodes, the edge matrix's rows, the
+//! DAG's nodes). A pane takes
 //! part by giving its names and current selection ([`list`]) and taking the found index
 //! ([`select`]).
 //!
@@ -35,6 +36,8 @@ fn list(app: &App) -> Option<(Vec<String>, usize)> {
             .as_ref()
             .and(app.matrix_names())
             .map(|n| (n.to_vec(), app.dag.selected)),
+        // The edge matrix's rows (the cursor's "from" node).
+        Pane::Edges => app.matrix_names().map(|n| (n.to_vec(), app.edges.row)),
         _ => None,
     }
 }
@@ -51,6 +54,7 @@ fn select(app: &mut App, i: usize) {
             app.dag.selected = i;
             app.dag.pan = None;
         }
+        Pane::Edges => app.edges.row = i,
         _ => {}
     }
 }

@@ -136,11 +136,9 @@ fn prompt_start(app: &App, kind: PromptKind) -> Result<String, String> {
             export_default(app, "bif")
         }
         PromptKind::Find => {
-            if !matches!(
-                app.pane,
-                crate::tui::action::Pane::Nodes | crate::tui::action::Pane::Dag
-            ) {
-                return Err("/ finds a node in the Nodes and DAG panes".into());
+            use crate::tui::action::Pane;
+            if !matches!(app.pane, Pane::Nodes | Pane::Edges | Pane::Dag) {
+                return Err("/ finds a node in the Nodes, Edges and DAG panes".into());
             }
             String::new()
         }

@@ -1,6 +1,6 @@
 //! The DAG pane on ALARM (37 nodes, the stored results of `sessions/alarm.ron`): panning
 //! apart from the selection, the compact zoom, the focus mode, `/` and `n` (there and in
-//! the Nodes pane), and the reference it compares with (cycled with `r`, typed with `R`,
+//! the Nodes and Edges panes), and the reference it compares with (cycled with `r`, typed with `R`,
 //! saved with the session), through the update loop; snapshots of the focus mode and of the
 //! comparison drawing at 80x24.
 
@@ -73,9 +73,11 @@ fn the_new_keys_map_to_their_actions() {
     ] {
         assert_eq!(key(&app, code, mods), want, "{code:?} {mods:?}");
     }
-    update(&mut app, Action::Goto(Pane::Nodes));
-    assert_eq!(key(&app, K::Char('/'), M::NONE), "Some(StartPrompt(Find))");
-    assert_eq!(key(&app, K::Char('n'), M::NONE), "Some(FindNext)");
+    for pane in [Pane::Nodes, Pane::Edges] {
+        update(&mut app, Action::Goto(pane));
+        assert_eq!(key(&app, K::Char('/'), M::NONE), "Some(StartPrompt(Find))");
+        assert_eq!(key(&app, K::Char('n'), M::NONE), "Some(FindNext)");
+    }
 }
 
 #[test]
@@ -312,6 +314,12 @@ fn find_selects_by_name_in_the_dag_and_nodes_panes() {
         + first
         + 1;
     assert_eq!(app.nodes.selected, second);
+    // The Edges pane: the cursor row (the arc's "from" node) moves, the column stays.
+    update(&mut app, Action::Goto(Pane::Edges));
+    app.edges.col = 3;
+    type_prompt(&mut app, PromptKind::Find, "shunt");
+    assert_eq!(app.edges.row, index(&app, "SHUNT"));
+    assert_eq!(app.edges.col, 3);
     // Other panes have no node list to search.
     update(&mut app, Action::Goto(Pane::Learn));
     update(&mut app, Action::StartPrompt(PromptKind::Find));

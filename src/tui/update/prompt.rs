@@ -135,6 +135,19 @@ fn prompt_start(app: &App, kind: PromptKind) -> Result<String, String> {
             }
             export_default(app, "bif")
         }
+        PromptKind::Find => {
+            use crate::tui::action::Pane;
+            if !matches!(app.pane, Pane::Nodes | Pane::Edges | Pane::Dag) {
+                return Err("/ finds a node in the Nodes, Edges and DAG panes".into());
+            }
+            String::new()
+        }
+        PromptKind::Reference => {
+            if app.ws.dag.is_none() {
+                return Err("no DAG yet: learn in pane 2 (Enter)".into());
+            }
+            super::reference::prompt_text(app)
+        }
         PromptKind::SlurmExport | PromptKind::SlurmImport => {
             if app.session.learning.is_none() {
                 return Err("no learning settings yet: choose them in pane 2".into());

@@ -90,6 +90,62 @@ impl ConfusionMatrix {
         })
     }
 
+    /// The matrix of the union of disjoint row sets from their matrices (the folds of a
+    /// cross-validation): counts added, and each true state's mean posterior the mean of the
+    /// parts' weighted by their rows of that state, summed in the order given. The parts
+    /// must share the target and its states.
+    pub fn pooled(parts: &[ConfusionMatrix]) -> Result<Self> {
+        let Some(first) = parts.first() else {
+            return Err(Error::no_data("no confusion matrices to pool"));
+        };
+        let r = first.states.len();
+        let mut counts = vec![vec![0u64; r]; r];
+        let mut sums = vec![vec![0.0; r]; r];
+        for (i, m) in parts.iter().enumerate() {
+            if m.target != first.target || m.states != first.states {
+                return Err(Error::inconsistent(format!(
+                    "cannot pool confusion matrices of different targets or states: part {} \
+                     has {} ({}), part 1 {} ({})",
+                    i + 1,
+                    m.target,
+                    m.states.join(", "),
+                    first.target,
+                    first.states.join(", ")
+                )));
+            }
+            for t in 0..r {
+                let n: u64 = m.counts[t].iter().sum();
+                for s in 0..r {
+                    counts[t][s] += m.counts[t][s];
+                    sums[t][s] += m.mean_posterior[t][s] * n as f64;
+                }
+            }
+        }
+        let mean_posterior = sums
+            .into_iter()
+            .zip(&counts)
+            .map(|(row, c)| {
+                let n: u64 = c.iter().sum();
+                if n == 0 {
+                    vec![0.0; r]
+                } else {
+                    row.into_iter().map(|x| x / n as f64).collect()
+                }
+            })
+            .collect();
+        Ok(ConfusionMatrix {
+            target: first.target.clone(),
+            states: first.states.clone(),
+            counts,
+            mean_posterior,
+        })
+    }
+
+    /// Rows whose most probable state is the true one (the diagonal).
+    pub fn correct(&self) -> u64 {
+        (0..self.states.len()).map(|i| self.counts[i][i]).sum()
+    }
+
     /// Number of rows.
     pub fn rows(&self) -> u64 {
         self.counts.iter().flatten().sum()
@@ -232,6 +288,37 @@ mod tests {
         );
         let back: ConfusionMatrix = serde_json::from_value(j).unwrap();
         assert_eq!(back, m);
+    }
+
+    #[test]
+    fn pooling_equals_the_matrix_of_all_rows() {
+        let states: Vec<String> = ["a", "b"].iter().map(|s| s.to_string()).collect();
+        let truth = [0, 0, 1, 1, 1, 0];
+        let post = vec![
+            vec![0.9, 0.1],
+            vec![0.4, 0.6],
+            vec![0.2, 0.8],
+            vec![0.7, 0.3],
+            vec![0.5, 0.5],
+            vec![0.6, 0.4],
+        ];
+        let all = ConfusionMatrix::from_posteriors("T", states.clone(), &truth, &post).unwrap();
+        let a =
+            ConfusionMatrix::from_posteriors("T", states.clone(), &truth[..2], &post[..2]).unwrap();
+        // The second part has no row of state a but the last.
+        let b =
+            ConfusionMatrix::from_posteriors("T", states.clone(), &truth[2..], &post[2..]).unwrap();
+        let p = ConfusionMatrix::pooled(&[a.clone(), b]).unwrap();
+        assert_eq!(p.counts, all.counts);
+        assert_eq!((p.correct(), p.rows()), (3, 6));
+        for i in 0..2 {
+            for j in 0..2 {
+                assert!((p.mean_posterior[i][j] - all.mean_posterior[i][j]).abs() < 1e-15);
+            }
+        }
+        let other = ConfusionMatrix::from_posteriors("U", states, &[0], &[vec![1.0, 0.0]]).unwrap();
+        assert!(ConfusionMatrix::pooled(&[a, other]).is_err());
+        assert!(ConfusionMatrix::pooled(&[]).is_err());
     }
 
     #[test]

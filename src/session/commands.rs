@@ -61,6 +61,7 @@ pub fn invalidate(s: &mut Session, stage: Stage) {
     if stage <= Stage::Prepare {
         r.nodes.clear();
         r.rows = (0, 0);
+        r.test_sha256 = None;
     }
     if stage <= Stage::Learn {
         r.edge_matrix = None;
@@ -82,6 +83,7 @@ pub fn invalidate(s: &mut Session, stage: Stage) {
         // computes them only where it computes the confusion matrix).
         r.confusion = None;
         r.baselines.clear();
+        r.cv = None;
     }
 }
 
@@ -137,11 +139,7 @@ fn change_settings(s: &mut Session, cmd: &Command) -> Result<()> {
         Command::SetSplit(split) => {
             if let Some(sp) = split {
                 node_known(s, &sp.target)?;
-                if sp.test_per_state == 0 {
-                    return Err(Error::bad_param(
-                        "a test split needs at least 1 row per state",
-                    ));
-                }
+                sp.check()?;
             }
             s.split = split.clone();
         }
@@ -270,10 +268,7 @@ mod tests {
             },
             missing: Default::default(),
             nodes: vec![NodeSpec::discrete("x"), NodeSpec::discrete("y")],
-            split: Some(Split {
-                target: "x".into(),
-                test_per_state: 5,
-            }),
+            split: Some(Split::per_state("x", 5)),
             truth: Some("truth.dot".into()),
             learning: None,
             edges: Edges {

@@ -28,8 +28,11 @@ use crate::network::dot::read_structure;
 use crate::prep::pipeline::{prepare, Preparation};
 use crate::prep::spec::{NodeKind, NodeSpec};
 use crate::score::Scorer;
+use crate::session::cv::{self, CvOutcome, EvalConfig, FoldData, Structure};
 use crate::session::finished::FinishedRuns;
-use crate::session::model::{Baseline, NodeResult, ParameterSummary, Results, Session, Threshold};
+use crate::session::model::{
+    Baseline, FoldStructure, NodeResult, ParameterSummary, Results, Session, SplitMethod, Threshold,
+};
 use crate::{Error, Result};
 
 /// Hex SHA-256 of a file.
@@ -90,50 +93,99 @@ pub fn load_data(s: &Session, base: &Path) -> Result<Loaded> {
 pub struct Prepared {
     /// Preparation of the training rows (data, fitted transforms, reports, warnings).
     pub prep: Preparation,
-    /// The test rows, prepared with the training transforms.
+    /// The test rows, prepared with the training transforms (none for a `KFold` split:
+    /// the session's network trains on every row, and the folds are prepared by
+    /// [`cv_stage`]).
     pub test: Option<Dataset>,
+    /// SHA-256 of the test file of a `TestFile` split.
+    pub test_sha256: Option<String>,
 }
 
-/// Stage 1: split and prepare.
-pub fn prepare_stage(s: &Session, table: &MixedTable) -> Result<Prepared> {
-    let (train_table, test_table) = split_tables(s, table)?;
-    let prep = prepare(&train_table, &s.nodes, s.seed)?;
-    let test = test_table.map(|t| prep.prepared.apply(&t)).transpose()?;
-    Ok(Prepared { prep, test })
+/// Stage 1: split and prepare. `base` is the session file's folder (a `TestFile` split's
+/// path is relative to it).
+pub fn prepare_stage(s: &Session, base: &Path, table: &MixedTable) -> Result<Prepared> {
+    let split = split_rows(s, base, table)?;
+    let mut prep = prepare(&split.train, &s.nodes, s.seed)?;
+    let test = split.test.map(|t| prep.prepared.apply(&t)).transpose()?;
+    prep.warnings.extend(split.warnings);
+    Ok(Prepared {
+        prep,
+        test,
+        test_sha256: split.test_sha256,
+    })
 }
 
-/// The session's training and (with a split) test rows of `table`.
-pub fn split_tables(s: &Session, table: &MixedTable) -> Result<(MixedTable, Option<MixedTable>)> {
-    Ok(match &s.split {
-        None => (table.clone(), None),
-        Some(sp) => {
-            if !s
-                .nodes
-                .iter()
-                .any(|n| n.name == sp.target && n.kind == NodeKind::Discrete)
-            {
-                return Err(Error::inconsistent(format!(
-                    "split target '{}' must be a discrete node of the session",
-                    sp.target
+/// A session's rows as its split cuts them.
+struct SplitRows {
+    train: MixedTable,
+    test: Option<MixedTable>,
+    test_sha256: Option<String>,
+    warnings: Vec<String>,
+}
+
+/// The session's training and (with a split) test rows of `table`: the stratified split's
+/// rows, every row and no test rows for a `KFold` split, every row and the test file's rows
+/// for a `TestFile` split. `base` is the session file's folder.
+pub fn split_tables(
+    s: &Session,
+    base: &Path,
+    table: &MixedTable,
+) -> Result<(MixedTable, Option<MixedTable>)> {
+    split_rows(s, base, table).map(|r| (r.train, r.test))
+}
+
+fn split_rows(s: &Session, base: &Path, table: &MixedTable) -> Result<SplitRows> {
+    let rows = |train, test| SplitRows {
+        train,
+        test,
+        test_sha256: None,
+        warnings: Vec::new(),
+    };
+    let Some(sp) = &s.split else {
+        return Ok(rows(table.clone(), None));
+    };
+    sp.check()?;
+    if !s
+        .nodes
+        .iter()
+        .any(|n| n.name == sp.target && n.kind == NodeKind::Discrete)
+    {
+        return Err(Error::inconsistent(format!(
+            "split target '{}' must be a discrete node of the session",
+            sp.target
+        )));
+    }
+    let size = match &sp.method {
+        SplitMethod::PerState(n) => TestSize::PerState(*n),
+        SplitMethod::Fraction(f) => TestSize::Fraction(*f),
+        SplitMethod::KFold(_) => return Ok(rows(table.clone(), None)),
+        SplitMethod::TestFile(p) => {
+            let path = resolve(base, p);
+            if !path.exists() {
+                return Err(Error::no_data(format!(
+                    "the session's test file {} does not exist",
+                    path.display()
                 )));
             }
-            let spec = [NodeSpec {
-                name: sp.target.clone(),
-                kind: NodeKind::Discrete,
-            }];
-            let target = prepare(table, &spec, s.seed)?;
-            let split = stratified(
-                &target.data,
-                0,
-                TestSize::PerState(sp.test_per_state),
-                s.seed,
-            )?;
-            (
-                table.take_rows(&split.train),
-                Some(table.take_rows(&split.test)),
-            )
+            let sha = file_sha256(&path)?;
+            let (test, dropped) = s.missing.read_table(&path)?;
+            let mut r = rows(table.clone(), Some(test));
+            r.test_sha256 = Some(sha);
+            r.warnings
+                .extend(crate::data::missing::Missing::report(p, dropped));
+            return Ok(r);
         }
-    })
+    };
+    let spec = [NodeSpec {
+        name: sp.target.clone(),
+        kind: NodeKind::Discrete,
+    }];
+    let target = prepare(table, &spec, s.seed)?;
+    let split = stratified(&target.data, 0, size, s.seed)?;
+    Ok(rows(
+        table.take_rows(&split.train),
+        Some(table.take_rows(&split.test)),
+    ))
 }
 
 fn index_arcs(names: &[String], arcs: &[(String, String)]) -> Result<Vec<(usize, usize)>> {
@@ -407,7 +459,7 @@ pub fn compute_all(
     events: Option<Sender<Event>>,
     cancel: Option<&AtomicBool>,
 ) -> Result<Computed> {
-    compute_all_with(s, base, |s, data| {
+    compute_all_in(s, base, options, cancel, |s, data| {
         // A cancelled job's session recomputes exactly the runs that finished.
         let only = s.results.as_ref().and_then(|r| r.finished_runs.as_ref());
         learn_stage(s, data, options, events, cancel, only)
@@ -415,19 +467,31 @@ pub fn compute_all(
 }
 
 /// [`compute_all`] with the learning stage given: `learn` returns the edge matrix and the
-/// runs for the prepared data (a merge of shard parts, for one).
+/// runs for the prepared data (a merge of shard parts, for one). A cross-validation's folds
+/// learn with the default run options.
 pub fn compute_all_with(
     s: &Session,
     base: &Path,
     learn: impl FnOnce(&Session, &Dataset) -> Result<Learned>,
 ) -> Result<Computed> {
+    compute_all_in(s, base, &RunOptions::default(), None, learn)
+}
+
+fn compute_all_in(
+    s: &Session,
+    base: &Path,
+    options: &RunOptions,
+    cancel: Option<&AtomicBool>,
+    learn: impl FnOnce(&Session, &Dataset) -> Result<Learned>,
+) -> Result<Computed> {
     let loaded = load_data(s, base)?;
-    let prepared = prepare_stage(s, &loaded.table)?;
+    let prepared = prepare_stage(s, base, &loaded.table)?;
     let data = &prepared.prep.data;
     let mut results = Results {
         nodes: node_results(&prepared.prep),
         rows: (data.rows(), prepared.test.as_ref().map_or(0, Dataset::rows)),
         prep: Some(prepared.prep.prepared.clone()),
+        test_sha256: prepared.test_sha256.clone(),
         ..Results::default()
     };
     if s.learning.is_some() {
@@ -457,7 +521,13 @@ pub fn compute_all_with(
         if s.model.as_ref().is_some_and(|m| !m.stale) {
             let (fitted, summary) = fit_stage(s, data, &th.dag)?;
             results.parameters = Some(summary);
-            if let (Some(test), Some(t)) = (&prepared.test, target(s)) {
+            let folds = s.split.as_ref().and_then(|sp| sp.folds());
+            if folds.is_some() && target(s).is_some() {
+                let cv = cv_stage(s, &loaded.table, &th.dag, options, cancel)?;
+                results.confusion = Some((&cv.confusion).into());
+                results.baselines = cv.baselines;
+                results.cv = Some(cv.scores);
+            } else if let (Some(test), Some(t)) = (&prepared.test, target(s)) {
                 results.confusion = Some((&evaluate_stage(s, &fitted, test)?).into());
                 results.baselines = baselines_stage(s, data, test, &t)?;
             }
@@ -484,37 +554,58 @@ pub fn baselines_stage(
     test: &Dataset,
     target: &str,
 ) -> Result<Vec<Baseline>> {
-    if data.index_of(target).is_none() {
-        return Ok(Vec::new());
-    }
-    let kind = s
-        .learning
+    cv::baselines(&EvalConfig::of_session(s, target), data, test)
+}
+
+/// The session's cross-validation (a `KFold` split, [`crate::session::cv`]): the folds of
+/// `table` stratified by the split's target; per fold the node specs fitted on the training
+/// rows, the structure learned there with the session's learning and edge settings (the
+/// ensemble with `options`, then the threshold with the forced and forbidden arcs) or, with
+/// `structure: Fixed`, the session's `dag` (over the prepared nodes), the parameters and
+/// the baselines; the target evaluated on the test rows. `cancel` stops it between stages.
+pub fn cv_stage(
+    s: &Session,
+    table: &MixedTable,
+    dag: &Dag,
+    options: &RunOptions,
+    cancel: Option<&AtomicBool>,
+) -> Result<CvOutcome> {
+    let sp = s
+        .split
         .as_ref()
-        .map(|l| l.score)
-        .unwrap_or(crate::score::ScoreKind::Bic);
-    let scorer = Scorer::new(data, kind.for_data(data)?);
-    let mut cons = crate::learn::Constraints::default();
-    if !s
-        .learning
-        .as_ref()
-        .is_some_and(|l| l.gaussian_into_discrete)
-    {
-        cons.forbid_gaussian_into_discrete(data);
-    }
-    let ctx = crate::learn::LearnContext::new(&scorer, &cons);
-    let mut out = Vec::new();
-    for name in ["nb", "tan"] {
-        let mut algo = crate::learn::Algo::from_name(name)?;
-        algo.set_class_target(target);
-        let dag = algo.learn(&ctx)?.dag;
-        let (fitted, _) = fit_stage(s, data, &dag)?;
-        out.push(Baseline {
-            algo: name.to_string(),
-            arcs: dag.edge_count(),
-            confusion: (&evaluate_stage(s, &fitted, test)?).into(),
-        });
-    }
-    Ok(out)
+        .ok_or_else(|| Error::no_data("cross-validation needs a KFold split"))?;
+    let k = sp
+        .folds()
+        .ok_or_else(|| Error::no_data("cross-validation needs a KFold split"))?;
+    let t = target(s).ok_or_else(|| Error::no_data("no evaluation target"))?;
+    let folds = cv::table_folds(table, &sp.target, k, s.seed)?;
+    let cfg = EvalConfig::of_session(s, &t);
+    let names: Vec<String> = s.nodes.iter().map(|n| n.name.clone()).collect();
+    let learn = |data: &Dataset| -> Result<Dag> {
+        let learned = learn_stage(s, data, options, None, cancel, None)?;
+        let names = data.names();
+        let forced = index_arcs(names, &s.edges.forced)?;
+        let forbidden = index_arcs(names, &s.edges.forbidden)?;
+        let settings = ThresholdSettings {
+            threshold: s.edges.threshold,
+            presence: s.edges.presence,
+            forced: &forced,
+            forbidden: &forbidden,
+        };
+        Ok(threshold_matrix(&learned.matrix, names, &settings, None)?
+            .thresholded
+            .dag)
+    };
+    let structure = match sp.structure {
+        FoldStructure::Fixed => Structure::Fixed { dag, names: &names },
+        FoldStructure::Relearn => Structure::Learn(&learn),
+    };
+    let data = FoldData::Table {
+        table,
+        specs: &s.nodes,
+        seed: s.seed,
+    };
+    cv::cross_validate(data, &folds, structure, &cfg, options.threads, cancel)
 }
 
 /// A session's model, ready for new rows: the fitted preparation, the fitted network, the
@@ -562,7 +653,7 @@ pub fn session_model(s: &Session, base: &Path) -> Result<SessionModel> {
         &s.data.path,
         loaded.dropped,
     ));
-    let (train, _) = split_tables(s, &loaded.table)?;
+    let (train, _) = split_tables(s, base, &loaded.table)?;
     let (prepared, data) = match &results.prep {
         Some(p) => (p.clone(), p.apply(&train)?),
         None => {

@@ -41,7 +41,7 @@ pub struct ShardInput {
 /// Prepares the session in `base` for running (or checking) shard `shard` of its plan.
 pub fn shard_input(s: &Session, base: &Path, source: &str, shard: Shard) -> Result<ShardInput> {
     let loaded = compute::load_data(s, base)?;
-    let prepared = compute::prepare_stage(s, &loaded.table)?;
+    let prepared = compute::prepare_stage(s, base, &loaded.table)?;
     let data = prepared.prep.data;
     let spec = compute::ensemble_spec(s, &data)?;
     let header = shard_header(&data, &spec, &loaded.sha256, &preparation(s), source, shard)?;

@@ -4,6 +4,7 @@
 //! - [`model`]: the session value;
 //! - [`commands`]: user changes, applied by one pure function and logged in the history;
 //! - [`compute`]: the stages that turn settings into results;
+//! - [`cv`]: cross-validation (a `KFold` split, `bnlab evaluate --cv`);
 //! - [`finished`]: which runs of a cancelled job finished (replay runs exactly those);
 //! - [`replay`]: comparison of recomputed with stored results;
 //! - [`autosave`]: where an interrupted TUI saves, and finding an autosave to recover;
@@ -16,6 +17,7 @@ use serde::Deserialize;
 pub mod autosave;
 pub mod commands;
 pub mod compute;
+pub mod cv;
 pub mod distributed;
 pub mod finished;
 pub mod io;

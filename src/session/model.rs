@@ -75,14 +75,262 @@ pub struct DataSource {
     pub sha256: Option<String>,
 }
 
-/// A stratified test split.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// A test split stratified by a discrete node: held-out rows per state, a share of each
+/// state's rows, `k`-fold cross-validation, or an external test file.
+///
+/// RON: `(target: "task", test_per_state: 50)` (the form every session before
+/// cross-validation used, still written for [`SplitMethod::PerState`]), or
+/// `(target: "task", method: M)` with `M` one of `PerState(50)`, `Fraction(0.2)`,
+/// `KFold(10)` or `TestFile("../data/test.csv")` (relative to the session file).
+/// `structure: Fixed` keeps the session's DAG in every fold (`KFold` only; the default,
+/// `Relearn`, is not written).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(try_from = "SplitRepr", into = "SplitRepr")]
 pub struct Split {
     /// The node whose states are stratified (and, by default, the evaluation target).
     pub target: String,
-    /// Test rows per state of the target.
-    pub test_per_state: usize,
+    /// How the test rows are chosen.
+    pub method: SplitMethod,
+    /// With `KFold`: whether each fold learns its own structure (the default) or keeps the
+    /// session's DAG.
+    pub structure: FoldStructure,
+}
+
+/// How a [`Split`] chooses its test rows.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum SplitMethod {
+    /// This many test rows of each state of the target (the rest train).
+    PerState(usize),
+    /// This share (in (0, 1)) of each state's rows, rounded per state.
+    Fraction(f64),
+    /// `k`-fold cross-validation: every row is a test row once. The session's own network
+    /// is learned on every row; each fold prepares, learns (see [`FoldStructure`]), fits and
+    /// evaluates on the other folds, as bnlearn's `bn.cv` does, and the results pool the folds.
+    KFold(usize),
+    /// Every row of the session's data trains; the rows of this CSV (relative to the
+    /// session file) are the test rows, prepared with the training rows' fitted transforms.
+    TestFile(String),
+}
+
+/// What the folds of a cross-validation learn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum FoldStructure {
+    /// Each fold learns its structure on its training rows with the session's learning and
+    /// edge settings (bnlearn's `bn.cv` with a learning algorithm): the estimate of the
+    /// whole procedure.
+    #[default]
+    Relearn,
+    /// Each fold keeps the session's DAG (learned on every row) and refits the preparation
+    /// and the parameters only (`bn.cv` with a fixed network): cheaper, but the structure
+    /// has seen the test rows.
+    Fixed,
+}
+
+impl Split {
+    /// `test_per_state` test rows per state of `target`.
+    pub fn per_state(target: &str, test_per_state: usize) -> Split {
+        Split {
+            target: target.to_string(),
+            method: SplitMethod::PerState(test_per_state),
+            structure: FoldStructure::Relearn,
+        }
+    }
+
+    /// `k`-fold cross-validation stratified by `target`, each fold relearning the structure.
+    pub fn k_fold(target: &str, k: usize) -> Split {
+        Split {
+            target: target.to_string(),
+            method: SplitMethod::KFold(k),
+            structure: FoldStructure::Relearn,
+        }
+    }
+
+    /// The number of folds of a cross-validation, `None` for a single split.
+    pub fn folds(&self) -> Option<usize> {
+        match self.method {
+            SplitMethod::KFold(k) => Some(k),
+            _ => None,
+        }
+    }
+
+    /// Checks the values: at least 1 test row per state, a share in (0, 1), at least 2 folds,
+    /// a test file named, and `Fixed` only with `KFold`.
+    pub fn check(&self) -> crate::Result<()> {
+        let bad = |m: String| Err(crate::Error::bad_param(m));
+        match &self.method {
+            SplitMethod::PerState(0) => {
+                return bad("a test split needs at least 1 row per state".into())
+            }
+            SplitMethod::Fraction(f) if !(*f > 0.0 && *f < 1.0) => {
+                return bad(format!(
+                    "the test share must be between 0 and 1 (exclusive), got {f}"
+                ))
+            }
+            SplitMethod::KFold(k) if *k < 2 => {
+                return bad(format!("cross-validation needs at least 2 folds, got {k}"))
+            }
+            SplitMethod::TestFile(p) if p.trim().is_empty() => {
+                return bad("the test file path is empty".into())
+            }
+            _ => {}
+        }
+        if self.structure == FoldStructure::Fixed && self.folds().is_none() {
+            return bad("structure: Fixed applies to KFold cross-validation only".into());
+        }
+        Ok(())
+    }
+}
+
+impl SplitMethod {
+    /// Parses the typed form (the TUI's test field): `50` (rows per state), `20%` or `0.2`
+    /// (a share), `10-fold` (also `10 folds`, `cv10`, `k10`) with an optional ` fixed`
+    /// (keep the session's DAG in every fold), or `file PATH`.
+    pub fn parse(text: &str) -> crate::Result<(SplitMethod, FoldStructure)> {
+        let t = text.trim();
+        let bad = || {
+            crate::Error::bad_param(format!(
+                "'{t}' is not a test split: give rows per state (50), a share (20% or 0.2), \
+                 folds (10-fold, optionally '10-fold fixed') or 'file PATH'"
+            ))
+        };
+        if let Some(path) = t.strip_prefix("file ").or_else(|| t.strip_prefix("file:")) {
+            return Ok((
+                SplitMethod::TestFile(path.trim().to_string()),
+                FoldStructure::Relearn,
+            ));
+        }
+        let lower = t.to_ascii_lowercase();
+        let (body, structure) = match lower.strip_suffix("fixed") {
+            Some(b) => (b.trim_end().to_string(), FoldStructure::Fixed),
+            None => (lower.clone(), FoldStructure::Relearn),
+        };
+        let folds = ["-fold", " folds", " fold", "folds", "fold"]
+            .iter()
+            .find_map(|s| body.strip_suffix(s))
+            .or_else(|| body.strip_prefix("cv"))
+            .or_else(|| body.strip_prefix('k'));
+        if let Some(k) = folds {
+            let k: usize = k.trim().parse().map_err(|_| bad())?;
+            return Ok((SplitMethod::KFold(k), structure));
+        }
+        if structure == FoldStructure::Fixed {
+            return Err(bad());
+        }
+        if let Some(p) = body.strip_suffix('%') {
+            let p: f64 = p.trim().parse().map_err(|_| bad())?;
+            return Ok((SplitMethod::Fraction(p / 100.0), structure));
+        }
+        if let Ok(n) = body.parse::<usize>() {
+            return Ok((SplitMethod::PerState(n), structure));
+        }
+        match body.parse::<f64>() {
+            Ok(f) if f > 0.0 && f < 1.0 => Ok((SplitMethod::Fraction(f), structure)),
+            _ => Err(bad()),
+        }
+    }
+}
+
+impl std::fmt::Display for SplitMethod {
+    /// The typed form [`SplitMethod::parse`] reads back (a share as a percentage).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            SplitMethod::PerState(n) => write!(f, "{n}"),
+            SplitMethod::Fraction(x) => write!(f, "{}%", percent(*x)),
+            SplitMethod::KFold(k) => write!(f, "{k}-fold"),
+            SplitMethod::TestFile(p) => write!(f, "file {p}"),
+        }
+    }
+}
+
+/// A share as a percentage without trailing zeros (`0.2` → `20`, `0.125` → `12.5`).
+pub fn percent(x: f64) -> String {
+    let p = format!("{:.6}", x * 100.0);
+    p.trim_end_matches('0').trim_end_matches('.').to_string()
+}
+
+/// How a [`Split`] is written: `test_per_state` for per-state splits (so that sessions
+/// written before the other methods read and write unchanged), `method` for the others.
+#[derive(Serialize, Deserialize)]
+#[serde(rename = "Split", deny_unknown_fields)]
+struct SplitRepr {
+    target: String,
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        with = "plain_option"
+    )]
+    test_per_state: Option<usize>,
+    #[serde(
+        default,
+        skip_serializing_if = "Option::is_none",
+        with = "plain_option"
+    )]
+    method: Option<SplitMethod>,
+    #[serde(default, skip_serializing_if = "is_relearn")]
+    structure: FoldStructure,
+}
+
+fn is_relearn(s: &FoldStructure) -> bool {
+    *s == FoldStructure::Relearn
+}
+
+/// An optional field written as its plain value (`50`, not `Some(50)`).
+mod plain_option {
+    use serde::{Deserialize, Deserializer, Serialize, Serializer};
+
+    pub fn serialize<S: Serializer, T: Serialize>(v: &Option<T>, s: S) -> Result<S::Ok, S::Error> {
+        match v {
+            Some(x) => x.serialize(s),
+            None => s.serialize_none(),
+        }
+    }
+
+    pub fn deserialize<'de, D: Deserializer<'de>, T: Deserialize<'de>>(
+        d: D,
+    ) -> Result<Option<T>, D::Error> {
+        T::deserialize(d).map(Some)
+    }
+}
+
+impl TryFrom<SplitRepr> for Split {
+    type Error = String;
+
+    fn try_from(r: SplitRepr) -> Result<Split, String> {
+        let method = match (r.test_per_state, r.method) {
+            (Some(n), None) => SplitMethod::PerState(n),
+            (None, Some(m)) => m,
+            (Some(_), Some(_)) => {
+                return Err("split: give test_per_state or method, not both".into())
+            }
+            (None, None) => {
+                return Err("split: give test_per_state (rows per state) or method \
+                            (PerState(n), Fraction(f), KFold(k) or TestFile(\"PATH\"))"
+                    .into())
+            }
+        };
+        let split = Split {
+            target: r.target,
+            method,
+            structure: r.structure,
+        };
+        split.check().map_err(|e| format!("split: {e}"))?;
+        Ok(split)
+    }
+}
+
+impl From<Split> for SplitRepr {
+    fn from(s: Split) -> SplitRepr {
+        let (test_per_state, method) = match s.method {
+            SplitMethod::PerState(n) => (Some(n), None),
+            m => (None, Some(m)),
+        };
+        SplitRepr {
+            target: s.target,
+            test_per_state,
+            method,
+            structure: s.structure,
+        }
+    }
 }
 
 /// Structure learning settings: an ensemble of runs.
@@ -300,6 +548,75 @@ pub struct Results {
     /// confusion matrices, to compare with the learned network's.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub baselines: Vec<Baseline>,
+    /// Cross-validation (a `KFold` split): the network's and the baselines' scores fold by
+    /// fold; `confusion` and `baselines` then hold the matrices pooled over the folds.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub cv: Option<CrossValidation>,
+    /// SHA-256 of the test file of a `TestFile` split, when its rows were read.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub test_sha256: Option<String>,
+}
+
+/// The scores of a cross-validation, fold by fold (fold `i` is the `i`-th of
+/// [`crate::data::split::stratified_folds`]).
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CrossValidation {
+    /// The session's learning procedure (or its fixed DAG) on each fold's test rows.
+    pub folds: Vec<FoldScore>,
+    /// The classifier baselines on the same folds, in the order of [`Results::baselines`].
+    #[serde(default)]
+    pub baselines: Vec<BaselineFolds>,
+}
+
+/// One fold's result: its test rows, how many were classified right, and the arcs of the
+/// network used on it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FoldScore {
+    /// Test rows of the fold.
+    pub rows: u64,
+    /// Rows whose most probable state was the true one.
+    pub correct: u64,
+    /// Arcs of the fold's DAG.
+    pub arcs: usize,
+}
+
+/// A classifier baseline's scores fold by fold.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct BaselineFolds {
+    /// The learner (`nb`, `tan`).
+    pub algo: String,
+    /// Its score on each fold.
+    pub folds: Vec<FoldScore>,
+}
+
+impl FoldScore {
+    /// The fold's accuracy (0 without rows).
+    pub fn accuracy(&self) -> f64 {
+        if self.rows == 0 {
+            0.0
+        } else {
+            self.correct as f64 / self.rows as f64
+        }
+    }
+}
+
+/// The mean and the sample standard deviation (divisor `k - 1`, as R's `sd`) of the folds'
+/// accuracies; the deviation is 0 for a single fold.
+pub fn fold_mean_sd(folds: &[FoldScore]) -> (f64, f64) {
+    let k = folds.len();
+    if k == 0 {
+        return (0.0, 0.0);
+    }
+    let acc: Vec<f64> = folds.iter().map(FoldScore::accuracy).collect();
+    let mean = acc.iter().sum::<f64>() / k as f64;
+    if k == 1 {
+        return (mean, 0.0);
+    }
+    let var = acc.iter().map(|a| (a - mean) * (a - mean)).sum::<f64>() / (k - 1) as f64;
+    (mean, var.sqrt())
 }
 
 /// A classifier baseline's result on the test rows.
@@ -482,10 +799,28 @@ impl Command {
     pub fn describe(&self) -> String {
         match self {
             Command::SetDiscretization(s) => format!("set discretization of {}", s.name),
-            Command::SetSplit(Some(s)) => format!(
-                "split: {} test rows per state of {}",
-                s.test_per_state, s.target
-            ),
+            Command::SetSplit(Some(s)) => match &s.method {
+                SplitMethod::PerState(n) => {
+                    format!("split: {n} test rows per state of {}", s.target)
+                }
+                SplitMethod::Fraction(f) => {
+                    format!(
+                        "split: {}% of each state of {} tested",
+                        percent(*f),
+                        s.target
+                    )
+                }
+                SplitMethod::KFold(k) => format!(
+                    "split: {k}-fold cross-validation by {}{}",
+                    s.target,
+                    if s.structure == FoldStructure::Fixed {
+                        " (fixed structure)"
+                    } else {
+                        ""
+                    }
+                ),
+                SplitMethod::TestFile(p) => format!("split: test rows from {p}"),
+            },
             Command::SetSplit(None) => "no test split".into(),
             Command::SetLearning(l) => format!("learning: {} with {}", l.algo.name(), l.score),
             Command::RunLearning => "run learning".into(),
@@ -506,5 +841,148 @@ impl Command {
                 format!("data {path} with {} default nodes", nodes.len())
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn read(text: &str) -> crate::Result<Split> {
+        crate::io_util::parse_ron("s.ron", text)
+    }
+
+    #[test]
+    fn old_splits_read_and_write_unchanged_and_new_methods_round_trip() {
+        let old = "(target: \"task\", test_per_state: 50)";
+        let s = read(old).unwrap();
+        assert_eq!(s, Split::per_state("task", 50));
+        let written = ron::to_string(&s).unwrap();
+        assert_eq!(written, "(target:\"task\",test_per_state:50)");
+        for (text, method, structure) in [
+            (
+                "(target: \"t\", method: KFold(5))",
+                SplitMethod::KFold(5),
+                FoldStructure::Relearn,
+            ),
+            (
+                "(target: \"t\", method: KFold(3), structure: Fixed)",
+                SplitMethod::KFold(3),
+                FoldStructure::Fixed,
+            ),
+            (
+                "(target: \"t\", method: Fraction(0.25))",
+                SplitMethod::Fraction(0.25),
+                FoldStructure::Relearn,
+            ),
+            (
+                "(target: \"t\", method: TestFile(\"../data/x.csv\"))",
+                SplitMethod::TestFile("../data/x.csv".into()),
+                FoldStructure::Relearn,
+            ),
+            (
+                "(target: \"t\", method: PerState(7))",
+                SplitMethod::PerState(7),
+                FoldStructure::Relearn,
+            ),
+        ] {
+            let s = read(text).unwrap();
+            assert_eq!((&s.method, s.structure), (&method, structure), "{text}");
+            let back: Split = read(&ron::to_string(&s).unwrap()).unwrap();
+            assert_eq!(back, s);
+        }
+        // PerState is written in the old form; the default structure is not written.
+        let w = ron::to_string(&read("(target: \"t\", method: PerState(7))").unwrap()).unwrap();
+        assert!(
+            w.contains("test_per_state:7") && !w.contains("method"),
+            "{w}"
+        );
+        assert!(!ron::to_string(&Split::k_fold("t", 4))
+            .unwrap()
+            .contains("structure"));
+    }
+
+    #[test]
+    fn bad_splits_are_errors_with_their_line() {
+        for (text, want) in [
+            ("(target: \"t\")", "give test_per_state"),
+            (
+                "(target: \"t\", test_per_state: 5, method: KFold(5))",
+                "not both",
+            ),
+            ("(target: \"t\",\n method: KFold(1))", "at least 2 folds"),
+            ("(target: \"t\", method: Fraction(1.5))", "between 0 and 1"),
+            (
+                "(target: \"t\", test_per_state: 5, structure: Fixed)",
+                "KFold cross-validation only",
+            ),
+            ("(target: \"t\", method: TestFile(\"\"))", "path is empty"),
+            ("(target: \"t\", folds: 5)", "folds"),
+        ] {
+            let e = read(text).unwrap_err().to_string();
+            assert!(e.starts_with("s.ron:") && e.contains(want), "{text}: {e}");
+        }
+        let e = read("(target: \"t\",\n method: KFold(1))")
+            .unwrap_err()
+            .to_string();
+        assert!(e.starts_with("s.ron:2:"), "{e}");
+    }
+
+    #[test]
+    fn typed_splits_parse_and_print_back() {
+        let p = |t: &str| SplitMethod::parse(t).unwrap();
+        assert_eq!(p("50"), (SplitMethod::PerState(50), FoldStructure::Relearn));
+        assert_eq!(
+            p("20%"),
+            (SplitMethod::Fraction(0.2), FoldStructure::Relearn)
+        );
+        assert_eq!(
+            p("0.3"),
+            (SplitMethod::Fraction(0.3), FoldStructure::Relearn)
+        );
+        for t in ["10-fold", "10 folds", "cv10", "k 10", "10fold"] {
+            assert_eq!(
+                p(t),
+                (SplitMethod::KFold(10), FoldStructure::Relearn),
+                "{t}"
+            );
+        }
+        assert_eq!(
+            p("5-fold fixed"),
+            (SplitMethod::KFold(5), FoldStructure::Fixed)
+        );
+        assert_eq!(
+            p("file data/a b.csv"),
+            (
+                SplitMethod::TestFile("data/a b.csv".into()),
+                FoldStructure::Relearn
+            )
+        );
+        for bad in ["", "x", "1.5", "20% fixed", "-fold", "10-fold fixd"] {
+            assert!(SplitMethod::parse(bad).is_err(), "{bad}");
+        }
+        for m in [
+            SplitMethod::PerState(3),
+            SplitMethod::Fraction(0.125),
+            SplitMethod::KFold(7),
+            SplitMethod::TestFile("t.csv".into()),
+        ] {
+            assert_eq!(p(&m.to_string()).0, m);
+        }
+    }
+
+    #[test]
+    fn fold_mean_and_sample_deviation_by_hand() {
+        let f = |rows, correct| FoldScore {
+            rows,
+            correct,
+            arcs: 0,
+        };
+        // Accuracies 0.5, 0.75, 1: mean 0.75, sample variance (0.0625 + 0 + 0.0625) / 2.
+        let (m, sd) = fold_mean_sd(&[f(4, 2), f(4, 3), f(2, 2)]);
+        assert!((m - 0.75).abs() < 1e-15);
+        assert!((sd - 0.0625f64.sqrt()).abs() < 1e-15);
+        assert_eq!(fold_mean_sd(&[f(3, 1)]), (1.0 / 3.0, 0.0));
+        assert_eq!(fold_mean_sd(&[]), (0.0, 0.0));
     }
 }

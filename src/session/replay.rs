@@ -69,6 +69,8 @@ pub fn differences(a: &Results, b: &Results) -> Vec<String> {
     parameter_differences(&mut out, a, b);
     confusion_differences(&mut out, a, b);
     preparation_and_baseline_differences(&mut out, a, b);
+    // Cross-validation's per-fold scores and a test file's hash.
+    out.extend(crate::session::cv::differences(a, b));
     out
 }
 

@@ -226,7 +226,7 @@ impl PromptKind {
             PromptKind::DataPath => "data file (CSV)",
             PromptKind::Target => "evaluation target node",
             PromptKind::SplitBy => "split by (discrete node, or 'none')",
-            PromptKind::TestRows => "test rows per state (0: no split)",
+            PromptKind::TestRows => "test: 50 per state, 20%, 10-fold [fixed], file PATH; 0 none",
             PromptKind::Seed => "session seed",
             PromptKind::SlurmExport => "SLURM job directory [shards] (the session is saved first)",
             PromptKind::SlurmImport => "SLURM job directory to import the finished parts of",
@@ -309,6 +309,8 @@ pub enum JobOutput {
         confusion: Option<ConfusionMatrix>,
         /// The naive Bayes and TAN baselines on the same split (empty without one).
         baselines: Vec<crate::session::model::Baseline>,
+        /// A k-fold split's per-fold scores (`confusion` and `baselines` are then pooled).
+        cv: Option<crate::session::model::CrossValidation>,
     },
     /// New rows predicted.
     Predicted {

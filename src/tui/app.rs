@@ -276,18 +276,24 @@ pub enum EvalField {
     Target,
     /// The node the test split is stratified by.
     SplitBy,
-    /// Test rows per state.
+    /// How the test rows are chosen (per state, a share, k-fold, a test file).
+    Method,
+    /// The method's size: test rows per state, the share, the folds, or the test file.
     TestRows,
+    /// Whether the folds of a k-fold split relearn the structure or keep the session's DAG.
+    Structure,
     /// The session seed (split, mixtures, runs).
     Seed,
 }
 
 impl EvalField {
-    /// Form order.
-    pub const ALL: [EvalField; 4] = [
+    /// Form order (two fields per line).
+    pub const ALL: [EvalField; 6] = [
         EvalField::Target,
         EvalField::SplitBy,
+        EvalField::Method,
         EvalField::TestRows,
+        EvalField::Structure,
         EvalField::Seed,
     ];
 
@@ -296,14 +302,16 @@ impl EvalField {
         match self {
             EvalField::Target => "target",
             EvalField::SplitBy => "split by",
-            EvalField::TestRows => "test/state",
+            EvalField::Method => "method",
+            EvalField::TestRows => "test",
+            EvalField::Structure => "folds",
             EvalField::Seed => "seed",
         }
     }
 }
 
 /// The evaluation settings the Confusion pane edits.
-#[derive(Debug, Clone, PartialEq, Eq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct EvalSettings {
     /// The model's target (`None`: the split's).
     pub target: Option<String>,
@@ -326,6 +334,9 @@ pub struct ConfusionView {
     pub prediction: Option<PredictionView>,
     /// The last file predicted (the next `p` starts from it).
     pub predict_path: Option<PathBuf>,
+    /// The last test file typed (relative to the session), which the method field's
+    /// "test file" comes back to.
+    pub test_file: Option<String>,
 }
 
 /// Predictions of a CSV of new rows with the session's model, as the Confusion pane shows

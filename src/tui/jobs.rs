@@ -60,6 +60,13 @@ pub enum JobRequest {
         prepared: Arc<Prepared>,
         /// The DAG to fit.
         dag: Dag,
+        /// The whole data table, for a k-fold split's cross-validation (each fold prepares
+        /// its own rows).
+        table: Option<Arc<MixedTable>>,
+        /// Cancel flag of the cross-validation.
+        cancel: Arc<AtomicBool>,
+        /// Worker threads of the folds' learning (0 = all cores).
+        threads: usize,
     },
     /// Read a data file and check the session's nodes against its columns.
     LoadData {
@@ -185,7 +192,7 @@ pub fn run_blocking(
                     (Arc::new(loaded.table), loaded.sha256)
                 }
             };
-            let prepared = compute::prepare_stage(&session, &table)?;
+            let prepared = compute::prepare_stage(&session, &base, &table)?;
             let truth = compute::truth_dag(&session, &base, prepared.prep.data.names())?;
             let views = Arc::new(node_views(&table, &prepared.prep.prepared)?);
             Ok(JobOutput::Prepared {
@@ -215,22 +222,39 @@ pub fn run_blocking(
             session,
             prepared,
             dag,
+            table,
+            cancel,
+            threads,
             ..
         } => (|| {
             let data = &prepared.prep.data;
             let (fitted, summary) = compute::fit_stage(&session, data, &dag)?;
-            let (confusion, baselines) = match (&prepared.test, compute::target(&session)) {
+            let k_fold = session.split.as_ref().and_then(|s| s.folds()).is_some();
+            let (confusion, baselines, cv) = match (&prepared.test, compute::target(&session)) {
+                (_, Some(_)) if k_fold => {
+                    let table = table.ok_or_else(|| {
+                        crate::Error::no_data("cross-validation needs the data table: open it")
+                    })?;
+                    let options = RunOptions {
+                        threads,
+                        ..RunOptions::default()
+                    };
+                    let cv = compute::cv_stage(&session, &table, &dag, &options, Some(&cancel))?;
+                    (Some(cv.confusion), cv.baselines, Some(cv.scores))
+                }
                 (Some(t), Some(target)) => (
                     Some(compute::evaluate_stage(&session, &fitted, t)?),
                     compute::baselines_stage(&session, data, t, &target)?,
+                    None,
                 ),
-                _ => (None, Vec::new()),
+                _ => (None, Vec::new(), None),
             };
             Ok(JobOutput::FitEvaluated {
                 fitted: Box::new(fitted),
                 summary,
                 confusion,
                 baselines,
+                cv,
             })
         })(),
         JobRequest::LoadData {

@@ -92,7 +92,7 @@ fn test_rows_csv(
     let s = session::load(session_path).unwrap();
     let base = session_path.parent().unwrap();
     let loaded = compute::load_data(&s, base).unwrap();
-    let (_, test) = compute::split_tables(&s, &loaded.table).unwrap();
+    let (_, test) = compute::split_tables(&s, base, &loaded.table).unwrap();
     let test = test.unwrap();
     let data = compute::resolve(base, &s.data.path);
     let text = std::fs::read_to_string(data).unwrap();

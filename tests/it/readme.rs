@@ -422,10 +422,9 @@ fn example_sessions_table_matches_the_session_files() {
             claims.push(format!("soft weights on {} and {last}", rest.join(", ")));
         }
         if let Some(sp) = &s.split {
-            claims.push(format!(
-                "{} test grasps per {}",
-                sp.test_per_state, sp.target
-            ));
+            if let bnlab::session::model::SplitMethod::PerState(n) = sp.method {
+                claims.push(format!("{n} test grasps per {}", sp.target));
+            }
         }
         if let Some(m) = &s.model {
             if let bnlab::infer::fit::Prior::BDeu { .. } = m.prior {

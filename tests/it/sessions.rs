@@ -157,7 +157,7 @@ fn commands_change_settings_invalidate_results_and_log_history() {
     // Recomputing the threshold stage after the edits gives the stored DAG back.
     let base = dir.path();
     let loaded = compute::load_data(&s, base).unwrap();
-    let prepared = compute::prepare_stage(&s, &loaded.table).unwrap();
+    let prepared = compute::prepare_stage(&s, dir.path(), &loaded.table).unwrap();
     let m = s.results.as_ref().unwrap().edge_matrix.clone().unwrap();
     apply(&mut s, Command::SetThreshold(Threshold::Value(0.75)), "t4").unwrap();
     let th = compute::threshold_stage(&s, &prepared.prep.data, &m, None).unwrap();
@@ -371,7 +371,7 @@ fn presence_field_selects_the_threshold_rule() {
 
     // A matrix whose BatteryAge-Battery arc is in every run but oriented 2:1.
     let loaded = compute::load_data(&s, dir.path()).unwrap();
-    let prepared = compute::prepare_stage(&s, &loaded.table).unwrap();
+    let prepared = compute::prepare_stage(&s, dir.path(), &loaded.table).unwrap();
     let data = &prepared.prep.data;
     let n = data.n();
     let mut share = vec![vec![0.0; n]; n];

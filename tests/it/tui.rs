@@ -15,7 +15,7 @@ use bnlab::prep::spec::{Columns, Discretize, NodeKind, NodeSpec};
 use bnlab::score::ScoreKind;
 use bnlab::session::commands::Command;
 use bnlab::session::compute;
-use bnlab::session::model::{DataSource, Edges, Learning, Session, Split, Threshold};
+use bnlab::session::model::{DataSource, Edges, Learning, Session, Split, SplitMethod, Threshold};
 use ratatui::backend::TestBackend;
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
@@ -87,10 +87,7 @@ fn fixture(dir: &Path, with_level: bool) -> PathBuf {
         },
         missing: Default::default(),
         nodes,
-        split: Some(Split {
-            target: "Starts".into(),
-            test_per_state: 40,
-        }),
+        split: Some(Split::per_state("Starts", 40)),
         truth: Some(
             common::root()
                 .join("data/car/car.bif")
@@ -1166,10 +1163,13 @@ fn evaluation_settings_target_split_and_seed() {
     assert_eq!(app.prompt.as_ref().unwrap().kind, PromptKind::TestRows);
     assert_eq!(app.prompt.as_ref().unwrap().text, "40");
     type_prompt(&mut app, PromptKind::TestRows, "2x");
-    assert!(message(&app).contains("not a whole number"));
+    assert!(message(&app).contains("'2x' is not a test split"));
     type_prompt(&mut app, PromptKind::TestRows, "25");
     update(&mut app, Action::More);
-    assert_eq!(app.eval_settings().split.unwrap().test_per_state, 30);
+    assert_eq!(
+        app.eval_settings().split.unwrap().method,
+        SplitMethod::PerState(30)
+    );
     type_prompt(&mut app, PromptKind::SplitBy, "level");
     assert!(message(&app).contains("not a discrete node"));
     type_prompt(&mut app, PromptKind::Seed, "-1");
@@ -1178,13 +1178,7 @@ fn evaluation_settings_target_split_and_seed() {
     // Applying the split and seed prepares again: learning is stale.
     update(&mut app, Action::Evaluate);
     assert_eq!(app.session.seed, 9);
-    assert_eq!(
-        app.session.split,
-        Some(Split {
-            target: "Starts".into(),
-            test_per_state: 30
-        })
-    );
+    assert_eq!(app.session.split, Some(Split::per_state("Starts", 30)));
     let cmds: Vec<&Command> = app
         .session
         .history

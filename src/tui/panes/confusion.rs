@@ -12,7 +12,7 @@ use ratatui::Frame;
 
 use super::{fit, theme, Theme};
 use crate::infer::confusion::ConfusionMatrix;
-use crate::session::model::Confusion;
+use crate::session::model::{fold_mean_sd, Confusion, CrossValidation, FoldStructure, SplitMethod};
 use crate::tui::app::{App, EvalField, PredictionView};
 
 /// Draws the evaluation settings: two fields per line, the selected one reversed, edited
@@ -29,10 +29,21 @@ pub fn draw_settings(f: &mut Frame, app: &App, area: Rect) {
     let value = |f: EvalField| match f {
         EvalField::Target => target.clone(),
         EvalField::SplitBy => e.split.as_ref().map_or("none".into(), |s| s.target.clone()),
+        EvalField::Method => e
+            .split
+            .as_ref()
+            .map_or("-".into(), |s| method_label(&s.method).into()),
         EvalField::TestRows => e
             .split
             .as_ref()
-            .map_or("-".into(), |s| s.test_per_state.to_string()),
+            .map_or("-".into(), |s| size_label(&s.method)),
+        EvalField::Structure => match e.split.as_ref().filter(|s| s.folds().is_some()) {
+            None => "-".into(),
+            Some(s) => match s.structure {
+                FoldStructure::Relearn => "relearn".into(),
+                FoldStructure::Fixed => "fixed DAG".into(),
+            },
+        },
         EvalField::Seed => e.seed.to_string(),
     };
     let applied = crate::tui::app::EvalSettings {
@@ -40,15 +51,15 @@ pub fn draw_settings(f: &mut Frame, app: &App, area: Rect) {
         split: app.session.split.clone(),
         seed: app.session.seed,
     };
+    let (new, old) = (e.split.as_ref(), applied.split.as_ref());
     let changed = |f: EvalField| match f {
         EvalField::Target => e.target != applied.target,
-        EvalField::SplitBy => {
-            e.split.as_ref().map(|s| &s.target) != applied.split.as_ref().map(|s| &s.target)
+        EvalField::SplitBy => new.map(|s| &s.target) != old.map(|s| &s.target),
+        EvalField::Method => {
+            new.map(|s| method_label(&s.method)) != old.map(|s| method_label(&s.method))
         }
-        EvalField::TestRows => {
-            e.split.as_ref().map(|s| s.test_per_state)
-                != applied.split.as_ref().map(|s| s.test_per_state)
-        }
+        EvalField::TestRows => new.map(|s| &s.method) != old.map(|s| &s.method),
+        EvalField::Structure => new.map(|s| s.structure) != old.map(|s| s.structure),
         EvalField::Seed => e.seed != applied.seed,
     };
     let cell = (area.width.saturating_sub(2) / 2) as usize;
@@ -273,7 +284,7 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
         return draw_prediction(f, app, v, area);
     }
     let [settings, area] =
-        Layout::vertical([Constraint::Length(4), Constraint::Min(3)]).areas(area);
+        Layout::vertical([Constraint::Length(5), Constraint::Min(3)]).areas(area);
     draw_settings(f, app, settings);
     let th = theme(app);
     let r = app.session.results.as_ref();
@@ -287,9 +298,23 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
             } else {
                 lines.push(Line::from("No confusion matrix yet."));
             }
-            lines.push(Line::from(
-                "Press e to fit the parameters and evaluate the target on the test rows.",
-            ));
+            match app
+                .session
+                .split
+                .as_ref()
+                .and_then(|s| s.folds().map(|k| (k, s)))
+            {
+                Some((k, s)) => lines.push(Line::from(format!(
+                    "Press e to fit the parameters and cross-validate over {k} folds{}.",
+                    match s.structure {
+                        FoldStructure::Relearn => " (each learns its own structure)",
+                        FoldStructure::Fixed => " (the session's DAG in each)",
+                    }
+                ))),
+                None => lines.push(Line::from(
+                    "Press e to fit the parameters and evaluate the target on the test rows.",
+                )),
+            }
             if app.session.split.is_none() {
                 lines.push(Line::styled(
                     "(the session has no test split: fitting only)",
@@ -328,11 +353,16 @@ fn evaluation_lines(app: &App, c: &Confusion, width: usize, lines: &mut Vec<Line
     let r = app.session.results.as_ref();
     let k = c.states.len();
     let cw = (width.saturating_sub(24) / (k + 1)).clamp(6, 9);
+    let cv = r.and_then(|r| r.cv.as_ref());
     lines.push(Line::from(vec![
         Span::styled(format!("target {}", c.target), th.accent()),
         Span::raw(format!(
-            "   {} test rows   {}",
+            "   {} test rows{}   {}",
             c.rows(),
+            cv.map_or(String::new(), |cv| format!(
+                ", {} folds pooled",
+                cv.folds.len()
+            )),
             if app.confusion.posterior {
                 "mean posterior (m: counts)"
             } else {
@@ -386,6 +416,9 @@ fn evaluation_lines(app: &App, c: &Confusion, width: usize, lines: &mut Vec<Line
         Span::raw("overall accuracy "),
         Span::styled(format!("{:.1}%", 100.0 * c.accuracy()), th.accent()),
     ]));
+    if let Some(cv) = cv {
+        return cv_lines(app, cv, width, lines);
+    }
     // Classifier baselines on the same split, to compare with.
     if let Some(r) = r.filter(|r| !r.baselines.is_empty()) {
         let mut spans = vec![Span::raw("same split: ")];
@@ -402,4 +435,89 @@ fn evaluation_lines(app: &App, c: &Confusion, width: usize, lines: &mut Vec<Line
         }
         lines.push(Line::from(spans));
     }
+}
+
+/// A split method's name in the settings.
+fn method_label(m: &SplitMethod) -> &'static str {
+    match m {
+        SplitMethod::PerState(_) => "per state",
+        SplitMethod::Fraction(_) => "share",
+        SplitMethod::KFold(_) => "k-fold",
+        SplitMethod::TestFile(_) => "test file",
+    }
+}
+
+/// A split method's size in the settings: rows per state, the share, the folds or the file.
+fn size_label(m: &SplitMethod) -> String {
+    match m {
+        SplitMethod::TestFile(p) if p.is_empty() => "(t types it)".into(),
+        SplitMethod::TestFile(p) => std::path::Path::new(p)
+            .file_name()
+            .map_or(p.clone(), |n| n.to_string_lossy().into_owned()),
+        SplitMethod::PerState(n) => format!("{n} per state"),
+        SplitMethod::KFold(k) => format!("{k} folds"),
+        m => m.to_string(),
+    }
+}
+
+/// A cross-validation's lines under the pooled matrix: each fold's accuracy (as many as fit,
+/// on up to two lines), then the mean ± standard deviation over the folds of the network and
+/// of the baselines on the same folds.
+fn cv_lines(app: &App, cv: &CrossValidation, width: usize, lines: &mut Vec<Line<'_>>) {
+    let th = theme(app);
+    let relearned = app
+        .session
+        .split
+        .as_ref()
+        .is_none_or(|s| s.structure == FoldStructure::Relearn);
+    let arcs: Vec<usize> = cv.folds.iter().map(|f| f.arcs).collect();
+    let (lo, hi) = (
+        arcs.iter().min().copied().unwrap_or(0),
+        arcs.iter().max().copied().unwrap_or(0),
+    );
+    let mut head = format!(
+        "per fold ({}",
+        if relearned { "relearned" } else { "fixed DAG" }
+    );
+    head.push_str(&if lo == hi {
+        format!(", {lo} arcs):")
+    } else {
+        format!(", {lo}-{hi} arcs):")
+    });
+    let mut line = vec![Span::raw(head.clone())];
+    let mut used = head.chars().count();
+    let mut rows = 1;
+    for (i, f) in cv.folds.iter().enumerate() {
+        let cell = format!(" {:.1}", 100.0 * f.accuracy());
+        if used + cell.len() > width.saturating_sub(2) {
+            if rows == 2 {
+                line.push(Span::styled(format!(" +{}", cv.folds.len() - i), th.dim()));
+                break;
+            }
+            lines.push(Line::from(std::mem::take(&mut line)));
+            line.push(Span::raw("   "));
+            used = 3;
+            rows += 1;
+        }
+        used += cell.len();
+        line.push(Span::raw(cell));
+    }
+    lines.push(Line::from(line));
+    let (mean, sd) = fold_mean_sd(&cv.folds);
+    let mut spans = vec![
+        Span::raw("mean ± sd: network "),
+        Span::styled(
+            format!("{:.1}% ± {:.1}", 100.0 * mean, 100.0 * sd),
+            th.accent(),
+        ),
+    ];
+    for b in &cv.baselines {
+        let (m, s) = fold_mean_sd(&b.folds);
+        spans.push(Span::raw(format!(", {} ", b.algo)));
+        spans.push(Span::styled(
+            format!("{:.1}% ± {:.1}", 100.0 * m, 100.0 * s),
+            th.accent(),
+        ));
+    }
+    lines.push(Line::from(spans));
 }

@@ -2,14 +2,17 @@
 //! and predicting a CSV of new rows with the session's model.
 
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 
 use crate::infer::fit::Prior;
 use crate::prep::spec::NodeKind;
 use crate::session::commands::Command;
 use crate::session::compute;
-use crate::session::model::{Model, Split};
+use crate::session::model::{FoldStructure, Model, Split, SplitMethod};
 
 use super::common::{command, error, info, register_job, start_prepare, step_index};
+use super::data::relative_to;
 use super::prompt::{eval_target, start_prompt};
 use crate::tui::action::Action;
 use crate::tui::action::{JobKind, PromptKind};
@@ -80,14 +83,36 @@ pub(super) fn evaluate(app: &mut App) {
     if app.session.split.is_some() && compute::target(&app.session).is_some() {
         command(app, Command::Evaluate);
     }
-    let id = register_job(app, JobKind::FitEvaluate, None);
+    let cancel = Arc::new(AtomicBool::new(false));
+    let id = register_job(app, JobKind::FitEvaluate, Some(cancel.clone()));
     app.pending.push(JobRequest::FitEvaluate {
         id,
         session: app.session.clone(),
         prepared,
         dag,
+        table: app.ws.table.clone(),
+        cancel,
+        threads: app.learn.threads,
     });
-    info(app, "fitting and evaluating");
+    match app
+        .session
+        .split
+        .as_ref()
+        .filter(|_| compute::target(&app.session).is_some())
+    {
+        Some(sp) if sp.folds().is_some() => info(
+            app,
+            format!(
+                "fitting and cross-validating over {} folds ({}): x cancels",
+                sp.folds().unwrap_or(0),
+                match sp.structure {
+                    FoldStructure::Relearn => "each fold learns its structure",
+                    FoldStructure::Fixed => "the session's DAG in every fold",
+                }
+            ),
+        ),
+        _ => info(app, "fitting and evaluating"),
+    }
 }
 
 /// The session's discrete nodes (a split is stratified by one).
@@ -113,6 +138,33 @@ fn set_eval_draft(app: &mut App, e: EvalSettings) {
 /// Test rows per state of a new split.
 const DEFAULT_TEST_ROWS: usize = 10;
 
+/// The split methods the method field cycles through, each with its default size (a test
+/// file keeps the last one typed).
+fn method_cycle(current: &SplitMethod, last_file: Option<String>) -> Vec<SplitMethod> {
+    let file = match current {
+        SplitMethod::TestFile(p) => p.clone(),
+        _ => last_file.unwrap_or_default(),
+    };
+    vec![
+        SplitMethod::PerState(DEFAULT_TEST_ROWS),
+        SplitMethod::Fraction(0.2),
+        SplitMethod::KFold(10),
+        SplitMethod::TestFile(file),
+    ]
+}
+
+/// The index of `m`'s kind in [`method_cycle`].
+fn method_index(m: &SplitMethod) -> usize {
+    match m {
+        SplitMethod::PerState(_) => 0,
+        SplitMethod::Fraction(_) => 1,
+        SplitMethod::KFold(_) => 2,
+        SplitMethod::TestFile(_) => 3,
+    }
+}
+
+const NO_SPLIT: &str = "no test split: choose a node to split by first";
+
 /// Steps the selected settings field up or down.
 fn change_eval(app: &mut App, up: bool) {
     let field = EvalField::ALL[app.confusion.field.min(EvalField::ALL.len() - 1)];
@@ -137,30 +189,71 @@ fn change_eval(app: &mut App, up: bool) {
             options.extend(discrete_nodes(app).into_iter().map(Some));
             let cur = e.split.as_ref().map(|s| s.target.clone());
             let i = options.iter().position(|o| *o == cur).unwrap_or(0);
-            let test = e
-                .split
-                .as_ref()
-                .map_or(DEFAULT_TEST_ROWS, |s| s.test_per_state);
+            let old = e.split.clone();
             e.split = options[step_index(i, options.len(), up)]
                 .clone()
-                .map(|target| Split {
-                    target,
-                    test_per_state: test,
+                .map(|target| match old {
+                    Some(sp) => Split { target, ..sp },
+                    None => Split::per_state(&target, DEFAULT_TEST_ROWS),
                 });
         }
-        EvalField::TestRows => match e.split.as_mut() {
-            Some(sp) => {
-                sp.test_per_state = if up {
-                    sp.test_per_state + 5
-                } else {
-                    sp.test_per_state.saturating_sub(5).max(1)
+        EvalField::Method => {
+            let Some(sp) = e.split.as_mut() else {
+                error(app, NO_SPLIT);
+                return;
+            };
+            let cycle = method_cycle(&sp.method, app.confusion.test_file.clone());
+            let i = step_index(method_index(&sp.method), cycle.len(), up);
+            sp.method = cycle[i].clone();
+            sp.structure = FoldStructure::Relearn;
+            if matches!(&sp.method, SplitMethod::TestFile(p) if p.is_empty()) {
+                info(app, "test file: t types its path");
+            }
+        }
+        EvalField::TestRows => {
+            let Some(sp) = e.split.as_mut() else {
+                error(app, NO_SPLIT);
+                return;
+            };
+            match &mut sp.method {
+                SplitMethod::PerState(n) => {
+                    *n = if up {
+                        *n + 5
+                    } else {
+                        n.saturating_sub(5).max(1)
+                    }
+                }
+                SplitMethod::Fraction(f) => {
+                    // In whole percent steps of 5, so the value stays a round share.
+                    let p = (*f * 100.0).round() as i64 + if up { 5 } else { -5 };
+                    *f = p.clamp(5, 95) as f64 / 100.0;
+                }
+                SplitMethod::KFold(k) => {
+                    *k = if up {
+                        *k + 1
+                    } else {
+                        k.saturating_sub(1).max(2)
+                    }
+                }
+                SplitMethod::TestFile(_) => {
+                    info(app, "t types the test file's path");
+                    return;
                 }
             }
-            None => {
-                error(app, "no test split: choose a node to split by first");
+        }
+        EvalField::Structure => {
+            let Some(sp) = e.split.as_mut().filter(|sp| sp.folds().is_some()) else {
+                error(
+                    app,
+                    "only a k-fold split has folds to relearn: choose k-fold as the method",
+                );
                 return;
-            }
-        },
+            };
+            sp.structure = match sp.structure {
+                FoldStructure::Relearn => FoldStructure::Fixed,
+                FoldStructure::Fixed => FoldStructure::Relearn,
+            };
+        }
         EvalField::Seed => {
             e.seed = if up {
                 e.seed.saturating_add(1)
@@ -194,27 +287,41 @@ pub(super) fn typed_eval(app: &mut App, kind: PromptKind, text: &str) -> Result<
                         disc.join(", ")
                     ));
                 }
-                let test = e
-                    .split
-                    .as_ref()
-                    .map_or(DEFAULT_TEST_ROWS, |s| s.test_per_state);
-                e.split = Some(Split {
-                    target: text.to_string(),
-                    test_per_state: test,
+                e.split = Some(match e.split {
+                    Some(sp) => Split {
+                        target: text.to_string(),
+                        ..sp
+                    },
+                    None => Split::per_state(text, DEFAULT_TEST_ROWS),
                 });
             }
         }
         PromptKind::TestRows => {
-            let n: usize = text
-                .parse()
-                .map_err(|_| format!("'{text}' is not a whole number of rows"))?;
-            if n == 0 {
+            if matches!(text, "0" | "none" | "-") {
                 e.split = None;
             } else {
-                match e.split.as_mut() {
-                    Some(sp) => sp.test_per_state = n,
-                    None => return Err("no test split: choose a node to split by first".into()),
+                let (mut method, structure) =
+                    SplitMethod::parse(text).map_err(|e| e.to_string())?;
+                if let SplitMethod::TestFile(p) = &method {
+                    // Typed relative to the working directory; kept relative to the session.
+                    let path = PathBuf::from(p);
+                    if !path.is_file() {
+                        return Err(format!("{p}: no such file"));
+                    }
+                    let stored = relative_to(&app.base(), &path);
+                    app.confusion.test_file = Some(stored.clone());
+                    method = SplitMethod::TestFile(stored);
                 }
+                let Some(sp) = e.split.as_mut() else {
+                    return Err(NO_SPLIT.into());
+                };
+                let split = Split {
+                    target: sp.target.clone(),
+                    method,
+                    structure,
+                };
+                split.check().map_err(|e| e.to_string())?;
+                *sp = split;
             }
         }
         PromptKind::Seed => {
@@ -265,7 +372,9 @@ pub(super) fn confusion_action(app: &mut App, a: &Action) {
             let kind = match EvalField::ALL[app.confusion.field.min(EvalField::ALL.len() - 1)] {
                 EvalField::Target => PromptKind::Target,
                 EvalField::SplitBy => PromptKind::SplitBy,
-                EvalField::TestRows => PromptKind::TestRows,
+                EvalField::Method | EvalField::TestRows | EvalField::Structure => {
+                    PromptKind::TestRows
+                }
                 EvalField::Seed => PromptKind::Seed,
             };
             start_prompt(app, kind);
@@ -274,6 +383,19 @@ pub(super) fn confusion_action(app: &mut App, a: &Action) {
             app.confusion.draft = None;
             info(app, "edits dropped");
         }
+        Action::Cancel => match app
+            .running(JobKind::FitEvaluate)
+            .and_then(|r| r.cancel.clone())
+        {
+            Some(c) => {
+                c.store(true, Ordering::Relaxed);
+                info(
+                    app,
+                    "cancelling the cross-validation after its current stage",
+                );
+            }
+            None => info(app, "nothing to cancel"),
+        },
         _ => {}
     }
 }

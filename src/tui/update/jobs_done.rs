@@ -2,7 +2,7 @@
 //! job is stale (overtaken in the preparation slot, or no longer in `app.running`).
 
 use crate::session::compute::node_results;
-use crate::session::model::Results;
+use crate::session::model::{fold_mean_sd, Results};
 
 use super::common::{error, info};
 use super::data::data_loaded;
@@ -72,6 +72,7 @@ fn land(app: &mut App, out: JobOutput) {
             // The fitted preparation goes with the nodes it was fitted for (replay compares
             // it; a stale one made a re-discretized, re-learned session fail `--check`).
             r.prep = Some(prepared.prep.prepared.clone());
+            r.test_sha256 = prepared.test_sha256.clone();
             r.rows = (
                 prepared.prep.data.rows(),
                 prepared.test.as_ref().map_or(0, |t| t.rows()),
@@ -113,17 +114,30 @@ fn land(app: &mut App, out: JobOutput) {
             summary,
             confusion,
             baselines,
+            cv,
         } => {
             let r = app.session.results.get_or_insert_with(Results::default);
             r.parameters = Some(summary);
             r.baselines = baselines;
             let acc = confusion.as_ref().map(|c| c.accuracy());
             r.confusion = confusion.as_ref().map(Into::into);
+            let folds = cv.as_ref().map(|c| (c.folds.len(), fold_mean_sd(&c.folds)));
+            r.cv = cv;
             app.ws.fitted = Some(fitted);
             app.dirty = true;
-            match acc {
-                Some(a) => info(app, format!("evaluated: accuracy {:.1}%", 100.0 * a)),
-                None => info(
+            match (acc, folds) {
+                (Some(a), Some((k, (mean, sd)))) => info(
+                    app,
+                    format!(
+                        "cross-validated over {k} folds: accuracy {:.1}% ± {:.1} per fold, \
+                         {:.1}% pooled",
+                        100.0 * mean,
+                        100.0 * sd,
+                        100.0 * a
+                    ),
+                ),
+                (Some(a), None) => info(app, format!("evaluated: accuracy {:.1}%", 100.0 * a)),
+                (None, _) => info(
                     app,
                     "fitted; no test split to evaluate on: choose the node to split by above",
                 ),

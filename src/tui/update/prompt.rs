@@ -5,6 +5,7 @@ use std::path::{Path, PathBuf};
 
 use crate::prep::spec::{Discretize, NodeKind, NodeSpec, Reduce};
 use crate::session::compute;
+use crate::session::model::{FoldStructure, SplitMethod};
 
 use super::common::error;
 use crate::tui::action::PromptKind;
@@ -102,10 +103,18 @@ fn prompt_start(app: &App, kind: PromptKind) -> Result<String, String> {
             .split
             .as_ref()
             .map_or("none".into(), |s| s.target.clone()),
-        PromptKind::TestRows => eval
-            .split
-            .as_ref()
-            .map_or("0".into(), |s| s.test_per_state.to_string()),
+        PromptKind::TestRows => match eval.split.as_ref() {
+            None => "0".into(),
+            Some(s) => match &s.method {
+                // The path as typed: relative to the working directory.
+                SplitMethod::TestFile(p) if !p.is_empty() => {
+                    format!("file {}", compute::resolve(&app.base(), p).display())
+                }
+                SplitMethod::TestFile(_) => "file ".into(),
+                m if s.structure == FoldStructure::Fixed => format!("{m} fixed"),
+                m => m.to_string(),
+            },
+        },
         PromptKind::Seed => eval.seed.to_string(),
         PromptKind::PredictData => app
             .confusion

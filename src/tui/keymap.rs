@@ -230,7 +230,7 @@ pub const CONFUSION: &[Binding] = &[
         Action::Evaluate,
         "apply, refit + evaluate",
     ),
-    b(&[ch('x')], Action::Cancel, "cancel the cross-validation"),
+    b(&[ch('x')], Action::Cancel, "cancel cross-validation"),
     b(
         &[code(KeyCode::Backspace)],
         Action::Revert,

@@ -1896,6 +1896,7 @@ fn job_errors_keep_their_kind() {
     assert!(e.to_string().contains("empty.csv:2"), "{e}");
 }
 
+mod cv_pane;
 mod predict_pane;
 
 /// `bnlab replay FILE --check --json`: (exit code, differences).

@@ -305,10 +305,10 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
                 .and_then(|s| s.folds().map(|k| (k, s)))
             {
                 Some((k, s)) => lines.push(Line::from(format!(
-                    "Press e to fit the parameters and cross-validate over {k} folds{}.",
+                    "Press e to fit and cross-validate over {k} folds ({}).",
                     match s.structure {
-                        FoldStructure::Relearn => " (each learns its own structure)",
-                        FoldStructure::Fixed => " (the session's DAG in each)",
+                        FoldStructure::Relearn => "each learns its structure",
+                        FoldStructure::Fixed => "the session's DAG in each",
                     }
                 ))),
                 None => lines.push(Line::from(

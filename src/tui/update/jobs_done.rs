@@ -129,7 +129,7 @@ fn land(app: &mut App, out: JobOutput) {
                 (Some(a), Some((k, (mean, sd)))) => info(
                     app,
                     format!(
-                        "cross-validated over {k} folds: accuracy {:.1}% ± {:.1} per fold, \
+                        "cross-validated, {k} folds: {:.1}% ± {:.1} per fold, \
                          {:.1}% pooled",
                         100.0 * mean,
                         100.0 * sd,

@@ -9,6 +9,7 @@ mod cli;
 mod common;
 mod compare_cpdag;
 mod continuous;
+mod cv;
 mod ensemble;
 mod ensemble_cli;
 mod exact_order;

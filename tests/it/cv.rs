@@ -522,3 +522,27 @@ fn evaluate_cv_on_the_command_line() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
+
+#[test]
+fn the_readme_cross_validation_example_is_what_evaluate_prints() {
+    let readme = std::fs::read_to_string(root().join("README.md")).unwrap();
+    let cmd = "bnlab evaluate --network data/car/car.bif --data data/car/car6000.csv \
+               --target Starts --cv 5";
+    let at = readme
+        .find(&format!("```sh\n{cmd}\n```"))
+        .expect("the README shows the cross-validation command");
+    let rest = &readme[at..];
+    let start = rest.find("```text\n").unwrap() + "```text\n".len();
+    let quoted = &rest[start..start + rest[start..].find("```").unwrap()];
+    let out = bnlab()
+        .current_dir(root())
+        .args(cmd.split_whitespace().skip(1))
+        .output()
+        .unwrap();
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let printed = String::from_utf8(out.stdout).unwrap();
+    let lines: Vec<&str> = printed.lines().collect();
+    for (i, q) in quoted.lines().enumerate() {
+        assert_eq!(lines.get(i).copied(), Some(q), "README line {}", i + 1);
+    }
+}

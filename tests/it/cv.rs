@@ -539,10 +539,36 @@ fn the_readme_cross_validation_example_is_what_evaluate_prints() {
         .args(cmd.split_whitespace().skip(1))
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let printed = String::from_utf8(out.stdout).unwrap();
     let lines: Vec<&str> = printed.lines().collect();
     for (i, q) in quoted.lines().enumerate() {
         assert_eq!(lines.get(i).copied(), Some(q), "README line {}", i + 1);
+    }
+}
+
+#[test]
+fn the_example_k_fold_session_recomputes_its_folds_on_one_or_three_threads() {
+    let path = root().join("sessions/car_cv.ron");
+    let s = bnlab::session::load(&path).unwrap();
+    let stored = s.results.clone().unwrap();
+    let cv = stored.cv.as_ref().expect("car_cv stores its folds");
+    assert_eq!(cv.folds.len(), 10);
+    assert_eq!(cv.folds.iter().map(|f| f.rows).sum::<u64>(), 6000);
+    assert_eq!(stored.confusion.as_ref().unwrap().rows(), 6000);
+    for threads in [1, 3] {
+        let options = RunOptions {
+            threads,
+            ..RunOptions::default()
+        };
+        let r = compute::compute_all(&s, &root().join("sessions"), &options, None, None)
+            .unwrap()
+            .results;
+        assert_eq!(r.cv, stored.cv, "{threads} threads");
+        assert!(bnlab::session::replay::differences(&stored, &r).is_empty());
     }
 }

@@ -10,7 +10,7 @@ use bnlab::session::{self, compute, replay};
 use crate::common::{bnlab, root};
 
 fn sessions() -> Vec<PathBuf> {
-    ["grasp", "car", "incinerator", "alarm", "clg_tiny"]
+    ["grasp", "car", "incinerator", "alarm", "clg_tiny", "car_cv"]
         .iter()
         .map(|n| root().join("sessions").join(format!("{n}.ron")))
         .collect()

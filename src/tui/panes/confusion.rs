@@ -412,10 +412,17 @@ fn evaluation_lines(app: &App, c: &Confusion, width: usize, lines: &mut Vec<Line
         lines.push(Line::from(row));
     }
     lines.push(Line::from(""));
-    lines.push(Line::from(vec![
+    let mut overall = vec![
         Span::raw("overall accuracy "),
         Span::styled(format!("{:.1}%", 100.0 * c.accuracy()), th.accent()),
-    ]));
+    ];
+    if let Some(cv) = cv {
+        overall.push(Span::styled(
+            fit(&cv_note(app, cv), width.saturating_sub(25)),
+            th.dim(),
+        ));
+    }
+    lines.push(Line::from(overall));
     if let Some(cv) = cv {
         return cv_lines(app, cv, width, lines);
     }
@@ -460,11 +467,8 @@ fn size_label(m: &SplitMethod) -> String {
     }
 }
 
-/// A cross-validation's lines under the pooled matrix: each fold's accuracy (as many as fit,
-/// on up to two lines), then the mean ± standard deviation over the folds of the network and
-/// of the baselines on the same folds.
-fn cv_lines(app: &App, cv: &CrossValidation, width: usize, lines: &mut Vec<Line<'_>>) {
-    let th = theme(app);
+/// After the pooled accuracy: how the folds got their structure, and its arcs.
+fn cv_note(app: &App, cv: &CrossValidation) -> String {
     let relearned = app
         .session
         .split
@@ -475,15 +479,24 @@ fn cv_lines(app: &App, cv: &CrossValidation, width: usize, lines: &mut Vec<Line<
         arcs.iter().min().copied().unwrap_or(0),
         arcs.iter().max().copied().unwrap_or(0),
     );
-    let mut head = format!(
-        "per fold ({}",
-        if relearned { "relearned" } else { "fixed DAG" }
-    );
-    head.push_str(&if lo == hi {
-        format!(", {lo} arcs):")
+    let arcs = if lo == hi {
+        format!("{lo} arcs")
     } else {
-        format!(", {lo}-{hi} arcs):")
-    });
+        format!("{lo}-{hi} arcs")
+    };
+    if relearned {
+        format!(" pooled; structure relearned per fold ({arcs})")
+    } else {
+        format!(" pooled; the session's DAG in every fold ({arcs})")
+    }
+}
+
+/// A cross-validation's lines under the pooled matrix: each fold's accuracy (as many as fit,
+/// on up to two lines), then the mean ± standard deviation over the folds of the network and
+/// of the baselines on the same folds.
+fn cv_lines(app: &App, cv: &CrossValidation, width: usize, lines: &mut Vec<Line<'_>>) {
+    let th = theme(app);
+    let head = "per fold:".to_string();
     let mut line = vec![Span::raw(head.clone())];
     let mut used = head.chars().count();
     let mut rows = 1;

@@ -277,6 +277,7 @@ pub const CONFUSION: &[Binding] = &[
         Action::Evaluate,
         "apply, refit + evaluate",
     ),
+    b(&[ch('x')], Action::Cancel, "cancel cross-validation"),
     b(
         &[code(KeyCode::Backspace)],
         Action::Revert,

@@ -10,6 +10,7 @@ mod common;
 mod compare_cli;
 mod compare_cpdag;
 mod continuous;
+mod cv;
 mod ensemble;
 mod ensemble_cli;
 mod exact_order;

@@ -2,15 +2,21 @@
 
 use bnlab::Error;
 
+/// Whether a JSON document went to stdout (see [`report_error`]).
+static PRINTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
 /// Prints a JSON value on stdout as one line.
 pub fn print_json(value: &serde_json::Value) {
+    PRINTED.store(true, std::sync::atomic::Ordering::Relaxed);
     println!("{value}");
 }
 
-/// Reports an error on stderr (`error: ...`); with `--json` also as `{"error": ...}` on stdout.
+/// Reports an error on stderr (`error: ...`); with `--json` also as `{"error": ...}` on
+/// stdout, unless the command already printed its document (stdout then holds exactly one,
+/// which carries the error itself, as `replay --check` does).
 pub fn report_error(e: &Error, json: bool) {
     eprintln!("error: {e}");
-    if json {
+    if json && !PRINTED.load(std::sync::atomic::Ordering::Relaxed) {
         print_json(&serde_json::json!({ "error": e.to_string() }));
     }
 }

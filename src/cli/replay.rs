@@ -4,7 +4,7 @@ use std::path::PathBuf;
 use std::sync::mpsc;
 
 use bnlab::ensemble::{Event, RunOptions};
-use bnlab::session::{self, compute, distributed, replay};
+use bnlab::session::{self, distributed, replay};
 use bnlab::{Error, Result};
 
 use super::output::{print_json, RunProgress};
@@ -85,9 +85,12 @@ pub fn run(a: &ReplayArgs, json: bool) -> Result<()> {
         threads: a.threads,
         ..Default::default()
     };
-    let computed = compute::compute_all(&s, &base, &options, Some(tx), None);
+    let checked = replay::check(&s, &base, &options, Some(tx));
     let _ = progress.join();
-    let computed = computed?;
+    let replay::Check {
+        computed,
+        differences: diffs,
+    } = checked?;
     if computed.hash_changed {
         eprintln!(
             "warning: the data file {} changed since the session was saved (sha256 {})",
@@ -97,14 +100,6 @@ pub fn run(a: &ReplayArgs, json: bool) -> Result<()> {
     for w in &computed.warnings {
         eprintln!("warning: {w}");
     }
-    let stored = s.results.clone().unwrap_or_default();
-    let mut diffs = replay::differences(&stored, &computed.results);
-    if computed.hash_changed {
-        diffs.insert(
-            0,
-            format!("data file {} changed (sha256 differs)", s.data.path),
-        );
-    }
     let matches = diffs.is_empty();
     if a.update {
         let mut s2 = s.clone();
@@ -112,16 +107,29 @@ pub fn run(a: &ReplayArgs, json: bool) -> Result<()> {
         s2.data.sha256 = Some(computed.sha256.clone());
         session::save(&s2, &a.session)?;
     }
+    let failed = (a.check && !matches).then(|| {
+        Error::inconsistent(format!(
+            "{}: {} difference(s) between stored and recomputed results",
+            a.session.display(),
+            diffs.len()
+        ))
+    });
     let steps = s.history.len();
     if json {
-        print_json(&serde_json::json!({
+        // One document on stdout: a failed check carries its error here (the caller prints
+        // no second `{"error": ...}` once a document is out).
+        let mut doc = serde_json::json!({
             "session": s.name,
             "steps": steps,
             "matches": matches,
             "differences": diffs,
             "updated": a.update,
             "seconds": t0.elapsed().as_secs_f64(),
-        }));
+        });
+        if let Some(e) = &failed {
+            doc["error"] = e.to_string().into();
+        }
+        print_json(&doc);
     } else {
         println!(
             "{}: {} history steps, recomputed in {:.2} s: {}",
@@ -141,12 +149,8 @@ pub fn run(a: &ReplayArgs, json: bool) -> Result<()> {
             println!("  stored results updated in {}", a.session.display());
         }
     }
-    if a.check && !matches {
-        return Err(Error::inconsistent(format!(
-            "{}: {} difference(s) between stored and recomputed results",
-            a.session.display(),
-            diffs.len()
-        )));
+    match failed {
+        Some(e) => Err(e),
+        None => Ok(()),
     }
-    Ok(())
 }

@@ -3,7 +3,53 @@
 //! Discrete results (states, counts, arcs, SHD) must match exactly; floating-point results
 //! (shares, scores, log-likelihoods, posteriors) within 1e-9 relative.
 
-use crate::session::model::Results;
+use std::path::Path;
+use std::sync::mpsc::Sender;
+
+use crate::ensemble::{Event, RunOptions};
+use crate::session::compute::{compute_all, Computed};
+use crate::session::model::{NodeResult, Results, Session};
+
+/// What [`check`] finds.
+#[derive(Debug, Clone)]
+pub struct Check {
+    /// The recomputed results (what `--update` stores) and the data's hash.
+    pub computed: Computed,
+    /// The differences from the stored results, in words (a changed data file first); empty
+    /// when they match.
+    pub differences: Vec<String>,
+}
+
+impl Check {
+    /// Whether the stored results are reproduced.
+    pub fn matches(&self) -> bool {
+        self.differences.is_empty()
+    }
+}
+
+/// Replay, as `bnlab replay --check` runs it: recomputes the session whose file is in `base`
+/// (the stages its stored results hold, [`compute_all`]) and compares with the stored
+/// results ([`differences`]; a session without stored results is compared with empty ones).
+pub fn check(
+    s: &Session,
+    base: &Path,
+    options: &RunOptions,
+    events: Option<Sender<Event>>,
+) -> crate::Result<Check> {
+    let computed = compute_all(s, base, options, events, None)?;
+    let stored = s.results.clone().unwrap_or_default();
+    let mut differences = differences(&stored, &computed.results);
+    if computed.hash_changed {
+        differences.insert(
+            0,
+            format!("data file {} changed (sha256 differs)", s.data.path),
+        );
+    }
+    Ok(Check {
+        computed,
+        differences,
+    })
+}
 
 /// Relative tolerance for floats.
 pub const REL_TOL: f64 = 1e-9;
@@ -32,40 +78,152 @@ fn one_side(what: &str, stored: bool) -> String {
     }
 }
 
-fn cmp_eq<T: PartialEq + std::fmt::Debug>(out: &mut Vec<String>, what: &str, a: &T, b: &T) {
+/// Compares two values; a difference is reported with both values as `show` writes them.
+fn cmp_with<T: PartialEq>(
+    out: &mut Vec<String>,
+    what: &str,
+    a: &T,
+    b: &T,
+    show: impl Fn(&T) -> String,
+) {
     if a != b {
-        out.push(format!("{what}: stored {a:?} but recomputed {b:?}"));
+        out.push(format!(
+            "{what}: stored {} but recomputed {}",
+            show(a),
+            show(b)
+        ));
     }
+}
+
+/// Compares two values that print as themselves (numbers, names).
+fn cmp_eq<T: PartialEq + std::fmt::Display>(out: &mut Vec<String>, what: &str, a: &T, b: &T) {
+    cmp_with(out, what, a, b, T::to_string);
+}
+
+/// An optional value as a user reads it: the value, or `none`.
+fn opt<T: std::fmt::Display>(v: &Option<T>) -> String {
+    v.as_ref().map_or_else(|| "none".to_string(), T::to_string)
+}
+
+/// A pair of counts, `(a, b)`.
+fn pair(v: &(usize, usize)) -> String {
+    format!("({}, {})", v.0, v.1)
+}
+
+/// A list of numbers, `[1, 2, 3]`.
+fn list<T: std::fmt::Display>(v: &[T]) -> String {
+    let items: Vec<String> = v.iter().map(T::to_string).collect();
+    format!("[{}]", items.join(", "))
+}
+
+/// Rows of numbers, `[[1, 2], [3, 4]]`.
+fn rows<T: std::fmt::Display>(v: &[Vec<T>]) -> String {
+    let items: Vec<String> = v.iter().map(|r| list(r)).collect();
+    format!("[{}]", items.join(", "))
+}
+
+/// Finished runs as index ranges, `0-9, 12-19` (`all` when every run finished).
+fn finished(v: &Option<crate::session::finished::FinishedRuns>) -> String {
+    match v {
+        None => "all".into(),
+        Some(f) if f.ranges.is_empty() => "none".into(),
+        Some(f) => f
+            .ranges
+            .iter()
+            .map(|&(s, e)| {
+                if e == s + 1 {
+                    s.to_string()
+                } else {
+                    format!("{s}-{}", e - 1)
+                }
+            })
+            .collect::<Vec<_>>()
+            .join(", "),
+    }
+}
+
+/// The arcs only one side has, `a -> b, c -> d` (`none` for none).
+fn arcs(v: &[&(String, String)]) -> String {
+    if v.is_empty() {
+        return "none".into();
+    }
+    v.iter()
+        .map(|(a, b)| format!("{a} -> {b}"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// Two arc lists (in any order): the arcs only stored and the arcs only recomputed.
+fn cmp_arcs(out: &mut Vec<String>, what: &str, a: &[(String, String)], b: &[(String, String)]) {
+    let only = |x: &[(String, String)], y: &[(String, String)]| -> Vec<(String, String)> {
+        let mut v: Vec<(String, String)> = x.iter().filter(|e| !y.contains(e)).cloned().collect();
+        v.sort();
+        v
+    };
+    let (sa, sb) = (only(a, b), only(b, a));
+    if !sa.is_empty() || !sb.is_empty() || a.len() != b.len() {
+        out.push(format!(
+            "{what}: {} stored, {} recomputed; only stored: {}; only recomputed: {}",
+            a.len(),
+            b.len(),
+            arcs(&sa.iter().collect::<Vec<_>>()),
+            arcs(&sb.iter().collect::<Vec<_>>())
+        ));
+    }
+}
+
+/// The prepared nodes: the first node that differs, by name, with its states and counts.
+fn cmp_nodes(out: &mut Vec<String>, a: &[NodeResult], b: &[NodeResult]) {
+    if a == b {
+        return;
+    }
+    let names = |v: &[NodeResult]| v.iter().map(|n| n.name.clone()).collect::<Vec<_>>();
+    if names(a) != names(b) {
+        out.push(format!(
+            "prepared nodes: stored [{}] but recomputed [{}]",
+            names(a).join(", "),
+            names(b).join(", ")
+        ));
+        return;
+    }
+    let show = |n: &NodeResult| {
+        format!(
+            "{} dims, states [{}], counts {}",
+            n.dims,
+            n.states.join(", "),
+            list(&n.counts)
+        )
+    };
+    let differ: Vec<(&NodeResult, &NodeResult)> = a.iter().zip(b).filter(|(x, y)| x != y).collect();
+    let (x, y) = differ[0];
+    out.push(format!(
+        "prepared nodes: {} differ, e.g. {}: stored {} but recomputed {}",
+        differ.len(),
+        x.name,
+        show(x),
+        show(y)
+    ));
 }
 
 /// The differences between stored results `a` and recomputed results `b`, in words.
 pub fn differences(a: &Results, b: &Results) -> Vec<String> {
     let mut out = Vec::new();
-    cmp_eq(&mut out, "prepared nodes", &a.nodes, &b.nodes);
-    cmp_eq(&mut out, "training/test rows", &a.rows, &b.rows);
-    cmp_eq(&mut out, "runs (planned, finished)", &a.runs, &b.runs);
-    cmp_eq(
+    cmp_nodes(&mut out, &a.nodes, &b.nodes);
+    cmp_with(&mut out, "training/test rows", &a.rows, &b.rows, pair);
+    cmp_with(&mut out, "runs (planned, finished)", &a.runs, &b.runs, pair);
+    cmp_with(
         &mut out,
         "finished runs",
         &a.finished_runs,
         &b.finished_runs,
+        finished,
     );
     edge_matrix_differences(&mut out, a, b);
     cmp_f(&mut out, "threshold", a.threshold, b.threshold);
-    let sorted = |v: &Vec<(String, String)>| {
-        let mut v = v.clone();
-        v.sort();
-        v
-    };
-    cmp_eq(&mut out, "DAG arcs", &sorted(&a.dag), &sorted(&b.dag));
-    cmp_eq(
-        &mut out,
-        "skipped arcs",
-        &sorted(&a.skipped),
-        &sorted(&b.skipped),
-    );
+    cmp_arcs(&mut out, "DAG arcs", &a.dag, &b.dag);
+    cmp_arcs(&mut out, "skipped arcs", &a.skipped, &b.skipped);
     cmp_f(&mut out, "DAG score", a.score, b.score);
-    cmp_eq(&mut out, "SHD", &a.shd, &b.shd);
+    cmp_with(&mut out, "SHD", &a.shd, &b.shd, opt);
     parameter_differences(&mut out, a, b);
     confusion_differences(&mut out, a, b);
     preparation_and_baseline_differences(&mut out, a, b);
@@ -113,11 +271,11 @@ fn edge_matrix_differences(out: &mut Vec<String>, a: &Results, b: &Results) {
                     let bad = cells.clone().count();
                     match cells.clone().next() {
                         Some((i, j)) => out.push(format!(
-                            "edge matrix support: {bad} cells differ, e.g. {} -> {}: stored {:?} but recomputed {:?}",
+                            "edge matrix support: {bad} cells differ, e.g. {} -> {}: stored {} but recomputed {}",
                             x.names[i],
                             x.names[j],
-                            x.support.get(i).and_then(|r| r.get(j)),
-                            y.support.get(i).and_then(|r| r.get(j))
+                            opt(&x.support.get(i).and_then(|r| r.get(j))),
+                            opt(&y.support.get(i).and_then(|r| r.get(j)))
                         )),
                         None => out.push("edge matrix support: different shapes".into()),
                     }
@@ -164,8 +322,10 @@ fn confusion_differences(out: &mut Vec<String>, a: &Results, b: &Results) {
     match (&a.confusion, &b.confusion) {
         (Some(x), Some(y)) => {
             cmp_eq(out, "confusion target", &x.target, &y.target);
-            cmp_eq(out, "confusion states", &x.states, &y.states);
-            cmp_eq(out, "confusion counts", &x.counts, &y.counts);
+            cmp_with(out, "confusion states", &x.states, &y.states, |v| {
+                format!("[{}]", v.join(", "))
+            });
+            cmp_with(out, "confusion counts", &x.counts, &y.counts, |v| rows(v));
             let fx: Vec<f64> = x.mean_posterior.iter().flatten().copied().collect();
             let fy: Vec<f64> = y.mean_posterior.iter().flatten().copied().collect();
             if fx.len() != fy.len() || fx.iter().zip(&fy).any(|(p, q)| !close(*p, *q)) {
@@ -201,11 +361,12 @@ fn preparation_and_baseline_differences(out: &mut Vec<String>, a: &Results, b: &
             let what = format!("baseline {}", x.algo);
             cmp_eq(out, &format!("{what} learner"), &x.algo, &y.algo);
             cmp_eq(out, &format!("{what} arcs"), &x.arcs, &y.arcs);
-            cmp_eq(
+            cmp_with(
                 out,
                 &format!("{what} confusion counts"),
                 &x.confusion.counts,
                 &y.confusion.counts,
+                |v| rows(v),
             );
         }
     }

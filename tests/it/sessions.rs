@@ -627,3 +627,84 @@ fn hc_sessions_without_the_escape_field_replay_the_plain_climb() {
         (&b.dag, b.score, &b.edge_matrix)
     );
 }
+
+/// A failed `replay --check --json` prints exactly one JSON document (the result, carrying
+/// the error), and its differences name plain values (`stored 33 but recomputed 8`), never
+/// Rust's debug text (`Some(33)`, quoted strings, tuples of names).
+#[test]
+fn a_failed_check_prints_one_json_document_with_plain_values() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = copy_session("car", dir.path());
+    let text = std::fs::read_to_string(&p).unwrap();
+    let stored = session::load(&p).unwrap().results.unwrap();
+    let shd = stored.shd.unwrap();
+    assert!(text.contains(&format!("shd: Some({shd}),")));
+    assert!(text.contains("(\"Battery\", \"BatteryAge\"),"));
+    assert!(text.contains("counts: [1673, 4327]"));
+    let text = text
+        .replacen(
+            &format!("shd: Some({shd}),"),
+            &format!("shd: Some({}),", shd + 25),
+            1,
+        )
+        .replacen(
+            "(\"Battery\", \"BatteryAge\"),",
+            "(\"BatteryAge\", \"Battery\"),",
+            1,
+        )
+        .replacen("counts: [1673, 4327]", "counts: [1673, 4326]", 1);
+    std::fs::write(&p, text).unwrap();
+    let out = bnlab()
+        .args(["replay", p.to_str().unwrap(), "--check", "--json"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    assert_eq!(stdout.lines().count(), 1, "one document: {stdout}");
+    let v: serde_json::Value = serde_json::from_str(&stdout).unwrap();
+    assert_eq!(v["matches"], false);
+    let error = v["error"].as_str().unwrap();
+    assert!(error.contains("3 difference(s)"), "{error}");
+    // The error also goes to stderr, as every error does.
+    assert!(String::from_utf8_lossy(&out.stderr).contains(error));
+    let diffs: Vec<&str> = v["differences"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|d| d.as_str().unwrap())
+        .collect();
+    let arcs = stored.dag.len();
+    assert_eq!(
+        diffs,
+        [
+            "prepared nodes: 1 differ, e.g. Gauge: stored 1 dims, states [empty, full], \
+             counts [1673, 4326] but recomputed 1 dims, states [empty, full], counts [1673, 4327]"
+                .to_string(),
+            format!(
+                "DAG arcs: {arcs} stored, {arcs} recomputed; only stored: BatteryAge -> Battery; \
+                 only recomputed: Battery -> BatteryAge"
+            ),
+            format!("SHD: stored {} but recomputed {shd}", shd + 25),
+        ]
+    );
+    // The text output lists the same lines.
+    let out = bnlab()
+        .args(["replay", p.to_str().unwrap(), "--check"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(1));
+    let stdout = String::from_utf8(out.stdout).unwrap();
+    for d in &diffs {
+        assert!(stdout.contains(d), "{stdout}");
+    }
+    // Without a stored SHD the message says `none`.
+    let s = session::load(&p).unwrap();
+    let mut a = s.results.clone().unwrap();
+    let mut b = a.clone();
+    a.shd = None;
+    b.shd = Some(4);
+    assert_eq!(
+        replay::differences(&a, &b),
+        ["SHD: stored none but recomputed 4"]
+    );
+}

@@ -1910,10 +1910,10 @@ fn replay_check(path: &Path) -> (i32, Vec<String>) {
         .args(["replay", path.to_str().unwrap(), "--check", "--json"])
         .output()
         .unwrap();
-    // The first line is the result (a failed check adds an error line).
+    // One document: the result (a failed check carries its error in it).
     let stdout = String::from_utf8(out.stdout).unwrap();
-    let v: serde_json::Value = serde_json::from_str(stdout.lines().next().unwrap_or(""))
-        .unwrap_or_else(|_| panic!("{}", String::from_utf8_lossy(&out.stderr)));
+    let v: serde_json::Value = serde_json::from_str(stdout.trim())
+        .unwrap_or_else(|_| panic!("{stdout}{}", String::from_utf8_lossy(&out.stderr)));
     let diffs = v["differences"]
         .as_array()
         .unwrap()

@@ -6,11 +6,14 @@
 //! `Evaluate`) only mark what must be recomputed; the caller (the TUI's job runner, or
 //! `replay`) then computes it with [`crate::session::compute`].
 
+use crate::data::missing::Missing;
 use crate::prep::spec::NodeSpec;
 // `Command` and `Stage` live with the session model (its history holds commands), so that
 // the model does not import this module; they are re-exported here, where they are applied.
 pub use crate::session::model::{Command, Stage};
-use crate::session::model::{DataSource, HistoryEntry, Model, Session, Threshold};
+use crate::session::model::{
+    DataSource, Edges, HistoryEntry, Learning, Model, Session, Setting, Split, Threshold,
+};
 use crate::{Error, Result};
 
 fn node_known(s: &Session, name: &str) -> Result<()> {
@@ -47,20 +50,18 @@ fn remove_arc(v: &mut Vec<(String, String)>, a: &str, b: &str) {
     v.retain(|(x, y)| !(x == a && y == b));
 }
 
-/// Drops cached results from `stage` on.
-///
-/// A change before the fit stage (a new DAG) also marks the model settings stale, so that
-/// replay, like the stored results, holds no fit until the next `FitParameters`.
+/// Drops cached results from `stage` on and records `stage` as stale
+/// ([`Results::stale`](crate::session::model::Results::stale)): replay then computes only
+/// the stages before it, the rule the stored results follow (ARCHITECTURE.md, "Sessions").
+/// A session without results has nothing to drop.
 pub fn invalidate(s: &mut Session, stage: Stage) {
-    if stage < Stage::Fit {
-        if let Some(m) = s.model.as_mut() {
-            m.stale = true;
-        }
-    }
     let Some(r) = s.results.as_mut() else { return };
+    r.stale = Some(r.stale.map_or(stage, |x| x.min(stage)));
     if stage <= Stage::Prepare {
         r.nodes.clear();
         r.rows = (0, 0);
+        // The fitted preparation is a result of this stage too.
+        r.prep = None;
     }
     if stage <= Stage::Learn {
         r.edge_matrix = None;
@@ -113,16 +114,23 @@ fn replace_nodes(s: &mut Session, nodes: &[NodeSpec]) {
 ///
 /// A `SetThreshold` right after another `SetThreshold` (a burst of slider steps) replaces
 /// that history entry instead of adding one, so the history keeps the value settled on.
+///
+/// The entry keeps the settings the command changed, with their old values
+/// ([`HistoryEntry::before`], what undo restores), and the redo branch is dropped: a new
+/// edit ends it.
 pub fn apply(s: &mut Session, cmd: Command, time: &str) -> Result<()> {
+    let old = settings(s);
     change_settings(s, &cmd)?;
+    let before = changed(&old, s);
     invalidate(s, cmd.stale_from());
-    record(s, cmd, time);
+    record(s, cmd, time, before);
+    s.redo.clear();
     Ok(())
 }
 
 /// Checks `cmd` against the session and changes the settings it names; on error nothing
 /// is changed.
-fn change_settings(s: &mut Session, cmd: &Command) -> Result<()> {
+pub(crate) fn change_settings(s: &mut Session, cmd: &Command) -> Result<()> {
     match cmd {
         Command::SetDiscretization(spec) => {
             node_known(s, &spec.name)?;
@@ -168,6 +176,12 @@ fn change_settings(s: &mut Session, cmd: &Command) -> Result<()> {
         Command::SetPresence(p) => s.edges.presence = *p,
         Command::ForceEdge(a, b) => {
             arc_ok(s, a, b)?;
+            if let Some(path) = forced_path(&s.edges.forced, b, a) {
+                return Err(Error::inconsistent(format!(
+                    "forcing {a} -> {b} would close the cycle {a} -> {} of forced arcs: clear one of them first",
+                    path.join(" -> ")
+                )));
+            }
             remove_arc(&mut s.edges.forbidden, a, b);
             remove_arc(&mut s.edges.forced, a, b);
             s.edges.forced.push((a.clone(), b.clone()));
@@ -236,20 +250,155 @@ fn change_settings(s: &mut Session, cmd: &Command) -> Result<()> {
     Ok(())
 }
 
-/// Appends `cmd` to the history (a threshold step after another replaces it).
-fn record(s: &mut Session, cmd: Command, time: &str) {
+/// A path of forced arcs from `from` to `to` (the node names along it), if there is one:
+/// forcing `to -> from` would then close a cycle that no threshold could resolve.
+fn forced_path(forced: &[(String, String)], from: &str, to: &str) -> Option<Vec<String>> {
+    // Breadth-first from `from`, remembering each node's predecessor.
+    let mut prev: std::collections::BTreeMap<&str, &str> = Default::default();
+    let mut queue = std::collections::VecDeque::from([from]);
+    let mut seen = std::collections::BTreeSet::from([from]);
+    while let Some(v) = queue.pop_front() {
+        if v == to {
+            let mut path = vec![to.to_string()];
+            let mut x = to;
+            while let Some(p) = prev.get(x) {
+                path.push(p.to_string());
+                x = p;
+            }
+            path.reverse();
+            return Some(path);
+        }
+        for (a, b) in forced.iter().filter(|(a, _)| a == v) {
+            if seen.insert(b.as_str()) {
+                prev.insert(b.as_str(), a.as_str());
+                queue.push_back(b.as_str());
+            }
+        }
+    }
+    None
+}
+
+/// Appends `cmd` to the history with the settings it changed (`before`). A threshold step
+/// after another replaces it and keeps the older entry's old values, so that undoing the
+/// burst restores the threshold from before the burst (an older entry without undo
+/// information is not merged into).
+fn record(s: &mut Session, cmd: Command, time: &str, before: Vec<Setting>) {
     let merge = matches!(cmd, Command::SetThreshold(_))
         && s.history
             .last()
-            .is_some_and(|h| matches!(h.command, Command::SetThreshold(_)));
-    let entry = HistoryEntry {
-        time: time.to_string(),
-        command: cmd,
-    };
+            .is_some_and(|h| matches!(h.command, Command::SetThreshold(_)) && h.before.is_some());
     match s.history.last_mut() {
-        Some(last) if merge => *last = entry,
-        _ => s.history.push(entry),
+        Some(last) if merge => {
+            last.time = time.to_string();
+            last.command = cmd;
+        }
+        _ => s.history.push(HistoryEntry {
+            time: time.to_string(),
+            command: cmd,
+            before: Some(before),
+            joined: false,
+        }),
     }
+}
+
+/// Every setting a command can change, as one value (what [`changed`] compares).
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Settings {
+    seed: u64,
+    data: DataSource,
+    missing: Missing,
+    nodes: Vec<NodeSpec>,
+    split: Option<Split>,
+    truth: Option<String>,
+    learning: Option<Learning>,
+    edges: Edges,
+    model: Option<Model>,
+}
+
+impl Settings {
+    /// The same settings, ignoring the data hash (the TUI records it when it reads the
+    /// data, after the command that named the file).
+    pub(crate) fn same_as(&self, other: &Settings) -> bool {
+        let strip = |s: &Settings| {
+            let mut s = s.clone();
+            s.data.sha256 = None;
+            s
+        };
+        strip(self) == strip(other)
+    }
+}
+
+/// The settings of `s`.
+pub(crate) fn settings(s: &Session) -> Settings {
+    Settings {
+        seed: s.seed,
+        data: s.data.clone(),
+        missing: s.missing,
+        nodes: s.nodes.clone(),
+        split: s.split.clone(),
+        truth: s.truth.clone(),
+        learning: s.learning.clone(),
+        edges: s.edges.clone(),
+        model: s.model.clone(),
+    }
+}
+
+/// The settings that differ between `old` and `new`, with their `old` values.
+pub(crate) fn changed(old: &Settings, new: &Session) -> Vec<Setting> {
+    let mut out = Vec::new();
+    if old.seed != new.seed {
+        out.push(Setting::Seed(old.seed));
+    }
+    if old.data != new.data {
+        out.push(Setting::Data(old.data.clone()));
+    }
+    if old.missing != new.missing {
+        out.push(Setting::Missing(old.missing));
+    }
+    if old.nodes != new.nodes {
+        let same_names = old.nodes.len() == new.nodes.len()
+            && old
+                .nodes
+                .iter()
+                .zip(&new.nodes)
+                .all(|(a, b)| a.name == b.name);
+        let differing: Vec<&NodeSpec> = old
+            .nodes
+            .iter()
+            .zip(&new.nodes)
+            .filter(|(a, b)| a != b)
+            .map(|(a, _)| a)
+            .collect();
+        match differing.as_slice() {
+            [one] if same_names => out.push(Setting::Node((*one).clone())),
+            _ => out.push(Setting::Nodes(old.nodes.clone())),
+        }
+    }
+    if old.split != new.split {
+        out.push(Setting::Split(old.split.clone()));
+    }
+    if old.truth != new.truth {
+        out.push(Setting::Truth(old.truth.clone()));
+    }
+    if old.learning != new.learning {
+        out.push(Setting::Learning(old.learning.clone()));
+    }
+    if old.edges.threshold != new.edges.threshold {
+        out.push(Setting::Threshold(old.edges.threshold));
+    }
+    if old.edges.presence != new.edges.presence {
+        out.push(Setting::Presence(old.edges.presence));
+    }
+    if old.edges.forced != new.edges.forced {
+        out.push(Setting::Forced(old.edges.forced.clone()));
+    }
+    if old.edges.forbidden != new.edges.forbidden {
+        out.push(Setting::Forbidden(old.edges.forbidden.clone()));
+    }
+    if old.model != new.model {
+        out.push(Setting::Model(old.model.clone()));
+    }
+    out
 }
 
 #[cfg(test)]
@@ -286,6 +435,7 @@ mod tests {
                 ..Results::default()
             }),
             history: Vec::new(),
+            redo: Vec::new(),
         }
     }
 
@@ -320,7 +470,7 @@ mod tests {
         assert_eq!(s.history[0].time, "t3", "the time of the last step");
         assert_eq!(s.edges.threshold, Threshold::Auto);
         // Another command ends the burst; the next threshold is a new entry.
-        apply(&mut s, Command::ForceEdge("y".into(), "x".into()), "t4").unwrap();
+        apply(&mut s, Command::ForbidEdge("y".into(), "x".into()), "t4").unwrap();
         apply(&mut s, value(0.6), "t5").unwrap();
         apply(&mut s, value(0.7), "t6").unwrap();
         let cmds: Vec<&Command> = s.history.iter().map(|h| &h.command).collect();
@@ -328,7 +478,7 @@ mod tests {
             cmds,
             [
                 &Command::SetThreshold(Threshold::Auto),
-                &Command::ForceEdge("y".into(), "x".into()),
+                &Command::ForbidEdge("y".into(), "x".into()),
                 &value(0.7)
             ]
         );
@@ -336,6 +486,33 @@ mod tests {
         assert!(apply(&mut s, value(1.5), "t7").is_err());
         assert_eq!(s.history.last().unwrap().command, value(0.7));
         assert_eq!(s.history.last().unwrap().time, "t6");
+    }
+
+    #[test]
+    fn forcing_an_arc_that_closes_a_cycle_of_forced_arcs_is_refused() {
+        let mut s = session();
+        s.nodes.push(NodeSpec::discrete("z"));
+        // x -> y is forced; y -> z is fine, z -> x would close x -> y -> z -> x.
+        apply(&mut s, Command::ForceEdge("y".into(), "z".into()), "t1").unwrap();
+        let before = s.clone();
+        let e = apply(&mut s, Command::ForceEdge("z".into(), "x".into()), "t2").unwrap_err();
+        assert_eq!(e.kind(), crate::ErrorKind::Inconsistent, "{e}");
+        assert!(
+            e.to_string()
+                .contains("forcing z -> x would close the cycle z -> x -> y -> z"),
+            "{e}"
+        );
+        assert_eq!(s, before);
+        // The reverse of a forced arc is refused too; forbidding it is not.
+        assert!(apply(&mut s, Command::ForceEdge("y".into(), "x".into()), "t3").is_err());
+        apply(&mut s, Command::ForbidEdge("y".into(), "x".into()), "t4").unwrap();
+        // Once y -> z is cleared, z -> x closes nothing.
+        apply(&mut s, Command::ClearEdge("y".into(), "z".into()), "t5").unwrap();
+        apply(&mut s, Command::ForceEdge("z".into(), "x".into()), "t6").unwrap();
+        assert_eq!(
+            s.edges.forced,
+            [("x".to_string(), "y".to_string()), ("z".into(), "x".into())]
+        );
     }
 
     #[test]

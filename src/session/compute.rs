@@ -29,7 +29,9 @@ use crate::prep::pipeline::{prepare, Preparation};
 use crate::prep::spec::{NodeKind, NodeSpec};
 use crate::score::Scorer;
 use crate::session::finished::FinishedRuns;
-use crate::session::model::{Baseline, NodeResult, ParameterSummary, Results, Session, Threshold};
+use crate::session::model::{
+    Baseline, NodeResult, ParameterSummary, Results, Session, Stage, Threshold,
+};
 use crate::{Error, Result};
 
 /// Hex SHA-256 of a file.
@@ -399,7 +401,9 @@ pub struct Computed {
     pub warnings: Vec<String>,
 }
 
-/// Computes all results of a session whose file is in `base`.
+/// Computes the results of a session whose file is in `base`: the stages its stored results
+/// hold, i.e. those before [`Results::stale`] (every stage when nothing is stored or nothing
+/// is stale), so that replay and the stored results follow one rule for stale stages.
 pub fn compute_all(
     s: &Session,
     base: &Path,
@@ -407,61 +411,80 @@ pub fn compute_all(
     events: Option<Sender<Event>>,
     cancel: Option<&AtomicBool>,
 ) -> Result<Computed> {
-    compute_all_with(s, base, |s, data| {
+    let stale = s.results.as_ref().and_then(|r| r.stale);
+    compute_all_with(s, base, stale, |s, data| {
         // A cancelled job's session recomputes exactly the runs that finished.
         let only = s.results.as_ref().and_then(|r| r.finished_runs.as_ref());
         learn_stage(s, data, options, events, cancel, only)
     })
 }
 
-/// [`compute_all`] with the learning stage given: `learn` returns the edge matrix and the
-/// runs for the prepared data (a merge of shard parts, for one).
+/// The stages before `stale` (every stage for `None`), with the learning stage given:
+/// `learn` returns the edge matrix and the runs for the prepared data (a merge of shard
+/// parts, for one). The results record `stale`. Learning needs learning settings, and the
+/// fit a model: without them those stages (and the ones after) are not computed.
 pub fn compute_all_with(
     s: &Session,
     base: &Path,
+    stale: Option<Stage>,
     learn: impl FnOnce(&Session, &Dataset) -> Result<Learned>,
 ) -> Result<Computed> {
+    let wanted = |stage: Stage| stale.is_none_or(|x| stage < x);
+    if !wanted(Stage::Prepare) {
+        // Nothing is stored: only the data's hash is recorded.
+        let path = resolve(base, &s.data.path);
+        let sha256 = file_sha256(&path)?;
+        return Ok(Computed {
+            results: Results::stale_from(Stage::Prepare),
+            hash_changed: s.data.sha256.as_ref().is_some_and(|h| *h != sha256),
+            sha256,
+            warnings: Vec::new(),
+        });
+    }
     let loaded = load_data(s, base)?;
     let prepared = prepare_stage(s, &loaded.table)?;
     let data = &prepared.prep.data;
     let mut results = Results {
+        stale,
         nodes: node_results(&prepared.prep),
         rows: (data.rows(), prepared.test.as_ref().map_or(0, Dataset::rows)),
         prep: Some(prepared.prep.prepared.clone()),
         ..Results::default()
     };
-    if s.learning.is_some() {
+    if s.learning.is_some() && wanted(Stage::Learn) {
         let Learned {
             matrix,
             runs,
             finished_runs,
         } = learn(s, data)?;
-        let truth = truth_dag(s, base, data.names())?;
-        let th = threshold_stage(s, data, &matrix, truth.as_ref())?;
-        let names = data.names();
-        let arcs = |v: &[(usize, usize)]| -> Vec<(String, String)> {
-            v.iter()
-                .map(|&(a, b)| (names[a].clone(), names[b].clone()))
-                .collect()
-        };
         results.runs = runs;
         results.finished_runs = finished_runs;
-        results.threshold = Some(th.threshold);
-        results.dag = arcs(&th.dag.edges());
-        results.skipped = arcs(&th.skipped);
-        results.score = Some(th.score);
-        results.shd = th.shd;
-        results.edge_matrix = Some(matrix);
-        // Stale model settings (the DAG changed after the fit) ask for no fit: the same
-        // rule that dropped the stored fit (see `commands::invalidate`).
-        if s.model.as_ref().is_some_and(|m| !m.stale) {
-            let (fitted, summary) = fit_stage(s, data, &th.dag)?;
-            results.parameters = Some(summary);
-            if let (Some(test), Some(t)) = (&prepared.test, target(s)) {
-                results.confusion = Some((&evaluate_stage(s, &fitted, test)?).into());
-                results.baselines = baselines_stage(s, data, test, &t)?;
+        if wanted(Stage::Threshold) {
+            let truth = truth_dag(s, base, data.names())?;
+            let th = threshold_stage(s, data, &matrix, truth.as_ref())?;
+            let names = data.names();
+            let arcs = |v: &[(usize, usize)]| -> Vec<(String, String)> {
+                v.iter()
+                    .map(|&(a, b)| (names[a].clone(), names[b].clone()))
+                    .collect()
+            };
+            results.threshold = Some(th.threshold);
+            results.dag = arcs(&th.dag.edges());
+            results.skipped = arcs(&th.skipped);
+            results.score = Some(th.score);
+            results.shd = th.shd;
+            if s.model.is_some() && wanted(Stage::Fit) {
+                let (fitted, summary) = fit_stage(s, data, &th.dag)?;
+                results.parameters = Some(summary);
+                if let (Some(test), Some(t), true) =
+                    (&prepared.test, target(s), wanted(Stage::Evaluate))
+                {
+                    results.confusion = Some((&evaluate_stage(s, &fitted, test)?).into());
+                    results.baselines = baselines_stage(s, data, test, &t)?;
+                }
             }
         }
+        results.edge_matrix = Some(matrix);
     }
     let mut warnings: Vec<String> =
         crate::data::missing::Missing::report(&s.data.path, loaded.dropped)

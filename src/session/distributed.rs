@@ -105,7 +105,15 @@ pub fn compute_merged(
     allow_partial: bool,
 ) -> Result<Computed> {
     let sha = compute::file_sha256(&compute::resolve(base, &s.data.path))?;
-    compute::compute_all_with(s, base, |s, data| {
+    // The merged runs are the learning stage: it and the threshold are computed whatever
+    // the stored results held; the fit only when it was current before (a new DAG makes it
+    // stale, as a learning job's result does in the TUI).
+    let stale = s
+        .results
+        .as_ref()
+        .and_then(|r| r.stale)
+        .map(|x| x.max(crate::session::model::Stage::Fit));
+    compute::compute_all_with(s, base, stale, |s, data| {
         merged_learning(s, data, &sha, merged, allow_partial)
     })
 }

@@ -6,6 +6,7 @@
 //! - [`compute`]: the stages that turn settings into results;
 //! - [`finished`]: which runs of a cancelled job finished (replay runs exactly those);
 //! - [`replay`]: comparison of recomputed with stored results;
+//! - [`undo`]: undo and redo of commands (the redo branch);
 //! - [`autosave`]: where an interrupted TUI saves, and finding an autosave to recover;
 //! - [`io`]: RON parsing with line/column errors, atomic save with a `.bak`.
 
@@ -21,6 +22,7 @@ pub mod finished;
 pub mod io;
 pub mod model;
 pub mod replay;
+pub mod undo;
 
 pub use commands::{apply, Command};
 pub use model::{Session, VERSION};
@@ -62,7 +64,22 @@ pub fn parse(file: &str, text: &str) -> Result<Session> {
     if session.version == 1 {
         migrate_v1(&mut session, file, text)?;
     }
+    migrate_stale_model(&mut session);
     Ok(session)
+}
+
+/// Older files marked a fit made stale by a new DAG with `model.stale: true`; the one stale
+/// marker is now [`model::Results::stale`], so the flag becomes `Some(Fit)` there (or an
+/// earlier stage already marked) and is cleared. Without stored results nothing is stale.
+fn migrate_stale_model(s: &mut Session) {
+    let Some(m) = s.model.as_mut() else { return };
+    if !std::mem::take(&mut m.stale) {
+        return;
+    }
+    if let Some(r) = s.results.as_mut() {
+        let fit = model::Stage::Fit;
+        r.stale = Some(r.stale.map_or(fit, |x| x.min(fit)));
+    }
 }
 
 #[derive(Deserialize)]

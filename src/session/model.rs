@@ -59,9 +59,14 @@ pub struct Session {
     /// Cached results of the last computation.
     #[serde(default)]
     pub results: Option<Results>,
-    /// Commands applied, in order.
+    /// Commands applied, in order (the undo stack: the TUI's `u` takes the last one back).
     #[serde(default)]
     pub history: Vec<HistoryEntry>,
+    /// The redo branch: the commands undone since the last edit, the most recently undone
+    /// last (the TUI's Ctrl-R applies it again). The next command clears it. Written only
+    /// when not empty.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub redo: Vec<HistoryEntry>,
 }
 
 /// Where the data comes from.
@@ -236,9 +241,9 @@ pub struct Model {
     /// Evidence nodes for classification (empty: every other node).
     #[serde(default)]
     pub evidence: Vec<String>,
-    /// The DAG changed (learning again, a threshold or arc edit) since the parameters were
-    /// fitted: the stored results hold no fit or confusion matrix, and replay computes none
-    /// either, until the next `FitParameters` (the TUI's `e`) clears it. Written only when set.
+    /// Read from older session files only: there it said that the DAG changed since the
+    /// parameters were fitted. [`crate::session::parse`] moves it into the one stale marker,
+    /// [`Results::stale`] (`Some(Fit)`), and clears it; it is never written.
     #[serde(default, skip_serializing_if = "is_false")]
     pub stale: bool,
 }
@@ -252,9 +257,19 @@ fn default_prior() -> Prior {
 }
 
 /// Cached results.
+///
+/// They follow one rule for stale stages (ARCHITECTURE.md, "Sessions", *Stale results*):
+/// [`Results::stale`] names the first stage whose results are absent because its inputs
+/// changed after it was computed (or it was not computed since); every stage before it is
+/// stored, and replay computes exactly those stages.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct Results {
+    /// The first stage these results do not hold (it and every later stage are stale: a
+    /// setting they depend on changed, and they were not computed again yet); `None`: every
+    /// stage the settings ask for is stored. Written only when set.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stale: Option<Stage>,
     /// Per-node state counts and method after preparation.
     #[serde(default)]
     pub nodes: Vec<NodeResult>,
@@ -393,6 +408,30 @@ pub struct ParameterSummary {
     pub log_likelihood: f64,
 }
 
+impl Results {
+    /// Empty results whose stages from `stage` on are stale (nothing stored from there).
+    pub fn stale_from(stage: Stage) -> Results {
+        Results {
+            stale: Some(stage),
+            ..Results::default()
+        }
+    }
+
+    /// Records that the results of `stage` are stored again: when `stage` was the first
+    /// stale one, the next stage becomes the first (none after the last). A stage after the
+    /// first stale one cannot be current, so for any other stage nothing changes.
+    pub fn computed(&mut self, stage: Stage) {
+        if self.stale == Some(stage) {
+            self.stale = stage.next();
+        }
+    }
+
+    /// Whether the results of `stage` are stored (it is before the first stale stage).
+    pub fn holds(&self, stage: Stage) -> bool {
+        self.stale.is_none_or(|s| stage < s)
+    }
+}
+
 /// One applied command.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -401,6 +440,49 @@ pub struct HistoryEntry {
     pub time: String,
     /// What.
     pub command: Command,
+    /// The settings the command changed, with their values before it: what undoing it
+    /// restores (`crate::session::undo`). Absent in entries written before undo existed;
+    /// those cannot be undone.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub before: Option<Vec<Setting>>,
+    /// Applied by the same user action as the entry before it (the TUI's Enter in the Learn
+    /// pane sets the learning and runs it): undone and redone together with it. Written
+    /// only when set.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub joined: bool,
+}
+
+/// A setting's value, as an entry's [`HistoryEntry::before`] keeps it: each variant is one
+/// field of the session's settings (the node specs either whole or, when a command changed
+/// one, that node's spec alone).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub enum Setting {
+    /// [`Session::seed`].
+    Seed(u64),
+    /// [`Session::data`].
+    Data(DataSource),
+    /// [`Session::missing`].
+    Missing(Missing),
+    /// [`Session::nodes`], whole.
+    Nodes(Vec<NodeSpec>),
+    /// One node's spec (the node of this name, at its place in [`Session::nodes`]).
+    Node(NodeSpec),
+    /// [`Session::split`].
+    Split(Option<Split>),
+    /// [`Session::truth`].
+    Truth(Option<String>),
+    /// [`Session::learning`].
+    Learning(Option<Learning>),
+    /// [`Edges::threshold`].
+    Threshold(Threshold),
+    /// [`Edges::presence`].
+    Presence(Presence),
+    /// [`Edges::forced`].
+    Forced(Vec<(String, String)>),
+    /// [`Edges::forbidden`].
+    Forbidden(Vec<(String, String)>),
+    /// [`Session::model`].
+    Model(Option<Model>),
 }
 
 /// A user's change to a session.
@@ -445,7 +527,7 @@ pub enum Command {
 }
 
 /// Which stages a command makes stale (the stages are ordered: each needs the previous).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub enum Stage {
     /// Data preparation (split + discretization).
     Prepare,
@@ -457,6 +539,23 @@ pub enum Stage {
     Fit,
     /// Evaluation.
     Evaluate,
+}
+
+impl Stage {
+    /// Every stage, in order.
+    pub const ALL: [Stage; 5] = [
+        Stage::Prepare,
+        Stage::Learn,
+        Stage::Threshold,
+        Stage::Fit,
+        Stage::Evaluate,
+    ];
+
+    /// The stage after this one (`None` after `Evaluate`).
+    pub fn next(self) -> Option<Stage> {
+        let i = Stage::ALL.iter().position(|s| *s == self).expect("listed");
+        Stage::ALL.get(i + 1).copied()
+    }
 }
 
 impl Command {

@@ -135,6 +135,10 @@ pub enum Action {
     Signal,
     /// Answer to "restore the newer autosave?".
     Recover(bool),
+    /// Undo the last user action's session commands (`u`, every pane).
+    Undo,
+    /// Redo the most recently undone action (Ctrl-R, every pane).
+    Redo,
 }
 
 /// The panes, in tab order.

@@ -355,6 +355,31 @@ pub struct HelpView {
     pub page: std::cell::Cell<Option<usize>>,
 }
 
+/// The results at one point of the undo history (`None` inside: none were stored).
+#[derive(Debug, Clone, PartialEq)]
+pub struct KeptResults(pub Option<crate::session::model::Results>);
+
+/// What undo and redo need beyond the session (never saved): which user action each command
+/// came from, since the commands of one action are undone together, and the results around
+/// the commands of this run, so that an undo gives back the results its command dropped
+/// (a learned matrix, a fit) instead of asking to compute them again.
+#[derive(Debug, Clone, Default)]
+pub struct UndoView {
+    /// Counts the user actions and job messages (`update` calls other than ticks).
+    pub action: u64,
+    /// The action of the last applied command.
+    pub last_command: Option<u64>,
+    /// Per history entry (same index): the results just before its command, for the
+    /// entries applied in this run (older ones: `None`).
+    pub before: Vec<Option<KeptResults>>,
+    /// Per redo entry (same index): the results just before it was undone.
+    pub after: Vec<Option<KeptResults>>,
+}
+
+/// At most this many results are kept for undo and for redo (the oldest go first; undoing
+/// past them restores the settings and leaves the results to be computed again).
+pub const UNDO_RESULTS: usize = 64;
+
 /// A job the UI is waiting for.
 #[derive(Debug, Clone)]
 pub struct Running {
@@ -393,6 +418,8 @@ pub struct App {
     pub confusion: ConfusionView,
     /// Help view.
     pub help: HelpView,
+    /// Undo and redo state.
+    pub undo: UndoView,
     /// The text being typed, if any.
     pub prompt: Option<Prompt>,
     /// Status message.
@@ -439,6 +466,7 @@ impl App {
             dag: DagView::default(),
             confusion: ConfusionView::default(),
             help: HelpView::default(),
+            undo: UndoView::default(),
             prompt: None,
             message: None,
             confirm_quit: false,
@@ -475,6 +503,7 @@ impl App {
             model: None,
             results: None,
             history: Vec::new(),
+            redo: Vec::new(),
         }
     }
 

@@ -52,6 +52,12 @@ pub const GLOBAL: &[Binding] = &[
         Action::Save,
         "save (atomic, keeps .bak)",
     ),
+    b(&[ch('u')], Action::Undo, "undo the last edit"),
+    b(
+        &[Key(KeyCode::Char('r'), KeyModifiers::CONTROL)],
+        Action::Redo,
+        "redo what u undid",
+    ),
     b(&[ch('q')], Action::Quit, "quit (asks if unsaved)"),
     b(
         &[Key(KeyCode::Char('c'), KeyModifiers::CONTROL)],
@@ -170,7 +176,7 @@ pub const EDGES: &[Binding] = &[
         "automatic threshold (L1)",
     ),
     b(
-        &[ch('u')],
+        &[ch('d')],
         Action::TogglePresence,
         "directed/undirected rule",
     ),

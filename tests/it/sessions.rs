@@ -708,3 +708,28 @@ fn a_failed_check_prints_one_json_document_with_plain_values() {
         ["SHD: stored none but recomputed 4"]
     );
 }
+
+/// Older session files marked a stale fit with `model.stale: true`; they read with the one
+/// stale marker of the results (`stale: Some(Fit)`) and replay as before.
+#[test]
+fn an_old_stale_model_flag_becomes_the_results_stale_marker() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = copy_session("car", dir.path());
+    let text = std::fs::read_to_string(&p).unwrap().replacen(
+        "model: None,",
+        "model: Some((prior: BDeu(ess: 1.0), stale: true)),",
+        1,
+    );
+    let s = session::parse("old.ron", &text).unwrap();
+    assert!(!s.model.as_ref().unwrap().stale);
+    let r = s.results.as_ref().unwrap();
+    assert_eq!(r.stale, Some(bnlab::session::model::Stage::Fit));
+    let checked = replay::check(&s, dir.path(), &RunOptions::default(), None).unwrap();
+    assert!(checked.matches(), "{:?}", checked.differences);
+    assert!(checked.computed.results.parameters.is_none(), "no fit");
+    // Saved again, the old flag is gone and the marker is written.
+    session::save(&s, &p).unwrap();
+    let text = std::fs::read_to_string(&p).unwrap();
+    assert!(!text.contains("stale: true"), "{text}");
+    assert!(text.contains("stale: Some(Fit)"), "{text}");
+}

@@ -15,7 +15,7 @@ use bnlab::prep::spec::{Columns, Discretize, NodeKind, NodeSpec};
 use bnlab::score::ScoreKind;
 use bnlab::session::commands::Command;
 use bnlab::session::compute;
-use bnlab::session::model::{DataSource, Edges, Learning, Session, Split, Threshold};
+use bnlab::session::model::{DataSource, Edges, Learning, Session, Split, Stage, Threshold};
 use ratatui::backend::TestBackend;
 use ratatui::buffer::Buffer;
 use ratatui::layout::Rect;
@@ -115,6 +115,7 @@ fn fixture(dir: &Path, with_level: bool) -> PathBuf {
         model: None,
         results: None,
         history: vec![],
+        redo: vec![],
     };
     let path = dir.join("car.ron");
     bnlab::session::save(&session, &path).unwrap();
@@ -725,8 +726,10 @@ fn render_37x37_edges_timing() {
     let mut app = App::new(s, path);
     update(&mut app, Action::Goto(Pane::Edges));
     update(&mut app, Action::Threshold(20));
-    let dag_arcs = app.session.results.as_ref().unwrap().dag.len();
+    // Without prepared data the DAG is drawn from the matrix; nothing is stored.
+    let dag_arcs = app.ws.dag.as_ref().unwrap().edge_count();
     assert!(dag_arcs > 0);
+    assert!(app.session.results.as_ref().unwrap().dag.is_empty());
     for _ in 0..30 {
         update(&mut app, Action::Down);
         update(&mut app, Action::Right);
@@ -1902,7 +1905,9 @@ fn job_errors_keep_their_kind() {
     assert!(e.to_string().contains("empty.csv:2"), "{e}");
 }
 
+mod every_save;
 mod predict_pane;
+mod undo;
 
 /// `bnlab replay FILE --check --json`: (exit code, differences).
 fn replay_check(path: &Path) -> (i32, Vec<String>) {
@@ -1962,22 +1967,25 @@ fn learn_again_then_save_replays_and_the_check_sees_stale_fits() {
     drive(&mut app);
     let r = app.session.results.as_ref().unwrap();
     assert!(r.parameters.is_none() && r.confusion.is_none());
-    assert!(app.session.model.as_ref().unwrap().stale);
+    assert_eq!(r.stale, Some(Stage::Fit));
     update(&mut app, Action::Save);
     assert_eq!(replay_check(&app.path), (0, vec![]));
     // A threshold step makes it stale too; e fits again and clears it.
     update(&mut app, Action::Goto(Pane::Confusion));
     update(&mut app, Action::Evaluate);
     drive(&mut app);
-    assert!(!app.session.model.as_ref().unwrap().stale);
+    assert_eq!(app.session.results.as_ref().unwrap().stale, None);
     update(&mut app, Action::Goto(Pane::Edges));
     update(&mut app, Action::Threshold(5));
-    assert!(app.session.model.as_ref().unwrap().stale);
+    assert_eq!(
+        app.session.results.as_ref().unwrap().stale,
+        Some(Stage::Fit)
+    );
     update(&mut app, Action::Save);
     assert_eq!(replay_check(&app.path), (0, vec![]));
     // The message names the side that has the value.
     let mut s = bnlab::session::load(&app.path).unwrap();
-    s.model.as_mut().unwrap().stale = false;
+    s.results.as_mut().unwrap().stale = None;
     bnlab::session::save(&s, &app.path).unwrap();
     let (rc, diffs) = replay_check(&app.path);
     assert_eq!(rc, 1);
@@ -1987,7 +1995,7 @@ fn learn_again_then_save_replays_and_the_check_sees_stale_fits() {
     );
     // A changed support count is a difference.
     let mut s = bnlab::session::load(&app.path).unwrap();
-    s.model.as_mut().unwrap().stale = true;
+    s.results.as_mut().unwrap().stale = Some(Stage::Fit);
     let m = s.results.as_mut().unwrap().edge_matrix.as_mut().unwrap();
     m.support[0][1] += 1;
     bnlab::session::save(&s, &app.path).unwrap();

@@ -280,7 +280,9 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
     let mut lines: Vec<Line> = Vec::new();
     match r.and_then(|r| r.confusion.as_ref()) {
         None => {
-            if app.session.model.as_ref().is_some_and(|m| m.stale) {
+            let stale_fit = app.session.model.is_some()
+                && r.is_some_and(|r| !r.holds(crate::session::model::Stage::Fit));
+            if stale_fit {
                 lines.push(Line::from(
                     "The DAG changed since the last fit: the confusion matrix was dropped.",
                 ));

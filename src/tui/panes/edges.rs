@@ -76,22 +76,45 @@ pub fn window_start(cursor: usize, visible: usize, n: usize) -> usize {
     cursor.saturating_sub(half).min(n - visible)
 }
 
-/// Mark of an arc: in the DAG `*`, forced `+`, forbidden `x`, skipped (cycle) `!`.
+/// Mark of an arc: in the DAG `*`, forced `+`, forbidden `x`, skipped (cycle) `!`. While the
+/// stored threshold results are stale (a threshold edit during a preparation), the DAG
+/// drawn from the matrix alone (`ws.dag`) gives the `*`.
 fn mark(app: &App, a: &str, b: &str) -> char {
     let e = &app.session.edges;
     let has = |v: &[(String, String)]| v.iter().any(|(x, y)| x == a && y == b);
     let r = app.session.results.as_ref();
+    let stored = r.is_some_and(|r| r.holds(crate::session::model::Stage::Threshold));
+    let in_ws_dag = || {
+        let (Some(d), Some(names)) = (&app.ws.dag, app.matrix_names()) else {
+            return false;
+        };
+        let idx = |n: &str| names.iter().position(|x| x == n);
+        matches!((idx(a), idx(b)), (Some(i), Some(j)) if d.has_edge(i, j))
+    };
     if has(&e.forbidden) {
         'x'
     } else if has(&e.forced) {
         '+'
     } else if r.is_some_and(|r| has(&r.skipped)) {
         '!'
-    } else if r.is_some_and(|r| has(&r.dag)) {
+    } else if r.is_some_and(|r| has(&r.dag)) || (!stored && in_ws_dag()) {
         '*'
     } else {
         ' '
     }
+}
+
+/// The threshold shown: the one the stored results used, else (while they are stale, during
+/// a preparation) the set value; `None` for an automatic one not computed yet.
+fn shown_threshold(app: &App) -> Option<f64> {
+    app.session
+        .results
+        .as_ref()
+        .and_then(|r| r.threshold)
+        .or(match app.session.edges.threshold {
+            Threshold::Value(v) => Some(v),
+            Threshold::Auto => None,
+        })
 }
 
 /// Lines of the side panel in the strip under the grid (borders included).
@@ -155,12 +178,7 @@ pub fn render_grid(app: &App, area: Rect, buf: &mut Buffer) {
         return;
     };
     let n = m.n();
-    let t = app
-        .session
-        .results
-        .as_ref()
-        .and_then(|r| r.threshold)
-        .unwrap_or(0.5);
+    let t = shown_threshold(app).unwrap_or(0.5);
     let w = area.width as usize;
     let h = area.height as usize;
     if w <= LABEL || h < 2 {
@@ -301,7 +319,7 @@ fn side_lines(app: &App, tw: usize, keys: bool) -> Vec<Line<'static>> {
         Threshold::Value(_) => "",
         Threshold::Auto => " (auto)",
     };
-    let t = r.and_then(|r| r.threshold);
+    let t = shown_threshold(app);
     lines.push(Line::from(vec![
         Span::raw("threshold "),
         Span::styled(t.map_or("-".into(), |t| format!("{t:.2}")), th.accent()),
@@ -330,9 +348,14 @@ fn side_lines(app: &App, tw: usize, keys: bool) -> Vec<Line<'static>> {
     }
     if let Some(r) = r {
         if let Some(m) = &r.edge_matrix {
+            let arcs = if r.holds(crate::session::model::Stage::Threshold) {
+                r.dag.len()
+            } else {
+                app.ws.dag.as_ref().map_or(0, |d| d.edge_count())
+            };
             lines.push(Line::from(format!(
                 "arcs {}  skipped {}",
-                r.dag.len(),
+                arcs,
                 r.skipped.len()
             )));
             lines.push(Line::from(format!(
@@ -383,7 +406,7 @@ fn side_lines(app: &App, tw: usize, keys: bool) -> Vec<Line<'static>> {
         lines.push(Line::from(""));
         lines.push(Line::styled("+/- .01 ]/[ .05 t type", th.dim()));
         lines.push(Line::styled("a auto f force x forbid", th.dim()));
-        lines.push(Line::styled("c clear u undirected", th.dim()));
+        lines.push(Line::styled("c clear d undirected", th.dim()));
         lines.push(Line::styled("*DAG +forced xforbidden", th.dim()));
         lines.push(Line::styled("!cycle ~both ways", th.dim()));
     }

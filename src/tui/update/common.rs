@@ -4,10 +4,13 @@
 use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 
+use std::sync::atomic::Ordering;
+
 use crate::session::commands::{apply, Command};
+use crate::session::model::Stage;
 
 use crate::tui::action::JobKind;
-use crate::tui::app::{App, Level, Running};
+use crate::tui::app::{App, KeptResults, Level, Running, UNDO_RESULTS};
 use crate::tui::jobs::JobRequest;
 
 /// Puts an information message in the status line.
@@ -21,12 +24,38 @@ pub(super) fn error(app: &mut App, m: impl Into<String>) {
 }
 
 /// Applies a session command; on success marks the session dirty and says what was done.
+///
+/// A command makes the results from its stage on stale, so the running jobs that compute
+/// them are dropped (a learning job is cancelled): their results would be for settings the
+/// session no longer has. A second command of the same user action is joined to the first
+/// in the history (undone together), and the results from before each new entry are kept
+/// for undo.
 pub(super) fn command(app: &mut App, cmd: Command) -> bool {
     let what = cmd.describe();
+    let stage = cmd.stale_from();
+    let len = app.session.history.len();
+    let results = app.session.results.clone();
     match apply(&mut app.session, cmd, &crate::session::now()) {
         Ok(()) => {
             app.dirty = true;
-            info(app, what);
+            if app.session.history.len() > len {
+                let same_action = app.undo.last_command == Some(app.undo.action);
+                if let (true, Some(e)) = (same_action && len > 0, app.session.history.last_mut()) {
+                    e.joined = true;
+                }
+                keep(&mut app.undo.before, len, KeptResults(results));
+            }
+            app.undo.after.clear();
+            app.undo.last_command = Some(app.undo.action);
+            let dropped = drop_jobs_from(app, stage);
+            if dropped.is_empty() {
+                info(app, what);
+            } else {
+                info(
+                    app,
+                    format!("{what}; {} stopped (its input changed)", dropped.join(", ")),
+                );
+            }
             true
         }
         Err(e) => {
@@ -34,6 +63,52 @@ pub(super) fn command(app: &mut App, cmd: Command) -> bool {
             false
         }
     }
+}
+
+/// Puts `kept` at index `at` of an undo list (after padding it or cutting it to `at`), and
+/// forgets the oldest kept results beyond [`UNDO_RESULTS`].
+pub(super) fn keep(list: &mut Vec<Option<KeptResults>>, at: usize, kept: KeptResults) {
+    list.resize(at, None);
+    list.push(Some(kept));
+    let mut n = 0;
+    for k in list.iter_mut().rev() {
+        if k.is_some() {
+            n += 1;
+            if n > UNDO_RESULTS {
+                *k = None;
+            }
+        }
+    }
+}
+
+/// The stage a job of `kind` computes (`None`: it stores no result).
+fn job_stage(kind: JobKind) -> Option<Stage> {
+    match kind {
+        JobKind::Prepare => Some(Stage::Prepare),
+        JobKind::Learn => Some(Stage::Learn),
+        JobKind::FitEvaluate => Some(Stage::Fit),
+        JobKind::LoadData | JobKind::Predict => None,
+    }
+}
+
+/// Drops the running jobs that compute `stage` or a later one (their results are ignored
+/// when they end; a learning job is cancelled) and returns their labels.
+pub(super) fn drop_jobs_from(app: &mut App, stage: Stage) -> Vec<&'static str> {
+    let mut dropped = Vec::new();
+    app.running.retain(|r| {
+        let keep = job_stage(r.kind).is_none_or(|s| s < stage);
+        if !keep {
+            if let Some(c) = &r.cancel {
+                c.store(true, Ordering::Relaxed);
+            }
+            // A preparation is replaced by a new one right away; it is not news.
+            if r.kind != JobKind::Prepare {
+                dropped.push(r.kind.label());
+            }
+        }
+        keep
+    });
+    dropped
 }
 
 fn new_id(app: &mut App) -> u64 {

@@ -2,7 +2,7 @@
 //! job is stale (overtaken in the preparation slot, or no longer in `app.running`).
 
 use crate::session::compute::node_results;
-use crate::session::model::Results;
+use crate::session::model::{Results, Stage};
 
 use super::common::{error, info};
 use super::data::data_loaded;
@@ -67,7 +67,13 @@ fn land(app: &mut App, out: JobOutput) {
                 );
             }
             app.session.data.sha256 = Some(sha256);
-            let r = app.session.results.get_or_insert_with(Results::default);
+            // A session without results has had nothing computed: the later stages are
+            // stale until their jobs store them.
+            let r = app
+                .session
+                .results
+                .get_or_insert_with(|| Results::stale_from(Stage::Prepare));
+            r.computed(Stage::Prepare);
             r.nodes = node_results(&prepared.prep);
             // The fitted preparation goes with the nodes it was fitted for (replay compares
             // it; a stale one made a re-discretized, re-learned session fail `--check`).
@@ -114,7 +120,12 @@ fn land(app: &mut App, out: JobOutput) {
             confusion,
             baselines,
         } => {
-            let r = app.session.results.get_or_insert_with(Results::default);
+            let r = app
+                .session
+                .results
+                .get_or_insert_with(|| Results::stale_from(Stage::Prepare));
+            r.computed(Stage::Fit);
+            r.computed(Stage::Evaluate);
             r.parameters = Some(summary);
             r.baselines = baselines;
             let acc = confusion.as_ref().map(|c| c.accuracy());

@@ -9,7 +9,8 @@
 //! one module per pane (`nodes`, `learn`, `edges`, `dag`, `confusion`, `help`; a pane module
 //! never imports another). Below them: `common` (status line, commands, job ids), `threshold`
 //! (the DAG of the current threshold), `prompt` (opening a prompt), `data` (opening a data
-//! file), `slurm` (SLURM export / import) and `jobs_done` (job results).
+//! file), `slurm` (SLURM export / import), `jobs_done` (job results) and `undo` (undo and
+//! redo, in every pane).
 
 mod common;
 mod confusion;
@@ -23,6 +24,7 @@ mod nodes;
 mod prompt;
 mod slurm;
 mod threshold;
+mod undo;
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
@@ -167,6 +169,10 @@ fn escape(app: &mut App) {
 
 /// Applies one action to the app.
 pub fn update(app: &mut App, action: Action) {
+    if !matches!(action, Action::Tick) {
+        // The commands of one action are joined in the history (undone together).
+        app.undo.action += 1;
+    }
     match action {
         Action::Tick => app.ticks += 1,
         Action::Open => start_prepare(app),
@@ -234,6 +240,8 @@ pub fn update(app: &mut App, action: Action) {
         Action::Escape => escape(app),
         Action::Evaluate => confusion::evaluate(app),
         Action::TogglePosterior => app.confusion.posterior = !app.confusion.posterior,
+        Action::Undo => undo::undo(app),
+        Action::Redo => undo::redo(app),
         a => match app.pane {
             Pane::Nodes => nodes::node_action(app, &a),
             Pane::Learn => learn::learn_action(app, &a),

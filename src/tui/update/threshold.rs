@@ -2,14 +2,18 @@
 //! `update` itself (it is cheap) whenever one of them changes.
 
 use crate::ensemble::threshold_dag_with;
+use crate::session::commands::invalidate;
 use crate::session::compute;
-use crate::session::model::Results;
+use crate::session::model::{Results, Stage};
 
 use super::common::error;
 use crate::tui::app::App;
 
 /// Recomputes the DAG from the edge matrix, the threshold and the edits (cheap: the score
-/// needs one pass over the families). Without prepared data only the DAG is computed.
+/// needs one pass over the families) and stores the threshold stage's results. Without
+/// prepared data (a preparation still running) the score cannot be computed: the DAG is
+/// then drawn from the matrix alone and nothing is stored, so the stored results keep the
+/// rule of stale stages (the preparation's end refreshes again).
 pub(super) fn refresh_threshold(app: &mut App) {
     app.ws.fitted = None;
     let Some(matrix) = app.edge_matrix().cloned() else {
@@ -22,45 +26,49 @@ pub(super) fn refresh_threshold(app: &mut App) {
             .map(|&(a, b)| (names[a].clone(), names[b].clone()))
             .collect()
     };
-    let outcome = match &app.ws.prepared {
-        Some(p) if p.prep.data.names() == names.as_slice() => {
-            compute::threshold_stage(&app.session, &p.prep.data, &matrix, app.ws.truth.as_ref())
-                .map(|o| (o.threshold, o.dag, o.skipped, Some(o.score), o.shd))
-        }
-        _ => {
-            let t = compute::threshold_value(&app.session, &matrix);
-            let idx = |v: &[(String, String)]| -> Vec<(usize, usize)> {
-                v.iter()
-                    .filter_map(|(a, b)| {
-                        Some((
-                            names.iter().position(|x| x == a)?,
-                            names.iter().position(|x| x == b)?,
-                        ))
-                    })
-                    .collect()
-            };
-            threshold_dag_with(
-                &matrix.share,
-                t,
-                app.session.edges.presence,
-                &idx(&app.session.edges.forced),
-                &idx(&app.session.edges.forbidden),
-                &names,
-            )
-            .map(|th| (t, th.dag, th.skipped, None, None))
-        }
+    let prepared = app
+        .ws
+        .prepared
+        .clone()
+        .filter(|p| p.prep.data.names() == names.as_slice());
+    let Some(p) = prepared else {
+        let t = compute::threshold_value(&app.session, &matrix);
+        let idx = |v: &[(String, String)]| -> Vec<(usize, usize)> {
+            v.iter()
+                .filter_map(|(a, b)| {
+                    Some((
+                        names.iter().position(|x| x == a)?,
+                        names.iter().position(|x| x == b)?,
+                    ))
+                })
+                .collect()
+        };
+        app.ws.dag = threshold_dag_with(
+            &matrix.share,
+            t,
+            app.session.edges.presence,
+            &idx(&app.session.edges.forced),
+            &idx(&app.session.edges.forbidden),
+            &names,
+        )
+        .ok()
+        .map(|th| th.dag);
+        return;
     };
-    match outcome {
-        Ok((t, dag, skipped, score, shd)) => {
+    match compute::threshold_stage(&app.session, &p.prep.data, &matrix, app.ws.truth.as_ref()) {
+        Ok(o) => {
             let r = app.session.results.get_or_insert_with(Results::default);
-            r.threshold = Some(t);
-            r.dag = arcs(&dag.edges());
-            r.skipped = arcs(&skipped);
-            r.score = score;
-            r.shd = shd;
-            app.ws.dag = Some(dag);
+            r.computed(Stage::Threshold);
+            r.threshold = Some(o.threshold);
+            r.dag = arcs(&o.dag.edges());
+            r.skipped = arcs(&o.skipped);
+            r.score = Some(o.score);
+            r.shd = o.shd;
+            app.ws.dag = Some(o.dag);
         }
         Err(e) => {
+            // The stage cannot be computed from these settings: its results are stale.
+            invalidate(&mut app.session, Stage::Threshold);
             app.ws.dag = None;
             error(app, e.to_string());
         }
@@ -77,7 +85,11 @@ pub(super) fn store_learned(app: &mut App, learned: compute::Learned) -> (usize,
         finished_runs,
     } = learned;
     let n = matrix.n();
-    let r = app.session.results.get_or_insert_with(Results::default);
+    let r = app
+        .session
+        .results
+        .get_or_insert_with(|| Results::stale_from(Stage::Prepare));
+    r.computed(Stage::Learn);
     r.edge_matrix = Some(matrix);
     r.runs = runs;
     r.finished_runs = finished_runs;

@@ -291,6 +291,15 @@ fn record(s: &mut Session, cmd: Command, time: &str, before: Vec<Setting>) {
         Some(last) if merge => {
             last.time = time.to_string();
             last.command = cmd;
+            // The burst's old values: the first step's, plus those of settings only a later
+            // step changed (a first step to the value already set changes nothing).
+            let kept = last.before.get_or_insert_with(Vec::new);
+            for b in before {
+                let kind = std::mem::discriminant(&b);
+                if !kept.iter().any(|k| std::mem::discriminant(k) == kind) {
+                    kept.push(b);
+                }
+            }
         }
         _ => s.history.push(HistoryEntry {
             time: time.to_string(),

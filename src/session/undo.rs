@@ -304,6 +304,25 @@ mod tests {
         assert!(redo(&mut s).is_err());
     }
 
+    /// Found by the random-action test: a burst whose first step set the value already set
+    /// changed nothing, so the merged entry kept no old threshold and undoing the burst left
+    /// its last value in place.
+    #[test]
+    fn a_threshold_burst_that_starts_with_no_change_undoes_to_its_start() {
+        let mut s = session();
+        apply(&mut s, Command::SetSeed(2), "t0").unwrap();
+        apply(&mut s, Command::SetThreshold(Threshold::Value(0.5)), "t1").unwrap();
+        assert_eq!(s.history[1].before, Some(vec![]), "nothing changed yet");
+        apply(&mut s, Command::SetThreshold(Threshold::Value(0.55)), "t2").unwrap();
+        apply(&mut s, Command::SetThreshold(Threshold::Value(0.6)), "t3").unwrap();
+        assert_eq!(s.history.len(), 2);
+        undo(&mut s).unwrap();
+        assert_eq!(s.edges.threshold, Threshold::Value(0.5));
+        // The entry before can be undone in turn.
+        undo(&mut s).unwrap();
+        assert_eq!(s.seed, 1);
+    }
+
     #[test]
     fn joined_entries_go_together() {
         let mut s = session();

@@ -27,7 +27,8 @@ pub(super) fn error(app: &mut App, m: impl Into<String>) {
 ///
 /// A command makes the results from its stage on stale, so the running jobs that compute
 /// them are dropped (a learning job is cancelled): their results would be for settings the
-/// session no longer has. A second command of the same user action is joined to the first
+/// session no longer has. A change of the preparation's settings also drops the prepared
+/// data, so that no job starts on them. A second command of the same user action is joined to the first
 /// in the history (undone together), and the results from before each new entry are kept
 /// for undo.
 pub(super) fn command(app: &mut App, cmd: Command) -> bool {
@@ -48,6 +49,13 @@ pub(super) fn command(app: &mut App, cmd: Command) -> bool {
             app.undo.after.clear();
             app.undo.last_command = Some(app.undo.action);
             let dropped = drop_jobs_from(app, stage);
+            if stage == Stage::Prepare {
+                // The prepared data no longer fit the settings: nothing may learn or fit on
+                // them until the new preparation lands.
+                app.ws.prepared = None;
+                app.ws.dag = None;
+                app.ws.fitted = None;
+            }
             if dropped.is_empty() {
                 info(app, what);
             } else {

@@ -145,6 +145,50 @@ fn saves_while_jobs_run_replay_and_jobs_on_changed_inputs_are_dropped() {
     assert_eq!(check(&app.path), Vec::<String>::new());
 }
 
+/// Learning, then a discretization change before it ends: the learning job is cancelled and
+/// dropped, and learning waits for the new preparation (found by the random-action test: a
+/// second Enter started learning on the old prepared data, and its matrix landed as if
+/// current, with the preparation stale).
+#[test]
+fn learning_waits_for_the_new_preparation_after_a_discretization_change() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = learned(dir.path(), true);
+    update(&mut app, Action::Goto(Pane::Learn));
+    update(&mut app, Action::Apply);
+    let cancel = app.running[0].cancel.clone().unwrap();
+    update(&mut app, Action::Goto(Pane::Nodes));
+    for _ in 0..12 {
+        update(&mut app, Action::Down);
+    }
+    update(&mut app, Action::More);
+    update(&mut app, Action::Apply);
+    assert!(cancel.load(Ordering::Relaxed), "cancelled");
+    assert!(
+        message(&app).contains("learning stopped"),
+        "{}",
+        message(&app)
+    );
+    update(&mut app, Action::Goto(Pane::Learn));
+    update(&mut app, Action::Apply);
+    assert!(
+        message(&app).contains("not prepared yet"),
+        "{}",
+        message(&app)
+    );
+    update(&mut app, Action::Save);
+    assert_eq!(
+        app.session.results.as_ref().unwrap().stale,
+        Some(Stage::Prepare)
+    );
+    assert_eq!(check(&app.path), Vec::<String>::new());
+    drive(&mut app);
+    let r = app.session.results.as_ref().unwrap();
+    assert_eq!(r.stale, Some(Stage::Learn));
+    assert!(r.edge_matrix.is_none(), "the old learning did not land");
+    update(&mut app, Action::Save);
+    assert_eq!(check(&app.path), Vec::<String>::new());
+}
+
 /// Forcing the reverse of a forced arc would make every threshold fail (a cycle of forced
 /// arcs): it is refused with the cycle named, and the session still replays.
 #[test]

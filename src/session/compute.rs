@@ -31,7 +31,8 @@ use crate::score::Scorer;
 use crate::session::cv::{self, CvOutcome, EvalConfig, FoldData, Structure};
 use crate::session::finished::FinishedRuns;
 use crate::session::model::{
-    Baseline, FoldStructure, NodeResult, ParameterSummary, Results, Session, SplitMethod, Threshold,
+    Baseline, FoldStructure, NodeResult, ParameterSummary, Results, Session, SplitMethod, Stage,
+    Threshold,
 };
 use crate::{Error, Result};
 
@@ -451,7 +452,9 @@ pub struct Computed {
     pub warnings: Vec<String>,
 }
 
-/// Computes all results of a session whose file is in `base`.
+/// Computes the results of a session whose file is in `base`: the stages its stored results
+/// hold, i.e. those before [`Results::stale`] (every stage when nothing is stored or nothing
+/// is stale), so that replay and the stored results follow one rule for stale stages.
 pub fn compute_all(
     s: &Session,
     base: &Path,
@@ -459,79 +462,99 @@ pub fn compute_all(
     events: Option<Sender<Event>>,
     cancel: Option<&AtomicBool>,
 ) -> Result<Computed> {
-    compute_all_in(s, base, options, cancel, |s, data| {
+    let stale = s.results.as_ref().and_then(|r| r.stale);
+    compute_all_in(s, base, stale, options, cancel, |s, data| {
         // A cancelled job's session recomputes exactly the runs that finished.
         let only = s.results.as_ref().and_then(|r| r.finished_runs.as_ref());
         learn_stage(s, data, options, events, cancel, only)
     })
 }
 
-/// [`compute_all`] with the learning stage given: `learn` returns the edge matrix and the
-/// runs for the prepared data (a merge of shard parts, for one). A cross-validation's folds
-/// learn with the default run options.
+/// The stages before `stale` (every stage for `None`), with the learning stage given:
+/// `learn` returns the edge matrix and the runs for the prepared data (a merge of shard
+/// parts, for one). The results record `stale`. Learning needs learning settings, and the
+/// fit a model: without them those stages (and the ones after) are not computed. A
+/// cross-validation's folds learn with the default run options.
 pub fn compute_all_with(
     s: &Session,
     base: &Path,
+    stale: Option<Stage>,
     learn: impl FnOnce(&Session, &Dataset) -> Result<Learned>,
 ) -> Result<Computed> {
-    compute_all_in(s, base, &RunOptions::default(), None, learn)
+    compute_all_in(s, base, stale, &RunOptions::default(), None, learn)
 }
 
 fn compute_all_in(
     s: &Session,
     base: &Path,
+    stale: Option<Stage>,
     options: &RunOptions,
     cancel: Option<&AtomicBool>,
     learn: impl FnOnce(&Session, &Dataset) -> Result<Learned>,
 ) -> Result<Computed> {
+    let wanted = |stage: Stage| stale.is_none_or(|x| stage < x);
+    if !wanted(Stage::Prepare) {
+        // Nothing is stored: only the data's hash is recorded.
+        let path = resolve(base, &s.data.path);
+        let sha256 = file_sha256(&path)?;
+        return Ok(Computed {
+            results: Results::stale_from(Stage::Prepare),
+            hash_changed: s.data.sha256.as_ref().is_some_and(|h| *h != sha256),
+            sha256,
+            warnings: Vec::new(),
+        });
+    }
     let loaded = load_data(s, base)?;
     let prepared = prepare_stage(s, base, &loaded.table)?;
     let data = &prepared.prep.data;
     let mut results = Results {
+        stale,
         nodes: node_results(&prepared.prep),
         rows: (data.rows(), prepared.test.as_ref().map_or(0, Dataset::rows)),
         prep: Some(prepared.prep.prepared.clone()),
         test_sha256: prepared.test_sha256.clone(),
         ..Results::default()
     };
-    if s.learning.is_some() {
+    if s.learning.is_some() && wanted(Stage::Learn) {
         let Learned {
             matrix,
             runs,
             finished_runs,
         } = learn(s, data)?;
-        let truth = truth_dag(s, base, data.names())?;
-        let th = threshold_stage(s, data, &matrix, truth.as_ref())?;
-        let names = data.names();
-        let arcs = |v: &[(usize, usize)]| -> Vec<(String, String)> {
-            v.iter()
-                .map(|&(a, b)| (names[a].clone(), names[b].clone()))
-                .collect()
-        };
         results.runs = runs;
         results.finished_runs = finished_runs;
-        results.threshold = Some(th.threshold);
-        results.dag = arcs(&th.dag.edges());
-        results.skipped = arcs(&th.skipped);
-        results.score = Some(th.score);
-        results.shd = th.shd;
-        results.edge_matrix = Some(matrix);
-        // Stale model settings (the DAG changed after the fit) ask for no fit: the same
-        // rule that dropped the stored fit (see `commands::invalidate`).
-        if s.model.as_ref().is_some_and(|m| !m.stale) {
-            let (fitted, summary) = fit_stage(s, data, &th.dag)?;
-            results.parameters = Some(summary);
-            let folds = s.split.as_ref().and_then(|sp| sp.folds());
-            if folds.is_some() && target(s).is_some() {
-                let cv = cv_stage(s, &loaded.table, &th.dag, options, cancel)?;
-                results.confusion = Some((&cv.confusion).into());
-                results.baselines = cv.baselines;
-                results.cv = Some(cv.scores);
-            } else if let (Some(test), Some(t)) = (&prepared.test, target(s)) {
-                results.confusion = Some((&evaluate_stage(s, &fitted, test)?).into());
-                results.baselines = baselines_stage(s, data, test, &t)?;
+        if wanted(Stage::Threshold) {
+            let truth = truth_dag(s, base, data.names())?;
+            let th = threshold_stage(s, data, &matrix, truth.as_ref())?;
+            let names = data.names();
+            let arcs = |v: &[(usize, usize)]| -> Vec<(String, String)> {
+                v.iter()
+                    .map(|&(a, b)| (names[a].clone(), names[b].clone()))
+                    .collect()
+            };
+            results.threshold = Some(th.threshold);
+            results.dag = arcs(&th.dag.edges());
+            results.skipped = arcs(&th.skipped);
+            results.score = Some(th.score);
+            results.shd = th.shd;
+            if s.model.is_some() && wanted(Stage::Fit) {
+                let (fitted, summary) = fit_stage(s, data, &th.dag)?;
+                results.parameters = Some(summary);
+                let folds = s.split.as_ref().and_then(|sp| sp.folds());
+                if !wanted(Stage::Evaluate) {
+                    // The evaluation is stale: not stored, not computed.
+                } else if folds.is_some() && target(s).is_some() {
+                    let cv = cv_stage(s, &loaded.table, &th.dag, options, cancel)?;
+                    results.confusion = Some((&cv.confusion).into());
+                    results.baselines = cv.baselines;
+                    results.cv = Some(cv.scores);
+                } else if let (Some(test), Some(t)) = (&prepared.test, target(s)) {
+                    results.confusion = Some((&evaluate_stage(s, &fitted, test)?).into());
+                    results.baselines = baselines_stage(s, data, test, &t)?;
+                }
             }
         }
+        results.edge_matrix = Some(matrix);
     }
     let mut warnings: Vec<String> =
         crate::data::missing::Missing::report(&s.data.path, loaded.dropped)

@@ -162,6 +162,7 @@ fn session(
             ..Results::default()
         }),
         history: vec![],
+        redo: Vec::new(),
     };
     let p = dir.join(file);
     bnlab::session::save(&s, &p).unwrap();

@@ -112,6 +112,7 @@ fn car_session(dir: &Path, split: Split, reversed_nodes: bool) -> PathBuf {
         }),
         results: None,
         history: vec![],
+        redo: Vec::new(),
     };
     let path = dir.join("carcv.ron");
     bnlab::session::save(&s, &path).unwrap();

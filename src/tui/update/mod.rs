@@ -10,7 +10,8 @@
 //! never imports another). Below them: `common` (status line, commands, job ids), `threshold`
 //! (the DAG of the current threshold), `prompt` (opening a prompt), `data` (opening a data
 //! file), `slurm` (SLURM export / import), `jobs_done` (job results), `find` (`/` and `n` in
-//! the panes that list nodes) and `reference` (what the DAG pane compares with).
+//! the panes that list nodes), `reference` (what the DAG pane compares with) and `undo`
+//! (undo and redo, in every pane).
 
 mod common;
 mod confusion;
@@ -26,6 +27,7 @@ mod prompt;
 mod reference;
 mod slurm;
 mod threshold;
+mod undo;
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
@@ -172,6 +174,10 @@ fn escape(app: &mut App) {
 
 /// Applies one action to the app.
 pub fn update(app: &mut App, action: Action) {
+    if !matches!(action, Action::Tick) {
+        // The commands of one action are joined in the history (undone together).
+        app.undo.action += 1;
+    }
     match action {
         Action::Tick => app.ticks += 1,
         Action::Open => start_prepare(app),
@@ -239,6 +245,8 @@ pub fn update(app: &mut App, action: Action) {
         Action::Escape => escape(app),
         Action::Evaluate => confusion::evaluate(app),
         Action::TogglePosterior => app.confusion.posterior = !app.confusion.posterior,
+        Action::Undo => undo::undo(app),
+        Action::Redo => undo::redo(app),
         a => match app.pane {
             Pane::Nodes => nodes::node_action(app, &a),
             Pane::Learn => learn::learn_action(app, &a),

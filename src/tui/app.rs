@@ -195,40 +195,66 @@ impl LearnProgress {
         self.stopped + self.never_started
     }
 
-    /// Seconds until the last run ends, estimated from the runs' own durations (`None`
-    /// before any run finished).
+    /// Seconds until the last run ends, estimated from the finished runs' durations and the
+    /// runs left (`None` before any run finished).
     ///
-    /// A run in progress for `t` seconds is expected to take the mean of the finished
-    /// durations longer than `t`, less `t` (a run already slower than every finished one:
-    /// as long again as it has run). Runs not started yet take the mean duration each;
-    /// together with the running runs' remainders they share the workers. The ETA is the
-    /// larger of that shared time and the longest single remainder, since a slow last run
-    /// cannot be split.
+    /// A run in progress for `t` seconds is expected to last as long as the mean of the
+    /// finished durations longer than `t` (a run already slower than every finished one: `t`
+    /// plus the mean duration). The first runs to finish are the short ones, so the mean
+    /// duration of a queued run counts the running runs at their expected lengths too
+    /// (otherwise it is too small early on). The queued runs are then handed to the workers
+    /// as they become free, as the runner does; the ETA is when the last one ends.
     pub fn eta(&self, now: Instant) -> Option<f64> {
         if self.durations.is_empty() {
             return None;
         }
         let mean = self.durations.iter().sum::<f64>() / self.durations.len() as f64;
-        let running: Vec<f64> = self
+        // (elapsed, expected length) of each running run.
+        let running: Vec<(f64, f64)> = self
             .workers
             .iter()
             .flatten()
             .map(|w| {
                 let t = now.saturating_duration_since(w.started).as_secs_f64();
-                let longer: Vec<f64> = self.durations.iter().copied().filter(|&d| d > t).collect();
-                if longer.is_empty() {
-                    t
-                } else {
-                    longer.iter().sum::<f64>() / longer.len() as f64 - t
-                }
+                let (sum, n) = self
+                    .durations
+                    .iter()
+                    .filter(|&&d| d > t)
+                    .fold((0.0, 0usize), |(s, n), &d| (s + d, n + 1));
+                let full = if n == 0 { t + mean } else { sum / n as f64 };
+                (t, full)
             })
             .collect();
+        let known = self.durations.iter().sum::<f64>() + running.iter().map(|r| r.1).sum::<f64>();
+        let per_run = known / (self.durations.len() + running.len()) as f64;
         let ended = self.done + self.failed + self.cancelled();
         let queued = self.total.saturating_sub(ended + running.len());
-        let workers = self.workers.len().max(1) as f64;
-        let shared = (queued as f64 * mean + running.iter().sum::<f64>()) / workers;
-        Some(running.iter().copied().fold(shared, f64::max))
+        // Each worker is free after its run's expected remainder; queued runs go to the
+        // first free worker, as the runner hands them out.
+        let mut free: Vec<f64> = running.iter().map(|&(t, full)| full - t).collect();
+        free.resize(self.workers.len().max(1).max(free.len()), 0.0);
+        Some(finish_time(free, queued, per_run))
     }
+}
+
+/// When the last of `queued` runs of `per_run` seconds ends on workers free after `free`
+/// seconds, each taking the next run when it is free.
+fn finish_time(mut free: Vec<f64>, mut queued: usize, per_run: f64) -> f64 {
+    free.sort_by(f64::total_cmp);
+    // One by one until the workers' free times are within a run of each other (the loop is
+    // bounded by the spread over the run length)...
+    while queued > 0 && free[free.len() - 1] - free[0] > per_run {
+        free[0] += per_run;
+        queued -= 1;
+        free.sort_by(f64::total_cmp);
+    }
+    // ...then round by round: each worker takes queued / w runs, the first ones one more.
+    let w = free.len();
+    let (rounds, extra) = (queued / w, queued % w);
+    free.iter()
+        .enumerate()
+        .map(|(i, &f)| f + (rounds + usize::from(i < extra)) as f64 * per_run)
+        .fold(0.0, f64::max)
 }
 
 /// View state of the Learn pane.

@@ -2049,33 +2049,136 @@ fn cancel_then_save_replays_exactly_the_finished_runs() {
     assert!(r.finished_runs.is_none());
 }
 
+/// Runs `durations` on `workers` workers, each taking the next run when it is free (as the
+/// runner does), and returns each run's (start, end) in seconds.
+fn schedule(durations: &[f64], workers: usize) -> Vec<(f64, f64)> {
+    let mut free = vec![0.0f64; workers];
+    durations
+        .iter()
+        .map(|&d| {
+            let w = (0..workers)
+                .min_by(|&a, &b| free[a].total_cmp(&free[b]))
+                .unwrap();
+            let start = free[w];
+            free[w] = start + d;
+            (start, start + d)
+        })
+        .collect()
+}
+
+/// The progress record of the simulated `runs` at `s` seconds (a synthetic clock: no real
+/// timing).
+fn progress_at(
+    runs: &[(f64, f64)],
+    workers: usize,
+    s: f64,
+    base: std::time::Instant,
+) -> bnlab::tui::app::LearnProgress {
+    use bnlab::tui::app::{LearnProgress, WorkerState};
+    let mut p = LearnProgress::new(base);
+    p.total = runs.len();
+    let mut finished: Vec<(f64, f64)> = runs.iter().copied().filter(|r| r.1 <= s).collect();
+    finished.sort_by(|a, b| a.1.total_cmp(&b.1));
+    p.done = finished.len();
+    p.durations = finished.iter().map(|r| r.1 - r.0).collect();
+    p.workers = vec![None; workers];
+    let running = runs.iter().enumerate().filter(|(_, r)| r.0 <= s && r.1 > s);
+    for (slot, (run, r)) in running.enumerate() {
+        p.workers[slot] = Some(WorkerState {
+            run,
+            iteration: 0,
+            score: None,
+            started: base + std::time::Duration::from_secs_f64(r.0),
+        });
+    }
+    p
+}
+
 #[test]
 fn eta_comes_from_the_runs_own_durations() {
-    use bnlab::tui::app::{LearnProgress, WorkerState};
     let now = std::time::Instant::now();
-    let mut p = LearnProgress::new(now);
+    // Hand-computed case: 10 runs, 6 finished, two workers 3 s and 1.5 s into their runs.
+    let mut p = bnlab::tui::app::LearnProgress::new(now);
     p.total = 10;
     assert_eq!(p.eta(now), None, "no finished run yet");
     p.done = 6;
     p.durations = vec![1.0, 1.0, 1.0, 1.0, 2.0, 6.0];
-    let worker = |secs: u64| {
-        Some(WorkerState {
+    let worker = |ms: u64| {
+        Some(bnlab::tui::app::WorkerState {
             run: 0,
             iteration: 0,
             score: None,
-            started: now - std::time::Duration::from_secs(secs),
+            started: now - std::time::Duration::from_millis(ms),
         })
     };
-    // Two workers, 3 s and 1.5 s into their runs; 2 runs queued (mean 2 s each).
-    p.workers = vec![worker(3), worker(0)];
-    p.workers[1].as_mut().unwrap().started = now - std::time::Duration::from_millis(1500);
-    // Worker 0: the finished runs longer than 3 s average 6 s: 3 s left. Worker 1: those
-    // longer than 1.5 s average 4 s: 2.5 s left. Shared: (2 * 2 + 3 + 2.5) / 2 = 4.75 s.
-    assert!((p.eta(now).unwrap() - 4.75).abs() < 1e-9);
-    // The last run, slower than all finished ones (10 s in): as long again.
+    p.workers = vec![worker(3000), worker(1500)];
+    // Worker 0: the finished runs longer than 3 s average 6 s (3 s left); worker 1: those
+    // longer than 1.5 s average 4 s (2.5 s left). A queued run: (12 + 6 + 4) / 8 = 2.75 s.
+    // The two queued runs go to worker 1 at 2.5 s and worker 0 at 3 s: the last ends at
+    // 3 + 2.75 = 5.75 s.
+    assert!(
+        (p.eta(now).unwrap() - 5.75).abs() < 1e-9,
+        "{:?}",
+        p.eta(now)
+    );
+    // The last run, slower than all finished ones (10 s in): a mean duration (2 s) more.
     p.done = 9;
-    p.workers = vec![worker(10), None];
-    assert!((p.eta(now).unwrap() - 10.0).abs() < 1e-9);
+    p.workers = vec![worker(10_000), None];
+    assert!((p.eta(now).unwrap() - 2.0).abs() < 1e-9);
+
+    // Simulated ensembles: seeded durations of several shapes, 1000 runs scheduled on 1-8
+    // workers, the ETA taken at run ends and halfway between them, from the moment a tenth
+    // of the runs are done until nine tenths are: within 30 % of the time really left.
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(27);
+    let mut uniform = move || rng.random::<f64>();
+    type Shape = fn(f64, f64) -> f64;
+    let shapes: [(&str, Shape); 5] = [
+        ("even", |u, _| 0.9 + 0.2 * u),
+        ("uniform 1-3 s", |u, _| 1.0 + 2.0 * u),
+        (
+            "bimodal",
+            |u, v| if u < 0.8 { 1.0 + 0.1 * v } else { 6.0 + v },
+        ),
+        ("log-normal", |u, v| {
+            let z = (-2.0 * (u.max(1e-12)).ln()).sqrt() * (std::f64::consts::TAU * v).cos();
+            (0.75 * z).exp()
+        }),
+        ("exponential", |u, _| -(1.0 - u).ln() + 0.05),
+    ];
+    for (name, shape) in shapes {
+        for (n, workers) in [(1000, 1), (1000, 2), (1000, 4), (1000, 8)] {
+            let durations: Vec<f64> = (0..n).map(|_| shape(uniform(), uniform())).collect();
+            let runs = schedule(&durations, workers);
+            let end = runs.iter().map(|r| r.1).fold(0.0, f64::max);
+            let last_start = runs.iter().map(|r| r.0).fold(0.0, f64::max);
+            let mut times: Vec<f64> = runs.iter().map(|r| r.1).collect();
+            times.sort_by(f64::total_cmp);
+            let mids: Vec<f64> = times.windows(2).map(|w| (w[0] + w[1]) / 2.0).collect();
+            times.extend(mids);
+            times = times.into_iter().step_by(4).collect();
+            let (mut ok, mut worst, mut total) = (0usize, 0.0f64, 0usize);
+            for s in times {
+                let p = progress_at(&runs, workers, s, now);
+                if p.done * 10 < n || p.done * 10 > 9 * n {
+                    continue;
+                }
+                let eta = p.eta(now + std::time::Duration::from_secs_f64(s)).unwrap();
+                let left = end - s;
+                let err = (eta - left).abs() / left;
+                ok += usize::from(err <= 0.3);
+                worst = worst.max(err);
+                total += 1;
+            }
+            // Sampling noise (the runs left are not the runs done) allows a few misses.
+            assert!(
+                ok * 100 >= total * 99 && worst <= 0.5 && total > 300,
+                "{name}, {n} runs on {workers} workers: {ok} of {total} ETAs within 30 %, \
+                 the worst {:.0} % off",
+                worst * 100.0
+            );
+        }
+    }
 }
 
 #[test]

@@ -132,8 +132,10 @@ pub enum Action {
     TypeField,
     /// A character typed into the prompt.
     PromptChar(char),
-    /// Delete the prompt's last character.
+    /// Delete the character before the prompt's cursor.
     PromptBackspace,
+    /// Move the prompt's cursor, delete part of its text, or complete a path.
+    PromptEdit(PromptEdit),
     /// Accept the typed value.
     PromptCommit,
     /// Read this data file (relative to the working directory) into the session.
@@ -192,6 +194,44 @@ impl Pane {
     /// Position in tab order.
     pub fn index(self) -> usize {
         Pane::ALL.iter().position(|p| *p == self).unwrap_or(0)
+    }
+}
+
+/// An edit of a prompt's text other than typing and Backspace.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PromptEdit {
+    /// Cursor one character left.
+    Left,
+    /// Cursor one character right.
+    Right,
+    /// Cursor to the start.
+    Home,
+    /// Cursor to the end.
+    End,
+    /// Delete the character under the cursor.
+    Delete,
+    /// Delete from the start to the cursor (readline's Ctrl-U).
+    KillStart,
+    /// Delete the word (or path component) before the cursor (Ctrl-W).
+    KillWord,
+    /// Complete the path before the cursor (Tab).
+    Complete,
+}
+
+impl PromptKind {
+    /// Whether the prompt asks for a file or directory (Tab completes paths).
+    pub fn is_path(self) -> bool {
+        matches!(
+            self,
+            PromptKind::DataPath
+                | PromptKind::PredictData
+                | PromptKind::PredictSave
+                | PromptKind::ExportDot
+                | PromptKind::ExportBif
+                | PromptKind::Reference
+                | PromptKind::SlurmExport
+                | PromptKind::SlurmImport
+        )
     }
 }
 

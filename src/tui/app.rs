@@ -51,6 +51,16 @@ pub struct Prompt {
     pub kind: PromptKind,
     /// The text so far.
     pub text: String,
+    /// The cursor, in characters from the start (`text.chars().count()`: at the end).
+    pub cursor: usize,
+}
+
+impl Prompt {
+    /// A prompt of `kind` holding `text`, the cursor at its end.
+    pub fn new(kind: PromptKind, text: String) -> Self {
+        let cursor = text.chars().count();
+        Prompt { kind, text, cursor }
+    }
 }
 
 /// Severity of a status message.

@@ -5,7 +5,7 @@
 use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
 
 use super::action::Action;
-use super::action::{Pane, PromptKind};
+use super::action::{Pane, PromptEdit, PromptKind};
 use super::app::App;
 
 /// One key.
@@ -20,6 +20,10 @@ const fn ch(c: char) -> Key {
 
 const fn code(c: KeyCode) -> Key {
     Key(c, NONE)
+}
+
+const fn ctrl(c: char) -> Key {
+    Key(KeyCode::Char(c), KeyModifiers::CONTROL)
 }
 
 const fn shift(c: KeyCode) -> Key {
@@ -316,6 +320,46 @@ pub const PROMPT: &[Binding] = &[
         &[code(KeyCode::Backspace)],
         Action::PromptBackspace,
         "delete a character",
+    ),
+    b(
+        &[code(KeyCode::Delete)],
+        Action::PromptEdit(PromptEdit::Delete),
+        "delete under the cursor",
+    ),
+    b(
+        &[code(KeyCode::Left)],
+        Action::PromptEdit(PromptEdit::Left),
+        "cursor left",
+    ),
+    b(
+        &[code(KeyCode::Right)],
+        Action::PromptEdit(PromptEdit::Right),
+        "cursor right",
+    ),
+    b(
+        &[code(KeyCode::Home), ctrl('a')],
+        Action::PromptEdit(PromptEdit::Home),
+        "cursor to the start",
+    ),
+    b(
+        &[code(KeyCode::End), ctrl('e')],
+        Action::PromptEdit(PromptEdit::End),
+        "cursor to the end",
+    ),
+    b(
+        &[ctrl('u')],
+        Action::PromptEdit(PromptEdit::KillStart),
+        "delete to the start",
+    ),
+    b(
+        &[ctrl('w')],
+        Action::PromptEdit(PromptEdit::KillWord),
+        "delete the word before",
+    ),
+    b(
+        &[code(KeyCode::Tab)],
+        Action::PromptEdit(PromptEdit::Complete),
+        "complete a path",
     ),
 ];
 

@@ -1909,6 +1909,7 @@ fn job_errors_keep_their_kind() {
 
 mod dag_pane;
 mod predict_pane;
+mod small_things;
 
 /// `bnlab replay FILE --check --json`: (exit code, differences).
 fn replay_check(path: &Path) -> (i32, Vec<String>) {

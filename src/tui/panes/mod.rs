@@ -159,20 +159,28 @@ fn draw_prompt(f: &mut Frame, app: &App, p: &super::app::Prompt, body: Rect) {
         1,
     );
     let label = format!(" {}: ", p.kind.label());
-    let room = (area.width as usize).saturating_sub(label.chars().count() + 2);
-    let n = p.text.chars().count();
-    let shown: String = if n > room {
-        let tail: String = p.text.chars().skip(n - room.saturating_sub(1)).collect();
-        format!("~{tail}")
-    } else {
-        p.text.clone()
-    };
+    // Cells for the text and the cursor; a text longer than that scrolls to keep the cursor
+    // in view, a '~' marking a cut start.
+    let room = (area.width as usize)
+        .saturating_sub(label.chars().count() + 1)
+        .max(2);
+    let chars: Vec<char> = p.text.chars().collect();
+    let cursor = p.cursor.min(chars.len());
+    let start = (cursor + 1).saturating_sub(room);
+    let end = (start + room).min(chars.len());
+    let mut before: String = chars[start..cursor].iter().collect();
+    if start > 0 {
+        before.replace_range(..before.chars().next().map_or(0, char::len_utf8), "~");
+    }
+    let under: String = chars.get(cursor).map_or("_".into(), |c| c.to_string());
+    let after: String = chars[(cursor + 1).min(end)..end].iter().collect();
     f.render_widget(ratatui::widgets::Clear, area);
     f.render_widget(
         Paragraph::new(Line::from(vec![
             Span::styled(label, th.accent()),
-            Span::raw(shown),
-            Span::raw("_"),
+            Span::raw(before),
+            Span::styled(under, Style::new().add_modifier(Modifier::UNDERLINED)),
+            Span::raw(after),
         ]))
         .style(Style::new().add_modifier(Modifier::REVERSED)),
         area,

@@ -213,18 +213,9 @@ pub fn update(app: &mut App, action: Action) {
         }
         Action::Goto(p) => app.pane = p,
         Action::StartPrompt(kind) => start_prompt(app, kind),
-        Action::PromptChar(c) => {
-            if let Some(p) = app.prompt.as_mut() {
-                if p.text.chars().count() < 400 {
-                    p.text.push(c);
-                }
-            }
-        }
-        Action::PromptBackspace => {
-            if let Some(p) = app.prompt.as_mut() {
-                p.text.pop();
-            }
-        }
+        Action::PromptChar(c) => prompt::type_char(app, c),
+        Action::PromptBackspace => prompt::backspace(app),
+        Action::PromptEdit(e) => prompt::edit(app, e),
         Action::PromptCommit => commit_prompt(app),
         Action::OpenData(path) => data::open_data(app, path),
         Action::ToggleHelp => {

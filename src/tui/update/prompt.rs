@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 use crate::prep::spec::{Discretize, NodeKind, NodeSpec, Reduce};
 use crate::session::compute;
 
-use super::common::error;
-use crate::tui::action::PromptKind;
+use super::common::{error, info};
+use crate::tui::action::{PromptEdit, PromptKind};
 use crate::tui::app::{App, EvalSettings, Prompt};
 use crate::tui::panes::short_number;
 
@@ -163,7 +163,7 @@ fn prompt_start(app: &App, kind: PromptKind) -> Result<String, String> {
 /// Opens a prompt of `kind` with its current value (or says why there is none).
 pub(super) fn start_prompt(app: &mut App, kind: PromptKind) {
     match prompt_start(app, kind) {
-        Ok(text) => app.prompt = Some(Prompt { kind, text }),
+        Ok(text) => app.prompt = Some(Prompt::new(kind, text)),
         Err(m) => error(app, m),
     }
 }
@@ -191,4 +191,148 @@ pub(super) fn eval_target(e: &EvalSettings) -> Option<String> {
     e.target
         .clone()
         .or_else(|| e.split.as_ref().map(|s| s.target.clone()))
+}
+
+/// The byte offset of character `i` of `s` (its length past the end).
+fn byte_at(s: &str, i: usize) -> usize {
+    s.char_indices().nth(i).map_or(s.len(), |(b, _)| b)
+}
+
+/// Types `c` at the prompt's cursor (at most 400 characters).
+pub(super) fn type_char(app: &mut App, c: char) {
+    if let Some(p) = app.prompt.as_mut() {
+        if p.text.chars().count() < 400 {
+            let at = byte_at(&p.text, p.cursor);
+            p.text.insert(at, c);
+            p.cursor += 1;
+        }
+    }
+}
+
+/// Deletes the character before the prompt's cursor.
+pub(super) fn backspace(app: &mut App) {
+    if let Some(p) = app.prompt.as_mut() {
+        if p.cursor > 0 {
+            p.cursor -= 1;
+            let at = byte_at(&p.text, p.cursor);
+            p.text.remove(at);
+        }
+    }
+}
+
+/// Whether `c` ends a word for Ctrl-W: white space, a path separator or a list separator.
+fn word_break(c: char) -> bool {
+    c.is_whitespace() || matches!(c, '/' | ',' | ';')
+}
+
+/// Applies a cursor move, deletion or completion to the open prompt.
+pub(super) fn edit(app: &mut App, e: PromptEdit) {
+    let Some(p) = app.prompt.as_mut() else { return };
+    let n = p.text.chars().count();
+    match e {
+        PromptEdit::Left => p.cursor = p.cursor.saturating_sub(1),
+        PromptEdit::Right => p.cursor = (p.cursor + 1).min(n),
+        PromptEdit::Home => p.cursor = 0,
+        PromptEdit::End => p.cursor = n,
+        PromptEdit::Delete => {
+            if p.cursor < n {
+                let at = byte_at(&p.text, p.cursor);
+                p.text.remove(at);
+            }
+        }
+        PromptEdit::KillStart => {
+            let at = byte_at(&p.text, p.cursor);
+            p.text.replace_range(..at, "");
+            p.cursor = 0;
+        }
+        PromptEdit::KillWord => {
+            let before: Vec<char> = p.text.chars().take(p.cursor).collect();
+            // Separators right before the cursor go with the word before them.
+            let mut i = before.len();
+            while i > 0 && word_break(before[i - 1]) {
+                i -= 1;
+            }
+            while i > 0 && !word_break(before[i - 1]) {
+                i -= 1;
+            }
+            let (from, to) = (byte_at(&p.text, i), byte_at(&p.text, p.cursor));
+            p.text.replace_range(from..to, "");
+            p.cursor = i;
+        }
+        PromptEdit::Complete => complete(app),
+    }
+}
+
+/// Tab: completes the path before the cursor to the longest prefix its directory's entries
+/// share (a directory gets a trailing `/`); with several matches the status line lists them.
+/// Relative paths are relative to the working directory, as the prompts read them.
+fn complete(app: &mut App) {
+    let Some(p) = app.prompt.as_ref() else { return };
+    if !p.kind.is_path() {
+        return info(app, "Tab completes paths only in prompts for a file");
+    }
+    let at = byte_at(&p.text, p.cursor);
+    let typed = p.text[..at].to_string();
+    let (dir_part, prefix) = match typed.rfind('/') {
+        Some(i) => (typed[..=i].to_string(), typed[i + 1..].to_string()),
+        None => (String::new(), typed.clone()),
+    };
+    let dir = if dir_part.is_empty() {
+        PathBuf::from(".")
+    } else if let Some(rest) = dir_part.strip_prefix("~/") {
+        std::env::var_os("HOME")
+            .map_or_else(|| PathBuf::from(&dir_part), |h| Path::new(&h).join(rest))
+    } else {
+        PathBuf::from(&dir_part)
+    };
+    let Ok(entries) = std::fs::read_dir(&dir) else {
+        return error(
+            app,
+            format!("cannot complete: cannot read {}", dir.display()),
+        );
+    };
+    let mut matches: Vec<(String, bool)> = entries
+        .flatten()
+        .filter_map(|e| {
+            let name = e.file_name().to_string_lossy().into_owned();
+            let hidden = name.starts_with('.') && !prefix.starts_with('.');
+            (name.starts_with(&prefix) && !hidden).then(|| {
+                let is_dir = e.path().is_dir();
+                (name, is_dir)
+            })
+        })
+        .collect();
+    matches.sort();
+    let Some(first) = matches.first() else {
+        return error(
+            app,
+            format!("no file in {} starts with '{prefix}'", dir.display()),
+        );
+    };
+    let mut common = first.0.clone();
+    for (m, _) in &matches[1..] {
+        let keep = common
+            .chars()
+            .zip(m.chars())
+            .take_while(|(a, b)| a == b)
+            .count();
+        common = common.chars().take(keep).collect();
+    }
+    if matches.len() == 1 && first.1 {
+        common.push('/');
+    }
+    let listed = (matches.len() > 1).then(|| {
+        let names: Vec<String> = matches
+            .iter()
+            .map(|(m, d)| if *d { format!("{m}/") } else { m.clone() })
+            .collect();
+        format!("{} matches: {}", names.len(), names.join("  "))
+    });
+    let p = app.prompt.as_mut().expect("checked");
+    let insert = &common[prefix.len()..];
+    p.text.insert_str(at, insert);
+    p.cursor += insert.chars().count();
+    if let Some(m) = listed {
+        info(app, m);
+    }
 }

@@ -1,0 +1,138 @@
+//! Issue 27's "smaller things": prompt editing (cursor, Ctrl-U, Ctrl-W, Home/End, Tab path
+//! completion), through the update loop and the key map.
+
+use super::*;
+use bnlab::tui::action::PromptEdit;
+use crossterm::event::{KeyCode, KeyEvent, KeyModifiers};
+
+fn key(app: &mut App, code: KeyCode, mods: KeyModifiers) {
+    let a = bnlab::tui::keymap::map_key(app, KeyEvent::new(code, mods))
+        .unwrap_or_else(|| panic!("{code:?} {mods:?} is not bound while typing"));
+    update(app, a);
+}
+
+fn typed(app: &App) -> (String, usize) {
+    let p = app.prompt.as_ref().unwrap();
+    (p.text.clone(), p.cursor)
+}
+
+#[test]
+fn prompts_take_cursor_keys_ctrl_u_ctrl_w_and_home_end() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = opened(dir.path(), false);
+    update(&mut app, Action::StartPrompt(PromptKind::DataPath));
+    let start = typed(&app).0;
+    assert_eq!(
+        typed(&app).1,
+        start.chars().count(),
+        "the cursor starts at the end"
+    );
+    let none = KeyModifiers::NONE;
+    let ctrl = KeyModifiers::CONTROL;
+    // Ctrl-U at the end deletes everything.
+    key(&mut app, KeyCode::Char('u'), ctrl);
+    assert_eq!(typed(&app), (String::new(), 0));
+    for c in "/data/runs/grasp.csv".chars() {
+        key(&mut app, KeyCode::Char(c), none);
+    }
+    // Ctrl-W removes the last path component, then the one before (with its slash).
+    key(&mut app, KeyCode::Char('w'), ctrl);
+    assert_eq!(typed(&app), ("/data/runs/".into(), 11));
+    key(&mut app, KeyCode::Char('w'), ctrl);
+    assert_eq!(typed(&app), ("/data/".into(), 6));
+    // Home, typing inserts at the cursor; End and Left/Right move it.
+    key(&mut app, KeyCode::Home, none);
+    assert_eq!(typed(&app).1, 0);
+    key(&mut app, KeyCode::Char('~'), none);
+    assert_eq!(typed(&app), ("~/data/".into(), 1));
+    key(&mut app, KeyCode::End, none);
+    assert_eq!(typed(&app).1, 7);
+    key(&mut app, KeyCode::Left, none);
+    key(&mut app, KeyCode::Left, none);
+    key(&mut app, KeyCode::Backspace, none);
+    assert_eq!(typed(&app), ("~/daa/".into(), 4));
+    key(&mut app, KeyCode::Delete, none);
+    assert_eq!(typed(&app), ("~/da/".into(), 4));
+    key(&mut app, KeyCode::Right, none);
+    key(&mut app, KeyCode::Right, none);
+    assert_eq!(typed(&app).1, 5, "Right stops at the end");
+    // Ctrl-U in the middle keeps what follows the cursor; Ctrl-A / Ctrl-E are Home / End.
+    key(&mut app, KeyCode::Char('a'), ctrl);
+    key(&mut app, KeyCode::Right, none);
+    key(&mut app, KeyCode::Right, none);
+    key(&mut app, KeyCode::Char('u'), ctrl);
+    assert_eq!(typed(&app), ("da/".into(), 0));
+    key(&mut app, KeyCode::Char('e'), ctrl);
+    assert_eq!(typed(&app).1, 3);
+    // The prompt line shows the text with the cursor cell underlined.
+    let (screen, buf) = render(&app, 80, 24);
+    let row = screen
+        .lines()
+        .position(|l| l.contains("data file (CSV): da/"))
+        .unwrap();
+    let col = screen.lines().nth(row).unwrap().find("da/").unwrap() as u16 + 3;
+    assert!(buf[(col, row as u16)]
+        .modifier
+        .contains(ratatui::style::Modifier::UNDERLINED));
+}
+
+#[test]
+fn tab_completes_paths_in_file_prompts() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = opened(dir.path(), false);
+    let d = dir.path().join("runs");
+    std::fs::create_dir_all(d.join("grasp-2026")).unwrap();
+    std::fs::write(d.join("grasp-a.csv"), "x\n").unwrap();
+    std::fs::write(d.join("grasp-b.csv"), "x\n").unwrap();
+    std::fs::write(d.join("other.csv"), "x\n").unwrap();
+    std::fs::write(d.join(".grasp-hidden"), "x\n").unwrap();
+    update(&mut app, Action::StartPrompt(PromptKind::DataPath));
+    update(&mut app, Action::PromptEdit(PromptEdit::KillStart));
+    let base = format!("{}/", d.display());
+    for c in format!("{base}gr").chars() {
+        update(&mut app, Action::PromptChar(c));
+    }
+    // Three entries start with "gr" (the hidden one does not count): the common part is
+    // completed and the status line lists them.
+    update(&mut app, Action::PromptEdit(PromptEdit::Complete));
+    assert_eq!(typed(&app).0, format!("{base}grasp-"));
+    let m = message(&app);
+    assert!(
+        m.starts_with("3 matches: grasp-2026/  grasp-a.csv  grasp-b.csv"),
+        "{m}"
+    );
+    // One match: completed in full; a directory gets its slash.
+    update(&mut app, Action::PromptChar('2'));
+    update(&mut app, Action::PromptEdit(PromptEdit::Complete));
+    assert_eq!(typed(&app).0, format!("{base}grasp-2026/"));
+    // Completion works before the cursor and keeps the rest.
+    update(&mut app, Action::PromptEdit(PromptEdit::KillWord));
+    update(&mut app, Action::PromptChar('o'));
+    update(&mut app, Action::PromptChar('X'));
+    update(&mut app, Action::PromptEdit(PromptEdit::Left));
+    update(&mut app, Action::PromptEdit(PromptEdit::Complete));
+    assert_eq!(typed(&app), (format!("{base}other.csvX"), base.len() + 9));
+    // No match says so and changes nothing.
+    update(&mut app, Action::PromptEdit(PromptEdit::End));
+    update(&mut app, Action::PromptEdit(PromptEdit::Complete));
+    assert_eq!(typed(&app).0, format!("{base}other.csvX"));
+    assert!(
+        message(&app).contains("starts with 'other.csvX'"),
+        "{}",
+        message(&app)
+    );
+    // Committing the completed path opens it (a prompt for a file, relative paths from the
+    // working directory).
+    update(&mut app, Action::Escape);
+    // A prompt for a number does not complete.
+    update(&mut app, Action::Goto(Pane::Confusion));
+    update(&mut app, Action::StartPrompt(PromptKind::Seed));
+    let before = typed(&app);
+    update(&mut app, Action::PromptEdit(PromptEdit::Complete));
+    assert_eq!(typed(&app), before);
+    assert!(
+        message(&app).contains("completes paths only"),
+        "{}",
+        message(&app)
+    );
+}

@@ -770,8 +770,16 @@ fn without_a_terminal_prints_usage() {
     assert!(String::from_utf8_lossy(&out.stdout).contains("Usage"));
 }
 
+/// The private tmux server (`-L`) of `tmux_end_to_end`, so it never touches the user's
+/// default server and sessions.
+fn e2e_socket() -> String {
+    format!("bnlab-e2e-{}", std::process::id())
+}
+
 fn tmux(args: &[&str]) -> std::process::Output {
     std::process::Command::new("tmux")
+        .arg("-L")
+        .arg(e2e_socket())
         .args(args)
         .output()
         .unwrap()
@@ -811,6 +819,14 @@ fn tmux_end_to_end() {
     let cmd = format!("{} tui {}", env!("CARGO_BIN_EXE_bnlab"), path.display());
     let out = tmux(&["new", "-d", "-s", &name, "-x", "80", "-y", "24", &cmd]);
     assert!(out.status.success(), "{out:?}");
+    let on_default = std::process::Command::new("tmux")
+        .args(["has-session", "-t", &name])
+        .output()
+        .unwrap();
+    assert!(
+        !on_default.status.success(),
+        "the session runs on the private server only"
+    );
     let screen = wait_for(&name, "data ready");
     assert!(screen.contains("Edge matrix"), "{screen}");
     // Threshold 0.5 -> 0.55, cursor to Battery -> Starter, force it, save, quit.
@@ -863,10 +879,7 @@ fn tmux_end_to_end() {
     wait_for(&name, "data ready");
     tmux(&["send-keys", "-t", &name, "]"]);
     wait_for(&name, "threshold 0.60");
-    let pids = std::process::Command::new("tmux")
-        .args(["list-panes", "-t", &name, "-F", "#{pane_pid}"])
-        .output()
-        .unwrap();
+    let pids = tmux(&["list-panes", "-t", &name, "-F", "#{pane_pid}"]);
     let pid = String::from_utf8_lossy(&pids.stdout).trim().to_string();
     tmux(&["kill-session", "-t", &name]);
     let autosave = dir.path().join("car.autosave.ron");
@@ -878,6 +891,7 @@ fn tmux_end_to_end() {
         std::thread::sleep(std::time::Duration::from_millis(100));
     }
     assert!(!alive(), "the TUI exits on hang-up");
+    tmux(&["kill-server"]);
     let saved = bnlab::session::load(&autosave).unwrap();
     assert_eq!(saved.edges.threshold, Threshold::Value(0.6));
 }

@@ -168,7 +168,8 @@ pub(super) fn start_prompt(app: &mut App, kind: PromptKind) {
     }
 }
 
-/// `DIR/STEM.predictions.csv` next to the predicted file `source`.
+/// `DIR/STEM.predictions.csv` next to the predicted file `source` (`.gitignore` lists
+/// `*.predictions.csv`, so predictions of a file in `data/` are not untracked files).
 pub(super) fn default_predictions_path(source: &Path) -> PathBuf {
     let stem = source
         .file_stem()

@@ -136,3 +136,31 @@ fn tab_completes_paths_in_file_prompts() {
         message(&app)
     );
 }
+
+#[test]
+fn predictions_default_to_a_path_git_ignores() {
+    // `w` offers DIR/STEM.predictions.csv next to the predicted CSV; for a CSV in the
+    // repository's data/ that path must be one git ignores (not an untracked file).
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let check = |rel: &str| {
+        std::process::Command::new("git")
+            .arg("-C")
+            .arg(root)
+            .args(["check-ignore", "-q", "--no-index", rel])
+            .status()
+    };
+    let Ok(control) = check("data/grasp.csv") else {
+        eprintln!("git not found: skipped");
+        return;
+    };
+    assert!(!control.success(), "a data file is not ignored");
+    // The same default as pane 5's w (shown by its prompt in predict_pane.rs's test).
+    let default = Path::new("data/new-grasps.csv")
+        .with_file_name("new-grasps.predictions.csv")
+        .display()
+        .to_string();
+    assert!(
+        check(&default).unwrap().success(),
+        "{default} is not ignored"
+    );
+}

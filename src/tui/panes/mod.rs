@@ -204,6 +204,33 @@ fn draw_tabs(f: &mut Frame, app: &App, area: Rect) {
 
 const SPINNER: [char; 4] = ['|', '/', '-', '\\'];
 
+/// `head path tail` in at most `room` characters: the path is cut from the left ('…'), then
+/// dropped with the head ("newer autosave (…): restore it? y/n" keeps its point); the tail,
+/// with the y/n, is always whole.
+pub fn fit_question(head: &str, path: &str, tail: &str, room: usize) -> String {
+    let len = |s: &str| s.chars().count();
+    if len(head) + len(path) + len(tail) <= room {
+        return format!("{head}{path}{tail}");
+    }
+    let keep = room.saturating_sub(len(head) + len(tail) + 1);
+    if !path.is_empty() && keep >= 8 {
+        let cut: String = path.chars().skip(len(path) - keep).collect();
+        return format!("{head}…{cut}{tail}");
+    }
+    if path.is_empty() {
+        return format!("{head}{tail}");
+    }
+    let short = format!("newer autosave{}", tail.trim_start_matches(')'));
+    if len(&short) <= room {
+        short
+    } else {
+        tail.trim_start_matches(')')
+            .trim_start_matches(':')
+            .trim()
+            .to_string()
+    }
+}
+
 fn draw_status(f: &mut Frame, app: &App, area: Rect) {
     let th = theme(app);
     let mut spans = vec![Span::styled(
@@ -214,6 +241,29 @@ fn draw_status(f: &mut Frame, app: &App, area: Rect) {
         ),
         th.accent(),
     )];
+    // A y/n question always shows whole: the path in it is cut from the left to fit, and
+    // the running jobs are left out.
+    let question = if app.confirm_quit {
+        Some(("unsaved changes: quit anyway? ", String::new(), "y/n"))
+    } else {
+        app.recover.as_ref().map(|auto| {
+            (
+                "autosave newer than the session (",
+                auto.display().to_string(),
+                "): restore it? y/n",
+            )
+        })
+    };
+    if let Some((head, path, tail)) = question {
+        let used: usize = spans.iter().map(|s| s.content.chars().count()).sum();
+        let room = (area.width as usize).saturating_sub(used);
+        spans.push(Span::styled(
+            fit_question(head, &path, tail, room),
+            th.error(),
+        ));
+        f.render_widget(Paragraph::new(Line::from(spans)), area);
+        return;
+    }
     for r in &app.running {
         let spin = SPINNER[(app.ticks as usize / 2) % SPINNER.len()];
         let extra = match (&app.learn.progress, r.kind) {
@@ -224,20 +274,7 @@ fn draw_status(f: &mut Frame, app: &App, area: Rect) {
         };
         spans.push(Span::raw(format!("{spin} {}{extra} | ", r.kind.label())));
     }
-    if app.confirm_quit {
-        spans.push(Span::styled(
-            "unsaved changes: quit anyway? y/n",
-            th.error(),
-        ));
-    } else if let Some(auto) = &app.recover {
-        spans.push(Span::styled(
-            format!(
-                "an autosave newer than the session exists ({}): restore it? y/n",
-                auto.display()
-            ),
-            th.error(),
-        ));
-    } else if let Some((level, m)) = &app.message {
+    if let Some((level, m)) = &app.message {
         let style = if *level == Level::Error {
             th.error()
         } else {

@@ -164,3 +164,47 @@ fn predictions_default_to_a_path_git_ignores() {
         "{default} is not ignored"
     );
 }
+
+#[test]
+fn the_status_line_never_cuts_off_a_y_n_question() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = opened(dir.path(), false);
+    // A long autosave path, as a session deep in a project has.
+    let deep = dir
+        .path()
+        .join("projects/robot-grasping/experiments/2026-12/sessions/car.autosave.ron");
+    app.recover = Some(deep.clone());
+    for w in [60u16, 80, 120, 200] {
+        let (screen, _) = render(&app, w, 24);
+        let last = screen.lines().last().unwrap().trim_end().to_string();
+        assert!(last.ends_with("restore it? y/n"), "{w} columns: {last}");
+        assert!(last.chars().count() <= w as usize, "{last}");
+        // The end of the path (the file name) is kept whenever there is room for it.
+        if w >= 80 {
+            assert!(last.contains("car.autosave.ron"), "{w} columns: {last}");
+        }
+        if w >= 200 {
+            assert!(last.contains(&deep.display().to_string()), "{last}");
+        }
+    }
+    app.recover = None;
+    app.confirm_quit = true;
+    let (screen, _) = render(&app, 80, 24);
+    assert!(screen
+        .lines()
+        .last()
+        .unwrap()
+        .trim_end()
+        .ends_with("quit anyway? y/n"));
+    // The parts: whole when they fit, the path cut from the left, then dropped.
+    use bnlab::tui::panes::fit_question;
+    assert_eq!(fit_question("a (", "/x/y", "): y/n", 20), "a (/x/y): y/n");
+    assert_eq!(
+        fit_question("a (", "/0123456789/abc.ron", "): y/n", 20),
+        "a (…89/abc.ron): y/n"
+    );
+    assert_eq!(
+        fit_question("long head (", "/0123456789/abc.ron", "): restore? y/n", 30),
+        "newer autosave: restore? y/n"
+    );
+}

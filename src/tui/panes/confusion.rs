@@ -53,9 +53,16 @@ pub fn draw_settings(f: &mut Frame, app: &App, area: Rect) {
     };
     let cell = (area.width.saturating_sub(2) / 2) as usize;
     let mut lines = Vec::new();
-    for pair in EvalField::ALL.chunks(2) {
+    // Two columns read top to bottom, in form order, so Up/Down go to the field above or
+    // below (Target above Split by, Test rows above Seed).
+    let rows = EvalField::ALL.len().div_ceil(2);
+    for r in 0..rows {
         let mut spans = Vec::new();
-        for &fld in pair {
+        for fld in [EvalField::ALL.get(r), EvalField::ALL.get(r + rows)]
+            .into_iter()
+            .flatten()
+            .copied()
+        {
             let i = EvalField::ALL.iter().position(|x| *x == fld).unwrap_or(0);
             let label = format!("{:<11}", fld.label());
             let v = fit(&value(fld), cell.saturating_sub(13));
@@ -287,9 +294,18 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
             } else {
                 lines.push(Line::from("No confusion matrix yet."));
             }
-            lines.push(Line::from(
-                "Press e to fit the parameters and evaluate the target on the test rows.",
-            ));
+            if app.ws.dag.is_none() {
+                lines.push(Line::from(
+                    "No DAG to fit yet: learn in pane 2 (Enter) first.",
+                ));
+                lines.push(Line::from(
+                    "Then e fits the parameters and evaluates the target on the test rows.",
+                ));
+            } else {
+                lines.push(Line::from(
+                    "Press e to fit the parameters and evaluate the target on the test rows.",
+                ));
+            }
             if app.session.split.is_none() {
                 lines.push(Line::styled(
                     "(the session has no test split: fitting only)",

@@ -208,3 +208,56 @@ fn the_status_line_never_cuts_off_a_y_n_question() {
         "newer autosave: restore? y/n"
     );
 }
+
+#[test]
+fn pane_5_down_goes_below_and_asks_for_learning_before_e() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = opened(dir.path(), false);
+    update(&mut app, Action::Goto(Pane::Confusion));
+    // Nothing learned yet: the pane says to learn first, not "Press e".
+    let (screen, _) = render(&app, 80, 24);
+    assert!(!screen.contains("Press e"), "{screen}");
+    assert!(screen.contains("learn in pane 2 (Enter) first"), "{screen}");
+    // Down from the target goes to the field drawn below it (same column, next row).
+    let cell = |screen: &str, label: &str| -> (usize, usize) {
+        screen
+            .lines()
+            .enumerate()
+            .find_map(|(r, l)| l.find(label).map(|c| (r, l[..c].chars().count())))
+            .unwrap_or_else(|| panic!("{label} not on screen:\n{screen}"))
+    };
+    assert_eq!(app.confusion.field, 0);
+    let (_, buf) = render(&app, 80, 24);
+    let selected_at = |buf: &Buffer, app: &App| {
+        let _ = app;
+        (0..24u16)
+            .flat_map(|y| (0..80u16).map(move |x| (x, y)))
+            .find(|&(x, y)| {
+                y > 1
+                    && y < 6
+                    && buf[(x, y)]
+                        .modifier
+                        .contains(ratatui::style::Modifier::REVERSED)
+            })
+            .map(|(x, y)| (y as usize, x as usize))
+    };
+    let first = selected_at(&buf, &app).expect("a selected field");
+    update(&mut app, Action::Down);
+    let (screen, buf) = render(&app, 80, 24);
+    let second = selected_at(&buf, &app).expect("a selected field");
+    assert_eq!(second.0, first.0 + 1, "Down goes one row down");
+    let label = EvalField::ALL[app.confusion.field].label();
+    let (r, c) = cell(&screen, label);
+    assert_eq!(r, second.0, "{screen}");
+    assert!(c < second.1 && second.1 - c <= 12, "{screen}");
+    let (_, c0) = cell(&screen, EvalField::ALL[0].label());
+    assert_eq!(
+        c, c0,
+        "the field below the target is in the target's column"
+    );
+    // Learned: the pane now offers e.
+    let mut app = learned(dir.path(), false);
+    update(&mut app, Action::Goto(Pane::Confusion));
+    let (screen, _) = render(&app, 80, 24);
+    assert!(screen.contains("Press e"), "{screen}");
+}

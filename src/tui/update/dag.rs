@@ -6,7 +6,7 @@ use std::path::Path;
 
 use super::common::info;
 use super::find::find_next;
-use super::prompt::start_prompt;
+use super::prompt::{no_fit_message, start_prompt};
 use super::reference::next_reference;
 use crate::tui::action::Action;
 use crate::tui::action::PromptKind;
@@ -41,7 +41,7 @@ pub(super) fn export_dot(app: &mut App, path: &Path) -> Result<(), String> {
 /// Gaussian (BIF cannot hold them; a `.bif` path then gets a `.ron` extension).
 pub(super) fn export_bif(app: &mut App, path: &Path) -> Result<(), String> {
     let Some(f) = &app.ws.fitted else {
-        return Err("no fitted network: press e in pane 5 first".into());
+        return Err(no_fit_message(app));
     };
     let (text, ext) = f.to_file().map_err(|e| e.to_string())?;
     let path = if ext == "ron" && path.extension().is_some_and(|e| e == "bif") {

@@ -131,7 +131,7 @@ fn prompt_start(app: &App, kind: PromptKind) -> Result<String, String> {
         }
         PromptKind::ExportBif => {
             if app.ws.fitted.is_none() {
-                return Err("no fitted network: press e in pane 5 first".into());
+                return Err(no_fit_message(app));
             }
             export_default(app, "bif")
         }
@@ -335,5 +335,22 @@ fn complete(app: &mut App) {
     p.cursor += insert.chars().count();
     if let Some(m) = listed {
         info(app, m);
+    }
+}
+
+/// Why `b` cannot export: nothing fitted, or (when pane 5 shows an evaluation stored with
+/// the session) the session keeps the evaluation but not the fitted parameters.
+pub(super) fn no_fit_message(app: &App) -> String {
+    let stored = app
+        .session
+        .results
+        .as_ref()
+        .is_some_and(|r| r.confusion.is_some());
+    if stored {
+        "the evaluation in pane 5 was stored with the session, its fitted parameters are not: \
+         e in pane 5 refits them (the same numbers), then b exports"
+            .into()
+    } else {
+        "no fitted network: press e in pane 5 first".into()
     }
 }

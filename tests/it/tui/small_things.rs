@@ -261,3 +261,41 @@ fn pane_5_down_goes_below_and_asks_for_learning_before_e() {
     let (screen, _) = render(&app, 80, 24);
     assert!(screen.contains("Press e"), "{screen}");
 }
+
+#[test]
+fn b_explains_a_stored_evaluation_and_exports_after_e() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = learned(dir.path(), false);
+    update(&mut app, Action::Goto(Pane::Confusion));
+    update(&mut app, Action::Evaluate);
+    drive(&mut app);
+    update(&mut app, Action::Save);
+    // Opened again: pane 5 shows the stored evaluation, but nothing is fitted in memory.
+    let path = app.path.clone();
+    let mut app = App::new(bnlab::session::load(&path).unwrap(), path);
+    update(&mut app, Action::Open);
+    drive(&mut app);
+    update(&mut app, Action::Goto(Pane::Confusion));
+    let (screen, _) = render(&app, 80, 24);
+    assert!(screen.contains("Confusion: Starts"), "{screen}");
+    update(&mut app, Action::Goto(Pane::Dag));
+    update(&mut app, Action::ExportBif);
+    assert!(app.prompt.is_none());
+    let m = message(&app);
+    assert!(
+        m.contains("stored with the session") && m.contains("e in pane 5 refits"),
+        "{m}"
+    );
+    // Doing what it says works: e, then b asks for the file.
+    update(&mut app, Action::Goto(Pane::Confusion));
+    update(&mut app, Action::Evaluate);
+    drive(&mut app);
+    update(&mut app, Action::Goto(Pane::Dag));
+    update(&mut app, Action::ExportBif);
+    assert_eq!(
+        app.prompt.as_ref().map(|p| p.kind),
+        Some(PromptKind::ExportBif),
+        "{}",
+        message(&app)
+    );
+}

@@ -69,6 +69,18 @@ pub struct Loaded {
 pub fn load_data(s: &Session, base: &Path) -> Result<Loaded> {
     let path = resolve(base, &s.data.path);
     if !path.exists() {
+        if Path::new(&s.data.path).is_relative() {
+            // Typically a session copied out of `sessions/`: its `../data/...` is relative
+            // to the folder it is in now.
+            return Err(Error::no_data(format!(
+                "the session's data file {} does not exist ({} is relative to the session's \
+                 folder {}); re-point it with `bnlab tui SESSION --data FILE.csv` (or o in \
+                 pane 1), or write the absolute path in the session's data: (path: ...)",
+                path.display(),
+                s.data.path,
+                base.display()
+            )));
+        }
         return Err(Error::no_data(format!(
             "the session's data file {} does not exist",
             path.display()

@@ -6,6 +6,7 @@ use std::sync::Arc;
 
 use crate::prep::spec::NodeSpec;
 use crate::session::commands::Command;
+use crate::session::compute;
 
 use super::common::{command, error, info, register_job, start_prepare};
 use crate::tui::action::{JobKind, Pane};
@@ -80,6 +81,7 @@ pub(super) fn data_loaded(
 ) {
     let had = app.session.nodes.len();
     let defaults = nodes.len();
+    let old_path = app.session.data.path.clone();
     if !command(
         app,
         Command::SetData {
@@ -90,6 +92,7 @@ pub(super) fn data_loaded(
         return;
     }
     app.session.data.sha256 = Some(sha256);
+    let truth_moved = follow_truth(app, &old_path, &stored);
     app.ws = Workspace {
         table: Some(table),
         ..Default::default()
@@ -109,5 +112,28 @@ pub(super) fn data_loaded(
             missing.join(", ")
         )
     };
-    info(app, what);
+    match truth_moved {
+        Some(t) => info(app, format!("{what}; the truth network follows it: {t}")),
+        None => info(app, what),
+    }
+}
+
+/// A session copied out of its folder keeps `../data/X/truth.dot` next to its old data
+/// path: when the data is re-pointed (`--data`, `o`) and the relative truth no longer
+/// exists, it follows the data to the new data's folder if the file is there. Returns the
+/// new truth path.
+fn follow_truth(app: &mut App, old_data: &str, new_data: &str) -> Option<String> {
+    let truth = app.session.truth.clone()?;
+    let base = app.base();
+    if !Path::new(&truth).is_relative() || compute::resolve(&base, &truth).exists() {
+        return None;
+    }
+    let old_dir = Path::new(old_data).parent()?;
+    let rest = Path::new(&truth).strip_prefix(old_dir).ok()?;
+    let moved = Path::new(new_data).parent()?.join(rest);
+    let moved = moved.display().to_string();
+    compute::resolve(&base, &moved).exists().then(|| {
+        app.session.truth = Some(moved.clone());
+        moved
+    })
 }

@@ -299,3 +299,39 @@ fn b_explains_a_stored_evaluation_and_exports_after_e() {
         message(&app)
     );
 }
+
+#[test]
+fn a_copied_session_says_how_to_find_its_data_and_data_re_points_it() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tempfile::tempdir().unwrap();
+    let copy = dir.path().join("car.ron");
+    std::fs::copy(root.join("sessions/car.ron"), &copy).unwrap();
+    let s = bnlab::session::load(&copy).unwrap();
+    assert!(s.data.path.starts_with("../data/"), "{}", s.data.path);
+    let app0 = bnlab::tui::open_app(&copy, None, false).unwrap();
+    let mut app = app0;
+    drive(&mut app);
+    let m = message(&app);
+    assert!(m.contains(&s.data.path), "{m}");
+    assert!(m.contains("bnlab tui SESSION --data FILE.csv"), "{m}");
+    // --data re-points it: the same nodes, the data read, and the saved session finds it.
+    let data = root.join("data/car/car6000.csv");
+    let mut app = bnlab::tui::open_app(&copy, Some(&data), false).unwrap();
+    drive(&mut app);
+    assert!(app.ws.prepared.is_some(), "{}", message(&app));
+    assert_eq!(app.session.nodes, s.nodes);
+    let resolved = compute::resolve(&app.base(), &app.session.data.path);
+    assert_eq!(
+        std::fs::canonicalize(resolved).unwrap(),
+        std::fs::canonicalize(&data).unwrap()
+    );
+    // The truth network, next to the old data path, follows it.
+    let truth = compute::resolve(&app.base(), app.session.truth.as_deref().unwrap());
+    assert_eq!(
+        std::fs::canonicalize(truth).unwrap(),
+        std::fs::canonicalize(root.join("data/car/car.bif")).unwrap()
+    );
+    update(&mut app, Action::Save);
+    let saved = bnlab::session::load(&copy).unwrap();
+    assert!(compute::load_data(&saved, dir.path()).is_ok());
+}

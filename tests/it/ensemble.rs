@@ -190,9 +190,9 @@ fn thresholded_alarm_ensemble_is_close_to_the_truth() {
 }
 
 /// CAR at 15 000 rows (the thesis's Table 3.8): GS+MWST from every root, threshold 0.75.
-/// BatteryAge -> Battery is a reversible arc of CAR's equivalence class (no score-equivalent
-/// score can orient it): it is in every run, split between its directions, so the directed
-/// rule drops it and the undirected (bnlearn) rule keeps it.
+/// Measured: BatteryAge - Battery is in every run, 11 of 12 one way, so both rules keep it;
+/// four of CAR's arcs are in every run but split 8/4 or 6/6 between their directions, so
+/// only the undirected (bnlearn) rule keeps them, and then the skeleton is CAR's.
 #[test]
 fn car_all_roots_gs_mwst_at_three_quarters() {
     use bnlab::ensemble::{threshold_dag_with, Presence};
@@ -226,26 +226,53 @@ fn car_all_roots_gs_mwst_at_three_quarters() {
             .collect::<Vec<_>>(),
     )
     .unwrap();
+    let name = |i: usize| d.names()[i].as_str();
+    let runs_of = |a: &str, b: &str| {
+        let (a, b) = (d.require(a).unwrap(), d.require(b).unwrap());
+        (
+            (m.share[a][b] * 12.0).round() as usize,
+            (m.share[b][a] * 12.0).round() as usize,
+        )
+    };
+    // BatteryAge - Battery is in every run, 11 of 12 runs one way: both rules keep it.
+    assert_eq!(runs_of("Battery", "BatteryAge"), (11, 1));
+    let directed = threshold_dag(&m.share, 0.75, &[], &[], d.names()).unwrap();
+    let undirected =
+        threshold_dag_with(&m.share, 0.75, Presence::Undirected, &[], &[], d.names()).unwrap();
     let (age, battery) = (
         d.require("BatteryAge").unwrap(),
         d.require("Battery").unwrap(),
     );
-    // Present in every run, oriented both ways (each run breaks the tie by its own seed).
-    let both = m.share[age][battery] + m.share[battery][age];
-    assert!((both - 1.0).abs() < 1e-12, "{both}");
-    assert!(m.share[age][battery] > 0.0 && m.share[battery][age] > 0.0);
-
-    // The directed rule keeps the pair only if one direction reaches 0.75; the undirected
-    // rule (the default) keeps it.
-    let directed = threshold_dag(&m.share, 0.75, &[], &[], d.names()).unwrap();
+    assert!(directed.dag.has_edge(battery, age));
+    assert!(undirected.dag.has_edge(battery, age));
+    // The pairs only the undirected rule keeps: in every run, split 8/4 or 6/6.
+    let mut only_undirected = Vec::new();
+    for a in 0..12 {
+        for b in a + 1..12 {
+            let (u, dr) = (undirected.dag.adjacent(a, b), directed.dag.adjacent(a, b));
+            assert!(u || !dr, "the directed rule keeps a subset");
+            if u && !dr {
+                only_undirected.push(format!("{}-{}", name(a), name(b)));
+            }
+        }
+    }
     assert_eq!(
-        directed.dag.adjacent(age, battery),
-        m.share[age][battery].max(m.share[battery][age]) >= 0.75
+        only_undirected,
+        [
+            "FuelPump-FuelSubsys",
+            "FuelLine-FuelSubsys",
+            "FuelSubsys-Starts",
+            "Spark-Starts"
+        ]
     );
-    let undirected =
-        threshold_dag_with(&m.share, 0.75, Presence::Undirected, &[], &[], d.names()).unwrap();
-    assert!(undirected.dag.adjacent(age, battery));
-    // Under the undirected rule the skeleton is CAR's: every error is an orientation.
+    assert_eq!(runs_of("FuelSubsys", "FuelPump"), (8, 4));
+    assert_eq!(runs_of("FuelSubsys", "FuelLine"), (8, 4));
+    assert_eq!(runs_of("FuelSubsys", "Starts"), (6, 6));
+    assert_eq!(runs_of("Spark", "Starts"), (6, 6));
+    // The directed rule misses those four of CAR's arcs; under the undirected rule the
+    // skeleton is CAR's: every error is an orientation.
+    let dc = bnlab::network::compare::compare(&directed.dag, &truth).unwrap();
+    assert_eq!((dc.missing, dc.extra), (4, 0), "{dc:?}");
     let c = bnlab::network::compare::compare(&undirected.dag, &truth).unwrap();
     assert_eq!((c.missing, c.extra), (0, 0), "{c:?}");
     assert!(undirected.skipped.is_empty());

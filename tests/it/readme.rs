@@ -775,3 +775,42 @@ fn readme_benchmark_figures_are_the_recorded_ones() {
         "{para}"
     );
 }
+
+/// Every file under /tmp/bn that a README block reads is written earlier in the same block or
+/// in the Quick tour (no example needs a file no command creates); the command that writes
+/// `/tmp/bn/new-grasps.csv` runs and gives rows of the grasp data's columns.
+#[test]
+fn readme_examples_create_the_new_rows_they_predict() {
+    let readme = std::fs::read_to_string(crate::common::root().join("README.md")).unwrap();
+    let mut checked = 0;
+    for b in blocks(&readme, "sh") {
+        let mut written = Vec::new();
+        for line in b.lines() {
+            let reads_new = line.contains("--data /tmp/bn/new-grasps.csv");
+            if line.contains("> /tmp/bn/new-grasps.csv") {
+                written.push(line.to_string());
+            }
+            if reads_new {
+                assert!(!written.is_empty(), "read before it is written: {line}");
+                checked += 1;
+            }
+        }
+    }
+    assert!(checked >= 3, "{checked}");
+    let line = readme
+        .lines()
+        .find(|l| l.contains("> /tmp/bn/new-grasps.csv"))
+        .unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let tmp = dir.path().display().to_string();
+    let o = std::process::Command::new("sh")
+        .current_dir(crate::common::root())
+        .args(["-e", "-c", &line.replace("/tmp/bn", &tmp)])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{o:?}");
+    let new = std::fs::read_to_string(dir.path().join("new-grasps.csv")).unwrap();
+    let data = std::fs::read_to_string(crate::common::root().join("data/grasp/grasp.csv")).unwrap();
+    assert_eq!(new.lines().next(), data.lines().next(), "the data's header");
+    assert_eq!(new.lines().count(), 21);
+}

@@ -530,9 +530,20 @@ pub fn report(a: &OutputArgs, r: &Summary, json: bool) -> Result<()> {
         print_json(&report_json(a, r, &out));
     } else {
         print_matrix(r);
-        print_thresholded(names, matrix, &out);
+        print_thresholded(names, matrix, &out, presence);
     }
     Ok(())
+}
+
+/// An arc's share in the threshold output, with the pair's undirected strength when that is
+/// what the undirected rule compared with the threshold (the reverse share is not zero).
+pub fn arc_strength(matrix: &EdgeMatrix, x: usize, y: usize, presence: Presence) -> String {
+    let share = format!("{:.0}%", 100.0 * matrix.share[x][y]);
+    if presence == Presence::Undirected && matrix.share[y][x] > 0.0 {
+        format!("{share}; pair {:.0}%", 100.0 * matrix.strength(x, y))
+    } else {
+        share
+    }
 }
 
 fn arc_names(names: &[String], arcs: &[(usize, usize)]) -> Vec<[String; 2]> {
@@ -620,8 +631,15 @@ fn print_matrix(r: &Summary) {
 }
 
 /// The threshold, the DAG's arcs with their shares, the skipped arcs and the comparison
-/// with the truth.
-fn print_thresholded(names: &[String], matrix: &EdgeMatrix, out: &ThresholdedMatrix) {
+/// with the truth. Under the undirected rule an arc whose pair the runs also drew the other
+/// way shows the undirected strength that passed the threshold too:
+/// `a -> b  (52%; pair 100%)`.
+fn print_thresholded(
+    names: &[String],
+    matrix: &EdgeMatrix,
+    out: &ThresholdedMatrix,
+    presence: Presence,
+) {
     let th = &out.thresholded;
     println!(
         "threshold {:.3}: {} arcs",
@@ -630,10 +648,10 @@ fn print_thresholded(names: &[String], matrix: &EdgeMatrix, out: &ThresholdedMat
     );
     for (x, y) in th.dag.edges() {
         println!(
-            "  {} -> {}  ({:.0}%)",
+            "  {} -> {}  ({})",
             names[x],
             names[y],
-            100.0 * matrix.share[x][y]
+            arc_strength(matrix, x, y, presence)
         );
     }
     if !th.skipped.is_empty() {

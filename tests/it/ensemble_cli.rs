@@ -25,6 +25,7 @@ struct Expected {
     threshold: f64,
     th: Thresholded,
     truth: Option<Comparison>,
+    presence: Presence,
 }
 
 const BOOTSTRAP: usize = 6;
@@ -84,6 +85,7 @@ fn expected(csv: &Path, threshold: Option<f64>, presence: Presence, truth: bool)
         threshold: t,
         th,
         truth,
+        presence,
     }
 }
 
@@ -194,11 +196,19 @@ fn check_text(out: &str, e: &Expected) {
             .edges()
             .iter()
             .map(|&(x, y)| {
+                // Under the undirected rule a pair drawn both ways shows the strength that
+                // passed the threshold: the sum of its two shares.
+                let (fwd, back) = (e.matrix.share[x][y], e.matrix.share[y][x]);
+                let extra = if e.presence == Presence::Undirected && back > 0.0 {
+                    format!("; pair {:.0}%", 100.0 * (fwd + back).min(1.0))
+                } else {
+                    String::new()
+                };
                 format!(
-                    "  {} -> {}  ({:.0}%)",
+                    "  {} -> {}  ({:.0}%{extra})",
                     names[x],
                     names[y],
-                    100.0 * e.matrix.share[x][y]
+                    100.0 * fwd
                 )
             })
             .collect();
@@ -268,6 +278,7 @@ fn ensemble_prints_and_writes_what_the_library_computes() {
     write_discrete(&sample(&net, 400, 11).unwrap(), &mut f).unwrap();
     drop(f);
     let mut saw_skipped = false;
+    let mut saw_pair = false;
     for (threshold, presence) in [
         ("auto", "undirected"),
         ("0.3", "directed"),
@@ -283,7 +294,12 @@ fn ensemble_prints_and_writes_what_the_library_computes() {
             let (out, dot) = run(dir.path(), &csv, threshold, presence, truth, false);
             check_text(&out, &e);
             check_dot(&dot, &e);
+            saw_pair |= out.contains("; pair ");
         }
     }
     assert!(saw_skipped, "some setting should skip an arc");
+    assert!(
+        saw_pair,
+        "some undirected arc should show its pair's strength"
+    );
 }

@@ -115,6 +115,49 @@ fn draw_form(f: &mut Frame, app: &App, form: Rect) {
     );
 }
 
+/// What Enter would start: the runs the shown settings plan over the prepared data, the
+/// workers, and an estimated time from the last learning's mean run duration here (`None`
+/// before the data is prepared or when the settings do not plan).
+pub fn planned_runs(app: &App) -> Option<(usize, usize, Option<f64>)> {
+    let prepared = app.ws.prepared.as_ref()?;
+    let data = &prepared.prep.data;
+    let l = app.learning_draft();
+    let spec = crate::ensemble::EnsembleSpec {
+        algo: l.algo.clone(),
+        score: l.score.for_data(data).ok()?,
+        roots: l.roots.clone(),
+        restarts: l.restarts,
+        bootstrap: l.bootstrap,
+        subsets: l.subsets.clone(),
+        constraints: Default::default(),
+        seed: app.session.seed,
+    };
+    let runs = spec.plan(data.names()).ok()?.runs.len();
+    let (workers, _) = crate::ensemble::runner::effective_threads(app.learn.threads, runs);
+    let eta = app.learn.progress.as_ref().and_then(|p| {
+        (!p.durations.is_empty()).then(|| {
+            let mean = p.durations.iter().sum::<f64>() / p.durations.len() as f64;
+            (runs as f64 / workers.max(1) as f64).ceil() * mean
+        })
+    });
+    Some((runs, workers, eta))
+}
+
+/// The line saying what Enter starts: "Enter learns N runs on all cores: about T (...)".
+fn plan_line(app: &App) -> Option<String> {
+    let (runs, workers, eta) = planned_runs(app)?;
+    let time = eta.map_or_else(
+        || "time unknown until a run finishes".to_string(),
+        |t| format!("about {} (last runs' mean)", duration(t)),
+    );
+    let on = if app.learn.threads == 0 {
+        "all cores".to_string()
+    } else {
+        format!("{workers} workers")
+    };
+    Some(format!("Enter learns {runs} runs on {on}: {time}."))
+}
+
 /// The runs: the stored result's size before any run here, else the live progress.
 fn draw_runs(f: &mut Frame, app: &App, live: Rect) {
     let block = Block::default().borders(Borders::ALL).title(" Runs ");
@@ -122,13 +165,16 @@ fn draw_runs(f: &mut Frame, app: &App, live: Rect) {
     f.render_widget(block, live);
     let Some(p) = &app.learn.progress else {
         let r = app.session.results.as_ref();
-        let text = match r.filter(|r| r.edge_matrix.is_some()) {
+        let mut text = match r.filter(|r| r.edge_matrix.is_some()) {
             Some(r) => format!(
                 "Stored result: {} of {} runs finished. Enter learns again.",
                 r.runs.1, r.runs.0
             ),
             None => "No runs yet.".into(),
         };
+        if let Some(l) = plan_line(app) {
+            text = format!("{} {l}", text.trim_end_matches(" Enter learns again."));
+        }
         f.render_widget(
             Paragraph::new(text).wrap(ratatui::widgets::Wrap { trim: true }),
             inner,
@@ -190,7 +236,10 @@ fn draw_progress(f: &mut Frame, app: &App, p: &LearnProgress, inner: Rect) {
             p.never_started, p.stopped
         )
     } else {
-        "finished".to_string()
+        match plan_line(app) {
+            Some(l) => format!("finished. {l}"),
+            None => "finished".to_string(),
+        }
     };
     let st = vec![
         Line::from(state),

@@ -335,3 +335,42 @@ fn a_copied_session_says_how_to_find_its_data_and_data_re_points_it() {
     let saved = bnlab::session::load(&copy).unwrap();
     assert!(compute::load_data(&saved, dir.path()).is_ok());
 }
+
+#[test]
+fn before_enter_the_learn_pane_says_how_many_runs_and_how_long() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = opened(dir.path(), false);
+    update(&mut app, Action::Goto(Pane::Learn));
+    let data = &app.ws.prepared.as_ref().unwrap().prep.data;
+    let planned = compute::ensemble_spec(&app.session, data)
+        .unwrap()
+        .plan(data.names())
+        .unwrap()
+        .runs
+        .len();
+    let (runs, workers, eta) = bnlab::tui::panes::learn::planned_runs(&app).unwrap();
+    assert_eq!(runs, planned);
+    let on = if app.learn.threads == 0 {
+        "all cores".to_string()
+    } else {
+        format!("{workers} workers")
+    };
+    assert_eq!(eta, None, "no run timed yet");
+    let (screen, _) = render(&app, 120, 40);
+    let flat: String = screen.split_whitespace().collect::<Vec<_>>().join(" ");
+    assert!(
+        flat.contains(&format!("Enter learns {planned} runs on {on}")),
+        "{screen}"
+    );
+    // Enter starts exactly those runs; afterwards the estimate comes from their durations.
+    update(&mut app, Action::Apply);
+    drive(&mut app);
+    let p = app.learn.progress.clone().unwrap();
+    assert_eq!(p.total, planned);
+    let mean = p.durations.iter().sum::<f64>() / p.durations.len() as f64;
+    let (_, workers, eta) = bnlab::tui::panes::learn::planned_runs(&app).unwrap();
+    let want = (planned as f64 / workers as f64).ceil() * mean;
+    assert!((eta.unwrap() - want).abs() < 1e-12);
+    let (screen, _) = render(&app, 120, 40);
+    assert!(screen.contains("finished. Enter learns"), "{screen}");
+}

@@ -130,6 +130,14 @@ pub enum Action {
     StartPrompt(PromptKind),
     /// Confusion: type the selected setting.
     TypeField,
+    /// Edges: show the pair list instead of the grid, or the grid again.
+    TogglePairList,
+    /// Edges: the pair list's next sort order.
+    CyclePairSort,
+    /// Edges: the pair list shows only the pairs oriented both ways, or all.
+    ToggleUncertainPairs,
+    /// Edges: the pair list's minimum strength, by this many hundredths.
+    PairMinStrength(i32),
     /// A character typed into the prompt.
     PromptChar(char),
     /// Delete the character before the prompt's cursor.

@@ -289,6 +289,57 @@ pub struct EdgesView {
     pub col: usize,
     /// Typed threshold entry, while typing.
     pub entry: Option<String>,
+    /// The pair list, while it is shown instead of the grid (`v`).
+    pub pairs: Option<PairList>,
+}
+
+/// How the Edges pane's pair list is sorted.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum PairSort {
+    /// Strongest pair first.
+    #[default]
+    Strength,
+    /// Most evenly split between the directions first.
+    Uncertain,
+    /// Farthest from the truth first.
+    Truth,
+    /// By the names.
+    Name,
+}
+
+impl PairSort {
+    /// The next sort order.
+    pub fn next(self) -> Self {
+        match self {
+            PairSort::Strength => PairSort::Uncertain,
+            PairSort::Uncertain => PairSort::Truth,
+            PairSort::Truth => PairSort::Name,
+            PairSort::Name => PairSort::Strength,
+        }
+    }
+
+    /// Its name in the list's title.
+    pub fn label(self) -> &'static str {
+        match self {
+            PairSort::Strength => "strength",
+            PairSort::Uncertain => "uncertain first",
+            PairSort::Truth => "off the truth first",
+            PairSort::Name => "name",
+        }
+    }
+}
+
+/// The Edges pane's pair list: its order, filters and selected row.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct PairList {
+    /// The order.
+    pub sort: PairSort,
+    /// Only the pairs the runs orient both ways.
+    pub uncertain_only: bool,
+    /// Only pairs whose undirected strength is at least this.
+    pub min_strength: f64,
+    /// The selected row.
+    pub selected: usize,
 }
 
 /// The DAG drawing's zoom level.

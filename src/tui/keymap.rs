@@ -197,6 +197,23 @@ pub const EDGES: &[Binding] = &[
         "find a node (cursor row)",
     ),
     b(&[ch('n')], Action::FindNext, "next match of the find"),
+    b(&[ch('v')], Action::TogglePairList, "pair list / grid"),
+    b(&[ch('o')], Action::CyclePairSort, "pair list: next order"),
+    b(
+        &[ch('U')],
+        Action::ToggleUncertainPairs,
+        "pairs: both-ways only",
+    ),
+    b(
+        &[ch('>')],
+        Action::PairMinStrength(5),
+        "pairs: min strength +5%",
+    ),
+    b(
+        &[ch('<')],
+        Action::PairMinStrength(-5),
+        "pairs: min strength -5%",
+    ),
 ];
 
 /// DAG pane.

@@ -122,6 +122,13 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
     // The side panel's lines fit 26 columns; a wide screen gives the grid the rest.
     let side_w = if area.width >= 100 { 28 } else { 26 };
     let names = app.matrix_names().unwrap_or_default();
+    if let Some(list) = &app.edges.pairs {
+        let [grid, side] =
+            Layout::horizontal([Constraint::Min(20), Constraint::Length(side_w)]).areas(area);
+        draw_pairs(f, app, list, grid);
+        draw_side(f, app, side);
+        return;
+    }
     let block = Block::default()
         .borders(Borders::ALL)
         .title(" Edge matrix: share % (row -> column) ");
@@ -388,4 +395,167 @@ fn side_lines(app: &App, tw: usize, keys: bool) -> Vec<Line<'static>> {
         lines.push(Line::styled("!cycle ~both ways", th.dim()));
     }
     lines
+}
+
+/// One pair of the pair list: nodes `a < b` (matrix indices), the share of each direction,
+/// and the truth's arc between them, if a truth is loaded.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PairRow {
+    /// The first node (the smaller index).
+    pub a: usize,
+    /// The second node.
+    pub b: usize,
+    /// Share of the runs with a -> b.
+    pub ab: f64,
+    /// Share of the runs with b -> a.
+    pub ba: f64,
+    /// Undirected strength: the share of the runs with the pair adjacent (capped at 1).
+    pub strength: f64,
+    /// Whether the runs orient it both ways (each direction in a fifth of the runs).
+    pub both_ways: bool,
+    /// The truth's arc: `Some(true)` a -> b, `Some(false)` b -> a, `None` no arc; the outer
+    /// `None` without a truth.
+    pub truth: Option<Option<bool>>,
+}
+
+impl PairRow {
+    /// The majority direction (a -> b on a tie).
+    pub fn majority(&self) -> (usize, usize) {
+        if self.ba > self.ab {
+            (self.b, self.a)
+        } else {
+            (self.a, self.b)
+        }
+    }
+
+    /// How far the runs are from the truth: one less the share of the true arc's direction,
+    /// or the strength when the truth has no arc (`None` without a truth).
+    pub fn off_truth(&self) -> Option<f64> {
+        self.truth.map(|t| match t {
+            Some(true) => 1.0 - self.ab,
+            Some(false) => 1.0 - self.ba,
+            None => self.strength,
+        })
+    }
+}
+
+/// The pair list's rows: every pair some run drew (and every true arc), filtered and sorted
+/// by the list's settings.
+pub fn pair_rows(app: &App) -> Vec<PairRow> {
+    use crate::tui::app::PairSort;
+    let (Some(m), Some(list)) = (app.edge_matrix(), app.edges.pairs.as_ref()) else {
+        return Vec::new();
+    };
+    let n = m.n();
+    let truth = app.ws.truth.as_ref().filter(|t| t.n() == n);
+    let mut rows: Vec<PairRow> = (0..n)
+        .flat_map(|a| (a + 1..n).map(move |b| (a, b)))
+        .map(|(a, b)| PairRow {
+            a,
+            b,
+            ab: m.share[a][b],
+            ba: m.share[b][a],
+            strength: m.strength(a, b),
+            both_ways: m.both_ways(a, b),
+            truth: truth.map(|t| {
+                if t.has_edge(a, b) {
+                    Some(true)
+                } else if t.has_edge(b, a) {
+                    Some(false)
+                } else {
+                    None
+                }
+            }),
+        })
+        .filter(|r| r.strength > 0.0 || matches!(r.truth, Some(Some(_))))
+        .filter(|r| !list.uncertain_only || r.both_ways)
+        .filter(|r| r.strength + 1e-12 >= list.min_strength)
+        .collect();
+    let name = |r: &PairRow| (m.names[r.a].clone(), m.names[r.b].clone());
+    match list.sort {
+        PairSort::Strength => rows.sort_by(|x, y| y.strength.total_cmp(&x.strength)),
+        PairSort::Uncertain => rows.sort_by(|x, y| {
+            let u = |r: &PairRow| (r.ab - r.ba).abs() / r.strength.max(1e-12);
+            u(x).total_cmp(&u(y))
+                .then(y.strength.total_cmp(&x.strength))
+        }),
+        PairSort::Truth => rows.sort_by(|x, y| {
+            let d = |r: &PairRow| r.off_truth().unwrap_or(0.0);
+            d(y).total_cmp(&d(x))
+        }),
+        PairSort::Name => rows.sort_by_key(name),
+    }
+    rows
+}
+
+/// The pair list, in place of the grid: per pair both shares, the strength, `~` for both
+/// ways, the truth's arc and the distance from it; the selected pair is the grid cursor's.
+fn draw_pairs(f: &mut Frame, app: &App, list: &crate::tui::app::PairList, area: Rect) {
+    let th = theme(app);
+    let names = app.matrix_names().unwrap_or_default();
+    let rows = pair_rows(app);
+    let mut title = format!(" Pairs ({}, {}", rows.len(), list.sort.label());
+    if list.uncertain_only {
+        title.push_str(", both ways");
+    }
+    if list.min_strength > 0.0 {
+        title.push_str(&format!(", >= {:.0}%", 100.0 * list.min_strength));
+    }
+    title.push_str("; v grid) ");
+    let block = Block::default()
+        .borders(Borders::ALL)
+        .title(fit(&title, area.width.saturating_sub(2) as usize));
+    let inner = block.inner(area);
+    f.render_widget(block, area);
+    let w = inner.width as usize;
+    // "a - b" then " ab%  ba%  str% ~ truth  off%": 30 columns after the names.
+    let name_w = (w.saturating_sub(31) / 2).clamp(3, 16);
+    let mut lines = vec![Line::styled(
+        format!(
+            "{:<nw$} {:>4} {:>4} {:>4}   {:<5} {:>4}",
+            "pair (a - b)",
+            "a>b",
+            "b>a",
+            "str",
+            "truth",
+            "off",
+            nw = 2 * name_w + 3
+        ),
+        th.dim(),
+    )];
+    let room = (inner.height as usize).saturating_sub(1);
+    let sel = list.selected.min(rows.len().saturating_sub(1));
+    let first = sel.saturating_sub(room.saturating_sub(1));
+    for (i, r) in rows.iter().enumerate().skip(first).take(room) {
+        let pct = |x: f64| format!("{:>3.0}%", 100.0 * x);
+        let truth = match r.truth {
+            None => "",
+            Some(Some(true)) => "a>b",
+            Some(Some(false)) => "b>a",
+            Some(None) => "none",
+        };
+        let off = r.off_truth().map_or(String::new(), pct);
+        let text = format!(
+            "{:<nw$} - {:<nw$} {} {} {} {} {:<5} {:>4}",
+            fit(&names[r.a], name_w),
+            fit(&names[r.b], name_w),
+            pct(r.ab),
+            pct(r.ba),
+            pct(r.strength),
+            if r.both_ways { '~' } else { ' ' },
+            truth,
+            off,
+            nw = name_w
+        );
+        let style = if i == sel {
+            th.selected()
+        } else {
+            Style::new()
+        };
+        lines.push(Line::styled(text, style));
+    }
+    if rows.is_empty() {
+        lines.push(Line::from("no pair passes the filter (U, < >)"));
+    }
+    f.render_widget(Paragraph::new(lines), inner);
 }

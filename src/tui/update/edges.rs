@@ -8,7 +8,8 @@ use crate::session::model::Threshold;
 use super::common::{command, error};
 use super::threshold::refresh_threshold;
 use crate::tui::action::Action;
-use crate::tui::app::App;
+use crate::tui::app::{App, PairList};
+use crate::tui::panes::edges::pair_rows;
 
 /// Nodes of the edge matrix (0 without one).
 fn matrix_n(app: &App) -> usize {
@@ -42,11 +43,63 @@ fn cursor_arc(app: &App) -> Option<(String, String)> {
     (r < names.len() && c < names.len() && r != c).then(|| (names[r].clone(), names[c].clone()))
 }
 
+/// Moves the pair list's selection by `step` rows and the grid cursor onto that pair (its
+/// majority direction: row from, column to).
+fn move_pair(app: &mut App, step: isize) {
+    let rows = pair_rows(app);
+    let Some(list) = app.edges.pairs.as_mut() else {
+        return;
+    };
+    if rows.is_empty() {
+        list.selected = 0;
+        return;
+    }
+    let i = (list.selected as isize + step).clamp(0, rows.len() as isize - 1) as usize;
+    list.selected = i;
+    let (from, to) = rows[i].majority();
+    app.edges.row = from;
+    app.edges.col = to;
+}
+
+/// Changes the pair list's settings, keeping the selection on the list.
+fn change_list(app: &mut App, f: impl FnOnce(&mut PairList)) {
+    let list = app.edges.pairs.get_or_insert_with(PairList::default);
+    f(list);
+    list.selected = 0;
+    move_pair(app, 0);
+}
+
 /// Handles an action of the Edges pane.
 pub(super) fn edges_action(app: &mut App, a: &Action) {
     let n = matrix_n(app);
     let last = n.saturating_sub(1);
+    if app.edges.pairs.is_some() {
+        let step = match a {
+            Action::Up => Some(-1),
+            Action::Down => Some(1),
+            Action::PageUp => Some(-10),
+            Action::PageDown => Some(10),
+            _ => None,
+        };
+        if let Some(s) = step {
+            return move_pair(app, s);
+        }
+    }
     match a {
+        Action::TogglePairList => {
+            if n == 0 {
+                return error(app, "no edge matrix yet: learn in pane 2");
+            }
+            if app.edges.pairs.take().is_none() {
+                change_list(app, |_| {});
+            }
+        }
+        Action::CyclePairSort => change_list(app, |l| l.sort = l.sort.next()),
+        Action::ToggleUncertainPairs => change_list(app, |l| l.uncertain_only = !l.uncertain_only),
+        Action::PairMinStrength(d) => change_list(app, |l| {
+            let t = l.min_strength + *d as f64 / 100.0;
+            l.min_strength = ((t * 100.0).round() / 100.0).clamp(0.0, 1.0);
+        }),
         Action::Up => app.edges.row = app.edges.row.saturating_sub(1),
         Action::Down => app.edges.row = (app.edges.row + 1).min(last),
         Action::Left => app.edges.col = app.edges.col.saturating_sub(1),

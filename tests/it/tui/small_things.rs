@@ -374,3 +374,81 @@ fn before_enter_the_learn_pane_says_how_many_runs_and_how_long() {
     let (screen, _) = render(&app, 120, 40);
     assert!(screen.contains("finished. Enter learns"), "{screen}");
 }
+
+#[test]
+fn the_pair_list_lists_sorts_filters_and_moves_the_grid_cursor() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = learned(dir.path(), false);
+    let m = app.edge_matrix().unwrap().clone();
+    let n = m.n();
+    // By hand: every pair some run drew, strongest first.
+    let mut want: Vec<(usize, usize, f64)> = (0..n)
+        .flat_map(|a| (a + 1..n).map(move |b| (a, b)))
+        .map(|(a, b)| (a, b, (m.share[a][b] + m.share[b][a]).min(1.0)))
+        .filter(|p| p.2 > 0.0)
+        .collect();
+    want.sort_by(|x, y| y.2.total_cmp(&x.2));
+    update(&mut app, Action::TogglePairList);
+    let rows = bnlab::tui::panes::edges::pair_rows(&app);
+    let truth_pairs = rows.iter().filter(|r| r.strength == 0.0).count();
+    assert_eq!(rows.len(), want.len() + truth_pairs);
+    for (r, w) in rows.iter().zip(&want) {
+        assert_eq!(r.strength, w.2);
+        assert_eq!((r.ab, r.ba), (m.share[r.a][r.b], m.share[r.b][r.a]));
+        assert_eq!(r.both_ways, m.both_ways(r.a, r.b));
+    }
+    // Moving through the list moves the grid cursor onto the pair's majority direction.
+    update(&mut app, Action::Down);
+    let (from, to) = rows[1].majority();
+    assert_eq!((app.edges.row, app.edges.col), (from, to));
+    assert!(m.share[from][to] >= m.share[to][from]);
+    // Filters: both-ways pairs only; a minimum strength.
+    update(&mut app, Action::ToggleUncertainPairs);
+    let both = bnlab::tui::panes::edges::pair_rows(&app);
+    assert_eq!(
+        both.len(),
+        m.both_ways_pairs().len(),
+        "{:?}",
+        m.both_ways_pairs()
+    );
+    update(&mut app, Action::ToggleUncertainPairs);
+    for _ in 0..10 {
+        update(&mut app, Action::PairMinStrength(5));
+    }
+    let strong = bnlab::tui::panes::edges::pair_rows(&app);
+    assert_eq!(
+        strong.len(),
+        want.iter().filter(|w| w.2 >= 0.5 - 1e-12).count()
+    );
+    assert!(strong.iter().all(|r| r.strength >= 0.5 - 1e-12));
+    // Sorts: by name; farthest from the truth first (the fixture's truth is loaded).
+    update(&mut app, Action::CyclePairSort); // uncertain first
+    let unc = bnlab::tui::panes::edges::pair_rows(&app);
+    let split = |r: &bnlab::tui::panes::edges::PairRow| (r.ab - r.ba).abs() / r.strength;
+    assert!(unc.windows(2).all(|w| split(&w[0]) <= split(&w[1]) + 1e-12));
+    update(&mut app, Action::CyclePairSort); // truth
+    let off = bnlab::tui::panes::edges::pair_rows(&app);
+    if off.iter().any(|r| r.truth.is_some()) {
+        let d = |r: &bnlab::tui::panes::edges::PairRow| r.off_truth().unwrap();
+        assert!(off.windows(2).all(|w| d(&w[0]) >= d(&w[1])));
+    }
+    update(&mut app, Action::CyclePairSort); // name
+    let named = bnlab::tui::panes::edges::pair_rows(&app);
+    let key = |r: &bnlab::tui::panes::edges::PairRow| (m.names[r.a].clone(), m.names[r.b].clone());
+    assert!(named.windows(2).all(|w| key(&w[0]) <= key(&w[1])));
+    // At 80x24 the list replaces the grid, the side panel stays; v shows the grid again.
+    update(&mut app, Action::CyclePairSort); // strength
+    for _ in 0..10 {
+        update(&mut app, Action::PairMinStrength(-5));
+    }
+    let (s, _) = render(&app, 80, 24);
+    let mut settings = insta::Settings::clone_current();
+    settings.set_snapshot_path("../../snapshots");
+    settings.set_prepend_module_to_snapshot(false);
+    settings.bind(|| insta::assert_snapshot!("tui_Edges_pairs_80x24", s.clone()));
+    assert!(s.contains("Pairs ("), "{s}");
+    update(&mut app, Action::TogglePairList);
+    assert!(app.edges.pairs.is_none());
+    let (s, _) = render(&app, 80, 24);
+    assert!(s.contains("Edge matrix"), "{s}");
+}

@@ -2166,7 +2166,6 @@ fn eta_comes_from_the_runs_own_durations() {
             let durations: Vec<f64> = (0..n).map(|_| shape(uniform(), uniform())).collect();
             let runs = schedule(&durations, workers);
             let end = runs.iter().map(|r| r.1).fold(0.0, f64::max);
-            let last_start = runs.iter().map(|r| r.0).fold(0.0, f64::max);
             let mut times: Vec<f64> = runs.iter().map(|r| r.1).collect();
             times.sort_by(f64::total_cmp);
             let mids: Vec<f64> = times.windows(2).map(|w| (w[0] + w[1]) / 2.0).collect();

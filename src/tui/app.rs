@@ -376,9 +376,24 @@ pub struct UndoView {
     pub after: Vec<Option<KeptResults>>,
 }
 
-/// At most this many results are kept for undo and for redo (the oldest go first; undoing
-/// past them restores the settings and leaves the results to be computed again).
-pub const UNDO_RESULTS: usize = 64;
+/// About this many bytes of results are kept for undo, and as many for redo (the oldest go
+/// first; undoing past them restores the settings and leaves the results to be computed
+/// again). A CAR session's results take a few kilobytes, ALARM's about 40 KB, a 200-node
+/// edge matrix 640 KB.
+pub const UNDO_BYTES: usize = 64 << 20;
+
+impl KeptResults {
+    /// The memory the kept results take, roughly: the edge matrix (a share and a support
+    /// count per cell), the arcs, the nodes and their fitted preparation.
+    pub fn bytes(&self) -> usize {
+        let Some(r) = &self.0 else { return 64 };
+        let cells = r.edge_matrix.as_ref().map_or(0, |m| m.n() * m.n());
+        let arcs = r.dag.len() + r.skipped.len();
+        let nodes: usize = r.nodes.iter().map(|n| 64 + 16 * n.states.len()).sum();
+        let prep = r.prep.as_ref().map_or(0, |_| 2048 * r.nodes.len());
+        256 + 16 * cells + 64 * arcs + nodes + prep
+    }
+}
 
 /// A job the UI is waiting for.
 #[derive(Debug, Clone)]

@@ -10,7 +10,7 @@ use crate::session::commands::{apply, Command};
 use crate::session::model::Stage;
 
 use crate::tui::action::JobKind;
-use crate::tui::app::{App, KeptResults, Level, Running, UNDO_RESULTS};
+use crate::tui::app::{App, KeptResults, Level, Running, UNDO_BYTES};
 use crate::tui::jobs::JobRequest;
 
 /// Puts an information message in the status line.
@@ -74,15 +74,26 @@ pub(super) fn command(app: &mut App, cmd: Command) -> bool {
 }
 
 /// Puts `kept` at index `at` of an undo list (after padding it or cutting it to `at`), and
-/// forgets the oldest kept results beyond [`UNDO_RESULTS`].
+/// forgets the oldest kept results beyond [`UNDO_BYTES`].
 pub(super) fn keep(list: &mut Vec<Option<KeptResults>>, at: usize, kept: KeptResults) {
     list.resize(at, None);
     list.push(Some(kept));
-    let mut n = 0;
+    trim(list);
+}
+
+/// Forgets the oldest kept results of an undo list beyond [`UNDO_BYTES`].
+pub(super) fn trim(list: &mut [Option<KeptResults>]) {
+    trim_to(list, UNDO_BYTES);
+}
+
+/// Forgets the oldest kept results of an undo list beyond `budget` bytes (the newest are
+/// always kept).
+fn trim_to(list: &mut [Option<KeptResults>], budget: usize) {
+    let mut total = 0;
     for k in list.iter_mut().rev() {
-        if k.is_some() {
-            n += 1;
-            if n > UNDO_RESULTS {
+        if let Some(r) = k {
+            total += r.bytes();
+            if total > budget {
                 *k = None;
             }
         }
@@ -157,5 +168,29 @@ pub(super) fn step_index(i: usize, len: usize, up: bool) -> usize {
         (i + 1) % len
     } else {
         (i + len - 1) % len
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kept_results_beyond_the_budget_are_forgotten_oldest_first() {
+        // Empty results count 64 bytes each: a budget of 20 keeps the newest 20.
+        let each = KeptResults(None).bytes();
+        let mut list = vec![Some(KeptResults(None)); 30];
+        list[2] = None;
+        trim_to(&mut list, 20 * each);
+        assert!(list[..10].iter().all(Option::is_none), "the oldest 10 go");
+        assert!(list[10..].iter().all(Option::is_some));
+        // The real budget keeps these.
+        let mut list = vec![Some(KeptResults(None)); 30];
+        keep(&mut list, 30, KeptResults(None));
+        assert!(list.iter().all(Option::is_some));
+        // Keeping at an earlier index cuts the list there (a new edit after undos).
+        keep(&mut list, 3, KeptResults(None));
+        assert_eq!(list.len(), 4);
+        assert!(list[3].is_some());
     }
 }

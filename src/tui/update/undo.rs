@@ -6,7 +6,7 @@
 use crate::session::model::{HistoryEntry, Results, Session, Stage};
 use crate::session::undo;
 
-use super::common::{drop_jobs_from, error, info, keep, start_prepare};
+use super::common::{drop_jobs_from, error, info, keep, start_prepare, trim};
 use super::threshold::refresh_threshold;
 use crate::tui::app::{App, KeptResults};
 
@@ -82,6 +82,7 @@ pub(super) fn undo(app: &mut App) {
             Err(e) => return error(app, e.to_string()),
         }
     }
+    trim(&mut after);
     let data_changed = t.data.path != app.session.data.path;
     app.session = t;
     app.undo.before = before;

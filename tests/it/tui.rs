@@ -1907,6 +1907,7 @@ fn job_errors_keep_their_kind() {
 
 mod every_save;
 mod predict_pane;
+mod random_actions;
 mod undo;
 
 /// `bnlab replay FILE --check --json`: (exit code, differences).

@@ -70,18 +70,7 @@ impl ConfusionMatrix {
                 *s += x;
             }
         }
-        let mean_posterior = sums
-            .into_iter()
-            .zip(&counts)
-            .map(|(row, c)| {
-                let n: u64 = c.iter().sum();
-                if n == 0 {
-                    vec![0.0; r]
-                } else {
-                    row.into_iter().map(|x| x / n as f64).collect()
-                }
-            })
-            .collect();
+        let mean_posterior = row_means(sums, &counts);
         Ok(ConfusionMatrix {
             target: target.to_string(),
             states,
@@ -121,18 +110,7 @@ impl ConfusionMatrix {
                 }
             }
         }
-        let mean_posterior = sums
-            .into_iter()
-            .zip(&counts)
-            .map(|(row, c)| {
-                let n: u64 = c.iter().sum();
-                if n == 0 {
-                    vec![0.0; r]
-                } else {
-                    row.into_iter().map(|x| x / n as f64).collect()
-                }
-            })
-            .collect();
+        let mean_posterior = row_means(sums, &counts);
         Ok(ConfusionMatrix {
             target: first.target.clone(),
             states: first.states.clone(),
@@ -232,6 +210,20 @@ impl<'de> Deserialize<'de> for ConfusionMatrix {
     }
 }
 
+/// Each true state's summed posteriors divided by its rows (zeros for a state with none).
+fn row_means(sums: Vec<Vec<f64>>, counts: &[Vec<u64>]) -> Vec<Vec<f64>> {
+    sums.into_iter()
+        .zip(counts)
+        .map(|(row, c)| {
+            let n: u64 = c.iter().sum();
+            if n == 0 {
+                vec![0.0; row.len()]
+            } else {
+                row.into_iter().map(|x| x / n as f64).collect()
+            }
+        })
+        .collect()
+}
 #[cfg(test)]
 mod tests {
     use super::*;

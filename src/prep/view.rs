@@ -111,19 +111,7 @@ pub fn node_view(table: &MixedTable, node: &FittedNode) -> Result<Option<NodeVie
     else {
         return Ok(None);
     };
-    let cols: Vec<usize> = columns
-        .iter()
-        .map(|c| {
-            table.column_index(c).ok_or_else(|| {
-                Error::inconsistent(format!("node '{}': no column '{c}'", node.name))
-            })
-        })
-        .collect::<Result<_>>()?;
-    let raw = table.block(&cols)?;
-    let z = match pca {
-        Some(p) => p.transform(&raw)?,
-        None => raw,
-    };
+    let z = reduced_block(table, &node.name, columns, pca.as_ref())?;
     let dims = z.ncols();
     let states = discretizer.assign(&z)?;
     let x: Vec<f64> = z.column(0).to_vec();
@@ -191,6 +179,27 @@ pub fn node_view(table: &MixedTable, node: &FittedNode) -> Result<Option<NodeVie
     }))
 }
 
+/// The node's columns of `table` as a block, reduced by its fitted PCA if it has one.
+fn reduced_block(
+    table: &MixedTable,
+    node: &str,
+    columns: &[String],
+    pca: Option<&crate::prep::pca::FittedPca>,
+) -> Result<ndarray::Array2<f64>> {
+    let cols: Vec<usize> = columns
+        .iter()
+        .map(|c| {
+            table
+                .column_index(c)
+                .ok_or_else(|| Error::inconsistent(format!("node '{node}': no column '{c}'")))
+        })
+        .collect::<Result<_>>()?;
+    let raw = table.block(&cols)?;
+    match pca {
+        Some(p) => p.transform(&raw),
+        None => Ok(raw),
+    }
+}
 /// The plot data of a Gaussian node: its (reduced) values with one state, and as marks the
 /// fitted Gaussian's mean and the points one standard deviation either side of it along
 /// the first dimension (the mean alone in a two-dimensional scatter). The mean and standard
@@ -202,19 +211,7 @@ fn gaussian_view(
     columns: &[String],
     pca: Option<&crate::prep::pca::FittedPca>,
 ) -> Result<NodeView> {
-    let cols: Vec<usize> = columns
-        .iter()
-        .map(|c| {
-            table.column_index(c).ok_or_else(|| {
-                Error::inconsistent(format!("node '{}': no column '{c}'", node.name))
-            })
-        })
-        .collect::<Result<_>>()?;
-    let raw = table.block(&cols)?;
-    let z = match pca {
-        Some(p) => p.transform(&raw)?,
-        None => raw,
-    };
+    let z = reduced_block(table, &node.name, columns, pca)?;
     let dims = z.ncols();
     let x: Vec<f64> = z.column(0).to_vec();
     let y: Option<Vec<f64>> = (dims >= 2).then(|| z.column(1).to_vec());

@@ -7,7 +7,7 @@ use std::path::PathBuf;
 use bnlab::session::reference::{compare_networks, read_network, NetworkComparison};
 use bnlab::Result;
 
-use super::output::print_json;
+use super::output::{out, print_json};
 
 /// Arguments of `compare`.
 #[derive(clap::Args, Debug)]
@@ -42,9 +42,9 @@ pub fn run(a: &CompareArgs, json: bool) -> Result<()> {
         );
     }
     if json {
-        print_json(&c.to_json(&na, &nb));
+        print_json(&c.to_json(&na, &nb))?;
     } else {
-        print!("{}", text(&c, &na, &nb));
+        out!("{}", text(&c, &na, &nb));
     }
     Ok(())
 }

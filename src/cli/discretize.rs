@@ -12,7 +12,7 @@ use bnlab::prep::spec::default_specs;
 use bnlab::prep::{prepare, read_specs, Preparation, Prepared};
 use bnlab::{Error, Result};
 
-use super::output::print_json;
+use super::output::{outln, print_json};
 
 /// Arguments of `discretize`.
 #[derive(clap::Args, Debug)]
@@ -92,9 +92,9 @@ pub fn run(a: &DiscretizeArgs, json: bool) -> Result<()> {
             "dropped_rows": dropped,
             "nodes": p.reports,
             "warnings": p.warnings,
-        }));
+        }))?;
     } else {
-        println!(
+        outln!(
             "{} rows, {} nodes -> {}",
             p.data.rows(),
             p.data.n(),
@@ -119,7 +119,7 @@ pub fn run(a: &DiscretizeArgs, json: bool) -> Result<()> {
             if !r.empty_states.is_empty() {
                 line.push_str(&format!("  {} empty", r.empty_states.len()));
             }
-            println!("{line}");
+            outln!("{line}");
         }
     }
     Ok(())

@@ -20,7 +20,7 @@ use bnlab::session::model::Threshold;
 use bnlab::{Error, Result};
 
 use super::learner::{push_opt, LearnerArgs};
-use super::output::{print_json, truth_lines, RunProgress};
+use super::output::{out, outln, print_json, truth_lines, RunProgress};
 
 /// Arguments of `ensemble`.
 #[derive(clap::Args, Debug)]
@@ -430,9 +430,9 @@ pub fn run_shard(
             "part": part_out.display().to_string(),
             "fingerprint": part.header.fingerprint.combined(),
             "seconds": result.seconds,
-        }));
+        }))?;
     } else {
-        println!(
+        outln!(
             "shard {}/{}: {} of {} runs ({} finished) in {:.2} s -> {}",
             shard.index,
             shard.count,
@@ -527,10 +527,10 @@ pub fn report(a: &OutputArgs, r: &Summary, json: bool) -> Result<()> {
         bnlab::io_util::write_string_atomic(p, &text)?;
     }
     if json {
-        print_json(&report_json(a, r, &out));
+        print_json(&report_json(a, r, &out))?;
     } else {
-        print_matrix(r);
-        print_thresholded(names, matrix, &out, presence);
+        print_matrix(r)?;
+        print_thresholded(names, matrix, &out, presence)?;
     }
     Ok(())
 }
@@ -578,48 +578,48 @@ fn report_json(a: &OutputArgs, r: &Summary, out: &ThresholdedMatrix) -> serde_js
 
 /// The headline, the edge matrix as a table of percentages with a legend, and the pairs the
 /// runs orient both ways.
-fn print_matrix(r: &Summary) {
+fn print_matrix(r: &Summary) -> Result<()> {
     let (names, matrix) = (r.names, r.matrix);
     let n = names.len();
     let w = 5;
-    println!("{}", r.headline);
+    outln!("{}", r.headline);
     // Rows and columns are numbered (names in the legend below): truncated names are not
     // unique (ALARM has several MINVO..., VENT...). Each cell is a share in % and a mark,
     // `~` when the runs orient the pair both ways.
     let iw = n.to_string().len().max(2);
-    println!(
+    outln!(
         "edge matrix (% of runs with row -> column; ~ both ways: each direction in >= {:.0}% of the runs holding the pair):",
         100.0 * bnlab::ensemble::edge_matrix::BOTH_WAYS_SHARE
     );
-    print!("{:>iw$} ", "");
+    out!("{:>iw$} ", "");
     for j in 0..n {
-        print!("{:>w$}", j + 1, w = w - 1);
-        print!(" ");
+        out!("{:>w$}", j + 1, w = w - 1);
+        out!(" ");
     }
-    println!();
+    outln!();
     for i in 0..n {
-        print!("{:>iw$} ", i + 1);
+        out!("{:>iw$} ", i + 1);
         for j in 0..n {
             if i == j {
-                print!("{:>w$} ", "-", w = w - 1);
+                out!("{:>w$} ", "-", w = w - 1);
             } else {
                 let mark = if matrix.both_ways(i, j) { '~' } else { ' ' };
-                print!("{:>w$.0}{mark}", 100.0 * matrix.share[i][j], w = w - 1);
+                out!("{:>w$.0}{mark}", 100.0 * matrix.share[i][j], w = w - 1);
             }
         }
-        println!();
+        outln!();
     }
     let legend: Vec<String> = names
         .iter()
         .enumerate()
         .map(|(i, s)| format!("{} {s}", i + 1))
         .collect();
-    println!("nodes: {}", legend.join(", "));
+    outln!("nodes: {}", legend.join(", "));
     let both = matrix.both_ways_pairs();
     if !both.is_empty() {
-        println!("oriented both ways by the runs (--require one direction to decide):");
+        outln!("oriented both ways by the runs (--require one direction to decide):");
         for (x, y) in both {
-            println!(
+            outln!(
                 "  {} -- {}  ({:.0}% / {:.0}%)",
                 names[x],
                 names[y],
@@ -628,6 +628,7 @@ fn print_matrix(r: &Summary) {
             );
         }
     }
+    Ok(())
 }
 
 /// The threshold, the DAG's arcs with their shares, the skipped arcs and the comparison
@@ -639,15 +640,15 @@ fn print_thresholded(
     matrix: &EdgeMatrix,
     out: &ThresholdedMatrix,
     presence: Presence,
-) {
+) -> Result<()> {
     let th = &out.thresholded;
-    println!(
+    outln!(
         "threshold {:.3}: {} arcs",
         out.threshold,
         th.dag.edge_count()
     );
     for (x, y) in th.dag.edges() {
-        println!(
+        outln!(
             "  {} -> {}  ({})",
             names[x],
             names[y],
@@ -655,16 +656,17 @@ fn print_thresholded(
         );
     }
     if !th.skipped.is_empty() {
-        println!("skipped (would close a cycle):");
+        outln!("skipped (would close a cycle):");
         for &(x, y) in &th.skipped {
-            println!("  {} -> {}", names[x], names[y]);
+            outln!("  {} -> {}", names[x], names[y]);
         }
     }
     if let Some(c) = &out.truth {
         for l in truth_lines(c, names) {
-            println!("{l}");
+            outln!("{l}");
         }
     }
+    Ok(())
 }
 
 #[cfg(test)]

@@ -33,7 +33,7 @@ use bnlab::session::model::{
 };
 use bnlab::{Error, Result};
 
-use super::output::print_json;
+use super::output::{outln, print_json};
 
 /// Arguments of `evaluate`.
 #[derive(clap::Args, Debug)]
@@ -305,33 +305,33 @@ pub fn run(a: &EvaluateArgs, json: bool) -> Result<()> {
             o.insert("distinct_evidence".into(), serde_json::json!(e.distinct));
             o.insert("seconds".into(), serde_json::json!(secs));
         }
-        print_json(&v);
+        print_json(&v)?;
     } else {
-        println!(
+        outln!(
             "{} on {} rows of {}: accuracy {:.4}",
             m.target,
             m.rows(),
             data(a).display(),
             m.accuracy()
         );
-        println!("  evidence: {}", e.evidence_nodes.join(", "));
-        println!("  the target depends on: {}", e.requisite_nodes.join(", "));
+        outln!("  evidence: {}", e.evidence_nodes.join(", "));
+        outln!("  the target depends on: {}", e.requisite_nodes.join(", "));
         let w = m.states.iter().map(String::len).max().unwrap_or(4).max(9);
         let header: Vec<String> = m.states.iter().map(|s| format!("{s:>w$}")).collect();
-        println!("  {:<w$}  {}   accuracy", "true\\pred", header.join(" "));
+        outln!("  {:<w$}  {}   accuracy", "true\\pred", header.join(" "));
         let per = m.per_state();
         for (i, s) in m.states.iter().enumerate() {
             let cells: Vec<String> = m.counts[i].iter().map(|c| format!("{c:>w$}")).collect();
             let acc = per[i].map_or("-".to_string(), |x| format!("{x:.4}"));
-            println!("  {s:<w$}  {}   {acc}", cells.join(" "));
+            outln!("  {s:<w$}  {}   {acc}", cells.join(" "));
         }
-        println!("  mean posterior per true state:");
+        outln!("  mean posterior per true state:");
         for (i, s) in m.states.iter().enumerate() {
             let cells: Vec<String> = m.mean_posterior[i]
                 .iter()
                 .map(|p| format!("{p:>w$.4}"))
                 .collect();
-            println!("  {s:<w$}  {}", cells.join(" "));
+            outln!("  {s:<w$}  {}", cells.join(" "));
         }
     }
     Ok(())
@@ -620,12 +620,12 @@ fn report(
             }
             o.insert("seconds".into(), serde_json::json!(secs));
         }
-        print_json(&v);
+        print_json(&v)?;
         return Ok(());
     }
     match &cv {
         Some((c, run)) => {
-            println!(
+            outln!(
                 "{} on {} rows of {}: {}-fold cross-validation (stratified by {}, seed {}; \
                  {}): pooled accuracy {:.4}",
                 m.target,
@@ -647,10 +647,10 @@ fn report(
                 .map(|f| format!("{:.4}", f.accuracy()))
                 .collect();
             let (mean, sd) = fold_mean_sd(&c.folds);
-            println!("  per fold: {}", acc.join(" "));
-            println!("  mean {mean:.4}, standard deviation {sd:.4}");
+            outln!("  per fold: {}", acc.join(" "));
+            outln!("  mean {mean:.4}, standard deviation {sd:.4}");
         }
-        None => println!(
+        None => outln!(
             "{} on {} test rows of {}: accuracy {:.4}",
             m.target,
             m.rows(),
@@ -659,7 +659,7 @@ fn report(
         ),
     }
     if !baselines.is_empty() {
-        println!(
+        outln!(
             "  baselines on the same {}:",
             if cv.is_some() { "folds" } else { "split" }
         );
@@ -670,7 +670,7 @@ fn report(
                     format!(", per fold mean {mean:.4} sd {sd:.4}")
                 })
                 .unwrap_or_default();
-            println!(
+            outln!(
                 "    {:<4} accuracy {:.4}{folds} ({} arcs)",
                 b.algo,
                 b.confusion.accuracy(),
@@ -680,7 +680,7 @@ fn report(
     }
     let w = m.states.iter().map(String::len).max().unwrap_or(4).max(9);
     let header: Vec<String> = m.states.iter().map(|s| format!("{s:>w$}")).collect();
-    println!(
+    outln!(
         "  {:<w$}  {}   accuracy{}",
         "true\\pred",
         header.join(" "),
@@ -690,7 +690,7 @@ fn report(
     for (i, s) in m.states.iter().enumerate() {
         let cells: Vec<String> = m.counts[i].iter().map(|c| format!("{c:>w$}")).collect();
         let acc = per[i].map_or("-".to_string(), |x| format!("{x:.4}"));
-        println!("  {s:<w$}  {}   {acc}", cells.join(" "));
+        outln!("  {s:<w$}  {}   {acc}", cells.join(" "));
     }
     Ok(())
 }

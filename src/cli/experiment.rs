@@ -5,7 +5,7 @@ use std::path::PathBuf;
 use bnlab::experiment::{self, Options};
 use bnlab::Result;
 
-use super::output::print_json;
+use super::output::{out, print_json};
 
 /// Arguments of `experiment`.
 #[derive(clap::Args, Debug)]
@@ -41,9 +41,9 @@ pub fn run(a: &ExperimentArgs, json: bool) -> Result<()> {
     };
     let r = experiment::run(&a.name, &o)?;
     if json {
-        print_json(&r.to_json());
+        print_json(&r.to_json())?;
     } else {
-        print!("{}", r.to_markdown());
+        out!("{}", r.to_markdown());
     }
     Ok(())
 }

@@ -8,7 +8,7 @@ use bnlab::network::bif::write_bif;
 use bnlab::session::{self, compute};
 use bnlab::{Error, Result};
 
-use super::output::print_json;
+use super::output::{outln, print_json};
 
 /// Arguments of `export`.
 #[derive(clap::Args, Debug)]
@@ -121,9 +121,9 @@ pub fn run(a: &ExportArgs, json: bool) -> Result<()> {
             "files": [net_file, "prep.json", "README.md"],
             "nodes": nodes,
             "target": model.target,
-        }));
+        }))?;
     } else {
-        println!(
+        outln!(
             "{}: {net_file} ({nodes} nodes), prep.json, README.md",
             a.dir.display(),
         );

@@ -16,7 +16,7 @@ use bnlab::network::clg::{ClgNetwork, LocalModel};
 use bnlab::network::{bif, dot, Dag};
 use bnlab::{Error, Result};
 
-use super::output::print_json;
+use super::output::{outln, print_json};
 
 /// Arguments of `fit`.
 #[derive(clap::Args, Debug)]
@@ -157,19 +157,19 @@ fn write_bif_fit(
             v["ridged"] = serde_json::json!([]);
             v["fit_out"] = serde_json::json!(a.fit_out.as_ref().map(|p| p.display().to_string()));
         }
-        print_json(&v);
+        print_json(&v)?;
     } else {
-        println!(
+        outln!(
             "fitted {} nodes ({} free parameters) on {} rows with prior {prior}; wrote {}",
             names.len(),
             fitted.net.free_parameters(),
             data.rows(),
             a.out.display()
         );
-        println!("  log-likelihood {ll:.4}");
+        outln!("  log-likelihood {ll:.4}");
         for (n, &u) in names.iter().zip(&fitted.unseen) {
             if u > 0 {
-                println!("  {n}: {u} parent configuration(s) never seen (uniform)");
+                outln!("  {n}: {u} parent configuration(s) never seen (uniform)");
             }
         }
     }
@@ -226,7 +226,7 @@ fn run_spec(a: &FitArgs, spec: &Path, json: bool) -> Result<()> {
     let net = raw.validate()?;
     bnlab::io_util::write_string_atomic(&a.out, &net.to_ron()?)?;
     write_prep()?;
-    report_clg(a, prior, &net, &fitted, &gaussian, data.rows(), json);
+    report_clg(a, prior, &net, &fitted, &gaussian, data.rows(), json)?;
     Ok(())
 }
 
@@ -263,7 +263,7 @@ fn report_clg(
     gaussian: &[String],
     rows: usize,
     json: bool,
-) {
+) -> Result<()> {
     let describe = |r: &bnlab::infer::clg_fit::RidgedFit| -> String {
         let at = match (&r.configuration, r.assignment.is_empty()) {
             (None, _) => " (the fit pooled over all rows, for unseen configurations)".into(),
@@ -327,18 +327,18 @@ fn report_clg(
             "gaussian": gaussian,
             "ridged": ridged,
             "fit_out": a.fit_out.as_ref().map(|p| p.display().to_string()),
-        }));
+        }))?;
     } else {
-        println!(
+        outln!(
             "fitted {} nodes ({} Gaussian, {free} free parameters) on {rows} rows with prior {prior}; wrote {}",
             names.len(),
             gaussian.len(),
             a.out.display()
         );
         if let Some(p) = &a.fit_out {
-            println!("  fitted preparation: {}", p.display());
+            outln!("  fitted preparation: {}", p.display());
         }
-        println!("  log-likelihood {ll:.4}");
+        outln!("  log-likelihood {ll:.4}");
         for (v, u) in fitted.unseen.iter().enumerate() {
             if u.is_empty() {
                 continue;
@@ -352,10 +352,11 @@ fn report_clg(
                     "(configuration, state) cell(s) never seen (the Gaussian of all rows)"
                 }
             };
-            println!("  {}: {} {what}", names[v], u.len());
+            outln!("  {}: {} {what}", names[v], u.len());
         }
         if !fitted.ridged.is_empty() {
-            println!("  {} ridged fit(s) (see the warnings)", fitted.ridged.len());
+            outln!("  {} ridged fit(s) (see the warnings)", fitted.ridged.len());
         }
     }
+    Ok(())
 }

@@ -13,7 +13,7 @@ use bnlab::network::bif;
 use bnlab::network::clg::{ClgNet, ClgNetwork};
 use bnlab::{Error, Result};
 
-use super::output::print_json;
+use super::output::{outln, print_json};
 
 /// Arguments of `infer`.
 #[derive(clap::Args, Debug)]
@@ -84,19 +84,19 @@ pub fn run(a: &InferArgs, json: bool) -> Result<()> {
             "soft": soft,
             "posterior": post,
             "log_evidence": res.log_evidence,
-        }));
+        }))?;
     } else {
         let given = describe(&net, &ev);
         if given.is_empty() {
-            println!("P({})", var.name);
+            outln!("P({})", var.name);
         } else {
-            println!("P({} | {})", var.name, given.join(", "));
+            outln!("P({} | {})", var.name, given.join(", "));
         }
         let w = var.states.iter().map(String::len).max().unwrap_or(1);
         for (s, p) in var.states.iter().zip(&res.posterior) {
-            println!("  {s:<w$}  {p:.6}");
+            outln!("  {s:<w$}  {p:.6}");
         }
-        println!("  ln P(evidence) = {:.6}", res.log_evidence);
+        outln!("  ln P(evidence) = {:.6}", res.log_evidence);
     }
     Ok(())
 }
@@ -320,24 +320,24 @@ fn run_mixed(a: &InferArgs, json: bool) -> Result<()> {
             "values": values,
             "posterior": post,
             "log_evidence": res.log_evidence,
-        }));
+        }))?;
     } else {
         if given.is_empty() {
-            println!("P({name})");
+            outln!("P({name})");
         } else {
-            println!("P({name} | {})", given.join(", "));
+            outln!("P({name} | {})", given.join(", "));
         }
         let w = states.iter().map(String::len).max().unwrap_or(1);
         for (s, p) in states.iter().zip(&res.posterior) {
-            println!("  {s:<w$}  {p:.6}");
+            outln!("  {s:<w$}  {p:.6}");
         }
         if ev.continuous.iter().any(Option::is_some) {
-            println!(
+            outln!(
                 "  ln p(evidence) = {:.6}  (a density: continuous evidence)",
                 res.log_evidence
             );
         } else {
-            println!("  ln P(evidence) = {:.6}", res.log_evidence);
+            outln!("  ln P(evidence) = {:.6}", res.log_evidence);
         }
     }
     Ok(())

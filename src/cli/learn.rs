@@ -22,7 +22,7 @@ use bnlab::score::Scorer;
 use bnlab::{Error, Result};
 
 use super::learner::LearnerArgs;
-use super::output::print_json;
+use super::output::{outln, print_json};
 
 /// Arguments of `learn`.
 #[derive(clap::Args, Debug)]
@@ -288,9 +288,9 @@ pub fn run(a: &LearnArgs, json: bool) -> Result<()> {
         if let Some(d) = diff {
             v["truth"] = d;
         }
-        print_json(&v);
+        print_json(&v)?;
     } else {
-        println!(
+        outln!(
             "{} on {} ({} rows, {} nodes): {} arcs, {} = {:.4}, {:.3} s",
             algo.name(),
             a.data.display(),
@@ -302,14 +302,14 @@ pub fn run(a: &LearnArgs, json: bool) -> Result<()> {
             seconds
         );
         for &(x, y) in &edges {
-            println!("  {} -> {}", names[x], names[y]);
+            outln!("  {} -> {}", names[x], names[y]);
         }
         for &(x, y) in &r.undirected {
-            println!("  {} -- {}", names[x], names[y]);
+            outln!("  {} -- {}", names[x], names[y]);
         }
         if let Some(c) = &cmp {
             for l in super::output::truth_lines(c, names) {
-                println!("{l}");
+                outln!("{l}");
             }
         }
     }

@@ -11,7 +11,7 @@ use bnlab::session::{self, distributed};
 use bnlab::{Error, Result};
 
 use super::ensemble::{report, OutputArgs, Summary};
-use super::output::print_json;
+use super::output::{outln, print_json};
 
 /// Arguments of `merge`.
 #[derive(clap::Args, Debug)]
@@ -197,9 +197,9 @@ fn into_session(a: &MergeArgs, path: &Path, merged: &mut Merged, json: bool) -> 
             "threshold": r.threshold,
             "shd": r.shd,
             "saved": path.display().to_string(),
-        }));
+        }))?;
     } else {
-        println!(
+        outln!(
             "{}: merged {} of {} shards ({} of {} runs finished{}), {} arcs at threshold {:.3}; saved {}",
             s.name,
             merged.present.len(),
@@ -247,11 +247,11 @@ fn status(d: &Path, json: bool) -> Result<()> {
             "shards": shards,
             "scheduler": queued.is_some(),
             "done": states.iter().filter(|s| **s == ShardState::Done).count(),
-        }));
+        }))?;
         return Ok(());
     }
     let done = states.iter().filter(|s| **s == ShardState::Done).count();
-    println!(
+    outln!(
         "{}: {done} of {} shards done{}",
         d.display(),
         job.shards,
@@ -272,13 +272,13 @@ fn status(d: &Path, json: bool) -> Result<()> {
             ShardState::Broken(e) => format!(" ({e})"),
             _ => String::new(),
         };
-        println!("  shard {k}: {}{detail}", s.word());
+        outln!("  shard {k}: {}{detail}", s.word());
     }
     let redo: Vec<usize> = (0..states.len())
         .filter(|&k| states[k].needs_resubmit())
         .collect();
     if !redo.is_empty() {
-        println!(
+        outln!(
             "shards {} need resubmitting: bnlab slurm --resubmit-missing {}",
             list(&redo, 50),
             d.display()

@@ -118,10 +118,12 @@ pub fn main() -> ExitCode {
         Some(Command::Show(a)) => show::run(&a, json),
         Some(Command::Compare(a)) => compare::run(&a, json),
     };
-    match result {
-        Ok(()) => ExitCode::SUCCESS,
-        Err(e) => {
-            output::report_error(&e, json);
+    // A closed stdout pipe ends quietly (SIGPIPE, as Unix filters); a full disk is an error.
+    match output::ending(&result, &mut std::io::stdout()) {
+        (output::Ending::Success, _) => ExitCode::SUCCESS,
+        (output::Ending::ClosedPipe, _) => output::die_of_closed_pipe(),
+        (output::Ending::Failure, late) => {
+            output::report_error(late.as_ref().or(result.as_ref().err()).unwrap(), json);
             ExitCode::from(1)
         }
     }

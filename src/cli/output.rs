@@ -1,14 +1,98 @@
-//! Shared output helpers: JSON printing and error reporting.
+//! Shared output helpers: stdout writes that fail cleanly, JSON printing and error reporting.
+//!
+//! Every text command writes stdout through [`out!`] / [`outln!`] / [`print_json`], never
+//! `println!` (which panics when stdout fails): a write error becomes an [`Error::Io`] on
+//! `<stdout>`, and [`finish`] turns a closed pipe into the quiet SIGPIPE death Unix tools
+//! have, and a full disk into a clean error.
+
+use std::io::Write;
 
 use bnlab::Error;
+
+/// The name stdout errors carry.
+pub const STDOUT: &str = "<stdout>";
+
+/// Writes formatted text to `w`; an error becomes [`Error::Io`] on `<stdout>`.
+pub fn write_to(w: &mut dyn Write, args: std::fmt::Arguments<'_>) -> Result<(), Error> {
+    w.write_fmt(args).map_err(|e| Error::io(STDOUT, e))
+}
+
+/// Writes formatted text to stdout (see [`write_to`]).
+pub fn write_out(args: std::fmt::Arguments<'_>) -> Result<(), Error> {
+    write_to(&mut std::io::stdout().lock(), args)
+}
+
+/// `print!` that returns from the enclosing function with an [`Error`] when stdout fails.
+macro_rules! out {
+    ($($t:tt)*) => {
+        $crate::cli::output::write_out(format_args!($($t)*))?
+    };
+}
+pub(crate) use out;
+
+/// `println!` that returns from the enclosing function with an [`Error`] when stdout fails.
+macro_rules! outln {
+    () => {
+        $crate::cli::output::write_out(format_args!("\n"))?
+    };
+    ($($t:tt)*) => {
+        $crate::cli::output::write_out(format_args!("{}\n", format_args!($($t)*)))?
+    };
+}
+pub(crate) use outln;
+
+/// Whether `e` is a write to a reader that went away (`EPIPE`).
+pub fn closed_pipe(e: &Error) -> bool {
+    matches!(e, Error::Io { source, .. } if source.kind() == std::io::ErrorKind::BrokenPipe)
+}
+
+/// How a command ends.
+#[derive(Debug, PartialEq, Eq)]
+pub enum Ending {
+    /// It succeeded (exit 0).
+    Success,
+    /// Its stdout reader went away: die of SIGPIPE without a word, as `cat` and `grep` do
+    /// (the shell reports 141).
+    ClosedPipe,
+    /// A user error (exit 1 with the message).
+    Failure,
+}
+
+/// Classifies a command's result after flushing `w` (its stdout): a failed flush is an
+/// error too, a closed pipe (even one met in the middle of the command) is quiet.
+pub fn ending(result: &Result<(), Error>, w: &mut dyn Write) -> (Ending, Option<Error>) {
+    let flushed = w.flush().map_err(|e| Error::io(STDOUT, e));
+    let result = match (result, flushed) {
+        (Err(e), _) if closed_pipe(e) => return (Ending::ClosedPipe, None),
+        (Err(_), _) => return (Ending::Failure, None),
+        (Ok(()), Err(e)) => e,
+        (Ok(()), Ok(())) => return (Ending::Success, None),
+    };
+    if closed_pipe(&result) {
+        (Ending::ClosedPipe, None)
+    } else {
+        (Ending::Failure, Some(result))
+    }
+}
+
+/// Ends the process for a closed stdout pipe: the default SIGPIPE action (death by the
+/// signal, exit status 141 in a shell), as Unix filters end; exit 141 where there is no
+/// such signal.
+pub fn die_of_closed_pipe() -> ! {
+    #[cfg(unix)]
+    {
+        let _ = signal_hook::low_level::emulate_default_handler(signal_hook::consts::SIGPIPE);
+    }
+    std::process::exit(141)
+}
 
 /// Whether a JSON document went to stdout (see [`report_error`]).
 static PRINTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
 /// Prints a JSON value on stdout as one line.
-pub fn print_json(value: &serde_json::Value) {
+pub fn print_json(value: &serde_json::Value) -> Result<(), Error> {
     PRINTED.store(true, std::sync::atomic::Ordering::Relaxed);
-    println!("{value}");
+    write_out(format_args!("{value}\n"))
 }
 
 /// Reports an error on stderr (`error: ...`); with `--json` also as `{"error": ...}` on
@@ -17,7 +101,8 @@ pub fn print_json(value: &serde_json::Value) {
 pub fn report_error(e: &Error, json: bool) {
     eprintln!("error: {e}");
     if json && !PRINTED.load(std::sync::atomic::Ordering::Relaxed) {
-        print_json(&serde_json::json!({ "error": e.to_string() }));
+        // The error is on stderr already; a stdout that fails too has nothing more to say.
+        let _ = print_json(&serde_json::json!({ "error": e.to_string() }));
     }
 }
 
@@ -140,5 +225,59 @@ impl RunProgress {
             }
             _ => {}
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A writer on a full disk: every write and flush fails with `ENOSPC`.
+    struct FullDisk;
+
+    impl Write for FullDisk {
+        fn write(&mut self, _: &[u8]) -> std::io::Result<usize> {
+            Err(std::io::Error::from_raw_os_error(28))
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Err(std::io::Error::from_raw_os_error(28))
+        }
+    }
+
+    /// A writer whose reader went away.
+    struct ClosedPipe;
+
+    impl Write for ClosedPipe {
+        fn write(&mut self, _: &[u8]) -> std::io::Result<usize> {
+            Err(std::io::ErrorKind::BrokenPipe.into())
+        }
+        fn flush(&mut self) -> std::io::Result<()> {
+            Err(std::io::ErrorKind::BrokenPipe.into())
+        }
+    }
+
+    /// A full disk is a clean error naming stdout and the cause, not a quiet exit.
+    #[test]
+    fn a_full_disk_is_a_clean_error() {
+        let e = write_to(&mut FullDisk, format_args!("{}\n", 42)).unwrap_err();
+        assert!(!closed_pipe(&e));
+        let msg = e.to_string();
+        assert!(msg.starts_with("<stdout>: "), "{msg}");
+        assert!(msg.contains("No space left on device"), "{msg}");
+        assert_eq!(ending(&Err(e), &mut FullDisk).0, Ending::Failure);
+        // A command that succeeded but whose buffered output cannot be flushed fails too.
+        let (end, err) = ending(&Ok(()), &mut FullDisk);
+        assert_eq!(end, Ending::Failure);
+        assert!(err.unwrap().to_string().contains("No space left"));
+    }
+
+    /// A closed pipe is quiet, whether met while writing or at the last flush.
+    #[test]
+    fn a_closed_pipe_is_quiet() {
+        let e = write_to(&mut ClosedPipe, format_args!("x")).unwrap_err();
+        assert!(closed_pipe(&e));
+        assert_eq!(ending(&Err(e), &mut ClosedPipe).0, Ending::ClosedPipe);
+        assert_eq!(ending(&Ok(()), &mut ClosedPipe).0, Ending::ClosedPipe);
+        assert_eq!(ending(&Ok(()), &mut Vec::new()).0, Ending::Success);
     }
 }

@@ -8,7 +8,7 @@ use bnlab::prep::observe::UnknownLabel;
 use bnlab::session::{self, compute};
 use bnlab::{Error, Result};
 
-use super::output::print_json;
+use super::output::{outln, print_json};
 
 /// Arguments of `predict`.
 #[derive(clap::Args, Debug)]
@@ -126,14 +126,14 @@ pub fn run(a: &PredictArgs, json: bool) -> Result<()> {
                 .collect::<Vec<_>>()
                 .into();
         }
-        print_json(&v);
+        print_json(&v)?;
         return Ok(());
     }
     match &a.output {
         Some(o) => {
-            println!("predictions -> {}", o.display());
+            outln!("predictions -> {}", o.display());
             for l in summary_lines(&p) {
-                println!("{l}");
+                outln!("{l}");
             }
         }
         None => {

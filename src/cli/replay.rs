@@ -7,7 +7,7 @@ use bnlab::ensemble::{Event, RunOptions};
 use bnlab::session::{self, distributed, replay};
 use bnlab::{Error, Result};
 
-use super::output::{print_json, RunProgress};
+use super::output::{outln, print_json, RunProgress};
 
 /// Arguments of `replay`.
 #[derive(clap::Args, Debug)]
@@ -129,9 +129,9 @@ pub fn run(a: &ReplayArgs, json: bool) -> Result<()> {
         if let Some(e) = &failed {
             doc["error"] = e.to_string().into();
         }
-        print_json(&doc);
+        print_json(&doc)?;
     } else {
-        println!(
+        outln!(
             "{}: {} history steps, recomputed in {:.2} s: {}",
             s.name,
             steps,
@@ -143,10 +143,10 @@ pub fn run(a: &ReplayArgs, json: bool) -> Result<()> {
             }
         );
         for d in &diffs {
-            println!("  {d}");
+            outln!("  {d}");
         }
         if a.update {
-            println!("  stored results updated in {}", a.session.display());
+            outln!("  stored results updated in {}", a.session.display());
         }
     }
     match failed {

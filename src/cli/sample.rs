@@ -10,7 +10,7 @@ use bnlab::network::generative::{GenerativeModel, DEFAULT_DIGITS};
 use bnlab::network::{bif, sample};
 use bnlab::{Error, Result};
 
-use super::output::print_json;
+use super::output::{outln, print_json};
 
 /// Arguments of `sample`.
 #[derive(clap::Args, Debug)]
@@ -77,9 +77,9 @@ pub fn run(a: &SampleArgs, json: bool) -> Result<()> {
             "nodes": nodes,
             "columns": columns,
             "seconds": secs,
-        }));
+        }))?;
     } else {
-        println!(
+        outln!(
             "wrote {} rows of {} nodes ({columns} columns) to {} ({secs:.3} s)",
             a.rows,
             nodes.len(),

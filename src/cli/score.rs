@@ -7,7 +7,7 @@ use bnlab::network::bif;
 use bnlab::score::{ScoreKind, Scorer};
 use bnlab::Result;
 
-use super::output::print_json;
+use super::output::{outln, print_json};
 
 /// Arguments of `score`.
 #[derive(clap::Args, Debug)]
@@ -41,9 +41,9 @@ pub fn run(a: &ScoreArgs, json: bool) -> Result<()> {
             "total": total,
             "nodes": map,
             "rows": data.rows(),
-        }));
+        }))?;
     } else {
-        println!(
+        outln!(
             "{} of {} on {} rows",
             kind,
             a.network.display(),
@@ -58,14 +58,14 @@ pub fn run(a: &ScoreArgs, json: bool) -> Result<()> {
             .max(4);
         for (v, s) in nodes.iter().enumerate() {
             let parents: Vec<&str> = net.dag.parents(v).iter().map(|&p| data.name(p)).collect();
-            println!(
+            outln!(
                 "  {:<w$}  {:>14.4}  | {}",
                 data.name(v),
                 s,
                 parents.join(", ")
             );
         }
-        println!("  {:<w$}  {:>14.4}", "total", total);
+        outln!("  {:<w$}  {:>14.4}", "total", total);
     }
     Ok(())
 }

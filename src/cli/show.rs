@@ -8,7 +8,7 @@ use bnlab::network::draw::{self, Highlight, Marks};
 use bnlab::session::reference::read_network;
 use bnlab::{Error, Result};
 
-use super::output::print_json;
+use super::output::{out, print_json};
 
 /// Arguments of `show`.
 #[derive(clap::Args, Debug)]
@@ -71,9 +71,9 @@ pub fn run(a: &ShowArgs, json: bool) -> Result<()> {
     if json {
         print_json(
             &serde_json::json!({ "network": a.network.display().to_string(), "drawing": text }),
-        );
+        )?;
     } else {
-        print!("{text}");
+        out!("{text}");
     }
     Ok(())
 }

@@ -13,7 +13,7 @@ use bnlab::ensemble::slurm::{self as job, SlurmJob, Submission};
 use bnlab::{Error, Result};
 
 use super::ensemble::EnsembleArgs;
-use super::output::print_json;
+use super::output::{outln, print_json};
 
 /// Arguments of `slurm`, as typed: `bnlab slurm ENSEMBLE-OPTIONS --shards N --dir D
 /// [--partition P] [--time T] [--mem M] [--cpus-per-task C] [--submit]`, `bnlab slurm
@@ -183,7 +183,7 @@ pub fn run(raw: &SlurmArgs, json: bool) -> Result<()> {
         let sub = submit(&dir, &mut j, None)?;
         ids = Some(sub);
     }
-    print_written(&dir, shards, ids.as_ref(), json);
+    print_written(&dir, shards, ids.as_ref(), json)?;
     Ok(())
 }
 
@@ -238,7 +238,7 @@ fn job_commands(a: &Args) -> Result<(Vec<String>, Vec<String>, usize)> {
 }
 
 /// What `slurm` wrote (and submitted), as text or JSON.
-fn print_written(dir: &Path, shards: usize, ids: Option<&Submission>, json: bool) {
+fn print_written(dir: &Path, shards: usize, ids: Option<&Submission>, json: bool) -> Result<()> {
     if json {
         let mut out = serde_json::json!({
             "dir": dir.display().to_string(),
@@ -252,22 +252,23 @@ fn print_written(dir: &Path, shards: usize, ids: Option<&Submission>, json: bool
             out["array"] = s.array.clone().into();
             out["merge"] = s.merge.clone().into();
         }
-        print_json(&out);
+        print_json(&out)?;
     } else {
-        println!(
+        outln!(
             "wrote {0}/ensemble.sbatch ({shards} array tasks), {0}/merge.sbatch and {0}/submit.sh",
             dir.display()
         );
         match ids {
-            Some(s) => println!(
+            Some(s) => outln!(
                 "submitted array job {} and merge job {} (afterok); watch with: bnlab merge --status {}",
                 s.array,
                 s.merge,
                 dir.display()
             ),
-            None => println!("submit with: {}/submit.sh", dir.display()),
+            None => outln!("submit with: {}/submit.sh", dir.display()),
         }
     }
+    Ok(())
 }
 
 /// Runs a SLURM command and returns its stdout, with an error naming the command.
@@ -373,9 +374,9 @@ fn resubmit(dir: &Path, json: bool) -> Result<()> {
             .filter(|s| **s == job::ShardState::Done)
             .count();
         if json {
-            print_json(&serde_json::json!({"resubmitted": [], "done": done}));
+            print_json(&serde_json::json!({"resubmitted": [], "done": done}))?;
         } else {
-            println!(
+            outln!(
                 "{}: nothing to resubmit ({done} of {} shards done, the others queued or running)",
                 dir.display(),
                 j.shards
@@ -393,9 +394,9 @@ fn resubmit(dir: &Path, json: bool) -> Result<()> {
             "resubmitted": redo,
             "array": s.array,
             "merge": s.merge,
-        }));
+        }))?;
     } else {
-        println!(
+        outln!(
             "resubmitted shards {} as array job {}, merge job {} after it",
             list(&redo, 50),
             s.array,

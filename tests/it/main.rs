@@ -30,6 +30,7 @@ mod pc;
 mod predict;
 mod readme;
 mod reliability;
+mod reliability3;
 mod scores;
 mod search_quality;
 mod sessions;

@@ -1,0 +1,149 @@
+//! Reliability, third round (issue 29): a closed stdout is a quiet exit, huge graphs are
+//! refused or listed instead of overflowing the layout's stack, per-pair tables are bounded,
+//! budgets that cannot finish are refused, and the leftovers of §4.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output, Stdio};
+
+use crate::common::{bnlab, network_path, root};
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// Asserts a user error: exit 1, no panic, and every word on stderr.
+fn user_error(o: &Output, words: &[&str]) -> String {
+    let err = stderr(o);
+    assert_eq!(o.status.code(), Some(1), "{err}");
+    assert!(!err.contains("panicked"), "{err}");
+    for w in words {
+        assert!(err.contains(w), "expected {w:?} in {err:?}");
+    }
+    err
+}
+
+fn sample_csv(dir: &Path, net: &str, rows: usize) -> PathBuf {
+    let p = dir.join(format!("{net}.csv"));
+    let o = bnlab()
+        .arg("sample")
+        .arg(network_path(net))
+        .args(["-n", &rows.to_string(), "--seed", "3", "-o"])
+        .arg(&p)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    p
+}
+
+/// Runs `c` with a stdout whose reader is gone before the command writes (the parent closes
+/// its end right after the spawn, as `head` does once it has its line); returns the output
+/// (stderr only) of the child.
+fn with_closed_stdout(mut c: Command) -> Output {
+    let mut child = c
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    child.wait_with_output().unwrap()
+}
+
+/// A closed pipe ends the command as it ends `cat` or `grep`: killed by SIGPIPE (the shell
+/// reports 141), nothing on stderr, no panic.
+#[cfg(unix)]
+fn assert_quiet_pipe_exit(what: &str, o: &Output) {
+    use std::os::unix::process::ExitStatusExt;
+    let err = stderr(o);
+    assert!(!err.contains("panicked"), "{what}: {err}");
+    assert_eq!(o.status.signal(), Some(13), "{what}: {:?} {err}", o.status);
+    assert!(
+        !err.contains("error") && !err.contains("Broken pipe"),
+        "{what}: {err}"
+    );
+}
+
+/// Every text command (and `--json`) with a reader that goes away.
+#[cfg(unix)]
+#[test]
+fn every_text_command_exits_quietly_on_a_closed_stdout() {
+    let dir = tempfile::tempdir().unwrap();
+    let asia = network_path("asia");
+    let alarm = network_path("alarm");
+    let csv = sample_csv(dir.path(), "asia", 300);
+    let session = dir.path().join("car.ron");
+    std::fs::write(
+        &session,
+        std::fs::read_to_string(root().join("sessions/car.ron"))
+            .unwrap()
+            .replace("\"../data/", &format!("\"{}/data/", root().display())),
+    )
+    .unwrap();
+    let s = |v: &[&str]| v.iter().map(|s| s.to_string()).collect::<Vec<_>>();
+    let p = |x: &Path| x.display().to_string();
+    let mut cases: Vec<(&str, Vec<String>)> = vec![
+        ("show", vec!["show".into(), p(&alarm)]),
+        (
+            "score",
+            [
+                s(&["score", "--data"]),
+                vec![p(&csv)],
+                s(&["--network"]),
+                vec![p(&asia)],
+            ]
+            .concat(),
+        ),
+        ("learn", [s(&["learn", "--data"]), vec![p(&csv)]].concat()),
+        (
+            "infer",
+            [
+                s(&["infer", "--network"]),
+                vec![p(&asia)],
+                s(&["--query", "lung", "--evidence", "smoke=yes"]),
+            ]
+            .concat(),
+        ),
+        (
+            "ensemble",
+            [
+                s(&["ensemble", "--bootstrap", "3", "--data"]),
+                vec![p(&csv)],
+            ]
+            .concat(),
+        ),
+        (
+            "evaluate",
+            [
+                s(&["evaluate", "--network"]),
+                vec![p(&asia)],
+                s(&["--data"]),
+                vec![p(&csv)],
+                s(&["--target", "either"]),
+            ]
+            .concat(),
+        ),
+        ("replay", vec!["replay".into(), p(&session)]),
+        (
+            "fit",
+            [
+                s(&["fit", "--data"]),
+                vec![p(&csv)],
+                s(&["--network"]),
+                vec![p(&asia), "-o".into(), p(&dir.path().join("f.bif"))],
+            ]
+            .concat(),
+        ),
+        ("compare", vec!["compare".into(), p(&asia), p(&asia)]),
+    ];
+    let json: Vec<(&str, Vec<String>)> = cases
+        .iter()
+        .map(|(w, a)| (*w, [a.clone(), vec!["--json".into()]].concat()))
+        .collect();
+    cases.extend(json);
+    for (what, args) in &cases {
+        let mut c = bnlab();
+        c.args(args);
+        let o = with_closed_stdout(c);
+        assert_quiet_pipe_exit(&format!("{what} {}", args.join(" ")), &o);
+    }
+}

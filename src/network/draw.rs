@@ -85,14 +85,111 @@ pub struct Layout {
     pub height: usize,
 }
 
+/// The most nodes the layered drawing takes. dagre's crossing reduction recurses once per
+/// node of a path (a 25 000-node chain overflows an 8 MiB stack) and its time grows faster
+/// than the graph (a 500-node, 1 000-arc graph takes seconds), so larger graphs are listed
+/// instead ([`fits`], [`list_layout`], [`list_text`]).
+pub const LAYOUT_MAX_NODES: usize = 500;
+
+/// The most arcs the layered drawing takes (see [`LAYOUT_MAX_NODES`]).
+pub const LAYOUT_MAX_ARCS: usize = 1000;
+
+/// Whether `dag` is small enough for the layered drawing ([`LAYOUT_MAX_NODES`],
+/// [`LAYOUT_MAX_ARCS`]).
+pub fn fits(dag: &Dag) -> bool {
+    dag.n() <= LAYOUT_MAX_NODES && dag.edge_count() <= LAYOUT_MAX_ARCS
+}
+
+/// Why `dag` is listed instead of drawn (when it does not [`fits`]).
+pub fn too_big_message(dag: &Dag) -> String {
+    format!(
+        "{} nodes and {} arcs: more than the drawing takes ({LAYOUT_MAX_NODES} nodes, \
+         {LAYOUT_MAX_ARCS} arcs), so the nodes are listed in topological order with their parents",
+        dag.n(),
+        dag.edge_count()
+    )
+}
+
+/// One list line per node: `name <- parent, parent` (`name` alone for a root).
+fn list_line(dag: &Dag, labels: &[String], v: usize) -> String {
+    let ps = dag.parents(v);
+    if ps.is_empty() {
+        labels[v].clone()
+    } else {
+        let ps: Vec<&str> = ps.iter().map(|&p| labels[p].as_str()).collect();
+        format!("{} <- {}", labels[v], ps.join(", "))
+    }
+}
+
+fn labels_of(dag: &Dag, names: &[String]) -> Vec<String> {
+    (0..dag.n())
+        .map(|v| names.get(v).cloned().unwrap_or_else(|| v.to_string()))
+        .collect()
+}
+
+/// The list view of a graph too large to draw: one row per node in topological order, each
+/// box labelled `name <- parents`, no arcs (what the TUI's DAG pane shows; ↑↓ step through
+/// the rows).
+pub fn list_layout(dag: &Dag, names: &[String]) -> Layout {
+    let labels = labels_of(dag, names);
+    let order = dag.topological_order();
+    let mut boxes = vec![
+        NodeBox {
+            x: 0,
+            y: 0,
+            w: 0,
+            layer: 0
+        };
+        dag.n()
+    ];
+    let mut shown = labels.clone();
+    for (row, &v) in order.iter().enumerate() {
+        shown[v] = list_line(dag, &labels, v);
+        boxes[v] = NodeBox {
+            x: 0,
+            y: row,
+            w: shown[v].chars().count() + 2,
+            layer: row,
+        };
+    }
+    Layout {
+        width: boxes.iter().map(|b| b.w).max().unwrap_or(0),
+        height: dag.n(),
+        labels: shown,
+        boxes,
+        arcs: Vec::new(),
+    }
+}
+
+/// The list view of `dag` as text (see [`list_layout`]), with the highlighted nodes tagged:
+/// `(target)`, `(blanket)`.
+pub fn list_text(dag: &Dag, names: &[String], marks: &Marks) -> String {
+    let labels = labels_of(dag, names);
+    let mut out = String::new();
+    for v in dag.topological_order() {
+        out.push_str(&list_line(dag, &labels, v));
+        match marks.node(v) {
+            NodeMark::Target => out.push_str("  (target)"),
+            NodeMark::Blanket => out.push_str("  (blanket)"),
+            NodeMark::Plain => {}
+        }
+        out.push('\n');
+    }
+    out
+}
+
 /// Lays out `dag` with node labels `names` (one per node), with [`Spacing::NORMAL`].
 pub fn layout(dag: &Dag, names: &[String]) -> Layout {
     layout_with(dag, names, Spacing::NORMAL)
 }
 
-/// Lays out `dag` with node labels `names` (one per node) and the given spacing.
+/// Lays out `dag` with node labels `names` (one per node) and the given spacing; a graph that
+/// does not [`fits`] gets the [`list_layout`] instead (never a stack overflow).
 // Not split: the dagre layout, the snapping of boxes to cells and the arc ports (commented below) share one coordinate table.
 pub fn layout_with(dag: &Dag, names: &[String], spacing: Spacing) -> Layout {
+    if !fits(dag) {
+        return list_layout(dag, names);
+    }
     let rank_gap = spacing.rank_gap.max(1) as f64;
     use dagre::graph::{Graph, GraphOptions};
     use dagre::{EdgeLabel, LayoutOptions, NodeLabel};
@@ -685,10 +782,20 @@ pub fn paint(layout: &Layout, marks: &Marks) -> Canvas {
 /// highlights that apply: what `bnlab show` prints. Highlighted arcs and nodes are listed
 /// under the drawing, since plain text has no colours; `vs` names the reference ("the
 /// truth").
+/// A graph that does not [`fits`] is listed ([`list_text`]) under the [`too_big_message`].
 pub fn to_text(dag: &Dag, names: &[String], marks: &Marks, vs: &str) -> String {
-    let lay = layout(&marks.drawn_graph(dag), names);
-    let mut out = paint(&lay, marks).to_text();
-    let name = |v: usize| lay.labels[v].as_str();
+    let drawn = marks.drawn_graph(dag);
+    let labels = labels_of(dag, names);
+    let mut out = if fits(&drawn) {
+        paint(&layout(&drawn, names), marks).to_text()
+    } else {
+        format!(
+            "{}:\n{}",
+            too_big_message(&drawn),
+            list_text(dag, names, marks)
+        )
+    };
+    let name = |v: usize| labels[v].as_str();
     let arcs = |v: &[(usize, usize)], tag: &dyn Fn((usize, usize)) -> &'static str| {
         v.iter()
             .map(|&(a, b)| format!("{} -> {}{}", name(a), name(b), tag((a, b))))
@@ -697,7 +804,7 @@ pub fn to_text(dag: &Dag, names: &[String], marks: &Marks, vs: &str) -> String {
     let none = |_| "";
     let mut legend: Vec<(String, Vec<String>)> = Vec::new();
     if let Some(t) = marks.nodes.iter().position(|m| *m == NodeMark::Target) {
-        let mb: Vec<String> = (0..lay.labels.len())
+        let mb: Vec<String> = (0..labels.len())
             .filter(|&v| marks.node(v) == NodeMark::Blanket)
             .map(|v| name(v).to_string())
             .collect();
@@ -759,6 +866,36 @@ pub fn to_text(dag: &Dag, names: &[String], marks: &Marks, vs: &str) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A chain longer than the bound (25 000 nodes overflowed dagre's recursion on an
+    /// 8 MiB stack) gets the list layout, even on a 2 MiB thread: one row per node in
+    /// topological order, each labelled with its parent; no arcs.
+    #[test]
+    fn a_graph_too_large_gets_the_list_layout_without_overflowing() {
+        let n = 25_000;
+        let chain: Vec<(usize, usize)> = (1..n).map(|i| (i - 1, i)).collect();
+        let dag = Dag::from_edges(n, &chain).unwrap();
+        let names: Vec<String> = (0..n).map(|i| format!("n{i}")).collect();
+        assert!(!fits(&dag));
+        let lay = std::thread::Builder::new()
+            .stack_size(2 << 20)
+            .spawn(move || layout_with(&dag, &names, Spacing::NORMAL))
+            .unwrap()
+            .join()
+            .unwrap();
+        assert!(lay.arcs.is_empty());
+        assert_eq!(lay.height, n);
+        for v in 0..n {
+            assert_eq!(lay.boxes[v].y, v);
+            assert_eq!(lay.boxes[v].layer, v);
+        }
+        assert_eq!(lay.labels[0], "n0");
+        assert_eq!(lay.labels[7], "n7 <- n6");
+        // The bound is on nodes and on arcs.
+        let at = Dag::from_edges(LAYOUT_MAX_NODES, &[]).unwrap();
+        assert!(fits(&at));
+        assert!(!fits(&Dag::new(LAYOUT_MAX_NODES + 1)));
+    }
 
     fn names(n: usize) -> Vec<String> {
         (0..n).map(|i| format!("N{i}")).collect()

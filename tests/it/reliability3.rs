@@ -147,3 +147,46 @@ fn every_text_command_exits_quietly_on_a_closed_stdout() {
         assert_quiet_pipe_exit(&format!("{what} {}", args.join(" ")), &o);
     }
 }
+
+/// `show` of a 25 000-node chain (which overflowed dagre's recursive search, SIGABRT): the
+/// list view under a message naming the limits, every node once with its parent.
+#[test]
+fn show_lists_a_graph_too_large_to_draw() {
+    use bnlab::network::draw::{LAYOUT_MAX_ARCS, LAYOUT_MAX_NODES};
+    let dir = tempfile::tempdir().unwrap();
+    let n = 25_000;
+    let dot = dir.path().join("chain.dot");
+    let names: Vec<String> = (0..n).map(|i| format!("n{i}")).collect();
+    std::fs::write(&dot, format!("digraph {{ {} }}\n", names.join(" -> "))).unwrap();
+    let o = bnlab().arg("show").arg(&dot).output().unwrap();
+    assert!(o.status.success(), "{:?} {}", o.status, stderr(&o));
+    let text = String::from_utf8(o.stdout).unwrap();
+    let mut lines = text.lines();
+    let head = lines.next().unwrap();
+    assert!(head.contains("25000 nodes and 24999 arcs"), "{head}");
+    assert!(
+        head.contains(&format!("{LAYOUT_MAX_NODES} nodes, {LAYOUT_MAX_ARCS} arcs")),
+        "{head}"
+    );
+    let rows: Vec<&str> = lines.collect();
+    assert_eq!(rows.len(), n);
+    // Topological order of a chain is the chain itself.
+    assert_eq!(rows[0], "n0");
+    for i in 1..n {
+        assert_eq!(rows[i], format!("n{i} <- n{}", i - 1));
+    }
+}
+
+/// A graph just inside the limits is still drawn (boxes and arcs, no list).
+#[test]
+fn show_still_draws_a_graph_inside_the_limits() {
+    let o = bnlab()
+        .arg("show")
+        .arg(network_path("alarm"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8(o.stdout).unwrap();
+    assert!(!text.contains("more than the drawing takes"));
+    assert!(text.contains("[HISTORY]") && text.contains('▼'), "{text}");
+}

@@ -1923,6 +1923,7 @@ fn job_errors_keep_their_kind() {
 mod cv_pane;
 mod dag_pane;
 mod every_save;
+mod large_dag;
 mod predict_pane;
 mod random_actions;
 mod small_things;

@@ -150,6 +150,9 @@ pub struct Scene {
     pub all: Marks,
     /// The selection in the drawing's numbering.
     pub selected: usize,
+    /// Whether the graph is too large to draw ([`draw::fits`]): the layout is then the
+    /// list view ([`draw::list_layout`]) and the title says why.
+    pub listed: bool,
 }
 
 /// The nodes the focus mode draws around `v`: `v`, its Markov blanket and, with a reference,
@@ -190,8 +193,10 @@ pub fn scene(app: &App, dag: &Dag, names: &[String]) -> Scene {
         DagZoom::Normal => (shown, Spacing::NORMAL),
         DagZoom::Compact => (draw::short_labels(&shown, COMPACT_LABEL), Spacing::COMPACT),
     };
+    let listed = !draw::fits(&graph);
     let layout = cached_layout(app, &graph, &labels, spacing);
     Scene {
+        listed,
         selected: nodes.iter().position(|&v| v == sel).unwrap_or(0),
         nodes,
         layout,
@@ -328,6 +333,15 @@ fn draw_drawing(
         lines.push(Line::from(spans));
     }
     let mut title = format!(" DAG {} arcs", dag.edge_count());
+    if sc.listed {
+        title = format!(
+            " DAG {} nodes {} arcs: too many to draw (max {} nodes, {} arcs), listed",
+            sc.nodes.len(),
+            dag.edge_count(),
+            draw::LAYOUT_MAX_NODES,
+            draw::LAYOUT_MAX_ARCS
+        );
+    }
     if sc.nodes.len() < dag.n() {
         title.push_str(&format!(
             " · focus {} ({} of {} nodes)",

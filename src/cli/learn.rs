@@ -13,7 +13,7 @@ use std::time::Instant;
 use bnlab::data::dataset::Dataset;
 use bnlab::io_util::write_string_atomic;
 use bnlab::learn::{Algo, LearnContext, Opt};
-use bnlab::network::bayesnet::{BayesNet, Cpt, Variable};
+use bnlab::network::bayesnet::BayesNet;
 use bnlab::network::bif::{self, write_bif};
 use bnlab::network::compare::compare;
 use bnlab::network::dag::Dag;
@@ -59,41 +59,13 @@ pub struct LearnArgs {
     pub output: Option<PathBuf>,
 }
 
-/// The learned DAG with maximum-likelihood CPTs (parents in ascending order, last parent
-/// fastest as `BayesNet` lays them out; unseen configurations get uniform rows).
+/// The learned DAG with maximum-likelihood CPTs (a configuration never seen gets the
+/// uniform row): `fit`'s estimator, so its table-size limit applies
+/// ([`bnlab::infer::fit::MAX_CPT_ENTRIES`]) instead of an allocation that aborts.
 fn fitted(data: &Dataset, dag: &Dag) -> Result<BayesNet> {
-    let n = data.n();
-    let vars: Vec<Variable> = (0..n)
-        .map(|v| Variable::new(data.name(v), data.states(v).to_vec()))
-        .collect();
-    let mut cpts = Vec::with_capacity(n);
-    for v in 0..n {
-        let parents = dag.parents(v).to_vec();
-        let r = data.cardinality(v);
-        let q: usize = parents.iter().map(|&p| data.cardinality(p)).product();
-        let mut counts = vec![0.0; q * r];
-        for row in 0..data.rows() {
-            let config = parents
-                .iter()
-                .fold(0, |c, &p| c * data.cardinality(p) + data.codes(p).get(row));
-            counts[config * r + data.codes(v).get(row)] += 1.0;
-        }
-        for chunk in counts.chunks_exact_mut(r) {
-            let total: f64 = chunk.iter().sum();
-            for x in chunk.iter_mut() {
-                *x = if total > 0.0 {
-                    *x / total
-                } else {
-                    1.0 / r as f64
-                };
-            }
-        }
-        cpts.push(Cpt {
-            parents,
-            values: counts,
-        });
-    }
-    BayesNet::new("learned", vars, cpts)
+    let mut net = bnlab::infer::fit::fit(data, dag, bnlab::infer::fit::Prior::Mle)?.net;
+    net.name = "learned".into();
+    Ok(net)
 }
 
 /// Writes the learned network by the output file's extension.

@@ -190,3 +190,52 @@ fn show_still_draws_a_graph_inside_the_limits() {
     assert!(!text.contains("more than the drawing takes"));
     assert!(text.contains("[HISTORY]") && text.contains('▼'), "{text}");
 }
+
+/// Two columns of 65 536 labels each (B a copy of A, so the tree joins them): a CSV of
+/// 65 536 rows.
+fn wide_pair(dir: &Path) -> PathBuf {
+    let p = dir.join("wide.csv");
+    let mut s = String::from("A,B\n");
+    for i in 0..65_536 {
+        s.push_str(&format!("a{i},b{i}\n"));
+    }
+    std::fs::write(&p, s).unwrap();
+    p
+}
+
+/// Runs bnlab under a 4 GiB address-space limit (so a table that skips the limit fails at
+/// once instead of swapping the machine).
+#[cfg(unix)]
+fn bnlab_in_4g(args: &[&std::ffi::OsStr]) -> Output {
+    let bin = crate::common::bnlab().get_program().to_owned();
+    let mut c = Command::new("sh");
+    c.arg("-c")
+        .arg("ulimit -v 4194304 && exec \"$@\"")
+        .arg("sh")
+        .arg(bin)
+        .args(args);
+    c.output().unwrap()
+}
+
+/// `learn -o x.bif` on two 65 536-label columns: the CPT of B given A would have 2^32
+/// entries; refused with `fit`'s limit (it aborted with a 32 GiB allocation).
+#[cfg(unix)]
+#[test]
+fn learn_output_applies_the_table_limit() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = wide_pair(dir.path());
+    let out = dir.path().join("x.bif");
+    for algo in ["mwst"] {
+        let o = bnlab_in_4g(&[
+            "learn".as_ref(),
+            "--algo".as_ref(),
+            algo.as_ref(),
+            "--data".as_ref(),
+            csv.as_os_str(),
+            "-o".as_ref(),
+            out.as_os_str(),
+        ]);
+        user_error(&o, &["entries", "the limit is"]);
+        assert!(!out.exists());
+    }
+}

@@ -3,6 +3,11 @@
 //! Like petgraph's `Acyclic`, the invariant lives in the type: [`Dag::try_add_edge`] refuses
 //! an arc that would close a cycle and returns the whole cycle. Parent and child lists are
 //! kept sorted so that equal graphs compare equal and iteration is deterministic.
+//!
+//! Building is near-linear in the arcs: [`Dag::from_edges`] checks a whole arc list with one
+//! topological sort (and a binary search over prefixes only to name the first arc that
+//! closes a cycle), and the cycle search of [`Dag::try_add_edge`] costs what it visits, not
+//! the graph's size.
 
 use serde::{Deserialize, Serialize};
 
@@ -35,6 +40,20 @@ pub enum DagError {
         /// The graph's node count.
         n: usize,
     },
+}
+
+#[cfg(test)]
+thread_local! {
+    /// Cells allocated and nodes visited by graph building on this thread (tests measure
+    /// that building is linear with it, not with a clock).
+    static WORK: std::cell::Cell<u64> = const { std::cell::Cell::new(0) };
+}
+
+/// Counts `k` units of building work (tests only).
+#[inline]
+fn work(_k: usize) {
+    #[cfg(test)]
+    WORK.with(|w| w.set(w.get() + _k as u64));
 }
 
 fn join(path: &[usize]) -> String {
@@ -117,13 +136,60 @@ impl Dag {
     }
 
     /// Builds a DAG from an arc list; fails on the first arc that names a node `>= n`, is a
-    /// self-loop or closes a cycle.
+    /// self-loop or closes a cycle (the error arc-by-arc [`Dag::try_add_edge`] would give).
     pub fn from_edges(n: usize, edges: &[(usize, usize)]) -> Result<Self, DagError> {
-        let mut d = Dag::new(n);
-        for &(a, b) in edges {
-            d.try_add_edge(a, b)?;
+        Dag::from_edges_at(n, edges).map_err(|(_, e)| e)
+    }
+
+    /// [`Dag::from_edges`], with the index of the failing arc in `edges`. Near-linear in the
+    /// arcs: one pass for ranges and self-loops, one topological sort (Kahn) of the whole
+    /// list, and only when that finds a cycle, a binary search over prefixes (log m more
+    /// sorts) for the first arc that closes one.
+    pub fn from_edges_at(n: usize, edges: &[(usize, usize)]) -> Result<Self, (usize, DagError)> {
+        let probe = Dag::new(n);
+        let first_bad = edges.iter().position(|&(a, b)| a >= n || b >= n || a == b);
+        let good = &edges[..first_bad.unwrap_or(edges.len())];
+        if !acyclic(n, good) {
+            // The shortest cyclic prefix ends with the first arc that closes a cycle.
+            let (mut lo, mut hi) = (0, good.len()); // edges[..lo] acyclic, edges[..hi] not
+            while hi - lo > 1 {
+                let mid = lo + (hi - lo) / 2;
+                if acyclic(n, &good[..mid]) {
+                    lo = mid;
+                } else {
+                    hi = mid;
+                }
+            }
+            let k = hi - 1;
+            let mut d = Dag::bulk(n, &good[..k]);
+            return Err((k, d.try_add_edge(good[k].0, good[k].1).unwrap_err()));
         }
-        Ok(d)
+        if let Some(k) = first_bad {
+            let (a, b) = edges[k];
+            let e = probe
+                .check_node(a)
+                .and_then(|()| probe.check_node(b))
+                .err()
+                .unwrap_or(DagError::SelfLoop { node: a });
+            return Err((k, e));
+        }
+        Ok(Dag::bulk(n, edges))
+    }
+
+    /// The graph of an acyclic arc list with nodes in range (duplicates count once), built
+    /// without a cycle check.
+    fn bulk(n: usize, edges: &[(usize, usize)]) -> Dag {
+        let mut d = Dag::new(n);
+        work(n + edges.len());
+        for &(a, b) in edges {
+            d.parents[b].push(a);
+            d.children[a].push(b);
+        }
+        for l in d.parents.iter_mut().chain(d.children.iter_mut()) {
+            l.sort_unstable();
+            l.dedup();
+        }
+        d
     }
 
     /// Fails unless `v` is a node of the graph.
@@ -187,20 +253,23 @@ impl Dag {
         if from == to {
             return Some(vec![from]);
         }
-        let n = self.n();
-        let mut prev = vec![usize::MAX; n];
+        // The predecessors of the visited nodes only: the search costs what it visits, not
+        // the graph's size (adding an arc below a fresh node is O(1)).
+        let mut prev: hashbrown::HashMap<usize, usize, foldhash::fast::FixedState> =
+            hashbrown::HashMap::with_hasher(foldhash::fast::FixedState::default());
         let mut queue = std::collections::VecDeque::new();
-        prev[from] = from;
+        prev.insert(from, from);
         queue.push_back(from);
         while let Some(v) = queue.pop_front() {
+            work(1 + self.children[v].len());
             for &c in &self.children[v] {
-                if prev[c] == usize::MAX {
-                    prev[c] = v;
+                if let hashbrown::hash_map::Entry::Vacant(e) = prev.entry(c) {
+                    e.insert(v);
                     if c == to {
                         let mut p = vec![to];
                         let mut x = to;
                         while x != from {
-                            x = prev[x];
+                            x = prev[&x];
                             p.push(x);
                         }
                         p.reverse();
@@ -408,6 +477,39 @@ impl Dag {
     }
 }
 
+/// Whether the arcs (nodes in range) on `n` nodes have no directed cycle: Kahn's algorithm,
+/// O(n + m), duplicates allowed.
+fn acyclic(n: usize, edges: &[(usize, usize)]) -> bool {
+    work(2 * n + 2 * edges.len());
+    let mut indeg = vec![0u32; n];
+    let mut start = vec![0usize; n + 1];
+    for &(a, b) in edges {
+        indeg[b] += 1;
+        start[a + 1] += 1;
+    }
+    for v in 0..n {
+        start[v + 1] += start[v];
+    }
+    let mut next = start.clone();
+    let mut heads = vec![0usize; edges.len()];
+    for &(a, b) in edges {
+        heads[next[a]] = b;
+        next[a] += 1;
+    }
+    let mut ready: Vec<usize> = (0..n).filter(|&v| indeg[v] == 0).collect();
+    let mut done = 0;
+    while let Some(v) = ready.pop() {
+        done += 1;
+        for &c in &heads[start[v]..start[v + 1]] {
+            indeg[c] -= 1;
+            if indeg[c] == 0 {
+                ready.push(c);
+            }
+        }
+    }
+    done == n
+}
+
 /// Whether `to` is reachable from `from` along `children` lists (depth first, explicit stack).
 /// Shared by [`Dag`] and the PDAG type, whose arcs are stored the same way.
 pub(crate) fn reachable(children: &[Vec<usize>], from: usize, to: usize) -> bool {
@@ -464,6 +566,88 @@ pub(crate) fn insert_sorted(v: &mut Vec<usize>, x: usize) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The building work (cells allocated, nodes visited) of `f`.
+    fn work_of(f: impl FnOnce()) -> u64 {
+        WORK.with(|w| w.set(0));
+        f();
+        WORK.with(|w| w.get())
+    }
+
+    /// Building a graph is near-linear in its arcs: a 20 000-node chain given in order and
+    /// in reverse, a star and a dense layered graph each cost at most 64 (n + m) log2(m)
+    /// units of work (a per-arc n-sized allocation made it n * m), and the graphs are the
+    /// ones arc-by-arc insertion builds.
+    #[test]
+    fn building_a_graph_is_near_linear_in_its_arcs() {
+        let n = 20_000;
+        let chain: Vec<(usize, usize)> = (1..n).map(|i| (i - 1, i)).collect();
+        let mut reversed = chain.clone();
+        reversed.reverse();
+        let star: Vec<(usize, usize)> = (1..n).rev().map(|i| (0, i)).collect();
+        let layered: Vec<(usize, usize)> = (0..n - 8)
+            .flat_map(|i| (1..=4).map(move |d| (i + 8 - 2 * d, i + 8)))
+            .collect();
+        for (what, arcs) in [
+            ("chain", &chain),
+            ("reversed chain", &reversed),
+            ("star", &star),
+            ("layered", &layered),
+        ] {
+            let mut built = None;
+            let w = work_of(|| built = Some(Dag::from_edges(n, arcs).unwrap()));
+            let m = arcs.len();
+            let bound = 64 * (n + m) as u64 * (m as f64).log2().ceil() as u64;
+            assert!(w <= bound, "{what}: work {w} > {bound}");
+            let built = built.unwrap();
+            assert_eq!(built.edge_count(), m, "{what}");
+            for &(a, b) in arcs.iter() {
+                assert!(built.has_edge(a, b), "{what}");
+            }
+        }
+        // One arc at a time onto a growing chain (a DOT or BIF reader's order) is linear too.
+        let mut d = Dag::new(n);
+        let w = work_of(|| {
+            for &(a, b) in &chain {
+                d.try_add_edge(a, b).unwrap();
+            }
+        });
+        assert!(w <= 64 * 2 * n as u64, "try_add_edge: work {w}");
+    }
+
+    /// The bulk build reports the same first failing arc as arc-by-arc insertion, with the
+    /// whole cycle.
+    #[test]
+    fn bulk_building_reports_the_first_bad_arc() {
+        let arcs = [(0, 1), (1, 2), (2, 3), (5, 9), (3, 0), (2, 2)];
+        let mut d = Dag::new(6);
+        let one_by_one = arcs.iter().find_map(|&(a, b)| d.try_add_edge(a, b).err());
+        assert_eq!(Dag::from_edges(6, &arcs).err(), one_by_one);
+        assert!(matches!(
+            one_by_one,
+            Some(DagError::OutOfRange { node: 9, .. })
+        ));
+        let arcs = [(0, 1), (1, 2), (2, 3), (3, 0), (2, 2)];
+        assert_eq!(
+            Dag::from_edges_at(6, &arcs).err(),
+            Some((
+                3,
+                DagError::Cycle {
+                    from: 3,
+                    to: 0,
+                    path: vec![3, 0, 1, 2, 3]
+                }
+            ))
+        );
+        let arcs = [(0, 1), (1, 1), (1, 0)];
+        assert_eq!(
+            Dag::from_edges_at(2, &arcs).err(),
+            Some((1, DagError::SelfLoop { node: 1 }))
+        );
+        // Duplicates are one arc, as try_add_edge treats them.
+        let d = Dag::from_edges(3, &[(0, 1), (0, 1), (1, 2)]).unwrap();
+        assert_eq!(d.edges(), vec![(0, 1), (1, 2)]);
+    }
 
     #[test]
     fn remap_moves_arcs_by_name_and_reports_missing_endpoints() {

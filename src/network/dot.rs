@@ -100,19 +100,19 @@ pub fn read_structure(path: impl AsRef<Path>) -> Result<(Vec<String>, Dag)> {
             let file = path.display().to_string();
             let text = crate::io_util::read_text(path)?;
             let g = parse(&file, &text)?;
-            let mut dag = Dag::new(g.names.len());
-            for (k, &(a, b)) in g.edges.iter().enumerate() {
-                if let Err(e) = dag.try_add_edge(a, b) {
+            // Built in one near-linear pass (Dag::from_edges_at), not arc by arc.
+            match Dag::from_edges_at(g.names.len(), &g.edges) {
+                Ok(dag) => Ok((g.names, dag)),
+                Err((k, e)) => {
                     let (line, col) = g.edge_pos[k];
-                    return Err(Error::parse(
+                    Err(Error::parse(
                         Location::new(file, line)
                             .column(col)
-                            .field(g.names[b].clone()),
+                            .field(g.names[g.edges[k].1].clone()),
                         format!("{} (a structure must be acyclic)", e.named(&g.names)),
-                    ));
+                    ))
                 }
             }
-            Ok((g.names, dag))
         }
         _ => Err(Error::bad_param(format!(
             "{}: unknown structure format (expected a .bif, .dot or .gv file)",

@@ -48,7 +48,7 @@ impl GsMwstParams {
     /// Checks the parameters before learning. Nothing can be wrong without the data (the
     /// root is checked against it when learning).
     pub fn check(&self) -> Result<()> {
-        Ok(())
+        crate::learn::hill_climb::check_budget("gs-mwst", "restarts", self.restarts)
     }
 }
 

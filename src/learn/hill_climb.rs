@@ -158,11 +158,31 @@ impl Default for TabuParams {
     }
 }
 
+/// The largest search budget a learner takes (tabu's `max_no_improve`, `tenure` and
+/// `restarts`, gs-mwst's `restarts`, order-search's `beam`): a tabu search walks on without
+/// a new best for `max_no_improve` moves, and may cycle through the same structures for
+/// ever, so a budget such as `u64::MAX` cannot finish; one million moves or restarts is
+/// already days of search on a large network. Larger values are refused.
+pub const MAX_BUDGET: usize = 1_000_000;
+
+/// An error unless `value` is at most [`MAX_BUDGET`].
+pub fn check_budget(algo: &str, what: &str, value: usize) -> Result<()> {
+    if value > MAX_BUDGET {
+        return Err(crate::Error::bad_param(format!(
+            "{algo}: {what} {value} cannot finish; the most a search takes is {MAX_BUDGET}"
+        )));
+    }
+    Ok(())
+}
+
 impl TabuParams {
-    /// Checks the parameters before learning. Every value is meaningful (tenure 0 is hill
-    /// climbing with restarts, perturb 0 takes half the arcs), so nothing can be wrong.
+    /// Checks the parameters before learning: `tenure`, `max_no_improve` and `restarts` at
+    /// most [`MAX_BUDGET`] (tenure 0 is hill climbing with restarts, perturb 0 takes half
+    /// the arcs).
     pub fn check(&self) -> Result<()> {
-        Ok(())
+        check_budget("tabu", "tenure", self.tenure)?;
+        check_budget("tabu", "max_no_improve", self.max_no_improve)?;
+        check_budget("tabu", "restarts", self.restarts)
     }
 }
 

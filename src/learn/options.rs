@@ -255,6 +255,40 @@ mod tests {
             root: Some("c".into()),
         };
         assert_eq!(bad(Algo::Tan(tan)), crate::ErrorKind::BadParameter);
+        // Budgets that cannot finish (issue 29): refused above MAX_BUDGET, taken at it.
+        use crate::learn::hill_climb::{TabuParams, MAX_BUDGET};
+        for huge in [MAX_BUDGET + 1, usize::MAX] {
+            let t = |f: &dyn Fn(&mut TabuParams)| {
+                let mut p = TabuParams::default();
+                f(&mut p);
+                Algo::Tabu(p)
+            };
+            assert_eq!(
+                bad(t(&|p| p.max_no_improve = huge)),
+                crate::ErrorKind::BadParameter
+            );
+            assert_eq!(
+                bad(t(&|p| p.restarts = huge)),
+                crate::ErrorKind::BadParameter
+            );
+            assert_eq!(bad(t(&|p| p.tenure = huge)), crate::ErrorKind::BadParameter);
+            let g = crate::learn::gs_mwst::GsMwstParams {
+                restarts: huge,
+                ..Default::default()
+            };
+            assert_eq!(bad(Algo::GsMwst(g)), crate::ErrorKind::BadParameter);
+            let os = crate::learn::order_search::OrderSearchParams {
+                beam: huge,
+                depth: 0,
+            };
+            assert_eq!(bad(Algo::OrderSearch(os)), crate::ErrorKind::BadParameter);
+        }
+        let at = TabuParams {
+            max_no_improve: MAX_BUDGET,
+            restarts: MAX_BUDGET,
+            ..Default::default()
+        };
+        assert!(Algo::Tabu(at).check().is_ok());
         for name in Algo::NAMES {
             let mut a = Algo::from_name(name).unwrap();
             a.set_class_target("c");

@@ -60,7 +60,7 @@ impl OrderSearchParams {
         if self.beam == 0 {
             return Err(Error::bad_param("order-search: beam must be at least 1"));
         }
-        Ok(())
+        crate::learn::hill_climb::check_budget("order-search", "beam", self.beam)
     }
 }
 

@@ -239,3 +239,41 @@ fn learn_output_applies_the_table_limit() {
         assert!(!out.exists());
     }
 }
+
+/// Budgets that cannot finish are refused before any work, on the CLI and in a session's
+/// ensemble learner (both ran for ever).
+#[test]
+fn budgets_that_cannot_finish_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = sample_csv(dir.path(), "asia", 200);
+    let huge = u64::MAX.to_string();
+    for args in [
+        vec!["--algo", "tabu", "--max-no-improve", &huge],
+        vec!["--algo", "tabu", "--restarts", &huge],
+        vec!["--algo", "gs-mwst", "--restarts", &huge],
+    ] {
+        let o = bnlab()
+            .arg("learn")
+            .arg("--data")
+            .arg(&csv)
+            .args(&args)
+            .output()
+            .unwrap();
+        user_error(&o, &["cannot finish", "1000000"]);
+    }
+    let o = bnlab()
+        .args([
+            "ensemble",
+            "--algo",
+            "tabu",
+            "--max-no-improve",
+            &huge,
+            "--bootstrap",
+            "2",
+            "--data",
+        ])
+        .arg(&csv)
+        .output()
+        .unwrap();
+    user_error(&o, &["cannot finish"]);
+}

@@ -78,10 +78,35 @@ pub enum Command {
     Experiment(experiment::ExperimentArgs),
 }
 
+/// An error for a limit variable (`BNLAB_MAX_INPUT`, `BNLAB_MAX_MEMORY`,
+/// `BNLAB_CACHE_BYTES`) that is set but not a size, instead of silently using the default.
+fn check_limit_env() -> bnlab::Result<()> {
+    for var in [
+        bnlab::io_util::INPUT_LIMIT_ENV,
+        bnlab::limits::MEMORY_ENV,
+        bnlab::score::CACHE_BYTES_ENV,
+    ] {
+        if let Some(v) = std::env::var_os(var) {
+            let text = v.to_string_lossy();
+            if bnlab::io_util::parse_size(&text).is_none() {
+                return Err(bnlab::Error::bad_param(format!(
+                    "{var}={text:?} is not a size: give whole bytes, or a whole number with \
+                     K, M, G or T (powers of 1024), e.g. {var}=8G"
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Parses the command line, runs the command and maps errors to exit codes.
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     let json = cli.json;
+    if let Err(e) = check_limit_env() {
+        output::report_error(&e, json);
+        return ExitCode::from(1);
+    }
     let result = match cli.command {
         #[cfg(feature = "tui")]
         None if tui::have_terminal() => tui::run(

@@ -277,3 +277,28 @@ fn budgets_that_cannot_finish_are_refused() {
         .unwrap();
     user_error(&o, &["cannot finish"]);
 }
+
+/// A limit variable set to something that is not a size is an error naming it (each fell
+/// back to its default without a word); valid sizes still work.
+#[test]
+fn bad_limit_values_are_errors() {
+    let asia = network_path("asia");
+    for var in ["BNLAB_MAX_INPUT", "BNLAB_MAX_MEMORY", "BNLAB_CACHE_BYTES"] {
+        for value in ["1.5G", "abc", "-1", ""] {
+            let o = bnlab()
+                .env(var, value)
+                .args(["show"])
+                .arg(&asia)
+                .output()
+                .unwrap();
+            user_error(&o, &[var, "is not a size"]);
+        }
+        let o = bnlab()
+            .env(var, "2G")
+            .args(["show"])
+            .arg(&asia)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{var}: {}", stderr(&o));
+    }
+}

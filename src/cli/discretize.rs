@@ -47,6 +47,11 @@ pub struct DiscretizeArgs {
 
 /// Runs `discretize`.
 pub fn run(a: &DiscretizeArgs, json: bool) -> Result<()> {
+    super::output::distinct_outputs(&[
+        ("-o", Some(&a.output)),
+        ("--fit-out", a.fit_out.as_deref()),
+        ("--weights", a.weights.as_deref()),
+    ])?;
     let missing = Missing::parse(&a.missing)?;
     let (table, dropped) = missing.read_table(&a.data)?;
     let p = match &a.apply {

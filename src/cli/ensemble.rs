@@ -176,6 +176,11 @@ pub fn refuse_ignored_perturb(a: &EnsembleArgs, algo: &Algo) -> Result<()> {
 
 /// Runs `ensemble`.
 pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
+    super::output::distinct_outputs(&[
+        ("-o", a.output.out.as_deref()),
+        ("--strength-csv", a.output.strength_csv.as_deref()),
+        ("--part-out", a.part_out.as_deref()),
+    ])?;
     let score = a.learner.score_kind()?;
     let algo = a.learner.algo()?;
     refuse_ignored_perturb(a, &algo)?;

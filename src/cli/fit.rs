@@ -103,6 +103,7 @@ fn read_structure(
 
 /// Runs `fit`.
 pub fn run(a: &FitArgs, json: bool) -> Result<()> {
+    super::output::distinct_outputs(&[("-o", Some(&a.out)), ("--fit-out", a.fit_out.as_deref())])?;
     if let Some(spec) = &a.spec {
         return run_spec(a, spec, json);
     }

@@ -41,6 +41,44 @@ macro_rules! outln {
 }
 pub(crate) use outln;
 
+/// Where `p` would be written: its folder resolved (symlinks, `..`) joined with its file
+/// name, and the file itself resolved when it exists (a link to another output).
+fn resolved(p: &std::path::Path) -> std::path::PathBuf {
+    if let Ok(c) = std::fs::canonicalize(p) {
+        return c;
+    }
+    let dir = match p.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => std::path::Path::new("."),
+    };
+    match (std::fs::canonicalize(dir), p.file_name()) {
+        (Ok(d), Some(f)) => d.join(f),
+        _ => p.to_path_buf(),
+    }
+}
+
+/// An error when two of a command's outputs (flag, path) are the same file, one of which
+/// would silently overwrite the other.
+pub fn distinct_outputs(outs: &[(&str, Option<&std::path::Path>)]) -> Result<(), Error> {
+    let given: Vec<(&str, &std::path::Path, std::path::PathBuf)> = outs
+        .iter()
+        .filter_map(|&(flag, p)| p.map(|p| (flag, p, resolved(p))))
+        .collect();
+    for (i, (fa, pa, ra)) in given.iter().enumerate() {
+        for (fb, pb, rb) in &given[i + 1..] {
+            if ra == rb {
+                return Err(Error::bad_param(format!(
+                    "{fa} {} and {fb} {} are the same file: one output would overwrite the other; \
+                     give them different paths",
+                    pa.display(),
+                    pb.display()
+                )));
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Whether `e` is a write to a reader that went away (`EPIPE`).
 pub fn closed_pipe(e: &Error) -> bool {
     matches!(e, Error::Io { source, .. } if source.kind() == std::io::ErrorKind::BrokenPipe)

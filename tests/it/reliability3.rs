@@ -302,3 +302,64 @@ fn bad_limit_values_are_errors() {
         assert!(o.status.success(), "{var}: {}", stderr(&o));
     }
 }
+
+/// Two outputs on one path (also spelled differently, or through a symlink) are refused
+/// before anything is written; one was silently lost.
+#[test]
+fn two_outputs_on_one_path_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = sample_csv(dir.path(), "asia", 200);
+    let x = dir.path().join("x.out");
+    let same = dir.path().join(".").join("x.out");
+    let o = bnlab()
+        .arg("discretize")
+        .arg("--data")
+        .arg(&csv)
+        .arg("-o")
+        .arg(&x)
+        .arg("--fit-out")
+        .arg(&same)
+        .output()
+        .unwrap();
+    user_error(&o, &["-o", "--fit-out", "same file"]);
+    assert!(!x.exists());
+    let o = bnlab()
+        .args(["ensemble", "--bootstrap", "2", "--data"])
+        .arg(&csv)
+        .arg("-o")
+        .arg(&x)
+        .arg("--strength-csv")
+        .arg(&x)
+        .output()
+        .unwrap();
+    user_error(&o, &["-o", "--strength-csv", "same file"]);
+    assert!(!x.exists());
+    #[cfg(unix)]
+    {
+        let target = dir.path().join("t.dot");
+        std::fs::write(&target, "digraph { }\n").unwrap();
+        let link = dir.path().join("link.csv");
+        std::os::unix::fs::symlink(&target, &link).unwrap();
+        let o = bnlab()
+            .args(["ensemble", "--bootstrap", "2", "--data"])
+            .arg(&csv)
+            .arg("-o")
+            .arg(&target)
+            .arg("--strength-csv")
+            .arg(&link)
+            .output()
+            .unwrap();
+        user_error(&o, &["same file"]);
+    }
+    // Different paths are fine.
+    let o = bnlab()
+        .args(["ensemble", "--bootstrap", "2", "--data"])
+        .arg(&csv)
+        .arg("-o")
+        .arg(dir.path().join("e.dot"))
+        .arg("--strength-csv")
+        .arg(dir.path().join("e.csv"))
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+}

@@ -87,8 +87,16 @@ pub fn threshold_dag_with(
     let mut dag = Dag::new(n);
     for &(a, b) in forced {
         if a >= n || b >= n {
+            let name = |v: usize| {
+                names
+                    .get(v)
+                    .filter(|_| v < n)
+                    .map_or_else(|| format!("node {v} (of {n})"), |s| format!("'{s}'"))
+            };
             return Err(Error::inconsistent(format!(
-                "forced arc ({a}, {b}) out of range"
+                "forced arc {} -> {} names a node the matrix does not have",
+                name(a),
+                name(b)
             )));
         }
         if forbidden.contains(&(a, b)) {

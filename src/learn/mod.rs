@@ -77,11 +77,26 @@ impl Constraints {
     /// required and forbidden, required arcs acyclic and within max parents. Returns the
     /// DAG of required arcs.
     pub fn check(&self, n: usize, names: &[String]) -> Result<Dag> {
-        for &(a, b) in self.forbidden.iter().chain(&self.required) {
-            if a >= n || b >= n || a == b {
-                return Err(Error::inconsistent(format!(
-                    "constraint arc ({a}, {b}) is not valid on {n} nodes"
-                )));
+        let name = |v: usize| match names.get(v) {
+            Some(s) if v < n => format!("'{s}'"),
+            _ => format!("node {v} (of {n})"),
+        };
+        for (kind, list) in [("forbidden", &self.forbidden), ("required", &self.required)] {
+            for &(a, b) in list {
+                if a == b && a < n {
+                    return Err(Error::inconsistent(format!(
+                        "the {kind} arc {} -> {} is a self-loop: a constraint joins two different nodes",
+                        name(a),
+                        name(b)
+                    )));
+                }
+                if a >= n || b >= n {
+                    return Err(Error::inconsistent(format!(
+                        "the {kind} arc {} -> {} names a node the data do not have ({n} nodes)",
+                        name(a),
+                        name(b)
+                    )));
+                }
             }
         }
         for &(a, b) in &self.required {

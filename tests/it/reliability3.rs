@@ -363,3 +363,25 @@ fn two_outputs_on_one_path_are_refused() {
         .unwrap();
     assert!(o.status.success(), "{}", stderr(&o));
 }
+
+/// Constraint errors name the nodes (`constraint arc (0, 0)` before).
+#[test]
+fn constraint_errors_name_the_nodes() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = sample_csv(dir.path(), "asia", 100);
+    for (flag, arc, kind) in [
+        ("--forbid", "asia-asia", "forbidden"),
+        ("--require", "lung-lung", "required"),
+    ] {
+        let o = bnlab()
+            .arg("learn")
+            .arg("--data")
+            .arg(&csv)
+            .args([flag, arc])
+            .output()
+            .unwrap();
+        let node = arc.split('-').next().unwrap();
+        let err = user_error(&o, &[kind, &format!("'{node}' -> '{node}'"), "self-loop"]);
+        assert!(!err.contains("(0, 0)") && !err.contains("arc (0"), "{err}");
+    }
+}

@@ -243,7 +243,7 @@ where
     remove_stale_temps(&target);
     let tmp = temp_path(&target);
     let result = (|| {
-        let mut f = File::create(&tmp).map_err(|e| Error::io(path, e))?;
+        let mut f = File::create(&tmp).map_err(|e| temp_error(path, &tmp, e))?;
         // Keep the permissions of the file being replaced.
         if let Ok(m) = std::fs::metadata(&target) {
             let _ = f.set_permissions(m.permissions());
@@ -258,6 +258,31 @@ where
         let _ = std::fs::remove_file(&tmp);
     }
     result
+}
+
+/// The error for a temp file that cannot be created beside `path`: the folder takes no new
+/// files (read-only, or a kernel file system such as `/proc` whose files exist but cannot
+/// be created), which the bare OS error ("No such file or directory") would not say.
+fn temp_error(path: &Path, tmp: &Path, e: std::io::Error) -> Error {
+    let dir = match tmp.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d,
+        _ => Path::new("."),
+    };
+    if !dir.is_dir() {
+        return Error::io(path, e);
+    }
+    let exists = std::fs::metadata(path).is_ok();
+    Error::inconsistent(format!(
+        "{}: cannot be written: {} takes no new files (creating the temporary file {} failed: {e}){}",
+        path.display(),
+        dir.display(),
+        tmp.file_name().unwrap_or_default().to_string_lossy(),
+        if exists {
+            "; the file exists but cannot be replaced (a kernel file such as /proc/...?)"
+        } else {
+            ""
+        }
+    ))
 }
 
 /// Writers that do not know their file name report I/O errors on `<output>`; this names the

@@ -385,3 +385,24 @@ fn constraint_errors_name_the_nodes() {
         assert!(!err.contains("(0, 0)") && !err.contains("arc (0"), "{err}");
     }
 }
+
+/// `-o /proc/version` (a kernel file that exists but whose folder takes no new files) says
+/// so instead of "No such file".
+#[cfg(target_os = "linux")]
+#[test]
+fn an_output_in_proc_says_why_it_cannot_be_written() {
+    if !Path::new("/proc/version").exists() {
+        return;
+    }
+    let o = bnlab()
+        .arg("sample")
+        .arg(network_path("asia"))
+        .args(["-n", "10", "-o", "/proc/version"])
+        .output()
+        .unwrap();
+    let err = user_error(
+        &o,
+        &["/proc/version", "cannot be written", "takes no new files"],
+    );
+    assert!(err.contains("cannot be replaced"), "{err}");
+}

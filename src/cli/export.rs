@@ -39,11 +39,7 @@ pub const CLG_BUNDLE_README: &str = concat!(
 /// Runs `export`.
 pub fn run(a: &ExportArgs, json: bool) -> Result<()> {
     let s = session::load(&a.session)?;
-    let base = a
-        .session
-        .parent()
-        .map(|p| p.to_path_buf())
-        .unwrap_or_default();
+    let base = bnlab::session::compute::session_base(&a.session);
     let model = compute::session_model(&s, &base)?;
     for w in &model.warnings {
         eprintln!("warning: {w}");

@@ -40,10 +40,7 @@ pub fn predict_file(
     unknown: UnknownLabel,
 ) -> Result<Prediction> {
     let s = session::load(session_path)?;
-    let base = session_path
-        .parent()
-        .map(|p| p.to_path_buf())
-        .unwrap_or_default();
+    let base = bnlab::session::compute::session_base(&session_path);
     let model = compute::session_model(&s, &base)?;
     model.predict(data, target, unknown)
 }

@@ -37,11 +37,7 @@ pub struct ReplayArgs {
 pub fn run(a: &ReplayArgs, json: bool) -> Result<()> {
     let t0 = std::time::Instant::now();
     let s = session::load(&a.session)?;
-    let base = a
-        .session
-        .parent()
-        .map(|p| p.to_path_buf())
-        .unwrap_or_default();
+    let base = bnlab::session::compute::session_base(&a.session);
     if let Some(shard) = &a.shard {
         let part_out = a
             .part_out

@@ -46,6 +46,14 @@ pub fn file_sha256(path: &Path) -> Result<String> {
     Ok(digest.iter().map(|b| format!("{b:02x}")).collect())
 }
 
+/// The folder a session's relative paths (data, truth, references) are relative to: the
+/// folder of the real file when `session` is a symlink (as its `.bak` is beside the real
+/// file), else of `session` itself; empty for a bare file name (the current folder).
+pub fn session_base(session: &Path) -> PathBuf {
+    let real = crate::io_util::resolve_symlinks(session).unwrap_or_else(|_| session.to_path_buf());
+    real.parent().map(Path::to_path_buf).unwrap_or_default()
+}
+
 /// Resolves a session-relative path.
 pub fn resolve(base: &Path, rel: &str) -> PathBuf {
     let p = Path::new(rel);

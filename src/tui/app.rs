@@ -694,11 +694,14 @@ impl App {
         }
     }
 
-    /// The session file's directory.
+    /// The session file's directory (the real file's when the session is a symlink:
+    /// [`crate::session::compute::session_base`]).
     pub fn base(&self) -> PathBuf {
-        match self.path.parent() {
-            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
-            _ => PathBuf::from("."),
+        let base = crate::session::compute::session_base(&self.path);
+        if base.as_os_str().is_empty() {
+            PathBuf::from(".")
+        } else {
+            base
         }
     }
 

@@ -406,3 +406,25 @@ fn an_output_in_proc_says_why_it_cannot_be_written() {
     );
     assert!(err.contains("cannot be replaced"), "{err}");
 }
+
+/// A symlinked session resolves its relative data path against the real file's folder (as
+/// its `.bak` is), not the link's.
+#[cfg(unix)]
+#[test]
+fn a_symlinked_session_finds_its_data_beside_the_real_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    std::os::unix::fs::symlink(root().join("data"), d.join("data")).unwrap();
+    std::fs::create_dir_all(d.join("real")).unwrap();
+    std::fs::create_dir_all(d.join("elsewhere/deeper")).unwrap();
+    std::fs::copy(root().join("sessions/car.ron"), d.join("real/car.ron")).unwrap();
+    let link = d.join("elsewhere/deeper/car.ron");
+    std::os::unix::fs::symlink("../../real/car.ron", &link).unwrap();
+    let o = bnlab()
+        .args(["replay", "--check"])
+        .arg(&link)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("match"));
+}

@@ -141,6 +141,12 @@ pub fn save(s: &Session, path: &Path) -> Result<()> {
 /// Saves a session to `path` like [`save`], with the header comment lines of the file
 /// `comments_from` (an autosave keeps the comments of the session it stands in for).
 pub fn save_with_comments_of(s: &Session, path: &Path, comments_from: &Path) -> Result<()> {
+    io::save_with_backup(path, &text_with_comments_of(s, comments_from)?)
+}
+
+/// The text [`save_with_comments_of`] writes: the header comments of `comments_from`, then
+/// the session.
+pub fn text_with_comments_of(s: &Session, comments_from: &Path) -> Result<String> {
     let mut text = String::new();
     if let Ok(old) = std::fs::read_to_string(comments_from) {
         for line in old.lines().take_while(|l| l.trim_start().starts_with("//")) {
@@ -153,7 +159,7 @@ pub fn save_with_comments_of(s: &Session, path: &Path, comments_from: &Path) -> 
     text.push_str("Session");
     text.push_str(&body);
     text.push('\n');
-    io::save_with_backup(path, &text)
+    Ok(text)
 }
 
 /// The current time as RFC 3339 (UTC, seconds), for history entries.

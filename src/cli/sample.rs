@@ -44,13 +44,21 @@ pub fn run(a: &SampleArgs, json: bool) -> Result<()> {
     let t0 = std::time::Instant::now();
     let (nodes, columns) = if is_ron(&a.model) {
         let model = GenerativeModel::read(&a.model)?;
-        let (table, states) = model.sample_with_states(a.rows, a.seed)?;
         let digits = a.digits.map_or(DEFAULT_DIGITS, usize::from);
-        table.write_csv_file(&a.out, digits)?;
-        if let Some(p) = &a.states {
-            write_discrete_file(&states, p)?;
+        let columns = model.sample(0, a.seed)?.header().len();
+        match &a.states {
+            // Streamed: rows are written as they are drawn, in constant memory.
+            None => bnlab::io_util::write_atomic(&a.out, |f| {
+                model.sample_csv_to(a.rows, a.seed, digits, f)
+            })?,
+            // The hidden states go to a second file: the sample is held in memory.
+            Some(p) => {
+                let (table, states) = model.sample_with_states(a.rows, a.seed)?;
+                table.write_csv_file(&a.out, digits)?;
+                write_discrete_file(&states, p)?;
+            }
         }
-        (model.names(), table.header().len())
+        (model.names(), columns)
     } else {
         if a.states.is_some() {
             return Err(Error::bad_param(

@@ -1113,8 +1113,60 @@ impl GenerativeModel {
             rows as u128,
             per_row,
         )?;
-        let states = sample_with(&self.net, rows, &mut rng_from_seed(seed))?;
-        let mut clg_values = self.sample_clg(&states, rows, seed);
+        let mut streams = self.streams(seed);
+        self.sample_chunk(rows, &mut streams)
+    }
+
+    /// The random streams of a sample: the discrete skeleton's (row by row) and one normal
+    /// stream per node (`1 + v`), kept across chunks so a chunked sample is the same sample.
+    fn streams(&self, seed: u64) -> SampleStreams {
+        SampleStreams {
+            rng: rng_from_seed(seed),
+            normals: (0..self.n())
+                .map(|v| Normals::new(seed, 1 + v as u64))
+                .collect(),
+        }
+    }
+
+    /// The rows a streamed sample draws at a time.
+    pub const STREAM_CHUNK: usize = 4096;
+
+    /// Draws `rows` samples and writes them as CSV to `out` as they are drawn, in chunks of
+    /// [`Self::STREAM_CHUNK`] rows, so memory does not grow with `rows`. The bytes are those
+    /// of `self.sample(rows, seed)?.write_csv(out, digits)`.
+    pub fn sample_csv_to(
+        &self,
+        rows: usize,
+        seed: u64,
+        digits: usize,
+        out: impl Write,
+    ) -> Result<()> {
+        let io = |e: std::io::Error| Error::io("<output>", e);
+        let mut w = std::io::BufWriter::with_capacity(1 << 16, out);
+        let mut streams = self.streams(seed);
+        let mut done = 0;
+        let mut first = true;
+        while done < rows || first {
+            let k = (rows - done).min(Self::STREAM_CHUNK);
+            let (chunk, _) = self.sample_chunk(k, &mut streams)?;
+            if first {
+                chunk.write_header(&mut w)?;
+                first = false;
+            }
+            chunk.write_rows(&mut w, digits)?;
+            done += k;
+        }
+        w.flush().map_err(io)
+    }
+
+    /// The next `rows` rows of the sample whose streams are `streams`.
+    fn sample_chunk(
+        &self,
+        rows: usize,
+        streams: &mut SampleStreams,
+    ) -> Result<(MixedSample, Dataset)> {
+        let states = sample_with(&self.net, rows, &mut streams.rng)?;
+        let mut clg_values = self.sample_clg(&states, rows, &mut streams.normals);
         let mut blocks = Vec::with_capacity(self.n());
         for (v, node) in self.spec.nodes.iter().enumerate() {
             let Some(w) = self.skeleton[v] else {
@@ -1133,14 +1185,14 @@ impl GenerativeModel {
                 }),
                 Some(ss) => {
                     let d = self.dim(v);
-                    let mut g = Normals::new(seed, 1 + v as u64);
+                    let g = &mut streams.normals[v];
                     let mut values = Array2::<f64>::zeros((rows, d));
                     let mut z = Vec::new();
                     for (r, mut row) in values.rows_mut().into_iter().enumerate() {
                         let out = row
                             .as_slice_mut()
                             .expect("rows of a standard-layout array are contiguous");
-                        ss[codes[r]].draw(&mut g, &mut z, out);
+                        ss[codes[r]].draw(g, &mut z, out);
                     }
                     blocks.push(SampleBlock::Continuous {
                         name: node.name.clone(),
@@ -1156,7 +1208,12 @@ impl GenerativeModel {
     /// topological order given the skeleton's states: row `r` of node `v` is
     /// `a_c + B_c x + L ε` with `c` the configuration of its discrete parents in row `r`,
     /// `x` its CLG parents' values in row `r` and `ε` from stream `1 + v`.
-    fn sample_clg(&self, states: &Dataset, rows: usize, seed: u64) -> Vec<Option<Array2<f64>>> {
+    fn sample_clg(
+        &self,
+        states: &Dataset,
+        rows: usize,
+        normals: &mut [Normals],
+    ) -> Vec<Option<Array2<f64>>> {
         let mut out: Vec<Option<Array2<f64>>> = vec![None; self.n()];
         for v in self.dag.topological_order() {
             let Some(c) = &self.clgs[v] else {
@@ -1182,7 +1239,7 @@ impl GenerativeModel {
                         .expect("parents come first in topological order")
                 })
                 .collect();
-            let mut g = Normals::new(seed, 1 + v as u64);
+            let g = &mut normals[v];
             let mut values = Array2::<f64>::zeros((rows, d));
             let (mut z, mut x) = (Vec::new(), Vec::with_capacity(c.p));
             for (r, mut row) in values.rows_mut().into_iter().enumerate() {
@@ -1198,7 +1255,7 @@ impl GenerativeModel {
                 let y = row
                     .as_slice_mut()
                     .expect("rows of a standard-layout array are contiguous");
-                noise.draw(&mut g, &mut z, y);
+                noise.draw(g, &mut z, y);
                 for (i, yi) in y.iter_mut().enumerate() {
                     let bi = &b[i * c.p..(i + 1) * c.p];
                     *yi += bi.iter().zip(&x).map(|(a, b)| a * b).sum::<f64>();
@@ -1214,6 +1271,12 @@ impl GenerativeModel {
     pub fn to_ron(&self) -> String {
         spec_to_ron(&self.spec)
     }
+}
+
+/// The random streams of one sample (see [`GenerativeModel::sample_with_states`]).
+struct SampleStreams {
+    rng: ChaCha8Rng,
+    normals: Vec<Normals>,
 }
 
 /// `A=a, B=b` for configuration `j` of parents `ps` (last fastest).
@@ -1493,8 +1556,21 @@ impl MixedSample {
     pub fn write_csv(&self, out: impl Write, digits: usize) -> Result<()> {
         let io = |e: std::io::Error| Error::io("<output>", e);
         let mut w = std::io::BufWriter::with_capacity(1 << 16, out);
+        self.write_header(&mut w)?;
+        self.write_rows(&mut w, digits)?;
+        w.flush().map_err(io)?;
+        Ok(())
+    }
+
+    /// The CSV header line.
+    fn write_header(&self, w: &mut impl Write) -> Result<()> {
         let header: Vec<String> = self.header().iter().map(|s| quote(s)).collect();
-        writeln!(w, "{}", header.join(",")).map_err(io)?;
+        writeln!(w, "{}", header.join(",")).map_err(|e| Error::io("<output>", e))
+    }
+
+    /// The CSV rows (no header).
+    fn write_rows(&self, w: &mut impl Write, digits: usize) -> Result<()> {
+        let io = |e: std::io::Error| Error::io("<output>", e);
         let labels: Vec<Vec<String>> = self
             .blocks
             .iter()
@@ -1530,7 +1606,6 @@ impl MixedSample {
             line.push('\n');
             w.write_all(line.as_bytes()).map_err(io)?;
         }
-        w.flush().map_err(io)?;
         Ok(())
     }
 

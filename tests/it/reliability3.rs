@@ -428,3 +428,54 @@ fn a_symlinked_session_finds_its_data_beside_the_real_file() {
     assert!(o.status.success(), "{}", stderr(&o));
     assert!(String::from_utf8_lossy(&o.stdout).contains("match"));
 }
+
+/// `sample` of a generative model streams its rows: under a 1 MiB memory budget it writes
+/// 200 000 rows (it needed the whole table in memory and refused), and the streamed file is
+/// byte for byte the in-memory one (the `--states` path) across chunk boundaries.
+#[test]
+fn sampling_a_generative_model_streams_in_constant_memory() {
+    let dir = tempfile::tempdir().unwrap();
+    let model = root().join("data/clg_tiny/clg_tiny.ron");
+    let out = dir.path().join("big.csv");
+    let o = bnlab()
+        .env("BNLAB_MAX_MEMORY", "1M")
+        .arg("sample")
+        .arg(&model)
+        .args(["-n", "200000", "--seed", "1", "-o"])
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert_eq!(text.lines().count(), 200_001);
+    let streamed = dir.path().join("s.csv");
+    let held = dir.path().join("h.csv");
+    for (path, states) in [(&streamed, None), (&held, Some(dir.path().join("st.csv")))] {
+        let mut c = bnlab();
+        c.arg("sample")
+            .arg(&model)
+            .args(["-n", "9000", "--seed", "4", "-o"])
+            .arg(path);
+        if let Some(s) = &states {
+            c.arg("--states").arg(s);
+        }
+        let o = c.output().unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+    }
+    assert_eq!(
+        std::fs::read(&streamed).unwrap(),
+        std::fs::read(&held).unwrap()
+    );
+    // The first 9 000 rows of the big sample with the same seed are a prefix of a longer
+    // sample with that seed too (one stream per node, continued across chunks).
+    let o = bnlab()
+        .arg("sample")
+        .arg(&model)
+        .args(["-n", "5000", "--seed", "1", "-o"])
+        .arg(&held)
+        .output()
+        .unwrap();
+    assert!(o.status.success());
+    let short = std::fs::read_to_string(&held).unwrap();
+    assert!(text.starts_with(&short));
+}

@@ -242,6 +242,7 @@ where
     let target = resolve_symlinks(path)?;
     remove_stale_temps(&target);
     let tmp = temp_path(&target);
+    let _pending = Pending::new(&tmp);
     let result = (|| {
         let mut f = File::create(&tmp).map_err(|e| temp_error(path, &tmp, e))?;
         // Keep the permissions of the file being replaced.
@@ -258,6 +259,44 @@ where
         let _ = std::fs::remove_file(&tmp);
     }
     result
+}
+
+/// The temp files of the atomic writes in progress ([`write_atomic`]), for a signal handler
+/// to remove before the process dies ([`remove_pending_temps`]).
+static PENDING: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// A temp file registered in [`PENDING`] while it lives.
+struct Pending(PathBuf);
+
+impl Pending {
+    fn new(tmp: &Path) -> Self {
+        if let Ok(mut v) = PENDING.lock() {
+            v.push(tmp.to_path_buf());
+        }
+        Pending(tmp.to_path_buf())
+    }
+}
+
+impl Drop for Pending {
+    fn drop(&mut self) {
+        if let Ok(mut v) = PENDING.lock() {
+            if let Some(i) = v.iter().position(|p| *p == self.0) {
+                v.swap_remove(i);
+            }
+        }
+    }
+}
+
+/// Removes the temp files of the atomic writes in progress (an interrupted `sample -o`
+/// leaves no hidden `.NAME.PID.tmp`); for the CLI's SIGINT/SIGTERM/SIGHUP handler.
+pub fn remove_pending_temps() {
+    let v = match PENDING.lock() {
+        Ok(v) => v.clone(),
+        Err(e) => e.into_inner().clone(),
+    };
+    for p in v {
+        let _ = std::fs::remove_file(p);
+    }
 }
 
 /// The error for a temp file that cannot be created beside `path`: the folder takes no new

@@ -107,6 +107,13 @@ pub fn main() -> ExitCode {
         output::report_error(&e, json);
         return ExitCode::from(1);
     }
+    #[cfg(feature = "tui")]
+    let tui = matches!(cli.command, None | Some(Command::Tui(_)));
+    #[cfg(not(feature = "tui"))]
+    let tui = false;
+    if !tui {
+        output::clean_temps_on_signals();
+    }
     let result = match cli.command {
         #[cfg(feature = "tui")]
         None if tui::have_terminal() => tui::run(

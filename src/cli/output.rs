@@ -79,6 +79,26 @@ pub fn distinct_outputs(outs: &[(&str, Option<&std::path::Path>)]) -> Result<(),
     Ok(())
 }
 
+/// On SIGINT, SIGTERM or SIGHUP: remove the temp files of the atomic writes in progress
+/// ([`bnlab::io_util::remove_pending_temps`]), then die of the signal as before (status
+/// 130/143/129 in a shell). For the commands other than the TUI, which handles signals itself.
+pub fn clean_temps_on_signals() {
+    #[cfg(unix)]
+    {
+        use signal_hook::consts::{SIGHUP, SIGINT, SIGTERM};
+        let Ok(mut signals) = signal_hook::iterator::Signals::new([SIGINT, SIGTERM, SIGHUP]) else {
+            return;
+        };
+        std::thread::spawn(move || {
+            if let Some(sig) = signals.forever().next() {
+                bnlab::io_util::remove_pending_temps();
+                let _ = signal_hook::low_level::emulate_default_handler(sig);
+                std::process::exit(128 + sig);
+            }
+        });
+    }
+}
+
 /// Whether `e` is a write to a reader that went away (`EPIPE`).
 pub fn closed_pipe(e: &Error) -> bool {
     matches!(e, Error::Io { source, .. } if source.kind() == std::io::ErrorKind::BrokenPipe)

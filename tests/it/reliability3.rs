@@ -479,3 +479,55 @@ fn sampling_a_generative_model_streams_in_constant_memory() {
     let short = std::fs::read_to_string(&held).unwrap();
     assert!(text.starts_with(&short));
 }
+
+/// An interrupted `sample -o` (SIGINT or SIGTERM) removes its hidden temp file and dies of
+/// the signal; the target is not created.
+#[cfg(unix)]
+#[test]
+fn an_interrupted_sample_leaves_no_temp_file() {
+    use std::os::unix::process::ExitStatusExt;
+    for (sig, name) in [(2, "INT"), (15, "TERM")] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("rows.csv");
+        let mut child = bnlab()
+            .arg("sample")
+            .arg(network_path("alarm"))
+            .args(["-n", "100000000", "--seed", "1", "-o"])
+            .arg(&out)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let temps = || -> Vec<PathBuf> {
+            std::fs::read_dir(dir.path())
+                .unwrap()
+                .flatten()
+                .map(|e| e.path())
+                .filter(|p| p.to_string_lossy().ends_with(".tmp"))
+                .collect()
+        };
+        // Wait (at most a minute) until the temp file holds rows.
+        let mut seen = false;
+        for _ in 0..600 {
+            if temps()
+                .iter()
+                .any(|p| std::fs::metadata(p).is_ok_and(|m| m.len() > 100_000))
+            {
+                seen = true;
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_millis(100));
+        }
+        assert!(seen, "no temp file appeared");
+        let k = Command::new("kill")
+            .args([&format!("-{name}"), &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(k.success());
+        let o = child.wait_with_output().unwrap();
+        assert_eq!(o.status.signal(), Some(sig), "{}", stderr(&o));
+        assert!(!stderr(&o).contains("panicked"));
+        assert_eq!(temps(), Vec::<PathBuf>::new(), "SIG{name} left a temp file");
+        assert!(!out.exists());
+    }
+}

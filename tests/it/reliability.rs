@@ -324,6 +324,32 @@ fn fuzz_dot_bif_csv_and_ron_parsers_never_panic() {
             }
         },
     );
+    // The reader the CLI uses (issue 29): CodedCsv, streamed into column codes, for discrete
+    // data (into a Dataset, with incomplete rows dropped) and for mixed tables.
+    fuzz(
+        "coded csv",
+        &[
+            b"A,B,x.0,x.1\na,1,0.5,2\nb,2,1e3,-1\n\"q,r\",3,4,5\n".to_vec(),
+            b"a,b\r\nx,y\r\n\"p\"\"q\",\n,z\n\n".to_vec(),
+            read("tests/fixtures/bad/ragged.csv"),
+            read("data/samples/alarm5000.csv")[..4000].to_vec(),
+        ],
+        1500,
+        |b| {
+            use bnlab::data::coded::{CodedCsv, ReadOptions};
+            for numbers in [false, true] {
+                if let Ok(mut c) = CodedCsv::parse("f.csv", b, ReadOptions { numbers }) {
+                    let _ = c.rows();
+                    if numbers {
+                        let _ = MixedTable::from_coded(c);
+                    } else {
+                        let _ = c.drop_incomplete();
+                        let _ = c.into_dataset(None);
+                    }
+                }
+            }
+        },
+    );
     fuzz(
         "session ron",
         &[read("sessions/car.ron"), read("sessions/incinerator.ron")],

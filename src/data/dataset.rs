@@ -11,6 +11,8 @@
 //! constant rather than garbage; the scores, learners and fitting that support Gaussian
 //! nodes ask [`Dataset::gaussian`], the others refuse them ([`Dataset::refuse_gaussian`]).
 
+use std::sync::Arc;
+
 use ndarray::Array2;
 
 use crate::{Error, Result};
@@ -69,14 +71,15 @@ impl Codes {
 pub const GAUSSIAN_STATE: &str = "(gaussian)";
 
 /// A data set: named nodes with declared states and per-sample codes, and the real columns
-/// of its Gaussian nodes.
+/// of its Gaussian nodes. Columns are shared (`Arc`): a node subset or reordering
+/// ([`Dataset::select_nodes`], the learners' internal order) is a view that copies no cells.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Dataset {
     names: Vec<String>,
     states: Vec<Vec<String>>,
-    codes: Vec<Codes>,
-    soft: Vec<Option<Array2<f64>>>,
-    gaussian: Vec<Option<Vec<Vec<f64>>>>,
+    codes: Vec<Arc<Codes>>,
+    soft: Vec<Option<Arc<Array2<f64>>>>,
+    gaussian: Vec<Option<Arc<Vec<Vec<f64>>>>>,
     rows: usize,
 }
 
@@ -128,7 +131,7 @@ impl Dataset {
         Ok(Dataset {
             names,
             states,
-            codes: packed,
+            codes: packed.into_iter().map(Arc::new).collect(),
             soft: vec![None; n],
             gaussian: vec![None; n],
             rows,
@@ -179,7 +182,7 @@ impl Dataset {
         Ok(Dataset {
             names,
             states,
-            codes,
+            codes: codes.into_iter().map(Arc::new).collect(),
             soft: vec![None; n],
             gaussian: vec![None; n],
             rows,
@@ -242,7 +245,7 @@ impl Dataset {
 
     /// Soft weights of node `v` (N × r, rows sum to one), if the node is soft.
     pub fn soft(&self, v: usize) -> Option<&Array2<f64>> {
-        self.soft[v].as_ref()
+        self.soft[v].as_deref()
     }
 
     /// Whether any node carries soft weights.
@@ -282,8 +285,8 @@ impl Dataset {
             }
             hard.push(best);
         }
-        self.codes[v] = Codes::from_indices(&hard, r);
-        self.soft[v] = Some(weights);
+        self.codes[v] = Arc::new(Codes::from_indices(&hard, r));
+        self.soft[v] = Some(Arc::new(weights));
         Ok(())
     }
 
@@ -292,20 +295,25 @@ impl Dataset {
         Dataset {
             names: self.names.clone(),
             states: self.states.clone(),
-            codes: self.codes.iter().map(|c| c.take(rows)).collect(),
+            codes: self.codes.iter().map(|c| Arc::new(c.take(rows))).collect(),
             soft: self
                 .soft
                 .iter()
-                .map(|s| s.as_ref().map(|w| w.select(ndarray::Axis(0), rows)))
+                .map(|s| {
+                    s.as_ref()
+                        .map(|w| Arc::new(w.select(ndarray::Axis(0), rows)))
+                })
                 .collect(),
             gaussian: self
                 .gaussian
                 .iter()
                 .map(|g| {
                     g.as_ref().map(|cols| {
-                        cols.iter()
-                            .map(|c| rows.iter().map(|&r| c[r]).collect())
-                            .collect()
+                        Arc::new(
+                            cols.iter()
+                                .map(|c| rows.iter().map(|&r| c[r]).collect())
+                                .collect(),
+                        )
                     })
                 })
                 .collect(),
@@ -344,7 +352,7 @@ impl Dataset {
         if idx.iter().enumerate().all(|(i, &v)| i == v) && idx.len() == self.n() {
             return Ok(self);
         }
-        let mut codes: Vec<Option<Codes>> = self.codes.into_iter().map(Some).collect();
+        let mut codes: Vec<Option<Arc<Codes>>> = self.codes.into_iter().map(Some).collect();
         let mut soft = self.soft;
         let mut gaussian = self.gaussian;
         Ok(Dataset {
@@ -352,7 +360,11 @@ impl Dataset {
             states: idx.iter().map(|&v| self.states[v].clone()).collect(),
             codes: idx
                 .iter()
-                .map(|&v| codes[v].take().unwrap_or(Codes::U8(Vec::new())))
+                .map(|&v| {
+                    codes[v]
+                        .take()
+                        .unwrap_or_else(|| Arc::new(Codes::U8(Vec::new())))
+                })
                 .collect(),
             soft: idx.iter().map(|&v| soft[v].take()).collect(),
             gaussian: idx.iter().map(|&v| gaussian[v].take()).collect(),
@@ -391,13 +403,13 @@ impl Dataset {
                 )));
             }
         }
-        self.gaussian[v] = Some(columns);
+        self.gaussian[v] = Some(Arc::new(columns));
         Ok(())
     }
 
     /// The columns of a Gaussian node (one per dimension), `None` for a discrete one.
     pub fn gaussian(&self, v: usize) -> Option<&[Vec<f64>]> {
-        self.gaussian[v].as_deref()
+        self.gaussian[v].as_deref().map(Vec::as_slice)
     }
 
     /// Whether node `v` is Gaussian.

@@ -147,6 +147,27 @@ impl Internal {
 mod tests {
     use super::*;
 
+    /// The internal order is a view: every node's codes are the outer data's, not a copy
+    /// (issue 29: the copy was a full second set of codes per learn).
+    #[test]
+    fn the_internal_order_shares_the_columns() {
+        let d = Dataset::new(
+            names(&["c", "a", "b"]),
+            vec![names(&["x", "y"]); 3],
+            vec![vec![0, 1, 1, 0], vec![1, 1, 0, 0], vec![0, 0, 0, 1]],
+        )
+        .unwrap();
+        let int = Internal::new(&d, 7);
+        for k in 0..3 {
+            let outer = int.order[k];
+            assert_eq!(int.data.name(k), d.name(outer));
+            assert!(
+                std::ptr::eq(int.data.codes(k), d.codes(outer)),
+                "node {k}'s codes were copied"
+            );
+        }
+    }
+
     fn names(v: &[&str]) -> Vec<String> {
         v.iter().map(|s| s.to_string()).collect()
     }

@@ -1924,6 +1924,7 @@ mod cv_pane;
 mod dag_pane;
 mod every_save;
 mod large_dag;
+mod monkey;
 mod predict_pane;
 mod random_actions;
 mod small_things;

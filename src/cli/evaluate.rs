@@ -464,7 +464,7 @@ fn run_cv(a: &EvaluateArgs, k: usize, json: bool, t0: std::time::Instant) -> Res
 /// computes it; nothing is saved.
 fn run_session(a: &EvaluateArgs, path: &Path, json: bool, t0: std::time::Instant) -> Result<()> {
     let mut s = bnlab::session::load(path)?;
-    let base = bnlab::session::compute::session_base(&path);
+    let base = bnlab::session::compute::session_base(path);
     if let Some(seed) = a.seed {
         s.seed = seed;
     }

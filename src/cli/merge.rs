@@ -176,7 +176,7 @@ fn read_parts(a: &MergeArgs) -> Result<(Vec<(String, Part)>, Vec<(String, String
 
 fn into_session(a: &MergeArgs, path: &Path, merged: &mut Merged, json: bool) -> Result<()> {
     let s = session::load(path)?;
-    let base = bnlab::session::compute::session_base(&path);
+    let base = bnlab::session::compute::session_base(path);
     let computed = distributed::compute_merged(&s, &base, merged, a.allow_partial)?;
     for w in &computed.warnings {
         eprintln!("warning: {w}");

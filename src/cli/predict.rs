@@ -40,7 +40,7 @@ pub fn predict_file(
     unknown: UnknownLabel,
 ) -> Result<Prediction> {
     let s = session::load(session_path)?;
-    let base = bnlab::session::compute::session_base(&session_path);
+    let base = bnlab::session::compute::session_base(session_path);
     let model = compute::session_model(&s, &base)?;
     model.predict(data, target, unknown)
 }

@@ -225,19 +225,17 @@ fn learn_output_applies_the_table_limit() {
     let dir = tempfile::tempdir().unwrap();
     let csv = wide_pair(dir.path());
     let out = dir.path().join("x.bif");
-    for algo in ["mwst"] {
-        let o = bnlab_in_4g(&[
-            "learn".as_ref(),
-            "--algo".as_ref(),
-            algo.as_ref(),
-            "--data".as_ref(),
-            csv.as_os_str(),
-            "-o".as_ref(),
-            out.as_os_str(),
-        ]);
-        user_error(&o, &["entries", "the limit is"]);
-        assert!(!out.exists());
-    }
+    let o = bnlab_in_4g(&[
+        "learn".as_ref(),
+        "--algo".as_ref(),
+        "mwst".as_ref(),
+        "--data".as_ref(),
+        csv.as_os_str(),
+        "-o".as_ref(),
+        out.as_os_str(),
+    ]);
+    user_error(&o, &["entries", "the limit is"]);
+    assert!(!out.exists());
 }
 
 /// Budgets that cannot finish are refused before any work, on the CLI and in a session's
@@ -489,7 +487,7 @@ fn an_interrupted_sample_leaves_no_temp_file() {
     for (sig, name) in [(2, "INT"), (15, "TERM")] {
         let dir = tempfile::tempdir().unwrap();
         let out = dir.path().join("rows.csv");
-        let mut child = bnlab()
+        let child = bnlab()
             .arg("sample")
             .arg(network_path("alarm"))
             .args(["-n", "100000000", "--seed", "1", "-o"])

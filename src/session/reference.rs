@@ -3,17 +3,21 @@
 //! TUI's DAG pane; matching two networks' node sets by name ([`align`], [`over_names`]);
 //! and what `bnlab compare` reports ([`compare_networks`]: the SHD and CPDAG SHD, the arcs
 //! only in either network and reversed, and, for two sessions, the edge-matrix cells that
-//! differ most).
+//! differ most); the reference a session's DAG is compared with ([`session_reference`],
+//! [`load_reference`], [`reference_for`]) and the highlights of its drawing
+//! ([`session_marks`]), shared by the TUI's DAG pane and `bnlab report`.
 
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
 
 use crate::ensemble::EdgeMatrix;
+use crate::ensemble::Presence;
 use crate::network::compare::{compare, Comparison};
 use crate::network::dag::Dag;
 use crate::network::dot::read_structure;
-use crate::session::compute::{threshold_matrix, ThresholdSettings};
+use crate::network::draw::{Highlight, Marks};
+use crate::session::compute::{resolve, threshold_matrix, truth_dag, ThresholdSettings};
 use crate::session::model::Session;
 // The setting lives with the session model (a field of `Session`); re-exported here.
 pub use crate::session::model::Reference;
@@ -191,6 +195,123 @@ pub fn align(a: &Network, b: &Network) -> Aligned {
         only_b: only(b, a),
         names,
     }
+}
+
+/// The network a DAG is compared with, read for the DAG's nodes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ReferenceNet {
+    /// How it is named: `truth`, or the file's name.
+    pub label: String,
+    /// Its arcs between the DAG's nodes (node indices of the edge matrix).
+    pub dag: Dag,
+    /// Per DAG node: whether the reference has it (arcs touching the others are not
+    /// compared).
+    pub covered: Vec<bool>,
+    /// Nodes of the reference the DAG does not have.
+    pub only_reference: Vec<String>,
+}
+
+/// What a session's DAG is compared with: its `reference` setting, or, absent, the truth
+/// when it has one (else nothing).
+pub fn session_reference(s: &Session) -> Reference {
+    s.reference.clone().unwrap_or(if s.truth.is_some() {
+        Reference::Truth
+    } else {
+        Reference::Off
+    })
+}
+
+/// Reads the reference file `path` (relative to `base`, the session's folder) for a DAG over
+/// `names`: its arcs between those nodes, which of them it has and which of its nodes the
+/// DAG lacks. A file with none of the DAG's nodes is an error.
+pub fn reference_for(base: &Path, path: &str, names: &[String]) -> Result<ReferenceNet> {
+    let file = resolve(base, path);
+    let net = read_network(&file)?;
+    let (dag, covered) = over_names(&net.dag, &net.names, names);
+    if !covered.iter().any(|c| *c) {
+        return Err(Error::inconsistent(format!(
+            "{path} has none of the DAG's nodes"
+        )));
+    }
+    let label = Path::new(path)
+        .file_name()
+        .map_or(path.to_string(), |f| f.to_string_lossy().into_owned());
+    Ok(ReferenceNet {
+        label,
+        dag,
+        covered,
+        only_reference: net
+            .names
+            .iter()
+            .filter(|n| !names.contains(n))
+            .cloned()
+            .collect(),
+    })
+}
+
+/// The network the session's DAG over `names` is compared with ([`session_reference`]):
+/// `None` for none, the truth ([`truth_dag`], labelled `truth`) or the file
+/// ([`reference_for`]). `base` is the session file's folder.
+pub fn load_reference(s: &Session, base: &Path, names: &[String]) -> Result<Option<ReferenceNet>> {
+    match session_reference(s) {
+        Reference::Off => Ok(None),
+        Reference::Truth => Ok(truth_dag(s, base, names)?.map(|dag| ReferenceNet {
+            label: "truth".into(),
+            dag,
+            covered: vec![true; names.len()],
+            only_reference: Vec::new(),
+        })),
+        Reference::File(path) => reference_for(base, &path, names).map(Some),
+    }
+}
+
+/// The highlights of the session's DAG `dag` over `names` (the edge matrix's nodes), as the
+/// TUI's DAG pane and `bnlab report` draw it: the evaluation target and its Markov blanket,
+/// the forced arcs (those whose share or strength, by the session's presence rule, is below
+/// the stored threshold marked so), and the comparison with `reference` (its arcs over
+/// `names`, and which nodes it covers).
+pub fn session_marks(
+    s: &Session,
+    dag: &Dag,
+    names: &[String],
+    reference: Option<(&Dag, Option<&[bool]>)>,
+) -> Marks {
+    let idx = |n: &str| names.iter().position(|x| x == n);
+    let target = crate::session::compute::target(s).and_then(|t| idx(&t));
+    let forced: Vec<(usize, usize)> = s
+        .edges
+        .forced
+        .iter()
+        .filter_map(|(a, b)| Some((idx(a)?, idx(b)?)))
+        .collect();
+    let r = s.results.as_ref();
+    let below: Vec<(usize, usize)> = match (
+        r.and_then(|r| r.edge_matrix.as_ref()),
+        r.and_then(|r| r.threshold),
+    ) {
+        (Some(m), Some(t)) => forced
+            .iter()
+            .copied()
+            .filter(|&(a, b)| {
+                let v = match s.edges.presence {
+                    Presence::Directed => m.share[a][b],
+                    Presence::Undirected => m.strength(a, b),
+                };
+                v < t
+            })
+            .collect(),
+        _ => Vec::new(),
+    };
+    Marks::new(
+        dag,
+        &Highlight {
+            target,
+            forced: &forced,
+            below: &below,
+            reference: reference.map(|c| c.0),
+            covered: reference.and_then(|c| c.1),
+        },
+    )
 }
 
 /// An edge-matrix cell whose shares differ between two sessions.

@@ -403,19 +403,9 @@ pub struct DagView {
     >,
 }
 
-/// The network the DAG pane compares with, read for the DAG's nodes.
-#[derive(Debug, Clone, PartialEq)]
-pub struct ReferenceNet {
-    /// How the pane names it: the file's name.
-    pub label: String,
-    /// Its arcs between the DAG's nodes (node indices of the edge matrix).
-    pub dag: Dag,
-    /// Per DAG node: whether the reference has it (arcs touching the others are not
-    /// compared).
-    pub covered: Vec<bool>,
-    /// Nodes of the reference the DAG does not have.
-    pub only_reference: Vec<String>,
-}
+// The reference read for the DAG's nodes lives with the library's references (shared
+// with `bnlab report`).
+pub use crate::session::reference::ReferenceNet;
 
 /// A reference file as read for a setting and a node list (kept so that it is read once).
 #[derive(Debug, Clone, PartialEq)]
@@ -748,14 +738,7 @@ impl App {
     /// What the DAG pane compares with: the session's setting, else the truth when the
     /// session has one, else nothing.
     pub fn reference(&self) -> Reference {
-        self.session
-            .reference
-            .clone()
-            .unwrap_or(if self.session.truth.is_some() {
-                Reference::Truth
-            } else {
-                Reference::Off
-            })
+        crate::session::reference::session_reference(&self.session)
     }
 
     /// Names of the edge matrix (the learned nodes), if any.

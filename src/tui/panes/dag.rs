@@ -16,9 +16,8 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Borders, Paragraph};
 use ratatui::Frame;
 
-use crate::ensemble::Presence;
 use crate::network::dag::Dag;
-use crate::network::draw::{self, ArcMark, Highlight, Marks, NodeMark, Paint, Spacing};
+use crate::network::draw::{self, ArcMark, Marks, NodeMark, Paint, Spacing};
 use crate::session::model::Reference;
 
 use super::{fit, theme, Theme};
@@ -96,44 +95,13 @@ pub fn compared<'a>(
 }
 
 /// The highlights of the app's DAG (node indices of the edge matrix), compared with
-/// `reference`.
+/// `reference` ([`crate::session::reference::session_marks`], shared with `bnlab report`).
 pub fn marks(app: &App, dag: &Dag, names: &[String], reference: Option<&Compared>) -> Marks {
-    let idx = |n: &str| names.iter().position(|x| x == n);
-    let target = crate::session::compute::target(&app.session).and_then(|t| idx(&t));
-    let forced: Vec<(usize, usize)> = app
-        .session
-        .edges
-        .forced
-        .iter()
-        .filter_map(|(a, b)| Some((idx(a)?, idx(b)?)))
-        .collect();
-    let r = app.session.results.as_ref();
-    let below: Vec<(usize, usize)> = match (
-        r.and_then(|r| r.edge_matrix.as_ref()),
-        r.and_then(|r| r.threshold),
-    ) {
-        (Some(m), Some(t)) => forced
-            .iter()
-            .copied()
-            .filter(|&(a, b)| {
-                let v = match app.session.edges.presence {
-                    Presence::Directed => m.share[a][b],
-                    Presence::Undirected => m.strength(a, b),
-                };
-                v < t
-            })
-            .collect(),
-        _ => Vec::new(),
-    };
-    Marks::new(
+    crate::session::reference::session_marks(
+        &app.session,
         dag,
-        &Highlight {
-            target,
-            forced: &forced,
-            below: &below,
-            reference: reference.map(|c| c.dag),
-            covered: reference.and_then(|c| c.covered),
-        },
+        names,
+        reference.map(|c| (c.dag, c.covered)),
     )
 }
 

@@ -8,34 +8,15 @@ use std::path::{Path, PathBuf};
 
 use crate::session::compute::resolve;
 use crate::session::model::Reference;
-use crate::session::reference::{over_names, read_network};
+use crate::session::reference::{read_network, reference_for};
 
 use super::common::{error, info};
 use super::data::relative_to;
 use crate::tui::app::{App, LoadedReference, ReferenceNet};
 
-/// Reads a reference file for the DAG's nodes `names`.
+/// Reads a reference file for the DAG's nodes `names` ([`reference_for`]).
 fn load(app: &App, path: &str, names: &[String]) -> Result<ReferenceNet, String> {
-    let file = resolve(&app.base(), path);
-    let net = read_network(&file).map_err(|e| e.to_string())?;
-    let (dag, covered) = over_names(&net.dag, &net.names, names);
-    if !covered.iter().any(|c| *c) {
-        return Err(format!("{path} has none of the DAG's nodes"));
-    }
-    let label = Path::new(path)
-        .file_name()
-        .map_or(path.to_string(), |f| f.to_string_lossy().into_owned());
-    Ok(ReferenceNet {
-        label,
-        dag,
-        covered,
-        only_reference: net
-            .names
-            .iter()
-            .filter(|n| !names.contains(n))
-            .cloned()
-            .collect(),
-    })
+    reference_for(&app.base(), path, names).map_err(|e| e.to_string())
 }
 
 /// Reads the reference file of the setting for the current DAG's nodes, unless it was read

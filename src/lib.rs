@@ -20,6 +20,7 @@
 //! | [`ensemble`] | run plans, the deterministic parallel run engine, edge matrices, decomposition, threshold, shards, part files, merge, SLURM job directories |
 //! | [`experiment`] | the thesis experiments as markdown / JSON tables |
 //! | [`session`] | the session model, commands, compute stages, replay, RON io, sharded learning |
+//! | [`report`] | `bnlab report`: a session as one self-contained HTML page, and its figures as SVG files |
 //! | [`io_util`] | safe output writes (atomic, devices, symlinks), bounded input reads |
 //! | [`limits`] | the memory budget large requests are checked against |
 //! | [`rng`] | the crate's seeded RNG |
@@ -38,6 +39,7 @@ pub mod learn;
 pub mod limits;
 pub mod network;
 pub mod prep;
+pub mod report;
 pub mod rng;
 pub mod score;
 pub mod session;

@@ -20,6 +20,7 @@ mod merge;
 mod output;
 mod predict;
 mod replay;
+mod report;
 mod sample;
 mod score;
 mod show;
@@ -72,6 +73,8 @@ pub enum Command {
     Tui(tui::TuiArgs),
     /// Draw a network (BIF, DOT or a session's DAG) as text: layers of boxes, arcs in braille.
     Show(show::ShowArgs),
+    /// Write a session as one self-contained HTML page (and its figures as SVG files).
+    Report(report::ReportArgs),
     /// Compare two networks (DOT, BIF or sessions): SHD, CPDAG SHD, differing arcs and edge-matrix cells.
     Compare(compare::CompareArgs),
     /// Run a thesis experiment and print its tables (markdown, or JSON with --json).
@@ -117,6 +120,7 @@ pub fn main() -> ExitCode {
         Some(Command::Experiment(a)) => experiment::run(&a, json),
         Some(Command::Show(a)) => show::run(&a, json),
         Some(Command::Compare(a)) => compare::run(&a, json),
+        Some(Command::Report(a)) => report::run(&a, json),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -33,6 +33,40 @@ pub struct ReplayArgs {
     pub part_out: Option<PathBuf>,
 }
 
+/// Recomputes the session `s` (its file `path`, in the folder `base`) and compares with
+/// its stored results, showing the learning's progress on stderr (nothing with `json`):
+/// `bnlab replay --check` and `bnlab report`.
+pub(super) fn check_with_progress(
+    s: &session::Session,
+    base: &std::path::Path,
+    path: &std::path::Path,
+    threads: usize,
+    json: bool,
+) -> Result<replay::Check> {
+    let (tx, rx) = mpsc::channel::<Event>();
+    let mut report = RunProgress::new(s.name.clone(), json);
+    if !report.silent() {
+        eprintln!("replaying {} ...", path.display());
+    }
+    let progress = std::thread::spawn(move || {
+        for e in rx {
+            match e {
+                Event::Planned { runs } => report.planned(runs),
+                Event::Finished { .. } | Event::Failed { .. } => report.ended(),
+                _ => {}
+            }
+        }
+        report.finish();
+    });
+    let options = RunOptions {
+        threads,
+        ..Default::default()
+    };
+    let checked = replay::check(s, base, &options, Some(tx));
+    let _ = progress.join();
+    checked
+}
+
 /// Runs `replay`.
 pub fn run(a: &ReplayArgs, json: bool) -> Result<()> {
     let t0 = std::time::Instant::now();
@@ -65,28 +99,7 @@ pub fn run(a: &ReplayArgs, json: bool) -> Result<()> {
             json,
         );
     }
-    let (tx, rx) = mpsc::channel::<Event>();
-    let name = s.name.clone();
-    let mut report = RunProgress::new(name, json);
-    if !report.silent() {
-        eprintln!("replaying {} ...", a.session.display());
-    }
-    let progress = std::thread::spawn(move || {
-        for e in rx {
-            match e {
-                Event::Planned { runs } => report.planned(runs),
-                Event::Finished { .. } | Event::Failed { .. } => report.ended(),
-                _ => {}
-            }
-        }
-        report.finish();
-    });
-    let options = RunOptions {
-        threads: a.threads,
-        ..Default::default()
-    };
-    let checked = replay::check(&s, &base, &options, Some(tx));
-    let _ = progress.join();
+    let checked = check_with_progress(&s, &base, &a.session, a.threads, json);
     let replay::Check {
         computed,
         differences: diffs,

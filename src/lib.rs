@@ -19,6 +19,7 @@
 //! | [`infer`] | parameter fitting, exact inference, classification, confusion matrices |
 //! | [`ensemble`] | run plans, the deterministic parallel run engine, edge matrices, decomposition, threshold, shards, part files, merge, SLURM job directories |
 //! | [`experiment`] | the thesis experiments as markdown / JSON tables |
+//! | [`figure`] | SVG figures: the DAG (from `network::draw`'s layout), edge and confusion heat maps, node plots |
 //! | [`session`] | the session model, commands, compute stages, replay, RON io, sharded learning |
 //! | [`io_util`] | safe output writes (atomic, devices, symlinks), bounded input reads |
 //! | [`limits`] | the memory budget large requests are checked against |
@@ -32,6 +33,7 @@ pub mod data;
 pub mod ensemble;
 pub mod error;
 pub mod experiment;
+pub mod figure;
 pub mod infer;
 pub mod io_util;
 pub mod learn;

@@ -13,6 +13,9 @@
 use std::path::Path;
 
 use crate::ensemble::EdgeMatrix;
+use crate::figure::dag::{dag_svg, share_labels, DagFigure};
+use crate::figure::heatmap::{confusion_svg, edge_matrix_svg, ConfusionFigure, MatrixFigure};
+use crate::figure::node_plot::node_svg;
 use crate::network::dag::Dag;
 use crate::network::draw::Marks;
 use crate::prep::view::{node_views, NodeView};
@@ -184,8 +187,97 @@ pub fn figures(m: &Material) -> Figures {
     figures_of(m)
 }
 
-fn figures_of(_m: &Material) -> Figures {
-    Figures::default()
+fn figures_of(m: &Material) -> Figures {
+    let s = &m.session;
+    let (dag, edge_matrix) = match &m.dag {
+        None => (None, None),
+        Some(d) => {
+            let names = d.names();
+            let idx = |arcs: &[(String, String)]| -> Vec<(usize, usize)> {
+                arcs.iter()
+                    .filter_map(|(a, b)| {
+                        let at = |n: &String| names.iter().position(|x| x == n);
+                        Some((at(a)?, at(b)?))
+                    })
+                    .collect()
+            };
+            let vs = match &d.reference {
+                Some(r) if r.label == "truth" => "the truth".to_string(),
+                Some(r) => r.label.clone(),
+                None => "the reference".to_string(),
+            };
+            let mut notes = vec![format!(
+                "{} nodes, {} arcs at threshold {}; arc labels: the share of runs with the arc",
+                d.dag.n(),
+                d.dag.edge_count(),
+                crate::figure::svg::num(d.threshold)
+            )];
+            if let Some(e) = &d.reference_error {
+                notes.push(format!("reference not read: {e}"));
+            }
+            let dag_fig = DagFigure {
+                labels: share_labels(&d.dag, &d.matrix.share),
+                title: Some(format!("{}: thresholded DAG", s.name)),
+                notes,
+                ..DagFigure::versus(&vs)
+            };
+            let matrix_fig = MatrixFigure {
+                threshold: Some(d.threshold),
+                presence: s.edges.presence,
+                forced: idx(&s.edges.forced),
+                forbidden: idx(&s.edges.forbidden),
+                title: Some(format!("{}: edge matrix ({} runs)", s.name, d.matrix.runs)),
+            };
+            (
+                Some(dag_svg(&d.dag, names, &d.marks, &dag_fig)),
+                Some(edge_matrix_svg(&d.matrix, &matrix_fig)),
+            )
+        }
+    };
+    let confusion = s
+        .results
+        .as_ref()
+        .and_then(|r| r.confusion.as_ref().map(|c| (r, c)))
+        .map(|(r, c)| {
+            let mut notes: Vec<String> = r
+                .baselines
+                .iter()
+                .map(|b| {
+                    format!(
+                        "baseline {}: accuracy {:.4} ({} arcs)",
+                        b.algo,
+                        b.confusion.accuracy(),
+                        b.arcs
+                    )
+                })
+                .collect();
+            if let Some(cv) = &r.cv {
+                let (mean, sd) = crate::session::model::fold_mean_sd(&cv.folds);
+                notes.push(format!(
+                    "{}-fold cross-validation: accuracy {mean:.4} ± {sd:.4} over the folds",
+                    cv.folds.len()
+                ));
+            }
+            confusion_svg(
+                &c.to_matrix(),
+                &ConfusionFigure {
+                    title: Some(format!("{}: confusion matrix of {}", s.name, c.target)),
+                    notes,
+                },
+            )
+        });
+    let nodes = m
+        .views
+        .iter()
+        .flatten()
+        .map(|v| (v.name.clone(), node_svg(v)))
+        .collect();
+    Figures {
+        dag,
+        edge_matrix,
+        confusion,
+        nodes,
+    }
 }
 
 /// A file-name-safe form of a node name: ASCII letters, digits, `-`, `_` and `.` kept, any

@@ -4,6 +4,7 @@
 
 mod bif;
 mod boss;
+mod browser;
 mod bundle;
 mod cli;
 mod common;
@@ -30,6 +31,7 @@ mod pc;
 mod predict;
 mod readme;
 mod reliability;
+mod report;
 mod scores;
 mod search_quality;
 mod sessions;

@@ -16,8 +16,11 @@ pub(crate) struct Counted {
     pub arcs: usize,
     /// Its `g.arc.missing` elements.
     pub missing: usize,
-    /// The heat map's `rect.cell` elements.
+    /// The heat map's `rect.cell[data-row][data-col]` elements (the legend's swatches
+    /// share the class `cell` but name no row or column).
     pub cells: usize,
+    /// Their distinct (row, column) pairs.
+    pub distinct_cells: usize,
 }
 
 /// The part of `html` inside the element with `id="ID"` (up to the next `</div>`: the
@@ -70,12 +73,18 @@ pub(crate) fn count(html: &str) -> Counted {
         }
     }
     if let Some(m) = container(html, "edge-matrix") {
-        c.cells = tags(m, "rect")
+        let cells: Vec<(&str, &str)> = tags(m, "rect")
             .iter()
             .filter(|t| {
                 attr(t, "class").is_some_and(|v| v.split_whitespace().any(|x| x == "cell"))
             })
-            .count();
+            .filter_map(|t| Some((attr(t, "data-row")?, attr(t, "data-col")?)))
+            .collect();
+        c.cells = cells.len();
+        c.distinct_cells = cells
+            .iter()
+            .collect::<std::collections::BTreeSet<_>>()
+            .len();
     }
     c
 }
@@ -156,6 +165,7 @@ pub(crate) fn check_page(html: &str, session: &Path) {
             assert_eq!(got, want, "{what}: one g.node per node of the DAG");
             assert_eq!(c.arcs, r.dag.len(), "{what}: one g.arc per arc of the DAG");
             assert_eq!(c.cells, m.names.len() * m.names.len(), "{what}: n x n cells");
+            assert_eq!(c.distinct_cells, c.cells, "{what}: a cell twice");
             for (a, b) in &r.dag {
                 assert!(
                     html.contains(&format!(

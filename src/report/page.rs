@@ -45,6 +45,12 @@ pre{background:#f7f7f7;padding:.5em;overflow:auto;max-height:30em}\
 .warn{color:#a40}\
 ";
 
+/// Above this many arcs a legend's list of arcs is folded.
+const FOLD_ARCS: usize = 12;
+
+/// Above this many nodes the nodes' table starts folded.
+const FOLD_NODES: usize = 40;
+
 /// Escapes text for HTML (element content and attribute values).
 pub fn esc(text: &str) -> String {
     let mut out = String::with_capacity(text.len());
@@ -427,6 +433,17 @@ fn nodes_section(out: &mut String, m: &Material, f: &Figures) {
     );
     let results: &[crate::session::model::NodeResult] =
         s.results.as_ref().map_or(&[], |r| r.nodes.as_slice());
+    // A long table folds away, so the figures stay near the top of a 200-node page.
+    let _ = writeln!(
+        out,
+        "<details{}><summary>Specs and states of the {} nodes</summary>",
+        if s.nodes.len() <= FOLD_NODES {
+            " open"
+        } else {
+            ""
+        },
+        s.nodes.len()
+    );
     out.push_str(
         "<table>\n<tr><th>node</th><th>spec</th><th>dims</th><th>states (training rows)</th></tr>\n",
     );
@@ -442,16 +459,24 @@ fn nodes_section(out: &mut String, m: &Material, f: &Figures) {
                 .join(", "),
             None => "<span class=\"none\">not prepared</span>".into(),
         };
+        // The name links to the node's plot when it has one.
+        let name = if f.nodes.iter().any(|(n, _)| *n == spec.name) {
+            format!(
+                "<a href=\"#node-{}\">{}</a>",
+                esc(&super::safe_name(&spec.name)),
+                esc(&spec.name)
+            )
+        } else {
+            format!("<span class=\"name\">{}</span>", esc(&spec.name))
+        };
         let _ = writeln!(
             out,
-            "<tr><td><a href=\"#node-{id}\">{name}</a></td><td><code>{spec}</code></td><td class=\"num\">{dims}</td><td>{states}</td></tr>",
-            id = esc(&super::safe_name(&spec.name)),
-            name = esc(&spec.name),
+            "<tr><td>{name}</td><td><code>{spec}</code></td><td class=\"num\">{dims}</td><td>{states}</td></tr>",
             spec = esc(&ron_line(&spec.kind)),
             dims = res.map_or(String::new(), |n| n.dims.to_string()),
         );
     }
-    out.push_str("</table>\n");
+    out.push_str("</table>\n</details>\n");
     if let Some(e) = &m.data_error {
         none(out, &format!("No node plots: {e}"));
     } else if f.nodes.is_empty() {
@@ -481,7 +506,7 @@ fn edges_section(out: &mut String, m: &Material, f: &Figures) {
     let mx = &d.matrix;
     let _ = writeln!(
         out,
-        "<p>Share of the {} runs holding each pair that contain the arc row → column; \
+        "<p>Share of the {} run(s) holding each pair that contain the arc row → column; \
 threshold {:.4} on the {}. Pairs the runs orient both ways (each direction in at least 20 % \
 of the runs) are marked; forced and forbidden cells are the expert's edits.</p>",
         mx.runs,
@@ -528,12 +553,21 @@ of the runs) are marked; forced and forbidden cells are the expert's edits.</p>"
 fn dag_legend(out: &mut String, d: &SessionDag, m: &Material) {
     let names = d.names();
     let mk = &d.marks;
+    // Long lists (a 200-node DAG against its truth) fold away behind their count.
     let list = |v: &[(usize, usize)]| -> String {
-        esc(&arc_list(
+        let text = esc(&arc_list(
             &v.iter()
                 .map(|&(a, b)| (names[a].clone(), names[b].clone()))
                 .collect::<Vec<_>>(),
-        ))
+        ));
+        if v.len() <= FOLD_ARCS {
+            text
+        } else {
+            format!(
+                "<details><summary>the {} arcs</summary>{text}</details>",
+                v.len()
+            )
+        }
     };
     out.push_str("<ul id=\"dag-legend\">\n");
     match mk.nodes.iter().position(|&x| x == NodeMark::Target) {

@@ -90,8 +90,8 @@ fn browse(page: &Path, args: &[String]) -> (String, Vec<String>) {
     .arg(format!("--user-data-dir={}", profile.path().display()))
     .args(args)
     .arg(format!("file://{}", page.display()));
-    let (out, err) = run(&mut cmd, TIMEOUT)
-        .unwrap_or_else(|e| panic!("chromium on {}: {e}", page.display()));
+    let (out, err) =
+        run(&mut cmd, TIMEOUT).unwrap_or_else(|e| panic!("chromium on {}: {e}", page.display()));
     let console = String::from_utf8_lossy(&err)
         .lines()
         .filter(|l| l.contains(":CONSOLE"))
@@ -113,9 +113,10 @@ fn screenshot(page: &Path, w: u32, h: u32) -> (Vec<String>, f64) {
             "--hide-scrollbars".into(),
         ],
     );
-    let decoder = png::Decoder::new(std::fs::File::open(&png_path).unwrap_or_else(|e| {
-        panic!("no screenshot of {}: {e}", page.display())
-    }));
+    let decoder = png::Decoder::new(
+        std::fs::File::open(&png_path)
+            .unwrap_or_else(|e| panic!("no screenshot of {}: {e}", page.display())),
+    );
     let mut reader = decoder.read_info().unwrap();
     let mut buf = vec![0; reader.output_buffer_size()];
     let info = reader.next_frame(&mut buf).unwrap();
@@ -167,7 +168,10 @@ fn reports_render_in_chromium_without_errors_and_with_every_node_arc_and_cell() 
         report(&session, &page, &args);
         let (console, var) = screenshot(&page, 1280, 2000);
         assert!(console.is_empty(), "{name}: console: {console:?}");
-        assert!(var > 100.0, "{name}: the page looks blank (grey variance {var})");
+        assert!(
+            var > 100.0,
+            "{name}: the page looks blank (grey variance {var})"
+        );
         let (dom, console) = browse(&page, &["--dump-dom".to_string()]);
         assert!(console.is_empty(), "{name}: console: {console:?}");
         assert!(dom.contains("</html>"), "{name}: no DOM dumped");
@@ -180,8 +184,16 @@ fn reports_render_in_chromium_without_errors_and_with_every_node_arc_and_cell() 
         let mut want = m.names.clone();
         want.sort();
         assert_eq!(nodes, want, "{name}: one g.node per node");
-        assert_eq!(c.arcs, r.dag.len(), "{name}: one g.arc:not(.missing) per arc");
-        assert_eq!(c.cells, m.names.len() * m.names.len(), "{name}: n x n rect.cell");
+        assert_eq!(
+            c.arcs,
+            r.dag.len(),
+            "{name}: one g.arc:not(.missing) per arc"
+        );
+        assert_eq!(
+            c.cells,
+            m.names.len() * m.names.len(),
+            "{name}: n x n rect.cell"
+        );
         assert_eq!(c.distinct_cells, c.cells, "{name}: a cell twice");
         eprintln!(
             "{name}: {} nodes, {} arcs ({} missing drawn), {} cells in Chromium's DOM; \

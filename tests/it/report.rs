@@ -75,9 +75,7 @@ pub(crate) fn count(html: &str) -> Counted {
     if let Some(m) = container(html, "edge-matrix") {
         let cells: Vec<(&str, &str)> = tags(m, "rect")
             .iter()
-            .filter(|t| {
-                attr(t, "class").is_some_and(|v| v.split_whitespace().any(|x| x == "cell"))
-            })
+            .filter(|t| attr(t, "class").is_some_and(|v| v.split_whitespace().any(|x| x == "cell")))
             .filter_map(|t| Some((attr(t, "data-row")?, attr(t, "data-col")?)))
             .collect();
         c.cells = cells.len();
@@ -136,7 +134,14 @@ pub(crate) fn check_page(html: &str, session: &Path) {
     // Self-contained: no script, no external resource, no link out of the page.
     let lower = html.to_ascii_lowercase();
     assert!(!lower.contains("<script"), "{what}: a script");
-    for bad in [" src=", "<link", "@import", "url(", "href=\"http", "href='http"] {
+    for bad in [
+        " src=",
+        "<link",
+        "@import",
+        "url(",
+        "href=\"http",
+        "href='http",
+    ] {
         assert!(!lower.contains(bad), "{what}: {bad}");
     }
     for (i, _) in lower.match_indices("http") {
@@ -149,7 +154,11 @@ pub(crate) fn check_page(html: &str, session: &Path) {
     }
     for spec in &s.nodes {
         assert!(
-            html.contains(&format!("{}</a>", escape(&spec.name))),
+            html.contains(&format!("{}</a></td>", escape(&spec.name)))
+                || html.contains(&format!(
+                    "<span class=\"name\">{}</span></td>",
+                    escape(&spec.name)
+                )),
             "{what}: node {} not listed",
             spec.name
         );
@@ -164,15 +173,15 @@ pub(crate) fn check_page(html: &str, session: &Path) {
             want.sort();
             assert_eq!(got, want, "{what}: one g.node per node of the DAG");
             assert_eq!(c.arcs, r.dag.len(), "{what}: one g.arc per arc of the DAG");
-            assert_eq!(c.cells, m.names.len() * m.names.len(), "{what}: n x n cells");
+            assert_eq!(
+                c.cells,
+                m.names.len() * m.names.len(),
+                "{what}: n x n cells"
+            );
             assert_eq!(c.distinct_cells, c.cells, "{what}: a cell twice");
             for (a, b) in &r.dag {
                 assert!(
-                    html.contains(&format!(
-                        "<tr><td>{} → {}</td>",
-                        escape(a),
-                        escape(b)
-                    )),
+                    html.contains(&format!("<tr><td>{} → {}</td>", escape(a), escape(b))),
                     "{what}: arc {a} -> {b} not in the arc table"
                 );
             }
@@ -184,10 +193,17 @@ pub(crate) fn check_page(html: &str, session: &Path) {
             let acc = format!("accuracy {:.4}", conf.accuracy());
             assert!(html.contains(&acc), "{what}: {acc}");
             for b in &r.baselines {
-                assert!(html.contains(&format!("({})</td>", b.algo)), "{what}: {}", b.algo);
+                assert!(
+                    html.contains(&format!("({})</td>", b.algo)),
+                    "{what}: {}",
+                    b.algo
+                );
             }
         }
-        None => assert!(html.contains("No classification: "), "{what}: no reason given"),
+        None => assert!(
+            html.contains("No classification: "),
+            "{what}: no reason given"
+        ),
     }
 }
 
@@ -223,11 +239,17 @@ fn report_of_every_example_session_shows_its_results_and_writes_its_figures() {
         let s = bnlab::session::load(&session).unwrap();
         let r = s.results.as_ref().unwrap();
         let has = |f: &str| files.iter().any(|p| p.ends_with(&format!("/{f}")));
-        assert!(has("dag.svg") && has("edge_matrix.svg"), "{name}: {files:?}");
+        assert!(
+            has("dag.svg") && has("edge_matrix.svg"),
+            "{name}: {files:?}"
+        );
         assert_eq!(has("confusion.svg"), r.confusion.is_some(), "{name}");
         for f in &files {
             let svg = std::fs::read_to_string(f).unwrap();
-            assert!(svg.trim_start().starts_with("<svg") || svg.starts_with("<?xml"), "{f}");
+            assert!(
+                svg.trim_start().starts_with("<svg") || svg.starts_with("<?xml"),
+                "{f}"
+            );
             assert!(svg.trim_end().ends_with("</svg>"), "{f}");
             assert!(svg.contains("<text"), "{f}: no text element");
             assert!(html.contains(svg.trim()), "{f}: not the page's figure");
@@ -235,7 +257,10 @@ fn report_of_every_example_session_shows_its_results_and_writes_its_figures() {
         let dag = std::fs::read_to_string(figs.join("dag.svg")).unwrap();
         let m = r.edge_matrix.as_ref().unwrap();
         for n in &m.names {
-            assert!(dag.contains(&format!(">{}<", escape(n))), "{name}: label {n}");
+            assert!(
+                dag.contains(&format!(">{}<", escape(n))),
+                "{name}: label {n}"
+            );
         }
     }
 }

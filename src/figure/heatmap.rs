@@ -103,7 +103,24 @@ pub fn edge_matrix_svg(m: &EdgeMatrix, opts: &MatrixFigure) -> String {
     let x0 = MARGIN + LINE + label_w;
     let y0 = MARGIN + title_h + LINE + label_w;
     let grid = n as f64 * c;
-    let key_w = 460.0;
+    let runs = format!(
+        "rows: from, columns: to; share of the {} runs holding both nodes that have the arc",
+        m.runs
+    );
+    let rule = opts.threshold.map(|t| {
+        let rule = match opts.presence {
+            Presence::Undirected => "pair strength share(i->j) + share(j->i)",
+            Presence::Directed => "the stronger directed share",
+        };
+        format!(
+            "threshold {} on the {rule}; the kept direction is outlined",
+            num(t)
+        )
+    });
+    let key_w = [text_width(&runs, 12.0), 460.0]
+        .into_iter()
+        .chain(rule.iter().map(|r| text_width(r, 12.0)))
+        .fold(0.0, f64::max);
     let legend_lines = 3.0 + f64::from(u8::from(opts.threshold.is_some()));
     let width = (x0 + grid + MARGIN).max(2.0 * MARGIN + key_w);
     let height = y0 + grid + 16.0 + legend_lines * (LINE + 4.0) + MARGIN;
@@ -257,10 +274,6 @@ pub fn edge_matrix_svg(m: &EdgeMatrix, opts: &MatrixFigure) -> String {
         s.text(x + 20.0, y + 12.0, "", &[], &percent(t));
     }
     y += LINE + 4.0;
-    let runs = format!(
-        "rows: from, columns: to; share of the {} runs holding both nodes that have the arc",
-        m.runs
-    );
     s.text(MARGIN, y + 12.0, "", &[], &runs);
     y += LINE + 4.0;
     let mut x = MARGIN;
@@ -299,18 +312,10 @@ pub fn edge_matrix_svg(m: &EdgeMatrix, opts: &MatrixFigure) -> String {
         "forbidden",
         &mut x,
     );
-    if let Some(t) = opts.threshold {
+    if let Some(rule) = &rule {
         key(&mut s, "cell above", None, "above the threshold", &mut x);
         y += LINE + 4.0;
-        let rule = match opts.presence {
-            Presence::Undirected => "pair strength share(i->j) + share(j->i)",
-            Presence::Directed => "the stronger directed share",
-        };
-        let line = format!(
-            "threshold {} on the {rule}; the kept direction is outlined",
-            num(t)
-        );
-        s.text(MARGIN, y + 12.0, "", &[], &line);
+        s.text(MARGIN, y + 12.0, "", &[], rule);
     }
     s.close();
     s.finish()

@@ -2,18 +2,21 @@
 //! ([`crate::prep::view`]): a histogram of the first component whose bars are coloured by
 //! their most frequent state, the boundaries between states as dashed lines with their
 //! values, the states' names where they lie (grid bins at their centre, mixture components
-//! at their mean), for a Gaussian node the fitted normal density (mean and standard
-//! deviation of the rows) over the histogram, and, for nodes of two or more dimensions, a
+//! at their mean), the fitted densities over the histogram in rows per bin (a mixture's
+//! components, dashed in their state's colour, and their sum; a Gaussian node's normal),
+//! and, for nodes of two or more dimensions, a
 //! second panel with the rows' density over the first two components, shaded by state,
 //! with a grid's boundaries. Axis ticks are `<text>`.
 //!
 //! DOM: root classes `bnlab-figure bnlab-node`, `data-node="NAME"`; one
 //! `<rect class="bar" data-state="k">` per non-empty bin, one `<line class="boundary">` per
-//! boundary, state names as `<text class="state">`.
+//! boundary, state names as `<text class="state">`, one `<g class="component" data-state="k">`
+//! per mixture component (`class="density"` for a Gaussian node's normal), each with a
+//! `<title>` of its weight, mean and standard deviation.
 
 use crate::data::dataset::GAUSSIAN_STATE;
 use crate::figure::svg::{num, polyline, state_colour, text_width, tick_label, ticks, Svg};
-use crate::prep::view::{Histogram, NodeView};
+use crate::prep::view::{Component, Histogram, NodeView};
 
 /// Bins of the histogram.
 pub const BINS: usize = 40;
@@ -38,9 +41,12 @@ const STYLE: &[&str] = &[
     ".boundary { stroke: #1a1a1a; stroke-width: 1.2; stroke-dasharray: 4 3; }",
     ".boundary-label { text-anchor: middle; font-size: 10px; }",
     ".state { text-anchor: middle; font-weight: bold; }",
-    ".density { fill: none; stroke: #d62728; stroke-width: 1.8; }",
+    ".densities path { fill: none; stroke-width: 1.8; }",
+    ".component path { stroke-width: 1.4; stroke-dasharray: 5 2; }",
+    ".densities .mixture { stroke: #1a1a1a; stroke-width: 1.4; }",
     ".frame { fill: none; stroke: #404040; stroke-width: 1; }",
     ".note { font-size: 11px; }",
+    ".axis-caption { font-style: italic; }",
 ];
 
 fn is_gaussian(v: &NodeView) -> bool {
@@ -52,8 +58,8 @@ pub fn node_svg(view: &NodeView) -> String {
     let v = view;
     let two_d = v.y.is_some() && v.y_range.is_some();
     let width = MARGIN + LEFT + PLOT_W + MARGIN + if two_d { SIDE + 56.0 } else { 0.0 };
-    let top = MARGIN + 22.0;
-    let states_y = top + PLOT_H + 32.0;
+    let top = MARGIN + 40.0;
+    let states_y = top + PLOT_H + 44.0;
     let height = states_y + 3.0 * 16.0 + MARGIN;
     let mut s = Svg::new(width, height, "bnlab-node", STYLE);
     let kind = if is_gaussian(v) {
@@ -81,26 +87,44 @@ pub fn node_svg(view: &NodeView) -> String {
     let xp = |x: f64| x0 + (x - lo) / (hi - lo) * PLOT_W;
     let hist = Histogram::new(&v.x, &v.states, v.state_names.len(), (lo, hi), BINS);
     let peak = hist.counts.iter().copied().max().unwrap_or(0).max(1) as f64;
-    // The Gaussian's density in counts per bin, for its curve and the y scale.
+    // The fitted densities (a mixture's components, a Gaussian node's normal) in rows per
+    // bin, and for a mixture their sum.
     let bin_w = (hi - lo) / BINS as f64;
-    let normal = is_gaussian(v).then(|| {
-        let n = v.x.len().max(1) as f64;
-        let m = v.x.iter().sum::<f64>() / n;
-        let sd = (v.x.iter().map(|a| (a - m) * (a - m)).sum::<f64>() / n).sqrt();
-        (m, sd, n)
-    });
-    let curve: Vec<(f64, f64)> = match normal {
-        Some((m, sd, n)) if sd > 0.0 => (0..=120)
-            .map(|k| {
-                let x = lo + (hi - lo) * k as f64 / 120.0;
-                let z = (x - m) / sd;
-                let d = (-0.5 * z * z).exp() / (sd * (2.0 * std::f64::consts::PI).sqrt());
+    let n = v.x.len() as f64;
+    const STEPS: usize = 160;
+    let xs: Vec<f64> = (0..=STEPS)
+        .map(|k| lo + (hi - lo) * k as f64 / STEPS as f64)
+        .collect();
+    let pdf = |c: &Component, x: f64| {
+        if c.sd > 0.0 {
+            let z = (x - c.mean) / c.sd;
+            c.weight * (-0.5 * z * z).exp() / (c.sd * (2.0 * std::f64::consts::PI).sqrt())
+        } else {
+            0.0
+        }
+    };
+    let curves: Vec<Vec<(f64, f64)>> = v
+        .components
+        .iter()
+        .filter(|c| c.sd > 0.0)
+        .map(|c| xs.iter().map(|&x| (x, n * bin_w * pdf(c, x))).collect())
+        .collect();
+    let total: Vec<(f64, f64)> = if v.components.len() > 1 {
+        xs.iter()
+            .map(|&x| {
+                let d: f64 = v.components.iter().map(|c| pdf(c, x)).sum();
                 (x, n * bin_w * d)
             })
-            .collect(),
-        _ => Vec::new(),
+            .collect()
+    } else {
+        Vec::new()
     };
-    let ymax = curve.iter().map(|p| p.1).fold(peak, f64::max);
+    let ymax = curves
+        .iter()
+        .flatten()
+        .chain(total.iter())
+        .map(|p| p.1)
+        .fold(peak, f64::max);
     let yp = |c: f64| top + PLOT_H - c / ymax * PLOT_H;
     // Bars.
     s.open("g", &[("class", "bars")]);
@@ -134,10 +158,37 @@ pub fn node_svg(view: &NodeView) -> String {
         s.close();
     }
     s.close();
-    if !curve.is_empty() {
+    s.open("g", &[("class", "densities")]);
+    let shown: Vec<(usize, &Component)> = v
+        .components
+        .iter()
+        .enumerate()
+        .filter(|(_, c)| c.sd > 0.0)
+        .collect();
+    for ((k, c), curve) in shown.into_iter().zip(&curves) {
         let pts: Vec<(f64, f64)> = curve.iter().map(|&(x, d)| (xp(x), yp(d))).collect();
-        s.path(&polyline(&pts), "density");
+        let (class, colour) = if v.components.len() == 1 {
+            ("density", "#d62728")
+        } else {
+            ("component", state_colour(k))
+        };
+        let state = k.to_string();
+        s.open("g", &[("class", class), ("data-state", &state)]);
+        let name = v.state_names.get(k).cloned().unwrap_or_default();
+        s.title(&format!(
+            "{name}: weight {}, mean {}, sd {}",
+            tick_label(round3(c.weight)),
+            tick_label(round3(c.mean)),
+            tick_label(round3(c.sd))
+        ));
+        s.leaf("path", &[("d", &polyline(&pts)), ("stroke", colour)]);
+        s.close();
     }
+    if !total.is_empty() {
+        let pts: Vec<(f64, f64)> = total.iter().map(|&(x, d)| (xp(x), yp(d))).collect();
+        s.path(&polyline(&pts), "mixture");
+    }
+    s.close();
     // Axes and ticks.
     s.line((x0, top + PLOT_H), (x0 + PLOT_W, top + PLOT_H), "axis-line");
     s.line((x0, top), (x0, top + PLOT_H), "axis-line");
@@ -151,6 +202,18 @@ pub fn node_svg(view: &NodeView) -> String {
         s.line((x0 - 4.0, y), (x0, y), "tick");
         s.text(x0 - 6.0, y + 4.0, "tick-label y", &[], &tick_label(t));
     }
+    let caption = if v.dims == 1 {
+        v.name.clone()
+    } else {
+        format!("{}: component 1 of {}", v.name, v.dims)
+    };
+    s.text(
+        x0 + PLOT_W,
+        top + PLOT_H + 28.0,
+        "axis-caption",
+        &[("text-anchor", "end")],
+        &caption,
+    );
     let (ax, ay) = (MARGIN + 8.0, top + PLOT_H / 2.0);
     let rot = format!("rotate(-90 {} {})", num(ax), num(ay));
     s.text(

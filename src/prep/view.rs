@@ -55,6 +55,21 @@ pub struct NodeView {
     /// Where each state lies: grid cells at their centre (clipped to the data range),
     /// mixture components at their mean.
     pub marks: Vec<StateMark>,
+    /// The fitted densities along the first component: a mixture's components in state
+    /// order (each the marginal of its Gaussian), or a Gaussian node's one normal (the rows'
+    /// mean and standard deviation); empty for a grid.
+    pub components: Vec<Component>,
+}
+
+/// One fitted normal density along a view's first component.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Component {
+    /// Mixing weight (1 for a Gaussian node).
+    pub weight: f64,
+    /// Mean.
+    pub mean: f64,
+    /// Standard deviation.
+    pub sd: f64,
 }
 
 fn range(v: &[f64]) -> (f64, f64) {
@@ -118,6 +133,16 @@ pub fn node_view(table: &MixedTable, node: &FittedNode) -> Result<Option<NodeVie
     let y: Option<Vec<f64>> = (dims >= 2).then(|| z.column(1).to_vec());
     let x_range = range(&x);
     let y_range = y.as_deref().map(range);
+    let components = match discretizer {
+        FittedDiscretizer::Gmm(g) => (0..g.weights.len())
+            .map(|c| Component {
+                weight: g.weights[c],
+                mean: g.means[[c, 0]],
+                sd: g.covariances[[c, 0, 0]].max(0.0).sqrt(),
+            })
+            .collect(),
+        FittedDiscretizer::Grid(_) => Vec::new(),
+    };
     let (boundaries_x, boundaries_y, grid, marks) = match discretizer {
         FittedDiscretizer::Grid(g) => {
             let bx = g.boundaries[0].clone();
@@ -176,6 +201,7 @@ pub fn node_view(table: &MixedTable, node: &FittedNode) -> Result<Option<NodeVie
         boundaries_y,
         grid,
         marks,
+        components,
     }))
 }
 
@@ -258,6 +284,11 @@ fn gaussian_view(
         boundaries_y: Vec::new(),
         grid: None,
         marks,
+        components: vec![Component {
+            weight: 1.0,
+            mean: mx,
+            sd: sx,
+        }],
     })
 }
 
@@ -443,5 +474,13 @@ mod tests {
         assert_ne!(v.states[0], v.states[1]);
         assert_eq!(v.marks.len(), 2);
         assert!(v.marks.iter().any(|m| m.x < b) && v.marks.iter().any(|m| m.x > b));
+        // The components: half the rows each, at the marks, as narrow as the clusters
+        // (the spread within a cluster is 0.4·√2 along the first axis).
+        assert_eq!(v.components.len(), 2);
+        for (c, m) in v.components.iter().zip(&v.marks) {
+            assert!((c.weight - 0.5).abs() < 1e-6, "{c:?}");
+            assert_eq!(c.mean, m.x);
+            assert!(c.sd > 0.0 && c.sd < 0.4 * 2f64.sqrt(), "{c:?}");
+        }
     }
 }

@@ -15,6 +15,7 @@ mod ensemble;
 mod ensemble_cli;
 mod exact_order;
 mod experiment;
+mod figure;
 mod generative;
 mod generative_clg;
 mod ges;

@@ -142,33 +142,15 @@ const STYLE: &[&str] = &[
 ];
 
 /// The cubic Bézier segments of a smooth curve through `p`, as (first control, second
-/// control, end) per segment: Catmull–Rom tangents inside, vertical tangents at both ends so
-/// arcs leave and enter boxes straight. The curve lies inside the hull of these points.
+/// control, end) per segment: each segment leaves and enters its waypoints vertically
+/// (controls halfway down, above its ends), so arcs leave and enter boxes straight, bend
+/// smoothly at the waypoints, and never swing outside the waypoints' bounding box.
 fn smooth(p: &[(f64, f64)]) -> Vec<[(f64, f64); 3]> {
-    let n = p.len();
-    if n < 2 {
-        return Vec::new();
-    }
-    let tangent = |i: usize| -> (f64, f64) {
-        if i == 0 {
-            (0.0, p[1].1 - p[0].1)
-        } else if i == n - 1 {
-            (0.0, p[n - 1].1 - p[n - 2].1)
-        } else {
-            (
-                (p[i + 1].0 - p[i - 1].0) / 2.0,
-                (p[i + 1].1 - p[i - 1].1) / 2.0,
-            )
-        }
-    };
-    (0..n - 1)
-        .map(|i| {
-            let (t0, t1) = (tangent(i), tangent(i + 1));
-            [
-                (p[i].0 + t0.0 / 3.0, p[i].1 + t0.1 / 3.0),
-                (p[i + 1].0 - t1.0 / 3.0, p[i + 1].1 - t1.1 / 3.0),
-                p[i + 1],
-            ]
+    p.windows(2)
+        .map(|w| {
+            let (a, b) = (w[0], w[1]);
+            let mid = (a.1 + b.1) / 2.0;
+            [(a.0, mid), (b.0, mid), b]
         })
         .collect()
 }

@@ -8,7 +8,9 @@
 //!   `both` (the runs orient the pair both ways, [`EdgeMatrix::both_ways`]), `forced`,
 //!   `forbidden`. Row and column names are `<text class="row-label">` and
 //!   `<text class="col-label">` (thinned out on large matrices: every cell keeps its names
-//!   in its `<title>` tooltip, "A -> B: 87%").
+//!   in its `<title>` tooltip, "A -> B: 87%"). The marks are also drawn on top of the cells
+//!   as `<rect class="outline above|forced|forbidden">`; the legend's swatches are
+//!   `rect.key`, never `rect.cell`.
 //! - [`confusion_svg`]: root classes `bnlab-figure bnlab-confusion`; one
 //!   `<rect class="count" data-row data-col>` and one `<rect class="posterior" …>` per
 //!   (true, predicted) pair, rows = true states (no `cell` class, so a page's `rect.cell`
@@ -41,9 +43,11 @@ const MATRIX_STYLE: &[&str] = &[
     ".title { font-size: 14px; font-weight: bold; }",
     ".cell { stroke: #d9d9d9; stroke-width: 0.5; }",
     ".cell.diag { fill: #e6e6e6; }",
-    ".cell.above { stroke: #000000; stroke-width: 1.5; }",
-    ".cell.forced { stroke: #1b7837; stroke-width: 2.5; }",
-    ".cell.forbidden { stroke: #d62728; stroke-width: 1.5; }",
+    ".key { stroke: #999999; stroke-width: 0.5; }",
+    ".outline { fill: none; }",
+    ".outline.above { stroke: #000000; stroke-width: 1.5; }",
+    ".outline.forced { stroke: #1b7837; stroke-width: 2.5; }",
+    ".outline.forbidden { stroke: #d62728; stroke-width: 1.5; }",
     ".forbid-mark { stroke: #d62728; stroke-width: 1.2; }",
     ".both-mark { fill: #f28e2b; }",
     ".value { text-anchor: middle; font-size: 10px; pointer-events: none; }",
@@ -52,7 +56,6 @@ const MATRIX_STYLE: &[&str] = &[
     ".col-label { text-anchor: start; }",
     ".axis { font-style: italic; }",
     ".legend text { font-size: 12px; }",
-    ".legend rect { stroke: #999999; stroke-width: 0.5; }",
 ];
 
 const MARGIN: f64 = 12.0;
@@ -157,7 +160,10 @@ pub fn edge_matrix_svg(m: &EdgeMatrix, opts: &MatrixFigure) -> String {
     }
     s.close();
     let titles = n <= 60;
-    s.open("g", &[("class", "cells")]);
+    let mut outlines: Vec<(f64, f64, &str)> = Vec::new();
+    // White unless a cell says otherwise (an inherited attribute, so a cell's own `fill`
+    // wins; a CSS rule would override it).
+    s.open("g", &[("class", "cells"), ("fill", "#ffffff")]);
     for i in 0..n {
         for j in 0..n {
             let share = m.share[i][j];
@@ -201,8 +207,18 @@ pub fn edge_matrix_svg(m: &EdgeMatrix, opts: &MatrixFigure) -> String {
                 ("width", &cs),
                 ("height", &cs),
             ];
-            if i != j {
+            if i != j && share > 0.0 {
                 a.push(("fill", &fill));
+            }
+            // Outlines go on top of every cell (a neighbour would cover half of one).
+            for (on, kind) in [
+                (above, "above"),
+                (forced, "forced"),
+                (forbidden, "forbidden"),
+            ] {
+                if on {
+                    outlines.push((x, y, kind));
+                }
             }
             let title = (i != j && (titles || share > 0.0 || !notes.is_empty())).then(|| {
                 let extra = if notes.is_empty() {
@@ -263,6 +279,20 @@ pub fn edge_matrix_svg(m: &EdgeMatrix, opts: &MatrixFigure) -> String {
         }
     }
     s.close();
+    s.open("g", &[("class", "outlines")]);
+    let inset = (c * 0.08).min(1.0);
+    for (x, y, kind) in outlines {
+        let class = format!("outline {kind}");
+        s.rect(
+            x + inset,
+            y + inset,
+            c - 2.0 * inset,
+            c - 2.0 * inset,
+            &class,
+            &[],
+        );
+    }
+    s.close();
     // Legend: the colour key, the marks, the threshold.
     s.open("g", &[("class", "legend")]);
     let mut y = y0 + grid + 16.0;
@@ -270,7 +300,7 @@ pub fn edge_matrix_svg(m: &EdgeMatrix, opts: &MatrixFigure) -> String {
     for k in 0..=4 {
         let t = k as f64 / 4.0;
         let x = MARGIN + 120.0 + k as f64 * 56.0;
-        s.rect(x, y, 16.0, 16.0, "", &[("fill", &blues(t))]);
+        s.rect(x, y, 16.0, 16.0, "key", &[("fill", &blues(t))]);
         s.text(x + 20.0, y + 12.0, "", &[], &percent(t));
     }
     y += LINE + 4.0;
@@ -278,7 +308,11 @@ pub fn edge_matrix_svg(m: &EdgeMatrix, opts: &MatrixFigure) -> String {
     y += LINE + 4.0;
     let mut x = MARGIN;
     let key = |s: &mut Svg, class: &str, mark: Option<&str>, text: &str, x: &mut f64| {
-        s.rect(*x, y, 14.0, 14.0, class, &[("fill", "#ffffff")]);
+        s.rect(*x, y, 14.0, 14.0, "key", &[("fill", "#ffffff")]);
+        if !class.is_empty() {
+            let c = format!("outline {class}");
+            s.rect(*x + 1.0, y + 1.0, 12.0, 12.0, &c, &[]);
+        }
         if let Some(d) = mark {
             let d = d
                 .replace("X0", &num(*x))
@@ -299,21 +333,21 @@ pub fn edge_matrix_svg(m: &EdgeMatrix, opts: &MatrixFigure) -> String {
     };
     key(
         &mut s,
-        "cell",
+        "",
         Some("MXM Y0 LX1 Y0 LX1 YM Z"),
         "both ways",
         &mut x,
     );
-    key(&mut s, "cell forced", None, "forced", &mut x);
+    key(&mut s, "forced", None, "forced", &mut x);
     key(
         &mut s,
-        "cell forbidden",
+        "forbidden",
         Some("MX0 Y0 LX1 Y1 MX1 Y0 LX0 Y1"),
         "forbidden",
         &mut x,
     );
     if let Some(rule) = &rule {
-        key(&mut s, "cell above", None, "above the threshold", &mut x);
+        key(&mut s, "above", None, "above the threshold", &mut x);
         y += LINE + 4.0;
         s.text(MARGIN, y + 12.0, "", &[], rule);
     }

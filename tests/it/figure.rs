@@ -18,13 +18,18 @@ use crate::common::{bnlab, network_path};
 /// Compares `text` with snapshot `name` (in `tests/snapshots/`); with `BNLAB_FIGURE_DIR`
 /// set, also writes it there as `name.svg` to look at.
 fn snapshot(name: &str, text: &str) {
-    if let Some(dir) = std::env::var_os("BNLAB_FIGURE_DIR") {
-        std::fs::write(std::path::Path::new(&dir).join(format!("{name}.svg")), text).unwrap();
-    }
+    save(name, text);
     let mut settings = insta::Settings::clone_current();
     settings.set_snapshot_path("../snapshots");
     settings.set_prepend_module_to_snapshot(false);
     settings.bind(|| insta::assert_snapshot!(name, text));
+}
+
+/// With `BNLAB_FIGURE_DIR` set, writes `text` there as `name.svg` (to look at).
+fn save(name: &str, text: &str) {
+    if let Some(dir) = std::env::var_os("BNLAB_FIGURE_DIR") {
+        std::fs::write(std::path::Path::new(&dir).join(format!("{name}.svg")), text).unwrap();
+    }
 }
 
 /// A small XML well-formedness check: balanced, properly nested tags, quoted attributes
@@ -362,6 +367,16 @@ fn the_matrix_figure_has_n_squared_cells_with_their_marks() {
     let svg = edge_matrix_svg(&m, &opts);
     check_xml(&svg);
     assert_eq!(count(&svg, "<rect class=\"cell"), 9);
+    // Nothing else has class `cell` (the legend's swatches are `key`), so a page's
+    // `rect.cell` counts n × n; the marks are outlined on top, one per marked cell and one
+    // in the legend.
+    assert_eq!(
+        count(&svg, "class=\"cell\"") + count(&svg, "class=\"cell "),
+        9
+    );
+    assert_eq!(count(&svg, "class=\"outline above\""), 3 + 1);
+    assert_eq!(count(&svg, "class=\"outline forced\""), 1 + 1);
+    assert_eq!(count(&svg, "class=\"outline forbidden\""), 1 + 1);
     for i in 0..3 {
         for j in 0..3 {
             let key = format!("data-row=\"{i}\" data-col=\"{j}\"");
@@ -428,6 +443,7 @@ fn a_200_node_dag_and_matrix_render_at_sane_sizes() {
     assert_eq!(count(&svg, "<g class=\"node "), n);
     assert_eq!(count(&svg, "<g class=\"arc "), d.edge_count());
     assert!(d.edge_count() > 150, "{}", d.edge_count());
+    save("dag_200", &svg);
     let (w, h) = size(&svg);
     let lay = draw::layout(&d, &names);
     assert!(
@@ -457,6 +473,7 @@ fn a_200_node_dag_and_matrix_render_at_sane_sizes() {
         },
     );
     check_xml(&svg);
+    save("matrix_200", &svg);
     assert_eq!(count(&svg, "<rect class=\"cell"), n * n);
     assert_eq!(cells_with(&svg, "above").len(), d.edge_count());
     assert_eq!(count(&svg, "class=\"row-label\""), n / 2);
@@ -681,4 +698,54 @@ fn show_svg_of_a_session_labels_arcs_with_shares() {
         m.runs
     )));
     assert!(svg.contains(">vs the truth: SHD "));
+}
+
+#[test]
+fn the_grasp_matrix_marks_every_arc_the_threshold_keeps() {
+    // The session's DAG comes from its matrix by the threshold rule, so each of its arcs is
+    // either forced or a cell marked `above`; forced and forbidden arcs are marked as such.
+    let root = crate::common::root();
+    let path = root.join("sessions/grasp.ron");
+    let s = bnlab::session::load(&path).unwrap();
+    let net = bnlab::session::reference::read_network(&path).unwrap();
+    let m = net.matrix.unwrap();
+    let r = s.results.as_ref().unwrap();
+    let at = |n: &str| m.names.iter().position(|x| x == n).unwrap();
+    let arcs = |v: &[(String, String)]| -> Vec<(usize, usize)> {
+        v.iter().map(|(a, b)| (at(a), at(b))).collect()
+    };
+    let opts = MatrixFigure {
+        threshold: r.threshold,
+        presence: s.edges.presence,
+        forced: arcs(&s.edges.forced),
+        forbidden: arcs(&s.edges.forbidden),
+        title: Some("grasp".into()),
+    };
+    assert!(
+        !opts.forced.is_empty() || !opts.forbidden.is_empty(),
+        "the session has edits"
+    );
+    let svg = edge_matrix_svg(&m, &opts);
+    check_xml(&svg);
+    let n = m.n();
+    assert_eq!(cells_with(&svg, "cell").len(), n * n);
+    let key = |(a, b): (usize, usize)| format!("data-row=\"{a}\" data-col=\"{b}\"");
+    let above = cells_with(&svg, "above");
+    let forced = cells_with(&svg, "forced");
+    for arc in net.dag.edges() {
+        let k = key(arc);
+        let marked = above.iter().chain(&forced).any(|c| c.contains(&k));
+        assert!(marked, "{} -> {}", m.names[arc.0], m.names[arc.1]);
+    }
+    assert_eq!(forced.len(), opts.forced.len());
+    assert_eq!(cells_with(&svg, "forbidden").len(), opts.forbidden.len());
+    for &arc in &opts.forbidden {
+        assert!(!net.dag.has_edge(arc.0, arc.1));
+    }
+    // Every both-ways pair of the matrix is marked in both its cells.
+    assert_eq!(
+        cells_with(&svg, "both").len(),
+        2 * m.both_ways_pairs().len()
+    );
+    save("grasp_matrix", &svg);
 }

@@ -201,23 +201,62 @@ fn head(m: ArcMark, (x, y): (f64, f64)) -> String {
     }
 }
 
-/// The point halfway along the polyline `p`.
-fn midpoint(p: &[(f64, f64)]) -> (f64, f64) {
-    let seg = |a: (f64, f64), b: (f64, f64)| ((b.0 - a.0).powi(2) + (b.1 - a.1).powi(2)).sqrt();
-    let total: f64 = p.windows(2).map(|w| seg(w[0], w[1])).sum();
-    let mut left = total / 2.0;
-    for w in p.windows(2) {
-        let s = seg(w[0], w[1]);
-        if s >= left && s > 0.0 {
-            let f = left / s;
-            return (
-                w[0].0 + (w[1].0 - w[0].0) * f,
-                w[0].1 + (w[1].1 - w[0].1) * f,
-            );
+/// The point at `t` of the cubic from `p0` with controls `c` (`[c1, c2, end]`).
+fn bezier(p0: (f64, f64), c: &[(f64, f64); 3], t: f64) -> (f64, f64) {
+    let u = 1.0 - t;
+    let (a, b, cc, d) = (u * u * u, 3.0 * u * u * t, 3.0 * u * t * t, t * t * t);
+    (
+        a * p0.0 + b * c[0].0 + cc * c[1].0 + d * c[2].0,
+        a * p0.1 + b * c[0].1 + cc * c[1].1 + d * c[2].1,
+    )
+}
+
+/// A rectangle `(x0, y0, x1, y1)`.
+type BoxPx = (f64, f64, f64, f64);
+
+fn overlaps(a: &BoxPx, b: &BoxPx) -> bool {
+    a.0 < b.2 && b.0 < a.2 && a.1 < b.3 && b.1 < a.3
+}
+
+/// Where an arc's label goes: the first point on the arc (the middle of its middle segment,
+/// then of the others, nearest the middle first, then their quarters) where the label's box
+/// of `w` × `h` px overlaps no box in `taken` (node boxes and labels placed before);
+/// the middle of the middle segment when every point is taken. The route is moved right by
+/// `dx` first, as the drawing is.
+fn label_spot(route: &Route, dx: f64, w: f64, h: f64, taken: &[BoxPx]) -> (f64, f64) {
+    let n = route.segs.len();
+    let start = |k: usize| {
+        if k == 0 {
+            route.pts[0]
+        } else {
+            route.segs[k - 1][2]
         }
-        left -= s;
+    };
+    let mid = n / 2;
+    let mut order: Vec<usize> = (0..n).collect();
+    order.sort_by_key(|&k| (k as i64 - mid as i64).abs());
+    let candidates = [0.5, 0.3, 0.7]
+        .iter()
+        .flat_map(|&t| order.iter().map(move |&k| (k, t)))
+        .map(|(k, t)| bezier(start(k), &route.segs[k], t))
+        .map(|(x, y)| (x + dx, y));
+    let first = bezier(start(mid), &route.segs[mid], 0.5);
+    let first = (first.0 + dx, first.1);
+    for (x, y) in candidates {
+        let b = (x - w / 2.0, y - h / 2.0, x + w / 2.0, y + h / 2.0);
+        if !taken.iter().any(|t| overlaps(t, &b)) {
+            return (x, y);
+        }
     }
-    p.first().copied().unwrap_or((0.0, 0.0))
+    first
+}
+
+/// An arc in px: its waypoints (the last at the arrowhead's base), the arrowhead's tip and
+/// the curve's segments.
+struct Route {
+    tip: (f64, f64),
+    pts: Vec<(f64, f64)>,
+    segs: Vec<[(f64, f64); 3]>,
 }
 
 /// One legend entry: a swatch (an arc or node class, or none) and its text lines.
@@ -333,12 +372,7 @@ pub fn dag_svg(dag: &Dag, names: &[String], marks: &Marks, opts: &DagFigure) -> 
             0.0
         };
     // Arcs in px (before the shift below), ending at their arrowhead's base.
-    let routes: Vec<(
-        (f64, f64),
-        (f64, f64),
-        Vec<(f64, f64)>,
-        Vec<[(f64, f64); 3]>,
-    )> = lay
+    let routes: Vec<Route> = lay
         .arcs
         .iter()
         .map(|arc| {
@@ -352,13 +386,13 @@ pub fn dag_svg(dag: &Dag, names: &[String], marks: &Marks, opts: &DagFigure) -> 
                 last.1 -= HEAD.0;
             }
             let segs = smooth(&pts);
-            (pts[0], tip, pts, segs)
+            Route { tip, pts, segs }
         })
         .collect();
     // Curves may swing outside the boxes' columns: widen the drawing to hold them.
     let xs = routes
         .iter()
-        .flat_map(|r| r.3.iter().flatten().map(|p| p.0).chain([r.0 .0]));
+        .flat_map(|r| r.segs.iter().flatten().map(|p| p.0).chain([r.pts[0].0]));
     let (lo, hi) = xs.fold((0.0f64, lay.width as f64 * CELL_W), |(lo, hi), x| {
         (lo.min(x - HEAD.1), hi.max(x + HEAD.1))
     });
@@ -388,6 +422,15 @@ pub fn dag_svg(dag: &Dag, names: &[String], marks: &Marks, opts: &DagFigure) -> 
     if let Some(t) = &opts.title {
         s.text(MARGIN, MARGIN + 14.0, "title", &[], t);
     }
+    // Labels avoid the boxes and each other.
+    let mut taken: Vec<BoxPx> = lay
+        .boxes
+        .iter()
+        .map(|b| {
+            let (x, y) = px((b.x as f64, b.y as f64));
+            (x, y, x + b.w as f64 * CELL_W, y + CELL_H)
+        })
+        .collect();
     // Arcs first, so boxes sit on top of the line ends.
     s.open("g", &[("class", "arcs")]);
     for (k, arc) in lay.arcs.iter().enumerate() {
@@ -407,12 +450,14 @@ pub fn dag_svg(dag: &Dag, names: &[String], marks: &Marks, opts: &DagFigure) -> 
         };
         let share = label.map(|l| format!(": {l}")).unwrap_or_default();
         s.title(&format!("{a} -> {b}{share}{what}"));
-        let (start, tip, pts, segs) = &routes[k];
-        s.path(&curve_d(*start, segs, dx), "line");
+        let Route { tip, pts, segs } = &routes[k];
+        s.path(&curve_d(pts[0], segs, dx), "line");
         s.path(&head(m, (tip.0 + dx, tip.1)), "head");
         if let Some(l) = label {
-            let (x, y) = midpoint(pts);
-            s.text(x + dx, y + 3.5, "label", &[], l);
+            let (w, h) = (text_width(l, 10.0) + 4.0, 12.0);
+            let (x, y) = label_spot(&routes[k], dx, w, h, &taken);
+            taken.push((x - w / 2.0, y - h / 2.0, x + w / 2.0, y + h / 2.0));
+            s.text(x, y + 3.5, "label", &[], l);
         }
         s.close();
     }

@@ -80,10 +80,10 @@ impl Svg {
     pub fn new(width: f64, height: f64, class: &str, style: &[&str]) -> Svg {
         let mut out = String::new();
         let (w, h) = (num(width.ceil()), num(height.ceil()));
-        let _ = write!(
+        let _ = writeln!(
             out,
             "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"bnlab-figure {c}\" \
-             width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" font-family=\"{f}\">\n",
+             width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" font-family=\"{f}\">",
             c = esc(class),
             f = esc(FONT),
         );

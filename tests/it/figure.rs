@@ -697,6 +697,40 @@ fn show_svg_of_a_session_labels_arcs_with_shares() {
         ">arc labels: share of the {} runs with the arc</text>",
         m.runs
     )));
+    // The labels (10 px text, 0.6 em per character) overlap neither each other nor a box.
+    let boxes: Vec<(f64, f64, f64, f64)> = svg
+        .match_indices("<text x=\"")
+        .filter(|(k, _)| svg[*k..k + svg[*k..].find('>').unwrap()].contains(" class=\"label\""))
+        .map(|(k, _)| {
+            let x: f64 = attr_at(&svg, k, "x").parse().unwrap();
+            let y: f64 = attr_at(&svg, k, "y").parse().unwrap();
+            let text = &svg[k + svg[k..].find('>').unwrap() + 1..];
+            let w = text[..text.find('<').unwrap()].chars().count() as f64 * 6.0;
+            (x - w / 2.0, y - 10.0, x + w / 2.0, y)
+        })
+        .collect();
+    assert_eq!(boxes.len(), net.dag.edge_count());
+    let nodes: Vec<(f64, f64, f64, f64)> = net
+        .names
+        .iter()
+        .map(|n| {
+            let at = svg.find(&format!("data-node=\"{n}\"")).unwrap();
+            let r = at + svg[at..].find("<rect").unwrap();
+            let f = |a: &str| attr_at(&svg, r, a).parse::<f64>().unwrap();
+            (f("x"), f("y"), f("x") + f("width"), f("y") + f("height"))
+        })
+        .collect();
+    let overlap = |a: &(f64, f64, f64, f64), b: &(f64, f64, f64, f64)| {
+        a.0 < b.2 && b.0 < a.2 && a.1 < b.3 && b.1 < a.3
+    };
+    for (i, a) in boxes.iter().enumerate() {
+        for b in &boxes[..i] {
+            assert!(!overlap(a, b), "labels at {a:?} and {b:?} overlap");
+        }
+        for b in &nodes {
+            assert!(!overlap(a, b), "label at {a:?} overlaps the box {b:?}");
+        }
+    }
     assert!(svg.contains(">vs the truth: SHD "));
 }
 

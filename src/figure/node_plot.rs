@@ -61,7 +61,13 @@ pub fn node_svg(view: &NodeView) -> String {
     let top = MARGIN + 40.0;
     let states_y = top + PLOT_H + 44.0;
     let height = states_y + 3.0 * 16.0 + MARGIN;
-    let mut s = Svg::new(width, height, "bnlab-node", STYLE);
+    let mut s = Svg::with_attrs(
+        width,
+        height,
+        "bnlab-node",
+        &[("data-node", &v.name)],
+        STYLE,
+    );
     let kind = if is_gaussian(v) {
         "Gaussian".to_string()
     } else if v.grid.is_some() {

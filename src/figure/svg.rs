@@ -78,15 +78,30 @@ impl Svg {
     /// `text, rect { ... }` becomes `.class text, .class rect { ... }`; a selector starting
     /// with `&` is the root itself).
     pub fn new(width: f64, height: f64, class: &str, style: &[&str]) -> Svg {
+        Svg::with_attrs(width, height, class, &[], style)
+    }
+
+    /// As [`Svg::new`], with extra attributes on the root (`data-node`, ...).
+    pub fn with_attrs(
+        width: f64,
+        height: f64,
+        class: &str,
+        attrs: &[(&str, &str)],
+        style: &[&str],
+    ) -> Svg {
         let mut out = String::new();
         let (w, h) = (num(width.ceil()), num(height.ceil()));
-        let _ = writeln!(
+        let _ = write!(
             out,
             "<svg xmlns=\"http://www.w3.org/2000/svg\" class=\"bnlab-figure {c}\" \
-             width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" font-family=\"{f}\">",
+             width=\"{w}\" height=\"{h}\" viewBox=\"0 0 {w} {h}\" font-family=\"{f}\"",
             c = esc(class),
             f = esc(FONT),
         );
+        for (k, v) in attrs {
+            let _ = write!(out, " {k}=\"{}\"", esc(v));
+        }
+        out.push_str(">\n");
         out.push_str("<style>\n");
         for rule in style {
             let (selectors, body) = rule.split_at(rule.find('{').unwrap_or(rule.len()));

@@ -579,7 +579,12 @@ fn node_plots_show_bars_boundaries_states_and_densities() {
             0
         };
         assert_eq!(lines, inside + extra_2d, "{kind}");
-        assert!(svg.contains(&format!("data-node=\"{}\"", v.name)) || svg.contains(&v.name));
+        let root = &svg[..svg.find('>').unwrap()];
+        assert!(
+            root.contains(&format!(" data-node=\"{}\"", v.name)),
+            "{root}"
+        );
+        assert!(root.contains("class=\"bnlab-figure bnlab-node\""), "{root}");
         match kind {
             "grid" => {
                 assert_eq!(v.boundaries_x, vec![3.0, 6.0]);

@@ -788,3 +788,47 @@ fn the_grasp_matrix_marks_every_arc_the_threshold_keeps() {
     );
     save("grasp_matrix", &svg);
 }
+
+#[test]
+fn names_with_markup_characters_stay_escaped_text() {
+    let names: Vec<String> = ["a<b", "c&d", "e\"f'", "größe"]
+        .iter()
+        .map(|s| s.to_string())
+        .collect();
+    let d = Dag::from_edges(4, &[(0, 1), (1, 2), (0, 3)]).unwrap();
+    let t = Dag::from_edges(4, &[(1, 0), (2, 3)]).unwrap();
+    let marks = Marks::new(
+        &d,
+        &Highlight {
+            target: Some(1),
+            reference: Some(&t),
+            ..Highlight::default()
+        },
+    );
+    let svg = dag_svg(&d, &names, &marks, &DagFigure::versus("<ref>"));
+    check_xml(&svg);
+    for (raw, esc) in [
+        ("a<b", "a&lt;b"),
+        ("c&d", "c&amp;d"),
+        ("e\"f'", "e&quot;f&apos;"),
+        ("größe", "größe"),
+    ] {
+        assert!(svg.contains(&format!(">{esc}</text>")), "{raw}");
+        assert!(svg.contains(&format!("data-node=\"{esc}\"")), "{raw}");
+    }
+    assert!(svg.contains("vs &lt;ref&gt;: SHD"));
+    let m = EdgeMatrix {
+        names: names.clone(),
+        share: vec![vec![0.5; 4]; 4],
+        support: vec![vec![2; 4]; 4],
+        runs: 2,
+    };
+    check_xml(&edge_matrix_svg(&m, &MatrixFigure::default()));
+    let c = ConfusionMatrix {
+        target: "<t>".into(),
+        states: names,
+        counts: vec![vec![1; 4]; 4],
+        mean_posterior: vec![vec![0.25; 4]; 4],
+    };
+    check_xml(&confusion_svg(&c, &ConfusionFigure::default()));
+}

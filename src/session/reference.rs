@@ -497,6 +497,49 @@ mod tests {
     }
 
     #[test]
+    fn session_marks_give_the_target_blanket_forced_below_and_the_comparison() {
+        use crate::network::draw::{ArcMark, NodeMark};
+        // A -> B (0.9) and B -> C (0.8) pass 0.5; A -> C is forced with a pair strength of
+        // 0.2 (C -> A in 2 of 10 runs), below the threshold. The target is B (the split's).
+        let text = r#"Session(version: 2, name: "t", seed: 1, data: (path: "x.csv"), nodes: [],
+            split: Some((target: "B", test_per_state: 1)),
+            edges: (threshold: Value(0.5), forced: [("A", "C")]),
+            results: Some((
+                edge_matrix: Some((names: ["A", "B", "C"],
+                    share: [[0.0, 0.9, 0.0], [0.0, 0.0, 0.8], [0.2, 0.0, 0.0]],
+                    support: [[0, 10, 10], [10, 0, 10], [10, 10, 0]], runs: 10)),
+                threshold: Some(0.5))))"#;
+        let s = crate::session::parse("t.ron", text).unwrap();
+        let (dag, m) = session_dag(&s).unwrap().unwrap();
+        assert_eq!(dag.edges(), vec![(0, 1), (0, 2), (1, 2)]);
+        let plain = session_marks(&s, &dag, &m.names, None);
+        assert_eq!(
+            plain.nodes,
+            vec![NodeMark::Blanket, NodeMark::Target, NodeMark::Blanket]
+        );
+        assert_eq!(plain.forced, vec![(0, 2)]);
+        assert_eq!(plain.forced_below, vec![(0, 2)]);
+        assert_eq!(plain.arc(0, 2), ArcMark::ForcedBelow);
+        assert_eq!(plain.arc(0, 1), ArcMark::Blanket);
+        assert_eq!(plain.shd(), None);
+        // Against B -> A: A -> B is reversed, A -> C and B -> C are extra (A -> C painted
+        // as forced, but counted), nothing is missing: SHD 3.
+        let reference = Dag::from_edges(3, &[(1, 0)]).unwrap();
+        let vs = session_marks(&s, &dag, &m.names, Some((&reference, None)));
+        assert_eq!(vs.reversed, vec![(0, 1)]);
+        assert_eq!(vs.extra, vec![(0, 2), (1, 2)]);
+        assert!(vs.missing.is_empty());
+        assert_eq!(vs.shd(), Some(3));
+        assert_eq!(vs.arc(0, 2), ArcMark::ForcedBelow);
+        assert_eq!(vs.arc(0, 1), ArcMark::Reversed);
+        // A reference without C compares only A -> B.
+        let covered = [true, true, false];
+        let part = session_marks(&s, &dag, &m.names, Some((&reference, Some(&covered))));
+        assert_eq!((part.reversed.len(), part.extra.len()), (1, 0));
+        assert_eq!(session_reference(&s), Reference::Off);
+    }
+
+    #[test]
     fn alignment_by_name_whatever_the_order() {
         // A: X -> Y -> Z, W; B (other order): Z <- Y, X -> Z, V.
         let a = net(&["X", "Y", "Z", "W"], &[(0, 1), (1, 2)]);

@@ -427,3 +427,36 @@ fn report_of_a_200_node_session() {
     let bytes = html.len();
     assert!(bytes < 8_000_000, "{bytes} bytes");
 }
+
+/// A session copied away from its data: `--no-check` still writes the page, saying why the
+/// node plots and the comparison are missing; the replay check fails naming the session.
+#[test]
+fn report_without_the_data_file_says_what_is_missing() {
+    let dir = temp();
+    let copy = dir.path().join("car.ron");
+    std::fs::copy(example("car"), &copy).unwrap();
+    let out = dir.path().join("car.html");
+    report(&copy, &out, &["--no-check"]);
+    let html = std::fs::read_to_string(&out).unwrap();
+    assert!(
+        html.contains("No node plots: the session&#39;s data file"),
+        "no reason"
+    );
+    assert!(html.contains("reference not read: "), "no reference reason");
+    assert!(html.contains("(recorded; the file could not be read)"));
+    let c = count(&html);
+    assert_eq!((c.nodes.len(), c.arcs, c.missing), (12, 11, 0));
+    let o = bnlab()
+        .arg("report")
+        .arg(&copy)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1));
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(
+        err.contains(&copy.display().to_string()) && err.contains("car6000.csv"),
+        "{err}"
+    );
+}

@@ -21,7 +21,9 @@ use crate::prep::view::{Component, Histogram, NodeView};
 /// Bins of the histogram.
 pub const BINS: usize = 40;
 /// Cells per side of the two-dimensional density panel.
-pub const GRID: usize = 30;
+pub const GRID: usize = 24;
+/// Shades of the density panel's cells (by their share of the fullest cell).
+const SHADES: usize = 4;
 
 const MARGIN: f64 = 12.0;
 const PLOT_W: f64 = 400.0;
@@ -97,7 +99,7 @@ pub fn node_svg(view: &NodeView) -> String {
     // bin, and for a mixture their sum.
     let bin_w = (hi - lo) / BINS as f64;
     let n = v.x.len() as f64;
-    const STEPS: usize = 160;
+    const STEPS: usize = 100;
     let xs: Vec<f64> = (0..=STEPS)
         .map(|k| lo + (hi - lo) * k as f64 / STEPS as f64)
         .collect();
@@ -276,7 +278,7 @@ fn round3(x: f64) -> f64 {
 }
 
 /// The rows over the first two components as a `GRID` × `GRID` density, each cell in the
-/// colour of its most frequent state and as opaque as its share of the fullest cell, with a
+/// colour of its most frequent state and shaded by its share of the fullest cell, with a
 /// grid's boundaries and the state names at their marks.
 fn density_panel(s: &mut Svg, v: &NodeView, x0: f64, top: f64) {
     let (Some(y), Some((ylo, yhi))) = (v.y.as_deref(), v.y_range) else {
@@ -294,6 +296,8 @@ fn density_panel(s: &mut Svg, v: &NodeView, x0: f64, top: f64) {
         (ylo - 0.5, yhi + 0.5)
     };
     let side = SIDE.min(PLOT_H + 40.0);
+    // Whole pixels per cell, so the paths' numbers stay short.
+    let side = (side / GRID as f64).floor() * GRID as f64;
     let xp = |x: f64| x0 + (x - xlo) / (xhi - xlo) * side;
     let yp = |y: f64| top + side - (y - ylo) / (yhi - ylo) * side;
     let k = v.state_names.len().max(1);
@@ -316,7 +320,9 @@ fn density_panel(s: &mut Svg, v: &NodeView, x0: f64, top: f64) {
         .collect();
     let peak = totals.iter().copied().max().unwrap_or(0).max(1) as f64;
     let cs = side / GRID as f64;
-    s.open("g", &[("class", "density-2d")]);
+    // One path per (state, shade): cells as `M x y h.. v.. h.. z` squares, which keeps a
+    // plot of thousands of rows a few kB.
+    let mut paths: std::collections::BTreeMap<(usize, usize), String> = Default::default();
     for cy in 0..GRID {
         for cx in 0..GRID {
             let c = cy * GRID + cx;
@@ -325,17 +331,34 @@ fn density_panel(s: &mut Svg, v: &NodeView, x0: f64, top: f64) {
             }
             let row = &counts[c * k..(c + 1) * k];
             let st = (0..k).rev().max_by_key(|&q| row[q]).unwrap_or(0);
-            let op = num(0.25 + 0.75 * totals[c] as f64 / peak);
+            let shade =
+                ((totals[c] as f64 / peak * SHADES as f64).ceil() as usize).clamp(1, SHADES);
             let (x, yv) = (x0 + cx as f64 * cs, top + side - (cy + 1) as f64 * cs);
-            s.rect(
-                x,
-                yv,
-                cs,
-                cs,
-                "",
-                &[("fill", state_colour(st)), ("fill-opacity", &op)],
-            );
+            let d = paths.entry((st, shade)).or_default();
+            if !d.is_empty() {
+                d.push(' ');
+            }
+            d.push_str(&format!(
+                "M{} {}h{c}v{c}h-{c}z",
+                num(x),
+                num(yv),
+                c = num(cs)
+            ));
         }
+    }
+    s.open("g", &[("class", "density-2d")]);
+    for ((st, shade), d) in &paths {
+        let op = num(0.2 + 0.8 * *shade as f64 / SHADES as f64);
+        let state = st.to_string();
+        s.leaf(
+            "path",
+            &[
+                ("d", d),
+                ("data-state", &state),
+                ("fill", state_colour(*st)),
+                ("fill-opacity", &op),
+            ],
+        );
     }
     s.close();
     s.rect(x0, top, side, side, "frame", &[]);

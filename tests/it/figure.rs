@@ -832,3 +832,53 @@ fn names_with_markup_characters_stay_escaped_text() {
     };
     check_xml(&confusion_svg(&c, &ConfusionFigure::default()));
 }
+
+#[test]
+fn every_continuous_grasp_node_has_a_plot_of_its_rows_and_states() {
+    // The grasp session's prepared nodes (grids, 1-d and multi-dimensional mixtures after
+    // PCA, soft nodes): every plot is well-formed, its bars count every row, each state mark
+    // inside the plotted range is named, and all of them together stay small (the report's
+    // budget is 1 MB).
+    let root = crate::common::root();
+    let s = bnlab::session::load(&root.join("sessions/grasp.ron")).unwrap();
+    let base = root.join("sessions");
+    let loaded = bnlab::session::compute::load_data(&s, &base).unwrap();
+    let p = bnlab::session::compute::prepare_stage(&s, &base, &loaded.table).unwrap();
+    let views = bnlab::prep::view::node_views(&loaded.table, &p.prep.prepared).unwrap();
+    let views: Vec<_> = views.into_iter().flatten().collect();
+    assert!(views.len() >= 10, "{} continuous nodes", views.len());
+    assert!(views.iter().any(|v| v.dims >= 2) && views.iter().any(|v| v.dims == 1));
+    let mut total = 0;
+    for v in &views {
+        let svg = node_svg(v);
+        check_xml(&svg);
+        total += svg.len();
+        let rows: usize = svg
+            .match_indices("<rect class=\"bar\"")
+            .map(|(k, _)| {
+                let t = &svg[k..];
+                let t = &t[t.find("<title>").unwrap() + 7..];
+                let t = &t[t.find("): ").unwrap() + 3..];
+                t[..t.find(' ').unwrap()].parse::<usize>().unwrap()
+            })
+            .sum();
+        let finite = v.x.iter().filter(|x| x.is_finite()).count();
+        assert_eq!(rows, finite, "{}", v.name);
+        let (lo, hi) = v.x_range;
+        for m in &v.marks {
+            let inside_y = v.y_range.is_none_or(|(a, b)| m.y >= a && m.y <= b);
+            if m.x >= lo && m.x <= hi && inside_y {
+                let shown = m.name.split('.').next().unwrap();
+                assert!(
+                    svg.contains(&format!(">{}</text>", m.name))
+                        || svg.contains(&format!(">{shown}</text>")),
+                    "{}: {}",
+                    v.name,
+                    m.name
+                );
+            }
+        }
+        save(&format!("grasp_node_{}", v.name), &svg);
+    }
+    assert!(total < 300_000, "{total} bytes");
+}

@@ -882,3 +882,44 @@ fn every_continuous_grasp_node_has_a_plot_of_its_rows_and_states() {
     }
     assert!(total < 300_000, "{total} bytes");
 }
+
+#[test]
+fn show_svg_works_on_every_example_session() {
+    let root = crate::common::root();
+    let mut seen = 0;
+    for entry in std::fs::read_dir(root.join("sessions")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "ron") {
+            continue;
+        }
+        let o = bnlab()
+            .arg("show")
+            .arg(&path)
+            .arg("--svg")
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{}: {}",
+            path.display(),
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let svg = String::from_utf8(o.stdout).unwrap();
+        check_xml(&svg);
+        let net = bnlab::session::reference::read_network(&path).unwrap();
+        assert_eq!(
+            count(&svg, "<g class=\"node "),
+            net.names.len(),
+            "{}",
+            path.display()
+        );
+        assert_eq!(
+            count(&svg, "<g class=\"arc "),
+            net.dag.edge_count(),
+            "{}",
+            path.display()
+        );
+        seen += 1;
+    }
+    assert!(seen >= 5, "{seen} sessions");
+}

@@ -923,3 +923,39 @@ fn show_svg_works_on_every_example_session() {
     }
     assert!(seen >= 5, "{seen} sessions");
 }
+
+#[test]
+fn empty_inputs_give_well_formed_figures() {
+    let d = Dag::new(0);
+    let svg = dag_svg(&d, &[], &Marks::default(), &DagFigure::default());
+    check_xml(&svg);
+    assert_eq!(count(&svg, "<g class=\"node "), 0);
+    let m = EdgeMatrix {
+        names: vec![],
+        share: vec![],
+        support: vec![],
+        runs: 0,
+    };
+    check_xml(&edge_matrix_svg(&m, &MatrixFigure::default()));
+    let c = ConfusionMatrix {
+        target: "t".into(),
+        states: vec!["a".into()],
+        counts: vec![vec![0]],
+        mean_posterior: vec![vec![0.0]],
+    };
+    let svg = confusion_svg(&c, &ConfusionFigure::default());
+    check_xml(&svg);
+    assert!(
+        svg.contains(">recall -</text>"),
+        "a state without rows has no recall"
+    );
+    // A node whose rows are all equal (no range) and one without rows.
+    let mut v = views().remove(0);
+    v.x = vec![2.0; 5];
+    v.states = vec![0; 5];
+    v.x_range = (2.0, 2.0);
+    check_xml(&node_svg(&v));
+    v.x.clear();
+    v.states.clear();
+    check_xml(&node_svg(&v));
+}

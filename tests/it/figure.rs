@@ -832,3 +832,130 @@ fn names_with_markup_characters_stay_escaped_text() {
     };
     check_xml(&confusion_svg(&c, &ConfusionFigure::default()));
 }
+
+#[test]
+fn every_continuous_grasp_node_has_a_plot_of_its_rows_and_states() {
+    // The grasp session's prepared nodes (grids, 1-d and multi-dimensional mixtures after
+    // PCA, soft nodes): every plot is well-formed, its bars count every row, each state mark
+    // inside the plotted range is named, and all of them together stay small (the report's
+    // budget is 1 MB).
+    let root = crate::common::root();
+    let s = bnlab::session::load(&root.join("sessions/grasp.ron")).unwrap();
+    let base = root.join("sessions");
+    let loaded = bnlab::session::compute::load_data(&s, &base).unwrap();
+    let p = bnlab::session::compute::prepare_stage(&s, &base, &loaded.table).unwrap();
+    let views = bnlab::prep::view::node_views(&loaded.table, &p.prep.prepared).unwrap();
+    let views: Vec<_> = views.into_iter().flatten().collect();
+    assert!(views.len() >= 10, "{} continuous nodes", views.len());
+    assert!(views.iter().any(|v| v.dims >= 2) && views.iter().any(|v| v.dims == 1));
+    let mut total = 0;
+    for v in &views {
+        let svg = node_svg(v);
+        check_xml(&svg);
+        total += svg.len();
+        let rows: usize = svg
+            .match_indices("<rect class=\"bar\"")
+            .map(|(k, _)| {
+                let t = &svg[k..];
+                let t = &t[t.find("<title>").unwrap() + 7..];
+                let t = &t[t.find("): ").unwrap() + 3..];
+                t[..t.find(' ').unwrap()].parse::<usize>().unwrap()
+            })
+            .sum();
+        let finite = v.x.iter().filter(|x| x.is_finite()).count();
+        assert_eq!(rows, finite, "{}", v.name);
+        let (lo, hi) = v.x_range;
+        for m in &v.marks {
+            let inside_y = v.y_range.is_none_or(|(a, b)| m.y >= a && m.y <= b);
+            if m.x >= lo && m.x <= hi && inside_y {
+                let shown = m.name.split('.').next().unwrap();
+                assert!(
+                    svg.contains(&format!(">{}</text>", m.name))
+                        || svg.contains(&format!(">{shown}</text>")),
+                    "{}: {}",
+                    v.name,
+                    m.name
+                );
+            }
+        }
+        save(&format!("grasp_node_{}", v.name), &svg);
+    }
+    assert!(total < 300_000, "{total} bytes");
+}
+
+#[test]
+fn show_svg_works_on_every_example_session() {
+    let root = crate::common::root();
+    let mut seen = 0;
+    for entry in std::fs::read_dir(root.join("sessions")).unwrap() {
+        let path = entry.unwrap().path();
+        if path.extension().is_none_or(|e| e != "ron") {
+            continue;
+        }
+        let o = bnlab()
+            .arg("show")
+            .arg(&path)
+            .arg("--svg")
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{}: {}",
+            path.display(),
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let svg = String::from_utf8(o.stdout).unwrap();
+        check_xml(&svg);
+        let net = bnlab::session::reference::read_network(&path).unwrap();
+        assert_eq!(
+            count(&svg, "<g class=\"node "),
+            net.names.len(),
+            "{}",
+            path.display()
+        );
+        assert_eq!(
+            count(&svg, "<g class=\"arc "),
+            net.dag.edge_count(),
+            "{}",
+            path.display()
+        );
+        seen += 1;
+    }
+    assert!(seen >= 5, "{seen} sessions");
+}
+
+#[test]
+fn empty_inputs_give_well_formed_figures() {
+    let d = Dag::new(0);
+    let svg = dag_svg(&d, &[], &Marks::default(), &DagFigure::default());
+    check_xml(&svg);
+    assert_eq!(count(&svg, "<g class=\"node "), 0);
+    let m = EdgeMatrix {
+        names: vec![],
+        share: vec![],
+        support: vec![],
+        runs: 0,
+    };
+    check_xml(&edge_matrix_svg(&m, &MatrixFigure::default()));
+    let c = ConfusionMatrix {
+        target: "t".into(),
+        states: vec!["a".into()],
+        counts: vec![vec![0]],
+        mean_posterior: vec![vec![0.0]],
+    };
+    let svg = confusion_svg(&c, &ConfusionFigure::default());
+    check_xml(&svg);
+    assert!(
+        svg.contains(">recall -</text>"),
+        "a state without rows has no recall"
+    );
+    // A node whose rows are all equal (no range) and one without rows.
+    let mut v = views().remove(0);
+    v.x = vec![2.0; 5];
+    v.states = vec![0; 5];
+    v.x_range = (2.0, 2.0);
+    check_xml(&node_svg(&v));
+    v.x.clear();
+    v.states.clear();
+    check_xml(&node_svg(&v));
+}

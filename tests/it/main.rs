@@ -4,6 +4,7 @@
 
 mod bif;
 mod boss;
+mod browser;
 mod bundle;
 mod cli;
 mod common;
@@ -15,6 +16,7 @@ mod ensemble;
 mod ensemble_cli;
 mod exact_order;
 mod experiment;
+mod figure;
 mod generative;
 mod generative_clg;
 mod ges;
@@ -31,6 +33,7 @@ mod predict;
 mod readme;
 mod reliability;
 mod reliability3;
+mod report;
 mod scores;
 mod search_quality;
 mod sessions;

@@ -8,7 +8,7 @@ use std::time::Instant;
 use bnlab::report::{self, ReplayStatus};
 use bnlab::{io_util, session, Error, Result};
 
-use super::output::print_json;
+use super::output::{outln, print_json};
 
 /// Arguments of `report`.
 #[derive(clap::Args, Debug)]
@@ -94,7 +94,7 @@ pub fn run(a: &ReportArgs, json: bool) -> Result<()> {
             "figures": written,
             "replay_seconds": replay_seconds,
             "report_seconds": report_seconds,
-        }));
+        }))?;
     } else {
         if !differences.is_empty() {
             eprintln!(
@@ -103,7 +103,7 @@ pub fn run(a: &ReportArgs, json: bool) -> Result<()> {
                 differences.len()
             );
         }
-        println!(
+        outln!(
             "{}: wrote {} ({} KB; replay {replay}) in {:.2} s after {:.2} s of replay",
             s.name,
             a.out.display(),
@@ -112,7 +112,7 @@ pub fn run(a: &ReportArgs, json: bool) -> Result<()> {
             replay_seconds
         );
         if let Some(dir) = &a.figures {
-            println!("  {} figures in {}", written.len(), dir.display());
+            outln!("  {} figures in {}", written.len(), dir.display());
         }
     }
     Ok(())

@@ -88,7 +88,7 @@ pub fn run(a: &ShowArgs, json: bool) -> Result<()> {
         let svg = dag_svg(&dag, &names, &marks, &fig);
         match &a.out {
             Some(p) => bnlab::io_util::write_string_atomic(p, &svg)?,
-            None => print!("{svg}"),
+            None => out!("{svg}"),
         }
         if json {
             if let Some(p) = &a.out {
@@ -96,7 +96,7 @@ pub fn run(a: &ShowArgs, json: bool) -> Result<()> {
                     "network": a.network.display().to_string(),
                     "svg": p.display().to_string(),
                     "bytes": svg.len(),
-                }));
+                }))?;
             }
         }
         return Ok(());

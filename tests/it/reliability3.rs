@@ -63,11 +63,8 @@ fn assert_quiet_pipe_exit(what: &str, o: &Output) {
     );
 }
 
-/// Every text command (and `--json`) with a reader that goes away.
-#[cfg(unix)]
-#[test]
-fn every_text_command_exits_quietly_on_a_closed_stdout() {
-    let dir = tempfile::tempdir().unwrap();
+/// Every text command (and `--json`), its name and arguments, with its inputs in `dir`.
+fn text_commands(dir: &tempfile::TempDir) -> Vec<(&'static str, Vec<String>)> {
     let asia = network_path("asia");
     let alarm = network_path("alarm");
     let csv = sample_csv(dir.path(), "asia", 300);
@@ -134,17 +131,71 @@ fn every_text_command_exits_quietly_on_a_closed_stdout() {
             .concat(),
         ),
         ("compare", vec!["compare".into(), p(&asia), p(&asia)]),
+        ("show --svg", vec!["show".into(), p(&alarm), "--svg".into()]),
+        (
+            "report",
+            vec![
+                "report".into(),
+                p(&session),
+                "-o".into(),
+                p(&dir.path().join("r.html")),
+                "--no-check".into(),
+            ],
+        ),
     ];
     let json: Vec<(&str, Vec<String>)> = cases
         .iter()
+        .filter(|(w, _)| *w != "show --svg")
         .map(|(w, a)| (*w, [a.clone(), vec!["--json".into()]].concat()))
         .collect();
     cases.extend(json);
-    for (what, args) in &cases {
+    cases
+}
+
+/// Every text command (and `--json`) with a reader that goes away.
+#[cfg(unix)]
+#[test]
+fn every_text_command_exits_quietly_on_a_closed_stdout() {
+    let dir = tempfile::tempdir().unwrap();
+    for (what, args) in &text_commands(&dir) {
         let mut c = bnlab();
         c.args(args);
         let o = with_closed_stdout(c);
         assert_quiet_pipe_exit(&format!("{what} {}", args.join(" ")), &o);
+    }
+}
+
+/// Every text command with stdout on a full disk: a character device like `/dev/full`
+/// (made with `mknod` inside the test's folder; skipped where mknod is not allowed) makes
+/// every write fail with ENOSPC. Each command ends with a clean error naming stdout, status
+/// 1, no panic (`println!` panicked here with status 101).
+#[cfg(unix)]
+#[test]
+fn every_text_command_reports_a_full_disk_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let full = dir.path().join("full");
+    let made = Command::new("mknod")
+        .arg(&full)
+        .args(["c", "1", "7"])
+        .status();
+    if !made.is_ok_and(|s| s.success()) {
+        eprintln!("mknod is not allowed here: skipped");
+        return;
+    }
+    for (what, args) in &text_commands(&dir) {
+        let out = std::fs::OpenOptions::new().write(true).open(&full).unwrap();
+        let o = bnlab()
+            .args(args)
+            .stdin(Stdio::null())
+            .stdout(out)
+            .stderr(Stdio::piped())
+            .output()
+            .unwrap();
+        let err = stderr(&o);
+        let what = format!("{what} {}", args.join(" "));
+        assert!(!err.contains("panicked"), "{what}: {err}");
+        assert_eq!(o.status.code(), Some(1), "{what}: {err}");
+        assert!(err.contains("stdout"), "{what}: {err}");
     }
 }
 

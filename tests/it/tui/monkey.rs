@@ -88,6 +88,20 @@ fn open(path: &Path) -> App {
     app
 }
 
+/// Keeps a path prompt's text inside `dir`, so the monkey's exports, SLURM job folders and
+/// data paths never reach the working directory or a system path (typed `/`, `..` and
+/// completions included).
+fn keep_paths_inside(app: &mut App, dir: &Path) {
+    let base = dir.display().to_string();
+    if let Some(p) = app.prompt.as_mut() {
+        if p.kind.is_path() && !(p.text.starts_with(&base) && !p.text.contains("..")) {
+            let rest = p.text.replace("..", "__");
+            p.text = format!("{base}/{}", rest.trim_start_matches('/'));
+            p.cursor = p.text.chars().count();
+        }
+    }
+}
+
 /// `keys` random keys on the CAR fixture from `seed`.
 fn monkey(seed: u64, keys: usize) -> Soak {
     let dir = tempfile::tempdir().unwrap();
@@ -112,6 +126,7 @@ fn monkey(seed: u64, keys: usize) -> Soak {
             log.remove(0);
         }
         let action = bnlab::tui::keymap::map_key(&app, ev);
+        keep_paths_inside(&mut app, dir.path());
         if let Some(a) = action {
             soak.actions += 1;
             let save = matches!(a, Action::Save);
@@ -199,5 +214,188 @@ fn monkey_long() {
         total.resizes,
         total.reopens,
         t0.elapsed().as_secs_f64()
+    );
+}
+
+/// Key names tmux's `send-keys` understands, for the monkey in a real terminal. No `/` and
+/// no Tab (path completion): a typed path stays a name inside the test's folder, which is
+/// the TUI's working directory.
+const TMUX_KEYS: &[&str] = &[
+    "a", "b", "c", "d", "e", "f", "g", "h", "i", "j", "k", "l", "m", "n", "o", "p", "r", "s", "t",
+    "u", "v", "w", "x", "y", "z", "0", "1", "2", "3", "4", "5", "6", "7", "8", "9", "?", "+", "-",
+    "<", ">", ".", "=", ",", "[", "]", "Up", "Down", "Left", "Right", "BTab", "Enter", "Escape",
+    "BSpace", "DC", "PPage", "NPage", "Home", "End", "F1", "C-s", "C-z", "C-y", "C-r", "C-u",
+    "C-c", "q", "Q",
+];
+
+/// What a monkey run in a real terminal did.
+#[derive(Debug, Default)]
+struct TerminalSoak {
+    keys: usize,
+    resizes: usize,
+    winches: usize,
+    /// How the TUI ended: "quit" (a key), "SIGTERM" or "SIGHUP".
+    ended_by: &'static str,
+}
+
+/// `keys` seeded random keys to `bnlab tui` in a tmux pane, with window resizes and
+/// SIGWINCH mixed in and a SIGTERM or SIGHUP at the end unless a key quit first. Then the
+/// terminal must be restored (cooked mode, echo, the alternate screen left), the exit
+/// status must not be a panic's, stderr must hold no panic, and whatever was saved or
+/// autosaved must replay. `None` when tmux is missing.
+fn terminal_monkey(seed: u64, keys: usize) -> Option<TerminalSoak> {
+    let dir = tempfile::tempdir().unwrap();
+    let path = fixture(dir.path(), true);
+    let original = std::fs::read(&path).unwrap();
+    let out = |name: &str| dir.path().join(name).display().to_string();
+    let cmd = format!(
+        "cd {} && {} tui {} 2>{}; echo $? >{}; stty -a >{}; sleep 120",
+        dir.path().display(),
+        env!("CARGO_BIN_EXE_bnlab"),
+        path.display(),
+        out("stderr.txt"),
+        out("status.txt"),
+        out("stty.txt"),
+    );
+    let t = Tmux::start(&format!("monkey{seed}"), &cmd)?;
+    t.wait_for("data ready");
+    let shell = t.pid();
+    let child = || -> Option<String> {
+        let o = std::process::Command::new("pgrep")
+            .args(["-P", &shell])
+            .output()
+            .ok()?;
+        let s = String::from_utf8_lossy(&o.stdout).trim().to_string();
+        (!s.is_empty() && dir.path().join("status.txt").metadata().is_err()).then_some(s)
+    };
+    let pid = child().expect("the TUI runs under the pane's shell");
+    let mut rng = bnlab::rng::rng_from_seed(seed);
+    let mut soak = TerminalSoak::default();
+    for _ in 0..keys {
+        if child().is_none() {
+            soak.ended_by = "quit";
+            break;
+        }
+        let key = TMUX_KEYS[rng.random_range(0..TMUX_KEYS.len())];
+        // Quitting ends the run early: let it through only now and then.
+        if matches!(key, "q" | "Q" | "C-c") && rng.random_range(0..8) != 0 {
+            continue;
+        }
+        t.run(&["send-keys", "-t", "s", key]);
+        soak.keys += 1;
+        match rng.random_range(0..30) {
+            0 => {
+                let (w, h) = (rng.random_range(20..160u16), rng.random_range(5..60u16));
+                t.run(&[
+                    "resize-window",
+                    "-t",
+                    "s",
+                    "-x",
+                    &w.to_string(),
+                    "-y",
+                    &h.to_string(),
+                ]);
+                soak.resizes += 1;
+            }
+            1 => {
+                let _ = std::process::Command::new("kill")
+                    .args(["-WINCH", &pid])
+                    .status();
+                soak.winches += 1;
+            }
+            _ => {}
+        }
+        std::thread::sleep(std::time::Duration::from_millis(15));
+    }
+    if soak.ended_by.is_empty() {
+        let sig = if rng.random_range(0..2) == 0 {
+            "TERM"
+        } else {
+            "HUP"
+        };
+        let _ = std::process::Command::new("kill")
+            .args([&format!("-{sig}"), &pid])
+            .status();
+        soak.ended_by = if sig == "TERM" { "SIGTERM" } else { "SIGHUP" };
+    }
+    assert!(wait_gone(&pid), "the TUI exits ({soak:?})");
+    let status_file = dir.path().join("status.txt");
+    for _ in 0..100 {
+        if dir
+            .path()
+            .join("stty.txt")
+            .metadata()
+            .is_ok_and(|m| m.len() > 0)
+        {
+            break;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(50));
+    }
+    let status = std::fs::read_to_string(&status_file).unwrap();
+    let stderr = std::fs::read_to_string(dir.path().join("stderr.txt")).unwrap();
+    let stty = std::fs::read_to_string(dir.path().join("stty.txt")).unwrap();
+    assert!(!stderr.contains("panicked"), "{soak:?}: {stderr}");
+    assert_ne!(status.trim(), "101", "{soak:?}: a panic's status\n{stderr}");
+    let words: Vec<&str> = stty.split_whitespace().collect();
+    for flag in ["icanon", "echo", "isig", "opost"] {
+        assert!(
+            words.contains(&flag),
+            "{soak:?}: the terminal is not restored ({flag} is off): {stty}"
+        );
+    }
+    let alt = t.run(&["display-message", "-p", "-t", "s", "#{alternate_on}"]);
+    assert_eq!(
+        String::from_utf8_lossy(&alt.stdout).trim(),
+        "0",
+        "{soak:?}: the alternate screen is left"
+    );
+    // Only what the TUI wrote: the fixture as written has no results to check.
+    let saved = std::fs::read(&path).unwrap() != original;
+    for (file, written) in [
+        (path.clone(), saved),
+        (dir.path().join("car.autosave.ron"), true),
+    ] {
+        if written && file.exists() {
+            check_replays(
+                &file,
+                &format!("{} after the terminal monkey", file.display()),
+                &[],
+            );
+        }
+    }
+    Some(soak)
+}
+
+#[test]
+fn monkey_in_a_real_terminal_restores_it_and_every_save_replays() {
+    for seed in [7, 8] {
+        let Some(s) = terminal_monkey(seed, 150) else {
+            return;
+        };
+        println!("terminal monkey, seed {seed}: {s:?}");
+        assert!(s.keys > 20, "{s:?}");
+    }
+}
+
+#[test]
+#[ignore]
+fn monkey_in_a_real_terminal_long() {
+    let runs: u64 = std::env::var("MONKEY_TERMINAL_RUNS")
+        .ok()
+        .and_then(|m| m.parse().ok())
+        .unwrap_or(20);
+    let (mut keys, mut resizes, mut winches, mut quits) = (0, 0, 0, 0);
+    for seed in 0..runs {
+        let Some(s) = terminal_monkey(1000 + seed, 1500) else {
+            return;
+        };
+        keys += s.keys;
+        resizes += s.resizes;
+        winches += s.winches;
+        quits += usize::from(s.ended_by == "quit");
+    }
+    println!(
+        "terminal monkey: {runs} runs, {keys} keys, {resizes} resizes, {winches} SIGWINCH, \
+         {quits} quit by a key, the rest by SIGTERM/SIGHUP"
     );
 }

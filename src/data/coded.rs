@@ -120,6 +120,15 @@ impl CodeVec {
         }
     }
 
+    /// Gives back the spare capacity.
+    fn shrink_to_fit(&mut self) {
+        match self {
+            CodeVec::U8(v) => v.shrink_to_fit(),
+            CodeVec::U16(v) => v.shrink_to_fit(),
+            CodeVec::U32(v) => v.shrink_to_fit(),
+        }
+    }
+
     /// Appends `map[c]` for every local code `c` (the storage must be wide enough).
     fn extend_mapped(&mut self, local: &[u32], map: &[u32]) {
         match self {
@@ -1044,8 +1053,10 @@ impl CodedCsv {
         for col in &mut self.columns {
             col.table = HashTable::new();
         }
-        // Every label came from a cell, so none is unused: sorting is all that is left.
+        // Every label came from a cell, so none is unused: sorting is all that is left. The
+        // codes grew by doubling: give back the spare capacity (up to as much again).
         self.columns.par_iter_mut().for_each(|col| {
+            col.codes.shrink_to_fit();
             if let Some(labels) = col.labels.take() {
                 col.labels = Some(sort_table(labels, &mut col.codes));
             }

@@ -20,6 +20,11 @@ const MAX_STATES: usize = 16;
 /// many per member (see the module docs for the cost model).
 const CELLS_PER_MEMBER: usize = 64;
 
+/// Rows are counted in blocks of this many words (65 536 rows), so the configuration
+/// bitsets a count builds take `2 · configurations · 8 KiB` whatever the row count
+/// (issue 29 §2: they grew with the rows, 41 MB at a million).
+const BLOCK_WORDS: usize = 1024;
+
 /// Bitsets of rows per (node, state) of a hard data set (see the module docs).
 #[derive(Debug)]
 pub struct RowBits {
@@ -69,6 +74,12 @@ impl RowBits {
         &self.bits[(first + s) * self.words..(first + s + 1) * self.words]
     }
 
+    /// Words `start .. start + len` of bitset `first + s`.
+    fn state_block(&self, first: usize, s: usize, start: usize, len: usize) -> &[u64] {
+        let at = (first + s) * self.words + start;
+        &self.bits[at..at + len]
+    }
+
     /// Counts `child | parents` (base indices) into `out` as a dense table, if the family is
     /// small enough for bitsets (see the module docs); `false` (nothing done) otherwise.
     /// `scratch` holds the configuration bitsets between calls.
@@ -114,28 +125,35 @@ impl RowBits {
             }
             return true;
         }
-        let configs = self.configurations(&members, scratch);
-        for c in 0..q {
-            let cb = &configs[c * w..(c + 1) * w];
-            for s in 0..r {
-                out.table[c * r + s] = f64::from(and_count(cb, self.state(cf, s)));
+        // Block by block of rows; the counts are integers, so the sums are exact.
+        for start in (0..w).step_by(BLOCK_WORDS) {
+            let len = BLOCK_WORDS.min(w - start);
+            let configs = self.configurations(&members, start, len, scratch);
+            for c in 0..q {
+                let cb = &configs[c * len..(c + 1) * len];
+                for s in 0..r {
+                    out.table[c * r + s] +=
+                        f64::from(and_count(cb, self.state_block(cf, s, start, len)));
+                }
             }
         }
         true
     }
 
-    /// The row bitsets of every configuration of `members` (first bitset, states; at least
-    /// one member), the first member fastest: configuration `c` is words `c * words ..
-    /// (c + 1) * words` of the result. The first member's configurations are its bitsets;
-    /// each further member multiplies them out (configuration `c` ANDed with state `s`
-    /// becomes `c + configs · s`) into `scratch`, two halves swapped per level. Every word
-    /// read is written first, so the scratch is only grown, never cleared.
+    /// The row bitsets, words `start .. start + w` of each, of every configuration of
+    /// `members` (first bitset, states; at least one member), the first member fastest:
+    /// configuration `c` is words `c * w .. (c + 1) * w` of the result. The first member's
+    /// configurations are its bitsets; each further member multiplies them out
+    /// (configuration `c` ANDed with state `s` becomes `c + configs · s`) into `scratch`, two
+    /// halves swapped per level. Every word read is written first, so the scratch is only
+    /// grown, never cleared.
     fn configurations<'s>(
         &self,
         members: &[(usize, usize)],
+        start: usize,
+        w: usize,
         scratch: &'s mut Vec<u64>,
     ) -> &'s [u64] {
-        let w = self.words;
         let q: usize = members.iter().map(|m| m.1).product();
         if scratch.len() < 2 * q * w {
             scratch.resize(2 * q * w, 0);
@@ -143,10 +161,12 @@ impl RowBits {
         let (mut cur, mut next) = scratch[..2 * q * w].split_at_mut(q * w);
         let (f0, r0) = members[0];
         let mut configs = r0;
-        cur[..r0 * w].copy_from_slice(&self.bits[f0 * w..(f0 + r0) * w]);
+        for s in 0..r0 {
+            cur[s * w..(s + 1) * w].copy_from_slice(self.state_block(f0, s, start, w));
+        }
         for &(fp, rp) in &members[1..] {
             for s in 0..rp {
-                let ps = self.state(fp, s);
+                let ps = self.state_block(fp, s, start, w);
                 for c in 0..configs {
                     let dst = &mut next[(c + configs * s) * w..(c + configs * s + 1) * w];
                     for ((d, &a), &b) in dst.iter_mut().zip(&cur[c * w..(c + 1) * w]).zip(ps) {
@@ -164,6 +184,11 @@ impl RowBits {
 /// Most cells (parent configurations × child states) a [`ColumnBits`] holds: at 20 000 rows
 /// 512 cells are 1.3 MB of bitsets.
 const COLUMN_CELLS: usize = 512;
+
+/// Most bytes of cell bitsets a [`ColumnBits`] holds, so a column's cells do not grow with
+/// the rows (512 cells were 64 MB at a million rows; issue 29 §2; at 20 000 rows the 512-cell bound is the tighter one): wider families are
+/// counted without them, with the same integer counts.
+const COLUMN_BYTES: usize = 4 << 20;
 
 /// The cells of one family `child | parents` as row bitsets, for counting the families
 /// `child | parents ∪ {i}` of many candidates `i` (one column of hill climbing's table): the
@@ -198,32 +223,39 @@ impl RowBits {
             }
         }
         let w = self.words;
-        // The configurations (`configurations`), then each ANDed with the child's states;
-        // without parents the one configuration is every row, and a cell is a child state.
+        if q * r * w * 8 > COLUMN_BYTES {
+            return None;
+        }
+        // Block by block of rows: the configurations (`configurations`), then each ANDed
+        // with the child's states; without parents the one configuration is every row, and
+        // a cell is a child state.
         let mut scratch = Vec::new();
-        let configs = (!members.is_empty()).then(|| {
-            let m: Vec<(usize, usize)> = members.iter().map(|&(_, m)| m).collect();
-            self.configurations(&m, &mut scratch)
-        });
+        let m: Vec<(usize, usize)> = members.iter().map(|&(_, m)| m).collect();
         let mut cells = vec![0u64; q * r * w];
         let mut counts = vec![0u32; q * r];
-        for c in 0..q {
-            for s in 0..r {
-                let cell = c * r + s;
-                let dst = &mut cells[cell * w..(cell + 1) * w];
-                match configs {
-                    None => dst.copy_from_slice(self.state(cf, s)),
-                    Some(configs) => {
-                        for ((d, &a), &b) in dst
-                            .iter_mut()
-                            .zip(&configs[c * w..(c + 1) * w])
-                            .zip(self.state(cf, s))
-                        {
-                            *d = a & b;
+        for start in (0..w).step_by(BLOCK_WORDS) {
+            let len = BLOCK_WORDS.min(w - start);
+            let configs =
+                (!m.is_empty()).then(|| self.configurations(&m, start, len, &mut scratch));
+            for c in 0..q {
+                for s in 0..r {
+                    let cell = c * r + s;
+                    let dst = &mut cells[cell * w + start..cell * w + start + len];
+                    let child = self.state_block(cf, s, start, len);
+                    match configs {
+                        None => dst.copy_from_slice(child),
+                        Some(configs) => {
+                            for ((d, &a), &b) in dst
+                                .iter_mut()
+                                .zip(&configs[c * len..(c + 1) * len])
+                                .zip(child)
+                            {
+                                *d = a & b;
+                            }
                         }
                     }
+                    counts[cell] += count_ones(dst);
                 }
-                counts[cell] = count_ones(dst);
             }
         }
         Some(ColumnBits {
@@ -387,11 +419,29 @@ mod tests {
     use crate::score::counts::family_counts;
     use crate::score::counts::tests::random_data;
 
+    /// A column's cells are bounded in bytes as well as in number: a family within
+    /// [`COLUMN_CELLS`] whose cells would exceed [`COLUMN_BYTES`] at this many rows gets no
+    /// column (and is counted by `count` or the row pass instead).
+    #[test]
+    fn column_cells_are_bounded_in_bytes() {
+        // 600 000 rows: 9 375 words, 75 KB a cell. Child 2 (4 states) with parents 3 and 0
+        // (5 · 2 configurations): 40 cells, 3 MB; with parents 3 and 1 (5 · 3): 60 cells,
+        // 4.5 MB > 4 MiB. At 20 000 rows both are small.
+        let d = random_data(600_000, &[2, 3, 4, 5, 2, 3, 40], 5);
+        let bits = RowBits::new(&d, None).unwrap();
+        assert!(bits.column(2, &[3, 0]).is_some());
+        assert!(bits.column(2, &[3, 1]).is_none());
+        let small = random_data(20_000, &[2, 3, 4, 5, 2, 3, 40], 5);
+        let bits = RowBits::new(&small, None).unwrap();
+        assert!(bits.column(2, &[3, 1]).is_some());
+    }
+
     /// Every family `child | parents ∪ {i}` counted from the column of `child | parents`
     /// is the row pass's table, wherever `i` falls among the parents.
     #[test]
     fn column_counts_equal_the_row_counts() {
-        for n in [1, 65, 5000] {
+        // 140 000 rows: the cells are built in three blocks of rows.
+        for n in [1, 65, 5000, 140_000] {
             let d = random_data(n, &[2, 3, 4, 5, 2, 3, 40], n as u64 + 7);
             let bits = RowBits::new(&d, None).unwrap();
             let mut out = FamilyCounts::default();
@@ -438,7 +488,8 @@ mod tests {
     fn bitset_counts_equal_the_row_counts() {
         // Row counts that are and are not multiples of 64; 2- to 5-state nodes, a 40-state
         // node (no bitsets) and families too large for bitsets (refused, not miscounted).
-        for n in [1, 63, 64, 65, 1000, 20_001] {
+        // 150 001 rows: counted in three blocks of rows.
+        for n in [1, 63, 64, 65, 1000, 20_001, 150_001] {
             let d = random_data(n, &[2, 3, 4, 5, 2, 3, 40], n as u64);
             let bits = RowBits::new(&d, None).unwrap();
             let mut scratch = Vec::new();

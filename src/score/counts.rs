@@ -166,15 +166,20 @@ pub struct Counter {
     soft_next_w: Vec<f64>,
 }
 
-fn add_scaled(idx: &mut [u64], codes: &Codes, stride: u64) {
+/// Rows keyed at once by the dense path: its key buffer stays this small whatever the row
+/// count (issue 29 §2: a key per row per thread was 8 bytes a row of every counting thread).
+const ROW_BLOCK: usize = 1 << 16;
+
+/// Adds `codes[start + k] · stride` to `idx[k]` for every `k`.
+fn add_scaled(idx: &mut [u64], codes: &Codes, start: usize, stride: u64) {
     match codes {
         Codes::U8(c) => {
-            for (i, &x) in idx.iter_mut().zip(c.iter()) {
+            for (i, &x) in idx.iter_mut().zip(&c[start..]) {
                 *i += x as u64 * stride;
             }
         }
         Codes::U16(c) => {
-            for (i, &x) in idx.iter_mut().zip(c.iter()) {
+            for (i, &x) in idx.iter_mut().zip(&c[start..]) {
                 *i += x as u64 * stride;
             }
         }
@@ -233,18 +238,21 @@ impl Counter {
         }
         let n = data.rows();
         let r = data.cardinality(child);
-        self.idx.clear();
-        self.idx.resize(n, 0);
-        add_scaled(&mut self.idx, data.codes(child), 1);
-        let mut stride = r as u64;
-        for &p in parents {
-            add_scaled(&mut self.idx, data.codes(p), stride);
-            stride *= data.cardinality(p) as u64;
-        }
         self.dense.clear();
         self.dense.resize(cells, 0);
-        for &i in &self.idx {
-            self.dense[i as usize] += 1;
+        // Block by block of rows: the counts are integers, so the order does not matter.
+        for start in (0..n).step_by(ROW_BLOCK) {
+            self.idx.clear();
+            self.idx.resize(ROW_BLOCK.min(n - start), 0);
+            add_scaled(&mut self.idx, data.codes(child), start, 1);
+            let mut stride = r as u64;
+            for &p in parents {
+                add_scaled(&mut self.idx, data.codes(p), start, stride);
+                stride *= data.cardinality(p) as u64;
+            }
+            for &i in &self.idx {
+                self.dense[i as usize] += 1;
+            }
         }
         out.table.extend(self.dense.iter().map(|&c| c as f64));
     }
@@ -330,7 +338,7 @@ impl Counter {
             {
                 radix = compact(&mut self.idx);
             }
-            add_scaled(&mut self.idx, data.codes(p), radix);
+            add_scaled(&mut self.idx, data.codes(p), 0, radix);
             radix *= rp;
         }
         // Parent key in idx; append the child as the fastest digit.
@@ -343,6 +351,11 @@ impl Counter {
         self.idx.sort_unstable();
         let max_cells = DENSE_ALWAYS.max(DENSE_PER_ROW * n);
         out.emit_sorted(self.idx.iter().map(|&k| (k, 1.0)), max_cells);
+        // A key per row is not kept in the thread's counter between families (the dense
+        // path needs a block's worth).
+        if self.idx.capacity() > ROW_BLOCK {
+            self.idx = Vec::new();
+        }
     }
 
     fn soft(
@@ -655,8 +668,9 @@ pub(crate) mod tests {
     fn fused_dense_counting_matches_brute_force() {
         // Tables from 3 cells (four lanes) to 6 × 30 × 30 × 10 = 54 000 cells (one lane),
         // 0 to 3 parents, row counts that are and are not multiples of the lane count, and
-        // a 300-state node (u16 codes: the general path) for comparison.
-        for n in [1, 7, 1000, 1003] {
+        // a 300-state node (u16 codes) and a five-member family (the general path, which
+        // keys the rows block by block: 131 077 rows are two blocks and a part) for comparison.
+        for n in [1, 7, 1000, 1003, 2 * ROW_BLOCK + 5] {
             let d = random_data(n, &[3, 6, 30, 30, 10, 300], n as u64);
             for (child, parents) in [
                 (0, vec![]),
@@ -665,7 +679,12 @@ pub(crate) mod tests {
                 (1, vec![2, 3, 4]),
                 (4, vec![3, 2, 1]),
                 (0, vec![5]),
+                (0, vec![1, 4, 2, 3]),
             ] {
+                // 162 000 cells are dense only with more than 40 500 rows.
+                if parents.len() == 4 && n < ROW_BLOCK {
+                    continue;
+                }
                 let c = family_counts(&d, child, &parents);
                 let r = d.cardinality(child);
                 let mut want = vec![0.0; c.table.len()];

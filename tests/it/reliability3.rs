@@ -580,3 +580,64 @@ fn an_interrupted_sample_leaves_no_temp_file() {
         assert!(!out.exists());
     }
 }
+
+/// Peak resident memory (KiB) of `c`, run to its end with its output discarded, from the
+/// kernel's accounting of the child (`wait4`'s `ru_maxrss`).
+#[cfg(target_os = "linux")]
+fn peak_kib(mut c: Command) -> i64 {
+    let child = c
+        .stdin(Stdio::null())
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let mut status = 0;
+    // SAFETY: an all-zero rusage is valid, and the pointers live across the call.
+    let mut usage: libc::rusage = unsafe { std::mem::zeroed() };
+    let pid = child.id() as libc::pid_t;
+    // SAFETY: `pid` is our child, not yet waited for.
+    let got = unsafe { libc::wait4(pid, &mut status, 0, &mut usage) };
+    assert_eq!(got, pid);
+    assert!(libc::WIFEXITED(status) && libc::WEXITSTATUS(status) == 0);
+    usage.ru_maxrss
+}
+
+/// Learning's memory grows with the rows at most 3 times as fast as the coded data (37
+/// bytes a row for ALARM): the peak resident memory of `learn` at 100 000 and 400 000 rows,
+/// for the learners of the issue and more (hc peaked at 5.9 times the codes at 2 M rows,
+/// about 218 bytes a row: a copy of the codes per internal node order, the configuration
+/// scratch and the column cells that grew with the rows, and the codes' spare capacity).
+#[cfg(target_os = "linux")]
+#[test]
+fn learning_memory_grows_at_most_three_times_the_coded_data() {
+    let dir = tempfile::tempdir().unwrap();
+    let (small, large) = (100_000usize, 400_000usize);
+    let files: Vec<PathBuf> = [small, large]
+        .iter()
+        .map(|&rows| {
+            let sub = dir.path().join(rows.to_string());
+            std::fs::create_dir(&sub).unwrap();
+            sample_csv(&sub, "alarm", rows)
+        })
+        .collect();
+    let coded_per_row = 37.0;
+    for algo in ["hc", "tabu", "gs-mwst", "ges", "k2", "mwst"] {
+        let peaks: Vec<i64> = files
+            .iter()
+            .map(|f| {
+                let mut c = bnlab();
+                c.args(["learn", "--algo", algo, "--data"]).arg(f);
+                peak_kib(c)
+            })
+            .collect();
+        let per_row = (peaks[1] - peaks[0]) as f64 * 1024.0 / (large - small) as f64;
+        println!(
+            "{algo}: peak {} KiB at {small} rows, {} KiB at {large}: {per_row:.1} bytes a row",
+            peaks[0], peaks[1]
+        );
+        assert!(
+            per_row <= 3.0 * coded_per_row,
+            "{algo}: {per_row:.1} bytes a row ({peaks:?} KiB) against 3 x {coded_per_row}"
+        );
+    }
+}

@@ -62,6 +62,63 @@ pub fn check_memory(what: &str, count: u128, each: u128) -> Result<()> {
     Ok(())
 }
 
+/// Bytes free to an unprivileged writer on the file system holding `path` (its folder when
+/// the file does not exist yet); `None` where that cannot be read (not Unix, no folder, a
+/// pseudo file system).
+pub fn free_bytes(path: &std::path::Path) -> Option<u64> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::ffi::OsStrExt;
+        let dir = if path.exists() {
+            path
+        } else {
+            match path.parent() {
+                Some(p) if !p.as_os_str().is_empty() => p,
+                _ => std::path::Path::new("."),
+            }
+        };
+        let c = std::ffi::CString::new(dir.as_os_str().as_bytes()).ok()?;
+        // SAFETY: an all-zero statvfs is valid, `c` is a NUL-terminated path, and both live
+        // across the call.
+        let mut st: libc::statvfs = unsafe { std::mem::zeroed() };
+        // A pseudo file system (`/proc`) has no blocks at all: its free space means nothing.
+        if unsafe { libc::statvfs(c.as_ptr(), &mut st) } != 0 || st.f_blocks == 0 {
+            return None;
+        }
+        Some((st.f_bavail as u64).saturating_mul(st.f_frsize as u64))
+    }
+    #[cfg(not(unix))]
+    {
+        let _ = path;
+        None
+    }
+}
+
+/// Checks that writing `rows` rows of at least `row_bytes` bytes each to the regular file
+/// `out` fits the free space of its file system, so that a request that can never finish
+/// (`sample -n 18446744073709551615`) is refused at once instead of streaming until the disk
+/// is full. Devices, FIFOs and unreadable file systems are not checked (a reader may stop
+/// early).
+pub fn check_disk(what: &str, out: &std::path::Path, rows: u128, row_bytes: u128) -> Result<()> {
+    if out.exists() && !out.metadata().is_ok_and(|m| m.is_file()) {
+        return Ok(());
+    }
+    let Some(free) = free_bytes(out) else {
+        return Ok(());
+    };
+    let need = rows.saturating_mul(row_bytes);
+    if need > free as u128 {
+        return Err(Error::too_large(format!(
+            "{what} writes at least {} ({row_bytes} bytes a row), more than the {} free on \
+             the file system of {}",
+            human_bytes(need),
+            human_bytes(free as u128),
+            out.display()
+        )));
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

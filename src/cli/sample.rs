@@ -46,6 +46,9 @@ pub fn run(a: &SampleArgs, json: bool) -> Result<()> {
         let model = GenerativeModel::read(&a.model)?;
         let digits = a.digits.map_or(DEFAULT_DIGITS, usize::from);
         let columns = model.sample(0, a.seed)?.header().len();
+        // At least one character and a separator per column.
+        let what = format!("sampling {} rows", a.rows);
+        bnlab::limits::check_disk(&what, &a.out, a.rows as u128, 2 * columns as u128)?;
         match &a.states {
             // Streamed: rows are written as they are drawn, in constant memory.
             None => bnlab::io_util::write_atomic(&a.out, |f| {
@@ -71,6 +74,8 @@ pub fn run(a: &SampleArgs, json: bool) -> Result<()> {
             ));
         }
         let net = bif::read_bif(&a.model)?;
+        let what = format!("sampling {} rows", a.rows);
+        bnlab::limits::check_disk(&what, &a.out, a.rows as u128, 2 * net.n() as u128)?;
         // Streamed: rows are written as they are drawn, in constant memory.
         bnlab::io_util::write_atomic(&a.out, |f| sample::sample_csv_to(&net, a.rows, a.seed, f))?;
         (net.names(), net.n())

@@ -102,7 +102,30 @@ fn generative_sample_huge_n_is_refused_with_numbers() {
         .arg(dir.path().join("x.csv"))
         .output()
         .unwrap();
-    user_error(&o, &["sampling 18446744073709551615 rows", "of memory"]);
+    // Streamed since issue 29, so not memory but the disk: refused at once, no file left.
+    user_error(
+        &o,
+        &[
+            "sampling 18446744073709551615 rows",
+            "free on the file system",
+        ],
+    );
+    assert!(std::fs::read_dir(dir.path()).unwrap().next().is_none());
+    // A BIF network's sample streams too, and is refused the same way.
+    let o = bnlab()
+        .arg("sample")
+        .arg(network_path("asia"))
+        .args(["-n", "18446744073709551615", "-o"])
+        .arg(dir.path().join("y.csv"))
+        .output()
+        .unwrap();
+    user_error(
+        &o,
+        &[
+            "sampling 18446744073709551615 rows",
+            "free on the file system",
+        ],
+    );
 }
 
 #[test]

@@ -572,6 +572,27 @@ fn evaluate_and_export() {
         std::fs::read_to_string(&other).unwrap(),
         std::fs::read_to_string(dir.path().join("car.dag.dot")).unwrap()
     );
+    // The session's own files are refused and left as they were: the session (also
+    // through `..`), its backup and its data file.
+    for own in [
+        app.path.clone(),
+        dir.path().join("out").join("..").join("car.ron"),
+        dir.path().join("car.csv"),
+    ] {
+        let before = std::fs::read(&own).unwrap();
+        type_prompt(&mut app, PromptKind::ExportDot, own.to_str().unwrap());
+        assert!(app.prompt.is_some(), "{}", own.display());
+        assert!(
+            message(&app).contains("one of the session's own files"),
+            "{}",
+            message(&app)
+        );
+        assert_eq!(std::fs::read(&own).unwrap(), before);
+        type_prompt(&mut app, PromptKind::ExportBif, own.to_str().unwrap());
+        assert!(message(&app).contains("one of the session's own files"));
+        assert_eq!(std::fs::read(&own).unwrap(), before);
+        app.prompt = None;
+    }
     // An empty path keeps the prompt open and says what to do.
     type_prompt(&mut app, PromptKind::ExportDot, "");
     assert!(app.prompt.is_some());

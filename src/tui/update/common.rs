@@ -194,3 +194,34 @@ mod tests {
         assert!(list[3].is_some());
     }
 }
+
+/// Refuses an export or a save of predictions onto one of the session's own inputs: the
+/// session file (and its `.bak`), its data file and the CSV predicted from. Writing there
+/// would destroy the work the session replays (the key monkey of issue 29 §5 saved
+/// predictions over `car.csv`). Paths are compared as files, through links and `..`.
+pub(super) fn refuse_own_files(app: &App, target: &std::path::Path) -> Result<(), String> {
+    let Ok(t) = std::fs::canonicalize(target) else {
+        return Ok(()); // a new file is no input
+    };
+    let base = app.base();
+    let mut inputs = vec![app.path.clone(), app.path.with_extension("ron.bak")];
+    if !app.session.data.path.is_empty() {
+        inputs.push(crate::session::compute::resolve(
+            &base,
+            &app.session.data.path,
+        ));
+    }
+    if let Some(p) = &app.confusion.predict_path {
+        inputs.push(p.clone());
+    }
+    for input in inputs {
+        if std::fs::canonicalize(&input).is_ok_and(|i| i == t) {
+            return Err(format!(
+                "{} is one of the session's own files (its session, data or predicted \
+                 rows): choose another file",
+                target.display()
+            ));
+        }
+    }
+    Ok(())
+}

@@ -434,13 +434,17 @@ pub(super) fn start_predict(app: &mut App, text: &str) -> Result<(), String> {
 
 /// Writes the shown predictions to `text` (CSV, atomically; `bnlab predict -o`'s format).
 pub(super) fn save_predictions(app: &mut App, text: &str) -> Result<(), String> {
-    let Some(v) = app.confusion.prediction.as_mut() else {
+    if app.confusion.prediction.is_none() {
         return Err("no predictions to save: p predicts a CSV first".into());
-    };
+    }
     if text.is_empty() {
         return Err("give the file to save the predictions to".into());
     }
     let out = PathBuf::from(text);
+    super::common::refuse_own_files(app, &out)?;
+    let Some(v) = app.confusion.prediction.as_mut() else {
+        return Err("no predictions to save: p predicts a CSV first".into());
+    };
     let p = v.prediction.clone();
     crate::io_util::write_atomic(&out, |f| {
         p.write_csv(f).map_err(|e| crate::Error::io(&out, e))

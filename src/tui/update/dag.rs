@@ -22,6 +22,7 @@ fn export(app: &mut App, path: &Path, text: String) -> Result<(), String> {
     if path.as_os_str().is_empty() {
         return Err("give a file to write (Esc cancels)".into());
     }
+    super::common::refuse_own_files(app, path)?;
     crate::io_util::write_string_atomic(path, &text).map_err(|e| e.to_string())?;
     info(app, format!("wrote {}", path.display()));
     Ok(())

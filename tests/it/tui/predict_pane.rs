@@ -95,6 +95,18 @@ fn p_predicts_new_rows_like_bnlab_predict_and_w_saves_them() {
         dir.path().join("new.predictions.csv"),
         "defaults next to the predicted file"
     );
+    // Not over the rows predicted from, nor over the session's data (the key monkey of
+    // issue 29 once saved predictions over its data file).
+    let text = p.text.clone();
+    for own in [new.clone(), dir.path().join("car.csv")] {
+        let before = std::fs::read(&own).unwrap();
+        app.prompt.as_mut().unwrap().text = own.display().to_string();
+        update(&mut app, Action::PromptCommit);
+        assert!(app.prompt.is_some());
+        assert!(message(&app).contains("one of the session's own files"));
+        assert_eq!(std::fs::read(&own).unwrap(), before);
+    }
+    app.prompt.as_mut().unwrap().text = text;
     update(&mut app, Action::PromptCommit);
     let saved = std::fs::read(dir.path().join("new.predictions.csv")).unwrap();
     assert_eq!(saved, std::fs::read(&cli_out).unwrap());

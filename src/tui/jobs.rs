@@ -327,6 +327,16 @@ fn panic_text(p: &Box<dyn std::any::Any + Send>) -> String {
         .unwrap_or_else(|| "a panic".into())
 }
 
+/// Forwards the engine events of job `id` from `events` to the event loop's channel until
+/// either side closes (what a job's helper thread runs).
+pub fn forward_events(id: u64, events: Receiver<Event>, to: Sender<JobMsg>) {
+    for e in events {
+        if to.send(JobMsg::Event(id, e)).is_err() {
+            break;
+        }
+    }
+}
+
 /// The running jobs of the event loop: one channel all jobs send to.
 pub struct Jobs {
     tx: Sender<JobMsg>,
@@ -358,13 +368,7 @@ impl Jobs {
                 let (etx, erx) = channel::<Event>();
                 // Forward engine events as they come, from a helper thread.
                 let ftx = tx.clone();
-                let forward = std::thread::spawn(move || {
-                    for e in erx {
-                        if ftx.send(JobMsg::Event(id, e)).is_err() {
-                            break;
-                        }
-                    }
-                });
+                let forward = std::thread::spawn(move || forward_events(id, erx, ftx));
                 let events = (kind == JobKind::Learn).then_some(etx);
                 let out = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
                     run_blocking(req, events)

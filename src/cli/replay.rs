@@ -7,7 +7,7 @@ use bnlab::ensemble::{Event, RunOptions};
 use bnlab::session::{self, distributed, replay};
 use bnlab::{Error, Result};
 
-use super::output::{print_json, RunProgress};
+use super::output::{outln, print_json, RunProgress};
 
 /// Arguments of `replay`.
 #[derive(clap::Args, Debug)]
@@ -71,11 +71,7 @@ pub(super) fn check_with_progress(
 pub fn run(a: &ReplayArgs, json: bool) -> Result<()> {
     let t0 = std::time::Instant::now();
     let s = session::load(&a.session)?;
-    let base = a
-        .session
-        .parent()
-        .map(|p| p.to_path_buf())
-        .unwrap_or_default();
+    let base = bnlab::session::compute::session_base(&a.session);
     if let Some(shard) = &a.shard {
         let part_out = a
             .part_out
@@ -142,9 +138,9 @@ pub fn run(a: &ReplayArgs, json: bool) -> Result<()> {
         if let Some(e) = &failed {
             doc["error"] = e.to_string().into();
         }
-        print_json(&doc);
+        print_json(&doc)?;
     } else {
-        println!(
+        outln!(
             "{}: {} history steps, recomputed in {:.2} s: {}",
             s.name,
             steps,
@@ -156,10 +152,10 @@ pub fn run(a: &ReplayArgs, json: bool) -> Result<()> {
             }
         );
         for d in &diffs {
-            println!("  {d}");
+            outln!("  {d}");
         }
         if a.update {
-            println!("  stored results updated in {}", a.session.display());
+            outln!("  stored results updated in {}", a.session.display());
         }
     }
     match failed {

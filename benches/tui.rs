@@ -59,9 +59,9 @@ fn env_or<T: std::str::FromStr>(name: &str, default: T) -> T {
         .unwrap_or(default)
 }
 
-/// A session over `net`'s nodes (all discrete) reading `data.csv` in `dir`, learning hc
-/// with `restarts` bootstrap runs.
-fn session(dir: &Path, net: &BayesNet, rows: usize, restarts: usize) -> PathBuf {
+/// A session over `net`'s nodes (all discrete) reading `data.csv` in `dir` (`rows` rows),
+/// learning hc on `runs` bootstrap resamples.
+fn session(dir: &Path, net: &BayesNet, rows: usize, runs: usize) -> PathBuf {
     let data = bnlab::network::sample::sample(net, rows, 1).expect("sampling");
     let mut text = Vec::new();
     bnlab::data::csv::write_discrete(&data, &mut text).expect("csv");
@@ -83,9 +83,9 @@ fn session(dir: &Path, net: &BayesNet, rows: usize, restarts: usize) -> PathBuf 
             algo: Algo::from_name("hc").expect("hc"),
             score: ScoreKind::Bic,
             roots: Roots::Default,
-            restarts,
+            restarts: 1,
             subsets: Subsets::All,
-            bootstrap: Some(rows),
+            bootstrap: Some(runs),
             forbidden: vec![],
             required: vec![],
             max_parents: None,

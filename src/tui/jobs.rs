@@ -5,10 +5,12 @@
 //! `update` never starts a thread: it queues a [`JobRequest`] in the app; the event loop
 //! hands it to [`Jobs::spawn`], and tests run it with [`run_blocking`] instead.
 
+use std::collections::HashSet;
 use std::path::PathBuf;
 use std::sync::atomic::AtomicBool;
 use std::sync::mpsc::{channel, Receiver, Sender, TryRecvError};
 use std::sync::Arc;
+use std::time::Duration;
 
 use super::action::{JobKind, JobMsg, JobOutput};
 use crate::data::mixed::MixedTable;
@@ -327,14 +329,51 @@ fn panic_text(p: &Box<dyn std::any::Any + Send>) -> String {
         .unwrap_or_else(|| "a panic".into())
 }
 
+/// How long the event forwarder lets a burst of engine events gather before passing it on
+/// (less than a frame of the event loop, so the display is as fresh).
+pub const FORWARD_EVERY: Duration = Duration::from_millis(40);
+
 /// Forwards the engine events of job `id` from `events` to the event loop's channel until
 /// either side closes (what a job's helper thread runs).
+///
+/// A fast ensemble sends thousands of events per second; waking this thread for each of
+/// them took CPU from the learning workers. So it waits for an event, then lets the burst
+/// gather for [`FORWARD_EVERY`] (a send to a receiver that is not waiting costs the worker
+/// no wake-up), and passes the burst on [coalesced](coalesce_events).
 pub fn forward_events(id: u64, events: Receiver<Event>, to: Sender<JobMsg>) {
-    for e in events {
-        if to.send(JobMsg::Event(id, e)).is_err() {
-            break;
+    while let Ok(first) = events.recv() {
+        let mut burst = vec![first];
+        std::thread::sleep(FORWARD_EVERY);
+        burst.extend(events.try_iter());
+        for e in coalesce_events(burst) {
+            if to.send(JobMsg::Event(id, e)).is_err() {
+                return;
+            }
         }
     }
+}
+
+/// A burst of engine events without the progress reports that a later event of the same
+/// run supersedes (a later progress report, or the run's end): applied in order, the rest
+/// leave the learning progress exactly as the whole burst does (a progress report only sets
+/// its run's iteration and score, which the later event sets again or clears).
+pub fn coalesce_events(burst: Vec<Event>) -> Vec<Event> {
+    let mut superseded = vec![false; burst.len()];
+    let mut later: HashSet<usize> = HashSet::new();
+    for (i, e) in burst.iter().enumerate().rev() {
+        match e {
+            Event::Progress { run, .. } => superseded[i] = !later.insert(*run),
+            Event::Finished { run, .. } | Event::Failed { run, .. } | Event::Cancelled { run } => {
+                later.insert(*run);
+            }
+            Event::Planned { .. } | Event::Started { .. } => {}
+        }
+    }
+    burst
+        .into_iter()
+        .zip(superseded)
+        .filter_map(|(e, s)| (!s).then_some(e))
+        .collect()
 }
 
 /// The running jobs of the event loop: one channel all jobs send to.
@@ -404,5 +443,106 @@ impl Jobs {
             }
         }
         v
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::score::CacheStats;
+
+    fn progress(run: usize, iteration: usize) -> Event {
+        Event::Progress {
+            run,
+            iteration,
+            score: -(iteration as f64),
+        }
+    }
+
+    fn finished(run: usize) -> Event {
+        Event::Finished {
+            run,
+            score: -1.0,
+            arcs: vec![(0, 1)],
+            seconds: 0.5,
+            cache: CacheStats::default(),
+        }
+    }
+
+    #[test]
+    fn a_burst_keeps_only_the_progress_no_later_event_of_its_run_supersedes() {
+        let burst = vec![
+            Event::Planned { runs: 4 },
+            Event::Started { run: 0, worker: 0 },
+            progress(0, 1),
+            Event::Started { run: 1, worker: 1 },
+            progress(1, 1),
+            progress(0, 2),
+            finished(0),
+            progress(1, 2),
+            Event::Started { run: 2, worker: 0 },
+            progress(2, 1),
+            Event::Cancelled { run: 1 },
+            progress(3, 1),
+        ];
+        // Run 0's two reports go (it finished after them), run 1's two go (cancelled
+        // after them); run 2's and run 3's last reports stay.
+        let want = vec![
+            Event::Planned { runs: 4 },
+            Event::Started { run: 0, worker: 0 },
+            Event::Started { run: 1, worker: 1 },
+            finished(0),
+            Event::Started { run: 2, worker: 0 },
+            progress(2, 1),
+            Event::Cancelled { run: 1 },
+            progress(3, 1),
+        ];
+        assert_eq!(coalesce_events(burst.clone()), want);
+        // Coalescing again changes nothing; a burst of one report of each run keeps all.
+        assert_eq!(coalesce_events(want.clone()), want);
+        let one_each: Vec<Event> = (0..5).map(|r| progress(r, 3)).collect();
+        assert_eq!(coalesce_events(one_each.clone()), one_each);
+        // The newest of a run's reports is the one kept.
+        assert_eq!(
+            coalesce_events(vec![progress(7, 1), progress(7, 5), progress(7, 3)]),
+            vec![progress(7, 3)]
+        );
+    }
+
+    #[test]
+    fn the_forwarder_passes_every_run_end_and_the_last_report() {
+        let (etx, erx) = channel();
+        let (tx, rx) = channel();
+        let forward = std::thread::spawn(move || forward_events(9, erx, tx));
+        let mut sent = vec![Event::Planned { runs: 300 }];
+        for run in 0..300 {
+            sent.push(Event::Started { run, worker: 0 });
+            sent.push(progress(run, 1));
+            sent.push(finished(run));
+        }
+        sent.push(Event::Started {
+            run: 300,
+            worker: 1,
+        });
+        sent.push(progress(300, 4));
+        for e in sent.clone() {
+            etx.send(e).unwrap();
+        }
+        drop(etx);
+        forward.join().unwrap();
+        let got: Vec<Event> = rx
+            .try_iter()
+            .map(|m| match m {
+                JobMsg::Event(9, e) => e,
+                _ => panic!("not an event of job 9"),
+            })
+            .collect();
+        // Whatever the bursts were, the runs' reports before their ends are gone and
+        // everything else arrives in order.
+        let want: Vec<Event> = sent
+            .into_iter()
+            .filter(|e| !matches!(e, Event::Progress { run, .. } if *run < 300))
+            .collect();
+        assert_eq!(got, want);
     }
 }

@@ -1926,6 +1926,7 @@ mod every_save;
 mod large_dag;
 mod monkey;
 mod predict_pane;
+mod progress_events;
 mod random_actions;
 mod small_things;
 mod undo;

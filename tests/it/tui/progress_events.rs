@@ -80,7 +80,7 @@ fn a_real_learning_through_the_forwarder_ends_with_the_same_progress_and_results
     let (tx, rx) = channel();
     let out = run_blocking(req, Some(tx));
     let events: Vec<Event> = rx.try_iter().collect();
-    assert!(events.len() >= 1 + 2 * 8, "{} events", events.len());
+    assert!(events.len() > 2 * 8, "{} events", events.len());
     for e in events.clone() {
         update(&mut whole, Action::Job(JobMsg::Event(id, e)));
     }
@@ -119,10 +119,8 @@ fn synthetic_stream(seed: u64, runs: usize, workers: usize, cancel_after: usize)
     let mut next = 0;
     // Per worker: its run and the reports it has still to send.
     let mut busy: Vec<Option<(usize, usize)>> = vec![None; workers];
-    let mut cancelled = false;
     loop {
-        if !cancelled && out.len() >= cancel_after {
-            cancelled = true;
+        if out.len() >= cancel_after {
             for b in busy.iter_mut() {
                 if let Some((run, _)) = b.take() {
                     out.push(Event::Cancelled { run });

@@ -19,9 +19,11 @@
 //!   with bootstrap resamples, `TUI_BENCH_RUNS` runs, default 3 000, 2 threads) learnt by
 //!   the app's own learn job, once with no event consumer (`run_blocking(req, None)`) and
 //!   once through `Jobs::spawn` with a consumer that drains, updates and draws the Learn pane
-//!   every 80 ms as the event loop does, alternating `TUI_BENCH_ROUNDS` times (default 5);
-//!   it prints the median wall time of each and their ratio, and how long after the
-//!   learning ended the consumer saw it end (the backlog of events).
+//!   every 80 ms as the event loop does, and once with no events but the Learn pane drawn
+//!   every 80 ms meanwhile (the drawing's share, apart from the events'), alternating
+//!   `TUI_BENCH_ROUNDS` times (default 5); it prints the median wall time of each and their
+//!   ratios, and how long after the learning ended the consumer saw it end (the backlog of
+//!   events).
 //!
 //! `TUI_BENCH_ONLY=progress|frames` runs one half.
 
@@ -296,7 +298,7 @@ fn progress() {
         assert_eq!(app.pending.len(), 1, "{:?}", app.message);
         app.pending.remove(0)
     };
-    let (mut alone, mut watched, mut lag) = (vec![], vec![], vec![]);
+    let (mut alone, mut drawn, mut watched, mut lag) = (vec![], vec![], vec![], vec![]);
     let mut t = terminal(80, 24);
     for round in 0..rounds {
         // Without a consumer.
@@ -305,6 +307,23 @@ fn progress() {
         let t0 = Instant::now();
         let out = run_blocking(req, None);
         alone.push(t0.elapsed().as_secs_f64());
+        update(&mut app, Action::Job(JobMsg::Done(id, kind, out)));
+        // No events, but the Learn pane drawn every 80 ms meanwhile (what the event loop
+        // does whether events come or not): the drawing's share, apart from the events'.
+        let req = request(&mut app);
+        let (id, kind) = (req.id(), req.kind());
+        let t0 = Instant::now();
+        let worker = std::thread::spawn(move || {
+            let out = run_blocking(req, None);
+            (out, t0.elapsed().as_secs_f64())
+        });
+        while !worker.is_finished() {
+            frame(&mut t, &app);
+            std::thread::sleep(Duration::from_millis(80));
+            update(&mut app, Action::Tick);
+        }
+        let (out, learnt) = worker.join().expect("worker");
+        drawn.push(learnt);
         update(&mut app, Action::Job(JobMsg::Done(id, kind, out)));
         // Through the job channel, drained, updated and drawn as the event loop does: the
         // job's thread and its event forwarder as `Jobs::spawn` starts them, the consumer
@@ -348,18 +367,23 @@ fn progress() {
         watched.push(learnt);
         lag.push(seen - learnt);
         eprintln!(
-            "round {round}: alone {:.3} s, watched {:.3} s ({events} events, seen {:.3} s after)",
+            "round {round}: alone {:.3} s, drawn {:.3} s, watched {:.3} s ({events} events, \
+             seen {:.3} s after)",
             alone[round],
+            drawn[round],
             learnt,
             seen - learnt
         );
     }
-    let (a, w) = (median(alone), median(watched));
+    let (a, d, w) = (median(alone), median(drawn), median(watched));
     println!(
-        "progress: {runs} runs, alone {a:.3} s ({:.0} runs/s), with the consumer {w:.3} s, \
-         ratio {:.4}, median lag {:.3} s",
+        "progress: {runs} runs, alone {a:.3} s ({:.0} runs/s), drawn without events {d:.3} s \
+         (ratio {:.4}), with the consumer {w:.3} s, ratio {:.4} to alone, {:.4} to drawn, \
+         median lag {:.3} s",
         runs as f64 / a,
+        d / a,
         w / a,
+        w / d,
         median(lag)
     );
 }

@@ -34,6 +34,7 @@ mod readme;
 mod reliability;
 mod reliability3;
 mod report;
+mod scaling;
 mod scores;
 mod search_quality;
 mod sessions;

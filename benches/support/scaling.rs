@@ -119,9 +119,11 @@ pub fn network(nodes: usize, seed: u64) -> BayesNet {
 
 /// CPU seconds (user + system) of this process so far, from `/proc/self/stat` (0 elsewhere).
 pub fn cpu_seconds() -> f64 {
-    let Ok(s) = std::fs::read_to_string("/proc/self/stat") else {
-        return 0.0;
-    };
+    stat_cpu(&std::fs::read_to_string("/proc/self/stat").unwrap_or_default())
+}
+
+/// User + system CPU seconds in the text of a `/proc/PID/stat` (0 if it cannot be read).
+fn stat_cpu(s: &str) -> f64 {
     let after = s.rsplit(')').next().unwrap_or("");
     let f: Vec<&str> = after.split_whitespace().collect();
     let ticks = |i: usize| f.get(i).and_then(|x| x.parse::<f64>().ok()).unwrap_or(0.0);
@@ -131,7 +133,14 @@ pub fn cpu_seconds() -> f64 {
 
 /// A `kB` field of `/proc/self/status` (`VmHWM`, `VmRSS`), 0 where it cannot be read.
 pub fn status_kib(field: &str) -> u64 {
-    let s = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    field_kib(
+        &std::fs::read_to_string("/proc/self/status").unwrap_or_default(),
+        field,
+    )
+}
+
+/// A `kB` field in the text of a `/proc/PID/status` (0 if absent).
+fn field_kib(s: &str, field: &str) -> u64 {
     s.lines()
         .find_map(|l| l.strip_prefix(field)?.strip_prefix(':'))
         .and_then(|v| v.split_whitespace().next()?.parse().ok())
@@ -199,8 +208,9 @@ pub fn child_main() -> bool {
 /// Why a child gave no row.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Failure {
-    /// It ran longer than the time limit and was killed.
-    Timeout(f64),
+    /// It ran longer than the time limit and was killed: wall seconds, the child's CPU
+    /// seconds and peak resident KiB when it was killed (0 where `/proc` cannot tell).
+    Timeout(f64, f64, u64),
     /// It failed: its error line, or its exit status and last output.
     Failed(String),
 }
@@ -226,9 +236,16 @@ pub fn run_child(exe: &Path, args: &[&str], case: &Case, limit: Duration) -> Res
         match child.try_wait() {
             Ok(Some(st)) => break st,
             Ok(None) if t.elapsed() > limit => {
+                let proc = format!("/proc/{}", child.id());
+                let cpu =
+                    stat_cpu(&std::fs::read_to_string(format!("{proc}/stat")).unwrap_or_default());
+                let peak = field_kib(
+                    &std::fs::read_to_string(format!("{proc}/status")).unwrap_or_default(),
+                    "VmHWM",
+                );
                 let _ = child.kill();
                 let _ = child.wait();
-                return Err(Failure::Timeout(t.elapsed().as_secs_f64()));
+                return Err(Failure::Timeout(t.elapsed().as_secs_f64(), cpu, peak));
             }
             Ok(None) => std::thread::sleep(Duration::from_millis(20)),
             Err(e) => return Err(Failure::Failed(format!("waiting for the child: {e}"))),
@@ -279,9 +296,11 @@ pub fn line(case: &Case, r: &Result<Row, Failure>) -> String {
             mib(r.peak_kib),
             mib(r.before_kib)
         ),
-        Err(Failure::Timeout(s)) => format!(
-            "| {} | – | {} | – | – | – | – | – | – | – | > {s:.0} (killed) | – | – | – |",
-            case.nodes, case.method
+        Err(Failure::Timeout(s, cpu, peak)) => format!(
+            "| {} | – | {} | – | – | – | – | – | – | – | > {s:.0} (killed) | > {cpu:.0} | ≥ {:.0} | – |",
+            case.nodes,
+            case.method,
+            mib(*peak)
         ),
         Err(Failure::Failed(e)) => format!(
             "| {} | – | {} | failed: {} | – | – | – | – | – | – | – | – | – | – |",

@@ -152,7 +152,7 @@ fn scaling_bad_cases_and_timeout() {
         seed: 1,
     };
     let r = child(&big, Duration::from_millis(0));
-    assert!(matches!(r, Err(Failure::Timeout(_))), "{r:?}");
+    assert!(matches!(r, Err(Failure::Timeout(..))), "{r:?}");
     let cells = HEADER.lines().next().unwrap().matches('|').count();
     assert_eq!(line(&big, &r).matches('|').count(), cells);
 }

@@ -62,6 +62,9 @@
 //! class); [`LearnResult::undirected`] lists the CPDAG's undirected edges that the
 //! constraints did not orient, i.e. the edges whose direction the data cannot decide.
 
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, OnceLock};
+
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -69,6 +72,7 @@ use crate::learn::hill_climb::improvement_epsilon;
 use crate::learn::{Constraints, LearnContext, LearnResult};
 use crate::network::cpdag::{cpdag, extend, extend_relaxed, meek, Pdag};
 use crate::network::dag::Dag;
+use crate::score::bitsets::ColumnBits;
 use crate::score::Scorer;
 use crate::Result;
 
@@ -274,11 +278,60 @@ pub fn apply(g: &Pdag, phase: Phase, x: usize, y: usize, set: &[usize]) -> Optio
 }
 
 /// The improving insertions with head `y` and tail among `xs`, sorted best first.
-fn insert_ops(g: &Pdag, sc: &Scorer, cons: &Constraints, y: usize, x: usize) -> Vec<Op> {
-    insert_ops_above(g, sc, cons, y, x, 0.0)
+fn insert_ops(
+    g: &Pdag,
+    sc: &Scorer,
+    cons: &Constraints,
+    y: usize,
+    x: usize,
+    cols: Option<&HeadColumns>,
+) -> Vec<Op> {
+    insert_ops_above(g, sc, cons, y, x, 0.0, cols)
 }
 
-/// The insertions `x -> y` scoring more than `min`.
+/// A family's cells as row bitsets, built on its first miss ([`Scorer::local_adding`]).
+type Column = Arc<OnceLock<Option<ColumnBits>>>;
+
+/// Most columns kept per head while one operator list is computed.
+const MAX_COLUMNS: usize = 16;
+
+/// Most cells (configurations × child states) of a kept column: wider families are
+/// counted as `local` counts them (a column costs a bitset per cell).
+const MAX_COLUMN_CELLS: usize = 128;
+
+/// The columns of one head `y`, shared by the insertions of every tail into it: the cells
+/// of `y | P` (`P` = parents ∪ NA ∪ T) are built once, and each tail `x` counts
+/// `y | P ∪ {x}` from them ([`Scorer::local_adding`]: the same bits as [`Scorer::local`],
+/// one AND-popcount per cell and state of `x` instead of a whole count).
+#[derive(Default)]
+struct HeadColumns(Mutex<HashMap<Vec<usize>, Column>>);
+
+impl HeadColumns {
+    /// The column of `y | p`, if it is small enough and the head has room for it.
+    fn get(&self, sc: &Scorer, y: usize, p: &[usize]) -> Option<Column> {
+        let data = sc.data();
+        let mut cells = data.cardinality(y);
+        for &v in p {
+            cells = cells.saturating_mul(data.cardinality(v));
+        }
+        if cells > MAX_COLUMN_CELLS {
+            return None;
+        }
+        let mut m = self.0.lock().unwrap_or_else(|e| e.into_inner());
+        if let Some(c) = m.get(p) {
+            return Some(c.clone());
+        }
+        if m.len() >= MAX_COLUMNS {
+            return None;
+        }
+        let c = Column::default();
+        m.insert(p.to_vec(), c.clone());
+        Some(c)
+    }
+}
+
+/// The insertions `x -> y` scoring more than `min`; `cols`, when given, holds the head's
+/// shared columns.
 fn insert_ops_above(
     g: &Pdag,
     sc: &Scorer,
@@ -286,6 +339,7 @@ fn insert_ops_above(
     y: usize,
     x: usize,
     min: f64,
+    cols: Option<&HeadColumns>,
 ) -> Vec<Op> {
     let mut out = Vec::new();
     if x == y || g.adjacent(x, y) || (cons.is_forbidden(x, y) && cons.is_forbidden(y, x)) {
@@ -311,7 +365,11 @@ fn insert_ops_above(
         let p = union(&base, t);
         let mut px = p.clone();
         px.push(x);
-        let delta = sc.local(y, &px) - sc.local(y, &p);
+        let with_x = match cols.and_then(|c| c.get(sc, y, &p)) {
+            Some(col) => sc.local_adding(y, &px, p.len(), &col),
+            None => sc.local(y, &px),
+        };
+        let delta = with_x - sc.local(y, &p);
         if delta > min {
             out.push(Op {
                 delta,
@@ -386,7 +444,9 @@ impl Search<'_, '_> {
         let mut v: Vec<Op> = match phase {
             Phase::Forward => self.tails[y]
                 .iter()
-                .flat_map(|&x| insert_ops(&self.g, self.ctx.scorer, self.ctx.constraints, y, x))
+                .flat_map(|&x| {
+                    insert_ops(&self.g, self.ctx.scorer, self.ctx.constraints, y, x, None)
+                })
                 .collect(),
             Phase::Backward => self
                 .g
@@ -415,10 +475,19 @@ impl Search<'_, '_> {
                 xs.into_iter().map(move |x| (y, x))
             })
             .collect();
+        // One set of columns per head, for the insertions of all its tails.
+        let cols: Vec<HeadColumns> = match phase {
+            Phase::Forward => heads.iter().map(|_| HeadColumns::default()).collect(),
+            Phase::Backward => Vec::new(),
+        };
+        let mut slot = vec![usize::MAX; g.n()];
+        for (i, &y) in heads.iter().enumerate() {
+            slot[y] = i;
+        }
         let lists: Vec<Vec<Op>> = pairs
             .par_iter()
             .map(|&(y, x)| match phase {
-                Phase::Forward => insert_ops(g, sc, cons, y, x),
+                Phase::Forward => insert_ops(g, sc, cons, y, x, Some(&cols[slot[y]])),
                 Phase::Backward => delete_ops(g, sc, cons, y, x),
             })
             .collect();
@@ -589,7 +658,7 @@ fn best_turn(
         let Some(g1) = apply(g, Phase::Backward, x, y, &del.set) else {
             continue;
         };
-        for ins in insert_ops_above(&g1, sc, cons, x, y, f64::NEG_INFINITY) {
+        for ins in insert_ops_above(&g1, sc, cons, x, y, f64::NEG_INFINITY, None) {
             let delta = del.delta + ins.delta;
             if delta <= eps || best.as_ref().is_some_and(|b| delta <= b.delta) {
                 continue;
@@ -753,7 +822,7 @@ pub fn best_operators(sc: &Scorer, cons: &Constraints, g: &Pdag) -> (Option<Op>,
             .into_par_iter()
             .flat_map_iter(|y| {
                 (0..n)
-                    .flat_map(|x| insert_ops_above(g, sc, cons, y, x, f64::NEG_INFINITY))
+                    .flat_map(|x| insert_ops_above(g, sc, cons, y, x, f64::NEG_INFINITY, None))
                     .filter(|o| insert_valid(g, o.x, o.y, &o.set))
                     .collect::<Vec<_>>()
             })
@@ -776,7 +845,7 @@ pub fn best_operators(sc: &Scorer, cons: &Constraints, g: &Pdag) -> (Option<Op>,
 /// The best valid `Insert(x, y, T)` over every `T` (the score change of joining `x -> y`
 /// in the class `g`), if `x` and `y` are not adjacent and some insertion is valid.
 pub fn best_insert(sc: &Scorer, cons: &Constraints, g: &Pdag, x: usize, y: usize) -> Option<Op> {
-    insert_ops_above(g, sc, cons, y, x, f64::NEG_INFINITY)
+    insert_ops_above(g, sc, cons, y, x, f64::NEG_INFINITY, None)
         .into_iter()
         .filter(|o| insert_valid(g, o.x, o.y, &o.set))
         .min_by(op_order)

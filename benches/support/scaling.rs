@@ -25,6 +25,7 @@ use bnlab::network::sample::sample;
 use bnlab::score::{ScoreKind, Scorer};
 use serde::{Deserialize, Serialize};
 
+#[allow(clippy::duplicate_mod)] // tests/it also includes it for another test
 #[path = "random_net.rs"]
 mod random_net;
 

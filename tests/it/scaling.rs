@@ -5,9 +5,11 @@
 use std::collections::HashMap;
 use std::time::Duration;
 
+// The bench's own module (it includes `random_net.rs`, which `report.rs` includes too).
+#[allow(clippy::duplicate_mod)]
 #[path = "../../benches/support/scaling.rs"]
-mod scaling;
-use scaling::{line, measure, network, run_child, Case, Failure, HEADER};
+mod bench;
+use bench::{line, measure, network, run_child, Case, Failure, HEADER};
 
 use bnlab::network::sample::sample;
 use bnlab::score::{ScoreKind, Scorer};
@@ -18,7 +20,7 @@ const CHILD: &str = "scaling::scaling_child_entry";
 /// The child's side of [`run_child`]: does nothing unless `BNLAB_SCALING_CASE` is set.
 #[test]
 fn scaling_child_entry() {
-    scaling::child_main();
+    bench::child_main();
 }
 
 fn tiny(method: &str) -> Case {
@@ -30,7 +32,7 @@ fn tiny(method: &str) -> Case {
     }
 }
 
-fn child(case: &Case, limit: Duration) -> Result<scaling::Row, Failure> {
+fn child(case: &Case, limit: Duration) -> Result<bench::Row, Failure> {
     let exe = std::env::current_exe().unwrap();
     run_child(
         &exe,

@@ -584,6 +584,7 @@ fn an_interrupted_sample_leaves_no_temp_file() {
 /// Peak resident memory (KiB) of `c`, run to its end with its output discarded, from the
 /// kernel's accounting of the child (`wait4`'s `ru_maxrss`).
 #[cfg(target_os = "linux")]
+#[expect(clippy::zombie_processes, reason = "the child is reaped by wait4")]
 fn peak_kib(mut c: Command) -> i64 {
     let child = c
         .stdin(Stdio::null())
@@ -591,6 +592,7 @@ fn peak_kib(mut c: Command) -> i64 {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
+    // Reaped by `wait4` below, which the lint cannot see.
     let mut status = 0;
     // SAFETY: an all-zero rusage is valid, and the pointers live across the call.
     let mut usage: libc::rusage = unsafe { std::mem::zeroed() };

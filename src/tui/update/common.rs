@@ -171,30 +171,6 @@ pub(super) fn step_index(i: usize, len: usize, up: bool) -> usize {
     }
 }
 
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn kept_results_beyond_the_budget_are_forgotten_oldest_first() {
-        // Empty results count 64 bytes each: a budget of 20 keeps the newest 20.
-        let each = KeptResults(None).bytes();
-        let mut list = vec![Some(KeptResults(None)); 30];
-        list[2] = None;
-        trim_to(&mut list, 20 * each);
-        assert!(list[..10].iter().all(Option::is_none), "the oldest 10 go");
-        assert!(list[10..].iter().all(Option::is_some));
-        // The real budget keeps these.
-        let mut list = vec![Some(KeptResults(None)); 30];
-        keep(&mut list, 30, KeptResults(None));
-        assert!(list.iter().all(Option::is_some));
-        // Keeping at an earlier index cuts the list there (a new edit after undos).
-        keep(&mut list, 3, KeptResults(None));
-        assert_eq!(list.len(), 4);
-        assert!(list[3].is_some());
-    }
-}
-
 /// Refuses an export or a save of predictions onto one of the session's own inputs: the
 /// session file (and its `.bak`), its data file and the CSV predicted from. Writing there
 /// would destroy the work the session replays (the key monkey of issue 29 §5 saved
@@ -224,4 +200,28 @@ pub(super) fn refuse_own_files(app: &App, target: &std::path::Path) -> Result<()
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn kept_results_beyond_the_budget_are_forgotten_oldest_first() {
+        // Empty results count 64 bytes each: a budget of 20 keeps the newest 20.
+        let each = KeptResults(None).bytes();
+        let mut list = vec![Some(KeptResults(None)); 30];
+        list[2] = None;
+        trim_to(&mut list, 20 * each);
+        assert!(list[..10].iter().all(Option::is_none), "the oldest 10 go");
+        assert!(list[10..].iter().all(Option::is_some));
+        // The real budget keeps these.
+        let mut list = vec![Some(KeptResults(None)); 30];
+        keep(&mut list, 30, KeptResults(None));
+        assert!(list.iter().all(Option::is_some));
+        // Keeping at an earlier index cuts the list there (a new edit after undos).
+        keep(&mut list, 3, KeptResults(None));
+        assert_eq!(list.len(), 4);
+        assert!(list[3].is_some());
+    }
 }

@@ -94,7 +94,7 @@ fn open(path: &Path) -> App {
 fn keep_paths_inside(app: &mut App, dir: &Path) {
     let base = dir.display().to_string();
     if let Some(p) = app.prompt.as_mut() {
-        if p.kind.is_path() && !(p.text.starts_with(&base) && !p.text.contains("..")) {
+        if p.kind.is_path() && (!p.text.starts_with(&base) || p.text.contains("..")) {
             let rest = p.text.replace("..", "__");
             p.text = format!("{base}/{}", rest.trim_start_matches('/'));
             p.cursor = p.text.chars().count();

@@ -325,6 +325,18 @@ impl Tracker {
 
 /// Zobrist keys: one random 64-bit key per ordered pair (fixed seed: independent of the run's
 /// seed, they only identify structures).
+/// Whether [`Engine::best_move`] skips the columns whose bound cannot beat the best move so
+/// far (the default), or scans every pair (kept for the benchmark that times both; the
+/// chosen move is the same either way).
+static MOVE_PRUNING: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
+
+/// Sets whether hill climbing's move selection prunes by column bounds (the default) or
+/// scans all n² pairs, for benchmarks: the moves chosen, and so the DAGs, are the same.
+#[doc(hidden)]
+pub fn set_move_pruning(on: bool) {
+    MOVE_PRUNING.store(on, std::sync::atomic::Ordering::Relaxed);
+}
+
 fn zobrist(n: usize) -> Vec<u64> {
     let mut rng = rng_from_seed(0x5eed_7ab0);
     (0..n * n).map(|_| rng.random()).collect()
@@ -384,6 +396,14 @@ struct Engine<'c, 'a> {
     /// The columns of `a` and `b` after a trial reversal of the covered arc `a -> b`, with
     /// `a`'s parents at the time (see [`Engine::trial_reverse`]).
     trials: HashMap<(usize, usize), Trial>,
+    /// `bound[j]`: the largest `toggle[i * n + j] - local[j]` over the usable (finite, not
+    /// pending) entries of column `j`, `-inf` if none: no deletion or addition into `j`
+    /// gains more (see [`Engine::best_move`]).
+    bound: Vec<f64>,
+    /// `local[j]` when `bound[j]` was computed.
+    bound_local: Vec<f64>,
+    /// Columns whose entries changed since their bound was computed.
+    bound_dirty: Vec<bool>,
 }
 
 impl<'c, 'a> Engine<'c, 'a> {
@@ -424,6 +444,9 @@ impl<'c, 'a> Engine<'c, 'a> {
             pending: vec![false; n * n],
             pending_count: 0,
             trials: HashMap::new(),
+            bound: vec![f64::NEG_INFINITY; n],
+            bound_local: vec![f64::NAN; n],
+            bound_dirty: vec![true; n],
         };
         e.build_reach();
         for j in 0..n {
@@ -482,6 +505,7 @@ impl<'c, 'a> Engine<'c, 'a> {
             self.toggle[k] = x;
             self.pending[k] = false;
             self.pending_count -= 1;
+            self.bound_dirty[k % n] = true;
         }
     }
 
@@ -559,6 +583,7 @@ impl<'c, 'a> Engine<'c, 'a> {
             }
             self.toggle[i * n + j] = x;
         }
+        self.bound_dirty[j] = true;
     }
 
     /// The per-row table index of `j`'s current family (child fastest, then the parents in
@@ -674,8 +699,115 @@ impl<'c, 'a> Engine<'c, 'a> {
         }
     }
 
-    /// The best legal move and its delta, skipping moves to a structure in `tabu`.
+    /// The best legal move and its delta, skipping moves to a structure in `tabu`: the
+    /// first move in the order of pairs `(i, j)` (`i` slowest) whose delta exceeds the best
+    /// before it by more than the tolerance, as in [`Engine::best_move_scan`].
+    ///
+    /// Instead of scanning all n² pairs it keeps per child `j` a bound on the deltas of the
+    /// deletions and additions into `j` (`bound`, recomputed only for the columns whose
+    /// entries or local score changed), and scans for each `i` only the columns whose bound
+    /// beats the best move found so far by more than the tolerance (a list that shrinks as
+    /// the best grows) together with `i`'s children (the reversals, whose delta is the sum
+    /// of two columns' entries). A skipped pair's moves would have been rejected by the
+    /// scan, so the chosen move, ties included, is the scan's (tested against it).
     fn best_move(&mut self, tabu: Option<&VecDeque<u64>>) -> Option<(Move, f64)> {
+        if MOVE_PRUNING.load(std::sync::atomic::Ordering::Relaxed) {
+            self.best_move_pruned(tabu)
+        } else {
+            self.best_move_scan(tabu)
+        }
+    }
+
+    /// [`Engine::best_move`] by the column bounds.
+    fn best_move_pruned(&mut self, tabu: Option<&VecDeque<u64>>) -> Option<(Move, f64)> {
+        self.fill_needed();
+        self.refresh_bounds();
+        let n = self.n;
+        let tol = improvement_epsilon(self.total());
+        let mut best: Option<(Move, f64)> = None;
+        let consider = |best: &mut Option<(Move, f64)>, m: Move, d: f64, s: &Self| {
+            if best.is_some_and(|(_, b)| d <= b + tol) {
+                return;
+            }
+            if let Some(t) = tabu {
+                if t.contains(&s.move_hash(m)) {
+                    return;
+                }
+            }
+            *best = Some((m, d));
+        };
+        // Columns that may hold an accepted deletion or addition, ascending.
+        let mut active: Vec<usize> = (0..n)
+            .filter(|&j| self.bound[j] > f64::NEG_INFINITY)
+            .collect();
+        let beats = |best: &Option<(Move, f64)>, x: f64| best.is_none_or(|(_, b)| x > b + tol);
+        for i in 0..n {
+            let children = self.dag.children(i);
+            let before = best.map(|(_, d)| d.to_bits());
+            let (mut a, mut c) = (0, 0);
+            loop {
+                let ja = active.get(a).copied().unwrap_or(usize::MAX);
+                let jc = children.get(c).copied().unwrap_or(usize::MAX);
+                let j = ja.min(jc);
+                if j == usize::MAX {
+                    break;
+                }
+                a += usize::from(ja == j);
+                c += usize::from(jc == j);
+                let edge = jc == j;
+                if !edge && !beats(&best, self.bound[j]) {
+                    continue;
+                }
+                let lj = self.local[j];
+                let t = self.toggle[i * n + j];
+                if t == f64::NEG_INFINITY || self.pending[i * n + j] {
+                    continue;
+                }
+                if edge {
+                    consider(&mut best, Move::Delete(i, j), t - lj, self);
+                    let t2 = self.toggle[j * n + i];
+                    if t2 != f64::NEG_INFINITY
+                        && !self.pending[j * n + i]
+                        && !children.iter().any(|&c| c != j && self.reaches(c, j))
+                    {
+                        let d = (t - lj) + (t2 - self.local[i]);
+                        consider(&mut best, Move::Reverse(i, j), d, self);
+                    }
+                } else if !self.reaches(j, i) {
+                    consider(&mut best, Move::Add(i, j), t - lj, self);
+                }
+            }
+            if best.map(|(_, d)| d.to_bits()) != before {
+                active.retain(|&j| beats(&best, self.bound[j]));
+            }
+        }
+        best
+    }
+
+    /// Recomputes the bounds of the columns that changed (see [`Engine::bound`]).
+    fn refresh_bounds(&mut self) {
+        let n = self.n;
+        for j in 0..n {
+            let lj = self.local[j];
+            if !self.bound_dirty[j] && self.bound_local[j].to_bits() == lj.to_bits() {
+                continue;
+            }
+            let mut b = f64::NEG_INFINITY;
+            for i in 0..n {
+                let t = self.toggle[i * n + j];
+                if t != f64::NEG_INFINITY && !self.pending[i * n + j] && t - lj > b {
+                    b = t - lj;
+                }
+            }
+            self.bound[j] = b;
+            self.bound_local[j] = lj;
+            self.bound_dirty[j] = false;
+        }
+    }
+
+    /// [`Engine::best_move`] by a scan of every pair (the selection before the bounds, kept
+    /// for the benchmark and the test that compare the two).
+    fn best_move_scan(&mut self, tabu: Option<&VecDeque<u64>>) -> Option<(Move, f64)> {
         self.fill_needed();
         let n = self.n;
         let mut best: Option<(Move, f64)> = None;
@@ -917,6 +1049,7 @@ impl<'c, 'a> Engine<'c, 'a> {
                 e.toggle[k] = e.scorer.local(j, &t);
                 e.pending[k] = false;
                 e.pending_count -= 1;
+                e.bound_dirty[j] = true;
             }
             Some(e.toggle[k] - e.local[j])
         };
@@ -1001,6 +1134,7 @@ impl<'c, 'a> Engine<'c, 'a> {
             self.toggle[k] = c.toggle[i];
             self.pending[k] = c.pending[i];
         }
+        self.bound_dirty[j] = true;
     }
 
     /// What a trial reversal of `a -> b` changes, to undo it without rescoring.
@@ -1412,6 +1546,88 @@ mod tests {
     /// [`Engine::restore`] puts the table back. The improving moves found must include each
     /// kind the restricted search lists (additions into either end, deletions, reversals at
     /// the ends), so that leaving one out fails here.
+    /// The pruned move selection chooses the full scan's move (same move, same delta bits)
+    /// at every step of climbs from empty and perturbed starts, with and without a tabu
+    /// list and after trial reversals and their undoing; constraints (forbidden arcs,
+    /// max-parents) leave `-inf` entries. Hill climbing and tabu give the same DAG with
+    /// pruning on and off, on 1 and 2 threads.
+    #[test]
+    fn pruned_move_selection_is_the_full_scan() {
+        let mut steps = 0;
+        for (nodes, rows, seed) in [(30, 2000, 5), (70, 4000, 6)] {
+            let net = random_net(nodes, seed, 3, &[0, 1, 1, 2, 2, 3]);
+            let data = crate::network::sample::sample(&net, rows, seed).unwrap();
+            let scorer = Scorer::new(&data, ScoreKind::Bic);
+            let mut cons = Constraints::default();
+            cons.forbidden = vec![(1, 2), (4, 3)];
+            cons.max_parents = Some(3);
+            for (start_seed, kicks) in [(0, 0), (1, nodes), (2, 3 * nodes)] {
+                let mut rng = rng_from_seed(start_seed);
+                let start = perturb(&Dag::new(nodes), &cons, kicks, &mut rng);
+                let mut e = Engine::new(&scorer, &cons, start, zobrist(nodes), false);
+                let mut tabu = VecDeque::new();
+                loop {
+                    let scan = e.best_move_scan(None);
+                    assert_eq!(
+                        e.best_move_pruned(None).map(|(m, d)| (m, d.to_bits())),
+                        scan.map(|(m, d)| (m, d.to_bits()))
+                    );
+                    let tabu_scan = e.best_move_scan(Some(&tabu));
+                    assert_eq!(
+                        e.best_move_pruned(Some(&tabu))
+                            .map(|(m, d)| (m, d.to_bits())),
+                        tabu_scan.map(|(m, d)| (m, d.to_bits()))
+                    );
+                    steps += 1;
+                    let Some((m, d)) = scan else { break };
+                    if d <= improvement_epsilon(e.total()) {
+                        // At the optimum: a trial reversal and its undoing, checked once.
+                        let Some((a, b)) =
+                            e.dag.edges().into_iter().find(|&(a, b)| e.covered(a, b))
+                        else {
+                            break;
+                        };
+                        let saved = e.save(a, b);
+                        e.trial_reverse(a, b);
+                        let got = e.best_move_pruned(None).map(|(m, d)| (m, d.to_bits()));
+                        let want = e.best_move_scan(None).map(|(m, d)| (m, d.to_bits()));
+                        assert_eq!(got, want);
+                        e.restore(saved);
+                        let got = e.best_move_pruned(None).map(|(m, d)| (m, d.to_bits()));
+                        let want = e.best_move_scan(None).map(|(m, d)| (m, d.to_bits()));
+                        assert_eq!(got, want);
+                        break;
+                    }
+                    // The chosen move's structure becomes tabu, as in tabu search.
+                    tabu.push_back(e.move_hash(m));
+                    e.apply(m);
+                }
+            }
+            // Whole searches with the switch (the other tests see only a speed change).
+            let ctx = LearnContext::new(&scorer, &cons);
+            let run = |threads: usize, on: bool| {
+                set_move_pruning(on);
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                let r = pool.install(|| {
+                    let hc = learn_hc(&ctx, &HcParams::default()).unwrap();
+                    let tabu = learn_tabu(&ctx, &TabuParams::default()).unwrap();
+                    (hc.dag, hc.score.to_bits(), tabu.dag, tabu.score.to_bits())
+                });
+                set_move_pruning(true);
+                r
+            };
+            let want = run(1, false);
+            assert!(want.0.edge_count() > 0);
+            for threads in [1, 2] {
+                assert!(run(threads, true) == want, "{threads} threads");
+            }
+        }
+        assert!(steps > 60, "{steps}");
+    }
+
     #[test]
     fn trial_reversals_find_the_full_scans_move_and_undo_cleanly() {
         let cons = Constraints::default();

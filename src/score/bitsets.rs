@@ -295,16 +295,49 @@ impl RowBits {
     }
 }
 
+/// Which AND-popcount kernel [`and_count`] uses on x86_64 CPUs with AVX2 (the others take
+/// `popcnt` or the plain loop): every kernel gives the same counts, so this only changes
+/// speed; it exists so that a benchmark can time both in one process.
+#[doc(hidden)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kernel {
+    /// [`and_count_harley_seal`] for long bitsets (the default).
+    HarleySeal,
+    /// [`and_count_avx2`] (byte-wise table look-up) for every length.
+    Lookup,
+}
+
+/// The kernel [`and_count`] uses: 0 = [`Kernel::HarleySeal`], 1 = [`Kernel::Lookup`].
+static KERNEL: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(0);
+
+/// Sets the kernel [`and_count`] uses from now on, for benchmarks (counts never change).
+#[doc(hidden)]
+pub fn set_kernel(k: Kernel) {
+    KERNEL.store(
+        match k {
+            Kernel::HarleySeal => 0,
+            Kernel::Lookup => 1,
+        },
+        std::sync::atomic::Ordering::Relaxed,
+    );
+}
+
 /// Set bits of `a`.
 fn count_ones(a: &[u64]) -> u32 {
     and_count(a, a)
 }
 
-/// Set bits of `a & b`, with AVX2 or the `popcnt` instruction where the CPU has them.
-fn and_count(a: &[u64], b: &[u64]) -> u32 {
+/// Set bits of `a & b` (over the shorter length), with AVX2 or the `popcnt` instruction
+/// where the CPU has them; exposed (hidden) for the kernel benchmark.
+#[doc(hidden)]
+pub fn and_count(a: &[u64], b: &[u64]) -> u32 {
     #[cfg(target_arch = "x86_64")]
     {
         if std::arch::is_x86_feature_detected!("avx2") {
+            if KERNEL.load(std::sync::atomic::Ordering::Relaxed) == 0 {
+                // SAFETY: the CPU supports AVX2, checked just above.
+                return unsafe { and_count_harley_seal(a, b) };
+            }
             // SAFETY: the CPU supports AVX2, checked just above.
             return unsafe { and_count_avx2(a, b) };
         }
@@ -333,6 +366,84 @@ unsafe fn and_count_avx2(a: &[u64], b: &[u64]) -> u32 {
     a.iter().zip(b).map(|(x, y)| (x & y).count_ones()).sum()
 }
 
+/// Four words, one 256-bit register when compiled with AVX2.
+type Lanes = [u64; 4];
+
+/// The carry-save adder of Harley and Seal on four-word lanes: `(carry, sum)` of the bitwise
+/// sums `a + b + c` (sum bit = a ⊕ b ⊕ c, carry bit = majority).
+#[inline(always)]
+fn csa(a: Lanes, b: Lanes, c: Lanes) -> (Lanes, Lanes) {
+    let mut hi = [0; 4];
+    let mut lo = [0; 4];
+    for k in 0..4 {
+        let u = a[k] ^ b[k];
+        hi[k] = (a[k] & b[k]) | (u & c[k]);
+        lo[k] = u ^ c[k];
+    }
+    (hi, lo)
+}
+
+/// Set bits of four lanes.
+#[inline(always)]
+fn lanes_ones(x: Lanes) -> u32 {
+    x.iter().map(|w| w.count_ones()).sum()
+}
+
+/// Set bits of `a & b` by the Harley-Seal carry-save count (Muła, Kurz and Lemire,
+/// "Faster population counts using AVX2 instructions", 2018): blocks of 16 four-word lanes
+/// are summed bitwise in a tree of carry-save adders into ones, twos, fours and eights,
+/// and only the sixteens are popcounted per block, about half the instructions of the
+/// table look-up per word; the rest (fewer than 64 words) goes to [`and_count_avx2`].
+/// Plain Rust on `[u64; 4]` lanes, which LLVM maps to 256-bit registers; tested against
+/// the plain loop.
+///
+/// # Safety
+/// The CPU must support AVX2.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,popcnt")]
+unsafe fn and_count_harley_seal(a: &[u64], b: &[u64]) -> u32 {
+    let len = a.len().min(b.len());
+    let blocks = len / 64;
+    let lane = |k: usize| -> Lanes {
+        let i = 4 * k;
+        [
+            a[i] & b[i],
+            a[i + 1] & b[i + 1],
+            a[i + 2] & b[i + 2],
+            a[i + 3] & b[i + 3],
+        ]
+    };
+    let (mut ones, mut twos, mut fours, mut eights) = ([0; 4], [0; 4], [0; 4], [0; 4]);
+    let mut total = 0u32;
+    for blk in 0..blocks {
+        let v = 16 * blk;
+        let (twos_a, o) = csa(ones, lane(v), lane(v + 1));
+        let (twos_b, o) = csa(o, lane(v + 2), lane(v + 3));
+        let (fours_a, t) = csa(twos, twos_a, twos_b);
+        let (twos_a, o) = csa(o, lane(v + 4), lane(v + 5));
+        let (twos_b, o) = csa(o, lane(v + 6), lane(v + 7));
+        let (fours_b, t) = csa(t, twos_a, twos_b);
+        let (eights_a, f) = csa(fours, fours_a, fours_b);
+        let (twos_a, o) = csa(o, lane(v + 8), lane(v + 9));
+        let (twos_b, o) = csa(o, lane(v + 10), lane(v + 11));
+        let (fours_a, t) = csa(t, twos_a, twos_b);
+        let (twos_a, o) = csa(o, lane(v + 12), lane(v + 13));
+        let (twos_b, o) = csa(o, lane(v + 14), lane(v + 15));
+        let (fours_b, t) = csa(t, twos_a, twos_b);
+        let (eights_b, f) = csa(f, fours_a, fours_b);
+        let (sixteens, e) = csa(eights, eights_a, eights_b);
+        total += lanes_ones(sixteens);
+        (ones, twos, fours, eights) = (o, t, f, e);
+    }
+    let done = 64 * blocks;
+    16 * total
+        + 8 * lanes_ones(eights)
+        + 4 * lanes_ones(fours)
+        + 2 * lanes_ones(twos)
+        + lanes_ones(ones)
+        + and_count_avx2(&a[done..len], &b[done..len])
+}
+
 /// [`and_count_plain`] compiled with `popcnt`.
 ///
 /// # Safety
@@ -354,7 +465,7 @@ mod tests {
         use rand::Rng;
         let mut rng = crate::rng::rng_from_seed(17);
         let mut checked = 0;
-        for len in (0..40).chain([313, 1000, 1001]) {
+        for len in (0..40).chain([63, 64, 65, 127, 128, 129, 313, 1000, 1001]) {
             for _ in 0..20 {
                 let a: Vec<u64> = (0..len).map(|_| rng.random()).collect();
                 let b: Vec<u64> = (0..len).map(|_| rng.random()).collect();
@@ -365,6 +476,9 @@ mod tests {
                     if std::arch::is_x86_feature_detected!("avx2") {
                         // SAFETY: checked just above.
                         assert_eq!(unsafe { and_count_avx2(&a, &b) }, want, "avx2, {len} words");
+                        // SAFETY: checked just above.
+                        let hs = unsafe { and_count_harley_seal(&a, &b) };
+                        assert_eq!(hs, want, "harley-seal, {len} words");
                         checked += 1;
                     }
                     if std::arch::is_x86_feature_detected!("popcnt") {
@@ -378,10 +492,21 @@ mod tests {
                 }
             }
         }
+        // Full words, where every carry-save counter overflows into the next: known counts.
+        for len in [64usize, 129, 1001] {
+            let ones = vec![u64::MAX; len];
+            assert_eq!(and_count(&ones, &ones), 64 * len as u32, "{len} full words");
+            #[cfg(target_arch = "x86_64")]
+            if std::arch::is_x86_feature_detected!("avx2") {
+                // SAFETY: checked just above.
+                let hs = unsafe { and_count_harley_seal(&ones, &ones) };
+                assert_eq!(hs, 64 * len as u32, "harley-seal, {len} full words");
+            }
+        }
         // On x86_64 machines with AVX2 (this project's), the vector kernel was compared.
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
-            assert_eq!(checked, 43 * 20);
+            assert_eq!(checked, 49 * 20);
         }
     }
     use crate::score::counts::family_counts;

@@ -14,11 +14,19 @@
 //!    score (each seed is run once before timing), with the full n² scan and with the
 //!    column-bound pruning, alternated, on 1 and 2 threads.
 //!
+//! 3. **Both, in ensembles**: `LEVERS_RUNS` (default 40) runs of the hc plan (restarts) and
+//!    of the gs-mwst plan (the first `RUNS / 5` nodes as roots × 5), 2 threads, shared
+//!    cache, with both levers off (look-up kernel, full scan) and on, alternated; the edge
+//!    matrices must be bit-identical.
+//!
 //! Each line gives wall and process CPU seconds; `uptime` is the caller's to record.
 
 use std::hint::black_box;
 use std::time::Instant;
 
+use bnlab::ensemble::{
+    run_ensemble, CacheMode, Counting, EnsembleSpec, Roots, RunOptions, Subsets, Weighting,
+};
 use bnlab::learn::hill_climb::{set_move_pruning, HcParams};
 use bnlab::learn::{Algo, Constraints, LearnContext};
 use bnlab::network::sample::sample;
@@ -164,6 +172,70 @@ fn main() {
         set_move_pruning(true);
         eprintln!(
             "warm hc, {threads} thread(s), full scan / pruned: CPU {:.3}, wall {:.3} (same DAGs, BIC bits and moves)",
+            cpu_sum[0] / cpu_sum[1],
+            wall_sum[0] / wall_sum[1]
+        );
+    }
+
+    // 3. Both levers in ensembles.
+    let runs = env("LEVERS_RUNS", 40);
+    for plan in ["hc", "gs-mwst"] {
+        let (roots, restarts) = if plan == "hc" {
+            (Roots::Default, runs)
+        } else {
+            let k = (runs / 5).clamp(1, data.n());
+            (Roots::List(data.names()[..k].to_vec()), 5)
+        };
+        let spec = EnsembleSpec {
+            algo: Algo::from_name(plan).expect("learner"),
+            score: ScoreKind::Bic,
+            roots,
+            restarts,
+            bootstrap: None,
+            subsets: Subsets::All,
+            constraints: Constraints::default(),
+            seed: 1,
+        };
+        let mut cpu_sum = [0.0f64; 2];
+        let mut wall_sum = [0.0f64; 2];
+        let mut matrices = Vec::new();
+        for _ in 0..rounds.min(2) {
+            for (k, on) in [false, true].into_iter().enumerate() {
+                set_move_pruning(on);
+                set_kernel(if on {
+                    Kernel::HarleySeal
+                } else {
+                    Kernel::Lookup
+                });
+                let opts = RunOptions {
+                    threads: 2,
+                    cache: CacheMode::Shared,
+                };
+                let (cpu, t) = (cpu_seconds(), Instant::now());
+                let r = run_ensemble(&data, &spec, &opts, None, None).expect("ensemble");
+                let (wall, cpu) = (t.elapsed().as_secs_f64(), cpu_seconds() - cpu);
+                cpu_sum[k] += cpu;
+                wall_sum[k] += wall;
+                let m = r
+                    .matrix(data.names().to_vec(), Weighting::Uniform, Counting::Dag)
+                    .expect("matrix");
+                let bits: Vec<u64> = m.share.iter().flatten().map(|x| x.to_bits()).collect();
+                eprintln!(
+                    "ensemble {plan}, {} runs, 2 threads, levers {}: {wall:.2} s wall, {cpu:.2} s CPU",
+                    r.finished(),
+                    if on { "on" } else { "off" }
+                );
+                matrices.push(bits);
+            }
+        }
+        set_move_pruning(true);
+        set_kernel(Kernel::HarleySeal);
+        assert!(
+            matrices.windows(2).all(|w| w[0] == w[1]),
+            "{plan}: matrices differ"
+        );
+        eprintln!(
+            "ensemble {plan}, levers off / on: CPU {:.3}, wall {:.3} (identical matrices)",
             cpu_sum[0] / cpu_sum[1],
             wall_sum[0] / wall_sum[1]
         );

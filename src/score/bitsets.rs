@@ -366,69 +366,79 @@ unsafe fn and_count_avx2(a: &[u64], b: &[u64]) -> u32 {
     a.iter().zip(b).map(|(x, y)| (x & y).count_ones()).sum()
 }
 
-/// Four words, one 256-bit register when compiled with AVX2.
-type Lanes = [u64; 4];
-
-/// The carry-save adder of Harley and Seal on four-word lanes: `(carry, sum)` of the bitwise
-/// sums `a + b + c` (sum bit = a ⊕ b ⊕ c, carry bit = majority).
-#[inline(always)]
-fn csa(a: Lanes, b: Lanes, c: Lanes) -> (Lanes, Lanes) {
-    let mut hi = [0; 4];
-    let mut lo = [0; 4];
-    for k in 0..4 {
-        let u = a[k] ^ b[k];
-        hi[k] = (a[k] & b[k]) | (u & c[k]);
-        lo[k] = u ^ c[k];
-    }
-    (hi, lo)
+/// The carry-save adder of Harley and Seal on 256-bit registers: `(carry, sum)` of the
+/// bitwise sums `a + b + c` (sum bit = a ⊕ b ⊕ c, carry bit = majority).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2")]
+#[inline]
+fn csa(
+    a: std::arch::x86_64::__m256i,
+    b: std::arch::x86_64::__m256i,
+    c: std::arch::x86_64::__m256i,
+) -> (std::arch::x86_64::__m256i, std::arch::x86_64::__m256i) {
+    use std::arch::x86_64::{_mm256_and_si256, _mm256_or_si256, _mm256_xor_si256};
+    let u = _mm256_xor_si256(a, b);
+    let hi = _mm256_or_si256(_mm256_and_si256(a, b), _mm256_and_si256(u, c));
+    (hi, _mm256_xor_si256(u, c))
 }
 
-/// Set bits of four lanes.
-#[inline(always)]
-fn lanes_ones(x: Lanes) -> u32 {
-    x.iter().map(|w| w.count_ones()).sum()
+/// Set bits of a 256-bit register.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,popcnt")]
+#[inline]
+fn lanes_ones(x: std::arch::x86_64::__m256i) -> u32 {
+    use std::arch::x86_64::_mm256_extract_epi64;
+    (_mm256_extract_epi64::<0>(x).count_ones())
+        + (_mm256_extract_epi64::<1>(x).count_ones())
+        + (_mm256_extract_epi64::<2>(x).count_ones())
+        + (_mm256_extract_epi64::<3>(x).count_ones())
 }
 
 /// Set bits of `a & b` by the Harley-Seal carry-save count (Muła, Kurz and Lemire,
-/// "Faster population counts using AVX2 instructions", 2018): blocks of 16 four-word lanes
-/// are summed bitwise in a tree of carry-save adders into ones, twos, fours and eights,
-/// and only the sixteens are popcounted per block, about half the instructions of the
-/// table look-up per word; the rest (fewer than 64 words) goes to [`and_count_avx2`].
-/// Plain Rust on `[u64; 4]` lanes, which LLVM maps to 256-bit registers; tested against
-/// the plain loop.
+/// "Faster population counts using AVX2 instructions", 2018): blocks of 16 registers (64
+/// words) are summed bitwise in a tree of carry-save adders into ones, twos, fours and
+/// eights, and only the sixteens are popcounted per block, about half the instructions of
+/// the table look-up per word; the rest (fewer than 64 words) goes to [`and_count_avx2`].
+/// Tested against the plain loop.
 ///
 /// # Safety
-/// The CPU must support AVX2.
+/// The CPU must support AVX2 and `popcnt`.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,popcnt")]
 unsafe fn and_count_harley_seal(a: &[u64], b: &[u64]) -> u32 {
+    use std::arch::x86_64::{__m256i, _mm256_and_si256, _mm256_loadu_si256, _mm256_setzero_si256};
     let len = a.len().min(b.len());
     let blocks = len / 64;
-    let lane = |k: usize| -> Lanes {
-        let i = 4 * k;
-        [
-            a[i] & b[i],
-            a[i + 1] & b[i + 1],
-            a[i + 2] & b[i + 2],
-            a[i + 3] & b[i + 3],
-        ]
-    };
-    let (mut ones, mut twos, mut fours, mut eights) = ([0; 4], [0; 4], [0; 4], [0; 4]);
+    let zero = _mm256_setzero_si256();
+    let (mut ones, mut twos, mut fours, mut eights) = (zero, zero, zero, zero);
     let mut total = 0u32;
-    for blk in 0..blocks {
-        let v = 16 * blk;
-        let (twos_a, o) = csa(ones, lane(v), lane(v + 1));
-        let (twos_b, o) = csa(o, lane(v + 2), lane(v + 3));
+    for (ca, cb) in a[..64 * blocks]
+        .chunks_exact(64)
+        .zip(b[..64 * blocks].chunks_exact(64))
+    {
+        let lane = |k: usize| -> __m256i {
+            assert!(4 * k + 4 <= ca.len() && 4 * k + 4 <= cb.len());
+            // SAFETY: words 4k..4k+4 of both 64-word chunks exist (asserted; k < 16 is a
+            // constant below, so the check folds away); unaligned loads need no alignment.
+            unsafe {
+                _mm256_and_si256(
+                    _mm256_loadu_si256(ca.as_ptr().add(4 * k).cast()),
+                    _mm256_loadu_si256(cb.as_ptr().add(4 * k).cast()),
+                )
+            }
+        };
+        let (twos_a, o) = csa(ones, lane(0), lane(1));
+        let (twos_b, o) = csa(o, lane(2), lane(3));
         let (fours_a, t) = csa(twos, twos_a, twos_b);
-        let (twos_a, o) = csa(o, lane(v + 4), lane(v + 5));
-        let (twos_b, o) = csa(o, lane(v + 6), lane(v + 7));
+        let (twos_a, o) = csa(o, lane(4), lane(5));
+        let (twos_b, o) = csa(o, lane(6), lane(7));
         let (fours_b, t) = csa(t, twos_a, twos_b);
         let (eights_a, f) = csa(fours, fours_a, fours_b);
-        let (twos_a, o) = csa(o, lane(v + 8), lane(v + 9));
-        let (twos_b, o) = csa(o, lane(v + 10), lane(v + 11));
+        let (twos_a, o) = csa(o, lane(8), lane(9));
+        let (twos_b, o) = csa(o, lane(10), lane(11));
         let (fours_a, t) = csa(t, twos_a, twos_b);
-        let (twos_a, o) = csa(o, lane(v + 12), lane(v + 13));
-        let (twos_b, o) = csa(o, lane(v + 14), lane(v + 15));
+        let (twos_a, o) = csa(o, lane(12), lane(13));
+        let (twos_b, o) = csa(o, lane(14), lane(15));
         let (fours_b, t) = csa(t, twos_a, twos_b);
         let (eights_b, f) = csa(f, fours_a, fours_b);
         let (sixteens, e) = csa(eights, eights_a, eights_b);

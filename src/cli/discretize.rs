@@ -12,7 +12,7 @@ use bnlab::prep::spec::default_specs;
 use bnlab::prep::{prepare, read_specs, Preparation, Prepared};
 use bnlab::{Error, Result};
 
-use super::output::print_json;
+use super::output::{outln, print_json};
 
 /// Arguments of `discretize`.
 #[derive(clap::Args, Debug)]
@@ -47,6 +47,11 @@ pub struct DiscretizeArgs {
 
 /// Runs `discretize`.
 pub fn run(a: &DiscretizeArgs, json: bool) -> Result<()> {
+    super::output::distinct_outputs(&[
+        ("-o", Some(&a.output)),
+        ("--fit-out", a.fit_out.as_deref()),
+        ("--weights", a.weights.as_deref()),
+    ])?;
     let missing = Missing::parse(&a.missing)?;
     let (table, dropped) = missing.read_table(&a.data)?;
     let p = match &a.apply {
@@ -92,9 +97,9 @@ pub fn run(a: &DiscretizeArgs, json: bool) -> Result<()> {
             "dropped_rows": dropped,
             "nodes": p.reports,
             "warnings": p.warnings,
-        }));
+        }))?;
     } else {
-        println!(
+        outln!(
             "{} rows, {} nodes -> {}",
             p.data.rows(),
             p.data.n(),
@@ -119,7 +124,7 @@ pub fn run(a: &DiscretizeArgs, json: bool) -> Result<()> {
             if !r.empty_states.is_empty() {
                 line.push_str(&format!("  {} empty", r.empty_states.len()));
             }
-            println!("{line}");
+            outln!("{line}");
         }
     }
     Ok(())

@@ -8,7 +8,7 @@ use bnlab::network::bif::write_bif;
 use bnlab::session::{self, compute};
 use bnlab::{Error, Result};
 
-use super::output::print_json;
+use super::output::{outln, print_json};
 
 /// Arguments of `export`.
 #[derive(clap::Args, Debug)]
@@ -39,11 +39,7 @@ pub const CLG_BUNDLE_README: &str = concat!(
 /// Runs `export`.
 pub fn run(a: &ExportArgs, json: bool) -> Result<()> {
     let s = session::load(&a.session)?;
-    let base = a
-        .session
-        .parent()
-        .map(|p| p.to_path_buf())
-        .unwrap_or_default();
+    let base = bnlab::session::compute::session_base(&a.session);
     let model = compute::session_model(&s, &base)?;
     for w in &model.warnings {
         eprintln!("warning: {w}");
@@ -121,9 +117,9 @@ pub fn run(a: &ExportArgs, json: bool) -> Result<()> {
             "files": [net_file, "prep.json", "README.md"],
             "nodes": nodes,
             "target": model.target,
-        }));
+        }))?;
     } else {
-        println!(
+        outln!(
             "{}: {net_file} ({nodes} nodes), prep.json, README.md",
             a.dir.display(),
         );

@@ -32,6 +32,7 @@ mod pc;
 mod predict;
 mod readme;
 mod reliability;
+mod reliability3;
 mod report;
 mod scores;
 mod search_quality;

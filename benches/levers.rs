@@ -19,15 +19,25 @@
 //!    cache, with both levers off (look-up kernel, full scan) and on, alternated; the edge
 //!    matrices must be bit-identical.
 //!
-//! Each line gives wall and process CPU seconds; `uptime` is the caller's to record.
+//! 4. **Shared columns** (`learn::order::Internal`, issue 29's `Arc` columns): the per-run
+//!    setup of an ensemble run, moving the data onto the run's internal node order, now a
+//!    view that shares the columns, against the same view plus the deep copy of every
+//!    column's codes that the copying `select_nodes` made, for `LEVERS_SETUPS` seeds
+//!    (default 1 000, one per run of a 1 000-run ensemble); with the bytes one copy holds and
+//!    the resident-set growth while two copies (two threads' runs) are held.
+//!
+//! `LEVERS_PARTS` picks the parts (digits, default `1234`). Each line gives wall and process
+//! CPU seconds; `uptime` is the caller's to record.
 
 use std::hint::black_box;
 use std::time::Instant;
 
+use bnlab::data::dataset::{Codes, Dataset};
 use bnlab::ensemble::{
     run_ensemble, CacheMode, Counting, EnsembleSpec, Roots, RunOptions, Subsets, Weighting,
 };
 use bnlab::learn::hill_climb::{set_move_pruning, HcParams};
+use bnlab::learn::order::Internal;
 use bnlab::learn::{Algo, Constraints, LearnContext};
 use bnlab::network::sample::sample;
 use bnlab::score::bitsets::{and_count, set_kernel, Kernel};
@@ -60,6 +70,76 @@ fn env(name: &str, default: usize) -> usize {
         .unwrap_or(default)
 }
 
+/// A field of `/proc/self/status` in KiB (`VmRSS`, `VmHWM`).
+fn status_kib(field: &str) -> u64 {
+    let s = std::fs::read_to_string("/proc/self/status").unwrap_or_default();
+    s.lines()
+        .find_map(|l| l.strip_prefix(field)?.strip_prefix(':'))
+        .and_then(|v| v.trim().trim_end_matches("kB").trim().parse().ok())
+        .unwrap_or(0)
+}
+
+/// The deep copy of the codes of `data`'s nodes in `order`: what the copying
+/// `Dataset::select_nodes` allocated and filled per run before the columns were shared.
+fn copy_codes(data: &Dataset, order: &[usize]) -> Vec<Codes> {
+    order.iter().map(|&v| data.codes(v).clone()).collect()
+}
+
+/// Part 4: per-run setup with shared columns against the copy it replaced.
+fn shared_columns(data: &Dataset) {
+    let setups = env("LEVERS_SETUPS", 1000) as u64;
+    let bytes: usize = (0..data.n())
+        .map(|v| match data.codes(v) {
+            Codes::U8(c) => c.len(),
+            Codes::U16(c) => 2 * c.len(),
+        })
+        .sum();
+    let mut secs = [0.0f64; 2];
+    for round in 0..2 {
+        for (k, copy) in [true, false].into_iter().enumerate() {
+            let (cpu, t) = (cpu_seconds(), Instant::now());
+            let mut check = 0usize;
+            for seed in 0..setups {
+                let int = Internal::new(black_box(data), seed);
+                if copy {
+                    let codes = copy_codes(data, &int.order);
+                    check += black_box(&codes).len();
+                }
+                check += black_box(&int).order[0];
+            }
+            let (wall, cpu) = (t.elapsed().as_secs_f64(), cpu_seconds() - cpu);
+            black_box(check);
+            secs[k] += wall;
+            eprintln!(
+                "setup, round {round}, {}: {setups} runs in {wall:.3} s wall, {cpu:.3} s CPU ({:.3} ms per run)",
+                if copy { "copy (before)" } else { "shared (now)" },
+                wall / setups as f64 * 1e3
+            );
+        }
+    }
+    // The same internal data either way: the view's columns are the outer columns.
+    let int = Internal::new(data, 7);
+    let codes = copy_codes(data, &int.order);
+    assert!(
+        (0..data.n()).all(|k| *int.data.codes(k) == codes[k]),
+        "views differ"
+    );
+    let rss = status_kib("VmRSS");
+    let held: Vec<Vec<Codes>> = (0..2)
+        .map(|s| copy_codes(data, &Internal::new(data, s).order))
+        .collect();
+    let grown = status_kib("VmRSS").saturating_sub(rss);
+    black_box(&held);
+    eprintln!(
+        "setup, copy / shared = {:.1} per run ({:.3} vs {:.4} ms); one copy holds {:.1} MiB, two held (2 threads) grew the RSS by {:.1} MiB",
+        secs[0] / secs[1],
+        secs[0] / 2.0 / setups as f64 * 1e3,
+        secs[1] / 2.0 / setups as f64 * 1e3,
+        bytes as f64 / (1 << 20) as f64,
+        grown as f64 / 1024.0
+    );
+}
+
 fn kernel_name(k: Kernel) -> &'static str {
     match k {
         Kernel::Lookup => "look-up",
@@ -74,7 +154,23 @@ fn main() {
     let net = alarm_like(n, n * 3 / 2, 3);
     let data = sample(&net, 20_000, 1).expect("sampling");
     let cons = Constraints::default();
+    let parts = std::env::var("LEVERS_PARTS").unwrap_or_else(|_| "1234".into());
+    if parts.contains('4') {
+        shared_columns(&data);
+    }
+    if parts.contains('1') {
+        kernels(&data, &cons, rounds);
+    }
+    if parts.contains('2') {
+        selections(&data, &cons, seeds);
+    }
+    if parts.contains('3') {
+        ensembles(&data, rounds);
+    }
+}
 
+/// Part 1: the popcount kernels, alone and in cold hill-climbing runs.
+fn kernels(data: &Dataset, cons: &Constraints, rounds: usize) {
     // 1a. The kernel alone.
     let mut rng = bnlab::network::sample::rng_from_seed(3);
     let words = 20_000usize.div_ceil(64);
@@ -130,8 +226,10 @@ fn main() {
         cpu_sum[0] / cpu_sum[1],
         results.len()
     );
+}
 
-    // 2. Move selection on a warm cache.
+/// Part 2: the move selections on a warm cache, 1 and 2 threads.
+fn selections(data: &Dataset, cons: &Constraints, seeds: u64) {
     let scorer = Scorer::new(&data, ScoreKind::Bic);
     let run = |seed: u64| {
         let mut ctx = LearnContext::new(&scorer, &cons);
@@ -176,8 +274,10 @@ fn main() {
             wall_sum[0] / wall_sum[1]
         );
     }
+}
 
-    // 3. Both levers in ensembles.
+/// Part 3: both levers in ensembles.
+fn ensembles(data: &Dataset, rounds: usize) {
     let runs = env("LEVERS_RUNS", 40);
     for plan in ["hc", "gs-mwst"] {
         let (roots, restarts) = if plan == "hc" {

@@ -26,7 +26,15 @@
 //!    (default 1 000, one per run of a 1 000-run ensemble); with the bytes one copy holds and
 //!    the resident-set growth while two copies (two threads' runs) are held.
 //!
-//! `LEVERS_PARTS` picks the parts (digits, default `1234`). Each line gives wall and process
+//! 5. **Counted draws and looked-up logarithms** (`learn::hill_climb::perturb`,
+//!    `score::local::log_likelihood`): the perturbed starts of the ensembles' restarts
+//!    (200 moves from the empty DAG as hc's, 100 from a tree as gs-mwst's) drawn from per-row
+//!    counts against indexing the full list of legal moves, the same DAGs checked; BIC of
+//!    `LEVERS_FAMILIES` (default 4 000) random families of 0-3 parents with the logarithm
+//!    table and without, the same bits checked; then `LEVERS_RUNS` runs of the hc and gs-mwst
+//!    plans (as part 3) with both off and on, alternated, the matrices compared.
+//!
+//! `LEVERS_PARTS` picks the parts (digits, default `12345`). Each line gives wall and process
 //! CPU seconds; `uptime` is the caller's to record.
 
 use std::hint::black_box;
@@ -36,12 +44,14 @@ use bnlab::data::dataset::{Codes, Dataset};
 use bnlab::ensemble::{
     run_ensemble, CacheMode, Counting, EnsembleSpec, Roots, RunOptions, Subsets, Weighting,
 };
-use bnlab::learn::hill_climb::{set_move_pruning, HcParams};
+use bnlab::learn::hill_climb::{perturb, set_counted_draws, set_move_pruning, HcParams};
 use bnlab::learn::order::Internal;
 use bnlab::learn::{Algo, Constraints, LearnContext};
+use bnlab::network::dag::Dag;
 use bnlab::network::sample::sample;
 use bnlab::score::bitsets::{and_count, set_kernel, Kernel};
-use bnlab::score::{ScoreKind, Scorer};
+use bnlab::score::local::set_ln_table;
+use bnlab::score::{family_counts, local_score, FamilyCounts, ScoreKind, Scorer};
 use rand::Rng;
 
 #[path = "support/random_net.rs"]
@@ -154,7 +164,7 @@ fn main() {
     let net = alarm_like(n, n * 3 / 2, 3);
     let data = sample(&net, 20_000, 1).expect("sampling");
     let cons = Constraints::default();
-    let parts = std::env::var("LEVERS_PARTS").unwrap_or_else(|_| "1234".into());
+    let parts = std::env::var("LEVERS_PARTS").unwrap_or_else(|_| "12345".into());
     if parts.contains('4') {
         shared_columns(&data);
     }
@@ -167,6 +177,162 @@ fn main() {
     if parts.contains('3') {
         ensembles(&data, rounds);
     }
+    if parts.contains('5') {
+        draws_and_logs(&data, rounds);
+    }
+}
+
+/// Part 5: counted draws and the logarithm table, alone and in ensembles.
+fn draws_and_logs(data: &Dataset, rounds: usize) {
+    let n = data.n();
+    let cons = Constraints::default();
+    // 5a. Perturbed starts: hc's (2 × n / 2 moves from the empty DAG) and gs-mwst's (n / 2
+    // from a tree: a random recursive tree here).
+    let mut rng = bnlab::network::sample::rng_from_seed(9);
+    let mut tree = Dag::new(n);
+    for v in 1..n {
+        let _ = tree.try_add_edge(rng.random_range(0..v), v);
+    }
+    let starts = env("LEVERS_STARTS", 20) as u64;
+    for (name, base, moves) in [("hc", Dag::new(n), n), ("gs-mwst", tree, n / 2)] {
+        let mut secs = [0.0f64; 2];
+        let mut dags = [Vec::new(), Vec::new()];
+        for _ in 0..rounds.max(1) {
+            for (k, on) in [false, true].into_iter().enumerate() {
+                set_counted_draws(on);
+                let (cpu, t) = (cpu_seconds(), Instant::now());
+                for seed in 0..starts {
+                    let mut r = bnlab::network::sample::rng_from_seed(seed);
+                    dags[k].push(perturb(&base, &cons, moves, &mut r));
+                }
+                let (wall, cpu) = (t.elapsed().as_secs_f64(), cpu_seconds() - cpu);
+                secs[k] += cpu;
+                eprintln!(
+                    "{name} starts, {starts} × {moves} moves, {}: {wall:.3} s wall, {cpu:.3} s CPU ({:.2} ms per start)",
+                    if on { "counted" } else { "listed" },
+                    wall / starts as f64 * 1e3
+                );
+            }
+        }
+        set_counted_draws(true);
+        assert!(dags[0] == dags[1], "{name}: the draws differ");
+        eprintln!(
+            "{name} starts, listed / counted CPU = {:.1} (the same {} DAGs)",
+            secs[0] / secs[1],
+            dags[0].len()
+        );
+    }
+    // 5b. The logarithm table on the tables of random families.
+    let families = env("LEVERS_FAMILIES", 4000);
+    let tables: Vec<FamilyCounts> = (0..families)
+        .map(|f| {
+            let child = rng.random_range(0..n);
+            let k = f % 4;
+            let mut ps: Vec<usize> = Vec::new();
+            while ps.len() < k {
+                let p = rng.random_range(0..n);
+                if p != child && !ps.contains(&p) {
+                    ps.push(p);
+                }
+            }
+            family_counts(data, child, &ps)
+        })
+        .collect();
+    let mut secs = [0.0f64; 2];
+    let mut bits = [Vec::new(), Vec::new()];
+    for _ in 0..3 {
+        for (k, on) in [false, true].into_iter().enumerate() {
+            set_ln_table(on);
+            let t = Instant::now();
+            bits[k] = tables
+                .iter()
+                .map(|c| local_score(ScoreKind::Bic, black_box(c), 20_000.0).to_bits())
+                .collect();
+            secs[k] += t.elapsed().as_secs_f64();
+        }
+    }
+    set_ln_table(true);
+    assert!(bits[0] == bits[1], "the logarithm table changed a score");
+    eprintln!(
+        "BIC of {families} families: computed {:.2} µs, looked up {:.2} µs per family (ratio {:.2}, the same bits)",
+        secs[0] / 3.0 / families as f64 * 1e6,
+        secs[1] / 3.0 / families as f64 * 1e6,
+        secs[0] / secs[1]
+    );
+    // 5c. Both in ensembles (levers 1 and 2 on in both).
+    let runs = env("LEVERS_RUNS", 40);
+    for plan in ["hc", "gs-mwst"] {
+        let spec = plan_spec(data, plan, runs);
+        let mut cpu_sum = [0.0f64; 2];
+        let mut wall_sum = [0.0f64; 2];
+        let mut matrices = Vec::new();
+        for _ in 0..rounds.clamp(1, 2) {
+            for (k, on) in [false, true].into_iter().enumerate() {
+                set_counted_draws(on);
+                set_ln_table(on);
+                let (wall, cpu, bits) = timed_ensemble(data, &spec);
+                cpu_sum[k] += cpu;
+                wall_sum[k] += wall;
+                eprintln!(
+                    "ensemble {plan}, {runs} runs, 2 threads, draws and logs {}: {wall:.2} s wall, {cpu:.2} s CPU",
+                    if on { "on" } else { "off" }
+                );
+                matrices.push(bits);
+            }
+        }
+        set_counted_draws(true);
+        set_ln_table(true);
+        assert!(
+            matrices.windows(2).all(|w| w[0] == w[1]),
+            "{plan}: matrices differ"
+        );
+        eprintln!(
+            "ensemble {plan}, draws and logs off / on: CPU {:.3}, wall {:.3} (identical matrices)",
+            cpu_sum[0] / cpu_sum[1],
+            wall_sum[0] / wall_sum[1]
+        );
+    }
+}
+
+/// The spec of the hc plan (`runs` restarts) or the gs-mwst plan (the first `runs / 5`
+/// nodes as roots × 5).
+fn plan_spec(data: &Dataset, plan: &str, runs: usize) -> EnsembleSpec {
+    let (roots, restarts) = if plan == "hc" {
+        (Roots::Default, runs)
+    } else {
+        let k = (runs / 5).clamp(1, data.n());
+        (Roots::List(data.names()[..k].to_vec()), 5)
+    };
+    EnsembleSpec {
+        algo: Algo::from_name(plan).expect("learner"),
+        score: ScoreKind::Bic,
+        roots,
+        restarts,
+        bootstrap: None,
+        subsets: Subsets::All,
+        constraints: Constraints::default(),
+        seed: 1,
+    }
+}
+
+/// One ensemble on 2 threads with a shared cache: wall and CPU seconds and the edge
+/// matrix's bits.
+fn timed_ensemble(data: &Dataset, spec: &EnsembleSpec) -> (f64, f64, Vec<u64>) {
+    let opts = RunOptions {
+        threads: 2,
+        cache: CacheMode::Shared,
+    };
+    let (cpu, t) = (cpu_seconds(), Instant::now());
+    let r = run_ensemble(data, spec, &opts, None, None).expect("ensemble");
+    let (wall, cpu) = (t.elapsed().as_secs_f64(), cpu_seconds() - cpu);
+    let m = r
+        .matrix(data.names().to_vec(), Weighting::Uniform, Counting::Dag)
+        .expect("matrix");
+    (
+        wall,
+        cpu,
+        m.share.iter().flatten().map(|x| x.to_bits()).collect(),
+    )
 }
 
 /// Part 1: the popcount kernels, alone and in cold hill-climbing runs.

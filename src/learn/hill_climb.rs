@@ -280,15 +280,188 @@ fn descendants(dag: &Dag) -> Vec<u64> {
     desc
 }
 
-/// Applies `moves` uniformly drawn legal moves to `dag`.
+/// Row `v` of the result (`n.div_ceil(64)` words from `v * words`) is the set of nodes with
+/// a path of one or more arcs to `v`, built parents first in topological order.
+fn ancestors(dag: &Dag) -> Vec<u64> {
+    let n = dag.n();
+    let words = n.div_ceil(64);
+    let mut anc = vec![0u64; n * words];
+    for &v in &dag.topological_order() {
+        for &p in dag.parents(v) {
+            anc[v * words + p / 64] |= 1 << (p % 64);
+            for w in 0..words {
+                let x = anc[p * words + w];
+                anc[v * words + w] |= x;
+            }
+        }
+    }
+    anc
+}
+
+/// The legal moves of a DAG under constraints that name no arcs (only a parent bound),
+/// counted per row `a` (the moves `(a, b)`, in [`legal_moves`]'s order) without listing
+/// them, so that a uniform draw picks the `k`-th from the counts and one row's scan: the
+/// same move as indexing the list, at n²/64 word operations instead of n² pair checks and a
+/// list of tens of thousands of moves per draw.
+struct MoveCounts<'d> {
+    dag: &'d Dag,
+    words: usize,
+    desc: Vec<u64>,
+    anc: Vec<u64>,
+    /// The nodes that may take one more parent.
+    open: Vec<u64>,
+    /// The moves of each row ([`MoveCounts::row`]).
+    rows: Vec<usize>,
+    /// Their sum: the length of [`legal_moves`]'s list.
+    total: usize,
+    max_parents: Option<usize>,
+}
+
+/// Whether [`perturb`] draws from [`MoveCounts`] (the default) or indexes [`legal_moves`]'s
+/// list; the draws are the same, so this only changes speed (for benchmarks).
+static COUNTED_DRAWS: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
+
+/// Sets whether [`perturb`] draws its moves from per-row counts (`true`, the default) or from
+/// the full list of [`legal_moves`]; the drawn moves are the same either way.
+#[doc(hidden)]
+pub fn set_counted_draws(on: bool) {
+    COUNTED_DRAWS.store(on, std::sync::atomic::Ordering::Relaxed);
+}
+
+impl<'d> MoveCounts<'d> {
+    /// The counts, or `None` when the constraints forbid or require arcs.
+    fn new(dag: &'d Dag, constraints: &Constraints) -> Option<MoveCounts<'d>> {
+        if !constraints.forbidden.is_empty() || !constraints.required.is_empty() {
+            return None;
+        }
+        let n = dag.n();
+        let words = n.div_ceil(64);
+        let mut m = MoveCounts {
+            dag,
+            words,
+            desc: descendants(dag),
+            anc: ancestors(dag),
+            open: vec![0u64; words],
+            rows: Vec::with_capacity(n),
+            total: 0,
+            max_parents: constraints.max_parents,
+        };
+        for b in 0..n {
+            if m.takes_parent(b) {
+                m.open[b / 64] |= 1 << (b % 64);
+            }
+        }
+        for a in 0..n {
+            let c = m.row(a);
+            m.rows.push(c);
+            m.total += c;
+        }
+        Some(m)
+    }
+
+    fn takes_parent(&self, v: usize) -> bool {
+        self.max_parents
+            .is_none_or(|mp| self.dag.parents(v).len() < mp)
+    }
+
+    fn bit(set: &[u64], v: usize) -> bool {
+        set[v / 64] >> (v % 64) & 1 == 1
+    }
+
+    /// Whether the arc `a -> b` may be reversed: `a` takes a parent and no other child of `a`
+    /// reaches `b`.
+    fn reversible(&self, a: usize, b: usize) -> bool {
+        let w = self.words;
+        self.takes_parent(a)
+            && !self
+                .dag
+                .children(a)
+                .iter()
+                .any(|&c| c != b && Self::bit(&self.desc[c * w..(c + 1) * w], b))
+    }
+
+    /// Whether `a -> b` (no arc yet, `a != b`) may be added: `b` takes a parent and is not
+    /// an ancestor of `a`.
+    fn addable(&self, a: usize, b: usize) -> bool {
+        let w = self.words;
+        Self::bit(&self.open, b) && !Self::bit(&self.anc[a * w..(a + 1) * w], b)
+    }
+
+    /// The moves of row `a`: a deletion per arc `a -> b`, a reversal per reversible one, and
+    /// an addition per open non-ancestor `b` other than `a` and its children (none of which
+    /// is an ancestor of `a` in a DAG).
+    fn row(&self, a: usize) -> usize {
+        let w = self.words;
+        let anc = &self.anc[a * w..(a + 1) * w];
+        let free: u32 = self
+            .open
+            .iter()
+            .zip(anc)
+            .map(|(&o, &x)| (o & !x).count_ones())
+            .sum();
+        let ch = self.dag.children(a);
+        let taken = ch
+            .iter()
+            .chain(std::iter::once(&a))
+            .filter(|&&c| Self::bit(&self.open, c))
+            .count();
+        let reversals = ch.iter().filter(|&&b| self.reversible(a, b)).count();
+        free as usize - taken + ch.len() + reversals
+    }
+
+    /// The `k`-th legal move (`k < total`), in [`legal_moves`]'s order.
+    fn nth(&self, mut k: usize) -> Move {
+        let mut a = 0;
+        while k >= self.rows[a] {
+            k -= self.rows[a];
+            a += 1;
+        }
+        let n = self.dag.n();
+        for b in (0..n).filter(|&b| b != a) {
+            if self.dag.has_edge(a, b) {
+                if k == 0 {
+                    return Move::Delete(a, b);
+                }
+                k -= 1;
+                if self.reversible(a, b) {
+                    if k == 0 {
+                        return Move::Reverse(a, b);
+                    }
+                    k -= 1;
+                }
+            } else if self.addable(a, b) {
+                if k == 0 {
+                    return Move::Add(a, b);
+                }
+                k -= 1;
+            }
+        }
+        unreachable!("row {a} holds fewer moves than counted")
+    }
+}
+
+/// Applies `moves` uniformly drawn legal moves to `dag` (move `k` of [`legal_moves`]'s list,
+/// `k` drawn uniformly; without arc constraints drawn from [`MoveCounts`], the same move).
 pub fn perturb<R: Rng>(dag: &Dag, constraints: &Constraints, moves: usize, rng: &mut R) -> Dag {
     let mut d = dag.clone();
+    let counted = COUNTED_DRAWS.load(std::sync::atomic::Ordering::Relaxed);
     for _ in 0..moves {
-        let legal = legal_moves(&d, constraints);
-        if legal.is_empty() {
-            break;
-        }
-        legal[rng.random_range(0..legal.len())].apply(&mut d);
+        let m = match counted.then(|| MoveCounts::new(&d, constraints)).flatten() {
+            Some(c) => {
+                if c.total == 0 {
+                    break;
+                }
+                c.nth(rng.random_range(0..c.total))
+            }
+            None => {
+                let legal = legal_moves(&d, constraints);
+                if legal.is_empty() {
+                    break;
+                }
+                legal[rng.random_range(0..legal.len())]
+            }
+        };
+        m.apply(&mut d);
     }
     d
 }
@@ -1473,6 +1646,66 @@ mod tests {
                 "perturbed, n = {n}"
             );
         }
+    }
+
+    /// The counted draw's moves are the list's, move for move, and so are whole perturbed
+    /// walks with and without it, on random DAGs with and without a parent bound.
+    #[test]
+    fn counted_draws_are_the_listed_moves() {
+        let mut rng = rng_from_seed(11);
+        let mut checked = 0;
+        for (n, arcs) in [
+            (1, 0),
+            (2, 1),
+            (3, 3),
+            (7, 12),
+            (30, 60),
+            (65, 150),
+            (130, 300),
+        ] {
+            for max_parents in [None, Some(1), Some(3)] {
+                let cons = Constraints {
+                    max_parents,
+                    ..Default::default()
+                };
+                let mut d = Dag::new(n);
+                for _ in 0..arcs {
+                    let (a, b) = (rng.random_range(0..n), rng.random_range(0..n));
+                    if cons.parents_ok(d.parents(b).len() + 1) {
+                        let _ = d.try_add_edge(a, b);
+                    }
+                }
+                for step in 0..4 {
+                    let legal = legal_moves(&d, &cons);
+                    let c = MoveCounts::new(&d, &cons).expect("no arc constraints");
+                    assert_eq!(
+                        c.total,
+                        legal.len(),
+                        "n = {n}, {max_parents:?}, step {step}"
+                    );
+                    for (k, m) in legal.iter().enumerate() {
+                        assert_eq!(c.nth(k), *m, "n = {n}, k = {k}");
+                        checked += 1;
+                    }
+                    d = perturb(&d, &cons, 5, &mut rng);
+                }
+                let seed = rng.random::<u64>();
+                let mut walks = Vec::new();
+                for on in [false, true] {
+                    set_counted_draws(on);
+                    walks.push(perturb(&d, &cons, 40, &mut rng_from_seed(seed)));
+                }
+                set_counted_draws(true);
+                assert_eq!(walks[0], walks[1], "n = {n}, {max_parents:?}");
+            }
+        }
+        assert!(checked > 100_000, "{checked}");
+        // Arc constraints take the listed path.
+        let cons = Constraints {
+            forbidden: vec![(0, 1)],
+            ..Default::default()
+        };
+        assert!(MoveCounts::new(&Dag::new(3), &cons).is_none());
     }
 
     #[test]

@@ -184,22 +184,61 @@ impl std::fmt::Display for ScoreKind {
 /// depend on the order of the parents (which orders the configurations) nor on whether the
 /// table is dense or sparse: the same family read in any column order scores the same bits.
 pub fn log_likelihood(c: &FamilyCounts) -> f64 {
+    let table = LN_TABLE.load(std::sync::atomic::Ordering::Relaxed);
+    let ln = ln_counts();
+    // A count's logarithm: from the table for whole counts below its length (the same
+    // bits: the table holds `(k as f64).ln()`), else computed.
+    let log = |x: f64| -> f64 {
+        let k = x as usize;
+        if table && k < LN_COUNTS && k as f64 == x {
+            ln[k]
+        } else {
+            x.ln()
+        }
+    };
     let mut ll = OrderFreeSum::new();
     for row in c.rows() {
         let nij: f64 = row.sum();
         if nij <= 0.0 {
             continue;
         }
-        let ln_nij = nij.ln();
+        let ln_nij = log(nij);
         let mut t = 0.0;
         for (_, n) in row.nonzero() {
             if n > 0.0 {
-                t += n * (n.ln() - ln_nij);
+                t += n * (log(n) - ln_nij);
             }
         }
         ll.add(t);
     }
     ll.value()
+}
+
+/// Whole counts below this have their logarithm looked up ([`ln_counts`]): 64 KiB, most
+/// cells and many configurations of the families a search scores.
+const LN_COUNTS: usize = 8192;
+
+/// `ln_counts()[k]` is `(k as f64).ln()`, computed once.
+fn ln_counts() -> &'static [f64; LN_COUNTS] {
+    static LN: std::sync::OnceLock<Box<[f64; LN_COUNTS]>> = std::sync::OnceLock::new();
+    LN.get_or_init(|| {
+        let mut t = Box::new([0.0; LN_COUNTS]);
+        for (k, x) in t.iter_mut().enumerate() {
+            *x = (k as f64).ln();
+        }
+        t
+    })
+}
+
+/// Whether [`log_likelihood`] looks whole counts' logarithms up (the default) or computes
+/// each; the bits are the same, so this only changes speed (for benchmarks).
+static LN_TABLE: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
+
+/// Sets whether [`log_likelihood`] takes the logarithms of whole counts from a table
+/// (`true`, the default) or computes them; the scores' bits are the same either way.
+#[doc(hidden)]
+pub fn set_ln_table(on: bool) {
+    LN_TABLE.store(on, std::sync::atomic::Ordering::Relaxed);
 }
 
 fn dirichlet(c: &FamilyCounts, a_jk: f64) -> f64 {
@@ -240,6 +279,40 @@ pub fn local_score(kind: ScoreKind, c: &FamilyCounts, n: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The table holds the computed logarithms, and log-likelihoods of whole, large and
+    /// fractional counts have the same bits with the table on and off.
+    #[test]
+    fn looked_up_logarithms_give_the_same_bits() {
+        let ln = ln_counts();
+        for (k, &x) in ln.iter().enumerate() {
+            assert_eq!(x.to_bits(), (k as f64).ln().to_bits(), "k = {k}");
+        }
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            seed ^= seed << 13;
+            seed ^= seed >> 7;
+            seed ^= seed << 17;
+            seed
+        };
+        for case in 0..2000 {
+            let (r, q) = (2 + (next() % 3) as usize, 1 + (next() % 9) as usize);
+            let table: Vec<f64> = (0..r * q)
+                .map(|_| match (case % 4, next() % 5) {
+                    (_, 0) => 0.0,
+                    (1, _) => (next() % 20_000) as f64,
+                    (2, _) => (next() % 400) as f64 + 0.25,
+                    _ => (next() % 600) as f64,
+                })
+                .collect();
+            let c = counts(r, q as f64, table);
+            set_ln_table(false);
+            let computed = log_likelihood(&c);
+            set_ln_table(true);
+            let looked_up = log_likelihood(&c);
+            assert_eq!(computed.to_bits(), looked_up.to_bits(), "case {case}");
+        }
+    }
 
     fn counts(r: usize, q: f64, table: Vec<f64>) -> FamilyCounts {
         FamilyCounts {

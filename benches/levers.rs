@@ -369,8 +369,8 @@ fn kernels(data: &Dataset, cons: &Constraints, rounds: usize) {
     for round in 0..rounds {
         for (k, kernel) in [Kernel::Lookup, Kernel::HarleySeal].into_iter().enumerate() {
             set_kernel(kernel);
-            let scorer = Scorer::new(&data, ScoreKind::Bic);
-            let ctx = LearnContext::new(&scorer, &cons);
+            let scorer = Scorer::new(data, ScoreKind::Bic);
+            let ctx = LearnContext::new(&scorer, cons);
             let (cpu, t) = (cpu_seconds(), Instant::now());
             let r = Algo::Hc(HcParams::default()).learn(&ctx).expect("hc");
             let (wall, cpu) = (t.elapsed().as_secs_f64(), cpu_seconds() - cpu);
@@ -396,9 +396,9 @@ fn kernels(data: &Dataset, cons: &Constraints, rounds: usize) {
 
 /// Part 2: the move selections on a warm cache, 1 and 2 threads.
 fn selections(data: &Dataset, cons: &Constraints, seeds: u64) {
-    let scorer = Scorer::new(&data, ScoreKind::Bic);
+    let scorer = Scorer::new(data, ScoreKind::Bic);
     let run = |seed: u64| {
-        let mut ctx = LearnContext::new(&scorer, &cons);
+        let mut ctx = LearnContext::new(&scorer, cons);
         ctx.seed = seed;
         Algo::Hc(HcParams::default()).learn(&ctx).expect("hc")
     };
@@ -478,7 +478,7 @@ fn ensembles(data: &Dataset, rounds: usize) {
                     cache: CacheMode::Shared,
                 };
                 let (cpu, t) = (cpu_seconds(), Instant::now());
-                let r = run_ensemble(&data, &spec, &opts, None, None).expect("ensemble");
+                let r = run_ensemble(data, &spec, &opts, None, None).expect("ensemble");
                 let (wall, cpu) = (t.elapsed().as_secs_f64(), cpu_seconds() - cpu);
                 cpu_sum[k] += cpu;
                 wall_sum[k] += wall;

@@ -1811,9 +1811,11 @@ mod tests {
             let net = random_net(nodes, seed, 3, &[0, 1, 1, 2, 2, 3]);
             let data = crate::network::sample::sample(&net, rows, seed).unwrap();
             let scorer = Scorer::new(&data, ScoreKind::Bic);
-            let mut cons = Constraints::default();
-            cons.forbidden = vec![(1, 2), (4, 3)];
-            cons.max_parents = Some(3);
+            let cons = Constraints {
+                forbidden: vec![(1, 2), (4, 3)],
+                max_parents: Some(3),
+                ..Default::default()
+            };
             for (start_seed, kicks) in [(0, 0), (1, nodes), (2, 3 * nodes)] {
                 let mut rng = rng_from_seed(start_seed);
                 let start = perturb(&Dag::new(nodes), &cons, kicks, &mut rng);

@@ -297,7 +297,8 @@ pub fn run_ensemble_only(
     });
     let keys = variant_keys(&plan, &wanted);
     check_variant_memory(data, &plan, &keys)?;
-    let variants = build_variants(data, &plan, spec.seed, &keys);
+    let lazy = lazy_variants(&plan, &wanted, &keys);
+    let variants = build_variants(data, &plan, spec.seed, &keys, &lazy);
     let engine = Engine {
         spec,
         options,
@@ -315,6 +316,8 @@ pub fn run_ensemble_only(
             .map(|s| local_constraints(&spec.constraints, s))
             .collect(),
         per_run_stats: Mutex::new(CacheStats::default()),
+        lazy,
+        lazy_stats: Mutex::new(CacheStats::default()),
         events: &events,
         cancel,
     };
@@ -409,28 +412,67 @@ fn check_variant_memory(
     )
 }
 
-/// The data of each variant: the subset's columns, resampled with the resample's seed.
+/// Which variants are resampled by the run that uses them, and dropped with its scorer when
+/// it ends: the bootstrap resamples that only one wanted run uses (`--bootstrap B` without
+/// restarts or roots). Built up front, 1 000 resamples of 20 000 rows × 200 nodes would
+/// hold 4 GB of codes and 1 000 caches until the end; built per run, only the running ones
+/// are held. The data are the same rows either way, so results are the same.
+fn lazy_variants(plan: &RunPlan, wanted: &[bool], keys: &[(usize, Option<usize>)]) -> Vec<bool> {
+    if !LAZY_RESAMPLES.load(Ordering::Relaxed) {
+        return vec![false; keys.len()];
+    }
+    let mut uses = vec![0usize; keys.len()];
+    for r in plan.runs.iter().filter(|r| wanted[r.index]) {
+        if let Ok(k) = keys.binary_search(&(r.subset, r.resample)) {
+            uses[k] += 1;
+        }
+    }
+    keys.iter()
+        .zip(uses)
+        .map(|(&(_, b), u)| b.is_some() && u == 1)
+        .collect()
+}
+
+/// Whether one-run resamples are built by their runs ([`lazy_variants`], the default) or
+/// all up front; the results are the same, so this only changes memory (for benchmarks).
+static LAZY_RESAMPLES: AtomicBool = AtomicBool::new(true);
+
+/// Sets whether an ensemble builds each bootstrap resample that only one run uses in that run
+/// (`true`, the default) or all of them before the first run; results are the same.
+#[doc(hidden)]
+pub fn set_lazy_resamples(on: bool) {
+    LAZY_RESAMPLES.store(on, Ordering::Relaxed);
+}
+
+/// The data of each variant: the subset's columns, resampled with the resample's seed (a
+/// lazy variant, [`lazy_variants`], keeps the subset's columns, which share the data's, and
+/// is resampled by its run).
 fn build_variants(
     data: &Dataset,
     plan: &RunPlan,
     seed: u64,
     keys: &[(usize, Option<usize>)],
+    lazy: &[bool],
 ) -> Vec<Dataset> {
     keys.iter()
-        .map(|&(s, b)| {
+        .zip(lazy)
+        .map(|(&(s, b), &lazy)| {
             let sub = data.select_nodes(&plan.subsets[s]);
             match b {
-                None => sub,
-                Some(b) => {
-                    let mut rng = rng_from_seed(resample_seed(seed, b));
-                    let rows: Vec<usize> = (0..sub.rows())
-                        .map(|_| rng.random_range(0..sub.rows()))
-                        .collect();
-                    sub.take_rows(&rows)
-                }
+                Some(b) if !lazy => resample(&sub, seed, b),
+                _ => sub,
             }
         })
         .collect()
+}
+
+/// Bootstrap resample `b` of `sub`'s rows under the ensemble's `seed`.
+fn resample(sub: &Dataset, seed: u64, b: usize) -> Dataset {
+    let mut rng = rng_from_seed(resample_seed(seed, b));
+    let rows: Vec<usize> = (0..sub.rows())
+        .map(|_| rng.random_range(0..sub.rows()))
+        .collect();
+    sub.take_rows(&rows)
 }
 
 /// Everything a worker needs to execute runs: the variants, their shared scorers and MWST
@@ -446,6 +488,12 @@ struct Engine<'e, 'd> {
     locals: Vec<Constraints>,
     /// Statistics of the per-run caches (mode [`CacheMode::PerRun`]), summed as runs end.
     per_run_stats: Mutex<CacheStats>,
+    /// The variants resampled per run ([`lazy_variants`]).
+    lazy: Vec<bool>,
+    /// The summed statistics of the lazy variants' scorers (modes [`CacheMode::Shared`] and
+    /// [`CacheMode::Off`]) as their runs end: what they would report at the end had they
+    /// been kept.
+    lazy_stats: Mutex<CacheStats>,
     events: &'e Events,
     cancel: Option<&'e AtomicBool>,
 }
@@ -470,16 +518,42 @@ impl Engine<'_, '_> {
             .binary_search(&(run.subset, run.resample))
             .unwrap_or(0);
         let started = Instant::now();
+        let lazy = self.lazy[vi];
+        let resampled;
+        let (data, lazy_weights) = match run.resample {
+            Some(b) if lazy => {
+                resampled = resample(&self.variants[vi], self.spec.seed, b);
+                (&resampled, OnceLock::new())
+            }
+            _ => (&self.variants[vi], OnceLock::new()),
+        };
+        let weights = if lazy {
+            &lazy_weights
+        } else {
+            &self.weights[vi]
+        };
         let own;
         let scorer: &Scorer = match self.options.cache {
             CacheMode::PerRun => {
-                own = Scorer::new(&self.variants[vi], self.spec.score);
+                own = Scorer::new(data, self.spec.score);
+                &own
+            }
+            _ if lazy => {
+                own = Scorer::with_cache(
+                    data,
+                    self.spec.score,
+                    self.options.cache == CacheMode::Shared,
+                );
                 &own
             }
             _ => &self.scorers[vi],
         };
-        let result = catch_unwind(AssertUnwindSafe(|| self.learn(run, vi, scorer)));
+        let result = catch_unwind(AssertUnwindSafe(|| self.learn(run, data, weights, scorer)));
         let cache = scorer.stats();
+        if lazy && self.options.cache != CacheMode::PerRun {
+            let mut t = self.lazy_stats.lock().unwrap_or_else(|e| e.into_inner());
+            t.add(&cache);
+        }
         if self.options.cache == CacheMode::PerRun {
             let mut t = self.per_run_stats.lock().unwrap_or_else(|e| e.into_inner());
             t.hits += cache.hits;
@@ -502,7 +576,13 @@ impl Engine<'_, '_> {
 
     /// The run's learner on its seeded internal order, its result mapped back to the
     /// subset's order and scored there.
-    fn learn(&self, run: &RunSpec, vi: usize, scorer: &Scorer) -> Result<LearnResult> {
+    fn learn(
+        &self,
+        run: &RunSpec,
+        data: &Dataset,
+        weights: &OnceLock<Vec<f64>>,
+        scorer: &Scorer,
+    ) -> Result<LearnResult> {
         let subset = &self.plan.subsets[run.subset];
         let local_root = run.root.and_then(|g| subset.iter().position(|&x| x == g));
         let last = Mutex::new(Instant::now() - Duration::from_secs(1));
@@ -517,7 +597,7 @@ impl Engine<'_, '_> {
                 });
             }
         };
-        let int = Internal::new(&self.variants[vi], run.seed);
+        let int = Internal::new(data, run.seed);
         let inner = int.scorer(scorer);
         let constraints = int.constraints(&self.locals[run.subset]);
         let ctx = LearnContext {
@@ -528,7 +608,7 @@ impl Engine<'_, '_> {
             cancel: self.cancel,
         };
         let root = local_root.map(|r| int.to_inner(r));
-        run_algo(self.spec, run, root, &ctx, &int, &self.weights[vi], scorer).map(|r| {
+        run_algo(self.spec, run, root, &ctx, &int, weights, scorer).map(|r| {
             let mut r = int.result_out(r);
             r.score = scorer.total(&r.dag);
             r
@@ -579,6 +659,7 @@ impl Engine<'_, '_> {
     /// per-run caches' (hits, misses and evictions summed; entries and bytes of the largest).
     fn cache_stats(&self) -> CacheStats {
         let mut cache = *self.per_run_stats.lock().unwrap_or_else(|e| e.into_inner());
+        cache.add(&self.lazy_stats.lock().unwrap_or_else(|e| e.into_inner()));
         for s in &self.scorers {
             cache.add(&s.stats());
         }
@@ -730,5 +811,93 @@ mod tests {
         assert_eq!(t, cores * THREADS_PER_CORE);
         assert!(note.unwrap().contains("per core"));
         assert_eq!(effective_threads(1, 10), (1, None));
+    }
+
+    /// One-run resamples built by their runs give the results, matrices and cache totals of
+    /// resamples built up front, in every cache mode and on 1 and 2 threads; variants with
+    /// several runs stay eager.
+    #[test]
+    fn resamples_built_per_run_give_the_same_results() {
+        use crate::ensemble::plan::{Roots, Subsets};
+        use crate::score::ScoreKind;
+        // Eight ternary nodes, each a noisy copy of an earlier one (seeded xorshift).
+        let mut x = 0x2545_f491_4f6c_dd1du64;
+        let mut next = move || {
+            x ^= x << 13;
+            x ^= x >> 7;
+            x ^= x << 17;
+            x
+        };
+        let (n, rows) = (8, 600);
+        let mut codes: Vec<Vec<usize>> = Vec::new();
+        for v in 0..n {
+            let col = (0..rows)
+                .map(|r| match v {
+                    0 => (next() % 3) as usize,
+                    _ if next() % 4 == 0 => (next() % 3) as usize,
+                    _ => codes[(v - 1) / 2][r],
+                })
+                .collect();
+            codes.push(col);
+        }
+        let data = Dataset::new(
+            (0..n).map(|v| format!("V{v}")).collect(),
+            vec![vec!["a".into(), "b".into(), "c".into()]; n],
+            codes,
+        )
+        .unwrap();
+        let mk = |algo: &str, restarts: usize| EnsembleSpec {
+            algo: Algo::from_name(algo).unwrap(),
+            score: ScoreKind::Bic,
+            roots: Roots::Default,
+            restarts,
+            bootstrap: Some(6),
+            subsets: Subsets::All,
+            constraints: Constraints::default(),
+            seed: 4,
+        };
+        let plan = mk("hc", 1).plan(data.names()).unwrap();
+        let wanted = vec![true; plan.runs.len()];
+        let keys = variant_keys(&plan, &wanted);
+        assert_eq!(lazy_variants(&plan, &wanted, &keys), vec![true; 6]);
+        let plan2 = mk("hc", 2).plan(data.names()).unwrap();
+        let wanted2 = vec![true; plan2.runs.len()];
+        let keys2 = variant_keys(&plan2, &wanted2);
+        assert_eq!(lazy_variants(&plan2, &wanted2, &keys2), vec![false; 6]);
+        for algo in ["hc", "gs-mwst"] {
+            let spec = mk(algo, 1);
+            for (threads, cache) in [
+                (1, CacheMode::Shared),
+                (2, CacheMode::Shared),
+                (2, CacheMode::PerRun),
+                (2, CacheMode::Off),
+            ] {
+                let mut got = Vec::new();
+                for lazy in [false, true] {
+                    set_lazy_resamples(lazy);
+                    let r = run_ensemble(&data, &spec, &RunOptions { threads, cache }, None, None)
+                        .unwrap();
+                    set_lazy_resamples(true);
+                    assert_eq!(r.finished(), 6);
+                    let m = r
+                        .matrix(data.names().to_vec(), Weighting::Uniform, Counting::Dag)
+                        .unwrap();
+                    let runs: Vec<(Vec<(usize, usize)>, u64)> = r
+                        .outcomes
+                        .iter()
+                        .map(|x| match x {
+                            Outcome::Done { dag, score, .. } => (dag.edges(), score.to_bits()),
+                            _ => panic!("{algo}: a run did not finish"),
+                        })
+                        .collect();
+                    let bits: Vec<u64> = m.share.iter().flatten().map(|x| x.to_bits()).collect();
+                    // Misses and entries do not depend on the thread that computes a
+                    // family; on one thread neither do hits.
+                    let c = r.cache;
+                    got.push((runs, bits, c.misses + c.hits, c.entries));
+                }
+                assert!(got[0] == got[1], "{algo}, {threads} threads, {cache:?}");
+            }
+        }
     }
 }

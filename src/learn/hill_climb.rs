@@ -280,15 +280,188 @@ fn descendants(dag: &Dag) -> Vec<u64> {
     desc
 }
 
-/// Applies `moves` uniformly drawn legal moves to `dag`.
+/// Row `v` of the result (`n.div_ceil(64)` words from `v * words`) is the set of nodes with
+/// a path of one or more arcs to `v`, built parents first in topological order.
+fn ancestors(dag: &Dag) -> Vec<u64> {
+    let n = dag.n();
+    let words = n.div_ceil(64);
+    let mut anc = vec![0u64; n * words];
+    for &v in &dag.topological_order() {
+        for &p in dag.parents(v) {
+            anc[v * words + p / 64] |= 1 << (p % 64);
+            for w in 0..words {
+                let x = anc[p * words + w];
+                anc[v * words + w] |= x;
+            }
+        }
+    }
+    anc
+}
+
+/// The legal moves of a DAG under constraints that name no arcs (only a parent bound),
+/// counted per row `a` (the moves `(a, b)`, in [`legal_moves`]'s order) without listing
+/// them, so that a uniform draw picks the `k`-th from the counts and one row's scan: the
+/// same move as indexing the list, at n²/64 word operations instead of n² pair checks and a
+/// list of tens of thousands of moves per draw.
+struct MoveCounts<'d> {
+    dag: &'d Dag,
+    words: usize,
+    desc: Vec<u64>,
+    anc: Vec<u64>,
+    /// The nodes that may take one more parent.
+    open: Vec<u64>,
+    /// The moves of each row ([`MoveCounts::row`]).
+    rows: Vec<usize>,
+    /// Their sum: the length of [`legal_moves`]'s list.
+    total: usize,
+    max_parents: Option<usize>,
+}
+
+/// Whether [`perturb`] draws from [`MoveCounts`] (the default) or indexes [`legal_moves`]'s
+/// list; the draws are the same, so this only changes speed (for benchmarks).
+static COUNTED_DRAWS: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
+
+/// Sets whether [`perturb`] draws its moves from per-row counts (`true`, the default) or from
+/// the full list of [`legal_moves`]; the drawn moves are the same either way.
+#[doc(hidden)]
+pub fn set_counted_draws(on: bool) {
+    COUNTED_DRAWS.store(on, std::sync::atomic::Ordering::Relaxed);
+}
+
+impl<'d> MoveCounts<'d> {
+    /// The counts, or `None` when the constraints forbid or require arcs.
+    fn new(dag: &'d Dag, constraints: &Constraints) -> Option<MoveCounts<'d>> {
+        if !constraints.forbidden.is_empty() || !constraints.required.is_empty() {
+            return None;
+        }
+        let n = dag.n();
+        let words = n.div_ceil(64);
+        let mut m = MoveCounts {
+            dag,
+            words,
+            desc: descendants(dag),
+            anc: ancestors(dag),
+            open: vec![0u64; words],
+            rows: Vec::with_capacity(n),
+            total: 0,
+            max_parents: constraints.max_parents,
+        };
+        for b in 0..n {
+            if m.takes_parent(b) {
+                m.open[b / 64] |= 1 << (b % 64);
+            }
+        }
+        for a in 0..n {
+            let c = m.row(a);
+            m.rows.push(c);
+            m.total += c;
+        }
+        Some(m)
+    }
+
+    fn takes_parent(&self, v: usize) -> bool {
+        self.max_parents
+            .is_none_or(|mp| self.dag.parents(v).len() < mp)
+    }
+
+    fn bit(set: &[u64], v: usize) -> bool {
+        set[v / 64] >> (v % 64) & 1 == 1
+    }
+
+    /// Whether the arc `a -> b` may be reversed: `a` takes a parent and no other child of `a`
+    /// reaches `b`.
+    fn reversible(&self, a: usize, b: usize) -> bool {
+        let w = self.words;
+        self.takes_parent(a)
+            && !self
+                .dag
+                .children(a)
+                .iter()
+                .any(|&c| c != b && Self::bit(&self.desc[c * w..(c + 1) * w], b))
+    }
+
+    /// Whether `a -> b` (no arc yet, `a != b`) may be added: `b` takes a parent and is not
+    /// an ancestor of `a`.
+    fn addable(&self, a: usize, b: usize) -> bool {
+        let w = self.words;
+        Self::bit(&self.open, b) && !Self::bit(&self.anc[a * w..(a + 1) * w], b)
+    }
+
+    /// The moves of row `a`: a deletion per arc `a -> b`, a reversal per reversible one, and
+    /// an addition per open non-ancestor `b` other than `a` and its children (none of which
+    /// is an ancestor of `a` in a DAG).
+    fn row(&self, a: usize) -> usize {
+        let w = self.words;
+        let anc = &self.anc[a * w..(a + 1) * w];
+        let free: u32 = self
+            .open
+            .iter()
+            .zip(anc)
+            .map(|(&o, &x)| (o & !x).count_ones())
+            .sum();
+        let ch = self.dag.children(a);
+        let taken = ch
+            .iter()
+            .chain(std::iter::once(&a))
+            .filter(|&&c| Self::bit(&self.open, c))
+            .count();
+        let reversals = ch.iter().filter(|&&b| self.reversible(a, b)).count();
+        free as usize - taken + ch.len() + reversals
+    }
+
+    /// The `k`-th legal move (`k < total`), in [`legal_moves`]'s order.
+    fn nth(&self, mut k: usize) -> Move {
+        let mut a = 0;
+        while k >= self.rows[a] {
+            k -= self.rows[a];
+            a += 1;
+        }
+        let n = self.dag.n();
+        for b in (0..n).filter(|&b| b != a) {
+            if self.dag.has_edge(a, b) {
+                if k == 0 {
+                    return Move::Delete(a, b);
+                }
+                k -= 1;
+                if self.reversible(a, b) {
+                    if k == 0 {
+                        return Move::Reverse(a, b);
+                    }
+                    k -= 1;
+                }
+            } else if self.addable(a, b) {
+                if k == 0 {
+                    return Move::Add(a, b);
+                }
+                k -= 1;
+            }
+        }
+        unreachable!("row {a} holds fewer moves than counted")
+    }
+}
+
+/// Applies `moves` uniformly drawn legal moves to `dag` (move `k` of [`legal_moves`]'s list,
+/// `k` drawn uniformly; without arc constraints drawn from [`MoveCounts`], the same move).
 pub fn perturb<R: Rng>(dag: &Dag, constraints: &Constraints, moves: usize, rng: &mut R) -> Dag {
     let mut d = dag.clone();
+    let counted = COUNTED_DRAWS.load(std::sync::atomic::Ordering::Relaxed);
     for _ in 0..moves {
-        let legal = legal_moves(&d, constraints);
-        if legal.is_empty() {
-            break;
-        }
-        legal[rng.random_range(0..legal.len())].apply(&mut d);
+        let m = match counted.then(|| MoveCounts::new(&d, constraints)).flatten() {
+            Some(c) => {
+                if c.total == 0 {
+                    break;
+                }
+                c.nth(rng.random_range(0..c.total))
+            }
+            None => {
+                let legal = legal_moves(&d, constraints);
+                if legal.is_empty() {
+                    break;
+                }
+                legal[rng.random_range(0..legal.len())]
+            }
+        };
+        m.apply(&mut d);
     }
     d
 }
@@ -345,6 +518,18 @@ impl Tracker {
 
 /// Zobrist keys: one random 64-bit key per ordered pair (fixed seed: independent of the run's
 /// seed, they only identify structures).
+/// Whether [`Engine::best_move`] skips the columns whose bound cannot beat the best move so
+/// far (the default), or scans every pair (kept for the benchmark that times both; the
+/// chosen move is the same either way).
+static MOVE_PRUNING: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
+
+/// Sets whether hill climbing's move selection prunes by column bounds (the default) or
+/// scans all n² pairs, for benchmarks: the moves chosen, and so the DAGs, are the same.
+#[doc(hidden)]
+pub fn set_move_pruning(on: bool) {
+    MOVE_PRUNING.store(on, std::sync::atomic::Ordering::Relaxed);
+}
+
 fn zobrist(n: usize) -> Vec<u64> {
     let mut rng = rng_from_seed(0x5eed_7ab0);
     (0..n * n).map(|_| rng.random()).collect()
@@ -404,6 +589,14 @@ struct Engine<'c, 'a> {
     /// The columns of `a` and `b` after a trial reversal of the covered arc `a -> b`, with
     /// `a`'s parents at the time (see [`Engine::trial_reverse`]).
     trials: HashMap<(usize, usize), Trial>,
+    /// `bound[j]`: the largest `toggle[i * n + j] - local[j]` over the usable (finite, not
+    /// pending) entries of column `j`, `-inf` if none: no deletion or addition into `j`
+    /// gains more (see [`Engine::best_move`]).
+    bound: Vec<f64>,
+    /// `local[j]` when `bound[j]` was computed.
+    bound_local: Vec<f64>,
+    /// Columns whose entries changed since their bound was computed.
+    bound_dirty: Vec<bool>,
 }
 
 impl<'c, 'a> Engine<'c, 'a> {
@@ -444,6 +637,9 @@ impl<'c, 'a> Engine<'c, 'a> {
             pending: vec![false; n * n],
             pending_count: 0,
             trials: HashMap::new(),
+            bound: vec![f64::NEG_INFINITY; n],
+            bound_local: vec![f64::NAN; n],
+            bound_dirty: vec![true; n],
         };
         e.build_reach();
         for j in 0..n {
@@ -502,6 +698,7 @@ impl<'c, 'a> Engine<'c, 'a> {
             self.toggle[k] = x;
             self.pending[k] = false;
             self.pending_count -= 1;
+            self.bound_dirty[k % n] = true;
         }
     }
 
@@ -579,6 +776,7 @@ impl<'c, 'a> Engine<'c, 'a> {
             }
             self.toggle[i * n + j] = x;
         }
+        self.bound_dirty[j] = true;
     }
 
     /// The per-row table index of `j`'s current family (child fastest, then the parents in
@@ -694,8 +892,115 @@ impl<'c, 'a> Engine<'c, 'a> {
         }
     }
 
-    /// The best legal move and its delta, skipping moves to a structure in `tabu`.
+    /// The best legal move and its delta, skipping moves to a structure in `tabu`: the
+    /// first move in the order of pairs `(i, j)` (`i` slowest) whose delta exceeds the best
+    /// before it by more than the tolerance, as in [`Engine::best_move_scan`].
+    ///
+    /// Instead of scanning all n² pairs it keeps per child `j` a bound on the deltas of the
+    /// deletions and additions into `j` (`bound`, recomputed only for the columns whose
+    /// entries or local score changed), and scans for each `i` only the columns whose bound
+    /// beats the best move found so far by more than the tolerance (a list that shrinks as
+    /// the best grows) together with `i`'s children (the reversals, whose delta is the sum
+    /// of two columns' entries). A skipped pair's moves would have been rejected by the
+    /// scan, so the chosen move, ties included, is the scan's (tested against it).
     fn best_move(&mut self, tabu: Option<&VecDeque<u64>>) -> Option<(Move, f64)> {
+        if MOVE_PRUNING.load(std::sync::atomic::Ordering::Relaxed) {
+            self.best_move_pruned(tabu)
+        } else {
+            self.best_move_scan(tabu)
+        }
+    }
+
+    /// [`Engine::best_move`] by the column bounds.
+    fn best_move_pruned(&mut self, tabu: Option<&VecDeque<u64>>) -> Option<(Move, f64)> {
+        self.fill_needed();
+        self.refresh_bounds();
+        let n = self.n;
+        let tol = improvement_epsilon(self.total());
+        let mut best: Option<(Move, f64)> = None;
+        let consider = |best: &mut Option<(Move, f64)>, m: Move, d: f64, s: &Self| {
+            if best.is_some_and(|(_, b)| d <= b + tol) {
+                return;
+            }
+            if let Some(t) = tabu {
+                if t.contains(&s.move_hash(m)) {
+                    return;
+                }
+            }
+            *best = Some((m, d));
+        };
+        // Columns that may hold an accepted deletion or addition, ascending.
+        let mut active: Vec<usize> = (0..n)
+            .filter(|&j| self.bound[j] > f64::NEG_INFINITY)
+            .collect();
+        let beats = |best: &Option<(Move, f64)>, x: f64| best.is_none_or(|(_, b)| x > b + tol);
+        for i in 0..n {
+            let children = self.dag.children(i);
+            let before = best.map(|(_, d)| d.to_bits());
+            let (mut a, mut c) = (0, 0);
+            loop {
+                let ja = active.get(a).copied().unwrap_or(usize::MAX);
+                let jc = children.get(c).copied().unwrap_or(usize::MAX);
+                let j = ja.min(jc);
+                if j == usize::MAX {
+                    break;
+                }
+                a += usize::from(ja == j);
+                c += usize::from(jc == j);
+                let edge = jc == j;
+                if !edge && !beats(&best, self.bound[j]) {
+                    continue;
+                }
+                let lj = self.local[j];
+                let t = self.toggle[i * n + j];
+                if t == f64::NEG_INFINITY || self.pending[i * n + j] {
+                    continue;
+                }
+                if edge {
+                    consider(&mut best, Move::Delete(i, j), t - lj, self);
+                    let t2 = self.toggle[j * n + i];
+                    if t2 != f64::NEG_INFINITY
+                        && !self.pending[j * n + i]
+                        && !children.iter().any(|&c| c != j && self.reaches(c, j))
+                    {
+                        let d = (t - lj) + (t2 - self.local[i]);
+                        consider(&mut best, Move::Reverse(i, j), d, self);
+                    }
+                } else if !self.reaches(j, i) {
+                    consider(&mut best, Move::Add(i, j), t - lj, self);
+                }
+            }
+            if best.map(|(_, d)| d.to_bits()) != before {
+                active.retain(|&j| beats(&best, self.bound[j]));
+            }
+        }
+        best
+    }
+
+    /// Recomputes the bounds of the columns that changed (see [`Engine::bound`]).
+    fn refresh_bounds(&mut self) {
+        let n = self.n;
+        for j in 0..n {
+            let lj = self.local[j];
+            if !self.bound_dirty[j] && self.bound_local[j].to_bits() == lj.to_bits() {
+                continue;
+            }
+            let mut b = f64::NEG_INFINITY;
+            for i in 0..n {
+                let t = self.toggle[i * n + j];
+                if t != f64::NEG_INFINITY && !self.pending[i * n + j] && t - lj > b {
+                    b = t - lj;
+                }
+            }
+            self.bound[j] = b;
+            self.bound_local[j] = lj;
+            self.bound_dirty[j] = false;
+        }
+    }
+
+    /// [`Engine::best_move`] by a scan of every pair (the selection before the bounds, kept
+    /// for the benchmark and the test that compare the two).
+    fn best_move_scan(&mut self, tabu: Option<&VecDeque<u64>>) -> Option<(Move, f64)> {
         self.fill_needed();
         let n = self.n;
         let mut best: Option<(Move, f64)> = None;
@@ -937,6 +1242,7 @@ impl<'c, 'a> Engine<'c, 'a> {
                 e.toggle[k] = e.scorer.local(j, &t);
                 e.pending[k] = false;
                 e.pending_count -= 1;
+                e.bound_dirty[j] = true;
             }
             Some(e.toggle[k] - e.local[j])
         };
@@ -1021,6 +1327,7 @@ impl<'c, 'a> Engine<'c, 'a> {
             self.toggle[k] = c.toggle[i];
             self.pending[k] = c.pending[i];
         }
+        self.bound_dirty[j] = true;
     }
 
     /// What a trial reversal of `a -> b` changes, to undo it without rescoring.
@@ -1341,6 +1648,66 @@ mod tests {
         }
     }
 
+    /// The counted draw's moves are the list's, move for move, and so are whole perturbed
+    /// walks with and without it, on random DAGs with and without a parent bound.
+    #[test]
+    fn counted_draws_are_the_listed_moves() {
+        let mut rng = rng_from_seed(11);
+        let mut checked = 0;
+        for (n, arcs) in [
+            (1, 0),
+            (2, 1),
+            (3, 3),
+            (7, 12),
+            (30, 60),
+            (65, 150),
+            (130, 300),
+        ] {
+            for max_parents in [None, Some(1), Some(3)] {
+                let cons = Constraints {
+                    max_parents,
+                    ..Default::default()
+                };
+                let mut d = Dag::new(n);
+                for _ in 0..arcs {
+                    let (a, b) = (rng.random_range(0..n), rng.random_range(0..n));
+                    if cons.parents_ok(d.parents(b).len() + 1) {
+                        let _ = d.try_add_edge(a, b);
+                    }
+                }
+                for step in 0..4 {
+                    let legal = legal_moves(&d, &cons);
+                    let c = MoveCounts::new(&d, &cons).expect("no arc constraints");
+                    assert_eq!(
+                        c.total,
+                        legal.len(),
+                        "n = {n}, {max_parents:?}, step {step}"
+                    );
+                    for (k, m) in legal.iter().enumerate() {
+                        assert_eq!(c.nth(k), *m, "n = {n}, k = {k}");
+                        checked += 1;
+                    }
+                    d = perturb(&d, &cons, 5, &mut rng);
+                }
+                let seed = rng.random::<u64>();
+                let mut walks = Vec::new();
+                for on in [false, true] {
+                    set_counted_draws(on);
+                    walks.push(perturb(&d, &cons, 40, &mut rng_from_seed(seed)));
+                }
+                set_counted_draws(true);
+                assert_eq!(walks[0], walks[1], "n = {n}, {max_parents:?}");
+            }
+        }
+        assert!(checked > 100_000, "{checked}");
+        // Arc constraints take the listed path.
+        let cons = Constraints {
+            forbidden: vec![(0, 1)],
+            ..Default::default()
+        };
+        assert!(MoveCounts::new(&Dag::new(3), &cons).is_none());
+    }
+
     #[test]
     fn direct_counting_is_bit_identical_to_the_scorer() {
         let data = random_data(6, 500, 3);
@@ -1432,6 +1799,90 @@ mod tests {
     /// [`Engine::restore`] puts the table back. The improving moves found must include each
     /// kind the restricted search lists (additions into either end, deletions, reversals at
     /// the ends), so that leaving one out fails here.
+    /// The pruned move selection chooses the full scan's move (same move, same delta bits)
+    /// at every step of climbs from empty and perturbed starts, with and without a tabu
+    /// list and after trial reversals and their undoing; constraints (forbidden arcs,
+    /// max-parents) leave `-inf` entries. Hill climbing and tabu give the same DAG with
+    /// pruning on and off, on 1 and 2 threads.
+    #[test]
+    fn pruned_move_selection_is_the_full_scan() {
+        let mut steps = 0;
+        for (nodes, rows, seed) in [(30, 2000, 5), (70, 4000, 6)] {
+            let net = random_net(nodes, seed, 3, &[0, 1, 1, 2, 2, 3]);
+            let data = crate::network::sample::sample(&net, rows, seed).unwrap();
+            let scorer = Scorer::new(&data, ScoreKind::Bic);
+            let cons = Constraints {
+                forbidden: vec![(1, 2), (4, 3)],
+                max_parents: Some(3),
+                ..Default::default()
+            };
+            for (start_seed, kicks) in [(0, 0), (1, nodes), (2, 3 * nodes)] {
+                let mut rng = rng_from_seed(start_seed);
+                let start = perturb(&Dag::new(nodes), &cons, kicks, &mut rng);
+                let mut e = Engine::new(&scorer, &cons, start, zobrist(nodes), false);
+                let mut tabu = VecDeque::new();
+                loop {
+                    let scan = e.best_move_scan(None);
+                    assert_eq!(
+                        e.best_move_pruned(None).map(|(m, d)| (m, d.to_bits())),
+                        scan.map(|(m, d)| (m, d.to_bits()))
+                    );
+                    let tabu_scan = e.best_move_scan(Some(&tabu));
+                    assert_eq!(
+                        e.best_move_pruned(Some(&tabu))
+                            .map(|(m, d)| (m, d.to_bits())),
+                        tabu_scan.map(|(m, d)| (m, d.to_bits()))
+                    );
+                    steps += 1;
+                    let Some((m, d)) = scan else { break };
+                    if d <= improvement_epsilon(e.total()) {
+                        // At the optimum: a trial reversal and its undoing, checked once.
+                        let Some((a, b)) =
+                            e.dag.edges().into_iter().find(|&(a, b)| e.covered(a, b))
+                        else {
+                            break;
+                        };
+                        let saved = e.save(a, b);
+                        e.trial_reverse(a, b);
+                        let got = e.best_move_pruned(None).map(|(m, d)| (m, d.to_bits()));
+                        let want = e.best_move_scan(None).map(|(m, d)| (m, d.to_bits()));
+                        assert_eq!(got, want);
+                        e.restore(saved);
+                        let got = e.best_move_pruned(None).map(|(m, d)| (m, d.to_bits()));
+                        let want = e.best_move_scan(None).map(|(m, d)| (m, d.to_bits()));
+                        assert_eq!(got, want);
+                        break;
+                    }
+                    // The chosen move's structure becomes tabu, as in tabu search.
+                    tabu.push_back(e.move_hash(m));
+                    e.apply(m);
+                }
+            }
+            // Whole searches with the switch (the other tests see only a speed change).
+            let ctx = LearnContext::new(&scorer, &cons);
+            let run = |threads: usize, on: bool| {
+                set_move_pruning(on);
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                let r = pool.install(|| {
+                    let hc = learn_hc(&ctx, &HcParams::default()).unwrap();
+                    let tabu = learn_tabu(&ctx, &TabuParams::default()).unwrap();
+                    (hc.dag, hc.score.to_bits(), tabu.dag, tabu.score.to_bits())
+                });
+                set_move_pruning(true);
+                r
+            };
+            let want = run(1, false);
+            assert!(want.0.edge_count() > 0);
+            for threads in [1, 2] {
+                assert!(run(threads, true) == want, "{threads} threads");
+            }
+        }
+        assert!(steps > 60, "{steps}");
+    }
+
     #[test]
     fn trial_reversals_find_the_full_scans_move_and_undo_cleanly() {
         let cons = Constraints::default();

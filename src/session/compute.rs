@@ -378,14 +378,17 @@ pub fn threshold_matrix(
     })
 }
 
-/// Stage 3: matrix → DAG with the expert's edits ([`threshold_matrix`]); its score and SHD.
-pub fn threshold_stage(
+/// The session's edge settings (threshold, presence, forced and forbidden arcs by name)
+/// applied to `matrix` over the nodes `names` ([`threshold_matrix`]): the one threshold step
+/// of sessions, which [`threshold_stage`] and the TUI (before the data is prepared) share. A
+/// forced or forbidden arc naming a node not in `names` is an [`Error::Unknown`], never
+/// dropped.
+pub fn session_threshold(
     s: &Session,
-    data: &Dataset,
+    names: &[String],
     matrix: &EdgeMatrix,
     truth: Option<&Dag>,
-) -> Result<ThresholdOutcome> {
-    let names = data.names();
+) -> Result<ThresholdedMatrix> {
     let forced = index_arcs(names, &s.edges.forced)?;
     let forbidden = index_arcs(names, &s.edges.forbidden)?;
     let settings = ThresholdSettings {
@@ -394,7 +397,17 @@ pub fn threshold_stage(
         forced: &forced,
         forbidden: &forbidden,
     };
-    let out = threshold_matrix(matrix, names, &settings, truth)?;
+    threshold_matrix(matrix, names, &settings, truth)
+}
+
+/// Stage 3: matrix → DAG with the expert's edits ([`session_threshold`]); its score and SHD.
+pub fn threshold_stage(
+    s: &Session,
+    data: &Dataset,
+    matrix: &EdgeMatrix,
+    truth: Option<&Dag>,
+) -> Result<ThresholdOutcome> {
+    let out = session_threshold(s, data.names(), matrix, truth)?;
     let score_kind = s
         .learning
         .as_ref()

@@ -429,3 +429,130 @@ fn architecture_names_every_source_file() {
         "ARCHITECTURE.md does not name these source files: {missing:#?}"
     );
 }
+
+/// The cells of one Markdown table row; a `|` inside a code span does not split.
+fn row_cells(line: &str) -> Vec<String> {
+    let mut cells = Vec::new();
+    let mut cur = String::new();
+    let mut code = false;
+    for c in line.trim().trim_start_matches('|').chars() {
+        match c {
+            '`' => {
+                code = !code;
+                cur.push(c);
+            }
+            '|' if !code => cells.push(std::mem::take(&mut cur).trim().to_string()),
+            _ => cur.push(c),
+        }
+    }
+    if !cur.trim().is_empty() {
+        cells.push(cur.trim().to_string());
+    }
+    cells
+}
+
+/// The module map of ARCHITECTURE.md (the table under `## Module map`) as (module, files
+/// cell) pairs: a row with an empty module cell continues the module above, and a module
+/// cell's first code span names the module (`` `tui::update` `` for `src/tui/update/`,
+/// `` `crate` `` for `lib.rs` and `main.rs`).
+fn module_map(doc: &str) -> Vec<(String, String)> {
+    let start = doc
+        .find("\n## Module map")
+        .expect("ARCHITECTURE.md has a Module map");
+    let rest = &doc[start + 1..];
+    let end = rest[3..].find("\n## ").map_or(rest.len(), |e| e + 3);
+    let mut rows = Vec::new();
+    let mut module = String::new();
+    for line in rest[..end]
+        .lines()
+        .filter(|l| l.trim_start().starts_with('|'))
+    {
+        let cells = row_cells(line);
+        if cells.len() < 2 || cells[0] == "module" || cells[0].starts_with("---") {
+            continue;
+        }
+        if let Some(name) = cells[0].split('`').nth(1) {
+            module = name.to_string();
+        }
+        rows.push((module.clone(), cells[1].clone()));
+    }
+    rows
+}
+
+/// The files of the module map the checker finds missing, for a list of paths under `src/`.
+fn missing_from_map(doc: &str, files: &[String]) -> Vec<String> {
+    let rows = module_map(doc);
+    files
+        .iter()
+        .filter(|rel| {
+            let parts: Vec<&str> = rel.split('/').collect();
+            let (dirs, file) = parts.split_at(parts.len() - 1);
+            let module = if dirs.is_empty() {
+                match file[0] {
+                    "lib.rs" | "main.rs" => "crate".to_string(),
+                    f => f.trim_end_matches(".rs").to_string(),
+                }
+            } else {
+                dirs.join("::")
+            };
+            let name = format!("`{}`", file[0]);
+            !rows
+                .iter()
+                .any(|(m, cell)| *m == module && cell.contains(&name))
+        })
+        .cloned()
+        .collect()
+}
+
+#[test]
+fn the_module_map_checker_finds_a_file_left_out() {
+    let doc = "# x\n\n## Module map\n\n| module | files | holds |\n| --- | --- | --- |\n\
+               | `crate` | `lib.rs`, `main.rs` | roots |\n\
+               | `learn` | `mod.rs` | the `a | b` interface |\n\
+               | | `boss.rs`, `ges.rs` | learners |\n\
+               | `tui::update` | `common.rs` | shared |\n\n\
+               ## Next\n\n`tan.rs` in `learn` and `learn/k2.rs` elsewhere\n";
+    let files: Vec<String> = [
+        "lib.rs",
+        "main.rs",
+        "learn/mod.rs",
+        "learn/boss.rs",
+        "learn/ges.rs",
+        "learn/tan.rs",
+        "learn/k2.rs",
+        "tui/update/common.rs",
+        "tui/update/learn.rs",
+        "tui/common.rs",
+        "error.rs",
+    ]
+    .map(String::from)
+    .to_vec();
+    assert_eq!(
+        missing_from_map(doc, &files),
+        [
+            "learn/tan.rs",
+            "learn/k2.rs",
+            "tui/update/learn.rs",
+            "tui/common.rs",
+            "error.rs"
+        ]
+    );
+}
+
+/// Every file under `src/` has its row in ARCHITECTURE.md's module map: its file name in
+/// the files cell of a row of its module (issue 31 §7). Naming it elsewhere in the document
+/// (what `architecture_names_every_source_file` accepts) is not enough.
+#[test]
+fn the_module_map_names_every_source_file() {
+    let src = root().join("src");
+    let doc = std::fs::read_to_string(root().join("ARCHITECTURE.md")).unwrap();
+    let mut files = Vec::new();
+    source_files(&src, &src, &mut files);
+    let mut rels: Vec<String> = files.into_iter().map(|(rel, _)| rel).collect();
+    rels.sort();
+    let missing = missing_from_map(&doc, &rels);
+    assert!(
+        missing.is_empty(),
+        "ARCHITECTURE.md's module map has no row naming these files: {missing:#?}"
+    );
+}

@@ -1,7 +1,6 @@
 //! The thresholded DAG of the current edge matrix, threshold and edits, recomputed in
 //! `update` itself (it is cheap) whenever one of them changes.
 
-use crate::ensemble::threshold_dag_with;
 use crate::session::commands::invalidate;
 use crate::session::compute;
 use crate::session::model::{Results, Stage};
@@ -32,27 +31,15 @@ pub(super) fn refresh_threshold(app: &mut App) {
         .clone()
         .filter(|p| p.prep.data.names() == names.as_slice());
     let Some(p) = prepared else {
-        let t = compute::threshold_value(&app.session, &matrix);
-        let idx = |v: &[(String, String)]| -> Vec<(usize, usize)> {
-            v.iter()
-                .filter_map(|(a, b)| {
-                    Some((
-                        names.iter().position(|x| x == a)?,
-                        names.iter().position(|x| x == b)?,
-                    ))
-                })
-                .collect()
-        };
-        app.ws.dag = threshold_dag_with(
-            &matrix.share,
-            t,
-            app.session.edges.presence,
-            &idx(&app.session.edges.forced),
-            &idx(&app.session.edges.forbidden),
-            &names,
-        )
-        .ok()
-        .map(|th| th.dag);
+        // The DAG from the matrix alone, through the session's one threshold step: an edit
+        // naming a node the matrix lacks is shown as an error, never dropped.
+        match compute::session_threshold(&app.session, &names, &matrix, None) {
+            Ok(o) => app.ws.dag = Some(o.thresholded.dag),
+            Err(e) => {
+                app.ws.dag = None;
+                error(app, e.to_string());
+            }
+        }
         return;
     };
     match compute::threshold_stage(&app.session, &p.prep.data, &matrix, app.ws.truth.as_ref()) {

@@ -452,3 +452,44 @@ fn the_pair_list_lists_sorts_filters_and_moves_the_grid_cursor() {
     let (s, _) = render(&app, 80, 24);
     assert!(s.contains("Edge matrix"), "{s}");
 }
+
+/// Without prepared data the DAG is drawn from the matrix alone, through the session's one
+/// threshold step (`compute::session_threshold`): a forced arc gets in whatever its share,
+/// and an edit naming a node the matrix lacks (a hand-edited session) is an error in the
+/// status line, never dropped in silence (issue 31 §7).
+#[test]
+fn threshold_without_prepared_data_uses_the_session_step_and_names_unknown_nodes() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = learned(dir.path(), false);
+    app.ws.prepared = None;
+    let matrix = app.edge_matrix().cloned().unwrap();
+    let (i, j) = (
+        matrix.names.iter().position(|n| n == "Gauge").unwrap(),
+        matrix.names.iter().position(|n| n == "BatteryAge").unwrap(),
+    );
+    assert!(
+        matrix.share[i][j] < 0.05,
+        "a weak arc: {}",
+        matrix.share[i][j]
+    );
+    app.session
+        .edges
+        .forced
+        .push(("Gauge".to_string(), "BatteryAge".to_string()));
+    update(&mut app, Action::Threshold(1));
+    let dag = app.ws.dag.clone().expect("a DAG from the matrix alone");
+    assert!(dag.has_edge(i, j), "the forced arc is in");
+    let expected = compute::session_threshold(&app.session, &matrix.names, &matrix, None).unwrap();
+    assert_eq!(dag.edges(), expected.thresholded.dag.edges());
+    app.session
+        .edges
+        .forbidden
+        .push(("Nope".to_string(), "Battery".to_string()));
+    update(&mut app, Action::Threshold(1));
+    assert!(app.ws.dag.is_none());
+    assert!(
+        message(&app).contains("unknown node 'Nope'"),
+        "{}",
+        message(&app)
+    );
+}

@@ -33,6 +33,7 @@ fn one_run(label: &str, net: &BayesNet, rows: usize) {
             faithful,
             ..Default::default()
         };
+        let p = p.check().expect("params");
         let (t, c) = (Instant::now(), cpu_seconds());
         let r = ges::learn(&ctx, &p).expect("ges");
         let (wall, cpu) = (t.elapsed().as_secs_f64(), cpu_seconds() - c);
@@ -70,7 +71,7 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             let scorer = Scorer::new(&data, ScoreKind::Bic);
             let ctx = LearnContext::new(&scorer, &cons);
-            ges::learn(&ctx, &GesParams::default()).expect("ges")
+            ges::learn(&ctx, &GesParams::default().check().expect("params")).expect("ges")
         })
     });
     g.finish();

@@ -98,7 +98,7 @@ fn bench(c: &mut Criterion) {
         let scorer = Scorer::new(&data, ScoreKind::Bic);
         let ctx = LearnContext::new(&scorer, &cons);
         let t = std::time::Instant::now();
-        let r = learn_hc(&ctx, &HcParams::default()).expect("hc");
+        let r = learn_hc(&ctx, &HcParams::default().check().expect("params")).expect("hc");
         eprintln!(
             "{label}: hc {} arcs, BIC {:.2} (true DAG {:.2}), {} moves, {:.3} s, {:?}",
             r.dag.edge_count(),
@@ -130,21 +130,25 @@ fn bench(c: &mut Criterion) {
         b.iter(|| {
             let scorer = Scorer::new(&data, ScoreKind::Bic);
             let ctx = LearnContext::new(&scorer, &cons);
-            learn_hc(&ctx, &HcParams::default()).expect("hc")
+            learn_hc(&ctx, &HcParams::default().check().expect("params")).expect("hc")
         })
     });
     g.bench_function(format!("gs-mwst/{label}/20000"), |b| {
         b.iter(|| {
             let scorer = Scorer::new(&data, ScoreKind::Bic);
             let ctx = LearnContext::new(&scorer, &cons);
-            gs_mwst::learn(&ctx, &Default::default()).expect("gs-mwst")
+            gs_mwst::learn(
+                &ctx,
+                &gs_mwst::GsMwstParams::default().check().expect("params"),
+            )
+            .expect("gs-mwst")
         })
     });
     g.bench_function(format!("tabu/{label}/20000"), |b| {
         b.iter(|| {
             let scorer = Scorer::new(&data, ScoreKind::Bic);
             let ctx = LearnContext::new(&scorer, &cons);
-            learn_tabu(&ctx, &TabuParams::default()).expect("tabu")
+            learn_tabu(&ctx, &TabuParams::default().check().expect("params")).expect("tabu")
         })
     });
     g.finish();

@@ -184,6 +184,8 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
     let score = a.learner.score_kind()?;
     let algo = a.learner.algo()?;
     refuse_ignored_perturb(a, &algo)?;
+    // Bad parameters fail before any file is read (the plan holds the checked learner).
+    algo.check()?;
     let truth = a.output.truth.as_ref().map(bif::read_bif).transpose()?;
     // The truth is for scoring the result only: the data are read as they are (not with the
     // truth's states or node order), so giving it never changes what is learned.

@@ -222,8 +222,9 @@ impl LearnerArgs {
     }
 
     /// The learner with the shared per-learner options applied: each refused for the
-    /// learners it does not apply to ([`Algo::refuse`]), and the result checked
-    /// ([`Algo::check`]).
+    /// learners it does not apply to ([`Algo::refuse`]). It is not checked here: `learn`
+    /// checks it once its own options (root, order, restarts) are set, and an ensemble's
+    /// plan checks it ([`Algo::check`]).
     pub fn algo(&self) -> Result<Algo> {
         let mut algo = Algo::from_name(&self.algo_name())?;
         for (opt, given) in [
@@ -297,7 +298,6 @@ impl LearnerArgs {
             Algo::Hc(p) => p.escape &= !self.no_escape,
             Algo::K2(_) | Algo::Exact(_) | Algo::Nb(_) | Algo::Tan(_) => {}
         }
-        algo.check()?;
         Ok(algo)
     }
 

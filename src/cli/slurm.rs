@@ -221,7 +221,9 @@ fn job_commands(a: &Args) -> Result<(Vec<String>, Vec<String>, usize)> {
                 ));
             }
             // Fail now on options the shards would refuse.
-            super::ensemble::refuse_ignored_perturb(e, &e.learner.algo()?)?;
+            let algo = e.learner.algo()?;
+            super::ensemble::refuse_ignored_perturb(e, &algo)?;
+            algo.check()?;
             e.learner.score_kind()?;
             let mut sa = vec!["ensemble".to_string()];
             sa.extend(e.shard_args()?);

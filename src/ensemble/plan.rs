@@ -9,7 +9,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::ensemble::decompose;
 use crate::learn::order::name_order;
-use crate::learn::{Algo, Constraints, Opt};
+use crate::learn::{Algo, Checked, Constraints, Opt};
 use crate::score::ScoreKind;
 use crate::{Error, Result};
 
@@ -111,6 +111,9 @@ pub struct RunPlan {
     pub coverage: Option<Vec<Vec<usize>>>,
     /// The runs in order.
     pub runs: Vec<RunSpec>,
+    /// The learner, checked once here ([`check_runs`]); the runs start it without checking
+    /// again.
+    pub algo: Checked<Algo>,
 }
 
 /// SplitMix64: a well-mixed 64-bit hash used to derive independent seeds.
@@ -145,8 +148,8 @@ pub fn check_runs(
     roots: &Roots,
     restarts: usize,
     bootstrap: Option<usize>,
-) -> Result<()> {
-    algo.check()?;
+) -> Result<Checked<Algo>> {
+    let checked = algo.check()?;
     if restarts == 0 {
         return Err(Error::bad_param("restarts must be at least 1"));
     }
@@ -155,7 +158,7 @@ pub fn check_runs(
     }
     algo.refuse(Opt::EnsembleRoots, *roots != Roots::Default)?;
     algo.refuse(Opt::EnsembleRestarts, restarts > 1)?;
-    Ok(())
+    Ok(checked)
 }
 
 impl EnsembleSpec {
@@ -213,7 +216,7 @@ impl EnsembleSpec {
                 (out, None)
             }
         };
-        check_runs(&self.algo, &self.roots, self.restarts, self.bootstrap)?;
+        let algo = check_runs(&self.algo, &self.roots, self.restarts, self.bootstrap)?;
         let root_list: Option<Vec<usize>> = match &self.roots {
             Roots::List(l) => Some(l.iter().map(idx).collect::<Result<_>>()?),
             _ => None,
@@ -268,6 +271,7 @@ impl EnsembleSpec {
             subsets,
             coverage,
             runs,
+            algo,
         })
     }
 

@@ -22,7 +22,9 @@ use crate::ensemble::edge_matrix::{Counting, EdgeMatrix, MatrixBuilder, RunArcs,
 use crate::ensemble::plan::{resample_seed, EnsembleSpec, RunPlan, RunSpec};
 use crate::ensemble::run_dag::RunDag;
 use crate::learn::order::Internal;
-use crate::learn::{gs_mwst, hill_climb, mwst, Algo, Constraints, LearnContext, LearnResult};
+use crate::learn::{
+    gs_mwst, hill_climb, mwst, Algo, Checked, Constraints, LearnContext, LearnResult,
+};
 use crate::network::dag::Dag;
 use crate::network::sample::rng_from_seed;
 use crate::score::{CacheStats, Scorer};
@@ -162,7 +164,7 @@ pub fn local_constraints(c: &Constraints, subset: &[usize]) -> Constraints {
 /// `local_root`; `weights` are the variant's MWST pair weights in the variant's own order,
 /// moved here through `int`.
 fn run_algo(
-    spec: &EnsembleSpec,
+    checked: &Checked<Algo>,
     run: &RunSpec,
     local_root: Option<usize>,
     ctx: &LearnContext,
@@ -173,26 +175,32 @@ fn run_algo(
     let n = ctx.n();
     let mut rng = rng_from_seed(run.seed ^ 0x5EED);
     let moves = n.div_ceil(2).max(2);
-    let algo = spec.algo.to_internal(int);
-    match &algo {
-        Algo::Mwst(p) => {
-            let mut p = p.clone();
-            p.root = local_root.or(p.root);
-            Algo::Mwst(p).learn_as_given(ctx)
-        }
-        Algo::K2(p) => {
-            let mut p = p.clone();
-            p.root = local_root.or(p.root);
-            if run.restart > 0 {
-                let mut order: Vec<usize> = (0..n).collect();
-                order.shuffle(&mut rng);
-                p.order = Some(order);
-            }
-            Algo::K2(p).learn_as_given(ctx)
-        }
+    // The changes below (a root, a shuffled order, a perturbed start) keep the learner
+    // checked: roots are checked against the data by the learner, and an order is a
+    // permutation.
+    let algo = checked.to_internal(int);
+    match &*algo {
+        Algo::Mwst(_) => algo
+            .adjusted(|a| {
+                if let Algo::Mwst(p) = a {
+                    p.root = local_root.or(p.root);
+                }
+            })
+            .learn_as_given(ctx),
+        Algo::K2(_) => algo
+            .adjusted(|a| {
+                if let Algo::K2(p) = a {
+                    p.root = local_root.or(p.root);
+                    if run.restart > 0 {
+                        let mut order: Vec<usize> = (0..n).collect();
+                        order.shuffle(&mut rng);
+                        p.order = Some(order);
+                    }
+                }
+            })
+            .learn_as_given(ctx),
         Algo::GsMwst(p) => {
-            let mut p = p.clone();
-            p.root = local_root.or(p.root);
+            let p = Checked::assume_checked(p.clone()).adjusted(|p| p.root = local_root.or(p.root));
             // The MWST's pair weights do not depend on the root or the node order: computed
             // once per data variant (in its own order, where they are order-free values) and
             // moved onto this run's order, where the tree and its ties are decided.
@@ -213,20 +221,19 @@ fn run_algo(
                 escape: false,
                 ..Default::default()
             };
-            Algo::Hc(hc).learn_as_given(ctx)
+            hill_climb::learn_hc(ctx, &hc.check()?)
         }
         Algo::Hc(p) if run.restart > 0 => {
             let base = p.start.clone().unwrap_or_else(|| Dag::new(n));
-            let mut p = p.clone();
-            p.start = Some(hill_climb::perturb(
-                &base,
-                ctx.constraints,
-                moves * 2,
-                &mut rng,
-            ));
-            Algo::Hc(p).learn_as_given(ctx)
+            let start = hill_climb::perturb(&base, ctx.constraints, moves * 2, &mut rng);
+            algo.adjusted(|a| {
+                if let Algo::Hc(p) = a {
+                    p.start = Some(start);
+                }
+            })
+            .learn_as_given(ctx)
         }
-        other => other.learn_as_given(ctx),
+        _ => algo.learn_as_given(ctx),
     }
 }
 
@@ -528,7 +535,16 @@ impl Engine<'_, '_> {
             cancel: self.cancel,
         };
         let root = local_root.map(|r| int.to_inner(r));
-        run_algo(self.spec, run, root, &ctx, &int, &self.weights[vi], scorer).map(|r| {
+        run_algo(
+            &self.plan.algo,
+            run,
+            root,
+            &ctx,
+            &int,
+            &self.weights[vi],
+            scorer,
+        )
+        .map(|r| {
             let mut r = int.result_out(r);
             r.score = scorer.total(&r.dag);
             r

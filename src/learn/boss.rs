@@ -55,6 +55,7 @@
 //! Kept in one file (the search, the trees and the parameters) so that it moves as a unit
 //! when the learners get their own trait.
 
+use crate::learn::checked::Checked;
 use std::sync::{Mutex, MutexGuard, OnceLock};
 
 use rand::seq::SliceRandom;
@@ -99,14 +100,14 @@ impl Default for BossParams {
 
 impl BossParams {
     /// Checks the parameters before learning: `starts` in `1..=MAX_STARTS`.
-    pub fn check(&self) -> Result<()> {
+    pub fn check(&self) -> Result<Checked<Self>> {
         if self.starts == 0 || self.starts > MAX_STARTS {
             return Err(Error::bad_param(format!(
                 "boss: starts must be between 1 and {MAX_STARTS}, got {}",
                 self.starts
             )));
         }
-        Ok(())
+        Ok(Checked::assume_checked(self.clone()))
     }
 }
 
@@ -662,7 +663,7 @@ fn total(cur: &[i128]) -> f64 {
 }
 
 /// Runs BOSS.
-pub fn learn(ctx: &LearnContext, p: &BossParams) -> Result<LearnResult> {
+pub fn learn(ctx: &LearnContext, p: &Checked<BossParams>) -> Result<LearnResult> {
     let n = ctx.n();
     let cons = ctx.constraints;
     cons.check(n, ctx.scorer.data().names())?;
@@ -1013,7 +1014,9 @@ mod tests {
             &BossParams {
                 starts: 50,
                 bes: true,
-            },
+            }
+            .check()
+            .unwrap(),
         )
         .unwrap();
         assert_eq!(r.iterations, 0);

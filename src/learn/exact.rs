@@ -23,6 +23,7 @@
 //! the parallel phase (rayon over nodes) computes per-node tables independently, so the
 //! result does not depend on the thread count.
 
+use crate::learn::checked::Checked;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -64,7 +65,7 @@ pub struct ExactParams {
 impl ExactParams {
     /// Checks the parameters before learning: a node limit in 1 to [`HARD_MAX_NODES`] and a
     /// memory budget above 0 bytes.
-    pub fn check(&self) -> Result<()> {
+    pub fn check(&self) -> Result<Checked<Self>> {
         if let Some(m) = self.max_nodes {
             if m == 0 || m > HARD_MAX_NODES {
                 return Err(Error::bad_param(format!(
@@ -77,7 +78,7 @@ impl ExactParams {
                 "exact: the memory budget must be above 0 bytes",
             ));
         }
-        Ok(())
+        Ok(Checked::assume_checked(self.clone()))
     }
 }
 
@@ -219,8 +220,7 @@ impl NodeFamilies {
 
 /// Runs the exact learner.
 // Not split: the four phases of the dynamic programme (commented below) share its score and parent-set tables.
-pub fn learn(ctx: &LearnContext, p: &ExactParams) -> Result<LearnResult> {
-    p.check()?;
+pub fn learn(ctx: &LearnContext, p: &Checked<ExactParams>) -> Result<LearnResult> {
     let n = ctx.n();
     let names = ctx.scorer.data().names();
     let required_dag = ctx.constraints.check(n, names)?;
@@ -464,7 +464,7 @@ mod tests {
         let scorer = Scorer::new(&data, ScoreKind::Bic);
         let cons = Constraints::default();
         let ctx = LearnContext::new(&scorer, &cons);
-        let res = learn(&ctx, &ExactParams::default()).unwrap();
+        let res = learn(&ctx, &ExactParams::default().check().unwrap()).unwrap();
         let best = [
             Dag::new(2),
             Dag::from_edges(2, &[(0, 1)]).unwrap(),
@@ -478,7 +478,7 @@ mod tests {
         let one = data.select_nodes(&[1]);
         let scorer = Scorer::new(&one, ScoreKind::Bic);
         let ctx = LearnContext::new(&scorer, &cons);
-        let res = learn(&ctx, &ExactParams::default()).unwrap();
+        let res = learn(&ctx, &ExactParams::default().check().unwrap()).unwrap();
         assert_eq!(res.dag, Dag::new(1));
         assert_eq!(res.order, Some(vec![0]));
     }

@@ -62,6 +62,7 @@
 //! class); [`LearnResult::undirected`] lists the CPDAG's undirected edges that the
 //! constraints did not orient, i.e. the edges whose direction the data cannot decide.
 
+use crate::learn::checked::Checked;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -105,8 +106,8 @@ impl Default for GesParams {
 impl GesParams {
     /// Checks the parameters before learning. Every combination of the switches is a
     /// variant of GES and every step bound is meaningful, so nothing can be wrong.
-    pub fn check(&self) -> Result<()> {
-        Ok(())
+    pub fn check(&self) -> Result<Checked<Self>> {
+        Ok(Checked::assume_checked(self.clone()))
     }
 }
 
@@ -657,7 +658,7 @@ pub fn constrained_extension(c: &Pdag, cons: &Constraints) -> Option<(Dag, Pdag)
 }
 
 /// Runs GES.
-pub fn learn(ctx: &LearnContext, p: &GesParams) -> Result<LearnResult> {
+pub fn learn(ctx: &LearnContext, p: &Checked<GesParams>) -> Result<LearnResult> {
     run(ctx, p, false)
 }
 

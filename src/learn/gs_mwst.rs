@@ -8,6 +8,7 @@
 //! context's seed) and climbed again, `restarts` times, keeping the best, as tabu search's
 //! restarts do.
 
+use crate::learn::checked::Checked;
 use serde::{Deserialize, Serialize};
 
 use crate::learn::hill_climb::{search_with_restarts, TabuParams};
@@ -47,13 +48,14 @@ impl Default for GsMwstParams {
 impl GsMwstParams {
     /// Checks the parameters before learning. Nothing can be wrong without the data (the
     /// root is checked against it when learning).
-    pub fn check(&self) -> Result<()> {
-        crate::learn::hill_climb::check_budget("gs-mwst", "restarts", self.restarts)
+    pub fn check(&self) -> Result<Checked<Self>> {
+        crate::learn::hill_climb::check_budget("gs-mwst", "restarts", self.restarts)?;
+        Ok(Checked::assume_checked(self.clone()))
     }
 }
 
 /// Runs GS+MWST; the result carries the MWST's breadth-first order in `order`.
-pub fn learn(ctx: &LearnContext, p: &GsMwstParams) -> Result<LearnResult> {
+pub fn learn(ctx: &LearnContext, p: &Checked<GsMwstParams>) -> Result<LearnResult> {
     ctx.constraints.check(ctx.n(), ctx.scorer.data().names())?;
     let root = check_root(ctx.scorer, p.root)?;
     let edges = mwst_edges(ctx.scorer, ctx.constraints, MwstWeights::MutualInformation);
@@ -153,7 +155,7 @@ pub fn initial_structure(
 /// breadth-first `order`): for callers that reuse the tree's pair weights across roots.
 pub fn learn_from_tree(
     ctx: &LearnContext,
-    p: &GsMwstParams,
+    p: &Checked<GsMwstParams>,
     tree: &Dag,
     order: Vec<usize>,
 ) -> Result<LearnResult> {

@@ -75,6 +75,7 @@
 //! **Progress** reports carry the best score seen so far in the run (for plain hill climbing,
 //! the current score), so they never decrease.
 
+use crate::learn::checked::Checked;
 use std::collections::{HashMap, VecDeque};
 
 use rand::Rng;
@@ -127,8 +128,8 @@ impl HcParams {
     /// Checks the parameters before learning. Nothing can be wrong without the data (the
     /// start DAG is acyclic by its type; its size and constraints are checked against the
     /// data when learning).
-    pub fn check(&self) -> Result<()> {
-        Ok(())
+    pub fn check(&self) -> Result<Checked<Self>> {
+        Ok(Checked::assume_checked(self.clone()))
     }
 }
 
@@ -178,11 +179,20 @@ pub fn check_budget(algo: &str, what: &str, value: usize) -> Result<()> {
 impl TabuParams {
     /// Checks the parameters before learning: `tenure`, `max_no_improve` and `restarts` at
     /// most [`MAX_BUDGET`] (tenure 0 is hill climbing with restarts, perturb 0 takes half
-    /// the arcs).
-    pub fn check(&self) -> Result<()> {
+    /// the arcs), and no `perturb` without `restarts` (it sizes the restarts: without any it
+    /// would be ignored, so `bnlab learn` and sessions refuse it alike).
+    pub fn check(&self) -> Result<Checked<Self>> {
+        if self.perturb > 0 && self.restarts == 0 {
+            return Err(Error::bad_param(format!(
+                "tabu: perturb {} sets how many arcs each restart changes, but restarts is 0; \
+                 give restarts > 0 too",
+                self.perturb
+            )));
+        }
         check_budget("tabu", "tenure", self.tenure)?;
         check_budget("tabu", "max_no_improve", self.max_no_improve)?;
-        check_budget("tabu", "restarts", self.restarts)
+        check_budget("tabu", "restarts", self.restarts)?;
+        Ok(Checked::assume_checked(self.clone()))
     }
 }
 
@@ -1220,12 +1230,12 @@ pub fn search_with_restarts(
 }
 
 /// Runs hill climbing.
-pub fn learn_hc(ctx: &LearnContext, p: &HcParams) -> Result<LearnResult> {
+pub fn learn_hc(ctx: &LearnContext, p: &Checked<HcParams>) -> Result<LearnResult> {
     hill_climb_from(ctx, p.start.as_ref(), p.max_iter, p.escape)
 }
 
 /// Runs tabu search (from the required arcs) with `p.restarts` perturbation restarts.
-pub fn learn_tabu(ctx: &LearnContext, p: &TabuParams) -> Result<LearnResult> {
+pub fn learn_tabu(ctx: &LearnContext, p: &Checked<TabuParams>) -> Result<LearnResult> {
     search_with_restarts(ctx, None, Some(p), p.restarts, p.perturb)
 }
 

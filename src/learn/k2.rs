@@ -7,6 +7,7 @@
 //! the required arcs (each node keeps its MWST position unless a required parent must come
 //! first). Any score works, since only local scores are compared.
 
+use crate::learn::checked::Checked;
 use serde::{Deserialize, Serialize};
 
 use crate::learn::mwst::{check_root, mwst_tree};
@@ -28,7 +29,7 @@ pub struct K2Params {
 impl K2Params {
     /// Checks the parameters before learning: an order lists no node twice (that it lists
     /// every node of the data, and only those, is checked against the data when learning).
-    pub fn check(&self) -> Result<()> {
+    pub fn check(&self) -> Result<Checked<Self>> {
         if let Some(order) = &self.order {
             let mut seen = std::collections::BTreeSet::new();
             if let Some(v) = order.iter().find(|&&v| !seen.insert(v)) {
@@ -37,7 +38,7 @@ impl K2Params {
                 )));
             }
         }
-        Ok(())
+        Ok(Checked::assume_checked(self.clone()))
     }
 }
 
@@ -149,7 +150,7 @@ pub fn respect_required(order: &[usize], required: &Dag) -> Vec<usize> {
 
 /// Runs K2; the result carries the order used in `order`. On cancel, nodes not yet placed
 /// keep no parents.
-pub fn learn(ctx: &LearnContext, p: &K2Params) -> Result<LearnResult> {
+pub fn learn(ctx: &LearnContext, p: &Checked<K2Params>) -> Result<LearnResult> {
     let names = ctx.scorer.data().names();
     let required = ctx.constraints.check(ctx.n(), names)?;
     let order = match &p.order {

@@ -14,6 +14,7 @@ use crate::score::{ScoreKind, Scorer};
 use crate::{Error, Result};
 
 pub mod boss;
+pub mod checked;
 pub mod exact;
 pub mod ges;
 pub mod gs_mwst;
@@ -27,6 +28,7 @@ pub mod order_search;
 pub mod pc;
 pub mod tan;
 
+pub use checked::Checked;
 pub use options::Opt;
 
 /// Structural constraints every learner honours where its algorithm allows.
@@ -312,25 +314,11 @@ impl Algo {
     /// K2 order, a start DAG) are moved onto that order, the learner runs there, and the
     /// result is mapped back and scored on `ctx`'s scorer. The result therefore depends on
     /// the seed and the node names, never on the data's column order.
+    ///
+    /// It checks the parameters first ([`Algo::check`]); a caller holding them checked calls
+    /// [`Checked::learn`](Checked#method.learn), which does not check again.
     pub fn learn(&self, ctx: &LearnContext) -> Result<LearnResult> {
-        self.check()?;
-        ctx.constraints.check(ctx.n(), ctx.scorer.data().names())?;
-        self.check_data(ctx.scorer.data(), ctx.scorer.kind())?;
-        let int = order::Internal::new(ctx.scorer.data(), ctx.seed);
-        let scorer = int.scorer(ctx.scorer);
-        let constraints = int.constraints(ctx.constraints);
-        let algo = self.to_internal(&int);
-        let inner = LearnContext {
-            scorer: &scorer,
-            constraints: &constraints,
-            seed: ctx.seed,
-            progress: ctx.progress,
-            cancel: ctx.cancel,
-        };
-        let r = algo.learn_as_given(&inner)?;
-        let mut r = int.result_out(r);
-        r.score = ctx.scorer.total(&r.dag);
-        Ok(r)
+        self.check()?.learn(ctx)
     }
 
     /// Checks that this learner and `kind` can learn from `data`: with Gaussian nodes the
@@ -359,13 +347,56 @@ impl Algo {
         Ok(())
     }
 
+    /// The class node of a classifier learner (nb, tan), if this is one.
+    pub fn class_target(&self) -> Option<&str> {
+        match self {
+            Algo::Nb(p) => Some(&p.target),
+            Algo::Tan(p) => Some(&p.target),
+            _ => None,
+        }
+    }
+
+    /// Sets the class node of a classifier learner (nb, tan); other learners are unchanged.
+    pub fn set_class_target(&mut self, target: &str) {
+        match self {
+            Algo::Nb(p) => p.target = target.to_string(),
+            Algo::Tan(p) => p.target = target.to_string(),
+            _ => {}
+        }
+    }
+}
+
+impl Checked<Algo> {
+    /// Runs the checked learner on the seeded internal node order of `ctx.seed` and the node
+    /// names ([`order`]), as [`Algo::learn`] describes, without checking its parameters
+    /// again.
+    pub fn learn(&self, ctx: &LearnContext) -> Result<LearnResult> {
+        ctx.constraints.check(ctx.n(), ctx.scorer.data().names())?;
+        self.check_data(ctx.scorer.data(), ctx.scorer.kind())?;
+        let int = order::Internal::new(ctx.scorer.data(), ctx.seed);
+        let scorer = int.scorer(ctx.scorer);
+        let constraints = int.constraints(ctx.constraints);
+        let algo = self.to_internal(&int);
+        let inner = LearnContext {
+            scorer: &scorer,
+            constraints: &constraints,
+            seed: ctx.seed,
+            progress: ctx.progress,
+            cancel: ctx.cancel,
+        };
+        let r = algo.learn_as_given(&inner)?;
+        let mut r = int.result_out(r);
+        r.score = ctx.scorer.total(&r.dag);
+        Ok(r)
+    }
+
     /// These parameters with every node index moved onto `int`'s internal order (indices out
     /// of range are left as they are, for the learner's own check to report).
-    pub fn to_internal(&self, int: &order::Internal) -> Algo {
+    /// (A permutation of node indices keeps the parameters checked.)
+    pub fn to_internal(&self, int: &order::Internal) -> Checked<Algo> {
         let n = int.order.len();
         let node = |v: usize| if v < n { int.to_inner(v) } else { v };
-        let mut a = self.clone();
-        match &mut a {
+        self.clone().adjusted(|a| match a {
             Algo::Mwst(p) => p.root = p.root.map(node),
             Algo::K2(p) => {
                 p.root = p.root.map(node);
@@ -390,46 +421,30 @@ impl Algo {
             | Algo::Boss(_)
             | Algo::Nb(_)
             | Algo::Tan(_) => {}
-        }
-        a
+        })
     }
 
     /// Runs the learner on the data's node order as it is: ties follow the data's indices.
     /// For callers that have already moved the data onto an internal order (the ensemble
     /// engine); everyone else calls [`Algo::learn`].
+    ///
+    /// Only a checked learner runs this way, and the parameters are not checked again (each
+    /// params type is marked checked because the whole learner was).
     pub fn learn_as_given(&self, ctx: &LearnContext) -> Result<LearnResult> {
         ctx.constraints.check(ctx.n(), ctx.scorer.data().names())?;
-        match self {
-            Algo::Mwst(p) => mwst::learn(ctx, p),
-            Algo::K2(p) => k2::learn(ctx, p),
-            Algo::Hc(p) => hill_climb::learn_hc(ctx, p),
-            Algo::Tabu(p) => hill_climb::learn_tabu(ctx, p),
-            Algo::GsMwst(p) => gs_mwst::learn(ctx, p),
-            Algo::Pc(p) => pc::learn(ctx, p),
-            Algo::Exact(p) => exact::learn(ctx, p),
-            Algo::OrderSearch(p) => order_search::learn(ctx, p),
-            Algo::Ges(p) => ges::learn(ctx, p),
-            Algo::Boss(p) => boss::learn(ctx, p),
-            Algo::Nb(p) => naive_bayes::learn(ctx, p),
-            Algo::Tan(p) => tan::learn(ctx, p),
-        }
-    }
-
-    /// The class node of a classifier learner (nb, tan), if this is one.
-    pub fn class_target(&self) -> Option<&str> {
-        match self {
-            Algo::Nb(p) => Some(&p.target),
-            Algo::Tan(p) => Some(&p.target),
-            _ => None,
-        }
-    }
-
-    /// Sets the class node of a classifier learner (nb, tan); other learners are unchanged.
-    pub fn set_class_target(&mut self, target: &str) {
-        match self {
-            Algo::Nb(p) => p.target = target.to_string(),
-            Algo::Tan(p) => p.target = target.to_string(),
-            _ => {}
+        match &**self {
+            Algo::Mwst(p) => mwst::learn(ctx, &Checked::assume_checked(p.clone())),
+            Algo::K2(p) => k2::learn(ctx, &Checked::assume_checked(p.clone())),
+            Algo::Hc(p) => hill_climb::learn_hc(ctx, &Checked::assume_checked(p.clone())),
+            Algo::Tabu(p) => hill_climb::learn_tabu(ctx, &Checked::assume_checked(p.clone())),
+            Algo::GsMwst(p) => gs_mwst::learn(ctx, &Checked::assume_checked(p.clone())),
+            Algo::Pc(p) => pc::learn(ctx, &Checked::assume_checked(p.clone())),
+            Algo::Exact(p) => exact::learn(ctx, &Checked::assume_checked(p.clone())),
+            Algo::OrderSearch(p) => order_search::learn(ctx, &Checked::assume_checked(p.clone())),
+            Algo::Ges(p) => ges::learn(ctx, &Checked::assume_checked(p.clone())),
+            Algo::Boss(p) => boss::learn(ctx, &Checked::assume_checked(p.clone())),
+            Algo::Nb(p) => naive_bayes::learn(ctx, &Checked::assume_checked(p.clone())),
+            Algo::Tan(p) => tan::learn(ctx, &Checked::assume_checked(p.clone())),
         }
     }
 }

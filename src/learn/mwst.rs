@@ -20,6 +20,7 @@
 //! if that fails as well the edge is dropped. Any orientation of a forest is acyclic, so only
 //! required arcs outside the tree can make this matter.
 
+use crate::learn::checked::Checked;
 use serde::{Deserialize, Serialize};
 
 use crate::data::dataset::Dataset;
@@ -52,8 +53,8 @@ pub struct MwstParams {
 impl MwstParams {
     /// Checks the parameters before learning. Nothing can be wrong without the data (the
     /// root is checked against it when learning).
-    pub fn check(&self) -> Result<()> {
-        Ok(())
+    pub fn check(&self) -> Result<Checked<Self>> {
+        Ok(Checked::assume_checked(self.clone()))
     }
 }
 
@@ -310,7 +311,7 @@ pub fn check_root(scorer: &Scorer, root: Option<usize>) -> Result<usize> {
 }
 
 /// Runs MWST; the result carries the breadth-first order in `order`.
-pub fn learn(ctx: &LearnContext, p: &MwstParams) -> Result<LearnResult> {
+pub fn learn(ctx: &LearnContext, p: &Checked<MwstParams>) -> Result<LearnResult> {
     ctx.constraints.check(ctx.n(), ctx.scorer.data().names())?;
     let root = check_root(ctx.scorer, p.root)?;
     let (dag, order) = mwst_tree_with(ctx.scorer, ctx.constraints, root, p.weights);

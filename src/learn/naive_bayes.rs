@@ -5,6 +5,7 @@
 //! `class -> X` that is forbidden, or that would exceed max-parents together with the
 //! required arcs, is left out; required arcs are always kept.
 
+use crate::learn::checked::Checked;
 use serde::{Deserialize, Serialize};
 
 use crate::learn::{LearnContext, LearnResult};
@@ -22,8 +23,9 @@ pub struct NbParams {
 impl NbParams {
     /// Checks the parameters before learning: a class node is named (that it is a node of
     /// the data is checked when learning).
-    pub fn check(&self) -> Result<()> {
-        need_target(&self.target, "nb")
+    pub fn check(&self) -> Result<Checked<Self>> {
+        need_target(&self.target, "nb")?;
+        Ok(Checked::assume_checked(self.clone()))
     }
 }
 
@@ -69,7 +71,7 @@ pub fn class_arcs(ctx: &LearnContext, class: usize) -> Result<Dag> {
 }
 
 /// Learns the naive Bayes structure for `p.target`.
-pub fn learn(ctx: &LearnContext, p: &NbParams) -> Result<LearnResult> {
+pub fn learn(ctx: &LearnContext, p: &Checked<NbParams>) -> Result<LearnResult> {
     let class = class_index(ctx, &p.target, "nb")?;
     let dag = class_arcs(ctx, class)?;
     let mut r = LearnResult::scored(ctx, dag);
@@ -127,10 +129,10 @@ mod tests {
         let s = Scorer::new(&d, ScoreKind::Bic);
         let cons = Constraints::default();
         let ctx = LearnContext::new(&s, &cons);
-        let e = learn(&ctx, &NbParams::default()).unwrap_err();
+        let e = NbParams::default().check().unwrap_err();
         assert_eq!(e.kind(), crate::ErrorKind::BadParameter, "{e}");
         assert!(e.to_string().contains("--target"), "{e}");
-        let e = learn(&ctx, &NbParams { target: "Z".into() })
+        let e = learn(&ctx, &NbParams { target: "Z".into() }.check().unwrap())
             .unwrap_err()
             .to_string();
         assert!(e.contains("Z") && e.contains("A, C, B"), "{e}");
@@ -140,7 +142,7 @@ mod tests {
             max_parents: None,
         };
         let ctx = LearnContext::new(&s, &cons);
-        let r = learn(&ctx, &NbParams { target: "C".into() }).unwrap();
+        let r = learn(&ctx, &NbParams { target: "C".into() }.check().unwrap()).unwrap();
         assert_eq!(r.dag.edges(), vec![(0, 2), (1, 0)]);
     }
 }

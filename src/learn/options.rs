@@ -6,6 +6,7 @@
 //! learner's parameters (linfa's `ParamGuard` idea: once, before fitting); checks that need
 //! the data (a root index, a start DAG's size) stay in the learners.
 
+use crate::learn::checked::Checked;
 use crate::learn::Algo;
 use crate::{Error, Result};
 
@@ -179,22 +180,24 @@ impl Algo {
         }
     }
 
-    /// Checks the learner's parameters (each params type's `check`), once, before learning.
-    pub fn check(&self) -> Result<()> {
+    /// Checks the learner's parameters (each params type's `check`), once, before learning:
+    /// the checked learner is the only one that runs (`Checked<Algo>::learn`).
+    pub fn check(&self) -> Result<Checked<Algo>> {
         match self {
-            Algo::Mwst(p) => p.check(),
-            Algo::K2(p) => p.check(),
-            Algo::Hc(p) => p.check(),
-            Algo::Tabu(p) => p.check(),
-            Algo::GsMwst(p) => p.check(),
-            Algo::Pc(p) => p.check(),
-            Algo::Exact(p) => p.check(),
-            Algo::OrderSearch(p) => p.check(),
-            Algo::Ges(p) => p.check(),
-            Algo::Boss(p) => p.check(),
-            Algo::Nb(p) => p.check(),
-            Algo::Tan(p) => p.check(),
-        }
+            Algo::Mwst(p) => p.check().map(drop),
+            Algo::K2(p) => p.check().map(drop),
+            Algo::Hc(p) => p.check().map(drop),
+            Algo::Tabu(p) => p.check().map(drop),
+            Algo::GsMwst(p) => p.check().map(drop),
+            Algo::Pc(p) => p.check().map(drop),
+            Algo::Exact(p) => p.check().map(drop),
+            Algo::OrderSearch(p) => p.check().map(drop),
+            Algo::Ges(p) => p.check().map(drop),
+            Algo::Boss(p) => p.check().map(drop),
+            Algo::Nb(p) => p.check().map(drop),
+            Algo::Tan(p) => p.check().map(drop),
+        }?;
+        Ok(Checked::assume_checked(self.clone()))
     }
 }
 
@@ -289,6 +292,25 @@ mod tests {
             ..Default::default()
         };
         assert!(Algo::Tabu(at).check().is_ok());
+        // Perturb sizes tabu's restarts: without restarts it is refused, as `bnlab learn
+        // --perturb` is (issue 31 §2), not ignored.
+        let lone = TabuParams {
+            perturb: 5,
+            ..Default::default()
+        };
+        assert_eq!(
+            bad(Algo::Tabu(lone.clone())),
+            crate::ErrorKind::BadParameter
+        );
+        let e = lone.check().unwrap_err().to_string();
+        assert!(e.contains("perturb 5") && e.contains("restarts"), "{e}");
+        let with = TabuParams {
+            perturb: 5,
+            restarts: 2,
+            ..Default::default()
+        };
+        let checked = Algo::Tabu(with.clone()).check().unwrap();
+        assert_eq!(checked.into_inner(), Algo::Tabu(with));
         for name in Algo::NAMES {
             let mut a = Algo::from_name(name).unwrap();
             a.set_class_target("c");

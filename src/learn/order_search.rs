@@ -25,6 +25,7 @@
 //! memoised per (node, predecessor set) and computed in parallel; both are pure functions,
 //! so the result does not depend on the thread count.
 
+use crate::learn::checked::Checked;
 use std::collections::HashMap;
 use std::hash::BuildHasher;
 use std::sync::Mutex;
@@ -56,11 +57,12 @@ impl Default for OrderSearchParams {
 
 impl OrderSearchParams {
     /// Checks the parameters before learning: a beam of at least 1.
-    pub fn check(&self) -> Result<()> {
+    pub fn check(&self) -> Result<Checked<Self>> {
         if self.beam == 0 {
             return Err(Error::bad_param("order-search: beam must be at least 1"));
         }
-        crate::learn::hill_climb::check_budget("order-search", "beam", self.beam)
+        crate::learn::hill_climb::check_budget("order-search", "beam", self.beam)?;
+        Ok(Checked::assume_checked(self.clone()))
     }
 }
 
@@ -156,11 +158,10 @@ struct Prefix {
 }
 
 /// Runs order search.
-pub fn learn(ctx: &LearnContext, p: &OrderSearchParams) -> Result<LearnResult> {
+pub fn learn(ctx: &LearnContext, p: &Checked<OrderSearchParams>) -> Result<LearnResult> {
     let n = ctx.n();
     let names = ctx.scorer.data().names();
     let required_dag = ctx.constraints.check(n, names)?;
-    p.check()?;
     let memo = Memo {
         ctx,
         shards: (0..SHARDS).map(|_| Mutex::new(HashMap::new())).collect(),

@@ -133,6 +133,7 @@
 //! with too many parents drops, one at a time, the parent (not required) whose removal
 //! leaves the best local score, and the dropped edge leaves the CPDAG too.
 
+use crate::learn::checked::Checked;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::sync::{Arc, Mutex};
 
@@ -170,14 +171,14 @@ pub struct PcParams {
 
 impl PcParams {
     /// Checks the parameters before learning: `alpha` in (0, 1).
-    pub fn check(&self) -> Result<()> {
+    pub fn check(&self) -> Result<Checked<Self>> {
         if !(self.alpha > 0.0 && self.alpha < 1.0) {
             return Err(Error::bad_param(format!(
                 "pc: alpha must be in (0, 1), got {}",
                 self.alpha
             )));
         }
-        Ok(())
+        Ok(Checked::assume_checked(self.clone()))
     }
 }
 
@@ -755,10 +756,9 @@ pub struct PcOutput {
 pub fn pc(
     data: &Dataset,
     constraints: &Constraints,
-    p: &PcParams,
+    p: &Checked<PcParams>,
     cancel: &dyn Fn() -> bool,
 ) -> Result<PcOutput> {
-    p.check()?;
     constraints.check(data.n(), data.names())?;
     pc_with(data.n(), constraints, p, &Tester::new(data), cancel)
 }
@@ -1081,7 +1081,7 @@ fn cap_parents(dag: &mut Dag, pdag: &mut Pdag, scorer: &Scorer, c: &Constraints)
 
 /// Runs PC-stable: the CPDAG's undirected edges go to [`LearnResult::undirected`], a
 /// consistent extension to [`LearnResult::dag`], the number of tests to `iterations`.
-pub fn learn(ctx: &LearnContext, p: &PcParams) -> Result<LearnResult> {
+pub fn learn(ctx: &LearnContext, p: &Checked<PcParams>) -> Result<LearnResult> {
     let data = ctx.scorer.data();
     let mut out = pc(data, ctx.constraints, p, &|| ctx.cancelled())?;
     let mut dag = match extend(&out.pdag) {
@@ -1569,7 +1569,13 @@ mod tests {
     #[test]
     fn pc_learns_a_mixed_chain_and_fails_cleanly_without_rows() {
         let d = mixed_chain(2000, 21);
-        let o = pc(&d, &Constraints::default(), &PcParams::default(), &|| false).unwrap();
+        let o = pc(
+            &d,
+            &Constraints::default(),
+            &PcParams::default().check().unwrap(),
+            &|| false,
+        )
+        .unwrap();
         let mut skeleton: Vec<(usize, usize)> = o.pdag.undirected_edges();
         skeleton.extend(
             o.pdag
@@ -1585,7 +1591,7 @@ mod tests {
         let e = pc(
             &empty,
             &Constraints::default(),
-            &PcParams::default(),
+            &PcParams::default().check().unwrap(),
             &|| false,
         );
         assert!(e.is_err(), "{e:?}");
@@ -1593,7 +1599,7 @@ mod tests {
         let o = pc(
             &empty,
             &Constraints::default(),
-            &PcParams::default(),
+            &PcParams::default().check().unwrap(),
             &|| false,
         )
         .unwrap();

@@ -11,6 +11,7 @@
 //! direction is forbidden, exceeds max-parents or closes a cycle is tried the other way and
 //! otherwise left out. Pairs forbidden both ways get no tree edge.
 
+use crate::learn::checked::Checked;
 use serde::{Deserialize, Serialize};
 
 use crate::data::dataset::Dataset;
@@ -33,7 +34,7 @@ pub struct TanParams {
 impl TanParams {
     /// Checks the parameters before learning: a class node is named and the root, if
     /// given, is not the class (that both are nodes of the data is checked when learning).
-    pub fn check(&self) -> Result<()> {
+    pub fn check(&self) -> Result<Checked<Self>> {
         need_target(&self.target, "tan")?;
         if self.root.as_deref() == Some(self.target.as_str()) {
             return Err(Error::bad_param(format!(
@@ -41,7 +42,7 @@ impl TanParams {
                 self.target
             )));
         }
-        Ok(())
+        Ok(Checked::assume_checked(self.clone()))
     }
 }
 
@@ -73,7 +74,7 @@ pub fn conditional_mutual_information(data: &Dataset, a: usize, b: usize, class:
 }
 
 /// Learns the TAN structure for `p.target`.
-pub fn learn(ctx: &LearnContext, p: &TanParams) -> Result<LearnResult> {
+pub fn learn(ctx: &LearnContext, p: &Checked<TanParams>) -> Result<LearnResult> {
     let class = class_index(ctx, &p.target, "tan")?;
     let data = ctx.scorer.data();
     let n = ctx.n();
@@ -197,13 +198,11 @@ mod tests {
             assert!(r.dag.parents(v).len() <= 2);
         }
         // The class as root is refused.
-        let e = learn(
-            &ctx,
-            &TanParams {
-                target: "C".into(),
-                root: Some("C".into()),
-            },
-        )
+        let e = TanParams {
+            target: "C".into(),
+            root: Some("C".into()),
+        }
+        .check()
         .unwrap_err()
         .to_string();
         assert!(e.contains("feature"), "{e}");

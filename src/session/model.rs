@@ -427,6 +427,7 @@ impl Learning {
     /// change the runs).
     pub fn check(&self) -> crate::Result<()> {
         crate::ensemble::plan::check_runs(&self.algo, &self.roots, self.restarts, self.bootstrap)
+            .map(drop)
     }
 }
 

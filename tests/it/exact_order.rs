@@ -249,7 +249,9 @@ fn exact_equals_brute_force_with_constraints() {
             &ExactParams {
                 max_parents: Some(3),
                 ..Default::default()
-            },
+            }
+            .check()
+            .unwrap(),
         )
         .unwrap();
         let brute = brute_best(&scorer, &capped, Some(1));
@@ -277,7 +279,9 @@ fn exact_refuses_too_large_problems_before_allocating() {
             max_parents: Some(2),
             max_nodes: Some(40),
             ..Default::default()
-        },
+        }
+        .check()
+        .unwrap(),
     )
     .unwrap_err();
     assert_eq!(err.kind(), bnlab::ErrorKind::TooLarge, "{err}");
@@ -290,7 +294,7 @@ fn exact_refuses_too_large_problems_before_allocating() {
     assert!(needed >= 30 * (1u128 << 29) * 8);
     assert!(err.contains(&needed.to_string()), "{err}");
     // Default node limit.
-    let err = exact::learn(&ctx, &ExactParams::default()).unwrap_err();
+    let err = exact::learn(&ctx, &ExactParams::default().check().unwrap()).unwrap_err();
     assert_eq!(err.kind(), bnlab::ErrorKind::TooLarge, "{err}");
     let err = err.to_string();
     assert!(
@@ -302,13 +306,15 @@ fn exact_refuses_too_large_problems_before_allocating() {
     let data = &problems()[2];
     let scorer = Scorer::new(data, ScoreKind::Bic);
     let ctx = LearnContext::new(&scorer, &cons);
-    assert!(exact::learn(&ctx, &ExactParams::default()).is_ok());
+    assert!(exact::learn(&ctx, &ExactParams::default().check().unwrap()).is_ok());
     let err = exact::learn(
         &ctx,
         &ExactParams {
             memory_budget_bytes: Some(1024),
             ..Default::default()
-        },
+        }
+        .check()
+        .unwrap(),
     )
     .unwrap_err();
     assert_eq!(err.kind(), bnlab::ErrorKind::TooLarge, "{err}");
@@ -485,13 +491,19 @@ fn order_search_and_exact_are_deterministic_across_thread_counts() {
             let scorer = Scorer::new(&data, ScoreKind::Bic);
             let cons = Constraints::default();
             let ctx = LearnContext::new(&scorer, &cons);
-            let os = order_search::learn(&ctx, &OrderSearchParams { beam: 4, depth: 1 }).unwrap();
+            let os = order_search::learn(
+                &ctx,
+                &OrderSearchParams { beam: 4, depth: 1 }.check().unwrap(),
+            )
+            .unwrap();
             let ex = exact::learn(
                 &ctx,
                 &ExactParams {
                     max_parents: Some(2),
                     ..Default::default()
-                },
+                }
+                .check()
+                .unwrap(),
             )
             .unwrap();
             (os, ex)
@@ -549,7 +561,9 @@ fn timed_exact(what: &str, data: &Dataset, bound: usize) {
         &ExactParams {
             max_parents: Some(bound),
             ..Default::default()
-        },
+        }
+        .check()
+        .unwrap(),
     )
     .unwrap();
     let secs = t.elapsed().as_secs_f64();
@@ -578,7 +592,7 @@ fn timed_exact(what: &str, data: &Dataset, bound: usize) {
     let t = Instant::now();
     let os = order_search::learn(
         &LearnContext::new(&scorer, &bounded),
-        &OrderSearchParams::default(),
+        &OrderSearchParams::default().check().unwrap(),
     )
     .unwrap();
     println!(
@@ -601,10 +615,10 @@ fn cancelled_runs_stop_cleanly() {
     let mut ctx = LearnContext::new(&scorer, &cons);
     ctx.cancel = Some(&flag);
     // Exact has no partial result: it says so.
-    let err = exact::learn(&ctx, &ExactParams::default()).unwrap_err();
+    let err = exact::learn(&ctx, &ExactParams::default().check().unwrap()).unwrap_err();
     assert_eq!(err.kind(), bnlab::ErrorKind::Cancelled, "{err}");
     // Order search returns a complete order (the baseline), honouring the required arc.
-    let res = order_search::learn(&ctx, &OrderSearchParams::default()).unwrap();
+    let res = order_search::learn(&ctx, &OrderSearchParams::default().check().unwrap()).unwrap();
     assert_eq!(res.order.as_deref(), Some(&[1, 2, 3, 4, 0][..]));
     check_order_result(&scorer, &cons, &res);
     assert!(res.dag.has_edge(4, 0));
@@ -633,7 +647,8 @@ fn order_search_forty_nodes_timing() {
         let cons = Constraints::default();
         let ctx = LearnContext::new(&scorer, &cons);
         let t = Instant::now();
-        let res = order_search::learn(&ctx, &OrderSearchParams { beam, depth }).unwrap();
+        let res =
+            order_search::learn(&ctx, &OrderSearchParams { beam, depth }.check().unwrap()).unwrap();
         println!(
             "order-search beam {beam} depth {depth}: {:.2} s, score {:.3}, {} arcs (truth {}, \
              true DAG scores {:.3}), {} local scores",

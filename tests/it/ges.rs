@@ -15,7 +15,7 @@ use bnlab::score::{ScoreKind, Scorer};
 use crate::common::{bnlab, network_path};
 
 fn ges_run(scorer: &Scorer, cons: &Constraints, p: &GesParams) -> LearnResult {
-    ges::learn(&LearnContext::new(scorer, cons), p).unwrap()
+    ges::learn(&LearnContext::new(scorer, cons), &p.check().unwrap()).unwrap()
 }
 
 /// The CPDAG's undirected edges are the ones reported, and the DAG is one of its members.
@@ -158,7 +158,11 @@ fn ges_honours_constraints() {
         required: vec![(0, 1), (1, 0)],
         ..Constraints::default()
     };
-    assert!(ges::learn(&LearnContext::new(&scorer, &bad), &GesParams::default()).is_err());
+    assert!(ges::learn(
+        &LearnContext::new(&scorer, &bad),
+        &GesParams::default().check().unwrap()
+    )
+    .is_err());
 }
 
 /// Cancelling after k steps returns the class reached after k steps, scored, as a DAG.
@@ -179,7 +183,7 @@ fn ges_cancel_returns_a_valid_result() {
     let mut ctx = LearnContext::new(&scorer, &cons);
     ctx.cancel = Some(&flag);
     ctx.progress = Some(&progress);
-    let r = ges::learn(&ctx, &GesParams::default()).unwrap();
+    let r = ges::learn(&ctx, &GesParams::default().check().unwrap()).unwrap();
     assert_eq!(r.iterations, 5);
     assert_eq!(
         r.dag.edge_count(),
@@ -199,7 +203,7 @@ fn ges_cancel_returns_a_valid_result() {
     );
     assert_eq!(bounded.dag, r.dag);
     // Cancelled before the first step: the empty graph.
-    let r = ges::learn(&ctx, &GesParams::default()).unwrap();
+    let r = ges::learn(&ctx, &GesParams::default().check().unwrap()).unwrap();
     assert_eq!((r.iterations, r.dag.edge_count()), (0, 0));
 }
 

@@ -189,7 +189,7 @@ fn hc_from_a_start_dag_and_max_iter() {
         max_iter: Some(1),
         ..HcParams::default()
     };
-    let one = bnlab::learn::hill_climb::learn_hc(&ctx, &p).unwrap();
+    let one = bnlab::learn::hill_climb::learn_hc(&ctx, &p.check().unwrap()).unwrap();
     assert_eq!(one.iterations, 1);
     // Exactly one move from the start, and it is a best one (several may tie).
     let nb = neighbours(&start, &cons);
@@ -997,7 +997,11 @@ fn gs_mwst_initial_structure_drops_insignificant_bridges_and_roots_other_trees_a
     };
     // On the file's node order (`learn_as_given`), where the smallest-index leaf is FuelPump
     // as above; `learn` would move it onto a seeded order with another leaf.
-    let r = Algo::GsMwst(p).learn_as_given(&ctx).unwrap();
+    let r = Algo::GsMwst(p)
+        .check()
+        .unwrap()
+        .learn_as_given(&ctx)
+        .unwrap();
     for (a, b) in [
         ("FuelPump", "FuelSubsys"),
         ("FuelLine", "FuelSubsys"),

@@ -169,7 +169,13 @@ fn independent_data_gives_no_edges() {
         alpha: 0.001,
         ..Default::default()
     };
-    let out = pc(&d, &Constraints::default(), &params, &|| false).unwrap();
+    let out = pc(
+        &d,
+        &Constraints::default(),
+        &params.check().unwrap(),
+        &|| false,
+    )
+    .unwrap();
     assert_eq!(out.pdag.edge_count(), 0, "{:?}", out.pdag);
     // Level 0 only: one test per pair.
     assert_eq!(out.tests, 10);
@@ -179,12 +185,12 @@ fn independent_data_gives_no_edges() {
 
 #[test]
 fn bad_alpha_is_a_clear_error() {
-    let d = table(&[((0, 0, 0), 3), ((1, 1, 1), 3)]);
     let p = PcParams {
         alpha: 1.5,
         ..Default::default()
     };
-    let e = pc(&d, &Constraints::default(), &p, &|| false).unwrap_err();
+    // Refused by the check, the only way to parameters `pc` runs with.
+    let e = p.check().unwrap_err();
     assert_eq!(e.kind(), bnlab::ErrorKind::BadParameter, "{e}");
     assert!(e.to_string().contains("alpha"), "{e}");
 }
@@ -269,7 +275,7 @@ fn constraints_are_honoured_on_asia() {
         required: vec![(2, 3)],
         max_parents: None,
     };
-    let out = pc(&d, &cons, &PcParams::default(), &|| false).unwrap();
+    let out = pc(&d, &cons, &PcParams::default().check().unwrap(), &|| false).unwrap();
     assert!(out.pdag.is_directed(5, 3) && out.pdag.is_directed(2, 3));
     let ctx = LearnContext::new(&scorer, &cons);
     let r = Algo::Pc(PcParams::default()).learn(&ctx).unwrap();
@@ -355,7 +361,7 @@ fn standard_pc_makes_a_collider_of_a_triple_the_rules_call_ambiguous() {
             colliders,
             ..Default::default()
         };
-        pc(&d, &Constraints::default(), &p, &|| false).unwrap()
+        pc(&d, &Constraints::default(), &p.check().unwrap(), &|| false).unwrap()
     };
     // Skeleton X - Z - Y, X - Y removed by the empty set (Z not in it): standard PC orients
     // the collider X -> Z <- Y.
@@ -535,7 +541,7 @@ fn pc_recovers_a_mixed_cpdag_in_any_column_order() {
     let o = pc(
         &data,
         &Constraints::default(),
-        &PcParams::default(),
+        &PcParams::default().check().unwrap(),
         &|| false,
     )
     .unwrap();

@@ -60,12 +60,27 @@ pub fn prepare_file(
     Ok(p)
 }
 
+/// `--algo`'s help from the learner registry: the names (and, for `--help`, one line per
+/// learner).
+fn algo_help(long: bool) -> String {
+    let names = bnlab::learn::learner_names().join(" | ");
+    let mut out = format!(
+        "{names} (default boss; for `ensemble` the default ensemble, boss with --restarts 10)"
+    );
+    if long {
+        for l in &bnlab::learn::LEARNERS {
+            out.push_str(&format!("\n  {:<13}{}", l.name(), l.help()));
+        }
+    }
+    out
+}
+
 /// Learner options shared by `learn` and `ensemble`.
 #[derive(clap::Args, Debug)]
 pub struct LearnerArgs {
-    /// mwst | k2 | hc | tabu | gs-mwst | pc | exact | order-search | ges | boss | nb | tan
-    /// (default boss; for `ensemble` the default ensemble, boss with --restarts 10)
-    #[arg(long)]
+    /// The learner (default boss; for `ensemble` the default ensemble, boss with --restarts
+    /// 10). The help lists the learner registry (`bnlab::learn::LEARNERS`).
+    #[arg(long, help = algo_help(false), long_help = algo_help(true))]
     pub algo: Option<String>,
     /// Empty cells in the data: `error`, or `drop` (remove rows with an empty cell,
     /// reporting how many on stderr).

@@ -94,7 +94,7 @@ pub fn run(a: &ReportArgs, json: bool) -> Result<()> {
             "figures": written,
             "replay_seconds": replay_seconds,
             "report_seconds": report_seconds,
-        }));
+        }))?;
     } else {
         if !differences.is_empty() {
             eprintln!(

@@ -96,7 +96,7 @@ pub fn run(a: &ShowArgs, json: bool) -> Result<()> {
                     "network": a.network.display().to_string(),
                     "svg": p.display().to_string(),
                     "bytes": svg.len(),
-                }));
+                }))?;
             }
         }
         return Ok(());

@@ -13,7 +13,6 @@ use std::sync::mpsc::Sender;
 use std::sync::{Mutex, OnceLock};
 use std::time::{Duration, Instant};
 
-use rand::seq::SliceRandom;
 use rand::Rng as _;
 use rayon::prelude::*;
 
@@ -22,9 +21,7 @@ use crate::ensemble::edge_matrix::{Counting, EdgeMatrix, MatrixBuilder, RunArcs,
 use crate::ensemble::plan::{resample_seed, EnsembleSpec, RunPlan, RunSpec};
 use crate::ensemble::run_dag::RunDag;
 use crate::learn::order::Internal;
-use crate::learn::{
-    gs_mwst, hill_climb, mwst, Algo, Checked, Constraints, LearnContext, LearnResult,
-};
+use crate::learn::{Algo, Checked, Constraints, LearnContext, LearnResult, RunStart};
 use crate::network::dag::Dag;
 use crate::network::sample::rng_from_seed;
 use crate::score::{CacheStats, Scorer};
@@ -156,13 +153,9 @@ pub fn local_constraints(c: &Constraints, subset: &[usize]) -> Constraints {
     }
 }
 
-/// The learner of one run: the plan's algorithm with the run's root, and for restarts > 0 a
-/// seeded random start (perturbed MWST tree for gs-mwst, random DAG for hc, random order for
-/// k2; tabu varies through its seed).
-///
-/// `ctx` is already on the run's internal order (see [`crate::learn::order`]), and so is
-/// `local_root`; `weights` are the variant's MWST pair weights in the variant's own order,
-/// moved here through `int`.
+/// Runs one run: the plan's checked learner moved onto the run's internal order, started
+/// by its registry entry ([`crate::learn::Learner::start_run`]: the run's root, and for a
+/// restart above 0 a seeded random start).
 fn run_algo(
     checked: &Checked<Algo>,
     run: &RunSpec,
@@ -172,81 +165,18 @@ fn run_algo(
     weights: &OnceLock<Vec<f64>>,
     outer: &Scorer,
 ) -> Result<LearnResult> {
-    let n = ctx.n();
-    let mut rng = rng_from_seed(run.seed ^ 0x5EED);
-    let moves = n.div_ceil(2).max(2);
-    // The changes below (a root, a shuffled order, a perturbed start) keep the learner
-    // checked: roots are checked against the data by the learner, and an order is a
-    // permutation.
-    let algo = checked.to_internal(int);
-    match &*algo {
-        Algo::Mwst(_) => algo
-            .adjusted(|a| {
-                if let Algo::Mwst(p) = a {
-                    p.root = local_root.or(p.root);
-                }
-            })
-            .learn_as_given(ctx),
-        Algo::K2(_) => algo
-            .adjusted(|a| {
-                if let Algo::K2(p) = a {
-                    p.root = local_root.or(p.root);
-                    if run.restart > 0 {
-                        let mut order: Vec<usize> = (0..n).collect();
-                        order.shuffle(&mut rng);
-                        p.order = Some(order);
-                    }
-                }
-            })
-            .learn_as_given(ctx),
-        Algo::GsMwst(p) => {
-            let p = Checked::assume_checked(p.clone()).adjusted(|p| p.root = local_root.or(p.root));
-            // The MWST's pair weights do not depend on the root or the node order: computed
-            // once per data variant (in its own order, where they are order-free values) and
-            // moved onto this run's order, where the tree and its ties are decided.
-            let outer_w = weights
-                .get_or_init(|| mwst::pair_weights(outer, mwst::MwstWeights::MutualInformation));
-            let w = permute_weights(outer_w, &int.order);
-            let edges = mwst::edges_from_weights(n, &w, ctx.constraints);
-            let root = mwst::check_root(ctx.scorer, p.root)?;
-            let (tree, order) =
-                gs_mwst::start_structure(ctx.scorer, ctx.constraints, &edges, root, p.forest);
-            if run.restart == 0 {
-                return gs_mwst::learn_from_tree(ctx, &p, &tree, order);
-            }
-            let start = hill_climb::perturb(&tree, ctx.constraints, moves, &mut rng);
-            // GS+MWST climbs plainly (its run 0 too, `gs_mwst::learn_from_tree`).
-            let hc = hill_climb::HcParams {
-                start: Some(start),
-                escape: false,
-                ..Default::default()
-            };
-            hill_climb::learn_hc(ctx, &hc.check()?)
-        }
-        Algo::Hc(p) if run.restart > 0 => {
-            let base = p.start.clone().unwrap_or_else(|| Dag::new(n));
-            let start = hill_climb::perturb(&base, ctx.constraints, moves * 2, &mut rng);
-            algo.adjusted(|a| {
-                if let Algo::Hc(p) = a {
-                    p.start = Some(start);
-                }
-            })
-            .learn_as_given(ctx)
-        }
-        _ => algo.learn_as_given(ctx),
-    }
-}
-
-/// An `n × n` row-major matrix over outer indices, on the internal order `order`.
-fn permute_weights(w: &[f64], order: &[usize]) -> Vec<f64> {
-    let n = order.len();
-    let mut out = vec![0.0; n * n];
-    for (i, &a) in order.iter().enumerate() {
-        for (j, &b) in order.iter().enumerate() {
-            out[i * n + j] = w[a * n + b];
-        }
-    }
-    out
+    let start = RunStart {
+        ctx,
+        root: local_root,
+        restart: run.restart,
+        seed: run.seed,
+        internal: int,
+        weights,
+        outer,
+    };
+    checked
+        .learner()
+        .start_run(checked.to_internal(int), &start)
 }
 
 /// At most this many worker threads per core (more only adds switching and memory).

@@ -56,6 +56,9 @@
 //! when the learners get their own trait.
 
 use crate::learn::checked::Checked;
+use crate::learn::learner::Learner;
+use crate::learn::learner::Opt;
+use crate::learn::Algo;
 use std::sync::{Mutex, MutexGuard, OnceLock};
 
 use rand::seq::SliceRandom;
@@ -710,6 +713,27 @@ pub fn learn(ctx: &LearnContext, p: &Checked<BossParams>) -> Result<LearnResult>
         undirected: best.undirected,
         iterations: s.moves + s.deletions,
     })
+}
+
+/// `boss` in the learner registry ([`crate::learn::LEARNERS`]).
+pub struct BossLearner;
+
+impl Learner for BossLearner {
+    fn name(&self) -> &'static str {
+        "boss"
+    }
+
+    fn help(&self) -> &'static str {
+        "best order score search with grow-shrink trees, then BES (the default)"
+    }
+
+    fn defaults(&self) -> Algo {
+        Algo::Boss(BossParams::default())
+    }
+
+    fn accepts(&self, o: Opt) -> bool {
+        matches!(o, Opt::Starts | Opt::NoBes | Opt::EnsembleRestarts)
+    }
 }
 
 #[cfg(test)]

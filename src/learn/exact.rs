@@ -24,6 +24,9 @@
 //! result does not depend on the thread count.
 
 use crate::learn::checked::Checked;
+use crate::learn::learner::Learner;
+use crate::learn::learner::Opt;
+use crate::learn::Algo;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -414,6 +417,27 @@ pub fn learn(ctx: &LearnContext, p: &Checked<ExactParams>) -> Result<LearnResult
     res.order = Some(order_rev);
     res.iterations = family_count.min(usize::MAX as u128) as usize;
     Ok(res)
+}
+
+/// `exact` in the learner registry ([`crate::learn::LEARNERS`]).
+pub struct ExactLearner;
+
+impl Learner for ExactLearner {
+    fn name(&self) -> &'static str {
+        "exact"
+    }
+
+    fn help(&self) -> &'static str {
+        "score-optimal DAG by dynamic programming over subsets (small networks)"
+    }
+
+    fn defaults(&self) -> Algo {
+        Algo::Exact(ExactParams::default())
+    }
+
+    fn accepts(&self, _o: Opt) -> bool {
+        false
+    }
 }
 
 #[cfg(test)]

@@ -63,6 +63,9 @@
 //! constraints did not orient, i.e. the edges whose direction the data cannot decide.
 
 use crate::learn::checked::Checked;
+use crate::learn::learner::Learner;
+use crate::learn::learner::Opt;
+use crate::learn::Algo;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -814,6 +817,30 @@ pub fn backward_from(ctx: &LearnContext, start: &Dag) -> Option<(Pdag, usize)> {
     };
     s.phase(Phase::Backward);
     Some((s.g, s.steps))
+}
+
+/// `ges` in the learner registry ([`crate::learn::LEARNERS`]).
+pub struct GesLearner;
+
+impl Learner for GesLearner {
+    fn name(&self) -> &'static str {
+        "ges"
+    }
+
+    fn help(&self) -> &'static str {
+        "greedy equivalence search over CPDAGs"
+    }
+
+    fn defaults(&self) -> Algo {
+        Algo::Ges(GesParams::default())
+    }
+
+    fn accepts(&self, o: Opt) -> bool {
+        matches!(
+            o,
+            Opt::Faithful | Opt::NoIterate | Opt::NoTurning | Opt::MaxSteps
+        )
+    }
 }
 
 #[cfg(test)]

@@ -9,6 +9,9 @@
 //! restarts do.
 
 use crate::learn::checked::Checked;
+use crate::learn::learner::Opt;
+use crate::learn::learner::{Learner, RunStart};
+use crate::learn::Algo;
 use serde::{Deserialize, Serialize};
 
 use crate::learn::hill_climb::{search_with_restarts, TabuParams};
@@ -162,4 +165,77 @@ pub fn learn_from_tree(
     let mut r = search_with_restarts(ctx, Some(tree), None, p.restarts, p.perturb)?;
     r.order = Some(order);
     Ok(r)
+}
+
+/// `gs-mwst` in the learner registry ([`crate::learn::LEARNERS`]).
+pub struct GsMwstLearner;
+
+impl Learner for GsMwstLearner {
+    fn name(&self) -> &'static str {
+        "gs-mwst"
+    }
+
+    fn help(&self) -> &'static str {
+        "the MWST from --root, then hill climbing (--restarts, --forest)"
+    }
+
+    fn defaults(&self) -> Algo {
+        Algo::GsMwst(GsMwstParams::default())
+    }
+
+    fn accepts(&self, o: Opt) -> bool {
+        matches!(
+            o,
+            Opt::Root
+                | Opt::Restarts
+                | Opt::Perturb
+                | Opt::Forest
+                | Opt::EnsembleRoots
+                | Opt::EnsembleRestarts
+        )
+    }
+
+    fn start_run(&self, algo: Checked<Algo>, run: &RunStart) -> Result<LearnResult> {
+        let Algo::GsMwst(p) = &*algo else {
+            return algo.learn_as_given(run.ctx);
+        };
+        let ctx = run.ctx;
+        let p = Checked::assume_checked(p.clone()).adjusted(|p| p.root = run.root.or(p.root));
+        let edges =
+            crate::learn::mwst::edges_from_weights(ctx.n(), &mi_weights(run), ctx.constraints);
+        let root = check_root(ctx.scorer, p.root)?;
+        let (tree, order) = start_structure(ctx.scorer, ctx.constraints, &edges, root, p.forest);
+        if run.restart == 0 {
+            return learn_from_tree(ctx, &p, &tree, order);
+        }
+        let mut rng = run.rng();
+        let start =
+            crate::learn::hill_climb::perturb(&tree, ctx.constraints, run.moves(), &mut rng);
+        // GS+MWST climbs plainly (its run 0 too, `learn_from_tree`).
+        let hc = crate::learn::hill_climb::HcParams {
+            start: Some(start),
+            escape: false,
+            ..Default::default()
+        };
+        crate::learn::hill_climb::learn_hc(ctx, &hc.check()?)
+    }
+}
+
+/// The MWST mutual-information pair weights (`n × n`, row-major) on the run's internal order.
+/// They do not depend on the root or the node order, so they are computed once per data
+/// variant (where they are order-free values) and moved onto this run's order, where the
+/// tree and its ties are decided.
+fn mi_weights(run: &RunStart) -> Vec<f64> {
+    let outer = run.weights.get_or_init(|| {
+        crate::learn::mwst::pair_weights(run.outer, MwstWeights::MutualInformation)
+    });
+    let order = &run.internal.order;
+    let n = order.len();
+    let mut out = vec![0.0; n * n];
+    for (i, &a) in order.iter().enumerate() {
+        for (j, &b) in order.iter().enumerate() {
+            out[i * n + j] = outer[a * n + b];
+        }
+    }
+    out
 }

@@ -76,6 +76,9 @@
 //! the current score), so they never decrease.
 
 use crate::learn::checked::Checked;
+use crate::learn::learner::Opt;
+use crate::learn::learner::{Learner, RunStart};
+use crate::learn::Algo;
 use std::collections::{HashMap, VecDeque};
 
 use rand::Rng;
@@ -1237,6 +1240,72 @@ pub fn learn_hc(ctx: &LearnContext, p: &Checked<HcParams>) -> Result<LearnResult
 /// Runs tabu search (from the required arcs) with `p.restarts` perturbation restarts.
 pub fn learn_tabu(ctx: &LearnContext, p: &Checked<TabuParams>) -> Result<LearnResult> {
     search_with_restarts(ctx, None, Some(p), p.restarts, p.perturb)
+}
+
+/// `hc` in the learner registry ([`crate::learn::LEARNERS`]).
+pub struct HcLearner;
+
+impl Learner for HcLearner {
+    fn name(&self) -> &'static str {
+        "hc"
+    }
+
+    fn help(&self) -> &'static str {
+        "greedy hill climbing with a covered-arc escape (--start, --max-iter, --no-escape)"
+    }
+
+    fn defaults(&self) -> Algo {
+        Algo::Hc(HcParams::default())
+    }
+
+    fn accepts(&self, o: Opt) -> bool {
+        matches!(
+            o,
+            Opt::Start | Opt::MaxIter | Opt::NoEscape | Opt::EnsembleRestarts
+        )
+    }
+
+    fn start_run(&self, algo: Checked<Algo>, run: &RunStart) -> Result<LearnResult> {
+        // A restart above 0 starts from a perturbation of the start DAG.
+        let Algo::Hc(p) = &*algo else {
+            return algo.learn_as_given(run.ctx);
+        };
+        if run.restart == 0 {
+            return algo.learn_as_given(run.ctx);
+        }
+        let base = p.start.clone().unwrap_or_else(|| Dag::new(run.ctx.n()));
+        let start = perturb(&base, run.ctx.constraints, run.moves() * 2, &mut run.rng());
+        algo.adjusted(|a| {
+            if let Algo::Hc(p) = a {
+                p.start = Some(start);
+            }
+        })
+        .learn_as_given(run.ctx)
+    }
+}
+
+/// `tabu` in the learner registry ([`crate::learn::LEARNERS`]).
+pub struct TabuLearner;
+
+impl Learner for TabuLearner {
+    fn name(&self) -> &'static str {
+        "tabu"
+    }
+
+    fn help(&self) -> &'static str {
+        "tabu search with perturbation restarts (--tenure, --max-no-improve, --restarts, --perturb)"
+    }
+
+    fn defaults(&self) -> Algo {
+        Algo::Tabu(TabuParams::default())
+    }
+
+    fn accepts(&self, o: Opt) -> bool {
+        matches!(
+            o,
+            Opt::Restarts | Opt::Perturb | Opt::Tenure | Opt::MaxNoImprove | Opt::EnsembleRestarts
+        )
+    }
 }
 
 #[cfg(test)]

@@ -8,6 +8,9 @@
 //! first). Any score works, since only local scores are compared.
 
 use crate::learn::checked::Checked;
+use crate::learn::learner::Opt;
+use crate::learn::learner::{Learner, RunStart};
+use crate::learn::Algo;
 use serde::{Deserialize, Serialize};
 
 use crate::learn::mwst::{check_root, mwst_tree};
@@ -179,4 +182,46 @@ pub fn learn(ctx: &LearnContext, p: &Checked<K2Params>) -> Result<LearnResult> {
     r.order = Some(order);
     r.iterations = placed;
     Ok(r)
+}
+
+/// `k2` in the learner registry ([`crate::learn::LEARNERS`]).
+pub struct K2Learner;
+
+impl Learner for K2Learner {
+    fn name(&self) -> &'static str {
+        "k2"
+    }
+
+    fn help(&self) -> &'static str {
+        "K2 over a node order (--order, else the MWST order from --root)"
+    }
+
+    fn defaults(&self) -> Algo {
+        Algo::K2(K2Params::default())
+    }
+
+    fn accepts(&self, o: Opt) -> bool {
+        matches!(
+            o,
+            Opt::Root | Opt::Order | Opt::EnsembleRoots | Opt::EnsembleRestarts
+        )
+    }
+
+    fn start_run(&self, algo: Checked<Algo>, run: &RunStart) -> Result<LearnResult> {
+        // The run's root; a restart above 0 a shuffled order (a permutation keeps the
+        // parameters checked).
+        let n = run.ctx.n();
+        let mut rng = run.rng();
+        algo.adjusted(|a| {
+            if let Algo::K2(p) = a {
+                p.root = run.root.or(p.root);
+                if run.restart > 0 {
+                    let mut order: Vec<usize> = (0..n).collect();
+                    rand::seq::SliceRandom::shuffle(&mut order[..], &mut rng);
+                    p.order = Some(order);
+                }
+            }
+        })
+        .learn_as_given(run.ctx)
+    }
 }

@@ -20,6 +20,7 @@ pub mod ges;
 pub mod gs_mwst;
 pub mod hill_climb;
 pub mod k2;
+pub mod learner;
 pub mod mwst;
 pub mod naive_bayes;
 pub mod options;
@@ -29,7 +30,39 @@ pub mod pc;
 pub mod tan;
 
 pub use checked::Checked;
+pub use learner::{Learner, RunStart};
 pub use options::Opt;
+
+/// The learner registry: every learner, in the order `--algo`'s help and the TUI's Learn pane
+/// list them. Adding a learner is its file (its params type, `learn` and [`Learner`] impl),
+/// its [`Algo`] variant, and one line here (ARCHITECTURE.md, "A learner").
+pub static LEARNERS: [&dyn Learner; 12] = [
+    &mwst::MwstLearner,
+    &k2::K2Learner,
+    &hill_climb::HcLearner,
+    &hill_climb::TabuLearner,
+    &gs_mwst::GsMwstLearner,
+    &pc::PcLearner,
+    &exact::ExactLearner,
+    &order_search::OrderSearchLearner,
+    &ges::GesLearner,
+    &boss::BossLearner,
+    &naive_bayes::NbLearner,
+    &tan::TanLearner,
+];
+
+/// The registered learner called `name` (its name or an alias).
+pub fn find_learner(name: &str) -> Option<&'static dyn Learner> {
+    LEARNERS
+        .iter()
+        .copied()
+        .find(|l| l.name() == name || l.aliases().contains(&name))
+}
+
+/// The names of the registered learners, in registry order.
+pub fn learner_names() -> Vec<&'static str> {
+    LEARNERS.iter().map(|l| l.name()).collect()
+}
 
 /// Structural constraints every learner honours where its algorithm allows.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
@@ -268,45 +301,25 @@ impl Algo {
         }
     }
 
-    /// All CLI names.
-    pub const NAMES: [&'static str; 12] = [
-        "mwst",
-        "k2",
-        "hc",
-        "tabu",
-        "gs-mwst",
-        "pc",
-        "exact",
-        "order-search",
-        "ges",
-        "boss",
-        "nb",
-        "tan",
-    ];
+    /// This learner's registry entry ([`LEARNERS`]).
+    pub fn learner(&self) -> &'static dyn Learner {
+        let name = self.name();
+        LEARNERS
+            .iter()
+            .copied()
+            .find(|l| l.name() == name)
+            .unwrap_or(&mwst::MwstLearner)
+    }
 
-    /// The algorithm with default parameters for a CLI name.
+    /// The algorithm with default parameters for a CLI name (or alias) of the registry.
     pub fn from_name(name: &str) -> Result<Algo> {
-        Ok(match name {
-            "mwst" => Algo::Mwst(Default::default()),
-            "k2" => Algo::K2(Default::default()),
-            "hc" => Algo::Hc(Default::default()),
-            "tabu" => Algo::Tabu(Default::default()),
-            "gs-mwst" => Algo::GsMwst(Default::default()),
-            "pc" => Algo::Pc(Default::default()),
-            "exact" => Algo::Exact(Default::default()),
-            "order-search" => Algo::OrderSearch(Default::default()),
-            "ges" => Algo::Ges(Default::default()),
-            "boss" => Algo::Boss(Default::default()),
-            "nb" => Algo::Nb(Default::default()),
-            "tan" => Algo::Tan(Default::default()),
-            _ => {
-                return Err(Error::Unknown {
-                    kind: "algorithm",
-                    name: name.to_string(),
-                    hint: Some(format!("use one of {}", Algo::NAMES.join(", "))),
-                })
-            }
-        })
+        find_learner(name)
+            .map(|l| l.defaults())
+            .ok_or_else(|| Error::Unknown {
+                kind: "algorithm",
+                name: name.to_string(),
+                hint: Some(format!("use one of {}", learner_names().join(", "))),
+            })
     }
 
     /// Runs the learner on the seeded internal node order of `ctx.seed` and the node names

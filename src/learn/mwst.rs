@@ -21,6 +21,9 @@
 //! required arcs outside the tree can make this matter.
 
 use crate::learn::checked::Checked;
+use crate::learn::learner::Opt;
+use crate::learn::learner::{Learner, RunStart};
+use crate::learn::Algo;
 use serde::{Deserialize, Serialize};
 
 use crate::data::dataset::Dataset;
@@ -320,6 +323,37 @@ pub fn learn(ctx: &LearnContext, p: &Checked<MwstParams>) -> Result<LearnResult>
     r.order = Some(order);
     r.iterations = 1;
     Ok(r)
+}
+
+/// `mwst` in the learner registry ([`crate::learn::LEARNERS`]).
+pub struct MwstLearner;
+
+impl Learner for MwstLearner {
+    fn name(&self) -> &'static str {
+        "mwst"
+    }
+
+    fn help(&self) -> &'static str {
+        "Chow-Liu maximum weight spanning tree, oriented away from --root"
+    }
+
+    fn defaults(&self) -> Algo {
+        Algo::Mwst(MwstParams::default())
+    }
+
+    fn accepts(&self, o: Opt) -> bool {
+        matches!(o, Opt::Root | Opt::Weights | Opt::EnsembleRoots)
+    }
+
+    fn start_run(&self, algo: Checked<Algo>, run: &RunStart) -> Result<LearnResult> {
+        // The run's root.
+        algo.adjusted(|a| {
+            if let Algo::Mwst(p) = a {
+                p.root = run.root.or(p.root);
+            }
+        })
+        .learn_as_given(run.ctx)
+    }
 }
 
 #[cfg(test)]

@@ -6,6 +6,9 @@
 //! required arcs, is left out; required arcs are always kept.
 
 use crate::learn::checked::Checked;
+use crate::learn::learner::Learner;
+use crate::learn::learner::Opt;
+use crate::learn::Algo;
 use serde::{Deserialize, Serialize};
 
 use crate::learn::{LearnContext, LearnResult};
@@ -77,6 +80,27 @@ pub fn learn(ctx: &LearnContext, p: &Checked<NbParams>) -> Result<LearnResult> {
     let mut r = LearnResult::scored(ctx, dag);
     r.iterations = ctx.n().saturating_sub(1);
     Ok(r)
+}
+
+/// `nb` in the learner registry ([`crate::learn::LEARNERS`]).
+pub struct NbLearner;
+
+impl Learner for NbLearner {
+    fn name(&self) -> &'static str {
+        "nb"
+    }
+
+    fn help(&self) -> &'static str {
+        "naive Bayes for --target (a classifier baseline)"
+    }
+
+    fn defaults(&self) -> Algo {
+        Algo::Nb(NbParams::default())
+    }
+
+    fn accepts(&self, o: Opt) -> bool {
+        matches!(o, Opt::Target)
+    }
 }
 
 #[cfg(test)]

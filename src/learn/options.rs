@@ -10,145 +10,22 @@ use crate::learn::checked::Checked;
 use crate::learn::Algo;
 use crate::{Error, Result};
 
-/// A learner option that applies to some learners only. [`Opt::flag`] is its CLI spelling.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Opt {
-    /// The root of a spanning tree or of an order (`learn --root`).
-    Root,
-    /// A K2 node order.
-    Order,
-    /// A learner's own random restarts (`learn --restarts`).
-    Restarts,
-    /// A start DAG.
-    Start,
-    /// A bound on the moves.
-    MaxIter,
-    /// Hill climbing without its covered-arc escape from local optima.
-    NoEscape,
-    /// Arc changes per restart.
-    Perturb,
-    /// The tabu list length.
-    Tenure,
-    /// Moves without improvement before tabu stops.
-    MaxNoImprove,
-    /// MWST pair weights.
-    Weights,
-    /// The significance level of independence tests.
-    Alpha,
-    /// The largest conditioning set.
-    MaxCond,
-    /// PC's collider orientation rule (standard, conservative, majority).
-    Orient,
-    /// Order-search beam width.
-    Beam,
-    /// Order-search look-ahead depth.
-    Depth,
-    /// GS+MWST's pruned-forest start.
-    Forest,
-    /// FGES's faithfulness heuristic.
-    Faithful,
-    /// GES without repeated phases.
-    NoIterate,
-    /// GES without the turning phase.
-    NoTurning,
-    /// A bound on GES operators.
-    MaxSteps,
-    /// BOSS's random initial orders.
-    Starts,
-    /// BOSS without its backward equivalence search.
-    NoBes,
-    /// The class node of a classifier.
-    Target,
-    /// Ensemble roots: one run per root (`ensemble --roots`).
-    EnsembleRoots,
-    /// Ensemble restarts: several runs from seeded random starts (`ensemble --restarts`
-    /// above 1).
-    EnsembleRestarts,
-}
-
-impl Opt {
-    /// The option's CLI flag, without the dashes.
-    pub fn flag(self) -> &'static str {
-        match self {
-            Opt::Root => "root",
-            Opt::Order => "order",
-            Opt::Restarts | Opt::EnsembleRestarts => "restarts",
-            Opt::Start => "start",
-            Opt::MaxIter => "max-iter",
-            Opt::NoEscape => "no-escape",
-            Opt::Perturb => "perturb",
-            Opt::Tenure => "tenure",
-            Opt::MaxNoImprove => "max-no-improve",
-            Opt::Weights => "weights",
-            Opt::Alpha => "alpha",
-            Opt::MaxCond => "max-cond",
-            Opt::Orient => "orient",
-            Opt::Beam => "beam",
-            Opt::Depth => "depth",
-            Opt::Forest => "forest",
-            Opt::Faithful => "faithful",
-            Opt::NoIterate => "no-iterate",
-            Opt::NoTurning => "no-turning",
-            Opt::MaxSteps => "max-steps",
-            Opt::Starts => "starts",
-            Opt::NoBes => "no-bes",
-            Opt::Target => "target",
-            Opt::EnsembleRoots => "roots",
-        }
-    }
-
-    /// Why the learners that do not accept the option refuse it, where that is not obvious.
-    fn reason(self) -> &'static str {
-        match self {
-            Opt::EnsembleRoots => {
-                "; the other learners take no root, so every root would be the same run"
-            }
-            Opt::EnsembleRestarts => {
-                "; the other learners have no random start, so every restart would be the same run"
-            }
-            _ => "",
-        }
-    }
-}
+pub use crate::learn::learner::Opt;
 
 impl Algo {
-    /// Whether the learner takes the option.
+    /// Whether the learner takes the option (its registry entry says: [`Learner::accepts`]).
+    ///
+    /// [`Learner::accepts`]: crate::learn::Learner::accepts
     pub fn accepts(&self, o: Opt) -> bool {
-        use Algo::*;
-        match o {
-            Opt::Root => matches!(self, Mwst(_) | K2(_) | GsMwst(_) | Tan(_)),
-            Opt::Order => matches!(self, K2(_)),
-            Opt::Restarts => matches!(self, Tabu(_) | GsMwst(_)),
-            Opt::Start | Opt::MaxIter | Opt::NoEscape => matches!(self, Hc(_)),
-            Opt::Perturb => matches!(self, Tabu(_) | GsMwst(_)),
-            Opt::Tenure | Opt::MaxNoImprove => matches!(self, Tabu(_)),
-            Opt::Weights => matches!(self, Mwst(_)),
-            Opt::Alpha | Opt::MaxCond | Opt::Orient => matches!(self, Pc(_)),
-            Opt::Beam | Opt::Depth => matches!(self, OrderSearch(_)),
-            Opt::Forest => matches!(self, GsMwst(_)),
-            Opt::Faithful | Opt::NoIterate | Opt::NoTurning | Opt::MaxSteps => {
-                matches!(self, Ges(_))
-            }
-            Opt::Starts | Opt::NoBes => matches!(self, Boss(_)),
-            Opt::Target => matches!(self, Nb(_) | Tan(_)),
-            // The roots the ensemble engine sets (`ensemble::runner::run_algo`).
-            Opt::EnsembleRoots => matches!(self, Mwst(_) | K2(_) | GsMwst(_)),
-            // The learners whose restart k > 0 starts from a seeded random point in
-            // `run_algo` (k2: a shuffled order; hc, gs-mwst: a perturbed start; tabu: its
-            // seed drives its own perturbations; boss: its start order is the run's seeded
-            // internal order, which differs from run to run).
-            Opt::EnsembleRestarts => {
-                matches!(self, K2(_) | Hc(_) | Tabu(_) | GsMwst(_) | Boss(_))
-            }
-        }
+        self.learner().accepts(o)
     }
 
-    /// The names of the learners that take the option, in [`Algo::NAMES`] order.
+    /// The names of the learners that take the option, in registry order.
     pub fn accepting(o: Opt) -> Vec<&'static str> {
-        Algo::NAMES
+        crate::learn::LEARNERS
             .iter()
-            .filter(|n| Algo::from_name(n).is_ok_and(|a| a.accepts(o)))
-            .copied()
+            .filter(|l| l.accepts(o))
+            .map(|l| l.name())
             .collect()
     }
 
@@ -227,6 +104,42 @@ mod tests {
         let e = pc.refuse(Opt::Beam, true).unwrap_err();
         assert_eq!(e.kind(), crate::ErrorKind::BadParameter);
         assert_eq!(e.to_string(), "--beam applies to order-search only, not pc");
+    }
+
+    #[test]
+    fn the_registry_names_each_learner_once_and_builds_it_by_name() {
+        use crate::learn::{find_learner, learner_names, LEARNERS};
+        assert_eq!(
+            learner_names(),
+            [
+                "mwst",
+                "k2",
+                "hc",
+                "tabu",
+                "gs-mwst",
+                "pc",
+                "exact",
+                "order-search",
+                "ges",
+                "boss",
+                "nb",
+                "tan"
+            ]
+        );
+        let mut seen = std::collections::BTreeSet::new();
+        for l in &LEARNERS {
+            for n in std::iter::once(l.name()).chain(l.aliases().iter().copied()) {
+                assert!(seen.insert(n), "{n} twice");
+                assert_eq!(find_learner(n).map(|f| f.name()), Some(l.name()));
+            }
+            let a = Algo::from_name(l.name()).unwrap();
+            assert_eq!(a.name(), l.name(), "defaults are the learner's own variant");
+            assert_eq!(a.learner().name(), l.name());
+            assert!(!l.help().is_empty());
+        }
+        let e = Algo::from_name("hill").unwrap_err();
+        assert_eq!(e.kind(), crate::ErrorKind::Unknown);
+        assert!(e.to_string().contains("mwst, k2, hc"), "{e}");
     }
 
     #[test]
@@ -311,7 +224,7 @@ mod tests {
         };
         let checked = Algo::Tabu(with.clone()).check().unwrap();
         assert_eq!(checked.into_inner(), Algo::Tabu(with));
-        for name in Algo::NAMES {
+        for name in crate::learn::learner_names() {
             let mut a = Algo::from_name(name).unwrap();
             a.set_class_target("c");
             assert!(a.check().is_ok(), "{name}: defaults must pass");

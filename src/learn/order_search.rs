@@ -26,6 +26,9 @@
 //! so the result does not depend on the thread count.
 
 use crate::learn::checked::Checked;
+use crate::learn::learner::Learner;
+use crate::learn::learner::Opt;
+use crate::learn::Algo;
 use std::collections::HashMap;
 use std::hash::BuildHasher;
 use std::sync::Mutex;
@@ -278,5 +281,26 @@ fn better(sa: f64, oa: &[usize], sb: f64, ob: &[usize]) -> bool {
         std::cmp::Ordering::Greater => true,
         std::cmp::Ordering::Less => false,
         std::cmp::Ordering::Equal => oa < ob,
+    }
+}
+
+/// `order-search` in the learner registry ([`crate::learn::LEARNERS`]).
+pub struct OrderSearchLearner;
+
+impl Learner for OrderSearchLearner {
+    fn name(&self) -> &'static str {
+        "order-search"
+    }
+
+    fn help(&self) -> &'static str {
+        "beam search over K2 orders (--beam, --depth)"
+    }
+
+    fn defaults(&self) -> Algo {
+        Algo::OrderSearch(OrderSearchParams::default())
+    }
+
+    fn accepts(&self, o: Opt) -> bool {
+        matches!(o, Opt::Beam | Opt::Depth)
     }
 }

@@ -134,6 +134,9 @@
 //! leaves the best local score, and the dropped edge leaves the CPDAG too.
 
 use crate::learn::checked::Checked;
+use crate::learn::learner::Learner;
+use crate::learn::learner::Opt;
+use crate::learn::Algo;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::sync::{Arc, Mutex};
 
@@ -1103,6 +1106,27 @@ pub fn learn(ctx: &LearnContext, p: &Checked<PcParams>) -> Result<LearnResult> {
     r.iterations = out.tests;
     ctx.report(out.tests, r.score);
     Ok(r)
+}
+
+/// `pc` in the learner registry ([`crate::learn::LEARNERS`]).
+pub struct PcLearner;
+
+impl Learner for PcLearner {
+    fn name(&self) -> &'static str {
+        "pc"
+    }
+
+    fn help(&self) -> &'static str {
+        "PC-stable with independence tests (--alpha, --max-cond, --orient)"
+    }
+
+    fn defaults(&self) -> Algo {
+        Algo::Pc(PcParams::default())
+    }
+
+    fn accepts(&self, o: Opt) -> bool {
+        matches!(o, Opt::Alpha | Opt::MaxCond | Opt::Orient)
+    }
 }
 
 #[cfg(test)]

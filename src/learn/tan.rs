@@ -12,6 +12,9 @@
 //! otherwise left out. Pairs forbidden both ways get no tree edge.
 
 use crate::learn::checked::Checked;
+use crate::learn::learner::Learner;
+use crate::learn::learner::Opt;
+use crate::learn::Algo;
 use serde::{Deserialize, Serialize};
 
 use crate::data::dataset::Dataset;
@@ -123,6 +126,27 @@ pub fn learn(ctx: &LearnContext, p: &Checked<TanParams>) -> Result<LearnResult> 
     r.order = Some(order);
     r.iterations = edges.len();
     Ok(r)
+}
+
+/// `tan` in the learner registry ([`crate::learn::LEARNERS`]).
+pub struct TanLearner;
+
+impl Learner for TanLearner {
+    fn name(&self) -> &'static str {
+        "tan"
+    }
+
+    fn help(&self) -> &'static str {
+        "tree-augmented naive Bayes for --target"
+    }
+
+    fn defaults(&self) -> Algo {
+        Algo::Tan(TanParams::default())
+    }
+
+    fn accepts(&self, o: Opt) -> bool {
+        matches!(o, Opt::Root | Opt::Target)
+    }
 }
 
 #[cfg(test)]

@@ -342,5 +342,5 @@ fn ges_algo_round_trips_through_ron() {
         ron::from_str::<Algo>("Ges(())").unwrap(),
         Algo::from_name("ges").unwrap()
     );
-    assert!(Algo::NAMES.contains(&"ges"));
+    assert!(bnlab::learn::learner_names().contains(&"ges"));
 }

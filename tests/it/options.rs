@@ -269,9 +269,12 @@ fn perturb_is_refused_where_there_are_no_restarts_to_perturb() {
 fn orient_applies_to_pc_only() {
     let dir = tempfile::tempdir().unwrap();
     let csv = asia_csv(dir.path());
-    for algo in bnlab::learn::Algo::NAMES.iter().filter(|&&a| a != "pc") {
+    for algo in bnlab::learn::learner_names()
+        .into_iter()
+        .filter(|&a| a != "pc")
+    {
         let mut args = vec!["--algo", algo, "--orient", "standard"];
-        if matches!(*algo, "nb" | "tan") {
+        if matches!(algo, "nb" | "tan") {
             args.extend(["--target", "dysp"]);
         }
         for cmd in ["learn", "ensemble"] {

@@ -6,7 +6,6 @@ use std::sync::Arc;
 use std::time::Instant;
 
 use crate::ensemble::{Event, Roots, Subsets};
-use crate::learn::Algo;
 use crate::score::ScoreKind;
 use crate::session::commands::Command;
 use crate::session::model::Learning;
@@ -69,12 +68,13 @@ fn change_learning(app: &mut App, up: bool) {
     let n = app.session.nodes.len();
     match field {
         LearnField::Algo => {
-            let i = Algo::NAMES
+            // The registry's learners in its order.
+            let learners = &crate::learn::LEARNERS;
+            let i = learners
                 .iter()
-                .position(|x| *x == l.algo.name())
+                .position(|x| x.name() == l.algo.name())
                 .unwrap_or(0);
-            l.algo = Algo::from_name(Algo::NAMES[step_index(i, Algo::NAMES.len(), up)])
-                .expect("known algorithm");
+            l.algo = learners[step_index(i, learners.len(), up)].defaults();
             // nb / tan classify the session's evaluation target.
             if let Some(t) = crate::session::compute::target(&app.session) {
                 l.algo.set_class_target(&t);

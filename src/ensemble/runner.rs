@@ -13,7 +13,6 @@ use std::sync::mpsc::Sender;
 use std::sync::{Mutex, OnceLock};
 use std::time::{Duration, Instant};
 
-use rand::seq::SliceRandom;
 use rand::Rng as _;
 use rayon::prelude::*;
 
@@ -22,7 +21,7 @@ use crate::ensemble::edge_matrix::{Counting, EdgeMatrix, MatrixBuilder, RunArcs,
 use crate::ensemble::plan::{resample_seed, EnsembleSpec, RunPlan, RunSpec};
 use crate::ensemble::run_dag::RunDag;
 use crate::learn::order::Internal;
-use crate::learn::{gs_mwst, hill_climb, mwst, Algo, Constraints, LearnContext, LearnResult};
+use crate::learn::{Algo, Checked, Constraints, LearnContext, LearnResult, RunStart};
 use crate::network::dag::Dag;
 use crate::network::sample::rng_from_seed;
 use crate::score::{CacheStats, Scorer};
@@ -154,15 +153,11 @@ pub fn local_constraints(c: &Constraints, subset: &[usize]) -> Constraints {
     }
 }
 
-/// The learner of one run: the plan's algorithm with the run's root, and for restarts > 0 a
-/// seeded random start (perturbed MWST tree for gs-mwst, random DAG for hc, random order for
-/// k2; tabu varies through its seed).
-///
-/// `ctx` is already on the run's internal order (see [`crate::learn::order`]), and so is
-/// `local_root`; `weights` are the variant's MWST pair weights in the variant's own order,
-/// moved here through `int`.
+/// Runs one run: the plan's checked learner moved onto the run's internal order, started
+/// by its registry entry ([`crate::learn::Learner::start_run`]: the run's root, and for a
+/// restart above 0 a seeded random start).
 fn run_algo(
-    spec: &EnsembleSpec,
+    checked: &Checked<Algo>,
     run: &RunSpec,
     local_root: Option<usize>,
     ctx: &LearnContext,
@@ -170,76 +165,18 @@ fn run_algo(
     weights: &OnceLock<Vec<f64>>,
     outer: &Scorer,
 ) -> Result<LearnResult> {
-    let n = ctx.n();
-    let mut rng = rng_from_seed(run.seed ^ 0x5EED);
-    let moves = n.div_ceil(2).max(2);
-    let algo = spec.algo.to_internal(int);
-    match &algo {
-        Algo::Mwst(p) => {
-            let mut p = p.clone();
-            p.root = local_root.or(p.root);
-            Algo::Mwst(p).learn_as_given(ctx)
-        }
-        Algo::K2(p) => {
-            let mut p = p.clone();
-            p.root = local_root.or(p.root);
-            if run.restart > 0 {
-                let mut order: Vec<usize> = (0..n).collect();
-                order.shuffle(&mut rng);
-                p.order = Some(order);
-            }
-            Algo::K2(p).learn_as_given(ctx)
-        }
-        Algo::GsMwst(p) => {
-            let mut p = p.clone();
-            p.root = local_root.or(p.root);
-            // The MWST's pair weights do not depend on the root or the node order: computed
-            // once per data variant (in its own order, where they are order-free values) and
-            // moved onto this run's order, where the tree and its ties are decided.
-            let outer_w = weights
-                .get_or_init(|| mwst::pair_weights(outer, mwst::MwstWeights::MutualInformation));
-            let w = permute_weights(outer_w, &int.order);
-            let edges = mwst::edges_from_weights(n, &w, ctx.constraints);
-            let root = mwst::check_root(ctx.scorer, p.root)?;
-            let (tree, order) =
-                gs_mwst::start_structure(ctx.scorer, ctx.constraints, &edges, root, p.forest);
-            if run.restart == 0 {
-                return gs_mwst::learn_from_tree(ctx, &p, &tree, order);
-            }
-            let start = hill_climb::perturb(&tree, ctx.constraints, moves, &mut rng);
-            // GS+MWST climbs plainly (its run 0 too, `gs_mwst::learn_from_tree`).
-            let hc = hill_climb::HcParams {
-                start: Some(start),
-                escape: false,
-                ..Default::default()
-            };
-            Algo::Hc(hc).learn_as_given(ctx)
-        }
-        Algo::Hc(p) if run.restart > 0 => {
-            let base = p.start.clone().unwrap_or_else(|| Dag::new(n));
-            let mut p = p.clone();
-            p.start = Some(hill_climb::perturb(
-                &base,
-                ctx.constraints,
-                moves * 2,
-                &mut rng,
-            ));
-            Algo::Hc(p).learn_as_given(ctx)
-        }
-        other => other.learn_as_given(ctx),
-    }
-}
-
-/// An `n × n` row-major matrix over outer indices, on the internal order `order`.
-fn permute_weights(w: &[f64], order: &[usize]) -> Vec<f64> {
-    let n = order.len();
-    let mut out = vec![0.0; n * n];
-    for (i, &a) in order.iter().enumerate() {
-        for (j, &b) in order.iter().enumerate() {
-            out[i * n + j] = w[a * n + b];
-        }
-    }
-    out
+    let start = RunStart {
+        ctx,
+        root: local_root,
+        restart: run.restart,
+        seed: run.seed,
+        internal: int,
+        weights,
+        outer,
+    };
+    checked
+        .learner()
+        .start_run(checked.to_internal(int), &start)
 }
 
 /// At most this many worker threads per core (more only adds switching and memory).
@@ -608,7 +545,7 @@ impl Engine<'_, '_> {
             cancel: self.cancel,
         };
         let root = local_root.map(|r| int.to_inner(r));
-        run_algo(self.spec, run, root, &ctx, &int, weights, scorer).map(|r| {
+        run_algo(&self.plan.algo, run, root, &ctx, &int, weights, scorer).map(|r| {
             let mut r = int.result_out(r);
             r.score = scorer.total(&r.dag);
             r

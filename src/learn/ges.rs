@@ -65,6 +65,10 @@
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
 
+use crate::learn::checked::Checked;
+use crate::learn::learner::Learner;
+use crate::learn::learner::Opt;
+use crate::learn::Algo;
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -109,8 +113,8 @@ impl Default for GesParams {
 impl GesParams {
     /// Checks the parameters before learning. Every combination of the switches is a
     /// variant of GES and every step bound is meaningful, so nothing can be wrong.
-    pub fn check(&self) -> Result<()> {
-        Ok(())
+    pub fn check(&self) -> Result<Checked<Self>> {
+        Ok(Checked::assume_checked(self.clone()))
     }
 }
 
@@ -726,7 +730,7 @@ pub fn constrained_extension(c: &Pdag, cons: &Constraints) -> Option<(Dag, Pdag)
 }
 
 /// Runs GES.
-pub fn learn(ctx: &LearnContext, p: &GesParams) -> Result<LearnResult> {
+pub fn learn(ctx: &LearnContext, p: &Checked<GesParams>) -> Result<LearnResult> {
     run(ctx, p, false)
 }
 
@@ -882,6 +886,30 @@ pub fn backward_from(ctx: &LearnContext, start: &Dag) -> Option<(Pdag, usize)> {
     };
     s.phase(Phase::Backward);
     Some((s.g, s.steps))
+}
+
+/// `ges` in the learner registry ([`crate::learn::LEARNERS`]).
+pub struct GesLearner;
+
+impl Learner for GesLearner {
+    fn name(&self) -> &'static str {
+        "ges"
+    }
+
+    fn help(&self) -> &'static str {
+        "greedy equivalence search over CPDAGs"
+    }
+
+    fn defaults(&self) -> Algo {
+        Algo::Ges(GesParams::default())
+    }
+
+    fn accepts(&self, o: Opt) -> bool {
+        matches!(
+            o,
+            Opt::Faithful | Opt::NoIterate | Opt::NoTurning | Opt::MaxSteps
+        )
+    }
 }
 
 #[cfg(test)]

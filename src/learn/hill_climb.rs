@@ -75,6 +75,10 @@
 //! **Progress** reports carry the best score seen so far in the run (for plain hill climbing,
 //! the current score), so they never decrease.
 
+use crate::learn::checked::Checked;
+use crate::learn::learner::Opt;
+use crate::learn::learner::{Learner, RunStart};
+use crate::learn::Algo;
 use std::collections::{HashMap, VecDeque};
 
 use rand::Rng;
@@ -127,8 +131,8 @@ impl HcParams {
     /// Checks the parameters before learning. Nothing can be wrong without the data (the
     /// start DAG is acyclic by its type; its size and constraints are checked against the
     /// data when learning).
-    pub fn check(&self) -> Result<()> {
-        Ok(())
+    pub fn check(&self) -> Result<Checked<Self>> {
+        Ok(Checked::assume_checked(self.clone()))
     }
 }
 
@@ -178,11 +182,20 @@ pub fn check_budget(algo: &str, what: &str, value: usize) -> Result<()> {
 impl TabuParams {
     /// Checks the parameters before learning: `tenure`, `max_no_improve` and `restarts` at
     /// most [`MAX_BUDGET`] (tenure 0 is hill climbing with restarts, perturb 0 takes half
-    /// the arcs).
-    pub fn check(&self) -> Result<()> {
+    /// the arcs), and no `perturb` without `restarts` (it sizes the restarts: without any it
+    /// would be ignored, so `bnlab learn` and sessions refuse it alike).
+    pub fn check(&self) -> Result<Checked<Self>> {
+        if self.perturb > 0 && self.restarts == 0 {
+            return Err(Error::bad_param(format!(
+                "tabu: perturb {} sets how many arcs each restart changes, but restarts is 0; \
+                 give restarts > 0 too",
+                self.perturb
+            )));
+        }
         check_budget("tabu", "tenure", self.tenure)?;
         check_budget("tabu", "max_no_improve", self.max_no_improve)?;
-        check_budget("tabu", "restarts", self.restarts)
+        check_budget("tabu", "restarts", self.restarts)?;
+        Ok(Checked::assume_checked(self.clone()))
     }
 }
 
@@ -1527,13 +1540,79 @@ pub fn search_with_restarts(
 }
 
 /// Runs hill climbing.
-pub fn learn_hc(ctx: &LearnContext, p: &HcParams) -> Result<LearnResult> {
+pub fn learn_hc(ctx: &LearnContext, p: &Checked<HcParams>) -> Result<LearnResult> {
     hill_climb_from(ctx, p.start.as_ref(), p.max_iter, p.escape)
 }
 
 /// Runs tabu search (from the required arcs) with `p.restarts` perturbation restarts.
-pub fn learn_tabu(ctx: &LearnContext, p: &TabuParams) -> Result<LearnResult> {
+pub fn learn_tabu(ctx: &LearnContext, p: &Checked<TabuParams>) -> Result<LearnResult> {
     search_with_restarts(ctx, None, Some(p), p.restarts, p.perturb)
+}
+
+/// `hc` in the learner registry ([`crate::learn::LEARNERS`]).
+pub struct HcLearner;
+
+impl Learner for HcLearner {
+    fn name(&self) -> &'static str {
+        "hc"
+    }
+
+    fn help(&self) -> &'static str {
+        "greedy hill climbing with a covered-arc escape (--start, --max-iter, --no-escape)"
+    }
+
+    fn defaults(&self) -> Algo {
+        Algo::Hc(HcParams::default())
+    }
+
+    fn accepts(&self, o: Opt) -> bool {
+        matches!(
+            o,
+            Opt::Start | Opt::MaxIter | Opt::NoEscape | Opt::EnsembleRestarts
+        )
+    }
+
+    fn start_run(&self, algo: Checked<Algo>, run: &RunStart) -> Result<LearnResult> {
+        // A restart above 0 starts from a perturbation of the start DAG.
+        let Algo::Hc(p) = &*algo else {
+            return algo.learn_as_given(run.ctx);
+        };
+        if run.restart == 0 {
+            return algo.learn_as_given(run.ctx);
+        }
+        let base = p.start.clone().unwrap_or_else(|| Dag::new(run.ctx.n()));
+        let start = perturb(&base, run.ctx.constraints, run.moves() * 2, &mut run.rng());
+        algo.adjusted(|a| {
+            if let Algo::Hc(p) = a {
+                p.start = Some(start);
+            }
+        })
+        .learn_as_given(run.ctx)
+    }
+}
+
+/// `tabu` in the learner registry ([`crate::learn::LEARNERS`]).
+pub struct TabuLearner;
+
+impl Learner for TabuLearner {
+    fn name(&self) -> &'static str {
+        "tabu"
+    }
+
+    fn help(&self) -> &'static str {
+        "tabu search with perturbation restarts (--tenure, --max-no-improve, --restarts, --perturb)"
+    }
+
+    fn defaults(&self) -> Algo {
+        Algo::Tabu(TabuParams::default())
+    }
+
+    fn accepts(&self, o: Opt) -> bool {
+        matches!(
+            o,
+            Opt::Restarts | Opt::Perturb | Opt::Tenure | Opt::MaxNoImprove | Opt::EnsembleRestarts
+        )
+    }
 }
 
 #[cfg(test)]

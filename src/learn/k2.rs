@@ -7,6 +7,10 @@
 //! the required arcs (each node keeps its MWST position unless a required parent must come
 //! first). Any score works, since only local scores are compared.
 
+use crate::learn::checked::Checked;
+use crate::learn::learner::Opt;
+use crate::learn::learner::{Learner, RunStart};
+use crate::learn::Algo;
 use serde::{Deserialize, Serialize};
 
 use crate::learn::mwst::{check_root, mwst_tree};
@@ -28,7 +32,7 @@ pub struct K2Params {
 impl K2Params {
     /// Checks the parameters before learning: an order lists no node twice (that it lists
     /// every node of the data, and only those, is checked against the data when learning).
-    pub fn check(&self) -> Result<()> {
+    pub fn check(&self) -> Result<Checked<Self>> {
         if let Some(order) = &self.order {
             let mut seen = std::collections::BTreeSet::new();
             if let Some(v) = order.iter().find(|&&v| !seen.insert(v)) {
@@ -37,7 +41,7 @@ impl K2Params {
                 )));
             }
         }
-        Ok(())
+        Ok(Checked::assume_checked(self.clone()))
     }
 }
 
@@ -149,7 +153,7 @@ pub fn respect_required(order: &[usize], required: &Dag) -> Vec<usize> {
 
 /// Runs K2; the result carries the order used in `order`. On cancel, nodes not yet placed
 /// keep no parents.
-pub fn learn(ctx: &LearnContext, p: &K2Params) -> Result<LearnResult> {
+pub fn learn(ctx: &LearnContext, p: &Checked<K2Params>) -> Result<LearnResult> {
     let names = ctx.scorer.data().names();
     let required = ctx.constraints.check(ctx.n(), names)?;
     let order = match &p.order {
@@ -178,4 +182,46 @@ pub fn learn(ctx: &LearnContext, p: &K2Params) -> Result<LearnResult> {
     r.order = Some(order);
     r.iterations = placed;
     Ok(r)
+}
+
+/// `k2` in the learner registry ([`crate::learn::LEARNERS`]).
+pub struct K2Learner;
+
+impl Learner for K2Learner {
+    fn name(&self) -> &'static str {
+        "k2"
+    }
+
+    fn help(&self) -> &'static str {
+        "K2 over a node order (--order, else the MWST order from --root)"
+    }
+
+    fn defaults(&self) -> Algo {
+        Algo::K2(K2Params::default())
+    }
+
+    fn accepts(&self, o: Opt) -> bool {
+        matches!(
+            o,
+            Opt::Root | Opt::Order | Opt::EnsembleRoots | Opt::EnsembleRestarts
+        )
+    }
+
+    fn start_run(&self, algo: Checked<Algo>, run: &RunStart) -> Result<LearnResult> {
+        // The run's root; a restart above 0 a shuffled order (a permutation keeps the
+        // parameters checked).
+        let n = run.ctx.n();
+        let mut rng = run.rng();
+        algo.adjusted(|a| {
+            if let Algo::K2(p) = a {
+                p.root = run.root.or(p.root);
+                if run.restart > 0 {
+                    let mut order: Vec<usize> = (0..n).collect();
+                    rand::seq::SliceRandom::shuffle(&mut order[..], &mut rng);
+                    p.order = Some(order);
+                }
+            }
+        })
+        .learn_as_given(run.ctx)
+    }
 }

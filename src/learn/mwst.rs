@@ -20,6 +20,10 @@
 //! if that fails as well the edge is dropped. Any orientation of a forest is acyclic, so only
 //! required arcs outside the tree can make this matter.
 
+use crate::learn::checked::Checked;
+use crate::learn::learner::Opt;
+use crate::learn::learner::{Learner, RunStart};
+use crate::learn::Algo;
 use serde::{Deserialize, Serialize};
 
 use crate::data::dataset::Dataset;
@@ -52,8 +56,8 @@ pub struct MwstParams {
 impl MwstParams {
     /// Checks the parameters before learning. Nothing can be wrong without the data (the
     /// root is checked against it when learning).
-    pub fn check(&self) -> Result<()> {
-        Ok(())
+    pub fn check(&self) -> Result<Checked<Self>> {
+        Ok(Checked::assume_checked(self.clone()))
     }
 }
 
@@ -310,7 +314,7 @@ pub fn check_root(scorer: &Scorer, root: Option<usize>) -> Result<usize> {
 }
 
 /// Runs MWST; the result carries the breadth-first order in `order`.
-pub fn learn(ctx: &LearnContext, p: &MwstParams) -> Result<LearnResult> {
+pub fn learn(ctx: &LearnContext, p: &Checked<MwstParams>) -> Result<LearnResult> {
     ctx.constraints.check(ctx.n(), ctx.scorer.data().names())?;
     let root = check_root(ctx.scorer, p.root)?;
     let (dag, order) = mwst_tree_with(ctx.scorer, ctx.constraints, root, p.weights);
@@ -319,6 +323,37 @@ pub fn learn(ctx: &LearnContext, p: &MwstParams) -> Result<LearnResult> {
     r.order = Some(order);
     r.iterations = 1;
     Ok(r)
+}
+
+/// `mwst` in the learner registry ([`crate::learn::LEARNERS`]).
+pub struct MwstLearner;
+
+impl Learner for MwstLearner {
+    fn name(&self) -> &'static str {
+        "mwst"
+    }
+
+    fn help(&self) -> &'static str {
+        "Chow-Liu maximum weight spanning tree, oriented away from --root"
+    }
+
+    fn defaults(&self) -> Algo {
+        Algo::Mwst(MwstParams::default())
+    }
+
+    fn accepts(&self, o: Opt) -> bool {
+        matches!(o, Opt::Root | Opt::Weights | Opt::EnsembleRoots)
+    }
+
+    fn start_run(&self, algo: Checked<Algo>, run: &RunStart) -> Result<LearnResult> {
+        // The run's root.
+        algo.adjusted(|a| {
+            if let Algo::Mwst(p) = a {
+                p.root = run.root.or(p.root);
+            }
+        })
+        .learn_as_given(run.ctx)
+    }
 }
 
 #[cfg(test)]

@@ -25,6 +25,10 @@
 //! memoised per (node, predecessor set) and computed in parallel; both are pure functions,
 //! so the result does not depend on the thread count.
 
+use crate::learn::checked::Checked;
+use crate::learn::learner::Learner;
+use crate::learn::learner::Opt;
+use crate::learn::Algo;
 use std::collections::HashMap;
 use std::hash::BuildHasher;
 use std::sync::Mutex;
@@ -56,11 +60,12 @@ impl Default for OrderSearchParams {
 
 impl OrderSearchParams {
     /// Checks the parameters before learning: a beam of at least 1.
-    pub fn check(&self) -> Result<()> {
+    pub fn check(&self) -> Result<Checked<Self>> {
         if self.beam == 0 {
             return Err(Error::bad_param("order-search: beam must be at least 1"));
         }
-        crate::learn::hill_climb::check_budget("order-search", "beam", self.beam)
+        crate::learn::hill_climb::check_budget("order-search", "beam", self.beam)?;
+        Ok(Checked::assume_checked(self.clone()))
     }
 }
 
@@ -156,11 +161,10 @@ struct Prefix {
 }
 
 /// Runs order search.
-pub fn learn(ctx: &LearnContext, p: &OrderSearchParams) -> Result<LearnResult> {
+pub fn learn(ctx: &LearnContext, p: &Checked<OrderSearchParams>) -> Result<LearnResult> {
     let n = ctx.n();
     let names = ctx.scorer.data().names();
     let required_dag = ctx.constraints.check(n, names)?;
-    p.check()?;
     let memo = Memo {
         ctx,
         shards: (0..SHARDS).map(|_| Mutex::new(HashMap::new())).collect(),
@@ -277,5 +281,26 @@ fn better(sa: f64, oa: &[usize], sb: f64, ob: &[usize]) -> bool {
         std::cmp::Ordering::Greater => true,
         std::cmp::Ordering::Less => false,
         std::cmp::Ordering::Equal => oa < ob,
+    }
+}
+
+/// `order-search` in the learner registry ([`crate::learn::LEARNERS`]).
+pub struct OrderSearchLearner;
+
+impl Learner for OrderSearchLearner {
+    fn name(&self) -> &'static str {
+        "order-search"
+    }
+
+    fn help(&self) -> &'static str {
+        "beam search over K2 orders (--beam, --depth)"
+    }
+
+    fn defaults(&self) -> Algo {
+        Algo::OrderSearch(OrderSearchParams::default())
+    }
+
+    fn accepts(&self, o: Opt) -> bool {
+        matches!(o, Opt::Beam | Opt::Depth)
     }
 }

@@ -11,6 +11,10 @@
 //! direction is forbidden, exceeds max-parents or closes a cycle is tried the other way and
 //! otherwise left out. Pairs forbidden both ways get no tree edge.
 
+use crate::learn::checked::Checked;
+use crate::learn::learner::Learner;
+use crate::learn::learner::Opt;
+use crate::learn::Algo;
 use serde::{Deserialize, Serialize};
 
 use crate::data::dataset::Dataset;
@@ -33,7 +37,7 @@ pub struct TanParams {
 impl TanParams {
     /// Checks the parameters before learning: a class node is named and the root, if
     /// given, is not the class (that both are nodes of the data is checked when learning).
-    pub fn check(&self) -> Result<()> {
+    pub fn check(&self) -> Result<Checked<Self>> {
         need_target(&self.target, "tan")?;
         if self.root.as_deref() == Some(self.target.as_str()) {
             return Err(Error::bad_param(format!(
@@ -41,7 +45,7 @@ impl TanParams {
                 self.target
             )));
         }
-        Ok(())
+        Ok(Checked::assume_checked(self.clone()))
     }
 }
 
@@ -73,7 +77,7 @@ pub fn conditional_mutual_information(data: &Dataset, a: usize, b: usize, class:
 }
 
 /// Learns the TAN structure for `p.target`.
-pub fn learn(ctx: &LearnContext, p: &TanParams) -> Result<LearnResult> {
+pub fn learn(ctx: &LearnContext, p: &Checked<TanParams>) -> Result<LearnResult> {
     let class = class_index(ctx, &p.target, "tan")?;
     let data = ctx.scorer.data();
     let n = ctx.n();
@@ -122,6 +126,27 @@ pub fn learn(ctx: &LearnContext, p: &TanParams) -> Result<LearnResult> {
     r.order = Some(order);
     r.iterations = edges.len();
     Ok(r)
+}
+
+/// `tan` in the learner registry ([`crate::learn::LEARNERS`]).
+pub struct TanLearner;
+
+impl Learner for TanLearner {
+    fn name(&self) -> &'static str {
+        "tan"
+    }
+
+    fn help(&self) -> &'static str {
+        "tree-augmented naive Bayes for --target"
+    }
+
+    fn defaults(&self) -> Algo {
+        Algo::Tan(TanParams::default())
+    }
+
+    fn accepts(&self, o: Opt) -> bool {
+        matches!(o, Opt::Root | Opt::Target)
+    }
 }
 
 #[cfg(test)]
@@ -197,13 +222,11 @@ mod tests {
             assert!(r.dag.parents(v).len() <= 2);
         }
         // The class as root is refused.
-        let e = learn(
-            &ctx,
-            &TanParams {
-                target: "C".into(),
-                root: Some("C".into()),
-            },
-        )
+        let e = TanParams {
+            target: "C".into(),
+            root: Some("C".into()),
+        }
+        .check()
         .unwrap_err()
         .to_string();
         assert!(e.contains("feature"), "{e}");

@@ -107,6 +107,8 @@ fn monkey(seed: u64, keys: usize) -> Soak {
     let dir = tempfile::tempdir().unwrap();
     let path = fixture(dir.path(), true);
     let mut app = open(&path);
+    let data = dir.path().join("car.csv");
+    let original_data = std::fs::read(&data).unwrap();
     let mut rng = bnlab::rng::rng_from_seed(seed);
     let mut soak = Soak::default();
     let mut log: Vec<String> = Vec::new();
@@ -130,7 +132,16 @@ fn monkey(seed: u64, keys: usize) -> Soak {
         if let Some(a) = action {
             soak.actions += 1;
             let save = matches!(a, Action::Save);
+            let what = format!("{a:?}");
             update(&mut app, a);
+            // Whatever the keys, the TUI never writes over its data file.
+            if std::fs::read(&data).ok().as_deref() != Some(&original_data[..]) {
+                panic!(
+                    "seed {seed}: {what} changed {}\nkeys: {}",
+                    data.display(),
+                    log.join(" ")
+                );
+            }
             if save {
                 soak.saves += 1;
                 soak.replays += 1;

@@ -1946,8 +1946,8 @@ mod tests {
                     .build()
                     .unwrap();
                 let r = pool.install(|| {
-                    let hc = learn_hc(&ctx, &HcParams::default()).unwrap();
-                    let tabu = learn_tabu(&ctx, &TabuParams::default()).unwrap();
+                    let hc = learn_hc(&ctx, &HcParams::default().check().unwrap()).unwrap();
+                    let tabu = learn_tabu(&ctx, &TabuParams::default().check().unwrap()).unwrap();
                     (hc.dag, hc.score.to_bits(), tabu.dag, tabu.score.to_bits())
                 });
                 set_move_pruning(true);

@@ -35,18 +35,28 @@ fn sample_csv(dir: &Path, net: &str, rows: usize) -> PathBuf {
     p
 }
 
-/// Runs `c` with a stdout whose reader is gone before the command writes (the parent closes
-/// its end right after the spawn, as `head` does once it has its line); returns the output
-/// (stderr only) of the child.
+/// Runs `c` with a stdout whose reader is gone before the command writes (as when `head`
+/// has its line and exits); returns the output (stderr only) of the child.
 fn with_closed_stdout(mut c: Command) -> Output {
-    let mut child = c
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
+    // The pipe's read end is closed before the child starts, so its first write fails
+    // whatever the scheduling (closing it after the spawn raced with small outputs under
+    // load: the child could write into the pipe's buffer first and exit 0).
+    #[cfg(unix)]
+    {
+        use std::os::fd::FromRawFd;
+        let mut fds = [0; 2];
+        // SAFETY: `fds` has room for the two descriptors pipe(2) writes.
+        assert_eq!(unsafe { libc::pipe(fds.as_mut_ptr()) }, 0);
+        // SAFETY: both descriptors are ours; the read end is closed once, the write end is
+        // owned by the `File` handed to the child.
+        unsafe { libc::close(fds[0]) };
+        let write_end = unsafe { std::fs::File::from_raw_fd(fds[1]) };
+        c.stdout(Stdio::from(write_end));
+    }
+    c.stdin(Stdio::null())
         .stderr(Stdio::piped())
-        .spawn()
-        .unwrap();
-    drop(child.stdout.take());
-    child.wait_with_output().unwrap()
+        .output()
+        .unwrap()
 }
 
 /// A closed pipe ends the command as it ends `cat` or `grep`: killed by SIGPIPE (the shell

@@ -33,8 +33,11 @@ fn check_replays(path: &Path, what: &str, log: &[String]) {
     match bnlab::session::replay::check(&s, &base, &RunOptions::default(), None) {
         Ok(c) if c.matches() => {}
         Ok(c) => panic!(
-            "{what}: replay --check differs:\n  {}\nkeys: {}",
+            "{what}: replay --check differs:\n  {}\n(session {}, data {:?} from {})\nkeys: {}",
             c.differences.join("\n  "),
+            path.display(),
+            s.data.path,
+            base.display(),
             log.join(" ")
         ),
         Err(e) => panic!("{what}: replay failed: {e}\nkeys: {}", log.join(" ")),
@@ -134,6 +137,22 @@ fn monkey(seed: u64, keys: usize) -> Soak {
             let save = matches!(a, Action::Save);
             let what = format!("{a:?}");
             update(&mut app, a);
+            // The session's record of its data file stays true.
+            if let Some(sha) = &app.session.data.sha256 {
+                let file = bnlab::session::compute::resolve(
+                    &bnlab::session::compute::session_base(&app.path),
+                    &app.session.data.path,
+                );
+                let now = bnlab::session::compute::file_sha256(&file).ok();
+                assert_eq!(
+                    now.as_deref(),
+                    Some(sha.as_str()),
+                    "seed {seed}: after {what} the session's sha of {} ({}) is not the file's\nkeys: {}",
+                    app.session.data.path,
+                    file.display(),
+                    log.join(" ")
+                );
+            }
             // Whatever the keys, the TUI never writes over its data file.
             if std::fs::read(&data).ok().as_deref() != Some(&original_data[..]) {
                 panic!(
@@ -164,7 +183,7 @@ fn monkey(seed: u64, keys: usize) -> Soak {
                 let at = bnlab::session::autosave::write(&app.session, &app.path).unwrap();
                 soak.autosaves += 1;
                 soak.replays += 1;
-                check_replays(&at, "an autosave", &log);
+                check_replays(&at, &format!("seed {seed}: an autosave"), &log);
                 let _ = std::fs::remove_file(&at);
             }
             _ => {}

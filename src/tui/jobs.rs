@@ -188,7 +188,17 @@ pub fn run_blocking(
             ..
         } => (|| {
             let (table, sha256) = match table {
-                Some(t) => (t, session.data.sha256.clone().unwrap_or_default()),
+                // The table was loaded before; a digest the session does not hold yet (a
+                // new data path clears it) is the file's, never an empty one (which landed
+                // as the session's digest, and its autosave then failed `replay --check`:
+                // the key monkey of issue 29 §5, seed 158).
+                Some(t) => {
+                    let sha = match session.data.sha256.clone() {
+                        Some(h) => h,
+                        None => compute::file_sha256(&compute::resolve(&base, &session.data.path))?,
+                    };
+                    (t, sha)
+                }
                 None => {
                     let loaded = compute::load_data(&session, &base)?;
                     (Arc::new(loaded.table), loaded.sha256)

@@ -180,6 +180,19 @@ fn monkey(seed: u64, keys: usize) -> Soak {
             // A signal: the autosave the TUI writes on SIGTERM/SIGHUP must replay.
             2 => {
                 drive(&mut app);
+                if let Some(sha) = &app.session.data.sha256 {
+                    let file = bnlab::session::compute::resolve(
+                        &bnlab::session::compute::session_base(&app.path),
+                        &app.session.data.path,
+                    );
+                    let now = bnlab::session::compute::file_sha256(&file).ok();
+                    assert_eq!(
+                        now.as_deref(),
+                        Some(sha.as_str()),
+                        "seed {seed}: after the jobs ran, the session's sha of {} is not the file's",
+                        file.display()
+                    );
+                }
                 let at = bnlab::session::autosave::write(&app.session, &app.path).unwrap();
                 soak.autosaves += 1;
                 soak.replays += 1;
@@ -221,7 +234,12 @@ fn monkey_long() {
         .unwrap_or(10);
     let t0 = std::time::Instant::now();
     let mut total = Soak::default();
-    let mut seed = 100;
+    // MONKEY_FIRST_SEED starts at a given seed (to replay a failure the log names).
+    let mut seed: u64 = std::env::var("MONKEY_FIRST_SEED")
+        .ok()
+        .and_then(|m| m.parse().ok())
+        .unwrap_or(100);
+    let first = seed;
     while t0.elapsed() < std::time::Duration::from_secs(60 * minutes) {
         let s = monkey(seed, 2000);
         total.keys += s.keys;
@@ -235,7 +253,7 @@ fn monkey_long() {
     }
     println!(
         "monkey: {} runs, {} keys, {} actions, {} saves, {} autosaves, {} replays, {} resizes, {} reopens in {:.0} s",
-        seed - 100,
+        seed - first,
         total.keys,
         total.actions,
         total.saves,

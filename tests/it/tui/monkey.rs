@@ -44,6 +44,27 @@ fn check_replays(path: &Path, what: &str, log: &[String]) {
     }
 }
 
+/// Panics unless the session's recorded digest of its data file (when it holds one) is the
+/// file's digest now.
+fn assert_digest_is_the_files(app: &App, when: &str, log: &[String]) {
+    let Some(sha) = &app.session.data.sha256 else {
+        return;
+    };
+    let file = bnlab::session::compute::resolve(
+        &bnlab::session::compute::session_base(&app.path),
+        &app.session.data.path,
+    );
+    let now = bnlab::session::compute::file_sha256(&file).ok();
+    assert_eq!(
+        now.as_deref(),
+        Some(sha.as_str()),
+        "{when}: the session's sha of {} ({}) is not the file's\nkeys: {}",
+        app.session.data.path,
+        file.display(),
+        log.join(" ")
+    );
+}
+
 fn random_key(rng: &mut impl Rng) -> KeyEvent {
     const CHARS: &[u8] = b"abcdefghijklmnopqrstuvwxyz0123456789?+-<>/.=, ";
     let none = KeyModifiers::NONE;
@@ -138,21 +159,7 @@ fn monkey(seed: u64, keys: usize) -> Soak {
             let what = format!("{a:?}");
             update(&mut app, a);
             // The session's record of its data file stays true.
-            if let Some(sha) = &app.session.data.sha256 {
-                let file = bnlab::session::compute::resolve(
-                    &bnlab::session::compute::session_base(&app.path),
-                    &app.session.data.path,
-                );
-                let now = bnlab::session::compute::file_sha256(&file).ok();
-                assert_eq!(
-                    now.as_deref(),
-                    Some(sha.as_str()),
-                    "seed {seed}: after {what} the session's sha of {} ({}) is not the file's\nkeys: {}",
-                    app.session.data.path,
-                    file.display(),
-                    log.join(" ")
-                );
-            }
+            assert_digest_is_the_files(&app, &format!("seed {seed}: after {what}"), &log);
             // Whatever the keys, the TUI never writes over its data file.
             if std::fs::read(&data).ok().as_deref() != Some(&original_data[..]) {
                 panic!(
@@ -180,19 +187,7 @@ fn monkey(seed: u64, keys: usize) -> Soak {
             // A signal: the autosave the TUI writes on SIGTERM/SIGHUP must replay.
             2 => {
                 drive(&mut app);
-                if let Some(sha) = &app.session.data.sha256 {
-                    let file = bnlab::session::compute::resolve(
-                        &bnlab::session::compute::session_base(&app.path),
-                        &app.session.data.path,
-                    );
-                    let now = bnlab::session::compute::file_sha256(&file).ok();
-                    assert_eq!(
-                        now.as_deref(),
-                        Some(sha.as_str()),
-                        "seed {seed}: after the jobs ran, the session's sha of {} is not the file's",
-                        file.display()
-                    );
-                }
+                assert_digest_is_the_files(&app, &format!("seed {seed}: after the jobs ran"), &log);
                 let at = bnlab::session::autosave::write(&app.session, &app.path).unwrap();
                 soak.autosaves += 1;
                 soak.replays += 1;

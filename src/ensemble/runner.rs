@@ -2,13 +2,15 @@
 //!
 //! Runs are independent and their outcomes are collected in plan order, so the edge matrix
 //! is bit-identical for any number of threads. Each (subset, resample) data variant is built
-//! once and its [`Scorer`] (with its cache) is shared by all runs on it: local scores are
+//! once and its [`Scorer`] (with its cache) is shared by all runs on it; a bootstrap
+//! resample is built by the first of its runs and dropped when the last one ends
+//! ([`lazy_variants`]), so only the resamples of running runs are held. Local scores are
 //! pure functions of their key, so sharing changes speed, never results. Events go to an
 //! optional channel the caller may ignore; a cancel flag stops runs that have not finished
 //! (finished runs are kept); a panic inside a run becomes a failed run.
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::mpsc::Sender;
 use std::sync::{Mutex, OnceLock};
 use std::time::{Duration, Instant};
@@ -24,6 +26,7 @@ use crate::learn::order::Internal;
 use crate::learn::{Algo, Checked, Constraints, LearnContext, LearnResult, RunStart};
 use crate::network::dag::Dag;
 use crate::network::sample::rng_from_seed;
+use crate::score::cache::CacheHandle;
 use crate::score::{CacheStats, Scorer};
 use crate::{Error, Result};
 
@@ -233,9 +236,11 @@ pub fn run_ensemble_only(
         runs: wanted.iter().filter(|&&w| w).count(),
     });
     let keys = variant_keys(&plan, &wanted);
-    check_variant_memory(data, &plan, &keys)?;
-    let lazy = lazy_variants(&plan, &wanted, &keys);
+    let lazy = lazy_variants(&keys);
+    let threads = effective_threads(options.threads, plan.runs.len()).0;
+    check_variant_memory(data, &plan, &keys, &lazy, threads)?;
     let variants = build_variants(data, &plan, spec.seed, &keys, &lazy);
+    let slots = lazy_slots(&plan, &wanted, &keys, &lazy);
     let engine = Engine {
         spec,
         options,
@@ -254,12 +259,13 @@ pub fn run_ensemble_only(
             .collect(),
         per_run_stats: Mutex::new(CacheStats::default()),
         lazy,
+        slots,
         lazy_stats: Mutex::new(CacheStats::default()),
         events: &events,
         cancel,
     };
     let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(effective_threads(options.threads, plan.runs.len()).0)
+        .num_threads(threads)
         .build()
         .map_err(|e| Error::internal(format!("thread pool: {e}")))?;
     let outcomes: Vec<Outcome> = pool.install(|| {
@@ -327,16 +333,33 @@ fn variant_keys(plan: &RunPlan, wanted: &[bool]) -> Vec<(usize, Option<usize>)> 
     keys
 }
 
-/// Checks that the variants fit the memory budget: each holds its rows' codes (1 or 2 bytes
-/// per cell) and a cache.
+/// Checks that the variants fit the memory budget: each held variant holds its rows' codes
+/// (1 or 2 bytes per cell) and a cache. Lazy variants (resamples) are held only while their
+/// runs run: at most a few per thread ([`LIVE_PER_THREAD`]), the largest ones counted.
 fn check_variant_memory(
     data: &Dataset,
     plan: &RunPlan,
     keys: &[(usize, Option<usize>)],
+    lazy: &[bool],
+    threads: usize,
 ) -> Result<()> {
-    let variant_bytes: u128 = keys
+    let bytes = |s: usize| data.rows() as u128 * 2 * plan.subsets[s].len() as u128 + (1 << 16);
+    let eager: u128 = keys
         .iter()
-        .map(|&(s, _)| data.rows() as u128 * 2 * plan.subsets[s].len() as u128 + (1 << 16))
+        .zip(lazy)
+        .filter(|(_, &l)| !l)
+        .map(|(&(s, _), _)| bytes(s))
+        .sum();
+    let mut lazy_bytes: Vec<u128> = keys
+        .iter()
+        .zip(lazy)
+        .filter(|(_, &l)| l)
+        .map(|(&(s, _), _)| bytes(s))
+        .collect();
+    lazy_bytes.sort_unstable_by(|a, b| b.cmp(a));
+    let live: u128 = lazy_bytes
+        .iter()
+        .take(threads.max(1) * LIVE_PER_THREAD)
         .sum();
     crate::limits::check_memory(
         &format!(
@@ -344,41 +367,73 @@ fn check_variant_memory(
             keys.len(),
             data.rows()
         ),
-        variant_bytes,
+        eager + live,
         1,
     )
 }
 
-/// Which variants are resampled by the run that uses them, and dropped with its scorer when
-/// it ends: the bootstrap resamples that only one wanted run uses (`--bootstrap B` without
-/// restarts or roots). Built up front, 1 000 resamples of 20 000 rows × 200 nodes would
-/// hold 4 GB of codes and 1 000 caches until the end; built per run, only the running ones
-/// are held. The data are the same rows either way, so results are the same.
-fn lazy_variants(plan: &RunPlan, wanted: &[bool], keys: &[(usize, Option<usize>)]) -> Vec<bool> {
-    if !LAZY_RESAMPLES.load(Ordering::Relaxed) {
-        return vec![false; keys.len()];
-    }
-    let mut uses = vec![0usize; keys.len()];
-    for r in plan.runs.iter().filter(|r| wanted[r.index]) {
-        if let Ok(k) = keys.binary_search(&(r.subset, r.resample)) {
-            uses[k] += 1;
-        }
-    }
-    keys.iter()
-        .zip(uses)
-        .map(|(&(_, b), u)| b.is_some() && u == 1)
-        .collect()
+/// How many lazy variants one worker thread may hold at once, for the memory check: its
+/// current run's, and those whose remaining runs another thread stole (rayon splits the
+/// plan's runs, which are grouped by variant, into ranges).
+const LIVE_PER_THREAD: usize = 4;
+
+/// Which variants are built by the first run that uses them and dropped, with their cache,
+/// when the last one ends: the bootstrap resamples (`--bootstrap B`, with or without
+/// restarts, roots or subsets). Built up front, 1 000 resamples of 20 000 rows × 200 nodes
+/// would hold 8 GB of codes and 1 000 caches until the end; built lazily, only those of
+/// running runs are held (the plan groups a variant's runs, so a thread finishes one before
+/// it starts the next). The runs of one resample still share its cache. The data are the
+/// same rows either way and a cache never changes a score, so results are the same.
+fn lazy_variants(keys: &[(usize, Option<usize>)]) -> Vec<bool> {
+    let on = LAZY_RESAMPLES.load(Ordering::Relaxed);
+    keys.iter().map(|&(_, b)| on && b.is_some()).collect()
 }
 
-/// Whether one-run resamples are built by their runs ([`lazy_variants`], the default) or
-/// all up front; the results are the same, so this only changes memory (for benchmarks).
+/// Whether resamples are built by their runs ([`lazy_variants`], the default) or all up
+/// front; the results are the same, so this only changes memory (for benchmarks).
 static LAZY_RESAMPLES: AtomicBool = AtomicBool::new(true);
 
-/// Sets whether an ensemble builds each bootstrap resample that only one run uses in that run
-/// (`true`, the default) or all of them before the first run; results are the same.
+/// Sets whether an ensemble builds each bootstrap resample when its first run starts and
+/// drops it when its last run ends (`true`, the default) or builds all of them before the
+/// first run; results are the same.
 #[doc(hidden)]
 pub fn set_lazy_resamples(on: bool) {
     LAZY_RESAMPLES.store(on, Ordering::Relaxed);
+}
+
+/// A lazy variant while its runs run: its resampled data, its cache and its MWST weights.
+#[derive(Clone)]
+struct Live {
+    data: Dataset,
+    cache: CacheHandle,
+    weights: std::sync::Arc<OnceLock<Vec<f64>>>,
+}
+
+/// The slot of one variant: built by its first run ([`Slot::acquire`]), dropped by its
+/// last ([`Slot::release`]).
+#[derive(Default)]
+struct Slot {
+    live: Mutex<Option<Live>>,
+    /// Wanted runs of the variant that have not ended.
+    left: AtomicUsize,
+}
+
+/// One slot per variant, counting the wanted runs of the lazy ones.
+fn lazy_slots(
+    plan: &RunPlan,
+    wanted: &[bool],
+    keys: &[(usize, Option<usize>)],
+    lazy: &[bool],
+) -> Vec<Slot> {
+    let slots: Vec<Slot> = keys.iter().map(|_| Slot::default()).collect();
+    for r in plan.runs.iter().filter(|r| wanted[r.index]) {
+        if let Ok(k) = keys.binary_search(&(r.subset, r.resample)) {
+            if lazy[k] {
+                slots[k].left.fetch_add(1, Ordering::Relaxed);
+            }
+        }
+    }
+    slots
 }
 
 /// The data of each variant: the subset's columns, resampled with the resample's seed (a
@@ -425,11 +480,13 @@ struct Engine<'e, 'd> {
     locals: Vec<Constraints>,
     /// Statistics of the per-run caches (mode [`CacheMode::PerRun`]), summed as runs end.
     per_run_stats: Mutex<CacheStats>,
-    /// The variants resampled per run ([`lazy_variants`]).
+    /// The variants built by their runs ([`lazy_variants`]).
     lazy: Vec<bool>,
+    /// The lazy variants while their runs run.
+    slots: Vec<Slot>,
     /// The summed statistics of the lazy variants' scorers (modes [`CacheMode::Shared`] and
-    /// [`CacheMode::Off`]) as their runs end: what they would report at the end had they
-    /// been kept.
+    /// [`CacheMode::Off`]) as their last runs end: what they would report at the end had
+    /// they been kept.
     lazy_stats: Mutex<CacheStats>,
     events: &'e Events,
     cancel: Option<&'e AtomicBool>,
@@ -442,6 +499,12 @@ impl Engine<'_, '_> {
 
     /// Executes one run and reports it.
     fn execute(&self, run: &RunSpec) -> Outcome {
+        let vi = self
+            .keys
+            .binary_search(&(run.subset, run.resample))
+            .unwrap_or(0);
+        // Ends the run's use of a lazy variant however the run ends.
+        let _release = self.lazy[vi].then_some(Release { engine: self, vi });
         if self.cancelled() {
             self.events.send(Event::Cancelled { run: run.index });
             return Outcome::Cancelled;
@@ -450,47 +513,26 @@ impl Engine<'_, '_> {
             run: run.index,
             worker: rayon::current_thread_index().unwrap_or(0),
         });
-        let vi = self
-            .keys
-            .binary_search(&(run.subset, run.resample))
-            .unwrap_or(0);
         let started = Instant::now();
-        let lazy = self.lazy[vi];
-        let resampled;
-        let (data, lazy_weights) = match run.resample {
-            Some(b) if lazy => {
-                resampled = resample(&self.variants[vi], self.spec.seed, b);
-                (&resampled, OnceLock::new())
-            }
-            _ => (&self.variants[vi], OnceLock::new()),
-        };
-        let weights = if lazy {
-            &lazy_weights
-        } else {
-            &self.weights[vi]
+        let live = self.lazy[vi].then(|| self.acquire(vi));
+        let (data, weights) = match &live {
+            Some(l) => (&l.data, &*l.weights),
+            None => (&self.variants[vi], &self.weights[vi]),
         };
         let own;
-        let scorer: &Scorer = match self.options.cache {
-            CacheMode::PerRun => {
+        let scorer: &Scorer = match (self.options.cache, &live) {
+            (CacheMode::PerRun, _) => {
                 own = Scorer::new(data, self.spec.score);
                 &own
             }
-            _ if lazy => {
-                own = Scorer::with_cache(
-                    data,
-                    self.spec.score,
-                    self.options.cache == CacheMode::Shared,
-                );
+            (_, Some(l)) => {
+                own = Scorer::with_handle(data, self.spec.score, &l.cache);
                 &own
             }
             _ => &self.scorers[vi],
         };
         let result = catch_unwind(AssertUnwindSafe(|| self.learn(run, data, weights, scorer)));
         let cache = scorer.stats();
-        if lazy && self.options.cache != CacheMode::PerRun {
-            let mut t = self.lazy_stats.lock().unwrap_or_else(|e| e.into_inner());
-            t.add(&cache);
-        }
         if self.options.cache == CacheMode::PerRun {
             let mut t = self.per_run_stats.lock().unwrap_or_else(|e| e.into_inner());
             t.hits += cache.hits;
@@ -509,6 +551,31 @@ impl Engine<'_, '_> {
             Err(panic) => Err(format!("the run panicked: {}", panic_message(&*panic))),
         };
         self.outcome(run, result, seconds, cache)
+    }
+
+    /// The lazy variant `vi`, built by the first run that asks (under its slot's lock, so
+    /// it is built once) and shared by the others until the last ends ([`Release`]).
+    fn acquire(&self, vi: usize) -> Live {
+        let mut g = self.slots[vi]
+            .live
+            .lock()
+            .unwrap_or_else(|e| e.into_inner());
+        if let Some(l) = &*g {
+            return l.clone();
+        }
+        let data = match self.keys[vi].1 {
+            Some(b) => resample(&self.variants[vi], self.spec.seed, b),
+            None => self.variants[vi].clone(),
+        };
+        let shared = self.options.cache == CacheMode::Shared;
+        let cache = Scorer::with_cache(&data, self.spec.score, shared).handle();
+        let l = Live {
+            data,
+            cache,
+            weights: std::sync::Arc::new(OnceLock::new()),
+        };
+        *g = Some(l.clone());
+        l
     }
 
     /// The run's learner on its seeded internal order, its result mapped back to the
@@ -597,10 +664,44 @@ impl Engine<'_, '_> {
     fn cache_stats(&self) -> CacheStats {
         let mut cache = *self.per_run_stats.lock().unwrap_or_else(|e| e.into_inner());
         cache.add(&self.lazy_stats.lock().unwrap_or_else(|e| e.into_inner()));
+        if self.options.cache != CacheMode::PerRun {
+            for slot in &self.slots {
+                if let Some(l) = &*slot.live.lock().unwrap_or_else(|e| e.into_inner()) {
+                    cache.add(&Scorer::with_handle(&l.data, self.spec.score, &l.cache).stats());
+                }
+            }
+        }
         for s in &self.scorers {
             cache.add(&s.stats());
         }
         cache
+    }
+}
+
+/// A run's use of a lazy variant: when the variant's last run ends, the variant and its
+/// cache are dropped and the cache's statistics kept.
+struct Release<'a, 'e, 'd> {
+    engine: &'a Engine<'e, 'd>,
+    vi: usize,
+}
+
+impl Drop for Release<'_, '_, '_> {
+    fn drop(&mut self) {
+        let e = self.engine;
+        let slot = &e.slots[self.vi];
+        if slot.left.fetch_sub(1, Ordering::AcqRel) != 1 {
+            return;
+        }
+        let live = slot.live.lock().unwrap_or_else(|p| p.into_inner()).take();
+        if let Some(l) = live {
+            if e.options.cache != CacheMode::PerRun {
+                let st = Scorer::with_handle(&l.data, e.spec.score, &l.cache).stats();
+                e.lazy_stats
+                    .lock()
+                    .unwrap_or_else(|p| p.into_inner())
+                    .add(&st);
+            }
+        }
     }
 }
 
@@ -750,9 +851,9 @@ mod tests {
         assert_eq!(effective_threads(1, 10), (1, None));
     }
 
-    /// One-run resamples built by their runs give the results, matrices and cache totals of
-    /// resamples built up front, in every cache mode and on 1 and 2 threads; variants with
-    /// several runs stay eager.
+    /// Resamples built by their first runs (and dropped by their last) give the results,
+    /// matrices and cache totals of resamples built up front, in every cache mode, on 1 and 2
+    /// threads, with one run or several (restarts) on each resample.
     #[test]
     fn resamples_built_per_run_give_the_same_results() {
         use crate::ensemble::plan::{Roots, Subsets};
@@ -793,16 +894,18 @@ mod tests {
             constraints: Constraints::default(),
             seed: 4,
         };
-        let plan = mk("hc", 1).plan(data.names()).unwrap();
+        let plan = mk("hc", 2).plan(data.names()).unwrap();
         let wanted = vec![true; plan.runs.len()];
         let keys = variant_keys(&plan, &wanted);
-        assert_eq!(lazy_variants(&plan, &wanted, &keys), vec![true; 6]);
-        let plan2 = mk("hc", 2).plan(data.names()).unwrap();
-        let wanted2 = vec![true; plan2.runs.len()];
-        let keys2 = variant_keys(&plan2, &wanted2);
-        assert_eq!(lazy_variants(&plan2, &wanted2, &keys2), vec![false; 6]);
-        for algo in ["hc", "gs-mwst"] {
-            let spec = mk(algo, 1);
+        assert_eq!(lazy_variants(&keys), vec![true; 6]);
+        let slots = lazy_slots(&plan, &wanted, &keys, &lazy_variants(&keys));
+        let left: Vec<usize> = slots
+            .iter()
+            .map(|s| s.left.load(Ordering::Relaxed))
+            .collect();
+        assert_eq!(left, vec![2; 6], "two restarts on each resample");
+        for (algo, restarts) in [("hc", 1), ("gs-mwst", 1), ("hc", 3), ("boss", 2)] {
+            let spec = mk(algo, restarts);
             for (threads, cache) in [
                 (1, CacheMode::Shared),
                 (2, CacheMode::Shared),
@@ -815,7 +918,7 @@ mod tests {
                     let r = run_ensemble(&data, &spec, &RunOptions { threads, cache }, None, None)
                         .unwrap();
                     set_lazy_resamples(true);
-                    assert_eq!(r.finished(), 6);
+                    assert_eq!(r.finished(), 6 * restarts);
                     let m = r
                         .matrix(data.names().to_vec(), Weighting::Uniform, Counting::Dag)
                         .unwrap();
@@ -833,7 +936,10 @@ mod tests {
                     let c = r.cache;
                     got.push((runs, bits, c.misses + c.hits, c.entries));
                 }
-                assert!(got[0] == got[1], "{algo}, {threads} threads, {cache:?}");
+                assert!(
+                    got[0] == got[1],
+                    "{algo} x{restarts}, {threads} threads, {cache:?}"
+                );
             }
         }
     }

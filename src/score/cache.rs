@@ -135,6 +135,10 @@ struct Shared {
     moments: MomentCache,
 }
 
+/// A scorer's cache and counters without its data ([`Scorer::handle`]).
+#[derive(Clone)]
+pub struct CacheHandle(Arc<Shared>);
+
 /// Scores computed before a scorer builds its [`RowBits`] (a one-off scoring of a DAG
 /// does not pay for them).
 const BITS_AFTER: u64 = 256;
@@ -211,6 +215,31 @@ impl<'a> Scorer<'a> {
             kind: self.kind,
             shared: Arc::clone(&self.shared),
             to_base: Some(to_base),
+            gaussian: data.has_gaussian(),
+        }
+    }
+
+    /// A handle on this scorer's cache and counters, from which [`Scorer::with_handle`]
+    /// makes more scorers later over a clone of the same data (a lazily built ensemble
+    /// variant is held by its runs as data plus this handle: a scorer borrows its data, so
+    /// it cannot be stored next to it). Only for a scorer that is not a view.
+    pub fn handle(&self) -> CacheHandle {
+        debug_assert!(
+            self.to_base.is_none(),
+            "a view's cache is keyed by its base"
+        );
+        CacheHandle(Arc::clone(&self.shared))
+    }
+
+    /// A scorer over `data` sharing the cache and counters of `handle` ([`Scorer::handle`]).
+    /// `data` must hold the same rows and nodes as the data of the scorer the handle came
+    /// from (a [`Dataset`] clone shares its columns): the cache is keyed by node indices.
+    pub fn with_handle(data: &'a Dataset, kind: ScoreKind, handle: &CacheHandle) -> Self {
+        Scorer {
+            data,
+            kind,
+            shared: Arc::clone(&handle.0),
+            to_base: None,
             gaussian: data.has_gaussian(),
         }
     }

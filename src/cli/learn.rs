@@ -12,7 +12,7 @@ use std::time::Instant;
 
 use bnlab::data::dataset::Dataset;
 use bnlab::io_util::write_string_atomic;
-use bnlab::learn::{Algo, LearnContext, Opt};
+use bnlab::learn::{Algo, LearnContext, Opt, OptValue};
 use bnlab::network::bayesnet::BayesNet;
 use bnlab::network::bif::{self, write_bif};
 use bnlab::network::compare::compare;
@@ -94,10 +94,6 @@ fn write_output(path: &Path, data: &Dataset, dag: &Dag) -> Result<()> {
     write_string_atomic(path, &text)
 }
 
-/// Above this many local scores `exact` warns that it will take long (about a minute of
-/// counting at 5 000 rows on this machine's kind of core).
-const LONG_EXACT_FAMILIES: u128 = 2_000_000;
-
 /// Reads a start DAG (DOT or BIF) and maps its nodes onto the data's by name.
 fn start_dag(path: &Path, data: &Dataset) -> Result<Dag> {
     let (names, dag) = read_structure(path)?;
@@ -141,42 +137,21 @@ fn algo(a: &LearnArgs, data: &Dataset) -> Result<Algo> {
         .as_deref()
         .map(|path| start_dag(path, data))
         .transpose()?;
-    match &mut algo {
-        Algo::Mwst(p) => p.root = root,
-        Algo::K2(p) => {
-            p.root = root;
-            p.order = order;
-        }
-        Algo::Hc(p) => {
-            p.start = start;
-            p.max_iter = a.max_iter;
-        }
-        Algo::GsMwst(p) => {
-            p.root = root;
-            p.restarts = a.restarts.unwrap_or(p.restarts);
-        }
-        Algo::Tabu(p) => p.restarts = a.restarts.unwrap_or(p.restarts),
-        // TAN's root is a name, resolved by the learner (order-proof).
-        Algo::Tan(p) => p.root = a.root.clone(),
-        Algo::Pc(_)
-        | Algo::Exact(_)
-        | Algo::OrderSearch(_)
-        | Algo::Nb(_)
-        | Algo::Ges(_)
-        | Algo::Boss(_) => {}
-    }
-    // `--perturb` sizes the learner's own restarts: without any it would change nothing.
-    let own_restarts = match &algo {
-        Algo::Tabu(p) => p.restarts,
-        Algo::GsMwst(p) => p.restarts,
-        _ => 0,
-    };
-    if a.learner.perturb.is_some() && own_restarts == 0 {
-        return Err(Error::bad_param(format!(
-            "--perturb sets how many arcs each restart of {} changes; give --restarts R (R > 0) too",
-            algo.name()
-        )));
-    }
+    // Resolved above, so that a bad name is reported before any learner field is set.
+    let given = [
+        root.map(|index| OptValue::Node {
+            index,
+            name: data.name(index).to_string(),
+        })
+        .map(|v| (Opt::Root, v)),
+        order.map(|o| (Opt::Order, OptValue::Nodes(o))),
+        a.restarts.map(|r| (Opt::Restarts, OptValue::Count(r))),
+        start.map(|d| (Opt::Start, OptValue::Dag(d))),
+        a.max_iter.map(|m| (Opt::MaxIter, OptValue::Count(m))),
+    ];
+    algo.set_options(&given.into_iter().flatten().collect::<Vec<_>>())?;
+    // `--perturb` without `--restarts` is refused by the learner's own check (it sizes the
+    // restarts, `TabuParams::check`, `GsMwstParams::check`).
     algo.check()?;
     Ok(algo)
 }
@@ -211,18 +186,11 @@ pub fn run(a: &LearnArgs, json: bool) -> Result<()> {
         eprintln!("note: {note}");
     }
     let constraints = a.learner.constraints(&data)?;
-    if let Algo::Exact(_) = algo {
-        // The DP is exact and cannot be cut short; say up front when it will be long.
-        let families = bnlab::learn::exact::families_to_score(data.n(), constraints.max_parents);
-        if families > LONG_EXACT_FAMILIES {
-            eprintln!(
-                "exact: {families} parent sets to score on {} nodes x {} rows; this can take \
-                 many minutes (--max-parents 3 needs {})",
-                data.n(),
-                data.rows(),
-                bnlab::learn::exact::families_to_score(data.n(), Some(3))
-            );
-        }
+    if let Some(note) = algo
+        .learner()
+        .long_run_note(data.n(), data.rows(), constraints.max_parents)
+    {
+        eprintln!("{note}");
     }
     let scorer = Scorer::new(&data, kind);
     let mut ctx = LearnContext::new(&scorer, &constraints);

@@ -3,9 +3,7 @@
 //! arguments so that they parse, default and fail the same way.
 
 use bnlab::data::dataset::Dataset;
-use bnlab::learn::mwst::MwstWeights;
-use bnlab::learn::pc::Colliders;
-use bnlab::learn::{Algo, Constraints, Opt};
+use bnlab::learn::{Algo, Constraints, Opt, OptValue};
 use bnlab::score::ScoreKind;
 use bnlab::{Error, Result};
 
@@ -68,7 +66,7 @@ fn algo_help(long: bool) -> String {
         "{names} (default boss; for `ensemble` the default ensemble, boss with --restarts 10)"
     );
     if long {
-        for l in &bnlab::learn::LEARNERS {
+        for l in bnlab::learn::LEARNERS {
             out.push_str(&format!("\n  {:<13}{}", l.name(), l.help()));
         }
     }
@@ -242,78 +240,39 @@ impl LearnerArgs {
     /// plan checks it ([`Algo::check`]).
     pub fn algo(&self) -> Result<Algo> {
         let mut algo = Algo::from_name(&self.algo_name())?;
-        for (opt, given) in [
-            (Opt::Perturb, self.perturb.is_some()),
-            (Opt::Tenure, self.tenure.is_some()),
-            (Opt::MaxNoImprove, self.max_no_improve.is_some()),
-            (Opt::Weights, self.weights.is_some()),
-            (Opt::Alpha, self.alpha.is_some()),
-            (Opt::MaxCond, self.max_cond.is_some()),
-            (Opt::Orient, self.orient.is_some()),
-            (Opt::Beam, self.beam.is_some()),
-            (Opt::Depth, self.depth.is_some()),
-            (Opt::Forest, self.forest),
-            (Opt::Faithful, self.faithful),
-            (Opt::NoIterate, self.no_iterate),
-            (Opt::NoTurning, self.no_turning),
-            (Opt::MaxSteps, self.max_steps.is_some()),
-            (Opt::Starts, self.starts.is_some()),
-            (Opt::NoBes, self.no_bes),
-            (Opt::NoEscape, self.no_escape),
-            (Opt::Target, self.target.is_some()),
-        ] {
-            algo.refuse(opt, given)?;
-        }
-        if let Some(t) = &self.target {
-            algo.set_class_target(t);
-        }
-        let weights = self
-            .weights
-            .as_deref()
-            .map(|w| match w {
-                "mi" => Ok(MwstWeights::MutualInformation),
-                "score" => Ok(MwstWeights::ScoreGain),
-                _ => Err(Error::bad_param(format!(
-                    "--weights: '{w}' is not 'mi' or 'score'"
-                ))),
-            })
-            .transpose()?;
-        match &mut algo {
-            Algo::Mwst(p) => p.weights = weights.unwrap_or(p.weights),
-            Algo::GsMwst(p) => {
-                p.perturb = self.perturb.unwrap_or(p.perturb);
-                p.forest = self.forest;
-            }
-            Algo::Tabu(p) => {
-                p.perturb = self.perturb.unwrap_or(p.perturb);
-                p.tenure = self.tenure.unwrap_or(p.tenure);
-                p.max_no_improve = self.max_no_improve.unwrap_or(p.max_no_improve);
-            }
-            Algo::Pc(p) => {
-                p.alpha = self.alpha.unwrap_or(p.alpha);
-                p.max_cond = self.max_cond.or(p.max_cond);
-                if let Some(o) = &self.orient {
-                    p.colliders = Colliders::parse(o)?;
-                }
-            }
-            Algo::OrderSearch(p) => {
-                p.beam = self.beam.unwrap_or(p.beam);
-                p.depth = self.depth.unwrap_or(p.depth);
-            }
-            Algo::Ges(p) => {
-                p.faithful = self.faithful;
-                p.iterate &= !self.no_iterate;
-                p.turning &= !self.no_turning;
-                p.max_steps = self.max_steps.or(p.max_steps);
-            }
-            Algo::Boss(p) => {
-                p.starts = self.starts.unwrap_or(p.starts);
-                p.bes &= !self.no_bes;
-            }
-            Algo::Hc(p) => p.escape &= !self.no_escape,
-            Algo::K2(_) | Algo::Exact(_) | Algo::Nb(_) | Algo::Tan(_) => {}
-        }
+        algo.set_options(&self.given())?;
         Ok(algo)
+    }
+
+    /// The shared per-learner options given, with their values, in the order they are
+    /// refused ([`Algo::set_options`]).
+    fn given(&self) -> Vec<(Opt, OptValue)> {
+        let count = |o: Opt, v: Option<usize>| v.map(|c| (o, OptValue::Count(c)));
+        let word = |o: Opt, v: &Option<String>| v.clone().map(|w| (o, OptValue::Word(w)));
+        let on = |o: Opt, v: bool| v.then_some((o, OptValue::On));
+        [
+            count(Opt::Perturb, self.perturb),
+            count(Opt::Tenure, self.tenure),
+            count(Opt::MaxNoImprove, self.max_no_improve),
+            word(Opt::Weights, &self.weights),
+            self.alpha.map(|a| (Opt::Alpha, OptValue::Real(a))),
+            count(Opt::MaxCond, self.max_cond),
+            word(Opt::Orient, &self.orient),
+            count(Opt::Beam, self.beam),
+            count(Opt::Depth, self.depth),
+            on(Opt::Forest, self.forest),
+            on(Opt::Faithful, self.faithful),
+            on(Opt::NoIterate, self.no_iterate),
+            on(Opt::NoTurning, self.no_turning),
+            count(Opt::MaxSteps, self.max_steps),
+            count(Opt::Starts, self.starts),
+            on(Opt::NoBes, self.no_bes),
+            on(Opt::NoEscape, self.no_escape),
+            word(Opt::Target, &self.target),
+        ]
+        .into_iter()
+        .flatten()
+        .collect()
     }
 
     /// A note for stderr when `--score` was given to a learner whose search does not use
@@ -327,10 +286,7 @@ impl LearnerArgs {
         Some(format!(
             "{} does not search by score: --score {given} changes only the reported score{}",
             algo.name(),
-            match algo {
-                Algo::Pc(_) => " (and, with --max-parents, which parents are kept)",
-                _ => "",
-            }
+            algo.learner().score_note()
         ))
     }
 }

@@ -715,6 +715,22 @@ pub fn learn(ctx: &LearnContext, p: &Checked<BossParams>) -> Result<LearnResult>
     })
 }
 
+/// The registry's dispatch for BOSS: `--starts`, `--no-bes`.
+impl crate::learn::Params for BossParams {
+    fn learn(ctx: &LearnContext, p: &Checked<Self>) -> Result<LearnResult> {
+        learn(ctx, p)
+    }
+
+    fn set(&mut self, o: Opt, v: &crate::learn::OptValue) -> Result<()> {
+        match o {
+            Opt::Starts => self.starts = v.count(o)?,
+            Opt::NoBes => self.bes = false,
+            _ => {}
+        }
+        Ok(())
+    }
+}
+
 /// `boss` in the learner registry ([`crate::learn::LEARNERS`]).
 pub struct BossLearner;
 

@@ -419,6 +419,17 @@ pub fn learn(ctx: &LearnContext, p: &Checked<ExactParams>) -> Result<LearnResult
     Ok(res)
 }
 
+/// The registry's dispatch for exact search (no options of its own).
+impl crate::learn::Params for ExactParams {
+    fn learn(ctx: &LearnContext, p: &Checked<Self>) -> Result<LearnResult> {
+        learn(ctx, p)
+    }
+}
+
+/// Above this many local scores `bnlab learn --algo exact` warns that it will take long
+/// (about a minute of counting at 5 000 rows on this machine's kind of core).
+const LONG_RUN_FAMILIES: u128 = 2_000_000;
+
 /// `exact` in the learner registry ([`crate::learn::LEARNERS`]).
 pub struct ExactLearner;
 
@@ -437,6 +448,23 @@ impl Learner for ExactLearner {
 
     fn accepts(&self, _o: Opt) -> bool {
         false
+    }
+
+    fn long_run_note(
+        &self,
+        nodes: usize,
+        rows: usize,
+        max_parents: Option<usize>,
+    ) -> Option<String> {
+        // The DP is exact and cannot be cut short; say up front when it will be long.
+        let families = families_to_score(nodes, max_parents);
+        (families > LONG_RUN_FAMILIES).then(|| {
+            format!(
+                "exact: {families} parent sets to score on {nodes} nodes x {rows} rows; this can \
+                 take many minutes (--max-parents 3 needs {})",
+                families_to_score(nodes, Some(3))
+            )
+        })
     }
 }
 

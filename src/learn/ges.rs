@@ -888,6 +888,25 @@ pub fn backward_from(ctx: &LearnContext, start: &Dag) -> Option<(Pdag, usize)> {
     Some((s.g, s.steps))
 }
 
+/// The registry's dispatch for GES: `--faithful`, `--no-iterate`, `--no-turning`,
+/// `--max-steps`.
+impl crate::learn::Params for GesParams {
+    fn learn(ctx: &LearnContext, p: &Checked<Self>) -> Result<LearnResult> {
+        learn(ctx, p)
+    }
+
+    fn set(&mut self, o: Opt, v: &crate::learn::OptValue) -> Result<()> {
+        match o {
+            Opt::Faithful => self.faithful = true,
+            Opt::NoIterate => self.iterate = false,
+            Opt::NoTurning => self.turning = false,
+            Opt::MaxSteps => self.max_steps = Some(v.count(o)?),
+            _ => {}
+        }
+        Ok(())
+    }
+}
+
 /// `ges` in the learner registry ([`crate::learn::LEARNERS`]).
 pub struct GesLearner;
 

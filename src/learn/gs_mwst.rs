@@ -49,9 +49,13 @@ impl Default for GsMwstParams {
 }
 
 impl GsMwstParams {
-    /// Checks the parameters before learning. Nothing can be wrong without the data (the
-    /// root is checked against it when learning).
+    /// Checks the parameters before learning: `restarts` at most
+    /// [`MAX_BUDGET`](crate::learn::hill_climb::MAX_BUDGET), and no `perturb` without
+    /// `restarts` (it sizes the restarts: without any it would be ignored, so `bnlab learn`
+    /// and sessions refuse it alike, as for tabu). The root is checked against the data
+    /// when learning.
     pub fn check(&self) -> Result<Checked<Self>> {
+        crate::learn::hill_climb::check_perturb("gs-mwst", self.perturb, self.restarts)?;
         crate::learn::hill_climb::check_budget("gs-mwst", "restarts", self.restarts)?;
         Ok(Checked::assume_checked(self.clone()))
     }
@@ -165,6 +169,33 @@ pub fn learn_from_tree(
     let mut r = search_with_restarts(ctx, Some(tree), None, p.restarts, p.perturb)?;
     r.order = Some(order);
     Ok(r)
+}
+
+/// The registry's dispatch for GS+MWST: `--root` (a node index), `--restarts`, `--perturb`,
+/// `--forest`; a version 1 session's `GsMwst` meant the pruned-forest start.
+impl crate::learn::Params for GsMwstParams {
+    fn learn(ctx: &LearnContext, p: &Checked<Self>) -> Result<LearnResult> {
+        learn(ctx, p)
+    }
+
+    fn set(&mut self, o: Opt, v: &crate::learn::OptValue) -> Result<()> {
+        match o {
+            Opt::Root => self.root = Some(v.node(o)?),
+            Opt::Restarts => self.restarts = v.count(o)?,
+            Opt::Perturb => self.perturb = v.count(o)?,
+            Opt::Forest => self.forest = true,
+            _ => {}
+        }
+        Ok(())
+    }
+
+    fn to_internal(&mut self, _: &crate::learn::order::Internal, node: &dyn Fn(usize) -> usize) {
+        self.root = self.root.map(node);
+    }
+
+    fn migrate_v1(&mut self) {
+        self.forest = true;
+    }
 }
 
 /// `gs-mwst` in the learner registry ([`crate::learn::LEARNERS`]).

@@ -179,19 +179,25 @@ pub fn check_budget(algo: &str, what: &str, value: usize) -> Result<()> {
     Ok(())
 }
 
+/// An error when `perturb` is set (above 0) without `restarts`: it sizes the restarts of
+/// `algo` (tabu, gs-mwst), so without any it would be ignored.
+pub fn check_perturb(algo: &str, perturb: usize, restarts: usize) -> Result<()> {
+    if perturb > 0 && restarts == 0 {
+        return Err(Error::bad_param(format!(
+            "{algo}: perturb {perturb} sets how many arcs each restart changes, but restarts \
+             is 0; give restarts > 0 too"
+        )));
+    }
+    Ok(())
+}
+
 impl TabuParams {
     /// Checks the parameters before learning: `tenure`, `max_no_improve` and `restarts` at
     /// most [`MAX_BUDGET`] (tenure 0 is hill climbing with restarts, perturb 0 takes half
     /// the arcs), and no `perturb` without `restarts` (it sizes the restarts: without any it
     /// would be ignored, so `bnlab learn` and sessions refuse it alike).
     pub fn check(&self) -> Result<Checked<Self>> {
-        if self.perturb > 0 && self.restarts == 0 {
-            return Err(Error::bad_param(format!(
-                "tabu: perturb {} sets how many arcs each restart changes, but restarts is 0; \
-                 give restarts > 0 too",
-                self.perturb
-            )));
-        }
+        check_perturb("tabu", self.perturb, self.restarts)?;
         check_budget("tabu", "tenure", self.tenure)?;
         check_budget("tabu", "max_no_improve", self.max_no_improve)?;
         check_budget("tabu", "restarts", self.restarts)?;
@@ -1547,6 +1553,51 @@ pub fn learn_hc(ctx: &LearnContext, p: &Checked<HcParams>) -> Result<LearnResult
 /// Runs tabu search (from the required arcs) with `p.restarts` perturbation restarts.
 pub fn learn_tabu(ctx: &LearnContext, p: &Checked<TabuParams>) -> Result<LearnResult> {
     search_with_restarts(ctx, None, Some(p), p.restarts, p.perturb)
+}
+
+/// The registry's dispatch for hill climbing: `--start` (moved onto the internal order when
+/// it has the data's size), `--max-iter`, `--no-escape`.
+impl crate::learn::Params for HcParams {
+    fn learn(ctx: &LearnContext, p: &Checked<Self>) -> Result<LearnResult> {
+        learn_hc(ctx, p)
+    }
+
+    fn set(&mut self, o: Opt, v: &crate::learn::OptValue) -> Result<()> {
+        match o {
+            Opt::Start => self.start = Some(v.dag(o)?),
+            Opt::MaxIter => self.max_iter = Some(v.count(o)?),
+            Opt::NoEscape => self.escape = false,
+            _ => {}
+        }
+        Ok(())
+    }
+
+    fn to_internal(&mut self, int: &crate::learn::order::Internal, _: &dyn Fn(usize) -> usize) {
+        if let Some(d) = &mut self.start {
+            if d.n() == int.order.len() {
+                *d = int.dag_in(d);
+            }
+        }
+    }
+}
+
+/// The registry's dispatch for tabu search: `--restarts`, `--perturb`, `--tenure`,
+/// `--max-no-improve`.
+impl crate::learn::Params for TabuParams {
+    fn learn(ctx: &LearnContext, p: &Checked<Self>) -> Result<LearnResult> {
+        learn_tabu(ctx, p)
+    }
+
+    fn set(&mut self, o: Opt, v: &crate::learn::OptValue) -> Result<()> {
+        match o {
+            Opt::Restarts => self.restarts = v.count(o)?,
+            Opt::Perturb => self.perturb = v.count(o)?,
+            Opt::Tenure => self.tenure = v.count(o)?,
+            Opt::MaxNoImprove => self.max_no_improve = v.count(o)?,
+            _ => {}
+        }
+        Ok(())
+    }
 }
 
 /// `hc` in the learner registry ([`crate::learn::LEARNERS`]).

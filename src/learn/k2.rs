@@ -184,6 +184,29 @@ pub fn learn(ctx: &LearnContext, p: &Checked<K2Params>) -> Result<LearnResult> {
     Ok(r)
 }
 
+/// The registry's dispatch for K2: `--root`, `--order`, both node indices.
+impl crate::learn::Params for K2Params {
+    fn learn(ctx: &LearnContext, p: &Checked<Self>) -> Result<LearnResult> {
+        learn(ctx, p)
+    }
+
+    fn set(&mut self, o: Opt, v: &crate::learn::OptValue) -> Result<()> {
+        match o {
+            Opt::Root => self.root = Some(v.node(o)?),
+            Opt::Order => self.order = Some(v.nodes(o)?),
+            _ => {}
+        }
+        Ok(())
+    }
+
+    fn to_internal(&mut self, _: &crate::learn::order::Internal, node: &dyn Fn(usize) -> usize) {
+        self.root = self.root.map(node);
+        if let Some(o) = &mut self.order {
+            o.iter_mut().for_each(|v| *v = node(*v));
+        }
+    }
+}
+
 /// `k2` in the learner registry ([`crate::learn::LEARNERS`]).
 pub struct K2Learner;
 

@@ -43,6 +43,158 @@ pub trait Learner: Sync {
     fn start_run(&self, algo: Checked<Algo>, run: &RunStart) -> Result<LearnResult> {
         algo.learn_as_given(run.ctx)
     }
+
+    /// What `--score` changes for a learner whose search does not use the score
+    /// ([`Params::searches_by_score`] false), beyond the reported score: appended to the
+    /// CLI's note (empty by default).
+    fn score_note(&self) -> &'static str {
+        ""
+    }
+
+    /// A warning to show before a run on `nodes` nodes under a parent bound, when the run
+    /// may be very long and cannot be cut short (exact search); none by default.
+    fn long_run_note(
+        &self,
+        nodes: usize,
+        rows: usize,
+        max_parents: Option<usize>,
+    ) -> Option<String> {
+        let _ = (nodes, rows, max_parents);
+        None
+    }
+}
+
+/// What a learner's parameter type tells the registry's generated dispatch (the
+/// `learners!` table in `learn/mod.rs` generates [`Algo`] and its `match`es from it): how
+/// the learner runs, how the options set its fields, which fields name nodes by index. Its
+/// check is the type's own `check` (returning [`Checked`]), which the dispatch calls by
+/// name. Everything but [`Params::learn`] has a default, for learners without such fields.
+pub trait Params {
+    /// Runs the learner on checked parameters on the data's node order as it is (it never
+    /// checks them again).
+    fn learn(ctx: &LearnContext, p: &Checked<Self>) -> Result<LearnResult>
+    where
+        Self: Sized;
+
+    /// Sets the field of an option this learner accepts ([`Learner::accepts`]; the caller
+    /// refuses the others first, [`Algo::set`]) to the value given; options without a field
+    /// here are left alone. A value that does not parse is a parameter error.
+    fn set(&mut self, o: Opt, v: &OptValue) -> Result<()> {
+        let _ = (o, v);
+        Ok(())
+    }
+
+    /// Moves every node index of the parameters onto `int`'s internal order (`node` maps an
+    /// index; indices out of range are left for the learner's own check to report).
+    fn to_internal(&mut self, int: &Internal, node: &dyn Fn(usize) -> usize) {
+        let _ = (int, node);
+    }
+
+    /// Whether the search is driven by the score (see [`Algo::searches_by_score`]).
+    fn searches_by_score(&self) -> bool {
+        true
+    }
+
+    /// The class node of a classifier learner (nb, tan).
+    fn class_target(&self) -> Option<&str> {
+        None
+    }
+
+    /// Sets the class node of a classifier learner; others ignore it.
+    fn set_class_target(&mut self, target: &str) {
+        let _ = target;
+    }
+
+    /// Gives parameters read from a version 1 session their meaning under version 2
+    /// (`session::migrate_v1`); nothing by default.
+    fn migrate_v1(&mut self) {}
+}
+
+/// The value of a learner option given on the command line (or by another front end), for
+/// [`Params::set`]: each learner takes the kind its option has.
+#[derive(Debug, Clone, PartialEq)]
+pub enum OptValue {
+    /// A switch that was given (`--forest`, `--no-bes`, ...).
+    On,
+    /// A count (`--restarts 3`, `--beam 5`, ...).
+    Count(usize),
+    /// A real number (`--alpha 0.01`).
+    Real(f64),
+    /// A word the learner parses (`--weights mi`, `--orient majority`, `--target C`).
+    Word(String),
+    /// A node of the data, by index and by name (`--root A`).
+    Node {
+        /// Its index in the data.
+        index: usize,
+        /// Its name.
+        name: String,
+    },
+    /// Nodes of the data by index, in the order given (`--order A,B,C`).
+    Nodes(Vec<usize>),
+    /// A DAG over the data's nodes (`--start dag.dot`).
+    Dag(crate::network::dag::Dag),
+}
+
+impl OptValue {
+    fn wrong(&self, o: Opt, kind: &str) -> crate::Error {
+        crate::Error::internal(format!("--{} takes {kind}, not {self:?}", o.flag()))
+    }
+
+    /// The count of option `o` (an internal error for another kind of value).
+    pub fn count(&self, o: Opt) -> Result<usize> {
+        match self {
+            OptValue::Count(c) => Ok(*c),
+            _ => Err(self.wrong(o, "a count")),
+        }
+    }
+
+    /// The real number of option `o`.
+    pub fn real(&self, o: Opt) -> Result<f64> {
+        match self {
+            OptValue::Real(x) => Ok(*x),
+            _ => Err(self.wrong(o, "a number")),
+        }
+    }
+
+    /// The word of option `o`.
+    pub fn word(&self, o: Opt) -> Result<&str> {
+        match self {
+            OptValue::Word(w) => Ok(w),
+            _ => Err(self.wrong(o, "a word")),
+        }
+    }
+
+    /// The node index of option `o`.
+    pub fn node(&self, o: Opt) -> Result<usize> {
+        match self {
+            OptValue::Node { index, .. } => Ok(*index),
+            _ => Err(self.wrong(o, "a node")),
+        }
+    }
+
+    /// The node name of option `o`.
+    pub fn node_name(&self, o: Opt) -> Result<&str> {
+        match self {
+            OptValue::Node { name, .. } => Ok(name),
+            _ => Err(self.wrong(o, "a node")),
+        }
+    }
+
+    /// The nodes of option `o`.
+    pub fn nodes(&self, o: Opt) -> Result<Vec<usize>> {
+        match self {
+            OptValue::Nodes(v) => Ok(v.clone()),
+            _ => Err(self.wrong(o, "a list of nodes")),
+        }
+    }
+
+    /// The DAG of option `o`.
+    pub fn dag(&self, o: Opt) -> Result<crate::network::dag::Dag> {
+        match self {
+            OptValue::Dag(d) => Ok(d.clone()),
+            _ => Err(self.wrong(o, "a DAG")),
+        }
+    }
 }
 
 /// What an ensemble run gives its learner to start from ([`Learner::start_run`]).

@@ -43,6 +43,19 @@ pub enum MwstWeights {
     ScoreGain,
 }
 
+impl MwstWeights {
+    /// Parses `--weights`' word: `mi` or `score`; anything else is a bad parameter.
+    pub fn parse(w: &str) -> Result<MwstWeights> {
+        match w {
+            "mi" => Ok(MwstWeights::MutualInformation),
+            "score" => Ok(MwstWeights::ScoreGain),
+            _ => Err(Error::bad_param(format!(
+                "--weights: '{w}' is not 'mi' or 'score'"
+            ))),
+        }
+    }
+}
+
 /// Parameters of MWST.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -323,6 +336,30 @@ pub fn learn(ctx: &LearnContext, p: &Checked<MwstParams>) -> Result<LearnResult>
     r.order = Some(order);
     r.iterations = 1;
     Ok(r)
+}
+
+/// The registry's dispatch for MWST: `--root`, `--weights`; the root names a node by index.
+impl crate::learn::Params for MwstParams {
+    fn learn(ctx: &LearnContext, p: &Checked<Self>) -> Result<LearnResult> {
+        learn(ctx, p)
+    }
+
+    fn set(&mut self, o: Opt, v: &crate::learn::OptValue) -> Result<()> {
+        match o {
+            Opt::Root => self.root = Some(v.node(o)?),
+            Opt::Weights => self.weights = MwstWeights::parse(v.word(o)?)?,
+            _ => {}
+        }
+        Ok(())
+    }
+
+    fn to_internal(&mut self, _: &crate::learn::order::Internal, node: &dyn Fn(usize) -> usize) {
+        self.root = self.root.map(node);
+    }
+
+    fn searches_by_score(&self) -> bool {
+        self.weights == MwstWeights::ScoreGain
+    }
 }
 
 /// `mwst` in the learner registry ([`crate::learn::LEARNERS`]).

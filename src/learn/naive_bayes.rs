@@ -82,6 +82,33 @@ pub fn learn(ctx: &LearnContext, p: &Checked<NbParams>) -> Result<LearnResult> {
     Ok(r)
 }
 
+/// The registry's dispatch for naive Bayes: `--target`, its class node; its structure is
+/// fixed, so the score does not drive it.
+impl crate::learn::Params for NbParams {
+    fn learn(ctx: &LearnContext, p: &Checked<Self>) -> Result<LearnResult> {
+        learn(ctx, p)
+    }
+
+    fn set(&mut self, o: Opt, v: &crate::learn::OptValue) -> Result<()> {
+        if o == Opt::Target {
+            self.target = v.word(o)?.to_string();
+        }
+        Ok(())
+    }
+
+    fn searches_by_score(&self) -> bool {
+        false
+    }
+
+    fn class_target(&self) -> Option<&str> {
+        Some(&self.target)
+    }
+
+    fn set_class_target(&mut self, target: &str) {
+        self.target = target.to_string();
+    }
+}
+
 /// `nb` in the learner registry ([`crate::learn::LEARNERS`]).
 pub struct NbLearner;
 

@@ -7,7 +7,7 @@
 //! the data (a root index, a start DAG's size) stay in the learners.
 
 use crate::learn::checked::Checked;
-use crate::learn::Algo;
+use crate::learn::{Algo, OptValue};
 use crate::{Error, Result};
 
 pub use crate::learn::learner::Opt;
@@ -50,31 +50,30 @@ impl Algo {
     /// for them the score changes only the reported score (and an ensemble's score
     /// weights).
     pub fn searches_by_score(&self) -> bool {
-        match self {
-            Algo::Pc(_) | Algo::Nb(_) | Algo::Tan(_) => false,
-            Algo::Mwst(p) => p.weights == crate::learn::mwst::MwstWeights::ScoreGain,
-            _ => true,
-        }
+        self.params().searches_by_score()
     }
 
     /// Checks the learner's parameters (each params type's `check`), once, before learning:
     /// the checked learner is the only one that runs (`Checked<Algo>::learn`).
     pub fn check(&self) -> Result<Checked<Algo>> {
-        match self {
-            Algo::Mwst(p) => p.check().map(drop),
-            Algo::K2(p) => p.check().map(drop),
-            Algo::Hc(p) => p.check().map(drop),
-            Algo::Tabu(p) => p.check().map(drop),
-            Algo::GsMwst(p) => p.check().map(drop),
-            Algo::Pc(p) => p.check().map(drop),
-            Algo::Exact(p) => p.check().map(drop),
-            Algo::OrderSearch(p) => p.check().map(drop),
-            Algo::Ges(p) => p.check().map(drop),
-            Algo::Boss(p) => p.check().map(drop),
-            Algo::Nb(p) => p.check().map(drop),
-            Algo::Tan(p) => p.check().map(drop),
-        }?;
+        self.check_params()?;
         Ok(Checked::assume_checked(self.clone()))
+    }
+
+    /// Applies options given by a front end (the CLI's flags), in two passes so that an
+    /// option this learner does not take is refused before any value is read: first
+    /// [`Algo::refuse`] for each, then the learner's [`Params::set`] sets its field. The
+    /// result is not checked ([`Algo::check`] comes once every option is set).
+    ///
+    /// [`Params::set`]: crate::learn::Params::set
+    pub fn set_options(&mut self, given: &[(Opt, OptValue)]) -> Result<()> {
+        for (o, _) in given {
+            self.refuse(*o, true)?;
+        }
+        for (o, v) in given {
+            self.params_mut().set(*o, v)?;
+        }
+        Ok(())
     }
 }
 
@@ -127,7 +126,7 @@ mod tests {
             ]
         );
         let mut seen = std::collections::BTreeSet::new();
-        for l in &LEARNERS {
+        for l in LEARNERS {
             for n in std::iter::once(l.name()).chain(l.aliases().iter().copied()) {
                 assert!(seen.insert(n), "{n} twice");
                 assert_eq!(find_learner(n).map(|f| f.name()), Some(l.name()));

@@ -284,6 +284,22 @@ fn better(sa: f64, oa: &[usize], sb: f64, ob: &[usize]) -> bool {
     }
 }
 
+/// The registry's dispatch for order search: `--beam`, `--depth`.
+impl crate::learn::Params for OrderSearchParams {
+    fn learn(ctx: &LearnContext, p: &Checked<Self>) -> Result<LearnResult> {
+        learn(ctx, p)
+    }
+
+    fn set(&mut self, o: Opt, v: &crate::learn::OptValue) -> Result<()> {
+        match o {
+            Opt::Beam => self.beam = v.count(o)?,
+            Opt::Depth => self.depth = v.count(o)?,
+            _ => {}
+        }
+        Ok(())
+    }
+}
+
 /// `order-search` in the learner registry ([`crate::learn::LEARNERS`]).
 pub struct OrderSearchLearner;
 

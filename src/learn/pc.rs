@@ -1108,12 +1108,38 @@ pub fn learn(ctx: &LearnContext, p: &Checked<PcParams>) -> Result<LearnResult> {
     Ok(r)
 }
 
+/// The registry's dispatch for PC: `--alpha`, `--max-cond`, `--orient`; it searches by
+/// independence tests, not by the score.
+impl crate::learn::Params for PcParams {
+    fn learn(ctx: &LearnContext, p: &Checked<Self>) -> Result<LearnResult> {
+        learn(ctx, p)
+    }
+
+    fn set(&mut self, o: Opt, v: &crate::learn::OptValue) -> Result<()> {
+        match o {
+            Opt::Alpha => self.alpha = v.real(o)?,
+            Opt::MaxCond => self.max_cond = Some(v.count(o)?),
+            Opt::Orient => self.colliders = Colliders::parse(v.word(o)?)?,
+            _ => {}
+        }
+        Ok(())
+    }
+
+    fn searches_by_score(&self) -> bool {
+        false
+    }
+}
+
 /// `pc` in the learner registry ([`crate::learn::LEARNERS`]).
 pub struct PcLearner;
 
 impl Learner for PcLearner {
     fn name(&self) -> &'static str {
         "pc"
+    }
+
+    fn score_note(&self) -> &'static str {
+        " (and, with --max-parents, which parents are kept)"
     }
 
     fn help(&self) -> &'static str {

@@ -128,6 +128,36 @@ pub fn learn(ctx: &LearnContext, p: &Checked<TanParams>) -> Result<LearnResult> 
     Ok(r)
 }
 
+/// The registry's dispatch for TAN: `--target`, its class node, and `--root`, kept by name
+/// (the learner resolves it, so nothing moves onto the internal order); it maximises
+/// mutual information, not the score.
+impl crate::learn::Params for TanParams {
+    fn learn(ctx: &LearnContext, p: &Checked<Self>) -> Result<LearnResult> {
+        learn(ctx, p)
+    }
+
+    fn set(&mut self, o: Opt, v: &crate::learn::OptValue) -> Result<()> {
+        match o {
+            Opt::Target => self.target = v.word(o)?.to_string(),
+            Opt::Root => self.root = Some(v.node_name(o)?.to_string()),
+            _ => {}
+        }
+        Ok(())
+    }
+
+    fn searches_by_score(&self) -> bool {
+        false
+    }
+
+    fn class_target(&self) -> Option<&str> {
+        Some(&self.target)
+    }
+
+    fn set_class_target(&mut self, target: &str) {
+        self.target = target.to_string();
+    }
+}
+
 /// `tan` in the learner registry ([`crate::learn::LEARNERS`]).
 pub struct TanLearner;
 

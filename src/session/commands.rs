@@ -613,9 +613,10 @@ mod tests {
             // A parameter out of range.
             {
                 let mut l = learning("pc", Roots::Default, 1);
-                if let Algo::Pc(p) = &mut l.algo {
-                    p.alpha = 0.0;
-                }
+                use crate::learn::{Opt, OptValue};
+                l.algo
+                    .set_options(&[(Opt::Alpha, OptValue::Real(0.0))])
+                    .unwrap();
                 l
             },
             // A classifier without a class node.

@@ -556,3 +556,137 @@ fn the_module_map_names_every_source_file() {
         "ARCHITECTURE.md's module map has no row naming these files: {missing:#?}"
     );
 }
+
+/// The learner registry's lines (`learners!` in `src/learn/mod.rs`): for each learner its
+/// `Algo` variant, its file's module, its params type and its registry entry.
+fn registry(mod_rs: &str) -> Vec<[String; 4]> {
+    let start = mod_rs
+        .find("\nlearners! {")
+        .expect("src/learn/mod.rs invokes learners! { .. }");
+    let body = &mod_rs[start + 1..];
+    let body = &body[..body.find("\n}\n").expect("the registry block ends")];
+    body.lines()
+        .skip(1)
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with("//"))
+        .map(|l| {
+            // `Variant(module::Params) => module::Learner,`
+            let (variant, rest) = l.split_once('(').expect("Variant(params) => learner");
+            let (params, learner) = rest.split_once(") =>").expect("=> learner");
+            let (module, params) = params.split_once("::").expect("module::Params");
+            let learner = learner.trim().trim_end_matches(',');
+            let learner = learner.rsplit("::").next().unwrap_or(learner);
+            [variant, module, params, learner].map(|s| s.trim().to_string())
+        })
+        .collect()
+}
+
+/// The places in `files` (path, text) that dispatch on a learner's `Algo` variant outside
+/// `own` (the variant's file): a pattern `Algo::V(..)` followed by `=>` or `|`, or after
+/// `let` or `matches!(`. Building a value (`Algo::V(params)` as an expression) is not
+/// dispatch and is not listed.
+fn dispatch_sites(files: &[(String, String)], variant: &str, own: &str) -> Vec<String> {
+    let needle = format!("Algo::{variant}(");
+    let mut out = Vec::new();
+    for (path, text) in files.iter().filter(|(p, _)| p != own) {
+        let code = code_only(text);
+        let mut from = 0;
+        while let Some(k) = code[from..].find(&needle) {
+            let at = from + k;
+            from = at + needle.len();
+            let mut depth = 1;
+            let mut end = from;
+            for (i, c) in code[from..].char_indices() {
+                match c {
+                    '(' => depth += 1,
+                    ')' => depth -= 1,
+                    _ => {}
+                }
+                if depth == 0 {
+                    end = from + i + 1;
+                    break;
+                }
+            }
+            let after = code[end..].trim_start();
+            let before = code[..at].trim_end();
+            let arm =
+                after.starts_with("=>") || (after.starts_with('|') && !after.starts_with("||"));
+            let bound = before.ends_with("let") || before.ends_with("matches!(");
+            if arm || bound {
+                out.push(format!("{path}: {needle}..)"));
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn the_dispatch_checker_finds_arms_and_bindings_but_not_values() {
+    let f = |p: &str, t: &str| (p.to_string(), t.to_string());
+    let files = [
+        f("learn/pc.rs", "match a { Algo::Pc(p) => 1, _ => 0 }"),
+        f(
+            "cli/a.rs",
+            "match a { Algo::Pc(PcParams { alpha, .. }) => 1, _ => 0 }",
+        ),
+        f("cli/b.rs", "if let Algo::Pc(p) = &mut a { p.alpha = 1.0; }"),
+        f(
+            "cli/c.rs",
+            "match a { Algo::Pc(_) | Algo::Nb(_) => 1, _ => 0 }",
+        ),
+        f(
+            "cli/d.rs",
+            "let a = Algo::Pc(PcParams::default()); // Algo::Pc(p) =>",
+        ),
+        f("cli/e.rs", "let ok = matches!(a, Algo::Pc(_));"),
+    ];
+    assert_eq!(
+        dispatch_sites(&files, "Pc", "learn/pc.rs"),
+        [
+            "cli/a.rs: Algo::Pc(..)",
+            "cli/b.rs: Algo::Pc(..)",
+            "cli/c.rs: Algo::Pc(..)",
+            "cli/e.rs: Algo::Pc(..)"
+        ]
+    );
+}
+
+/// ARCHITECTURE.md, "A learner": a learner is its file plus its registry line. For every
+/// registered learner this checks the recipe's places: the registry line names its file's
+/// params type and registry entry, the file implements `Learner` and `Params` for them,
+/// and no other file under `src/` dispatches on its `Algo` variant (a `match` arm or an
+/// `if let`), so the CLI, sessions, the TUI's Learn pane and the ensemble engine reach it
+/// only through the registry.
+#[test]
+fn a_learner_is_its_file_and_one_registry_line() {
+    let src = root().join("src");
+    let mut files = Vec::new();
+    source_files(&src, &src, &mut files);
+    files.sort();
+    let mod_rs = &files.iter().find(|(p, _)| p == "learn/mod.rs").unwrap().1;
+    let lines = registry(mod_rs);
+    assert!(lines.len() >= 12, "{lines:?}");
+    let mut stray = Vec::new();
+    for [variant, module, params, learner] in &lines {
+        let own = format!("learn/{module}.rs");
+        let text = &files
+            .iter()
+            .find(|(p, _)| *p == own)
+            .unwrap_or_else(|| panic!("{variant}: its file src/{own} is missing"))
+            .1;
+        for item in [
+            format!("pub struct {params}"),
+            format!("pub struct {learner};"),
+            format!("impl Learner for {learner}"),
+            format!("Params for {params}"),
+        ] {
+            assert!(text.contains(&item), "src/{own} lacks `{item}`");
+        }
+        stray.extend(dispatch_sites(&files, variant, &own));
+    }
+    assert!(
+        stray.is_empty(),
+        "per-learner dispatch outside the learner files (move it behind `Params` or \
+         `Learner`, ARCHITECTURE.md \"A learner\"): {stray:#?}"
+    );
+}

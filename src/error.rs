@@ -59,6 +59,55 @@ impl fmt::Display for Location {
     }
 }
 
+/// A parameter or setting whose value its owner does not take: which parameter, the value
+/// given and what it expects. Every parameter check returns one (the learners' params
+/// types, an ensemble's run settings, node specs), carried in [`Error::Param`], so a
+/// front end can point at the field (`param`) instead of parsing a message.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ParamError {
+    /// Whose parameter it is: a learner (`pc`, `tabu`), `ensemble`, a node spec
+    /// (`node 'x'`); empty when the parameter's name says it (a CLI flag).
+    pub owner: String,
+    /// The parameter as its owner names it (`alpha`, `restarts`, `--weights`).
+    pub param: String,
+    /// The value given, as the user wrote it (words quoted).
+    pub value: String,
+    /// What the parameter takes, in words (`in (0, 1)`, `at most 1000000`).
+    pub expected: String,
+}
+
+impl ParamError {
+    /// The parameter `param` of `owner` was given `value`, and takes `expected`.
+    pub fn new(
+        owner: impl Into<String>,
+        param: impl Into<String>,
+        value: impl fmt::Display,
+        expected: impl Into<String>,
+    ) -> Self {
+        ParamError {
+            owner: owner.into(),
+            param: param.into(),
+            value: value.to_string(),
+            expected: expected.into(),
+        }
+    }
+}
+
+impl fmt::Display for ParamError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        if !self.owner.is_empty() {
+            write!(f, "{}: ", self.owner)?;
+        }
+        write!(
+            f,
+            "{} {}: expected {}",
+            self.param, self.value, self.expected
+        )
+    }
+}
+
+impl std::error::Error for ParamError {}
+
 /// Every error bnlab reports.
 #[derive(Debug, thiserror::Error)]
 pub enum Error {
@@ -76,6 +125,40 @@ pub enum Error {
         /// Where.
         location: Location,
         /// What is wrong, in words a user understands.
+        message: String,
+    },
+    /// A BIF file that does not parse or does not make a network (`network/bif.rs`).
+    #[error("{location}: {message}")]
+    Bif {
+        /// Where: the file, line, column and the block or field.
+        location: Location,
+        /// What is wrong.
+        message: String,
+    },
+    /// A DOT structure that does not parse or is not a DAG (`network/dot.rs`).
+    #[error("{location}: {message}")]
+    Dot {
+        /// Where: the file, line, column and the node.
+        location: Location,
+        /// What is wrong.
+        message: String,
+    },
+    /// A part file of a sharded ensemble that does not parse, or does not belong with the
+    /// other parts or the plan (`ensemble/part.rs`, `ensemble/merge.rs`).
+    #[error("{location}: {message}")]
+    Part {
+        /// Where: the part file, the line (0 for the file as a whole) and the field.
+        location: Location,
+        /// What is wrong.
+        message: String,
+    },
+    /// A CSV table that does not parse: a ragged row, a bad header, a cell that is not a
+    /// number or not a state (`data/coded.rs`, `data/raw.rs`, `data/mixed.rs`).
+    #[error("{location}: {message}")]
+    Csv {
+        /// Where: the file, line and column (the column's name as the field).
+        location: Location,
+        /// What is wrong.
         message: String,
     },
     /// Adding an arc would close a directed cycle; `path` is the whole cycle, first node repeated last.
@@ -108,6 +191,10 @@ pub enum Error {
     /// (fix the setting).
     #[error("{0}")]
     BadParameter(String),
+    /// A parameter's value out of what it takes, by field ([`ParamError`]); its kind is
+    /// [`ErrorKind::BadParameter`].
+    #[error("{0}")]
+    Param(#[from] ParamError),
     /// A request too large for this machine or for what bnlab supports (memory, table
     /// sizes, state counts, node counts); shrink the problem or raise the limit named.
     #[error("{0}")]
@@ -135,13 +222,16 @@ pub enum Error {
 pub enum ErrorKind {
     /// [`Error::Io`].
     Io,
-    /// [`Error::Parse`].
+    /// [`Error::Parse`] (RON: sessions, node specs, models).
     Parse,
+    /// A file format's own error: [`Error::Bif`], [`Error::Dot`], [`Error::Part`] or
+    /// [`Error::Csv`].
+    Format,
     /// [`Error::Cycle`] or [`Error::SelfLoop`]: a graph that would not be acyclic.
     Cycle,
     /// [`Error::Unknown`].
     Unknown,
-    /// [`Error::BadParameter`].
+    /// [`Error::BadParameter`] or [`Error::Param`].
     BadParameter,
     /// [`Error::TooLarge`].
     TooLarge,
@@ -169,6 +259,22 @@ impl Clone for Error {
                 location: location.clone(),
                 message: message.clone(),
             },
+            Error::Bif { location, message } => Error::Bif {
+                location: location.clone(),
+                message: message.clone(),
+            },
+            Error::Dot { location, message } => Error::Dot {
+                location: location.clone(),
+                message: message.clone(),
+            },
+            Error::Part { location, message } => Error::Part {
+                location: location.clone(),
+                message: message.clone(),
+            },
+            Error::Csv { location, message } => Error::Csv {
+                location: location.clone(),
+                message: message.clone(),
+            },
             Error::Cycle { from, to, path } => Error::Cycle {
                 from: from.clone(),
                 to: to.clone(),
@@ -181,6 +287,7 @@ impl Clone for Error {
                 hint: hint.clone(),
             },
             Error::BadParameter(m) => Error::BadParameter(m.clone()),
+            Error::Param(p) => Error::Param(p.clone()),
             Error::TooLarge(m) => Error::TooLarge(m.clone()),
             Error::Inconsistent(m) => Error::Inconsistent(m.clone()),
             Error::NoData(m) => Error::NoData(m.clone()),
@@ -206,6 +313,51 @@ impl Error {
         }
     }
 
+    /// A BIF error at `location` ([`Error::Bif`]).
+    pub fn bif(location: Location, message: impl Into<String>) -> Self {
+        Error::Bif {
+            location,
+            message: message.into(),
+        }
+    }
+
+    /// A DOT error at `location` ([`Error::Dot`]).
+    pub fn dot(location: Location, message: impl Into<String>) -> Self {
+        Error::Dot {
+            location,
+            message: message.into(),
+        }
+    }
+
+    /// A part-file error at `location` ([`Error::Part`]).
+    pub fn part(location: Location, message: impl Into<String>) -> Self {
+        Error::Part {
+            location,
+            message: message.into(),
+        }
+    }
+
+    /// A CSV error at `location` ([`Error::Csv`]).
+    pub fn csv(location: Location, message: impl Into<String>) -> Self {
+        Error::Csv {
+            location,
+            message: message.into(),
+        }
+    }
+
+    /// Where in a file the error is, for the errors that know ([`Error::Parse`] and the
+    /// format errors).
+    pub fn location(&self) -> Option<&Location> {
+        match self {
+            Error::Parse { location, .. }
+            | Error::Bif { location, .. }
+            | Error::Dot { location, .. }
+            | Error::Part { location, .. }
+            | Error::Csv { location, .. } => Some(location),
+            _ => None,
+        }
+    }
+
     /// An I/O error on `path`.
     pub fn io(path: impl AsRef<Path>, source: std::io::Error) -> Self {
         Error::Io {
@@ -217,6 +369,24 @@ impl Error {
     /// A bad parameter or option value ([`Error::BadParameter`]).
     pub fn bad_param(message: impl Into<String>) -> Self {
         Error::BadParameter(message.into())
+    }
+
+    /// A parameter's value out of what it takes ([`Error::Param`], [`ParamError::new`]).
+    pub fn param(
+        owner: impl Into<String>,
+        param: impl Into<String>,
+        value: impl fmt::Display,
+        expected: impl Into<String>,
+    ) -> Self {
+        Error::Param(ParamError::new(owner, param, value, expected))
+    }
+
+    /// The parameter error this is, if it is one.
+    pub fn param_error(&self) -> Option<&ParamError> {
+        match self {
+            Error::Param(p) => Some(p),
+            _ => None,
+        }
     }
 
     /// A request too large ([`Error::TooLarge`]).
@@ -249,9 +419,12 @@ impl Error {
         match self {
             Error::Io { .. } => ErrorKind::Io,
             Error::Parse { .. } => ErrorKind::Parse,
+            Error::Bif { .. } | Error::Dot { .. } | Error::Part { .. } | Error::Csv { .. } => {
+                ErrorKind::Format
+            }
             Error::Cycle { .. } | Error::SelfLoop { .. } => ErrorKind::Cycle,
             Error::Unknown { .. } => ErrorKind::Unknown,
-            Error::BadParameter(_) => ErrorKind::BadParameter,
+            Error::BadParameter(_) | Error::Param(_) => ErrorKind::BadParameter,
             Error::TooLarge(_) => ErrorKind::TooLarge,
             Error::Inconsistent(_) => ErrorKind::Inconsistent,
             Error::NoData(_) => ErrorKind::NoData,
@@ -261,10 +434,16 @@ impl Error {
     }
 
     /// The same error with its message rewritten by `f`, for the kinds that are a message
-    /// (bad parameter, too large, inconsistent, no data, cancelled, internal); other errors
-    /// are returned unchanged. For adding context (`node 'x': ...`) without losing the kind.
+    /// (bad parameter, too large, inconsistent, no data, cancelled, internal); a
+    /// [`ParamError`] gets the context on its owner (`f` of `pc` is `node 'x': pc`); other
+    /// errors are returned unchanged. For adding context (`node 'x': ...`) without losing the
+    /// kind.
     pub fn map_message(self, f: impl FnOnce(String) -> String) -> Self {
         match self {
+            Error::Param(mut p) => {
+                p.owner = f(p.owner).trim_end_matches([':', ' ']).to_string();
+                Error::Param(p)
+            }
             Error::BadParameter(m) => Error::BadParameter(f(m)),
             Error::TooLarge(m) => Error::TooLarge(f(m)),
             Error::Inconsistent(m) => Error::Inconsistent(f(m)),
@@ -324,6 +503,26 @@ mod tests {
         let e = Error::no_data("no rows");
         assert_eq!(e.clone().to_string(), "no rows");
         assert_eq!(e.clone().kind(), ErrorKind::NoData);
+    }
+
+    #[test]
+    fn a_param_error_names_owner_field_value_and_what_it_takes() {
+        let e = Error::param("pc", "alpha", 1.5, "a value in (0, 1)");
+        assert_eq!(e.kind(), ErrorKind::BadParameter);
+        assert_eq!(e.to_string(), "pc: alpha 1.5: expected a value in (0, 1)");
+        let p = e.param_error().unwrap();
+        assert_eq!((p.param.as_str(), p.value.as_str()), ("alpha", "1.5"));
+        // Context goes onto the owner, and the field stays where it was.
+        let e = e.map_message(|m| format!("node 'x': {m}"));
+        assert!(matches!(&e, Error::Param(p) if p.owner == "node 'x': pc" && p.param == "alpha"));
+        let flag = Error::param("", "--weights", "'q'", "'mi' or 'score'");
+        assert_eq!(flag.to_string(), "--weights 'q': expected 'mi' or 'score'");
+        let bare = flag.map_message(|m| format!("node 'y': {m}"));
+        assert_eq!(
+            bare.to_string(),
+            "node 'y': --weights 'q': expected 'mi' or 'score'"
+        );
+        assert_eq!(bare.clone().to_string(), bare.to_string());
     }
 
     #[test]

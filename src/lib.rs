@@ -48,4 +48,4 @@ pub mod session;
 #[cfg(feature = "tui")]
 pub mod tui;
 
-pub use error::{Error, ErrorKind, Result};
+pub use error::{Error, ErrorKind, ParamError, Result};

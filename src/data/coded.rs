@@ -576,7 +576,7 @@ fn trim_cell(cell: &[u8]) -> std::result::Result<&[u8], ()> {
 }
 
 fn utf8_error(file: &str, line: usize, field: usize) -> Error {
-    Error::parse(
+    Error::csv(
         Location::new(file, line),
         format!("not UTF-8 text (field {}): is this a CSV file?", field + 1),
     )
@@ -584,11 +584,11 @@ fn utf8_error(file: &str, line: usize, field: usize) -> Error {
 
 fn csv_error(file: &str, offset: usize, e: csv::Error) -> Error {
     let line = e.position().map_or(0, |p| p.line() as usize + offset);
-    Error::parse(Location::new(file, line), e.to_string())
+    Error::csv(Location::new(file, line), e.to_string())
 }
 
 fn ragged(file: &str, line: usize, len: usize, ncols: usize) -> Error {
-    Error::parse(
+    Error::csv(
         Location::new(file, line),
         format!("row has {len} fields, the header has {ncols}"),
     )
@@ -860,7 +860,7 @@ impl CodedCsv {
                 break;
             }
             if buf.len() > MAX_LINE {
-                return Err(Error::parse(
+                return Err(Error::csv(
                     Location::new(file, 1),
                     format!(
                         "no line break in the first {} MiB: is this a CSV file?",
@@ -901,7 +901,7 @@ impl CodedCsv {
             buf.drain(..end);
             pos = 0;
             if buf.len() > MAX_LINE {
-                return Err(Error::parse(
+                return Err(Error::csv(
                     Location::new(file, lines_before + 1),
                     format!("line longer than {} MiB", MAX_LINE >> 20),
                 ));
@@ -1028,7 +1028,7 @@ impl CodedCsv {
             .filter_map(|(c, r)| r.err().map(|e| (c, e)))
             .min_by_key(|&(c, (k, r))| (k, r, c))
         {
-            return Err(Error::parse(
+            return Err(Error::csv(
                 Location::new(self.file.clone(), all_lines[k][r])
                     .column(c + 1)
                     .field(self.header[c].clone()),
@@ -1163,7 +1163,7 @@ impl CodedCsv {
             match network {
                 Some(net) => {
                     let states = net.declared_states(name).ok_or_else(|| {
-                        Error::parse(
+                        Error::csv(
                             Location::new(file.clone(), 1)
                                 .column(c + 1)
                                 .field(name.clone()),
@@ -1211,7 +1211,7 @@ impl CodedCsv {
                 .collect();
             if let Some(r) = col.codes.first(&bad) {
                 let cell = &labels[col.codes.get(r)];
-                return Err(Error::parse(
+                return Err(Error::csv(
                     loc(r, c),
                     if cell.is_empty() {
                         "empty cell (missing values are not supported here; --missing drop drops such rows)".to_string()
@@ -1233,7 +1233,7 @@ impl CodedCsv {
             states.push(s);
         }
         if rows == 0 {
-            return Err(Error::parse(
+            return Err(Error::csv(
                 Location::new(file, 2),
                 "no data rows after the header",
             ));
@@ -1290,7 +1290,7 @@ fn remap_to(labels: Vec<String>, texts: Vec<String>, codes: &mut CodeVec) -> Vec
 /// Header checks shared by every reader: not empty, no empty or repeated name.
 fn check_header(file: &str, header: &[String]) -> Result<()> {
     if header.is_empty() || (header.len() == 1 && header[0].is_empty()) {
-        return Err(Error::parse(
+        return Err(Error::csv(
             Location::new(file, 1),
             "empty file: expected a header row naming the nodes",
         ));
@@ -1298,13 +1298,13 @@ fn check_header(file: &str, header: &[String]) -> Result<()> {
     let mut seen = std::collections::HashSet::new();
     for (c, h) in header.iter().enumerate() {
         if h.is_empty() {
-            return Err(Error::parse(
+            return Err(Error::csv(
                 Location::new(file, 1).column(c + 1),
                 "empty column name in the header",
             ));
         }
         if !seen.insert(h.as_str()) {
-            return Err(Error::parse(
+            return Err(Error::csv(
                 Location::new(file, 1).column(c + 1).field(h.clone()),
                 "column name appears twice in the header",
             ));
@@ -1438,6 +1438,11 @@ mod tests {
         assert_eq!(err("A,B\nx,y\nx,\n"), "e.csv:3:2: B: empty cell (missing values are not supported here; --missing drop drops such rows)");
         let mut bad = b"A,B\nx,y\nx,\xff\xfe\n".to_vec();
         let e = CodedCsv::parse("e.csv", &bad[..], ReadOptions::default()).unwrap_err();
+        assert!(
+            matches!(&e, Error::Csv { location, .. } if location.file == "e.csv" && location.line == 3),
+            "{e:?}"
+        );
+        assert_eq!(e.kind(), crate::ErrorKind::Format);
         assert_eq!(
             e.to_string(),
             "e.csv:3: not UTF-8 text (field 2): is this a CSV file?"

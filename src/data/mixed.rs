@@ -135,7 +135,7 @@ impl MixedTable {
     fn from_coded_with(coded: CodedCsv, allow_missing: bool) -> Result<MixedTable> {
         let (file, header, cols, lines, rows) = coded.into_parts();
         if rows == 0 {
-            return Err(Error::parse(
+            return Err(Error::csv(
                 Location::new(file, 2),
                 "no data rows after the header",
             ));
@@ -153,7 +153,7 @@ impl MixedTable {
             let empties = col.empties().to_vec();
             if let Some(&r) = empties.first() {
                 if !allow_missing {
-                    return Err(Error::parse(
+                    return Err(Error::csv(
                         loc(r, c),
                         "empty cell (missing values are not supported here; --missing drop \
                          drops such rows)",
@@ -178,7 +178,7 @@ impl MixedTable {
                         !v[r].is_finite() && e.peek() != Some(&&r)
                     });
                     if let Some(r) = bad {
-                        return Err(Error::parse(
+                        return Err(Error::csv(
                             loc(r, c),
                             format!(
                                 "'{}' in a numeric column: NaN and infinities are not supported",
@@ -244,7 +244,7 @@ impl MixedTable {
     pub fn labels(&self, c: usize) -> Result<&[String]> {
         match &self.texts[c] {
             Some(t) => Ok(&t.labels),
-            None => Err(Error::parse(
+            None => Err(Error::csv(
                 self.header_location(c),
                 format!(
                     "column '{}' has more than {MAX_LABELS} distinct values, too many for a \
@@ -362,7 +362,7 @@ impl MixedTable {
                             )
                         }
                     };
-                    return Err(Error::parse(
+                    return Err(Error::csv(
                         location,
                         format!("'{text}' is not a number in a column used as continuous"),
                     ));

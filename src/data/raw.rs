@@ -52,7 +52,7 @@ impl RawCsv {
                 }
                 _ => e.to_string(),
             };
-            Error::parse(Location::new(file, line), message)
+            Error::csv(Location::new(file, line), message)
         };
         let header: Vec<String> = rdr
             .headers()
@@ -61,20 +61,20 @@ impl RawCsv {
             .map(|h| h.trim_start_matches('\u{feff}').to_string())
             .collect();
         if header.is_empty() || (header.len() == 1 && header[0].is_empty()) {
-            return Err(Error::parse(
+            return Err(Error::csv(
                 Location::new(file, 1),
                 "empty file: expected a header row naming the nodes",
             ));
         }
         for (c, h) in header.iter().enumerate() {
             if h.is_empty() {
-                return Err(Error::parse(
+                return Err(Error::csv(
                     Location::new(file, 1).column(c + 1),
                     "empty column name in the header",
                 ));
             }
             if header[..c].contains(h) {
-                return Err(Error::parse(
+                return Err(Error::csv(
                     Location::new(file, 1).column(c + 1).field(h.clone()),
                     "column name appears twice in the header",
                 ));

@@ -9,6 +9,7 @@ use crate::ensemble::part::{plan_sha256, Part, PartHeader, PART_FORMAT};
 use crate::ensemble::plan::RunPlan;
 use crate::ensemble::runner::{aggregate, Outcome};
 use crate::ensemble::{Counting, EdgeMatrix, Weighting};
+use crate::error::Location;
 use crate::network::dag::Dag;
 use crate::{Error, Result};
 
@@ -39,26 +40,31 @@ pub fn merge_parts(parts: &[(String, Part)]) -> Result<Merged> {
     for (file, p) in &parts[1..] {
         let h = &p.header;
         if let Some(what) = h0.fingerprint.mismatch(&h.fingerprint) {
-            return Err(Error::inconsistent(format!(
-                "{file} is from another plan than {file0}: {what}"
-            )));
+            return Err(Error::part(
+                Location::new(file.as_str(), 0).field("fingerprint"),
+                format!("from another plan than {file0}: {what}"),
+            ));
         }
         if h.shard.count != h0.shard.count {
-            return Err(Error::inconsistent(format!(
-                "{file} is shard {}/{} but {file0} is shard {}/{}: the shard counts differ",
-                h.shard.index, h.shard.count, h0.shard.index, h0.shard.count
-            )));
+            return Err(Error::part(
+                Location::new(file.as_str(), 1).field("shard"),
+                format!(
+                    "shard {}/{} but {file0} is shard {}/{}: the shard counts differ",
+                    h.shard.index, h.shard.count, h0.shard.index, h0.shard.count
+                ),
+            ));
         }
         if h.runs != h0.runs || h.names != h0.names || h.spec != h0.spec {
-            return Err(Error::inconsistent(format!(
-                "{file} and {file0} have the same fingerprint but different headers"
-            )));
+            return Err(Error::part(
+                Location::new(file.as_str(), 1).field("header"),
+                format!("the same fingerprint as {file0} but a different header"),
+            ));
         }
     }
     let plan = h0.spec.plan(&h0.names)?;
     if plan.runs.len() != h0.runs || plan_sha256(&plan)? != h0.fingerprint.plan_sha256 {
-        return Err(Error::inconsistent(format!(
-            "{file0}: this bnlab ({}) expands the plan differently from the bnlab that wrote the part ({}); merge with that version",
+        return Err(Error::part(Location::new(file0.as_str(), 1).field("spec"), format!(
+            "this bnlab ({}) expands the plan differently from the bnlab that wrote the part ({}); merge with that version",
             env!("CARGO_PKG_VERSION"),
             h0.bnlab
         )));
@@ -70,10 +76,13 @@ pub fn merge_parts(parts: &[(String, Part)]) -> Result<Merged> {
         let k = p.header.shard.index;
         if let Some(prev) = owner[k] {
             if parts[prev].1.runs != p.runs {
-                return Err(Error::inconsistent(format!(
-                    "{} and {file} are both shard {k}/{count} but hold different runs",
-                    parts[prev].0
-                )));
+                return Err(Error::part(
+                    Location::new(file.as_str(), 0).field("runs"),
+                    format!(
+                        "shard {k}/{count}, as {} is, but with different runs",
+                        parts[prev].0
+                    ),
+                ));
             }
             continue;
         }
@@ -81,10 +90,13 @@ pub fn merge_parts(parts: &[(String, Part)]) -> Result<Merged> {
         for r in &p.runs {
             let spec = &plan.runs[r.index];
             if spec.seed != r.seed {
-                return Err(Error::inconsistent(format!(
-                    "{file}: run {} has seed {} but the plan gives it {}",
-                    r.index, r.seed, spec.seed
-                )));
+                return Err(Error::part(
+                    Location::new(file.as_str(), 0).field("seed"),
+                    format!(
+                        "run {} has seed {} but the plan gives it {}",
+                        r.index, r.seed, spec.seed
+                    ),
+                ));
             }
             let size = plan.subsets[spec.subset].len();
             outcomes[r.index] = match &r.outcome {
@@ -100,13 +112,19 @@ pub fn merge_parts(parts: &[(String, Part)]) -> Result<Merged> {
                         .chain(undirected)
                         .any(|&(a, b)| a >= size || b >= size)
                     {
-                        return Err(Error::inconsistent(format!(
-                            "{file}: run {} names a node outside its subset of {size} nodes",
-                            r.index
-                        )));
+                        return Err(Error::part(
+                            Location::new(file.as_str(), 0).field("arcs"),
+                            format!(
+                                "run {} names a node outside its subset of {size} nodes",
+                                r.index
+                            ),
+                        ));
                     }
                     let dag = Dag::from_edges(size, &edges).map_err(|_| {
-                        Error::inconsistent(format!("{file}: run {} is not acyclic", r.index))
+                        Error::part(
+                            Location::new(file.as_str(), 0).field("arcs"),
+                            format!("run {} is not acyclic", r.index),
+                        )
                     })?;
                     Outcome::Done {
                         dag: dag.into(),

@@ -391,7 +391,7 @@ impl Part {
     // Not split: one pass over the part's lines (header, runs, end) with the line number every error names.
     pub fn parse(file: &str, text: &str) -> Result<Part> {
         let err = |line: usize, field: &str, msg: String| {
-            Error::parse(Location::new(file, line).field(field), msg)
+            Error::part(Location::new(file, line).field(field), msg)
         };
         let mut lines = text.lines().enumerate();
         let (_, first) = lines

@@ -151,10 +151,15 @@ pub fn check_runs(
 ) -> Result<Checked<Algo>> {
     let checked = algo.check()?;
     if restarts == 0 {
-        return Err(Error::bad_param("restarts must be at least 1"));
+        return Err(Error::param("ensemble", "restarts", 0, "at least 1"));
     }
     if bootstrap == Some(0) {
-        return Err(Error::bad_param("bootstrap needs at least 1 resample"));
+        return Err(Error::param(
+            "ensemble",
+            "bootstrap",
+            0,
+            "at least 1 resample",
+        ));
     }
     algo.refuse(Opt::EnsembleRoots, *roots != Roots::Default)?;
     algo.refuse(Opt::EnsembleRestarts, restarts > 1)?;

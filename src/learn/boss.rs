@@ -105,10 +105,12 @@ impl BossParams {
     /// Checks the parameters before learning: `starts` in `1..=MAX_STARTS`.
     pub fn check(&self) -> Result<Checked<Self>> {
         if self.starts == 0 || self.starts > MAX_STARTS {
-            return Err(Error::bad_param(format!(
-                "boss: starts must be between 1 and {MAX_STARTS}, got {}",
-                self.starts
-            )));
+            return Err(Error::param(
+                "boss",
+                "starts",
+                self.starts,
+                format!("1 to {MAX_STARTS}"),
+            ));
         }
         Ok(Checked::assume_checked(self.clone()))
     }

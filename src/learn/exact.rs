@@ -71,14 +71,20 @@ impl ExactParams {
     pub fn check(&self) -> Result<Checked<Self>> {
         if let Some(m) = self.max_nodes {
             if m == 0 || m > HARD_MAX_NODES {
-                return Err(Error::bad_param(format!(
-                    "exact: max_nodes {m} is not in 1 to {HARD_MAX_NODES}"
-                )));
+                return Err(Error::param(
+                    "exact",
+                    "max_nodes",
+                    m,
+                    format!("1 to {HARD_MAX_NODES}"),
+                ));
             }
         }
         if self.memory_budget_bytes == Some(0) {
-            return Err(Error::bad_param(
-                "exact: the memory budget must be above 0 bytes",
+            return Err(Error::param(
+                "exact",
+                "memory_budget_bytes",
+                0,
+                "above 0 bytes",
             ));
         }
         Ok(Checked::assume_checked(self.clone()))

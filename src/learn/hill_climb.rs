@@ -172,9 +172,12 @@ pub const MAX_BUDGET: usize = 1_000_000;
 /// An error unless `value` is at most [`MAX_BUDGET`].
 pub fn check_budget(algo: &str, what: &str, value: usize) -> Result<()> {
     if value > MAX_BUDGET {
-        return Err(crate::Error::bad_param(format!(
-            "{algo}: {what} {value} cannot finish; the most a search takes is {MAX_BUDGET}"
-        )));
+        return Err(Error::param(
+            algo,
+            what,
+            value,
+            format!("at most {MAX_BUDGET} (a larger budget cannot finish)"),
+        ));
     }
     Ok(())
 }
@@ -183,10 +186,13 @@ pub fn check_budget(algo: &str, what: &str, value: usize) -> Result<()> {
 /// `algo` (tabu, gs-mwst), so without any it would be ignored.
 pub fn check_perturb(algo: &str, perturb: usize, restarts: usize) -> Result<()> {
     if perturb > 0 && restarts == 0 {
-        return Err(Error::bad_param(format!(
-            "{algo}: perturb {perturb} sets how many arcs each restart changes, but restarts \
-             is 0; give restarts > 0 too"
-        )));
+        return Err(Error::param(
+            algo,
+            "perturb",
+            perturb,
+            "0 while restarts is 0 (perturb sets how many arcs each restart changes; give \
+             restarts > 0 too)",
+        ));
     }
     Ok(())
 }

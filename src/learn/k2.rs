@@ -36,9 +36,12 @@ impl K2Params {
         if let Some(order) = &self.order {
             let mut seen = std::collections::BTreeSet::new();
             if let Some(v) = order.iter().find(|&&v| !seen.insert(v)) {
-                return Err(Error::bad_param(format!(
-                    "k2: the order lists node index {v} twice"
-                )));
+                return Err(Error::param(
+                    "k2",
+                    "order",
+                    format!("{order:?}"),
+                    format!("each node once (node index {v} is listed twice)"),
+                ));
             }
         }
         Ok(Checked::assume_checked(self.clone()))

@@ -49,9 +49,12 @@ impl MwstWeights {
         match w {
             "mi" => Ok(MwstWeights::MutualInformation),
             "score" => Ok(MwstWeights::ScoreGain),
-            _ => Err(Error::bad_param(format!(
-                "--weights: '{w}' is not 'mi' or 'score'"
-            ))),
+            _ => Err(Error::param(
+                "",
+                "--weights",
+                format!("'{w}'"),
+                "'mi' or 'score'",
+            )),
         }
     }
 }
@@ -319,9 +322,12 @@ pub fn check_root(scorer: &Scorer, root: Option<usize>) -> Result<usize> {
     let n = scorer.n();
     let r = root.unwrap_or(0);
     if n > 0 && r >= n {
-        return Err(Error::bad_param(format!(
-            "root node index {r} is out of range ({n} nodes)"
-        )));
+        return Err(Error::param(
+            "",
+            "root",
+            format!("node index {r}"),
+            format!("a node of the data (indices 0 to {})", n - 1),
+        ));
     }
     Ok(r)
 }

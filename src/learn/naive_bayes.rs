@@ -35,16 +35,18 @@ impl NbParams {
 /// Fails when a classifier learner `algo` has no class node.
 pub fn need_target(target: &str, algo: &str) -> Result<()> {
     if target.is_empty() {
-        return Err(Error::bad_param(format!(
-            "{algo} needs a class node: give --target NAME"
-        )));
+        return Err(Error::param(
+            algo,
+            "target",
+            "''",
+            "a class node (give --target NAME)",
+        ));
     }
     Ok(())
 }
 
 /// The index of the class node `target` in the context's data.
 pub fn class_index(ctx: &LearnContext, target: &str, algo: &str) -> Result<usize> {
-    need_target(target, algo)?;
     let data = ctx.scorer.data();
     data.index_of(target).ok_or_else(|| Error::Unknown {
         kind: "target node",

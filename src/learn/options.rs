@@ -143,33 +143,46 @@ mod tests {
 
     #[test]
     fn check_refuses_out_of_range_parameters() {
-        let bad = |a: Algo| a.check().unwrap_err().kind();
+        use crate::ParamError;
+        // Every check's error is a `ParamError` naming the learner and the field.
+        let bad = |a: Algo| match a.check().unwrap_err() {
+            crate::Error::Param(ParamError { owner, param, .. }) => format!("{owner}.{param}"),
+            e => panic!("not a parameter error: {e:?}"),
+        };
         let pc = crate::learn::pc::PcParams {
             alpha: 1.0,
             ..Default::default()
         };
-        assert_eq!(bad(Algo::Pc(pc)), crate::ErrorKind::BadParameter);
+        assert_eq!(bad(Algo::Pc(pc)), "pc.alpha");
         let os = crate::learn::order_search::OrderSearchParams { beam: 0, depth: 0 };
-        assert_eq!(bad(Algo::OrderSearch(os)), crate::ErrorKind::BadParameter);
+        assert_eq!(bad(Algo::OrderSearch(os)), "order-search.beam");
         let k2 = crate::learn::k2::K2Params {
             order: Some(vec![0, 1, 0]),
             root: None,
         };
-        assert_eq!(bad(Algo::K2(k2)), crate::ErrorKind::BadParameter);
+        assert_eq!(bad(Algo::K2(k2)), "k2.order");
         let ex = crate::learn::exact::ExactParams {
             max_nodes: Some(41),
             ..Default::default()
         };
-        assert_eq!(bad(Algo::Exact(ex)), crate::ErrorKind::BadParameter);
-        assert_eq!(
-            bad(Algo::from_name("nb").unwrap()),
-            crate::ErrorKind::BadParameter
-        );
+        assert_eq!(bad(Algo::Exact(ex)), "exact.max_nodes");
+        let ex = crate::learn::exact::ExactParams {
+            memory_budget_bytes: Some(0),
+            ..Default::default()
+        };
+        assert_eq!(bad(Algo::Exact(ex)), "exact.memory_budget_bytes");
+        assert_eq!(bad(Algo::from_name("nb").unwrap()), "nb.target");
+        assert_eq!(bad(Algo::from_name("tan").unwrap()), "tan.target");
         let tan = crate::learn::tan::TanParams {
             target: "c".into(),
             root: Some("c".into()),
         };
-        assert_eq!(bad(Algo::Tan(tan)), crate::ErrorKind::BadParameter);
+        assert_eq!(bad(Algo::Tan(tan)), "tan.root");
+        let boss = crate::learn::boss::BossParams {
+            starts: 0,
+            ..Default::default()
+        };
+        assert_eq!(bad(Algo::Boss(boss)), "boss.starts");
         // Budgets that cannot finish (issue 29): refused above MAX_BUDGET, taken at it.
         use crate::learn::hill_climb::{TabuParams, MAX_BUDGET};
         for huge in [MAX_BUDGET + 1, usize::MAX] {
@@ -178,25 +191,19 @@ mod tests {
                 f(&mut p);
                 Algo::Tabu(p)
             };
-            assert_eq!(
-                bad(t(&|p| p.max_no_improve = huge)),
-                crate::ErrorKind::BadParameter
-            );
-            assert_eq!(
-                bad(t(&|p| p.restarts = huge)),
-                crate::ErrorKind::BadParameter
-            );
-            assert_eq!(bad(t(&|p| p.tenure = huge)), crate::ErrorKind::BadParameter);
+            assert_eq!(bad(t(&|p| p.max_no_improve = huge)), "tabu.max_no_improve");
+            assert_eq!(bad(t(&|p| p.restarts = huge)), "tabu.restarts");
+            assert_eq!(bad(t(&|p| p.tenure = huge)), "tabu.tenure");
             let g = crate::learn::gs_mwst::GsMwstParams {
                 restarts: huge,
                 ..Default::default()
             };
-            assert_eq!(bad(Algo::GsMwst(g)), crate::ErrorKind::BadParameter);
+            assert_eq!(bad(Algo::GsMwst(g)), "gs-mwst.restarts");
             let os = crate::learn::order_search::OrderSearchParams {
                 beam: huge,
                 depth: 0,
             };
-            assert_eq!(bad(Algo::OrderSearch(os)), crate::ErrorKind::BadParameter);
+            assert_eq!(bad(Algo::OrderSearch(os)), "order-search.beam");
         }
         let at = TabuParams {
             max_no_improve: MAX_BUDGET,
@@ -204,18 +211,24 @@ mod tests {
             ..Default::default()
         };
         assert!(Algo::Tabu(at).check().is_ok());
-        // Perturb sizes tabu's restarts: without restarts it is refused, as `bnlab learn
-        // --perturb` is (issue 31 §2), not ignored.
+        // Perturb sizes tabu's and gs-mwst's restarts: without restarts it is refused, as
+        // `bnlab learn --perturb` is (issue 31 §2), not ignored.
         let lone = TabuParams {
             perturb: 5,
             ..Default::default()
         };
-        assert_eq!(
-            bad(Algo::Tabu(lone.clone())),
-            crate::ErrorKind::BadParameter
-        );
-        let e = lone.check().unwrap_err().to_string();
-        assert!(e.contains("perturb 5") && e.contains("restarts"), "{e}");
+        assert_eq!(bad(Algo::Tabu(lone.clone())), "tabu.perturb");
+        let e = lone.check().unwrap_err();
+        let p = e.param_error().unwrap();
+        assert_eq!(p.value, "5");
+        assert!(p.expected.contains("restarts"), "{e}");
+        let g = crate::learn::gs_mwst::GsMwstParams {
+            perturb: 5,
+            ..Default::default()
+        };
+        assert_eq!(bad(Algo::GsMwst(g.clone())), "gs-mwst.perturb");
+        let g = crate::learn::gs_mwst::GsMwstParams { restarts: 1, ..g };
+        assert!(Algo::GsMwst(g).check().is_ok());
         let with = TabuParams {
             perturb: 5,
             restarts: 2,
@@ -228,5 +241,64 @@ mod tests {
             a.set_class_target("c");
             assert!(a.check().is_ok(), "{name}: defaults must pass");
         }
+    }
+
+    #[test]
+    fn options_set_the_learners_fields_and_bad_words_are_parameter_errors() {
+        let mut pc = Algo::from_name("pc").unwrap();
+        pc.set_options(&[
+            (Opt::Alpha, OptValue::Real(0.01)),
+            (Opt::MaxCond, OptValue::Count(2)),
+            (Opt::Orient, OptValue::Word("conservative".into())),
+        ])
+        .unwrap();
+        assert_eq!(
+            pc,
+            Algo::Pc(crate::learn::pc::PcParams {
+                alpha: 0.01,
+                max_cond: Some(2),
+                colliders: crate::learn::pc::Colliders::Conservative,
+                ..Default::default()
+            })
+        );
+        let e = pc
+            .set_options(&[(Opt::Orient, OptValue::Word("sepset".into()))])
+            .unwrap_err();
+        assert!(
+            matches!(&e, crate::Error::Param(p) if p.param == "--orient" && p.value == "'sepset'")
+        );
+        // An option the learner does not take is refused before any value is read.
+        let mut mwst = Algo::from_name("mwst").unwrap();
+        let e = mwst
+            .set_options(&[
+                (Opt::Weights, OptValue::Word("bogus".into())),
+                (Opt::Alpha, OptValue::Real(0.1)),
+            ])
+            .unwrap_err();
+        assert_eq!(e.to_string(), "--alpha applies to pc only, not mwst");
+        let e = mwst
+            .set_options(&[(Opt::Weights, OptValue::Word("bogus".into()))])
+            .unwrap_err();
+        assert!(matches!(&e, crate::Error::Param(p) if p.param == "--weights"));
+        // TAN keeps its root by name, K2 its root and order by index.
+        let mut tan = Algo::from_name("tan").unwrap();
+        let root = OptValue::Node {
+            index: 3,
+            name: "D".into(),
+        };
+        tan.set_options(&[
+            (Opt::Target, OptValue::Word("C".into())),
+            (Opt::Root, root.clone()),
+        ])
+        .unwrap();
+        assert_eq!(tan.class_target(), Some("C"));
+        assert!(matches!(&tan, Algo::Tan(p) if p.root.as_deref() == Some("D")));
+        let mut k2 = Algo::from_name("k2").unwrap();
+        k2.set_options(&[
+            (Opt::Root, root),
+            (Opt::Order, OptValue::Nodes(vec![2, 0, 1])),
+        ])
+        .unwrap();
+        assert!(matches!(&k2, Algo::K2(p) if p.root == Some(3) && p.order == Some(vec![2, 0, 1])));
     }
 }

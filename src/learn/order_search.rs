@@ -62,7 +62,7 @@ impl OrderSearchParams {
     /// Checks the parameters before learning: a beam of at least 1.
     pub fn check(&self) -> Result<Checked<Self>> {
         if self.beam == 0 {
-            return Err(Error::bad_param("order-search: beam must be at least 1"));
+            return Err(Error::param("order-search", "beam", 0, "at least 1"));
         }
         crate::learn::hill_climb::check_budget("order-search", "beam", self.beam)?;
         Ok(Checked::assume_checked(self.clone()))

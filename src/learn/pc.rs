@@ -176,10 +176,7 @@ impl PcParams {
     /// Checks the parameters before learning: `alpha` in (0, 1).
     pub fn check(&self) -> Result<Checked<Self>> {
         if !(self.alpha > 0.0 && self.alpha < 1.0) {
-            return Err(Error::bad_param(format!(
-                "pc: alpha must be in (0, 1), got {}",
-                self.alpha
-            )));
+            return Err(Error::param("pc", "alpha", self.alpha, "a value in (0, 1)"));
         }
         Ok(Checked::assume_checked(self.clone()))
     }
@@ -228,9 +225,12 @@ impl Colliders {
             .find(|(_, n)| *n == s)
             .map(|&(c, _)| c)
             .ok_or_else(|| {
-                Error::bad_param(format!(
-                    "--orient: '{s}' is not 'standard', 'conservative' or 'majority'"
-                ))
+                Error::param(
+                    "",
+                    "--orient",
+                    format!("'{s}'"),
+                    "'standard', 'conservative' or 'majority'",
+                )
             })
     }
 }
@@ -1664,9 +1664,13 @@ mod tests {
         }
         let e = Colliders::parse("sepset").unwrap_err();
         assert_eq!(e.kind(), crate::ErrorKind::BadParameter);
+        assert!(
+            matches!(&e, Error::Param(p) if p.param == "--orient" && p.value == "'sepset'"),
+            "{e:?}"
+        );
         assert_eq!(
             e.to_string(),
-            "--orient: 'sepset' is not 'standard', 'conservative' or 'majority'"
+            "--orient 'sepset': expected 'standard', 'conservative' or 'majority'"
         );
         assert_eq!(PcParams::default().colliders, Colliders::Majority);
     }

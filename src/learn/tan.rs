@@ -40,10 +40,12 @@ impl TanParams {
     pub fn check(&self) -> Result<Checked<Self>> {
         need_target(&self.target, "tan")?;
         if self.root.as_deref() == Some(self.target.as_str()) {
-            return Err(Error::bad_param(format!(
-                "tan: the root '{}' must be a feature, not the class",
-                self.target
-            )));
+            return Err(Error::param(
+                "tan",
+                "root",
+                format!("'{}'", self.target),
+                "a feature, not the class",
+            ));
         }
         Ok(Checked::assume_checked(self.clone()))
     }
@@ -90,11 +92,6 @@ pub fn learn(ctx: &LearnContext, p: &Checked<TanParams>) -> Result<LearnResult> 
                 name: name.clone(),
                 hint: Some(format!("nodes: {}", data.names().join(", "))),
             })?;
-            if r == class {
-                return Err(Error::bad_param(format!(
-                    "tan: the root '{name}' must be a feature, not the class"
-                )));
-            }
             Some(r)
         }
     };

@@ -91,7 +91,7 @@ pub fn parse_bif(file: &str, text: &str) -> Result<BayesNet> {
     }
     .resolve()?;
     if net.n() == 0 {
-        return Err(Error::parse(
+        return Err(Error::bif(
             Location::new(file, 1),
             "no variables: the file is empty or holds no 'variable' block (is this a BIF file?)",
         ));
@@ -312,7 +312,7 @@ impl<'a> Lexer<'a> {
         if let Some(f) = field {
             loc = loc.field(f);
         }
-        Error::parse(loc, message)
+        Error::bif(loc, message)
     }
 
     fn newline(&mut self) {
@@ -1080,7 +1080,7 @@ impl Resolver<'_, '_> {
         }
         let name = ast.name.unwrap_or_else(|| "unknown".to_string());
         let mut net = BayesNet::new(name, variables, tables)
-            .map_err(|e| Error::parse(Location::new(lx.file, 0), e.to_string()))?;
+            .map_err(|e| Error::bif(Location::new(lx.file, 0), e.to_string()))?;
         net.properties = ast.properties;
         Ok(net)
     }
@@ -1344,6 +1344,24 @@ mod tests {
 
     fn err(text: &str) -> String {
         parse_bif("t.bif", text).unwrap_err().to_string()
+    }
+
+    #[test]
+    fn errors_are_bif_errors_with_their_line() {
+        let bad = TWO.replace("table 0.3, 0.7;", "table 0.3, 0.7, 0.1;");
+        match parse_bif("t.bif", &bad).unwrap_err() {
+            Error::Bif { location, .. } => {
+                assert_eq!(location.file, "t.bif");
+                assert_eq!(location.line, 10, "{location}");
+            }
+            e => panic!("not a BIF error: {e:?}"),
+        }
+        let e = parse_bif("t.bif", "").unwrap_err();
+        assert!(
+            matches!(&e, Error::Bif { location, .. } if location.line == 1),
+            "{e:?}"
+        );
+        assert_eq!(e.kind(), crate::ErrorKind::Format);
     }
 
     const TWO: &str = "network t {\n}\nvariable A {\n  type discrete [ 2 ] { a0, a1 };\n}\nvariable B {\n  type discrete [ 3 ] { b0, b1, b2 };\n}\nprobability ( A ) {\n  table 0.3, 0.7;\n}\nprobability ( B | A ) {\n  (a0) 0.1, 0.2, 0.7;\n  (a1) 0.5, 0.25, 0.25;\n}\n";

@@ -105,7 +105,7 @@ pub fn read_structure(path: impl AsRef<Path>) -> Result<(Vec<String>, Dag)> {
                 Ok(dag) => Ok((g.names, dag)),
                 Err((k, e)) => {
                     let (line, col) = g.edge_pos[k];
-                    Err(Error::parse(
+                    Err(Error::dot(
                         Location::new(file, line)
                             .column(col)
                             .field(g.names[g.edges[k].1].clone()),
@@ -194,7 +194,7 @@ impl<'a> Lexer<'a> {
     }
 
     fn err(&self, line: usize, col: usize, msg: impl Into<String>) -> Error {
-        Error::parse(Location::new(self.file, line).column(col), msg)
+        Error::dot(Location::new(self.file, line).column(col), msg)
     }
 
     fn bump_newline(&mut self) {
@@ -624,6 +624,18 @@ impl<'a> Parser<'a> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn errors_are_dot_errors_with_their_line() {
+        let e = read_dot("t.dot", "digraph {\n a -> b\n c -> -> d\n}").unwrap_err();
+        assert!(
+            matches!(&e, Error::Dot { location, .. } if location.file == "t.dot" && location.line == 3),
+            "{e:?}"
+        );
+        let e = read_dot("t.dot", "digraph {\n a -> \n").unwrap_err();
+        assert!(matches!(&e, Error::Dot { .. }), "{e:?}");
+        assert_eq!(e.kind(), crate::ErrorKind::Format);
+    }
 
     #[test]
     fn graph_attribute_is_not_a_node() {

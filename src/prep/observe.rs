@@ -127,7 +127,7 @@ fn csv_error(file: &str, line_offset: usize, e: csv::Error) -> Error {
         } => format!("row has {len} fields, the header has {expected_len}"),
         _ => e.to_string(),
     };
-    Error::parse(Location::new(file, line), message)
+    Error::csv(Location::new(file, line), message)
 }
 
 /// Bytes per parallel parsing chunk.
@@ -203,7 +203,7 @@ pub fn observe_bytes(
                 if found.iter().all(Option::is_none) {
                     None
                 } else if let Some(k) = found.iter().position(Option::is_none) {
-                    return Err(Error::parse(
+                    return Err(Error::csv(
                         Location::new(file, 1).field(node.name.clone()),
                         format!(
                             "node '{}' needs column '{}', which the file does not have",
@@ -288,7 +288,7 @@ pub fn observe_bytes(
         }
     }
     if cells.lines.is_empty() {
-        return Err(Error::parse(
+        return Err(Error::csv(
             Location::new(file, 2),
             "no data rows after the header",
         ));
@@ -381,7 +381,7 @@ fn parse_chunk(
     };
     let mut rec = csv::ByteRecord::new();
     let cell_error = |line: usize, col: usize, message: String| {
-        Error::parse(
+        Error::csv(
             Location::new(file, line)
                 .column(col + 1)
                 .field(header[col].clone()),
@@ -394,7 +394,7 @@ fn parse_chunk(
     {
         let line = rec.position().map_or(0, |p| p.line() as usize) + offset;
         if rec.len() != ncols {
-            return Err(Error::parse(
+            return Err(Error::csv(
                 Location::new(file, line),
                 format!("row has {} fields, the header has {ncols}", rec.len()),
             ));

@@ -130,7 +130,7 @@ pub fn node_seed(seed: u64, name: &str) -> u64 {
 }
 
 fn header_error(table: &MixedTable, node: &str, message: String) -> Error {
-    Error::parse(
+    Error::csv(
         crate::error::Location::new(table.file(), 1).field(node.to_string()),
         message,
     )
@@ -164,7 +164,7 @@ pub fn resolve_columns(table: &MixedTable, node: &str, columns: &Columns) -> Res
                         .is_some_and(|(stem, _)| stem == node);
                     if of_node && !col.is_numeric() {
                         return Err(match table.block(&[c]) {
-                            Err(Error::Parse { location, message }) => Error::Parse {
+                            Err(Error::Csv { location, message }) => Error::Csv {
                                 location,
                                 message: format!(
                                     "{message} (column '{}' of node '{node}', Auto columns)",
@@ -476,7 +476,7 @@ fn apply_node(table: &MixedTable, node: &FittedNode) -> Result<NodeData> {
                 match map[l] {
                     Some(i) => codes.push(i),
                     None => {
-                        return Err(Error::parse(
+                        return Err(Error::csv(
                             table.cell_location(r, c),
                             format!(
                                 "label '{}' was not seen when node '{}' was fitted (states: {})",
@@ -690,7 +690,7 @@ mod tests {
             )
             .unwrap();
             let err = prepare(&t, &specs, 1).unwrap_err();
-            assert_eq!(err.kind(), crate::ErrorKind::Parse, "{err}");
+            assert_eq!(err.kind(), crate::ErrorKind::Format, "{err}");
             let e = err.to_string();
             // Row 2 of the data is line 3; x.1 is column 3.
             assert!(e.starts_with("p.csv:3:3: x.1:"), "{e}");
@@ -725,7 +725,7 @@ mod tests {
         assert_eq!(d2.label(0, 1), "b0.1");
         let t3 = table("task,x.0,x.1\nc,1,1\n");
         let err = p.prepared.apply(&t3).unwrap_err();
-        assert_eq!(err.kind(), crate::ErrorKind::Parse, "{err}");
+        assert_eq!(err.kind(), crate::ErrorKind::Format, "{err}");
         let e = err.to_string();
         assert!(e.starts_with("p.csv:2:1: task:"), "{e}");
     }
@@ -735,7 +735,7 @@ mod tests {
         let t = table("a,b\n1,2\n3,4\n");
         // At the header line, the data's place where the column is missing.
         let err = prepare(&t, &[NodeSpec::discrete("c")], 0).unwrap_err();
-        assert_eq!(err.kind(), crate::ErrorKind::Parse, "{err}");
+        assert_eq!(err.kind(), crate::ErrorKind::Format, "{err}");
         let e = err.to_string();
         assert!(e.contains("no column 'c'") && e.contains("a, b"), "{e}");
         let s = NodeSpec::continuous(
@@ -744,13 +744,13 @@ mod tests {
             Discretize::EqualWidth { bins: vec![2] },
         );
         let err = prepare(&t, &[s], 0).unwrap_err();
-        assert_eq!(err.kind(), crate::ErrorKind::Parse, "{err}");
+        assert_eq!(err.kind(), crate::ErrorKind::Format, "{err}");
         let e = err.to_string();
         assert!(e.contains("matches no column"), "{e}");
         let t = table("a,b\n1,x\n3,y\n");
         let s = NodeSpec::continuous("b", Columns::Auto, Discretize::EqualWidth { bins: vec![2] });
         let err = prepare(&t, &[s], 0).unwrap_err();
-        assert_eq!(err.kind(), crate::ErrorKind::Parse, "{err}");
+        assert_eq!(err.kind(), crate::ErrorKind::Format, "{err}");
         let e = err.to_string();
         assert!(e.starts_with("p.csv:2:2: b:"), "{e}");
     }

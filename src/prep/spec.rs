@@ -250,6 +250,8 @@ impl NodeSpec {
     /// Checks values that the syntax cannot (bins ≥ 1, PCA options, factors ≥ 0, ...).
     pub fn validate(&self) -> Result<()> {
         let bad = |m: String| Err(Error::bad_param(format!("node '{}': {m}", self.name)));
+        let owner = format!("node '{}'", self.name);
+        let param = |p: &str, v: String, e: &str| Err(Error::param(owner.clone(), p, v, e));
         let NodeKind::Continuous {
             columns,
             reduce,
@@ -289,9 +291,9 @@ impl NodeSpec {
                 }
                 (None, None) => return bad("Pca needs `variance: f` or `components: k`".into()),
                 (Some(v), None) if !(*v > 0.0 && *v <= 1.0) => {
-                    return bad(format!("Pca variance must be in (0, 1], got {v}"))
+                    return param("Pca variance", v.to_string(), "a share in (0, 1]")
                 }
-                (None, Some(0)) => return bad("Pca components must be at least 1".into()),
+                (None, Some(0)) => return param("Pca components", "0".into(), "at least 1"),
                 _ => {}
             }
         }
@@ -302,7 +304,11 @@ impl NodeSpec {
                     return bad("bins is empty".into());
                 }
                 if bins.contains(&0) {
-                    return bad("every dimension needs at least 1 bin".into());
+                    return param(
+                        "bins",
+                        format!("{bins:?}"),
+                        "at least 1 bin in every dimension",
+                    );
                 }
             }
             Some(Discretize::Manual { boundaries }) => {
@@ -326,12 +332,12 @@ impl NodeSpec {
             }
             Some(Discretize::Gmm {
                 components: Components::Fixed(0) | Components::Auto { max: 0 },
-            }) => return bad("a mixture needs at least 1 component".into()),
+            }) => return param("Gmm components", "0".into(), "at least 1 component"),
             Some(Discretize::Gmm { .. }) => {}
         }
         if let Some(f) = soft {
             if !(f.is_finite() && *f >= 0.0) {
-                return bad(format!("soft factor must be finite and >= 0, got {f}"));
+                return param("soft", f.to_string(), "a finite factor >= 0");
             }
         }
         Ok(())
@@ -844,6 +850,20 @@ mod tests {
             let e = parse_specs("s.ron", text).unwrap_err().to_string();
             assert!(e.contains(needle), "{text}: {e}");
             assert!(e.contains("'a'"), "{text}: {e}");
+        }
+        // The values out of range are parameter errors naming the node and the field.
+        for (text, field) in [
+            ("[(name: \"a\", kind: Continuous(discretize: EqualWidth(bins: [2, 0])))]", "bins"),
+            ("[(name: \"a\", kind: Continuous(reduce: Some(Pca(variance: 1.5)), discretize: EqualWidth(bins: [2])))]", "Pca variance"),
+            ("[(name: \"a\", kind: Continuous(discretize: Gmm(components: Fixed(0))))]", "Gmm components"),
+            ("[(name: \"a\", kind: Continuous(discretize: Gmm(components: Fixed(2)), soft: Some(-1.0)))]", "soft"),
+        ] {
+            match parse_specs("s.ron", text).unwrap_err() {
+                Error::Param(p) => {
+                    assert_eq!((p.owner.as_str(), p.param.as_str()), ("node 'a'", field));
+                }
+                e => panic!("{text}: not a parameter error: {e:?}"),
+            }
         }
     }
 

@@ -354,7 +354,7 @@ fn learner_options_reach_the_learner() {
         ),
         (
             vec!["--algo", "pc", "--alpha", "1.5"],
-            "alpha must be in (0, 1)",
+            "pc: alpha 1.5: expected a value in (0, 1)",
         ),
         (
             vec!["--algo", "k2", "--beam", "2"],

@@ -127,7 +127,7 @@ fn boss_options_are_refused_for_other_learners_and_work_for_boss() {
     let o = run("learn", &csv, &["--algo", "boss", "--starts", "0"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(
-        stderr(&o).contains("starts must be between 1"),
+        stderr(&o).contains("boss: starts 0: expected 1 to"),
         "{}",
         stderr(&o)
     );
@@ -305,7 +305,7 @@ fn orient_applies_to_pc_only() {
     let o = run("learn", &csv, &["--algo", "pc", "--orient", "sepset"]);
     assert_eq!(o.status.code(), Some(1));
     assert!(
-        stderr(&o).contains("--orient: 'sepset' is not 'standard', 'conservative' or 'majority'"),
+        stderr(&o).contains("--orient 'sepset': expected 'standard', 'conservative' or 'majority'"),
         "{}",
         stderr(&o)
     );

@@ -184,11 +184,19 @@ fn a_part_of_another_plan_is_refused_naming_the_difference() {
     let mut s2 = s.clone();
     s2.seed = 10;
     let other = parts(&d, &s2, 2, 1);
-    let e = merge_parts(&[ps[0].clone(), other[1].clone()])
-        .unwrap_err()
-        .to_string();
+    let e = merge_parts(&[ps[0].clone(), other[1].clone()]).unwrap_err();
+    // A part-file error naming the part and the header field that differs.
+    match &e {
+        bnlab::Error::Part { location, .. } => {
+            assert_eq!(location.file, "shard-1.part");
+            assert_eq!(location.field.as_deref(), Some("fingerprint"));
+        }
+        e => panic!("not a part-file error: {e:?}"),
+    }
+    assert_eq!(e.kind(), bnlab::ErrorKind::Format);
+    let e = e.to_string();
     assert!(
-        e.contains("shard-1.part is from another plan than shard-0.part")
+        e.contains("from another plan than shard-0.part")
             && e.contains("the learner settings differ")
             && e.contains("the run plan differs")
             && !e.contains("data file"),
@@ -216,10 +224,12 @@ fn a_part_of_another_plan_is_refused_naming_the_difference() {
     );
     // Another shard count.
     let three = parts(&d, &s, 3, 1);
-    let e = merge_parts(&[ps[0].clone(), three[1].clone()])
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("the shard counts differ"), "{e}");
+    let e = merge_parts(&[ps[0].clone(), three[1].clone()]).unwrap_err();
+    assert!(
+        matches!(&e, bnlab::Error::Part { location, .. } if location.field.as_deref() == Some("shard")),
+        "{e:?}"
+    );
+    assert!(e.to_string().contains("the shard counts differ"), "{e}");
 }
 
 #[test]
@@ -230,7 +240,12 @@ fn a_truncated_part_is_reported_with_file_and_line() {
     let text = ps[0].1.to_text().unwrap();
     let lines: Vec<&str> = text.lines().collect();
     let cut = lines[..lines.len() - 1].join("\n");
-    let e = Part::parse("p.part", &cut).unwrap_err().to_string();
+    let e = Part::parse("p.part", &cut).unwrap_err();
+    assert!(
+        matches!(&e, bnlab::Error::Part { location, .. } if location.file == "p.part"),
+        "{e:?}"
+    );
+    let e = e.to_string();
     assert!(e.starts_with("p.part:") && e.contains("truncated"), "{e}");
     // A run line of another shard.
     let other = ps[1].1.to_text().unwrap();

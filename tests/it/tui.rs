@@ -1937,7 +1937,7 @@ fn job_errors_keep_their_kind() {
     let empty = dir.path().join("empty.csv");
     std::fs::write(&empty, "a,b\n").unwrap();
     let e = run_blocking(req(empty), None).unwrap_err();
-    assert_eq!(e.kind(), bnlab::ErrorKind::Parse, "{e}");
+    assert!(matches!(&e, bnlab::Error::Csv { .. }), "{e:?}");
     assert!(e.to_string().contains("empty.csv:2"), "{e}");
 }
 

@@ -22,9 +22,12 @@ pub struct Cover {
 /// Subsets of `size` nodes out of `n` covering every pair.
 pub fn cover(n: usize, size: usize) -> Result<Cover> {
     if size < 2 {
-        return Err(Error::bad_param(format!(
-            "decomposition subsets must hold at least 2 nodes, got {size}"
-        )));
+        return Err(Error::param(
+            "ensemble",
+            "cover size",
+            size,
+            "at least 2 nodes per decomposition subset",
+        ));
     }
     let subsets = if n <= size {
         vec![(0..n).collect()]

@@ -211,12 +211,22 @@ impl EnsembleSpec {
                     s.sort_unstable();
                     s.dedup();
                     if s.len() < 2 {
-                        return Err(Error::bad_param("a manual subset needs at least 2 nodes"));
+                        return Err(Error::param(
+                            "ensemble",
+                            "subsets",
+                            format!("{l:?}"),
+                            "at least 2 nodes in every manual subset",
+                        ));
                     }
                     out.push(s);
                 }
                 if out.is_empty() {
-                    return Err(Error::bad_param("manual subsets: the list is empty"));
+                    return Err(Error::param(
+                        "ensemble",
+                        "subsets",
+                        "Manual([])",
+                        "at least one manual subset",
+                    ));
                 }
                 (out, None)
             }

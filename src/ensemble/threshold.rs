@@ -52,9 +52,12 @@ impl Presence {
         match s {
             "directed" => Ok(Presence::Directed),
             "undirected" => Ok(Presence::Undirected),
-            _ => Err(Error::bad_param(format!(
-                "presence '{s}' is not 'directed' or 'undirected'"
-            ))),
+            _ => Err(Error::param(
+                "",
+                "presence",
+                format!("'{s}'"),
+                "'directed' or 'undirected'",
+            )),
         }
     }
 }

@@ -361,11 +361,12 @@ impl Algo {
         kind.check_data(data)?;
         if let Some(v) = self.class_target().and_then(|c| data.index_of(c)) {
             if data.is_gaussian(v) {
-                return Err(Error::bad_param(format!(
-                    "{}: the class '{}' is Gaussian; a classifier's class must be discrete",
+                return Err(Error::param(
                     self.name(),
-                    data.name(v)
-                )));
+                    "target",
+                    format!("'{}'", data.name(v)),
+                    "a discrete node (a classifier's class cannot be Gaussian)",
+                ));
             }
         }
         Ok(())

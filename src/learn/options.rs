@@ -292,13 +292,21 @@ mod tests {
         ])
         .unwrap();
         assert_eq!(tan.class_target(), Some("C"));
-        assert!(matches!(&tan, Algo::Tan(p) if p.root.as_deref() == Some("D")));
+        let want = crate::learn::tan::TanParams {
+            target: "C".into(),
+            root: Some("D".into()),
+        };
+        assert_eq!(tan, Algo::Tan(want));
         let mut k2 = Algo::from_name("k2").unwrap();
         k2.set_options(&[
             (Opt::Root, root),
             (Opt::Order, OptValue::Nodes(vec![2, 0, 1])),
         ])
         .unwrap();
-        assert!(matches!(&k2, Algo::K2(p) if p.root == Some(3) && p.order == Some(vec![2, 0, 1])));
+        let want = crate::learn::k2::K2Params {
+            root: Some(3),
+            order: Some(vec![2, 0, 1]),
+        };
+        assert_eq!(k2, Algo::K2(want));
     }
 }

@@ -361,7 +361,10 @@ fn learner_options_reach_the_learner() {
             "--beam applies to order-search",
         ),
         (vec!["--algo", "order-search", "--beam", "0"], "at least 1"),
-        (vec!["--algo", "mwst", "--weights", "gain"], "'gain' is not"),
+        (
+            vec!["--algo", "mwst", "--weights", "gain"],
+            "--weights 'gain': expected 'mi' or 'score'",
+        ),
         (
             vec!["--algo", "tabu", "--start", "x.dot"],
             "--start applies to hc",

@@ -611,7 +611,8 @@ fn dispatch_sites(files: &[(String, String)], variant: &str, own: &str) -> Vec<S
             let before = code[..at].trim_end();
             let arm =
                 after.starts_with("=>") || (after.starts_with('|') && !after.starts_with("||"));
-            let bound = before.ends_with("let") || before.ends_with("matches!(");
+            let statement = &before[before.rfind([';', '{', '}']).map_or(0, |i| i + 1)..];
+            let bound = before.ends_with("let") || statement.contains("matches!(");
             if arm || bound {
                 out.push(format!("{path}: {needle}..)"));
             }

@@ -212,7 +212,7 @@ fn perturb_is_refused_where_there_are_no_restarts_to_perturb() {
         assert_eq!(o.status.code(), Some(1), "learn {algo} --perturb 3");
         assert!(
             stderr(&o).contains(&format!(
-                "{algo}: perturb 3 sets how many arcs each restart changes, but restarts is 0"
+                "{algo}: perturb 3: expected 0 while restarts is 0"
             )),
             "{}",
             stderr(&o)

@@ -151,10 +151,15 @@ pub fn check_runs(
 ) -> Result<Checked<Algo>> {
     let checked = algo.check()?;
     if restarts == 0 {
-        return Err(Error::bad_param("restarts must be at least 1"));
+        return Err(Error::param("ensemble", "restarts", 0, "at least 1"));
     }
     if bootstrap == Some(0) {
-        return Err(Error::bad_param("bootstrap needs at least 1 resample"));
+        return Err(Error::param(
+            "ensemble",
+            "bootstrap",
+            0,
+            "at least 1 resample",
+        ));
     }
     algo.refuse(Opt::EnsembleRoots, *roots != Roots::Default)?;
     algo.refuse(Opt::EnsembleRestarts, restarts > 1)?;
@@ -206,12 +211,22 @@ impl EnsembleSpec {
                     s.sort_unstable();
                     s.dedup();
                     if s.len() < 2 {
-                        return Err(Error::bad_param("a manual subset needs at least 2 nodes"));
+                        return Err(Error::param(
+                            "ensemble",
+                            "subsets",
+                            format!("{l:?}"),
+                            "at least 2 nodes in every manual subset",
+                        ));
                     }
                     out.push(s);
                 }
                 if out.is_empty() {
-                    return Err(Error::bad_param("manual subsets: the list is empty"));
+                    return Err(Error::param(
+                        "ensemble",
+                        "subsets",
+                        "Manual([])",
+                        "at least one manual subset",
+                    ));
                 }
                 (out, None)
             }

@@ -105,10 +105,12 @@ impl BossParams {
     /// Checks the parameters before learning: `starts` in `1..=MAX_STARTS`.
     pub fn check(&self) -> Result<Checked<Self>> {
         if self.starts == 0 || self.starts > MAX_STARTS {
-            return Err(Error::bad_param(format!(
-                "boss: starts must be between 1 and {MAX_STARTS}, got {}",
-                self.starts
-            )));
+            return Err(Error::param(
+                "boss",
+                "starts",
+                self.starts,
+                format!("1 to {MAX_STARTS}"),
+            ));
         }
         Ok(Checked::assume_checked(self.clone()))
     }
@@ -713,6 +715,22 @@ pub fn learn(ctx: &LearnContext, p: &Checked<BossParams>) -> Result<LearnResult>
         undirected: best.undirected,
         iterations: s.moves + s.deletions,
     })
+}
+
+/// The registry's dispatch for BOSS: `--starts`, `--no-bes`.
+impl crate::learn::Params for BossParams {
+    fn learn(ctx: &LearnContext, p: &Checked<Self>) -> Result<LearnResult> {
+        learn(ctx, p)
+    }
+
+    fn set(&mut self, o: Opt, v: &crate::learn::OptValue) -> Result<()> {
+        match o {
+            Opt::Starts => self.starts = v.count(o)?,
+            Opt::NoBes => self.bes = false,
+            _ => {}
+        }
+        Ok(())
+    }
 }
 
 /// `boss` in the learner registry ([`crate::learn::LEARNERS`]).

@@ -36,9 +36,12 @@ impl K2Params {
         if let Some(order) = &self.order {
             let mut seen = std::collections::BTreeSet::new();
             if let Some(v) = order.iter().find(|&&v| !seen.insert(v)) {
-                return Err(Error::bad_param(format!(
-                    "k2: the order lists node index {v} twice"
-                )));
+                return Err(Error::param(
+                    "k2",
+                    "order",
+                    format!("{order:?}"),
+                    format!("each node once (node index {v} is listed twice)"),
+                ));
             }
         }
         Ok(Checked::assume_checked(self.clone()))
@@ -182,6 +185,29 @@ pub fn learn(ctx: &LearnContext, p: &Checked<K2Params>) -> Result<LearnResult> {
     r.order = Some(order);
     r.iterations = placed;
     Ok(r)
+}
+
+/// The registry's dispatch for K2: `--root`, `--order`, both node indices.
+impl crate::learn::Params for K2Params {
+    fn learn(ctx: &LearnContext, p: &Checked<Self>) -> Result<LearnResult> {
+        learn(ctx, p)
+    }
+
+    fn set(&mut self, o: Opt, v: &crate::learn::OptValue) -> Result<()> {
+        match o {
+            Opt::Root => self.root = Some(v.node(o)?),
+            Opt::Order => self.order = Some(v.nodes(o)?),
+            _ => {}
+        }
+        Ok(())
+    }
+
+    fn to_internal(&mut self, _: &crate::learn::order::Internal, node: &dyn Fn(usize) -> usize) {
+        self.root = self.root.map(node);
+        if let Some(o) = &mut self.order {
+            o.iter_mut().for_each(|v| *v = node(*v));
+        }
+    }
 }
 
 /// `k2` in the learner registry ([`crate::learn::LEARNERS`]).

@@ -43,6 +43,22 @@ pub enum MwstWeights {
     ScoreGain,
 }
 
+impl MwstWeights {
+    /// Parses `--weights`' word: `mi` or `score`; anything else is a bad parameter.
+    pub fn parse(w: &str) -> Result<MwstWeights> {
+        match w {
+            "mi" => Ok(MwstWeights::MutualInformation),
+            "score" => Ok(MwstWeights::ScoreGain),
+            _ => Err(Error::param(
+                "",
+                "--weights",
+                format!("'{w}'"),
+                "'mi' or 'score'",
+            )),
+        }
+    }
+}
+
 /// Parameters of MWST.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -306,9 +322,12 @@ pub fn check_root(scorer: &Scorer, root: Option<usize>) -> Result<usize> {
     let n = scorer.n();
     let r = root.unwrap_or(0);
     if n > 0 && r >= n {
-        return Err(Error::bad_param(format!(
-            "root node index {r} is out of range ({n} nodes)"
-        )));
+        return Err(Error::param(
+            "",
+            "root",
+            format!("node index {r}"),
+            format!("a node of the data (indices 0 to {})", n - 1),
+        ));
     }
     Ok(r)
 }
@@ -323,6 +342,30 @@ pub fn learn(ctx: &LearnContext, p: &Checked<MwstParams>) -> Result<LearnResult>
     r.order = Some(order);
     r.iterations = 1;
     Ok(r)
+}
+
+/// The registry's dispatch for MWST: `--root`, `--weights`; the root names a node by index.
+impl crate::learn::Params for MwstParams {
+    fn learn(ctx: &LearnContext, p: &Checked<Self>) -> Result<LearnResult> {
+        learn(ctx, p)
+    }
+
+    fn set(&mut self, o: Opt, v: &crate::learn::OptValue) -> Result<()> {
+        match o {
+            Opt::Root => self.root = Some(v.node(o)?),
+            Opt::Weights => self.weights = MwstWeights::parse(v.word(o)?)?,
+            _ => {}
+        }
+        Ok(())
+    }
+
+    fn to_internal(&mut self, _: &crate::learn::order::Internal, node: &dyn Fn(usize) -> usize) {
+        self.root = self.root.map(node);
+    }
+
+    fn searches_by_score(&self) -> bool {
+        self.weights == MwstWeights::ScoreGain
+    }
 }
 
 /// `mwst` in the learner registry ([`crate::learn::LEARNERS`]).

@@ -35,16 +35,18 @@ impl NbParams {
 /// Fails when a classifier learner `algo` has no class node.
 pub fn need_target(target: &str, algo: &str) -> Result<()> {
     if target.is_empty() {
-        return Err(Error::bad_param(format!(
-            "{algo} needs a class node: give --target NAME"
-        )));
+        return Err(Error::param(
+            algo,
+            "target",
+            "''",
+            "a class node (give --target NAME)",
+        ));
     }
     Ok(())
 }
 
 /// The index of the class node `target` in the context's data.
 pub fn class_index(ctx: &LearnContext, target: &str, algo: &str) -> Result<usize> {
-    need_target(target, algo)?;
     let data = ctx.scorer.data();
     data.index_of(target).ok_or_else(|| Error::Unknown {
         kind: "target node",
@@ -80,6 +82,33 @@ pub fn learn(ctx: &LearnContext, p: &Checked<NbParams>) -> Result<LearnResult> {
     let mut r = LearnResult::scored(ctx, dag);
     r.iterations = ctx.n().saturating_sub(1);
     Ok(r)
+}
+
+/// The registry's dispatch for naive Bayes: `--target`, its class node; its structure is
+/// fixed, so the score does not drive it.
+impl crate::learn::Params for NbParams {
+    fn learn(ctx: &LearnContext, p: &Checked<Self>) -> Result<LearnResult> {
+        learn(ctx, p)
+    }
+
+    fn set(&mut self, o: Opt, v: &crate::learn::OptValue) -> Result<()> {
+        if o == Opt::Target {
+            self.target = v.word(o)?.to_string();
+        }
+        Ok(())
+    }
+
+    fn searches_by_score(&self) -> bool {
+        false
+    }
+
+    fn class_target(&self) -> Option<&str> {
+        Some(&self.target)
+    }
+
+    fn set_class_target(&mut self, target: &str) {
+        self.target = target.to_string();
+    }
 }
 
 /// `nb` in the learner registry ([`crate::learn::LEARNERS`]).

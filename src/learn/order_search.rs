@@ -62,7 +62,7 @@ impl OrderSearchParams {
     /// Checks the parameters before learning: a beam of at least 1.
     pub fn check(&self) -> Result<Checked<Self>> {
         if self.beam == 0 {
-            return Err(Error::bad_param("order-search: beam must be at least 1"));
+            return Err(Error::param("order-search", "beam", 0, "at least 1"));
         }
         crate::learn::hill_climb::check_budget("order-search", "beam", self.beam)?;
         Ok(Checked::assume_checked(self.clone()))
@@ -281,6 +281,22 @@ fn better(sa: f64, oa: &[usize], sb: f64, ob: &[usize]) -> bool {
         std::cmp::Ordering::Greater => true,
         std::cmp::Ordering::Less => false,
         std::cmp::Ordering::Equal => oa < ob,
+    }
+}
+
+/// The registry's dispatch for order search: `--beam`, `--depth`.
+impl crate::learn::Params for OrderSearchParams {
+    fn learn(ctx: &LearnContext, p: &Checked<Self>) -> Result<LearnResult> {
+        learn(ctx, p)
+    }
+
+    fn set(&mut self, o: Opt, v: &crate::learn::OptValue) -> Result<()> {
+        match o {
+            Opt::Beam => self.beam = v.count(o)?,
+            Opt::Depth => self.depth = v.count(o)?,
+            _ => {}
+        }
+        Ok(())
     }
 }
 

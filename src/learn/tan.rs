@@ -40,10 +40,12 @@ impl TanParams {
     pub fn check(&self) -> Result<Checked<Self>> {
         need_target(&self.target, "tan")?;
         if self.root.as_deref() == Some(self.target.as_str()) {
-            return Err(Error::bad_param(format!(
-                "tan: the root '{}' must be a feature, not the class",
-                self.target
-            )));
+            return Err(Error::param(
+                "tan",
+                "root",
+                format!("'{}'", self.target),
+                "a feature, not the class",
+            ));
         }
         Ok(Checked::assume_checked(self.clone()))
     }
@@ -90,11 +92,6 @@ pub fn learn(ctx: &LearnContext, p: &Checked<TanParams>) -> Result<LearnResult> 
                 name: name.clone(),
                 hint: Some(format!("nodes: {}", data.names().join(", "))),
             })?;
-            if r == class {
-                return Err(Error::bad_param(format!(
-                    "tan: the root '{name}' must be a feature, not the class"
-                )));
-            }
             Some(r)
         }
     };
@@ -126,6 +123,36 @@ pub fn learn(ctx: &LearnContext, p: &Checked<TanParams>) -> Result<LearnResult> 
     r.order = Some(order);
     r.iterations = edges.len();
     Ok(r)
+}
+
+/// The registry's dispatch for TAN: `--target`, its class node, and `--root`, kept by name
+/// (the learner resolves it, so nothing moves onto the internal order); it maximises
+/// mutual information, not the score.
+impl crate::learn::Params for TanParams {
+    fn learn(ctx: &LearnContext, p: &Checked<Self>) -> Result<LearnResult> {
+        learn(ctx, p)
+    }
+
+    fn set(&mut self, o: Opt, v: &crate::learn::OptValue) -> Result<()> {
+        match o {
+            Opt::Target => self.target = v.word(o)?.to_string(),
+            Opt::Root => self.root = Some(v.node_name(o)?.to_string()),
+            _ => {}
+        }
+        Ok(())
+    }
+
+    fn searches_by_score(&self) -> bool {
+        false
+    }
+
+    fn class_target(&self) -> Option<&str> {
+        Some(&self.target)
+    }
+
+    fn set_class_target(&mut self, target: &str) {
+        self.target = target.to_string();
+    }
 }
 
 /// `tan` in the learner registry ([`crate::learn::LEARNERS`]).

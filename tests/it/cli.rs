@@ -354,14 +354,17 @@ fn learner_options_reach_the_learner() {
         ),
         (
             vec!["--algo", "pc", "--alpha", "1.5"],
-            "alpha must be in (0, 1)",
+            "pc: alpha 1.5: expected a value in (0, 1)",
         ),
         (
             vec!["--algo", "k2", "--beam", "2"],
             "--beam applies to order-search",
         ),
         (vec!["--algo", "order-search", "--beam", "0"], "at least 1"),
-        (vec!["--algo", "mwst", "--weights", "gain"], "'gain' is not"),
+        (
+            vec!["--algo", "mwst", "--weights", "gain"],
+            "--weights 'gain': expected 'mi' or 'score'",
+        ),
         (
             vec!["--algo", "tabu", "--start", "x.dot"],
             "--start applies to hc",

@@ -25,7 +25,8 @@
 use std::path::PathBuf;
 
 use bnlab::ensemble::{
-    run_ensemble, CacheMode, Counting, EnsembleSpec, Event, Roots, RunOptions, Subsets, Weighting,
+    run_ensemble, CacheMode, Counting, EnsembleSpec, Event, Roots, RunOptions, RunSettings,
+    Subsets, Weighting,
 };
 use bnlab::learn::{Algo, Constraints};
 use bnlab::network::{bif::read_bif, sample::sample};
@@ -76,12 +77,14 @@ fn large(csv: &str) {
         other => panic!("ENSEMBLE_BENCH_PLAN={other}: use hc or gs-mwst"),
     };
     let spec = EnsembleSpec {
-        algo: Algo::from_name(&plan).expect("learner"),
-        score: ScoreKind::Bic,
-        roots,
-        restarts,
-        bootstrap: None,
-        subsets: Subsets::All,
+        runs: RunSettings {
+            algo: Algo::from_name(&plan).expect("learner"),
+            score: ScoreKind::Bic,
+            roots,
+            restarts,
+            bootstrap: None,
+            subsets: Subsets::All,
+        },
         constraints: Constraints::default(),
         seed: 1,
     };
@@ -149,12 +152,14 @@ fn bench(c: &mut Criterion) {
     let net = read_bif(insurance_path()).expect("insurance.bif");
     let data = sample(&net, 20_000, 1).expect("sampling");
     let spec = EnsembleSpec {
-        algo: Algo::from_name("gs-mwst").expect("gs-mwst"),
-        score: ScoreKind::Bic,
-        roots: Roots::All,
-        restarts: 10,
-        bootstrap: None,
-        subsets: Subsets::All,
+        runs: RunSettings {
+            algo: Algo::from_name("gs-mwst").expect("gs-mwst"),
+            score: ScoreKind::Bic,
+            roots: Roots::All,
+            restarts: 10,
+            bootstrap: None,
+            subsets: Subsets::All,
+        },
         constraints: Constraints::default(),
         seed: 1,
     };

@@ -42,7 +42,7 @@ use std::time::Instant;
 
 use bnlab::data::dataset::{Codes, Dataset};
 use bnlab::ensemble::{
-    run_ensemble, CacheMode, Counting, EnsembleSpec, Roots, RunOptions, Subsets, Weighting,
+    run_ensemble, CacheMode, Counting, EnsembleSpec, Roots, RunOptions, RunSettings, Weighting,
 };
 use bnlab::learn::hill_climb::{perturb, set_counted_draws, set_move_pruning, HcParams};
 use bnlab::learn::order::Internal;
@@ -304,12 +304,11 @@ fn plan_spec(data: &Dataset, plan: &str, runs: usize) -> EnsembleSpec {
         (Roots::List(data.names()[..k].to_vec()), 5)
     };
     EnsembleSpec {
-        algo: Algo::from_name(plan).expect("learner"),
-        score: ScoreKind::Bic,
-        roots,
-        restarts,
-        bootstrap: None,
-        subsets: Subsets::All,
+        runs: RunSettings {
+            roots,
+            restarts,
+            ..RunSettings::single(Algo::from_name(plan).expect("learner"), ScoreKind::Bic)
+        },
         constraints: Constraints::default(),
         seed: 1,
     }
@@ -453,12 +452,11 @@ fn ensembles(data: &Dataset, rounds: usize) {
             (Roots::List(data.names()[..k].to_vec()), 5)
         };
         let spec = EnsembleSpec {
-            algo: Algo::from_name(plan).expect("learner"),
-            score: ScoreKind::Bic,
-            roots,
-            restarts,
-            bootstrap: None,
-            subsets: Subsets::All,
+            runs: RunSettings {
+                roots,
+                restarts,
+                ..RunSettings::single(Algo::from_name(plan).expect("learner"), ScoreKind::Bic)
+            },
             constraints: Constraints::default(),
             seed: 1,
         };

@@ -32,8 +32,8 @@ use std::sync::mpsc::{channel, TryRecvError};
 use std::time::{Duration, Instant};
 
 use bnlab::ensemble::edge_matrix::RunArcs;
-use bnlab::ensemble::Roots;
-use bnlab::ensemble::{EdgeMatrix, Subsets, Weighting};
+use bnlab::ensemble::RunSettings;
+use bnlab::ensemble::{EdgeMatrix, Weighting};
 use bnlab::learn::Algo;
 use bnlab::network::bayesnet::BayesNet;
 use bnlab::network::dag::Dag;
@@ -82,12 +82,10 @@ fn session(dir: &Path, net: &BayesNet, rows: usize, runs: usize) -> PathBuf {
         truth: None,
         reference: None,
         learning: Some(Learning {
-            algo: Algo::from_name("hc").expect("hc"),
-            score: ScoreKind::Bic,
-            roots: Roots::Default,
-            restarts: 1,
-            subsets: Subsets::All,
-            bootstrap: Some(runs),
+            runs: RunSettings {
+                bootstrap: Some(runs),
+                ..RunSettings::single(Algo::from_name("hc").expect("hc"), ScoreKind::Bic)
+            },
             forbidden: vec![],
             required: vec![],
             max_parents: None,

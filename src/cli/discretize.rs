@@ -31,8 +31,8 @@ pub struct DiscretizeArgs {
     #[arg(long, conflicts_with = "apply")]
     pub fit_out: Option<PathBuf>,
     /// Empty cells: `error`, or `drop` (remove rows with an empty cell, reporting how many).
-    #[arg(long, default_value = "error")]
-    pub missing: String,
+    #[arg(long, default_value = "error", value_parser = Missing::parse)]
+    pub missing: Missing,
     /// Output: CSV of state labels, one column per node.
     #[arg(short, long)]
     pub output: PathBuf,
@@ -52,7 +52,7 @@ pub fn run(a: &DiscretizeArgs, json: bool) -> Result<()> {
         ("--fit-out", a.fit_out.as_deref()),
         ("--weights", a.weights.as_deref()),
     ])?;
-    let missing = Missing::parse(&a.missing)?;
+    let missing = a.missing;
     let (table, dropped) = missing.read_table(&a.data)?;
     let p = match &a.apply {
         Some(path) => {

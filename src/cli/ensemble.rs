@@ -9,7 +9,7 @@ use bnlab::ensemble::part::{self, Shard};
 use bnlab::ensemble::threshold::dot_with_shares;
 use bnlab::ensemble::{
     run_ensemble, CacheMode, Counting, EdgeMatrix, EnsembleSpec, Event, Presence, Roots,
-    RunOptions, Subsets, Weighting,
+    RunOptions, RunSettings, Subsets, Weighting,
 };
 use bnlab::learn::Algo;
 use bnlab::network::bayesnet::BayesNet;
@@ -32,8 +32,8 @@ pub struct EnsembleArgs {
     #[command(flatten)]
     pub learner: LearnerArgs,
     /// Roots for mwst / k2 / gs-mwst: `all`, or a comma-separated list of nodes.
-    #[arg(long)]
-    pub roots: Option<String>,
+    #[arg(long, value_parser = Roots::parse)]
+    pub roots: Option<Roots>,
     /// Runs per root (restarts after the first start from a seeded random perturbation;
     /// for boss, from seeded random orders). Default 1, or 10 without --algo (the default
     /// ensemble).
@@ -52,8 +52,8 @@ pub struct EnsembleArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Score cache: shared (default), per-run or off (for measuring what it saves).
-    #[arg(long, default_value = "shared")]
-    pub cache: String,
+    #[arg(long, default_value = "shared", value_parser = CacheMode::parse)]
+    pub cache: CacheMode,
     /// Run only shard K/N (0-based) of the plan, or `auto` (from SLURM_ARRAY_TASK_ID,
     /// SLURM_ARRAY_TASK_MIN and SLURM_ARRAY_TASK_COUNT), and write its part file
     /// (`--part-out`) instead of the matrix; `bnlab merge` combines the parts.
@@ -72,8 +72,8 @@ pub struct EnsembleArgs {
 #[derive(clap::Args, Debug, Clone)]
 pub struct OutputArgs {
     /// Threshold in [0, 1], or `auto` (Scutari & Nagarajan's L1 method).
-    #[arg(long, default_value = "0.5")]
-    pub threshold: String,
+    #[arg(long, default_value = "0.5", value_parser = Threshold::parse)]
+    pub threshold: Threshold,
     /// What the threshold is compared with: `undirected` (the default: the pair's share in
     /// either direction, bnlearn's averaged.network; the kept pair gets its stronger
     /// direction) or `directed` (the stronger direction's share, the thesis's rule).
@@ -113,17 +113,41 @@ impl EnsembleArgs {
         })
     }
 
+    /// The learner, its score and the runs the options give (the score not yet resolved for
+    /// the data: [`RunSettings::for_data`]); `--perturb` is refused
+    /// ([`refuse_ignored_perturb`]).
+    pub fn run_settings(&self) -> Result<RunSettings> {
+        let score = self.learner.score_kind()?;
+        let algo = self.learner.algo()?;
+        refuse_ignored_perturb(self, &algo)?;
+        Ok(RunSettings {
+            algo,
+            score,
+            roots: self.roots.clone().unwrap_or_default(),
+            restarts: self.restarts(),
+            bootstrap: self.bootstrap,
+            subsets: match self.decompose {
+                Some(size) => Subsets::Cover { size },
+                None => Subsets::All,
+            },
+        })
+    }
+
     /// The options that define the runs, as command-line words with absolute paths (for the
     /// shards of a job script; threads, shard and part are the script's).
     pub fn shard_args(&self) -> Result<Vec<String>> {
         let mut out = vec!["--data".to_string(), abs(&self.data)?];
         out.extend(self.learner.to_args());
-        push_opt(&mut out, "roots", &self.roots);
+        push_opt(
+            &mut out,
+            "roots",
+            &self.roots.as_ref().and_then(Roots::to_arg),
+        );
         out.extend(["--restarts".into(), self.restarts().to_string()]);
         push_opt(&mut out, "bootstrap", &self.bootstrap);
         push_opt(&mut out, "decompose", &self.decompose);
         out.extend(["--seed".into(), self.seed.to_string()]);
-        out.extend(["--cache".into(), self.cache.clone()]);
+        out.extend(["--cache".into(), self.cache.name().into()]);
         // The truth never changes what is learned (it only scores the result): merge's.
         Ok(out)
     }
@@ -134,7 +158,7 @@ impl OutputArgs {
     pub fn to_args(&self) -> Result<Vec<String>> {
         let mut out = vec![
             "--threshold".to_string(),
-            self.threshold.clone(),
+            self.threshold.to_string(),
             "--presence".into(),
             self.presence.clone(),
         ];
@@ -181,16 +205,14 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
         ("--strength-csv", a.output.strength_csv.as_deref()),
         ("--part-out", a.part_out.as_deref()),
     ])?;
-    let score = a.learner.score_kind()?;
-    let algo = a.learner.algo()?;
-    refuse_ignored_perturb(a, &algo)?;
-    // Bad parameters fail before any file is read (the plan holds the checked learner).
-    algo.check()?;
+    // Bad settings fail before any file is read (clap has parsed the values; this checks
+    // the learner and the runs, and the plan holds the checked learner).
+    let runs = a.run_settings()?;
+    runs.check()?;
     let truth = a.output.truth.as_ref().map(bif::read_bif).transpose()?;
     // The truth is for scoring the result only: the data are read as they are (not with the
     // truth's states or node order), so giving it never changes what is learned.
     let data = a.learner.read_data(&a.data, None)?;
-    let score = score.for_data(&data)?;
     for w in bnlab::data::csv::continuous_warnings(&data) {
         eprintln!("warning: {w}");
     }
@@ -198,34 +220,15 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
         eprintln!("note: {note}");
     }
     let names = data.names().to_vec();
-    let roots = match a.roots.as_deref() {
-        None => Roots::Default,
-        Some("all") => Roots::All,
-        Some(list) => Roots::List(list.split(',').map(|s| s.trim().to_string()).collect()),
-    };
     let constraints = a.learner.constraints(&data)?;
     let spec = EnsembleSpec {
-        algo,
-        score,
-        roots,
-        restarts: a.restarts(),
-        bootstrap: a.bootstrap,
-        subsets: match a.decompose {
-            Some(size) => Subsets::Cover { size },
-            None => Subsets::All,
-        },
+        runs: runs.for_data(&data)?,
         constraints,
         seed: a.seed,
     };
-    let cache = match a.cache.as_str() {
-        "shared" => CacheMode::Shared,
-        "per-run" => CacheMode::PerRun,
-        "off" => CacheMode::Off,
-        other => return Err(Error::unknown("cache mode", other)),
-    };
     let options = RunOptions {
         threads: a.threads,
-        cache,
+        cache: a.cache,
     };
     if let Ok(plan) = spec.plan(&names) {
         if let Some(note) = bnlab::ensemble::runner::effective_threads(a.threads, plan.runs.len()).1
@@ -509,7 +512,7 @@ pub fn report(a: &OutputArgs, r: &Summary, json: bool) -> Result<()> {
     let matrix = r.matrix;
     let presence = Presence::parse(&a.presence)?;
     let settings = ThresholdSettings {
-        threshold: Threshold::parse(&a.threshold)?,
+        threshold: a.threshold,
         presence,
         forced: r.required,
         forbidden: r.forbidden,

@@ -88,8 +88,8 @@ pub struct EvaluateArgs {
     pub prep_seed: u64,
     /// Empty cells in the test rows: `error`, or `drop` (remove rows with an empty cell,
     /// reporting how many on stderr).
-    #[arg(long, default_value = "error")]
-    pub missing: String,
+    #[arg(long, default_value = "error", value_parser = bnlab::data::Missing::parse)]
+    pub missing: bnlab::data::Missing,
 }
 
 /// Whether `path` names a mixed network (`.ron`).
@@ -113,7 +113,7 @@ fn prepared_rows(
     a: &EvaluateArgs,
     states_of: &dyn Fn(&str) -> Option<Vec<String>>,
 ) -> Result<Dataset> {
-    let missing = bnlab::data::Missing::parse(&a.missing)?;
+    let missing = a.missing;
     if let Some(apply) = &a.apply {
         let prepared = Prepared::read(apply)?;
         let (table, dropped) = missing.read_table(data(a))?;
@@ -277,7 +277,7 @@ pub fn run(a: &EvaluateArgs, json: bool) -> Result<()> {
             }
             d
         } else {
-            bnlab::data::Missing::parse(&a.missing)?
+            a.missing
                 .read_discrete(data(a), Some(&net), |m| eprintln!("warning: {m}"))?
         };
         let nodes = evidence_list(a);
@@ -402,7 +402,7 @@ fn run_cv(a: &EvaluateArgs, k: usize, json: bool, t0: std::time::Instant) -> Res
         })
     };
     let out = if let Some(spec) = a.spec.as_ref().filter(|_| a.apply.is_none()) {
-        let missing = bnlab::data::Missing::parse(&a.missing)?;
+        let missing = a.missing;
         let (table, dropped) = missing.read_table(data(a))?;
         if let Some(m) = bnlab::data::Missing::report(&data(a).display().to_string(), dropped) {
             eprintln!("warning: {m}");
@@ -421,7 +421,8 @@ fn run_cv(a: &EvaluateArgs, k: usize, json: bool, t0: std::time::Instant) -> Res
         cv::cross_validate(rows, &folds, structure, &cfg, a.threads, None).map_err(missing_node)?
     } else {
         let d = match &bn {
-            Some(net) if a.apply.is_none() => bnlab::data::Missing::parse(&a.missing)?
+            Some(net) if a.apply.is_none() => a
+                .missing
                 .read_discrete(data(a), Some(net), |m| eprintln!("warning: {m}"))?,
             _ => prepared_rows(a, &states_of)?,
         };

@@ -32,8 +32,8 @@ pub struct FitArgs {
     pub prior: String,
     /// Empty cells in the data: `error`, or `drop` (remove rows with an empty cell,
     /// reporting how many on stderr).
-    #[arg(long, default_value = "error")]
-    pub missing: String,
+    #[arg(long, default_value = "error", value_parser = bnlab::data::Missing::parse)]
+    pub missing: bnlab::data::Missing,
     /// Node specs (RON, as `learn --spec` and `discretize --spec`, or `auto`): the data are
     /// then a raw mixed CSV prepared by them, and Gaussian nodes (`model: Gaussian`) are
     /// fitted as conditional linear Gaussian nodes into a mixed network (`-o NET.ron`).
@@ -109,7 +109,8 @@ pub fn run(a: &FitArgs, json: bool) -> Result<()> {
     }
     let prior = Prior::parse(&a.prior)?;
     let (names, dag, name, net) = read_structure(&a.network)?;
-    let data = bnlab::data::Missing::parse(&a.missing)?
+    let data = a
+        .missing
         .read_discrete(&a.data, net.as_ref().map(|n| n as _), |m| {
             eprintln!("warning: {m}")
         })?
@@ -183,7 +184,7 @@ fn run_spec(a: &FitArgs, spec: &Path, json: bool) -> Result<()> {
     let prior = Prior::parse(&a.prior)?;
     let format = out_format(&a.out)?;
     let (names, dag, name, _) = read_structure(&a.network)?;
-    let prep = super::learner::prepare_file(&a.data, spec, &a.missing, a.prep_seed)?;
+    let prep = super::learner::prepare_file(&a.data, spec, a.missing, a.prep_seed)?;
     for n in &names {
         if prep.data.index_of(n).is_none() {
             return Err(Error::Unknown {

@@ -3,6 +3,7 @@
 //! arguments so that they parse, default and fail the same way.
 
 use bnlab::data::dataset::Dataset;
+use bnlab::data::Missing;
 use bnlab::learn::mwst::MwstWeights;
 use bnlab::learn::pc::Colliders;
 use bnlab::learn::{Algo, Constraints, Opt};
@@ -40,10 +41,9 @@ pub fn parse_arcs(spec: &str, data: &Dataset, flag: &str) -> Result<Vec<(usize, 
 pub fn prepare_file(
     path: &std::path::Path,
     spec: &std::path::Path,
-    missing: &str,
+    missing: Missing,
     seed: u64,
 ) -> Result<bnlab::prep::Preparation> {
-    let missing = bnlab::data::Missing::parse(missing)?;
     let (table, dropped) = missing.read_table(path)?;
     if let Some(m) = bnlab::data::Missing::report(&path.display().to_string(), dropped) {
         eprintln!("warning: {m}");
@@ -84,15 +84,15 @@ pub struct LearnerArgs {
     pub algo: Option<String>,
     /// Empty cells in the data: `error`, or `drop` (remove rows with an empty cell,
     /// reporting how many on stderr).
-    #[arg(long, default_value = "error")]
-    pub missing: String,
+    #[arg(long, default_value = "error", value_parser = Missing::parse)]
+    pub missing: Missing,
     /// The class node of a classifier learner (nb, tan; required there).
     #[arg(long)]
     pub target: Option<String>,
     /// bic | aic | k2 | bdeu[:ESS] | ll (default bic); with Gaussian nodes (--spec) bic,
     /// aic and ll are the conditional Gaussian cg-bic, cg-aic and cg-ll
-    #[arg(long)]
-    pub score: Option<String>,
+    #[arg(long, value_parser = ScoreKind::parse)]
+    pub score: Option<ScoreKind>,
     /// Node specs (RON, the syntax of `discretize --spec` and of a session's `nodes`, or
     /// `auto`): the data are then a raw mixed CSV, prepared as `discretize` prepares it
     /// (seed --prep-seed), so Gaussian nodes (`model: Gaussian`) and discretized ones are
@@ -197,18 +197,18 @@ impl LearnerArgs {
         network: Option<&bnlab::network::BayesNet>,
     ) -> Result<Dataset> {
         if let Some(spec) = &self.spec {
-            return Ok(prepare_file(path, spec, &self.missing, self.prep_seed)?.data);
+            return Ok(prepare_file(path, spec, self.missing, self.prep_seed)?.data);
         }
-        let missing = bnlab::data::Missing::parse(&self.missing)?;
-        missing.read_discrete(path, network.map(|n| n as _), |m| eprintln!("warning: {m}"))
+        self.missing
+            .read_discrete(path, network.map(|n| n as _), |m| eprintln!("warning: {m}"))
     }
 
-    /// The score named by --score, or the default: `bic`, or `cg-bic` when --spec is given
-    /// and keeps a node Gaussian (checked against the data by [`ScoreKind::check_data`]
-    /// when they are read).
+    /// The score given by --score (parsed by clap), or the default: `bic`, or `cg-bic` when
+    /// --spec is given and keeps a node Gaussian (checked against the data by
+    /// [`ScoreKind::check_data`] when they are read).
     pub fn score_kind(&self) -> Result<ScoreKind> {
-        if let Some(s) = &self.score {
-            return ScoreKind::parse(s);
+        if let Some(s) = self.score {
+            return Ok(s);
         }
         let gaussian = match &self.spec {
             Some(p) if p.as_os_str() != "auto" => {
@@ -320,7 +320,7 @@ impl LearnerArgs {
     /// the score ([`Algo::searches_by_score`]): the score then changes only what is
     /// reported (and an ensemble's score weights), which the user should know.
     pub fn score_note(&self, algo: &Algo) -> Option<String> {
-        let given = self.score.as_deref()?;
+        let given = self.score?;
         if algo.searches_by_score() {
             return None;
         }
@@ -364,7 +364,7 @@ impl LearnerArgs {
         push_opt(&mut out, "max-steps", &self.max_steps);
         push_opt(&mut out, "starts", &self.starts);
         push_opt(&mut out, "target", &self.target);
-        out.extend(["--missing".to_string(), self.missing.clone()]);
+        out.extend(["--missing".to_string(), self.missing.name().to_string()]);
         if let Some(spec) = &self.spec {
             // A shard runs elsewhere: the spec file by its absolute path.
             let path = if spec.as_os_str() == "auto" {

@@ -78,7 +78,7 @@ pub fn run(a: &MergeArgs, json: bool) -> Result<()> {
         "{} runs ({} finished) of {} on {} subset(s), merged from {} of {} shards{}; shards ran {:.2} s of runs in {:.2} s wall",
         merged.plan.runs.len(),
         merged.finished(),
-        h.spec.algo.name(),
+        h.spec.runs.algo.name(),
         merged.plan.subsets.len(),
         merged.present.len(),
         h.shard.count,

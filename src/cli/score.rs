@@ -19,13 +19,13 @@ pub struct ScoreArgs {
     #[arg(long)]
     pub network: PathBuf,
     /// bic | aic | k2 | bdeu[:ESS] | ll
-    #[arg(long, default_value = "bic")]
-    pub score: String,
+    #[arg(long, default_value = "bic", value_parser = ScoreKind::parse)]
+    pub score: ScoreKind,
 }
 
 /// Runs `score`.
 pub fn run(a: &ScoreArgs, json: bool) -> Result<()> {
-    let kind = ScoreKind::parse(&a.score)?;
+    let kind = a.score;
     let net = bif::read_bif(&a.network)?;
     let data = read_discrete(&a.data, Some(&net))?.into_aligned(&net.names())?;
     let scorer = Scorer::new(&data, kind);

@@ -221,10 +221,7 @@ fn job_commands(a: &Args) -> Result<(Vec<String>, Vec<String>, usize)> {
                 ));
             }
             // Fail now on options the shards would refuse.
-            let algo = e.learner.algo()?;
-            super::ensemble::refuse_ignored_perturb(e, &algo)?;
-            algo.check()?;
-            e.learner.score_kind()?;
+            e.run_settings()?.check()?;
             let mut sa = vec!["ensemble".to_string()];
             sa.extend(e.shard_args()?);
             let mut ma = vec!["merge".to_string()];

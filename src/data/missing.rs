@@ -33,6 +33,14 @@ impl Missing {
         }
     }
 
+    /// The word [`Missing::parse`] reads back as this policy.
+    pub fn name(self) -> &'static str {
+        match self {
+            Missing::Error => "error",
+            Missing::Drop => "drop",
+        }
+    }
+
     /// Whether this is the default.
     pub fn is_default(&self) -> bool {
         *self == Missing::Error

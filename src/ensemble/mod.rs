@@ -21,7 +21,9 @@ pub mod slurm;
 pub mod threshold;
 
 pub use edge_matrix::{Counting, EdgeMatrix, Weighting};
-pub use plan::{default_algo, EnsembleSpec, Roots, RunPlan, RunSpec, Subsets, DEFAULT_RUNS};
+pub use plan::{
+    default_algo, EnsembleSpec, Roots, RunPlan, RunSettings, RunSpec, Subsets, DEFAULT_RUNS,
+};
 pub use run_dag::RunDag;
 pub use runner::{
     aggregate, run_ensemble, run_ensemble_only, CacheMode, EnsembleResult, Event, Outcome,

@@ -25,6 +25,33 @@ pub enum Roots {
     List(Vec<String>),
 }
 
+impl Roots {
+    /// Parses the command line's `--roots`: `all`, or a comma-separated list of node names
+    /// (each checked against the data when the plan is expanded).
+    pub fn parse(text: &str) -> Result<Roots> {
+        if text.trim() == "all" {
+            return Ok(Roots::All);
+        }
+        let names: Vec<String> = text.split(',').map(|s| s.trim().to_string()).collect();
+        if names.iter().any(String::is_empty) {
+            return Err(Error::bad_param(format!(
+                "--roots '{text}' is not `all` or a comma-separated list of node names"
+            )));
+        }
+        Ok(Roots::List(names))
+    }
+
+    /// The command-line word that [`Roots::parse`] reads back as these roots (`None` for
+    /// [`Roots::Default`], which is no `--roots` at all).
+    pub fn to_arg(&self) -> Option<String> {
+        match self {
+            Roots::Default => None,
+            Roots::All => Some("all".into()),
+            Roots::List(l) => Some(l.join(",")),
+        }
+    }
+}
+
 /// Which node subsets to learn on.
 #[derive(Debug, Clone, PartialEq, Eq, Default, Serialize, Deserialize)]
 pub enum Subsets {
@@ -52,10 +79,15 @@ pub fn default_algo() -> Algo {
 /// edge matrix shows how stable each arc is across the optima the runs reach.
 pub const DEFAULT_RUNS: usize = 10;
 
-/// Everything that defines an ensemble.
+/// The learning settings an ensemble runs and a session stores alike (issue 31 §3): the
+/// learner, its score, and which runs (roots, restarts, bootstrap resamples, node subsets).
+/// [`EnsembleSpec`] holds it with index-based constraints and the seed;
+/// `session::model::Learning` holds it with name-based constraints and the edge-matrix
+/// options. Its fields are written flat in both formats (a part header's `spec`, a session's
+/// `learning`), in this order.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
-pub struct EnsembleSpec {
+pub struct RunSettings {
     /// The learner.
     pub algo: Algo,
     /// The score.
@@ -73,6 +105,59 @@ pub struct EnsembleSpec {
     /// Node subsets.
     #[serde(default)]
     pub subsets: Subsets,
+}
+
+impl RunSettings {
+    /// The default ensemble (issue 25): [`default_algo`] (BOSS) with [`DEFAULT_RUNS`] runs
+    /// from seeded start orders, BIC, the roots and subsets left at their defaults.
+    pub fn default_ensemble() -> RunSettings {
+        RunSettings {
+            algo: default_algo(),
+            score: ScoreKind::Bic,
+            roots: Roots::Default,
+            restarts: DEFAULT_RUNS,
+            bootstrap: None,
+            subsets: Subsets::All,
+        }
+    }
+
+    /// One run of `algo` with `score`: no roots, restarts, resamples or subsets.
+    pub fn single(algo: Algo, score: ScoreKind) -> RunSettings {
+        RunSettings {
+            algo,
+            score,
+            roots: Roots::Default,
+            restarts: 1,
+            bootstrap: None,
+            subsets: Subsets::All,
+        }
+    }
+
+    /// Checks the settings that need no data ([`check_runs`]) and returns the checked
+    /// learner.
+    pub fn check(&self) -> Result<Checked<Algo>> {
+        check_runs(&self.algo, &self.roots, self.restarts, self.bootstrap)
+    }
+
+    /// The same settings with the score resolved for `data` ([`ScoreKind::for_data`]: the
+    /// conditional Gaussian kind when the data hold Gaussian nodes).
+    pub fn for_data(&self, data: &crate::data::dataset::Dataset) -> Result<RunSettings> {
+        Ok(RunSettings {
+            score: self.score.for_data(data)?,
+            ..self.clone()
+        })
+    }
+}
+
+/// Everything that defines an ensemble: the run settings, the constraints by node index and
+/// the seed. Serialized flat (the fields of [`RunSettings`], then `constraints` and `seed`),
+/// as part headers hold it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EnsembleSpec {
+    /// The learner, score and runs.
+    #[serde(flatten)]
+    pub runs: RunSettings,
     /// Forbidden / required arcs and max parents, by index into the data's nodes.
     #[serde(default)]
     pub constraints: Constraints,
@@ -175,7 +260,7 @@ impl EnsembleSpec {
                     hint: Some(format!("nodes are: {}", names.join(", "))),
                 })
         };
-        let (subsets, coverage) = match &self.subsets {
+        let (subsets, coverage) = match &self.runs.subsets {
             Subsets::All => (vec![(0..n).collect::<Vec<_>>()], None),
             Subsets::Cover { size } => {
                 // The cover is built over the nodes sorted by name and mapped back, so that
@@ -216,8 +301,8 @@ impl EnsembleSpec {
                 (out, None)
             }
         };
-        let algo = check_runs(&self.algo, &self.roots, self.restarts, self.bootstrap)?;
-        let root_list: Option<Vec<usize>> = match &self.roots {
+        let algo = self.runs.check()?;
+        let root_list: Option<Vec<usize>> = match &self.runs.roots {
             Roots::List(l) => Some(l.iter().map(idx).collect::<Result<_>>()?),
             _ => None,
         };
@@ -227,11 +312,11 @@ impl EnsembleSpec {
             .collect();
         // Count the runs before building anything, and refuse a plan whose run list and
         // finished runs cannot fit in memory.
-        let resample_count = self.bootstrap.unwrap_or(1);
+        let resample_count = self.runs.bootstrap.unwrap_or(1);
         let mut total: u128 = 0;
         let mut held: u128 = 0;
         for (s, roots) in subsets.iter().zip(&per_subset_roots) {
-            let k = (resample_count as u128) * (roots.len() as u128) * (self.restarts as u128);
+            let k = (resample_count as u128) * (roots.len() as u128) * (self.runs.restarts as u128);
             total += k;
             held += k * run_bytes(s.len());
         }
@@ -246,14 +331,14 @@ impl EnsembleSpec {
             1,
         )?;
         let mut runs = Vec::with_capacity(total as usize);
-        let resamples: Vec<Option<usize>> = match self.bootstrap {
+        let resamples: Vec<Option<usize>> = match self.runs.bootstrap {
             None => vec![None],
             Some(b) => (0..b).map(Some).collect(),
         };
         for (si, roots) in per_subset_roots.iter().enumerate() {
             for &resample in &resamples {
                 for &root in roots {
-                    for restart in 0..self.restarts {
+                    for restart in 0..self.runs.restarts {
                         let index = runs.len();
                         runs.push(RunSpec {
                             index,
@@ -282,10 +367,10 @@ impl EnsembleSpec {
         root_list: Option<&[usize]>,
         names: &[String],
     ) -> Vec<Option<usize>> {
-        if !takes_root(&self.algo) {
+        if !takes_root(&self.runs.algo) {
             return vec![None];
         }
-        match (&self.roots, root_list) {
+        match (&self.runs.roots, root_list) {
             (Roots::Default, _) | (Roots::List(_), None) => vec![None],
             // Roots in name order, so that run k has the same root (and seed) in any column
             // order of the data.
@@ -317,4 +402,73 @@ pub fn run_bytes(n: usize) -> u128 {
     let spec = std::mem::size_of::<RunSpec>() as u128;
     let outcome = std::mem::size_of::<crate::ensemble::Outcome>() as u128 + 8 * n as u128;
     spec + outcome
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::error::ErrorKind;
+
+    #[test]
+    fn roots_parse_and_print_back() {
+        assert_eq!(Roots::parse("all").unwrap(), Roots::All);
+        assert_eq!(
+            Roots::parse("a, b-c").unwrap(),
+            Roots::List(vec!["a".into(), "b-c".into()])
+        );
+        for bad in ["a,,b", "", " , "] {
+            assert_eq!(
+                Roots::parse(bad).unwrap_err().kind(),
+                ErrorKind::BadParameter,
+                "{bad:?}"
+            );
+        }
+        for r in [Roots::All, Roots::List(vec!["x".into(), "y".into()])] {
+            assert_eq!(Roots::parse(&r.to_arg().unwrap()).unwrap(), r);
+        }
+        assert_eq!(Roots::Default.to_arg(), None);
+    }
+
+    /// A part header holds the spec flat, with the fields in the order they had before the
+    /// run settings became one type (issue 31 §3), so parts and their settings hash are
+    /// byte-identical to those of earlier builds (this text is a header's `spec` written by
+    /// the build before the change).
+    #[test]
+    fn an_ensemble_spec_is_written_flat_as_before() {
+        let spec = EnsembleSpec {
+            runs: RunSettings {
+                algo: Algo::from_name("k2").unwrap(),
+                score: ScoreKind::BDeu { ess: 2.0 },
+                roots: Roots::List(vec!["HR".into(), "CO".into(), "LVFAILURE".into()]),
+                restarts: 1,
+                bootstrap: None,
+                subsets: Subsets::All,
+            },
+            constraints: Constraints {
+                forbidden: vec![(34, 35)],
+                required: vec![],
+                max_parents: Some(2),
+            },
+            seed: 1,
+        };
+        let old = r#"{"algo":{"K2":{"order":null,"root":null}},"score":{"BDeu":{"ess":2.0}},"roots":{"List":["HR","CO","LVFAILURE"]},"restarts":1,"bootstrap":null,"subsets":"All","constraints":{"forbidden":[[34,35]],"required":[],"max_parents":2},"seed":1}"#;
+        assert_eq!(serde_json::to_string(&spec).unwrap(), old);
+        assert_eq!(serde_json::from_str::<EnsembleSpec>(old).unwrap(), spec);
+        // Unknown fields are still refused, at the top and in the run settings' part.
+        let extra = old.replace("\"seed\":1", "\"seed\":1,\"sead\":2");
+        assert!(serde_json::from_str::<EnsembleSpec>(&extra).is_err());
+    }
+
+    #[test]
+    fn run_settings_check_what_the_plan_checks() {
+        let hc = Algo::from_name("hc").unwrap();
+        let mut r = RunSettings::single(hc, ScoreKind::Bic);
+        assert!(r.check().is_ok());
+        r.roots = Roots::All;
+        assert_eq!(r.check().unwrap_err().kind(), ErrorKind::BadParameter);
+        r.roots = Roots::Default;
+        r.restarts = 0;
+        assert_eq!(r.check().unwrap_err().kind(), ErrorKind::BadParameter);
+        assert!(RunSettings::default_ensemble().check().is_ok());
+    }
 }

@@ -39,6 +39,27 @@ pub enum CacheMode {
     Off,
 }
 
+impl CacheMode {
+    /// Parses the command line's `--cache`: `shared`, `per-run` or `off`.
+    pub fn parse(text: &str) -> Result<CacheMode> {
+        match text {
+            "shared" => Ok(CacheMode::Shared),
+            "per-run" => Ok(CacheMode::PerRun),
+            "off" => Ok(CacheMode::Off),
+            other => Err(Error::unknown("cache mode", other)),
+        }
+    }
+
+    /// The word [`CacheMode::parse`] reads back as this mode.
+    pub fn name(self) -> &'static str {
+        match self {
+            CacheMode::Shared => "shared",
+            CacheMode::PerRun => "per-run",
+            CacheMode::Off => "off",
+        }
+    }
+}
+
 /// Options of the engine that do not change results.
 #[derive(Debug, Clone, Default)]
 pub struct RunOptions {
@@ -242,7 +263,7 @@ pub fn run_ensemble_only(
         plan: &plan,
         scorers: variants
             .iter()
-            .map(|v| Scorer::with_cache(v, spec.score, options.cache == CacheMode::Shared))
+            .map(|v| Scorer::with_cache(v, spec.runs.score, options.cache == CacheMode::Shared))
             .collect(),
         variants: &variants,
         keys: &keys,
@@ -472,13 +493,13 @@ impl Engine<'_, '_> {
         let own;
         let scorer: &Scorer = match self.options.cache {
             CacheMode::PerRun => {
-                own = Scorer::new(data, self.spec.score);
+                own = Scorer::new(data, self.spec.runs.score);
                 &own
             }
             _ if lazy => {
                 own = Scorer::with_cache(
                     data,
-                    self.spec.score,
+                    self.spec.runs.score,
                     self.options.cache == CacheMode::Shared,
                 );
                 &own
@@ -784,12 +805,14 @@ mod tests {
         )
         .unwrap();
         let mk = |algo: &str, restarts: usize| EnsembleSpec {
-            algo: Algo::from_name(algo).unwrap(),
-            score: ScoreKind::Bic,
-            roots: Roots::Default,
-            restarts,
-            bootstrap: Some(6),
-            subsets: Subsets::All,
+            runs: crate::ensemble::RunSettings {
+                algo: Algo::from_name(algo).unwrap(),
+                score: ScoreKind::Bic,
+                roots: Roots::Default,
+                restarts,
+                bootstrap: Some(6),
+                subsets: Subsets::All,
+            },
             constraints: Constraints::default(),
             seed: 4,
         };

@@ -13,10 +13,10 @@ use rayon::prelude::*;
 
 use crate::data::dataset::Dataset;
 use crate::ensemble::edge_matrix::RunArcs;
-use crate::ensemble::{default_algo, DEFAULT_RUNS};
+use crate::ensemble::DEFAULT_RUNS;
 use crate::ensemble::{
     run_ensemble, threshold_dag, CacheMode, Counting, EdgeMatrix, EnsembleSpec, Presence, Roots,
-    RunOptions, Subsets, Weighting,
+    RunOptions, Weighting,
 };
 use crate::experiment::{
     dag_by_name, job_seed, percent, require_file, sample_table, Cell, Options, Report, Table,
@@ -316,12 +316,7 @@ pub fn learn_case(data: &Dataset, case: &Case, seed: u64) -> Result<Dag> {
         Case::Boss => run(Algo::Boss(Default::default()), true),
         Case::DefaultEnsemble { threshold } => {
             let spec = EnsembleSpec {
-                algo: default_algo(),
-                score: ScoreKind::Bic,
-                roots: Roots::Default,
-                restarts: DEFAULT_RUNS,
-                bootstrap: None,
-                subsets: Subsets::All,
+                runs: crate::ensemble::RunSettings::default_ensemble(),
                 constraints: Constraints::default(),
                 seed,
             };
@@ -375,12 +370,10 @@ pub fn all_roots(
     threads: usize,
 ) -> Result<Dag> {
     let spec = EnsembleSpec {
-        algo: Algo::GsMwst(Default::default()),
-        score: ScoreKind::Bic,
-        roots: Roots::All,
-        restarts: 1,
-        bootstrap: None,
-        subsets: Subsets::All,
+        runs: crate::ensemble::RunSettings {
+            roots: Roots::All,
+            ..crate::ensemble::RunSettings::single(Algo::GsMwst(Default::default()), ScoreKind::Bic)
+        },
         constraints: Constraints::default(),
         seed,
     };

@@ -324,12 +324,14 @@ pub fn ensemble_run(
     threads: usize,
 ) -> Result<crate::ensemble::EnsembleResult> {
     let spec = crate::ensemble::EnsembleSpec {
-        algo,
-        score: crate::score::ScoreKind::Bic,
-        roots,
-        restarts,
-        bootstrap: None,
-        subsets,
+        runs: crate::ensemble::RunSettings {
+            algo,
+            score: crate::score::ScoreKind::Bic,
+            roots,
+            restarts,
+            bootstrap: None,
+            subsets,
+        },
         constraints: Default::default(),
         seed,
     };

@@ -257,13 +257,13 @@ fn session_section(out: &mut String, m: &Material) {
         Some(l) => {
             let mut v = format!(
                 "{} with {}; roots {}; {} run(s) per root; subsets {}",
-                esc(l.algo.name()),
-                esc(&l.score.to_string()),
-                esc(&ron_line(&l.roots)),
-                l.restarts,
-                esc(&ron_line(&l.subsets)),
+                esc(l.runs.algo.name()),
+                esc(&l.runs.score.to_string()),
+                esc(&ron_line(&l.runs.roots)),
+                l.runs.restarts,
+                esc(&ron_line(&l.runs.subsets)),
             );
-            if let Some(b) = l.bootstrap {
+            if let Some(b) = l.runs.bootstrap {
                 let _ = write!(v, "; {b} bootstrap resamples");
             }
             if let Some(p) = l.max_parents {
@@ -287,7 +287,7 @@ fn session_section(out: &mut String, m: &Material) {
             let _ = write!(
                 v,
                 "<br>parameters: <code>{}</code>",
-                esc(&ron_line(&l.algo))
+                esc(&ron_line(&l.runs.algo))
             );
             row(out, "learner", &v);
         }

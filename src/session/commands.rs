@@ -598,9 +598,12 @@ mod tests {
         use crate::ensemble::Roots;
         use crate::learn::Algo;
         let learning = |algo: &str, roots: Roots, restarts: usize| Learning {
-            algo: Algo::from_name(algo).unwrap(),
-            roots,
-            restarts,
+            runs: crate::ensemble::RunSettings {
+                algo: Algo::from_name(algo).unwrap(),
+                roots,
+                restarts,
+                ..Learning::default_ensemble().runs
+            },
             ..Learning::default_ensemble()
         };
         let mut s = session();
@@ -613,7 +616,7 @@ mod tests {
             // A parameter out of range.
             {
                 let mut l = learning("pc", Roots::Default, 1);
-                if let Algo::Pc(p) = &mut l.algo {
+                if let Algo::Pc(p) = &mut l.runs.algo {
                     p.alpha = 0.0;
                 }
                 l

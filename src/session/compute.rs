@@ -21,7 +21,6 @@ use crate::ensemble::{run_ensemble_only, EdgeMatrix, Event, RunOptions};
 use crate::infer::confusion::ConfusionMatrix;
 use crate::infer::fit::Prior;
 pub use crate::infer::model::FittedNet;
-use crate::learn::Constraints;
 use crate::network::compare::{compare, Comparison};
 use crate::network::dag::Dag;
 use crate::network::dot::read_structure;
@@ -31,8 +30,8 @@ use crate::score::Scorer;
 use crate::session::cv::{self, CvOutcome, EvalConfig, FoldData, Structure};
 use crate::session::finished::FinishedRuns;
 use crate::session::model::{
-    Baseline, FoldStructure, NodeResult, ParameterSummary, Results, Session, SplitMethod, Stage,
-    Threshold,
+    index_arcs, Baseline, FoldStructure, NodeResult, ParameterSummary, Results, Session,
+    SplitMethod, Stage, Threshold,
 };
 use crate::{Error, Result};
 
@@ -209,45 +208,12 @@ fn split_rows(s: &Session, base: &Path, table: &MixedTable) -> Result<SplitRows>
     ))
 }
 
-fn index_arcs(names: &[String], arcs: &[(String, String)]) -> Result<Vec<(usize, usize)>> {
-    let idx = |n: &String| {
-        names
-            .iter()
-            .position(|x| x == n)
-            .ok_or_else(|| Error::Unknown {
-                kind: "node",
-                name: n.clone(),
-                hint: None,
-            })
-    };
-    arcs.iter().map(|(a, b)| Ok((idx(a)?, idx(b)?))).collect()
-}
-
 /// The ensemble spec of the session's learning settings over `data`'s nodes.
 pub fn ensemble_spec(s: &Session, data: &Dataset) -> Result<EnsembleSpec> {
-    let l = s
-        .learning
+    s.learning
         .as_ref()
-        .ok_or_else(|| Error::no_data("the session has no learning settings"))?;
-    let names = data.names();
-    let mut constraints = Constraints {
-        forbidden: index_arcs(names, &l.forbidden)?,
-        required: index_arcs(names, &l.required)?,
-        max_parents: l.max_parents,
-    };
-    if !l.gaussian_into_discrete {
-        constraints.forbid_gaussian_into_discrete(data);
-    }
-    Ok(EnsembleSpec {
-        algo: l.algo.clone(),
-        score: l.score.for_data(data)?,
-        roots: l.roots.clone(),
-        restarts: l.restarts,
-        bootstrap: l.bootstrap,
-        subsets: l.subsets.clone(),
-        constraints,
-        seed: s.seed,
-    })
+        .ok_or_else(|| Error::no_data("the session has no learning settings"))?
+        .spec(data, s.seed)
 }
 
 /// What the learning stage gives.
@@ -411,7 +377,7 @@ pub fn threshold_stage(
     let score_kind = s
         .learning
         .as_ref()
-        .map(|l| l.score)
+        .map(|l| l.runs.score)
         .unwrap_or(crate::score::ScoreKind::Bic);
     let score = Scorer::new(data, score_kind.for_data(data)?).total(&out.thresholded.dag);
     Ok(ThresholdOutcome {

@@ -75,7 +75,7 @@ impl EvalConfig {
                 .model
                 .as_ref()
                 .map_or(Prior::BDeu { ess: 1.0 }, |m| m.prior),
-            score: s.learning.as_ref().map_or(ScoreKind::Bic, |l| l.score),
+            score: s.learning.as_ref().map_or(ScoreKind::Bic, |l| l.runs.score),
             gaussian_into_discrete: s
                 .learning
                 .as_ref()

@@ -118,7 +118,7 @@ fn migrate_v1(s: &mut Session, file: &str, text: &str) -> Result<()> {
     let probe: PresenceProbe = io::parse_ron(file, text)?;
     s.edges.presence = probe.edges.presence;
     if let Some(l) = &mut s.learning {
-        if let crate::learn::Algo::GsMwst(p) = &mut l.algo {
+        if let crate::learn::Algo::GsMwst(p) = &mut l.runs.algo {
             p.forest = true;
         }
     }

@@ -6,11 +6,14 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::data::dataset::Dataset;
 use crate::data::missing::Missing;
-use crate::ensemble::{Counting, EdgeMatrix, Presence, Roots, Subsets, Weighting};
+use crate::ensemble::{
+    Counting, EdgeMatrix, EnsembleSpec, Presence, Roots, RunSettings, Subsets, Weighting,
+};
 use crate::infer::confusion::ConfusionMatrix;
 use crate::infer::fit::Prior;
-use crate::learn::Algo;
+use crate::learn::{Algo, Constraints};
 use crate::prep::pipeline::Prepared;
 use crate::prep::spec::NodeSpec;
 use crate::score::ScoreKind;
@@ -355,64 +358,134 @@ impl From<Split> for SplitRepr {
     }
 }
 
-/// Structure learning settings: an ensemble of runs.
+/// Structure learning settings: an ensemble of runs. The learner, score and runs are the
+/// ensemble's own [`RunSettings`] (one type for both, issue 31 §3); the constraints name
+/// nodes, and the edge-matrix options come with them. [`Learning::spec`] turns it into the
+/// index-based [`crate::ensemble::EnsembleSpec`] for a data set.
+///
+/// The RON form is flat, every field of [`RunSettings`] beside the others, as sessions have
+/// always stored it (read and written through `LearningRepr`, like [`Split`] through
+/// `SplitRepr`).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-#[serde(deny_unknown_fields)]
+#[serde(from = "LearningRepr", into = "LearningRepr")]
 pub struct Learning {
-    /// The learner and its parameters.
-    pub algo: Algo,
-    /// The score.
-    pub score: ScoreKind,
-    /// Roots for mwst / k2 / gs-mwst.
-    #[serde(default)]
-    pub roots: Roots,
-    /// Runs per (subset, resample, root).
-    #[serde(default = "one")]
-    pub restarts: usize,
-    /// Node subsets.
-    #[serde(default)]
-    pub subsets: Subsets,
-    /// Bootstrap resamples.
-    #[serde(default)]
-    pub bootstrap: Option<usize>,
+    /// The learner, its score and the runs.
+    pub runs: RunSettings,
     /// Arcs learners must not produce.
-    #[serde(default)]
     pub forbidden: Vec<(String, String)>,
     /// Arcs learners must produce.
-    #[serde(default)]
     pub required: Vec<(String, String)>,
     /// Max parents per node.
-    #[serde(default)]
     pub max_parents: Option<usize>,
     /// Run weighting in the edge matrix.
-    #[serde(default)]
     pub weighting: Weighting,
     /// Arc counting in the edge matrix.
-    #[serde(default)]
     pub counting: Counting,
     /// Allow arcs from Gaussian nodes into discrete ones (scored by the conditional Gaussian
     /// score of Andrews et al.); by default they are forbidden, the CLG restriction of
     /// bnlearn and pyAgrum ([`crate::learn::Constraints::forbid_gaussian_into_discrete`]).
-    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     pub gaussian_into_discrete: bool,
+}
+
+/// The stored form of [`Learning`]: the fields of [`RunSettings`] flat among the others, in
+/// the order sessions write them (`subsets` before `bootstrap`). RON cannot read a
+/// `#[serde(flatten)]` struct in its struct syntax, hence this form.
+#[derive(Serialize, Deserialize)]
+#[serde(rename = "Learning", deny_unknown_fields)]
+struct LearningRepr {
+    algo: Algo,
+    score: ScoreKind,
+    #[serde(default)]
+    roots: Roots,
+    #[serde(default = "one")]
+    restarts: usize,
+    #[serde(default)]
+    subsets: Subsets,
+    #[serde(default)]
+    bootstrap: Option<usize>,
+    #[serde(default)]
+    forbidden: Vec<(String, String)>,
+    #[serde(default)]
+    required: Vec<(String, String)>,
+    #[serde(default)]
+    max_parents: Option<usize>,
+    #[serde(default)]
+    weighting: Weighting,
+    #[serde(default)]
+    counting: Counting,
+    #[serde(default, skip_serializing_if = "std::ops::Not::not")]
+    gaussian_into_discrete: bool,
 }
 
 fn one() -> usize {
     1
 }
 
-impl Learning {
-    /// The default ensemble (issue 25): [`crate::ensemble::default_algo`] (BOSS) with
-    /// [`crate::ensemble::DEFAULT_RUNS`] runs from seeded start orders, BIC, no constraints;
-    /// what a session without learning settings learns with (the TUI's Learn pane).
-    pub fn default_ensemble() -> Learning {
+impl From<LearningRepr> for Learning {
+    fn from(r: LearningRepr) -> Learning {
         Learning {
-            algo: crate::ensemble::default_algo(),
-            score: ScoreKind::Bic,
-            roots: Roots::Default,
-            restarts: crate::ensemble::DEFAULT_RUNS,
-            subsets: Subsets::All,
-            bootstrap: None,
+            runs: RunSettings {
+                algo: r.algo,
+                score: r.score,
+                roots: r.roots,
+                restarts: r.restarts,
+                bootstrap: r.bootstrap,
+                subsets: r.subsets,
+            },
+            forbidden: r.forbidden,
+            required: r.required,
+            max_parents: r.max_parents,
+            weighting: r.weighting,
+            counting: r.counting,
+            gaussian_into_discrete: r.gaussian_into_discrete,
+        }
+    }
+}
+
+impl From<Learning> for LearningRepr {
+    fn from(l: Learning) -> LearningRepr {
+        let r = l.runs;
+        LearningRepr {
+            algo: r.algo,
+            score: r.score,
+            roots: r.roots,
+            restarts: r.restarts,
+            subsets: r.subsets,
+            bootstrap: r.bootstrap,
+            forbidden: l.forbidden,
+            required: l.required,
+            max_parents: l.max_parents,
+            weighting: l.weighting,
+            counting: l.counting,
+            gaussian_into_discrete: l.gaussian_into_discrete,
+        }
+    }
+}
+
+/// Node names `arcs` as indices into `names` (an unknown name is an error naming it).
+pub fn index_arcs(
+    names: &[String],
+    arcs: &[(String, String)],
+) -> crate::Result<Vec<(usize, usize)>> {
+    let idx = |n: &String| {
+        names
+            .iter()
+            .position(|x| x == n)
+            .ok_or_else(|| crate::Error::Unknown {
+                kind: "node",
+                name: n.clone(),
+                hint: None,
+            })
+    };
+    arcs.iter().map(|(a, b)| Ok((idx(a)?, idx(b)?))).collect()
+}
+
+impl Learning {
+    /// Settings with these runs and nothing else: no constraints, the default edge-matrix
+    /// options.
+    pub fn new(runs: RunSettings) -> Learning {
+        Learning {
+            runs,
             forbidden: Vec::new(),
             required: Vec::new(),
             max_parents: None,
@@ -422,12 +495,39 @@ impl Learning {
         }
     }
 
+    /// The default ensemble (issue 25): [`RunSettings::default_ensemble`] (BOSS with
+    /// [`crate::ensemble::DEFAULT_RUNS`] runs from seeded start orders, BIC), no
+    /// constraints; what a session without learning settings learns with (the TUI's Learn
+    /// pane).
+    pub fn default_ensemble() -> Learning {
+        Learning::new(RunSettings::default_ensemble())
+    }
+
     /// Checks the settings that need no data: the learner's parameters and the run
     /// settings ([`crate::ensemble::plan::check_runs`]: roots and restarts only where they
     /// change the runs).
     pub fn check(&self) -> crate::Result<()> {
-        crate::ensemble::plan::check_runs(&self.algo, &self.roots, self.restarts, self.bootstrap)
-            .map(drop)
+        self.runs.check().map(drop)
+    }
+
+    /// The ensemble these settings run on `data` with `seed`: the score resolved for the
+    /// data, the named arcs as indices (an unknown name is an error) and, unless
+    /// `gaussian_into_discrete`, the arcs from Gaussian into discrete nodes forbidden.
+    pub fn spec(&self, data: &Dataset, seed: u64) -> crate::Result<EnsembleSpec> {
+        let names = data.names();
+        let mut constraints = Constraints {
+            forbidden: index_arcs(names, &self.forbidden)?,
+            required: index_arcs(names, &self.required)?,
+            max_parents: self.max_parents,
+        };
+        if !self.gaussian_into_discrete {
+            constraints.forbid_gaussian_into_discrete(data);
+        }
+        Ok(EnsembleSpec {
+            runs: self.runs.for_data(data)?,
+            constraints,
+            seed,
+        })
     }
 }
 
@@ -443,6 +543,16 @@ pub enum Threshold {
 impl Default for Threshold {
     fn default() -> Self {
         Threshold::Value(0.5)
+    }
+}
+
+impl std::fmt::Display for Threshold {
+    /// `auto` or the value: the text [`Threshold::parse`] reads back as this setting.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Threshold::Value(v) => write!(f, "{v}"),
+            Threshold::Auto => f.write_str("auto"),
+        }
     }
 }
 
@@ -939,7 +1049,9 @@ impl Command {
                 SplitMethod::TestFile(p) => format!("split: test rows from {p}"),
             },
             Command::SetSplit(None) => "no test split".into(),
-            Command::SetLearning(l) => format!("learning: {} with {}", l.algo.name(), l.score),
+            Command::SetLearning(l) => {
+                format!("learning: {} with {}", l.runs.algo.name(), l.runs.score)
+            }
             Command::RunLearning => "run learning".into(),
             Command::SetThreshold(Threshold::Value(t)) => format!("threshold {t:.2}"),
             Command::SetThreshold(Threshold::Auto) => "automatic threshold".into(),
@@ -964,6 +1076,100 @@ impl Command {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// A session's `learning` stays flat in RON (issue 31 §3): the run settings among the
+    /// other fields, in the stored order, the defaults filled in, a misspelt field refused
+    /// at its line; and the spec it gives is its run settings with the names as indices.
+    #[test]
+    fn learning_reads_and_writes_the_flat_stored_form() {
+        let text = "(algo: Hc(()), score: BDeu(ess: 2.0), roots: List([\"b\"]), restarts: 3, \
+                    subsets: Cover(size: 2), bootstrap: Some(4), forbidden: [(\"a\", \"b\")], \
+                    required: [], max_parents: Some(1), weighting: Score, counting: Equivalence, \
+                    gaussian_into_discrete: true)";
+        let l: Learning = crate::io_util::parse_ron("l.ron", text).unwrap();
+        assert_eq!(l.runs.restarts, 3);
+        assert_eq!(l.runs.bootstrap, Some(4));
+        assert_eq!(l.runs.roots, Roots::List(vec!["b".into()]));
+        assert_eq!(l.runs.subsets, Subsets::Cover { size: 2 });
+        assert_eq!(l.runs.score, ScoreKind::BDeu { ess: 2.0 });
+        assert_eq!(l.forbidden, vec![("a".to_string(), "b".to_string())]);
+        assert!(l.gaussian_into_discrete);
+        let written = ron::to_string(&l).unwrap();
+        assert!(
+            written.starts_with("(algo:Hc(("),
+            "flat, no nested run settings: {written}"
+        );
+        let order = [
+            "algo:",
+            "score:",
+            "roots:",
+            "restarts:",
+            "subsets:",
+            "bootstrap:",
+            "forbidden:",
+            "required:",
+            "max_parents:",
+            "weighting:",
+            "counting:",
+            "gaussian_into_discrete:",
+        ];
+        let at: Vec<usize> = order.iter().map(|f| written.find(f).unwrap()).collect();
+        assert!(at.windows(2).all(|w| w[0] < w[1]), "{written}");
+        let back: Learning = crate::io_util::parse_ron("l.ron", &written).unwrap();
+        assert_eq!(back, l);
+        // Defaults: what an old file leaves out.
+        let short: Learning =
+            crate::io_util::parse_ron("l.ron", "(algo: K2(()), score: Bic)").unwrap();
+        assert_eq!(
+            short,
+            Learning::new(crate::ensemble::RunSettings::single(
+                Algo::from_name("k2").unwrap(),
+                ScoreKind::Bic
+            ))
+        );
+        assert!(!ron::to_string(&short)
+            .unwrap()
+            .contains("gaussian_into_discrete"));
+        let e = crate::io_util::parse_ron::<Learning>(
+            "l.ron",
+            "(algo: K2(()),\n score: Bic,\n restart: 2)",
+        )
+        .unwrap_err();
+        assert_eq!(e.kind(), crate::error::ErrorKind::Parse, "{e}");
+        assert!(e.to_string().contains("l.ron:3:"), "{e}");
+        // The spec on data with nodes a, b: the forbidden arc by index, the run settings as
+        // they are (a discrete score stays itself).
+        let data = crate::data::csv::discrete_from_raw(
+            &crate::data::raw::RawCsv::parse("d.csv", "a,b\nx,y\ny,x\n".as_bytes()).unwrap(),
+            None,
+        )
+        .unwrap();
+        let spec = l.spec(&data, 7).unwrap();
+        assert_eq!(spec.runs, l.runs);
+        assert_eq!(spec.constraints.forbidden, vec![(0, 1)]);
+        assert_eq!(spec.constraints.max_parents, Some(1));
+        assert_eq!(spec.seed, 7);
+        let unknown = Learning {
+            required: vec![("a".into(), "q".into())],
+            ..l.clone()
+        };
+        assert_eq!(
+            unknown.spec(&data, 7).unwrap_err().kind(),
+            crate::error::ErrorKind::Unknown
+        );
+    }
+
+    #[test]
+    fn thresholds_print_as_they_parse() {
+        for t in [
+            Threshold::Auto,
+            Threshold::Value(0.5),
+            Threshold::Value(0.125),
+        ] {
+            assert_eq!(Threshold::parse(&t.to_string()).unwrap(), t);
+        }
+        assert_eq!(Threshold::Value(0.5).to_string(), "0.5");
+    }
 
     fn read(text: &str) -> crate::Result<Split> {
         crate::io_util::parse_ron("s.ron", text)

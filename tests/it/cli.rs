@@ -545,3 +545,100 @@ fn ensemble_progress_is_silent_with_json_and_plain_lines_in_a_log() {
     assert!(!err.contains('\r'), "{err:?}");
     assert!(err.ends_with("ensemble: 40/40 runs\n"), "{err:?}");
 }
+
+/// The settings flags `--roots`, `--score`, `--threshold`, `--cache` and `--missing` are
+/// parsed by clap into their types before any file is read (issue 31 §3): a bad value is a
+/// usage error (exit 2) naming the flag, although the data file does not exist (a read would
+/// have named it); the same command with a good value does reach the file and names it.
+#[test]
+fn bad_settings_values_are_usage_errors_before_any_file_is_read() {
+    const D: &str = "/nonexistent-bnlab-dir/data.csv";
+    const N: &str = "/nonexistent-bnlab-dir/net.bif";
+    const O: &str = "/nonexistent-bnlab-dir/out.csv";
+    let cases: &[(&[&str], &str, &str)] = &[
+        (&["ensemble", "--data", D, "--roots"], "--roots", "a,,b"),
+        (&["ensemble", "--data", D, "--score"], "--score", "bogus"),
+        (&["ensemble", "--data", D, "--score"], "--score", "bdeu:-1"),
+        (
+            &["ensemble", "--data", D, "--threshold"],
+            "--threshold",
+            "high",
+        ),
+        (
+            &["ensemble", "--data", D, "--cache"],
+            "--cache",
+            "sometimes",
+        ),
+        (
+            &["ensemble", "--data", D, "--missing"],
+            "--missing",
+            "ignore",
+        ),
+        (&["learn", "--data", D, "--score"], "--score", "bogus"),
+        (&["learn", "--data", D, "--missing"], "--missing", "ignore"),
+        (
+            &["merge", "/nonexistent-bnlab-dir/a.part", "--threshold"],
+            "--threshold",
+            "high",
+        ),
+        (
+            &["score", "--data", D, "--network", N, "--score"],
+            "--score",
+            "bogus",
+        ),
+        (
+            &["fit", "--data", D, "--network", N, "--missing"],
+            "--missing",
+            "ignore",
+        ),
+        (
+            &["discretize", "--data", D, "-o", O, "--missing"],
+            "--missing",
+            "ignore",
+        ),
+        (
+            &[
+                "evaluate",
+                "--data",
+                D,
+                "--network",
+                N,
+                "--target",
+                "x",
+                "--missing",
+            ],
+            "--missing",
+            "ignore",
+        ),
+        (
+            &["slurm", "--data", D, "--shards", "2", "--dir", O, "--cache"],
+            "--cache",
+            "sometimes",
+        ),
+    ];
+    for &(args, flag, bad) in cases {
+        let o = bnlab().args(args).arg(bad).output().unwrap();
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?} {bad}: {e}");
+        assert!(
+            e.contains(&format!("invalid value '{bad}' for '{flag} ")),
+            "{args:?} {bad}: {e}"
+        );
+        assert!(!e.contains("nonexistent-bnlab-dir"), "{args:?} {bad}: {e}");
+    }
+    // The control: a good value reads the data and fails there (exit 1, the path named).
+    let o = bnlab()
+        .args([
+            "ensemble", "--data", D, "--score", "bdeu:2", "--cache", "off",
+        ])
+        .args(["--roots", "all", "--algo", "k2", "--threshold", "auto"])
+        .args(["--missing", "drop"])
+        .output()
+        .unwrap();
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("nonexistent-bnlab-dir"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -6,7 +6,7 @@
 use std::path::{Path, PathBuf};
 
 use bnlab::data::split::stratified_folds;
-use bnlab::ensemble::{Roots, RunOptions, Subsets};
+use bnlab::ensemble::{RunOptions, RunSettings};
 use bnlab::infer::fit::Prior;
 use bnlab::infer::ConfusionMatrix;
 use bnlab::learn::Algo;
@@ -95,12 +95,10 @@ fn car_session(dir: &Path, split: Split, reversed_nodes: bool) -> PathBuf {
         truth: None,
         reference: None,
         learning: Some(Learning {
-            algo: Algo::from_name("hc").unwrap(),
-            score: ScoreKind::Bic,
-            roots: Roots::Default,
-            restarts: 1,
-            subsets: Subsets::All,
-            bootstrap: Some(4),
+            runs: RunSettings {
+                bootstrap: Some(4),
+                ..RunSettings::single(Algo::from_name("hc").unwrap(), ScoreKind::Bic)
+            },
             ..Learning::default_ensemble()
         }),
         edges: Edges::default(),

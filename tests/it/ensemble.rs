@@ -7,7 +7,7 @@ use std::sync::mpsc;
 use bnlab::data::Dataset;
 use bnlab::ensemble::{
     run_ensemble, threshold_dag, CacheMode, Counting, EnsembleSpec, Event, Outcome, Roots,
-    RunOptions, Subsets, Weighting,
+    RunOptions, RunSettings, Subsets, Weighting,
 };
 use bnlab::learn::{Algo, Constraints};
 use bnlab::network::{bif::read_bif, sample::sample};
@@ -23,12 +23,14 @@ fn data(name: &str, rows: usize, seed: u64) -> (bnlab::network::BayesNet, Datase
 
 fn spec(algo: &str, roots: Roots, restarts: usize) -> EnsembleSpec {
     EnsembleSpec {
-        algo: Algo::from_name(algo).unwrap(),
-        score: ScoreKind::Bic,
-        roots,
-        restarts,
-        bootstrap: None,
-        subsets: Subsets::All,
+        runs: RunSettings {
+            algo: Algo::from_name(algo).unwrap(),
+            score: ScoreKind::Bic,
+            roots,
+            restarts,
+            bootstrap: None,
+            subsets: Subsets::All,
+        },
         constraints: Constraints::default(),
         seed: 9,
     }
@@ -42,7 +44,7 @@ fn bits(m: &[Vec<f64>]) -> Vec<u64> {
 fn matrices_are_bit_identical_for_1_2_and_4_threads_and_any_cache_mode() {
     let (_, d) = data("child", 3000, 4);
     let mut s = spec("gs-mwst", Roots::All, 2);
-    s.bootstrap = Some(2);
+    s.runs.bootstrap = Some(2);
     let mut reference = None;
     for (threads, cache) in [
         (1, CacheMode::Shared),
@@ -125,7 +127,7 @@ fn events_report_every_run_and_cancel_keeps_none_unfinished() {
 fn decomposition_learns_on_covering_subsets_and_merges_by_pair() {
     let (net, d) = data("asia", 20_000, 5);
     let mut s = spec("gs-mwst", Roots::All, 1);
-    s.subsets = Subsets::Cover { size: 6 };
+    s.runs.subsets = Subsets::Cover { size: 6 };
     let r = run_ensemble(&d, &s, &RunOptions::default(), None, None).unwrap();
     let cover = r.plan.coverage.as_ref().unwrap();
     assert!(r.plan.subsets.len() >= 2);
@@ -284,7 +286,7 @@ fn finished_runs_are_held_as_packed_arcs_and_the_matrix_streams_them() {
     // lists per node (a Dag on 37 nodes alone held 1.8 KB of list headers).
     let (_, d) = data("alarm", 2000, 3);
     let mut s = spec("hc", Roots::Default, 3);
-    s.bootstrap = Some(2);
+    s.runs.bootstrap = Some(2);
     let r = run_ensemble(&d, &s, &RunOptions::default(), None, None).unwrap();
     assert_eq!(r.finished(), 6);
     for o in &r.outcomes {

@@ -8,7 +8,7 @@ use bnlab::data::csv::{read_discrete, write_discrete};
 use bnlab::ensemble::threshold::pair_strengths_with;
 use bnlab::ensemble::{
     auto_threshold, run_ensemble, threshold_dag_with, CacheMode, Counting, EdgeMatrix,
-    EnsembleSpec, Presence, Roots, RunOptions, Subsets, Thresholded, Weighting,
+    EnsembleSpec, Presence, Roots, RunOptions, RunSettings, Subsets, Thresholded, Weighting,
 };
 use bnlab::learn::{Algo, Constraints};
 use bnlab::network::compare::{compare, Comparison};
@@ -44,12 +44,14 @@ fn expected(csv: &Path, threshold: Option<f64>, presence: Presence, truth: bool)
     let required = vec![arc(&names, "smoke", "lung")];
     let forbidden = vec![arc(&names, "either", "xray")];
     let spec = EnsembleSpec {
-        algo: Algo::from_name("hc").unwrap(),
-        score: ScoreKind::Bic,
-        roots: Roots::Default,
-        restarts: 1,
-        bootstrap: Some(BOOTSTRAP),
-        subsets: Subsets::All,
+        runs: RunSettings {
+            algo: Algo::from_name("hc").unwrap(),
+            score: ScoreKind::Bic,
+            roots: Roots::Default,
+            restarts: 1,
+            bootstrap: Some(BOOTSTRAP),
+            subsets: Subsets::All,
+        },
         constraints: Constraints {
             forbidden: forbidden.clone(),
             required: required.clone(),

@@ -10,8 +10,8 @@ use rand::SeedableRng;
 
 use bnlab::data::dataset::Dataset;
 use bnlab::ensemble::{
-    run_ensemble, threshold_dag_with, Counting, EnsembleSpec, Presence, Roots, RunOptions, Subsets,
-    Weighting,
+    run_ensemble, threshold_dag_with, Counting, EnsembleSpec, Presence, Roots, RunOptions,
+    RunSettings, Subsets, Weighting,
 };
 use bnlab::learn::exact::ExactParams;
 use bnlab::learn::gs_mwst::GsMwstParams;
@@ -287,32 +287,38 @@ fn ensembles_and_the_threshold_are_column_order_invariant() {
     let names = data.names().to_vec();
     let specs = [
         EnsembleSpec {
-            algo: Algo::GsMwst(GsMwstParams::default()),
-            score: ScoreKind::Bic,
-            roots: Roots::All,
-            restarts: 2,
-            bootstrap: None,
-            subsets: Subsets::All,
+            runs: RunSettings {
+                algo: Algo::GsMwst(GsMwstParams::default()),
+                score: ScoreKind::Bic,
+                roots: Roots::All,
+                restarts: 2,
+                bootstrap: None,
+                subsets: Subsets::All,
+            },
             constraints: Constraints::default(),
             seed: 5,
         },
         EnsembleSpec {
-            algo: Algo::Hc(HcParams::default()),
-            score: ScoreKind::Bic,
-            roots: Roots::Default,
-            restarts: 2,
-            bootstrap: Some(3),
-            subsets: Subsets::Cover { size: 6 },
+            runs: RunSettings {
+                algo: Algo::Hc(HcParams::default()),
+                score: ScoreKind::Bic,
+                roots: Roots::Default,
+                restarts: 2,
+                bootstrap: Some(3),
+                subsets: Subsets::Cover { size: 6 },
+            },
             constraints: Constraints::default(),
             seed: 6,
         },
         EnsembleSpec {
-            algo: Algo::K2(K2Params::default()),
-            score: ScoreKind::BDeu { ess: 1.0 },
-            roots: Roots::All,
-            restarts: 2,
-            bootstrap: None,
-            subsets: Subsets::All,
+            runs: RunSettings {
+                algo: Algo::K2(K2Params::default()),
+                score: ScoreKind::BDeu { ess: 1.0 },
+                roots: Roots::All,
+                restarts: 2,
+                bootstrap: None,
+                subsets: Subsets::All,
+            },
             constraints: Constraints::default(),
             seed: 7,
         },
@@ -340,7 +346,7 @@ fn ensembles_and_the_threshold_are_column_order_invariant() {
         let base = run(&data);
         for perm in permutations(names.len(), 77) {
             let pd = data.select_nodes(&perm);
-            assert!(run(&pd) == base, "{} perm {perm:?}", spec.algo.name());
+            assert!(run(&pd) == base, "{} perm {perm:?}", spec.runs.algo.name());
         }
     }
 }

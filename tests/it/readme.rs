@@ -348,18 +348,18 @@ fn example_sessions_table_matches_the_session_files() {
         let text = row(name);
         let l = s.learning.as_ref().unwrap();
         let mut claims: Vec<String> = Vec::new();
-        match &l.algo {
+        match &l.runs.algo {
             Algo::GsMwst(_) => claims.push("GS+MWST".into()),
             Algo::Hc(_) => claims.push("hill climbing".into()),
             other => panic!("{name}: the table has no wording for {other:?}"),
         }
-        if l.roots == Roots::All {
+        if l.runs.roots == Roots::All {
             claims.push("every root".into());
         }
-        if let Some(b) = l.bootstrap {
+        if let Some(b) = l.runs.bootstrap {
             claims.push(format!("{b} bootstrap resamples"));
         }
-        match &l.subsets {
+        match &l.runs.subsets {
             Subsets::All => {}
             Subsets::Cover { size } => {
                 let k = bnlab::ensemble::decompose::cover(s.nodes.len(), *size)

@@ -371,8 +371,8 @@ fn report_of_a_200_node_session() {
     let data = bnlab::network::sample::sample(&net, 1000, 6).unwrap();
     bnlab::data::csv::write_discrete_file(&data, dir.path().join("data.csv")).unwrap();
     let mut learning = Learning::default_ensemble();
-    learning.algo = bnlab::learn::Algo::from_name("mwst").unwrap();
-    learning.restarts = 1;
+    learning.runs.algo = bnlab::learn::Algo::from_name("mwst").unwrap();
+    learning.runs.restarts = 1;
     let s = bnlab::session::Session {
         version: bnlab::session::VERSION,
         name: "random200".into(),

@@ -348,7 +348,7 @@ fn presence_field_selects_the_threshold_rule() {
     assert_eq!(s.edges.presence, Presence::Directed);
     assert_eq!(s.version, session::VERSION);
     // Version 1's GsMwst was the pruned-forest start.
-    match &s.learning.as_ref().unwrap().algo {
+    match &s.learning.as_ref().unwrap().runs.algo {
         bnlab::learn::Algo::GsMwst(p) => assert!(p.forest),
         other => panic!("{other:?}"),
     }
@@ -499,7 +499,7 @@ fn pc_colliders_load_from_a_session_and_default_to_majority() {
     ];
     for (algo, colliders, alpha) in cases {
         let s = session::parse("car.ron", &text.replace(gs, &format!("algo: {algo},"))).unwrap();
-        match &s.learning.as_ref().unwrap().algo {
+        match &s.learning.as_ref().unwrap().runs.algo {
             Algo::Pc(PcParams {
                 colliders: c,
                 alpha: a,
@@ -536,7 +536,7 @@ fn a_boss_session_loads_learns_and_replays() {
     ] {
         let s = session::parse("car.ron", &text.replace(gs, &format!("algo: {algo},"))).unwrap();
         assert_eq!(
-            s.learning.as_ref().unwrap().algo,
+            s.learning.as_ref().unwrap().runs.algo,
             Algo::Boss(want),
             "{algo}"
         );
@@ -587,7 +587,7 @@ fn hc_sessions_without_the_escape_field_replay_the_plain_climb() {
         escape: false,
         ..HcParams::default()
     });
-    assert_eq!(old.learning.as_ref().unwrap().algo, plain);
+    assert_eq!(old.learning.as_ref().unwrap().runs.algo, plain);
     let written = bnlab::session::io::to_ron(&old).unwrap();
     assert!(written.contains("escape: false"), "{written}");
     assert_eq!(session::parse("alarm.ron", &written).unwrap(), old);
@@ -596,7 +596,7 @@ fn hc_sessions_without_the_escape_field_replay_the_plain_climb() {
     assert_eq!(new, Algo::Hc(HcParams::default()));
     assert!(HcParams::default().escape);
     let mut s = old.clone();
-    s.learning.as_mut().unwrap().algo = new.clone();
+    s.learning.as_mut().unwrap().runs.algo = new.clone();
     let written = bnlab::session::io::to_ron(&s).unwrap();
     assert!(written.contains("escape: true"), "{written}");
     assert_eq!(
@@ -604,6 +604,7 @@ fn hc_sessions_without_the_escape_field_replay_the_plain_climb() {
             .unwrap()
             .learning
             .unwrap()
+            .runs
             .algo,
         new
     );

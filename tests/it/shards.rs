@@ -8,7 +8,8 @@ use bnlab::data::Dataset;
 use bnlab::ensemble::merge::merge_parts;
 use bnlab::ensemble::part::{run_shard, Part, Shard};
 use bnlab::ensemble::{
-    run_ensemble, Counting, EnsembleSpec, Outcome, Roots, RunOptions, Subsets, Weighting,
+    run_ensemble, Counting, EnsembleSpec, Outcome, Roots, RunOptions, RunSettings, Subsets,
+    Weighting,
 };
 use bnlab::learn::{Algo, Constraints};
 use bnlab::network::{bif::read_bif, sample::sample};
@@ -23,12 +24,14 @@ fn data(name: &str, rows: usize, seed: u64) -> Dataset {
 
 fn spec(algo: &str, roots: Roots, restarts: usize, bootstrap: Option<usize>) -> EnsembleSpec {
     EnsembleSpec {
-        algo: Algo::from_name(algo).unwrap(),
-        score: ScoreKind::Bic,
-        roots,
-        restarts,
-        bootstrap,
-        subsets: Subsets::All,
+        runs: RunSettings {
+            algo: Algo::from_name(algo).unwrap(),
+            score: ScoreKind::Bic,
+            roots,
+            restarts,
+            bootstrap,
+            subsets: Subsets::All,
+        },
         constraints: Constraints::default(),
         seed: 9,
     }
@@ -102,7 +105,7 @@ fn parts(d: &Dataset, s: &EnsembleSpec, count: usize, threads: usize) -> Vec<(St
 fn merged_parts_give_the_single_machine_matrix_bit_for_bit() {
     let asia = data("asia", 1500, 5);
     let mut cover = spec("hc", Roots::Default, 2, Some(2));
-    cover.subsets = Subsets::Cover { size: 4 };
+    cover.runs.subsets = Subsets::Cover { size: 4 };
     let cases = [
         (
             "gs-mwst roots x restarts x bootstrap",

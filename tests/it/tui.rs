@@ -8,7 +8,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
 use std::sync::mpsc::channel;
 
-use bnlab::ensemble::{EdgeMatrix, Roots, RunOptions, Subsets};
+use bnlab::ensemble::{EdgeMatrix, Roots, RunOptions, RunSettings, Subsets};
 use bnlab::learn::Algo;
 use bnlab::network::bif::read_bif;
 use bnlab::prep::spec::{Columns, Discretize, NodeKind, NodeSpec};
@@ -98,12 +98,10 @@ fn fixture(dir: &Path, with_level: bool) -> PathBuf {
         ),
         reference: None,
         learning: Some(Learning {
-            algo: Algo::from_name("hc").unwrap(),
-            score: ScoreKind::Bic,
-            roots: Roots::Default,
-            restarts: 1,
-            subsets: Subsets::All,
-            bootstrap: Some(8),
+            runs: RunSettings {
+                bootstrap: Some(8),
+                ..RunSettings::single(Algo::from_name("hc").unwrap(), ScoreKind::Bic)
+            },
             forbidden: vec![],
             required: vec![],
             max_parents: None,
@@ -411,15 +409,15 @@ fn panes_help_and_cancel() {
     update(&mut app, Action::Down);
     update(&mut app, Action::Less);
     let d = app.learn.draft.clone().unwrap();
-    assert_eq!(d.algo.name(), "tabu");
-    assert_eq!(d.score, ScoreKind::Aic);
-    assert_eq!(d.roots, Roots::All);
-    assert_eq!(d.restarts, 2);
-    assert_eq!(d.bootstrap, None);
-    assert_eq!(d.subsets, Subsets::Cover { size: 11 });
+    assert_eq!(d.runs.algo.name(), "tabu");
+    assert_eq!(d.runs.score, ScoreKind::Aic);
+    assert_eq!(d.runs.roots, Roots::All);
+    assert_eq!(d.runs.restarts, 2);
+    assert_eq!(d.runs.bootstrap, None);
+    assert_eq!(d.runs.subsets, Subsets::Cover { size: 11 });
     assert_eq!(app.learn.threads, 1);
     assert_eq!(
-        app.session.learning.as_ref().unwrap().algo.name(),
+        app.session.learning.as_ref().unwrap().runs.algo.name(),
         "hc",
         "draft only"
     );
@@ -430,13 +428,16 @@ fn panes_help_and_cancel() {
         m.contains("--roots applies to mwst, k2, gs-mwst only, not tabu"),
         "{m}"
     );
-    assert_eq!(app.session.learning.as_ref().unwrap().algo.name(), "hc");
+    assert_eq!(
+        app.session.learning.as_ref().unwrap().runs.algo.name(),
+        "hc"
+    );
     assert!(app.running.is_empty());
     for _ in 0..4 {
         update(&mut app, Action::Up); // threads -> roots
     }
     update(&mut app, Action::Right);
-    assert_eq!(app.learn.draft.as_ref().unwrap().roots, Roots::Default);
+    assert_eq!(app.learn.draft.as_ref().unwrap().runs.roots, Roots::Default);
     update(&mut app, Action::Apply);
     assert!(matches!(
         app.session.history[app.session.history.len() - 2].command,
@@ -2056,8 +2057,8 @@ fn cancel_then_save_replays_exactly_the_finished_runs() {
     let dir = tempfile::tempdir().unwrap();
     let mut app = opened(dir.path(), false);
     let mut l = app.session.learning.clone().unwrap();
-    l.restarts = 10;
-    l.bootstrap = Some(100);
+    l.runs.restarts = 10;
+    l.runs.bootstrap = Some(100);
     app.learn.draft = Some(l);
     update(&mut app, Action::Goto(Pane::Learn));
     update(&mut app, Action::Apply);
@@ -2317,7 +2318,7 @@ fn a_new_session_with_data_defaults_to_an_ensemble() {
     let l = app.learning_draft();
     assert_eq!(l, bnlab::session::model::Learning::default_ensemble());
     assert_eq!(
-        (l.algo.name(), &l.roots, l.restarts),
+        (l.runs.algo.name(), &l.runs.roots, l.runs.restarts),
         ("boss", &Roots::Default, 10)
     );
     update(&mut app, Action::Goto(Pane::Learn));
@@ -2335,42 +2336,45 @@ fn a_new_session_with_data_defaults_to_an_ensemble() {
     );
     // A learner without roots gets bootstrap resamples instead of a single run.
     app.learn.field = 0; // the algorithm
-    while app.learning_draft().algo.name() != "hc" {
+    while app.learning_draft().runs.algo.name() != "hc" {
         update(&mut app, Action::More);
     }
     let l = app.learning_draft();
     assert_eq!(
-        l.bootstrap,
+        l.runs.bootstrap,
         Some(bnlab::tui::update::DEFAULT_BOOTSTRAP),
         "{l:?}"
     );
     // GS+MWST takes a root: from a single-run plan, every root, one run each.
     let mut single = app.learning_draft();
-    single.algo = Algo::from_name("tabu").unwrap(); // the learner before gs-mwst
-    (single.restarts, single.bootstrap) = (1, None);
+    single.runs.algo = Algo::from_name("tabu").unwrap(); // the learner before gs-mwst
+    (single.runs.restarts, single.runs.bootstrap) = (1, None);
     app.learn.draft = Some(single);
     update(&mut app, Action::More);
     let l = app.learning_draft();
-    assert_eq!((&l.roots, l.restarts, l.bootstrap), (&Roots::All, 1, None));
+    assert_eq!(
+        (&l.runs.roots, l.runs.restarts, l.runs.bootstrap),
+        (&Roots::All, 1, None)
+    );
     // Back at BOSS from a single-run plan: the default ensemble's ten runs again.
     let mut single = l.clone();
-    single.algo = Algo::from_name("ges").unwrap(); // the learner before boss
-    single.roots = Roots::Default;
-    single.bootstrap = None;
+    single.runs.algo = Algo::from_name("ges").unwrap(); // the learner before boss
+    single.runs.roots = Roots::Default;
+    single.runs.bootstrap = None;
     app.learn.draft = Some(single);
-    while app.learning_draft().algo.name() != "boss" {
+    while app.learning_draft().runs.algo.name() != "boss" {
         update(&mut app, Action::More);
     }
     let l = app.learning_draft();
-    assert_eq!((l.restarts, l.bootstrap), (10, None), "{l:?}");
+    assert_eq!((l.runs.restarts, l.runs.bootstrap), (10, None), "{l:?}");
     // Settings the user chose are kept: with restarts, no resamples are added.
     let mut chosen = l.clone();
-    chosen.bootstrap = None;
-    chosen.restarts = 4;
-    chosen.algo = Algo::from_name("tabu").unwrap();
+    chosen.runs.bootstrap = None;
+    chosen.runs.restarts = 4;
+    chosen.runs.algo = Algo::from_name("tabu").unwrap();
     app.learn.draft = Some(chosen);
     update(&mut app, Action::More); // the next algorithm after tabu
-    assert_eq!(app.learning_draft().bootstrap, None);
+    assert_eq!(app.learning_draft().runs.bootstrap, None);
 }
 
 /// The modules of `src/tui` that one file imports: `use`d or named in a path

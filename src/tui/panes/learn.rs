@@ -17,7 +17,7 @@ use crate::tui::app::{App, LearnField, LearnProgress};
 fn value(app: &App, field: LearnField) -> String {
     let l = app.learning_draft();
     match field {
-        LearnField::Algo => l.algo.name().into(),
+        LearnField::Algo => l.runs.algo.name().into(),
         LearnField::Score => {
             // On data with Gaussian nodes bic, aic and ll are their conditional Gaussian
             // versions (`ScoreKind::for_data`): say so.
@@ -26,21 +26,27 @@ fn value(app: &App, field: LearnField) -> String {
                 .prepared
                 .as_ref()
                 .is_some_and(|p| p.prep.data.has_gaussian());
-            match l.score.for_gaussian().filter(|k| gaussian && *k != l.score) {
-                Some(k) => format!("{} ({k})", l.score),
-                None => l.score.to_string(),
+            match l
+                .runs
+                .score
+                .for_gaussian()
+                .filter(|k| gaussian && *k != l.runs.score)
+            {
+                Some(k) => format!("{} ({k})", l.runs.score),
+                None => l.runs.score.to_string(),
             }
         }
-        LearnField::Roots => match &l.roots {
+        LearnField::Roots => match &l.runs.roots {
             Roots::Default => "default".into(),
             Roots::All => "all nodes".into(),
             Roots::List(v) => format!("{} listed", v.len()),
         },
-        LearnField::Restarts => l.restarts.to_string(),
+        LearnField::Restarts => l.runs.restarts.to_string(),
         LearnField::Bootstrap => l
+            .runs
             .bootstrap
             .map_or("none".into(), |b| format!("{b} resamples")),
-        LearnField::Subsets => match &l.subsets {
+        LearnField::Subsets => match &l.runs.subsets {
             Subsets::All => "all nodes".into(),
             Subsets::Cover { size } => format!("cover, size {size}"),
             Subsets::Manual(v) => format!("{} manual", v.len()),
@@ -123,12 +129,7 @@ pub fn planned_runs(app: &App) -> Option<(usize, usize, Option<f64>)> {
     let data = &prepared.prep.data;
     let l = app.learning_draft();
     let spec = crate::ensemble::EnsembleSpec {
-        algo: l.algo.clone(),
-        score: l.score.for_data(data).ok()?,
-        roots: l.roots.clone(),
-        restarts: l.restarts,
-        bootstrap: l.bootstrap,
-        subsets: l.subsets.clone(),
+        runs: l.runs.for_data(data).ok()?,
         constraints: Default::default(),
         seed: app.session.seed,
     };

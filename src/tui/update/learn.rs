@@ -21,10 +21,10 @@ pub const DEFAULT_BOOTSTRAP: usize = 20;
 
 /// Whether the settings plan a single run (the edge matrix would be all 0 % or 100 %).
 fn single_run(l: &Learning) -> bool {
-    (l.roots == Roots::Default || !crate::ensemble::plan::takes_root(&l.algo))
-        && l.restarts <= 1
-        && l.bootstrap.is_none()
-        && l.subsets == Subsets::All
+    (l.runs.roots == Roots::Default || !crate::ensemble::plan::takes_root(&l.runs.algo))
+        && l.runs.restarts <= 1
+        && l.runs.bootstrap.is_none()
+        && l.runs.subsets == Subsets::All
 }
 
 /// Makes a single-run plan an ensemble, as an ensemble tool should default to: the default
@@ -35,12 +35,12 @@ fn ensemble_default(l: &mut Learning) {
         return;
     }
     let default = Learning::default_ensemble();
-    if l.algo.name() == default.algo.name() {
-        l.restarts = default.restarts;
-    } else if crate::ensemble::plan::takes_root(&l.algo) {
-        l.roots = Roots::All;
+    if l.runs.algo.name() == default.runs.algo.name() {
+        l.runs.restarts = default.runs.restarts;
+    } else if crate::ensemble::plan::takes_root(&l.runs.algo) {
+        l.runs.roots = Roots::All;
     } else {
-        l.bootstrap = Some(DEFAULT_BOOTSTRAP);
+        l.runs.bootstrap = Some(DEFAULT_BOOTSTRAP);
     }
 }
 
@@ -72,20 +72,28 @@ fn change_learning(app: &mut App, up: bool) {
             let learners = &crate::learn::LEARNERS;
             let i = learners
                 .iter()
-                .position(|x| x.name() == l.algo.name())
+                .position(|x| x.name() == l.runs.algo.name())
                 .unwrap_or(0);
-            l.algo = learners[step_index(i, learners.len(), up)].defaults();
+            l.runs.algo = learners[step_index(i, learners.len(), up)].defaults();
             // nb / tan classify the session's evaluation target.
             if let Some(t) = crate::session::compute::target(&app.session) {
-                l.algo.set_class_target(&t);
+                l.runs.algo.set_class_target(&t);
             }
             // Settings the new learner does not take go back to their defaults (the plan
             // would be refused otherwise; `learn::options`).
-            if !l.algo.accepts(crate::learn::options::Opt::EnsembleRoots) {
-                l.roots = Roots::Default;
+            if !l
+                .runs
+                .algo
+                .accepts(crate::learn::options::Opt::EnsembleRoots)
+            {
+                l.runs.roots = Roots::Default;
             }
-            if !l.algo.accepts(crate::learn::options::Opt::EnsembleRestarts) {
-                l.restarts = 1;
+            if !l
+                .runs
+                .algo
+                .accepts(crate::learn::options::Opt::EnsembleRestarts)
+            {
+                l.runs.restarts = 1;
             }
             // A learner without roots would otherwise plan a single run.
             ensemble_default(&mut l);
@@ -93,21 +101,21 @@ fn change_learning(app: &mut App, up: bool) {
         LearnField::Score => {
             let i = SCORES
                 .iter()
-                .position(|s| std::mem::discriminant(s) == std::mem::discriminant(&l.score))
+                .position(|s| std::mem::discriminant(s) == std::mem::discriminant(&l.runs.score))
                 .unwrap_or(0);
-            l.score = SCORES[step_index(i, SCORES.len(), up)];
+            l.runs.score = SCORES[step_index(i, SCORES.len(), up)];
         }
         LearnField::Roots => {
-            l.roots = match l.roots {
+            l.runs.roots = match l.runs.roots {
                 Roots::Default => Roots::All,
                 _ => Roots::Default,
             }
         }
         LearnField::Restarts => {
-            l.restarts = if up {
-                l.restarts + 1
+            l.runs.restarts = if up {
+                l.runs.restarts + 1
             } else {
-                l.restarts.saturating_sub(1).max(1)
+                l.runs.restarts.saturating_sub(1).max(1)
             }
         }
         LearnField::Bootstrap => {
@@ -115,17 +123,17 @@ fn change_learning(app: &mut App, up: bool) {
             // An unlisted value steps to None (down) or 10 (up).
             let i = B
                 .iter()
-                .position(|x| *x == l.bootstrap)
+                .position(|x| *x == l.runs.bootstrap)
                 .unwrap_or(if up { 0 } else { 1 });
-            l.bootstrap = B[step_index(i, B.len(), up)];
+            l.runs.bootstrap = B[step_index(i, B.len(), up)];
         }
         LearnField::Subsets => {
             // All, Cover(n-1), ..., Cover(3), All ...
             let sizes: Vec<Subsets> = std::iter::once(Subsets::All)
                 .chain((3..n).rev().map(|size| Subsets::Cover { size }))
                 .collect();
-            let i = sizes.iter().position(|x| *x == l.subsets).unwrap_or(0);
-            l.subsets = sizes[step_index(i, sizes.len(), up)].clone();
+            let i = sizes.iter().position(|x| *x == l.runs.subsets).unwrap_or(0);
+            l.runs.subsets = sizes[step_index(i, sizes.len(), up)].clone();
         }
         LearnField::Threads => {}
     }

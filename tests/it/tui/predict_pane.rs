@@ -227,25 +227,25 @@ fn a_learner_without_roots_drops_the_roots_setting() {
     let field = |f: LearnField| LearnField::ALL.iter().position(|x| *x == f).unwrap();
     // gs-mwst from every root, 3 restarts.
     app.learn.field = field(LearnField::Algo);
-    while app.learning_draft().algo.name() != "gs-mwst" {
+    while app.learning_draft().runs.algo.name() != "gs-mwst" {
         update(&mut app, Action::More);
     }
     app.learn.field = field(LearnField::Roots);
-    if app.learning_draft().roots == Roots::Default {
+    if app.learning_draft().runs.roots == Roots::Default {
         update(&mut app, Action::More);
     }
     app.learn.field = field(LearnField::Restarts);
     update(&mut app, Action::More);
     update(&mut app, Action::More);
     let l = app.learning_draft();
-    assert_eq!((l.roots.clone(), l.restarts), (Roots::All, 3));
+    assert_eq!((l.runs.roots.clone(), l.runs.restarts), (Roots::All, 3));
     // pc takes neither.
     app.learn.field = field(LearnField::Algo);
-    while app.learning_draft().algo.name() != "pc" {
+    while app.learning_draft().runs.algo.name() != "pc" {
         update(&mut app, Action::More);
     }
     let l = app.learning_draft();
-    assert_eq!((l.roots, l.restarts), (Roots::Default, 1));
+    assert_eq!((l.runs.roots, l.runs.restarts), (Roots::Default, 1));
     update(&mut app, Action::Apply);
     assert!(!message(&app).contains("applies to"), "{}", message(&app));
     assert!(

@@ -14,7 +14,7 @@
 
 use std::sync::mpsc::Receiver;
 
-use bnlab::ensemble::Event;
+use bnlab::ensemble::{Event, RunSettings};
 use bnlab::session::model::{Results, Stage};
 use bnlab::tui::action::{JobKind, JobOutput};
 use rand::Rng;
@@ -91,12 +91,10 @@ fn car_session(dir: &Path) -> PathBuf {
                 .to_string(),
         ),
         learning: Some(Learning {
-            algo: Algo::from_name("hc").unwrap(),
-            score: ScoreKind::Bic,
-            roots: Roots::Default,
-            restarts: 1,
-            subsets: Subsets::All,
-            bootstrap: Some(4),
+            runs: RunSettings {
+                bootstrap: Some(4),
+                ..RunSettings::single(Algo::from_name("hc").unwrap(), ScoreKind::Bic)
+            },
             forbidden: vec![],
             required: vec![],
             max_parents: Some(2),
@@ -135,7 +133,7 @@ fn clg_session(dir: &Path) -> PathBuf {
     );
     s.split.as_mut().unwrap().method = SplitMethod::PerState(50);
     let l = s.learning.as_mut().unwrap();
-    l.restarts = 4;
+    l.runs.restarts = 4;
     l.max_parents = Some(2);
     s.results = None;
     let path = dir.join("clg.ron");

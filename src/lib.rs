@@ -17,10 +17,11 @@
 //! | [`learn`] | structure learners behind one interface |
 //! | [`prep`] | per-node preparation of continuous data: PCA, discretizers, soft weights |
 //! | [`infer`] | parameter fitting, exact inference, classification, confusion matrices |
-//! | [`ensemble`] | run plans, the deterministic parallel run engine, edge matrices, decomposition, threshold, shards, part files, merge, SLURM job directories |
+//! | [`ensemble`] | run plans, the deterministic parallel run engine, edge matrices, decomposition, threshold |
 //! | [`experiment`] | the thesis experiments as markdown / JSON tables |
 //! | [`figure`] | SVG figures: the DAG (from `network::draw`'s layout), edge and confusion heat maps, node plots |
-//! | [`session`] | the session model, commands, compute stages, replay, RON io, sharded learning |
+//! | [`session`] | the session model, commands, compute stages, replay, RON io |
+//! | [`shard`] | an ensemble split over machines: shards, part files, merge, SLURM job directories, a session's learning as shards |
 //! | [`report`] | `bnlab report`: a session as one self-contained HTML page, and its figures as SVG files |
 //! | [`io_util`] | safe output writes (atomic, devices, symlinks), bounded input reads |
 //! | [`limits`] | the memory budget large requests are checked against |
@@ -45,6 +46,7 @@ pub mod report;
 pub mod rng;
 pub mod score;
 pub mod session;
+pub mod shard;
 #[cfg(feature = "tui")]
 pub mod tui;
 

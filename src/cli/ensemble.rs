@@ -5,7 +5,6 @@
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 
-use bnlab::ensemble::part::{self, Shard};
 use bnlab::ensemble::threshold::dot_with_shares;
 use bnlab::ensemble::{
     run_ensemble, CacheMode, Counting, EdgeMatrix, EnsembleSpec, Event, Presence, Roots,
@@ -20,7 +19,7 @@ use bnlab::session::model::Threshold;
 use bnlab::{Error, Result};
 
 use super::learner::{push_opt, LearnerArgs};
-use super::output::{out, outln, print_json, truth_lines, RunProgress};
+use super::output::{out, outln, print_json, progress_thread, truth_lines};
 
 /// Arguments of `ensemble`.
 #[derive(clap::Args, Debug)]
@@ -242,20 +241,18 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
             .as_deref()
             .expect("clap: --shard requires --part-out");
         let data_sha = compute::file_sha256(&a.data)?;
-        return run_shard(
-            &data,
-            &spec,
-            &data_sha,
-            &serde_json::Value::Null,
-            &a.data.display().to_string(),
-            shard,
-            part_out,
-            &options,
-            json,
-        );
+        let src = bnlab::shard::ShardSource {
+            data: &data,
+            spec: &spec,
+            data_sha256: &data_sha,
+            preparation: &serde_json::Value::Null,
+            source: &a.data.display().to_string(),
+        };
+        let shard = bnlab::shard::Shard::from_arg(shard)?;
+        return super::shard::run_shard(&src, shard, part_out, &options, json);
     }
     let (tx, rx) = mpsc::channel::<Event>();
-    let progress = progress_thread(rx, json, None);
+    let progress = progress_thread(rx, json);
     let result = run_ensemble(&data, &spec, &options, Some(tx), None);
     let _ = progress.join();
     let result = result?;
@@ -299,161 +296,6 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
         },
         json,
     )
-}
-
-/// The progress of a running ensemble on stderr: a bar on a terminal, a plain line every few
-/// seconds when stderr is a log file (see [`RunProgress`]), nothing with `--json`. With
-/// `log`, every finished or failed run is also appended as `{"i": run}` to that file (a
-/// shard's progress file, which `bnlab merge --status` reads).
-pub fn progress_thread(
-    rx: mpsc::Receiver<Event>,
-    json: bool,
-    log: Option<std::fs::File>,
-) -> std::thread::JoinHandle<()> {
-    let mut report = RunProgress::new("ensemble", json);
-    let show = report.terminal();
-    std::thread::spawn(move || {
-        use std::io::Write as _;
-        let mut log = log;
-        let mut bar: Option<indicatif::ProgressBar> = None;
-        let mut done = 0u64;
-        for e in rx {
-            if !show {
-                match &e {
-                    Event::Planned { runs } => report.planned(*runs),
-                    Event::Finished { .. } | Event::Failed { .. } => report.ended(),
-                    _ => {}
-                }
-            }
-            match &e {
-                Event::Finished { run, .. } | Event::Failed { run, .. } => {
-                    if let Some(f) = &mut log {
-                        // Progress only: a failed write loses a status line, never a result.
-                        let _ = writeln!(f, "{{\"i\":{run}}}");
-                    }
-                }
-                _ => {}
-            }
-            match e {
-                Event::Planned { runs } if show => {
-                    let b = indicatif::ProgressBar::new(runs as u64);
-                    b.set_style(
-                        indicatif::ProgressStyle::with_template(
-                            "{bar:40} {pos}/{len} runs  {per_sec}  eta {eta}  {msg}",
-                        )
-                        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-                    );
-                    bar = Some(b);
-                }
-                Event::Finished { score, .. } => {
-                    done += 1;
-                    if let Some(b) = &bar {
-                        b.set_position(done);
-                        b.set_message(format!("last score {score:.1}"));
-                    }
-                }
-                Event::Failed { run, error } => {
-                    done += 1;
-                    if let Some(b) = &bar {
-                        b.set_position(done);
-                        b.println(format!("run {run} failed: {error}"));
-                    }
-                }
-                _ => {}
-            }
-        }
-        if let Some(b) = bar {
-            b.finish_and_clear();
-        } else {
-            report.finish();
-        }
-    })
-}
-
-/// Parses `--shard`: `K/N`, or `auto` from the SLURM array variables.
-pub fn parse_shard(text: &str) -> Result<Shard> {
-    if text == "auto" {
-        Shard::from_slurm(|k| std::env::var(k).ok())
-    } else {
-        Shard::parse(text)
-    }
-}
-
-/// Runs one shard and writes its part (shared by `ensemble --shard` and `replay --shard`).
-#[allow(clippy::too_many_arguments)]
-pub fn run_shard(
-    data: &bnlab::data::dataset::Dataset,
-    spec: &EnsembleSpec,
-    data_sha256: &str,
-    preparation: &serde_json::Value,
-    source: &str,
-    shard: &str,
-    part_out: &Path,
-    options: &RunOptions,
-    json: bool,
-) -> Result<()> {
-    use std::io::Write as _;
-    let shard = parse_shard(shard)?;
-    let header = part::shard_header(data, spec, data_sha256, preparation, source, shard)?;
-    if let Some(dir) = part_out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    }
-    // The progress file: the header, then a line per run as it ends.
-    let partial = part::partial_path(part_out);
-    let mut log = std::fs::File::create(&partial).map_err(|e| Error::io(&partial, e))?;
-    let head = serde_json::to_string(&serde_json::json!({
-        "shard": shard,
-        "runs": shard.runs(header.runs).len(),
-        "job": std::env::var("SLURM_ARRAY_JOB_ID").ok(),
-        "host": std::env::var("SLURMD_NODENAME").ok(),
-    }))
-    .unwrap_or_default();
-    writeln!(log, "{head}").map_err(|e| Error::io(&partial, e))?;
-    let (tx, rx) = mpsc::channel::<Event>();
-    let progress = progress_thread(rx, json, Some(log));
-    let ran = part::run_shard(
-        data,
-        spec,
-        data_sha256,
-        preparation,
-        source,
-        shard,
-        options,
-        Some(tx),
-        None,
-    );
-    let _ = progress.join();
-    let (part, result) = ran?;
-    part.write(part_out, &result)?;
-    let _ = std::fs::remove_file(&partial);
-    let finished = part
-        .runs
-        .iter()
-        .filter(|r| matches!(r.outcome, bnlab::ensemble::Outcome::Done { .. }))
-        .count();
-    if json {
-        print_json(&serde_json::json!({
-            "shard": [shard.index, shard.count],
-            "runs": part.runs.len(),
-            "finished": finished,
-            "plan_runs": part.header.runs,
-            "part": part_out.display().to_string(),
-            "fingerprint": part.header.fingerprint.combined(),
-            "seconds": result.seconds,
-        }))?;
-    } else {
-        outln!(
-            "shard {}/{}: {} of {} runs ({} finished) in {:.2} s -> {}",
-            shard.index,
-            shard.count,
-            part.runs.len(),
-            part.header.runs,
-            finished,
-            result.seconds,
-            part_out.display()
-        );
-    }
-    Ok(())
 }
 
 /// A matrix and what to say about it.

@@ -3,11 +3,12 @@
 
 use std::path::{Path, PathBuf};
 
-use bnlab::ensemble::merge::{list, merge_parts, Merged};
-use bnlab::ensemble::part::{read_times, Part};
-use bnlab::ensemble::slurm::{self as job, ShardState, SlurmJob};
 use bnlab::network::bif;
-use bnlab::session::{self, distributed};
+use bnlab::session;
+use bnlab::shard::merge::{list, merge_parts, Merged};
+use bnlab::shard::part::{read_times, Part};
+use bnlab::shard::session as shard_session;
+use bnlab::shard::slurm::{self as job, ShardState, SlurmJob};
 use bnlab::{Error, Result};
 
 use super::ensemble::{report, OutputArgs, Summary};
@@ -177,7 +178,7 @@ fn read_parts(a: &MergeArgs) -> Result<(Vec<(String, Part)>, Vec<(String, String
 fn into_session(a: &MergeArgs, path: &Path, merged: &mut Merged, json: bool) -> Result<()> {
     let s = session::load(path)?;
     let base = bnlab::session::compute::session_base(path);
-    let computed = distributed::compute_merged(&s, &base, merged, a.allow_partial)?;
+    let computed = shard_session::compute_merged(&s, &base, merged, a.allow_partial)?;
     for w in &computed.warnings {
         eprintln!("warning: {w}");
     }

@@ -23,6 +23,7 @@ mod replay;
 mod report;
 mod sample;
 mod score;
+mod shard;
 mod show;
 mod slurm;
 #[cfg(feature = "tui")]

@@ -286,6 +286,63 @@ impl RunProgress {
     }
 }
 
+/// The progress of a running ensemble on stderr: a bar on a terminal, a plain line every few
+/// seconds when stderr is a log file (see [`RunProgress`]), nothing with `--json`. (A
+/// shard's progress file is the library's: `bnlab::shard::run::run_to_file`.)
+pub fn progress_thread(
+    rx: std::sync::mpsc::Receiver<bnlab::ensemble::Event>,
+    json: bool,
+) -> std::thread::JoinHandle<()> {
+    let mut report = RunProgress::new("ensemble", json);
+    let show = report.terminal();
+    std::thread::spawn(move || {
+        let mut bar: Option<indicatif::ProgressBar> = None;
+        let mut done = 0u64;
+        for e in rx {
+            if !show {
+                match &e {
+                    bnlab::ensemble::Event::Planned { runs } => report.planned(*runs),
+                    bnlab::ensemble::Event::Finished { .. }
+                    | bnlab::ensemble::Event::Failed { .. } => report.ended(),
+                    _ => {}
+                }
+            }
+            match e {
+                bnlab::ensemble::Event::Planned { runs } if show => {
+                    let b = indicatif::ProgressBar::new(runs as u64);
+                    b.set_style(
+                        indicatif::ProgressStyle::with_template(
+                            "{bar:40} {pos}/{len} runs  {per_sec}  eta {eta}  {msg}",
+                        )
+                        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+                    );
+                    bar = Some(b);
+                }
+                bnlab::ensemble::Event::Finished { score, .. } => {
+                    done += 1;
+                    if let Some(b) = &bar {
+                        b.set_position(done);
+                        b.set_message(format!("last score {score:.1}"));
+                    }
+                }
+                bnlab::ensemble::Event::Failed { run, error } => {
+                    done += 1;
+                    if let Some(b) = &bar {
+                        b.set_position(done);
+                        b.println(format!("run {run} failed: {error}"));
+                    }
+                }
+                _ => {}
+            }
+        }
+        if let Some(b) = bar {
+            b.finish_and_clear();
+        } else {
+            report.finish();
+        }
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -4,7 +4,8 @@ use std::path::PathBuf;
 use std::sync::mpsc;
 
 use bnlab::ensemble::{Event, RunOptions};
-use bnlab::session::{self, distributed, replay};
+use bnlab::session::{self, replay};
+use bnlab::shard::session as shard_session;
 use bnlab::{Error, Result};
 
 use super::output::{outln, print_json, RunProgress};
@@ -78,22 +79,13 @@ pub fn run(a: &ReplayArgs, json: bool) -> Result<()> {
             .as_deref()
             .expect("clap: --shard requires --part-out");
         let source = a.session.display().to_string();
-        let k = super::ensemble::parse_shard(shard)?;
-        let input = distributed::shard_input(&s, &base, &source, k)?;
-        return super::ensemble::run_shard(
-            &input.data,
-            &input.spec,
-            &input.data_sha256,
-            &distributed::preparation(&s),
-            &source,
-            shard,
-            part_out,
-            &RunOptions {
-                threads: a.threads,
-                ..Default::default()
-            },
-            json,
-        );
+        let k = bnlab::shard::Shard::from_arg(shard)?;
+        let input = shard_session::shard_input(&s, &base, &source, k)?;
+        let options = RunOptions {
+            threads: a.threads,
+            ..Default::default()
+        };
+        return super::shard::run_shard(&input.as_source(), k, part_out, &options, json);
     }
     let checked = check_with_progress(&s, &base, &a.session, a.threads, json);
     let replay::Check {

@@ -2,14 +2,14 @@
 //! [--cpus-per-task C] [--submit]`, `bnlab slurm --session FILE.ron --shards N --dir D ...`
 //! and `bnlab slurm --resubmit-missing D`.
 //!
-//! The scripts come from the library ([`bnlab::ensemble::slurm`]); this file calls `sbatch`,
+//! The scripts come from the library ([`bnlab::shard::slurm`]); this file calls `sbatch`,
 //! `squeue` and `scancel`, SLURM's own commands (bnlab schedules nothing itself).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use bnlab::ensemble::merge::list;
-use bnlab::ensemble::slurm::{self as job, SlurmJob, Submission};
+use bnlab::shard::merge::list;
+use bnlab::shard::slurm::{self as job, SlurmJob, Submission};
 use bnlab::{Error, Result};
 
 use super::ensemble::EnsembleArgs;

@@ -6,18 +6,15 @@
 //! - [`run_dag`]: finished runs' DAGs held compactly (packed arcs);
 //! - [`edge_matrix`]: shares, strength and direction, weighting and counting options;
 //! - [`decompose`]: covering subsets for large networks;
-//! - [`threshold`]: matrix → DAG, and the automatic threshold;
-//! - [`part`], [`merge`], [`slurm`]: shards of a plan, their part files, merging them, and
-//!   SLURM job directories.
+//! - [`threshold`]: matrix → DAG, and the automatic threshold.
+//!
+//! Splitting a plan over machines (shards, part files, merge, SLURM) is [`crate::shard`]'s.
 
 pub mod decompose;
 pub mod edge_matrix;
-pub mod merge;
-pub mod part;
 pub mod plan;
 pub mod run_dag;
 pub mod runner;
-pub mod slurm;
 pub mod threshold;
 
 pub use edge_matrix::{Counting, EdgeMatrix, Weighting};

@@ -20,7 +20,6 @@ pub mod autosave;
 pub mod commands;
 pub mod compute;
 pub mod cv;
-pub mod distributed;
 pub mod finished;
 pub mod io;
 pub mod model;

@@ -5,8 +5,6 @@
 use std::path::Path;
 
 use bnlab::data::Dataset;
-use bnlab::ensemble::merge::merge_parts;
-use bnlab::ensemble::part::{run_shard, Part, Shard};
 use bnlab::ensemble::{
     run_ensemble, Counting, EnsembleSpec, Outcome, Roots, RunOptions, RunSettings, Subsets,
     Weighting,
@@ -14,6 +12,8 @@ use bnlab::ensemble::{
 use bnlab::learn::{Algo, Constraints};
 use bnlab::network::{bif::read_bif, sample::sample};
 use bnlab::score::ScoreKind;
+use bnlab::shard::merge::merge_parts;
+use bnlab::shard::{run_shard, Part, Shard, ShardSource};
 
 use crate::common::{bnlab, network_path, root};
 
@@ -53,18 +53,14 @@ fn parts(d: &Dataset, s: &EnsembleSpec, count: usize, threads: usize) -> Vec<(St
     (0..count)
         .map(|index| {
             let shard = Shard { index, count };
-            let (p, _) = run_shard(
-                d,
-                s,
-                "0123",
-                &serde_json::Value::Null,
-                "test",
-                shard,
-                &opts(threads),
-                None,
-                None,
-            )
-            .unwrap();
+            let src = ShardSource {
+                data: d,
+                spec: s,
+                data_sha256: "0123",
+                preparation: &serde_json::Value::Null,
+                source: "test",
+            };
+            let (p, _) = run_shard(&src, shard, &opts(threads), None, None).unwrap();
             let name = format!("shard-{index}.part");
             let back = Part::parse(&name, &p.to_text().unwrap()).unwrap();
             assert!(back.header == p.header, "the header reads back as written");
@@ -198,18 +194,14 @@ fn a_part_of_another_plan_is_refused_naming_the_difference() {
         "{e}"
     );
     // Other data bytes.
-    let (p, _) = run_shard(
-        &d,
-        &s,
-        "other",
-        &serde_json::Value::Null,
-        "test",
-        Shard { index: 1, count: 2 },
-        &opts(1),
-        None,
-        None,
-    )
-    .unwrap();
+    let src = ShardSource {
+        data: &d,
+        spec: &s,
+        data_sha256: "other",
+        preparation: &serde_json::Value::Null,
+        source: "test",
+    };
+    let (p, _) = run_shard(&src, Shard { index: 1, count: 2 }, &opts(1), None, None).unwrap();
     let e = merge_parts(&[ps[0].clone(), ("x.part".into(), p)])
         .unwrap_err()
         .to_string();
@@ -523,4 +515,55 @@ fn a_session_learns_as_shards_merges_and_replays() {
         .output()
         .unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stdout));
+}
+
+/// `run_to_file` (what `ensemble --shard` and `replay --shard` call) keeps the progress file
+/// while the shard runs, a first line with the shard and its run count, then `{"i": run}`
+/// for each ended run before that run's event goes on; then it writes the part (the bytes
+/// `run_shard` gives), its timing sidecar, and removes the progress file.
+#[test]
+fn a_shard_written_to_file_keeps_its_progress_file_until_the_part_is_there() {
+    use bnlab::ensemble::Event;
+    use bnlab::shard::part::{partial_path, times_path};
+    let d = data("asia", 500, 5);
+    let s = spec("hc", Roots::Default, 1, Some(5));
+    let src = ShardSource {
+        data: &d,
+        spec: &s,
+        data_sha256: "0123",
+        preparation: &serde_json::Value::Null,
+        source: "test",
+    };
+    let shard = Shard { index: 1, count: 2 };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("parts").join("shard-1.part");
+    let partial = partial_path(&out);
+    let (tx, rx) = std::sync::mpsc::channel::<Event>();
+    let mut seen = Vec::new();
+    let written = std::thread::scope(|scope| {
+        let job = scope.spawn(|| bnlab::shard::run_to_file(&src, shard, &out, &opts(1), Some(tx)));
+        for e in rx {
+            if let Event::Finished { run, .. } = e {
+                let text = std::fs::read_to_string(&partial).unwrap();
+                let mut lines = text.lines();
+                let head: serde_json::Value = serde_json::from_str(lines.next().unwrap()).unwrap();
+                assert_eq!(head["shard"], serde_json::json!({"index": 1, "count": 2}));
+                assert_eq!(head["runs"], 2, "runs 1 and 3 of the 5");
+                assert!(lines.any(|l| l == format!("{{\"i\":{run}}}")), "{text}");
+                seen.push(run);
+            }
+        }
+        job.join().unwrap()
+    });
+    let (part, _) = written.unwrap();
+    seen.sort_unstable();
+    assert_eq!(seen, [1, 3]);
+    assert!(!partial.exists(), "the progress file is removed");
+    assert!(times_path(&out).exists());
+    let (same, _) = run_shard(&src, shard, &opts(2), None, None).unwrap();
+    assert_eq!(
+        std::fs::read_to_string(&out).unwrap(),
+        same.to_text().unwrap()
+    );
+    assert_eq!(Part::read(&out).unwrap().header, part.header);
 }

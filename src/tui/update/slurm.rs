@@ -23,7 +23,7 @@ pub(super) fn slurm_export(app: &mut App, text: &str) -> Result<(), String> {
     let dir = std::path::absolute(app.base().join(dir)).map_err(|e| e.to_string())?;
     let bnlab = std::env::current_exe().map_err(|e| e.to_string())?;
     let s = session.display().to_string();
-    let job = crate::ensemble::slurm::SlurmJob {
+    let job = crate::shard::slurm::SlurmJob {
         shards,
         bnlab: bnlab.display().to_string(),
         shard_args: vec!["replay".into(), s.clone()],
@@ -46,7 +46,7 @@ pub(super) fn slurm_export(app: &mut App, text: &str) -> Result<(), String> {
 /// Imports the finished parts of a SLURM job directory as the learning result (all shards
 /// must be there, from the plan of the current settings).
 pub(super) fn slurm_import(app: &mut App, text: &str) -> Result<(), String> {
-    use crate::ensemble::{merge, part, slurm};
+    use crate::shard::{merge, part, slurm};
     let dir = app.base().join(text);
     let job = slurm::SlurmJob::read(&dir).map_err(|e| e.to_string())?;
     let mut parts = Vec::new();
@@ -64,7 +64,7 @@ pub(super) fn slurm_import(app: &mut App, text: &str) -> Result<(), String> {
                 .into(),
         );
     };
-    let learned = crate::session::distributed::merged_learning(
+    let learned = crate::shard::session::merged_learning(
         &app.session,
         &prepared.prep.data,
         sha,

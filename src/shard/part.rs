@@ -1,10 +1,4 @@
-//! Shards and part files: an ensemble split over machines (SLURM array tasks), one part file
-//! per shard.
-//!
-//! **Assignment.** Run `i` of the plan belongs to shard `i mod N`. Shards differ by at most
-//! one run, and since the plan nests restarts inside roots inside resamples inside subsets,
-//! striding spreads every root, resample and subset over all shards (contiguous blocks would
-//! give one shard all the expensive large-subset runs).
+//! Part files: what one shard of a plan writes.
 //!
 //! **Format.** A part is JSON lines: a header line (format version, the plan's fingerprint,
 //! shard K of N, node names and the ensemble spec, so merging needs neither the data nor the
@@ -21,195 +15,23 @@
 //! **Identity.** A part holds only what is a function of the plan and the shard, so
 //! re-running a shard gives a byte-identical file. Wall-clock seconds per run are not: they
 //! go to a sidecar `PART.times` (JSON lines `{"i": .., "seconds": ..}` and a `{"wall": ..}`
-//! line) that merge reads when present and never compares.
-//!
-//! **Fingerprint.** Three SHA-256 hashes: of the data file's bytes, of the learner settings
-//! (the ensemble spec, the node names and states as read, and for sessions the preparation
-//! settings) and of the expanded plan (every run's subset, resample, root, restart and seed;
-//! it also catches a bnlab whose plan expansion changed). Merge refuses a part whose hashes
-//! differ from the others' and names which one differs.
+//! line) that merge reads when present and never compares. While a shard runs, it appends
+//! to a progress file `PART.partial` (its first line, then `{"i": ..}` per ended run;
+//! [`crate::shard::run::run_to_file`] writes it, [`crate::shard::slurm::status`] reads it).
 
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
-use sha2::{Digest, Sha256};
 
-use crate::ensemble::plan::{EnsembleSpec, RunPlan};
+use crate::ensemble::plan::EnsembleSpec;
 use crate::ensemble::runner::{EnsembleResult, Outcome};
 use crate::error::Location;
+use crate::shard::fingerprint::Fingerprint;
+use crate::shard::split::Shard;
 use crate::{Error, Result};
 
 /// The part file format version.
 pub const PART_FORMAT: u32 = 1;
-
-/// Shard `index` (0-based) of `count`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Shard {
-    /// This shard, 0-based.
-    pub index: usize,
-    /// Number of shards.
-    pub count: usize,
-}
-
-impl Shard {
-    /// Parses `K/N` (0 <= K < N).
-    pub fn parse(text: &str) -> Result<Shard> {
-        let bad = || Error::bad_param(format!("--shard '{text}' is not K/N with 0 <= K < N"));
-        let (k, n) = text.split_once('/').ok_or_else(bad)?;
-        let index: usize = k.trim().parse().map_err(|_| bad())?;
-        let count: usize = n.trim().parse().map_err(|_| bad())?;
-        if count == 0 || index >= count {
-            return Err(bad());
-        }
-        Ok(Shard { index, count })
-    }
-
-    /// The shard of a SLURM array task: `SLURM_ARRAY_TASK_ID - SLURM_ARRAY_TASK_MIN` of
-    /// `SLURM_ARRAY_TASK_COUNT`, with `var` looking the variables up. When the array is a
-    /// subset (a resubmission of missing shards with `--array=1,3`), the shard count is taken
-    /// from `BNLAB_SHARDS` and the shard from the task id alone.
-    pub fn from_slurm(var: impl Fn(&str) -> Option<String>) -> Result<Shard> {
-        let get = |name: &str| -> Result<usize> {
-            let v = var(name).ok_or_else(|| {
-                Error::bad_param(format!(
-                    "--shard auto: {name} is not set (is this a SLURM array task?)"
-                ))
-            })?;
-            v.trim().parse().map_err(|_| {
-                Error::bad_param(format!("--shard auto: {name}='{v}' is not a number"))
-            })
-        };
-        let id = get("SLURM_ARRAY_TASK_ID")?;
-        if let Some(n) = var("BNLAB_SHARDS") {
-            let count: usize = n
-                .trim()
-                .parse()
-                .map_err(|_| Error::bad_param(format!("BNLAB_SHARDS='{n}' is not a number")))?;
-            if id >= count {
-                return Err(Error::bad_param(format!(
-                    "--shard auto: task id {id} is not below BNLAB_SHARDS={count}"
-                )));
-            }
-            return Ok(Shard { index: id, count });
-        }
-        let min = get("SLURM_ARRAY_TASK_MIN")?;
-        let count = get("SLURM_ARRAY_TASK_COUNT")?;
-        if id < min || id - min >= count || count == 0 {
-            return Err(Error::bad_param(format!(
-                "--shard auto: task id {id} is outside the array (min {min}, count {count})"
-            )));
-        }
-        Ok(Shard {
-            index: id - min,
-            count,
-        })
-    }
-
-    /// The run indices of this shard in a plan of `runs` runs.
-    pub fn runs(&self, runs: usize) -> Vec<usize> {
-        (self.index..runs).step_by(self.count).collect()
-    }
-}
-
-/// Hex SHA-256 of bytes.
-pub fn sha256_hex(bytes: &[u8]) -> String {
-    Sha256::digest(bytes)
-        .iter()
-        .map(|b| format!("{b:02x}"))
-        .collect()
-}
-
-/// The SHA-256 of a plan as the fingerprint takes it.
-pub fn plan_sha256(plan: &RunPlan) -> Result<String> {
-    let planned = serde_json::to_string(&serde_json::json!({
-        "subsets": plan.subsets,
-        "runs": plan.runs,
-    }))
-    .map_err(|e| Error::internal(format!("fingerprint: {e}")))?;
-    Ok(sha256_hex(planned.as_bytes()))
-}
-
-/// The plan's fingerprint: what a part must share with the others to be merged.
-#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Fingerprint {
-    /// SHA-256 of the data file's bytes.
-    pub data_sha256: String,
-    /// SHA-256 of the learner settings (spec, node names and states, preparation).
-    pub settings_sha256: String,
-    /// SHA-256 of the expanded plan.
-    pub plan_sha256: String,
-}
-
-impl Fingerprint {
-    /// The fingerprint of `plan`, expanded from `spec` on nodes `names` with `states`, for
-    /// data whose file hashes to `data_sha256`; `preparation` is whatever else made the data
-    /// (a session's node specs and split; `null` for a plain CSV).
-    pub fn new(
-        data_sha256: &str,
-        spec: &EnsembleSpec,
-        names: &[String],
-        states: &[Vec<String>],
-        preparation: &serde_json::Value,
-        plan: &RunPlan,
-    ) -> Result<Fingerprint> {
-        let json = |v: serde_json::Value| -> Result<String> {
-            serde_json::to_string(&v).map_err(|e| Error::internal(format!("fingerprint: {e}")))
-        };
-        let settings = json(serde_json::json!({
-            "spec": spec,
-            "names": names,
-            "states": states,
-            "preparation": preparation,
-        }))?;
-        Ok(Fingerprint {
-            data_sha256: data_sha256.to_string(),
-            settings_sha256: sha256_hex(settings.as_bytes()),
-            plan_sha256: plan_sha256(plan)?,
-        })
-    }
-
-    /// One hash of the three.
-    pub fn combined(&self) -> String {
-        sha256_hex(
-            format!(
-                "{}\n{}\n{}",
-                self.data_sha256, self.settings_sha256, self.plan_sha256
-            )
-            .as_bytes(),
-        )
-    }
-
-    /// What differs between `self` (expected) and `other`, in words, or `None`.
-    pub fn mismatch(&self, other: &Fingerprint) -> Option<String> {
-        let mut d = Vec::new();
-        if self.data_sha256 != other.data_sha256 {
-            d.push(format!(
-                "the data file differs (sha256 {} vs {})",
-                short(&other.data_sha256),
-                short(&self.data_sha256)
-            ));
-        }
-        if self.settings_sha256 != other.settings_sha256 {
-            d.push(format!(
-                "the learner settings differ (sha256 {} vs {})",
-                short(&other.settings_sha256),
-                short(&self.settings_sha256)
-            ));
-        }
-        if self.plan_sha256 != other.plan_sha256 {
-            d.push(format!(
-                "the run plan differs (sha256 {} vs {})",
-                short(&other.plan_sha256),
-                short(&self.plan_sha256)
-            ));
-        }
-        (!d.is_empty()).then(|| d.join("; "))
-    }
-}
-
-fn short(h: &str) -> &str {
-    &h[..h.len().min(12)]
-}
 
 /// The first line of a part file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -572,54 +394,4 @@ pub fn read_times(part: &Path) -> Option<(f64, f64)> {
 /// One value as one JSON line (without the newline).
 fn json_line<T: Serialize>(value: &T) -> Result<String> {
     serde_json::to_string(value).map_err(|e| Error::internal(format!("part file: {e}")))
-}
-
-/// Runs shard `shard` of the plan of `spec` on `data` and returns its part and the engine's
-/// result. `data_sha256` is the hash of the data file's bytes, `preparation` what else made
-/// `data` (see [`Fingerprint::new`]), `source` the data's origin for the header.
-#[allow(clippy::too_many_arguments)]
-pub fn run_shard(
-    data: &crate::data::dataset::Dataset,
-    spec: &EnsembleSpec,
-    data_sha256: &str,
-    preparation: &serde_json::Value,
-    source: &str,
-    shard: Shard,
-    options: &crate::ensemble::RunOptions,
-    events: Option<std::sync::mpsc::Sender<crate::ensemble::Event>>,
-    cancel: Option<&std::sync::atomic::AtomicBool>,
-) -> Result<(Part, EnsembleResult)> {
-    let names = data.names().to_vec();
-    let header = shard_header(data, spec, data_sha256, preparation, source, shard)?;
-    let only = shard.runs(header.runs);
-    let result =
-        crate::ensemble::run_ensemble_only(data, spec, options, Some(&only), events, cancel)?;
-    debug_assert_eq!(names, header.names);
-    let part = Part::from_result(header, &result)?;
-    Ok((part, result))
-}
-
-/// The header of shard `shard` of the plan of `spec` on `data` (see [`run_shard`]).
-pub fn shard_header(
-    data: &crate::data::dataset::Dataset,
-    spec: &EnsembleSpec,
-    data_sha256: &str,
-    preparation: &serde_json::Value,
-    source: &str,
-    shard: Shard,
-) -> Result<PartHeader> {
-    let names = data.names().to_vec();
-    let states: Vec<Vec<String>> = (0..data.n()).map(|v| data.states(v).to_vec()).collect();
-    let plan = spec.plan(&names)?;
-    let fingerprint = Fingerprint::new(data_sha256, spec, &names, &states, preparation, &plan)?;
-    Ok(PartHeader {
-        bnlab_part: PART_FORMAT,
-        bnlab: env!("CARGO_PKG_VERSION").to_string(),
-        fingerprint,
-        shard,
-        runs: plan.runs.len(),
-        source: source.to_string(),
-        names,
-        spec: spec.clone(),
-    })
 }

@@ -5,11 +5,12 @@
 //! against the plan hash); the edge matrix is then [`aggregate`] over those outcomes, the
 //! same function a single-machine ensemble calls, so the matrices are bit-identical.
 
-use crate::ensemble::part::{plan_sha256, Part, PartHeader, PART_FORMAT};
 use crate::ensemble::plan::RunPlan;
 use crate::ensemble::runner::{aggregate, Outcome};
 use crate::ensemble::{Counting, EdgeMatrix, Weighting};
 use crate::network::dag::Dag;
+use crate::shard::fingerprint::plan_sha256;
+use crate::shard::part::{Part, PartHeader, PART_FORMAT};
 use crate::{Error, Result};
 
 /// The union of some parts of one plan.

@@ -12,7 +12,7 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use crate::ensemble::part::{partial_path, Part};
+use crate::shard::part::{partial_path, Part};
 use crate::{Error, Result};
 
 /// The job description kept in `D/slurm.json`.

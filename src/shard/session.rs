@@ -9,12 +9,14 @@
 use std::path::Path;
 
 use crate::data::dataset::Dataset;
-use crate::ensemble::merge::Merged;
-use crate::ensemble::part::{shard_header, PartHeader, Shard};
 use crate::ensemble::EnsembleSpec;
 use crate::session::compute::{self, Computed};
 use crate::session::finished::FinishedRuns;
 use crate::session::Session;
+use crate::shard::merge::Merged;
+use crate::shard::part::PartHeader;
+use crate::shard::run::{shard_header, ShardSource};
+use crate::shard::split::Shard;
 use crate::{Error, Result};
 
 /// What besides the spec made the session's learning data: node specs, split and seed.
@@ -26,7 +28,7 @@ pub fn preparation(s: &Session) -> serde_json::Value {
     })
 }
 
-/// The session's learning data, spec, data hash and part header for `shard`.
+/// The session's learning data, spec, data hash, preparation and part header for `shard`.
 pub struct ShardInput {
     /// The prepared training data.
     pub data: Dataset,
@@ -34,8 +36,25 @@ pub struct ShardInput {
     pub spec: EnsembleSpec,
     /// SHA-256 of the data file.
     pub data_sha256: String,
+    /// What besides the spec made the data ([`preparation`]).
+    pub preparation: serde_json::Value,
+    /// The session file, for the header.
+    pub source: String,
     /// The header of the shard's part.
     pub header: PartHeader,
+}
+
+impl ShardInput {
+    /// What the shard's runs are planned from ([`crate::shard::run_shard`]'s input).
+    pub fn as_source(&self) -> ShardSource<'_> {
+        ShardSource {
+            data: &self.data,
+            spec: &self.spec,
+            data_sha256: &self.data_sha256,
+            preparation: &self.preparation,
+            source: &self.source,
+        }
+    }
 }
 
 /// Prepares the session in `base` for running (or checking) shard `shard` of its plan.
@@ -44,11 +63,23 @@ pub fn shard_input(s: &Session, base: &Path, source: &str, shard: Shard) -> Resu
     let prepared = compute::prepare_stage(s, base, &loaded.table)?;
     let data = prepared.prep.data;
     let spec = compute::ensemble_spec(s, &data)?;
-    let header = shard_header(&data, &spec, &loaded.sha256, &preparation(s), source, shard)?;
+    let preparation = preparation(s);
+    let header = shard_header(
+        &ShardSource {
+            data: &data,
+            spec: &spec,
+            data_sha256: &loaded.sha256,
+            preparation: &preparation,
+            source,
+        },
+        shard,
+    )?;
     Ok(ShardInput {
         data,
         spec,
         data_sha256: loaded.sha256,
+        preparation,
+        source: source.to_string(),
         header,
     })
 }
@@ -67,11 +98,13 @@ pub fn merged_learning(
 ) -> Result<compute::Learned> {
     let spec = compute::ensemble_spec(s, data)?;
     let expected = shard_header(
-        data,
-        &spec,
-        data_sha256,
-        &preparation(s),
-        "",
+        &ShardSource {
+            data,
+            spec: &spec,
+            data_sha256,
+            preparation: &preparation(s),
+            source: "",
+        },
         Shard { index: 0, count: 1 },
     )?
     .fingerprint;

@@ -8,7 +8,7 @@ use bnlab::session;
 use bnlab::shard::merge::{list, merge_parts, Merged};
 use bnlab::shard::part::{read_times, Part};
 use bnlab::shard::session as shard_session;
-use bnlab::shard::slurm::{self as job, ShardState, SlurmJob};
+use bnlab::shard::slurm::{self as job, PartFiles, ShardState, SlurmJob};
 use bnlab::{Error, Result};
 
 use super::ensemble::{report, OutputArgs, Summary};
@@ -43,7 +43,11 @@ pub fn run(a: &MergeArgs, json: bool) -> Result<()> {
         return status(d, json);
     }
     let t0 = std::time::Instant::now();
-    let (parts, broken, files) = read_parts(a)?;
+    let PartFiles {
+        parts,
+        broken,
+        files,
+    } = read_parts(a)?;
     for (f, e) in &broken {
         eprintln!("warning: {f} does not read, its shard counts as missing: {e}");
     }
@@ -130,28 +134,12 @@ pub fn run(a: &MergeArgs, json: bool) -> Result<()> {
 
 /// The parts to merge, the files that did not read (in `--dir` mode only; given files must
 /// read) and the part files read.
-#[allow(clippy::type_complexity)]
-fn read_parts(a: &MergeArgs) -> Result<(Vec<(String, Part)>, Vec<(String, String)>, Vec<PathBuf>)> {
-    let mut parts = Vec::new();
-    let mut broken = Vec::new();
-    let mut files = Vec::new();
+fn read_parts(a: &MergeArgs) -> Result<PartFiles> {
     match &a.dir {
         Some(d) => {
             let job = SlurmJob::read(d)?;
-            for k in 0..job.shards {
-                let p = job::part_path(d, k);
-                if !p.exists() {
-                    continue;
-                }
-                match Part::read(&p) {
-                    Ok(part) => {
-                        parts.push((p.display().to_string(), part));
-                        files.push(p);
-                    }
-                    Err(e) => broken.push((p.display().to_string(), e.to_string())),
-                }
-            }
-            if parts.is_empty() {
+            let read = job::read_parts(d, &job);
+            if read.parts.is_empty() {
                 return Err(Error::no_data(format!(
                     "{}: none of the {} shards has written its part yet: runs of shards {} are missing",
                     d.display(),
@@ -159,6 +147,7 @@ fn read_parts(a: &MergeArgs) -> Result<(Vec<(String, Part)>, Vec<(String, String
                     list(&(0..job.shards).collect::<Vec<_>>(), 50)
                 )));
             }
+            Ok(read)
         }
         None => {
             if a.parts.is_empty() {
@@ -166,13 +155,14 @@ fn read_parts(a: &MergeArgs) -> Result<(Vec<(String, Part)>, Vec<(String, String
                     "merge: give the part files, or --dir D, or --status D",
                 ));
             }
+            let mut read = PartFiles::default();
             for p in &a.parts {
-                parts.push((p.display().to_string(), Part::read(p)?));
-                files.push(p.clone());
+                read.parts.push((p.display().to_string(), Part::read(p)?));
+                read.files.push(p.clone());
             }
+            Ok(read)
         }
     }
-    Ok((parts, broken, files))
 }
 
 fn into_session(a: &MergeArgs, path: &Path, merged: &mut Merged, json: bool) -> Result<()> {

@@ -197,6 +197,38 @@ fn set_executable(_: &Path) -> Result<()> {
     Ok(())
 }
 
+/// The parts in a job directory, shard by shard: those that read, and those that are there
+/// but do not read (truncated, or from another version).
+#[derive(Debug, Clone, Default)]
+pub struct PartFiles {
+    /// The parts that read, with their file names (for messages).
+    pub parts: Vec<(String, Part)>,
+    /// The part files that do not read, with the error.
+    pub broken: Vec<(String, String)>,
+    /// The files of `parts`, in the same order.
+    pub files: Vec<PathBuf>,
+}
+
+/// Reads the parts of the job in `dir` ([`part_path`] of each shard; an absent part is
+/// skipped).
+pub fn read_parts(dir: &Path, job: &SlurmJob) -> PartFiles {
+    let mut out = PartFiles::default();
+    for k in 0..job.shards {
+        let p = part_path(dir, k);
+        if !p.exists() {
+            continue;
+        }
+        match Part::read(&p) {
+            Ok(part) => {
+                out.parts.push((p.display().to_string(), part));
+                out.files.push(p);
+            }
+            Err(e) => out.broken.push((p.display().to_string(), e.to_string())),
+        }
+    }
+    out
+}
+
 /// Where a shard stands, from its files (and the scheduler's queue when known).
 #[derive(Debug, Clone, PartialEq)]
 pub enum ShardState {

@@ -2788,3 +2788,45 @@ fn a_node_switched_between_gaussian_and_discretized_saves_sessions_that_replay()
     assert_eq!(now.confusion, stored.confusion);
     assert!(accuracies[1] > accuracies[0], "{accuracies:?}");
 }
+
+/// The TUI's SLURM round trip (its library side is `bnlab::shard`, issue 31 §6): the export
+/// saves the session and writes a job directory, the shards run as the scripts would run
+/// them (`replay --shard`, by hand here), and the import merges their parts into the
+/// learning result: the matrix a local learning job gives, bit for bit. A part that does
+/// not read is refused with its error.
+#[test]
+fn slurm_export_and_import_give_the_local_learning_matrix() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut app = learned(dir.path(), false);
+    let local = app.edge_matrix().unwrap().clone();
+    type_prompt(&mut app, PromptKind::SlurmExport, "job 3");
+    assert!(message(&app).contains("3 shards"), "{}", message(&app));
+    let job = dir.path().join("job");
+    for k in 0..3 {
+        let part = job.join("parts").join(format!("shard-{k}.part"));
+        let o = common::bnlab()
+            .arg("replay")
+            .arg(&app.path)
+            .args(["--shard", &format!("{k}/3"), "--part-out"])
+            .arg(&part)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    }
+    type_prompt(&mut app, PromptKind::SlurmImport, "job");
+    assert!(
+        message(&app).contains("imported 3 shards"),
+        "{}",
+        message(&app)
+    );
+    let merged = app.edge_matrix().unwrap();
+    let bits =
+        |m: &EdgeMatrix| -> Vec<u64> { m.share.iter().flatten().map(|x| x.to_bits()).collect() };
+    assert_eq!(bits(merged), bits(&local));
+    assert_eq!(merged.names, local.names);
+    let part = job.join("parts").join("shard-1.part");
+    let text = std::fs::read_to_string(&part).unwrap();
+    std::fs::write(&part, &text[..text.len() / 2]).unwrap();
+    type_prompt(&mut app, PromptKind::SlurmImport, "job");
+    assert!(message(&app).contains("shard-1.part"), "{}", message(&app));
+}

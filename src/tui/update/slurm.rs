@@ -46,18 +46,14 @@ pub(super) fn slurm_export(app: &mut App, text: &str) -> Result<(), String> {
 /// Imports the finished parts of a SLURM job directory as the learning result (all shards
 /// must be there, from the plan of the current settings).
 pub(super) fn slurm_import(app: &mut App, text: &str) -> Result<(), String> {
-    use crate::shard::{merge, part, slurm};
+    use crate::shard::{merge, slurm};
     let dir = app.base().join(text);
     let job = slurm::SlurmJob::read(&dir).map_err(|e| e.to_string())?;
-    let mut parts = Vec::new();
-    for k in 0..job.shards {
-        let p = slurm::part_path(&dir, k);
-        if p.exists() {
-            let part = part::Part::read(&p).map_err(|e| e.to_string())?;
-            parts.push((p.display().to_string(), part));
-        }
+    let read = slurm::read_parts(&dir, &job);
+    if let Some((_, e)) = read.broken.into_iter().next() {
+        return Err(e);
     }
-    let merged = merge::merge_parts(&parts).map_err(|e| e.to_string())?;
+    let merged = merge::merge_parts(&read.parts).map_err(|e| e.to_string())?;
     let (Some(prepared), Some(sha)) = (&app.ws.prepared, &app.session.data.sha256) else {
         return Err(
             "the data is not prepared yet: wait for 'data ready', or Enter in pane 1 prepares it"

@@ -41,6 +41,17 @@ fn bits(m: &[Vec<f64>]) -> Vec<u64> {
     m.iter().flatten().map(|x| x.to_bits()).collect()
 }
 
+/// What a test shard runs on: `d` and `s`, with `sha` as the data's hash.
+fn source<'a>(d: &'a Dataset, s: &'a EnsembleSpec, sha: &'a str) -> ShardSource<'a> {
+    ShardSource {
+        data: d,
+        spec: s,
+        data_sha256: sha,
+        preparation: &serde_json::Value::Null,
+        source: "test",
+    }
+}
+
 fn opts(threads: usize) -> RunOptions {
     RunOptions {
         threads,
@@ -53,13 +64,7 @@ fn parts(d: &Dataset, s: &EnsembleSpec, count: usize, threads: usize) -> Vec<(St
     (0..count)
         .map(|index| {
             let shard = Shard { index, count };
-            let src = ShardSource {
-                data: d,
-                spec: s,
-                data_sha256: "0123",
-                preparation: &serde_json::Value::Null,
-                source: "test",
-            };
+            let src = source(d, s, "0123");
             let (p, _) = run_shard(&src, shard, &opts(threads), None, None).unwrap();
             let name = format!("shard-{index}.part");
             let back = Part::parse(&name, &p.to_text().unwrap()).unwrap();
@@ -194,13 +199,7 @@ fn a_part_of_another_plan_is_refused_naming_the_difference() {
         "{e}"
     );
     // Other data bytes.
-    let src = ShardSource {
-        data: &d,
-        spec: &s,
-        data_sha256: "other",
-        preparation: &serde_json::Value::Null,
-        source: "test",
-    };
+    let src = source(&d, &s, "other");
     let (p, _) = run_shard(&src, Shard { index: 1, count: 2 }, &opts(1), None, None).unwrap();
     let e = merge_parts(&[ps[0].clone(), ("x.part".into(), p)])
         .unwrap_err()
@@ -527,13 +526,7 @@ fn a_shard_written_to_file_keeps_its_progress_file_until_the_part_is_there() {
     use bnlab::shard::part::{partial_path, times_path};
     let d = data("asia", 500, 5);
     let s = spec("hc", Roots::Default, 1, Some(5));
-    let src = ShardSource {
-        data: &d,
-        spec: &s,
-        data_sha256: "0123",
-        preparation: &serde_json::Value::Null,
-        source: "test",
-    };
+    let src = source(&d, &s, "0123");
     let shard = Shard { index: 1, count: 2 };
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("parts").join("shard-1.part");

@@ -5,11 +5,10 @@
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
 
-use bnlab::ensemble::part::{self, Shard};
 use bnlab::ensemble::threshold::dot_with_shares;
 use bnlab::ensemble::{
     run_ensemble, CacheMode, Counting, EdgeMatrix, EnsembleSpec, Event, Presence, Roots,
-    RunOptions, Subsets, Weighting,
+    RunOptions, RunSettings, Subsets, Weighting,
 };
 use bnlab::learn::Algo;
 use bnlab::network::bayesnet::BayesNet;
@@ -20,7 +19,7 @@ use bnlab::session::model::Threshold;
 use bnlab::{Error, Result};
 
 use super::learner::{push_opt, LearnerArgs};
-use super::output::{out, outln, print_json, truth_lines, RunProgress};
+use super::output::{out, outln, print_json, progress_thread, truth_lines};
 
 /// Arguments of `ensemble`.
 #[derive(clap::Args, Debug)]
@@ -32,8 +31,8 @@ pub struct EnsembleArgs {
     #[command(flatten)]
     pub learner: LearnerArgs,
     /// Roots for mwst / k2 / gs-mwst: `all`, or a comma-separated list of nodes.
-    #[arg(long)]
-    pub roots: Option<String>,
+    #[arg(long, value_parser = Roots::parse)]
+    pub roots: Option<Roots>,
     /// Runs per root (restarts after the first start from a seeded random perturbation;
     /// for boss, from seeded random orders). Default 1, or 10 without --algo (the default
     /// ensemble).
@@ -52,8 +51,8 @@ pub struct EnsembleArgs {
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Score cache: shared (default), per-run or off (for measuring what it saves).
-    #[arg(long, default_value = "shared")]
-    pub cache: String,
+    #[arg(long, default_value = "shared", value_parser = CacheMode::parse)]
+    pub cache: CacheMode,
     /// Run only shard K/N (0-based) of the plan, or `auto` (from SLURM_ARRAY_TASK_ID,
     /// SLURM_ARRAY_TASK_MIN and SLURM_ARRAY_TASK_COUNT), and write its part file
     /// (`--part-out`) instead of the matrix; `bnlab merge` combines the parts.
@@ -72,8 +71,8 @@ pub struct EnsembleArgs {
 #[derive(clap::Args, Debug, Clone)]
 pub struct OutputArgs {
     /// Threshold in [0, 1], or `auto` (Scutari & Nagarajan's L1 method).
-    #[arg(long, default_value = "0.5")]
-    pub threshold: String,
+    #[arg(long, default_value = "0.5", value_parser = Threshold::parse)]
+    pub threshold: Threshold,
     /// What the threshold is compared with: `undirected` (the default: the pair's share in
     /// either direction, bnlearn's averaged.network; the kept pair gets its stronger
     /// direction) or `directed` (the stronger direction's share, the thesis's rule).
@@ -113,17 +112,41 @@ impl EnsembleArgs {
         })
     }
 
+    /// The learner, its score and the runs the options give (the score not yet resolved for
+    /// the data: [`RunSettings::for_data`]); `--perturb` is refused
+    /// ([`refuse_ignored_perturb`]).
+    pub fn run_settings(&self) -> Result<RunSettings> {
+        let score = self.learner.score_kind()?;
+        let algo = self.learner.algo()?;
+        refuse_ignored_perturb(self, &algo)?;
+        Ok(RunSettings {
+            algo,
+            score,
+            roots: self.roots.clone().unwrap_or_default(),
+            restarts: self.restarts(),
+            bootstrap: self.bootstrap,
+            subsets: match self.decompose {
+                Some(size) => Subsets::Cover { size },
+                None => Subsets::All,
+            },
+        })
+    }
+
     /// The options that define the runs, as command-line words with absolute paths (for the
     /// shards of a job script; threads, shard and part are the script's).
     pub fn shard_args(&self) -> Result<Vec<String>> {
         let mut out = vec!["--data".to_string(), abs(&self.data)?];
         out.extend(self.learner.to_args());
-        push_opt(&mut out, "roots", &self.roots);
+        push_opt(
+            &mut out,
+            "roots",
+            &self.roots.as_ref().and_then(Roots::to_arg),
+        );
         out.extend(["--restarts".into(), self.restarts().to_string()]);
         push_opt(&mut out, "bootstrap", &self.bootstrap);
         push_opt(&mut out, "decompose", &self.decompose);
         out.extend(["--seed".into(), self.seed.to_string()]);
-        out.extend(["--cache".into(), self.cache.clone()]);
+        out.extend(["--cache".into(), self.cache.name().into()]);
         // The truth never changes what is learned (it only scores the result): merge's.
         Ok(out)
     }
@@ -134,7 +157,7 @@ impl OutputArgs {
     pub fn to_args(&self) -> Result<Vec<String>> {
         let mut out = vec![
             "--threshold".to_string(),
-            self.threshold.clone(),
+            self.threshold.to_string(),
             "--presence".into(),
             self.presence.clone(),
         ];
@@ -181,16 +204,14 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
         ("--strength-csv", a.output.strength_csv.as_deref()),
         ("--part-out", a.part_out.as_deref()),
     ])?;
-    let score = a.learner.score_kind()?;
-    let algo = a.learner.algo()?;
-    refuse_ignored_perturb(a, &algo)?;
-    // Bad parameters fail before any file is read (the plan holds the checked learner).
-    algo.check()?;
+    // Bad settings fail before any file is read (clap has parsed the values; this checks
+    // the learner and the runs, and the plan holds the checked learner).
+    let runs = a.run_settings()?;
+    runs.check()?;
     let truth = a.output.truth.as_ref().map(bif::read_bif).transpose()?;
     // The truth is for scoring the result only: the data are read as they are (not with the
     // truth's states or node order), so giving it never changes what is learned.
     let data = a.learner.read_data(&a.data, None)?;
-    let score = score.for_data(&data)?;
     for w in bnlab::data::csv::continuous_warnings(&data) {
         eprintln!("warning: {w}");
     }
@@ -198,34 +219,15 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
         eprintln!("note: {note}");
     }
     let names = data.names().to_vec();
-    let roots = match a.roots.as_deref() {
-        None => Roots::Default,
-        Some("all") => Roots::All,
-        Some(list) => Roots::List(list.split(',').map(|s| s.trim().to_string()).collect()),
-    };
     let constraints = a.learner.constraints(&data)?;
     let spec = EnsembleSpec {
-        algo,
-        score,
-        roots,
-        restarts: a.restarts(),
-        bootstrap: a.bootstrap,
-        subsets: match a.decompose {
-            Some(size) => Subsets::Cover { size },
-            None => Subsets::All,
-        },
+        runs: runs.for_data(&data)?,
         constraints,
         seed: a.seed,
     };
-    let cache = match a.cache.as_str() {
-        "shared" => CacheMode::Shared,
-        "per-run" => CacheMode::PerRun,
-        "off" => CacheMode::Off,
-        other => return Err(Error::unknown("cache mode", other)),
-    };
     let options = RunOptions {
         threads: a.threads,
-        cache,
+        cache: a.cache,
     };
     if let Ok(plan) = spec.plan(&names) {
         if let Some(note) = bnlab::ensemble::runner::effective_threads(a.threads, plan.runs.len()).1
@@ -239,20 +241,18 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
             .as_deref()
             .expect("clap: --shard requires --part-out");
         let data_sha = compute::file_sha256(&a.data)?;
-        return run_shard(
-            &data,
-            &spec,
-            &data_sha,
-            &serde_json::Value::Null,
-            &a.data.display().to_string(),
-            shard,
-            part_out,
-            &options,
-            json,
-        );
+        let src = bnlab::shard::ShardSource {
+            data: &data,
+            spec: &spec,
+            data_sha256: &data_sha,
+            preparation: &serde_json::Value::Null,
+            source: &a.data.display().to_string(),
+        };
+        let shard = bnlab::shard::Shard::from_arg(shard)?;
+        return super::shard::run_shard(&src, shard, part_out, &options, json);
     }
     let (tx, rx) = mpsc::channel::<Event>();
-    let progress = progress_thread(rx, json, None);
+    let progress = progress_thread(rx, json);
     let result = run_ensemble(&data, &spec, &options, Some(tx), None);
     let _ = progress.join();
     let result = result?;
@@ -296,161 +296,6 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
         },
         json,
     )
-}
-
-/// The progress of a running ensemble on stderr: a bar on a terminal, a plain line every few
-/// seconds when stderr is a log file (see [`RunProgress`]), nothing with `--json`. With
-/// `log`, every finished or failed run is also appended as `{"i": run}` to that file (a
-/// shard's progress file, which `bnlab merge --status` reads).
-pub fn progress_thread(
-    rx: mpsc::Receiver<Event>,
-    json: bool,
-    log: Option<std::fs::File>,
-) -> std::thread::JoinHandle<()> {
-    let mut report = RunProgress::new("ensemble", json);
-    let show = report.terminal();
-    std::thread::spawn(move || {
-        use std::io::Write as _;
-        let mut log = log;
-        let mut bar: Option<indicatif::ProgressBar> = None;
-        let mut done = 0u64;
-        for e in rx {
-            if !show {
-                match &e {
-                    Event::Planned { runs } => report.planned(*runs),
-                    Event::Finished { .. } | Event::Failed { .. } => report.ended(),
-                    _ => {}
-                }
-            }
-            match &e {
-                Event::Finished { run, .. } | Event::Failed { run, .. } => {
-                    if let Some(f) = &mut log {
-                        // Progress only: a failed write loses a status line, never a result.
-                        let _ = writeln!(f, "{{\"i\":{run}}}");
-                    }
-                }
-                _ => {}
-            }
-            match e {
-                Event::Planned { runs } if show => {
-                    let b = indicatif::ProgressBar::new(runs as u64);
-                    b.set_style(
-                        indicatif::ProgressStyle::with_template(
-                            "{bar:40} {pos}/{len} runs  {per_sec}  eta {eta}  {msg}",
-                        )
-                        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-                    );
-                    bar = Some(b);
-                }
-                Event::Finished { score, .. } => {
-                    done += 1;
-                    if let Some(b) = &bar {
-                        b.set_position(done);
-                        b.set_message(format!("last score {score:.1}"));
-                    }
-                }
-                Event::Failed { run, error } => {
-                    done += 1;
-                    if let Some(b) = &bar {
-                        b.set_position(done);
-                        b.println(format!("run {run} failed: {error}"));
-                    }
-                }
-                _ => {}
-            }
-        }
-        if let Some(b) = bar {
-            b.finish_and_clear();
-        } else {
-            report.finish();
-        }
-    })
-}
-
-/// Parses `--shard`: `K/N`, or `auto` from the SLURM array variables.
-pub fn parse_shard(text: &str) -> Result<Shard> {
-    if text == "auto" {
-        Shard::from_slurm(|k| std::env::var(k).ok())
-    } else {
-        Shard::parse(text)
-    }
-}
-
-/// Runs one shard and writes its part (shared by `ensemble --shard` and `replay --shard`).
-#[allow(clippy::too_many_arguments)]
-pub fn run_shard(
-    data: &bnlab::data::dataset::Dataset,
-    spec: &EnsembleSpec,
-    data_sha256: &str,
-    preparation: &serde_json::Value,
-    source: &str,
-    shard: &str,
-    part_out: &Path,
-    options: &RunOptions,
-    json: bool,
-) -> Result<()> {
-    use std::io::Write as _;
-    let shard = parse_shard(shard)?;
-    let header = part::shard_header(data, spec, data_sha256, preparation, source, shard)?;
-    if let Some(dir) = part_out.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    }
-    // The progress file: the header, then a line per run as it ends.
-    let partial = part::partial_path(part_out);
-    let mut log = std::fs::File::create(&partial).map_err(|e| Error::io(&partial, e))?;
-    let head = serde_json::to_string(&serde_json::json!({
-        "shard": shard,
-        "runs": shard.runs(header.runs).len(),
-        "job": std::env::var("SLURM_ARRAY_JOB_ID").ok(),
-        "host": std::env::var("SLURMD_NODENAME").ok(),
-    }))
-    .unwrap_or_default();
-    writeln!(log, "{head}").map_err(|e| Error::io(&partial, e))?;
-    let (tx, rx) = mpsc::channel::<Event>();
-    let progress = progress_thread(rx, json, Some(log));
-    let ran = part::run_shard(
-        data,
-        spec,
-        data_sha256,
-        preparation,
-        source,
-        shard,
-        options,
-        Some(tx),
-        None,
-    );
-    let _ = progress.join();
-    let (part, result) = ran?;
-    part.write(part_out, &result)?;
-    let _ = std::fs::remove_file(&partial);
-    let finished = part
-        .runs
-        .iter()
-        .filter(|r| matches!(r.outcome, bnlab::ensemble::Outcome::Done { .. }))
-        .count();
-    if json {
-        print_json(&serde_json::json!({
-            "shard": [shard.index, shard.count],
-            "runs": part.runs.len(),
-            "finished": finished,
-            "plan_runs": part.header.runs,
-            "part": part_out.display().to_string(),
-            "fingerprint": part.header.fingerprint.combined(),
-            "seconds": result.seconds,
-        }))?;
-    } else {
-        outln!(
-            "shard {}/{}: {} of {} runs ({} finished) in {:.2} s -> {}",
-            shard.index,
-            shard.count,
-            part.runs.len(),
-            part.header.runs,
-            finished,
-            result.seconds,
-            part_out.display()
-        );
-    }
-    Ok(())
 }
 
 /// A matrix and what to say about it.
@@ -509,7 +354,7 @@ pub fn report(a: &OutputArgs, r: &Summary, json: bool) -> Result<()> {
     let matrix = r.matrix;
     let presence = Presence::parse(&a.presence)?;
     let settings = ThresholdSettings {
-        threshold: Threshold::parse(&a.threshold)?,
+        threshold: a.threshold,
         presence,
         forced: r.required,
         forbidden: r.forbidden,

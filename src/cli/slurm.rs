@@ -2,14 +2,14 @@
 //! [--cpus-per-task C] [--submit]`, `bnlab slurm --session FILE.ron --shards N --dir D ...`
 //! and `bnlab slurm --resubmit-missing D`.
 //!
-//! The scripts come from the library ([`bnlab::ensemble::slurm`]); this file calls `sbatch`,
+//! The scripts come from the library ([`bnlab::shard::slurm`]); this file calls `sbatch`,
 //! `squeue` and `scancel`, SLURM's own commands (bnlab schedules nothing itself).
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use bnlab::ensemble::merge::list;
-use bnlab::ensemble::slurm::{self as job, SlurmJob, Submission};
+use bnlab::shard::merge::list;
+use bnlab::shard::slurm::{self as job, SlurmJob, Submission};
 use bnlab::{Error, Result};
 
 use super::ensemble::EnsembleArgs;
@@ -221,10 +221,7 @@ fn job_commands(a: &Args) -> Result<(Vec<String>, Vec<String>, usize)> {
                 ));
             }
             // Fail now on options the shards would refuse.
-            let algo = e.learner.algo()?;
-            super::ensemble::refuse_ignored_perturb(e, &algo)?;
-            algo.check()?;
-            e.learner.score_kind()?;
+            e.run_settings()?.check()?;
             let mut sa = vec!["ensemble".to_string()];
             sa.extend(e.shard_args()?);
             let mut ma = vec!["merge".to_string()];

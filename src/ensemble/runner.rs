@@ -42,6 +42,27 @@ pub enum CacheMode {
     Off,
 }
 
+impl CacheMode {
+    /// Parses the command line's `--cache`: `shared`, `per-run` or `off`.
+    pub fn parse(text: &str) -> Result<CacheMode> {
+        match text {
+            "shared" => Ok(CacheMode::Shared),
+            "per-run" => Ok(CacheMode::PerRun),
+            "off" => Ok(CacheMode::Off),
+            other => Err(Error::unknown("cache mode", other)),
+        }
+    }
+
+    /// The word [`CacheMode::parse`] reads back as this mode.
+    pub fn name(self) -> &'static str {
+        match self {
+            CacheMode::Shared => "shared",
+            CacheMode::PerRun => "per-run",
+            CacheMode::Off => "off",
+        }
+    }
+}
+
 /// Options of the engine that do not change results.
 #[derive(Debug, Clone, Default)]
 pub struct RunOptions {
@@ -247,7 +268,7 @@ pub fn run_ensemble_only(
         plan: &plan,
         scorers: variants
             .iter()
-            .map(|v| Scorer::with_cache(v, spec.score, options.cache == CacheMode::Shared))
+            .map(|v| Scorer::with_cache(v, spec.runs.score, options.cache == CacheMode::Shared))
             .collect(),
         variants: &variants,
         keys: &keys,
@@ -522,11 +543,11 @@ impl Engine<'_, '_> {
         let own;
         let scorer: &Scorer = match (self.options.cache, &live) {
             (CacheMode::PerRun, _) => {
-                own = Scorer::new(data, self.spec.score);
+                own = Scorer::new(data, self.spec.runs.score);
                 &own
             }
             (_, Some(l)) => {
-                own = Scorer::with_handle(data, self.spec.score, &l.cache);
+                own = Scorer::with_handle(data, self.spec.runs.score, &l.cache);
                 &own
             }
             _ => &self.scorers[vi],
@@ -568,7 +589,7 @@ impl Engine<'_, '_> {
             None => self.variants[vi].clone(),
         };
         let shared = self.options.cache == CacheMode::Shared;
-        let cache = Scorer::with_cache(&data, self.spec.score, shared).handle();
+        let cache = Scorer::with_cache(&data, self.spec.runs.score, shared).handle();
         let l = Live {
             data,
             cache,
@@ -667,7 +688,8 @@ impl Engine<'_, '_> {
         if self.options.cache != CacheMode::PerRun {
             for slot in &self.slots {
                 if let Some(l) = &*slot.live.lock().unwrap_or_else(|e| e.into_inner()) {
-                    cache.add(&Scorer::with_handle(&l.data, self.spec.score, &l.cache).stats());
+                    cache
+                        .add(&Scorer::with_handle(&l.data, self.spec.runs.score, &l.cache).stats());
                 }
             }
         }
@@ -695,7 +717,7 @@ impl Drop for Release<'_, '_, '_> {
         let live = slot.live.lock().unwrap_or_else(|p| p.into_inner()).take();
         if let Some(l) = live {
             if e.options.cache != CacheMode::PerRun {
-                let st = Scorer::with_handle(&l.data, e.spec.score, &l.cache).stats();
+                let st = Scorer::with_handle(&l.data, e.spec.runs.score, &l.cache).stats();
                 e.lazy_stats
                     .lock()
                     .unwrap_or_else(|p| p.into_inner())
@@ -885,12 +907,14 @@ mod tests {
         )
         .unwrap();
         let mk = |algo: &str, restarts: usize| EnsembleSpec {
-            algo: Algo::from_name(algo).unwrap(),
-            score: ScoreKind::Bic,
-            roots: Roots::Default,
-            restarts,
-            bootstrap: Some(6),
-            subsets: Subsets::All,
+            runs: crate::ensemble::RunSettings {
+                algo: Algo::from_name(algo).unwrap(),
+                score: ScoreKind::Bic,
+                roots: Roots::Default,
+                restarts,
+                bootstrap: Some(6),
+                subsets: Subsets::All,
+            },
             constraints: Constraints::default(),
             seed: 4,
         };

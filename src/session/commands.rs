@@ -598,9 +598,12 @@ mod tests {
         use crate::ensemble::Roots;
         use crate::learn::Algo;
         let learning = |algo: &str, roots: Roots, restarts: usize| Learning {
-            algo: Algo::from_name(algo).unwrap(),
-            roots,
-            restarts,
+            runs: crate::ensemble::RunSettings {
+                algo: Algo::from_name(algo).unwrap(),
+                roots,
+                restarts,
+                ..Learning::default_ensemble().runs
+            },
             ..Learning::default_ensemble()
         };
         let mut s = session();
@@ -614,7 +617,8 @@ mod tests {
             {
                 let mut l = learning("pc", Roots::Default, 1);
                 use crate::learn::{Opt, OptValue};
-                l.algo
+                l.runs
+                    .algo
                     .set_options(&[(Opt::Alpha, OptValue::Real(0.0))])
                     .unwrap();
                 l

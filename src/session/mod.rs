@@ -20,7 +20,6 @@ pub mod autosave;
 pub mod commands;
 pub mod compute;
 pub mod cv;
-pub mod distributed;
 pub mod finished;
 pub mod io;
 pub mod model;
@@ -118,7 +117,7 @@ fn migrate_v1(s: &mut Session, file: &str, text: &str) -> Result<()> {
     let probe: PresenceProbe = io::parse_ron(file, text)?;
     s.edges.presence = probe.edges.presence;
     if let Some(l) = &mut s.learning {
-        l.algo.params_mut().migrate_v1();
+        l.runs.algo.params_mut().migrate_v1();
     }
     s.version = VERSION;
     Ok(())

@@ -34,6 +34,13 @@
 //!    table and without, the same bits checked; then `LEVERS_RUNS` runs of the hc and gs-mwst
 //!    plans (as part 3) with both off and on, alternated, the matrices compared.
 //!
+//! 6. **This session's levers on plans (b) and (c)** (issue 30 §1, second round): the
+//!    AND-popcount of two 313-word bitsets by the AVX2 Harley-Seal count and by AVX-512
+//!    `VPOPCNTQ` (where the CPU has it); then `LEVERS_RUNS` runs of `hc --bootstrap RUNS` and
+//!    of `boss --restarts RUNS`, 2 threads, shared cache, with the lever named by
+//!    `LEVERS_LEVER` (default `kernel`) off and on, alternated `LEVERS_ROUNDS` times, the
+//!    matrices compared. Not in the default parts.
+//!
 //! `LEVERS_PARTS` picks the parts (digits, default `12345`). Each line gives wall and process
 //! CPU seconds; `uptime` is the caller's to record.
 
@@ -154,6 +161,7 @@ fn kernel_name(k: Kernel) -> &'static str {
     match k {
         Kernel::Lookup => "look-up",
         Kernel::HarleySeal => "harley-seal",
+        Kernel::Vpopcnt => "vpopcnt",
     }
 }
 
@@ -179,6 +187,112 @@ fn main() {
     }
     if parts.contains('5') {
         draws_and_logs(&data, rounds);
+    }
+    if parts.contains('6') {
+        second_round(&data, rounds);
+    }
+}
+
+/// Part 6's levers: `on` = the new path.
+fn set_lever(name: &str, on: bool) {
+    match name {
+        "kernel" => set_kernel(if on {
+            Kernel::Vpopcnt
+        } else {
+            Kernel::HarleySeal
+        }),
+        other => panic!("unknown lever {other}"),
+    }
+}
+
+/// Part 6: this session's levers, alone and on plans (b) and (c).
+fn second_round(data: &Dataset, rounds: usize) {
+    let lever = std::env::var("LEVERS_LEVER").unwrap_or_else(|_| "kernel".into());
+    if lever == "kernel" {
+        let mut rng = bnlab::network::sample::rng_from_seed(3);
+        let words = 20_000usize.div_ceil(64);
+        let a: Vec<u64> = (0..words).map(|_| rng.random()).collect();
+        let b: Vec<u64> = (0..words).map(|_| rng.random()).collect();
+        let calls = 400_000;
+        let mut per_call = [0.0f64; 2];
+        for _ in 0..3 {
+            for (k, kernel) in [Kernel::HarleySeal, Kernel::Vpopcnt]
+                .into_iter()
+                .enumerate()
+            {
+                set_kernel(kernel);
+                let t = Instant::now();
+                let mut sum = 0u64;
+                for _ in 0..calls {
+                    sum += u64::from(and_count(black_box(&a), black_box(&b)));
+                }
+                black_box(sum);
+                per_call[k] += t.elapsed().as_secs_f64() / calls as f64 / 3.0;
+            }
+        }
+        set_kernel(Kernel::Vpopcnt);
+        eprintln!(
+            "kernel, {words} words: harley-seal {:.1} ns, vpopcnt {:.1} ns per AND-popcount (ratio {:.2}; AVX-512 in use: {})",
+            per_call[0] * 1e9,
+            per_call[1] * 1e9,
+            per_call[0] / per_call[1],
+            bnlab::score::bitsets::uses_vpopcnt()
+        );
+    }
+    let runs = env("LEVERS_RUNS", 40);
+    for plan in ["hc-bootstrap", "boss"] {
+        let (algo, restarts, bootstrap) = if plan == "boss" {
+            ("boss", runs, None)
+        } else {
+            ("hc", 1, Some(runs))
+        };
+        let spec = EnsembleSpec {
+            algo: Algo::from_name(algo).expect("learner"),
+            score: ScoreKind::Bic,
+            roots: Roots::Default,
+            restarts,
+            bootstrap,
+            subsets: Subsets::All,
+            constraints: Constraints::default(),
+            seed: 1,
+        };
+        let mut cpu_sum = [0.0f64; 2];
+        let mut wall_sum = [0.0f64; 2];
+        let mut matrices = Vec::new();
+        for _ in 0..rounds.max(1) {
+            for (k, on) in [false, true].into_iter().enumerate() {
+                set_lever(&lever, on);
+                let opts = RunOptions {
+                    threads: 2,
+                    cache: CacheMode::Shared,
+                };
+                let (cpu, t) = (cpu_seconds(), Instant::now());
+                let r = run_ensemble(data, &spec, &opts, None, None).expect("ensemble");
+                let (wall, cpu) = (t.elapsed().as_secs_f64(), cpu_seconds() - cpu);
+                cpu_sum[k] += cpu;
+                wall_sum[k] += wall;
+                let m = r
+                    .matrix(data.names().to_vec(), Weighting::Uniform, Counting::Dag)
+                    .expect("matrix");
+                let bits: Vec<u64> = m.share.iter().flatten().map(|x| x.to_bits()).collect();
+                eprintln!(
+                    "{plan}, {} runs, 2 threads, {lever} {}: {wall:.2} s wall, {cpu:.2} s CPU",
+                    r.finished(),
+                    if on { "on" } else { "off" }
+                );
+                matrices.push(bits);
+            }
+        }
+        set_lever(&lever, true);
+        assert!(
+            matrices.windows(2).all(|w| w[0] == w[1]),
+            "{plan}: matrices differ"
+        );
+        eprintln!(
+            "{plan}, {lever} off / on: CPU {:.3}, wall {:.3} (identical matrices)",
+            cpu_sum[0] / cpu_sum[1],
+            wall_sum[0] / wall_sum[1]
+        );
     }
 }
 
@@ -385,7 +499,7 @@ fn kernels(data: &Dataset, cons: &Constraints, rounds: usize) {
             results.push((r.dag, r.score.to_bits()));
         }
     }
-    set_kernel(Kernel::HarleySeal);
+    set_kernel(Kernel::Vpopcnt);
     assert!(results.windows(2).all(|w| w[0] == w[1]), "kernels differ");
     eprintln!(
         "cold hc CPU, look-up / harley-seal = {:.3} (same DAG and BIC bits in all {} runs)",
@@ -495,7 +609,7 @@ fn ensembles(data: &Dataset, rounds: usize) {
             }
         }
         set_move_pruning(true);
-        set_kernel(Kernel::HarleySeal);
+        set_kernel(Kernel::Vpopcnt);
         assert!(
             matrices.windows(2).all(|w| w[0] == w[1]),
             "{plan}: matrices differ"

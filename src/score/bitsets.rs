@@ -333,13 +333,18 @@ impl RowBits {
 #[doc(hidden)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kernel {
-    /// [`and_count_harley_seal`] for long bitsets (the default).
+    /// [`and_count_vpopcnt`] (AVX-512 `VPOPCNTQ`) where the CPU has it, else
+    /// [`Kernel::HarleySeal`] (the default).
+    Vpopcnt,
+    /// [`and_count_harley_seal`] for long bitsets (the default on AVX2 CPUs without
+    /// AVX-512 `VPOPCNTDQ`).
     HarleySeal,
     /// [`and_count_avx2`] (byte-wise table look-up) for every length.
     Lookup,
 }
 
-/// The kernel [`and_count`] uses: 0 = [`Kernel::HarleySeal`], 1 = [`Kernel::Lookup`].
+/// The kernel [`and_count`] uses: 0 = [`Kernel::Vpopcnt`], 1 = [`Kernel::Lookup`],
+/// 2 = [`Kernel::HarleySeal`].
 static KERNEL: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(0);
 
 /// Sets the kernel [`and_count`] uses from now on, for benchmarks (counts never change).
@@ -347,11 +352,32 @@ static KERNEL: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(0)
 pub fn set_kernel(k: Kernel) {
     KERNEL.store(
         match k {
-            Kernel::HarleySeal => 0,
+            Kernel::Vpopcnt => 0,
             Kernel::Lookup => 1,
+            Kernel::HarleySeal => 2,
         },
         std::sync::atomic::Ordering::Relaxed,
     );
+}
+
+/// Whether the CPU has the AVX-512 population count on 512-bit registers
+/// ([`and_count_vpopcnt`]'s instructions), checked once by the standard library.
+#[cfg(target_arch = "x86_64")]
+fn has_vpopcnt() -> bool {
+    std::arch::is_x86_feature_detected!("avx512f")
+        && std::arch::is_x86_feature_detected!("avx512vpopcntdq")
+}
+
+/// Whether [`and_count`] uses the AVX-512 kernel in this process (the CPU has it and no
+/// benchmark chose another), for benchmarks' reports.
+#[doc(hidden)]
+pub fn uses_vpopcnt() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        KERNEL.load(std::sync::atomic::Ordering::Relaxed) == 0 && has_vpopcnt()
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    false
 }
 
 /// Set bits of `a`.
@@ -365,8 +391,13 @@ fn count_ones(a: &[u64]) -> u32 {
 pub fn and_count(a: &[u64], b: &[u64]) -> u32 {
     #[cfg(target_arch = "x86_64")]
     {
+        let kernel = KERNEL.load(std::sync::atomic::Ordering::Relaxed);
+        if kernel == 0 && has_vpopcnt() {
+            // SAFETY: the CPU supports AVX-512F and VPOPCNTDQ, checked just above.
+            return unsafe { and_count_vpopcnt(a, b) };
+        }
         if std::arch::is_x86_feature_detected!("avx2") {
-            if KERNEL.load(std::sync::atomic::Ordering::Relaxed) == 0 {
+            if kernel != 1 {
                 // SAFETY: the CPU supports AVX2, checked just above.
                 return unsafe { and_count_harley_seal(a, b) };
             }
@@ -486,6 +517,62 @@ unsafe fn and_count_harley_seal(a: &[u64], b: &[u64]) -> u32 {
         + and_count_avx2(&a[done..len], &b[done..len])
 }
 
+/// Set bits of `a & b` with AVX-512: eight words per `VPANDQ` and `VPOPCNTQ`, four
+/// registers of per-lane sums in flight (32 words a step), the last fewer than eight words
+/// by masked loads (the masked-off lanes read as zero, so nothing past either slice is
+/// read). Where the CPU has `VPOPCNTDQ` this replaces the carry-save tree of
+/// [`and_count_harley_seal`] by one instruction per register; tested against the plain loop.
+///
+/// # Safety
+/// The CPU must support AVX-512F and AVX-512 VPOPCNTDQ.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vpopcntdq")]
+unsafe fn and_count_vpopcnt(a: &[u64], b: &[u64]) -> u32 {
+    use std::arch::x86_64::{
+        __m512i, _mm512_add_epi64, _mm512_and_si512, _mm512_loadu_si512, _mm512_maskz_loadu_epi64,
+        _mm512_popcnt_epi64, _mm512_reduce_add_epi64, _mm512_setzero_si512,
+    };
+    let len = a.len().min(b.len());
+    let (pa, pb) = (a.as_ptr(), b.as_ptr());
+    // SAFETY (every load below): words `i .. i + 8` of both slices exist (`i + 8 <= len`),
+    // or the masked load reads only words `i .. len`; unaligned loads need no alignment.
+    let pair = |i: usize| -> __m512i {
+        unsafe {
+            _mm512_popcnt_epi64(_mm512_and_si512(
+                _mm512_loadu_si512(pa.add(i).cast()),
+                _mm512_loadu_si512(pb.add(i).cast()),
+            ))
+        }
+    };
+    let zero = _mm512_setzero_si512();
+    let (mut s0, mut s1, mut s2, mut s3) = (zero, zero, zero, zero);
+    let mut i = 0;
+    while i + 32 <= len {
+        s0 = _mm512_add_epi64(s0, pair(i));
+        s1 = _mm512_add_epi64(s1, pair(i + 8));
+        s2 = _mm512_add_epi64(s2, pair(i + 16));
+        s3 = _mm512_add_epi64(s3, pair(i + 24));
+        i += 32;
+    }
+    while i + 8 <= len {
+        s0 = _mm512_add_epi64(s0, pair(i));
+        i += 8;
+    }
+    if i < len {
+        let mask = (1u8 << (len - i)) - 1;
+        // SAFETY: see above; the mask selects words `i .. len` only.
+        let tail = unsafe {
+            _mm512_popcnt_epi64(_mm512_and_si512(
+                _mm512_maskz_loadu_epi64(mask, pa.add(i).cast()),
+                _mm512_maskz_loadu_epi64(mask, pb.add(i).cast()),
+            ))
+        };
+        s1 = _mm512_add_epi64(s1, tail);
+    }
+    let sum = _mm512_add_epi64(_mm512_add_epi64(s0, s1), _mm512_add_epi64(s2, s3));
+    _mm512_reduce_add_epi64(sum) as u32
+}
+
 /// [`and_count_plain`] compiled with `popcnt`.
 ///
 /// # Safety
@@ -507,6 +594,7 @@ mod tests {
         use rand::Rng;
         let mut rng = crate::rng::rng_from_seed(17);
         let mut checked = 0;
+        let mut vpopcnt = 0;
         for len in (0..40).chain([63, 64, 65, 127, 128, 129, 313, 1000, 1001]) {
             for _ in 0..20 {
                 let a: Vec<u64> = (0..len).map(|_| rng.random()).collect();
@@ -522,6 +610,18 @@ mod tests {
                         let hs = unsafe { and_count_harley_seal(&a, &b) };
                         assert_eq!(hs, want, "harley-seal, {len} words");
                         checked += 1;
+                    }
+                    if has_vpopcnt() {
+                        // SAFETY: checked just above.
+                        let vp = unsafe { and_count_vpopcnt(&a, &b) };
+                        assert_eq!(vp, want, "vpopcnt, {len} words");
+                        // Unaligned starts and unequal lengths (the shorter one counts).
+                        if len > 2 {
+                            // SAFETY: checked above.
+                            let off = unsafe { and_count_vpopcnt(&a[1..], &b[2..]) };
+                            assert_eq!(off, and_count_plain(&a[1..], &b[2..]), "{len} words");
+                        }
+                        vpopcnt += 1;
                     }
                     if std::arch::is_x86_feature_detected!("popcnt") {
                         // SAFETY: checked just above.
@@ -544,12 +644,25 @@ mod tests {
                 let hs = unsafe { and_count_harley_seal(&ones, &ones) };
                 assert_eq!(hs, 64 * len as u32, "harley-seal, {len} full words");
             }
+            #[cfg(target_arch = "x86_64")]
+            if has_vpopcnt() {
+                // SAFETY: checked just above.
+                let vp = unsafe { and_count_vpopcnt(&ones, &ones) };
+                assert_eq!(vp, 64 * len as u32, "vpopcnt, {len} full words");
+            }
         }
         // On x86_64 machines with AVX2 (this project's), the vector kernel was compared.
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             assert_eq!(checked, 49 * 20);
         }
+        // Where the CPU has AVX-512 VPOPCNTDQ (the 2026-12-24 host did), it was compared.
+        #[cfg(target_arch = "x86_64")]
+        if has_vpopcnt() {
+            assert_eq!(vpopcnt, 49 * 20);
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = vpopcnt;
     }
     use crate::score::counts::family_counts;
     use crate::score::counts::tests::random_data;

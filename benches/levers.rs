@@ -38,7 +38,8 @@
 //!    AND-popcount of two 313-word bitsets by the AVX2 Harley-Seal count and by AVX-512
 //!    `VPOPCNTQ` (where the CPU has it); then `LEVERS_RUNS` runs of `hc --bootstrap RUNS` and
 //!    of `boss --restarts RUNS`, 2 threads, shared cache, with the lever named by
-//!    `LEVERS_LEVER` (default `kernel`) off and on, alternated `LEVERS_ROUNDS` times, the
+//!    `LEVERS_LEVER` (default `kernel`; `batch`: a column's candidate additions counted in
+//!    one pass over its cells, `Scorer::local_adding_many`, against one by one) off and on, alternated `LEVERS_ROUNDS` times, the
 //!    matrices compared. Not in the default parts.
 //!
 //! `LEVERS_PARTS` picks the parts (digits, default `12345`). Each line gives wall and process
@@ -201,6 +202,7 @@ fn set_lever(name: &str, on: bool) {
         } else {
             Kernel::HarleySeal
         }),
+        "batch" => bnlab::score::cache::set_batch_counting(on),
         other => panic!("unknown lever {other}"),
     }
 }

@@ -125,6 +125,10 @@ fn fx(x: f64) -> i128 {
     (x * SCALE) as i128
 }
 
+/// Candidates of one tree node scored per batch ([`Scorer::local_adding_many`]), the unit
+/// of a grow's parallel work.
+const GROW_BATCH: usize = 16;
+
 /// A set of nodes as a bitset (`n.div_ceil(64)` words).
 type Bits = Vec<u64>;
 
@@ -262,21 +266,13 @@ impl Tree {
         let parents: Vec<usize> = nd.parents.iter().map(|&p| p as usize).collect();
         let pos = parents.len();
         let col = OnceLock::new();
-        let scores: Vec<f64> = todo
-            .par_iter()
-            .with_min_len(8)
-            .map_init(
-                || {
-                    let mut fam = parents.clone();
-                    fam.push(0);
-                    fam
-                },
-                |fam, &w| {
-                    fam[pos] = w;
-                    sc.local_adding(self.v, fam, pos, &col)
-                },
-            )
-            .collect();
+        // In batches of candidates, each counted in one pass over the family's cells
+        // ([`Scorer::local_adding_many`], the same bits as one by one).
+        let adds: Vec<(usize, usize)> = todo.iter().map(|&w| (w, pos)).collect();
+        let mut scores = vec![f64::NAN; adds.len()];
+        adds.par_chunks(GROW_BATCH)
+            .zip(scores.par_chunks_mut(GROW_BATCH))
+            .for_each(|(a, out)| sc.local_adding_many(self.v, &parents, a, &col, out));
         let nd = &mut self.nodes[node as usize];
         for (&w, s) in todo.iter().zip(scores) {
             nd.scored[w / 64] |= 1 << (w % 64);

@@ -551,6 +551,11 @@ fn zobrist(n: usize) -> Vec<u64> {
 /// Below this many entries a column is recomputed on the calling thread.
 const PAR_COLUMN: usize = 16;
 
+/// Candidate additions scored per batch of [`Scorer::local_adding_many`] (the unit of a
+/// column's parallel work): large enough that a cell is loaded once for many candidates,
+/// small enough that a 200-node column still makes several batches for two threads.
+const ADD_BATCH: usize = 32;
+
 /// Largest table (cells) counted directly by the search instead of through the scorer.
 const DIRECT_CELLS: usize = 1 << 16;
 
@@ -727,6 +732,39 @@ impl<'c, 'a> Engine<'c, 'a> {
         let parents = self.dag.parents(j);
         let k = parents.len();
         let cells = std::sync::OnceLock::new();
+        // Through the cache, the column's additions are scored in batches
+        // ([`Scorer::local_adding_many`]: one pass over the cells per batch, the same bits as
+        // one by one); `added[i]` holds the addition of `i`, for exactly the entries the
+        // closure below would score by `local_adding`.
+        let added: Vec<f64> = if self.direct {
+            Vec::new()
+        } else {
+            let adds: Vec<(usize, usize)> = (0..n)
+                .filter(|&i| i != j)
+                .filter_map(|i| parents.binary_search(&i).err().map(|pos| (i, pos)))
+                .filter(|&(i, _)| {
+                    !self.forbidden[i * n + j] && self.cons.parents_ok(k + 1) && self.needed(i, j)
+                })
+                .collect();
+            let mut vals = vec![f64::NAN; adds.len()];
+            let batch = |(a, v): (&[(usize, usize)], &mut [f64])| {
+                self.scorer.local_adding_many(j, parents, a, &cells, v);
+            };
+            if n >= PAR_COLUMN {
+                adds.par_chunks(ADD_BATCH)
+                    .zip(vals.par_chunks_mut(ADD_BATCH))
+                    .for_each(batch);
+            } else {
+                adds.chunks(ADD_BATCH)
+                    .zip(vals.chunks_mut(ADD_BATCH))
+                    .for_each(batch);
+            }
+            let mut added = vec![f64::NAN; n];
+            for (&(i, _), v) in adds.iter().zip(vals) {
+                added[i] = v;
+            }
+            added
+        };
         let entry = |i: usize| -> f64 {
             if i == j {
                 return f64::NEG_INFINITY;
@@ -746,6 +784,9 @@ impl<'c, 'a> Engine<'c, 'a> {
                     }
                     if !self.needed(i, j) {
                         return f64::NAN;
+                    }
+                    if !self.direct {
+                        return added[i];
                     }
                     let mut t = Vec::with_capacity(k + 1);
                     t.extend_from_slice(&parents[..pos]);

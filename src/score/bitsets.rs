@@ -327,6 +327,155 @@ impl RowBits {
     }
 }
 
+impl RowBits {
+    /// [`RowBits::count_adding`] of several candidates in one pass over the column's cells:
+    /// `outs[k]` gets `child | parents` with `adds[k].0` inserted at position `adds[k].1`
+    /// of the column's parents, laid out as `count_adding` lays it out, with the same
+    /// integer counts. Each non-empty cell is ANDed with the states (all but the last) of
+    /// every candidate while it is in cache ([`and_counts`]), so the cell is loaded once per
+    /// batch rather than once per candidate, and the kernel is chosen once per cell rather
+    /// than once per pair. `done[k]` is `false` (and `outs[k]` untouched) for a candidate
+    /// without bitsets.
+    pub fn count_adding_many(
+        &self,
+        col: &ColumnBits,
+        adds: &[(usize, usize)],
+        outs: &mut [FamilyCounts],
+        done: &mut [bool],
+    ) {
+        let w = self.words;
+        let r = col.r;
+        let q_old = col.counts.len() / r;
+        let q_declared: f64 = col.parents.iter().map(|&(_, rp)| rp as f64).product();
+        // Per counted candidate: (its slot in `adds`, states, stride of the parents before
+        // it, its first state's index in `states`).
+        let mut meta: Vec<(usize, usize, usize, usize)> = Vec::with_capacity(adds.len());
+        let mut states: Vec<&[u64]> = Vec::new();
+        for (k, &(i, pos)) in adds.iter().enumerate() {
+            let Some((fi, ri)) = self.nodes[i] else {
+                done[k] = false;
+                continue;
+            };
+            done[k] = true;
+            let s_low: usize = col.parents[..pos].iter().map(|&(_, rp)| rp).product();
+            let out = &mut outs[k];
+            out.r = r;
+            out.q = q_declared * ri as f64;
+            out.table.clear();
+            out.cells.clear();
+            out.ends.clear();
+            out.table.resize(q_old * ri * r, 0.0);
+            meta.push((k, ri, s_low, states.len()));
+            for x in 0..ri - 1 {
+                states.push(self.state(fi, x));
+            }
+        }
+        let mut n = vec![0u32; states.len()];
+        for c in 0..q_old {
+            for s in 0..r {
+                let cell = c * r + s;
+                let total = col.counts[cell];
+                // An empty cell's families are zero there (the tables start zeroed).
+                if total == 0 {
+                    continue;
+                }
+                and_counts(&col.cells[cell * w..(cell + 1) * w], &states, &mut n);
+                for &(k, ri, s_low, at) in &meta {
+                    let (low, high) = (c % s_low, c / s_low);
+                    let mut rest = total;
+                    let table = &mut outs[k].table;
+                    for x in 0..ri {
+                        let v = if x + 1 < ri {
+                            rest -= n[at + x];
+                            n[at + x]
+                        } else {
+                            rest
+                        };
+                        let nc = low + s_low * (x + ri * high);
+                        table[nc * r + s] = f64::from(v);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// `out[k]` = set bits of `a & bs[k]` (each `bs[k]` at least as long as `a`), as
+/// [`and_count`] counts them: with AVX-512 four of `bs` at a time against one load of `a`.
+fn and_counts(a: &[u64], bs: &[&[u64]], out: &mut [u32]) {
+    assert!(out.len() >= bs.len() && bs.iter().all(|b| b.len() >= a.len()));
+    #[cfg(target_arch = "x86_64")]
+    {
+        if KERNEL.load(std::sync::atomic::Ordering::Relaxed) == 0 && has_vpopcnt() {
+            // SAFETY: the CPU supports AVX-512F and VPOPCNTDQ, checked just above; the
+            // lengths are asserted above.
+            unsafe { and_counts_vpopcnt(a, bs, out) };
+            return;
+        }
+    }
+    for (o, b) in out.iter_mut().zip(bs) {
+        *o = and_count(a, b);
+    }
+}
+
+/// [`and_counts`] with AVX-512: per group of four `bs`, each 8-word step loads `a` once and
+/// ANDs and popcounts it with the four, into four accumulators; the rest of `bs` one by one
+/// ([`and_count_vpopcnt`]). Tested against the plain loop.
+///
+/// # Safety
+/// The CPU must support AVX-512F and AVX-512 VPOPCNTDQ; every `bs[k]` must hold at least
+/// `a.len()` words and `out` at least `bs.len()` entries.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vpopcntdq")]
+unsafe fn and_counts_vpopcnt(a: &[u64], bs: &[&[u64]], out: &mut [u32]) {
+    use std::arch::x86_64::{
+        __m512i, _mm512_add_epi64, _mm512_and_si512, _mm512_loadu_si512, _mm512_maskz_loadu_epi64,
+        _mm512_popcnt_epi64, _mm512_reduce_add_epi64, _mm512_setzero_si512,
+    };
+    let len = a.len();
+    let full = len / 8 * 8;
+    let mask = ((1u16 << (len - full)) - 1) as u8;
+    let pa = a.as_ptr();
+    let zero = _mm512_setzero_si512();
+    let mut k = 0;
+    while k + 4 <= bs.len() {
+        let p = [
+            bs[k].as_ptr(),
+            bs[k + 1].as_ptr(),
+            bs[k + 2].as_ptr(),
+            bs[k + 3].as_ptr(),
+        ];
+        let mut acc = [zero; 4];
+        let mut i = 0;
+        // SAFETY (the loads): words `i .. i + 8 <= full <= len` of `a` and of every `bs[k]`
+        // exist (the caller's lengths); the masked loads read words `full .. len` only.
+        while i < full {
+            let va: __m512i = unsafe { _mm512_loadu_si512(pa.add(i).cast()) };
+            for (s, &pb) in acc.iter_mut().zip(&p) {
+                let vb = unsafe { _mm512_loadu_si512(pb.add(i).cast()) };
+                *s = _mm512_add_epi64(*s, _mm512_popcnt_epi64(_mm512_and_si512(va, vb)));
+            }
+            i += 8;
+        }
+        if mask != 0 {
+            let va = unsafe { _mm512_maskz_loadu_epi64(mask, pa.add(full).cast()) };
+            for (s, &pb) in acc.iter_mut().zip(&p) {
+                let vb = unsafe { _mm512_maskz_loadu_epi64(mask, pb.add(full).cast()) };
+                *s = _mm512_add_epi64(*s, _mm512_popcnt_epi64(_mm512_and_si512(va, vb)));
+            }
+        }
+        for (o, s) in out[k..k + 4].iter_mut().zip(acc) {
+            *o = _mm512_reduce_add_epi64(s) as u32;
+        }
+        k += 4;
+    }
+    while k < bs.len() {
+        // SAFETY: the caller's CPU and length guarantees.
+        out[k] = unsafe { and_count_vpopcnt(a, &bs[k][..len]) };
+        k += 1;
+    }
+}
+
 /// Which AND-popcount kernel [`and_count`] uses on x86_64 CPUs with AVX2 (the others take
 /// `popcnt` or the plain loop): every kernel gives the same counts, so this only changes
 /// speed; it exists so that a benchmark can time both in one process.
@@ -729,6 +878,53 @@ mod tests {
                 }
             }
             assert!(done > 20, "{done}");
+        }
+    }
+
+    /// The batched count of several candidates gives each candidate's `count_adding`
+    /// table, wherever it falls among the parents, with candidates lacking bitsets refused;
+    /// and the batched kernel counts what the plain loop counts.
+    #[test]
+    fn batched_column_counts_equal_one_by_one() {
+        use rand::Rng;
+        let mut rng = crate::rng::rng_from_seed(23);
+        for len in [1usize, 7, 8, 9, 63, 64, 65, 313, 1000] {
+            for nb in 0..10 {
+                let a: Vec<u64> = (0..len).map(|_| rng.random()).collect();
+                let bs: Vec<Vec<u64>> = (0..nb)
+                    .map(|_| (0..len + nb % 3).map(|_| rng.random()).collect())
+                    .collect();
+                let refs: Vec<&[u64]> = bs.iter().map(|b| &b[..]).collect();
+                let mut out = vec![u32::MAX; nb];
+                and_counts(&a, &refs, &mut out);
+                for (o, b) in out.iter().zip(&bs) {
+                    assert_eq!(*o, and_count_plain(&a, &b[..len]), "{len} words, {nb} sets");
+                }
+            }
+        }
+        for n in [65, 5000, 140_000] {
+            let d = random_data(n, &[2, 3, 4, 5, 2, 3, 40], n as u64 + 11);
+            let bits = RowBits::new(&d, None).unwrap();
+            for (child, parents) in [(0, vec![]), (2, vec![0, 4]), (5, vec![3, 1]), (1, vec![2])] {
+                let col = bits.column(child, &parents).unwrap();
+                let adds: Vec<(usize, usize)> = (0..7)
+                    .filter(|i| *i != child && !parents.contains(i))
+                    .map(|i| (i, (i + child) % (parents.len() + 1)))
+                    .collect();
+                let mut outs = vec![FamilyCounts::default(); adds.len()];
+                let mut done = vec![true; adds.len()];
+                bits.count_adding_many(&col, &adds, &mut outs, &mut done);
+                for (k, &(i, pos)) in adds.iter().enumerate() {
+                    let mut one = FamilyCounts::default();
+                    let ok = bits.count_adding(&col, i, pos, &mut one);
+                    assert_eq!(done[k], ok, "{child} | {parents:?} + {i}");
+                    if ok {
+                        assert_eq!(outs[k], one, "{child} | {parents:?} + {i} at {pos}");
+                    } else {
+                        assert_eq!(i, 6);
+                    }
+                }
+            }
         }
     }
 

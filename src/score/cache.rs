@@ -8,7 +8,7 @@
 //! evicted family is simply counted and scored again, to the same bits.
 
 use std::hash::BuildHasher;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, OnceLock};
 
 use crate::data::dataset::Dataset;
@@ -27,6 +27,21 @@ const SHARDS: usize = 32;
 thread_local! {
     /// Configuration bitsets and the table of [`RowBits::count`], reused per thread.
     static BIT_SCRATCH: std::cell::RefCell<(Vec<u64>, FamilyCounts)> = Default::default();
+    /// The tables and flags of [`RowBits::count_adding_many`], reused per thread.
+    static BATCH_SCRATCH: std::cell::RefCell<(Vec<FamilyCounts>, Vec<bool>)> =
+        Default::default();
+}
+
+/// Whether [`Scorer::local_adding_many`] counts its misses in one pass over the column
+/// (the default) or one by one through [`Scorer::local_adding`]: the same bits and cache
+/// counts either way, so this only changes speed (for benchmarks).
+static BATCH: AtomicBool = AtomicBool::new(true);
+
+/// Sets whether [`Scorer::local_adding_many`] counts a batch's misses in one pass (`true`,
+/// the default) or one by one; the scores' bits are the same either way.
+#[doc(hidden)]
+pub fn set_batch_counting(on: bool) {
+    BATCH.store(on, Ordering::Relaxed);
 }
 
 /// The environment variable that sets the shared cache's byte budget (bytes, or with a
@@ -346,6 +361,152 @@ impl<'a> Scorer<'a> {
         })
     }
 
+    /// [`Scorer::local_adding`] of many candidates into one family: `out[k]` is
+    /// [`Scorer::local`] of `child | rest` with `adds[k].0` inserted at position `adds[k].1`
+    /// of `rest` (a candidate is neither `child` nor in `rest`; no two alike), the same bits.
+    /// The misses are counted together from the cells of `child | rest` (built once into
+    /// `col`, as `local_adding` builds them) by [`RowBits::count_adding_many`], one pass
+    /// over the cells for the whole batch, instead of one pass per candidate; the hits,
+    /// misses and cached entries are those of `local_adding` called for each candidate in
+    /// turn. Families that do not fit the packed key, Gaussian data and batch counting
+    /// switched off ([`set_batch_counting`]) go through `local_adding` one by one.
+    pub fn local_adding_many(
+        &self,
+        child: usize,
+        rest: &[usize],
+        adds: &[(usize, usize)],
+        col: &OnceLock<Option<ColumnBits>>,
+        out: &mut [f64],
+    ) {
+        let sh = &*self.shared;
+        let one_by_one = |out: &mut [f64]| {
+            let mut t = Vec::with_capacity(rest.len() + 1);
+            for (o, &(i, pos)) in out.iter_mut().zip(adds) {
+                t.clear();
+                t.extend_from_slice(&rest[..pos]);
+                t.push(i);
+                t.extend_from_slice(&rest[pos..]);
+                *o = self.local_adding(child, &t, pos, col);
+            }
+        };
+        let Some(shards) = sh.shards.as_ref() else {
+            return one_by_one(out);
+        };
+        if !BATCH.load(Ordering::Relaxed)
+            || self.gaussian
+            || rest.len() + 1 > PACKED_PARENTS
+            || adds.len() < 2
+        {
+            return one_by_one(out);
+        }
+        // The keys (base indices, sorted) and their hashes; a look-up per candidate.
+        let c = self.base(child);
+        let mut base = [0u32; PACKED_PARENTS];
+        let mut misses: Vec<(usize, Packed, u64)> = Vec::new();
+        for (k, &(i, _)) in adds.iter().enumerate() {
+            let ps = &mut base[..rest.len() + 1];
+            for (x, &p) in ps.iter_mut().zip(rest) {
+                *x = self.base(p);
+            }
+            ps[rest.len()] = self.base(i);
+            ps.sort_unstable();
+            let Some(key) = Packed::new(c, ps) else {
+                return one_by_one(out);
+            };
+            let hash = sh.hasher.hash_one(key);
+            match self.lookup(shards, &key, hash) {
+                Some(v) => out[k] = v,
+                None => misses.push((k, key, hash)),
+            }
+        }
+        if misses.is_empty() {
+            return;
+        }
+        // The misses, counted from the column's cells in one pass where the scorer has its
+        // row bitsets (as `local_adding` counts them), else one by one by `compute`.
+        let bits = sh.bits.get().and_then(Option::as_ref);
+        let column = bits.and(col.get_or_init(|| self.column(child, rest)).as_ref());
+        let family = |k: usize| {
+            let (i, pos) = adds[k];
+            let mut t = Vec::with_capacity(rest.len() + 1);
+            t.extend_from_slice(&rest[..pos]);
+            t.push(i);
+            t.extend_from_slice(&rest[pos..]);
+            t
+        };
+        match (bits, column) {
+            (Some(bits), Some(column)) => {
+                let todo: Vec<(usize, usize)> = misses
+                    .iter()
+                    .map(|m| {
+                        let (i, pos) = adds[m.0];
+                        (self.base(i) as usize, pos)
+                    })
+                    .collect();
+                BATCH_SCRATCH.with(|cell| {
+                    let (outs, done) = &mut *cell.borrow_mut();
+                    if outs.len() < todo.len() {
+                        outs.resize_with(todo.len(), FamilyCounts::default);
+                    }
+                    done.clear();
+                    done.resize(todo.len(), false);
+                    bits.count_adding_many(column, &todo, &mut outs[..todo.len()], done);
+                    let rows = self.data.rows() as f64;
+                    for (m, (counts, &ok)) in misses.iter().zip(outs.iter().zip(done.iter())) {
+                        out[m.0] = if ok {
+                            sh.computed.fetch_add(1, Ordering::Relaxed);
+                            local_score(self.kind, counts, rows)
+                        } else {
+                            f64::NAN
+                        };
+                    }
+                });
+                for m in &misses {
+                    if out[m.0].is_nan() {
+                        out[m.0] = self.compute(child, &family(m.0));
+                    }
+                }
+            }
+            _ => {
+                for m in &misses {
+                    out[m.0] = self.compute(child, &family(m.0));
+                }
+            }
+        }
+        for (k, key, hash) in misses {
+            self.store(shards, key, hash, out[k]);
+        }
+    }
+
+    /// The cached score of a packed key, counting a hit.
+    fn lookup(&self, shards: &[Mutex<Shard>], key: &Packed, hash: u64) -> Option<f64> {
+        let sh = &*self.shared;
+        let h = |k: &Packed| sh.hasher.hash_one(k);
+        let mut g = lock(&shards[shard_of(hash)]);
+        let others = g.long.bytes();
+        let v = g.packed.get(hash, key, sh.shard_budget, others, h);
+        if v.is_some() {
+            sh.hits.fetch_add(1, Ordering::Relaxed);
+        }
+        v
+    }
+
+    /// Stores a computed packed key (unless another thread stored it meanwhile), counting
+    /// the miss, as [`Scorer::cached`] does after its computation.
+    fn store(&self, shards: &[Mutex<Shard>], key: Packed, hash: u64, v: f64) {
+        let sh = &*self.shared;
+        let h = |k: &Packed| sh.hasher.hash_one(k);
+        let mut g = lock(&shards[shard_of(hash)]);
+        let others = g.long.bytes();
+        if g.packed
+            .get(hash, &key, sh.shard_budget, others, h)
+            .is_none()
+        {
+            g.packed.insert(hash, key, v, sh.shard_budget, others, h);
+        }
+        sh.misses.fetch_add(1, Ordering::Relaxed);
+    }
+
     /// The cache look-up of `child | parents`, with `compute` on a miss.
     fn local_with(&self, child: usize, parents: &[usize], compute: impl FnOnce() -> f64) -> f64 {
         let sh = &*self.shared;
@@ -545,6 +706,77 @@ pub(crate) mod tests {
             s.shared.bits.get().is_some_and(Option::is_some),
             "bitsets were built"
         );
+    }
+
+    /// `local_adding_many` gives `local`'s bits for every candidate, wherever it falls in
+    /// the family and through a view, before and after the row bitsets exist, with the
+    /// hits, misses and entries of `local_adding` one by one; batch counting off too.
+    #[test]
+    fn batched_additions_give_the_same_bits_and_counts_as_one_by_one() {
+        let d = chain_data(3000, 14);
+        let plain = Scorer::with_cache(&d, ScoreKind::Bic, false);
+        let order: Vec<usize> = (0..14).rev().collect();
+        let dv = d.select_nodes(&order);
+        let inv = |v: usize| order.iter().position(|&o| o == v).unwrap();
+        let batched = Scorer::new(&d, ScoreKind::Bic);
+        let single = Scorer::new(&d, ScoreKind::Bic);
+        let bview = batched.view(&dv, &order);
+        let mut view_hits = 0;
+        for round in 0..4 {
+            for child in 0..14 {
+                // Unsorted parents (BOSS's path order) in some rounds.
+                let mut rest: Vec<usize> = (0..14)
+                    .filter(|&p| p != child && (p * 5 + child + round) % 6 == 0)
+                    .take(3)
+                    .collect();
+                if round % 2 == 1 {
+                    rest.reverse();
+                }
+                let adds: Vec<(usize, usize)> = (0..14)
+                    .filter(|i| *i != child && !rest.contains(i))
+                    .map(|i| (i, (i + round) % (rest.len() + 1)))
+                    .collect();
+                let mut out = vec![0.0; adds.len()];
+                let (cells, one_cells) = (OnceLock::new(), OnceLock::new());
+                batched.local_adding_many(child, &rest, &adds, &cells, &mut out);
+                for (&(i, pos), got) in adds.iter().zip(&out) {
+                    let mut t = rest.clone();
+                    t.insert(pos, i);
+                    assert_eq!(
+                        got.to_bits(),
+                        plain.local(child, &t).to_bits(),
+                        "{child} | {t:?}"
+                    );
+                    let one = single.local_adding(child, &t, pos, &one_cells);
+                    assert_eq!(one.to_bits(), got.to_bits());
+                }
+                let (a, b) = (batched.stats(), single.stats());
+                assert_eq!(
+                    (a.hits - view_hits, a.misses, a.entries),
+                    (b.hits, b.misses, b.entries)
+                );
+                // The same families through the view: all hits now.
+                let vrest: Vec<usize> = rest.iter().map(|&p| inv(p)).collect();
+                let vadds: Vec<(usize, usize)> = adds.iter().map(|&(i, p)| (inv(i), p)).collect();
+                let mut vout = vec![0.0; adds.len()];
+                let before = batched.stats().hits;
+                bview.local_adding_many(inv(child), &vrest, &vadds, &OnceLock::new(), &mut vout);
+                assert_eq!(vout, out);
+                assert_eq!(batched.stats().hits - before, adds.len() as u64);
+                view_hits += adds.len() as u64;
+            }
+        }
+        assert!(batched.shared.bits.get().is_some_and(Option::is_some));
+        // Batch counting off: one by one, the same bits.
+        set_batch_counting(false);
+        let off = Scorer::new(&d, ScoreKind::Bic);
+        let adds: Vec<(usize, usize)> = (1..14).map(|i| (i, 0)).collect();
+        let mut out = vec![0.0; adds.len()];
+        off.local_adding_many(0, &[], &adds, &OnceLock::new(), &mut out);
+        set_batch_counting(true);
+        for (&(i, _), got) in adds.iter().zip(&out) {
+            assert_eq!(got.to_bits(), plain.local(0, &[i]).to_bits());
+        }
     }
 
     #[test]

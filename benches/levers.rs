@@ -39,7 +39,8 @@
 //!    `VPOPCNTQ` (where the CPU has it); then `LEVERS_RUNS` runs of `hc --bootstrap RUNS` and
 //!    of `boss --restarts RUNS`, 2 threads, shared cache, with the lever named by
 //!    `LEVERS_LEVER` (default `kernel`; `batch`: a column's candidate additions counted in
-//!    one pass over its cells, `Scorer::local_adding_many`, against one by one) off and on, alternated `LEVERS_ROUNDS` times, the
+//!    one pass over its cells, `Scorer::local_adding_many`, against one by one; `traces`: BOSS's
+//!    moves reuse the traces they cannot change, against tracing every one) off and on, alternated `LEVERS_ROUNDS` times, the
 //!    matrices compared. Not in the default parts.
 //!
 //! `LEVERS_PARTS` picks the parts (digits, default `12345`). Each line gives wall and process
@@ -203,6 +204,7 @@ fn set_lever(name: &str, on: bool) {
             Kernel::HarleySeal
         }),
         "batch" => bnlab::score::cache::set_batch_counting(on),
+        "traces" => bnlab::learn::boss::set_trace_reuse(on),
         other => panic!("unknown lever {other}"),
     }
 }

@@ -319,6 +319,19 @@ impl Tree {
     /// highest is added (ties to the smallest index) while one improves the score, then the
     /// reached set is shrunk. The shrunk parents and their local score.
     fn trace(&mut self, sc: &Scorer, prefix: Prefix) -> (&[u32], f64) {
+        let node = self.trace_node(sc, prefix);
+        let (set, score) = self.nodes[node as usize]
+            .shrunk
+            .as_ref()
+            .expect("shrunk by trace_node");
+        (set, *score)
+    }
+
+    /// [`Tree::trace`]'s walk: the tree node it ends at (shrunk). That node's parent set is
+    /// the trace's *path*: a prefix that differs from this one by a node off the path, added
+    /// or removed, has the same trace when the node is removed (every choice of the walk
+    /// was the first improving branch in the prefix, and the removed node was none of them).
+    fn trace_node(&mut self, sc: &Scorer, prefix: Prefix) -> u32 {
         let mut node = 0u32;
         loop {
             if self.nodes[node as usize].parents.len() >= self.max {
@@ -345,11 +358,22 @@ impl Tree {
         if self.nodes[node as usize].shrunk.is_none() {
             self.shrink(sc, node);
         }
-        let (set, score) = self.nodes[node as usize]
+        node
+    }
+
+    /// The fixed-point score of tree node `node`'s shrunk set (a node [`Tree::trace_node`]
+    /// returned).
+    fn shrunk_fx(&self, node: u32) -> i128 {
+        fx(self.nodes[node as usize]
             .shrunk
             .as_ref()
-            .expect("shrunk above");
-        (set, *score)
+            .expect("a traced node is shrunk")
+            .1)
+    }
+
+    /// Whether `w` is on the path of tree node `node` (in its parent set).
+    fn on_path(&self, node: u32, w: usize) -> bool {
+        self.nodes[node as usize].parents.contains(&(w as u32))
     }
 }
 
@@ -400,6 +424,28 @@ fn stable_topological(order: &[usize], parents: &dyn Fn(usize) -> Vec<usize>) ->
     out
 }
 
+/// Every node's trace under an order: its fixed-point score, the tree node the trace ends
+/// at, and that node's parent set (the trace's path, [`Tree::trace_node`]) as a bitset, so
+/// that a move can tell without the tree which traces the move cannot change.
+#[derive(Debug, Clone, PartialEq)]
+struct Current {
+    score: Vec<i128>,
+    node: Vec<u32>,
+    path: Vec<Bits>,
+}
+
+/// Whether [`Search::move_node`] reuses the traces a move cannot change (the default) or
+/// traces every position and node again; the same traces either way, so this only
+/// changes speed (for benchmarks).
+static REUSE_TRACES: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
+
+/// Sets whether BOSS's moves reuse the traces they cannot change (`true`, the default);
+/// results are the same either way.
+#[doc(hidden)]
+pub fn set_trace_reuse(on: bool) {
+    REUSE_TRACES.store(on, std::sync::atomic::Ordering::Relaxed);
+}
+
 /// The search state of one run: the trees, shared by all its moves and starts.
 struct Search<'a, 'b> {
     ctx: &'a LearnContext<'b>,
@@ -426,15 +472,27 @@ impl Search<'_, '_> {
         self.trees[v].lock().unwrap_or_else(|e| e.into_inner())
     }
 
-    /// The fixed-point trace score of `u` with the prefix `prefix`.
-    fn trace(&self, u: usize, prefix: Prefix) -> i128 {
-        fx(self.tree(u).trace(self.ctx.scorer, prefix).1)
+    /// The fixed-point trace score of `u` with the prefix `prefix`, and the tree node the
+    /// trace ends at.
+    fn trace(&self, u: usize, prefix: Prefix) -> (i128, u32) {
+        let mut t = self.tree(u);
+        let node = t.trace_node(self.ctx.scorer, prefix);
+        (t.shrunk_fx(node), node)
     }
 
-    /// Every node's trace score under `order`, indexed by node.
-    fn scores(&self, order: &[usize]) -> Vec<i128> {
+    /// The path of tree node `node` of `u`'s tree as a bitset.
+    fn path(&self, u: usize, node: u32) -> Bits {
+        let t = self.tree(u);
+        bits_with(
+            self.trees.len(),
+            t.nodes[node as usize].parents.iter().map(|&p| p as usize),
+        )
+    }
+
+    /// Every node's trace under `order`, indexed by node.
+    fn scores(&self, order: &[usize]) -> Current {
         let pre = prefixes(order, order.len());
-        let by_pos: Vec<i128> = order
+        let by_pos: Vec<(i128, u32, Bits)> = order
             .par_iter()
             .enumerate()
             .map(|(k, &u)| {
@@ -442,12 +500,20 @@ impl Search<'_, '_> {
                     bits: &pre[k],
                     extra: None,
                 };
-                self.trace(u, p)
+                let (s, node) = self.trace(u, p);
+                (s, node, self.path(u, node))
             })
             .collect();
-        let mut out = vec![0; order.len()];
-        for (k, &u) in order.iter().enumerate() {
-            out[u] = by_pos[k];
+        let n = order.len();
+        let mut out = Current {
+            score: vec![0; n],
+            node: vec![0; n],
+            path: vec![Vec::new(); n],
+        };
+        for (&u, (s, node, path)) in order.iter().zip(by_pos) {
+            out.score[u] = s;
+            out.node[u] = node;
+            out.path[u] = path;
         }
         out
     }
@@ -475,7 +541,7 @@ impl Search<'_, '_> {
     /// Moves `x` to its best position in `order` if that improves the order's score by
     /// more than the epsilon; `cur` holds every node's trace score under `order` and is
     /// updated. Returns whether `x` moved.
-    fn move_node(&self, order: &mut Vec<usize>, cur: &mut [i128], x: usize) -> bool {
+    fn move_node(&self, order: &mut Vec<usize>, cur: &mut Current, x: usize) -> bool {
         let j = order
             .iter()
             .position(|&v| v == x)
@@ -501,25 +567,44 @@ impl Search<'_, '_> {
             bits: &pre[k],
             extra,
         };
-        let (v, ab): (Vec<i128>, Vec<(i128, i128)>) = rayon::join(
+        let reuse = REUSE_TRACES.load(std::sync::atomic::Ordering::Relaxed);
+        type Traced = (i128, u32);
+        let (v, ab): (Vec<Traced>, Vec<(Traced, Traced)>) = rayon::join(
             // From the longest prefix down: the first trace scores each tree node on its
             // path for every candidate in one parallel batch, and the shorter prefixes
             // after it find most of their candidates scored. Upwards, each position would
             // add one candidate to the root's batch, scored alone. Either way the scores
-            // computed and the traces are the same.
+            // computed and the traces are the same. Going down removes `rest[i]` from the
+            // prefix: off the last trace's path, it cannot change the trace, which is kept.
             || {
-                let mut v: Vec<i128> = (lo..=hi).rev().map(|i| self.trace(x, p(i, None))).collect();
+                let sc = self.ctx.scorer;
+                let mut t = self.tree(x);
+                let mut v: Vec<Traced> = Vec::with_capacity(hi + 1 - lo);
+                let mut last: Option<u32> = None;
+                for i in (lo..=hi).rev() {
+                    let node = match last {
+                        Some(node) if reuse && !t.on_path(node, rest[i]) => node,
+                        _ => t.trace_node(sc, p(i, None)),
+                    };
+                    last = Some(node);
+                    v.push((t.shrunk_fx(node), node));
+                }
                 v.reverse();
                 v
             },
+            // A node before `x` traces with `x` added to its prefix; one after it, with `x`
+            // removed, which leaves its trace as it is unless `x` is on its path.
             || {
                 rest.par_iter()
                     .enumerate()
                     .map(|(k, &u)| {
+                        let now = (cur.score[u], cur.node[u]);
                         if k < j {
-                            (cur[u], self.trace(u, p(k, Some(x))))
+                            (now, self.trace(u, p(k, Some(x))))
+                        } else if reuse && !has(&cur.path[u], x) {
+                            (now, now)
                         } else {
-                            (self.trace(u, p(k, None)), cur[u])
+                            (self.trace(u, p(k, None)), now)
                         }
                     })
                     .collect()
@@ -528,14 +613,14 @@ impl Search<'_, '_> {
         // total(i) = Σ_{k<i} A_k + V_i + Σ_{k≥i} B_k
         let mut suffix = vec![0i128; m + 1];
         for k in (0..m).rev() {
-            suffix[k] = suffix[k + 1].saturating_add(ab[k].1);
+            suffix[k] = suffix[k + 1].saturating_add(ab[k].1 .0);
         }
         let mut prefix = 0i128;
         let mut here = None;
         let mut best: Option<(usize, i128)> = None;
         for i in 0..=m {
             if i >= lo && i <= hi {
-                let t = prefix.saturating_add(v[i - lo]).saturating_add(suffix[i]);
+                let t = prefix.saturating_add(v[i - lo].0).saturating_add(suffix[i]);
                 if i == j {
                     here = Some(t);
                 }
@@ -544,7 +629,7 @@ impl Search<'_, '_> {
                 }
             }
             if i < m {
-                prefix = prefix.saturating_add(ab[i].0);
+                prefix = prefix.saturating_add(ab[i].0 .0);
             }
         }
         let (Some(here), Some((i, t))) = (here, best) else {
@@ -554,10 +639,18 @@ impl Search<'_, '_> {
         if t <= here.saturating_add(eps) {
             return false;
         }
+        // The new traces; a node whose trace ends elsewhere gets that node's path.
+        let mut set = |u: usize, (s, node): Traced| {
+            cur.score[u] = s;
+            if cur.node[u] != node || cur.path[u].is_empty() {
+                cur.node[u] = node;
+                cur.path[u] = self.path(u, node);
+            }
+        };
         for (k, &u) in rest.iter().enumerate() {
-            cur[u] = if k < i { ab[k].0 } else { ab[k].1 };
+            set(u, if k < i { ab[k].0 } else { ab[k].1 });
         }
-        cur[x] = v[i - lo];
+        set(x, v[i - lo]);
         order.clear();
         order.extend_from_slice(&rest[..i]);
         order.push(x);
@@ -566,7 +659,7 @@ impl Search<'_, '_> {
     }
 
     /// Passes over the order until one moves nothing (or the run is cancelled).
-    fn passes(&mut self, order: &mut Vec<usize>, cur: &mut [i128]) {
+    fn passes(&mut self, order: &mut Vec<usize>, cur: &mut Current) {
         loop {
             let mut moved = false;
             for x in order.clone() {
@@ -576,7 +669,8 @@ impl Search<'_, '_> {
                 if self.move_node(order, cur, x) {
                     moved = true;
                     self.moves += 1;
-                    self.ctx.report(self.moves + self.deletions, total(cur));
+                    self.ctx
+                        .report(self.moves + self.deletions, total(&cur.score));
                 }
             }
             if !moved {
@@ -612,7 +706,7 @@ impl Search<'_, '_> {
             };
             let next = stable_topological(&order, &|v| r.dag.parents(v).to_vec());
             let next_cur = self.scores(&next);
-            let (a, b) = (total_fx(&cur), total_fx(&next_cur));
+            let (a, b) = (total_fx(&cur.score), total_fx(&next_cur.score));
             if b <= a.saturating_add(fx(improvement_epsilon(a as f64 / SCALE))) {
                 break Some(r);
             }
@@ -911,8 +1005,9 @@ mod tests {
             let mut cur = s.scores(&order);
             s.passes(&mut order, &mut cur);
             moved += s.moves;
+            // Scores, end nodes and paths, with the reused traces: as traced afresh.
             assert_eq!(cur, s.scores(&order), "{name}: incremental scores");
-            let here = total_fx(&cur);
+            let here = total_fx(&cur.score);
             let eps = fx(improvement_epsilon(here as f64 / SCALE));
             for x in 0..n {
                 let rest: Vec<usize> = order.iter().copied().filter(|&v| v != x).collect();
@@ -924,7 +1019,7 @@ mod tests {
                     });
                     if valid {
                         assert!(
-                            total_fx(&s.scores(&o)) <= here + eps,
+                            total_fx(&s.scores(&o).score) <= here + eps,
                             "{name}: moving {x} to {i} improves"
                         );
                     }

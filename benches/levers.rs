@@ -40,7 +40,8 @@
 //!    of `boss --restarts RUNS`, 2 threads, shared cache, with the lever named by
 //!    `LEVERS_LEVER` (default `kernel`; `batch`: a column's candidate additions counted in
 //!    one pass over its cells, `Scorer::local_adding_many`, against one by one; `traces`: BOSS's
-//!    moves reuse the traces they cannot change, against tracing every one) off and on, alternated `LEVERS_ROUNDS` times, the
+//!    moves reuse the traces they cannot change, against tracing every one; `wide`: bitset counting of families up to 256 cells per
+//!    member where AVX-512 counts, against 64; `all`: the four) off and on, alternated `LEVERS_ROUNDS` times, the
 //!    matrices compared. Not in the default parts.
 //!
 //! `LEVERS_PARTS` picks the parts (digits, default `12345`). Each line gives wall and process
@@ -205,6 +206,12 @@ fn set_lever(name: &str, on: bool) {
         }),
         "batch" => bnlab::score::cache::set_batch_counting(on),
         "traces" => bnlab::learn::boss::set_trace_reuse(on),
+        "wide" => bnlab::score::bitsets::set_wide_bitsets(on),
+        "all" => {
+            for lever in ["kernel", "batch", "traces", "wide"] {
+                set_lever(lever, on);
+            }
+        }
         other => panic!("unknown lever {other}"),
     }
 }
@@ -243,6 +250,37 @@ fn second_round(data: &Dataset, rounds: usize) {
             bnlab::score::bitsets::uses_vpopcnt()
         );
     }
+    // GES, one cold run (a fresh scorer each time), as `bnlab learn --algo ges`.
+    let mut ges = Vec::new();
+    let mut ges_cpu = [0.0f64; 2];
+    for _ in 0..rounds.max(1) {
+        for (k, on) in [false, true].into_iter().enumerate() {
+            set_lever(&lever, on);
+            let scorer = Scorer::new(data, ScoreKind::Bic);
+            let cons = Constraints::default();
+            let ctx = LearnContext::new(&scorer, &cons);
+            let (cpu, t) = (cpu_seconds(), Instant::now());
+            let r = Algo::from_name("ges")
+                .expect("ges")
+                .learn(&ctx)
+                .expect("ges");
+            let (wall, cpu) = (t.elapsed().as_secs_f64(), cpu_seconds() - cpu);
+            ges_cpu[k] += cpu;
+            eprintln!(
+                "ges, cold, 2 threads, {lever} {}: {wall:.2} s wall, {cpu:.2} s CPU, {} misses, BIC {:.1}",
+                if on { "on" } else { "off" },
+                scorer.stats().misses,
+                r.score
+            );
+            ges.push((r.dag, r.score.to_bits()));
+        }
+    }
+    set_lever(&lever, true);
+    assert!(ges.windows(2).all(|w| w[0] == w[1]), "ges: results differ");
+    eprintln!(
+        "ges, {lever} off / on: CPU {:.3} (same DAG and BIC bits)",
+        ges_cpu[0] / ges_cpu[1]
+    );
     let runs = env("LEVERS_RUNS", 40);
     for plan in ["hc-bootstrap", "boss"] {
         let (algo, restarts, bootstrap) = if plan == "boss" {

@@ -20,6 +20,32 @@ const MAX_STATES: usize = 16;
 /// many per member (see the module docs for the cost model).
 const CELLS_PER_MEMBER: usize = 64;
 
+/// [`CELLS_PER_MEMBER`] where the AVX-512 kernel counts ([`uses_vpopcnt`]): its
+/// AND-popcount is about four times cheaper per word than the AVX2 kernels', so wider
+/// families are still cheaper by bitsets than by a pass over the rows (GES's wide
+/// insertions; measured in benches/README.md). The tables are the same either way.
+const CELLS_PER_MEMBER_VPOPCNT: usize = 256;
+
+/// Whether [`RowBits::count`] takes the wider bound [`CELLS_PER_MEMBER_VPOPCNT`] where the
+/// AVX-512 kernel counts (the default); only speed changes.
+static WIDE_BITSETS: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
+
+/// Sets whether bitset counting takes wider families where the AVX-512 kernel counts
+/// (`true`, the default); the counts are the same either way (for benchmarks).
+#[doc(hidden)]
+pub fn set_wide_bitsets(on: bool) {
+    WIDE_BITSETS.store(on, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// The bound of [`RowBits::count`] in use.
+fn cells_per_member() -> usize {
+    if WIDE_BITSETS.load(std::sync::atomic::Ordering::Relaxed) && uses_vpopcnt() {
+        CELLS_PER_MEMBER_VPOPCNT
+    } else {
+        CELLS_PER_MEMBER
+    }
+}
+
 /// Rows are counted in blocks of this many words (65 536 rows), so the configuration
 /// bitsets a count builds take `2 · configurations · 8 KiB` whatever the row count
 /// (issue 29 §2: they grew with the rows, 41 MB at a million).
@@ -106,7 +132,7 @@ impl RowBits {
             }
             members.push(m);
         }
-        if built + q * r > CELLS_PER_MEMBER * (parents.len() + 1) {
+        if built + q * r > cells_per_member() * (parents.len() + 1) {
             return false;
         }
         let w = self.words;
@@ -126,14 +152,20 @@ impl RowBits {
             return true;
         }
         // Block by block of rows; the counts are integers, so the sums are exact.
+        // Each configuration against all child states in one call (`and_counts`: one load
+        // of the configuration for several states).
+        let mut n = vec![0u32; r];
         for start in (0..w).step_by(BLOCK_WORDS) {
             let len = BLOCK_WORDS.min(w - start);
+            let states: Vec<&[u64]> = (0..r)
+                .map(|s| self.state_block(cf, s, start, len))
+                .collect();
             let configs = self.configurations(&members, start, len, scratch);
             for c in 0..q {
                 let cb = &configs[c * len..(c + 1) * len];
-                for s in 0..r {
-                    out.table[c * r + s] +=
-                        f64::from(and_count(cb, self.state_block(cf, s, start, len)));
+                and_counts(cb, &states, &mut n);
+                for (t, &k) in out.table[c * r..(c + 1) * r].iter_mut().zip(&n) {
+                    *t += f64::from(k);
                 }
             }
         }
@@ -932,8 +964,13 @@ mod tests {
     fn bitset_counts_equal_the_row_counts() {
         // Row counts that are and are not multiples of 64; 2- to 5-state nodes, a 40-state
         // node (no bitsets) and families too large for bitsets (refused, not miscounted).
-        // 150 001 rows: counted in three blocks of rows.
-        for n in [1, 63, 64, 65, 1000, 20_001, 150_001] {
+        // 150 001 rows: counted in three blocks of rows. Both bounds (the wide one only
+        // where the AVX-512 kernel counts); wide families of up to 6 members too.
+        for (wide, n) in [false, true]
+            .into_iter()
+            .flat_map(|w| [1, 63, 64, 65, 1000, 20_001, 150_001].map(|n| (w, n)))
+        {
+            set_wide_bitsets(wide);
             let d = random_data(n, &[2, 3, 4, 5, 2, 3, 40], n as u64);
             let bits = RowBits::new(&d, None).unwrap();
             let mut scratch = Vec::new();
@@ -949,6 +986,8 @@ mod tests {
                 (0, vec![6]),
                 (6, vec![0]),
                 (3, vec![2, 1, 5]),
+                (2, vec![3, 1, 5, 0, 4]),
+                (3, vec![2, 1, 5, 0, 4]),
             ] {
                 let mut out = FamilyCounts::default();
                 if bits.count(child, &parents, &mut scratch, &mut out) {
@@ -962,6 +1001,7 @@ mod tests {
             }
             assert!(used >= 6, "{used} families used bitsets");
         }
+        set_wide_bitsets(true);
     }
 
     #[test]

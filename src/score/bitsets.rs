@@ -458,6 +458,9 @@ fn and_counts(a: &[u64], bs: &[&[u64]], out: &mut [u32]) {
 /// The CPU must support AVX-512F and AVX-512 VPOPCNTDQ; every `bs[k]` must hold at least
 /// `a.len()` words and `out` at least `bs.len()` entries.
 #[cfg(target_arch = "x86_64")]
+// AVX-512 intrinsics and target features are stable since Rust 1.89, above the manifest's
+// `rust-version` (1.85): the crate needs 1.89 to build (said in benches/README.md).
+#[allow(clippy::incompatible_msrv)]
 #[target_feature(enable = "avx512f,avx512vpopcntdq")]
 unsafe fn and_counts_vpopcnt(a: &[u64], bs: &[&[u64]], out: &mut [u32]) {
     use std::arch::x86_64::{
@@ -707,6 +710,9 @@ unsafe fn and_count_harley_seal(a: &[u64], b: &[u64]) -> u32 {
 /// # Safety
 /// The CPU must support AVX-512F and AVX-512 VPOPCNTDQ.
 #[cfg(target_arch = "x86_64")]
+// AVX-512 intrinsics and target features are stable since Rust 1.89, above the manifest's
+// `rust-version` (1.85): the crate needs 1.89 to build (said in benches/README.md).
+#[allow(clippy::incompatible_msrv)]
 #[target_feature(enable = "avx512f,avx512vpopcntdq")]
 unsafe fn and_count_vpopcnt(a: &[u64], b: &[u64]) -> u32 {
     use std::arch::x86_64::{

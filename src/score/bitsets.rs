@@ -20,6 +20,32 @@ const MAX_STATES: usize = 16;
 /// many per member (see the module docs for the cost model).
 const CELLS_PER_MEMBER: usize = 64;
 
+/// [`CELLS_PER_MEMBER`] where the AVX-512 kernel counts ([`uses_vpopcnt`]): its
+/// AND-popcount is about four times cheaper per word than the AVX2 kernels', so wider
+/// families are still cheaper by bitsets than by a pass over the rows (GES's wide
+/// insertions; measured in benches/README.md). The tables are the same either way.
+const CELLS_PER_MEMBER_VPOPCNT: usize = 256;
+
+/// Whether [`RowBits::count`] takes the wider bound [`CELLS_PER_MEMBER_VPOPCNT`] where the
+/// AVX-512 kernel counts (the default); only speed changes.
+static WIDE_BITSETS: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
+
+/// Sets whether bitset counting takes wider families where the AVX-512 kernel counts
+/// (`true`, the default); the counts are the same either way (for benchmarks).
+#[doc(hidden)]
+pub fn set_wide_bitsets(on: bool) {
+    WIDE_BITSETS.store(on, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// The bound of [`RowBits::count`] in use.
+fn cells_per_member() -> usize {
+    if WIDE_BITSETS.load(std::sync::atomic::Ordering::Relaxed) && uses_vpopcnt() {
+        CELLS_PER_MEMBER_VPOPCNT
+    } else {
+        CELLS_PER_MEMBER
+    }
+}
+
 /// Rows are counted in blocks of this many words (65 536 rows), so the configuration
 /// bitsets a count builds take `2 · configurations · 8 KiB` whatever the row count
 /// (issue 29 §2: they grew with the rows, 41 MB at a million).
@@ -106,7 +132,7 @@ impl RowBits {
             }
             members.push(m);
         }
-        if built + q * r > CELLS_PER_MEMBER * (parents.len() + 1) {
+        if built + q * r > cells_per_member() * (parents.len() + 1) {
             return false;
         }
         let w = self.words;
@@ -126,14 +152,20 @@ impl RowBits {
             return true;
         }
         // Block by block of rows; the counts are integers, so the sums are exact.
+        // Each configuration against all child states in one call (`and_counts`: one load
+        // of the configuration for several states).
+        let mut n = vec![0u32; r];
         for start in (0..w).step_by(BLOCK_WORDS) {
             let len = BLOCK_WORDS.min(w - start);
+            let states: Vec<&[u64]> = (0..r)
+                .map(|s| self.state_block(cf, s, start, len))
+                .collect();
             let configs = self.configurations(&members, start, len, scratch);
             for c in 0..q {
                 let cb = &configs[c * len..(c + 1) * len];
-                for s in 0..r {
-                    out.table[c * r + s] +=
-                        f64::from(and_count(cb, self.state_block(cf, s, start, len)));
+                and_counts(cb, &states, &mut n);
+                for (t, &k) in out.table[c * r..(c + 1) * r].iter_mut().zip(&n) {
+                    *t += f64::from(k);
                 }
             }
         }
@@ -327,19 +359,176 @@ impl RowBits {
     }
 }
 
+impl RowBits {
+    /// [`RowBits::count_adding`] of several candidates in one pass over the column's cells:
+    /// `outs[k]` gets `child | parents` with `adds[k].0` inserted at position `adds[k].1`
+    /// of the column's parents, laid out as `count_adding` lays it out, with the same
+    /// integer counts. Each non-empty cell is ANDed with the states (all but the last) of
+    /// every candidate while it is in cache ([`and_counts`]), so the cell is loaded once per
+    /// batch rather than once per candidate, and the kernel is chosen once per cell rather
+    /// than once per pair. `done[k]` is `false` (and `outs[k]` untouched) for a candidate
+    /// without bitsets.
+    pub fn count_adding_many(
+        &self,
+        col: &ColumnBits,
+        adds: &[(usize, usize)],
+        outs: &mut [FamilyCounts],
+        done: &mut [bool],
+    ) {
+        let w = self.words;
+        let r = col.r;
+        let q_old = col.counts.len() / r;
+        let q_declared: f64 = col.parents.iter().map(|&(_, rp)| rp as f64).product();
+        // Per counted candidate: (its slot in `adds`, states, stride of the parents before
+        // it, its first state's index in `states`).
+        let mut meta: Vec<(usize, usize, usize, usize)> = Vec::with_capacity(adds.len());
+        let mut states: Vec<&[u64]> = Vec::new();
+        for (k, &(i, pos)) in adds.iter().enumerate() {
+            let Some((fi, ri)) = self.nodes[i] else {
+                done[k] = false;
+                continue;
+            };
+            done[k] = true;
+            let s_low: usize = col.parents[..pos].iter().map(|&(_, rp)| rp).product();
+            let out = &mut outs[k];
+            out.r = r;
+            out.q = q_declared * ri as f64;
+            out.table.clear();
+            out.cells.clear();
+            out.ends.clear();
+            out.table.resize(q_old * ri * r, 0.0);
+            meta.push((k, ri, s_low, states.len()));
+            for x in 0..ri - 1 {
+                states.push(self.state(fi, x));
+            }
+        }
+        let mut n = vec![0u32; states.len()];
+        for c in 0..q_old {
+            for s in 0..r {
+                let cell = c * r + s;
+                let total = col.counts[cell];
+                // An empty cell's families are zero there (the tables start zeroed).
+                if total == 0 {
+                    continue;
+                }
+                and_counts(&col.cells[cell * w..(cell + 1) * w], &states, &mut n);
+                for &(k, ri, s_low, at) in &meta {
+                    let (low, high) = (c % s_low, c / s_low);
+                    let mut rest = total;
+                    let table = &mut outs[k].table;
+                    for x in 0..ri {
+                        let v = if x + 1 < ri {
+                            rest -= n[at + x];
+                            n[at + x]
+                        } else {
+                            rest
+                        };
+                        let nc = low + s_low * (x + ri * high);
+                        table[nc * r + s] = f64::from(v);
+                    }
+                }
+            }
+        }
+    }
+}
+
+/// `out[k]` = set bits of `a & bs[k]` (each `bs[k]` at least as long as `a`), as
+/// [`and_count`] counts them: with AVX-512 four of `bs` at a time against one load of `a`.
+fn and_counts(a: &[u64], bs: &[&[u64]], out: &mut [u32]) {
+    assert!(out.len() >= bs.len() && bs.iter().all(|b| b.len() >= a.len()));
+    #[cfg(target_arch = "x86_64")]
+    {
+        if KERNEL.load(std::sync::atomic::Ordering::Relaxed) == 0 && has_vpopcnt() {
+            // SAFETY: the CPU supports AVX-512F and VPOPCNTDQ, checked just above; the
+            // lengths are asserted above.
+            unsafe { and_counts_vpopcnt(a, bs, out) };
+            return;
+        }
+    }
+    for (o, b) in out.iter_mut().zip(bs) {
+        *o = and_count(a, b);
+    }
+}
+
+/// [`and_counts`] with AVX-512: per group of four `bs`, each 8-word step loads `a` once and
+/// ANDs and popcounts it with the four, into four accumulators; the rest of `bs` one by one
+/// ([`and_count_vpopcnt`]). Tested against the plain loop.
+///
+/// # Safety
+/// The CPU must support AVX-512F and AVX-512 VPOPCNTDQ; every `bs[k]` must hold at least
+/// `a.len()` words and `out` at least `bs.len()` entries.
+#[cfg(target_arch = "x86_64")]
+// AVX-512 intrinsics and target features are stable since Rust 1.89, above the manifest's
+// `rust-version` (1.85): the crate needs 1.89 to build (said in benches/README.md).
+#[allow(clippy::incompatible_msrv)]
+#[target_feature(enable = "avx512f,avx512vpopcntdq")]
+unsafe fn and_counts_vpopcnt(a: &[u64], bs: &[&[u64]], out: &mut [u32]) {
+    use std::arch::x86_64::{
+        __m512i, _mm512_add_epi64, _mm512_and_si512, _mm512_loadu_si512, _mm512_maskz_loadu_epi64,
+        _mm512_popcnt_epi64, _mm512_reduce_add_epi64, _mm512_setzero_si512,
+    };
+    let len = a.len();
+    let full = len / 8 * 8;
+    let mask = ((1u16 << (len - full)) - 1) as u8;
+    let pa = a.as_ptr();
+    let zero = _mm512_setzero_si512();
+    let mut k = 0;
+    while k + 4 <= bs.len() {
+        let p = [
+            bs[k].as_ptr(),
+            bs[k + 1].as_ptr(),
+            bs[k + 2].as_ptr(),
+            bs[k + 3].as_ptr(),
+        ];
+        let mut acc = [zero; 4];
+        let mut i = 0;
+        // SAFETY (the loads): words `i .. i + 8 <= full <= len` of `a` and of every `bs[k]`
+        // exist (the caller's lengths); the masked loads read words `full .. len` only.
+        while i < full {
+            let va: __m512i = unsafe { _mm512_loadu_si512(pa.add(i).cast()) };
+            for (s, &pb) in acc.iter_mut().zip(&p) {
+                let vb = unsafe { _mm512_loadu_si512(pb.add(i).cast()) };
+                *s = _mm512_add_epi64(*s, _mm512_popcnt_epi64(_mm512_and_si512(va, vb)));
+            }
+            i += 8;
+        }
+        if mask != 0 {
+            let va = unsafe { _mm512_maskz_loadu_epi64(mask, pa.add(full).cast()) };
+            for (s, &pb) in acc.iter_mut().zip(&p) {
+                let vb = unsafe { _mm512_maskz_loadu_epi64(mask, pb.add(full).cast()) };
+                *s = _mm512_add_epi64(*s, _mm512_popcnt_epi64(_mm512_and_si512(va, vb)));
+            }
+        }
+        for (o, s) in out[k..k + 4].iter_mut().zip(acc) {
+            *o = _mm512_reduce_add_epi64(s) as u32;
+        }
+        k += 4;
+    }
+    while k < bs.len() {
+        // SAFETY: the caller's CPU and length guarantees.
+        out[k] = unsafe { and_count_vpopcnt(a, &bs[k][..len]) };
+        k += 1;
+    }
+}
+
 /// Which AND-popcount kernel [`and_count`] uses on x86_64 CPUs with AVX2 (the others take
 /// `popcnt` or the plain loop): every kernel gives the same counts, so this only changes
 /// speed; it exists so that a benchmark can time both in one process.
 #[doc(hidden)]
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kernel {
-    /// [`and_count_harley_seal`] for long bitsets (the default).
+    /// [`and_count_vpopcnt`] (AVX-512 `VPOPCNTQ`) where the CPU has it, else
+    /// [`Kernel::HarleySeal`] (the default).
+    Vpopcnt,
+    /// [`and_count_harley_seal`] for long bitsets (the default on AVX2 CPUs without
+    /// AVX-512 `VPOPCNTDQ`).
     HarleySeal,
     /// [`and_count_avx2`] (byte-wise table look-up) for every length.
     Lookup,
 }
 
-/// The kernel [`and_count`] uses: 0 = [`Kernel::HarleySeal`], 1 = [`Kernel::Lookup`].
+/// The kernel [`and_count`] uses: 0 = [`Kernel::Vpopcnt`], 1 = [`Kernel::Lookup`],
+/// 2 = [`Kernel::HarleySeal`].
 static KERNEL: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(0);
 
 /// Sets the kernel [`and_count`] uses from now on, for benchmarks (counts never change).
@@ -347,11 +536,32 @@ static KERNEL: std::sync::atomic::AtomicU8 = std::sync::atomic::AtomicU8::new(0)
 pub fn set_kernel(k: Kernel) {
     KERNEL.store(
         match k {
-            Kernel::HarleySeal => 0,
+            Kernel::Vpopcnt => 0,
             Kernel::Lookup => 1,
+            Kernel::HarleySeal => 2,
         },
         std::sync::atomic::Ordering::Relaxed,
     );
+}
+
+/// Whether the CPU has the AVX-512 population count on 512-bit registers
+/// ([`and_count_vpopcnt`]'s instructions), checked once by the standard library.
+#[cfg(target_arch = "x86_64")]
+fn has_vpopcnt() -> bool {
+    std::arch::is_x86_feature_detected!("avx512f")
+        && std::arch::is_x86_feature_detected!("avx512vpopcntdq")
+}
+
+/// Whether [`and_count`] uses the AVX-512 kernel in this process (the CPU has it and no
+/// benchmark chose another), for benchmarks' reports.
+#[doc(hidden)]
+pub fn uses_vpopcnt() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        KERNEL.load(std::sync::atomic::Ordering::Relaxed) == 0 && has_vpopcnt()
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    false
 }
 
 /// Set bits of `a`.
@@ -365,8 +575,13 @@ fn count_ones(a: &[u64]) -> u32 {
 pub fn and_count(a: &[u64], b: &[u64]) -> u32 {
     #[cfg(target_arch = "x86_64")]
     {
+        let kernel = KERNEL.load(std::sync::atomic::Ordering::Relaxed);
+        if kernel == 0 && has_vpopcnt() {
+            // SAFETY: the CPU supports AVX-512F and VPOPCNTDQ, checked just above.
+            return unsafe { and_count_vpopcnt(a, b) };
+        }
         if std::arch::is_x86_feature_detected!("avx2") {
-            if KERNEL.load(std::sync::atomic::Ordering::Relaxed) == 0 {
+            if kernel != 1 {
                 // SAFETY: the CPU supports AVX2, checked just above.
                 return unsafe { and_count_harley_seal(a, b) };
             }
@@ -486,6 +701,65 @@ unsafe fn and_count_harley_seal(a: &[u64], b: &[u64]) -> u32 {
         + and_count_avx2(&a[done..len], &b[done..len])
 }
 
+/// Set bits of `a & b` with AVX-512: eight words per `VPANDQ` and `VPOPCNTQ`, four
+/// registers of per-lane sums in flight (32 words a step), the last fewer than eight words
+/// by masked loads (the masked-off lanes read as zero, so nothing past either slice is
+/// read). Where the CPU has `VPOPCNTDQ` this replaces the carry-save tree of
+/// [`and_count_harley_seal`] by one instruction per register; tested against the plain loop.
+///
+/// # Safety
+/// The CPU must support AVX-512F and AVX-512 VPOPCNTDQ.
+#[cfg(target_arch = "x86_64")]
+// AVX-512 intrinsics and target features are stable since Rust 1.89, above the manifest's
+// `rust-version` (1.85): the crate needs 1.89 to build (said in benches/README.md).
+#[allow(clippy::incompatible_msrv)]
+#[target_feature(enable = "avx512f,avx512vpopcntdq")]
+unsafe fn and_count_vpopcnt(a: &[u64], b: &[u64]) -> u32 {
+    use std::arch::x86_64::{
+        __m512i, _mm512_add_epi64, _mm512_and_si512, _mm512_loadu_si512, _mm512_maskz_loadu_epi64,
+        _mm512_popcnt_epi64, _mm512_reduce_add_epi64, _mm512_setzero_si512,
+    };
+    let len = a.len().min(b.len());
+    let (pa, pb) = (a.as_ptr(), b.as_ptr());
+    // SAFETY (every load below): words `i .. i + 8` of both slices exist (`i + 8 <= len`),
+    // or the masked load reads only words `i .. len`; unaligned loads need no alignment.
+    let pair = |i: usize| -> __m512i {
+        unsafe {
+            _mm512_popcnt_epi64(_mm512_and_si512(
+                _mm512_loadu_si512(pa.add(i).cast()),
+                _mm512_loadu_si512(pb.add(i).cast()),
+            ))
+        }
+    };
+    let zero = _mm512_setzero_si512();
+    let (mut s0, mut s1, mut s2, mut s3) = (zero, zero, zero, zero);
+    let mut i = 0;
+    while i + 32 <= len {
+        s0 = _mm512_add_epi64(s0, pair(i));
+        s1 = _mm512_add_epi64(s1, pair(i + 8));
+        s2 = _mm512_add_epi64(s2, pair(i + 16));
+        s3 = _mm512_add_epi64(s3, pair(i + 24));
+        i += 32;
+    }
+    while i + 8 <= len {
+        s0 = _mm512_add_epi64(s0, pair(i));
+        i += 8;
+    }
+    if i < len {
+        let mask = (1u8 << (len - i)) - 1;
+        // SAFETY: see above; the mask selects words `i .. len` only.
+        let tail = unsafe {
+            _mm512_popcnt_epi64(_mm512_and_si512(
+                _mm512_maskz_loadu_epi64(mask, pa.add(i).cast()),
+                _mm512_maskz_loadu_epi64(mask, pb.add(i).cast()),
+            ))
+        };
+        s1 = _mm512_add_epi64(s1, tail);
+    }
+    let sum = _mm512_add_epi64(_mm512_add_epi64(s0, s1), _mm512_add_epi64(s2, s3));
+    _mm512_reduce_add_epi64(sum) as u32
+}
+
 /// [`and_count_plain`] compiled with `popcnt`.
 ///
 /// # Safety
@@ -507,6 +781,7 @@ mod tests {
         use rand::Rng;
         let mut rng = crate::rng::rng_from_seed(17);
         let mut checked = 0;
+        let mut vpopcnt = 0;
         for len in (0..40).chain([63, 64, 65, 127, 128, 129, 313, 1000, 1001]) {
             for _ in 0..20 {
                 let a: Vec<u64> = (0..len).map(|_| rng.random()).collect();
@@ -522,6 +797,18 @@ mod tests {
                         let hs = unsafe { and_count_harley_seal(&a, &b) };
                         assert_eq!(hs, want, "harley-seal, {len} words");
                         checked += 1;
+                    }
+                    if has_vpopcnt() {
+                        // SAFETY: checked just above.
+                        let vp = unsafe { and_count_vpopcnt(&a, &b) };
+                        assert_eq!(vp, want, "vpopcnt, {len} words");
+                        // Unaligned starts and unequal lengths (the shorter one counts).
+                        if len > 2 {
+                            // SAFETY: checked above.
+                            let off = unsafe { and_count_vpopcnt(&a[1..], &b[2..]) };
+                            assert_eq!(off, and_count_plain(&a[1..], &b[2..]), "{len} words");
+                        }
+                        vpopcnt += 1;
                     }
                     if std::arch::is_x86_feature_detected!("popcnt") {
                         // SAFETY: checked just above.
@@ -544,12 +831,25 @@ mod tests {
                 let hs = unsafe { and_count_harley_seal(&ones, &ones) };
                 assert_eq!(hs, 64 * len as u32, "harley-seal, {len} full words");
             }
+            #[cfg(target_arch = "x86_64")]
+            if has_vpopcnt() {
+                // SAFETY: checked just above.
+                let vp = unsafe { and_count_vpopcnt(&ones, &ones) };
+                assert_eq!(vp, 64 * len as u32, "vpopcnt, {len} full words");
+            }
         }
         // On x86_64 machines with AVX2 (this project's), the vector kernel was compared.
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             assert_eq!(checked, 49 * 20);
         }
+        // Where the CPU has AVX-512 VPOPCNTDQ (the 2026-12-24 host did), it was compared.
+        #[cfg(target_arch = "x86_64")]
+        if has_vpopcnt() {
+            assert_eq!(vpopcnt, 49 * 20);
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        let _ = vpopcnt;
     }
     use crate::score::counts::family_counts;
     use crate::score::counts::tests::random_data;
@@ -619,12 +919,64 @@ mod tests {
         }
     }
 
+    /// The batched count of several candidates gives each candidate's `count_adding`
+    /// table, wherever it falls among the parents, with candidates lacking bitsets refused;
+    /// and the batched kernel counts what the plain loop counts.
+    #[test]
+    fn batched_column_counts_equal_one_by_one() {
+        use rand::Rng;
+        let mut rng = crate::rng::rng_from_seed(23);
+        for len in [1usize, 7, 8, 9, 63, 64, 65, 313, 1000] {
+            for nb in 0..10 {
+                let a: Vec<u64> = (0..len).map(|_| rng.random()).collect();
+                let bs: Vec<Vec<u64>> = (0..nb)
+                    .map(|_| (0..len + nb % 3).map(|_| rng.random()).collect())
+                    .collect();
+                let refs: Vec<&[u64]> = bs.iter().map(|b| &b[..]).collect();
+                let mut out = vec![u32::MAX; nb];
+                and_counts(&a, &refs, &mut out);
+                for (o, b) in out.iter().zip(&bs) {
+                    assert_eq!(*o, and_count_plain(&a, &b[..len]), "{len} words, {nb} sets");
+                }
+            }
+        }
+        for n in [65, 5000, 140_000] {
+            let d = random_data(n, &[2, 3, 4, 5, 2, 3, 40], n as u64 + 11);
+            let bits = RowBits::new(&d, None).unwrap();
+            for (child, parents) in [(0, vec![]), (2, vec![0, 4]), (5, vec![3, 1]), (1, vec![2])] {
+                let col = bits.column(child, &parents).unwrap();
+                let adds: Vec<(usize, usize)> = (0..7)
+                    .filter(|i| *i != child && !parents.contains(i))
+                    .map(|i| (i, (i + child) % (parents.len() + 1)))
+                    .collect();
+                let mut outs = vec![FamilyCounts::default(); adds.len()];
+                let mut done = vec![true; adds.len()];
+                bits.count_adding_many(&col, &adds, &mut outs, &mut done);
+                for (k, &(i, pos)) in adds.iter().enumerate() {
+                    let mut one = FamilyCounts::default();
+                    let ok = bits.count_adding(&col, i, pos, &mut one);
+                    assert_eq!(done[k], ok, "{child} | {parents:?} + {i}");
+                    if ok {
+                        assert_eq!(outs[k], one, "{child} | {parents:?} + {i} at {pos}");
+                    } else {
+                        assert_eq!(i, 6);
+                    }
+                }
+            }
+        }
+    }
+
     #[test]
     fn bitset_counts_equal_the_row_counts() {
         // Row counts that are and are not multiples of 64; 2- to 5-state nodes, a 40-state
         // node (no bitsets) and families too large for bitsets (refused, not miscounted).
-        // 150 001 rows: counted in three blocks of rows.
-        for n in [1, 63, 64, 65, 1000, 20_001, 150_001] {
+        // 150 001 rows: counted in three blocks of rows. Both bounds (the wide one only
+        // where the AVX-512 kernel counts); wide families of up to 6 members too.
+        for (wide, n) in [false, true]
+            .into_iter()
+            .flat_map(|w| [1, 63, 64, 65, 1000, 20_001, 150_001].map(|n| (w, n)))
+        {
+            set_wide_bitsets(wide);
             let d = random_data(n, &[2, 3, 4, 5, 2, 3, 40], n as u64);
             let bits = RowBits::new(&d, None).unwrap();
             let mut scratch = Vec::new();
@@ -640,6 +992,8 @@ mod tests {
                 (0, vec![6]),
                 (6, vec![0]),
                 (3, vec![2, 1, 5]),
+                (2, vec![3, 1, 5, 0, 4]),
+                (3, vec![2, 1, 5, 0, 4]),
             ] {
                 let mut out = FamilyCounts::default();
                 if bits.count(child, &parents, &mut scratch, &mut out) {
@@ -653,6 +1007,7 @@ mod tests {
             }
             assert!(used >= 6, "{used} families used bitsets");
         }
+        set_wide_bitsets(true);
     }
 
     #[test]

@@ -13,6 +13,8 @@
 //! Measured:
 //! - `threshold step`: one `Action::Threshold(±1)` through `update` (new DAG, new score)
 //!   and the next frame of the DAG pane at 80x24 (new layout, new drawing);
+//!   `... background layout`: the same step and frame with the layout laid out by a job
+//!   (not run), i.e. what the UI thread does;
 //! - `draw`: one frame of the Edges and of the DAG pane at 80x24 and at 200x60 (the DAG and
 //!   its layout unchanged between frames, as while the user moves the cursor);
 //! - `progress` (not criterion; printed): a fast ensemble (CAR, 12 nodes, 1 000 rows, hc
@@ -25,7 +27,13 @@
 //!   ratios, and how long after the learning ended the consumer saw it end (the backlog of
 //!   events).
 //!
-//! `TUI_BENCH_ONLY=progress|frames` runs one half.
+//! - `background layout` (not criterion; printed): the event loop's setting
+//!   (`DagView::background`, issue 30 §3), `TUI_BENCH_ROUNDS` slider steps (default 10):
+//!   the first DAG-pane frame after a step (the list view, the layout asked for), a key
+//!   (↓ and ↑) while the layout job runs on another thread, the frames drawn meanwhile
+//!   (every 20 ms), the job's time (when the drawing lands) and the first frame after it.
+//!
+//! `TUI_BENCH_ONLY=frames|layout|progress` runs one part.
 
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{channel, TryRecvError};
@@ -262,6 +270,19 @@ fn frames(c: &mut Criterion) {
             update(&mut app, Action::Goto(Pane::Edges));
         })
     });
+    // The same with the event loop's setting: the new layout is asked for and laid out by a
+    // job (not run here), so this is what the UI thread does for the first frame of a new
+    // DAG (the list view meanwhile); `layout` below times the job.
+    app.dag.background = true;
+    g.bench_function("threshold step + DAG frame 80x24, background layout", |b| {
+        b.iter(|| {
+            step(&mut app);
+            update(&mut app, Action::Goto(Pane::Dag));
+            frame(&mut t, &app);
+            update(&mut app, Action::Goto(Pane::Edges));
+        })
+    });
+    app.dag.background = false;
     for (pane, label) in [(Pane::Edges, "Edges"), (Pane::Dag, "DAG")] {
         update(&mut app, Action::Goto(pane));
         for (w, h) in [(80u16, 24u16), (200, 60)] {
@@ -273,6 +294,73 @@ fn frames(c: &mut Criterion) {
         }
     }
     g.finish();
+}
+
+/// The background layout (printed; see the module docs): per slider step, the first DAG
+/// frame (the list, the layout asked for), a key while the layout job runs on another
+/// thread, the frames drawn meanwhile, how long the job takes, and the first frame after it
+/// lands.
+fn background_layout() {
+    let rounds: usize = env_or("TUI_BENCH_ROUNDS", 10);
+    let dir = tempfile::tempdir().expect("tempdir");
+    let mut app = big_app(dir.path());
+    app.dag.background = true;
+    let mut t = terminal(80, 24);
+    let ms = |t0: Instant| t0.elapsed().as_secs_f64() * 1e3;
+    let (mut first, mut key, mut during, mut job, mut landed) =
+        (vec![], vec![], vec![], vec![], vec![]);
+    for round in 0..rounds {
+        update(&mut app, Action::Goto(Pane::Edges));
+        update(
+            &mut app,
+            Action::Threshold(if round % 2 == 0 { 1 } else { -1 }),
+        );
+        update(&mut app, Action::Goto(Pane::Dag));
+        let t0 = Instant::now();
+        frame(&mut t, &app);
+        first.push(ms(t0));
+        update(&mut app, Action::Tick);
+        assert_eq!(app.pending.len(), 1, "one layout job queued");
+        let req = app.pending.remove(0);
+        let (id, kind) = (req.id(), req.kind());
+        let t0 = Instant::now();
+        let worker = std::thread::Builder::new()
+            .stack_size(64 << 20)
+            .spawn(move || {
+                let out = run_blocking(req, None);
+                (out, t0.elapsed().as_secs_f64() * 1e3)
+            })
+            .expect("thread");
+        let t1 = Instant::now();
+        update(&mut app, Action::Down);
+        update(&mut app, Action::Up);
+        key.push(ms(t1) / 2.0);
+        while !worker.is_finished() {
+            let t1 = Instant::now();
+            frame(&mut t, &app);
+            during.push(ms(t1));
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        let (out, took) = worker.join().expect("worker");
+        job.push(took);
+        update(&mut app, Action::Job(JobMsg::Done(id, kind, out)));
+        let t1 = Instant::now();
+        frame(&mut t, &app);
+        landed.push(ms(t1));
+        assert!(app.pending.is_empty() && app.dag.layout.borrow().running.is_none());
+    }
+    let frames_during = during.len();
+    println!(
+        "background layout: {rounds} steps, medians: first DAG frame {:.2} ms, a key while \
+         laying out {:.3} ms, {frames_during} frames meanwhile {:.2} ms (max {:.2}), the \
+         layout job {:.0} ms, the first frame after it lands {:.2} ms",
+        median(first),
+        median(key),
+        median(during.clone()),
+        during.iter().copied().fold(0.0, f64::max),
+        median(job),
+        median(landed)
+    );
 }
 
 /// The median of `v`.
@@ -390,10 +478,13 @@ fn progress() {
 
 fn benches(c: &mut Criterion) {
     let only: String = env_or("TUI_BENCH_ONLY", String::new());
-    if only != "progress" {
+    if only.is_empty() || only == "frames" {
         frames(c);
     }
-    if only != "frames" {
+    if only.is_empty() || only == "layout" {
+        background_layout();
+    }
+    if only.is_empty() || only == "progress" {
         progress();
     }
 }

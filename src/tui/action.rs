@@ -321,6 +321,8 @@ pub enum JobKind {
     LoadData,
     /// Predict new rows with the session's model.
     Predict,
+    /// Lay out the DAG pane's drawing.
+    Layout,
 }
 
 impl JobKind {
@@ -332,6 +334,7 @@ impl JobKind {
             JobKind::FitEvaluate => "fitting + evaluating",
             JobKind::LoadData => "reading data",
             JobKind::Predict => "predicting",
+            JobKind::Layout => "laying out the DAG",
         }
     }
 }
@@ -389,7 +392,22 @@ pub enum JobOutput {
         /// The predictions.
         prediction: Arc<Prediction>,
     },
+    /// The DAG pane's drawing laid out.
+    LaidOut {
+        /// What it was laid out for.
+        key: LayoutKey,
+        /// The layout.
+        layout: crate::network::draw::Layout,
+    },
 }
+
+/// What a drawing's layout is laid out for: the labels, the arcs and the spacing (the key of
+/// the DAG pane's layout cache, [`crate::tui::app::LayoutCache`]).
+pub type LayoutKey = (
+    Vec<String>,
+    Vec<(usize, usize)>,
+    crate::network::draw::Spacing,
+);
 
 /// A message from a job to the UI.
 #[derive(Debug, Clone)]

@@ -15,7 +15,7 @@ use crate::prep::view::NodeView;
 use crate::session::compute::Prepared;
 use crate::session::model::{DataSource, Edges, Learning, Reference, Session, Split, VERSION};
 
-use super::action::{JobKind, Pane, PromptKind};
+use super::action::{JobKind, LayoutKey, Pane, PromptKind};
 use super::jobs::{JobRequest, SingleJob};
 
 /// Derived state: what the session's settings produce, kept in memory only.
@@ -388,19 +388,28 @@ pub struct DagView {
     pub focus: bool,
     /// The last view drawn (written by the renderer; `None` before the first draw).
     pub viewport: std::cell::Cell<Option<Viewport>>,
-    /// The drawing's layout for the graph it was made for (labels, arcs and spacing), so
-    /// frames do not lay out again; written by the renderer.
-    #[allow(clippy::type_complexity)]
-    pub layout: std::cell::RefCell<
-        Option<(
-            (
-                Vec<String>,
-                Vec<(usize, usize)>,
-                crate::network::draw::Spacing,
-            ),
-            crate::network::draw::Layout,
-        )>,
-    >,
+    /// The drawing's layouts: the last one laid out (for the graph it was made for), the
+    /// one the pane waits for and the layout job running; written by the renderer.
+    pub layout: std::cell::RefCell<LayoutCache>,
+    /// Whether a new layout is laid out by a background job (the event loop's setting, so
+    /// a frame or a key never waits for it) instead of on the spot (tests, benches and
+    /// `bnlab report` draw at once).
+    pub background: bool,
+}
+
+/// The DAG pane's layouts (issue 30 §3): laying out a new 200-node DAG takes about 0.4 s,
+/// so with [`DagView::background`] the renderer asks for it (`wanted`), the next tick
+/// queues a [`JobRequest::Layout`] (`running`), and the pane shows the list view until the
+/// result lands in `done`.
+#[derive(Debug, Clone, Default)]
+pub struct LayoutCache {
+    /// The newest layout laid out, with what it was laid out for.
+    pub done: Option<(LayoutKey, crate::network::draw::Layout)>,
+    /// The layout the pane needs and has not got: the graph, its labels and spacing (the
+    /// next tick queues it, once no layout job runs).
+    pub wanted: Option<(Dag, Vec<String>, crate::network::draw::Spacing)>,
+    /// The layout job running: its id and what it lays out.
+    pub running: Option<(u64, LayoutKey)>,
 }
 
 // The reference read for the DAG's nodes lives with the library's references (shared

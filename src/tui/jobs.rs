@@ -16,6 +16,7 @@ use super::action::{JobKind, JobMsg, JobOutput};
 use crate::data::mixed::MixedTable;
 use crate::ensemble::{Event, RunOptions};
 use crate::network::dag::Dag;
+use crate::network::draw::{layout_with, Spacing};
 use crate::prep::observe::UnknownLabel;
 use crate::prep::pipeline::resolve_columns;
 use crate::prep::spec::{NodeKind, NodeSpec};
@@ -93,6 +94,17 @@ pub enum JobRequest {
         /// The CSV of new rows.
         path: PathBuf,
     },
+    /// Lay out the DAG pane's drawing ([`crate::network::draw::layout_with`]).
+    Layout {
+        /// Job id.
+        id: u64,
+        /// The graph drawn.
+        graph: Dag,
+        /// Its labels.
+        labels: Vec<String>,
+        /// The spacing.
+        spacing: Spacing,
+    },
 }
 
 impl JobRequest {
@@ -103,7 +115,8 @@ impl JobRequest {
             | JobRequest::Learn { id, .. }
             | JobRequest::FitEvaluate { id, .. }
             | JobRequest::LoadData { id, .. }
-            | JobRequest::Predict { id, .. } => *id,
+            | JobRequest::Predict { id, .. }
+            | JobRequest::Layout { id, .. } => *id,
         }
     }
 
@@ -115,6 +128,7 @@ impl JobRequest {
             JobRequest::FitEvaluate { .. } => JobKind::FitEvaluate,
             JobRequest::LoadData { .. } => JobKind::LoadData,
             JobRequest::Predict { .. } => JobKind::Predict,
+            JobRequest::Layout { .. } => JobKind::Layout,
         }
     }
 }
@@ -311,6 +325,18 @@ pub fn run_blocking(
                 prediction: Arc::new(prediction),
             })
         })(),
+        JobRequest::Layout {
+            graph,
+            labels,
+            spacing,
+            ..
+        } => {
+            let layout = layout_with(&graph, &labels, spacing);
+            Ok(JobOutput::LaidOut {
+                key: (labels, graph.edges(), spacing),
+                layout,
+            })
+        }
     }
 }
 

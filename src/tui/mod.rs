@@ -44,6 +44,8 @@ use self::update::update;
 /// too before the error is returned.
 pub fn run(path: &Path, data: Option<&Path>, recover: bool) -> crate::Result<()> {
     let mut app = open_app(path, data, recover)?;
+    // New layouts of the DAG pane are laid out by jobs, so no frame or key waits for one.
+    app.dag.background = true;
     let io = |e: std::io::Error| crate::Error::internal(format!("terminal: {e}"));
     let guard = terminal::TerminalGuard::new().map_err(io)?;
     let result = event_loop(&mut app, guard);

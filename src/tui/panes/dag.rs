@@ -30,19 +30,37 @@ pub fn reading_order(lay: &draw::Layout) -> Vec<usize> {
     order
 }
 
+/// The most nodes a drawing has that is laid out on the spot even with
+/// [`DagView::background`](crate::tui::app::DagView::background): a small graph (the focus
+/// mode's, a small network's) takes a millisecond or two, less than the frame a background
+/// job would show the list in.
+pub const SYNC_LAYOUT_NODES: usize = 60;
+
 /// The layout of a graph, cached in the view while the graph, labels and spacing are the
-/// same.
-pub fn cached_layout(app: &App, graph: &Dag, labels: &[String], spacing: Spacing) -> draw::Layout {
+/// same. With [`DagView::background`](crate::tui::app::DagView::background) a layout not
+/// laid out yet is not computed here: it is asked for (the next tick queues the job) and
+/// `None` is returned, unless the graph is too large to draw (its list view is cheap).
+pub fn cached_layout(
+    app: &App,
+    graph: &Dag,
+    labels: &[String],
+    spacing: Spacing,
+) -> Option<draw::Layout> {
     let key = (labels.to_vec(), graph.edges(), spacing);
     let mut cache = app.dag.layout.borrow_mut();
-    match cache.as_ref() {
-        Some((k, lay)) if *k == key => lay.clone(),
-        _ => {
-            let lay = draw::layout_with(graph, labels, spacing);
-            *cache = Some((key, lay.clone()));
-            lay
+    if let Some((k, lay)) = cache.done.as_ref() {
+        if *k == key {
+            return Some(lay.clone());
         }
     }
+    if app.dag.background && graph.n() > SYNC_LAYOUT_NODES && draw::fits(graph) {
+        let running = cache.running.as_ref().is_some_and(|(_, k)| *k == key);
+        cache.wanted = (!running).then(|| (graph.clone(), labels.to_vec(), spacing));
+        return None;
+    }
+    let lay = draw::layout_with(graph, labels, spacing);
+    cache.done = Some((key, lay.clone()));
+    Some(lay)
 }
 
 /// The reference the DAG is compared with, as the pane shows it.
@@ -121,6 +139,9 @@ pub struct Scene {
     /// Whether the graph is too large to draw ([`draw::fits`]): the layout is then the
     /// list view ([`draw::list_layout`]) and the title says why.
     pub listed: bool,
+    /// Whether the drawing is being laid out in the background: the layout is then the
+    /// list view until it lands, and the title says so.
+    pub laying_out: bool,
 }
 
 /// The nodes the focus mode draws around `v`: `v`, its Markov blanket and, with a reference,
@@ -162,9 +183,12 @@ pub fn scene(app: &App, dag: &Dag, names: &[String]) -> Scene {
         DagZoom::Compact => (draw::short_labels(&shown, COMPACT_LABEL), Spacing::COMPACT),
     };
     let listed = !draw::fits(&graph);
-    let layout = cached_layout(app, &graph, &labels, spacing);
+    let laid = cached_layout(app, &graph, &labels, spacing);
+    let laying_out = laid.is_none();
+    let layout = laid.unwrap_or_else(|| draw::list_layout(&graph, &labels));
     Scene {
         listed,
+        laying_out,
         selected: nodes.iter().position(|&v| v == sel).unwrap_or(0),
         nodes,
         layout,
@@ -308,6 +332,12 @@ fn draw_drawing(
             dag.edge_count(),
             draw::LAYOUT_MAX_NODES,
             draw::LAYOUT_MAX_ARCS
+        );
+    }
+    if sc.laying_out {
+        title = format!(
+            " DAG {} arcs: laying out the drawing (the list meanwhile)",
+            dag.edge_count()
         );
     }
     if sc.nodes.len() < dag.n() {

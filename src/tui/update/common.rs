@@ -106,7 +106,7 @@ fn job_stage(kind: JobKind) -> Option<Stage> {
         JobKind::Prepare => Some(Stage::Prepare),
         JobKind::Learn => Some(Stage::Learn),
         JobKind::FitEvaluate => Some(Stage::Fit),
-        JobKind::LoadData | JobKind::Predict => None,
+        JobKind::LoadData | JobKind::Predict | JobKind::Layout => None,
     }
 }
 

@@ -4,13 +4,14 @@
 
 use std::path::Path;
 
-use super::common::info;
+use super::common::{error, info};
 use super::find::find_next;
 use super::prompt::{no_fit_message, start_prompt};
 use super::reference::next_reference;
 use crate::tui::action::Action;
-use crate::tui::action::PromptKind;
+use crate::tui::action::{JobKind, JobOutput, PromptKind};
 use crate::tui::app::{App, DagZoom};
+use crate::tui::jobs::JobRequest;
 
 /// The DAG's node names (the edge matrix's).
 fn dag_names(app: &App) -> Option<Vec<String>> {
@@ -51,6 +52,52 @@ pub(super) fn export_bif(app: &mut App, path: &Path) -> Result<(), String> {
         path.to_path_buf()
     };
     export(app, &path, text)
+}
+
+/// Queues the layout the DAG pane asked for ([`crate::tui::app::LayoutCache::wanted`]) as a
+/// job, unless a layout job runs (it is queued when that one lands). The event loop's tick
+/// calls it, after the frame that asked.
+pub(super) fn queue_layout(app: &mut App) {
+    let wanted = {
+        let mut cache = app.dag.layout.borrow_mut();
+        if cache.running.is_some() {
+            return;
+        }
+        cache.wanted.take()
+    };
+    let Some((graph, labels, spacing)) = wanted else {
+        return;
+    };
+    let id = app.next_id;
+    app.next_id += 1;
+    let key = (labels.clone(), graph.edges(), spacing);
+    app.dag.layout.borrow_mut().running = Some((id, key));
+    app.pending.push(JobRequest::Layout {
+        id,
+        graph,
+        labels,
+        spacing,
+    });
+}
+
+/// A layout job ended: its layout is the newest (kept whatever the pane shows now: the
+/// cache compares what it was laid out for), and a layout asked for meanwhile is queued.
+pub(super) fn layout_done(app: &mut App, id: u64, out: Result<JobOutput, crate::Error>) {
+    {
+        let mut cache = app.dag.layout.borrow_mut();
+        if cache.running.as_ref().is_some_and(|(r, _)| *r == id) {
+            cache.running = None;
+        }
+        match out {
+            Ok(JobOutput::LaidOut { key, layout }) => cache.done = Some((key, layout)),
+            Ok(_) => {}
+            Err(e) => {
+                drop(cache);
+                error(app, format!("{}: {e}", JobKind::Layout.label()));
+            }
+        }
+    }
+    queue_layout(app);
 }
 
 /// The view's size when the pane has not been drawn yet (the DAG pane at 80x24).

@@ -176,5 +176,7 @@ fn land(app: &mut App, out: JobOutput) {
                 None => info(app, m),
             }
         }
+        // Layouts land in the DAG pane's cache (`update` routes them to `dag::layout_done`).
+        JobOutput::LaidOut { .. } => {}
     }
 }

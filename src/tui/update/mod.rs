@@ -62,6 +62,7 @@ fn recover(app: &mut App, yes: bool) {
         Ok(session) => {
             let next_id = app.next_id;
             let color = app.color;
+            let background = app.dag.background;
             let path = app.path.clone();
             // A preparation already started keeps its slot, so the new one waits for it; one
             // still pending (not started) goes with the old app.
@@ -76,6 +77,7 @@ fn recover(app: &mut App, yes: bool) {
             *app = App::new(session, path);
             app.next_id = next_id;
             app.color = color;
+            app.dag.background = background;
             app.prepare = prepare;
             app.dirty = true;
             start_prepare(app);
@@ -179,13 +181,17 @@ pub fn update(app: &mut App, action: Action) {
         app.undo.action += 1;
     }
     match action {
-        Action::Tick => app.ticks += 1,
+        Action::Tick => {
+            app.ticks += 1;
+            dag::queue_layout(app);
+        }
         Action::Open => start_prepare(app),
         Action::Job(JobMsg::Event(id, e)) => {
             if app.running(JobKind::Learn).is_some_and(|r| r.id == id) {
                 learn::learn_event(app, e);
             }
         }
+        Action::Job(JobMsg::Done(id, JobKind::Layout, out)) => dag::layout_done(app, id, out),
         Action::Job(JobMsg::Done(id, kind, out)) => jobs_done::job_done(app, id, kind, out),
         Action::Signal => signal(app),
         Action::Recover(yes) => recover(app, yes),

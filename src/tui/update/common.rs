@@ -19,8 +19,8 @@ pub(super) fn info(app: &mut App, m: impl Into<String>) {
 }
 
 /// Puts an error message in the status line.
-pub(super) fn error(app: &mut App, m: impl Into<String>) {
-    app.message = Some((Level::Error, m.into()));
+pub(super) fn error(app: &mut App, m: impl std::fmt::Display) {
+    app.message = Some((Level::Error, m.to_string()));
 }
 
 /// Applies a session command; on success marks the session dirty and says what was done.
@@ -175,7 +175,7 @@ pub(super) fn step_index(i: usize, len: usize, up: bool) -> usize {
 /// session file (and its `.bak`), its data file and the CSV predicted from. Writing there
 /// would destroy the work the session replays (the key monkey of issue 29 §5 saved
 /// predictions over `car.csv`). Paths are compared as files, through links and `..`.
-pub(super) fn refuse_own_files(app: &App, target: &std::path::Path) -> Result<(), String> {
+pub(super) fn refuse_own_files(app: &App, target: &std::path::Path) -> crate::Result<()> {
     let Ok(t) = std::fs::canonicalize(target) else {
         return Ok(()); // a new file is no input
     };
@@ -192,11 +192,11 @@ pub(super) fn refuse_own_files(app: &App, target: &std::path::Path) -> Result<()
     }
     for input in inputs {
         if std::fs::canonicalize(&input).is_ok_and(|i| i == t) {
-            return Err(format!(
+            return Err(crate::Error::bad_param(format!(
                 "{} is one of the session's own files (its session, data or predicted \
                  rows): choose another file",
                 target.display()
-            ));
+            )));
         }
     }
     Ok(())

@@ -1,6 +1,7 @@
 //! The Confusion pane: the evaluation settings (a draft until `e`), fitting and evaluating,
 //! and predicting a CSV of new rows with the session's model.
 
+use crate::Error;
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -266,13 +267,16 @@ fn change_eval(app: &mut App, up: bool) {
 }
 
 /// Sets a typed settings field on the draft.
-pub(super) fn typed_eval(app: &mut App, kind: PromptKind, text: &str) -> Result<(), String> {
+pub(super) fn typed_eval(app: &mut App, kind: PromptKind, text: &str) -> crate::Result<()> {
     let mut e = app.eval_settings();
     let names: Vec<String> = app.session.nodes.iter().map(|n| n.name.clone()).collect();
     match kind {
         PromptKind::Target => {
             if !names.iter().any(|n| n == text) {
-                return Err(format!("no node '{text}' (nodes: {})", names.join(", ")));
+                return Err(Error::bad_param(format!(
+                    "no node '{text}' (nodes: {})",
+                    names.join(", ")
+                )));
             }
             e.target = Some(text.to_string());
         }
@@ -282,10 +286,10 @@ pub(super) fn typed_eval(app: &mut App, kind: PromptKind, text: &str) -> Result<
             } else {
                 let disc = discrete_nodes(app);
                 if !disc.iter().any(|n| n == text) {
-                    return Err(format!(
+                    return Err(Error::bad_param(format!(
                         "'{text}' is not a discrete node of the session: a split is stratified by one (discrete nodes: {})",
                         disc.join(", ")
-                    ));
+                    )));
                 }
                 e.split = Some(match e.split {
                     Some(sp) => Split {
@@ -300,34 +304,33 @@ pub(super) fn typed_eval(app: &mut App, kind: PromptKind, text: &str) -> Result<
             if matches!(text, "0" | "none" | "-") {
                 e.split = None;
             } else {
-                let (mut method, structure) =
-                    SplitMethod::parse(text).map_err(|e| e.to_string())?;
+                let (mut method, structure) = SplitMethod::parse(text)?;
                 if let SplitMethod::TestFile(p) = &method {
                     // Typed relative to the working directory; kept relative to the session.
                     let path = PathBuf::from(p);
                     if !path.is_file() {
-                        return Err(format!("{p}: no such file"));
+                        return Err(no_such_file(&path));
                     }
                     let stored = relative_to(&app.base(), &path);
                     app.confusion.test_file = Some(stored.clone());
                     method = SplitMethod::TestFile(stored);
                 }
                 let Some(sp) = e.split.as_mut() else {
-                    return Err(NO_SPLIT.into());
+                    return Err(Error::no_data(NO_SPLIT));
                 };
                 let split = Split {
                     target: sp.target.clone(),
                     method,
                     structure,
                 };
-                split.check().map_err(|e| e.to_string())?;
+                split.check()?;
                 *sp = split;
             }
         }
         PromptKind::Seed => {
-            e.seed = text
-                .parse()
-                .map_err(|_| format!("'{text}' is not a seed (a whole number >= 0)"))?;
+            e.seed = text.parse().map_err(|_| {
+                Error::bad_param(format!("'{text}' is not a seed (a whole number >= 0)"))
+            })?;
         }
         _ => {}
     }
@@ -403,22 +406,26 @@ pub(super) fn confusion_action(app: &mut App, a: &Action) {
 /// Queues the prediction of the rows of `text` (a CSV path, relative to the working
 /// directory) with the session's model: its fitted preparation, DAG and parameters, exactly
 /// as `bnlab predict --session` applies them to the saved session.
-pub(super) fn start_predict(app: &mut App, text: &str) -> Result<(), String> {
+pub(super) fn start_predict(app: &mut App, text: &str) -> crate::Result<()> {
     if text.is_empty() {
-        return Err("give the CSV of new rows to predict".into());
+        return Err(Error::bad_param("give the CSV of new rows to predict"));
     }
     if app.running(JobKind::Predict).is_some() {
-        return Err("already predicting".into());
+        return Err(Error::bad_param("already predicting"));
     }
     if app.edge_matrix().is_none() {
-        return Err("no learned network yet: learn in pane 2 (Enter), then p here".into());
+        return Err(Error::no_data(
+            "no learned network yet: learn in pane 2 (Enter), then p here",
+        ));
     }
     if compute::target(&app.session).is_none() {
-        return Err("no target to predict: set the target above (t types it)".into());
+        return Err(Error::no_data(
+            "no target to predict: set the target above (t types it)",
+        ));
     }
     let path = PathBuf::from(text);
     if !path.is_file() {
-        return Err(format!("{text}: no such file"));
+        return Err(no_such_file(&path));
     }
     app.confusion.predict_path = Some(path.clone());
     let id = register_job(app, JobKind::Predict, None);
@@ -432,24 +439,35 @@ pub(super) fn start_predict(app: &mut App, text: &str) -> Result<(), String> {
     Ok(())
 }
 
+/// The error of `w` with no predictions shown.
+const NO_PREDICTIONS: &str = "no predictions to save: p predicts a CSV first";
+
+/// A typed path that is no file: an I/O error of kind `NotFound` whose message is
+/// `PATH: no such file`, as the status line showed it before.
+fn no_such_file(path: &std::path::Path) -> Error {
+    Error::io(
+        path,
+        std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"),
+    )
+}
+
 /// Writes the shown predictions to `text` (CSV, atomically; `bnlab predict -o`'s format).
-pub(super) fn save_predictions(app: &mut App, text: &str) -> Result<(), String> {
+pub(super) fn save_predictions(app: &mut App, text: &str) -> crate::Result<()> {
     if app.confusion.prediction.is_none() {
-        return Err("no predictions to save: p predicts a CSV first".into());
+        return Err(Error::no_data(NO_PREDICTIONS));
     }
     if text.is_empty() {
-        return Err("give the file to save the predictions to".into());
+        return Err(Error::bad_param("give the file to save the predictions to"));
     }
     let out = PathBuf::from(text);
     super::common::refuse_own_files(app, &out)?;
     let Some(v) = app.confusion.prediction.as_mut() else {
-        return Err("no predictions to save: p predicts a CSV first".into());
+        return Err(Error::no_data(NO_PREDICTIONS));
     };
     let p = v.prediction.clone();
     crate::io_util::write_atomic(&out, |f| {
         p.write_csv(f).map_err(|e| crate::Error::io(&out, e))
-    })
-    .map_err(|e| e.to_string())?;
+    })?;
     v.saved = Some(out);
     info(
         app,

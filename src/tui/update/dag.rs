@@ -12,6 +12,7 @@ use crate::tui::action::Action;
 use crate::tui::action::{JobKind, JobOutput, PromptKind};
 use crate::tui::app::{App, DagZoom};
 use crate::tui::jobs::JobRequest;
+use crate::Error;
 
 /// The DAG's node names (the edge matrix's).
 fn dag_names(app: &App) -> Option<Vec<String>> {
@@ -19,20 +20,20 @@ fn dag_names(app: &App) -> Option<Vec<String>> {
 }
 
 /// Writes an export to the path the user gave.
-fn export(app: &mut App, path: &Path, text: String) -> Result<(), String> {
+fn export(app: &mut App, path: &Path, text: String) -> crate::Result<()> {
     if path.as_os_str().is_empty() {
-        return Err("give a file to write (Esc cancels)".into());
+        return Err(Error::bad_param("give a file to write (Esc cancels)"));
     }
     super::common::refuse_own_files(app, path)?;
-    crate::io_util::write_string_atomic(path, &text).map_err(|e| e.to_string())?;
+    crate::io_util::write_string_atomic(path, &text)?;
     info(app, format!("wrote {}", path.display()));
     Ok(())
 }
 
 /// Writes the DAG as DOT (edge labels are the shares) to `path`.
-pub(super) fn export_dot(app: &mut App, path: &Path) -> Result<(), String> {
+pub(super) fn export_dot(app: &mut App, path: &Path) -> crate::Result<()> {
     let (Some(dag), Some(names)) = (app.ws.dag.as_ref(), dag_names(app)) else {
-        return Err("no DAG yet: learn in pane 2 (Enter)".into());
+        return Err(Error::no_data(super::reference::NO_DAG));
     };
     let share = app.edge_matrix().map(|m| &m.share[..]);
     let text = crate::ensemble::threshold::dot_with_shares(&app.session.name, &names, dag, share);
@@ -41,11 +42,11 @@ pub(super) fn export_dot(app: &mut App, path: &Path) -> Result<(), String> {
 
 /// Writes the fitted network to `path`: BIF, or the mixed-network RON when some node is
 /// Gaussian (BIF cannot hold them; a `.bif` path then gets a `.ron` extension).
-pub(super) fn export_bif(app: &mut App, path: &Path) -> Result<(), String> {
+pub(super) fn export_bif(app: &mut App, path: &Path) -> crate::Result<()> {
     let Some(f) = &app.ws.fitted else {
-        return Err(no_fit_message(app));
+        return Err(Error::no_data(no_fit_message(app)));
     };
-    let (text, ext) = f.to_file().map_err(|e| e.to_string())?;
+    let (text, ext) = f.to_file()?;
     let path = if ext == "ron" && path.extension().is_some_and(|e| e == "bif") {
         path.with_extension("ron")
     } else {

@@ -9,6 +9,8 @@
 //! (`n`, `/` and Enter on an empty text, or the same text again) goes to the next match,
 //! wrapping around.
 
+use crate::Error;
+
 use super::common::{error, info};
 use crate::tui::action::Pane;
 use crate::tui::app::App;
@@ -62,19 +64,23 @@ fn select(app: &mut App, i: usize) {
 /// Finds `text` from the current selection: the first match, or the one after the selection
 /// when the selection matches already. An empty text finds the last search again; with none,
 /// or with no match, it is an error (the prompt stays open).
-pub(super) fn find(app: &mut App, text: &str) -> Result<(), String> {
+pub(super) fn find(app: &mut App, text: &str) -> crate::Result<()> {
     let text = match (text.is_empty(), app.find.clone()) {
         (false, _) => text.to_string(),
         (true, Some(last)) => last,
-        (true, None) => return Err("type a node name or part of it (Esc cancels)".into()),
+        (true, None) => {
+            return Err(Error::bad_param(
+                "type a node name or part of it (Esc cancels)",
+            ))
+        }
     };
     let text = text.as_str();
     let Some((names, cur)) = list(app) else {
-        return Err("this pane lists no nodes".into());
+        return Err(Error::no_data("this pane lists no nodes"));
     };
     let found = matches(&names, text);
     if found.is_empty() {
-        return Err(format!("no node matches '{text}'"));
+        return Err(Error::no_data(format!("no node matches '{text}'")));
     }
     app.find = Some(text.to_string());
     let k = found

@@ -105,7 +105,8 @@ fn commit_prompt(app: &mut App) {
         PromptKind::DataPath => {
             data::open_data(app, PathBuf::from(&text));
             match &app.message {
-                Some((Level::Error, m)) => Err(m.clone()),
+                // `open_data` said what is wrong in the status line already.
+                Some((Level::Error, m)) => Err(crate::Error::bad_param(m.clone())),
                 _ => Ok(()),
             }
         }
@@ -252,5 +253,83 @@ pub fn update(app: &mut App, action: Action) {
             Pane::Confusion => confusion::confusion_action(app, &a),
             Pane::Help => help::help_action(app, &a),
         },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The handlers' errors are the crate's (issue 31 §5): each refusal is matched by its
+    //! variant, and a typed prompt's error is what the status line shows.
+    use super::*;
+    use crate::Error;
+
+    /// An app on a new session in `dir` (no data, no results).
+    fn empty(dir: &Path) -> App {
+        let path = dir.join("s.ron");
+        App::new(App::empty_session(&path), path)
+    }
+
+    #[test]
+    fn refusals_are_typed_errors() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut app = empty(dir.path());
+        let bad = |r: crate::Result<()>| matches!(r, Err(Error::BadParameter(_)));
+        let none = |r: crate::Result<()>| matches!(r, Err(Error::NoData(_)));
+        // Nothing typed where something is needed: a bad parameter.
+        assert!(bad(find::find(&mut app, "")));
+        assert!(bad(slurm::slurm_export(&mut app, "")));
+        assert!(bad(reference::typed_reference(&mut app, "")));
+        assert!(bad(confusion::start_predict(&mut app, "")));
+        assert!(bad(confusion::typed_eval(&mut app, PromptKind::Seed, "-3")));
+        assert!(bad(confusion::typed_eval(
+            &mut app,
+            PromptKind::Target,
+            "nosuchnode"
+        )));
+        // Nothing to work on yet: no data.
+        app.pane = Pane::Help;
+        assert!(none(find::find(&mut app, "x")));
+        assert!(none(reference::typed_reference(&mut app, "x.dot")));
+        assert!(none(dag::export_dot(&mut app, Path::new("x.dot"))));
+        assert!(none(dag::export_bif(&mut app, Path::new("x.bif"))));
+        assert!(none(confusion::start_predict(&mut app, "rows.csv")));
+        assert!(none(confusion::save_predictions(&mut app, "out.csv")));
+        assert!(none(nodes::set_boundaries(&mut app, "1, 2")));
+        assert!(none(nodes::set_pca(
+            &mut app,
+            PromptKind::PcaVariance,
+            "0.9"
+        )));
+        // The library's own errors pass through with their variant: an unreadable SLURM
+        // job directory is an I/O error naming its file; malformed boundaries are refused
+        // before the node is looked at.
+        let missing = dir.path().join("no-such-job");
+        match slurm::slurm_import(&mut app, missing.to_str().unwrap()) {
+            Err(Error::Io { path, .. }) => assert!(path.starts_with(&missing), "{path:?}"),
+            other => panic!("{other:?}"),
+        }
+        assert!(bad(nodes::set_boundaries(&mut app, "a, b")));
+        // The session's own file is refused as an export target.
+        crate::session::save(&app.session, &app.path).unwrap();
+        let own = app.path.clone();
+        assert!(bad(common::refuse_own_files(&app, &own)));
+        assert!(common::refuse_own_files(&app, &dir.path().join("new.dot")).is_ok());
+    }
+
+    #[test]
+    fn a_prompt_error_stays_in_the_prompt_and_the_status_line_shows_its_message() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut app = empty(dir.path());
+        app.pane = Pane::Confusion;
+        update(&mut app, Action::StartPrompt(PromptKind::Seed));
+        let p = app.prompt.as_mut().expect("the seed prompt");
+        p.text = "x1".into();
+        let want = confusion::typed_eval(&mut empty(dir.path()), PromptKind::Seed, "x1")
+            .unwrap_err()
+            .to_string();
+        update(&mut app, Action::PromptCommit);
+        assert_eq!(want, "'x1' is not a seed (a whole number >= 0)");
+        assert_eq!(app.message, Some((Level::Error, want)));
+        assert_eq!(app.prompt.as_ref().map(|p| p.text.as_str()), Some("x1"));
     }
 }

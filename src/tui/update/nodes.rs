@@ -9,17 +9,21 @@ use super::prompt::known_dims;
 use crate::tui::action::Action;
 use crate::tui::action::PromptKind;
 use crate::tui::app::{App, Plot};
+use crate::Error;
+
+/// The error of an edit with no node to edit.
+const NO_NODE: &str = "no node selected (o opens a data file)";
 
 /// Applies `edit` to the selected node's draft; the draft goes when the result equals the
 /// applied spec.
 fn try_edit_node(
     app: &mut App,
     edit: impl FnOnce(&mut NodeSpec) -> crate::Result<()>,
-) -> Result<(), String> {
+) -> crate::Result<()> {
     let Some(mut spec) = app.node_draft() else {
-        return Err("no node selected (o opens a data file)".into());
+        return Err(Error::no_data(NO_NODE));
     };
-    edit(&mut spec).map_err(|e| e.to_string())?;
+    edit(&mut spec)?;
     let same = app.session.nodes.get(app.nodes.selected) == Some(&spec);
     app.nodes.draft = (!same).then_some(spec);
     Ok(())
@@ -81,21 +85,21 @@ pub(super) fn node_action(app: &mut App, a: &Action) {
 
 /// Sets typed manual boundaries on the selected node's draft (one list, or one per known
 /// dimension).
-pub(super) fn set_boundaries(app: &mut App, text: &str) -> Result<(), String> {
-    let boundaries = parse_boundaries(text).map_err(|e| e.to_string())?;
+pub(super) fn set_boundaries(app: &mut App, text: &str) -> crate::Result<()> {
+    let boundaries = parse_boundaries(text)?;
     let Some(mut spec) = app.node_draft() else {
-        return Err("no node selected (o opens a data file)".into());
+        return Err(Error::no_data(NO_NODE));
     };
     if let Some(d) = known_dims(app, &spec) {
         if boundaries.len() != 1 && boundaries.len() != d {
-            return Err(format!(
+            return Err(Error::bad_param(format!(
                 "{} has {d} dimension{} after reduction: type 1 list (for all) or {d} separated by ';'",
                 spec.name,
                 if d == 1 { "" } else { "s" }
-            ));
+            )));
         }
     }
-    spec.set_boundaries(boundaries).map_err(|e| e.to_string())?;
+    spec.set_boundaries(boundaries)?;
     let same = app.session.nodes.get(app.nodes.selected) == Some(&spec);
     app.nodes.draft = (!same).then_some(spec);
     info(app, "boundaries set: Enter applies");
@@ -103,17 +107,11 @@ pub(super) fn set_boundaries(app: &mut App, text: &str) -> Result<(), String> {
 }
 
 /// Sets a typed PCA variance share or number of components on the selected node's draft.
-pub(super) fn set_pca(app: &mut App, kind: PromptKind, text: &str) -> Result<(), String> {
+pub(super) fn set_pca(app: &mut App, kind: PromptKind, text: &str) -> crate::Result<()> {
     let (variance, components) = if kind == PromptKind::PcaVariance {
-        (
-            Some(parse_pca_variance(text).map_err(|e| e.to_string())?),
-            None,
-        )
+        (Some(parse_pca_variance(text)?), None)
     } else {
-        (
-            None,
-            Some(parse_pca_components(text).map_err(|e| e.to_string())?),
-        )
+        (None, Some(parse_pca_components(text)?))
     };
     try_edit_node(app, |s| s.set_pca(variance, components))?;
     info(app, "PCA set: Enter applies");

@@ -13,6 +13,10 @@ use crate::session::reference::{read_network, reference_for};
 use super::common::{error, info};
 use super::data::relative_to;
 use crate::tui::app::{App, LoadedReference, ReferenceNet};
+use crate::Error;
+
+/// The error of an action that needs a DAG before there is one.
+pub(super) const NO_DAG: &str = "no DAG yet: learn in pane 2 (Enter)";
 
 /// Reads a reference file for the DAG's nodes `names` ([`reference_for`]).
 fn load(app: &App, path: &str, names: &[String]) -> Result<ReferenceNet, String> {
@@ -186,15 +190,17 @@ pub(super) fn next_reference(app: &mut App) {
 
 /// `R`: a typed path (relative to the working directory) becomes the reference, if it can
 /// be read and shares a node with the DAG (else the prompt stays open with the reason).
-pub(super) fn typed_reference(app: &mut App, text: &str) -> Result<(), String> {
+pub(super) fn typed_reference(app: &mut App, text: &str) -> crate::Result<()> {
     if text.is_empty() {
-        return Err("give a DOT, BIF or session file (Esc cancels)".into());
+        return Err(Error::bad_param(
+            "give a DOT, BIF or session file (Esc cancels)",
+        ));
     }
     let Some(names) = app.matrix_names().map(<[String]>::to_vec) else {
-        return Err("no DAG yet: learn in pane 2 (Enter)".into());
+        return Err(Error::no_data(NO_DAG));
     };
     let stored = relative_to(&app.base(), Path::new(text));
-    let net = load(app, &stored, &names)?;
+    let net = reference_for(&app.base(), &stored, &names)?;
     let r = Reference::File(stored);
     app.ws.reference = Some(LoadedReference {
         key: (r.clone(), names),

@@ -6,22 +6,27 @@ use crate::session::commands::Command;
 use super::common::{command, info};
 use super::threshold::store_learned;
 use crate::tui::app::App;
+use crate::Error;
 
 /// Writes SLURM job scripts that run the session's learning step as an array (`DIR` or
 /// `DIR SHARDS`, default 4 shards); the session is saved first, as the scripts read it.
-pub(super) fn slurm_export(app: &mut App, text: &str) -> Result<(), String> {
+pub(super) fn slurm_export(app: &mut App, text: &str) -> crate::Result<()> {
     let (dir, shards) = match text.rsplit_once(char::is_whitespace) {
         Some((d, n)) if n.parse::<usize>().is_ok() => (d.trim(), n.parse().unwrap_or(4)),
         _ => (text, 4),
     };
     if dir.is_empty() || shards == 0 {
-        return Err("give a directory and, optionally, a shard count of at least 1".into());
+        return Err(Error::bad_param(
+            "give a directory and, optionally, a shard count of at least 1",
+        ));
     }
-    crate::session::save(&app.session, &app.path).map_err(|e| e.to_string())?;
+    crate::session::save(&app.session, &app.path)?;
     app.dirty = false;
-    let session = std::path::absolute(&app.path).map_err(|e| e.to_string())?;
-    let dir = std::path::absolute(app.base().join(dir)).map_err(|e| e.to_string())?;
-    let bnlab = std::env::current_exe().map_err(|e| e.to_string())?;
+    let session = std::path::absolute(&app.path).map_err(|e| Error::io(&app.path, e))?;
+    let dir = app.base().join(dir);
+    let dir = std::path::absolute(&dir).map_err(|e| Error::io(&dir, e))?;
+    let bnlab = std::env::current_exe()
+        .map_err(|e| Error::internal(format!("the bnlab program's path: {e}")))?;
     let s = session.display().to_string();
     let job = crate::ensemble::slurm::SlurmJob {
         shards,
@@ -32,7 +37,7 @@ pub(super) fn slurm_export(app: &mut App, text: &str) -> Result<(), String> {
         array_sbatch: vec!["--cpus-per-task=1".into()],
         submitted: Vec::new(),
     };
-    job.write_dir(&dir).map_err(|e| e.to_string())?;
+    job.write_dir(&dir)?;
     info(
         app,
         format!(
@@ -45,24 +50,23 @@ pub(super) fn slurm_export(app: &mut App, text: &str) -> Result<(), String> {
 
 /// Imports the finished parts of a SLURM job directory as the learning result (all shards
 /// must be there, from the plan of the current settings).
-pub(super) fn slurm_import(app: &mut App, text: &str) -> Result<(), String> {
+pub(super) fn slurm_import(app: &mut App, text: &str) -> crate::Result<()> {
     use crate::ensemble::{merge, part, slurm};
     let dir = app.base().join(text);
-    let job = slurm::SlurmJob::read(&dir).map_err(|e| e.to_string())?;
+    let job = slurm::SlurmJob::read(&dir)?;
     let mut parts = Vec::new();
     for k in 0..job.shards {
         let p = slurm::part_path(&dir, k);
         if p.exists() {
-            let part = part::Part::read(&p).map_err(|e| e.to_string())?;
+            let part = part::Part::read(&p)?;
             parts.push((p.display().to_string(), part));
         }
     }
-    let merged = merge::merge_parts(&parts).map_err(|e| e.to_string())?;
+    let merged = merge::merge_parts(&parts)?;
     let (Some(prepared), Some(sha)) = (&app.ws.prepared, &app.session.data.sha256) else {
-        return Err(
-            "the data is not prepared yet: wait for 'data ready', or Enter in pane 1 prepares it"
-                .into(),
-        );
+        return Err(Error::no_data(
+            "the data is not prepared yet: wait for 'data ready', or Enter in pane 1 prepares it",
+        ));
     };
     let learned = crate::session::distributed::merged_learning(
         &app.session,
@@ -70,12 +74,11 @@ pub(super) fn slurm_import(app: &mut App, text: &str) -> Result<(), String> {
         sha,
         &merged,
         false,
-    )
-    .map_err(|e| e.to_string())?;
+    )?;
     // The imported runs replace the learning results: drop what depended on them (and mark
     // a fit stale) exactly as a local learning job does, so the saved session replays.
     if !command(app, Command::RunLearning) {
-        return Err("the session has no learning settings".into());
+        return Err(Error::no_data("the session has no learning settings"));
     }
     app.ws.dag = None;
     app.ws.fitted = None;

@@ -2,21 +2,25 @@
 //!
 //! - [`app`]: the model (session + derived workspace + per-pane view state);
 //! - [`action`]: the message type, [`Action`];
-//! - [`update`]: `update(&mut App, Action)`, the only code that changes it;
-//! - [`keymap`]: key → action tables (the help is generated from them);
-//! - [`jobs`]: background preparation / learning / fitting, results pulled over channels;
-//! - [`panes`]: rendering only;
+//! - [`update`]: `update(&mut App, Action)`, the only entry point that changes it (the
+//!   focused pane's actions go to its folder's handlers through the registry);
+//! - [`keymap`]: key → action, from the key tables (the help is generated from them);
+//! - [`jobs`]: background preparation / learning / fitting / layout, results pulled over
+//!   channels;
+//! - [`panes`]: one folder per pane (key table, handlers, drawing) behind the `Pane`
+//!   trait and its registry, and the frame's layout; `ops`: what the handlers share;
 //! - [`terminal`]: raw mode + alternate screen guard, panic hook, signal flags.
 //!
 //! It is part of the library behind the `tui` feature (the default): the binary's
 //! `bnlab tui` calls [`run`], and the integration tests drive [`update::update`] without a
-//! terminal. `jobs` ← `app` ← `action` ← `keymap` ← `panes` ← `update` is the import order
-//! (no cycle; `tests/it/tui.rs` checks it).
+//! terminal. `action` ← `jobs` ← `app` ← `ops` ← `panes` ← `keymap` ← `update` is the import
+//! order (no cycle; `tests/it/tui.rs` checks it).
 
 pub mod action;
 pub mod app;
 pub mod jobs;
 pub mod keymap;
+pub(crate) mod ops;
 pub mod panes;
 pub mod terminal;
 pub mod update;

@@ -2471,9 +2471,9 @@ mod imports {
 }
 
 /// The TUI's modules import each other without a cycle: between the modules of `src/tui`
-/// (a module's references to its own submodules, and theirs to it, aside), and between the
-/// update loop's pane handlers, none of which imports another; `action` uses only the plain
-/// data modules `app` and `jobs`.
+/// (a module's references to its own submodules, and theirs to it, aside), between the
+/// panes' folders, none of which imports another, and between the handlers' shared modules
+/// (`ops`), which import no pane; `action` imports no TUI module.
 #[test]
 fn tui_modules_import_without_cycles() {
     use std::collections::{BTreeMap, BTreeSet};
@@ -2549,21 +2549,44 @@ fn tui_modules_import_without_cycles() {
         "app imports {:?}",
         top["app"]
     );
-    let update = siblings(&["update"]);
-    acyclic(&update).unwrap_or_else(|c| panic!("import cycle in src/tui/update: {c}"));
+    // What the pane handlers share (`ops`) is below the panes: it imports no pane, nor the
+    // keymap or the update loop above them; the panes import nothing above them either.
+    assert!(
+        top["ops"]
+            .iter()
+            .all(|m| ["action", "app", "jobs"].contains(&m.as_str())),
+        "ops imports {:?}",
+        top["ops"]
+    );
+    assert!(
+        top["panes"]
+            .iter()
+            .all(|m| ["action", "app", "jobs", "ops"].contains(&m.as_str())),
+        "panes imports {:?}",
+        top["panes"]
+    );
+    let ops = siblings(&["ops"]);
+    acyclic(&ops).unwrap_or_else(|c| panic!("import cycle in src/tui/ops: {c}"));
+    // Each pane is one folder (issue 31 §4), and no pane's folder imports another's.
+    let panes = siblings(&["panes"]);
+    acyclic(&panes).unwrap_or_else(|c| panic!("import cycle in src/tui/panes: {c}"));
     const PANES: [&str; 6] = ["nodes", "learn", "edges", "dag", "confusion", "help"];
     for p in PANES {
-        let deps = update
+        let deps = panes
             .get(p)
-            .unwrap_or_else(|| panic!("no update/{p}.rs: {update:?}"));
-        let panes: Vec<&String> = deps
+            .unwrap_or_else(|| panic!("no panes/{p}/: {panes:?}"));
+        let others: Vec<&String> = deps
             .iter()
             .filter(|d| PANES.contains(&d.as_str()))
             .collect();
         assert!(
-            panes.is_empty(),
-            "update/{p}.rs imports the pane modules {panes:?}"
+            others.is_empty(),
+            "panes/{p}/ imports the pane folders {others:?}"
         );
+        for part in ["mod.rs", "keys.rs", "handle.rs", "draw.rs"] {
+            let f = common::root().join(format!("src/tui/panes/{p}/{part}"));
+            assert!(f.is_file(), "no {}", f.display());
+        }
     }
 }
 

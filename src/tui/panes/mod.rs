@@ -1,4 +1,7 @@
-//! Rendering: one module per pane, each a pure function of the app. Colours are 256-colour
+//! The panes (issue 31 §4): one folder per pane (`<pane>/`: its `Pane` impl, key table,
+//! update handlers and drawing), the [`Pane`] trait and its registry [`PANES`], the shared
+//! key tables and the generated help ([`keys`]), and the frame: tabs, the focused pane's
+//! body and the status line ([`draw`]). Drawing is a pure function of the app. Colours are 256-colour
 //! indexed or named (no truecolor), and none at all under `NO_COLOR` (selection and marks
 //! then use modifiers and glyphs).
 
@@ -8,15 +11,58 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::Paragraph;
 use ratatui::Frame;
 
-use super::action::Pane;
+use super::action::{self, Action};
 use super::app::{App, Level};
+pub use super::ops::common::short_number;
+use keys::Binding;
 
 pub mod confusion;
 pub mod dag;
 pub mod edges;
 pub mod help;
+pub mod keys;
 pub mod learn;
 pub mod nodes;
+
+/// What a pane's folder gives the rest of the TUI (issue 31 §4): `update` routes the
+/// focused pane's actions to [`Pane::update`], `draw` draws its body with [`Pane::draw`],
+/// the keymap maps keys from [`Pane::keys`] and the help lists [`Pane::help`]. Each pane
+/// implements it in `panes/<pane>/mod.rs`; [`PANES`] lists them.
+pub trait Pane: Sync {
+    /// Which pane it is (its tab).
+    fn id(&self) -> action::Pane;
+    /// Its key table.
+    fn keys(&self) -> &'static [Binding];
+    /// Its section title in the help (`1 Nodes`).
+    fn help_title(&self) -> &'static str;
+    /// Its sections in the help: its key table, and the tables of its modes.
+    fn help(&self) -> Vec<(&'static str, &'static [Binding])> {
+        vec![(self.help_title(), self.keys())]
+    }
+    /// Handles an action of the pane (the focused pane's, after the global ones).
+    fn update(&self, app: &mut App, a: &Action);
+    /// Draws the pane's body (a pure function of the app, but for the caches of its view).
+    fn draw(&self, f: &mut Frame, app: &App, area: Rect);
+}
+
+/// The registry of panes, in tab order: one line per pane.
+pub static PANES: [&dyn Pane; 6] = [
+    &nodes::Nodes,
+    &learn::Learn,
+    &edges::Edges,
+    &dag::Dag,
+    &confusion::Confusion,
+    &help::Help,
+];
+
+/// The registry's entry of pane `id`.
+pub fn pane(id: action::Pane) -> &'static dyn Pane {
+    PANES
+        .iter()
+        .copied()
+        .find(|p| p.id() == id)
+        .unwrap_or(PANES[0])
+}
 
 /// Styles, with or without colour.
 #[derive(Debug, Clone, Copy)]
@@ -135,14 +181,7 @@ pub fn draw(f: &mut Frame, app: &App) {
     ])
     .areas(f.area());
     draw_tabs(f, app, tabs);
-    match app.pane {
-        Pane::Nodes => nodes::draw(f, app, body),
-        Pane::Learn => learn::draw(f, app, body),
-        Pane::Edges => edges::draw(f, app, body),
-        Pane::Dag => dag::draw(f, app, body),
-        Pane::Confusion => confusion::draw(f, app, body),
-        Pane::Help => help::draw(f, app, body),
-    }
+    pane(app.pane).draw(f, app, body);
     if let Some(p) = &app.prompt {
         draw_prompt(f, app, p, body);
     }
@@ -190,7 +229,7 @@ fn draw_prompt(f: &mut Frame, app: &App, p: &super::app::Prompt, body: Rect) {
 fn draw_tabs(f: &mut Frame, app: &App, area: Rect) {
     let th = theme(app);
     let mut spans = Vec::new();
-    for (i, p) in Pane::ALL.iter().enumerate() {
+    for (i, p) in action::Pane::ALL.iter().enumerate() {
         let label = format!(" {} {} ", i + 1, p.title());
         let style = if *p == app.pane {
             th.selected()
@@ -303,21 +342,12 @@ pub fn bar(frac: f64, width: usize) -> String {
     s
 }
 
-/// A number in a few significant digits, without trailing zeros.
-pub fn short_number(v: f64) -> String {
-    if v == 0.0 || !v.is_finite() {
-        return format!("{v}");
+/// First visible index so that `cursor` is visible in a window of `visible` out of `n`.
+pub fn window_start(cursor: usize, visible: usize, n: usize) -> usize {
+    if visible == 0 || n <= visible {
+        return 0;
     }
-    let digits = (3 - v.abs().log10().floor() as i32).clamp(0, 6) as usize;
-    let s = format!("{v:.digits$}");
-    let s = if s.contains('.') {
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        s
-    };
-    if s == "-0" {
-        "0".into()
-    } else {
-        s
-    }
+    // Keep the cursor roughly centred, clamped to the ends.
+    let half = visible / 2;
+    cursor.saturating_sub(half).min(n - visible)
 }

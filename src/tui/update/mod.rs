@@ -5,29 +5,17 @@
 //! [`JobRequest`](crate::tui::jobs::JobRequest) in `app.pending` for the event loop to
 //! start, and its results come back as [`Action::Job`] messages.
 //!
-//! This module handles the global actions and routes the rest to the focused pane's handler,
-//! one module per pane (`nodes`, `learn`, `edges`, `dag`, `confusion`, `help`; a pane module
-//! never imports another). Below them: `common` (status line, commands, job ids), `threshold`
-//! (the DAG of the current threshold), `prompt` (opening a prompt), `data` (opening a data
-//! file), `slurm` (SLURM export / import), `jobs_done` (job results), `find` (`/` and `n` in
-//! the panes that list nodes), `reference` (what the DAG pane compares with) and `undo`
-//! (undo and redo, in every pane).
+//! This module handles the global actions and routes the rest to the focused pane through
+//! the registry ([`crate::tui::panes::Pane::update`]): each pane's handlers are in its
+//! folder, `panes/<pane>/handle.rs`, and none imports another's. What they share is in
+//! `ops` (status line, commands, job ids, the threshold step, prompts, data files, SLURM,
+//! job results, `/` and `n`, the DAG's reference, undo and redo).
 
-mod common;
-mod confusion;
-mod dag;
-mod data;
-mod edges;
-mod find;
-mod help;
-mod jobs_done;
-mod learn;
-mod nodes;
-mod prompt;
-mod reference;
-mod slurm;
-mod threshold;
-mod undo;
+use crate::tui::ops::{common, data, find, jobs_done, prompt, reference, slurm, undo};
+use crate::tui::panes::confusion::handle as confusion;
+use crate::tui::panes::dag::handle as dag;
+use crate::tui::panes::learn::handle as learn;
+use crate::tui::panes::nodes::handle as nodes;
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
@@ -36,7 +24,7 @@ pub use crate::tui::action::Action;
 use crate::tui::action::{JobKind, JobMsg, Pane, PromptKind};
 use crate::tui::app::{App, Level};
 use crate::tui::jobs::SingleJob;
-pub use learn::DEFAULT_BOOTSTRAP;
+pub use crate::tui::panes::learn::handle::DEFAULT_BOOTSTRAP;
 
 use common::{error, info, start_prepare, step_index};
 use prompt::start_prompt;
@@ -245,14 +233,7 @@ pub fn update(app: &mut App, action: Action) {
         Action::TogglePosterior => app.confusion.posterior = !app.confusion.posterior,
         Action::Undo => undo::undo(app),
         Action::Redo => undo::redo(app),
-        a => match app.pane {
-            Pane::Nodes => nodes::node_action(app, &a),
-            Pane::Learn => learn::learn_action(app, &a),
-            Pane::Edges => edges::edges_action(app, &a),
-            Pane::Dag => dag::dag_action(app, &a),
-            Pane::Confusion => confusion::confusion_action(app, &a),
-            Pane::Help => help::help_action(app, &a),
-        },
+        a => crate::tui::panes::pane(app.pane).update(app, &a),
     }
 }
 

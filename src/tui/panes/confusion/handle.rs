@@ -12,17 +12,17 @@ use crate::session::commands::Command;
 use crate::session::compute;
 use crate::session::model::{FoldStructure, Model, Split, SplitMethod};
 
-use super::common::{command, error, info, register_job, start_prepare, step_index};
-use super::data::relative_to;
-use super::prompt::{eval_target, start_prompt};
 use crate::tui::action::Action;
 use crate::tui::action::{JobKind, PromptKind};
 use crate::tui::app::{App, EvalField, EvalSettings};
 use crate::tui::jobs::JobRequest;
+use crate::tui::ops::common::{command, error, info, register_job, start_prepare, step_index};
+use crate::tui::ops::data::relative_to;
+use crate::tui::ops::prompt::{eval_target, start_prompt};
 
 /// Applies the evaluation draft and queues fitting + evaluation (a changed split or seed
 /// prepares the data again first).
-pub(super) fn evaluate(app: &mut App) {
+pub(crate) fn evaluate(app: &mut App) {
     if app.running(JobKind::FitEvaluate).is_some() {
         error(app, "already fitting: wait for it");
         return;
@@ -267,7 +267,7 @@ fn change_eval(app: &mut App, up: bool) {
 }
 
 /// Sets a typed settings field on the draft.
-pub(super) fn typed_eval(app: &mut App, kind: PromptKind, text: &str) -> crate::Result<()> {
+pub(crate) fn typed_eval(app: &mut App, kind: PromptKind, text: &str) -> crate::Result<()> {
     let mut e = app.eval_settings();
     let names: Vec<String> = app.session.nodes.iter().map(|n| n.name.clone()).collect();
     match kind {
@@ -340,7 +340,7 @@ pub(super) fn typed_eval(app: &mut App, kind: PromptKind, text: &str) -> crate::
 }
 
 /// Handles an action of the Confusion pane.
-pub(super) fn confusion_action(app: &mut App, a: &Action) {
+pub(crate) fn confusion_action(app: &mut App, a: &Action) {
     match a {
         Action::Predict => return start_prompt(app, PromptKind::PredictData),
         Action::SavePredictions => return start_prompt(app, PromptKind::PredictSave),
@@ -406,7 +406,7 @@ pub(super) fn confusion_action(app: &mut App, a: &Action) {
 /// Queues the prediction of the rows of `text` (a CSV path, relative to the working
 /// directory) with the session's model: its fitted preparation, DAG and parameters, exactly
 /// as `bnlab predict --session` applies them to the saved session.
-pub(super) fn start_predict(app: &mut App, text: &str) -> crate::Result<()> {
+pub(crate) fn start_predict(app: &mut App, text: &str) -> crate::Result<()> {
     if text.is_empty() {
         return Err(Error::bad_param("give the CSV of new rows to predict"));
     }
@@ -452,7 +452,7 @@ fn no_such_file(path: &std::path::Path) -> Error {
 }
 
 /// Writes the shown predictions to `text` (CSV, atomically; `bnlab predict -o`'s format).
-pub(super) fn save_predictions(app: &mut App, text: &str) -> crate::Result<()> {
+pub(crate) fn save_predictions(app: &mut App, text: &str) -> crate::Result<()> {
     if app.confusion.prediction.is_none() {
         return Err(Error::no_data(NO_PREDICTIONS));
     }
@@ -460,7 +460,7 @@ pub(super) fn save_predictions(app: &mut App, text: &str) -> crate::Result<()> {
         return Err(Error::bad_param("give the file to save the predictions to"));
     }
     let out = PathBuf::from(text);
-    super::common::refuse_own_files(app, &out)?;
+    crate::tui::ops::common::refuse_own_files(app, &out)?;
     let Some(v) = app.confusion.prediction.as_mut() else {
         return Err(Error::no_data(NO_PREDICTIONS));
     };

@@ -2,10 +2,10 @@
 
 use crate::tui::action::Action;
 use crate::tui::app::App;
-use crate::tui::keymap::help_lines;
+use crate::tui::panes::keys::help_lines;
 
 /// Handles an action of the help pane.
-pub(super) fn help_action(app: &mut App, a: &Action) {
+pub(crate) fn help_action(app: &mut App, a: &Action) {
     let total = help_lines("").len();
     let max = app.help.max_scroll.get().unwrap_or(total.saturating_sub(1));
     let page = app.help.page.get().unwrap_or(10);

@@ -39,7 +39,7 @@ pub fn relative_to(base: &Path, target: &Path) -> String {
 }
 
 /// Queues reading the data file `path` (relative to the working directory).
-pub(super) fn open_data(app: &mut App, path: PathBuf) {
+pub(crate) fn open_data(app: &mut App, path: PathBuf) {
     if path.as_os_str().is_empty() {
         error(app, "no data file typed");
         return;
@@ -71,7 +71,7 @@ pub(super) fn open_data(app: &mut App, path: PathBuf) {
 }
 
 /// Makes a read data file the session's data and prepares it.
-pub(super) fn data_loaded(
+pub(crate) fn data_loaded(
     app: &mut App,
     table: Arc<crate::data::mixed::MixedTable>,
     sha256: String,

@@ -13,7 +13,7 @@ use crate::tui::app::App;
 /// prepared data (a preparation still running) the score cannot be computed: the DAG is
 /// then drawn from the matrix alone and nothing is stored, so the stored results keep the
 /// rule of stale stages (the preparation's end refreshes again).
-pub(super) fn refresh_threshold(app: &mut App) {
+pub(crate) fn refresh_threshold(app: &mut App) {
     app.ws.fitted = None;
     let Some(matrix) = app.edge_matrix().cloned() else {
         app.ws.dag = None;
@@ -66,7 +66,7 @@ pub(super) fn refresh_threshold(app: &mut App) {
 /// Stores a learning result (from a job or imported SLURM parts) as the session's edge
 /// matrix, keeps the Edges cursor inside it and recomputes the thresholded DAG; returns the
 /// runs (planned, finished) for the status message.
-pub(super) fn store_learned(app: &mut App, learned: compute::Learned) -> (usize, usize) {
+pub(crate) fn store_learned(app: &mut App, learned: compute::Learned) -> (usize, usize) {
     let compute::Learned {
         matrix,
         runs,

@@ -10,10 +10,10 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Borders, Paragraph};
 use ratatui::Frame;
 
-use super::{fit, theme, Theme};
 use crate::infer::confusion::ConfusionMatrix;
 use crate::session::model::{fold_mean_sd, Confusion, CrossValidation, FoldStructure, SplitMethod};
 use crate::tui::app::{App, EvalField, PredictionView};
+use crate::tui::panes::{fit, theme, Theme};
 
 /// Draws the evaluation settings: two fields per line, the selected one reversed, edited
 /// values in the edited style.

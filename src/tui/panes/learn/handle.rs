@@ -10,11 +10,11 @@ use crate::score::ScoreKind;
 use crate::session::commands::Command;
 use crate::session::model::Learning;
 
-use super::common::{command, error, info, register_job, step_index};
 use crate::tui::action::Action;
 use crate::tui::action::JobKind;
 use crate::tui::app::{App, LearnField, LearnProgress, WorkerState};
 use crate::tui::jobs::JobRequest;
+use crate::tui::ops::common::{command, error, info, register_job, step_index};
 
 /// The bootstrap resamples a learner that takes no root gets by default.
 pub const DEFAULT_BOOTSTRAP: usize = 20;
@@ -169,7 +169,7 @@ fn start_learning(app: &mut App) {
 }
 
 /// Handles an action of the Learn pane.
-pub(super) fn learn_action(app: &mut App, a: &Action) {
+pub(crate) fn learn_action(app: &mut App, a: &Action) {
     match a {
         Action::Up => app.learn.field = app.learn.field.saturating_sub(1),
         Action::Down => app.learn.field = (app.learn.field + 1).min(LearnField::ALL.len() - 1),
@@ -188,7 +188,7 @@ pub(super) fn learn_action(app: &mut App, a: &Action) {
 }
 
 /// Updates the learning progress with an engine event of the running learn job.
-pub(super) fn learn_event(app: &mut App, e: Event) {
+pub(crate) fn learn_event(app: &mut App, e: Event) {
     let Some(p) = app.learn.progress.as_mut() else {
         return;
     };

@@ -11,7 +11,7 @@ use crate::tui::action::{JobKind, JobOutput};
 use crate::tui::app::{App, Level, PredictionView};
 
 /// Takes the result of job `id` of `kind`.
-pub(super) fn job_done(
+pub(crate) fn job_done(
     app: &mut App,
     id: u64,
     kind: JobKind,

@@ -7,14 +7,14 @@ use crate::prep::spec::{Discretize, NodeKind, NodeSpec, Reduce};
 use crate::session::compute;
 use crate::session::model::{FoldStructure, SplitMethod};
 
+use super::common::short_number;
 use super::common::{error, info};
 use crate::tui::action::{PromptEdit, PromptKind};
 use crate::tui::app::{App, EvalSettings, Prompt};
-use crate::tui::panes::short_number;
 
 /// Dimensions of the selected node after its reduction, when the draft keeps the applied
 /// reduction (otherwise they are known only after the next preparation).
-pub(super) fn known_dims(app: &App, spec: &NodeSpec) -> Option<usize> {
+pub(crate) fn known_dims(app: &App, spec: &NodeSpec) -> Option<usize> {
     let applied = app.session.nodes.iter().find(|n| n.name == spec.name)?;
     let reduce = |s: &NodeSpec| match &s.kind {
         NodeKind::Continuous {
@@ -170,7 +170,7 @@ fn prompt_start(app: &App, kind: PromptKind) -> Result<String, String> {
 }
 
 /// Opens a prompt of `kind` with its current value (or says why there is none).
-pub(super) fn start_prompt(app: &mut App, kind: PromptKind) {
+pub(crate) fn start_prompt(app: &mut App, kind: PromptKind) {
     match prompt_start(app, kind) {
         Ok(text) => app.prompt = Some(Prompt::new(kind, text)),
         Err(m) => error(app, m),
@@ -179,7 +179,7 @@ pub(super) fn start_prompt(app: &mut App, kind: PromptKind) {
 
 /// `DIR/STEM.predictions.csv` next to the predicted file `source` (`.gitignore` lists
 /// `*.predictions.csv`, so predictions of a file in `data/` are not untracked files).
-pub(super) fn default_predictions_path(source: &Path) -> PathBuf {
+pub(crate) fn default_predictions_path(source: &Path) -> PathBuf {
     let stem = source
         .file_stem()
         .map_or("predictions".into(), |s| s.to_string_lossy().into_owned());
@@ -197,7 +197,7 @@ fn export_default(app: &App, ext: &str) -> String {
 }
 
 /// The target the settings evaluate: the model's, else the split's.
-pub(super) fn eval_target(e: &EvalSettings) -> Option<String> {
+pub(crate) fn eval_target(e: &EvalSettings) -> Option<String> {
     e.target
         .clone()
         .or_else(|| e.split.as_ref().map(|s| s.target.clone()))
@@ -209,7 +209,7 @@ fn byte_at(s: &str, i: usize) -> usize {
 }
 
 /// Types `c` at the prompt's cursor (at most 400 characters).
-pub(super) fn type_char(app: &mut App, c: char) {
+pub(crate) fn type_char(app: &mut App, c: char) {
     if let Some(p) = app.prompt.as_mut() {
         if p.text.chars().count() < 400 {
             let at = byte_at(&p.text, p.cursor);
@@ -220,7 +220,7 @@ pub(super) fn type_char(app: &mut App, c: char) {
 }
 
 /// Deletes the character before the prompt's cursor.
-pub(super) fn backspace(app: &mut App) {
+pub(crate) fn backspace(app: &mut App) {
     if let Some(p) = app.prompt.as_mut() {
         if p.cursor > 0 {
             p.cursor -= 1;
@@ -236,7 +236,7 @@ fn word_break(c: char) -> bool {
 }
 
 /// Applies a cursor move, deletion or completion to the open prompt.
-pub(super) fn edit(app: &mut App, e: PromptEdit) {
+pub(crate) fn edit(app: &mut App, e: PromptEdit) {
     let Some(p) = app.prompt.as_mut() else { return };
     let n = p.text.chars().count();
     match e {
@@ -349,7 +349,7 @@ fn complete(app: &mut App) {
 
 /// Why `b` cannot export: nothing fitted, or (when pane 5 shows an evaluation stored with
 /// the session) the session keeps the evaluation but not the fitted parameters.
-pub(super) fn no_fit_message(app: &App) -> String {
+pub(crate) fn no_fit_message(app: &App) -> String {
     let stored = app
         .session
         .results

@@ -10,9 +10,9 @@ use ratatui::Frame;
 
 use crate::ensemble::{Roots, Subsets};
 
-use super::{fit, theme};
 use crate::tui::action::JobKind;
 use crate::tui::app::{App, LearnField, LearnProgress};
+use crate::tui::panes::{fit, theme};
 
 fn value(app: &App, field: LearnField) -> String {
     let l = app.learning_draft();

@@ -16,7 +16,7 @@ use crate::tui::app::{App, LoadedReference, ReferenceNet};
 use crate::Error;
 
 /// The error of an action that needs a DAG before there is one.
-pub(super) const NO_DAG: &str = "no DAG yet: learn in pane 2 (Enter)";
+pub(crate) const NO_DAG: &str = "no DAG yet: learn in pane 2 (Enter)";
 
 /// Reads a reference file for the DAG's nodes `names` ([`reference_for`]).
 fn load(app: &App, path: &str, names: &[String]) -> Result<ReferenceNet, String> {
@@ -25,7 +25,7 @@ fn load(app: &App, path: &str, names: &[String]) -> Result<ReferenceNet, String>
 
 /// Reads the reference file of the setting for the current DAG's nodes, unless it was read
 /// for them already (the truth and no reference need nothing read).
-pub(super) fn sync_reference(app: &mut App) {
+pub(crate) fn sync_reference(app: &mut App) {
     let r = app.reference();
     let Reference::File(path) = &r else {
         app.ws.reference = None;
@@ -78,7 +78,7 @@ fn files_in(dir: &Path, sessions: bool) -> Vec<PathBuf> {
 /// networks that share at least two nodes with the DAG: DOT and BIF files in the folders of
 /// the truth and the data file, and other sessions (and structure files) in the session's
 /// folder; the current file reference is kept among them.
-pub(super) fn candidates(app: &App) -> Vec<Reference> {
+pub(crate) fn candidates(app: &App) -> Vec<Reference> {
     let mut out = vec![Reference::Off];
     if app.session.truth.is_some() {
         out.push(Reference::Truth);
@@ -130,7 +130,7 @@ pub(super) fn candidates(app: &App) -> Vec<Reference> {
 
 /// Sets the reference (none stored when it is what an absent setting means) and says what
 /// the comparison gives.
-pub(super) fn set_reference(app: &mut App, r: Reference) {
+pub(crate) fn set_reference(app: &mut App, r: Reference) {
     let default = if app.session.truth.is_some() {
         Reference::Truth
     } else {
@@ -174,7 +174,7 @@ fn describe(app: &mut App, r: &Reference) {
 }
 
 /// `r`: the next candidate reference.
-pub(super) fn next_reference(app: &mut App) {
+pub(crate) fn next_reference(app: &mut App) {
     if app.matrix_names().is_none() {
         error(app, "no DAG yet: learn in pane 2 (Enter)");
         return;
@@ -190,7 +190,7 @@ pub(super) fn next_reference(app: &mut App) {
 
 /// `R`: a typed path (relative to the working directory) becomes the reference, if it can
 /// be read and shares a node with the DAG (else the prompt stays open with the reason).
-pub(super) fn typed_reference(app: &mut App, text: &str) -> crate::Result<()> {
+pub(crate) fn typed_reference(app: &mut App, text: &str) -> crate::Result<()> {
     if text.is_empty() {
         return Err(Error::bad_param(
             "give a DOT, BIF or session file (Esc cancels)",
@@ -212,7 +212,7 @@ pub(super) fn typed_reference(app: &mut App, text: &str) -> crate::Result<()> {
 
 /// The text the `R` prompt starts with: the file compared with, else the truth's folder, else
 /// the session's (relative to the working directory, as typed paths are).
-pub(super) fn prompt_text(app: &App) -> String {
+pub(crate) fn prompt_text(app: &App) -> String {
     let base = app.base();
     match app.reference() {
         Reference::File(p) => resolve(&base, &p).display().to_string(),

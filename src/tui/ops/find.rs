@@ -16,7 +16,7 @@ use crate::tui::action::Pane;
 use crate::tui::app::App;
 
 /// The indices of `names` that match `text`, best first (see the module doc).
-pub(super) fn matches(names: &[String], text: &str) -> Vec<usize> {
+pub(crate) fn matches(names: &[String], text: &str) -> Vec<usize> {
     let t = text.to_lowercase();
     let lower: Vec<String> = names.iter().map(|n| n.to_lowercase()).collect();
     let mut out: Vec<usize> = (0..names.len()).filter(|&i| lower[i] == t).collect();
@@ -64,7 +64,7 @@ fn select(app: &mut App, i: usize) {
 /// Finds `text` from the current selection: the first match, or the one after the selection
 /// when the selection matches already. An empty text finds the last search again; with none,
 /// or with no match, it is an error (the prompt stays open).
-pub(super) fn find(app: &mut App, text: &str) -> crate::Result<()> {
+pub(crate) fn find(app: &mut App, text: &str) -> crate::Result<()> {
     let text = match (text.is_empty(), app.find.clone()) {
         (false, _) => text.to_string(),
         (true, Some(last)) => last,
@@ -98,7 +98,7 @@ pub(super) fn find(app: &mut App, text: &str) -> crate::Result<()> {
 }
 
 /// `n`: the next match of the last search.
-pub(super) fn find_next(app: &mut App) {
+pub(crate) fn find_next(app: &mut App) {
     let Some(text) = app.find.clone() else {
         error(app, "nothing to find again: / finds a node");
         return;

@@ -5,9 +5,9 @@ use ratatui::text::{Line, Span};
 use ratatui::widgets::{Block, Borders, Paragraph};
 use ratatui::Frame;
 
-use super::{fit, theme};
 use crate::tui::app::App;
-use crate::tui::keymap::help_lines;
+use crate::tui::panes::keys::help_lines;
+use crate::tui::panes::{fit, theme};
 
 /// Width of one help column.
 pub const COL_W: usize = 39;

@@ -4,11 +4,11 @@
 use crate::prep::spec::{parse_boundaries, parse_pca_components, parse_pca_variance, NodeSpec};
 use crate::session::commands::Command;
 
-use super::common::{command, error, info, start_prepare};
-use super::prompt::known_dims;
 use crate::tui::action::Action;
 use crate::tui::action::PromptKind;
 use crate::tui::app::{App, Plot};
+use crate::tui::ops::common::{command, error, info, start_prepare};
+use crate::tui::ops::prompt::known_dims;
 use crate::Error;
 
 /// The error of an edit with no node to edit.
@@ -36,7 +36,7 @@ fn edit_node(app: &mut App, edit: impl FnOnce(&mut NodeSpec) -> crate::Result<()
 }
 
 /// Handles an action of the Nodes pane.
-pub(super) fn node_action(app: &mut App, a: &Action) {
+pub(crate) fn node_action(app: &mut App, a: &Action) {
     match a {
         Action::Up => {
             app.nodes.selected = app.nodes.selected.saturating_sub(1);
@@ -47,7 +47,7 @@ pub(super) fn node_action(app: &mut App, a: &Action) {
                 (app.nodes.selected + 1).min(app.session.nodes.len().saturating_sub(1));
             app.nodes.draft = None;
         }
-        Action::FindNext => super::find::find_next(app),
+        Action::FindNext => crate::tui::ops::find::find_next(app),
         Action::CycleMethod => edit_node(app, NodeSpec::cycle_discretizer),
         Action::More => edit_node(app, |s| s.step_states(true)),
         Action::Less => edit_node(app, |s| s.step_states(false)),
@@ -85,7 +85,7 @@ pub(super) fn node_action(app: &mut App, a: &Action) {
 
 /// Sets typed manual boundaries on the selected node's draft (one list, or one per known
 /// dimension).
-pub(super) fn set_boundaries(app: &mut App, text: &str) -> crate::Result<()> {
+pub(crate) fn set_boundaries(app: &mut App, text: &str) -> crate::Result<()> {
     let boundaries = parse_boundaries(text)?;
     let Some(mut spec) = app.node_draft() else {
         return Err(Error::no_data(NO_NODE));
@@ -107,7 +107,7 @@ pub(super) fn set_boundaries(app: &mut App, text: &str) -> crate::Result<()> {
 }
 
 /// Sets a typed PCA variance share or number of components on the selected node's draft.
-pub(super) fn set_pca(app: &mut App, kind: PromptKind, text: &str) -> crate::Result<()> {
+pub(crate) fn set_pca(app: &mut App, kind: PromptKind, text: &str) -> crate::Result<()> {
     let (variance, components) = if kind == PromptKind::PcaVariance {
         (Some(parse_pca_variance(text)?), None)
     } else {

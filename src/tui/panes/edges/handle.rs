@@ -5,10 +5,10 @@ use crate::ensemble::Presence;
 use crate::session::commands::Command;
 use crate::session::model::Threshold;
 
-use super::common::{command, error};
-use super::threshold::refresh_threshold;
 use crate::tui::action::Action;
 use crate::tui::app::{App, PairList};
+use crate::tui::ops::common::{command, error};
+use crate::tui::ops::threshold::refresh_threshold;
 use crate::tui::panes::edges::pair_rows;
 
 /// Nodes of the edge matrix (0 without one).
@@ -70,7 +70,7 @@ fn change_list(app: &mut App, f: impl FnOnce(&mut PairList)) {
 }
 
 /// Handles an action of the Edges pane.
-pub(super) fn edges_action(app: &mut App, a: &Action) {
+pub(crate) fn edges_action(app: &mut App, a: &Action) {
     let n = matrix_n(app);
     let last = n.saturating_sub(1);
     if app.edges.pairs.is_some() {
@@ -134,7 +134,7 @@ pub(super) fn edges_action(app: &mut App, a: &Action) {
             }
         }
         Action::AutoThreshold => set_threshold(app, Threshold::Auto),
-        Action::FindNext => super::find::find_next(app),
+        Action::FindNext => crate::tui::ops::find::find_next(app),
         Action::TogglePresence => {
             let p = match app.session.edges.presence {
                 Presence::Directed => Presence::Undirected,

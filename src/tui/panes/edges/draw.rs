@@ -10,8 +10,8 @@ use ratatui::Frame;
 
 use crate::session::model::Threshold;
 
-use super::{fit, theme};
 use crate::tui::app::App;
+use crate::tui::panes::{fit, theme, window_start};
 
 /// Width of a matrix cell: a blank, the share in % and one flag: the arc's mark, or `~` when
 /// the cell has no mark and the runs orient the pair both ways (see
@@ -64,16 +64,6 @@ pub fn label_width(names: &[String], w: usize, h: usize) -> usize {
     } else {
         LABEL
     }
-}
-
-/// First visible index so that `cursor` is visible in a window of `visible` out of `n`.
-pub fn window_start(cursor: usize, visible: usize, n: usize) -> usize {
-    if visible == 0 || n <= visible {
-        return 0;
-    }
-    // Keep the cursor roughly centred, clamped to the ends.
-    let half = visible / 2;
-    cursor.saturating_sub(half).min(n - visible)
 }
 
 /// Mark of an arc: in the DAG `*`, forced `+`, forbidden `x`, skipped (cycle) `!`. While the

@@ -4,14 +4,14 @@
 
 use std::path::Path;
 
-use super::common::{error, info};
-use super::find::find_next;
-use super::prompt::{no_fit_message, start_prompt};
-use super::reference::next_reference;
 use crate::tui::action::Action;
 use crate::tui::action::{JobKind, JobOutput, PromptKind};
 use crate::tui::app::{App, DagZoom};
 use crate::tui::jobs::JobRequest;
+use crate::tui::ops::common::{error, info};
+use crate::tui::ops::find::find_next;
+use crate::tui::ops::prompt::{no_fit_message, start_prompt};
+use crate::tui::ops::reference::next_reference;
 use crate::Error;
 
 /// The DAG's node names (the edge matrix's).
@@ -24,16 +24,16 @@ fn export(app: &mut App, path: &Path, text: String) -> crate::Result<()> {
     if path.as_os_str().is_empty() {
         return Err(Error::bad_param("give a file to write (Esc cancels)"));
     }
-    super::common::refuse_own_files(app, path)?;
+    crate::tui::ops::common::refuse_own_files(app, path)?;
     crate::io_util::write_string_atomic(path, &text)?;
     info(app, format!("wrote {}", path.display()));
     Ok(())
 }
 
 /// Writes the DAG as DOT (edge labels are the shares) to `path`.
-pub(super) fn export_dot(app: &mut App, path: &Path) -> crate::Result<()> {
+pub(crate) fn export_dot(app: &mut App, path: &Path) -> crate::Result<()> {
     let (Some(dag), Some(names)) = (app.ws.dag.as_ref(), dag_names(app)) else {
-        return Err(Error::no_data(super::reference::NO_DAG));
+        return Err(Error::no_data(crate::tui::ops::reference::NO_DAG));
     };
     let share = app.edge_matrix().map(|m| &m.share[..]);
     let text = crate::ensemble::threshold::dot_with_shares(&app.session.name, &names, dag, share);
@@ -42,7 +42,7 @@ pub(super) fn export_dot(app: &mut App, path: &Path) -> crate::Result<()> {
 
 /// Writes the fitted network to `path`: BIF, or the mixed-network RON when some node is
 /// Gaussian (BIF cannot hold them; a `.bif` path then gets a `.ron` extension).
-pub(super) fn export_bif(app: &mut App, path: &Path) -> crate::Result<()> {
+pub(crate) fn export_bif(app: &mut App, path: &Path) -> crate::Result<()> {
     let Some(f) = &app.ws.fitted else {
         return Err(Error::no_data(no_fit_message(app)));
     };
@@ -58,7 +58,7 @@ pub(super) fn export_bif(app: &mut App, path: &Path) -> crate::Result<()> {
 /// Queues the layout the DAG pane asked for ([`crate::tui::app::LayoutCache::wanted`]) as a
 /// job, unless a layout job runs (it is queued when that one lands). The event loop's tick
 /// calls it, after the frame that asked.
-pub(super) fn queue_layout(app: &mut App) {
+pub(crate) fn queue_layout(app: &mut App) {
     let wanted = {
         let mut cache = app.dag.layout.borrow_mut();
         if cache.running.is_some() {
@@ -83,7 +83,7 @@ pub(super) fn queue_layout(app: &mut App) {
 
 /// A layout job ended: its layout is the newest (kept whatever the pane shows now: the
 /// cache compares what it was laid out for), and a layout asked for meanwhile is queued.
-pub(super) fn layout_done(app: &mut App, id: u64, out: Result<JobOutput, crate::Error>) {
+pub(crate) fn layout_done(app: &mut App, id: u64, out: Result<JobOutput, crate::Error>) {
     {
         let mut cache = app.dag.layout.borrow_mut();
         if cache.running.as_ref().is_some_and(|(r, _)| *r == id) {
@@ -126,7 +126,7 @@ fn pan(app: &mut App, dx: i32, dy: i32) {
 }
 
 /// Handles an action of the DAG pane.
-pub(super) fn dag_action(app: &mut App, a: &Action) {
+pub(crate) fn dag_action(app: &mut App, a: &Action) {
     match a {
         Action::Up | Action::Down | Action::Left | Action::Right => {
             // Step through the drawing in reading order (layer by layer, left to right); the

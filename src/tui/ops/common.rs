@@ -14,12 +14,12 @@ use crate::tui::app::{App, KeptResults, Level, Running, UNDO_BYTES};
 use crate::tui::jobs::JobRequest;
 
 /// Puts an information message in the status line.
-pub(super) fn info(app: &mut App, m: impl Into<String>) {
+pub(crate) fn info(app: &mut App, m: impl Into<String>) {
     app.message = Some((Level::Info, m.into()));
 }
 
 /// Puts an error message in the status line.
-pub(super) fn error(app: &mut App, m: impl std::fmt::Display) {
+pub(crate) fn error(app: &mut App, m: impl std::fmt::Display) {
     app.message = Some((Level::Error, m.to_string()));
 }
 
@@ -31,7 +31,7 @@ pub(super) fn error(app: &mut App, m: impl std::fmt::Display) {
 /// data, so that no job starts on them. A second command of the same user action is joined to the first
 /// in the history (undone together), and the results from before each new entry are kept
 /// for undo.
-pub(super) fn command(app: &mut App, cmd: Command) -> bool {
+pub(crate) fn command(app: &mut App, cmd: Command) -> bool {
     let what = cmd.describe();
     let stage = cmd.stale_from();
     let len = app.session.history.len();
@@ -75,14 +75,14 @@ pub(super) fn command(app: &mut App, cmd: Command) -> bool {
 
 /// Puts `kept` at index `at` of an undo list (after padding it or cutting it to `at`), and
 /// forgets the oldest kept results beyond [`UNDO_BYTES`].
-pub(super) fn keep(list: &mut Vec<Option<KeptResults>>, at: usize, kept: KeptResults) {
+pub(crate) fn keep(list: &mut Vec<Option<KeptResults>>, at: usize, kept: KeptResults) {
     list.resize(at, None);
     list.push(Some(kept));
     trim(list);
 }
 
 /// Forgets the oldest kept results of an undo list beyond [`UNDO_BYTES`].
-pub(super) fn trim(list: &mut [Option<KeptResults>]) {
+pub(crate) fn trim(list: &mut [Option<KeptResults>]) {
     trim_to(list, UNDO_BYTES);
 }
 
@@ -112,7 +112,7 @@ fn job_stage(kind: JobKind) -> Option<Stage> {
 
 /// Drops the running jobs that compute `stage` or a later one (their results are ignored
 /// when they end; a learning job is cancelled) and returns their labels.
-pub(super) fn drop_jobs_from(app: &mut App, stage: Stage) -> Vec<&'static str> {
+pub(crate) fn drop_jobs_from(app: &mut App, stage: Stage) -> Vec<&'static str> {
     let mut dropped = Vec::new();
     app.running.retain(|r| {
         let keep = job_stage(r.kind).is_none_or(|s| s < stage);
@@ -138,7 +138,7 @@ fn new_id(app: &mut App) -> u64 {
 
 /// Registers a background job of `kind` (with its cancel flag, if it has one) and returns
 /// its id; the caller queues the request.
-pub(super) fn register_job(app: &mut App, kind: JobKind, cancel: Option<Arc<AtomicBool>>) -> u64 {
+pub(crate) fn register_job(app: &mut App, kind: JobKind, cancel: Option<Arc<AtomicBool>>) -> u64 {
     let id = new_id(app);
     app.running.push(Running { id, kind, cancel });
     id
@@ -148,7 +148,7 @@ pub(super) fn register_job(app: &mut App, kind: JobKind, cancel: Option<Arc<Atom
 /// the preparation slot (`app.prepare`): it starts now if none runs, else it waits for the
 /// running one (whose result is then dropped), replacing any request already waiting. The
 /// app waits for the newest request's id only.
-pub(super) fn start_prepare(app: &mut App) {
+pub(crate) fn start_prepare(app: &mut App) {
     app.running.retain(|r| r.kind != JobKind::Prepare);
     let id = register_job(app, JobKind::Prepare, None);
     let req = JobRequest::Prepare {
@@ -163,7 +163,7 @@ pub(super) fn start_prepare(app: &mut App) {
 }
 
 /// The index after (`up`) or before `i` in a list of `len`, wrapping around.
-pub(super) fn step_index(i: usize, len: usize, up: bool) -> usize {
+pub(crate) fn step_index(i: usize, len: usize, up: bool) -> usize {
     if up {
         (i + 1) % len
     } else {
@@ -175,7 +175,7 @@ pub(super) fn step_index(i: usize, len: usize, up: bool) -> usize {
 /// session file (and its `.bak`), its data file and the CSV predicted from. Writing there
 /// would destroy the work the session replays (the key monkey of issue 29 §5 saved
 /// predictions over `car.csv`). Paths are compared as files, through links and `..`.
-pub(super) fn refuse_own_files(app: &App, target: &std::path::Path) -> crate::Result<()> {
+pub(crate) fn refuse_own_files(app: &App, target: &std::path::Path) -> crate::Result<()> {
     let Ok(t) = std::fs::canonicalize(target) else {
         return Ok(()); // a new file is no input
     };
@@ -200,6 +200,25 @@ pub(super) fn refuse_own_files(app: &App, target: &std::path::Path) -> crate::Re
         }
     }
     Ok(())
+}
+
+/// A number in a few significant digits, without trailing zeros.
+pub fn short_number(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let digits = (3 - v.abs().log10().floor() as i32).clamp(0, 6) as usize;
+    let s = format!("{v:.digits$}");
+    let s = if s.contains('.') {
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    } else {
+        s
+    };
+    if s == "-0" {
+        "0".into()
+    } else {
+        s
+    }
 }
 
 #[cfg(test)]

@@ -58,7 +58,7 @@ fn step(
 }
 
 /// `u`: undoes the last user action (its joined commands together).
-pub(super) fn undo(app: &mut App) {
+pub(crate) fn undo(app: &mut App) {
     if app.prompt.is_some() {
         return error(app, "finish typing first (Enter accepts, Esc cancels)");
     }
@@ -91,7 +91,7 @@ pub(super) fn undo(app: &mut App) {
 }
 
 /// Ctrl-R: redoes the most recently undone user action.
-pub(super) fn redo(app: &mut App) {
+pub(crate) fn redo(app: &mut App) {
     if app.prompt.is_some() {
         return error(app, "finish typing first (Enter accepts, Esc cancels)");
     }

@@ -10,7 +10,7 @@ use crate::Error;
 
 /// Writes SLURM job scripts that run the session's learning step as an array (`DIR` or
 /// `DIR SHARDS`, default 4 shards); the session is saved first, as the scripts read it.
-pub(super) fn slurm_export(app: &mut App, text: &str) -> crate::Result<()> {
+pub(crate) fn slurm_export(app: &mut App, text: &str) -> crate::Result<()> {
     let (dir, shards) = match text.rsplit_once(char::is_whitespace) {
         Some((d, n)) if n.parse::<usize>().is_ok() => (d.trim(), n.parse().unwrap_or(4)),
         _ => (text, 4),
@@ -50,7 +50,7 @@ pub(super) fn slurm_export(app: &mut App, text: &str) -> crate::Result<()> {
 
 /// Imports the finished parts of a SLURM job directory as the learning result (all shards
 /// must be there, from the plan of the current settings).
-pub(super) fn slurm_import(app: &mut App, text: &str) -> crate::Result<()> {
+pub(crate) fn slurm_import(app: &mut App, text: &str) -> crate::Result<()> {
     use crate::ensemble::{merge, part, slurm};
     let dir = app.base().join(text);
     let job = slurm::SlurmJob::read(&dir)?;

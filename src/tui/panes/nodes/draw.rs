@@ -19,8 +19,8 @@ use ratatui::Frame;
 use crate::prep::spec::{Components, Discretize, NodeKind, NodeSpec, Reduce};
 use crate::prep::view::{Histogram, NodeView};
 
-use super::{bar, fit, short_number, theme, Theme};
 use crate::tui::app::{App, Plot};
+use crate::tui::panes::{bar, fit, short_number, theme, Theme};
 
 /// The discretizer in a few characters.
 pub fn method(spec: &NodeSpec) -> String {
@@ -115,7 +115,7 @@ fn draw_table(f: &mut Frame, app: &App, top: Rect) {
     let results = app.session.results.as_ref();
     let h = top.height.saturating_sub(3) as usize;
     let sel = app.nodes.selected.min(n.saturating_sub(1));
-    let start = super::edges::window_start(sel, h, n);
+    let start = crate::tui::panes::window_start(sel, h, n);
     let mut lines = vec![Line::styled(
         format!(
             "{:<14}{:<5}{:>4}  {:<9}{:<16}{:>6}  {:<5}",

@@ -20,8 +20,8 @@ use crate::network::dag::Dag;
 use crate::network::draw::{self, ArcMark, Marks, NodeMark, Paint, Spacing};
 use crate::session::model::Reference;
 
-use super::{fit, theme, Theme};
 use crate::tui::app::{App, DagZoom, Viewport, COMPACT_LABEL};
+use crate::tui::panes::{fit, theme, Theme};
 
 /// Node indices in reading order (layer by layer, left to right): the order ↑↓ step in.
 pub fn reading_order(lay: &draw::Layout) -> Vec<usize> {

@@ -1,0 +1,42 @@
+//! The Learn pane in one folder (issue 31 §4): the learning settings (a draft until Enter), the ensemble's progress and cancel; its view state is `app::LearnView`. Its key table is
+//! `keys.rs`, its update handlers `handle.rs` (reached through [`super::Pane::update`]),
+//! its drawing `draw.rs` (re-exported here).
+
+pub mod draw;
+pub mod handle;
+pub mod keys;
+
+pub use draw::*;
+
+use ratatui::layout::Rect;
+use ratatui::Frame;
+
+use crate::tui::action::{self, Action};
+use crate::tui::app::App;
+use crate::tui::panes::keys::Binding;
+
+/// The Learn pane's entry in the registry ([`super::PANES`]).
+#[derive(Debug, Clone, Copy)]
+pub struct Learn;
+
+impl super::Pane for Learn {
+    fn id(&self) -> action::Pane {
+        action::Pane::Learn
+    }
+
+    fn keys(&self) -> &'static [Binding] {
+        keys::KEYS
+    }
+
+    fn help_title(&self) -> &'static str {
+        "2 Learn"
+    }
+
+    fn update(&self, app: &mut App, a: &Action) {
+        handle::learn_action(app, a);
+    }
+
+    fn draw(&self, f: &mut Frame, app: &App, area: Rect) {
+        draw::draw(f, app, area);
+    }
+}

@@ -236,6 +236,23 @@ fn references(module: &[String], code: &str) -> Vec<Vec<String>> {
     out
 }
 
+/// Whether a module is a pane's view state, `tui::panes::<pane>::view` (issue 31 §4).
+fn is_pane_view(module: &[String]) -> bool {
+    module.len() == 4 && module[..2] == ["tui", "panes"] && module[3] == "view"
+}
+
+/// The node a module counts as in the sibling graphs: a pane's view module
+/// (`tui::panes::dag::view`) is its own node, a child of `tui` named `panes::dag::view`
+/// beside `app` and `panes`, so that `app` may hold the views without `app` and `panes`
+/// importing each other; every other module is itself.
+fn node_of(module: &[String]) -> Vec<String> {
+    if is_pane_view(module) {
+        vec![module[0].clone(), module[1..].join("::")]
+    } else {
+        module.to_vec()
+    }
+}
+
 /// Cycles between sibling modules, each as `parent: a, b, c` (sorted names of one strongly
 /// connected component), for files given as (path under `src/`, text).
 fn sibling_cycles(files: &[(String, String)]) -> Vec<String> {
@@ -256,6 +273,7 @@ fn sibling_cycles(files: &[(String, String)]) -> Vec<String> {
             else {
                 continue;
             };
+            let (from, to) = (node_of(&from), node_of(&to));
             let common = from.iter().zip(&to).take_while(|(a, b)| a == b).count();
             if common < from.len() && common < to.len() {
                 graph
@@ -367,6 +385,106 @@ fn no_import_cycle_between_sibling_modules() {
     assert!(
         cycles.is_empty(),
         "import cycles between sibling modules (see ARCHITECTURE.md, Module dependencies): {cycles:#?}"
+    );
+}
+
+/// What the panes' view modules (`tui/panes/<pane>/view.rs`) import that a leaf must not:
+/// `tui::app`, `tui::ops` or anything under `tui::panes` (another pane, or its own folder's
+/// handlers and drawing), each as `file: module`.
+fn view_imports(files: &[(String, String)]) -> Vec<String> {
+    let mut out = Vec::new();
+    for (p, text) in files {
+        let from = module_of(Path::new(p));
+        if !is_pane_view(&from) {
+            continue;
+        }
+        for r in references(&from, &code_only(text)) {
+            let bad = r.len() >= 2
+                && r[0] == "tui"
+                && matches!(r[1].as_str(), "app" | "ops" | "panes")
+                && r != from;
+            if bad {
+                out.push(format!("{p}: {}", r.join("::")));
+            }
+        }
+    }
+    out.sort();
+    out.dedup();
+    out
+}
+
+#[test]
+fn the_view_checker_finds_what_a_view_must_not_import_and_the_cycles_it_hides() {
+    let f = |p: &str, t: &str| (p.to_string(), t.to_string());
+    let files = [
+        f(
+            "tui/mod.rs",
+            "pub mod action; pub mod app; pub mod ops; pub mod panes;",
+        ),
+        f("tui/action.rs", "pub enum Pane {}"),
+        f(
+            "tui/app.rs",
+            "pub use super::panes::{dag::view::DagView, edges::view::EdgesView};",
+        ),
+        f("tui/ops/mod.rs", "use crate::tui::app::App;"),
+        f(
+            "tui/panes/mod.rs",
+            "pub mod dag; pub mod edges; use super::app::App;",
+        ),
+        f("tui/panes/dag/mod.rs", "pub mod draw; pub mod view;"),
+        f("tui/panes/dag/draw.rs", "use crate::tui::app::App;"),
+        f(
+            "tui/panes/dag/view.rs",
+            "use crate::tui::action::Pane;
+use crate::network::dag::Dag;
+// crate::tui::app in a comment
+",
+        ),
+        f("tui/panes/edges/mod.rs", "pub mod view;"),
+        f(
+            "tui/panes/edges/view.rs",
+            "use crate::tui::{app::App, ops};
+use super::draw::x;
+fn f() { crate::tui::panes::dag::view::g(); }",
+        ),
+    ];
+    assert_eq!(
+        view_imports(&files),
+        [
+            "tui/panes/edges/view.rs: tui::app::App",
+            "tui/panes/edges/view.rs: tui::ops",
+            "tui/panes/edges/view.rs: tui::panes::dag::view::g",
+            "tui/panes/edges/view.rs: tui::panes::edges::draw::x",
+        ]
+    );
+    // The edges view importing `app`, `ops` and its own folder closes a cycle through its
+    // own node; the dag view, which `app` holds too, does not.
+    assert_eq!(
+        sibling_cycles(&files),
+        ["tui: app, ops, panes, panes::edges::view"]
+    );
+}
+
+/// Every pane's view module is a leaf below `app` (issue 31 §4): it imports the library and
+/// `tui::action`, never `tui::app`, `tui::ops` or `tui::panes`.
+#[test]
+fn pane_views_are_leaves() {
+    let src = root().join("src");
+    let mut files = Vec::new();
+    source_files(&src, &src, &mut files);
+    files.sort();
+    let views = files
+        .iter()
+        .filter(|(p, _)| is_pane_view(&module_of(Path::new(p))))
+        .count();
+    assert!(
+        views >= 6,
+        "only {views} pane view modules under src/tui/panes"
+    );
+    let bad = view_imports(&files);
+    assert!(
+        bad.is_empty(),
+        "pane view modules import what a leaf must not (ARCHITECTURE.md, Panes): {bad:#?}"
     );
 }
 

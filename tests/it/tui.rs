@@ -2404,6 +2404,17 @@ mod imports {
         }
     }
 
+    /// The node a module counts as: a pane's view state (`panes/<pane>/view.rs`, issue 31
+    /// §4) is its own top-level node, `panes::<pane>::view`, a leaf below `app` beside the
+    /// panes (so that `app` holds the views without a cycle); every other module is itself.
+    fn node(m: Vec<String>) -> Vec<String> {
+        if m.len() == 3 && m[0] == "panes" && m[2] == "view" {
+            vec![m.join("::")]
+        } else {
+            m
+        }
+    }
+
     /// Every module path of `src/tui` and the module paths each one references.
     pub fn graph(root: &Path) -> BTreeMap<Vec<String>, BTreeSet<Vec<String>>> {
         let mut paths = Vec::new();
@@ -2454,8 +2465,8 @@ mod imports {
                         if before_ok {
                             let mut target = base.clone();
                             target.extend(ident(after));
-                            if let Some(t) = resolve(target) {
-                                if t != me {
+                            if let Some(t) = resolve(target).map(node) {
+                                if t != node(me.clone()) {
                                     deps.insert(t);
                                 }
                             }
@@ -2464,7 +2475,7 @@ mod imports {
                     }
                 }
             }
-            g.insert(me, deps);
+            g.entry(node(me)).or_insert_with(BTreeSet::new).extend(deps);
         }
         g
     }
@@ -2544,24 +2555,38 @@ fn tui_modules_import_without_cycles() {
         "jobs imports {:?}",
         top["jobs"]
     );
+    // A pane's view state (`panes/<pane>/view.rs`) is a leaf the app holds: it imports
+    // `action` at most.
+    let is_view = |m: &str| m.starts_with("panes::") && m.ends_with("::view");
     assert!(
-        top["app"].iter().all(|m| m == "action" || m == "jobs"),
+        top["app"]
+            .iter()
+            .all(|m| m == "action" || m == "jobs" || is_view(m)),
         "app imports {:?}",
         top["app"]
     );
+    let views: Vec<&String> = top.keys().filter(|m| is_view(m)).collect();
+    assert_eq!(views.len(), 6, "pane views {views:?}");
+    for v in views {
+        assert!(
+            top[v].iter().all(|m| m == "action"),
+            "{v} imports {:?}",
+            top[v]
+        );
+    }
     // What the pane handlers share (`ops`) is below the panes: it imports no pane, nor the
     // keymap or the update loop above them; the panes import nothing above them either.
     assert!(
         top["ops"]
             .iter()
-            .all(|m| ["action", "app", "jobs"].contains(&m.as_str())),
+            .all(|m| ["action", "app", "jobs"].contains(&m.as_str()) || is_view(m)),
         "ops imports {:?}",
         top["ops"]
     );
     assert!(
         top["panes"]
             .iter()
-            .all(|m| ["action", "app", "jobs", "ops"].contains(&m.as_str())),
+            .all(|m| ["action", "app", "jobs", "ops"].contains(&m.as_str()) || is_view(m)),
         "panes imports {:?}",
         top["panes"]
     );
@@ -2583,7 +2608,7 @@ fn tui_modules_import_without_cycles() {
             others.is_empty(),
             "panes/{p}/ imports the pane folders {others:?}"
         );
-        for part in ["mod.rs", "keys.rs", "handle.rs", "draw.rs"] {
+        for part in ["mod.rs", "keys.rs", "handle.rs", "draw.rs", "view.rs"] {
             let f = common::root().join(format!("src/tui/panes/{p}/{part}"));
             assert!(f.is_file(), "no {}", f.display());
         }

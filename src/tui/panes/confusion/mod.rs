@@ -1,10 +1,11 @@
-//! The Confusion pane in one folder (issue 31 §4): the evaluation settings, fit + evaluate, the confusion matrix and baselines, predictions of new rows; its view state is `app::ConfusionView`. Its key table is
+//! The Confusion pane in one folder (issue 31 §4): the evaluation settings, fit + evaluate, the confusion matrix and baselines, predictions of new rows; its view state is `view.rs` (`ConfusionView`, a leaf module that `app` holds). Its key table is
 //! `keys.rs`, its update handlers `handle.rs` (reached through [`super::Pane::update`]),
 //! its drawing `draw.rs` (re-exported here).
 
 pub mod draw;
 pub mod handle;
 pub mod keys;
+pub mod view;
 
 pub use draw::*;
 

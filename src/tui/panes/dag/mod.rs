@@ -1,10 +1,11 @@
-//! The DAG pane in one folder (issue 31 §4): the thresholded DAG's drawing (its layout laid out in the background in the event loop), the reference it is compared with, the exports; its view state is `app::DagView`. Its key table is
+//! The DAG pane in one folder (issue 31 §4): the thresholded DAG's drawing (its layout laid out in the background in the event loop), the reference it is compared with, the exports; its view state is `view.rs` (`DagView`, a leaf module that `app` holds). Its key table is
 //! `keys.rs`, its update handlers `handle.rs` (reached through [`super::Pane::update`]),
 //! its drawing `draw.rs` (re-exported here).
 
 pub mod draw;
 pub mod handle;
 pub mod keys;
+pub mod view;
 
 pub use draw::*;
 

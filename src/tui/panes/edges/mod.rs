@@ -1,10 +1,11 @@
-//! The Edges pane in one folder (issue 31 §4): the edge matrix, the threshold slider and entry, forced and forbidden arcs, the pair list; its view state is `app::EdgesView`. Its key table is
+//! The Edges pane in one folder (issue 31 §4): the edge matrix, the threshold slider and entry, forced and forbidden arcs, the pair list; its view state is `view.rs` (`EdgesView`, a leaf module that `app` holds). Its key table is
 //! `keys.rs`, its update handlers `handle.rs` (reached through [`super::Pane::update`]),
 //! its drawing `draw.rs` (re-exported here).
 
 pub mod draw;
 pub mod handle;
 pub mod keys;
+pub mod view;
 
 pub use draw::*;
 

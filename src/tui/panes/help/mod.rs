@@ -1,10 +1,11 @@
-//! The Help pane in one folder (issue 31 §4): the key help generated from every key table; its view state is `app::HelpView`. Its key table is
+//! The Help pane in one folder (issue 31 §4): the key help generated from every key table; its view state is `view.rs` (`HelpView`, a leaf module that `app` holds). Its key table is
 //! `keys.rs`, its update handlers `handle.rs` (reached through [`super::Pane::update`]),
 //! its drawing `draw.rs` (re-exported here).
 
 pub mod draw;
 pub mod handle;
 pub mod keys;
+pub mod view;
 
 pub use draw::*;
 

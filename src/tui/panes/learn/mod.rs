@@ -1,10 +1,11 @@
-//! The Learn pane in one folder (issue 31 §4): the learning settings (a draft until Enter), the ensemble's progress and cancel; its view state is `app::LearnView`. Its key table is
+//! The Learn pane in one folder (issue 31 §4): the learning settings (a draft until Enter), the ensemble's progress and cancel; its view state is `view.rs` (`LearnView`, a leaf module that `app` holds). Its key table is
 //! `keys.rs`, its update handlers `handle.rs` (reached through [`super::Pane::update`]),
 //! its drawing `draw.rs` (re-exported here).
 
 pub mod draw;
 pub mod handle;
 pub mod keys;
+pub mod view;
 
 pub use draw::*;
 

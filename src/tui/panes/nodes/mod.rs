@@ -1,10 +1,11 @@
-//! The Nodes pane in one folder (issue 31 §4): the nodes and their discretization: the node list, the selected node's settings (a draft until Enter) and its plot; its view state is `app::NodesView`. Its key table is
+//! The Nodes pane in one folder (issue 31 §4): the nodes and their discretization: the node list, the selected node's settings (a draft until Enter) and its plot; its view state is `view.rs` (`NodesView`, a leaf module that `app` holds). Its key table is
 //! `keys.rs`, its update handlers `handle.rs` (reached through [`super::Pane::update`]),
 //! its drawing `draw.rs` (re-exported here).
 
 pub mod draw;
 pub mod handle;
 pub mod keys;
+pub mod view;
 
 pub use draw::*;
 

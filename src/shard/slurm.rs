@@ -199,12 +199,12 @@ fn set_executable(_: &Path) -> Result<()> {
 
 /// The parts in a job directory, shard by shard: those that read, and those that are there
 /// but do not read (truncated, or from another version).
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Default)]
 pub struct PartFiles {
     /// The parts that read, with their file names (for messages).
     pub parts: Vec<(String, Part)>,
     /// The part files that do not read, with the error.
-    pub broken: Vec<(String, String)>,
+    pub broken: Vec<(String, crate::Error)>,
     /// The files of `parts`, in the same order.
     pub files: Vec<PathBuf>,
 }
@@ -223,7 +223,7 @@ pub fn read_parts(dir: &Path, job: &SlurmJob) -> PartFiles {
                 out.parts.push((p.display().to_string(), part));
                 out.files.push(p);
             }
-            Err(e) => out.broken.push((p.display().to_string(), e.to_string())),
+            Err(e) => out.broken.push((p.display().to_string(), e)),
         }
     }
     out

@@ -5,29 +5,17 @@
 //! [`JobRequest`](crate::tui::jobs::JobRequest) in `app.pending` for the event loop to
 //! start, and its results come back as [`Action::Job`] messages.
 //!
-//! This module handles the global actions and routes the rest to the focused pane's handler,
-//! one module per pane (`nodes`, `learn`, `edges`, `dag`, `confusion`, `help`; a pane module
-//! never imports another). Below them: `common` (status line, commands, job ids), `threshold`
-//! (the DAG of the current threshold), `prompt` (opening a prompt), `data` (opening a data
-//! file), `slurm` (SLURM export / import), `jobs_done` (job results), `find` (`/` and `n` in
-//! the panes that list nodes), `reference` (what the DAG pane compares with) and `undo`
-//! (undo and redo, in every pane).
+//! This module handles the global actions and routes the rest to the focused pane through
+//! the registry ([`crate::tui::panes::Pane::update`]): each pane's handlers are in its
+//! folder, `panes/<pane>/handle.rs`, and none imports another's. What they share is in
+//! `ops` (status line, commands, job ids, the threshold step, prompts, data files, SLURM,
+//! job results, `/` and `n`, the DAG's reference, undo and redo).
 
-mod common;
-mod confusion;
-mod dag;
-mod data;
-mod edges;
-mod find;
-mod help;
-mod jobs_done;
-mod learn;
-mod nodes;
-mod prompt;
-mod reference;
-mod slurm;
-mod threshold;
-mod undo;
+use crate::tui::ops::{common, data, find, jobs_done, prompt, reference, slurm, undo};
+use crate::tui::panes::confusion::handle as confusion;
+use crate::tui::panes::dag::handle as dag;
+use crate::tui::panes::learn::handle as learn;
+use crate::tui::panes::nodes::handle as nodes;
 
 use std::path::{Path, PathBuf};
 use std::sync::atomic::Ordering;
@@ -36,7 +24,7 @@ pub use crate::tui::action::Action;
 use crate::tui::action::{JobKind, JobMsg, Pane, PromptKind};
 use crate::tui::app::{App, Level};
 use crate::tui::jobs::SingleJob;
-pub use learn::DEFAULT_BOOTSTRAP;
+pub use crate::tui::panes::learn::handle::DEFAULT_BOOTSTRAP;
 
 use common::{error, info, start_prepare, step_index};
 use prompt::start_prompt;
@@ -62,6 +50,7 @@ fn recover(app: &mut App, yes: bool) {
         Ok(session) => {
             let next_id = app.next_id;
             let color = app.color;
+            let background = app.dag.background;
             let path = app.path.clone();
             // A preparation already started keeps its slot, so the new one waits for it; one
             // still pending (not started) goes with the old app.
@@ -76,6 +65,7 @@ fn recover(app: &mut App, yes: bool) {
             *app = App::new(session, path);
             app.next_id = next_id;
             app.color = color;
+            app.dag.background = background;
             app.prepare = prepare;
             app.dirty = true;
             start_prepare(app);
@@ -103,7 +93,8 @@ fn commit_prompt(app: &mut App) {
         PromptKind::DataPath => {
             data::open_data(app, PathBuf::from(&text));
             match &app.message {
-                Some((Level::Error, m)) => Err(m.clone()),
+                // `open_data` said what is wrong in the status line already.
+                Some((Level::Error, m)) => Err(crate::Error::bad_param(m.clone())),
                 _ => Ok(()),
             }
         }
@@ -179,13 +170,17 @@ pub fn update(app: &mut App, action: Action) {
         app.undo.action += 1;
     }
     match action {
-        Action::Tick => app.ticks += 1,
+        Action::Tick => {
+            app.ticks += 1;
+            dag::queue_layout(app);
+        }
         Action::Open => start_prepare(app),
         Action::Job(JobMsg::Event(id, e)) => {
             if app.running(JobKind::Learn).is_some_and(|r| r.id == id) {
                 learn::learn_event(app, e);
             }
         }
+        Action::Job(JobMsg::Done(id, JobKind::Layout, out)) => dag::layout_done(app, id, out),
         Action::Job(JobMsg::Done(id, kind, out)) => jobs_done::job_done(app, id, kind, out),
         Action::Signal => signal(app),
         Action::Recover(yes) => recover(app, yes),
@@ -238,13 +233,84 @@ pub fn update(app: &mut App, action: Action) {
         Action::TogglePosterior => app.confusion.posterior = !app.confusion.posterior,
         Action::Undo => undo::undo(app),
         Action::Redo => undo::redo(app),
-        a => match app.pane {
-            Pane::Nodes => nodes::node_action(app, &a),
-            Pane::Learn => learn::learn_action(app, &a),
-            Pane::Edges => edges::edges_action(app, &a),
-            Pane::Dag => dag::dag_action(app, &a),
-            Pane::Confusion => confusion::confusion_action(app, &a),
-            Pane::Help => help::help_action(app, &a),
-        },
+        a => crate::tui::panes::pane(app.pane).update(app, &a),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    //! The handlers' errors are the crate's (issue 31 §5): each refusal is matched by its
+    //! variant, and a typed prompt's error is what the status line shows.
+    use super::*;
+    use crate::Error;
+
+    /// An app on a new session in `dir` (no data, no results).
+    fn empty(dir: &Path) -> App {
+        let path = dir.join("s.ron");
+        App::new(App::empty_session(&path), path)
+    }
+
+    #[test]
+    fn refusals_are_typed_errors() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut app = empty(dir.path());
+        let bad = |r: crate::Result<()>| matches!(r, Err(Error::BadParameter(_)));
+        let none = |r: crate::Result<()>| matches!(r, Err(Error::NoData(_)));
+        // Nothing typed where something is needed: a bad parameter.
+        assert!(bad(find::find(&mut app, "")));
+        assert!(bad(slurm::slurm_export(&mut app, "")));
+        assert!(bad(reference::typed_reference(&mut app, "")));
+        assert!(bad(confusion::start_predict(&mut app, "")));
+        assert!(bad(confusion::typed_eval(&mut app, PromptKind::Seed, "-3")));
+        assert!(bad(confusion::typed_eval(
+            &mut app,
+            PromptKind::Target,
+            "nosuchnode"
+        )));
+        // Nothing to work on yet: no data.
+        app.pane = Pane::Help;
+        assert!(none(find::find(&mut app, "x")));
+        assert!(none(reference::typed_reference(&mut app, "x.dot")));
+        assert!(none(dag::export_dot(&mut app, Path::new("x.dot"))));
+        assert!(none(dag::export_bif(&mut app, Path::new("x.bif"))));
+        assert!(none(confusion::start_predict(&mut app, "rows.csv")));
+        assert!(none(confusion::save_predictions(&mut app, "out.csv")));
+        assert!(none(nodes::set_boundaries(&mut app, "1, 2")));
+        assert!(none(nodes::set_pca(
+            &mut app,
+            PromptKind::PcaVariance,
+            "0.9"
+        )));
+        // The library's own errors pass through with their variant: an unreadable SLURM
+        // job directory is an I/O error naming its file; malformed boundaries are refused
+        // before the node is looked at.
+        let missing = dir.path().join("no-such-job");
+        match slurm::slurm_import(&mut app, missing.to_str().unwrap()) {
+            Err(Error::Io { path, .. }) => assert!(path.starts_with(&missing), "{path:?}"),
+            other => panic!("{other:?}"),
+        }
+        assert!(bad(nodes::set_boundaries(&mut app, "a, b")));
+        // The session's own file is refused as an export target.
+        crate::session::save(&app.session, &app.path).unwrap();
+        let own = app.path.clone();
+        assert!(bad(common::refuse_own_files(&app, &own)));
+        assert!(common::refuse_own_files(&app, &dir.path().join("new.dot")).is_ok());
+    }
+
+    #[test]
+    fn a_prompt_error_stays_in_the_prompt_and_the_status_line_shows_its_message() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut app = empty(dir.path());
+        app.pane = Pane::Confusion;
+        update(&mut app, Action::StartPrompt(PromptKind::Seed));
+        let p = app.prompt.as_mut().expect("the seed prompt");
+        p.text = "x1".into();
+        let want = confusion::typed_eval(&mut empty(dir.path()), PromptKind::Seed, "x1")
+            .unwrap_err()
+            .to_string();
+        update(&mut app, Action::PromptCommit);
+        assert_eq!(want, "'x1' is not a seed (a whole number >= 0)");
+        assert_eq!(app.message, Some((Level::Error, want)));
+        assert_eq!(app.prompt.as_ref().map(|p| p.text.as_str()), Some("x1"));
     }
 }

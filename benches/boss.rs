@@ -8,6 +8,14 @@
 //! counting the runs' instructions with `perf stat -e instructions`, which the load does not
 //! change).
 
+// Benches may panic on a broken fixture, and `criterion_main!` writes an undocumented `main` (Cargo.toml [lints]).
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::too_many_lines,
+    missing_docs
+)]
+
 use std::time::Instant;
 
 use bnlab::learn::boss::BossParams;

@@ -15,6 +15,14 @@
 //!
 //! Run: `cargo bench --bench cg_score`. Figures are recorded in benches/README.md.
 
+// Benches may panic on a broken fixture, and `criterion_main!` writes an undocumented `main` (Cargo.toml [lints]).
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::too_many_lines,
+    missing_docs
+)]
+
 use std::path::PathBuf;
 
 use bnlab::data::mixed::MixedTable;

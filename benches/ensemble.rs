@@ -22,6 +22,14 @@
 //! Wrap it in `/usr/bin/time -v` for CPU time and peak RSS (benches/README.md, "Ensembles
 //! on 200 nodes").
 
+// Benches may panic on a broken fixture, and `criterion_main!` writes an undocumented `main` (Cargo.toml [lints]).
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::too_many_lines,
+    missing_docs
+)]
+
 use std::path::PathBuf;
 
 use bnlab::ensemble::{

@@ -5,6 +5,14 @@
 //! ALARM. Every run builds a fresh `Scorer` (empty cache), so each figure is a whole cold run.
 //! `GES_BENCH_NODES=N` changes the size of the random network.
 
+// Benches may panic on a broken fixture, and `criterion_main!` writes an undocumented `main` (Cargo.toml [lints]).
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::too_many_lines,
+    missing_docs
+)]
+
 use std::time::Instant;
 
 use bnlab::learn::ges::{self, GesParams};

@@ -13,6 +13,14 @@
 //! the same scorer (a warm shared cache, as in an ensemble over seeds), each with its wall
 //! time, process CPU time and cache misses.
 
+// Benches may panic on a broken fixture, and `criterion_main!` writes an undocumented `main` (Cargo.toml [lints]).
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::too_many_lines,
+    missing_docs
+)]
+
 use std::path::PathBuf;
 
 use bnlab::learn::hill_climb::{learn_hc, learn_tabu, HcParams, TabuParams};

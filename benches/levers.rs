@@ -37,6 +37,14 @@
 //! `LEVERS_PARTS` picks the parts (digits, default `12345`). Each line gives wall and process
 //! CPU seconds; `uptime` is the caller's to record.
 
+// Benches may panic on a broken fixture, and `criterion_main!` writes an undocumented `main` (Cargo.toml [lints]).
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::too_many_lines,
+    missing_docs
+)]
+
 use std::hint::black_box;
 use std::time::Instant;
 

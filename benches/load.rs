@@ -6,6 +6,14 @@
 //! Peak memory is measured outside criterion, with `/usr/bin/time -f %M bnlab score` on a
 //! file from `bnlab sample` (see benches/README.md, "CSV loading").
 
+// Benches may panic on a broken fixture, and `criterion_main!` writes an undocumented `main` (Cargo.toml [lints]).
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::too_many_lines,
+    missing_docs
+)]
+
 use criterion::{criterion_group, criterion_main, Criterion};
 
 use bnlab::data::csv::{read_discrete, write_discrete_file};

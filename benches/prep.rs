@@ -2,6 +2,14 @@
 //! Zernike columns) and a Gaussian mixture with k chosen by BIC (k ≤ 6) on 3000 × 6.
 //! Fixed seeds; `cargo bench --bench prep`.
 
+// Benches may panic on a broken fixture, and `criterion_main!` writes an undocumented `main` (Cargo.toml [lints]).
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::too_many_lines,
+    missing_docs
+)]
+
 use criterion::{criterion_group, criterion_main, Criterion};
 use ndarray::Array2;
 use rand::Rng;

@@ -11,6 +11,14 @@
 //! the network's, the sample's and the learner's seed), `SCALING_LIMIT` (600: wall seconds
 //! after which a case is killed and recorded as such).
 
+// Benches may panic on a broken fixture, and `criterion_main!` writes an undocumented `main` (Cargo.toml [lints]).
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::too_many_lines,
+    missing_docs
+)]
+
 use std::time::Duration;
 
 #[path = "support/scaling.rs"]

@@ -27,6 +27,14 @@
 //!
 //! `TUI_BENCH_ONLY=progress|frames` runs one half.
 
+// Benches may panic on a broken fixture, and `criterion_main!` writes an undocumented `main` (Cargo.toml [lints]).
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::too_many_lines,
+    missing_docs
+)]
+
 use std::path::{Path, PathBuf};
 use std::sync::mpsc::{channel, TryRecvError};
 use std::time::{Duration, Instant};

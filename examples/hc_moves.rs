@@ -9,6 +9,9 @@
 //! the tolerance (a move there would be one hc missed); a DAG another tool returned is a local
 //! optimum of hc's moves when it has none either.
 
+// Examples are scripts: they may panic on a broken input and read top to bottom (Cargo.toml [lints]).
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::too_many_lines)]
+
 use bnlab::data::Missing;
 use bnlab::learn::hill_climb::{improvement_epsilon, legal_moves, Move};
 use bnlab::learn::Constraints;

@@ -5,6 +5,9 @@
 //! the output is the same on every machine. The data set itself is then drawn with
 //! `bnlab sample data/grasp/grasp.ron -n 3150 --seed 2012 --digits 4 -o data/grasp/grasp.csv`.
 
+// Examples are scripts: they may panic on a broken input and read top to bottom (Cargo.toml [lints]).
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::too_many_lines)]
+
 use bnlab::network::generative::{
     ContinuousSpec, GaussianSpec, GenerativeModel, ModelSpec, NodeSpec,
 };

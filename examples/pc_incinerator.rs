@@ -13,6 +13,9 @@
 //! (under the best matching of labels), and PC's CPDAG-SHD when it learns from the hidden
 //! states themselves.
 
+// Examples are scripts: they may panic on a broken input and read top to bottom (Cargo.toml [lints]).
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::too_many_lines)]
+
 use bnlab::data::dataset::Dataset;
 use bnlab::experiment::incinerator::{load_model, thesis_discretizations};
 use bnlab::experiment::{job_seed, sample_table, Options};

@@ -175,6 +175,10 @@ pub fn refuse_ignored_perturb(a: &EnsembleArgs, algo: &Algo) -> Result<()> {
 }
 
 /// Runs `ensemble`.
+#[expect(
+    clippy::too_many_lines,
+    reason = "not split yet (issue 31 §8): the ensemble command from its flags to its output, shard runs included"
+)]
 pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
     super::output::distinct_outputs(&[
         ("-o", a.output.out.as_deref()),
@@ -237,7 +241,7 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
         let part_out = a
             .part_out
             .as_deref()
-            .expect("clap: --shard requires --part-out");
+            .ok_or_else(|| Error::bad_param("--shard requires --part-out"))?;
         let data_sha = compute::file_sha256(&a.data)?;
         return run_shard(
             &data,

@@ -349,6 +349,10 @@ struct CvRun<'a> {
 
 /// `--cv K` on a network: its structure fixed, the parameters (and with `--spec` the
 /// preparation) refitted on each fold's training rows.
+#[expect(
+    clippy::too_many_lines,
+    reason = "not split yet (issue 31 §8): the k-fold evaluation from its flags to its printed report"
+)]
 fn run_cv(a: &EvaluateArgs, k: usize, json: bool, t0: std::time::Instant) -> Result<()> {
     let prior = bnlab::infer::fit::Prior::parse(&a.prior)?;
     let seed = a.seed.unwrap_or(1);
@@ -572,6 +576,10 @@ fn folds_json(folds: &[bnlab::session::model::FoldScore]) -> serde_json::Value {
 
 /// Prints an evaluation with its baselines and, for a cross-validation, the folds: text, or
 /// one JSON object (the pooled matrix's fields, `baselines`, `cv`, `seconds`).
+#[expect(
+    clippy::too_many_lines,
+    reason = "not split yet (issue 31 §8): the evaluation report as text or one JSON object"
+)]
 fn report(
     source: &str,
     m: &ConfusionMatrix,

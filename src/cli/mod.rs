@@ -159,6 +159,10 @@ pub fn main() -> ExitCode {
         (output::Ending::Success, _) => ExitCode::SUCCESS,
         (output::Ending::ClosedPipe, _) => output::die_of_closed_pipe(),
         (output::Ending::Failure, late) => {
+            #[expect(
+                clippy::unwrap_used,
+                reason = "Ending::Failure is only reached with an error, late or in `result`"
+            )]
             output::report_error(late.as_ref().or(result.as_ref().err()).unwrap(), json);
             ExitCode::from(1)
         }

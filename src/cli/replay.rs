@@ -76,7 +76,7 @@ pub fn run(a: &ReplayArgs, json: bool) -> Result<()> {
         let part_out = a
             .part_out
             .as_deref()
-            .expect("clap: --shard requires --part-out");
+            .ok_or_else(|| Error::bad_param("--shard requires --part-out"))?;
         let source = a.session.display().to_string();
         let k = super::ensemble::parse_shard(shard)?;
         let input = distributed::shard_input(&s, &base, &source, k)?;

@@ -125,6 +125,10 @@ pub fn sort_labels(labels: &mut [String]) {
     let nums: Option<Vec<f64>> = labels.iter().map(|l| l.parse::<f64>().ok()).collect();
     if nums.is_some() {
         labels.sort_by(|a, b| {
+            #[expect(
+                clippy::unwrap_used,
+                reason = "`nums` is Some only when every label parsed as a number just above"
+            )]
             let (x, y) = (a.parse::<f64>().unwrap(), b.parse::<f64>().unwrap());
             x.total_cmp(&y).then_with(|| a.cmp(b))
         });

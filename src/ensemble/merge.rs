@@ -30,6 +30,10 @@ pub struct Merged {
 }
 
 /// Merges `parts` (each with the file it came from, for messages).
+#[expect(
+    clippy::too_many_lines,
+    reason = "not split yet (issue 31 §8): the checks that the parts belong together, then their merge"
+)]
 pub fn merge_parts(parts: &[(String, Part)]) -> Result<Merged> {
     let Some((file0, first)) = parts.first() else {
         return Err(Error::no_data("merge: no part files given"));

@@ -388,7 +388,10 @@ impl Part {
     }
 
     /// Parses part text; `file` labels errors (with the line number).
-    // Not split: one pass over the part's lines (header, runs, end) with the line number every error names.
+    #[expect(
+        clippy::too_many_lines,
+        reason = "one pass over the part's lines (header, runs, end) with the line number every error names"
+    )]
     pub fn parse(file: &str, text: &str) -> Result<Part> {
         let err = |line: usize, field: &str, msg: String| {
             Error::parse(Location::new(file, line).field(field), msg)

@@ -163,6 +163,10 @@ pub fn check_runs(
 
 impl EnsembleSpec {
     /// Expands the plan for data with these node names.
+    #[expect(
+        clippy::too_many_lines,
+        reason = "not split yet (issue 31 §8): the expansion of roots, restarts, bootstrap and subsets into runs"
+    )]
     pub fn plan(&self, names: &[String]) -> Result<RunPlan> {
         let n = names.len();
         let idx = |name: &String| -> Result<usize> {

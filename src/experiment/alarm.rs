@@ -109,7 +109,10 @@ pub fn sampled(net: &BayesNet, rows: usize, seed: u64) -> Result<Dataset> {
 pub const BIC_TOLERANCE: f64 = 1e-6;
 
 /// Runs the experiment.
-// Not split: a linear recipe, one block per table of the report in its order, sharing one data set and its matrices.
+#[expect(
+    clippy::too_many_lines,
+    reason = "a linear recipe, one block per table of the report in its order, sharing one data set and its matrices"
+)]
 pub fn run(o: &Options) -> Result<Report> {
     let p = o.data("networks/alarm.bif");
     require_file(&p)?;

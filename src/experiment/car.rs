@@ -285,7 +285,10 @@ fn split_arcs(m: &EdgeMatrix, dag: &Dag, truth: &Dag, t: f64) -> Vec<((usize, us
 type RepRow = Vec<(usize, bool, bool)>;
 
 /// Runs the experiment.
-// Not split: a linear recipe, one block per table of the report in its order; later blocks reuse the earlier ones' data sets and matrices.
+#[expect(
+    clippy::too_many_lines,
+    reason = "a linear recipe, one block per table of the report in its order; later blocks reuse the earlier ones' data sets and matrices"
+)]
 pub fn run(o: &Options) -> Result<Report> {
     let net = load(o)?;
     let truth = net.dag.clone();

@@ -156,7 +156,10 @@ fn remap(from: &[String], dag: &Dag, to: &[String]) -> Result<Dag> {
 }
 
 /// Runs the experiment.
-// Not split: a linear recipe, one block per table of the report in its order; later blocks reuse the earlier ones' data, DAGs and classifiers.
+#[expect(
+    clippy::too_many_lines,
+    reason = "a linear recipe, one block per table of the report in its order; later blocks reuse the earlier ones' data, DAGs and classifiers"
+)]
 pub fn run(o: &Options) -> Result<Report> {
     let csv = o.data("grasp/grasp.csv");
     require_file(&csv)?;

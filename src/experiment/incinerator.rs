@@ -991,7 +991,10 @@ pub fn weak_arcs_table(
 /// a better discretization recovers the arcs the global BIC optimum misses; the last row
 /// learns on the model's hidden component states themselves (an oracle discretization: no
 /// discretization of E and Min can do better than knowing the components).
-// Not split: a linear recipe, one table row per alternative in the table's order, sharing one data set.
+#[expect(
+    clippy::too_many_lines,
+    reason = "a linear recipe, one table row per alternative in the table's order, sharing one data set"
+)]
 pub fn discretization_alternatives(
     o: &Options,
     model: &GenerativeModel,

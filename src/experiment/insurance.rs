@@ -44,7 +44,10 @@ pub fn learners() -> Result<Vec<(&'static str, Algo)>> {
 }
 
 /// Runs the experiment.
-// Not split: a linear recipe, one block per table of the report in its order; later blocks reuse the earlier ones' data and matrices.
+#[expect(
+    clippy::too_many_lines,
+    reason = "a linear recipe, one block per table of the report in its order; later blocks reuse the earlier ones' data and matrices"
+)]
 pub fn run(o: &Options) -> Result<Report> {
     let p = o.data("networks/insurance.bif");
     require_file(&p)?;

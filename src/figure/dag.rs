@@ -362,6 +362,10 @@ fn legend(marks: &Marks, labels: &[String], vs: &str, width: usize) -> Vec<Entry
 /// The SVG drawing of `dag` with node names `names` and highlights `marks` (which also
 /// decide the missing arcs drawn, [`Marks::drawn_graph`]); see the module docs for what it
 /// holds. The layout is [`draw::layout_with`]'s, so it matches the TUI and `bnlab show`.
+#[expect(
+    clippy::too_many_lines,
+    reason = "not split yet (issue 31 §8): one SVG writer, element by element in drawing order"
+)]
 pub fn dag_svg(dag: &Dag, names: &[String], marks: &Marks, opts: &DagFigure) -> String {
     let drawn = marks.drawn_graph(dag);
     let lay = draw::layout_with(&drawn, names, opts.spacing);
@@ -381,6 +385,10 @@ pub fn dag_svg(dag: &Dag, names: &[String], marks: &Marks, opts: &DagFigure) -> 
                 .iter()
                 .map(|&(x, y)| (x * CELL_W, top + y * CELL_H))
                 .collect();
+            #[expect(
+                clippy::expect_used,
+                reason = "the layout routes every arc through at least its two end points"
+            )]
             let tip = *pts.last().expect("a route has two points");
             if let Some(last) = pts.last_mut() {
                 last.1 -= HEAD.0;

@@ -86,6 +86,10 @@ fn passes(m: &EdgeMatrix, i: usize, j: usize, t: f64, presence: Presence) -> boo
 
 /// The edge matrix `m` as a heat map (see the module docs): cell (i, j) is coloured by the
 /// share of runs with i → j, with its marks, a colour key and the threshold.
+#[expect(
+    clippy::too_many_lines,
+    reason = "not split yet (issue 31 §8): one SVG writer, element by element in drawing order"
+)]
 pub fn edge_matrix_svg(m: &EdgeMatrix, opts: &MatrixFigure) -> String {
     let n = m.n();
     let c = matrix_cell(n);
@@ -383,6 +387,10 @@ const CONFUSION_STYLE: &[&str] = &[
 /// share of the true state's rows) and the mean posteriors (shaded by value); rows are the
 /// true states, columns the predicted ones; per-state recall beside the counts, the
 /// accuracy under them.
+#[expect(
+    clippy::too_many_lines,
+    reason = "not split yet (issue 31 §8): one SVG writer, element by element in drawing order"
+)]
 pub fn confusion_svg(c: &ConfusionMatrix, opts: &ConfusionFigure) -> String {
     let r = c.states.len();
     let font = 12.0;

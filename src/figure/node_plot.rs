@@ -56,6 +56,10 @@ fn is_gaussian(v: &NodeView) -> bool {
 }
 
 /// The plot of one node's view (see the module docs).
+#[expect(
+    clippy::too_many_lines,
+    reason = "not split yet (issue 31 §8): one SVG writer, element by element in drawing order"
+)]
 pub fn node_svg(view: &NodeView) -> String {
     let v = view;
     let two_d = v.y.is_some() && v.y_range.is_some();
@@ -280,6 +284,10 @@ fn round3(x: f64) -> f64 {
 /// The rows over the first two components as a `GRID` × `GRID` density, each cell in the
 /// colour of its most frequent state and shaded by its share of the fullest cell, with a
 /// grid's boundaries and the state names at their marks.
+#[expect(
+    clippy::too_many_lines,
+    reason = "not split yet (issue 31 §8): one SVG panel, element by element in drawing order"
+)]
 fn density_panel(s: &mut Svg, v: &NodeView, x0: f64, top: f64) {
     let (Some(y), Some((ylo, yhi))) = (v.y.as_deref(), v.y_range) else {
         return;

@@ -139,7 +139,10 @@ pub struct Classification {
 /// `evidence_nodes` (default: every network node present in `data` except the target). Data
 /// columns are matched by name and must declare the same states as the network (read the CSV
 /// with the network); columns with soft weights give soft findings.
-// Not split: the column match, the distinct evidence tuples and their posteriors (commented below) share the tuple index.
+#[expect(
+    clippy::too_many_lines,
+    reason = "the column match, the distinct evidence tuples and their posteriors (commented below) share the tuple index"
+)]
 pub fn classify(
     net: &BayesNet,
     data: &Dataset,

@@ -436,6 +436,10 @@ impl ClgEngine {
     }
 
     /// Builds the plan of an observation pattern (see the module docs, steps 1–4).
+    #[expect(
+        clippy::too_many_lines,
+        reason = "not split yet (issue 31 §8): steps 1-4 of the module docs share the plan's index tables"
+    )]
     fn plan(&self, observed: &[bool]) -> Result<Plan> {
         let net = &self.net;
         let n = net.n();
@@ -523,6 +527,10 @@ impl ClgEngine {
                     best = Some((weight, i, union));
                 }
             }
+            #[expect(
+                clippy::expect_used,
+                reason = "the loop runs while `remaining` is not empty, so some candidate was scored"
+            )]
             let (weight, i, mut union) = best.expect("remaining is not empty");
             if weight > MAX_FACTOR_ENTRIES {
                 return Err(Error::too_large(format!(
@@ -546,6 +554,10 @@ impl ClgEngine {
 
     /// The discrete parents of `rnodes` and, per configuration of them, the normal of the
     /// observed nodes among `rnodes` (module docs, step 3).
+    #[expect(
+        clippy::too_many_lines,
+        reason = "not split yet (issue 31 §8): step 3 of the module docs, one Gaussian factor from its node's regressions"
+    )]
     fn gauss_factor(
         &self,
         rnodes: &[usize],
@@ -696,6 +708,10 @@ impl ClgEngine {
     }
 
     /// Evaluates a plan on one evidence row.
+    #[expect(
+        clippy::too_many_lines,
+        reason = "not split yet (issue 31 §8): one plan evaluated on one evidence row, step by step"
+    )]
     fn run(&self, plan: &Plan, ev: &MixedEvidence) -> Result<ClgQuery> {
         let net = &self.net;
         let mut log_scale = 0.0;

@@ -184,7 +184,10 @@ impl JunctionTree {
 
     /// Compiles a tree for the product of `factors` over variables with cardinalities
     /// `cards`; the variables in `fixed` are instantiated by every query (see the module docs).
-    // Not split: the compilation steps (commented below: interaction graph, cliques, spanning tree, factor assignment) share the index tables they build.
+    #[expect(
+        clippy::too_many_lines,
+        reason = "the compilation steps (commented below: interaction graph, cliques, spanning tree, factor assignment) share the index tables they build"
+    )]
     pub fn from_factors(
         cards: Vec<usize>,
         factors: Vec<Factor>,
@@ -355,6 +358,10 @@ impl JunctionTree {
         }
         let mut homes = vec![None; nv];
         for &v in &hidden {
+            #[expect(
+                clippy::expect_used,
+                reason = "the triangulation puts every hidden variable in at least one clique"
+            )]
             let c = (0..k)
                 .filter(|&c| cliques[c].vars.contains(&v))
                 .min_by_key(|&c| (cliques[c].size, c))
@@ -694,6 +701,10 @@ fn triangulate(
                 best = Some((fill, w, v));
             }
         }
+        #[expect(
+            clippy::expect_used,
+            reason = "the elimination loop runs once per live variable"
+        )]
         let (_, _, v) = best.expect("a live variable remains");
         let ns: Vec<usize> = nb[v].iter().copied().collect();
         for (a, &x) in ns.iter().enumerate() {

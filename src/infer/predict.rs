@@ -47,7 +47,10 @@ pub struct Posteriors {
 
 /// The posterior of `target` in every one of `rows` rows given `columns` (see the module
 /// docs). `row_label(r)` names row `r` in errors (e.g. its file line).
-// Not split: patterns, one classifier per pattern and the distinct evidence keys (commented below) are steps over the same row tables.
+#[expect(
+    clippy::too_many_lines,
+    reason = "patterns, one classifier per pattern and the distinct evidence keys (commented below) are steps over the same row tables"
+)]
 pub fn posteriors(
     net: &BayesNet,
     target: usize,
@@ -154,6 +157,7 @@ pub fn posteriors(
             let (clf, hc, sc) = &classifiers[key[0] as usize];
             let hs: Vec<usize> = key[1..1 + hc.len()].iter().map(|&x| x as usize).collect();
             let mut lik: Vec<&[f64]> = Vec::with_capacity(sc.len());
+            #[expect(clippy::expect_used, reason = "`sc` holds the columns of the classifier's requisite soft variables, all built from soft columns")]
             let rows_of: Vec<ndarray::ArrayView1<f64>> = sc
                 .iter()
                 .map(|&c| cols[c].soft.expect("soft column").row(*first))

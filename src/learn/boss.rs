@@ -349,6 +349,10 @@ impl Tree {
         if self.nodes[node as usize].shrunk.is_none() {
             self.shrink(sc, node);
         }
+        #[expect(
+            clippy::expect_used,
+            reason = "the node's shrunk set is computed just above when missing"
+        )]
         let (set, score) = self.nodes[node as usize]
             .shrunk
             .as_ref()
@@ -479,6 +483,7 @@ impl Search<'_, '_> {
     /// Moves `x` to its best position in `order` if that improves the order's score by
     /// more than the epsilon; `cur` holds every node's trace score under `order` and is
     /// updated. Returns whether `x` moved.
+    #[expect(clippy::expect_used, reason = "callers pass a node of `order`")]
     fn move_node(&self, order: &mut Vec<usize>, cur: &mut [i128], x: usize) -> bool {
         let j = order
             .iter()
@@ -704,7 +709,7 @@ pub fn learn(ctx: &LearnContext, p: &Checked<BossParams>) -> Result<LearnResult>
             best = Some(f);
         }
     }
-    let best = best.expect("at least one start");
+    let best = best.ok_or_else(|| Error::bad_param("boss: starts must be at least 1"))?;
     ctx.report(s.moves + s.deletions, best.score);
     Ok(LearnResult {
         dag: best.dag,

@@ -222,7 +222,10 @@ impl NodeFamilies {
 }
 
 /// Runs the exact learner.
-// Not split: the four phases of the dynamic programme (commented below) share its score and parent-set tables.
+#[expect(
+    clippy::too_many_lines,
+    reason = "the four phases of the dynamic programme (commented below) share its score and parent-set tables"
+)]
 pub fn learn(ctx: &LearnContext, p: &Checked<ExactParams>) -> Result<LearnResult> {
     let n = ctx.n();
     let names = ctx.scorer.data().names();

@@ -1963,6 +1963,7 @@ mod tests {
     }
 
     #[test]
+    #[expect(clippy::too_many_lines, reason = "a test scenario, read top to bottom")]
     fn trial_reversals_find_the_full_scans_move_and_undo_cleanly() {
         let cons = Constraints::default();
         let mut trials = 0;

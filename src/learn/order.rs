@@ -25,6 +25,10 @@ pub fn name_key(seed: u64, name: &str) -> u64 {
     h.update(seed.to_le_bytes());
     h.update(name.as_bytes());
     let d = h.finalize();
+    #[expect(
+        clippy::expect_used,
+        reason = "a SHA-256 digest has 32 bytes, so its first 8 make a u64"
+    )]
     u64::from_le_bytes(d[..8].try_into().expect("8 bytes"))
 }
 
@@ -117,6 +121,10 @@ impl Internal {
         Self::permuted(d, &self.order)
     }
 
+    #[expect(
+        clippy::expect_used,
+        reason = "relabelling the nodes of a DAG by a permutation keeps it acyclic"
+    )]
     fn permuted(d: &Dag, map: &[usize]) -> Dag {
         let edges: Vec<(usize, usize)> = d.edges().iter().map(|&(a, b)| (map[a], map[b])).collect();
         Dag::from_edges(d.n(), &edges).expect("a relabelled DAG stays acyclic")

@@ -617,6 +617,10 @@ struct Tester<'a> {
     error: Mutex<Option<Error>>,
 }
 
+#[expect(
+    clippy::expect_used,
+    reason = "a lock is poisoned only by a panicking test thread, whose panic rayon re-raises anyway"
+)]
 impl<'a> Tester<'a> {
     fn new(data: &'a Dataset) -> Self {
         Tester {
@@ -675,6 +679,10 @@ impl<'a> Tester<'a> {
     }
 }
 
+#[expect(
+    clippy::expect_used,
+    reason = "a lock is poisoned only by a panicking test thread, whose panic rayon re-raises anyway"
+)]
 impl Independence for Tester<'_> {
     /// Number of distinct tests computed.
     fn computed(&self) -> usize {

@@ -799,6 +799,10 @@ impl<'a> Parser<'a> {
         Ok(())
     }
 
+    #[expect(
+        clippy::too_many_lines,
+        reason = "not split yet (issue 31 §8): one parser rule, the probability block and its entries"
+    )]
     fn probability(&mut self) -> Result<ProbBlock<'a>> {
         self.expect(b'(', None, "after 'probability'")?;
         let (child, child_pos) = self.name(None, "the variable name")?;
@@ -957,7 +961,10 @@ struct Resolver<'l, 'a> {
 }
 
 impl Resolver<'_, '_> {
-    // Not split: one pass from the parsed blocks to the network (variables, then one table per block), sharing the name index its errors use.
+    #[expect(
+        clippy::too_many_lines,
+        reason = "one pass from the parsed blocks to the network (variables, then one table per block), sharing the name index its errors use"
+    )]
     fn resolve(self) -> Result<BayesNet> {
         let lx = self.lx;
         let ast = self.ast;
@@ -1109,7 +1116,10 @@ fn config_states(vars: &[VarDecl], parents: &[usize], mut config: usize) -> Vec<
 /// Largest CPT accepted (entries), to refuse absurd headers before allocating.
 const MAX_TABLE: usize = 1 << 28;
 
-// Not split: one pass over a probability block's entries (table, default, rows) into one CPT, sharing the per-configuration sources its errors name.
+#[expect(
+    clippy::too_many_lines,
+    reason = "one pass over a probability block's entries (table, default, rows) into one CPT, sharing the per-configuration sources its errors name"
+)]
 fn fill_table(
     lx: &Lexer,
     vars: &[VarDecl],

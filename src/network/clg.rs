@@ -443,6 +443,10 @@ impl ClgNetwork {
             .map_err(|e| Error::internal(format!("RON: {e}")))
     }
 
+    #[expect(
+        clippy::too_many_lines,
+        reason = "not split yet (issue 31 §8): one check after another of a node's CLG model, each naming the node"
+    )]
     fn check_model(&self, v: usize) -> Result<()> {
         let node = &self.net.nodes[v];
         let fail = |what: String| bad(&self.net.name, &node.name, what);

@@ -341,6 +341,10 @@ pub fn cpdag(dag: &Dag) -> Pdag {
     let mut label: Vec<Vec<Label>> = (0..n)
         .map(|y| vec![Label::Unknown; dag.parents(y).len()])
         .collect();
+    #[expect(
+        clippy::unwrap_used,
+        reason = "called only for arcs x→y of `dag`, so x is among y's sorted parents"
+    )]
     let slot = |x: usize, y: usize| dag.parents(y).binary_search(&x).unwrap();
     for &(x, y) in &order {
         if label[y][slot(x, y)] != Label::Unknown {
@@ -543,6 +547,10 @@ pub fn extend(pdag: &Pdag) -> Result<Dag> {
 /// the sink condition, the sink (no arc out) with the fewest non-adjacent neighbour pairs
 /// is taken, and failing any sink (a directed cycle) the node with the fewest arcs out, its
 /// arcs out being reversed. Ties go to the smallest index. Always acyclic, skeleton kept.
+#[expect(
+    clippy::expect_used,
+    reason = "each of the n rounds finds an alive node (the last fallback takes any), and the reverse elimination order is topological"
+)]
 pub fn extend_relaxed(pdag: &Pdag) -> Dag {
     let n = pdag.n();
     let mut g = pdag.clone();

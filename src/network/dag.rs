@@ -162,6 +162,10 @@ impl Dag {
             }
             let k = hi - 1;
             let mut d = Dag::bulk(n, &good[..k]);
+            #[expect(
+                clippy::unwrap_used,
+                reason = "the bisection found that edge k closes a cycle over the first k edges"
+            )]
             return Err((k, d.try_add_edge(good[k].0, good[k].1).unwrap_err()));
         }
         if let Some(k) = first_bad {

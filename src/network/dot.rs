@@ -242,11 +242,11 @@ impl<'a> Lexer<'a> {
     }
 
     fn peek(&mut self) -> Result<&Token<'a>> {
-        if self.peeked.is_none() {
-            let t = self.lex()?;
-            self.peeked = Some(t);
-        }
-        Ok(self.peeked.as_ref().expect("just filled"))
+        let t = match self.peeked.take() {
+            Some(t) => t,
+            None => self.lex()?,
+        };
+        Ok(self.peeked.insert(t))
     }
 
     fn next(&mut self) -> Result<Token<'a>> {
@@ -262,6 +262,10 @@ impl<'a> Lexer<'a> {
         Ok(t)
     }
 
+    #[expect(
+        clippy::too_many_lines,
+        reason = "not split yet (issue 31 §8): the lexer's one match over the next character"
+    )]
     fn lex_token(&mut self) -> Result<Token<'a>> {
         self.skip()?;
         let (line, col) = (self.line, self.col());

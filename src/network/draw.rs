@@ -185,7 +185,10 @@ pub fn layout(dag: &Dag, names: &[String]) -> Layout {
 
 /// Lays out `dag` with node labels `names` (one per node) and the given spacing; a graph that
 /// does not [`fits`] gets the [`list_layout`] instead (never a stack overflow).
-// Not split: the dagre layout, the snapping of boxes to cells and the arc ports (commented below) share one coordinate table.
+#[expect(
+    clippy::too_many_lines,
+    reason = "the dagre layout, the snapping of boxes to cells and the arc ports (commented below) share one coordinate table"
+)]
 pub fn layout_with(dag: &Dag, names: &[String], spacing: Spacing) -> Layout {
     if !fits(dag) {
         return list_layout(dag, names);
@@ -230,6 +233,10 @@ pub fn layout_with(dag: &Dag, names: &[String], spacing: Spacing) -> Layout {
         }),
     );
     // Boxes: dagre gives centres; layers are the distinct rows (y) of the centres.
+    #[expect(
+        clippy::expect_used,
+        reason = "every node was added to the dagre graph above"
+    )]
     let centre: Vec<(f64, f64)> = (0..n)
         .map(|v| {
             let l = g.node(&v.to_string()).expect("laid-out node");

@@ -422,6 +422,10 @@ fn non_finite<'a>(xs: impl IntoIterator<Item = &'a f64>) -> Option<usize> {
 
 /// Validates node `v`'s `clg` block (if any) against its parents `ps` and builds its
 /// sampler; errors name the node (through `err`) and the regression.
+#[expect(
+    clippy::too_many_lines,
+    reason = "not split yet (issue 31 §8): the checks and the sampler of one CLG node, each error naming the node"
+)]
 fn clg_sampler(
     spec: &ModelSpec,
     ps: &[usize],
@@ -596,7 +600,10 @@ impl GenerativeModel {
     /// CLG parent of a node with states, acyclic, CPT shapes and row sums, Gaussian
     /// dimensions, CLG regressions (one per configuration, sizes, finite numbers),
     /// covariances symmetric positive definite, column names unique. `file` labels errors.
-    // Not split: one check after another in the order the doc comment lists them, each naming its node; the later ones rely on the earlier.
+    #[expect(
+        clippy::too_many_lines,
+        reason = "one check after another in the order the doc comment lists them, each naming its node; the later ones rely on the earlier"
+    )]
     pub fn from_spec(spec: ModelSpec, file: &str) -> Result<Self> {
         let at = |node: &str| Location::new(file, 0).field(format!("node '{node}'"));
         let err = |node: &str, msg: String| Error::parse(at(node), msg);
@@ -1160,6 +1167,10 @@ impl GenerativeModel {
     }
 
     /// The next `rows` rows of the sample whose streams are `streams`.
+    #[expect(
+        clippy::expect_used,
+        reason = "the rows of a freshly allocated standard-layout Array2 are contiguous"
+    )]
     fn sample_chunk(
         &self,
         rows: usize,
@@ -1208,6 +1219,10 @@ impl GenerativeModel {
     /// topological order given the skeleton's states: row `r` of node `v` is
     /// `a_c + B_c x + L ε` with `c` the configuration of its discrete parents in row `r`,
     /// `x` its CLG parents' values in row `r` and `ε` from stream `1 + v`.
+    #[expect(
+        clippy::expect_used,
+        reason = "a CLG's discrete parents have skeleton nodes, its regressors come first in topological order, and fresh Array2 rows are contiguous"
+    )]
     fn sample_clg(
         &self,
         states: &Dataset,

@@ -203,6 +203,10 @@ fn cholesky(a: &[f64], d: usize, l: &mut [f64]) -> Option<f64> {
 /// EM on standardised rows `z` from hard initial labels, until the mean log-likelihood
 /// changes by less than the tolerance or the iteration limit is reached. Returns weights, means and
 /// covariances, or `None` when a component empties or a covariance degenerates.
+#[expect(
+    clippy::too_many_lines,
+    reason = "not split yet (issue 31 §8): the EM loop of one initialisation"
+)]
 fn em(
     z: &Array2<f64>,
     k: usize,
@@ -382,7 +386,9 @@ impl GmmParams {
             }
         }
         // Standardise.
-        let mean = x.mean_axis(Axis(0)).expect("n > 0");
+        let mean = x
+            .mean_axis(Axis(0))
+            .ok_or_else(|| Error::no_data("cannot fit a mixture to an empty block"))?;
         let sd = x
             .map_axis(Axis(0), |c| {
                 let m = c.mean().unwrap_or(0.0);

@@ -154,7 +154,10 @@ const MISSING: u32 = u32::MAX;
 const UNKNOWN: u32 = u32::MAX - 1;
 
 /// [`observe`] on the bytes of a CSV file; `file` labels errors.
-// Not split: the header checks, the chunked parallel parse and the merge of the chunks share the column map and the label tables.
+#[expect(
+    clippy::too_many_lines,
+    reason = "the header checks, the chunked parallel parse and the merge of the chunks share the column map and the label tables"
+)]
 pub fn observe_bytes(
     prepared: &Prepared,
     file: &str,
@@ -514,6 +517,10 @@ fn rows_outside(y: &Array2<f64>, range: &[[f64; 2]], present: &[usize]) -> Vec<u
         .collect()
 }
 
+#[expect(
+    clippy::too_many_lines,
+    reason = "not split yet (issue 31 §8): one node's observation from its columns"
+)]
 fn observe_node(
     node: &FittedNode,
     plan: &Plan,

@@ -70,7 +70,9 @@ impl PcaParams {
             }
             _ => {}
         }
-        let mean = x.mean_axis(Axis(0)).expect("n >= 2");
+        let mean = x
+            .mean_axis(Axis(0))
+            .ok_or_else(|| Error::no_data(format!("PCA needs at least 2 rows, got {n}")))?;
         let mut z = x - &mean;
         let scale = if self.scale {
             let sd = z

@@ -279,6 +279,10 @@ fn column_moments(y: &Array2<f64>) -> (Vec<f64>, Vec<f64>) {
         .unzip()
 }
 
+#[expect(
+    clippy::too_many_lines,
+    reason = "not split yet (issue 31 §8): one match over a node's preparation kinds"
+)]
 fn fit_node(table: &MixedTable, spec: &NodeSpec, seed: u64) -> Result<(FittedNode, NodeReport)> {
     spec.validate()?;
     let name = spec.name.clone();

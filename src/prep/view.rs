@@ -346,6 +346,7 @@ impl Histogram {
         if n_states > 0 {
             for b in 0..bins {
                 let row = &by_state[b * n_states..(b + 1) * n_states];
+                #[expect(clippy::expect_used, reason = "the row has n_states > 0 entries")]
                 let (best, &c) = row
                     .iter()
                     .enumerate()

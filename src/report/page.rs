@@ -192,6 +192,10 @@ shown.<ul>",
     }
 }
 
+#[expect(
+    clippy::too_many_lines,
+    reason = "not split yet (issue 31 §8): one HTML section written in page order"
+)]
 fn session_section(out: &mut String, m: &Material) {
     let s = &m.session;
     let r = s.results.as_ref();
@@ -550,6 +554,10 @@ of the runs) are marked; forced and forbidden cells are the expert's edits.</p>"
 }
 
 /// The DAG's legend: the target and its blanket, the forced arcs, the comparison.
+#[expect(
+    clippy::too_many_lines,
+    reason = "not split yet (issue 31 §8): one HTML legend written in page order"
+)]
 fn dag_legend(out: &mut String, d: &SessionDag, m: &Material) {
     let names = d.names();
     let mk = &d.marks;
@@ -739,6 +747,10 @@ fn no_confusion_reason(s: &Session, r: Option<&Results>) -> String {
     "No classification: nothing evaluated yet.".into()
 }
 
+#[expect(
+    clippy::too_many_lines,
+    reason = "not split yet (issue 31 §8): one HTML section written in page order"
+)]
 fn classification_section(out: &mut String, m: &Material, f: &Figures) {
     let s = &m.session;
     let r = s.results.as_ref();

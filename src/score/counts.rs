@@ -514,7 +514,8 @@ fn compact(keys: &mut [u64]) -> u64 {
     sorted.sort_unstable();
     sorted.dedup();
     for k in keys.iter_mut() {
-        *k = sorted.binary_search(k).unwrap() as u64;
+        // `sorted` holds every key, so the count of smaller ones is the key's rank.
+        *k = sorted.partition_point(|x| x < k) as u64;
     }
     sorted.len().max(1) as u64
 }

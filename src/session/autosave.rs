@@ -109,7 +109,7 @@ fn write_in(s: &Session, session: &Path, env: Env) -> Result<PathBuf> {
             }
         }
     }
-    Err(first_err.expect("there is at least one candidate"))
+    Err(first_err.unwrap_or_else(|| Error::internal("no autosave path to try")))
 }
 
 /// The effective user id (Unix).

@@ -132,6 +132,10 @@ pub fn apply(s: &mut Session, cmd: Command, time: &str) -> Result<()> {
 
 /// Checks `cmd` against the session and changes the settings it names; on error nothing
 /// is changed.
+#[expect(
+    clippy::too_many_lines,
+    reason = "not split yet (issue 31 §8): one match arm per settings command"
+)]
 pub(crate) fn change_settings(s: &mut Session, cmd: &Command) -> Result<()> {
     match cmd {
         Command::SetDiscretization(spec) => {
@@ -141,7 +145,7 @@ pub(crate) fn change_settings(s: &mut Session, cmd: &Command) -> Result<()> {
                 .nodes
                 .iter_mut()
                 .find(|n| n.name == spec.name)
-                .expect("checked");
+                .ok_or_else(|| Error::unknown("node", spec.name.clone()))?;
             *slot = spec.clone();
         }
         Command::SetSplit(split) => {

@@ -272,7 +272,10 @@ pub fn learn_stage(
     only: Option<&FinishedRuns>,
 ) -> Result<Learned> {
     let spec = ensemble_spec(s, data)?;
-    let l = s.learning.as_ref().expect("checked by ensemble_spec");
+    let l = s
+        .learning
+        .as_ref()
+        .ok_or_else(|| Error::no_data("the session has no learning settings"))?;
     let indices = match only {
         Some(f) => {
             f.check(spec.plan(data.names())?.runs.len())?;

@@ -888,7 +888,7 @@ impl Stage {
 
     /// The stage after this one (`None` after `Evaluate`).
     pub fn next(self) -> Option<Stage> {
-        let i = Stage::ALL.iter().position(|s| *s == self).expect("listed");
+        let i = Stage::ALL.iter().position(|s| *s == self)?;
         Stage::ALL.get(i + 1).copied()
     }
 }

@@ -40,7 +40,7 @@ pub fn restore(s: &mut Session, values: &[Setting]) -> Result<()> {
                     .nodes
                     .iter_mut()
                     .find(|n| n.name == spec.name)
-                    .expect("checked above");
+                    .ok_or_else(|| Error::unknown("node", spec.name.clone()))?;
                 *slot = spec.clone();
             }
             Setting::Split(x) => s.split = x.clone(),

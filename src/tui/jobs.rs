@@ -176,6 +176,10 @@ impl SingleJob {
 }
 
 /// Runs a job on the calling thread, sending engine events to `events` if given.
+#[expect(
+    clippy::too_many_lines,
+    reason = "not split yet (issue 31 §8): one match arm per job kind"
+)]
 pub fn run_blocking(
     req: JobRequest,
     events: Option<Sender<Event>>,

@@ -1,6 +1,13 @@
 //! Integration tests: one binary, one module per area.
 
-#![allow(clippy::needless_range_loop)]
+// Tests may unwrap and expect (a panic is a failing test), and a scenario reads best in one
+// function (Cargo.toml [lints]).
+#![allow(
+    clippy::needless_range_loop,
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::too_many_lines
+)]
 
 mod bif;
 mod boss;

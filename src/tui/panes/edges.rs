@@ -304,6 +304,10 @@ fn draw_strip(f: &mut Frame, app: &App, area: Rect, col_w: u16) {
         if chunks.last().is_some_and(|c| c.len() == per) {
             chunks.push(Vec::new());
         }
+        #[expect(
+            clippy::expect_used,
+            reason = "`chunks` starts with one chunk and only grows"
+        )]
         let c = chunks.last_mut().expect("one chunk");
         if c.is_empty() && l.width() == 0 {
             continue;

@@ -103,7 +103,9 @@ pub fn draw(f: &mut Frame, app: &App, area: Rect) {
     }
     let [edit, counts] =
         Layout::horizontal([Constraint::Length(34), Constraint::Min(20)]).areas(bottom);
-    let spec = app.node_draft().expect("a node is selected");
+    let Some(spec) = app.node_draft() else {
+        return;
+    };
     draw_editor(f, app, &spec, edit);
     draw_plot(f, app, &spec, counts);
 }

@@ -42,6 +42,10 @@ pub(super) fn job_done(
 }
 
 /// Puts a current job's output where it belongs and says so in the status line.
+#[expect(
+    clippy::too_many_lines,
+    reason = "not split yet (issue 31 §8): one match arm per job output"
+)]
 fn land(app: &mut App, out: JobOutput) {
     match out {
         JobOutput::Prepared {

@@ -48,6 +48,10 @@ fn fmt_boundaries(b: &[Vec<f64>]) -> String {
 }
 
 /// The text a prompt starts with: the current value.
+#[expect(
+    clippy::too_many_lines,
+    reason = "not split yet (issue 31 §8): one match arm per prompt kind"
+)]
 fn prompt_start(app: &App, kind: PromptKind) -> Result<String, String> {
     let spec = app.node_draft();
     let node_kind = || match spec.as_ref().map(|s| &s.kind) {
@@ -64,6 +68,10 @@ fn prompt_start(app: &App, kind: PromptKind) -> Result<String, String> {
     Ok(match kind {
         PromptKind::Boundaries => {
             let (_, d) = node_kind()?;
+            #[expect(
+                clippy::expect_used,
+                reason = "node_kind() above returns an error when no node is selected"
+            )]
             let spec = spec.as_ref().expect("checked");
             match d {
                 Some(Discretize::Manual { boundaries }) => fmt_boundaries(&boundaries),
@@ -338,6 +346,10 @@ fn complete(app: &mut App) {
             .collect();
         format!("{} matches: {}", names.len(), names.join("  "))
     });
+    #[expect(
+        clippy::expect_used,
+        reason = "`complete` returns at its top when no prompt is open, and nothing since closes it"
+    )]
     let p = app.prompt.as_mut().expect("checked");
     let insert = &common[prefix.len()..];
     p.text.insert_str(at, insert);

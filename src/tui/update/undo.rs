@@ -121,11 +121,9 @@ pub(super) fn redo(app: &mut App) {
 /// After an undo or redo of `entries`: drops the jobs computing stale stages, brings the
 /// derived data up to date and says what was done and what is left to compute.
 fn finish(app: &mut App, entries: &[HistoryEntry], data_changed: bool, done: &str) {
-    let stage = entries
-        .iter()
-        .map(|e| e.command.stale_from())
-        .min()
-        .expect("at least one entry");
+    let Some(stage) = entries.iter().map(|e| e.command.stale_from()).min() else {
+        return;
+    };
     app.dirty = true;
     app.message = None;
     // A later command starts a new action (never joined to these entries).

@@ -23,7 +23,7 @@ use crate::network::compare::compare;
 use crate::network::cpdag::cpdag;
 use crate::network::sample::sample_csv_to;
 use crate::score::{ScoreKind, Scorer};
-use crate::Result;
+use crate::{Error, Result};
 
 /// The learners compared: (label, algorithm).
 pub fn learners() -> Vec<(&'static str, Algo)> {
@@ -108,12 +108,22 @@ pub fn sampled(net: &BayesNet, rows: usize, seed: u64) -> Result<Dataset> {
 /// of the per-family sums).
 pub const BIC_TOLERANCE: f64 = 1e-6;
 
-/// Runs the experiment.
-#[expect(
-    clippy::too_many_lines,
-    reason = "a linear recipe, one block per table of the report in its order, sharing one data set and its matrices"
-)]
-pub fn run(o: &Options) -> Result<Report> {
+/// Per sample: the true DAG's BIC and, per learner, (BIC, SHD, CPDAG SHD, seconds).
+type Row = (f64, Vec<(f64, usize, usize, f64)>);
+
+/// Every learner on every sample, learned once for all three tables.
+struct Samples {
+    rows: usize,
+    seeds: Vec<u64>,
+    algos: Vec<(&'static str, Algo)>,
+    /// Per sample seed, in order.
+    res: Vec<Row>,
+    /// Per sample seed, where GES (the first learner) stopped.
+    ends: Vec<GesEnd>,
+}
+
+/// Samples ALARM and runs every learner on each sample (in its own shuffled column order).
+fn learn_samples(o: &Options) -> Result<(BayesNet, Samples)> {
     let p = o.data("networks/alarm.bif");
     require_file(&p)?;
     let net = read_bif(&p)?;
@@ -130,8 +140,6 @@ pub fn run(o: &Options) -> Result<Report> {
         .iter()
         .map(|&(a, b)| (names[a].clone(), names[b].clone()))
         .collect();
-    // Per sample: the true DAG's BIC and, per learner, (BIC, SHD, CPDAG SHD, seconds).
-    type Row = (f64, Vec<(f64, usize, usize, f64)>);
     let res: Vec<(Row, GesEnd)> = seeds
         .par_iter()
         .map(|&s| -> Result<(Row, GesEnd)> {
@@ -149,11 +157,26 @@ pub fn run(o: &Options) -> Result<Report> {
                 let c = compare(&dag, &truth)?;
                 out.push((bic, c.shd, c.cpdag_shd, secs));
             }
-            Ok(((truth_bic, out), end.expect("ges is the first learner")))
+            let end = end.ok_or_else(|| Error::internal("alarm: ges must be the first learner"))?;
+            Ok(((truth_bic, out), end))
         })
         .collect::<Result<_>>()?;
     let (res, ends): (Vec<Row>, Vec<GesEnd>) = res.into_iter().unzip();
+    Ok((
+        net,
+        Samples {
+            rows,
+            seeds,
+            algos,
+            res,
+            ends,
+        },
+    ))
+}
 
+/// Table alarm_bic: each learner's BIC, SHD and time per sample.
+fn bic_table(s: &Samples) -> Table {
+    let (rows, seeds, algos, res) = (s.rows, &s.seeds, &s.algos, &s.res);
     let mut t = Table::new(
         "alarm_bic",
         format!(
@@ -196,7 +219,13 @@ pub fn run(o: &Options) -> Result<Report> {
         }
     }
     t.note("`seconds`: wall time of one run on a cold score cache of its own (load dependent, not reproducible); every other column is. The samples are exactly what `bnlab sample data/networks/alarm.bif -n ROWS --seed S` writes; the BIC is over the states observed in each sample.");
+    t
+}
 
+/// Table alarm_summary: the samples on which each learner reaches the true DAG's BIC, and
+/// the goal notes of issues 13 and 25.
+fn summary_table(s: &Samples) -> (Table, Vec<String>) {
+    let (rows, seeds, algos, res) = (s.rows, &s.seeds, &s.algos, &s.res);
     let mut sum = Table::new(
         "alarm_summary",
         format!("ALARM, {rows} rows: samples on which each learner reaches the true DAG's BIC"),
@@ -239,7 +268,7 @@ pub fn run(o: &Options) -> Result<Report> {
         .collect();
     let boss = GOAL_LEARNERS[2];
     let slowest = res.iter().map(|r| r.1[boss].3).fold(0.0, f64::max);
-    let mut notes = vec![
+    let notes = vec![
         format!(
             "Goal (issue 13): GES and tabu --restarts 20 reach the true DAG's BIC on at least {need} of the {n} samples: {}.",
             goal.join("; ")
@@ -250,7 +279,13 @@ pub fn run(o: &Options) -> Result<Report> {
             if reached[boss] == n { "met" } else { "not met" }
         ),
     ];
+    (sum, notes)
+}
 
+/// Table ges_end: what is left at the end of GES, and its note.
+fn ges_end_table(s: &Samples) -> (Table, String) {
+    let (seeds, res, ends) = (&s.seeds, &s.res, &s.ends);
+    let n = seeds.len();
     let mut ge = Table::new(
         "ges_end",
         "ALARM: what is left at the end of GES (its final class, data of table alarm_bic)"
@@ -294,14 +329,25 @@ pub fn run(o: &Options) -> Result<Report> {
         .iter()
         .filter(|m| m.2.is_none_or(|d| d <= 0.0))
         .count();
-    notes.push(if bugs == 0 {
+    let note = if bugs == 0 {
         format!(
             "GES's end (table ges_end): on every sample no valid insertion or deletion improves the BIC, so GES stops at a local optimum of its own operators and the truth's higher BIC is out of its reach by single steps (GES's greediness, not a missed step). Of the {} missed true arcs, {lowering} lower the BIC when inserted alone into GES's class.",
             missed.len()
         )
     } else {
         format!("GES's end (table ges_end): on {bugs} of {n} samples an improving operator is left: a bug.")
-    });
+    };
+    (ge, note)
+}
+
+/// Runs the experiment: one function per table of the report, in its order.
+pub fn run(o: &Options) -> Result<Report> {
+    let (net, s) = learn_samples(o)?;
+    let t = bic_table(&s);
+    let (sum, mut notes) = summary_table(&s);
+    let (ge, note) = ges_end_table(&s);
+    notes.push(note);
+    let (truth, rows, seeds) = (&net.dag, s.rows, &s.seeds);
     Ok(Report {
         name: "alarm".into(),
         title: "ALARM (issues 13 and 25): do GES, tabu with restarts and BOSS reach the true DAG's BIC, and where does GES stop?".into(),

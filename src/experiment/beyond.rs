@@ -15,7 +15,7 @@ use crate::experiment::{
 use crate::learn::Algo;
 use crate::network::compare::compare;
 use crate::network::sample::sample;
-use crate::Result;
+use crate::{Error, Result};
 
 /// The four edge-matrix variants.
 pub fn variants() -> [(Weighting, Counting); 4] {
@@ -43,46 +43,9 @@ fn variant_label(w: Weighting, c: Counting) -> String {
     )
 }
 
-/// Runs the experiment.
-pub fn run(o: &Options) -> Result<Report> {
-    let model = incinerator::load_model(o)?;
-    let base = incinerator::thesis_discretizations();
-    let pick = |n: &str| {
-        base.iter()
-            .find(|d| d.name == n)
-            .cloned()
-            .expect("known discretization")
-    };
-    let discs = vec![
-        pick("Eqb2"),
-        pick("Eqb2").soft(0.5),
-        pick("Eqb3"),
-        pick("Eqb3").soft(0.5),
-        pick("Gcomp"),
-        pick("Gcomp").soft(1.0),
-    ];
-    let mut cases = vec![Case::GsMwstKnown, Case::Gs];
-    for (w, c) in variants() {
-        cases.push(Case::Ensemble {
-            threshold: 0.75,
-            weighting: w,
-            counting: c,
-            presence: Presence::Directed,
-        });
-    }
-    cases.push(Case::ensemble_with(0.75, Presence::Undirected));
-    let all: Vec<Vec<Case>> = discs.iter().map(|_| cases.clone()).collect();
-    let (sizes, reps) = incinerator::plan(o);
-    let st = incinerator::study(&model, &discs, &all, &sizes, reps, o)?;
-    let mut t1 = st.by_algorithm_table("incinerator_soft");
-    t1.title =
-        "Incinerator (columns shuffled): hard vs soft discretization and the edge-matrix variants (% exact DAG)"
-            .into();
-    let mut t1c = st.cpdag_by_algorithm_table("incinerator_soft_cpdag");
-    t1c.title = "Incinerator (columns shuffled): hard vs soft discretization and the edge-matrix variants (% CPDAG exact)".into();
-    let t2 = st.within_table("incinerator_within_k");
-
-    // Car: every variant over the threshold sweep.
+/// Table car_variants: every edge-matrix variant of the all-roots GS+MWST ensemble on the car
+/// data set of `bnlab experiment car`, over the threshold sweep.
+fn car_variants_table(o: &Options) -> Result<Table> {
     let net = car::load(o)?;
     let names = net.names();
     let d15 = o.shuffled(&sample(&net, 15_000, job_seed(o.seed, 15_000))?, 15_000);
@@ -138,6 +101,49 @@ pub fn run(o: &Options) -> Result<Report> {
         t3.push(row);
     }
     t3.note("Same data set as `bnlab experiment car` (table summary, 15 000 rows).");
+    Ok(t3)
+}
+
+/// Runs the experiment.
+pub fn run(o: &Options) -> Result<Report> {
+    let model = incinerator::load_model(o)?;
+    let base = incinerator::thesis_discretizations();
+    let pick = |n: &str| {
+        base.iter()
+            .find(|d| d.name == n)
+            .cloned()
+            .ok_or_else(|| Error::unknown("discretization", n))
+    };
+    let discs = vec![
+        pick("Eqb2")?,
+        pick("Eqb2")?.soft(0.5),
+        pick("Eqb3")?,
+        pick("Eqb3")?.soft(0.5),
+        pick("Gcomp")?,
+        pick("Gcomp")?.soft(1.0),
+    ];
+    let mut cases = vec![Case::GsMwstKnown, Case::Gs];
+    for (w, c) in variants() {
+        cases.push(Case::Ensemble {
+            threshold: 0.75,
+            weighting: w,
+            counting: c,
+            presence: Presence::Directed,
+        });
+    }
+    cases.push(Case::ensemble_with(0.75, Presence::Undirected));
+    let all: Vec<Vec<Case>> = discs.iter().map(|_| cases.clone()).collect();
+    let (sizes, reps) = incinerator::plan(o);
+    let st = incinerator::study(&model, &discs, &all, &sizes, reps, o)?;
+    let mut t1 = st.by_algorithm_table("incinerator_soft");
+    t1.title =
+        "Incinerator (columns shuffled): hard vs soft discretization and the edge-matrix variants (% exact DAG)"
+            .into();
+    let mut t1c = st.cpdag_by_algorithm_table("incinerator_soft_cpdag");
+    t1c.title = "Incinerator (columns shuffled): hard vs soft discretization and the edge-matrix variants (% CPDAG exact)".into();
+    let t2 = st.within_table("incinerator_within_k");
+
+    let t3 = car_variants_table(o)?;
     let notes = vec![
         "Equivalence counting credits a reversible (undirected) CPDAG edge half to each direction, so such an edge never reaches a threshold above 0.5 in either direction: at 0.75 the thresholded DAG drops the edges that BIC cannot orient. It is meant for reading the matrix (strength = sum of both directions), not for a high directed threshold.".into(),
         "With the undirected presence rule (bnlearn's averaged.network: a pair is kept when its share in either direction reaches the threshold, in its majority direction) a reversible edge counts fully whichever way the runs orient it, so equivalence counting and a high threshold go together: the last two columns.".into(),

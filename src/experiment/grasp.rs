@@ -28,7 +28,7 @@ use crate::network::compare::compare;
 use crate::network::dag::Dag;
 use crate::network::dot::read_structure;
 use crate::network::generative::GenerativeModel;
-use crate::prep::pipeline::prepare;
+use crate::prep::pipeline::{prepare, NodeReport};
 use crate::prep::spec::{Columns, Components, Discretize, Model, NodeKind, NodeSpec, Reduce};
 use crate::{Error, Result};
 
@@ -155,31 +155,84 @@ fn remap(from: &[String], dag: &Dag, to: &[String]) -> Result<Dag> {
     dag.remap(from, to, |_, v| Error::unknown("node", from[v].clone()))
 }
 
-/// Runs the experiment.
-#[expect(
-    clippy::too_many_lines,
-    reason = "a linear recipe, one block per table of the report in its order; later blocks reuse the earlier ones' data, DAGs and classifiers"
-)]
-pub fn run(o: &Options) -> Result<Report> {
-    let csv = o.data("grasp/grasp.csv");
-    require_file(&csv)?;
-    let table = MixedTable::read(&csv)?;
-    let model = GenerativeModel::read(o.data("grasp/grasp.ron"))?;
-    let max_k = if o.quick { 4 } else { 6 };
-    // Split by task, 50 test rows per task.
-    let target = prepare(&table, &[NodeSpec::discrete("task")], o.seed)?;
-    let split = stratified(&target.data, 0, TestSize::PerState(50), o.seed)?;
-    let train_t = table.take_rows(&split.train);
-    let test_t = table.take_rows(&split.test);
-    let prep = prepare(&train_t, &specs(max_k), o.seed)?;
-    let train = prep.data;
-    let test = prep.prepared.apply(&test_t)?;
-    let names = train.names().to_vec();
-    let truth = remap(&model.names(), &model.true_dag(), &names)?;
-    let task = train.require("task")?;
-    let mut tables = Vec::new();
+/// What the tables share: the data split by task, prepared on the training rows, and the
+/// true structure, built once.
+struct Ctx<'o> {
+    o: &'o Options,
+    /// The whole CSV (for the settings line).
+    table: MixedTable,
+    max_k: usize,
+    train_t: MixedTable,
+    test_t: MixedTable,
+    /// What the preparation did to each node.
+    reports: Vec<NodeReport>,
+    /// The prepared training and test rows.
+    train: Dataset,
+    test: Dataset,
+    names: Vec<String>,
+    truth: Dag,
+    task: usize,
+    /// What the learners see: the training rows in a seeded random column order.
+    strain: Dataset,
+}
 
-    // States per node.
+impl<'o> Ctx<'o> {
+    fn new(o: &'o Options) -> Result<Self> {
+        let csv = o.data("grasp/grasp.csv");
+        require_file(&csv)?;
+        let table = MixedTable::read(&csv)?;
+        let model = GenerativeModel::read(o.data("grasp/grasp.ron"))?;
+        let max_k = if o.quick { 4 } else { 6 };
+        // Split by task, 50 test rows per task.
+        let target = prepare(&table, &[NodeSpec::discrete("task")], o.seed)?;
+        let split = stratified(&target.data, 0, TestSize::PerState(50), o.seed)?;
+        let train_t = table.take_rows(&split.train);
+        let test_t = table.take_rows(&split.test);
+        let prep = prepare(&train_t, &specs(max_k), o.seed)?;
+        let test = prep.prepared.apply(&test_t)?;
+        let train = prep.data;
+        let reports = prep.reports;
+        let names = train.names().to_vec();
+        let truth = remap(&model.names(), &model.true_dag(), &names)?;
+        let task = train.require("task")?;
+        let strain = o.shuffled(&train, 0);
+        Ok(Ctx {
+            o,
+            table,
+            max_k,
+            train_t,
+            test_t,
+            reports,
+            train,
+            test,
+            names,
+            truth,
+            task,
+            strain,
+        })
+    }
+
+    /// The uniform DAG-counting matrix of an ensemble run on the shuffled training rows, over
+    /// the network's order.
+    fn matrix(&self, r: &crate::ensemble::EnsembleResult) -> Result<EdgeMatrix> {
+        matrix_by_name(
+            &r.matrix(
+                self.strain.names().to_vec(),
+                Weighting::Uniform,
+                Counting::Dag,
+            )?,
+            &self.names,
+        )
+    }
+}
+
+/// GS+MWST, the learner of the subset studies and the combined networks.
+fn gs_mwst() -> Algo {
+    Algo::GsMwst(Default::default())
+}
+
+/// Table nodes: the prepared nodes.
+fn nodes_table(c: &Ctx) -> Table {
     let mut st = Table::new(
         "nodes",
         "Grasp: prepared nodes (training rows)",
@@ -192,7 +245,7 @@ pub fn run(o: &Options) -> Result<Report> {
             "states",
         ],
     );
-    for r in &prep.reports {
+    for r in &c.reports {
         st.push(vec![
             r.name.clone().into(),
             r.columns.len().into(),
@@ -203,9 +256,12 @@ pub fn run(o: &Options) -> Result<Report> {
             r.states.len().into(),
         ]);
     }
-    tables.push(st);
+    st
+}
 
-    // Subset studies.
+/// Tables study_actions, study_objects, study_constraints: the three subset studies.
+fn study_tables(c: &Ctx) -> Result<Vec<Table>> {
+    let (o, names) = (c.o, &c.names);
     let studies: [(&str, &str, &[&str]); 3] = [
         (
             "actions",
@@ -223,25 +279,20 @@ pub fn run(o: &Options) -> Result<Report> {
             &CONSTRAINT,
         ),
     ];
-    let algo = || Algo::GsMwst(Default::default());
-    // What the learners see: the training rows in a seeded random column order.
-    let strain = o.shuffled(&train, 0);
+    let mut tables = Vec::new();
     for (id, title, group) in studies {
         let sub = group_names(group);
         let r = ensemble_run(
-            &strain,
-            algo(),
+            &c.strain,
+            gs_mwst(),
             Roots::All,
             1,
             Subsets::Manual(vec![sub.clone()]),
             o.seed,
             o.threads,
         )?;
-        let m = matrix_by_name(
-            &r.matrix(strain.names().to_vec(), Weighting::Uniform, Counting::Dag)?,
-            &names,
-        )?;
-        let idx = indices(&names, &sub.iter().map(String::as_str).collect::<Vec<_>>())?;
+        let m = c.matrix(&r)?;
+        let idx = indices(names, &sub.iter().map(String::as_str).collect::<Vec<_>>())?;
         let mut t = sub_matrix(
             &format!("study_{id}"),
             format!("Grasp: edge matrix (%) of GS+MWST from every root, {title}"),
@@ -251,42 +302,55 @@ pub fn run(o: &Options) -> Result<Report> {
         t.note(format!(
             "{} runs on {} training rows.",
             r.plan.runs.len(),
-            train.rows()
+            c.train.rows()
         ));
         tables.push(t);
     }
+    Ok(tables)
+}
 
-    // Combined networks.
+/// The learned networks thresholded at 0.75 (over the network's order).
+struct Learned {
+    /// The three subset studies combined, directed and undirected presence.
+    combined: Dag,
+    combined_undirected: Dag,
+    /// All 24 nodes at once, directed and undirected presence.
+    all: Dag,
+    all_undirected: Dag,
+    /// The default ensemble (issue 25) on all 24 nodes, undirected presence.
+    default: Dag,
+}
+
+/// Learns the combined, all-node and default-ensemble networks.
+fn learned(c: &Ctx) -> Result<Learned> {
+    let o = c.o;
     let combined = Subsets::Manual(vec![
         group_names(&ACTION),
         group_names(&OBJECT),
         group_names(&CONSTRAINT),
     ]);
-    let rc = ensemble_run(&strain, algo(), Roots::All, 1, combined, o.seed, o.threads)?;
-    let mc = matrix_by_name(
-        &rc.matrix(strain.names().to_vec(), Weighting::Uniform, Counting::Dag)?,
-        &names,
+    let rc = ensemble_run(
+        &c.strain,
+        gs_mwst(),
+        Roots::All,
+        1,
+        combined,
+        o.seed,
+        o.threads,
     )?;
-    let dag_c = threshold(&mc, 0.75)?;
-    let dag_cu = threshold_with(&mc, 0.75, Presence::Undirected)?;
+    let mc = c.matrix(&rc)?;
     let ra = ensemble_run(
-        &strain,
-        algo(),
+        &c.strain,
+        gs_mwst(),
         Roots::All,
         1,
         Subsets::All,
         o.seed,
         o.threads,
     )?;
-    let ma = matrix_by_name(
-        &ra.matrix(strain.names().to_vec(), Weighting::Uniform, Counting::Dag)?,
-        &names,
-    )?;
-    let dag_a = threshold(&ma, 0.75)?;
-    let dag_au = threshold_with(&ma, 0.75, Presence::Undirected)?;
-    // The default ensemble (issue 25) on all 24 nodes, with the default (undirected) rule.
+    let ma = c.matrix(&ra)?;
     let rd = ensemble_run(
-        &strain,
+        &c.strain,
         crate::ensemble::default_algo(),
         Roots::Default,
         crate::ensemble::DEFAULT_RUNS,
@@ -294,23 +358,32 @@ pub fn run(o: &Options) -> Result<Report> {
         o.seed,
         o.threads,
     )?;
-    let md = matrix_by_name(
-        &rd.matrix(strain.names().to_vec(), Weighting::Uniform, Counting::Dag)?,
-        &names,
-    )?;
-    let dag_default = threshold_with(&md, 0.75, Presence::Undirected)?;
+    let md = c.matrix(&rd)?;
+    Ok(Learned {
+        combined: threshold(&mc, 0.75)?,
+        combined_undirected: threshold_with(&mc, 0.75, Presence::Undirected)?,
+        all: threshold(&ma, 0.75)?,
+        all_undirected: threshold_with(&ma, 0.75, Presence::Undirected)?,
+        default: threshold_with(&md, 0.75, Presence::Undirected)?,
+    })
+}
 
-    // Expert network over its own nodes.
+/// A network classifying the task: (id, label, training rows, test rows, DAG).
+type Net = (&'static str, &'static str, Dataset, Dataset, Dag);
+
+/// The networks of table accuracy, in its order: the learned ones, the expert network over
+/// its own nodes, the truth, and the naive Bayes and TAN baselines learned on the same
+/// training rows.
+fn networks(c: &Ctx, l: &Learned) -> Result<Vec<Net>> {
+    let (o, names, train, test) = (c.o, &c.names, &c.train, &c.test);
     let (en, ed) = read_structure(o.data("grasp/expert.dot"))?;
-    let eidx = indices(&names, &en.iter().map(String::as_str).collect::<Vec<_>>())?;
+    let eidx = indices(names, &en.iter().map(String::as_str).collect::<Vec<_>>())?;
     let etrain = train.select_nodes(&eidx);
     let etest = test.select_nodes(&eidx);
     let edag = remap(&en, &ed, etrain.names())?;
-
-    // Classifier baselines on the same training rows: naive Bayes and TAN for the task.
     let baseline = |algo: Algo| -> Result<Dag> {
-        let (dag, _, _) = learn_cold(&strain, &algo, o.seed)?;
-        dag_by_name(&dag, strain.names(), &names)
+        let (dag, _, _) = learn_cold(&c.strain, &algo, o.seed)?;
+        dag_by_name(&dag, c.strain.names(), names)
     };
     let dag_nb = baseline(Algo::Nb(crate::learn::naive_bayes::NbParams {
         target: "task".into(),
@@ -319,73 +392,70 @@ pub fn run(o: &Options) -> Result<Report> {
         target: "task".into(),
         root: None,
     }))?;
-
-    let prior = Prior::BDeu { ess: 1.0 };
-    let nets: Vec<(&str, &str, Dataset, Dataset, Dag)> = vec![
-        (
+    let both = || (train.clone(), test.clone());
+    let net = |id, label, (tr, te): (Dataset, Dataset), dag: &Dag| -> Net {
+        (id, label, tr, te, dag.clone())
+    };
+    Ok(vec![
+        net(
             "learned3",
             "learned (three subset studies, ≥0.75)",
-            train.clone(),
-            test.clone(),
-            dag_c.clone(),
+            both(),
+            &l.combined,
         ),
-        (
+        net(
             "learned_all",
             "learned (all 24 nodes, ≥0.75)",
-            train.clone(),
-            test.clone(),
-            dag_a.clone(),
+            both(),
+            &l.all,
         ),
-        (
+        net(
             "learned3_undirected",
             "learned (three subset studies, ≥0.75, undirected presence)",
-            train.clone(),
-            test.clone(),
-            dag_cu,
+            both(),
+            &l.combined_undirected,
         ),
-        (
+        net(
             "learned_all_undirected",
             "learned (all 24 nodes, ≥0.75, undirected presence)",
-            train.clone(),
-            test.clone(),
-            dag_au,
+            both(),
+            &l.all_undirected,
         ),
-        (
+        net(
             "learned_default",
             "learned (all 24 nodes, default ensemble: BOSS ×10, ≥0.75, undirected presence)",
-            train.clone(),
-            test.clone(),
-            dag_default,
+            both(),
+            &l.default,
         ),
-        (
+        net(
             "expert",
             "expert network (expert.dot, 8 nodes)",
-            etrain,
-            etest,
-            edag,
+            (etrain, etest),
+            &edag,
         ),
-        (
-            "truth",
-            "true structure (grasp.ron)",
-            train.clone(),
-            test.clone(),
-            truth.clone(),
-        ),
-        (
+        net("truth", "true structure (grasp.ron)", both(), &c.truth),
+        net(
             "nb",
             "naive Bayes for the task (all 23 features)",
-            train.clone(),
-            test.clone(),
-            dag_nb,
+            both(),
+            &dag_nb,
         ),
-        (
+        net(
             "tan",
             "TAN for the task (Chow-Liu tree on I(X;Y|task))",
-            train.clone(),
-            test.clone(),
-            dag_tan,
+            both(),
+            &dag_tan,
         ),
-    ];
+    ])
+}
+
+/// (label, accuracy, the task's Markov blanket by name) of every discretized network.
+type Discretized = Vec<(String, f64, Vec<String>)>;
+
+/// Table accuracy and one confusion table per network (fitted with BDeu 1).
+fn accuracy_tables(c: &Ctx, nets: &[Net]) -> Result<(Table, Vec<Table>, Discretized)> {
+    let (names, train, truth, task) = (&c.names, &c.train, &c.truth, c.task);
+    let prior = Prior::BDeu { ess: 1.0 };
     let mut acc = Table::with_columns(
         "accuracy",
         "Grasp: task classification of the 150 test rows",
@@ -402,9 +472,8 @@ pub fn run(o: &Options) -> Result<Report> {
         },
     );
     let mut confusions = Vec::new();
-    // (label, accuracy, the task's Markov blanket by name) of every discretized network.
-    let mut discretized: Vec<(String, f64, Vec<String>)> = Vec::new();
-    for (id, label, tr, te, dag) in &nets {
+    let mut discretized: Discretized = Vec::new();
+    for (id, label, tr, te, dag) in nets {
         let fitted = fit(tr, dag, prior)?;
         let cm = evaluate(&fitted.net, te, "task", None)?;
         let t = tr.require("task")?;
@@ -417,7 +486,7 @@ pub fn run(o: &Options) -> Result<Report> {
                 .collect(),
         ));
         let shd = if tr.n() == names.len() {
-            Cell::from(compare(dag, &truth)?.shd)
+            Cell::from(compare(dag, truth)?.shd)
         } else {
             Cell::Missing
         };
@@ -438,10 +507,13 @@ pub fn run(o: &Options) -> Result<Report> {
         confusions.push(confusion_table(&format!("confusion_{id}"), label, &cm));
     }
     acc.note("Accuracies in %; per-task columns are the share of that task's test rows classified correctly. Evidence: every other node of the network; `requisite evidence` is what the posterior of the task actually depends on.");
-    tables.push(acc);
-    tables.extend(confusions);
+    Ok((acc, confusions, discretized))
+}
 
-    // Irrelevant features.
+/// Table relevance, and the features the learned (`dag_c`) and the true network make
+/// independent of the task.
+fn relevance_table(c: &Ctx, dag_c: &Dag) -> (Table, Vec<String>, Vec<String>) {
+    let (names, truth, task) = (&c.names, &c.truth, c.task);
     let mut irr = Table::new(
         "relevance",
         "Grasp: features relative to the task — Markov blanket and marginal d-connection",
@@ -454,8 +526,8 @@ pub fn run(o: &Options) -> Result<Report> {
             "d-connected (truth)",
         ],
     );
-    let mb_l = markov_blanket(&dag_c, task);
-    let mb_t = markov_blanket(&truth, task);
+    let mb_l = markov_blanket(dag_c, task);
+    let mb_t = markov_blanket(truth, task);
     let yn = |b: bool| -> Cell { (if b { "yes" } else { "no" }).into() };
     let mut irrelevant = Vec::new();
     let mut irrelevant_truth = Vec::new();
@@ -470,11 +542,11 @@ pub fn run(o: &Options) -> Result<Report> {
         } else {
             "constraint"
         };
-        let conn = marginally_connected(&dag_c, task, v);
+        let conn = marginally_connected(dag_c, task, v);
         if !conn {
             irrelevant.push(name.clone());
         }
-        if !marginally_connected(&truth, task, v) {
+        if !marginally_connected(truth, task, v) {
             irrelevant_truth.push(name.clone());
         }
         irr.push(vec![
@@ -483,23 +555,39 @@ pub fn run(o: &Options) -> Result<Report> {
             yn(mb_l.contains(&v)),
             yn(conn),
             yn(mb_t.contains(&v)),
-            yn(marginally_connected(&truth, task, v)),
+            yn(marginally_connected(truth, task, v)),
         ]);
     }
     irr.note("Learned = the combined network of the three subset studies at 0.75. A feature outside the task's Markov blanket adds nothing once the blanket is observed; a feature not d-connected to the task (no common ancestor) is independent of it altogether.");
+    (irr, irrelevant, irrelevant_truth)
+}
+
+/// Runs the experiment: one function per table of the report (or group of tables of one
+/// recipe), in its order.
+pub fn run(o: &Options) -> Result<Report> {
+    let c = Ctx::new(o)?;
+    let (names, truth, train) = (&c.names, &c.truth, &c.train);
+    let mut tables = vec![nodes_table(&c)];
+    tables.extend(study_tables(&c)?);
+    let l = learned(&c)?;
+    let nets = networks(&c, &l)?;
+    let (acc, confusions, discretized) = accuracy_tables(&c, &nets)?;
+    tables.push(acc);
+    tables.extend(confusions);
+    let (irr, irrelevant, irrelevant_truth) = relevance_table(&c, &l.combined);
     tables.push(irr);
 
     // Issue 26: the continuous features kept as Gaussian nodes.
-    let gauss = gaussian_networks(o, &train_t, &test_t, &truth, &names)?;
-    let (gt, goal) = gaussian_table(&gauss, &discretized, train.states(task));
+    let gauss = gaussian_networks(o, &c.train_t, &c.test_t, truth, names)?;
+    let (gt, goal) = gaussian_table(&gauss, &discretized, train.states(c.task));
     tables.push(gt);
     tables.push(gaussian_nodes_table(
-        &prep.reports,
+        &c.reports,
         &gauss,
         &discretized,
-        &dag_c,
-        &names,
-        &truth,
+        &l.combined,
+        names,
+        truth,
     )?);
 
     let notes = vec![
@@ -511,6 +599,7 @@ pub fn run(o: &Options) -> Result<Report> {
         ),
         "The data are synthetic (the thesis's grasp data are not public): figures are comparable with the thesis's tables in shape, not in value.".into(),
     ];
+    let (table, max_k, test) = (&c.table, c.max_k, &c.test);
     Ok(Report {
         name: "grasp".into(),
         title: "Grasp (thesis chapter 4): subset studies, learned vs expert network".into(),

@@ -33,7 +33,7 @@ use crate::network::sample::rng_from_seed;
 use crate::prep::pipeline::prepare;
 use crate::prep::spec::{Columns, Components, Discretize, NodeKind, NodeSpec};
 use crate::score::{ScoreKind, Scorer};
-use crate::Result;
+use crate::{Error, Result};
 
 /// How one continuous node is discretized.
 #[derive(Debug, Clone, PartialEq)]
@@ -569,10 +569,11 @@ pub fn study(
                             counting,
                             presence,
                         } => {
-                            if ens.is_none() {
-                                ens = Some(all_roots_runs(&data, 0)?);
-                            }
-                            let runs = ens.as_ref().expect("just set");
+                            let runs = match ens.take() {
+                                Some(r) => r,
+                                None => all_roots_runs(&data, 0)?,
+                            };
+                            let runs = ens.insert(runs);
                             let m = EdgeMatrix::from_runs(
                                 data.names().to_vec(),
                                 &credit(runs, *counting),
@@ -1427,6 +1428,10 @@ pub fn cg_findings(
         .into_iter()
         .filter(|&(a, b)| model.is_continuous(a) && !model.is_continuous(b))
         .collect();
+    #[expect(
+        clippy::expect_used,
+        reason = "cg_cases lists exact without the CLG restriction"
+    )]
     let exact = cases
         .iter()
         .position(|(c, clg)| *c == Case::Exact && !clg)
@@ -1466,6 +1471,195 @@ pub fn plan(o: &Options) -> (Vec<usize>, usize) {
 }
 
 /// Runs the experiment.
+/// The positions of the learners in [`Case::all`] that the notes name.
+struct Learners {
+    full: Vec<Case>,
+    known: usize,
+    exact: usize,
+    pc: usize,
+}
+
+impl Learners {
+    fn new() -> Result<Self> {
+        let full = Case::all();
+        let pos = |c: &Case| {
+            full.iter()
+                .position(|x| x == c)
+                .ok_or_else(|| Error::unknown("incinerator case", c.label()))
+        };
+        let (known, exact, pc) = (
+            pos(&Case::GsMwstKnown)?,
+            pos(&Case::Exact)?,
+            pos(&Case::Pc)?,
+        );
+        Ok(Learners {
+            full,
+            known,
+            exact,
+            pc,
+        })
+    }
+
+    /// The position of `c` in [`Case::all`].
+    fn pos(&self, c: &Case) -> Result<usize> {
+        self.full
+            .iter()
+            .position(|x| x == c)
+            .ok_or_else(|| Error::unknown("incinerator case", c.label()))
+    }
+}
+
+/// The discretizations Eqb3 and Gcomp in [`thesis_discretizations`]' order.
+const E3: usize = 2;
+/// See [`E3`].
+const GC: usize = 4;
+
+/// The notes comparing the study with the thesis, and on the reversible edges.
+fn thesis_notes(model: &GenerativeModel, st: &Study, l: &Learners) -> Vec<String> {
+    let (known, pc) = (l.known, l.pc);
+    let (e3, gc) = (E3, GC);
+    let names = model.names();
+    let und = crate::network::cpdag::cpdag(&model.true_dag()).undirected_edges();
+    let und_names = und
+        .iter()
+        .map(|&(a, b)| format!("{}–{}", names[a], names[b]))
+        .collect::<Vec<_>>()
+        .join(", ");
+    vec![
+        format!(
+            "Thesis comparison: GS+MWST with the known root F recovered the exact DAG in 75 % of the runs on Eqb3 and 50 % on Gcomp; bnlab (the thesis's method, full MWST): {:.0} % and {:.0} % (CPDAG exact {:.0} % and {:.0} %, mean SHD {:.2} and {:.2}). PC never recovered it in the thesis; bnlab's PC: {:.0} % (Eqb3) and {:.0} % (Gcomp) exact DAG, {:.0} % and {:.0} % CPDAG.",
+            st.exact_percent(e3, known, None),
+            st.exact_percent(gc, known, None),
+            st.cpdag_percent(e3, known, None),
+            st.cpdag_percent(gc, known, None),
+            mean_shd(&st.select(e3, known, None)),
+            mean_shd(&st.select(gc, known, None)),
+            st.exact_percent(e3, pc, None),
+            st.exact_percent(gc, pc, None),
+            st.cpdag_percent(e3, pc, None),
+            st.cpdag_percent(gc, pc, None),
+        ),
+        format!("The true DAG has {} reversible edge(s) ({}: the true CPDAG leaves them undirected), which BIC cannot orient: a score-based learner returns the exact DAG only when its search happens to orient them as in the truth (with shuffled columns and seeded tie order, about half the time per edge). `% CPDAG exact` counts Markov-equivalent results and is the fairer measure of what the data can tell.", und.len(), und_names),
+    ]
+}
+
+/// The tables and notes of Gcomp at N = 5 000 (`s5`: its size's index): the issue-13 goal,
+/// tables weak_arcs and discretization_alternatives, and E and Min as Gaussian nodes (issue
+/// 26).
+fn gcomp_5000(
+    o: &Options,
+    model: &GenerativeModel,
+    st: &Study,
+    l: &Learners,
+    reps: usize,
+    s5: usize,
+) -> Result<(Vec<Table>, Vec<String>)> {
+    let (known, exact, gc) = (l.known, l.exact, GC);
+    let pos = |c: &Case| l.pos(c);
+    let mut tables = Vec::new();
+    let mut notes = Vec::new();
+    let best = (0..st.cases[gc].len())
+        .map(|c| st.cpdag_percent(gc, c, Some(s5)))
+        .fold(f64::NEG_INFINITY, f64::max);
+    let ties: Vec<String> = (0..st.cases[gc].len())
+        .filter(|&c| st.cpdag_percent(gc, c, Some(s5)) == best)
+        .map(|c| st.cases[gc][c].label())
+        .collect();
+    let ex5 = st.cpdag_percent(gc, exact, Some(s5));
+    notes.push(format!(
+        "Goal (issue 13): on Gcomp at N = 5 000 the best method is CPDAG-exact in at least 90 % of the data sets: best {best:.0} % ({}) — {}. GS+MWST with the known root F: {:.0} % exact DAG, {:.0} % CPDAG exact at N = 5 000 (thesis: 75 % exact DAG on Eqb3, averaged over N). The global BIC optimum (exact): {ex5:.0} % CPDAG exact{}.",
+        ties.join(", "),
+        if best >= 90.0 { "met" } else { "not met" },
+        st.exact_percent(gc, known, Some(s5)),
+        st.cpdag_percent(gc, known, Some(s5)),
+        if ex5 < 90.0 { "; table weak_arcs shows which true arcs it misses and how weak they are, table discretization_alternatives whether another discretization of E and Min (or the hidden components themselves) recovers them" } else { "" },
+    ));
+    tables.push(weak_arcs_table(o, model, st, gc, exact, s5)?);
+    tables.push(discretization_alternatives(o, model, 5_000, reps)?);
+    // Issue 26: E and Min as Gaussian nodes on the same data sets.
+    let cg = cg_study(o, model, 5_000, reps, s5 * reps)?;
+    let gcomp: Vec<(String, Vec<&Record>)> = [Case::Boss, Case::Ges, Case::Exact]
+        .iter()
+        .map(|c| Ok((c.label(), st.select(gc, pos(c)?, Some(s5)))))
+        .collect::<Result<_>>()?;
+    let mut t = cg_table(model, &cg, &gcomp, 5_000, reps);
+    let big = if o.quick {
+        vec![5_000, 20_000]
+    } else {
+        vec![5_000, 50_000]
+    };
+    let (large, large_cp) = cg_large_n(o, model, &big, if o.quick { 1 } else { 3 })?;
+    let (note, goal) = cg_findings(model, &cg, reps, big[big.len() - 1], large_cp);
+    t.note(note);
+    tables.push(t);
+    tables.push(large);
+    notes.push(goal);
+    Ok((tables, notes))
+}
+
+/// Issue 25: no method may lose accuracy as N grows without an explanation. For every
+/// learner whose Gcomp CPDAG rate is lower at the largest N than at the smallest, its most
+/// frequent errors at the largest N, from the records (`None` with one size).
+fn accuracy_and_n_note(
+    model: &GenerativeModel,
+    st: &Study,
+    sizes: &[usize],
+    reps: usize,
+) -> Option<String> {
+    if sizes.len() < 2 {
+        return None;
+    }
+    let gc = GC;
+    let names = model.names();
+    let (first, last) = (0, sizes.len() - 1);
+    let mut drops = Vec::new();
+    let mut all_w_mout = true;
+    let pos = |x: &str| names.iter().position(|n| n == x);
+    let w_mout = pos("W").zip(pos("Mout")).map(|(p, q)| (p.min(q), p.max(q)));
+    for c in 0..st.cases[gc].len() {
+        let (a, b) = (
+            st.cpdag_percent(gc, c, Some(first)),
+            st.cpdag_percent(gc, c, Some(last)),
+        );
+        if b < a {
+            let recs = st.select(gc, c, Some(last));
+            let with = recs
+                .iter()
+                .filter(|r| {
+                    r.extra
+                        .iter()
+                        .any(|&(x, y)| Some((x.min(y), x.max(y))) == w_mout)
+                })
+                .count();
+            all_w_mout &= 2 * with > recs.len();
+            drops.push(format!(
+                "{} {a:.0} % → {b:.0} % ({})",
+                st.cases[gc][c].label(),
+                frequent_errors(&recs, &names, 2)
+            ));
+        }
+    }
+    Some(if drops.is_empty() {
+        format!(
+            "Accuracy and N (issue 25): no learner's Gcomp CPDAG rate is lower at N = {} than at N = {}.",
+            sizes[last], sizes[first]
+        )
+    } else {
+        format!(
+            "Accuracy and N (issue 25): learners whose Gcomp CPDAG rate is lower at N = {} than at N = {}, with their most frequent errors there (data sets of {reps}): {}.{}",
+            sizes[last],
+            sizes[first],
+            drops.join("; "),
+            if all_w_mout {
+                " Each of them adds the edge W–Mout in most data sets at the largest N: that is the Gcomp discretization's, not the learner's: the mixture states of Min agree with its hidden component in about 90 % of the rows, so W and Mout stay dependent given the discretized Min, and the tests (and, at larger N still, the BIC) detect it (benches/PC_INCINERATOR.md)."
+            } else {
+                " Not every one of them is explained by the extra edge W–Mout of the Gcomp discretization (benches/PC_INCINERATOR.md); the errors above are what is known."
+            }
+        )
+    })
+}
+
+/// Runs the experiment: the study's tables, then those of Gcomp at N = 5 000, and the notes.
 pub fn run(o: &Options) -> Result<Report> {
     let model = load_model(o)?;
     let discs = thesis_discretizations();
@@ -1492,125 +1686,14 @@ pub fn run(o: &Options) -> Result<Report> {
         st.cpdag_by_algorithm_table("cpdag_by_algorithm"),
         st.within_table("within_k"),
     ];
-    let full = Case::all();
-    let pos = |c: &Case| full.iter().position(|x| x == c).expect("listed");
-    let known = pos(&Case::GsMwstKnown);
-    let exact = pos(&Case::Exact);
-    let pc = pos(&Case::Pc);
-    let (e3, gc) = (2, 4);
-    let names = model.names();
-    let und = crate::network::cpdag::cpdag(&model.true_dag()).undirected_edges();
-    let und_names = und
-        .iter()
-        .map(|&(a, b)| format!("{}–{}", names[a], names[b]))
-        .collect::<Vec<_>>()
-        .join(", ");
-    let mut notes = vec![
-        format!(
-            "Thesis comparison: GS+MWST with the known root F recovered the exact DAG in 75 % of the runs on Eqb3 and 50 % on Gcomp; bnlab (the thesis's method, full MWST): {:.0} % and {:.0} % (CPDAG exact {:.0} % and {:.0} %, mean SHD {:.2} and {:.2}). PC never recovered it in the thesis; bnlab's PC: {:.0} % (Eqb3) and {:.0} % (Gcomp) exact DAG, {:.0} % and {:.0} % CPDAG.",
-            st.exact_percent(e3, known, None),
-            st.exact_percent(gc, known, None),
-            st.cpdag_percent(e3, known, None),
-            st.cpdag_percent(gc, known, None),
-            mean_shd(&st.select(e3, known, None)),
-            mean_shd(&st.select(gc, known, None)),
-            st.exact_percent(e3, pc, None),
-            st.exact_percent(gc, pc, None),
-            st.cpdag_percent(e3, pc, None),
-            st.cpdag_percent(gc, pc, None),
-        ),
-        format!("The true DAG has {} reversible edge(s) ({}: the true CPDAG leaves them undirected), which BIC cannot orient: a score-based learner returns the exact DAG only when its search happens to orient them as in the truth (with shuffled columns and seeded tie order, about half the time per edge). `% CPDAG exact` counts Markov-equivalent results and is the fairer measure of what the data can tell.", und.len(), und_names),
-    ];
-    // The issue-13 goal on Gcomp at N = 5 000.
+    let l = Learners::new()?;
+    let mut notes = thesis_notes(&model, &st, &l);
     if let Some(s5) = sizes.iter().position(|&n| n == 5_000) {
-        let best = (0..st.cases[gc].len())
-            .map(|c| st.cpdag_percent(gc, c, Some(s5)))
-            .fold(f64::NEG_INFINITY, f64::max);
-        let ties: Vec<String> = (0..st.cases[gc].len())
-            .filter(|&c| st.cpdag_percent(gc, c, Some(s5)) == best)
-            .map(|c| st.cases[gc][c].label())
-            .collect();
-        let ex5 = st.cpdag_percent(gc, exact, Some(s5));
-        notes.push(format!(
-            "Goal (issue 13): on Gcomp at N = 5 000 the best method is CPDAG-exact in at least 90 % of the data sets: best {best:.0} % ({}) — {}. GS+MWST with the known root F: {:.0} % exact DAG, {:.0} % CPDAG exact at N = 5 000 (thesis: 75 % exact DAG on Eqb3, averaged over N). The global BIC optimum (exact): {ex5:.0} % CPDAG exact{}.",
-            ties.join(", "),
-            if best >= 90.0 { "met" } else { "not met" },
-            st.exact_percent(gc, known, Some(s5)),
-            st.cpdag_percent(gc, known, Some(s5)),
-            if ex5 < 90.0 { "; table weak_arcs shows which true arcs it misses and how weak they are, table discretization_alternatives whether another discretization of E and Min (or the hidden components themselves) recovers them" } else { "" },
-        ));
-        tables.push(weak_arcs_table(o, &model, &st, gc, exact, s5)?);
-        tables.push(discretization_alternatives(o, &model, 5_000, reps)?);
-        // Issue 26: E and Min as Gaussian nodes on the same data sets.
-        let cg = cg_study(o, &model, 5_000, reps, s5 * reps)?;
-        let gcomp: Vec<(String, Vec<&Record>)> = [Case::Boss, Case::Ges, Case::Exact]
-            .iter()
-            .map(|c| (c.label(), st.select(gc, pos(c), Some(s5))))
-            .collect();
-        let mut t = cg_table(&model, &cg, &gcomp, 5_000, reps);
-        let big = if o.quick {
-            vec![5_000, 20_000]
-        } else {
-            vec![5_000, 50_000]
-        };
-        let (large, large_cp) = cg_large_n(o, &model, &big, if o.quick { 1 } else { 3 })?;
-        let (note, goal) = cg_findings(&model, &cg, reps, big[big.len() - 1], large_cp);
-        t.note(note);
-        tables.push(t);
-        tables.push(large);
-        notes.push(goal);
+        let (t, n) = gcomp_5000(o, &model, &st, &l, reps, s5)?;
+        tables.extend(t);
+        notes.extend(n);
     }
-    // Issue 25: no method may lose accuracy as N grows without an explanation. For every
-    // learner whose Gcomp CPDAG rate is lower at the largest N than at the smallest, its most
-    // frequent errors at the largest N, from the records.
-    if sizes.len() > 1 {
-        let (first, last) = (0, sizes.len() - 1);
-        let mut drops = Vec::new();
-        let mut all_w_mout = true;
-        let pos = |x: &str| names.iter().position(|n| n == x);
-        let w_mout = pos("W").zip(pos("Mout")).map(|(p, q)| (p.min(q), p.max(q)));
-        for c in 0..st.cases[gc].len() {
-            let (a, b) = (
-                st.cpdag_percent(gc, c, Some(first)),
-                st.cpdag_percent(gc, c, Some(last)),
-            );
-            if b < a {
-                let recs = st.select(gc, c, Some(last));
-                let with = recs
-                    .iter()
-                    .filter(|r| {
-                        r.extra
-                            .iter()
-                            .any(|&(x, y)| Some((x.min(y), x.max(y))) == w_mout)
-                    })
-                    .count();
-                all_w_mout &= 2 * with > recs.len();
-                drops.push(format!(
-                    "{} {a:.0} % → {b:.0} % ({})",
-                    st.cases[gc][c].label(),
-                    frequent_errors(&recs, &names, 2)
-                ));
-            }
-        }
-        notes.push(if drops.is_empty() {
-            format!(
-                "Accuracy and N (issue 25): no learner's Gcomp CPDAG rate is lower at N = {} than at N = {}.",
-                sizes[last], sizes[first]
-            )
-        } else {
-            format!(
-                "Accuracy and N (issue 25): learners whose Gcomp CPDAG rate is lower at N = {} than at N = {}, with their most frequent errors there (data sets of {reps}): {}.{}",
-                sizes[last],
-                sizes[first],
-                drops.join("; "),
-                if all_w_mout {
-                    " Each of them adds the edge W–Mout in most data sets at the largest N: that is the Gcomp discretization's, not the learner's: the mixture states of Min agree with its hidden component in about 90 % of the rows, so W and Mout stay dependent given the discretized Min, and the tests (and, at larger N still, the BIC) detect it (benches/PC_INCINERATOR.md)."
-                } else {
-                    " Not every one of them is explained by the extra edge W–Mout of the Gcomp discretization (benches/PC_INCINERATOR.md); the errors above are what is known."
-                }
-            )
-        });
-    }
+    notes.extend(accuracy_and_n_note(&model, &st, &sizes, reps));
     Ok(Report {
         name: "incinerator".into(),
         title: "Incinerator (thesis §3.2): discretization and learner vs exact recovery".into(),

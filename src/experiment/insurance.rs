@@ -5,6 +5,7 @@
 
 use std::time::Instant;
 
+use crate::data::dataset::Dataset;
 use crate::ensemble::{Counting, Presence, Roots, Subsets, Weighting};
 use crate::experiment::car::{pc_with, presence_name};
 use crate::experiment::{
@@ -43,28 +44,72 @@ pub fn learners() -> Result<Vec<(&'static str, Algo)>> {
     Ok(v)
 }
 
-/// Runs the experiment.
-#[expect(
-    clippy::too_many_lines,
-    reason = "a linear recipe, one block per table of the report in its order; later blocks reuse the earlier ones' data and matrices"
-)]
-pub fn run(o: &Options) -> Result<Report> {
-    let p = o.data("networks/insurance.bif");
-    require_file(&p)?;
-    let net = read_bif(&p)?;
-    let truth = net.dag.clone();
-    let names = net.names();
-    let rows = if o.quick { 5_000 } else { 20_000 };
-    let canonical = sample(&net, rows, job_seed(o.seed, rows))?;
-    let truth_bic = Scorer::new(&canonical, ScoreKind::Bic).total(&truth);
-    let data = o.shuffled(&canonical, rows as u64);
-    // BIC of a DAG over the network's order, on the data.
-    let bic_of = |d: &Dag| -> Result<f64> { Ok(Scorer::new(&canonical, ScoreKind::Bic).total(d)) };
+/// What the tables share: the network and one sample of it, built once.
+struct Ctx<'o> {
+    o: &'o Options,
+    truth: Dag,
+    names: Vec<String>,
+    rows: usize,
+    /// The sample in the network's column order.
+    canonical: Dataset,
+    /// The BIC of the true DAG on the sample.
+    truth_bic: f64,
+    /// What the learners see: the sample in a seeded random column order.
+    data: Dataset,
+}
 
-    // The ensemble.
+impl<'o> Ctx<'o> {
+    fn new(o: &'o Options) -> Result<Self> {
+        let p = o.data("networks/insurance.bif");
+        require_file(&p)?;
+        let net = read_bif(&p)?;
+        let truth = net.dag.clone();
+        let names = net.names();
+        let rows = if o.quick { 5_000 } else { 20_000 };
+        let canonical = sample(&net, rows, job_seed(o.seed, rows))?;
+        let truth_bic = Scorer::new(&canonical, ScoreKind::Bic).total(&truth);
+        let data = o.shuffled(&canonical, rows as u64);
+        Ok(Ctx {
+            o,
+            truth,
+            names,
+            rows,
+            canonical,
+            truth_bic,
+            data,
+        })
+    }
+
+    /// BIC of a DAG over the network's order, on the data.
+    fn bic_of(&self, d: &Dag) -> f64 {
+        Scorer::new(&self.canonical, ScoreKind::Bic).total(d)
+    }
+
+    /// The worker threads the ensemble ran on.
+    fn threads(&self) -> usize {
+        if self.o.threads == 0 {
+            rayon::current_num_threads()
+        } else {
+            self.o.threads
+        }
+    }
+}
+
+/// What table ensemble tells the notes.
+struct EnsembleRun {
+    /// Wall seconds and peak memory (KiB) of the ensemble.
+    secs: f64,
+    mem: Option<u64>,
+    /// SHD at 0.75, directed then undirected rule.
+    shd_at_075: Vec<usize>,
+}
+
+/// Table ensemble: GS+MWST from all 27 roots, thresholded.
+fn ensemble_table(c: &Ctx) -> Result<(Table, EnsembleRun)> {
+    let (o, rows, data) = (c.o, c.rows, &c.data);
     let t0 = Instant::now();
     let r = ensemble_run(
-        &data,
+        data,
         Algo::GsMwst(Default::default()),
         Roots::All,
         1,
@@ -76,7 +121,7 @@ pub fn run(o: &Options) -> Result<Report> {
     let mem = peak_memory_kib();
     let m = matrix_by_name(
         &r.matrix(data.names().to_vec(), Weighting::Uniform, Counting::Dag)?,
-        &names,
+        &c.names,
     )?;
     let mut ens = Table::new(
         "ensemble",
@@ -103,37 +148,48 @@ pub fn run(o: &Options) -> Result<Report> {
     for t in [0.5, 0.75, 0.9, auto] {
         for p in [Presence::Directed, Presence::Undirected] {
             let dag = threshold_with(&m, t, p)?;
-            let c = compare(&dag, &truth)?;
+            let cmp = compare(&dag, &c.truth)?;
             if t == 0.75 {
-                shd_at_075.push(c.shd);
+                shd_at_075.push(cmp.shd);
             }
             ens.push(vec![
                 Cell::Num(t, 3),
                 presence_name(p).into(),
                 r.plan.runs.len().into(),
-                c.shd.into(),
-                c.missing.into(),
-                c.extra.into(),
-                c.reversed.into(),
-                yes_no(c.exact),
-                yes_no(c.cpdag_shd == 0),
-                c.cpdag_shd.into(),
-                Cell::Num(bic_of(&dag)?, 1),
+                cmp.shd.into(),
+                cmp.missing.into(),
+                cmp.extra.into(),
+                cmp.reversed.into(),
+                yes_no(cmp.exact),
+                yes_no(cmp.cpdag_shd == 0),
+                cmp.cpdag_shd.into(),
+                Cell::Num(c.bic_of(&dag), 1),
                 Cell::Num(secs, 2),
                 mem.map_or(Cell::Missing, |k| Cell::Num(k as f64 / 1024.0, 1)),
             ]);
         }
     }
-    let threads = if o.threads == 0 {
-        rayon::current_num_threads()
-    } else {
-        o.threads
-    };
     ens.note(format!(
-        "The last two rows are the automatic (L1) threshold. `seconds` is the wall time of the 27 runs on {threads} thread(s) (load dependent); `peak MiB` is the process's VmHWM after the ensemble (including the data and the binary). BIC of the true DAG: {truth_bic:.1}."
+        "The last two rows are the automatic (L1) threshold. `seconds` is the wall time of the 27 runs on {} thread(s) (load dependent); `peak MiB` is the process's VmHWM after the ensemble (including the data and the binary). BIC of the true DAG: {:.1}.",
+        c.threads(),
+        c.truth_bic
     ));
+    Ok((
+        ens,
+        EnsembleRun {
+            secs,
+            mem,
+            shd_at_075,
+        },
+    ))
+}
 
-    // Every learner, each on a cold score cache of its own.
+/// One learner's result in table learners: (name, SHD, CPDAG SHD, BIC, seconds).
+type LearnerRow = (&'static str, usize, usize, f64, f64);
+
+/// Table learners: every learner, each on a cold score cache of its own.
+fn learners_table(c: &Ctx) -> Result<(Table, Vec<LearnerRow>)> {
+    let (o, rows, data, names, truth_bic) = (c.o, c.rows, &c.data, &c.names, c.truth_bic);
     let mut lt = Table::new(
         "learners",
         format!("INSURANCE, {rows} rows (columns shuffled): every learner (BIC), each on a cold score cache"),
@@ -152,12 +208,12 @@ pub fn run(o: &Options) -> Result<Report> {
         ],
     );
     let mut refusal = None;
-    let mut results: Vec<(&str, usize, usize, f64, f64)> = Vec::new();
+    let mut results: Vec<LearnerRow> = Vec::new();
     let mut roots = Vec::new();
     for (name, algo) in learners()? {
-        let scorer = Scorer::new(&data, ScoreKind::Bic);
-        let c = Constraints::default();
-        let mut ctx = LearnContext::new(&scorer, &c);
+        let scorer = Scorer::new(data, ScoreKind::Bic);
+        let cons = Constraints::default();
+        let mut ctx = LearnContext::new(&scorer, &cons);
         ctx.seed = o.seed;
         let t0 = Instant::now();
         match algo.learn(&ctx) {
@@ -170,9 +226,9 @@ pub fn run(o: &Options) -> Result<Report> {
                         roots.push(format!("{name} {}", data.names()[r0]));
                     }
                 }
-                let dag = dag_by_name(&res.dag, data.names(), &names)?;
-                let cmp = compare(&dag, &truth)?;
-                let bic = bic_of(&dag)?;
+                let dag = dag_by_name(&res.dag, data.names(), names)?;
+                let cmp = compare(&dag, &c.truth)?;
+                let bic = c.bic_of(&dag);
                 results.push((name, cmp.shd, cmp.cpdag_shd, bic, s));
                 lt.push(vec![
                     name.into(),
@@ -213,8 +269,12 @@ pub fn run(o: &Options) -> Result<Report> {
         "mwst, k2 and gs-mwst start from their default root, the first node of the seeded internal order (here: {}); k2 uses the MWST order. Times are wall seconds of one run on a cold score cache (load dependent).",
         if roots.is_empty() { "–".to_string() } else { roots.join(", ") }
     ));
+    Ok((lt, results))
+}
 
-    // Notes from this run.
+/// The notes, computed from this run.
+fn notes(c: &Ctx, e: &EnsembleRun, results: &[LearnerRow]) -> Vec<String> {
+    let (truth_bic, secs, threads) = (c.truth_bic, e.secs, c.threads());
     let above: Vec<String> = results
         .iter()
         .filter(|r| r.3 > truth_bic)
@@ -226,9 +286,9 @@ pub fn run(o: &Options) -> Result<Report> {
         .fold((usize::MAX, 0), |(a, b), r| (a.min(r.1), b.max(r.1)));
     let mut notes = vec![format!(
         "The thesis could not complete this ensemble (time and memory); here the 27 runs take {secs:.2} s on {threads} thread(s){}. The thresholded DAG at 0.75 has SHD {} (directed rule) and {} (undirected rule).",
-        mem.map_or(String::new(), |k| format!(", peak memory {:.0} MiB", k as f64 / 1024.0)),
-        shd_at_075.first().copied().unwrap_or(0),
-        shd_at_075.get(1).copied().unwrap_or(0),
+        e.mem.map_or(String::new(), |k| format!(", peak memory {:.0} MiB", k as f64 / 1024.0)),
+        e.shd_at_075.first().copied().unwrap_or(0),
+        e.shd_at_075.get(1).copied().unwrap_or(0),
     )];
     notes.push(format!(
         "Single learners: SHD {lo}–{hi}; closest CPDAG: {}. {}",
@@ -242,6 +302,16 @@ pub fn run(o: &Options) -> Result<Report> {
             )
         }
     ));
+    notes
+}
+
+/// Runs the experiment: one function per table of the report, in its order.
+pub fn run(o: &Options) -> Result<Report> {
+    let c = Ctx::new(o)?;
+    let (ens, e) = ensemble_table(&c)?;
+    let (lt, results) = learners_table(&c)?;
+    let notes = notes(&c, &e, &results);
+    let (truth, rows) = (&c.truth, c.rows);
     Ok(Report {
         name: "insurance".into(),
         title: "INSURANCE (thesis §3.2.1): the all-roots ensemble on 27 nodes".into(),

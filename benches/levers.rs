@@ -47,6 +47,14 @@
 //! `LEVERS_PARTS` picks the parts (digits, default `12345`). Each line gives wall and process
 //! CPU seconds; `uptime` is the caller's to record.
 
+// Benches may panic on a broken fixture, and `criterion_main!` writes an undocumented `main` (Cargo.toml [lints]).
+#![allow(
+    clippy::unwrap_used,
+    clippy::expect_used,
+    clippy::too_many_lines,
+    missing_docs
+)]
+
 use std::hint::black_box;
 use std::time::Instant;
 
@@ -289,12 +297,14 @@ fn second_round(data: &Dataset, rounds: usize) {
             ("hc", 1, Some(runs))
         };
         let spec = EnsembleSpec {
-            algo: Algo::from_name(algo).expect("learner"),
-            score: ScoreKind::Bic,
-            roots: Roots::Default,
-            restarts,
-            bootstrap,
-            subsets: Subsets::All,
+            runs: RunSettings {
+                algo: Algo::from_name(algo).expect("learner"),
+                score: ScoreKind::Bic,
+                roots: Roots::Default,
+                restarts,
+                bootstrap,
+                subsets: bnlab::ensemble::Subsets::All,
+            },
             constraints: Constraints::default(),
             seed: 1,
         };

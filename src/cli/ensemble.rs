@@ -239,7 +239,7 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
         let part_out = a
             .part_out
             .as_deref()
-            .expect("clap: --shard requires --part-out");
+            .ok_or_else(|| Error::bad_param("--shard requires --part-out"))?;
         let data_sha = compute::file_sha256(&a.data)?;
         let src = bnlab::shard::ShardSource {
             data: &data,

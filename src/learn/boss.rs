@@ -320,6 +320,7 @@ impl Tree {
     /// The trace of a prefix: from the root, the prefix variable whose addition scores
     /// highest is added (ties to the smallest index) while one improves the score, then the
     /// reached set is shrunk. The shrunk parents and their local score.
+    #[expect(clippy::expect_used, reason = "trace_node shrinks the node it returns")]
     fn trace(&mut self, sc: &Scorer, prefix: Prefix) -> (&[u32], f64) {
         let node = self.trace_node(sc, prefix);
         let (set, score) = self.nodes[node as usize]
@@ -365,6 +366,10 @@ impl Tree {
 
     /// The fixed-point score of tree node `node`'s shrunk set (a node [`Tree::trace_node`]
     /// returned).
+    #[expect(
+        clippy::expect_used,
+        reason = "a node trace_node returned is shrunk there"
+    )]
     fn shrunk_fx(&self, node: u32) -> i128 {
         fx(self.nodes[node as usize]
             .shrunk
@@ -543,6 +548,11 @@ impl Search<'_, '_> {
     /// Moves `x` to its best position in `order` if that improves the order's score by
     /// more than the epsilon; `cur` holds every node's trace score under `order` and is
     /// updated. Returns whether `x` moved.
+    #[expect(clippy::expect_used, reason = "callers pass a node of `order`")]
+    #[expect(
+        clippy::too_many_lines,
+        reason = "not split yet (issue 31 §8): the move's trace reuse and its scan share the order's traces"
+    )]
     fn move_node(&self, order: &mut Vec<usize>, cur: &mut Current, x: usize) -> bool {
         let j = order
             .iter()
@@ -796,7 +806,7 @@ pub fn learn(ctx: &LearnContext, p: &Checked<BossParams>) -> Result<LearnResult>
             best = Some(f);
         }
     }
-    let best = best.expect("at least one start");
+    let best = best.ok_or_else(|| Error::bad_param("boss: starts must be at least 1"))?;
     ctx.report(s.moves + s.deletions, best.score);
     Ok(LearnResult {
         dag: best.dag,

@@ -277,7 +277,7 @@ impl Part {
                 ));
             }
             let pairs = |v: &[usize], field: &str| -> Result<Vec<(usize, usize)>> {
-                if v.len() % 2 != 0 || v.iter().any(|&x| x >= n) {
+                if !v.len().is_multiple_of(2) || v.iter().any(|&x| x >= n) {
                     return Err(err(
                         ln,
                         field,

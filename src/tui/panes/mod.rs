@@ -336,7 +336,7 @@ pub fn bar(frac: f64, width: usize) -> String {
     };
     let eighths = (frac * width as f64 * 8.0).round() as usize;
     let mut s: String = "█".repeat(eighths / 8);
-    if eighths % 8 > 0 {
+    if !eighths.is_multiple_of(8) {
         s.push(PARTS[eighths % 8]);
     }
     s

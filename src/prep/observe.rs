@@ -395,7 +395,12 @@ fn parse_chunk(
         .read_byte_record(&mut rec)
         .map_err(|e| csv_error(file, offset, e))?
     {
-        let line = rec.position().map_or(0, |p| p.line() as usize) + offset;
+        // After a CRLF line the reader stops at its '\r', so the next record's position
+        // is the '\n', still counted on the line before: such a record is one line further.
+        let line = rec.position().map_or(0, |p| {
+            let crlf = chunk.get(p.byte() as usize) == Some(&b'\n');
+            p.line() as usize + usize::from(crlf)
+        }) + offset;
         if rec.len() != ncols {
             return Err(Error::csv(
                 Location::new(file, line),

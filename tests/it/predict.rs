@@ -404,3 +404,57 @@ fn nb_and_tan_on_the_cli_need_a_target() {
         assert_eq!(edges.len(), expect, "{v}");
     }
 }
+
+/// A CRLF file's rows keep their file lines: in the output's `line` column and in errors,
+/// as in the same file with LF line ends (issue 32 §3: they were one too low).
+#[test]
+fn crlf_rows_keep_their_file_lines() {
+    let dir = tempfile::tempdir().unwrap();
+    let sp = copy_session("grasp", dir.path());
+    let run = |csv: &Path, out: &str| {
+        bnlab()
+            .arg("predict")
+            .arg("--session")
+            .arg(&sp)
+            .arg("--data")
+            .arg(csv)
+            .arg("-o")
+            .arg(dir.path().join(out))
+            .output()
+            .unwrap()
+    };
+    let lf = dir.path().join("rows.csv");
+    test_rows_csv(&sp, &lf, |_, _, _| {});
+    let crlf = dir.path().join("rows_crlf.csv");
+    let text = std::fs::read_to_string(&lf).unwrap();
+    std::fs::write(&crlf, text.replace('\n', "\r\n")).unwrap();
+    assert!(run(&lf, "lf.csv").status.success());
+    let o = run(&crlf, "crlf.csv");
+    assert!(o.status.success(), "{}", stderr(&o));
+    let lines = |f: &str| -> Vec<String> {
+        std::fs::read_to_string(dir.path().join(f))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').next().unwrap().to_string())
+            .collect()
+    };
+    let (a, b) = (lines("lf.csv"), lines("crlf.csv"));
+    assert_eq!(
+        a.first().map(String::as_str),
+        Some("2"),
+        "the first row is on line 2"
+    );
+    assert_eq!(a, b);
+    // An error in the third row names line 4 in both.
+    let bad = dir.path().join("bad_crlf.csv");
+    let mut rows: Vec<String> = text.lines().map(str::to_string).collect();
+    let header: Vec<&str> = rows[0].split(',').collect();
+    let c = header.iter().position(|h| *h == "obcl").unwrap();
+    let mut cells: Vec<String> = rows[3].split(',').map(str::to_string).collect();
+    cells[c] = "teapot".into();
+    rows[3] = cells.join(",");
+    std::fs::write(&bad, rows.join("\r\n") + "\r\n").unwrap();
+    let e = stderr(&run(&bad, "bad.csv"));
+    assert!(e.contains("bad_crlf.csv:4:1: obcl:"), "{e}");
+}

@@ -1,8 +1,8 @@
-//! `bnlab score --data D.csv --network NET.bif [--score S]`
+//! `bnlab score --data D.csv --network NET.bif [--score S] [--missing error|drop]`
 
 use std::path::PathBuf;
 
-use bnlab::data::csv::read_discrete;
+use bnlab::data::Missing;
 use bnlab::network::bif;
 use bnlab::score::{ScoreKind, Scorer};
 use bnlab::Result;
@@ -21,13 +21,20 @@ pub struct ScoreArgs {
     /// bic | aic | k2 | bdeu[:ESS] | ll
     #[arg(long, default_value = "bic", value_parser = ScoreKind::parse)]
     pub score: ScoreKind,
+    /// Empty cells: `error` (naming the cell) or `drop` (listwise deletion: rows with an
+    /// empty cell are removed, and stderr says how many)
+    #[arg(long, default_value = "error", value_parser = Missing::parse)]
+    pub missing: Missing,
 }
 
 /// Runs `score`.
 pub fn run(a: &ScoreArgs, json: bool) -> Result<()> {
     let kind = a.score;
     let net = bif::read_bif(&a.network)?;
-    let data = read_discrete(&a.data, Some(&net))?.into_aligned(&net.names())?;
+    let data = a
+        .missing
+        .read_discrete(&a.data, Some(&net), |m| eprintln!("warning: {m}"))?
+        .into_aligned(&net.names())?;
     let scorer = Scorer::new(&data, kind);
     let nodes = scorer.node_scores(&net.dag);
     let total: f64 = nodes.iter().sum();

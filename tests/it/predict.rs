@@ -458,3 +458,59 @@ fn crlf_rows_keep_their_file_lines() {
     let e = stderr(&run(&bad, "bad.csv"));
     assert!(e.contains("bad_crlf.csv:4:1: obcl:"), "{e}");
 }
+
+/// `score --missing drop` (its error suggests the option): the score of the rows left,
+/// equal to the score of a file holding only those rows; without it, the error names the
+/// cell (issue 32 §3).
+#[test]
+fn score_takes_missing_drop() {
+    let dir = tempfile::tempdir().unwrap();
+    let bif = dir.path().join("ab.bif");
+    std::fs::write(
+        &bif,
+        "network n { }\nvariable a { type discrete [ 2 ] { x, y }; }\n\
+         variable b { type discrete [ 2 ] { 0, 1 }; }\nprobability ( a ) { table 0.5, 0.5; }\n\
+         probability ( b | a ) { (x) 0.5, 0.5; (y) 0.5, 0.5; }\n",
+    )
+    .unwrap();
+    let gaps = dir.path().join("gaps.csv");
+    std::fs::write(&gaps, "a,b\nx,1\ny,\nx,0\n,1\ny,0\nx,1\n").unwrap();
+    let kept = dir.path().join("kept.csv");
+    std::fs::write(&kept, "a,b\nx,1\nx,0\ny,0\nx,1\n").unwrap();
+    let score = |csv: &Path, extra: &[&str]| {
+        bnlab()
+            .args(["score", "--json", "--network"])
+            .arg(&bif)
+            .arg("--data")
+            .arg(csv)
+            .args(extra)
+            .output()
+            .unwrap()
+    };
+    let o = score(&gaps, &[]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("gaps.csv:5:1: a: empty cell") && stderr(&o).contains("--missing drop"),
+        "{}",
+        stderr(&o)
+    );
+    let o = score(&gaps, &["--missing", "drop"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("dropped 2 rows with missing cells"),
+        "{}",
+        stderr(&o)
+    );
+    let dropped: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let o = score(&kept, &[]);
+    let full: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(dropped["rows"], 4);
+    assert_eq!(dropped["total"], full["total"]);
+    // BIC by hand on the 4 rows: a = (x, x, y, x): 3 ln(3/4) + ln(1/4) - ln(4)/2; b | a=x is
+    // (1, 0, 1): 2 ln(2/3) + ln(1/3), b | a=y is (0): 0, minus 2 ln(4)/2.
+    let ln = f64::ln;
+    let hand =
+        3.0 * ln(0.75) + ln(0.25) - ln(4.0) / 2.0 + 2.0 * ln(2.0 / 3.0) + ln(1.0 / 3.0) - ln(4.0);
+    let got = dropped["total"].as_f64().unwrap();
+    assert!((got - hand).abs() < 1e-9, "{got} vs {hand}");
+}

@@ -514,3 +514,80 @@ fn score_takes_missing_drop() {
     let got = dropped["total"].as_f64().unwrap();
     assert!((got - hand).abs() < 1e-9, "{got} vs {hand}");
 }
+
+/// A cell of only spaces or tabs is an empty (missing) cell: in training data (an error
+/// naming it, or dropped with `--missing drop`) and in `predict` (the same posteriors as an
+/// empty cell) (issue 32 §3).
+#[test]
+fn whitespace_only_cells_are_missing() {
+    let dir = tempfile::tempdir().unwrap();
+    let csv = dir.path().join("ws.csv");
+    std::fs::write(&csv, "a,b\nx,1\ny,  \nx,0\ny,\t\nx,1\ny,0\n").unwrap();
+    let o = bnlab()
+        .args(["learn", "--algo", "hc", "--data"])
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("ws.csv:3:2: b: empty cell"),
+        "{}",
+        stderr(&o)
+    );
+    let o = bnlab()
+        .args(["learn", "--algo", "hc", "--missing", "drop", "--data"])
+        .arg(&csv)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("dropped 2 rows with missing cells"),
+        "{}",
+        stderr(&o)
+    );
+    // predict: spaces, a tab and an empty cell in the same column give the same posteriors.
+    let sp = copy_session("grasp", dir.path());
+    let rows = dir.path().join("rows.csv");
+    test_rows_csv(&sp, &rows, |r, header, cells| {
+        let c = header.iter().position(|h| h == "obcl").unwrap();
+        match r {
+            0 => cells[c] = String::new(),
+            1 => cells[c] = "   ".into(),
+            2 => cells[c] = "\t".into(),
+            _ => {}
+        }
+    });
+    let text = std::fs::read_to_string(&rows).unwrap();
+    let mut lines: Vec<String> = text.lines().take(4).map(str::to_string).collect();
+    // Rows 2 and 3 become copies of row 1 apart from their obcl cell.
+    let header: Vec<&str> = lines[0].split(',').collect();
+    let c = header.iter().position(|h| *h == "obcl").unwrap();
+    let first: Vec<String> = lines[1].split(',').map(str::to_string).collect();
+    for k in [2, 3] {
+        let mut cells = first.clone();
+        cells[c] = lines[k].split(',').nth(c).unwrap().to_string();
+        lines[k] = cells.join(",");
+    }
+    std::fs::write(&rows, lines.join("\n") + "\n").unwrap();
+    let out = dir.path().join("out.csv");
+    let o = bnlab()
+        .arg("predict")
+        .arg("--session")
+        .arg(&sp)
+        .arg("--data")
+        .arg(&rows)
+        .arg("-o")
+        .arg(&out)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", stderr(&o));
+    let got = std::fs::read_to_string(&out).unwrap();
+    let posts: Vec<Vec<String>> = got
+        .lines()
+        .skip(1)
+        .map(|l| l.split(',').skip(1).map(str::to_string).collect())
+        .collect();
+    assert_eq!(posts.len(), 3);
+    assert_eq!(posts[0], posts[1]);
+    assert_eq!(posts[0], posts[2]);
+}

@@ -688,8 +688,7 @@ impl Engine<'_, '_> {
         if self.options.cache != CacheMode::PerRun {
             for slot in &self.slots {
                 if let Some(l) = &*slot.live.lock().unwrap_or_else(|e| e.into_inner()) {
-                    cache
-                        .add(&Scorer::with_handle(&l.data, self.spec.runs.score, &l.cache).stats());
+                    cache.add(&l.cache.stats());
                 }
             }
         }
@@ -717,7 +716,7 @@ impl Drop for Release<'_, '_, '_> {
         let live = slot.live.lock().unwrap_or_else(|p| p.into_inner()).take();
         if let Some(l) = live {
             if e.options.cache != CacheMode::PerRun {
-                let st = Scorer::with_handle(&l.data, e.spec.runs.score, &l.cache).stats();
+                let st = l.cache.stats();
                 e.lazy_stats
                     .lock()
                     .unwrap_or_else(|p| p.into_inner())

@@ -614,13 +614,26 @@ impl<'a> Scorer<'a> {
 
     /// Hits and misses so far, and the cache's size now.
     pub fn stats(&self) -> CacheStats {
-        let sh = &*self.shared;
+        self.shared.stats()
+    }
+}
+
+impl CacheHandle {
+    /// The statistics of the cache ([`Scorer::stats`] of every scorer sharing it).
+    pub fn stats(&self) -> CacheStats {
+        self.0.stats()
+    }
+}
+
+impl Shared {
+    /// The counters and the tables' sizes.
+    fn stats(&self) -> CacheStats {
         let mut st = CacheStats {
-            hits: sh.hits.load(Ordering::Relaxed),
-            misses: sh.misses.load(Ordering::Relaxed),
+            hits: self.hits.load(Ordering::Relaxed),
+            misses: self.misses.load(Ordering::Relaxed),
             ..CacheStats::default()
         };
-        for shard in sh.shards.iter().flatten() {
+        for shard in self.shards.iter().flatten() {
             let g = lock(shard);
             st.entries += (g.packed.len() + g.long.len()) as u64;
             st.bytes += (g.packed.bytes() + g.long.bytes()) as u64;

@@ -314,22 +314,11 @@ fn second_round(data: &Dataset, rounds: usize) {
         for _ in 0..rounds.max(1) {
             for (k, on) in [false, true].into_iter().enumerate() {
                 set_lever(&lever, on);
-                let opts = RunOptions {
-                    threads: 2,
-                    cache: CacheMode::Shared,
-                };
-                let (cpu, t) = (cpu_seconds(), Instant::now());
-                let r = run_ensemble(data, &spec, &opts, None, None).expect("ensemble");
-                let (wall, cpu) = (t.elapsed().as_secs_f64(), cpu_seconds() - cpu);
+                let (wall, cpu, bits) = timed_ensemble(data, &spec);
                 cpu_sum[k] += cpu;
                 wall_sum[k] += wall;
-                let m = r
-                    .matrix(data.names().to_vec(), Weighting::Uniform, Counting::Dag)
-                    .expect("matrix");
-                let bits: Vec<u64> = m.share.iter().flatten().map(|x| x.to_bits()).collect();
                 eprintln!(
-                    "{plan}, {} runs, 2 threads, {lever} {}: {wall:.2} s wall, {cpu:.2} s CPU",
-                    r.finished(),
+                    "{plan}, {runs} runs, 2 threads, {lever} {}: {wall:.2} s wall, {cpu:.2} s CPU",
                     if on { "on" } else { "off" }
                 );
                 matrices.push(bits);
@@ -611,21 +600,7 @@ fn selections(data: &Dataset, cons: &Constraints, seeds: u64) {
 fn ensembles(data: &Dataset, rounds: usize) {
     let runs = env("LEVERS_RUNS", 40);
     for plan in ["hc", "gs-mwst"] {
-        let (roots, restarts) = if plan == "hc" {
-            (Roots::Default, runs)
-        } else {
-            let k = (runs / 5).clamp(1, data.n());
-            (Roots::List(data.names()[..k].to_vec()), 5)
-        };
-        let spec = EnsembleSpec {
-            runs: RunSettings {
-                roots,
-                restarts,
-                ..RunSettings::single(Algo::from_name(plan).expect("learner"), ScoreKind::Bic)
-            },
-            constraints: Constraints::default(),
-            seed: 1,
-        };
+        let spec = plan_spec(data, plan, runs);
         let mut cpu_sum = [0.0f64; 2];
         let mut wall_sum = [0.0f64; 2];
         let mut matrices = Vec::new();
@@ -637,22 +612,12 @@ fn ensembles(data: &Dataset, rounds: usize) {
                 } else {
                     Kernel::Lookup
                 });
-                let opts = RunOptions {
-                    threads: 2,
-                    cache: CacheMode::Shared,
-                };
-                let (cpu, t) = (cpu_seconds(), Instant::now());
-                let r = run_ensemble(data, &spec, &opts, None, None).expect("ensemble");
-                let (wall, cpu) = (t.elapsed().as_secs_f64(), cpu_seconds() - cpu);
+                let (wall, cpu, bits) = timed_ensemble(data, &spec);
                 cpu_sum[k] += cpu;
                 wall_sum[k] += wall;
-                let m = r
-                    .matrix(data.names().to_vec(), Weighting::Uniform, Counting::Dag)
-                    .expect("matrix");
-                let bits: Vec<u64> = m.share.iter().flatten().map(|x| x.to_bits()).collect();
                 eprintln!(
                     "ensemble {plan}, {} runs, 2 threads, levers {}: {wall:.2} s wall, {cpu:.2} s CPU",
-                    r.finished(),
+                    spec.plan(data.names()).expect("plan").runs.len(),
                     if on { "on" } else { "off" }
                 );
                 matrices.push(bits);

@@ -181,23 +181,26 @@ fn missing_cells_marginalise_and_all_missing_gives_the_prior() {
     assert_eq!(c.rows() as usize, p.posteriors.len() - 1);
 }
 
+/// Runs `predict` of session `sp` on `csv`, writing the predictions to `out`.
+fn predict(sp: &Path, csv: &Path, out: &Path, extra: &[&str]) -> std::process::Output {
+    bnlab()
+        .arg("predict")
+        .arg("--session")
+        .arg(sp)
+        .arg("--data")
+        .arg(csv)
+        .arg("-o")
+        .arg(out)
+        .args(extra)
+        .output()
+        .unwrap()
+}
+
 #[test]
 fn bad_new_rows_get_the_documented_rules() {
     let dir = tempfile::tempdir().unwrap();
     let sp = copy_session("grasp", dir.path());
-    let run = |csv: &Path, extra: &[&str]| {
-        bnlab()
-            .arg("predict")
-            .arg("--session")
-            .arg(&sp)
-            .arg("--data")
-            .arg(csv)
-            .arg("-o")
-            .arg(dir.path().join("out.csv"))
-            .args(extra)
-            .output()
-            .unwrap()
-    };
+    let run = |csv: &Path, extra: &[&str]| predict(&sp, csv, &dir.path().join("out.csv"), extra);
     // An unknown label: an error naming file, line, column and field ...
     let csv = dir.path().join("label.csv");
     test_rows_csv(&sp, &csv, |r, header, cells| {
@@ -411,18 +414,7 @@ fn nb_and_tan_on_the_cli_need_a_target() {
 fn crlf_rows_keep_their_file_lines() {
     let dir = tempfile::tempdir().unwrap();
     let sp = copy_session("grasp", dir.path());
-    let run = |csv: &Path, out: &str| {
-        bnlab()
-            .arg("predict")
-            .arg("--session")
-            .arg(&sp)
-            .arg("--data")
-            .arg(csv)
-            .arg("-o")
-            .arg(dir.path().join(out))
-            .output()
-            .unwrap()
-    };
+    let run = |csv: &Path, out: &str| predict(&sp, csv, &dir.path().join(out), &[]);
     let lf = dir.path().join("rows.csv");
     test_rows_csv(&sp, &lf, |_, _, _| {});
     let crlf = dir.path().join("rows_crlf.csv");
@@ -570,16 +562,7 @@ fn whitespace_only_cells_are_missing() {
     }
     std::fs::write(&rows, lines.join("\n") + "\n").unwrap();
     let out = dir.path().join("out.csv");
-    let o = bnlab()
-        .arg("predict")
-        .arg("--session")
-        .arg(&sp)
-        .arg("--data")
-        .arg(&rows)
-        .arg("-o")
-        .arg(&out)
-        .output()
-        .unwrap();
+    let o = predict(&sp, &rows, &out, &[]);
     assert!(o.status.success(), "{}", stderr(&o));
     let got = std::fs::read_to_string(&out).unwrap();
     let posts: Vec<Vec<String>> = got

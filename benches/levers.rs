@@ -44,6 +44,16 @@
 //!    member where AVX-512 counts, against 64; `all`: the four) off and on, alternated `LEVERS_ROUNDS` times, the
 //!    matrices compared. Not in the default parts.
 //!
+//! 7. **GES at scale** (issue 30 §2): cold GES runs (a fresh scorer each) on the scaling
+//!    bench's case, `alarm_like(LEVERS_GES_NODES, 1.5 n, 1)` (default 300 nodes),
+//!    `LEVERS_GES_ROWS` rows (default 50 000) sampled with seed 1, `ctx.seed` 1, 2 threads,
+//!    with the lever named by `LEVERS_GES_LEVER` off and on, alternated `LEVERS_ROUNDS`
+//!    times: `extension` (operators' PDAGs completed by the heap-driven
+//!    `ges::consistent_extension` against `cpdag::extend`'s scan), `grouped` (insertions scored
+//!    grouped by family, `ges::grouped_inserts`, against tail by tail with per-head columns)
+//!    or `ges` (both, the default); the DAG, BIC bits and local scores checked equal.
+//!    Not in the default parts.
+//!
 //! `LEVERS_PARTS` picks the parts (digits, default `12345`). Each line gives wall and process
 //! CPU seconds; `uptime` is the caller's to record.
 
@@ -202,6 +212,72 @@ fn main() {
     if parts.contains('6') {
         second_round(&data, rounds);
     }
+    if parts.contains('7') {
+        ges_at_scale(rounds);
+    }
+}
+
+/// Part 7's levers: `on` = the new path.
+fn set_ges_lever(name: &str, on: bool) {
+    match name {
+        "extension" => bnlab::learn::ges::set_fast_extension(on),
+        "grouped" => bnlab::learn::ges::set_grouped_inserts(on),
+        "ges" => {
+            set_ges_lever("extension", on);
+            set_ges_lever("grouped", on);
+        }
+        other => panic!("unknown GES lever {other}"),
+    }
+}
+
+/// Part 7: GES's levers on the scaling bench's case, cold runs off and on.
+fn ges_at_scale(rounds: usize) {
+    let n = env("LEVERS_GES_NODES", 300);
+    let rows = env("LEVERS_GES_ROWS", 50_000);
+    let lever = std::env::var("LEVERS_GES_LEVER").unwrap_or_else(|_| "ges".into());
+    let net = alarm_like(n, n * 3 / 2, 1);
+    let data = sample(&net, rows, 1).expect("sampling");
+    let cons = Constraints::default();
+    let mut seen = Vec::new();
+    let mut cpu_sum = [0.0f64; 2];
+    let mut wall_sum = [0.0f64; 2];
+    for _ in 0..rounds.max(1) {
+        for (k, on) in [false, true].into_iter().enumerate() {
+            set_ges_lever(&lever, on);
+            let scorer = Scorer::new(&data, ScoreKind::Bic);
+            let mut ctx = LearnContext::new(&scorer, &cons);
+            ctx.seed = 1;
+            let (cpu, t) = (cpu_seconds(), Instant::now());
+            let r = Algo::from_name("ges")
+                .expect("ges")
+                .learn(&ctx)
+                .expect("ges");
+            let (wall, cpu) = (t.elapsed().as_secs_f64(), cpu_seconds() - cpu);
+            cpu_sum[k] += cpu;
+            wall_sum[k] += wall;
+            let misses = scorer.stats().misses;
+            eprintln!(
+                "ges, {n} nodes, {rows} rows, cold, 2 threads, {lever} {}: {wall:.2} s wall, {cpu:.2} s CPU, {} arcs, BIC {:.1}, {misses} local scores",
+                if on { "on" } else { "off" },
+                r.dag.edge_count(),
+                r.score
+            );
+            seen.push((r.dag, r.score.to_bits(), misses));
+        }
+    }
+    set_ges_lever(&lever, true);
+    assert!(
+        seen.windows(2)
+            .all(|w| w[0].0 == w[1].0 && w[0].1 == w[1].1),
+        "ges: results differ"
+    );
+    let same_misses = seen.windows(2).all(|w| w[0].2 == w[1].2);
+    eprintln!(
+        "ges, {n} nodes, {lever} off / on: CPU {:.3}, wall {:.3} (same DAG and BIC bits; local scores {})",
+        cpu_sum[0] / cpu_sum[1],
+        wall_sum[0] / wall_sum[1],
+        if same_misses { "equal" } else { "differ" }
+    );
 }
 
 /// Part 6's levers: `on` = the new path.

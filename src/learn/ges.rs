@@ -63,6 +63,7 @@
 //! constraints did not orient, i.e. the edges whose direction the data cannot decide.
 
 use std::collections::HashMap;
+use std::sync::atomic::{AtomicBool, Ordering as AtomicOrdering};
 use std::sync::{Arc, Mutex, OnceLock};
 
 use crate::learn::checked::Checked;
@@ -77,6 +78,7 @@ use crate::learn::{Constraints, LearnContext, LearnResult};
 use crate::network::cpdag::{cpdag, extend, extend_relaxed, meek, Pdag};
 use crate::network::dag::Dag;
 use crate::score::bitsets::ColumnBits;
+use crate::score::row_ids::RowIds;
 use crate::score::Scorer;
 use crate::Result;
 
@@ -276,9 +278,83 @@ pub fn apply_raw(g: &Pdag, phase: Phase, x: usize, y: usize, set: &[usize]) -> P
 /// The CPDAG of the class an operator leads to, or `None` if the operator's PDAG has no
 /// consistent extension (an invalid operator).
 pub fn apply(g: &Pdag, phase: Phase, x: usize, y: usize, set: &[usize]) -> Option<Pdag> {
-    extend(&apply_raw(g, phase, x, y, set))
-        .ok()
-        .map(|d| cpdag(&d))
+    extension(&apply_raw(g, phase, x, y, set)).map(|d| cpdag(&d))
+}
+
+/// Whether GES completes PDAGs by [`consistent_extension`] (the default) or by
+/// [`extend`]: the same DAG either way (for benchmarks).
+static FAST_EXTENSION: AtomicBool = AtomicBool::new(true);
+
+/// Sets whether GES (and BES) complete PDAGs by [`consistent_extension`] (`true`, the
+/// default) or by [`extend`]; only speed changes (for benchmarks).
+#[doc(hidden)]
+pub fn set_fast_extension(on: bool) {
+    FAST_EXTENSION.store(on, AtomicOrdering::Relaxed);
+}
+
+/// [`extend`]'s DAG, by [`consistent_extension`] unless the lever is off.
+fn extension(pdag: &Pdag) -> Option<Dag> {
+    if FAST_EXTENSION.load(AtomicOrdering::Relaxed) {
+        consistent_extension(pdag)
+    } else {
+        extend(pdag).ok()
+    }
+}
+
+/// Dor & Tarsi's sink condition, as [`extend`] tests it: no arc out of `x`, and every
+/// undirected neighbour of `x` adjacent to every other node adjacent to `x`.
+fn is_sink(g: &Pdag, x: usize) -> bool {
+    g.children(x).is_empty()
+        && g.neighbors(x).iter().all(|&y| {
+            g.parents(x)
+                .iter()
+                .chain(g.neighbors(x))
+                .all(|&z| z == y || g.adjacent(y, z))
+        })
+}
+
+/// The DAG [`extend`] gives for `pdag` (`None` where it fails), with the same elimination
+/// order (always the smallest remaining node meeting the sink condition), without its scan
+/// of every node per elimination: a node's condition depends only on its own edges and the
+/// adjacencies among its adjacent nodes, so it changes only when an adjacent node is
+/// eliminated; the conditions are kept per node, updated for the eliminated node's
+/// adjacent nodes, and the smallest qualifying node comes from a heap. At 1 000 nodes
+/// [`extend`]'s quadratic scan dominated GES's operator checks (benches/README.md).
+pub fn consistent_extension(pdag: &Pdag) -> Option<Dag> {
+    use std::cmp::Reverse;
+    use std::collections::BinaryHeap;
+    let n = pdag.n();
+    let mut g = pdag.clone();
+    let mut ok: Vec<bool> = (0..n).map(|x| is_sink(&g, x)).collect();
+    let mut ready: BinaryHeap<Reverse<usize>> = (0..n).filter(|&x| ok[x]).map(Reverse).collect();
+    let mut alive = vec![true; n];
+    let mut arcs = Vec::with_capacity(pdag.edge_count());
+    let mut adj = Vec::new();
+    for _ in 0..n {
+        let x = loop {
+            let Reverse(x) = ready.pop()?;
+            if alive[x] && ok[x] {
+                break x;
+            }
+        };
+        alive[x] = false;
+        adj.clear();
+        adj.extend_from_slice(g.parents(x));
+        adj.extend_from_slice(g.neighbors(x));
+        adj.sort_unstable();
+        for &y in &adj {
+            arcs.push((y, x));
+            g.remove(x, y);
+        }
+        for &y in &adj {
+            let now = is_sink(&g, y);
+            if now && !ok[y] {
+                ready.push(Reverse(y));
+            }
+            ok[y] = now;
+        }
+    }
+    Dag::from_edges(n, &arcs).ok()
 }
 
 /// The improving insertions with head `y` and tail among `xs`, sorted best first.
@@ -334,6 +410,39 @@ impl HeadColumns {
     }
 }
 
+/// Calls `f(T, P)` for every admissible `Insert(x, y, T)` of the class `g` (`T` a clique of
+/// `y`'s undirected neighbours not adjacent to `x`, in [`for_cliques`] order), with `P` =
+/// `y`'s parents ∪ `NA` ∪ `T` (sorted): the family `y | P ∪ {x}` scores the operator
+/// against `y | P`. Nothing is scored here.
+fn insert_sets(
+    g: &Pdag,
+    cons: &Constraints,
+    y: usize,
+    x: usize,
+    f: &mut dyn FnMut(&[usize], Vec<usize>),
+) {
+    if x == y || g.adjacent(x, y) || (cons.is_forbidden(x, y) && cons.is_forbidden(y, x)) {
+        return;
+    }
+    let na = na_yx(g, y, x);
+    if !is_clique(g, &na) {
+        return;
+    }
+    let base = union(g.parents(y), &na);
+    let max_t = match cons.max_parents {
+        Some(m) if base.len() + 1 > m => return,
+        Some(m) => m - base.len() - 1,
+        None => usize::MAX,
+    };
+    let t0: Vec<usize> = g
+        .neighbors(y)
+        .iter()
+        .copied()
+        .filter(|&z| !g.adjacent(z, x) && na.iter().all(|&a| g.adjacent(a, z)))
+        .collect();
+    for_cliques(g, &t0, max_t, &mut |t| f(t, union(&base, t)));
+}
+
 /// The insertions `x -> y` scoring more than `min`; `cols`, when given, holds the head's
 /// shared columns.
 fn insert_ops_above(
@@ -346,27 +455,7 @@ fn insert_ops_above(
     cols: Option<&HeadColumns>,
 ) -> Vec<Op> {
     let mut out = Vec::new();
-    if x == y || g.adjacent(x, y) || (cons.is_forbidden(x, y) && cons.is_forbidden(y, x)) {
-        return out;
-    }
-    let na = na_yx(g, y, x);
-    if !is_clique(g, &na) {
-        return out;
-    }
-    let base = union(g.parents(y), &na);
-    let max_t = match cons.max_parents {
-        Some(m) if base.len() + 1 > m => return out,
-        Some(m) => m - base.len() - 1,
-        None => usize::MAX,
-    };
-    let t0: Vec<usize> = g
-        .neighbors(y)
-        .iter()
-        .copied()
-        .filter(|&z| !g.adjacent(z, x) && na.iter().all(|&a| g.adjacent(a, z)))
-        .collect();
-    for_cliques(g, &t0, max_t, &mut |t| {
-        let p = union(&base, t);
+    insert_sets(g, cons, y, x, &mut |t, p| {
         let mut px = p.clone();
         px.push(x);
         let with_x = match cols.and_then(|c| c.get(sc, y, &p)) {
@@ -383,6 +472,133 @@ fn insert_ops_above(
             });
         }
     });
+    out
+}
+
+/// Whether the forward phase scores its insertions grouped by family ([`grouped_inserts`],
+/// the default) or tail by tail with per-head columns of at most [`MAX_COLUMN_CELLS`]
+/// cells; the same operators either way (for benchmarks).
+static GROUPED_INSERTS: AtomicBool = AtomicBool::new(true);
+
+/// Sets whether GES scores its insertions grouped by family (`true`, the default) or tail
+/// by tail; only speed changes (for benchmarks).
+#[doc(hidden)]
+pub fn set_grouped_inserts(on: bool) {
+    GROUPED_INSERTS.store(on, AtomicOrdering::Relaxed);
+}
+
+/// Candidates of one family counted together ([`Scorer::local_adding_many`]).
+const INSERT_BATCH: usize = 32;
+
+/// Most cells (configurations × child states) of `y | P` counted from its cells as row
+/// bitsets (the most a [`ColumnBits`] holds); wider families are counted from their
+/// per-row cell numbers ([`Scorer::local_adding_rows`]).
+const GROUP_COLUMN_CELLS: usize = 512;
+
+/// Most parents of a family that [`Scorer::local_adding_many`] counts in one pass (its
+/// packed cache key holds seven).
+const GROUP_COLUMN_PARENTS: usize = 7;
+
+/// The improving insertions of the heads `heads` (each into every one of its tails), as
+/// [`insert_ops`] gives them but scored grouped: every admissible `(x, T)` is listed first
+/// (in parallel over the pairs), then grouped by the family `y | P` it adds `x` to; each
+/// group scores `y | P` once, and its tails in batches that share `P`'s cells as row bitsets
+/// ([`Scorer::local_adding_many`]: one pass over the cells per batch) or, for families too
+/// wide for those, `P`'s per-row cell numbers ([`Scorer::local_adding_rows`]: one pass over
+/// two columns per tail instead of one over every member's). The scores have the same bits
+/// as tail by tail, so the lists are the same. Returns the lists unsorted.
+fn grouped_inserts(
+    g: &Pdag,
+    sc: &Scorer,
+    cons: &Constraints,
+    heads: &[usize],
+    tails: &[Vec<usize>],
+) -> Vec<Vec<Op>> {
+    let pairs: Vec<(usize, usize)> = heads
+        .iter()
+        .enumerate()
+        .flat_map(|(i, &y)| tails[y].iter().map(move |&x| (i, x)))
+        .collect();
+    type Sets = Vec<(Vec<usize>, Vec<usize>)>;
+    let sets: Vec<Sets> = pairs
+        .par_iter()
+        .map(|&(i, x)| {
+            let mut v = Vec::new();
+            insert_sets(g, cons, heads[i], x, &mut |t, p| v.push((t.to_vec(), p)));
+            v
+        })
+        .collect();
+    // Groups in order of first appearance (a map finds them; nothing iterates it).
+    struct Group {
+        head: usize,
+        p: Vec<usize>,
+        members: Vec<(usize, Vec<usize>)>,
+    }
+    let mut groups: Vec<Group> = Vec::new();
+    let mut index: HashMap<(usize, Vec<usize>), usize> = HashMap::new();
+    for (&(i, x), list) in pairs.iter().zip(sets) {
+        for (t, p) in list {
+            let k = *index.entry((i, p.clone())).or_insert_with(|| {
+                groups.push(Group {
+                    head: i,
+                    p,
+                    members: Vec::new(),
+                });
+                groups.len() - 1
+            });
+            groups[k].members.push((x, t));
+        }
+    }
+    let data = sc.data();
+    let scored: Vec<Vec<Op>> = groups
+        .par_iter()
+        .map(|grp| {
+            let y = heads[grp.head];
+            let p = &grp.p;
+            let base = sc.local(y, p);
+            let cells = p.iter().fold(data.cardinality(y), |c, &v| {
+                c.saturating_mul(data.cardinality(v))
+            });
+            let by_cells = cells <= GROUP_COLUMN_CELLS && p.len() < GROUP_COLUMN_PARENTS;
+            let col: OnceLock<Option<ColumnBits>> = OnceLock::new();
+            let ids: OnceLock<Option<RowIds>> = OnceLock::new();
+            grp.members
+                .par_chunks(INSERT_BATCH)
+                .flat_map_iter(|chunk| {
+                    let mut with_x = vec![0.0; chunk.len()];
+                    if by_cells {
+                        let adds: Vec<(usize, usize)> =
+                            chunk.iter().map(|&(x, _)| (x, p.len())).collect();
+                        sc.local_adding_many(y, p, &adds, &col, &mut with_x);
+                    } else {
+                        let mut px = p.clone();
+                        for (w, &(x, _)) in with_x.iter_mut().zip(chunk) {
+                            px.truncate(p.len());
+                            px.push(x);
+                            *w = sc.local_adding_rows(y, &px, &ids);
+                        }
+                    }
+                    chunk
+                        .iter()
+                        .zip(with_x)
+                        .filter_map(|((x, t), w)| {
+                            let delta = w - base;
+                            (delta > 0.0).then(|| Op {
+                                delta,
+                                x: *x,
+                                y,
+                                set: t.clone(),
+                            })
+                        })
+                        .collect::<Vec<_>>()
+                })
+                .collect()
+        })
+        .collect();
+    let mut out: Vec<Vec<Op>> = vec![Vec::new(); heads.len()];
+    for (grp, ops) in groups.iter().zip(scored) {
+        out[grp.head].extend(ops);
+    }
     out
 }
 
@@ -469,6 +685,13 @@ impl Search<'_, '_> {
         let sc = self.ctx.scorer;
         let cons = self.ctx.constraints;
         let g = &self.g;
+        if phase == Phase::Forward && GROUPED_INSERTS.load(AtomicOrdering::Relaxed) {
+            let mut out = grouped_inserts(g, sc, cons, heads, &self.tails);
+            for list in &mut out {
+                list.sort_by(op_order);
+            }
+            return out;
+        }
         let pairs: Vec<(usize, usize)> = heads
             .iter()
             .flat_map(|&y| {
@@ -725,7 +948,7 @@ pub fn constrained_extension(c: &Pdag, cons: &Constraints) -> Option<(Dag, Pdag)
         }
     }
     meek(&mut g);
-    let d = extend(&g).ok()?;
+    let d = extension(&g)?;
     (cons.satisfied_by(&d) && &cpdag(&d) == c).then_some((d, g))
 }
 
@@ -955,6 +1178,65 @@ mod tests {
             }
         }
         d
+    }
+
+    /// The heap-driven extension gives exactly [`extend`]'s DAG, or fails where it fails:
+    /// on CPDAGs of random DAGs, on the raw PDAGs of every insertion and deletion they
+    /// admit (valid or not), and on random mixed graphs (mostly without an extension).
+    #[test]
+    fn consistent_extension_equals_extend() {
+        let mut rng = rng_from_seed(41);
+        let (mut same, mut failed) = (0, 0);
+        let mut check = |p: &Pdag| {
+            let a = extend(p).ok();
+            let b = consistent_extension(p);
+            assert_eq!(a, b, "extensions differ on {p:?}");
+            same += 1;
+            failed += usize::from(a.is_none());
+        };
+        for round in 0..60 {
+            let n = 3 + round % 9;
+            let d = random_dag(n, n + round % 7, &mut rng);
+            let c = cpdag(&d);
+            check(&c);
+            for x in 0..n {
+                for y in 0..n {
+                    if x == y {
+                        continue;
+                    }
+                    if !c.adjacent(x, y) {
+                        let t: Vec<usize> = c
+                            .neighbors(y)
+                            .iter()
+                            .copied()
+                            .filter(|&z| !c.adjacent(z, x))
+                            .collect();
+                        check(&apply_raw(&c, Phase::Forward, x, y, &[]));
+                        check(&apply_raw(&c, Phase::Forward, x, y, &t));
+                    } else if c.is_directed(x, y) || c.is_undirected(x, y) {
+                        let h = na_yx(&c, y, x);
+                        check(&apply_raw(&c, Phase::Backward, x, y, &[]));
+                        check(&apply_raw(&c, Phase::Backward, x, y, &h));
+                    }
+                }
+            }
+            let mut p = Pdag::new(n);
+            for _ in 0..2 * n {
+                let (a, b) = (rng.random_range(0..n), rng.random_range(0..n));
+                if a != b && !p.adjacent(a, b) {
+                    let _ = if rng.random_bool(0.5) {
+                        p.add_directed(a, b)
+                    } else {
+                        p.add_undirected(a, b)
+                    };
+                }
+            }
+            check(&p);
+        }
+        assert!(
+            same > 1000 && failed > 50,
+            "{same} graphs, {failed} without extension"
+        );
     }
 
     /// All DAGs of the class of the CPDAG `c`, by brute force over the orientations of its

@@ -20,6 +20,7 @@ use crate::score::generations::{Generations, Keyed};
 use crate::score::local::{local_score, ScoreKind};
 use crate::score::mixed::{gaussian_kind, mixed_local_score_cached, touches_gaussian};
 use crate::score::moments::MomentCache;
+use crate::score::row_ids::RowIds;
 use crate::score::sum::order_free_sum;
 
 const SHARDS: usize = 32;
@@ -30,6 +31,8 @@ thread_local! {
     /// The tables and flags of [`RowBits::count_adding_many`], reused per thread.
     static BATCH_SCRATCH: std::cell::RefCell<(Vec<FamilyCounts>, Vec<bool>)> =
         Default::default();
+    /// The counts and table of [`RowIds::count_adding`], reused per thread.
+    static ROW_SCRATCH: std::cell::RefCell<(Vec<u32>, FamilyCounts)> = Default::default();
 }
 
 /// Whether [`Scorer::local_adding_many`] counts its misses in one pass over the column
@@ -379,6 +382,43 @@ impl<'a> Scorer<'a> {
                 let v = BIT_SCRATCH.with(|cell| {
                     let (_, out) = &mut *cell.borrow_mut();
                     bits.count_adding(col, i, pos, out)
+                        .then(|| local_score(self.kind, out, self.data.rows() as f64))
+                });
+                if let Some(v) = v {
+                    self.shared.computed.fetch_add(1, Ordering::Relaxed);
+                    return v;
+                }
+            }
+            self.compute(child, parents)
+        })
+    }
+
+    /// [`Scorer::local`] of `child | parents`, whose last parent is a candidate added to the
+    /// family of the others: on a miss it is counted from that family's per-row cell
+    /// numbers ([`RowIds`], built once into `ids` by the first miss and shared by every
+    /// candidate), one pass over those numbers and the candidate's codes, for families too
+    /// wide for row bitsets; else (soft or Gaussian data, tables wider than dense ones) as
+    /// `local` counts. Same dense table as `local`'s, so the same bits.
+    pub fn local_adding_rows(
+        &self,
+        child: usize,
+        parents: &[usize],
+        ids: &OnceLock<Option<RowIds>>,
+    ) -> f64 {
+        self.local_with(child, parents, || {
+            let Some((&x, rest)) = parents.split_last() else {
+                return self.compute(child, parents);
+            };
+            if self.gaussian && touches_gaussian(self.data, child, parents) {
+                return self.compute(child, parents);
+            }
+            let ids = ids
+                .get_or_init(|| RowIds::new(self.data, child, rest))
+                .as_ref();
+            if let Some(ids) = ids {
+                let v = ROW_SCRATCH.with(|cell| {
+                    let (counts, out) = &mut *cell.borrow_mut();
+                    ids.count_adding(self.data, x, counts, out)
                         .then(|| local_score(self.kind, out, self.data.rows() as f64))
                 });
                 if let Some(v) = v {

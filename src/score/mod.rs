@@ -8,6 +8,7 @@ pub mod generations;
 pub mod local;
 pub mod mixed;
 pub mod moments;
+pub mod row_ids;
 pub mod sum;
 
 pub use cache::{default_cache_bytes, CacheStats, Scorer, CACHE_BYTES_ENV};

@@ -344,3 +344,49 @@ fn ges_algo_round_trips_through_ron() {
     );
     assert!(bnlab::learn::learner_names().contains(&"ges"));
 }
+
+/// Issue 30 §2's GES levers change no result: with the heap-driven extension and the
+/// grouped insertions (row bitsets of `y | P` up to 512 cells, per-row cell numbers beyond)
+/// on and off, on 1 and 2 threads, the same DAG, CPDAG and score bits; on one thread also
+/// the same number of local scores computed. INSURANCE at 3 000 rows has families of
+/// several hundred to thousands of cells, so every counting path is taken.
+#[test]
+fn ges_levers_change_no_result() {
+    let net = read_bif(network_path("insurance")).unwrap();
+    let data = sample(&net, 3_000, 13).unwrap();
+    let mut results = Vec::new();
+    for threads in [1, 2] {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap();
+        for (fast, grouped) in [(false, false), (true, false), (false, true), (true, true)] {
+            ges::set_fast_extension(fast);
+            ges::set_grouped_inserts(grouped);
+            let (r, misses) = pool.install(|| {
+                let scorer = Scorer::new(&data, ScoreKind::Bic);
+                let cons = Constraints::default();
+                let ctx = LearnContext::new(&scorer, &cons);
+                let r = Algo::Ges(GesParams::default()).learn(&ctx).unwrap();
+                (r, scorer.stats().misses)
+            });
+            results.push((
+                threads,
+                (r.dag.edges(), r.undirected.clone(), r.score.to_bits()),
+                misses,
+            ));
+        }
+    }
+    ges::set_fast_extension(true);
+    ges::set_grouped_inserts(true);
+    assert!(
+        results.windows(2).all(|w| w[0].1 == w[1].1),
+        "results differ"
+    );
+    let one: Vec<u64> = results.iter().filter(|r| r.0 == 1).map(|r| r.2).collect();
+    assert!(
+        one.windows(2).all(|w| w[0] == w[1]),
+        "misses differ: {one:?}"
+    );
+    assert!(results[0].1 .0.len() > 30);
+}

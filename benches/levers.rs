@@ -54,6 +54,14 @@
 //!    or `ges` (both, the default); the DAG, BIC bits and local scores checked equal.
 //!    Not in the default parts.
 //!
+//! 8. **Hill climbing's addition bounds** (issue 30 §1, lever 5): cold hc runs on the
+//!    scaling bench's case at `LEVERS_HC_NODES` nodes (default 200; `LEVERS_GES_ROWS` rows,
+//!    seeds as part 7), 2 threads, with the column bounds of `Engine::best_move` over the
+//!    additions from non-adjacent nodes only (`hill_climb::set_addition_bounds`) and over
+//!    every usable entry, alternated `LEVERS_ROUNDS` times; then warm runs (the cache
+//!    already holding every family, so the move selection is most of the time); the DAG,
+//!    BIC bits and local scores checked equal. Not in the default parts.
+//!
 //! `LEVERS_PARTS` picks the parts (digits, default `12345`). Each line gives wall and process
 //! CPU seconds; `uptime` is the caller's to record.
 
@@ -214,6 +222,68 @@ fn main() {
     }
     if parts.contains('7') {
         ges_at_scale(rounds);
+    }
+    if parts.contains('8') {
+        hc_addition_bounds(rounds);
+    }
+}
+
+/// Part 8: hill climbing with the addition bounds off and on, cold then warm.
+fn hc_addition_bounds(rounds: usize) {
+    let n = env("LEVERS_HC_NODES", 200);
+    let rows = env("LEVERS_GES_ROWS", 50_000);
+    let net = alarm_like(n, n * 3 / 2, 1);
+    let data = sample(&net, rows, 1).expect("sampling");
+    let cons = Constraints::default();
+    let warm = Scorer::new(&data, ScoreKind::Bic);
+    for cold in [true, false] {
+        if !cold {
+            // Fill the shared cache with every family the runs score.
+            let mut ctx = LearnContext::new(&warm, &cons);
+            ctx.seed = 1;
+            Algo::from_name("hc").expect("hc").learn(&ctx).expect("hc");
+        }
+        let mut seen = Vec::new();
+        let mut cpu_sum = [0.0f64; 2];
+        let mut wall_sum = [0.0f64; 2];
+        for _ in 0..rounds.max(1) {
+            for (k, on) in [false, true].into_iter().enumerate() {
+                bnlab::learn::hill_climb::set_addition_bounds(on);
+                let fresh;
+                let scorer = if cold {
+                    fresh = Scorer::new(&data, ScoreKind::Bic);
+                    &fresh
+                } else {
+                    &warm
+                };
+                let before = scorer.stats().misses;
+                let mut ctx = LearnContext::new(scorer, &cons);
+                ctx.seed = 1;
+                let (cpu, t) = (cpu_seconds(), Instant::now());
+                let r = Algo::from_name("hc").expect("hc").learn(&ctx).expect("hc");
+                let (wall, cpu) = (t.elapsed().as_secs_f64(), cpu_seconds() - cpu);
+                let misses = scorer.stats().misses - before;
+                cpu_sum[k] += cpu;
+                wall_sum[k] += wall;
+                eprintln!(
+                    "hc, {n} nodes, {rows} rows, {}, 2 threads, addition bounds {}: {wall:.2} s wall, {cpu:.2} s CPU, {} arcs, BIC {:.1}, {misses} local scores",
+                    if cold { "cold" } else { "warm" },
+                    if on { "on" } else { "off" },
+                    r.dag.edge_count(),
+                    r.score
+                );
+                seen.push((r.dag, r.score.to_bits(), if cold { misses } else { 0 }));
+            }
+        }
+        bnlab::learn::hill_climb::set_addition_bounds(true);
+        assert!(seen.windows(2).all(|w| w[0] == w[1]), "hc: results differ");
+        eprintln!(
+            "hc, {n} nodes, {}, addition bounds off / on: CPU {:.3}, wall {:.3} (same DAG, BIC bits{})",
+            if cold { "cold" } else { "warm" },
+            cpu_sum[0] / cpu_sum[1],
+            wall_sum[0] / wall_sum[1],
+            if cold { ", local scores" } else { "" }
+        );
     }
 }
 

@@ -278,7 +278,13 @@ pub fn apply_raw(g: &Pdag, phase: Phase, x: usize, y: usize, set: &[usize]) -> P
 /// The CPDAG of the class an operator leads to, or `None` if the operator's PDAG has no
 /// consistent extension (an invalid operator).
 pub fn apply(g: &Pdag, phase: Phase, x: usize, y: usize, set: &[usize]) -> Option<Pdag> {
-    extension(&apply_raw(g, phase, x, y, set)).map(|d| cpdag(&d))
+    let raw = apply_raw(g, phase, x, y, set);
+    if FAST_EXTENSION.load(AtomicOrdering::Relaxed) {
+        extension_of(raw)
+    } else {
+        extend(&raw).ok()
+    }
+    .map(|d| cpdag(&d))
 }
 
 /// Whether GES completes PDAGs by [`consistent_extension`] (the default) or by
@@ -321,14 +327,18 @@ fn is_sink(g: &Pdag, x: usize) -> bool {
 /// adjacent nodes, and the smallest qualifying node comes from a heap. At 1 000 nodes
 /// [`extend`]'s quadratic scan dominated GES's operator checks (benches/README.md).
 pub fn consistent_extension(pdag: &Pdag) -> Option<Dag> {
+    extension_of(pdag.clone())
+}
+
+/// [`consistent_extension`] of a PDAG it may take apart.
+fn extension_of(mut g: Pdag) -> Option<Dag> {
     use std::cmp::Reverse;
     use std::collections::BinaryHeap;
-    let n = pdag.n();
-    let mut g = pdag.clone();
+    let n = g.n();
     let mut ok: Vec<bool> = (0..n).map(|x| is_sink(&g, x)).collect();
     let mut ready: BinaryHeap<Reverse<usize>> = (0..n).filter(|&x| ok[x]).map(Reverse).collect();
     let mut alive = vec![true; n];
-    let mut arcs = Vec::with_capacity(pdag.edge_count());
+    let mut arcs = Vec::with_capacity(g.edge_count());
     let mut adj = Vec::new();
     for _ in 0..n {
         let x = loop {
@@ -486,6 +496,9 @@ static GROUPED_INSERTS: AtomicBool = AtomicBool::new(true);
 pub fn set_grouped_inserts(on: bool) {
     GROUPED_INSERTS.store(on, AtomicOrdering::Relaxed);
 }
+
+/// Heads whose insertions [`grouped_inserts`] lists and scores at once.
+const GROUPED_HEADS: usize = 64;
 
 /// Candidates of one family counted together ([`Scorer::local_adding_many`]).
 const INSERT_BATCH: usize = 32;
@@ -686,7 +699,12 @@ impl Search<'_, '_> {
         let cons = self.ctx.constraints;
         let g = &self.g;
         if phase == Phase::Forward && GROUPED_INSERTS.load(AtomicOrdering::Relaxed) {
-            let mut out = grouped_inserts(g, sc, cons, heads, &self.tails);
+            // A block of heads at a time: the listed operators of all heads at once (a
+            // million pairs at the start on 1 000 nodes) took hundreds of MB.
+            let mut out = Vec::with_capacity(heads.len());
+            for block in heads.chunks(GROUPED_HEADS) {
+                out.extend(grouped_inserts(g, sc, cons, block, &self.tails));
+            }
             for list in &mut out {
                 list.sort_by(op_order);
             }

@@ -555,6 +555,19 @@ pub fn set_move_pruning(on: bool) {
     MOVE_PRUNING.store(on, std::sync::atomic::Ordering::Relaxed);
 }
 
+/// Whether the column bounds of [`Engine::best_move`] leave out the entries of nodes
+/// adjacent to the column's child (issue 30 §1, lever 5: the best addition per node); the
+/// same moves either way, only speed changes.
+static ADDITION_BOUNDS: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
+
+/// Sets whether hill climbing's column bounds cover only the additions from non-adjacent
+/// nodes (`true`, the default) or every usable entry; the same moves either way (for
+/// benchmarks).
+#[doc(hidden)]
+pub fn set_addition_bounds(on: bool) {
+    ADDITION_BOUNDS.store(on, std::sync::atomic::Ordering::Relaxed);
+}
+
 fn zobrist(n: usize) -> Vec<u64> {
     let mut rng = rng_from_seed(0x5eed_7ab0);
     (0..n * n).map(|_| rng.random()).collect()
@@ -627,6 +640,9 @@ struct Engine<'c, 'a> {
     bound_local: Vec<f64>,
     /// Columns whose entries changed since their bound was computed.
     bound_dirty: Vec<bool>,
+    /// The adjacent nodes of `j` (sorted) when `bound[j]` was computed with
+    /// [`set_addition_bounds`] on.
+    bound_adj: Vec<Vec<usize>>,
 }
 
 impl<'c, 'a> Engine<'c, 'a> {
@@ -670,6 +686,7 @@ impl<'c, 'a> Engine<'c, 'a> {
             bound: vec![f64::NEG_INFINITY; n],
             bound_local: vec![f64::NAN; n],
             bound_dirty: vec![true; n],
+            bound_adj: vec![Vec::new(); n],
         };
         e.build_reach();
         for j in 0..n {
@@ -1044,23 +1061,54 @@ impl<'c, 'a> Engine<'c, 'a> {
     }
 
     /// Recomputes the bounds of the columns that changed (see [`Engine::bound`]).
+    ///
+    /// With [`set_addition_bounds`] on (the default), `bound[j]` is the best delta of the
+    /// additions into `j` from nodes not adjacent to `j` only: the scan reaches a parent's
+    /// entry through that parent's children (a deletion, never skipped) and never takes a
+    /// child's entry as an addition (it would close a cycle), so those entries need no
+    /// bound. Without them, the entry of re-adding a reversed arc (`i -> j` for a child
+    /// `i` of `j`, kept as the second half of a reversal) held the bound of `j` near the
+    /// gain of its best arc, and kept `j` in every row's scan. The bound then also depends
+    /// on `j`'s adjacent nodes, so it is recomputed when they change.
     fn refresh_bounds(&mut self) {
         let n = self.n;
+        let tight = ADDITION_BOUNDS.load(std::sync::atomic::Ordering::Relaxed);
+        let mut adj: Vec<usize> = Vec::new();
         for j in 0..n {
             let lj = self.local[j];
-            if !self.bound_dirty[j] && self.bound_local[j].to_bits() == lj.to_bits() {
+            if tight {
+                adj.clear();
+                adj.extend_from_slice(self.dag.parents(j));
+                adj.extend_from_slice(self.dag.children(j));
+                adj.sort_unstable();
+            }
+            if !self.bound_dirty[j]
+                && self.bound_local[j].to_bits() == lj.to_bits()
+                && (!tight || self.bound_adj[j] == adj)
+            {
                 continue;
             }
             let mut b = f64::NEG_INFINITY;
             for i in 0..n {
                 let t = self.toggle[i * n + j];
-                if t != f64::NEG_INFINITY && !self.pending[i * n + j] && t - lj > b {
+                if t != f64::NEG_INFINITY
+                    && !self.pending[i * n + j]
+                    && t - lj > b
+                    && !(tight && adj.binary_search(&i).is_ok())
+                {
                     b = t - lj;
                 }
             }
             self.bound[j] = b;
             self.bound_local[j] = lj;
             self.bound_dirty[j] = false;
+            if tight {
+                self.bound_adj[j].clone_from(&adj);
+            } else {
+                // No adjacency list is this: the lever switched on recomputes the bound.
+                self.bound_adj[j].clear();
+                self.bound_adj[j].push(usize::MAX);
+            }
         }
     }
 
@@ -1993,7 +2041,13 @@ mod tests {
                 max_parents: Some(3),
                 ..Default::default()
             };
-            for (start_seed, kicks) in [(0, 0), (1, nodes), (2, 3 * nodes)] {
+            // Both kinds of column bounds (lever 5: additions from non-adjacent nodes only).
+            let starts = [(0, 0), (1, nodes), (2, 3 * nodes)];
+            let cases = [false, true]
+                .into_iter()
+                .flat_map(|t| starts.map(|s| (t, s)));
+            for (tight, (start_seed, kicks)) in cases {
+                set_addition_bounds(tight);
                 let mut rng = rng_from_seed(start_seed);
                 let start = perturb(&Dag::new(nodes), &cons, kicks, &mut rng);
                 let mut e = Engine::new(&scorer, &cons, start, zobrist(nodes), false);
@@ -2051,11 +2105,16 @@ mod tests {
                 set_move_pruning(true);
                 r
             };
+            set_addition_bounds(true);
             let want = run(1, false);
             assert!(want.0.edge_count() > 0);
             for threads in [1, 2] {
-                assert!(run(threads, true) == want, "{threads} threads");
+                for tight in [false, true] {
+                    set_addition_bounds(tight);
+                    assert!(run(threads, true) == want, "{threads} threads, {tight}");
+                }
             }
+            set_addition_bounds(true);
         }
         assert!(steps > 60, "{steps}");
     }

@@ -78,6 +78,7 @@ pub fn invalidate(s: &mut Session, stage: Stage) {
     }
     if stage <= Stage::Fit {
         r.parameters = None;
+        r.network = None;
     }
     if stage <= Stage::Evaluate {
         // The baselines are evaluated with the confusion matrix and go with it (replay

@@ -33,6 +33,7 @@ use crate::session::model::{
     index_arcs, Baseline, FoldStructure, NodeResult, ParameterSummary, Results, Session,
     SplitMethod, Stage, Threshold,
 };
+use crate::session::stored::StoredNetwork;
 use crate::{Error, Result};
 
 /// Hex SHA-256 of a file.
@@ -392,6 +393,26 @@ pub fn threshold_stage(
     })
 }
 
+/// The fingerprint of a fitted network ([`StoredNetwork::fingerprint`]): SHA-256 (hex) of
+/// what the fit depends on: the data file's hash, the missing-value rule, the node specs, the
+/// seed, the split, the prior and the DAG's arcs (in any order). The session's training file may move:
+/// its path is not part of it.
+pub fn network_fingerprint(s: &Session, data_sha256: &str, dag: &[(String, String)]) -> String {
+    let mut arcs = dag.to_vec();
+    arcs.sort();
+    let v = serde_json::json!({
+        "data_sha256": data_sha256,
+        "missing": serde_json::to_value(&s.missing).ok(),
+        "nodes": serde_json::to_value(&s.nodes).ok(),
+        "seed": s.seed,
+        "split": serde_json::to_value(&s.split).ok(),
+        "prior": s.model.as_ref().and_then(|m| serde_json::to_value(m.prior).ok()),
+        "dag": arcs,
+    });
+    let digest = Sha256::digest(v.to_string().as_bytes());
+    digest.iter().map(|b| format!("{b:02x}")).collect()
+}
+
 /// Stage 4: fit the parameters of `dag` on the training data: CPTs, or a CLG network when
 /// some node is Gaussian ([`FittedNet::fit`]).
 pub fn fit_stage(s: &Session, data: &Dataset, dag: &Dag) -> Result<(FittedNet, ParameterSummary)> {
@@ -542,6 +563,10 @@ fn compute_all_in(
             if s.model.is_some() && wanted(Stage::Fit) {
                 let (fitted, summary) = fit_stage(s, data, &th.dag)?;
                 results.parameters = Some(summary);
+                results.network = Some(StoredNetwork::new(
+                    &fitted,
+                    network_fingerprint(s, &loaded.sha256, &results.dag),
+                ));
                 let folds = s.split.as_ref().and_then(|sp| sp.folds());
                 if !wanted(Stage::Evaluate) {
                     // The evaluation is stale: not stored, not computed.
@@ -647,12 +672,30 @@ pub struct SessionModel {
     pub target: Option<String>,
     /// The session's evidence nodes (empty: every node but the target).
     pub evidence: Vec<String>,
-    /// Warnings (changed data, dropped rows).
+    /// Warnings (changed data, dropped rows, a refit and why).
     pub warnings: Vec<String>,
+    /// Where the network comes from.
+    pub source: ModelSource,
 }
 
-/// Builds the model of a computed session whose file is in `base`: its stored DAG, CPTs
-/// fitted on the training rows with the session's prior, and the fitted preparation.
+/// Where a [`SessionModel`]'s network comes from.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ModelSource {
+    /// The network stored in the session's results (its fingerprint matched): the training
+    /// file was not read.
+    Stored,
+    /// Refitted on the training rows, for the reason given (no network stored, or its
+    /// fingerprint does not match the session).
+    Refitted(String),
+    /// An export bundle's network and preparation ([`crate::session::bundle`]).
+    Bundle,
+}
+
+/// Builds the model of a computed session whose file is in `base`: the network its results
+/// store ([`Results::network`]) when its fingerprint matches the session as it is, with the
+/// stored preparation, so that the training file is not read; otherwise its stored DAG with
+/// CPTs fitted on the training rows with the session's prior, and the fitted preparation
+/// ([`ModelSource::Refitted`] says why, and a warning too).
 pub fn session_model(s: &Session, base: &Path) -> Result<SessionModel> {
     let results = s
         .results
@@ -666,6 +709,45 @@ pub fn session_model(s: &Session, base: &Path) -> Result<SessionModel> {
                 s.name
             ))
         })?;
+    let why = match (&results.network, &results.prep, &s.data.sha256) {
+        (Some(stored), Some(prep), Some(sha)) => {
+            if stored.fingerprint == network_fingerprint(s, sha, &results.dag) {
+                return Ok(SessionModel {
+                    prepared: prep.clone(),
+                    net: stored.fitted()?,
+                    target: target(s),
+                    evidence: session_evidence(s),
+                    warnings: Vec::new(),
+                    source: ModelSource::Stored,
+                });
+            }
+            "its stored network was fitted from other data, settings or DAG (fingerprint differs)"
+        }
+        (Some(_), _, _) => "its stored network has no stored preparation or data hash beside it",
+        (None, _, _) => "it stores no fitted network (computed before bnlab stored one)",
+    };
+    let mut model = refitted_model(s, base, results)?;
+    model.warnings.insert(
+        0,
+        format!(
+            "session '{}': {why}: the network was refitted on the training rows; \
+             `bnlab replay SESSION --update` stores it",
+            s.name
+        ),
+    );
+    model.source = ModelSource::Refitted(why.to_string());
+    Ok(model)
+}
+
+fn session_evidence(s: &Session) -> Vec<String> {
+    s.model
+        .as_ref()
+        .map(|m| m.evidence.clone())
+        .unwrap_or_default()
+}
+
+/// The session's model refitted on its training rows (see [`session_model`]).
+fn refitted_model(s: &Session, base: &Path, results: &Results) -> Result<SessionModel> {
     let loaded = load_data(s, base)?;
     let mut warnings = Vec::new();
     if loaded.hash_changed {
@@ -708,12 +790,9 @@ pub fn session_model(s: &Session, base: &Path) -> Result<SessionModel> {
         prepared,
         net: fitted,
         target: target(s),
-        evidence: s
-            .model
-            .as_ref()
-            .map(|m| m.evidence.clone())
-            .unwrap_or_default(),
+        evidence: session_evidence(s),
         warnings,
+        source: ModelSource::Refitted(String::new()),
     })
 }
 

@@ -8,6 +8,7 @@
 //! - [`finished`]: which runs of a cancelled job finished (replay runs exactly those);
 //! - [`replay`]: comparison of recomputed with stored results;
 //! - [`reference`]: networks to compare (DOT, BIF, a session's DAG) and their comparison;
+//! - [`stored`]: the fitted network a session's results keep, with its fingerprint;
 //! - [`undo`]: undo and redo of commands (the redo branch);
 //! - [`autosave`]: where an interrupted TUI saves, and finding an autosave to recover;
 //! - [`io`]: RON parsing with line/column errors, atomic save with a `.bak`.
@@ -25,6 +26,7 @@ pub mod io;
 pub mod model;
 pub mod reference;
 pub mod replay;
+pub mod stored;
 pub mod undo;
 
 pub use commands::{apply, Command};

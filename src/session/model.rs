@@ -698,6 +698,11 @@ pub struct Results {
     /// SHA-256 of the test file of a `TestFile` split, when its rows were read.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub test_sha256: Option<String>,
+    /// The fitted network (CPTs or the mixed network) with the fingerprint of what it was
+    /// fitted from, so that `predict` and `export` need no training file (issue 32 §3);
+    /// absent in sessions computed before it was stored.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub network: Option<crate::session::stored::StoredNetwork>,
 }
 
 /// The scores of a cross-validation, fold by fold (fold `i` is the `i`-th of

@@ -355,6 +355,23 @@ fn preparation_and_baseline_differences(out: &mut Vec<String>, a: &Results, b: &
             None => out.push("fitted preparation: stored but not recomputed".into()),
         }
     }
+    // The fitted network (issue 32 §3), likewise compared only when stored.
+    if let Some(x) = &a.network {
+        match &b.network {
+            Some(y) => {
+                if x.fingerprint != y.fingerprint {
+                    out.push("stored network: fitted from other data, settings or DAG (fingerprint differs)".into());
+                }
+                let (vx, vy) = (serde_json::to_value(&x.net), serde_json::to_value(&y.net));
+                if let (Ok(vx), Ok(vy)) = (vx, vy) {
+                    if let Some(path) = first_json_difference(&vx, &vy, "") {
+                        out.push(format!("stored network differs at {path}"));
+                    }
+                }
+            }
+            None => out.push("stored network: stored but not recomputed".into()),
+        }
+    }
     if !a.baselines.is_empty() {
         if a.baselines.len() != b.baselines.len() {
             out.push("classifier baselines: different number".into());

@@ -126,6 +126,11 @@ fn land(app: &mut App, out: JobOutput) {
             baselines,
             cv,
         } => {
+            let network = app.session.data.sha256.as_deref().map(|sha| {
+                let arcs = crate::session::stored::fitted_arcs(&fitted);
+                let fp = crate::session::compute::network_fingerprint(&app.session, sha, &arcs);
+                crate::session::stored::StoredNetwork::new(&fitted, fp)
+            });
             let r = app
                 .session
                 .results
@@ -133,6 +138,8 @@ fn land(app: &mut App, out: JobOutput) {
             r.computed(Stage::Fit);
             r.computed(Stage::Evaluate);
             r.parameters = Some(summary);
+            // The fitted network, for predict and export without the training file.
+            r.network = network;
             r.baselines = baselines;
             let acc = confusion.as_ref().map(|c| c.accuracy());
             r.confusion = confusion.as_ref().map(Into::into);

@@ -1,12 +1,13 @@
 //! `bnlab export --session S.ron --dir D`: a model bundle for other tools — `network.bif`,
 //! `prep.json` (the fitted preparation) and `README.md` (how to use both from Python); for a
-//! session with Gaussian nodes `network.ron` (the mixed network) instead of the BIF.
+//! session with Gaussian nodes `network.ron` (the mixed network) instead of the BIF
+//! ([`bnlab::session::bundle`]: one-state nodes are left out of a discrete bundle).
 
 use std::path::PathBuf;
 
-use bnlab::network::bif::write_bif;
+use bnlab::session::bundle::write_bundle;
 use bnlab::session::{self, compute};
-use bnlab::{Error, Result};
+use bnlab::Result;
 
 use super::output::{outln, print_json};
 
@@ -44,79 +45,28 @@ pub fn run(a: &ExportArgs, json: bool) -> Result<()> {
     for w in &model.warnings {
         eprintln!("warning: {w}");
     }
-    std::fs::create_dir_all(&a.dir).map_err(|e| Error::io(&a.dir, e))?;
-    let evidence: Vec<String> = if model.evidence.is_empty() {
-        model
-            .prepared
-            .names()
-            .into_iter()
-            .filter(|n| Some(n) != model.target.as_ref())
-            .collect()
+    let written = write_bundle(&model, &s.name, &a.dir)?;
+    for (n, state) in &written.dropped {
+        eprintln!(
+            "note: node '{n}' has one state ({state}): left out of the bundle (listed under \
+             \"dropped\" in prep.json)"
+        );
+    }
+    let readme_text = if written.mixed {
+        CLG_BUNDLE_README
     } else {
-        model.evidence.clone()
+        BUNDLE_README
     };
-    let (net_file, nodes, network_json, readme_text) = match &model.net {
-        compute::FittedNet::Discrete(f) => {
-            let mut net = f.net.clone();
-            if net.name.is_empty() {
-                net.name = s.name.clone();
-            }
-            bnlab::io_util::write_string_atomic(&a.dir.join("network.bif"), &write_bif(&net))?;
-            // The CPTs at full precision: some BIF readers (pyAgrum's) keep only ~7 digits.
-            let cpts: serde_json::Map<String, serde_json::Value> = net
-                .variables
-                .iter()
-                .zip(&net.cpts)
-                .map(|(var, cpt)| {
-                    let parents: Vec<&str> = cpt
-                        .parents
-                        .iter()
-                        .map(|&p| net.variables[p].name.as_str())
-                        .collect();
-                    (
-                        var.name.clone(),
-                        serde_json::json!({ "parents": parents, "values": cpt.values }),
-                    )
-                })
-                .collect();
-            (
-                "network.bif",
-                net.n(),
-                ("cpts", serde_json::Value::Object(cpts)),
-                BUNDLE_README,
-            )
-        }
-        compute::FittedNet::Mixed(f) => {
-            // BIF cannot hold Gaussian nodes: the mixed network in its RON format, and the
-            // same structure (every regression at full precision) in prep.json.
-            bnlab::io_util::write_string_atomic(&a.dir.join("network.ron"), &f.net.to_ron()?)?;
-            let value = serde_json::to_value(f.net.net())
-                .map_err(|e| Error::internal(format!("prep.json: {e}")))?;
-            ("network.ron", f.net.n(), ("clg", value), CLG_BUNDLE_README)
-        }
-    };
-    let prep = serde_json::json!({
-        "format": "bnlab-prep",
-        "version": 1,
-        "session": s.name,
-        "target": model.target,
-        "evidence": evidence,
-        "nodes": model.prepared.nodes,
-    });
-    let mut prep = prep;
-    prep[network_json.0] = network_json.1;
-    let prep_path = a.dir.join("prep.json");
-    let text = serde_json::to_string_pretty(&prep)
-        .map_err(|e| Error::internal(format!("prep.json: {e}")))?;
-    bnlab::io_util::write_string_atomic(&prep_path, &(text + "\n"))?;
     let readme = a.dir.join("README.md");
     bnlab::io_util::write_string_atomic(&readme, readme_text)?;
+    let (net_file, nodes) = (written.net_file, written.nodes);
     if json {
         print_json(&serde_json::json!({
             "dir": a.dir.display().to_string(),
             "files": [net_file, "prep.json", "README.md"],
             "nodes": nodes,
             "target": model.target,
+            "dropped": written.dropped.iter().map(|(n, _)| n).collect::<Vec<_>>(),
         }))?;
     } else {
         outln!(

@@ -1,5 +1,5 @@
-//! `bnlab predict --session S.ron --data NEW.csv [--target T] [-o OUT.csv] [--unknown-labels
-//! error|missing] [--json]`
+//! `bnlab predict (--session S.ron | --bundle D) --data NEW.csv [--target T] [--evidence
+//! A,B,...] [-o OUT.csv] [--unknown-labels error|missing] [--json]`
 
 use std::path::{Path, PathBuf};
 
@@ -13,15 +13,25 @@ use super::output::{outln, print_json};
 /// Arguments of `predict`.
 #[derive(clap::Args, Debug)]
 pub struct PredictArgs {
-    /// A computed session (its DAG, preparation and training rows).
+    /// A computed session: the network and preparation its results store (else its DAG
+    /// refitted on its training rows, with a warning).
+    #[arg(long, required_unless_present = "bundle", conflicts_with = "bundle")]
+    pub session: Option<PathBuf>,
+    /// An export bundle directory (`bnlab export`: network and prep.json) instead of a
+    /// session: no session or training file is read.
     #[arg(long)]
-    pub session: PathBuf,
+    pub bundle: Option<PathBuf>,
     /// New raw rows: the columns the session's nodes were built from (empty cell = missing).
     #[arg(long)]
     pub data: PathBuf,
     /// The node to predict (default: the session's evaluation target).
     #[arg(long)]
     pub target: Option<String>,
+    /// Only these nodes are evidence (comma-separated): only their columns are read, and a
+    /// file without the columns of other nodes is fine (default: the session's evidence
+    /// nodes, where a node without columns is left out when it cannot affect the target).
+    #[arg(long, value_delimiter = ',')]
+    pub evidence: Option<Vec<String>>,
     /// Write the per-row predictions here (CSV) instead of stdout.
     #[arg(short, long)]
     pub output: Option<PathBuf>,
@@ -31,18 +41,33 @@ pub struct PredictArgs {
     pub unknown_labels: String,
 }
 
-/// The session's model applied to the rows of `data`: predictions of `target` (default: the
-/// session's target).
+/// Where `predict` takes its model from.
+#[derive(Debug, Clone, Copy)]
+pub enum ModelFrom<'a> {
+    /// A session file.
+    Session(&'a Path),
+    /// An export bundle directory.
+    Bundle(&'a Path),
+}
+
+/// The model applied to the rows of `data`: predictions of `target` (default: the model's
+/// target) from `evidence` (default: the model's evidence nodes).
 pub fn predict_file(
-    session_path: &Path,
+    from: ModelFrom,
     data: &Path,
     target: Option<&str>,
+    evidence: Option<&[String]>,
     unknown: UnknownLabel,
 ) -> Result<Prediction> {
-    let s = session::load(session_path)?;
-    let base = bnlab::session::compute::session_base(session_path);
-    let model = compute::session_model(&s, &base)?;
-    model.predict(data, target, unknown)
+    let model = match from {
+        ModelFrom::Session(path) => {
+            let s = session::load(path)?;
+            let base = bnlab::session::compute::session_base(path);
+            compute::session_model(&s, &base)?
+        }
+        ModelFrom::Bundle(dir) => bnlab::session::bundle::read_bundle(dir)?,
+    };
+    model.predict(data, target, evidence, unknown)
 }
 
 /// The summary lines: rows, gaps, accuracy and the confusion matrix.
@@ -89,7 +114,22 @@ pub fn run(a: &PredictArgs, json: bool) -> Result<()> {
             )))
         }
     };
-    let p = predict_file(&a.session, &a.data, a.target.as_deref(), unknown)?;
+    let from = match (&a.session, &a.bundle) {
+        (_, Some(d)) => ModelFrom::Bundle(d),
+        (Some(s), None) => ModelFrom::Session(s),
+        (None, None) => {
+            return Err(Error::bad_param(
+                "predict needs --session S.ron or --bundle D",
+            ))
+        }
+    };
+    let p = predict_file(
+        from,
+        &a.data,
+        a.target.as_deref(),
+        a.evidence.as_deref(),
+        unknown,
+    )?;
     if let Some(o) = &a.output {
         bnlab::io_util::write_atomic(o, |f| p.write_csv(f).map_err(|e| Error::io(o, e)))?;
     }

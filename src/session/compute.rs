@@ -6,6 +6,7 @@
 //! matrix on the test rows). Each stage is a function of the session and the previous
 //! stages only, so replay and the TUI compute exactly the same values.
 
+use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::sync::mpsc::Sender;
@@ -687,7 +688,7 @@ pub enum ModelSource {
     /// Refitted on the training rows, for the reason given (no network stored, or its
     /// fingerprint does not match the session).
     Refitted(String),
-    /// An export bundle's network and preparation ([`crate::session::bundle`]).
+    /// An export bundle's network and preparation (`bnlab predict --bundle`).
     Bundle,
 }
 
@@ -799,12 +800,20 @@ fn refitted_model(s: &Session, base: &Path, results: &Results) -> Result<Session
 impl SessionModel {
     /// Predicts `target` (default: the session's target) for the new raw rows in `data`:
     /// the fitted preparation turns them into (possibly missing, possibly soft) evidence on
-    /// the session's evidence nodes ([`crate::prep::observe`]), and exact inference gives
-    /// the posteriors ([`crate::infer::predict`]).
+    /// the evidence nodes ([`crate::prep::observe`]), and exact inference gives the
+    /// posteriors ([`crate::infer::predict`]).
+    ///
+    /// The evidence nodes are `evidence` when given (`--evidence`: only their columns are
+    /// read; an unknown name is an error naming it, and so is a listed node whose columns
+    /// the file lacks), else the session's. Without `evidence`, a node whose columns the
+    /// file lacks is left out with a warning when it cannot affect the target's posterior in
+    /// any row (it is barren or d-separated from the target given the evidence each row
+    /// has, [`crate::infer::relevance`]), and is an error otherwise.
     pub fn predict(
         &self,
         data: &Path,
         target: Option<&str>,
+        evidence: Option<&[String]>,
         unknown: crate::prep::observe::UnknownLabel,
     ) -> Result<crate::infer::predict::Prediction> {
         let target = target
@@ -821,24 +830,146 @@ impl SessionModel {
                 hint: Some(format!("nodes: {}", names.join(", "))),
             });
         }
-        let evidence: Vec<String> = if self.evidence.is_empty() {
-            names.iter().filter(|n| **n != target).cloned().collect()
-        } else {
-            self.evidence
+        let listed = evidence.is_some();
+        let mut evidence: Vec<String> = match evidence {
+            Some(given) => {
+                let mut out: Vec<String> = Vec::with_capacity(given.len());
+                for n in given {
+                    if !names.contains(n) {
+                        return Err(Error::Unknown {
+                            kind: "evidence node",
+                            name: n.clone(),
+                            hint: Some(format!("nodes: {}", names.join(", "))),
+                        });
+                    }
+                    if *n == target {
+                        return Err(Error::bad_param(format!(
+                            "--evidence: '{n}' is the target; it cannot be evidence too"
+                        )));
+                    }
+                    if !out.contains(n) {
+                        out.push(n.clone());
+                    }
+                }
+                out
+            }
+            None if self.evidence.is_empty() => {
+                names.iter().filter(|n| **n != target).cloned().collect()
+            }
+            None => self
+                .evidence
                 .iter()
                 .filter(|n| **n != target)
                 .cloned()
-                .collect()
+                .collect(),
         };
         let wanted: Vec<bool> = names
             .iter()
             .map(|n| *n == target || evidence.contains(n))
             .collect();
         let obs = crate::prep::observe::observe(&self.prepared, data, &wanted, unknown)?;
+        let mut notes = Vec::new();
+        if !listed {
+            let absent: Vec<String> = evidence
+                .iter()
+                .filter(|n| !obs.nodes.iter().flatten().any(|o| o.name == **n))
+                .cloned()
+                .collect();
+            if !absent.is_empty() {
+                let (relevant, line) = self.affecting(&obs, &target, &evidence, &absent)?;
+                if let Some(n) = relevant.first() {
+                    return Err(Error::inconsistent(format!(
+                        "{}: evidence node '{n}' has none of its columns in the file, and it \
+                         can change the posterior of '{target}' (e.g. on line {line}); give \
+                         --evidence with the nodes to use",
+                        obs.file
+                    )));
+                }
+                notes.push(format!(
+                    "{}: no columns for {} ({}); {} cannot affect the posterior of '{target}' \
+                     given the evidence of any row, so {} left out",
+                    obs.file,
+                    if absent.len() == 1 { "node" } else { "nodes" },
+                    absent.join(", "),
+                    if absent.len() == 1 { "it" } else { "they" },
+                    if absent.len() == 1 {
+                        "it is"
+                    } else {
+                        "they are"
+                    },
+                ));
+                evidence.retain(|n| !absent.contains(n));
+            }
+        }
         let mut p = self.net.predict(&obs, &target, &evidence)?;
         let mut w = self.warnings.clone();
+        w.append(&mut notes);
         w.append(&mut p.warnings);
         p.warnings = w;
         Ok(p)
+    }
+
+    /// The nodes of `absent` that would be requisite for `target`'s posterior in some row
+    /// if the file had their columns, given the evidence present in that row; with the line
+    /// of the first such row (0 when none).
+    fn affecting(
+        &self,
+        obs: &crate::prep::observe::Observations,
+        target: &str,
+        evidence: &[String],
+        absent: &[String],
+    ) -> Result<(Vec<String>, usize)> {
+        let (dag, index): (&Dag, Box<dyn Fn(&str) -> Result<usize> + '_>) = match &self.net {
+            FittedNet::Discrete(f) => (&f.net.dag, Box::new(|n: &str| f.net.require(n))),
+            FittedNet::Mixed(f) => (f.net.dag(), Box::new(|n: &str| f.net.require(n))),
+        };
+        let t = index(target)?;
+        // (network index, observations, soft) of the evidence nodes the file has.
+        let mut present = Vec::new();
+        for n in evidence {
+            if let Some(o) = obs.nodes.iter().flatten().find(|o| o.name == *n) {
+                present.push((index(n)?, o, o.soft.is_some()));
+            }
+        }
+        let absent_idx: Vec<usize> = absent.iter().map(|n| index(n)).collect::<Result<_>>()?;
+        let mut seen: HashSet<Vec<bool>> = HashSet::new();
+        let mut relevant = vec![false; absent.len()];
+        let mut first_line = 0;
+        for r in 0..obs.rows() {
+            let pattern: Vec<bool> = present.iter().map(|(_, o, _)| !o.missing[r]).collect();
+            if !seen.insert(pattern.clone()) {
+                continue;
+            }
+            let on = || {
+                present
+                    .iter()
+                    .zip(&pattern)
+                    .filter(|(_, &p)| p)
+                    .map(|(x, _)| x)
+            };
+            let hard: Vec<usize> = on().filter(|x| !x.2).map(|x| x.0).collect();
+            let soft: Vec<usize> = on().filter(|x| x.2).map(|x| x.0).collect();
+            for (k, &x) in absent_idx.iter().enumerate() {
+                let mut h = hard.clone();
+                h.push(x);
+                let as_hard = crate::infer::relevance::relevant_in(dag, t, &h, &soft);
+                let mut s = soft.clone();
+                s.push(x);
+                let as_soft = crate::infer::relevance::relevant_in(dag, t, &hard, &s);
+                if as_hard.hard.contains(&x) || as_soft.soft.contains(&x) {
+                    if !relevant[k] && first_line == 0 {
+                        first_line = obs.lines.get(r).copied().unwrap_or(0);
+                    }
+                    relevant[k] = true;
+                }
+            }
+        }
+        let names = absent
+            .iter()
+            .zip(&relevant)
+            .filter(|(_, &r)| r)
+            .map(|(n, _)| n.clone())
+            .collect();
+        Ok((names, first_line))
     }
 }

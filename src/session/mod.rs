@@ -10,6 +10,7 @@
 //! - [`reference`]: networks to compare (DOT, BIF, a session's DAG) and their comparison;
 //! - [`stored`]: the fitted network a session's results keep, with its fingerprint;
 //! - [`undo`]: undo and redo of commands (the redo branch);
+//! - [`bundle`]: the export bundle (network, prep.json) written from and read as a model;
 //! - [`autosave`]: where an interrupted TUI saves, and finding an autosave to recover;
 //! - [`io`]: RON parsing with line/column errors, atomic save with a `.bak`.
 
@@ -18,6 +19,7 @@ use std::path::Path;
 use serde::Deserialize;
 
 pub mod autosave;
+pub mod bundle;
 pub mod commands;
 pub mod compute;
 pub mod cv;

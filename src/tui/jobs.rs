@@ -323,7 +323,7 @@ pub fn run_blocking(
         } => (|| {
             // Unknown labels are an error naming the cell, as `bnlab predict` does by default.
             let model = compute::session_model(&session, &base)?;
-            let prediction = model.predict(&path, None, UnknownLabel::Error)?;
+            let prediction = model.predict(&path, None, None, UnknownLabel::Error)?;
             Ok(JobOutput::Predicted {
                 path,
                 prediction: Arc::new(prediction),

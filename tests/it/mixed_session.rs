@@ -50,7 +50,9 @@ fn the_clg_session_recovers_the_truth_and_predicts_raw_rows_by_exact_inference()
     cells[3].clear(); // A,B,X,Y,Z.0,Z.1: Y missing in the first row
     lines[1] = cells.join(",");
     std::fs::write(&csv, lines.join("\n") + "\n").unwrap();
-    let p = model.predict(&csv, None, UnknownLabel::Error).unwrap();
+    let p = model
+        .predict(&csv, None, None, UnknownLabel::Error)
+        .unwrap();
     assert_eq!(p.target, "A");
     assert_eq!(p.rows_with_gaps, 1);
     // The same posteriors by hand: the preparation has no PCA, so the raw values are the

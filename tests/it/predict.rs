@@ -155,7 +155,7 @@ fn missing_cells_marginalise_and_all_missing_gives_the_prior() {
     let s = session::load(&sp).unwrap();
     let model = compute::session_model(&s, dir.path()).unwrap();
     let p = model
-        .predict(&csv, None, bnlab::prep::observe::UnknownLabel::Error)
+        .predict(&csv, None, None, bnlab::prep::observe::UnknownLabel::Error)
         .unwrap();
     // The prior of the target, by exact inference without evidence.
     let compute::FittedNet::Discrete(fitted) = &model.net else {

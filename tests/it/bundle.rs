@@ -3,9 +3,14 @@
 //! session with Gaussian nodes, `tests/python/clg_bundle_predict.py` (numpy alone, an
 //! enumeration written independently of bnlab's inference) does.
 //!
-//! The environment is cached in the temp directory, keyed by the pinned pyAgrum version,
-//! so only the first run pays for the install. Without python3, venv or a reachable
-//! package index the test is skipped with the reason printed.
+//! pgmpy (`tests/python/bundle_predict_pgmpy.py`) reads the same bundles, and both read a
+//! bundle of a session with one-state nodes (left out of the bundle, issue 32 §4) and
+//! mixtures with an automatic number of components (`Gmm(Auto)`, grasp's); a mixed
+//! session's bundle is for numpy (no BIF can hold its Gaussian nodes).
+//!
+//! Each environment is cached in the temp directory, keyed by the pinned pyAgrum or pgmpy
+//! version, so only the first run pays for the install. Without python3, venv or a
+//! reachable package index the test is skipped with the reason printed.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -13,6 +18,7 @@ use std::process::Command;
 use crate::common::{bnlab, root};
 
 const PYAGRUM: &str = "3.3.1";
+const PGMPY: &str = "1.1.2";
 
 fn skip(why: &str) {
     eprintln!("bundle round trip skipped: {why}");
@@ -20,10 +26,20 @@ fn skip(why: &str) {
 
 /// A python with numpy and pyAgrum, or why there is none.
 fn python_env() -> Result<PathBuf, String> {
+    venv("pyagrum", PYAGRUM)
+}
+
+/// A python with numpy and pgmpy, or why there is none.
+fn pgmpy_env() -> Result<PathBuf, String> {
+    venv("pgmpy", PGMPY)
+}
+
+/// A cached virtual environment with numpy and `package==version`.
+fn venv(package: &str, version: &str) -> Result<PathBuf, String> {
     // One install at a time within this process (the temporary directory is per process).
     static LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
     let _guard = LOCK.lock().unwrap_or_else(|e| e.into_inner());
-    let dir = std::env::temp_dir().join(format!("bnlab-venv-pyagrum-{PYAGRUM}"));
+    let dir = std::env::temp_dir().join(format!("bnlab-venv-{package}-{version}"));
     let py = dir.join("bin").join("python");
     let ready = dir.join("bnlab-ready");
     if ready.exists() && py.exists() {
@@ -45,7 +61,7 @@ fn python_env() -> Result<PathBuf, String> {
     };
     // A fresh directory per attempt, renamed into place when complete (parallel runs).
     let tmp = std::env::temp_dir().join(format!(
-        "bnlab-venv-pyagrum-{PYAGRUM}.{}",
+        "bnlab-venv-{package}-{version}.{}",
         std::process::id()
     ));
     let _ = std::fs::remove_dir_all(&tmp);
@@ -60,17 +76,21 @@ fn python_env() -> Result<PathBuf, String> {
             "--disable-pip-version-check",
             "--timeout",
             "30",
-            &format!("pyagrum=={PYAGRUM}"),
+            &format!("{package}=={version}"),
             "numpy",
         ]),
-        "pip install pyagrum numpy",
+        &format!("pip install {package} numpy"),
     )?;
-    std::fs::write(tmp.join("bnlab-ready"), PYAGRUM).map_err(|e| e.to_string())?;
+    std::fs::write(tmp.join("bnlab-ready"), version).map_err(|e| e.to_string())?;
+    if ready.exists() && !py.exists() {
+        // A broken cache (its interpreter gone): replaced.
+        let _ = std::fs::remove_dir_all(&dir);
+    }
     if std::fs::rename(&tmp, &dir).is_err() {
         // Another run finished first; use its environment.
         let _ = std::fs::remove_dir_all(&tmp);
     }
-    if ready.exists() {
+    if ready.exists() && py.exists() {
         Ok(py)
     } else {
         Err("the environment did not appear".into())
@@ -292,4 +312,107 @@ fn the_numpy_recipe_reproduces_bnlab_predict_on_a_mixed_session() {
         net.contains("Mixture("),
         "X -> A gives the target a Mixture model"
     );
+}
+
+/// Runs `script` of `py` on `bundle` and `rows`, and checks its posteriors against
+/// `bnlab predict --bundle` to 1e-9.
+fn recipe_equals_bnlab(
+    py: &Path,
+    script: &str,
+    bundle: &Path,
+    rows: &Path,
+    dir: &Path,
+    states: usize,
+) {
+    let ours = dir.join("bnlab.csv");
+    let o = bnlab()
+        .args(["predict", "--bundle"])
+        .arg(bundle)
+        .arg("--data")
+        .arg(rows)
+        .arg("-o")
+        .arg(&ours)
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let theirs = dir.join(format!("{script}.csv"));
+    let o = Command::new(py)
+        .arg(root().join("tests/python").join(script))
+        .arg(bundle)
+        .arg(rows)
+        .arg(&theirs)
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "{script}: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let a = read_posteriors(&ours, true, states);
+    let b = read_posteriors(&theirs, false, states);
+    assert_eq!(a.len(), b.len());
+    assert!(!a.is_empty());
+    for ((la, pa), (lb, pb)) in a.iter().zip(&b) {
+        assert_eq!(la, lb);
+        for (x, y) in pa.iter().zip(pb) {
+            assert!(
+                (x - y).abs() <= 1e-9,
+                "{script}, line {la}: {pa:?} vs {pb:?}"
+            );
+        }
+    }
+}
+
+/// grasp (mixtures with `Auto` components, PCA, soft nodes) and grasp with two one-state
+/// nodes (a parent and a child of the target): pyAgrum and pgmpy load both bundles and give
+/// `bnlab predict --bundle`'s posteriors.
+#[test]
+fn pyagrum_and_pgmpy_load_bundles_with_one_state_and_gmm_auto_nodes() {
+    use crate::predict_stored::{computed_session, one_state, rows_with_gaps};
+    let envs: Vec<(PathBuf, &str)> = [
+        (python_env(), "bundle_predict.py"),
+        (pgmpy_env(), "bundle_predict_pgmpy.py"),
+    ]
+    .into_iter()
+    .filter_map(|(env, script)| match env {
+        Ok(py) => Some((py, script)),
+        Err(why) => {
+            skip(&format!("{script}: {why}"));
+            None
+        }
+    })
+    .collect();
+    if envs.is_empty() {
+        return;
+    }
+    for (what, edit) in [
+        ("gmm auto", (|t| t) as fn(String) -> String),
+        ("one-state", one_state),
+    ] {
+        let dir = tempfile::tempdir().unwrap();
+        let sp = computed_session("grasp", "grasp", dir.path(), edit);
+        let bundle = dir.path().join("bundle");
+        let o = bnlab()
+            .args(["export", "--session"])
+            .arg(&sp)
+            .arg("--dir")
+            .arg(&bundle)
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{what}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let bif = std::fs::read_to_string(bundle.join("network.bif")).unwrap();
+        assert!(
+            !bif.contains("[ 1 ]"),
+            "{what}: a one-state variable in the BIF"
+        );
+        let rows = dir.path().join("rows.csv");
+        rows_with_gaps(&root().join("data/grasp/grasp.csv"), &rows, 41, 60, None);
+        for (py, script) in &envs {
+            recipe_equals_bnlab(py, script, &bundle, &rows, dir.path(), 3);
+        }
+    }
 }

@@ -37,6 +37,7 @@ mod modules;
 mod options;
 mod pc;
 mod predict;
+mod predict_stored;
 mod readme;
 mod reliability;
 mod reliability3;

@@ -15,8 +15,11 @@ import numpy as np
 
 try:
     import pyagrum as gum  # pyAgrum >= 2
-except ImportError:  # older releases
-    import pyAgrum as gum
+except ImportError:
+    try:  # older releases
+        import pyAgrum as gum
+    except ImportError:  # only the helpers below are used (bundle_predict_pgmpy.py)
+        gum = None
 
 
 def array(a):

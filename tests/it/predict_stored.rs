@@ -451,3 +451,32 @@ fn evidence_lists_the_nodes_read_and_absent_irrelevant_columns_are_no_error() {
         "{left_out} left out, {refused} refused"
     );
 }
+
+#[test]
+fn predictions_are_the_same_bytes_for_any_thread_count() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let sp = computed_session("grasp", "grasp", d, |t| t);
+    let rows = d.join("rows.csv");
+    rows_with_gaps(&root().join("data/grasp/grasp.csv"), &rows, 3, 1000, None);
+    let mut outs = Vec::new();
+    for threads in ["1", "2", "3"] {
+        let out = d.join(format!("p{threads}.csv"));
+        let o = bnlab()
+            .env("RAYON_NUM_THREADS", threads)
+            .arg("predict")
+            .arg("--session")
+            .arg(&sp)
+            .arg("--data")
+            .arg(&rows)
+            .arg("-o")
+            .arg(&out)
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", stderr(&o));
+        outs.push(std::fs::read(&out).unwrap());
+    }
+    assert!(outs[0].len() > 1000);
+    assert_eq!(outs[0], outs[1]);
+    assert_eq!(outs[0], outs[2]);
+}

@@ -403,7 +403,7 @@ pub fn network_fingerprint(s: &Session, data_sha256: &str, dag: &[(String, Strin
     arcs.sort();
     let v = serde_json::json!({
         "data_sha256": data_sha256,
-        "missing": serde_json::to_value(&s.missing).ok(),
+        "missing": serde_json::to_value(s.missing).ok(),
         "nodes": serde_json::to_value(&s.nodes).ok(),
         "seed": s.seed,
         "split": serde_json::to_value(&s.split).ok(),
@@ -919,9 +919,13 @@ impl SessionModel {
         evidence: &[String],
         absent: &[String],
     ) -> Result<(Vec<String>, usize)> {
-        let (dag, index): (&Dag, Box<dyn Fn(&str) -> Result<usize> + '_>) = match &self.net {
-            FittedNet::Discrete(f) => (&f.net.dag, Box::new(|n: &str| f.net.require(n))),
-            FittedNet::Mixed(f) => (f.net.dag(), Box::new(|n: &str| f.net.require(n))),
+        let dag = match &self.net {
+            FittedNet::Discrete(f) => &f.net.dag,
+            FittedNet::Mixed(f) => f.net.dag(),
+        };
+        let index = |n: &str| match &self.net {
+            FittedNet::Discrete(f) => f.net.require(n),
+            FittedNet::Mixed(f) => f.net.require(n),
         };
         let t = index(target)?;
         // (network index, observations, soft) of the evidence nodes the file has.

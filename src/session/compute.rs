@@ -6,6 +6,7 @@
 //! matrix on the test rows). Each stage is a function of the session and the previous
 //! stages only, so replay and the TUI compute exactly the same values.
 
+use std::collections::HashSet;
 use std::path::{Path, PathBuf};
 use std::sync::atomic::AtomicBool;
 use std::sync::mpsc::Sender;
@@ -33,6 +34,7 @@ use crate::session::model::{
     index_arcs, Baseline, FoldStructure, NodeResult, ParameterSummary, Results, Session,
     SplitMethod, Stage, Threshold,
 };
+use crate::session::stored::StoredNetwork;
 use crate::{Error, Result};
 
 /// Hex SHA-256 of a file.
@@ -392,6 +394,26 @@ pub fn threshold_stage(
     })
 }
 
+/// The fingerprint of a fitted network ([`StoredNetwork::fingerprint`]): SHA-256 (hex) of
+/// what the fit depends on: the data file's hash, the missing-value rule, the node specs, the
+/// seed, the split, the prior and the DAG's arcs (in any order). The session's training file may move:
+/// its path is not part of it.
+pub fn network_fingerprint(s: &Session, data_sha256: &str, dag: &[(String, String)]) -> String {
+    let mut arcs = dag.to_vec();
+    arcs.sort();
+    let v = serde_json::json!({
+        "data_sha256": data_sha256,
+        "missing": serde_json::to_value(s.missing).ok(),
+        "nodes": serde_json::to_value(&s.nodes).ok(),
+        "seed": s.seed,
+        "split": serde_json::to_value(&s.split).ok(),
+        "prior": s.model.as_ref().and_then(|m| serde_json::to_value(m.prior).ok()),
+        "dag": arcs,
+    });
+    let digest = Sha256::digest(v.to_string().as_bytes());
+    digest.iter().map(|b| format!("{b:02x}")).collect()
+}
+
 /// Stage 4: fit the parameters of `dag` on the training data: CPTs, or a CLG network when
 /// some node is Gaussian ([`FittedNet::fit`]).
 pub fn fit_stage(s: &Session, data: &Dataset, dag: &Dag) -> Result<(FittedNet, ParameterSummary)> {
@@ -542,6 +564,10 @@ fn compute_all_in(
             if s.model.is_some() && wanted(Stage::Fit) {
                 let (fitted, summary) = fit_stage(s, data, &th.dag)?;
                 results.parameters = Some(summary);
+                results.network = Some(StoredNetwork::new(
+                    &fitted,
+                    network_fingerprint(s, &loaded.sha256, &results.dag),
+                ));
                 let folds = s.split.as_ref().and_then(|sp| sp.folds());
                 if !wanted(Stage::Evaluate) {
                     // The evaluation is stale: not stored, not computed.
@@ -647,12 +673,30 @@ pub struct SessionModel {
     pub target: Option<String>,
     /// The session's evidence nodes (empty: every node but the target).
     pub evidence: Vec<String>,
-    /// Warnings (changed data, dropped rows).
+    /// Warnings (changed data, dropped rows, a refit and why).
     pub warnings: Vec<String>,
+    /// Where the network comes from.
+    pub source: ModelSource,
 }
 
-/// Builds the model of a computed session whose file is in `base`: its stored DAG, CPTs
-/// fitted on the training rows with the session's prior, and the fitted preparation.
+/// Where a [`SessionModel`]'s network comes from.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum ModelSource {
+    /// The network stored in the session's results (its fingerprint matched): the training
+    /// file was not read.
+    Stored,
+    /// Refitted on the training rows, for the reason given (no network stored, or its
+    /// fingerprint does not match the session).
+    Refitted(String),
+    /// An export bundle's network and preparation (`bnlab predict --bundle`).
+    Bundle,
+}
+
+/// Builds the model of a computed session whose file is in `base`: the network its results
+/// store ([`Results::network`]) when its fingerprint matches the session as it is, with the
+/// stored preparation, so that the training file is not read; otherwise its stored DAG with
+/// CPTs fitted on the training rows with the session's prior, and the fitted preparation
+/// ([`ModelSource::Refitted`] says why, and a warning too).
 pub fn session_model(s: &Session, base: &Path) -> Result<SessionModel> {
     let results = s
         .results
@@ -666,6 +710,45 @@ pub fn session_model(s: &Session, base: &Path) -> Result<SessionModel> {
                 s.name
             ))
         })?;
+    let why = match (&results.network, &results.prep, &s.data.sha256) {
+        (Some(stored), Some(prep), Some(sha)) => {
+            if stored.fingerprint == network_fingerprint(s, sha, &results.dag) {
+                return Ok(SessionModel {
+                    prepared: prep.clone(),
+                    net: stored.fitted()?,
+                    target: target(s),
+                    evidence: session_evidence(s),
+                    warnings: Vec::new(),
+                    source: ModelSource::Stored,
+                });
+            }
+            "its stored network was fitted from other data, settings or DAG (fingerprint differs)"
+        }
+        (Some(_), _, _) => "its stored network has no stored preparation or data hash beside it",
+        (None, _, _) => "it stores no fitted network (computed before bnlab stored one)",
+    };
+    let mut model = refitted_model(s, base, results)?;
+    model.warnings.insert(
+        0,
+        format!(
+            "session '{}': {why}: the network was refitted on the training rows; \
+             `bnlab replay SESSION --update` stores it",
+            s.name
+        ),
+    );
+    model.source = ModelSource::Refitted(why.to_string());
+    Ok(model)
+}
+
+fn session_evidence(s: &Session) -> Vec<String> {
+    s.model
+        .as_ref()
+        .map(|m| m.evidence.clone())
+        .unwrap_or_default()
+}
+
+/// The session's model refitted on its training rows (see [`session_model`]).
+fn refitted_model(s: &Session, base: &Path, results: &Results) -> Result<SessionModel> {
     let loaded = load_data(s, base)?;
     let mut warnings = Vec::new();
     if loaded.hash_changed {
@@ -708,24 +791,29 @@ pub fn session_model(s: &Session, base: &Path) -> Result<SessionModel> {
         prepared,
         net: fitted,
         target: target(s),
-        evidence: s
-            .model
-            .as_ref()
-            .map(|m| m.evidence.clone())
-            .unwrap_or_default(),
+        evidence: session_evidence(s),
         warnings,
+        source: ModelSource::Refitted(String::new()),
     })
 }
 
 impl SessionModel {
     /// Predicts `target` (default: the session's target) for the new raw rows in `data`:
     /// the fitted preparation turns them into (possibly missing, possibly soft) evidence on
-    /// the session's evidence nodes ([`crate::prep::observe`]), and exact inference gives
-    /// the posteriors ([`crate::infer::predict`]).
+    /// the evidence nodes ([`crate::prep::observe`]), and exact inference gives the
+    /// posteriors ([`crate::infer::predict`]).
+    ///
+    /// The evidence nodes are `evidence` when given (`--evidence`: only their columns are
+    /// read; an unknown name is an error naming it, and so is a listed node whose columns
+    /// the file lacks), else the session's. Without `evidence`, a node whose columns the
+    /// file lacks is left out with a warning when it cannot affect the target's posterior in
+    /// any row (it is barren or d-separated from the target given the evidence each row
+    /// has, [`crate::infer::relevance`]), and is an error otherwise.
     pub fn predict(
         &self,
         data: &Path,
         target: Option<&str>,
+        evidence: Option<&[String]>,
         unknown: crate::prep::observe::UnknownLabel,
     ) -> Result<crate::infer::predict::Prediction> {
         let target = target
@@ -742,24 +830,150 @@ impl SessionModel {
                 hint: Some(format!("nodes: {}", names.join(", "))),
             });
         }
-        let evidence: Vec<String> = if self.evidence.is_empty() {
-            names.iter().filter(|n| **n != target).cloned().collect()
-        } else {
-            self.evidence
+        let listed = evidence.is_some();
+        let mut evidence: Vec<String> = match evidence {
+            Some(given) => {
+                let mut out: Vec<String> = Vec::with_capacity(given.len());
+                for n in given {
+                    if !names.contains(n) {
+                        return Err(Error::Unknown {
+                            kind: "evidence node",
+                            name: n.clone(),
+                            hint: Some(format!("nodes: {}", names.join(", "))),
+                        });
+                    }
+                    if *n == target {
+                        return Err(Error::bad_param(format!(
+                            "--evidence: '{n}' is the target; it cannot be evidence too"
+                        )));
+                    }
+                    if !out.contains(n) {
+                        out.push(n.clone());
+                    }
+                }
+                out
+            }
+            None if self.evidence.is_empty() => {
+                names.iter().filter(|n| **n != target).cloned().collect()
+            }
+            None => self
+                .evidence
                 .iter()
                 .filter(|n| **n != target)
                 .cloned()
-                .collect()
+                .collect(),
         };
         let wanted: Vec<bool> = names
             .iter()
             .map(|n| *n == target || evidence.contains(n))
             .collect();
         let obs = crate::prep::observe::observe(&self.prepared, data, &wanted, unknown)?;
+        let mut notes = Vec::new();
+        if !listed {
+            let absent: Vec<String> = evidence
+                .iter()
+                .filter(|n| !obs.nodes.iter().flatten().any(|o| o.name == **n))
+                .cloned()
+                .collect();
+            if !absent.is_empty() {
+                let (relevant, line) = self.affecting(&obs, &target, &evidence, &absent)?;
+                if let Some(n) = relevant.first() {
+                    return Err(Error::inconsistent(format!(
+                        "{}: evidence node '{n}' has none of its columns in the file, and it \
+                         can change the posterior of '{target}' (e.g. on line {line}); give \
+                         --evidence with the nodes to use",
+                        obs.file
+                    )));
+                }
+                notes.push(format!(
+                    "{}: no columns for {} ({}); {} cannot affect the posterior of '{target}' \
+                     given the evidence of any row, so {} left out",
+                    obs.file,
+                    if absent.len() == 1 { "node" } else { "nodes" },
+                    absent.join(", "),
+                    if absent.len() == 1 { "it" } else { "they" },
+                    if absent.len() == 1 {
+                        "it is"
+                    } else {
+                        "they are"
+                    },
+                ));
+                evidence.retain(|n| !absent.contains(n));
+            }
+        }
         let mut p = self.net.predict(&obs, &target, &evidence)?;
         let mut w = self.warnings.clone();
+        w.append(&mut notes);
         w.append(&mut p.warnings);
         p.warnings = w;
         Ok(p)
+    }
+
+    /// The nodes of `absent` that would be requisite for `target`'s posterior in some row
+    /// if the file had their columns, given the evidence present in that row; with the line
+    /// of the first such row (0 when none).
+    fn affecting(
+        &self,
+        obs: &crate::prep::observe::Observations,
+        target: &str,
+        evidence: &[String],
+        absent: &[String],
+    ) -> Result<(Vec<String>, usize)> {
+        let dag = match &self.net {
+            FittedNet::Discrete(f) => &f.net.dag,
+            FittedNet::Mixed(f) => f.net.dag(),
+        };
+        let index = |n: &str| match &self.net {
+            FittedNet::Discrete(f) => f.net.require(n),
+            FittedNet::Mixed(f) => f.net.require(n),
+        };
+        let t = index(target)?;
+        // (network index, observations, soft) of the evidence nodes the file has.
+        let mut present = Vec::new();
+        for n in evidence {
+            if let Some(o) = obs.nodes.iter().flatten().find(|o| o.name == *n) {
+                present.push((index(n)?, o, o.soft.is_some()));
+            }
+        }
+        let absent_idx: Vec<usize> = absent.iter().map(|n| index(n)).collect::<Result<_>>()?;
+        let mut seen: HashSet<Vec<bool>> = HashSet::new();
+        let mut relevant = vec![false; absent.len()];
+        let mut first_line = 0;
+        for r in 0..obs.rows() {
+            let pattern: Vec<bool> = present.iter().map(|(_, o, _)| !o.missing[r]).collect();
+            if !seen.insert(pattern.clone()) {
+                continue;
+            }
+            let on = || {
+                present
+                    .iter()
+                    .zip(&pattern)
+                    .filter(|(_, &p)| p)
+                    .map(|(x, _)| x)
+            };
+            let hard: Vec<usize> = on().filter(|x| !x.2).map(|x| x.0).collect();
+            let soft: Vec<usize> = on().filter(|x| x.2).map(|x| x.0).collect();
+            for (k, &x) in absent_idx.iter().enumerate() {
+                let mut h = hard.clone();
+                h.push(x);
+                let as_hard = crate::infer::relevance::relevant_in(dag, t, &h, &soft);
+                let mut s = soft.clone();
+                s.push(x);
+                let as_soft = crate::infer::relevance::relevant_in(dag, t, &hard, &s);
+                if as_hard.hard.contains(&x) || as_soft.soft.contains(&x) {
+                    if !relevant[k] && first_line == 0 {
+                        first_line = obs.lines.get(r).copied().unwrap_or(0);
+                    }
+                    relevant[k] = true;
+                }
+            }
+        }
+        let names = absent
+            .iter()
+            .zip(&relevant)
+            .filter(|(_, &r)| r)
+            .map(|(n, _)| n.clone())
+            .collect();
+        Ok((names, first_line))
     }
 }

@@ -8,7 +8,9 @@
 //! - [`finished`]: which runs of a cancelled job finished (replay runs exactly those);
 //! - [`replay`]: comparison of recomputed with stored results;
 //! - [`reference`]: networks to compare (DOT, BIF, a session's DAG) and their comparison;
+//! - [`stored`]: the fitted network a session's results keep, with its fingerprint;
 //! - [`undo`]: undo and redo of commands (the redo branch);
+//! - [`bundle`]: the export bundle (network, prep.json) written from and read as a model;
 //! - [`autosave`]: where an interrupted TUI saves, and finding an autosave to recover;
 //! - [`io`]: RON parsing with line/column errors, atomic save with a `.bak`.
 
@@ -17,6 +19,7 @@ use std::path::Path;
 use serde::Deserialize;
 
 pub mod autosave;
+pub mod bundle;
 pub mod commands;
 pub mod compute;
 pub mod cv;
@@ -25,6 +28,7 @@ pub mod io;
 pub mod model;
 pub mod reference;
 pub mod replay;
+pub mod stored;
 pub mod undo;
 
 pub use commands::{apply, Command};

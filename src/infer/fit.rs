@@ -163,8 +163,19 @@ pub(crate) fn fit_cpt(
             parents.len()
         )));
     }
-    let q = qf as usize;
     let counts = cpt_counts(data, v, parents);
+    Ok(cpt_from_counts(&counts, r, qf, prior))
+}
+
+/// The CPT (the module doc's estimators) from counts in the CPT layout (`config * r +
+/// state`, `qf` configurations), and the configurations never seen (given the uniform row).
+pub(crate) fn cpt_from_counts(
+    counts: &[f64],
+    r: usize,
+    qf: f64,
+    prior: Prior,
+) -> (Vec<f64>, Vec<usize>) {
+    let q = qf as usize;
     let mut values = Vec::with_capacity(q * r);
     let mut missing = Vec::new();
     for (c, row) in counts.chunks_exact(r).enumerate() {
@@ -186,12 +197,12 @@ pub(crate) fn fit_cpt(
             }
         }
     }
-    Ok((values, missing))
+    (values, missing)
 }
 
 /// Counts of `child | parents` in the CPT layout (`config * r + state`, last parent fastest),
 /// all `q` configurations.
-fn cpt_counts(data: &Dataset, child: usize, parents: &[usize]) -> Vec<f64> {
+pub(crate) fn cpt_counts(data: &Dataset, child: usize, parents: &[usize]) -> Vec<f64> {
     let r = data.cardinality(child);
     let pc: Vec<usize> = parents.iter().map(|&p| data.cardinality(p)).collect();
     let q: usize = pc.iter().product();

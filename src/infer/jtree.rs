@@ -430,6 +430,28 @@ impl JunctionTree {
 
     /// Posteriors of every hidden variable (full collect and distribute).
     pub fn marginals(&self, evidence: &Evidence) -> Result<Marginals> {
+        let (fixed_vals, pots, log_evidence) = self.propagate(evidence)?;
+        let mut posteriors = vec![None; self.cards.len()];
+        for v in 0..self.cards.len() {
+            if let Some(h) = self.homes[v] {
+                posteriors[v] = Some(marginal(&pots[h.clique], h)?);
+            } else if self.fixed[v] {
+                let mut p = vec![0.0; self.cards[v]];
+                p[fixed_vals[v]] = 1.0;
+                posteriors[v] = Some(p);
+            }
+        }
+        Ok(Marginals {
+            posteriors,
+            log_evidence,
+        })
+    }
+
+    /// A full collect and distribute: the fixed values, the calibrated clique potentials
+    /// (each proportional to the posterior of its clique's variables) and the log
+    /// probability of the evidence.
+    #[allow(clippy::type_complexity)]
+    fn propagate(&self, evidence: &Evidence) -> Result<(Vec<usize>, Vec<Vec<f64>>, f64)> {
         let (fixed_vals, lik) = self.split_evidence(evidence)?;
         let lik_ref: Vec<(usize, &[f64])> = lik.iter().map(|(v, l)| (*v, l.as_slice())).collect();
         let mut pots = self.potentials(&fixed_vals, &lik_ref);
@@ -459,22 +481,71 @@ impl JunctionTree {
                 *x *= m[j as usize];
             }
         }
-        let mut posteriors = vec![None; self.cards.len()];
-        for v in 0..self.cards.len() {
-            if let Some(h) = self.homes[v] {
-                posteriors[v] = Some(marginal(&pots[h.clique], h)?);
-            } else if self.fixed[v] {
-                let mut p = vec![0.0; self.cards[v]];
-                p[fixed_vals[v]] = 1.0;
-                posteriors[v] = Some(p);
-            }
+        Ok((fixed_vals, pots, log_z + total.ln()))
+    }
+
+    /// Where to read the joint posterior of the hidden variables `vars` (distinct, in this
+    /// order, the last fastest): the smallest clique holding them all, and per clique entry
+    /// the entry of the joint's table. A CPT's family (parents, then the child) always has
+    /// one, since every factor sits in a clique holding its variables.
+    pub(crate) fn family_map(&self, vars: &[usize]) -> Result<FamilyMap> {
+        if vars.iter().any(|&v| v >= self.cards.len() || self.fixed[v]) {
+            return Err(Error::internal(
+                "internal: a family map over a fixed or unknown variable",
+            ));
         }
-        Ok(Marginals {
-            posteriors,
-            log_evidence: log_z + total.ln(),
+        let clique = (0..self.cliques.len())
+            .filter(|&c| vars.iter().all(|v| self.cliques[c].vars.contains(v)))
+            .min_by_key(|&c| (self.cliques[c].size, c))
+            .ok_or_else(|| Error::internal("internal: no clique holds the family"))?;
+        let fc: Vec<usize> = vars.iter().map(|&v| self.cards[v]).collect();
+        let fs = strides(&fc);
+        let t: Vec<usize> = self.cliques[clique]
+            .vars
+            .iter()
+            .map(|v| vars.iter().position(|x| x == v).map_or(0, |p| fs[p]))
+            .collect();
+        Ok(FamilyMap {
+            clique,
+            map: index_map(&self.cliques[clique].cards, &t),
+            size: fc.iter().product(),
         })
     }
 
+    /// The calibrated clique potentials after a full propagation of `evidence` (read them
+    /// with [`FamilyMap::posterior`]) and the log probability of the evidence.
+    pub(crate) fn calibrated(&self, evidence: &Evidence) -> Result<(Vec<Vec<f64>>, f64)> {
+        let (_, pots, log_evidence) = self.propagate(evidence)?;
+        Ok((pots, log_evidence))
+    }
+}
+
+/// Where a family's joint posterior is read from calibrated clique potentials
+/// ([`JunctionTree::family_map`]).
+#[derive(Debug, Clone)]
+pub(crate) struct FamilyMap {
+    clique: usize,
+    map: Vec<u32>,
+    size: usize,
+}
+
+impl FamilyMap {
+    /// The normalised joint posterior of the family, added (times `weight`) into `out`
+    /// (the family's table, the last variable fastest).
+    pub(crate) fn add_posterior(&self, pots: &[Vec<f64>], weight: f64, out: &mut [f64]) {
+        let pot = &pots[self.clique];
+        let total: f64 = pot.iter().sum();
+        if !positive(total) || out.len() != self.size {
+            return;
+        }
+        let k = weight / total;
+        for (&x, &j) in pot.iter().zip(&self.map) {
+            out[j as usize] += x * k;
+        }
+    }
+}
+
+impl JunctionTree {
     fn home(&self, q: usize) -> Result<Home> {
         self.homes.get(q).copied().flatten().ok_or_else(|| {
             Error::inconsistent(format!("variable {q} is not part of this junction tree"))

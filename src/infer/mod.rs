@@ -2,6 +2,8 @@
 //!
 //! - [`fit`]: CPTs for a DAG from (hard or soft) data, by maximum likelihood or with a
 //!   Dirichlet prior ([`fit::Prior`]).
+//! - [`em`]: EM for the CPTs from data with missing cells (expected counts by one
+//!   junction-tree propagation per observed pattern), with the log-likelihood per iteration.
 //! - [`jtree`]: exact inference by a junction tree compiled once and queried many times, with
 //!   hard and soft (likelihood) [`evidence`].
 //! - [`clg_infer`]: the exact posterior of a discrete target in a mixed (CLG) network, given
@@ -22,6 +24,7 @@ pub mod classify;
 pub mod clg_fit;
 pub mod clg_infer;
 pub mod confusion;
+pub mod em;
 pub mod evidence;
 pub mod fit;
 pub mod jtree;

@@ -30,10 +30,17 @@ pub struct FitArgs {
     /// mle | bdeu[:ESS] | k:ALPHA (a constant pseudo-count)
     #[arg(long, default_value = "mle")]
     pub prior: String,
-    /// Empty cells in the data: `error`, or `drop` (remove rows with an empty cell,
-    /// reporting how many on stderr).
+    /// Empty cells in the data: `error`, `drop` (remove rows with an empty cell,
+    /// reporting how many on stderr) or `em` (keep them: EM for the CPTs, the
+    /// log-likelihood of every iteration reported; a discrete CSV without --spec).
     #[arg(long, default_value = "error", value_parser = bnlab::data::Missing::parse)]
     pub missing: bnlab::data::Missing,
+    /// With --missing em: stop when the log-likelihood's relative change is at most this.
+    #[arg(long, default_value_t = 1e-6)]
+    pub em_tol: f64,
+    /// With --missing em: at most this many EM iterations (M-steps).
+    #[arg(long, default_value_t = 100)]
+    pub em_iters: usize,
     /// Node specs (RON, as `learn --spec` and `discretize --spec`, or `auto`): the data are
     /// then a raw mixed CSV prepared by them, and Gaussian nodes (`model: Gaussian`) are
     /// fitted as conditional linear Gaussian nodes into a mixed network (`-o NET.ron`).
@@ -105,10 +112,16 @@ fn read_structure(
 pub fn run(a: &FitArgs, json: bool) -> Result<()> {
     super::output::distinct_outputs(&[("-o", Some(&a.out)), ("--fit-out", a.fit_out.as_deref())])?;
     if let Some(spec) = &a.spec {
+        if a.missing == bnlab::data::Missing::Em {
+            return Err(bnlab::data::Missing::em_refused("with --spec"));
+        }
         return run_spec(a, spec, json);
     }
     let prior = Prior::parse(&a.prior)?;
     let (names, dag, name, net) = read_structure(&a.network)?;
+    if a.missing == bnlab::data::Missing::Em {
+        return run_em(a, prior, &names, &dag, name, net.as_ref(), json);
+    }
     let data = a
         .missing
         .read_discrete(&a.data, net.as_ref().map(|n| n as _), |m| {
@@ -122,6 +135,81 @@ pub fn run(a: &FitArgs, json: bool) -> Result<()> {
         eprintln!("note: {note}");
     }
     write_bif_fit(a, prior, &names, &dag, name, &data, json)
+}
+
+/// `fit --missing em`: EM for the CPTs of `dag` from the discrete CSV with its empty cells
+/// kept ([`bnlab::infer::em`]); writes the BIF and reports the log-likelihood per iteration.
+fn run_em(
+    a: &FitArgs,
+    prior: Prior,
+    names: &[String],
+    dag: &Dag,
+    name: String,
+    net: Option<&bnlab::network::BayesNet>,
+    json: bool,
+) -> Result<()> {
+    let opts = bnlab::infer::em::EmOptions {
+        tol: a.em_tol,
+        max_iter: a.em_iters,
+    };
+    opts.check()?;
+    let inc =
+        bnlab::data::missing::Incomplete::read(&a.data, net.map(|n| n as _))?.aligned_to(names)?;
+    let mut r = bnlab::infer::em::em(&inc, dag, prior, &opts)?;
+    r.fitted.net.name = name;
+    bnlab::io_util::write_string_atomic(&a.out, &bif::write_bif(&r.fitted.net))?;
+    let data = inc.data();
+    let ll = r.log_likelihood.last().copied().unwrap_or(f64::NAN);
+    if json {
+        let mut unseen = serde_json::Map::new();
+        for (n, &u) in names.iter().zip(&r.fitted.unseen) {
+            unseen.insert(n.clone(), serde_json::json!(u));
+        }
+        print_json(&serde_json::json!({
+            "out": a.out.display().to_string(),
+            "prior": prior.to_string(),
+            "missing": "em",
+            "rows": data.rows(),
+            "incomplete_rows": r.incomplete_rows,
+            "missing_cells": inc.missing_cells(),
+            "patterns": r.groups,
+            "nodes": names,
+            "free_parameters": r.fitted.net.free_parameters(),
+            "log_likelihood": ll,
+            "iterations": r.iterations,
+            "converged": r.converged,
+            "log_likelihood_per_iteration": r.log_likelihood,
+            "objective_per_iteration": r.objective,
+            "unseen": unseen,
+        }))?;
+    } else {
+        outln!(
+            "fitted {} nodes ({} free parameters) by EM on {} rows ({} with missing cells, {} missing cells, {} patterns) with prior {prior}; wrote {}",
+            names.len(),
+            r.fitted.net.free_parameters(),
+            data.rows(),
+            r.incomplete_rows,
+            inc.missing_cells(),
+            r.groups,
+            a.out.display()
+        );
+        outln!(
+            "  {} after {} iteration(s) (tolerance {}, budget {})",
+            if r.converged { "converged" } else { "stopped" },
+            r.iterations,
+            opts.tol,
+            opts.max_iter
+        );
+        for (i, x) in r.log_likelihood.iter().enumerate() {
+            outln!("  iteration {i}: log-likelihood {x:.6}");
+        }
+        for (n, &u) in names.iter().zip(&r.fitted.unseen) {
+            if u > 0 {
+                outln!("  {n}: {u} parent configuration(s) never seen (uniform)");
+            }
+        }
+    }
+    Ok(())
 }
 
 /// Fits the CPTs of `dag` on the discrete `data` (aligned to `names`), writes the BIF and

@@ -54,9 +54,19 @@ pub struct LearnArgs {
     /// Ground-truth network (BIF): report missing / extra / reversed arcs and SHD.
     #[arg(long)]
     pub truth: Option<PathBuf>,
-    /// Write the learned network: `.dot` (structure) or `.bif` (with MLE parameters).
+    /// Write the learned network: `.dot` (structure) or `.bif` (with MLE parameters; with
+    /// --missing em, EM's).
     #[arg(short = 'o', long = "output")]
     pub output: Option<PathBuf>,
+    /// With --missing em (structural EM): at most this many structure searches.
+    #[arg(long, default_value_t = 10)]
+    pub em_rounds: usize,
+    /// With --missing em: EM's tolerance on the log-likelihood's relative change.
+    #[arg(long, default_value_t = 1e-6)]
+    pub em_tol: f64,
+    /// With --missing em: at most this many EM iterations per round.
+    #[arg(long, default_value_t = 100)]
+    pub em_iters: usize,
 }
 
 /// The learned DAG with maximum-likelihood CPTs (a configuration never seen gets the
@@ -156,8 +166,135 @@ fn algo(a: &LearnArgs, data: &Dataset) -> Result<Algo> {
     Ok(algo)
 }
 
+/// `learn --missing em`: structural EM ([`bnlab::learn::structural_em`]) on the discrete
+/// CSV with its empty cells kept.
+fn run_structural_em(a: &LearnArgs, json: bool) -> Result<()> {
+    use bnlab::learn::structural_em::{check_learner, search, structural_em, StructuralEmOptions};
+    if a.learner.spec.is_some() {
+        return Err(bnlab::data::Missing::em_refused("with --spec"));
+    }
+    let opts = StructuralEmOptions {
+        max_rounds: a.em_rounds,
+        em: bnlab::infer::em::EmOptions {
+            tol: a.em_tol,
+            max_iter: a.em_iters,
+        },
+    };
+    let truth = a.truth.as_ref().map(bif::read_bif).transpose()?;
+    let inc = bnlab::data::missing::Incomplete::read(&a.data, None)?;
+    let data = inc.data();
+    let kind = a.learner.score_kind()?.for_data(data)?;
+    let algo = algo(a, data)?;
+    check_learner(&algo)?;
+    let constraints = a.learner.constraints(data)?;
+    let true_dag = truth
+        .as_ref()
+        .map(|net| {
+            let net_names = net.names();
+            net.dag.remap(&net_names, data.names(), |_, v| {
+                data.require(&net_names[v])
+                    .err()
+                    .unwrap_or_else(|| Error::unknown("node", net_names[v].clone()))
+            })
+        })
+        .transpose()?;
+    let t = Instant::now();
+    let r = structural_em(
+        &inc,
+        bnlab::infer::fit::Prior::Mle,
+        &opts,
+        &mut search(&algo, kind, &constraints, a.seed),
+    )?;
+    let seconds = t.elapsed().as_secs_f64();
+    let names = data.names();
+    let edges = r.dag.edges();
+    let cmp = true_dag.as_ref().map(|t| compare(&r.dag, t)).transpose()?;
+    if let Some(out) = &a.output {
+        let ext = out
+            .extension()
+            .and_then(|e| e.to_str())
+            .map(str::to_ascii_lowercase);
+        let text = match ext.as_deref() {
+            Some("dot") | Some("gv") => write_dot("learned", names, &edges, None),
+            Some("bif") => {
+                let mut net = r.fit.fitted.net.clone();
+                net.name = "learned".into();
+                write_bif(&net)
+            }
+            _ => {
+                return Err(Error::bad_param(format!(
+                    "{}: output must end in .bif or .dot",
+                    out.display()
+                )))
+            }
+        };
+        write_string_atomic(out, &text)?;
+    }
+    let ll = r.fit.log_likelihood.last().copied().unwrap_or(f64::NAN);
+    if json {
+        let mut v = serde_json::json!({
+            "algo": algo.name(),
+            "missing": "em",
+            "nodes": names,
+            "edges": edges.iter().map(|&(x, y)| [&names[x], &names[y]]).collect::<Vec<_>>(),
+            "seconds": seconds,
+            "score_kind": kind.name(),
+            "rows": data.rows(),
+            "incomplete_rows": r.fit.incomplete_rows,
+            "missing_cells": inc.missing_cells(),
+            "converged": r.converged,
+            "rounds": r.rounds.iter().map(|x| serde_json::json!({
+                "arcs": x.arcs,
+                "changed": x.changed,
+                "log_likelihood": x.log_likelihood,
+                "em_iterations": x.em_iterations,
+            })).collect::<Vec<_>>(),
+            "log_likelihood": ll,
+            "log_likelihood_per_iteration": r.fit.log_likelihood,
+        });
+        if let Some(c) = &cmp {
+            v["truth"] = c.to_json(names);
+        }
+        print_json(&v)?;
+    } else {
+        outln!(
+            "{} by structural EM on {} ({} rows, {} with missing cells, {} nodes): {} arcs, {} round(s){}, log-likelihood {ll:.4}, {seconds:.3} s",
+            algo.name(),
+            a.data.display(),
+            data.rows(),
+            r.fit.incomplete_rows,
+            data.n(),
+            edges.len(),
+            r.rounds.len(),
+            if r.converged { "" } else { " (budget spent, structure still changing)" },
+        );
+        for (i, x) in r.rounds.iter().enumerate() {
+            outln!(
+                "  round {}: {} arcs, {} changed, log-likelihood {:.4} ({} EM iterations)",
+                i + 1,
+                x.arcs,
+                x.changed,
+                x.log_likelihood,
+                x.em_iterations
+            );
+        }
+        for &(x, y) in &edges {
+            outln!("  {} -> {}", names[x], names[y]);
+        }
+        if let Some(c) = &cmp {
+            for l in super::output::truth_lines(c, names) {
+                outln!("{l}");
+            }
+        }
+    }
+    Ok(())
+}
+
 /// Runs `learn`.
 pub fn run(a: &LearnArgs, json: bool) -> Result<()> {
+    if a.learner.missing == bnlab::data::Missing::Em {
+        return run_structural_em(a, json);
+    }
     let kind = a.learner.score_kind()?;
     let truth = a.truth.as_ref().map(bif::read_bif).transpose()?;
     // The truth is for scoring the result only: the data are read as they are (not with the

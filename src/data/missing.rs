@@ -44,9 +44,8 @@ impl Missing {
     /// The error of a reader (or command) that cannot keep missing cells for EM.
     pub fn em_refused(what: &str) -> Error {
         Error::bad_param(format!(
-            "--missing em is not supported {what}: EM runs in `fit`, `learn` and `ensemble` \
-             on a discrete CSV (without --spec) and in sessions without discretized columns; \
-             use --missing drop here"
+            "--missing em is not supported {what}: EM runs in `fit` (EM for the CPTs) and \
+             `learn` (structural EM) on a discrete CSV without --spec; use --missing drop here"
         ))
     }
 

@@ -27,6 +27,7 @@ pub mod options;
 pub mod order;
 pub mod order_search;
 pub mod pc;
+pub mod structural_em;
 pub mod tan;
 
 pub use checked::Checked;

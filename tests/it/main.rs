@@ -30,6 +30,7 @@ mod ges;
 mod inference;
 mod invariance;
 mod learners;
+mod missing_em;
 mod mixed_cli;
 mod mixed_learn;
 mod mixed_session;

@@ -1,0 +1,221 @@
+//! Structural EM (Friedman 1998) for data with missing cells (issue 32 §1).
+//!
+//! Rounds alternate an E-step under the current network with a structure search on the
+//! expected data:
+//! 1. EM for the CPTs of the current DAG ([`crate::infer::em`]; the first DAG is empty);
+//! 2. the *soft completion*: every missing cell becomes a soft cell holding its posterior
+//!    given the row's observed cells under the fitted network (observed cells are kept, hard
+//!    or soft), so the scorers count expected counts as they count soft data;
+//! 3. the score-based learner searches a structure on the completion.
+//!
+//! Rounds stop when the learned DAG equals the current one or after
+//! [`StructuralEmOptions::max_rounds`] searches; the result's CPTs are EM's on the last
+//! DAG. The completion gives a family's exact expected counts when at most one of its cells
+//! in a row is missing; with several missing cells of one family in one row it counts the
+//! product of their posterior marginals (the soft-data counting of
+//! [`crate::score::family_counts`]), an approximation of the joint posterior.
+//!
+//! Without missing cells the completion is the data themselves: structural EM is one search
+//! on the data and EM is the complete-data fit, so the DAG and CPTs equal the complete-data
+//! results exactly. The learner is a callback (`learn`), given the same seed every round by
+//! the caller, so the run is as deterministic as the learner: EM's sums do not depend on the
+//! thread count ([`crate::infer::em`]).
+
+use ndarray::Array2;
+
+use crate::data::dataset::Dataset;
+use crate::data::missing::Incomplete;
+use crate::infer::em::{em, em_with_marginals, Completion, EmFit, EmOptions};
+use crate::infer::fit::Prior;
+use crate::network::dag::Dag;
+use crate::{Error, Result};
+
+/// When structural EM stops.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StructuralEmOptions {
+    /// At most this many structure searches.
+    pub max_rounds: usize,
+    /// EM's options for the parameters of every round.
+    pub em: EmOptions,
+}
+
+impl Default for StructuralEmOptions {
+    fn default() -> Self {
+        StructuralEmOptions {
+            max_rounds: 10,
+            em: EmOptions::default(),
+        }
+    }
+}
+
+/// One round of structural EM.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Round {
+    /// Arcs of the DAG learned this round.
+    pub arcs: usize,
+    /// Arcs added, removed or reversed against the round's starting DAG.
+    pub changed: usize,
+    /// The observed-data log-likelihood of the starting DAG's EM fit.
+    pub log_likelihood: f64,
+    /// EM's M-steps for the starting DAG.
+    pub em_iterations: usize,
+}
+
+/// The result of structural EM.
+#[derive(Debug, Clone, PartialEq)]
+pub struct StructuralEm {
+    /// The last DAG.
+    pub dag: Dag,
+    /// EM's fit of its CPTs (with the log-likelihood per iteration).
+    pub fit: EmFit,
+    /// The rounds, in order.
+    pub rounds: Vec<Round>,
+    /// Whether the structure stopped changing within the budget.
+    pub converged: bool,
+}
+
+/// Arcs in one DAG and not the other, counting a reversed arc once.
+fn arc_changes(a: &Dag, b: &Dag) -> usize {
+    let mut d = 0;
+    for (x, y) in a.edges() {
+        if !b.has_edge(x, y) {
+            d += 1;
+        }
+    }
+    for (x, y) in b.edges() {
+        if !a.has_edge(x, y) && !a.has_edge(y, x) {
+            d += 1;
+        }
+    }
+    d
+}
+
+/// The soft completion of `inc` (see the module docs): nodes with a missing cell become
+/// soft, their missing rows holding the posteriors of `completion`.
+pub fn soft_completion_of(inc: &Incomplete, completion: &Completion) -> Result<Dataset> {
+    let data = inc.data();
+    let mut out = data.clone();
+    for v in 0..data.n() {
+        if inc.missing(v).is_empty() {
+            continue;
+        }
+        let r = data.cardinality(v);
+        let mut w = Array2::<f64>::zeros((data.rows(), r));
+        for row in 0..data.rows() {
+            match data.soft(v) {
+                Some(s) => w.row_mut(row).assign(&s.row(row)),
+                None => w[[row, data.codes(v).get(row)]] = 1.0,
+            }
+        }
+        for &row in inc.missing(v) {
+            let post = completion[row]
+                .as_ref()
+                .and_then(|m| m.iter().find(|(u, _)| *u == v))
+                .ok_or_else(|| Error::internal("internal: a missing cell without a posterior"))?;
+            let sum: f64 = post.1.iter().sum();
+            for k in 0..r {
+                w[[row, k]] = post.1[k] / sum;
+            }
+        }
+        out.set_soft(v, w)?;
+    }
+    Ok(out)
+}
+
+/// Structural EM on `inc` with `prior` for EM's CPTs; `learn` is the structure search (a
+/// score-based learner with its score, constraints and seed) on a (soft) data set over
+/// `inc`'s nodes.
+pub fn structural_em(
+    inc: &Incomplete,
+    prior: Prior,
+    opts: &StructuralEmOptions,
+    learn: &mut dyn FnMut(&Dataset) -> Result<Dag>,
+) -> Result<StructuralEm> {
+    opts.em.check()?;
+    if opts.max_rounds == 0 {
+        return Err(Error::param("structural EM", "rounds", 0, "at least 1"));
+    }
+    let n = inc.data().n();
+    if inc.missing_cells() == 0 {
+        let dag = learn(inc.data())?;
+        let fit = em(inc, &dag, prior, &opts.em)?;
+        let rounds = vec![Round {
+            arcs: dag.edge_count(),
+            changed: dag.edge_count(),
+            log_likelihood: fit.log_likelihood[0],
+            em_iterations: 0,
+        }];
+        return Ok(StructuralEm {
+            dag,
+            fit,
+            rounds,
+            converged: true,
+        });
+    }
+    let mut dag = Dag::new(n);
+    let mut rounds = Vec::new();
+    let mut last_fit = None;
+    let mut converged = false;
+    while rounds.len() < opts.max_rounds {
+        let (fit, completion) = em_with_marginals(inc, &dag, prior, &opts.em, true)?;
+        let soft = soft_completion_of(inc, &completion)?;
+        let next = learn(&soft)?;
+        if next.n() != n {
+            return Err(Error::internal(
+                "internal: the learner returned a DAG over other nodes",
+            ));
+        }
+        let changed = arc_changes(&dag, &next);
+        rounds.push(Round {
+            arcs: next.edge_count(),
+            changed,
+            log_likelihood: fit.log_likelihood.last().copied().unwrap_or(f64::NAN),
+            em_iterations: fit.iterations,
+        });
+        if changed == 0 {
+            converged = true;
+            last_fit = Some(fit);
+            break;
+        }
+        dag = next;
+    }
+    let fit = match last_fit {
+        Some(f) => f,
+        None => em(inc, &dag, prior, &opts.em)?,
+    };
+    Ok(StructuralEm {
+        dag,
+        fit,
+        rounds,
+        converged,
+    })
+}
+
+/// An error unless `algo` searches by a score on counts (every learner but the
+/// constraint-based pc, whose independence tests are not defined on expected counts here).
+pub fn check_learner(algo: &crate::learn::Algo) -> Result<()> {
+    if algo.name() == "pc" {
+        return Err(Error::bad_param(
+            "structural EM (--missing em) needs a score-based learner: pc is constraint-based \
+             and its tests do not take expected counts; use hc, tabu, boss, ges, k2, \
+             gs-mwst, exact, order-search or mwst, or --missing drop with pc",
+        ));
+    }
+    Ok(())
+}
+
+/// The structure search of `algo` with score `kind`, `constraints` and `seed` on a data
+/// set (the callback of [`structural_em`]).
+pub fn search<'a>(
+    algo: &'a crate::learn::Algo,
+    kind: crate::score::ScoreKind,
+    constraints: &'a crate::learn::Constraints,
+    seed: u64,
+) -> impl FnMut(&Dataset) -> Result<Dag> + 'a {
+    move |data: &Dataset| {
+        let scorer = crate::score::Scorer::new(data, kind);
+        let mut ctx = crate::learn::LearnContext::new(&scorer, constraints);
+        ctx.seed = seed;
+        Ok(algo.learn(&ctx)?.dag)
+    }
+}

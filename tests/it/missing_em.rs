@@ -1,0 +1,136 @@
+//! EM and structural EM for missing values (issue 32 §1): structural EM on complete data is
+//! the complete-data search, every score-based learner runs it, pc is refused, and on ASIA
+//! with 20 % of cells missing completely at random it recovers the network at least as well
+//! as listwise deletion.
+
+use bnlab::data::dataset::Dataset;
+use bnlab::data::missing::Incomplete;
+use bnlab::infer::em::EmOptions;
+use bnlab::infer::fit::{fit, Prior};
+use bnlab::learn::structural_em::{check_learner, search, structural_em, StructuralEmOptions};
+use bnlab::learn::{Algo, Constraints};
+use bnlab::network::bif::read_bif;
+use bnlab::network::compare::shd;
+use bnlab::score::ScoreKind;
+
+use super::common::network_path;
+
+/// Removes each cell with probability `p` (seeded).
+fn mcar(data: &Dataset, p: f64, seed: u64) -> Incomplete {
+    use rand::{Rng, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let missing = (0..data.n())
+        .map(|_| {
+            (0..data.rows())
+                .filter(|_| rng.random::<f64>() < p)
+                .collect()
+        })
+        .collect();
+    Incomplete::new(data.clone(), missing).unwrap()
+}
+
+fn asia(rows: usize, seed: u64) -> (bnlab::network::BayesNet, Dataset) {
+    let net = read_bif(network_path("asia")).unwrap();
+    let data = bnlab::network::sample::sample(&net, rows, seed).unwrap();
+    (net, data)
+}
+
+#[test]
+fn structural_em_on_complete_data_is_the_complete_data_search() {
+    let (_, data) = asia(1000, 3);
+    let inc = Incomplete::complete(data.clone()).unwrap();
+    let c = Constraints::default();
+    for name in [
+        "hc",
+        "tabu",
+        "gs-mwst",
+        "k2",
+        "ges",
+        "boss",
+        "exact",
+        "order-search",
+        "mwst",
+    ] {
+        let algo = Algo::from_name(name).unwrap();
+        check_learner(&algo).unwrap();
+        let plain = search(&algo, ScoreKind::Bic, &c, 7)(&data).unwrap();
+        let r = structural_em(
+            &inc,
+            Prior::Mle,
+            &StructuralEmOptions::default(),
+            &mut search(&algo, ScoreKind::Bic, &c, 7),
+        )
+        .unwrap();
+        assert_eq!(r.dag, plain, "{name}");
+        assert_eq!(
+            r.fit.fitted,
+            fit(&data, &plain, Prior::Mle).unwrap(),
+            "{name}"
+        );
+    }
+}
+
+#[test]
+fn pc_is_refused_for_structural_em() {
+    let e = check_learner(&Algo::from_name("pc").unwrap())
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("score-based"), "{e}");
+}
+
+#[test]
+fn structural_em_recovers_asia_at_20_percent_mcar_at_least_as_well_as_deletion() {
+    let (net, data) = asia(3000, 21);
+    let inc = mcar(&data, 0.2, 5);
+    let kept = inc.drop_incomplete().unwrap();
+    // About 0.8^8 = 17 % of the rows are complete.
+    assert!(kept.rows() < data.rows() / 4, "{}", kept.rows());
+    let c = Constraints::default();
+    let algo = Algo::from_name("hc").unwrap();
+    let truth = &net.dag;
+    let complete = search(&algo, ScoreKind::Bic, &c, 1)(&data).unwrap();
+    let deletion = search(&algo, ScoreKind::Bic, &c, 1)(&kept).unwrap();
+    let opts = StructuralEmOptions {
+        max_rounds: 10,
+        em: EmOptions {
+            tol: 1e-6,
+            max_iter: 50,
+        },
+    };
+    let r = structural_em(
+        &inc,
+        Prior::Mle,
+        &opts,
+        &mut search(&algo, ScoreKind::Bic, &c, 1),
+    )
+    .unwrap();
+    let (s_c, s_d, s_em) = (
+        shd(&complete, truth).unwrap(),
+        shd(&deletion, truth).unwrap(),
+        shd(&r.dag, truth).unwrap(),
+    );
+    assert!(
+        s_em <= s_d,
+        "structural EM {s_em}, deletion {s_d}, complete {s_c}"
+    );
+    assert!(r.rounds.len() >= 2, "{:?}", r.rounds);
+    for w in r.fit.log_likelihood.windows(2) {
+        assert!(w[1] >= w[0] - 1e-9 * w[0].abs());
+    }
+    // The thread count does not change the result.
+    let one = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap()
+        .install(|| {
+            structural_em(
+                &inc,
+                Prior::Mle,
+                &opts,
+                &mut search(&algo, ScoreKind::Bic, &c, 1),
+            )
+            .unwrap()
+        });
+    assert_eq!(one, r);
+    eprintln!("asia 20 % MCAR: SHD complete {s_c}, deletion {s_d} ({} rows), structural EM {s_em} ({} rounds)", kept.rows(), r.rounds.len());
+}

@@ -10,7 +10,7 @@ use super::output::{out, print_json};
 /// Arguments of `experiment`.
 #[derive(clap::Args, Debug)]
 pub struct ExperimentArgs {
-    /// incinerator | car | insurance | grasp | beyond | alarm
+    /// incinerator | car | insurance | grasp | beyond | alarm | missing
     pub name: String,
     /// A CI-sized run (a few seconds) instead of the full one.
     #[arg(long)]

@@ -14,6 +14,7 @@
 //! | [`grasp`] | ch. 4 | subset studies, learned vs expert network as task classifiers, irrelevant features |
 //! | [`beyond`] | future work | soft discretization, score-weighted and equivalence-aware edge matrices |
 //! | [`alarm`] | issue 13 | whether GES and tabu with restarts reach the true DAG's BIC on seven ALARM samples |
+//! | [`missing`] | issue 32 | deletion, EM and structural EM on ALARM and INSURANCE with cells removed (MCAR, MAR) |
 //!
 //! Every data set is learned in its own seeded random column order ([`Options::shuffled`])
 //! and every result is reported by node name in the network's order, so no table depends on
@@ -42,18 +43,20 @@ pub mod car;
 pub mod grasp;
 pub mod incinerator;
 pub mod insurance;
+pub mod missing;
 pub mod table;
 
 pub use table::{percent, Cell, Table};
 
 /// The experiments, in the order `bnlab experiment all` would run them.
-pub const NAMES: [&str; 6] = [
+pub const NAMES: [&str; 7] = [
     "incinerator",
     "car",
     "insurance",
     "grasp",
     "beyond",
     "alarm",
+    "missing",
 ];
 
 /// How an experiment runs.
@@ -238,6 +241,7 @@ pub fn run(name: &str, options: &Options) -> Result<Report> {
         "grasp" => grasp::run,
         "beyond" => beyond::run,
         "alarm" => alarm::run,
+        "missing" => missing::run,
         _ => {
             return Err(Error::Unknown {
                 kind: "experiment",

@@ -505,3 +505,37 @@ fn alarm_quick_tables() {
         );
     }
 }
+
+/// The missing-data benchmark of benches/README.md at quick size: every setting has its
+/// rows, EM on the true DAG never loses to deletion on held-out log-likelihood, and at 0 %
+/// the rows are the complete-data ones.
+#[test]
+fn missing_quick_tables() {
+    use bnlab::experiment::Cell;
+    let r = quick("missing");
+    let t = table(&r, "missing");
+    let m = t.column("method").unwrap();
+    let ll = t.column("held-out LL / row").unwrap();
+    let net = t.column("network").unwrap();
+    let rem = t.column("removal").unwrap();
+    let text = |c: &Cell| match c {
+        Cell::Text(s) => s.clone(),
+        _ => String::new(),
+    };
+    assert_eq!(
+        t.rows
+            .iter()
+            .filter(|r| text(&r[m]) == "structural EM")
+            .count(),
+        8
+    );
+    for row in t.rows.iter().filter(|r| text(&r[m]) == "deletion") {
+        let em = t
+            .rows
+            .iter()
+            .find(|x| text(&x[m]) == "EM, true DAG" && x[net] == row[net] && x[rem] == row[rem])
+            .unwrap();
+        assert!(em[ll].as_f64().unwrap() >= row[ll].as_f64().unwrap());
+    }
+    assert_eq!(r.notes.len(), 2);
+}

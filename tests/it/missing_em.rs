@@ -134,3 +134,181 @@ fn structural_em_recovers_asia_at_20_percent_mcar_at_least_as_well_as_deletion()
     assert_eq!(one, r);
     eprintln!("asia 20 % MCAR: SHD complete {s_c}, deletion {s_d} ({} rows), structural EM {s_em} ({} rounds)", kept.rows(), r.rounds.len());
 }
+
+/// Writes `data` as a CSV with the cells of `inc` left empty.
+fn write_with_gaps(path: &std::path::Path, inc: &Incomplete) {
+    let d = inc.data();
+    let mut gap = vec![vec![false; d.n()]; d.rows()];
+    for v in 0..d.n() {
+        for &r in inc.missing(v) {
+            gap[r][v] = true;
+        }
+    }
+    let mut s = d.names().join(",");
+    s.push('\n');
+    for r in 0..d.rows() {
+        let cells: Vec<&str> = (0..d.n())
+            .map(|v| if gap[r][v] { "" } else { d.label(r, v) })
+            .collect();
+        s.push_str(&cells.join(","));
+        s.push('\n');
+    }
+    std::fs::write(path, s).unwrap();
+}
+
+fn run_json(args: &[&str]) -> serde_json::Value {
+    let out = super::common::bnlab().args(args).output().unwrap();
+    assert!(
+        out.status.success(),
+        "{args:?}: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    serde_json::from_slice(&out.stdout).unwrap()
+}
+
+#[test]
+fn fit_and_learn_with_missing_em_on_the_command_line() {
+    let dir = tempfile::tempdir().unwrap();
+    let (net, data) = asia(1500, 8);
+    let inc = mcar(&data, 0.2, 2);
+    let csv = dir.path().join("gaps.csv");
+    write_with_gaps(&csv, &inc);
+    let bif = network_path("asia");
+    let out = dir.path().join("f.bif");
+    let v = run_json(&[
+        "fit",
+        "--data",
+        csv.to_str().unwrap(),
+        "--network",
+        bif.to_str().unwrap(),
+        "--missing",
+        "em",
+        "--em-tol",
+        "1e-8",
+        "--em-iters",
+        "40",
+        "-o",
+        out.to_str().unwrap(),
+        "--json",
+    ]);
+    let lls: Vec<f64> = v["log_likelihood_per_iteration"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap())
+        .collect();
+    assert_eq!(lls.len(), v["iterations"].as_u64().unwrap() as usize + 1);
+    for w in lls.windows(2) {
+        assert!(w[1] >= w[0] - 1e-9 * w[0].abs(), "{lls:?}");
+    }
+    assert_eq!(
+        v["missing_cells"].as_u64().unwrap() as usize,
+        inc.missing_cells()
+    );
+    // The library's EM on the same cells (read back from the file, the network's states).
+    let read = Incomplete::read(&csv, Some(&net)).unwrap();
+    assert_eq!(read.missing_cells(), inc.missing_cells());
+    let e = bnlab::infer::em::em(
+        &read.aligned_to(&net.names()).unwrap(),
+        &net.dag,
+        Prior::Mle,
+        &EmOptions {
+            tol: 1e-8,
+            max_iter: 40,
+        },
+    )
+    .unwrap();
+    assert_eq!(e.log_likelihood, lls);
+    let written = read_bif(&out).unwrap();
+    for v in 0..net.n() {
+        for (a, b) in written.cpts[v]
+            .values
+            .iter()
+            .zip(&e.fitted.net.cpts[v].values)
+        {
+            assert!((a - b).abs() < 1e-9);
+        }
+    }
+    // Structural EM from the command line.
+    let v = run_json(&[
+        "learn",
+        "--data",
+        csv.to_str().unwrap(),
+        "--algo",
+        "hc",
+        "--missing",
+        "em",
+        "--json",
+    ]);
+    assert_eq!(v["missing"], "em");
+    assert!(!v["rounds"].as_array().unwrap().is_empty());
+    // Commands without EM refuse it with a clear error; so does pc.
+    for args in [
+        vec![
+            "score",
+            "--data",
+            csv.to_str().unwrap(),
+            "--network",
+            bif.to_str().unwrap(),
+            "--missing",
+            "em",
+        ],
+        vec![
+            "ensemble",
+            "--data",
+            csv.to_str().unwrap(),
+            "--missing",
+            "em",
+            "-o",
+            "x.csv",
+        ],
+        vec![
+            "learn",
+            "--data",
+            csv.to_str().unwrap(),
+            "--algo",
+            "pc",
+            "--missing",
+            "em",
+        ],
+    ] {
+        let out = super::common::bnlab().args(&args).output().unwrap();
+        assert!(!out.status.success(), "{args:?}");
+        let e = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            e.contains("--missing em") || e.contains("structural EM"),
+            "{args:?}: {e}"
+        );
+        assert!(!e.contains("panicked"), "{e}");
+    }
+}
+
+#[test]
+fn fit_with_missing_em_on_complete_data_is_the_plain_fit() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, data) = asia(500, 4);
+    let csv = dir.path().join("full.csv");
+    write_with_gaps(&csv, &Incomplete::complete(data).unwrap());
+    let bif = network_path("asia");
+    let (a, b) = (dir.path().join("a.bif"), dir.path().join("b.bif"));
+    for (out, missing) in [(&a, "em"), (&b, "error")] {
+        run_json(&[
+            "fit",
+            "--data",
+            csv.to_str().unwrap(),
+            "--network",
+            bif.to_str().unwrap(),
+            "--missing",
+            missing,
+            "--prior",
+            "bdeu:2",
+            "-o",
+            out.to_str().unwrap(),
+            "--json",
+        ]);
+    }
+    assert_eq!(
+        std::fs::read_to_string(&a).unwrap(),
+        std::fs::read_to_string(&b).unwrap()
+    );
+}

@@ -168,6 +168,10 @@ fn algo(a: &LearnArgs, data: &Dataset) -> Result<Algo> {
 
 /// `learn --missing em`: structural EM ([`bnlab::learn::structural_em`]) on the discrete
 /// CSV with its empty cells kept.
+#[expect(
+    clippy::too_many_lines,
+    reason = "reading, the run, the output file and the text and JSON reports of one command, in order"
+)]
 fn run_structural_em(a: &LearnArgs, json: bool) -> Result<()> {
     use bnlab::learn::structural_em::{check_learner, search, structural_em, StructuralEmOptions};
     if a.learner.spec.is_some() {

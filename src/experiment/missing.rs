@@ -78,6 +78,10 @@ fn held_out(net: &BayesNet, test: &Dataset, target: &str) -> Result<(f64, f64)> 
 }
 
 /// Runs the benchmark.
+#[expect(
+    clippy::too_many_lines,
+    reason = "one loop over networks and removals fills the one table, each method a few lines"
+)]
 pub fn run(o: &Options) -> Result<Report> {
     let (rows, test_rows) = if o.quick { (400, 300) } else { (1500, 1000) };
     let nets: &[(&str, &str)] = &[("alarm", "BP"), ("insurance", "PropCost")];

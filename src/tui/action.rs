@@ -163,46 +163,52 @@ pub enum Action {
     Redo,
 }
 
-/// The panes, in tab order.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Pane {
-    /// Node list and discretization.
-    Nodes,
-    /// Learning settings and live progress.
-    Learn,
-    /// The edge matrix and threshold.
-    Edges,
-    /// The thresholded DAG.
-    Dag,
-    /// Confusion matrix of the target.
-    Confusion,
-    /// Key bindings.
-    Help,
+/// Expands the pane registry (`tui_panes!` in `panes/mod.rs`) into the [`Pane`] ids: one
+/// variant per registered pane, its tab title and its roles. Only identifiers and titles are
+/// read, so this module stays a leaf.
+macro_rules! pane_ids {
+    (
+        panes: [$($id:ident: $folder:ident::$unit:ident, $view:ident, $title:literal, $doc:literal;)*]
+        start: $start:ident,
+        data: $data:ident,
+        help: $help:ident,
+    ) => {
+        /// The panes, in tab order (one per line of the pane registry, `tui_panes!` in
+        /// `panes/mod.rs`).
+        #[derive(Debug, Clone, Copy, PartialEq, Eq)]
+        pub enum Pane {
+            $(#[doc = $doc] $id,)*
+        }
+
+        impl Pane {
+            /// All panes in tab order.
+            pub const ALL: [Pane; [$(Pane::$id),*].len()] = [$(Pane::$id),*];
+            /// The pane a session opens on.
+            pub const START: Pane = Pane::$start;
+            /// The pane a new data file (or a new session) opens on: its nodes.
+            pub const DATA: Pane = Pane::$data;
+            /// The help pane (`?` toggles it).
+            pub const HELP: Pane = Pane::$help;
+
+            /// The tab title.
+            pub const fn title(self) -> &'static str {
+                match self {
+                    $(Pane::$id => $title,)*
+                }
+            }
+
+            /// The help line of the key that goes to it (`Nodes pane`).
+            pub const fn goto_help(self) -> &'static str {
+                match self {
+                    $(Pane::$id => concat!($title, " pane"),)*
+                }
+            }
+        }
+    };
 }
+crate::tui_panes!(pane_ids);
 
 impl Pane {
-    /// All panes in tab order.
-    pub const ALL: [Pane; 6] = [
-        Pane::Nodes,
-        Pane::Learn,
-        Pane::Edges,
-        Pane::Dag,
-        Pane::Confusion,
-        Pane::Help,
-    ];
-
-    /// The tab title.
-    pub fn title(self) -> &'static str {
-        match self {
-            Pane::Nodes => "Nodes",
-            Pane::Learn => "Learn",
-            Pane::Edges => "Edges",
-            Pane::Dag => "DAG",
-            Pane::Confusion => "Confusion",
-            Pane::Help => "Help",
-        }
-    }
-
     /// Position in tab order.
     pub fn index(self) -> usize {
         Pane::ALL.iter().position(|p| *p == self).unwrap_or(0)

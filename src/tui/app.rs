@@ -20,13 +20,13 @@ use super::action::{JobKind, Pane, PromptKind};
 use super::jobs::{JobRequest, SingleJob};
 
 // Each pane's view state lives in its folder's leaf module `panes/<pane>/view.rs` (issue 31
-// §4); the app holds the views and re-exports their types under their old paths.
-pub use super::panes::confusion::view::{ConfusionView, EvalField, EvalSettings, PredictionView};
-pub use super::panes::dag::view::{DagView, DagZoom, LayoutCache, Viewport, COMPACT_LABEL};
-pub use super::panes::edges::view::{EdgesView, PairList, PairSort};
-pub use super::panes::help::view::HelpView;
-pub use super::panes::learn::view::{LearnField, LearnProgress, LearnView, WorkerState};
-pub use super::panes::nodes::view::{NodesView, Plot};
+// §4); the app holds the views (one field per registered pane, generated below with their
+// re-exports) and re-exports the types they use under their old paths.
+pub use super::panes::confusion::view::{EvalField, EvalSettings, PredictionView};
+pub use super::panes::dag::view::{DagZoom, LayoutCache, Viewport, COMPACT_LABEL};
+pub use super::panes::edges::view::{PairList, PairSort};
+pub use super::panes::learn::view::{LearnField, LearnProgress, WorkerState};
+pub use super::panes::nodes::view::Plot;
 
 /// Derived state: what the session's settings produce, kept in memory only.
 #[derive(Debug, Default)]
@@ -146,100 +146,96 @@ pub struct Running {
     pub cancel: Option<Arc<AtomicBool>>,
 }
 
-/// The whole application.
-#[derive(Debug)]
-pub struct App {
-    /// The session (domain state, saved).
-    pub session: Session,
-    /// Its file.
-    pub path: PathBuf,
-    /// Unsaved changes.
-    pub dirty: bool,
-    /// Derived data.
-    pub ws: Workspace,
-    /// Focused pane.
-    pub pane: Pane,
-    /// Pane before the help was opened.
-    pub before_help: Pane,
-    /// Nodes pane view.
-    pub nodes: NodesView,
-    /// Learn pane view.
-    pub learn: LearnView,
-    /// Edges pane view.
-    pub edges: EdgesView,
-    /// DAG pane view.
-    pub dag: DagView,
-    /// Confusion pane view.
-    pub confusion: ConfusionView,
-    /// Help view.
-    pub help: HelpView,
-    /// Undo and redo state.
-    pub undo: UndoView,
-    /// The text being typed, if any.
-    pub prompt: Option<Prompt>,
-    /// The last text searched for with `/` (`n` finds its next match).
-    pub find: Option<String>,
-    /// Status message.
-    pub message: Option<(Level, String)>,
-    /// Asking "quit without saving?".
-    pub confirm_quit: bool,
-    /// Offering to restore this autosave, newer than the session file.
-    pub recover: Option<PathBuf>,
-    /// Lines to print on stderr once the terminal is restored (where an autosave went).
-    pub exit_notes: Vec<String>,
-    /// The loop should end.
-    pub quit: bool,
-    /// Jobs the loop must start.
-    pub pending: Vec<JobRequest>,
-    /// Jobs being waited for.
-    pub running: Vec<Running>,
-    /// The preparation slot: at most one preparation runs, the newest request waits
-    /// ([`SingleJob`]).
-    pub prepare: SingleJob,
-    /// Next job id.
-    pub next_id: u64,
-    /// Draw with colours (false under `NO_COLOR`).
-    pub color: bool,
-    /// Frame counter (spinner).
-    pub ticks: u64,
+/// Expands the pane registry (`tui_panes!` in `panes/mod.rs`) into the [`App`], which holds
+/// one view-state field per pane (named after its folder, starting at its `Default`), and
+/// the re-exports of the view-state types.
+macro_rules! app_with_pane_views {
+    (panes: [$($id:ident: $folder:ident::$unit:ident, $view:ident, $title:literal, $doc:literal;)*] $($roles:tt)*) => {
+        $(pub use super::panes::$folder::view::$view;)*
+
+        /// The whole application.
+        #[derive(Debug)]
+        pub struct App {
+            /// The session (domain state, saved).
+            pub session: Session,
+            /// Its file.
+            pub path: PathBuf,
+            /// Unsaved changes.
+            pub dirty: bool,
+            /// Derived data.
+            pub ws: Workspace,
+            /// Focused pane.
+            pub pane: Pane,
+            /// Pane before the help was opened.
+            pub before_help: Pane,
+            $(
+                #[doc = concat!("The ", $title, " pane's view state.")]
+                pub $folder: $view,
+            )*
+            /// Undo and redo state.
+            pub undo: UndoView,
+            /// The text being typed, if any.
+            pub prompt: Option<Prompt>,
+            /// The last text searched for with `/` (`n` finds its next match).
+            pub find: Option<String>,
+            /// Status message.
+            pub message: Option<(Level, String)>,
+            /// Asking "quit without saving?".
+            pub confirm_quit: bool,
+            /// Offering to restore this autosave, newer than the session file.
+            pub recover: Option<PathBuf>,
+            /// Lines to print on stderr once the terminal is restored (where an autosave went).
+            pub exit_notes: Vec<String>,
+            /// The loop should end.
+            pub quit: bool,
+            /// Jobs the loop must start.
+            pub pending: Vec<JobRequest>,
+            /// Jobs being waited for.
+            pub running: Vec<Running>,
+            /// The preparation slot: at most one preparation runs, the newest request waits
+            /// ([`SingleJob`]).
+            pub prepare: SingleJob,
+            /// Next job id.
+            pub next_id: u64,
+            /// Draw with colours (false under `NO_COLOR`).
+            pub color: bool,
+            /// Frame counter (spinner).
+            pub ticks: u64,
+        }
+
+        impl App {
+            /// An app on a loaded session.
+            pub fn new(session: Session, path: PathBuf) -> App {
+                App {
+                    session,
+                    path,
+                    dirty: false,
+                    ws: Workspace::default(),
+                    pane: Pane::START,
+                    before_help: Pane::START,
+                    $($folder: $view::default(),)*
+                    undo: UndoView::default(),
+                    prompt: None,
+                    find: None,
+                    message: None,
+                    confirm_quit: false,
+                    recover: None,
+                    exit_notes: Vec::new(),
+                    quit: false,
+                    pending: Vec::new(),
+                    running: Vec::new(),
+                    prepare: SingleJob::default(),
+                    next_id: 1,
+                    color: std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty()),
+                    ticks: 0,
+                }
+            }
+        }
+    };
 }
+crate::tui_panes!(app_with_pane_views);
 
 impl App {
-    /// An app on a loaded session.
-    pub fn new(session: Session, path: PathBuf) -> App {
-        App {
-            session,
-            path,
-            dirty: false,
-            ws: Workspace::default(),
-            pane: Pane::Edges,
-            before_help: Pane::Edges,
-            nodes: NodesView::default(),
-            learn: LearnView {
-                threads: 2,
-                ..LearnView::default()
-            },
-            edges: EdgesView::default(),
-            dag: DagView::default(),
-            confusion: ConfusionView::default(),
-            help: HelpView::default(),
-            undo: UndoView::default(),
-            prompt: None,
-            find: None,
-            message: None,
-            confirm_quit: false,
-            recover: None,
-            exit_notes: Vec::new(),
-            quit: false,
-            pending: Vec::new(),
-            running: Vec::new(),
-            prepare: SingleJob::default(),
-            next_id: 1,
-            color: std::env::var_os("NO_COLOR").is_none_or(|v| v.is_empty()),
-            ticks: 0,
-        }
-    }
-
     /// A new, empty session named after the file (the file is created on save).
     pub fn empty_session(path: &Path) -> Session {
         Session {

@@ -1,5 +1,5 @@
-//! Key presses to actions, by mode (confirm, recover, prompt, threshold entry, then the
-//! focused pane's table, then the global one). The tables are the panes' own
+//! Key presses to actions, by mode (confirm, recover, prompt, a pane's mode such as the
+//! threshold entry, [`crate::tui::panes::Pane::mode_key`], then the focused pane's table, then the global one). The tables are the panes' own
 //! (`panes/<pane>/keys.rs`, through the registry [`crate::tui::panes::PANES`]) and the
 //! shared ones of [`crate::tui::panes::keys`], which also generates the help from them, so
 //! the help cannot drift from the behaviour.
@@ -20,12 +20,7 @@ pub fn pane_bindings(p: Pane) -> &'static [Binding] {
     super::panes::pane(p).keys()
 }
 
-fn lookup(table: &[Binding], k: Key) -> Option<Action> {
-    table
-        .iter()
-        .find(|b| b.keys.contains(&k))
-        .map(|b| b.action.clone())
-}
+use super::panes::keys::lookup;
 
 /// The action of a key press in the app's current mode, if any.
 pub fn map_key(app: &App, ev: KeyEvent) -> Option<Action> {
@@ -49,15 +44,11 @@ pub fn map_key(app: &App, ev: KeyEvent) -> Option<Action> {
                 return Some(Action::PromptChar(c));
             }
         }
-        return lookup(PROMPT, k).or_else(|| if ctrl { lookup(GLOBAL, k) } else { None });
+        return lookup(PROMPT, k).or_else(|| if ctrl { lookup(&GLOBAL, k) } else { None });
     }
-    if app.pane == Pane::Edges && app.edges.entry.is_some() {
-        if let KeyCode::Char(c) = ev.code {
-            if c.is_ascii_digit() || c == '.' {
-                return Some(Action::EntryChar(c));
-            }
-        }
-        return lookup(ENTRY, k);
+    // A mode of the focused pane (the Edges pane's threshold entry) takes every key.
+    if let Some(a) = super::panes::pane(app.pane).mode_key(app, k) {
+        return a;
     }
-    lookup(pane_bindings(app.pane), k).or_else(|| lookup(GLOBAL, k))
+    lookup(pane_bindings(app.pane), k).or_else(|| lookup(&GLOBAL, k))
 }

@@ -146,7 +146,7 @@ pub fn open_app(path: &Path, data: Option<&Path>, recover: bool) -> crate::Resul
         Some(d) => update(&mut app, Action::OpenData(d.to_path_buf())),
         None if exists => update(&mut app, Action::Open),
         None => {
-            app.pane = action::Pane::Nodes;
+            app.pane = action::Pane::DATA;
             app.message = Some((
                 app::Level::Info,
                 format!(

@@ -201,7 +201,11 @@ fn references(module: &[String], code: &str) -> Vec<Vec<String>> {
             }
             _ => None,
         };
-        if let Some((mut abs, rest)) = base {
+        // A path through a macro's metavariable (`super::panes::$folder::view::$view`, the
+        // app's expansion of the pane registry, which reaches each pane's `view`) names no
+        // module the text can resolve: it is left out.
+        let through_metavariable = b[end..].starts_with(b"::$");
+        if let Some((mut abs, rest)) = base.filter(|_| !through_metavariable) {
             abs.extend(rest.iter().cloned());
             // A use group: `crate::a::{b::X, c}` refers to a::b and a::c.
             if b[end..].starts_with(b"::{") {
@@ -807,5 +811,156 @@ fn a_learner_is_its_file_and_one_registry_line() {
         stray.is_empty(),
         "per-learner dispatch outside the learner files (move it behind `Params` or \
          `Learner`, ARCHITECTURE.md \"A learner\"): {stray:#?}"
+    );
+}
+
+/// The pane registry's lines (`tui_panes!` in `src/tui/panes/mod.rs`): for each pane its
+/// `Pane` variant, its folder, its unit struct and its view-state type.
+pub(crate) fn pane_registry(mod_rs: &str) -> Vec<[String; 4]> {
+    let start = mod_rs
+        .find("panes: [")
+        .expect("src/tui/panes/mod.rs holds the registry tui_panes! { panes: [ .. ] }");
+    let body = &mod_rs[start + "panes: [".len()..];
+    let body = &body[..body.find(']').expect("the registry's list ends")];
+    body.lines()
+        .map(str::trim)
+        .filter(|l| !l.is_empty() && !l.starts_with("//"))
+        .map(|l| {
+            // `Variant: folder::Unit, ViewState, "title", "doc";`
+            let (variant, rest) = l.split_once(':').expect("Variant: folder::Unit");
+            let mut parts = rest.split(',');
+            let path = parts.next().expect("folder::Unit").trim();
+            let (folder, unit) = path.split_once("::").expect("folder::Unit");
+            let view = parts.next().expect("ViewState");
+            [variant, folder, unit, view].map(|s| s.trim().to_string())
+        })
+        .collect()
+}
+
+/// Whether `word` occurs in `code` as a whole path segment (not inside a longer name).
+fn names(code: &str, word: &str) -> bool {
+    let ident = |c: char| c.is_alphanumeric() || c == '_';
+    code.match_indices(word)
+        .any(|(i, _)| !code[..i].ends_with(ident) && !code[i + word.len()..].starts_with(ident))
+}
+
+/// The files of `files` (path under `src/`, text) outside the pane's own folder (`own`,
+/// `tui/panes/<folder>/`) and the registry (`tui/panes/mod.rs`) whose code, test modules
+/// (`#[cfg(test)]` onwards) aside, names the pane's id variant (`Pane::Variant`) or its
+/// view-state type.
+fn pane_naming_sites(
+    files: &[(String, String)],
+    variant: &str,
+    view: &str,
+    own: &str,
+) -> Vec<String> {
+    let id = format!("Pane::{variant}");
+    let mut out = Vec::new();
+    for (path, text) in files {
+        if path.starts_with(own) || path == "tui/panes/mod.rs" {
+            continue;
+        }
+        let code = code_only(text);
+        let code = &code[..code.find("#[cfg(test)]").unwrap_or(code.len())];
+        for w in [&id, view] {
+            if names(code, w) {
+                out.push(format!("{path}: {w}"));
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn the_pane_naming_checker_finds_ids_and_view_types_outside_the_folder() {
+    let f = |p: &str, t: &str| (p.to_string(), t.to_string());
+    let files = [
+        f(
+            "tui/panes/dag/handle.rs",
+            "app.pane == Pane::Dag; let v: DagView;",
+        ),
+        f("tui/panes/mod.rs", "Dag: dag::Dag, DagView, \"DAG\";"),
+        f("tui/keymap.rs", "if app.pane == Pane::Dag { }"),
+        f("tui/app.rs", "pub dag: DagView,"),
+        f(
+            "tui/ops/a.rs",
+            "// Pane::Dag in a comment; \"DagView\" in a string",
+        ),
+        f("tui/ops/b.rs", "Pane::DagLike; MyDagView; Pane::DATA"),
+        f(
+            "tui/ops/c.rs",
+            "fn f() {}\n#[cfg(test)]\nmod tests { Pane::Dag; }",
+        ),
+    ];
+    assert_eq!(
+        pane_naming_sites(&files, "Dag", "DagView", "tui/panes/dag/"),
+        ["tui/keymap.rs: Pane::Dag", "tui/app.rs: DagView"]
+    );
+}
+
+/// ARCHITECTURE.md, "A pane": a pane is its folder plus its registry line. For every
+/// registered pane this checks the recipe's places: `panes/mod.rs` declares its folder, the
+/// folder holds the five files, its `mod.rs` implements `Pane` for the registry line's unit
+/// struct, its `view.rs` defines the view state, and no other file under `src/` (the
+/// registry aside) names its id variant or its view-state type, so the app state, the
+/// keymap, the help, `update` and the shared handlers reach it only through the registry
+/// (the `Pane` trait, the generated `App` fields and `Pane` roles). The table `PANES` lists
+/// the panes in the registry's order.
+#[test]
+fn a_pane_is_its_folder_and_one_registry_line() {
+    let src = root().join("src");
+    let mut files = Vec::new();
+    source_files(&src, &src, &mut files);
+    files.sort();
+    let mod_rs = &files
+        .iter()
+        .find(|(p, _)| p == "tui/panes/mod.rs")
+        .unwrap()
+        .1;
+    let lines = pane_registry(mod_rs);
+    assert!(lines.len() >= 6, "{lines:?}");
+    let mut stray = Vec::new();
+    for [variant, folder, unit, view] in &lines {
+        assert!(
+            mod_rs.contains(&format!("\npub mod {folder};")),
+            "src/tui/panes/mod.rs lacks `pub mod {folder};`"
+        );
+        let own = format!("tui/panes/{folder}/");
+        let text = |part: &str| {
+            &files
+                .iter()
+                .find(|(p, _)| *p == format!("{own}{part}"))
+                .unwrap_or_else(|| panic!("{variant}: src/{own}{part} is missing"))
+                .1
+        };
+        for part in ["keys.rs", "handle.rs", "draw.rs"] {
+            text(part);
+        }
+        for (part, item) in [
+            ("mod.rs", format!("pub struct {unit};")),
+            ("mod.rs", format!("impl super::Pane for {unit}")),
+            ("view.rs", format!("pub struct {view}")),
+        ] {
+            assert!(text(part).contains(&item), "src/{own}{part} lacks `{item}`");
+        }
+        stray.extend(pane_naming_sites(&files, variant, view, &own));
+    }
+    assert!(
+        stray.is_empty(),
+        "a pane's id or view state named outside its folder and the registry (go through \
+         the `Pane` trait or a `Pane` role, ARCHITECTURE.md \"A pane\"): {stray:#?}"
+    );
+    // The table of trait objects follows the registry: the same panes in the same order.
+    let ids: Vec<String> = bnlab::tui::panes::PANES
+        .iter()
+        .map(|p| format!("{:?}", p.id()))
+        .collect();
+    let want: Vec<String> = lines.iter().map(|l| l[0].clone()).collect();
+    assert_eq!(ids, want);
+    assert_eq!(
+        bnlab::tui::action::Pane::ALL
+            .map(|p| format!("{p:?}"))
+            .to_vec(),
+        want
     );
 }

@@ -2466,9 +2466,17 @@ mod imports {
                         let before_ok = i == 0
                             || !rest[..i]
                                 .ends_with(|c: char| c.is_alphanumeric() || c == '_' || c == ':');
-                        if before_ok {
+                        // A path through a macro's metavariable (the app's expansion of
+                        // the pane registry, `super::panes::$folder::view::$view`) names no
+                        // module the text can resolve: it is left out.
+                        let segs = ident(after);
+                        let metavariable = after
+                            .split("::")
+                            .nth(segs.len())
+                            .is_some_and(|w| w.starts_with('$'));
+                        if before_ok && !metavariable {
                             let mut target = base.clone();
-                            target.extend(ident(after));
+                            target.extend(segs);
                             if let Some(t) = resolve(target).map(node) {
                                 if t != node(me.clone()) {
                                     deps.insert(t);
@@ -2569,8 +2577,14 @@ fn tui_modules_import_without_cycles() {
         "app imports {:?}",
         top["app"]
     );
+    // The pane folders, from the registry (`tui_panes!` in `panes/mod.rs`).
+    let registry = std::fs::read_to_string(common::root().join("src/tui/panes/mod.rs")).unwrap();
+    let folders: Vec<String> = crate::modules::pane_registry(&registry)
+        .into_iter()
+        .map(|[_, folder, _, _]| folder)
+        .collect();
     let views: Vec<&String> = top.keys().filter(|m| is_view(m)).collect();
-    assert_eq!(views.len(), 6, "pane views {views:?}");
+    assert_eq!(views.len(), folders.len(), "pane views {views:?}");
     for v in views {
         assert!(
             top[v].iter().all(|m| m == "action"),
@@ -2599,15 +2613,11 @@ fn tui_modules_import_without_cycles() {
     // Each pane is one folder (issue 31 §4), and no pane's folder imports another's.
     let panes = siblings(&["panes"]);
     acyclic(&panes).unwrap_or_else(|c| panic!("import cycle in src/tui/panes: {c}"));
-    const PANES: [&str; 6] = ["nodes", "learn", "edges", "dag", "confusion", "help"];
-    for p in PANES {
+    for p in folders.iter().map(String::as_str) {
         let deps = panes
             .get(p)
             .unwrap_or_else(|| panic!("no panes/{p}/: {panes:?}"));
-        let others: Vec<&String> = deps
-            .iter()
-            .filter(|d| PANES.contains(&d.as_str()))
-            .collect();
+        let others: Vec<&String> = deps.iter().filter(|d| folders.contains(d)).collect();
         assert!(
             others.is_empty(),
             "panes/{p}/ imports the pane folders {others:?}"

@@ -100,7 +100,7 @@ pub(crate) fn data_loaded(
     app.nodes.selected = 0;
     app.nodes.draft = None;
     app.confusion.draft = None;
-    app.pane = Pane::Nodes;
+    app.pane = Pane::DATA;
     start_prepare(app);
     let what = if defaults == 0 {
         format!("data {stored}: the {had} nodes fit its columns; preparing")

@@ -1,8 +1,8 @@
 //! `/` finds a node by name in the focused pane's node list, `n` the next match: one piece
 //! for every pane that lists nodes (the Nodes pane's nodes, the edge matrix's rows, the
 //! DAG's nodes). A pane takes
-//! part by giving its names and current selection ([`list`]) and taking the found index
-//! ([`select`]).
+//! part by giving its [`NodeList`] (its names and current selection, and how it takes the
+//! found index) from its `Pane::node_list`; this module names no pane.
 //!
 //! Matching ignores case; exact names come first, then names that start with the text,
 //! then names that contain it, each group in the pane's order. Searching again from a match
@@ -12,7 +12,6 @@
 use crate::Error;
 
 use super::common::{error, info};
-use crate::tui::action::Pane;
 use crate::tui::app::App;
 
 /// The indices of `names` that match `text`, best first (see the module doc).
@@ -25,46 +24,24 @@ pub(crate) fn matches(names: &[String], text: &str) -> Vec<usize> {
     out
 }
 
-/// The focused pane's node names and selected index, if it lists nodes.
-fn list(app: &App) -> Option<(Vec<String>, usize)> {
-    match app.pane {
-        Pane::Nodes => Some((
-            app.session.nodes.iter().map(|n| n.name.clone()).collect(),
-            app.nodes.selected,
-        )),
-        Pane::Dag => app
-            .ws
-            .dag
-            .as_ref()
-            .and(app.matrix_names())
-            .map(|n| (n.to_vec(), app.dag.selected)),
-        // The edge matrix's rows (the cursor's "from" node).
-        Pane::Edges => app.matrix_names().map(|n| (n.to_vec(), app.edges.row)),
-        _ => None,
-    }
-}
+/// A pane's listed node names and the selected index among them.
+pub type Listed = (Vec<String>, usize);
 
-/// Selects node `i` of the focused pane's list.
-fn select(app: &mut App, i: usize) {
-    match app.pane {
-        // Moving to another node drops its unapplied edits, as ↑↓ do.
-        Pane::Nodes if app.nodes.selected != i => {
-            app.nodes.selected = i;
-            app.nodes.draft = None;
-        }
-        Pane::Dag => {
-            app.dag.selected = i;
-            app.dag.pan = None;
-        }
-        Pane::Edges => app.edges.row = i,
-        _ => {}
-    }
+/// A pane's node list for `/` and `n` (its [`crate::tui::panes::Pane::node_list`]): its
+/// node names and selected index, if it has them now, and how it selects a found node.
+#[derive(Debug)]
+pub struct NodeList {
+    /// The names and the selected index (`None`: nothing listed yet).
+    pub list: fn(&App) -> Option<Listed>,
+    /// Selects node `i` of the list.
+    pub select: fn(&mut App, usize),
 }
 
 /// Finds `text` from the current selection: the first match, or the one after the selection
 /// when the selection matches already. An empty text finds the last search again; with none,
-/// or with no match, it is an error (the prompt stays open).
-pub(crate) fn find(app: &mut App, text: &str) -> crate::Result<()> {
+/// or with no match, it is an error (the prompt stays open). `nodes` is the focused pane's
+/// list (`None`: it lists no nodes).
+pub(crate) fn find(app: &mut App, text: &str, nodes: Option<&NodeList>) -> crate::Result<()> {
     let text = match (text.is_empty(), app.find.clone()) {
         (false, _) => text.to_string(),
         (true, Some(last)) => last,
@@ -75,7 +52,7 @@ pub(crate) fn find(app: &mut App, text: &str) -> crate::Result<()> {
         }
     };
     let text = text.as_str();
-    let Some((names, cur)) = list(app) else {
+    let Some((names, cur)) = nodes.and_then(|n| (n.list)(app)) else {
         return Err(Error::no_data("this pane lists no nodes"));
     };
     let found = matches(&names, text);
@@ -87,7 +64,9 @@ pub(crate) fn find(app: &mut App, text: &str) -> crate::Result<()> {
         .iter()
         .position(|&i| i == cur)
         .map_or(0, |k| (k + 1) % found.len());
-    select(app, found[k]);
+    if let Some(n) = nodes {
+        (n.select)(app, found[k]);
+    }
     let more = if found.len() > 1 {
         format!(" (match {} of {}; n: next)", k + 1, found.len())
     } else {
@@ -97,13 +76,13 @@ pub(crate) fn find(app: &mut App, text: &str) -> crate::Result<()> {
     Ok(())
 }
 
-/// `n`: the next match of the last search.
-pub(crate) fn find_next(app: &mut App) {
+/// `n`: the next match of the last search in the pane's list `nodes`.
+pub(crate) fn find_next(app: &mut App, nodes: &NodeList) {
     let Some(text) = app.find.clone() else {
         error(app, "nothing to find again: / finds a node");
         return;
     };
-    if let Err(m) = find(app, &text) {
+    if let Err(m) = find(app, &text, Some(nodes)) {
         error(app, m);
     }
 }

@@ -152,13 +152,8 @@ fn prompt_start(app: &App, kind: PromptKind) -> Result<String, String> {
             }
             export_default(app, "bif")
         }
-        PromptKind::Find => {
-            use crate::tui::action::Pane;
-            if !matches!(app.pane, Pane::Nodes | Pane::Edges | Pane::Dag) {
-                return Err("/ finds a node in the Nodes, Edges and DAG panes".into());
-            }
-            String::new()
-        }
+        // `update` refuses `/` where the focused pane lists no nodes.
+        PromptKind::Find => String::new(),
         PromptKind::Reference => {
             if app.ws.dag.is_none() {
                 return Err("no DAG yet: learn in pane 2 (Enter)".into());

@@ -4,6 +4,8 @@
 //! and the keymap through the registry, [`super::PANES`]). [`crate::tui::keymap`] maps key
 //! presses from these tables only, so the help cannot drift from the behaviour.
 
+use std::sync::LazyLock;
+
 use crossterm::event::{KeyCode, KeyModifiers};
 
 use crate::tui::action::Action;
@@ -52,16 +54,57 @@ pub(crate) const fn b(keys: &'static [Key], action: Action, help: &'static str) 
     Binding { keys, action, help }
 }
 
-/// Bindings active in every pane.
-pub const GLOBAL: &[Binding] = &[
+/// The digit keys `1` to `9`: one per pane in tab order, the help pane's toggling it.
+const DIGITS: [[Key; 1]; 9] = [
+    [ch('1')],
+    [ch('2')],
+    [ch('3')],
+    [ch('4')],
+    [ch('5')],
+    [ch('6')],
+    [ch('7')],
+    [ch('8')],
+    [ch('9')],
+];
+
+/// The digit key of each pane and the help toggle's ([`Pane::HELP`]'s digit, and `?`), in
+/// tab order: generated from the pane registry, so a new pane gets its digit.
+fn pane_keys() -> Vec<Binding> {
+    let mut out = Vec::new();
+    let mut digits = DIGITS.iter();
+    for p in Pane::ALL.into_iter().filter(|p| *p != Pane::HELP) {
+        if let Some(d) = digits.next() {
+            out.push(b(d, Action::Goto(p), p.goto_help()));
+        }
+    }
+    const HELP_KEYS: [[Key; 2]; 9] = [
+        [ch('1'), ch('?')],
+        [ch('2'), ch('?')],
+        [ch('3'), ch('?')],
+        [ch('4'), ch('?')],
+        [ch('5'), ch('?')],
+        [ch('6'), ch('?')],
+        [ch('7'), ch('?')],
+        [ch('8'), ch('?')],
+        [ch('9'), ch('?')],
+    ];
+    const HELP_ONLY: [Key; 1] = [ch('?')];
+    let help: &'static [Key] = match HELP_KEYS.get(out.len()) {
+        Some(k) => k,
+        None => &HELP_ONLY,
+    };
+    out.push(b(help, Action::ToggleHelp, "help (this list)"));
+    out
+}
+
+/// The global bindings before the pane keys.
+const GLOBAL_FIRST: &[Binding] = &[
     b(&[code(KeyCode::Tab)], Action::NextPane, "next pane"),
     b(&[code(KeyCode::BackTab)], Action::PrevPane, "previous pane"),
-    b(&[ch('1')], Action::Goto(Pane::Nodes), "Nodes pane"),
-    b(&[ch('2')], Action::Goto(Pane::Learn), "Learn pane"),
-    b(&[ch('3')], Action::Goto(Pane::Edges), "Edges pane"),
-    b(&[ch('4')], Action::Goto(Pane::Dag), "DAG pane"),
-    b(&[ch('5')], Action::Goto(Pane::Confusion), "Confusion pane"),
-    b(&[ch('6'), ch('?')], Action::ToggleHelp, "help (this list)"),
+];
+
+/// The global bindings after the pane keys.
+const GLOBAL_REST: &[Binding] = &[
     b(
         &[Key(KeyCode::Char('s'), KeyModifiers::CONTROL)],
         Action::Save,
@@ -85,6 +128,15 @@ pub const GLOBAL: &[Binding] = &[
         "close help, clear message",
     ),
 ];
+
+/// Bindings active in every pane: Tab and BackTab, the pane keys ([`pane_keys`]), then
+/// [`GLOBAL_REST`].
+pub static GLOBAL: LazyLock<Vec<Binding>> = LazyLock::new(|| {
+    let mut out = GLOBAL_FIRST.to_vec();
+    out.extend(pane_keys());
+    out.extend_from_slice(GLOBAL_REST);
+    out
+});
 
 /// Up.
 pub(crate) const MOVE: [Key; 2] = [code(KeyCode::Up), ch('k')];
@@ -205,9 +257,9 @@ pub fn keys_label(b: &Binding) -> String {
 /// Help sections: (title, bindings): the global keys, then each pane's sections in tab
 /// order ([`super::Pane::help`]), the prompt's keys before the help pane's.
 pub fn help_sections() -> Vec<(&'static str, &'static [Binding])> {
-    let mut out = vec![("Global", GLOBAL)];
+    let mut out = vec![("Global", GLOBAL.as_slice())];
     for p in super::PANES {
-        if p.id() == Pane::Help {
+        if p.id() == Pane::HELP {
             out.push(("Typing a value", PROMPT));
         }
         out.extend(p.help());
@@ -230,4 +282,12 @@ pub fn help_lines(first: &str) -> Vec<(bool, String)> {
         }
     }
     out
+}
+
+/// The action of key `k` in `table`, if any.
+pub fn lookup(table: &[Binding], k: Key) -> Option<Action> {
+    table
+        .iter()
+        .find(|b| b.keys.contains(&k))
+        .map(|b| b.action.clone())
 }

@@ -14,6 +14,7 @@ use ratatui::Frame;
 use super::action::{self, Action};
 use super::app::{App, Level};
 pub use super::ops::common::short_number;
+use super::ops::find::NodeList;
 use keys::Binding;
 
 pub mod confusion;
@@ -41,19 +42,67 @@ pub trait Pane: Sync {
     }
     /// Handles an action of the pane (the focused pane's, after the global ones).
     fn update(&self, app: &mut App, a: &Action);
+    /// A key press while the pane is in a mode that takes every key (the Edges pane's
+    /// threshold entry): `Some` of its action, if any, instead of the pane's and the global
+    /// tables; `None` outside such a mode.
+    fn mode_key(&self, _app: &App, _key: keys::Key) -> Option<Option<Action>> {
+        None
+    }
+    /// Esc in the pane (after the prompt and the help): whether it closed something of the
+    /// pane's (the Confusion pane's predictions); if not, Esc clears the message.
+    fn escape(&self, _app: &mut App) -> bool {
+        false
+    }
+    /// Its node list for `/` and `n` ([`super::ops::find`]), if it lists nodes.
+    fn node_list(&self) -> Option<&'static NodeList> {
+        None
+    }
     /// Draws the pane's body (a pure function of the app, but for the caches of its view).
     fn draw(&self, f: &mut Frame, app: &App, area: Rect);
 }
 
-/// The registry of panes, in tab order: one line per pane.
-pub static PANES: [&dyn Pane; 6] = [
-    &nodes::Nodes,
-    &learn::Learn,
-    &edges::Edges,
-    &dag::Dag,
-    &confusion::Confusion,
-    &help::Help,
-];
+/// The registry of panes (issue 31 §4): one line per pane, in tab order, then the panes
+/// with a role. A line is `Variant: folder::Unit, ViewState, "tab title", "doc";`: the
+/// pane's id (`action::Pane::Variant`), its folder (`panes/folder/`) and the unit struct
+/// implementing [`Pane`] there, its view state (`panes/folder/view.rs`, a `Default` type)
+/// and its tab title. The roles: the pane a session opens on (`start`), the pane a new
+/// data file opens on (`data`) and the help pane (`help`, which `?` toggles and which has
+/// no digit key).
+///
+/// The list is data only: it expands another macro on it (`$then!`). `action` expands the
+/// `Pane` id enum from it (its ids, titles and roles: no module is named), `app` the
+/// [`App`](super::app::App) with one view-state field per pane (named after the folder), and
+/// this module the [`PANES`] table; the global digit keys (`panes::keys::GLOBAL`) follow
+/// the tab order. It is exported at the crate root only so that `action`, a leaf, can
+/// expand it without importing this module.
+#[doc(hidden)]
+#[macro_export]
+macro_rules! tui_panes {
+    ($then:ident) => {
+        $then! {
+            panes: [
+                Nodes: nodes::Nodes, NodesView, "Nodes", "Node list and discretization.";
+                Learn: learn::Learn, LearnView, "Learn", "Learning settings and live progress.";
+                Edges: edges::Edges, EdgesView, "Edges", "The edge matrix and threshold.";
+                Dag: dag::Dag, DagView, "DAG", "The thresholded DAG.";
+                Confusion: confusion::Confusion, ConfusionView, "Confusion", "Confusion matrix of the target.";
+                Help: help::Help, HelpView, "Help", "Key bindings.";
+            ]
+            start: Edges,
+            data: Nodes,
+            help: Help,
+        }
+    };
+}
+
+/// Expands the registry ([`tui_panes!`]) into [`PANES`].
+macro_rules! pane_table {
+    (panes: [$($id:ident: $folder:ident::$unit:ident, $view:ident, $title:literal, $doc:literal;)*] $($roles:tt)*) => {
+        /// The registry's entries, in tab order (generated from `tui_panes!`).
+        pub static PANES: [&dyn Pane; action::Pane::ALL.len()] = [$(&$folder::$unit),*];
+    };
+}
+crate::tui_panes!(pane_table);
 
 /// The registry's entry of pane `id`.
 pub fn pane(id: action::Pane) -> &'static dyn Pane {
@@ -62,6 +111,22 @@ pub fn pane(id: action::Pane) -> &'static dyn Pane {
         .copied()
         .find(|p| p.id() == id)
         .unwrap_or(PANES[0])
+}
+
+/// What `/` says in a pane that lists no nodes: the panes that do, by tab title ("/ finds a
+/// node in the Nodes, Edges and DAG panes").
+pub fn find_refusal() -> String {
+    let titles: Vec<&str> = PANES
+        .iter()
+        .filter(|p| p.node_list().is_some())
+        .map(|p| p.id().title())
+        .collect();
+    let list = match titles.split_last() {
+        None => String::new(),
+        Some((last, [])) => format!("the {last} pane"),
+        Some((last, rest)) => format!("the {} and {last} panes", rest.join(", ")),
+    };
+    format!("/ finds a node in {list}")
 }
 
 /// Styles, with or without colour.

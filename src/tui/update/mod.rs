@@ -107,7 +107,7 @@ fn commit_prompt(app: &mut App) {
         PromptKind::PredictSave => confusion::save_predictions(app, &text),
         PromptKind::ExportDot => dag::export_dot(app, Path::new(&text)),
         PromptKind::ExportBif => dag::export_bif(app, Path::new(&text)),
-        PromptKind::Find => find::find(app, &text),
+        PromptKind::Find => find::find(app, &text, crate::tui::panes::pane(app.pane).node_list()),
         PromptKind::Reference => reference::typed_reference(app, &text),
     };
     if let Err(m) = r {
@@ -153,11 +153,10 @@ fn escape(app: &mut App) {
         info(app, "typing cancelled");
     } else if app.edges.entry.is_some() {
         app.edges.entry = None;
-    } else if app.pane == Pane::Help {
+    } else if app.pane == Pane::HELP {
         app.pane = app.before_help;
-    } else if app.pane == Pane::Confusion && app.confusion.prediction.is_some() {
-        app.confusion.prediction = None;
-        info(app, "back to the evaluation (p predicts again)");
+    } else if crate::tui::panes::pane(app.pane).escape(app) {
+        // The pane closed something of its own (the Confusion pane's predictions).
     } else {
         app.message = None;
     }
@@ -213,6 +212,12 @@ pub fn update(app: &mut App, action: Action) {
             app.pane = Pane::ALL[step_index(i, len, matches!(action, Action::NextPane))];
         }
         Action::Goto(p) => app.pane = p,
+        // `/` only where the focused pane lists nodes.
+        Action::StartPrompt(PromptKind::Find)
+            if crate::tui::panes::pane(app.pane).node_list().is_none() =>
+        {
+            error(app, crate::tui::panes::find_refusal());
+        }
         Action::StartPrompt(kind) => start_prompt(app, kind),
         Action::PromptChar(c) => prompt::type_char(app, c),
         Action::PromptBackspace => prompt::backspace(app),
@@ -221,11 +226,11 @@ pub fn update(app: &mut App, action: Action) {
         Action::OpenData(path) => data::open_data(app, path),
         Action::ToggleHelp => {
             app.help.scroll = 0;
-            if app.pane == Pane::Help {
+            if app.pane == Pane::HELP {
                 app.pane = app.before_help;
             } else {
                 app.before_help = app.pane;
-                app.pane = Pane::Help;
+                app.pane = Pane::HELP;
             }
         }
         Action::Escape => escape(app),
@@ -257,7 +262,7 @@ mod tests {
         let bad = |r: crate::Result<()>| matches!(r, Err(Error::BadParameter(_)));
         let none = |r: crate::Result<()>| matches!(r, Err(Error::NoData(_)));
         // Nothing typed where something is needed: a bad parameter.
-        assert!(bad(find::find(&mut app, "")));
+        assert!(bad(find::find(&mut app, "", None)));
         assert!(bad(slurm::slurm_export(&mut app, "")));
         assert!(bad(reference::typed_reference(&mut app, "")));
         assert!(bad(confusion::start_predict(&mut app, "")));
@@ -268,8 +273,8 @@ mod tests {
             "nosuchnode"
         )));
         // Nothing to work on yet: no data.
-        app.pane = Pane::Help;
-        assert!(none(find::find(&mut app, "x")));
+        app.pane = Pane::HELP;
+        assert!(none(find::find(&mut app, "x", None)));
         assert!(none(reference::typed_reference(&mut app, "x.dot")));
         assert!(none(dag::export_dot(&mut app, Path::new("x.dot"))));
         assert!(none(dag::export_bif(&mut app, Path::new("x.bif"))));

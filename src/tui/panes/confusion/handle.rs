@@ -475,3 +475,13 @@ pub(crate) fn save_predictions(app: &mut App, text: &str) -> crate::Result<()> {
     );
     Ok(())
 }
+
+/// Esc in the Confusion pane: closes the predictions shown (back to the evaluation), if any.
+pub(crate) fn close_predictions(app: &mut App) -> bool {
+    if app.confusion.prediction.is_none() {
+        return false;
+    }
+    app.confusion.prediction = None;
+    info(app, "back to the evaluation (p predicts again)");
+    true
+}

@@ -37,6 +37,10 @@ impl super::Pane for Confusion {
         handle::confusion_action(app, a);
     }
 
+    fn escape(&self, app: &mut App) -> bool {
+        handle::close_predictions(app)
+    }
+
     fn draw(&self, f: &mut Frame, app: &App, area: Rect) {
         draw::draw(f, app, area);
     }

@@ -181,10 +181,26 @@ pub(crate) fn dag_action(app: &mut App, a: &Action) {
             );
         }
         Action::NextReference => next_reference(app),
-        Action::FindNext => find_next(app),
+        Action::FindNext => find_next(app, &NODE_LIST),
         // Both ask for the file, with NAME.dag.dot / NAME.bif next to the session as default.
         Action::ExportDot => start_prompt(app, PromptKind::ExportDot),
         Action::ExportBif => start_prompt(app, PromptKind::ExportBif),
         _ => {}
     }
 }
+
+/// The DAG pane's list for `/` and `n`: the DAG's nodes, once there is a DAG; selecting one
+/// ends panning.
+pub(crate) static NODE_LIST: crate::tui::ops::find::NodeList = crate::tui::ops::find::NodeList {
+    list: |app| {
+        app.ws
+            .dag
+            .as_ref()
+            .and(app.matrix_names())
+            .map(|n| (n.to_vec(), app.dag.selected))
+    },
+    select: |app, i| {
+        app.dag.selected = i;
+        app.dag.pan = None;
+    },
+};

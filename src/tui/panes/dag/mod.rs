@@ -14,6 +14,7 @@ use ratatui::Frame;
 
 use crate::tui::action::{self, Action};
 use crate::tui::app::App;
+use crate::tui::ops::find::NodeList;
 use crate::tui::panes::keys::Binding;
 
 /// The DAG pane's entry in the registry ([`super::PANES`]).
@@ -35,6 +36,10 @@ impl super::Pane for Dag {
 
     fn update(&self, app: &mut App, a: &Action) {
         handle::dag_action(app, a);
+    }
+
+    fn node_list(&self) -> Option<&'static NodeList> {
+        Some(&handle::NODE_LIST)
     }
 
     fn draw(&self, f: &mut Frame, app: &App, area: Rect) {

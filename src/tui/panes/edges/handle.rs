@@ -134,7 +134,7 @@ pub(crate) fn edges_action(app: &mut App, a: &Action) {
             }
         }
         Action::AutoThreshold => set_threshold(app, Threshold::Auto),
-        Action::FindNext => crate::tui::ops::find::find_next(app),
+        Action::FindNext => crate::tui::ops::find::find_next(app, &NODE_LIST),
         Action::TogglePresence => {
             let p = match app.session.edges.presence {
                 Presence::Directed => Presence::Undirected,
@@ -168,3 +168,9 @@ pub(crate) fn edges_action(app: &mut App, a: &Action) {
         _ => {}
     }
 }
+
+/// The Edges pane's list for `/` and `n`: the edge matrix's rows (the cursor's "from" node).
+pub(crate) static NODE_LIST: crate::tui::ops::find::NodeList = crate::tui::ops::find::NodeList {
+    list: |app| app.matrix_names().map(|n| (n.to_vec(), app.edges.row)),
+    select: |app, i| app.edges.row = i,
+};

@@ -14,7 +14,10 @@ use ratatui::Frame;
 
 use crate::tui::action::{self, Action};
 use crate::tui::app::App;
-use crate::tui::panes::keys::Binding;
+use crossterm::event::KeyCode;
+
+use crate::tui::ops::find::NodeList;
+use crate::tui::panes::keys::{lookup, Binding, Key};
 
 /// The Edges pane's entry in the registry ([`super::PANES`]).
 #[derive(Debug, Clone, Copy)]
@@ -42,6 +45,20 @@ impl super::Pane for Edges {
 
     fn update(&self, app: &mut App, a: &Action) {
         handle::edges_action(app, a);
+    }
+
+    fn mode_key(&self, app: &App, key: Key) -> Option<Option<Action>> {
+        app.edges.entry.as_ref()?;
+        if let KeyCode::Char(c) = key.0 {
+            if c.is_ascii_digit() || c == '.' {
+                return Some(Some(Action::EntryChar(c)));
+            }
+        }
+        Some(lookup(keys::ENTRY, key))
+    }
+
+    fn node_list(&self) -> Option<&'static NodeList> {
+        Some(&handle::NODE_LIST)
     }
 
     fn draw(&self, f: &mut Frame, app: &App, area: Rect) {

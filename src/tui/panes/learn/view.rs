@@ -180,8 +180,8 @@ fn finish_time(mut free: Vec<f64>, mut queued: usize, per_run: f64) -> f64 {
         .fold(0.0, f64::max)
 }
 
-/// View state of the Learn pane.
-#[derive(Debug, Clone, Default)]
+/// View state of the Learn pane (its default: 2 worker threads).
+#[derive(Debug, Clone)]
 pub struct LearnView {
     /// Selected form field.
     pub field: usize,
@@ -191,4 +191,15 @@ pub struct LearnView {
     pub progress: Option<LearnProgress>,
     /// Edited (not yet applied) learning settings.
     pub draft: Option<Learning>,
+}
+
+impl Default for LearnView {
+    fn default() -> Self {
+        LearnView {
+            field: 0,
+            threads: 2,
+            progress: None,
+            draft: None,
+        }
+    }
 }

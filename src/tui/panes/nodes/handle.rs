@@ -47,7 +47,7 @@ pub(crate) fn node_action(app: &mut App, a: &Action) {
                 (app.nodes.selected + 1).min(app.session.nodes.len().saturating_sub(1));
             app.nodes.draft = None;
         }
-        Action::FindNext => crate::tui::ops::find::find_next(app),
+        Action::FindNext => crate::tui::ops::find::find_next(app, &NODE_LIST),
         Action::CycleMethod => edit_node(app, NodeSpec::cycle_discretizer),
         Action::More => edit_node(app, |s| s.step_states(true)),
         Action::Less => edit_node(app, |s| s.step_states(false)),
@@ -117,3 +117,20 @@ pub(crate) fn set_pca(app: &mut App, kind: PromptKind, text: &str) -> crate::Res
     info(app, "PCA set: Enter applies");
     Ok(())
 }
+
+/// The Nodes pane's list for `/` and `n`: the session's nodes; moving to another node drops
+/// its unapplied edits, as ↑↓ do.
+pub(crate) static NODE_LIST: crate::tui::ops::find::NodeList = crate::tui::ops::find::NodeList {
+    list: |app| {
+        Some((
+            app.session.nodes.iter().map(|n| n.name.clone()).collect(),
+            app.nodes.selected,
+        ))
+    },
+    select: |app, i| {
+        if app.nodes.selected != i {
+            app.nodes.selected = i;
+            app.nodes.draft = None;
+        }
+    },
+};

@@ -63,13 +63,36 @@ pub struct Prompt {
     pub text: String,
     /// The cursor, in characters from the start (`text.chars().count()`: at the end).
     pub cursor: usize,
+    /// The field a parameter check refused when the text was committed (its `param`, the
+    /// value and what it expects: [`crate::ParamError`]); the prompt shows it and the
+    /// cursor is put on the refused value. Editing the text clears it.
+    pub refused: Option<crate::ParamError>,
 }
 
 impl Prompt {
+    /// Records a refusal of the committed text: `error`'s field, if it is a parameter
+    /// error ([`crate::Error::param_error`]), with the cursor moved to the start of the
+    /// refused value in the text (when the text holds it).
+    pub fn refuse(&mut self, error: &crate::Error) {
+        let Some(pe) = error.param_error() else {
+            return;
+        };
+        let value = pe.value.trim_matches('\'');
+        if let Some(at) = self.text.find(value).filter(|_| !value.is_empty()) {
+            self.cursor = self.text[..at].chars().count();
+        }
+        self.refused = Some(pe.clone());
+    }
+
     /// A prompt of `kind` holding `text`, the cursor at its end.
     pub fn new(kind: PromptKind, text: String) -> Self {
         let cursor = text.chars().count();
-        Prompt { kind, text, cursor }
+        Prompt {
+            kind,
+            text,
+            cursor,
+            refused: None,
+        }
     }
 }
 

@@ -1105,7 +1105,13 @@ fn pca_settings_by_typing_and_scale() {
         k => panic!("{k:?}"),
     };
     type_prompt(&mut app, PromptKind::PcaVariance, "150");
-    assert!(message(&app).contains("PCA variance must be in (0, 1]"));
+    // Refused as a parameter: the prompt stays open on the field (issue 31 §5).
+    let refused = app.prompt.as_ref().and_then(|p| p.refused.clone()).unwrap();
+    assert_eq!(
+        (refused.param.as_str(), refused.value.as_str()),
+        ("PCA variance", "'150'")
+    );
+    assert!(message(&app).contains("PCA variance '150': expected a share in (0, 1]"));
     assert!(app.nodes.draft.is_none());
     type_prompt(&mut app, PromptKind::PcaVariance, "95%");
     use bnlab::prep::spec::Reduce;
@@ -1215,7 +1221,11 @@ fn evaluation_settings_target_split_and_seed() {
     type_prompt(&mut app, PromptKind::SplitBy, "level");
     assert!(message(&app).contains("not a discrete node"));
     type_prompt(&mut app, PromptKind::Seed, "-1");
-    assert!(message(&app).contains("not a seed"));
+    let refused = app.prompt.as_ref().and_then(|p| p.refused.clone()).unwrap();
+    assert_eq!(
+        (refused.param.as_str(), refused.value.as_str()),
+        ("seed", "'-1'")
+    );
     type_prompt(&mut app, PromptKind::Seed, "9");
     // Applying the split and seed prepares again: learning is stale.
     update(&mut app, Action::Evaluate);
@@ -1949,6 +1959,7 @@ mod large_dag;
 mod monkey;
 mod predict_pane;
 mod progress_events;
+mod prompt_fields;
 mod random_actions;
 mod small_things;
 mod undo;

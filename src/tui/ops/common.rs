@@ -32,6 +32,12 @@ pub(crate) fn error(app: &mut App, m: impl std::fmt::Display) {
 /// in the history (undone together), and the results from before each new entry are kept
 /// for undo.
 pub(crate) fn command(app: &mut App, cmd: Command) -> bool {
+    try_command(app, cmd).is_ok()
+}
+
+/// [`command`], giving back the refusal (whose message the status line shows already), so
+/// that a pane can point at a refused parameter ([`crate::Error::param_error`]).
+pub(crate) fn try_command(app: &mut App, cmd: Command) -> crate::Result<()> {
     let what = cmd.describe();
     let stage = cmd.stale_from();
     let len = app.session.history.len();
@@ -64,11 +70,11 @@ pub(crate) fn command(app: &mut App, cmd: Command) -> bool {
                     format!("{what}; {} stopped (its input changed)", dropped.join(", ")),
                 );
             }
-            true
+            Ok(())
         }
         Err(e) => {
             error(app, e.to_string());
-            false
+            Err(e)
         }
     }
 }

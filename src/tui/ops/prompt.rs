@@ -214,6 +214,7 @@ fn byte_at(s: &str, i: usize) -> usize {
 /// Types `c` at the prompt's cursor (at most 400 characters).
 pub(crate) fn type_char(app: &mut App, c: char) {
     if let Some(p) = app.prompt.as_mut() {
+        p.refused = None;
         if p.text.chars().count() < 400 {
             let at = byte_at(&p.text, p.cursor);
             p.text.insert(at, c);
@@ -225,6 +226,7 @@ pub(crate) fn type_char(app: &mut App, c: char) {
 /// Deletes the character before the prompt's cursor.
 pub(crate) fn backspace(app: &mut App) {
     if let Some(p) = app.prompt.as_mut() {
+        p.refused = None;
         if p.cursor > 0 {
             p.cursor -= 1;
             let at = byte_at(&p.text, p.cursor);
@@ -241,6 +243,7 @@ fn word_break(c: char) -> bool {
 /// Applies a cursor move, deletion or completion to the open prompt.
 pub(crate) fn edit(app: &mut App, e: PromptEdit) {
     let Some(p) = app.prompt.as_mut() else { return };
+    p.refused = None;
     let n = p.text.chars().count();
     match e {
         PromptEdit::Left => p.cursor = p.cursor.saturating_sub(1),

@@ -263,10 +263,14 @@ fn draw_prompt(f: &mut Frame, app: &App, p: &super::app::Prompt, body: Rect) {
         1,
     );
     let label = format!(" {}: ", p.kind.label());
+    // A refused field: its name, the value and what it takes, before the text.
+    let refused = p.refused.as_ref().map_or(String::new(), |r| {
+        format!("[{} {}: expected {}] ", r.param, r.value, r.expected)
+    });
     // Cells for the text and the cursor; a text longer than that scrolls to keep the cursor
     // in view, a '~' marking a cut start.
     let room = (area.width as usize)
-        .saturating_sub(label.chars().count() + 1)
+        .saturating_sub(label.chars().count() + refused.chars().count() + 1)
         .max(2);
     let chars: Vec<char> = p.text.chars().collect();
     let cursor = p.cursor.min(chars.len());
@@ -282,6 +286,7 @@ fn draw_prompt(f: &mut Frame, app: &App, p: &super::app::Prompt, body: Rect) {
     f.render_widget(
         Paragraph::new(Line::from(vec![
             Span::styled(label, th.accent()),
+            Span::styled(refused, th.error()),
             Span::raw(before),
             Span::styled(under, Style::new().add_modifier(Modifier::UNDERLINED)),
             Span::raw(after),

@@ -111,7 +111,9 @@ fn commit_prompt(app: &mut App) {
         PromptKind::Reference => reference::typed_reference(app, &text),
     };
     if let Err(m) = r {
-        // Keep the text for fixing; say what is wrong.
+        // Keep the text for fixing; say what is wrong, and point at the refused field.
+        let mut p = p;
+        p.refuse(&m);
         app.prompt = Some(p);
         error(app, m);
     }
@@ -266,7 +268,10 @@ mod tests {
         assert!(bad(slurm::slurm_export(&mut app, "")));
         assert!(bad(reference::typed_reference(&mut app, "")));
         assert!(bad(confusion::start_predict(&mut app, "")));
-        assert!(bad(confusion::typed_eval(&mut app, PromptKind::Seed, "-3")));
+        assert!(matches!(
+            confusion::typed_eval(&mut app, PromptKind::Seed, "-3"),
+            Err(Error::Param(p)) if p.param == "seed" && p.value == "'-3'"
+        ));
         assert!(bad(confusion::typed_eval(
             &mut app,
             PromptKind::Target,
@@ -314,8 +319,19 @@ mod tests {
             .unwrap_err()
             .to_string();
         update(&mut app, Action::PromptCommit);
-        assert_eq!(want, "'x1' is not a seed (a whole number >= 0)");
+        assert_eq!(want, "seed 'x1': expected a whole number >= 0");
         assert_eq!(app.message, Some((Level::Error, want)));
         assert_eq!(app.prompt.as_ref().map(|p| p.text.as_str()), Some("x1"));
+        // The prompt points at the refused field: its name, value and what it takes.
+        let refused = app.prompt.as_ref().and_then(|p| p.refused.clone());
+        assert_eq!(
+            refused,
+            Some(crate::ParamError::new(
+                "",
+                "seed",
+                "'x1'",
+                "a whole number >= 0"
+            ))
+        );
     }
 }

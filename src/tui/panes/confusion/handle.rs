@@ -329,7 +329,7 @@ pub(crate) fn typed_eval(app: &mut App, kind: PromptKind, text: &str) -> crate::
         }
         PromptKind::Seed => {
             e.seed = text.parse().map_err(|_| {
-                Error::bad_param(format!("'{text}' is not a seed (a whole number >= 0)"))
+                Error::param("", "seed", format!("'{text}'"), "a whole number >= 0")
             })?;
         }
         _ => {}

@@ -11,7 +11,7 @@ use ratatui::Frame;
 use crate::session::model::Threshold;
 
 use crate::tui::app::App;
-use crate::tui::panes::{fit, theme, window_start};
+use crate::tui::panes::{fit, theme, window_start, Theme};
 
 /// Width of a matrix cell: a blank, the share in % and one flag: the arc's mark, or `~` when
 /// the cell has no mark and the runs orient the pair both ways (see
@@ -312,6 +312,24 @@ fn draw_strip(f: &mut Frame, app: &App, area: Rect, col_w: u16) {
 }
 
 /// The side panel's lines for a column `tw + 4` wide; `keys` adds the key reminders.
+/// The threshold entry while typing, and the field it refused at Enter.
+fn entry_lines(app: &App, th: Theme) -> Vec<Line<'static>> {
+    let Some(e) = &app.edges.entry else {
+        return Vec::new();
+    };
+    let mut out = vec![Line::styled(
+        format!("type: {e}_  (Enter/Esc)"),
+        th.edited(),
+    )];
+    if let Some(r) = &app.edges.refused {
+        out.push(Line::styled(
+            format!("{} {}: expected {}", r.param, r.value, r.expected),
+            th.error(),
+        ));
+    }
+    out
+}
+
 fn side_lines(app: &App, tw: usize, keys: bool) -> Vec<Line<'static>> {
     let th = theme(app);
     let mut lines: Vec<Line> = Vec::new();
@@ -341,12 +359,7 @@ fn side_lines(app: &App, tw: usize, keys: bool) -> Vec<Line<'static>> {
         })
         .collect();
     lines.push(Line::from(format!("0{slider}1")));
-    if let Some(e) = &app.edges.entry {
-        lines.push(Line::styled(
-            format!("type: {e}_  (Enter/Esc)"),
-            th.edited(),
-        ));
-    }
+    lines.extend(entry_lines(app, th));
     if let Some(r) = r {
         if let Some(m) = &r.edge_matrix {
             let arcs = if r.holds(crate::session::model::Stage::Threshold) {

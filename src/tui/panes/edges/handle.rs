@@ -69,6 +69,30 @@ fn change_list(app: &mut App, f: impl FnOnce(&mut PairList)) {
     move_pair(app, 0);
 }
 
+/// Enter in the threshold entry: sets the typed threshold ("75" is 75 %); a number out of
+/// range keeps the entry open on the text and shows the refused field.
+fn commit_entry(app: &mut App) {
+    let text = app.edges.entry.take().unwrap_or_default();
+    match text.parse::<f64>() {
+        // "75" means 75 %.
+        Ok(v) if v > 1.0 && v <= 100.0 => set_threshold(app, Threshold::Value(v / 100.0)),
+        Ok(v) if (0.0..=1.0).contains(&v) => set_threshold(app, Threshold::Value(v)),
+        // Out of range: the entry stays open on the text and points at the field.
+        Ok(_) => {
+            let e = crate::ParamError::new(
+                "",
+                "threshold",
+                &text,
+                "a share in [0, 1] or a percentage in (1, 100]",
+            );
+            error(app, &e);
+            app.edges.entry = Some(text);
+            app.edges.refused = Some(e);
+        }
+        Err(_) => error(app, format!("'{text}' is not a number (type 75 or 0.75)")),
+    }
+}
+
 /// Handles an action of the Edges pane.
 pub(crate) fn edges_action(app: &mut App, a: &Action) {
     let n = matrix_n(app);
@@ -111,8 +135,12 @@ pub(crate) fn edges_action(app: &mut App, a: &Action) {
             let t = ((t * 100.0).round() / 100.0).clamp(0.0, 1.0);
             set_threshold(app, Threshold::Value(t));
         }
-        Action::StartEntry => app.edges.entry = Some(String::new()),
+        Action::StartEntry => {
+            app.edges.entry = Some(String::new());
+            app.edges.refused = None;
+        }
         Action::EntryChar(c) => {
+            app.edges.refused = None;
             if let Some(e) = app.edges.entry.as_mut() {
                 if e.len() < 8 {
                     e.push(*c);
@@ -120,19 +148,12 @@ pub(crate) fn edges_action(app: &mut App, a: &Action) {
             }
         }
         Action::EntryBackspace => {
+            app.edges.refused = None;
             if let Some(e) = app.edges.entry.as_mut() {
                 e.pop();
             }
         }
-        Action::EntryCommit => {
-            let text = app.edges.entry.take().unwrap_or_default();
-            match text.parse::<f64>() {
-                // "75" means 75 %.
-                Ok(v) if v > 1.0 && v <= 100.0 => set_threshold(app, Threshold::Value(v / 100.0)),
-                Ok(v) => set_threshold(app, Threshold::Value(v)),
-                Err(_) => error(app, format!("'{text}' is not a number (type 75 or 0.75)")),
-            }
-        }
+        Action::EntryCommit => commit_entry(app),
         Action::AutoThreshold => set_threshold(app, Threshold::Auto),
         Action::FindNext => crate::tui::ops::find::find_next(app, &NODE_LIST),
         Action::TogglePresence => {

@@ -12,6 +12,9 @@ pub struct EdgesView {
     pub col: usize,
     /// Typed threshold entry, while typing.
     pub entry: Option<String>,
+    /// The typed threshold refused at Enter (its field, value and what it takes); the entry
+    /// stays open with the text and shows it. Typing clears it.
+    pub refused: Option<crate::ParamError>,
     /// The pair list, while it is shown instead of the grid (`v`).
     pub pairs: Option<PairList>,
 }

@@ -14,7 +14,7 @@ use crate::tui::action::Action;
 use crate::tui::action::JobKind;
 use crate::tui::app::{App, LearnField, LearnProgress, WorkerState};
 use crate::tui::jobs::JobRequest;
-use crate::tui::ops::common::{command, error, info, register_job, step_index};
+use crate::tui::ops::common::{command, error, info, register_job, step_index, try_command};
 
 /// The bootstrap resamples a learner that takes no root gets by default.
 pub const DEFAULT_BOOTSTRAP: usize = 20;
@@ -154,8 +154,21 @@ fn start_learning(app: &mut App) {
         return;
     };
     let draft = app.learning_draft();
-    if app.session.learning.as_ref() != Some(&draft) && !command(app, Command::SetLearning(draft)) {
-        return;
+    if app.session.learning.as_ref() != Some(&draft) {
+        if let Err(e) = try_command(app, Command::SetLearning(draft)) {
+            // A refused parameter: the selection goes to its field (a learner's own
+            // parameter to the algorithm), the status line says the value and what it takes.
+            if let Some(pe) = e.param_error() {
+                let field = LearnField::ALL
+                    .iter()
+                    .position(|f| f.label() == pe.param)
+                    .or_else(|| (pe.owner != "ensemble").then_some(0));
+                if let Some(i) = field {
+                    app.learn.field = i;
+                }
+            }
+            return;
+        }
     }
     app.learn.draft = None;
     if !command(app, Command::RunLearning) {

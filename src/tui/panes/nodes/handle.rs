@@ -108,10 +108,27 @@ pub(crate) fn set_boundaries(app: &mut App, text: &str) -> crate::Result<()> {
 
 /// Sets a typed PCA variance share or number of components on the selected node's draft.
 pub(crate) fn set_pca(app: &mut App, kind: PromptKind, text: &str) -> crate::Result<()> {
+    // A refused value is a parameter error, so that the prompt points at it.
     let (variance, components) = if kind == PromptKind::PcaVariance {
-        (Some(parse_pca_variance(text)?), None)
+        let v = parse_pca_variance(text).map_err(|_| {
+            Error::param(
+                "",
+                "PCA variance",
+                format!("'{text}'"),
+                "a share in (0, 1] or a percentage in (1, 100]",
+            )
+        })?;
+        (Some(v), None)
     } else {
-        (None, Some(parse_pca_components(text)?))
+        let c = parse_pca_components(text).map_err(|_| {
+            Error::param(
+                "",
+                "PCA components",
+                format!("'{text}'"),
+                "a whole number >= 1",
+            )
+        })?;
+        (None, Some(c))
     };
     try_edit_node(app, |s| s.set_pca(variance, components))?;
     info(app, "PCA set: Enter applies");

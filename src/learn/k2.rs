@@ -103,12 +103,9 @@ pub fn check_order(order: &[usize], constraints: &Constraints, names: &[String])
                 "order names node index {v}, out of range ({n} nodes)"
             )));
         }
-        if pos[v] != usize::MAX {
-            return Err(Error::inconsistent(format!(
-                "order lists node {} twice",
-                names[v]
-            )));
-        }
+        // A node listed twice is refused by `K2Params::check` (a `ParamError` on `order`),
+        // the one duplicate check; here a duplicate can only mean a node left out, which
+        // the check below names.
         pos[v] = i;
     }
     if let Some(v) = (0..n).find(|&v| pos[v] == usize::MAX) {
@@ -249,5 +246,31 @@ impl Learner for K2Learner {
             }
         })
         .learn_as_given(run.ctx)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A duplicate in an order is refused once, by the params check (issue 31 §2); the
+    /// order check, which runs on checked params, names the node a duplicate leaves out.
+    #[test]
+    fn a_duplicate_is_refused_by_the_params_check_and_the_order_check_names_the_gap() {
+        let p = K2Params {
+            order: Some(vec![0, 1, 1]),
+            root: None,
+        };
+        match p.check() {
+            Err(Error::Param(e)) => {
+                assert_eq!((e.owner.as_str(), e.param.as_str()), ("k2", "order"))
+            }
+            other => panic!("{other:?}"),
+        }
+        let names: Vec<String> = ["a", "b", "c"].map(String::from).to_vec();
+        let e = check_order(&[0, 1, 1], &Constraints::default(), &names).unwrap_err();
+        assert!(matches!(e, Error::Inconsistent(_)), "{e:?}");
+        assert!(e.to_string().contains("does not list node c"), "{e}");
+        assert!(check_order(&[2, 0, 1], &Constraints::default(), &names).is_ok());
     }
 }

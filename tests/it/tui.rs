@@ -1105,7 +1105,13 @@ fn pca_settings_by_typing_and_scale() {
         k => panic!("{k:?}"),
     };
     type_prompt(&mut app, PromptKind::PcaVariance, "150");
-    assert!(message(&app).contains("PCA variance must be in (0, 1]"));
+    // Refused as a parameter: the prompt stays open on the field (issue 31 §5).
+    let refused = app.prompt.as_ref().and_then(|p| p.refused.clone()).unwrap();
+    assert_eq!(
+        (refused.param.as_str(), refused.value.as_str()),
+        ("PCA variance", "'150'")
+    );
+    assert!(message(&app).contains("PCA variance '150': expected a share in (0, 1]"));
     assert!(app.nodes.draft.is_none());
     type_prompt(&mut app, PromptKind::PcaVariance, "95%");
     use bnlab::prep::spec::Reduce;
@@ -1215,7 +1221,11 @@ fn evaluation_settings_target_split_and_seed() {
     type_prompt(&mut app, PromptKind::SplitBy, "level");
     assert!(message(&app).contains("not a discrete node"));
     type_prompt(&mut app, PromptKind::Seed, "-1");
-    assert!(message(&app).contains("not a seed"));
+    let refused = app.prompt.as_ref().and_then(|p| p.refused.clone()).unwrap();
+    assert_eq!(
+        (refused.param.as_str(), refused.value.as_str()),
+        ("seed", "'-1'")
+    );
     type_prompt(&mut app, PromptKind::Seed, "9");
     // Applying the split and seed prepares again: learning is stale.
     update(&mut app, Action::Evaluate);
@@ -1949,6 +1959,7 @@ mod large_dag;
 mod monkey;
 mod predict_pane;
 mod progress_events;
+mod prompt_fields;
 mod random_actions;
 mod small_things;
 mod undo;
@@ -2466,9 +2477,17 @@ mod imports {
                         let before_ok = i == 0
                             || !rest[..i]
                                 .ends_with(|c: char| c.is_alphanumeric() || c == '_' || c == ':');
-                        if before_ok {
+                        // A path through a macro's metavariable (the app's expansion of
+                        // the pane registry, `super::panes::$folder::view::$view`) names no
+                        // module the text can resolve: it is left out.
+                        let segs = ident(after);
+                        let metavariable = after
+                            .split("::")
+                            .nth(segs.len())
+                            .is_some_and(|w| w.starts_with('$'));
+                        if before_ok && !metavariable {
                             let mut target = base.clone();
-                            target.extend(ident(after));
+                            target.extend(segs);
                             if let Some(t) = resolve(target).map(node) {
                                 if t != node(me.clone()) {
                                     deps.insert(t);
@@ -2569,8 +2588,14 @@ fn tui_modules_import_without_cycles() {
         "app imports {:?}",
         top["app"]
     );
+    // The pane folders, from the registry (`tui_panes!` in `panes/mod.rs`).
+    let registry = std::fs::read_to_string(common::root().join("src/tui/panes/mod.rs")).unwrap();
+    let folders: Vec<String> = crate::modules::pane_registry(&registry)
+        .into_iter()
+        .map(|[_, folder, _, _]| folder)
+        .collect();
     let views: Vec<&String> = top.keys().filter(|m| is_view(m)).collect();
-    assert_eq!(views.len(), 6, "pane views {views:?}");
+    assert_eq!(views.len(), folders.len(), "pane views {views:?}");
     for v in views {
         assert!(
             top[v].iter().all(|m| m == "action"),
@@ -2599,15 +2624,11 @@ fn tui_modules_import_without_cycles() {
     // Each pane is one folder (issue 31 §4), and no pane's folder imports another's.
     let panes = siblings(&["panes"]);
     acyclic(&panes).unwrap_or_else(|c| panic!("import cycle in src/tui/panes: {c}"));
-    const PANES: [&str; 6] = ["nodes", "learn", "edges", "dag", "confusion", "help"];
-    for p in PANES {
+    for p in folders.iter().map(String::as_str) {
         let deps = panes
             .get(p)
             .unwrap_or_else(|| panic!("no panes/{p}/: {panes:?}"));
-        let others: Vec<&String> = deps
-            .iter()
-            .filter(|d| PANES.contains(&d.as_str()))
-            .collect();
+        let others: Vec<&String> = deps.iter().filter(|d| folders.contains(d)).collect();
         assert!(
             others.is_empty(),
             "panes/{p}/ imports the pane folders {others:?}"

@@ -152,13 +152,8 @@ fn prompt_start(app: &App, kind: PromptKind) -> Result<String, String> {
             }
             export_default(app, "bif")
         }
-        PromptKind::Find => {
-            use crate::tui::action::Pane;
-            if !matches!(app.pane, Pane::Nodes | Pane::Edges | Pane::Dag) {
-                return Err("/ finds a node in the Nodes, Edges and DAG panes".into());
-            }
-            String::new()
-        }
+        // `update` refuses `/` where the focused pane lists no nodes.
+        PromptKind::Find => String::new(),
         PromptKind::Reference => {
             if app.ws.dag.is_none() {
                 return Err("no DAG yet: learn in pane 2 (Enter)".into());
@@ -219,6 +214,7 @@ fn byte_at(s: &str, i: usize) -> usize {
 /// Types `c` at the prompt's cursor (at most 400 characters).
 pub(crate) fn type_char(app: &mut App, c: char) {
     if let Some(p) = app.prompt.as_mut() {
+        p.refused = None;
         if p.text.chars().count() < 400 {
             let at = byte_at(&p.text, p.cursor);
             p.text.insert(at, c);
@@ -230,6 +226,7 @@ pub(crate) fn type_char(app: &mut App, c: char) {
 /// Deletes the character before the prompt's cursor.
 pub(crate) fn backspace(app: &mut App) {
     if let Some(p) = app.prompt.as_mut() {
+        p.refused = None;
         if p.cursor > 0 {
             p.cursor -= 1;
             let at = byte_at(&p.text, p.cursor);
@@ -246,6 +243,7 @@ fn word_break(c: char) -> bool {
 /// Applies a cursor move, deletion or completion to the open prompt.
 pub(crate) fn edit(app: &mut App, e: PromptEdit) {
     let Some(p) = app.prompt.as_mut() else { return };
+    p.refused = None;
     let n = p.text.chars().count();
     match e {
         PromptEdit::Left => p.cursor = p.cursor.saturating_sub(1),

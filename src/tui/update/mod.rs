@@ -107,11 +107,13 @@ fn commit_prompt(app: &mut App) {
         PromptKind::PredictSave => confusion::save_predictions(app, &text),
         PromptKind::ExportDot => dag::export_dot(app, Path::new(&text)),
         PromptKind::ExportBif => dag::export_bif(app, Path::new(&text)),
-        PromptKind::Find => find::find(app, &text),
+        PromptKind::Find => find::find(app, &text, crate::tui::panes::pane(app.pane).node_list()),
         PromptKind::Reference => reference::typed_reference(app, &text),
     };
     if let Err(m) = r {
-        // Keep the text for fixing; say what is wrong.
+        // Keep the text for fixing; say what is wrong, and point at the refused field.
+        let mut p = p;
+        p.refuse(&m);
         app.prompt = Some(p);
         error(app, m);
     }
@@ -153,11 +155,10 @@ fn escape(app: &mut App) {
         info(app, "typing cancelled");
     } else if app.edges.entry.is_some() {
         app.edges.entry = None;
-    } else if app.pane == Pane::Help {
+    } else if app.pane == Pane::HELP {
         app.pane = app.before_help;
-    } else if app.pane == Pane::Confusion && app.confusion.prediction.is_some() {
-        app.confusion.prediction = None;
-        info(app, "back to the evaluation (p predicts again)");
+    } else if crate::tui::panes::pane(app.pane).escape(app) {
+        // The pane closed something of its own (the Confusion pane's predictions).
     } else {
         app.message = None;
     }
@@ -213,6 +214,12 @@ pub fn update(app: &mut App, action: Action) {
             app.pane = Pane::ALL[step_index(i, len, matches!(action, Action::NextPane))];
         }
         Action::Goto(p) => app.pane = p,
+        // `/` only where the focused pane lists nodes.
+        Action::StartPrompt(PromptKind::Find)
+            if crate::tui::panes::pane(app.pane).node_list().is_none() =>
+        {
+            error(app, crate::tui::panes::find_refusal());
+        }
         Action::StartPrompt(kind) => start_prompt(app, kind),
         Action::PromptChar(c) => prompt::type_char(app, c),
         Action::PromptBackspace => prompt::backspace(app),
@@ -221,11 +228,11 @@ pub fn update(app: &mut App, action: Action) {
         Action::OpenData(path) => data::open_data(app, path),
         Action::ToggleHelp => {
             app.help.scroll = 0;
-            if app.pane == Pane::Help {
+            if app.pane == Pane::HELP {
                 app.pane = app.before_help;
             } else {
                 app.before_help = app.pane;
-                app.pane = Pane::Help;
+                app.pane = Pane::HELP;
             }
         }
         Action::Escape => escape(app),
@@ -257,19 +264,22 @@ mod tests {
         let bad = |r: crate::Result<()>| matches!(r, Err(Error::BadParameter(_)));
         let none = |r: crate::Result<()>| matches!(r, Err(Error::NoData(_)));
         // Nothing typed where something is needed: a bad parameter.
-        assert!(bad(find::find(&mut app, "")));
+        assert!(bad(find::find(&mut app, "", None)));
         assert!(bad(slurm::slurm_export(&mut app, "")));
         assert!(bad(reference::typed_reference(&mut app, "")));
         assert!(bad(confusion::start_predict(&mut app, "")));
-        assert!(bad(confusion::typed_eval(&mut app, PromptKind::Seed, "-3")));
+        assert!(matches!(
+            confusion::typed_eval(&mut app, PromptKind::Seed, "-3"),
+            Err(Error::Param(p)) if p.param == "seed" && p.value == "'-3'"
+        ));
         assert!(bad(confusion::typed_eval(
             &mut app,
             PromptKind::Target,
             "nosuchnode"
         )));
         // Nothing to work on yet: no data.
-        app.pane = Pane::Help;
-        assert!(none(find::find(&mut app, "x")));
+        app.pane = Pane::HELP;
+        assert!(none(find::find(&mut app, "x", None)));
         assert!(none(reference::typed_reference(&mut app, "x.dot")));
         assert!(none(dag::export_dot(&mut app, Path::new("x.dot"))));
         assert!(none(dag::export_bif(&mut app, Path::new("x.bif"))));
@@ -309,8 +319,19 @@ mod tests {
             .unwrap_err()
             .to_string();
         update(&mut app, Action::PromptCommit);
-        assert_eq!(want, "'x1' is not a seed (a whole number >= 0)");
+        assert_eq!(want, "seed 'x1': expected a whole number >= 0");
         assert_eq!(app.message, Some((Level::Error, want)));
         assert_eq!(app.prompt.as_ref().map(|p| p.text.as_str()), Some("x1"));
+        // The prompt points at the refused field: its name, value and what it takes.
+        let refused = app.prompt.as_ref().and_then(|p| p.refused.clone());
+        assert_eq!(
+            refused,
+            Some(crate::ParamError::new(
+                "",
+                "seed",
+                "'x1'",
+                "a whole number >= 0"
+            ))
+        );
     }
 }

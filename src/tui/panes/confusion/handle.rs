@@ -329,7 +329,7 @@ pub(crate) fn typed_eval(app: &mut App, kind: PromptKind, text: &str) -> crate::
         }
         PromptKind::Seed => {
             e.seed = text.parse().map_err(|_| {
-                Error::bad_param(format!("'{text}' is not a seed (a whole number >= 0)"))
+                Error::param("", "seed", format!("'{text}'"), "a whole number >= 0")
             })?;
         }
         _ => {}
@@ -474,4 +474,14 @@ pub(crate) fn save_predictions(app: &mut App, text: &str) -> crate::Result<()> {
         format!("{} predictions saved to {text}", p.posteriors.len()),
     );
     Ok(())
+}
+
+/// Esc in the Confusion pane: closes the predictions shown (back to the evaluation), if any.
+pub(crate) fn close_predictions(app: &mut App) -> bool {
+    if app.confusion.prediction.is_none() {
+        return false;
+    }
+    app.confusion.prediction = None;
+    info(app, "back to the evaluation (p predicts again)");
+    true
 }

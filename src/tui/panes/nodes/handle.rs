@@ -47,7 +47,7 @@ pub(crate) fn node_action(app: &mut App, a: &Action) {
                 (app.nodes.selected + 1).min(app.session.nodes.len().saturating_sub(1));
             app.nodes.draft = None;
         }
-        Action::FindNext => crate::tui::ops::find::find_next(app),
+        Action::FindNext => crate::tui::ops::find::find_next(app, &NODE_LIST),
         Action::CycleMethod => edit_node(app, NodeSpec::cycle_discretizer),
         Action::More => edit_node(app, |s| s.step_states(true)),
         Action::Less => edit_node(app, |s| s.step_states(false)),
@@ -108,12 +108,46 @@ pub(crate) fn set_boundaries(app: &mut App, text: &str) -> crate::Result<()> {
 
 /// Sets a typed PCA variance share or number of components on the selected node's draft.
 pub(crate) fn set_pca(app: &mut App, kind: PromptKind, text: &str) -> crate::Result<()> {
+    // A refused value is a parameter error, so that the prompt points at it.
     let (variance, components) = if kind == PromptKind::PcaVariance {
-        (Some(parse_pca_variance(text)?), None)
+        let v = parse_pca_variance(text).map_err(|_| {
+            Error::param(
+                "",
+                "PCA variance",
+                format!("'{text}'"),
+                "a share in (0, 1] or a percentage in (1, 100]",
+            )
+        })?;
+        (Some(v), None)
     } else {
-        (None, Some(parse_pca_components(text)?))
+        let c = parse_pca_components(text).map_err(|_| {
+            Error::param(
+                "",
+                "PCA components",
+                format!("'{text}'"),
+                "a whole number >= 1",
+            )
+        })?;
+        (None, Some(c))
     };
     try_edit_node(app, |s| s.set_pca(variance, components))?;
     info(app, "PCA set: Enter applies");
     Ok(())
 }
+
+/// The Nodes pane's list for `/` and `n`: the session's nodes; moving to another node drops
+/// its unapplied edits, as ↑↓ do.
+pub(crate) static NODE_LIST: crate::tui::ops::find::NodeList = crate::tui::ops::find::NodeList {
+    list: |app| {
+        Some((
+            app.session.nodes.iter().map(|n| n.name.clone()).collect(),
+            app.nodes.selected,
+        ))
+    },
+    select: |app, i| {
+        if app.nodes.selected != i {
+            app.nodes.selected = i;
+            app.nodes.draft = None;
+        }
+    },
+};

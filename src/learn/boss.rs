@@ -1144,6 +1144,43 @@ mod tests {
         assert!(one.dag.edges().iter().all(|&(a, b)| pos[a] < pos[b]));
     }
 
+    /// The counting levers of issue 30 §2 (a column's empty blocks skipped, wide
+    /// families' candidates counted in one batch of row passes) change no result: the same
+    /// DAG, class and BIC bits with them off and on, on 1 and 2 threads.
+    #[test]
+    fn counting_levers_change_no_result() {
+        let d = net_data("alarm", 5000, 4);
+        let cons = Constraints::default();
+        let mut seen = Vec::new();
+        for on in [false, true] {
+            for threads in [1, 2] {
+                crate::score::bitsets::set_block_skip(on);
+                crate::score::cache::set_row_batch(on);
+                let sc = Scorer::new(&d, ScoreKind::Bic);
+                let mut ctx = LearnContext::new(&sc, &cons);
+                ctx.seed = 3;
+                let pool = rayon::ThreadPoolBuilder::new()
+                    .num_threads(threads)
+                    .build()
+                    .unwrap();
+                let r = pool.install(|| Algo::Boss(BossParams::default()).learn(&ctx).unwrap());
+                seen.push((
+                    r.dag.clone(),
+                    r.score.to_bits(),
+                    r.undirected.clone(),
+                    r.iterations,
+                ));
+            }
+        }
+        crate::score::bitsets::set_block_skip(true);
+        crate::score::cache::set_row_batch(true);
+        assert!(
+            seen.windows(2).all(|w| w[0] == w[1]),
+            "a lever changed the result"
+        );
+        assert!(seen[0].0.edge_count() > 30);
+    }
+
     #[test]
     fn a_cancelled_run_returns_a_valid_dag_at_once() {
         let d = net_data("child", 1000, 2);

@@ -236,6 +236,43 @@ pub struct ColumnBits {
     cells: Vec<u64>,
     /// The rows of each cell.
     counts: Vec<u32>,
+    /// The 8-word blocks (512 rows) of each cell that hold a row, in order: cell `k`'s are
+    /// `blocks[block_ends[k] .. block_ends[k + 1]]` ([`RowBits::count_adding_many`] ANDs
+    /// only those; a block without rows adds nothing to any count).
+    blocks: Vec<u32>,
+    /// See `blocks`: `cells + 1` offsets.
+    block_ends: Vec<u32>,
+}
+
+/// Whether [`RowBits::count_adding_many`] ANDs only the 8-word blocks of a cell that hold a
+/// row (the default) or all of them, where the AVX-512 kernel counts; the counts are the
+/// same either way (for benchmarks).
+static BLOCK_SKIP: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(true);
+
+/// Sets whether [`RowBits::count_adding_many`] skips a cell's empty 8-word blocks (`true`,
+/// the default); only speed changes.
+#[doc(hidden)]
+pub fn set_block_skip(on: bool) {
+    BLOCK_SKIP.store(on, std::sync::atomic::Ordering::Relaxed);
+}
+
+/// The non-empty 8-word blocks of each of `cells`' `w`-word cells, as [`ColumnBits`] keeps
+/// them.
+fn nonzero_blocks(cells: &[u64], w: usize) -> (Vec<u32>, Vec<u32>) {
+    let mut blocks = Vec::new();
+    let mut ends = Vec::with_capacity(cells.len() / w.max(1) + 1);
+    ends.push(0);
+    if w > 0 {
+        for cell in cells.chunks_exact(w) {
+            for (b, words) in cell.chunks(8).enumerate() {
+                if words.iter().any(|&x| x != 0) {
+                    blocks.push(b as u32);
+                }
+            }
+            ends.push(blocks.len() as u32);
+        }
+    }
+    (blocks, ends)
 }
 
 impl RowBits {
@@ -290,11 +327,14 @@ impl RowBits {
                 }
             }
         }
+        let (blocks, block_ends) = nonzero_blocks(&cells, w);
         Some(ColumnBits {
             r,
             parents: members.iter().map(|&(p, (_, rp))| (p, rp)).collect(),
             cells,
             counts,
+            blocks,
+            block_ends,
         })
     }
 
@@ -403,6 +443,7 @@ impl RowBits {
             }
         }
         let mut n = vec![0u32; states.len()];
+        let skip = BLOCK_SKIP.load(std::sync::atomic::Ordering::Relaxed);
         for c in 0..q_old {
             for s in 0..r {
                 let cell = c * r + s;
@@ -411,7 +452,13 @@ impl RowBits {
                 if total == 0 {
                     continue;
                 }
-                and_counts(&col.cells[cell * w..(cell + 1) * w], &states, &mut n);
+                let bits = &col.cells[cell * w..(cell + 1) * w];
+                if skip {
+                    let (b0, b1) = (col.block_ends[cell], col.block_ends[cell + 1]);
+                    and_counts_blocks(bits, &col.blocks[b0 as usize..b1 as usize], &states, &mut n);
+                } else {
+                    and_counts(bits, &states, &mut n);
+                }
                 for &(k, ri, s_low, at) in &meta {
                     let (low, high) = (c % s_low, c / s_low);
                     let mut rest = total;
@@ -447,6 +494,107 @@ fn and_counts(a: &[u64], bs: &[&[u64]], out: &mut [u32]) {
     }
     for (o, b) in out.iter_mut().zip(bs) {
         *o = and_count(a, b);
+    }
+}
+
+/// [`and_counts`] where only the 8-word `blocks` of `a` may hold set bits (the others are
+/// zero, so they add nothing): with AVX-512 only those blocks are loaded and counted;
+/// without it, the whole of `a` as `and_counts` counts it. The same counts either way.
+fn and_counts_blocks(a: &[u64], blocks: &[u32], bs: &[&[u64]], out: &mut [u32]) {
+    assert!(out.len() >= bs.len() && bs.iter().all(|b| b.len() >= a.len()));
+    assert!(blocks.iter().all(|&b| (b as usize) * 8 < a.len()));
+    #[cfg(target_arch = "x86_64")]
+    {
+        if KERNEL.load(std::sync::atomic::Ordering::Relaxed) == 0 && has_vpopcnt() {
+            // SAFETY: the CPU supports AVX-512F and VPOPCNTDQ, checked just above; the
+            // lengths and block indices are asserted above.
+            unsafe { and_counts_blocks_vpopcnt(a, blocks, bs, out) };
+            return;
+        }
+    }
+    and_counts(a, bs, out);
+}
+
+/// [`and_counts_blocks`] with AVX-512: per group of four `bs`, each listed block loads its
+/// 8 words of `a` once (a masked load for a last, partial block) and ANDs and popcounts
+/// them with the four; the rest of `bs` likewise one at a time. Tested against the plain
+/// loop.
+///
+/// # Safety
+/// The CPU must support AVX-512F and AVX-512 VPOPCNTDQ; every `bs[k]` must hold at least
+/// `a.len()` words, `out` at least `bs.len()` entries, and every block must start inside
+/// `a` (`8 · block < a.len()`).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx512vpopcntdq")]
+unsafe fn and_counts_blocks_vpopcnt(a: &[u64], blocks: &[u32], bs: &[&[u64]], out: &mut [u32]) {
+    use std::arch::x86_64::{
+        __m512i, _mm512_add_epi64, _mm512_and_si512, _mm512_loadu_si512, _mm512_maskz_loadu_epi64,
+        _mm512_popcnt_epi64, _mm512_reduce_add_epi64, _mm512_setzero_si512,
+    };
+    let len = a.len();
+    let pa = a.as_ptr();
+    let zero = _mm512_setzero_si512();
+    // Blocks are in order, so only the last one can be partial (masked loads).
+    let (full, tail) = match blocks.last() {
+        Some(&b) if b as usize * 8 + 8 > len => {
+            let i = b as usize * 8;
+            (
+                &blocks[..blocks.len() - 1],
+                Some((i, ((1u16 << (len - i)) - 1) as u8)),
+            )
+        }
+        _ => (blocks, None),
+    };
+    // SAFETY (every load below): a full block's words `8b .. 8b + 8 <= len` exist in `a`
+    // and in every `bs[k]` (the caller's lengths); the tail's mask selects words `i .. len`.
+    let pair = |pb: *const u64, i: usize, va: __m512i| -> __m512i {
+        unsafe { _mm512_popcnt_epi64(_mm512_and_si512(va, _mm512_loadu_si512(pb.add(i).cast()))) }
+    };
+    let mut k = 0;
+    while k + 4 <= bs.len() {
+        let (p0, p1, p2, p3) = (
+            bs[k].as_ptr(),
+            bs[k + 1].as_ptr(),
+            bs[k + 2].as_ptr(),
+            bs[k + 3].as_ptr(),
+        );
+        let (mut s0, mut s1, mut s2, mut s3) = (zero, zero, zero, zero);
+        for &b in full {
+            let i = b as usize * 8;
+            let va: __m512i = unsafe { _mm512_loadu_si512(pa.add(i).cast()) };
+            s0 = _mm512_add_epi64(s0, pair(p0, i, va));
+            s1 = _mm512_add_epi64(s1, pair(p1, i, va));
+            s2 = _mm512_add_epi64(s2, pair(p2, i, va));
+            s3 = _mm512_add_epi64(s3, pair(p3, i, va));
+        }
+        let mut acc = [s0, s1, s2, s3];
+        if let Some((i, m)) = tail {
+            let va = unsafe { _mm512_maskz_loadu_epi64(m, pa.add(i).cast()) };
+            for (s, pb) in acc.iter_mut().zip([p0, p1, p2, p3]) {
+                let vb = unsafe { _mm512_maskz_loadu_epi64(m, pb.add(i).cast()) };
+                *s = _mm512_add_epi64(*s, _mm512_popcnt_epi64(_mm512_and_si512(va, vb)));
+            }
+        }
+        for (o, s) in out[k..k + 4].iter_mut().zip(acc) {
+            *o = _mm512_reduce_add_epi64(s) as u32;
+        }
+        k += 4;
+    }
+    while k < bs.len() {
+        let pb = bs[k].as_ptr();
+        let mut s0 = zero;
+        for &b in full {
+            let i = b as usize * 8;
+            let va: __m512i = unsafe { _mm512_loadu_si512(pa.add(i).cast()) };
+            s0 = _mm512_add_epi64(s0, pair(pb, i, va));
+        }
+        if let Some((i, m)) = tail {
+            let va = unsafe { _mm512_maskz_loadu_epi64(m, pa.add(i).cast()) };
+            let vb = unsafe { _mm512_maskz_loadu_epi64(m, pb.add(i).cast()) };
+            s0 = _mm512_add_epi64(s0, _mm512_popcnt_epi64(_mm512_and_si512(va, vb)));
+        }
+        out[k] = _mm512_reduce_add_epi64(s0) as u32;
+        k += 1;
     }
 }
 
@@ -924,6 +1072,28 @@ mod tests {
     fn batched_column_counts_equal_one_by_one() {
         use rand::Rng;
         let mut rng = crate::rng::rng_from_seed(23);
+        // Only some blocks of `a` hold bits: counting those blocks gives the full count.
+        for len in [1usize, 7, 8, 9, 15, 16, 17, 63, 64, 65, 313, 782, 1000] {
+            for nb in 0..10 {
+                let mut a: Vec<u64> = (0..len).map(|_| rng.random()).collect();
+                for (b, words) in a.chunks_mut(8).enumerate() {
+                    if (b + nb) % 3 == 0 {
+                        words.fill(0);
+                    }
+                }
+                let (blocks, ends) = nonzero_blocks(&a, len);
+                assert_eq!(ends.len(), 2);
+                let bs: Vec<Vec<u64>> = (0..nb)
+                    .map(|_| (0..len + nb % 3).map(|_| rng.random()).collect())
+                    .collect();
+                let refs: Vec<&[u64]> = bs.iter().map(|b| &b[..]).collect();
+                let mut out = vec![u32::MAX; nb];
+                and_counts_blocks(&a, &blocks, &refs, &mut out);
+                for (o, b) in out.iter().zip(&bs) {
+                    assert_eq!(*o, and_count_plain(&a, &b[..len]), "{len} words, {nb} sets");
+                }
+            }
+        }
         for len in [1usize, 7, 8, 9, 63, 64, 65, 313, 1000] {
             for nb in 0..10 {
                 let a: Vec<u64> = (0..len).map(|_| rng.random()).collect();

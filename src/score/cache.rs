@@ -14,7 +14,7 @@ use std::sync::{Arc, Mutex, OnceLock};
 use crate::data::dataset::Dataset;
 use crate::network::dag::Dag;
 use crate::score::bitsets::{ColumnBits, RowBits};
-use crate::score::counts::{family_counts, FamilyCounts};
+use crate::score::counts::{family_counts, family_counts_adding_many, FamilyCounts};
 use crate::score::gaussian::GaussianScoreKind;
 use crate::score::generations::{Generations, Keyed};
 use crate::score::local::{local_score, ScoreKind};
@@ -30,6 +30,8 @@ thread_local! {
     /// The tables and flags of [`RowBits::count_adding_many`], reused per thread.
     static BATCH_SCRATCH: std::cell::RefCell<(Vec<FamilyCounts>, Vec<bool>)> =
         Default::default();
+    /// The tables of [`family_counts_adding_many`] in [`Scorer::local_adding_many`].
+    static ROW_SCRATCH: std::cell::RefCell<Vec<FamilyCounts>> = Default::default();
 }
 
 /// Whether [`Scorer::local_adding_many`] counts its misses in one pass over the column
@@ -42,6 +44,18 @@ static BATCH: AtomicBool = AtomicBool::new(true);
 #[doc(hidden)]
 pub fn set_batch_counting(on: bool) {
     BATCH.store(on, Ordering::Relaxed);
+}
+
+/// Whether [`Scorer::local_adding_many`] counts the misses of a family too wide for the
+/// column's bitsets together ([`family_counts_adding_many`], the default) or one by one by
+/// [`Scorer::compute`]: the same bits and cache counts either way (for benchmarks).
+static ROW_BATCH: AtomicBool = AtomicBool::new(true);
+
+/// Sets whether [`Scorer::local_adding_many`] counts a wide family's misses in one batch of
+/// row passes (`true`, the default) or one by one; the scores' bits are the same.
+#[doc(hidden)]
+pub fn set_row_batch(on: bool) {
+    ROW_BATCH.store(on, Ordering::Relaxed);
 }
 
 /// The environment variable that sets the shared cache's byte budget (bytes, or with a
@@ -496,6 +510,31 @@ impl<'a> Scorer<'a> {
                     }
                 }
             }
+            (Some(_), None) if ROW_BATCH.load(Ordering::Relaxed) && misses.len() > 1 => {
+                // Too wide for the column's bitsets: one pass over the rows per candidate,
+                // the rows' cells of `child | rest` found once for the batch.
+                let cands: Vec<usize> = misses.iter().map(|m| adds[m.0].0).collect();
+                let counted = ROW_SCRATCH.with(|cell| {
+                    let outs = &mut *cell.borrow_mut();
+                    if outs.len() < cands.len() {
+                        outs.resize_with(cands.len(), FamilyCounts::default);
+                    }
+                    let ok = family_counts_adding_many(self.data, child, rest, &cands, outs);
+                    if ok {
+                        let rows = self.data.rows() as f64;
+                        for (m, counts) in misses.iter().zip(outs.iter()) {
+                            sh.computed.fetch_add(1, Ordering::Relaxed);
+                            out[m.0] = local_score(self.kind, counts, rows);
+                        }
+                    }
+                    ok
+                });
+                if !counted {
+                    for m in &misses {
+                        out[m.0] = self.compute(child, &family(m.0));
+                    }
+                }
+            }
             _ => {
                 for m in &misses {
                     out[m.0] = self.compute(child, &family(m.0));
@@ -753,6 +792,58 @@ pub(crate) mod tests {
     /// `local_adding_many` gives `local`'s bits for every candidate, wherever it falls in
     /// the family and through a view, before and after the row bitsets exist, with the
     /// hits, misses and entries of `local_adding` one by one; batch counting off too.
+    /// Families too wide for a column's bitsets are counted in one batch of row passes
+    /// ([`family_counts_adding_many`]): the same bits as `local` and as one by one, the same
+    /// cache counts; a batch of one and the switch off go one by one.
+    #[test]
+    fn wide_batched_additions_give_the_same_bits_as_local() {
+        let card = [4, 3, 4, 3, 4, 3, 2, 3, 4, 2, 3, 4];
+        let d = crate::score::counts::tests::random_data(5000, &card, 41);
+        let plain = Scorer::with_cache(&d, ScoreKind::Bic, false);
+        for on in [true, false] {
+            set_row_batch(on);
+            let sc = Scorer::new(&d, ScoreKind::Bic);
+            // Past the row bitsets' threshold, so the scorer has them.
+            for c in 0..card.len() {
+                for p in 0..card.len() {
+                    for q in 0..3 {
+                        sc.local(c, &[p, (p + q + 1) % card.len()]);
+                    }
+                }
+            }
+            assert!(sc.shared.bits.get().is_some_and(Option::is_some));
+            for (child, rest) in [
+                (0usize, vec![1, 2, 3, 4, 5]),
+                (2, vec![8, 0, 4, 1]),
+                (6, vec![5]),
+            ] {
+                let col = OnceLock::new();
+                let adds: Vec<(usize, usize)> = (0..card.len())
+                    .filter(|i| *i != child && !rest.contains(i))
+                    .map(|i| (i, i % (rest.len() + 1)))
+                    .collect();
+                let before = sc.stats();
+                let mut out = vec![0.0; adds.len()];
+                sc.local_adding_many(child, &rest, &adds, &col, &mut out);
+                let after = sc.stats();
+                let looked = |s: &CacheStats| s.hits + s.misses;
+                assert_eq!(looked(&after) - looked(&before), adds.len() as u64);
+                for (&(i, pos), got) in adds.iter().zip(&out) {
+                    let mut t = rest.clone();
+                    t.insert(pos, i);
+                    assert_eq!(
+                        got.to_bits(),
+                        plain.local(child, &t).to_bits(),
+                        "{child} | {t:?}"
+                    );
+                }
+                // The wide ones had no column.
+                assert_eq!(col.get().is_some_and(Option::is_some), rest.len() == 1);
+            }
+        }
+        set_row_batch(true);
+    }
+
     #[test]
     fn batched_additions_give_the_same_bits_and_counts_as_one_by_one() {
         let d = chain_data(3000, 14);

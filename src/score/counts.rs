@@ -531,6 +531,110 @@ pub fn family_counts(data: &Dataset, child: usize, parents: &[usize]) -> FamilyC
     out
 }
 
+/// Most parent configurations of `rest` that [`family_counts_adding_many`] indexes.
+const ADDING_CONFIGS: usize = 1 << 20;
+
+/// Most cells of one table [`family_counts_adding_many`] fills.
+const ADDING_CELLS: usize = 1 << 16;
+
+thread_local! {
+    /// [`family_counts_adding_many`]'s per-row keys, configuration ids and table, reused.
+    static ADDING: std::cell::RefCell<(Vec<u32>, Vec<u32>, Vec<u32>)> = Default::default();
+}
+
+/// The families `child | rest ∪ {w}` of several candidates `w` (`adds`; none is `child` or
+/// in `rest`) of hard `u8` data, counted in one pass over the rows per candidate: each row's
+/// cell of `child | rest` is found once for the whole batch (the configurations of `rest`
+/// that occur numbered densely), then each candidate's pass adds its state. `outs[k]` gets
+/// the family of `adds[k]`, with `r` and `q` as [`family_counts`] gives them and the same
+/// rows (one per observed configuration of `rest` and state of `w`, child states in order;
+/// rows of other configurations are empty), so every score of it has the same bits as of
+/// [`family_counts`]'s table: the scores skip empty rows and add the rows order-free
+/// ([`crate::score::local::log_likelihood`]). `false` (nothing done) for soft data, columns
+/// that are not `u8`, more than 2²⁰ configurations of `rest` or tables of more than 2¹⁶
+/// cells; the caller then counts them one by one.
+pub fn family_counts_adding_many(
+    data: &Dataset,
+    child: usize,
+    rest: &[usize],
+    adds: &[usize],
+    outs: &mut [FamilyCounts],
+) -> bool {
+    if data.has_soft() || outs.len() < adds.len() {
+        return false;
+    }
+    let u8_codes = |v: usize| match data.codes(v) {
+        Codes::U8(c) => Some(&c[..]),
+        Codes::U16(_) => None,
+    };
+    let Some(cc) = u8_codes(child) else {
+        return false;
+    };
+    let mut cols = Vec::with_capacity(rest.len());
+    let mut q_rest = 1usize;
+    for &p in rest {
+        let Some(c) = u8_codes(p) else {
+            return false;
+        };
+        cols.push((c, q_rest as u32));
+        q_rest = q_rest.saturating_mul(data.cardinality(p));
+        if q_rest > ADDING_CONFIGS {
+            return false;
+        }
+    }
+    let mut cands = Vec::with_capacity(adds.len());
+    for &w in adds {
+        let Some(c) = u8_codes(w) else {
+            return false;
+        };
+        cands.push((c, data.cardinality(w)));
+    }
+    let r = data.cardinality(child);
+    let n = data.rows();
+    ADDING.with(|cell| {
+        let (key, id, tab) = &mut *cell.borrow_mut();
+        // Each row's configuration of `rest`, then its dense id (in order of first
+        // occurrence), then its cell `child + r · id`.
+        key.clear();
+        key.resize(n, 0);
+        for &(c, stride) in &cols {
+            for (k, &x) in key.iter_mut().zip(c) {
+                *k += u32::from(x) * stride;
+            }
+        }
+        id.clear();
+        id.resize(q_rest, u32::MAX);
+        let mut seen = 0u32;
+        for (k, &x) in key.iter_mut().zip(cc) {
+            let slot = &mut id[*k as usize];
+            if *slot == u32::MAX {
+                *slot = seen;
+                seen += 1;
+            }
+            *k = u32::from(x) + r as u32 * *slot;
+        }
+        let stride = r * seen as usize;
+        if cands.iter().any(|&(_, rw)| stride * rw > ADDING_CELLS) {
+            return false;
+        }
+        let q: f64 = rest.iter().map(|&p| data.cardinality(p) as f64).product();
+        for (out, &(wc, rw)) in outs.iter_mut().zip(&cands) {
+            tab.clear();
+            tab.resize(stride * rw, 0);
+            for (&k, &x) in key.iter().zip(wc) {
+                tab[k as usize + stride * x as usize] += 1;
+            }
+            out.r = r;
+            out.q = q * rw as f64;
+            out.cells.clear();
+            out.ends.clear();
+            out.table.clear();
+            out.table.extend(tab.iter().map(|&c| f64::from(c)));
+        }
+        true
+    })
+}
+
 #[cfg(test)]
 pub(crate) mod tests {
     use super::*;
@@ -776,5 +880,70 @@ pub(crate) mod tests {
         let w = ndarray::array![[1.0, 0.0], [0.0, 1.0], [0.0, 1.0], [1.0, 0.0]];
         soft.set_soft(0, w).unwrap();
         assert_eq!(family_counts(&hard, 0, &[1]), family_counts(&soft, 0, &[1]));
+    }
+
+    /// The batched additions count the same families as `family_counts`: the same `r` and
+    /// `q`, the same non-empty rows as multisets, and so the same score bits (BIC, BDeu,
+    /// log-likelihood), for narrow and wide families (up to 7 parents, most configurations
+    /// unobserved), with the candidate anywhere; and they refuse soft data.
+    #[test]
+    fn batched_row_additions_score_the_same_bits_as_family_counts() {
+        use crate::score::local::{local_score, ScoreKind};
+        let card = [2, 3, 4, 3, 2, 3, 4, 2, 3, 2];
+        let mut checked = 0;
+        for (n, seed) in [(1usize, 1u64), (97, 2), (3000, 3), (20_000, 4)] {
+            let d = random_data(n, &card, seed);
+            for (child, rest) in [
+                (0usize, vec![]),
+                (1, vec![2]),
+                (2, vec![0, 3, 5]),
+                (4, vec![1, 2, 3, 5, 6]),
+                (9, vec![8, 1, 2, 3, 5, 6]),
+            ] {
+                let adds: Vec<usize> = (0..card.len())
+                    .filter(|w| *w != child && !rest.contains(w))
+                    .collect();
+                let mut outs = vec![FamilyCounts::default(); adds.len()];
+                assert!(family_counts_adding_many(
+                    &d, child, &rest, &adds, &mut outs
+                ));
+                for (k, &w) in adds.iter().enumerate() {
+                    let pos = (w + child) % (rest.len() + 1);
+                    let mut fam = rest.clone();
+                    fam.insert(pos, w);
+                    let want = family_counts(&d, child, &fam);
+                    let got = &outs[k];
+                    assert_eq!((got.r, got.q), (want.r, want.q));
+                    let rows = |c: &FamilyCounts| {
+                        let mut v: Vec<Vec<u64>> = c
+                            .rows()
+                            .map(|r| r.to_dense(c.r).iter().map(|x| x.to_bits()).collect())
+                            .filter(|r: &Vec<u64>| r.iter().any(|&x| x != 0))
+                            .collect();
+                        v.sort_unstable();
+                        v
+                    };
+                    assert_eq!(rows(got), rows(&want), "{child} | {fam:?}");
+                    for kind in [
+                        ScoreKind::Bic,
+                        ScoreKind::BDeu { ess: 1.0 },
+                        ScoreKind::LogLik,
+                    ] {
+                        let (a, b) = (
+                            local_score(kind, got, n as f64),
+                            local_score(kind, &want, n as f64),
+                        );
+                        assert_eq!(a.to_bits(), b.to_bits(), "{kind:?}: {child} | {fam:?}");
+                    }
+                    checked += 1;
+                }
+            }
+        }
+        assert_eq!(checked, 4 * (9 + 8 + 6 + 4 + 3));
+        let mut soft = random_data(50, &[2, 2, 2], 5);
+        let w = ndarray::Array2::from_elem((50, 2), 0.5);
+        soft.set_soft(0, w).unwrap();
+        let mut outs = vec![FamilyCounts::default(); 1];
+        assert!(!family_counts_adding_many(&soft, 0, &[1], &[2], &mut outs));
     }
 }

@@ -510,31 +510,8 @@ impl<'a> Scorer<'a> {
                     }
                 }
             }
-            (Some(_), None) if ROW_BATCH.load(Ordering::Relaxed) && misses.len() > 1 => {
-                // Too wide for the column's bitsets: one pass over the rows per candidate,
-                // the rows' cells of `child | rest` found once for the batch.
-                let cands: Vec<usize> = misses.iter().map(|m| adds[m.0].0).collect();
-                let counted = ROW_SCRATCH.with(|cell| {
-                    let outs = &mut *cell.borrow_mut();
-                    if outs.len() < cands.len() {
-                        outs.resize_with(cands.len(), FamilyCounts::default);
-                    }
-                    let ok = family_counts_adding_many(self.data, child, rest, &cands, outs);
-                    if ok {
-                        let rows = self.data.rows() as f64;
-                        for (m, counts) in misses.iter().zip(outs.iter()) {
-                            sh.computed.fetch_add(1, Ordering::Relaxed);
-                            out[m.0] = local_score(self.kind, counts, rows);
-                        }
-                    }
-                    ok
-                });
-                if !counted {
-                    for m in &misses {
-                        out[m.0] = self.compute(child, &family(m.0));
-                    }
-                }
-            }
+            // Too wide for the column: counted into `out` by the guard where it can be.
+            (Some(_), None) if self.wide_misses(child, rest, adds, &misses, out) => {}
             _ => {
                 for m in &misses {
                     out[m.0] = self.compute(child, &family(m.0));
@@ -544,6 +521,39 @@ impl<'a> Scorer<'a> {
         for (k, key, hash) in misses {
             self.store(shards, key, hash, out[k]);
         }
+    }
+
+    /// [`Scorer::local_adding_many`]'s misses of a family too wide for the column's
+    /// bitsets, counted in one batch of row passes ([`family_counts_adding_many`]) into
+    /// `out`; `false` (nothing done) when that refuses them, there is only one or the
+    /// switch ([`set_row_batch`]) is off.
+    fn wide_misses(
+        &self,
+        child: usize,
+        rest: &[usize],
+        adds: &[(usize, usize)],
+        misses: &[(usize, Packed, u64)],
+        out: &mut [f64],
+    ) -> bool {
+        if !ROW_BATCH.load(Ordering::Relaxed) || misses.len() < 2 {
+            return false;
+        }
+        let cands: Vec<usize> = misses.iter().map(|m| adds[m.0].0).collect();
+        ROW_SCRATCH.with(|cell| {
+            let outs = &mut *cell.borrow_mut();
+            if outs.len() < cands.len() {
+                outs.resize_with(cands.len(), FamilyCounts::default);
+            }
+            if !family_counts_adding_many(self.data, child, rest, &cands, outs) {
+                return false;
+            }
+            let rows = self.data.rows() as f64;
+            for (m, counts) in misses.iter().zip(outs.iter()) {
+                self.shared.computed.fetch_add(1, Ordering::Relaxed);
+                out[m.0] = local_score(self.kind, counts, rows);
+            }
+            true
+        })
     }
 
     /// The cached score of a packed key, counting a hit.

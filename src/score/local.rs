@@ -371,4 +371,70 @@ mod tests {
             assert_eq!(k.discrete().for_gaussian(), Some(k));
         }
     }
+
+    /// The batched additions count the same families as `family_counts`: the same `r` and
+    /// `q`, the same non-empty rows as multisets, and so the same score bits (BIC, BDeu,
+    /// log-likelihood), for narrow and wide families (up to 7 parents, most configurations
+    /// unobserved), with the candidate anywhere; and they refuse soft data.
+    #[test]
+    fn batched_row_additions_score_the_same_bits_as_family_counts() {
+        use crate::score::counts::tests::random_data;
+        use crate::score::counts::{family_counts, family_counts_adding_many, FamilyCounts};
+        let card = [2, 3, 4, 3, 2, 3, 4, 2, 3, 2];
+        let mut checked = 0;
+        for (n, seed) in [(1usize, 1u64), (97, 2), (3000, 3), (20_000, 4)] {
+            let d = random_data(n, &card, seed);
+            for (child, rest) in [
+                (0usize, vec![]),
+                (1, vec![2]),
+                (2, vec![0, 3, 5]),
+                (4, vec![1, 2, 3, 5, 6]),
+                (9, vec![8, 1, 2, 3, 5, 6]),
+            ] {
+                let adds: Vec<usize> = (0..card.len())
+                    .filter(|w| *w != child && !rest.contains(w))
+                    .collect();
+                let mut outs = vec![FamilyCounts::default(); adds.len()];
+                assert!(family_counts_adding_many(
+                    &d, child, &rest, &adds, &mut outs
+                ));
+                for (k, &w) in adds.iter().enumerate() {
+                    let pos = (w + child) % (rest.len() + 1);
+                    let mut fam = rest.clone();
+                    fam.insert(pos, w);
+                    let want = family_counts(&d, child, &fam);
+                    let got = &outs[k];
+                    assert_eq!((got.r, got.q), (want.r, want.q));
+                    let rows = |c: &FamilyCounts| {
+                        let mut v: Vec<Vec<u64>> = c
+                            .rows()
+                            .map(|r| r.to_dense(c.r).iter().map(|x| x.to_bits()).collect())
+                            .filter(|r: &Vec<u64>| r.iter().any(|&x| x != 0))
+                            .collect();
+                        v.sort_unstable();
+                        v
+                    };
+                    assert_eq!(rows(got), rows(&want), "{child} | {fam:?}");
+                    for kind in [
+                        ScoreKind::Bic,
+                        ScoreKind::BDeu { ess: 1.0 },
+                        ScoreKind::LogLik,
+                    ] {
+                        let (a, b) = (
+                            local_score(kind, got, n as f64),
+                            local_score(kind, &want, n as f64),
+                        );
+                        assert_eq!(a.to_bits(), b.to_bits(), "{kind:?}: {child} | {fam:?}");
+                    }
+                    checked += 1;
+                }
+            }
+        }
+        assert_eq!(checked, 4 * (9 + 8 + 6 + 4 + 3));
+        let mut soft = random_data(50, &[2, 2, 2], 5);
+        let w = ndarray::Array2::from_elem((50, 2), 0.5);
+        soft.set_soft(0, w).unwrap();
+        let mut outs = vec![FamilyCounts::default(); 1];
+        assert!(!family_counts_adding_many(&soft, 0, &[1], &[2], &mut outs));
+    }
 }

@@ -550,7 +550,7 @@ thread_local! {
 /// rows (one per observed configuration of `rest` and state of `w`, child states in order;
 /// rows of other configurations are empty), so every score of it has the same bits as of
 /// [`family_counts`]'s table: the scores skip empty rows and add the rows order-free
-/// ([`crate::score::local::log_likelihood`]). `false` (nothing done) for soft data, columns
+/// (the local scores do). `false` (nothing done) for soft data, columns
 /// that are not `u8`, more than 2²⁰ configurations of `rest` or tables of more than 2¹⁶
 /// cells; the caller then counts them one by one.
 pub fn family_counts_adding_many(

@@ -59,11 +59,7 @@ fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("gmm");
     g.sample_size(10);
     g.bench_function("gmm_3000x6_auto6", |b| {
-        b.iter(|| {
-            GmmParams::new(Components::Auto { max: 6 }, 3)
-                .fit(&y)
-                .unwrap()
-        })
+        b.iter(|| GmmParams::new(Components::auto(6), 3).fit(&y).unwrap())
     });
     g.bench_function("gmm_3000x6_fixed4", |b| {
         b.iter(|| GmmParams::new(Components::Fixed(4), 3).fit(&y).unwrap())

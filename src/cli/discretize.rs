@@ -226,6 +226,7 @@ fn applied_reports(prepared: &Prepared, data: &Dataset) -> Vec<NodeReport> {
                 states,
                 soft,
                 bic: Vec::new(),
+                one_state: None,
             }
         })
         .collect()

@@ -70,7 +70,9 @@ pub fn specs_as(max_components: usize, model: Model) -> Vec<NodeSpec> {
                     scale: false,
                 }),
                 discretize: (model == Model::Discretized).then_some(Discretize::Gmm {
+                    // The behaviour its recorded figures were measured with (BIC may choose 1).
                     components: Components::Auto {
+                        min: 1,
                         max: max_components,
                     },
                 }),

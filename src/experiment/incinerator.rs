@@ -72,7 +72,8 @@ impl Method {
         match self {
             Method::Grid(b) => Discretize::EqualWidth { bins: b.clone() },
             Method::Gmm(m) => Discretize::Gmm {
-                components: Components::Auto { max: *m },
+                // The behaviour its recorded figures were measured with (BIC may choose 1).
+                components: Components::Auto { min: 1, max: *m },
             },
             Method::GmmFixed(k) => Discretize::Gmm {
                 components: Components::Fixed(*k),

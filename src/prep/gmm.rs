@@ -92,6 +92,10 @@ pub struct FittedGmm {
     /// `Auto { max }` asked for more components than the rows support: (max asked, max
     /// tried). Not stored in files.
     pub capped: Option<(usize, usize)>,
+    /// `Auto(min ≥ 2, ..)` could fit no mixture of `min` or more components (every
+    /// initialisation failed: too few distinct rows), so this is the one-Gaussian fit. Not
+    /// stored in files.
+    pub only_one_fitted: bool,
 }
 
 /// Rows a mixture needs per free parameter; `Auto { max }` tries no k with fewer.
@@ -106,6 +110,22 @@ pub fn max_components(n: usize, d: usize) -> usize {
         k += 1;
     }
     k
+}
+
+/// Bins per dimension of the equal-frequency fallback of `Auto(min ≥ 2, ..)`: `min`, when
+/// one Gaussian has a BIC at least as good as the chosen mixture of `min` or more components
+/// (nothing in the data favours several modes, so `min` quantile bins per dimension make
+/// better-defined states than overlapping components); `None` otherwise (and for `Fixed`,
+/// for `min: 1`, and when no mixture of `min` or more components could be fitted).
+pub fn fallback_bins(components: &Components, g: &FittedGmm) -> Option<usize> {
+    let Components::Auto { min, .. } = *components else {
+        return None;
+    };
+    if min < 2 || g.only_one_fitted || g.n_states() < 2 {
+        return None;
+    }
+    let one = g.bic_by_k.iter().find(|(k, _)| *k == 1)?.1;
+    (one <= g.bic).then_some(min)
 }
 
 /// The stored form of a [`FittedGmm`].
@@ -367,24 +387,32 @@ impl GmmParams {
                 "a mixture needs at least 1 initialisation",
             ));
         }
-        let ks: Vec<usize> = match self.components {
-            Components::Fixed(0) | Components::Auto { max: 0 } => {
+        let (ks, eligible_from): (Vec<usize>, usize) = match self.components {
+            Components::Fixed(0) | Components::Auto { max: 0, .. } => {
                 return Err(Error::bad_param("a mixture needs at least 1 component"))
             }
-            Components::Fixed(k) => vec![k],
-            Components::Auto { max } => (1..=max.min(max_components(n, d))).collect(),
+            Components::Auto { min: 0, .. } => {
+                return Err(Error::bad_param("Auto(min: 0): at least 1 component"))
+            }
+            Components::Fixed(k) => (vec![k], k),
+            Components::Auto { min, max } => {
+                let hi = max.min(max_components(n, d));
+                let lo = min.min(hi);
+                // One Gaussian is always fitted: the baseline the mixtures must beat (and the
+                // last resort when none of `lo..=hi` can be fitted).
+                let mut ks: Vec<usize> = (lo..=hi).collect();
+                if lo > 1 {
+                    ks.insert(0, 1);
+                }
+                (ks, lo)
+            }
         };
         let capped = match self.components {
-            Components::Auto { max } if max > ks.len() => Some((max, ks.len())),
+            Components::Auto { max, .. } if max > *ks.last().unwrap_or(&1) => {
+                Some((max, *ks.last().unwrap_or(&1)))
+            }
             _ => None,
         };
-        if let Components::Fixed(k) = self.components {
-            if k > n {
-                return Err(Error::inconsistent(format!(
-                    "{k} components but only {n} rows"
-                )));
-            }
-        }
         // Standardise.
         let mean = x
             .mean_axis(Axis(0))
@@ -428,6 +456,7 @@ impl GmmParams {
             })
             .collect();
         let mut best: Option<FittedGmm> = None;
+        let mut one: Option<FittedGmm> = None;
         let mut bic_by_k = Vec::new();
         for &k in &ks {
             let best_k = jobs
@@ -441,12 +470,16 @@ impl GmmParams {
                 });
             if let Some(g) = best_k {
                 bic_by_k.push((k, g.bic));
-                if best.as_ref().is_none_or(|b| g.bic < b.bic) {
+                if k == 1 {
+                    one = Some(g.clone());
+                }
+                if k >= eligible_from && best.as_ref().is_none_or(|b| g.bic < b.bic) {
                     best = Some(g.clone());
                 }
             }
         }
-        let mut g = best.ok_or_else(|| {
+        let none_fitted = best.is_none();
+        let mut g = best.or(one).ok_or_else(|| {
             Error::inconsistent(format!(
                 "the mixture could not be fitted with {} component(s): every initialisation \
                  failed (too few distinct rows for that many components?)",
@@ -456,6 +489,7 @@ impl GmmParams {
                     .join(", ")
             ))
         })?;
+        g.only_one_fitted = none_fitted;
         g.bic_by_k = bic_by_k;
         g.capped = capped;
         Ok(g)
@@ -510,6 +544,7 @@ impl FittedGmm {
             bic: f64::NAN,
             bic_by_k: Vec::new(),
             capped: None,
+            only_one_fitted: false,
         })
     }
 
@@ -597,6 +632,118 @@ impl FittedGmm {
             .collect())
     }
 
+    /// The mixture's overall covariance `Σ_k w_k (Σ_k + μ_k μ_kᵀ) − μ̄ μ̄ᵀ` (μ̄ = Σ_k w_k μ_k):
+    /// the covariance of the training rows the mixture describes, one metric for all
+    /// components.
+    pub fn pooled_covariance(&self) -> Array2<f64> {
+        let d = self.dims();
+        let w = &self.weights;
+        let mean = self.means.t().dot(w);
+        let mut s = Array2::zeros((d, d));
+        for c in 0..self.n_states() {
+            let m = self.means.row(c);
+            for a in 0..d {
+                for b in 0..d {
+                    s[[a, b]] += w[c] * (self.covariances[[c, a, b]] + m[a] * m[b]);
+                }
+            }
+        }
+        for a in 0..d {
+            for b in 0..d {
+                s[[a, b]] -= mean[a] * mean[b];
+            }
+        }
+        s
+    }
+
+    /// `−½ d²(x, μ_k)` for every row and component, `d` the Mahalanobis distance under the
+    /// [`FittedGmm::pooled_covariance`]: the scores of the rule for rows outside the training
+    /// range (the component whose mean is nearest wins, whatever its spread).
+    pub fn nearest_mean_scores(&self, x: &Array2<f64>) -> Array2<f64> {
+        let (n, d) = x.dim();
+        let k = self.n_states();
+        let mut pooled = self.pooled_covariance();
+        // A degenerate spread (one component on constant data) still needs a metric.
+        for a in 0..d {
+            pooled[[a, a]] += 1e-12 * (1.0 + pooled[[a, a]].abs());
+        }
+        let l = pooled.cholesky().unwrap_or_else(|_| Array2::eye(d));
+        let mut out = Array2::zeros((n, k));
+        let mut r = vec![0.0; d];
+        for c in 0..k {
+            let mu = self.means.row(c);
+            for (i, row) in x.outer_iter().enumerate() {
+                let mut q = 0.0;
+                for a in 0..d {
+                    let mut s = row[a] - mu[a];
+                    for b in 0..a {
+                        s -= l[[a, b]] * r[b];
+                    }
+                    r[a] = s / l[[a, a]];
+                    q += r[a] * r[a];
+                }
+                out[[i, c]] = -0.5 * q;
+            }
+        }
+        out
+    }
+
+    /// The rows' scores: [`FittedGmm::log_joint`], except that rows outside `range` (the
+    /// training `[min, max]` of each dimension; ignored when its length is not the
+    /// dimension count) get [`FittedGmm::nearest_mean_scores`].
+    fn ranged_scores(&self, x: &Array2<f64>, range: &[[f64; 2]]) -> Array2<f64> {
+        let mut lj = self.log_joint(x);
+        if range.len() != self.dims() {
+            return lj;
+        }
+        let outside: Vec<usize> = x
+            .outer_iter()
+            .enumerate()
+            .filter(|(_, row)| {
+                row.iter()
+                    .zip(range)
+                    .any(|(&v, &[lo, hi])| v < lo || v > hi)
+            })
+            .map(|(i, _)| i)
+            .collect();
+        if outside.is_empty() {
+            return lj;
+        }
+        let sub = x.select(Axis(0), &outside);
+        let near = self.nearest_mean_scores(&sub);
+        for (j, &i) in outside.iter().enumerate() {
+            lj.row_mut(i).assign(&near.row(j));
+        }
+        lj
+    }
+
+    /// [`FittedGmm::assign`] for new rows: a row outside the training `range` goes to the
+    /// component whose mean is nearest in Mahalanobis distance under the pooled covariance
+    /// (a wide component would otherwise win far out on either side).
+    pub fn assign_ranged(&self, x: &Array2<f64>, range: &[[f64; 2]]) -> Result<Vec<usize>> {
+        self.check(x)?;
+        Ok(self
+            .ranged_scores(x, range)
+            .outer_iter()
+            .map(crate::prep::soft::argmax)
+            .collect())
+    }
+
+    /// [`FittedGmm::soft`] for new rows: rows outside the training `range` are spread over
+    /// the nearest-mean scores (tempered by `factor`; one-hot on the nearest mean at 0).
+    pub fn soft_ranged(
+        &self,
+        x: &Array2<f64>,
+        range: &[[f64; 2]],
+        factor: f64,
+    ) -> Result<Array2<f64>> {
+        self.check(x)?;
+        Ok(crate::prep::soft::tempered_posteriors(
+            &self.ranged_scores(x, range),
+            factor,
+        ))
+    }
+
     /// Soft weights with factor `factor` (see [`crate::prep::soft`]): tempered posteriors.
     pub fn soft(&self, x: &Array2<f64>, factor: f64) -> Result<Array2<f64>> {
         self.check(x)?;
@@ -657,9 +804,7 @@ mod tests {
         assert_eq!(e.kind(), crate::ErrorKind::Inconsistent, "{e}");
         assert!(e.to_string().contains("could not be fitted"), "{e}");
         // One component always works, and Auto falls back to the k that fit.
-        let g = GmmParams::new(Components::Auto { max: 3 }, 0)
-            .fit(&x)
-            .unwrap();
+        let g = GmmParams::new(Components::auto(3), 0).fit(&x).unwrap();
         assert_eq!(g.n_states(), 1);
         assert_eq!(g.bic_by_k.len(), 1);
         assert!(GmmParams::new(Components::Fixed(5), 0).fit(&x).is_err());
@@ -672,14 +817,10 @@ mod tests {
         assert_eq!(max_components(1000, 2), 33);
         assert_eq!(max_components(3, 4), 1);
         let x = Array2::from_shape_fn((100, 1), |(i, _)| (i % 10) as f64 + (i as f64) * 1e-3);
-        let g = GmmParams::new(Components::Auto { max: 50 }, 0)
-            .fit(&x)
-            .unwrap();
+        let g = GmmParams::new(Components::auto(50), 0).fit(&x).unwrap();
         assert_eq!(g.capped, Some((50, 7)));
         assert!(g.bic_by_k.iter().all(|&(k, _)| k <= 7), "{:?}", g.bic_by_k);
-        let g = GmmParams::new(Components::Auto { max: 3 }, 0)
-            .fit(&x)
-            .unwrap();
+        let g = GmmParams::new(Components::auto(3), 0).fit(&x).unwrap();
         assert_eq!(g.capped, None);
         assert_eq!(g.bic_by_k.len(), 3);
     }
@@ -696,6 +837,107 @@ mod tests {
         assert_eq!(g.assign(&x).unwrap(), vec![0, 0, 0, 1, 1, 1]);
         let p = g.predict_proba(&array![[5.0]]).unwrap();
         assert!((p[[0, 0]] - 0.5).abs() < 1e-9);
+    }
+
+    /// 200 rows of one Gaussian (its quantiles at (i + ½)/N): nothing favours two modes.
+    fn unimodal() -> Array2<f64> {
+        let n = 200;
+        Array2::from_shape_fn((n, 1), |(i, _)| {
+            // Acklam-free probit: the logistic quantile is close enough to a bell here.
+            let p = (i as f64 + 0.5) / n as f64;
+            (p / (1.0 - p)).ln()
+        })
+    }
+
+    #[test]
+    fn auto_chooses_two_or_more_unless_min_is_one() {
+        use crate::prep::spec::Discretize;
+        use crate::prep::FittedDiscretizer;
+        let x = unimodal();
+        // min: 1 is the old behaviour: BIC prefers one component here.
+        let one = GmmParams::new(Components::Auto { min: 1, max: 3 }, 4)
+            .fit(&x)
+            .unwrap();
+        assert_eq!(one.n_states(), 1, "{:?}", one.bic_by_k);
+        // The default min 2: the best of k = 2, 3 is chosen, and k = 1 is still fitted
+        // (the baseline), with the same BIC as in the min: 1 sweep.
+        let two = GmmParams::new(Components::auto(3), 4).fit(&x).unwrap();
+        assert!(two.n_states() >= 2);
+        let ks: Vec<usize> = two.bic_by_k.iter().map(|&(k, _)| k).collect();
+        assert_eq!(ks, [1, 2, 3]);
+        assert_eq!(two.bic_by_k[0], one.bic_by_k[0]);
+        // One Gaussian is better by BIC: the discretizer falls back to 2 quantile bins.
+        assert_eq!(fallback_bins(&Components::auto(3), &two), Some(2));
+        let spec = Discretize::Gmm {
+            components: Components::auto(3),
+        };
+        let (d, notes) = FittedDiscretizer::fit_noted(&spec, &x, 4).unwrap();
+        assert_eq!(notes.fallback, Some(2));
+        let FittedDiscretizer::Grid(g) = &d else {
+            panic!("not the fallback grid: {d:?}")
+        };
+        // Equal frequency: the boundary is the median (0 by symmetry), 100 rows each side.
+        assert!(g.boundaries[0][0].abs() < 1e-12, "{:?}", g.boundaries);
+        let codes = d.assign(&x).unwrap();
+        assert_eq!(codes.iter().filter(|&&c| c == 0).count(), 100);
+        // Two clear modes: the mixture stays, no fallback.
+        let mut bi = Array2::zeros((200, 1));
+        for i in 0..200 {
+            bi[[i, 0]] = x[[i % 100 * 2, 0]] * 0.3 + if i < 100 { 0.0 } else { 20.0 };
+        }
+        let (d, notes) = FittedDiscretizer::fit_noted(&spec, &bi, 4).unwrap();
+        assert_eq!(notes.fallback, None);
+        assert!(matches!(d, FittedDiscretizer::Gmm(_)) && d.n_states() >= 2);
+        // Fixed never falls back.
+        let f = GmmParams::new(Components::Fixed(2), 4).fit(&x).unwrap();
+        assert_eq!(fallback_bins(&Components::Fixed(2), &f), None);
+    }
+
+    #[test]
+    fn constant_rows_leave_one_gaussian_and_say_so() {
+        let x = Array2::from_elem((50, 1), 3.0);
+        let g = GmmParams::new(Components::auto(3), 0).fit(&x).unwrap();
+        assert_eq!(g.n_states(), 1);
+        assert!(g.only_one_fitted);
+        assert_eq!(fallback_bins(&Components::auto(3), &g), None);
+    }
+
+    /// Proline-like: a narrow component N(500, 50²) and a wide one N(1000, 400²), equal
+    /// weights, fitted on [200, 2500].
+    fn proline() -> FittedGmm {
+        FittedGmm::from_parts(
+            array![0.5, 0.5],
+            array![[500.0], [1000.0]],
+            array![[[2500.0]], [[160_000.0]]],
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn far_below_the_range_goes_to_the_nearest_mean_not_the_widest_component() {
+        let g = proline();
+        let range = [[200.0, 2500.0]];
+        let low = array![[-2000.0]];
+        // By density the wide component wins: ln N(-2000 | 500, 50²) has -(2500/50)²/2 =
+        // -1250; the wide one -(3000/400)²/2 - ln 8 ≈ -30.2.
+        assert_eq!(g.assign(&low).unwrap(), vec![1]);
+        // The rule for rows outside the range: the nearest mean (500) under the pooled
+        // covariance 0.5(2500 + 500²) + 0.5(160000 + 1000²) - 750² = 143750.
+        let pooled = g.pooled_covariance();
+        assert!((pooled[[0, 0]] - 143_750.0).abs() < 1e-6, "{pooled}");
+        assert_eq!(g.assign_ranged(&low, &range).unwrap(), vec![0]);
+        let sc = g.nearest_mean_scores(&low);
+        assert!((sc[[0, 0]] - (-0.5 * 2500.0f64.powi(2) / 143_750.0)).abs() < 1e-9);
+        assert!((sc[[0, 1]] - (-0.5 * 3000.0f64.powi(2) / 143_750.0)).abs() < 1e-9);
+        // Above the range the nearest mean is the wide one's; inside it nothing changes.
+        let rows = array![[4000.0], [560.0], [1900.0], [-2000.0]];
+        let by_range = g.assign_ranged(&rows, &range).unwrap();
+        assert_eq!(by_range, vec![1, 0, 1, 0]);
+        assert_eq!(g.assign(&rows).unwrap()[..3], by_range[..3]);
+        // Hard soft weights follow the same rule; without a stored range, the old one.
+        let w = g.soft_ranged(&low, &range, 0.0).unwrap();
+        assert_eq!(w.row(0).to_vec(), vec![1.0, 0.0]);
+        assert_eq!(g.assign_ranged(&low, &[]).unwrap(), vec![1]);
     }
 
     #[test]

@@ -13,8 +13,10 @@
 //!   including `NaN` and infinities) — an error naming the cell.
 //! * **Outside the fitted range** (a reduced value beyond the training rows' minimum or
 //!   maximum in some dimension) — the nearest state, with a warning counting the rows: a grid
-//!   puts the value in its outer bin, a mixture in its most probable component (soft nodes
-//!   spread it as in training).
+//!   puts the value in its outer bin, a mixture in the component whose mean is nearest in
+//!   Mahalanobis distance under the mixture's pooled covariance (not the most probable one:
+//!   far out, a wide component wins by density on both sides); soft nodes spread such a row
+//!   over those distances (`exp(−d²/2)`, tempered as in training).
 //! * **Absent column** — a node is [`None`] when the file has none of its columns (the
 //!   caller decides whether that node was needed); a continuous node with only some of its
 //!   columns is an error naming the first absent one.
@@ -596,13 +598,13 @@ fn observe_node(
             let (missing, present, y) = reduced_rows(values, cols.len(), n, pca.as_ref())?;
             let k = discretizer.n_states();
             let mut codes = vec![0usize; n];
-            let hard = discretizer.assign(&y)?;
+            let hard = discretizer.assign_ranged(&y, range)?;
             for (&r, &s) in present.iter().zip(&hard) {
                 codes[r] = s;
             }
             let weights = match soft {
                 Some(f) => {
-                    let w = discretizer.soft(&y, *f)?;
+                    let w = discretizer.soft_ranged(&y, range, *f)?;
                     let mut full = Array2::zeros((n, k));
                     for (i, &r) in present.iter().enumerate() {
                         full.row_mut(r).assign(&w.row(i));
@@ -621,7 +623,7 @@ fn observe_node(
                         lines[first],
                         match discretizer {
                             crate::prep::FittedDiscretizer::Grid(_) => "the outer bin",
-                            crate::prep::FittedDiscretizer::Gmm(_) => "the most probable component",
+                            crate::prep::FittedDiscretizer::Gmm(_) => "the component whose mean is nearest in Mahalanobis distance under the mixture's pooled covariance",
                         }
                     ));
                 }

@@ -12,8 +12,8 @@ use serde::{Deserialize, Serialize};
 use crate::data::dataset::{Dataset, GAUSSIAN_STATE};
 use crate::data::mixed::MixedTable;
 use crate::prep::pca::{FittedPca, PcaKeep, PcaParams};
-use crate::prep::spec::{Columns, Discretize, Model, NodeKind, NodeSpec, Reduce};
-use crate::prep::FittedDiscretizer;
+use crate::prep::spec::{Columns, Components, Discretize, Model, NodeKind, NodeSpec, Reduce};
+use crate::prep::{FitNotes, FittedDiscretizer};
 use crate::{Error, Result};
 
 /// How one node is built from the table's columns, as fitted on the training rows.
@@ -99,6 +99,24 @@ pub struct NodeReport {
     pub soft: Option<f64>,
     /// (k, BIC) of each number of mixture components tried (empty for grids).
     pub bic: Vec<(usize, f64)>,
+    /// Why the node has a single state holding every training row (it carries nothing),
+    /// e.g. `all its training values are equal`; `None` otherwise (and for Gaussian nodes,
+    /// whose one state is their model).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub one_state: Option<String>,
+}
+
+impl NodeReport {
+    /// The one-state warning of this node (see [`NodeReport::one_state`]), as `prepare`
+    /// lists it.
+    pub fn one_state_warning(&self) -> Option<String> {
+        self.one_state.as_ref().map(|why| {
+            format!(
+                "node '{}' has one state: {why}; it carries no information",
+                self.name
+            )
+        })
+    }
 }
 
 /// The result of [`prepare`].
@@ -230,7 +248,7 @@ pub fn resolve_columns(table: &MixedTable, node: &str, columns: &Columns) -> Res
     Ok(cols)
 }
 
-fn method_name(spec: &Discretize, disc: &FittedDiscretizer) -> String {
+fn method_name(spec: &Discretize, disc: &FittedDiscretizer, notes: &FitNotes) -> String {
     let grid = |what: &str| match disc {
         FittedDiscretizer::Grid(g) => {
             let b: Vec<String> = g.bins().iter().map(usize::to_string).collect();
@@ -242,6 +260,12 @@ fn method_name(spec: &Discretize, disc: &FittedDiscretizer) -> String {
         Discretize::EqualWidth { .. } => grid("equal-width"),
         Discretize::EqualFrequency { .. } => grid("equal-frequency"),
         Discretize::Manual { .. } => grid("manual"),
+        Discretize::Gmm { .. } if notes.fallback.is_some() => {
+            format!(
+                "{} (fallback: one Gaussian has the best BIC)",
+                grid("equal-frequency")
+            )
+        }
         Discretize::Gmm { components } => {
             let how = match components {
                 crate::prep::spec::Components::Fixed(_) => "fixed",
@@ -298,6 +322,8 @@ fn fit_node(table: &MixedTable, spec: &NodeSpec, seed: u64) -> Result<(FittedNod
                 },
             };
             let nd = apply_node(table, &fitted)?;
+            let one_state = (states.len() == 1)
+                .then(|| format!("its column holds one label ('{}')", states[0]));
             let report = NodeReport {
                 name,
                 kind: "discrete".into(),
@@ -310,6 +336,7 @@ fn fit_node(table: &MixedTable, spec: &NodeSpec, seed: u64) -> Result<(FittedNod
                 states,
                 soft: None,
                 bic: Vec::new(),
+                one_state,
             };
             Ok((fitted, report))
         }
@@ -383,19 +410,20 @@ fn fit_node(table: &MixedTable, spec: &NodeSpec, seed: u64) -> Result<(FittedNod
                     empty_states: Vec::new(),
                     soft: None,
                     bic: Vec::new(),
+                    one_state: None,
                 };
                 return Ok((fitted, report));
             };
-            let disc =
-                FittedDiscretizer::fit(discretize, &y, node_seed(seed, &name)).map_err(ctx)?;
+            let (disc, notes) =
+                FittedDiscretizer::fit_noted(discretize, &y, node_seed(seed, &name))
+                    .map_err(ctx)?;
             let states = disc.state_names();
             let cnt = counts(&disc.assign(&y)?, states.len());
             let dims = y.ncols();
-            let bic = match &disc {
-                FittedDiscretizer::Gmm(g) => g.bic_by_k.clone(),
-                FittedDiscretizer::Grid(_) => Vec::new(),
-            };
-            let method = method_name(discretize, &disc);
+            let range = column_ranges(&y);
+            let one_state = one_state_reason(discretize, &disc, &notes, &cnt, &states, &range);
+            let method = method_name(discretize, &disc, &notes);
+            let bic = notes.bic;
             let fitted = FittedNode {
                 name: name.clone(),
                 transform: NodeTransform::Continuous {
@@ -406,7 +434,7 @@ fn fit_node(table: &MixedTable, spec: &NodeSpec, seed: u64) -> Result<(FittedNod
                     pca,
                     discretizer: disc,
                     soft: *soft,
-                    range: column_ranges(&y),
+                    range,
                 },
             };
             let report = NodeReport {
@@ -429,6 +457,7 @@ fn fit_node(table: &MixedTable, spec: &NodeSpec, seed: u64) -> Result<(FittedNod
                 states,
                 soft: *soft,
                 bic,
+                one_state,
             };
             Ok((fitted, report))
         }
@@ -446,6 +475,50 @@ pub fn column_ranges(y: &Array2<f64>) -> Vec<[f64; 2]> {
                 })
         })
         .collect()
+}
+
+/// Why a discretized node leaves one state holding every training row, or `None` when two
+/// or more states hold rows. `range` is the training range of each (reduced) dimension.
+fn one_state_reason(
+    spec: &Discretize,
+    disc: &FittedDiscretizer,
+    notes: &FitNotes,
+    counts: &[usize],
+    states: &[String],
+    range: &[[f64; 2]],
+) -> Option<String> {
+    let held: Vec<usize> = (0..counts.len()).filter(|&s| counts[s] > 0).collect();
+    if held.len() > 1 {
+        return None;
+    }
+    let why = if range.iter().all(|[lo, hi]| lo == hi) {
+        "all its training values are equal".to_string()
+    } else if let (Discretize::Gmm { components }, FittedDiscretizer::Gmm(g)) = (spec, disc) {
+        match *components {
+            Components::Fixed(1) => "Gmm(components: Fixed(1)) asks for one component".into(),
+            _ if notes.only_one_fitted => "no mixture of 2 or more components could be \
+                 fitted (too few distinct values): one Gaussian is used"
+                .into(),
+            Components::Auto { .. } if notes.capped.is_some_and(|(_, tried)| tried == 1) => {
+                "its training rows support only 1 mixture component".into()
+            }
+            Components::Auto { min: 1, max } if g.n_states() == 1 => {
+                format!("BIC chose 1 component (Auto(min: 1, max: {max}) allows it)")
+            }
+            _ => format!(
+                "every training row falls in state {}",
+                held.first().map_or("?", |&s| states[s].as_str())
+            ),
+        }
+    } else if disc.n_states() == 1 {
+        "its discretization has one bin".to_string()
+    } else {
+        format!(
+            "every training row falls in state {}",
+            held.first().map_or("?", |&s| states[s].as_str())
+        )
+    };
+    Some(why)
 }
 
 fn counts(codes: &[usize], states: usize) -> Vec<usize> {
@@ -504,7 +577,7 @@ fn apply_node(table: &MixedTable, node: &FittedNode) -> Result<NodeData> {
             pca,
             discretizer,
             soft,
-            ..
+            range,
         } => {
             let cols: Vec<usize> = columns
                 .iter()
@@ -515,9 +588,10 @@ fn apply_node(table: &MixedTable, node: &FittedNode) -> Result<NodeData> {
                 Some(p) => p.transform(&x)?,
                 None => x,
             };
-            let codes = discretizer.assign(&y)?;
+            // Rows outside the training range (a test split) go to the nearest mean.
+            let codes = discretizer.assign_ranged(&y, range)?;
             let soft = match soft {
-                Some(f) => Some(discretizer.soft(&y, *f)?),
+                Some(f) => Some(discretizer.soft_ranged(&y, range, *f)?),
                 None => None,
             };
             Ok(NodeData {
@@ -612,7 +686,34 @@ pub fn prepare(table: &MixedTable, specs: &[NodeSpec], seed: u64) -> Result<Prep
             }
         }
     }
-    for r in &reports {
+    for ((r, s), node) in reports.iter().zip(specs).zip(&prepared.nodes) {
+        if let NodeKind::Continuous {
+            discretize: Some(Discretize::Gmm { components }),
+            ..
+        } = &s.kind
+        {
+            // A mixture spec fitted as a grid: the equal-frequency fallback.
+            if let NodeTransform::Continuous {
+                discretizer: FittedDiscretizer::Grid(_),
+                ..
+            } = &node.transform
+            {
+                let (min, max) = match components {
+                    Components::Auto { min, max } => (*min, *max),
+                    Components::Fixed(k) => (*k, *k),
+                };
+                warnings.push(format!(
+                    "node '{}': one Gaussian fits its training rows better by BIC than any \
+                     mixture of {min} to {max} components: {min} equal-frequency bins per \
+                     dimension instead (Gmm(components: Auto(min: 1, max: {max})) keeps one \
+                     component)",
+                    r.name
+                ));
+            }
+        }
+        if let Some(w) = r.one_state_warning() {
+            warnings.push(w);
+        }
         if !r.empty_states.is_empty() {
             warnings.push(format!(
                 "node '{}': {} of {} states hold no training row: {}",
@@ -781,6 +882,67 @@ mod tests {
         assert_eq!(err.kind(), crate::ErrorKind::Inconsistent, "{err}");
         let e = err.to_string();
         assert!(e.starts_with("node 'a': bins has 3 entries"), "{e}");
+    }
+
+    #[test]
+    fn one_state_nodes_are_warnings_that_say_why() {
+        // flat: all values equal; bell: one Gaussian (BIC chooses 1 with min: 1, the
+        // fallback bins with the default min 2); lab: one label.
+        let mut text = String::from("lab,flat,bell,bell2\n");
+        for i in 0..200 {
+            let p = (i as f64 + 0.5) / 200.0;
+            let v = (p / (1.0 - p)).ln();
+            text.push_str(&format!("x,7,{v},{v}\n"));
+        }
+        let t = table(&text);
+        let specs = parse_specs(
+            "s.ron",
+            "[(name: \"lab\", kind: Discrete),
+              (name: \"flat\", kind: Continuous(discretize: EqualWidth(bins: [3]))),
+              (name: \"bell\", kind: Continuous(discretize: Gmm(components: Auto(min: 1, max: 3)))),
+              (name: \"bell2\", kind: Continuous(columns: List([\"bell2\"]), discretize: Gmm(components: Auto(max: 3))))]",
+        )
+        .unwrap();
+        let p = prepare(&t, &specs, 2).unwrap();
+        let why: Vec<Option<&str>> = p.reports.iter().map(|r| r.one_state.as_deref()).collect();
+        assert_eq!(
+            why,
+            [
+                Some("its column holds one label ('x')"),
+                Some("all its training values are equal"),
+                Some("BIC chose 1 component (Auto(min: 1, max: 3) allows it)"),
+                None,
+            ]
+        );
+        for (node, reason) in [
+            ("lab", "its column holds one label"),
+            ("flat", "all its training values are equal"),
+            ("bell", "BIC chose 1 component"),
+        ] {
+            let w = format!("node '{node}' has one state: {reason}");
+            assert!(
+                p.warnings.iter().any(|x| x.starts_with(&w)),
+                "{w}: {:?}",
+                p.warnings
+            );
+        }
+        // The default min 2 falls back to 2 equal-frequency bins, and says so.
+        let r = &p.reports[3];
+        assert_eq!(r.states, ["b0", "b1"]);
+        assert_eq!(r.counts, [100, 100]);
+        assert!(
+            r.method.starts_with("equal-frequency 2 (fallback"),
+            "{}",
+            r.method
+        );
+        assert!(
+            p.warnings
+                .iter()
+                .any(|w| w.starts_with("node 'bell2': one Gaussian fits")
+                    && w.contains("2 equal-frequency bins")),
+            "{:?}",
+            p.warnings
+        );
     }
 
     #[test]

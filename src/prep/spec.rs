@@ -23,7 +23,8 @@
 //! * `discretize`: `EqualWidth(bins: [..])`, `EqualFrequency(bins: [..])` (bins per dimension
 //!   after reduction; a single entry applies to every dimension; states are grid cells),
 //!   `Manual(boundaries: [[..], ..])` (inner boundaries per dimension) or
-//!   `Gmm(components: Fixed(k) | Auto(max: m))` (states are mixture components).
+//!   `Gmm(components: Fixed(k) | Auto(max: m) | Auto(min: 1, max: m))` (states are mixture
+//!   components; `Auto` chooses by BIC among `min..=max`, `min` defaulting to 2).
 //! * `soft`: `None` (hard) or `Some(f)`, the spreading factor (see [`crate::prep::soft`]).
 //!   Defaults to `None`.
 //!
@@ -169,11 +170,38 @@ pub enum Discretize {
 pub enum Components {
     /// Exactly `k` components.
     Fixed(usize),
-    /// Chosen by BIC among 1..=max.
+    /// Chosen by BIC among `min..=max` (`min` defaults to 2: `Auto(max: m)` never leaves
+    /// a one-state node unless the mixture cannot be fitted; `Auto(min: 1, max: m)` lets
+    /// BIC choose one component). When every mixture of `min ≥ 2` or more components has
+    /// a worse BIC than one Gaussian, the node falls back to equal-frequency bins (see
+    /// [`crate::prep::gmm`]).
     Auto {
+        /// The smallest number tried (default 2).
+        #[serde(default = "auto_min", skip_serializing_if = "is_auto_min")]
+        min: usize,
         /// The largest number tried.
         max: usize,
     },
+}
+
+/// The default smallest number of components of [`Components::Auto`].
+pub const AUTO_MIN: usize = 2;
+
+fn auto_min() -> usize {
+    AUTO_MIN
+}
+
+// serde's `skip_serializing_if` passes a reference.
+#[allow(clippy::trivially_copy_pass_by_ref)]
+fn is_auto_min(m: &usize) -> bool {
+    *m == AUTO_MIN
+}
+
+impl Components {
+    /// `Auto` with the default minimum ([`AUTO_MIN`]).
+    pub fn auto(max: usize) -> Components {
+        Components::Auto { min: AUTO_MIN, max }
+    }
 }
 
 /// Serializes `Option<T>` fields as plain values (`variance: 0.88`, not `Some(0.88)`),
@@ -331,8 +359,20 @@ impl NodeSpec {
                 }
             }
             Some(Discretize::Gmm {
-                components: Components::Fixed(0) | Components::Auto { max: 0 },
+                components: Components::Fixed(0) | Components::Auto { max: 0, .. },
             }) => return param("Gmm components", "0".into(), "at least 1 component"),
+            Some(Discretize::Gmm {
+                components: Components::Auto { min: 0, .. },
+            }) => return param("Gmm components min", "0".into(), "at least 1 component"),
+            Some(Discretize::Gmm {
+                components: Components::Auto { min, max },
+            }) if min > max => {
+                return param(
+                    "Gmm components",
+                    format!("Auto(min: {min}, max: {max})"),
+                    "min <= max (Auto(max: 1) needs min: 1; or use Fixed(1))",
+                )
+            }
             Some(Discretize::Gmm { .. }) => {}
         }
         if let Some(f) = soft {
@@ -419,7 +459,7 @@ impl NodeSpec {
                 Some(Discretize::EqualFrequency { bins: bins.clone() })
             }
             Some(Discretize::EqualFrequency { .. }) => Some(Discretize::Gmm {
-                components: Components::Auto { max: 6 },
+                components: Components::auto(6),
             }),
             Some(Discretize::Gmm {
                 components: Components::Auto { .. },
@@ -461,7 +501,11 @@ impl NodeSpec {
                 let step = |v: usize| if up { v + 1 } else { down(v) };
                 *components = match *components {
                     Components::Fixed(c) => Components::Fixed(step(c)),
-                    Components::Auto { max } => Components::Auto { max: step(max) },
+                    // `max` stays at least `min`.
+                    Components::Auto { min, max } => Components::Auto {
+                        min,
+                        max: step(max).max(min),
+                    },
                 }
             }
             Discretize::Manual { .. } => {
@@ -714,7 +758,7 @@ pub fn default_specs(table: &MixedTable) -> Vec<NodeSpec> {
                         scale: false,
                     }),
                     discretize: Some(Discretize::Gmm {
-                        components: Components::Auto { max: 4 },
+                        components: Components::auto(4),
                     }),
                     soft: None,
                     model: Model::Discretized,
@@ -785,7 +829,7 @@ mod tests {
                     scale: false
                 }),
                 discretize: Some(Discretize::Gmm {
-                    components: Components::Auto { max: 6 }
+                    components: Components::auto(6)
                 }),
                 soft: Some(0.0),
                 model: Model::Discretized,
@@ -815,6 +859,59 @@ mod tests {
             }
             k => panic!("{k:?}"),
         }
+    }
+
+    #[test]
+    fn auto_reads_min_two_by_default_and_writes_it_back_unchanged() {
+        let parse = |t: &str| {
+            parse_specs(
+                "s.ron",
+                &format!("[(name: \"a\", kind: Continuous(discretize: Gmm(components: {t})))]"),
+            )
+        };
+        let gmm = |s: &[NodeSpec]| discretizer(&s[0]).clone();
+        let old = parse("Auto(max: 4)").unwrap();
+        assert_eq!(
+            gmm(&old),
+            Discretize::Gmm {
+                components: Components::Auto { min: 2, max: 4 }
+            }
+        );
+        let text = specs_to_ron(&old).unwrap();
+        assert!(text.contains("max: 4") && !text.contains("min"), "{text}");
+        let one = parse("Auto(min: 1, max: 4)").unwrap();
+        assert_eq!(
+            gmm(&one),
+            Discretize::Gmm {
+                components: Components::Auto { min: 1, max: 4 }
+            }
+        );
+        let text = specs_to_ron(&one).unwrap();
+        assert!(text.contains("min: 1"), "{text}");
+        assert_eq!(parse_specs("t.ron", &text).unwrap(), one);
+        for bad in [
+            "Auto(max: 1)",
+            "Auto(min: 3, max: 2)",
+            "Auto(min: 0, max: 2)",
+        ] {
+            let e = parse(bad).unwrap_err().to_string();
+            assert!(
+                e.contains("node 'a'") && e.contains("Gmm components"),
+                "{bad}: {e}"
+            );
+        }
+        assert!(parse("Auto(min: 1, max: 1)").is_ok());
+        // Stepping the maximum down stops at the minimum.
+        let mut s = parse("Auto(max: 3)").unwrap().remove(0);
+        for _ in 0..3 {
+            s.step_states(false).unwrap();
+        }
+        assert_eq!(
+            discretizer(&s),
+            &Discretize::Gmm {
+                components: Components::Auto { min: 2, max: 2 }
+            }
+        );
     }
 
     #[test]
@@ -924,7 +1021,7 @@ mod tests {
             [
                 Some(Discretize::EqualFrequency { bins: vec![4, 2] }),
                 Some(Discretize::Gmm {
-                    components: Components::Auto { max: 6 }
+                    components: Components::auto(6)
                 }),
                 Some(Discretize::Gmm {
                     components: Components::Fixed(3)
@@ -973,13 +1070,13 @@ mod tests {
             }
         );
         let mut a = node(Discretize::Gmm {
-            components: Components::Auto { max: 4 },
+            components: Components::auto(4),
         });
         a.step_states(true).unwrap();
         assert_eq!(
             discretizer(&a),
             &Discretize::Gmm {
-                components: Components::Auto { max: 5 }
+                components: Components::auto(5)
             }
         );
         let mut m = node(Discretize::Manual {

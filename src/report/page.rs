@@ -463,6 +463,25 @@ fn nodes_section(out: &mut String, m: &Material, f: &Figures) {
                 .join(", "),
             None => "<span class=\"none\">not prepared</span>".into(),
         };
+        // One state holding every training row: the node carries nothing (issue 32 §2).
+        let lone = !spec.is_gaussian()
+            && res.is_some_and(|n| n.counts.iter().filter(|&&c| c > 0).count() <= 1);
+        let states = if lone {
+            let why = m
+                .warnings
+                .iter()
+                .find_map(|w| w.strip_prefix(&format!("node '{}' has one state: ", spec.name)))
+                .map_or("every training row is in one state".to_string(), |w| {
+                    w.trim_end_matches("; it carries no information")
+                        .to_string()
+                });
+            format!(
+                "{states} <span class=\"warn\">one state: {}; it carries no information</span>",
+                esc(&why)
+            )
+        } else {
+            states
+        };
         // The name links to the node's plot when it has one.
         let name = if f.nodes.iter().any(|(n, _)| *n == spec.name) {
             format!(

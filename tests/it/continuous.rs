@@ -73,9 +73,7 @@ fn csv_of(names: &[String], x: &Array2<f64>, extra: Option<(&str, &[String])>) -
 #[test]
 fn gmm_recovers_means_and_bic_picks_three() {
     let (x, _) = mixture(1200, 11);
-    let g = GmmParams::new(Components::Auto { max: 6 }, 5)
-        .fit(&x)
-        .unwrap();
+    let g = GmmParams::new(Components::auto(6), 5).fit(&x).unwrap();
     assert_eq!(g.n_states(), 3, "BIC by k: {:?}", g.bic_by_k);
     let best = g
         .bic_by_k
@@ -105,9 +103,7 @@ fn gmm_recovers_means_and_bic_picks_three() {
         assert!((got - want).abs() < 0.4, "cov: {got} vs {want}");
     }
     // Same seed, same fit; the fit is deterministic.
-    let g2 = GmmParams::new(Components::Auto { max: 6 }, 5)
-        .fit(&x)
-        .unwrap();
+    let g2 = GmmParams::new(Components::auto(6), 5).fit(&x).unwrap();
     assert_eq!(g, g2);
 }
 

@@ -39,8 +39,11 @@ pub fn method(spec: &NodeSpec) -> String {
                     components: Components::Fixed(k),
                 }) => format!("gmm k={k}"),
                 Some(Discretize::Gmm {
-                    components: Components::Auto { max },
-                }) => format!("gmm k<={max} bic"),
+                    components: Components::Auto { min, max },
+                }) if *min == crate::prep::spec::AUTO_MIN => format!("gmm k<={max} bic"),
+                Some(Discretize::Gmm {
+                    components: Components::Auto { min, max },
+                }) => format!("gmm k={min}..{max} bic"),
             }
         }
     }
@@ -135,6 +138,7 @@ fn draw_table(f: &mut Frame, app: &App, top: Rect) {
         } else {
             "cont"
         };
+        let lone = !spec.is_gaussian() && nr.is_some_and(|r| held_states(&r.counts) <= 1);
         let text = format!(
             "{:<14}{:<5}{:>4}  {:<9}{:<16}{:>6}  {:<5}",
             fit(&spec.name, 13),
@@ -144,6 +148,9 @@ fn draw_table(f: &mut Frame, app: &App, top: Rect) {
             fit(&method(spec), 15),
             if spec.is_gaussian() {
                 "-".into()
+            } else if lone {
+                // One state holds every training row: the node carries nothing.
+                nr.map_or("?".into(), |r| format!("{}!", r.states.len()))
             } else {
                 nr.map_or("?".into(), |r| r.states.len().to_string())
             },
@@ -151,6 +158,8 @@ fn draw_table(f: &mut Frame, app: &App, top: Rect) {
         );
         let style = if i == sel {
             th.selected()
+        } else if lone {
+            th.error()
         } else {
             Style::new()
         };
@@ -164,6 +173,27 @@ fn draw_table(f: &mut Frame, app: &App, top: Rect) {
         ))),
         top,
     );
+}
+
+/// Number of states holding training rows.
+fn held_states(counts: &[usize]) -> usize {
+    counts.iter().filter(|&&c| c > 0).count()
+}
+
+/// Why `spec`'s node was left with one state holding every training row (the preparation's
+/// reason, or just that when only stored counts are known), or `None`.
+fn one_state(app: &App, spec: &NodeSpec) -> Option<String> {
+    if spec.is_gaussian() {
+        return None;
+    }
+    if let Some(p) = &app.ws.prepared {
+        if let Some(r) = p.prep.reports.iter().find(|r| r.name == spec.name) {
+            return r.one_state.clone();
+        }
+    }
+    let r = app.session.results.as_ref()?;
+    let nr = r.nodes.iter().find(|x| x.name == spec.name)?;
+    (held_states(&nr.counts) <= 1).then(|| "every training row is in one state".to_string())
 }
 
 /// The selected node's discretizer settings (the draft's, in the edited style) and the keys
@@ -209,6 +239,10 @@ fn draw_editor(f: &mut Frame, app: &App, spec: &NodeSpec, edit: Rect) {
             Span::raw("bounds  "),
             Span::styled(fit(&text, 24), vstyle),
         ]));
+    }
+    if let Some(why) = one_state(app, spec) {
+        el.push(Line::styled("! one state: carries nothing", th.error()));
+        el.push(Line::styled(format!("  {}", fit(&why, 30)), th.error()));
     }
     if edited {
         el.push(Line::styled("Enter applies, Bksp drops edits", th.edited()));

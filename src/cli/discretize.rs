@@ -60,6 +60,7 @@ pub fn run(a: &DiscretizeArgs, json: bool) -> Result<()> {
             let data = prepared.apply(&table)?;
             Preparation {
                 reports: applied_reports(&prepared, &data),
+                missing: vec![Vec::new(); prepared.nodes.len()],
                 prepared,
                 data,
                 warnings: table.warnings.clone(),

@@ -13,6 +13,7 @@
 
 pub mod bins;
 pub mod gmm;
+pub mod impute;
 pub mod observe;
 pub mod pca;
 pub mod pipeline;
@@ -25,7 +26,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::Result;
 
-pub use pipeline::{prepare, NodeReport, Preparation, Prepared};
+pub use pipeline::{prepare, prepare_with, NodeReport, PrepOptions, Preparation, Prepared};
 pub use spec::{
     parse_specs, read_specs, Columns, Components, Discretize, NodeKind, NodeSpec, Reduce,
 };

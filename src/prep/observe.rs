@@ -4,8 +4,11 @@
 //! more columns are ignored) and turns each row into one observation per requested node:
 //!
 //! * **Empty cell** — the node is *missing* in that row (missing evidence, marginalised by
-//!   inference). A continuous node built from several columns is missing when any of its
-//!   columns is empty (its PCA and mixture need the whole vector).
+//!   inference) when it is a discrete or single-column node, or when every column of a
+//!   multi-column node is empty. A row missing only some of a multi-column node's columns
+//!   gets their conditional mean given the others ([`crate::prep::impute`]), then the PCA
+//!   and discretizer, as a complete row (preparations written before the moments were
+//!   stored: the node is missing, as before).
 //! * **Unknown label** of a discrete node — an error naming the cell (the default, as when a
 //!   test split is prepared), or with [`UnknownLabel::Missing`] the node is missing in that
 //!   row and a warning counts such cells.
@@ -482,14 +485,26 @@ fn parse_chunk(
 /// empty): which rows miss a value, the rows that do not, and those rows reduced by the
 /// node's PCA.
 fn reduced_rows(
-    values: Vec<f64>,
+    mut values: Vec<f64>,
     d: usize,
     n: usize,
     pca: Option<&crate::prep::pca::FittedPca>,
+    fill: Option<&crate::prep::impute::ColumnMoments>,
 ) -> Result<(Vec<bool>, Vec<usize>, Array2<f64>)> {
+    // A multi-column node fills a row's missing columns with their conditional mean
+    // (a row with every column empty stays missing); without the moments (files written
+    // before they were stored) and for one column, an empty cell makes the row missing.
     let missing: Vec<bool> = values
-        .chunks_exact(d.max(1))
-        .map(|row| row.iter().any(|v| v.is_nan()))
+        .chunks_exact_mut(d.max(1))
+        .map(|row| {
+            if !row.iter().any(|v| v.is_nan()) {
+                return false;
+            }
+            match fill.filter(|m| m.dims() == row.len()) {
+                Some(m) => !m.fill_row(row),
+                None => true,
+            }
+        })
         .collect();
     let present: Vec<usize> = (0..n).filter(|&r| !missing[r]).collect();
     let mut x = Array2::zeros((present.len(), d));
@@ -556,8 +571,14 @@ fn observe_node(
                 warnings,
             ))
         }
-        (Plan::Continuous { cols }, NodeTransform::Gaussian { pca, range, .. }) => {
-            let (missing, present, y) = reduced_rows(values, cols.len(), n, pca.as_ref())?;
+        (
+            Plan::Continuous { cols },
+            NodeTransform::Gaussian {
+                pca, range, fill, ..
+            },
+        ) => {
+            let (missing, present, y) =
+                reduced_rows(values, cols.len(), n, pca.as_ref(), fill.as_ref())?;
             let mut full = Array2::zeros((n, y.ncols()));
             for (i, &r) in present.iter().enumerate() {
                 full.row_mut(r).assign(&y.row(i));
@@ -592,10 +613,12 @@ fn observe_node(
                 discretizer,
                 soft,
                 range,
+                fill,
                 ..
             },
         ) => {
-            let (missing, present, y) = reduced_rows(values, cols.len(), n, pca.as_ref())?;
+            let (missing, present, y) =
+                reduced_rows(values, cols.len(), n, pca.as_ref(), fill.as_ref())?;
             let k = discretizer.n_states();
             let mut codes = vec![0usize; n];
             let hard = discretizer.assign_ranged(&y, range)?;

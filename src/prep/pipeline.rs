@@ -11,6 +11,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::data::dataset::{Dataset, GAUSSIAN_STATE};
 use crate::data::mixed::MixedTable;
+use crate::prep::impute::ColumnMoments;
 use crate::prep::pca::{FittedPca, PcaKeep, PcaParams};
 use crate::prep::spec::{Columns, Components, Discretize, Model, NodeKind, NodeSpec, Reduce};
 use crate::prep::{FitNotes, FittedDiscretizer};
@@ -42,6 +43,12 @@ pub enum NodeTransform {
         /// new rows outside the fitted range (empty in files written before it existed).
         #[serde(default)]
         range: Vec<[f64; 2]>,
+        /// Mean and covariance of the columns over the complete training rows, for the
+        /// conditional mean of a row's missing columns ([`crate::prep::impute`]); only for
+        /// nodes of 2 or more columns (absent in files written before it existed: such a
+        /// row is then missing).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        fill: Option<ColumnMoments>,
     },
     /// Numeric columns → optional PCA, kept as a Gaussian node (`model: Gaussian`).
     Gaussian {
@@ -55,6 +62,9 @@ pub enum NodeTransform {
         mean: Vec<f64>,
         /// Standard deviation (maximum likelihood) of each (reduced) dimension.
         sd: Vec<f64>,
+        /// As for a discretized node: the moments for missing columns (2 or more columns).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        fill: Option<ColumnMoments>,
     },
 }
 
@@ -130,6 +140,22 @@ pub struct Preparation {
     pub warnings: Vec<String>,
     /// One report per node, in spec order.
     pub reports: Vec<NodeReport>,
+    /// Per node (spec order), whether each training row misses it (every column of the
+    /// node empty; [`PrepOptions::missing_cells`] only); an empty list when no row does.
+    /// Such a row holds state 0 (and uniform soft weights, zero Gaussian values) in
+    /// [`Preparation::data`] as a placeholder: the caller (EM) must treat it as missing.
+    pub missing: Vec<Vec<bool>>,
+}
+
+/// Options of [`prepare_with`].
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct PrepOptions {
+    /// Training rows may have empty cells (`--missing em`): each node is fitted on the rows
+    /// that have all its columns; a row missing some of a multi-column node's columns gets
+    /// their conditional mean ([`crate::prep::impute`]); a row missing all of them (or a
+    /// single-column or discrete node's one cell) misses the node
+    /// ([`Preparation::missing`]). Without it an empty cell is an error.
+    pub missing_cells: bool,
 }
 
 /// FNV-1a hash of a name, to derive per-node seeds.
@@ -283,6 +309,41 @@ struct NodeData {
     codes: Vec<usize>,
     soft: Option<Array2<f64>>,
     gaussian: Option<Vec<Vec<f64>>>,
+    /// Rows missing the node (empty when none).
+    missing: Vec<bool>,
+}
+
+/// A node's block with its missing cells handled: partial rows of a multi-column node
+/// filled by `fill`, and the rows that stay missing (every column empty, or a
+/// single-column node's empty cell; an empty list when none) set to `placeholder` (the
+/// column means) so the transforms see finite values.
+fn filled_block(
+    mut x: Array2<f64>,
+    fill: Option<&ColumnMoments>,
+    placeholder: &[f64],
+) -> (Array2<f64>, Vec<bool>) {
+    if !x.iter().any(|v| v.is_nan()) {
+        return (x, Vec::new());
+    }
+    let missing = match fill {
+        Some(m) => m.fill(&mut x),
+        None => crate::prep::impute::incomplete_rows(&x),
+    };
+    for (mut row, &m) in x.outer_iter_mut().zip(&missing) {
+        if m {
+            for (v, p) in row.iter_mut().zip(placeholder) {
+                *v = *p;
+            }
+        }
+    }
+    (x, missing)
+}
+
+/// The node's columns' training means (the placeholder of missing rows).
+fn placeholder_of(fill: Option<&ColumnMoments>, pca: Option<&FittedPca>, d: usize) -> Vec<f64> {
+    fill.map(|m| m.mean.clone())
+        .or_else(|| pca.map(|p| p.mean.to_vec()))
+        .unwrap_or_else(|| vec![0.0; d])
 }
 
 /// The reduced block's columns, one `Vec` per dimension.
@@ -307,13 +368,23 @@ fn column_moments(y: &Array2<f64>) -> (Vec<f64>, Vec<f64>) {
     clippy::too_many_lines,
     reason = "not split yet (issue 31 §8): one match over a node's preparation kinds"
 )]
-fn fit_node(table: &MixedTable, spec: &NodeSpec, seed: u64) -> Result<(FittedNode, NodeReport)> {
+fn fit_node(
+    table: &MixedTable,
+    spec: &NodeSpec,
+    seed: u64,
+    opts: PrepOptions,
+) -> Result<(FittedNode, NodeReport)> {
     spec.validate()?;
     let name = spec.name.clone();
     match &spec.kind {
         NodeKind::Discrete => {
             let c = find_column(table, &name, &name)?;
-            let states: Vec<String> = table.labels(c)?.to_vec();
+            let labels = table.labels(c)?;
+            if !opts.missing_cells && labels.iter().any(String::is_empty) {
+                return Err(empty_cell_error(table, c));
+            }
+            // An empty cell is missing, not a state.
+            let states: Vec<String> = labels.iter().filter(|l| !l.is_empty()).cloned().collect();
             let fitted = FittedNode {
                 name: name.clone(),
                 transform: NodeTransform::Discrete {
@@ -357,7 +428,37 @@ fn fit_node(table: &MixedTable, spec: &NodeSpec, seed: u64) -> Result<(FittedNod
                 })
             };
             let cols = resolve_columns(table, &name, columns)?;
-            let x = table.block(&cols)?;
+            let x_all = table.block(&cols)?;
+            let incomplete = crate::prep::impute::incomplete_rows(&x_all);
+            if let Some(r) = incomplete.iter().position(|&m| m) {
+                if !opts.missing_cells {
+                    let c = (0..cols.len())
+                        .find(|&j| x_all[[r, j]].is_nan())
+                        .map_or(cols[0], |j| cols[j]);
+                    return Err(empty_cell_error(table, c));
+                }
+            }
+            let any_incomplete = incomplete.iter().any(|&m| m);
+            let fill = match ColumnMoments::fit(&x_all) {
+                _ if cols.len() < 2 => None,
+                Ok(m) => Some(m),
+                // Too few complete rows matters only when some row needs filling.
+                Err(e) if any_incomplete => return Err(ctx(e)),
+                Err(_) => None,
+            };
+            // Fitted on the complete rows of the node's columns.
+            let complete: Vec<usize> = (0..x_all.nrows()).filter(|&r| !incomplete[r]).collect();
+            if complete.len() < 2 && complete.len() < x_all.nrows() {
+                return Err(ctx(Error::no_data(format!(
+                    "{} rows have every column of the node: at least 2 are needed to fit it",
+                    complete.len()
+                ))));
+            }
+            let x = if complete.len() == x_all.nrows() {
+                x_all
+            } else {
+                x_all.select(ndarray::Axis(0), &complete)
+            };
             let (pca, y) = match reduce {
                 None => (None, x),
                 Some(Reduce::Pca {
@@ -396,6 +497,7 @@ fn fit_node(table: &MixedTable, spec: &NodeSpec, seed: u64) -> Result<(FittedNod
                         range: column_ranges(&y),
                         mean,
                         sd,
+                        fill,
                     },
                 };
                 let report = NodeReport {
@@ -435,6 +537,7 @@ fn fit_node(table: &MixedTable, spec: &NodeSpec, seed: u64) -> Result<(FittedNod
                     discretizer: disc,
                     soft: *soft,
                     range,
+                    fill,
                 },
             };
             let report = NodeReport {
@@ -521,6 +624,17 @@ fn one_state_reason(
     Some(why)
 }
 
+/// The error for an empty cell of column `c` when missing cells are not allowed.
+fn empty_cell_error(table: &MixedTable, c: usize) -> Error {
+    let r = (0..table.rows())
+        .find(|&r| table.is_missing(r, c))
+        .unwrap_or(0);
+    Error::csv(
+        table.cell_location(r, c),
+        "empty cell (missing values are not supported here; --missing drop drops such rows)",
+    )
+}
+
 fn counts(codes: &[usize], states: usize) -> Vec<usize> {
     let mut c = vec![0; states];
     for &s in codes {
@@ -548,10 +662,19 @@ fn apply_node(table: &MixedTable, node: &FittedNode) -> Result<NodeData> {
                 return Err(Error::internal(format!("column {} keeps no labels", c + 1)));
             };
             let mut codes = Vec::with_capacity(table.rows());
+            let mut missing = Vec::new();
             for r in 0..table.rows() {
                 let l = cell_codes.get(r);
                 match map[l] {
                     Some(i) => codes.push(i),
+                    // An empty cell (a table read allowing them): the node is missing.
+                    None if labels[l].is_empty() => {
+                        if missing.is_empty() {
+                            missing = vec![false; table.rows()];
+                        }
+                        missing[r] = true;
+                        codes.push(0);
+                    }
                     None => {
                         return Err(Error::csv(
                             table.cell_location(r, c),
@@ -570,6 +693,7 @@ fn apply_node(table: &MixedTable, node: &FittedNode) -> Result<NodeData> {
                 codes,
                 soft: None,
                 gaussian: None,
+                missing,
             })
         }
         NodeTransform::Continuous {
@@ -578,51 +702,69 @@ fn apply_node(table: &MixedTable, node: &FittedNode) -> Result<NodeData> {
             discretizer,
             soft,
             range,
+            fill,
         } => {
             let cols: Vec<usize> = columns
                 .iter()
                 .map(|c| find_column(table, &node.name, c))
                 .collect::<Result<_>>()?;
-            let x = table.block(&cols)?;
+            let placeholder = placeholder_of(fill.as_ref(), pca.as_ref(), cols.len());
+            let (x, missing) = filled_block(table.block(&cols)?, fill.as_ref(), &placeholder);
             let y = match pca {
                 Some(p) => p.transform(&x)?,
                 None => x,
             };
             // Rows outside the training range (a test split) go to the nearest mean.
-            let codes = discretizer.assign_ranged(&y, range)?;
-            let soft = match soft {
+            let mut codes = discretizer.assign_ranged(&y, range)?;
+            let mut soft = match soft {
                 Some(f) => Some(discretizer.soft_ranged(&y, range, *f)?),
                 None => None,
             };
+            let k = discretizer.n_states();
+            for (r, _) in missing.iter().enumerate().filter(|(_, &m)| m) {
+                codes[r] = 0;
+                if let Some(w) = &mut soft {
+                    w.row_mut(r).fill(1.0 / k as f64);
+                }
+            }
             Ok(NodeData {
                 states: discretizer.state_names(),
                 codes,
                 soft,
                 gaussian: None,
+                missing,
             })
         }
-        NodeTransform::Gaussian { columns, pca, .. } => {
+        NodeTransform::Gaussian {
+            columns, pca, fill, ..
+        } => {
             let cols: Vec<usize> = columns
                 .iter()
                 .map(|c| find_column(table, &node.name, c))
                 .collect::<Result<_>>()?;
-            let x = table.block(&cols)?;
-            let y = match pca {
+            let placeholder = placeholder_of(fill.as_ref(), pca.as_ref(), cols.len());
+            let (x, missing) = filled_block(table.block(&cols)?, fill.as_ref(), &placeholder);
+            let mut y = match pca {
                 Some(p) => p.transform(&x)?,
                 None => x,
             };
+            for (r, _) in missing.iter().enumerate().filter(|(_, &m)| m) {
+                y.row_mut(r).fill(0.0);
+            }
             Ok(NodeData {
                 states: vec![GAUSSIAN_STATE.to_string()],
                 codes: vec![0; y.nrows()],
                 soft: None,
                 gaussian: Some(block_columns(&y)),
+                missing,
             })
         }
     }
 }
 
-fn build_dataset(names: Vec<String>, parts: Vec<NodeData>) -> Result<Dataset> {
+fn build_dataset(names: Vec<String>, parts: Vec<NodeData>) -> Result<(Dataset, Vec<Vec<bool>>)> {
     let mut states = Vec::with_capacity(parts.len());
+    let mut missing = Vec::with_capacity(parts.len());
     let mut codes = Vec::with_capacity(parts.len());
     let mut soft = Vec::with_capacity(parts.len());
     let mut gaussian = Vec::with_capacity(parts.len());
@@ -631,6 +773,7 @@ fn build_dataset(names: Vec<String>, parts: Vec<NodeData>) -> Result<Dataset> {
         codes.push(p.codes);
         soft.push(p.soft);
         gaussian.push(p.gaussian);
+        missing.push(p.missing);
     }
     let mut data = Dataset::new(names, states, codes)?;
     for (v, w) in soft.into_iter().enumerate() {
@@ -643,12 +786,24 @@ fn build_dataset(names: Vec<String>, parts: Vec<NodeData>) -> Result<Dataset> {
             data.set_gaussian(v, g)?;
         }
     }
-    Ok(data)
+    Ok((data, missing))
 }
 
 /// Fits every node of `specs` on the rows of `table` and builds the discrete data set.
-/// `seed` drives the mixtures' initialisations (same seed ⇒ same result).
+/// `seed` drives the mixtures' initialisations (same seed ⇒ same result). An empty cell is
+/// an error ([`prepare_with`] allows them).
 pub fn prepare(table: &MixedTable, specs: &[NodeSpec], seed: u64) -> Result<Preparation> {
+    prepare_with(table, specs, seed, PrepOptions::default())
+}
+
+/// [`prepare`] with options: with [`PrepOptions::missing_cells`], `table` (read allowing
+/// empty cells, e.g. [`MixedTable::from_raw_allowing_missing`]) may have empty cells.
+pub fn prepare_with(
+    table: &MixedTable,
+    specs: &[NodeSpec],
+    seed: u64,
+    opts: PrepOptions,
+) -> Result<Preparation> {
     if specs.is_empty() {
         return Err(Error::no_data("no node specs: nothing to prepare"));
     }
@@ -662,11 +817,11 @@ pub fn prepare(table: &MixedTable, specs: &[NodeSpec], seed: u64) -> Result<Prep
     }
     let fitted: Vec<(FittedNode, NodeReport)> = specs
         .par_iter()
-        .map(|s| fit_node(table, s, seed))
+        .map(|s| fit_node(table, s, seed, opts))
         .collect::<Result<_>>()?;
     let (nodes, reports): (Vec<FittedNode>, Vec<NodeReport>) = fitted.into_iter().unzip();
     let prepared = Prepared { nodes };
-    let data = prepared.apply(table)?;
+    let (data, missing) = prepared.apply_with_missing(table)?;
     let mut warnings = table.warnings.clone();
     for node in &prepared.nodes {
         if let NodeTransform::Continuous {
@@ -724,11 +879,22 @@ pub fn prepare(table: &MixedTable, specs: &[NodeSpec], seed: u64) -> Result<Prep
             ));
         }
     }
+    for (r, m) in reports.iter().zip(&missing) {
+        let n = m.iter().filter(|&&x| x).count();
+        if n > 0 {
+            warnings.push(format!(
+                "node '{}': missing in {n} of {} training rows (every column of the node empty)",
+                r.name,
+                m.len()
+            ));
+        }
+    }
     Ok(Preparation {
         prepared,
         data,
         warnings,
         reports,
+        missing,
     })
 }
 
@@ -766,6 +932,14 @@ impl Prepared {
     /// Applies the fitted transforms to the rows of `table` (e.g. a test split): the same
     /// columns, PCA, boundaries or components and soft factors as when fitted.
     pub fn apply(&self, table: &MixedTable) -> Result<Dataset> {
+        self.apply_with_missing(table).map(|(d, _)| d)
+    }
+
+    /// [`Prepared::apply`] to a table that may have empty cells: a row missing some of a
+    /// multi-column node's columns gets their conditional mean ([`crate::prep::impute`]);
+    /// also returns, per node, which rows miss it (placeholders in the data set, as in
+    /// [`Preparation::missing`]).
+    pub fn apply_with_missing(&self, table: &MixedTable) -> Result<(Dataset, Vec<Vec<bool>>)> {
         let parts: Vec<NodeData> = self
             .nodes
             .par_iter()
@@ -943,6 +1117,140 @@ mod tests {
             "{:?}",
             p.warnings
         );
+    }
+
+    fn table_allowing_missing(text: &str) -> MixedTable {
+        MixedTable::from_raw_allowing_missing(&RawCsv::parse("p.csv", text.as_bytes()).unwrap())
+            .unwrap()
+    }
+
+    #[test]
+    fn missing_cells_of_a_pca_node_get_the_conditional_mean() {
+        // 40 complete rows of 3 correlated columns, then: a row missing x.2, a row missing
+        // x.0 and x.1, a row missing all three, and a row with an empty label.
+        let mut text = String::from("t,x.0,x.1,x.2\n");
+        for i in 0..40 {
+            let u = (i as f64 * 0.37).sin() * 3.0;
+            let w = (i as f64 * 1.3).cos();
+            let e = 0.3 * (i as f64 * 2.1).sin();
+            text.push_str(&format!(
+                "{},{},{},{}\n",
+                i % 2,
+                u,
+                2.0 * u + w,
+                u - w + 0.5 + e
+            ));
+        }
+        text.push_str("0,1.5,2.5,\n1,,,0.25\n0,,,\n,0.5,0.5,0.5\n");
+        let specs = parse_specs(
+            "s.ron",
+            "[(name: \"t\", kind: Discrete), (name: \"x\", kind: Continuous(reduce: Some(Pca(components: 2)), discretize: EqualWidth(bins: [3])))]",
+        )
+        .unwrap();
+        let t = table_allowing_missing(&text);
+        // Without the option an empty cell is an error naming it.
+        let e = prepare(&t, &specs, 1).unwrap_err().to_string();
+        assert!(e.starts_with("p.csv:") && e.contains("empty cell"), "{e}");
+        let e = prepare(&t, &specs[1..], 1).unwrap_err().to_string();
+        assert!(e.starts_with("p.csv:42:4: x.2: empty cell"), "{e}");
+        let p = prepare_with(
+            &t,
+            &specs,
+            1,
+            PrepOptions {
+                missing_cells: true,
+            },
+        )
+        .unwrap();
+        // The fit uses the 41 rows with every x column (the last one's label is empty)
+        // only: the same transforms as on those rows.
+        let mut lines: Vec<&str> = text.lines().take(41).collect();
+        lines.push("0,0.5,0.5,0.5");
+        let complete = table(&lines.join("\n"));
+        let q = prepare(&complete, &specs, 1).unwrap();
+        let (
+            NodeTransform::Continuous { pca, fill, .. },
+            NodeTransform::Continuous { pca: qp, .. },
+        ) = (
+            &p.prepared.nodes[1].transform,
+            &q.prepared.nodes[1].transform,
+        )
+        else {
+            panic!("not continuous")
+        };
+        assert_eq!(pca, qp);
+        let fill = fill.as_ref().unwrap();
+        // By hand: μ, S of the complete rows; x_m = μ_m + S_mo S_oo⁻¹ (x_o − μ_o).
+        let x = complete.block(&[1, 2, 3]).unwrap();
+        let n = x.nrows() as f64;
+        let mu = x.mean_axis(ndarray::Axis(0)).unwrap();
+        let c = &x - &mu;
+        let cov = c.t().dot(&c) / (n - 1.0);
+        let (s00, s01, s11) = (cov[[0, 0]], cov[[0, 1]], cov[[1, 1]]);
+        let det = s00 * s11 - s01 * s01;
+        let (r0, r1) = (1.5 - mu[0], 2.5 - mu[1]);
+        let z = ((s11 * r0 - s01 * r1) / det, (-s01 * r0 + s00 * r1) / det);
+        let x2 = mu[2] + cov[[2, 0]] * z.0 + cov[[2, 1]] * z.1;
+        // One observed column: x_m = μ_m + S_m2 / S_22 (x_2 − μ_2).
+        let x0 = mu[0] + cov[[0, 2]] / cov[[2, 2]] * (0.25 - mu[2]);
+        let x1 = mu[1] + cov[[1, 2]] / cov[[2, 2]] * (0.25 - mu[2]);
+        let mut row = [1.5, 2.5, f64::NAN];
+        fill.fill_row(&mut row);
+        assert!((row[2] - x2).abs() < 1e-9, "{} vs {x2}", row[2]);
+        let mut row = [f64::NAN, f64::NAN, 0.25];
+        fill.fill_row(&mut row);
+        assert!(
+            (row[0] - x0).abs() < 1e-9 && (row[1] - x1).abs() < 1e-9,
+            "{row:?}"
+        );
+        // The data set: the filled rows get the states of their filled vectors, complete
+        // rows are unchanged, the empty row and the empty label are missing.
+        let filled = table(&format!(
+            "t,x.0,x.1,x.2\n0,1.5,2.5,{x2}\n1,{x0},{x1},0.25\n"
+        ));
+        let f = q.prepared.apply(&filled).unwrap();
+        assert_eq!(p.data.label(40, 1), f.label(0, 1));
+        assert_eq!(p.data.label(41, 1), f.label(1, 1));
+        for r in 0..40 {
+            assert_eq!(p.data.label(r, 1), q.data.label(r, 1), "row {r}");
+        }
+        let missing_rows = |v: usize| -> Vec<usize> {
+            (0..p.missing[v].len())
+                .filter(|&r| p.missing[v][r])
+                .collect()
+        };
+        assert_eq!(missing_rows(1), [42]);
+        assert_eq!(missing_rows(0), [43]);
+        assert_eq!(p.data.states(0), ["0", "1"], "an empty cell is not a state");
+        assert!(
+            p.warnings.iter().any(|w| w
+                == "node 'x': missing in 1 of 44 training rows (every column of the node empty)"),
+            "{:?}",
+            p.warnings
+        );
+        // A single-column node: an empty cell is missing, never filled.
+        let one = parse_specs(
+            "s.ron",
+            "[(name: \"x.2\", kind: Continuous(discretize: EqualWidth(bins: [2])))]",
+        )
+        .unwrap();
+        let p1 = prepare_with(
+            &t,
+            &one,
+            1,
+            PrepOptions {
+                missing_cells: true,
+            },
+        )
+        .unwrap();
+        assert_eq!(
+            (0..44).filter(|&r| p1.missing[0][r]).collect::<Vec<_>>(),
+            [40, 42]
+        );
+        let NodeTransform::Continuous { fill, .. } = &p1.prepared.nodes[0].transform else {
+            panic!()
+        };
+        assert!(fill.is_none());
     }
 
     #[test]

@@ -34,6 +34,7 @@ mod mixed_cli;
 mod mixed_learn;
 mod mixed_session;
 mod modules;
+mod one_state;
 mod options;
 mod pc;
 mod predict;

@@ -1947,6 +1947,7 @@ mod dag_pane;
 mod every_save;
 mod large_dag;
 mod monkey;
+mod one_state;
 mod predict_pane;
 mod progress_events;
 mod random_actions;

@@ -375,6 +375,43 @@ fn em_finish(
     Some((nk / n as f64, means, cov))
 }
 
+/// The numbers of components to fit for `components` on `n` rows of `d` dimensions, the
+/// smallest that may be chosen, and the cap of `Auto` by the rows ([`FittedGmm::capped`]).
+#[allow(clippy::type_complexity)]
+fn candidate_ks(
+    components: Components,
+    n: usize,
+    d: usize,
+) -> Result<(Vec<usize>, usize, Option<(usize, usize)>)> {
+    let (ks, eligible_from): (Vec<usize>, usize) = match components {
+        Components::Fixed(0) | Components::Auto { max: 0, .. } => {
+            return Err(Error::bad_param("a mixture needs at least 1 component"))
+        }
+        Components::Auto { min: 0, .. } => {
+            return Err(Error::bad_param("Auto(min: 0): at least 1 component"))
+        }
+        Components::Fixed(k) => (vec![k], k),
+        Components::Auto { min, max } => {
+            let hi = max.min(max_components(n, d));
+            let lo = min.min(hi);
+            // One Gaussian is always fitted: the baseline the mixtures must beat (and the
+            // last resort when none of `lo..=hi` can be fitted).
+            let mut ks: Vec<usize> = (lo..=hi).collect();
+            if lo > 1 {
+                ks.insert(0, 1);
+            }
+            (ks, lo)
+        }
+    };
+    let capped = match components {
+        Components::Auto { max, .. } if max > *ks.last().unwrap_or(&1) => {
+            Some((max, *ks.last().unwrap_or(&1)))
+        }
+        _ => None,
+    };
+    Ok((ks, eligible_from, capped))
+}
+
 impl GmmParams {
     /// Fits the mixture on training rows `x` (N × d).
     pub fn fit(&self, x: &Array2<f64>) -> Result<FittedGmm> {
@@ -387,32 +424,14 @@ impl GmmParams {
                 "a mixture needs at least 1 initialisation",
             ));
         }
-        let (ks, eligible_from): (Vec<usize>, usize) = match self.components {
-            Components::Fixed(0) | Components::Auto { max: 0, .. } => {
-                return Err(Error::bad_param("a mixture needs at least 1 component"))
+        let (ks, eligible_from, capped) = candidate_ks(self.components, n, d)?;
+        if let Components::Fixed(k) = self.components {
+            if k > n {
+                return Err(Error::inconsistent(format!(
+                    "{k} components but only {n} rows"
+                )));
             }
-            Components::Auto { min: 0, .. } => {
-                return Err(Error::bad_param("Auto(min: 0): at least 1 component"))
-            }
-            Components::Fixed(k) => (vec![k], k),
-            Components::Auto { min, max } => {
-                let hi = max.min(max_components(n, d));
-                let lo = min.min(hi);
-                // One Gaussian is always fitted: the baseline the mixtures must beat (and the
-                // last resort when none of `lo..=hi` can be fitted).
-                let mut ks: Vec<usize> = (lo..=hi).collect();
-                if lo > 1 {
-                    ks.insert(0, 1);
-                }
-                (ks, lo)
-            }
-        };
-        let capped = match self.components {
-            Components::Auto { max, .. } if max > *ks.last().unwrap_or(&1) => {
-                Some((max, *ks.last().unwrap_or(&1)))
-            }
-            _ => None,
-        };
+        }
         // Standardise.
         let mean = x
             .mean_axis(Axis(0))

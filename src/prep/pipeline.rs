@@ -339,6 +339,22 @@ fn filled_block(
     (x, missing)
 }
 
+/// Rows missing the node get the placeholder state 0 and uniform soft weights.
+fn mask_missing(missing: &[bool], codes: &mut [usize], soft: Option<&mut Array2<f64>>, k: usize) {
+    let rows = missing
+        .iter()
+        .enumerate()
+        .filter(|(_, &m)| m)
+        .map(|(r, _)| r);
+    match soft {
+        Some(w) => rows.for_each(|r| {
+            codes[r] = 0;
+            w.row_mut(r).fill(1.0 / k as f64);
+        }),
+        None => rows.for_each(|r| codes[r] = 0),
+    }
+}
+
 /// The node's columns' training means (the placeholder of missing rows).
 fn placeholder_of(fill: Option<&ColumnMoments>, pca: Option<&FittedPca>, d: usize) -> Vec<f64> {
     fill.map(|m| m.mean.clone())
@@ -643,6 +659,10 @@ fn counts(codes: &[usize], states: usize) -> Vec<usize> {
     c
 }
 
+#[expect(
+    clippy::too_many_lines,
+    reason = "not split yet (issue 31 §8): one match over a node's transform kinds"
+)]
 fn apply_node(table: &MixedTable, node: &FittedNode) -> Result<NodeData> {
     match &node.transform {
         NodeTransform::Discrete { column, states } => {
@@ -720,13 +740,7 @@ fn apply_node(table: &MixedTable, node: &FittedNode) -> Result<NodeData> {
                 Some(f) => Some(discretizer.soft_ranged(&y, range, *f)?),
                 None => None,
             };
-            let k = discretizer.n_states();
-            for (r, _) in missing.iter().enumerate().filter(|(_, &m)| m) {
-                codes[r] = 0;
-                if let Some(w) = &mut soft {
-                    w.row_mut(r).fill(1.0 / k as f64);
-                }
-            }
+            mask_missing(&missing, &mut codes, soft.as_mut(), discretizer.n_states());
             Ok(NodeData {
                 states: discretizer.state_names(),
                 codes,
@@ -1228,7 +1242,16 @@ mod tests {
             "{:?}",
             p.warnings
         );
-        // A single-column node: an empty cell is missing, never filled.
+    }
+
+    #[test]
+    fn an_empty_cell_of_a_single_column_node_is_missing_never_filled() {
+        let mut text = String::from("t,x.0,x.1,x.2\n");
+        for i in 0..40 {
+            text.push_str(&format!("{},{i},{},{}\n", i % 2, i * 2, i % 5));
+        }
+        text.push_str("0,1.5,2.5,\n1,,,0.25\n0,,,\n,0.5,0.5,0.5\n");
+        let t = table_allowing_missing(&text);
         let one = parse_specs(
             "s.ron",
             "[(name: \"x.2\", kind: Continuous(discretize: EqualWidth(bins: [2])))]",

@@ -358,22 +358,7 @@ impl NodeSpec {
                     }
                 }
             }
-            Some(Discretize::Gmm {
-                components: Components::Fixed(0) | Components::Auto { max: 0, .. },
-            }) => return param("Gmm components", "0".into(), "at least 1 component"),
-            Some(Discretize::Gmm {
-                components: Components::Auto { min: 0, .. },
-            }) => return param("Gmm components min", "0".into(), "at least 1 component"),
-            Some(Discretize::Gmm {
-                components: Components::Auto { min, max },
-            }) if min > max => {
-                return param(
-                    "Gmm components",
-                    format!("Auto(min: {min}, max: {max})"),
-                    "min <= max (Auto(max: 1) needs min: 1; or use Fixed(1))",
-                )
-            }
-            Some(Discretize::Gmm { .. }) => {}
+            Some(Discretize::Gmm { components }) => check_components(&owner, *components)?,
         }
         if let Some(f) = soft {
             if !(f.is_finite() && *f >= 0.0) {
@@ -381,6 +366,25 @@ impl NodeSpec {
             }
         }
         Ok(())
+    }
+}
+
+/// Checks a mixture's numbers of components (`owner` names the node).
+fn check_components(owner: &str, components: Components) -> Result<()> {
+    let param = |p: &str, v: String, e: &str| Err(Error::param(owner.to_string(), p, v, e));
+    match components {
+        Components::Fixed(0) | Components::Auto { max: 0, .. } => {
+            param("Gmm components", "0".into(), "at least 1 component")
+        }
+        Components::Auto { min: 0, .. } => {
+            param("Gmm components min", "0".into(), "at least 1 component")
+        }
+        Components::Auto { min, max } if min > max => param(
+            "Gmm components",
+            format!("Auto(min: {min}, max: {max})"),
+            "min <= max (Auto(max: 1) needs min: 1; or use Fixed(1))",
+        ),
+        _ => Ok(()),
     }
 }
 

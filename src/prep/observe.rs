@@ -4,8 +4,11 @@
 //! more columns are ignored) and turns each row into one observation per requested node:
 //!
 //! * **Empty cell** — the node is *missing* in that row (missing evidence, marginalised by
-//!   inference). A continuous node built from several columns is missing when any of its
-//!   columns is empty (its PCA and mixture need the whole vector).
+//!   inference) when it is a discrete or single-column node, or when every column of a
+//!   multi-column node is empty. A row missing only some of a multi-column node's columns
+//!   gets their conditional mean given the others ([`crate::prep::impute`]), then the PCA
+//!   and discretizer, as a complete row (preparations written before the moments were
+//!   stored: the node is missing, as before).
 //! * **Unknown label** of a discrete node — an error naming the cell (the default, as when a
 //!   test split is prepared), or with [`UnknownLabel::Missing`] the node is missing in that
 //!   row and a warning counts such cells.
@@ -13,8 +16,10 @@
 //!   including `NaN` and infinities) — an error naming the cell.
 //! * **Outside the fitted range** (a reduced value beyond the training rows' minimum or
 //!   maximum in some dimension) — the nearest state, with a warning counting the rows: a grid
-//!   puts the value in its outer bin, a mixture in its most probable component (soft nodes
-//!   spread it as in training).
+//!   puts the value in its outer bin, a mixture in the component whose mean is nearest in
+//!   Mahalanobis distance under the mixture's pooled covariance (not the most probable one:
+//!   far out, a wide component wins by density on both sides); soft nodes spread such a row
+//!   over those distances (`exp(−d²/2)`, tempered as in training).
 //! * **Absent column** — a node is [`None`] when the file has none of its columns (the
 //!   caller decides whether that node was needed); a continuous node with only some of its
 //!   columns is an error naming the first absent one.
@@ -480,14 +485,26 @@ fn parse_chunk(
 /// empty): which rows miss a value, the rows that do not, and those rows reduced by the
 /// node's PCA.
 fn reduced_rows(
-    values: Vec<f64>,
+    mut values: Vec<f64>,
     d: usize,
     n: usize,
     pca: Option<&crate::prep::pca::FittedPca>,
+    fill: Option<&crate::prep::impute::ColumnMoments>,
 ) -> Result<(Vec<bool>, Vec<usize>, Array2<f64>)> {
+    // A multi-column node fills a row's missing columns with their conditional mean
+    // (a row with every column empty stays missing); without the moments (files written
+    // before they were stored) and for one column, an empty cell makes the row missing.
     let missing: Vec<bool> = values
-        .chunks_exact(d.max(1))
-        .map(|row| row.iter().any(|v| v.is_nan()))
+        .chunks_exact_mut(d.max(1))
+        .map(|row| {
+            if !row.iter().any(|v| v.is_nan()) {
+                return false;
+            }
+            match fill.filter(|m| m.dims() == row.len()) {
+                Some(m) => !m.fill_row(row),
+                None => true,
+            }
+        })
         .collect();
     let present: Vec<usize> = (0..n).filter(|&r| !missing[r]).collect();
     let mut x = Array2::zeros((present.len(), d));
@@ -554,8 +571,14 @@ fn observe_node(
                 warnings,
             ))
         }
-        (Plan::Continuous { cols }, NodeTransform::Gaussian { pca, range, .. }) => {
-            let (missing, present, y) = reduced_rows(values, cols.len(), n, pca.as_ref())?;
+        (
+            Plan::Continuous { cols },
+            NodeTransform::Gaussian {
+                pca, range, fill, ..
+            },
+        ) => {
+            let (missing, present, y) =
+                reduced_rows(values, cols.len(), n, pca.as_ref(), fill.as_ref())?;
             let mut full = Array2::zeros((n, y.ncols()));
             for (i, &r) in present.iter().enumerate() {
                 full.row_mut(r).assign(&y.row(i));
@@ -590,19 +613,21 @@ fn observe_node(
                 discretizer,
                 soft,
                 range,
+                fill,
                 ..
             },
         ) => {
-            let (missing, present, y) = reduced_rows(values, cols.len(), n, pca.as_ref())?;
+            let (missing, present, y) =
+                reduced_rows(values, cols.len(), n, pca.as_ref(), fill.as_ref())?;
             let k = discretizer.n_states();
             let mut codes = vec![0usize; n];
-            let hard = discretizer.assign(&y)?;
+            let hard = discretizer.assign_ranged(&y, range)?;
             for (&r, &s) in present.iter().zip(&hard) {
                 codes[r] = s;
             }
             let weights = match soft {
                 Some(f) => {
-                    let w = discretizer.soft(&y, *f)?;
+                    let w = discretizer.soft_ranged(&y, range, *f)?;
                     let mut full = Array2::zeros((n, k));
                     for (i, &r) in present.iter().enumerate() {
                         full.row_mut(r).assign(&w.row(i));
@@ -621,7 +646,7 @@ fn observe_node(
                         lines[first],
                         match discretizer {
                             crate::prep::FittedDiscretizer::Grid(_) => "the outer bin",
-                            crate::prep::FittedDiscretizer::Gmm(_) => "the most probable component",
+                            crate::prep::FittedDiscretizer::Gmm(_) => "the component whose mean is nearest in Mahalanobis distance under the mixture's pooled covariance",
                         }
                     ));
                 }

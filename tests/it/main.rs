@@ -35,6 +35,7 @@ mod mixed_cli;
 mod mixed_learn;
 mod mixed_session;
 mod modules;
+mod one_state;
 mod options;
 mod pc;
 mod predict;

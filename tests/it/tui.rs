@@ -1957,6 +1957,7 @@ mod dag_pane;
 mod every_save;
 mod large_dag;
 mod monkey;
+mod one_state;
 mod predict_pane;
 mod progress_events;
 mod prompt_fields;

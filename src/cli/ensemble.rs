@@ -7,9 +7,10 @@ use std::sync::mpsc;
 
 use bnlab::ensemble::threshold::dot_with_shares;
 use bnlab::ensemble::{
-    run_ensemble, CacheMode, Counting, EdgeMatrix, EnsembleSpec, Event, Presence, Roots,
-    RunOptions, RunSettings, Subsets, Weighting,
+    run_ensemble, run_ensemble_em, CacheMode, Counting, EdgeMatrix, EmRuns, EnsembleSpec, Event,
+    Presence, Roots, RunOptions, RunSettings, Subsets, Weighting,
 };
+use bnlab::learn::structural_em::StructuralEmOptions;
 use bnlab::learn::Algo;
 use bnlab::network::bayesnet::BayesNet;
 use bnlab::network::bif;
@@ -61,6 +62,16 @@ pub struct EnsembleArgs {
     /// The part file a shard writes (with a `.times` sidecar of wall-clock seconds).
     #[arg(long, requires = "shard")]
     pub part_out: Option<PathBuf>,
+    /// With --missing em (structural EM in every run): at most this many structure
+    /// searches per run.
+    #[arg(long, default_value_t = 10)]
+    pub em_rounds: usize,
+    /// With --missing em: EM's tolerance on the log-likelihood's relative change.
+    #[arg(long, default_value_t = 1e-6)]
+    pub em_tol: f64,
+    /// With --missing em: at most this many EM iterations per round.
+    #[arg(long, default_value_t = 100)]
+    pub em_iters: usize,
     /// Threshold, counting and output options.
     #[command(flatten)]
     pub output: OutputArgs,
@@ -209,9 +220,11 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
     let runs = a.run_settings()?;
     runs.check()?;
     let truth = a.output.truth.as_ref().map(bif::read_bif).transpose()?;
+    let em = em_data(a)?;
     // The truth is for scoring the result only: the data are read as they are (not with the
     // truth's states or node order), so giving it never changes what is learned.
-    let data = a.learner.read_data(&a.data, None)?;
+    let data = em.as_ref().map(|inc| inc.data().clone());
+    let data = data.map_or_else(|| a.learner.read_data(&a.data, None), Ok)?;
     for w in bnlab::data::csv::continuous_warnings(&data) {
         eprintln!("warning: {w}");
     }
@@ -253,7 +266,10 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
     }
     let (tx, rx) = mpsc::channel::<Event>();
     let progress = progress_thread(rx, json);
-    let result = run_ensemble(&data, &spec, &options, Some(tx), None);
+    let result = match &em {
+        Some(inc) => run_ensemble_em(em_runs(a, inc), &spec, &options, Some(tx), None),
+        None => run_ensemble(&data, &spec, &options, Some(tx), None),
+    };
     let _ = progress.join();
     let result = result?;
     let matrix = result.matrix(names.clone(), a.output.weighting(), a.output.counting())?;
@@ -267,11 +283,12 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
         result.cache.hits,
         result.cache.misses
     );
-    let head = serde_json::json!({
+    let mut head = serde_json::json!({
         "runs": result.plan.runs.len(),
         "finished": result.finished(),
         "subsets": result.plan.subsets.len(),
     });
+    let headline = note_em(em.as_ref(), headline, &mut head);
     let tail = serde_json::json!({
         "seconds": result.seconds,
         "cache": {
@@ -295,6 +312,52 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
             tail,
         },
         json,
+    )
+}
+
+/// With `--missing em`: the discrete CSV with its empty cells kept (refused with --spec and
+/// --shard, whose readers and part files do not carry missing cells).
+fn em_data(a: &EnsembleArgs) -> Result<Option<bnlab::data::missing::Incomplete>> {
+    if a.learner.missing != bnlab::data::Missing::Em {
+        return Ok(None);
+    }
+    if a.learner.spec.is_some() {
+        return Err(bnlab::data::Missing::em_refused("with --spec"));
+    }
+    if a.shard.is_some() {
+        return Err(bnlab::data::Missing::em_refused("with --shard"));
+    }
+    Ok(Some(bnlab::data::missing::Incomplete::read(&a.data, None)?))
+}
+
+/// The structural EM of every run, from `--em-rounds`, `--em-tol` and `--em-iters`.
+fn em_runs<'a>(a: &EnsembleArgs, inc: &'a bnlab::data::missing::Incomplete) -> EmRuns<'a> {
+    EmRuns {
+        data: inc,
+        options: StructuralEmOptions {
+            max_rounds: a.em_rounds,
+            em: bnlab::infer::em::EmOptions {
+                tol: a.em_tol,
+                max_iter: a.em_iters,
+            },
+        },
+    }
+}
+
+/// The headline and JSON head with `--missing em`'s note (unchanged without it).
+fn note_em(
+    em: Option<&bnlab::data::missing::Incomplete>,
+    headline: String,
+    head: &mut serde_json::Value,
+) -> String {
+    let Some(inc) = em else {
+        return headline;
+    };
+    head["missing"] = "em".into();
+    head["missing_cells"] = inc.missing_cells().into();
+    format!(
+        "{headline}; structural EM in every run ({} missing cells)",
+        inc.missing_cells()
     )
 }
 

@@ -45,7 +45,8 @@ impl Missing {
     pub fn em_refused(what: &str) -> Error {
         Error::bad_param(format!(
             "--missing em is not supported {what}: EM runs in `fit` (EM for the CPTs) and \
-             `learn` (structural EM) on a discrete CSV without --spec; use --missing drop here"
+             `learn` and `ensemble` (structural EM) on a discrete CSV without --spec (and `ensemble` without \
+             --shard); use --missing drop here"
         ))
     }
 
@@ -240,6 +241,15 @@ impl Incomplete {
             data: self.data.select_nodes(&idx),
             missing: idx.iter().map(|&v| self.missing[v].clone()).collect(),
         })
+    }
+
+    /// The given nodes (indices, in that order), with their missing cells, as
+    /// [`Dataset::select_nodes`].
+    pub fn select_nodes(&self, nodes: &[usize]) -> Incomplete {
+        Incomplete {
+            data: self.data.select_nodes(nodes),
+            missing: nodes.iter().map(|&v| self.missing[v].clone()).collect(),
+        }
     }
 
     /// The given rows (repeats allowed), with their missing cells.

@@ -23,7 +23,7 @@ pub use plan::{
 };
 pub use run_dag::RunDag;
 pub use runner::{
-    aggregate, run_ensemble, run_ensemble_only, CacheMode, EnsembleResult, Event, Outcome,
-    RunOptions,
+    aggregate, run_ensemble, run_ensemble_em, run_ensemble_only, CacheMode, EmRuns, EnsembleResult,
+    Event, Outcome, RunOptions,
 };
 pub use threshold::{auto_threshold, threshold_dag, threshold_dag_with, Presence, Thresholded};

@@ -19,10 +19,13 @@ use rand::Rng as _;
 use rayon::prelude::*;
 
 use crate::data::dataset::Dataset;
+use crate::data::missing::Incomplete;
 use crate::ensemble::edge_matrix::{Counting, EdgeMatrix, MatrixBuilder, RunArcs, Weighting};
 use crate::ensemble::plan::{resample_seed, EnsembleSpec, RunPlan, RunSpec};
 use crate::ensemble::run_dag::RunDag;
+use crate::infer::fit::Prior;
 use crate::learn::order::Internal;
+use crate::learn::structural_em::{structural_em, StructuralEmOptions};
 use crate::learn::{Algo, Checked, Constraints, LearnContext, LearnResult, RunStart};
 use crate::network::dag::Dag;
 use crate::network::sample::rng_from_seed;
@@ -247,6 +250,59 @@ pub fn run_ensemble_only(
     events: Option<Sender<Event>>,
     cancel: Option<&AtomicBool>,
 ) -> Result<EnsembleResult> {
+    run_plan(data, None, spec, options, only, events, cancel)
+}
+
+/// Structural EM in every run of an ensemble (issue 32 §1).
+#[derive(Debug, Clone, Copy)]
+pub struct EmRuns<'a> {
+    /// The data with their missing cells (over the plan's nodes).
+    pub data: &'a Incomplete,
+    /// Rounds and EM's tolerance and budget of every run.
+    pub options: StructuralEmOptions,
+}
+
+/// Runs the whole plan of `spec` with structural EM ([`crate::learn::structural_em`]) in
+/// every run: each run takes its subset's columns of `em.data` and, for a bootstrap run,
+/// the resample's rows (the rows the complete-data ensemble draws, missing cells and all),
+/// and alternates EM with its learner (its root, restart start and seed in every round)
+/// until the structure stops changing. A run's score is its last search's, on the last
+/// soft completion. The outcomes are in plan order and each run is deterministic, so the
+/// matrix does not depend on the thread count; without missing cells every run is one
+/// search on the data, and the outcomes equal [`run_ensemble`]'s.
+pub fn run_ensemble_em(
+    em: EmRuns<'_>,
+    spec: &EnsembleSpec,
+    options: &RunOptions,
+    events: Option<Sender<Event>>,
+    cancel: Option<&AtomicBool>,
+) -> Result<EnsembleResult> {
+    em.options.em.check()?;
+    if em.options.max_rounds == 0 {
+        return Err(Error::param("structural EM", "rounds", 0, "at least 1"));
+    }
+    crate::learn::structural_em::check_learner(&spec.runs.algo)?;
+    run_plan(
+        em.data.data(),
+        Some(em),
+        spec,
+        options,
+        None,
+        events,
+        cancel,
+    )
+}
+
+/// [`run_ensemble_only`], with structural EM in every run when `em` is given.
+fn run_plan(
+    data: &Dataset,
+    em: Option<EmRuns<'_>>,
+    spec: &EnsembleSpec,
+    options: &RunOptions,
+    only: Option<&[usize]>,
+    events: Option<Sender<Event>>,
+    cancel: Option<&AtomicBool>,
+) -> Result<EnsembleResult> {
     let t0 = Instant::now();
     let names = data.names().to_vec();
     spec.constraints.check(data.n(), &names)?;
@@ -257,10 +313,17 @@ pub fn run_ensemble_only(
         runs: wanted.iter().filter(|&&w| w).count(),
     });
     let keys = variant_keys(&plan, &wanted);
-    let lazy = lazy_variants(&keys);
+    // With EM every run builds its own variant (no shared data, scorers or slots).
+    let lazy = match em {
+        Some(_) => vec![false; keys.len()],
+        None => lazy_variants(&keys),
+    };
     let threads = effective_threads(options.threads, plan.runs.len()).0;
     check_variant_memory(data, &plan, &keys, &lazy, threads)?;
-    let variants = build_variants(data, &plan, spec.seed, &keys, &lazy);
+    let variants = match em {
+        Some(_) => Vec::new(),
+        None => build_variants(data, &plan, spec.seed, &keys, &lazy),
+    };
     let slots = lazy_slots(&plan, &wanted, &keys, &lazy);
     let engine = Engine {
         spec,
@@ -284,6 +347,7 @@ pub fn run_ensemble_only(
         lazy_stats: Mutex::new(CacheStats::default()),
         events: &events,
         cancel,
+        em,
     };
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
@@ -481,11 +545,13 @@ fn build_variants(
 
 /// Bootstrap resample `b` of `sub`'s rows under the ensemble's `seed`.
 fn resample(sub: &Dataset, seed: u64, b: usize) -> Dataset {
+    sub.take_rows(&resample_rows(sub.rows(), seed, b))
+}
+
+/// The rows of bootstrap resample `b` of `rows` rows under the ensemble's `seed`.
+fn resample_rows(rows: usize, seed: u64, b: usize) -> Vec<usize> {
     let mut rng = rng_from_seed(resample_seed(seed, b));
-    let rows: Vec<usize> = (0..sub.rows())
-        .map(|_| rng.random_range(0..sub.rows()))
-        .collect();
-    sub.take_rows(&rows)
+    (0..rows).map(|_| rng.random_range(0..rows)).collect()
 }
 
 /// Everything a worker needs to execute runs: the variants, their shared scorers and MWST
@@ -511,6 +577,8 @@ struct Engine<'e, 'd> {
     lazy_stats: Mutex<CacheStats>,
     events: &'e Events,
     cancel: Option<&'e AtomicBool>,
+    /// Structural EM in every run ([`run_ensemble_em`]).
+    em: Option<EmRuns<'e>>,
 }
 
 impl Engine<'_, '_> {
@@ -535,6 +603,9 @@ impl Engine<'_, '_> {
             worker: rayon::current_thread_index().unwrap_or(0),
         });
         let started = Instant::now();
+        if let Some(em) = &self.em {
+            return self.execute_em(run, em, started);
+        }
         let live = self.lazy[vi].then(|| self.acquire(vi));
         let (data, weights) = match &live {
             Some(l) => (&l.data, &*l.weights),
@@ -572,6 +643,58 @@ impl Engine<'_, '_> {
             Err(panic) => Err(format!("the run panicked: {}", panic_message(&*panic))),
         };
         self.outcome(run, result, seconds, cache)
+    }
+
+    /// Executes one run with structural EM ([`run_ensemble_em`]) and reports it.
+    fn execute_em(&self, run: &RunSpec, em: &EmRuns<'_>, started: Instant) -> Outcome {
+        let result = catch_unwind(AssertUnwindSafe(|| self.structural_em_run(run, em)));
+        let seconds = started.elapsed().as_secs_f64();
+        if self.cancelled() {
+            self.events.send(Event::Cancelled { run: run.index });
+            return Outcome::Cancelled;
+        }
+        let (result, cache) = match result {
+            Ok(Ok((r, cache))) => (Ok(r), cache),
+            Ok(Err(e)) => (Err(e.to_string()), CacheStats::default()),
+            Err(panic) => (
+                Err(format!("the run panicked: {}", panic_message(&*panic))),
+                CacheStats::default(),
+            ),
+        };
+        self.outcome(run, result, seconds, cache)
+    }
+
+    /// Structural EM on the run's columns and rows of `em.data`, every round's search the
+    /// run's learner ([`Engine::learn`]) on the soft completion with a cache of its own;
+    /// the last search's result, and the rounds' summed cache statistics.
+    fn structural_em_run(
+        &self,
+        run: &RunSpec,
+        em: &EmRuns<'_>,
+    ) -> Result<(LearnResult, CacheStats)> {
+        let sub = em.data.select_nodes(&self.plan.subsets[run.subset]);
+        let inc = match run.resample {
+            Some(b) => sub.take_rows(&resample_rows(sub.data().rows(), self.spec.seed, b)),
+            None => sub,
+        };
+        let kind = self.spec.runs.score;
+        let cache_on = self.options.cache != CacheMode::Off;
+        let mut last = None;
+        let mut stats = CacheStats::default();
+        structural_em(&inc, Prior::Mle, &em.options, &mut |data: &Dataset| {
+            let scorer = Scorer::with_cache(data, kind, cache_on);
+            let r = self.learn(run, data, &OnceLock::new(), &scorer)?;
+            stats.add(&scorer.stats());
+            let dag = r.dag.clone();
+            last = Some(r);
+            Ok(dag)
+        })?;
+        self.lazy_stats
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .add(&stats);
+        let r = last.ok_or_else(|| Error::internal("internal: structural EM ran no search"))?;
+        Ok((r, stats))
     }
 
     /// The lazy variant `vi`, built by the first run that asks (under its slot's lock, so

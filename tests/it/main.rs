@@ -31,6 +31,7 @@ mod inference;
 mod invariance;
 mod learners;
 mod missing_em;
+mod missing_em_ensemble;
 mod mixed_cli;
 mod mixed_learn;
 mod mixed_session;

@@ -259,8 +259,10 @@ fn fit_and_learn_with_missing_em_on_the_command_line() {
             csv.to_str().unwrap(),
             "--missing",
             "em",
-            "-o",
-            "x.csv",
+            "--shard",
+            "0/2",
+            "--part-out",
+            "x.part",
         ],
         vec![
             "learn",

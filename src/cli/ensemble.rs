@@ -217,6 +217,7 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
     ])?;
     // Bad settings fail before any file is read (clap has parsed the values; this checks
     // the learner and the runs, and the plan holds the checked learner).
+    refuse_em(a)?;
     let runs = a.run_settings()?;
     runs.check()?;
     let truth = a.output.truth.as_ref().map(bif::read_bif).transpose()?;
@@ -315,17 +316,25 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
     )
 }
 
-/// With `--missing em`: the discrete CSV with its empty cells kept (refused with --spec and
-/// --shard, whose readers and part files do not carry missing cells).
-fn em_data(a: &EnsembleArgs) -> Result<Option<bnlab::data::missing::Incomplete>> {
+/// Refuses `--missing em` with --spec and --shard, whose readers and part files do not
+/// carry missing cells (before any file is read).
+fn refuse_em(a: &EnsembleArgs) -> Result<()> {
     if a.learner.missing != bnlab::data::Missing::Em {
-        return Ok(None);
+        return Ok(());
     }
     if a.learner.spec.is_some() {
         return Err(bnlab::data::Missing::em_refused("with --spec"));
     }
     if a.shard.is_some() {
         return Err(bnlab::data::Missing::em_refused("with --shard"));
+    }
+    Ok(())
+}
+
+/// With `--missing em`: the discrete CSV with its empty cells kept.
+fn em_data(a: &EnsembleArgs) -> Result<Option<bnlab::data::missing::Incomplete>> {
+    if a.learner.missing != bnlab::data::Missing::Em {
+        return Ok(None);
     }
     Ok(Some(bnlab::data::missing::Incomplete::read(&a.data, None)?))
 }

@@ -249,6 +249,31 @@ fn ensemble_missing_em_on_the_command_line() {
         one["missing_cells"].as_u64().unwrap() as usize,
         inc.missing_cells()
     );
+    // Readers and part files that do not carry missing cells refuse em, naming the option.
+    let part = dir.path().join("x.part");
+    for extra in [
+        vec!["--spec", "spec.ron"],
+        vec!["--shard", "0/2", "--part-out", part.to_str().unwrap()],
+    ] {
+        let out = super::common::bnlab()
+            .args([
+                "ensemble",
+                "--data",
+                gaps.to_str().unwrap(),
+                "--missing",
+                "em",
+            ])
+            .args(&extra)
+            .output()
+            .unwrap();
+        assert!(!out.status.success(), "{extra:?}");
+        let e = String::from_utf8_lossy(&out.stderr);
+        assert!(
+            e.contains("--missing em is not supported"),
+            "{extra:?}: {e}"
+        );
+        assert!(e.contains(extra[0]), "{extra:?}: {e}");
+    }
     // Without --missing em the gaps are an error.
     let out = super::common::bnlab()
         .args(["ensemble", "--data", gaps.to_str().unwrap(), "--algo", "hc"])

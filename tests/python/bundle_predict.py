@@ -54,9 +54,33 @@ def grid_weights(grid, y, factor):
     return w / w.sum()
 
 
-def gmm_weights(gmm, y, factor):
-    """Component weights of a mixture: posteriors tempered by the factor (0 = one-hot)."""
+def nearest_mean_scores(gmm, y):
+    """-1/2 d^2(y, mu_k) for every component, d the Mahalanobis distance under the mixture's
+    overall covariance sum_k w_k (S_k + mu_k mu_k^T) - mu mu^T: the rule for a value outside
+    the training range (the nearest mean wins, whatever its component's spread)."""
     w, mu, cov = array(gmm["weights"]), array(gmm["means"]), array(gmm["covariances"])
+    m = mu.T @ w
+    pooled = sum(w[k] * (cov[k] + np.outer(mu[k], mu[k])) for k in range(len(w)))
+    pooled = pooled - np.outer(m, m)
+    pooled = pooled + np.diag(1e-12 * (1.0 + np.abs(np.diag(pooled))))
+    L = np.linalg.cholesky(pooled)
+    return np.array([-0.5 * np.sum(np.linalg.solve(L, y - mu[k]) ** 2) for k in range(len(w))])
+
+
+def gmm_weights(gmm, y, factor, rng=None):
+    """Component weights of a mixture: posteriors tempered by the factor (0 = one-hot); a
+    value outside the training range `rng` ([min, max] per dimension) scores by the nearest
+    mean instead (nearest_mean_scores)."""
+    w, mu, cov = array(gmm["weights"]), array(gmm["means"]), array(gmm["covariances"])
+    if rng is not None and len(rng) == mu.shape[1] and any(
+            v < lo or v > hi for v, (lo, hi) in zip(y, rng)):
+        lj = nearest_mean_scores(gmm, y)
+        out = np.zeros(len(w))
+        if factor <= 0:
+            out[np.argmax(lj)] = 1.0
+            return out
+        out = np.exp((lj - lj.max()) / factor)
+        return out / out.sum()
     d = mu.shape[1]
     lj = np.empty(len(w))
     for k in range(len(w)):
@@ -84,9 +108,20 @@ def finding(node, row):
         out[t["states"].index(cell)] = 1.0  # unknown label: ValueError
         return out
     cells = [row[c] for c in t["columns"]]
-    if any(c == "" for c in cells):
+    if all(c == "" for c in cells):
         return None
-    y = np.array([float(c) for c in cells])
+    y = np.array([float(c) if c != "" else math.nan for c in cells])
+    miss = np.isnan(y)
+    if miss.any():
+        # Some columns empty: their conditional mean given the others, from the training
+        # rows' mean and covariance ("fill"; absent for one-column nodes: then missing).
+        fill = t.get("fill")
+        if fill is None:
+            return None
+        mean, cov = np.array(fill["mean"]), np.array(fill["cov"])
+        o = ~miss
+        z = np.linalg.solve(cov[np.ix_(o, o)], y[o] - mean[o])
+        y[miss] = mean[miss] + cov[np.ix_(miss, o)] @ z
     if t["pca"] is not None:
         p = t["pca"]
         y = y - array(p["mean"])
@@ -97,7 +132,7 @@ def finding(node, row):
     (dkind, disc), = t["discretizer"].items()
     if dkind == "Grid":
         return grid_weights(disc, y, factor)
-    return gmm_weights(disc, y, factor)
+    return gmm_weights(disc, y, factor, t.get("range"))
 
 
 def main(bundle, data, out):

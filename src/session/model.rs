@@ -557,15 +557,24 @@ impl std::fmt::Display for Threshold {
 }
 
 impl Threshold {
-    /// Parses `auto` or a number (the command line's `--threshold`; the range is checked
-    /// when the threshold is applied).
+    /// Parses `auto` or a number in [0, 1] (the command line's `--threshold`): a share of
+    /// runs outside [0, 1] would silently give the empty or the full DAG, so it is refused.
     pub fn parse(text: &str) -> crate::Result<Threshold> {
         if text == "auto" {
             return Ok(Threshold::Auto);
         }
-        text.parse().map(Threshold::Value).map_err(|_| {
+        let v: f64 = text.parse().map_err(|_| {
             crate::Error::bad_param(format!("threshold '{text}' is not a number or 'auto'"))
-        })
+        })?;
+        if !(0.0..=1.0).contains(&v) {
+            return Err(crate::Error::param(
+                "edges",
+                "threshold",
+                text,
+                "a share of runs in [0, 1], or 'auto'",
+            ));
+        }
+        Ok(Threshold::Value(v))
     }
 
     /// The threshold this setting gives on the directed shares `share`: the set value, or
@@ -1174,6 +1183,13 @@ mod tests {
             assert_eq!(Threshold::parse(&t.to_string()).unwrap(), t);
         }
         assert_eq!(Threshold::Value(0.5).to_string(), "0.5");
+        for bad in ["1.5", "-0.1", "NaN", "inf"] {
+            let e = Threshold::parse(bad).unwrap_err();
+            let p = e.param_error().unwrap_or_else(|| panic!("{bad}: {e}"));
+            assert_eq!((p.param.as_str(), p.value.as_str()), ("threshold", bad));
+        }
+        assert_eq!(Threshold::parse("1").unwrap(), Threshold::Value(1.0));
+        assert_eq!(Threshold::parse("0").unwrap(), Threshold::Value(0.0));
     }
 
     fn read(text: &str) -> crate::Result<Split> {

@@ -69,6 +69,21 @@ pub struct LearnArgs {
     pub em_iters: usize,
 }
 
+/// The true network's DAG moved onto `data`'s node order (for scoring the result only); a
+/// node of the truth the data lack is an error naming it.
+fn truth_on(truth: Option<&BayesNet>, data: &Dataset) -> Result<Option<Dag>> {
+    truth
+        .map(|net| {
+            let net_names = net.names();
+            net.dag.remap(&net_names, data.names(), |_, v| {
+                data.require(&net_names[v])
+                    .err()
+                    .unwrap_or_else(|| Error::unknown("node", net_names[v].clone()))
+            })
+        })
+        .transpose()
+}
+
 /// The learned DAG with maximum-likelihood CPTs (a configuration never seen gets the
 /// uniform row): `fit`'s estimator, so its table-size limit applies
 /// ([`bnlab::infer::fit::MAX_CPT_ENTRIES`]) instead of an allocation that aborts.
@@ -191,17 +206,7 @@ fn run_structural_em(a: &LearnArgs, json: bool) -> Result<()> {
     let algo = algo(a, data)?;
     check_learner(&algo)?;
     let constraints = a.learner.constraints(data)?;
-    let true_dag = truth
-        .as_ref()
-        .map(|net| {
-            let net_names = net.names();
-            net.dag.remap(&net_names, data.names(), |_, v| {
-                data.require(&net_names[v])
-                    .err()
-                    .unwrap_or_else(|| Error::unknown("node", net_names[v].clone()))
-            })
-        })
-        .transpose()?;
+    let true_dag = truth_on(truth.as_ref(), data)?;
     let t = Instant::now();
     let r = structural_em(
         &inc,
@@ -305,17 +310,7 @@ pub fn run(a: &LearnArgs, json: bool) -> Result<()> {
     // truth's states or node order), so giving it never changes what is learned.
     let data = a.learner.read_data(&a.data, None)?;
     let kind = kind.for_data(&data)?;
-    let true_dag = truth
-        .as_ref()
-        .map(|net| {
-            let net_names = net.names();
-            net.dag.remap(&net_names, data.names(), |_, v| {
-                data.require(&net_names[v])
-                    .err()
-                    .unwrap_or_else(|| Error::unknown("node", net_names[v].clone()))
-            })
-        })
-        .transpose()?;
+    let true_dag = truth_on(truth.as_ref(), &data)?;
     for w in bnlab::data::csv::continuous_warnings(&data) {
         eprintln!("warning: {w}");
     }

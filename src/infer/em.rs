@@ -188,17 +188,7 @@ impl Plan {
         let mut groups: Vec<Group> = Vec::new();
         let mut key = Vec::with_capacity(n);
         for row in (0..data.rows()).filter(|&r| incomplete[r]) {
-            key.clear();
-            for v in 0..n {
-                if mask[row * n + v] {
-                    key.push(u64::MAX);
-                } else if let Some(w) = data.soft(v) {
-                    key.push(u64::MAX - 1);
-                    key.extend(w.row(row).iter().map(|x| x.to_bits()));
-                } else {
-                    key.push(data.codes(v).get(row) as u64);
-                }
-            }
+            pattern_key(inc, row, &mut key);
             // Families whose cells are all hard: observed counts.
             for v in 0..n {
                 let fam = parents[v].iter().chain(std::iter::once(&v));
@@ -514,23 +504,31 @@ pub(crate) fn em_with_marginals(
     ))
 }
 
-/// The group of every incomplete row (`None` for complete rows), by the grouping key.
-fn group_rows(inc: &Incomplete, plan: &Plan) -> Vec<Option<usize>> {
+/// Writes into `key` the observed pattern of `row`: per node a missing mark, a soft cell's
+/// weights (bit patterns) or the hard code. Rows with equal keys share one inference.
+fn pattern_key(inc: &Incomplete, row: usize, key: &mut Vec<u64>) {
     let data = inc.data();
     let n = data.n();
     let mask = inc.mask();
-    let key_of = |row: usize| -> Vec<u64> {
-        let mut key = Vec::with_capacity(n);
-        for v in 0..n {
-            if mask[row * n + v] {
-                key.push(u64::MAX);
-            } else if let Some(w) = data.soft(v) {
-                key.push(u64::MAX - 1);
-                key.extend(w.row(row).iter().map(|x| x.to_bits()));
-            } else {
-                key.push(data.codes(v).get(row) as u64);
-            }
+    key.clear();
+    for v in 0..n {
+        if mask[row * n + v] {
+            key.push(u64::MAX);
+        } else if let Some(w) = data.soft(v) {
+            key.push(u64::MAX - 1);
+            key.extend(w.row(row).iter().map(|x| x.to_bits()));
+        } else {
+            key.push(data.codes(v).get(row) as u64);
         }
+    }
+}
+
+/// The group of every incomplete row (`None` for complete rows), by the grouping key.
+fn group_rows(inc: &Incomplete, plan: &Plan) -> Vec<Option<usize>> {
+    let data = inc.data();
+    let key_of = |row: usize| -> Vec<u64> {
+        let mut key = Vec::with_capacity(data.n());
+        pattern_key(inc, row, &mut key);
         key
     };
     let index: HashMap<Vec<u64>, usize> = plan

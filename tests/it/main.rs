@@ -50,5 +50,6 @@ mod scores;
 mod search_quality;
 mod sessions;
 mod shards;
+mod structural_em_counts;
 #[cfg(feature = "tui")]
 mod tui;

@@ -4,7 +4,7 @@
 //! is bit-identical for any number of threads. Each (subset, resample) data variant is built
 //! once and its [`Scorer`] (with its cache) is shared by all runs on it; a bootstrap
 //! resample is built by the first of its runs and dropped when the last one ends
-//! ([`lazy_variants`]), so only the resamples of running runs are held. Local scores are
+//! (`lazy_variants`), so only the resamples of running runs are held. Local scores are
 //! pure functions of their key, so sharing changes speed, never results. Events go to an
 //! optional channel the caller may ignore; a cancel flag stops runs that have not finished
 //! (finished runs are kept); a panic inside a run becomes a failed run.

@@ -10,7 +10,7 @@
 //! # Estimators
 //!
 //! - **Discrete node, discrete parents** ([`LocalModel::Table`]): the CPT of
-//!   [`crate::infer::fit`] (the same code path: counts, soft weights included, and the
+//!   [`crate::infer::fit`](mod@crate::infer::fit) (the same code path: counts, soft weights included, and the
 //!   [`Prior`]; an unseen configuration gets the uniform row).
 //! - **Gaussian node** `Y` (`d` dimensions) with discrete parents `D` and continuous parents
 //!   `X` (`P` columns): for every configuration `c` of `D` that occurs (`n_c` rows), the

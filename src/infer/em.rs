@@ -2,7 +2,7 @@
 //!
 //! The data are an [`Incomplete`] set: codes plus the missing cells of every node. Rows are
 //! split once:
-//! - a row without a missing cell counts as in complete-data fitting ([`crate::infer::fit`]:
+//! - a row without a missing cell counts as in complete-data fitting ([`crate::infer::fit`](mod@crate::infer::fit):
 //!   hard codes, soft weights as fractional counts). These counts never change;
 //! - a row with a missing cell is *evidence*: its hard cells are hard findings and the
 //!   weights of its soft cells likelihood findings. Rows with the same observed cells (the
@@ -13,7 +13,7 @@
 //! holding a missing or soft cell of the row, which is added (times the group's size) to the
 //! expected counts; families whose cells are all hard count as observed. The probability of
 //! the evidence gives the row's observed-data log-likelihood. M-step: the CPTs from the
-//! expected counts with the prior (the estimators of [`crate::infer::fit`]).
+//! expected counts with the prior (the estimators of [`crate::infer::fit`](mod@crate::infer::fit)).
 //!
 //! The start is the available-case estimate (every family counted on the rows where all its
 //! cells are hard, plus the complete rows) with a pseudo-count of 1, so that no evidence has

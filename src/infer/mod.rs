@@ -1,6 +1,6 @@
 //! Parameter fitting, exact inference, batch classification and confusion matrices.
 //!
-//! - [`fit`]: CPTs for a DAG from (hard or soft) data, by maximum likelihood or with a
+//! - [`fit`](mod@fit): CPTs for a DAG from (hard or soft) data, by maximum likelihood or with a
 //!   Dirichlet prior ([`fit::Prior`]).
 //! - [`em`]: EM for the CPTs from data with missing cells (expected counts by one
 //!   junction-tree propagation per observed pattern), with the log-likelihood per iteration.
@@ -13,7 +13,7 @@
 //!   discrete and Gaussian data (the ridge rule of the Gaussian scores for singular fits),
 //!   its log-likelihood, and classification with Gaussian evidence.
 //! - [`relevance`]: barren-node and d-separation pruning of a query.
-//! - [`classify`]: the posterior of a target for every row of a test set, compiled once for
+//! - [`classify`](mod@classify): the posterior of a target for every row of a test set, compiled once for
 //!   the set of evidence nodes and cached per distinct evidence tuple.
 //! - [`predict`]: posteriors for new rows whose evidence may have gaps (missing values are
 //!   marginalised), grouped by pattern of present values.

@@ -2,7 +2,7 @@
 //! returns [`Checked`], and every learner's `learn` takes only that, so no public path runs
 //! parameters that were not checked, and no learner checks them again.
 //!
-//! Only this crate makes a [`Checked`] without a check ([`Checked::assume_checked`]): for
+//! Only this crate makes a [`Checked`] without a check (`Checked::assume_checked`): for
 //! changes the check does not cover and cannot break (the ensemble engine moving node
 //! indices onto a run's internal order, setting a run's root or a shuffled K2 order, whose
 //! indices the learner checks against the data).

@@ -38,7 +38,7 @@
 //! parallel; every list is a pure function of the graph, so the thread count never changes
 //! a result). The semi-directed path condition is global and is checked when an operator is
 //! picked; an invalid one is skipped for that step. Local scores always come from the shared
-//! [`Scorer`](crate::score::Scorer) cache, so a recomputed list mostly hits the cache.
+//! [`Scorer`] cache, so a recomputed list mostly hits the cache.
 //! [`GesParams::faithful`] adds FGES's heuristic: `X` is considered as a new parent of `Y`
 //! only if the pair is dependent on its own (`s(Y, {X}) > s(Y, ∅)` or the reverse), which
 //! makes large problems much cheaper and can miss dependencies that are invisible

@@ -158,7 +158,7 @@ pub fn initial_structure(
     orient_forest(n, &kept, constraints, &roots)
 }
 
-/// GS+MWST from an MWST already oriented from `p.root` (as [`mwst_tree`] gives it, with its
+/// GS+MWST from an MWST already oriented from `p.root` (as [`crate::learn::mwst::mwst_tree`] gives it, with its
 /// breadth-first `order`): for callers that reuse the tree's pair weights across roots.
 pub fn learn_from_tree(
     ctx: &LearnContext,

@@ -49,7 +49,7 @@
 //! such a pair improves. This is a deterministic form of the covered-arc-reversal
 //! neighbourhood of Kočka & Castelo (2001). After a trial reversal only the two columns of
 //! `a` and `b` change, so only the moves into `a` or `b`, the reversals of arcs at them and
-//! the moves the reversal made acyclic are scored ([`Engine::best_touching`]); every other
+//! the moves the reversal made acyclic are scored (`Engine::best_touching`); every other
 //! move is as at the local optimum, where none improved. The two new columns of each trial
 //! are kept (`Engine::trials`) and reused while `a`'s parents are unchanged, so the checks
 //! after the first cost little counting. Tabu's polish and GS+MWST climb without it.
@@ -104,7 +104,7 @@ pub struct HcParams {
     /// reversal and one move, and climb on (default on; off: plain hill climbing, as
     /// bnlearn's `hc`). See the module docs. A saved session written before this field
     /// existed leaves it out and replays as it was learnt, by the plain climb: a missing
-    /// field is `false` ([`HcParams::escape_absent`]), while new parameters
+    /// field is `false` (`HcParams::escape_absent`), while new parameters
     /// ([`HcParams::default`]) have it on and write it.
     #[serde(default = "HcParams::escape_absent")]
     pub escape: bool,
@@ -251,7 +251,7 @@ pub fn improvement_epsilon(score: f64) -> f64 {
 /// The same list as asking `Dag::can_add_edge` and `Dag::can_reverse_edge` pair by pair,
 /// but those search the graph once per pair (n² searches, which made the ensemble's
 /// perturbed starts, one list per random move, cost more than their learning); here one
-/// descendant bitset per node ([`descendants`]) answers every pair.
+/// descendant bitset per node (`descendants`) answers every pair.
 pub fn legal_moves(dag: &Dag, constraints: &Constraints) -> Vec<Move> {
     let n = dag.n();
     let words = n.div_ceil(64);
@@ -466,7 +466,7 @@ impl<'d> MoveCounts<'d> {
 }
 
 /// Applies `moves` uniformly drawn legal moves to `dag` (move `k` of [`legal_moves`]'s list,
-/// `k` drawn uniformly; without arc constraints drawn from [`MoveCounts`], the same move).
+/// `k` drawn uniformly; without arc constraints drawn from `MoveCounts`, the same move).
 pub fn perturb<R: Rng>(dag: &Dag, constraints: &Constraints, moves: usize, rng: &mut R) -> Dag {
     let mut d = dag.clone();
     let counted = COUNTED_DRAWS.load(std::sync::atomic::Ordering::Relaxed);

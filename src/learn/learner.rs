@@ -77,7 +77,7 @@ pub trait Params {
         Self: Sized;
 
     /// Sets the field of an option this learner accepts ([`Learner::accepts`]; the caller
-    /// refuses the others first, [`Algo::set`]) to the value given; options without a field
+    /// refuses the others first, [`Algo::set_options`](crate::learn::Algo::set_options)) to the value given; options without a field
     /// here are left alone. A value that does not parse is a parameter error.
     fn set(&mut self, o: Opt, v: &OptValue) -> Result<()> {
         let _ = (o, v);

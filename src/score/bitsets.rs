@@ -277,7 +277,7 @@ fn nonzero_blocks(cells: &[u64], w: usize) -> (Vec<u32>, Vec<u32>) {
 
 impl RowBits {
     /// The cells of `child | parents` (base indices; the table layout follows their order)
-    /// as bitsets, if every member has bitsets and the family has at most [`COLUMN_CELLS`]
+    /// as bitsets, if every member has bitsets and the family has at most `COLUMN_CELLS`
     /// cells.
     pub fn column(&self, child: usize, parents: &[usize]) -> Option<ColumnBits> {
         let (cf, r) = self.nodes[child]?;
@@ -404,7 +404,7 @@ impl RowBits {
     /// `outs[k]` gets `child | parents` with `adds[k].0` inserted at position `adds[k].1`
     /// of the column's parents, laid out as `count_adding` lays it out, with the same
     /// integer counts. Each non-empty cell is ANDed with the states (all but the last) of
-    /// every candidate while it is in cache ([`and_counts`]), so the cell is loaded once per
+    /// every candidate while it is in cache (`and_counts`), so the cell is loaded once per
     /// batch rather than once per candidate, and the kernel is chosen once per cell rather
     /// than once per pair. `done[k]` is `false` (and `outs[k]` untouched) for a candidate
     /// without bitsets.

@@ -438,7 +438,7 @@ impl Counter {
 }
 
 /// A note when the data's two nodes with the most states make a family table that dense
-/// counting would not take (more than [`DENSE_ALWAYS`] cells and more than [`DENSE_PER_ROW`]
+/// counting would not take (more than `DENSE_ALWAYS` cells and more than `DENSE_PER_ROW`
 /// per data row): such families are counted sparsely, in memory proportional to the rows,
 /// which is slower. `None` when every pair fits a dense table. Ties in state counts go by
 /// name, so the note does not depend on the column order.

@@ -266,7 +266,7 @@ pub fn clg_local_score(
 /// [`clg_local_score`] from the moments of a family grouped by the configurations of its
 /// discrete parents: `filled` is [`GroupMoments::fill`] of the child's `d` columns followed by
 /// the continuous parents' `p` columns, `scale` the overall variances of the child's columns
-/// ([`overall_variance`]). The same bits as [`clg_local_score`] on the same columns (the
+/// (`overall_variance`). The same bits as [`clg_local_score`] on the same columns (the
 /// statistics are the same sums; `opts` must be valid).
 pub fn clg_from_moments(
     kind: GaussianScoreKind,

@@ -227,7 +227,7 @@ fn modified(p: &Path) -> Option<SystemTime> {
 
 /// The newest autosave of `session` that is newer than the session file (or any autosave
 /// when the session file does not exist): the changes a killed TUI saved and nobody has
-/// saved since. A fallback autosave counts only when it is [`trusted`] (ours, not a
+/// saved since. A fallback autosave counts only when it is `trusted` (ours, not a
 /// symlink, in a private folder).
 pub fn newer_than_session(session: &Path) -> Option<PathBuf> {
     newer_than_session_in(session, &process_env)

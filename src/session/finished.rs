@@ -4,7 +4,7 @@
 //! so the same runs give the same matrix again: the session records the finished runs, and
 //! replay hands exactly those to [`run_ensemble_only`](crate::ensemble::run_ensemble_only)
 //! (the mechanism SLURM shards use too; the other runs are
-//! [`Outcome::NotRun`](crate::ensemble::Outcome::NotRun)). This module holds only the
+//! [`crate::ensemble::Outcome::NotRun`]). This module holds only the
 //! stored form: sorted half-open ranges, because a job that ran 2 889 of 5 000 runs in
 //! parallel finishes them in a few long stretches, and a list of every index would fill the
 //! session file.

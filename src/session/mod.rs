@@ -7,7 +7,7 @@
 //! - [`cv`]: cross-validation (a `KFold` split, `bnlab evaluate --cv`);
 //! - [`finished`]: which runs of a cancelled job finished (replay runs exactly those);
 //! - [`replay`]: comparison of recomputed with stored results;
-//! - [`reference`]: networks to compare (DOT, BIF, a session's DAG) and their comparison;
+//! - [`reference`](mod@reference): networks to compare (DOT, BIF, a session's DAG) and their comparison;
 //! - [`stored`]: the fitted network a session's results keep, with its fingerprint;
 //! - [`undo`]: undo and redo of commands (the redo branch);
 //! - [`bundle`]: the export bundle (network, prep.json) written from and read as a model;

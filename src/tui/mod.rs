@@ -2,7 +2,7 @@
 //!
 //! - [`app`]: the model (session + derived workspace + per-pane view state);
 //! - [`action`]: the message type, [`Action`];
-//! - [`update`]: `update(&mut App, Action)`, the only entry point that changes it (the
+//! - [`update`](mod@update): `update(&mut App, Action)`, the only entry point that changes it (the
 //!   focused pane's actions go to its folder's handlers through the registry);
 //! - [`keymap`]: key → action, from the key tables (the help is generated from them);
 //! - [`jobs`]: background preparation / learning / fitting / layout, results pulled over

@@ -129,8 +129,8 @@ const GLOBAL_REST: &[Binding] = &[
     ),
 ];
 
-/// Bindings active in every pane: Tab and BackTab, the pane keys ([`pane_keys`]), then
-/// [`GLOBAL_REST`].
+/// Bindings active in every pane: Tab and BackTab, the pane keys (`pane_keys`), then
+/// `GLOBAL_REST`.
 pub static GLOBAL: LazyLock<Vec<Binding>> = LazyLock::new(|| {
     let mut out = GLOBAL_FIRST.to_vec();
     out.extend(pane_keys());

@@ -53,7 +53,7 @@ pub trait Pane: Sync {
     fn escape(&self, _app: &mut App) -> bool {
         false
     }
-    /// Its node list for `/` and `n` ([`super::ops::find`]), if it lists nodes.
+    /// Its node list for `/` and `n` (`find`), if it lists nodes.
     fn node_list(&self) -> Option<&'static NodeList> {
         None
     }

@@ -316,14 +316,11 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
     )
 }
 
-/// Refuses `--missing em` with --spec and --shard, whose readers and part files do not
-/// carry missing cells (before any file is read).
+/// Refuses `--missing em` with --shard, whose part files do not carry missing cells
+/// (before any file is read).
 fn refuse_em(a: &EnsembleArgs) -> Result<()> {
     if a.learner.missing != bnlab::data::Missing::Em {
         return Ok(());
-    }
-    if a.learner.spec.is_some() {
-        return Err(bnlab::data::Missing::em_refused("with --spec"));
     }
     if a.shard.is_some() {
         return Err(bnlab::data::Missing::em_refused("with --shard"));
@@ -331,12 +328,13 @@ fn refuse_em(a: &EnsembleArgs) -> Result<()> {
     Ok(())
 }
 
-/// With `--missing em`: the discrete CSV with its empty cells kept.
+/// With `--missing em`: the data with their empty cells kept (a discrete CSV, or with
+/// --spec the raw mixed CSV prepared by the node specs).
 fn em_data(a: &EnsembleArgs) -> Result<Option<bnlab::data::missing::Incomplete>> {
     if a.learner.missing != bnlab::data::Missing::Em {
         return Ok(None);
     }
-    Ok(Some(bnlab::data::missing::Incomplete::read(&a.data, None)?))
+    Ok(Some(a.learner.read_incomplete(&a.data)?))
 }
 
 /// The structural EM of every run, from `--em-rounds`, `--em-tol` and `--em-iters`.

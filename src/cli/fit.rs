@@ -32,7 +32,8 @@ pub struct FitArgs {
     pub prior: String,
     /// Empty cells in the data: `error`, `drop` (remove rows with an empty cell,
     /// reporting how many on stderr) or `em` (keep them: EM for the CPTs, the
-    /// log-likelihood of every iteration reported; a discrete CSV without --spec).
+    /// log-likelihood of every iteration reported; with --spec every node must be discrete
+    /// or discretized, and the output BIF).
     #[arg(long, default_value = "error", value_parser = bnlab::data::Missing::parse)]
     pub missing: bnlab::data::Missing,
     /// With --missing em: stop when the log-likelihood's relative change is at most this.
@@ -113,14 +114,16 @@ pub fn run(a: &FitArgs, json: bool) -> Result<()> {
     super::output::distinct_outputs(&[("-o", Some(&a.out)), ("--fit-out", a.fit_out.as_deref())])?;
     if let Some(spec) = &a.spec {
         if a.missing == bnlab::data::Missing::Em {
-            return Err(bnlab::data::Missing::em_refused("with --spec"));
+            return run_spec_em(a, spec, json);
         }
         return run_spec(a, spec, json);
     }
     let prior = Prior::parse(&a.prior)?;
     let (names, dag, name, net) = read_structure(&a.network)?;
     if a.missing == bnlab::data::Missing::Em {
-        return run_em(a, prior, &names, &dag, name, net.as_ref(), json);
+        let inc = bnlab::data::missing::Incomplete::read(&a.data, net.as_ref().map(|n| n as _))?
+            .aligned_to(&names)?;
+        return run_em(a, prior, &names, &dag, name, &inc, json);
     }
     let data = a
         .missing
@@ -137,15 +140,59 @@ pub fn run(a: &FitArgs, json: bool) -> Result<()> {
     write_bif_fit(a, prior, &names, &dag, name, &data, json)
 }
 
-/// `fit --missing em`: EM for the CPTs of `dag` from the discrete CSV with its empty cells
-/// kept ([`bnlab::infer::em`]); writes the BIF and reports the log-likelihood per iteration.
+/// `fit --spec --missing em`: the raw mixed CSV prepared by the specs with its empty cells
+/// kept (a row missing a node is a missing cell; one missing only some columns of a
+/// multi-column node got their conditional mean), then EM for the CPTs ([`run_em`]). EM
+/// gives CPTs: the output is BIF, and a Gaussian node is refused, naming it.
+fn run_spec_em(a: &FitArgs, spec: &Path, json: bool) -> Result<()> {
+    let prior = Prior::parse(&a.prior)?;
+    if out_format(&a.out)? != OutFormat::Bif {
+        return Err(Error::bad_param(format!(
+            "{}: fit --missing em writes CPTs: the output must end in .bif",
+            a.out.display()
+        )));
+    }
+    let (names, dag, name, _) = read_structure(&a.network)?;
+    let prep = super::learner::prepare_file(&a.data, spec, a.missing, a.prep_seed)?;
+    check_prepared_names(a, spec, &names, &prep.data)?;
+    let inc = bnlab::data::missing::Incomplete::from_flags(prep.data, &prep.missing)?
+        .aligned_to(&names)?;
+    run_em(a, prior, &names, &dag, name, &inc, json)?;
+    if let Some(p) = &a.fit_out {
+        bnlab::io_util::write_string_atomic(p, &prep.prepared.to_ron()?)?;
+    }
+    Ok(())
+}
+
+/// An error unless every node of the structure file is a node the specs prepare.
+fn check_prepared_names(a: &FitArgs, spec: &Path, names: &[String], data: &Dataset) -> Result<()> {
+    for n in names {
+        if data.index_of(n).is_none() {
+            return Err(Error::Unknown {
+                kind: "node",
+                name: n.clone(),
+                hint: Some(format!(
+                    "{} names it, but the specs ({}) prepare {}",
+                    a.network.display(),
+                    spec.display(),
+                    data.names().join(", ")
+                )),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// `fit --missing em`: EM for the CPTs of `dag` from `inc` (the data with their missing
+/// cells, over `names`) ([`bnlab::infer::em`]); writes the BIF and reports the
+/// log-likelihood per iteration.
 fn run_em(
     a: &FitArgs,
     prior: Prior,
     names: &[String],
     dag: &Dag,
     name: String,
-    net: Option<&bnlab::network::BayesNet>,
+    inc: &bnlab::data::missing::Incomplete,
     json: bool,
 ) -> Result<()> {
     let opts = bnlab::infer::em::EmOptions {
@@ -153,9 +200,7 @@ fn run_em(
         max_iter: a.em_iters,
     };
     opts.check()?;
-    let inc =
-        bnlab::data::missing::Incomplete::read(&a.data, net.map(|n| n as _))?.aligned_to(names)?;
-    let mut r = bnlab::infer::em::em(&inc, dag, prior, &opts)?;
+    let mut r = bnlab::infer::em::em(inc, dag, prior, &opts)?;
     r.fitted.net.name = name;
     bnlab::io_util::write_string_atomic(&a.out, &bif::write_bif(&r.fitted.net))?;
     let data = inc.data();
@@ -273,20 +318,7 @@ fn run_spec(a: &FitArgs, spec: &Path, json: bool) -> Result<()> {
     let format = out_format(&a.out)?;
     let (names, dag, name, _) = read_structure(&a.network)?;
     let prep = super::learner::prepare_file(&a.data, spec, a.missing, a.prep_seed)?;
-    for n in &names {
-        if prep.data.index_of(n).is_none() {
-            return Err(Error::Unknown {
-                kind: "node",
-                name: n.clone(),
-                hint: Some(format!(
-                    "{} names it, but the specs ({}) prepare {}",
-                    a.network.display(),
-                    spec.display(),
-                    prep.data.names().join(", ")
-                )),
-            });
-        }
-    }
+    check_prepared_names(a, spec, &names, &prep.data)?;
     let data = prep.data.into_aligned(&names)?;
     let gaussian: Vec<String> = data
         .gaussian_nodes()

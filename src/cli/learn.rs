@@ -181,17 +181,15 @@ fn algo(a: &LearnArgs, data: &Dataset) -> Result<Algo> {
     Ok(algo)
 }
 
-/// `learn --missing em`: structural EM ([`bnlab::learn::structural_em`]) on the discrete
-/// CSV with its empty cells kept.
+/// `learn --missing em`: structural EM ([`bnlab::learn::structural_em`]) on the data with
+/// their empty cells kept: a discrete CSV, or with --spec the raw mixed CSV prepared by the
+/// node specs ([`super::learner::LearnerArgs::read_incomplete`]).
 #[expect(
     clippy::too_many_lines,
     reason = "reading, the run, the output file and the text and JSON reports of one command, in order"
 )]
 fn run_structural_em(a: &LearnArgs, json: bool) -> Result<()> {
     use bnlab::learn::structural_em::{check_learner, search, structural_em, StructuralEmOptions};
-    if a.learner.spec.is_some() {
-        return Err(bnlab::data::Missing::em_refused("with --spec"));
-    }
     let opts = StructuralEmOptions {
         max_rounds: a.em_rounds,
         em: bnlab::infer::em::EmOptions {
@@ -200,7 +198,7 @@ fn run_structural_em(a: &LearnArgs, json: bool) -> Result<()> {
         },
     };
     let truth = a.truth.as_ref().map(bif::read_bif).transpose()?;
-    let inc = bnlab::data::missing::Incomplete::read(&a.data, None)?;
+    let inc = a.learner.read_incomplete(&a.data)?;
     let data = inc.data();
     let kind = a.learner.score_kind()?.for_data(data)?;
     let algo = algo(a, data)?;

@@ -42,7 +42,17 @@ pub fn prepare_file(
     missing: Missing,
     seed: u64,
 ) -> Result<bnlab::prep::Preparation> {
-    let (table, dropped) = missing.read_table(path)?;
+    // Under `--missing em` the empty cells are kept: each node is fitted on the rows that
+    // have its columns, and the rows missing it are flagged (`Preparation::missing`).
+    let em = missing == Missing::Em;
+    let (table, dropped) = if em {
+        (
+            bnlab::data::mixed::MixedTable::read_allowing_missing(path)?,
+            0,
+        )
+    } else {
+        missing.read_table(path)?
+    };
     if let Some(m) = bnlab::data::Missing::report(&path.display().to_string(), dropped) {
         eprintln!("warning: {m}");
     }
@@ -51,7 +61,8 @@ pub fn prepare_file(
     } else {
         bnlab::prep::read_specs(spec)?
     };
-    let p = bnlab::prep::prepare(&table, &specs, seed)?;
+    let opts = bnlab::prep::pipeline::PrepOptions { missing_cells: em };
+    let p = bnlab::prep::pipeline::prepare_with(&table, &specs, seed, opts)?;
     for w in &p.warnings {
         eprintln!("warning: {w}");
     }
@@ -80,8 +91,9 @@ pub struct LearnerArgs {
     /// 10). The help lists the learner registry (`bnlab::learn::LEARNERS`).
     #[arg(long, help = algo_help(false), long_help = algo_help(true))]
     pub algo: Option<String>,
-    /// Empty cells in the data: `error`, or `drop` (remove rows with an empty cell,
-    /// reporting how many on stderr).
+    /// Empty cells in the data: `error`, `drop` (remove rows with an empty cell,
+    /// reporting how many on stderr) or `em` (keep them: structural EM; with --spec every
+    /// node must be discrete or discretized).
     #[arg(long, default_value = "error", value_parser = Missing::parse)]
     pub missing: Missing,
     /// The class node of a classifier learner (nb, tan; required there).
@@ -199,6 +211,23 @@ impl LearnerArgs {
         }
         self.missing
             .read_discrete(path, network.map(|n| n as _), |m| eprintln!("warning: {m}"))
+    }
+
+    /// Reads the data for `--missing em`, keeping the empty cells: a discrete CSV
+    /// ([`bnlab::data::missing::Incomplete::read`]), or with --spec a raw mixed CSV prepared
+    /// by the node specs with the rows missing a node flagged
+    /// ([`bnlab::data::missing::Incomplete::from_flags`]; a Gaussian node is refused).
+    pub fn read_incomplete(
+        &self,
+        path: &std::path::Path,
+    ) -> Result<bnlab::data::missing::Incomplete> {
+        match &self.spec {
+            Some(spec) => {
+                let p = prepare_file(path, spec, Missing::Em, self.prep_seed)?;
+                bnlab::data::missing::Incomplete::from_flags(p.data, &p.missing)
+            }
+            None => bnlab::data::missing::Incomplete::read(path, None),
+        }
     }
 
     /// The score given by --score (parsed by clap), or the default: `bic`, or `cg-bic` when

@@ -44,9 +44,9 @@ impl Missing {
     /// The error of a reader (or command) that cannot keep missing cells for EM.
     pub fn em_refused(what: &str) -> Error {
         Error::bad_param(format!(
-            "--missing em is not supported {what}: EM runs in `fit` (EM for the CPTs) and \
-             `learn` and `ensemble` (structural EM) on a discrete CSV without --spec (and `ensemble` without \
-             --shard); use --missing drop here"
+            "--missing em is not supported {what}: EM runs in `fit` (EM for the CPTs), \
+             `learn` and `ensemble` (structural EM; `ensemble` without --shard) and sessions \
+             (`missing: Em`), on a discrete CSV or with --spec; use --missing drop here"
         ))
     }
 
@@ -167,6 +167,37 @@ impl Incomplete {
             }
         }
         Ok(Incomplete { data, missing })
+    }
+
+    /// Wraps a prepared data set with its per-node missing flags, as a preparation of rows
+    /// with empty cells gives them ([`crate::prep::pipeline::Preparation::data`] and
+    /// [`crate::prep::pipeline::Preparation::missing`]): `flags[v][row]` is true when the row
+    /// misses node `v`, and an empty list means no row does. A flagged cell's value in `data`
+    /// (state 0, or uniform soft weights) is a placeholder that EM never reads. Gaussian
+    /// nodes are refused, naming the node (EM is for discrete and discretized nodes); a
+    /// row missing only some columns of a multi-column node is not missing (the preparation
+    /// filled them with their conditional mean).
+    pub fn from_flags(data: Dataset, flags: &[Vec<bool>]) -> Result<Incomplete> {
+        if flags.len() != data.n() {
+            return Err(Error::inconsistent(format!(
+                "missing flags given for {} nodes, the data have {}",
+                flags.len(),
+                data.n()
+            )));
+        }
+        let mut missing = Vec::with_capacity(flags.len());
+        for (v, f) in flags.iter().enumerate() {
+            if !f.is_empty() && f.len() != data.rows() {
+                return Err(Error::inconsistent(format!(
+                    "missing flags of '{}' cover {} rows, the data have {}",
+                    data.name(v),
+                    f.len(),
+                    data.rows()
+                )));
+            }
+            missing.push((0..f.len()).filter(|&r| f[r]).collect());
+        }
+        Incomplete::new(data, missing)
     }
 
     /// A data set without missing cells.

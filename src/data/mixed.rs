@@ -117,6 +117,13 @@ impl MixedTable {
         )
     }
 
+    /// Reads a CSV file as a mixed table whose empty cells are kept (as
+    /// [`MixedTable::from_raw_allowing_missing`]; training data under `--missing em`,
+    /// prepared with [`crate::prep::pipeline::PrepOptions::missing_cells`]).
+    pub fn read_allowing_missing(path: impl AsRef<std::path::Path>) -> Result<MixedTable> {
+        Self::from_coded_with(CodedCsv::read(path, ReadOptions { numbers: true })?, true)
+    }
+
     /// Classifies the columns of a CSV read with [`ReadOptions::numbers`] (as
     /// [`MixedTable::from_raw`] does).
     pub fn from_coded(coded: CodedCsv) -> Result<MixedTable> {

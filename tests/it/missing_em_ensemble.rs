@@ -249,12 +249,10 @@ fn ensemble_missing_em_on_the_command_line() {
         one["missing_cells"].as_u64().unwrap() as usize,
         inc.missing_cells()
     );
-    // Readers and part files that do not carry missing cells refuse em, naming the option.
+    // Part files do not carry missing cells: em is refused, naming the option (with
+    // --spec it runs: tests/it/missing_em_spec.rs).
     let part = dir.path().join("x.part");
-    for extra in [
-        vec!["--spec", "spec.ron"],
-        vec!["--shard", "0/2", "--part-out", part.to_str().unwrap()],
-    ] {
+    for extra in [vec!["--shard", "0/2", "--part-out", part.to_str().unwrap()]] {
         let out = super::common::bnlab()
             .args([
                 "ensemble",

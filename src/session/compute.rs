@@ -25,7 +25,7 @@ pub use crate::infer::model::FittedNet;
 use crate::network::compare::{compare, Comparison};
 use crate::network::dag::Dag;
 use crate::network::dot::read_structure;
-use crate::prep::pipeline::{prepare, Preparation};
+use crate::prep::pipeline::{prepare, prepare_with, PrepOptions, Preparation};
 use crate::prep::spec::{NodeKind, NodeSpec};
 use crate::score::Scorer;
 use crate::session::cv::{self, CvOutcome, EvalConfig, FoldData, Structure};
@@ -101,13 +101,23 @@ pub fn load_data(s: &Session, base: &Path) -> Result<Loaded> {
     }
     let sha256 = file_sha256(&path)?;
     let hash_changed = s.data.sha256.as_ref().is_some_and(|h| *h != sha256);
-    let (table, dropped) = s.missing.read_table(&path)?;
+    let (table, dropped) = read_table(s, &path)?;
     Ok(Loaded {
         table,
         sha256,
         hash_changed,
         dropped,
     })
+}
+
+/// Reads a data (or test) file under the session's missing-value rule: with `missing: Em`
+/// its empty cells are kept ([`MixedTable::read_allowing_missing`]); with the number of
+/// rows dropped (`missing: Drop`).
+fn read_table(s: &Session, path: &Path) -> Result<(MixedTable, usize)> {
+    if crate::session::em::is_em(s) {
+        return Ok((MixedTable::read_allowing_missing(path)?, 0));
+    }
+    s.missing.read_table(path)
 }
 
 /// The prepared data: training set, optional test set, and the preparation reports.
@@ -121,19 +131,32 @@ pub struct Prepared {
     pub test: Option<Dataset>,
     /// SHA-256 of the test file of a `TestFile` split.
     pub test_sha256: Option<String>,
+    /// With `missing: Em`: per node, which test rows miss it (missing evidence; an empty
+    /// list when none does, and empty without a test set or EM).
+    pub test_missing: Vec<Vec<bool>>,
 }
 
 /// Stage 1: split and prepare. `base` is the session file's folder (a `TestFile` split's
 /// path is relative to it).
 pub fn prepare_stage(s: &Session, base: &Path, table: &MixedTable) -> Result<Prepared> {
     let split = split_rows(s, base, table)?;
-    let mut prep = prepare(&split.train, &s.nodes, s.seed)?;
-    let test = split.test.map(|t| prep.prepared.apply(&t)).transpose()?;
+    let em = crate::session::em::is_em(s);
+    let opts = PrepOptions { missing_cells: em };
+    let mut prep = prepare_with(&split.train, &s.nodes, s.seed, opts)?;
+    let (test, test_missing) = match split.test {
+        Some(t) if em => {
+            let (d, m) = prep.prepared.apply_with_missing(&t)?;
+            (Some(d), m)
+        }
+        Some(t) => (Some(prep.prepared.apply(&t)?), Vec::new()),
+        None => (None, Vec::new()),
+    };
     prep.warnings.extend(split.warnings);
     Ok(Prepared {
         prep,
         test,
         test_sha256: split.test_sha256,
+        test_missing,
     })
 }
 
@@ -190,7 +213,7 @@ fn split_rows(s: &Session, base: &Path, table: &MixedTable) -> Result<SplitRows>
                 )));
             }
             let sha = file_sha256(&path)?;
-            let (test, dropped) = s.missing.read_table(&path)?;
+            let (test, dropped) = read_table(s, &path)?;
             let mut r = rows(table.clone(), Some(test));
             r.test_sha256 = Some(sha);
             r.warnings
@@ -202,16 +225,52 @@ fn split_rows(s: &Session, base: &Path, table: &MixedTable) -> Result<SplitRows>
         name: sp.target.clone(),
         kind: NodeKind::Discrete,
     }];
-    let target = prepare(table, &spec, s.seed)?;
+    // With `missing: Em`, rows missing the target are stratified by nothing: they train.
+    let unlabelled: Vec<usize> = match table.column_index(&sp.target) {
+        Some(c) if crate::session::em::is_em(s) => (0..table.rows())
+            .filter(|&r| table.is_missing(r, c))
+            .collect(),
+        _ => Vec::new(),
+    };
+    if unlabelled.is_empty() {
+        let target = prepare(table, &spec, s.seed)?;
+        let split = stratified(&target.data, 0, size, s.seed)?;
+        return Ok(rows(
+            table.take_rows(&split.train),
+            Some(table.take_rows(&split.test)),
+        ));
+    }
+    let labelled: Vec<usize> = (0..table.rows())
+        .filter(|r| unlabelled.binary_search(r).is_err())
+        .collect();
+    let target = prepare(&table.take_rows(&labelled), &spec, s.seed)?;
     let split = stratified(&target.data, 0, size, s.seed)?;
-    Ok(rows(
-        table.take_rows(&split.train),
-        Some(table.take_rows(&split.test)),
-    ))
+    let mut train: Vec<usize> = split.train.iter().map(|&i| labelled[i]).collect();
+    train.extend(&unlabelled);
+    let test: Vec<usize> = split.test.iter().map(|&i| labelled[i]).collect();
+    let mut r = rows(table.take_rows(&train), Some(table.take_rows(&test)));
+    r.warnings.push(format!(
+        "{} rows miss the split target '{}': they train, and none is a test row",
+        unlabelled.len(),
+        sp.target
+    ));
+    Ok(r)
+}
+
+/// The ensemble spec of the session's learning settings over `data`'s nodes, for running
+/// the plan elsewhere (shards): a session with `missing: Em` is refused, its runs need the
+/// missing cells that shard files do not carry.
+pub fn ensemble_spec(s: &Session, data: &Dataset) -> Result<EnsembleSpec> {
+    if crate::session::em::is_em(s) {
+        return Err(crate::data::missing::Missing::em_refused(
+            "for a session's shards (a session with missing: Em computes on one machine)",
+        ));
+    }
+    session_spec(s, data)
 }
 
 /// The ensemble spec of the session's learning settings over `data`'s nodes.
-pub fn ensemble_spec(s: &Session, data: &Dataset) -> Result<EnsembleSpec> {
+fn session_spec(s: &Session, data: &Dataset) -> Result<EnsembleSpec> {
     s.learning
         .as_ref()
         .ok_or_else(|| Error::no_data("the session has no learning settings"))?
@@ -229,8 +288,22 @@ pub struct Learned {
     pub finished_runs: Option<FinishedRuns>,
 }
 
+/// The error of a complete-data stage called for a session with `missing: Em` (the TUI's
+/// jobs call those; the `_with` stages take the missing cells).
+fn refuse_em(s: &Session, stage: &str) -> Result<()> {
+    if crate::session::em::is_em(s) {
+        return Err(Error::bad_param(format!(
+            "session '{}' has missing: Em: its {stage} runs EM, which the TUI does not run \
+             yet; compute it with `bnlab replay SESSION --update`",
+            s.name
+        )));
+    }
+    Ok(())
+}
+
 /// Stage 2: the learning runs and the edge matrix. `only` restricts the runs to those a
 /// cancelled job finished (see [`Results::finished_runs`]); `None` runs the whole plan.
+/// Refused for a session with `missing: Em` ([`learn_stage_with`] takes its missing cells).
 pub fn learn_stage(
     s: &Session,
     data: &Dataset,
@@ -239,7 +312,27 @@ pub fn learn_stage(
     cancel: Option<&AtomicBool>,
     only: Option<&FinishedRuns>,
 ) -> Result<Learned> {
-    let spec = ensemble_spec(s, data)?;
+    refuse_em(s, "learning")?;
+    learn_stage_with(s, data, &[], options, events, cancel, only)
+}
+
+/// [`learn_stage`] with the training rows' missing flags (per node, which rows miss it, as
+/// [`Preparation::missing`] holds them): with `missing: Em` every run is structural EM
+/// ([`crate::session::em::learn`]).
+pub fn learn_stage_with(
+    s: &Session,
+    data: &Dataset,
+    missing: &[Vec<bool>],
+    options: &RunOptions,
+    events: Option<Sender<Event>>,
+    cancel: Option<&AtomicBool>,
+    only: Option<&FinishedRuns>,
+) -> Result<Learned> {
+    // With EM, a node EM cannot take (Gaussian) is refused first, by name.
+    let inc = crate::session::em::is_em(s)
+        .then(|| crate::session::em::incomplete(data, missing))
+        .transpose()?;
+    let spec = session_spec(s, data)?;
     let l = s
         .learning
         .as_ref()
@@ -251,7 +344,11 @@ pub fn learn_stage(
         }
         None => None,
     };
-    let r = run_ensemble_only(data, &spec, options, indices.as_deref(), events, cancel)?;
+    let r = if let Some(inc) = &inc {
+        crate::session::em::learn(s, inc, &spec, options, indices.as_deref(), events, cancel)?
+    } else {
+        run_ensemble_only(data, &spec, options, indices.as_deref(), events, cancel)?
+    };
     let matrix = r.matrix(data.names().to_vec(), l.weighting, l.counting)?;
     Ok(Learned {
         matrix,
@@ -372,9 +469,23 @@ pub fn session_threshold(
 }
 
 /// Stage 3: matrix → DAG with the expert's edits ([`session_threshold`]); its score and SHD.
+/// Refused for a session with `missing: Em` ([`threshold_stage_with`]).
 pub fn threshold_stage(
     s: &Session,
     data: &Dataset,
+    matrix: &EdgeMatrix,
+    truth: Option<&Dag>,
+) -> Result<ThresholdOutcome> {
+    refuse_em(s, "DAG score")?;
+    threshold_stage_with(s, data, &[], matrix, truth)
+}
+
+/// [`threshold_stage`] with the training rows' missing flags: with `missing: Em` the score
+/// is on the soft completion of EM's fit of the DAG ([`crate::session::em::dag_score`]).
+pub fn threshold_stage_with(
+    s: &Session,
+    data: &Dataset,
+    missing: &[Vec<bool>],
     matrix: &EdgeMatrix,
     truth: Option<&Dag>,
 ) -> Result<ThresholdOutcome> {
@@ -384,7 +495,14 @@ pub fn threshold_stage(
         .as_ref()
         .map(|l| l.runs.score)
         .unwrap_or(crate::score::ScoreKind::Bic);
-    let score = Scorer::new(data, score_kind.for_data(data)?).total(&out.thresholded.dag);
+    let kind = score_kind.for_data(data)?;
+    let score = if crate::session::em::is_em(s) {
+        let inc = crate::session::em::incomplete(data, missing)?;
+        let opts = crate::session::em::options(s)?;
+        crate::session::em::dag_score(&inc, &out.thresholded.dag, kind, &opts)?
+    } else {
+        Scorer::new(data, kind).total(&out.thresholded.dag)
+    };
     Ok(ThresholdOutcome {
         threshold: out.threshold,
         dag: out.thresholded.dag,
@@ -410,25 +528,58 @@ pub fn network_fingerprint(s: &Session, data_sha256: &str, dag: &[(String, Strin
         "prior": s.model.as_ref().and_then(|m| serde_json::to_value(m.prior).ok()),
         "dag": arcs,
     });
+    // EM's options change the fitted CPTs; only sessions with `missing: Em` hash them, so
+    // every other session's fingerprint is as before.
+    let mut v = v;
+    if crate::session::em::is_em(s) {
+        v["em"] = serde_json::to_value(crate::session::em::settings(s)).unwrap_or_default();
+    }
     let digest = Sha256::digest(v.to_string().as_bytes());
     digest.iter().map(|b| format!("{b:02x}")).collect()
 }
 
 /// Stage 4: fit the parameters of `dag` on the training data: CPTs, or a CLG network when
-/// some node is Gaussian ([`FittedNet::fit`]).
+/// some node is Gaussian ([`FittedNet::fit`]). Refused for a session with `missing: Em`
+/// ([`fit_stage_with`]).
 pub fn fit_stage(s: &Session, data: &Dataset, dag: &Dag) -> Result<(FittedNet, ParameterSummary)> {
-    let prior = s
-        .model
-        .as_ref()
-        .map(|m| m.prior)
-        .unwrap_or(Prior::BDeu { ess: 1.0 });
+    refuse_em(s, "fit")?;
+    fit_stage_with(s, data, &[], dag).map(|(f, p, _)| (f, p))
+}
+
+/// [`fit_stage`] with the training rows' missing flags: with `missing: Em` the CPTs are
+/// EM's ([`crate::session::em::fit`]), with its trace.
+pub fn fit_stage_with(
+    s: &Session,
+    data: &Dataset,
+    missing: &[Vec<bool>],
+    dag: &Dag,
+) -> Result<(
+    FittedNet,
+    ParameterSummary,
+    Option<crate::session::model::EmTrace>,
+)> {
+    let prior = session_prior(s);
+    if crate::session::em::is_em(s) {
+        let inc = crate::session::em::incomplete(data, missing)?;
+        let opts = crate::session::em::options(s)?;
+        let (f, p, t) = crate::session::em::fit(&inc, dag, prior, &opts)?;
+        return Ok((f, p, Some(t)));
+    }
     let fitted = FittedNet::fit(data, dag, prior)?;
     let summary = ParameterSummary {
         free_parameters: fitted.free_parameters(),
         unseen_configurations: fitted.unseen(),
         log_likelihood: fitted.log_likelihood(data)?,
     };
-    Ok((fitted, summary))
+    Ok((fitted, summary, None))
+}
+
+/// The session's prior (BDeu(1) without a model).
+fn session_prior(s: &Session) -> Prior {
+    s.model
+        .as_ref()
+        .map(|m| m.prior)
+        .unwrap_or(Prior::BDeu { ess: 1.0 })
 }
 
 /// The evaluation target: the model's, else the split's.
@@ -441,13 +592,24 @@ pub fn target(s: &Session) -> Option<String> {
 
 /// Stage 5: the confusion matrix of the target on the test rows.
 pub fn evaluate_stage(s: &Session, fitted: &FittedNet, test: &Dataset) -> Result<ConfusionMatrix> {
+    evaluate_stage_with(s, fitted, test, &[])
+}
+
+/// [`evaluate_stage`] with the test rows' missing flags (`missing: Em`): their missing
+/// cells are missing evidence ([`crate::session::em::evaluate`]).
+pub fn evaluate_stage_with(
+    s: &Session,
+    fitted: &FittedNet,
+    test: &Dataset,
+    test_missing: &[Vec<bool>],
+) -> Result<ConfusionMatrix> {
     let target = target(s).ok_or_else(|| Error::no_data("no evaluation target"))?;
     let evidence: Option<Vec<String>> = s
         .model
         .as_ref()
         .filter(|m| !m.evidence.is_empty())
         .map(|m| m.evidence.clone());
-    fitted.evaluate(test, &target, evidence.as_deref())
+    crate::session::em::evaluate(fitted, test, test_missing, &target, evidence.as_deref())
 }
 
 /// Node results of a preparation.
@@ -487,10 +649,10 @@ pub fn compute_all(
     cancel: Option<&AtomicBool>,
 ) -> Result<Computed> {
     let stale = s.results.as_ref().and_then(|r| r.stale);
-    compute_all_in(s, base, stale, options, cancel, |s, data| {
+    compute_all_in(s, base, stale, options, cancel, |s, data, missing| {
         // A cancelled job's session recomputes exactly the runs that finished.
         let only = s.results.as_ref().and_then(|r| r.finished_runs.as_ref());
-        learn_stage(s, data, options, events, cancel, only)
+        learn_stage_with(s, data, missing, options, events, cancel, only)
     })
 }
 
@@ -498,14 +660,22 @@ pub fn compute_all(
 /// `learn` returns the edge matrix and the runs for the prepared data (a merge of shard
 /// parts, for one). The results record `stale`. Learning needs learning settings, and the
 /// fit a model: without them those stages (and the ones after) are not computed. A
-/// cross-validation's folds learn with the default run options.
+/// cross-validation's folds learn with the default run options. A session with
+/// `missing: Em` is refused (its runs need the missing cells, [`ensemble_spec`]).
 pub fn compute_all_with(
     s: &Session,
     base: &Path,
     stale: Option<Stage>,
     learn: impl FnOnce(&Session, &Dataset) -> Result<Learned>,
 ) -> Result<Computed> {
-    compute_all_in(s, base, stale, &RunOptions::default(), None, learn)
+    if crate::session::em::is_em(s) {
+        return Err(crate::data::missing::Missing::em_refused(
+            "for a session's shards (a session with missing: Em computes on one machine)",
+        ));
+    }
+    compute_all_in(s, base, stale, &RunOptions::default(), None, |s, d, _| {
+        learn(s, d)
+    })
 }
 
 fn compute_all_in(
@@ -514,7 +684,7 @@ fn compute_all_in(
     stale: Option<Stage>,
     options: &RunOptions,
     cancel: Option<&AtomicBool>,
-    learn: impl FnOnce(&Session, &Dataset) -> Result<Learned>,
+    learn: impl FnOnce(&Session, &Dataset, &[Vec<bool>]) -> Result<Learned>,
 ) -> Result<Computed> {
     let wanted = |stage: Stage| stale.is_none_or(|x| stage < x);
     if !wanted(Stage::Prepare) {
@@ -544,12 +714,13 @@ fn compute_all_in(
             matrix,
             runs,
             finished_runs,
-        } = learn(s, data)?;
+        } = learn(s, data, &prepared.prep.missing)?;
         results.runs = runs;
         results.finished_runs = finished_runs;
         if wanted(Stage::Threshold) {
             let truth = truth_dag(s, base, data.names())?;
-            let th = threshold_stage(s, data, &matrix, truth.as_ref())?;
+            let missing = &prepared.prep.missing;
+            let th = threshold_stage_with(s, data, missing, &matrix, truth.as_ref())?;
             let names = data.names();
             let arcs = |v: &[(usize, usize)]| -> Vec<(String, String)> {
                 v.iter()
@@ -562,8 +733,9 @@ fn compute_all_in(
             results.score = Some(th.score);
             results.shd = th.shd;
             if s.model.is_some() && wanted(Stage::Fit) {
-                let (fitted, summary) = fit_stage(s, data, &th.dag)?;
+                let (fitted, summary, em) = fit_stage_with(s, data, missing, &th.dag)?;
                 results.parameters = Some(summary);
+                results.em = em;
                 results.network = Some(StoredNetwork::new(
                     &fitted,
                     network_fingerprint(s, &loaded.sha256, &results.dag),
@@ -577,8 +749,9 @@ fn compute_all_in(
                     results.baselines = cv.baselines;
                     results.cv = Some(cv.scores);
                 } else if let (Some(test), Some(t)) = (&prepared.test, target(s)) {
-                    results.confusion = Some((&evaluate_stage(s, &fitted, test)?).into());
-                    results.baselines = baselines_stage(s, data, test, &t)?;
+                    let tm = &prepared.test_missing;
+                    results.confusion = Some((&evaluate_stage_with(s, &fitted, test, tm)?).into());
+                    results.baselines = baselines_stage_with(s, &prepared, test, &t)?;
                 }
             }
         }
@@ -605,7 +778,26 @@ pub fn baselines_stage(
     test: &Dataset,
     target: &str,
 ) -> Result<Vec<Baseline>> {
+    refuse_em(s, "baselines")?;
     cv::baselines(&EvalConfig::of_session(s, target), data, test)
+}
+
+/// [`baselines_stage`] with the missing flags of the training and test rows: with
+/// `missing: Em` see [`crate::session::em::baselines`].
+pub fn baselines_stage_with(
+    s: &Session,
+    prepared: &Prepared,
+    test: &Dataset,
+    target: &str,
+) -> Result<Vec<Baseline>> {
+    let cfg = EvalConfig::of_session(s, target);
+    let data = &prepared.prep.data;
+    if !crate::session::em::is_em(s) {
+        return cv::baselines(&cfg, data, test);
+    }
+    let inc = crate::session::em::incomplete(data, &prepared.prep.missing)?;
+    let opts = crate::session::em::options(s)?;
+    crate::session::em::baselines(&cfg, &inc, test, &prepared.test_missing, &opts)
 }
 
 /// The session's cross-validation (a `KFold` split, [`crate::session::cv`]): the folds of
@@ -621,6 +813,13 @@ pub fn cv_stage(
     options: &RunOptions,
     cancel: Option<&AtomicBool>,
 ) -> Result<CvOutcome> {
+    if crate::session::em::is_em(s) {
+        return Err(Error::bad_param(format!(
+            "session '{}': cross-validation (a KFold split) with missing: Em is not supported \
+             yet; use a PerState, Fraction or TestFile split, or missing: Drop",
+            s.name
+        )));
+    }
     let sp = s
         .split
         .as_ref()
@@ -762,11 +961,18 @@ fn refitted_model(s: &Session, base: &Path, results: &Results) -> Result<Session
         loaded.dropped,
     ));
     let (train, _) = split_tables(s, base, &loaded.table)?;
-    let (prepared, data) = match &results.prep {
-        Some(p) => (p.clone(), p.apply(&train)?),
+    let (prepared, data, missing) = match &results.prep {
+        Some(p) if crate::session::em::is_em(s) => {
+            let (d, m) = p.apply_with_missing(&train)?;
+            (p.clone(), d, m)
+        }
+        Some(p) => (p.clone(), p.apply(&train)?, Vec::new()),
         None => {
-            let p = prepare(&train, &s.nodes, s.seed)?;
-            (p.prepared, p.data)
+            let opts = PrepOptions {
+                missing_cells: crate::session::em::is_em(s),
+            };
+            let p = prepare_with(&train, &s.nodes, s.seed, opts)?;
+            (p.prepared, p.data, p.missing)
         }
     };
     let names = data.names().to_vec();
@@ -786,7 +992,7 @@ fn refitted_model(s: &Session, base: &Path, results: &Results) -> Result<Session
         .map(|(a, b)| Ok((idx(a)?, idx(b)?)))
         .collect::<Result<_>>()?;
     let dag = Dag::from_edges(names.len(), &arcs).map_err(|e| e.named(&names))?;
-    let (fitted, _) = fit_stage(s, &data, &dag)?;
+    let (fitted, _, _) = fit_stage_with(s, &data, &missing, &dag)?;
     Ok(SessionModel {
         prepared,
         net: fitted,

@@ -99,6 +99,20 @@ pub fn fit_and_evaluate(
 /// score (Gaussian parents of discrete nodes forbidden unless allowed), fitted with the
 /// prior and evaluated on `test`. Empty when `train` has no node of the target's name.
 pub fn baselines(cfg: &EvalConfig, train: &Dataset, test: &Dataset) -> Result<Vec<Baseline>> {
+    let mut out = Vec::new();
+    for (name, dag) in baseline_dags(cfg, train)? {
+        out.push(Baseline {
+            algo: name.to_string(),
+            arcs: dag.edge_count(),
+            confusion: (&fit_and_evaluate(cfg, train, test, &dag)?).into(),
+        });
+    }
+    Ok(out)
+}
+
+/// The structures of the classifier baselines of [`baselines`] (`nb`, then `tan`), learned
+/// on `train`; empty when `train` has no node of the target's name.
+pub fn baseline_dags(cfg: &EvalConfig, train: &Dataset) -> Result<Vec<(&'static str, Dag)>> {
     if train.index_of(&cfg.target).is_none() {
         return Ok(Vec::new());
     }
@@ -112,12 +126,7 @@ pub fn baselines(cfg: &EvalConfig, train: &Dataset, test: &Dataset) -> Result<Ve
     for name in ["nb", "tan"] {
         let mut algo = crate::learn::Algo::from_name(name)?;
         algo.set_class_target(&cfg.target);
-        let dag = algo.learn(&ctx)?.dag;
-        out.push(Baseline {
-            algo: name.to_string(),
-            arcs: dag.edge_count(),
-            confusion: (&fit_and_evaluate(cfg, train, test, &dag)?).into(),
-        });
+        out.push((name, algo.learn(&ctx)?.dag));
     }
     Ok(out)
 }

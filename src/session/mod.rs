@@ -5,6 +5,7 @@
 //! - [`commands`]: user changes, applied by one pure function and logged in the history;
 //! - [`compute`]: the stages that turn settings into results;
 //! - [`cv`]: cross-validation (a `KFold` split, `bnlab evaluate --cv`);
+//! - [`em`]: the stages of a session with `missing: Em` (structural EM, EM, missing evidence);
 //! - [`finished`]: which runs of a cancelled job finished (replay runs exactly those);
 //! - [`replay`]: comparison of recomputed with stored results;
 //! - [`reference`]: networks to compare (DOT, BIF, a session's DAG) and their comparison;
@@ -23,6 +24,7 @@ pub mod bundle;
 pub mod commands;
 pub mod compute;
 pub mod cv;
+pub mod em;
 pub mod finished;
 pub mod io;
 pub mod model;

@@ -38,8 +38,10 @@ pub struct Session {
     pub seed: u64,
     /// The data file.
     pub data: DataSource,
-    /// Empty cells in the data: an error (the default, not written) or `Drop` (listwise
-    /// deletion before the split).
+    /// Empty cells in the data: an error (the default, not written), `Drop` (listwise
+    /// deletion before the split) or `Em` (kept as missing cells: structural EM in every
+    /// learning run, EM for the CPTs, missing evidence in the test rows; options in
+    /// [`Learning::em`]).
     #[serde(default, skip_serializing_if = "Missing::is_default")]
     pub missing: Missing,
     /// How each node is built from the data's columns.
@@ -385,6 +387,67 @@ pub struct Learning {
     /// score of Andrews et al.); by default they are forbidden, the CLG restriction of
     /// bnlearn and pyAgrum ([`crate::learn::Constraints::forbid_gaussian_into_discrete`]).
     pub gaussian_into_discrete: bool,
+    /// EM's options in a session with `missing: Em` (absent: the defaults of
+    /// [`EmSettings`]); ignored otherwise. Written only when set.
+    pub em: Option<EmSettings>,
+}
+
+/// EM's options in a session with `missing: Em` (issue 32 §1): structural EM in every
+/// ensemble run (at most `rounds` structure searches), EM for the threshold DAG's CPTs and
+/// every round's parameters (stop at relative log-likelihood change `tol`, at most `iters`
+/// M-steps). RON: `em: Some((tol: 1e-6, iters: 100, rounds: 10))`, each field optional.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EmSettings {
+    /// Relative log-likelihood change at which EM stops (default 1e-6).
+    #[serde(default = "default_em_tol")]
+    pub tol: f64,
+    /// At most this many EM iterations (M-steps) per fit (default 100).
+    #[serde(default = "default_em_iters")]
+    pub iters: usize,
+    /// At most this many structure searches per structural-EM run (default 10).
+    #[serde(default = "default_em_rounds")]
+    pub rounds: usize,
+}
+
+fn default_em_tol() -> f64 {
+    crate::infer::em::EmOptions::default().tol
+}
+
+fn default_em_iters() -> usize {
+    crate::infer::em::EmOptions::default().max_iter
+}
+
+fn default_em_rounds() -> usize {
+    crate::learn::structural_em::StructuralEmOptions::default().max_rounds
+}
+
+impl Default for EmSettings {
+    fn default() -> Self {
+        EmSettings {
+            tol: default_em_tol(),
+            iters: default_em_iters(),
+            rounds: default_em_rounds(),
+        }
+    }
+}
+
+impl EmSettings {
+    /// The options of structural EM (and, in them, of EM) these settings give, checked.
+    pub fn options(&self) -> crate::Result<crate::learn::structural_em::StructuralEmOptions> {
+        let o = crate::learn::structural_em::StructuralEmOptions {
+            max_rounds: self.rounds,
+            em: crate::infer::em::EmOptions {
+                tol: self.tol,
+                max_iter: self.iters,
+            },
+        };
+        o.em.check()?;
+        if o.max_rounds == 0 {
+            return Err(crate::Error::param("em", "rounds", 0, "at least 1"));
+        }
+        Ok(o)
+    }
 }
 
 /// The stored form of [`Learning`]: the fields of [`RunSettings`] flat among the others, in
@@ -415,6 +478,8 @@ struct LearningRepr {
     counting: Counting,
     #[serde(default, skip_serializing_if = "std::ops::Not::not")]
     gaussian_into_discrete: bool,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    em: Option<EmSettings>,
 }
 
 fn one() -> usize {
@@ -438,6 +503,7 @@ impl From<LearningRepr> for Learning {
             weighting: r.weighting,
             counting: r.counting,
             gaussian_into_discrete: r.gaussian_into_discrete,
+            em: r.em,
         }
     }
 }
@@ -458,6 +524,7 @@ impl From<Learning> for LearningRepr {
             weighting: l.weighting,
             counting: l.counting,
             gaussian_into_discrete: l.gaussian_into_discrete,
+            em: l.em,
         }
     }
 }
@@ -492,6 +559,7 @@ impl Learning {
             weighting: Default::default(),
             counting: Default::default(),
             gaussian_into_discrete: false,
+            em: None,
         }
     }
 
@@ -712,6 +780,24 @@ pub struct Results {
     /// absent in sessions computed before it was stored.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub network: Option<crate::session::stored::StoredNetwork>,
+    /// EM's fit of the threshold DAG in a session with `missing: Em`: the observed-data
+    /// log-likelihood per iteration, compared by replay; absent otherwise.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub em: Option<EmTrace>,
+}
+
+/// How EM fitted a session's network (`missing: Em`, [`Results::em`]).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EmTrace {
+    /// The observed-data log-likelihood of the start and of every M-step's CPTs.
+    pub log_likelihood: Vec<f64>,
+    /// M-steps run.
+    pub iterations: usize,
+    /// Whether the tolerance was met within the budget.
+    pub converged: bool,
+    /// Training cells that were missing.
+    pub missing_cells: usize,
 }
 
 /// The scores of a cross-validation, fold by fold (fold `i` is the `i`-th of

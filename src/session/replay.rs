@@ -225,11 +225,35 @@ pub fn differences(a: &Results, b: &Results) -> Vec<String> {
     cmp_f(&mut out, "DAG score", a.score, b.score);
     cmp_with(&mut out, "SHD", &a.shd, &b.shd, opt);
     parameter_differences(&mut out, a, b);
+    em_differences(&mut out, a, b);
     confusion_differences(&mut out, a, b);
     preparation_and_baseline_differences(&mut out, a, b);
     // Cross-validation's per-fold scores and a test file's hash.
     out.extend(crate::session::cv::differences(a, b));
     out
+}
+
+/// EM's trace (`missing: Em`): iterations, convergence, missing cells, and the
+/// log-likelihood of every iteration within [`REL_TOL`].
+fn em_differences(out: &mut Vec<String>, a: &Results, b: &Results) {
+    match (&a.em, &b.em) {
+        (Some(x), Some(y)) => {
+            cmp_eq(out, "EM iterations", &x.iterations, &y.iterations);
+            cmp_eq(out, "EM converged", &x.converged, &y.converged);
+            cmp_eq(out, "EM missing cells", &x.missing_cells, &y.missing_cells);
+            let (p, q) = (&x.log_likelihood, &y.log_likelihood);
+            if p.len() != q.len() || p.iter().zip(q).any(|(u, v)| !close(*u, *v)) {
+                out.push(format!(
+                    "EM log-likelihood per iteration: stored {} but recomputed {}",
+                    list(p),
+                    list(q)
+                ));
+            }
+        }
+        (Some(_), None) => out.push(one_side("EM trace", true)),
+        (None, Some(_)) => out.push(one_side("EM trace", false)),
+        (None, None) => {}
+    }
 }
 
 /// The edge matrix: nodes and shape, shares within [`REL_TOL`], support counts and runs.

@@ -15,13 +15,13 @@ use super::common::{bnlab, network_path};
 /// holds values in `[2k, 2k + 0.9)`, so manual boundary 1.5 gives the states back).
 const NUMERIC: [&str; 2] = ["either", "xray"];
 
-fn asia(rows: usize, seed: u64) -> Dataset {
+pub fn asia(rows: usize, seed: u64) -> Dataset {
     let net = read_bif(network_path("asia")).unwrap();
     bnlab::network::sample::sample(&net, rows, seed).unwrap()
 }
 
 /// Per row and node: whether the cell is removed (probability `p`, seeded).
-fn gaps(data: &Dataset, p: f64, seed: u64) -> Vec<Vec<bool>> {
+pub fn gaps(data: &Dataset, p: f64, seed: u64) -> Vec<Vec<bool>> {
     use rand::{Rng, SeedableRng};
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     (0..data.rows())
@@ -38,7 +38,7 @@ fn sorted_index(data: &Dataset, v: usize, label: &str) -> usize {
 
 /// Writes the discrete CSV (the numeric nodes as their bin labels `b0`, `b1`) and the mixed
 /// CSV (the numeric nodes as numbers), both with the cells of `gap` empty.
-fn write_pair(data: &Dataset, gap: &[Vec<bool>], discrete: &Path, mixed: &Path) {
+pub fn write_pair(data: &Dataset, gap: &[Vec<bool>], discrete: &Path, mixed: &Path) {
     let mut d = data.names().join(",");
     let mut m = d.clone();
     for r in 0..data.rows() {
@@ -74,7 +74,7 @@ fn write_pair(data: &Dataset, gap: &[Vec<bool>], discrete: &Path, mixed: &Path) 
 
 /// The node specs of the mixed CSV: labels for the discrete nodes, manual boundary 1.5 for
 /// the numeric ones; `extra` appended.
-fn write_spec(data: &Dataset, path: &Path, extra: &str) {
+pub fn write_spec(data: &Dataset, path: &Path, extra: &str) {
     let mut s = String::from("[\n");
     for v in 0..data.n() {
         let name = data.name(v);
@@ -113,7 +113,7 @@ fn write_dot(path: &Path, extra_arcs: &[(&str, &str)]) {
     .unwrap();
 }
 
-fn run_ok(args: &[&str]) -> std::process::Output {
+pub fn run_ok(args: &[&str]) -> std::process::Output {
     let out = bnlab().args(args).output().unwrap();
     assert!(
         out.status.success(),
@@ -123,7 +123,7 @@ fn run_ok(args: &[&str]) -> std::process::Output {
     out
 }
 
-fn run_json(args: &[&str]) -> serde_json::Value {
+pub fn run_json(args: &[&str]) -> serde_json::Value {
     let mut a = args.to_vec();
     a.push("--json");
     serde_json::from_slice(&run_ok(&a).stdout).unwrap()

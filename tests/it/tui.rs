@@ -108,6 +108,7 @@ fn fixture(dir: &Path, with_level: bool) -> PathBuf {
             weighting: Default::default(),
             counting: Default::default(),
             gaussian_into_discrete: false,
+            em: None,
         }),
         edges: Edges::default(),
         model: None,

@@ -101,6 +101,7 @@ fn car_session(dir: &Path) -> PathBuf {
             weighting: Default::default(),
             counting: Default::default(),
             gaussian_into_discrete: false,
+            em: None,
         }),
         edges: Edges::default(),
         model: None,

@@ -108,6 +108,7 @@ fn session(dir: &Path, net: &BayesNet, rows: usize, runs: usize) -> PathBuf {
             weighting: Default::default(),
             counting: Default::default(),
             gaussian_into_discrete: false,
+            em: None,
         }),
         edges: Edges::default(),
         model: None,

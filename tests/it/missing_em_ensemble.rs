@@ -252,26 +252,25 @@ fn ensemble_missing_em_on_the_command_line() {
     // Part files do not carry missing cells: em is refused, naming the option (with
     // --spec it runs: tests/it/missing_em_spec.rs).
     let part = dir.path().join("x.part");
-    for extra in [vec!["--shard", "0/2", "--part-out", part.to_str().unwrap()]] {
-        let out = super::common::bnlab()
-            .args([
-                "ensemble",
-                "--data",
-                gaps.to_str().unwrap(),
-                "--missing",
-                "em",
-            ])
-            .args(&extra)
-            .output()
-            .unwrap();
-        assert!(!out.status.success(), "{extra:?}");
-        let e = String::from_utf8_lossy(&out.stderr);
-        assert!(
-            e.contains("--missing em is not supported"),
-            "{extra:?}: {e}"
-        );
-        assert!(e.contains(extra[0]), "{extra:?}: {e}");
-    }
+    let extra = ["--shard", "0/2", "--part-out", part.to_str().unwrap()];
+    let out = super::common::bnlab()
+        .args([
+            "ensemble",
+            "--data",
+            gaps.to_str().unwrap(),
+            "--missing",
+            "em",
+        ])
+        .args(extra)
+        .output()
+        .unwrap();
+    assert!(!out.status.success(), "{extra:?}");
+    let e = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        e.contains("--missing em is not supported"),
+        "{extra:?}: {e}"
+    );
+    assert!(e.contains("--shard"), "{extra:?}: {e}");
     // Without --missing em the gaps are an error.
     let out = super::common::bnlab()
         .args(["ensemble", "--data", gaps.to_str().unwrap(), "--algo", "hc"])

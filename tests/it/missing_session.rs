@@ -1,8 +1,7 @@
 //! Sessions with `missing: Em` (issue 32 §1): a small mixed session with empty cells
 //! computes with structural EM and EM, saves, and `replay --check` passes; its edge matrix
-//! is the library ensemble's with structural EM in every run (`ensemble --missing em`) on
-//! the same preparation and settings; without missing
-//! cells its results are the `missing: Error` session's.
+//! and DAG are `ensemble --spec --missing em`'s (and the library's) with the same settings;
+//! without missing cells its results are the `missing: Error` session's.
 
 use std::path::Path;
 
@@ -42,7 +41,7 @@ fn session_text(dir: &Path, missing: &str, split: bool) -> String {
     split: {split},
     truth: None,
     learning: Some((
-        algo: Hc((start: None, max_iter: None)),
+        algo: Hc((start: None, max_iter: None, escape: true)),
         score: Bic,
         bootstrap: Some(3),
         em: Some((rounds: 3, tol: 1e-7)),
@@ -171,6 +170,39 @@ fn an_em_session_computes_replays_and_learns_what_ensemble_missing_em_learns() {
     assert_eq!(m.share, r.edge_matrix.as_ref().unwrap().share);
     assert_eq!(r.runs, (3, 3));
     assert!(!r.dag.is_empty());
+    // ... and `ensemble --spec --missing em` with the same settings (hc escapes local
+    // optima by default on the command line: `escape: true` in the session) gives the same
+    // matrix and DAG.
+    let v = run_json(&[
+        "ensemble",
+        "--data",
+        dir.path().join("m.csv").to_str().unwrap(),
+        "--spec",
+        dir.path().join("spec.ron").to_str().unwrap(),
+        "--prep-seed",
+        "3",
+        "--seed",
+        "3",
+        "--algo",
+        "hc",
+        "--bootstrap",
+        "3",
+        "--missing",
+        "em",
+        "--em-rounds",
+        "3",
+        "--em-tol",
+        "1e-7",
+        "--threshold",
+        "0.5",
+    ]);
+    let share: Vec<Vec<f64>> = serde_json::from_value(v["matrix"].clone()).unwrap();
+    assert_eq!(share, m.share);
+    let mut cli: Vec<(String, String)> = serde_json::from_value(v["edges"].clone()).unwrap();
+    let mut dag = r.dag.clone();
+    cli.sort();
+    dag.sort();
+    assert_eq!(cli, dag);
     // The CLI reads and prepares the same incomplete data.
     let v = run_json(&[
         "fit",

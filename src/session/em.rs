@@ -248,3 +248,67 @@ pub fn baselines(
     }
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::infer::fit::Fitted;
+    use crate::network::bayesnet::{BayesNet, Cpt, Variable};
+
+    fn states(p: &str) -> Vec<String> {
+        vec![format!("{p}0"), format!("{p}1")]
+    }
+
+    /// A -> T with P(A) = (0.3, 0.7), P(T | a0) = (0.9, 0.1), P(T | a1) = (0.2, 0.8).
+    fn net() -> FittedNet {
+        let variables = vec![
+            Variable::new("A", states("a")),
+            Variable::new("T", states("t")),
+        ];
+        let cpts = vec![
+            Cpt {
+                parents: vec![],
+                values: vec![0.3, 0.7],
+            },
+            Cpt {
+                parents: vec![0],
+                values: vec![0.9, 0.1, 0.2, 0.8],
+            },
+        ];
+        FittedNet::Discrete(Fitted {
+            net: BayesNet::new("n", variables, cpts).unwrap(),
+            unseen: vec![0, 0],
+        })
+    }
+
+    #[test]
+    fn missing_test_cells_are_marginalised_and_rows_missing_the_target_left_out() {
+        // Rows (A, T): (a0, t0), (missing, t0), (a1, t1), (a0, missing).
+        let test = Dataset::new(
+            vec!["A".into(), "T".into()],
+            vec![states("a"), states("t")],
+            vec![vec![0, 0, 1, 0], vec![0, 0, 1, 0]],
+        )
+        .unwrap();
+        let missing = vec![
+            vec![false, true, false, false],
+            vec![false, false, false, true],
+        ];
+        let c = evaluate(&net(), &test, &missing, "T", None).unwrap();
+        // By hand: row 0 gets P(T | a0) = (0.9, 0.1), predicted t0; row 1 the prior
+        // P(T) = (0.3 · 0.9 + 0.7 · 0.2, ·) = (0.41, 0.59), predicted t1; row 2 (0.2, 0.8),
+        // predicted t1; row 3 is not evaluated.
+        assert_eq!(c.counts, vec![vec![1, 1], vec![0, 1]]);
+        let m = &c.mean_posterior;
+        assert!((m[0][0] - (0.9 + 0.41) / 2.0).abs() < 1e-12, "{m:?}");
+        assert!((m[1][1] - 0.8).abs() < 1e-12, "{m:?}");
+        // Without missing flags it is the complete-data evaluation.
+        let plain = evaluate(&net(), &test, &[], "T", None).unwrap();
+        assert_eq!(plain, net().evaluate(&test, "T", None).unwrap());
+        assert_eq!(plain.counts, vec![vec![3, 0], vec![0, 1]]);
+        // Every row missing the target: an error, not a panic.
+        let all = vec![vec![false; 4], vec![true; 4]];
+        let e = evaluate(&net(), &test, &all, "T", None).unwrap_err();
+        assert!(e.to_string().contains("every test row misses"), "{e}");
+    }
+}

@@ -275,9 +275,9 @@ impl NodeSpec {
         )
     }
 
-    /// Checks values that the syntax cannot (bins ≥ 1, PCA options, factors ≥ 0, ...).
+    /// Checks values that the syntax cannot (bins ≥ 1, PCA options, factors ≥ 0, ...). A
+    /// refused value is an [`Error::Param`] owned by `node 'NAME'`, naming the field.
     pub fn validate(&self) -> Result<()> {
-        let bad = |m: String| Err(Error::bad_param(format!("node '{}': {m}", self.name)));
         let owner = format!("node '{}'", self.name);
         let param = |p: &str, v: String, e: &str| Err(Error::param(owner.clone(), p, v, e));
         let NodeKind::Continuous {
@@ -292,19 +292,34 @@ impl NodeSpec {
         };
         let discretize = match (model, discretize) {
             (Model::Gaussian, None) if soft.is_none() => None,
-            (Model::Gaussian, _) => {
-                return bad(
-                    "a Gaussian node (model: Gaussian) takes no `discretize` and no `soft`".into(),
+            (Model::Gaussian, Some(_)) => {
+                return param(
+                    "discretize",
+                    "Some(..)".into(),
+                    "none: a Gaussian node (model: Gaussian) takes no `discretize` and no `soft`",
+                )
+            }
+            (Model::Gaussian, None) => {
+                return param(
+                    "soft",
+                    soft.map_or(String::new(), |f| f.to_string()),
+                    "none: a Gaussian node (model: Gaussian) takes no `discretize` and no `soft`",
                 )
             }
             (Model::Discretized, Some(d)) => Some(d),
-            (Model::Discretized, None) => {
-                return bad("a continuous node needs `discretize: ...` or `model: Gaussian`".into())
-            }
+            (Model::Discretized, None) => return param(
+                "discretize",
+                "None".into(),
+                "a discretizer (a continuous node needs `discretize: ...` or `model: Gaussian`)",
+            ),
         };
         if let Columns::List(l) = columns {
             if l.is_empty() {
-                return bad("List([]) names no columns".into());
+                return param(
+                    "columns",
+                    "List([])".into(),
+                    "a list naming at least one column",
+                );
             }
         }
         if let Some(Reduce::Pca {
@@ -314,10 +329,20 @@ impl NodeSpec {
         }) = reduce
         {
             match (variance, components) {
-                (Some(_), Some(_)) => {
-                    return bad("Pca takes either `variance` or `components`, not both".into())
+                (Some(v), Some(c)) => {
+                    return param(
+                        "Pca",
+                        format!("variance: {v}, components: {c}"),
+                        "either `variance` or `components`, not both",
+                    )
                 }
-                (None, None) => return bad("Pca needs `variance: f` or `components: k`".into()),
+                (None, None) => {
+                    return param(
+                        "Pca",
+                        "neither variance nor components".into(),
+                        "`variance: f` or `components: k`",
+                    )
+                }
                 (Some(v), None) if !(*v > 0.0 && *v <= 1.0) => {
                     return param("Pca variance", v.to_string(), "a share in (0, 1]")
                 }
@@ -329,7 +354,7 @@ impl NodeSpec {
             None => {}
             Some(Discretize::EqualWidth { bins } | Discretize::EqualFrequency { bins }) => {
                 if bins.is_empty() {
-                    return bad("bins is empty".into());
+                    return param("bins", "[]".into(), "a number of bins per dimension");
                 }
                 if bins.contains(&0) {
                     return param(
@@ -341,20 +366,19 @@ impl NodeSpec {
             }
             Some(Discretize::Manual { boundaries }) => {
                 if boundaries.is_empty() {
-                    return bad("boundaries is empty".into());
+                    return param(
+                        "boundaries",
+                        "[]".into(),
+                        "a list of boundaries per dimension",
+                    );
                 }
                 for (j, b) in boundaries.iter().enumerate() {
+                    let field = format!("boundaries of dimension {} (counting from 1)", j + 1);
                     if b.iter().any(|x| !x.is_finite()) {
-                        return bad(format!(
-                            "boundaries of dimension {} (counting from 1) must be finite",
-                            j + 1
-                        ));
+                        return param(&field, format!("{b:?}"), "finite numbers");
                     }
                     if b.windows(2).any(|w| w[0] >= w[1]) {
-                        return bad(format!(
-                            "boundaries of dimension {} (counting from 1) must be strictly increasing",
-                            j + 1
-                        ));
+                        return param(&field, format!("{b:?}"), "strictly increasing numbers");
                     }
                 }
             }
@@ -637,11 +661,20 @@ impl NodeSpec {
     }
 }
 
-/// Parses typed boundaries: values separated by ',' (or spaces), dimensions by ';'.
+/// What a typed list of boundaries takes (the prompt's and the errors' words).
+const BOUNDARIES_TYPED: &str =
+    "numbers: values by ',' (or spaces), dimensions by ';' (e.g. '0.5, 1.2' or '0.5; 1, 2')";
+
+/// Parses typed boundaries: values separated by ',' (or spaces), dimensions by ';'. A
+/// refused text is an [`Error::Param`] naming the dimension and the token
+/// (`boundaries of dimension 2 (counting from 1) 'x': expected a finite number`).
 pub fn parse_boundaries(text: &str) -> Result<Vec<Vec<f64>>> {
     if text.trim().is_empty() {
-        return Err(Error::bad_param(
-            "no boundaries typed (e.g. '0.5, 1.2' or '0.5; 1, 2' per dimension)",
+        return Err(Error::param(
+            "",
+            "boundaries",
+            format!("'{text}'"),
+            BOUNDARIES_TYPED,
         ));
     }
     text.split(';')
@@ -654,10 +687,12 @@ pub fn parse_boundaries(text: &str) -> Result<Vec<Vec<f64>>> {
                         .ok()
                         .filter(|v| v.is_finite())
                         .ok_or_else(|| {
-                            Error::bad_param(format!(
-                                "'{t}' is not a number (dimension {}, counting from 1)",
-                                j + 1
-                            ))
+                            Error::param(
+                                "",
+                                format!("boundaries of dimension {} (counting from 1)", j + 1),
+                                format!("'{t}'"),
+                                "a finite number",
+                            )
                         })
                 })
                 .collect()
@@ -665,29 +700,33 @@ pub fn parse_boundaries(text: &str) -> Result<Vec<Vec<f64>>> {
         .collect()
 }
 
+/// What a typed PCA variance takes.
+const PCA_VARIANCE_TYPED: &str = "a share in (0, 1] or a percentage in (1, 100]";
+
 /// Parses a typed PCA variance share: a fraction in (0, 1] or a percentage in (1, 100]
-/// (`90` and `90%` are 0.9).
+/// (`90` and `90%` are 0.9); anything else is an [`Error::Param`] on `PCA variance`.
 pub fn parse_pca_variance(text: &str) -> Result<f64> {
+    let refused = || Error::param("", "PCA variance", format!("'{text}'"), PCA_VARIANCE_TYPED);
     let t = text.trim_end_matches('%').trim();
-    let v: f64 = t
-        .parse()
-        .map_err(|_| Error::bad_param(format!("'{text}' is not a number: type e.g. 0.9 or 90%")))?;
+    let v: f64 = t.parse().map_err(|_| refused())?;
     let v = if v > 1.0 && v <= 100.0 { v / 100.0 } else { v };
     if !(v > 0.0 && v <= 1.0) {
-        return Err(Error::bad_param(format!(
-            "PCA variance must be in (0, 1] (or 1-100 %), got {text}"
-        )));
+        return Err(refused());
     }
     Ok(v)
 }
 
-/// Parses a typed number of PCA components (a whole number ≥ 1).
+/// Parses a typed number of PCA components (a whole number ≥ 1); anything else is an
+/// [`Error::Param`] on `PCA components`.
 pub fn parse_pca_components(text: &str) -> Result<usize> {
     match text.parse::<usize>() {
         Ok(c) if c >= 1 => Ok(c),
-        _ => Err(Error::bad_param(format!(
-            "PCA components must be a whole number >= 1, got '{text}'"
-        ))),
+        _ => Err(Error::param(
+            "",
+            "PCA components",
+            format!("'{text}'"),
+            "a whole number >= 1",
+        )),
     }
 }
 
@@ -1173,13 +1212,34 @@ mod tests {
             parse_boundaries("0.5, 1.2; -3 4").unwrap(),
             vec![vec![0.5, 1.2], vec![-3.0, 4.0]]
         );
-        let e = parse_boundaries("1; 2, x").unwrap_err().to_string();
-        assert_eq!(e, "'x' is not a number (dimension 2, counting from 1)");
-        assert!(parse_boundaries("  ").is_err());
-        assert!(parse_boundaries("inf").is_err(), "finite only");
+        // A refused text names the dimension and the token (issue 31 §5).
+        let field = |r: Result<Vec<Vec<f64>>>| match r {
+            Err(Error::Param(p)) => (p.param, p.value),
+            other => panic!("{other:?}"),
+        };
+        let dim2 = "boundaries of dimension 2 (counting from 1)".to_string();
+        assert_eq!(field(parse_boundaries("1; 2, x")), (dim2, "'x'".into()));
+        assert_eq!(
+            parse_boundaries("1; 2, x").unwrap_err().to_string(),
+            "boundaries of dimension 2 (counting from 1) 'x': expected a finite number"
+        );
+        assert_eq!(
+            field(parse_boundaries("  ")),
+            ("boundaries".into(), "'  '".into())
+        );
+        let dim1 = "boundaries of dimension 1 (counting from 1)".to_string();
+        assert_eq!(
+            field(parse_boundaries("inf")),
+            (dim1.clone(), "'inf'".into())
+        );
         let mut s = node(Discretize::EqualWidth { bins: vec![3] });
-        let e = s.set_boundaries(vec![vec![2.0, 1.0]]).unwrap_err();
-        assert!(e.to_string().contains("strictly increasing"), "{e}");
+        match s.set_boundaries(vec![vec![2.0, 1.0]]).unwrap_err() {
+            Error::Param(p) => {
+                assert_eq!((p.owner.as_str(), &p.param), ("node 'x'", &dim1));
+                assert_eq!(p.expected, "strictly increasing numbers");
+            }
+            e => panic!("{e:?}"),
+        }
         assert_eq!(discretizer(&s), &Discretize::EqualWidth { bins: vec![3] });
         s.set_boundaries(vec![vec![1.0, 2.0]]).unwrap();
         assert_eq!(
@@ -1193,10 +1253,22 @@ mod tests {
         assert_eq!(parse_pca_variance("90").unwrap(), 0.9);
         assert_eq!(parse_pca_variance("1").unwrap(), 1.0);
         for bad in ["0", "150", "-0.5", "x"] {
-            assert!(parse_pca_variance(bad).is_err(), "{bad}");
+            match parse_pca_variance(bad) {
+                Err(Error::Param(p)) => {
+                    assert_eq!(
+                        (p.param.as_str(), p.value),
+                        ("PCA variance", format!("'{bad}'"))
+                    )
+                }
+                other => panic!("{bad}: {other:?}"),
+            }
         }
         assert_eq!(parse_pca_components("3").unwrap(), 3);
-        assert!(parse_pca_components("0").is_err());
-        assert!(parse_pca_components("2.5").is_err());
+        for bad in ["0", "2.5", "-1"] {
+            match parse_pca_components(bad) {
+                Err(Error::Param(p)) => assert_eq!(p.param, "PCA components", "{bad}"),
+                other => panic!("{bad}: {other:?}"),
+            }
+        }
     }
 }

@@ -39,9 +39,9 @@ fn arc_ok(s: &Session, a: &str, b: &str) -> Result<()> {
     node_known(s, a)?;
     node_known(s, b)?;
     if a == b {
-        return Err(Error::bad_param(format!(
-            "an arc needs two different nodes, got {a} -> {a}"
-        )));
+        return Err(Error::SelfLoop {
+            node: a.to_string(),
+        });
     }
     Ok(())
 }
@@ -171,7 +171,12 @@ pub(crate) fn change_settings(s: &mut Session, cmd: &Command) -> Result<()> {
         Command::SetThreshold(t) => {
             if let Threshold::Value(v) = t {
                 if !(0.0..=1.0).contains(v) {
-                    return Err(Error::bad_param(format!("threshold {v} is outside [0, 1]")));
+                    return Err(Error::param(
+                        "edges",
+                        "threshold",
+                        v,
+                        "a share of runs in [0, 1] (outside [0, 1] gives the empty or the full DAG)",
+                    ));
                 }
             }
             s.edges.threshold = *t;
@@ -230,7 +235,12 @@ pub(crate) fn change_settings(s: &mut Session, cmd: &Command) -> Result<()> {
         Command::SetSeed(seed) => s.seed = *seed,
         Command::SetData { path, nodes } => {
             if path.trim().is_empty() {
-                return Err(Error::bad_param("the data path is empty"));
+                return Err(Error::param(
+                    "data",
+                    "path",
+                    format!("'{path}'"),
+                    "a file path (the data path is empty)",
+                ));
             }
             for (i, n) in nodes.iter().enumerate() {
                 n.validate()?;
@@ -469,6 +479,33 @@ mod tests {
         );
     }
 
+    /// Issue 31 §5: a refused value is a parameter error naming its field, a self-loop is
+    /// the graph's own error; the session is unchanged.
+    #[test]
+    fn refused_values_name_their_field_and_change_nothing() {
+        let mut s = session();
+        let before = s.clone();
+        for v in [1.5, -0.1, f64::NAN] {
+            match apply(&mut s, value(v), "t") {
+                Err(Error::Param(p)) => {
+                    assert_eq!((p.owner.as_str(), p.param.as_str()), ("edges", "threshold"))
+                }
+                other => panic!("{v}: {other:?}"),
+            }
+        }
+        match apply(&mut s, Command::ForceEdge("x".into(), "x".into()), "t") {
+            Err(Error::SelfLoop { node }) => assert_eq!(node, "x"),
+            other => panic!("{other:?}"),
+        }
+        assert_eq!(s, before);
+        match crate::session::model::Threshold::parse("abc") {
+            Err(Error::Param(p)) => {
+                assert_eq!((p.param.as_str(), p.value.as_str()), ("threshold", "'abc'"))
+            }
+            other => panic!("{other:?}"),
+        }
+    }
+
     #[test]
     fn consecutive_thresholds_merge_into_one_entry() {
         let mut s = session();
@@ -566,7 +603,10 @@ mod tests {
         };
         let e = apply(&mut s, bad(" ", vec![]), "t").unwrap_err();
         assert_eq!(e.kind(), crate::ErrorKind::BadParameter, "{e}");
-        assert!(e.to_string().contains("data path is empty"), "{e}");
+        assert!(
+            matches!(&e, Error::Param(p) if p.owner == "data" && p.param == "path"),
+            "{e}"
+        );
         let e = apply(&mut s, bad("d.csv", vec![z.clone(), z]), "t")
             .unwrap_err()
             .to_string();

@@ -564,7 +564,12 @@ impl Threshold {
             return Ok(Threshold::Auto);
         }
         let v: f64 = text.parse().map_err(|_| {
-            crate::Error::bad_param(format!("threshold '{text}' is not a number or 'auto'"))
+            crate::Error::param(
+                "edges",
+                "threshold",
+                format!("'{text}'"),
+                "a share of runs in [0, 1], or 'auto'",
+            )
         })?;
         if !(0.0..=1.0).contains(&v) {
             return Err(crate::Error::param(

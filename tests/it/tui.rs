@@ -229,12 +229,19 @@ fn threshold_steps_entry_and_auto() {
     update(&mut app, Action::EntryCommit);
     assert_eq!(app.session.edges.threshold, Threshold::Value(0.2));
     assert!(app.session.results.as_ref().unwrap().dag.len() >= strict);
-    // Bad entry: a message, nothing changes.
+    // Bad entry: a message naming the field, the entry kept open on it, nothing changes.
     update(&mut app, Action::StartEntry);
     update(&mut app, Action::EntryChar('.'));
     update(&mut app, Action::EntryCommit);
     assert_eq!(app.session.edges.threshold, Threshold::Value(0.2));
-    assert!(app.message.as_ref().unwrap().1.contains("not a number"));
+    assert!(app
+        .message
+        .as_ref()
+        .unwrap()
+        .1
+        .starts_with("threshold '.': expected"));
+    assert_eq!(app.edges.entry.as_deref(), Some("."));
+    update(&mut app, Action::Escape);
     // Escape cancels typing.
     update(&mut app, Action::StartEntry);
     update(&mut app, Action::Escape);
@@ -1036,7 +1043,7 @@ fn typed_boundaries_are_validated_and_applied() {
     type_prompt(&mut app, PromptKind::Boundaries, "1, x; 2");
     assert_eq!(
         message(&app),
-        "'x' is not a number (dimension 1, counting from 1)"
+        "boundaries of dimension 1 (counting from 1) 'x': expected a finite number"
     );
     assert_eq!(app.prompt.as_ref().unwrap().text, "1, x; 2");
     assert!(app.nodes.draft.is_none());
@@ -1048,12 +1055,18 @@ fn typed_boundaries_are_validated_and_applied() {
     );
     type_prompt(&mut app, PromptKind::Boundaries, "3, 2; 1");
     assert!(
-        message(&app).contains("dimension 1 (counting from 1) must be strictly increasing"),
+        message(&app).contains(
+            "boundaries of dimension 1 (counting from 1) [3.0, 2.0]: expected strictly increasing"
+        ),
         "{}",
         message(&app)
     );
     type_prompt(&mut app, PromptKind::Boundaries, "");
-    assert!(message(&app).contains("no boundaries typed"));
+    assert!(
+        message(&app).starts_with("boundaries '': expected numbers"),
+        "{}",
+        message(&app)
+    );
     // Valid: a draft, applied as one command, prepared again.
     type_prompt(&mut app, PromptKind::Boundaries, "2, 6; 4");
     assert!(app.prompt.is_none());

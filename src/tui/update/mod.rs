@@ -293,13 +293,16 @@ mod tests {
         )));
         // The library's own errors pass through with their variant: an unreadable SLURM
         // job directory is an I/O error naming its file; malformed boundaries are refused
-        // before the node is looked at.
+        // before the node is looked at, as a parameter error naming the token.
         let missing = dir.path().join("no-such-job");
         match slurm::slurm_import(&mut app, missing.to_str().unwrap()) {
             Err(Error::Io { path, .. }) => assert!(path.starts_with(&missing), "{path:?}"),
             other => panic!("{other:?}"),
         }
-        assert!(bad(nodes::set_boundaries(&mut app, "a, b")));
+        assert!(matches!(
+            nodes::set_boundaries(&mut app, "a, b"),
+            Err(Error::Param(p)) if p.value == "'a'"
+        ));
         // The session's own file is refused as an export target.
         crate::session::save(&app.session, &app.path).unwrap();
         let own = app.path.clone();

@@ -69,27 +69,36 @@ fn change_list(app: &mut App, f: impl FnOnce(&mut PairList)) {
     move_pair(app, 0);
 }
 
-/// Enter in the threshold entry: sets the typed threshold ("75" is 75 %); a number out of
-/// range keeps the entry open on the text and shows the refused field.
+/// Enter in the threshold entry: sets the typed threshold ("75" is 75 %); a text that is
+/// not a number, or a number out of range, keeps the entry open on the text and shows the
+/// refused field.
 fn commit_entry(app: &mut App) {
     let text = app.edges.entry.take().unwrap_or_default();
-    match text.parse::<f64>() {
+    let value = match text.parse::<f64>() {
         // "75" means 75 %.
-        Ok(v) if v > 1.0 && v <= 100.0 => set_threshold(app, Threshold::Value(v / 100.0)),
-        Ok(v) if (0.0..=1.0).contains(&v) => set_threshold(app, Threshold::Value(v)),
-        // Out of range: the entry stays open on the text and points at the field.
-        Ok(_) => {
+        Ok(v) if v > 1.0 && v <= 100.0 => Some(v / 100.0),
+        Ok(v) if (0.0..=1.0).contains(&v) => Some(v),
+        _ => None,
+    };
+    match value {
+        Some(v) => set_threshold(app, Threshold::Value(v)),
+        // The entry stays open on the text and points at the field.
+        None => {
+            let shown = if text.parse::<f64>().is_ok() {
+                text.clone()
+            } else {
+                format!("'{text}'")
+            };
             let e = crate::ParamError::new(
                 "",
                 "threshold",
-                &text,
-                "a share in [0, 1] or a percentage in (1, 100]",
+                shown,
+                "a share in [0, 1] or a percentage in (1, 100] (type 75 or 0.75)",
             );
             error(app, &e);
             app.edges.entry = Some(text);
             app.edges.refused = Some(e);
         }
-        Err(_) => error(app, format!("'{text}' is not a number (type 75 or 0.75)")),
     }
 }
 

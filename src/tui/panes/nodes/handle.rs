@@ -84,7 +84,8 @@ pub(crate) fn node_action(app: &mut App, a: &Action) {
 }
 
 /// Sets typed manual boundaries on the selected node's draft (one list, or one per known
-/// dimension).
+/// dimension). A refused text is a parameter error ([`crate::ParamError`]: the parser's,
+/// the node spec's check, or the count of lists), so that the prompt points at it.
 pub(crate) fn set_boundaries(app: &mut App, text: &str) -> crate::Result<()> {
     let boundaries = parse_boundaries(text)?;
     let Some(mut spec) = app.node_draft() else {
@@ -92,11 +93,19 @@ pub(crate) fn set_boundaries(app: &mut App, text: &str) -> crate::Result<()> {
     };
     if let Some(d) = known_dims(app, &spec) {
         if boundaries.len() != 1 && boundaries.len() != d {
-            return Err(Error::bad_param(format!(
-                "{} has {d} dimension{} after reduction: type 1 list (for all) or {d} separated by ';'",
-                spec.name,
-                if d == 1 { "" } else { "s" }
-            )));
+            return Err(Error::param(
+                "",
+                "boundaries",
+                format!(
+                    "'{text}' ({} lists)",
+                    boundaries.len()
+                ),
+                format!(
+                    "1 list (for all) or {d} separated by ';': {} has {d} dimension{} after reduction",
+                    spec.name,
+                    if d == 1 { "" } else { "s" }
+                ),
+            ));
         }
     }
     spec.set_boundaries(boundaries)?;
@@ -106,29 +115,13 @@ pub(crate) fn set_boundaries(app: &mut App, text: &str) -> crate::Result<()> {
     Ok(())
 }
 
-/// Sets a typed PCA variance share or number of components on the selected node's draft.
+/// Sets a typed PCA variance share or number of components on the selected node's draft; a
+/// refused value is the parser's parameter error, so that the prompt points at it.
 pub(crate) fn set_pca(app: &mut App, kind: PromptKind, text: &str) -> crate::Result<()> {
-    // A refused value is a parameter error, so that the prompt points at it.
     let (variance, components) = if kind == PromptKind::PcaVariance {
-        let v = parse_pca_variance(text).map_err(|_| {
-            Error::param(
-                "",
-                "PCA variance",
-                format!("'{text}'"),
-                "a share in (0, 1] or a percentage in (1, 100]",
-            )
-        })?;
-        (Some(v), None)
+        (Some(parse_pca_variance(text)?), None)
     } else {
-        let c = parse_pca_components(text).map_err(|_| {
-            Error::param(
-                "",
-                "PCA components",
-                format!("'{text}'"),
-                "a whole number >= 1",
-            )
-        })?;
-        (None, Some(c))
+        (None, Some(parse_pca_components(text)?))
     };
     try_edit_node(app, |s| s.set_pca(variance, components))?;
     info(app, "PCA set: Enter applies");

@@ -41,7 +41,7 @@ fn one_run(label: &str, net: &BayesNet, rows: usize) {
     let cons = Constraints::default();
     for starts in [3, 1] {
         let scorer = Scorer::new(&data, ScoreKind::Bic);
-        let mut ctx = LearnContext::new(&scorer, &cons);
+        let mut ctx = LearnContext::new(&scorer, &cons).unwrap();
         ctx.seed = 1;
         let algo = Algo::Boss(BossParams {
             starts,
@@ -110,7 +110,7 @@ fn lever_runs(lever: &str) {
         for on in order {
             set_lever(lever, on);
             let scorer = Scorer::new(&data, ScoreKind::Bic);
-            let mut ctx = LearnContext::new(&scorer, &cons);
+            let mut ctx = LearnContext::new(&scorer, &cons).unwrap();
             ctx.seed = 1;
             let (t, c) = (Instant::now(), cpu_seconds());
             let r = Algo::Boss(BossParams::default()).learn(&ctx).expect("boss");
@@ -164,7 +164,7 @@ fn bench(c: &mut Criterion) {
     g.bench_function("boss/alarm/20000", |b| {
         b.iter(|| {
             let scorer = Scorer::new(&data, ScoreKind::Bic);
-            let ctx = LearnContext::new(&scorer, &cons);
+            let ctx = LearnContext::new(&scorer, &cons).unwrap();
             Algo::Boss(BossParams::default()).learn(&ctx).expect("boss")
         })
     });

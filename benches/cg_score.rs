@@ -141,7 +141,7 @@ fn hc(c: &mut Criterion) {
         group.bench_function(label, |b| {
             b.iter(|| {
                 let scorer = Scorer::new(&data, ScoreKind::CgBic);
-                let ctx = LearnContext::new(&scorer, &cons);
+                let ctx = LearnContext::new(&scorer, &cons).unwrap();
                 Algo::Hc(Default::default()).learn(&ctx).unwrap().score
             })
         });

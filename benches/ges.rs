@@ -36,7 +36,7 @@ fn one_run(label: &str, net: &BayesNet, rows: usize) {
     let cons = Constraints::default();
     for faithful in [false, true] {
         let scorer = Scorer::new(&data, ScoreKind::Bic);
-        let ctx = LearnContext::new(&scorer, &cons);
+        let ctx = LearnContext::new(&scorer, &cons).unwrap();
         let p = GesParams {
             faithful,
             ..Default::default()
@@ -78,7 +78,7 @@ fn bench(c: &mut Criterion) {
     g.bench_function("ges/alarm/20000", |b| {
         b.iter(|| {
             let scorer = Scorer::new(&data, ScoreKind::Bic);
-            let ctx = LearnContext::new(&scorer, &cons);
+            let ctx = LearnContext::new(&scorer, &cons).unwrap();
             ges::learn(&ctx, &GesParams::default().check().expect("params")).expect("ges")
         })
     });

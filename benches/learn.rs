@@ -71,7 +71,7 @@ fn scale() {
     let scorer = Scorer::new(&data, ScoreKind::Bic);
     let truth = scorer.total(&net.dag);
     for seed in 0..=warm {
-        let mut ctx = LearnContext::new(&scorer, &cons);
+        let mut ctx = LearnContext::new(&scorer, &cons).unwrap();
         ctx.seed = seed;
         let before = scorer.stats();
         let cpu = cpu_seconds();
@@ -104,7 +104,7 @@ fn bench(c: &mut Criterion) {
     let cons = Constraints::default();
     {
         let scorer = Scorer::new(&data, ScoreKind::Bic);
-        let ctx = LearnContext::new(&scorer, &cons);
+        let ctx = LearnContext::new(&scorer, &cons).unwrap();
         let t = std::time::Instant::now();
         let r = learn_hc(&ctx, &HcParams::default().check().expect("params")).expect("hc");
         eprintln!(
@@ -119,7 +119,7 @@ fn bench(c: &mut Criterion) {
     }
     for name in ["mwst", "gs-mwst", "tabu"] {
         let scorer = Scorer::new(&data, ScoreKind::Bic);
-        let ctx = LearnContext::new(&scorer, &cons);
+        let ctx = LearnContext::new(&scorer, &cons).unwrap();
         let t = std::time::Instant::now();
         let r = bnlab::learn::Algo::from_name(name)
             .and_then(|a| a.learn(&ctx))
@@ -137,14 +137,14 @@ fn bench(c: &mut Criterion) {
     g.bench_function(format!("hc/{label}/20000"), |b| {
         b.iter(|| {
             let scorer = Scorer::new(&data, ScoreKind::Bic);
-            let ctx = LearnContext::new(&scorer, &cons);
+            let ctx = LearnContext::new(&scorer, &cons).unwrap();
             learn_hc(&ctx, &HcParams::default().check().expect("params")).expect("hc")
         })
     });
     g.bench_function(format!("gs-mwst/{label}/20000"), |b| {
         b.iter(|| {
             let scorer = Scorer::new(&data, ScoreKind::Bic);
-            let ctx = LearnContext::new(&scorer, &cons);
+            let ctx = LearnContext::new(&scorer, &cons).unwrap();
             gs_mwst::learn(
                 &ctx,
                 &gs_mwst::GsMwstParams::default().check().expect("params"),
@@ -155,7 +155,7 @@ fn bench(c: &mut Criterion) {
     g.bench_function(format!("tabu/{label}/20000"), |b| {
         b.iter(|| {
             let scorer = Scorer::new(&data, ScoreKind::Bic);
-            let ctx = LearnContext::new(&scorer, &cons);
+            let ctx = LearnContext::new(&scorer, &cons).unwrap();
             learn_tabu(&ctx, &TabuParams::default().check().expect("params")).expect("tabu")
         })
     });

@@ -239,7 +239,7 @@ fn hc_addition_bounds(rounds: usize) {
     for cold in [true, false] {
         if !cold {
             // Fill the shared cache with every family the runs score.
-            let mut ctx = LearnContext::new(&warm, &cons);
+            let mut ctx = LearnContext::new(&warm, &cons).unwrap();
             ctx.seed = 1;
             Algo::from_name("hc").expect("hc").learn(&ctx).expect("hc");
         }
@@ -257,7 +257,7 @@ fn hc_addition_bounds(rounds: usize) {
                     &warm
                 };
                 let before = scorer.stats().misses;
-                let mut ctx = LearnContext::new(scorer, &cons);
+                let mut ctx = LearnContext::new(scorer, &cons).unwrap();
                 ctx.seed = 1;
                 let (cpu, t) = (cpu_seconds(), Instant::now());
                 let r = Algo::from_name("hc").expect("hc").learn(&ctx).expect("hc");
@@ -315,7 +315,7 @@ fn ges_at_scale(rounds: usize) {
         for (k, on) in [false, true].into_iter().enumerate() {
             set_ges_lever(&lever, on);
             let scorer = Scorer::new(&data, ScoreKind::Bic);
-            let mut ctx = LearnContext::new(&scorer, &cons);
+            let mut ctx = LearnContext::new(&scorer, &cons).unwrap();
             ctx.seed = 1;
             let (cpu, t) = (cpu_seconds(), Instant::now());
             let r = Algo::from_name("ges")
@@ -412,7 +412,7 @@ fn second_round(data: &Dataset, rounds: usize) {
             set_lever(&lever, on);
             let scorer = Scorer::new(data, ScoreKind::Bic);
             let cons = Constraints::default();
-            let ctx = LearnContext::new(&scorer, &cons);
+            let ctx = LearnContext::new(&scorer, &cons).unwrap();
             let (cpu, t) = (cpu_seconds(), Instant::now());
             let r = Algo::from_name("ges")
                 .expect("ges")
@@ -670,7 +670,7 @@ fn kernels(data: &Dataset, cons: &Constraints, rounds: usize) {
         for (k, kernel) in [Kernel::Lookup, Kernel::HarleySeal].into_iter().enumerate() {
             set_kernel(kernel);
             let scorer = Scorer::new(data, ScoreKind::Bic);
-            let ctx = LearnContext::new(&scorer, cons);
+            let ctx = LearnContext::new(&scorer, cons).unwrap();
             let (cpu, t) = (cpu_seconds(), Instant::now());
             let r = Algo::Hc(HcParams::default()).learn(&ctx).expect("hc");
             let (wall, cpu) = (t.elapsed().as_secs_f64(), cpu_seconds() - cpu);
@@ -698,7 +698,7 @@ fn kernels(data: &Dataset, cons: &Constraints, rounds: usize) {
 fn selections(data: &Dataset, cons: &Constraints, seeds: u64) {
     let scorer = Scorer::new(data, ScoreKind::Bic);
     let run = |seed: u64| {
-        let mut ctx = LearnContext::new(&scorer, cons);
+        let mut ctx = LearnContext::new(&scorer, cons).unwrap();
         ctx.seed = seed;
         Algo::Hc(HcParams::default()).learn(&ctx).expect("hc")
     };

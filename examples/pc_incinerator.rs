@@ -33,7 +33,7 @@ const REPS: usize = 10;
 fn learn_pc(data: &Dataset, truth: &Dag, p: PcParams, seed: u64) -> Comparison {
     let scorer = Scorer::new(data, ScoreKind::Bic);
     let c = Constraints::default();
-    let mut ctx = LearnContext::new(&scorer, &c);
+    let mut ctx = LearnContext::new(&scorer, &c).unwrap();
     ctx.seed = seed;
     let r = Algo::Pc(p).learn(&ctx).expect("pc learns");
     compare(&r.dag, truth).expect("same nodes")

@@ -163,7 +163,7 @@ pub fn measure(case: &Case) -> Result<Row, String> {
     let data = sample(&net, case.rows, case.seed).map_err(|e| e.to_string())?;
     let cons = Constraints::default();
     let scorer = Scorer::new(&data, ScoreKind::Bic);
-    let mut ctx = LearnContext::new(&scorer, &cons);
+    let mut ctx = LearnContext::new(&scorer, &cons).unwrap();
     ctx.seed = case.seed;
     let before_kib = status_kib("VmRSS");
     let (t, c) = (Instant::now(), cpu_seconds());

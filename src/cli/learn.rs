@@ -329,7 +329,7 @@ pub fn run(a: &LearnArgs, json: bool) -> Result<()> {
         eprintln!("{note}");
     }
     let scorer = Scorer::new(&data, kind);
-    let mut ctx = LearnContext::new(&scorer, &constraints);
+    let mut ctx = LearnContext::new(&scorer, &constraints)?;
     ctx.seed = a.seed;
     let t = Instant::now();
     let r = algo.learn(&ctx)?;

@@ -26,7 +26,9 @@ use crate::ensemble::run_dag::RunDag;
 use crate::infer::fit::Prior;
 use crate::learn::order::Internal;
 use crate::learn::structural_em::{structural_em, StructuralEmOptions};
-use crate::learn::{Algo, Checked, Constraints, LearnContext, LearnResult, RunStart};
+use crate::learn::{
+    Algo, Checked, CheckedConstraints, Constraints, LearnContext, LearnResult, RunStart,
+};
 use crate::network::dag::Dag;
 use crate::network::sample::rng_from_seed;
 use crate::score::cache::CacheHandle;
@@ -165,19 +167,10 @@ pub struct EnsembleResult {
     pub seconds: f64,
 }
 
-/// Maps global-index constraints to a subset's local indices (arcs outside are dropped).
+/// Maps global-index constraints to a subset's local indices (arcs outside are dropped):
+/// [`Constraints::restricted`].
 pub fn local_constraints(c: &Constraints, subset: &[usize]) -> Constraints {
-    let pos = |v: usize| subset.iter().position(|&x| x == v);
-    let map = |arcs: &[(usize, usize)]| -> Vec<(usize, usize)> {
-        arcs.iter()
-            .filter_map(|&(a, b)| Some((pos(a)?, pos(b)?)))
-            .collect()
-    };
-    Constraints {
-        forbidden: map(&c.forbidden),
-        required: map(&c.required),
-        max_parents: c.max_parents,
-    }
+    c.restricted(subset)
 }
 
 /// Runs one run: the plan's checked learner moved onto the run's internal order, started
@@ -305,7 +298,8 @@ fn run_plan(
 ) -> Result<EnsembleResult> {
     let t0 = Instant::now();
     let names = data.names().to_vec();
-    spec.constraints.check(data.n(), &names)?;
+    // The one check of the constraints: every run's context holds them checked.
+    let constraints = spec.constraints.check(data.n(), &names)?;
     let plan = spec.plan(&names)?;
     let events = Events(events.map(Mutex::new));
     let wanted = wanted_runs(&plan, only)?;
@@ -339,7 +333,7 @@ fn run_plan(
         locals: plan
             .subsets
             .iter()
-            .map(|s| local_constraints(&spec.constraints, s))
+            .map(|s| constraints.restricted(s))
             .collect(),
         per_run_stats: Mutex::new(CacheStats::default()),
         lazy,
@@ -564,7 +558,7 @@ struct Engine<'e, 'd> {
     keys: &'e [(usize, Option<usize>)],
     scorers: Vec<Scorer<'d>>,
     weights: Vec<OnceLock<Vec<f64>>>,
-    locals: Vec<Constraints>,
+    locals: Vec<CheckedConstraints>,
     /// Statistics of the per-run caches (mode [`CacheMode::PerRun`]), summed as runs end.
     per_run_stats: Mutex<CacheStats>,
     /// The variants built by their runs ([`lazy_variants`]).
@@ -747,10 +741,9 @@ impl Engine<'_, '_> {
         };
         let int = Internal::new(data, run.seed);
         let inner = int.scorer(scorer);
-        let constraints = int.constraints(&self.locals[run.subset]);
         let ctx = LearnContext {
             scorer: &inner,
-            constraints: &constraints,
+            constraints: int.checked_constraints(&self.locals[run.subset]),
             seed: run.seed,
             progress: Some(&progress),
             cancel: self.cancel,

@@ -677,7 +677,7 @@ pub fn gaussian_networks(
                     c.forbid_gaussian_into_discrete(&strain);
                 }
                 let scorer = Scorer::new(&strain, ScoreKind::CgBic);
-                let mut ctx = LearnContext::new(&scorer, &c);
+                let mut ctx = LearnContext::new(&scorer, &c)?;
                 ctx.seed = o.seed;
                 dag_by_name(&a.learn(&ctx)?.dag, strain.names(), names)?
             }

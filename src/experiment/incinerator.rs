@@ -294,7 +294,7 @@ pub fn learn_case(data: &Dataset, case: &Case, seed: u64) -> Result<Dag> {
     let c = Constraints::default();
     let run = |algo: Algo, cache: bool| -> Result<Dag> {
         let scorer = Scorer::with_cache(data, ScoreKind::Bic, cache);
-        let mut ctx = LearnContext::new(&scorer, &c);
+        let mut ctx = LearnContext::new(&scorer, &c)?;
         ctx.seed = seed;
         Ok(algo.learn(&ctx)?.dag)
     };
@@ -400,7 +400,7 @@ pub fn all_roots_runs(data: &Dataset, seed: u64) -> Result<Vec<(Dag, f64)>> {
         .into_iter()
         .enumerate()
         .map(|(k, root)| {
-            let mut ctx = LearnContext::new(&scorer, &c);
+            let mut ctx = LearnContext::new(&scorer, &c)?;
             ctx.seed = crate::ensemble::plan::run_seed(seed, k);
             let r = Algo::GsMwst(GsMwstParams {
                 root: Some(root),
@@ -1159,7 +1159,7 @@ pub fn learn_cg(data: &Dataset, case: &Case, clg: bool, seed: u64) -> Result<Dag
         c.forbid_gaussian_into_discrete(data);
     }
     let scorer = Scorer::new(data, ScoreKind::CgBic);
-    let mut ctx = LearnContext::new(&scorer, &c);
+    let mut ctx = LearnContext::new(&scorer, &c)?;
     ctx.seed = seed;
     let algo = match case {
         Case::Boss => Algo::Boss(Default::default()),

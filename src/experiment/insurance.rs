@@ -213,7 +213,7 @@ fn learners_table(c: &Ctx) -> Result<(Table, Vec<LearnerRow>)> {
     for (name, algo) in learners()? {
         let scorer = Scorer::new(data, ScoreKind::Bic);
         let cons = Constraints::default();
-        let mut ctx = LearnContext::new(&scorer, &cons);
+        let mut ctx = LearnContext::new(&scorer, &cons)?;
         ctx.seed = o.seed;
         let t0 = Instant::now();
         match algo.learn(&ctx) {

@@ -165,7 +165,7 @@ pub fn matrix_by_name(m: &EdgeMatrix, to: &[String]) -> Result<EdgeMatrix> {
 pub fn learn_cold(data: &Dataset, algo: &Algo, seed: u64) -> Result<(Dag, f64, f64)> {
     let scorer = Scorer::new(data, ScoreKind::Bic);
     let c = Constraints::default();
-    let mut ctx = LearnContext::new(&scorer, &c);
+    let mut ctx = LearnContext::new(&scorer, &c)?;
     ctx.seed = seed;
     let t0 = Instant::now();
     let r = algo.learn(&ctx)?;

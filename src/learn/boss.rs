@@ -743,7 +743,7 @@ impl Search<'_, '_> {
                 let undirected = if self.ctx.cancelled() {
                     Vec::new()
                 } else {
-                    ges::constrained_extension(&cpdag(&dag), self.ctx.constraints)
+                    ges::constrained_extension(&cpdag(&dag), &self.ctx.constraints)
                         .map(|(_, p)| p.undirected_edges())
                         .unwrap_or_default()
                 };
@@ -770,8 +770,7 @@ fn total(cur: &[i128]) -> f64 {
 /// Runs BOSS.
 pub fn learn(ctx: &LearnContext, p: &Checked<BossParams>) -> Result<LearnResult> {
     let n = ctx.n();
-    let cons = ctx.constraints;
-    cons.check(n, ctx.scorer.data().names())?;
+    let cons = &ctx.constraints;
     let mut req_parents = vec![Vec::new(); n];
     let mut req_children = vec![Vec::new(); n];
     for &(a, b) in &cons.required {
@@ -890,7 +889,7 @@ mod tests {
             ctx,
             p,
             trees: (0..n)
-                .map(|v| Mutex::new(Tree::new(ctx.scorer, ctx.constraints, v)))
+                .map(|v| Mutex::new(Tree::new(ctx.scorer, &ctx.constraints, v)))
                 .collect(),
             req_parents,
             req_children,
@@ -1022,7 +1021,7 @@ mod tests {
         ] {
             let d = net_data(name, rows, 5);
             let sc = Scorer::new(&d, ScoreKind::Bic);
-            let ctx = LearnContext::new(&sc, &cons);
+            let ctx = LearnContext::new(&sc, &cons).unwrap();
             let p = BossParams::default();
             let mut s = search(&ctx, &p);
             let n = d.n();
@@ -1078,7 +1077,7 @@ mod tests {
                 let d = net_data(name, rows, seed);
                 let sc = Scorer::new(&d, ScoreKind::Bic);
                 let cons = Constraints::default();
-                let mut ctx = LearnContext::new(&sc, &cons);
+                let mut ctx = LearnContext::new(&sc, &cons).unwrap();
                 ctx.seed = seed;
                 let exact = Algo::from_name("exact").unwrap().learn(&ctx).unwrap();
                 let boss = Algo::Boss(BossParams::default()).learn(&ctx).unwrap();
@@ -1100,7 +1099,7 @@ mod tests {
         let d = net_data("child", 2000, 4);
         let sc = Scorer::new(&d, ScoreKind::Bic);
         let cons = Constraints::default();
-        let mut ctx = LearnContext::new(&sc, &cons);
+        let mut ctx = LearnContext::new(&sc, &cons).unwrap();
         ctx.seed = 7;
         let run = |p: BossParams, threads: usize| {
             let pool = rayon::ThreadPoolBuilder::new()
@@ -1157,7 +1156,7 @@ mod tests {
                 crate::score::bitsets::set_block_skip(on);
                 crate::score::cache::set_row_batch(on);
                 let sc = Scorer::new(&d, ScoreKind::Bic);
-                let mut ctx = LearnContext::new(&sc, &cons);
+                let mut ctx = LearnContext::new(&sc, &cons).unwrap();
                 ctx.seed = 3;
                 let pool = rayon::ThreadPoolBuilder::new()
                     .num_threads(threads)
@@ -1187,7 +1186,7 @@ mod tests {
         let sc = Scorer::new(&d, ScoreKind::Bic);
         let cons = Constraints::default();
         let stop = AtomicBool::new(true);
-        let mut ctx = LearnContext::new(&sc, &cons);
+        let mut ctx = LearnContext::new(&sc, &cons).unwrap();
         ctx.cancel = Some(&stop);
         let r = learn(
             &ctx,

@@ -235,7 +235,7 @@ impl NodeFamilies {
 pub fn learn(ctx: &LearnContext, p: &Checked<ExactParams>) -> Result<LearnResult> {
     let n = ctx.n();
     let names = ctx.scorer.data().names();
-    let required_dag = ctx.constraints.check(n, names)?;
+    let required_dag = ctx.constraints.required_dag();
     let k = match (p.max_parents, ctx.constraints.max_parents) {
         (Some(a), Some(b)) => Some(a.min(b)),
         (a, b) => a.or(b),
@@ -524,7 +524,7 @@ mod tests {
         let data = Dataset::new(vec!["X".into(), "Y".into()], states, vec![x, y]).unwrap();
         let scorer = Scorer::new(&data, ScoreKind::Bic);
         let cons = Constraints::default();
-        let ctx = LearnContext::new(&scorer, &cons);
+        let ctx = LearnContext::new(&scorer, &cons).unwrap();
         let res = learn(&ctx, &ExactParams::default().check().unwrap()).unwrap();
         let best = [
             Dag::new(2),
@@ -538,7 +538,7 @@ mod tests {
         assert!((res.score - best).abs() < 1e-12);
         let one = data.select_nodes(&[1]);
         let scorer = Scorer::new(&one, ScoreKind::Bic);
-        let ctx = LearnContext::new(&scorer, &cons);
+        let ctx = LearnContext::new(&scorer, &cons).unwrap();
         let res = learn(&ctx, &ExactParams::default().check().unwrap()).unwrap();
         assert_eq!(res.dag, Dag::new(1));
         assert_eq!(res.order, Some(vec![0]));

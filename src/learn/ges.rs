@@ -678,7 +678,7 @@ impl Search<'_, '_> {
             Phase::Forward => self.tails[y]
                 .iter()
                 .flat_map(|&x| {
-                    insert_ops(&self.g, self.ctx.scorer, self.ctx.constraints, y, x, None)
+                    insert_ops(&self.g, self.ctx.scorer, &self.ctx.constraints, y, x, None)
                 })
                 .collect(),
             Phase::Backward => self
@@ -686,7 +686,7 @@ impl Search<'_, '_> {
                 .parents(y)
                 .iter()
                 .chain(self.g.neighbors(y))
-                .flat_map(|&x| delete_ops(&self.g, self.ctx.scorer, self.ctx.constraints, y, x))
+                .flat_map(|&x| delete_ops(&self.g, self.ctx.scorer, &self.ctx.constraints, y, x))
                 .collect(),
         };
         v.sort_by(op_order);
@@ -696,7 +696,7 @@ impl Search<'_, '_> {
     /// Operator lists of the given heads, computed in parallel (pair by pair).
     fn compute(&self, phase: Phase, heads: &[usize]) -> Vec<Vec<Op>> {
         let sc = self.ctx.scorer;
-        let cons = self.ctx.constraints;
+        let cons = &self.ctx.constraints;
         let g = &self.g;
         if phase == Phase::Forward && GROUPED_INSERTS.load(AtomicOrdering::Relaxed) {
             // A block of heads at a time: the listed operators of all heads at once (a
@@ -750,7 +750,7 @@ impl Search<'_, '_> {
 
     /// Whether the class `c` still has a DAG honouring the constraints.
     fn admissible(&self, c: &Pdag) -> bool {
-        !self.constrained || constrained_extension(c, self.ctx.constraints).is_some()
+        !self.constrained || constrained_extension(c, &self.ctx.constraints).is_some()
     }
 
     /// Moves to the class `next`, whose score is the current one plus `delta`.
@@ -791,7 +791,8 @@ impl Search<'_, '_> {
                         .map(move |x| (x, y))
                 })
                 .collect();
-            let (sc, cons, constrained) = (self.ctx.scorer, self.ctx.constraints, self.constrained);
+            let (sc, cons, constrained) =
+                (self.ctx.scorer, &self.ctx.constraints, self.constrained);
             let found: Vec<Option<Turn>> = pairs
                 .par_iter()
                 .map(|&(x, y)| best_turn(g, sc, cons, constrained, x, y, eps))
@@ -977,8 +978,8 @@ pub fn learn(ctx: &LearnContext, p: &Checked<GesParams>) -> Result<LearnResult> 
 
 fn run(ctx: &LearnContext, p: &GesParams, verify: bool) -> Result<LearnResult> {
     let n = ctx.n();
-    let cons = ctx.constraints;
-    let required = cons.check(n, ctx.scorer.data().names())?;
+    let cons = &ctx.constraints;
+    let required = cons.required_dag().clone();
     let tails: Vec<Vec<usize>> = if p.faithful {
         let sc = ctx.scorer;
         let gain: Vec<Vec<bool>> = (0..n)
@@ -1042,7 +1043,7 @@ fn run(ctx: &LearnContext, p: &GesParams, verify: bool) -> Result<LearnResult> {
 /// ([`constrained_extension`]), scored, with the class's undirected edges that the
 /// constraints did not orient, and `steps` as the iterations.
 pub fn class_result(ctx: &LearnContext, g: &Pdag, steps: usize) -> LearnResult {
-    let (dag, pdag) = constrained_extension(g, ctx.constraints).unwrap_or_else(|| {
+    let (dag, pdag) = constrained_extension(g, &ctx.constraints).unwrap_or_else(|| {
         // Only reachable if the class breaks a constraint, which the searches rule out
         // (GES starts from the required arcs and checks every step; BOSS checks its start).
         let d = extend(g).unwrap_or_else(|_| extend_relaxed(g));
@@ -1103,7 +1104,7 @@ pub fn best_insert(sc: &Scorer, cons: &Constraints, g: &Pdag, x: usize, y: usize
 /// `start` has no DAG honouring the constraints (nothing is searched then). Cancellation is
 /// checked between deletions; progress is not reported (the caller reports its own).
 pub fn backward_from(ctx: &LearnContext, start: &Dag) -> Option<(Pdag, usize)> {
-    let cons = ctx.constraints;
+    let cons = &ctx.constraints;
     let constrained =
         !cons.forbidden.is_empty() || !cons.required.is_empty() || cons.max_parents.is_some();
     let g = cpdag(start);
@@ -1111,8 +1112,11 @@ pub fn backward_from(ctx: &LearnContext, start: &Dag) -> Option<(Pdag, usize)> {
         return None;
     }
     let quiet = LearnContext {
+        scorer: ctx.scorer,
+        constraints: ctx.constraints.clone(),
+        seed: ctx.seed,
         progress: None,
-        ..*ctx
+        cancel: ctx.cancel,
     };
     let p = GesParams::default();
     let mut s = Search {
@@ -1450,7 +1454,7 @@ mod tests {
             for kind in [ScoreKind::Bic, ScoreKind::BDeu { ess: 1.0 }] {
                 let sc = Scorer::new(&d, kind);
                 let cons = Constraints::default();
-                let ctx = LearnContext::new(&sc, &cons);
+                let ctx = LearnContext::new(&sc, &cons).unwrap();
                 let p = GesParams {
                     iterate: true,
                     turning: seed % 2 == 0,

@@ -63,10 +63,9 @@ impl GsMwstParams {
 
 /// Runs GS+MWST; the result carries the MWST's breadth-first order in `order`.
 pub fn learn(ctx: &LearnContext, p: &Checked<GsMwstParams>) -> Result<LearnResult> {
-    ctx.constraints.check(ctx.n(), ctx.scorer.data().names())?;
     let root = check_root(ctx.scorer, p.root)?;
-    let edges = mwst_edges(ctx.scorer, ctx.constraints, MwstWeights::MutualInformation);
-    let (tree, order) = start_structure(ctx.scorer, ctx.constraints, &edges, root, p.forest);
+    let edges = mwst_edges(ctx.scorer, &ctx.constraints, MwstWeights::MutualInformation);
+    let (tree, order) = start_structure(ctx.scorer, &ctx.constraints, &edges, root, p.forest);
     learn_from_tree(ctx, p, &tree, order)
 }
 
@@ -233,15 +232,15 @@ impl Learner for GsMwstLearner {
         let ctx = run.ctx;
         let p = Checked::assume_checked(p.clone()).adjusted(|p| p.root = run.root.or(p.root));
         let edges =
-            crate::learn::mwst::edges_from_weights(ctx.n(), &mi_weights(run), ctx.constraints);
+            crate::learn::mwst::edges_from_weights(ctx.n(), &mi_weights(run), &ctx.constraints);
         let root = check_root(ctx.scorer, p.root)?;
-        let (tree, order) = start_structure(ctx.scorer, ctx.constraints, &edges, root, p.forest);
+        let (tree, order) = start_structure(ctx.scorer, &ctx.constraints, &edges, root, p.forest);
         if run.restart == 0 {
             return learn_from_tree(ctx, &p, &tree, order);
         }
         let mut rng = run.rng();
         let start =
-            crate::learn::hill_climb::perturb(&tree, ctx.constraints, run.moves(), &mut rng);
+            crate::learn::hill_climb::perturb(&tree, &ctx.constraints, run.moves(), &mut rng);
         // GS+MWST climbs plainly (its run 0 too, `learn_from_tree`).
         let hc = crate::learn::hill_climb::HcParams {
             start: Some(start),

@@ -1533,7 +1533,7 @@ struct Saved {
 /// Checks a start DAG against the constraints and adds the required arcs.
 fn prepare_start(ctx: &LearnContext, start: Option<&Dag>) -> Result<Dag> {
     let names = ctx.scorer.data().names();
-    let required = ctx.constraints.check(ctx.n(), names)?;
+    let required = ctx.constraints.required_dag().clone();
     let Some(s) = start else {
         return Ok(required);
     };
@@ -1585,7 +1585,13 @@ pub fn hill_climb_from(
 ) -> Result<LearnResult> {
     let start = prepare_start(ctx, start)?;
     let direct = direct_additions(ctx.scorer);
-    let mut e = Engine::new(ctx.scorer, ctx.constraints, start, zobrist(ctx.n()), direct);
+    let mut e = Engine::new(
+        ctx.scorer,
+        &ctx.constraints,
+        start,
+        zobrist(ctx.n()),
+        direct,
+    );
     let mut tr = Tracker {
         iterations: 0,
         best: f64::NEG_INFINITY,
@@ -1611,10 +1617,10 @@ pub fn search_with_restarts(
         best: f64::NEG_INFINITY,
     };
     let run = |dag: Dag, tr: &mut Tracker| -> (Dag, f64) {
-        let mut e = Engine::new(ctx.scorer, ctx.constraints, dag, keys.clone(), direct);
+        let mut e = Engine::new(ctx.scorer, &ctx.constraints, dag, keys.clone(), direct);
         if let Some(p) = tabu {
             let (best, _) = e.tabu(ctx, tr, p);
-            e = Engine::new(ctx.scorer, ctx.constraints, best, keys.clone(), direct);
+            e = Engine::new(ctx.scorer, &ctx.constraints, best, keys.clone(), direct);
         }
         e.climb(ctx, tr, None, false);
         let s = e.total();
@@ -1631,7 +1637,7 @@ pub fn search_with_restarts(
         } else {
             perturb_moves
         };
-        let d = perturb_arcs(&best.0, ctx.constraints, moves, &mut rng);
+        let d = perturb_arcs(&best.0, &ctx.constraints, moves, &mut rng);
         let cand = run(d, &mut tr);
         if cand.1 > best.1 + improvement_epsilon(best.1) {
             best = cand;
@@ -1727,7 +1733,7 @@ impl Learner for HcLearner {
             return algo.learn_as_given(run.ctx);
         }
         let base = p.start.clone().unwrap_or_else(|| Dag::new(run.ctx.n()));
-        let start = perturb(&base, run.ctx.constraints, run.moves() * 2, &mut run.rng());
+        let start = perturb(&base, &run.ctx.constraints, run.moves() * 2, &mut run.rng());
         algo.adjusted(|a| {
             if let Algo::Hc(p) = a {
                 p.start = Some(start);
@@ -1791,7 +1797,7 @@ mod tests {
         let d = crate::score::cache::tests::chain_data(500, 24);
         let cons = crate::learn::Constraints::default();
         let learn = |sc: &Scorer| {
-            let ctx = LearnContext::new(sc, &cons);
+            let ctx = LearnContext::new(sc, &cons).unwrap();
             crate::learn::Algo::from_name("tabu")
                 .unwrap()
                 .learn(&ctx)
@@ -2090,7 +2096,7 @@ mod tests {
                 }
             }
             // Whole searches with the switch (the other tests see only a speed change).
-            let ctx = LearnContext::new(&scorer, &cons);
+            let ctx = LearnContext::new(&scorer, &cons).unwrap();
             let run = |threads: usize, on: bool| {
                 set_move_pruning(on);
                 let pool = rayon::ThreadPoolBuilder::new()
@@ -2148,7 +2154,7 @@ mod tests {
             let data = crate::network::sample::sample(&net, rows, seed).unwrap();
             for direct in [false, true] {
                 let scorer = Scorer::with_cache(&data, ScoreKind::Bic, !direct);
-                let ctx = LearnContext::new(&scorer, &cons);
+                let ctx = LearnContext::new(&scorer, &cons).unwrap();
                 let mut tr = Tracker {
                     iterations: 0,
                     best: f64::NEG_INFINITY,

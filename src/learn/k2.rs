@@ -155,16 +155,16 @@ pub fn respect_required(order: &[usize], required: &Dag) -> Vec<usize> {
 /// keep no parents.
 pub fn learn(ctx: &LearnContext, p: &Checked<K2Params>) -> Result<LearnResult> {
     let names = ctx.scorer.data().names();
-    let required = ctx.constraints.check(ctx.n(), names)?;
+    let required = ctx.constraints.required_dag();
     let order = match &p.order {
         Some(o) => {
-            check_order(o, ctx.constraints, names)?;
+            check_order(o, &ctx.constraints, names)?;
             o.clone()
         }
         None => {
             let root = check_root(ctx.scorer, p.root)?;
-            let (_, o) = mwst_tree(ctx.scorer, ctx.constraints, root);
-            respect_required(&o, &required)
+            let (_, o) = mwst_tree(ctx.scorer, &ctx.constraints, root);
+            respect_required(&o, required)
         }
     };
     let mut dag = Dag::new(ctx.n());
@@ -173,7 +173,7 @@ pub fn learn(ctx: &LearnContext, p: &Checked<K2Params>) -> Result<LearnResult> {
         if ctx.cancelled() {
             break;
         }
-        let (ps, _) = k2_parents(ctx.scorer, ctx.constraints, v, &order[..i]);
+        let (ps, _) = k2_parents(ctx.scorer, &ctx.constraints, v, &order[..i]);
         dag.try_set_parents(v, &ps).map_err(|e| e.named(names))?;
         placed += 1;
         ctx.report(placed, ctx.scorer.total(&dag));

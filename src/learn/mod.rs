@@ -15,6 +15,7 @@ use crate::{Error, Result};
 
 pub mod boss;
 pub mod checked;
+pub mod constraints;
 pub mod exact;
 pub mod ges;
 pub mod gs_mwst;
@@ -31,6 +32,7 @@ pub mod structural_em;
 pub mod tan;
 
 pub use checked::Checked;
+pub use constraints::{CheckedConstraints, Constraints};
 pub use learner::{Learner, OptValue, Params, RunStart};
 pub use options::Opt;
 
@@ -135,109 +137,6 @@ pub fn learner_names() -> Vec<&'static str> {
     LEARNERS.iter().map(|l| l.name()).collect()
 }
 
-/// Structural constraints every learner honours where its algorithm allows.
-#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
-pub struct Constraints {
-    /// Arcs that must not appear.
-    pub forbidden: Vec<(usize, usize)>,
-    /// Arcs that must appear.
-    pub required: Vec<(usize, usize)>,
-    /// Upper bound on the number of parents of any node.
-    pub max_parents: Option<usize>,
-}
-
-impl Constraints {
-    /// Whether `a -> b` is forbidden.
-    pub fn is_forbidden(&self, a: usize, b: usize) -> bool {
-        self.forbidden.contains(&(a, b))
-    }
-
-    /// Whether `a -> b` is required.
-    pub fn is_required(&self, a: usize, b: usize) -> bool {
-        self.required.contains(&(a, b))
-    }
-
-    /// Forbids every arc from a Gaussian node into a discrete one of `data` (the conditional
-    /// linear Gaussian restriction of Lauritzen 1992, bnlearn and pyAgrum: discrete nodes have
-    /// discrete parents only). Without it the conditional Gaussian score (Andrews et al. 2018)
-    /// may give discrete nodes Gaussian parents; it is misspecified wherever a continuous
-    /// node is a mixture given the discrete node (README, "Mixed data"). Arcs already
-    /// forbidden are not repeated; the list stays sorted by (from, to).
-    pub fn forbid_gaussian_into_discrete(&mut self, data: &crate::data::dataset::Dataset) {
-        for g in data.gaussian_nodes() {
-            for d in (0..data.n()).filter(|&d| !data.is_gaussian(d)) {
-                if !self.is_forbidden(g, d) {
-                    self.forbidden.push((g, d));
-                }
-            }
-        }
-        self.forbidden.sort_unstable();
-    }
-
-    /// Whether a node may have `k` parents.
-    pub fn parents_ok(&self, k: usize) -> bool {
-        self.max_parents.is_none_or(|m| k <= m)
-    }
-
-    /// Checks the constraints are consistent on `n` nodes: indices in range, no arc both
-    /// required and forbidden, required arcs acyclic and within max parents. Returns the
-    /// DAG of required arcs.
-    pub fn check(&self, n: usize, names: &[String]) -> Result<Dag> {
-        let name = |v: usize| match names.get(v) {
-            Some(s) if v < n => format!("'{s}'"),
-            _ => format!("node {v} (of {n})"),
-        };
-        for (kind, list) in [("forbidden", &self.forbidden), ("required", &self.required)] {
-            for &(a, b) in list {
-                if a == b && a < n {
-                    return Err(Error::inconsistent(format!(
-                        "the {kind} arc {} -> {} is a self-loop: a constraint joins two different nodes",
-                        name(a),
-                        name(b)
-                    )));
-                }
-                if a >= n || b >= n {
-                    return Err(Error::inconsistent(format!(
-                        "the {kind} arc {} -> {} names a node the data do not have ({n} nodes)",
-                        name(a),
-                        name(b)
-                    )));
-                }
-            }
-        }
-        for &(a, b) in &self.required {
-            if self.is_forbidden(a, b) {
-                return Err(Error::inconsistent(format!(
-                    "arc {} -> {} is both required and forbidden",
-                    names[a], names[b]
-                )));
-            }
-        }
-        let mut d = Dag::new(n);
-        for &(a, b) in &self.required {
-            d.try_add_edge(a, b).map_err(|e| e.named(names))?;
-        }
-        for v in 0..n {
-            if !self.parents_ok(d.parents(v).len()) {
-                return Err(Error::inconsistent(format!(
-                    "node {} has {} required parents, more than max-parents {}",
-                    names[v],
-                    d.parents(v).len(),
-                    self.max_parents.unwrap_or(0)
-                )));
-            }
-        }
-        Ok(d)
-    }
-
-    /// Whether a DAG satisfies all constraints.
-    pub fn satisfied_by(&self, dag: &Dag) -> bool {
-        self.forbidden.iter().all(|&(a, b)| !dag.has_edge(a, b))
-            && self.required.iter().all(|&(a, b)| dag.has_edge(a, b))
-            && (0..dag.n()).all(|v| self.parents_ok(dag.parents(v).len()))
-    }
-}
-
 /// A progress report from inside a run.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Progress {
@@ -247,12 +146,15 @@ pub struct Progress {
     pub score: f64,
 }
 
-/// Everything a learner needs besides its own parameters.
+/// Everything a learner needs besides its own parameters. Its scorer and constraints are
+/// set once, by [`LearnContext::new`], which checks the constraints against the scorer's
+/// nodes ([`Constraints::check`]): a context holds only [`CheckedConstraints`] of its own
+/// data, so no learner runs unchecked constraints and none checks them again.
 pub struct LearnContext<'a> {
     /// Local scores of the data.
-    pub scorer: &'a Scorer<'a>,
-    /// Constraints to honour.
-    pub constraints: &'a Constraints,
+    pub(crate) scorer: &'a Scorer<'a>,
+    /// Constraints to honour, checked for the scorer's nodes.
+    pub(crate) constraints: CheckedConstraints,
     /// Seed of this run.
     pub seed: u64,
     /// Progress callback (may be called often; keep it cheap).
@@ -262,8 +164,17 @@ pub struct LearnContext<'a> {
 }
 
 impl<'a> LearnContext<'a> {
-    /// A context with no constraints, seed 0, no progress and no cancel.
-    pub fn new(scorer: &'a Scorer<'a>, constraints: &'a Constraints) -> Self {
+    /// A context for `scorer` with `constraints`, checked once here against the scorer's
+    /// nodes ([`Constraints::check`]: its error when they are inconsistent, e.g. an
+    /// [`Error::Cycle`] for cyclic required arcs); seed 0, no progress and no cancel.
+    pub fn new(scorer: &'a Scorer<'a>, constraints: &Constraints) -> Result<Self> {
+        let constraints = constraints.check(scorer.n(), scorer.data().names())?;
+        Ok(LearnContext::checked(scorer, constraints))
+    }
+
+    /// A context from constraints checked for `scorer`'s nodes (crate-private: the
+    /// callers hold them checked for that data, or moved by a permutation or a subset).
+    pub(crate) fn checked(scorer: &'a Scorer<'a>, constraints: CheckedConstraints) -> Self {
         LearnContext {
             scorer,
             constraints,
@@ -271,6 +182,16 @@ impl<'a> LearnContext<'a> {
             progress: None,
             cancel: None,
         }
+    }
+
+    /// The scorer of the data.
+    pub fn scorer(&self) -> &'a Scorer<'a> {
+        self.scorer
+    }
+
+    /// The constraints, as checked for the scorer's nodes.
+    pub fn constraints(&self) -> &CheckedConstraints {
+        &self.constraints
     }
 
     /// Number of nodes.
@@ -389,15 +310,13 @@ impl Checked<Algo> {
     /// names ([`order`]), as [`Algo::learn`] describes, without checking its parameters
     /// again.
     pub fn learn(&self, ctx: &LearnContext) -> Result<LearnResult> {
-        ctx.constraints.check(ctx.n(), ctx.scorer.data().names())?;
         self.check_data(ctx.scorer.data(), ctx.scorer.kind())?;
         let int = order::Internal::new(ctx.scorer.data(), ctx.seed);
         let scorer = int.scorer(ctx.scorer);
-        let constraints = int.constraints(ctx.constraints);
         let algo = self.to_internal(&int);
         let inner = LearnContext {
             scorer: &scorer,
-            constraints: &constraints,
+            constraints: int.checked_constraints(&ctx.constraints),
             seed: ctx.seed,
             progress: ctx.progress,
             cancel: ctx.cancel,
@@ -422,10 +341,10 @@ impl Checked<Algo> {
     /// For callers that have already moved the data onto an internal order (the ensemble
     /// engine); everyone else calls [`Algo::learn`].
     ///
-    /// Only a checked learner runs this way, and the parameters are not checked again (each
-    /// params type is marked checked because the whole learner was).
+    /// Only a checked learner runs this way, and neither the parameters (each params type
+    /// is marked checked because the whole learner was) nor the constraints (a context
+    /// holds them checked) are checked again.
     pub fn learn_as_given(&self, ctx: &LearnContext) -> Result<LearnResult> {
-        ctx.constraints.check(ctx.n(), ctx.scorer.data().names())?;
         self.learn_checked(ctx)
     }
 }

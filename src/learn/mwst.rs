@@ -334,9 +334,8 @@ pub fn check_root(scorer: &Scorer, root: Option<usize>) -> Result<usize> {
 
 /// Runs MWST; the result carries the breadth-first order in `order`.
 pub fn learn(ctx: &LearnContext, p: &Checked<MwstParams>) -> Result<LearnResult> {
-    ctx.constraints.check(ctx.n(), ctx.scorer.data().names())?;
     let root = check_root(ctx.scorer, p.root)?;
-    let (dag, order) = mwst_tree_with(ctx.scorer, ctx.constraints, root, p.weights);
+    let (dag, order) = mwst_tree_with(ctx.scorer, &ctx.constraints, root, p.weights);
     let mut r = LearnResult::scored(ctx, dag);
     ctx.report(1, r.score);
     r.order = Some(order);

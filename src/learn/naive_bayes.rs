@@ -60,7 +60,7 @@ pub fn class_index(ctx: &LearnContext, target: &str, algo: &str) -> Result<usize
 
 /// The DAG of required arcs plus `class -> v` for every other node where allowed.
 pub fn class_arcs(ctx: &LearnContext, class: usize) -> Result<Dag> {
-    let mut dag = ctx.constraints.check(ctx.n(), ctx.scorer.data().names())?;
+    let mut dag = ctx.constraints.required_dag().clone();
     for v in 0..ctx.n() {
         if v == class
             || dag.has_edge(class, v)
@@ -156,7 +156,7 @@ mod tests {
         let d = data();
         let s = Scorer::new(&d, ScoreKind::Bic);
         let cons = Constraints::default();
-        let ctx = LearnContext::new(&s, &cons);
+        let ctx = LearnContext::new(&s, &cons).unwrap();
         let algo = Algo::Nb(NbParams { target: "C".into() });
         let r = algo.learn(&ctx).unwrap();
         assert_eq!(r.dag.edges(), vec![(1, 0), (1, 2)]);
@@ -181,7 +181,7 @@ mod tests {
         let d = data();
         let s = Scorer::new(&d, ScoreKind::Bic);
         let cons = Constraints::default();
-        let ctx = LearnContext::new(&s, &cons);
+        let ctx = LearnContext::new(&s, &cons).unwrap();
         let e = NbParams::default().check().unwrap_err();
         assert_eq!(e.kind(), crate::ErrorKind::BadParameter, "{e}");
         assert!(e.to_string().contains("--target"), "{e}");
@@ -194,7 +194,7 @@ mod tests {
             required: vec![(0, 2)],
             max_parents: None,
         };
-        let ctx = LearnContext::new(&s, &cons);
+        let ctx = LearnContext::new(&s, &cons).unwrap();
         let r = learn(&ctx, &NbParams { target: "C".into() }.check().unwrap()).unwrap();
         assert_eq!(r.dag.edges(), vec![(0, 2), (1, 0)]);
     }

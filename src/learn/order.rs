@@ -14,7 +14,7 @@
 use sha2::{Digest, Sha256};
 
 use crate::data::dataset::Dataset;
-use crate::learn::{Constraints, LearnResult};
+use crate::learn::{CheckedConstraints, Constraints, LearnResult};
 use crate::network::dag::Dag;
 use crate::score::Scorer;
 
@@ -103,6 +103,12 @@ impl Internal {
             required: map(&c.required),
             max_parents: c.max_parents,
         }
+    }
+
+    /// Checked constraints on outer indices (for this data's nodes), on internal ones, still
+    /// checked ([`CheckedConstraints`]: a permutation keeps them valid).
+    pub(crate) fn checked_constraints(&self, c: &CheckedConstraints) -> CheckedConstraints {
+        c.permuted(&self.inv)
     }
 
     /// An outer index in internal indices; an index out of range stays out of range (so

@@ -115,7 +115,7 @@ impl<'c, 'a> Memo<'c, 'a> {
         }
         let n = self.ctx.n();
         let candidates: Vec<usize> = (0..n).filter(|&u| has(set, u)).collect();
-        let r = k2_parents(self.ctx.scorer, self.ctx.constraints, v, &candidates);
+        let r = k2_parents(self.ctx.scorer, &self.ctx.constraints, v, &candidates);
         shard
             .lock()
             .unwrap_or_else(|e| e.into_inner())
@@ -164,7 +164,7 @@ struct Prefix {
 pub fn learn(ctx: &LearnContext, p: &Checked<OrderSearchParams>) -> Result<LearnResult> {
     let n = ctx.n();
     let names = ctx.scorer.data().names();
-    let required_dag = ctx.constraints.check(n, names)?;
+    let required_dag = ctx.constraints.required_dag();
     let memo = Memo {
         ctx,
         shards: (0..SHARDS).map(|_| Mutex::new(HashMap::new())).collect(),

@@ -762,7 +762,9 @@ pub struct PcOutput {
     pub ambiguous: usize,
 }
 
-/// The skeleton phase and orientation of PC-stable on `data` (see the module docs).
+/// The skeleton phase and orientation of PC-stable on `data` (see the module docs), after
+/// the one check of `constraints` ([`Constraints::check`]; [`learn`] takes them checked in
+/// its context).
 /// `cancel` is checked between levels; a cancelled run orients the skeleton it has.
 pub fn pc(
     data: &Dataset,
@@ -1094,16 +1096,18 @@ fn cap_parents(dag: &mut Dag, pdag: &mut Pdag, scorer: &Scorer, c: &Constraints)
 /// consistent extension to [`LearnResult::dag`], the number of tests to `iterations`.
 pub fn learn(ctx: &LearnContext, p: &Checked<PcParams>) -> Result<LearnResult> {
     let data = ctx.scorer.data();
-    let mut out = pc(data, ctx.constraints, p, &|| ctx.cancelled())?;
+    // The context holds the constraints checked: PC runs without checking them again.
+    let cancel = || ctx.cancelled();
+    let mut out = pc_with(data.n(), &ctx.constraints, p, &Tester::new(data), &cancel)?;
     let mut dag = match extend(&out.pdag) {
         Ok(d) => d,
         Err(_) => {
             let mut d = extend_relaxed(&out.pdag);
-            enforce(&mut d, ctx.constraints);
+            enforce(&mut d, &ctx.constraints);
             d
         }
     };
-    cap_parents(&mut dag, &mut out.pdag, ctx.scorer, ctx.constraints);
+    cap_parents(&mut dag, &mut out.pdag, ctx.scorer, &ctx.constraints);
     let mut r = LearnResult::scored(ctx, dag);
     r.undirected = out
         .pdag

@@ -212,9 +212,18 @@ pub fn search<'a>(
     constraints: &'a crate::learn::Constraints,
     seed: u64,
 ) -> impl FnMut(&Dataset) -> Result<Dag> + 'a {
+    // The constraints are checked once, at the first round: every round's data (the soft
+    // completion) has the same nodes.
+    let mut checked: Option<crate::learn::CheckedConstraints> = None;
     move |data: &Dataset| {
         let scorer = crate::score::Scorer::new(data, kind);
-        let mut ctx = crate::learn::LearnContext::new(&scorer, constraints);
+        let c = match &checked {
+            Some(c) if c.n() == data.n() => c.clone(),
+            _ => checked
+                .insert(constraints.check(data.n(), data.names())?)
+                .clone(),
+        };
+        let mut ctx = crate::learn::LearnContext::checked(&scorer, c);
         ctx.seed = seed;
         Ok(algo.learn(&ctx)?.dag)
     }

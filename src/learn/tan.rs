@@ -103,7 +103,7 @@ pub fn learn(ctx: &LearnContext, p: &Checked<TanParams>) -> Result<LearnResult> 
             w[b * n + a] = x;
         }
     }
-    let cons = ctx.constraints;
+    let cons = &ctx.constraints;
     let edges = spanning_tree(
         n,
         &w,
@@ -232,7 +232,7 @@ mod tests {
         .unwrap();
         let s = Scorer::new(&d, ScoreKind::Bic);
         let cons = Constraints::default();
-        let ctx = LearnContext::new(&s, &cons);
+        let ctx = LearnContext::new(&s, &cons).unwrap();
         let algo = Algo::Tan(TanParams {
             target: "C".into(),
             root: Some("A".into()),

@@ -328,27 +328,7 @@ impl NodeSpec {
             ..
         }) = reduce
         {
-            match (variance, components) {
-                (Some(v), Some(c)) => {
-                    return param(
-                        "Pca",
-                        format!("variance: {v}, components: {c}"),
-                        "either `variance` or `components`, not both",
-                    )
-                }
-                (None, None) => {
-                    return param(
-                        "Pca",
-                        "neither variance nor components".into(),
-                        "`variance: f` or `components: k`",
-                    )
-                }
-                (Some(v), None) if !(*v > 0.0 && *v <= 1.0) => {
-                    return param("Pca variance", v.to_string(), "a share in (0, 1]")
-                }
-                (None, Some(0)) => return param("Pca components", "0".into(), "at least 1"),
-                _ => {}
-            }
+            check_pca(&owner, *variance, *components)?;
         }
         match discretize {
             None => {}
@@ -390,6 +370,29 @@ impl NodeSpec {
             }
         }
         Ok(())
+    }
+}
+
+/// Checks a PCA's settings: a variance share in (0, 1] or a number of components >= 1, one
+/// of the two (`owner` names the node).
+fn check_pca(owner: &str, variance: Option<f64>, components: Option<usize>) -> Result<()> {
+    let param = |p: &str, v: String, e: &str| Err(Error::param(owner.to_string(), p, v, e));
+    match (variance, components) {
+        (Some(v), Some(c)) => param(
+            "Pca",
+            format!("variance: {v}, components: {c}"),
+            "either `variance` or `components`, not both",
+        ),
+        (None, None) => param(
+            "Pca",
+            "neither variance nor components".into(),
+            "`variance: f` or `components: k`",
+        ),
+        (Some(v), None) if !(v > 0.0 && v <= 1.0) => {
+            param("Pca variance", v.to_string(), "a share in (0, 1]")
+        }
+        (None, Some(0)) => param("Pca components", "0".into(), "at least 1"),
+        _ => Ok(()),
     }
 }
 

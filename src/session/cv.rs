@@ -107,7 +107,7 @@ pub fn baselines(cfg: &EvalConfig, train: &Dataset, test: &Dataset) -> Result<Ve
     if !cfg.gaussian_into_discrete {
         cons.forbid_gaussian_into_discrete(train);
     }
-    let ctx = crate::learn::LearnContext::new(&scorer, &cons);
+    let ctx = crate::learn::LearnContext::new(&scorer, &cons)?;
     let mut out = Vec::new();
     for name in ["nb", "tan"] {
         let mut algo = crate::learn::Algo::from_name(name)?;

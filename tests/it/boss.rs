@@ -77,7 +77,7 @@ fn boss_scores_at_least_causal_learns_boss_on_its_fixtures() {
         let sc = Scorer::new(&data, ScoreKind::BDeu { ess: 1.0 });
         let cons = Constraints::default();
         for seed in [0u64, 1, 2] {
-            let mut ctx = LearnContext::new(&sc, &cons);
+            let mut ctx = LearnContext::new(&sc, &cons).unwrap();
             ctx.seed = seed;
             let ours = Algo::from_name("boss").unwrap().learn(&ctx).unwrap();
             for line in &lines {

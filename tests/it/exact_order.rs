@@ -145,7 +145,7 @@ fn brute_best(scorer: &Scorer, cons: &Constraints, bound: Option<usize>) -> f64 
 }
 
 fn check_exact(scorer: &Scorer, cons: &Constraints, bound: Option<usize>, what: &str) {
-    let ctx = LearnContext::new(scorer, cons);
+    let ctx = LearnContext::new(scorer, cons).unwrap();
     let p = ExactParams {
         max_parents: bound,
         ..Default::default()
@@ -212,7 +212,7 @@ fn exact_equals_brute_force_with_constraints() {
         // Forbid the arcs of an unconstrained optimum (both directions), require an arc
         // the optimum does not have, and cap parents through the context.
         let free = Algo::Exact(ExactParams::default())
-            .learn(&LearnContext::new(&scorer, &Constraints::default()))
+            .learn(&LearnContext::new(&scorer, &Constraints::default()).unwrap())
             .unwrap();
         let mut forbidden: Vec<(usize, usize)> = free.dag.edges().into_iter().take(2).collect();
         forbidden.extend(forbidden.clone().into_iter().map(|(a, b)| (b, a)));
@@ -243,7 +243,7 @@ fn exact_equals_brute_force_with_constraints() {
             max_parents: Some(1),
             ..cons.clone()
         };
-        let ctx = LearnContext::new(&scorer, &capped);
+        let ctx = LearnContext::new(&scorer, &capped).unwrap();
         let res = exact::learn(
             &ctx,
             &ExactParams {
@@ -272,7 +272,7 @@ fn exact_refuses_too_large_problems_before_allocating() {
     let data = Dataset::new(names, states, codes).unwrap();
     let scorer = Scorer::new(&data, ScoreKind::Bic);
     let cons = Constraints::default();
-    let ctx = LearnContext::new(&scorer, &cons);
+    let ctx = LearnContext::new(&scorer, &cons).unwrap();
     let err = exact::learn(
         &ctx,
         &ExactParams {
@@ -305,7 +305,7 @@ fn exact_refuses_too_large_problems_before_allocating() {
     // in 1 KiB.
     let data = &problems()[2];
     let scorer = Scorer::new(data, ScoreKind::Bic);
-    let ctx = LearnContext::new(&scorer, &cons);
+    let ctx = LearnContext::new(&scorer, &cons).unwrap();
     assert!(exact::learn(&ctx, &ExactParams::default().check().unwrap()).is_ok());
     let err = exact::learn(
         &ctx,
@@ -359,7 +359,7 @@ fn permutations(n: usize) -> Vec<Vec<usize>> {
 }
 
 fn order_search(scorer: &Scorer, cons: &Constraints, beam: usize, depth: usize) -> LearnResult {
-    let ctx = LearnContext::new(scorer, cons);
+    let ctx = LearnContext::new(scorer, cons).unwrap();
     Algo::OrderSearch(OrderSearchParams { beam, depth })
         .learn(&ctx)
         .unwrap()
@@ -457,7 +457,7 @@ fn order_search_beats_a_bad_fixed_order() {
     // parent choice misses the collider at 0 even on the true order), and it recovers the
     // true network's score.
     let ex = Algo::Exact(ExactParams::default())
-        .learn(&LearnContext::new(&scorer, &cons))
+        .learn(&LearnContext::new(&scorer, &cons).unwrap())
         .unwrap();
     assert!(ex.score > best_order + 1.0, "{} vs {best_order}", ex.score);
     assert!(ex.score >= scorer.total(&net.dag) - 1e-9);
@@ -490,7 +490,7 @@ fn order_search_and_exact_are_deterministic_across_thread_counts() {
         pool.install(|| {
             let scorer = Scorer::new(&data, ScoreKind::Bic);
             let cons = Constraints::default();
-            let ctx = LearnContext::new(&scorer, &cons);
+            let ctx = LearnContext::new(&scorer, &cons).unwrap();
             let os = order_search::learn(
                 &ctx,
                 &OrderSearchParams { beam: 4, depth: 1 }.check().unwrap(),
@@ -554,7 +554,7 @@ fn exact_child_timing() {
 fn timed_exact(what: &str, data: &Dataset, bound: usize) {
     let scorer = Scorer::new(data, ScoreKind::Bic);
     let cons = Constraints::default();
-    let ctx = LearnContext::new(&scorer, &cons);
+    let ctx = LearnContext::new(&scorer, &cons).unwrap();
     let t = Instant::now();
     let res = exact::learn(
         &ctx,
@@ -591,7 +591,7 @@ fn timed_exact(what: &str, data: &Dataset, bound: usize) {
     };
     let t = Instant::now();
     let os = order_search::learn(
-        &LearnContext::new(&scorer, &bounded),
+        &LearnContext::new(&scorer, &bounded).unwrap(),
         &OrderSearchParams::default().check().unwrap(),
     )
     .unwrap();
@@ -612,7 +612,7 @@ fn cancelled_runs_stop_cleanly() {
         ..Default::default()
     };
     let flag = std::sync::atomic::AtomicBool::new(true);
-    let mut ctx = LearnContext::new(&scorer, &cons);
+    let mut ctx = LearnContext::new(&scorer, &cons).unwrap();
     ctx.cancel = Some(&flag);
     // Exact has no partial result: it says so.
     let err = exact::learn(&ctx, &ExactParams::default().check().unwrap()).unwrap_err();
@@ -645,7 +645,7 @@ fn order_search_forty_nodes_timing() {
     for (beam, depth) in [(1, 0), (5, 0), (5, 1), (20, 0)] {
         let scorer = Scorer::new(&data, ScoreKind::Bic);
         let cons = Constraints::default();
-        let ctx = LearnContext::new(&scorer, &cons);
+        let ctx = LearnContext::new(&scorer, &cons).unwrap();
         let t = Instant::now();
         let res =
             order_search::learn(&ctx, &OrderSearchParams { beam, depth }.check().unwrap()).unwrap();

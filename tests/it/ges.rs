@@ -15,7 +15,11 @@ use bnlab::score::{ScoreKind, Scorer};
 use crate::common::{bnlab, network_path};
 
 fn ges_run(scorer: &Scorer, cons: &Constraints, p: &GesParams) -> LearnResult {
-    ges::learn(&LearnContext::new(scorer, cons), &p.check().unwrap()).unwrap()
+    ges::learn(
+        &LearnContext::new(scorer, cons).unwrap(),
+        &p.check().unwrap(),
+    )
+    .unwrap()
 }
 
 /// The CPDAG's undirected edges are the ones reported, and the DAG is one of its members.
@@ -88,7 +92,7 @@ fn ges_is_close_to_the_exact_optimum_on_small_networks() {
                 plain.score <= r.score + 1e-9 * r.score.abs(),
                 "{name} {rows}"
             );
-            let ctx = LearnContext::new(&scorer, &none);
+            let ctx = LearnContext::new(&scorer, &none).unwrap();
             let best = Algo::Exact(ExactParams::default()).learn(&ctx).unwrap();
             assert!(
                 r.score <= best.score + 1e-6 * best.score.abs(),
@@ -158,11 +162,10 @@ fn ges_honours_constraints() {
         required: vec![(0, 1), (1, 0)],
         ..Constraints::default()
     };
-    assert!(ges::learn(
-        &LearnContext::new(&scorer, &bad),
-        &GesParams::default().check().unwrap()
-    )
-    .is_err());
+    assert!(matches!(
+        LearnContext::new(&scorer, &bad),
+        Err(bnlab::Error::Cycle { .. })
+    ));
 }
 
 /// Cancelling after k steps returns the class reached after k steps, scored, as a DAG.
@@ -180,7 +183,7 @@ fn ges_cancel_returns_a_valid_result() {
             flag.store(true, Ordering::SeqCst);
         }
     };
-    let mut ctx = LearnContext::new(&scorer, &cons);
+    let mut ctx = LearnContext::new(&scorer, &cons).unwrap();
     ctx.cancel = Some(&flag);
     ctx.progress = Some(&progress);
     let r = ges::learn(&ctx, &GesParams::default().check().unwrap()).unwrap();
@@ -221,7 +224,7 @@ fn ges_is_deterministic_across_thread_counts() {
         let r = pool.install(|| {
             let scorer = Scorer::new(&data, ScoreKind::Bic);
             let cons = Constraints::default();
-            let mut ctx = LearnContext::new(&scorer, &cons);
+            let mut ctx = LearnContext::new(&scorer, &cons).unwrap();
             ctx.seed = 5;
             let p = GesParams {
                 iterate: true,
@@ -366,7 +369,7 @@ fn ges_levers_change_no_result() {
             let (r, misses) = pool.install(|| {
                 let scorer = Scorer::new(&data, ScoreKind::Bic);
                 let cons = Constraints::default();
-                let ctx = LearnContext::new(&scorer, &cons);
+                let ctx = LearnContext::new(&scorer, &cons).unwrap();
                 let r = Algo::Ges(GesParams::default()).learn(&ctx).unwrap();
                 (r, scorer.stats().misses)
             });

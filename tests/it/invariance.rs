@@ -150,7 +150,7 @@ fn moved(algo: &Algo, perm: &[usize]) -> Algo {
 
 fn learn(data: &Dataset, algo: &Algo, cons: &Constraints, seed: u64) -> LearnResult {
     let scorer = Scorer::new(data, ScoreKind::Bic);
-    let mut ctx = LearnContext::new(&scorer, cons);
+    let mut ctx = LearnContext::new(&scorer, cons).unwrap();
     ctx.seed = seed;
     algo.learn(&ctx).unwrap()
 }

@@ -81,7 +81,7 @@ fn all_algos() -> Vec<Algo> {
 
 fn run(data: &Dataset, algo: &Algo, cons: &Constraints, seed: u64) -> LearnResult {
     let scorer = Scorer::new(data, ScoreKind::Bic);
-    let mut ctx = LearnContext::new(&scorer, cons);
+    let mut ctx = LearnContext::new(&scorer, cons).unwrap();
     ctx.seed = seed;
     algo.learn(&ctx).unwrap()
 }
@@ -129,7 +129,7 @@ fn monotone_progress(data: &Dataset, algo: &Algo, cons: &Constraints) -> (LearnR
     let scorer = Scorer::new(data, ScoreKind::Bic);
     let seen = Mutex::new(Vec::new());
     let cb = |p: bnlab::learn::Progress| seen.lock().unwrap().push(p.score);
-    let mut ctx = LearnContext::new(&scorer, cons);
+    let mut ctx = LearnContext::new(&scorer, cons).unwrap();
     ctx.progress = Some(&cb);
     ctx.seed = 3;
     let r = algo.learn(&ctx).unwrap();
@@ -182,7 +182,7 @@ fn hc_from_a_start_dag_and_max_iter() {
     let data = sample(&five(), 2000, 5).unwrap();
     let scorer = Scorer::new(&data, ScoreKind::Bic);
     let cons = Constraints::default();
-    let ctx = LearnContext::new(&scorer, &cons);
+    let ctx = LearnContext::new(&scorer, &cons).unwrap();
     let start = Dag::from_edges(5, &[(4, 0), (4, 1)]).unwrap();
     let p = HcParams {
         start: Some(start.clone()),
@@ -202,7 +202,7 @@ fn hc_from_a_start_dag_and_max_iter() {
         forbidden: vec![(4, 0)],
         ..Constraints::default()
     };
-    let ctx = LearnContext::new(&scorer, &bad);
+    let ctx = LearnContext::new(&scorer, &bad).unwrap();
     assert!(Algo::Hc(p).learn(&ctx).is_err());
 }
 
@@ -304,7 +304,7 @@ fn hc_escape_ends_where_no_covered_reversal_and_move_improves() {
     };
     for kind in [ScoreKind::Bic, ScoreKind::K2] {
         let scorer = Scorer::new(&data, kind);
-        let mut ctx = LearnContext::new(&scorer, &cons);
+        let mut ctx = LearnContext::new(&scorer, &cons).unwrap();
         ctx.seed = 2;
         let r = escape.learn(&ctx).unwrap();
         assert!(cons.satisfied_by(&r.dag));
@@ -546,7 +546,7 @@ fn k2_respects_the_order() {
     }
     // A bad order is a clear error.
     let scorer = Scorer::new(&data, ScoreKind::Bic);
-    let ctx = LearnContext::new(&scorer, &none);
+    let ctx = LearnContext::new(&scorer, &none).unwrap();
     let bad = Algo::K2(K2Params {
         order: Some(vec![0, 1, 2]),
         root: None,
@@ -565,7 +565,7 @@ fn k2_respects_the_order() {
         required: vec![(7, 0)],
         ..Constraints::default()
     };
-    let ctx = LearnContext::new(&scorer, &req);
+    let ctx = LearnContext::new(&scorer, &req).unwrap();
     let e = Algo::K2(K2Params {
         order: Some((0..8).collect()),
         root: None,
@@ -615,14 +615,37 @@ fn every_learner_honours_constraints_and_seeds() {
             algo.name()
         );
     }
-    // Impossible constraints are errors.
+    // Impossible constraints are errors: refused once, by the check that makes the learners'
+    // context (issue 31 §2), so no learner can run them (`learn::constraints` has the
+    // compile-fail doctests); a cycle of required arcs is the whole cycle.
     let scorer = Scorer::new(&data, ScoreKind::Bic);
     let bad = Constraints {
         required: vec![(0, 1), (1, 0)],
         ..Constraints::default()
     };
+    let names = data.names();
+    let cycle = |e: bnlab::Error| match e {
+        bnlab::Error::Cycle { from, to, path } => {
+            assert_eq!(
+                (from.as_str(), to.as_str()),
+                (names[1].as_str(), names[0].as_str())
+            );
+            assert_eq!(path, [names[1].clone(), names[0].clone(), names[1].clone()]);
+        }
+        other => panic!("{other:?}"),
+    };
+    cycle(LearnContext::new(&scorer, &bad).err().expect("refused"));
+    cycle(bad.check(data.n(), names).unwrap_err());
+    // The ensemble engine refuses them with the same error, before any run.
     for algo in all_algos() {
-        assert!(algo.learn(&LearnContext::new(&scorer, &bad)).is_err());
+        let spec = bnlab::ensemble::EnsembleSpec {
+            runs: bnlab::ensemble::RunSettings::single(algo, ScoreKind::Bic),
+            constraints: bad.clone(),
+            seed: 1,
+        };
+        let options = bnlab::ensemble::RunOptions::default();
+        let r = bnlab::ensemble::run_ensemble(&data, &spec, &options, None, None);
+        cycle(r.unwrap_err());
     }
 }
 
@@ -684,7 +707,7 @@ fn hc_and_gs_mwst_recover_ground_truth() {
         let data = sample(&net, 20_000, seed).unwrap();
         let scorer = Scorer::new(&data, ScoreKind::Bic);
         let truth = scorer.total(&net.dag);
-        let mut ctx = LearnContext::new(&scorer, &none);
+        let mut ctx = LearnContext::new(&scorer, &none).unwrap();
         let runs: Vec<_> = (0..6u64)
             .map(|s| {
                 ctx.seed = s;
@@ -729,7 +752,7 @@ fn hc_and_gs_mwst_recover_ground_truth() {
     // Over six seeds (tie orders) the best result of each search is right: a single greedy
     // run can end in a local optimum when its first arcs go the wrong way round.
     for algo in all_algos().into_iter().skip(2) {
-        let mut ctx = LearnContext::new(&scorer, &none);
+        let mut ctx = LearnContext::new(&scorer, &none).unwrap();
         let r = (0..6u64)
             .map(|s| {
                 ctx.seed = s;
@@ -937,7 +960,7 @@ fn tabu_with_restarts_reaches_the_true_dags_bic_on_child() {
     let scorer = Scorer::new(&data, ScoreKind::Bic);
     let cons = Constraints::default();
     let truth = scorer.total(&net.dag);
-    let ctx = LearnContext::new(&scorer, &cons);
+    let ctx = LearnContext::new(&scorer, &cons).unwrap();
     let p = TabuParams {
         restarts: 20,
         ..Default::default()
@@ -989,7 +1012,7 @@ fn gs_mwst_initial_structure_drops_insignificant_bridges_and_roots_other_trees_a
     assert!(dag.has_edge(id("Starts"), id("Spark")));
     assert!(dag.has_edge(id("Fuel"), id("Gauge")));
     // Greedy search from it recovers both fuel colliders in one reversal each.
-    let ctx = LearnContext::new(&scorer, &cons);
+    let ctx = LearnContext::new(&scorer, &cons).unwrap();
     let p = GsMwstParams {
         root: Some(id("Battery")),
         forest: true,

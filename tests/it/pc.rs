@@ -210,7 +210,7 @@ fn run(net: &BayesNet, rows: usize, seed: u64, params: PcParams) -> Outcome {
     let d = sample(net, rows, seed).unwrap();
     let scorer = Scorer::new(&d, ScoreKind::Bic);
     let cons = Constraints::default();
-    let ctx = LearnContext::new(&scorer, &cons);
+    let ctx = LearnContext::new(&scorer, &cons).unwrap();
     let t = std::time::Instant::now();
     let r = Algo::Pc(params).learn(&ctx).unwrap();
     let secs = t.elapsed().as_secs_f64();
@@ -277,7 +277,7 @@ fn constraints_are_honoured_on_asia() {
     };
     let out = pc(&d, &cons, &PcParams::default().check().unwrap(), &|| false).unwrap();
     assert!(out.pdag.is_directed(5, 3) && out.pdag.is_directed(2, 3));
-    let ctx = LearnContext::new(&scorer, &cons);
+    let ctx = LearnContext::new(&scorer, &cons).unwrap();
     let r = Algo::Pc(PcParams::default()).learn(&ctx).unwrap();
     assert!(cons.satisfied_by(&r.dag), "{:?}", r.dag);
     assert!((r.score - scorer.total(&r.dag)).abs() < 1e-9);
@@ -286,7 +286,7 @@ fn constraints_are_honoured_on_asia() {
         max_parents: Some(1),
         ..Default::default()
     };
-    let ctx = LearnContext::new(&scorer, &cap);
+    let ctx = LearnContext::new(&scorer, &cap).unwrap();
     let r = Algo::Pc(PcParams::default()).learn(&ctx).unwrap();
     assert!(cap.satisfied_by(&r.dag));
     assert_eq!(r.dag.edge_count(), 6);
@@ -561,7 +561,7 @@ fn pc_recovers_a_mixed_cpdag_in_any_column_order() {
         let learn = |d: &Dataset| {
             let scorer = Scorer::new(d, ScoreKind::CgBic);
             let none = Constraints::default();
-            let ctx = LearnContext::new(&scorer, &none);
+            let ctx = LearnContext::new(&scorer, &none).unwrap();
             algo.learn(&ctx).unwrap()
         };
         let base = learn(&data);

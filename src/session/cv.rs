@@ -121,7 +121,7 @@ pub fn baseline_dags(cfg: &EvalConfig, train: &Dataset) -> Result<Vec<(&'static 
     if !cfg.gaussian_into_discrete {
         cons.forbid_gaussian_into_discrete(train);
     }
-    let ctx = crate::learn::LearnContext::new(&scorer, &cons);
+    let ctx = crate::learn::LearnContext::new(&scorer, &cons)?;
     let mut out = Vec::new();
     for name in ["nb", "tan"] {
         let mut algo = crate::learn::Algo::from_name(name)?;

@@ -303,3 +303,37 @@ fn em_sessions_refuse_what_they_cannot_do_yet() {
     let e = String::from_utf8_lossy(&out.stderr);
     assert!(e.contains("node 'either' is Gaussian"), "{e}");
 }
+
+#[test]
+fn an_em_session_with_a_test_file_takes_its_gaps_as_missing_evidence() {
+    let dir = tempfile::tempdir().unwrap();
+    setup(dir.path(), 0.1);
+    // The test file: other rows of the same network, with gaps (the target's too).
+    let data = asia(200, 32);
+    let gap = gaps(&data, 0.15, 10);
+    write_pair(
+        &data,
+        &gap,
+        &dir.path().join("td.csv"),
+        &dir.path().join("t.csv"),
+    );
+    let dysp = data.index_of("dysp").unwrap();
+    let labelled = gap.iter().filter(|g| !g[dysp]).count();
+    let text =
+        session_text(dir.path(), "Em", true).replace("Fraction(0.25)", "TestFile(\"t.csv\")");
+    let path = dir.path().join("tf.ron");
+    std::fs::write(&path, text).unwrap();
+    replay_ok(&path, "--update");
+    replay_ok(&path, "--check");
+    let s = session::load(&path).unwrap();
+    let r = s.results.as_ref().unwrap();
+    assert_eq!(r.rows, (700, 200));
+    // Every test row with its target is evaluated, whatever else it misses.
+    let c = r.confusion.as_ref().unwrap();
+    assert_eq!(c.counts.iter().flatten().sum::<u64>() as usize, labelled);
+    for b in &r.baselines {
+        let n: u64 = b.confusion.counts.iter().flatten().sum();
+        assert_eq!(n as usize, labelled, "{}", b.algo);
+    }
+    assert!(r.test_sha256.is_some());
+}

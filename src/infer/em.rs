@@ -188,7 +188,7 @@ impl Plan {
         let mut groups: Vec<Group> = Vec::new();
         let mut key = Vec::with_capacity(n);
         for row in (0..data.rows()).filter(|&r| incomplete[r]) {
-            pattern_key(inc, row, &mut key);
+            pattern_key(inc, &mask, row, &mut key);
             // Families whose cells are all hard: observed counts.
             for v in 0..n {
                 let fam = parents[v].iter().chain(std::iter::once(&v));
@@ -506,10 +506,10 @@ pub(crate) fn em_with_marginals(
 
 /// Writes into `key` the observed pattern of `row`: per node a missing mark, a soft cell's
 /// weights (bit patterns) or the hard code. Rows with equal keys share one inference.
-fn pattern_key(inc: &Incomplete, row: usize, key: &mut Vec<u64>) {
+/// `mask` is [`Incomplete::mask`], made once by the caller (it has a cell per row and node).
+fn pattern_key(inc: &Incomplete, mask: &[bool], row: usize, key: &mut Vec<u64>) {
     let data = inc.data();
     let n = data.n();
-    let mask = inc.mask();
     key.clear();
     for v in 0..n {
         if mask[row * n + v] {
@@ -526,9 +526,10 @@ fn pattern_key(inc: &Incomplete, row: usize, key: &mut Vec<u64>) {
 /// The group of every incomplete row (`None` for complete rows), by the grouping key.
 fn group_rows(inc: &Incomplete, plan: &Plan) -> Vec<Option<usize>> {
     let data = inc.data();
+    let mask = inc.mask();
     let key_of = |row: usize| -> Vec<u64> {
         let mut key = Vec::with_capacity(data.n());
-        pattern_key(inc, row, &mut key);
+        pattern_key(inc, &mask, row, &mut key);
         key
     };
     let index: HashMap<Vec<u64>, usize> = plan

@@ -11,6 +11,7 @@ use super::common::short_number;
 use super::common::{error, info};
 use crate::tui::action::{PromptEdit, PromptKind};
 use crate::tui::app::{App, EvalSettings, Prompt};
+use crate::Error;
 
 /// Dimensions of the selected node after its reduction, when the draft keeps the applied
 /// reduction (otherwise they are known only after the next preparation).
@@ -47,22 +48,24 @@ fn fmt_boundaries(b: &[Vec<f64>]) -> String {
         .join("; ")
 }
 
-/// The text a prompt starts with: the current value.
+/// The text a prompt starts with: the current value; the crate error when there is none
+/// (a discrete node has nothing to discretize: a bad parameter; no node, DAG, fit,
+/// predictions or learning settings yet: no data).
 #[expect(
     clippy::too_many_lines,
     reason = "not split yet (issue 31 §8): one match arm per prompt kind"
 )]
-fn prompt_start(app: &App, kind: PromptKind) -> Result<String, String> {
+fn prompt_start(app: &App, kind: PromptKind) -> crate::Result<String> {
     let spec = app.node_draft();
     let node_kind = || match spec.as_ref().map(|s| &s.kind) {
         Some(NodeKind::Continuous {
             reduce, discretize, ..
         }) => Ok((reduce.clone(), discretize.clone())),
-        Some(NodeKind::Discrete) => Err(format!(
+        Some(NodeKind::Discrete) => Err(Error::bad_param(format!(
             "{} is discrete: nothing to discretize",
             spec.as_ref().map_or("", |s| s.name.as_str())
-        )),
-        None => Err("no node selected (o opens a data file)".to_string()),
+        ))),
+        None => Err(Error::no_data("no node selected (o opens a data file)")),
     };
     let eval = app.eval_settings();
     Ok(match kind {
@@ -136,19 +139,21 @@ fn prompt_start(app: &App, kind: PromptKind) -> Result<String, String> {
             .unwrap_or_default(),
         PromptKind::PredictSave => {
             let Some(v) = &app.confusion.prediction else {
-                return Err("no predictions to save: p predicts a CSV first".into());
+                return Err(Error::no_data(
+                    "no predictions to save: p predicts a CSV first",
+                ));
             };
             default_predictions_path(&v.source).display().to_string()
         }
         PromptKind::ExportDot => {
             if app.ws.dag.is_none() {
-                return Err("no DAG yet: learn in pane 2 (Enter)".into());
+                return Err(Error::no_data("no DAG yet: learn in pane 2 (Enter)"));
             }
             export_default(app, "dag.dot")
         }
         PromptKind::ExportBif => {
             if app.ws.fitted.is_none() {
-                return Err(no_fit_message(app));
+                return Err(Error::no_data(no_fit_message(app)));
             }
             export_default(app, "bif")
         }
@@ -156,13 +161,15 @@ fn prompt_start(app: &App, kind: PromptKind) -> Result<String, String> {
         PromptKind::Find => String::new(),
         PromptKind::Reference => {
             if app.ws.dag.is_none() {
-                return Err("no DAG yet: learn in pane 2 (Enter)".into());
+                return Err(Error::no_data("no DAG yet: learn in pane 2 (Enter)"));
             }
             super::reference::prompt_text(app)
         }
         PromptKind::SlurmExport | PromptKind::SlurmImport => {
             if app.session.learning.is_none() {
-                return Err("no learning settings yet: choose them in pane 2".into());
+                return Err(Error::no_data(
+                    "no learning settings yet: choose them in pane 2",
+                ));
             }
             app.base()
                 .join(format!("slurm-{}", app.session.name))

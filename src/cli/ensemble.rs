@@ -158,6 +158,12 @@ impl EnsembleArgs {
         push_opt(&mut out, "decompose", &self.decompose);
         out.extend(["--seed".into(), self.seed.to_string()]);
         out.extend(["--cache".into(), self.cache.name().into()]);
+        if self.learner.missing == bnlab::data::Missing::Em {
+            // Structural EM's options change every run: the shards run with the same.
+            out.extend(["--em-rounds".into(), self.em_rounds.to_string()]);
+            out.extend(["--em-tol".into(), format!("{:?}", self.em_tol)]);
+            out.extend(["--em-iters".into(), self.em_iters.to_string()]);
+        }
         // The truth never changes what is learned (it only scores the result): merge's.
         Ok(out)
     }
@@ -250,20 +256,7 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
         }
     }
     if let Some(shard) = &a.shard {
-        let part_out = a
-            .part_out
-            .as_deref()
-            .ok_or_else(|| Error::bad_param("--shard requires --part-out"))?;
-        let data_sha = compute::file_sha256(&a.data)?;
-        let src = bnlab::shard::ShardSource {
-            data: &data,
-            spec: &spec,
-            data_sha256: &data_sha,
-            preparation: &serde_json::Value::Null,
-            source: &a.data.display().to_string(),
-        };
-        let shard = bnlab::shard::Shard::from_arg(shard)?;
-        return super::shard::run_shard(&src, shard, part_out, &options, json);
+        return run_as_shard(a, shard, &data, &spec, em.as_ref(), &options, json);
     }
     let (tx, rx) = mpsc::channel::<Event>();
     let progress = progress_thread(rx, json);
@@ -316,8 +309,36 @@ pub fn run(a: &EnsembleArgs, json: bool) -> Result<()> {
     )
 }
 
-/// Refuses `--missing em` with --spec and --shard, whose readers and part files do not
-/// carry missing cells (before any file is read).
+/// `ensemble --shard K/N --part-out P`: runs the shard's runs (by structural EM with
+/// `--missing em`, `data` then being `em`'s codes) and writes its part.
+fn run_as_shard(
+    a: &EnsembleArgs,
+    shard: &str,
+    data: &bnlab::data::Dataset,
+    spec: &EnsembleSpec,
+    em: Option<&bnlab::data::missing::Incomplete>,
+    options: &RunOptions,
+    json: bool,
+) -> Result<()> {
+    let part_out = a
+        .part_out
+        .as_deref()
+        .ok_or_else(|| Error::bad_param("--shard requires --part-out"))?;
+    let data_sha = compute::file_sha256(&a.data)?;
+    let src = bnlab::shard::ShardSource {
+        data,
+        spec,
+        data_sha256: &data_sha,
+        preparation: &serde_json::Value::Null,
+        source: &a.data.display().to_string(),
+        em: em.map(|inc| em_runs(a, inc)),
+    };
+    let shard = bnlab::shard::Shard::from_arg(shard)?;
+    super::shard::run_shard(&src, shard, part_out, options, json)
+}
+
+/// Refuses `--missing em` with --spec, whose reader does not carry missing cells (before
+/// any file is read). With --shard each shard runs structural EM and its part records it.
 fn refuse_em(a: &EnsembleArgs) -> Result<()> {
     if a.learner.missing != bnlab::data::Missing::Em {
         return Ok(());
@@ -325,8 +346,25 @@ fn refuse_em(a: &EnsembleArgs) -> Result<()> {
     if a.learner.spec.is_some() {
         return Err(bnlab::data::Missing::em_refused("with --spec"));
     }
-    if a.shard.is_some() {
-        return Err(bnlab::data::Missing::em_refused("with --shard"));
+    Ok(())
+}
+
+/// With `--missing em`: what every shard would refuse (for `bnlab slurm`, before anything
+/// is queued): `--missing em` where it is refused, a learner structural EM does not run,
+/// and bad EM options. Nothing without `--missing em`.
+pub fn check_em_shards(a: &EnsembleArgs) -> Result<()> {
+    if a.learner.missing != bnlab::data::Missing::Em {
+        return Ok(());
+    }
+    refuse_em(a)?;
+    bnlab::learn::structural_em::check_learner(&a.learner.algo()?)?;
+    let em = bnlab::infer::em::EmOptions {
+        tol: a.em_tol,
+        max_iter: a.em_iters,
+    };
+    em.check()?;
+    if a.em_rounds == 0 {
+        return Err(Error::param("structural EM", "rounds", 0, "at least 1"));
     }
     Ok(())
 }

@@ -98,11 +98,12 @@ pub fn run(a: &MergeArgs, json: bool) -> Result<()> {
         run_seconds,
         wall
     );
-    let head = serde_json::json!({
+    let mut head = serde_json::json!({
         "runs": merged.plan.runs.len(),
         "finished": merged.finished(),
         "subsets": merged.plan.subsets.len(),
     });
+    let headline = note_em(h.em.as_ref(), headline, &mut head);
     let tail = serde_json::json!({
         "seconds": merge_seconds,
         "shards": {
@@ -129,6 +130,24 @@ pub fn run(a: &MergeArgs, json: bool) -> Result<()> {
             tail,
         },
         json,
+    )
+}
+
+/// The headline and JSON head with the parts' structural EM, as `ensemble --missing em`
+/// says it (unchanged for parts without EM).
+fn note_em(
+    em: Option<&bnlab::shard::fingerprint::EmSettings>,
+    headline: String,
+    head: &mut serde_json::Value,
+) -> String {
+    let Some(em) = em else {
+        return headline;
+    };
+    head["missing"] = em.missing.name().into();
+    head["missing_cells"] = em.missing_cells.into();
+    format!(
+        "{headline}; structural EM in every run ({} missing cells)",
+        em.missing_cells
     )
 }
 

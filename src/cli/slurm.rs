@@ -222,6 +222,7 @@ fn job_commands(a: &Args) -> Result<(Vec<String>, Vec<String>, usize)> {
             }
             // Fail now on options the shards would refuse.
             e.run_settings()?.check()?;
+            super::ensemble::check_em_shards(e)?;
             let mut sa = vec!["ensemble".to_string()];
             sa.extend(e.shard_args()?);
             let mut ma = vec!["merge".to_string()];

@@ -45,8 +45,8 @@ impl Missing {
     pub fn em_refused(what: &str) -> Error {
         Error::bad_param(format!(
             "--missing em is not supported {what}: EM runs in `fit` (EM for the CPTs) and \
-             `learn` and `ensemble` (structural EM) on a discrete CSV without --spec (and `ensemble` without \
-             --shard); use --missing drop here"
+             `learn` and `ensemble` (structural EM, also as shards: --shard, `bnlab slurm`) on a \
+             discrete CSV without --spec; use --missing drop here"
         ))
     }
 

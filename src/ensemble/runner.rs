@@ -277,6 +277,20 @@ pub fn run_ensemble_em(
     events: Option<Sender<Event>>,
     cancel: Option<&AtomicBool>,
 ) -> Result<EnsembleResult> {
+    run_ensemble_em_only(em, spec, options, None, events, cancel)
+}
+
+/// [`run_ensemble_em`] on the runs whose indices `only` holds (all when `None`; the others
+/// get [`Outcome::NotRun`]), as [`run_ensemble_only`] is to [`run_ensemble`]: each run's
+/// outcome is the one it has in the whole plan (a shard of `ensemble --missing em`).
+pub fn run_ensemble_em_only(
+    em: EmRuns<'_>,
+    spec: &EnsembleSpec,
+    options: &RunOptions,
+    only: Option<&[usize]>,
+    events: Option<Sender<Event>>,
+    cancel: Option<&AtomicBool>,
+) -> Result<EnsembleResult> {
     em.options.em.check()?;
     if em.options.max_rounds == 0 {
         return Err(Error::param("structural EM", "rounds", 0, "at least 1"));
@@ -287,7 +301,7 @@ pub fn run_ensemble_em(
         Some(em),
         spec,
         options,
-        None,
+        only,
         events,
         cancel,
     )

@@ -1,6 +1,8 @@
 //! Merging shard parts into the result one machine gives.
 //!
-//! The parts must share one fingerprint and one shard count. Their runs are put back into
+//! The parts must share one fingerprint and one shard count, and structural EM's settings
+//! (a part of `ensemble --missing em` never merges with a complete-data part or one with
+//! other EM options; the error names the part file). Their runs are put back into
 //! plan order and the plan is expanded again from the spec in the header (and checked
 //! against the plan hash); the edge matrix is then [`aggregate`] over those outcomes, the
 //! same function a single-machine ensemble calls, so the matrices are bit-identical.
@@ -11,6 +13,7 @@ use crate::ensemble::{Counting, EdgeMatrix, Weighting};
 use crate::error::Location;
 use crate::network::dag::Dag;
 use crate::shard::fingerprint::plan_sha256;
+use crate::shard::fingerprint::EmSettings;
 use crate::shard::part::{Part, PartHeader, PART_FORMAT};
 use crate::{Error, Result};
 
@@ -44,6 +47,17 @@ pub fn merge_parts(parts: &[(String, Part)]) -> Result<Merged> {
     debug_assert_eq!(h0.bnlab_part, PART_FORMAT);
     for (file, p) in &parts[1..] {
         let h = &p.header;
+        if h.em != h0.em {
+            return Err(Error::part(
+                Location::new(file.as_str(), 1).field("em"),
+                format!(
+                    "learned with {} but {file0} with {}: parts of runs with and without \
+                     structural EM, or with other EM options, do not merge",
+                    EmSettings::describe(h.em.as_ref()),
+                    EmSettings::describe(h0.em.as_ref())
+                ),
+            ));
+        }
         if let Some(what) = h0.fingerprint.mismatch(&h.fingerprint) {
             return Err(Error::part(
                 Location::new(file.as_str(), 0).field("fingerprint"),

@@ -26,7 +26,7 @@ use serde::{Deserialize, Serialize};
 use crate::ensemble::plan::EnsembleSpec;
 use crate::ensemble::runner::{EnsembleResult, Outcome};
 use crate::error::Location;
-use crate::shard::fingerprint::Fingerprint;
+use crate::shard::fingerprint::{EmSettings, Fingerprint};
 use crate::shard::split::Shard;
 use crate::{Error, Result};
 
@@ -53,6 +53,10 @@ pub struct PartHeader {
     pub names: Vec<String>,
     /// The ensemble spec the plan was expanded from.
     pub spec: EnsembleSpec,
+    /// With `--missing em`: structural EM's options in every run (absent without EM, so the
+    /// parts of a complete-data plan read and hash as before).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub em: Option<EmSettings>,
 }
 
 /// A score, kept exact; non-finite values (which JSON numbers cannot hold) as text.

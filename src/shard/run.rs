@@ -12,7 +12,10 @@ use std::sync::mpsc::{self, Sender};
 
 use crate::data::dataset::Dataset;
 use crate::ensemble::plan::EnsembleSpec;
-use crate::ensemble::runner::{run_ensemble_only, EnsembleResult, Event, RunOptions};
+use crate::ensemble::runner::{
+    run_ensemble_em_only, run_ensemble_only, EmRuns, EnsembleResult, Event, RunOptions,
+};
+use crate::shard::fingerprint::EmSettings;
 use crate::shard::fingerprint::Fingerprint;
 use crate::shard::part::{partial_path, Part, PartHeader, PART_FORMAT};
 use crate::shard::split::Shard;
@@ -32,10 +35,14 @@ pub struct ShardSource<'a> {
     pub preparation: &'a serde_json::Value,
     /// Where the data came from (a CSV path or a session file; informational).
     pub source: &'a str,
+    /// With `--missing em`: the data with their missing cells and structural EM's options,
+    /// which every run of the shard runs ([`run_ensemble_em_only`]); `data` must then be
+    /// `em.data`'s codes. `None`: plain runs on `data`.
+    pub em: Option<EmRuns<'a>>,
 }
 
-/// Runs shard `shard` of the plan of `src.spec` on `src.data` and returns its part and the
-/// engine's result.
+/// Runs shard `shard` of the plan of `src.spec` on `src.data` (by structural EM in every run
+/// when `src.em` is given) and returns its part and the engine's result.
 pub fn run_shard(
     src: &ShardSource,
     shard: Shard,
@@ -45,7 +52,10 @@ pub fn run_shard(
 ) -> Result<(Part, EnsembleResult)> {
     let header = shard_header(src, shard)?;
     let only = shard.runs(header.runs);
-    let result = run_ensemble_only(src.data, src.spec, options, Some(&only), events, cancel)?;
+    let result = match src.em {
+        Some(em) => run_ensemble_em_only(em, src.spec, options, Some(&only), events, cancel)?,
+        None => run_ensemble_only(src.data, src.spec, options, Some(&only), events, cancel)?,
+    };
     debug_assert_eq!(src.data.names(), header.names);
     let part = Part::from_result(header, &result)?;
     Ok((part, result))
@@ -54,6 +64,14 @@ pub fn run_shard(
 /// The header of shard `shard` of the plan of `src` (see [`run_shard`]).
 pub fn shard_header(src: &ShardSource, shard: Shard) -> Result<PartHeader> {
     let data = src.data;
+    if let Some(em) = &src.em {
+        if !std::ptr::eq(em.data.data(), data) && em.data.data() != data {
+            return Err(Error::inconsistent(
+                "a shard with structural EM must plan from its incomplete data's codes",
+            ));
+        }
+    }
+    let em = src.em.as_ref().map(|e| EmSettings::of(&e.options, e.data));
     let names = data.names().to_vec();
     let states: Vec<Vec<String>> = (0..data.n()).map(|v| data.states(v).to_vec()).collect();
     let plan = src.spec.plan(&names)?;
@@ -63,6 +81,7 @@ pub fn shard_header(src: &ShardSource, shard: Shard) -> Result<PartHeader> {
         &names,
         &states,
         src.preparation,
+        em.as_ref(),
         &plan,
     )?;
     Ok(PartHeader {
@@ -74,6 +93,7 @@ pub fn shard_header(src: &ShardSource, shard: Shard) -> Result<PartHeader> {
         source: src.source.to_string(),
         names,
         spec: src.spec.clone(),
+        em,
     })
 }
 

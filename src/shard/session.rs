@@ -19,13 +19,20 @@ use crate::shard::run::{shard_header, ShardSource};
 use crate::shard::split::Shard;
 use crate::{Error, Result};
 
-/// What besides the spec made the session's learning data: node specs, split and seed.
+/// What besides the spec made the session's learning data: node specs, split, seed and
+/// the missing-value rule (when not the default).
 pub fn preparation(s: &Session) -> serde_json::Value {
-    serde_json::json!({
+    let mut p = serde_json::json!({
         "nodes": s.nodes,
         "split": s.split,
         "seed": s.seed,
-    })
+    });
+    // The missing-value rule changes the rows learned from; only when not the default, so
+    // the parts of a session without it hash as before.
+    if !s.missing.is_default() {
+        p["missing"] = s.missing.name().into();
+    }
+    p
 }
 
 /// The session's learning data, spec, data hash, preparation and part header for `shard`.
@@ -53,6 +60,7 @@ impl ShardInput {
             data_sha256: &self.data_sha256,
             preparation: &self.preparation,
             source: &self.source,
+            em: None,
         }
     }
 }
@@ -71,6 +79,7 @@ pub fn shard_input(s: &Session, base: &Path, source: &str, shard: Shard) -> Resu
             data_sha256: &loaded.sha256,
             preparation: &preparation,
             source,
+            em: None,
         },
         shard,
     )?;
@@ -104,6 +113,7 @@ pub fn merged_learning(
             data_sha256,
             preparation: &preparation(s),
             source: "",
+            em: None,
         },
         Shard { index: 0, count: 1 },
     )?

@@ -50,5 +50,6 @@ mod scores;
 mod search_quality;
 mod sessions;
 mod shards;
+mod shards_em;
 #[cfg(feature = "tui")]
 mod tui;

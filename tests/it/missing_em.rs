@@ -254,17 +254,6 @@ fn fit_and_learn_with_missing_em_on_the_command_line() {
             "em",
         ],
         vec![
-            "ensemble",
-            "--data",
-            csv.to_str().unwrap(),
-            "--missing",
-            "em",
-            "--shard",
-            "0/2",
-            "--part-out",
-            "x.part",
-        ],
-        vec![
             "learn",
             "--data",
             csv.to_str().unwrap(),

@@ -249,12 +249,10 @@ fn ensemble_missing_em_on_the_command_line() {
         one["missing_cells"].as_u64().unwrap() as usize,
         inc.missing_cells()
     );
-    // Readers and part files that do not carry missing cells refuse em, naming the option.
-    let part = dir.path().join("x.part");
-    for extra in [
-        vec!["--spec", "spec.ron"],
-        vec!["--shard", "0/2", "--part-out", part.to_str().unwrap()],
-    ] {
+    // Readers that do not carry missing cells refuse em, naming the option (--shard runs
+    // structural EM in each shard: tests/it/shards_em.rs).
+    {
+        let extra = ["--spec", "spec.ron"];
         let out = super::common::bnlab()
             .args([
                 "ensemble",
@@ -263,7 +261,7 @@ fn ensemble_missing_em_on_the_command_line() {
                 "--missing",
                 "em",
             ])
-            .args(&extra)
+            .args(extra)
             .output()
             .unwrap();
         assert!(!out.status.success(), "{extra:?}");

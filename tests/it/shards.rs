@@ -49,6 +49,7 @@ fn source<'a>(d: &'a Dataset, s: &'a EnsembleSpec, sha: &'a str) -> ShardSource<
         data_sha256: sha,
         preparation: &serde_json::Value::Null,
         source: "test",
+        em: None,
     }
 }
 

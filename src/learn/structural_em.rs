@@ -19,7 +19,10 @@
 //! on the data and EM is the complete-data fit, so the DAG and CPTs equal the complete-data
 //! results exactly. The learner is a callback (`learn`), given the same seed every round by
 //! the caller, so the run is as deterministic as the learner: EM's sums do not depend on the
-//! thread count ([`crate::infer::em`]).
+//! thread count ([`crate::infer::em`]). With missing cells the rounds run over the nodes
+//! sorted by name, the learner getting each completion back in the data's order, so the
+//! result does not depend on the column order either (EM's inferences would otherwise
+//! differ in their last bits between node orders).
 
 use ndarray::Array2;
 
@@ -152,6 +155,104 @@ pub fn structural_em(
             converged: true,
         });
     }
+    // Column-order invariance (ARCHITECTURE.md, "Determinism and column-order invariance"):
+    // EM's inferences are compiled over the nodes' indices, so their last bits depend on the
+    // node order. The rounds run on the nodes sorted by name and the learner gets every
+    // completion back in `inc`'s order (the same bits in any column order).
+    let order = name_order(inc.data());
+    if order.iter().enumerate().any(|(i, &v)| i != v) {
+        let mut pos = vec![0; n];
+        for (c, &v) in order.iter().enumerate() {
+            pos[v] = c;
+        }
+        let canon = inc.select_nodes(&order);
+        let r = rounds_in_order(&canon, prior, opts, &mut |soft: &Dataset| {
+            let dag = learn(&soft.select_nodes(&pos))?;
+            map_dag(&dag, &pos)
+        })?;
+        return Ok(StructuralEm {
+            dag: map_dag(&r.dag, &order)?,
+            fit: reorder_fit(r.fit, &order, &pos)?,
+            rounds: r.rounds,
+            converged: r.converged,
+        });
+    }
+    rounds_in_order(inc, prior, opts, learn)
+}
+
+/// `data`'s node indices sorted by name (position in the sorted order -> node).
+fn name_order(data: &Dataset) -> Vec<usize> {
+    let mut order: Vec<usize> = (0..data.n()).collect();
+    order.sort_by(|&a, &b| data.name(a).cmp(data.name(b)));
+    order
+}
+
+/// `dag` with node `v` renamed `to[v]`.
+fn map_dag(dag: &Dag, to: &[usize]) -> Result<Dag> {
+    if dag.n() != to.len() {
+        return Err(Error::internal(
+            "internal: the learner returned a DAG over other nodes",
+        ));
+    }
+    let edges: Vec<(usize, usize)> = dag.edges().iter().map(|&(a, b)| (to[a], to[b])).collect();
+    Dag::from_edges(to.len(), &edges)
+        .map_err(|e| Error::internal(format!("internal: a renamed DAG: {e}")))
+}
+
+/// EM's fit over the name-sorted nodes (`order[c]` is node `c`'s index in the data) moved
+/// to the data's order (`pos[v]` is node `v`'s sorted position): the same CPT values, each
+/// table's parents sorted by their data index.
+fn reorder_fit(fit: EmFit, order: &[usize], pos: &[usize]) -> Result<EmFit> {
+    let net = &fit.fitted.net;
+    let n = order.len();
+    let variables: Vec<_> = (0..n).map(|v| net.variables[pos[v]].clone()).collect();
+    let mut cpts = Vec::with_capacity(n);
+    for v in 0..n {
+        let c = pos[v];
+        let mut parents: Vec<usize> = net.cpts[c].parents.iter().map(|&p| order[p]).collect();
+        parents.sort_unstable();
+        let cards: Vec<usize> = parents
+            .iter()
+            .map(|&p| variables[p].cardinality())
+            .collect();
+        let r = variables[v].cardinality();
+        let configs: usize = cards.iter().product();
+        let mut values = vec![0.0; configs * r];
+        let mut states = vec![0; parents.len()];
+        let mut theirs = vec![0; parents.len()];
+        for k in 0..configs {
+            // The parents' states of configuration k (last parent fastest), in `net`'s order.
+            let mut rest = k;
+            for (i, &card) in cards.iter().enumerate().rev() {
+                states[i] = rest % card;
+                rest /= card;
+            }
+            for (j, &p) in net.cpts[c].parents.iter().enumerate() {
+                let i = parents.iter().position(|&x| x == order[p]).unwrap_or(0);
+                theirs[j] = states[i];
+            }
+            let from = net.config_index(c, &theirs) * r;
+            values[k * r..(k + 1) * r].copy_from_slice(&net.cpts[c].values[from..from + r]);
+        }
+        cpts.push(crate::network::bayesnet::Cpt { parents, values });
+    }
+    let mut out = crate::network::bayesnet::BayesNet::new(net.name.clone(), variables, cpts)?;
+    out.properties = net.properties.clone();
+    let unseen = (0..n).map(|v| fit.fitted.unseen[pos[v]]).collect();
+    Ok(EmFit {
+        fitted: crate::infer::fit::Fitted { net: out, unseen },
+        ..fit
+    })
+}
+
+/// The rounds of [`structural_em`] on `inc` in its own node order (with missing cells).
+fn rounds_in_order(
+    inc: &Incomplete,
+    prior: Prior,
+    opts: &StructuralEmOptions,
+    learn: &mut dyn FnMut(&Dataset) -> Result<Dag>,
+) -> Result<StructuralEm> {
+    let n = inc.data().n();
     let mut dag = Dag::new(n);
     let mut rounds = Vec::new();
     let mut last_fit = None;

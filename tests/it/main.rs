@@ -32,6 +32,7 @@ mod invariance;
 mod learners;
 mod missing_em;
 mod missing_em_ensemble;
+mod missing_em_order;
 mod mixed_cli;
 mod mixed_learn;
 mod mixed_session;

@@ -133,6 +133,17 @@ impl Missing {
     }
 }
 
+/// What a CSV label is in [`Incomplete::from_coded`].
+#[derive(Clone, Copy)]
+enum Cell {
+    /// The empty label: a missing cell.
+    Missing,
+    /// A state's index.
+    State(usize),
+    /// Not one of the declared states (an error at the first row holding it).
+    Undeclared,
+}
+
 /// A discrete data set with missing cells: the codes (a missing cell holds code 0, never
 /// read as a value) and, per node, the rows whose cell is missing. Soft nodes are allowed
 /// (their weights are the observed rows' values); Gaussian nodes are not.
@@ -341,29 +352,37 @@ impl Incomplete {
                 .enumerate()
                 .map(|(i, s)| (s.as_str(), i))
                 .collect();
-            // Per label: its state, `None` for the empty label.
-            let mut map: Vec<Option<usize>> = Vec::with_capacity(labels.len());
-            for l in labels {
-                if l.is_empty() {
-                    map.push(None);
-                } else {
-                    map.push(Some(*lookup.get(l.as_str()).ok_or_else(|| {
-                        Error::inconsistent(format!(
-                            "column '{name}': label '{l}' is not a declared state (states: {})",
-                            st.join(", ")
-                        ))
-                    })?));
-                }
-            }
+            // Per label: its state, missing for the empty label, or not a declared state.
+            let map: Vec<Cell> = labels
+                .iter()
+                .map(|l| match lookup.get(l.as_str()) {
+                    _ if l.is_empty() => Cell::Missing,
+                    Some(&s) => Cell::State(s),
+                    None => Cell::Undeclared,
+                })
+                .collect();
             let cv = col.codes();
             let mut idx = Vec::with_capacity(csv.rows());
             let mut miss = Vec::new();
             for r in 0..csv.rows() {
                 match map[cv.get(r)] {
-                    Some(s) => idx.push(s),
-                    None => {
+                    Cell::State(s) => idx.push(s),
+                    Cell::Missing => {
                         idx.push(0);
                         miss.push(r);
+                    }
+                    Cell::Undeclared => {
+                        // The first row holding it, at its line in the file (CRLF or LF).
+                        return Err(Error::csv(
+                            crate::error::Location::new(csv.file.clone(), csv.lines().get(r))
+                                .column(c + 1)
+                                .field(name.clone()),
+                            format!(
+                                "label '{}' is not a declared state (states: {})",
+                                labels[cv.get(r)],
+                                st.join(", ")
+                            ),
+                        ));
                     }
                 }
             }

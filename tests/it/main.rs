@@ -33,6 +33,7 @@ mod learners;
 mod missing_em;
 mod missing_em_ensemble;
 mod missing_em_order;
+mod missing_em_read;
 mod mixed_cli;
 mod mixed_learn;
 mod mixed_session;

@@ -1,5 +1,6 @@
 //! Issue 32 §1 and §2 on the CLI: one-state nodes are warnings naming the node and why
-//! (`discretize`, `learn`, `fit` with `--spec`; stderr and JSON `warnings`), `predict` fills a
+//! (`discretize`, `learn`, `fit` with `--spec`; stderr and JSON `warnings`; `ensemble` and
+//! `evaluate` with `--spec` on stderr), `predict` fills a
 //! row's missing columns of a multi-column node with their conditional mean, and the HTML
 //! report marks a one-state node.
 
@@ -189,4 +190,68 @@ fn predict_fills_missing_columns_of_a_pca_node_with_their_conditional_mean() {
     // The row with gaps predicts as its filled copy; the other rows are unchanged.
     assert_eq!(out[0], out[1]);
     assert_eq!(out[0][2..], out[2][2..]);
+}
+
+/// `ensemble` and `evaluate` with `--spec` run the same preparation: the one-state warnings
+/// name the nodes on stderr (issue 32 §2).
+#[test]
+fn ensemble_and_evaluate_with_spec_warn_of_one_state_nodes() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    write_data(d);
+    let (v, err) = run(
+        d,
+        &[
+            "--json",
+            "ensemble",
+            "--data",
+            "d.csv",
+            "--spec",
+            "spec.ron",
+            "--algo",
+            "hc",
+            "--bootstrap",
+            "2",
+        ],
+    );
+    assert!(err.contains(FLAT) && err.contains(BELL), "{err}");
+    assert!(!err.contains("node 'y' has one state"), "{err}");
+    assert_eq!(v["runs"], 2);
+    run(
+        d,
+        &[
+            "learn", "--data", "d.csv", "--spec", "spec.ron", "-o", "dag.dot",
+        ],
+    );
+    run(
+        d,
+        &[
+            "fit",
+            "--data",
+            "d.csv",
+            "--spec",
+            "spec.ron",
+            "--network",
+            "dag.dot",
+            "-o",
+            "net.ron",
+        ],
+    );
+    let (v, err) = run(
+        d,
+        &[
+            "--json",
+            "evaluate",
+            "--network",
+            "net.ron",
+            "--data",
+            "d.csv",
+            "--spec",
+            "spec.ron",
+            "--target",
+            "lab",
+        ],
+    );
+    assert!(err.contains(FLAT) && err.contains(BELL), "{err}");
+    assert_eq!(v["target"], "lab");
 }

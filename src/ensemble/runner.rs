@@ -273,9 +273,10 @@ pub fn run_ensemble_em(
     run_ensemble_em_only(em, spec, options, None, events, cancel)
 }
 
-/// [`run_ensemble_em`] restricted to the runs `only` (plan indices; `None`: every run), as
-/// [`run_ensemble_only`] restricts the complete-data ensemble: a session with
-/// `missing: Em` whose learning was cancelled recomputes exactly the runs that finished.
+/// [`run_ensemble_em`] on the runs whose indices `only` holds (all when `None`; the others
+/// get [`Outcome::NotRun`]), as [`run_ensemble_only`] is to [`run_ensemble`]: each run's
+/// outcome is the one it has in the whole plan (a shard of `ensemble --missing em`, or a
+/// session with `missing: Em` whose cancelled learning recomputes exactly its finished runs).
 pub fn run_ensemble_em_only(
     em: EmRuns<'_>,
     spec: &EnsembleSpec,

@@ -32,6 +32,8 @@ mod invariance;
 mod learners;
 mod missing_em;
 mod missing_em_ensemble;
+mod missing_em_order;
+mod missing_em_read;
 mod missing_em_spec;
 mod missing_session;
 mod mixed_cli;
@@ -52,6 +54,7 @@ mod scores;
 mod search_quality;
 mod sessions;
 mod shards;
+mod shards_em;
 mod structural_em_counts;
 #[cfg(feature = "tui")]
 mod tui;

@@ -79,6 +79,8 @@ pub fn invalidate(s: &mut Session, stage: Stage) {
     if stage <= Stage::Fit {
         r.parameters = None;
         r.network = None;
+        // EM's trace (`missing: Em`) is a result of the fit.
+        r.em = None;
     }
     if stage <= Stage::Evaluate {
         // The baselines are evaluated with the confusion matrix and go with it (replay

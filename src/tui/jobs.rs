@@ -13,6 +13,7 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use super::action::{JobKind, JobMsg, JobOutput};
+use crate::data::missing::Missing;
 use crate::data::mixed::MixedTable;
 use crate::ensemble::{Event, RunOptions};
 use crate::network::dag::Dag;
@@ -39,7 +40,8 @@ pub enum JobRequest {
         /// The table, when already read.
         table: Option<Arc<MixedTable>>,
     },
-    /// Run the ensemble.
+    /// Run the ensemble (with `missing: Em`, structural EM in every run on the training
+    /// rows' missing cells, [`compute::learn_stage_with`]).
     Learn {
         /// Job id.
         id: u64,
@@ -52,7 +54,8 @@ pub enum JobRequest {
         /// Worker threads (0 = all cores).
         threads: usize,
     },
-    /// Fit parameters and evaluate.
+    /// Fit parameters and evaluate (with `missing: Em`, EM for the CPTs and the test rows'
+    /// missing cells as missing evidence: the session's `_with` stages).
     FitEvaluate {
         /// Job id.
         id: u64,
@@ -81,6 +84,9 @@ pub enum JobRequest {
         stored: String,
         /// The session's node specs.
         nodes: Vec<NodeSpec>,
+        /// The session's missing-value rule: with [`Missing::Em`] empty cells are kept
+        /// ([`MixedTable::read_allowing_missing`]), as the session's preparation reads them.
+        missing: Missing,
     },
     /// Apply the session's fitted preparation and network to a CSV of new raw rows
     /// (what `bnlab predict` does with the saved session).
@@ -245,8 +251,17 @@ pub fn run_blocking(
                 ..RunOptions::default()
             };
             let data = &prepared.prep.data;
-            compute::learn_stage(&session, data, &options, events, Some(&cancel), None)
-                .map(JobOutput::Learned)
+            let missing = &prepared.prep.missing;
+            compute::learn_stage_with(
+                &session,
+                data,
+                missing,
+                &options,
+                events,
+                Some(&cancel),
+                None,
+            )
+            .map(JobOutput::Learned)
         }
         JobRequest::FitEvaluate {
             session,
@@ -258,7 +273,8 @@ pub fn run_blocking(
             ..
         } => (|| {
             let data = &prepared.prep.data;
-            let (fitted, summary) = compute::fit_stage(&session, data, &dag)?;
+            let missing = &prepared.prep.missing;
+            let (fitted, summary, em) = compute::fit_stage_with(&session, data, missing, &dag)?;
             let k_fold = session.split.as_ref().and_then(|s| s.folds()).is_some();
             let (confusion, baselines, cv) = match (&prepared.test, compute::target(&session)) {
                 (_, Some(_)) if k_fold => {
@@ -273,8 +289,13 @@ pub fn run_blocking(
                     (Some(cv.confusion), cv.baselines, Some(cv.scores))
                 }
                 (Some(t), Some(target)) => (
-                    Some(compute::evaluate_stage(&session, &fitted, t)?),
-                    compute::baselines_stage(&session, data, t, &target)?,
+                    Some(compute::evaluate_stage_with(
+                        &session,
+                        &fitted,
+                        t,
+                        &prepared.test_missing,
+                    )?),
+                    compute::baselines_stage_with(&session, &prepared, t, &target)?,
                     None,
                 ),
                 _ => (None, Vec::new(), None),
@@ -282,6 +303,7 @@ pub fn run_blocking(
             Ok(JobOutput::FitEvaluated {
                 fitted: Box::new(fitted),
                 summary,
+                em,
                 confusion,
                 baselines,
                 cv,
@@ -291,10 +313,15 @@ pub fn run_blocking(
             path,
             stored,
             nodes,
+            missing: rule,
             ..
         } => (|| {
             let sha256 = compute::file_sha256(&path)?;
-            let table = MixedTable::read(&path)?;
+            let table = if rule == Missing::Em {
+                MixedTable::read_allowing_missing(&path)?
+            } else {
+                MixedTable::read(&path)?
+            };
             if table.columns().is_empty() || table.rows() == 0 {
                 return Err(crate::Error::no_data(format!(
                     "{} holds no data rows",

@@ -1956,6 +1956,7 @@ fn job_errors_keep_their_kind() {
         path,
         stored: "x.csv".into(),
         nodes: Vec::new(),
+        missing: Default::default(),
     };
     let e = run_blocking(req(dir.path().join("absent.csv")), None).unwrap_err();
     assert_eq!(e.kind(), bnlab::ErrorKind::Io, "{e}");
@@ -1968,6 +1969,7 @@ fn job_errors_keep_their_kind() {
 
 mod cv_pane;
 mod dag_pane;
+mod em_session;
 mod every_save;
 mod large_dag;
 mod monkey;

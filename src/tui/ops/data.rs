@@ -66,6 +66,7 @@ pub(crate) fn open_data(app: &mut App, path: PathBuf) {
         path: path.clone(),
         stored,
         nodes: app.session.nodes.clone(),
+        missing: app.session.missing,
     });
     info(app, format!("reading {}", path.display()));
 }

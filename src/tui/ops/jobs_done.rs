@@ -122,6 +122,7 @@ fn land(app: &mut App, out: JobOutput) {
         JobOutput::FitEvaluated {
             fitted,
             summary,
+            em,
             confusion,
             baselines,
             cv,
@@ -138,6 +139,8 @@ fn land(app: &mut App, out: JobOutput) {
             r.computed(Stage::Fit);
             r.computed(Stage::Evaluate);
             r.parameters = Some(summary);
+            // EM's trace (`missing: Em`; `None` otherwise), as replay stores it.
+            r.em = em;
             // The fitted network, for predict and export without the training file.
             r.network = network;
             r.baselines = baselines;

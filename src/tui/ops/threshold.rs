@@ -1,5 +1,7 @@
 //! The thresholded DAG of the current edge matrix, threshold and edits, recomputed in
-//! `update` itself (it is cheap) whenever one of them changes.
+//! `update` itself (it is cheap) whenever one of them changes. With `missing: Em` the DAG's
+//! score is on the soft completion of EM's fit of the DAG, one EM fit per change (cheap on
+//! the small data the TUI is used with; a long EM would hold the frame).
 
 use crate::session::commands::invalidate;
 use crate::session::compute;
@@ -9,7 +11,7 @@ use super::common::error;
 use crate::tui::app::App;
 
 /// Recomputes the DAG from the edge matrix, the threshold and the edits (cheap: the score
-/// needs one pass over the families) and stores the threshold stage's results. Without
+/// needs one pass over the families, or with `missing: Em` one EM fit) and stores the threshold stage's results. Without
 /// prepared data (a preparation still running) the score cannot be computed: the DAG is
 /// then drawn from the matrix alone and nothing is stored, so the stored results keep the
 /// rule of stale stages (the preparation's end refreshes again).
@@ -42,7 +44,11 @@ pub(crate) fn refresh_threshold(app: &mut App) {
         }
         return;
     };
-    match compute::threshold_stage(&app.session, &p.prep.data, &matrix, app.ws.truth.as_ref()) {
+    // With `missing: Em` the score is on the soft completion of EM's fit of the DAG (the
+    // session's threshold stage with the training rows' missing flags).
+    let (data, missing) = (&p.prep.data, &p.prep.missing);
+    match compute::threshold_stage_with(&app.session, data, missing, &matrix, app.ws.truth.as_ref())
+    {
         Ok(o) => {
             let r = app.session.results.get_or_insert_with(Results::default);
             r.computed(Stage::Threshold);

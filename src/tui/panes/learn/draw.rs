@@ -106,6 +106,10 @@ fn draw_form(f: &mut Frame, app: &App, form: Rect) {
             ])
         })
         .collect();
+    if crate::session::em::is_em(&app.session) {
+        // The session keeps its empty cells: every run is structural EM.
+        lines.push(Line::styled("missing: em (structural EM)", th.accent()));
+    }
     lines.push(Line::from(""));
     if app.ws.prepared.is_none() {
         lines.push(Line::styled("waiting for the data...", th.dim()));
@@ -144,7 +148,8 @@ pub fn planned_runs(app: &App) -> Option<(usize, usize, Option<f64>)> {
     Some((runs, workers, eta))
 }
 
-/// The line saying what Enter starts: "Enter learns N runs on all cores: about T (...)".
+/// The line saying what Enter starts: "Enter learns N runs on all cores: about T (...)"
+/// ("N structural-EM runs (at most R searches each)" with `missing: Em`).
 fn plan_line(app: &App) -> Option<String> {
     let (runs, workers, eta) = planned_runs(app)?;
     let time = eta.map_or_else(
@@ -156,7 +161,13 @@ fn plan_line(app: &App) -> Option<String> {
     } else {
         format!("{workers} workers")
     };
-    Some(format!("Enter learns {runs} runs on {on}: {time}."))
+    let what = if crate::session::em::is_em(&app.session) {
+        let rounds = app.learning_draft().em.unwrap_or_default().rounds;
+        format!("{runs} structural-EM runs (at most {rounds} searches each)")
+    } else {
+        format!("{runs} runs")
+    };
+    Some(format!("Enter learns {what} on {on}: {time}."))
 }
 
 /// The runs: the stored result's size before any run here, else the live progress.

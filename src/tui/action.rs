@@ -384,8 +384,9 @@ pub enum JobOutput {
         fitted: Box<FittedNet>,
         /// Its summary.
         summary: ParameterSummary,
-        /// EM's trace (`missing: Em`), for [`crate::session::model::Results::em`].
-        em: Option<crate::session::model::EmTrace>,
+        /// EM's trace (`missing: Em`), for [`crate::session::model::Results::em`] (boxed:
+        /// it keeps the messages small).
+        em: Option<Box<crate::session::model::EmTrace>>,
         /// The confusion matrix, when there is a test set and a target.
         confusion: Option<ConfusionMatrix>,
         /// The naive Bayes and TAN baselines on the same split (empty without one).

@@ -303,7 +303,7 @@ pub fn run_blocking(
             Ok(JobOutput::FitEvaluated {
                 fitted: Box::new(fitted),
                 summary,
-                em,
+                em: em.map(Box::new),
                 confusion,
                 baselines,
                 cv,

@@ -140,7 +140,7 @@ fn land(app: &mut App, out: JobOutput) {
             r.computed(Stage::Evaluate);
             r.parameters = Some(summary);
             // EM's trace (`missing: Em`; `None` otherwise), as replay stores it.
-            r.em = em;
+            r.em = em.map(|t| *t);
             // The fitted network, for predict and export without the training file.
             r.network = network;
             r.baselines = baselines;

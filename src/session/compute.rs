@@ -806,6 +806,9 @@ pub fn baselines_stage_with(
 /// ensemble with `options`, then the threshold with the forced and forbidden arcs) or, with
 /// `structure: Fixed`, the session's `dag` (over the prepared nodes), the parameters and
 /// the baselines; the target evaluated on the test rows. `cancel` stops it between stages.
+/// With `missing: Em` the folds keep their empty cells ([`cv::cross_validate_em`]): the
+/// rows missing the target train in every fold, each fold learns by structural EM and fits
+/// by EM, and a test row's empty cells are missing evidence.
 pub fn cv_stage(
     s: &Session,
     table: &MixedTable,
@@ -813,13 +816,6 @@ pub fn cv_stage(
     options: &RunOptions,
     cancel: Option<&AtomicBool>,
 ) -> Result<CvOutcome> {
-    if crate::session::em::is_em(s) {
-        return Err(Error::bad_param(format!(
-            "session '{}': cross-validation (a KFold split) with missing: Em is not supported \
-             yet; use a PerState, Fraction or TestFile split, or missing: Drop",
-            s.name
-        )));
-    }
     let sp = s
         .split
         .as_ref()
@@ -828,11 +824,11 @@ pub fn cv_stage(
         .folds()
         .ok_or_else(|| Error::no_data("cross-validation needs a KFold split"))?;
     let t = target(s).ok_or_else(|| Error::no_data("no evaluation target"))?;
-    let folds = cv::table_folds(table, &sp.target, k, s.seed)?;
+    let em = crate::session::em::is_em(s);
     let cfg = EvalConfig::of_session(s, &t);
     let names: Vec<String> = s.nodes.iter().map(|n| n.name.clone()).collect();
-    let learn = |data: &Dataset| -> Result<Dag> {
-        let learned = learn_stage(s, data, options, None, cancel, None)?;
+    let learn = |data: &Dataset, missing: &[Vec<bool>]| -> Result<Dag> {
+        let learned = learn_stage_with(s, data, missing, options, None, cancel, None)?;
         let names = data.names();
         let forced = index_arcs(names, &s.edges.forced)?;
         let forbidden = index_arcs(names, &s.edges.forbidden)?;
@@ -850,6 +846,18 @@ pub fn cv_stage(
         FoldStructure::Fixed => Structure::Fixed { dag, names: &names },
         FoldStructure::Relearn => Structure::Learn(&learn),
     };
+    if em {
+        let folds = cv::em_table_folds(table, &sp.target, k, s.seed)?;
+        let em_options = crate::session::em::options(s)?;
+        let data = cv::EmFoldData {
+            table,
+            specs: &s.nodes,
+            seed: s.seed,
+            options: &em_options,
+        };
+        return cv::cross_validate_em(data, &folds, structure, &cfg, options.threads, cancel);
+    }
+    let folds = cv::table_folds(table, &sp.target, k, s.seed)?;
     let data = FoldData::Table {
         table,
         specs: &s.nodes,

@@ -30,6 +30,7 @@ mod ges;
 mod inference;
 mod invariance;
 mod learners;
+mod missing_cv;
 mod missing_em;
 mod missing_em_ensemble;
 mod missing_em_spec;

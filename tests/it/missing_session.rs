@@ -269,23 +269,9 @@ fn an_em_session_without_missing_cells_gives_the_plain_sessions_results() {
 }
 
 #[test]
-fn em_sessions_refuse_what_they_cannot_do_yet() {
+fn em_sessions_refuse_gaussian_nodes() {
     let dir = tempfile::tempdir().unwrap();
     setup(dir.path(), 0.1);
-    // Cross-validation with EM is refused with a clear error.
-    let text = session_text(dir.path(), "Em", true).replace("Fraction(0.25)", "KFold(3)");
-    let path = dir.path().join("cv.ron");
-    std::fs::write(&path, text).unwrap();
-    let out = bnlab()
-        .arg("replay")
-        .arg(&path)
-        .arg("--update")
-        .output()
-        .unwrap();
-    assert!(!out.status.success());
-    let e = String::from_utf8_lossy(&out.stderr);
-    assert!(e.contains("KFold") && e.contains("missing: Em"), "{e}");
-    assert!(!e.contains("panicked"), "{e}");
     // A Gaussian node is refused, naming it.
     let text = session_text(dir.path(), "Em", false).replace(
         "(name: \"either\", kind: Continuous(discretize: Manual(boundaries: [[1.5]])))",

@@ -806,7 +806,7 @@ pub fn baselines_stage_with(
 /// ensemble with `options`, then the threshold with the forced and forbidden arcs) or, with
 /// `structure: Fixed`, the session's `dag` (over the prepared nodes), the parameters and
 /// the baselines; the target evaluated on the test rows. `cancel` stops it between stages.
-/// With `missing: Em` the folds keep their empty cells ([`cv::cross_validate_em`]): the
+/// With `missing: Em` the folds keep their empty cells ([`crate::session::em::cross_validate_em`]): the
 /// rows missing the target train in every fold, each fold learns by structural EM and fits
 /// by EM, and a test row's empty cells are missing evidence.
 pub fn cv_stage(
@@ -847,15 +847,22 @@ pub fn cv_stage(
         FoldStructure::Relearn => Structure::Learn(&learn),
     };
     if em {
-        let folds = cv::em_table_folds(table, &sp.target, k, s.seed)?;
+        let folds = crate::session::em::em_table_folds(table, &sp.target, k, s.seed)?;
         let em_options = crate::session::em::options(s)?;
-        let data = cv::EmFoldData {
+        let data = crate::session::em::EmFoldData {
             table,
             specs: &s.nodes,
             seed: s.seed,
             options: &em_options,
         };
-        return cv::cross_validate_em(data, &folds, structure, &cfg, options.threads, cancel);
+        return crate::session::em::cross_validate_em(
+            data,
+            &folds,
+            structure,
+            &cfg,
+            options.threads,
+            cancel,
+        );
     }
     let folds = cv::table_folds(table, &sp.target, k, s.seed)?;
     let data = FoldData::Table {

@@ -31,16 +31,14 @@ use rayon::prelude::*;
 
 use crate::data::dataset::Dataset;
 use crate::data::mixed::MixedTable;
-use crate::data::split::{stratified_folds, Folds, Split};
+use crate::data::split::{stratified_folds, Folds};
 use crate::infer::confusion::ConfusionMatrix;
 use crate::infer::fit::Prior;
 use crate::infer::model::FittedNet;
-use crate::learn::structural_em::StructuralEmOptions;
 use crate::network::dag::Dag;
-use crate::prep::pipeline::{prepare, prepare_with, NodeTransform, PrepOptions, Prepared};
+use crate::prep::pipeline::{prepare, NodeTransform, Prepared};
 use crate::prep::spec::{NodeKind, NodeSpec};
 use crate::score::{ScoreKind, Scorer};
-use crate::session::em;
 use crate::session::model::{
     Baseline, BaselineFolds, CrossValidation, FoldScore, Results, Session,
 };
@@ -149,6 +147,10 @@ pub enum FoldData<'a> {
     Dataset(&'a Dataset),
 }
 
+/// A fold's structure learner: the fold's prepared training rows and which of them miss
+/// each node (per node, empty when none does; empty for complete data) to a DAG.
+pub type FoldLearner<'a> = dyn Fn(&Dataset, &[Vec<bool>]) -> Result<Dag> + Sync + 'a;
+
 /// Where each fold's DAG comes from.
 #[derive(Clone, Copy)]
 pub enum Structure<'a> {
@@ -163,7 +165,7 @@ pub enum Structure<'a> {
     /// Learned per fold from the fold's prepared training rows and, with missing cells
     /// ([`cross_validate_em`]), which of them miss each node (per node, empty when no row
     /// does; empty for complete data).
-    Learn(&'a (dyn Fn(&Dataset, &[Vec<bool>]) -> Result<Dag> + Sync)),
+    Learn(&'a FoldLearner<'a>),
 }
 
 impl std::fmt::Debug for Structure<'_> {
@@ -198,17 +200,17 @@ pub fn table_folds(table: &MixedTable, target: &str, k: usize, seed: u64) -> Res
 }
 
 /// One fold's results.
-struct FoldOutcome {
-    confusion: ConfusionMatrix,
-    arcs: usize,
-    baselines: Vec<Baseline>,
+pub(crate) struct FoldOutcome {
+    pub(crate) confusion: ConfusionMatrix,
+    pub(crate) arcs: usize,
+    pub(crate) baselines: Vec<Baseline>,
 }
 
 /// Gives the discrete nodes of `prepared` every label of their column in `table` (the set
 /// of labels is not learned from a fold's rows; an empty cell is missing, not a label): a
 /// label only in the test fold is then a state without training rows, not an error.
 /// Whether some node's states changed.
-fn restate_discrete(prepared: &mut Prepared, table: &MixedTable) -> Result<bool> {
+pub(crate) fn restate_discrete(prepared: &mut Prepared, table: &MixedTable) -> Result<bool> {
     let mut restated = false;
     for node in &mut prepared.nodes {
         if let NodeTransform::Discrete { column, states } = &mut node.transform {
@@ -250,6 +252,24 @@ fn fold_rows(data: FoldData, folds: &Folds, f: usize) -> Result<(Dataset, Datase
     }
 }
 
+/// A fold's DAG: `structure`'s fixed DAG remapped to the nodes of the fold's training rows
+/// `train`, or the one learned on them (`missing`: which rows miss each node, or empty).
+pub(crate) fn fold_dag(
+    structure: Structure,
+    train: &Dataset,
+    missing: &[Vec<bool>],
+) -> Result<Dag> {
+    match structure {
+        Structure::Fixed { dag, names } => dag.remap(names, train.names(), |(a, b), _| {
+            Error::inconsistent(format!(
+                "the arc {} -> {} names a node the fold's data do not have",
+                names[a], names[b]
+            ))
+        }),
+        Structure::Learn(learn) => learn(train, missing),
+    }
+}
+
 /// Runs fold `f`.
 fn run_fold(
     data: FoldData,
@@ -265,17 +285,7 @@ fn run_fold(
         return Err(Error::cancelled("cross-validation cancelled"));
     }
     let (train, test) = fold_rows(data, folds, f).map_err(in_fold)?;
-    let dag = match structure {
-        Structure::Fixed { dag, names } => dag
-            .remap(names, train.names(), |(a, b), _| {
-                Error::inconsistent(format!(
-                    "the arc {} -> {} names a node the fold's data do not have",
-                    names[a], names[b]
-                ))
-            })
-            .map_err(in_fold)?,
-        Structure::Learn(learn) => learn(&train, &[]).map_err(in_fold)?,
-    };
+    let dag = fold_dag(structure, &train, &[]).map_err(in_fold)?;
     if cancelled() {
         return Err(Error::cancelled("cross-validation cancelled"));
     }
@@ -327,7 +337,7 @@ pub fn cross_validate(
 
 /// Runs `run` for folds `0..k`: in parallel on a pool of `threads` with a fixed structure,
 /// one after another when the folds learn; the outcomes in fold order.
-fn run_folds(
+pub(crate) fn run_folds(
     k: usize,
     structure: Structure,
     threads: usize,
@@ -346,7 +356,7 @@ fn run_folds(
 }
 
 /// The folds' outcomes pooled: the confusion matrices and the per-fold scores.
-fn pool_outcomes(outcomes: &[FoldOutcome], k: usize) -> Result<CvOutcome> {
+pub(crate) fn pool_outcomes(outcomes: &[FoldOutcome], k: usize) -> Result<CvOutcome> {
     let matrices: Vec<ConfusionMatrix> = outcomes.iter().map(|o| o.confusion.clone()).collect();
     let confusion = ConfusionMatrix::pooled(&matrices)?;
     let mut pooled_baselines = Vec::new();
@@ -388,184 +398,6 @@ fn pool_outcomes(outcomes: &[FoldOutcome], k: usize) -> Result<CvOutcome> {
         confusion,
         baselines: pooled_baselines,
     })
-}
-
-/// Raw rows with empty cells (a session with `missing: Em`) for [`cross_validate_em`].
-#[derive(Debug, Clone, Copy)]
-pub struct EmFoldData<'a> {
-    /// The rows, their empty cells kept ([`MixedTable::read_allowing_missing`]).
-    pub table: &'a MixedTable,
-    /// The node specs, fitted on each fold's training rows.
-    pub specs: &'a [NodeSpec],
-    /// The preparation's seed (mixtures).
-    pub seed: u64,
-    /// EM's options, for the CPTs (and the baselines' CPTs) of every fold.
-    pub options: &'a StructuralEmOptions,
-}
-
-/// The folds of rows some of which miss the target: the rows with the target are cut into
-/// stratified folds, as [`table_folds`] cuts them; the rows without it are training rows
-/// in every fold and never test rows (there is nothing to score them against).
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct EmFolds {
-    /// The folds of the rows with the target (indices into `labelled`).
-    folds: Folds,
-    /// The rows with the target, in row order.
-    labelled: Vec<usize>,
-    /// The rows missing the target, in row order.
-    unlabelled: Vec<usize>,
-}
-
-impl EmFolds {
-    /// The number of folds.
-    pub fn k(&self) -> usize {
-        self.folds.k()
-    }
-
-    /// The number of rows (with the target and without).
-    pub fn rows(&self) -> usize {
-        self.labelled.len() + self.unlabelled.len()
-    }
-
-    /// The rows missing the target (training rows of every fold).
-    pub fn unlabelled(&self) -> &[usize] {
-        &self.unlabelled
-    }
-
-    /// Fold `f`'s split: its test rows are fold `f`'s rows with the target; its training
-    /// rows the other folds' and every row missing the target (both sorted).
-    pub fn split(&self, f: usize) -> Split {
-        let s = self.folds.split(f);
-        let mut train: Vec<usize> = s.train.iter().map(|&i| self.labelled[i]).collect();
-        train.extend(&self.unlabelled);
-        train.sort_unstable();
-        Split {
-            train,
-            test: s.test.iter().map(|&i| self.labelled[i]).collect(),
-        }
-    }
-}
-
-/// The folds of the rows of `table` (read allowing empty cells) for [`cross_validate_em`]:
-/// the rows with a label in the discrete column `target` cut into `k` folds stratified by
-/// it ([`table_folds`] of those rows, so without an empty target cell the folds are exactly
-/// [`table_folds`]'s); the rows missing it train in every fold.
-pub fn em_table_folds(table: &MixedTable, target: &str, k: usize, seed: u64) -> Result<EmFolds> {
-    let c = table.column_index(target).ok_or_else(|| Error::Unknown {
-        kind: "column",
-        name: target.to_string(),
-        hint: Some("the folds are stratified by this column".into()),
-    })?;
-    let (unlabelled, labelled): (Vec<usize>, Vec<usize>) =
-        (0..table.rows()).partition(|&r| table.is_missing(r, c));
-    let folds = if unlabelled.is_empty() {
-        table_folds(table, target, k, seed)?
-    } else {
-        table_folds(&table.take_rows(&labelled), target, k, seed)?
-    };
-    Ok(EmFolds {
-        folds,
-        labelled,
-        unlabelled,
-    })
-}
-
-/// Fold `f`'s prepared training and test rows, each with the rows that miss each node:
-/// the node specs fitted on the training rows with their empty cells
-/// ([`PrepOptions::missing_cells`]), the discrete nodes given every label of their column.
-fn em_fold_rows(
-    data: EmFoldData,
-    folds: &EmFolds,
-    f: usize,
-) -> Result<(Dataset, Vec<Vec<bool>>, Dataset, Vec<Vec<bool>>)> {
-    let split = folds.split(f);
-    let train = data.table.take_rows(&split.train);
-    let test = data.table.take_rows(&split.test);
-    let opts = PrepOptions {
-        missing_cells: true,
-    };
-    let mut prep = prepare_with(&train, data.specs, data.seed, opts)?;
-    let (train_data, train_missing) = if restate_discrete(&mut prep.prepared, data.table)? {
-        prep.prepared.apply_with_missing(&train)?
-    } else {
-        (prep.data, prep.missing)
-    };
-    let (test_data, test_missing) = prep.prepared.apply_with_missing(&test)?;
-    Ok((train_data, train_missing, test_data, test_missing))
-}
-
-/// Runs fold `f` of a cross-validation with missing cells (see [`cross_validate_em`]).
-fn run_fold_em(
-    data: EmFoldData,
-    folds: &EmFolds,
-    f: usize,
-    structure: Structure,
-    cfg: &EvalConfig,
-    cancel: Option<&AtomicBool>,
-) -> Result<FoldOutcome> {
-    let cancelled = || cancel.is_some_and(|c| c.load(Ordering::Relaxed));
-    let in_fold = |e: Error| e.map_message(|m| format!("fold {} of {}: {m}", f + 1, folds.k()));
-    if cancelled() {
-        return Err(Error::cancelled("cross-validation cancelled"));
-    }
-    let (train, train_missing, test, test_missing) =
-        em_fold_rows(data, folds, f).map_err(in_fold)?;
-    let dag = match structure {
-        Structure::Fixed { dag, names } => dag
-            .remap(names, train.names(), |(a, b), _| {
-                Error::inconsistent(format!(
-                    "the arc {} -> {} names a node the fold's data do not have",
-                    names[a], names[b]
-                ))
-            })
-            .map_err(in_fold)?,
-        Structure::Learn(learn) => learn(&train, &train_missing).map_err(in_fold)?,
-    };
-    if cancelled() {
-        return Err(Error::cancelled("cross-validation cancelled"));
-    }
-    let inc = em::incomplete(&train, &train_missing).map_err(in_fold)?;
-    let (fitted, _, _) = em::fit(&inc, &dag, cfg.prior, data.options).map_err(in_fold)?;
-    let evidence = cfg.evidence.as_deref();
-    let confusion =
-        em::evaluate(&fitted, &test, &test_missing, &cfg.target, evidence).map_err(in_fold)?;
-    let baselines =
-        em::baselines(cfg, &inc, &test, &test_missing, data.options).map_err(in_fold)?;
-    Ok(FoldOutcome {
-        confusion,
-        arcs: dag.edge_count(),
-        baselines,
-    })
-}
-
-/// Cross-validates over `folds` of rows with empty cells (a session with `missing: Em`),
-/// fold by fold as [`cross_validate`] does with these differences: the node specs are
-/// fitted on the training rows with their empty cells; a learned structure gets the rows
-/// that miss each node (structural EM); the CPTs are EM's on the training rows
-/// ([`em::fit`]); a test row's empty cells are missing evidence and the rows missing the
-/// target are never test rows ([`EmFolds`], [`em::evaluate`]); the baselines are
-/// [`em::baselines`]. Without an empty cell the outcome is [`cross_validate`]'s on
-/// [`FoldData::Table`].
-pub fn cross_validate_em(
-    data: EmFoldData,
-    folds: &EmFolds,
-    structure: Structure,
-    cfg: &EvalConfig,
-    threads: usize,
-    cancel: Option<&AtomicBool>,
-) -> Result<CvOutcome> {
-    if folds.rows() != data.table.rows() {
-        return Err(Error::inconsistent(format!(
-            "{} rows but folds of {} rows",
-            data.table.rows(),
-            folds.rows()
-        )));
-    }
-    let k = folds.k();
-    let outcomes = run_folds(k, structure, threads, |f| {
-        run_fold_em(data, folds, f, structure, cfg, cancel)
-    })?;
-    pool_outcomes(&outcomes, k)
 }
 
 /// The differences between the stored (`a`) and recomputed (`b`) cross-validation scores,

@@ -13,11 +13,18 @@
 //!   `predict` treats them); a test row missing the target is not evaluated;
 //! - baselines: naive Bayes and TAN structures learned on the training rows without a
 //!   missing cell, their CPTs by EM on every training row, evaluated as above.
+//! - cross-validation ([`cross_validate_em`]): the rows with the target cut into stratified
+//!   folds ([`em_table_folds`]), the rows missing it training in every fold; each fold runs
+//!   the stages above on its own rows, with [`crate::session::cv`]'s fold runner and pooling.
 //!
 //! Without any missing cell every stage gives exactly the complete-data stage's result.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use crate::data::dataset::Dataset;
 use crate::data::missing::Incomplete;
+use crate::data::mixed::MixedTable;
+use crate::data::split::{Folds, Split};
 use crate::ensemble::runner::run_ensemble_em_only;
 use crate::ensemble::{EmRuns, EnsembleResult, EnsembleSpec, Event, RunOptions};
 use crate::infer::confusion::ConfusionMatrix;
@@ -25,8 +32,13 @@ use crate::infer::fit::Prior;
 use crate::infer::model::FittedNet;
 use crate::learn::structural_em::{soft_completion_of, StructuralEmOptions};
 use crate::network::dag::Dag;
+use crate::prep::pipeline::{prepare_with, PrepOptions};
+use crate::prep::spec::NodeSpec;
 use crate::score::{ScoreKind, Scorer};
-use crate::session::cv::{baseline_dags, EvalConfig};
+use crate::session::cv::{
+    baseline_dags, fold_dag, pool_outcomes, restate_discrete, run_folds, table_folds, CvOutcome,
+    EvalConfig, FoldOutcome, Structure,
+};
 use crate::session::model::{Baseline, EmSettings, EmTrace, ParameterSummary, Session};
 use crate::{Error, Result};
 
@@ -247,6 +259,173 @@ pub fn baselines(
         });
     }
     Ok(out)
+}
+
+/// Raw rows with empty cells (a session with `missing: Em`) for [`cross_validate_em`].
+#[derive(Debug, Clone, Copy)]
+pub struct EmFoldData<'a> {
+    /// The rows, their empty cells kept ([`MixedTable::read_allowing_missing`]).
+    pub table: &'a MixedTable,
+    /// The node specs, fitted on each fold's training rows.
+    pub specs: &'a [NodeSpec],
+    /// The preparation's seed (mixtures).
+    pub seed: u64,
+    /// EM's options, for the CPTs (and the baselines' CPTs) of every fold.
+    pub options: &'a StructuralEmOptions,
+}
+
+/// The folds of rows some of which miss the target: the rows with the target are cut into
+/// stratified folds, as [`table_folds`] cuts them; the rows without it are training rows
+/// in every fold and never test rows (there is nothing to score them against).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct EmFolds {
+    /// The folds of the rows with the target (indices into `labelled`).
+    folds: Folds,
+    /// The rows with the target, in row order.
+    labelled: Vec<usize>,
+    /// The rows missing the target, in row order.
+    unlabelled: Vec<usize>,
+}
+
+impl EmFolds {
+    /// The number of folds.
+    pub fn k(&self) -> usize {
+        self.folds.k()
+    }
+
+    /// The number of rows (with the target and without).
+    pub fn rows(&self) -> usize {
+        self.labelled.len() + self.unlabelled.len()
+    }
+
+    /// The rows missing the target (training rows of every fold).
+    pub fn unlabelled(&self) -> &[usize] {
+        &self.unlabelled
+    }
+
+    /// Fold `f`'s split: its test rows are fold `f`'s rows with the target; its training
+    /// rows the other folds' and every row missing the target (both sorted).
+    pub fn split(&self, f: usize) -> Split {
+        let s = self.folds.split(f);
+        let mut train: Vec<usize> = s.train.iter().map(|&i| self.labelled[i]).collect();
+        train.extend(&self.unlabelled);
+        train.sort_unstable();
+        Split {
+            train,
+            test: s.test.iter().map(|&i| self.labelled[i]).collect(),
+        }
+    }
+}
+
+/// The folds of the rows of `table` (read allowing empty cells) for [`cross_validate_em`]:
+/// the rows with a label in the discrete column `target` cut into `k` folds stratified by
+/// it ([`table_folds`] of those rows, so without an empty target cell the folds are exactly
+/// [`table_folds`]'s); the rows missing it train in every fold.
+pub fn em_table_folds(table: &MixedTable, target: &str, k: usize, seed: u64) -> Result<EmFolds> {
+    let c = table.column_index(target).ok_or_else(|| Error::Unknown {
+        kind: "column",
+        name: target.to_string(),
+        hint: Some("the folds are stratified by this column".into()),
+    })?;
+    let (unlabelled, labelled): (Vec<usize>, Vec<usize>) =
+        (0..table.rows()).partition(|&r| table.is_missing(r, c));
+    let folds = if unlabelled.is_empty() {
+        table_folds(table, target, k, seed)?
+    } else {
+        table_folds(&table.take_rows(&labelled), target, k, seed)?
+    };
+    Ok(EmFolds {
+        folds,
+        labelled,
+        unlabelled,
+    })
+}
+
+/// Fold `f`'s prepared training and test rows, each with the rows that miss each node:
+/// the node specs fitted on the training rows with their empty cells
+/// ([`PrepOptions::missing_cells`]), the discrete nodes given every label of their column.
+fn em_fold_rows(
+    data: EmFoldData,
+    folds: &EmFolds,
+    f: usize,
+) -> Result<[(Dataset, Vec<Vec<bool>>); 2]> {
+    let split = folds.split(f);
+    let train = data.table.take_rows(&split.train);
+    let test = data.table.take_rows(&split.test);
+    let opts = PrepOptions {
+        missing_cells: true,
+    };
+    let mut prep = prepare_with(&train, data.specs, data.seed, opts)?;
+    let (train_data, train_missing) = if restate_discrete(&mut prep.prepared, data.table)? {
+        prep.prepared.apply_with_missing(&train)?
+    } else {
+        (prep.data, prep.missing)
+    };
+    let (test_data, test_missing) = prep.prepared.apply_with_missing(&test)?;
+    Ok([(train_data, train_missing), (test_data, test_missing)])
+}
+
+/// Runs fold `f` of a cross-validation with missing cells (see [`cross_validate_em`]).
+fn run_fold_em(
+    data: EmFoldData,
+    folds: &EmFolds,
+    f: usize,
+    structure: Structure,
+    cfg: &EvalConfig,
+    cancel: Option<&AtomicBool>,
+) -> Result<FoldOutcome> {
+    let cancelled = || cancel.is_some_and(|c| c.load(Ordering::Relaxed));
+    let in_fold = |e: Error| e.map_message(|m| format!("fold {} of {}: {m}", f + 1, folds.k()));
+    if cancelled() {
+        return Err(Error::cancelled("cross-validation cancelled"));
+    }
+    let [(train, train_missing), (test, test_missing)] =
+        em_fold_rows(data, folds, f).map_err(in_fold)?;
+    let dag = fold_dag(structure, &train, &train_missing).map_err(in_fold)?;
+    if cancelled() {
+        return Err(Error::cancelled("cross-validation cancelled"));
+    }
+    let inc = incomplete(&train, &train_missing).map_err(in_fold)?;
+    let (fitted, _, _) = fit(&inc, &dag, cfg.prior, data.options).map_err(in_fold)?;
+    let evidence = cfg.evidence.as_deref();
+    let confusion =
+        evaluate(&fitted, &test, &test_missing, &cfg.target, evidence).map_err(in_fold)?;
+    let baselines = baselines(cfg, &inc, &test, &test_missing, data.options).map_err(in_fold)?;
+    Ok(FoldOutcome {
+        confusion,
+        arcs: dag.edge_count(),
+        baselines,
+    })
+}
+
+/// Cross-validates over `folds` of rows with empty cells (a session with `missing: Em`),
+/// fold by fold as [`crate::session::cv::cross_validate`] does with these differences: the node specs are
+/// fitted on the training rows with their empty cells; a learned structure gets the rows
+/// that miss each node (structural EM); the CPTs are EM's on the training rows
+/// ([`fit`]); a test row's empty cells are missing evidence and the rows missing the
+/// target are never test rows ([`EmFolds`], [`evaluate`]); the baselines are
+/// [`baselines`]. Without an empty cell the outcome is
+/// [`crate::session::cv::cross_validate`]'s on [`crate::session::cv::FoldData::Table`].
+pub fn cross_validate_em(
+    data: EmFoldData,
+    folds: &EmFolds,
+    structure: Structure,
+    cfg: &EvalConfig,
+    threads: usize,
+    cancel: Option<&AtomicBool>,
+) -> Result<CvOutcome> {
+    if folds.rows() != data.table.rows() {
+        return Err(Error::inconsistent(format!(
+            "{} rows but folds of {} rows",
+            data.table.rows(),
+            folds.rows()
+        )));
+    }
+    let k = folds.k();
+    let outcomes = run_folds(k, structure, threads, |f| {
+        run_fold_em(data, folds, f, structure, cfg, cancel)
+    })?;
+    pool_outcomes(&outcomes, k)
 }
 
 #[cfg(test)]

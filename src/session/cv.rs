@@ -36,7 +36,7 @@ use crate::infer::confusion::ConfusionMatrix;
 use crate::infer::fit::Prior;
 use crate::infer::model::FittedNet;
 use crate::network::dag::Dag;
-use crate::prep::pipeline::{prepare, NodeTransform};
+use crate::prep::pipeline::{prepare, NodeTransform, Prepared};
 use crate::prep::spec::{NodeKind, NodeSpec};
 use crate::score::{ScoreKind, Scorer};
 use crate::session::model::{
@@ -147,6 +147,10 @@ pub enum FoldData<'a> {
     Dataset(&'a Dataset),
 }
 
+/// A fold's structure learner: the fold's prepared training rows and which of them miss
+/// each node (per node, empty when none does; empty for complete data) to a DAG.
+pub type FoldLearner<'a> = dyn Fn(&Dataset, &[Vec<bool>]) -> Result<Dag> + Sync + 'a;
+
 /// Where each fold's DAG comes from.
 #[derive(Clone, Copy)]
 pub enum Structure<'a> {
@@ -158,8 +162,10 @@ pub enum Structure<'a> {
         /// Its nodes' names.
         names: &'a [String],
     },
-    /// Learned per fold from the fold's prepared training rows.
-    Learn(&'a (dyn Fn(&Dataset) -> Result<Dag> + Sync)),
+    /// Learned per fold from the fold's prepared training rows and, with missing cells
+    /// ([`cross_validate_em`]), which of them miss each node (per node, empty when no row
+    /// does; empty for complete data).
+    Learn(&'a FoldLearner<'a>),
 }
 
 impl std::fmt::Debug for Structure<'_> {
@@ -194,10 +200,35 @@ pub fn table_folds(table: &MixedTable, target: &str, k: usize, seed: u64) -> Res
 }
 
 /// One fold's results.
-struct FoldOutcome {
-    confusion: ConfusionMatrix,
-    arcs: usize,
-    baselines: Vec<Baseline>,
+pub(crate) struct FoldOutcome {
+    pub(crate) confusion: ConfusionMatrix,
+    pub(crate) arcs: usize,
+    pub(crate) baselines: Vec<Baseline>,
+}
+
+/// Gives the discrete nodes of `prepared` every label of their column in `table` (the set
+/// of labels is not learned from a fold's rows; an empty cell is missing, not a label): a
+/// label only in the test fold is then a state without training rows, not an error.
+/// Whether some node's states changed.
+pub(crate) fn restate_discrete(prepared: &mut Prepared, table: &MixedTable) -> Result<bool> {
+    let mut restated = false;
+    for node in &mut prepared.nodes {
+        if let NodeTransform::Discrete { column, states } = &mut node.transform {
+            if let Some(c) = table.column_index(column) {
+                let all: Vec<String> = table
+                    .labels(c)?
+                    .iter()
+                    .filter(|l| !l.is_empty())
+                    .cloned()
+                    .collect();
+                if *states != all {
+                    *states = all;
+                    restated = true;
+                }
+            }
+        }
+    }
+    Ok(restated)
 }
 
 /// Fold `f`'s prepared training and test rows.
@@ -209,21 +240,7 @@ fn fold_rows(data: FoldData, folds: &Folds, f: usize) -> Result<(Dataset, Datase
             let train = table.take_rows(&split.train);
             let test = table.take_rows(&split.test);
             let mut prep = prepare(&train, specs, seed)?;
-            // Discrete nodes keep every label of the column (the set of labels is not
-            // learned from the rows): a label only in the test fold is then a state without
-            // training rows, not an error.
-            let mut restated = false;
-            for node in &mut prep.prepared.nodes {
-                if let NodeTransform::Discrete { column, states } = &mut node.transform {
-                    if let Some(c) = table.column_index(column) {
-                        let all = table.labels(c)?;
-                        if states.as_slice() != all {
-                            *states = all.to_vec();
-                            restated = true;
-                        }
-                    }
-                }
-            }
+            let restated = restate_discrete(&mut prep.prepared, table)?;
             let train_data = if restated {
                 prep.prepared.apply(&train)?
             } else {
@@ -232,6 +249,24 @@ fn fold_rows(data: FoldData, folds: &Folds, f: usize) -> Result<(Dataset, Datase
             let test_data = prep.prepared.apply(&test)?;
             Ok((train_data, test_data))
         }
+    }
+}
+
+/// A fold's DAG: `structure`'s fixed DAG remapped to the nodes of the fold's training rows
+/// `train`, or the one learned on them (`missing`: which rows miss each node, or empty).
+pub(crate) fn fold_dag(
+    structure: Structure,
+    train: &Dataset,
+    missing: &[Vec<bool>],
+) -> Result<Dag> {
+    match structure {
+        Structure::Fixed { dag, names } => dag.remap(names, train.names(), |(a, b), _| {
+            Error::inconsistent(format!(
+                "the arc {} -> {} names a node the fold's data do not have",
+                names[a], names[b]
+            ))
+        }),
+        Structure::Learn(learn) => learn(train, missing),
     }
 }
 
@@ -250,17 +285,7 @@ fn run_fold(
         return Err(Error::cancelled("cross-validation cancelled"));
     }
     let (train, test) = fold_rows(data, folds, f).map_err(in_fold)?;
-    let dag = match structure {
-        Structure::Fixed { dag, names } => dag
-            .remap(names, train.names(), |(a, b), _| {
-                Error::inconsistent(format!(
-                    "the arc {} -> {} names a node the fold's data do not have",
-                    names[a], names[b]
-                ))
-            })
-            .map_err(in_fold)?,
-        Structure::Learn(learn) => learn(&train).map_err(in_fold)?,
-    };
+    let dag = fold_dag(structure, &train, &[]).map_err(in_fold)?;
     if cancelled() {
         return Err(Error::cancelled("cross-validation cancelled"));
     }
@@ -304,23 +329,34 @@ pub fn cross_validate(
         )));
     }
     let k = folds.k();
-    let outcomes: Vec<FoldOutcome> = match structure {
+    let outcomes = run_folds(k, structure, threads, |f| {
+        run_fold(data, folds, f, structure, cfg, cancel)
+    })?;
+    pool_outcomes(&outcomes, k)
+}
+
+/// Runs `run` for folds `0..k`: in parallel on a pool of `threads` with a fixed structure,
+/// one after another when the folds learn; the outcomes in fold order.
+pub(crate) fn run_folds(
+    k: usize,
+    structure: Structure,
+    threads: usize,
+    run: impl Fn(usize) -> Result<FoldOutcome> + Sync,
+) -> Result<Vec<FoldOutcome>> {
+    match structure {
         Structure::Fixed { .. } => {
             let pool = rayon::ThreadPoolBuilder::new()
                 .num_threads(threads.min(k))
                 .build()
                 .map_err(|e| Error::internal(format!("thread pool: {e}")))?;
-            pool.install(|| {
-                (0..k)
-                    .into_par_iter()
-                    .map(|f| run_fold(data, folds, f, structure, cfg, cancel))
-                    .collect::<Result<Vec<_>>>()
-            })?
+            pool.install(|| (0..k).into_par_iter().map(&run).collect())
         }
-        Structure::Learn(_) => (0..k)
-            .map(|f| run_fold(data, folds, f, structure, cfg, cancel))
-            .collect::<Result<Vec<_>>>()?,
-    };
+        Structure::Learn(_) => (0..k).map(run).collect(),
+    }
+}
+
+/// The folds' outcomes pooled: the confusion matrices and the per-fold scores.
+pub(crate) fn pool_outcomes(outcomes: &[FoldOutcome], k: usize) -> Result<CvOutcome> {
     let matrices: Vec<ConfusionMatrix> = outcomes.iter().map(|o| o.confusion.clone()).collect();
     let confusion = ConfusionMatrix::pooled(&matrices)?;
     let mut pooled_baselines = Vec::new();
@@ -499,7 +535,7 @@ mod tests {
         let d = data();
         let folds = stratified_folds(&d, 0, 4, 1).unwrap();
         let seen = std::sync::Mutex::new(Vec::new());
-        let learn = |train: &Dataset| -> Result<Dag> {
+        let learn = |train: &Dataset, _: &[Vec<bool>]| -> Result<Dag> {
             seen.lock().unwrap().push(train.rows());
             Ok(Dag::new(train.n()))
         };

@@ -249,28 +249,8 @@ fn ensemble_missing_em_on_the_command_line() {
         one["missing_cells"].as_u64().unwrap() as usize,
         inc.missing_cells()
     );
-    // Part files do not carry missing cells: em is refused, naming the option (with
-    // --spec it runs: tests/it/missing_em_spec.rs).
-    let part = dir.path().join("x.part");
-    let extra = ["--shard", "0/2", "--part-out", part.to_str().unwrap()];
-    let out = super::common::bnlab()
-        .args([
-            "ensemble",
-            "--data",
-            gaps.to_str().unwrap(),
-            "--missing",
-            "em",
-        ])
-        .args(extra)
-        .output()
-        .unwrap();
-    assert!(!out.status.success(), "{extra:?}");
-    let e = String::from_utf8_lossy(&out.stderr);
-    assert!(
-        e.contains("--missing em is not supported"),
-        "{extra:?}: {e}"
-    );
-    assert!(e.contains("--shard"), "{extra:?}: {e}");
+    // `--shard` with em runs structural EM in each shard (tests/it/shards_em.rs), and
+    // `--spec` with em runs too (tests/it/missing_em_spec.rs).
     // Without --missing em the gaps are an error.
     let out = super::common::bnlab()
         .args(["ensemble", "--data", gaps.to_str().unwrap(), "--algo", "hc"])

@@ -163,7 +163,7 @@ pub enum Structure<'a> {
         names: &'a [String],
     },
     /// Learned per fold from the fold's prepared training rows and, with missing cells
-    /// ([`cross_validate_em`]), which of them miss each node (per node, empty when no row
+    /// (`session::em::cross_validate_em`), which of them miss each node (per node, empty when no row
     /// does; empty for complete data).
     Learn(&'a FoldLearner<'a>),
 }

@@ -35,9 +35,12 @@ impl Missing {
             "error" => Ok(Missing::Error),
             "drop" => Ok(Missing::Drop),
             "em" => Ok(Missing::Em),
-            _ => Err(Error::bad_param(format!(
-                "--missing: '{s}' is not 'error', 'drop' or 'em'"
-            ))),
+            _ => Err(Error::param(
+                "",
+                "--missing",
+                format!("'{s}'"),
+                "'error', 'drop' or 'em'",
+            )),
         }
     }
 

@@ -34,9 +34,12 @@ impl Roots {
         }
         let names: Vec<String> = text.split(',').map(|s| s.trim().to_string()).collect();
         if names.iter().any(String::is_empty) {
-            return Err(Error::bad_param(format!(
-                "--roots '{text}' is not `all` or a comma-separated list of node names"
-            )));
+            return Err(Error::param(
+                "",
+                "--roots",
+                format!("'{text}'"),
+                "`all` or a comma-separated list of node names",
+            ));
         }
         Ok(Roots::List(names))
     }

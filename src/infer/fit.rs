@@ -65,9 +65,7 @@ impl Prior {
                 (None, None) => return Err(bad()),
             };
             if !(x.is_finite() && x > 0.0) {
-                return Err(Error::bad_param(format!(
-                    "{what} must be positive, got {x}"
-                )));
+                return Err(Error::param("prior", what, x, "a positive number"));
             }
             Ok(x)
         };

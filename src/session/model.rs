@@ -183,26 +183,38 @@ impl Split {
     /// Checks the values: at least 1 test row per state, a share in (0, 1), at least 2 folds,
     /// a test file named, and `Fixed` only with `KFold`.
     pub fn check(&self) -> crate::Result<()> {
-        let bad = |m: String| Err(crate::Error::bad_param(m));
+        let bad = |param: &str, value: String, expected: &str| {
+            Err(crate::Error::param("split", param, value, expected))
+        };
         match &self.method {
             SplitMethod::PerState(0) => {
-                return bad("a test split needs at least 1 row per state".into())
+                return bad(
+                    "rows per state",
+                    "0".into(),
+                    "at least 1 test row per state",
+                )
             }
             SplitMethod::Fraction(f) if !(*f > 0.0 && *f < 1.0) => {
-                return bad(format!(
-                    "the test share must be between 0 and 1 (exclusive), got {f}"
-                ))
+                return bad("test share", f.to_string(), "between 0 and 1 (exclusive)")
             }
             SplitMethod::KFold(k) if *k < 2 => {
-                return bad(format!("cross-validation needs at least 2 folds, got {k}"))
+                return bad(
+                    "folds",
+                    k.to_string(),
+                    "at least 2 folds for cross-validation",
+                )
             }
             SplitMethod::TestFile(p) if p.trim().is_empty() => {
-                return bad("the test file path is empty".into())
+                return bad("test file", "''".into(), "a file path")
             }
             _ => {}
         }
         if self.structure == FoldStructure::Fixed && self.folds().is_none() {
-            return bad("structure: Fixed applies to KFold cross-validation only".into());
+            return bad(
+                "structure",
+                "Fixed".into(),
+                "Relearn: Fixed applies to KFold cross-validation only",
+            );
         }
         Ok(())
     }
@@ -215,10 +227,13 @@ impl SplitMethod {
     pub fn parse(text: &str) -> crate::Result<(SplitMethod, FoldStructure)> {
         let t = text.trim();
         let bad = || {
-            crate::Error::bad_param(format!(
-                "'{t}' is not a test split: give rows per state (50), a share (20% or 0.2), \
-                 folds (10-fold, optionally '10-fold fixed') or 'file PATH'"
-            ))
+            crate::Error::param(
+                "split",
+                "test",
+                format!("'{t}'"),
+                "a test split: rows per state (50), a share (20% or 0.2), folds (10-fold, \
+                 optionally '10-fold fixed') or 'file PATH'",
+            )
         };
         if let Some(path) = t.strip_prefix("file ").or_else(|| t.strip_prefix("file:")) {
             return Ok((
@@ -1351,7 +1366,10 @@ mod tests {
                 "(target: \"t\", test_per_state: 5, structure: Fixed)",
                 "KFold cross-validation only",
             ),
-            ("(target: \"t\", method: TestFile(\"\"))", "path is empty"),
+            (
+                "(target: \"t\", method: TestFile(\"\"))",
+                "expected a file path",
+            ),
             ("(target: \"t\", folds: 5)", "folds"),
         ] {
             let e = read(text).unwrap_err().to_string();

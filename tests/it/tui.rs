@@ -1225,7 +1225,7 @@ fn evaluation_settings_target_split_and_seed() {
     assert_eq!(app.prompt.as_ref().unwrap().kind, PromptKind::TestRows);
     assert_eq!(app.prompt.as_ref().unwrap().text, "40");
     type_prompt(&mut app, PromptKind::TestRows, "2x");
-    assert!(message(&app).contains("'2x' is not a test split"));
+    assert!(message(&app).contains("test '2x': expected a test split"));
     type_prompt(&mut app, PromptKind::TestRows, "25");
     update(&mut app, Action::More);
     assert_eq!(

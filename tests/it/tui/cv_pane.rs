@@ -54,7 +54,7 @@ fn a_k_fold_split_edited_in_pane_5_cross_validates_saves_and_replays() {
     type_prompt(&mut app, PromptKind::TestRows, "4 folds");
     type_prompt(&mut app, PromptKind::TestRows, "3-fold fixd");
     assert!(
-        message(&app).contains("is not a test split"),
+        message(&app).contains("expected a test split"),
         "{}",
         message(&app)
     );

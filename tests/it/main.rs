@@ -24,6 +24,7 @@ mod ensemble_cli;
 mod exact_order;
 mod experiment;
 mod figure;
+mod gaps;
 mod generative;
 mod generative_clg;
 mod ges;

@@ -14,20 +14,7 @@ use bnlab::network::compare::shd;
 use bnlab::score::ScoreKind;
 
 use super::common::network_path;
-
-/// Removes each cell with probability `p` (seeded).
-fn mcar(data: &Dataset, p: f64, seed: u64) -> Incomplete {
-    use rand::{Rng, SeedableRng};
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let missing = (0..data.n())
-        .map(|_| {
-            (0..data.rows())
-                .filter(|_| rng.random::<f64>() < p)
-                .collect()
-        })
-        .collect();
-    Incomplete::new(data.clone(), missing).unwrap()
-}
+use super::gaps::{mcar, write_with_gaps};
 
 fn asia(rows: usize, seed: u64) -> (bnlab::network::BayesNet, Dataset) {
     let net = read_bif(network_path("asia")).unwrap();
@@ -133,27 +120,6 @@ fn structural_em_recovers_asia_at_20_percent_mcar_at_least_as_well_as_deletion()
         });
     assert_eq!(one, r);
     eprintln!("asia 20 % MCAR: SHD complete {s_c}, deletion {s_d} ({} rows), structural EM {s_em} ({} rounds)", kept.rows(), r.rounds.len());
-}
-
-/// Writes `data` as a CSV with the cells of `inc` left empty.
-fn write_with_gaps(path: &std::path::Path, inc: &Incomplete) {
-    let d = inc.data();
-    let mut gap = vec![vec![false; d.n()]; d.rows()];
-    for v in 0..d.n() {
-        for &r in inc.missing(v) {
-            gap[r][v] = true;
-        }
-    }
-    let mut s = d.names().join(",");
-    s.push('\n');
-    for r in 0..d.rows() {
-        let cells: Vec<&str> = (0..d.n())
-            .map(|v| if gap[r][v] { "" } else { d.label(r, v) })
-            .collect();
-        s.push_str(&cells.join(","));
-        s.push('\n');
-    }
-    std::fs::write(path, s).unwrap();
 }
 
 fn run_json(args: &[&str]) -> serde_json::Value {

@@ -3,7 +3,6 @@
 //! with missing cells it does not depend on the thread count, and it differs from the
 //! ensemble on the zero-filled codes.
 
-use bnlab::data::dataset::Dataset;
 use bnlab::data::missing::Incomplete;
 use bnlab::ensemble::plan::{Roots, Subsets};
 use bnlab::ensemble::{
@@ -12,29 +11,9 @@ use bnlab::ensemble::{
 };
 use bnlab::learn::structural_em::StructuralEmOptions;
 use bnlab::learn::{Algo, Constraints};
-use bnlab::network::bif::read_bif;
 use bnlab::score::ScoreKind;
 
-use super::common::network_path;
-
-fn asia(rows: usize, seed: u64) -> Dataset {
-    let net = read_bif(network_path("asia")).unwrap();
-    bnlab::network::sample::sample(&net, rows, seed).unwrap()
-}
-
-/// Removes each cell with probability `p` (seeded).
-fn mcar(data: &Dataset, p: f64, seed: u64) -> Incomplete {
-    use rand::{Rng, SeedableRng};
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let missing = (0..data.n())
-        .map(|_| {
-            (0..data.rows())
-                .filter(|_| rng.random::<f64>() < p)
-                .collect()
-        })
-        .collect();
-    Incomplete::new(data.clone(), missing).unwrap()
-}
+use super::gaps::{asia_rows as asia, mcar, write_with_gaps};
 
 fn spec(
     algo: &str,
@@ -171,28 +150,6 @@ fn ensemble_em_refuses_pc_and_bad_options() {
     };
     let e = run_ensemble_em(em, &s, &RunOptions::default(), None, None).unwrap_err();
     assert!(e.to_string().contains("rounds"), "{e}");
-}
-
-/// Writes `inc` as a CSV with empty cells where cells are missing.
-fn write_with_gaps(path: &std::path::Path, inc: &Incomplete) {
-    let d = inc.data();
-    let mask = inc.mask();
-    let mut s = d.names().join(",");
-    s.push('\n');
-    for r in 0..d.rows() {
-        let cells: Vec<&str> = (0..d.n())
-            .map(|v| {
-                if mask[r * d.n() + v] {
-                    ""
-                } else {
-                    d.label(r, v)
-                }
-            })
-            .collect();
-        s.push_str(&cells.join(","));
-        s.push('\n');
-    }
-    std::fs::write(path, s).unwrap();
 }
 
 fn ensemble_json(csv: &std::path::Path, extra: &[&str]) -> serde_json::Value {

@@ -5,60 +5,18 @@
 
 use std::path::Path;
 
-use bnlab::data::missing::Incomplete;
-use bnlab::data::Dataset;
 use bnlab::ensemble::{
     run_ensemble_em, Counting, EmRuns, EnsembleSpec, Roots, RunOptions, RunSettings, Subsets,
     Weighting,
 };
 use bnlab::learn::structural_em::StructuralEmOptions;
 use bnlab::learn::{Algo, Constraints};
-use bnlab::network::{bif::read_bif, sample::sample};
 use bnlab::score::ScoreKind;
 use bnlab::shard::merge::merge_parts;
 use bnlab::shard::{run_shard, Part, Shard, ShardSource};
 
-use crate::common::{bnlab, network_path};
-
-fn asia(rows: usize, seed: u64) -> Dataset {
-    sample(&read_bif(network_path("asia")).unwrap(), rows, seed).unwrap()
-}
-
-/// Removes each cell with probability `p` (seeded).
-fn mcar(data: &Dataset, p: f64, seed: u64) -> Incomplete {
-    use rand::{Rng, SeedableRng};
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let missing = (0..data.n())
-        .map(|_| {
-            (0..data.rows())
-                .filter(|_| rng.random::<f64>() < p)
-                .collect()
-        })
-        .collect();
-    Incomplete::new(data.clone(), missing).unwrap()
-}
-
-/// Writes `inc` as a CSV with empty cells where cells are missing.
-fn write_with_gaps(path: &Path, inc: &Incomplete) {
-    let d = inc.data();
-    let mask = inc.mask();
-    let mut s = d.names().join(",");
-    s.push('\n');
-    for r in 0..d.rows() {
-        let cells: Vec<&str> = (0..d.n())
-            .map(|v| {
-                if mask[r * d.n() + v] {
-                    ""
-                } else {
-                    d.label(r, v)
-                }
-            })
-            .collect();
-        s.push_str(&cells.join(","));
-        s.push('\n');
-    }
-    std::fs::write(path, s).unwrap();
-}
+use super::gaps::{asia_rows as asia, mcar, write_with_gaps};
+use crate::common::bnlab;
 
 fn spec(algo: &str, restarts: usize, bootstrap: Option<usize>) -> EnsembleSpec {
     EnsembleSpec {

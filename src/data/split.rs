@@ -48,9 +48,7 @@ pub fn stratified(data: &Dataset, target: usize, size: TestSize, seed: u64) -> R
     }
     if let TestSize::Fraction(f) = size {
         if !(0.0..=1.0).contains(&f) {
-            return Err(Error::bad_param(format!(
-                "test fraction must be in [0, 1], got {f}"
-            )));
+            return Err(Error::param("split", "test fraction", f, "in [0, 1]"));
         }
     }
     let r = data.cardinality(target);
@@ -128,9 +126,12 @@ pub fn stratified_folds(data: &Dataset, target: usize, k: usize, seed: u64) -> R
         )));
     }
     if k < 2 {
-        return Err(Error::bad_param(format!(
-            "cross-validation needs at least 2 folds, got {k}"
-        )));
+        return Err(Error::param(
+            "cross-validation",
+            "folds",
+            k,
+            "at least 2 folds",
+        ));
     }
     if k > data.rows() {
         return Err(Error::no_data(format!(

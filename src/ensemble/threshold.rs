@@ -84,7 +84,7 @@ pub fn threshold_dag_with(
     names: &[String],
 ) -> Result<Thresholded> {
     if !(0.0..=1.0).contains(&t) || t.is_nan() {
-        return Err(Error::bad_param(format!("threshold {t} is outside [0, 1]")));
+        return Err(Error::param("", "threshold", t, "in [0, 1]"));
     }
     let n = share.len();
     let mut dag = Dag::new(n);

@@ -76,9 +76,12 @@ impl ScoreKind {
                     Some(a) => a.parse::<f64>().map_err(|_| bad())?,
                 };
                 if !(ess.is_finite() && ess > 0.0) {
-                    return Err(Error::bad_param(format!(
-                        "BDeu equivalent sample size must be positive, got {ess}"
-                    )));
+                    return Err(Error::param(
+                        "bdeu",
+                        "equivalent sample size",
+                        ess,
+                        "a positive number",
+                    ));
                 }
                 return Ok(ScoreKind::BDeu { ess });
             }

@@ -21,7 +21,7 @@ pub struct Shard {
 impl Shard {
     /// Parses `K/N` (0 <= K < N).
     pub fn parse(text: &str) -> Result<Shard> {
-        let bad = || Error::bad_param(format!("--shard '{text}' is not K/N with 0 <= K < N"));
+        let bad = || Error::param("", "--shard", format!("'{text}'"), "K/N with 0 <= K < N");
         let (k, n) = text.split_once('/').ok_or_else(bad)?;
         let index: usize = k.trim().parse().map_err(|_| bad())?;
         let count: usize = n.trim().parse().map_err(|_| bad())?;

@@ -44,6 +44,7 @@ mod mixed_session;
 mod modules;
 mod one_state;
 mod options;
+mod param_errors;
 mod pc;
 mod predict;
 mod predict_stored;

@@ -252,7 +252,10 @@ fn bad_sessions_give_clear_errors() {
         "thr.ron",
         &car.replacen("threshold: Value(0.75)", "threshold: Value(1.5)", 1),
     );
-    assert!(e.contains("outside [0, 1]"), "{e}");
+    assert!(
+        e.contains("threshold 1.5") && e.contains("in [0, 1]"),
+        "{e}"
+    );
     // Truncated file.
     let e = error_of("trunc.ron", &car[..car.len() / 2]);
     assert!(e.contains("trunc.ron:"), "{e}");

@@ -344,15 +344,14 @@ pub fn check_em_shards(a: &EnsembleArgs) -> Result<()> {
         return Ok(());
     }
     bnlab::learn::structural_em::check_learner(&a.learner.algo()?)?;
-    let em = bnlab::infer::em::EmOptions {
-        tol: a.em_tol,
-        max_iter: a.em_iters,
-    };
-    em.check()?;
-    if a.em_rounds == 0 {
-        return Err(Error::param("structural EM", "rounds", 0, "at least 1"));
+    StructuralEmOptions {
+        max_rounds: a.em_rounds,
+        em: bnlab::infer::em::EmOptions {
+            tol: a.em_tol,
+            max_iter: a.em_iters,
+        },
     }
-    Ok(())
+    .check()
 }
 
 /// With `--missing em`: the data with their empty cells kept (a discrete CSV, or with

@@ -42,6 +42,17 @@ pub struct StructuralEmOptions {
     pub em: EmOptions,
 }
 
+impl StructuralEmOptions {
+    /// Checks the options: EM's ([`EmOptions::check`]) and at least one round.
+    pub fn check(&self) -> Result<()> {
+        self.em.check()?;
+        if self.max_rounds == 0 {
+            return Err(Error::param("structural EM", "rounds", 0, "at least 1"));
+        }
+        Ok(())
+    }
+}
+
 impl Default for StructuralEmOptions {
     fn default() -> Self {
         StructuralEmOptions {
@@ -134,10 +145,7 @@ pub fn structural_em(
     opts: &StructuralEmOptions,
     learn: &mut dyn FnMut(&Dataset) -> Result<Dag>,
 ) -> Result<StructuralEm> {
-    opts.em.check()?;
-    if opts.max_rounds == 0 {
-        return Err(Error::param("structural EM", "rounds", 0, "at least 1"));
-    }
+    opts.check()?;
     let n = inc.data().n();
     if inc.missing_cells() == 0 {
         let dag = learn(inc.data())?;
